@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.20)
+project(prtbake VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PRTBAKE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PRTBAKE_TESTS "Build the test suite" ON)
+
+# Dependencies: all from Debian packages (see README, "Building").
+find_package(embree 3 REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+set(PRT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wfloat-conversion)
+if(PRTBAKE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# The core library: everything the CLI, the tests, the benchmark and the fuzzer call.
+add_library(prt_core STATIC
+  src/prt/sh.cpp
+  src/prt/sampling.cpp
+  src/prt/hemisphere.cpp
+  src/prt/scene.cpp
+  src/prt/gltf_loader.cpp
+  src/prt/gltf_writer.cpp
+  src/prt/trace.cpp
+  src/prt/bake.cpp
+  src/prt/output.cpp
+  src/prt/pipeline.cpp
+  src/prt/procedural.cpp
+)
+target_include_directories(prt_core PUBLIC src)
+target_compile_options(prt_core PRIVATE ${PRT_WARNINGS})
+target_compile_definitions(prt_core PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
+# Each third-party library is used by as few sources as possible:
+#   tinygltf: gltf_loader.cpp   Embree: trace.cpp   nlohmann-json: gltf_writer.cpp, output.cpp
+target_link_libraries(prt_core PRIVATE embree TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
+                               PUBLIC TBB::tbb)
+
+add_executable(prtbake src/cli/main.cpp)
+target_compile_options(prtbake PRIVATE ${PRT_WARNINGS})
+target_link_libraries(prtbake PRIVATE prt_core CLI11::CLI11)
+
+add_executable(prtbake-make-assets tools/make_assets.cpp)
+target_compile_options(prtbake-make-assets PRIVATE ${PRT_WARNINGS})
+target_link_libraries(prtbake-make-assets PRIVATE prt_core)
+
+if(PRTBAKE_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,106 @@
+// prtbake command line: a thin layer over prt::runBakePipeline (pipeline.h). CLI11 is used only here.
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <thread>
+
+#include "prt/pipeline.h"
+#include "prt/sh.h"
+
+namespace {
+
+// Redraws one status line on stderr while the bake runs (only when stderr is a terminal).
+class ProgressDisplay {
+ public:
+  explicit ProgressDisplay(const prt::BakeProgress& p) : progress_(p), thread_([this] { loop(); }) {}
+  ~ProgressDisplay() {
+    done_ = true;
+    thread_.join();
+    std::fprintf(stderr, "\r\033[K");
+  }
+
+ private:
+  const prt::BakeProgress& progress_;
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+  void loop() {
+    const auto start = std::chrono::steady_clock::now();
+    while (!done_) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      const uint64_t total = progress_.raysTotal, done = progress_.raysDone;
+      if (total == 0 || done == 0) continue;
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double rate = done / std::max(s, 1e-9);
+      const double eta = (total - done) / std::max(rate, 1.0);
+      std::fprintf(stderr, "\r\033[Kbaking %5.1f%%  %.2f Mrays/s  ETA %.0f s", 100.0 * done / total, rate * 1e-6, eta);
+      std::fflush(stderr);
+    }
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"prtbake: precomputed radiance transfer baker (glTF in, spherical-harmonic transfer out)"};
+  app.set_version_flag("--version", std::string("prtbake ") + PRTBAKE_VERSION);
+  app.require_subcommand(1);
+
+  prt::PipelineOptions opt;
+  prt::BakeSettings& s = opt.settings;
+  bool quiet = false;
+  std::string projection = prt::toString(s.projection), frame = prt::toString(s.frame);
+
+  CLI::App* bakeCmd = app.add_subcommand("bake", "bake per-vertex SH transfer of a glTF scene");
+  bakeCmd->add_option("input", opt.input, "input .gltf or .glb")->required();
+  bakeCmd->add_option("-o,--output", opt.output, "output manifest OUT.json (OUT.bin is written beside it)")->required();
+  bakeCmd->add_option("--bands", s.bands, "SH bands N (N^2 coefficients)")->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
+  bakeCmd->add_option("--samples", s.samples, "rays per vertex")->check(CLI::Range(1, prt::kMaxSamples))->capture_default_str();
+  bakeCmd->add_option("--projection", projection, "optimal (least squares on the hemisphere) or standard")
+      ->check(CLI::IsMember({"optimal", "standard"}))->capture_default_str();
+  bakeCmd->add_option("--frame", frame, "coefficient frame: mesh (the primitive's own axes) or world")
+      ->check(CLI::IsMember({"mesh", "world"}))->capture_default_str();
+  bakeCmd->add_option("--seed", s.seed, "sampling seed")->capture_default_str();
+  bakeCmd->add_option("--threads", s.threads, "worker threads (0: all cores); never changes the result")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  bakeCmd->add_option("--scene", s.scene, "glTF scene index (default: the file's default scene, else 0)")
+      ->check(CLI::NonNegativeNumber);
+  bakeCmd->add_option("--origin-offset", s.originOffset, "ray origin offset relative to max(scene diagonal, |p|)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  bakeCmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->capture_default_str();
+  bakeCmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->capture_default_str();
+  bakeCmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  s.projection = projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;
+  s.frame = frame == "world" ? prt::Frame::World : prt::Frame::Mesh;
+
+  prt::BakeProgress progress;
+  prt::PipelineResult r;
+  {
+    std::unique_ptr<ProgressDisplay> display;
+    if (!quiet && ::isatty(2)) display = std::make_unique<ProgressDisplay>(progress);
+    r = prt::runBakePipeline(opt, &progress);
+  }
+  for (const std::string& w : r.warnings) std::fprintf(stderr, "prtbake: warning: %s: %s\n", opt.input.c_str(), w.c_str());
+  if (!r.ok) {
+    std::fprintf(stderr, "prtbake: error: %s\n", r.error.c_str());
+    return 1;
+  }
+  if (!quiet) {
+    const prt::BakeResult& b = r.bake;
+    std::fprintf(stderr, "prtbake: %zu instances, %zu vertices, %llu rays, %.2f s, %.2f Mrays/s -> %s\n",
+                 b.instances.size(), b.vertices, static_cast<unsigned long long>(b.rays), b.seconds,
+                 b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0, opt.output.c_str());
+  }
+  return 0;
+}

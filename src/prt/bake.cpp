@@ -1,0 +1,272 @@
+// bake.cpp - see bake.h.
+#include "prt/bake.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "prt/hemisphere.h"
+#include "prt/sampling.h"
+#include "prt/sh.h"
+#include "prt/trace.h"
+
+namespace prt {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr size_t kStreamSize = 1024;   // rays per rtcOccluded1M call
+constexpr size_t kVertexBlock = 32;    // vertices per parallel task
+}  // namespace
+
+const char* toString(Projection p) { return p == Projection::Optimal ? "optimal" : "standard"; }
+const char* toString(Frame f) { return f == Frame::Mesh ? "mesh" : "world"; }
+
+std::string validateSettings(const BakeSettings& s) {
+  if (s.bands < 1 || s.bands > kMaxBands) return "bands must be between 1 and " + std::to_string(kMaxBands);
+  if (s.samples < 1 || s.samples > kMaxSamples) return "samples must be between 1 and " + std::to_string(kMaxSamples);
+  if (s.threads < 0) return "threads must be 0 (all cores) or more";
+  if (!(s.originOffset >= 0.0) || !std::isfinite(s.originOffset)) return "origin offset must be finite and >= 0";
+  return {};
+}
+
+HemisphereSamples::HemisphereSamples(int bandCount, int sampleCount, uint64_t seed)
+    : bands(bandCount), count(sampleCount) {
+  const int nc = shCount(bands);
+  const std::vector<double> uv = scrambledSobol2D(static_cast<uint32_t>(count), seed);
+  directions.resize(3 * size_t(count));
+  table.resize(size_t(count) * nc);
+  total.assign(nc, 0.0);
+  const double w = kPi / count;
+  double y[kMaxCoefficients];
+  for (int k = 0; k < count; ++k) {
+    double d[3];
+    cosineHemisphere(uv[2 * size_t(k)], uv[2 * size_t(k) + 1], d);
+    for (int i = 0; i < 3; ++i) directions[3 * size_t(k) + i] = float(d[i]);
+    shEvaluate(bands, d[0], d[1], d[2], y);
+    for (int i = 0; i < nc; ++i) table[size_t(k) * nc + i] = w * y[i];
+  }
+  // The total in sample order, so it is the same sum a vertex with no occluded ray would compute.
+  for (int k = 0; k < count; ++k)
+    for (int i = 0; i < nc; ++i) total[i] += table[size_t(k) * nc + i];
+}
+
+namespace {
+
+void matVec(const double m[3][3], const double v[3], double out[3]) {
+  for (int i = 0; i < 3; ++i) out[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
+}
+
+bool normalize(double v[3]) {
+  const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  if (!(len > 0.0) || !std::isfinite(len)) return false;
+  v[0] /= len;
+  v[1] /= len;
+  v[2] /= len;
+  return true;
+}
+
+// Everything one vertex needs, and the scratch space one task reuses.
+struct Worker {
+  const Scene& scene;
+  const BakeSettings& s;
+  const HemisphereSamples& samples;
+  const HemisphereProjector* projector;  // null for the standard projection
+  const Tracer& tracer;
+  double sceneDiagonal;
+  std::vector<Ray> rays;
+  std::vector<uint8_t> occluded;
+
+  // Bakes one vertex into out[0 .. bands^2). Returns false if the vertex cannot be baked.
+  bool vertex(size_t instanceIndex, const FrameTransforms& ft, size_t v, float* out) {
+    const int nc = shCount(s.bands);
+    const Instance& inst = scene.instances[instanceIndex];
+    const Primitive& prim = scene.primitives[inst.primitive];
+    std::fill(out, out + nc, 0.0f);
+    if (prim.normals.size() != prim.positions.size()) return false;
+    const Vec3f& pm = prim.positions[v];
+    const Vec3f& nm = prim.normals[v];
+    const Vec3d pw = inst.world.transformPoint({pm[0], pm[1], pm[2]});
+    double nw[3];
+    const double nmd[3] = {nm[0], nm[1], nm[2]};
+    matVec(ft.normal, nmd, nw);
+    if (!normalize(nw)) return false;
+
+    // Tangent frame built in the rotation frame of the instance (bake.h), turned by the hashed angle.
+    double qt[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) qt[i][j] = ft.rotation[j][i];
+    double nr[3];
+    matVec(qt, nw, nr);
+    if (!normalize(nr)) return false;
+    double t[3], b[3];
+    orthonormalBasis(nr, t, b);
+    const double phi = 2.0 * kPi * hashToUnit(hashCombine(s.seed, hashCombine(instanceIndex, v)));
+    const double cp = std::cos(phi), sp = std::sin(phi);
+    double g[3][3];  // columns t', b', n in mesh-rotation coordinates
+    for (int i = 0; i < 3; ++i) {
+      g[i][0] = cp * t[i] + sp * b[i];
+      g[i][1] = -sp * t[i] + cp * b[i];
+      g[i][2] = nr[i];
+    }
+    double fw[3][3];  // world frame: Q G
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        fw[i][j] = ft.rotation[i][0] * g[0][j] + ft.rotation[i][1] * g[1][j] + ft.rotation[i][2] * g[2][j];
+
+    const double pmax = std::max({std::abs(pw[0]), std::abs(pw[1]), std::abs(pw[2])});
+    const double offset = s.originOffset * std::max(sceneDiagonal, pmax);
+    const float ox = float(pw[0] + nw[0] * offset), oy = float(pw[1] + nw[1] * offset),
+                oz = float(pw[2] + nw[2] * offset);
+    float f[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) f[i][j] = float(fw[i][j]);
+
+    // Trace in streams; remember which rays were occluded.
+    const size_t n = size_t(samples.count);
+    occluded.resize(n);
+    size_t occludedCount = 0;
+    for (size_t start = 0; start < n; start += kStreamSize) {
+      const size_t m = std::min(kStreamSize, n - start);
+      rays.resize(m);
+      for (size_t k = 0; k < m; ++k) {
+        const float* d = &samples.directions[3 * (start + k)];
+        Ray& r = rays[k];
+        r.orgX = ox;
+        r.orgY = oy;
+        r.orgZ = oz;
+        r.tnear = 0.0f;
+        r.dirX = f[0][0] * d[0] + f[0][1] * d[1] + f[0][2] * d[2];
+        r.dirY = f[1][0] * d[0] + f[1][1] * d[1] + f[1][2] * d[2];
+        r.dirZ = f[2][0] * d[0] + f[2][1] * d[1] + f[2][2] * d[2];
+        r.time = 0.0f;
+        r.tfar = std::numeric_limits<float>::infinity();
+        r.mask = 0xffffffffu;
+        r.id = static_cast<unsigned>(k);
+        r.flags = 0;
+      }
+      tracer.occluded(rays.data(), m);
+      for (size_t k = 0; k < m; ++k) {
+        const uint8_t o = Tracer::isOccluded(rays[k]) ? 1 : 0;
+        occluded[start + k] = o;
+        occludedCount += o;
+      }
+    }
+
+    // b_local: sum the table rows of the visible rays, or subtract the occluded ones from the total,
+    // whichever is fewer. Either way a fully occluded vertex gives exact zeros and an unoccluded one the
+    // exact total.
+    double bl[kMaxCoefficients] = {};
+    const double* table = samples.table.data();
+    if (occludedCount * 2 <= n) {
+      for (int i = 0; i < nc; ++i) bl[i] = samples.total[i];
+      for (size_t k = 0; k < n; ++k)
+        if (occluded[k])
+          for (int i = 0; i < nc; ++i) bl[i] -= table[k * nc + i];
+    } else {
+      for (size_t k = 0; k < n; ++k)
+        if (!occluded[k])
+          for (int i = 0; i < nc; ++i) bl[i] += table[k * nc + i];
+    }
+
+    double cl[kMaxCoefficients];
+    if (projector)
+      projector->optimal(bl, cl);
+    else
+      std::copy(bl, bl + nc, cl);
+
+    // Rotate from the tangent frame to the output frame.
+    double rot[3][3];
+    if (s.frame == Frame::World) {
+      std::copy(&fw[0][0], &fw[0][0] + 9, &rot[0][0]);
+    } else {
+      std::copy(&g[0][0], &g[0][0] + 9, &rot[0][0]);
+    }
+    const ShRotation m(s.bands, rot);
+    double co[kMaxCoefficients];
+    m.apply(cl, co);
+    for (int i = 0; i < nc; ++i) out[i] = float(co[i]);
+    return true;
+  }
+};
+
+}  // namespace
+
+bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
+          BakeProgress* progress) {
+  const std::string bad = validateSettings(settings);
+  if (!bad.empty()) {
+    *error = bad;
+    return false;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const int nc = shCount(settings.bands);
+
+  *result = BakeResult();
+  result->bands = settings.bands;
+  result->coefficientCount = nc;
+  std::vector<size_t> firstVertex(scene.instances.size());
+  size_t total = 0;
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance& inst = scene.instances[i];
+    const Primitive& prim = scene.primitives[inst.primitive];
+    firstVertex[i] = total;
+    result->instances.push_back({inst.node, prim.mesh, prim.primitive, total, prim.positions.size()});
+    total += prim.positions.size();
+  }
+  result->vertices = total;
+  result->coefficients.assign(total * nc, 0.0f);
+  result->rays = uint64_t(total) * uint64_t(settings.samples);
+  if (progress) {
+    progress->raysDone = 0;
+    progress->raysTotal = result->rays;
+  }
+
+  std::unique_ptr<Tracer> tracer = Tracer::build(scene, settings.threads, error);
+  if (!tracer) return false;
+  result->traceMemoryBytes = tracer->memoryBytes();
+
+  const HemisphereSamples samples(settings.bands, settings.samples, settings.seed);
+  std::unique_ptr<HemisphereProjector> projector;
+  projector = std::make_unique<HemisphereProjector>(settings.bands);
+  result->gramCondition = projector->condition;
+  if (settings.projection == Projection::Standard) projector.reset();
+
+  std::vector<FrameTransforms> frames;
+  for (const Instance& inst : scene.instances) frames.push_back(frameTransforms(inst.world));
+  const double diagonal = worldBounds(scene).diagonal();
+
+  // Flat list of (instance, vertex) work in output order, processed in blocks.
+  std::vector<size_t> instanceOfVertex(total);
+  for (size_t i = 0; i < scene.instances.size(); ++i)
+    std::fill(instanceOfVertex.begin() + firstVertex[i], instanceOfVertex.begin() + firstVertex[i] + result->instances[i].vertexCount, i);
+
+  std::atomic<size_t> unbakeable{0};
+  auto work = [&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, total, kVertexBlock), [&](const tbb::blocked_range<size_t>& r) {
+      Worker w{scene, settings, samples, projector.get(), *tracer, diagonal, {}, {}};
+      size_t failed = 0;
+      for (size_t gv = r.begin(); gv != r.end(); ++gv) {
+        const size_t inst = instanceOfVertex[gv];
+        if (!w.vertex(inst, frames[inst], gv - firstVertex[inst], &result->coefficients[gv * nc])) ++failed;
+      }
+      unbakeable += failed;
+      if (progress) progress->raysDone += uint64_t(r.size()) * uint64_t(settings.samples);
+    });
+  };
+  if (settings.threads > 0) {
+    tbb::task_arena arena(settings.threads);
+    arena.execute(work);
+  } else {
+    work();
+  }
+  result->unbakeableVertices = unbakeable;
+  result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return true;
+}
+
+}  // namespace prt

@@ -1,0 +1,104 @@
+// bake.h - per-vertex shadowed diffuse transfer, projected into spherical harmonics.
+//
+// What is baked. At each vertex p with unit normal n, the transfer function is
+//     T(w) = V(w) max(0, n . w),
+// V(w) = 1 when a ray from p in direction w escapes the scene, else 0. No albedo and no 1/pi: a vertex that
+// sees the whole sky has t_0 = sqrt(pi)/2. T is projected with the standard or the optimal hemispherical
+// projection (hemisphere.h), in the SH convention of sh.h.
+//
+// How (the method is a pure function of scene, settings and seed, so the output is bit-identical for any
+// thread count and any run):
+//  1. One set of `samples` directions d_k about +z, cosine-weighted: the first `samples` points of the 2D
+//     Sobol sequence, Owen-scrambled with the seed, mapped by the concentric map and Malley's method
+//     (sampling.h). With the density p(w) = cos(theta)/pi, the Monte Carlo estimate of the standard
+//     projection in that frame is  b_i = (pi / N) sum_k V(d_k) Y_i(d_k),  so the table (pi/N) Y_i(d_k) is
+//     computed once and each vertex only sums the rows of its visible (or, when fewer, occluded) rays.
+//  2. Each vertex gets its tangent frame G = [t b n] from its normal, turned about n by an angle hashed from
+//     (seed, instance, vertex), which decorrelates neighbouring vertices' errors. The rays are G d_k in
+//     world space.
+//  3. b_local -> optimal c_local = A_z^-1 b_local (double precision, A_z exact), then the SH rotation M(G)
+//     takes the coefficients from the tangent frame to the output frame (sh.h, ShRotation).
+//
+// Frames. `world`: glTF world coordinates. `mesh`: the coordinates of the primitive's POSITION and NORMAL
+// attributes; when the node's world matrix W has scale or shear, its rotation part Q (W = Q S, polar
+// decomposition) maps mesh directions to world directions, and a mirroring W (det < 0) gives an improper Q,
+// handled by the parity of the SH. The tangent frame is built from Q^T n_world, so a rigidly moved
+// instance traces exactly the moved rays of the unmoved one.
+//
+// Ray origins are p + n * originOffset * max(scene bounding-box diagonal, max |p_i|): relative to the scene
+// size, and to the position's magnitude far from the origin, where float spacing grows.
+//
+// Vertices that cannot be baked (zero or non-finite normal, e.g. not used by any non-degenerate triangle)
+// get all-zero coefficients and are counted in BakeResult::unbakeableVertices.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "prt/scene.h"
+
+namespace prt {
+
+enum class Projection { Optimal, Standard };
+enum class Frame { Mesh, World };
+
+const char* toString(Projection p);
+const char* toString(Frame f);
+
+// Every setting of a bake, with its default. The CLI and the manifest use these names.
+struct BakeSettings {
+  int bands = 3;             // 1..kMaxBands; bands^2 coefficients
+  int samples = 1024;        // rays per vertex, 1..kMaxSamples
+  Projection projection = Projection::Optimal;
+  Frame frame = Frame::Mesh;
+  uint64_t seed = 0;
+  int threads = 0;           // 0: all cores. Never changes the result.
+  int scene = -1;            // glTF scene; -1: the file's default scene, else scene 0
+  double originOffset = 1e-5;  // ray origin offset, relative (see above)
+};
+constexpr int kMaxSamples = 1 << 20;
+
+// An empty string if the settings are valid, else what is wrong with them.
+std::string validateSettings(const BakeSettings& s);
+
+// Progress counters, updated by the bake's worker threads and read by any other thread.
+struct BakeProgress {
+  std::atomic<uint64_t> raysDone{0};
+  std::atomic<uint64_t> raysTotal{0};
+};
+
+struct InstanceRange {
+  int node = -1, mesh = -1, primitive = -1;
+  size_t firstVertex = 0, vertexCount = 0;
+};
+
+struct BakeResult {
+  int bands = 0;
+  int coefficientCount = 0;            // bands^2
+  std::vector<float> coefficients;     // [vertex][coefficient], vertices in instance order
+  std::vector<InstanceRange> instances;
+  size_t vertices = 0;
+  uint64_t rays = 0;
+  double seconds = 0.0;                // wall time of tracing and projection
+  size_t unbakeableVertices = 0;
+  size_t traceMemoryBytes = 0;         // Embree's own allocations (geometry and BVH)
+  double gramCondition = 0.0;          // condition number of A_z at this band count
+};
+
+// The fixed direction set and its SH table (step 1 above), exposed for tests and tools.
+struct HemisphereSamples {
+  int bands = 0, count = 0;
+  std::vector<float> directions;  // 3 per sample, unit, z > 0
+  std::vector<double> table;      // [sample][coefficient] = (pi / count) Y_i(d_k)
+  std::vector<double> total;      // sum over all samples: the unoccluded b_local
+  HemisphereSamples(int bands, int count, uint64_t seed);
+};
+
+// Bakes every vertex of every instance. Returns false with *error set if the tracer cannot be built or
+// the settings are invalid. progress may be null.
+bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
+          BakeProgress* progress = nullptr);
+
+}  // namespace prt

@@ -1,0 +1,554 @@
+// gltf_loader.cpp - see gltf_loader.h. tinygltf types do not leave this file.
+#include "prt/gltf_loader.h"
+
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace prt {
+
+namespace {
+
+// Raised for untrusted-data problems deep in the conversion; caught in loadGltf and turned into an error.
+struct LoadError {
+  std::string message;
+};
+[[noreturn]] void fail(const std::string& object, const std::string& problem) {
+  throw LoadError{object.empty() ? problem : object + ": " + problem};
+}
+std::string obj(const char* kind, size_t index) { return std::string(kind) + "[" + std::to_string(index) + "]"; }
+
+// Images are not needed to bake and decoding them is slow: accept every image without decoding it.
+bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
+  return true;
+}
+
+int componentBytes(int componentType) {
+  switch (componentType) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+    case TINYGLTF_COMPONENT_TYPE_SHORT:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
+    default: return 0;
+  }
+}
+
+int typeComponents(int type) {
+  switch (type) {
+    case TINYGLTF_TYPE_SCALAR: return 1;
+    case TINYGLTF_TYPE_VEC2: return 2;
+    case TINYGLTF_TYPE_VEC3: return 3;
+    case TINYGLTF_TYPE_VEC4: return 4;
+    default: return 0;
+  }
+}
+
+// One component at p, converted to float as the spec says (normalized integers map to [0,1] or [-1,1]).
+float decodeComponent(const unsigned char* p, int componentType, bool normalized) {
+  switch (componentType) {
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+      float f;
+      std::memcpy(&f, p, 4);
+      return f;
+    }
+    case TINYGLTF_COMPONENT_TYPE_BYTE: {
+      const auto v = static_cast<int8_t>(*p);
+      return normalized ? std::max(float(v) / 127.0f, -1.0f) : float(v);
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? float(*p) / 255.0f : float(*p);
+    case TINYGLTF_COMPONENT_TYPE_SHORT: {
+      int16_t v;
+      std::memcpy(&v, p, 2);
+      return normalized ? std::max(float(v) / 32767.0f, -1.0f) : float(v);
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+      uint16_t v;
+      std::memcpy(&v, p, 2);
+      return normalized ? float(v) / 65535.0f : float(v);
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+      uint32_t v;
+      std::memcpy(&v, p, 4);
+      return normalized ? float(double(v) / 4294967295.0) : float(v);
+    }
+    default: return 0.0f;
+  }
+}
+
+uint32_t decodeIndex(const unsigned char* p, int componentType) {
+  switch (componentType) {
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return *p;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+      uint16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    default: {
+      uint32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+  }
+}
+
+class Converter {
+ public:
+  Converter(const tinygltf::Model& model, const LoadOptions& options, Scene* scene)
+      : m_(model), opt_(options), scene_(*scene) {}
+
+  void run();
+
+ private:
+  const tinygltf::Model& m_;
+  const LoadOptions& opt_;
+  Scene& scene_;
+  std::map<std::pair<int, int>, int> primitiveCache_;  // (mesh, primitive) -> index in scene_.primitives, -1 skipped
+  bool warnedSkin_ = false, warnedMorph_ = false;
+  uint64_t sceneVertices_ = 0;
+  size_t degenerateTriangles_ = 0, repairedNormals_ = 0, generatedNormalPrims_ = 0;
+  std::set<int> skippedModes_;
+
+  void warn(const std::string& w) { scene_.warnings.push_back(w); }
+
+  // Bytes of buffer view `viewIndex` from `offset` on, checked to hold `need` bytes.
+  const unsigned char* viewBytes(int viewIndex, uint64_t offset, uint64_t need, const std::string& who) const {
+    if (viewIndex < 0 || size_t(viewIndex) >= m_.bufferViews.size())
+      fail(who, "bufferView " + std::to_string(viewIndex) + " does not exist");
+    const tinygltf::BufferView& view = m_.bufferViews[viewIndex];
+    const std::string vw = obj("bufferViews", viewIndex);
+    if (view.buffer < 0 || size_t(view.buffer) >= m_.buffers.size())
+      fail(vw, "buffer " + std::to_string(view.buffer) + " does not exist");
+    const tinygltf::Buffer& buf = m_.buffers[view.buffer];
+    const uint64_t vo = view.byteOffset, vl = view.byteLength;
+    if (vo > buf.data.size() || vl > buf.data.size() - vo)
+      fail(vw, "range [" + std::to_string(vo) + ", " + std::to_string(vo + vl) + ") is outside buffers[" +
+                   std::to_string(view.buffer) + "] (" + std::to_string(buf.data.size()) + " bytes)");
+    if (offset > vl || need > vl - offset)
+      fail(who, "needs bytes [" + std::to_string(offset) + ", " + std::to_string(offset + need) + ") of " + vw +
+                    ", which has " + std::to_string(vl));
+    return buf.data.data() + vo + offset;
+  }
+
+  // Reads accessor `index` as `comps` floats per element.
+  std::vector<float> readFloats(int index, int comps) const {
+    const std::string who = obj("accessors", index);
+    if (index < 0 || size_t(index) >= m_.accessors.size()) fail(who, "does not exist");
+    const tinygltf::Accessor& a = m_.accessors[index];
+    if (typeComponents(a.type) != comps) fail(who, "type must have " + std::to_string(comps) + " components");
+    const int cb = componentBytes(a.componentType);
+    if (cb == 0) fail(who, "componentType " + std::to_string(a.componentType) + " is not allowed here");
+    if (a.count > opt_.limits.maxElements)
+      fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
+    const uint64_t count = a.count, elem = uint64_t(cb) * comps;
+    std::vector<float> out(count * comps, 0.0f);
+    if (a.bufferView >= 0 && count > 0) {
+      const tinygltf::BufferView& view =
+          (size_t(a.bufferView) < m_.bufferViews.size()) ? m_.bufferViews[a.bufferView] : tinygltf::BufferView();
+      const uint64_t stride = view.byteStride ? view.byteStride : elem;
+      if (stride < elem) fail(obj("bufferViews", a.bufferView), "byteStride " + std::to_string(stride) + " is smaller than an element of " + who);
+      const unsigned char* p = viewBytes(a.bufferView, a.byteOffset, stride * (count - 1) + elem, who);
+      for (uint64_t i = 0; i < count; ++i)
+        for (int c = 0; c < comps; ++c) out[i * comps + c] = decodeComponent(p + i * stride + c * cb, a.componentType, a.normalized);
+    }
+    if (a.sparse.isSparse) {
+      const uint64_t sc = uint64_t(std::max(0, a.sparse.count));
+      if (a.sparse.count < 1 || sc > count) fail(who, "sparse count " + std::to_string(a.sparse.count) + " is not in [1, count]");
+      const int ict = a.sparse.indices.componentType;
+      if (ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+          ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+        fail(who, "sparse indices componentType " + std::to_string(ict) + " is not allowed");
+      const int icb = componentBytes(ict);
+      const unsigned char* ip = viewBytes(a.sparse.indices.bufferView, uint64_t(std::max(0, a.sparse.indices.byteOffset)), sc * icb, who + ".sparse.indices");
+      const unsigned char* vp = viewBytes(a.sparse.values.bufferView, uint64_t(std::max(0, a.sparse.values.byteOffset)), sc * elem, who + ".sparse.values");
+      for (uint64_t i = 0; i < sc; ++i) {
+        const uint32_t target = decodeIndex(ip + i * icb, ict);
+        if (target >= count) fail(who, "sparse index " + std::to_string(target) + " is out of range (count " + std::to_string(count) + ")");
+        for (int c = 0; c < comps; ++c) out[uint64_t(target) * comps + c] = decodeComponent(vp + i * elem + c * cb, a.componentType, a.normalized);
+      }
+    }
+    return out;
+  }
+
+  std::vector<uint32_t> readIndices(int index) const {
+    const std::string who = obj("accessors", index);
+    if (index < 0 || size_t(index) >= m_.accessors.size()) fail(who, "does not exist");
+    const tinygltf::Accessor& a = m_.accessors[index];
+    if (a.type != TINYGLTF_TYPE_SCALAR) fail(who, "indices must be SCALAR");
+    if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+        a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+      fail(who, "indices componentType " + std::to_string(a.componentType) + " is not unsigned byte, short or int");
+    if (a.sparse.isSparse) {
+      // Rare but legal; decode through the float path would lose precision above 2^24, so refuse clearly.
+      fail(who, "sparse index accessors are not supported");
+    }
+    if (a.count > opt_.limits.maxElements)
+      fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
+    const int cb = componentBytes(a.componentType);
+    std::vector<uint32_t> out(a.count, 0u);
+    if (a.bufferView >= 0 && a.count > 0) {
+      const tinygltf::BufferView& view =
+          (size_t(a.bufferView) < m_.bufferViews.size()) ? m_.bufferViews[a.bufferView] : tinygltf::BufferView();
+      const uint64_t stride = view.byteStride ? view.byteStride : uint64_t(cb);
+      const unsigned char* p = viewBytes(a.bufferView, a.byteOffset, stride * (a.count - 1) + cb, who);
+      for (size_t i = 0; i < a.count; ++i) out[i] = decodeIndex(p + i * stride, a.componentType);
+    }
+    return out;
+  }
+
+  int primitive(int meshIndex, int primIndex);
+  Mat4 localMatrix(const tinygltf::Node& node, size_t index) const;
+};
+
+int Converter::primitive(int meshIndex, int primIndex) {
+  const auto key = std::make_pair(meshIndex, primIndex);
+  const auto it = primitiveCache_.find(key);
+  if (it != primitiveCache_.end()) return it->second;
+  int& slot = primitiveCache_[key];
+  slot = -1;
+
+  const tinygltf::Primitive& gp = m_.meshes[meshIndex].primitives[primIndex];
+  const std::string who = obj("meshes", meshIndex) + ".primitives[" + std::to_string(primIndex) + "]";
+  const int mode = gp.mode < 0 ? TINYGLTF_MODE_TRIANGLES : gp.mode;
+  if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+    if (mode < 0 || mode > 6) fail(who, "mode " + std::to_string(mode) + " is not a glTF primitive mode");
+    skippedModes_.insert(mode);
+    return -1;
+  }
+  for (const auto& ext : gp.extensions)
+    if (ext.first == "KHR_draco_mesh_compression")
+      fail(who, "KHR_draco_mesh_compression is not supported by this build of prtbake");
+
+  const auto pos = gp.attributes.find("POSITION");
+  if (pos == gp.attributes.end()) fail(who, "has no POSITION attribute");
+  Primitive prim;
+  prim.mesh = meshIndex;
+  prim.primitive = primIndex;
+  {
+    const std::vector<float> p = readFloats(pos->second, 3);
+    prim.positions.resize(p.size() / 3);
+    for (size_t i = 0; i < prim.positions.size(); ++i) {
+      for (int c = 0; c < 3; ++c) {
+        if (!std::isfinite(p[3 * i + c]))
+          fail(obj("accessors", pos->second), "POSITION of vertex " + std::to_string(i) + " is not finite");
+        prim.positions[i][c] = p[3 * i + c];
+      }
+    }
+  }
+  const size_t nv = prim.positions.size();
+  if (!gp.targets.empty() && !warnedMorph_) {
+    warn("morph targets are baked at their base POSITION/NORMAL (weights 0)");
+    warnedMorph_ = true;
+  }
+
+  // Vertex index list in draw order.
+  std::vector<uint32_t> order;
+  if (gp.indices >= 0) {
+    order = readIndices(gp.indices);
+    for (size_t i = 0; i < order.size(); ++i)
+      if (order[i] >= nv)
+        fail(obj("accessors", gp.indices), "index " + std::to_string(order[i]) + " at position " + std::to_string(i) +
+                                               " is out of range (" + std::to_string(nv) + " vertices)");
+  } else {
+    order.resize(nv);
+    for (size_t i = 0; i < nv; ++i) order[i] = uint32_t(i);
+  }
+
+  // Triangulate (glTF 2.0 spec, 3.7.2.1 "Topology types").
+  std::vector<uint32_t> tris;
+  if (mode == TINYGLTF_MODE_TRIANGLES) {
+    if (order.size() % 3 != 0)
+      fail(who, std::to_string(order.size()) + " vertices/indices is not a multiple of 3 for TRIANGLES");
+    tris = order;
+  } else if (order.size() >= 3) {
+    for (size_t i = 0; i + 2 < order.size(); ++i) {
+      if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+        tris.push_back(order[i]);
+        tris.push_back(order[i + 1 + i % 2]);
+        tris.push_back(order[i + 2 - i % 2]);
+      } else {
+        tris.push_back(order[i + 1]);
+        tris.push_back(order[i + 2]);
+        tris.push_back(order[0]);
+      }
+    }
+  }
+  // Drop degenerate triangles from the occluders: repeated indices or zero area.
+  for (size_t t = 0; t + 2 < tris.size(); t += 3) {
+    const uint32_t a = tris[t], b = tris[t + 1], c = tris[t + 2];
+    const Vec3f &pa = prim.positions[a], &pb = prim.positions[b], &pc = prim.positions[c];
+    const double e1[3] = {double(pb[0]) - pa[0], double(pb[1]) - pa[1], double(pb[2]) - pa[2]};
+    const double e2[3] = {double(pc[0]) - pa[0], double(pc[1]) - pa[1], double(pc[2]) - pa[2]};
+    const double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2], cz = e1[0] * e2[1] - e1[1] * e2[0];
+    if (a == b || b == c || a == c || (cx == 0.0 && cy == 0.0 && cz == 0.0)) {
+      ++degenerateTriangles_;
+      continue;
+    }
+    prim.triangles.insert(prim.triangles.end(), {a, b, c});
+  }
+
+  const auto nrm = gp.attributes.find("NORMAL");
+  if (nrm != gp.attributes.end()) {
+    const std::vector<float> n = readFloats(nrm->second, 3);
+    if (n.size() / 3 != nv)
+      fail(obj("accessors", nrm->second), "NORMAL count " + std::to_string(n.size() / 3) + " differs from POSITION count " + std::to_string(nv));
+    prim.normals.resize(nv);
+    std::vector<size_t> bad;
+    for (size_t i = 0; i < nv; ++i) {
+      const double len = std::sqrt(double(n[3 * i]) * n[3 * i] + double(n[3 * i + 1]) * n[3 * i + 1] + double(n[3 * i + 2]) * n[3 * i + 2]);
+      if (!(len > 1e-12) || !std::isfinite(len)) {
+        bad.push_back(i);
+        prim.normals[i] = {0.f, 0.f, 0.f};
+      } else {
+        prim.normals[i] = {float(n[3 * i] / len), float(n[3 * i + 1] / len), float(n[3 * i + 2] / len)};
+      }
+    }
+    if (!bad.empty()) {
+      Primitive tmp = prim;
+      computeVertexNormals(tmp);
+      for (size_t i : bad) prim.normals[i] = tmp.normals[i];
+      repairedNormals_ += bad.size();
+    }
+  } else {
+    computeVertexNormals(prim);
+    ++generatedNormalPrims_;
+  }
+
+  slot = int(scene_.primitives.size());
+  scene_.primitives.push_back(std::move(prim));
+  return slot;
+}
+
+Mat4 Converter::localMatrix(const tinygltf::Node& node, size_t index) const {
+  const std::string who = obj("nodes", index);
+  Mat4 m;
+  if (!node.matrix.empty()) {
+    if (node.matrix.size() != 16) fail(who, "matrix must have 16 numbers");
+    for (int i = 0; i < 16; ++i) {
+      if (!std::isfinite(node.matrix[i])) fail(who, "matrix is not finite");
+      m.m[i] = node.matrix[i];
+    }
+    return m;
+  }
+  auto finite = [&](const std::vector<double>& v, size_t n, const char* what) {
+    if (v.empty()) return false;
+    if (v.size() != n) fail(who, std::string(what) + " must have " + std::to_string(n) + " numbers");
+    for (double x : v)
+      if (!std::isfinite(x)) fail(who, std::string(what) + " is not finite");
+    return true;
+  };
+  Mat4 t, r, s;
+  if (finite(node.translation, 3, "translation")) t = Mat4::translation(node.translation[0], node.translation[1], node.translation[2]);
+  if (finite(node.rotation, 4, "rotation")) r = Mat4::rotation(node.rotation[0], node.rotation[1], node.rotation[2], node.rotation[3]);
+  if (finite(node.scale, 3, "scale")) s = Mat4::scale(node.scale[0], node.scale[1], node.scale[2]);
+  return t * r * s;
+}
+
+void Converter::run() {
+  // Required extensions: the ones that change geometry must be implemented; the ones that only concern
+  // shading, textures or metadata do not affect a visibility bake and are accepted.
+  static const char* const kNeutral[] = {
+      "KHR_mesh_quantization", "KHR_texture_transform", "KHR_texture_basisu", "EXT_texture_webp",
+      "KHR_materials_", "KHR_lights_punctual", "KHR_xmp", "KHR_xmp_json_ld", "EXT_lights_image_based",
+      "KHR_animation_pointer"};
+  auto neutral = [&](const std::string& e) {
+    for (const char* n : kNeutral)
+      if (e.rfind(n, 0) == 0) return true;
+    return false;
+  };
+  for (const std::string& e : m_.extensionsRequired)
+    if (!neutral(e)) fail("extensionsRequired", "required extension " + e + " is not supported");
+  for (const std::string& e : m_.extensionsUsed)
+    if (!neutral(e) && std::find(m_.extensionsRequired.begin(), m_.extensionsRequired.end(), e) == m_.extensionsRequired.end())
+      warn("optional extension " + e + " is not supported and is ignored");
+
+  // Each node has at most one parent, and every child index exists.
+  const size_t nn = m_.nodes.size();
+  std::vector<int> parent(nn, -1);
+  for (size_t i = 0; i < nn; ++i)
+    for (int c : m_.nodes[i].children) {
+      if (c < 0 || size_t(c) >= nn) fail(obj("nodes", i), "child " + std::to_string(c) + " does not exist");
+      if (size_t(c) == i) fail(obj("nodes", i), "is its own child (node cycle)");
+      if (parent[c] >= 0) fail(obj("nodes", c), "has two parents, nodes[" + std::to_string(parent[c]) + "] and nodes[" + std::to_string(i) + "]");
+      parent[c] = int(i);
+    }
+
+  std::vector<int> roots;
+  if (m_.scenes.empty()) {
+    if (opt_.scene >= 0) fail("scenes", "scene " + std::to_string(opt_.scene) + " does not exist (the file has no scenes)");
+    for (size_t i = 0; i < nn; ++i)
+      if (parent[i] < 0) roots.push_back(int(i));
+    if (!roots.empty()) warn("the file has no scenes; baking every root node");
+  } else {
+    int si = opt_.scene >= 0 ? opt_.scene : (m_.defaultScene >= 0 ? m_.defaultScene : 0);
+    if (size_t(si) >= m_.scenes.size())
+      fail("scenes", "scene " + std::to_string(si) + " does not exist (the file has " + std::to_string(m_.scenes.size()) + ")");
+    roots = m_.scenes[si].nodes;
+    for (int r : roots)
+      if (r < 0 || size_t(r) >= nn) fail(obj("scenes", si), "node " + std::to_string(r) + " does not exist");
+  }
+
+  // Depth-first, pre-order, children in order, with an explicit stack (no recursion depth limit). Since
+  // every node has at most one parent, a node seen twice means a cycle.
+  std::vector<uint8_t> seen(nn, 0);
+  struct Item {
+    int node;
+    Mat4 parentWorld;
+  };
+  for (int root : roots) {
+    std::vector<Item> stack{{root, Mat4::identity()}};
+    while (!stack.empty()) {
+      Item it = stack.back();
+      stack.pop_back();
+      if (seen[it.node]) fail(obj("nodes", it.node), "is reached twice (node cycle or a node listed in a scene and as a child)");
+      seen[it.node] = 1;
+      const tinygltf::Node& node = m_.nodes[it.node];
+      const Mat4 world = it.parentWorld * localMatrix(node, it.node);
+      if (node.mesh >= 0) {
+        if (size_t(node.mesh) >= m_.meshes.size()) fail(obj("nodes", it.node), "mesh " + std::to_string(node.mesh) + " does not exist");
+        Mat4 placement = world;
+        if (node.skin >= 0) {
+          // glTF 2.0, 3.7.3: the skinned mesh node's transform is ignored; joints place the vertices. In the
+          // rest pose the vertices are the mesh's own bind-space positions.
+          placement = Mat4::identity();
+          if (!warnedSkin_) {
+            warn("skinned meshes are baked in their rest pose (bind-space POSITION/NORMAL, node transform ignored)");
+            warnedSkin_ = true;
+          }
+        }
+        const tinygltf::Mesh& mesh = m_.meshes[node.mesh];
+        for (size_t p = 0; p < mesh.primitives.size(); ++p) {
+          const int pi = primitive(node.mesh, int(p));
+          if (pi < 0) continue;
+          scene_.instances.push_back({it.node, pi, placement});
+          sceneVertices_ += scene_.primitives[pi].positions.size();
+          if (sceneVertices_ > opt_.limits.maxSceneVertices)
+            fail("", "the scene has more than " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake (limit)");
+        }
+      }
+      for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) stack.push_back({*c, world});
+    }
+  }
+
+  if (!skippedModes_.empty()) {
+    static const char* const kNames[] = {"POINTS", "LINES", "LINE_LOOP", "LINE_STRIP", "TRIANGLES", "TRIANGLE_STRIP", "TRIANGLE_FAN"};
+    std::string names;
+    for (int md : skippedModes_) names += (names.empty() ? "" : ", ") + std::string(kNames[md]);
+    warn("primitives of mode " + names + " are not baked and not in the output");
+  }
+  if (generatedNormalPrims_) warn(std::to_string(generatedNormalPrims_) + " primitive(s) have no NORMAL: using area-weighted vertex normals");
+  if (repairedNormals_) warn(std::to_string(repairedNormals_) + " zero-length or non-finite normal(s) replaced by area-weighted vertex normals");
+  if (degenerateTriangles_) warn(std::to_string(degenerateTriangles_) + " degenerate triangle(s) skipped");
+}
+
+bool readFile(const std::string& path, uint64_t limit, std::string* data, std::string* error) {
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  if (!f) {
+    *error = path + ": cannot open the file";
+    return false;
+  }
+  const std::streamoff size = f.tellg();
+  if (size < 0) {
+    *error = path + ": cannot read the file";
+    return false;
+  }
+  if (uint64_t(size) > limit) {
+    *error = path + ": the file is " + std::to_string(size) + " bytes, over the limit of " + std::to_string(limit);
+    return false;
+  }
+  data->resize(size_t(size));
+  f.seekg(0);
+  if (size > 0 && !f.read(&(*data)[0], size)) {
+    *error = path + ": cannot read the file";
+    return false;
+  }
+  return true;
+}
+
+std::string trimmed(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  for (char& c : s)
+    if (c == '\n') c = ';';
+  return s;
+}
+
+}  // namespace
+
+bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene, std::string* error) {
+  *scene = Scene();
+  std::string data;
+  const uint64_t limit = std::min<uint64_t>(options.limits.maxFileBytes, 0xffffffffull);
+  if (!readFile(path, limit, &data, error)) return false;
+
+  const bool binary = data.size() >= 4 && std::memcmp(data.data(), "glTF", 4) == 0;
+  if (binary) {
+    if (data.size() < 20) {
+      *error = path + ": truncated .glb (" + std::to_string(data.size()) + " bytes, shorter than its header)";
+      return false;
+    }
+    uint32_t version, length;
+    std::memcpy(&version, data.data() + 4, 4);
+    std::memcpy(&length, data.data() + 8, 4);
+    if (version != 2) {
+      *error = path + ": .glb container version " + std::to_string(version) + " is not 2";
+      return false;
+    }
+    if (length != data.size()) {
+      *error = path + ": " + (length > data.size() ? "truncated" : "inconsistent") + " .glb: the header says " +
+               std::to_string(length) + " bytes, the file has " + std::to_string(data.size());
+      return false;
+    }
+  } else {
+    size_t i = 0;
+    while (i < data.size() && std::isspace(static_cast<unsigned char>(data[i]))) ++i;
+    if (i < data.size() && static_cast<unsigned char>(data[i]) == 0xEF) i += 3;  // UTF-8 BOM
+    if (i >= data.size() || data[i] != '{') {
+      *error = path + ": not a glTF file (neither a .glb container nor a JSON object)";
+      return false;
+    }
+  }
+
+  std::string baseDir;
+  const size_t slash = path.find_last_of('/');
+  baseDir = slash == std::string::npos ? std::string(".") : path.substr(0, slash);
+
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(skipImage, nullptr);
+  tinygltf::Model model;
+  std::string err, warnings;
+  bool ok;
+  if (binary)
+    ok = loader.LoadBinaryFromMemory(&model, &err, &warnings, reinterpret_cast<const unsigned char*>(data.data()),
+                                     static_cast<unsigned int>(data.size()), baseDir);
+  else
+    ok = loader.LoadASCIIFromString(&model, &err, &warnings, data.data(), static_cast<unsigned int>(data.size()), baseDir);
+  if (!ok) {
+    *error = path + ": " + (err.empty() ? std::string("the glTF could not be parsed") : trimmed(err));
+    return false;
+  }
+  data.clear();
+  data.shrink_to_fit();
+
+  try {
+    Converter(model, options, scene).run();
+  } catch (const LoadError& e) {
+    *error = path + ": " + e.message;
+    *scene = Scene();
+    return false;
+  } catch (const std::bad_alloc&) {
+    *error = path + ": out of memory while loading";
+    *scene = Scene();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace prt

@@ -1,0 +1,186 @@
+// output.cpp - see output.h.
+#include "prt/output.h"
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+#include "prt/sh.h"
+
+namespace prt {
+
+namespace {
+using nlohmann::json;
+
+std::string fileName(const std::string& path) {
+  const size_t s = path.find_last_of('/');
+  return s == std::string::npos ? path : path.substr(s + 1);
+}
+std::string dirName(const std::string& path) {
+  const size_t s = path.find_last_of('/');
+  return s == std::string::npos ? std::string() : path.substr(0, s + 1);
+}
+
+// Beside the destination (so the rename stays on one file system), unique per process.
+std::string temporaryPath(const std::string& path) { return path + ".tmp-" + std::to_string(::getpid()); }
+}  // namespace
+
+bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* error) {
+  std::vector<std::string> temps;
+  auto cleanup = [&] {
+    for (const std::string& t : temps) std::remove(t.c_str());
+  };
+  for (size_t k = 0; k < files.size(); ++k) {
+    const std::string tmp = temporaryPath(files[k].path);
+    temps.push_back(tmp);
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) {
+      *error = files[k].path + ": cannot write (" + std::strerror(errno) + ")";
+      temps.pop_back();
+      cleanup();
+      return false;
+    }
+    const bool ok = (files[k].size == 0 || std::fwrite(files[k].data, 1, files[k].size, f) == files[k].size) &&
+                    std::fflush(f) == 0;
+    const int err = errno;
+    if (std::fclose(f) != 0 || !ok) {
+      *error = files[k].path + ": cannot write (" + std::strerror(err ? err : EIO) + ")";
+      cleanup();
+      return false;
+    }
+  }
+  for (size_t k = 0; k < files.size(); ++k) {
+    if (std::rename(temps[k].c_str(), files[k].path.c_str()) != 0) {
+      *error = files[k].path + ": cannot rename the finished file into place (" + std::strerror(errno) + ")";
+      cleanup();
+      return false;
+    }
+    temps[k].clear();
+  }
+  return true;
+}
+
+std::string bufferPathFor(const std::string& manifestPath) {
+  if (manifestPath.size() > 5 && manifestPath.compare(manifestPath.size() - 5, 5, ".json") == 0)
+    return manifestPath.substr(0, manifestPath.size() - 5) + ".bin";
+  return manifestPath + ".bin";
+}
+
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
+               const BakeResult& result, const std::vector<std::string>& warnings, std::string* error) {
+  static_assert(sizeof(float) == 4, "float32");
+  const uint32_t probe = 1;
+  unsigned char first;
+  std::memcpy(&first, &probe, 1);
+  if (first != 1) {
+    *error = "big-endian hosts are not supported";
+    return false;
+  }
+  const std::string binPath = bufferPathFor(manifestPath);
+  const size_t bytes = result.coefficients.size() * sizeof(float);
+
+  json j;
+  j["format"] = "prtbake-transfer";
+  j["version"] = kManifestVersion;
+  j["generator"] = std::string("prtbake ") + PRTBAKE_VERSION;
+  j["input"] = inputName;
+  j["basis"] = {{"type", "real-sh"}, {"phase", "condon-shortley"}, {"index", "l*(l+1)+m"}, {"normalization", "orthonormal"}};
+  j["bands"] = result.bands;
+  j["coefficients"] = result.coefficientCount;
+  j["channels"] = 1;
+  j["quantity"] = "shadowed-diffuse-transfer";
+  j["projection"] = toString(settings.projection);
+  j["frame"] = toString(settings.frame);
+  j["samples"] = settings.samples;
+  j["seed"] = settings.seed;
+  j["originOffset"] = settings.originOffset;
+  j["buffer"] = {{"uri", fileName(binPath)},
+                 {"byteLength", bytes},
+                 {"componentType", "float32"},
+                 {"layout", "vertex-major: [vertex][channel][coefficient], little-endian"}};
+  json inst = json::array();
+  for (const InstanceRange& r : result.instances)
+    inst.push_back({{"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}, {"firstVertex", r.firstVertex},
+                    {"vertexCount", r.vertexCount}});
+  j["instances"] = inst;
+  j["stats"] = {{"vertices", result.vertices}, {"rays", result.rays}, {"seconds", result.seconds},
+                {"unbakeableVertices", result.unbakeableVertices}};
+  j["warnings"] = warnings;
+  const std::string text = j.dump(2) + "\n";
+  return writeFilesAtomically({FileContent(binPath, reinterpret_cast<const char*>(result.coefficients.data()), bytes),
+                               FileContent(manifestPath, text)},
+                              error);
+}
+
+bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error) {
+  *out = BakeFiles();
+  std::ifstream f(manifestPath, std::ios::binary);
+  if (!f) {
+    *error = manifestPath + ": cannot open the file";
+    return false;
+  }
+  json j;
+  try {
+    j = json::parse(f);
+    if (j.value("format", "") != "prtbake-transfer") throw std::runtime_error("not a prtbake-transfer manifest");
+    out->version = j.at("version").get<int>();
+    if (out->version != kManifestVersion)
+      throw std::runtime_error("manifest version " + std::to_string(out->version) + " is not supported");
+    out->generator = j.at("generator").get<std::string>();
+    out->input = j.at("input").get<std::string>();
+    out->bands = j.at("bands").get<int>();
+    out->coefficientCount = j.at("coefficients").get<int>();
+    out->channels = j.at("channels").get<int>();
+    out->quantity = j.at("quantity").get<std::string>();
+    out->projection = j.at("projection").get<std::string>();
+    out->frame = j.at("frame").get<std::string>();
+    out->samples = j.at("samples").get<int>();
+    out->seed = j.at("seed").get<uint64_t>();
+    if (out->bands < 1 || out->bands > kMaxBands || out->coefficientCount != out->bands * out->bands)
+      throw std::runtime_error("bands and coefficients are inconsistent");
+    if (out->channels < 1 || out->channels > 4) throw std::runtime_error("channels must be 1 to 4");
+    size_t next = 0;
+    for (const json& r : j.at("instances")) {
+      InstanceRange ir;
+      ir.node = r.at("node").get<int>();
+      ir.mesh = r.at("mesh").get<int>();
+      ir.primitive = r.at("primitive").get<int>();
+      ir.firstVertex = r.at("firstVertex").get<size_t>();
+      ir.vertexCount = r.at("vertexCount").get<size_t>();
+      if (ir.firstVertex != next) throw std::runtime_error("instances are not contiguous");
+      next += ir.vertexCount;
+      out->instances.push_back(ir);
+    }
+    const json& stats = j.at("stats");
+    out->vertices = stats.at("vertices").get<size_t>();
+    out->rays = stats.at("rays").get<uint64_t>();
+    out->seconds = stats.at("seconds").get<double>();
+    if (out->vertices != next) throw std::runtime_error("stats.vertices differs from the sum of the instances");
+    const json& buf = j.at("buffer");
+    if (buf.at("componentType").get<std::string>() != "float32") throw std::runtime_error("buffer.componentType must be float32");
+    const uint64_t byteLength = buf.at("byteLength").get<uint64_t>();
+    const uint64_t expected = uint64_t(out->vertices) * out->channels * out->coefficientCount * 4;
+    if (byteLength != expected)
+      throw std::runtime_error("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
+    const std::string uri = buf.at("uri").get<std::string>();
+    if (uri.empty() || uri.find('/') != std::string::npos) throw std::runtime_error("buffer.uri must be a file name beside the manifest");
+    const std::string binPath = dirName(manifestPath) + uri;
+    std::ifstream b(binPath, std::ios::binary | std::ios::ate);
+    if (!b) throw std::runtime_error("cannot open the buffer " + binPath);
+    if (uint64_t(b.tellg()) != byteLength)
+      throw std::runtime_error("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " + std::to_string(byteLength));
+    b.seekg(0);
+    out->coefficients.resize(byteLength / 4);
+    if (byteLength && !b.read(reinterpret_cast<char*>(out->coefficients.data()), std::streamsize(byteLength)))
+      throw std::runtime_error("cannot read the buffer " + binPath);
+  } catch (const std::exception& e) {
+    *error = manifestPath + ": " + e.what();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace prt

@@ -1,0 +1,53 @@
+// output.h - the bake's files: the JSON manifest (format "prtbake-transfer", version 1) and the
+// coefficient buffer beside it, written atomically; and reading them back.
+//
+// OUT.json is the manifest; its "buffer.uri" names OUT.bin (the manifest's name with .json replaced by .bin,
+// relative to the manifest's folder). The buffer is float32, little-endian, vertex-major:
+// [vertex][channel][coefficient], vertices in the order of "instances", each instance's vertices in the
+// order of its primitive's POSITION accessor. Every field is documented in the README.
+//
+// Atomicity: every file is first written to a temporary file in its destination folder, then all are
+// renamed into place, the manifest last, only when everything was written. On any failure the temporary
+// files are removed and an existing previous output is left as it was.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "prt/bake.h"
+
+namespace prt {
+
+constexpr int kManifestVersion = 1;
+
+struct FileContent {
+  std::string path;
+  const char* data;
+  size_t size;
+  FileContent(std::string p, const std::string& bytes) : path(std::move(p)), data(bytes.data()), size(bytes.size()) {}
+  FileContent(std::string p, const char* d, size_t n) : path(std::move(p)), data(d), size(n) {}
+};
+bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* error);
+
+// OUT.bin for OUT.json (and OUT.json.bin for a manifest path without the .json extension).
+std::string bufferPathFor(const std::string& manifestPath);
+
+// Writes the manifest and the buffer. inputName is recorded as given (the input file's name).
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
+               const BakeResult& result, const std::vector<std::string>& warnings, std::string* error);
+
+// A bake read back from disk.
+struct BakeFiles {
+  std::string generator, input, projection, frame, quantity;
+  int version = 0, bands = 0, coefficientCount = 0, channels = 0, samples = 0;
+  uint64_t seed = 0;
+  std::vector<InstanceRange> instances;
+  size_t vertices = 0;
+  uint64_t rays = 0;
+  double seconds = 0.0;
+  std::vector<float> coefficients;  // [vertex][channel][coefficient]
+};
+// Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
+bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);
+
+}  // namespace prt

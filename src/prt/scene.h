@@ -1,0 +1,81 @@
+// scene.h - prtbake's own scene description: triangle meshes placed by world transforms.
+//
+// The glTF loader (gltf_loader.h) produces a Scene; nothing else in prtbake sees tinygltf. Tests build
+// Scenes directly. A Scene is a list of triangle primitives (positions, optional normals, triangle indices,
+// all in the primitive's own coordinates) and a list of instances, each placing one primitive with a world
+// matrix. A glTF mesh used by two nodes gives two instances of the same primitives.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace prt {
+
+using Vec3f = std::array<float, 3>;
+using Vec3d = std::array<double, 3>;
+
+// A column-major 4x4 affine matrix, as glTF stores it: m[col * 4 + row].
+struct Mat4 {
+  std::array<double, 16> m{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  static Mat4 identity() { return {}; }
+  static Mat4 translation(double x, double y, double z);
+  static Mat4 scale(double x, double y, double z);
+  // Unit quaternion (x, y, z, w), as glTF's node.rotation.
+  static Mat4 rotation(double qx, double qy, double qz, double qw);
+  double operator()(int row, int col) const { return m[col * 4 + row]; }
+  double& operator()(int row, int col) { return m[col * 4 + row]; }
+  Mat4 operator*(const Mat4& b) const;
+  Vec3d transformPoint(const Vec3d& p) const;
+  Vec3d transformVector(const Vec3d& v) const;
+  // The upper-left 3x3 block, row-major.
+  void linear(double out[3][3]) const;
+};
+
+struct Primitive {
+  int mesh = -1;       // glTF mesh index (for the manifest)
+  int primitive = -1;  // primitive index within that mesh
+  std::vector<Vec3f> positions;
+  std::vector<Vec3f> normals;        // empty, or one per position
+  std::vector<uint32_t> triangles;   // 3 indices per triangle, each < positions.size()
+  bool normalsGenerated = false;     // set by computeVertexNormals
+};
+
+struct Instance {
+  int node = -1;       // glTF node index
+  int primitive = -1;  // index into Scene::primitives
+  Mat4 world;
+};
+
+struct Scene {
+  std::vector<Primitive> primitives;
+  std::vector<Instance> instances;
+  std::vector<std::string> warnings;  // non-fatal findings of the loader, for the user
+
+  size_t vertexCount() const;    // sum over instances of their primitive's vertex count
+  size_t triangleCount() const;  // sum over instances
+};
+
+// Area-weighted vertex normals from the triangles (the cross product of two edges is twice the area times
+// the unit normal, so summing raw cross products weights by area). Vertices touched by no triangle, or only
+// by degenerate ones, get a zero normal; the bake then treats them as unbakeable (zero transfer).
+void computeVertexNormals(Primitive& prim);
+
+// Normal matrix and rotation part of a world matrix.
+struct FrameTransforms {
+  double normal[3][3];    // inverse transpose of the linear part, for normals (up to scale)
+  double rotation[3][3];  // the orthogonal factor Q of the polar decomposition W = Q S (det may be -1)
+  bool invertible = true;
+};
+FrameTransforms frameTransforms(const Mat4& world);
+
+// World-space axis-aligned bounds of all instanced geometry.
+struct Bounds {
+  Vec3d lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  bool empty() const { return lo[0] > hi[0]; }
+  double diagonal() const;
+};
+Bounds worldBounds(const Scene& scene);
+
+}  // namespace prt

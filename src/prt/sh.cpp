@@ -1,0 +1,200 @@
+// sh.cpp - see sh.h for the convention and the references.
+#include "prt/sh.h"
+
+#include <cassert>
+#include <cmath>
+
+#include "prt/sampling.h"
+
+namespace prt {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// K_l^m = sqrt((2l+1)/(4 pi) * (l-m)!/(l+m)!), times sqrt(2) for m != 0.
+double shNormalization(int l, int m) {
+  double ratio = 1.0;  // (l-m)!/(l+m)!
+  for (int k = l - m + 1; k <= l + m; ++k) ratio /= k;
+  double k = std::sqrt((2.0 * l + 1.0) / (4.0 * kPi) * ratio);
+  return m == 0 ? k : std::sqrt(2.0) * k;
+}
+
+struct NormalizationTable {
+  double k[kMaxBands][kMaxBands];  // [l][m], m >= 0
+  NormalizationTable() {
+    for (int l = 0; l < kMaxBands; ++l)
+      for (int m = 0; m <= l; ++m) k[l][m] = shNormalization(l, m);
+  }
+};
+
+const NormalizationTable& normalization() {
+  static const NormalizationTable table;  // immutable after construction (thread-safe init)
+  return table;
+}
+
+template <class T>
+void evaluate(int bands, T x, T y, T z, T* out) {
+  assert(bands >= 1 && bands <= kMaxBands);
+  const NormalizationTable& nt = normalization();
+  // c_m + i s_m = (x + i y)^m
+  T c = 1, s = 0;
+  T qmm = 1;  // Q_m^m = (-1)^m (2m-1)!!
+  for (int m = 0; m < bands; ++m) {
+    if (m > 0) {
+      T cn = c * x - s * y;
+      T sn = c * y + s * x;
+      c = cn;
+      s = sn;
+      qmm *= -static_cast<T>(2 * m - 1);
+    }
+    T q2 = qmm;                                      // Q_{l-2}
+    T q1 = static_cast<T>(2 * m + 1) * z * qmm;      // Q_{l-1}
+    for (int l = m; l < bands; ++l) {
+      T q;
+      if (l == m) {
+        q = qmm;
+      } else if (l == m + 1) {
+        q = q1;
+      } else {
+        q = (static_cast<T>(2 * l - 1) * z * q1 - static_cast<T>(l + m - 1) * q2) / static_cast<T>(l - m);
+        q2 = q1;
+        q1 = q;
+      }
+      T k = static_cast<T>(nt.k[l][m]);
+      if (m == 0) {
+        out[shIndex(l, 0)] = k * q;
+      } else {
+        out[shIndex(l, m)] = k * q * c;
+        out[shIndex(l, -m)] = k * q * s;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void shEvaluate(int bands, double x, double y, double z, double* out) { evaluate<double>(bands, x, y, z, out); }
+void shEvaluate(int bands, float x, float y, float z, float* out) { evaluate<float>(bands, x, y, z, out); }
+
+double clampedCosineZonal(int l) {
+  // z_l = 2 pi integral_0^1 Y_l,0(mu) mu dmu; the integrand is a polynomial of degree l+1, so an
+  // n-point Gauss-Legendre rule with 2n-1 >= l+1 is exact.
+  GaussLegendre gl(kMaxBands + 2, 0.0, 1.0);
+  double sum = 0.0;
+  double y[kMaxCoefficients];
+  for (int k = 0; k < gl.size(); ++k) {
+    double mu = gl.node(k);
+    double st = std::sqrt(std::max(0.0, 1.0 - mu * mu));
+    shEvaluate(l + 1, st, 0.0, mu, y);
+    sum += gl.weight(k) * y[shIndex(l, 0)] * mu;
+  }
+  return 2.0 * kPi * sum;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Ivanic-Ruedenberg recurrence (1996, errata 1998), in the real basis without the Condon-Shortley phase.
+
+namespace {
+
+struct Band {
+  int l;
+  const double* data;  // (2l+1)^2, row-major, index (m+l, m'+l)
+  double operator()(int m, int mp) const { return data[(m + l) * (2 * l + 1) + (mp + l)]; }
+};
+
+// The helper function P of Ivanic-Ruedenberg, Table 2.
+double irP(int i, int a, int b, int l, const Band& r1, const Band& prev) {
+  if (b == l) return r1(i, 1) * prev(a, l - 1) - r1(i, -1) * prev(a, -l + 1);
+  if (b == -l) return r1(i, 1) * prev(a, -l + 1) + r1(i, -1) * prev(a, l - 1);
+  return r1(i, 0) * prev(a, b);
+}
+
+double irEntry(int l, int m, int mp, const Band& r1, const Band& prev) {
+  const int am = std::abs(m);
+  const double d = m == 0 ? 1.0 : 0.0;
+  const double denom = std::abs(mp) == l ? (2.0 * l) * (2.0 * l - 1.0) : double(l + mp) * double(l - mp);
+  const double u = std::sqrt(double(l + m) * double(l - m) / denom);
+  const double v = 0.5 * std::sqrt((1.0 + d) * double(l + am - 1) * double(l + am) / denom) * (1.0 - 2.0 * d);
+  const double w = -0.5 * std::sqrt(double(l - am - 1) * double(l - am) / denom) * (1.0 - d);
+
+  double result = 0.0;
+  if (u != 0.0) result += u * irP(0, m, mp, l, r1, prev);
+  if (v != 0.0) {
+    double vv;
+    if (m == 0) {
+      vv = irP(1, 1, mp, l, r1, prev) + irP(-1, -1, mp, l, r1, prev);
+    } else if (m > 0) {
+      const double d1 = m == 1 ? 1.0 : 0.0;
+      vv = irP(1, m - 1, mp, l, r1, prev) * std::sqrt(1.0 + d1) - irP(-1, -m + 1, mp, l, r1, prev) * (1.0 - d1);
+    } else {
+      const double d1 = m == -1 ? 1.0 : 0.0;
+      vv = irP(1, m + 1, mp, l, r1, prev) * (1.0 - d1) + irP(-1, -m - 1, mp, l, r1, prev) * std::sqrt(1.0 + d1);
+    }
+    result += v * vv;
+  }
+  if (w != 0.0) {
+    double ww = m > 0 ? irP(1, m + 1, mp, l, r1, prev) + irP(-1, -m - 1, mp, l, r1, prev)
+                      : irP(1, m - 1, mp, l, r1, prev) - irP(-1, -m + 1, mp, l, r1, prev);
+    result += w * ww;
+  }
+  return result;
+}
+
+}  // namespace
+
+ShRotation::ShRotation(int bands, const double r[3][3]) : bands_(bands) {
+  assert(bands >= 1 && bands <= kMaxBands);
+  const double det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) -
+                     r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
+                     r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
+  const double sign = det < 0.0 ? -1.0 : 1.0;  // reflection: rotate by -R, then apply the parity
+
+  data_[0] = 1.0;
+  if (bands == 1) return;
+
+  // Band 1 in the phase-free basis is (y, z, x) up to a common factor, so M1(m, m') = R[p(m)][p(m')].
+  const int p[3] = {1, 2, 0};
+  double* b1 = &data_[shBlockOffset(1)];
+  for (int m = -1; m <= 1; ++m)
+    for (int mp = -1; mp <= 1; ++mp) b1[(m + 1) * 3 + (mp + 1)] = sign * r[p[m + 1]][p[mp + 1]];
+  const Band r1{1, b1};
+
+  for (int l = 2; l < bands; ++l) {
+    const Band prev{l - 1, &data_[shBlockOffset(l - 1)]};
+    double* bl = &data_[shBlockOffset(l)];
+    const int n = 2 * l + 1;
+    for (int m = -l; m <= l; ++m)
+      for (int mp = -l; mp <= l; ++mp) bl[(m + l) * n + (mp + l)] = irEntry(l, m, mp, r1, prev);
+  }
+
+  // Condon-Shortley phase: Y_cs = S Y_free with S = diag((-1)^m), so M_cs = S M_free S.
+  // Then the parity of a reflection: M(-R') = (-1)^l M(R').
+  for (int l = 1; l < bands; ++l) {
+    const int n = 2 * l + 1;
+    const double parity = (sign < 0.0 && (l % 2) == 1) ? -1.0 : 1.0;
+    double* bl = &data_[shBlockOffset(l)];
+    for (int m = -l; m <= l; ++m)
+      for (int mp = -l; mp <= l; ++mp) {
+        const double s = ((m + mp) % 2 == 0) ? 1.0 : -1.0;
+        bl[(m + l) * n + (mp + l)] *= s * parity;
+      }
+  }
+}
+
+void ShRotation::apply(const double* in, double* out) const {
+  assert(in != out);
+  out[0] = in[0];
+  for (int l = 1; l < bands_; ++l) {
+    const int n = 2 * l + 1;
+    const int base = l * l;
+    const double* b = &data_[shBlockOffset(l)];
+    for (int i = 0; i < n; ++i) {
+      double s = 0.0;
+      for (int j = 0; j < n; ++j) s += b[i * n + j] * in[base + j];
+      out[base + i] = s;
+    }
+  }
+}
+
+}  // namespace prt

@@ -1,0 +1,52 @@
+// trace.h - occlusion queries against a Scene, with Embree 3 (the only file that includes Embree is
+// trace.cpp).
+//
+// All instances are flattened to world space into one Embree scene (one triangle geometry per instance)
+// built at RTC_BUILD_QUALITY_HIGH. Backface culling is off in Embree's default build, so every triangle
+// occludes whichever side is hit. Rays are traced as streams (rtcOccluded1M) with the incoherent flag,
+// the fastest plain strategy measured for hemisphere rays (see the README, Performance).
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include "prt/scene.h"
+
+namespace prt {
+
+// Binary-compatible with Embree 3's RTCRay (checked by static_asserts in trace.cpp), so a stream of Rays
+// is handed to Embree without copying. After Tracer::occluded, tfar is -infinity for an occluded ray.
+struct Ray {
+  float orgX, orgY, orgZ, tnear;
+  float dirX, dirY, dirZ, time;
+  float tfar;
+  unsigned mask, id, flags;
+};
+
+class Tracer {
+ public:
+  // Builds the acceleration structure. threads: 0 = all cores. On failure returns null and sets *error.
+  static std::unique_ptr<Tracer> build(const Scene& scene, int threads, std::string* error);
+  ~Tracer();
+  Tracer(const Tracer&) = delete;
+  Tracer& operator=(const Tracer&) = delete;
+
+  // Tests rays[0 .. count) for occlusion in [tnear, tfar]; thread-safe.
+  void occluded(Ray* rays, size_t count) const;
+  static bool isOccluded(const Ray& r) { return std::isinf(r.tfar) && r.tfar < 0.0f; }
+
+  size_t triangleCount() const { return triangles_; }
+  // Bytes of Embree geometry buffers and BVH, as reported by the memory monitor during the build.
+  size_t memoryBytes() const;
+
+  struct Impl;  // Embree state, defined in trace.cpp
+
+ private:
+  Tracer() = default;
+  std::unique_ptr<Impl> impl_;
+  size_t triangles_ = 0;
+};
+
+}  // namespace prt

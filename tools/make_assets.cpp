@@ -1,0 +1,95 @@
+// prtbake-make-assets: writes the bundled sample scenes into a folder (default: assets/).
+//
+//   build/prtbake-make-assets [FOLDER]
+//
+// The scenes are generated from procedural.h, so they are the project's own and reproducible; the files
+// in assets/ are committed so the demo and the tests need no generation step. Regenerate them after
+// changing this tool and commit the result.
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "prt/gltf_writer.h"
+#include "prt/procedural.h"
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::array<double, 4> quatAxisAngle(double x, double y, double z, double degrees) {
+  const double h = degrees * kPi / 360.0, s = std::sin(h);
+  return {x * s, y * s, z * s, std::cos(h)};
+}
+
+// A unit sphere resting on a ground plane: contact shadow, soft ground occlusion.
+prt::GltfDocument sphereOnPlane() {
+  prt::GltfDocument d;
+  d.meshes.push_back({prt::grid({-4, 0, 4}, {8, 0, 0}, {0, 0, -8}, 40, 40)});
+  d.meshes.push_back({prt::uvSphere({0, 1, 0}, 1.0, 32, 64)});
+  d.nodes.push_back({"ground", 0, {}, {}, {}, {}, {}});
+  d.nodes.push_back({"sphere", 1, {}, {}, {}, {}, {}});
+  d.scenes.push_back({0, 1});
+  return d;
+}
+
+// A room with one open side and a rotated crate inside: strong occlusion gradients in corners.
+prt::GltfDocument boxRoom() {
+  prt::GltfDocument d;
+  d.meshes.push_back({prt::box({-2, 0, -2}, {2, 2.5, 2}, 12, /*inward=*/true, /*openFace=+z*/ 4)});
+  d.meshes.push_back({prt::box({-0.5, 0, -0.5}, {0.5, 1, 0.5}, 4, /*inward=*/false)});
+  d.nodes.push_back({"room", 0, {}, {}, {}, {}, {}});
+  prt::GltfNodeData crate{"crate", 1, {}, {}, std::array<double, 3>{0.4, 0, -0.3}, {}, quatAxisAngle(0, 1, 0, 30)};
+  d.nodes.push_back(crate);
+  d.scenes.push_back({0, 1});
+  return d;
+}
+
+// A (2, 3) torus knot: self-occlusion on a curved surface.
+prt::GltfDocument torusKnot() {
+  prt::GltfDocument d;
+  d.meshes.push_back({prt::torusKnot(2, 3, 1.0, 0.45, 0.22, 256, 24)});
+  d.nodes.push_back({"knot", 0, {}, {}, {}, {}, {}});
+  d.scenes.push_back({0});
+  return d;
+}
+
+// One mesh under two nodes of a TRS hierarchy on a ground plane, as .gltf with an embedded buffer:
+// instancing, node transforms (one with a non-uniform scale) and the JSON container.
+prt::GltfDocument instanced() {
+  prt::GltfDocument d;
+  d.meshes.push_back({prt::grid({-3, 0, 3}, {6, 0, 0}, {0, 0, -6}, 24, 24)});
+  prt::GltfPrimitiveData arch = prt::box({-0.9, 0, -0.25}, {-0.6, 1.2, 0.25}, 3, false);
+  prt::appendPrimitive(arch, prt::box({0.6, 0, -0.25}, {0.9, 1.2, 0.25}, 3, false));
+  prt::appendPrimitive(arch, prt::box({-0.9, 1.2, -0.25}, {0.9, 1.5, 0.25}, 3, false));
+  d.meshes.push_back({arch});
+  d.nodes.push_back({"ground", 0, {}, {}, {}, {}, {}});
+  d.nodes.push_back({"arches", -1, {2, 3}, {}, std::array<double, 3>{0, 0, -0.5}, {}, {}});
+  d.nodes.push_back({"arch-a", 1, {}, {}, std::array<double, 3>{-1.2, 0, 0}, {}, {}});
+  d.nodes.push_back({"arch-b", 1, {}, {}, std::array<double, 3>{1.3, 0, 0.8}, std::array<double, 3>{1.0, 1.3, 1.0},
+                     quatAxisAngle(0, 1, 0, 90)});
+  d.scenes.push_back({0, 1});
+  return d;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string dir = argc > 1 ? argv[1] : "assets";
+  const struct {
+    const char* name;
+    prt::GltfDocument doc;
+  } scenes[] = {{"sphere_on_plane.glb", sphereOnPlane()},
+                {"box_room.glb", boxRoom()},
+                {"torus_knot.glb", torusKnot()},
+                {"instanced.gltf", instanced()}};
+  for (const auto& s : scenes) {
+    std::string error;
+    const std::string path = dir + "/" + s.name;
+    if (!prt::writeGltfFile(s.doc, path, &error)) {
+      std::fprintf(stderr, "prtbake-make-assets: %s\n", error.c_str());
+      return 1;
+    }
+    std::printf("wrote %s\n", path.c_str());
+  }
+  return 0;
+}
