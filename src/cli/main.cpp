@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   bakeCmd->add_option("--scene", s.scene, "glTF scene index (default: the file's default scene, else 0)")
       ->check(CLI::NonNegativeNumber);
-  bakeCmd->add_option("--origin-offset", s.originOffset, "ray origin offset relative to max(scene diagonal, |p|)")
+  bakeCmd->add_option("--origin-offset", s.originOffset, "ray origin offset, relative to the size of the vertex's instance")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   bakeCmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->capture_default_str();
   bakeCmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->capture_default_str();

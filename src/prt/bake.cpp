@@ -21,6 +21,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr size_t kStreamSize = 1024;   // rays per rtcOccluded1M call
 constexpr size_t kVertexBlock = 32;    // vertices per parallel task
+constexpr double kFloatOffset = 1.0 / (1 << 20);  // 8 float ulps of the position's magnitude
 }  // namespace
 
 const char* toString(Projection p) { return p == Projection::Optimal ? "optimal" : "standard"; }
@@ -70,6 +71,36 @@ bool normalize(double v[3]) {
   return true;
 }
 
+// For each vertex, the unit direction in its tangent plane towards the centroids of its triangles (mesh
+// coordinates; zero where undefined). Ray origins move a little that way, off the planes of neighbouring
+// faces that pass through the vertex (box corners, split-normal creases, faces resting on a floor), so rays
+// along those planes are decided robustly instead of by rounding at t = 0.
+std::vector<Vec3f> inwardDirections(const Primitive& prim) {
+  std::vector<Vec3d> acc(prim.positions.size(), Vec3d{0, 0, 0});
+  for (size_t t = 0; t + 2 < prim.triangles.size(); t += 3) {
+    Vec3d c{0, 0, 0};
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i < 3; ++i) c[i] += prim.positions[prim.triangles[t + k]][i] / 3.0;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3f& p = prim.positions[prim.triangles[t + k]];
+      double d[3] = {c[0] - p[0], c[1] - p[1], c[2] - p[2]};
+      if (!normalize(d)) continue;
+      for (int i = 0; i < 3; ++i) acc[prim.triangles[t + k]][i] += d[i];
+    }
+  }
+  std::vector<Vec3f> out(prim.positions.size(), Vec3f{0, 0, 0});
+  for (size_t v = 0; v < acc.size(); ++v) {
+    double d[3] = {acc[v][0], acc[v][1], acc[v][2]};
+    if (v < prim.normals.size()) {
+      const Vec3f& n = prim.normals[v];
+      const double dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+      for (int i = 0; i < 3; ++i) d[i] -= dn * n[i];
+    }
+    if (normalize(d)) out[v] = {float(d[0]), float(d[1]), float(d[2])};
+  }
+  return out;
+}
+
 // Everything one vertex needs, and the scratch space one task reuses.
 struct Worker {
   const Scene& scene;
@@ -77,7 +108,8 @@ struct Worker {
   const HemisphereSamples& samples;
   const HemisphereProjector* projector;  // null for the standard projection
   const Tracer& tracer;
-  double sceneDiagonal;
+  const std::vector<double>& instanceDiagonal;
+  const std::vector<std::vector<Vec3f>>& inward;  // per primitive
   std::vector<Ray> rays;
   std::vector<uint8_t> occluded;
 
@@ -104,7 +136,7 @@ struct Worker {
     matVec(qt, nw, nr);
     if (!normalize(nr)) return false;
     double t[3], b[3];
-    orthonormalBasis(nr, t, b);
+    tangentFrame(nr, t, b);
     const double phi = 2.0 * kPi * hashToUnit(hashCombine(s.seed, hashCombine(instanceIndex, v)));
     const double cp = std::cos(phi), sp = std::sin(phi);
     double g[3][3];  // columns t', b', n in mesh-rotation coordinates
@@ -119,9 +151,13 @@ struct Worker {
         fw[i][j] = ft.rotation[i][0] * g[0][j] + ft.rotation[i][1] * g[1][j] + ft.rotation[i][2] * g[2][j];
 
     const double pmax = std::max({std::abs(pw[0]), std::abs(pw[1]), std::abs(pw[2])});
-    const double offset = s.originOffset * std::max(sceneDiagonal, pmax);
-    const float ox = float(pw[0] + nw[0] * offset), oy = float(pw[1] + nw[1] * offset),
-                oz = float(pw[2] + nw[2] * offset);
+    const double offset = s.originOffset * instanceDiagonal[instanceIndex] + kFloatOffset * pmax;
+    const Vec3f& im = inward[inst.primitive][v];
+    const Vec3d iw = inst.world.transformVector({im[0], im[1], im[2]});
+    double in[3] = {iw[0], iw[1], iw[2]};
+    if (!normalize(in)) in[0] = in[1] = in[2] = 0.0;
+    const float ox = float(pw[0] + (nw[0] + in[0]) * offset), oy = float(pw[1] + (nw[1] + in[1]) * offset),
+                oz = float(pw[2] + (nw[2] + in[2]) * offset);
     float f[3][3];
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) f[i][j] = float(fw[i][j]);
@@ -238,7 +274,13 @@ bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, 
 
   std::vector<FrameTransforms> frames;
   for (const Instance& inst : scene.instances) frames.push_back(frameTransforms(inst.world));
-  const double diagonal = worldBounds(scene).diagonal();
+  std::vector<double> diagonals;
+  for (const Instance& inst : scene.instances) {
+    diagonals.push_back(instanceBounds(scene, inst).diagonal());
+  }
+
+  std::vector<std::vector<Vec3f>> inward;
+  for (const Primitive& prim : scene.primitives) inward.push_back(inwardDirections(prim));
 
   // Flat list of (instance, vertex) work in output order, processed in blocks.
   std::vector<size_t> instanceOfVertex(total);
@@ -248,7 +290,7 @@ bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, 
   std::atomic<size_t> unbakeable{0};
   auto work = [&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, total, kVertexBlock), [&](const tbb::blocked_range<size_t>& r) {
-      Worker w{scene, settings, samples, projector.get(), *tracer, diagonal, {}, {}};
+      Worker w{scene, settings, samples, projector.get(), *tracer, diagonals, inward, {}, {}};
       size_t failed = 0;
       for (size_t gv = r.begin(); gv != r.end(); ++gv) {
         const size_t inst = instanceOfVertex[gv];

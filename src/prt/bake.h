@@ -25,8 +25,12 @@
 // handled by the parity of the SH. The tangent frame is built from Q^T n_world, so a rigidly moved
 // instance traces exactly the moved rays of the unmoved one.
 //
-// Ray origins are p + n * originOffset * max(scene bounding-box diagonal, max |p_i|): relative to the scene
-// size, and to the position's magnitude far from the origin, where float spacing grows.
+// Ray origins are p + n * (originOffset * D + 2^-20 * max_i |p_i|), with D the world bounding-box diagonal
+// of the vertex's own instance: relative to the object's size (not the scene's, so a small object on a huge
+// ground plane keeps a small offset), plus 8 float ulps of the position's magnitude far from the origin.
+// The origin also moves by the same distance along the tangent direction towards the centroids of the
+// vertex's triangles, off the planes of neighbouring faces through the vertex (box corners, split-normal
+// creases, objects resting on a floor): rays along those planes are then decided robustly, not by rounding.
 //
 // Vertices that cannot be baked (zero or non-finite normal, e.g. not used by any non-degenerate triangle)
 // get all-zero coefficients and are counted in BakeResult::unbakeableVertices.
@@ -56,7 +60,7 @@ struct BakeSettings {
   uint64_t seed = 0;
   int threads = 0;           // 0: all cores. Never changes the result.
   int scene = -1;            // glTF scene; -1: the file's default scene, else scene 0
-  double originOffset = 1e-5;  // ray origin offset, relative (see above)
+  double originOffset = 1e-5;  // ray origin offset, relative to the instance's size (see above)
 };
 constexpr int kMaxSamples = 1 << 20;
 

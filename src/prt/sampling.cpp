@@ -95,6 +95,31 @@ void orthonormalBasis(const double n[3], double t[3], double b[3]) {
   b[2] = -n[1];
 }
 
+void tangentFrame(const double n[3], double t[3], double b[3]) {
+  // R0 is the rotation of the quaternion (1, 2, 3, 5) / sqrt(39): an integer matrix over 39, so every
+  // entry is one correctly rounded division and R0 is orthonormal to rounding. Its singular direction
+  // R0^T (0, 0, -1) is (14, -22, -29) / 39.
+  static constexpr double r0[3][3] = {
+      {13.0 / 39.0, -26.0 / 39.0, 26.0 / 39.0},
+      {34.0 / 39.0, 19.0 / 39.0, 2.0 / 39.0},
+      {-14.0 / 39.0, 22.0 / 39.0, 29.0 / 39.0},
+  };
+  double np[3];
+  for (int i = 0; i < 3; ++i) np[i] = r0[i][0] * n[0] + r0[i][1] * n[1] + r0[i][2] * n[2];
+  if (1.0 + np[2] < 5e-9) {  // within ~1e-4 rad of the singular direction
+    orthonormalBasis(n, t, b);
+    return;
+  }
+  const double a = -1.0 / (1.0 + np[2]);
+  const double c = np[0] * np[1] * a;
+  const double tp[3] = {1.0 + np[0] * np[0] * a, c, -np[0]};
+  const double bp[3] = {c, 1.0 + np[1] * np[1] * a, -np[1]};
+  for (int i = 0; i < 3; ++i) {  // back with R0^T
+    t[i] = r0[0][i] * tp[0] + r0[1][i] * tp[1] + r0[2][i] * tp[2];
+    b[i] = r0[0][i] * bp[0] + r0[1][i] * bp[1] + r0[2][i] * bp[2];
+  }
+}
+
 GaussLegendre::GaussLegendre(int n, double a, double b) : nodes_(n), weights_(n) {
   assert(n >= 1);
   const double mid = 0.5 * (a + b), half = 0.5 * (b - a);

@@ -49,7 +49,17 @@ void cosineHemisphere(double u, double v, double dir[3]);
 // ---- frames --------------------------------------------------------------------------------------------
 // An orthonormal right-handed basis (t, b, n) with n the given unit vector, continuous except at n.z = -1
 // (Duff et al., "Building an Orthonormal Basis, Revisited", JCGT 6(1), 2017).
+// Note: discontinuous across the whole plane n.z = 0 (the branch on sign(n.z)), so axis-aligned normals in
+// that plane get one of two very different bases depending on the sign of a rounding error.
 void orthonormalBasis(const double n[3], double t[3], double b[3]);
+
+// An orthonormal right-handed basis (t, b, n) that is continuous in n everywhere except near one fixed,
+// generic direction (no axis, no simple diagonal), so that normals perturbed by rounding get bases
+// perturbed by rounding. It is the branch-free form of Frisvad's basis ("Building an Orthonormal Basis
+// from a 3D Unit Vector Without Normalization", JGT 16(3), 2012), singular only at n' = -z, applied to
+// n' = R0 n for a fixed rotation R0, and rotated back. Within 1e-4 rad of the singular direction it falls
+// back to orthonormalBasis.
+void tangentFrame(const double n[3], double t[3], double b[3]);
 
 // ---- quadrature ----------------------------------------------------------------------------------------
 // n-point Gauss-Legendre rule on [a, b]: exact for polynomials of degree <= 2n - 1. Nodes from Newton's

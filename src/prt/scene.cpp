@@ -168,15 +168,25 @@ double Bounds::diagonal() const {
   return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
+Bounds instanceBounds(const Scene& scene, const Instance& inst) {
+  Bounds b;
+  for (const Vec3f& p : scene.primitives[inst.primitive].positions) {
+    const Vec3d w = inst.world.transformPoint({p[0], p[1], p[2]});
+    for (int i = 0; i < 3; ++i) {
+      b.lo[i] = std::min(b.lo[i], w[i]);
+      b.hi[i] = std::max(b.hi[i], w[i]);
+    }
+  }
+  return b;
+}
+
 Bounds worldBounds(const Scene& scene) {
   Bounds b;
   for (const Instance& inst : scene.instances) {
-    for (const Vec3f& p : scene.primitives[inst.primitive].positions) {
-      const Vec3d w = inst.world.transformPoint({p[0], p[1], p[2]});
-      for (int i = 0; i < 3; ++i) {
-        b.lo[i] = std::min(b.lo[i], w[i]);
-        b.hi[i] = std::max(b.hi[i], w[i]);
-      }
+    const Bounds ib = instanceBounds(scene, inst);
+    for (int i = 0; i < 3; ++i) {
+      b.lo[i] = std::min(b.lo[i], ib.lo[i]);
+      b.hi[i] = std::max(b.hi[i], ib.hi[i]);
     }
   }
   return b;

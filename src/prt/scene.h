@@ -77,5 +77,6 @@ struct Bounds {
   double diagonal() const;
 };
 Bounds worldBounds(const Scene& scene);
+Bounds instanceBounds(const Scene& scene, const Instance& instance);
 
 }  // namespace prt

@@ -1,0 +1,345 @@
+// The bake against closed forms: unoccluded vertices, a closed box, a wall, transforms, determinism.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "prt/bake.h"
+#include "prt/hemisphere.h"
+#include "prt/procedural.h"
+#include "prt/sampling.h"
+#include "prt/sh.h"
+#include "test_util.h"
+
+using namespace prt;
+using testutil::kPi;
+
+namespace {
+
+BakeResult bakeOrDie(const Scene& scene, const BakeSettings& s) {
+  BakeResult r;
+  std::string error;
+  EXPECT_TRUE(bake(scene, s, &r, &error)) << error;
+  return r;
+}
+
+// A quadrature over the hemisphere around unit n, exact for polynomials of degree <= 31.
+struct HemiQuad {
+  std::vector<std::array<double, 3>> w;
+  std::vector<double> weight;
+  explicit HemiQuad(const std::array<double, 3>& n) {
+    double t[3], b[3];
+    orthonormalBasis(n.data(), t, b);
+    SphereQuadrature q(16, 32, 0.0, 1.0);
+    for (int k = 0; k < q.size(); ++k) {
+      std::array<double, 3> d;
+      for (int i = 0; i < 3; ++i) d[i] = t[i] * q.x[k] + b[i] * q.y[k] + n[i] * q.z[k];
+      w.push_back(d);
+      weight.push_back(q.w[k]);
+    }
+  }
+};
+
+// A small triangle through p, perpendicular to n: its vertices see the whole hemisphere.
+GltfPrimitiveData lonelyTriangle(const std::array<double, 3>& p, const std::array<double, 3>& n) {
+  double t[3], b[3];
+  orthonormalBasis(n.data(), t, b);
+  GltfPrimitiveData d;
+  const double s = 0.01;
+  const double corners[3][2] = {{0, 0}, {s, 0}, {0, s}};
+  for (const auto& c : corners) {
+    d.positions.push_back({float(p[0] + c[0] * t[0] + c[1] * b[0]), float(p[1] + c[0] * t[1] + c[1] * b[1]),
+                           float(p[2] + c[0] * t[2] + c[1] * b[2])});
+    d.normals.push_back({float(n[0]), float(n[1]), float(n[2])});
+  }
+  d.indices = {0, 1, 2};
+  return d;
+}
+
+}  // namespace
+
+// Unoccluded: the standard coefficients are the clamped-cosine zonal harmonics rotated to n,
+//   b_lm = z_l sqrt(4 pi / (2l + 1)) Y_lm(n),
+// and the tolerance is 4 standard deviations of the independent-sample estimator (pi/N) sum Y_i(w_k) with
+// w_k ~ cos/pi:  sigma_i^2 = (pi^2 E[Y_i^2] - b_i^2) / N. The stratified sampler is well inside it.
+TEST(Bake, UnoccludedVertexStandardIsRotatedClampedCosine) {
+  const std::array<double, 3> n = [] {
+    double v[3] = {0.3, -0.5, 0.81};
+    double l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    return std::array<double, 3>{v[0] / l, v[1] / l, v[2] / l};
+  }();
+  Scene scene;
+  testutil::addInstance(scene, lonelyTriangle({0.2, 0.1, -0.3}, n));
+  for (int bands : {3, 5}) {
+    BakeSettings s;
+    s.bands = bands;
+    s.samples = 4096;
+    s.projection = Projection::Standard;
+    const BakeResult r = bakeOrDie(scene, s);
+    const int nc = shCount(bands);
+    const std::array<double, 3> nf = {double(float(n[0])), double(float(n[1])), double(float(n[2]))};
+    std::vector<double> yn(nc), expect(nc), var(nc, 0.0), y(nc);
+    shEvaluate(bands, nf[0], nf[1], nf[2], yn.data());
+    for (int l = 0; l < bands; ++l)
+      for (int m = -l; m <= l; ++m)
+        expect[shIndex(l, m)] = clampedCosineZonal(l) * std::sqrt(4 * kPi / (2 * l + 1)) * yn[shIndex(l, m)];
+    HemiQuad hq(nf);
+    for (size_t k = 0; k < hq.w.size(); ++k) {
+      const double c = hq.w[k][0] * nf[0] + hq.w[k][1] * nf[1] + hq.w[k][2] * nf[2];
+      shEvaluate(bands, hq.w[k][0], hq.w[k][1], hq.w[k][2], y.data());
+      for (int i = 0; i < nc; ++i) var[i] += hq.weight[k] * c / kPi * kPi * kPi * y[i] * y[i];
+    }
+    EXPECT_NEAR(expect[0], std::sqrt(kPi) / 2, 1e-12);
+    for (int v = 0; v < 3; ++v)
+      for (int i = 0; i < nc; ++i) {
+        const double sigma = std::sqrt(std::max(0.0, var[i] - expect[i] * expect[i]) / s.samples);
+        EXPECT_NEAR(r.coefficients[v * nc + i], expect[i], 4 * sigma + 1e-6) << "bands " << bands << " v " << v << " i " << i;
+      }
+  }
+}
+
+// Unoccluded, optimal: the reconstruction c.Y reproduces max(0, n.w) on H. Its L2(H) error is
+// sqrt(db^T A^-1 db) <= |db| / sqrt(lambda_min(A)), with |db| bounded by 4 sigma as above.
+TEST(Bake, UnoccludedVertexOptimalReproducesClampedCosine) {
+  const std::array<double, 3> n = {0.0, 1.0, 0.0};  // glTF up
+  Scene scene;
+  testutil::addInstance(scene, lonelyTriangle({1, 2, 3}, n));
+  for (int bands : {2, 3, 4}) {
+    BakeSettings s;
+    s.bands = bands;
+    s.samples = 16384;
+    const BakeResult r = bakeOrDie(scene, s);
+    const int nc = shCount(bands);
+    HemiQuad hq(n);
+    double err2 = 0, norm2 = 0, sigma2 = 0;
+    std::vector<double> y(nc);
+    for (size_t k = 0; k < hq.w.size(); ++k) {
+      shEvaluate(bands, hq.w[k][0], hq.w[k][1], hq.w[k][2], y.data());
+      double rec = 0, sum2 = 0;
+      for (int i = 0; i < nc; ++i) {
+        rec += r.coefficients[i] * y[i];
+        sum2 += y[i] * y[i];
+      }
+      const double f = hq.w[k][1];
+      err2 += hq.weight[k] * (rec - f) * (rec - f);
+      norm2 += hq.weight[k] * f * f;
+      sigma2 += hq.weight[k] * (f / kPi) * kPi * kPi * sum2;  // sum_i pi^2 E[Y_i^2], an upper bound on sum_i var_i
+    }
+    const double lambdaMin = symmetricEigenvalues(hemisphereGram(bands)).front();
+    const double bound = 4 * std::sqrt(sigma2 / s.samples) / std::sqrt(lambdaMin);
+    std::printf("bands %d: optimal reconstruction L2(H) error %.3g (relative %.3g), bound %.3g\n", bands, std::sqrt(err2),
+                std::sqrt(err2 / norm2), bound);
+    EXPECT_LT(std::sqrt(err2), bound);
+    EXPECT_LT(std::sqrt(err2 / norm2), 0.01);  // stated goal: 1% at 16k rays
+  }
+}
+
+TEST(Bake, VertexInsideAClosedBoxIsExactlyZero) {
+  Scene scene;
+  testutil::addInstance(scene, box({-3, -3, -3}, {3, 3, 3}, 2, /*inward=*/false));
+  testutil::addInstance(scene, uvSphere({0.5, 0, 0}, 1.0, 8, 16));
+  for (Projection p : {Projection::Optimal, Projection::Standard}) {
+    BakeSettings s;
+    s.bands = 4;
+    s.samples = 512;
+    s.projection = p;
+    const BakeResult r = bakeOrDie(scene, s);
+    const InstanceRange& inner = r.instances[1];
+    for (size_t v = inner.firstVertex; v < inner.firstVertex + inner.vertexCount; ++v)
+      for (int i = 0; i < 16; ++i) ASSERT_EQ(r.coefficients[v * 16 + i], 0.0f) << v << " " << i;
+    // The outside of the box sees the sky (vertex 0 is a corner: a quarter of its hemisphere... none blocked).
+    if (p == Projection::Standard) {
+      EXPECT_NEAR(r.coefficients[0], std::sqrt(kPi) / 2, 0.01);
+    }
+  }
+}
+
+// A vertex on the ground (normal +y) at distance d from an infinitely wide wall of height H: the
+// cosine-weighted visible fraction is 1/2 (1 + 1/sqrt(1 + k^2)), k = H/d (one minus the view factor of a
+// differential area to a perpendicular semi-infinite strip). Tolerance: 4 sigma of a Bernoulli mean with
+// N samples, plus the truncation of the "infinite" wall (width 2e4 d, under 1e-4).
+TEST(Bake, GroundBesideTallWallMatchesClosedForm) {
+  for (double k : {0.25, 1.0, 3.0}) {
+    const double d = 1.0, h = k * d, w = 1e4;
+    Scene scene;
+    GltfPrimitiveData ground;
+    ground.positions = {{0, 0, 0}, {0.01f, 0, 0}, {0, 0, 0.01f}};
+    ground.normals = {{0, 1, 0}, {0, 1, 0}, {0, 1, 0}};
+    ground.indices = {0, 2, 1};
+    testutil::addInstance(scene, ground);
+    testutil::addInstance(scene, grid({-w, 0, -d}, {2 * w, 0, 0}, {0, h, 0}, 1, 1));
+    BakeSettings s;
+    s.bands = 3;
+    s.samples = 16384;
+    s.projection = Projection::Standard;
+    const BakeResult r = bakeOrDie(scene, s);
+    const double visible = r.coefficients[0] / (std::sqrt(kPi) / 2);
+    const double expect = 0.5 * (1 + 1 / std::sqrt(1 + k * k));
+    const double tol = 4 * std::sqrt(expect * (1 - expect) / s.samples) + 1e-4;
+    std::printf("k = %.2f: visible fraction %.5f, closed form %.5f, tolerance %.5f\n", k, visible, expect, tol);
+    EXPECT_NEAR(visible, expect, tol);
+  }
+}
+
+namespace {
+// A self-occluding primitive: a room open on +z with a crate inside.
+GltfPrimitiveData roomWithCrate() {
+  GltfPrimitiveData p = box({-2, 0, -2}, {2, 2.5, 2}, 4, true, 4);
+  appendPrimitive(p, box({-0.5, 0, -0.5}, {0.5, 1, 0.5}, 2, false));
+  return p;
+}
+}  // namespace
+
+// A rigidly moved (or uniformly scaled, or mirrored) instance traces the moved rays of the unmoved one:
+// in the mesh frame it gives the same coefficients, in the world frame those rotated by M(Q).
+TEST(Bake, TransformedInstanceMeshAndWorldFrames) {
+  const GltfPrimitiveData prim = roomWithCrate();
+  Scene base;
+  testutil::addInstance(base, prim);
+  BakeSettings s;
+  s.bands = 4;
+  s.samples = 1024;
+  const int nc = 16;
+  const Mat4 moves[] = {
+      Mat4::translation(3, -1, 2) * Mat4::rotation(0.2, 0.7, -0.3, 0.6),
+      Mat4::rotation(-0.5, 0.1, 0.4, 0.75) * Mat4::scale(2.5, 2.5, 2.5),
+      Mat4::scale(-1, 1, 1) * Mat4::rotation(0.3, 0.3, 0.1, 0.9),
+  };
+  for (Projection proj : {Projection::Optimal, Projection::Standard}) {
+    s.projection = proj;
+    s.frame = Frame::Mesh;
+    const BakeResult ref = bakeOrDie(base, s);
+    for (const Mat4& m : moves) {
+      Scene moved;
+      testutil::addInstance(moved, prim, m);
+      s.frame = Frame::Mesh;
+      const BakeResult inMesh = bakeOrDie(moved, s);
+      s.frame = Frame::World;
+      const BakeResult inWorld = bakeOrDie(moved, s);
+      const FrameTransforms ft = frameTransforms(m);
+      const ShRotation rot(s.bands, ft.rotation);
+      double worstMesh = 0, worstWorld = 0, scale = 0;
+      size_t differing = 0;
+      for (size_t v = 0; v < ref.vertices; ++v) {
+        double in[16], out[16];
+        for (int i = 0; i < nc; ++i) in[i] = ref.coefficients[v * nc + i];
+        rot.apply(in, out);
+        bool differs = false;
+        for (int i = 0; i < nc; ++i) {
+          scale = std::max(scale, std::abs(in[i]));
+          const double dm = std::abs(inMesh.coefficients[v * nc + i] - in[i]);
+          worstMesh = std::max(worstMesh, dm);
+          worstWorld = std::max(worstWorld, std::abs(inWorld.coefficients[v * nc + i] - out[i]));
+          differs |= dm > 1e-5 * (1 + std::abs(in[i]));
+        }
+        differing += differs;
+
+      }
+      // Identical rays up to float rounding of the transformed geometry: almost all vertices agree to float
+      // precision; a ray grazing an edge may flip at a few corner vertices (measured: 4 to 6 of 179, one
+      // ray each), changing coefficients by (pi/N) |Y| (standard), times A^-1 (optimal).
+      EXPECT_LT(differing, ref.vertices / 20) << toString(proj);
+      EXPECT_LT(worstMesh, 0.05 * scale) << toString(proj);
+      EXPECT_LT(worstWorld, 0.05 * scale) << toString(proj);
+    }
+  }
+}
+
+TEST(Bake, SharedMeshIsBakedPerInstance) {
+  const GltfPrimitiveData prim = roomWithCrate();
+  Scene scene;
+  scene.primitives.push_back(testutil::toPrimitive(prim));
+  scene.instances.push_back({0, 0, Mat4::identity()});
+  scene.instances.push_back({1, 0, Mat4::translation(1.0, 0, 4.5)});  // in front of the first room's opening
+  BakeSettings s;
+  s.samples = 256;
+  const BakeResult r = bakeOrDie(scene, s);
+  ASSERT_EQ(r.instances.size(), 2u);
+  EXPECT_EQ(r.instances[1].firstVertex, prim.positions.size());
+  EXPECT_EQ(r.vertices, 2 * prim.positions.size());
+  // The second room shadows the first room's inside: the two instances' transfers differ.
+  double diff = 0;
+  for (size_t i = 0; i < prim.positions.size() * 9; ++i)
+    diff += std::abs(r.coefficients[i] - r.coefficients[prim.positions.size() * 9 + i]);
+  EXPECT_GT(diff, 1.0);
+}
+
+TEST(Bake, BitIdenticalForAnyThreadCount) {
+  Scene scene;
+  testutil::addInstance(scene, roomWithCrate());
+  testutil::addInstance(scene, torusKnot(2, 3, 1.0, 0.4, 0.2, 64, 8), Mat4::translation(0, 1.5, 0));
+  BakeSettings s;
+  s.bands = 5;
+  s.samples = 300;  // not a power of two, not a multiple of the stream size
+  s.threads = 1;
+  const BakeResult one = bakeOrDie(scene, s);
+  s.threads = 2;
+  const BakeResult two = bakeOrDie(scene, s);
+  s.threads = 0;
+  const BakeResult all = bakeOrDie(scene, s);
+  ASSERT_EQ(one.coefficients.size(), two.coefficients.size());
+  EXPECT_EQ(0, std::memcmp(one.coefficients.data(), two.coefficients.data(), one.coefficients.size() * 4));
+  EXPECT_EQ(0, std::memcmp(one.coefficients.data(), all.coefficients.data(), one.coefficients.size() * 4));
+  // A different seed gives a different (but equally valid) result.
+  s.seed = 1;
+  const BakeResult other = bakeOrDie(scene, s);
+  EXPECT_NE(0, std::memcmp(one.coefficients.data(), other.coefficients.data(), one.coefficients.size() * 4));
+}
+
+// The optimal and standard bakes of the same rays are related by the Gram matrix of the hemisphere
+// around the vertex normal, computed here by quadrature in the output frame (no rotation code):
+// A_n c_optimal = b_standard.
+TEST(Bake, OptimalAndStandardRelatedByTheGramMatrixAroundN) {
+  Scene scene;
+  testutil::addInstance(scene, roomWithCrate(), Mat4::rotation(0.1, 0.2, 0.3, 0.9));
+  for (Frame frame : {Frame::Mesh, Frame::World}) {
+    BakeSettings s;
+    s.bands = 3;
+    s.samples = 512;
+    s.frame = frame;
+    s.projection = Projection::Optimal;
+    const BakeResult opt = bakeOrDie(scene, s);
+    s.projection = Projection::Standard;
+    const BakeResult std_ = bakeOrDie(scene, s);
+    const FrameTransforms ft = frameTransforms(scene.instances[0].world);
+    const Primitive& prim = scene.primitives[0];
+    for (size_t v = 0; v < prim.positions.size(); v += 7) {
+      std::array<double, 3> n{prim.normals[v][0], prim.normals[v][1], prim.normals[v][2]};
+      if (frame == Frame::World) {
+        std::array<double, 3> w{};
+        for (int i = 0; i < 3; ++i) w[i] = ft.rotation[i][0] * n[0] + ft.rotation[i][1] * n[1] + ft.rotation[i][2] * n[2];
+        n = w;
+      }
+      HemiQuad hq(n);
+      double an[9][9] = {};
+      double y[9];
+      for (size_t k = 0; k < hq.w.size(); ++k) {
+        shEvaluate(3, hq.w[k][0], hq.w[k][1], hq.w[k][2], y);
+        for (int i = 0; i < 9; ++i)
+          for (int j = 0; j < 9; ++j) an[i][j] += hq.weight[k] * y[i] * y[j];
+      }
+      for (int i = 0; i < 9; ++i) {
+        double s2 = 0;
+        for (int j = 0; j < 9; ++j) s2 += an[i][j] * opt.coefficients[v * 9 + j];
+        EXPECT_NEAR(s2, std_.coefficients[v * 9 + i], 2e-5) << "vertex " << v << " i " << i;
+      }
+    }
+  }
+}
+
+TEST(Bake, RejectsInvalidSettings) {
+  Scene scene;
+  testutil::addInstance(scene, lonelyTriangle({0, 0, 0}, {0, 0, 1}));
+  BakeResult r;
+  std::string error;
+  BakeSettings s;
+  s.bands = 9;
+  EXPECT_FALSE(bake(scene, s, &r, &error));
+  EXPECT_NE(error.find("bands"), std::string::npos);
+  s = BakeSettings();
+  s.samples = 0;
+  EXPECT_FALSE(bake(scene, s, &r, &error));
+  EXPECT_NE(error.find("samples"), std::string::npos);
+}

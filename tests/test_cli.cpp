@@ -1,0 +1,167 @@
+// The CLI end to end: every bundled asset, determinism of the files, and bad input.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "prt/output.h"
+#include "test_util.h"
+
+using testutil::quote;
+using testutil::run;
+
+namespace {
+const std::string kExe = PRTBAKE_EXE;
+const std::string kAssets = PRTBAKE_ASSETS;
+
+std::vector<std::string> bundledAssets() {
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::directory_iterator(kAssets)) {
+    const std::string ext = e.path().extension().string();
+    if (ext == ".glb" || ext == ".gltf") out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Files in dir other than those named.
+std::vector<std::string> strayFiles(const std::string& dir, const std::set<std::string>& expected) {
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (!expected.count(e.path().filename().string())) out.push_back(e.path().filename().string());
+  return out;
+}
+}  // namespace
+
+TEST(Cli, VersionAndHelp) {
+  auto v = run(quote(kExe) + " --version");
+  EXPECT_EQ(v.status, 0);
+  EXPECT_NE(v.output.find("prtbake " PRTBAKE_VERSION), std::string::npos);
+  auto h = run(quote(kExe) + " --help");
+  EXPECT_EQ(h.status, 0);
+  EXPECT_NE(h.output.find("bake"), std::string::npos);
+  auto bh = run(quote(kExe) + " bake --help");
+  EXPECT_EQ(bh.status, 0);
+  for (const char* opt : {"--bands", "--samples", "--projection", "--frame", "--seed", "--threads", "--scene", "--quiet"})
+    EXPECT_NE(bh.output.find(opt), std::string::npos) << opt;
+  EXPECT_NE(run(quote(kExe)).status, 0);
+  EXPECT_NE(run(quote(kExe) + " bake").status, 0);
+  EXPECT_NE(run(quote(kExe) + " bake x.glb -o o.json --bands 9").status, 0);
+  EXPECT_NE(run(quote(kExe) + " bake x.glb -o o.json --projection fancy").status, 0);
+}
+
+TEST(Cli, BakesEveryBundledAsset) {
+  const auto assets = bundledAssets();
+  ASSERT_GE(assets.size(), 3u);
+  for (const std::string& a : assets) {
+    testutil::TempDir dir;
+    const std::string out = dir.file("out.json");
+    auto r = run(quote(kExe) + " bake " + quote(a) + " -o " + quote(out) + " --samples 64 --bands 3");
+    ASSERT_EQ(r.status, 0) << a << "\n" << r.output;
+    EXPECT_NE(r.output.find("Mrays/s"), std::string::npos) << r.output;  // the summary line
+    prt::BakeFiles files;
+    std::string error;
+    ASSERT_TRUE(prt::readBake(out, &files, &error)) << error;
+    EXPECT_EQ(files.bands, 3);
+    EXPECT_EQ(files.coefficientCount, 9);
+    EXPECT_EQ(files.projection, "optimal");
+    EXPECT_EQ(files.frame, "mesh");
+    EXPECT_EQ(files.samples, 64);
+    EXPECT_EQ(files.rays, uint64_t(files.vertices) * 64);
+    EXPECT_GT(files.vertices, 0u);
+    EXPECT_EQ(files.coefficients.size(), files.vertices * 9);
+    for (float c : files.coefficients) ASSERT_TRUE(std::isfinite(c));
+    EXPECT_TRUE(strayFiles(dir.path.string(), {"out.json", "out.bin"}).empty());
+    // --quiet prints nothing on success.
+    auto q = run(quote(kExe) + " bake " + quote(a) + " -o " + quote(out) + " --samples 16 --quiet");
+    EXPECT_EQ(q.status, 0);
+    EXPECT_EQ(q.output, "");
+  }
+}
+
+TEST(Cli, ManifestFieldsAndByteIdenticalAcrossThreads) {
+  testutil::TempDir dir;
+  const std::string in = kAssets + "/box_room.glb";
+  const std::string base = quote(kExe) + " bake " + quote(in) + " --samples 128 --bands 4 --projection standard --frame world --seed 7 -q";
+  ASSERT_EQ(run(base + " --threads 1 -o " + quote(dir.file("a.json"))).status, 0);
+  ASSERT_EQ(run(base + " --threads 2 -o " + quote(dir.file("b.json"))).status, 0);
+  EXPECT_EQ(testutil::readAll(dir.file("a.bin")), testutil::readAll(dir.file("b.bin")));
+  auto ja = nlohmann::json::parse(testutil::readAll(dir.file("a.json")));
+  auto jb = nlohmann::json::parse(testutil::readAll(dir.file("b.json")));
+  ja["stats"].erase("seconds");
+  jb["stats"].erase("seconds");
+  ja["buffer"].erase("uri");
+  jb["buffer"].erase("uri");
+  EXPECT_EQ(ja, jb);
+  // The documented fields.
+  EXPECT_EQ(ja["format"], "prtbake-transfer");
+  EXPECT_EQ(ja["version"], 1);
+  EXPECT_EQ(ja["generator"], "prtbake " PRTBAKE_VERSION);
+  EXPECT_EQ(ja["input"], "box_room.glb");
+  EXPECT_EQ(ja["basis"]["type"], "real-sh");
+  EXPECT_EQ(ja["basis"]["phase"], "condon-shortley");
+  EXPECT_EQ(ja["basis"]["index"], "l*(l+1)+m");
+  EXPECT_EQ(ja["bands"], 4);
+  EXPECT_EQ(ja["coefficients"], 16);
+  EXPECT_EQ(ja["channels"], 1);
+  EXPECT_EQ(ja["quantity"], "shadowed-diffuse-transfer");
+  EXPECT_EQ(ja["projection"], "standard");
+  EXPECT_EQ(ja["frame"], "world");
+  EXPECT_EQ(ja["samples"], 128);
+  EXPECT_EQ(ja["seed"], 7);
+  EXPECT_EQ(ja["buffer"]["componentType"], "float32");
+  EXPECT_EQ(ja["buffer"]["layout"], "vertex-major: [vertex][channel][coefficient], little-endian");
+  const auto nodes = ja["instances"];
+  ASSERT_EQ(nodes.size(), 2u);
+  EXPECT_EQ(nodes[1]["firstVertex"], nodes[0]["vertexCount"]);
+  EXPECT_EQ(ja["buffer"]["byteLength"], ja["stats"]["vertices"].get<size_t>() * 16 * 4);
+  EXPECT_EQ(nlohmann::json::parse(testutil::readAll(dir.file("a.json")))["buffer"]["uri"], "a.bin");
+}
+
+namespace {
+// Runs a bake that must fail: non-zero exit, a message naming `mention`, nothing new written, and an
+// existing output left as it was.
+void expectCleanFailure(const std::string& input, const std::string& mention) {
+  testutil::TempDir dir;
+  const std::string out = dir.file("out.json");
+  testutil::writeAll(out, "previous manifest");
+  testutil::writeAll(dir.file("out.bin"), "previous buffer");
+  auto r = run(quote(kExe) + " bake " + quote(input) + " -o " + quote(out) + " --samples 16");
+  EXPECT_NE(r.status, 0) << input;
+  EXPECT_NE(r.output.find("error"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(input), std::string::npos) << "message must name the file: " << r.output;
+  EXPECT_NE(r.output.find(mention), std::string::npos) << r.output;
+  EXPECT_EQ(testutil::readAll(out), "previous manifest");
+  EXPECT_EQ(testutil::readAll(dir.file("out.bin")), "previous buffer");
+  EXPECT_TRUE(strayFiles(dir.path.string(), {"out.json", "out.bin"}).empty());
+  // And with no previous output, nothing at all is left behind.
+  testutil::TempDir empty;
+  auto r2 = run(quote(kExe) + " bake " + quote(input) + " -o " + quote(empty.file("o.json")) + " --samples 16");
+  EXPECT_NE(r2.status, 0);
+  EXPECT_TRUE(strayFiles(empty.path.string(), {}).empty());
+}
+}  // namespace
+
+TEST(Cli, BadInputFailsCleanly) {
+  testutil::TempDir dir;
+  expectCleanFailure(dir.file("missing.glb"), "cannot open");
+
+  const std::string text = dir.file("notes.gltf");
+  testutil::writeAll(text, "these are not the droids you are looking for\n");
+  expectCleanFailure(text, "not a glTF");
+
+  const std::string full = testutil::readAll(kAssets + "/sphere_on_plane.glb");
+  const std::string truncated = dir.file("truncated.glb");
+  testutil::writeAll(truncated, full.substr(0, full.size() / 2));
+  expectCleanFailure(truncated, "truncated");
+
+  const std::string badJson = dir.file("broken.gltf");
+  testutil::writeAll(badJson, "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [");
+  expectCleanFailure(badJson, "broken.gltf");
+}
+
+TEST(Cli, UnwritableOutputFails) {
+  auto r = run(quote(kExe) + " bake " + quote(kAssets + "/torus_knot.glb") + " -o /nonexistent-dir/out.json --samples 4");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("/nonexistent-dir/out"), std::string::npos) << r.output;
+}

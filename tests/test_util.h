@@ -1,0 +1,102 @@
+// Shared helpers for the tests: in-memory scenes, temporary folders, running the CLI.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "prt/gltf_writer.h"
+#include "prt/scene.h"
+
+namespace testutil {
+
+constexpr double kPi = 3.14159265358979323846;
+
+inline prt::Primitive toPrimitive(const prt::GltfPrimitiveData& d, int mesh = 0) {
+  prt::Primitive p;
+  p.mesh = mesh;
+  p.primitive = 0;
+  p.positions = d.positions;
+  p.normals = d.normals;
+  p.triangles = d.indices;
+  return p;
+}
+
+// Adds a primitive and one instance of it.
+inline void addInstance(prt::Scene& s, const prt::GltfPrimitiveData& d, const prt::Mat4& world = prt::Mat4::identity()) {
+  s.primitives.push_back(toPrimitive(d, int(s.primitives.size())));
+  s.instances.push_back({int(s.instances.size()), int(s.primitives.size() - 1), world});
+}
+
+inline std::array<double, 3> randomUnit(std::mt19937_64& rng) {
+  std::normal_distribution<double> g;
+  for (;;) {
+    double x = g(rng), y = g(rng), z = g(rng);
+    double l = std::sqrt(x * x + y * y + z * z);
+    if (l > 1e-6) return {x / l, y / l, z / l};
+  }
+}
+
+// A random rotation matrix (row-major) from a random unit quaternion.
+inline void randomRotation(std::mt19937_64& rng, double r[3][3]) {
+  std::normal_distribution<double> g;
+  double q[4];
+  double l = 0;
+  for (double& c : q) {
+    c = g(rng);
+    l += c * c;
+  }
+  l = std::sqrt(l);
+  const prt::Mat4 m = prt::Mat4::rotation(q[0] / l, q[1] / l, q[2] / l, q[3] / l);
+  m.linear(r);
+}
+
+struct TempDir {
+  std::filesystem::path path;
+  TempDir() {
+    std::string tmpl = (std::filesystem::temp_directory_path() / "prtbake-test-XXXXXX").string();
+    path = mkdtemp(&tmpl[0]);
+  }
+  ~TempDir() { std::filesystem::remove_all(path); }
+  std::string file(const std::string& name) const { return (path / name).string(); }
+};
+
+inline std::string readAll(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+inline void writeAll(const std::string& path, const std::string& bytes) {
+  std::ofstream f(path, std::ios::binary);
+  f << bytes;
+}
+
+struct RunResult {
+  int status;
+  std::string output;  // stdout and stderr
+};
+
+// Runs a shell command, capturing stdout and stderr together.
+inline RunResult run(const std::string& command) {
+  RunResult r{-1, {}};
+  std::FILE* p = popen((command + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+inline std::string quote(const std::string& s) { return "'" + s + "'"; }
+
+}  // namespace testutil
