@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Quick start, part 2: install what is missing, build, and run every test through CTest:
+# the Release build, then the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+install_packages
+
+echo "== Release build and tests"
+build build -DCMAKE_BUILD_TYPE=Release
+ctest --test-dir "$ROOT/build" --output-on-failure -j "$JOBS"
+
+echo "== ASan + UBSan build and tests"
+build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPRTBAKE_SANITIZE=ON
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir "$ROOT/build-asan" --output-on-failure -j "$JOBS"
