@@ -37,6 +37,7 @@ add_library(prt_core STATIC
   src/prt/output.cpp
   src/prt/pipeline.cpp
   src/prt/procedural.cpp
+  src/prt/ply_loader.cpp
 )
 target_include_directories(prt_core PUBLIC src)
 target_compile_options(prt_core PRIVATE ${PRT_WARNINGS})
@@ -53,6 +54,12 @@ target_link_libraries(prtbake PRIVATE prt_core CLI11::CLI11)
 add_executable(prtbake-make-assets tools/make_assets.cpp)
 target_compile_options(prtbake-make-assets PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prtbake-make-assets PRIVATE prt_core)
+
+# The benchmark (README, Performance): raw Embree occlusion against the full bake on the same rays.
+add_executable(prtbake-bench tools/bench.cpp)
+target_compile_options(prtbake-bench PRIVATE ${PRT_WARNINGS})
+target_link_libraries(prtbake-bench PRIVATE prt_core)
+target_compile_definitions(prtbake-bench PRIVATE PRTBAKE_SOURCE="${PROJECT_SOURCE_DIR}")
 
 if(PRTBAKE_TESTS)
   enable_testing()

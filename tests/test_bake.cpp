@@ -343,3 +343,62 @@ TEST(Bake, RejectsInvalidSettings) {
   EXPECT_FALSE(bake(scene, s, &r, &error));
   EXPECT_NE(error.find("samples"), std::string::npos);
 }
+
+// The coherent mode (groups of neighbouring vertices sharing a direction set) is an equally valid estimator:
+// deterministic for any thread count, and within noise of the default incoherent bake.
+TEST(Bake, CoherentModeIsDeterministicAndAgreesWithinNoise) {
+  Scene scene;
+  testutil::addInstance(scene, roomWithCrate());
+  BakeSettings s;
+  s.projection = Projection::Standard;
+  s.samples = 2048;
+  s.coherent = true;
+  s.threads = 1;
+  const BakeResult one = bakeOrDie(scene, s);
+  s.threads = 2;
+  const BakeResult two = bakeOrDie(scene, s);
+  EXPECT_EQ(0, std::memcmp(one.coefficients.data(), two.coefficients.data(), one.coefficients.size() * 4));
+  s.coherent = false;
+  const BakeResult plain = bakeOrDie(scene, s);
+  // Two bakes with the independent random sampler (different seeds) show the noise of plain Monte Carlo at
+  // this ray count; the two Sobol bakes (coherent and not) must differ by several times less: the same
+  // quantity estimated with a better sampler, and no bias from the grouping.
+  auto rmsDiff = [](const BakeResult& a, const BakeResult& b, double* worst) {
+    double sum = 0;
+    *worst = 0;
+    for (size_t i = 0; i < a.coefficients.size(); ++i) {
+      const double d = a.coefficients[i] - b.coefficients[i];
+      sum += d * d;
+      *worst = std::max(*worst, std::abs(d));
+    }
+    return std::sqrt(sum / a.coefficients.size());
+  };
+  s.sampler = Sampler::Random;
+  const BakeResult r1 = bakeOrDie(scene, s);
+  s.seed = 99;
+  const BakeResult r2 = bakeOrDie(scene, s);
+  double worst = 0, worstRandom = 0;
+  const double rms = rmsDiff(one, plain, &worst), rmsRandom = rmsDiff(r1, r2, &worstRandom);
+  std::printf("coherent vs incoherent (sobol): RMS %.4g, worst %.4g; two random-sampler bakes: RMS %.4g, worst %.4g\n", rms,
+              worst, rmsRandom, worstRandom);
+  EXPECT_LT(rms, rmsRandom / 3);
+  EXPECT_LT(worst, worstRandom);
+  EXPECT_GT(rms, 0.0);  // different rays, so not bit-identical
+}
+
+// The independent random sampler (for comparisons) is unbiased too: an unoccluded vertex within 4 sigma.
+TEST(Bake, RandomSamplerIsUnbiased) {
+  Scene scene;
+  testutil::addInstance(scene, lonelyTriangle({0, 0, 0}, {0, 0, 1}));
+  BakeSettings s;
+  s.projection = Projection::Standard;
+  s.samples = 8192;
+  s.sampler = Sampler::Random;
+  const BakeResult r = bakeOrDie(scene, s);
+  // t_0 = (pi/N) sum Y_0 = sqrt(pi)/2 exactly for any directions; t_2 (the z term) has sigma^2 =
+  // (pi^2 E[Y_10^2] - z_1^2) / N with E[Y_10^2] = (3/4pi) E[z^2] = 3/(8 pi).
+  EXPECT_NEAR(r.coefficients[0], std::sqrt(kPi) / 2, 1e-6);
+  const double sigma = std::sqrt((kPi * kPi * 3 / (8 * kPi) - kPi / 3) / s.samples);
+  EXPECT_NEAR(r.coefficients[2], std::sqrt(kPi / 3), 4 * sigma);
+  EXPECT_NE(r.coefficients[2], std::sqrt(kPi / 3));
+}

@@ -73,6 +73,10 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   bakeCmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->capture_default_str();
   bakeCmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->capture_default_str();
+  std::string sampler = prt::toString(s.sampler);
+  bakeCmd->add_option("--sampler", sampler, "direction set: sobol (scrambled Sobol) or random (plain Monte Carlo)")
+      ->check(CLI::IsMember({"sobol", "random"}))->capture_default_str();
+  bakeCmd->add_flag("--coherent", s.coherent, "trace groups of neighbouring vertices as coherent streams (see README)");
   bakeCmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
 
   try {
@@ -83,6 +87,7 @@ int main(int argc, char** argv) {
 
   s.projection = projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;
   s.frame = frame == "world" ? prt::Frame::World : prt::Frame::Mesh;
+  s.sampler = sampler == "random" ? prt::Sampler::Random : prt::Sampler::Sobol;
 
   prt::BakeProgress progress;
   prt::PipelineResult r;

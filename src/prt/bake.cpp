@@ -26,6 +26,7 @@ constexpr double kFloatOffset = 1.0 / (1 << 20);  // 8 float ulps of the positio
 
 const char* toString(Projection p) { return p == Projection::Optimal ? "optimal" : "standard"; }
 const char* toString(Frame f) { return f == Frame::Mesh ? "mesh" : "world"; }
+const char* toString(Sampler s) { return s == Sampler::Sobol ? "sobol" : "random"; }
 
 std::string validateSettings(const BakeSettings& s) {
   if (s.bands < 1 || s.bands > kMaxBands) return "bands must be between 1 and " + std::to_string(kMaxBands);
@@ -35,10 +36,16 @@ std::string validateSettings(const BakeSettings& s) {
   return {};
 }
 
-HemisphereSamples::HemisphereSamples(int bandCount, int sampleCount, uint64_t seed)
+HemisphereSamples::HemisphereSamples(int bandCount, int sampleCount, uint64_t seed, Sampler sampler)
     : bands(bandCount), count(sampleCount) {
   const int nc = shCount(bands);
-  const std::vector<double> uv = scrambledSobol2D(static_cast<uint32_t>(count), seed);
+  std::vector<double> uv;
+  if (sampler == Sampler::Sobol) {
+    uv = scrambledSobol2D(static_cast<uint32_t>(count), seed);
+  } else {
+    uv.resize(2 * size_t(count));
+    for (size_t i = 0; i < uv.size(); ++i) uv[i] = hashToUnit(hashCombine(seed ^ 0x5eed5eedull, i));
+  }
   directions.resize(3 * size_t(count));
   table.resize(size_t(count) * nc);
   total.assign(nc, 0.0);
@@ -101,212 +108,332 @@ std::vector<Vec3f> inwardDirections(const Primitive& prim) {
   return out;
 }
 
-// Everything one vertex needs, and the scratch space one task reuses.
-struct Worker {
-  const Scene& scene;
-  const BakeSettings& s;
-  const HemisphereSamples& samples;
-  const HemisphereProjector* projector;  // null for the standard projection
-  const Tracer& tracer;
-  const std::vector<double>& instanceDiagonal;
-  const std::vector<std::vector<Vec3f>>& inward;  // per primitive
-  std::vector<Ray> rays;
-  std::vector<uint8_t> occluded;
-
-  // Bakes one vertex into out[0 .. bands^2). Returns false if the vertex cannot be baked.
-  bool vertex(size_t instanceIndex, const FrameTransforms& ft, size_t v, float* out) {
-    const int nc = shCount(s.bands);
-    const Instance& inst = scene.instances[instanceIndex];
-    const Primitive& prim = scene.primitives[inst.primitive];
-    std::fill(out, out + nc, 0.0f);
-    if (prim.normals.size() != prim.positions.size()) return false;
-    const Vec3f& pm = prim.positions[v];
-    const Vec3f& nm = prim.normals[v];
-    const Vec3d pw = inst.world.transformPoint({pm[0], pm[1], pm[2]});
-    double nw[3];
-    const double nmd[3] = {nm[0], nm[1], nm[2]};
-    matVec(ft.normal, nmd, nw);
-    if (!normalize(nw)) return false;
-
-    // Tangent frame built in the rotation frame of the instance (bake.h), turned by the hashed angle.
-    double qt[3][3];
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) qt[i][j] = ft.rotation[j][i];
-    double nr[3];
-    matVec(qt, nw, nr);
-    if (!normalize(nr)) return false;
-    double t[3], b[3];
-    tangentFrame(nr, t, b);
-    const double phi = 2.0 * kPi * hashToUnit(hashCombine(s.seed, hashCombine(instanceIndex, v)));
-    const double cp = std::cos(phi), sp = std::sin(phi);
-    double g[3][3];  // columns t', b', n in mesh-rotation coordinates
-    for (int i = 0; i < 3; ++i) {
-      g[i][0] = cp * t[i] + sp * b[i];
-      g[i][1] = -sp * t[i] + cp * b[i];
-      g[i][2] = nr[i];
-    }
-    double fw[3][3];  // world frame: Q G
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j)
-        fw[i][j] = ft.rotation[i][0] * g[0][j] + ft.rotation[i][1] * g[1][j] + ft.rotation[i][2] * g[2][j];
-
-    const double pmax = std::max({std::abs(pw[0]), std::abs(pw[1]), std::abs(pw[2])});
-    const double offset = s.originOffset * instanceDiagonal[instanceIndex] + kFloatOffset * pmax;
-    const Vec3f& im = inward[inst.primitive][v];
-    const Vec3d iw = inst.world.transformVector({im[0], im[1], im[2]});
-    double in[3] = {iw[0], iw[1], iw[2]};
-    if (!normalize(in)) in[0] = in[1] = in[2] = 0.0;
-    const float ox = float(pw[0] + (nw[0] + in[0]) * offset), oy = float(pw[1] + (nw[1] + in[1]) * offset),
-                oz = float(pw[2] + (nw[2] + in[2]) * offset);
-    float f[3][3];
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) f[i][j] = float(fw[i][j]);
-
-    // Trace in streams; remember which rays were occluded.
-    const size_t n = size_t(samples.count);
-    occluded.resize(n);
-    size_t occludedCount = 0;
-    for (size_t start = 0; start < n; start += kStreamSize) {
-      const size_t m = std::min(kStreamSize, n - start);
-      rays.resize(m);
-      for (size_t k = 0; k < m; ++k) {
-        const float* d = &samples.directions[3 * (start + k)];
-        Ray& r = rays[k];
-        r.orgX = ox;
-        r.orgY = oy;
-        r.orgZ = oz;
-        r.tnear = 0.0f;
-        r.dirX = f[0][0] * d[0] + f[0][1] * d[1] + f[0][2] * d[2];
-        r.dirY = f[1][0] * d[0] + f[1][1] * d[1] + f[1][2] * d[2];
-        r.dirZ = f[2][0] * d[0] + f[2][1] * d[1] + f[2][2] * d[2];
-        r.time = 0.0f;
-        r.tfar = std::numeric_limits<float>::infinity();
-        r.mask = 0xffffffffu;
-        r.id = static_cast<unsigned>(k);
-        r.flags = 0;
-      }
-      tracer.occluded(rays.data(), m);
-      for (size_t k = 0; k < m; ++k) {
-        const uint8_t o = Tracer::isOccluded(rays[k]) ? 1 : 0;
-        occluded[start + k] = o;
-        occludedCount += o;
-      }
-    }
-
-    // b_local: sum the table rows of the visible rays, or subtract the occluded ones from the total,
-    // whichever is fewer. Either way a fully occluded vertex gives exact zeros and an unoccluded one the
-    // exact total.
-    double bl[kMaxCoefficients] = {};
-    const double* table = samples.table.data();
-    if (occludedCount * 2 <= n) {
-      for (int i = 0; i < nc; ++i) bl[i] = samples.total[i];
-      for (size_t k = 0; k < n; ++k)
-        if (occluded[k])
-          for (int i = 0; i < nc; ++i) bl[i] -= table[k * nc + i];
-    } else {
-      for (size_t k = 0; k < n; ++k)
-        if (!occluded[k])
-          for (int i = 0; i < nc; ++i) bl[i] += table[k * nc + i];
-    }
-
-    double cl[kMaxCoefficients];
-    if (projector)
-      projector->optimal(bl, cl);
-    else
-      std::copy(bl, bl + nc, cl);
-
-    // Rotate from the tangent frame to the output frame.
-    double rot[3][3];
-    if (s.frame == Frame::World) {
-      std::copy(&fw[0][0], &fw[0][0] + 9, &rot[0][0]);
-    } else {
-      std::copy(&g[0][0], &g[0][0] + 9, &rot[0][0]);
-    }
-    const ShRotation m(s.bands, rot);
-    double co[kMaxCoefficients];
-    m.apply(cl, co);
-    for (int i = 0; i < nc; ++i) out[i] = float(co[i]);
-    return true;
+// Morton code of a point quantised to 10 bits per axis inside [lo, hi].
+uint32_t morton3(const Vec3f& p, const Bounds& b) {
+  auto spread = [](uint32_t x) {
+    x &= 0x3ffu;
+    x = (x | (x << 16)) & 0x030000ffu;
+    x = (x | (x << 8)) & 0x0300f00fu;
+    x = (x | (x << 4)) & 0x030c30c3u;
+    x = (x | (x << 2)) & 0x09249249u;
+    return x;
+  };
+  uint32_t q[3];
+  for (int i = 0; i < 3; ++i) {
+    const double ext = b.hi[i] - b.lo[i];
+    const double t = ext > 0 ? (p[i] - b.lo[i]) / ext : 0.0;
+    q[i] = uint32_t(std::min(1023.0, std::max(0.0, t * 1024.0)));
   }
+  return spread(q[0]) | (spread(q[1]) << 1) | (spread(q[2]) << 2);
+}
+
+// A group of vertices of one instance traced together.
+struct Group {
+  uint32_t instance;
+  uint32_t first, count;  // range in State::order
+  uint32_t local;         // index of the group within its instance
 };
 
 }  // namespace
 
-bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
-          BakeProgress* progress) {
-  const std::string bad = validateSettings(settings);
-  if (!bad.empty()) {
-    *error = bad;
-    return false;
+struct Baker::State {
+  const Scene* scene = nullptr;
+  BakeSettings settings;
+  std::unique_ptr<Tracer> tracer;
+  std::unique_ptr<HemisphereSamples> samples;
+  std::unique_ptr<HemisphereProjector> projector;  // null for the standard projection
+  double gramCondition = 0.0;
+  std::vector<FrameTransforms> frames;             // per instance
+  std::vector<double> diagonals;                   // per instance
+  std::vector<std::vector<Vec3f>> inward;          // per primitive
+  std::vector<size_t> firstVertex;                 // per instance, in the output
+  std::vector<uint32_t> order;                     // vertex indices within their instance, group by group
+  std::vector<Group> groups;
+  size_t vertices = 0;
+};
+
+namespace {
+
+// The per-vertex ray setup: origin and the frame taking local sample directions to world space.
+struct VertexSetup {
+  bool valid = false;
+  float org[3];
+  float f[3][3];      // world frame Q G (float, for ray directions)
+  double g[3][3];     // tangent frame in mesh-rotation coordinates (columns t', b', n)
+  double fw[3][3];    // world frame Q G
+};
+
+VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, double phi) {
+  VertexSetup vs;
+  const Instance& inst = st.scene->instances[instanceIndex];
+  const Primitive& prim = st.scene->primitives[inst.primitive];
+  const FrameTransforms& ft = st.frames[instanceIndex];
+  if (prim.normals.size() != prim.positions.size()) return vs;
+  const Vec3f& pm = prim.positions[v];
+  const Vec3f& nm = prim.normals[v];
+  const Vec3d pw = inst.world.transformPoint({pm[0], pm[1], pm[2]});
+  double nw[3];
+  const double nmd[3] = {nm[0], nm[1], nm[2]};
+  matVec(ft.normal, nmd, nw);
+  if (!normalize(nw)) return vs;
+
+  // Tangent frame built in the rotation frame of the instance (bake.h), turned by phi.
+  double qt[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) qt[i][j] = ft.rotation[j][i];
+  double nr[3];
+  matVec(qt, nw, nr);
+  if (!normalize(nr)) return vs;
+  double t[3], b[3];
+  tangentFrame(nr, t, b);
+  const double cp = std::cos(phi), sp = std::sin(phi);
+  for (int i = 0; i < 3; ++i) {
+    vs.g[i][0] = cp * t[i] + sp * b[i];
+    vs.g[i][1] = -sp * t[i] + cp * b[i];
+    vs.g[i][2] = nr[i];
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  const int nc = shCount(settings.bands);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      vs.fw[i][j] = ft.rotation[i][0] * vs.g[0][j] + ft.rotation[i][1] * vs.g[1][j] + ft.rotation[i][2] * vs.g[2][j];
 
-  *result = BakeResult();
-  result->bands = settings.bands;
-  result->coefficientCount = nc;
-  std::vector<size_t> firstVertex(scene.instances.size());
-  size_t total = 0;
-  for (size_t i = 0; i < scene.instances.size(); ++i) {
-    const Instance& inst = scene.instances[i];
-    const Primitive& prim = scene.primitives[inst.primitive];
-    firstVertex[i] = total;
-    result->instances.push_back({inst.node, prim.mesh, prim.primitive, total, prim.positions.size()});
-    total += prim.positions.size();
+  const double pmax = std::max({std::abs(pw[0]), std::abs(pw[1]), std::abs(pw[2])});
+  const double offset = st.settings.originOffset * st.diagonals[instanceIndex] + kFloatOffset * pmax;
+  const Vec3f& im = st.inward[inst.primitive][v];
+  const Vec3d iw = inst.world.transformVector({im[0], im[1], im[2]});
+  double in[3] = {iw[0], iw[1], iw[2]};
+  if (!normalize(in)) in[0] = in[1] = in[2] = 0.0;
+  for (int i = 0; i < 3; ++i) vs.org[i] = float(pw[i] + (nw[i] + in[i]) * offset);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) vs.f[i][j] = float(vs.fw[i][j]);
+  vs.valid = true;
+  return vs;
+}
+
+// Traces the rays of one group: occluded[slot * N + k] for the group's slot-th vertex and sample k.
+// Coherent groups are traced sample-major, incoherent ones vertex-major; streams of kStreamSize rays.
+uint64_t traceGroup(const Baker::State& st, const VertexSetup* setups, size_t count, std::vector<Ray>& rays,
+                    std::vector<uint8_t>& occluded) {
+  const size_t n = size_t(st.samples->count);
+  const float* dirs = st.samples->directions.data();
+  const bool sampleMajor = st.settings.coherent;
+  std::vector<uint32_t> valid;
+  for (size_t i = 0; i < count; ++i)
+    if (setups[i].valid) valid.push_back(uint32_t(i));
+  const size_t total = valid.size() * n;
+  occluded.assign(count * n, 0);
+  rays.resize(std::min(kStreamSize, total));
+  uint64_t hits = 0;
+  for (size_t start = 0; start < total; start += kStreamSize) {
+    const size_t m = std::min(kStreamSize, total - start);
+    for (size_t j = 0; j < m; ++j) {
+      const size_t r = start + j;
+      const size_t vi = sampleMajor ? r % valid.size() : r / n;
+      const size_t k = sampleMajor ? r / valid.size() : r % n;
+      const VertexSetup& vs = setups[valid[vi]];
+      const float* d = dirs + 3 * k;
+      Ray& ray = rays[j];
+      ray.orgX = vs.org[0];
+      ray.orgY = vs.org[1];
+      ray.orgZ = vs.org[2];
+      ray.tnear = 0.0f;
+      ray.dirX = vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2];
+      ray.dirY = vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2];
+      ray.dirZ = vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2];
+      ray.time = 0.0f;
+      ray.tfar = std::numeric_limits<float>::infinity();
+      ray.mask = 0xffffffffu;
+      ray.id = static_cast<unsigned>(j);
+      ray.flags = 0;
+    }
+    st.tracer->occluded(rays.data(), m, sampleMajor);
+    for (size_t j = 0; j < m; ++j) {
+      const size_t r = start + j;
+      const size_t vi = sampleMajor ? r % valid.size() : r / n;
+      const size_t k = sampleMajor ? r / valid.size() : r % n;
+      const uint8_t o = Tracer::isOccluded(rays[j]) ? 1 : 0;
+      occluded[valid[vi] * n + k] = o;
+      hits += o;
+    }
   }
-  result->vertices = total;
-  result->coefficients.assign(total * nc, 0.0f);
-  result->rays = uint64_t(total) * uint64_t(settings.samples);
-  if (progress) {
-    progress->raysDone = 0;
-    progress->raysTotal = result->rays;
+  return hits;
+}
+
+// Projects one vertex's visibility into out[0 .. bands^2).
+void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, float* out) {
+  const int nc = shCount(st.settings.bands);
+  const size_t n = size_t(st.samples->count);
+  size_t occludedCount = 0;
+  for (size_t k = 0; k < n; ++k) occludedCount += occ[k];
+  // b_local: sum the table rows of the visible rays, or subtract the occluded ones from the total,
+  // whichever is fewer. Either way a fully occluded vertex gives exact zeros and an unoccluded one the
+  // exact total.
+  double bl[kMaxCoefficients] = {};
+  const double* table = st.samples->table.data();
+  if (occludedCount * 2 <= n) {
+    for (int i = 0; i < nc; ++i) bl[i] = st.samples->total[i];
+    for (size_t k = 0; k < n; ++k)
+      if (occ[k])
+        for (int i = 0; i < nc; ++i) bl[i] -= table[k * nc + i];
+  } else {
+    for (size_t k = 0; k < n; ++k)
+      if (!occ[k])
+        for (int i = 0; i < nc; ++i) bl[i] += table[k * nc + i];
   }
+  double cl[kMaxCoefficients];
+  if (st.projector)
+    st.projector->optimal(bl, cl);
+  else
+    std::copy(bl, bl + nc, cl);
+  // Rotate from the tangent frame to the output frame.
+  const ShRotation m(st.settings.bands, st.settings.frame == Frame::World ? vs.fw : vs.g);
+  double co[kMaxCoefficients];
+  m.apply(cl, co);
+  for (int i = 0; i < nc; ++i) out[i] = float(co[i]);
+}
 
-  std::unique_ptr<Tracer> tracer = Tracer::build(scene, settings.threads, error);
-  if (!tracer) return false;
-  result->traceMemoryBytes = tracer->memoryBytes();
-
-  const HemisphereSamples samples(settings.bands, settings.samples, settings.seed);
-  std::unique_ptr<HemisphereProjector> projector;
-  projector = std::make_unique<HemisphereProjector>(settings.bands);
-  result->gramCondition = projector->condition;
-  if (settings.projection == Projection::Standard) projector.reset();
-
-  std::vector<FrameTransforms> frames;
-  for (const Instance& inst : scene.instances) frames.push_back(frameTransforms(inst.world));
-  std::vector<double> diagonals;
-  for (const Instance& inst : scene.instances) {
-    diagonals.push_back(instanceBounds(scene, inst).diagonal());
-  }
-
-  std::vector<std::vector<Vec3f>> inward;
-  for (const Primitive& prim : scene.primitives) inward.push_back(inwardDirections(prim));
-
-  // Flat list of (instance, vertex) work in output order, processed in blocks.
-  std::vector<size_t> instanceOfVertex(total);
-  for (size_t i = 0; i < scene.instances.size(); ++i)
-    std::fill(instanceOfVertex.begin() + firstVertex[i], instanceOfVertex.begin() + firstVertex[i] + result->instances[i].vertexCount, i);
-
-  std::atomic<size_t> unbakeable{0};
+// Runs fn(group, setups, occluded) for every group, in parallel, with the settings' thread count.
+template <class Fn>
+void forEachGroup(const Baker::State& st, Fn fn) {
   auto work = [&] {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, total, kVertexBlock), [&](const tbb::blocked_range<size_t>& r) {
-      Worker w{scene, settings, samples, projector.get(), *tracer, diagonals, inward, {}, {}};
-      size_t failed = 0;
-      for (size_t gv = r.begin(); gv != r.end(); ++gv) {
-        const size_t inst = instanceOfVertex[gv];
-        if (!w.vertex(inst, frames[inst], gv - firstVertex[inst], &result->coefficients[gv * nc])) ++failed;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, st.groups.size(), 2), [&](const tbb::blocked_range<size_t>& r) {
+      std::vector<Ray> rays;
+      std::vector<uint8_t> occluded;
+      VertexSetup setups[kCoherentGroup];
+      for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+        const Group& g = st.groups[gi];
+        for (uint32_t i = 0; i < g.count; ++i) {
+          const uint32_t v = st.order[g.first + i];
+          // One angle per coherent group, one per vertex otherwise.
+          const uint64_t key = st.settings.coherent ? hashCombine(g.instance, 0x8000000000000000ull | g.local) : hashCombine(g.instance, v);
+          const double phi = 2.0 * kPi * hashToUnit(hashCombine(st.settings.seed, key));
+          setups[i] = setupVertex(st, g.instance, v, phi);
+        }
+        fn(g, setups, rays, occluded);
       }
-      unbakeable += failed;
-      if (progress) progress->raysDone += uint64_t(r.size()) * uint64_t(settings.samples);
     });
   };
-  if (settings.threads > 0) {
-    tbb::task_arena arena(settings.threads);
+  if (st.settings.threads > 0) {
+    tbb::task_arena arena(st.settings.threads);
     arena.execute(work);
   } else {
     work();
   }
+}
+
+}  // namespace
+
+std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& settings, std::string* error) {
+  const std::string bad = validateSettings(settings);
+  if (!bad.empty()) {
+    *error = bad;
+    return nullptr;
+  }
+  std::unique_ptr<Baker> b(new Baker());
+  b->state_ = std::make_unique<State>();
+  State& st = *b->state_;
+  st.scene = &scene;
+  st.settings = settings;
+  st.tracer = Tracer::build(scene, settings.threads, error);
+  if (!st.tracer) return nullptr;
+  st.samples = std::make_unique<HemisphereSamples>(settings.bands, settings.samples, settings.seed, settings.sampler);
+  st.projector = std::make_unique<HemisphereProjector>(settings.bands);
+  st.gramCondition = st.projector->condition;
+  if (settings.projection == Projection::Standard) st.projector.reset();
+  for (const Primitive& prim : scene.primitives) st.inward.push_back(inwardDirections(prim));
+
+  const size_t group = settings.coherent ? kCoherentGroup : 1;
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance& inst = scene.instances[i];
+    const Primitive& prim = scene.primitives[inst.primitive];
+    st.frames.push_back(frameTransforms(inst.world));
+    st.diagonals.push_back(instanceBounds(scene, inst).diagonal());
+    st.firstVertex.push_back(st.vertices);
+    st.vertices += prim.positions.size();
+    // Vertex order: Morton order of mesh-space positions (so a rigidly moved instance groups alike),
+    // ties broken by index; the plain order when not coherent.
+    const size_t base = st.order.size();
+    const uint32_t nv = uint32_t(prim.positions.size());
+    for (uint32_t v = 0; v < nv; ++v) st.order.push_back(v);
+    if (settings.coherent) {
+      Bounds mb;
+      for (const Vec3f& p : prim.positions)
+        for (int c = 0; c < 3; ++c) {
+          mb.lo[c] = std::min(mb.lo[c], double(p[c]));
+          mb.hi[c] = std::max(mb.hi[c], double(p[c]));
+        }
+      std::vector<std::pair<uint32_t, uint32_t>> keys(nv);
+      for (uint32_t v = 0; v < nv; ++v) keys[v] = {morton3(prim.positions[v], mb), v};
+      std::sort(keys.begin(), keys.end());
+      for (uint32_t v = 0; v < nv; ++v) st.order[base + v] = keys[v].second;
+    }
+    for (uint32_t start = 0; start < nv; start += uint32_t(group))
+      st.groups.push_back({uint32_t(i), uint32_t(base + start), uint32_t(std::min<size_t>(group, nv - start)),
+                           uint32_t(start / group)});
+  }
+  return b;
+}
+
+Baker::~Baker() = default;
+size_t Baker::vertexCount() const { return state_->vertices; }
+size_t Baker::traceMemoryBytes() const { return state_->tracer->memoryBytes(); }
+
+void Baker::run(BakeResult* result, BakeProgress* progress) const {
+  const State& st = *state_;
+  const int nc = shCount(st.settings.bands);
+  *result = BakeResult();
+  result->bands = st.settings.bands;
+  result->coefficientCount = nc;
+  for (size_t i = 0; i < st.scene->instances.size(); ++i) {
+    const Instance& inst = st.scene->instances[i];
+    const Primitive& prim = st.scene->primitives[inst.primitive];
+    result->instances.push_back({inst.node, prim.mesh, prim.primitive, st.firstVertex[i], prim.positions.size()});
+  }
+  result->vertices = st.vertices;
+  result->coefficients.assign(st.vertices * nc, 0.0f);
+  result->rays = uint64_t(st.vertices) * uint64_t(st.settings.samples);
+  result->traceMemoryBytes = st.tracer->memoryBytes();
+  result->gramCondition = st.gramCondition;
+  if (progress) {
+    progress->raysDone = 0;
+    progress->raysTotal = result->rays;
+  }
+  const size_t n = size_t(st.samples->count);
+  std::atomic<size_t> unbakeable{0};
+  float* out = result->coefficients.data();
+  forEachGroup(st, [&](const Group& g, const VertexSetup* setups, std::vector<Ray>& rays, std::vector<uint8_t>& occ) {
+    traceGroup(st, setups, g.count, rays, occ);
+    size_t failed = 0;
+    for (uint32_t i = 0; i < g.count; ++i) {
+      const size_t v = st.order[g.first + i];
+      float* dst = out + (st.firstVertex[g.instance] + v) * nc;
+      if (!setups[i].valid) {
+        std::fill(dst, dst + nc, 0.0f);
+        ++failed;
+        continue;
+      }
+      projectVertex(st, setups[i], &occ[i * n], dst);
+    }
+    if (failed) unbakeable += failed;
+    if (progress) progress->raysDone += uint64_t(g.count) * n;
+  });
   result->unbakeableVertices = unbakeable;
+}
+
+uint64_t Baker::traceOnly() const {
+  const State& st = *state_;
+  std::atomic<uint64_t> hits{0};
+  forEachGroup(st, [&](const Group& g, const VertexSetup* setups, std::vector<Ray>& rays, std::vector<uint8_t>& occ) {
+    hits += traceGroup(st, setups, g.count, rays, occ);
+  });
+  return hits;
+}
+
+bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
+          BakeProgress* progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
+  if (!baker) return false;
+  baker->run(result, progress);
   result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return true;
 }

@@ -13,9 +13,15 @@
 //     (sampling.h). With the density p(w) = cos(theta)/pi, the Monte Carlo estimate of the standard
 //     projection in that frame is  b_i = (pi / N) sum_k V(d_k) Y_i(d_k),  so the table (pi/N) Y_i(d_k) is
 //     computed once and each vertex only sums the rows of its visible (or, when fewer, occluded) rays.
-//  2. Each vertex gets its tangent frame G = [t b n] from its normal, turned about n by an angle hashed from
-//     (seed, instance, vertex), which decorrelates neighbouring vertices' errors. The rays are G d_k in
-//     world space.
+//  2. Each vertex gets its tangent frame G = [t b n] from its normal (sampling.h, tangentFrame), turned about
+//     n by an angle hashed from (seed, instance, vertex), which decorrelates neighbouring vertices' errors.
+//     The rays are G d_k in world space, traced vertex by vertex as incoherent rtcOccluded1M streams.
+//     Optionally (coherent = true) vertices are baked in groups instead: within each instance they are
+//     sorted along a Morton curve of their mesh-space positions and cut into groups of kCoherentGroup that
+//     share one angle, and a group's rays are traced sample-major ([sample][vertex]) as coherent streams,
+//     so consecutive rays leave nearby points in nearly the same direction. Each vertex's estimate is as
+//     good as with its own angle (neighbours' errors are correlated instead). On the machines measured so
+//     far this is slower than incoherent streams (README, Performance), so it is off by default.
 //  3. b_local -> optimal c_local = A_z^-1 b_local (double precision, A_z exact), then the SH rotation M(G)
 //     takes the coefficients from the tangent frame to the output frame (sh.h, ShRotation).
 //
@@ -38,6 +44,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -46,10 +53,14 @@
 namespace prt {
 
 enum class Projection { Optimal, Standard };
+// Sobol: the scrambled Sobol set of step 1. Random: independent uniform random points instead (hashed
+// from the seed), i.e. plain Monte Carlo cosine sampling, for comparisons of the error per ray.
+enum class Sampler { Sobol, Random };
 enum class Frame { Mesh, World };
 
 const char* toString(Projection p);
 const char* toString(Frame f);
+const char* toString(Sampler s);
 
 // Every setting of a bake, with its default. The CLI and the manifest use these names.
 struct BakeSettings {
@@ -61,7 +72,10 @@ struct BakeSettings {
   int threads = 0;           // 0: all cores. Never changes the result.
   int scene = -1;            // glTF scene; -1: the file's default scene, else scene 0
   double originOffset = 1e-5;  // ray origin offset, relative to the instance's size (see above)
+  bool coherent = false;       // group neighbouring vertices for coherent rays (see above)
+  Sampler sampler = Sampler::Sobol;
 };
+constexpr int kCoherentGroup = 16;
 constexpr int kMaxSamples = 1 << 20;
 
 // An empty string if the settings are valid, else what is wrong with them.
@@ -97,12 +111,34 @@ struct HemisphereSamples {
   std::vector<float> directions;  // 3 per sample, unit, z > 0
   std::vector<double> table;      // [sample][coefficient] = (pi / count) Y_i(d_k)
   std::vector<double> total;      // sum over all samples: the unoccluded b_local
-  HemisphereSamples(int bands, int count, uint64_t seed);
+  HemisphereSamples(int bands, int count, uint64_t seed, Sampler sampler = Sampler::Sobol);
 };
 
 // Bakes every vertex of every instance. Returns false with *error set if the tracer cannot be built or
 // the settings are invalid. progress may be null.
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
           BakeProgress* progress = nullptr);
+
+// The same bake in two steps, so that preparation (acceleration structure, sample tables, Gram inverse,
+// vertex groups) and the run can be timed apart, and so that a benchmark can trace exactly the bake's rays
+// without the projection. The scene must outlive the Baker.
+class Baker {
+ public:
+  static std::unique_ptr<Baker> create(const Scene& scene, const BakeSettings& settings, std::string* error);
+  ~Baker();
+  // The bake proper: trace, project, rotate, store.
+  void run(BakeResult* result, BakeProgress* progress = nullptr) const;
+  // Only generate and trace the rays run() would trace (same origins, directions, order and streams);
+  // returns the number of occluded rays. For benchmarks.
+  uint64_t traceOnly() const;
+  size_t vertexCount() const;
+  size_t traceMemoryBytes() const;
+
+  struct State;
+
+ private:
+  Baker() = default;
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace prt

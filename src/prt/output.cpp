@@ -97,6 +97,8 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   j["samples"] = settings.samples;
   j["seed"] = settings.seed;
   j["originOffset"] = settings.originOffset;
+  j["sampler"] = toString(settings.sampler);
+  j["coherent"] = settings.coherent;
   j["buffer"] = {{"uri", fileName(binPath)},
                  {"byteLength", bytes},
                  {"componentType", "float32"},

@@ -110,14 +110,34 @@ double irP(int i, int a, int b, int l, const Band& r1, const Band& prev) {
   return r1(i, 0) * prev(a, b);
 }
 
-double irEntry(int l, int m, int mp, const Band& r1, const Band& prev) {
-  const int am = std::abs(m);
-  const double d = m == 0 ? 1.0 : 0.0;
-  const double denom = std::abs(mp) == l ? (2.0 * l) * (2.0 * l - 1.0) : double(l + mp) * double(l - mp);
-  const double u = std::sqrt(double(l + m) * double(l - m) / denom);
-  const double v = 0.5 * std::sqrt((1.0 + d) * double(l + am - 1) * double(l + am) / denom) * (1.0 - 2.0 * d);
-  const double w = -0.5 * std::sqrt(double(l - am - 1) * double(l - am) / denom) * (1.0 - d);
+// The coefficients u, v, w of Ivanic-Ruedenberg, Table 1, depend only on (l, m, m'): computed once.
+struct IrCoefficients {
+  // [shBlockOffset(l) + (m + l)(2l+1) + (m' + l)] for l >= 1
+  std::array<double, shBlockOffset(kMaxBands)> u{}, v{}, w{};
+  IrCoefficients() {
+    for (int l = 1; l < kMaxBands; ++l)
+      for (int m = -l; m <= l; ++m)
+        for (int mp = -l; mp <= l; ++mp) {
+          const int am = std::abs(m);
+          const double d = m == 0 ? 1.0 : 0.0;
+          const double denom = std::abs(mp) == l ? (2.0 * l) * (2.0 * l - 1.0) : double(l + mp) * double(l - mp);
+          const int k = shBlockOffset(l) + (m + l) * (2 * l + 1) + (mp + l);
+          u[k] = std::sqrt(double(l + m) * double(l - m) / denom);
+          v[k] = 0.5 * std::sqrt((1.0 + d) * double(l + am - 1) * double(l + am) / denom) * (1.0 - 2.0 * d);
+          w[k] = -0.5 * std::sqrt(double(l - am - 1) * double(l - am) / denom) * (1.0 - d);
+        }
+  }
+};
 
+const IrCoefficients& irCoefficients() {
+  static const IrCoefficients table;  // immutable after construction (thread-safe init)
+  return table;
+}
+
+double irEntry(int l, int m, int mp, const Band& r1, const Band& prev) {
+  const IrCoefficients& c = irCoefficients();
+  const int k = shBlockOffset(l) + (m + l) * (2 * l + 1) + (mp + l);
+  const double u = c.u[k], v = c.v[k], w = c.w[k];
   double result = 0.0;
   if (u != 0.0) result += u * irP(0, m, mp, l, r1, prev);
   if (v != 0.0) {

@@ -19,6 +19,7 @@ static_assert(offsetof(Ray, orgX) == offsetof(RTCRay, org_x) && offsetof(Ray, tn
               "prt::Ray layout must match RTCRay");
 static_assert(alignof(RTCRay) <= 16, "RTCRay alignment");
 
+
 struct Tracer::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
@@ -100,10 +101,10 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
 
 Tracer::~Tracer() = default;
 
-void Tracer::occluded(Ray* rays, size_t count) const {
+void Tracer::occluded(Ray* rays, size_t count, bool coherent) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   rtcOccluded1M(impl_->scene, &ctx, reinterpret_cast<RTCRay*>(rays), static_cast<unsigned>(count), sizeof(Ray));
 }
 

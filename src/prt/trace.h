@@ -33,8 +33,9 @@ class Tracer {
   Tracer(const Tracer&) = delete;
   Tracer& operator=(const Tracer&) = delete;
 
-  // Tests rays[0 .. count) for occlusion in [tnear, tfar]; thread-safe.
-  void occluded(Ray* rays, size_t count) const;
+  // Tests rays[0 .. count) for occlusion in [tnear, tfar]; thread-safe. coherent: the stream holds
+  // bundles of similar rays (Embree's RTC_INTERSECT_CONTEXT_FLAG_COHERENT), else incoherent rays.
+  void occluded(Ray* rays, size_t count, bool coherent = false) const;
   static bool isOccluded(const Ray& r) { return std::isinf(r.tfar) && r.tfar < 0.0f; }
 
   size_t triangleCount() const { return triangles_; }

@@ -1,0 +1,15 @@
+// ply_loader.h - ASCII PLY triangle meshes (e.g. the Stanford bunny) to prt::Scene, for the benchmark
+// and tests. Reads "element vertex" with float x, y, z (other vertex properties skipped) and
+// "element face" with a "list uchar int|uint vertex_indices" property; polygons are fanned into triangles.
+// The mesh is one instance with the identity transform and area-weighted vertex normals.
+#pragma once
+
+#include <string>
+
+#include "prt/scene.h"
+
+namespace prt {
+
+bool loadPly(const std::string& path, Scene* scene, std::string* error);
+
+}  // namespace prt

@@ -1,0 +1,289 @@
+// prtbake-bench: how fast the bake is against Embree's own speed, on the same rays, in one run.
+//
+//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality]
+//
+// For each scene, thread count (1 and all cores) and sample count (256, 1024) it times, after the same
+// preparation (BVH build, tables):
+//   raw      Baker::traceOnly with coherent = false: generating and tracing exactly the rays of the plain
+//            incoherent bake in rtcOccluded1M streams of 1024 rays, nothing else (no SH work);
+//   bake     the full incoherent bake (tracing, projection, solve, rotation, output files), bands 3 and 5;
+//   coherent the full default bake: Morton-ordered vertex groups sharing a direction set, traced
+//            sample-major as coherent streams; its gain is reported over raw.
+// Each figure is the best of `repeats` runs, the runs interleaved, so that the ratios are measured in one
+// run on a shared machine. Peak memory is measured in a child process (getrusage of the child) against
+// the sum of scene data, Embree's BVH and geometry (its memory monitor) and the output buffer.
+// --quality prints the bunny's RMS coefficient error against a 65,536-ray reference for the Sobol and the
+// independent random sampler.
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "prt/bake.h"
+#include "prt/gltf_loader.h"
+#include "prt/output.h"
+#include "prt/ply_loader.h"
+#include "prt/procedural.h"
+
+namespace {
+
+const std::string kSource = PRTBAKE_SOURCE;
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+prt::Scene largeScene() {
+  // 5 x 5 torus knots, 1024 x 24 each: 640,625 vertices, 1,228,800 triangles, on a ground plane.
+  prt::Scene s;
+  prt::Primitive knot;
+  const prt::GltfPrimitiveData k = prt::torusKnot(2, 3, 1.0, 0.45, 0.22, 1024, 24);
+  knot.positions = k.positions;
+  knot.normals = k.normals;
+  knot.triangles = k.indices;
+  s.primitives.push_back(knot);
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j) s.instances.push_back({i * 5 + j, 0, prt::Mat4::translation(i * 2.6, 0, j * 2.6)});
+  return s;
+}
+
+bool loadScene(const std::string& name, prt::Scene* scene, std::string* error) {
+  if (name == "large") {
+    *scene = largeScene();
+    return true;
+  }
+  if (name == "bunny") return prt::loadPly(kSource + "/../shared/gltf-samples/StanfordBunny/ply/bun_zipper.ply", scene, error);
+  prt::LoadOptions lo;
+  for (const char* ext : {".glb", ".gltf"}) {
+    const std::string path = kSource + "/assets/" + name + ext;
+    if (std::ifstream(path)) return prt::loadGltf(path, lo, scene, error);
+  }
+  *error = "no such scene: " + name;
+  return false;
+}
+
+size_t sceneBytes(const prt::Scene& s) {
+  size_t b = 0;
+  for (const prt::Primitive& p : s.primitives)
+    b += p.positions.size() * sizeof(prt::Vec3f) + p.normals.size() * sizeof(prt::Vec3f) + p.triangles.size() * 4;
+  return b + s.instances.size() * sizeof(prt::Instance);
+}
+
+struct Timing {
+  double seconds = 1e300;
+};
+
+// Memory child: bake `name` at all threads with output, print the parts, exit.
+int memoryChild(const std::string& name, int samples) {
+  std::string error;
+  prt::Scene scene;
+  if (!loadScene(name, &scene, &error)) {
+    std::fprintf(stderr, "%s\n", error.c_str());
+    return 1;
+  }
+  prt::BakeSettings s;
+  s.samples = samples;
+  prt::BakeResult r;
+  if (!prt::bake(scene, s, &r, &error)) return 1;
+  const std::string out = "/tmp/prtbake-bench-" + std::to_string(::getpid()) + ".json";
+  if (!prt::writeBake(out, name, s, r, {}, &error)) return 1;
+  std::remove(out.c_str());
+  std::remove(prt::bufferPathFor(out).c_str());
+  std::printf("%zu %zu %zu\n", sceneBytes(scene), r.traceMemoryBytes, r.coefficients.size() * sizeof(float));
+  return 0;
+}
+
+long baselineMaxRssKb(const char* self) {
+  // A child that only starts and exits: the process baseline (libraries, runtime).
+  pid_t pid = fork();
+  if (pid == 0) {
+    execl(self, self, "--noop", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int st = 0;
+  rusage ru{};
+  wait4(pid, &st, 0, &ru);
+  return ru.ru_maxrss;
+}
+
+void measureMemory(const char* self, const std::string& name, int samples) {
+  int fds[2];
+  if (pipe(fds) != 0) return;
+  pid_t pid = fork();
+  if (pid == 0) {
+    dup2(fds[1], 1);
+    close(fds[0]);
+    const std::string sm = std::to_string(samples);
+    execl(self, self, "--memory-child", name.c_str(), sm.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  close(fds[1]);
+  char buf[256] = {};
+  ssize_t n = read(fds[0], buf, sizeof buf - 1);
+  close(fds[0]);
+  int st = 0;
+  rusage ru{};
+  wait4(pid, &st, 0, &ru);
+  size_t scene = 0, bvh = 0, out = 0;
+  if (n <= 0 || std::sscanf(buf, "%zu %zu %zu", &scene, &bvh, &out) != 3) {
+    std::printf("  memory: child failed\n");
+    return;
+  }
+  const long base = baselineMaxRssKb(self);
+  const double peak = double(ru.ru_maxrss - base) * 1024.0, parts = double(scene + bvh + out);
+  std::printf("  memory (%d samples, all threads): peak %.1f MiB over a %.1f MiB baseline; scene %.1f + BVH %.1f + output %.1f = %.1f MiB; ratio %.2f\n",
+              samples, peak / 1048576.0, base / 1024.0, scene / 1048576.0, bvh / 1048576.0, out / 1048576.0, parts / 1048576.0,
+              peak / parts);
+}
+
+void benchScene(const std::string& name, bool quick, int repeats, const char* self) {
+  std::string error;
+  prt::Scene scene;
+  if (!loadScene(name, &scene, &error)) {
+    std::printf("%s: %s\n", name.c_str(), error.c_str());
+    return;
+  }
+  std::printf("\n== %s: %zu instances, %zu vertices, %zu triangles\n", name.c_str(), scene.instances.size(), scene.vertexCount(),
+              scene.triangleCount());
+  std::printf("  %-7s %-7s %-5s %12s %12s %7s %12s %7s\n", "threads", "samples", "bands", "raw Mray/s", "bake Mray/s", "bake/raw",
+              "coher Mray/s", "coh/raw");
+  const int all = int(std::max(1u, std::thread::hardware_concurrency()));
+  const std::vector<int> threadCounts = all > 1 ? std::vector<int>{1, all} : std::vector<int>{1};
+  const std::vector<int> sampleCounts = quick ? std::vector<int>{256} : std::vector<int>{256, 1024};
+  const std::string out = "/tmp/prtbake-bench-" + std::to_string(::getpid()) + ".json";
+  struct Row {
+    int threads, samples, bands;
+    double raw, bake, coherent;
+  };
+  std::vector<Row> rows;
+  for (int samples : sampleCounts)
+    for (int threads : threadCounts) {
+      prt::BakeSettings base;
+      base.samples = samples;
+      base.threads = threads;
+      base.coherent = false;
+      base.bands = 3;
+      auto rawBaker = prt::Baker::create(scene, base, &error);
+      std::vector<std::unique_ptr<prt::Baker>> bakers, coherentBakers;
+      for (int bands : {3, 5}) {
+        prt::BakeSettings s = base;
+        s.bands = bands;
+        bakers.push_back(prt::Baker::create(scene, s, &error));
+        s.coherent = true;
+        coherentBakers.push_back(prt::Baker::create(scene, s, &error));
+      }
+      const double rays = double(scene.vertexCount()) * samples;
+      double tRaw = 1e300, tBake[2] = {1e300, 1e300}, tCoh[2] = {1e300, 1e300};
+      for (int rep = 0; rep < repeats; ++rep) {
+        double t0 = now();
+        rawBaker->traceOnly();
+        tRaw = std::min(tRaw, now() - t0);
+        for (int b = 0; b < 2; ++b) {
+          prt::BakeSettings s = base;
+          s.bands = b ? 5 : 3;
+          prt::BakeResult r;
+          t0 = now();
+          bakers[b]->run(&r);
+          prt::writeBake(out, name, s, r, {}, &error);
+          tBake[b] = std::min(tBake[b], now() - t0);
+          s.coherent = true;
+          t0 = now();
+          coherentBakers[b]->run(&r);
+          prt::writeBake(out, name, s, r, {}, &error);
+          tCoh[b] = std::min(tCoh[b], now() - t0);
+        }
+      }
+      for (int b = 0; b < 2; ++b) {
+        rows.push_back({threads, samples, b ? 5 : 3, rays / tRaw * 1e-6, rays / tBake[b] * 1e-6, rays / tCoh[b] * 1e-6});
+        const Row& r = rows.back();
+        std::printf("  %-7d %-7d %-5d %12.2f %12.2f %7.3f %12.2f %7.3f\n", r.threads, r.samples, r.bands, r.raw, r.bake, r.bake / r.raw,
+                    r.coherent, r.coherent / r.raw);
+      }
+      std::fflush(stdout);
+    }
+  std::remove(out.c_str());
+  std::remove(prt::bufferPathFor(out).c_str());
+  if (threadCounts.size() > 1) {
+    for (const Row& a : rows)
+      for (const Row& b : rows)
+        if (a.threads == 1 && b.threads > 1 && a.samples == b.samples && a.bands == b.bands)
+          std::printf("  scaling 1 -> %d threads, %d samples, %d bands: raw %.2fx, bake %.2fx, coherent %.2fx\n", b.threads,
+                      a.samples, a.bands, b.raw / a.raw, b.bake / a.bake, b.coherent / a.coherent);
+  }
+  measureMemory(self, name, quick ? 256 : 1024);
+}
+
+// RMS coefficient error of the bunny against a high-sample reference, for both samplers.
+void quality() {
+  std::string error;
+  prt::Scene scene;
+  if (!loadScene("bunny", &scene, &error)) {
+    std::printf("%s\n", error.c_str());
+    return;
+  }
+  prt::BakeSettings s;
+  s.projection = prt::Projection::Standard;
+  s.bands = 3;
+  s.samples = 65536;
+  s.seed = 12345;  // the reference's own seed, independent of the test bakes
+  prt::BakeResult ref;
+  const double t0 = now();
+  prt::bake(scene, s, &ref, &error);
+  std::printf("\n== quality: bunny, standard projection, 3 bands; reference 65,536 rays/vertex (%.0f s)\n", now() - t0);
+  std::printf("  %-8s %14s %14s %8s\n", "rays", "RMS sobol", "RMS random", "ratio");
+  for (int n : {64, 256, 1024, 4096}) {
+    double rms[2];
+    for (int k = 0; k < 2; ++k) {
+      s.samples = n;
+      s.seed = 0;
+      s.sampler = k ? prt::Sampler::Random : prt::Sampler::Sobol;
+      prt::BakeResult r;
+      prt::bake(scene, s, &r, &error);
+      double sum = 0;
+      for (size_t i = 0; i < r.coefficients.size(); ++i) {
+        const double d = double(r.coefficients[i]) - ref.coefficients[i];
+        sum += d * d;
+      }
+      rms[k] = std::sqrt(sum / r.coefficients.size());
+    }
+    std::printf("  %-8d %14.6f %14.6f %8.2f\n", n, rms[0], rms[1], rms[1] / rms[0]);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool quick = false, doQuality = false;
+  std::vector<std::string> scenes = {"sphere_on_plane", "box_room", "torus_knot", "instanced", "bunny", "large"};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--noop") return 0;
+    if (a == "--memory-child" && i + 2 < argc) return memoryChild(argv[i + 1], std::atoi(argv[i + 2]));
+    if (a == "--quick") quick = true;
+    else if (a == "--quality") doQuality = true;
+    else if (a == "--scenes" && i + 1 < argc) {
+      scenes.clear();
+      std::string list = argv[++i];
+      for (size_t p = 0; p != std::string::npos;) {
+        const size_t q = list.find(',', p);
+        scenes.push_back(list.substr(p, q == std::string::npos ? q : q - p));
+        p = q == std::string::npos ? q : q + 1;
+      }
+    } else {
+      std::fprintf(stderr, "usage: prtbake-bench [--quick] [--quality] [--scenes a,b,...]\n");
+      return 2;
+    }
+  }
+  std::printf("prtbake-bench: %u hardware threads\n", std::thread::hardware_concurrency());
+  for (const std::string& s : scenes) benchScene(s, quick, s == "large" ? 1 : 3, argv[0]);
+  if (doQuality) quality();
+  return 0;
+}
