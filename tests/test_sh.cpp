@@ -164,6 +164,31 @@ TEST(Sh, RotationIsOrthogonalAndComposes) {
       }
 }
 
+TEST(Sh, FastRotationMatchesTheMatrix) {
+  std::mt19937_64 rng(6);
+  std::vector<double> in(kMaxCoefficients), a(kMaxCoefficients), b(kMaxCoefficients);
+  for (int t = 0; t < 200; ++t) {
+    double r[3][3];
+    testutil::randomRotation(rng, r);
+    if (t % 3 == 1)
+      for (int j = 0; j < 3; ++j) r[1][j] = -r[1][j];  // mirrors too
+    if (t == 2) {  // beta = 0 and beta = pi: the Euler angles' degenerate cases
+      const double zr[3][3] = {{0.6, -0.8, 0}, {0.8, 0.6, 0}, {0, 0, 1}};
+      std::copy(&zr[0][0], &zr[0][0] + 9, &r[0][0]);
+    }
+    if (t == 5) {
+      const double flip[3][3] = {{-0.6, 0.8, 0}, {0.8, 0.6, 0}, {0, 0, -1}};
+      std::copy(&flip[0][0], &flip[0][0] + 9, &r[0][0]);
+    }
+    for (double& c : in) c = std::normal_distribution<double>()(rng);
+    for (int bands = 1; bands <= kMaxBands; ++bands) {
+      ShRotation(bands, r).apply(in.data(), a.data());
+      shRotate(bands, r, in.data(), b.data());
+      for (int i = 0; i < bands * bands; ++i) ASSERT_NEAR(a[i], b[i], 1e-11) << "t " << t << " bands " << bands << " i " << i;
+    }
+  }
+}
+
 TEST(Sampling, SobolFirstPointsFormANet) {
   // The first 2^k points of the scrambled 2D Sobol sequence put exactly one point in each of the 2^k
   // elementary intervals of every shape [i/2^a, (i+1)/2^a) x [j/2^b, (j+1)/2^b), a + b = k.

@@ -285,9 +285,8 @@ void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t*
   else
     std::copy(bl, bl + nc, cl);
   // Rotate from the tangent frame to the output frame.
-  const ShRotation m(st.settings.bands, st.settings.frame == Frame::World ? vs.fw : vs.g);
   double co[kMaxCoefficients];
-  m.apply(cl, co);
+  shRotate(st.settings.bands, st.settings.frame == Frame::World ? vs.fw : vs.g, cl, co);
   for (int i = 0; i < nc; ++i) out[i] = float(co[i]);
 }
 

@@ -202,6 +202,81 @@ ShRotation::ShRotation(int bands, const double r[3][3]) : bands_(bands) {
   }
 }
 
+namespace {
+
+// In place: the SH rotation of Rz(angle), for bands 1.. : (Y_m, Y_-m) turn by m * angle.
+void rotateZ(int bands, double angle, double* v) {
+  const double c1 = std::cos(angle), s1 = std::sin(angle);
+  double c = 1.0, s = 0.0;
+  for (int m = 1; m < bands; ++m) {
+    const double cn = c * c1 - s * s1, sn = s * c1 + c * s1;  // cos(m a), sin(m a) by the angle sum
+    c = cn;
+    s = sn;
+    for (int l = m; l < bands; ++l) {
+      double& p = v[shIndex(l, m)];
+      double& q = v[shIndex(l, -m)];
+      const double pm = p, qm = q;
+      p = c * pm - s * qm;
+      q = s * pm + c * qm;
+    }
+  }
+}
+
+// M(Rx(90 degrees)) for every band, built once.
+const ShRotation& quarterTurnX() {
+  static const double rx[3][3] = {{1, 0, 0}, {0, 0, -1}, {0, 1, 0}};
+  static const ShRotation table(kMaxBands, rx);  // immutable after construction (thread-safe init)
+  return table;
+}
+
+// out = M in (transpose: M^T in) with the fixed quarter turn, band by band.
+void applyQuarterTurnX(int bands, bool transpose, const double* in, double* out) {
+  const ShRotation& q = quarterTurnX();
+  out[0] = in[0];
+  for (int l = 1; l < bands; ++l) {
+    const int base = l * l;
+    for (int m = -l; m <= l; ++m) {
+      double sum = 0.0;
+      for (int k = -l; k <= l; ++k) sum += (transpose ? q.entry(l, k, m) : q.entry(l, m, k)) * in[base + k + l];
+      out[base + m + l] = sum;
+    }
+  }
+}
+
+}  // namespace
+
+void shRotate(int bands, const double r[3][3], const double* in, double* out) {
+  assert(bands >= 1 && bands <= kMaxBands && in != out);
+  const int n = shCount(bands);
+  double a[3][3];
+  const double det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
+                     r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
+  const double sign = det < 0.0 ? -1.0 : 1.0;  // a reflection: rotate by -R, then the parity (-1)^l
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) a[i][j] = sign * r[i][j];
+  // zyz Euler angles of a = Rz(alpha) Ry(beta) Rz(gamma): a[0][2] = cos(alpha) sin(beta),
+  // a[1][2] = sin(alpha) sin(beta), a[2][2] = cos(beta). gamma is then read off Ry(-beta) Rz(-alpha) a, which
+  // keeps the product exact even where alpha is ill-determined (sin(beta) near 0).
+  const double sb = std::sqrt(a[0][2] * a[0][2] + a[1][2] * a[1][2]);
+  const double beta = std::atan2(sb, a[2][2]);
+  const double alpha = sb > 0.0 ? std::atan2(a[1][2], a[0][2]) : 0.0;
+  const double ca = std::cos(alpha), sa = std::sin(alpha), cb = std::cos(beta), sbb = std::sin(beta);
+  // Column 0 of Ry(-beta) Rz(-alpha) a = Rz(gamma) is (cos gamma, sin gamma, 0).
+  const double z0 = ca * a[0][0] + sa * a[1][0], z1 = -sa * a[0][0] + ca * a[1][0];
+  const double gamma = std::atan2(z1, cb * z0 - sbb * a[2][0]);
+
+  double t0[kMaxCoefficients], t1[kMaxCoefficients];
+  std::copy(in, in + n, t0);
+  rotateZ(bands, gamma, t0);
+  applyQuarterTurnX(bands, false, t0, t1);
+  rotateZ(bands, beta, t1);
+  applyQuarterTurnX(bands, true, t1, out);
+  rotateZ(bands, alpha, out);
+  if (sign < 0.0)
+    for (int l = 1; l < bands; l += 2)
+      for (int i = l * l; i < (l + 1) * (l + 1); ++i) out[i] = -out[i];
+}
+
 void ShRotation::apply(const double* in, double* out) const {
   assert(in != out);
   out[0] = in[0];
