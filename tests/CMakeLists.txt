@@ -16,3 +16,6 @@ add_dependencies(prt_tests prtbake)
 
 include(GoogleTest)
 gtest_discover_tests(prt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The benchmark must keep working: a quick run on one small scene (it prints figures; nothing is timed).
+add_test(NAME bench_smoke COMMAND prtbake-bench --quick --scenes box_room)

@@ -10,11 +10,11 @@
 //   coherent the full default bake: Morton-ordered vertex groups sharing a direction set, traced
 //            sample-major as coherent streams; its gain is reported over raw.
 // Each figure is the best of `repeats` runs, the runs interleaved, so that the ratios are measured in one
-// run on a shared machine. Peak memory is measured in a child process (getrusage of the child) against
-// the sum of scene data, Embree's BVH and geometry (its memory monitor) and the output buffer.
+// run on a shared machine. Peak memory is measured in a child process (its VmHWM less its resident size
+// before loading) against the sum of scene data, Embree's BVH and geometry (its memory monitor) and the
+// output buffer.
 // --quality prints the bunny's RMS coefficient error against a 65,536-ray reference for the Sobol and the
 // independent random sampler.
-#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -81,8 +81,20 @@ struct Timing {
   double seconds = 1e300;
 };
 
-// Memory child: bake `name` at all threads with output, print the parts, exit.
+// A field of /proc/self/status in KiB (VmRSS, VmHWM), or 0.
+long statusKb(const char* field) {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  const std::string key = std::string(field) + ":";
+  while (std::getline(f, line))
+    if (line.rfind(key, 0) == 0) return std::atol(line.c_str() + key.size());
+  return 0;
+}
+
+// Memory child (a fresh process, so VmHWM is its own): bake `name` at all threads with output, print
+// the resident size before loading, the peak, and the parts.
 int memoryChild(const std::string& name, int samples) {
+  const long startKb = statusKb("VmRSS");
   std::string error;
   prt::Scene scene;
   if (!loadScene(name, &scene, &error)) {
@@ -97,21 +109,9 @@ int memoryChild(const std::string& name, int samples) {
   if (!prt::writeBake(out, name, s, r, {}, &error)) return 1;
   std::remove(out.c_str());
   std::remove(prt::bufferPathFor(out).c_str());
-  std::printf("%zu %zu %zu\n", sceneBytes(scene), r.traceMemoryBytes, r.coefficients.size() * sizeof(float));
+  std::printf("%zu %zu %zu %ld %ld\n", sceneBytes(scene), r.traceMemoryBytes, r.coefficients.size() * sizeof(float), startKb,
+              statusKb("VmHWM"));
   return 0;
-}
-
-long baselineMaxRssKb(const char* self) {
-  // A child that only starts and exits: the process baseline (libraries, runtime).
-  pid_t pid = fork();
-  if (pid == 0) {
-    execl(self, self, "--noop", static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  int st = 0;
-  rusage ru{};
-  wait4(pid, &st, 0, &ru);
-  return ru.ru_maxrss;
 }
 
 void measureMemory(const char* self, const std::string& name, int samples) {
@@ -130,15 +130,14 @@ void measureMemory(const char* self, const std::string& name, int samples) {
   ssize_t n = read(fds[0], buf, sizeof buf - 1);
   close(fds[0]);
   int st = 0;
-  rusage ru{};
-  wait4(pid, &st, 0, &ru);
+  waitpid(pid, &st, 0);
   size_t scene = 0, bvh = 0, out = 0;
-  if (n <= 0 || std::sscanf(buf, "%zu %zu %zu", &scene, &bvh, &out) != 3) {
+  long base = 0, hwm = 0;
+  if (n <= 0 || std::sscanf(buf, "%zu %zu %zu %ld %ld", &scene, &bvh, &out, &base, &hwm) != 5) {
     std::printf("  memory: child failed\n");
     return;
   }
-  const long base = baselineMaxRssKb(self);
-  const double peak = double(ru.ru_maxrss - base) * 1024.0, parts = double(scene + bvh + out);
+  const double peak = double(hwm - base) * 1024.0, parts = double(scene + bvh + out);
   std::printf("  memory (%d samples, all threads): peak %.1f MiB over a %.1f MiB baseline; scene %.1f + BVH %.1f + output %.1f = %.1f MiB; ratio %.2f\n",
               samples, peak / 1048576.0, base / 1024.0, scene / 1048576.0, bvh / 1048576.0, out / 1048576.0, parts / 1048576.0,
               peak / parts);
