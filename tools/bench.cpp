@@ -180,8 +180,10 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
         coherentBakers.push_back(prt::Baker::create(scene, s, &error));
       }
       const double rays = double(scene.vertexCount()) * samples;
+      // Small scenes run in milliseconds: repeat until each figure rests on about 3e7 rays (best of).
+      const int reps = std::max(repeats, std::min(50, int(std::ceil(3e7 / rays))));
       double tRaw = 1e300, tBake[2] = {1e300, 1e300}, tCoh[2] = {1e300, 1e300};
-      for (int rep = 0; rep < repeats; ++rep) {
+      for (int rep = 0; rep < reps; ++rep) {
         double t0 = now();
         rawBaker->traceOnly();
         tRaw = std::min(tRaw, now() - t0);
@@ -283,6 +285,7 @@ int main(int argc, char** argv) {
   }
   std::printf("prtbake-bench: %u hardware threads\n", std::thread::hardware_concurrency());
   for (const std::string& s : scenes) benchScene(s, quick, s == "large" ? 1 : 3, argv[0]);
+
   if (doQuality) quality();
   return 0;
 }

@@ -216,19 +216,20 @@ uint64_t traceGroup(const Baker::State& st, const VertexSetup* setups, size_t co
   const size_t n = size_t(st.samples->count);
   const float* dirs = st.samples->directions.data();
   const bool sampleMajor = st.settings.coherent;
-  std::vector<uint32_t> valid;
+  uint32_t valid[kCoherentGroup];
+  size_t nv = 0;
   for (size_t i = 0; i < count; ++i)
-    if (setups[i].valid) valid.push_back(uint32_t(i));
-  const size_t total = valid.size() * n;
+    if (setups[i].valid) valid[nv++] = uint32_t(i);
+  const size_t total = nv * n;
   occluded.assign(count * n, 0);
   rays.resize(std::min(kStreamSize, total));
   uint64_t hits = 0;
+  // (vi, k): the valid vertex and the sample of the next ray, advanced without divisions.
+  size_t vi = 0, k = 0;
   for (size_t start = 0; start < total; start += kStreamSize) {
     const size_t m = std::min(kStreamSize, total - start);
+    const size_t vi0 = vi, k0 = k;
     for (size_t j = 0; j < m; ++j) {
-      const size_t r = start + j;
-      const size_t vi = sampleMajor ? r % valid.size() : r / n;
-      const size_t k = sampleMajor ? r / valid.size() : r % n;
       const VertexSetup& vs = setups[valid[vi]];
       const float* d = dirs + 3 * k;
       Ray& ray = rays[j];
@@ -244,40 +245,66 @@ uint64_t traceGroup(const Baker::State& st, const VertexSetup* setups, size_t co
       ray.mask = 0xffffffffu;
       ray.id = static_cast<unsigned>(j);
       ray.flags = 0;
+      if (sampleMajor) {
+        if (++vi == nv) vi = 0, ++k;
+      } else if (++k == n) {
+        k = 0, ++vi;
+      }
     }
     st.tracer->occluded(rays.data(), m, sampleMajor);
+    size_t rv = vi0, rk = k0;
     for (size_t j = 0; j < m; ++j) {
-      const size_t r = start + j;
-      const size_t vi = sampleMajor ? r % valid.size() : r / n;
-      const size_t k = sampleMajor ? r / valid.size() : r % n;
       const uint8_t o = Tracer::isOccluded(rays[j]) ? 1 : 0;
-      occluded[valid[vi] * n + k] = o;
+      occluded[valid[rv] * n + rk] = o;
       hits += o;
+      if (sampleMajor) {
+        if (++rv == nv) rv = 0, ++rk;
+      } else if (++rk == n) {
+        rk = 0, ++rv;
+      }
     }
   }
   return hits;
 }
 
 // Projects one vertex's visibility into out[0 .. bands^2).
-void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, float* out) {
+void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, std::vector<uint32_t>& scratch,
+                   float* out) {
   const int nc = shCount(st.settings.bands);
   const size_t n = size_t(st.samples->count);
+  // The minority of the rays (visible or occluded), listed without branches on the visibility.
+  std::vector<uint32_t>& rows = scratch;
+  rows.resize(n);
   size_t occludedCount = 0;
-  for (size_t k = 0; k < n; ++k) occludedCount += occ[k];
+  for (size_t k = 0; k < n; ++k) {
+    rows[occludedCount] = uint32_t(k);
+    occludedCount += occ[k];
+  }
+  const bool subtract = occludedCount * 2 <= n;
+  size_t count = occludedCount;
+  if (!subtract) {
+    count = 0;
+    for (size_t k = 0; k < n; ++k) {
+      rows[count] = uint32_t(k);
+      count += 1u - occ[k];
+    }
+  }
   // b_local: sum the table rows of the visible rays, or subtract the occluded ones from the total,
   // whichever is fewer. Either way a fully occluded vertex gives exact zeros and an unoccluded one the
   // exact total.
   double bl[kMaxCoefficients] = {};
   const double* table = st.samples->table.data();
-  if (occludedCount * 2 <= n) {
+  if (subtract) {
     for (int i = 0; i < nc; ++i) bl[i] = st.samples->total[i];
-    for (size_t k = 0; k < n; ++k)
-      if (occ[k])
-        for (int i = 0; i < nc; ++i) bl[i] -= table[k * nc + i];
+    for (size_t j = 0; j < count; ++j) {
+      const double* row = table + size_t(rows[j]) * nc;
+      for (int i = 0; i < nc; ++i) bl[i] -= row[i];
+    }
   } else {
-    for (size_t k = 0; k < n; ++k)
-      if (!occ[k])
-        for (int i = 0; i < nc; ++i) bl[i] += table[k * nc + i];
+    for (size_t j = 0; j < count; ++j) {
+      const double* row = table + size_t(rows[j]) * nc;
+      for (int i = 0; i < nc; ++i) bl[i] += row[i];
+    }
   }
   double cl[kMaxCoefficients];
   if (st.projector)
@@ -290,13 +317,19 @@ void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t*
   for (int i = 0; i < nc; ++i) out[i] = float(co[i]);
 }
 
-// Runs fn(group, setups, occluded) for every group, in parallel, with the settings' thread count.
+// Per-task buffers, reused from group to group.
+struct Scratch {
+  std::vector<Ray> rays;
+  std::vector<uint8_t> occluded;
+  std::vector<uint32_t> rows;
+};
+
+// Runs fn(group, setups, scratch) for every group, in parallel, with the settings' thread count.
 template <class Fn>
 void forEachGroup(const Baker::State& st, Fn fn) {
   auto work = [&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, st.groups.size(), 2), [&](const tbb::blocked_range<size_t>& r) {
-      std::vector<Ray> rays;
-      std::vector<uint8_t> occluded;
+      Scratch scratch;
       VertexSetup setups[kCoherentGroup];
       for (size_t gi = r.begin(); gi != r.end(); ++gi) {
         const Group& g = st.groups[gi];
@@ -307,7 +340,7 @@ void forEachGroup(const Baker::State& st, Fn fn) {
           const double phi = 2.0 * kPi * hashToUnit(hashCombine(st.settings.seed, key));
           setups[i] = setupVertex(st, g.instance, v, phi);
         }
-        fn(g, setups, rays, occluded);
+        fn(g, setups, scratch);
       }
     });
   };
@@ -399,8 +432,8 @@ void Baker::run(BakeResult* result, BakeProgress* progress) const {
   const size_t n = size_t(st.samples->count);
   std::atomic<size_t> unbakeable{0};
   float* out = result->coefficients.data();
-  forEachGroup(st, [&](const Group& g, const VertexSetup* setups, std::vector<Ray>& rays, std::vector<uint8_t>& occ) {
-    traceGroup(st, setups, g.count, rays, occ);
+  forEachGroup(st, [&](const Group& g, const VertexSetup* setups, Scratch& sc) {
+    traceGroup(st, setups, g.count, sc.rays, sc.occluded);
     size_t failed = 0;
     for (uint32_t i = 0; i < g.count; ++i) {
       const size_t v = st.order[g.first + i];
@@ -410,7 +443,7 @@ void Baker::run(BakeResult* result, BakeProgress* progress) const {
         ++failed;
         continue;
       }
-      projectVertex(st, setups[i], &occ[i * n], dst);
+      projectVertex(st, setups[i], &sc.occluded[i * n], sc.rows, dst);
     }
     if (failed) unbakeable += failed;
     if (progress) progress->raysDone += uint64_t(g.count) * n;
@@ -421,8 +454,8 @@ void Baker::run(BakeResult* result, BakeProgress* progress) const {
 uint64_t Baker::traceOnly() const {
   const State& st = *state_;
   std::atomic<uint64_t> hits{0};
-  forEachGroup(st, [&](const Group& g, const VertexSetup* setups, std::vector<Ray>& rays, std::vector<uint8_t>& occ) {
-    hits += traceGroup(st, setups, g.count, rays, occ);
+  forEachGroup(st, [&](const Group& g, const VertexSetup* setups, Scratch& sc) {
+    hits += traceGroup(st, setups, g.count, sc.rays, sc.occluded);
   });
   return hits;
 }
