@@ -17,6 +17,8 @@ find_package(TinyGLTF REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(draco REQUIRED)          # KHR_draco_mesh_compression (libdraco-dev)
+find_package(meshoptimizer REQUIRED)  # EXT_meshopt_compression (libmeshoptimizer-dev)
 
 set(PRT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wfloat-conversion)
 if(PRTBAKE_SANITIZE)
@@ -31,6 +33,7 @@ add_library(prt_core STATIC
   src/prt/hemisphere.cpp
   src/prt/scene.cpp
   src/prt/gltf_loader.cpp
+  src/prt/gltf_decode.cpp
   src/prt/gltf_writer.cpp
   src/prt/trace.cpp
   src/prt/bake.cpp
@@ -42,8 +45,10 @@ target_include_directories(prt_core PUBLIC src)
 target_compile_options(prt_core PRIVATE ${PRT_WARNINGS})
 target_compile_definitions(prt_core PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
 # Each third-party library is used by as few sources as possible:
-#   tinygltf: gltf_loader.cpp   Embree: trace.cpp   nlohmann-json: gltf_writer.cpp, output.cpp
+#   tinygltf: gltf_loader.cpp   Embree: trace.cpp   nlohmann-json: gltf_writer.cpp, output.cpp, gltf_decode.cpp
+#   Draco, meshoptimizer: gltf_decode.cpp
 target_link_libraries(prt_core PRIVATE embree TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
+                               draco::draco meshoptimizer::meshoptimizer
                                PUBLIC TBB::tbb)
 
 add_executable(prtbake src/cli/main.cpp)

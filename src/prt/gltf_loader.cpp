@@ -3,6 +3,8 @@
 
 #include <tiny_gltf.h>
 
+#include "prt/gltf_decode.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -102,14 +104,16 @@ uint32_t decodeIndex(const unsigned char* p, int componentType) {
 
 class Converter {
  public:
-  Converter(const tinygltf::Model& model, const LoadOptions& options, Scene* scene)
-      : m_(model), opt_(options), scene_(*scene) {}
+  Converter(const tinygltf::Model& model, const gltfdecode::PrepassResult& pre, const LoadOptions& options, Scene* scene)
+      : m_(model), pre_(pre), opt_(options), scene_(*scene) {}
 
   void run();
 
  private:
   const tinygltf::Model& m_;
+  const gltfdecode::PrepassResult& pre_;
   const LoadOptions& opt_;
+  mutable std::map<int, std::vector<unsigned char>> meshoptViews_;  // decoded EXT_meshopt_compression views
   Scene& scene_;
   std::map<std::pair<int, int>, int> primitiveCache_;  // (mesh, primitive) -> index in scene_.primitives, -1 skipped
   bool warnedSkin_ = false, warnedMorph_ = false;
@@ -119,23 +123,91 @@ class Converter {
 
   void warn(const std::string& w) { scene_.warnings.push_back(w); }
 
-  // Bytes of buffer view `viewIndex` from `offset` on, checked to hold `need` bytes.
+  // Bytes of buffer view `viewIndex` from `offset` on, checked to hold `need` bytes. A view compressed with
+  // EXT_meshopt_compression is decoded on first use (only the views the bake reads are decoded).
   const unsigned char* viewBytes(int viewIndex, uint64_t offset, uint64_t need, const std::string& who) const {
     if (viewIndex < 0 || size_t(viewIndex) >= m_.bufferViews.size())
       fail(who, "bufferView " + std::to_string(viewIndex) + " does not exist");
     const tinygltf::BufferView& view = m_.bufferViews[viewIndex];
     const std::string vw = obj("bufferViews", viewIndex);
-    if (view.buffer < 0 || size_t(view.buffer) >= m_.buffers.size())
-      fail(vw, "buffer " + std::to_string(view.buffer) + " does not exist");
-    const tinygltf::Buffer& buf = m_.buffers[view.buffer];
-    const uint64_t vo = view.byteOffset, vl = view.byteLength;
-    if (vo > buf.data.size() || vl > buf.data.size() - vo)
-      fail(vw, "range [" + std::to_string(vo) + ", " + std::to_string(vo + vl) + ") is outside buffers[" +
-                   std::to_string(view.buffer) + "] (" + std::to_string(buf.data.size()) + " bytes)");
+    const unsigned char* base;
+    uint64_t vl;
+    if (view.extensions.count("EXT_meshopt_compression")) {
+      const std::vector<unsigned char>& d = meshoptView(viewIndex);
+      base = d.data();
+      vl = d.size();
+    } else {
+      if (view.buffer < 0 || size_t(view.buffer) >= m_.buffers.size())
+        fail(vw, "buffer " + std::to_string(view.buffer) + " does not exist");
+      if (pre_.fallbackBuffers.count(view.buffer))
+        fail(vw, "refers to buffers[" + std::to_string(view.buffer) +
+                     "], an EXT_meshopt_compression fallback buffer without data, but is not compressed itself");
+      const tinygltf::Buffer& buf = m_.buffers[view.buffer];
+      const uint64_t vo = view.byteOffset;
+      vl = view.byteLength;
+      if (vo > buf.data.size() || vl > buf.data.size() - vo)
+        fail(vw, "range [" + std::to_string(vo) + ", " + std::to_string(vo + vl) + ") is outside buffers[" +
+                     std::to_string(view.buffer) + "] (" + std::to_string(buf.data.size()) + " bytes)");
+      base = buf.data.data() + vo;
+    }
     if (offset > vl || need > vl - offset)
       fail(who, "needs bytes [" + std::to_string(offset) + ", " + std::to_string(offset + need) + ") of " + vw +
                     ", which has " + std::to_string(vl));
-    return buf.data.data() + vo + offset;
+    return base + offset;
+  }
+
+  // An integer member of an extension object, or `def` if absent; an error if present but not an integer.
+  static int64_t extInt(const tinygltf::Value& o, const char* key, int64_t def, const std::string& who, bool required) {
+    if (!o.Has(key)) {
+      if (required) fail(who, std::string("extension property \"") + key + "\" is missing");
+      return def;
+    }
+    const tinygltf::Value& v = o.Get(key);
+    if (v.IsInt() && v.Get<int>() >= 0) return v.Get<int>();
+    if (v.IsNumber() && !v.IsInt()) {
+      const double d = v.GetNumberAsDouble();
+      if (d >= 0 && d < 9.0e15 && d == std::floor(d)) return int64_t(d);
+    }
+    fail(who, std::string("extension property \"") + key + "\" is not a non-negative integer");
+  }
+  static std::string extString(const tinygltf::Value& o, const char* key, const std::string& def, const std::string& who) {
+    if (!o.Has(key)) return def;
+    const tinygltf::Value& v = o.Get(key);
+    if (!v.IsString()) fail(who, std::string("extension property \"") + key + "\" is not a string");
+    return v.Get<std::string>();
+  }
+
+  // EXT_meshopt_compression: the view's content is the decoded `count * byteStride` bytes of the compressed
+  // range [byteOffset, byteOffset + byteLength) of the extension's `buffer`.
+  const std::vector<unsigned char>& meshoptView(int viewIndex) const {
+    const auto it = meshoptViews_.find(viewIndex);
+    if (it != meshoptViews_.end()) return it->second;
+    const std::string vw = obj("bufferViews", viewIndex) + ".extensions.EXT_meshopt_compression";
+    const tinygltf::Value& e = m_.bufferViews[viewIndex].extensions.at("EXT_meshopt_compression");
+    if (!e.IsObject()) fail(vw, "is not an object");
+    const int64_t buffer = extInt(e, "buffer", 0, vw, true);
+    const int64_t offset = extInt(e, "byteOffset", 0, vw, false);
+    const int64_t length = extInt(e, "byteLength", 0, vw, true);
+    const int64_t stride = extInt(e, "byteStride", 0, vw, true);
+    const int64_t count = extInt(e, "count", 0, vw, true);
+    const std::string mode = extString(e, "mode", "", vw);
+    const std::string filter = extString(e, "filter", "NONE", vw);
+    if (size_t(buffer) >= m_.buffers.size()) fail(vw, "buffer " + std::to_string(buffer) + " does not exist");
+    if (pre_.fallbackBuffers.count(int(buffer)))
+      fail(vw, "its source buffers[" + std::to_string(buffer) + "] is a fallback buffer without data");
+    const std::vector<unsigned char>& src = m_.buffers[size_t(buffer)].data;
+    if (uint64_t(offset) > src.size() || uint64_t(length) > src.size() - uint64_t(offset))
+      fail(vw, "range [" + std::to_string(offset) + ", " + std::to_string(offset + length) + ") is outside buffers[" +
+                   std::to_string(buffer) + "] (" + std::to_string(src.size()) + " bytes)");
+    if (uint64_t(count) > opt_.limits.maxElements)
+      fail(vw, "count " + std::to_string(count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
+    if (stride > 256 || uint64_t(count) * uint64_t(stride) > opt_.limits.maxFileBytes)
+      fail(vw, "decoded size " + std::to_string(count) + " x " + std::to_string(stride) + " bytes is over the limit");
+    std::vector<unsigned char> out;
+    std::string err;
+    if (!gltfdecode::decodeMeshopt(src.data() + offset, size_t(length), uint64_t(count), uint64_t(stride), mode, filter, &out, &err))
+      fail(vw, err);
+    return meshoptViews_[viewIndex] = std::move(out);
   }
 
   // Reads accessor `index` as `comps` floats per element.
@@ -205,6 +277,7 @@ class Converter {
   }
 
   int primitive(int meshIndex, int primIndex);
+  std::vector<Mat4> gpuInstances(const tinygltf::Node& node, int nodeIndex, const Mat4& world, uint64_t maxInstances) const;
   Mat4 localMatrix(const tinygltf::Node& node, size_t index) const;
 };
 
@@ -217,50 +290,96 @@ int Converter::primitive(int meshIndex, int primIndex) {
 
   const tinygltf::Primitive& gp = m_.meshes[meshIndex].primitives[primIndex];
   const std::string who = obj("meshes", meshIndex) + ".primitives[" + std::to_string(primIndex) + "]";
-  const int mode = gp.mode < 0 ? TINYGLTF_MODE_TRIANGLES : gp.mode;
-  if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN) {
-    if (mode < 0 || mode > 6) fail(who, "mode " + std::to_string(mode) + " is not a glTF primitive mode");
-    skippedModes_.insert(mode);
+  const int baseMode = gp.mode < 0 ? TINYGLTF_MODE_TRIANGLES : gp.mode;
+  if (baseMode != TINYGLTF_MODE_TRIANGLES && baseMode != TINYGLTF_MODE_TRIANGLE_STRIP && baseMode != TINYGLTF_MODE_TRIANGLE_FAN) {
+    if (baseMode < 0 || baseMode > 6) fail(who, "mode " + std::to_string(baseMode) + " is not a glTF primitive mode");
+    skippedModes_.insert(baseMode);
     return -1;
   }
-  for (const auto& ext : gp.extensions)
-    if (ext.first == "KHR_draco_mesh_compression")
-      fail(who, "KHR_draco_mesh_compression is not supported by this build of prtbake");
-
   const auto pos = gp.attributes.find("POSITION");
   if (pos == gp.attributes.end()) fail(who, "has no POSITION attribute");
   Primitive prim;
   prim.mesh = meshIndex;
   prim.primitive = primIndex;
+  // The indices accessor: the primitive's, or the one the pre-pass detached (no bufferView), or none.
+  int indicesAccessor = gp.indices;
   {
-    const std::vector<float> p = readFloats(pos->second, 3);
-    prim.positions.resize(p.size() / 3);
-    for (size_t i = 0; i < prim.positions.size(); ++i) {
-      for (int c = 0; c < 3; ++c) {
-        if (!std::isfinite(p[3 * i + c]))
-          fail(obj("accessors", pos->second), "POSITION of vertex " + std::to_string(i) + " is not finite");
-        prim.positions[i][c] = p[3 * i + c];
-      }
+    const auto d = pre_.detachedIndices.find(key);
+    if (d != pre_.detachedIndices.end()) indicesAccessor = d->second;
+  }
+
+  std::vector<float> p;            // POSITION, 3 per vertex
+  std::vector<float> n;            // NORMAL, 3 per vertex, or empty
+  bool haveNormals = false;
+  std::vector<uint32_t> order;     // vertex index list in draw order
+  bool haveOrder = false;
+  int mode = baseMode;
+  const auto draco = gp.extensions.find("KHR_draco_mesh_compression");
+  if (draco != gp.extensions.end()) {
+    // KHR_draco_mesh_compression: the extension's bufferView holds a Draco mesh whose attributes are named by
+    // unique id in "attributes"; the primitive's accessors only give count, type and min/max. Attributes not
+    // in the extension (none that we read, normally) stay uncompressed. Decoded faces are triangles.
+    const std::string dw = who + ".extensions.KHR_draco_mesh_compression";
+    const tinygltf::Value& e = draco->second;
+    if (!e.IsObject()) fail(dw, "is not an object");
+    const int64_t bv = extInt(e, "bufferView", 0, dw, true);
+    if (!e.Has("attributes") || !e.Get("attributes").IsObject()) fail(dw, "has no \"attributes\" object");
+    const tinygltf::Value& attrs = e.Get("attributes");
+    const int64_t posId = extInt(attrs, "POSITION", 0, dw + ".attributes", true);
+    const int64_t nrmId = attrs.Has("NORMAL") ? extInt(attrs, "NORMAL", 0, dw + ".attributes", true) : -1;
+    if (bv >= int64_t(m_.bufferViews.size())) fail(dw, "bufferView " + std::to_string(bv) + " does not exist");
+    const uint64_t len = m_.bufferViews[size_t(bv)].byteLength;
+    const unsigned char* bytes = viewBytes(int(bv), 0, len, dw);
+    gltfdecode::DracoMesh dm;
+    std::string err;
+    if (posId > INT32_MAX || nrmId > INT32_MAX) fail(dw, "attribute id out of range");
+    if (!gltfdecode::decodeDraco(bytes, size_t(len), int(posId), int(nrmId), opt_.limits.maxElements, &dm, &err)) fail(dw, err);
+    const tinygltf::Accessor* pa = (pos->second >= 0 && size_t(pos->second) < m_.accessors.size()) ? &m_.accessors[pos->second] : nullptr;
+    if (!pa) fail(obj("accessors", pos->second), "does not exist");
+    if (pa->count != dm.points)
+      fail(obj("accessors", pos->second), "count " + std::to_string(pa->count) + " differs from the " + std::to_string(dm.points) +
+                                              " points of the Draco mesh");
+    if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size() && m_.accessors[indicesAccessor].count != dm.indices.size())
+      fail(obj("accessors", indicesAccessor), "count " + std::to_string(m_.accessors[indicesAccessor].count) + " differs from the " +
+                                                  std::to_string(dm.indices.size()) + " indices of the Draco mesh");
+    p = std::move(dm.positions);
+    order = std::move(dm.indices);
+    haveOrder = true;
+    mode = TINYGLTF_MODE_TRIANGLES;
+    if (!dm.normals.empty()) {
+      n = std::move(dm.normals);
+      haveNormals = true;
+    }
+  } else {
+    p = readFloats(pos->second, 3);
+  }
+  prim.positions.resize(p.size() / 3);
+  for (size_t i = 0; i < prim.positions.size(); ++i) {
+    for (int c = 0; c < 3; ++c) {
+      if (!std::isfinite(p[3 * i + c]))
+        fail(obj("accessors", pos->second), "POSITION of vertex " + std::to_string(i) + " is not finite");
+      prim.positions[i][c] = p[3 * i + c];
     }
   }
+  p = std::vector<float>();
   const size_t nv = prim.positions.size();
   if (!gp.targets.empty() && !warnedMorph_) {
     warn("morph targets are baked at their base POSITION/NORMAL (weights 0)");
     warnedMorph_ = true;
   }
 
-  // Vertex index list in draw order.
-  std::vector<uint32_t> order;
-  if (gp.indices >= 0) {
-    order = readIndices(gp.indices);
-    for (size_t i = 0; i < order.size(); ++i)
-      if (order[i] >= nv)
-        fail(obj("accessors", gp.indices), "index " + std::to_string(order[i]) + " at position " + std::to_string(i) +
-                                               " is out of range (" + std::to_string(nv) + " vertices)");
-  } else {
-    order.resize(nv);
-    for (size_t i = 0; i < nv; ++i) order[i] = uint32_t(i);
+  if (!haveOrder) {
+    if (indicesAccessor >= 0) {
+      order = readIndices(indicesAccessor);
+    } else {
+      order.resize(nv);
+      for (size_t i = 0; i < nv; ++i) order[i] = uint32_t(i);
+    }
   }
+  for (size_t i = 0; i < order.size(); ++i)
+    if (order[i] >= nv)
+      fail(obj("accessors", indicesAccessor), "index " + std::to_string(order[i]) + " at position " + std::to_string(i) +
+                                                " is out of range (" + std::to_string(nv) + " vertices)");
 
   // Triangulate (glTF 2.0 spec, 3.7.2.1 "Topology types").
   std::vector<uint32_t> tris;
@@ -296,10 +415,13 @@ int Converter::primitive(int meshIndex, int primIndex) {
   }
 
   const auto nrm = gp.attributes.find("NORMAL");
-  if (nrm != gp.attributes.end()) {
-    const std::vector<float> n = readFloats(nrm->second, 3);
+  if (!haveNormals && nrm != gp.attributes.end()) {
+    n = readFloats(nrm->second, 3);
+    haveNormals = true;
+  }
+  if (haveNormals) {
     if (n.size() / 3 != nv)
-      fail(obj("accessors", nrm->second), "NORMAL count " + std::to_string(n.size() / 3) + " differs from POSITION count " + std::to_string(nv));
+      fail(obj("accessors", nrm == gp.attributes.end() ? -1 : nrm->second), "NORMAL count " + std::to_string(n.size() / 3) + " differs from POSITION count " + std::to_string(nv));
     prim.normals.resize(nv);
     std::vector<size_t> bad;
     for (size_t i = 0; i < nv; ++i) {
@@ -325,6 +447,53 @@ int Converter::primitive(int meshIndex, int primIndex) {
   slot = int(scene_.primitives.size());
   scene_.primitives.push_back(std::move(prim));
   return slot;
+}
+
+// EXT_mesh_gpu_instancing: the node's mesh is drawn once per instance, at world * T_i * R_i * S_i, with
+// TRANSLATION / ROTATION / SCALE accessors of equal count (each optional). Every GPU instance is baked as its
+// own instance (its own occluder and its own coefficients). Without the extension: the node's world matrix.
+std::vector<Mat4> Converter::gpuInstances(const tinygltf::Node& node, int nodeIndex, const Mat4& world, uint64_t maxInstances) const {
+  const auto e = node.extensions.find("EXT_mesh_gpu_instancing");
+  if (e == node.extensions.end()) return {world};
+  const std::string who = obj("nodes", nodeIndex) + ".extensions.EXT_mesh_gpu_instancing";
+  if (!e->second.IsObject() || !e->second.Has("attributes") || !e->second.Get("attributes").IsObject())
+    fail(who, "has no \"attributes\" object");
+  const tinygltf::Value& attrs = e->second.Get("attributes");
+  std::vector<float> t, r, s;
+  int64_t count = -1;
+  auto read = [&](const char* name, int comps, std::vector<float>* out) {
+    if (!attrs.Has(name)) return;
+    const int64_t a = extInt(attrs, name, 0, who + ".attributes", true);
+    if (a > INT32_MAX) fail(who, std::string(name) + " accessor out of range");
+    *out = readFloats(int(a), comps);
+    const int64_t c = int64_t(out->size() / comps);
+    if (count >= 0 && c != count) fail(who, "attribute " + std::string(name) + " has " + std::to_string(c) + " elements, not " + std::to_string(count));
+    count = c;
+  };
+  read("TRANSLATION", 3, &t);
+  read("ROTATION", 4, &r);
+  read("SCALE", 3, &s);
+  if (count < 0) fail(who, "has no TRANSLATION, ROTATION or SCALE attribute");
+  if (uint64_t(count) > maxInstances)
+    fail(who, std::to_string(count) + " instances exceed the limit of " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake");
+  std::vector<Mat4> out;
+  out.reserve(size_t(count));
+  for (int64_t i = 0; i < count; ++i) {
+    Mat4 mt, mr, ms;
+    for (float v : {t.empty() ? 0.f : t[3 * i], t.empty() ? 0.f : t[3 * i + 1], t.empty() ? 0.f : t[3 * i + 2],
+                    s.empty() ? 1.f : s[3 * i], s.empty() ? 1.f : s[3 * i + 1], s.empty() ? 1.f : s[3 * i + 2]})
+      if (!std::isfinite(v)) fail(who, "instance " + std::to_string(i) + " has a non-finite translation or scale");
+    if (!t.empty()) mt = Mat4::translation(t[3 * i], t[3 * i + 1], t[3 * i + 2]);
+    if (!r.empty()) {
+      const double q[4] = {r[4 * i], r[4 * i + 1], r[4 * i + 2], r[4 * i + 3]};
+      const double len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+      if (!(len > 1e-6) || !std::isfinite(len)) fail(who, "instance " + std::to_string(i) + " has an invalid rotation quaternion");
+      mr = Mat4::rotation(q[0] / len, q[1] / len, q[2] / len, q[3] / len);
+    }
+    if (!s.empty()) ms = Mat4::scale(s[3 * i], s[3 * i + 1], s[3 * i + 2]);
+    out.push_back(world * (mt * mr * ms));
+  }
+  return out;
 }
 
 Mat4 Converter::localMatrix(const tinygltf::Node& node, size_t index) const {
@@ -353,12 +522,13 @@ Mat4 Converter::localMatrix(const tinygltf::Node& node, size_t index) const {
 }
 
 void Converter::run() {
-  // Required extensions: the ones that change geometry must be implemented; the ones that only concern
-  // shading, textures or metadata do not affect a visibility bake and are accepted.
+  // Required extensions: the ones that change geometry must be implemented (KHR_mesh_quantization,
+  // KHR_draco_mesh_compression, EXT_meshopt_compression, EXT_mesh_gpu_instancing are); the ones that only
+  // concern shading, textures or metadata do not affect a visibility bake and are accepted.
   static const char* const kNeutral[] = {
       "KHR_mesh_quantization", "KHR_texture_transform", "KHR_texture_basisu", "EXT_texture_webp",
       "KHR_materials_", "KHR_lights_punctual", "KHR_xmp", "KHR_xmp_json_ld", "EXT_lights_image_based",
-      "KHR_animation_pointer"};
+      "KHR_animation_pointer", "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing"};
   auto neutral = [&](const std::string& e) {
     for (const char* n : kNeutral)
       if (e.rfind(n, 0) == 0) return true;
@@ -425,13 +595,25 @@ void Converter::run() {
           }
         }
         const tinygltf::Mesh& mesh = m_.meshes[node.mesh];
+        std::vector<int> prims;
+        uint64_t meshVertices = 0;
         for (size_t p = 0; p < mesh.primitives.size(); ++p) {
           const int pi = primitive(node.mesh, int(p));
           if (pi < 0) continue;
-          scene_.instances.push_back({it.node, pi, placement});
-          sceneVertices_ += scene_.primitives[pi].positions.size();
-          if (sceneVertices_ > opt_.limits.maxSceneVertices)
-            fail("", "the scene has more than " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake (limit)");
+          prims.push_back(pi);
+          meshVertices += scene_.primitives[pi].positions.size();
+        }
+        // Bound the GPU instance count by the vertex limit before building the instances' matrices.
+        const uint64_t room = opt_.limits.maxSceneVertices - std::min(sceneVertices_, opt_.limits.maxSceneVertices);
+        const uint64_t maxInstances = meshVertices ? room / meshVertices + 1 : 1;
+        const std::vector<Mat4> placements = prims.empty() ? std::vector<Mat4>() : gpuInstances(node, it.node, placement, maxInstances);
+        for (const Mat4& place : placements) {
+          for (const int pi : prims) {
+            scene_.instances.push_back({it.node, pi, place});
+            sceneVertices_ += scene_.primitives[pi].positions.size();
+            if (sceneVertices_ > opt_.limits.maxSceneVertices)
+              fail("", "the scene has more than " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake (limit)");
+          }
         }
       }
       for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) stack.push_back({*c, world});
@@ -487,7 +669,18 @@ bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene,
   std::string data;
   const uint64_t limit = std::min<uint64_t>(options.limits.maxFileBytes, 0xffffffffull);
   if (!readFile(path, limit, &data, error)) return false;
+  const size_t slash = path.find_last_of('/');
+  const std::string baseDir = slash == std::string::npos ? std::string(".") : path.substr(0, slash);
+  return loadGltfFromMemory(path, std::move(data), baseDir, options, scene, error);
+}
 
+bool loadGltfFromMemory(const std::string& path, std::string data, const std::string& baseDir, const LoadOptions& options,
+                        Scene* scene, std::string* error) {
+  *scene = Scene();
+  if (data.size() > std::min<uint64_t>(options.limits.maxFileBytes, 0xffffffffull)) {
+    *error = path + ": the file is " + std::to_string(data.size()) + " bytes, over the limit";
+    return false;
+  }
   const bool binary = data.size() >= 4 && std::memcmp(data.data(), "glTF", 4) == 0;
   if (binary) {
     if (data.size() < 20) {
@@ -516,9 +709,14 @@ bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene,
     }
   }
 
-  std::string baseDir;
-  const size_t slash = path.find_last_of('/');
-  baseDir = slash == std::string::npos ? std::string(".") : path.substr(0, slash);
+  gltfdecode::PrepassResult pre;
+  {
+    std::string err;
+    if (!gltfdecode::prepass(&data, binary, &pre, &err)) {
+      *error = path + ": " + err;
+      return false;
+    }
+  }
 
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(skipImage, nullptr);
@@ -538,7 +736,7 @@ bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene,
   data.shrink_to_fit();
 
   try {
-    Converter(model, options, scene).run();
+    Converter(model, pre, options, scene).run();
   } catch (const LoadError& e) {
     *error = path + ": " + e.message;
     *scene = Scene();

@@ -41,4 +41,9 @@ struct LoadOptions {
 // Loads path into *scene. Returns false with *error = "<path>: <object>: <problem>" on any error.
 bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene, std::string* error);
 
+// The same for the file's bytes already in memory (the fuzzer's entry point). path is only used in messages;
+// external buffers are resolved relative to baseDir.
+bool loadGltfFromMemory(const std::string& path, std::string data, const std::string& baseDir, const LoadOptions& options,
+                        Scene* scene, std::string* error);
+
 }  // namespace prt

@@ -1,0 +1,275 @@
+// gltf_decode.cpp - see gltf_decode.h.
+#include "prt/gltf_decode.h"
+
+#include <draco/compression/decode.h>
+#include <meshoptimizer.h>
+
+#include <cstring>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+namespace prt {
+namespace gltfdecode {
+
+namespace {
+
+using nlohmann::json;
+
+uint32_t readU32(const std::string& s, size_t at) {
+  uint32_t v;
+  std::memcpy(&v, s.data() + at, 4);
+  return v;
+}
+void appendU32(std::string& s, uint32_t v) {
+  char b[4];
+  std::memcpy(b, &v, 4);
+  s.append(b, 4);
+}
+
+// Rewrites the document; returns true if anything changed.
+bool rewrite(json& doc, bool binary, PrepassResult* result) {
+  bool changed = false;
+  if (!doc.is_object()) return false;
+  const auto buffers = doc.find("buffers");
+  if (buffers != doc.end() && buffers->is_array()) {
+    for (size_t i = 0; i < buffers->size(); ++i) {
+      json& b = (*buffers)[i];
+      if (!b.is_object() || b.contains("uri")) continue;
+      if (binary && i == 0) continue;  // the .glb's BIN chunk
+      const auto ext = b.find("extensions");
+      if (ext == b.end() || !ext->is_object()) continue;
+      const auto mo = ext->find("EXT_meshopt_compression");
+      if (mo == ext->end() || !mo->is_object()) continue;
+      const auto fb = mo->find("fallback");
+      if (fb == mo->end() || !fb->is_boolean() || !fb->get<bool>()) continue;
+      // EXT_meshopt_compression: "the fallback buffer ... may omit uri", its content is never read by a
+      // loader that supports the extension. One zero byte satisfies tinygltf; the loader never reads it.
+      b["uri"] = "data:application/octet-stream;base64,AA==";
+      b["byteLength"] = 1;
+      result->fallbackBuffers.insert(int(i));
+      changed = true;
+    }
+  }
+  const auto meshes = doc.find("meshes");
+  const auto accessors = doc.find("accessors");
+  if (meshes != doc.end() && meshes->is_array()) {
+    for (size_t m = 0; m < meshes->size(); ++m) {
+      json& mesh = (*meshes)[m];
+      if (!mesh.is_object()) continue;
+      const auto prims = mesh.find("primitives");
+      if (prims == mesh.end() || !prims->is_array()) continue;
+      for (size_t p = 0; p < prims->size(); ++p) {
+        json& prim = (*prims)[p];
+        if (!prim.is_object()) continue;
+        const auto ind = prim.find("indices");
+        if (ind == prim.end() || !ind->is_number_integer()) continue;
+        const int64_t a = ind->get<int64_t>();
+        if (accessors == doc.end() || !accessors->is_array() || a < 0 || uint64_t(a) >= accessors->size()) continue;
+        const json& acc = (*accessors)[size_t(a)];
+        if (!acc.is_object() || acc.contains("bufferView")) continue;
+        result->detachedIndices[{int(m), int(p)}] = int(a);
+        prim.erase("indices");
+        changed = true;
+      }
+    }
+  }
+  return changed;
+}
+
+}  // namespace
+
+bool prepass(std::string* data, bool binary, PrepassResult* result, std::string* error) {
+  *result = PrepassResult();
+  // .glb (glTF 2.0 spec, 4.4 "Binary glTF Layout"): 12-byte header, then chunks of (uint32 length,
+  // uint32 type, data), the first of type JSON. The caller has checked the header's magic, version and length.
+  size_t jsonBegin = 0, jsonLength = data->size();
+  if (binary) {
+    if (data->size() < 20) {
+      *error = "truncated .glb: no room for the JSON chunk header";
+      return false;
+    }
+    jsonLength = readU32(*data, 12);
+    if (readU32(*data, 16) != 0x4E4F534Au) {
+      *error = ".glb: the first chunk is not of type JSON";
+      return false;
+    }
+    if (jsonLength > data->size() - 20) {
+      *error = "truncated .glb: the JSON chunk says " + std::to_string(jsonLength) + " bytes, " +
+               std::to_string(data->size() - 20) + " follow";
+      return false;
+    }
+    jsonBegin = 20;
+  }
+  json doc;
+  try {
+    doc = json::parse(data->begin() + std::ptrdiff_t(jsonBegin), data->begin() + std::ptrdiff_t(jsonBegin + jsonLength));
+  } catch (const json::exception& e) {
+    std::string what = e.what();
+    const size_t close = what.find("] ");
+    if (what.rfind("[json.exception", 0) == 0 && close != std::string::npos) what = what.substr(close + 2);
+    *error = "malformed JSON: " + what;
+    return false;
+  }
+  if (!doc.is_object()) {
+    *error = "malformed glTF: the JSON document is not an object";
+    return false;
+  }
+  if (!rewrite(doc, binary, result)) return true;
+  std::string text = doc.dump();
+  if (!binary) {
+    *data = std::move(text);
+    return true;
+  }
+  while (text.size() % 4) text.push_back(' ');  // chunk data is padded to 4 bytes with spaces
+  std::string out = data->substr(0, 8);
+  const size_t rest = 20 + jsonLength;
+  const uint64_t total = 12 + 8 + uint64_t(text.size()) + (data->size() - rest);
+  if (total > 0xffffffffull) {
+    *error = ".glb is too large after rewriting its JSON chunk";
+    return false;
+  }
+  appendU32(out, uint32_t(total));
+  appendU32(out, uint32_t(text.size()));
+  appendU32(out, 0x4E4F534Au);
+  out += text;
+  out.append(*data, rest, std::string::npos);
+  *data = std::move(out);
+  return true;
+}
+
+bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, uint64_t maxElements,
+                 DracoMesh* out, std::string* error) {
+  *out = DracoMesh();
+  draco::DecoderBuffer buffer;
+  buffer.Init(reinterpret_cast<const char*>(data), size);
+  const auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
+  if (!type.ok()) {
+    *error = "not Draco data: " + type.status().error_msg_string();
+    return false;
+  }
+  if (type.value() != draco::TRIANGULAR_MESH) {
+    *error = "the Draco data is not a triangle mesh";
+    return false;
+  }
+  draco::Decoder decoder;
+  auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+  if (!decoded.ok()) {
+    *error = "Draco decoding failed: " + decoded.status().error_msg_string();
+    return false;
+  }
+  const std::unique_ptr<draco::Mesh> mesh = std::move(decoded).value();
+  if (!mesh) {
+    *error = "Draco decoding produced no mesh";
+    return false;
+  }
+  const uint64_t points = mesh->num_points(), faces = mesh->num_faces();
+  if (points > maxElements || faces * 3 > maxElements) {
+    *error = "the Draco mesh has " + std::to_string(points) + " points and " + std::to_string(faces) +
+             " faces, over the limit of " + std::to_string(maxElements) + " elements";
+    return false;
+  }
+  auto readAttribute = [&](int id, const char* name, std::vector<float>* dst) {
+    const draco::PointAttribute* att = mesh->GetAttributeByUniqueId(uint32_t(id));
+    if (!att) {
+      *error = std::string("the Draco mesh has no attribute with id ") + std::to_string(id) + " (" + name + ")";
+      return false;
+    }
+    if (att->num_components() != 3) {
+      *error = std::string("the Draco ") + name + " attribute has " + std::to_string(int(att->num_components())) +
+               " components, not 3";
+      return false;
+    }
+    dst->assign(size_t(points) * 3, 0.0f);
+    for (uint32_t i = 0; i < points; ++i) {
+      const draco::AttributeValueIndex v = att->mapped_index(draco::PointIndex(i));
+      if (v.value() >= att->size()) {
+        *error = std::string("the Draco ") + name + " attribute maps point " + std::to_string(i) + " out of range";
+        return false;
+      }
+      if (!att->ConvertValue<float>(v, 3, dst->data() + size_t(i) * 3)) {
+        *error = std::string("the Draco ") + name + " attribute cannot be converted to float";
+        return false;
+      }
+    }
+    return true;
+  };
+  if (!readAttribute(positionId, "POSITION", &out->positions)) return false;
+  if (normalId >= 0 && !readAttribute(normalId, "NORMAL", &out->normals)) return false;
+  out->indices.resize(size_t(faces) * 3);
+  for (uint32_t f = 0; f < faces; ++f) {
+    const draco::Mesh::Face& face = mesh->face(draco::FaceIndex(f));
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t idx = face[k].value();
+      if (idx >= points) {
+        *error = "Draco face " + std::to_string(f) + " refers to point " + std::to_string(idx) + " of " + std::to_string(points);
+        return false;
+      }
+      out->indices[size_t(f) * 3 + k] = idx;
+    }
+  }
+  out->points = size_t(points);
+  return true;
+}
+
+bool decodeMeshopt(const unsigned char* data, size_t size, uint64_t count, uint64_t stride, const std::string& mode,
+                   const std::string& filter, std::vector<unsigned char>* out, std::string* error) {
+  // EXT_meshopt_compression (github.com/KhronosGroup/glTF/tree/main/extensions/2.0/Vendor/EXT_meshopt_compression):
+  // ATTRIBUTES: byteStride a multiple of 4, at most 256; TRIANGLES: count a multiple of 3, stride 2 or 4;
+  // INDICES: stride 2 or 4. Filters only with ATTRIBUTES: OCTAHEDRAL stride 4 or 8, QUATERNION stride 8,
+  // EXPONENTIAL a multiple of 4.
+  out->clear();
+  int rc = 0;
+  if (mode == "ATTRIBUTES") {
+    if (stride == 0 || stride % 4 != 0 || stride > 256) {
+      *error = "byteStride " + std::to_string(stride) + " is not a multiple of 4 in [4, 256] (mode ATTRIBUTES)";
+      return false;
+    }
+    if (filter == "OCTAHEDRAL" && stride != 4 && stride != 8) {
+      *error = "filter OCTAHEDRAL needs byteStride 4 or 8, not " + std::to_string(stride);
+      return false;
+    }
+    if (filter == "QUATERNION" && stride != 8) {
+      *error = "filter QUATERNION needs byteStride 8, not " + std::to_string(stride);
+      return false;
+    }
+    if (filter != "NONE" && filter != "OCTAHEDRAL" && filter != "QUATERNION" && filter != "EXPONENTIAL") {
+      *error = "unknown filter " + filter;
+      return false;
+    }
+    out->resize(size_t(count * stride));
+    rc = meshopt_decodeVertexBuffer(out->data(), size_t(count), size_t(stride), data, size);
+    if (rc == 0 && count > 0) {
+      if (filter == "OCTAHEDRAL") meshopt_decodeFilterOct(out->data(), size_t(count), size_t(stride));
+      if (filter == "QUATERNION") meshopt_decodeFilterQuat(out->data(), size_t(count), size_t(stride));
+      if (filter == "EXPONENTIAL") meshopt_decodeFilterExp(out->data(), size_t(count), size_t(stride));
+    }
+  } else if (mode == "TRIANGLES" || mode == "INDICES") {
+    if (stride != 2 && stride != 4) {
+      *error = "byteStride " + std::to_string(stride) + " is not 2 or 4 (mode " + mode + ")";
+      return false;
+    }
+    if (filter != "NONE") {
+      *error = "filter " + filter + " is not allowed with mode " + mode;
+      return false;
+    }
+    if (mode == "TRIANGLES" && count % 3 != 0) {
+      *error = "count " + std::to_string(count) + " is not a multiple of 3 (mode TRIANGLES)";
+      return false;
+    }
+    out->resize(size_t(count * stride));
+    rc = mode == "TRIANGLES" ? meshopt_decodeIndexBuffer(out->data(), size_t(count), size_t(stride), data, size)
+                             : meshopt_decodeIndexSequence(out->data(), size_t(count), size_t(stride), data, size);
+  } else {
+    *error = "unknown mode " + mode;
+    return false;
+  }
+  if (rc != 0) {
+    *error = "meshopt decoding failed (the compressed data is malformed, code " + std::to_string(rc) + ")";
+    out->clear();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace gltfdecode
+}  // namespace prt

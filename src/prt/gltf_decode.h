@@ -1,0 +1,57 @@
+// gltf_decode.h - the parts of glTF loading that tinygltf 2.7 does not do, for gltf_loader.cpp only:
+//
+//  * a JSON pre-pass over the .gltf text or the .glb's JSON chunk (nlohmann-json), run before tinygltf
+//    parses the document, that rewrites the two constructs stock tinygltf rejects although the spec and its
+//    extensions allow them:
+//      - an EXT_meshopt_compression fallback buffer ("extensions": {"EXT_meshopt_compression":
+//        {"fallback": true}}) without a "uri": it has a byteLength but no data. It is replaced by a 1-byte
+//        data: URI buffer and remembered; the bufferViews that point into it are decoded from their
+//        compressed source instead, and any other use of it is an error.
+//      - a primitive whose "indices" accessor has no bufferView (KHR_draco_mesh_compression does this; the
+//        core spec allows it too, meaning all-zero indices): tinygltf refuses it, so "indices" is removed
+//        from the primitive and remembered here;
+//  * KHR_draco_mesh_compression decoding with Draco (libdraco), and
+//  * EXT_meshopt_compression bufferView decoding with meshoptimizer (codec and filters).
+// No tinygltf types appear here.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace prt {
+namespace gltfdecode {
+
+struct PrepassResult {
+  std::set<int> fallbackBuffers;                     // buffers replaced by a 1-byte placeholder
+  std::map<std::pair<int, int>, int> detachedIndices;  // (mesh, primitive) -> its removed "indices" accessor
+};
+
+// Runs the pre-pass over the whole file `data` (a .glb if binary, else JSON text), rewriting it in place
+// when needed. Returns false with *error (without the file name) when the JSON cannot be parsed or the
+// .glb's chunk layout is broken.
+bool prepass(std::string* data, bool binary, PrepassResult* result, std::string* error);
+
+struct DracoMesh {
+  std::vector<float> positions;  // 3 per point
+  std::vector<float> normals;    // 3 per point, or empty when the primitive has no Draco NORMAL
+  std::vector<uint32_t> indices;  // 3 per face, each < points
+  size_t points = 0;
+};
+
+// Decodes a Draco mesh from bytes. positionId / normalId are the Draco attribute unique ids of the
+// extension's "attributes" (normalId < 0: none). maxElements bounds the point and index counts.
+bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, uint64_t maxElements,
+                 DracoMesh* out, std::string* error);
+
+// Decodes one EXT_meshopt_compression bufferView: `count` elements of `stride` bytes with mode
+// "ATTRIBUTES", "TRIANGLES" or "INDICES" and filter "NONE", "OCTAHEDRAL", "QUATERNION" or "EXPONENTIAL".
+// The caller bounds count * stride. *out gets count * stride bytes.
+bool decodeMeshopt(const unsigned char* data, size_t size, uint64_t count, uint64_t stride, const std::string& mode,
+                   const std::string& filter, std::vector<unsigned char>* out, std::string* error);
+
+}  // namespace gltfdecode
+}  // namespace prt
