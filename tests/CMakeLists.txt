@@ -5,9 +5,10 @@ add_executable(prt_tests
   test_hemisphere.cpp
   test_bake.cpp
   test_cli.cpp
+  test_samples.cpp
 )
 target_compile_options(prt_tests PRIVATE ${PRT_WARNINGS})
-target_link_libraries(prt_tests PRIVATE prt_core GTest::gtest GTest::gtest_main)
+target_link_libraries(prt_tests PRIVATE prt_core nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(prt_tests PRIVATE
   PRTBAKE_EXE="$<TARGET_FILE:prtbake>"
   PRTBAKE_ASSETS="${PROJECT_SOURCE_DIR}/assets"
