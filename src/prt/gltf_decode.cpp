@@ -5,6 +5,7 @@
 #include <meshoptimizer.h>
 
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -76,9 +77,121 @@ bool rewrite(json& doc, bool binary, PrepassResult* result) {
   return changed;
 }
 
+// Percent-decoding as tinygltf does it (dlib::urldecode: "%XX" and "+" for a space), so that the file
+// checked here is the file tinygltf opens.
+std::string urlDecode(const std::string& s) {
+  auto hex = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return 0;
+  };
+  std::string out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '+') {
+      out += ' ';
+    } else if (s[i] == '%' && s.size() > i + 2) {
+      out += char((hex(s[i + 1]) << 4) | hex(s[i + 2]));
+      i += 2;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
+// External buffer files: a missing or short file is reported here, naming the buffer, rather than by
+// tinygltf's generic message.
+bool checkExternalBuffers(const json& doc, const std::string& baseDir, std::string* error) {
+  const auto buffers = doc.find("buffers");
+  if (buffers == doc.end() || !buffers->is_array()) return true;
+  for (size_t i = 0; i < buffers->size(); ++i) {
+    const json& b = (*buffers)[i];
+    if (!b.is_object()) continue;
+    const auto uri = b.find("uri");
+    const auto len = b.find("byteLength");
+    if (uri == b.end() || !uri->is_string() || len == b.end() || !len->is_number_unsigned()) continue;
+    const std::string u = uri->get<std::string>();
+    if (u.rfind("data:", 0) == 0) continue;
+    const std::string path = baseDir + "/" + urlDecode(u);
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(path, ec);
+    const std::string who = "buffers[" + std::to_string(i) + "]";
+    if (ec) {
+      *error = who + ": cannot open its file " + path + " (uri \"" + u + "\")";
+      return false;
+    }
+    const uint64_t want = len->get<uint64_t>();
+    if (size < want) {
+      *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, shorter than its byteLength " +
+               std::to_string(want);
+      return false;
+    }
+    if (size != want) {
+      *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, not its byteLength " +
+               std::to_string(want);
+      return false;
+    }
+  }
+  return true;
+}
+
+// tinygltf 2.7 stores extension integers as `int`, silently truncating larger values. The integer
+// properties of the extensions the loader reads are therefore checked here, on the exact JSON numbers.
+bool checkExtensionIntegers(const json& doc, std::string* error) {
+  auto check = [&](const json& o, const std::string& who, std::initializer_list<const char*> keys) {
+    if (!o.is_object()) return true;
+    for (const char* k : keys) {
+      const auto it = o.find(k);
+      if (it == o.end()) continue;
+      if (!it->is_number_integer() || it->get<int64_t>() < 0 || it->get<int64_t>() > INT32_MAX ||
+          (it->is_number_unsigned() && it->get<uint64_t>() > uint64_t(INT32_MAX))) {
+        *error = who + ": " + k + " " + it->dump() + " is not an integer in [0, 2^31)";
+        return false;
+      }
+    }
+    return true;
+  };
+  auto ext = [](const json& o, const char* name) -> const json* {
+    if (!o.is_object()) return nullptr;
+    const auto e = o.find("extensions");
+    if (e == o.end() || !e->is_object()) return nullptr;
+    const auto x = e->find(name);
+    return x == e->end() ? nullptr : &*x;
+  };
+  auto each = [&](const char* array, auto&& fn) {
+    const auto a = doc.find(array);
+    if (a == doc.end() || !a->is_array()) return true;
+    for (size_t i = 0; i < a->size(); ++i)
+      if (!fn((*a)[i], std::string(array) + "[" + std::to_string(i) + "]")) return false;
+    return true;
+  };
+  return each("bufferViews", [&](const json& v, const std::string& who) {
+           const json* e = ext(v, "EXT_meshopt_compression");
+           return !e || check(*e, who + ".extensions.EXT_meshopt_compression", {"buffer", "byteOffset", "byteLength", "byteStride", "count"});
+         }) &&
+         each("nodes", [&](const json& n, const std::string& who) {
+           const json* e = ext(n, "EXT_mesh_gpu_instancing");
+           return !e || !e->is_object() || !e->contains("attributes") ||
+                  check((*e)["attributes"], who + ".extensions.EXT_mesh_gpu_instancing.attributes", {"TRANSLATION", "ROTATION", "SCALE"});
+         }) &&
+         each("meshes", [&](const json& m, const std::string& who) {
+           if (!m.is_object() || !m.contains("primitives") || !m["primitives"].is_array()) return true;
+           for (size_t p = 0; p < m["primitives"].size(); ++p) {
+             const json* e = ext(m["primitives"][p], "KHR_draco_mesh_compression");
+             const std::string w = who + ".primitives[" + std::to_string(p) + "].extensions.KHR_draco_mesh_compression";
+             if (!e) continue;
+             if (!check(*e, w, {"bufferView"})) return false;
+             if (e->is_object() && e->contains("attributes") && !check((*e)["attributes"], w + ".attributes", {"POSITION", "NORMAL"}))
+               return false;
+           }
+           return true;
+         });
+}
+
 }  // namespace
 
-bool prepass(std::string* data, bool binary, PrepassResult* result, std::string* error) {
+bool prepass(std::string* data, bool binary, const std::string& baseDir, PrepassResult* result, std::string* error) {
   *result = PrepassResult();
   // .glb (glTF 2.0 spec, 4.4 "Binary glTF Layout"): 12-byte header, then chunks of (uint32 length,
   // uint32 type, data), the first of type JSON. The caller has checked the header's magic, version and length.
@@ -114,6 +227,7 @@ bool prepass(std::string* data, bool binary, PrepassResult* result, std::string*
     *error = "malformed glTF: the JSON document is not an object";
     return false;
   }
+  if (!checkExternalBuffers(doc, baseDir, error) || !checkExtensionIntegers(doc, error)) return false;
   if (!rewrite(doc, binary, result)) return true;
   std::string text = doc.dump();
   if (!binary) {

@@ -31,9 +31,10 @@ struct PrepassResult {
 };
 
 // Runs the pre-pass over the whole file `data` (a .glb if binary, else JSON text), rewriting it in place
-// when needed. Returns false with *error (without the file name) when the JSON cannot be parsed or the
-// .glb's chunk layout is broken.
-bool prepass(std::string* data, bool binary, PrepassResult* result, std::string* error);
+// when needed. Returns false with *error (without the file name) when the JSON cannot be parsed, the
+// .glb's chunk layout is broken, or an external buffer file (relative to baseDir) is missing or shorter
+// than its byteLength.
+bool prepass(std::string* data, bool binary, const std::string& baseDir, PrepassResult* result, std::string* error);
 
 struct DracoMesh {
   std::vector<float> positions;  // 3 per point

@@ -695,7 +695,7 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
       return false;
     }
     if (length != data.size()) {
-      *error = path + ": " + (length > data.size() ? "truncated" : "inconsistent") + " .glb: the header says " +
+      *error = path + ": " + (length > data.size() ? "truncated" : "oversized") + " .glb: the header says " +
                std::to_string(length) + " bytes, the file has " + std::to_string(data.size());
       return false;
     }
@@ -712,7 +712,7 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
   gltfdecode::PrepassResult pre;
   {
     std::string err;
-    if (!gltfdecode::prepass(&data, binary, &pre, &err)) {
+    if (!gltfdecode::prepass(&data, binary, baseDir, &pre, &err)) {
       *error = path + ": " + err;
       return false;
     }

@@ -1,0 +1,334 @@
+// Hand-made broken glTF files, one per kind of damage: each must fail with one message naming the file, the
+// glTF object and the problem, a non-zero exit from the CLI, and nothing written. Plus the repairs that are
+// only warnings (degenerate triangles, zero normals), the limits, and extensions.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "prt/gltf_loader.h"
+#include "prt/pipeline.h"
+#include "test_util.h"
+
+using nlohmann::json;
+using testutil::quote;
+using testutil::run;
+
+namespace {
+
+const std::string kExe = PRTBAKE_EXE;
+
+template <typename T>
+void put(std::string& bin, const T& v) {
+  bin.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
+// A valid one-triangle document: accessors[0] POSITION (float VEC3, bufferViews[0]), accessors[1] NORMAL
+// (bufferViews[1]), accessors[2] indices (unsigned short, bufferViews[2]); buffers[0] is "tri.bin".
+struct Doc {
+  json j;
+  std::string bin;
+};
+
+Doc triangle() {
+  Doc d;
+  const float p[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  for (float v : p) put(d.bin, v);
+  for (int i = 0; i < 3; ++i) {
+    put(d.bin, 0.0f);
+    put(d.bin, 0.0f);
+    put(d.bin, 1.0f);
+  }
+  for (uint16_t i : {0, 1, 2, 0}) put(d.bin, i);  // 3 indices + padding
+  d.j = json::parse(R"({
+    "asset": {"version": "2.0"},
+    "scene": 0,
+    "scenes": [{"nodes": [0]}],
+    "nodes": [{"mesh": 0}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2}]}],
+    "accessors": [
+      {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+      {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3"},
+      {"bufferView": 2, "componentType": 5123, "count": 3, "type": "SCALAR"}
+    ],
+    "bufferViews": [
+      {"buffer": 0, "byteOffset": 0, "byteLength": 36},
+      {"buffer": 0, "byteOffset": 36, "byteLength": 36},
+      {"buffer": 0, "byteOffset": 72, "byteLength": 6}
+    ],
+    "buffers": [{"uri": "tri.bin", "byteLength": 80}]
+  })");
+  return d;
+}
+
+// Writes doc as dir/name (.gltf with dir/tri.bin beside it, or .glb with the buffer in its BIN chunk).
+std::string write(const testutil::TempDir& dir, const std::string& name, Doc d) {
+  const std::string path = dir.file(name);
+  if (name.size() > 4 && name.substr(name.size() - 4) == ".glb") {
+    d.j["buffers"][0].erase("uri");
+    std::string js = d.j.dump();
+    while (js.size() % 4) js.push_back(' ');
+    while (d.bin.size() % 4) d.bin.push_back('\0');
+    std::string glb = "glTF";
+    put(glb, uint32_t(2));
+    put(glb, uint32_t(12 + 8 + js.size() + 8 + d.bin.size()));
+    put(glb, uint32_t(js.size()));
+    put(glb, uint32_t(0x4E4F534A));
+    glb += js;
+    put(glb, uint32_t(d.bin.size()));
+    put(glb, uint32_t(0x004E4942));
+    glb += d.bin;
+    testutil::writeAll(path, glb);
+  } else {
+    testutil::writeAll(path, d.j.dump(1));
+    testutil::writeAll(dir.file("tri.bin"), d.bin);
+  }
+  return path;
+}
+
+// The file must be refused by the pipeline and by the CLI, with every fragment in the one message, and no
+// output written.
+void expectRefused(const std::string& input, const std::vector<std::string>& fragments,
+                   const prt::LoadLimits& limits = prt::LoadLimits()) {
+  SCOPED_TRACE(input);
+  testutil::TempDir out;
+  prt::PipelineOptions o;
+  o.input = input;
+  o.output = out.file("out.json");
+  o.settings.samples = 4;
+  o.limits = limits;
+  const auto start = std::chrono::steady_clock::now();
+  const prt::PipelineResult r = prt::runBakePipeline(o);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_FALSE(r.ok);
+  EXPECT_LT(seconds, 2.0) << "refusing bad input must be fast";
+  EXPECT_EQ(r.error.find('\n'), std::string::npos) << "one line: " << r.error;
+  EXPECT_EQ(r.error.rfind(input + ": ", 0), 0u) << "must start with the file: " << r.error;
+  for (const std::string& f : fragments) EXPECT_NE(r.error.find(f), std::string::npos) << "missing \"" << f << "\" in: " << r.error;
+  EXPECT_TRUE(std::filesystem::is_empty(out.path));
+
+  const auto c = run(quote(kExe) + " bake " + quote(input) + " -o " + quote(out.file("cli.json")) + " --samples 4 -q" +
+                     " --max-vertices " + std::to_string(limits.maxSceneVertices) + " --max-accessor-elements " +
+                     std::to_string(limits.maxElements));
+  EXPECT_NE(c.status, 0);
+  EXPECT_NE(c.output.find(r.error), std::string::npos) << c.output;
+  EXPECT_TRUE(std::filesystem::is_empty(out.path));
+}
+
+prt::Scene loadOk(const std::string& path) {
+  prt::Scene s;
+  std::string error;
+  EXPECT_TRUE(prt::loadGltf(path, prt::LoadOptions(), &s, &error)) << error;
+  return s;
+}
+
+}  // namespace
+
+TEST(Broken, TheValidBaseFileLoads) {
+  testutil::TempDir dir;
+  for (const char* name : {"ok.gltf", "ok.glb"}) {
+    const prt::Scene s = loadOk(write(dir, name, triangle()));
+    ASSERT_EQ(s.instances.size(), 1u);
+    EXPECT_EQ(s.primitives[0].triangles.size(), 3u);
+    EXPECT_TRUE(s.warnings.empty());
+  }
+}
+
+TEST(Broken, MalformedJson) {
+  testutil::TempDir dir;
+  const std::string path = dir.file("bad.gltf");
+  testutil::writeAll(path, "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [");
+  expectRefused(path, {"malformed JSON", "parse error"});
+  testutil::writeAll(path, "{\"asset\": {\"version\": \"2.0\"},, }");
+  expectRefused(path, {"malformed JSON", "column"});
+}
+
+TEST(Broken, TruncatedAndOversizedGlb) {
+  testutil::TempDir dir;
+  const std::string good = testutil::readAll(write(dir, "ok.glb", triangle()));
+  const std::string path = dir.file("t.glb");
+  testutil::writeAll(path, good.substr(0, good.size() - 10));
+  expectRefused(path, {"truncated .glb", std::to_string(good.size()) + " bytes"});
+  testutil::writeAll(path, good.substr(0, 14));
+  expectRefused(path, {"truncated .glb"});
+  testutil::writeAll(path, good + std::string(64, '\0'));
+  expectRefused(path, {"oversized .glb", std::to_string(good.size() + 64)});
+  // The header is consistent but the JSON chunk claims more bytes than the file has.
+  std::string bad = good;
+  const uint32_t huge = 0xfffffff0u;
+  std::memcpy(&bad[12], &huge, 4);
+  testutil::writeAll(path, bad);
+  expectRefused(path, {"JSON chunk"});
+}
+
+TEST(Broken, MissingOrShortBufferFile) {
+  testutil::TempDir dir;
+  const std::string path = write(dir, "m.gltf", triangle());
+  std::filesystem::remove(dir.file("tri.bin"));
+  expectRefused(path, {"buffers[0]", "cannot open", "tri.bin"});
+  Doc d = triangle();
+  d.bin.resize(50);
+  write(dir, "m.gltf", d);
+  expectRefused(path, {"buffers[0]", "50 bytes", "byteLength 80"});
+}
+
+TEST(Broken, BufferShorterThanItsViews) {
+  testutil::TempDir dir;
+  Doc d = triangle();
+  d.j["buffers"][0]["byteLength"] = 30;
+  d.bin.resize(30);
+  expectRefused(write(dir, "v.gltf", d), {"bufferViews[0]", "range [0, 36) is outside buffers[0] (30 bytes)"});
+  d = triangle();
+  d.j["bufferViews"][2]["byteOffset"] = uint64_t(1) << 62;  // overflowing offset
+  expectRefused(write(dir, "v.gltf", d), {"bufferViews[2]", "outside buffers[0]"});
+}
+
+TEST(Broken, AccessorOutOfRangeOfItsView) {
+  testutil::TempDir dir;
+  Doc d = triangle();
+  d.j["accessors"][1]["byteOffset"] = 12;
+  expectRefused(write(dir, "a.gltf", d), {"accessors[1]", "bufferViews[1]", "which has 36"});
+  d = triangle();
+  d.j["accessors"][0]["count"] = 4;
+  d.j["accessors"][1]["count"] = 4;
+  expectRefused(write(dir, "a.gltf", d), {"accessors[0]", "bufferViews[0]"});
+  d = triangle();
+  d.j["bufferViews"][0]["byteStride"] = 200;  // interleaved stride beyond the view
+  expectRefused(write(dir, "a.gltf", d), {"accessors[0]", "bufferViews[0]"});
+}
+
+TEST(Broken, IndexOutOfRange) {
+  testutil::TempDir dir;
+  Doc d = triangle();
+  const uint16_t seven = 7;
+  std::memcpy(&d.bin[72 + 2], &seven, 2);
+  expectRefused(write(dir, "i.gltf", d), {"accessors[2]", "index 7 at position 1", "out of range (3 vertices)"});
+  expectRefused(write(dir, "i.glb", d), {"accessors[2]", "index 7"});
+}
+
+TEST(Broken, NonFinitePosition) {
+  testutil::TempDir dir;
+  for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    Doc d = triangle();
+    std::memcpy(&d.bin[4 * 4], &bad, 4);  // vertex 1, y
+    expectRefused(write(dir, "n.gltf", d), {"accessors[0]", "POSITION of vertex 1 is not finite"});
+  }
+}
+
+TEST(Broken, NodeCycles) {
+  testutil::TempDir dir;
+  Doc d = triangle();
+  d.j["nodes"] = json::parse(R"([{"mesh": 0, "children": [1]}, {"children": [0]}])");
+  expectRefused(write(dir, "c.gltf", d), {"nodes[0]", "node cycle"});
+  d.j["nodes"] = json::parse(R"([{"mesh": 0, "children": [0]}])");
+  expectRefused(write(dir, "c.gltf", d), {"nodes[0]", "own child"});
+  d.j["nodes"] = json::parse(R"([{"mesh": 0, "children": [1, 2]}, {"children": [2]}, {}])");
+  expectRefused(write(dir, "c.gltf", d), {"nodes[2]", "two parents"});
+  d.j["nodes"] = json::parse(R"([{"mesh": 0, "children": [5]}])");
+  expectRefused(write(dir, "c.gltf", d), {"nodes[0]", "child 5 does not exist"});
+}
+
+TEST(Broken, AbsurdCountsFailFastWithoutAllocating) {
+  testutil::TempDir dir;
+  // Billions of vertices, with no data behind them (no bufferView: the spec's "all zeros").
+  Doc d = triangle();
+  d.j["accessors"][0].erase("bufferView");
+  d.j["accessors"][0]["count"] = uint64_t(3000000000);
+  expectRefused(write(dir, "b.gltf", d), {"accessors[0]", "count 3000000000 exceeds the limit"});
+  // Counts whose byte sizes overflow 64 bits.
+  d = triangle();
+  d.j["accessors"][0]["count"] = uint64_t(1) << 62;
+  expectRefused(write(dir, "b.gltf", d), {"accessors[0]", "exceeds the limit"});
+  d = triangle();
+  d.j["accessors"][2]["count"] = uint64_t(0xffffffffffffffffull);
+  expectRefused(write(dir, "b.gltf", d), {"accessors[2]"});
+  // Settable limits: a small file over a small limit.
+  prt::LoadLimits small;
+  small.maxElements = 2;
+  expectRefused(write(dir, "ok.gltf", triangle()), {"accessors[0]", "count 3 exceeds the limit of 2"}, small);
+  prt::LoadLimits fewVertices;
+  fewVertices.maxSceneVertices = 5;
+  Doc two = triangle();
+  two.j["nodes"] = json::parse(R"([{"mesh": 0}, {"mesh": 0}])");
+  two.j["scenes"][0]["nodes"] = {0, 1};
+  expectRefused(write(dir, "two.gltf", two), {"more than 5 vertices"}, fewVertices);
+}
+
+TEST(Broken, BadExtensionsAndCompressedData) {
+  testutil::TempDir dir;
+  Doc d = triangle();
+  d.j["extensionsUsed"] = {"EXT_future_geometry"};
+  d.j["extensionsRequired"] = {"EXT_future_geometry"};
+  expectRefused(write(dir, "e.gltf", d), {"extensionsRequired", "EXT_future_geometry", "not supported"});
+  // The same extension, optional: a warning, and the file bakes.
+  d.j.erase("extensionsRequired");
+  const prt::Scene s = loadOk(write(dir, "e.gltf", d));
+  ASSERT_EQ(s.warnings.size(), 1u);
+  EXPECT_NE(s.warnings[0].find("EXT_future_geometry"), std::string::npos);
+
+  // EXT_meshopt_compression over garbage bytes, the view pointing into a fallback buffer without data.
+  d = triangle();
+  d.j["extensionsUsed"] = {"EXT_meshopt_compression"};
+  d.j["buffers"].push_back(json::parse(R"({"byteLength": 36, "extensions": {"EXT_meshopt_compression": {"fallback": true}}})"));
+  d.j["bufferViews"][0] = json::parse(R"({"buffer": 1, "byteOffset": 0, "byteLength": 36, "byteStride": 12,
+      "extensions": {"EXT_meshopt_compression": {"buffer": 0, "byteOffset": 0, "byteLength": 36, "byteStride": 12,
+                                                 "count": 3, "mode": "ATTRIBUTES"}}})");
+  expectRefused(write(dir, "mo.gltf", d), {"bufferViews[0].extensions.EXT_meshopt_compression", "meshopt decoding failed"});
+  d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["byteLength"] = 1000;
+  expectRefused(write(dir, "mo.gltf", d), {"bufferViews[0].extensions.EXT_meshopt_compression", "outside buffers[0]"});
+  d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["byteLength"] = 36;
+  d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["count"] = uint64_t(1) << 40;
+  expectRefused(write(dir, "mo.gltf", d), {"bufferViews[0].extensions.EXT_meshopt_compression", "count 1099511627776 is not an integer"});
+  d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["count"] = 100000000;
+  prt::LoadLimits small;
+  small.maxElements = 1000;
+  expectRefused(write(dir, "mo.gltf", d), {"bufferViews[0].extensions.EXT_meshopt_compression", "count 100000000 exceeds the limit of 1000"}, small);
+  d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["count"] = 3;
+  // A plain view into the fallback buffer has no data to read.
+  d.j["bufferViews"][0].erase("extensions");
+  expectRefused(write(dir, "mo.gltf", d), {"bufferViews[0]", "fallback buffer"});
+
+  // KHR_draco_mesh_compression over bytes that are not Draco.
+  d = triangle();
+  d.j["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+  d.j["meshes"][0]["primitives"][0]["extensions"] =
+      json::parse(R"({"KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0}}})");
+  expectRefused(write(dir, "dr.gltf", d), {"meshes[0].primitives[0].extensions.KHR_draco_mesh_compression", "Draco"});
+}
+
+TEST(Broken, DegenerateTrianglesAndZeroNormalsAreRepairedWithAWarning) {
+  testutil::TempDir dir;
+  // Four vertices, three triangles: (0 1 2) fine, (0 0 1) repeated index, (0 1 3) zero area (3 on edge 0-1).
+  Doc d;
+  for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.5f, 0.f, 0.f}) put(d.bin, v);
+  for (float v : {0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f}) put(d.bin, v);  // vertex 1: zero normal
+  for (uint16_t i : {0, 1, 2, 0, 0, 1, 0, 1, 3}) put(d.bin, i);
+  d.bin.resize(116);
+  d.j = triangle().j;
+  d.j["accessors"][0]["count"] = 4;
+  d.j["accessors"][0]["max"] = {1, 1, 0};
+  d.j["accessors"][1]["count"] = 4;
+  d.j["accessors"][2]["count"] = 9;
+  d.j["bufferViews"] = json::parse(R"([{"buffer": 0, "byteOffset": 0, "byteLength": 48},
+      {"buffer": 0, "byteOffset": 48, "byteLength": 48}, {"buffer": 0, "byteOffset": 96, "byteLength": 18}])");
+  d.j["buffers"][0]["byteLength"] = 116;
+  const prt::Scene s = loadOk(write(dir, "deg.gltf", d));
+  ASSERT_EQ(s.primitives.size(), 1u);
+  EXPECT_EQ(s.primitives[0].triangles, (std::vector<uint32_t>{0, 1, 2}));
+  const auto has = [&](const std::string& w) {
+    for (const std::string& x : s.warnings)
+      if (x.find(w) != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_TRUE(has("2 degenerate triangle(s) skipped"));
+  EXPECT_TRUE(has("1 zero-length or non-finite normal(s) replaced"));
+  // The repaired normal is the face normal of the one good triangle.
+  const prt::Vec3f n = s.primitives[0].normals[1];
+  EXPECT_NEAR(n[0], 0.0, 1e-6);
+  EXPECT_NEAR(n[1], 0.0, 1e-6);
+  EXPECT_NEAR(n[2], 1.0, 1e-6);
+}
