@@ -10,6 +10,7 @@ endif()
 
 option(PRTBAKE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PRTBAKE_TESTS "Build the test suite" ON)
+option(PRTBAKE_FUZZ "Build the libFuzzer target prtbake-fuzz-loader (clang only; see README, Fuzzing)" OFF)
 
 # Dependencies: all from Debian packages (see README, "Building").
 find_package(embree 3 REQUIRED)
@@ -58,6 +59,20 @@ target_link_libraries(prtbake PRIVATE prt_core CLI11::CLI11)
 add_executable(prtbake-make-assets tools/make_assets.cpp)
 target_compile_options(prtbake-make-assets PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prtbake-make-assets PRIVATE prt_core)
+
+if(PRTBAKE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PRTBAKE_FUZZ needs clang (configure with -DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  # The loader alone (no Embree), instrumented for coverage, with ASan and UBSan.
+  set(PRT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/gltf_loader.cpp src/prt/gltf_decode.cpp src/prt/scene.cpp)
+  target_include_directories(prtbake-fuzz-loader PRIVATE src)
+  target_compile_options(prtbake-fuzz-loader PRIVATE ${PRT_WARNINGS} ${PRT_FUZZ_FLAGS})
+  target_link_options(prtbake-fuzz-loader PRIVATE ${PRT_FUZZ_FLAGS})
+  target_link_libraries(prtbake-fuzz-loader PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json draco::draco
+                                                    meshoptimizer::meshoptimizer)
+endif()
 
 if(PRTBAKE_TESTS)
   enable_testing()

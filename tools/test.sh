@@ -12,3 +12,6 @@ echo "== ASan + UBSan build and tests"
 build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPRTBAKE_SANITIZE=ON
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir "$ROOT/build-asan" --output-on-failure -j "$JOBS"
+
+echo "== libFuzzer smoke run of the glTF loader (clang, ASan + UBSan)"
+"$ROOT/tools/fuzz.sh" 25

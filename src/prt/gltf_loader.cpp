@@ -492,6 +492,8 @@ std::vector<Mat4> Converter::gpuInstances(const tinygltf::Node& node, int nodeIn
     }
     if (!s.empty()) ms = Mat4::scale(s[3 * i], s[3 * i + 1], s[3 * i + 2]);
     out.push_back(world * (mt * mr * ms));
+    for (double v : out.back().m)
+      if (!std::isfinite(v)) fail(who, "instance " + std::to_string(i) + " has a non-finite world matrix");
   }
   return out;
 }
@@ -582,6 +584,8 @@ void Converter::run() {
       seen[it.node] = 1;
       const tinygltf::Node& node = m_.nodes[it.node];
       const Mat4 world = it.parentWorld * localMatrix(node, it.node);
+      for (double v : world.m)
+        if (!std::isfinite(v)) fail(obj("nodes", it.node), "world matrix is not finite (the transforms overflow)");
       if (node.mesh >= 0) {
         if (size_t(node.mesh) >= m_.meshes.size()) fail(obj("nodes", it.node), "mesh " + std::to_string(node.mesh) + " does not exist");
         Mat4 placement = world;
