@@ -332,3 +332,137 @@ TEST(Broken, DegenerateTrianglesAndZeroNormalsAreRepairedWithAWarning) {
   EXPECT_NEAR(n[1], 0.0, 1e-6);
   EXPECT_NEAR(n[2], 1.0, 1e-6);
 }
+
+namespace {
+// A triangle whose POSITION has the given component type, one element per `stride` bytes (interleaved
+// layout when stride exceeds the element): vertex 0 = (lo, 0, 0), vertex 1 = (hi, 0, 0), vertex 2 = (0, hi, 0).
+template <typename T>
+Doc quantizedTriangle(int componentType, bool normalized, T lo, T hi, int stride) {
+  Doc d = triangle();
+  std::string pos(size_t(3 * stride), '\x55');  // filler between elements must be ignored
+  const T v[3][3] = {{lo, 0, 0}, {hi, 0, 0}, {0, hi, 0}};
+  for (int i = 0; i < 3; ++i) std::memcpy(&pos[size_t(i * stride)], v[i], sizeof v[i]);
+  d.bin = pos + d.bin.substr(36);
+  d.j["buffers"][0]["byteLength"] = d.bin.size();
+  d.j["bufferViews"][0] = {{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 3 * stride}, {"byteStride", stride}};
+  d.j["bufferViews"][1]["byteOffset"] = 3 * stride;
+  d.j["bufferViews"][2]["byteOffset"] = 3 * stride + 36;
+  d.j["accessors"][0] = {{"bufferView", 0}, {"componentType", componentType}, {"normalized", normalized},
+                         {"count", 3}, {"type", "VEC3"}, {"min", {double(lo), 0, 0}}, {"max", {double(hi), double(hi), 0}}};
+  d.j["extensionsUsed"] = {"KHR_mesh_quantization"};
+  d.j["extensionsRequired"] = {"KHR_mesh_quantization"};
+  return d;
+}
+}  // namespace
+
+TEST(Supported, EveryPositionComponentTypeDecodesAsTheSpecSays) {
+  // glTF 2.0 spec, "Accessor Data Types" / normalized integers (as KHR_mesh_quantization uses them): signed c -> max(c / (2^(n-1) - 1), -1), unsigned
+  // c -> c / (2^n - 1); not normalized: the integer value itself.
+  testutil::TempDir dir;
+  struct Case {
+    Doc doc;
+    float lo, hi;
+  };
+  const Case cases[] = {
+      {quantizedTriangle<int8_t>(5120, true, -128, 127, 4), -1.0f, 1.0f},
+      {quantizedTriangle<int8_t>(5120, false, -128, 127, 4), -128.0f, 127.0f},
+      {quantizedTriangle<uint8_t>(5121, true, 0, 255, 4), 0.0f, 1.0f},
+      {quantizedTriangle<uint8_t>(5121, false, 0, 200, 4), 0.0f, 200.0f},
+      {quantizedTriangle<int16_t>(5122, true, -32768, 32767, 8), -1.0f, 1.0f},
+      {quantizedTriangle<int16_t>(5122, false, -300, 300, 8), -300.0f, 300.0f},
+      {quantizedTriangle<uint16_t>(5123, true, 0, 65535, 8), 0.0f, 1.0f},
+      {quantizedTriangle<uint16_t>(5123, false, 0, 1000, 8), 0.0f, 1000.0f},
+      {quantizedTriangle<float>(5126, false, -2.5f, 4.0f, 16), -2.5f, 4.0f},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.doc.j["accessors"][0].dump());
+    const prt::Scene s = loadOk(write(dir, "q.gltf", c.doc));
+    ASSERT_EQ(s.primitives.size(), 1u);
+    const auto& p = s.primitives[0].positions;
+    ASSERT_EQ(p.size(), 3u);
+    EXPECT_EQ(p[0][0], c.lo);
+    EXPECT_EQ(p[1][0], c.hi);
+    EXPECT_EQ(p[2][1], c.hi);
+    EXPECT_EQ(p[1][1], 0.0f);
+    EXPECT_EQ(s.primitives[0].triangles.size(), 3u);
+  }
+}
+
+TEST(Supported, IndexTypesSparseAndAccessorsWithoutBufferView) {
+  testutil::TempDir dir;
+  // Indices as unsigned byte and unsigned int (unsigned short is the base file), in reverse order.
+  for (int type : {5121, 5125}) {
+    Doc d = triangle();
+    std::string idx;
+    if (type == 5121) idx = std::string("\x02\x01\x00\x00", 4);
+    else for (uint32_t i : {2u, 1u, 0u}) put(idx, i);
+    d.bin = d.bin.substr(0, 72) + idx;
+    while (d.bin.size() % 4) d.bin.push_back('\0');
+    d.j["buffers"][0]["byteLength"] = d.bin.size();
+    d.j["bufferViews"][2]["byteLength"] = type == 5121 ? 3 : 12;
+    d.j["accessors"][2]["componentType"] = type;
+    const prt::Scene s = loadOk(write(dir, "ix.gltf", d));
+    EXPECT_EQ(s.primitives[0].triangles, (std::vector<uint32_t>{2, 1, 0})) << type;
+  }
+  // POSITION without a bufferView (zeros) made a triangle by a sparse accessor: vertices 1 and 2 replaced.
+  Doc d = triangle();
+  std::string extra;
+  for (uint16_t i : {1, 2}) put(extra, i);
+  for (float v : {1.f, 0.f, 0.f, 0.f, 2.f, 0.f}) put(extra, v);
+  d.bin += extra;  // at byte 80: 2 indices (4 bytes), then 2 VEC3 (24 bytes)
+  d.j["buffers"][0]["byteLength"] = d.bin.size();
+  d.j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 80}, {"byteLength", 4}});
+  d.j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 84}, {"byteLength", 24}});
+  d.j["accessors"][0].erase("bufferView");
+  d.j["accessors"][0]["sparse"] = {{"count", 2},
+                                   {"indices", {{"bufferView", 3}, {"componentType", 5123}}},
+                                   {"values", {{"bufferView", 4}}}};
+  const prt::Scene s = loadOk(write(dir, "sp.gltf", d));
+  const auto& p = s.primitives[0].positions;
+  EXPECT_EQ(p[0], (prt::Vec3f{0, 0, 0}));
+  EXPECT_EQ(p[1], (prt::Vec3f{1, 0, 0}));
+  EXPECT_EQ(p[2], (prt::Vec3f{0, 2, 0}));
+  // A sparse index out of range is an error naming the accessor.
+  const uint16_t five = 5;
+  std::memcpy(&d.bin[82], &five, 2);
+  expectRefused(write(dir, "sp.gltf", d), {"accessors[0]", "sparse index 5 is out of range"});
+  // An indices accessor without a bufferView (all zeros, allowed by the spec, refused by stock tinygltf):
+  // every triangle is degenerate, so nothing is left to bake, which is reported, not crashed on.
+  Doc z = triangle();
+  z.j["accessors"][2].erase("bufferView");
+  prt::Scene zs = loadOk(write(dir, "z.gltf", z));
+  EXPECT_TRUE(zs.primitives[0].triangles.empty());
+  bool warned = false;
+  for (const std::string& w : zs.warnings) warned |= w.find("1 degenerate triangle(s) skipped") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST(Supported, MirroringTransformAndCamerasAndLights) {
+  testutil::TempDir dir;
+  Doc d = triangle();
+  d.j["nodes"] = json::parse(R"([{"children": [1, 2], "scale": [-1, 1, 1]}, {"mesh": 0, "translation": [5, 0, 0]},
+                                 {"camera": 0}])");
+  d.j["cameras"] = json::parse(R"([{"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.1}}])");
+  d.j["extensionsUsed"] = {"KHR_lights_punctual"};
+  d.j["extensions"] = json::parse(R"({"KHR_lights_punctual": {"lights": [{"type": "point"}]}})");
+  d.j["nodes"][2]["extensions"] = json::parse(R"({"KHR_lights_punctual": {"light": 0}})");
+  const prt::Scene s = loadOk(write(dir, "mirror.gltf", d));
+  ASSERT_EQ(s.instances.size(), 1u);
+  EXPECT_TRUE(s.warnings.empty());
+  const prt::Mat4& w = s.instances[0].world;
+  // world = S(-1,1,1) * T(5,0,0): x -> -(x + 5).
+  const prt::Vec3d p = w.transformPoint({1, 0, 0});
+  EXPECT_DOUBLE_EQ(p[0], -6.0);
+  EXPECT_DOUBLE_EQ(p[1], 0.0);
+  // And the mirrored triangle bakes: the normal (0,0,1) is unchanged by an x-mirror, the sky is open.
+  testutil::TempDir out;
+  prt::PipelineOptions o;
+  o.input = dir.file("mirror.gltf");
+  o.output = out.file("o.json");
+  o.settings.samples = 64;
+  o.settings.bands = 1;
+  o.settings.projection = prt::Projection::Standard;
+  const prt::PipelineResult r = prt::runBakePipeline(o);
+  ASSERT_TRUE(r.ok) << r.error;
+  for (float c : r.bake.coefficients) EXPECT_NEAR(c, std::sqrt(testutil::kPi) / 2.0, 1e-5);
+}

@@ -102,7 +102,7 @@ std::string urlDecode(const std::string& s) {
 
 // External buffer files: a missing or short file is reported here, naming the buffer, rather than by
 // tinygltf's generic message.
-bool checkExternalBuffers(const json& doc, const std::string& baseDir, std::string* error) {
+bool checkExternalBuffers(const json& doc, const std::string& baseDir, uint64_t maxBufferBytes, std::string* error) {
   const auto buffers = doc.find("buffers");
   if (buffers == doc.end() || !buffers->is_array()) return true;
   for (size_t i = 0; i < buffers->size(); ++i) {
@@ -122,6 +122,11 @@ bool checkExternalBuffers(const json& doc, const std::string& baseDir, std::stri
       return false;
     }
     const uint64_t want = len->get<uint64_t>();
+    if (size > maxBufferBytes) {
+      *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, over the limit of " +
+               std::to_string(maxBufferBytes);
+      return false;
+    }
     if (size < want) {
       *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, shorter than its byteLength " +
                std::to_string(want);
@@ -191,7 +196,8 @@ bool checkExtensionIntegers(const json& doc, std::string* error) {
 
 }  // namespace
 
-bool prepass(std::string* data, bool binary, const std::string& baseDir, PrepassResult* result, std::string* error) {
+bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_t maxBufferBytes, PrepassResult* result,
+             std::string* error) {
   *result = PrepassResult();
   // .glb (glTF 2.0 spec, 4.4 "Binary glTF Layout"): 12-byte header, then chunks of (uint32 length,
   // uint32 type, data), the first of type JSON. The caller has checked the header's magic, version and length.
@@ -227,7 +233,7 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, Prepass
     *error = "malformed glTF: the JSON document is not an object";
     return false;
   }
-  if (!checkExternalBuffers(doc, baseDir, error) || !checkExtensionIntegers(doc, error)) return false;
+  if (!checkExternalBuffers(doc, baseDir, maxBufferBytes, error) || !checkExtensionIntegers(doc, error)) return false;
   if (!rewrite(doc, binary, result)) return true;
   std::string text = doc.dump();
   if (!binary) {

@@ -33,8 +33,9 @@ struct PrepassResult {
 // Runs the pre-pass over the whole file `data` (a .glb if binary, else JSON text), rewriting it in place
 // when needed. Returns false with *error (without the file name) when the JSON cannot be parsed, the
 // .glb's chunk layout is broken, or an external buffer file (relative to baseDir) is missing or shorter
-// than its byteLength.
-bool prepass(std::string* data, bool binary, const std::string& baseDir, PrepassResult* result, std::string* error);
+// than its byteLength, or larger than maxBufferBytes.
+bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_t maxBufferBytes, PrepassResult* result,
+             std::string* error);
 
 struct DracoMesh {
   std::vector<float> positions;  // 3 per point

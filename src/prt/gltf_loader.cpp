@@ -716,7 +716,7 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
   gltfdecode::PrepassResult pre;
   {
     std::string err;
-    if (!gltfdecode::prepass(&data, binary, baseDir, &pre, &err)) {
+    if (!gltfdecode::prepass(&data, binary, baseDir, options.limits.maxFileBytes, &pre, &err)) {
       *error = path + ": " + err;
       return false;
     }
