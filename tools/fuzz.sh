@@ -20,7 +20,7 @@ rm -rf "$SEEDS"
 mkdir -p "$SEEDS" "$DIR/corpus" "$DIR/artifacts"
 # The bundled assets that are small enough to mutate quickly.
 for f in "$ROOT"/assets/*.glb "$ROOT"/assets/*.gltf; do
-  [ "$(stat -c %s "$f")" -le 65536 ] && cp "$f" "$SEEDS/"
+  if [ -f "$f" ] && [ "$(stat -c %s "$f")" -le 65536 ]; then cp "$f" "$SEEDS/"; fi
 done
 # A one-triangle .gltf with an embedded buffer: positions, normals, unsigned short indices.
 tri_b64="$(printf '\0\0\0\0\0\0\0\0\0\0\0\0\0\0\200\77\0\0\0\0\0\0\0\0\0\0\0\0\0\0\200\77\0\0\0\0\0\0\0\0\0\0\0\0\0\0\200\77\0\0\0\0\0\0\0\0\0\0\200\77\0\0\0\0\0\0\0\0\0\0\200\77\0\0\1\0\2\0\0\0' | base64 -w0)"
@@ -45,7 +45,7 @@ if [ -d "$S" ]; then
            SimpleSparseAccessor/glTF-Embedded/SimpleSparseAccessor.gltf SimpleSkin/glTF-Embedded/SimpleSkin.gltf \
            SimpleMorph/glTF-Embedded/SimpleMorph.gltf MultipleScenes/glTF-Embedded/MultipleScenes.gltf \
            MeshPrimitiveModes/glTF-Embedded/MeshPrimitiveModes.gltf BoxInterleaved/glTF-Binary/BoxInterleaved.glb; do
-    [ -f "$S/$f" ] && cp "$S/$f" "$SEEDS/$(echo "$f" | tr '/' '_')"
+    if [ -f "$S/$f" ]; then cp "$S/$f" "$SEEDS/$(echo "$f" | tr '/' '_')"; fi
   done
   if [ -f "$S/Box/glTF-Draco/Box.gltf" ]; then
     sed "s#\"uri\": \"Box.bin\"#\"uri\": \"data:application/octet-stream;base64,$(base64 -w0 "$S/Box/glTF-Draco/Box.bin")\"#" \
