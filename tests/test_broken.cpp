@@ -466,3 +466,22 @@ TEST(Supported, MirroringTransformAndCamerasAndLights) {
   ASSERT_TRUE(r.ok) << r.error;
   for (float c : r.bake.coefficients) EXPECT_NEAR(c, std::sqrt(testutil::kPi) / 2.0, 1e-5);
 }
+
+TEST(Supported, DeepNodeTreeWithoutRecursion) {
+  // A chain of 100000 nodes, each translating by 1/1024 (exact in binary), the last one with the mesh.
+  testutil::TempDir dir;
+  Doc d = triangle();
+  const int depth = 100000;
+  json nodes = json::array();
+  for (int i = 0; i < depth; ++i) {
+    json n = {{"translation", {1.0 / 1024, 0, 0}}};
+    if (i + 1 < depth) n["children"] = {i + 1};
+    else n["mesh"] = 0;
+    nodes.push_back(n);
+  }
+  d.j["nodes"] = nodes;
+  const prt::Scene s = loadOk(write(dir, "deep.gltf", d));
+  ASSERT_EQ(s.instances.size(), 1u);
+  EXPECT_EQ(s.instances[0].node, depth - 1);
+  EXPECT_DOUBLE_EQ(s.instances[0].world.transformPoint({0, 0, 0})[0], depth / 1024.0);
+}
