@@ -10,6 +10,7 @@ endif()
 
 option(PRTBAKE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PRTBAKE_TESTS "Build the test suite" ON)
+option(PRTBAKE_FUZZ "Build the libFuzzer target prtbake-fuzz-loader (clang only; see README, Fuzzing)" OFF)
 
 # Dependencies: all from Debian packages (see README, "Building").
 find_package(embree 3 REQUIRED)
@@ -17,6 +18,8 @@ find_package(TinyGLTF REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(draco REQUIRED)          # KHR_draco_mesh_compression (libdraco-dev)
+find_package(meshoptimizer REQUIRED)  # EXT_meshopt_compression (libmeshoptimizer-dev)
 
 set(PRT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wfloat-conversion)
 if(PRTBAKE_SANITIZE)
@@ -31,6 +34,7 @@ add_library(prt_core STATIC
   src/prt/hemisphere.cpp
   src/prt/scene.cpp
   src/prt/gltf_loader.cpp
+  src/prt/gltf_decode.cpp
   src/prt/gltf_writer.cpp
   src/prt/trace.cpp
   src/prt/bake.cpp
@@ -43,8 +47,10 @@ target_include_directories(prt_core PUBLIC src)
 target_compile_options(prt_core PRIVATE ${PRT_WARNINGS})
 target_compile_definitions(prt_core PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
 # Each third-party library is used by as few sources as possible:
-#   tinygltf: gltf_loader.cpp   Embree: trace.cpp   nlohmann-json: gltf_writer.cpp, output.cpp
+#   tinygltf: gltf_loader.cpp   Embree: trace.cpp   nlohmann-json: gltf_writer.cpp, output.cpp, gltf_decode.cpp
+#   Draco, meshoptimizer: gltf_decode.cpp
 target_link_libraries(prt_core PRIVATE embree TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
+                               draco::draco meshoptimizer::meshoptimizer
                                PUBLIC TBB::tbb)
 
 add_executable(prtbake src/cli/main.cpp)
@@ -60,6 +66,20 @@ add_executable(prtbake-bench tools/bench.cpp)
 target_compile_options(prtbake-bench PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prtbake-bench PRIVATE prt_core)
 target_compile_definitions(prtbake-bench PRIVATE PRTBAKE_SOURCE="${PROJECT_SOURCE_DIR}")
+
+if(PRTBAKE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PRTBAKE_FUZZ needs clang (configure with -DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  # The loader alone (no Embree), instrumented for coverage, with ASan and UBSan.
+  set(PRT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/gltf_loader.cpp src/prt/gltf_decode.cpp src/prt/scene.cpp)
+  target_include_directories(prtbake-fuzz-loader PRIVATE src)
+  target_compile_options(prtbake-fuzz-loader PRIVATE ${PRT_WARNINGS} ${PRT_FUZZ_FLAGS})
+  target_link_options(prtbake-fuzz-loader PRIVATE ${PRT_FUZZ_FLAGS})
+  target_link_libraries(prtbake-fuzz-loader PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json draco::draco
+                                                    meshoptimizer::meshoptimizer)
+endif()
 
 if(PRTBAKE_TESTS)
   enable_testing()
