@@ -17,6 +17,7 @@ find_package(TinyGLTF REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(OpenImageIO REQUIRED)
 
 set(PRT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wfloat-conversion)
 if(PRTBAKE_SANITIZE)
@@ -37,13 +38,17 @@ add_library(prt_core STATIC
   src/prt/output.cpp
   src/prt/pipeline.cpp
   src/prt/procedural.cpp
+  # issue 6: lighting, images, preview renders, projection error
+  src/prt/image_io.cpp
+  src/prt/light.cpp
 )
 target_include_directories(prt_core PUBLIC src)
 target_compile_options(prt_core PRIVATE ${PRT_WARNINGS})
 target_compile_definitions(prt_core PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
 # Each third-party library is used by as few sources as possible:
-#   tinygltf: gltf_loader.cpp   Embree: trace.cpp   nlohmann-json: gltf_writer.cpp, output.cpp
-target_link_libraries(prt_core PRIVATE embree TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
+#   tinygltf: gltf_loader.cpp   Embree: trace.cpp   nlohmann-json: gltf_writer.cpp, output.cpp, light.cpp
+#   OpenImageIO: image_io.cpp
+target_link_libraries(prt_core PRIVATE embree TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json OpenImageIO::OpenImageIO
                                PUBLIC TBB::tbb)
 
 add_executable(prtbake src/cli/main.cpp)

@@ -9,6 +9,7 @@
 #include <map>
 #include <thread>
 
+#include "prt/light.h"
 #include "prt/pipeline.h"
 #include "prt/sh.h"
 
@@ -75,10 +76,46 @@ int main(int argc, char** argv) {
   bakeCmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->capture_default_str();
   bakeCmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
 
+  // issue 6: lighting (light.h).
+  std::string envPath, lightOut;
+  int lightBands = 3;
+  CLI::App* lightCmd = app.add_subcommand("light", "project an equirectangular HDR environment into RGB SH radiance");
+  lightCmd->add_option("environment", envPath, "equirectangular image (.hdr, .exr, anything OpenImageIO reads)")->required();
+  lightCmd->add_option("-o,--output", lightOut, "output LIGHT.json")->required();
+  lightCmd->add_option("--bands", lightBands, "SH bands N (N^2 coefficients)")->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
+  prt::SkySettings sky;
+  std::string skyOut;
+  CLI::App* skyCmd = app.add_subcommand("sky", "write a procedural sky (sun + gradient) as an equirectangular image");
+  skyCmd->add_option("-o,--output", skyOut, "output image (.exr or .hdr)")->required();
+  skyCmd->add_option("--width", sky.width, "image width (height: --height)")->capture_default_str();
+  skyCmd->add_option("--height", sky.height, "image height")->capture_default_str();
+  skyCmd->add_option("--sun-elevation", sky.sunElevationDeg, "sun elevation above the horizon, degrees")->capture_default_str();
+  skyCmd->add_option("--sun-azimuth", sky.sunAzimuthDeg, "sun azimuth from +X towards +Z, degrees")->capture_default_str();
+  skyCmd->add_option("--sun-radius", sky.sunRadiusDeg, "sun angular radius, degrees")->capture_default_str();
+  skyCmd->add_option("--sun-radiance", sky.sunRadiance, "radiance inside the sun disk")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  }
+
+  if (lightCmd->parsed()) {
+    prt::ShLight light;
+    std::string err;
+    if (!prt::lightFromEnvironment(envPath, lightBands, &light, &err) || !prt::writeLight(lightOut, light, &err)) {
+      std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
+      return 1;
+    }
+    std::fprintf(stderr, "prtbake: %d bands, L00 = (%.4g, %.4g, %.4g) -> %s\n", light.bands, light.rgb[0][0],
+                 light.rgb[0][1], light.rgb[0][2], lightOut.c_str());
+    return 0;
+  }
+  if (skyCmd->parsed()) {
+    std::string err = prt::validateSky(sky);
+    if (err.empty() && prt::writeImage(skyOut, prt::makeSky(sky), &err)) return 0;
+    std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
+    return 1;
   }
 
   s.projection = projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;

@@ -1,0 +1,34 @@
+// image.h - prtbake's own float image and its files. OpenImageIO is used only in image_io.cpp.
+//
+// An Image is linear float RGB(A...) pixels, row-major from the top row: pixel (x, y) channel c is
+// pixels[(y * width + x) * channels + c]. readImage reads anything OpenImageIO reads (.hdr, .exr, .png, ...);
+// 8-bit formats are converted to float by OpenImageIO (values in [0, 1], no colour-space conversion).
+// writeImage writes by the file's extension; 8-bit formats (.png, .jpg) get the values as given (callers
+// tone-map and encode first), float formats (.exr, .hdr) get linear float. Writes are atomic: a temporary
+// file in the destination folder, renamed into place only when complete.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace prt {
+
+struct Image {
+  int width = 0, height = 0, channels = 0;
+  std::vector<float> pixels;
+  Image() = default;
+  Image(int w, int h, int c) : width(w), height(h), channels(c), pixels(size_t(w) * h * c, 0.0f) {}
+  float* at(int x, int y) { return &pixels[(size_t(y) * width + x) * channels]; }
+  const float* at(int x, int y) const { return &pixels[(size_t(y) * width + x) * channels]; }
+};
+
+// Reads path into *out. Returns false with *error = "<path>: <problem>".
+bool readImage(const std::string& path, Image* out, std::string* error);
+// Writes img to path atomically. Returns false with *error = "<path>: <problem>".
+bool writeImage(const std::string& path, const Image& img, std::string* error);
+
+// Draws text (DejaVu Sans if found, else nothing) into img with its top-left near (x, y), colour rgb.
+// Returns false when no font is available (the image is unchanged). For plots.
+bool drawText(Image& img, int x, int y, const std::string& text, int size, const float rgb[3]);
+
+}  // namespace prt

@@ -1,0 +1,108 @@
+// image_io.cpp - see image.h. The only translation unit that includes OpenImageIO.
+#include "prt/image.h"
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+namespace prt {
+
+namespace {
+std::string lowerExtension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext;
+}
+}  // namespace
+
+bool readImage(const std::string& path, Image* out, std::string* error) {
+  *out = Image();
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) {
+    std::string msg = OIIO::geterror();
+    if (msg.empty()) msg = "cannot open the image";
+    *error = path + ": " + msg;
+    return false;
+  }
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1) {
+    *error = path + ": not a 2D image";
+    return false;
+  }
+  if (uint64_t(spec.width) * uint64_t(spec.height) > (uint64_t(1) << 28)) {
+    *error = path + ": image too large (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + ")";
+    return false;
+  }
+  Image img(spec.width, spec.height, spec.nchannels);
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
+    *error = path + ": " + in->geterror();
+    return false;
+  }
+  in->close();
+  for (float v : img.pixels)
+    if (!std::isfinite(v)) {
+      *error = path + ": the image has non-finite pixel values";
+      return false;
+    }
+  *out = std::move(img);
+  return true;
+}
+
+bool writeImage(const std::string& path, const Image& img, std::string* error) {
+  if (img.width <= 0 || img.height <= 0 || img.channels <= 0) {
+    *error = path + ": empty image";
+    return false;
+  }
+  const std::string ext = lowerExtension(path);
+  const bool eightBit = ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tga";
+  // The temporary file keeps the extension, which is how OpenImageIO picks the format.
+  const std::filesystem::path p(path);
+  std::random_device rd;
+  const std::string tmpName = "." + p.stem().string() + ".tmp" + std::to_string(rd() % 1000000) + ext;
+  const std::string tmp = (p.parent_path() / tmpName).string();
+  auto out = OIIO::ImageOutput::create(tmp);
+  if (!out) {
+    *error = path + ": no image writer for this file type (" + OIIO::geterror() + ")";
+    return false;
+  }
+  OIIO::ImageSpec spec(img.width, img.height, img.channels, eightBit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::HALF);
+  if (ext == ".hdr") spec.set_format(OIIO::TypeDesc::FLOAT);
+  if (ext == ".exr") spec.attribute("compression", "zip");
+  bool ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::FLOAT, img.pixels.data()) && out->close();
+  if (!ok) {
+    *error = path + ": " + out->geterror();
+    out.reset();
+    std::remove(tmp.c_str());
+    return false;
+  }
+  out.reset();
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    *error = path + ": cannot rename the temporary file into place: " + ec.message();
+    return false;
+  }
+  return true;
+}
+
+bool drawText(Image& img, int x, int y, const std::string& text, int size, const float rgb[3]) {
+  const char* fonts[] = {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/truetype/DejaVuSans.ttf"};
+  std::string font;
+  for (const char* f : fonts)
+    if (std::filesystem::exists(f)) font = f;
+  if (font.empty() || img.channels < 3) return false;
+  OIIO::ImageSpec spec(img.width, img.height, img.channels, OIIO::TypeDesc::FLOAT);
+  OIIO::ImageBuf buf(spec, img.pixels.data());  // wraps the pixels
+  std::vector<float> color(img.channels, 1.0f);
+  for (int c = 0; c < 3; ++c) color[c] = rgb[c];
+  return OIIO::ImageBufAlgo::render_text(buf, x, y + size, text, size, font, color);
+}
+
+}  // namespace prt

@@ -1,0 +1,177 @@
+// Lighting: equirect projection against analytic environments, the light file, the procedural sky.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "prt/image.h"
+#include "prt/light.h"
+#include "prt/sampling.h"
+#include "prt/sh.h"
+#include "test_util.h"
+
+using testutil::kPi;
+
+namespace {
+
+prt::Image constantImage(int w, int h, float r, float g, float b) {
+  prt::Image img(w, h, 3);
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i) {
+      float* p = img.at(i, j);
+      p[0] = r;
+      p[1] = g;
+      p[2] = b;
+    }
+  return img;
+}
+
+}  // namespace
+
+TEST(Light, EquirectOrientation) {
+  double d[3];
+  prt::equirectDirection(0.0, 0.5, d);
+  EXPECT_NEAR(d[0], 1.0, 1e-12);
+  prt::equirectDirection(0.25, 0.5, d);
+  EXPECT_NEAR(d[2], 1.0, 1e-12);
+  prt::equirectDirection(0.5, 0.5, d);
+  EXPECT_NEAR(d[0], -1.0, 1e-12);
+  prt::equirectDirection(0.75, 0.5, d);
+  EXPECT_NEAR(d[2], -1.0, 1e-12);
+  prt::equirectDirection(0.3, 0.0, d);
+  EXPECT_NEAR(d[1], 1.0, 1e-12);
+  prt::equirectDirection(0.3, 1.0, d);
+  EXPECT_NEAR(d[1], -1.0, 1e-12);
+}
+
+// A constant sky c: l_0 = c sqrt(4 pi), everything else zero, at every band count.
+TEST(Light, ConstantSky) {
+  const prt::Image img = constantImage(64, 32, 0.5f, 1.0f, 2.0f);
+  const prt::ShLight l = prt::projectEquirect(img, prt::kMaxBands);
+  ASSERT_EQ(int(l.rgb.size()), prt::kMaxCoefficients);
+  const double c[3] = {0.5, 1.0, 2.0};
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(l.rgb[0][k], c[k] * std::sqrt(4 * kPi), 1e-9 * c[k]);
+  for (int i = 1; i < prt::kMaxCoefficients; ++i)
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(l.rgb[i][k], 0.0, 1e-11) << "coefficient " << i;
+}
+
+// Bright above the horizon only: l_i = c integral_{y > 0} Y_i, computed independently by the exact
+// product quadrature of the zone z in [0, 1] with the axes permuted so that the zone is y > 0.
+TEST(Light, SkyAboveHorizon) {
+  const int w = 96, h = 48;
+  prt::Image img(w, h, 1);
+  for (int j = 0; j < h / 2; ++j)
+    for (int i = 0; i < w; ++i) img.at(i, j)[0] = 3.0f;
+  const int bands = prt::kMaxBands, nc = prt::shCount(bands);
+  const prt::ShLight l = prt::projectEquirect(img, bands);
+  const prt::SphereQuadrature q(prt::kMaxBands, 2 * prt::kMaxBands, 0.0, 1.0);
+  std::vector<double> expect(nc, 0.0);
+  double y[prt::kMaxCoefficients];
+  for (int k = 0; k < q.size(); ++k) {
+    prt::shEvaluate(bands, q.x[k], q.z[k], q.y[k], y);  // world (x, y, z) = (qx, qz, qy): y >= 0
+    for (int i = 0; i < nc; ++i) expect[i] += 3.0 * q.w[k] * y[i];
+  }
+  EXPECT_NEAR(expect[0], 3.0 * 2 * kPi / std::sqrt(4 * kPi), 1e-12);  // closed form of l_0
+  // Zonal about +Y: Y_1,-1 = -0.4886 y, so l_1 = -3 * 0.4886 * pi.
+  EXPECT_NEAR(expect[1], -3.0 * std::sqrt(3.0 / (4 * kPi)) * kPi, 1e-12);
+  for (int i = 0; i < nc; ++i)
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(l.rgb[i][c], expect[i], 1e-10) << "coefficient " << i;
+}
+
+// A single bright texel: l_i = I * integral over the texel of Y_i, approximately I * Omega * Y_i(centre).
+// The reference integral uses a fine midpoint rule over the texel in (cos theta, phi), independent of the
+// Gauss-Legendre rule of the projection.
+TEST(Light, SingleBrightTexel) {
+  const int w = 128, h = 64, ti = 37, tj = 20;
+  const double intensity = 1000.0;
+  prt::Image img(w, h, 3);
+  for (int c = 0; c < 3; ++c) img.at(ti, tj)[c] = float(intensity * (c + 1));
+  const int bands = 4, nc = prt::shCount(bands);
+  const prt::ShLight l = prt::projectEquirect(img, bands);
+  const double z0 = std::cos(kPi * (tj + 1) / h), z1 = std::cos(kPi * tj / h);
+  const double p0 = 2 * kPi * ti / w, p1 = 2 * kPi * (ti + 1) / w;
+  const double omega = (z1 - z0) * (p1 - p0);
+  const int n = 64;
+  std::vector<double> ref(nc, 0.0);
+  double y[prt::kMaxCoefficients];
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b) {
+      const double z = z0 + (a + 0.5) / n * (z1 - z0), phi = p0 + (b + 0.5) / n * (p1 - p0);
+      const double s = std::sqrt(1 - z * z);
+      prt::shEvaluate(bands, s * std::cos(phi), z, s * std::sin(phi), y);
+      for (int i = 0; i < nc; ++i) ref[i] += intensity * omega / (n * n) * y[i];
+    }
+  double centre[3];
+  prt::equirectDirection((ti + 0.5) / w, (tj + 0.5) / h, centre);
+  prt::shEvaluate(bands, centre[0], centre[1], centre[2], y);
+  for (int i = 0; i < nc; ++i)
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(l.rgb[i][c], (c + 1) * ref[i], 1e-5 * intensity * omega) << i;
+      EXPECT_NEAR(l.rgb[i][c], (c + 1) * intensity * omega * y[i], 0.02 * intensity * omega) << i;
+    }
+  // l_0 exactly I Omega / sqrt(4 pi).
+  EXPECT_NEAR(l.rgb[0][0], intensity * omega / std::sqrt(4 * kPi), 1e-9 * intensity * omega);
+}
+
+// The sun of the procedural sky is where SkySettings says: the sky with the sun minus the sky without it
+// is the sun's disk, l_i ~ radiance * Omega_sun * Y_i(sun direction).
+TEST(Light, ProceduralSkySun) {
+  prt::SkySettings s;
+  s.width = 512;
+  s.height = 256;
+  s.sunElevationDeg = 30;
+  s.sunAzimuthDeg = 100;
+  s.sunRadiusDeg = 4;
+  ASSERT_EQ(prt::validateSky(s), "");
+  const prt::ShLight with = prt::projectEquirect(prt::makeSky(s), 3);
+  s.sunRadiance = 0.0;
+  const prt::ShLight without = prt::projectEquirect(prt::makeSky(s), 3);
+  const double el = 30 * kPi / 180, az = 100 * kPi / 180;
+  const double d[3] = {std::cos(el) * std::cos(az), std::sin(el), std::cos(el) * std::sin(az)};
+  double y[9];
+  prt::shEvaluate(3, d[0], d[1], d[2], y);
+  const double omega = 2 * kPi * (1 - std::cos(4 * kPi / 180)), e = 300.0 * omega;
+  for (int i = 0; i < 9; ++i)
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(with.rgb[i][c] - without.rgb[i][c], e * y[i], 0.01 * e) << i;
+  // The sky is brighter above than below: l_1 (-0.49 y) negative.
+  EXPECT_LT(without.rgb[1][2], 0.0);
+}
+
+TEST(Light, FileRoundTripAndErrors) {
+  testutil::TempDir dir;
+  prt::ShLight l = prt::projectEquirect(constantImage(16, 8, 1, 2, 3), 2);
+  l.rgb[3] = {0.125, -0.5, 1e-7};
+  l.source = "x.exr";
+  std::string err;
+  ASSERT_TRUE(prt::writeLight(dir.file("l.json"), l, &err)) << err;
+  prt::ShLight r;
+  ASSERT_TRUE(prt::readLight(dir.file("l.json"), &r, &err)) << err;
+  EXPECT_EQ(r.bands, 2);
+  EXPECT_EQ(r.source, "x.exr");
+  for (int i = 0; i < 4; ++i)
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(r.rgb[i][c], l.rgb[i][c]);
+  EXPECT_FALSE(prt::readLight(dir.file("missing.json"), &r, &err));
+  EXPECT_NE(err.find("missing.json"), std::string::npos);
+  testutil::writeAll(dir.file("bad.json"), "{\"format\": \"prtbake-light\", \"version\": 1, \"frame\": \"world\", \"bands\": 2, \"channels\": 3, \"coefficients\": 4, \"rgb\": [[1,2,3]]}");
+  EXPECT_FALSE(prt::readLight(dir.file("bad.json"), &r, &err));
+  EXPECT_NE(err.find("bad.json"), std::string::npos);
+  EXPECT_NE(err.find("bands^2"), std::string::npos);
+}
+
+TEST(Light, ImageRoundTripExr) {
+  testutil::TempDir dir;
+  prt::Image img(8, 4, 3);
+  for (size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = float(i) * 0.25f;
+  std::string err;
+  ASSERT_TRUE(prt::writeImage(dir.file("a.exr"), img, &err)) << err;
+  prt::Image back;
+  ASSERT_TRUE(prt::readImage(dir.file("a.exr"), &back, &err)) << err;
+  ASSERT_EQ(back.width, 8);
+  ASSERT_EQ(back.height, 4);
+  ASSERT_EQ(back.channels, 3);
+  for (size_t i = 0; i < img.pixels.size(); ++i) EXPECT_FLOAT_EQ(back.pixels[i], img.pixels[i]);  // exact in half
+  EXPECT_FALSE(prt::readImage(dir.file("nope.hdr"), &back, &err));
+  EXPECT_NE(err.find("nope.hdr"), std::string::npos);
+  testutil::writeAll(dir.file("junk.exr"), "not an image");
+  EXPECT_FALSE(prt::readImage(dir.file("junk.exr"), &back, &err));
+  EXPECT_NE(err.find("junk.exr"), std::string::npos);
+}
