@@ -41,6 +41,8 @@ add_library(prt_core STATIC
   # issue 6: lighting, images, preview renders, projection error
   src/prt/image_io.cpp
   src/prt/light.cpp
+  src/prt/render.cpp
+  src/prt/projection_error.cpp
 )
 target_include_directories(prt_core PUBLIC src)
 target_compile_options(prt_core PRIVATE ${PRT_WARNINGS})

@@ -6,6 +6,7 @@ add_executable(prt_tests
   test_bake.cpp
   test_cli.cpp
   test_light.cpp
+  test_render.cpp
 )
 target_compile_options(prt_tests PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prt_tests PRIVATE prt_core GTest::gtest GTest::gtest_main)

@@ -11,6 +11,8 @@
 
 #include "prt/light.h"
 #include "prt/pipeline.h"
+#include "prt/projection_error.h"
+#include "prt/render.h"
 #include "prt/sh.h"
 
 namespace {
@@ -74,6 +76,8 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   bakeCmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->capture_default_str();
   bakeCmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->capture_default_str();
+  bakeCmd->add_option("--regularization", s.regularization, "lambda > 0: regularised optimal projection (A + lambda I)^-1 b")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
   bakeCmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
 
   // issue 6: lighting (light.h).
@@ -94,12 +98,66 @@ int main(int argc, char** argv) {
   skyCmd->add_option("--sun-radius", sky.sunRadiusDeg, "sun angular radius, degrees")->capture_default_str();
   skyCmd->add_option("--sun-radiance", sky.sunRadiance, "radiance inside the sun disk")->capture_default_str();
 
+  // issue 6: preview renders (render.h) and the projection error (projection_error.h).
+  prt::RenderJob rj;
+  std::string show = "shaded";
+  std::vector<double> lookAt;
+  CLI::App* renderCmd = app.add_subcommand("render", "render a preview of a bake under SH lighting");
+  renderCmd->add_option("bake", rj.bake, "bake manifest BAKE.json")->required();
+  renderCmd->add_option("--scene", rj.scene, "the glTF the bake was made from")->required();
+  renderCmd->add_option("--light", rj.light, "LIGHT.json from prtbake light (needed for --show shaded)");
+  renderCmd->add_option("-o,--output", rj.output, "output image (.png: tone-mapped; .exr: linear)")->required();
+  renderCmd->add_option("--show", show, "shaded, ao (t_0 normalised) or error (per-vertex projection error)")
+      ->check(CLI::IsMember({"shaded", "ao", "error"}))->capture_default_str();
+  renderCmd->add_flag("--naive-dot", rj.settings.naiveDot, "dot the stored coefficients with the lighting (wrong for optimal bakes)");
+  renderCmd->add_option("--albedo", rj.settings.albedo, "flat grey albedo (default: the materials' base colour)");
+  renderCmd->add_option("--width", rj.settings.width, "image width")->capture_default_str();
+  renderCmd->add_option("--height", rj.settings.height, "image height")->capture_default_str();
+  renderCmd->add_option("--supersampling", rj.settings.supersampling, "n x n rays per pixel")->capture_default_str();
+  renderCmd->add_option("--look-at", lookAt, "camera: eye x y z, target x y z (default: frames the scene)")->expected(6);
+  renderCmd->add_option("--fov", rj.settings.fovDeg, "vertical field of view, degrees")->capture_default_str();
+  renderCmd->add_option("--exposure", rj.settings.exposure, "stops on top of the automatic exposure")->capture_default_str();
+  renderCmd->add_option("--error-scale", rj.settings.errorScale, "--show error: the value at the top of the colour ramp (0: the maximum)");
+  prt::ErrorJob ej;
+  CLI::App* errorCmd = app.add_subcommand("error", "measure the hemisphere L2 error of standard, optimal and regularised projections");
+  errorCmd->add_option("bake", ej.bake, "bake manifest BAKE.json")->required();
+  errorCmd->add_option("--scene", ej.scene, "the glTF the bake was made from")->required();
+  errorCmd->add_option("--lambda", ej.lambda, "lambda of the regularised projection in the report")->check(CLI::NonNegativeNumber)->capture_default_str();
+  errorCmd->add_option("--threads", ej.threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
 
+  if (renderCmd->parsed()) {
+    rj.settings.show = show == "ao" ? prt::RenderShow::Ao : show == "error" ? prt::RenderShow::Error : prt::RenderShow::Shaded;
+    if (lookAt.size() == 6) {
+      rj.settings.lookAt = true;
+      rj.settings.eye = {lookAt[0], lookAt[1], lookAt[2]};
+      rj.settings.target = {lookAt[3], lookAt[4], lookAt[5]};
+    }
+    std::string err, summary;
+    if (!prt::runRender(rj, &err, &summary)) {
+      std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
+      return 1;
+    }
+    std::fprintf(stderr, "prtbake: %s", summary.c_str());
+    return 0;
+  }
+  if (errorCmd->parsed()) {
+    prt::ProjectionErrorResult res;
+    double dev = 0.0;
+    std::string err, report;
+    if (!prt::runError(ej, &res, &dev, &report, &err)) {
+      std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
+      return 1;
+    }
+    std::fputs(report.c_str(), stdout);
+    if (dev > 1e-4) std::fprintf(stderr, "prtbake: warning: the stored coefficients differ from the re-trace by up to %g\n", dev);
+    return 0;
+  }
   if (lightCmd->parsed()) {
     prt::ShLight light;
     std::string err;

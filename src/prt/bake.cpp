@@ -32,6 +32,7 @@ std::string validateSettings(const BakeSettings& s) {
   if (s.samples < 1 || s.samples > kMaxSamples) return "samples must be between 1 and " + std::to_string(kMaxSamples);
   if (s.threads < 0) return "threads must be 0 (all cores) or more";
   if (!(s.originOffset >= 0.0) || !std::isfinite(s.originOffset)) return "origin offset must be finite and >= 0";
+  if (!(s.regularization >= 0.0) || !std::isfinite(s.regularization)) return "regularization must be finite and >= 0";
   return {};
 }
 
@@ -112,6 +113,7 @@ struct Worker {
   const std::vector<std::vector<Vec3f>>& inward;  // per primitive
   std::vector<Ray> rays;
   std::vector<uint8_t> occluded;
+  double frame[3][3];  // the last vertex's tangent-to-output rotation (for a VisibilityObserver)
 
   // Bakes one vertex into out[0 .. bands^2). Returns false if the vertex cannot be baked.
   bool vertex(size_t instanceIndex, const FrameTransforms& ft, size_t v, float* out) {
@@ -222,6 +224,7 @@ struct Worker {
     } else {
       std::copy(&g[0][0], &g[0][0] + 9, &rot[0][0]);
     }
+    std::copy(&rot[0][0], &rot[0][0] + 9, &frame[0][0]);
     const ShRotation m(s.bands, rot);
     double co[kMaxCoefficients];
     m.apply(cl, co);
@@ -233,7 +236,7 @@ struct Worker {
 }  // namespace
 
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
-          BakeProgress* progress) {
+          BakeProgress* progress, const VisibilityObserver* observer) {
   const std::string bad = validateSettings(settings);
   if (!bad.empty()) {
     *error = bad;
@@ -268,7 +271,7 @@ bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, 
 
   const HemisphereSamples samples(settings.bands, settings.samples, settings.seed);
   std::unique_ptr<HemisphereProjector> projector;
-  projector = std::make_unique<HemisphereProjector>(settings.bands);
+  projector = std::make_unique<HemisphereProjector>(settings.bands, settings.regularization);
   result->gramCondition = projector->condition;
   if (settings.projection == Projection::Standard) projector.reset();
 
@@ -290,11 +293,12 @@ bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, 
   std::atomic<size_t> unbakeable{0};
   auto work = [&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, total, kVertexBlock), [&](const tbb::blocked_range<size_t>& r) {
-      Worker w{scene, settings, samples, projector.get(), *tracer, diagonals, inward, {}, {}};
+      Worker w{scene, settings, samples, projector.get(), *tracer, diagonals, inward, {}, {}, {}};
       size_t failed = 0;
       for (size_t gv = r.begin(); gv != r.end(); ++gv) {
         const size_t inst = instanceOfVertex[gv];
         if (!w.vertex(inst, frames[inst], gv - firstVertex[inst], &result->coefficients[gv * nc])) ++failed;
+        else if (observer) (*observer)(gv, w.frame, w.occluded.data());
       }
       unbakeable += failed;
       if (progress) progress->raysDone += uint64_t(r.size()) * uint64_t(settings.samples);

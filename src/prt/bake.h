@@ -38,6 +38,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,7 @@ struct BakeSettings {
   int threads = 0;           // 0: all cores. Never changes the result.
   int scene = -1;            // glTF scene; -1: the file's default scene, else scene 0
   double originOffset = 1e-5;  // ray origin offset, relative to the instance's size (see above)
+  double regularization = 0.0; // lambda > 0: regularised optimal projection (A + lambda I)^-1 b (hemisphere.h)
 };
 constexpr int kMaxSamples = 1 << 20;
 
@@ -100,9 +102,15 @@ struct HemisphereSamples {
   HemisphereSamples(int bands, int count, uint64_t seed);
 };
 
+// An optional observer of each baked vertex's traced visibility (projection_error.h uses it): called from
+// the worker threads, for every bakeable vertex, with its global vertex index, the rotation from its
+// tangent frame to the output frame (row-major 3x3, the columns are t, b, n), and occluded[k] (0 or 1) for
+// sample k of HemisphereSamples(bands, samples, seed).
+using VisibilityObserver = std::function<void(size_t vertex, const double frame[3][3], const uint8_t* occluded)>;
+
 // Bakes every vertex of every instance. Returns false with *error set if the tracer cannot be built or
-// the settings are invalid. progress may be null.
+// the settings are invalid. progress and observer may be null.
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
-          BakeProgress* progress = nullptr);
+          BakeProgress* progress = nullptr, const VisibilityObserver* observer = nullptr);
 
 }  // namespace prt

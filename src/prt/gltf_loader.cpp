@@ -232,6 +232,11 @@ int Converter::primitive(int meshIndex, int primIndex) {
   Primitive prim;
   prim.mesh = meshIndex;
   prim.primitive = primIndex;
+  if (gp.material >= 0 && size_t(gp.material) < m_.materials.size()) {  // base colour for preview renders
+    const std::vector<double>& f = m_.materials[size_t(gp.material)].pbrMetallicRoughness.baseColorFactor;
+    for (size_t c = 0; c < 4 && f.size() == 4; ++c)
+      if (std::isfinite(f[c])) prim.baseColor[c] = float(std::min(std::max(f[c], 0.0), 1.0));
+  }
   {
     const std::vector<float> p = readFloats(pos->second, 3);
     prim.positions.resize(p.size() / 3);

@@ -94,10 +94,12 @@ std::vector<double> symmetricEigenvalues(const DenseMatrix& input) {
   return ev;
 }
 
-HemisphereProjector::HemisphereProjector(int bandCount) : bands(bandCount), gram(hemisphereGram(bandCount)) {
+HemisphereProjector::HemisphereProjector(int bandCount, double lambda)
+    : bands(bandCount), regularization(lambda), gram(hemisphereGram(bandCount)) {
   const int n = gram.n;
-  DenseMatrix l;
-  if (!cholesky(gram, &l)) throw std::logic_error("hemisphere Gram matrix is not positive definite");
+  DenseMatrix l, shifted = gram;
+  for (int i = 0; i < n; ++i) shifted(i, i) += lambda;
+  if (!cholesky(shifted, &l)) throw std::logic_error("hemisphere Gram matrix is not positive definite");
   gramInverse = DenseMatrix(n);
   std::vector<double> e(n), col(n);
   for (int j = 0; j < n; ++j) {

@@ -51,14 +51,20 @@ void choleskySolve(const DenseMatrix& l, const double* b, double* x);
 std::vector<double> symmetricEigenvalues(const DenseMatrix& a);
 
 // Everything a bake needs about the canonical hemisphere at a given band count, computed once.
+//
+// Regularised optimal projection: with lambda > 0, c = (A_z + lambda I)^-1 b, the minimiser of
+// integral_H (f - c.Y)^2 dw + lambda |c|^2 (ridge regression): it trades hemisphere error for smaller
+// coefficients. Since M(R) is orthogonal, M(R) (A_z + lambda I) M(R)^T = A_n + lambda I, so the rotated
+// coefficients are the regularised projection around n as well. lambda = 0 is the plain optimal projection.
 struct HemisphereProjector {
   int bands = 0;
+  double regularization = 0.0;  // lambda
   DenseMatrix gram;        // A_z
-  DenseMatrix gramInverse; // A_z^-1 (from the Cholesky factor, in double precision)
+  DenseMatrix gramInverse; // (A_z + lambda I)^-1 (from the Cholesky factor, in double precision)
   double condition = 0.0;  // lambda_max / lambda_min of A_z
 
-  explicit HemisphereProjector(int bandCount);
-  // c_local = A_z^-1 b_local (bands^2 values each; may not alias).
+  explicit HemisphereProjector(int bandCount, double lambda = 0.0);
+  // c_local = (A_z + lambda I)^-1 b_local (bands^2 values each; may not alias).
   void optimal(const double* bLocal, double* cLocal) const;
 };
 

@@ -97,6 +97,7 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   j["samples"] = settings.samples;
   j["seed"] = settings.seed;
   j["originOffset"] = settings.originOffset;
+  if (settings.regularization > 0.0) j["regularization"] = settings.regularization;
   j["buffer"] = {{"uri", fileName(binPath)},
                  {"byteLength", bytes},
                  {"componentType", "float32"},
@@ -139,6 +140,8 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->frame = j.at("frame").get<std::string>();
     out->samples = j.at("samples").get<int>();
     out->seed = j.at("seed").get<uint64_t>();
+    out->originOffset = j.value("originOffset", 1e-5);
+    out->regularization = j.value("regularization", 0.0);
     if (out->bands < 1 || out->bands > kMaxBands || out->coefficientCount != out->bands * out->bands)
       throw std::runtime_error("bands and coefficients are inconsistent");
     if (out->channels < 1 || out->channels > 4) throw std::runtime_error("channels must be 1 to 4");

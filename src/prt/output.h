@@ -41,6 +41,8 @@ struct BakeFiles {
   std::string generator, input, projection, frame, quantity;
   int version = 0, bands = 0, coefficientCount = 0, channels = 0, samples = 0;
   uint64_t seed = 0;
+  double originOffset = 1e-5;    // absent in older manifests: the default
+  double regularization = 0.0;   // lambda of the regularised optimal projection; absent: 0
   std::vector<InstanceRange> instances;
   size_t vertices = 0;
   uint64_t rays = 0;

@@ -40,6 +40,7 @@ struct Primitive {
   std::vector<Vec3f> normals;        // empty, or one per position
   std::vector<uint32_t> triangles;   // 3 indices per triangle, each < positions.size()
   bool normalsGenerated = false;     // set by computeVertexNormals
+  float baseColor[4] = {1, 1, 1, 1};  // the material's pbrMetallicRoughness.baseColorFactor (linear RGBA)
 };
 
 struct Instance {

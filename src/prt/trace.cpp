@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstring>
 #include <limits>
+#include <vector>
 
 namespace prt {
 
@@ -25,6 +26,7 @@ struct Tracer::Impl {
   std::string error;
   std::atomic<long long> memory{0};
   std::atomic<long long> peakMemory{0};
+  std::vector<int> geometryInstance;  // Embree geometry id -> instance index (for intersect)
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
     if (device) rtcReleaseDevice(device);
@@ -86,6 +88,7 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
     }
     std::memcpy(idx, prim.triangles.data(), nt * 3 * sizeof(unsigned));
     rtcCommitGeometry(geom);
+    impl.geometryInstance.push_back(int(&inst - scene.instances.data()));  // ids are assigned in order
     rtcAttachGeometry(impl.scene, geom);
     rtcReleaseGeometry(geom);
     t->triangles_ += nt;
@@ -105,6 +108,24 @@ void Tracer::occluded(Ray* rays, size_t count) const {
   rtcInitIntersectContext(&ctx);
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   rtcOccluded1M(impl_->scene, &ctx, reinterpret_cast<RTCRay*>(rays), static_cast<unsigned>(count), sizeof(Ray));
+}
+
+Tracer::Hit Tracer::intersect(const Ray& ray) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  std::memcpy(&rh.ray, &ray, sizeof(RTCRay));
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &ctx, &rh);
+  Hit h;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID || rh.hit.geomID >= impl_->geometryInstance.size()) return h;
+  h.instance = impl_->geometryInstance[rh.hit.geomID];
+  h.triangle = rh.hit.primID;
+  h.u = rh.hit.u;
+  h.v = rh.hit.v;
+  h.t = rh.ray.tfar;
+  return h;
 }
 
 size_t Tracer::memoryBytes() const { return static_cast<size_t>(std::max(0LL, impl_->peakMemory.load())); }

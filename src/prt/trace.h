@@ -37,6 +37,16 @@ class Tracer {
   void occluded(Ray* rays, size_t count) const;
   static bool isOccluded(const Ray& r) { return std::isinf(r.tfar) && r.tfar < 0.0f; }
 
+  // Closest hit of one ray in [tnear, tfar] (primary rays of the preview renderer); thread-safe.
+  // instance: index into Scene::instances, -1 on a miss; triangle: index into that primitive's triangles
+  // (3 indices each); (u, v): barycentrics, the hit point is (1 - u - v) p0 + u p1 + v p2; t: ray distance.
+  struct Hit {
+    int instance = -1;
+    unsigned triangle = 0;
+    float u = 0.0f, v = 0.0f, t = 0.0f;
+  };
+  Hit intersect(const Ray& ray) const;
+
   size_t triangleCount() const { return triangles_; }
   // Bytes of Embree geometry buffers and BVH, as reported by the memory monitor during the build.
   size_t memoryBytes() const;

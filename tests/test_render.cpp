@@ -1,0 +1,372 @@
+// Preview renders and the projection error: closed forms, standard vs optimal bakes, frames, the CLI.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "prt/bake.h"
+#include "prt/hemisphere.h"
+#include "prt/image.h"
+#include "prt/light.h"
+#include "prt/procedural.h"
+#include "prt/projection_error.h"
+#include "prt/render.h"
+#include "prt/sampling.h"
+#include "prt/sh.h"
+#include "test_util.h"
+
+using testutil::kPi;
+
+namespace {
+
+prt::Scene planeScene() {
+  prt::Scene s;
+  // u x v = z x x = +y: a 2 x 2 ground plane facing up.
+  testutil::addInstance(s, prt::grid({0, 0, 0}, {0, 0, 2}, {2, 0, 0}, 4, 4));
+  return s;
+}
+
+prt::Scene sphereOnPlane(const prt::Mat4& sphereWorld = prt::Mat4::translation(0, 1, 0)) {
+  prt::Scene s;
+  testutil::addInstance(s, prt::grid({-3, 0, -3}, {0, 0, 6}, {6, 0, 0}, 12, 12));
+  testutil::addInstance(s, prt::uvSphere({0, 0, 0}, 1.0, 10, 20), sphereWorld);
+  return s;
+}
+
+prt::BakeFiles bakeOf(const prt::Scene& scene, prt::BakeSettings s) {
+  prt::BakeResult r;
+  std::string err;
+  EXPECT_TRUE(prt::bake(scene, s, &r, &err)) << err;
+  return prt::bakeFilesFromResult(r, s);
+}
+
+prt::ShLight constantLight(int bands, double r, double g, double b) {
+  prt::Image img(32, 16, 3);
+  for (size_t i = 0; i < img.pixels.size(); i += 3) {
+    img.pixels[i] = float(r);
+    img.pixels[i + 1] = float(g);
+    img.pixels[i + 2] = float(b);
+  }
+  return prt::projectEquirect(img, bands);
+}
+
+prt::ShLight skyLight(int bands, double sunRadiance = 300.0) {
+  prt::SkySettings sky;
+  sky.width = 128;
+  sky.height = 64;
+  sky.sunRadiusDeg = 5;
+  sky.sunRadiance = sunRadiance;
+  return prt::projectEquirect(prt::makeSky(sky), bands);
+}
+
+prt::Image renderOf(const prt::Scene& scene, const prt::BakeFiles& bake, const prt::ShLight* light,
+                    const prt::RenderSettings& rs, const std::vector<float>* values = nullptr) {
+  prt::Image img;
+  std::string err;
+  EXPECT_TRUE(prt::render(scene, bake, light, rs, values, &img, &err)) << err;
+  return img;
+}
+
+double maxAbsDiff(const prt::Image& a, const prt::Image& b) {
+  double d = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) d = std::max(d, double(std::abs(a.pixels[i] - b.pixels[i])));
+  return d;
+}
+double meanAbsDiff(const prt::Image& a, const prt::Image& b) {
+  double d = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) d += std::abs(a.pixels[i] - b.pixels[i]);
+  return d / double(a.pixels.size());
+}
+double maxValue(const prt::Image& a) { return *std::max_element(a.pixels.begin(), a.pixels.end()); }
+
+prt::RenderSettings small() {
+  prt::RenderSettings rs;
+  rs.width = 64;
+  rs.height = 48;
+  rs.supersampling = 1;
+  return rs;
+}
+
+}  // namespace
+
+// An unoccluded plane under a constant sky c with albedo a: L_out = a/pi * c * pi = a c exactly, for the
+// standard bake and the optimal one (through l^T A_n c). The naive dot product l . c of the optimal bake is
+// about zero: the optimal fit of max(0, cos) on H is c = sqrt(4 pi / 3) Y_1,0, whose c_0 is 0.
+TEST(Render, UnoccludedPlaneUnderConstantSkyIsAlbedoTimesRadiance) {
+  const prt::Scene scene = planeScene();
+  const prt::ShLight light = constantLight(3, 0.5, 1.0, 2.0);
+  prt::RenderSettings rs = small();
+  rs.albedo = 0.5;
+  rs.lookAt = true;
+  rs.eye = {1, 2, 1.001};
+  rs.target = {1, 0, 1};
+  prt::BakeSettings bs;
+  bs.samples = 256;
+  for (prt::Projection p : {prt::Projection::Standard, prt::Projection::Optimal}) {
+    bs.projection = p;
+    const prt::BakeFiles bake = bakeOf(scene, bs);
+    const prt::Image img = renderOf(scene, bake, &light, rs);
+    const double c[3] = {0.5, 1.0, 2.0};
+    for (size_t i = 0; i < img.pixels.size(); ++i) ASSERT_NEAR(img.pixels[i], 0.5 * c[i % 3], 2e-5) << prt::toString(p);
+    rs.naiveDot = true;
+    const prt::Image naive = renderOf(scene, bake, &light, rs);
+    rs.naiveDot = false;
+    if (p == prt::Projection::Standard) {
+      EXPECT_EQ(maxAbsDiff(naive, img), 0.0);
+    } else {
+      for (size_t i = 0; i < naive.pixels.size(); ++i) ASSERT_NEAR(naive.pixels[i], 0.0, 0.02 * c[i % 3]);
+    }
+  }
+}
+
+// The same scene baked with the standard and the optimal projection renders the same image, at 3 and 5
+// bands, under a sky with a sun (all bands of the lighting matter); the naive dot product does not (shown
+// under the sky without its sun: with a dominant small sun, l . c is close to evaluating the optimal
+// reconstruction at the sun, which is itself a fair approximation).
+TEST(Render, StandardAndOptimalBakesRenderTheSameImage) {
+  const prt::Scene scene = sphereOnPlane();
+  for (int bands : {3, 5}) {
+    const prt::ShLight light = skyLight(bands);
+    prt::BakeSettings bs;
+    bs.bands = bands;
+    bs.samples = 512;
+    bs.projection = prt::Projection::Standard;
+    const prt::Image standard = renderOf(scene, bakeOf(scene, bs), &light, small());
+    bs.seed = 7;
+    const prt::Image otherSeed = renderOf(scene, bakeOf(scene, bs), &light, small());
+    bs.projection = prt::Projection::Optimal;
+    const prt::Image optimalOtherSeed = renderOf(scene, bakeOf(scene, bs), &light, small());
+    bs.seed = 0;
+    const prt::BakeFiles optBake = bakeOf(scene, bs);
+    const prt::Image optimal = renderOf(scene, optBake, &light, small());
+    prt::RenderSettings naiveRs = small();
+    naiveRs.naiveDot = true;
+    const prt::ShLight gradient = skyLight(bands, 0.0);
+    const prt::Image naive = renderOf(scene, optBake, &gradient, naiveRs);
+    const prt::Image gradientStandard = renderOf(scene, optBake, &gradient, small());
+    const double top = maxValue(standard);
+    const double sameSeed = maxAbsDiff(standard, optimal) / top;
+    const double noise = meanAbsDiff(standard, otherSeed) / top;
+    const double optNoise = meanAbsDiff(standard, optimalOtherSeed) / top;
+    const double wrong = meanAbsDiff(gradientStandard, naive) / maxValue(gradientStandard);
+    std::printf("bands %d: max |std - opt| (same seed) = %.2g, mean |std - std'| (seeds 0, 7) = %.2g, "
+                "mean |std - opt'| = %.2g, mean |std - naive| = %.2g (relative to the brightest pixel)\n",
+                bands, sameSeed, noise, optNoise, wrong);
+    EXPECT_LT(sameSeed, bands == 3 ? 1e-5 : 1e-3);  // same samples: equal up to float32 storage of c
+    EXPECT_LT(optNoise, 2.0 * noise + 1e-4);        // other samples: within the sampling noise
+    EXPECT_GT(wrong, 0.02);                         // the plain dot product is visibly wrong
+    EXPECT_GT(wrong, 50.0 * noise);
+  }
+}
+
+// A rotated, non-uniformly scaled sphere: mesh-frame and world-frame bakes render the same image (the
+// lighting is rotated into each instance's mesh frame), for both projections.
+TEST(Render, MeshAndWorldFrameBakesRenderTheSameImage) {
+  const prt::Mat4 world = prt::Mat4::translation(0.3, 1.2, -0.2) * prt::Mat4::rotation(0.3, 0.5, -0.2, 0.787401574) *
+                          prt::Mat4::scale(1.0, 1.3, 0.8);
+  prt::Scene scene = sphereOnPlane(world);
+  const prt::ShLight light = skyLight(4);
+  for (prt::Projection p : {prt::Projection::Standard, prt::Projection::Optimal}) {
+    prt::BakeSettings bs;
+    bs.bands = 4;
+    bs.samples = 256;
+    bs.projection = p;
+    bs.frame = prt::Frame::Mesh;
+    const prt::BakeFiles mesh = bakeOf(scene, bs);
+    bs.frame = prt::Frame::World;
+    const prt::BakeFiles worldBake = bakeOf(scene, bs);
+    const prt::Image a = renderOf(scene, mesh, &light, small()), b = renderOf(scene, worldBake, &light, small());
+    EXPECT_LT(maxAbsDiff(a, b) / maxValue(a), 2e-4) << prt::toString(p);
+    // Sanity: the mesh-frame coefficients of the sphere do differ from the world-frame ones.
+    double d = 0;
+    for (size_t i = mesh.instances[1].firstVertex * 16; i < mesh.coefficients.size(); ++i)
+      d = std::max(d, double(std::abs(mesh.coefficients[i] - worldBake.coefficients[i])));
+    EXPECT_GT(d, 0.1);
+  }
+}
+
+// AO view: t_0 / (sqrt(pi)/2): 1 on the open plane far from the sphere, dark at the contact point.
+TEST(Render, AoView) {
+  const prt::Scene scene = sphereOnPlane();
+  prt::BakeSettings bs;
+  bs.samples = 256;
+  prt::RenderSettings rs = small();
+  rs.show = prt::RenderShow::Ao;
+  rs.lookAt = true;
+  rs.eye = {2.5, 0.4, 2.5};  // low, looking at the contact point past the sphere's side
+  rs.target = {0, 0, 0};
+  for (prt::Projection p : {prt::Projection::Standard, prt::Projection::Optimal}) {
+    bs.projection = p;
+    const prt::BakeFiles bake = bakeOf(scene, bs);
+    // The plane corner (vertex 0) is 4.2 radii from the sphere, which hides about 1.2% of its
+    // cosine-weighted sky; a plane alone sees all of it.
+    const std::vector<double> t = prt::renderTransfer(scene, bake, false);
+    EXPECT_NEAR(t[0] / (std::sqrt(kPi) / 2), 0.988, 0.004) << prt::toString(p);
+    const prt::Scene plane = planeScene();
+    const std::vector<double> tp = prt::renderTransfer(plane, bakeOf(plane, bs), false);
+    for (size_t v = 0; v < tp.size(); v += 9) EXPECT_NEAR(tp[v] / (std::sqrt(kPi) / 2), 1.0, 1e-6);
+    const prt::Image img = renderOf(scene, bake, nullptr, rs);
+    EXPECT_LE(maxValue(img), 1.0f);
+    EXPECT_GT(maxValue(img), 0.95f);
+    EXPECT_LT(*std::min_element(img.pixels.begin(), img.pixels.end()), 0.5f);
+  }
+}
+
+// The projection error of an unoccluded vertex: optimal ~ 0, standard = the closed form of the band-limited
+// clamped cosine's error on H, computed here by exact quadrature. A box vertex (T = 0) has zero error.
+TEST(ProjectionError, UnoccludedVertexMatchesClosedForm) {
+  const prt::Scene scene = planeScene();
+  for (int bands : {2, 3, 4}) {
+    prt::BakeSettings bs;
+    bs.bands = bands;
+    bs.samples = 4096;
+    prt::ProjectionErrorResult r;
+    std::string err;
+    ASSERT_TRUE(prt::computeProjectionError(scene, bs, 1e-3, &r, &err)) << err;
+    const prt::SphereQuadrature q(prt::kMaxBands, 2 * prt::kMaxBands, 0.0, 1.0);
+    double e2 = 0, t2 = 0;
+    for (int k = 0; k < q.size(); ++k) {
+      double y[prt::kMaxCoefficients];
+      prt::shEvaluate(bands, q.x[k], q.y[k], q.z[k], y);
+      double rec = 0;
+      for (int l = 0; l < bands; ++l) rec += prt::clampedCosineZonal(l) * y[prt::shIndex(l, 0)];
+      e2 += q.w[k] * (q.z[k] - rec) * (q.z[k] - rec);
+      t2 += q.w[k] * q.z[k] * q.z[k];
+    }
+    const double expect = std::sqrt(e2 / t2);
+    std::printf("bands %d: closed-form standard error %.4f, measured %.4f; optimal %.2g\n", bands, expect,
+                r.overall.standard, r.overall.optimal);
+    EXPECT_NEAR(r.overall.standard, expect, 0.1 * expect);
+    EXPECT_GT(r.overall.standard, 0.01);
+    EXPECT_LT(r.overall.optimal, 0.1 * expect);
+    for (float v : r.optimal) EXPECT_LT(v, 0.1 * expect);
+  }
+}
+
+// Over a real occluded scene: optimal < regularised < standard in hemisphere error, and the regularised
+// coefficients are smaller than the optimal ones; errors fall with bands for the optimal projection.
+TEST(ProjectionError, OrderingOfProjectionsOnSphereOnPlane) {
+  const prt::Scene scene = sphereOnPlane();
+  double lastOptimal = 1e9;
+  for (int bands : {2, 4, 6}) {
+    prt::BakeSettings bs;
+    bs.bands = bands;
+    bs.samples = 512;
+    prt::ProjectionErrorResult r;
+    std::string err;
+    ASSERT_TRUE(prt::computeProjectionError(scene, bs, 1e-2, &r, &err)) << err;
+    const prt::ErrorSummary& e = r.overall;
+    ASSERT_EQ(r.instances.size(), 2u);
+    EXPECT_EQ(e.vertices, scene.vertexCount());
+    EXPECT_LT(e.optimal, e.regularized);
+    EXPECT_LT(e.regularized, e.standard);
+    EXPECT_LT(e.normRegularized, e.normOptimal);
+    EXPECT_GT(e.normOptimal, e.normStandard);
+    EXPECT_LT(e.optimal, lastOptimal);
+    lastOptimal = e.optimal;
+    // The re-run bake equals an ordinary bake bit for bit.
+    prt::BakeResult plain;
+    ASSERT_TRUE(prt::bake(scene, bs, &plain, &err));
+    EXPECT_EQ(plain.coefficients, r.bake.coefficients);
+  }
+}
+
+// The regularised bake satisfies (A_n + lambda I) c = b, b the standard bake of the same samples.
+TEST(ProjectionError, RegularisedBakeSolvesTheShiftedNormalEquations) {
+  const prt::Scene scene = sphereOnPlane();
+  prt::BakeSettings bs;
+  bs.bands = 4;
+  bs.samples = 256;
+  bs.projection = prt::Projection::Standard;
+  const prt::BakeFiles standard = bakeOf(scene, bs);
+  bs.projection = prt::Projection::Optimal;
+  bs.regularization = 0.05;
+  const prt::BakeFiles reg = bakeOf(scene, bs);
+  const std::vector<double> an = prt::renderTransfer(scene, reg, false);  // A_n c
+  double worst = 0, bmax = 0;
+  for (size_t i = 0; i < an.size(); ++i) {
+    worst = std::max(worst, std::abs(an[i] + 0.05 * reg.coefficients[i] - standard.coefficients[i]));
+    bmax = std::max(bmax, double(std::abs(standard.coefficients[i])));
+  }
+  EXPECT_LT(worst, 1e-5 * bmax);
+  bs.regularization = -1;
+  EXPECT_NE(prt::validateSettings(bs), "");
+}
+
+// The error view colours by the given per-vertex value and needs one per vertex.
+TEST(Render, ErrorViewAndBadInput) {
+  const prt::Scene scene = sphereOnPlane();
+  prt::BakeSettings bs;
+  bs.samples = 64;
+  const prt::BakeFiles bake = bakeOf(scene, bs);
+  prt::RenderSettings rs = small();
+  rs.show = prt::RenderShow::Error;
+  std::vector<float> zero(bake.vertices, 0.0f), one(bake.vertices, 1.0f);
+  const prt::Image a = renderOf(scene, bake, nullptr, rs, &zero), b = renderOf(scene, bake, nullptr, rs, &one);
+  EXPECT_GT(maxAbsDiff(a, b), 0.5);
+  prt::Image img;
+  std::string err;
+  std::vector<float> wrong(3, 0.0f);
+  EXPECT_FALSE(prt::render(scene, bake, nullptr, rs, &wrong, &img, &err));
+  rs.show = prt::RenderShow::Shaded;
+  EXPECT_FALSE(prt::render(scene, bake, nullptr, rs, nullptr, &img, &err));
+  EXPECT_NE(err.find("light"), std::string::npos);
+  const prt::Scene other = planeScene();
+  EXPECT_NE(prt::checkBakeMatchesScene(bake, other), "");
+}
+
+namespace {
+const std::string kExe = PRTBAKE_EXE;
+const std::string kAssets = PRTBAKE_ASSETS;
+using testutil::quote;
+using testutil::run;
+}  // namespace
+
+TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
+  testutil::TempDir dir;
+  const std::string scene = kAssets + "/sphere_on_plane.glb";
+  auto r = run(quote(kExe) + " sky -o " + quote(dir.file("sky.exr")) + " --width 128 --height 64");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run(quote(kExe) + " light " + quote(dir.file("sky.exr")) + " -o " + quote(dir.file("light.json")) + " --bands 3");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("b.json")) + " --samples 64 -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string common = " " + quote(dir.file("b.json")) + " --scene " + quote(scene) + " --width 64 --height 48 ";
+  for (const std::string& extra : {std::string("--light ") + quote(dir.file("light.json")),
+                                   std::string("--light ") + quote(dir.file("light.json")) + " --naive-dot",
+                                   std::string("--show ao"), std::string("--show error")}) {
+    r = run(quote(kExe) + " render" + common + extra + " -o " + quote(dir.file("p.png")));
+    ASSERT_EQ(r.status, 0) << extra << "\n" << r.output;
+    prt::Image img;
+    std::string err;
+    ASSERT_TRUE(prt::readImage(dir.file("p.png"), &img, &err)) << err;
+    EXPECT_EQ(img.width, 64);
+    EXPECT_EQ(img.height, 48);
+  }
+  r = run(quote(kExe) + " render" + common + "--light " + quote(dir.file("light.json")) + " -o " + quote(dir.file("p.exr")) +
+          " --look-at 4 3 4 0 0.5 0");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run(quote(kExe) + " error " + quote(dir.file("b.json")) + " --scene " + quote(scene));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("overall"), std::string::npos);
+  EXPECT_NE(r.output.find("max |difference| = 0"), std::string::npos) << r.output;
+
+  // Bad input: the wrong scene, no light, a missing environment, a bad light file.
+  r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(kAssets + "/box_room.glb") +
+          " --light " + quote(dir.file("light.json")) + " -o " + quote(dir.file("q.png")));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("box_room.glb"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("does not match"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("q.png")));
+  r = run(quote(kExe) + " render" + common + "-o " + quote(dir.file("q.png")));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("--light"), std::string::npos) << r.output;
+  r = run(quote(kExe) + " light " + quote(dir.file("none.hdr")) + " -o " + quote(dir.file("l2.json")));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("none.hdr"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("l2.json")));
+  testutil::writeAll(dir.file("bad.json"), "{\"format\": \"prtbake-light\"}");
+  r = run(quote(kExe) + " render" + common + "--light " + quote(dir.file("bad.json")) + " -o " + quote(dir.file("q.png")));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+}
