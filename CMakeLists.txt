@@ -61,6 +61,10 @@ add_executable(prtbake-make-assets tools/make_assets.cpp)
 target_compile_options(prtbake-make-assets PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prtbake-make-assets PRIVATE prt_core)
 
+add_executable(prtbake-error-plot tools/error_plot.cpp)
+target_compile_options(prtbake-error-plot PRIVATE ${PRT_WARNINGS})
+target_link_libraries(prtbake-error-plot PRIVATE prt_core)
+
 if(PRTBAKE_TESTS)
   enable_testing()
   add_subdirectory(tests)

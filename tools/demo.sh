@@ -10,3 +10,14 @@ echo "== baking assets/sphere_on_plane.glb (3 bands, 1024 rays per vertex, optim
 "$ROOT/build/prtbake" bake "$ROOT/assets/sphere_on_plane.glb" -o "$OUT/sphere_on_plane.json"
 echo "== manifest: $OUT/sphere_on_plane.json, coefficients: $OUT/sphere_on_plane.bin"
 "$ROOT/build/prtbake" info "$OUT/sphere_on_plane.json" 2>/dev/null || head -c 600 "$OUT/sphere_on_plane.json"
+
+echo "== procedural sky -> SH lighting -> preview render"
+"$ROOT/build/prtbake" sky -o "$OUT/sky.exr"
+"$ROOT/build/prtbake" light "$OUT/sky.exr" -o "$OUT/sky_light.json" --bands 3
+"$ROOT/build/prtbake" render "$OUT/sphere_on_plane.json" --scene "$ROOT/assets/sphere_on_plane.glb" \
+  --light "$OUT/sky_light.json" --albedo 0.8 -o "$OUT/sphere_on_plane.png"
+"$ROOT/build/prtbake" render "$OUT/sphere_on_plane.json" --scene "$ROOT/assets/sphere_on_plane.glb" \
+  --show ao -o "$OUT/sphere_on_plane_ao.png"
+echo "== projection error of the bake (standard vs optimal vs regularised)"
+"$ROOT/build/prtbake" error "$OUT/sphere_on_plane.json" --scene "$ROOT/assets/sphere_on_plane.glb"
+echo "== preview: $OUT/sphere_on_plane.png, ambient occlusion: $OUT/sphere_on_plane_ao.png"

@@ -239,7 +239,7 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
     normalize(dir);
     const double aspect = double(s.width) / s.height;
     const double half = std::tan(0.5 * s.fovDeg * kPi / 180) * std::min(1.0, aspect);
-    const double dist = radius / std::sin(std::atan(half)) * 0.9;
+    const double dist = radius / std::sin(std::atan(half)) * 0.75;
     for (int k = 0; k < 3; ++k) {
       target[k] = 0.5 * (bb.lo[k] + bb.hi[k]);
       eye[k] = target[k] + dir[k] * dist;
@@ -305,7 +305,7 @@ Image displayImage(const Image& linear, RenderShow show, double exposure) {
     for (size_t i = 0; i < out.pixels.size(); ++i) out.pixels[i] = std::min(std::max(linear.pixels[i], 0.0f), 1.0f);
     return out;
   }
-  // Automatic exposure: the 95th percentile of the pixels' luminance maps to 0.9 before the curve.
+  // Automatic exposure: the 95th percentile of the lit pixels' luminance maps to 0.6 before the curve.
   std::vector<float> lum;
   lum.reserve(size_t(linear.width) * linear.height);
   for (size_t i = 0; i + 2 < linear.pixels.size(); i += 3) {
@@ -316,7 +316,7 @@ Image displayImage(const Image& linear, RenderShow show, double exposure) {
   if (!lum.empty()) {
     const size_t k = std::min(lum.size() - 1, size_t(0.95 * double(lum.size())));
     std::nth_element(lum.begin(), lum.begin() + long(k), lum.end());
-    if (lum[k] > 0) scale = 0.9 / lum[k];
+    if (lum[k] > 0) scale = 0.6 / lum[k];
   }
   scale *= std::pow(2.0, exposure);
   for (size_t i = 0; i < out.pixels.size(); ++i) out.pixels[i] = float(srgbEncode(aces(linear.pixels[i] * scale)));
@@ -351,6 +351,7 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     ErrorJob ej;
     ej.bake = job.bake;
     ej.scene = job.scene;
+    if (bake.regularization > 0) ej.lambda = bake.regularization;  // the stored projection's own lambda
     if (!runError(ej, &pe, &dev, &report, error)) return false;
     values = bake.projection == "standard" ? pe.standard : (bake.regularization > 0 ? pe.regularized : pe.optimal);
     float top = 0.0f;

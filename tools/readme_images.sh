@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Regenerates the README's images in docs/: preview renders of the bundled scenes and of real models from
+# ../shared/gltf-samples, and the error-vs-bands plot. Needs a Release build in build/ and oiiotool
+# (openimageio-tools) for the mosaics.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+B="$ROOT/build/prtbake"
+DOCS="$ROOT/docs"
+SAMPLES="$ROOT/../shared/gltf-samples"
+T="$(mktemp -d)"
+trap 'rm -rf "$T"' EXIT
+mkdir -p "$DOCS"
+
+"$B" sky -o "$T/sky.exr" --sun-elevation 40 --sun-azimuth 45
+"$B" light "$T/sky.exr" -o "$T/light.json" --bands 5
+R="--width 320 --height 240"
+
+# sphere_on_plane at 5 bands: standard, optimal, optimal with the naive dot product, ao, error.
+S="$ROOT/assets/sphere_on_plane.glb"
+"$B" bake "$S" -o "$T/std.json" --bands 5 --projection standard -q
+"$B" bake "$S" -o "$T/opt.json" --bands 5 -q
+"$B" render "$T/std.json" --scene "$S" --light "$T/light.json" --albedo 0.8 $R -o "$T/a.png"
+"$B" render "$T/opt.json" --scene "$S" --light "$T/light.json" --albedo 0.8 $R -o "$T/b.png"
+"$B" render "$T/opt.json" --scene "$S" --light "$T/light.json" --albedo 0.8 $R -o "$T/c.png" --naive-dot
+"$B" render "$T/opt.json" --scene "$S" --show ao $R -o "$T/d.png"
+"$B" render "$T/opt.json" --scene "$S" --show error $R -o "$T/e.png" --error-scale 0.5
+"$B" render "$T/std.json" --scene "$S" --show error $R -o "$T/f.png" --error-scale 0.5
+oiiotool "$T/a.png" "$T/b.png" "$T/c.png" "$T/d.png" "$T/e.png" "$T/f.png" --mosaic 3x2 -o "$DOCS/sphere_on_plane.png"
+
+# The other bundled scenes and two real models, shaded and ao.
+render_pair() {  # name scene [render options...]
+  local name="$1" scene="$2"
+  shift 2
+  "$B" bake "$scene" -o "$T/$name.json" --bands 4 -q
+  "$B" render "$T/$name.json" --scene "$scene" --light "$T/light.json" $R -o "$T/$name-s.png" "$@"
+  "$B" render "$T/$name.json" --scene "$scene" --show ao $R -o "$T/$name-a.png" "$@"
+}
+render_pair box "$ROOT/assets/box_room.glb" --albedo 0.8
+render_pair knot "$ROOT/assets/torus_knot.glb" --albedo 0.8
+oiiotool "$T/box-s.png" "$T/box-a.png" "$T/knot-s.png" "$T/knot-a.png" --mosaic 4x1 -o "$DOCS/bundled.png"
+render_pair helmet "$SAMPLES/DamagedHelmet/glTF-Binary/DamagedHelmet.glb" --albedo 0.8
+render_pair spheres "$SAMPLES/MetalRoughSpheresNoTextures/glTF/MetalRoughSpheresNoTextures.gltf"
+oiiotool "$T/helmet-s.png" "$T/helmet-a.png" "$T/spheres-s.png" "$T/spheres-a.png" --mosaic 4x1 -o "$DOCS/samples.png"
+
+[ "${PLOT:-1}" = 1 ] && "$ROOT/build/prtbake-error-plot" -o "$DOCS/error_vs_bands.png" --samples 1024 "$ROOT/assets/sphere_on_plane.glb" \
+  "$ROOT/assets/box_room.glb" "$ROOT/assets/torus_knot.glb" "$ROOT/assets/instanced.gltf"
+ls -la "$DOCS"
