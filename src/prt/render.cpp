@@ -239,7 +239,7 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
     normalize(dir);
     const double aspect = double(s.width) / s.height;
     const double half = std::tan(0.5 * s.fovDeg * kPi / 180) * std::min(1.0, aspect);
-    const double dist = radius / std::sin(std::atan(half)) * 0.75;
+    const double dist = radius / std::sin(std::atan(half)) * 0.85;
     for (int k = 0; k < 3; ++k) {
       target[k] = 0.5 * (bb.lo[k] + bb.hi[k]);
       eye[k] = target[k] + dir[k] * dist;
