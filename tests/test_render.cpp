@@ -351,6 +351,16 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   EXPECT_NE(r.output.find("overall"), std::string::npos);
   EXPECT_NE(r.output.find("max |difference| = 0"), std::string::npos) << r.output;
 
+  // --regularization is recorded in the manifest and read back.
+  r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("reg.json")) + " --samples 16 --regularization 0.01 -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  prt::BakeFiles reg;
+  std::string err;
+  ASSERT_TRUE(prt::readBake(dir.file("reg.json"), &reg, &err)) << err;
+  EXPECT_EQ(reg.regularization, 0.01);
+  r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("reg2.json")) + " --regularization -1 -q");
+  EXPECT_NE(r.status, 0);
+
   // Bad input: the wrong scene, no light, a missing environment, a bad light file.
   r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(kAssets + "/box_room.glb") +
           " --light " + quote(dir.file("light.json")) + " -o " + quote(dir.file("q.png")));
