@@ -20,6 +20,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(draco REQUIRED)          # KHR_draco_mesh_compression (libdraco-dev)
 find_package(meshoptimizer REQUIRED)  # EXT_meshopt_compression (libmeshoptimizer-dev)
+find_package(OpenImageIO REQUIRED)
 
 set(PRT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wfloat-conversion)
 if(PRTBAKE_SANITIZE)
@@ -42,15 +43,20 @@ add_library(prt_core STATIC
   src/prt/pipeline.cpp
   src/prt/procedural.cpp
   src/prt/ply_loader.cpp
+  # issue 6: lighting, images, preview renders, projection error
+  src/prt/image_io.cpp
+  src/prt/light.cpp
+  src/prt/render.cpp
+  src/prt/projection_error.cpp
 )
 target_include_directories(prt_core PUBLIC src)
 target_compile_options(prt_core PRIVATE ${PRT_WARNINGS})
 target_compile_definitions(prt_core PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
 # Each third-party library is used by as few sources as possible:
-#   tinygltf: gltf_loader.cpp   Embree: trace.cpp   nlohmann-json: gltf_writer.cpp, output.cpp, gltf_decode.cpp
-#   Draco, meshoptimizer: gltf_decode.cpp
+#   tinygltf: gltf_loader.cpp   Embree: trace.cpp   Draco, meshoptimizer: gltf_decode.cpp
+#   OpenImageIO: image_io.cpp   nlohmann-json: gltf_writer.cpp, output.cpp, gltf_decode.cpp, light.cpp
 target_link_libraries(prt_core PRIVATE embree TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
-                               draco::draco meshoptimizer::meshoptimizer
+                               draco::draco meshoptimizer::meshoptimizer OpenImageIO::OpenImageIO
                                PUBLIC TBB::tbb)
 
 add_executable(prtbake src/cli/main.cpp)
@@ -80,6 +86,9 @@ if(PRTBAKE_FUZZ)
   target_link_libraries(prtbake-fuzz-loader PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json draco::draco
                                                     meshoptimizer::meshoptimizer)
 endif()
+add_executable(prtbake-error-plot tools/error_plot.cpp)
+target_compile_options(prtbake-error-plot PRIVATE ${PRT_WARNINGS})
+target_link_libraries(prtbake-error-plot PRIVATE prt_core)
 
 if(PRTBAKE_TESTS)
   enable_testing()

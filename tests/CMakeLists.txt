@@ -7,6 +7,8 @@ add_executable(prt_tests
   test_cli.cpp
   test_samples.cpp
   test_broken.cpp
+  test_light.cpp
+  test_render.cpp
 )
 target_compile_options(prt_tests PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prt_tests PRIVATE prt_core nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)

@@ -33,6 +33,7 @@ std::string validateSettings(const BakeSettings& s) {
   if (s.samples < 1 || s.samples > kMaxSamples) return "samples must be between 1 and " + std::to_string(kMaxSamples);
   if (s.threads < 0) return "threads must be 0 (all cores) or more";
   if (!(s.originOffset >= 0.0) || !std::isfinite(s.originOffset)) return "origin offset must be finite and >= 0";
+  if (!(s.regularization >= 0.0) || !std::isfinite(s.regularization)) return "regularization must be finite and >= 0";
   return {};
 }
 
@@ -368,7 +369,7 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
   st.tracer = Tracer::build(scene, settings.threads, error);
   if (!st.tracer) return nullptr;
   st.samples = std::make_unique<HemisphereSamples>(settings.bands, settings.samples, settings.seed, settings.sampler);
-  st.projector = std::make_unique<HemisphereProjector>(settings.bands);
+  st.projector = std::make_unique<HemisphereProjector>(settings.bands, settings.regularization);
   st.gramCondition = st.projector->condition;
   if (settings.projection == Projection::Standard) st.projector.reset();
   for (const Primitive& prim : scene.primitives) st.inward.push_back(inwardDirections(prim));
@@ -409,7 +410,7 @@ Baker::~Baker() = default;
 size_t Baker::vertexCount() const { return state_->vertices; }
 size_t Baker::traceMemoryBytes() const { return state_->tracer->memoryBytes(); }
 
-void Baker::run(BakeResult* result, BakeProgress* progress) const {
+void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObserver* observer) const {
   const State& st = *state_;
   const int nc = shCount(st.settings.bands);
   *result = BakeResult();
@@ -444,6 +445,9 @@ void Baker::run(BakeResult* result, BakeProgress* progress) const {
         continue;
       }
       projectVertex(st, setups[i], &sc.occluded[i * n], sc.rows, dst);
+      if (observer)
+        (*observer)(st.firstVertex[g.instance] + v, st.settings.frame == Frame::World ? setups[i].fw : setups[i].g,
+                    &sc.occluded[i * n]);
     }
     if (failed) unbakeable += failed;
     if (progress) progress->raysDone += uint64_t(g.count) * n;
@@ -461,11 +465,11 @@ uint64_t Baker::traceOnly() const {
 }
 
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
-          BakeProgress* progress) {
+          BakeProgress* progress, const VisibilityObserver* observer) {
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
   if (!baker) return false;
-  baker->run(result, progress);
+  baker->run(result, progress, observer);
   result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return true;
 }

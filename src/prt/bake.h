@@ -45,6 +45,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -74,6 +75,7 @@ struct BakeSettings {
   double originOffset = 1e-5;  // ray origin offset, relative to the instance's size (see above)
   bool coherent = false;       // group neighbouring vertices for coherent rays (see above)
   Sampler sampler = Sampler::Sobol;
+  double regularization = 0.0; // lambda > 0: regularised optimal projection (A + lambda I)^-1 b (hemisphere.h)
 };
 constexpr int kCoherentGroup = 16;
 constexpr int kMaxSamples = 1 << 20;
@@ -114,10 +116,16 @@ struct HemisphereSamples {
   HemisphereSamples(int bands, int count, uint64_t seed, Sampler sampler = Sampler::Sobol);
 };
 
+// An optional observer of each baked vertex's traced visibility (projection_error.h uses it): called from
+// the worker threads, for every bakeable vertex, with its global vertex index, the rotation from its
+// tangent frame to the output frame (row-major 3x3, the columns are t, b, n), and occluded[k] (0 or 1) for
+// sample k of HemisphereSamples(bands, samples, seed, sampler).
+using VisibilityObserver = std::function<void(size_t vertex, const double frame[3][3], const uint8_t* occluded)>;
+
 // Bakes every vertex of every instance. Returns false with *error set if the tracer cannot be built or
-// the settings are invalid. progress may be null.
+// the settings are invalid. progress and observer may be null.
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
-          BakeProgress* progress = nullptr);
+          BakeProgress* progress = nullptr, const VisibilityObserver* observer = nullptr);
 
 // The same bake in two steps, so that preparation (acceleration structure, sample tables, Gram inverse,
 // vertex groups) and the run can be timed apart, and so that a benchmark can trace exactly the bake's rays
@@ -126,8 +134,8 @@ class Baker {
  public:
   static std::unique_ptr<Baker> create(const Scene& scene, const BakeSettings& settings, std::string* error);
   ~Baker();
-  // The bake proper: trace, project, rotate, store.
-  void run(BakeResult* result, BakeProgress* progress = nullptr) const;
+  // The bake proper: trace, project, rotate, store. observer may be null.
+  void run(BakeResult* result, BakeProgress* progress = nullptr, const VisibilityObserver* observer = nullptr) const;
   // Only generate and trace the rays run() would trace (same origins, directions, order and streams);
   // returns the number of occluded rays. For benchmarks.
   uint64_t traceOnly() const;

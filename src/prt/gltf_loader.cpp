@@ -303,6 +303,11 @@ int Converter::primitive(int meshIndex, int primIndex) {
   prim.primitive = primIndex;
   // The indices accessor: the primitive's, or the one the pre-pass detached (no bufferView), or none.
   int indicesAccessor = gp.indices;
+  if (gp.material >= 0 && size_t(gp.material) < m_.materials.size()) {  // base colour for preview renders
+    const std::vector<double>& f = m_.materials[size_t(gp.material)].pbrMetallicRoughness.baseColorFactor;
+    for (size_t c = 0; c < 4 && f.size() == 4; ++c)
+      if (std::isfinite(f[c])) prim.baseColor[c] = float(std::min(std::max(f[c], 0.0), 1.0));
+  }
   {
     const auto d = pre_.detachedIndices.find(key);
     if (d != pre_.detachedIndices.end()) indicesAccessor = d->second;

@@ -99,6 +99,7 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   j["originOffset"] = settings.originOffset;
   j["sampler"] = toString(settings.sampler);
   j["coherent"] = settings.coherent;
+  if (settings.regularization > 0.0) j["regularization"] = settings.regularization;
   j["buffer"] = {{"uri", fileName(binPath)},
                  {"byteLength", bytes},
                  {"componentType", "float32"},
@@ -141,6 +142,11 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->frame = j.at("frame").get<std::string>();
     out->samples = j.at("samples").get<int>();
     out->seed = j.at("seed").get<uint64_t>();
+    out->originOffset = j.value("originOffset", 1e-5);
+    out->regularization = j.value("regularization", 0.0);
+    out->sampler = j.value("sampler", std::string("sobol"));
+    if (out->sampler != "sobol" && out->sampler != "random") throw std::runtime_error("sampler must be sobol or random");
+    out->coherent = j.value("coherent", false);
     if (out->bands < 1 || out->bands > kMaxBands || out->coefficientCount != out->bands * out->bands)
       throw std::runtime_error("bands and coefficients are inconsistent");
     if (out->channels < 1 || out->channels > 4) throw std::runtime_error("channels must be 1 to 4");
