@@ -37,12 +37,16 @@ add_library(prt_core STATIC
   src/prt/output.cpp
   src/prt/pipeline.cpp
   src/prt/procedural.cpp
+  src/prt/gltf_baked.cpp
+  src/prt/compare.cpp
+  src/prt/shard.cpp
 )
 target_include_directories(prt_core PUBLIC src)
 target_compile_options(prt_core PRIVATE ${PRT_WARNINGS})
 target_compile_definitions(prt_core PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
 # Each third-party library is used by as few sources as possible:
-#   tinygltf: gltf_loader.cpp   Embree: trace.cpp   nlohmann-json: gltf_writer.cpp, output.cpp
+#   tinygltf: gltf_loader.cpp   Embree: trace.cpp
+#   nlohmann-json: gltf_writer.cpp, output.cpp, gltf_baked.cpp, compare.cpp
 target_link_libraries(prt_core PRIVATE embree TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
                                PUBLIC TBB::tbb)
 

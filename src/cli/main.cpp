@@ -9,8 +9,11 @@
 #include <map>
 #include <thread>
 
+#include "prt/compare.h"
+#include "prt/output.h"
 #include "prt/pipeline.h"
 #include "prt/sh.h"
+#include "prt/shard.h"
 
 namespace {
 
@@ -74,11 +77,74 @@ int main(int argc, char** argv) {
   bakeCmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->capture_default_str();
   bakeCmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->capture_default_str();
   bakeCmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
+  bakeCmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
+  std::string shard;
+  bakeCmd->add_option("--shard", shard, "bake only shard I of N (I/N, 0 <= I < N); assemble with prtbake merge");
+
+  // compare, info, merge: thin layers over compare.h and shard.h.
+  std::string fileA, fileB, format = "text";
+  prt::CompareSettings cmp;
+  CLI::App* compareCmd = app.add_subcommand("compare", "compare two bakes; exit 0 within tolerance, 1 outside, 2 on bad input");
+  compareCmd->add_option("a", fileA, "first manifest")->required();
+  compareCmd->add_option("b", fileB, "second manifest")->required();
+  compareCmd->add_option("--max-abs", cmp.maxAbs, "tolerance on the largest coefficient difference")->check(CLI::NonNegativeNumber)->capture_default_str();
+  compareCmd->add_option("--rms", cmp.rms, "tolerance on the RMS difference")->check(CLI::NonNegativeNumber)->capture_default_str();
+  compareCmd->add_option("--worst", cmp.worstVertices, "how many of the most different vertices to list")->check(CLI::NonNegativeNumber)->capture_default_str();
+  compareCmd->add_option("--format", format, "text or json")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  CLI::App* infoCmd = app.add_subcommand("info", "print a summary of a bake");
+  infoCmd->add_option("manifest", fileA, "manifest OUT.json")->required();
+  std::vector<std::string> shardFiles;
+  CLI::App* mergeCmd = app.add_subcommand("merge", "assemble the shards of a bake (exit 2 on missing, duplicate or inconsistent shards)");
+  mergeCmd->add_option("output", fileA, "merged manifest OUT.json (OUT.bin is written beside it)")->required();
+  mergeCmd->add_option("shards", shardFiles, "every shard's manifest")->required();
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  }
+
+  if (compareCmd->parsed()) {
+    prt::BakeFiles a, b;
+    std::string error;
+    if (!prt::readBake(fileA, &a, &error) || !prt::readBake(fileB, &b, &error)) {
+      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
+      return 2;
+    }
+    const prt::CompareReport rep = prt::compareBakes(a, b, cmp);
+    const std::string text = format == "json" ? prt::compareJson(rep, cmp, fileA, fileB) : prt::compareText(rep, cmp, fileA, fileB);
+    std::fputs(text.c_str(), stdout);
+    if (!rep.mismatch.empty()) {
+      std::fprintf(stderr, "prtbake: error: %s and %s are not comparable: %s\n", fileA.c_str(), fileB.c_str(), rep.mismatch.c_str());
+      return 2;
+    }
+    return rep.withinTolerance ? 0 : 1;
+  }
+  if (infoCmd->parsed()) {
+    prt::BakeFiles b;
+    std::string error;
+    if (!prt::readBake(fileA, &b, &error)) {
+      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
+      return 2;
+    }
+    std::fputs(prt::bakeInfo(b, fileA).c_str(), stdout);
+    return 0;
+  }
+  if (mergeCmd->parsed()) {
+    std::string error;
+    const prt::MergeStatus st = prt::mergeShards(fileA, shardFiles, &error);
+    if (st != prt::MergeStatus::Ok) {
+      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
+      return st == prt::MergeStatus::BadInput ? 2 : 1;
+    }
+    return 0;
+  }
+  if (!shard.empty()) {
+    std::string error;
+    if (!prt::parseShard(shard, &s.shard, &s.shards, &error)) {
+      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
+      return 1;
+    }
   }
 
   s.projection = projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;

@@ -32,6 +32,7 @@ std::string validateSettings(const BakeSettings& s) {
   if (s.samples < 1 || s.samples > kMaxSamples) return "samples must be between 1 and " + std::to_string(kMaxSamples);
   if (s.threads < 0) return "threads must be 0 (all cores) or more";
   if (!(s.originOffset >= 0.0) || !std::isfinite(s.originOffset)) return "origin offset must be finite and >= 0";
+  if (s.shards < 1 || s.shard < 0 || s.shard >= s.shards) return "shard must be I/N with 0 <= I < N";
   return {};
 }
 
@@ -254,9 +255,11 @@ bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, 
     result->instances.push_back({inst.node, prim.mesh, prim.primitive, total, prim.positions.size()});
     total += prim.positions.size();
   }
-  result->vertices = total;
-  result->coefficients.assign(total * nc, 0.0f);
-  result->rays = uint64_t(total) * uint64_t(settings.samples);
+  const VertexRange range = shardRange(total, settings.shard, settings.shards);
+  result->shard = range;
+  result->vertices = range.count;
+  result->coefficients.assign(range.count * nc, 0.0f);
+  result->rays = uint64_t(range.count) * uint64_t(settings.samples);
   if (progress) {
     progress->raysDone = 0;
     progress->raysTotal = result->rays;
@@ -289,12 +292,13 @@ bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, 
 
   std::atomic<size_t> unbakeable{0};
   auto work = [&] {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, total, kVertexBlock), [&](const tbb::blocked_range<size_t>& r) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(range.first, range.first + range.count, kVertexBlock),
+                      [&](const tbb::blocked_range<size_t>& r) {
       Worker w{scene, settings, samples, projector.get(), *tracer, diagonals, inward, {}, {}};
       size_t failed = 0;
       for (size_t gv = r.begin(); gv != r.end(); ++gv) {
         const size_t inst = instanceOfVertex[gv];
-        if (!w.vertex(inst, frames[inst], gv - firstVertex[inst], &result->coefficients[gv * nc])) ++failed;
+        if (!w.vertex(inst, frames[inst], gv - firstVertex[inst], &result->coefficients[(gv - range.first) * nc])) ++failed;
       }
       unbakeable += failed;
       if (progress) progress->raysDone += uint64_t(r.size()) * uint64_t(settings.samples);

@@ -61,6 +61,7 @@ struct BakeSettings {
   int threads = 0;           // 0: all cores. Never changes the result.
   int scene = -1;            // glTF scene; -1: the file's default scene, else scene 0
   double originOffset = 1e-5;  // ray origin offset, relative to the instance's size (see above)
+  int shard = 0, shards = 1;   // bake only shard `shard` of `shards` (shardRange); never changes a value
 };
 constexpr int kMaxSamples = 1 << 20;
 
@@ -73,6 +74,16 @@ struct BakeProgress {
   std::atomic<uint64_t> raysTotal{0};
 };
 
+// Sharding: the scene's vertices (in instance order) are cut into `shards` contiguous ranges of equal size
+// (within one vertex): shard i is [floor(i V / n), floor((i + 1) V / n)). Every vertex traces the same number
+// of rays, so equal vertex counts are equal ray counts. A vertex's coefficients depend only on the scene,
+// the settings and its (instance, vertex) index, never on the shard, so concatenating the shards' buffers
+// in order gives exactly the single-machine buffer.
+struct VertexRange {
+  size_t first = 0, count = 0;
+};
+VertexRange shardRange(size_t vertices, int shard, int shards);
+
 struct InstanceRange {
   int node = -1, mesh = -1, primitive = -1;
   size_t firstVertex = 0, vertexCount = 0;
@@ -81,9 +92,10 @@ struct InstanceRange {
 struct BakeResult {
   int bands = 0;
   int coefficientCount = 0;            // bands^2
-  std::vector<float> coefficients;     // [vertex][coefficient], vertices in instance order
+  std::vector<float> coefficients;     // [vertex][coefficient], vertices in instance order (shard only)
   std::vector<InstanceRange> instances;
-  size_t vertices = 0;
+  size_t vertices = 0;                 // baked vertices (the shard's)
+  VertexRange shard;                   // the baked range of the scene's vertices (all of them unless sharded)
   uint64_t rays = 0;
   double seconds = 0.0;                // wall time of tracing and projection
   size_t unbakeableVertices = 0;

@@ -71,6 +71,12 @@ std::string bufferPathFor(const std::string& manifestPath) {
 
 bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
                const BakeResult& result, const std::vector<std::string>& warnings, std::string* error) {
+  return writeBake(manifestPath, inputName, settings, result, warnings, BakeWriteExtras(), error);
+}
+
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
+               const BakeResult& result, const std::vector<std::string>& warnings, const BakeWriteExtras& extras,
+               std::string* error) {
   static_assert(sizeof(float) == 4, "float32");
   const uint32_t probe = 1;
   unsigned char first;
@@ -109,10 +115,18 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   j["stats"] = {{"vertices", result.vertices}, {"rays", result.rays}, {"seconds", result.seconds},
                 {"unbakeableVertices", result.unbakeableVertices}};
   j["warnings"] = warnings;
+  if (extras.shard) {
+    const ShardInfo& sh = *extras.shard;
+    j["shard"] = {{"index", sh.index},           {"count", sh.count},
+                  {"firstVertex", sh.firstVertex}, {"vertexCount", sh.vertexCount},
+                  {"sceneVertices", sh.sceneVertices}, {"scene", sh.scene},
+                  {"sceneDigest", sh.sceneDigest}, {"sceneWarnings", sh.sceneWarnings}};
+  }
   const std::string text = j.dump(2) + "\n";
-  return writeFilesAtomically({FileContent(binPath, reinterpret_cast<const char*>(result.coefficients.data()), bytes),
-                               FileContent(manifestPath, text)},
-                              error);
+  std::vector<FileContent> files{FileContent(binPath, reinterpret_cast<const char*>(result.coefficients.data()), bytes)};
+  files.insert(files.end(), extras.files.begin(), extras.files.end());
+  files.emplace_back(manifestPath, text);
+  return writeFilesAtomically(files, error);
 }
 
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error) {
@@ -154,11 +168,36 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
       next += ir.vertexCount;
       out->instances.push_back(ir);
     }
+    const json& basis = j.at("basis");
+    for (const char* k : {"type", "phase", "index", "normalization"})
+      out->basis += (out->basis.empty() ? "" : "/") + basis.at(k).get<std::string>();
+    out->originOffset = j.at("originOffset").get<double>();
+    for (const json& w : j.value("warnings", json::array())) out->warnings.push_back(w.get<std::string>());
     const json& stats = j.at("stats");
     out->vertices = stats.at("vertices").get<size_t>();
     out->rays = stats.at("rays").get<uint64_t>();
     out->seconds = stats.at("seconds").get<double>();
-    if (out->vertices != next) throw std::runtime_error("stats.vertices differs from the sum of the instances");
+    out->unbakeableVertices = stats.value("unbakeableVertices", size_t(0));
+    if (j.contains("shard")) {
+      const json& sh = j.at("shard");
+      out->sharded = true;
+      ShardInfo& si = out->shard;
+      si.index = sh.at("index").get<int>();
+      si.count = sh.at("count").get<int>();
+      si.firstVertex = sh.at("firstVertex").get<size_t>();
+      si.vertexCount = sh.at("vertexCount").get<size_t>();
+      si.sceneVertices = sh.at("sceneVertices").get<size_t>();
+      si.scene = sh.at("scene").get<int>();
+      si.sceneDigest = sh.at("sceneDigest").get<std::string>();
+      for (const json& w : sh.at("sceneWarnings")) si.sceneWarnings.push_back(w.get<std::string>());
+      if (si.count < 1 || si.index < 0 || si.index >= si.count) throw std::runtime_error("shard.index and shard.count are inconsistent");
+      if (si.sceneVertices != next) throw std::runtime_error("shard.sceneVertices differs from the sum of the instances");
+      if (si.firstVertex > next || si.vertexCount > next - si.firstVertex)
+        throw std::runtime_error("the shard's vertex range is outside the scene");
+      if (out->vertices != si.vertexCount) throw std::runtime_error("stats.vertices differs from shard.vertexCount");
+    } else if (out->vertices != next) {
+      throw std::runtime_error("stats.vertices differs from the sum of the instances");
+    }
     const json& buf = j.at("buffer");
     if (buf.at("componentType").get<std::string>() != "float32") throw std::runtime_error("buffer.componentType must be float32");
     const uint64_t byteLength = buf.at("byteLength").get<uint64_t>();
@@ -166,6 +205,8 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     if (byteLength != expected)
       throw std::runtime_error("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
     const std::string uri = buf.at("uri").get<std::string>();
+    out->bufferBytes = byteLength;
+    out->bufferUri = uri;
     if (uri.empty() || uri.find('/') != std::string::npos) throw std::runtime_error("buffer.uri must be a file name beside the manifest");
     const std::string binPath = dirName(manifestPath) + uri;
     std::ifstream b(binPath, std::ios::binary | std::ios::ate);

@@ -36,6 +36,28 @@ std::string bufferPathFor(const std::string& manifestPath);
 bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
                const BakeResult& result, const std::vector<std::string>& warnings, std::string* error);
 
+// A shard of a sharded bake (bake.h, shardRange). Its manifest has every field of a full one and describes
+// the whole scene ("instances"), plus a "shard" object with these fields; "stats" and the buffer cover only
+// the shard's vertices. `prtbake merge` (shard.h) checks them before assembling the shards.
+struct ShardInfo {
+  int index = 0, count = 1;
+  size_t firstVertex = 0, vertexCount = 0;  // the shard's range of the scene's vertices, in instance order
+  size_t sceneVertices = 0;                 // all vertices of the scene
+  int scene = -1;                           // the --scene setting
+  std::string sceneDigest;                  // of the loaded geometry (shard.h): the same input on every machine
+  std::vector<std::string> sceneWarnings;   // the loader's warnings, from which merge rebuilds "warnings"
+};
+
+// What else goes into the same atomic write: a shard object for the manifest, and further files (the baked
+// glTF), renamed into place before the manifest.
+struct BakeWriteExtras {
+  const ShardInfo* shard = nullptr;
+  std::vector<FileContent> files;
+};
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
+               const BakeResult& result, const std::vector<std::string>& warnings, const BakeWriteExtras& extras,
+               std::string* error);
+
 // A bake read back from disk.
 struct BakeFiles {
   std::string generator, input, projection, frame, quantity;
@@ -45,7 +67,16 @@ struct BakeFiles {
   size_t vertices = 0;
   uint64_t rays = 0;
   double seconds = 0.0;
-  std::vector<float> coefficients;  // [vertex][channel][coefficient]
+  std::vector<float> coefficients;  // [vertex][channel][coefficient] (a shard's: only its vertices)
+  // Also read (after the fields above, so existing aggregate code keeps working):
+  std::string basis;                // "type/phase/index/normalization", e.g. real-sh/condon-shortley/l*(l+1)+m/orthonormal
+  double originOffset = 0.0;
+  size_t unbakeableVertices = 0;
+  std::vector<std::string> warnings;
+  bool sharded = false;             // the manifest has a "shard" object
+  ShardInfo shard;                  // when sharded
+  uint64_t bufferBytes = 0;
+  std::string bufferUri;
 };
 // Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);

@@ -1,15 +1,31 @@
 // pipeline.cpp - see pipeline.h.
 #include "prt/pipeline.h"
 
+#include "prt/gltf_baked.h"
 #include "prt/output.h"
+#include "prt/shard.h"
 
 namespace prt {
+
+void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings) {
+  if (result.unbakeableVertices)
+    warnings->push_back(std::to_string(result.unbakeableVertices) +
+                        " vertex(es) have no usable normal (not on any non-degenerate triangle): zero transfer");
+}
 
 PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* progress) {
   PipelineResult r;
   const std::string bad = validateSettings(options.settings);
   if (!bad.empty()) {
     r.error = bad;
+    return r;
+  }
+  if (!options.gltfOutput.empty() && options.settings.shards > 1) {
+    r.error = options.gltfOutput + ": a baked glTF needs the whole bake: merge the shards, then bake without --shard";
+    return r;
+  }
+  if (!options.gltfOutput.empty() && !isBakedGltfPath(options.gltfOutput)) {
+    r.error = options.gltfOutput + ": the baked glTF's name must end in .glb or .gltf";
     return r;
   }
   Scene scene;
@@ -27,12 +43,33 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
     r.bake = BakeResult();
     return r;
   }
-  if (r.bake.unbakeableVertices)
-    r.warnings.push_back(std::to_string(r.bake.unbakeableVertices) +
-                         " vertex(es) have no usable normal (not on any non-degenerate triangle): zero transfer");
+  appendBakeWarnings(r.bake, &r.warnings);
   const size_t slash = options.input.find_last_of('/');
   const std::string inputName = slash == std::string::npos ? options.input : options.input.substr(slash + 1);
-  if (!writeBake(options.output, inputName, options.settings, r.bake, r.warnings, &r.error)) {
+
+  BakeWriteExtras extras;
+  ShardInfo shard;
+  if (options.settings.shards > 1) {
+    shard.index = options.settings.shard;
+    shard.count = options.settings.shards;
+    shard.firstVertex = r.bake.shard.first;
+    shard.vertexCount = r.bake.shard.count;
+    shard.sceneVertices = scene.vertexCount();
+    shard.scene = options.settings.scene;
+    shard.sceneDigest = sceneDigest(scene);
+    shard.sceneWarnings = scene.warnings;
+    extras.shard = &shard;
+  }
+  std::string gltf;
+  if (!options.gltfOutput.empty()) {
+    BakedGltfInput in{options.input, scene, options.settings, r.bake, options.limits};
+    if (!writeBakedGltf(in, options.gltfOutput, &gltf, &r.error)) {
+      r.bake = BakeResult();
+      return r;
+    }
+    extras.files.emplace_back(options.gltfOutput, gltf);
+  }
+  if (!writeBake(options.output, inputName, options.settings, r.bake, r.warnings, extras, &r.error)) {
     r.bake = BakeResult();
     return r;
   }

@@ -13,6 +13,7 @@ namespace prt {
 struct PipelineOptions {
   std::string input;   // .gltf or .glb
   std::string output;  // OUT.json; OUT.bin is written beside it
+  std::string gltfOutput;  // optional: also write the baked glTF (gltf_baked.h), .glb or .gltf by extension
   BakeSettings settings;
   LoadLimits limits;
 };
@@ -24,8 +25,13 @@ struct PipelineResult {
   BakeResult bake;                    // empty when !ok
 };
 
-// Loads options.input, bakes it and writes options.output atomically. Nothing is written unless the whole
-// bake succeeded. progress may be null.
+// Loads options.input, bakes it and writes options.output (and options.gltfOutput) atomically: all files or
+// none. Nothing is written unless the whole bake succeeded. With settings.shards > 1 only the shard's
+// vertices are baked and the manifest records the shard (output.h, ShardInfo); a baked glTF needs the
+// whole bake, so gltfOutput is refused then. progress may be null.
 PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* progress = nullptr);
+
+// The bake's own findings (unbakeable vertices), appended to the loader's warnings.
+void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings);
 
 }  // namespace prt

@@ -1,0 +1,48 @@
+// gltf_baked.h - the baked glTF: a copy of the input scene with the transfer as vertex attributes.
+//
+// Every baked primitive gets the attributes _PRT_SH0, _PRT_SH1, ...: float accessors of type VEC4 holding
+// coefficients 4k .. 4k+3, the last one VEC3, VEC2 or SCALAR when bands^2 is not a multiple of 4 (3 bands:
+// _PRT_SH0 = t0..t3, _PRT_SH1 = t4..t7, _PRT_SH2 = t8), one accessor per vertex of the primitive's POSITION
+// accessor, in its order. The conventions go in asset.extras.prtbake; each baked primitive's extras.prtbake
+// names its instance in the manifest. Everything is documented in the README ("Baked glTF").
+//
+// A mesh used by several nodes is duplicated per baked node (each placement has its own shadows); the copy
+// shares every accessor of the original but the _PRT_ ones. Everything else survives as it was in the
+// input JSON (materials, textures, samplers, animations, skins, cameras, extras and extensions): the
+// writer edits the input's own JSON. All buffers are gathered into one (the .glb's BIN chunk, or a data:
+// URI in a .gltf), external and data: images become bufferView images, so the output is self-contained.
+//
+// Compressed geometry (KHR_draco_mesh_compression, EXT_meshopt_compression) is refused for now: writing it
+// uncompressed needs the decoded primitives, which the loader does not produce yet. The writer gets the
+// loaded Scene so that decoded positions/indices can replace the compressed data here (see the README).
+//
+// tinygltf is not used (and not in this header): the writer works on the JSON with nlohmann-json.
+#pragma once
+
+#include <string>
+
+#include "prt/bake.h"
+#include "prt/gltf_loader.h"
+#include "prt/scene.h"
+
+namespace prt {
+
+struct BakedGltfInput {
+  const std::string& inputPath;  // the .gltf/.glb that was baked
+  const Scene& scene;            // as loaded from it
+  const BakeSettings& settings;
+  const BakeResult& result;      // a whole (unsharded) bake of scene
+  const LoadLimits& limits;      // for the input's external buffers and images
+};
+
+// Names ending in .glb or .gltf (case-insensitive).
+bool isBakedGltfPath(const std::string& path);
+
+// The baked glTF's bytes for outputPath (.glb: binary; .gltf: JSON with one data: URI buffer). Returns false
+// with *error naming the file and the problem. Writes nothing: the pipeline writes it with the manifest.
+bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std::string* bytes, std::string* error);
+
+// The attribute names of a bake with `coefficients` coefficients per vertex, and each one's component count.
+std::vector<std::pair<std::string, int>> prtAttributes(int coefficients);
+
+}  // namespace prt

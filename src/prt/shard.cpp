@@ -1,0 +1,185 @@
+// shard.cpp - see shard.h (and shardRange in bake.h).
+#include "prt/shard.h"
+
+#include <cstdio>
+#include <cstring>
+
+#include "prt/bake.h"
+#include "prt/output.h"
+#include "prt/pipeline.h"
+
+namespace prt {
+
+VertexRange shardRange(size_t vertices, int shard, int shards) {
+  if (shards < 1 || shard < 0 || shard >= shards) return {0, 0};
+  // floor(i V / n) = i q + floor(i r / n) with V = q n + r: no overflow.
+  const size_t n = size_t(shards), q = vertices / n, r = vertices % n;
+  auto cut = [&](int i) { return size_t(i) * q + (size_t(i) * r) / n; };
+  const size_t lo = cut(shard), hi = cut(shard + 1);
+  return {lo, hi - lo};
+}
+
+bool parseShard(const std::string& text, int* index, int* count, std::string* error) {
+  const size_t slash = text.find('/');
+  auto number = [](const std::string& t, int* v) {
+    if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos) return false;
+    *v = std::stoi(t);
+    return true;
+  };
+  int i = 0, n = 0;
+  if (slash == std::string::npos || !number(text.substr(0, slash), &i) || !number(text.substr(slash + 1), &n) || n < 1 ||
+      i >= n) {
+    *error = "--shard " + text + ": expected I/N with 0 <= I < N (e.g. 0/4 for the first of 4 shards)";
+    return false;
+  }
+  *index = i;
+  *count = n;
+  return true;
+}
+
+namespace {
+struct Fnv {
+  uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) {
+      h ^= c[i];
+      h *= 1099511628211ull;
+    }
+  }
+  template <class T>
+  void value(const T& v) {
+    bytes(&v, sizeof v);
+  }
+};
+}  // namespace
+
+std::string sceneDigest(const Scene& scene) {
+  Fnv f;
+  f.value(uint64_t(scene.primitives.size()));
+  for (const Primitive& p : scene.primitives) {
+    f.value(int64_t(p.mesh));
+    f.value(int64_t(p.primitive));
+    f.value(uint64_t(p.positions.size()));
+    f.bytes(p.positions.data(), p.positions.size() * sizeof(Vec3f));
+    f.value(uint64_t(p.normals.size()));
+    f.bytes(p.normals.data(), p.normals.size() * sizeof(Vec3f));
+    f.value(uint64_t(p.triangles.size()));
+    f.bytes(p.triangles.data(), p.triangles.size() * sizeof(uint32_t));
+  }
+  f.value(uint64_t(scene.instances.size()));
+  for (const Instance& in : scene.instances) {
+    f.value(int64_t(in.node));
+    f.value(int64_t(in.primitive));
+    f.bytes(in.world.m.data(), sizeof(double) * 16);
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(f.h));
+  return buf;
+}
+
+namespace {
+bool sameInstances(const std::vector<InstanceRange>& a, const std::vector<InstanceRange>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a[i].node != b[i].node || a[i].mesh != b[i].mesh || a[i].primitive != b[i].primitive ||
+        a[i].firstVertex != b[i].firstVertex || a[i].vertexCount != b[i].vertexCount)
+      return false;
+  return true;
+}
+
+// What differs between two shards of what should be one bake ("" if nothing).
+std::string difference(const BakeFiles& a, const BakeFiles& b) {
+  if (a.generator != b.generator) return "generator " + b.generator + " differs from " + a.generator;
+  if (a.input != b.input) return "input " + b.input + " differs from " + a.input;
+  if (a.shard.sceneDigest != b.shard.sceneDigest) return "the input's geometry differs (shard.sceneDigest)";
+  if (a.shard.scene != b.shard.scene) return "the --scene setting differs";
+  if (a.basis != b.basis || a.quantity != b.quantity || a.channels != b.channels) return "the conventions differ";
+  if (a.bands != b.bands) return "bands " + std::to_string(b.bands) + " differs from " + std::to_string(a.bands);
+  if (a.projection != b.projection) return "projection " + b.projection + " differs from " + a.projection;
+  if (a.frame != b.frame) return "frame " + b.frame + " differs from " + a.frame;
+  if (a.samples != b.samples) return "samples " + std::to_string(b.samples) + " differs from " + std::to_string(a.samples);
+  if (a.seed != b.seed) return "seed " + std::to_string(b.seed) + " differs from " + std::to_string(a.seed);
+  if (a.originOffset != b.originOffset) return "originOffset differs";
+  if (!sameInstances(a.instances, b.instances)) return "the instances differ";
+  if (a.shard.count != b.shard.count)
+    return "shard count " + std::to_string(b.shard.count) + " differs from " + std::to_string(a.shard.count);
+  if (a.shard.sceneWarnings != b.shard.sceneWarnings) return "the loader's warnings differ";
+  return {};
+}
+}  // namespace
+
+MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std::string>& shardManifests,
+                        std::string* error) {
+  if (shardManifests.empty()) {
+    *error = "no shards to merge";
+    return MergeStatus::BadInput;
+  }
+  std::vector<BakeFiles> shards(shardManifests.size());
+  for (size_t k = 0; k < shards.size(); ++k) {
+    if (!readBake(shardManifests[k], &shards[k], error)) return MergeStatus::BadInput;
+    if (!shards[k].sharded) {
+      *error = shardManifests[k] + ": not a shard (the manifest has no \"shard\" object; bake with --shard I/N)";
+      return MergeStatus::BadInput;
+    }
+  }
+  const BakeFiles& first = shards[0];
+  const int n = first.shard.count;
+  std::vector<int> byIndex(size_t(n), -1);
+  for (size_t k = 0; k < shards.size(); ++k) {
+    const std::string diff = difference(first, shards[k]);
+    if (!diff.empty()) {
+      *error = shardManifests[k] + ": not a shard of the same bake as " + shardManifests[0] + ": " + diff;
+      return MergeStatus::BadInput;
+    }
+    const ShardInfo& s = shards[k].shard;
+    const VertexRange want = shardRange(s.sceneVertices, s.index, s.count);
+    if (s.firstVertex != want.first || s.vertexCount != want.count) {
+      *error = shardManifests[k] + ": shard " + std::to_string(s.index) + "/" + std::to_string(s.count) +
+               " covers the wrong vertices";
+      return MergeStatus::BadInput;
+    }
+    if (byIndex[size_t(s.index)] >= 0) {
+      *error = shardManifests[k] + ": duplicate shard " + std::to_string(s.index) + "/" + std::to_string(n) + " (also " +
+               shardManifests[size_t(byIndex[size_t(s.index)])] + ")";
+      return MergeStatus::BadInput;
+    }
+    byIndex[size_t(s.index)] = int(k);
+  }
+  std::string missing;
+  for (int i = 0; i < n; ++i)
+    if (byIndex[size_t(i)] < 0) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+  if (!missing.empty()) {
+    *error = "missing shard(s) " + missing + " of " + std::to_string(n) + " (" + first.input + ")";
+    return MergeStatus::BadInput;
+  }
+
+  BakeSettings settings;
+  settings.bands = first.bands;
+  settings.samples = first.samples;
+  settings.projection = first.projection == "standard" ? Projection::Standard : Projection::Optimal;
+  settings.frame = first.frame == "world" ? Frame::World : Frame::Mesh;
+  settings.seed = first.seed;
+  settings.originOffset = first.originOffset;
+  settings.scene = first.shard.scene;
+  BakeResult result;
+  result.bands = first.bands;
+  result.coefficientCount = first.coefficientCount;
+  result.instances = first.instances;
+  result.vertices = first.shard.sceneVertices;
+  result.shard = {0, result.vertices};
+  result.coefficients.reserve(result.vertices * size_t(first.coefficientCount) * size_t(first.channels));
+  for (int i = 0; i < n; ++i) {
+    const BakeFiles& s = shards[size_t(byIndex[size_t(i)])];
+    result.coefficients.insert(result.coefficients.end(), s.coefficients.begin(), s.coefficients.end());
+    result.rays += s.rays;
+    result.seconds += s.seconds;
+    result.unbakeableVertices += s.unbakeableVertices;
+  }
+  std::vector<std::string> warnings = first.shard.sceneWarnings;
+  appendBakeWarnings(result, &warnings);
+  if (!writeBake(outputManifest, first.input, settings, result, warnings, error)) return MergeStatus::WriteFailed;
+  return MergeStatus::Ok;
+}
+
+}  // namespace prt

@@ -1,0 +1,34 @@
+// shard.h - sharded bakes, for scenes too big for one machine: bake with BakeSettings::shard/shards (the
+// vertex ranges are defined by shardRange in bake.h), then assemble the shards with mergeShards.
+//
+// A shard's manifest (output.h, ShardInfo) describes the whole scene and records its index, the shard count,
+// its vertex range, the --scene setting, a digest of the loaded geometry and the loader's warnings. Merging
+// checks that the shards are exactly 0..N-1 of one bake (same input geometry, settings and conventions, each
+// index once, each range the one shardRange gives) and writes, through the same writeBake as a single bake,
+// a manifest and buffer byte-identical to the single-machine bake's, except stats.seconds (the sum of the
+// shards' seconds).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "prt/scene.h"
+
+namespace prt {
+
+// A 64-bit FNV-1a digest (16 hex digits) of everything the bake reads from a scene: every primitive's
+// positions, normals and triangles, every instance's node, primitive and world matrix.
+std::string sceneDigest(const Scene& scene);
+
+// Parses "I/N" (0 <= I < N, decimal) into *index and *count; false with *error on anything else.
+bool parseShard(const std::string& text, int* index, int* count, std::string* error);
+
+enum class MergeStatus { Ok, BadInput, WriteFailed };
+
+// Reads the shard manifests, checks them and writes outputManifest (and its buffer) atomically. On failure
+// *error names the file and the problem; BadInput: a shard is unreadable or the shards do not form one bake;
+// WriteFailed: the output could not be written. Nothing is written unless the merge succeeds.
+MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std::string>& shardManifests,
+                        std::string* error);
+
+}  // namespace prt
