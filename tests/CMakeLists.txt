@@ -16,3 +16,34 @@ add_dependencies(prt_tests prtbake)
 
 include(GoogleTest)
 gtest_discover_tests(prt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# Outputs for engines and CI: shards and merge, compare and info, goldens (test_outputs.cpp).
+add_executable(prt_output_tests test_outputs.cpp)
+target_compile_options(prt_output_tests PRIVATE ${PRT_WARNINGS})
+target_link_libraries(prt_output_tests PRIVATE prt_core GTest::gtest GTest::gtest_main)
+target_compile_definitions(prt_output_tests PRIVATE
+  PRTBAKE_EXE="$<TARGET_FILE:prtbake>"
+  PRTBAKE_ASSETS="${PROJECT_SOURCE_DIR}/assets"
+  PRTBAKE_GOLDENS="${CMAKE_CURRENT_SOURCE_DIR}/goldens")
+add_dependencies(prt_output_tests prtbake)
+gtest_discover_tests(prt_output_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The baked glTF (test_gltf_baked.cpp): validated with the Khronos glTF-Validator, which the setup fixture
+# installs from npm into the build tree (tools/install_gltf_validator.sh); reloaded with tinygltf, an
+# independent reader. If the validator cannot be installed the fixture fails and these tests are reported
+# as not run, so the suite fails.
+set(PRTBAKE_VALIDATOR_DIR "${PROJECT_BINARY_DIR}/gltf-validator")
+add_test(NAME gltf_validator_install
+         COMMAND bash "${PROJECT_SOURCE_DIR}/tools/install_gltf_validator.sh" "${PRTBAKE_VALIDATOR_DIR}")
+set_tests_properties(gltf_validator_install PROPERTIES FIXTURES_SETUP gltf_validator TIMEOUT 300)
+add_executable(prt_gltf_tests test_gltf_baked.cpp)
+target_compile_options(prt_gltf_tests PRIVATE ${PRT_WARNINGS})
+target_link_libraries(prt_gltf_tests PRIVATE prt_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main)
+target_compile_definitions(prt_gltf_tests PRIVATE
+  PRTBAKE_EXE="$<TARGET_FILE:prtbake>"
+  PRTBAKE_ASSETS="${PROJECT_SOURCE_DIR}/assets"
+  PRTBAKE_SHARED="${PROJECT_SOURCE_DIR}/../shared"
+  PRTBAKE_VALIDATOR_DIR="${PRTBAKE_VALIDATOR_DIR}"
+  PRTBAKE_VALIDATE_JS="${PROJECT_SOURCE_DIR}/tools/validate_gltf.js")
+add_dependencies(prt_gltf_tests prtbake)
+gtest_discover_tests(prt_gltf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED gltf_validator)

@@ -1,0 +1,298 @@
+// Outputs for CI: sharded bakes and merge (byte-identical to one bake), compare and info, and the goldens.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "prt/compare.h"
+#include "prt/output.h"
+#include "prt/pipeline.h"
+#include "prt/shard.h"
+#include "test_util.h"
+
+using testutil::quote;
+using testutil::run;
+
+namespace {
+const std::string kExe = PRTBAKE_EXE;
+const std::string kAssets = PRTBAKE_ASSETS;
+const std::string kGoldens = PRTBAKE_GOLDENS;
+
+std::vector<std::string> bundledAssets() {
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::directory_iterator(kAssets)) {
+    const std::string ext = e.path().extension().string();
+    if (ext == ".glb" || ext == ".gltf") out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// The manifest without its stats.seconds line (the only field that differs between identical bakes).
+std::string withoutSeconds(const std::string& manifestPath) {
+  std::istringstream in(testutil::readAll(manifestPath));
+  std::string line, out;
+  while (std::getline(in, line))
+    if (line.find("\"seconds\"") == std::string::npos) out += line + "\n";
+  return out;
+}
+
+prt::PipelineResult bakeTo(const std::string& input, const std::string& output, int samples, int shard = 0, int shards = 1,
+                           uint64_t seed = 0) {
+  prt::PipelineOptions o;
+  o.input = input;
+  o.output = output;
+  o.settings.samples = samples;
+  o.settings.shard = shard;
+  o.settings.shards = shards;
+  o.settings.seed = seed;
+  return prt::runBakePipeline(o);
+}
+}  // namespace
+
+TEST(Shard, RangesCoverTheVerticesOnceAndAreBalanced) {
+  for (size_t v : {0u, 1u, 5u, 7u, 1000u, 1201u}) {
+    for (int n : {1, 2, 3, 7, 64}) {
+      size_t next = 0, lo = SIZE_MAX, hi = 0;
+      for (int i = 0; i < n; ++i) {
+        const prt::VertexRange r = prt::shardRange(v, i, n);
+        EXPECT_EQ(r.first, next) << v << " " << i << "/" << n;
+        next += r.count;
+        lo = std::min(lo, r.count);
+        hi = std::max(hi, r.count);
+      }
+      EXPECT_EQ(next, v);
+      EXPECT_LE(hi - lo, 1u) << v << " vertices in " << n << " shards";
+    }
+  }
+  EXPECT_EQ(prt::shardRange(10, 3, 3).count, 0u);  // invalid: empty
+}
+
+TEST(Shard, ParsesIndexOverCount) {
+  int i = -1, n = -1;
+  std::string error;
+  EXPECT_TRUE(prt::parseShard("0/1", &i, &n, &error));
+  EXPECT_TRUE(prt::parseShard("3/4", &i, &n, &error));
+  EXPECT_EQ(i, 3);
+  EXPECT_EQ(n, 4);
+  for (const char* bad : {"", "4/4", "1", "/2", "1/", "-1/2", "1/0", "a/b", "1/2/3", " 1/2"}) {
+    EXPECT_FALSE(prt::parseShard(bad, &i, &n, &error)) << bad;
+    EXPECT_NE(error.find("I/N"), std::string::npos);
+  }
+}
+
+TEST(Shard, MergedShardsAreByteIdenticalToOneBake) {
+  for (const std::string& asset : bundledAssets()) {
+    SCOPED_TRACE(asset);
+    testutil::TempDir dir;
+    const auto full = bakeTo(asset, dir.file("full.json"), 32);
+    ASSERT_TRUE(full.ok) << full.error;
+    for (int n : {2, 5}) {
+      std::vector<std::string> shards;
+      for (int i = n - 1; i >= 0; --i) {  // any order
+        const std::string s = dir.file("s" + std::to_string(i) + "of" + std::to_string(n) + ".json");
+        const auto r = bakeTo(asset, s, 32, i, n);
+        ASSERT_TRUE(r.ok) << r.error;
+        EXPECT_EQ(r.bake.vertices, prt::shardRange(full.bake.vertices, i, n).count);
+        prt::BakeFiles f;
+        std::string error;
+        ASSERT_TRUE(prt::readBake(s, &f, &error)) << error;
+        EXPECT_TRUE(f.sharded);
+        EXPECT_EQ(f.shard.index, i);
+        EXPECT_EQ(f.shard.count, n);
+        EXPECT_EQ(f.shard.sceneVertices, full.bake.vertices);
+        shards.push_back(s);
+      }
+      const std::string merged = dir.file("merged" + std::to_string(n) + ".json");
+      std::string error;
+      ASSERT_EQ(prt::mergeShards(merged, shards, &error), prt::MergeStatus::Ok) << error;
+      EXPECT_EQ(testutil::readAll(prt::bufferPathFor(merged)), testutil::readAll(dir.file("full.bin")));
+      // The manifests differ only in buffer.uri (the file's own name) and stats.seconds.
+      std::string a = withoutSeconds(merged), b = withoutSeconds(dir.file("full.json"));
+      const std::string uri = "merged" + std::to_string(n) + ".bin";
+      a.replace(a.find(uri), uri.size(), "full.bin");
+      EXPECT_EQ(a, b);
+    }
+  }
+}
+
+TEST(Shard, CliShardsAndMerge) {
+  testutil::TempDir dir;
+  const std::string asset = kAssets + "/instanced.gltf";
+  const std::string base = quote(kExe) + " bake " + quote(asset) + " --samples 16 --quiet";
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("full.json"))).status, 0);
+  for (int i = 0; i < 3; ++i)
+    ASSERT_EQ(run(base + " -o " + quote(dir.file("s" + std::to_string(i) + ".json")) + " --shard " + std::to_string(i) + "/3").status, 0);
+  const std::string s0 = quote(dir.file("s0.json")), s1 = quote(dir.file("s1.json")), s2 = quote(dir.file("s2.json"));
+  const std::string merge = quote(kExe) + " merge " + quote(dir.file("m.json")) + " ";
+  auto ok = run(merge + s0 + " " + s1 + " " + s2);
+  ASSERT_EQ(ok.status, 0) << ok.output;
+  EXPECT_EQ(testutil::readAll(dir.file("m.bin")), testutil::readAll(dir.file("full.bin")));
+  const std::string good = testutil::readAll(dir.file("m.json"));
+
+  // Inconsistent shard sets: exit 2, a clear message, and the previous output untouched.
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("seed.json")) + " --shard 2/3 --seed 7").status, 0);
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("bands.json")) + " --shard 2/3 --bands 2").status, 0);
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("of4.json")) + " --shard 2/4").status, 0);
+  ASSERT_EQ(run(quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 16 --quiet -o " +
+                quote(dir.file("other.json")) + " --shard 2/3").status, 0);
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {s0 + " " + s1, "missing shard(s) 2 of 3"},
+      {s0 + " " + s1 + " " + s1 + " " + s2, "duplicate shard 1/3"},
+      {s0 + " " + s1 + " " + quote(dir.file("seed.json")), "seed 7 differs from 0"},
+      {s0 + " " + s1 + " " + quote(dir.file("bands.json")), "bands 2 differs from 3"},
+      {s0 + " " + s1 + " " + quote(dir.file("of4.json")), "shard count 4 differs from 3"},
+      {s0 + " " + s1 + " " + quote(dir.file("other.json")), "differs"},
+      {s0 + " " + s1 + " " + quote(dir.file("full.json")), "not a shard"},
+      {s0 + " " + s1 + " " + quote(dir.file("nothing.json")), "nothing.json: cannot open"},
+  };
+  for (const auto& [args, message] : bad) {
+    auto r = run(merge + args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
+    EXPECT_EQ(testutil::readAll(dir.file("m.json")), good);
+  }
+  auto badShard = run(base + " -o " + quote(dir.file("x.json")) + " --shard 3/3");
+  EXPECT_NE(badShard.status, 0);
+  EXPECT_NE(badShard.output.find("--shard 3/3"), std::string::npos) << badShard.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("x.json")));
+}
+
+TEST(Compare, IdenticalPerturbedAndMismatchedBakes) {
+  testutil::TempDir dir;
+  const std::string asset = kAssets + "/instanced.gltf";
+  const std::string a = dir.file("a.json"), b = dir.file("b.json");
+  ASSERT_TRUE(bakeTo(asset, a, 16).ok);
+  ASSERT_TRUE(bakeTo(asset, b, 16).ok);
+  prt::BakeFiles fa, fb;
+  std::string error;
+  ASSERT_TRUE(prt::readBake(a, &fa, &error) && prt::readBake(b, &fb, &error)) << error;
+  prt::CompareSettings s;
+  prt::CompareReport r = prt::compareBakes(fa, fb, s);
+  EXPECT_TRUE(r.mismatch.empty());
+  EXPECT_TRUE(r.withinTolerance);
+  EXPECT_EQ(r.maxAbs, 0.0);
+  EXPECT_EQ(r.rms, 0.0);
+  EXPECT_TRUE(r.worst.empty());
+  ASSERT_EQ(r.instances.size(), fa.instances.size());
+
+  // Perturb one coefficient of vertex 700 (instance 1) and another of vertex 10.
+  const size_t nc = size_t(fa.coefficientCount);
+  fb.coefficients[700 * nc + 4] += 0.25f;
+  fb.coefficients[10 * nc + 0] -= 0.001f;
+  r = prt::compareBakes(fa, fb, s);
+  EXPECT_FALSE(r.withinTolerance);
+  EXPECT_NEAR(r.maxAbs, 0.25, 1e-6);
+  ASSERT_EQ(r.worst.size(), 2u);
+  EXPECT_EQ(r.worst[0].vertex, 700u);
+  EXPECT_EQ(r.worst[0].instance, 1u);
+  EXPECT_EQ(r.worst[0].localVertex, 700u - fa.instances[1].firstVertex);
+  EXPECT_EQ(r.worst[0].coefficient, 4);
+  EXPECT_EQ(r.worst[1].vertex, 10u);
+  EXPECT_EQ(r.instances[0].maxAbs > 0, true);
+  EXPECT_NEAR(r.instances[1].maxAbs, 0.25, 1e-6);
+  EXPECT_EQ(r.instances[2].maxAbs, 0.0);
+  const double values = double(fa.coefficients.size());
+  EXPECT_NEAR(r.rms, std::sqrt((0.25 * 0.25 + 0.001 * 0.001) / values), 1e-6);
+  s.maxAbs = 0.3;
+  s.rms = 1.0;
+  EXPECT_TRUE(prt::compareBakes(fa, fb, s).withinTolerance);
+  fb.coefficients[3] = NAN;
+  EXPECT_FALSE(prt::compareBakes(fa, fb, s).withinTolerance);
+
+  // Not comparable: different bands, frame, instances.
+  prt::BakeFiles fc = fa;
+  fc.frame = "world";
+  EXPECT_NE(prt::compareBakes(fa, fc, s).mismatch.find("frames"), std::string::npos);
+  fc = fa;
+  fc.instances[1].node = 9;
+  EXPECT_NE(prt::compareBakes(fa, fc, s).mismatch.find("instance 1"), std::string::npos);
+  fc = fa;
+  fc.samples = 99;  // a different sample count is comparable, with a note
+  EXPECT_FALSE(prt::compareBakes(fa, fc, s).notes.empty());
+  EXPECT_TRUE(prt::compareBakes(fa, fc, s).mismatch.empty());
+}
+
+TEST(Compare, CliExitCodesAndJson) {
+  testutil::TempDir dir;
+  const std::string asset = kAssets + "/box_room.glb";
+  const std::string base = quote(kExe) + " bake " + quote(asset) + " --quiet --samples 16 -o ";
+  ASSERT_EQ(run(base + quote(dir.file("a.json"))).status, 0);
+  ASSERT_EQ(run(base + quote(dir.file("b.json")) + " --seed 3").status, 0);
+  ASSERT_EQ(run(base + quote(dir.file("c.json")) + " --bands 2").status, 0);
+  const std::string cmp = quote(kExe) + " compare " + quote(dir.file("a.json")) + " ";
+  auto same = run(cmp + quote(dir.file("a.json")));
+  EXPECT_EQ(same.status, 0) << same.output;
+  EXPECT_NE(same.output.find("PASS"), std::string::npos);
+  auto diff = run(cmp + quote(dir.file("b.json")));  // another seed: a different estimate
+  EXPECT_EQ(diff.status, 1) << diff.output;
+  EXPECT_NE(diff.output.find("worst vertices"), std::string::npos);
+  EXPECT_NE(diff.output.find("seeds differ"), std::string::npos);
+  EXPECT_EQ(run(cmp + quote(dir.file("b.json")) + " --max-abs 100 --rms 100").status, 0);
+  auto mismatch = run(cmp + quote(dir.file("c.json")));
+  EXPECT_EQ(mismatch.status, 2);
+  EXPECT_NE(mismatch.output.find("band counts"), std::string::npos) << mismatch.output;
+  auto missing = run(cmp + quote(dir.file("none.json")));
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_NE(missing.output.find("none.json: cannot open"), std::string::npos) << missing.output;
+
+  auto js = run(cmp + quote(dir.file("b.json")) + " --format json --worst 3 2>/dev/null");
+  EXPECT_EQ(js.status, 1);
+  const nlohmann::json j = nlohmann::json::parse(js.output);
+  EXPECT_EQ(j["comparable"], true);
+  EXPECT_EQ(j["pass"], false);
+  EXPECT_GT(j["maxAbs"].get<double>(), 0.0);
+  EXPECT_EQ(j["worstVertices"].size(), 3u);
+  EXPECT_EQ(j["instances"].size(), 2u);
+}
+
+TEST(Info, SummarisesABakeAndAShard) {
+  testutil::TempDir dir;
+  const std::string asset = kAssets + "/instanced.gltf";
+  ASSERT_TRUE(bakeTo(asset, dir.file("a.json"), 16).ok);
+  auto r = run(quote(kExe) + " info " + quote(dir.file("a.json")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* s : {"instanced.gltf", "3 instances", "1201 vertices", "9 coefficients", "condon-shortley", "optimal", "mesh", "16 rays per vertex"})
+    EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output;
+  ASSERT_TRUE(bakeTo(asset, dir.file("s.json"), 16, 1, 2).ok);
+  auto s = run(quote(kExe) + " info " + quote(dir.file("s.json")));
+  EXPECT_EQ(s.status, 0);
+  EXPECT_NE(s.output.find("shard:        1/2"), std::string::npos) << s.output;
+  EXPECT_EQ(run(quote(kExe) + " info " + quote(dir.file("none.json"))).status, 2);
+}
+
+// The goldens (tests/goldens, regenerated by tools/update_goldens.sh): a fresh bake with each golden's own
+// settings must match it within the default compare tolerance. Bakes are deterministic, so any difference
+// means the sampler, the tracer or the method changed.
+TEST(Goldens, FreshBakesMatchTheGoldens) {
+  std::set<std::string> covered;
+  for (const auto& e : std::filesystem::directory_iterator(kGoldens)) {
+    if (e.path().extension() != ".json") continue;
+    SCOPED_TRACE(e.path().string());
+    prt::BakeFiles golden;
+    std::string error;
+    ASSERT_TRUE(prt::readBake(e.path().string(), &golden, &error)) << error;
+    prt::PipelineOptions o;
+    o.input = kAssets + "/" + golden.input;
+    testutil::TempDir dir;
+    o.output = dir.file("fresh.json");
+    o.settings.bands = golden.bands;
+    o.settings.samples = golden.samples;
+    o.settings.seed = golden.seed;
+    o.settings.originOffset = golden.originOffset;
+    o.settings.projection = golden.projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;
+    o.settings.frame = golden.frame == "world" ? prt::Frame::World : prt::Frame::Mesh;
+    const auto r = prt::runBakePipeline(o);
+    ASSERT_TRUE(r.ok) << r.error;
+    prt::BakeFiles fresh;
+    ASSERT_TRUE(prt::readBake(o.output, &fresh, &error)) << error;
+    const prt::CompareSettings tolerance;  // the CLI's defaults
+    const prt::CompareReport rep = prt::compareBakes(golden, fresh, tolerance);
+    EXPECT_TRUE(rep.mismatch.empty()) << rep.mismatch;
+    EXPECT_TRUE(rep.withinTolerance) << prt::compareText(rep, tolerance, e.path().string(), "fresh bake")
+                                     << "if the change is intended, regenerate with tools/update_goldens.sh";
+    covered.insert(golden.input);
+  }
+  for (const std::string& a : bundledAssets())
+    EXPECT_TRUE(covered.count(std::filesystem::path(a).filename().string())) << a << " has no golden";
+}

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Regenerates the golden bakes in tests/goldens/ (one per bundled asset in assets/) with build/prtbake, after
+# showing how far each new bake is from the current golden (prtbake compare). Run it when the sampler, the
+# tracer or the method changes on purpose, review the printed differences, and commit tests/goldens/.
+#   tools/update_goldens.sh            # rebuild build/prtbake if needed, regenerate every golden
+# The golden settings (small on purpose: the goldens stay well under 1 MB) are the ones below; the test
+# (tests/test_outputs.cpp, Goldens.*) rereads them from each golden manifest.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+SETTINGS=(--bands 3 --samples 64 --projection optimal --frame mesh --seed 0)
+
+build build -DCMAKE_BUILD_TYPE=Release >/dev/null
+PRTBAKE="$ROOT/build/prtbake"
+GOLDENS="$ROOT/tests/goldens"
+TMP="$(mktemp -d)"
+trap 'rm -rf "$TMP"' EXIT
+mkdir -p "$GOLDENS"
+
+for asset in "$ROOT"/assets/*.glb "$ROOT"/assets/*.gltf; do
+  [ -e "$asset" ] || continue
+  name="$(basename "${asset%.*}")"
+  "$PRTBAKE" bake "$asset" -o "$TMP/$name.json" "${SETTINGS[@]}" --quiet
+  if [ -f "$GOLDENS/$name.json" ]; then
+    echo "== $name: new bake vs current golden"
+    "$PRTBAKE" compare "$GOLDENS/$name.json" "$TMP/$name.json" --worst 3 | tail -n 6 || true
+  else
+    echo "== $name: new golden"
+  fi
+  mv "$TMP/$name.bin" "$GOLDENS/$name.bin"
+  mv "$TMP/$name.json" "$GOLDENS/$name.json"
+done
+du -ch "$GOLDENS"/* | tail -n 1
