@@ -27,6 +27,17 @@ install_packages() {
   fi
 }
 
+# Node.js and npm run the Khronos glTF-Validator in the tests (CTest installs the validator itself from npm).
+install_node() {
+  if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+    local sudo=""
+    [ "$(id -u)" -eq 0 ] || sudo="sudo"
+    echo "== installing: nodejs npm"
+    $sudo env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends nodejs npm
+  fi
+}
+
 # build DIR [cmake options...]: configure (once) and build with Ninja.
 build() {
   local dir="$1"

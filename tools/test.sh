@@ -3,6 +3,7 @@
 # the Release build, then the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 install_packages
+install_node
 
 echo "== Release build and tests"
 build build -DCMAKE_BUILD_TYPE=Release
