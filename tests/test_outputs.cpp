@@ -296,3 +296,40 @@ TEST(Goldens, FreshBakesMatchTheGoldens) {
   for (const std::string& a : bundledAssets())
     EXPECT_TRUE(covered.count(std::filesystem::path(a).filename().string())) << a << " has no golden";
 }
+
+TEST(Shard, MergeWritesTheSameBakedGltfAsOneBake) {
+  testutil::TempDir dir;
+  const std::string asset = kAssets + "/instanced.gltf";
+  const std::string base = quote(kExe) + " bake " + quote(asset) + " --samples 16 --quiet";
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("full.json")) + " --gltf " + quote(dir.file("full.glb"))).status, 0);
+  for (int i = 0; i < 2; ++i)
+    ASSERT_EQ(run(base + " -o " + quote(dir.file("s" + std::to_string(i) + ".json")) + " --shard " + std::to_string(i) + "/2").status, 0);
+  const std::string merge = quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("s1.json")) + " " +
+                            quote(dir.file("s0.json"));
+  auto ok = run(merge + " --gltf " + quote(dir.file("m.glb")) + " --input " + quote(asset));
+  ASSERT_EQ(ok.status, 0) << ok.output;
+  EXPECT_EQ(testutil::readAll(dir.file("m.glb")), testutil::readAll(dir.file("full.glb")));
+  EXPECT_EQ(testutil::readAll(dir.file("m.bin")), testutil::readAll(dir.file("full.bin")));
+  const std::string good = testutil::readAll(dir.file("m.json"));
+
+  auto noInput = run(merge + " --gltf " + quote(dir.file("m2.glb")));
+  EXPECT_EQ(noInput.status, 2);
+  EXPECT_NE(noInput.output.find("--input"), std::string::npos) << noInput.output;
+  auto wrong = run(merge + " --gltf " + quote(dir.file("m2.glb")) + " --input " + quote(kAssets + "/box_room.glb"));
+  EXPECT_EQ(wrong.status, 2);
+  EXPECT_NE(wrong.output.find("box_room.glb: not the input of the shards"), std::string::npos) << wrong.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("m2.glb")));
+  EXPECT_EQ(testutil::readAll(dir.file("m.json")), good);
+}
+
+TEST(Cli, HelpListsTheOutputCommands) {
+  const auto h = run(quote(kExe) + " --help");
+  EXPECT_EQ(h.status, 0);
+  for (const char* c : {"compare", "info", "merge"}) EXPECT_NE(h.output.find(c), std::string::npos) << c;
+  const auto b = run(quote(kExe) + " bake --help");
+  for (const char* o : {"--gltf", "--shard"}) EXPECT_NE(b.output.find(o), std::string::npos) << o;
+  const auto m = run(quote(kExe) + " merge --help");
+  for (const char* o : {"--gltf", "--input"}) EXPECT_NE(m.output.find(o), std::string::npos) << o;
+  const auto c = run(quote(kExe) + " compare --help");
+  for (const char* o : {"--max-abs", "--rms", "--format", "--worst"}) EXPECT_NE(c.output.find(o), std::string::npos) << o;
+}

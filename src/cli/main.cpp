@@ -93,10 +93,12 @@ int main(int argc, char** argv) {
   compareCmd->add_option("--format", format, "text or json")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
   CLI::App* infoCmd = app.add_subcommand("info", "print a summary of a bake");
   infoCmd->add_option("manifest", fileA, "manifest OUT.json")->required();
-  std::vector<std::string> shardFiles;
+  prt::MergeOptions merge;
   CLI::App* mergeCmd = app.add_subcommand("merge", "assemble the shards of a bake (exit 2 on missing, duplicate or inconsistent shards)");
-  mergeCmd->add_option("output", fileA, "merged manifest OUT.json (OUT.bin is written beside it)")->required();
-  mergeCmd->add_option("shards", shardFiles, "every shard's manifest")->required();
+  mergeCmd->add_option("output", merge.output, "merged manifest OUT.json (OUT.bin is written beside it)")->required();
+  mergeCmd->add_option("shards", merge.shards, "every shard's manifest")->required();
+  mergeCmd->add_option("--gltf", merge.gltfOutput, "also write the baked glTF (.glb or .gltf); needs --input");
+  mergeCmd->add_option("--input", merge.input, "the .gltf/.glb the shards were baked from (for --gltf)");
 
   try {
     app.parse(argc, argv);
@@ -132,7 +134,7 @@ int main(int argc, char** argv) {
   }
   if (mergeCmd->parsed()) {
     std::string error;
-    const prt::MergeStatus st = prt::mergeShards(fileA, shardFiles, &error);
+    const prt::MergeStatus st = prt::mergeShards(merge, &error);
     if (st != prt::MergeStatus::Ok) {
       std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
       return st == prt::MergeStatus::BadInput ? 2 : 1;

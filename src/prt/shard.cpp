@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "prt/bake.h"
+#include "prt/gltf_baked.h"
 #include "prt/output.h"
 #include "prt/pipeline.h"
 
@@ -111,6 +112,23 @@ std::string difference(const BakeFiles& a, const BakeFiles& b) {
 
 MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std::string>& shardManifests,
                         std::string* error) {
+  MergeOptions o;
+  o.output = outputManifest;
+  o.shards = shardManifests;
+  return mergeShards(o, error);
+}
+
+MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
+  const std::string& outputManifest = options.output;
+  const std::vector<std::string>& shardManifests = options.shards;
+  if (!options.gltfOutput.empty() && options.input.empty()) {
+    *error = options.gltfOutput + ": the baked glTF needs the input the shards were baked from (--input)";
+    return MergeStatus::BadInput;
+  }
+  if (!options.gltfOutput.empty() && !isBakedGltfPath(options.gltfOutput)) {
+    *error = options.gltfOutput + ": the baked glTF's name must end in .glb or .gltf";
+    return MergeStatus::BadInput;
+  }
   if (shardManifests.empty()) {
     *error = "no shards to merge";
     return MergeStatus::BadInput;
@@ -178,7 +196,23 @@ MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std
   }
   std::vector<std::string> warnings = first.shard.sceneWarnings;
   appendBakeWarnings(result, &warnings);
-  if (!writeBake(outputManifest, first.input, settings, result, warnings, error)) return MergeStatus::WriteFailed;
+  BakeWriteExtras extras;
+  std::string gltf;
+  if (!options.gltfOutput.empty()) {
+    Scene scene;
+    LoadOptions lo;
+    lo.scene = first.shard.scene;
+    lo.limits = options.limits;
+    if (!loadGltf(options.input, lo, &scene, error)) return MergeStatus::BadInput;
+    if (sceneDigest(scene) != first.shard.sceneDigest) {
+      *error = options.input + ": not the input of the shards: its geometry differs (shard.sceneDigest)";
+      return MergeStatus::BadInput;
+    }
+    const BakedGltfInput in{options.input, scene, settings, result, options.limits};
+    if (!writeBakedGltf(in, options.gltfOutput, &gltf, error)) return MergeStatus::BadInput;
+    extras.files.emplace_back(options.gltfOutput, gltf);
+  }
+  if (!writeBake(outputManifest, first.input, settings, result, warnings, extras, error)) return MergeStatus::WriteFailed;
   return MergeStatus::Ok;
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "prt/gltf_loader.h"
 #include "prt/scene.h"
 
 namespace prt {
@@ -30,5 +31,18 @@ enum class MergeStatus { Ok, BadInput, WriteFailed };
 // WriteFailed: the output could not be written. Nothing is written unless the merge succeeds.
 MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std::string>& shardManifests,
                         std::string* error);
+
+// The same, and optionally the baked glTF of the merged bake (gltf_baked.h), written atomically with it. The
+// glTF needs the input the shards were baked from: it is loaded again (with the shards' --scene) and its
+// geometry must have the shards' sceneDigest (else BadInput). The result is byte-identical to
+// `prtbake bake INPUT -o OUT.json --gltf OUT.glb` on one machine.
+struct MergeOptions {
+  std::string output;               // the merged manifest OUT.json
+  std::vector<std::string> shards;  // every shard's manifest, in any order
+  std::string gltfOutput;           // optional: OUT.glb or OUT.gltf
+  std::string input;                // required with gltfOutput
+  LoadLimits limits;
+};
+MergeStatus mergeShards(const MergeOptions& options, std::string* error);
 
 }  // namespace prt
