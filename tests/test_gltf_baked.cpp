@@ -278,6 +278,11 @@ TEST(BakedGltf, FailuresWriteNothingAndKeepThePreviousOutput) {
   EXPECT_NE(u.output.find("missing/dir/o.glb"), std::string::npos) << u.output;
   auto s = run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(m) + " --gltf " + quote(g) + " --shard 0/2 --samples 8 --quiet");
   EXPECT_NE(s.status, 0);
+  // Output names that collide: -o o.gltf --gltf o.gltf.
+  auto same = run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(dir.file("o.gltf")) + " --gltf " +
+                  quote(dir.file("./o.gltf")) + " --samples 8 --quiet");
+  EXPECT_NE(same.status, 0);
+  EXPECT_NE(same.output.find("two outputs"), std::string::npos) << same.output;
   EXPECT_EQ(testutil::readAll(m), oldManifest);
   EXPECT_EQ(testutil::readAll(g), oldGltf);
   std::set<std::string> names;

@@ -82,7 +82,7 @@ struct BakeProgress {
 struct VertexRange {
   size_t first = 0, count = 0;
 };
-VertexRange shardRange(size_t vertices, int shard, int shards);
+VertexRange shardRange(size_t vertices, int shard, int shards);  // (shard.cpp)
 
 struct InstanceRange {
   int node = -1, mesh = -1, primitive = -1;

@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 
 #include "prt/sh.h"
@@ -29,6 +30,17 @@ std::string temporaryPath(const std::string& path) { return path + ".tmp-" + std
 }  // namespace
 
 bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* error) {
+  // Two outputs with one name (e.g. --gltf OUT.bin): refuse rather than let one silently replace the other.
+  for (size_t a = 0; a < files.size(); ++a)
+    for (size_t b = a + 1; b < files.size(); ++b) {
+      std::error_code ec;
+      const auto pa = std::filesystem::absolute(files[a].path, ec).lexically_normal();
+      const auto pb = std::filesystem::absolute(files[b].path, ec).lexically_normal();
+      if (pa == pb) {
+        *error = files[a].path + ": two outputs would be written to this one file";
+        return false;
+      }
+    }
   std::vector<std::string> temps;
   auto cleanup = [&] {
     for (const std::string& t : temps) std::remove(t.c_str());

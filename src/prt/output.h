@@ -6,6 +6,7 @@
 // [vertex][channel][coefficient], vertices in the order of "instances", each instance's vertices in the
 // order of its primitive's POSITION accessor. Every field is documented in the README.
 //
+// Two files with the same path are refused (nothing is written).
 // Atomicity: every file is first written to a temporary file in its destination folder, then all are
 // renamed into place, the manifest last, only when everything was written. On any failure the temporary
 // files are removed and an existing previous output is left as it was.
