@@ -10,10 +10,13 @@
 #include <thread>
 
 #include "prt/light.h"
+#include "prt/compare.h"
+#include "prt/output.h"
 #include "prt/pipeline.h"
 #include "prt/projection_error.h"
 #include "prt/render.h"
 #include "prt/sh.h"
+#include "prt/shard.h"
 
 namespace {
 
@@ -83,6 +86,28 @@ int main(int argc, char** argv) {
   bakeCmd->add_option("--regularization", s.regularization, "lambda > 0: regularised optimal projection (A + lambda I)^-1 b")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   bakeCmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
+  bakeCmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
+  std::string shard;
+  bakeCmd->add_option("--shard", shard, "bake only shard I of N (I/N, 0 <= I < N); assemble with prtbake merge");
+
+  // compare, info, merge: thin layers over compare.h and shard.h.
+  std::string fileA, fileB, format = "text";
+  prt::CompareSettings cmp;
+  CLI::App* compareCmd = app.add_subcommand("compare", "compare two bakes; exit 0 within tolerance, 1 outside, 2 on bad input");
+  compareCmd->add_option("a", fileA, "first manifest")->required();
+  compareCmd->add_option("b", fileB, "second manifest")->required();
+  compareCmd->add_option("--max-abs", cmp.maxAbs, "tolerance on the largest coefficient difference")->check(CLI::NonNegativeNumber)->capture_default_str();
+  compareCmd->add_option("--rms", cmp.rms, "tolerance on the RMS difference")->check(CLI::NonNegativeNumber)->capture_default_str();
+  compareCmd->add_option("--worst", cmp.worstVertices, "how many of the most different vertices to list")->check(CLI::NonNegativeNumber)->capture_default_str();
+  compareCmd->add_option("--format", format, "text or json")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  CLI::App* infoCmd = app.add_subcommand("info", "print a summary of a bake");
+  infoCmd->add_option("manifest", fileA, "manifest OUT.json")->required();
+  prt::MergeOptions merge;
+  CLI::App* mergeCmd = app.add_subcommand("merge", "assemble the shards of a bake (exit 2 on missing, duplicate or inconsistent shards)");
+  mergeCmd->add_option("output", merge.output, "merged manifest OUT.json (OUT.bin is written beside it)")->required();
+  mergeCmd->add_option("shards", merge.shards, "every shard's manifest")->required();
+  mergeCmd->add_option("--gltf", merge.gltfOutput, "also write the baked glTF (.glb or .gltf); needs --input");
+  mergeCmd->add_option("--input", merge.input, "the .gltf/.glb the shards were baked from (for --gltf)");
 
   // issue 6: lighting (light.h).
   std::string envPath, lightOut;
@@ -178,6 +203,48 @@ int main(int argc, char** argv) {
     if (err.empty() && prt::writeImage(skyOut, prt::makeSky(sky), &err)) return 0;
     std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
     return 1;
+  }
+  if (compareCmd->parsed()) {
+    prt::BakeFiles a, b;
+    std::string error;
+    if (!prt::readBake(fileA, &a, &error) || !prt::readBake(fileB, &b, &error)) {
+      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
+      return 2;
+    }
+    const prt::CompareReport rep = prt::compareBakes(a, b, cmp);
+    const std::string text = format == "json" ? prt::compareJson(rep, cmp, fileA, fileB) : prt::compareText(rep, cmp, fileA, fileB);
+    std::fputs(text.c_str(), stdout);
+    if (!rep.mismatch.empty()) {
+      std::fprintf(stderr, "prtbake: error: %s and %s are not comparable: %s\n", fileA.c_str(), fileB.c_str(), rep.mismatch.c_str());
+      return 2;
+    }
+    return rep.withinTolerance ? 0 : 1;
+  }
+  if (infoCmd->parsed()) {
+    prt::BakeFiles b;
+    std::string error;
+    if (!prt::readBake(fileA, &b, &error)) {
+      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
+      return 2;
+    }
+    std::fputs(prt::bakeInfo(b, fileA).c_str(), stdout);
+    return 0;
+  }
+  if (mergeCmd->parsed()) {
+    std::string error;
+    const prt::MergeStatus st = prt::mergeShards(merge, &error);
+    if (st != prt::MergeStatus::Ok) {
+      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
+      return st == prt::MergeStatus::BadInput ? 2 : 1;
+    }
+    return 0;
+  }
+  if (!shard.empty()) {
+    std::string error;
+    if (!prt::parseShard(shard, &s.shard, &s.shards, &error)) {
+      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
+      return 1;
+    }
   }
 
   s.projection = projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;

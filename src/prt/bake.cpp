@@ -34,6 +34,7 @@ std::string validateSettings(const BakeSettings& s) {
   if (s.threads < 0) return "threads must be 0 (all cores) or more";
   if (!(s.originOffset >= 0.0) || !std::isfinite(s.originOffset)) return "origin offset must be finite and >= 0";
   if (!(s.regularization >= 0.0) || !std::isfinite(s.regularization)) return "regularization must be finite and >= 0";
+  if (s.shards < 1 || s.shard < 0 || s.shard >= s.shards) return "shard must be I/N with 0 <= I < N";
   return {};
 }
 
@@ -151,13 +152,15 @@ struct Baker::State {
   std::vector<uint32_t> order;                     // vertex indices within their instance, group by group
   std::vector<Group> groups;
   size_t vertices = 0;
+  VertexRange range;  // the shard's vertices (shardRange)
 };
 
 namespace {
 
 // The per-vertex ray setup: origin and the frame taking local sample directions to world space.
 struct VertexSetup {
-  bool valid = false;
+  bool inRange = false;  // in the shard being baked (all vertices unless sharded)
+  bool valid = false;    // in range and bakeable (a usable normal)
   float org[3];
   float f[3][3];      // world frame Q G (float, for ray directions)
   double g[3][3];     // tangent frame in mesh-rotation coordinates (columns t', b', n)
@@ -339,7 +342,13 @@ void forEachGroup(const Baker::State& st, Fn fn) {
           // One angle per coherent group, one per vertex otherwise.
           const uint64_t key = st.settings.coherent ? hashCombine(g.instance, 0x8000000000000000ull | g.local) : hashCombine(g.instance, v);
           const double phi = 2.0 * kPi * hashToUnit(hashCombine(st.settings.seed, key));
-          setups[i] = setupVertex(st, g.instance, v, phi);
+          const size_t gv = st.firstVertex[g.instance] + v;
+          if (gv >= st.range.first && gv < st.range.first + st.range.count) {
+            setups[i] = setupVertex(st, g.instance, v, phi);
+            setups[i].inRange = true;
+          } else {
+            setups[i] = VertexSetup();
+          }
         }
         fn(g, setups, scratch);
       }
@@ -403,6 +412,19 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
       st.groups.push_back({uint32_t(i), uint32_t(base + start), uint32_t(std::min<size_t>(group, nv - start)),
                            uint32_t(start / group)});
   }
+  st.range = shardRange(st.vertices, settings.shard, settings.shards);
+  // Groups with no vertex in the shard are dropped; a group's vertices are never split by it, so a vertex's
+  // rays (and coefficients) do not depend on the shard.
+  std::vector<Group> kept;
+  for (const Group& g : st.groups)
+    for (uint32_t i = 0; i < g.count; ++i) {
+      const size_t gv = st.firstVertex[g.instance] + st.order[g.first + i];
+      if (gv >= st.range.first && gv < st.range.first + st.range.count) {
+        kept.push_back(g);
+        break;
+      }
+    }
+  st.groups.swap(kept);
   return b;
 }
 
@@ -421,9 +443,10 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
     const Primitive& prim = st.scene->primitives[inst.primitive];
     result->instances.push_back({inst.node, prim.mesh, prim.primitive, st.firstVertex[i], prim.positions.size()});
   }
-  result->vertices = st.vertices;
-  result->coefficients.assign(st.vertices * nc, 0.0f);
-  result->rays = uint64_t(st.vertices) * uint64_t(st.settings.samples);
+  result->shard = st.range;
+  result->vertices = st.range.count;
+  result->coefficients.assign(st.range.count * nc, 0.0f);
+  result->rays = uint64_t(st.range.count) * uint64_t(st.settings.samples);
   result->traceMemoryBytes = st.tracer->memoryBytes();
   result->gramCondition = st.gramCondition;
   if (progress) {
@@ -436,9 +459,12 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   forEachGroup(st, [&](const Group& g, const VertexSetup* setups, Scratch& sc) {
     traceGroup(st, setups, g.count, sc.rays, sc.occluded);
     size_t failed = 0;
+    size_t done = 0;
     for (uint32_t i = 0; i < g.count; ++i) {
+      if (!setups[i].inRange) continue;
+      ++done;
       const size_t v = st.order[g.first + i];
-      float* dst = out + (st.firstVertex[g.instance] + v) * nc;
+      float* dst = out + (st.firstVertex[g.instance] + v - st.range.first) * nc;
       if (!setups[i].valid) {
         std::fill(dst, dst + nc, 0.0f);
         ++failed;
@@ -450,7 +476,7 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
                     &sc.occluded[i * n]);
     }
     if (failed) unbakeable += failed;
-    if (progress) progress->raysDone += uint64_t(g.count) * n;
+    if (progress) progress->raysDone += uint64_t(done) * n;
   });
   result->unbakeableVertices = unbakeable;
 }
