@@ -331,6 +331,113 @@ bool decodeDraco(const unsigned char* data, size_t size, int positionId, int nor
   return true;
 }
 
+namespace {
+
+bool decodeDracoMesh(const unsigned char* data, size_t size, uint64_t maxElements, std::unique_ptr<draco::Mesh>* out,
+                     std::string* error) {
+  draco::DecoderBuffer buffer;
+  buffer.Init(reinterpret_cast<const char*>(data), size);
+  const auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
+  if (!type.ok()) {
+    *error = "not Draco data: " + type.status().error_msg_string();
+    return false;
+  }
+  if (type.value() != draco::TRIANGULAR_MESH) {
+    *error = "the Draco data is not a triangle mesh";
+    return false;
+  }
+  draco::Decoder decoder;
+  auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+  if (!decoded.ok()) {
+    *error = "Draco decoding failed: " + decoded.status().error_msg_string();
+    return false;
+  }
+  *out = std::move(decoded).value();
+  if (!*out) {
+    *error = "Draco decoding produced no mesh";
+    return false;
+  }
+  const uint64_t points = (*out)->num_points(), faces = (*out)->num_faces();
+  if (points > maxElements || faces * 3 > maxElements) {
+    *error = "the Draco mesh has " + std::to_string(points) + " points and " + std::to_string(faces) +
+             " faces, over the limit of " + std::to_string(maxElements) + " elements";
+    return false;
+  }
+  return true;
+}
+
+template <typename T>
+bool convertAttribute(const draco::PointAttribute& att, uint32_t points, int comps, std::vector<unsigned char>* dst) {
+  dst->assign(size_t(points) * size_t(comps) * sizeof(T), 0);
+  std::vector<T> value(static_cast<size_t>(comps));
+  for (uint32_t i = 0; i < points; ++i) {
+    const draco::AttributeValueIndex v = att.mapped_index(draco::PointIndex(i));
+    if (v.value() >= att.size() || !att.ConvertValue<T>(v, int8_t(comps), value.data())) return false;
+    std::memcpy(dst->data() + size_t(i) * size_t(comps) * sizeof(T), value.data(), size_t(comps) * sizeof(T));
+  }
+  return true;
+}
+
+}  // namespace
+
+bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::vector<DracoAttributeRequest>& requests,
+                           uint64_t maxElements, std::vector<std::vector<unsigned char>>* attributes,
+                           std::vector<uint32_t>* indices, size_t* points, std::string* error) {
+  std::unique_ptr<draco::Mesh> mesh;
+  if (!decodeDracoMesh(data, size, maxElements, &mesh, error)) return false;
+  const uint32_t n = mesh->num_points();
+  attributes->assign(requests.size(), {});
+  for (size_t r = 0; r < requests.size(); ++r) {
+    const DracoAttributeRequest& q = requests[r];
+    const std::string id = "attribute id " + std::to_string(q.uniqueId);
+    const draco::PointAttribute* att = q.uniqueId < 0 ? nullptr : mesh->GetAttributeByUniqueId(uint32_t(q.uniqueId));
+    if (!att) {
+      *error = "the Draco mesh has no " + id;
+      return false;
+    }
+    if (att->num_components() != q.components) {
+      *error = "the Draco " + id + " has " + std::to_string(int(att->num_components())) + " components, the accessor " +
+               std::to_string(q.components);
+      return false;
+    }
+    const bool dracoFloat = att->data_type() == draco::DT_FLOAT32 || att->data_type() == draco::DT_FLOAT64;
+    if (q.componentType != 5126 && dracoFloat) {
+      *error = "the Draco " + id + " holds floats but its accessor has integer componentType " + std::to_string(q.componentType);
+      return false;
+    }
+    std::vector<unsigned char>& dst = (*attributes)[r];
+    bool ok = false;
+    switch (q.componentType) {
+      case 5120: ok = convertAttribute<int8_t>(*att, n, q.components, &dst); break;
+      case 5121: ok = convertAttribute<uint8_t>(*att, n, q.components, &dst); break;
+      case 5122: ok = convertAttribute<int16_t>(*att, n, q.components, &dst); break;
+      case 5123: ok = convertAttribute<uint16_t>(*att, n, q.components, &dst); break;
+      case 5125: ok = convertAttribute<uint32_t>(*att, n, q.components, &dst); break;
+      case 5126: ok = convertAttribute<float>(*att, n, q.components, &dst); break;
+      default:
+        *error = "componentType " + std::to_string(q.componentType) + " is not a glTF accessor component type";
+        return false;
+    }
+    if (!ok) {
+      *error = "the Draco " + id + " cannot be converted to componentType " + std::to_string(q.componentType);
+      return false;
+    }
+  }
+  indices->resize(size_t(mesh->num_faces()) * 3);
+  for (uint32_t f = 0; f < mesh->num_faces(); ++f) {
+    const draco::Mesh::Face& face = mesh->face(draco::FaceIndex(f));
+    for (int k = 0; k < 3; ++k) {
+      if (face[k].value() >= n) {
+        *error = "Draco face " + std::to_string(f) + " refers to point " + std::to_string(face[k].value()) + " of " + std::to_string(n);
+        return false;
+      }
+      (*indices)[size_t(f) * 3 + size_t(k)] = face[k].value();
+    }
+  }
+  *points = n;
+  return true;
+}
+
 bool decodeMeshopt(const unsigned char* data, size_t size, uint64_t count, uint64_t stride, const std::string& mode,
                    const std::string& filter, std::vector<unsigned char>* out, std::string* error) {
   // EXT_meshopt_compression (github.com/KhronosGroup/glTF/tree/main/extensions/2.0/Vendor/EXT_meshopt_compression):

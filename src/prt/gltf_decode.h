@@ -12,7 +12,7 @@
 //        from the primitive and remembered here;
 //  * KHR_draco_mesh_compression decoding with Draco (libdraco), and
 //  * EXT_meshopt_compression bufferView decoding with meshoptimizer (codec and filters).
-// No tinygltf types appear here.
+// No tinygltf types appear here. gltf_baked.cpp uses the decoders too, to write compressed inputs uncompressed.
 #pragma once
 
 #include <cstdint>
@@ -48,6 +48,22 @@ struct DracoMesh {
 // extension's "attributes" (normalId < 0: none). maxElements bounds the point and index counts.
 bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, uint64_t maxElements,
                  DracoMesh* out, std::string* error);
+
+// One attribute of a Draco mesh as a glTF accessor wants it: `components` values of glTF componentType
+// `componentType` (5120..5126) per point, converted by Draco (an integer attribute marked normalized is
+// scaled to [0, 1] / [-1, 1] when a float is asked for).
+struct DracoAttributeRequest {
+  int uniqueId = -1;
+  int componentType = 5126;
+  int components = 3;
+  bool normalized = false;  // the accessor's "normalized"
+};
+
+// Decodes every requested attribute (tightly packed bytes, points * components * component size each, in
+// *attributes in request order) and the triangle indices of a Draco mesh. Used by the baked glTF writer.
+bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::vector<DracoAttributeRequest>& requests,
+                           uint64_t maxElements, std::vector<std::vector<unsigned char>>* attributes,
+                           std::vector<uint32_t>* indices, size_t* points, std::string* error);
 
 // Decodes one EXT_meshopt_compression bufferView: `count` elements of `stride` bytes with mode
 // "ATTRIBUTES", "TRIANGLES" or "INDICES" and filter "NONE", "OCTAHEDRAL", "QUATERNION" or "EXPONENTIAL".
