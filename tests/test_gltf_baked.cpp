@@ -5,12 +5,16 @@
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
 #include "prt/gltf_baked.h"
+#include "prt/gltf_loader.h"
 #include "prt/output.h"
 #include "test_util.h"
 
@@ -52,42 +56,112 @@ struct Baked {
   std::string input, manifest, gltf;
 };
 
-// Checks a baked glTF against its manifest and its input. Returns the number of attributes checked.
+// The glTF JSON of a .gltf or .glb (read with nlohmann-json: tinygltf cannot read every compressed input).
+nlohmann::json gltfJson(const std::string& path) {
+  const std::string data = testutil::readAll(path);
+  if (data.compare(0, 4, "glTF") == 0) {
+    uint32_t len;
+    std::memcpy(&len, data.data() + 12, 4);
+    return nlohmann::json::parse(data.substr(20, len));
+  }
+  return nlohmann::json::parse(data);
+}
+
+bool hasExtension(const nlohmann::json& o, const char* name) {
+  return o.is_object() && o.contains("extensions") && o["extensions"].contains(name);
+}
+
+// A node's local matrix (matrix, or T * R * S) and world matrix, from the baked output.
+prt::Mat4 localMatrix(const tinygltf::Node& n) {
+  prt::Mat4 m;
+  if (n.matrix.size() == 16) {
+    for (int i = 0; i < 16; ++i) m.m[size_t(i)] = n.matrix[size_t(i)];
+    return m;
+  }
+  if (n.translation.size() == 3) m = m * prt::Mat4::translation(n.translation[0], n.translation[1], n.translation[2]);
+  if (n.rotation.size() == 4) m = m * prt::Mat4::rotation(n.rotation[0], n.rotation[1], n.rotation[2], n.rotation[3]);
+  if (n.scale.size() == 3) m = m * prt::Mat4::scale(n.scale[0], n.scale[1], n.scale[2]);
+  return m;
+}
+prt::Mat4 worldMatrix(const tinygltf::Model& m, int node) {
+  std::map<int, int> parent;
+  for (size_t p = 0; p < m.nodes.size(); ++p)
+    for (int c : m.nodes[p].children) parent[c] = int(p);
+  prt::Mat4 w = localMatrix(m.nodes[size_t(node)]);
+  for (auto it = parent.find(node); it != parent.end(); it = parent.find(it->second)) w = localMatrix(m.nodes[size_t(it->second)]) * w;
+  return w;
+}
+
+// Checks a baked glTF against its manifest and its input.
 void checkBaked(const Baked& c) {
   SCOPED_TRACE(c.input);
   prt::BakeFiles bake;
   std::string error;
   ASSERT_TRUE(prt::readBake(c.manifest, &bake, &error)) << error;
+  const nlohmann::json inJson = gltfJson(c.input), outJson = gltfJson(c.gltf);
+  const auto used = inJson.value("extensionsUsed", std::vector<std::string>());
+  const bool compressed = std::count(used.begin(), used.end(), "KHR_draco_mesh_compression") ||
+                          std::count(used.begin(), used.end(), "EXT_meshopt_compression");
+  // Compressed inputs: tinygltf 2.7 reads neither extension, so the input side is prt's own loader.
   tinygltf::Model in, out;
-  ASSERT_TRUE(loadModel(c.input, &in, &error)) << error;
+  if (!compressed) {
+    ASSERT_TRUE(loadModel(c.input, &in, &error)) << error;
+  }
   ASSERT_TRUE(loadModel(c.gltf, &out, &error)) << c.gltf << ": " << error;
+  prt::Scene inScene;
+  ASSERT_TRUE(prt::loadGltf(c.input, prt::LoadOptions(), &inScene, &error)) << error;
 
-  // The rest of the scene survived.
-  EXPECT_EQ(out.nodes.size(), in.nodes.size());
-  EXPECT_EQ(out.materials.size(), in.materials.size());
-  EXPECT_EQ(out.textures.size(), in.textures.size());
-  EXPECT_EQ(out.samplers.size(), in.samplers.size());
-  EXPECT_EQ(out.animations.size(), in.animations.size());
-  EXPECT_EQ(out.skins.size(), in.skins.size());
-  EXPECT_EQ(out.cameras.size(), in.cameras.size());
-  EXPECT_EQ(out.scenes.size(), in.scenes.size());
-  EXPECT_EQ(out.extensionsUsed, in.extensionsUsed);
+  // The rest of the scene survived. GPU-instanced nodes are expanded into one child per GPU instance.
+  auto count = [](const nlohmann::json& j, const char* key) { return j.contains(key) ? j[key].size() : size_t(0); };
+  const nlohmann::json& inNodes = inJson.value("nodes", nlohmann::json::array());
+  std::map<int, size_t> gpuCount;  // baked GPU-instanced node -> its instance count
+  for (const prt::InstanceRange& r : bake.instances)
+    if (hasExtension(inNodes[size_t(r.node)], "EXT_mesh_gpu_instancing")) ++gpuCount[r.node];
+  size_t children = 0;
+  for (auto& kv : gpuCount) {
+    std::set<int> prims;
+    for (const prt::InstanceRange& r : bake.instances)
+      if (r.node == kv.first) prims.insert(r.primitive);
+    kv.second /= prims.size();
+    children += kv.second;
+  }
+  EXPECT_EQ(out.nodes.size(), inNodes.size() + children);
+  for (const char* key : {"materials", "textures", "samplers", "animations", "skins", "cameras", "scenes", "images"})
+    EXPECT_EQ(count(outJson, key), count(inJson, key)) << key;
+  std::vector<std::string> expectUsed;
+  bool gpuLeft = false;
+  for (const auto& n : outJson.value("nodes", nlohmann::json::array())) gpuLeft = gpuLeft || hasExtension(n, "EXT_mesh_gpu_instancing");
+  for (const std::string& e : used)
+    if (e != "KHR_draco_mesh_compression" && e != "EXT_meshopt_compression" && (e != "EXT_mesh_gpu_instancing" || gpuLeft))
+      expectUsed.push_back(e);
+  EXPECT_EQ(out.extensionsUsed, expectUsed);
+  for (const char* e : {"KHR_draco_mesh_compression", "EXT_meshopt_compression"}) {
+    EXPECT_EQ(outJson.dump().find(e), std::string::npos) << e << " is still in the output";
+  }
   EXPECT_EQ(out.buffers.size(), 1u);
-  ASSERT_EQ(out.images.size(), in.images.size());
+  ASSERT_EQ(out.images.size(), count(inJson, "images"));
   for (const tinygltf::Image& im : out.images) {
     EXPECT_TRUE(im.uri.empty());
     ASSERT_GE(im.bufferView, 0);
     EXPECT_GT(out.bufferViews[size_t(im.bufferView)].byteLength, 0u);
     EXPECT_FALSE(im.mimeType.empty());
   }
-  for (size_t a = 0; a < in.accessors.size(); ++a) {
-    ASSERT_LT(a, out.accessors.size());
-    EXPECT_EQ(elements(out, int(a)), elements(in, int(a))) << "accessors[" << a << "]";
-  }
-  for (size_t n = 0; n < in.nodes.size(); ++n) {
-    EXPECT_EQ(out.nodes[n].skin, in.nodes[n].skin);
-    EXPECT_EQ(out.nodes[n].children, in.nodes[n].children);
-    EXPECT_EQ(out.nodes[n].mesh >= 0, in.nodes[n].mesh >= 0);
+  if (!compressed)
+    for (size_t a = 0; a < in.accessors.size(); ++a) {
+      ASSERT_LT(a, out.accessors.size());
+      EXPECT_EQ(elements(out, int(a)), elements(in, int(a))) << "accessors[" << a << "]";
+    }
+  for (size_t n = 0; n < inNodes.size(); ++n) {
+    const nlohmann::json& jn = inNodes[n];
+    EXPECT_EQ(out.nodes[n].skin, jn.value("skin", -1));
+    const auto inChildren = jn.value("children", std::vector<int>());
+    const bool expanded = gpuCount.count(int(n)) > 0;
+    ASSERT_EQ(out.nodes[n].children.size(), inChildren.size() + (expanded ? gpuCount[int(n)] : 0));
+    EXPECT_TRUE(std::equal(inChildren.begin(), inChildren.end(), out.nodes[n].children.begin()));
+    EXPECT_EQ(out.nodes[n].mesh >= 0, jn.contains("mesh") && !expanded);
+    if (expanded) {
+      EXPECT_FALSE(out.nodes[n].extensions.count("EXT_mesh_gpu_instancing"));
+    }
   }
 
   // Conventions in asset.extras.prtbake.
@@ -99,21 +173,65 @@ void checkBaked(const Baked& c) {
   EXPECT_EQ(conv.Get("frame").Get<std::string>(), bake.frame);
   EXPECT_EQ(conv.Get("basis").Get("phase").Get<std::string>(), "condon-shortley");
 
+  // The output read back by prt's loader has the input's geometry (compressed inputs: decoded), instance
+  // by instance (expanded GPU instances come in the same order).
+  prt::Scene outScene;
+  ASSERT_TRUE(prt::loadGltf(c.gltf, prt::LoadOptions(), &outScene, &error)) << error;
+  ASSERT_EQ(outScene.instances.size(), inScene.instances.size());
+  ASSERT_EQ(inScene.instances.size(), bake.instances.size());
+
   // Every baked node has its own mesh; the attributes equal the manifest's buffer bit for bit.
   const int nc = bake.coefficientCount;
   const auto attrs = prt::prtAttributes(nc);
   std::map<int, int> meshOwner;
+  std::map<std::pair<int, int>, int> seen;  // (node, primitive) -> instances so far: the GPU instance
   for (size_t k = 0; k < bake.instances.size(); ++k) {
     const prt::InstanceRange& r = bake.instances[k];
-    const int mesh = out.nodes[size_t(r.node)].mesh;
+    ASSERT_EQ(inScene.instances[k].node, r.node);
+    int node = r.node;
+    const int gpu = seen[{r.node, r.primitive}]++;
+    if (gpuCount.count(r.node)) {
+      node = -1;
+      for (int ch : out.nodes[size_t(r.node)].children) {
+        const tinygltf::Value& e = out.nodes[size_t(ch)].extras.Get("prtbake");
+        if (e.IsObject() && e.Get("gpuInstanceOf").GetNumberAsInt() == r.node && e.Get("gpuInstance").GetNumberAsInt() == gpu) node = ch;
+      }
+      ASSERT_GE(node, 0) << "no node for GPU instance " << gpu << " of nodes[" << r.node << "]";
+      // The expanded node's world matrix is the GPU instance's: parent world x T x R x S.
+      const prt::Mat4 w = worldMatrix(out, node), want = inScene.instances[k].world;
+      for (int i = 0; i < 16; ++i) EXPECT_NEAR(w.m[size_t(i)], want.m[size_t(i)], 1e-5 * (1 + std::abs(want.m[size_t(i)]))) << "instance " << k;
+    }
+    const int mesh = out.nodes[size_t(node)].mesh;
     ASSERT_GE(mesh, 0);
-    const auto owner = meshOwner.emplace(mesh, r.node);
-    EXPECT_EQ(owner.first->second, r.node) << "meshes[" << mesh << "] is drawn by two baked nodes";
+    const auto owner = meshOwner.emplace(mesh, node);
+    EXPECT_EQ(owner.first->second, node) << "meshes[" << mesh << "] is drawn by two baked nodes";
     const tinygltf::Primitive& prim = out.meshes[size_t(mesh)].primitives[size_t(r.primitive)];
-    const tinygltf::Primitive& orig = in.meshes[size_t(r.mesh)].primitives[size_t(r.primitive)];
-    for (const auto& kv : orig.attributes) EXPECT_EQ(prim.attributes.at(kv.first), kv.second) << kv.first;
-    EXPECT_EQ(prim.indices, orig.indices);
-    EXPECT_EQ(prim.material, orig.material);
+    if (!compressed) {
+      const tinygltf::Primitive& orig = in.meshes[size_t(r.mesh)].primitives[size_t(r.primitive)];
+      for (const auto& kv : orig.attributes) EXPECT_EQ(prim.attributes.at(kv.first), kv.second) << kv.first;
+      EXPECT_EQ(prim.indices, orig.indices);
+      EXPECT_EQ(prim.material, orig.material);
+    } else {
+      const nlohmann::json& orig = inJson["meshes"][size_t(r.mesh)]["primitives"][size_t(r.primitive)];
+      for (const auto& kv : orig["attributes"].items()) EXPECT_TRUE(prim.attributes.count(kv.key())) << kv.key();
+      EXPECT_EQ(prim.material, orig.value("material", -1));
+      EXPECT_TRUE(prim.extensions.empty());
+    }
+    {
+      const prt::Primitive& a = inScene.primitives[size_t(inScene.instances[k].primitive)];
+      const prt::Primitive& b = outScene.primitives[size_t(outScene.instances[k].primitive)];
+      EXPECT_EQ(a.positions, b.positions) << "instance " << k;
+      EXPECT_EQ(a.triangles, b.triangles) << "instance " << k;
+      ASSERT_EQ(a.normals.size(), b.normals.size());
+      for (size_t v = 0; v < a.normals.size(); ++v) {
+        const prt::Vec3f& x = a.normals[v];
+        const prt::Vec3f& y = b.normals[v];
+        const double lx = std::sqrt(double(x[0]) * x[0] + double(x[1]) * x[1] + double(x[2]) * x[2]);
+        const double ly = std::sqrt(double(y[0]) * y[0] + double(y[1]) * y[1] + double(y[2]) * y[2]);
+        if (lx == 0 || ly == 0) continue;  // repaired by the loader the same way in both
+        for (int j = 0; j < 3; ++j) ASSERT_NEAR(x[size_t(j)] / lx, y[size_t(j)] / ly, 1e-5) << "normal " << v << " of instance " << k;
+      }
+    }
     EXPECT_EQ(prim.extras.Get("prtbake").Get("instance").GetNumberAsInt(), int(k));
     for (size_t g = 0; g < attrs.size(); ++g) {
       const auto it = prim.attributes.find(attrs[g].first);
@@ -226,14 +344,21 @@ TEST(BakedGltf, SampleModelsValidateAndMatchTheManifest) {
       cases.push_back(c);
       continue;
     }
-    // Only compressed inputs (issue 3) and scenes without triangles may fail, and then write nothing.
-    const bool compressed = in.find("Draco") != std::string::npos || in.find("Meshopt") != std::string::npos;
+    // Only scenes without triangles may fail, and then write nothing.
     const bool noTriangles = r.output.find("no triangle primitives") != std::string::npos;
-    EXPECT_TRUE(compressed || noTriangles) << in << "\n" << r.output;
+    EXPECT_TRUE(noTriangles) << in << "\n" << r.output;
     EXPECT_FALSE(std::filesystem::exists(c.manifest) || std::filesystem::exists(c.gltf)) << in;
     refused.push_back(in);
   }
-  std::printf("baked %zu sample files, %zu refused (compressed or no triangles)\n", cases.size(), refused.size());
+  std::printf("baked %zu sample files, %zu refused (no triangles)\n", cases.size(), refused.size());
+  // The compressed and GPU-instanced samples are among the baked ones.
+  size_t compressedCases = 0, instancedCases = 0;
+  for (const Baked& c : cases) {
+    compressedCases += c.input.find("Draco") != std::string::npos || c.input.find("Meshopt") != std::string::npos;
+    instancedCases += c.input.find("SimpleInstancing") != std::string::npos;
+  }
+  EXPECT_GE(compressedCases, 11u);
+  EXPECT_GE(instancedCases, 2u);
   ASSERT_GE(cases.size(), 60u);
   std::vector<std::string> files;
   for (const Baked& c : cases) files.push_back(c.gltf);
@@ -265,14 +390,13 @@ TEST(BakedGltf, FailuresWriteNothingAndKeepThePreviousOutput) {
   const std::string m = dir.file("o.json"), g = dir.file("o.glb");
   ASSERT_EQ(run(bakeCommand(asset, m, g, 2)).status, 0);
   const std::string oldManifest = testutil::readAll(m), oldGltf = testutil::readAll(g);
-  // A wrong extension, a Draco input, and an unwritable glTF path: errors, previous files untouched.
+  // A wrong extension, a missing input, and an unwritable glTF path: errors, previous files untouched.
   auto bad = run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(m) + " --gltf " + quote(dir.file("o.obj")) + " --samples 8 --quiet");
   EXPECT_NE(bad.status, 0);
   EXPECT_NE(bad.output.find(".glb or .gltf"), std::string::npos) << bad.output;
-  const std::string draco = kShared + "/gltf-samples/Box/glTF-Draco/Box.gltf";
-  auto d = run(bakeCommand(draco, m, g, 2));
+  auto d = run(bakeCommand(dir.file("missing.gltf"), m, g, 2));
   EXPECT_NE(d.status, 0);
-  EXPECT_NE(d.output.find("Box.gltf"), std::string::npos) << d.output;
+  EXPECT_NE(d.output.find("missing.gltf"), std::string::npos) << d.output;
   auto u = run(bakeCommand(asset, m, dir.file("missing/dir/o.glb"), 2));
   EXPECT_NE(u.status, 0);
   EXPECT_NE(u.output.find("missing/dir/o.glb"), std::string::npos) << u.output;

@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <map>
 #include <set>
 
+#include "prt/gltf_decode.h"
 #include "prt/gltf_writer.h"
 #include "prt/sh.h"
 
@@ -97,6 +99,81 @@ std::string imageMime(const std::string& bytes) {
   return {};
 }
 
+int typeComponents(const std::string& t) {
+  static const std::map<std::string, int> k = {{"SCALAR", 1}, {"VEC2", 2}, {"VEC3", 3}, {"VEC4", 4}, {"MAT2", 4}, {"MAT3", 9}, {"MAT4", 16}};
+  const auto it = k.find(t);
+  return it == k.end() ? 0 : it->second;
+}
+size_t componentBytes(int componentType) {
+  switch (componentType) {
+    case 5120: case 5121: return 1;
+    case 5122: case 5123: return 2;
+    case 5125: case 5126: return 4;
+    default: return 0;
+  }
+}
+// One component at p as a double (the raw value: normalized integers are not scaled, as in min/max).
+double component(const unsigned char* p, int componentType) {
+  switch (componentType) {
+    case 5120: return double(*reinterpret_cast<const int8_t*>(p));
+    case 5121: return double(*p);
+    case 5122: { int16_t v; std::memcpy(&v, p, 2); return v; }
+    case 5123: { uint16_t v; std::memcpy(&v, p, 2); return v; }
+    case 5125: { uint32_t v; std::memcpy(&v, p, 4); return v; }
+    default: { float v; std::memcpy(&v, p, 4); return v; }
+  }
+}
+
+// Points accessor `acc` at `view` holding its tightly packed decoded elements `data`; min/max, when the
+// accessor has them, are recomputed from the data (decoding may move values by a quantization step).
+void setAccessorData(json& acc, const std::vector<unsigned char>& data, size_t view) {
+  acc["bufferView"] = view;
+  acc.erase("byteOffset");
+  if (!acc.contains("min") && !acc.contains("max")) return;
+  const int ct = acc.at("componentType").get<int>();
+  const size_t comps = size_t(typeComponents(acc.at("type").get<std::string>())), cb = componentBytes(ct);
+  const size_t count = acc.at("count").get<size_t>();
+  if (count == 0 || comps == 0) return;
+  std::vector<double> lo(comps), hi(comps);
+  for (size_t i = 0; i < count; ++i)
+    for (size_t c = 0; c < comps; ++c) {
+      const double x = component(data.data() + (i * comps + c) * cb, ct);
+      if (i == 0 || x < lo[c]) lo[c] = x;
+      if (i == 0 || x > hi[c]) hi[c] = x;
+    }
+  acc["min"] = lo;
+  acc["max"] = hi;
+}
+
+// Accessor `index` as `comps` doubles per element (normalized integers scaled as the spec says), read from
+// the gathered buffer `bin` whose views are already rewritten to it. Sparse accessors are refused.
+std::vector<double> readAccessor(const json& doc, const std::string& bin, size_t index, int comps, const std::string& who) {
+  if (!doc.contains("accessors") || index >= doc["accessors"].size()) fail(who + ": " + obj("accessors", index) + " does not exist");
+  const json& acc = doc["accessors"][index];
+  const std::string w = who + " (" + obj("accessors", index) + ")";
+  if (typeComponents(acc.at("type").get<std::string>()) != comps) fail(w + ": wrong type");
+  if (acc.contains("sparse")) fail(w + ": sparse accessors are not supported here");
+  const int ct = acc.at("componentType").get<int>();
+  const size_t cb = componentBytes(ct), count = acc.at("count").get<size_t>();
+  if (cb == 0) fail(w + ": unknown componentType");
+  std::vector<double> out(count * size_t(comps), 0.0);
+  if (!acc.contains("bufferView") || count == 0) return out;
+  const json& view = doc["bufferViews"].at(acc["bufferView"].get<size_t>());
+  const size_t elem = cb * size_t(comps), stride = view.value("byteStride", size_t(0)) ? view["byteStride"].get<size_t>() : elem;
+  const size_t begin = view.value("byteOffset", size_t(0)) + acc.value("byteOffset", size_t(0));
+  const size_t end = view.value("byteOffset", size_t(0)) + view.at("byteLength").get<size_t>();
+  if (stride < elem || end > bin.size() || begin > end || (count - 1) * stride + elem > end - begin) fail(w + ": outside its bufferView");
+  const bool normalized = acc.value("normalized", false);
+  static const double kMax[] = {127.0, 255.0, 32767.0, 65535.0};
+  for (size_t i = 0; i < count; ++i)
+    for (int c = 0; c < comps; ++c) {
+      double x = component(reinterpret_cast<const unsigned char*>(bin.data()) + begin + i * stride + size_t(c) * cb, ct);
+      if (normalized && ct >= 5120 && ct <= 5123) x = std::max(x / kMax[ct - 5120], -1.0);
+      out[i * size_t(comps) + size_t(c)] = x;
+    }
+  return out;
+}
+
 void align(std::string& bin, size_t a) {
   while (bin.size() % a) bin.push_back('\0');
 }
@@ -154,35 +231,47 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       fail(path + ": the glTF JSON cannot be parsed (" + e.what() + ")");
     }
 
-    // Compressed geometry: not yet (gltf_baked.h).
-    json& meshes = doc["meshes"];
-    for (size_t m = 0; m < meshes.size(); ++m) {
-      const json& prims = meshes[m].value("primitives", json::array());
-      for (size_t p = 0; p < prims.size(); ++p)
-        if (prims[p].contains("extensions") && prims[p]["extensions"].contains("KHR_draco_mesh_compression"))
-          fail(path + ": " + obj("meshes", m) + ".primitives[" + std::to_string(p) +
-               "] is Draco-compressed: a baked glTF of compressed input needs the decoded geometry, which this "
-               "build cannot write yet");
-    }
-    if (doc.contains("bufferViews"))
-      for (size_t v = 0; v < doc["bufferViews"].size(); ++v)
-        if (doc["bufferViews"][v].contains("extensions") && doc["bufferViews"][v]["extensions"].contains("EXT_meshopt_compression"))
-          fail(path + ": " + obj("bufferViews", v) +
-               " is meshopt-compressed: a baked glTF of compressed input needs the decoded geometry, which this "
-               "build cannot write yet");
+    const uint64_t maxElements = in.limits.maxElements;
+    auto extensionOf = [](json& o, const char* name) -> json* {
+      if (!o.is_object() || !o.contains("extensions") || !o["extensions"].is_object() || !o["extensions"].contains(name))
+        return nullptr;
+      return &o["extensions"][name];
+    };
+    auto eraseExtension = [](json& o, const char* name) {
+      o["extensions"].erase(name);
+      if (o["extensions"].empty()) o.erase("extensions");
+    };
+    // Removes `name` from extensionsUsed and extensionsRequired (and an emptied list).
+    auto dropExtension = [&](const char* name) {
+      for (const char* list : {"extensionsUsed", "extensionsRequired"}) {
+        if (!doc.contains(list) || !doc[list].is_array()) continue;
+        json kept = json::array();
+        for (const json& e : doc[list])
+          if (e != name) kept.push_back(e);
+        if (kept.empty()) doc.erase(list);
+        else doc[list] = kept;
+      }
+    };
 
     // One output buffer: every input buffer, at a 16-byte aligned base, then the images, then the transfer.
+    // An EXT_meshopt_compression fallback buffer has no data and contributes nothing.
     std::string bin;
     std::vector<size_t> base;
+    std::set<size_t> fallback;
     if (doc.contains("buffers")) {
       for (size_t b = 0; b < doc["buffers"].size(); ++b) {
-        const json& jb = doc["buffers"][b];
+        json& jb = doc["buffers"][b];
         const uint64_t byteLength = jb.at("byteLength").get<uint64_t>();
+        const json* mo = extensionOf(jb, "EXT_meshopt_compression");
         std::string content;
         if (jb.contains("uri")) {
           content = resolveUri(jb["uri"].get<std::string>(), baseDir, in.limits.maxFileBytes, path + ": " + obj("buffers", b), nullptr);
         } else if (b == 0 && haveGlbBin) {
           content = glbBin;
+        } else if (mo && mo->is_object() && mo->value("fallback", false)) {
+          fallback.insert(b);
+          base.push_back(bin.size());
+          continue;
         } else {
           fail(path + ": " + obj("buffers", b) + " has no data");
         }
@@ -194,14 +283,46 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
         bin.append(content, 0, size_t(byteLength));
       }
     }
+    // Every bufferView points into the one buffer. EXT_meshopt_compression views are decoded and written as
+    // ordinary views of their decoded bytes (the compressed source bytes stay, unreferenced).
     json& views = doc["bufferViews"];
     if (!views.is_array()) views = json::array();
+    bool meshopt = false;
+    std::set<size_t> decodedViews;  // the views decoded from EXT_meshopt_compression
     for (size_t v = 0; v < views.size(); ++v) {
-      const size_t b = views[v].at("buffer").get<size_t>();
+      json& view = views[v];
+      const size_t b = view.at("buffer").get<size_t>();
       if (b >= base.size()) fail(path + ": " + obj("bufferViews", v) + " names a buffer that does not exist");
-      views[v]["buffer"] = 0;
-      views[v]["byteOffset"] = base[b] + views[v].value("byteOffset", size_t(0));
+      if (json* mo = extensionOf(view, "EXT_meshopt_compression")) {
+        const std::string who = path + ": " + obj("bufferViews", v) + ".extensions.EXT_meshopt_compression";
+        const size_t src = mo->at("buffer").get<size_t>();
+        const uint64_t offset = mo->value("byteOffset", uint64_t(0)), length = mo->at("byteLength").get<uint64_t>();
+        const uint64_t stride = mo->at("byteStride").get<uint64_t>(), count = mo->at("count").get<uint64_t>();
+        if (src >= base.size() || fallback.count(src)) fail(who + ": its source buffer has no data");
+        const uint64_t srcLength = doc["buffers"][src].at("byteLength").get<uint64_t>();
+        if (offset > srcLength || length > srcLength - offset) fail(who + ": the compressed range is outside its buffer");
+        if (count > maxElements || stride > 256 || count * stride > in.limits.maxFileBytes)
+          fail(who + ": decoded size " + std::to_string(count) + " x " + std::to_string(stride) + " bytes is over the limit");
+        std::vector<unsigned char> decoded;
+        std::string err;
+        if (!gltfdecode::decodeMeshopt(reinterpret_cast<const unsigned char*>(bin.data()) + base[src] + offset, size_t(length), count,
+                                       stride, mo->value("mode", std::string()), mo->value("filter", std::string("NONE")), &decoded, &err))
+          fail(who + ": " + err);
+        align(bin, 4);
+        view["byteOffset"] = bin.size();
+        view["byteLength"] = decoded.size();
+        bin.append(reinterpret_cast<const char*>(decoded.data()), decoded.size());
+        eraseExtension(view, "EXT_meshopt_compression");
+        decodedViews.insert(v);
+        meshopt = true;
+      } else {
+        if (fallback.count(b))
+          fail(path + ": " + obj("bufferViews", v) + " points into an EXT_meshopt_compression fallback buffer without data");
+        view["byteOffset"] = base[b] + view.value("byteOffset", size_t(0));
+      }
+      view["buffer"] = 0;
     }
+    if (meshopt || !fallback.empty()) dropExtension("EXT_meshopt_compression");
     auto addView = [&](const char* p, size_t n, int target) {
       align(bin, 4);
       json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", n}};
@@ -210,6 +331,127 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       views.push_back(v);
       return views.size() - 1;
     };
+    // A vertex attribute (stride padded to 4 bytes, as the spec wants) or index view of decoded elements.
+    auto addElementView = [&](const std::vector<unsigned char>& elements, size_t elem, bool attribute) {
+      const size_t stride = attribute ? (elem + 3) / 4 * 4 : elem;
+      const size_t n = elem ? elements.size() / elem : 0;
+      std::string padded(n * stride, '\0');
+      for (size_t i = 0; i < n; ++i) std::memcpy(&padded[i * stride], elements.data() + i * elem, elem);
+      const size_t view = addView(padded.data(), padded.size(), attribute ? 34962 : 34963);
+      if (stride != elem) views[view]["byteStride"] = stride;
+      return view;
+    };
+    json& accessors = doc["accessors"];
+    if (!accessors.is_array()) accessors = json::array();
+
+    // KHR_draco_mesh_compression: every attribute the extension names, and the indices, are decoded and
+    // written as plain accessors (their count, type and componentType as the file declares them; min/max
+    // recomputed from the decoded values); attributes outside the extension are already plain.
+    bool draco = false;
+    std::set<size_t> written;  // accessors given decoded data (two primitives may share them)
+    json& meshes = doc["meshes"];
+    if (!meshes.is_array()) meshes = json::array();
+    for (size_t m = 0; m < meshes.size(); ++m) {
+      if (!meshes[m].contains("primitives")) continue;
+      for (size_t p = 0; p < meshes[m]["primitives"].size(); ++p) {
+        json& prim = meshes[m]["primitives"][p];
+        json* ext = extensionOf(prim, "KHR_draco_mesh_compression");
+        if (!ext) continue;
+        const std::string who = path + ": " + obj("meshes", m) + ".primitives[" + std::to_string(p) + "]";
+        const size_t dv = ext->at("bufferView").get<size_t>();
+        if (dv >= views.size()) fail(who + ": the Draco bufferView does not exist");
+        const uint64_t vo = views[dv].value("byteOffset", uint64_t(0)), vl = views[dv].at("byteLength").get<uint64_t>();
+        if (vo > bin.size() || vl > bin.size() - vo) fail(who + ": the Draco bufferView is outside its buffer");
+        std::vector<gltfdecode::DracoAttributeRequest> requests;
+        std::vector<size_t> targets;
+        for (const auto& kv : ext->at("attributes").items()) {
+          if (!prim.at("attributes").contains(kv.key()))
+            fail(who + ": the Draco attribute " + kv.key() + " is not an attribute of the primitive");
+          const size_t a = prim["attributes"][kv.key()].get<size_t>();
+          if (a >= accessors.size()) fail(who + ": " + obj("accessors", a) + " does not exist");
+          const json& acc = accessors[a];
+          const int comps = typeComponents(acc.at("type").get<std::string>());
+          if (comps == 0) fail(who + ": " + obj("accessors", a) + " has an unknown type");
+          requests.push_back({kv.value().get<int>(), acc.at("componentType").get<int>(), comps, acc.value("normalized", false)});
+          targets.push_back(a);
+        }
+        std::vector<std::vector<unsigned char>> decoded;
+        std::vector<uint32_t> indices;
+        size_t points = 0;
+        std::string err;
+        if (!gltfdecode::decodeDracoAttributes(reinterpret_cast<const unsigned char*>(bin.data()) + vo, size_t(vl), requests, maxElements,
+                                               &decoded, &indices, &points, &err))
+          fail(who + ".extensions.KHR_draco_mesh_compression: " + err);
+        for (size_t r = 0; r < targets.size(); ++r) {
+          json& acc = accessors[targets[r]];
+          if (acc.at("count").get<size_t>() != points)
+            fail(who + ": " + obj("accessors", targets[r]) + " has count " + acc["count"].dump() + ", the Draco mesh " +
+                 std::to_string(points) + " points");
+          if (written.insert(targets[r]).second)
+            setAccessorData(acc, decoded[r], addElementView(decoded[r], componentBytes(requests[r].componentType) * size_t(requests[r].components), true));
+        }
+        std::vector<unsigned char> ib;
+        int indexType = 5125;
+        if (prim.contains("indices")) {
+          const size_t a = prim["indices"].get<size_t>();
+          if (a >= accessors.size()) fail(who + ": " + obj("accessors", a) + " does not exist");
+          indexType = accessors[a].at("componentType").get<int>();
+          if (accessors[a].at("count").get<size_t>() != indices.size())
+            fail(who + ": " + obj("accessors", a) + " has count " + accessors[a]["count"].dump() + ", the Draco mesh " +
+                 std::to_string(indices.size()) + " indices");
+        } else {
+          accessors.push_back({{"componentType", 5125}, {"count", indices.size()}, {"type", "SCALAR"}});
+          prim["indices"] = accessors.size() - 1;
+        }
+        const size_t ia = prim["indices"].get<size_t>();
+        const size_t icb = componentBytes(indexType);
+        if (indexType != 5121 && indexType != 5123 && indexType != 5125) fail(who + ": the indices' componentType is not unsigned");
+        ib.resize(indices.size() * icb);
+        for (size_t i = 0; i < indices.size(); ++i) {
+          if (icb < 4 && indices[i] >> (8 * icb)) fail(who + ": a Draco index does not fit the indices' componentType");
+          std::memcpy(ib.data() + i * icb, &indices[i], icb);  // little-endian
+        }
+        if (written.insert(ia).second) setAccessorData(accessors[ia], ib, addElementView(ib, icb, false));
+        eraseExtension(prim, "KHR_draco_mesh_compression");
+        draco = true;
+      }
+    }
+    if (draco) dropExtension("KHR_draco_mesh_compression");
+
+    // Quantized normals and tangents from a meshopt encoder are often not unit length (gltfpack keeps n-bit
+    // values in a wider integer type and leaves the scaling to the renderer's normalize). Stored plainly
+    // that is invalid glTF, so NORMAL and TANGENT accessors of decoded views become unit float vectors
+    // (TANGENT keeps its w), as the bake itself reads them.
+    std::set<size_t> renormalized;
+    for (size_t m = 0; m < meshes.size() && !decodedViews.empty(); ++m) {
+      if (!meshes[m].contains("primitives")) continue;
+      for (size_t p = 0; p < meshes[m]["primitives"].size(); ++p) {
+        const json& attrs = meshes[m]["primitives"][p].value("attributes", json::object());
+        for (const char* name : {"NORMAL", "TANGENT"}) {
+          if (!attrs.contains(name)) continue;
+          const size_t a = attrs[name].get<size_t>();
+          if (a >= accessors.size() || !accessors[a].contains("bufferView") ||
+              !decodedViews.count(accessors[a]["bufferView"].get<size_t>()) || !renormalized.insert(a).second)
+            continue;
+          const int comps = std::string(name) == "NORMAL" ? 3 : 4;
+          const std::vector<double> x = readAccessor(doc, bin, a, comps, path + ": " + obj("meshes", m) + ".primitives[" +
+                                                                           std::to_string(p) + "].attributes." + name);
+          std::vector<unsigned char> out(x.size() * sizeof(float));
+          for (size_t i = 0; i < x.size() / size_t(comps); ++i) {
+            const double* v = &x[i * size_t(comps)];
+            const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            float f[4] = {float(len > 0 ? v[0] / len : 0), float(len > 0 ? v[1] / len : 0), float(len > 0 ? v[2] / len : 0),
+                          comps == 4 ? (v[3] < 0 ? -1.0f : 1.0f) : 0.0f};
+            std::memcpy(out.data() + i * size_t(comps) * sizeof(float), f, size_t(comps) * sizeof(float));
+          }
+          json& acc = accessors[a];
+          acc["componentType"] = 5126;
+          acc.erase("normalized");
+          setAccessorData(acc, out, addElementView(out, size_t(comps) * sizeof(float), true));
+        }
+      }
+    }
+
     if (doc.contains("images")) {
       for (size_t i = 0; i < doc["images"].size(); ++i) {
         json& im = doc["images"][i];
@@ -226,43 +468,110 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       }
     }
 
-    // Which mesh each baked node draws: its own, or a copy when the mesh is shared with other nodes.
+    // Which output node draws each baked instance: the baked node itself, or, for a node with
+    // EXT_mesh_gpu_instancing, the new child node of its GPU instance (each GPU instance has its own
+    // transfer, which one instanced mesh cannot carry). The loader lists a node's instances GPU instance by
+    // GPU instance, each with the node's baked primitives in order.
     json& nodes = doc["nodes"];
-    std::map<int, int> nodeUsers;  // mesh -> nodes drawing it
+    if (!nodes.is_array()) nodes = json::array();
+    std::map<int, int> nodeUsers;  // mesh -> nodes drawing it in the input
     for (size_t n = 0; n < nodes.size(); ++n)
       if (nodes[n].contains("mesh")) ++nodeUsers[nodes[n]["mesh"].get<int>()];
-    std::map<int, std::set<int>> bakedUsers;  // mesh -> baked nodes drawing it
-    for (const InstanceRange& r : res.instances) bakedUsers[r.mesh].insert(r.node);
-    std::map<int, int> meshOfNode;  // baked node -> output mesh
-    std::set<int> keptOriginal;
-    for (const InstanceRange& r : res.instances) {
-      if (meshOfNode.count(r.node)) continue;
+    std::vector<int> bakedNodes;             // in order of first appearance
+    std::map<int, std::vector<size_t>> entriesOfNode;
+    for (size_t k = 0; k < res.instances.size(); ++k) {
+      const InstanceRange& r = res.instances[k];
       if (r.node < 0 || size_t(r.node) >= nodes.size() || r.mesh < 0 || size_t(r.mesh) >= meshes.size() ||
           nodes[size_t(r.node)].value("mesh", -1) != r.mesh)
         fail(path + ": the bake's instances do not match the file (" + obj("nodes", size_t(std::max(r.node, 0))) + ")");
-      // Keep the original for the first baked node when only baked nodes draw the mesh; else copy.
-      if (!keptOriginal.count(r.mesh) && nodeUsers[r.mesh] == int(bakedUsers[r.mesh].size())) {
-        keptOriginal.insert(r.mesh);
-        meshOfNode[r.node] = r.mesh;
-      } else {
-        json copy = meshes[size_t(r.mesh)];
-        if (copy.contains("name")) copy["name"] = copy["name"].get<std::string>() + " (node " + std::to_string(r.node) + ")";
-        meshes.push_back(copy);
-        meshOfNode[r.node] = int(meshes.size() - 1);
+      if (!entriesOfNode.count(r.node)) bakedNodes.push_back(r.node);
+      entriesOfNode[r.node].push_back(k);
+    }
+    std::vector<int> target(res.instances.size(), -1);  // output node of each instance
+    std::vector<int> gpuInstance(res.instances.size(), -1);
+    std::vector<int> targets;                            // distinct, in order
+    for (const int n : bakedNodes) {
+      const std::vector<size_t>& entries = entriesOfNode[n];
+      json* gpu = extensionOf(nodes[size_t(n)], "EXT_mesh_gpu_instancing");
+      if (!gpu) {
+        for (const size_t k : entries) target[k] = n;
+        targets.push_back(n);
+        continue;
       }
-      nodes[size_t(r.node)]["mesh"] = meshOfNode[r.node];
+      const std::string who = path + ": " + obj("nodes", size_t(n)) + ".extensions.EXT_mesh_gpu_instancing";
+      if (nodes[size_t(n)].contains("skin")) fail(who + ": a skinned GPU-instanced node cannot be written expanded");
+      std::set<int> prims;
+      for (const size_t k : entries) prims.insert(res.instances[k].primitive);
+      const size_t per = prims.size(), count = entries.size() / per;
+      std::map<std::string, std::vector<double>> trs;
+      for (const auto& kv : gpu->at("attributes").items()) {
+        const int comps = kv.key() == "ROTATION" ? 4 : 3;
+        if (kv.key() != "TRANSLATION" && kv.key() != "ROTATION" && kv.key() != "SCALE") continue;
+        trs[kv.key()] = readAccessor(doc, bin, kv.value().get<size_t>(), comps, who + ".attributes." + kv.key());
+        if (trs[kv.key()].size() != count * size_t(comps))
+          fail(who + ": " + kv.key() + " does not have one element per baked instance (" + std::to_string(count) + ")");
+      }
+      if (entries.size() != count * per) fail(who + ": the bake's instances do not match the file");
+      const json parentName = nodes[size_t(n)].value("name", std::string("node ") + std::to_string(n));
+      for (size_t i = 0; i < count; ++i) {
+        json child = {{"name", parentName.get<std::string>() + " instance " + std::to_string(i)}};
+        if (trs.count("TRANSLATION")) child["translation"] = {trs["TRANSLATION"][3 * i], trs["TRANSLATION"][3 * i + 1], trs["TRANSLATION"][3 * i + 2]};
+        if (trs.count("ROTATION")) {
+          const double* q = &trs["ROTATION"][4 * i];
+          const double len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+          if (!(len > 1e-6)) fail(who + ": instance " + std::to_string(i) + " has an invalid rotation quaternion");
+          child["rotation"] = {q[0] / len, q[1] / len, q[2] / len, q[3] / len};
+        }
+        if (trs.count("SCALE")) child["scale"] = {trs["SCALE"][3 * i], trs["SCALE"][3 * i + 1], trs["SCALE"][3 * i + 2]};
+        if (nodes[size_t(n)].contains("weights")) child["weights"] = nodes[size_t(n)]["weights"];
+        child["mesh"] = nodes[size_t(n)]["mesh"];
+        child["extras"] = {{"prtbake", {{"gpuInstanceOf", n}, {"gpuInstance", i}}}};
+        nodes.push_back(child);
+        const int c = int(nodes.size() - 1);
+        nodes[size_t(n)]["children"].push_back(c);
+        targets.push_back(c);
+        for (size_t j = 0; j < per; ++j) {
+          target[entries[i * per + j]] = c;
+          gpuInstance[entries[i * per + j]] = int(i);
+        }
+      }
+      // The parent keeps its transform and children; the mesh (and its morph weights) move to the children.
+      nodes[size_t(n)].erase("mesh");
+      nodes[size_t(n)].erase("weights");
+      eraseExtension(nodes[size_t(n)], "EXT_mesh_gpu_instancing");
+    }
+    bool gpuLeft = false;
+    for (json& node : nodes) gpuLeft = gpuLeft || extensionOf(node, "EXT_mesh_gpu_instancing");
+    if (!gpuLeft) dropExtension("EXT_mesh_gpu_instancing");
+
+    // Each target draws its own mesh: the original for the first target when only baked nodes drew it,
+    // else a copy.
+    std::map<int, int> bakedUsers;  // mesh -> input nodes drawing it that were baked
+    for (const int n : bakedNodes) ++bakedUsers[res.instances[entriesOfNode[n][0]].mesh];
+    std::map<int, int> meshOfTarget;
+    std::set<int> keptOriginal;
+    for (const int t : targets) {
+      const int mesh = nodes[size_t(t)]["mesh"].get<int>();
+      if (!keptOriginal.count(mesh) && nodeUsers[mesh] == bakedUsers[mesh]) {
+        keptOriginal.insert(mesh);
+        meshOfTarget[t] = mesh;
+      } else {
+        json copy = meshes[size_t(mesh)];
+        if (copy.contains("name")) copy["name"] = copy["name"].get<std::string>() + " (node " + std::to_string(t) + ")";
+        meshes.push_back(copy);
+        meshOfTarget[t] = int(meshes.size() - 1);
+      }
+      nodes[size_t(t)]["mesh"] = meshOfTarget[t];
     }
 
     // The transfer: one tightly packed bufferView and accessor per attribute per instance.
-    json& accessors = doc["accessors"];
-    if (!accessors.is_array()) accessors = json::array();
     const int nc = res.coefficientCount;
     const auto attributes = prtAttributes(nc);
     static const char* const kTypes[] = {"", "SCALAR", "VEC2", "VEC3", "VEC4"};
     std::vector<float> column;
     for (size_t k = 0; k < res.instances.size(); ++k) {
       const InstanceRange& r = res.instances[k];
-      json& prim = meshes[size_t(meshOfNode[r.node])]["primitives"][size_t(r.primitive)];
+      json& prim = meshes[size_t(meshOfTarget[target[k]])]["primitives"][size_t(r.primitive)];
       const int pos = prim.at("attributes").at("POSITION").get<int>();
       const size_t count = accessors.at(size_t(pos)).at("count").get<size_t>();
       if (count != r.vertexCount)
@@ -290,7 +599,10 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       }
       json& extras = prim["extras"];
       if (extras.is_null()) extras = json::object();
-      if (extras.is_object()) extras["prtbake"] = {{"instance", k}, {"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}};
+      if (extras.is_object()) {
+        extras["prtbake"] = {{"instance", k}, {"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}};
+        if (gpuInstance[k] >= 0) extras["prtbake"]["gpuInstance"] = gpuInstance[k];
+      }
     }
 
     json names = json::array();

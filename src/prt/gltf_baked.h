@@ -12,9 +12,15 @@
 // writer edits the input's own JSON. All buffers are gathered into one (the .glb's BIN chunk, or a data:
 // URI in a .gltf), external and data: images become bufferView images, so the output is self-contained.
 //
-// Compressed geometry (KHR_draco_mesh_compression, EXT_meshopt_compression) is refused for now: writing it
-// uncompressed needs the decoded primitives, which the loader does not produce yet. The writer gets the
-// loaded Scene so that decoded positions/indices can replace the compressed data here (see the README).
+// A node with EXT_mesh_gpu_instancing is expanded: each GPU instance has its own transfer, so it becomes an
+// ordinary child node (its TRANSLATION/ROTATION/SCALE as the child's TRS, extras.prtbake naming the parent
+// and the GPU instance) with its own mesh copy; the parent keeps its transform, loses mesh and extension.
+//
+// Compressed geometry is written uncompressed: EXT_meshopt_compression views are decoded (gltf_decode.h)
+// and written as ordinary views; KHR_draco_mesh_compression primitives get every attribute the extension
+// names, and their indices, decoded into plain accessors. The extensions are then removed from the objects
+// and from extensionsUsed/extensionsRequired. Decoded NORMAL/TANGENT of meshopt views are rewritten as unit
+// float vectors (quantizers leave them unnormalized, which plain glTF forbids).
 //
 // tinygltf is not used (and not in this header): the writer works on the JSON with nlohmann-json.
 #pragma once
