@@ -4,7 +4,7 @@
 // with every number. The error of a projection is the mean over the scenes of each scene's overall
 // relative error (projection_error.h).
 //
-//   build/prtbake-error-plot -o docs/error_vs_bands.png [--samples 1024] [scene.glb ...]
+//   build/prtbake-error-plot -o assets/readme/error_vs_bands.png [--samples 1024] [scene.glb ...]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

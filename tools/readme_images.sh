@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Regenerates the README's images in docs/: preview renders of the bundled scenes and of real models from
+# Regenerates the README's images in assets/readme/: preview renders of the bundled scenes and of real models from
 # ../shared/gltf-samples, and the error-vs-bands plot. Needs a Release build in build/ and oiiotool
 # (openimageio-tools) for the mosaics.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 B="$ROOT/build/prtbake"
-DOCS="$ROOT/docs"
+DOCS="$ROOT/assets/readme"
 SAMPLES="$ROOT/../shared/gltf-samples"
 T="$(mktemp -d)"
 trap 'rm -rf "$T"' EXIT
