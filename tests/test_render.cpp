@@ -8,6 +8,7 @@
 #include "prt/hemisphere.h"
 #include "prt/image.h"
 #include "prt/light.h"
+#include "prt/output.h"
 #include "prt/procedural.h"
 #include "prt/projection_error.h"
 #include "prt/render.h"
@@ -379,4 +380,31 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   r = run(quote(kExe) + " render" + common + "--light " + quote(dir.file("bad.json")) + " -o " + quote(dir.file("q.png")));
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+}
+
+// A bake of a non-default glTF scene: render and error load the scene the manifest names, so the bake
+// matches (loading the default scene instead would be refused as a mismatch).
+TEST(RenderCli, UsesTheBakedGltfScene) {
+  testutil::TempDir dir;
+  // Two scenes of different node sets: scene 0 and scene 1 (written here, so the test owns its input).
+  prt::GltfDocument doc;
+  doc.meshes.push_back({prt::uvSphere({0, 1, 0}, 1.0, 6, 12)});
+  doc.meshes.push_back({prt::grid({-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, 4, 4)});
+  doc.nodes.push_back({"sphere", 0, {}, {}, {}, {}, {}});
+  doc.nodes.push_back({"ground", 1, {}, {}, {}, {}, {}});
+  doc.scenes = {{0}, {0, 1}};
+  const std::string scene = dir.file("two_scenes.glb");
+  std::string err;
+  ASSERT_TRUE(prt::writeGltfFile(doc, scene, &err)) << err;
+  auto r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("b.json")) + " --samples 32 --scene 1 -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  prt::BakeFiles files;
+  ASSERT_TRUE(prt::readBake(dir.file("b.json"), &files, &err)) << err;
+  EXPECT_EQ(files.scene, 1);
+  EXPECT_EQ(files.instances.size(), 2u);
+  r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(scene) +
+          " --width 32 --height 24 --show ao -o " + quote(dir.file("p.png")));
+  EXPECT_EQ(r.status, 0) << r.output;
+  r = run(quote(kExe) + " error " + quote(dir.file("b.json")) + " --scene " + quote(scene));
+  EXPECT_EQ(r.status, 0) << r.output;
 }

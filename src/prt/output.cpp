@@ -115,6 +115,7 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   j["samples"] = settings.samples;
   j["seed"] = settings.seed;
   j["originOffset"] = settings.originOffset;
+  j["scene"] = settings.scene;
   j["sampler"] = toString(settings.sampler);
   j["coherent"] = settings.coherent;
   if (settings.regularization > 0.0) j["regularization"] = settings.regularization;
@@ -173,6 +174,7 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->sampler = j.value("sampler", std::string("sobol"));
     if (out->sampler != "sobol" && out->sampler != "random") throw std::runtime_error("sampler must be sobol or random");
     out->coherent = j.value("coherent", false);
+    out->scene = j.value("scene", -1);
     if (out->bands < 1 || out->bands > kMaxBands || out->coefficientCount != out->bands * out->bands)
       throw std::runtime_error("bands and coefficients are inconsistent");
     if (out->channels < 1 || out->channels > 4) throw std::runtime_error("channels must be 1 to 4");

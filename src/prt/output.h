@@ -68,6 +68,7 @@ struct BakeFiles {
   double regularization = 0.0;   // lambda of the regularised optimal projection; absent: 0
   std::string sampler = "sobol"; // absent: the default
   bool coherent = false;         // absent: the default
+  int scene = -1;                // the --scene baked; -1 (or absent): the file's default scene
   std::vector<InstanceRange> instances;
   size_t vertices = 0;
   uint64_t rays = 0;

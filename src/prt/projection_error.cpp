@@ -130,6 +130,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   if (!readBake(job.bake, &files, error)) return false;
   Scene scene;
   LoadOptions lo;
+  lo.scene = files.scene;  // the glTF scene the bake was made of
   if (!loadGltf(job.scene, lo, &scene, error)) return false;
   const std::string mismatch = checkBakeMatchesScene(files, scene);
   if (!mismatch.empty()) {

@@ -327,7 +327,9 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
   BakeFiles bake;
   if (!readBake(job.bake, &bake, error)) return false;
   Scene scene;
-  if (!loadGltf(job.scene, LoadOptions(), &scene, error)) return false;
+  LoadOptions lo;
+  lo.scene = bake.scene;  // the glTF scene the bake was made of
+  if (!loadGltf(job.scene, lo, &scene, error)) return false;
   const std::string mismatch = checkBakeMatchesScene(bake, scene);
   if (!mismatch.empty()) {
     *error = job.bake + ": " + mismatch + " (of " + job.scene + ")";
