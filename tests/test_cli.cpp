@@ -14,15 +14,7 @@ namespace {
 const std::string kExe = PRTBAKE_EXE;
 const std::string kAssets = PRTBAKE_ASSETS;
 
-std::vector<std::string> bundledAssets() {
-  std::vector<std::string> out;
-  for (const auto& e : std::filesystem::directory_iterator(kAssets)) {
-    const std::string ext = e.path().extension().string();
-    if (ext == ".glb" || ext == ".gltf") out.push_back(e.path().string());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+std::vector<std::string> bundledAssets() { return testutil::gltfFilesIn(kAssets); }
 
 // Files in dir other than those named.
 std::vector<std::string> strayFiles(const std::string& dir, const std::set<std::string>& expected) {

@@ -18,15 +18,7 @@ const std::string kExe = PRTBAKE_EXE;
 const std::string kAssets = PRTBAKE_ASSETS;
 const std::string kGoldens = PRTBAKE_GOLDENS;
 
-std::vector<std::string> bundledAssets() {
-  std::vector<std::string> out;
-  for (const auto& e : std::filesystem::directory_iterator(kAssets)) {
-    const std::string ext = e.path().extension().string();
-    if (ext == ".glb" || ext == ".gltf") out.push_back(e.path().string());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+std::vector<std::string> bundledAssets() { return testutil::gltfFilesIn(kAssets); }
 
 // The manifest without its stats.seconds line (the only field that differs between identical bakes).
 std::string withoutSeconds(const std::string& manifestPath) {

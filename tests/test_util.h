@@ -1,6 +1,7 @@
 // Shared helpers for the tests: in-memory scenes, temporary folders, running the CLI.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "prt/gltf_writer.h"
 #include "prt/scene.h"
@@ -98,5 +100,16 @@ inline RunResult run(const std::string& command) {
 }
 
 inline std::string quote(const std::string& s) { return "'" + s + "'"; }
+
+// The .glb and .gltf files directly in dir (the bundled assets), sorted.
+inline std::vector<std::string> gltfFilesIn(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string ext = e.path().extension().string();
+    if (ext == ".glb" || ext == ".gltf") out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
 
 }  // namespace testutil

@@ -257,80 +257,6 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
   return true;
 }
 
-bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, uint64_t maxElements,
-                 DracoMesh* out, std::string* error) {
-  *out = DracoMesh();
-  draco::DecoderBuffer buffer;
-  buffer.Init(reinterpret_cast<const char*>(data), size);
-  const auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
-  if (!type.ok()) {
-    *error = "not Draco data: " + type.status().error_msg_string();
-    return false;
-  }
-  if (type.value() != draco::TRIANGULAR_MESH) {
-    *error = "the Draco data is not a triangle mesh";
-    return false;
-  }
-  draco::Decoder decoder;
-  auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
-  if (!decoded.ok()) {
-    *error = "Draco decoding failed: " + decoded.status().error_msg_string();
-    return false;
-  }
-  const std::unique_ptr<draco::Mesh> mesh = std::move(decoded).value();
-  if (!mesh) {
-    *error = "Draco decoding produced no mesh";
-    return false;
-  }
-  const uint64_t points = mesh->num_points(), faces = mesh->num_faces();
-  if (points > maxElements || faces * 3 > maxElements) {
-    *error = "the Draco mesh has " + std::to_string(points) + " points and " + std::to_string(faces) +
-             " faces, over the limit of " + std::to_string(maxElements) + " elements";
-    return false;
-  }
-  auto readAttribute = [&](int id, const char* name, std::vector<float>* dst) {
-    const draco::PointAttribute* att = mesh->GetAttributeByUniqueId(uint32_t(id));
-    if (!att) {
-      *error = std::string("the Draco mesh has no attribute with id ") + std::to_string(id) + " (" + name + ")";
-      return false;
-    }
-    if (att->num_components() != 3) {
-      *error = std::string("the Draco ") + name + " attribute has " + std::to_string(int(att->num_components())) +
-               " components, not 3";
-      return false;
-    }
-    dst->assign(size_t(points) * 3, 0.0f);
-    for (uint32_t i = 0; i < points; ++i) {
-      const draco::AttributeValueIndex v = att->mapped_index(draco::PointIndex(i));
-      if (v.value() >= att->size()) {
-        *error = std::string("the Draco ") + name + " attribute maps point " + std::to_string(i) + " out of range";
-        return false;
-      }
-      if (!att->ConvertValue<float>(v, 3, dst->data() + size_t(i) * 3)) {
-        *error = std::string("the Draco ") + name + " attribute cannot be converted to float";
-        return false;
-      }
-    }
-    return true;
-  };
-  if (!readAttribute(positionId, "POSITION", &out->positions)) return false;
-  if (normalId >= 0 && !readAttribute(normalId, "NORMAL", &out->normals)) return false;
-  out->indices.resize(size_t(faces) * 3);
-  for (uint32_t f = 0; f < faces; ++f) {
-    const draco::Mesh::Face& face = mesh->face(draco::FaceIndex(f));
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t idx = face[k].value();
-      if (idx >= points) {
-        *error = "Draco face " + std::to_string(f) + " refers to point " + std::to_string(idx) + " of " + std::to_string(points);
-        return false;
-      }
-      out->indices[size_t(f) * 3 + k] = idx;
-    }
-  }
-  out->points = size_t(points);
-  return true;
-}
-
 namespace {
 
 bool decodeDracoMesh(const unsigned char* data, size_t size, uint64_t maxElements, std::unique_ptr<draco::Mesh>* out,
@@ -379,6 +305,56 @@ bool convertAttribute(const draco::PointAttribute& att, uint32_t points, int com
 }
 
 }  // namespace
+
+bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, uint64_t maxElements,
+                 DracoMesh* out, std::string* error) {
+  *out = DracoMesh();
+  std::unique_ptr<draco::Mesh> mesh;
+  if (!decodeDracoMesh(data, size, maxElements, &mesh, error)) return false;
+  const uint64_t points = mesh->num_points(), faces = mesh->num_faces();
+  auto readAttribute = [&](int id, const char* name, std::vector<float>* dst) {
+    const draco::PointAttribute* att = mesh->GetAttributeByUniqueId(uint32_t(id));
+    if (!att) {
+      *error = std::string("the Draco mesh has no attribute with id ") + std::to_string(id) + " (" + name + ")";
+      return false;
+    }
+    if (att->num_components() != 3) {
+      *error = std::string("the Draco ") + name + " attribute has " + std::to_string(int(att->num_components())) +
+               " components, not 3";
+      return false;
+    }
+    dst->assign(size_t(points) * 3, 0.0f);
+    for (uint32_t i = 0; i < points; ++i) {
+      const draco::AttributeValueIndex v = att->mapped_index(draco::PointIndex(i));
+      if (v.value() >= att->size()) {
+        *error = std::string("the Draco ") + name + " attribute maps point " + std::to_string(i) + " out of range";
+        return false;
+      }
+      if (!att->ConvertValue<float>(v, 3, dst->data() + size_t(i) * 3)) {
+        *error = std::string("the Draco ") + name + " attribute cannot be converted to float";
+        return false;
+      }
+    }
+    return true;
+  };
+  if (!readAttribute(positionId, "POSITION", &out->positions)) return false;
+  if (normalId >= 0 && !readAttribute(normalId, "NORMAL", &out->normals)) return false;
+  out->indices.resize(size_t(faces) * 3);
+  for (uint32_t f = 0; f < faces; ++f) {
+    const draco::Mesh::Face& face = mesh->face(draco::FaceIndex(f));
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t idx = face[k].value();
+      if (idx >= points) {
+        *error = "Draco face " + std::to_string(f) + " refers to point " + std::to_string(idx) + " of " + std::to_string(points);
+        return false;
+      }
+      out->indices[size_t(f) * 3 + k] = idx;
+    }
+  }
+  out->points = size_t(points);
+  return true;
+}
+
 
 bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::vector<DracoAttributeRequest>& requests,
                            uint64_t maxElements, std::vector<std::vector<unsigned char>>* attributes,

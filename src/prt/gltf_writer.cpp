@@ -167,22 +167,7 @@ std::string glbBytes(const GltfDocument& doc) {
   std::string bin;
   json j = buildJson(doc, &bin);
   if (!bin.empty()) j["buffers"] = json::array({{{"byteLength", bin.size()}}});
-  std::string text = j.dump();
-  while (text.size() % 4) text.push_back(' ');
-  std::string out;
-  const size_t total = 12 + 8 + text.size() + (bin.empty() ? 0 : 8 + bin.size());
-  putU32(out, 0x46546C67u);  // "glTF"
-  putU32(out, 2);
-  putU32(out, uint32_t(total));
-  putU32(out, uint32_t(text.size()));
-  putU32(out, 0x4E4F534Au);  // "JSON"
-  out += text;
-  if (!bin.empty()) {
-    putU32(out, uint32_t(bin.size()));
-    putU32(out, 0x004E4942u);  // "BIN\0"
-    out += bin;
-  }
-  return out;
+  return glbContainer(j.dump(), bin);
 }
 
 std::string gltfText(const GltfDocument& doc) {

@@ -127,16 +127,8 @@ bool computeProjectionError(const Scene& scene, const BakeSettings& settings, do
 bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report,
               std::string* error) {
   BakeFiles files;
-  if (!readBake(job.bake, &files, error)) return false;
   Scene scene;
-  LoadOptions lo;
-  lo.scene = files.scene;  // the glTF scene the bake was made of
-  if (!loadGltf(job.scene, lo, &scene, error)) return false;
-  const std::string mismatch = checkBakeMatchesScene(files, scene);
-  if (!mismatch.empty()) {
-    *error = job.bake + ": " + mismatch + " (of " + job.scene + ")";
-    return false;
-  }
+  if (!loadBakeAndScene(job.bake, job.scene, &files, &scene, error)) return false;
   BakeSettings s;
   s.bands = files.bands;
   s.samples = files.samples;

@@ -323,18 +323,24 @@ Image displayImage(const Image& linear, RenderShow show, double exposure) {
   return out;
 }
 
-bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
-  BakeFiles bake;
-  if (!readBake(job.bake, &bake, error)) return false;
-  Scene scene;
+bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, BakeFiles* bake, Scene* scene,
+                      std::string* error) {
+  if (!readBake(bakePath, bake, error)) return false;
   LoadOptions lo;
-  lo.scene = bake.scene;  // the glTF scene the bake was made of
-  if (!loadGltf(job.scene, lo, &scene, error)) return false;
-  const std::string mismatch = checkBakeMatchesScene(bake, scene);
+  lo.scene = bake->scene;  // the glTF scene the bake was made of
+  if (!loadGltf(scenePath, lo, scene, error)) return false;
+  const std::string mismatch = checkBakeMatchesScene(*bake, *scene);
   if (!mismatch.empty()) {
-    *error = job.bake + ": " + mismatch + " (of " + job.scene + ")";
+    *error = bakePath + ": " + mismatch + " (of " + scenePath + ")";
     return false;
   }
+  return true;
+}
+
+bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
+  BakeFiles bake;
+  Scene scene;
+  if (!loadBakeAndScene(job.bake, job.scene, &bake, &scene, error)) return false;
   ShLight light;
   if (job.settings.show == RenderShow::Shaded) {
     if (job.light.empty()) {

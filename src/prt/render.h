@@ -57,6 +57,11 @@ BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s);
 // Checks that the bake was made from this scene: same instances (node, mesh, primitive, vertex count).
 std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene);
 
+// Reads a bake and loads the glTF scene it was made of (the manifest's `scene`), and checks that they
+// match (checkBakeMatchesScene). Returns false with *error naming the file and the problem.
+bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, BakeFiles* bake, Scene* scene,
+                      std::string* error);
+
 // Per global vertex, the standard coefficients the renderer uses (b = A_n c for an optimal bake unless
 // naiveDot; the stored coefficients otherwise), bands^2 each, in the bake's frame.
 std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot);
