@@ -20,7 +20,6 @@ namespace prt {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr size_t kStreamSize = 1024;   // rays per rtcOccluded1M call
-constexpr size_t kVertexBlock = 32;    // vertices per parallel task
 constexpr double kFloatOffset = 1.0 / (1 << 20);  // 8 float ulps of the position's magnitude
 }  // namespace
 
@@ -429,8 +428,6 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
 }
 
 Baker::~Baker() = default;
-size_t Baker::vertexCount() const { return state_->vertices; }
-size_t Baker::traceMemoryBytes() const { return state_->tracer->memoryBytes(); }
 
 void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObserver* observer) const {
   const State& st = *state_;

@@ -151,8 +151,6 @@ class Baker {
   // Only generate and trace the rays run() would trace (same origins, directions, order and streams);
   // returns the number of occluded rays. For benchmarks.
   uint64_t traceOnly() const;
-  size_t vertexCount() const;
-  size_t traceMemoryBytes() const;
 
   struct State;
 
