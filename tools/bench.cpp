@@ -1,23 +1,28 @@
 // prtbake-bench: how fast the bake is against Embree's own speed, on the same rays, in one run.
 //
-//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality]
+//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality] [--coherence]
 //
 // For each scene, thread count (1 and all cores) and sample count (256, 1024) it times, after the same
 // preparation (BVH build, tables):
 //   raw      Baker::traceOnly with coherent = false: generating and tracing exactly the rays of the plain
 //            incoherent bake in rtcOccluded1M streams of 1024 rays, nothing else (no SH work);
 //   bake     the full incoherent bake (tracing, projection, solve, rotation, output files), bands 3 and 5;
-//   coherent the full default bake: Morton-ordered vertex groups sharing a direction set, traced
-//            sample-major as coherent streams; its gain is reported over raw.
+//   coherent the full bake with coherent = true: Morton-ordered vertex groups sharing a direction set,
+//            traced sample-major as coherent streams; its gain is reported over raw.
 // Each figure is the best of `repeats` runs, the runs interleaved, so that the ratios are measured in one
 // run on a shared machine. Peak memory is measured in a child process (its VmHWM less its resident size
 // before loading) against the sum of scene data, Embree's BVH and geometry (its memory monitor) and the
 // output buffer.
 // --quality prints the bunny's RMS coefficient error against a 65,536-ray reference for the Sobol and the
 // independent random sampler.
+// --coherence (instead of the timing matrix) bounds what ray coherence can gain with this Embree on this
+// machine: one set of rays, every vertex's rays towards a shared set of sphere directions, traced in four
+// orders (see coherenceBound).
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +30,9 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <limits>
+#include <memory>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -34,6 +42,7 @@
 #include "prt/output.h"
 #include "prt/ply_loader.h"
 #include "prt/procedural.h"
+#include "prt/trace.h"
 
 namespace {
 
@@ -259,10 +268,162 @@ void quality() {
   }
 }
 
+// Interleaves the low 16 bits of x and y (2D Morton code).
+uint32_t morton2(uint32_t x, uint32_t y) {
+  auto spread = [](uint32_t v) {
+    v &= 0xffff;
+    v = (v | (v << 8)) & 0x00ff00ffu;
+    v = (v | (v << 4)) & 0x0f0f0f0fu;
+    v = (v | (v << 2)) & 0x33333333u;
+    return (v | (v << 1)) & 0x55555555u;
+  };
+  return spread(x) | (spread(y) << 1);
+}
+
+// The most coherent rays a bake could trace, against the bake's own order. Every vertex traces towards
+// those directions of one shared set of 2 x `samples` points on the sphere (spherical Fibonacci) that lie in
+// its hemisphere (about `samples` rays per vertex, as in a bake), from its position offset along the
+// normal. These rays are traced on one thread, in streams of 1024, in four orders:
+//   vertex-major   each vertex's rays in turn (the bake's order), incoherent;
+//   bundles        direction by direction, each direction's rays sorted along a 2D Morton curve of their
+//                  origins projected on the plane perpendicular to it: exactly parallel rays from
+//                  neighbouring origins, what a rasteriser-like "ray bundle" tracer would shoot;
+//                  incoherent (Embree packs them into SIMD-wide packets and traverses them as packets
+//                  while they agree);
+//   bundles, coherent flag  the same streams flagged RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+//   shuffled       the same rays in random order (no locality at all), incoherent.
+// Rays are generated into the stream from (vertex, direction) pairs in every order alike. The ratios to
+// vertex-major bound the gain of any coherent strategy from above: a bake's rays are cosine distributed
+// about each vertex's own normal, so they can only be less parallel than the bundles.
+void coherenceBound(const std::string& name, int samples) {
+  std::string error;
+  prt::Scene scene;
+  if (!loadScene(name, &scene, &error)) {
+    std::printf("%s: %s\n", name.c_str(), error.c_str());
+    return;
+  }
+  for (prt::Primitive& p : scene.primitives)
+    if (p.normals.size() != p.positions.size()) prt::computeVertexNormals(p);
+  std::unique_ptr<prt::Tracer> tracer = prt::Tracer::build(scene, 1, &error);
+  if (!tracer) {
+    std::printf("%s: %s\n", name.c_str(), error.c_str());
+    return;
+  }
+  struct Origin {
+    float p[3], n[3];
+  };
+  std::vector<Origin> origins;
+  const prt::Bounds bounds = prt::worldBounds(scene);
+  const double diagonal = bounds.diagonal();
+  for (const prt::Instance& inst : scene.instances) {
+    const prt::Primitive& prim = scene.primitives[inst.primitive];
+    const prt::FrameTransforms ft = prt::frameTransforms(inst.world);
+    for (size_t v = 0; v < prim.positions.size(); ++v) {
+      const prt::Vec3f& pm = prim.positions[v];
+      const prt::Vec3f& nm = prim.normals[v];
+      const prt::Vec3d pw = inst.world.transformPoint({pm[0], pm[1], pm[2]});
+      double n[3];
+      for (int i = 0; i < 3; ++i) n[i] = ft.normal[i][0] * nm[0] + ft.normal[i][1] * nm[1] + ft.normal[i][2] * nm[2];
+      const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      if (!(len > 0.0) || !std::isfinite(len)) continue;
+      Origin o;
+      for (int i = 0; i < 3; ++i) {
+        o.n[i] = float(n[i] / len);
+        o.p[i] = float(pw[i] + n[i] / len * 1e-5 * diagonal);
+      }
+      origins.push_back(o);
+    }
+  }
+  const int directions = 2 * samples;
+  std::vector<std::array<float, 3>> dirs(directions);
+  for (int k = 0; k < directions; ++k) {
+    const double z = 1.0 - 2.0 * (k + 0.5) / directions, r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    const double phi = k * 2.399963229728653;  // the golden angle
+    dirs[k] = {float(r * std::cos(phi)), float(r * std::sin(phi)), float(z)};
+  }
+  auto faces = [&](uint32_t v, uint32_t k) {
+    const Origin& o = origins[v];
+    return o.n[0] * dirs[k][0] + o.n[1] * dirs[k][1] + o.n[2] * dirs[k][2] > 0.0f;
+  };
+  // Each order as a list of (vertex, direction) pairs.
+  using Pair = std::pair<uint32_t, uint32_t>;
+  std::vector<Pair> vertexMajor, bundles;
+  for (uint32_t v = 0; v < origins.size(); ++v)
+    for (uint32_t k = 0; k < uint32_t(directions); ++k)
+      if (faces(v, k)) vertexMajor.push_back({v, k});
+  bundles.reserve(vertexMajor.size());
+  std::vector<std::pair<uint32_t, uint32_t>> keys;
+  for (uint32_t k = 0; k < uint32_t(directions); ++k) {
+    const auto& d = dirs[k];
+    // (u, w, d) orthonormal; origins projected on (u, w), normalised by the scene's diagonal.
+    const float a[3] = {std::fabs(d[0]) > 0.9f ? 0.0f : 1.0f, std::fabs(d[0]) > 0.9f ? 1.0f : 0.0f, 0.0f};
+    float u[3] = {d[1] * a[2] - d[2] * a[1], d[2] * a[0] - d[0] * a[2], d[0] * a[1] - d[1] * a[0]};
+    const float ul = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    for (float& c : u) c /= ul;
+    const float w[3] = {d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2], d[0] * u[1] - d[1] * u[0]};
+    keys.clear();
+    for (uint32_t v = 0; v < origins.size(); ++v) {
+      if (!faces(v, k)) continue;
+      const Origin& o = origins[v];
+      double c[3];
+      for (int i = 0; i < 3; ++i) c[i] = o.p[i] - 0.5 * (bounds.lo[i] + bounds.hi[i]);
+      const double x = (c[0] * u[0] + c[1] * u[1] + c[2] * u[2]) / diagonal + 0.5;
+      const double y = (c[0] * w[0] + c[1] * w[1] + c[2] * w[2]) / diagonal + 0.5;
+      keys.push_back({morton2(uint32_t(std::clamp(x, 0.0, 1.0) * 65535.0), uint32_t(std::clamp(y, 0.0, 1.0) * 65535.0)), v});
+    }
+    std::sort(keys.begin(), keys.end());
+    for (const auto& key : keys) bundles.push_back({key.second, k});
+  }
+  std::vector<Pair> shuffled = vertexMajor;
+  std::mt19937_64 rng(1);
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+
+  // Best of two passes; returns Mrays/s and the occluded fraction (the same in every order).
+  auto rate = [&](const std::vector<Pair>& order, bool coherent, double* occludedFraction) {
+    std::vector<prt::Ray> rays(1024);
+    double best = 1e300;
+    size_t occluded = 0;
+    for (int rep = 0; rep < 2; ++rep) {
+      occluded = 0;
+      const double t0 = now();
+      for (size_t i = 0; i < order.size(); i += rays.size()) {
+        const size_t m = std::min(rays.size(), order.size() - i);
+        for (size_t j = 0; j < m; ++j) {
+          const Origin& o = origins[order[i + j].first];
+          const auto& d = dirs[order[i + j].second];
+          prt::Ray& r = rays[j];
+          r.orgX = o.p[0], r.orgY = o.p[1], r.orgZ = o.p[2], r.tnear = 0.0f;
+          r.dirX = d[0], r.dirY = d[1], r.dirZ = d[2], r.time = 0.0f;
+          r.tfar = std::numeric_limits<float>::infinity();
+          r.mask = 0xffffffffu, r.id = 0, r.flags = 0;
+        }
+        tracer->occluded(rays.data(), m, coherent);
+        for (size_t j = 0; j < m; ++j) occluded += prt::Tracer::isOccluded(rays[j]);
+      }
+      best = std::min(best, now() - t0);
+    }
+    *occludedFraction = double(occluded) / double(order.size());
+    return double(order.size()) / best * 1e-6;
+  };
+  std::printf("\n== coherence bound, %s: %zu vertices, %d shared directions, %.1f rays per vertex, %zu rays, 1 thread\n",
+              name.c_str(), origins.size(), directions, double(vertexMajor.size()) / double(origins.size()), vertexMajor.size());
+  double occ[4];
+  const double base = rate(vertexMajor, false, &occ[0]);
+  const double bundle = rate(bundles, false, &occ[1]);
+  const double bundleCoherent = rate(bundles, true, &occ[2]);
+  const double random = rate(shuffled, false, &occ[3]);
+  std::printf("  %-32s %8.2f Mrays/s  ratio 1.00  (occluded %.4f)\n", "vertex-major (the bake's order)", base, occ[0]);
+  std::printf("  %-32s %8.2f Mrays/s  ratio %.2f  (occluded %.4f)\n", "parallel bundles", bundle, bundle / base, occ[1]);
+  std::printf("  %-32s %8.2f Mrays/s  ratio %.2f  (occluded %.4f)\n", "parallel bundles, coherent flag", bundleCoherent,
+              bundleCoherent / base, occ[2]);
+  std::printf("  %-32s %8.2f Mrays/s  ratio %.2f  (occluded %.4f)\n", "shuffled", random, random / base, occ[3]);
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false, doQuality = false;
+  bool quick = false, doQuality = false, doCoherence = false;
   std::vector<std::string> scenes = {"sphere_on_plane", "box_room", "torus_knot", "instanced", "bunny", "large"};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -270,6 +431,7 @@ int main(int argc, char** argv) {
     if (a == "--memory-child" && i + 2 < argc) return memoryChild(argv[i + 1], std::atoi(argv[i + 2]));
     if (a == "--quick") quick = true;
     else if (a == "--quality") doQuality = true;
+    else if (a == "--coherence") doCoherence = true;
     else if (a == "--scenes" && i + 1 < argc) {
       scenes.clear();
       std::string list = argv[++i];
@@ -279,11 +441,16 @@ int main(int argc, char** argv) {
         p = q == std::string::npos ? q : q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: prtbake-bench [--quick] [--quality] [--scenes a,b,...]\n");
+      std::fprintf(stderr, "usage: prtbake-bench [--quick] [--quality] [--coherence] [--scenes a,b,...]\n");
       return 2;
     }
   }
   std::printf("prtbake-bench: %u hardware threads\n", std::thread::hardware_concurrency());
+  if (doCoherence) {
+    for (const std::string& s : scenes)
+      for (int samples : quick ? std::vector<int>{64} : std::vector<int>{64, 256, 1024}) coherenceBound(s, samples);
+    return 0;
+  }
   for (const std::string& s : scenes) benchScene(s, quick, s == "large" ? 1 : 3, argv[0]);
 
   if (doQuality) quality();
