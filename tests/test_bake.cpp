@@ -288,6 +288,71 @@ TEST(Bake, BitIdenticalForAnyThreadCount) {
   EXPECT_NE(0, std::memcmp(one.coefficients.data(), other.coefficients.data(), one.coefficients.size() * 4));
 }
 
+// The sorted trace order only reorders the tracing: the coefficients are bit-identical to the plain
+// sample order, for a sample count that fills no stream evenly and one that does, and in the coherent mode.
+TEST(Bake, SortedTraceOrderGivesBitIdenticalCoefficients) {
+  Scene scene;
+  testutil::addInstance(scene, roomWithCrate());
+  testutil::addInstance(scene, torusKnot(2, 3, 1.0, 0.4, 0.2, 64, 8), Mat4::translation(0, 1.5, 0));
+  for (int samples : {300, 1024})
+    for (bool coherent : {false, true}) {
+      BakeSettings s;
+      s.bands = 4;
+      s.samples = samples;
+      s.coherent = coherent;
+      s.sortRays = true;
+      const BakeResult sorted = bakeOrDie(scene, s);
+      s.sortRays = false;
+      const BakeResult plain = bakeOrDie(scene, s);
+      ASSERT_EQ(sorted.coefficients.size(), plain.coefficients.size());
+      EXPECT_EQ(0, std::memcmp(sorted.coefficients.data(), plain.coefficients.data(), plain.coefficients.size() * 4))
+          << samples << " samples, coherent " << coherent;
+      // And the scene does occlude (the test would be empty on an unoccluded scene).
+      std::string error;
+      auto baker = Baker::create(scene, s, &error);
+      ASSERT_TRUE(baker) << error;
+      const uint64_t occludedPlain = baker->traceOnly(true), occludedSorted = baker->traceOnly(false);
+      EXPECT_EQ(occludedPlain, occludedSorted);
+      EXPECT_GT(occludedPlain, plain.rays / 10);
+    }
+}
+
+// traceOrder is a permutation of the samples in which, for 4^k samples, every aligned run of 16 lies in one
+// dyadic square of area 16 / N of the sample square (Morton order of a (0, m, 2)-net): neighbouring
+// directions. Plain index order has no such property (the test of that below keeps this one honest).
+TEST(Bake, TraceOrderGroupsNeighbouringSamples) {
+  for (int count : {256, 1024, 4096}) {
+    const HemisphereSamples hs(2, count, 7);
+    const std::vector<double> uv = scrambledSobol2D(uint32_t(count), 7);
+    ASSERT_EQ(hs.traceOrder.size(), size_t(count));
+    std::vector<int> seen(count, 0);
+    for (uint32_t k : hs.traceOrder) {
+      ASSERT_LT(k, uint32_t(count));
+      ++seen[k];
+    }
+    for (int c : seen) EXPECT_EQ(c, 1);
+    const int side = int(std::lround(std::sqrt(count / 16.0)));  // squares of side 1/side hold 16 points
+    auto cellsOfRuns = [&](const std::vector<uint32_t>& order) {
+      int compact = 0;
+      for (int run = 0; run < count / 16; ++run) {
+        const uint32_t k0 = order[16 * size_t(run)];
+        const int cx = int(uv[2 * k0] * side), cy = int(uv[2 * k0 + 1] * side);
+        bool same = true;
+        for (int j = 1; j < 16; ++j) {
+          const uint32_t k = order[16 * size_t(run) + j];
+          same = same && int(uv[2 * k] * side) == cx && int(uv[2 * k + 1] * side) == cy;
+        }
+        compact += same;
+      }
+      return compact;
+    };
+    EXPECT_EQ(cellsOfRuns(hs.traceOrder), count / 16) << count;
+    std::vector<uint32_t> plain(count);
+    for (int k = 0; k < count; ++k) plain[k] = uint32_t(k);
+    EXPECT_EQ(cellsOfRuns(plain), 0) << count;
+  }
+}
+
 // The optimal and standard bakes of the same rays are related by the Gram matrix of the hemisphere
 // around the vertex normal, computed here by quadrature in the output frame (no rotation code):
 // A_n c_optimal = b_standard.

@@ -4,11 +4,15 @@
 //
 // For each scene, thread count (1 and all cores) and sample count (256, 1024) it times, after the same
 // preparation (BVH build, tables):
-//   raw      Baker::traceOnly with coherent = false: generating and tracing exactly the rays of the plain
-//            incoherent bake in rtcOccluded1M streams of 1024 rays, nothing else (no SH work);
-//   bake     the full incoherent bake (tracing, projection, solve, rotation, output files), bands 3 and 5;
-//   coherent the full bake with coherent = true: Morton-ordered vertex groups sharing a direction set,
-//            traced sample-major as coherent streams; its gain is reported over raw.
+//   raw      Baker::traceOnly(plainOrder = true): generating and tracing exactly the rays of the bake,
+//            each vertex's in plain sample order, in incoherent rtcOccluded1M streams of 1024 rays, nothing
+//            else (no SH work): the best plain strategy;
+//   sorted   Baker::traceOnly() in the bake's own order (sortRays, bake.h): the same rays, each vertex's in
+//            Morton order of its sample points, so Embree's 16-wide packets hold neighbouring directions;
+//   bake     the full default bake (tracing in the sorted order, projection, solve, rotation, output
+//            files), bands 3 and 5; "write ms" is the part spent writing OUT.json and OUT.bin.
+// bake/raw is the gain of the product over raw incoherent tracing, bake/sort its overhead over its own
+// tracing.
 // Each figure is the best of `repeats` runs, the runs interleaved, so that the ratios are measured in one
 // run on a shared machine. Peak memory is measured in a child process (its VmHWM less its resident size
 // before loading) against the sum of scene data, Embree's BVH and geometry (its memory monitor) and the
@@ -161,15 +165,15 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
   }
   std::printf("\n== %s: %zu instances, %zu vertices, %zu triangles\n", name.c_str(), scene.instances.size(), scene.vertexCount(),
               scene.triangleCount());
-  std::printf("  %-7s %-7s %-5s %12s %12s %7s %12s %7s\n", "threads", "samples", "bands", "raw Mray/s", "bake Mray/s", "bake/raw",
-              "coher Mray/s", "coh/raw");
+  std::printf("  %-7s %-7s %-5s %11s %11s %7s %11s %8s %8s %8s\n", "threads", "samples", "bands", "raw Mray/s", "sort Mray/s",
+              "sort/raw", "bake Mray/s", "bake/raw", "bake/sort", "write ms");
   const int all = int(std::max(1u, std::thread::hardware_concurrency()));
   const std::vector<int> threadCounts = all > 1 ? std::vector<int>{1, all} : std::vector<int>{1};
   const std::vector<int> sampleCounts = quick ? std::vector<int>{256} : std::vector<int>{256, 1024};
   const std::string out = "/tmp/prtbake-bench-" + std::to_string(::getpid()) + ".json";
   struct Row {
     int threads, samples, bands;
-    double raw, bake, coherent;
+    double raw, sorted, bake;
   };
   std::vector<Row> rows;
   for (int samples : sampleCounts)
@@ -177,45 +181,44 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
       prt::BakeSettings base;
       base.samples = samples;
       base.threads = threads;
-      base.coherent = false;
       base.bands = 3;
-      auto rawBaker = prt::Baker::create(scene, base, &error);
-      std::vector<std::unique_ptr<prt::Baker>> bakers, coherentBakers;
+      // One Baker (one BVH) per band count times raw (traceOnly in the plain order), sorted (traceOnly in
+      // the bake's own order) and the bake, so that all three trace the very same acceleration structure.
+      std::vector<std::unique_ptr<prt::Baker>> bakers;
       for (int bands : {3, 5}) {
         prt::BakeSettings s = base;
         s.bands = bands;
         bakers.push_back(prt::Baker::create(scene, s, &error));
-        s.coherent = true;
-        coherentBakers.push_back(prt::Baker::create(scene, s, &error));
       }
       const double rays = double(scene.vertexCount()) * samples;
       // Small scenes run in milliseconds: repeat until each figure rests on about 3e7 rays (best of).
       const int reps = std::max(repeats, std::min(50, int(std::ceil(3e7 / rays))));
-      double tRaw = 1e300, tBake[2] = {1e300, 1e300}, tCoh[2] = {1e300, 1e300};
+      double tRaw[2] = {1e300, 1e300}, tSorted[2] = {1e300, 1e300}, tBake[2] = {1e300, 1e300}, tWrite[2] = {1e300, 1e300};
       for (int rep = 0; rep < reps; ++rep) {
-        double t0 = now();
-        rawBaker->traceOnly();
-        tRaw = std::min(tRaw, now() - t0);
         for (int b = 0; b < 2; ++b) {
+          double t0 = now();
+          bakers[b]->traceOnly(true);
+          tRaw[b] = std::min(tRaw[b], now() - t0);
+          t0 = now();
+          bakers[b]->traceOnly();
+          tSorted[b] = std::min(tSorted[b], now() - t0);
           prt::BakeSettings s = base;
           s.bands = b ? 5 : 3;
           prt::BakeResult r;
           t0 = now();
           bakers[b]->run(&r);
+          const double t1 = now();
           prt::writeBake(out, name, s, r, {}, &error);
-          tBake[b] = std::min(tBake[b], now() - t0);
-          s.coherent = true;
-          t0 = now();
-          coherentBakers[b]->run(&r);
-          prt::writeBake(out, name, s, r, {}, &error);
-          tCoh[b] = std::min(tCoh[b], now() - t0);
+          const double t2 = now();
+          tBake[b] = std::min(tBake[b], t2 - t0);
+          tWrite[b] = std::min(tWrite[b], t2 - t1);
         }
       }
       for (int b = 0; b < 2; ++b) {
-        rows.push_back({threads, samples, b ? 5 : 3, rays / tRaw * 1e-6, rays / tBake[b] * 1e-6, rays / tCoh[b] * 1e-6});
+        rows.push_back({threads, samples, b ? 5 : 3, rays / tRaw[b] * 1e-6, rays / tSorted[b] * 1e-6, rays / tBake[b] * 1e-6});
         const Row& r = rows.back();
-        std::printf("  %-7d %-7d %-5d %12.2f %12.2f %7.3f %12.2f %7.3f\n", r.threads, r.samples, r.bands, r.raw, r.bake, r.bake / r.raw,
-                    r.coherent, r.coherent / r.raw);
+        std::printf("  %-7d %-7d %-5d %11.2f %11.2f %8.3f %11.2f %8.3f %9.3f %8.2f\n", r.threads, r.samples, r.bands, r.raw,
+                    r.sorted, r.sorted / r.raw, r.bake, r.bake / r.raw, r.bake / r.sorted, tWrite[b] * 1e3);
       }
       std::fflush(stdout);
     }
@@ -225,8 +228,8 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
     for (const Row& a : rows)
       for (const Row& b : rows)
         if (a.threads == 1 && b.threads > 1 && a.samples == b.samples && a.bands == b.bands)
-          std::printf("  scaling 1 -> %d threads, %d samples, %d bands: raw %.2fx, bake %.2fx, coherent %.2fx\n", b.threads,
-                      a.samples, a.bands, b.raw / a.raw, b.bake / a.bake, b.coherent / a.coherent);
+          std::printf("  scaling 1 -> %d threads, %d samples, %d bands: raw %.2fx, sorted %.2fx, bake %.2fx\n", b.threads,
+                      a.samples, a.bands, b.raw / a.raw, b.sorted / a.sorted, b.bake / a.bake);
   }
   measureMemory(self, name, quick ? 256 : 1024);
 }

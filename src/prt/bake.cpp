@@ -2,10 +2,12 @@
 #include "prt/bake.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -62,6 +64,24 @@ HemisphereSamples::HemisphereSamples(int bandCount, int sampleCount, uint64_t se
   // The total in sample order, so it is the same sum a vertex with no occluded ray would compute.
   for (int k = 0; k < count; ++k)
     for (int i = 0; i < nc; ++i) total[i] += table[size_t(k) * nc + i];
+
+  // Morton order of the square's points, at 16 bits per axis.
+  auto spread = [](uint32_t x) {
+    x &= 0xffffu;
+    x = (x | (x << 8)) & 0x00ff00ffu;
+    x = (x | (x << 4)) & 0x0f0f0f0fu;
+    x = (x | (x << 2)) & 0x33333333u;
+    return (x | (x << 1)) & 0x55555555u;
+  };
+  std::vector<std::pair<uint32_t, uint32_t>> keys(static_cast<size_t>(count));
+  for (int k = 0; k < count; ++k) {
+    const uint32_t u = uint32_t(std::min(65535.0, uv[2 * size_t(k)] * 65536.0));
+    const uint32_t v = uint32_t(std::min(65535.0, uv[2 * size_t(k) + 1] * 65536.0));
+    keys[size_t(k)] = {spread(u) | (spread(v) << 1), uint32_t(k)};
+  }
+  std::sort(keys.begin(), keys.end());
+  traceOrder.resize(size_t(count));
+  for (int k = 0; k < count; ++k) traceOrder[size_t(k)] = keys[size_t(k)].second;
 }
 
 namespace {
@@ -142,6 +162,8 @@ struct Baker::State {
   BakeSettings settings;
   std::unique_ptr<Tracer> tracer;
   std::unique_ptr<HemisphereSamples> samples;
+  std::vector<uint32_t> plainOrder;                // the identity: samples in index order
+  std::vector<uint32_t> traceOrder;                // samples->traceOrder, or plainOrder (sortRays off)
   std::unique_ptr<HemisphereProjector> projector;  // null for the standard projection
   double gramCondition = 0.0;
   std::vector<FrameTransforms> frames;             // per instance
@@ -213,9 +235,10 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
 }
 
 // Traces the rays of one group: occluded[slot * N + k] for the group's slot-th vertex and sample k.
-// Coherent groups are traced sample-major, incoherent ones vertex-major; streams of kStreamSize rays.
-uint64_t traceGroup(const Baker::State& st, const VertexSetup* setups, size_t count, std::vector<Ray>& rays,
-                    std::vector<uint8_t>& occluded) {
+// Coherent groups are traced sample-major, incoherent ones vertex-major; streams of kStreamSize rays; the
+// samples in the given order (State::traceOrder, or State::plainOrder for Baker::traceOnly(true)).
+uint64_t traceGroup(const Baker::State& st, const uint32_t* order, const VertexSetup* setups, size_t count,
+                    std::vector<Ray>& rays, std::vector<uint8_t>& occluded) {
   const size_t n = size_t(st.samples->count);
   const float* dirs = st.samples->directions.data();
   const bool sampleMajor = st.settings.coherent;
@@ -225,29 +248,25 @@ uint64_t traceGroup(const Baker::State& st, const VertexSetup* setups, size_t co
     if (setups[i].valid) valid[nv++] = uint32_t(i);
   const size_t total = nv * n;
   occluded.assign(count * n, 0);
-  rays.resize(std::min(kStreamSize, total));
+  assert(rays.size() == kStreamSize);  // with the constant fields set (Scratch)
   uint64_t hits = 0;
-  // (vi, k): the valid vertex and the sample of the next ray, advanced without divisions.
+  // (vi, k): the valid vertex and the position in traceOrder of the next ray, advanced without divisions.
   size_t vi = 0, k = 0;
   for (size_t start = 0; start < total; start += kStreamSize) {
     const size_t m = std::min(kStreamSize, total - start);
     const size_t vi0 = vi, k0 = k;
     for (size_t j = 0; j < m; ++j) {
       const VertexSetup& vs = setups[valid[vi]];
-      const float* d = dirs + 3 * k;
+      const float* d = dirs + 3 * size_t(order[k]);
+      // Only what changes: Embree writes nothing but tfar (-inf when occluded), the rest is constant.
       Ray& ray = rays[j];
       ray.orgX = vs.org[0];
       ray.orgY = vs.org[1];
       ray.orgZ = vs.org[2];
-      ray.tnear = 0.0f;
       ray.dirX = vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2];
       ray.dirY = vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2];
       ray.dirZ = vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2];
-      ray.time = 0.0f;
       ray.tfar = std::numeric_limits<float>::infinity();
-      ray.mask = 0xffffffffu;
-      ray.id = static_cast<unsigned>(j);
-      ray.flags = 0;
       if (sampleMajor) {
         if (++vi == nv) vi = 0, ++k;
       } else if (++k == n) {
@@ -258,7 +277,7 @@ uint64_t traceGroup(const Baker::State& st, const VertexSetup* setups, size_t co
     size_t rv = vi0, rk = k0;
     for (size_t j = 0; j < m; ++j) {
       const uint8_t o = Tracer::isOccluded(rays[j]) ? 1 : 0;
-      occluded[valid[rv] * n + rk] = o;
+      occluded[valid[rv] * n + order[rk]] = o;
       hits += o;
       if (sampleMajor) {
         if (++rv == nv) rv = 0, ++rk;
@@ -320,19 +339,30 @@ void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t*
   for (int i = 0; i < nc; ++i) out[i] = float(co[i]);
 }
 
-// Per-task buffers, reused from group to group.
+// Per-thread buffers, reused from group to group. The stream's rays get their constant fields once.
 struct Scratch {
   std::vector<Ray> rays;
   std::vector<uint8_t> occluded;
   std::vector<uint32_t> rows;
+  Scratch() : rays(kStreamSize) {
+    for (size_t j = 0; j < rays.size(); ++j) {
+      Ray& r = rays[j];
+      r.tnear = 0.0f;
+      r.time = 0.0f;
+      r.mask = 0xffffffffu;
+      r.id = static_cast<unsigned>(j);
+      r.flags = 0;
+    }
+  }
 };
 
 // Runs fn(group, setups, scratch) for every group, in parallel, with the settings' thread count.
 template <class Fn>
 void forEachGroup(const Baker::State& st, Fn fn) {
   auto work = [&] {
+    tbb::enumerable_thread_specific<Scratch> scratches;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, st.groups.size(), 2), [&](const tbb::blocked_range<size_t>& r) {
-      Scratch scratch;
+      Scratch& scratch = scratches.local();
       VertexSetup setups[kCoherentGroup];
       for (size_t gi = r.begin(); gi != r.end(); ++gi) {
         const Group& g = st.groups[gi];
@@ -377,6 +407,9 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
   st.tracer = Tracer::build(scene, settings.threads, error);
   if (!st.tracer) return nullptr;
   st.samples = std::make_unique<HemisphereSamples>(settings.bands, settings.samples, settings.seed, settings.sampler);
+  st.plainOrder.resize(size_t(settings.samples));
+  for (size_t k = 0; k < st.plainOrder.size(); ++k) st.plainOrder[k] = uint32_t(k);
+  st.traceOrder = settings.sortRays ? st.samples->traceOrder : st.plainOrder;
   st.projector = std::make_unique<HemisphereProjector>(settings.bands, settings.regularization);
   st.gramCondition = st.projector->condition;
   if (settings.projection == Projection::Standard) st.projector.reset();
@@ -454,7 +487,7 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   std::atomic<size_t> unbakeable{0};
   float* out = result->coefficients.data();
   forEachGroup(st, [&](const Group& g, const VertexSetup* setups, Scratch& sc) {
-    traceGroup(st, setups, g.count, sc.rays, sc.occluded);
+    traceGroup(st, st.traceOrder.data(), setups, g.count, sc.rays, sc.occluded);
     size_t failed = 0;
     size_t done = 0;
     for (uint32_t i = 0; i < g.count; ++i) {
@@ -478,11 +511,12 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   result->unbakeableVertices = unbakeable;
 }
 
-uint64_t Baker::traceOnly() const {
+uint64_t Baker::traceOnly(bool plainOrder) const {
   const State& st = *state_;
+  const uint32_t* order = plainOrder ? st.plainOrder.data() : st.traceOrder.data();
   std::atomic<uint64_t> hits{0};
   forEachGroup(st, [&](const Group& g, const VertexSetup* setups, Scratch& sc) {
-    hits += traceGroup(st, setups, g.count, sc.rays, sc.occluded);
+    hits += traceGroup(st, order, setups, g.count, sc.rays, sc.occluded);
   });
   return hits;
 }

@@ -16,6 +16,12 @@
 //  2. Each vertex gets its tangent frame G = [t b n] from its normal (sampling.h, tangentFrame), turned about
 //     n by an angle hashed from (seed, instance, vertex), which decorrelates neighbouring vertices' errors.
 //     The rays are G d_k in world space, traced vertex by vertex as incoherent rtcOccluded1M streams.
+//     A vertex's rays go into the stream in the Morton order of their sample points in the unit square
+//     (HemisphereSamples::traceOrder), so that each SIMD packet Embree forms from 16 consecutive rays
+//     leaves one origin within a small cone of directions (for 1024 samples a dyadic square of 1/64 of the
+//     square, by the net property exactly 16 points). This only reorders the tracing: occluded[k] is still
+//     stored and summed by sample index, so the coefficients are bit-identical to the plain sample order,
+//     and the bench measures about 1.07x (256 rays) to 1.16x (1024 rays) over the plain order.
 //     Optionally (coherent = true) vertices are baked in groups instead: within each instance they are
 //     sorted along a Morton curve of their mesh-space positions and cut into groups of kCoherentGroup that
 //     share one angle, and a group's rays are traced sample-major ([sample][vertex]) as coherent streams,
@@ -74,6 +80,7 @@ struct BakeSettings {
   int scene = -1;            // glTF scene; -1: the file's default scene, else scene 0
   double originOffset = 1e-5;  // ray origin offset, relative to the instance's size (see above)
   bool coherent = false;       // group neighbouring vertices for coherent rays (see above)
+  bool sortRays = true;        // trace a vertex's rays in traceOrder (see above); never changes the result
   Sampler sampler = Sampler::Sobol;
   double regularization = 0.0; // lambda > 0: regularised optimal projection (A + lambda I)^-1 b (hemisphere.h)
   int shard = 0, shards = 1;   // bake only shard `shard` of `shards` (shardRange); never changes a value
@@ -125,6 +132,10 @@ struct HemisphereSamples {
   std::vector<float> directions;  // 3 per sample, unit, z > 0
   std::vector<double> table;      // [sample][coefficient] = (pi / count) Y_i(d_k)
   std::vector<double> total;      // sum over all samples: the unoccluded b_local
+  // The sample indices sorted by the Morton code of their points in the unit square (ties by index): the
+  // order in which a vertex's rays are traced when BakeSettings::sortRays is set. Nearby points of the
+  // square map to nearby directions (the concentric map is continuous and low-distortion).
+  std::vector<uint32_t> traceOrder;
   HemisphereSamples(int bands, int count, uint64_t seed, Sampler sampler = Sampler::Sobol);
 };
 
@@ -149,8 +160,9 @@ class Baker {
   // The bake proper: trace, project, rotate, store. observer may be null.
   void run(BakeResult* result, BakeProgress* progress = nullptr, const VisibilityObserver* observer = nullptr) const;
   // Only generate and trace the rays run() would trace (same origins, directions, order and streams);
-  // returns the number of occluded rays. For benchmarks.
-  uint64_t traceOnly() const;
+  // returns the number of occluded rays. plainOrder: each vertex's rays in sample index order instead of
+  // the bake's own order (BakeSettings::sortRays), the plain strategy. For benchmarks.
+  uint64_t traceOnly(bool plainOrder = false) const;
 
   struct State;
 
