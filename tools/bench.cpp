@@ -191,8 +191,9 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
         bakers.push_back(prt::Baker::create(scene, s, &error));
       }
       const double rays = double(scene.vertexCount()) * samples;
-      // Small scenes run in milliseconds: repeat until each figure rests on about 3e7 rays (best of).
-      const int reps = std::max(repeats, std::min(50, int(std::ceil(3e7 / rays))));
+      // Repeat until each figure rests on about 1.5e8 rays (best of; the machines are shared and noisy),
+      // at most 60 times.
+      const int reps = std::max(repeats, std::min(60, int(std::ceil(1.5e8 / rays))));
       double tRaw[2] = {1e300, 1e300}, tSorted[2] = {1e300, 1e300}, tBake[2] = {1e300, 1e300}, tWrite[2] = {1e300, 1e300};
       for (int rep = 0; rep < reps; ++rep) {
         for (int b = 0; b < 2; ++b) {
@@ -454,7 +455,7 @@ int main(int argc, char** argv) {
       for (int samples : quick ? std::vector<int>{64} : std::vector<int>{64, 256, 1024}) coherenceBound(s, samples);
     return 0;
   }
-  for (const std::string& s : scenes) benchScene(s, quick, s == "large" ? 1 : 3, argv[0]);
+  for (const std::string& s : scenes) benchScene(s, quick, s == "large" ? 1 : 5, argv[0]);
 
   if (doQuality) quality();
   return 0;
