@@ -19,9 +19,9 @@
 //     A vertex's rays go into the stream in the Morton order of their sample points in the unit square
 //     (HemisphereSamples::traceOrder), so that each SIMD packet Embree forms from 16 consecutive rays
 //     leaves one origin within a small cone of directions (for 1024 samples a dyadic square of 1/64 of the
-//     square, by the net property exactly 16 points). This only reorders the tracing: occluded[k] is still
+//     square, by the net property of the Sobol set exactly 16 points). This only reorders the tracing: occluded[k] is still
 //     stored and summed by sample index, so the coefficients are bit-identical to the plain sample order,
-//     and the bench measures about 1.07x (256 rays) to 1.16x (1024 rays) over the plain order.
+//     and the bench measures 1.03-1.23x faster tracing at 1024 rays, about the same at 256 (README).
 //     Optionally (coherent = true) vertices are baked in groups instead: within each instance they are
 //     sorted along a Morton curve of their mesh-space positions and cut into groups of kCoherentGroup that
 //     share one angle, and a group's rays are traced sample-major ([sample][vertex]) as coherent streams,
