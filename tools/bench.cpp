@@ -46,6 +46,7 @@
 #include "prt/output.h"
 #include "prt/ply_loader.h"
 #include "prt/procedural.h"
+#include "prt/sampling.h"
 #include "prt/trace.h"
 
 namespace {
@@ -272,18 +273,6 @@ void quality() {
   }
 }
 
-// Interleaves the low 16 bits of x and y (2D Morton code).
-uint32_t morton2(uint32_t x, uint32_t y) {
-  auto spread = [](uint32_t v) {
-    v &= 0xffff;
-    v = (v | (v << 8)) & 0x00ff00ffu;
-    v = (v | (v << 4)) & 0x0f0f0f0fu;
-    v = (v | (v << 2)) & 0x33333333u;
-    return (v | (v << 1)) & 0x55555555u;
-  };
-  return spread(x) | (spread(y) << 1);
-}
-
 // The most coherent rays a bake could trace, against the bake's own order. Every vertex traces towards
 // those directions of one shared set of 2 x `samples` points on the sphere (spherical Fibonacci) that lie in
 // its hemisphere (about `samples` rays per vertex, as in a bake), from its position offset along the
@@ -373,7 +362,7 @@ void coherenceBound(const std::string& name, int samples) {
       for (int i = 0; i < 3; ++i) c[i] = o.p[i] - 0.5 * (bounds.lo[i] + bounds.hi[i]);
       const double x = (c[0] * u[0] + c[1] * u[1] + c[2] * u[2]) / diagonal + 0.5;
       const double y = (c[0] * w[0] + c[1] * w[1] + c[2] * w[2]) / diagonal + 0.5;
-      keys.push_back({morton2(uint32_t(std::clamp(x, 0.0, 1.0) * 65535.0), uint32_t(std::clamp(y, 0.0, 1.0) * 65535.0)), v});
+      keys.push_back({prt::morton2(uint32_t(std::clamp(x, 0.0, 1.0) * 65535.0), uint32_t(std::clamp(y, 0.0, 1.0) * 65535.0)), v});
     }
     std::sort(keys.begin(), keys.end());
     for (const auto& key : keys) bundles.push_back({key.second, k});

@@ -66,18 +66,11 @@ HemisphereSamples::HemisphereSamples(int bandCount, int sampleCount, uint64_t se
     for (int i = 0; i < nc; ++i) total[i] += table[size_t(k) * nc + i];
 
   // Morton order of the square's points, at 16 bits per axis.
-  auto spread = [](uint32_t x) {
-    x &= 0xffffu;
-    x = (x | (x << 8)) & 0x00ff00ffu;
-    x = (x | (x << 4)) & 0x0f0f0f0fu;
-    x = (x | (x << 2)) & 0x33333333u;
-    return (x | (x << 1)) & 0x55555555u;
-  };
   std::vector<std::pair<uint32_t, uint32_t>> keys(static_cast<size_t>(count));
   for (int k = 0; k < count; ++k) {
     const uint32_t u = uint32_t(std::min(65535.0, uv[2 * size_t(k)] * 65536.0));
     const uint32_t v = uint32_t(std::min(65535.0, uv[2 * size_t(k) + 1] * 65536.0));
-    keys[size_t(k)] = {spread(u) | (spread(v) << 1), uint32_t(k)};
+    keys[size_t(k)] = {morton2(u, v), uint32_t(k)};
   }
   std::sort(keys.begin(), keys.end());
   traceOrder.resize(size_t(count));

@@ -23,6 +23,19 @@ inline uint64_t hashCombine(uint64_t a, uint64_t b) { return mix64(a ^ mix64(b +
 // A double in [0, 1) from the top 53 bits of a hash.
 inline double hashToUnit(uint64_t h) { return double(h >> 11) * (1.0 / 9007199254740992.0); }
 
+// Morton (Z-order) code of two 16-bit coordinates: their bits interleaved, x in the even bits. Sorting by it
+// visits the cells of any aligned 2^k x 2^k grid one after the other, each cell's points in one run.
+inline uint32_t morton2(uint32_t x, uint32_t y) {
+  auto spread = [](uint32_t v) {
+    v &= 0xffffu;
+    v = (v | (v << 8)) & 0x00ff00ffu;
+    v = (v | (v << 4)) & 0x0f0f0f0fu;
+    v = (v | (v << 2)) & 0x33333333u;
+    return (v | (v << 1)) & 0x55555555u;
+  };
+  return spread(x) | (spread(y) << 1);
+}
+
 // ---- low-discrepancy points ----------------------------------------------------------------------------
 // The first two dimensions of the Sobol sequence: dimension 0 is the van der Corput radical inverse in
 // base 2, dimension 1 uses the generator matrix of the primitive polynomial x + 1. The first 2^k points form
