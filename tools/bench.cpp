@@ -13,15 +13,16 @@
 //            files), bands 3 and 5; "write ms" is the part spent writing OUT.json and OUT.bin.
 // bake/raw is the gain of the product over raw incoherent tracing, bake/sort its overhead over its own
 // tracing.
-// Each figure is the best of `repeats` runs, the runs interleaved, so that the ratios are measured in one
-// run on a shared machine. Peak memory is measured in a child process (its VmHWM less its resident size
+// Each figure is the best of interleaved runs (at least `repeats`, and enough for 1.5e8 rays, at most 60),
+// so that the ratios are measured in one run on a shared machine. Peak memory is measured in a child process (its VmHWM less its resident size
 // before loading) against the sum of scene data, Embree's BVH and geometry (its memory monitor) and the
 // output buffer.
 // --quality prints the bunny's RMS coefficient error against a 65,536-ray reference for the Sobol and the
 // independent random sampler.
-// --coherence (instead of the timing matrix) bounds what ray coherence can gain with this Embree on this
-// machine: one set of rays, every vertex's rays towards a shared set of sphere directions, traced in four
-// orders (see coherenceBound).
+// --coherence (instead of the timing matrix) bounds what coherence across vertices (neighbouring origins,
+// one direction) can gain with this Embree on this machine: every vertex's rays towards a shared set of
+// sphere directions, traced in four orders (see coherenceBound), at about 64, 256 and 1024 rays per vertex
+// (--quick: 64; sets of more than 1.5e8 rays are skipped).
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -285,14 +286,21 @@ void quality() {
 //                  while they agree);
 //   bundles, coherent flag  the same streams flagged RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
 //   shuffled       the same rays in random order (no locality at all), incoherent.
-// Rays are generated into the stream from (vertex, direction) pairs in every order alike. The ratios to
-// vertex-major bound the gain of any coherent strategy from above: a bake's rays are cosine distributed
-// about each vertex's own normal, so they can only be less parallel than the bundles.
+// Rays are generated into the stream from (vertex, direction) pairs in every order alike. The bundles'
+// ratio to vertex-major bounds from above what grouping different vertices' rays by direction can gain: a
+// bake's rays are cosine distributed about each vertex's own normal, so across vertices they can only be
+// less parallel than the bundles. (It says nothing of ordering one vertex's own rays, which the bake does.)
 void coherenceBound(const std::string& name, int samples) {
   std::string error;
   prt::Scene scene;
   if (!loadScene(name, &scene, &error)) {
     std::printf("%s: %s\n", name.c_str(), error.c_str());
+    return;
+  }
+  // The orders are held as (vertex, direction) lists, 8 bytes a ray, three of them: bounded.
+  if (double(scene.vertexCount()) * samples > 1.5e8) {
+    std::printf("\n== coherence bound, %s, %d rays per vertex: skipped (%.0f M rays, more than 150 M)\n", name.c_str(), samples,
+                double(scene.vertexCount()) * samples * 1e-6);
     return;
   }
   for (prt::Primitive& p : scene.primitives)
