@@ -180,6 +180,22 @@ TEST(Sh, FastRotationMatchesTheMatrix) {
       const double flip[3][3] = {{-0.6, 0.8, 0}, {0.8, 0.6, 0}, {0, 0, -1}};
       std::copy(&flip[0][0], &flip[0][0] + 9, &r[0][0]);
     }
+    if (t == 8 || t == 11) {  // beta within 1e-9 of 0 or pi: alpha and gamma nearly degenerate
+      const double eps = 1e-9, beta = t == 8 ? eps : 3.14159265358979323846 - eps;
+      const double al = 0.7, ga = -2.1;
+      const double rz1[3][3] = {{std::cos(al), -std::sin(al), 0}, {std::sin(al), std::cos(al), 0}, {0, 0, 1}};
+      const double ry[3][3] = {{std::cos(beta), 0, std::sin(beta)}, {0, 1, 0}, {-std::sin(beta), 0, std::cos(beta)}};
+      const double rz2[3][3] = {{std::cos(ga), -std::sin(ga), 0}, {std::sin(ga), std::cos(ga), 0}, {0, 0, 1}};
+      double m[3][3] = {};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          for (int k = 0; k < 3; ++k) m[i][j] += rz1[i][k] * ry[k][j];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          r[i][j] = 0;
+          for (int k = 0; k < 3; ++k) r[i][j] += m[i][k] * rz2[k][j];
+        }
+    }
     for (double& c : in) c = std::normal_distribution<double>()(rng);
     for (int bands = 1; bands <= kMaxBands; ++bands) {
       ShRotation(bands, r).apply(in.data(), a.data());

@@ -1,6 +1,7 @@
 // sh.cpp - see sh.h for the convention and the references.
 #include "prt/sh.h"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 
@@ -204,9 +205,9 @@ ShRotation::ShRotation(int bands, const double r[3][3]) : bands_(bands) {
 
 namespace {
 
-// In place: the SH rotation of Rz(angle), for bands 1.. : (Y_m, Y_-m) turn by m * angle.
-void rotateZ(int bands, double angle, double* v) {
-  const double c1 = std::cos(angle), s1 = std::sin(angle);
+// In place: the SH rotation of Rz(angle), given c1 = cos(angle), s1 = sin(angle), for bands 1.. :
+// (Y_m, Y_-m) turn by m * angle.
+void rotateZ(int bands, double c1, double s1, double* v) {
   double c = 1.0, s = 0.0;
   for (int m = 1; m < bands; ++m) {
     const double cn = c * c1 - s * s1, sn = s * c1 + c * s1;  // cos(m a), sin(m a) by the angle sum
@@ -222,24 +223,67 @@ void rotateZ(int bands, double angle, double* v) {
   }
 }
 
-// M(Rx(90 degrees)) for every band, built once.
-const ShRotation& quarterTurnX() {
-  static const double rx[3][3] = {{1, 0, 0}, {0, 0, -1}, {0, 1, 0}};
-  static const ShRotation table(kMaxBands, rx);  // immutable after construction (thread-safe init)
+// M(Rx(90 degrees)) for every band, and its transpose, each block row-major, built once.
+struct QuarterTurnX {
+  double forward[kMaxCoefficients * kMaxCoefficients];
+  double transposed[kMaxCoefficients * kMaxCoefficients];
+  QuarterTurnX() {
+    static const double rx[3][3] = {{1, 0, 0}, {0, 0, -1}, {0, 1, 0}};
+    const ShRotation q(kMaxBands, rx);
+    for (int l = 0; l < kMaxBands; ++l) {
+      const int n = 2 * l + 1;
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          forward[shBlockOffset(l) + i * n + j] = q.entry(l, i - l, j - l);
+          transposed[shBlockOffset(l) + i * n + j] = q.entry(l, j - l, i - l);
+        }
+    }
+  }
+};
+
+const QuarterTurnX& quarterTurnX() {
+  static const QuarterTurnX table;  // immutable after construction (thread-safe init)
   return table;
 }
 
+// y = B^T x for one band's (2L+1)-square block b (row-major), i.e. the columns of B^T are b's rows: the inner
+// loop runs over contiguous outputs, and each output sums its terms in row order. L is a compile-time
+// constant so the loops unroll.
+template <int L>
+void quarterTurnBand(const double* b, const double* x, double* y) {
+  constexpr int n = 2 * L + 1;
+  double acc[n];
+  for (int i = 0; i < n; ++i) acc[i] = b[i] * x[0];
+  for (int j = 1; j < n; ++j)
+    for (int i = 0; i < n; ++i) acc[i] += b[j * n + i] * x[j];
+  for (int i = 0; i < n; ++i) y[i] = acc[i];
+}
+
+using QuarterTurnBandFn = void (*)(const double*, const double*, double*);
+constexpr QuarterTurnBandFn kQuarterTurnBand[kMaxBands] = {
+    quarterTurnBand<0>, quarterTurnBand<1>, quarterTurnBand<2>, quarterTurnBand<3>,
+    quarterTurnBand<4>, quarterTurnBand<5>, quarterTurnBand<6>, quarterTurnBand<7>};
+static_assert(kMaxBands == 8, "one quarterTurnBand instance per band");
+
 // out = M in (transpose: M^T in) with the fixed quarter turn, band by band.
 void applyQuarterTurnX(int bands, bool transpose, const double* in, double* out) {
-  const ShRotation& q = quarterTurnX();
+  const QuarterTurnX& q = quarterTurnX();
+  // M in = (M^T)^T in: the block applied is stored transposed.
+  const double* blocks = transpose ? q.forward : q.transposed;
   out[0] = in[0];
-  for (int l = 1; l < bands; ++l) {
-    const int base = l * l;
-    for (int m = -l; m <= l; ++m) {
-      double sum = 0.0;
-      for (int k = -l; k <= l; ++k) sum += (transpose ? q.entry(l, k, m) : q.entry(l, m, k)) * in[base + k + l];
-      out[base + m + l] = sum;
-    }
+  for (int l = 1; l < bands; ++l) kQuarterTurnBand[l](blocks + shBlockOffset(l), in + l * l, out + l * l);
+}
+
+// (c, s) / |(c, s)|: the cosine and sine of the angle of the vector (c, s); (1, 0) for the zero vector.
+void unitAngle(double& c, double& s) {
+  const double r = std::sqrt(c * c + s * s);
+  if (r > 0.0) {
+    const double inv = 1.0 / r;
+    c *= inv;
+    s *= inv;
+  } else {
+    c = 1.0;
+    s = 0.0;
   }
 }
 
@@ -254,24 +298,27 @@ void shRotate(int bands, const double r[3][3], const double* in, double* out) {
   const double sign = det < 0.0 ? -1.0 : 1.0;  // a reflection: rotate by -R, then the parity (-1)^l
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) a[i][j] = sign * r[i][j];
-  // zyz Euler angles of a = Rz(alpha) Ry(beta) Rz(gamma): a[0][2] = cos(alpha) sin(beta),
-  // a[1][2] = sin(alpha) sin(beta), a[2][2] = cos(beta). gamma is then read off Ry(-beta) Rz(-alpha) a, which
+  // zyz Euler angles of a = Rz(alpha) Ry(beta) Rz(gamma), with beta in [0, pi]: a[0][2] = cos(alpha) sin(beta),
+  // a[1][2] = sin(alpha) sin(beta), a[2][2] = cos(beta). Only their cosines and sines are needed, and they
+  // are read off the matrix (no trigonometric call). gamma is then read off Ry(-beta) Rz(-alpha) a, which
   // keeps the product exact even where alpha is ill-determined (sin(beta) near 0).
-  const double sb = std::sqrt(a[0][2] * a[0][2] + a[1][2] * a[1][2]);
-  const double beta = std::atan2(sb, a[2][2]);
-  const double alpha = sb > 0.0 ? std::atan2(a[1][2], a[0][2]) : 0.0;
-  const double ca = std::cos(alpha), sa = std::sin(alpha), cb = std::cos(beta), sbb = std::sin(beta);
+  double ca = a[0][2], sa = a[1][2];
+  const double sbRaw = std::sqrt(ca * ca + sa * sa);
+  unitAngle(ca, sa);  // alpha = 0 at the poles
+  double cb = a[2][2], sb = sbRaw;
+  unitAngle(cb, sb);
   // Column 0 of Ry(-beta) Rz(-alpha) a = Rz(gamma) is (cos gamma, sin gamma, 0).
   const double z0 = ca * a[0][0] + sa * a[1][0], z1 = -sa * a[0][0] + ca * a[1][0];
-  const double gamma = std::atan2(z1, cb * z0 - sbb * a[2][0]);
+  double cg = cb * z0 - sb * a[2][0], sg = z1;
+  unitAngle(cg, sg);
 
   double t0[kMaxCoefficients], t1[kMaxCoefficients];
   std::copy(in, in + n, t0);
-  rotateZ(bands, gamma, t0);
+  rotateZ(bands, cg, sg, t0);
   applyQuarterTurnX(bands, false, t0, t1);
-  rotateZ(bands, beta, t1);
+  rotateZ(bands, cb, sb, t1);
   applyQuarterTurnX(bands, true, t1, out);
-  rotateZ(bands, alpha, out);
+  rotateZ(bands, ca, sa, out);
   if (sign < 0.0)
     for (int l = 1; l < bands; l += 2)
       for (int i = l * l; i < (l + 1) * (l + 1); ++i) out[i] = -out[i];

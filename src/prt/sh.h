@@ -75,7 +75,8 @@ class ShRotation {
 // multiply-adds per band instead of building the matrix): R = Rz(alpha) Ry(beta) Rz(gamma) (zyz Euler
 // angles), Ry(beta) = Rx(-90) Rz(beta) Rx(90), so M(R) = M(Rz a) M(Rx 90)^T M(Rz b) M(Rx 90) M(Rz g), where
 // rotations about z act on each (m, -m) pair as a 2x2 rotation by m * angle and M(Rx 90) is a fixed
-// matrix computed once with ShRotation. (Kautz, Sloan and Snyder, "Fast, Arbitrary BRDF Shading for
+// matrix computed once with ShRotation. The cosines and sines of the angles are read off R (no trigonometric
+// call), those of m * angle follow by the angle-sum formulas. (Kautz, Sloan and Snyder, "Fast, Arbitrary BRDF Shading for
 // Low-Frequency Lighting Using Spherical Harmonics", EGWR 2002, section 4.) in and out may not alias.
 void shRotate(int bands, const double r[3][3], const double* in, double* out);
 
