@@ -1,6 +1,7 @@
 // The bake against closed forms: unoccluded vertices, a closed box, a wall, transforms, determinism.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -392,6 +393,77 @@ TEST(Bake, OptimalAndStandardRelatedByTheGramMatrixAroundN) {
       }
     }
   }
+}
+
+// The bake's coefficients against a direct computation from its own traced visibility (the observer): b_local
+// summed over the visible samples of HemisphereSamples, A_z^-1 from HemisphereProjector, the rotation as the
+// full ShRotation matrix. The bake folds A_z^-1 into its rows, sums the minority of the rays (adding the
+// visible or subtracting the occluded ones) and rotates with shRotate; every band count from 1 to 8 (the
+// register-held sums up to 5 bands and the general loop above), both projections, both frames, and a sample
+// count that leaves a partial 64-sample word.
+TEST(Bake, CoefficientsAreTheProjectionOfTheTracedVisibility) {
+  Scene scene;
+  testutil::addInstance(scene, roomWithCrate(), Mat4::rotation(0.1, 0.2, 0.3, 0.9));
+  testutil::addInstance(scene, torusKnot(2, 3, 1.0, 0.4, 0.2, 48, 8), Mat4::translation(0, 1.5, 0));
+  for (int bands = 1; bands <= kMaxBands; ++bands)
+    for (Projection projection : {Projection::Optimal, Projection::Standard})
+      for (Frame frame : {Frame::Mesh, Frame::World}) {
+        BakeSettings s;
+        s.bands = bands;
+        s.samples = 300;
+        s.projection = projection;
+        s.frame = frame;
+        s.threads = 1;  // the observer appends without a lock
+        struct Seen {
+          size_t vertex;
+          double frame[3][3];
+          std::vector<uint8_t> occluded;
+        };
+        std::vector<Seen> seen;
+        const VisibilityObserver observer = [&](size_t v, const double (*f)[3], const uint8_t* occ) {
+          Seen x;
+          x.vertex = v;
+          std::memcpy(x.frame, f, sizeof x.frame);
+          x.occluded.assign(occ, occ + s.samples);
+          seen.push_back(std::move(x));
+        };
+        BakeResult r;
+        std::string error;
+        ASSERT_TRUE(bake(scene, s, &r, &error, nullptr, &observer)) << error;
+        ASSERT_EQ(seen.size(), r.vertices);
+        const HemisphereSamples hs(bands, s.samples, s.seed, s.sampler);
+        const HemisphereProjector projector(bands, 0.0);
+        const int nc = bands * bands;
+        size_t mostlyOccluded = 0, partly = 0;
+        double worst = 0;
+        for (const Seen& x : seen) {
+          std::vector<double> b(nc, 0.0), c(nc), out(nc);
+          size_t occluded = 0;
+          for (int k = 0; k < s.samples; ++k) {
+            occluded += x.occluded[k];
+            if (!x.occluded[k])
+              for (int i = 0; i < nc; ++i) b[i] += hs.table[size_t(k) * nc + i];
+          }
+          mostlyOccluded += occluded * 2 > size_t(s.samples);
+          partly += occluded > 0 && occluded * 2 <= size_t(s.samples);
+          if (projection == Projection::Optimal)
+            projector.optimal(b.data(), c.data());
+          else
+            c = b;
+          ShRotation(bands, x.frame).apply(c.data(), out.data());
+          double scale = 1.0;
+          for (double v : out) scale = std::max(scale, std::abs(v));
+          for (int i = 0; i < nc; ++i) {
+            const double d = std::abs(out[i] - r.coefficients[x.vertex * nc + i]) / scale;
+            worst = std::max(worst, d);
+            ASSERT_LT(d, 1e-6) << "bands " << bands << " " << toString(projection) << " " << toString(frame) << " vertex "
+                               << x.vertex << " i " << i;
+          }
+        }
+        // Both of the bake's sums are exercised.
+        EXPECT_GT(mostlyOccluded, 10u);
+        EXPECT_GT(partly, 10u);
+      }
 }
 
 TEST(Bake, RejectsInvalidSettings) {

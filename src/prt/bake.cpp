@@ -10,6 +10,7 @@
 #include <cassert>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "prt/hemisphere.h"
@@ -141,6 +142,22 @@ uint32_t morton3(const Vec3f& p, const Bounds& b) {
   return spread(q[0]) | (spread(q[1]) << 1) | (spread(q[2]) << 2);
 }
 
+// One trace order: the sample indices in the order they are traced, and their directions in that order
+// (so that generating a ray reads the direction set contiguously).
+struct TraceOrder {
+  std::vector<uint32_t> index;
+  std::vector<float> directions;  // 3 per entry: samples->directions of index[k]
+};
+
+TraceOrder makeTraceOrder(const HemisphereSamples& samples, const std::vector<uint32_t>& index) {
+  TraceOrder t;
+  t.index = index;
+  t.directions.resize(3 * index.size());
+  for (size_t k = 0; k < index.size(); ++k)
+    for (int i = 0; i < 3; ++i) t.directions[3 * k + i] = samples.directions[3 * size_t(index[k]) + i];
+  return t;
+}
+
 // A group of vertices of one instance traced together.
 struct Group {
   uint32_t instance;
@@ -155,9 +172,12 @@ struct Baker::State {
   BakeSettings settings;
   std::unique_ptr<Tracer> tracer;
   std::unique_ptr<HemisphereSamples> samples;
-  std::vector<uint32_t> plainOrder;                // the identity: samples in index order
-  std::vector<uint32_t> traceOrder;                // samples->traceOrder, or plainOrder (sortRays off)
-  std::unique_ptr<HemisphereProjector> projector;  // null for the standard projection
+  TraceOrder plainOrder;                           // the identity: samples in index order
+  TraceOrder traceOrder;                           // samples->traceOrder, or plainOrder (sortRays off)
+  // The projection's rows, [sample][coefficient]: the table's (pi / N) Y_i(d_k) for the standard projection,
+  // A_z^-1 times them for the optimal one (so c_local = A_z^-1 b_local is a sum of rows, with no solve per
+  // vertex), and their total: the unoccluded vertex's c_local (A_z^-1 applied to the table's total).
+  std::vector<double> rows, rowTotal;
   double gramCondition = 0.0;
   std::vector<FrameTransforms> frames;             // per instance
   std::vector<double> diagonals;                   // per instance
@@ -230,10 +250,11 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
 // Traces the rays of one group: occluded[slot * N + k] for the group's slot-th vertex and sample k.
 // Coherent groups are traced sample-major, incoherent ones vertex-major; streams of kStreamSize rays; the
 // samples in the given order (State::traceOrder, or State::plainOrder for Baker::traceOnly(true)).
-uint64_t traceGroup(const Baker::State& st, const uint32_t* order, const VertexSetup* setups, size_t count,
+uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSetup* setups, size_t count,
                     std::vector<Ray>& rays, std::vector<uint8_t>& occluded) {
   const size_t n = size_t(st.samples->count);
-  const float* dirs = st.samples->directions.data();
+  const uint32_t* order = to.index.data();
+  const float* dirs = to.directions.data();
   const bool sampleMajor = st.settings.coherent;
   uint32_t valid[kCoherentGroup];
   size_t nv = 0;
@@ -242,90 +263,153 @@ uint64_t traceGroup(const Baker::State& st, const uint32_t* order, const VertexS
   const size_t total = nv * n;
   occluded.assign(count * n, 0);
   assert(rays.size() == kStreamSize);  // with the constant fields set (Scratch)
+  Ray* const rs = rays.data();
   uint64_t hits = 0;
-  // (vi, k): the valid vertex and the position in traceOrder of the next ray, advanced without divisions.
+  // Only what changes is written: Embree writes nothing but tfar (-inf when occluded), the rest is constant.
+  auto setRay = [](Ray& ray, const float org[3], const float f[3][3], const float* d) {
+    ray.orgX = org[0];
+    ray.orgY = org[1];
+    ray.orgZ = org[2];
+    ray.dirX = f[0][0] * d[0] + f[0][1] * d[1] + f[0][2] * d[2];
+    ray.dirY = f[1][0] * d[0] + f[1][1] * d[1] + f[1][2] * d[2];
+    ray.dirZ = f[2][0] * d[0] + f[2][1] * d[1] + f[2][2] * d[2];
+    ray.tfar = std::numeric_limits<float>::infinity();
+  };
+  // (vi, k): the valid vertex and the position in the order of the next ray, advanced without divisions.
   size_t vi = 0, k = 0;
   for (size_t start = 0; start < total; start += kStreamSize) {
     const size_t m = std::min(kStreamSize, total - start);
     const size_t vi0 = vi, k0 = k;
-    for (size_t j = 0; j < m; ++j) {
-      const VertexSetup& vs = setups[valid[vi]];
-      const float* d = dirs + 3 * size_t(order[k]);
-      // Only what changes: Embree writes nothing but tfar (-inf when occluded), the rest is constant.
-      Ray& ray = rays[j];
-      ray.orgX = vs.org[0];
-      ray.orgY = vs.org[1];
-      ray.orgZ = vs.org[2];
-      ray.dirX = vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2];
-      ray.dirY = vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2];
-      ray.dirZ = vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2];
-      ray.tfar = std::numeric_limits<float>::infinity();
-      if (sampleMajor) {
+    if (sampleMajor) {
+      for (size_t j = 0; j < m; ++j) {
+        const VertexSetup& vs = setups[valid[vi]];
+        setRay(rs[j], vs.org, vs.f, dirs + 3 * k);
         if (++vi == nv) vi = 0, ++k;
-      } else if (++k == n) {
-        k = 0, ++vi;
+      }
+    } else {
+      // Vertex-major: runs of one vertex's consecutive rays, its frame held in locals.
+      for (size_t j = 0; j < m;) {
+        const VertexSetup& vs = setups[valid[vi]];
+        float org[3], f[3][3];
+        std::copy(vs.org, vs.org + 3, org);
+        for (int r = 0; r < 3; ++r) std::copy(vs.f[r], vs.f[r] + 3, f[r]);
+        const size_t len = std::min(n - k, m - j);
+        const float* d = dirs + 3 * k;
+        for (size_t q = 0; q < len; ++q) setRay(rs[j + q], org, f, d + 3 * q);
+        j += len;
+        k += len;
+        if (k == n) k = 0, ++vi;
       }
     }
-    st.tracer->occluded(rays.data(), m, sampleMajor);
+    st.tracer->occluded(rs, m, sampleMajor);
+    // Results scattered by sample index, so the projection never depends on the order.
     size_t rv = vi0, rk = k0;
-    for (size_t j = 0; j < m; ++j) {
-      const uint8_t o = Tracer::isOccluded(rays[j]) ? 1 : 0;
-      occluded[valid[rv] * n + order[rk]] = o;
-      hits += o;
-      if (sampleMajor) {
+    if (sampleMajor) {
+      for (size_t j = 0; j < m; ++j) {
+        const uint8_t o = Tracer::isOccluded(rs[j]) ? 1 : 0;
+        occluded[valid[rv] * n + order[rk]] = o;
+        hits += o;
         if (++rv == nv) rv = 0, ++rk;
-      } else if (++rk == n) {
-        rk = 0, ++rv;
+      }
+    } else {
+      for (size_t j = 0; j < m;) {
+        uint8_t* occ = occluded.data() + valid[rv] * n;
+        const size_t len = std::min(n - rk, m - j);
+        for (size_t q = 0; q < len; ++q) {
+          const uint8_t o = Tracer::isOccluded(rs[j + q]) ? 1 : 0;
+          occ[order[rk + q]] = o;
+          hits += o;
+        }
+        j += len;
+        rk += len;
+        if (rk == n) rk = 0, ++rv;
       }
     }
   }
   return hits;
 }
 
+// The visibility as bits: bit (k & 63) of word k >> 6 is occ[k] (each 0 or 1); the occluded count.
+size_t visibilityBits(const uint8_t* occ, size_t n, std::vector<uint64_t>& bits) {
+  bits.resize((n + 63) / 64);
+  size_t occluded = 0;
+  for (size_t w = 0; w < bits.size(); ++w) {
+    const size_t base = w * 64, end = std::min(n, base + 64);
+    uint64_t m = 0;
+    if (end - base == 64) {
+      for (int b = 0; b < 8; ++b) {
+        uint64_t x;  // 8 bytes of 0 or 1: the multiply moves byte i's bit to bit 56 + i, no carries
+        std::memcpy(&x, occ + base + 8 * b, 8);
+        m |= ((x * 0x0102040810204080ull) >> 56) << (8 * b);
+      }
+    } else {
+      for (size_t k = base; k < end; ++k) m |= uint64_t(occ[k]) << (k - base);
+    }
+    bits[w] = m;
+    occluded += size_t(__builtin_popcountll(m));
+  }
+  return occluded;
+}
+
+// acc[0 .. nc) += the rows table[k * nc ..] of the visible samples k (Subtract: -= those of the occluded
+// ones), in index order. NC > 0 is nc known at compile time, so the sums stay in registers (bands <= 5);
+// NC = 0 is the general loop. Each coefficient is summed in the same order either way.
+template <int NC, bool Subtract>
+void sumRows(const double* table, int nc, const std::vector<uint64_t>& bits, size_t n, double* acc) {
+  constexpr int kStatic = NC > 0 ? NC : 1;
+  double s[kStatic];
+  if constexpr (NC > 0) {
+    assert(nc == NC);
+    for (int i = 0; i < NC; ++i) s[i] = acc[i];
+  }
+  for (size_t w = 0; w < bits.size(); ++w) {
+    const size_t live = n - w * 64;  // samples in this word
+    uint64_t m = Subtract ? bits[w] : ~bits[w] & (live >= 64 ? ~0ull : (1ull << live) - 1);
+    while (m) {
+      const size_t k = w * 64 + size_t(__builtin_ctzll(m));
+      m &= m - 1;
+      if constexpr (NC > 0) {
+        const double* row = table + k * NC;
+#pragma GCC unroll 32
+        for (int i = 0; i < NC; ++i) s[i] = Subtract ? s[i] - row[i] : s[i] + row[i];
+      } else {
+        const double* row = table + k * size_t(nc);
+        for (int i = 0; i < nc; ++i) acc[i] = Subtract ? acc[i] - row[i] : acc[i] + row[i];
+      }
+    }
+  }
+  if constexpr (NC > 0)
+    for (int i = 0; i < NC; ++i) acc[i] = s[i];
+}
+
+template <bool Subtract>
+void sumRows(const double* table, int nc, const std::vector<uint64_t>& bits, size_t n, double* acc) {
+  switch (nc) {
+    case 1: sumRows<1, Subtract>(table, nc, bits, n, acc); break;
+    case 4: sumRows<4, Subtract>(table, nc, bits, n, acc); break;
+    case 9: sumRows<9, Subtract>(table, nc, bits, n, acc); break;
+    case 16: sumRows<16, Subtract>(table, nc, bits, n, acc); break;
+    case 25: sumRows<25, Subtract>(table, nc, bits, n, acc); break;
+    default: sumRows<0, Subtract>(table, nc, bits, n, acc); break;
+  }
+}
+
 // Projects one vertex's visibility into out[0 .. bands^2).
-void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, std::vector<uint32_t>& scratch,
+void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, std::vector<uint64_t>& bits,
                    float* out) {
   const int nc = shCount(st.settings.bands);
   const size_t n = size_t(st.samples->count);
-  // The minority of the rays (visible or occluded), listed without branches on the visibility.
-  std::vector<uint32_t>& rows = scratch;
-  rows.resize(n);
-  size_t occludedCount = 0;
-  for (size_t k = 0; k < n; ++k) {
-    rows[occludedCount] = uint32_t(k);
-    occludedCount += occ[k];
-  }
-  const bool subtract = occludedCount * 2 <= n;
-  size_t count = occludedCount;
-  if (!subtract) {
-    count = 0;
-    for (size_t k = 0; k < n; ++k) {
-      rows[count] = uint32_t(k);
-      count += 1u - occ[k];
-    }
-  }
-  // b_local: sum the table rows of the visible rays, or subtract the occluded ones from the total,
-  // whichever is fewer. Either way a fully occluded vertex gives exact zeros and an unoccluded one the
-  // exact total.
-  double bl[kMaxCoefficients] = {};
-  const double* table = st.samples->table.data();
-  if (subtract) {
-    for (int i = 0; i < nc; ++i) bl[i] = st.samples->total[i];
-    for (size_t j = 0; j < count; ++j) {
-      const double* row = table + size_t(rows[j]) * nc;
-      for (int i = 0; i < nc; ++i) bl[i] -= row[i];
-    }
-  } else {
-    for (size_t j = 0; j < count; ++j) {
-      const double* row = table + size_t(rows[j]) * nc;
-      for (int i = 0; i < nc; ++i) bl[i] += row[i];
-    }
-  }
+  const size_t occluded = visibilityBits(occ, n, bits);
+  // c_local: the sum of the rows of the visible rays, or the total less the occluded ones, whichever is
+  // fewer. Either way a fully occluded vertex gives exact zeros and an unoccluded one the exact total.
   double cl[kMaxCoefficients];
-  if (st.projector)
-    st.projector->optimal(bl, cl);
-  else
-    std::copy(bl, bl + nc, cl);
+  if (occluded * 2 <= n) {
+    std::copy(st.rowTotal.begin(), st.rowTotal.end(), cl);
+    sumRows<true>(st.rows.data(), nc, bits, n, cl);
+  } else {
+    std::fill(cl, cl + nc, 0.0);
+    sumRows<false>(st.rows.data(), nc, bits, n, cl);
+  }
   // Rotate from the tangent frame to the output frame.
   double co[kMaxCoefficients];
   shRotate(st.settings.bands, st.settings.frame == Frame::World ? vs.fw : vs.g, cl, co);
@@ -336,7 +420,7 @@ void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t*
 struct Scratch {
   std::vector<Ray> rays;
   std::vector<uint8_t> occluded;
-  std::vector<uint32_t> rows;
+  std::vector<uint64_t> bits;
   Scratch() : rays(kStreamSize) {
     for (size_t j = 0; j < rays.size(); ++j) {
       Ray& r = rays[j];
@@ -400,12 +484,26 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
   st.tracer = Tracer::build(scene, settings.threads, error);
   if (!st.tracer) return nullptr;
   st.samples = std::make_unique<HemisphereSamples>(settings.bands, settings.samples, settings.seed, settings.sampler);
-  st.plainOrder.resize(size_t(settings.samples));
-  for (size_t k = 0; k < st.plainOrder.size(); ++k) st.plainOrder[k] = uint32_t(k);
-  st.traceOrder = settings.sortRays ? st.samples->traceOrder : st.plainOrder;
-  st.projector = std::make_unique<HemisphereProjector>(settings.bands, settings.regularization);
-  st.gramCondition = st.projector->condition;
-  if (settings.projection == Projection::Standard) st.projector.reset();
+  std::vector<uint32_t> identity(size_t(settings.samples));
+  for (size_t k = 0; k < identity.size(); ++k) identity[k] = uint32_t(k);
+  st.plainOrder = makeTraceOrder(*st.samples, identity);
+  st.traceOrder = settings.sortRays ? makeTraceOrder(*st.samples, st.samples->traceOrder) : st.plainOrder;
+  {
+    const HemisphereProjector projector(settings.bands, settings.regularization);
+    st.gramCondition = projector.condition;
+    HemisphereSamples& hs = *st.samples;
+    if (settings.projection == Projection::Standard) {
+      st.rows = std::move(hs.table);
+      st.rowTotal = hs.total;
+    } else {
+      const size_t nc = size_t(shCount(settings.bands));
+      st.rows.resize(hs.table.size());
+      for (size_t k = 0; k < size_t(hs.count); ++k) projector.optimal(&hs.table[k * nc], &st.rows[k * nc]);
+      st.rowTotal.resize(nc);
+      projector.optimal(hs.total.data(), st.rowTotal.data());
+    }
+    std::vector<double>().swap(hs.table);  // the rows replace it
+  }
   for (const Primitive& prim : scene.primitives) st.inward.push_back(inwardDirections(prim));
 
   const size_t group = settings.coherent ? kCoherentGroup : 1;
@@ -480,7 +578,7 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   std::atomic<size_t> unbakeable{0};
   float* out = result->coefficients.data();
   forEachGroup(st, [&](const Group& g, const VertexSetup* setups, Scratch& sc) {
-    traceGroup(st, st.traceOrder.data(), setups, g.count, sc.rays, sc.occluded);
+    traceGroup(st, st.traceOrder, setups, g.count, sc.rays, sc.occluded);
     size_t failed = 0;
     size_t done = 0;
     for (uint32_t i = 0; i < g.count; ++i) {
@@ -493,7 +591,7 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
         ++failed;
         continue;
       }
-      projectVertex(st, setups[i], &sc.occluded[i * n], sc.rows, dst);
+      projectVertex(st, setups[i], &sc.occluded[i * n], sc.bits, dst);
       if (observer)
         (*observer)(st.firstVertex[g.instance] + v, st.settings.frame == Frame::World ? setups[i].fw : setups[i].g,
                     &sc.occluded[i * n]);
@@ -506,7 +604,7 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
 
 uint64_t Baker::traceOnly(bool plainOrder) const {
   const State& st = *state_;
-  const uint32_t* order = plainOrder ? st.plainOrder.data() : st.traceOrder.data();
+  const TraceOrder& order = plainOrder ? st.plainOrder : st.traceOrder;
   std::atomic<uint64_t> hits{0};
   forEachGroup(st, [&](const Group& g, const VertexSetup* setups, Scratch& sc) {
     hits += traceGroup(st, order, setups, g.count, sc.rays, sc.occluded);

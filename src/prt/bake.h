@@ -12,7 +12,8 @@
 //     Sobol sequence, Owen-scrambled with the seed, mapped by the concentric map and Malley's method
 //     (sampling.h). With the density p(w) = cos(theta)/pi, the Monte Carlo estimate of the standard
 //     projection in that frame is  b_i = (pi / N) sum_k V(d_k) Y_i(d_k),  so the table (pi/N) Y_i(d_k) is
-//     computed once and each vertex only sums the rows of its visible (or, when fewer, occluded) rays.
+//     computed once and each vertex only sums the rows of its visible rays (or, when they are fewer,
+//     subtracts those of its occluded rays from the total), walking the set bits of its visibility.
 //  2. Each vertex gets its tangent frame G = [t b n] from its normal (sampling.h, tangentFrame), turned about
 //     n by an angle hashed from (seed, instance, vertex), which decorrelates neighbouring vertices' errors.
 //     The rays are G d_k in world space, traced vertex by vertex as incoherent rtcOccluded1M streams.
@@ -28,8 +29,11 @@
 //     so consecutive rays leave nearby points in nearly the same direction. Each vertex's estimate is as
 //     good as with its own angle (neighbours' errors are correlated instead). On the machines measured so
 //     far this is slower than incoherent streams (README, Performance), so it is off by default.
-//  3. b_local -> optimal c_local = A_z^-1 b_local (double precision, A_z exact), then the SH rotation M(G)
-//     takes the coefficients from the tangent frame to the output frame (sh.h, ShRotation).
+//  3. b_local -> optimal c_local = A_z^-1 b_local (double precision, A_z exact). The solve is linear, so it is
+//     folded into the table: for the optimal projection the rows are A_z^-1 (pi/N) Y(d_k), computed once,
+//     and the sum of step 1 gives c_local directly (no solve per vertex; equal to solving each vertex's
+//     b_local up to rounding, about 2e-7 of the largest coefficient at 8 bands). Then the SH rotation M(G)
+//     takes the coefficients from the tangent frame to the output frame (sh.h, shRotate).
 //
 // Frames. `world`: glTF world coordinates. `mesh`: the coordinates of the primitive's POSITION and NORMAL
 // attributes; when the node's world matrix W has scale or shear, its rotation part Q (W = Q S, polar

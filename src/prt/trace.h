@@ -36,7 +36,8 @@ class Tracer {
   // Tests rays[0 .. count) for occlusion in [tnear, tfar]; thread-safe. coherent: the stream holds
   // bundles of similar rays (Embree's RTC_INTERSECT_CONTEXT_FLAG_COHERENT), else incoherent rays.
   void occluded(Ray* rays, size_t count, bool coherent = false) const;
-  static bool isOccluded(const Ray& r) { return std::isinf(r.tfar) && r.tfar < 0.0f; }
+  // Embree sets tfar to -inf on occlusion and leaves it alone otherwise; a ray's tfar is >= tnear >= 0.
+  static bool isOccluded(const Ray& r) { return r.tfar < 0.0f; }
 
   // Closest hit of one ray in [tnear, tfar] (primary rays of the preview renderer); thread-safe.
   // instance: index into Scene::instances, -1 on a miss; triangle: index into that primitive's triangles
