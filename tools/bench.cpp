@@ -9,10 +9,15 @@
 //            else (no SH work): the best plain strategy;
 //   sorted   Baker::traceOnly() in the bake's own order (sortRays, bake.h): the same rays, each vertex's in
 //            Morton order of its sample points, so Embree's 16-wide packets hold neighbouring directions;
-//   bake     the full default bake (tracing in the sorted order, projection, solve, rotation, output
-//            files), bands 3 and 5; "write ms" is the part spent writing OUT.json and OUT.bin.
+//   bake     the full default bake (tracing in the sorted order, projection, rotation, output files),
+//            bands 3 and 5, writing a new OUT.json and OUT.bin (as a first bake, or CI on a clean clone);
+//            "write ms" is the part spent writing them;
+//   rebake   the same bake writing over an existing output that is already on disk (as a re-bake): the
+//            temporary file renamed over the old one makes ext4 write the new data out at once (its
+//            auto_da_alloc safeguard for replace-by-rename), which costs some 0.2-0.4 ms a file here;
+//            "replace ms" is that write.
 // bake/raw is the gain of the product over raw incoherent tracing, bake/sort its overhead over its own
-// tracing.
+// tracing, rebake/raw the gain when an output is replaced.
 // Each figure is the best of interleaved runs (at least `repeats`, and enough for 1.5e8 rays, at most 60),
 // so that the ratios are measured in one run on a shared machine. Peak memory is measured in a child process (its VmHWM less its resident size
 // before loading) against the sum of scene data, Embree's BVH and geometry (its memory monitor) and the
@@ -23,6 +28,7 @@
 // one direction) can gain with this Embree on this machine: every vertex's rays towards a shared set of
 // sphere directions, traced in four orders (see coherenceBound), at about 64, 256 and 1024 rays per vertex
 // (--quick: 64; sets of more than 1.5e8 rays are skipped).
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -158,6 +164,20 @@ void measureMemory(const char* self, const std::string& name, int samples) {
               peak / parts);
 }
 
+// A bake's two files (OUT.json and OUT.bin), removed; forced to the disk.
+void removeOutput(const std::string& manifest) {
+  std::remove(manifest.c_str());
+  std::remove(prt::bufferPathFor(manifest).c_str());
+}
+void settleOutput(const std::string& manifest) {
+  for (const std::string& p : {manifest, prt::bufferPathFor(manifest)}) {
+    const int fd = ::open(p.c_str(), O_RDONLY);
+    if (fd < 0) continue;
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
 void benchScene(const std::string& name, bool quick, int repeats, const char* self) {
   std::string error;
   prt::Scene scene;
@@ -167,15 +187,15 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
   }
   std::printf("\n== %s: %zu instances, %zu vertices, %zu triangles\n", name.c_str(), scene.instances.size(), scene.vertexCount(),
               scene.triangleCount());
-  std::printf("  %-7s %-7s %-5s %11s %11s %7s %11s %8s %8s %8s\n", "threads", "samples", "bands", "raw Mray/s", "sort Mray/s",
-              "sort/raw", "bake Mray/s", "bake/raw", "bake/sort", "write ms");
+  std::printf("  %-7s %-7s %-5s %11s %11s %7s %11s %8s %8s %8s %10s %10s\n", "threads", "samples", "bands", "raw Mray/s", "sort Mray/s",
+              "sort/raw", "bake Mray/s", "bake/raw", "bake/sort", "write ms", "rebake/raw", "replace ms");
   const int all = int(std::max(1u, std::thread::hardware_concurrency()));
   const std::vector<int> threadCounts = all > 1 ? std::vector<int>{1, all} : std::vector<int>{1};
   const std::vector<int> sampleCounts = quick ? std::vector<int>{256} : std::vector<int>{256, 1024};
   const std::string out = "/tmp/prtbake-bench-" + std::to_string(::getpid()) + ".json";
   struct Row {
     int threads, samples, bands;
-    double raw, sorted, bake;
+    double raw, sorted, bake, rebake;
   };
   std::vector<Row> rows;
   for (int samples : sampleCounts)
@@ -197,6 +217,7 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
       // at most 60 times.
       const int reps = std::max(repeats, std::min(60, int(std::ceil(1.5e8 / rays))));
       double tRaw[2] = {1e300, 1e300}, tSorted[2] = {1e300, 1e300}, tBake[2] = {1e300, 1e300}, tWrite[2] = {1e300, 1e300};
+      double tRebake[2] = {1e300, 1e300}, tReplace[2] = {1e300, 1e300};
       for (int rep = 0; rep < reps; ++rep) {
         for (int b = 0; b < 2; ++b) {
           double t0 = now();
@@ -208,6 +229,7 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
           prt::BakeSettings s = base;
           s.bands = b ? 5 : 3;
           prt::BakeResult r;
+          removeOutput(out);  // a new output: no file of that name
           t0 = now();
           bakers[b]->run(&r);
           const double t1 = now();
@@ -215,18 +237,27 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
           const double t2 = now();
           tBake[b] = std::min(tBake[b], t2 - t0);
           tWrite[b] = std::min(tWrite[b], t2 - t1);
+          // The same output written again over the first, once that has reached the disk (untimed fsync):
+          // what a re-bake pays over a first bake.
+          settleOutput(out);
+          const double t3 = now();
+          prt::writeBake(out, name, s, r, {}, &error);
+          const double t4 = now();
+          tReplace[b] = std::min(tReplace[b], t4 - t3);
+          tRebake[b] = std::min(tRebake[b], (t1 - t0) + (t4 - t3));
         }
       }
       for (int b = 0; b < 2; ++b) {
-        rows.push_back({threads, samples, b ? 5 : 3, rays / tRaw[b] * 1e-6, rays / tSorted[b] * 1e-6, rays / tBake[b] * 1e-6});
+        rows.push_back({threads, samples, b ? 5 : 3, rays / tRaw[b] * 1e-6, rays / tSorted[b] * 1e-6, rays / tBake[b] * 1e-6,
+                        rays / tRebake[b] * 1e-6});
         const Row& r = rows.back();
-        std::printf("  %-7d %-7d %-5d %11.2f %11.2f %8.3f %11.2f %8.3f %9.3f %8.2f\n", r.threads, r.samples, r.bands, r.raw,
-                    r.sorted, r.sorted / r.raw, r.bake, r.bake / r.raw, r.bake / r.sorted, tWrite[b] * 1e3);
+        std::printf("  %-7d %-7d %-5d %11.2f %11.2f %8.3f %11.2f %8.3f %9.3f %8.2f %10.3f %10.2f\n", r.threads, r.samples, r.bands,
+                    r.raw, r.sorted, r.sorted / r.raw, r.bake, r.bake / r.raw, r.bake / r.sorted, tWrite[b] * 1e3,
+                    r.rebake / r.raw, tReplace[b] * 1e3);
       }
       std::fflush(stdout);
     }
-  std::remove(out.c_str());
-  std::remove(prt::bufferPathFor(out).c_str());
+  removeOutput(out);
   if (threadCounts.size() > 1) {
     for (const Row& a : rows)
       for (const Row& b : rows)
