@@ -205,15 +205,16 @@ ShRotation::ShRotation(int bands, const double r[3][3]) : bands_(bands) {
 
 namespace {
 
-// In place: the SH rotation of Rz(angle), given c1 = cos(angle), s1 = sin(angle), for bands 1.. :
+// In place: the SH rotation of Rz(angle), given c1 = cos(angle), s1 = sin(angle), for bands 1 .. B-1:
 // (Y_m, Y_-m) turn by m * angle.
-void rotateZ(int bands, double c1, double s1, double* v) {
+template <int B>
+void rotateZ(double c1, double s1, double* v) {
   double c = 1.0, s = 0.0;
-  for (int m = 1; m < bands; ++m) {
+  for (int m = 1; m < B; ++m) {
     const double cn = c * c1 - s * s1, sn = s * c1 + c * s1;  // cos(m a), sin(m a) by the angle sum
     c = cn;
     s = sn;
-    for (int l = m; l < bands; ++l) {
+    for (int l = m; l < B; ++l) {
       double& p = v[shIndex(l, m)];
       double& q = v[shIndex(l, -m)];
       const double pm = p, qm = q;
@@ -259,19 +260,35 @@ void quarterTurnBand(const double* b, const double* x, double* y) {
   for (int i = 0; i < n; ++i) y[i] = acc[i];
 }
 
-using QuarterTurnBandFn = void (*)(const double*, const double*, double*);
-constexpr QuarterTurnBandFn kQuarterTurnBand[kMaxBands] = {
-    quarterTurnBand<0>, quarterTurnBand<1>, quarterTurnBand<2>, quarterTurnBand<3>,
-    quarterTurnBand<4>, quarterTurnBand<5>, quarterTurnBand<6>, quarterTurnBand<7>};
-static_assert(kMaxBands == 8, "one quarterTurnBand instance per band");
+// out = M in (transpose: M^T in) with the fixed quarter turn, bands L .. B-1 (out[0] = in[0] for band 0).
+template <int L, int B>
+void applyQuarterTurnX(bool transpose, const double* in, double* out) {
+  if constexpr (L == 0) {
+    out[0] = in[0];
+    applyQuarterTurnX<1, B>(transpose, in, out);
+  } else if constexpr (L < B) {
+    const QuarterTurnX& q = quarterTurnX();
+    // M in = (M^T)^T in: the block applied is stored transposed.
+    const double* blocks = transpose ? q.forward : q.transposed;
+    quarterTurnBand<L>(blocks + shBlockOffset(L), in + L * L, out + L * L);
+    applyQuarterTurnX<L + 1, B>(transpose, in, out);
+  }
+}
 
-// out = M in (transpose: M^T in) with the fixed quarter turn, band by band.
-void applyQuarterTurnX(int bands, bool transpose, const double* in, double* out) {
-  const QuarterTurnX& q = quarterTurnX();
-  // M in = (M^T)^T in: the block applied is stored transposed.
-  const double* blocks = transpose ? q.forward : q.transposed;
-  out[0] = in[0];
-  for (int l = 1; l < bands; ++l) kQuarterTurnBand[l](blocks + shBlockOffset(l), in + l * l, out + l * l);
+// The rotation of shRotate for B bands, given the cosines and sines of its zyz angles and the sign of det R.
+template <int B>
+void rotateZyz(const double cs[3][2], double sign, const double* in, double* out) {
+  constexpr int n = B * B;
+  double t0[n], t1[n];
+  for (int i = 0; i < n; ++i) t0[i] = in[i];
+  rotateZ<B>(cs[2][0], cs[2][1], t0);  // gamma
+  applyQuarterTurnX<0, B>(false, t0, t1);
+  rotateZ<B>(cs[1][0], cs[1][1], t1);  // beta
+  applyQuarterTurnX<0, B>(true, t1, out);
+  rotateZ<B>(cs[0][0], cs[0][1], out);  // alpha
+  if (sign < 0.0)
+    for (int l = 1; l < B; l += 2)
+      for (int i = l * l; i < (l + 1) * (l + 1); ++i) out[i] = -out[i];
 }
 
 // (c, s) / |(c, s)|: the cosine and sine of the angle of the vector (c, s); (1, 0) for the zero vector.
@@ -291,7 +308,6 @@ void unitAngle(double& c, double& s) {
 
 void shRotate(int bands, const double r[3][3], const double* in, double* out) {
   assert(bands >= 1 && bands <= kMaxBands && in != out);
-  const int n = shCount(bands);
   double a[3][3];
   const double det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
                      r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
@@ -312,16 +328,18 @@ void shRotate(int bands, const double r[3][3], const double* in, double* out) {
   double cg = cb * z0 - sb * a[2][0], sg = z1;
   unitAngle(cg, sg);
 
-  double t0[kMaxCoefficients], t1[kMaxCoefficients];
-  std::copy(in, in + n, t0);
-  rotateZ(bands, cg, sg, t0);
-  applyQuarterTurnX(bands, false, t0, t1);
-  rotateZ(bands, cb, sb, t1);
-  applyQuarterTurnX(bands, true, t1, out);
-  rotateZ(bands, ca, sa, out);
-  if (sign < 0.0)
-    for (int l = 1; l < bands; l += 2)
-      for (int i = l * l; i < (l + 1) * (l + 1); ++i) out[i] = -out[i];
+  const double cs[3][2] = {{ca, sa}, {cb, sb}, {cg, sg}};
+  switch (bands) {
+    case 1: rotateZyz<1>(cs, sign, in, out); break;
+    case 2: rotateZyz<2>(cs, sign, in, out); break;
+    case 3: rotateZyz<3>(cs, sign, in, out); break;
+    case 4: rotateZyz<4>(cs, sign, in, out); break;
+    case 5: rotateZyz<5>(cs, sign, in, out); break;
+    case 6: rotateZyz<6>(cs, sign, in, out); break;
+    case 7: rotateZyz<7>(cs, sign, in, out); break;
+    default: rotateZyz<8>(cs, sign, in, out); break;
+  }
+  static_assert(kMaxBands == 8, "one rotateZyz instance per band count");
 }
 
 void ShRotation::apply(const double* in, double* out) const {
