@@ -193,6 +193,7 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
   const std::vector<int> threadCounts = all > 1 ? std::vector<int>{1, all} : std::vector<int>{1};
   const std::vector<int> sampleCounts = quick ? std::vector<int>{256} : std::vector<int>{256, 1024};
   const std::string out = "/tmp/prtbake-bench-" + std::to_string(::getpid()) + ".json";
+  removeOutput(out);
   struct Row {
     int threads, samples, bands;
     double raw, sorted, bake, rebake;
@@ -229,7 +230,7 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
           prt::BakeSettings s = base;
           s.bands = b ? 5 : 3;
           prt::BakeResult r;
-          removeOutput(out);  // a new output: no file of that name
+          // A new output (the last one was removed once on the disk, below, before the traces above).
           t0 = now();
           bakers[b]->run(&r);
           const double t1 = now();
@@ -245,6 +246,10 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
           const double t4 = now();
           tReplace[b] = std::min(tReplace[b], t4 - t3);
           tRebake[b] = std::min(tRebake[b], (t1 - t0) + (t4 - t3));
+          // Untimed: wait for the disk (the replaced data is being written out), then remove the output, so
+          // that the next bake writes a new one and nothing of this one is still in flight.
+          settleOutput(out);
+          removeOutput(out);
         }
       }
       for (int b = 0; b < 2; ++b) {

@@ -143,20 +143,11 @@ uint32_t morton3(const Vec3f& p, const Bounds& b) {
 }
 
 // One trace order: the sample indices in the order they are traced, and their directions in that order
-// (so that generating a ray reads the direction set contiguously).
+// (so that generating a ray reads the direction set contiguously). Views of State's storage.
 struct TraceOrder {
-  std::vector<uint32_t> index;
-  std::vector<float> directions;  // 3 per entry: samples->directions of index[k]
+  const uint32_t* index = nullptr;
+  const float* directions = nullptr;  // 3 per entry: samples->directions of index[k]
 };
-
-TraceOrder makeTraceOrder(const HemisphereSamples& samples, const std::vector<uint32_t>& index) {
-  TraceOrder t;
-  t.index = index;
-  t.directions.resize(3 * index.size());
-  for (size_t k = 0; k < index.size(); ++k)
-    for (int i = 0; i < 3; ++i) t.directions[3 * k + i] = samples.directions[3 * size_t(index[k]) + i];
-  return t;
-}
 
 // A group of vertices of one instance traced together.
 struct Group {
@@ -172,7 +163,9 @@ struct Baker::State {
   BakeSettings settings;
   std::unique_ptr<Tracer> tracer;
   std::unique_ptr<HemisphereSamples> samples;
-  TraceOrder plainOrder;                           // the identity: samples in index order
+  std::vector<uint32_t> identity;                  // 0 .. N-1
+  std::vector<float> sortedDirections;             // samples->directions in samples->traceOrder
+  TraceOrder plainOrder;                           // index order: identity, samples->directions
   TraceOrder traceOrder;                           // samples->traceOrder, or plainOrder (sortRays off)
   // The projection's rows, [sample][coefficient]: the table's (pi / N) Y_i(d_k) for the standard projection,
   // A_z^-1 times them for the optimal one (so c_local = A_z^-1 b_local is a sum of rows, with no solve per
@@ -253,8 +246,8 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
 uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSetup* setups, size_t count,
                     std::vector<Ray>& rays, std::vector<uint8_t>& occluded) {
   const size_t n = size_t(st.samples->count);
-  const uint32_t* order = to.index.data();
-  const float* dirs = to.directions.data();
+  const uint32_t* order = to.index;
+  const float* dirs = to.directions;
   const bool sampleMajor = st.settings.coherent;
   uint32_t valid[kCoherentGroup];
   size_t nv = 0;
@@ -484,10 +477,19 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
   st.tracer = Tracer::build(scene, settings.threads, error);
   if (!st.tracer) return nullptr;
   st.samples = std::make_unique<HemisphereSamples>(settings.bands, settings.samples, settings.seed, settings.sampler);
-  std::vector<uint32_t> identity(size_t(settings.samples));
-  for (size_t k = 0; k < identity.size(); ++k) identity[k] = uint32_t(k);
-  st.plainOrder = makeTraceOrder(*st.samples, identity);
-  st.traceOrder = settings.sortRays ? makeTraceOrder(*st.samples, st.samples->traceOrder) : st.plainOrder;
+  {
+    const HemisphereSamples& hs = *st.samples;
+    st.identity.resize(size_t(hs.count));
+    for (size_t k = 0; k < st.identity.size(); ++k) st.identity[k] = uint32_t(k);
+    st.plainOrder = {st.identity.data(), hs.directions.data()};
+    st.traceOrder = st.plainOrder;
+    if (settings.sortRays) {
+      st.sortedDirections.resize(hs.directions.size());
+      for (size_t k = 0; k < hs.traceOrder.size(); ++k)
+        for (int i = 0; i < 3; ++i) st.sortedDirections[3 * k + i] = hs.directions[3 * size_t(hs.traceOrder[k]) + i];
+      st.traceOrder = {hs.traceOrder.data(), st.sortedDirections.data()};
+    }
+  }
   {
     const HemisphereProjector projector(settings.bands, settings.regularization);
     st.gramCondition = projector.condition;
