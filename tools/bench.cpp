@@ -19,9 +19,10 @@
 // bake/raw is the gain of the product over raw incoherent tracing, bake/sort its overhead over its own
 // tracing, rebake/raw the gain when an output is replaced.
 // Each figure is the best of interleaved runs (at least `repeats`, and enough for 1.5e8 rays, at most 60),
-// so that the ratios are measured in one run on a shared machine. Peak memory is measured in a child process (its VmHWM less its resident size
-// before loading) against the sum of scene data, Embree's BVH and geometry (its memory monitor) and the
-// output buffer.
+// so that the ratios are measured in one run on a shared machine. Peak memory is measured in a child process
+// (its VmHWM less its resident size before loading) against the sum of scene data, Embree's BVH and
+// geometry (its memory monitor) and the output buffer; then again less the peak of a one-triangle bake
+// (the runtime's fixed part).
 // --quality prints the bunny's RMS coefficient error against a 65,536-ray reference for the Sobol and the
 // independent random sampler.
 // --coherence (instead of the timing matrix) bounds what coherence across vertices (neighbouring origins,
@@ -81,6 +82,15 @@ bool loadScene(const std::string& name, prt::Scene* scene, std::string* error) {
     *scene = largeScene();
     return true;
   }
+  if (name == "triangle") {  // one triangle: what the memory of a bake costs whatever the scene
+    prt::Primitive p;
+    p.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    p.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
+    p.triangles = {0, 1, 2};
+    scene->primitives = {p};
+    scene->instances = {{0, 0, prt::Mat4()}};
+    return true;
+  }
   if (name == "bunny") return prt::loadPly(kSource + "/../shared/gltf-samples/StanfordBunny/ply/bun_zipper.ply", scene, error);
   prt::LoadOptions lo;
   for (const char* ext : {".glb", ".gltf"}) {
@@ -135,9 +145,16 @@ int memoryChild(const std::string& name, int samples) {
   return 0;
 }
 
-void measureMemory(const char* self, const std::string& name, int samples) {
+struct MemoryFigures {
+  size_t scene = 0, bvh = 0, out = 0;
+  long base = 0, hwm = 0;  // KiB
+  double peak() const { return double(hwm - base) * 1024.0; }
+  double parts() const { return double(scene + bvh + out); }
+};
+
+bool memoryChildRun(const char* self, const std::string& name, int samples, MemoryFigures* m) {
   int fds[2];
-  if (pipe(fds) != 0) return;
+  if (pipe(fds) != 0) return false;
   pid_t pid = fork();
   if (pid == 0) {
     dup2(fds[1], 1);
@@ -152,16 +169,24 @@ void measureMemory(const char* self, const std::string& name, int samples) {
   close(fds[0]);
   int st = 0;
   waitpid(pid, &st, 0);
-  size_t scene = 0, bvh = 0, out = 0;
-  long base = 0, hwm = 0;
-  if (n <= 0 || std::sscanf(buf, "%zu %zu %zu %ld %ld", &scene, &bvh, &out, &base, &hwm) != 5) {
+  return n > 0 && std::sscanf(buf, "%zu %zu %zu %ld %ld", &m->scene, &m->bvh, &m->out, &m->base, &m->hwm) == 5;
+}
+
+// Peak memory against scene + BVH + output; and the same less what a one-triangle bake peaks at (the
+// runtime's fixed part: worker threads, their stacks and allocator arenas, Embree's device), which is what
+// a scene of a few thousand triangles mostly shows.
+void measureMemory(const char* self, const std::string& name, int samples) {
+  MemoryFigures m, fixed;
+  if (!memoryChildRun(self, name, samples, &m) || !memoryChildRun(self, "triangle", samples, &fixed)) {
     std::printf("  memory: child failed\n");
     return;
   }
-  const double peak = double(hwm - base) * 1024.0, parts = double(scene + bvh + out);
+  const double mib = 1048576.0, variable = m.peak() - fixed.peak();
   std::printf("  memory (%d samples, all threads): peak %.1f MiB over a %.1f MiB baseline; scene %.1f + BVH %.1f + output %.1f = %.1f MiB; ratio %.2f\n",
-              samples, peak / 1048576.0, base / 1024.0, scene / 1048576.0, bvh / 1048576.0, out / 1048576.0, parts / 1048576.0,
-              peak / parts);
+              samples, m.peak() / mib, m.base / 1024.0, m.scene / mib, m.bvh / mib, m.out / mib, m.parts() / mib,
+              m.peak() / m.parts());
+  std::printf("  memory less a one-triangle bake's peak (%.1f MiB): %.1f MiB; ratio %.2f\n", fixed.peak() / mib, variable / mib,
+              variable / m.parts());
 }
 
 // A bake's two files (OUT.json and OUT.bin), removed; forced to the disk.
@@ -192,8 +217,11 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
   const int all = int(std::max(1u, std::thread::hardware_concurrency()));
   const std::vector<int> threadCounts = all > 1 ? std::vector<int>{1, all} : std::vector<int>{1};
   const std::vector<int> sampleCounts = quick ? std::vector<int>{256} : std::vector<int>{256, 1024};
-  const std::string out = "/tmp/prtbake-bench-" + std::to_string(::getpid()) + ".json";
-  removeOutput(out);
+  // Every bake writes a new output of its own (nothing is deleted while the figures are taken: on this ext4,
+  // mounted with discard, a freshly deleted output of tens of MiB stalls the next write on the journal);
+  // all are removed at the end.
+  const std::string outBase = "/tmp/prtbake-bench-" + std::to_string(::getpid()) + "-";
+  std::vector<std::string> outputs;
   struct Row {
     int threads, samples, bands;
     double raw, sorted, bake, rebake;
@@ -230,7 +258,8 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
           prt::BakeSettings s = base;
           s.bands = b ? 5 : 3;
           prt::BakeResult r;
-          // A new output (the last one was removed once on the disk, below, before the traces above).
+          outputs.push_back(outBase + std::to_string(outputs.size()) + ".json");
+          const std::string& out = outputs.back();
           t0 = now();
           bakers[b]->run(&r);
           const double t1 = now();
@@ -246,10 +275,9 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
           const double t4 = now();
           tReplace[b] = std::min(tReplace[b], t4 - t3);
           tRebake[b] = std::min(tRebake[b], (t1 - t0) + (t4 - t3));
-          // Untimed: wait for the disk (the replaced data is being written out), then remove the output, so
-          // that the next bake writes a new one and nothing of this one is still in flight.
+          // Untimed: wait for the disk (the replaced data is being written out), so that nothing of this
+          // output is still in flight when the next figures are taken.
           settleOutput(out);
-          removeOutput(out);
         }
       }
       for (int b = 0; b < 2; ++b) {
@@ -262,7 +290,7 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
       }
       std::fflush(stdout);
     }
-  removeOutput(out);
+  for (const std::string& o : outputs) removeOutput(o);
   if (threadCounts.size() > 1) {
     for (const Row& a : rows)
       for (const Row& b : rows)
