@@ -22,7 +22,7 @@
 //     leaves one origin within a small cone of directions (for 1024 samples a dyadic square of 1/64 of the
 //     square, by the net property of the Sobol set exactly 16 points). This only reorders the tracing: occluded[k] is still
 //     stored and summed by sample index, so the coefficients are bit-identical to the plain sample order,
-//     and the bench measures 1.03-1.23x faster tracing at 1024 rays, about the same at 256 (README).
+//     and the bench measures 1.06-1.17x faster tracing at 1024 rays, 1.00-1.07x at 256 (README).
 //     Optionally (coherent = true) vertices are baked in groups instead: within each instance they are
 //     sorted along a Morton curve of their mesh-space positions and cut into groups of kCoherentGroup that
 //     share one angle, and a group's rays are traced sample-major ([sample][vertex]) as coherent streams,
