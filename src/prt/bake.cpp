@@ -493,18 +493,21 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
   {
     const HemisphereProjector projector(settings.bands, settings.regularization);
     st.gramCondition = projector.condition;
+    // The rows take over the samples' table (transformed in place for the optimal projection: no second
+    // table of N x bands^2 doubles).
     HemisphereSamples& hs = *st.samples;
-    if (settings.projection == Projection::Standard) {
-      st.rows = std::move(hs.table);
-      st.rowTotal = hs.total;
-    } else {
+    st.rows = std::move(hs.table);
+    st.rowTotal = hs.total;
+    hs.table.clear();
+    if (settings.projection == Projection::Optimal) {
       const size_t nc = size_t(shCount(settings.bands));
-      st.rows.resize(hs.table.size());
-      for (size_t k = 0; k < size_t(hs.count); ++k) projector.optimal(&hs.table[k * nc], &st.rows[k * nc]);
-      st.rowTotal.resize(nc);
+      double row[kMaxCoefficients];
+      for (size_t k = 0; k < size_t(hs.count); ++k) {
+        std::copy(&st.rows[k * nc], &st.rows[k * nc] + nc, row);
+        projector.optimal(row, &st.rows[k * nc]);
+      }
       projector.optimal(hs.total.data(), st.rowTotal.data());
     }
-    std::vector<double>().swap(hs.table);  // the rows replace it
   }
   for (const Primitive& prim : scene.primitives) st.inward.push_back(inwardDirections(prim));
 
