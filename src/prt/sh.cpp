@@ -226,8 +226,8 @@ void rotateZ(double c1, double s1, double* v) {
 
 // M(Rx(90 degrees)) for every band, and its transpose, each block row-major, built once.
 struct QuarterTurnX {
-  double forward[kMaxCoefficients * kMaxCoefficients];
-  double transposed[kMaxCoefficients * kMaxCoefficients];
+  double forward[shBlockOffset(kMaxBands)];
+  double transposed[shBlockOffset(kMaxBands)];
   QuarterTurnX() {
     static const double rx[3][3] = {{1, 0, 0}, {0, 0, -1}, {0, 1, 0}};
     const ShRotation q(kMaxBands, rx);
