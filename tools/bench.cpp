@@ -14,7 +14,7 @@
 //            "write ms" is the part spent writing them;
 //   rebake   the same bake writing over an existing output that is already on disk (as a re-bake): the
 //            temporary file renamed over the old one makes ext4 write the new data out at once (its
-//            auto_da_alloc safeguard for replace-by-rename), which costs some 0.2-0.4 ms a file here;
+//            auto_da_alloc safeguard for replace-by-rename), which costs some 0.2-0.6 ms a file here;
 //            "replace ms" is that write.
 // bake/raw is the gain of the product over raw incoherent tracing, bake/sort its overhead over its own
 // tracing, rebake/raw the gain when an output is replaced.
@@ -189,11 +189,12 @@ void measureMemory(const char* self, const std::string& name, int samples) {
               variable / m.parts());
 }
 
-// A bake's two files (OUT.json and OUT.bin), removed; forced to the disk.
+// Removes a bake's two files (OUT.json and OUT.bin).
 void removeOutput(const std::string& manifest) {
   std::remove(manifest.c_str());
   std::remove(prt::bufferPathFor(manifest).c_str());
 }
+// Waits until a bake's two files are on the disk (fsync).
 void settleOutput(const std::string& manifest) {
   for (const std::string& p : {manifest, prt::bufferPathFor(manifest)}) {
     const int fd = ::open(p.c_str(), O_RDONLY);
