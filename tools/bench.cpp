@@ -1,6 +1,6 @@
 // prtbake-bench: how fast the bake is against Embree's own speed, on the same rays, in one run.
 //
-//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality] [--coherence]
+//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality] [--coherence] [--memory]
 //
 // For each scene, thread count (1 and all cores) and sample count (256, 1024) it times, after the same
 // preparation (BVH build, tables):
@@ -21,8 +21,9 @@
 // Each figure is the best of interleaved runs (at least `repeats`, and enough for 1.5e8 rays, at most 60),
 // so that the ratios are measured in one run on a shared machine. Peak memory is measured in a child process
 // (its VmHWM less its resident size before loading) against the sum of scene data, Embree's BVH and
-// geometry (its memory monitor) and the output buffer; then again less the peak of a one-triangle bake
-// (the runtime's fixed part).
+// geometry (its memory monitor) and the output buffer, with how much of it is code pages; then the peak of
+// a second bake in that process, which is the bake's data alone (memoryChild). --memory prints only the
+// memory figures.
 // --quality prints the bunny's RMS coefficient error against a 65,536-ray reference for the Sobol and the
 // independent random sampler.
 // --coherence (instead of the timing matrix) bounds what coherence across vertices (neighbouring origins,
@@ -30,6 +31,7 @@
 // sphere directions, traced in four orders (see coherenceBound), at about 64, 256 and 1024 rays per vertex
 // (--quick: 64; sets of more than 1.5e8 rays are skipped).
 #include <fcntl.h>
+#include <malloc.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -82,15 +84,6 @@ bool loadScene(const std::string& name, prt::Scene* scene, std::string* error) {
     *scene = largeScene();
     return true;
   }
-  if (name == "triangle") {  // one triangle: what the memory of a bake costs whatever the scene
-    prt::Primitive p;
-    p.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-    p.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
-    p.triangles = {0, 1, 2};
-    scene->primitives = {p};
-    scene->instances = {{0, 0, prt::Mat4()}};
-    return true;
-  }
   if (name == "bunny") return prt::loadPly(kSource + "/../shared/gltf-samples/StanfordBunny/ply/bun_zipper.ply", scene, error);
   prt::LoadOptions lo;
   for (const char* ext : {".glb", ".gltf"}) {
@@ -122,34 +115,62 @@ long statusKb(const char* field) {
   return 0;
 }
 
-// Memory child (a fresh process, so VmHWM is its own): bake `name` at all threads with output, print
-// the resident size before loading, the peak, and the parts.
-int memoryChild(const std::string& name, int samples) {
-  const long startKb = statusKb("VmRSS");
+// One bake as a user runs it: load `name`, bake at all threads, write the output (then removed). The parts
+// the memory is compared with: scene data, Embree's BVH and geometry, the output buffer.
+struct MemoryParts {
+  size_t scene = 0, bvh = 0, out = 0;
+};
+bool bakeOnce(const std::string& name, int samples, MemoryParts* parts) {
   std::string error;
   prt::Scene scene;
   if (!loadScene(name, &scene, &error)) {
     std::fprintf(stderr, "%s\n", error.c_str());
-    return 1;
+    return false;
   }
   prt::BakeSettings s;
   s.samples = samples;
   prt::BakeResult r;
-  if (!prt::bake(scene, s, &r, &error)) return 1;
+  if (!prt::bake(scene, s, &r, &error)) return false;
   const std::string out = "/tmp/prtbake-bench-" + std::to_string(::getpid()) + ".json";
-  if (!prt::writeBake(out, name, s, r, {}, &error)) return 1;
+  if (!prt::writeBake(out, name, s, r, {}, &error)) return false;
   std::remove(out.c_str());
   std::remove(prt::bufferPathFor(out).c_str());
-  std::printf("%zu %zu %zu %ld %ld\n", sceneBytes(scene), r.traceMemoryBytes, r.coefficients.size() * sizeof(float), startKb,
-              statusKb("VmHWM"));
+  *parts = {sceneBytes(scene), r.traceMemoryBytes, r.coefficients.size() * sizeof(float)};
+  return true;
+}
+
+// Memory child (a fresh process, so VmHWM is its own). It bakes `name` twice and prints, in KiB: the
+// resident size before loading and the peak of the first bake (the whole cost a user sees); how much of
+// that growth is file-backed (RssFile: the pages of prtbake's and its libraries' code that the bake
+// touched); and the peak of the second bake over its start, after the first bake's memory was returned
+// (malloc_trim) and VmHWM reset (/proc/self/clear_refs): the code is then resident and the worker threads
+// exist, so this is the bake's data alone. -1 if the reset is not available.
+int memoryChild(const std::string& name, int samples) {
+  const long startKb = statusKb("VmRSS"), startFileKb = statusKb("RssFile");
+  MemoryParts parts;
+  if (!bakeOnce(name, samples, &parts)) return 1;
+  const long hwmKb = statusKb("VmHWM"), fileKb = statusKb("RssFile") - startFileKb;
+  malloc_trim(0);
+  long dataKb = -1;
+  {
+    std::ofstream reset("/proc/self/clear_refs");
+    reset << "5" << std::flush;
+    if (reset && statusKb("VmHWM") <= statusKb("VmRSS")) dataKb = 0;
+  }
+  if (dataKb == 0) {
+    const long baseKb = statusKb("VmRSS");
+    if (!bakeOnce(name, samples, &parts)) return 1;
+    dataKb = statusKb("VmHWM") - baseKb;
+  }
+  std::printf("%zu %zu %zu %ld %ld %ld %ld\n", parts.scene, parts.bvh, parts.out, startKb, hwmKb, fileKb, dataKb);
   return 0;
 }
 
 struct MemoryFigures {
-  size_t scene = 0, bvh = 0, out = 0;
-  long base = 0, hwm = 0;  // KiB
+  MemoryParts parts;
+  long base = 0, hwm = 0, file = 0, data = -1;  // KiB
   double peak() const { return double(hwm - base) * 1024.0; }
-  double parts() const { return double(scene + bvh + out); }
+  double sum() const { return double(parts.scene + parts.bvh + parts.out); }
 };
 
 bool memoryChildRun(const char* self, const std::string& name, int samples, MemoryFigures* m) {
@@ -169,24 +190,28 @@ bool memoryChildRun(const char* self, const std::string& name, int samples, Memo
   close(fds[0]);
   int st = 0;
   waitpid(pid, &st, 0);
-  return n > 0 && std::sscanf(buf, "%zu %zu %zu %ld %ld", &m->scene, &m->bvh, &m->out, &m->base, &m->hwm) == 5;
+  return n > 0 && std::sscanf(buf, "%zu %zu %zu %ld %ld %ld %ld", &m->parts.scene, &m->parts.bvh, &m->parts.out, &m->base,
+                              &m->hwm, &m->file, &m->data) == 7;
 }
 
-// Peak memory against scene + BVH + output; and the same less what a one-triangle bake peaks at (the
-// runtime's fixed part: worker threads, their stacks and allocator arenas, Embree's device), which is what
-// a scene of a few thousand triangles mostly shows.
+// Peak memory against scene + BVH + output: the whole peak, what of it is code pages, and the bake's data
+// alone (memoryChild). On scenes of a few thousand triangles the whole peak is mostly the runtime's fixed
+// part (code pages, worker threads and their stacks, allocator arenas, Embree's device).
 void measureMemory(const char* self, const std::string& name, int samples) {
-  MemoryFigures m, fixed;
-  if (!memoryChildRun(self, name, samples, &m) || !memoryChildRun(self, "triangle", samples, &fixed)) {
+  MemoryFigures m;
+  if (!memoryChildRun(self, name, samples, &m)) {
     std::printf("  memory: child failed\n");
     return;
   }
-  const double mib = 1048576.0, variable = m.peak() - fixed.peak();
-  std::printf("  memory (%d samples, all threads): peak %.1f MiB over a %.1f MiB baseline; scene %.1f + BVH %.1f + output %.1f = %.1f MiB; ratio %.2f\n",
-              samples, m.peak() / mib, m.base / 1024.0, m.scene / mib, m.bvh / mib, m.out / mib, m.parts() / mib,
-              m.peak() / m.parts());
-  std::printf("  memory less a one-triangle bake's peak (%.1f MiB): %.1f MiB; ratio %.2f\n", fixed.peak() / mib, variable / mib,
-              variable / m.parts());
+  const double mib = 1048576.0;
+  std::printf("  memory (%d samples, all threads): peak %.1f MiB over a %.1f MiB baseline (%.1f MiB of it code pages); scene %.1f + BVH %.1f + output %.1f = %.1f MiB; ratio %.2f\n",
+              samples, m.peak() / mib, m.base / 1024.0, m.file / 1024.0, m.parts.scene / mib, m.parts.bvh / mib,
+              m.parts.out / mib, m.sum() / mib, m.peak() / m.sum());
+  if (m.data >= 0)
+    std::printf("  memory, data alone (a second bake in the same process): peak %.2f MiB; ratio %.2f\n", m.data / 1024.0,
+                m.data * 1024.0 / m.sum());
+  else
+    std::printf("  memory, data alone: n/a (no /proc/self/clear_refs)\n");
 }
 
 // Removes a bake's two files (OUT.json and OUT.bin).
@@ -489,7 +514,7 @@ void coherenceBound(const std::string& name, int samples) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false, doQuality = false, doCoherence = false;
+  bool quick = false, doQuality = false, doCoherence = false, memoryOnly = false;
   std::vector<std::string> scenes = {"sphere_on_plane", "box_room", "torus_knot", "instanced", "bunny", "large"};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -498,6 +523,7 @@ int main(int argc, char** argv) {
     if (a == "--quick") quick = true;
     else if (a == "--quality") doQuality = true;
     else if (a == "--coherence") doCoherence = true;
+    else if (a == "--memory") memoryOnly = true;
     else if (a == "--scenes" && i + 1 < argc) {
       scenes.clear();
       std::string list = argv[++i];
@@ -507,7 +533,7 @@ int main(int argc, char** argv) {
         p = q == std::string::npos ? q : q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: prtbake-bench [--quick] [--quality] [--coherence] [--scenes a,b,...]\n");
+      std::fprintf(stderr, "usage: prtbake-bench [--quick] [--quality] [--coherence] [--memory] [--scenes a,b,...]\n");
       return 2;
     }
   }
@@ -515,6 +541,13 @@ int main(int argc, char** argv) {
   if (doCoherence) {
     for (const std::string& s : scenes)
       for (int samples : quick ? std::vector<int>{64} : std::vector<int>{64, 256, 1024}) coherenceBound(s, samples);
+    return 0;
+  }
+  if (memoryOnly) {
+    for (const std::string& s : scenes) {
+      std::printf("%s\n", s.c_str());
+      measureMemory(argv[0], s, quick ? 256 : 1024);
+    }
     return 0;
   }
   for (const std::string& s : scenes) benchScene(s, quick, s == "large" ? 1 : 5, argv[0]);
