@@ -38,6 +38,7 @@ add_library(prt_core STATIC
   src/prt/gltf_decode.cpp
   src/prt/gltf_writer.cpp
   src/prt/trace.cpp
+  src/prt/sum_tree.cpp
   src/prt/bake.cpp
   src/prt/output.cpp
   src/prt/pipeline.cpp

@@ -2,6 +2,7 @@ find_package(GTest REQUIRED)
 
 add_executable(prt_tests
   test_sh.cpp
+  test_sum_tree.cpp
   test_hemisphere.cpp
   test_bake.cpp
   test_cli.cpp

@@ -16,6 +16,7 @@
 #include "prt/hemisphere.h"
 #include "prt/sampling.h"
 #include "prt/sh.h"
+#include "prt/sum_tree.h"
 #include "prt/trace.h"
 
 namespace prt {
@@ -142,11 +143,12 @@ uint32_t morton3(const Vec3f& p, const Bounds& b) {
   return spread(q[0]) | (spread(q[1]) << 1) | (spread(q[2]) << 2);
 }
 
-// One trace order: the sample indices in the order they are traced, and their directions in that order
-// (so that generating a ray reads the direction set contiguously). Views of State's storage.
+// One trace order: for each ray of a vertex in the order they are traced, the slot its visibility is stored
+// in (its sample's position in samples->traceOrder, the order of the projection's sum tree) and its
+// direction (so that generating a ray reads the direction set contiguously). Views of State's storage.
 struct TraceOrder {
-  const uint32_t* index = nullptr;
-  const float* directions = nullptr;  // 3 per entry: samples->directions of index[k]
+  const uint32_t* slot = nullptr;
+  const float* directions = nullptr;  // 3 per entry
 };
 
 // A group of vertices of one instance traced together.
@@ -164,13 +166,15 @@ struct Baker::State {
   std::unique_ptr<Tracer> tracer;
   std::unique_ptr<HemisphereSamples> samples;
   std::vector<uint32_t> identity;                  // 0 .. N-1
+  std::vector<uint32_t> positions;                 // positions[k]: where sample k is in samples->traceOrder
   std::vector<float> sortedDirections;             // samples->directions in samples->traceOrder
-  TraceOrder plainOrder;                           // index order: identity, samples->directions
-  TraceOrder traceOrder;                           // samples->traceOrder, or plainOrder (sortRays off)
-  // The projection's rows, [sample][coefficient]: the table's (pi / N) Y_i(d_k) for the standard projection,
-  // A_z^-1 times them for the optimal one (so c_local = A_z^-1 b_local is a sum of rows, with no solve per
-  // vertex), and their total: the unoccluded vertex's c_local (A_z^-1 applied to the table's total).
-  std::vector<double> rows, rowTotal;
+  TraceOrder plainOrder;                           // sample index order: positions, samples->directions
+  TraceOrder traceOrder;                           // samples->traceOrder: identity, sortedDirections
+                                                   // (plainOrder when sortRays is off)
+  // The projection's rows in samples->traceOrder, [position][coefficient]: the table's (pi / N) Y_i(d_k) for
+  // the standard projection, A_z^-1 times them for the optimal one (so c_local = A_z^-1 b_local is a sum of
+  // rows, with no solve per vertex), with the partial sums of aligned blocks (sum_tree.h).
+  SumTree sums;
   double gramCondition = 0.0;
   std::vector<FrameTransforms> frames;             // per instance
   std::vector<double> diagonals;                   // per instance
@@ -246,7 +250,7 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
 uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSetup* setups, size_t count,
                     std::vector<Ray>& rays, std::vector<uint8_t>& occluded) {
   const size_t n = size_t(st.samples->count);
-  const uint32_t* order = to.index;
+  const uint32_t* slot = to.slot;
   const float* dirs = to.directions;
   const bool sampleMajor = st.settings.coherent;
   uint32_t valid[kCoherentGroup];
@@ -295,12 +299,13 @@ uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSe
       }
     }
     st.tracer->occluded(rs, m, sampleMajor);
-    // Results scattered by sample index, so the projection never depends on the order.
+    // Results stored by slot (the sample's position in samples->traceOrder), so the projection never
+    // depends on the order traced.
     size_t rv = vi0, rk = k0;
     if (sampleMajor) {
       for (size_t j = 0; j < m; ++j) {
         const uint8_t o = Tracer::isOccluded(rs[j]) ? 1 : 0;
-        occluded[valid[rv] * n + order[rk]] = o;
+        occluded[valid[rv] * n + slot[rk]] = o;
         hits += o;
         if (++rv == nv) rv = 0, ++rk;
       }
@@ -310,7 +315,7 @@ uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSe
         const size_t len = std::min(n - rk, m - j);
         for (size_t q = 0; q < len; ++q) {
           const uint8_t o = Tracer::isOccluded(rs[j + q]) ? 1 : 0;
-          occ[order[rk + q]] = o;
+          occ[slot[rk + q]] = o;
           hits += o;
         }
         j += len;
@@ -322,10 +327,9 @@ uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSe
   return hits;
 }
 
-// The visibility as bits: bit (k & 63) of word k >> 6 is occ[k] (each 0 or 1); the occluded count.
-size_t visibilityBits(const uint8_t* occ, size_t n, std::vector<uint64_t>& bits) {
+// The visible set as bits: bit (k & 63) of word k >> 6 is 1 - occ[k] (each occ[k] 0 or 1).
+void visibleBits(const uint8_t* occ, size_t n, std::vector<uint64_t>& bits) {
   bits.resize((n + 63) / 64);
-  size_t occluded = 0;
   for (size_t w = 0; w < bits.size(); ++w) {
     const size_t base = w * 64, end = std::min(n, base + 64);
     uint64_t m = 0;
@@ -338,71 +342,19 @@ size_t visibilityBits(const uint8_t* occ, size_t n, std::vector<uint64_t>& bits)
     } else {
       for (size_t k = base; k < end; ++k) m |= uint64_t(occ[k]) << (k - base);
     }
-    bits[w] = m;
-    occluded += size_t(__builtin_popcountll(m));
-  }
-  return occluded;
-}
-
-// acc[0 .. nc) += the rows table[k * nc ..] of the visible samples k (Subtract: -= those of the occluded
-// ones), in index order. NC > 0 is nc known at compile time, so the sums stay in registers (bands <= 5);
-// NC = 0 is the general loop. Each coefficient is summed in the same order either way.
-template <int NC, bool Subtract>
-void sumRows(const double* table, int nc, const std::vector<uint64_t>& bits, size_t n, double* acc) {
-  constexpr int kStatic = NC > 0 ? NC : 1;
-  double s[kStatic];
-  if constexpr (NC > 0) {
-    assert(nc == NC);
-    for (int i = 0; i < NC; ++i) s[i] = acc[i];
-  }
-  for (size_t w = 0; w < bits.size(); ++w) {
-    const size_t live = n - w * 64;  // samples in this word
-    uint64_t m = Subtract ? bits[w] : ~bits[w] & (live >= 64 ? ~0ull : (1ull << live) - 1);
-    while (m) {
-      const size_t k = w * 64 + size_t(__builtin_ctzll(m));
-      m &= m - 1;
-      if constexpr (NC > 0) {
-        const double* row = table + k * NC;
-#pragma GCC unroll 32
-        for (int i = 0; i < NC; ++i) s[i] = Subtract ? s[i] - row[i] : s[i] + row[i];
-      } else {
-        const double* row = table + k * size_t(nc);
-        for (int i = 0; i < nc; ++i) acc[i] = Subtract ? acc[i] - row[i] : acc[i] + row[i];
-      }
-    }
-  }
-  if constexpr (NC > 0)
-    for (int i = 0; i < NC; ++i) acc[i] = s[i];
-}
-
-template <bool Subtract>
-void sumRows(const double* table, int nc, const std::vector<uint64_t>& bits, size_t n, double* acc) {
-  switch (nc) {
-    case 1: sumRows<1, Subtract>(table, nc, bits, n, acc); break;
-    case 4: sumRows<4, Subtract>(table, nc, bits, n, acc); break;
-    case 9: sumRows<9, Subtract>(table, nc, bits, n, acc); break;
-    case 16: sumRows<16, Subtract>(table, nc, bits, n, acc); break;
-    case 25: sumRows<25, Subtract>(table, nc, bits, n, acc); break;
-    default: sumRows<0, Subtract>(table, nc, bits, n, acc); break;
+    bits[w] = ~m;  // the bits past n are ignored by SumTree::sum
   }
 }
 
-// Projects one vertex's visibility into out[0 .. bands^2).
+// Projects one vertex's visibility (by slot) into out[0 .. bands^2).
 void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, std::vector<uint64_t>& bits,
-                   float* out) {
+                   SumTree::Work& work, float* out) {
   const int nc = shCount(st.settings.bands);
-  const size_t n = size_t(st.samples->count);
-  const size_t occluded = visibilityBits(occ, n, bits);
-  // c_local: the sum of the rows of the visible rays, or the total less the occluded ones, whichever is
-  // fewer. Either way a fully occluded vertex gives exact zeros and an unoccluded one the exact total.
+  visibleBits(occ, size_t(st.samples->count), bits);
+  // c_local: the sum of the rows of the visible rays (sum_tree.h: a fully occluded vertex gives exact zeros
+  // and an unoccluded one the exact total).
   double cl[kMaxCoefficients];
-  if (occluded * 2 <= n) {
-    std::copy(st.rowTotal.begin(), st.rowTotal.end(), cl);
-    sumRows<true>(st.rows.data(), nc, bits, n, cl);
-  } else {
-    std::fill(cl, cl + nc, 0.0);
-    sumRows<false>(st.rows.data(), nc, bits, n, cl);
-  }
+  st.sums.sum(bits.data(), cl, work);
   // Rotate from the tangent frame to the output frame.
   double co[kMaxCoefficients];
   shRotate(st.settings.bands, st.settings.frame == Frame::World ? vs.fw : vs.g, cl, co);
@@ -414,6 +366,8 @@ struct Scratch {
   std::vector<Ray> rays;
   std::vector<uint8_t> occluded;
   std::vector<uint64_t> bits;
+  SumTree::Work work;
+  std::vector<uint8_t> bySample;  // one vertex's visibility by sample index, for the observer
   Scratch() : rays(kStreamSize) {
     for (size_t j = 0; j < rays.size(); ++j) {
       Ray& r = rays[j];
@@ -480,34 +434,39 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
   {
     const HemisphereSamples& hs = *st.samples;
     st.identity.resize(size_t(hs.count));
-    for (size_t k = 0; k < st.identity.size(); ++k) st.identity[k] = uint32_t(k);
-    st.plainOrder = {st.identity.data(), hs.directions.data()};
+    st.positions.resize(size_t(hs.count));
+    for (size_t k = 0; k < st.identity.size(); ++k) {
+      st.identity[k] = uint32_t(k);
+      st.positions[hs.traceOrder[k]] = uint32_t(k);
+    }
+    st.plainOrder = {st.positions.data(), hs.directions.data()};
     st.traceOrder = st.plainOrder;
     if (settings.sortRays) {
       st.sortedDirections.resize(hs.directions.size());
       for (size_t k = 0; k < hs.traceOrder.size(); ++k)
         for (int i = 0; i < 3; ++i) st.sortedDirections[3 * k + i] = hs.directions[3 * size_t(hs.traceOrder[k]) + i];
-      st.traceOrder = {hs.traceOrder.data(), st.sortedDirections.data()};
+      st.traceOrder = {st.identity.data(), st.sortedDirections.data()};
     }
   }
   {
     const HemisphereProjector projector(settings.bands, settings.regularization);
     st.gramCondition = projector.condition;
-    // The rows take over the samples' table (transformed in place for the optimal projection: no second
-    // table of N x bands^2 doubles).
+    // The rows in trace order, built with room for the tree's nodes (so it grows in place), and the
+    // samples' table released.
     HemisphereSamples& hs = *st.samples;
-    st.rows = std::move(hs.table);
-    st.rowTotal = hs.total;
-    hs.table.clear();
-    if (settings.projection == Projection::Optimal) {
-      const size_t nc = size_t(shCount(settings.bands));
-      double row[kMaxCoefficients];
-      for (size_t k = 0; k < size_t(hs.count); ++k) {
-        std::copy(&st.rows[k * nc], &st.rows[k * nc] + nc, row);
-        projector.optimal(row, &st.rows[k * nc]);
-      }
-      projector.optimal(hs.total.data(), st.rowTotal.data());
+    const size_t nc = size_t(shCount(settings.bands)), n = size_t(hs.count);
+    std::vector<double> rows;
+    rows.reserve(SumTree::nodeCount(n) * nc);
+    rows.resize(n * nc);
+    for (size_t p = 0; p < n; ++p) {
+      const double* row = &hs.table[size_t(hs.traceOrder[p]) * nc];
+      if (settings.projection == Projection::Optimal)
+        projector.optimal(row, &rows[p * nc]);
+      else
+        std::copy(row, row + nc, &rows[p * nc]);
     }
+    hs.table = std::vector<double>();
+    st.sums = SumTree(std::move(rows), n, int(nc));
   }
   for (const Primitive& prim : scene.primitives) st.inward.push_back(inwardDirections(prim));
 
@@ -596,10 +555,14 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
         ++failed;
         continue;
       }
-      projectVertex(st, setups[i], &sc.occluded[i * n], sc.bits, dst);
-      if (observer)
+      const uint8_t* occ = &sc.occluded[i * n];
+      projectVertex(st, setups[i], occ, sc.bits, sc.work, dst);
+      if (observer) {
+        sc.bySample.resize(n);
+        for (size_t k = 0; k < n; ++k) sc.bySample[k] = occ[st.positions[k]];
         (*observer)(st.firstVertex[g.instance] + v, st.settings.frame == Frame::World ? setups[i].fw : setups[i].g,
-                    &sc.occluded[i * n]);
+                    sc.bySample.data());
+      }
     }
     if (failed) unbakeable += failed;
     if (progress) progress->raysDone += uint64_t(done) * n;

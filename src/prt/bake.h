@@ -12,17 +12,21 @@
 //     Sobol sequence, Owen-scrambled with the seed, mapped by the concentric map and Malley's method
 //     (sampling.h). With the density p(w) = cos(theta)/pi, the Monte Carlo estimate of the standard
 //     projection in that frame is  b_i = (pi / N) sum_k V(d_k) Y_i(d_k),  so the table (pi/N) Y_i(d_k) is
-//     computed once and each vertex only sums the rows of its visible rays (or, when they are fewer,
-//     subtracts those of its occluded rays from the total), walking the set bits of its visibility.
+//     computed once and each vertex only sums the rows of its visible rays. The rows are kept in the order
+//     of step 2 (traceOrder) with the partial sums of every aligned block of 2^l of them (sum_tree.h), so a
+//     vertex's visible set, which in that order comes in runs, is summed as a few blocks (or, when it is
+//     more than half, its complement is subtracted from the total): on the bundled scenes 8.5-25 blocks a
+//     vertex on average at 256 samples instead of 27-62 rows, 20-63 at 1024 instead of 107-248.
 //  2. Each vertex gets its tangent frame G = [t b n] from its normal (sampling.h, tangentFrame), turned about
 //     n by an angle hashed from (seed, instance, vertex), which decorrelates neighbouring vertices' errors.
 //     The rays are G d_k in world space, traced vertex by vertex as incoherent rtcOccluded1M streams.
 //     A vertex's rays go into the stream in the Morton order of their sample points in the unit square
 //     (HemisphereSamples::traceOrder), so that each SIMD packet Embree forms from 16 consecutive rays
 //     leaves one origin within a small cone of directions (for 1024 samples a dyadic square of 1/64 of the
-//     square, by the net property of the Sobol set exactly 16 points). This only reorders the tracing: occluded[k] is still
-//     stored and summed by sample index, so the coefficients are bit-identical to the plain sample order,
-//     and the bench measures 1.06-1.17x faster tracing at 1024 rays, 1.00-1.07x at 256 (README).
+//     square, by the net property of the Sobol set exactly 16 points). Visibility is stored by position
+//     in traceOrder whatever the order traced (sortRays off: sample index order), so the coefficients are
+//     bit-identical either way, and the bench measures 1.06-1.17x faster tracing at 1024 rays, 1.00-1.07x
+//     at 256 (README).
 //     Optionally (coherent = true) vertices are baked in groups instead: within each instance they are
 //     sorted along a Morton curve of their mesh-space positions and cut into groups of kCoherentGroup that
 //     share one angle, and a group's rays are traced sample-major ([sample][vertex]) as coherent streams,
@@ -137,8 +141,9 @@ struct HemisphereSamples {
   std::vector<double> table;      // [sample][coefficient] = (pi / count) Y_i(d_k)
   std::vector<double> total;      // sum over all samples: the unoccluded b_local
   // The sample indices sorted by the Morton code of their points in the unit square (ties by index): the
-  // order in which a vertex's rays are traced when BakeSettings::sortRays is set. Nearby points of the
-  // square map to nearby directions (the concentric map is continuous and low-distortion).
+  // order in which a vertex's rays are traced when BakeSettings::sortRays is set, and the order of the
+  // projection's sum tree (step 1). Nearby points of the square map to nearby directions (the concentric
+  // map is continuous and low-distortion).
   std::vector<uint32_t> traceOrder;
   HemisphereSamples(int bands, int count, uint64_t seed, Sampler sampler = Sampler::Sobol);
 };
