@@ -146,6 +146,7 @@ bool bakeOnce(const std::string& name, int samples, MemoryParts* parts) {
 // (malloc_trim) and VmHWM reset (/proc/self/clear_refs): the code is then resident and the worker threads
 // exist, so this is the bake's data alone. -1 if the reset is not available.
 int memoryChild(const std::string& name, int samples) {
+  mallopt(M_ARENA_MAX, 1);  // one malloc arena for all threads, so that malloc_trim returns what was freed
   const long startKb = statusKb("VmRSS"), startFileKb = statusKb("RssFile");
   MemoryParts parts;
   if (!bakeOnce(name, samples, &parts)) return 1;
@@ -155,7 +156,7 @@ int memoryChild(const std::string& name, int samples) {
   {
     std::ofstream reset("/proc/self/clear_refs");
     reset << "5" << std::flush;
-    if (reset && statusKb("VmHWM") <= statusKb("VmRSS")) dataKb = 0;
+    if (reset) dataKb = 0;
   }
   if (dataKb == 0) {
     const long baseKb = statusKb("VmRSS");
@@ -196,22 +197,39 @@ bool memoryChildRun(const char* self, const std::string& name, int samples, Memo
 
 // Peak memory against scene + BVH + output: the whole peak, what of it is code pages, and the bake's data
 // alone (memoryChild). On scenes of a few thousand triangles the whole peak is mostly the runtime's fixed
-// part (code pages, worker threads and their stacks, allocator arenas, Embree's device).
-void measureMemory(const char* self, const std::string& name, int samples) {
-  MemoryFigures m;
-  if (!memoryChildRun(self, name, samples, &m)) {
-    std::printf("  memory: child failed\n");
+// part (code pages, worker threads and their stacks, allocator arenas, Embree's device), and the data
+// varies by some 0.1 MiB from run to run (which threads take part in the BVH build and allocate their own
+// blocks), so small scenes are measured in `runs` children and the range is printed.
+void measureMemory(const char* self, const std::string& name, int samples, int runs) {
+  std::vector<MemoryFigures> ms;
+  for (int r = 0; r < runs; ++r) {
+    MemoryFigures m;
+    if (!memoryChildRun(self, name, samples, &m)) {
+      std::printf("  memory: child failed\n");
+      return;
+    }
+    ms.push_back(m);
+  }
+  auto range = [&](auto value) {
+    double lo = 1e300, hi = -1e300;
+    for (const MemoryFigures& m : ms) lo = std::min(lo, value(m)), hi = std::max(hi, value(m));
+    return std::pair<double, double>(lo, hi);
+  };
+  const double mib = 1048576.0;
+  const MemoryFigures& m = ms.front();
+  const auto peak = range([&](const MemoryFigures& x) { return x.peak() / mib; });
+  const auto file = range([&](const MemoryFigures& x) { return x.file / 1024.0; });
+  std::printf("  memory (%d samples, all threads, %d runs): peak %.2f-%.2f MiB over a %.1f MiB baseline (%.1f-%.1f MiB of it code "
+              "pages); scene %.2f + BVH %.2f + output %.2f = %.2f MiB; ratio %.2f-%.2f\n",
+              samples, runs, peak.first, peak.second, m.base / 1024.0, file.first, file.second, m.parts.scene / mib,
+              m.parts.bvh / mib, m.parts.out / mib, m.sum() / mib, peak.first * mib / m.sum(), peak.second * mib / m.sum());
+  if (range([](const MemoryFigures& x) { return double(x.data); }).first < 0) {
+    std::printf("  memory, data alone: n/a (no /proc/self/clear_refs)\n");
     return;
   }
-  const double mib = 1048576.0;
-  std::printf("  memory (%d samples, all threads): peak %.1f MiB over a %.1f MiB baseline (%.1f MiB of it code pages); scene %.1f + BVH %.1f + output %.1f = %.1f MiB; ratio %.2f\n",
-              samples, m.peak() / mib, m.base / 1024.0, m.file / 1024.0, m.parts.scene / mib, m.parts.bvh / mib,
-              m.parts.out / mib, m.sum() / mib, m.peak() / m.sum());
-  if (m.data >= 0)
-    std::printf("  memory, data alone (a second bake in the same process): peak %.2f MiB; ratio %.2f\n", m.data / 1024.0,
-                m.data * 1024.0 / m.sum());
-  else
-    std::printf("  memory, data alone: n/a (no /proc/self/clear_refs)\n");
+  const auto data = range([&](const MemoryFigures& x) { return x.data / 1024.0; });
+  std::printf("  memory, data alone (a second bake in the same process): peak %.2f-%.2f MiB; ratio %.2f-%.2f\n", data.first,
+              data.second, data.first * mib / m.sum(), data.second * mib / m.sum());
 }
 
 // Removes a bake's two files (OUT.json and OUT.bin).
@@ -324,7 +342,7 @@ void benchScene(const std::string& name, bool quick, int repeats, const char* se
           std::printf("  scaling 1 -> %d threads, %d samples, %d bands: raw %.2fx, sorted %.2fx, bake %.2fx\n", b.threads,
                       a.samples, a.bands, b.raw / a.raw, b.sorted / a.sorted, b.bake / a.bake);
   }
-  measureMemory(self, name, quick ? 256 : 1024);
+  measureMemory(self, name, quick ? 256 : 1024, name == "large" ? 1 : 5);
 }
 
 // RMS coefficient error of the bunny against a high-sample reference, for both samplers.
@@ -546,7 +564,7 @@ int main(int argc, char** argv) {
   if (memoryOnly) {
     for (const std::string& s : scenes) {
       std::printf("%s\n", s.c_str());
-      measureMemory(argv[0], s, quick ? 256 : 1024);
+      measureMemory(argv[0], s, quick ? 256 : 1024, s == "large" ? 1 : 5);
     }
     return 0;
   }

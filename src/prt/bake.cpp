@@ -451,21 +451,39 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
   {
     const HemisphereProjector projector(settings.bands, settings.regularization);
     st.gramCondition = projector.condition;
-    // The rows in trace order, built with room for the tree's nodes (so it grows in place), and the
-    // samples' table released.
+    // The samples' table becomes the tree's rows: permuted in place into trace order (row p is sample
+    // traceOrder[p]'s, by following the permutation's cycles), for the optimal projection transformed in
+    // place, then taken over without a copy.
     HemisphereSamples& hs = *st.samples;
     const size_t nc = size_t(shCount(settings.bands)), n = size_t(hs.count);
-    std::vector<double> rows;
-    rows.reserve(SumTree::nodeCount(n) * nc);
-    rows.resize(n * nc);
-    for (size_t p = 0; p < n; ++p) {
-      const double* row = &hs.table[size_t(hs.traceOrder[p]) * nc];
-      if (settings.projection == Projection::Optimal)
-        projector.optimal(row, &rows[p * nc]);
-      else
-        std::copy(row, row + nc, &rows[p * nc]);
+    std::vector<double> rows = std::move(hs.table);
+    hs.table.clear();
+    {
+      std::vector<bool> done(n, false);
+      double first[kMaxCoefficients];
+      for (size_t start = 0; start < n; ++start) {
+        if (done[start]) continue;
+        std::copy(&rows[start * nc], &rows[start * nc] + nc, first);
+        size_t p = start;
+        while (true) {
+          done[p] = true;
+          const size_t from = hs.traceOrder[p];
+          if (from == start) {
+            std::copy(first, first + nc, &rows[p * nc]);
+            break;
+          }
+          std::copy(&rows[from * nc], &rows[from * nc] + nc, &rows[p * nc]);
+          p = from;
+        }
+      }
     }
-    hs.table = std::vector<double>();
+    if (settings.projection == Projection::Optimal) {
+      double row[kMaxCoefficients];
+      for (size_t p = 0; p < n; ++p) {
+        std::copy(&rows[p * nc], &rows[p * nc] + nc, row);
+        projector.optimal(row, &rows[p * nc]);
+      }
+    }
     st.sums = SumTree(std::move(rows), n, int(nc));
   }
   for (const Primitive& prim : scene.primitives) st.inward.push_back(inwardDirections(prim));

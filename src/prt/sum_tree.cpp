@@ -30,8 +30,7 @@ size_t levelWords(size_t n, int level) { return ((n >> level) + 63) / 64; }
 // compile time, so the sums stay in registers (bands <= 5); NC = 0 is the general loop. Returns the number of
 // nodes read.
 template <int NC, bool Subtract>
-size_t sumCover(const double* nodes, const std::vector<size_t>& offset, size_t n, int width, const uint64_t* full,
-                int levels, double* acc) {
+size_t sumCover(const double* const* levelRows, size_t n, int width, const uint64_t* full, int levels, double* acc) {
   constexpr int kStatic = NC > 0 ? NC : 1;
   double s[kStatic];
   if constexpr (NC > 0) {
@@ -41,7 +40,7 @@ size_t sumCover(const double* nodes, const std::vector<size_t>& offset, size_t n
   size_t used = 0;
   for (int l = 0; l < levels; ++l) {
     const size_t words = levelWords(n, l);
-    const double* level = nodes + offset[size_t(l)] * size_t(width);
+    const double* level = levelRows[l];
     for (size_t w = 0; w < words; ++w) {
       uint64_t m = full[w] & ~siblings(full[w]);
       while (m) {
@@ -66,25 +65,18 @@ size_t sumCover(const double* nodes, const std::vector<size_t>& offset, size_t n
 }
 
 template <bool Subtract>
-size_t sumCover(const double* nodes, const std::vector<size_t>& offset, size_t n, int width, const uint64_t* full,
-                int levels, double* acc) {
+size_t sumCover(const double* const* levelRows, size_t n, int width, const uint64_t* full, int levels, double* acc) {
   switch (width) {
-    case 1: return sumCover<1, Subtract>(nodes, offset, n, width, full, levels, acc);
-    case 4: return sumCover<4, Subtract>(nodes, offset, n, width, full, levels, acc);
-    case 9: return sumCover<9, Subtract>(nodes, offset, n, width, full, levels, acc);
-    case 16: return sumCover<16, Subtract>(nodes, offset, n, width, full, levels, acc);
-    case 25: return sumCover<25, Subtract>(nodes, offset, n, width, full, levels, acc);
-    default: return sumCover<0, Subtract>(nodes, offset, n, width, full, levels, acc);
+    case 1: return sumCover<1, Subtract>(levelRows, n, width, full, levels, acc);
+    case 4: return sumCover<4, Subtract>(levelRows, n, width, full, levels, acc);
+    case 9: return sumCover<9, Subtract>(levelRows, n, width, full, levels, acc);
+    case 16: return sumCover<16, Subtract>(levelRows, n, width, full, levels, acc);
+    case 25: return sumCover<25, Subtract>(levelRows, n, width, full, levels, acc);
+    default: return sumCover<0, Subtract>(levelRows, n, width, full, levels, acc);
   }
 }
 
 }  // namespace
-
-size_t SumTree::nodeCount(size_t n) {
-  size_t count = 0;
-  for (size_t c = n; c >= 1; c /= 2) count += c;
-  return count;
-}
 
 SumTree::SumTree(std::vector<double> rows, size_t n, int width) : n_(n), width_(width) {
   assert(n >= 1 && width >= 1 && rows.size() == n * size_t(width));
@@ -92,19 +84,21 @@ SumTree::SumTree(std::vector<double> rows, size_t n, int width) : n_(n), width_(
   total_.assign(wd, 0.0);
   for (size_t k = 0; k < n; ++k)
     for (size_t i = 0; i < wd; ++i) total_[i] += rows[k * wd + i];
-  nodes_ = std::move(rows);
-  nodes_.resize(nodeCount(n) * wd);
+  rows_ = std::move(rows);
+  size_t count = n;
   offset_.push_back(0);
-  size_t first = 0;
   for (size_t c = n; c >= 2; c /= 2) {
-    const size_t next = first + c;
-    for (size_t q = 0; q < c / 2; ++q)
-      for (size_t i = 0; i < wd; ++i)
-        nodes_[(next + q) * wd + i] = nodes_[(first + 2 * q) * wd + i] + nodes_[(first + 2 * q + 1) * wd + i];
-    first = next;
-    offset_.push_back(first);
+    offset_.push_back(count);
+    count += c / 2;
   }
-  offset_.push_back(nodes_.size() / wd);
+  offset_.push_back(count);
+  upper_.resize((count - n) * wd);
+  for (int l = 1; l + 1 < int(offset_.size()); ++l) {
+    const double* below = levelRows(l - 1);
+    double* level = upper_.data() + (offset_[size_t(l)] - n) * wd;
+    for (size_t q = 0; q < (n >> l); ++q)
+      for (size_t i = 0; i < wd; ++i) level[q * wd + i] = below[2 * q * wd + i] + below[(2 * q + 1) * wd + i];
+  }
 }
 
 size_t SumTree::sum(const uint64_t* set, double* acc, Work& work) const {
@@ -139,8 +133,10 @@ size_t SumTree::sum(const uint64_t* set, double* acc, Work& work) const {
     std::copy(total_.begin(), total_.end(), acc);
   else
     std::fill(acc, acc + wd, 0.0);
-  return complement ? sumCover<true>(nodes_.data(), offset_, n_, width_, f, levels, acc)
-                    : sumCover<false>(nodes_.data(), offset_, n_, width_, f, levels, acc);
+  const double* bases[64];  // each level's rows (at most 64 levels: n < 2^64)
+  for (int l = 0; l < levels; ++l) bases[l] = levelRows(l);
+  return complement ? sumCover<true>(bases, n_, width_, f, levels, acc)
+                    : sumCover<false>(bases, n_, width_, f, levels, acc);
 }
 
 }  // namespace prt

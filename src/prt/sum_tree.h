@@ -34,10 +34,8 @@ class SumTree {
  public:
   SumTree() = default;
   // The tree of `n` rows of `width` doubles, rows[k * width + i]; n >= 1, width >= 1. The rows are taken
-  // over and the nodes appended to them, in place when their capacity is nodeCount(n) * width.
+  // over as level 0 (no copy); the levels above take n/2 + n/4 + ... (integer halves) < n more rows.
   SumTree(std::vector<double> rows, size_t n, int width);
-  // The nodes of the tree of n rows: n + n/2 + n/4 + ... (integer halves), less than 2n.
-  static size_t nodeCount(size_t n);
 
   size_t size() const { return n_; }
   int width() const { return width_; }
@@ -46,9 +44,9 @@ class SumTree {
   // The sum of all rows, in row order.
   const double* total() const { return total_.data(); }
   // Node (level, q)'s sum: rows [q 2^level, (q + 1) 2^level). For tests.
-  const double* node(int level, size_t q) const { return &nodes_[(offset_[size_t(level)] + q) * size_t(width_)]; }
+  const double* node(int level, size_t q) const { return levelRows(level) + q * size_t(width_); }
   int levels() const { return int(offset_.size()) - 1; }
-  size_t bytes() const { return (nodes_.size() + total_.size()) * sizeof(double); }
+  size_t bytes() const { return (rows_.size() + upper_.size() + total_.size()) * sizeof(double); }
 
   // Per-thread working storage for sum(), reused from call to call.
   struct Work {
@@ -61,8 +59,12 @@ class SumTree {
  private:
   size_t n_ = 0;
   int width_ = 0;
-  std::vector<size_t> offset_;  // first node of each level, and the node count at the end
-  std::vector<double> nodes_;   // [node][column], level 0 (the rows) first
+  const double* levelRows(int level) const {
+    return level == 0 ? rows_.data() : upper_.data() + (offset_[size_t(level)] - n_) * size_t(width_);
+  }
+  std::vector<size_t> offset_;  // first node of each level (counting level 0's n rows), the node count at the end
+  std::vector<double> rows_;    // level 0: [row][column]
+  std::vector<double> upper_;   // levels 1, 2, ...: [node][column]
   std::vector<double> total_;
 };
 
