@@ -80,7 +80,7 @@ const char* toString(Sampler s);
 // Every setting of a bake, with its default. The CLI and the manifest use these names.
 struct BakeSettings {
   int bands = 3;             // 1..kMaxBands; bands^2 coefficients
-  int samples = 1024;        // rays per vertex, 1..kMaxSamples
+  int samples = 1024;        // rays per vertex, 1..kMaxSamples (the sum tree: < 16 samples bands^2 bytes)
   Projection projection = Projection::Optimal;
   Frame frame = Frame::Mesh;
   uint64_t seed = 0;
