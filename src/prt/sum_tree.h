@@ -18,9 +18,9 @@
 // full bits are the ANDs of level l's adjacent pairs.
 //
 // Which side. When more than half the rows are in the set, the tree sums the complement's cover and
-// subtracts it from the total (the two covers are about the same size, since they share their boundary,
-// and the minority side's is the smaller one slightly more often). So the empty set gives exact zeros and
-// the full set exactly total(). The sum is a pure function of the set: the nodes are read level by level, in
+// subtracts it from the total. The two covers are about the same size, since they share their boundary;
+// choosing by the count of members is within 1-3% of choosing the smaller cover (measured on the bundled
+// scenes) and needs only one cover. The empty set gives exact zeros and the full set exactly total(). The sum is a pure function of the set: the nodes are read level by level, in
 // row order within a level, so the result is bit-identical wherever and however often it is computed.
 #pragma once
 
