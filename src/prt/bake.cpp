@@ -53,7 +53,6 @@ HemisphereSamples::HemisphereSamples(int bandCount, int sampleCount, uint64_t se
   }
   directions.resize(3 * size_t(count));
   table.resize(size_t(count) * nc);
-  total.assign(nc, 0.0);
   const double w = kPi / count;
   double y[kMaxCoefficients];
   for (int k = 0; k < count; ++k) {
@@ -63,9 +62,6 @@ HemisphereSamples::HemisphereSamples(int bandCount, int sampleCount, uint64_t se
     shEvaluate(bands, d[0], d[1], d[2], y);
     for (int i = 0; i < nc; ++i) table[size_t(k) * nc + i] = w * y[i];
   }
-  // The total in sample order, so it is the same sum a vertex with no occluded ray would compute.
-  for (int k = 0; k < count; ++k)
-    for (int i = 0; i < nc; ++i) total[i] += table[size_t(k) * nc + i];
 
   // Morton order of the square's points, at 16 bits per axis.
   std::vector<std::pair<uint32_t, uint32_t>> keys(static_cast<size_t>(count));

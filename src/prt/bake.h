@@ -139,7 +139,6 @@ struct HemisphereSamples {
   int bands = 0, count = 0;
   std::vector<float> directions;  // 3 per sample, unit, z > 0
   std::vector<double> table;      // [sample][coefficient] = (pi / count) Y_i(d_k)
-  std::vector<double> total;      // sum over all samples: the unoccluded b_local
   // The sample indices sorted by the Morton code of their points in the unit square (ties by index): the
   // order in which a vertex's rays are traced when BakeSettings::sortRays is set, and the order of the
   // projection's sum tree (step 1). Nearby points of the square map to nearby directions (the concentric

@@ -37,8 +37,6 @@ class SumTree {
   // over as level 0 (no copy); the levels above take n/2 + n/4 + ... (integer halves) < n more rows.
   SumTree(std::vector<double> rows, size_t n, int width);
 
-  size_t size() const { return n_; }
-  int width() const { return width_; }
   // uint64_t words of a set: bit (k & 63) of word k >> 6 is row k.
   size_t words() const { return (n_ + 63) / 64; }
   // The sum of all rows, in row order.
@@ -46,7 +44,6 @@ class SumTree {
   // Node (level, q)'s sum: rows [q 2^level, (q + 1) 2^level). For tests.
   const double* node(int level, size_t q) const { return levelRows(level) + q * size_t(width_); }
   int levels() const { return int(offset_.size()) - 1; }
-  size_t bytes() const { return (rows_.size() + upper_.size() + total_.size()) * sizeof(double); }
 
   // Per-thread working storage for sum(), reused from call to call.
   struct Work {
