@@ -164,6 +164,27 @@ TEST(Sh, RotationIsOrthogonalAndComposes) {
       }
 }
 
+TEST(Sh, QuarterTurnSparsityPattern) {
+  // shRotate applies M(Rx(90)) only where shQuarterTurnNonzero says an entry can be nonzero: check that the
+  // entries outside the pattern are zero and those inside are not, band by band, on the matrix ShRotation
+  // builds by the Ivanic-Ruedenberg recurrence.
+  const double rx[3][3] = {{1, 0, 0}, {0, 0, -1}, {0, 1, 0}};
+  const ShRotation q(kMaxBands, rx);
+  int inside = 0;
+  for (int l = 0; l < kMaxBands; ++l)
+    for (int m = -l; m <= l; ++m)
+      for (int mp = -l; mp <= l; ++mp) {
+        const double e = std::abs(q.entry(l, m, mp));
+        if (shQuarterTurnNonzero(l, m, mp)) {
+          ++inside;
+          EXPECT_GT(e, 1e-3) << "l " << l << " m " << m << " m' " << mp;
+        } else {
+          EXPECT_LT(e, 1e-14) << "l " << l << " m " << m << " m' " << mp;
+        }
+      }
+  EXPECT_EQ(inside, 1 + 175);  // band 0's single entry, and 175 of the 680 entries of bands 1-7
+}
+
 TEST(Sh, FastRotationMatchesTheMatrix) {
   std::mt19937_64 rng(6);
   std::vector<double> in(kMaxCoefficients), a(kMaxCoefficients), b(kMaxCoefficients);

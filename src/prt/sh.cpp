@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <utility>
 
 #include "prt/sampling.h"
 
@@ -247,17 +248,28 @@ const QuarterTurnX& quarterTurnX() {
   return table;
 }
 
-// y = B^T x for one band's (2L+1)-square block b (row-major), i.e. the columns of B^T are b's rows: the inner
-// loop runs over contiguous outputs, and each output sums its terms in row order. L is a compile-time
-// constant so the loops unroll.
+// One product term of quarterTurnBand: acc += b[J n + I] x[J] where entry (I, J) of the band's block can be
+// nonzero (shQuarterTurnNonzero), nothing where it is zero.
+template <int L, int I, int J>
+void quarterTurnTerm(const double* b, const double* x, double& acc) {
+  if constexpr (shQuarterTurnNonzero(L, I - L, J - L)) acc += b[J * (2 * L + 1) + I] * x[J];
+}
+template <int L, int I, int... J>
+double quarterTurnRow(const double* b, const double* x, std::integer_sequence<int, J...>) {
+  double acc = 0.0;
+  (quarterTurnTerm<L, I, J>(b, x, acc), ...);  // in column order
+  return acc;
+}
+template <int L, int... I>
+void quarterTurnRows(const double* b, const double* x, double* y, std::integer_sequence<int, I...>) {
+  ((y[I] = quarterTurnRow<L, I>(b, x, std::make_integer_sequence<int, 2 * L + 1>())), ...);
+}
+
+// y = B^T x for one band's (2L+1)-square block b (row-major), i.e. y_i = sum_j b[j n + i] x_j, over the terms
+// that can be nonzero only: about a quarter of the block (shQuarterTurnNonzero), unrolled at compile time.
 template <int L>
 void quarterTurnBand(const double* b, const double* x, double* y) {
-  constexpr int n = 2 * L + 1;
-  double acc[n];
-  for (int i = 0; i < n; ++i) acc[i] = b[i] * x[0];
-  for (int j = 1; j < n; ++j)
-    for (int i = 0; i < n; ++i) acc[i] += b[j * n + i] * x[j];
-  for (int i = 0; i < n; ++i) y[i] = acc[i];
+  quarterTurnRows<L>(b, x, y, std::make_integer_sequence<int, 2 * L + 1>());
 }
 
 // out = M in (transpose: M^T in) with the fixed quarter turn, bands L .. B-1 (out[0] = in[0] for band 0).

@@ -71,13 +71,28 @@ class ShRotation {
   std::array<double, shBlockOffset(kMaxBands)> data_;  // fixed storage: no allocation per rotation
 };
 
-// out = M(R) in for the same M(R) as ShRotation, computed faster for a single vector (about 2 (2l+1)^2
-// multiply-adds per band instead of building the matrix): R = Rz(alpha) Ry(beta) Rz(gamma) (zyz Euler
-// angles), Ry(beta) = Rx(-90) Rz(beta) Rx(90), so M(R) = M(Rz a) M(Rx 90)^T M(Rz b) M(Rx 90) M(Rz g), where
-// rotations about z act on each (m, -m) pair as a 2x2 rotation by m * angle and M(Rx 90) is a fixed
-// matrix computed once with ShRotation. The cosines and sines of the angles are read off R (no trigonometric
-// call), those of m * angle follow by the angle-sum formulas. (Kautz, Sloan and Snyder, "Fast, Arbitrary BRDF Shading for
-// Low-Frequency Lighting Using Spherical Harmonics", EGWR 2002, section 4.) in and out may not alias.
+// Whether entry (m, m') of band l of M(Rx(90 degrees)), the quarter turn about x that shRotate uses, can be
+// nonzero. Each Y_l,m is even or odd in x, in y and in z (by l, the sign of m and the parity of m), and
+// Rx(90) maps (x, y, z) to (x, -z, y), which keeps the parity in x and swaps those in y and z, so it only
+// connects Y_l,m and Y_l,m' of matching classes. Class of m: c = 2 [m < 0] + (|m| mod 2), i.e.
+// cos-type even, cos-type odd, sin-type even, sin-type odd; then entry (m, m') can be nonzero only when
+// c(m') = p_l(c(m)), with the involution p_l = (0 2 1 3) for even l and (3 1 2 0) for odd l. That leaves 44 of
+// the 164 entries of bands 1-4 and 175 of 680 for bands 1-7 (checked against ShRotation in the tests).
+constexpr bool shQuarterTurnNonzero(int l, int m, int mp) {
+  const int c = 2 * (m < 0) + ((m < 0 ? -m : m) % 2), cp = 2 * (mp < 0) + ((mp < 0 ? -mp : mp) % 2);
+  constexpr int evenL[4] = {0, 2, 1, 3}, oddL[4] = {3, 1, 2, 0};
+  return cp == (l % 2 == 0 ? evenL[c] : oddL[c]);
+}
+
+// out = M(R) in for the same M(R) as ShRotation, computed faster for a single vector (without building the
+// matrix): R = Rz(alpha) Ry(beta) Rz(gamma) (zyz Euler angles), Ry(beta) = Rx(-90) Rz(beta) Rx(90), so
+// M(R) = M(Rz a) M(Rx 90)^T M(Rz b) M(Rx 90) M(Rz g), where rotations about z act on each (m, -m) pair as a
+// 2x2 rotation by m * angle and M(Rx 90) is a fixed matrix computed once with ShRotation, applied over its
+// possibly nonzero entries only (shQuarterTurnNonzero: about a quarter of each band's block, so some
+// (2l+1)^2 / 2 multiply-adds per band for both quarter turns). The cosines and sines of the angles are read
+// off R (no trigonometric call), those of m * angle follow by the angle-sum formulas. (Kautz, Sloan and
+// Snyder, "Fast, Arbitrary BRDF Shading for Low-Frequency Lighting Using Spherical Harmonics", EGWR 2002,
+// section 4.) in and out may not alias.
 void shRotate(int bands, const double r[3][3], const double* in, double* out);
 
 }  // namespace prt
