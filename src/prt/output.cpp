@@ -2,6 +2,7 @@
 #include "prt/output.h"
 
 #include <nlohmann/json.hpp>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -48,18 +49,27 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
   for (size_t k = 0; k < files.size(); ++k) {
     const std::string tmp = temporaryPath(files[k].path);
     temps.push_back(tmp);
-    std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) {
+    // Plain POSIX calls: one write of the whole content (looping only on a short write), no stdio buffer.
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd < 0) {
       *error = files[k].path + ": cannot write (" + std::strerror(errno) + ")";
       temps.pop_back();
       cleanup();
       return false;
     }
-    const bool ok = (files[k].size == 0 || std::fwrite(files[k].data, 1, files[k].size, f) == files[k].size) &&
-                    std::fflush(f) == 0;
-    const int err = errno;
-    if (std::fclose(f) != 0 || !ok) {
-      *error = files[k].path + ": cannot write (" + std::strerror(err ? err : EIO) + ")";
+    int err = 0;
+    for (size_t done = 0; done < files[k].size;) {
+      const ssize_t w = ::write(fd, files[k].data + done, files[k].size - done);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) {
+        err = w < 0 ? errno : EIO;
+        break;
+      }
+      done += size_t(w);
+    }
+    if (::close(fd) != 0 && err == 0) err = errno;
+    if (err != 0) {
+      *error = files[k].path + ": cannot write (" + std::strerror(err) + ")";
       cleanup();
       return false;
     }
