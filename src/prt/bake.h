@@ -25,7 +25,7 @@
 //     leaves one origin within a small cone of directions (for 1024 samples a dyadic square of 1/64 of the
 //     square, by the net property of the Sobol set exactly 16 points). Visibility is stored by position
 //     in traceOrder whatever the order traced (sortRays off: sample index order), so the coefficients are
-//     bit-identical either way, and the bench measures 1.05-1.21x faster tracing at 1024 rays, 1.01-1.08x
+//     bit-identical either way, and the bench measures 1.04-1.21x faster tracing at 1024 rays, 1.00-1.11x
 //     at 256 (README).
 //     Optionally (coherent = true) vertices are baked in groups instead: within each instance they are
 //     sorted along a Morton curve of their mesh-space positions and cut into groups of kCoherentGroup that
