@@ -147,11 +147,18 @@ struct TraceOrder {
   const float* directions = nullptr;  // 3 per entry
 };
 
-// A group of vertices of one instance traced together.
+// A coherent group: vertices of one instance traced together (BakeSettings::coherent).
 struct Group {
   uint32_t instance;
   uint32_t first, count;  // range in State::order
   uint32_t local;         // index of the group within its instance
+};
+
+// The vertices of one group as forEachGroup hands them out: a coherent group, or one vertex.
+struct GroupVertices {
+  uint32_t instance;
+  uint32_t count;
+  const uint32_t* vertices;  // count indices within the instance
 };
 
 }  // namespace
@@ -176,8 +183,11 @@ struct Baker::State {
   std::vector<double> diagonals;                   // per instance
   std::vector<std::vector<Vec3f>> inward;          // per primitive
   std::vector<size_t> firstVertex;                 // per instance, in the output
-  std::vector<uint32_t> order;                     // vertex indices within their instance, group by group
+  // Coherent bakes only: vertex indices within their instance, group by group, and the groups with a vertex
+  // in the shard. Otherwise every vertex of the shard is a group of its own, found from its index alone.
+  std::vector<uint32_t> order;
   std::vector<Group> groups;
+  size_t groupCount = 0;  // groups.size(), or range.count
   size_t vertices = 0;
   VertexRange range;  // the shard's vertices (shardRange)
 };
@@ -376,20 +386,33 @@ struct Scratch {
   }
 };
 
-// Runs fn(group, setups, scratch) for every group, in parallel, with the settings' thread count.
+// Runs fn(group vertices, setups, scratch) for every group, in parallel, with the settings' thread count.
 template <class Fn>
 void forEachGroup(const Baker::State& st, Fn fn) {
   auto work = [&] {
     tbb::enumerable_thread_specific<Scratch> scratches;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, st.groups.size(), 2), [&](const tbb::blocked_range<size_t>& r) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, st.groupCount, 2), [&](const tbb::blocked_range<size_t>& r) {
       Scratch& scratch = scratches.local();
       VertexSetup setups[kCoherentGroup];
       for (size_t gi = r.begin(); gi != r.end(); ++gi) {
-        const Group& g = st.groups[gi];
+        GroupVertices g;
+        uint32_t single, local = 0;
+        if (st.settings.coherent) {
+          const Group& cg = st.groups[gi];
+          g = {cg.instance, cg.count, &st.order[cg.first]};
+          local = cg.local;
+        } else {
+          // Vertex range.first + gi: its instance is the last whose first vertex is not past it (instances
+          // without vertices share their first vertex with the next one).
+          const size_t gv = st.range.first + gi;
+          const size_t inst = size_t(std::upper_bound(st.firstVertex.begin(), st.firstVertex.end(), gv) - st.firstVertex.begin()) - 1;
+          single = uint32_t(gv - st.firstVertex[inst]);
+          g = {uint32_t(inst), 1, &single};
+        }
         for (uint32_t i = 0; i < g.count; ++i) {
-          const uint32_t v = st.order[g.first + i];
+          const uint32_t v = g.vertices[i];
           // One angle per coherent group, one per vertex otherwise.
-          const uint64_t key = st.settings.coherent ? hashCombine(g.instance, 0x8000000000000000ull | g.local) : hashCombine(g.instance, v);
+          const uint64_t key = st.settings.coherent ? hashCombine(g.instance, 0x8000000000000000ull | local) : hashCombine(g.instance, v);
           const double phi = 2.0 * kPi * hashToUnit(hashCombine(st.settings.seed, key));
           const size_t gv = st.firstVertex[g.instance] + v;
           if (gv >= st.range.first && gv < st.range.first + st.range.count) {
@@ -484,7 +507,6 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
   }
   for (const Primitive& prim : scene.primitives) st.inward.push_back(inwardDirections(prim));
 
-  const size_t group = settings.coherent ? kCoherentGroup : 1;
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const Instance& inst = scene.instances[i];
     const Primitive& prim = scene.primitives[inst.primitive];
@@ -492,26 +514,24 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
     st.diagonals.push_back(instanceBounds(scene, inst).diagonal());
     st.firstVertex.push_back(st.vertices);
     st.vertices += prim.positions.size();
-    // Vertex order: Morton order of mesh-space positions (so a rigidly moved instance groups alike),
-    // ties broken by index; the plain order when not coherent.
+    if (!settings.coherent) continue;
+    // Coherent groups: the vertices in the Morton order of their mesh-space positions (so a rigidly moved
+    // instance groups alike), ties broken by index, cut into groups of kCoherentGroup.
     const size_t base = st.order.size();
     const uint32_t nv = uint32_t(prim.positions.size());
-    for (uint32_t v = 0; v < nv; ++v) st.order.push_back(v);
-    if (settings.coherent) {
-      Bounds mb;
-      for (const Vec3f& p : prim.positions)
-        for (int c = 0; c < 3; ++c) {
-          mb.lo[c] = std::min(mb.lo[c], double(p[c]));
-          mb.hi[c] = std::max(mb.hi[c], double(p[c]));
-        }
-      std::vector<std::pair<uint32_t, uint32_t>> keys(nv);
-      for (uint32_t v = 0; v < nv; ++v) keys[v] = {morton3(prim.positions[v], mb), v};
-      std::sort(keys.begin(), keys.end());
-      for (uint32_t v = 0; v < nv; ++v) st.order[base + v] = keys[v].second;
-    }
-    for (uint32_t start = 0; start < nv; start += uint32_t(group))
-      st.groups.push_back({uint32_t(i), uint32_t(base + start), uint32_t(std::min<size_t>(group, nv - start)),
-                           uint32_t(start / group)});
+    Bounds mb;
+    for (const Vec3f& p : prim.positions)
+      for (int c = 0; c < 3; ++c) {
+        mb.lo[c] = std::min(mb.lo[c], double(p[c]));
+        mb.hi[c] = std::max(mb.hi[c], double(p[c]));
+      }
+    std::vector<std::pair<uint32_t, uint32_t>> keys(nv);
+    for (uint32_t v = 0; v < nv; ++v) keys[v] = {morton3(prim.positions[v], mb), v};
+    std::sort(keys.begin(), keys.end());
+    for (uint32_t v = 0; v < nv; ++v) st.order.push_back(keys[v].second);
+    for (uint32_t start = 0; start < nv; start += uint32_t(kCoherentGroup))
+      st.groups.push_back({uint32_t(i), uint32_t(base + start), uint32_t(std::min<size_t>(kCoherentGroup, nv - start)),
+                           uint32_t(start / kCoherentGroup)});
   }
   st.range = shardRange(st.vertices, settings.shard, settings.shards);
   // Groups with no vertex in the shard are dropped; a group's vertices are never split by it, so a vertex's
@@ -526,6 +546,7 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
       }
     }
   st.groups.swap(kept);
+  st.groupCount = settings.coherent ? st.groups.size() : st.range.count;
   return b;
 }
 
@@ -555,14 +576,14 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   const size_t n = size_t(st.samples->count);
   std::atomic<size_t> unbakeable{0};
   float* out = result->coefficients.data();
-  forEachGroup(st, [&](const Group& g, const VertexSetup* setups, Scratch& sc) {
+  forEachGroup(st, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
     traceGroup(st, st.traceOrder, setups, g.count, sc.rays, sc.occluded);
     size_t failed = 0;
     size_t done = 0;
     for (uint32_t i = 0; i < g.count; ++i) {
       if (!setups[i].inRange) continue;
       ++done;
-      const size_t v = st.order[g.first + i];
+      const size_t v = g.vertices[i];
       float* dst = out + (st.firstVertex[g.instance] + v - st.range.first) * nc;
       if (!setups[i].valid) {
         std::fill(dst, dst + nc, 0.0f);
@@ -588,7 +609,7 @@ uint64_t Baker::traceOnly(bool plainOrder) const {
   const State& st = *state_;
   const TraceOrder& order = plainOrder ? st.plainOrder : st.traceOrder;
   std::atomic<uint64_t> hits{0};
-  forEachGroup(st, [&](const Group& g, const VertexSetup* setups, Scratch& sc) {
+  forEachGroup(st, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
     hits += traceGroup(st, order, setups, g.count, sc.rays, sc.occluded);
   });
   return hits;
