@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 
@@ -145,6 +146,120 @@ TEST(Broken, MalformedJson) {
   expectRefused(path, {"malformed JSON", "parse error"});
   testutil::writeAll(path, "{\"asset\": {\"version\": \"2.0\"},, }");
   expectRefused(path, {"malformed JSON", "column"});
+}
+
+TEST(Broken, DeeplyNestedJson) {
+  // tinygltf parses extras recursively: 20,000 levels overflowed its stack. Refused before it parses.
+  testutil::TempDir dir;
+  Doc d = triangle();
+  const std::string path = write(dir, "deep.gltf", d);
+  std::string text = testutil::readAll(path);
+  ASSERT_EQ(text.back(), '}');
+  text.pop_back();
+  text += ", \"extras\": " + std::string(20000, '[') + std::string(20000, ']') + "}";
+  testutil::writeAll(path, text);
+  expectRefused(path, {"nested more than 128 levels"});
+  // Nesting within the limit is fine.
+  d.j["extras"] = json::parse(std::string(100, '[') + std::string(100, ']'));
+  loadOk(write(dir, "ok.gltf", d));
+}
+
+// tinygltf skips a core property of the wrong JSON type as if absent, stores indices as `int` (2^32 + 2
+// would become 2) and reads a negative offset as 0: each would bake the wrong data without a word.
+TEST(Broken, CorePropertiesOfTheWrongTypeOrRange) {
+  testutil::TempDir dir;
+  struct Case {
+    std::function<void(json&)> damage;
+    std::vector<std::string> fragments;
+  };
+  const uint64_t wrap = (uint64_t(1) << 32) + 2;
+  const std::vector<Case> cases = {
+      {[&](json& j) { j["nodes"][0]["mesh"] = wrap; }, {"nodes[0]: mesh 4294967298 is not an integer in [0, 2^31)"}},
+      {[&](json& j) { j["scene"] = wrap; }, {"scene 4294967298"}},
+      {[&](json& j) { j["meshes"][0]["primitives"][0]["indices"] = wrap; }, {"meshes[0].primitives[0]: indices 4294967298"}},
+      {[&](json& j) { j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = wrap; },
+       {"meshes[0].primitives[0].attributes: POSITION 4294967298"}},
+      {[&](json& j) { j["meshes"][0]["primitives"][0]["indices"] = -5; }, {"indices -5"}},
+      {[&](json& j) { j["meshes"][0]["primitives"][0]["mode"] = -3; }, {"mode -3"}},
+      {[&](json& j) { j["meshes"][0]["primitives"][0]["mode"] = "0"; }, {"mode \"0\" is not an integer"}},
+      {[&](json& j) { j["accessors"][1]["byteOffset"] = -12; }, {"accessors[1]: byteOffset -12 is not an integer in [0, 2^63)"}},
+      {[&](json& j) { j["accessors"][0]["byteOffset"] = "12"; }, {"accessors[0]: byteOffset \"12\""}},
+      {[&](json& j) { j["accessors"][0]["bufferView"] = -2; }, {"accessors[0]: bufferView -2"}},
+      {[&](json& j) { j["accessors"][0]["count"] = 0; }, {"accessors[0]: count 0 is not an integer in [1, 2^63)"}},
+      {[&](json& j) { j["accessors"][0]["normalized"] = 1; }, {"accessors[0]: normalized 1 is not true or false"}},
+      {[&](json& j) { j["bufferViews"][1]["byteOffset"] = -36; }, {"bufferViews[1]: byteOffset -36"}},
+      {[&](json& j) { j["nodes"][0]["scale"] = "0.5"; }, {"nodes[0]: scale \"0.5\" is not an array of 3 numbers"}},
+      {[&](json& j) { j["nodes"][0]["rotation"] = json::array({0, 0, 1}); }, {"nodes[0]: rotation [0,0,1] is not an array of 4 numbers"}},
+      {[&](json& j) { j["nodes"][0]["children"] = json::array({-1}); }, {"nodes[0]: children [-1]"}},
+      {[&](json& j) { j["scenes"][0]["nodes"] = 0; }, {"scenes[0]: nodes 0 is not an array of integers"}},
+      {[&](json& j) { j["meshes"] = json::object(); }, {"meshes is not an array"}},
+      {[&](json& j) { j["accessors"][2] = 7; }, {"accessors[2] is not an object"}},
+      {[&](json& j) {
+         j["accessors"][0]["sparse"] = {{"count", wrap},
+                                        {"indices", {{"bufferView", 2}, {"componentType", 5123}}},
+                                        {"values", {{"bufferView", 0}}}};
+       },
+       {"accessors[0].sparse: count 4294967298 is not an integer in [1, 2^31)"}},
+      {[&](json& j) {
+         j["accessors"][0]["sparse"] = {{"count", 1},
+                                        {"indices", {{"bufferView", 2}, {"componentType", 5123}}},
+                                        {"values", {{"bufferView", 0}, {"byteOffset", -12}}}};
+       },
+       {"accessors[0].sparse.values: byteOffset -12"}},
+  };
+  for (const Case& c : cases) {
+    Doc d = triangle();
+    c.damage(d.j);
+    expectRefused(write(dir, "p.gltf", d), c.fragments);
+  }
+}
+
+TEST(Broken, DataUrisAndImageFiles) {
+  testutil::TempDir dir;
+  auto dataUri = [](Doc d, const std::string& uri) {
+    d.j["buffers"][0]["uri"] = uri;
+    return d;
+  };
+  const Doc base = triangle();
+  const std::string b64 = "data:application/octet-stream;base64,";
+  expectRefused(write(dir, "u.gltf", dataUri(base, "data:application/octet-stream,AAAA")), {"buffers[0]", "not base64"});
+  expectRefused(write(dir, "u.gltf", dataUri(base, b64 + "@@@@!!!!")), {"buffers[0]", "not valid base64"});
+  expectRefused(write(dir, "u.gltf", dataUri(base, b64 + "AAA")), {"buffers[0]", "not valid base64"});
+  // A data: URI of the wrong length is one short message, not tinygltf's quote of the whole URI.
+  const std::string long64 = b64 + std::string(4000, 'A');
+  Doc d = dataUri(base, long64);
+  const std::string path = write(dir, "u.gltf", d);
+  expectRefused(path, {"buffers[0]", "its data: URI holds 3000 bytes, not its byteLength 80"});
+  // An image whose uri is a directory (tinygltf would read it as a file of 2^63 bytes and abort).
+  d = triangle();
+  d.j["images"] = json::parse(R"([{"uri": "."}])");
+  expectRefused(write(dir, "i.gltf", d), {"images[0]", "is not a file"});
+  // A missing image is only tinygltf's warning: the bake does not read images.
+  d.j["images"] = json::parse(R"([{"uri": "missing.png"}])");
+  loadOk(write(dir, "i.gltf", d));
+}
+
+TEST(Broken, PlusInAFileUriIsAPlus) {
+  // RFC 3986: '+' in a path is itself (tinygltf alone would open "tri x.bin").
+  testutil::TempDir dir;
+  Doc d = triangle();
+  d.j["buffers"][0]["uri"] = "tri+x.bin";
+  const std::string path = dir.file("plus.gltf");
+  testutil::writeAll(path, d.j.dump());
+  testutil::writeAll(dir.file("tri+x.bin"), d.bin);
+  const prt::Scene s = loadOk(path);
+  EXPECT_EQ(s.primitives.size(), 1u);
+  // "%2B" is a plus too, and a space must be written "%20".
+  d.j["buffers"][0]["uri"] = "tri%2Bx.bin";
+  testutil::writeAll(path, d.j.dump());
+  loadOk(path);
+  std::filesystem::rename(dir.file("tri+x.bin"), dir.file("tri x.bin"));
+  d.j["buffers"][0]["uri"] = "tri+x.bin";
+  testutil::writeAll(path, d.j.dump());
+  expectRefused(path, {"buffers[0]", "cannot open its file", "tri+x.bin"});
+  d.j["buffers"][0]["uri"] = "tri%20x.bin";
+  testutil::writeAll(path, d.j.dump());
+  loadOk(path);
 }
 
 TEST(Broken, TruncatedAndOversizedGlb) {

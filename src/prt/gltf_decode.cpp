@@ -77,21 +77,19 @@ bool rewrite(json& doc, bool binary, PrepassResult* result) {
   return changed;
 }
 
-// Percent-decoding as tinygltf does it (dlib::urldecode: "%XX" and "+" for a space), so that the file
-// checked here is the file tinygltf opens.
+bool isHex(char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F'); }
+int hexValue(char c) { return c <= '9' ? c - '0' : (c | 0x20) - 'a' + 10; }
+
+// Percent-decoding of a relative URI reference (RFC 3986): "%XX" is the byte XX, everything else, '+'
+// included, is itself. tinygltf's decoder (dlib::urldecode) also turns '+' into a space, the HTML-form
+// rule, which is wrong for a path; rewrite() therefore escapes '+' as "%2B" before tinygltf sees the
+// document, so that the file checked here, the file tinygltf opens and the file the baked glTF writer
+// reads (gltf_baked.cpp) are one file.
 std::string urlDecode(const std::string& s) {
-  auto hex = [](char c) -> int {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return 0;
-  };
   std::string out;
   for (size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '+') {
-      out += ' ';
-    } else if (s[i] == '%' && s.size() > i + 2) {
-      out += char((hex(s[i + 1]) << 4) | hex(s[i + 2]));
+    if (s[i] == '%' && i + 2 < s.size() && isHex(s[i + 1]) && isHex(s[i + 2])) {
+      out += char((hexValue(s[i + 1]) << 4) | hexValue(s[i + 2]));
       i += 2;
     } else {
       out += s[i];
@@ -100,45 +98,255 @@ std::string urlDecode(const std::string& s) {
   return out;
 }
 
+// '+' -> "%2B" in the file URIs of buffers and images (see urlDecode). Returns true if anything changed.
+bool escapePlus(json& doc) {
+  bool changed = false;
+  for (const char* array : {"buffers", "images"}) {
+    const auto a = doc.find(array);
+    if (a == doc.end() || !a->is_array()) continue;
+    for (json& o : *a) {
+      if (!o.is_object()) continue;
+      const auto uri = o.find("uri");
+      if (uri == o.end() || !uri->is_string()) continue;
+      const std::string u = uri->get<std::string>();
+      if (u.rfind("data:", 0) == 0 || u.find('+') == std::string::npos) continue;
+      std::string e;
+      for (char c : u) e += c == '+' ? std::string("%2B") : std::string(1, c);
+      *uri = e;
+      changed = true;
+    }
+  }
+  return changed;
+}
+
+// The bytes of a base64 payload, or -1 if it is not canonical base64 (RFC 4648 alphabet, '=' padding only
+// at the end, a multiple of 4 characters).
+int64_t base64Bytes(const std::string& s, size_t from) {
+  const size_t n = s.size() - from;
+  if (n % 4 != 0) return -1;
+  size_t pad = 0;
+  for (size_t i = from; i < s.size(); ++i) {
+    const char c = s[i];
+    const bool alpha = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '+' || c == '/';
+    if (c == '=') {
+      ++pad;
+    } else if (!alpha || pad > 0) {
+      return -1;
+    }
+  }
+  if (pad > 2) return -1;
+  return int64_t(n / 4 * 3 - pad);
+}
+
 // External buffer files: a missing or short file is reported here, naming the buffer, rather than by
-// tinygltf's generic message.
+// tinygltf's generic message; so is a data: URI that is not base64 or does not hold byteLength bytes (tinygltf
+// would quote the whole URI). Image files are not needed by the bake (its image loader skips them, and a
+// missing one is only tinygltf's warning) but tinygltf reads each whole: one that is not a regular file (a
+// directory) or is over the limit is refused here.
 bool checkExternalBuffers(const json& doc, const std::string& baseDir, uint64_t maxBufferBytes, std::string* error) {
   const auto buffers = doc.find("buffers");
-  if (buffers == doc.end() || !buffers->is_array()) return true;
-  for (size_t i = 0; i < buffers->size(); ++i) {
-    const json& b = (*buffers)[i];
-    if (!b.is_object()) continue;
-    const auto uri = b.find("uri");
-    const auto len = b.find("byteLength");
-    if (uri == b.end() || !uri->is_string() || len == b.end() || !len->is_number_unsigned()) continue;
-    const std::string u = uri->get<std::string>();
-    if (u.rfind("data:", 0) == 0) continue;
-    const std::string path = baseDir + "/" + urlDecode(u);
-    std::error_code ec;
-    const auto size = std::filesystem::file_size(path, ec);
-    const std::string who = "buffers[" + std::to_string(i) + "]";
-    if (ec) {
-      *error = who + ": cannot open its file " + path + " (uri \"" + u + "\")";
-      return false;
+  if (buffers != doc.end() && buffers->is_array()) {
+    for (size_t i = 0; i < buffers->size(); ++i) {
+      const json& b = (*buffers)[i];
+      if (!b.is_object()) continue;
+      const auto uri = b.find("uri");
+      const auto len = b.find("byteLength");
+      if (uri == b.end() || !uri->is_string() || len == b.end() || !len->is_number_unsigned()) continue;
+      const std::string u = uri->get<std::string>();
+      const std::string who = "buffers[" + std::to_string(i) + "]";
+      const uint64_t want = len->get<uint64_t>();
+      if (u.rfind("data:", 0) == 0) {
+        const size_t comma = u.find(',');
+        if (comma == std::string::npos || comma < 12 || u.compare(comma - 7, 7, ";base64") != 0) {
+          *error = who + ": its data: URI is not base64 (only \"data:<type>;base64,<data>\" is supported)";
+          return false;
+        }
+        const int64_t bytes = base64Bytes(u, comma + 1);
+        if (bytes < 0) {
+          *error = who + ": its data: URI is not valid base64";
+          return false;
+        }
+        if (uint64_t(bytes) != want) {
+          *error = who + ": its data: URI holds " + std::to_string(bytes) + " bytes, not its byteLength " + std::to_string(want);
+          return false;
+        }
+        continue;
+      }
+      const std::string path = baseDir + "/" + urlDecode(u);
+      std::error_code ec;
+      const bool regular = std::filesystem::is_regular_file(path, ec);
+      const auto size = regular ? std::filesystem::file_size(path, ec) : 0;
+      if (ec || !regular) {
+        *error = who + ": cannot open its file " + path + " (uri \"" + u + "\")" +
+                 (std::filesystem::is_directory(path, ec) ? ": it is a directory" : "");
+        return false;
+      }
+      if (size > maxBufferBytes) {
+        *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, over the limit of " +
+                 std::to_string(maxBufferBytes);
+        return false;
+      }
+      if (size < want) {
+        *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, shorter than its byteLength " +
+                 std::to_string(want);
+        return false;
+      }
+      if (size != want) {
+        *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, not its byteLength " +
+                 std::to_string(want);
+        return false;
+      }
     }
-    const uint64_t want = len->get<uint64_t>();
-    if (size > maxBufferBytes) {
-      *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, over the limit of " +
-               std::to_string(maxBufferBytes);
-      return false;
-    }
-    if (size < want) {
-      *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, shorter than its byteLength " +
-               std::to_string(want);
-      return false;
-    }
-    if (size != want) {
-      *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, not its byteLength " +
-               std::to_string(want);
-      return false;
+  }
+  const auto images = doc.find("images");
+  if (images != doc.end() && images->is_array()) {
+    for (size_t i = 0; i < images->size(); ++i) {
+      const json& im = (*images)[i];
+      if (!im.is_object()) continue;
+      const auto uri = im.find("uri");
+      if (uri == im.end() || !uri->is_string()) continue;
+      const std::string u = uri->get<std::string>();
+      if (u.rfind("data:", 0) == 0) continue;
+      const std::string path = baseDir + "/" + urlDecode(u);
+      std::error_code ec;
+      if (!std::filesystem::exists(path, ec)) continue;  // tinygltf's warning; the bake does not need it
+      const std::string who = "images[" + std::to_string(i) + "]";
+      if (!std::filesystem::is_regular_file(path, ec)) {
+        *error = who + ": its uri \"" + u + "\" is not a file (" + path + ")";
+        return false;
+      }
+      const auto size = std::filesystem::file_size(path, ec);
+      if (!ec && size > maxBufferBytes) {
+        *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, over the limit of " +
+                 std::to_string(maxBufferBytes);
+        return false;
+      }
     }
   }
   return true;
+}
+
+// tinygltf 2.7 reads the core properties leniently: a property of the wrong JSON type is skipped as if
+// absent ("mode": "0" would bake POINTS as triangles), an index is stored as `int` (2^32 + 2 becomes 2) and a
+// negative offset is read as 0. The properties the bake and the baked glTF writer use are therefore checked
+// here, on the exact JSON values, before tinygltf sees them: what tinygltf stores as `int` (indices, modes,
+// component types, the sparse counts and offsets) must be an integer in [0, 2^31), what it stores as size_t
+// (offsets, lengths, accessor counts) one in [0, 2^63) (their ranges are the loader's checks), counts are at
+// least 1, and the node transforms are arrays of 3, 4 or 16 numbers.
+bool checkCoreProperties(const json& doc, std::string* error) {
+  enum Kind { Index, Count32, Count, Size, Boolean, Number3, Number4, Number16, Indices, Object };
+  struct Property {
+    const char* key;
+    Kind kind;
+  };
+  auto describe = [](Kind k) -> std::string {
+    switch (k) {
+      case Index: return "an integer in [0, 2^31)";
+      case Count32: return "an integer in [1, 2^31)";
+      case Count: return "an integer in [1, 2^63)";
+      case Boolean: return "true or false";
+      case Size: return "an integer in [0, 2^63)";
+      case Number3: return "an array of 3 numbers";
+      case Number4: return "an array of 4 numbers";
+      case Number16: return "an array of 16 numbers";
+      case Indices: return "an array of integers in [0, 2^31)";
+      default: return "an object";
+    }
+  };
+  auto isIndex = [](const json& v) {
+    return v.is_number_integer() && (v.is_number_unsigned() ? v.get<uint64_t>() <= uint64_t(INT32_MAX) : v.get<int64_t>() >= 0 && v.get<int64_t>() <= INT32_MAX);
+  };
+  auto valid = [&](const json& v, Kind k) {
+    switch (k) {
+      case Index: return isIndex(v);
+      case Count32: return isIndex(v) && v.get<int64_t>() >= 1;
+      case Count: return v.is_number_unsigned() && v.get<uint64_t>() >= 1 && v.get<uint64_t>() <= uint64_t(INT64_MAX);
+      case Boolean: return v.is_boolean();
+      case Size: return v.is_number_unsigned() && v.get<uint64_t>() <= uint64_t(INT64_MAX);
+      case Number3:
+      case Number4:
+      case Number16: {
+        const size_t n = k == Number3 ? 3 : k == Number4 ? 4 : 16;
+        if (!v.is_array() || v.size() != n) return false;
+        for (const json& x : v)
+          if (!x.is_number()) return false;
+        return true;
+      }
+      case Indices:
+        if (!v.is_array()) return false;
+        for (const json& x : v)
+          if (!isIndex(x)) return false;
+        return true;
+      default: return v.is_object();
+    }
+  };
+  // Checks the listed properties of o (when present); who names o.
+  auto check = [&](const json& o, const std::string& who, std::initializer_list<Property> props) {
+    if (!o.is_object()) return true;
+    for (const Property& p : props) {
+      const auto it = o.find(p.key);
+      if (it == o.end() || valid(*it, p.kind)) continue;
+      std::string value = it->dump();
+      if (value.size() > 40) value = value.substr(0, 37) + "...";
+      *error = who + ": " + p.key + " " + value + " is not " + describe(p.kind);
+      return false;
+    }
+    return true;
+  };
+  auto each = [&](const json& parent, const char* array, const std::string& prefix, auto&& fn) {
+    const auto a = parent.find(array);
+    if (a == parent.end()) return true;
+    if (!a->is_array()) {
+      *error = prefix + array + " is not an array";
+      return false;
+    }
+    for (size_t i = 0; i < a->size(); ++i) {
+      const json& o = (*a)[i];
+      const std::string who = prefix + array + "[" + std::to_string(i) + "]";
+      if (!o.is_object()) {
+        *error = who + " is not an object";
+        return false;
+      }
+      if (!fn(o, who)) return false;
+    }
+    return true;
+  };
+  if (!check(doc, "the document", {{"scene", Index}})) return false;
+  return each(doc, "scenes", "", [&](const json& o, const std::string& who) { return check(o, who, {{"nodes", Indices}}); }) &&
+         each(doc, "nodes", "", [&](const json& o, const std::string& who) {
+           return check(o, who, {{"mesh", Index}, {"camera", Index}, {"skin", Index}, {"children", Indices}, {"matrix", Number16},
+                                 {"rotation", Number4}, {"scale", Number3}, {"translation", Number3}});
+         }) &&
+         each(doc, "meshes", "", [&](const json& mesh, const std::string& mwho) {
+           return each(mesh, "primitives", mwho + ".", [&](const json& o, const std::string& who) {
+             if (!check(o, who, {{"attributes", Object}, {"indices", Index}, {"material", Index}, {"mode", Index}})) return false;
+             const auto attributes = o.find("attributes");
+             if (attributes != o.end())
+               for (auto it = attributes->begin(); it != attributes->end(); ++it)
+                 if (!isIndex(it.value())) {
+                   *error = who + ".attributes: " + it.key() + " " + it.value().dump() + " is not " + describe(Index);
+                   return false;
+                 }
+             return true;
+           });
+         }) &&
+         each(doc, "accessors", "", [&](const json& o, const std::string& who) {
+           if (!check(o, who, {{"bufferView", Index}, {"byteOffset", Size}, {"componentType", Index}, {"count", Count}, {"normalized", Boolean},
+                                 {"sparse", Object}}))
+             return false;
+           const auto sparse = o.find("sparse");
+           if (sparse == o.end()) return true;
+           const std::string sw = who + ".sparse";
+           if (!check(*sparse, sw, {{"count", Count32}, {"indices", Object}, {"values", Object}})) return false;
+           const auto ind = sparse->find("indices"), val = sparse->find("values");
+           return (ind == sparse->end() || check(*ind, sw + ".indices", {{"bufferView", Index}, {"byteOffset", Index}, {"componentType", Index}})) &&
+                  (val == sparse->end() || check(*val, sw + ".values", {{"bufferView", Index}, {"byteOffset", Index}}));
+         }) &&
+         each(doc, "bufferViews", "", [&](const json& o, const std::string& who) {
+           return check(o, who, {{"buffer", Index}, {"byteOffset", Size}, {"byteLength", Size}, {"byteStride", Index}, {"target", Index}});
+         }) &&
+         each(doc, "buffers", "", [&](const json& o, const std::string& who) { return check(o, who, {{"byteLength", Size}}); }) &&
+         each(doc, "images", "", [&](const json& o, const std::string& who) { return check(o, who, {{"bufferView", Index}}); });
 }
 
 // tinygltf 2.7 stores extension integers as `int`, silently truncating larger values. The integer
@@ -220,8 +428,18 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
     jsonBegin = 20;
   }
   json doc;
+  // tinygltf parses JSON values (extras, extensions) recursively, so a deeply nested document would overflow
+  // the stack there: the nesting is bounded here first (nlohmann's parser itself is not recursive).
+  struct TooDeep {};
+  const json::parser_callback_t depthLimit = [](int depth, json::parse_event_t, json&) {
+    if (depth > kMaxJsonDepth) throw TooDeep();
+    return true;
+  };
   try {
-    doc = json::parse(data->begin() + std::ptrdiff_t(jsonBegin), data->begin() + std::ptrdiff_t(jsonBegin + jsonLength));
+    doc = json::parse(data->begin() + std::ptrdiff_t(jsonBegin), data->begin() + std::ptrdiff_t(jsonBegin + jsonLength), depthLimit);
+  } catch (const TooDeep&) {
+    *error = "malformed glTF: the JSON is nested more than " + std::to_string(kMaxJsonDepth) + " levels deep";
+    return false;
   } catch (const json::exception& e) {
     std::string what = e.what();
     const size_t close = what.find("] ");
@@ -233,8 +451,12 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
     *error = "malformed glTF: the JSON document is not an object";
     return false;
   }
-  if (!checkExternalBuffers(doc, baseDir, maxBufferBytes, error) || !checkExtensionIntegers(doc, error)) return false;
-  if (!rewrite(doc, binary, result)) return true;
+  if (!checkCoreProperties(doc, error) || !checkExternalBuffers(doc, baseDir, maxBufferBytes, error) ||
+      !checkExtensionIntegers(doc, error))
+    return false;
+  const bool rewritten = rewrite(doc, binary, result);
+  const bool escaped = escapePlus(doc);
+  if (!rewritten && !escaped) return true;
   std::string text = doc.dump();
   if (!binary) {
     *data = std::move(text);

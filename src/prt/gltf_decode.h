@@ -30,10 +30,16 @@ struct PrepassResult {
   std::map<std::pair<int, int>, int> detachedIndices;  // (mesh, primitive) -> its removed "indices" accessor
 };
 
+// JSON nested deeper than this is refused (tinygltf parses extras recursively; real files nest about 10).
+constexpr int kMaxJsonDepth = 128;
+
 // Runs the pre-pass over the whole file `data` (a .glb if binary, else JSON text), rewriting it in place
-// when needed. Returns false with *error (without the file name) when the JSON cannot be parsed, the
-// .glb's chunk layout is broken, or an external buffer file (relative to baseDir) is missing or shorter
-// than its byteLength, or larger than maxBufferBytes.
+// when needed. Returns false with *error (without the file name) when the JSON cannot be parsed or nests
+// deeper than kMaxJsonDepth, the .glb's chunk layout is broken, a core property the loader reads has the
+// wrong type or range (tinygltf would skip or truncate it), an external buffer file (relative to baseDir)
+// is missing, not a regular file, not its byteLength or larger than maxBufferBytes, a buffer's data: URI
+// is not base64 of byteLength bytes, or an existing image file is not a regular file or is over the limit.
+// File URIs are percent-decoded as RFC 3986 says ('+' is itself; it is escaped for tinygltf).
 bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_t maxBufferBytes, PrepassResult* result,
              std::string* error);
 
