@@ -1,7 +1,9 @@
 // Outputs for CI: sharded bakes and merge (byte-identical to one bake), compare and info, and the goldens.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "prt/compare.h"
@@ -324,4 +326,152 @@ TEST(Cli, HelpListsTheOutputCommands) {
   for (const char* o : {"--gltf", "--input"}) EXPECT_NE(m.output.find(o), std::string::npos) << o;
   const auto c = run(quote(kExe) + " compare --help");
   for (const char* o : {"--max-abs", "--rms", "--format", "--worst"}) EXPECT_NE(c.output.find(o), std::string::npos) << o;
+}
+
+// A .gltf whose buffer is the very common NAME.bin beside it: `bake NAME.gltf -o NAME.json` would write the
+// coefficients over its own input. Refused, as is any output that is one of the files read.
+TEST(Outputs, NeverOverwriteTheirInputs) {
+  testutil::TempDir dir;
+  // sphere_on_plane with its buffer moved out beside it, as scene.gltf + scene.bin (the baked glTF writer
+  // gives a .glb; a .gltf with an external buffer is written by hand from its content).
+  const std::string glb = kAssets + "/sphere_on_plane.glb";
+  const std::string data = testutil::readAll(glb);
+  uint32_t jsonLength;
+  std::memcpy(&jsonLength, data.data() + 12, 4);
+  nlohmann::json j = nlohmann::json::parse(data.substr(20, jsonLength));
+  uint32_t binLength;
+  std::memcpy(&binLength, data.data() + 20 + jsonLength, 4);
+  const std::string bin = data.substr(20 + jsonLength + 8, binLength);
+  j["buffers"][0]["uri"] = "scene.bin";
+  j["buffers"][0]["byteLength"] = bin.size();
+  testutil::writeAll(dir.file("scene.gltf"), j.dump());
+  testutil::writeAll(dir.file("scene.bin"), bin);
+  ASSERT_TRUE(bakeTo(dir.file("scene.gltf"), dir.file("ok.json"), 4).ok);
+
+  const auto check = [&](const std::string& args, const std::string& message) {
+    SCOPED_TRACE(args);
+    const std::string before = testutil::readAll(dir.file("scene.bin")) + testutil::readAll(dir.file("scene.gltf"));
+    const auto r = run(quote(kExe) + " " + args + " --samples 4 --quiet");
+    EXPECT_NE(r.status, 0);
+    EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("refusing to overwrite it"), std::string::npos) << r.output;
+    EXPECT_EQ(testutil::readAll(dir.file("scene.bin")) + testutil::readAll(dir.file("scene.gltf")), before);
+  };
+  const std::string in = quote(dir.file("scene.gltf"));
+  check("bake " + in + " -o " + quote(dir.file("scene.json")), "scene.bin: is one of the files this command reads");  // OUT.bin = its buffer
+  check("bake " + in + " -o " + quote(dir.file("scene.gltf")), "scene.gltf: is one of the files this command reads");
+  check("bake " + in + " -o " + quote(dir.file("o.json")) + " --gltf " + in, "scene.gltf: is one of the files this command reads");
+  // The same file by another name (a hard link) is the same file.
+  std::filesystem::create_hard_link(dir.file("scene.bin"), dir.file("link.bin"));
+  check("bake " + in + " -o " + quote(dir.file("link.json")), "link.bin: is one of the files this command reads (" + dir.file("scene.bin") + ")");
+  // A merge may not write over one of its shards.
+  ASSERT_TRUE(bakeTo(dir.file("scene.gltf"), dir.file("s0.json"), 4, 0, 2).ok);
+  ASSERT_TRUE(bakeTo(dir.file("scene.gltf"), dir.file("s1.json"), 4, 1, 2).ok);
+  const std::string s0 = testutil::readAll(dir.file("s0.json")), b0 = testutil::readAll(dir.file("s0.bin"));
+  const auto m = run(quote(kExe) + " merge " + quote(dir.file("s0.json")) + " " + quote(dir.file("s0.json")) + " " + quote(dir.file("s1.json")));
+  EXPECT_EQ(m.status, 2);
+  EXPECT_NE(m.output.find("s0.json: is one of the files this command reads"), std::string::npos) << m.output;
+  EXPECT_EQ(testutil::readAll(dir.file("s0.json")), s0);
+  EXPECT_EQ(testutil::readAll(dir.file("s0.bin")), b0);
+}
+
+// A destination that is a directory fails the whole write before anything is renamed: the previous
+// OUT.json/OUT.bin stay byte for byte (before, OUT.bin was already replaced when the rename of the
+// baked glTF failed, leaving a mismatched pair) and nothing is left behind.
+TEST(Outputs, ADirectoryInTheWayChangesNothing) {
+  testutil::TempDir dir;
+  const std::string asset = quote(kAssets + "/torus_knot.glb");
+  const std::string base = quote(kExe) + " bake " + asset + " --samples 4 --quiet";
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("o.json"))).status, 0);
+  const std::string manifest = testutil::readAll(dir.file("o.json")), buffer = testutil::readAll(dir.file("o.bin"));
+  std::filesystem::create_directory(dir.file("o.glb"));
+  auto r = run(base + " -o " + quote(dir.file("o.json")) + " --gltf " + quote(dir.file("o.glb")) + " --seed 1");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("o.glb: cannot write the output: it is a directory"), std::string::npos) << r.output;
+  EXPECT_EQ(testutil::readAll(dir.file("o.json")), manifest);
+  EXPECT_EQ(testutil::readAll(dir.file("o.bin")), buffer);
+  std::filesystem::create_directory(dir.file("adir"));
+  r = run(base + " -o " + quote(dir.file("adir")));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("adir: cannot write the output: it is a directory"), std::string::npos) << r.output;
+  r = run(base + " -o ''");
+  EXPECT_NE(r.status, 0);
+  std::set<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb", "adir"}));
+  // The previous output is replaced (hard-linked aside, then dropped) and nothing else is left.
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("o.json")) + " --seed 2").status, 0);
+  EXPECT_NE(testutil::readAll(dir.file("o.bin")), buffer);
+  names.clear();
+  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb", "adir"}));
+}
+
+// Sizes in a manifest that would wrap 64 bits (info then looped for ever, compare and merge crashed).
+TEST(Outputs, ManifestsWithAbsurdCountsAreRefused) {
+  testutil::TempDir dir;
+  ASSERT_TRUE(bakeTo(kAssets + "/box_room.glb", dir.file("good.json"), 4).ok);
+  const nlohmann::json good = nlohmann::json::parse(testutil::readAll(dir.file("good.json")));
+  auto variant = [&](const std::string& name, auto&& damage) {
+    nlohmann::json j = good;
+    damage(j);
+    testutil::writeAll(dir.file(name), j.dump());
+    return dir.file(name);
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {variant("wrap.json",
+               [](nlohmann::json& j) {
+                 j["instances"][0]["vertexCount"] = uint64_t(1) << 62;
+                 j["stats"]["vertices"] = uint64_t(1) << 62;
+                 j["buffer"]["byteLength"] = 0;
+               }),
+       "vertexCount 4611686018427387904 is too large"},
+      {variant("sum.json",
+               [](nlohmann::json& j) {
+                 j["instances"] = nlohmann::json::array();
+                 for (int k = 0; k < 3; ++k)
+                   j["instances"].push_back({{"node", 0}, {"mesh", 0}, {"primitive", 0}, {"firstVertex", (uint64_t(1) << 47) * uint64_t(k)},
+                                             {"vertexCount", uint64_t(1) << 47}});
+               }),
+       "add up to more than 2^48"},
+      {variant("dir.json", [](nlohmann::json& j) { j["buffer"]["uri"] = "."; }), "is not a file"},
+  };
+  for (const auto& [path, message] : cases) {
+    for (const std::string& cmd : {" info " + quote(path), " compare " + quote(path) + " " + quote(dir.file("good.json"))}) {
+      const auto r = run("timeout 20 " + quote(kExe) + cmd);
+      EXPECT_EQ(r.status, 2) << cmd << "\n" << r.output;
+      EXPECT_NE(r.output.find(message), std::string::npos) << cmd << "\n" << r.output;
+    }
+  }
+  const auto r = run(quote(kExe) + " info " + quote(dir.path.string()));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("is a directory"), std::string::npos) << r.output;
+}
+
+TEST(Shard, CountLimitsOneShardAndLongMissingLists) {
+  testutil::TempDir dir;
+  const std::string base = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet";
+  // --shard 0/1 (a one-completion indexed job) writes a shard that merges into the whole bake.
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("full.json"))).status, 0);
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("one.json")) + " --shard 0/1").status, 0);
+  const auto m = run(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("one.json")));
+  ASSERT_EQ(m.status, 0) << m.output;
+  EXPECT_EQ(testutil::readAll(dir.file("m.bin")), testutil::readAll(dir.file("full.bin")));
+  // The shard count is bounded (a merge allocates per index), and a long list of missing shards is cut.
+  auto r = run(base + " -o " + quote(dir.file("x.json")) + " --shard 0/" + std::to_string(prt::kMaxShards + 1));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("at most 65536 shards"), std::string::npos) << r.output;
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("s.json")) + " --shard 0/100").status, 0);
+  r = run(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("s.json")));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("missing shard(s) 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, ... (99 missing) of 100"),
+            std::string::npos)
+      << r.output;
+  nlohmann::json j = nlohmann::json::parse(testutil::readAll(dir.file("s.json")));
+  j["shard"]["count"] = 250000000;
+  testutil::writeAll(dir.file("big.json"), j.dump());
+  r = run(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("big.json")));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("shard count 250000000 is over the limit of 65536"), std::string::npos) << r.output;
+  EXPECT_EQ(testutil::readAll(dir.file("m.bin")), testutil::readAll(dir.file("full.bin")));
 }

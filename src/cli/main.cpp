@@ -245,6 +245,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
       return 1;
     }
+    opt.shardManifest = true;  // also for --shard 0/1, which prtbake merge then accepts
   }
 
   s.projection = projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;

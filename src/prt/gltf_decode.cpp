@@ -143,7 +143,8 @@ int64_t base64Bytes(const std::string& s, size_t from) {
 // would quote the whole URI). Image files are not needed by the bake (its image loader skips them, and a
 // missing one is only tinygltf's warning) but tinygltf reads each whole: one that is not a regular file (a
 // directory) or is over the limit is refused here.
-bool checkExternalBuffers(const json& doc, const std::string& baseDir, uint64_t maxBufferBytes, std::string* error) {
+bool checkExternalBuffers(const json& doc, const std::string& baseDir, uint64_t maxBufferBytes, std::vector<std::string>* files,
+                          std::string* error) {
   const auto buffers = doc.find("buffers");
   if (buffers != doc.end() && buffers->is_array()) {
     for (size_t i = 0; i < buffers->size(); ++i) {
@@ -196,6 +197,7 @@ bool checkExternalBuffers(const json& doc, const std::string& baseDir, uint64_t 
                  std::to_string(want);
         return false;
       }
+      files->push_back(path);
     }
   }
   const auto images = doc.find("images");
@@ -221,6 +223,7 @@ bool checkExternalBuffers(const json& doc, const std::string& baseDir, uint64_t 
                  std::to_string(maxBufferBytes);
         return false;
       }
+      files->push_back(path);
     }
   }
   return true;
@@ -451,7 +454,7 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
     *error = "malformed glTF: the JSON document is not an object";
     return false;
   }
-  if (!checkCoreProperties(doc, error) || !checkExternalBuffers(doc, baseDir, maxBufferBytes, error) ||
+  if (!checkCoreProperties(doc, error) || !checkExternalBuffers(doc, baseDir, maxBufferBytes, &result->files, error) ||
       !checkExtensionIntegers(doc, error))
     return false;
   const bool rewritten = rewrite(doc, binary, result);

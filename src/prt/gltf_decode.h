@@ -28,6 +28,7 @@ namespace gltfdecode {
 struct PrepassResult {
   std::set<int> fallbackBuffers;                     // buffers replaced by a 1-byte placeholder
   std::map<std::pair<int, int>, int> detachedIndices;  // (mesh, primitive) -> its removed "indices" accessor
+  std::vector<std::string> files;                      // the external buffer and (existing) image files
 };
 
 // JSON nested deeper than this is refused (tinygltf parses extras recursively; real files nest about 10).

@@ -9,6 +9,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
@@ -641,6 +642,11 @@ void Converter::run() {
 }
 
 bool readFile(const std::string& path, uint64_t limit, std::string* data, std::string* error) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    *error = path + ": is a directory, not a glTF file";
+    return false;
+  }
   std::ifstream f(path, std::ios::binary | std::ios::ate);
   if (!f) {
     *error = path + ": cannot open the file";
@@ -664,10 +670,12 @@ bool readFile(const std::string& path, uint64_t limit, std::string* data, std::s
   return true;
 }
 
+// tinygltf's message on one line, and at most 300 characters (it may quote a whole data: URI).
 std::string trimmed(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
   for (char& c : s)
     if (c == '\n') c = ';';
+  if (s.size() > 300) s = s.substr(0, 297) + "...";
   return s;
 }
 
@@ -746,6 +754,8 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
 
   try {
     Converter(model, pre, options, scene).run();
+    scene->files.push_back(path);
+    scene->files.insert(scene->files.end(), pre.files.begin(), pre.files.end());
   } catch (const LoadError& e) {
     *error = path + ": " + e.message;
     *scene = Scene();

@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -31,6 +32,11 @@ std::string temporaryPath(const std::string& path) { return path + ".tmp-" + std
 }  // namespace
 
 bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* error) {
+  for (const FileContent& f : files)
+    if (f.path.empty() || f.path.back() == '/') {
+      *error = "\"" + f.path + "\": not a file name";
+      return false;
+    }
   // Two outputs with one name (e.g. --gltf OUT.bin): refuse rather than let one silently replace the other.
   for (size_t a = 0; a < files.size(); ++a)
     for (size_t b = a + 1; b < files.size(); ++b) {
@@ -42,9 +48,23 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
         return false;
       }
     }
+  // What is at each destination now: nothing, or a file that a failure must leave as it was. Anything else
+  // (a directory) is refused before anything is written, so that a rename cannot fail on it halfway.
+  std::vector<bool> existed(files.size(), false);
+  for (size_t k = 0; k < files.size(); ++k) {
+    struct stat st;
+    if (::lstat(files[k].path.c_str(), &st) == 0) {
+      if (S_ISDIR(st.st_mode)) {
+        *error = files[k].path + ": cannot write the output: it is a directory";
+        return false;
+      }
+      existed[k] = true;
+    }
+  }
   std::vector<std::string> temps;
   auto cleanup = [&] {
-    for (const std::string& t : temps) std::remove(t.c_str());
+    for (const std::string& t : temps)
+      if (!t.empty()) std::remove(t.c_str());
   };
   for (size_t k = 0; k < files.size(); ++k) {
     const std::string tmp = temporaryPath(files[k].path);
@@ -74,15 +94,49 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
       return false;
     }
   }
+  // The previous outputs are kept as hard links until every file is in place, so that a rename failing
+  // halfway (a full or read-only directory, a permission) restores them all: the set is replaced whole or
+  // not at all. (Where hard links are impossible, that file is replaced without a way back.)
+  std::vector<std::string> backups(files.size());
+  auto dropBackups = [&] {
+    for (std::string& b : backups)
+      if (!b.empty()) ::unlink(b.c_str());
+  };
+  for (size_t k = 0; k < files.size(); ++k) {
+    if (!existed[k]) continue;
+    const std::string b = files[k].path + ".prev-" + std::to_string(::getpid());
+    ::unlink(b.c_str());
+    if (::link(files[k].path.c_str(), b.c_str()) == 0) backups[k] = b;
+  }
   for (size_t k = 0; k < files.size(); ++k) {
     if (std::rename(temps[k].c_str(), files[k].path.c_str()) != 0) {
       *error = files[k].path + ": cannot rename the finished file into place (" + std::strerror(errno) + ")";
+      for (size_t j = 0; j < k; ++j) {
+        if (!backups[j].empty()) {
+          if (std::rename(backups[j].c_str(), files[j].path.c_str()) == 0) backups[j].clear();
+        } else if (!existed[j]) {
+          ::unlink(files[j].path.c_str());
+        }
+      }
       cleanup();
+      dropBackups();
       return false;
     }
     temps[k].clear();
   }
+  dropBackups();
   return true;
+}
+
+std::string outputClobbersInput(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {
+  for (const std::string& o : outputs)
+    for (const std::string& i : inputs) {
+      std::error_code ec;
+      if (std::filesystem::equivalent(o, i, ec) && !ec)
+        return o + ": is one of the files this command reads" + (o == i ? std::string() : " (" + i + ")") +
+               "; refusing to overwrite it";
+    }
+  return std::string();
 }
 
 std::string bufferPathFor(const std::string& manifestPath) {
@@ -157,11 +211,23 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
 
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error) {
   *out = BakeFiles();
+  std::error_code fec;
+  if (std::filesystem::is_directory(manifestPath, fec)) {
+    *error = manifestPath + ": is a directory, not a manifest";
+    return false;
+  }
   std::ifstream f(manifestPath, std::ios::binary);
   if (!f) {
     *error = manifestPath + ": cannot open the file";
     return false;
   }
+  // Vertex counts are bounded far above any real bake (2^48) so that sums and byte sizes cannot wrap.
+  constexpr size_t kMaxVertices = size_t(1) << 48;
+  auto count = [](const json& v, const char* what) {
+    const size_t n = v.get<size_t>();
+    if (n > kMaxVertices) throw std::runtime_error(std::string(what) + " " + std::to_string(n) + " is too large");
+    return n;
+  };
   json j;
   try {
     j = json::parse(f);
@@ -194,10 +260,11 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
       ir.node = r.at("node").get<int>();
       ir.mesh = r.at("mesh").get<int>();
       ir.primitive = r.at("primitive").get<int>();
-      ir.firstVertex = r.at("firstVertex").get<size_t>();
-      ir.vertexCount = r.at("vertexCount").get<size_t>();
+      ir.firstVertex = count(r.at("firstVertex"), "instances' firstVertex");
+      ir.vertexCount = count(r.at("vertexCount"), "instances' vertexCount");
       if (ir.firstVertex != next) throw std::runtime_error("instances are not contiguous");
       next += ir.vertexCount;
+      if (next > kMaxVertices) throw std::runtime_error("the instances' vertex counts add up to more than 2^48");
       out->instances.push_back(ir);
     }
     const json& basis = j.at("basis");
@@ -205,7 +272,7 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
       out->basis += (out->basis.empty() ? "" : "/") + basis.at(k).get<std::string>();
     for (const json& w : j.value("warnings", json::array())) out->warnings.push_back(w.get<std::string>());
     const json& stats = j.at("stats");
-    out->vertices = stats.at("vertices").get<size_t>();
+    out->vertices = count(stats.at("vertices"), "stats.vertices");
     out->rays = stats.at("rays").get<uint64_t>();
     out->seconds = stats.at("seconds").get<double>();
     out->unbakeableVertices = stats.value("unbakeableVertices", size_t(0));
@@ -215,9 +282,9 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
       ShardInfo& si = out->shard;
       si.index = sh.at("index").get<int>();
       si.count = sh.at("count").get<int>();
-      si.firstVertex = sh.at("firstVertex").get<size_t>();
-      si.vertexCount = sh.at("vertexCount").get<size_t>();
-      si.sceneVertices = sh.at("sceneVertices").get<size_t>();
+      si.firstVertex = count(sh.at("firstVertex"), "shard.firstVertex");
+      si.vertexCount = count(sh.at("vertexCount"), "shard.vertexCount");
+      si.sceneVertices = count(sh.at("sceneVertices"), "shard.sceneVertices");
       si.scene = sh.at("scene").get<int>();
       si.sceneDigest = sh.at("sceneDigest").get<std::string>();
       for (const json& w : sh.at("sceneWarnings")) si.sceneWarnings.push_back(w.get<std::string>());
@@ -240,6 +307,8 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->bufferUri = uri;
     if (uri.empty() || uri.find('/') != std::string::npos) throw std::runtime_error("buffer.uri must be a file name beside the manifest");
     const std::string binPath = dirName(manifestPath) + uri;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(binPath, ec)) throw std::runtime_error("the buffer " + binPath + " is not a file");
     std::ifstream b(binPath, std::ios::binary | std::ios::ate);
     if (!b) throw std::runtime_error("cannot open the buffer " + binPath);
     if (uint64_t(b.tellg()) != byteLength)

@@ -28,7 +28,15 @@ struct FileContent {
   FileContent(std::string p, const std::string& bytes) : path(std::move(p)), data(bytes.data()), size(bytes.size()) {}
   FileContent(std::string p, const char* d, size_t n) : path(std::move(p)), data(d), size(n) {}
 };
+// Writes every file to a temporary file beside it, then renames them into place in order. Fails, writing
+// nothing, on an empty name, two files with one name, or a destination that is a directory; if a rename
+// fails halfway, the files already renamed are put back as they were (previous outputs are held as hard
+// links until the end), so the set is replaced whole or not at all.
 bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* error);
+
+// The first output that is (the same file as, by std::filesystem::equivalent) one of the inputs, as a
+// message naming both; empty when none is. Outputs that do not exist yet are never inputs.
+std::string outputClobbersInput(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs);
 
 // OUT.bin for OUT.json (and OUT.json.bin for a manifest path without the .json extension).
 std::string bufferPathFor(const std::string& manifestPath);

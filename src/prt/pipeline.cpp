@@ -34,6 +34,15 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   lo.limits = options.limits;
   if (!loadGltf(options.input, lo, &scene, &r.error)) return r;
   r.warnings = scene.warnings;
+  {
+    std::vector<std::string> outputs{options.output, bufferPathFor(options.output)};
+    if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+    const std::string clash = outputClobbersInput(outputs, scene.files);
+    if (!clash.empty()) {
+      r.error = clash;
+      return r;
+    }
+  }
   if (scene.instances.empty()) {
     r.error = options.input + ": the scene has no triangle primitives to bake";
     return r;
@@ -49,7 +58,7 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
 
   BakeWriteExtras extras;
   ShardInfo shard;
-  if (options.settings.shards > 1) {
+  if (options.settings.shards > 1 || options.shardManifest) {
     shard.index = options.settings.shard;
     shard.count = options.settings.shards;
     shard.firstVertex = r.bake.shard.first;

@@ -16,6 +16,7 @@ struct PipelineOptions {
   std::string gltfOutput;  // optional: also write the baked glTF (gltf_baked.h), .glb or .gltf by extension
   BakeSettings settings;
   LoadLimits limits;
+  bool shardManifest = false;  // record the shard in the manifest even for one shard (--shard 0/1)
 };
 
 struct PipelineResult {
@@ -26,9 +27,10 @@ struct PipelineResult {
 };
 
 // Loads options.input, bakes it and writes options.output (and options.gltfOutput) atomically: all files or
-// none. Nothing is written unless the whole bake succeeded. With settings.shards > 1 only the shard's
-// vertices are baked and the manifest records the shard (output.h, ShardInfo); a baked glTF needs the
-// whole bake, so gltfOutput is refused then. progress may be null.
+// none. Nothing is written unless the whole bake succeeded, and no output may be one of the files the
+// input was read from. With settings.shards > 1 only the shard's vertices are baked and the manifest
+// records the shard (output.h, ShardInfo), as it does for shardManifest; a baked glTF needs the whole
+// bake, so gltfOutput is refused when shards > 1. progress may be null.
 PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* progress = nullptr);
 
 // The bake's own findings (unbakeable vertices), appended to the loader's warnings.

@@ -33,6 +33,10 @@ bool parseShard(const std::string& text, int* index, int* count, std::string* er
     *error = "--shard " + text + ": expected I/N with 0 <= I < N (e.g. 0/4 for the first of 4 shards)";
     return false;
   }
+  if (n > kMaxShards) {
+    *error = "--shard " + text + ": at most " + std::to_string(kMaxShards) + " shards";
+    return false;
+  }
   *index = i;
   *count = n;
   return true;
@@ -146,6 +150,26 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
   }
   const BakeFiles& first = shards[0];
   const int n = first.shard.count;
+  if (n > kMaxShards) {
+    *error = shardManifests[0] + ": shard count " + std::to_string(n) + " is over the limit of " + std::to_string(kMaxShards);
+    return MergeStatus::BadInput;
+  }
+  {
+    // Nothing the merge writes may be one of the files it reads.
+    std::vector<std::string> outputs{outputManifest, bufferPathFor(outputManifest)}, inputs;
+    if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+    for (size_t k = 0; k < shards.size(); ++k) {
+      inputs.push_back(shardManifests[k]);
+      const size_t slash = shardManifests[k].find_last_of('/');
+      inputs.push_back((slash == std::string::npos ? std::string() : shardManifests[k].substr(0, slash + 1)) + shards[k].bufferUri);
+    }
+    if (!options.input.empty()) inputs.push_back(options.input);
+    const std::string clash = outputClobbersInput(outputs, inputs);
+    if (!clash.empty()) {
+      *error = clash;
+      return MergeStatus::BadInput;
+    }
+  }
   std::vector<int> byIndex(size_t(n), -1);
   for (size_t k = 0; k < shards.size(); ++k) {
     const std::string diff = difference(first, shards[k]);
@@ -168,9 +192,11 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     byIndex[size_t(s.index)] = int(k);
   }
   std::string missing;
+  int missingCount = 0;
   for (int i = 0; i < n; ++i)
-    if (byIndex[size_t(i)] < 0) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
-  if (!missing.empty()) {
+    if (byIndex[size_t(i)] < 0 && ++missingCount <= 20) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+  if (missingCount > 0) {
+    if (missingCount > 20) missing += ", ... (" + std::to_string(missingCount) + " missing)";
     *error = "missing shard(s) " + missing + " of " + std::to_string(n) + " (" + first.input + ")";
     return MergeStatus::BadInput;
   }

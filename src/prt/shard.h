@@ -21,7 +21,10 @@ namespace prt {
 // positions, normals and triangles, every instance's node, primitive and world matrix.
 std::string sceneDigest(const Scene& scene);
 
-// Parses "I/N" (0 <= I < N, decimal) into *index and *count; false with *error on anything else.
+// The most shards a bake may be cut into (a merge allocates per shard index).
+constexpr int kMaxShards = 1 << 16;
+
+// Parses "I/N" (0 <= I < N <= kMaxShards, decimal) into *index and *count; false with *error on anything else.
 bool parseShard(const std::string& text, int* index, int* count, std::string* error);
 
 enum class MergeStatus { Ok, BadInput, WriteFailed };
