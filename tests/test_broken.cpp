@@ -334,6 +334,26 @@ TEST(Broken, NonFinitePosition) {
   }
 }
 
+TEST(Broken, WorldPositionsBeyondWhatEmbreeTraces) {
+  // Finite in the mesh, but moved beyond Embree's range (1.8e18) or past the float range by the node.
+  testutil::TempDir dir;
+  for (double t : {1e19, 1e39}) {
+    Doc d = triangle();
+    d.j["nodes"][0]["translation"] = {t, 0.0, 0.0};
+    expectRefused(write(dir, "w.gltf", d), {"node 0: vertex 0 of its mesh is at (" + std::string(t == 1e19 ? "1e+19" : "1e+39"),
+                                            "beyond the +-1e18 that can be traced"});
+  }
+  Doc d = triangle();
+  d.j["nodes"][0]["translation"] = {1e12, 0.0, 0.0};  // far, but traceable
+  loadOk(write(dir, "w.gltf", d));
+  prt::PipelineOptions o;
+  o.input = dir.file("w.gltf");
+  testutil::TempDir out;
+  o.output = out.file("o.json");
+  o.settings.samples = 4;
+  EXPECT_TRUE(prt::runBakePipeline(o).ok);
+}
+
 TEST(Broken, NodeCycles) {
   testutil::TempDir dir;
   Doc d = triangle();

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstddef>
 #include <cstring>
 #include <limits>
@@ -20,6 +21,8 @@ static_assert(offsetof(Ray, orgX) == offsetof(RTCRay, org_x) && offsetof(Ray, tn
               "prt::Ray layout must match RTCRay");
 static_assert(alignof(RTCRay) <= 16, "RTCRay alignment");
 
+
+constexpr double kMaxCoordinate = 1e18;
 
 struct Tracer::Impl {
   RTCDevice device = nullptr;
@@ -83,6 +86,16 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
     for (size_t i = 0; i < prim.positions.size(); ++i) {
       const Vec3f& p = prim.positions[i];
       const Vec3d w = inst.world.transformPoint({p[0], p[1], p[2]});
+      // Embree traces coordinates up to FLT_LARGE (1.8e18) only: beyond, and for an overflowing transform
+      // (inf), its rays would silently miss.
+      if (!(std::abs(w[0]) <= kMaxCoordinate && std::abs(w[1]) <= kMaxCoordinate && std::abs(w[2]) <= kMaxCoordinate)) {
+        rtcReleaseGeometry(geom);
+        char at[96];
+        std::snprintf(at, sizeof at, "(%.6g, %.6g, %.6g)", w[0], w[1], w[2]);
+        *error = "node " + std::to_string(inst.node) + ": vertex " + std::to_string(i) + " of its mesh is at " + at +
+                 " in world space, beyond the +-1e18 that can be traced";
+        return nullptr;
+      }
       v[3 * i] = float(w[0]);
       v[3 * i + 1] = float(w[1]);
       v[3 * i + 2] = float(w[2]);

@@ -27,7 +27,8 @@ struct Ray {
 
 class Tracer {
  public:
-  // Builds the acceleration structure. threads: 0 = all cores. On failure returns null and sets *error.
+  // Builds the acceleration structure. threads: 0 = all cores. On failure returns null and sets *error
+  // (among others: a world-space vertex coordinate beyond +-1e18, which Embree cannot trace).
   static std::unique_ptr<Tracer> build(const Scene& scene, int threads, std::string* error);
   ~Tracer();
   Tracer(const Tracer&) = delete;
