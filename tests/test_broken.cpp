@@ -391,6 +391,15 @@ TEST(Broken, AbsurdCountsFailFastWithoutAllocating) {
   two.j["nodes"] = json::parse(R"([{"mesh": 0}, {"mesh": 0}])");
   two.j["scenes"][0]["nodes"] = {0, 1};
   expectRefused(write(dir, "two.gltf", two), {"more than 5 vertices"}, fewVertices);
+  // Within the element limit, but memory from no data: a 600-byte file asked for 3 GiB of zeros (2^28
+  // positions without a bufferView); at most 64 MiB + 64 x its buffers' bytes.
+  d = triangle();
+  d.j["accessors"][0].erase("bufferView");
+  d.j["accessors"][0]["count"] = uint64_t(1) << 24;
+  expectRefused(write(dir, "z.gltf", d), {"accessors[0]", "without a bufferView", "201326592 bytes, over its limit of 67113984",
+                                          "80 bytes of its buffers"});
+  d.j["accessors"][0]["count"] = 3;  // a few zeros are fine (a degenerate triangle)
+  loadOk(write(dir, "z.gltf", d));
 }
 
 TEST(Broken, BadExtensionsAndCompressedData) {
@@ -422,6 +431,13 @@ TEST(Broken, BadExtensionsAndCompressedData) {
   prt::LoadLimits small;
   small.maxElements = 1000;
   expectRefused(write(dir, "mo.gltf", d), {"bufferViews[0].extensions.EXT_meshopt_compression", "count 100000000 exceeds the limit of 1000"}, small);
+  // A count x byteStride far beyond what its 36 compressed bytes can hold: refused before the output is
+  // allocated (it was sized, 4 GiB for count 2^28, before decoding failed).
+  d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["count"] = 1 << 24;
+  d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["byteStride"] = 16;
+  expectRefused(write(dir, "mo.gltf", d), {"bufferViews[0].extensions.EXT_meshopt_compression", "decoding its count x byteStride bytes",
+                                           "over its limit"});
+  d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["byteStride"] = 12;
   d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["count"] = 3;
   // A plain view into the fallback buffer has no data to read.
   d.j["bufferViews"][0].erase("extensions");

@@ -106,7 +106,11 @@ uint32_t decodeIndex(const unsigned char* p, int componentType) {
 class Converter {
  public:
   Converter(const tinygltf::Model& model, const gltfdecode::PrepassResult& pre, const LoadOptions& options, Scene* scene)
-      : m_(model), pre_(pre), opt_(options), scene_(*scene) {}
+      : m_(model), pre_(pre), opt_(options), scene_(*scene) {
+    uint64_t bytes = 0;
+    for (const tinygltf::Buffer& b : m_.buffers) bytes += b.data.size();
+    expansionBudget_ = kExpansionFloor + kExpansionFactor * bytes;
+  }
 
   void run();
 
@@ -123,6 +127,24 @@ class Converter {
   std::set<int> skippedModes_;
 
   void warn(const std::string& w) { scene_.warnings.push_back(w); }
+
+  // Memory that no bytes of the file stand for (accessors without a bufferView are zeros, compressed views
+  // expand) is bounded by the file's own size, so that a file of a few hundred bytes cannot make the loader
+  // allocate gigabytes within the element limits: at most kExpansionFloor + kExpansionFactor x the bytes of
+  // all buffers, in total (EXT_meshopt_compression reaches 64x only on constant data).
+  static constexpr uint64_t kExpansionFloor = uint64_t(64) << 20, kExpansionFactor = 64;
+  uint64_t expansionBudget_ = 0;
+  mutable uint64_t expanded_ = 0;
+  void expand(uint64_t bytes, const std::string& who, const char* what) const {
+    expanded_ += bytes;
+    if (expanded_ > expansionBudget_) {
+      uint64_t buffers = 0;
+      for (const tinygltf::Buffer& b : m_.buffers) buffers += b.data.size();
+      fail(who, std::string(what) + " would take the memory made from no data in the file to " + std::to_string(expanded_) +
+                    " bytes, over its limit of " + std::to_string(expansionBudget_) + " (64 MiB + 64 x the " + std::to_string(buffers) +
+                    " bytes of its buffers)");
+    }
+  }
 
   // Bytes of buffer view `viewIndex` from `offset` on, checked to hold `need` bytes. A view compressed with
   // EXT_meshopt_compression is decoded on first use (only the views the bake reads are decoded).
@@ -204,6 +226,8 @@ class Converter {
       fail(vw, "count " + std::to_string(count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     if (stride > 256 || uint64_t(count) * uint64_t(stride) > opt_.limits.maxFileBytes)
       fail(vw, "decoded size " + std::to_string(count) + " x " + std::to_string(stride) + " bytes is over the limit");
+    const uint64_t decoded = uint64_t(count) * uint64_t(stride);
+    if (decoded > uint64_t(length)) expand(decoded - uint64_t(length), vw, "decoding its count x byteStride bytes");
     std::vector<unsigned char> out;
     std::string err;
     if (!gltfdecode::decodeMeshopt(src.data() + offset, size_t(length), uint64_t(count), uint64_t(stride), mode, filter, &out, &err))
@@ -222,6 +246,7 @@ class Converter {
     if (a.count > opt_.limits.maxElements)
       fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     const uint64_t count = a.count, elem = uint64_t(cb) * comps;
+    if (a.bufferView < 0) expand(count * comps * sizeof(float), who, "its elements without a bufferView (zeros)");
     std::vector<float> out(count * comps, 0.0f);
     if (a.bufferView >= 0 && count > 0) {
       const tinygltf::BufferView& view =
@@ -266,6 +291,7 @@ class Converter {
     if (a.count > opt_.limits.maxElements)
       fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     const int cb = componentBytes(a.componentType);
+    if (a.bufferView < 0) expand(uint64_t(a.count) * sizeof(uint32_t), who, "its indices without a bufferView (zeros)");
     std::vector<uint32_t> out(a.count, 0u);
     if (a.bufferView >= 0 && a.count > 0) {
       const tinygltf::BufferView& view =
