@@ -193,6 +193,26 @@ TEST(Broken, CorePropertiesOfTheWrongTypeOrRange) {
       {[&](json& j) { j["nodes"][0]["children"] = json::array({-1}); }, {"nodes[0]: children [-1]"}},
       {[&](json& j) { j["scenes"][0]["nodes"] = 0; }, {"scenes[0]: nodes 0 is not an array of integers"}},
       {[&](json& j) { j["meshes"] = json::object(); }, {"meshes is not an array"}},
+      // References tinygltf refuses with messages that do not say which object.
+      {[&](json& j) { j["meshes"][0]["primitives"][0]["indices"] = 7; }, {"meshes[0].primitives[0]: indices 7 does not exist (3 accessors)"}},
+      {[&](json& j) { j["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = 9; },
+       {"meshes[0].primitives[0].attributes: NORMAL 9 does not exist (3 accessors)"}},
+      {[&](json& j) { j["scene"] = 1; }, {"the document: scene 1 does not exist (1 scenes)"}},
+      {[&](json& j) { j["accessors"][1]["componentType"] = 5124; }, {"accessors[1]: componentType 5124 is not a glTF component type"}},
+      {[&](json& j) { j["bufferViews"][0]["byteStride"] = 256; }, {"bufferViews[0]: byteStride 256 is not a multiple of 4 in [4, 252]"}},
+      {[&](json& j) { j["bufferViews"][0]["byteStride"] = 6; }, {"bufferViews[0]: byteStride 6"}},
+      // The version, the extension lists, the node matrices.
+      {[&](json& j) { j["asset"]["version"] = "3.0"; }, {"asset.version \"3.0\": not a glTF 2.0 file"}},
+      {[&](json& j) { j["asset"]["version"] = "1.0"; }, {"asset.version \"1.0\""}},
+      {[&](json& j) { j["asset"]["minVersion"] = "2.1"; }, {"asset.minVersion \"2.1\""}},
+      {[&](json& j) { j["asset"].erase("version"); }, {"asset.version is missing"}},
+      {[&](json& j) { j["extensionsRequired"] = "KHR_draco_mesh_compression"; }, {"extensionsRequired is not an array of strings"}},
+      {[&](json& j) { j["nodes"][0]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0.5, 0, 0, 0, 1}; }, {"nodes[0]: matrix is not affine"}},
+      {[&](json& j) {
+         j["nodes"][0]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+         j["nodes"][0]["scale"] = {2, 2, 2};
+       },
+       {"nodes[0]: has both a matrix and scale"}},
       {[&](json& j) { j["accessors"][2] = 7; }, {"accessors[2] is not an object"}},
       {[&](json& j) {
          j["accessors"][0]["sparse"] = {{"count", wrap},
@@ -212,6 +232,10 @@ TEST(Broken, CorePropertiesOfTheWrongTypeOrRange) {
     c.damage(d.j);
     expectRefused(write(dir, "p.gltf", d), c.fragments);
   }
+  // A later minor version is a glTF 2.0 file.
+  Doc d = triangle();
+  d.j["asset"]["version"] = "2.1";
+  loadOk(write(dir, "p.gltf", d));
 }
 
 TEST(Broken, DataUrisAndImageFiles) {
@@ -577,6 +601,11 @@ TEST(Supported, IndexTypesSparseAndAccessorsWithoutBufferView) {
   const uint16_t five = 5;
   std::memcpy(&d.bin[82], &five, 2);
   expectRefused(write(dir, "sp.gltf", d), {"accessors[0]", "sparse index 5 is out of range"});
+  // The spec's sparse indices strictly increase (a repeated one would let the later value win unseen).
+  for (uint16_t second : {1, 0}) {
+    std::memcpy(&d.bin[82], &second, 2);
+    expectRefused(write(dir, "sp.gltf", d), {"accessors[0]", "sparse indices must strictly increase (" + std::to_string(second) + " at position 1)"});
+  }
   // An indices accessor without a bufferView (all zeros, allowed by the spec, refused by stock tinygltf):
   // every triangle is degenerate, so nothing is left to bake, which is reported, not crashed on.
   Doc z = triangle();

@@ -314,22 +314,77 @@ bool checkCoreProperties(const json& doc, std::string* error) {
     }
     return true;
   };
-  if (!check(doc, "the document", {{"scene", Index}})) return false;
+  // The version: a glTF 2.x file (asset.version "2.<minor>", asset.minVersion at most 2.0).
+  const auto asset = doc.find("asset");
+  if (asset == doc.end() || !asset->is_object() || !asset->contains("version") || !(*asset)["version"].is_string()) {
+    *error = "asset.version is missing: not a glTF 2.0 file";
+    return false;
+  }
+  for (const char* key : {"version", "minVersion"}) {
+    const auto v = asset->find(key);
+    if (v == asset->end()) continue;
+    const std::string text = v->is_string() ? v->get<std::string>() : v->dump();
+    const bool two = text.rfind("2.", 0) == 0 && text.size() > 2 && text.find_first_not_of("0123456789", 2) == std::string::npos;
+    if (!two || (std::string(key) == "minVersion" && text != "2.0")) {
+      *error = std::string("asset.") + key + " \"" + text + "\": not a glTF 2.0 file";
+      return false;
+    }
+  }
+  for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
+    const auto e = doc.find(key);
+    if (e == doc.end()) continue;
+    bool strings = e->is_array();
+    for (const json& x : strings ? *e : json::array()) strings = strings && x.is_string();
+    if (!strings) {
+      *error = std::string(key) + " is not an array of strings";
+      return false;
+    }
+  }
+  // The references tinygltf itself checks, with messages that name the object (its own do not).
+  auto countOf = [&](const char* array) {
+    const auto a = doc.find(array);
+    return a != doc.end() && a->is_array() ? a->size() : size_t(0);
+  };
+  auto exists = [&](const json& o, const char* key, const char* array, const std::string& who) {
+    const auto it = o.find(key);
+    if (it == o.end() || !it->is_number_unsigned() || it->get<uint64_t>() < countOf(array)) return true;
+    *error = who + ": " + key + " " + it->dump() + " does not exist (" + std::to_string(countOf(array)) + " " + array + ")";
+    return false;
+  };
+  if (!check(doc, "the document", {{"scene", Index}}) || !exists(doc, "scene", "scenes", "the document")) return false;
   return each(doc, "scenes", "", [&](const json& o, const std::string& who) { return check(o, who, {{"nodes", Indices}}); }) &&
          each(doc, "nodes", "", [&](const json& o, const std::string& who) {
-           return check(o, who, {{"mesh", Index}, {"camera", Index}, {"skin", Index}, {"children", Indices}, {"matrix", Number16},
-                                 {"rotation", Number4}, {"scale", Number3}, {"translation", Number3}});
+           if (!check(o, who, {{"mesh", Index}, {"camera", Index}, {"skin", Index}, {"children", Indices}, {"matrix", Number16},
+                               {"rotation", Number4}, {"scale", Number3}, {"translation", Number3}}))
+             return false;
+           const auto matrix = o.find("matrix");
+           if (matrix == o.end()) return true;
+           // Column-major: the last row is elements 3, 7, 11, 15. The spec's node matrices are affine (TRS).
+           if ((*matrix)[3] != 0 || (*matrix)[7] != 0 || (*matrix)[11] != 0 || (*matrix)[15] != 1) {
+             *error = who + ": matrix is not affine (its last row must be 0, 0, 0, 1)";
+             return false;
+           }
+           for (const char* trs : {"translation", "rotation", "scale"})
+             if (o.contains(trs)) {
+               *error = who + ": has both a matrix and " + trs + " (the spec allows one or the other)";
+               return false;
+             }
+           return true;
          }) &&
          each(doc, "meshes", "", [&](const json& mesh, const std::string& mwho) {
            return each(mesh, "primitives", mwho + ".", [&](const json& o, const std::string& who) {
-             if (!check(o, who, {{"attributes", Object}, {"indices", Index}, {"material", Index}, {"mode", Index}})) return false;
+             if (!check(o, who, {{"attributes", Object}, {"indices", Index}, {"material", Index}, {"mode", Index}}) ||
+                 !exists(o, "indices", "accessors", who))
+               return false;
              const auto attributes = o.find("attributes");
              if (attributes != o.end())
-               for (auto it = attributes->begin(); it != attributes->end(); ++it)
+               for (auto it = attributes->begin(); it != attributes->end(); ++it) {
                  if (!isIndex(it.value())) {
                    *error = who + ".attributes: " + it.key() + " " + it.value().dump() + " is not " + describe(Index);
                    return false;
                  }
+                 if (!exists(*attributes, it.key().c_str(), "accessors", who + ".attributes")) return false;
+               }
              return true;
            });
          }) &&
@@ -337,6 +392,11 @@ bool checkCoreProperties(const json& doc, std::string* error) {
            if (!check(o, who, {{"bufferView", Index}, {"byteOffset", Size}, {"componentType", Index}, {"count", Count}, {"normalized", Boolean},
                                  {"sparse", Object}}))
              return false;
+           const auto type = o.find("componentType");
+           if (type != o.end() && (type->get<int64_t>() < 5120 || type->get<int64_t>() > 5126 || type->get<int64_t>() == 5124)) {
+             *error = who + ": componentType " + type->dump() + " is not a glTF component type (5120-5123, 5125, 5126)";
+             return false;
+           }
            const auto sparse = o.find("sparse");
            if (sparse == o.end()) return true;
            const std::string sw = who + ".sparse";
@@ -346,7 +406,14 @@ bool checkCoreProperties(const json& doc, std::string* error) {
                   (val == sparse->end() || check(*val, sw + ".values", {{"bufferView", Index}, {"byteOffset", Index}}));
          }) &&
          each(doc, "bufferViews", "", [&](const json& o, const std::string& who) {
-           return check(o, who, {{"buffer", Index}, {"byteOffset", Size}, {"byteLength", Size}, {"byteStride", Index}, {"target", Index}});
+           if (!check(o, who, {{"buffer", Index}, {"byteOffset", Size}, {"byteLength", Size}, {"byteStride", Index}, {"target", Index}}))
+             return false;
+           const auto stride = o.find("byteStride");
+           if (stride != o.end() && (stride->get<int64_t>() < 4 || stride->get<int64_t>() > 252 || stride->get<int64_t>() % 4 != 0)) {
+             *error = who + ": byteStride " + stride->dump() + " is not a multiple of 4 in [4, 252]";
+             return false;
+           }
+           return true;
          }) &&
          each(doc, "buffers", "", [&](const json& o, const std::string& who) { return check(o, who, {{"byteLength", Size}}); }) &&
          each(doc, "images", "", [&](const json& o, const std::string& who) { return check(o, who, {{"bufferView", Index}}); });

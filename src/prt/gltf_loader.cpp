@@ -270,6 +270,8 @@ class Converter {
       for (uint64_t i = 0; i < sc; ++i) {
         const uint32_t target = decodeIndex(ip + i * icb, ict);
         if (target >= count) fail(who, "sparse index " + std::to_string(target) + " is out of range (count " + std::to_string(count) + ")");
+        if (i > 0 && target <= decodeIndex(ip + (i - 1) * icb, ict))
+          fail(who, "sparse indices must strictly increase (" + std::to_string(target) + " at position " + std::to_string(i) + ")");
         for (int c = 0; c < comps; ++c) out[uint64_t(target) * comps + c] = decodeComponent(vp + i * elem + c * cb, a.componentType, a.normalized);
       }
     }
