@@ -45,7 +45,7 @@ add_library(prt_core STATIC
   src/prt/procedural.cpp
   src/prt/ply_loader.cpp
   # issue 6: lighting, images, preview renders, projection error
-  src/prt/image_io.cpp
+  src/prt/image_module.cpp
   src/prt/light.cpp
   src/prt/render.cpp
   src/prt/projection_error.cpp
@@ -56,12 +56,23 @@ add_library(prt_core STATIC
 target_include_directories(prt_core PUBLIC src)
 target_compile_options(prt_core PRIVATE ${PRT_WARNINGS})
 target_compile_definitions(prt_core PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
+
+# Images (OpenImageIO) in a module of their own, loaded by image_module.cpp only when an image is read or
+# written: linked into the executables, OpenImageIO's 250 libraries cost every start 0.2 s and 125 MiB.
+add_library(prtbake-image MODULE src/prt/image_io.cpp)
+set_target_properties(prtbake-image PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}")
+target_include_directories(prtbake-image PRIVATE src)
+target_compile_options(prtbake-image PRIVATE ${PRT_WARNINGS})
+target_link_libraries(prtbake-image PRIVATE OpenImageIO::OpenImageIO)
+set_source_files_properties(src/prt/image_module.cpp PROPERTIES
+  COMPILE_DEFINITIONS "PRTBAKE_IMAGE_MODULE=\"$<TARGET_FILE:prtbake-image>\"")
+add_dependencies(prt_core prtbake-image)
 # Each third-party library is used by as few sources as possible:
 #   tinygltf: gltf_loader.cpp   Embree: trace.cpp   Draco, meshoptimizer: gltf_decode.cpp
-#   OpenImageIO: image_io.cpp   nlohmann-json: gltf_writer.cpp, output.cpp, gltf_decode.cpp, light.cpp,
+#   OpenImageIO: image_io.cpp (the module prtbake-image)   nlohmann-json: gltf_writer.cpp, output.cpp, gltf_decode.cpp, light.cpp,
 #   gltf_baked.cpp, compare.cpp
 target_link_libraries(prt_core PRIVATE embree TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
-                               draco::draco meshoptimizer::meshoptimizer OpenImageIO::OpenImageIO
+                               draco::draco meshoptimizer::meshoptimizer ${CMAKE_DL_LIBS}
                                PUBLIC TBB::tbb)
 
 add_executable(prtbake src/cli/main.cpp)

@@ -5,6 +5,7 @@
 
 #include "prt/image.h"
 #include "prt/light.h"
+#include "prt/pipeline.h"
 #include "prt/sampling.h"
 #include "prt/sh.h"
 #include "test_util.h"
@@ -174,4 +175,28 @@ TEST(Light, ImageRoundTripExr) {
   testutil::writeAll(dir.file("junk.exr"), "not an image");
   EXPECT_FALSE(prt::readImage(dir.file("junk.exr"), &back, &err));
   EXPECT_NE(err.find("junk.exr"), std::string::npos);
+}
+
+// OpenImageIO (with the ~250 libraries it pulls in: 0.2 s and 125 MiB at every start) lives in the module
+// libprtbake-image.so, loaded by the first image read or write: a bake maps none of it, and the CLI starts
+// without it. (Each test runs in a process of its own, so nothing else has loaded it before.)
+TEST(Light, OpenImageIOIsLoadedOnlyForImages) {
+  auto mapped = [](const std::string& lib) { return testutil::readAll("/proc/self/maps").find(lib) != std::string::npos; };
+  EXPECT_FALSE(mapped("libOpenImageIO"));
+  testutil::TempDir dir;
+  prt::PipelineOptions o;
+  o.input = std::string(PRTBAKE_ASSETS) + "/box_room.glb";
+  o.output = dir.file("o.json");
+  o.settings.samples = 4;
+  ASSERT_TRUE(prt::runBakePipeline(o).ok);
+  EXPECT_FALSE(mapped("libOpenImageIO")) << "a bake must not load OpenImageIO";
+  EXPECT_FALSE(mapped("libprtbake-image"));
+  prt::Image img(2, 2, 3);
+  std::string err;
+  ASSERT_TRUE(prt::writeImage(dir.file("a.exr"), img, &err)) << err;
+  EXPECT_TRUE(mapped("libprtbake-image"));
+  EXPECT_TRUE(mapped("libOpenImageIO"));
+  // The CLI itself does not link it: its start maps a dozen libraries, not hundreds.
+  const auto r = testutil::run("ldd " + testutil::quote(PRTBAKE_EXE));
+  EXPECT_EQ(r.output.find("libOpenImageIO"), std::string::npos) << r.output;
 }

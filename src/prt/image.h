@@ -1,4 +1,7 @@
-// image.h - prtbake's own float image and its files. OpenImageIO is used only in image_io.cpp.
+// image.h - prtbake's own float image and its files. OpenImageIO is used only in image_io.cpp, which is built
+// as the module libprtbake-image.so and loaded on the first call of readImage, writeImage or drawText
+// (image_module.cpp): a program that reads and writes no image never loads OpenImageIO. If the module cannot
+// be loaded, these calls fail with a message saying so.
 //
 // An Image is linear float RGB(A...) pixels, row-major from the top row: pixel (x, y) channel c is
 // pixels[(y * width + x) * channels + c]. readImage reads anything OpenImageIO reads (.hdr, .exr, .png, ...);

@@ -1,4 +1,8 @@
-// image_io.cpp - see image.h. The only translation unit that includes OpenImageIO.
+// image_io.cpp - the OpenImageIO side of image.h, built as the module libprtbake-image.so (CMake target
+// prtbake-image), which image_module.cpp loads on the first image read or write. The only translation unit
+// that includes OpenImageIO: linked into every executable, OpenImageIO and the 250 libraries it pulls in
+// (OpenVDB, GDAL, OpenCV, ...) cost 0.2 s and 125 MiB of resident memory at every start, before main, for a
+// bake that reads no image at all.
 #include "prt/image.h"
 
 #include <OpenImageIO/imagebuf.h>
@@ -12,6 +16,7 @@
 #include <random>
 
 namespace prt {
+namespace image_io {
 
 namespace {
 std::string lowerExtension(const std::string& path) {
@@ -105,4 +110,19 @@ bool drawText(Image& img, int x, int y, const std::string& text, int size, const
   return OIIO::ImageBufAlgo::render_text(buf, x, y + size, text, size, font, color);
 }
 
+}  // namespace image_io
 }  // namespace prt
+
+// The module's entry points, looked up by name (image_module.cpp); C++ types across them are fine, since the
+// module is built by the same compiler and standard library as the program that loads it.
+extern "C" {
+bool prtbakeReadImage(const std::string& path, prt::Image* out, std::string* error) {
+  return prt::image_io::readImage(path, out, error);
+}
+bool prtbakeWriteImage(const std::string& path, const prt::Image& img, std::string* error) {
+  return prt::image_io::writeImage(path, img, error);
+}
+bool prtbakeDrawText(prt::Image& img, int x, int y, const std::string& text, int size, const float rgb[3]) {
+  return prt::image_io::drawText(img, x, y, text, size, rgb);
+}
+}
