@@ -408,3 +408,24 @@ TEST(RenderCli, UsesTheBakedGltfScene) {
   r = run(quote(kExe) + " error " + quote(dir.file("b.json")) + " --scene " + quote(scene));
   EXPECT_EQ(r.status, 0) << r.output;
 }
+
+// A shard holds only its own vertices: render indexed past its buffer (heap corruption) and error compared
+// the wrong vertices. Both refuse it, naming the shard; a one-shard bake (--shard 0/1) is the whole bake.
+TEST(RenderCli, RefusesAPartialShard) {
+  testutil::TempDir dir;
+  const std::string scene = kAssets + "/box_room.glb";
+  const std::string base = quote(kExe) + " bake " + quote(scene) + " --samples 4 -q";
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("s1.json")) + " --shard 1/2").status, 0);
+  ASSERT_EQ(run(base + " -o " + quote(dir.file("one.json")) + " --shard 0/1").status, 0);
+  for (const std::string& cmd : {" render " + quote(dir.file("s1.json")) + " --scene " + quote(scene) + " --width 8 --height 8 --show ao -o " +
+                                     quote(dir.file("p.png")),
+                                 " error " + quote(dir.file("s1.json")) + " --scene " + quote(scene)}) {
+    const auto r = run(quote(kExe) + cmd);
+    EXPECT_NE(r.status, 0) << cmd;
+    EXPECT_NE(r.output.find("holds only part of the bake: merge the shards first"), std::string::npos) << cmd << "\n" << r.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.file("p.png")));
+  const auto r = run(quote(kExe) + " render " + quote(dir.file("one.json")) + " --scene " + quote(scene) +
+                     " --width 8 --height 8 --show ao -o " + quote(dir.file("p.png")));
+  EXPECT_EQ(r.status, 0) << r.output;
+}

@@ -96,6 +96,12 @@ std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene) {
     return "the bake has " + std::to_string(bake.instances.size()) + " instances, the scene " +
            std::to_string(scene.instances.size());
   if (bake.channels != 1) return "only 1-channel transfer can be rendered";
+  // Every vertex's coefficients must be there: a shard holds only its range (render indexed past the end).
+  const size_t vertices = scene.vertexCount();
+  if (bake.sharded && bake.shard.vertexCount != vertices)
+    return "a shard (" + std::to_string(bake.shard.index) + "/" + std::to_string(bake.shard.count) + ", vertices " +
+           std::to_string(bake.shard.firstVertex) + " to " + std::to_string(bake.shard.firstVertex + bake.shard.vertexCount) + " of " +
+           std::to_string(vertices) + ") holds only part of the bake: merge the shards first (prtbake merge)";
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const InstanceRange& r = bake.instances[i];
     const Instance& inst = scene.instances[i];
@@ -107,6 +113,9 @@ std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene) {
              std::to_string(p.mesh) + ", primitive " + std::to_string(p.primitive) + ", " +
              std::to_string(p.positions.size()) + " vertices)";
   }
+  if (bake.coefficients.size() != vertices * size_t(bake.coefficientCount))
+    return "the bake has " + std::to_string(bake.coefficients.size()) + " coefficients, not " + std::to_string(vertices) + " vertices x " +
+           std::to_string(bake.coefficientCount);
   return {};
 }
 

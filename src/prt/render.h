@@ -54,7 +54,8 @@ std::string validateRenderSettings(const RenderSettings& s);  // empty if valid
 // A bake as the renderer needs it; from a file (readBake) or from memory (bakeFilesFromResult).
 BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s);
 
-// Checks that the bake was made from this scene: same instances (node, mesh, primitive, vertex count).
+// Checks that the bake was made from this scene (same instances: node, mesh, primitive, vertex count) and
+// holds every vertex (not one shard of several).
 std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene);
 
 // Reads a bake and loads the glTF scene it was made of (the manifest's `scene`), and checks that they
