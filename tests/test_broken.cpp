@@ -261,6 +261,22 @@ TEST(Broken, DataUrisAndImageFiles) {
   // A missing image is only tinygltf's warning: the bake does not read images.
   d.j["images"] = json::parse(R"([{"uri": "missing.png"}])");
   loadOk(write(dir, "i.gltf", d));
+  // tinygltf decodes "%zz" to a NUL (so it would open "tri.bin" for "tri.bin%zz") and opens a data: URI of a
+  // type it does not decode as a file: both refused, so the file checked is always the file read.
+  d.j["images"] = json::parse(R"([{"uri": "sub%zz"}])");
+  expectRefused(write(dir, "i.gltf", d), {"images[0]", "malformed percent-escape"});
+  std::filesystem::create_directory(dir.file("data:x"));
+  d.j["images"] = json::parse(R"([{"uri": "data:x"}])");
+  expectRefused(write(dir, "i.gltf", d), {"images[0]", "is not a file"});
+  d.j.erase("images");
+  testutil::writeAll(dir.file("tri.bin%zz"), d.bin);
+  d.j["buffers"][0]["uri"] = "tri.bin%zz";
+  testutil::writeAll(dir.file("b.gltf"), d.j.dump());
+  expectRefused(dir.file("b.gltf"), {"buffers[0]", "malformed percent-escape"});
+  d.j["buffers"][0]["uri"] = "tri.bin%00";
+  testutil::writeAll(dir.file("b.gltf"), d.j.dump());
+  expectRefused(dir.file("b.gltf"), {"buffers[0]", "malformed percent-escape"});
+  expectRefused(write(dir, "u.gltf", dataUri(base, "data:image/svg+xml;base64,AAAA")), {"buffers[0]", "type \"image/svg+xml\" is not supported"});
 }
 
 TEST(Broken, PlusInAFileUriIsAPlus) {

@@ -98,6 +98,24 @@ std::string urlDecode(const std::string& s) {
   return out;
 }
 
+// A file URI tinygltf would decode differently from urlDecode: a '%' not followed by two hex digits (it
+// decodes "%zz" to a NUL byte), or an escaped NUL, which no file name holds.
+bool badPercentEscape(const std::string& s) {
+  for (size_t i = 0; i < s.size(); ++i)
+    if (s[i] == '%' && (i + 2 >= s.size() || !isHex(s[i + 1]) || !isHex(s[i + 2]) || (s[i + 1] == '0' && s[i + 2] == '0')))
+      return true;
+  return false;
+}
+
+// The data: URIs tinygltf 2.7 decodes (IsDataURI); it opens any other URI, "data:..." included, as a file.
+bool tinygltfDataUri(const std::string& u) {
+  for (const char* p : {"data:application/octet-stream;base64,", "data:image/jpeg;base64,", "data:image/png;base64,",
+                        "data:image/bmp;base64,", "data:image/gif;base64,", "data:text/plain;base64,",
+                        "data:application/gltf-buffer;base64,"})
+    if (u.rfind(p, 0) == 0) return true;
+  return false;
+}
+
 // '+' -> "%2B" in the file URIs of buffers and images (see urlDecode). Returns true if anything changed.
 bool escapePlus(json& doc) {
   bool changed = false;
@@ -162,6 +180,11 @@ bool checkExternalBuffers(const json& doc, const std::string& baseDir, uint64_t 
           *error = who + ": its data: URI is not base64 (only \"data:<type>;base64,<data>\" is supported)";
           return false;
         }
+        if (!tinygltfDataUri(u)) {
+          *error = who + ": its data: URI's type \"" + u.substr(5, comma - 12) +
+                   "\" is not supported (application/octet-stream or application/gltf-buffer)";
+          return false;
+        }
         const int64_t bytes = base64Bytes(u, comma + 1);
         if (bytes < 0) {
           *error = who + ": its data: URI is not valid base64";
@@ -172,6 +195,10 @@ bool checkExternalBuffers(const json& doc, const std::string& baseDir, uint64_t 
           return false;
         }
         continue;
+      }
+      if (badPercentEscape(u)) {
+        *error = who + ": its uri \"" + u + "\" has a malformed percent-escape ('%' must be followed by two hex digits)";
+        return false;
       }
       const std::string path = baseDir + "/" + urlDecode(u);
       std::error_code ec;
@@ -208,11 +235,15 @@ bool checkExternalBuffers(const json& doc, const std::string& baseDir, uint64_t 
       const auto uri = im.find("uri");
       if (uri == im.end() || !uri->is_string()) continue;
       const std::string u = uri->get<std::string>();
-      if (u.rfind("data:", 0) == 0) continue;
+      if (tinygltfDataUri(u)) continue;  // any other "data:" is a file name to tinygltf, and checked as one
+      const std::string who = "images[" + std::to_string(i) + "]";
+      if (badPercentEscape(u)) {
+        *error = who + ": its uri \"" + u + "\" has a malformed percent-escape ('%' must be followed by two hex digits)";
+        return false;
+      }
       const std::string path = baseDir + "/" + urlDecode(u);
       std::error_code ec;
       if (!std::filesystem::exists(path, ec)) continue;  // tinygltf's warning; the bake does not need it
-      const std::string who = "images[" + std::to_string(i) + "]";
       if (!std::filesystem::is_regular_file(path, ec)) {
         *error = who + ": its uri \"" + u + "\" is not a file (" + path + ")";
         return false;
