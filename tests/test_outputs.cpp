@@ -373,6 +373,15 @@ TEST(Outputs, NeverOverwriteTheirInputs) {
   EXPECT_NE(m.output.find("s0.json: is one of the files this command reads"), std::string::npos) << m.output;
   EXPECT_EQ(testutil::readAll(dir.file("s0.json")), s0);
   EXPECT_EQ(testutil::readAll(dir.file("s0.bin")), b0);
+  // Nor over a file of the input it loads for --gltf: `merge scene.json ... --input scene.gltf` would write
+  // scene.bin, the input's own buffer.
+  const std::string before = testutil::readAll(dir.file("scene.bin"));
+  const auto g = run(quote(kExe) + " merge " + quote(dir.file("scene.json")) + " " + quote(dir.file("s0.json")) + " " +
+                     quote(dir.file("s1.json")) + " --gltf " + quote(dir.file("m.glb")) + " --input " + in);
+  EXPECT_EQ(g.status, 2);
+  EXPECT_NE(g.output.find("scene.bin: is one of the files this command reads"), std::string::npos) << g.output;
+  EXPECT_EQ(testutil::readAll(dir.file("scene.bin")), before);
+  EXPECT_FALSE(std::filesystem::exists(dir.file("m.glb")));
 }
 
 // A destination that is a directory fails the whole write before anything is renamed: the previous

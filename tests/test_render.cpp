@@ -429,3 +429,21 @@ TEST(RenderCli, RefusesAPartialShard) {
                      " --width 8 --height 8 --show ao -o " + quote(dir.file("p.png")));
   EXPECT_EQ(r.status, 0) << r.output;
 }
+
+// render and light may not write over what they read: the scene's own texture, the environment image.
+TEST(RenderCli, NeverOverwritesItsInputs) {
+  testutil::TempDir dir;
+  const std::string scene = kAssets + "/box_room.glb";
+  ASSERT_EQ(run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("b.json")) + " --samples 4 -q").status, 0);
+  ASSERT_EQ(run(quote(kExe) + " sky -o " + quote(dir.file("env.exr")) + " --width 16 --height 8").status, 0);
+  const std::string env = testutil::readAll(dir.file("env.exr")), manifest = testutil::readAll(dir.file("b.json"));
+  auto r = run(quote(kExe) + " light " + quote(dir.file("env.exr")) + " -o " + quote(dir.file("env.exr")));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("env.exr: is one of the files this command reads"), std::string::npos) << r.output;
+  EXPECT_EQ(testutil::readAll(dir.file("env.exr")), env);
+  r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(scene) + " --show ao --width 8 --height 8 -o " +
+          quote(dir.file("b.json")));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("b.json: is one of the files this command reads"), std::string::npos) << r.output;
+  EXPECT_EQ(testutil::readAll(dir.file("b.json")), manifest);
+}

@@ -189,8 +189,8 @@ int main(int argc, char** argv) {
   }
   if (lightCmd->parsed()) {
     prt::ShLight light;
-    std::string err;
-    if (!prt::lightFromEnvironment(envPath, lightBands, &light, &err) || !prt::writeLight(lightOut, light, &err)) {
+    std::string err = prt::outputClobbersInput({lightOut}, {envPath});
+    if (!err.empty() || !prt::lightFromEnvironment(envPath, lightBands, &light, &err) || !prt::writeLight(lightOut, light, &err)) {
       std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
       return 1;
     }

@@ -350,6 +350,19 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
   BakeFiles bake;
   Scene scene;
   if (!loadBakeAndScene(job.bake, job.scene, &bake, &scene, error)) return false;
+  {
+    // The image may not be written over anything this command reads (say, the scene's own texture).
+    std::vector<std::string> inputs = scene.files;
+    inputs.push_back(job.bake);
+    const size_t slash = job.bake.find_last_of('/');
+    inputs.push_back((slash == std::string::npos ? std::string() : job.bake.substr(0, slash + 1)) + bake.bufferUri);
+    if (!job.light.empty()) inputs.push_back(job.light);
+    const std::string clash = outputClobbersInput({job.output}, inputs);
+    if (!clash.empty()) {
+      *error = clash;
+      return false;
+    }
+  }
   ShLight light;
   if (job.settings.show == RenderShow::Shaded) {
     if (job.light.empty()) {

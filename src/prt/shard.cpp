@@ -236,6 +236,12 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     lo.scene = first.shard.scene;
     lo.limits = options.limits;
     if (!loadGltf(options.input, lo, &scene, error)) return MergeStatus::BadInput;
+    std::vector<std::string> outputs{outputManifest, bufferPathFor(outputManifest), options.gltfOutput};
+    const std::string clash = outputClobbersInput(outputs, scene.files);  // the input's buffers and images too
+    if (!clash.empty()) {
+      *error = clash;
+      return MergeStatus::BadInput;
+    }
     if (sceneDigest(scene) != first.shard.sceneDigest) {
       *error = options.input + ": not the input of the shards: its geometry differs (shard.sceneDigest)";
       return MergeStatus::BadInput;
