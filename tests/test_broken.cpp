@@ -440,6 +440,37 @@ TEST(Broken, AbsurdCountsFailFastWithoutAllocating) {
                                           "80 bytes of its buffers"});
   d.j["accessors"][0]["count"] = 3;  // a few zeros are fine (a degenerate triangle)
   loadOk(write(dir, "z.gltf", d));
+  // One accessor shared by many primitives is decoded once per primitive: a 36 KB .gltf over a 360 KB
+  // buffer took 1.4 GB, past --max-vertices, which was checked only after the mesh's primitives were decoded.
+  Doc shared = triangle();
+  shared.bin.resize(80);
+  for (int i = 0; i < 1200; ++i) shared.j["meshes"][0]["primitives"].push_back(shared.j["meshes"][0]["primitives"][0]);
+  expectRefused(write(dir, "s.gltf", shared), {"more than 9 vertices"}, [] {
+    prt::LoadLimits l;
+    l.maxSceneVertices = 9;
+    return l;
+  }());
+  // Sharing is fine within the budget (a mesh split by material shares its POSITION), and the budget is
+  // the same as for zeros: 64 MiB + 64 x the buffers' bytes.
+  const prt::Scene ss = loadOk(write(dir, "s.gltf", shared));
+  EXPECT_EQ(ss.primitives.size(), 1201u);
+  // Past it: 30,000 vertices (720 KB of POSITION and NORMAL) shared by 200 primitives is 144 MB of copies,
+  // over 64 MiB + 64 x 720 KB.
+  Doc big = triangle();
+  big.bin.clear();
+  const size_t n = 30000;
+  for (size_t v = 0; v < n; ++v)
+    for (float c : {float(v % 100), float(v / 100), 0.0f}) put(big.bin, c);
+  for (size_t v = 0; v < n; ++v)
+    for (float c : {0.0f, 0.0f, 1.0f}) put(big.bin, c);
+  big.j["buffers"][0]["byteLength"] = big.bin.size();
+  big.j["bufferViews"] = json::array({{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", n * 12}},
+                                      {{"buffer", 0}, {"byteOffset", n * 12}, {"byteLength", n * 12}}});
+  big.j["accessors"] = json::array({{{"bufferView", 0}, {"componentType", 5126}, {"count", n}, {"type", "VEC3"}},
+                                    {{"bufferView", 1}, {"componentType", 5126}, {"count", n}, {"type", "VEC3"}}});
+  big.j["meshes"][0]["primitives"] = json::array();
+  for (int i = 0; i < 200; ++i) big.j["meshes"][0]["primitives"].push_back({{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}});
+  expectRefused(write(dir, "big.gltf", big), {"accessors[", "decoding it again for another primitive that shares it", "64 MiB + 64 x the 720000 bytes"});
 }
 
 TEST(Broken, BadExtensionsAndCompressedData) {

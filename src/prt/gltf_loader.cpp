@@ -135,6 +135,7 @@ class Converter {
   static constexpr uint64_t kExpansionFloor = uint64_t(64) << 20, kExpansionFactor = 64;
   uint64_t expansionBudget_ = 0;
   mutable uint64_t expanded_ = 0;
+  mutable std::set<int> decodedAccessors_;  // by readFloats
   void expand(uint64_t bytes, const std::string& who, const char* what) const {
     expanded_ += bytes;
     if (expanded_ > expansionBudget_) {
@@ -247,6 +248,10 @@ class Converter {
       fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     const uint64_t count = a.count, elem = uint64_t(cb) * comps;
     if (a.bufferView < 0) expand(count * comps * sizeof(float), who, "its elements without a bufferView (zeros)");
+    // Each primitive owns its vertices, so an accessor shared by several primitives is decoded once for
+    // each: the copies after the first are memory made from no further data.
+    if (!decodedAccessors_.insert(index).second)
+      expand(count * comps * sizeof(float), who, "decoding it again for another primitive that shares it");
     std::vector<float> out(count * comps, 0.0f);
     if (a.bufferView >= 0 && count > 0) {
       const tinygltf::BufferView& view =
@@ -636,6 +641,13 @@ void Converter::run() {
         std::vector<int> prims;
         uint64_t meshVertices = 0;
         for (size_t p = 0; p < mesh.primitives.size(); ++p) {
+          // The vertex limit, before a primitive is decoded (its POSITION count, when within the element limit,
+          // which readFloats reports itself; the decoded count is checked below).
+          const auto pos = mesh.primitives[p].attributes.find("POSITION");
+          if (!primitiveCache_.count({node.mesh, int(p)}) && pos != mesh.primitives[p].attributes.end() && pos->second >= 0 &&
+              size_t(pos->second) < m_.accessors.size() && m_.accessors[size_t(pos->second)].count <= opt_.limits.maxElements &&
+              sceneVertices_ + meshVertices + m_.accessors[size_t(pos->second)].count > opt_.limits.maxSceneVertices)
+            fail("", "the scene has more than " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake (limit)");
           const int pi = primitive(node.mesh, int(p));
           if (pi < 0) continue;
           prims.push_back(pi);
