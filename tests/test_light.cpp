@@ -169,7 +169,13 @@ TEST(Light, ImageRoundTripExr) {
   ASSERT_EQ(back.width, 8);
   ASSERT_EQ(back.height, 4);
   ASSERT_EQ(back.channels, 3);
-  for (size_t i = 0; i < img.pixels.size(); ++i) EXPECT_FLOAT_EQ(back.pixels[i], img.pixels[i]);  // exact in half
+  for (size_t i = 0; i < img.pixels.size(); ++i) EXPECT_EQ(back.pixels[i], img.pixels[i]);  // 32-bit float: exact
+  // Values past half's 65504 (a sun's radiance) and below its precision survive too.
+  prt::Image bright(2, 1, 3);
+  bright.pixels = {1e5f, 3.4e38f, 1.0f + 1e-6f, 1e-30f, 0.0f, 123456.789f};
+  ASSERT_TRUE(prt::writeImage(dir.file("b.exr"), bright, &err)) << err;
+  ASSERT_TRUE(prt::readImage(dir.file("b.exr"), &back, &err)) << err;
+  EXPECT_EQ(back.pixels, bright.pixels);
   EXPECT_FALSE(prt::readImage(dir.file("nope.hdr"), &back, &err));
   EXPECT_NE(err.find("nope.hdr"), std::string::npos);
   testutil::writeAll(dir.file("junk.exr"), "not an image");

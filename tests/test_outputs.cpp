@@ -484,3 +484,39 @@ TEST(Shard, CountLimitsOneShardAndLongMissingLists) {
   EXPECT_NE(r.output.find("shard count 250000000 is over the limit of 65536"), std::string::npos) << r.output;
   EXPECT_EQ(testutil::readAll(dir.file("m.bin")), testutil::readAll(dir.file("full.bin")));
 }
+
+// A rename failing halfway, forced with strace's fault injection (strace is installed by tools/common.sh):
+// OUT.bin is already replaced when the baked glTF's rename fails. It is put back from its hard-link copy;
+// and if that fails too, the copy is kept and named in the message, never deleted.
+TEST(Outputs, AFailedRenameRestoresOrKeepsThePreviousFiles) {
+  testutil::TempDir dir;
+  const std::string bake = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("o.json")) + " --gltf " +
+                           quote(dir.file("o.glb")) + " --samples 4 --quiet";
+  ASSERT_EQ(run(bake).status, 0);
+  const std::string json = testutil::readAll(dir.file("o.json")), bin = testutil::readAll(dir.file("o.bin")),
+                    glb = testutil::readAll(dir.file("o.glb"));
+  auto names = [&] {
+    std::set<std::string> n;
+    for (const auto& e : std::filesystem::directory_iterator(dir.path)) n.insert(e.path().filename().string());
+    return n;
+  };
+  const std::string strace = "strace -f -o /dev/null -e trace=rename -e inject=rename:error=EACCES:when=";
+  // The second rename (o.glb, after o.bin) fails: o.bin is restored, nothing is left behind.
+  auto r = run(strace + "2 " + bake + " --seed 3");
+  ASSERT_EQ(r.output.find("strace:"), std::string::npos) << r.output;
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("o.glb: cannot rename the finished file into place (Permission denied)"), std::string::npos) << r.output;
+  EXPECT_EQ(testutil::readAll(dir.file("o.json")), json);
+  EXPECT_EQ(testutil::readAll(dir.file("o.bin")), bin);
+  EXPECT_EQ(testutil::readAll(dir.file("o.glb")), glb);
+  EXPECT_EQ(names(), (std::set<std::string>{"o.json", "o.bin", "o.glb"}));
+  // Every rename from the second on fails, the restore too: the previous o.bin survives as o.bin.prev-PID.
+  r = run(strace + "2+ " + bake + " --seed 3");
+  EXPECT_NE(r.status, 0);
+  const size_t at = r.output.find("kept as ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const std::string kept = r.output.substr(at + 8, r.output.find(' ', at + 8) - at - 8);
+  EXPECT_NE(kept.find("o.bin.prev-"), std::string::npos) << kept;
+  EXPECT_EQ(testutil::readAll(kept), bin);
+  EXPECT_EQ(testutil::readAll(dir.file("o.json")), json);
+}

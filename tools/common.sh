@@ -11,6 +11,7 @@ PACKAGES=(
   libopenimageio-dev openimageio-tools libopencv-core-dev
   libdraco-dev libmeshoptimizer-dev
   clang libclang-rt-14-dev
+  strace
 )
 
 install_packages() {

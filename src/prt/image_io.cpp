@@ -76,8 +76,9 @@ bool writeImage(const std::string& path, const Image& img, std::string* error) {
     *error = path + ": no image writer for this file type (" + OIIO::geterror() + ")";
     return false;
   }
-  OIIO::ImageSpec spec(img.width, img.height, img.channels, eightBit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::HALF);
-  if (ext == ".hdr") spec.set_format(OIIO::TypeDesc::FLOAT);
+  // Float formats get 32-bit float: half tops out at 65504, below a sun's radiance (a sky with
+  // --sun-radiance 1e5 came back as infinity).
+  OIIO::ImageSpec spec(img.width, img.height, img.channels, eightBit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
   if (ext == ".exr") spec.attribute("compression", "zip");
   bool ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::FLOAT, img.pixels.data()) && out->close();
   if (!ok) {

@@ -111,13 +111,21 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
   for (size_t k = 0; k < files.size(); ++k) {
     if (std::rename(temps[k].c_str(), files[k].path.c_str()) != 0) {
       *error = files[k].path + ": cannot rename the finished file into place (" + std::strerror(errno) + ")";
+      std::string kept;
       for (size_t j = 0; j < k; ++j) {
         if (!backups[j].empty()) {
-          if (std::rename(backups[j].c_str(), files[j].path.c_str()) == 0) backups[j].clear();
+          if (std::rename(backups[j].c_str(), files[j].path.c_str()) == 0) {
+            backups[j].clear();
+          } else {
+            // The previous file could not be put back: its copy stays, named in the message.
+            kept += (kept.empty() ? "" : ", ") + backups[j] + " (the previous " + files[j].path + ")";
+            backups[j].clear();
+          }
         } else if (!existed[j]) {
           ::unlink(files[j].path.c_str());
         }
       }
+      if (!kept.empty()) *error += "; the previous files could not all be restored, kept as " + kept;
       cleanup();
       dropBackups();
       return false;
