@@ -520,3 +520,23 @@ TEST(Outputs, AFailedRenameRestoresOrKeepsThePreviousFiles) {
   EXPECT_EQ(testutil::readAll(kept), bin);
   EXPECT_EQ(testutil::readAll(dir.file("o.json")), json);
 }
+
+// Two bakes writing one output at once: the first is held for a second between its two renames (strace's
+// delay injection), the second bakes and writes in that second. The renames are serialised (a flock on the
+// output's folder), so the result is one complete bake, the second's; before, it was the second's OUT.bin
+// with the first's OUT.json, which info and compare accept.
+TEST(Outputs, ConcurrentWritersLeaveOneCompleteBake) {
+  testutil::TempDir dir;
+  const std::string bake = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet";
+  ASSERT_EQ(run(bake + " -o " + quote(dir.file("ref1.json")) + " --seed 1").status, 0);
+  ASSERT_EQ(run(bake + " -o " + quote(dir.file("ref2.json")) + " --seed 2").status, 0);
+  const std::string out = quote(dir.file("o.json"));
+  const auto r = run("(strace -f -o /dev/null -e trace=rename -e inject=rename:delay_exit=1000000:when=1 " + bake + " -o " + out +
+                     " --seed 1 &) ; sleep 0.4; " + bake + " -o " + out + " --seed 2; wait; sleep 1.5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(testutil::readAll(dir.file("o.json")));
+  const std::string bin = testutil::readAll(dir.file("o.bin"));
+  const std::string ref = testutil::readAll(dir.file(j["seed"] == 1 ? "ref1.bin" : "ref2.bin"));
+  EXPECT_EQ(bin, ref) << "o.json has seed " << j["seed"] << " but o.bin is the other bake's";
+  EXPECT_EQ(j["seed"], 2) << "the second writer waits for the first and replaces its set";
+}

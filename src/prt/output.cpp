@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -97,6 +98,21 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
   // The previous outputs are kept as hard links until every file is in place, so that a rename failing
   // halfway (a full or read-only directory, a permission) restores them all: the set is replaced whole or
   // not at all. (Where hard links are impossible, that file is replaced without a way back.)
+  // Renames are serialised with any other prtbake replacing files in the manifest's folder (an exclusive
+  // flock on the folder), so that two processes writing one output at once leave one complete set, the
+  // later one's, never one's OUT.bin with the other's OUT.json. Without the lock (a file system that has
+  // none), the write goes on unserialised.
+  const std::string lockDir = dirName(files.back().path);
+  const int lockFd = ::open(lockDir.empty() ? "." : lockDir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (lockFd >= 0)
+    while (::flock(lockFd, LOCK_EX) != 0 && errno == EINTR) {
+    }
+  struct Unlock {
+    int fd;
+    ~Unlock() {
+      if (fd >= 0) ::close(fd);  // releases the lock
+    }
+  } unlock{lockFd};
   std::vector<std::string> backups(files.size());
   auto dropBackups = [&] {
     for (std::string& b : backups)
