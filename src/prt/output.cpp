@@ -49,17 +49,13 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
         return false;
       }
     }
-  // What is at each destination now: nothing, or a file that a failure must leave as it was. Anything else
-  // (a directory) is refused before anything is written, so that a rename cannot fail on it halfway.
-  std::vector<bool> existed(files.size(), false);
-  for (size_t k = 0; k < files.size(); ++k) {
+  // A destination that is a directory is refused before anything is written, so that a rename cannot fail
+  // on it halfway.
+  for (const FileContent& f : files) {
     struct stat st;
-    if (::lstat(files[k].path.c_str(), &st) == 0) {
-      if (S_ISDIR(st.st_mode)) {
-        *error = files[k].path + ": cannot write the output: it is a directory";
-        return false;
-      }
-      existed[k] = true;
+    if (::lstat(f.path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+      *error = f.path + ": cannot write the output: it is a directory";
+      return false;
     }
   }
   std::vector<std::string> temps;
@@ -114,15 +110,21 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
     }
   } unlock{lockFd};
   std::vector<std::string> backups(files.size());
+  std::vector<bool> existed(files.size(), false);  // a file was at the destination (a failure keeps it)
   auto dropBackups = [&] {
     for (std::string& b : backups)
       if (!b.empty()) ::unlink(b.c_str());
   };
   for (size_t k = 0; k < files.size(); ++k) {
-    if (!existed[k]) continue;
+    // Under the lock, what is there now decides (another writer may have created or replaced it since).
     const std::string b = files[k].path + ".prev-" + std::to_string(::getpid());
     ::unlink(b.c_str());
-    if (::link(files[k].path.c_str(), b.c_str()) == 0) backups[k] = b;
+    if (::link(files[k].path.c_str(), b.c_str()) == 0) {
+      backups[k] = b;
+      existed[k] = true;
+    } else {
+      existed[k] = errno != ENOENT;
+    }
   }
   for (size_t k = 0; k < files.size(); ++k) {
     if (std::rename(temps[k].c_str(), files[k].path.c_str()) != 0) {
@@ -332,7 +334,8 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     if (uri.empty() || uri.find('/') != std::string::npos) throw std::runtime_error("buffer.uri must be a file name beside the manifest");
     const std::string binPath = dirName(manifestPath) + uri;
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(binPath, ec)) throw std::runtime_error("the buffer " + binPath + " is not a file");
+    if (std::filesystem::exists(binPath, ec) && !std::filesystem::is_regular_file(binPath, ec))
+      throw std::runtime_error("the buffer " + binPath + " is not a file");
     std::ifstream b(binPath, std::ios::binary | std::ios::ate);
     if (!b) throw std::runtime_error("cannot open the buffer " + binPath);
     if (uint64_t(b.tellg()) != byteLength)
