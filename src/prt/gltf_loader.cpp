@@ -129,9 +129,10 @@ class Converter {
   void warn(const std::string& w) { scene_.warnings.push_back(w); }
 
   // Memory that no bytes of the file stand for (accessors without a bufferView are zeros, compressed views
-  // expand) is bounded by the file's own size, so that a file of a few hundred bytes cannot make the loader
-  // allocate gigabytes within the element limits: at most kExpansionFloor + kExpansionFactor x the bytes of
-  // all buffers, in total (EXT_meshopt_compression reaches 64x only on constant data).
+  // expand, an accessor shared by several primitives is copied for each) is bounded by the file's own size,
+  // so that a file of a few hundred bytes cannot make the loader allocate gigabytes within the element
+  // limits: at most kExpansionFloor + kExpansionFactor x the bytes of all buffers, in total
+  // (EXT_meshopt_compression reaches 64x only on constant data).
   static constexpr uint64_t kExpansionFloor = uint64_t(64) << 20, kExpansionFactor = 64;
   uint64_t expansionBudget_ = 0;
   mutable uint64_t expanded_ = 0;
