@@ -157,3 +157,37 @@ TEST(Cli, UnwritableOutputFails) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("/nonexistent-dir/out"), std::string::npos) << r.output;
 }
+
+// Option values are checked as the user wrote them: decimal integers only (CLI11 alone reads "010" as octal
+// 8 and wraps "-1" into an unsigned option's 2^64 - 1), finite numbers where NaN would make a tolerance or
+// an offset meaningless, and combinations that would be ignored are refused.
+TEST(Cli, OptionValuesAreCheckedAsWritten) {
+  testutil::TempDir dir;
+  const std::string bake = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("o.json")) + " --samples 4 -q ";
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {bake + "--seed -1", "--seed: not a non-negative decimal integer: -1"},
+      {bake + "--seed 18446744073709551616", "--seed: over 2^64 - 1"},
+      {bake + "--max-vertices -1", "--max-vertices: not a non-negative decimal integer"},
+      {bake + "--samples 0100", "--samples: a decimal integer has no leading zeros: 0100"},
+      {bake + "--bands 0x3", "--bands: not a decimal integer"},
+      {bake + "--origin-offset nan", "--origin-offset: not a finite number >= 0"},
+      {bake + "--regularization 0.01 --projection standard", "regularization applies to the optimal projection only"},
+      {bake + "--gltf ''", "--gltf: empty file name"},
+      {quote(kExe) + " sky -o " + quote(dir.file("s.exr")) + " --sun-radiance 1e39", "sun radiance must be in [0, 1e30]"},
+  };
+  for (const auto& [cmd, message] : bad) {
+    const auto r = run(cmd);
+    EXPECT_NE(r.status, 0) << cmd;
+    EXPECT_NE(r.output.find(message), std::string::npos) << cmd << "\n" << r.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.file("o.json")));
+  ASSERT_EQ(run(bake + "--seed 18446744073709551615").status, 0);  // the largest seed is fine
+  for (const std::string t : {"--rms nan", "--max-abs inf", "--worst -2"}) {
+    const auto r = run(quote(kExe) + " compare " + quote(dir.file("o.json")) + " " + quote(dir.file("o.json")) + " " + t);
+    EXPECT_NE(r.status, 0) << t;
+    EXPECT_NE(r.output.find(t.substr(0, t.find(' '))), std::string::npos) << t << "\n" << r.output;
+  }
+  const auto m = run(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("o.json")) + " --input x.glb");
+  EXPECT_EQ(m.status, 2);
+  EXPECT_NE(m.output.find("--input x.glb: only used with --gltf"), std::string::npos) << m.output;
+}

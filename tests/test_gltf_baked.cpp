@@ -413,3 +413,33 @@ TEST(BakedGltf, FailuresWriteNothingAndKeepThePreviousOutput) {
   for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
   EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb"}));
 }
+
+// Re-baking a baked glTF with fewer bands: the input's own _PRT_SH attributes are replaced, not left beside
+// the new ones (before, a 3-band input re-baked at 2 bands kept _PRT_SH1 and _PRT_SH2 of the old bake). And
+// the settings that change the values are recorded: sampler, coherent, regularization.
+TEST(BakedGltf, ReBakingReplacesThePreviousTransfer) {
+  testutil::TempDir dir;
+  ASSERT_EQ(run(bakeCommand(kAssets + "/box_room.glb", dir.file("a.json"), dir.file("a.gltf"), 3)).status, 0);
+  const auto r = run(bakeCommand(dir.file("a.gltf"), dir.file("b.json"), dir.file("b.gltf"), 2) + " --regularization 0.01 --sampler random");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = gltfJson(dir.file("b.gltf"));
+  size_t baked = 0;
+  for (const auto& mesh : j["meshes"])
+    for (const auto& prim : mesh["primitives"]) {
+      if (!prim.contains("extras") || !prim["extras"].contains("prtbake")) continue;
+      ++baked;
+      std::vector<std::string> prt;
+      for (auto it = prim["attributes"].begin(); it != prim["attributes"].end(); ++it)
+        if (it.key().rfind("_PRT_", 0) == 0) prt.push_back(it.key());
+      EXPECT_EQ(prt, std::vector<std::string>{"_PRT_SH0"}) << prim["attributes"].dump();
+    }
+  EXPECT_GT(baked, 0u);
+  const auto& x = j["asset"]["extras"]["prtbake"];
+  EXPECT_EQ(x["bands"], 2);
+  EXPECT_EQ(x["sampler"], "random");
+  EXPECT_EQ(x["coherent"], false);
+  EXPECT_EQ(x["regularization"], 0.01);
+  const auto info = run(quote(kExe) + " info " + quote(dir.file("b.json")));
+  EXPECT_NE(info.output.find("projection optimal (regularised, lambda 0.01)"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("rays per vertex (random)"), std::string::npos) << info.output;
+}

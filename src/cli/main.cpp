@@ -4,6 +4,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -51,6 +53,34 @@ class ProgressDisplay {
 
 }  // namespace
 
+// Integer options are plain decimal: CLI11 alone reads "010" as octal 8 and wraps "-1" into an unsigned
+// option's largest value. Unsigned ones also take no sign and at most 2^64 - 1.
+const CLI::Validator kInteger(
+    [](std::string& v) -> std::string {
+      const std::string d = !v.empty() && v[0] == '-' ? v.substr(1) : v;
+      if (d.empty() || d.find_first_not_of("0123456789") != std::string::npos) return "not a decimal integer: " + v;
+      if (d.size() > 1 && d[0] == '0') return "a decimal integer has no leading zeros: " + v;
+      return std::string();
+    },
+    "INT");
+const CLI::Validator kUnsigned(
+    [](std::string& v) -> std::string {
+      if (v.empty() || v.find_first_not_of("0123456789") != std::string::npos) return "not a non-negative decimal integer: " + v;
+      if (v.size() > 1 && v[0] == '0') return "a decimal integer has no leading zeros: " + v;
+      if (v.size() > 20 || (v.size() == 20 && v > "18446744073709551615")) return "over 2^64 - 1: " + v;
+      return std::string();
+    },
+    "UINT");
+// A finite number >= 0 (CLI::NonNegativeNumber lets NaN through).
+const CLI::Validator kFiniteNonNegative(
+    [](std::string& v) -> std::string {
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(x) || x < 0) return "not a finite number >= 0: " + v;
+      return std::string();
+    },
+    "NUMBER >= 0");
+
 int main(int argc, char** argv) {
   CLI::App app{"prtbake: precomputed radiance transfer baker (glTF in, spherical-harmonic transfer out)"};
   app.set_version_flag("--version", std::string("prtbake ") + PRTBAKE_VERSION);
@@ -64,27 +94,27 @@ int main(int argc, char** argv) {
   CLI::App* bakeCmd = app.add_subcommand("bake", "bake per-vertex SH transfer of a glTF scene");
   bakeCmd->add_option("input", opt.input, "input .gltf or .glb")->required();
   bakeCmd->add_option("-o,--output", opt.output, "output manifest OUT.json (OUT.bin is written beside it)")->required();
-  bakeCmd->add_option("--bands", s.bands, "SH bands N (N^2 coefficients)")->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
-  bakeCmd->add_option("--samples", s.samples, "rays per vertex")->check(CLI::Range(1, prt::kMaxSamples))->capture_default_str();
+  bakeCmd->add_option("--bands", s.bands, "SH bands N (N^2 coefficients)")->check(kInteger)->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
+  bakeCmd->add_option("--samples", s.samples, "rays per vertex")->check(kInteger)->check(CLI::Range(1, prt::kMaxSamples))->capture_default_str();
   bakeCmd->add_option("--projection", projection, "optimal (least squares on the hemisphere) or standard")
       ->check(CLI::IsMember({"optimal", "standard"}))->capture_default_str();
   bakeCmd->add_option("--frame", frame, "coefficient frame: mesh (the primitive's own axes) or world")
       ->check(CLI::IsMember({"mesh", "world"}))->capture_default_str();
-  bakeCmd->add_option("--seed", s.seed, "sampling seed")->capture_default_str();
+  bakeCmd->add_option("--seed", s.seed, "sampling seed")->check(kUnsigned)->capture_default_str();
   bakeCmd->add_option("--threads", s.threads, "worker threads (0: all cores); never changes the result")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(kInteger)->check(CLI::NonNegativeNumber)->capture_default_str();
   bakeCmd->add_option("--scene", s.scene, "glTF scene index (default: the file's default scene, else 0)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kInteger)->check(CLI::NonNegativeNumber);
   bakeCmd->add_option("--origin-offset", s.originOffset, "ray origin offset, relative to the size of the vertex's instance")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
-  bakeCmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->capture_default_str();
-  bakeCmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->capture_default_str();
+      ->check(kFiniteNonNegative)->capture_default_str();
+  bakeCmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->check(kUnsigned)->capture_default_str();
+  bakeCmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->check(kUnsigned)->capture_default_str();
   std::string sampler = prt::toString(s.sampler);
   bakeCmd->add_option("--sampler", sampler, "direction set: sobol (scrambled Sobol) or random (plain Monte Carlo)")
       ->check(CLI::IsMember({"sobol", "random"}))->capture_default_str();
   bakeCmd->add_flag("--coherent", s.coherent, "trace groups of neighbouring vertices as coherent streams (see README)");
   bakeCmd->add_option("--regularization", s.regularization, "lambda > 0: regularised optimal projection (A + lambda I)^-1 b")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(kFiniteNonNegative)->capture_default_str();
   bakeCmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
   bakeCmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
   std::string shard;
@@ -96,9 +126,9 @@ int main(int argc, char** argv) {
   CLI::App* compareCmd = app.add_subcommand("compare", "compare two bakes; exit 0 within tolerance, 1 outside, 2 on bad input");
   compareCmd->add_option("a", fileA, "first manifest")->required();
   compareCmd->add_option("b", fileB, "second manifest")->required();
-  compareCmd->add_option("--max-abs", cmp.maxAbs, "tolerance on the largest coefficient difference")->check(CLI::NonNegativeNumber)->capture_default_str();
-  compareCmd->add_option("--rms", cmp.rms, "tolerance on the RMS difference")->check(CLI::NonNegativeNumber)->capture_default_str();
-  compareCmd->add_option("--worst", cmp.worstVertices, "how many of the most different vertices to list")->check(CLI::NonNegativeNumber)->capture_default_str();
+  compareCmd->add_option("--max-abs", cmp.maxAbs, "tolerance on the largest coefficient difference")->check(kFiniteNonNegative)->capture_default_str();
+  compareCmd->add_option("--rms", cmp.rms, "tolerance on the RMS difference")->check(kFiniteNonNegative)->capture_default_str();
+  compareCmd->add_option("--worst", cmp.worstVertices, "how many of the most different vertices to list")->check(kUnsigned)->capture_default_str();
   compareCmd->add_option("--format", format, "text or json")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
   CLI::App* infoCmd = app.add_subcommand("info", "print a summary of a bake");
   infoCmd->add_option("manifest", fileA, "manifest OUT.json")->required();
@@ -115,13 +145,13 @@ int main(int argc, char** argv) {
   CLI::App* lightCmd = app.add_subcommand("light", "project an equirectangular HDR environment into RGB SH radiance");
   lightCmd->add_option("environment", envPath, "equirectangular image (.hdr, .exr, anything OpenImageIO reads)")->required();
   lightCmd->add_option("-o,--output", lightOut, "output LIGHT.json")->required();
-  lightCmd->add_option("--bands", lightBands, "SH bands N (N^2 coefficients)")->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
+  lightCmd->add_option("--bands", lightBands, "SH bands N (N^2 coefficients)")->check(kInteger)->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
   prt::SkySettings sky;
   std::string skyOut;
   CLI::App* skyCmd = app.add_subcommand("sky", "write a procedural sky (sun + gradient) as an equirectangular image");
   skyCmd->add_option("-o,--output", skyOut, "output image (.exr or .hdr)")->required();
-  skyCmd->add_option("--width", sky.width, "image width (height: --height)")->capture_default_str();
-  skyCmd->add_option("--height", sky.height, "image height")->capture_default_str();
+  skyCmd->add_option("--width", sky.width, "image width (height: --height)")->check(kInteger)->capture_default_str();
+  skyCmd->add_option("--height", sky.height, "image height")->check(kInteger)->capture_default_str();
   skyCmd->add_option("--sun-elevation", sky.sunElevationDeg, "sun elevation above the horizon, degrees")->capture_default_str();
   skyCmd->add_option("--sun-azimuth", sky.sunAzimuthDeg, "sun azimuth from +X towards +Z, degrees")->capture_default_str();
   skyCmd->add_option("--sun-radius", sky.sunRadiusDeg, "sun angular radius, degrees")->capture_default_str();
@@ -140,9 +170,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"shaded", "ao", "error"}))->capture_default_str();
   renderCmd->add_flag("--naive-dot", rj.settings.naiveDot, "dot the stored coefficients with the lighting (wrong for optimal bakes)");
   renderCmd->add_option("--albedo", rj.settings.albedo, "flat grey albedo (default: the materials' base colour)");
-  renderCmd->add_option("--width", rj.settings.width, "image width")->capture_default_str();
-  renderCmd->add_option("--height", rj.settings.height, "image height")->capture_default_str();
-  renderCmd->add_option("--supersampling", rj.settings.supersampling, "n x n rays per pixel")->capture_default_str();
+  renderCmd->add_option("--width", rj.settings.width, "image width")->check(kInteger)->capture_default_str();
+  renderCmd->add_option("--height", rj.settings.height, "image height")->check(kInteger)->capture_default_str();
+  renderCmd->add_option("--supersampling", rj.settings.supersampling, "n x n rays per pixel")->check(kInteger)->capture_default_str();
   renderCmd->add_option("--look-at", lookAt, "camera: eye x y z, target x y z (default: frames the scene)")->expected(6);
   renderCmd->add_option("--fov", rj.settings.fovDeg, "vertical field of view, degrees")->capture_default_str();
   renderCmd->add_option("--exposure", rj.settings.exposure, "stops on top of the automatic exposure")->capture_default_str();
@@ -152,7 +182,7 @@ int main(int argc, char** argv) {
   errorCmd->add_option("bake", ej.bake, "bake manifest BAKE.json")->required();
   errorCmd->add_option("--scene", ej.scene, "the glTF the bake was made from")->required();
   errorCmd->add_option("--lambda", ej.lambda, "lambda of the regularised projection in the report")->check(CLI::NonNegativeNumber)->capture_default_str();
-  errorCmd->add_option("--threads", ej.threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  errorCmd->add_option("--threads", ej.threads, "worker threads (0: all cores)")->check(kInteger)->check(CLI::NonNegativeNumber);
 
   try {
     app.parse(argc, argv);
@@ -232,12 +262,22 @@ int main(int argc, char** argv) {
   }
   if (mergeCmd->parsed()) {
     std::string error;
+    if (mergeCmd->count("--gltf") && merge.gltfOutput.empty()) error = "--gltf: empty file name";
+    if (mergeCmd->count("--input") && merge.gltfOutput.empty()) error = "--input " + merge.input + ": only used with --gltf, which is not given";
+    if (!error.empty()) {
+      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
+      return 2;
+    }
     const prt::MergeStatus st = prt::mergeShards(merge, &error);
     if (st != prt::MergeStatus::Ok) {
       std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
       return st == prt::MergeStatus::BadInput ? 2 : 1;
     }
     return 0;
+  }
+  if (bakeCmd->count("--gltf") && opt.gltfOutput.empty()) {
+    std::fprintf(stderr, "prtbake: error: --gltf: empty file name\n");
+    return 1;
   }
   if (!shard.empty()) {
     std::string error;

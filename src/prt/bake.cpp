@@ -37,6 +37,8 @@ std::string validateSettings(const BakeSettings& s) {
   if (s.threads < 0) return "threads must be 0 (all cores) or more";
   if (!(s.originOffset >= 0.0) || !std::isfinite(s.originOffset)) return "origin offset must be finite and >= 0";
   if (!(s.regularization >= 0.0) || !std::isfinite(s.regularization)) return "regularization must be finite and >= 0";
+  if (s.regularization > 0.0 && s.projection != Projection::Optimal)
+    return "regularization applies to the optimal projection only (it would be ignored, and recorded)";
   if (s.shards < 1 || s.shard < 0 || s.shard >= s.shards) return "shard must be I/N with 0 <= I < N";
   return {};
 }

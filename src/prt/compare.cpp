@@ -164,9 +164,10 @@ std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
   out += "input:        " + b.input + "\n";
   out += "basis:        " + b.basis + ", " + std::to_string(b.bands) + " bands = " + std::to_string(b.coefficientCount) +
          " coefficients, " + std::to_string(b.channels) + " channel(s)\n";
-  out += "quantity:     " + b.quantity + ", projection " + b.projection + ", frame " + b.frame + "\n";
-  out += "sampling:     " + std::to_string(b.samples) + " rays per vertex, seed " + std::to_string(b.seed) +
-         ", origin offset " + g(b.originOffset) + "\n";
+  out += "quantity:     " + b.quantity + ", projection " + b.projection +
+         (b.regularization > 0 ? " (regularised, lambda " + g(b.regularization) + ")" : std::string()) + ", frame " + b.frame + "\n";
+  out += "sampling:     " + std::to_string(b.samples) + " rays per vertex (" + b.sampler + (b.coherent ? ", coherent" : "") +
+         "), seed " + std::to_string(b.seed) + ", origin offset " + g(b.originOffset) + "\n";
   out += "stats:        " + std::to_string(b.instances.size()) + " instances, " + std::to_string(b.vertices) + " vertices, " +
          std::to_string(b.rays) + " rays, " + fmt("%.3f", b.seconds) + " s, " + std::to_string(b.unbakeableVertices) +
          " unbakeable vertices\n";

@@ -577,6 +577,11 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       if (count != r.vertexCount)
         fail(path + ": " + obj("meshes", size_t(r.mesh)) + ".primitives[" + std::to_string(r.primitive) + "] has " +
              std::to_string(count) + " vertices in the file but " + std::to_string(r.vertexCount) + " in the bake");
+      // A re-bake of a baked glTF: the input's own _PRT_SH attributes go (with fewer bands, the old
+      // higher ones would stay beside the new ones, describing another bake).
+      json& primAttributes = prim["attributes"];
+      for (auto it = primAttributes.begin(); it != primAttributes.end();)
+        it = it.key().rfind("_PRT_SH", 0) == 0 ? primAttributes.erase(it) : std::next(it);
       for (size_t a = 0; a < attributes.size(); ++a) {
         const int width = attributes[a].second;
         column.resize(count * size_t(width));
@@ -625,7 +630,10 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
         {"frame", toString(in.settings.frame)},
         {"samples", in.settings.samples},
         {"seed", in.settings.seed},
-        {"originOffset", in.settings.originOffset}};
+        {"originOffset", in.settings.originOffset},
+        {"sampler", toString(in.settings.sampler)},
+        {"coherent", in.settings.coherent}};
+    if (in.settings.regularization > 0.0) assetExtras["prtbake"]["regularization"] = in.settings.regularization;
 
     if (bin.size() > 0xFFFFFFF0ull) fail(outputPath + ": the baked glTF would be over 4 GiB");
     json buffer = {{"byteLength", bin.size()}};
