@@ -46,20 +46,6 @@ std::string readFileLimited(const std::string& path, uint64_t limit) {
   return data;
 }
 
-std::string percentDecode(const std::string& uri) {
-  std::string out;
-  for (size_t i = 0; i < uri.size(); ++i) {
-    if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
-        std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
-      out.push_back(char(std::stoi(uri.substr(i + 1, 2), nullptr, 16)));
-      i += 2;
-    } else {
-      out.push_back(uri[i]);
-    }
-  }
-  return out;
-}
-
 uint32_t u32(const std::string& s, size_t at) {
   uint32_t v;
   std::memcpy(&v, s.data() + at, 4);
@@ -80,7 +66,7 @@ std::string resolveUri(const std::string& uri, const std::string& baseDir, uint6
     return bytes;
   }
   if (uri.find("://") != std::string::npos) fail(who + ": URI " + uri + " is not a relative file name");
-  const std::string path = baseDir + percentDecode(uri);
+  const std::string path = baseDir + gltfdecode::uriPath(uri);
   try {
     return readFileLimited(path, limit);
   } catch (const Fail& f) {

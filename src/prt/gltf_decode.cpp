@@ -505,6 +505,8 @@ bool checkExtensionIntegers(const json& doc, std::string* error) {
 
 }  // namespace
 
+std::string uriPath(const std::string& uri) { return urlDecode(uri); }
+
 bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_t maxBufferBytes, PrepassResult* result,
              std::string* error) {
   *result = PrepassResult();

@@ -31,6 +31,10 @@ struct PrepassResult {
   std::vector<std::string> files;                      // the external buffer and (existing) image files
 };
 
+// The file name a relative URI reference stands for (RFC 3986 percent-decoding: "%XX" is the byte XX, '+'
+// and everything else is itself). The loader's checks and the baked glTF writer read files by it.
+std::string uriPath(const std::string& uri);
+
 // JSON nested deeper than this is refused (tinygltf parses extras recursively; real files nest about 10).
 constexpr int kMaxJsonDepth = 128;
 

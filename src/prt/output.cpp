@@ -333,6 +333,7 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->bufferUri = uri;
     if (uri.empty() || uri.find('/') != std::string::npos) throw std::runtime_error("buffer.uri must be a file name beside the manifest");
     const std::string binPath = dirName(manifestPath) + uri;
+    out->bufferPath = binPath;
     std::error_code ec;
     if (std::filesystem::exists(binPath, ec) && !std::filesystem::is_regular_file(binPath, ec))
       throw std::runtime_error("the buffer " + binPath + " is not a file");

@@ -90,6 +90,7 @@ struct BakeFiles {
   ShardInfo shard;                  // when sharded
   uint64_t bufferBytes = 0;
   std::string bufferUri;
+  std::string bufferPath;           // bufferUri beside the manifest: the file read
 };
 // Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);

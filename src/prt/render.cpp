@@ -354,8 +354,7 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     // The image may not be written over anything this command reads (say, the scene's own texture).
     std::vector<std::string> inputs = scene.files;
     inputs.push_back(job.bake);
-    const size_t slash = job.bake.find_last_of('/');
-    inputs.push_back((slash == std::string::npos ? std::string() : job.bake.substr(0, slash + 1)) + bake.bufferUri);
+    inputs.push_back(bake.bufferPath);
     if (!job.light.empty()) inputs.push_back(job.light);
     const std::string clash = outputClobbersInput({job.output}, inputs);
     if (!clash.empty()) {

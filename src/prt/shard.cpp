@@ -160,8 +160,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
     for (size_t k = 0; k < shards.size(); ++k) {
       inputs.push_back(shardManifests[k]);
-      const size_t slash = shardManifests[k].find_last_of('/');
-      inputs.push_back((slash == std::string::npos ? std::string() : shardManifests[k].substr(0, slash + 1)) + shards[k].bufferUri);
+      inputs.push_back(shards[k].bufferPath);
     }
     if (!options.input.empty()) inputs.push_back(options.input);
     const std::string clash = outputClobbersInput(outputs, inputs);
