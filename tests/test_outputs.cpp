@@ -521,8 +521,8 @@ TEST(Outputs, AFailedRenameRestoresOrKeepsThePreviousFiles) {
   EXPECT_EQ(testutil::readAll(dir.file("o.json")), json);
 }
 
-// Two bakes writing one output at once: the first is held for a second between its two renames (strace's
-// delay injection), the second bakes and writes in that second. The renames are serialised (a flock on the
+// Two bakes writing one output at once: the first is held for 3 s between its two renames (strace's delay
+// injection), the second bakes and writes in that time. The renames are serialised (a flock on the
 // output's folder), so the result is one complete bake, the second's; before, it was the second's OUT.bin
 // with the first's OUT.json, which info and compare accept.
 TEST(Outputs, ConcurrentWritersLeaveOneCompleteBake) {
@@ -531,8 +531,11 @@ TEST(Outputs, ConcurrentWritersLeaveOneCompleteBake) {
   ASSERT_EQ(run(bake + " -o " + quote(dir.file("ref1.json")) + " --seed 1").status, 0);
   ASSERT_EQ(run(bake + " -o " + quote(dir.file("ref2.json")) + " --seed 2").status, 0);
   const std::string out = quote(dir.file("o.json"));
-  const auto r = run("(strace -f -o /dev/null -e trace=rename -e inject=rename:delay_exit=1000000:when=1 " + bake + " -o " + out +
-                     " --seed 1 &) ; sleep 0.4; " + bake + " -o " + out + " --seed 2; wait; sleep 1.5");
+  // The second writer starts once the first has renamed its OUT.bin (and sleeps 3 s in that rename's exit),
+  // so the order does not depend on how fast either starts.
+  const auto r = run("strace -f -o /dev/null -e trace=rename -e inject=rename:delay_exit=3000000:when=1 " + bake + " -o " + out +
+                     " --seed 1 & a=$!; for i in $(seq 400); do [ -e " + quote(dir.file("o.bin")) + " ] && break; sleep 0.05; done; " +
+                     bake + " -o " + out + " --seed 2; wait $a");
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(testutil::readAll(dir.file("o.json")));
   const std::string bin = testutil::readAll(dir.file("o.bin"));
