@@ -500,7 +500,9 @@ TEST(Outputs, AFailedRenameRestoresOrKeepsThePreviousFiles) {
     for (const auto& e : std::filesystem::directory_iterator(dir.path)) n.insert(e.path().filename().string());
     return n;
   };
-  const std::string strace = "strace -f -o /dev/null -e trace=rename -e inject=rename:error=EACCES:when=";
+  // (LeakSanitizer cannot run under ptrace: off for the traced process of the sanitizer build.)
+  const std::string strace = "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" strace -f -o /dev/null -e trace=rename "
+                             "-e inject=rename:error=EACCES:when=";
   // The second rename (o.glb, after o.bin) fails: o.bin is restored, nothing is left behind.
   auto r = run(strace + "2 " + bake + " --seed 3");
   ASSERT_EQ(r.output.find("strace:"), std::string::npos) << r.output;
@@ -533,7 +535,8 @@ TEST(Outputs, ConcurrentWritersLeaveOneCompleteBake) {
   const std::string out = quote(dir.file("o.json"));
   // The second writer starts once the first has renamed its OUT.bin (and sleeps 3 s in that rename's exit),
   // so the order does not depend on how fast either starts.
-  const auto r = run("strace -f -o /dev/null -e trace=rename -e inject=rename:delay_exit=3000000:when=1 " + bake + " -o " + out +
+  const auto r = run("ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" "
+                     "strace -f -o /dev/null -e trace=rename -e inject=rename:delay_exit=3000000:when=1 " + bake + " -o " + out +
                      " --seed 1 & a=$!; for i in $(seq 400); do [ -e " + quote(dir.file("o.bin")) + " ] && break; sleep 0.05; done; " +
                      bake + " -o " + out + " --seed 2; wait $a");
   ASSERT_EQ(r.status, 0) << r.output;
