@@ -546,3 +546,27 @@ TEST(Outputs, ConcurrentWritersLeaveOneCompleteBake) {
   EXPECT_EQ(bin, ref) << "o.json has seed " << j["seed"] << " but o.bin is the other bake's";
   EXPECT_EQ(j["seed"], 2) << "the second writer waits for the first and replaces its set";
 }
+
+// Output names up to the file system's limit on a name (NAME_MAX, 255 bytes): the temporaries, and the
+// previous files' links beside them, are cut short to fit. Before, NAME.tmp-PID passed the limit and a bake
+// to a 255-byte name failed ("File name too long"); an image's .NAME.tmpN.EXT did too.
+TEST(Outputs, NamesUpToTheFileSystemLimitAreWritten) {
+  testutil::TempDir dir;
+  const std::string stem(250, 'n');
+  const std::string json = dir.file(stem + ".json"), bin = dir.file(stem + ".bin");  // 255 and 254 bytes
+  const std::string bake = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " -o " + quote(json) + " --samples 4 --quiet";
+  auto r = run(bake);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string first = testutil::readAll(bin);
+  // A re-bake replaces both (its backup links are cut short too) and leaves nothing else behind.
+  r = run(bake + " --seed 3");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(testutil::readAll(bin), first);
+  EXPECT_EQ(testutil::readAll(bin).size(), first.size());
+  const std::string png = dir.file(std::string(251, 'p') + ".png");
+  r = run(quote(kExe) + " render " + quote(json) + " --scene " + quote(kAssets + "/box_room.glb") + " --width 8 --height 8 --show ao -o " + quote(png));
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::set<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  EXPECT_EQ(names, (std::set<std::string>{stem + ".json", stem + ".bin", std::string(251, 'p') + ".png"}));
+}

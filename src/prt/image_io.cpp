@@ -5,15 +5,17 @@
 // bake that reads no image at all.
 #include "prt/image.h"
 
+#include <unistd.h>
+
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <random>
 
 namespace prt {
 namespace image_io {
@@ -66,10 +68,14 @@ bool writeImage(const std::string& path, const Image& img, std::string* error) {
   }
   const std::string ext = lowerExtension(path);
   const bool eightBit = ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tga";
-  // The temporary file keeps the extension, which is how OpenImageIO picks the format.
+  // The temporary file keeps the extension, which is how OpenImageIO picks the format: .NAME.tmp-PID.EXT,
+  // NAME cut short where the whole would pass the file system's limit on a name (NAME_MAX bytes).
   const std::filesystem::path p(path);
-  std::random_device rd;
-  const std::string tmpName = "." + p.stem().string() + ".tmp" + std::to_string(rd() % 1000000) + ext;
+  const std::string suffix = ".tmp-" + std::to_string(::getpid()) + ext;
+  std::string stem = p.stem().string();
+  if (1 + stem.size() + suffix.size() > size_t(NAME_MAX) && 1 + suffix.size() < size_t(NAME_MAX))
+    stem.resize(size_t(NAME_MAX) - 1 - suffix.size());
+  const std::string tmpName = "." + stem + suffix;
   const std::string tmp = (p.parent_path() / tmpName).string();
   auto out = OIIO::ImageOutput::create(tmp);
   if (!out) {

@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <climits>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -28,8 +29,17 @@ std::string dirName(const std::string& path) {
   return s == std::string::npos ? std::string() : path.substr(0, s + 1);
 }
 
-// Beside the destination (so the rename stays on one file system), unique per process.
-std::string temporaryPath(const std::string& path) { return path + ".tmp-" + std::to_string(::getpid()); }
+// A file beside the destination (so that the rename stays on one file system), unique per process and per
+// file of one write: PATH.TAG-PID, or, where that name would pass the file system's limit on a name
+// (NAME_MAX bytes), the destination's name cut short and the file's index added, so that two cut names of
+// one write cannot meet (a destination name may be up to NAME_MAX itself).
+std::string sidePath(const std::string& path, const char* tag, size_t index) {
+  std::string suffix = "." + std::string(tag) + "-" + std::to_string(::getpid());
+  const std::string base = fileName(path);
+  if (base.size() + suffix.size() <= size_t(NAME_MAX)) return path + suffix;
+  suffix += "-" + std::to_string(index);
+  return dirName(path) + base.substr(0, size_t(NAME_MAX) - suffix.size()) + suffix;
+}
 }  // namespace
 
 bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* error) {
@@ -64,7 +74,7 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
       if (!t.empty()) std::remove(t.c_str());
   };
   for (size_t k = 0; k < files.size(); ++k) {
-    const std::string tmp = temporaryPath(files[k].path);
+    const std::string tmp = sidePath(files[k].path, "tmp", k);
     temps.push_back(tmp);
     // Plain POSIX calls: one write of the whole content (looping only on a short write), no stdio buffer.
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
@@ -117,7 +127,7 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
   };
   for (size_t k = 0; k < files.size(); ++k) {
     // Under the lock, what is there now decides (another writer may have created or replaced it since).
-    const std::string b = files[k].path + ".prev-" + std::to_string(::getpid());
+    const std::string b = sidePath(files[k].path, "prev", k);
     ::unlink(b.c_str());
     if (::link(files[k].path.c_str(), b.c_str()) == 0) {
       backups[k] = b;
