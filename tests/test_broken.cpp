@@ -238,6 +238,68 @@ TEST(Broken, CorePropertiesOfTheWrongTypeOrRange) {
   loadOk(write(dir, "p.gltf", d));
 }
 
+// Every core reference resolves, including those the bake never reads (the baked glTF copies them, and a
+// dangling one made it an invalid file): materials, textures, images, samplers, skins, cameras, animations,
+// morph targets, buffer views, buffers. Each message names the object, the property and the array.
+TEST(Broken, DanglingReferencesAreRefusedNamingTheObject) {
+  testutil::TempDir dir;
+  struct Case {
+    std::function<void(json&)> damage;
+    std::string fragment;
+  };
+  auto prim = [](json& j) -> json& { return j["meshes"][0]["primitives"][0]; };
+  const std::vector<Case> cases = {
+      {[&](json& j) { prim(j)["material"] = 0; }, "meshes[0].primitives[0]: material 0 does not exist (0 materials)"},
+      {[&](json& j) { prim(j)["targets"] = {{{"POSITION", 3}}}; }, "meshes[0].primitives[0].targets[0]: POSITION 3 does not exist (3 accessors)"},
+      {[&](json& j) { j["nodes"][0]["camera"] = 0; }, "nodes[0]: camera 0 does not exist (0 cameras)"},
+      {[&](json& j) { j["nodes"][0]["skin"] = 2; }, "nodes[0]: skin 2 does not exist (0 skins)"},
+      {[&](json& j) { j["scenes"][0]["nodes"] = {0, 4}; }, "scenes[0]: nodes[1] 4 does not exist (1 nodes)"},
+      {[&](json& j) { j["accessors"][1]["bufferView"] = 3; }, "accessors[1]: bufferView 3 does not exist (3 bufferViews)"},
+      {[&](json& j) { j["bufferViews"][2]["buffer"] = 1; }, "bufferViews[2]: buffer 1 does not exist (1 buffers)"},
+      {[&](json& j) {
+         j["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+         prim(j)["material"] = 0;
+       },
+       "materials[0].pbrMetallicRoughness.baseColorTexture: index 0 does not exist (0 textures)"},
+      {[&](json& j) { j["materials"] = {{{"normalTexture", {{"index", 1.5}}}}}; }, "materials[0].normalTexture: index 1.5 is not an integer"},
+      {[&](json& j) { j["textures"] = {{{"source", 0}}}; }, "textures[0]: source 0 does not exist (0 images)"},
+      {[&](json& j) { j["textures"] = {{{"sampler", 1}}}; j["samplers"] = {json::object()}; }, "textures[0]: sampler 1 does not exist (1 samplers)"},
+      {[&](json& j) { j["images"] = {{{"bufferView", 5}, {"mimeType", "image/png"}}}; }, "images[0]: bufferView 5 does not exist (3 bufferViews)"},
+      {[&](json& j) { j["skins"] = {{{"joints", {0, 1}}}}; }, "skins[0]: joints[1] 1 does not exist (1 nodes)"},
+      {[&](json& j) { j["skins"] = {{{"joints", {0}}, {"skeleton", 3}}}; }, "skins[0]: skeleton 3 does not exist (1 nodes)"},
+      {[&](json& j) { j["skins"] = {{{"joints", {0}}, {"inverseBindMatrices", "0"}}}; }, "skins[0]: inverseBindMatrices \"0\" is not an integer"},
+      {[&](json& j) {
+         j["animations"] = {{{"channels", {{{"sampler", 1}, {"target", {{"node", 0}, {"path", "translation"}}}}}},
+                             {"samplers", {{{"input", 0}, {"output", 0}}}}}};
+       },
+       "animations[0].channels[0]: sampler 1 does not exist (1 samplers)"},
+      {[&](json& j) {
+         j["animations"] = {{{"channels", {{{"sampler", 0}, {"target", {{"node", 2}, {"path", "translation"}}}}}},
+                             {"samplers", {{{"input", 0}, {"output", 0}}}}}};
+       },
+       "animations[0].channels[0].target: node 2 does not exist (1 nodes)"},
+      {[&](json& j) {
+         j["animations"] = {{{"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "translation"}}}}}},
+                             {"samplers", {{{"input", 0}, {"output", 9}}}}}};
+       },
+       "animations[0].samplers[0]: output 9 does not exist (3 accessors)"},
+  };
+  for (const Case& c : cases) {
+    Doc d = triangle();
+    c.damage(d.j);
+    expectRefused(write(dir, "r.gltf", d), {c.fragment});
+  }
+  // The same objects with references that resolve load (and bake) as before.
+  Doc d = triangle();
+  d.j["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+  prim(d.j)["material"] = 0;
+  d.j["samplers"] = {json::object()};
+  d.j["textures"] = {{{"sampler", 0}}};
+  d.j["animations"] = {{{"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "translation"}}}}}},
+                        {"samplers", {{{"input", 0}, {"output", 0}}}}}};
+  loadOk(write(dir, "r.gltf", d));
+}
+
 TEST(Broken, DataUrisAndImageFiles) {
   testutil::TempDir dir;
   auto dataUri = [](Doc d, const std::string& uri) {
@@ -404,7 +466,7 @@ TEST(Broken, NodeCycles) {
   d.j["nodes"] = json::parse(R"([{"mesh": 0, "children": [1, 2]}, {"children": [2]}, {}])");
   expectRefused(write(dir, "c.gltf", d), {"nodes[2]", "two parents"});
   d.j["nodes"] = json::parse(R"([{"mesh": 0, "children": [5]}])");
-  expectRefused(write(dir, "c.gltf", d), {"nodes[0]", "child 5 does not exist"});
+  expectRefused(write(dir, "c.gltf", d), {"nodes[0]: children[0] 5 does not exist (1 nodes)"});
 }
 
 TEST(Broken, AbsurdCountsFailFastWithoutAllocating) {

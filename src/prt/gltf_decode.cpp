@@ -450,6 +450,111 @@ bool checkCoreProperties(const json& doc, std::string* error) {
          each(doc, "images", "", [&](const json& o, const std::string& who) { return check(o, who, {{"bufferView", Index}}); });
 }
 
+// Every index of the core schema refers to an element that exists (what the glTF validator reports as an
+// unresolved reference). The loader checks the ones the bake reads again where it reads them; the rest
+// (materials, textures, skins, cameras, animations, morph targets) the bake never reads, but the baked glTF
+// (--gltf) copies them, and a dangling one would make it an invalid file. Run after checkCoreProperties
+// (which has checked the types of the indices it knows); here an index that is not an integer in [0, 2^31)
+// is an error too. Indices inside extensions are the extensions' own business and are not checked.
+bool checkReferences(const json& doc, std::string* error) {
+  auto countOf = [&](const json& parent, const char* array) {
+    const auto a = parent.find(array);
+    return a != parent.end() && a->is_array() ? a->size() : size_t(0);
+  };
+  auto isIndex = [](const json& v) { return v.is_number_unsigned() && v.get<uint64_t>() <= uint64_t(INT32_MAX); };
+  // v (named `what` in object `who`) is an index into parent[array].
+  auto index = [&](const json& v, const std::string& what, const char* array, const std::string& who, const json& parent) {
+    std::string value = v.dump();
+    if (value.size() > 40) value = value.substr(0, 37) + "...";
+    if (!isIndex(v)) {
+      *error = who + ": " + what + " " + value + " is not an integer in [0, 2^31)";
+      return false;
+    }
+    const size_t n = countOf(parent, array);
+    if (v.get<uint64_t>() < n) return true;
+    *error = who + ": " + what + " " + value + " does not exist (" + std::to_string(n) + " " + array + ")";
+    return false;
+  };
+  // o[key], when present, is an index into parent[array] (the document's by default).
+  auto ref = [&](const json& o, const char* key, const char* array, const std::string& who, const json* parent = nullptr) {
+    if (!o.is_object()) return true;
+    const auto it = o.find(key);
+    return it == o.end() || index(*it, key, array, who, parent ? *parent : doc);
+  };
+  // o[key], when present, is an array of indices into the document's array.
+  auto refs = [&](const json& o, const char* key, const char* array, const std::string& who) {
+    const auto it = o.find(key);
+    if (it == o.end()) return true;
+    if (!it->is_array()) {
+      *error = who + ": " + key + " is not an array";
+      return false;
+    }
+    for (size_t i = 0; i < it->size(); ++i)
+      if (!index((*it)[i], std::string(key) + "[" + std::to_string(i) + "]", array, who, doc)) return false;
+    return true;
+  };
+  // fn(o, who) for each element of parent[array] that is an object (checkCoreProperties refused the rest
+  // for the arrays it knows).
+  auto each = [&](const json& parent, const char* array, const std::string& prefix, auto&& fn) {
+    const auto a = parent.find(array);
+    if (a == parent.end() || !a->is_array()) return true;
+    for (size_t i = 0; i < a->size(); ++i)
+      if ((*a)[i].is_object() && !fn((*a)[i], prefix + array + "[" + std::to_string(i) + "]")) return false;
+    return true;
+  };
+  auto textureInfo = [&](const json& o, const char* key, const std::string& who) {
+    const auto it = o.find(key);
+    return it == o.end() || !it->is_object() || ref(*it, "index", "textures", who + "." + key);
+  };
+  return each(doc, "scenes", "", [&](const json& o, const std::string& who) { return refs(o, "nodes", "nodes", who); }) &&
+         each(doc, "nodes", "", [&](const json& o, const std::string& who) {
+           return ref(o, "mesh", "meshes", who) && ref(o, "camera", "cameras", who) && ref(o, "skin", "skins", who) &&
+                  refs(o, "children", "nodes", who);
+         }) &&
+         each(doc, "meshes", "", [&](const json& mesh, const std::string& mwho) {
+           return each(mesh, "primitives", mwho + ".", [&](const json& o, const std::string& who) {
+             return ref(o, "material", "materials", who) &&
+                    each(o, "targets", who + ".", [&](const json& t, const std::string& twho) {
+                      for (auto it = t.begin(); it != t.end(); ++it)
+                        if (!ref(t, it.key().c_str(), "accessors", twho)) return false;
+                      return true;
+                    });
+           });
+         }) &&
+         each(doc, "accessors", "", [&](const json& o, const std::string& who) {
+           const auto sparse = o.find("sparse");
+           const bool sparseOk = sparse == o.end() || !sparse->is_object() ||
+                                 ((!sparse->contains("indices") || ref((*sparse)["indices"], "bufferView", "bufferViews", who + ".sparse.indices")) &&
+                                  (!sparse->contains("values") || ref((*sparse)["values"], "bufferView", "bufferViews", who + ".sparse.values")));
+           return ref(o, "bufferView", "bufferViews", who) && sparseOk;
+         }) &&
+         each(doc, "bufferViews", "", [&](const json& o, const std::string& who) { return ref(o, "buffer", "buffers", who); }) &&
+         each(doc, "materials", "", [&](const json& o, const std::string& who) {
+           const auto pbr = o.find("pbrMetallicRoughness");
+           return (pbr == o.end() || !pbr->is_object() ||
+                   (textureInfo(*pbr, "baseColorTexture", who + ".pbrMetallicRoughness") &&
+                    textureInfo(*pbr, "metallicRoughnessTexture", who + ".pbrMetallicRoughness"))) &&
+                  textureInfo(o, "normalTexture", who) && textureInfo(o, "occlusionTexture", who) && textureInfo(o, "emissiveTexture", who);
+         }) &&
+         each(doc, "textures", "", [&](const json& o, const std::string& who) {
+           return ref(o, "sampler", "samplers", who) && ref(o, "source", "images", who);
+         }) &&
+         each(doc, "images", "", [&](const json& o, const std::string& who) { return ref(o, "bufferView", "bufferViews", who); }) &&
+         each(doc, "skins", "", [&](const json& o, const std::string& who) {
+           return ref(o, "inverseBindMatrices", "accessors", who) && ref(o, "skeleton", "nodes", who) && refs(o, "joints", "nodes", who);
+         }) &&
+         each(doc, "animations", "", [&](const json& anim, const std::string& awho) {
+           return each(anim, "channels", awho + ".", [&](const json& o, const std::string& who) {
+                    const auto target = o.find("target");
+                    return ref(o, "sampler", "samplers", who, &anim) &&
+                           (target == o.end() || ref(*target, "node", "nodes", who + ".target"));
+                  }) &&
+                  each(anim, "samplers", awho + ".", [&](const json& o, const std::string& who) {
+                    return ref(o, "input", "accessors", who) && ref(o, "output", "accessors", who);
+                  });
+         });
+}
+
 // tinygltf 2.7 stores extension integers as `int`, silently truncating larger values. The integer
 // properties of the extensions the loader reads are therefore checked here, on the exact JSON numbers.
 bool checkExtensionIntegers(const json& doc, std::string* error) {
@@ -554,7 +659,7 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
     *error = "malformed glTF: the JSON document is not an object";
     return false;
   }
-  if (!checkCoreProperties(doc, error) || !checkExternalBuffers(doc, baseDir, maxBufferBytes, &result->files, error) ||
+  if (!checkCoreProperties(doc, error) || !checkReferences(doc, error) || !checkExternalBuffers(doc, baseDir, maxBufferBytes, &result->files, error) ||
       !checkExtensionIntegers(doc, error))
     return false;
   const bool rewritten = rewrite(doc, binary, result);
