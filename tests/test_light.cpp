@@ -78,6 +78,37 @@ TEST(Light, SkyAboveHorizon) {
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(l.rgb[i][c], expect[i], 1e-10) << "coefficient " << i;
 }
 
+// Images narrower than the band count: phi is integrated exactly for every width (before, a
+// Gauss-Legendre rule per pixel aliased: a constant 1x1 image gave l_6 = 0.5 at 3 bands, l_i up to 3.1 at
+// 8). A constant image of any size gives exactly c sqrt(4 pi) and zeros; a 2-column image bright in its
+// left column (phi in [0, pi]: z >= 0) gives the +Z hemisphere's integrals, from the exact product
+// quadrature of that zone (y-integration is the projection's 4-point rule per row, not exact for the
+// rows' sqrt(1 - y^2) factors near the poles: hence a tolerance).
+TEST(Light, NarrowImagesIntegratePhiExactly) {
+  for (const auto& size : std::vector<std::pair<int, int>>{{1, 1}, {2, 1}, {3, 2}, {4, 2}, {7, 3}}) {
+    const prt::ShLight l = prt::projectEquirect(constantImage(size.first, size.second, 0.5f, 1.0f, 2.0f), prt::kMaxBands);
+    const double c[3] = {0.5, 1.0, 2.0};
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(l.rgb[0][k], c[k] * std::sqrt(4 * kPi), 1e-12) << size.first << "x" << size.second;
+    for (int i = 1; i < prt::kMaxCoefficients; ++i)
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(l.rgb[i][k], 0.0, 1e-12) << size.first << "x" << size.second << " coefficient " << i;
+  }
+  const int h = 256, bands = prt::kMaxBands, nc = prt::shCount(bands);
+  prt::Image img(2, h, 1);
+  for (int j = 0; j < h; ++j) img.at(0, j)[0] = 1.0f;
+  const prt::ShLight l = prt::projectEquirect(img, bands);
+  const prt::SphereQuadrature q(bands, 2 * bands, 0.0, 1.0);
+  std::vector<double> expect(nc, 0.0);
+  double y[prt::kMaxCoefficients];
+  for (int k = 0; k < q.size(); ++k) {
+    prt::shEvaluate(bands, q.x[k], q.y[k], q.z[k], y);
+    for (int i = 0; i < nc; ++i) expect[i] += q.w[k] * y[i];
+  }
+  EXPECT_NEAR(expect[0], 2 * kPi / std::sqrt(4 * kPi), 1e-12);
+  double worst = 0.0;
+  for (int i = 0; i < nc; ++i) worst = std::max(worst, std::abs(l.rgb[i][0] - expect[i]));
+  EXPECT_LT(worst, 1e-7) << "worst coefficient error";  // measured 1.4e-8 (the Gauss-Legendre rule per pixel: 1.09)
+}
+
 // A single bright texel: l_i = I * integral over the texel of Y_i, approximately I * Omega * Y_i(centre).
 // The reference integral uses a fine midpoint rule over the texel in (cos theta, phi), independent of the
 // Gauss-Legendre rule of the projection.

@@ -136,7 +136,7 @@ std::string compareJson(const CompareReport& r, const CompareSettings& s, const 
     j["comparable"] = false;
     j["mismatch"] = r.mismatch;
     j["pass"] = false;
-    return j.dump(2) + "\n";
+    return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
   }
   // JSON has no infinity: a NaN in a bake is reported as null.
   auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
@@ -155,7 +155,7 @@ std::string compareJson(const CompareReport& r, const CompareSettings& s, const 
                      {"coefficient", v.coefficient}, {"a", num(v.a)}, {"b", num(v.b)}, {"absDiff", num(v.absDiff)}});
   j["worstVertices"] = worst;
   j["pass"] = r.withinTolerance;
-  return j.dump(2) + "\n";
+  return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
 }
 
 std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {

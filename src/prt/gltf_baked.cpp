@@ -627,7 +627,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
     doc["buffers"] = json::array({buffer});
     std::string text;
     try {
-      text = doc.dump(binaryOut ? -1 : 1);
+      text = doc.dump(binaryOut ? -1 : 1, ' ', false, json::error_handler_t::replace);
     } catch (const std::exception& e) {
       fail(path + ": the glTF JSON cannot be written back (" + e.what() + ")");
     }

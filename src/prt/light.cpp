@@ -32,43 +32,77 @@ ShLight projectEquirect(const Image& img, int bands) {
   const int nc = shCount(bands);
   light.rgb.assign(nc, {0.0, 0.0, 0.0});
   const int w = img.width, h = img.height;
-  constexpr int q = 4;  // Gauss-Legendre points per pixel and dimension (see light.h)
-  // Column nodes: cos and sin of phi, and the weights, for every column.
-  std::vector<double> cphi(size_t(w) * q), sphi(size_t(w) * q), wphi(size_t(w) * q);
-  for (int i = 0; i < w; ++i) {
-    const GaussLegendre g(q, 2.0 * kPi * i / w, 2.0 * kPi * (i + 1) / w);
-    for (int k = 0; k < q; ++k) {
-      cphi[size_t(i) * q + k] = std::cos(g.node(k));
-      sphi[size_t(i) * q + k] = std::sin(g.node(k));
-      wphi[size_t(i) * q + k] = g.weight(k);
+  // On a circle of latitude (y fixed) every Y_i of band l <= L = bands - 1 is a trigonometric polynomial of
+  // degree <= L in phi: a_0 + sum_k (a_k cos(k phi) + b_k sin(k phi)). Its coefficients come exactly from M =
+  // 2L + 1 equally spaced samples (a discrete Fourier transform, no aliasing at that degree), and its
+  // integral over a pixel's [phi_0, phi_1] is then closed-form. So a row's pixels reduce to 2L + 1 sums
+  // (radiance times the pixel's integral of 1, cos(k phi), sin(k phi)), and phi is integrated exactly
+  // for every image width (a Gauss-Legendre rule per pixel aliased when the image had fewer columns than
+  // bands: a constant 1x1 image gave l_6 = 0.5 at 3 bands).
+  const int L = bands - 1, M = 2 * L + 1;
+  // The column boundaries' cos(k phi_i) and sin(k phi_i), i = 0 .. w, k = 0 .. L.
+  std::vector<double> cb(size_t(w + 1) * (L + 1)), sb(size_t(w + 1) * (L + 1));
+  for (int i = 0; i <= w; ++i)
+    for (int k = 0; k <= L; ++k) {
+      const double a = 2.0 * kPi * k * i / w;
+      cb[size_t(i) * (L + 1) + k] = std::cos(a);
+      sb[size_t(i) * (L + 1) + k] = std::sin(a);
     }
+  // The DFT's sample angles.
+  std::vector<double> cs(M), sn(M);
+  for (int t = 0; t < M; ++t) {
+    cs[t] = std::cos(2.0 * kPi * t / M);
+    sn[t] = std::sin(2.0 * kPi * t / M);
   }
-  double y[kMaxCoefficients];
-  std::vector<std::array<double, 3>> row(nc);
+  // Per row: R[k][c] = sum over pixels of radiance_c * integral of cos(k phi) (k = 0 .. L), and
+  // S[k][c] the same with sin(k phi).
+  std::vector<std::array<double, 3>> R(L + 1), S(L + 1);
+  // Per y node: f[t][i] = Y_i at sample t.
+  std::vector<double> f(size_t(M) * nc);
+  constexpr int q = 4;  // Gauss-Legendre points per row in y = cos(theta) (see light.h)
   for (int j = 0; j < h; ++j) {
-    const double zTop = std::cos(kPi * j / h), zBottom = std::cos(kPi * (j + 1) / h);
-    const GaussLegendre gz(q, zBottom, zTop);
-    std::fill(row.begin(), row.end(), std::array<double, 3>{0.0, 0.0, 0.0});
+    std::fill(R.begin(), R.end(), std::array<double, 3>{0.0, 0.0, 0.0});
+    std::fill(S.begin(), S.end(), std::array<double, 3>{0.0, 0.0, 0.0});
     for (int i = 0; i < w; ++i) {
       const float* p = img.at(i, j);
-      const double r = p[0], g = img.channels >= 3 ? p[1] : p[0], b = img.channels >= 3 ? p[2] : p[0];
-      for (int a = 0; a < q; ++a) {
-        const double cz = gz.node(a), s = std::sqrt(std::max(0.0, 1.0 - cz * cz));
-        for (int k = 0; k < q; ++k) {
-          const size_t c = size_t(i) * q + k;
-          const double wt = gz.weight(a) * wphi[c];
-          shEvaluate(bands, s * cphi[c], cz, s * sphi[c], y);
-          for (int n = 0; n < nc; ++n) {
-            const double f = wt * y[n];
-            row[n][0] += f * r;
-            row[n][1] += f * g;
-            row[n][2] += f * b;
-          }
+      const double rgb[3] = {p[0], img.channels >= 3 ? p[1] : p[0], img.channels >= 3 ? p[2] : p[0]};
+      const double* c0 = &cb[size_t(i) * (L + 1)];
+      const double* s0 = &sb[size_t(i) * (L + 1)];
+      const double* c1 = c0 + (L + 1);
+      const double* s1 = s0 + (L + 1);
+      const double width = 2.0 * kPi / w;
+      for (int c = 0; c < 3; ++c) R[0][c] += rgb[c] * width;
+      for (int k = 1; k <= L; ++k) {
+        const double ic = (s1[k] - s0[k]) / k, is = (c0[k] - c1[k]) / k;
+        for (int c = 0; c < 3; ++c) {
+          R[k][c] += rgb[c] * ic;
+          S[k][c] += rgb[c] * is;
         }
       }
     }
-    for (int n = 0; n < nc; ++n)
-      for (int c = 0; c < 3; ++c) light.rgb[n][c] += row[n][c];
+    // Solid angle is dy dphi: the row's y in [cos(pi (j + 1) / h), cos(pi j / h)].
+    const GaussLegendre gy(q, std::cos(kPi * (j + 1) / h), std::cos(kPi * j / h));
+    for (int a = 0; a < q; ++a) {
+      const double y = gy.node(a), r = std::sqrt(std::max(0.0, 1.0 - y * y));
+      for (int t = 0; t < M; ++t) shEvaluate(bands, r * cs[t], y, r * sn[t], &f[size_t(t) * nc]);
+      for (int n = 0; n < nc; ++n) {
+        // The Fourier coefficients of Y_n on this circle, and its integral against the row.
+        double acc[3] = {0.0, 0.0, 0.0};
+        for (int k = 0; k <= L; ++k) {
+          double ak = 0.0, bk = 0.0;
+          for (int t = 0; t < M; ++t) {
+            // cos(k phi_t), sin(k phi_t) from the table: k t mod M.
+            const int kt = int((int64_t(k) * t) % M);
+            ak += f[size_t(t) * nc + n] * cs[kt];
+            bk += f[size_t(t) * nc + n] * sn[kt];
+          }
+          ak *= (k == 0 ? 1.0 : 2.0) / M;
+          bk *= 2.0 / M;
+          for (int c = 0; c < 3; ++c) acc[c] += ak * R[k][c] + (k == 0 ? 0.0 : bk * S[k][c]);
+        }
+        for (int c = 0; c < 3; ++c) light.rgb[n][c] += gy.weight(a) * acc[c];
+      }
+    }
   }
   return light;
 }
@@ -99,7 +133,7 @@ bool writeLight(const std::string& path, const ShLight& light, std::string* erro
   json rgb = json::array();
   for (const auto& c : light.rgb) rgb.push_back({c[0], c[1], c[2]});
   j["rgb"] = rgb;
-  return writeFilesAtomically({FileContent(path, j.dump(2) + "\n")}, error);
+  return writeFilesAtomically({FileContent(path, j.dump(2, ' ', false, json::error_handler_t::replace) + "\n")}, error);
 }
 
 bool readLight(const std::string& path, ShLight* out, std::string* error) {

@@ -238,7 +238,7 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
                   {"sceneVertices", sh.sceneVertices}, {"scene", sh.scene},
                   {"sceneDigest", sh.sceneDigest}, {"sceneWarnings", sh.sceneWarnings}};
   }
-  const std::string text = j.dump(2) + "\n";
+  const std::string text = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
   std::vector<FileContent> files{FileContent(binPath, reinterpret_cast<const char*>(result.coefficients.data()), bytes)};
   files.insert(files.end(), extras.files.begin(), extras.files.end());
   files.emplace_back(manifestPath, text);
