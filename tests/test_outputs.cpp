@@ -570,3 +570,32 @@ TEST(Outputs, NamesUpToTheFileSystemLimitAreWritten) {
   for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
   EXPECT_EQ(names, (std::set<std::string>{stem + ".json", stem + ".bin", std::string(251, 'p') + ".png"}));
 }
+
+// File names need not be UTF-8 (Linux names are bytes), but JSON text must be: the manifest, the light
+// file and compare's JSON record an input's name with U+FFFD for the bytes that are not UTF-8. Before, the
+// JSON writer threw (type_error.316) and bake, light and compare --format json aborted. A manifest must
+// name its buffer exactly, so an output whose buffer name is not UTF-8 is refused before the bake.
+TEST(Outputs, FileNamesThatAreNotUtf8) {
+  testutil::TempDir dir;
+  const std::string scene = dir.file("room\xff.glb");
+  std::filesystem::copy_file(kAssets + "/box_room.glb", scene);
+  auto r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("b.json")) + " --samples 4 --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  prt::BakeFiles b;
+  std::string err;
+  ASSERT_TRUE(prt::readBake(dir.file("b.json"), &b, &err)) << err;
+  EXPECT_EQ(b.input, "room\xef\xbf\xbd.glb");
+  std::filesystem::copy_file(dir.file("b.json"), dir.file("c\xfe.json"));
+  std::filesystem::copy_file(dir.file("b.bin"), dir.file("c\xfe.bin"));
+  r = run(quote(kExe) + " compare " + quote(dir.file("c\xfe.json")) + " " + quote(dir.file("b.json")) + " --format json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NO_THROW((void)nlohmann::json::parse(r.output.substr(r.output.find('{')))) << r.output;
+  r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("o\xfe.json")) + " --samples 4 --quiet");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("o\xfe.bin is not UTF-8"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("o\xfe.bin")));
+  ASSERT_EQ(run(quote(kExe) + " sky -o " + quote(dir.file("s\xff.exr")) + " --width 16 --height 8").status, 0);
+  r = run(quote(kExe) + " light " + quote(dir.file("s\xff.exr")) + " -o " + quote(dir.file("l.json")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(testutil::readAll(dir.file("l.json")).find("s\xef\xbf\xbd.exr"), std::string::npos);
+}

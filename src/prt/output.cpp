@@ -175,6 +175,16 @@ std::string outputClobbersInput(const std::vector<std::string>& outputs, const s
   return std::string();
 }
 
+std::string manifestNameProblem(const std::string& manifestPath) {
+  const std::string name = fileName(bufferPathFor(manifestPath));
+  try {
+    (void)json(name).dump();  // throws on bytes that are not UTF-8
+  } catch (const json::exception&) {
+    return manifestPath + ": the buffer's name " + name + " is not UTF-8, which the manifest (JSON) cannot record; choose a UTF-8 name";
+  }
+  return std::string();
+}
+
 std::string bufferPathFor(const std::string& manifestPath) {
   if (manifestPath.size() > 5 && manifestPath.compare(manifestPath.size() - 5, 5, ".json") == 0)
     return manifestPath.substr(0, manifestPath.size() - 5) + ".bin";
@@ -198,6 +208,8 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
     return false;
   }
   const std::string binPath = bufferPathFor(manifestPath);
+  *error = manifestNameProblem(manifestPath);
+  if (!error->empty()) return false;
   const size_t bytes = result.coefficients.size() * sizeof(float);
 
   json j;

@@ -40,6 +40,9 @@ std::string outputClobbersInput(const std::vector<std::string>& outputs, const s
 
 // OUT.bin for OUT.json (and OUT.json.bin for a manifest path without the .json extension).
 std::string bufferPathFor(const std::string& manifestPath);
+// Empty, or why a bake cannot be written under manifestPath: the manifest names its buffer in JSON text,
+// which must be UTF-8, so a buffer file name that is not UTF-8 could not be recorded (a file name is bytes).
+std::string manifestNameProblem(const std::string& manifestPath);
 
 // Writes the manifest and the buffer. inputName is recorded as given (the input file's name).
 bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,

@@ -20,6 +20,8 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
     r.error = bad;
     return r;
   }
+  r.error = manifestNameProblem(options.output);
+  if (!r.error.empty()) return r;
   if (!options.gltfOutput.empty() && options.settings.shards > 1) {
     r.error = options.gltfOutput + ": a baked glTF needs the whole bake: merge the shards, then bake without --shard";
     return r;
