@@ -1,6 +1,9 @@
 // Lighting: equirect projection against analytic environments, the light file, the procedural sky.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <chrono>
 #include <cmath>
 
 #include "prt/image.h"
@@ -166,6 +169,34 @@ TEST(Light, ProceduralSkySun) {
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(with.rgb[i][c] - without.rgb[i][c], e * y[i], 0.01 * e) << i;
   // The sky is brighter above than below: l_1 (-0.49 y) negative.
   EXPECT_LT(without.rgb[1][2], 0.0);
+}
+
+// Images that would cost far more than their files hold, or that cannot be mapped, are refused before
+// anything is allocated, naming the file; at most 4 channels are read.
+TEST(Light, ImagesTheReaderRefusesOrTrims) {
+  testutil::TempDir dir;
+  prt::Image img;
+  std::string err;
+  // A 53-byte Radiance header declaring 16384 x 16384 pixels (3.2 GB of zeros were allocated, 9 s).
+  testutil::writeAll(dir.file("huge.hdr"), "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 16384 +X 16384\n");
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_FALSE(prt::readImage(dir.file("huge.hdr"), &img, &err));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.0);
+  EXPECT_NE(err.find("huge.hdr: its header declares 16384x16384 pixels of 3 channels (3072 MiB as float) in a file of 53 bytes: truncated or malformed"),
+            std::string::npos) << err;
+  // A FIFO would block the reader for ever.
+  ASSERT_EQ(::mkfifo(dir.file("pipe.exr").c_str(), 0600), 0);
+  EXPECT_FALSE(prt::readImage(dir.file("pipe.exr"), &img, &err));
+  EXPECT_EQ(err, dir.file("pipe.exr") + ": not a regular file");
+  // Six channels: the first four are read.
+  ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,2,3,4,5,6 8x4 6 -d float -o " + testutil::quote(dir.file("six.exr"))).status, 0);
+  ASSERT_TRUE(prt::readImage(dir.file("six.exr"), &img, &err)) << err;
+  EXPECT_EQ(img.channels, 4);
+  EXPECT_EQ(std::vector<float>(img.at(5, 2), img.at(5, 2) + 4), (std::vector<float>{1, 2, 3, 4}));
+  // A cropped EXR (data window 16x8 of a 32x16 display window) was projected as if it were the whole sphere.
+  ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,1,1 32x16 3 -d float --crop 16x8+0+0 -o " + testutil::quote(dir.file("crop.exr"))).status, 0);
+  EXPECT_FALSE(prt::readImage(dir.file("crop.exr"), &img, &err));
+  EXPECT_NE(err.find("crop.exr: its data window (16x8 at 0, 0) is not its display window (32x16 at 0, 0)"), std::string::npos) << err;
 }
 
 TEST(Light, FileRoundTripAndErrors) {

@@ -30,6 +30,13 @@ std::string lowerExtension(const std::string& path) {
 
 bool readImage(const std::string& path, Image* out, std::string* error) {
   *out = Image();
+  // Not a FIFO or a device (opening one would wait for a writer for ever), not a directory.
+  std::error_code sec;
+  const auto status = std::filesystem::status(path, sec);
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    *error = path + ": not a regular file";
+    return false;
+  }
   auto in = OIIO::ImageInput::open(path);
   if (!in) {
     std::string msg = OIIO::geterror();
@@ -42,12 +49,38 @@ bool readImage(const std::string& path, Image* out, std::string* error) {
     *error = path + ": not a 2D image";
     return false;
   }
-  if (uint64_t(spec.width) * uint64_t(spec.height) > (uint64_t(1) << 28)) {
+  const uint64_t pixels = uint64_t(spec.width) * uint64_t(spec.height);
+  if (pixels > (uint64_t(1) << 28)) {
     *error = path + ": image too large (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + ")";
     return false;
   }
-  Image img(spec.width, spec.height, spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
+  // A cropped or overscanned image (an EXR whose data window is not its display window) has no defined
+  // mapping of its pixels to the frame they belong to.
+  if (spec.x != spec.full_x || spec.y != spec.full_y || spec.width != spec.full_width || spec.height != spec.full_height) {
+    *error = path + ": its data window (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " at " +
+             std::to_string(spec.x) + ", " + std::to_string(spec.y) + ") is not its display window (" +
+             std::to_string(spec.full_width) + "x" + std::to_string(spec.full_height) + " at " + std::to_string(spec.full_x) +
+             ", " + std::to_string(spec.full_y) + "): cropped images are not supported";
+    return false;
+  }
+  // What a file can decode to: its pixels as float, all channels (what the readers hold while decoding),
+  // at most 64 MiB + 16384 times the file's size. Real images are far inside that (deflate, the densest of
+  // their codecs, packs at most about 1000:1, which is 4000:1 in float); a forged or truncated header is
+  // not: a 53-byte .hdr declaring 16384 x 16384 pixels took 3.2 GB of zeros before its read failed, a 10 KB
+  // EXR of 1024 channels asked for 43 GB.
+  std::error_code ec;
+  const uint64_t fileBytes = std::filesystem::file_size(path, ec);
+  const double decoded = double(pixels) * double(spec.nchannels) * 4.0;
+  if (!ec && decoded > double(64u << 20) + 16384.0 * double(fileBytes)) {
+    *error = path + ": its header declares " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " pixels of " +
+             std::to_string(spec.nchannels) + " channels (" + std::to_string(uint64_t(decoded / (1 << 20))) +
+             " MiB as float) in a file of " + std::to_string(fileBytes) + " bytes: truncated or malformed";
+    return false;
+  }
+  // At most 4 channels are read (RGBA: what any caller uses).
+  const int channels = std::min(spec.nchannels, 4);
+  Image img(spec.width, spec.height, channels);
+  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
     *error = path + ": " + in->geterror();
     return false;
   }
