@@ -1,7 +1,11 @@
 // Outputs for CI: sharded bakes and merge (byte-identical to one bake), compare and info, and the goldens.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cstring>
+#include <functional>
+#include <limits>
 #include <filesystem>
 #include <set>
 #include <nlohmann/json.hpp>
@@ -434,7 +438,7 @@ TEST(Outputs, ManifestsWithAbsurdCountsAreRefused) {
                  j["stats"]["vertices"] = uint64_t(1) << 62;
                  j["buffer"]["byteLength"] = 0;
                }),
-       "vertexCount 4611686018427387904 is too large"},
+       "instances[0].vertexCount 4611686018427387904 is not an integer in [0, 281474976710656]"},
       {variant("sum.json",
                [](nlohmann::json& j) {
                  j["instances"] = nlohmann::json::array();
@@ -455,6 +459,70 @@ TEST(Outputs, ManifestsWithAbsurdCountsAreRefused) {
   const auto r = run(quote(kExe) + " info " + quote(dir.path.string()));
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("is a directory"), std::string::npos) << r.output;
+}
+
+// Manifest fields of the wrong JSON type or outside what this version writes are refused, naming the field:
+// before, nlohmann's conversions read bands true as 1, 3.9 as 3 and 2^32 + 3 as 3, seed -1 as 2^64 - 1,
+// and unknown projections, frames and channel counts were carried on (merge wrote "projection": "Standard"
+// as optimal and a 2-channel shard as a corrupt 1-channel bake, exit 0); a NUL in buffer.uri cut the name
+// short, a NaN in the buffer made `error` report a difference of 0, and a FIFO as the manifest hung.
+TEST(Outputs, ManifestFieldsOfTheWrongTypeOrValueAreRefused) {
+  testutil::TempDir dir;
+  ASSERT_TRUE(bakeTo(kAssets + "/box_room.glb", dir.file("good.json"), 4).ok);
+  const nlohmann::json good = nlohmann::json::parse(testutil::readAll(dir.file("good.json")));
+  const std::string bin = testutil::readAll(dir.file("good.bin"));
+  using nlohmann::json;
+  const std::vector<std::pair<std::function<void(json&)>, std::string>> cases = {
+      {[](json& j) { j["bands"] = true; }, "bands true is not an integer in [1, 8]"},
+      {[](json& j) { j["bands"] = 3.9; }, "bands 3.9 is not an integer"},
+      {[](json& j) { j["bands"] = (uint64_t(1) << 32) + 3; }, "bands 4294967299 is not an integer"},
+      {[](json& j) { j["version"] = true; }, "version true is not an integer"},
+      {[](json& j) { j["samples"] = -5; }, "samples -5 is not an integer in [1, 1048576]"},
+      {[](json& j) { j["originOffset"] = -3; }, "originOffset is not a number >= 0"},
+      {[](json& j) { j["seed"] = -1; }, "seed -1 is not an integer in [0, 18446744073709551615]"},
+      {[](json& j) { j["instances"][0]["firstVertex"] = 0.5; }, "instances[0].firstVertex 0.5 is not an integer"},
+      {[](json& j) { j["stats"]["vertices"] = 995.5; }, "stats.vertices 995.5 is not an integer"},
+      {[](json& j) { j["buffer"]["byteLength"] = 35820.9; }, "buffer.byteLength 35820.9 is not an integer"},
+      {[](json& j) { j["instances"] = json::object(); }, "instances is not an array"},
+      {[](json& j) { j["warnings"] = "none"; }, "warnings is not an array of strings"},
+      {[](json& j) { j["coherent"] = 0; }, "coherent is not true or false"},
+      {[](json& j) { j["channels"] = 2; }, "channels 2 is not an integer in [1, 1]"},
+      {[](json& j) { j["projection"] = "Standard"; }, "projection \"Standard\" is not optimal or standard"},
+      {[](json& j) { j["frame"] = "World"; }, "frame \"World\" is not mesh or world"},
+      {[](json& j) { j["quantity"] = "irradiance"; }, "quantity \"irradiance\" is not shadowed-diffuse-transfer"},
+      {[](json& j) { j["basis"]["phase"] = "none"; }, "basis.phase \"none\" is not condon-shortley"},
+      {[](json& j) { j.erase("stats"); }, "stats is missing"},
+      {[](json& j) { j["buffer"]["uri"] = std::string("good.bin\0evil", 13); }, "buffer.uri must be a file name beside the manifest"},
+  };
+  for (size_t c = 0; c < cases.size(); ++c) {
+    json j = good;
+    cases[c].first(j);
+    const std::string path = dir.file("m" + std::to_string(c) + ".json");
+    testutil::writeAll(path, j.dump());
+    for (const std::string& cmd : {" info " + quote(path), " compare " + quote(path) + " " + quote(dir.file("good.json")),
+                                   " merge " + quote(dir.file("merged.json")) + " " + quote(path)}) {
+      const auto r = run("timeout 20 " + quote(kExe) + cmd);
+      EXPECT_EQ(r.status, 2) << cmd << "\n" << r.output;
+      EXPECT_NE(r.output.find(path + ": " ), std::string::npos) << cmd << "\n" << r.output;
+      EXPECT_NE(r.output.find(cases[c].second), std::string::npos) << cmd << "\n" << r.output;
+    }
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.file("merged.json")));
+  // A NaN in the buffer: float 46 is vertex 5's coefficient 1 at 3 bands.
+  std::string nan = bin;
+  const float q = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(&nan[46 * 4], &q, 4);
+  std::filesystem::create_directory(dir.file("n"));
+  testutil::writeAll(dir.file("n/good.json"), good.dump());
+  testutil::writeAll(dir.file("n/good.bin"), nan);
+  auto r = run(quote(kExe) + " info " + quote(dir.file("n/good.json")));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("holds a non-finite coefficient (nan at vertex 5, coefficient 1)"), std::string::npos) << r.output;
+  // A FIFO as the manifest.
+  ASSERT_EQ(::mkfifo(dir.file("fifo.json").c_str(), 0600), 0);
+  r = run("timeout 20 " + quote(kExe) + " info " + quote(dir.file("fifo.json")));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("fifo.json: not a regular file"), std::string::npos) << r.output;
 }
 
 TEST(Shard, CountLimitsOneShardAndLongMissingLists) {

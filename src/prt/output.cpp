@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <climits>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -260,8 +261,13 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error) {
   *out = BakeFiles();
   std::error_code fec;
-  if (std::filesystem::is_directory(manifestPath, fec)) {
+  const auto status = std::filesystem::status(manifestPath, fec);
+  if (std::filesystem::is_directory(status)) {
     *error = manifestPath + ": is a directory, not a manifest";
+    return false;
+  }
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    *error = manifestPath + ": not a regular file";  // a FIFO would block for ever
     return false;
   }
   std::ifstream f(manifestPath, std::ios::binary);
@@ -269,74 +275,140 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     *error = manifestPath + ": cannot open the file";
     return false;
   }
-  // Vertex counts are bounded far above any real bake (2^48) so that sums and byte sizes cannot wrap.
-  constexpr size_t kMaxVertices = size_t(1) << 48;
-  auto count = [](const json& v, const char* what) {
-    const size_t n = v.get<size_t>();
-    if (n > kMaxVertices) throw std::runtime_error(std::string(what) + " " + std::to_string(n) + " is too large");
-    return n;
+  // Every field is read for its exact JSON type and range: nlohmann's get<> would turn true into 1, 3.9 into
+  // 3, 2^32 + 3 into 3 and -1 into 2^64 - 1. Vertex counts are bounded far above any real bake (2^48) so
+  // that sums and byte sizes cannot wrap.
+  constexpr uint64_t kMaxVertices = uint64_t(1) << 48;
+  auto field = [](const json& o, const std::string& where, const char* key) -> const json& {
+    if (!o.is_object()) throw std::runtime_error(where + " is not an object");
+    const auto it = o.find(key);
+    if (it == o.end()) throw std::runtime_error((where.empty() ? "" : where + ".") + key + " is missing");
+    return *it;
+  };
+  auto name = [](const std::string& where, const char* key) { return (where.empty() ? "" : where + ".") + key; };
+  auto integer = [&](const json& o, const std::string& where, const char* key, int64_t lo, uint64_t hi) {
+    const json& v = field(o, where, key);
+    const bool ok = v.is_number_integer() && (v.is_number_unsigned() ? v.get<uint64_t>() <= hi
+                                                                     : v.get<int64_t>() >= lo && (v.get<int64_t>() < 0 || uint64_t(v.get<int64_t>()) <= hi));
+    if (!ok)
+      throw std::runtime_error(name(where, key) + " " + v.dump(-1, ' ', false, json::error_handler_t::replace).substr(0, 40) +
+                               " is not an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v;
+  };
+  auto intField = [&](const json& o, const std::string& where, const char* key, int lo, int hi) {
+    return int(integer(o, where, key, lo, uint64_t(hi)).get<int64_t>());
+  };
+  auto countField = [&](const json& o, const std::string& where, const char* key) {
+    return size_t(integer(o, where, key, 0, kMaxVertices).get<uint64_t>());
+  };
+  auto text = [&](const json& o, const std::string& where, const char* key) {
+    const json& v = field(o, where, key);
+    if (!v.is_string()) throw std::runtime_error(name(where, key) + " is not a string");
+    return v.get<std::string>();
+  };
+  auto number = [&](const json& o, const std::string& where, const char* key) {
+    const json& v = field(o, where, key);
+    if (!v.is_number() || !(v.get<double>() >= 0.0)) throw std::runtime_error(name(where, key) + " is not a number >= 0");
+    return v.get<double>();
+  };
+  auto boolean = [&](const json& o, const std::string& where, const char* key) {
+    const json& v = field(o, where, key);
+    if (!v.is_boolean()) throw std::runtime_error(name(where, key) + " is not true or false");
+    return v.get<bool>();
+  };
+  auto strings = [&](const json& o, const std::string& where, const char* key) {
+    const json& v = field(o, where, key);
+    std::vector<std::string> list;
+    if (!v.is_array()) throw std::runtime_error(name(where, key) + " is not an array of strings");
+    for (const json& w : v) {
+      if (!w.is_string()) throw std::runtime_error(name(where, key) + " is not an array of strings");
+      list.push_back(w.get<std::string>());
+    }
+    return list;
+  };
+  // What this version writes, and so the only values it can interpret.
+  auto expect = [&](const std::string& value, const std::string& where, std::initializer_list<const char*> allowed) {
+    std::string list;
+    for (const char* a : allowed) {
+      if (value == a) return;
+      list += (list.empty() ? "" : " or ") + std::string(a);
+    }
+    throw std::runtime_error(where + " \"" + value + "\" is not " + list);
   };
   json j;
   try {
     j = json::parse(f);
-    if (j.value("format", "") != "prtbake-transfer") throw std::runtime_error("not a prtbake-transfer manifest");
-    out->version = j.at("version").get<int>();
+    if (!j.is_object() || !j.contains("format") || !j["format"].is_string() || j["format"] != "prtbake-transfer")
+      throw std::runtime_error("not a prtbake-transfer manifest");
+    out->version = intField(j, "", "version", 0, INT32_MAX);
     if (out->version != kManifestVersion)
       throw std::runtime_error("manifest version " + std::to_string(out->version) + " is not supported");
-    out->generator = j.at("generator").get<std::string>();
-    out->input = j.at("input").get<std::string>();
-    out->bands = j.at("bands").get<int>();
-    out->coefficientCount = j.at("coefficients").get<int>();
-    out->channels = j.at("channels").get<int>();
-    out->quantity = j.at("quantity").get<std::string>();
-    out->projection = j.at("projection").get<std::string>();
-    out->frame = j.at("frame").get<std::string>();
-    out->samples = j.at("samples").get<int>();
-    out->seed = j.at("seed").get<uint64_t>();
-    out->originOffset = j.value("originOffset", 1e-5);
-    out->regularization = j.value("regularization", 0.0);
-    out->sampler = j.value("sampler", std::string("sobol"));
-    if (out->sampler != "sobol" && out->sampler != "random") throw std::runtime_error("sampler must be sobol or random");
-    out->coherent = j.value("coherent", false);
-    out->scene = j.value("scene", -1);
-    if (out->bands < 1 || out->bands > kMaxBands || out->coefficientCount != out->bands * out->bands)
-      throw std::runtime_error("bands and coefficients are inconsistent");
-    if (out->channels < 1 || out->channels > 4) throw std::runtime_error("channels must be 1 to 4");
-    size_t next = 0;
-    for (const json& r : j.at("instances")) {
+    out->generator = text(j, "", "generator");
+    out->input = text(j, "", "input");
+    out->bands = intField(j, "", "bands", 1, kMaxBands);
+    out->coefficientCount = intField(j, "", "coefficients", 1, kMaxCoefficients);
+    out->channels = intField(j, "", "channels", 1, 1);
+    out->quantity = text(j, "", "quantity");
+    expect(out->quantity, "quantity", {"shadowed-diffuse-transfer"});
+    out->projection = text(j, "", "projection");
+    expect(out->projection, "projection", {"optimal", "standard"});
+    out->frame = text(j, "", "frame");
+    expect(out->frame, "frame", {"mesh", "world"});
+    out->samples = intField(j, "", "samples", 1, kMaxSamples);
+    out->seed = integer(j, "", "seed", 0, UINT64_MAX).get<uint64_t>();
+    // Absent in older manifests: the defaults.
+    if (j.contains("originOffset")) out->originOffset = number(j, "", "originOffset");
+    if (j.contains("regularization")) out->regularization = number(j, "", "regularization");
+    if (j.contains("sampler")) out->sampler = text(j, "", "sampler");
+    expect(out->sampler, "sampler", {"sobol", "random"});
+    if (j.contains("coherent")) out->coherent = boolean(j, "", "coherent");
+    if (j.contains("scene")) out->scene = intField(j, "", "scene", -1, INT32_MAX);
+    if (out->coefficientCount != out->bands * out->bands) throw std::runtime_error("bands and coefficients are inconsistent");
+    const json& basis = field(j, "", "basis");
+    const char* basisKeys[] = {"type", "phase", "index", "normalization"};
+    const char* basisValues[] = {"real-sh", "condon-shortley", "l*(l+1)+m", "orthonormal"};
+    for (int k = 0; k < 4; ++k) {
+      const std::string v = text(basis, "basis", basisKeys[k]);
+      expect(v, std::string("basis.") + basisKeys[k], {basisValues[k]});
+      out->basis += (out->basis.empty() ? "" : "/") + v;
+    }
+    const json& instances = field(j, "", "instances");
+    if (!instances.is_array()) throw std::runtime_error("instances is not an array");
+    uint64_t next = 0;
+    for (size_t i = 0; i < instances.size(); ++i) {
+      const std::string where = "instances[" + std::to_string(i) + "]";
+      const json& r = instances[i];
       InstanceRange ir;
-      ir.node = r.at("node").get<int>();
-      ir.mesh = r.at("mesh").get<int>();
-      ir.primitive = r.at("primitive").get<int>();
-      ir.firstVertex = count(r.at("firstVertex"), "instances' firstVertex");
-      ir.vertexCount = count(r.at("vertexCount"), "instances' vertexCount");
+      ir.node = intField(r, where, "node", 0, INT32_MAX);
+      ir.mesh = intField(r, where, "mesh", 0, INT32_MAX);
+      ir.primitive = intField(r, where, "primitive", 0, INT32_MAX);
+      ir.firstVertex = countField(r, where, "firstVertex");
+      ir.vertexCount = countField(r, where, "vertexCount");
       if (ir.firstVertex != next) throw std::runtime_error("instances are not contiguous");
       next += ir.vertexCount;
       if (next > kMaxVertices) throw std::runtime_error("the instances' vertex counts add up to more than 2^48");
       out->instances.push_back(ir);
     }
-    const json& basis = j.at("basis");
-    for (const char* k : {"type", "phase", "index", "normalization"})
-      out->basis += (out->basis.empty() ? "" : "/") + basis.at(k).get<std::string>();
-    for (const json& w : j.value("warnings", json::array())) out->warnings.push_back(w.get<std::string>());
-    const json& stats = j.at("stats");
-    out->vertices = count(stats.at("vertices"), "stats.vertices");
-    out->rays = stats.at("rays").get<uint64_t>();
-    out->seconds = stats.at("seconds").get<double>();
-    out->unbakeableVertices = stats.value("unbakeableVertices", size_t(0));
+    if (j.contains("warnings")) out->warnings = strings(j, "", "warnings");
+    const json& stats = field(j, "", "stats");
+    out->vertices = countField(stats, "stats", "vertices");
+    out->rays = integer(stats, "stats", "rays", 0, UINT64_MAX).get<uint64_t>();
+    out->seconds = number(stats, "stats", "seconds");
+    if (stats.contains("unbakeableVertices")) out->unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
+    if (out->unbakeableVertices > out->vertices) throw std::runtime_error("stats.unbakeableVertices is more than stats.vertices");
     if (j.contains("shard")) {
       const json& sh = j.at("shard");
       out->sharded = true;
       ShardInfo& si = out->shard;
-      si.index = sh.at("index").get<int>();
-      si.count = sh.at("count").get<int>();
-      si.firstVertex = count(sh.at("firstVertex"), "shard.firstVertex");
-      si.vertexCount = count(sh.at("vertexCount"), "shard.vertexCount");
-      si.sceneVertices = count(sh.at("sceneVertices"), "shard.sceneVertices");
-      si.scene = sh.at("scene").get<int>();
-      si.sceneDigest = sh.at("sceneDigest").get<std::string>();
-      for (const json& w : sh.at("sceneWarnings")) si.sceneWarnings.push_back(w.get<std::string>());
-      if (si.count < 1 || si.index < 0 || si.index >= si.count) throw std::runtime_error("shard.index and shard.count are inconsistent");
+      si.index = intField(sh, "shard", "index", 0, INT32_MAX);
+      si.count = intField(sh, "shard", "count", 1, INT32_MAX);
+      si.firstVertex = countField(sh, "shard", "firstVertex");
+      si.vertexCount = countField(sh, "shard", "vertexCount");
+      si.sceneVertices = countField(sh, "shard", "sceneVertices");
+      si.scene = intField(sh, "shard", "scene", -1, INT32_MAX);
+      si.sceneDigest = text(sh, "shard", "sceneDigest");
+      si.sceneWarnings = strings(sh, "shard", "sceneWarnings");
+      if (si.index >= si.count) throw std::runtime_error("shard.index and shard.count are inconsistent");
       if (si.sceneVertices != next) throw std::runtime_error("shard.sceneVertices differs from the sum of the instances");
       if (si.firstVertex > next || si.vertexCount > next - si.firstVertex)
         throw std::runtime_error("the shard's vertex range is outside the scene");
@@ -344,16 +416,17 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     } else if (out->vertices != next) {
       throw std::runtime_error("stats.vertices differs from the sum of the instances");
     }
-    const json& buf = j.at("buffer");
-    if (buf.at("componentType").get<std::string>() != "float32") throw std::runtime_error("buffer.componentType must be float32");
-    const uint64_t byteLength = buf.at("byteLength").get<uint64_t>();
+    const json& buf = field(j, "", "buffer");
+    if (text(buf, "buffer", "componentType") != "float32") throw std::runtime_error("buffer.componentType must be float32");
+    const uint64_t byteLength = integer(buf, "buffer", "byteLength", 0, UINT64_MAX).get<uint64_t>();
     const uint64_t expected = uint64_t(out->vertices) * out->channels * out->coefficientCount * 4;
     if (byteLength != expected)
       throw std::runtime_error("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
-    const std::string uri = buf.at("uri").get<std::string>();
+    const std::string uri = text(buf, "buffer", "uri");
     out->bufferBytes = byteLength;
     out->bufferUri = uri;
-    if (uri.empty() || uri.find('/') != std::string::npos) throw std::runtime_error("buffer.uri must be a file name beside the manifest");
+    if (uri.empty() || uri.find('/') != std::string::npos || uri.find('\0') != std::string::npos)
+      throw std::runtime_error("buffer.uri must be a file name beside the manifest");
     const std::string binPath = dirName(manifestPath) + uri;
     out->bufferPath = binPath;
     std::error_code ec;
@@ -367,6 +440,12 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->coefficients.resize(byteLength / 4);
     if (byteLength && !b.read(reinterpret_cast<char*>(out->coefficients.data()), std::streamsize(byteLength)))
       throw std::runtime_error("cannot read the buffer " + binPath);
+    // A bake never writes NaN or infinity; one in the buffer is damage, which every reader would carry on.
+    for (size_t k = 0; k < out->coefficients.size(); ++k)
+      if (!std::isfinite(out->coefficients[k]))
+        throw std::runtime_error("the buffer " + binPath + " holds a non-finite coefficient (" + std::to_string(out->coefficients[k]) +
+                                 " at vertex " + std::to_string(k / size_t(out->coefficientCount)) + ", coefficient " +
+                                 std::to_string(k % size_t(out->coefficientCount)) + ")");
   } catch (const std::exception& e) {
     *error = manifestPath + ": " + e.what();
     return false;
