@@ -174,6 +174,8 @@ TEST(Cli, OptionValuesAreCheckedAsWritten) {
       {bake + "--regularization 0.01 --projection standard", "regularization applies to the optimal projection only"},
       {bake + "--gltf ''", "--gltf: empty file name"},
       {quote(kExe) + " sky -o " + quote(dir.file("s.exr")) + " --sun-radiance 1e39", "sun radiance must be in [0, 1e30]"},
+      // An 8-bit sky clipped the radiance at 1 (light of it gave L00 1.26 instead of 1.80).
+      {quote(kExe) + " sky -o " + quote(dir.file("s.png")), "s.png: the sky is linear radiance: write it as .exr or .hdr"},
   };
   for (const auto& [cmd, message] : bad) {
     const auto r = run(cmd);
@@ -182,12 +184,18 @@ TEST(Cli, OptionValuesAreCheckedAsWritten) {
   }
   EXPECT_FALSE(std::filesystem::exists(dir.file("o.json")));
   ASSERT_EQ(run(bake + "--seed 18446744073709551615").status, 0);  // the largest seed is fine
-  for (const std::string t : {"--rms nan", "--max-abs inf", "--worst -2"}) {
+  // Usage errors exit 2 (compare's "bad input"), not CLI11's own codes (105-114).
+  for (const std::string t : {"--rms nan", "--max-abs inf", "--worst -2", "--no-such-option", "--format xml"}) {
     const auto r = run(quote(kExe) + " compare " + quote(dir.file("o.json")) + " " + quote(dir.file("o.json")) + " " + t);
-    EXPECT_NE(r.status, 0) << t;
+    EXPECT_EQ(r.status, 2) << t;
     EXPECT_NE(r.output.find(t.substr(0, t.find(' '))), std::string::npos) << t << "\n" << r.output;
   }
   const auto m = run(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("o.json")) + " --input x.glb");
   EXPECT_EQ(m.status, 2);
   EXPECT_NE(m.output.find("--input x.glb: only used with --gltf"), std::string::npos) << m.output;
+  const auto e = run(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("o.json")) + " --gltf '' --input x.glb");
+  EXPECT_EQ(e.status, 2);
+  EXPECT_NE(e.output.find("--gltf: empty file name"), std::string::npos) << e.output;
+  EXPECT_EQ(run(quote(kExe) + " --help").status, 0);
+  EXPECT_EQ(run(quote(kExe) + " bake --help").status, 0);
 }

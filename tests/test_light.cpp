@@ -5,6 +5,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <nlohmann/json.hpp>
 
 #include "prt/image.h"
 #include "prt/light.h"
@@ -199,6 +201,27 @@ TEST(Light, ImagesTheReaderRefusesOrTrims) {
   EXPECT_NE(err.find("crop.exr: its data window (16x8 at 0, 0) is not its display window (32x16 at 0, 0)"), std::string::npos) << err;
 }
 
+// Negative pixel values (resampling filters leave them beside a sun in real HDRIs) are projected as they
+// are and reported with their count and the lowest value; an image without any gives no warning.
+TEST(Light, NegativePixelsAreReported) {
+  testutil::TempDir dir;
+  prt::Image img = constantImage(16, 8, 1, 1, 1);
+  img.at(3, 2)[1] = -2.5f;
+  img.at(9, 5)[0] = -0.25f;
+  std::string err;
+  ASSERT_TRUE(prt::writeImage(dir.file("n.exr"), img, &err)) << err;
+  prt::ShLight l;
+  ASSERT_TRUE(prt::lightFromEnvironment(dir.file("n.exr"), 3, &l, &err)) << err;
+  ASSERT_EQ(l.warnings.size(), 1u);
+  EXPECT_EQ(l.warnings[0], dir.file("n.exr") + ": 2 negative pixel value(s), down to -2.500000 (radiance is not negative: projected as they are)");
+  const prt::ShLight direct = prt::projectEquirect(img, 3);
+  for (int i = 0; i < 9; ++i)
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(l.rgb[i][c], direct.rgb[i][c]);
+  ASSERT_TRUE(prt::writeImage(dir.file("p.exr"), constantImage(16, 8, 1, 1, 1), &err)) << err;
+  ASSERT_TRUE(prt::lightFromEnvironment(dir.file("p.exr"), 3, &l, &err)) << err;
+  EXPECT_TRUE(l.warnings.empty());
+}
+
 TEST(Light, FileRoundTripAndErrors) {
   testutil::TempDir dir;
   prt::ShLight l = prt::projectEquirect(constantImage(16, 8, 1, 2, 3), 2);
@@ -214,10 +237,30 @@ TEST(Light, FileRoundTripAndErrors) {
     for (int c = 0; c < 3; ++c) EXPECT_EQ(r.rgb[i][c], l.rgb[i][c]);
   EXPECT_FALSE(prt::readLight(dir.file("missing.json"), &r, &err));
   EXPECT_NE(err.find("missing.json"), std::string::npos);
-  testutil::writeAll(dir.file("bad.json"), "{\"format\": \"prtbake-light\", \"version\": 1, \"frame\": \"world\", \"bands\": 2, \"channels\": 3, \"coefficients\": 4, \"rgb\": [[1,2,3]]}");
-  EXPECT_FALSE(prt::readLight(dir.file("bad.json"), &r, &err));
-  EXPECT_NE(err.find("bad.json"), std::string::npos);
-  EXPECT_NE(err.find("bands^2"), std::string::npos);
+  // Damaged files, each refused naming the file and the field (before, only frame was checked: "up": "+z",
+  // "quantity": "irradiance" or no basis were used as they were, and bands 3.5 was read as 3).
+  const nlohmann::json good = nlohmann::json::parse(testutil::readAll(dir.file("l.json")));
+  const std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>> cases = {
+      {[](nlohmann::json& j) { j["rgb"] = {{1, 2, 3}}; }, "bands^2"},
+      {[](nlohmann::json& j) { j["up"] = "+z"; }, "up \"+z\" is not \"+y\""},
+      {[](nlohmann::json& j) { j["quantity"] = "irradiance"; }, "quantity \"irradiance\" is not \"radiance\""},
+      {[](nlohmann::json& j) { j.erase("basis"); }, "basis is missing"},
+      {[](nlohmann::json& j) { j["basis"]["phase"] = "none"; }, "basis.phase \"none\" is not \"condon-shortley\""},
+      {[](nlohmann::json& j) { j["bands"] = 3.5; }, "bands 3.5 is not an integer in [1, 8]"},
+      {[](nlohmann::json& j) { j["rgb"][1] = {1, "2", 3}; }, "each rgb entry must be [r, g, b] numbers"},
+      {[](nlohmann::json& j) { j["frame"] = "mesh"; }, "frame \"mesh\" is not \"world\""},
+  };
+  for (const auto& [damage, message] : cases) {
+    nlohmann::json j = good;
+    damage(j);
+    testutil::writeAll(dir.file("bad.json"), j.dump());
+    EXPECT_FALSE(prt::readLight(dir.file("bad.json"), &r, &err));
+    EXPECT_EQ(err.rfind(dir.file("bad.json") + ": ", 0), 0u) << err;
+    EXPECT_NE(err.find(message), std::string::npos) << err;
+  }
+  ASSERT_EQ(::mkfifo(dir.file("fifo.json").c_str(), 0600), 0);
+  EXPECT_FALSE(prt::readLight(dir.file("fifo.json"), &r, &err));
+  EXPECT_EQ(err, dir.file("fifo.json") + ": not a regular file");
 }
 
 TEST(Light, ImageRoundTripExr) {

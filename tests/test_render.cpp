@@ -316,6 +316,38 @@ TEST(Render, ErrorViewAndBadInput) {
   EXPECT_NE(prt::checkBakeMatchesScene(bake, other), "");
 }
 
+// A camera beyond what Embree traces (+-1e18) is refused, given or framed automatically: before, an eye at
+// 1.9e18 tripped an Embree assertion (abort), and --look-at 1e300 said "eye and target coincide".
+TEST(Render, CamerasBeyondTheTraceableRangeAreRefused) {
+  const prt::Scene scene = planeScene();
+  prt::BakeSettings bs;
+  bs.samples = 4;
+  const prt::BakeFiles bake = bakeOf(scene, bs);
+  prt::RenderSettings rs = small();
+  rs.show = prt::RenderShow::Ao;
+  rs.lookAt = true;
+  rs.target = {0, 0, 0};
+  prt::Image img;
+  std::string err;
+  rs.eye = {1.9e18, 0, 0};
+  EXPECT_FALSE(prt::render(scene, bake, nullptr, rs, nullptr, &img, &err));
+  EXPECT_EQ(err, "the camera's eye (1.9e+18, 0, 0) is beyond the +-1e18 that can be traced");
+  rs.eye = {1e300, 1e300, 1e300};
+  EXPECT_FALSE(prt::render(scene, bake, nullptr, rs, nullptr, &img, &err));
+  EXPECT_NE(err.find("eye (1e+300, 1e+300, 1e+300) is beyond"), std::string::npos) << err;
+  rs.eye = {0, 0, 5e17};
+  EXPECT_TRUE(prt::render(scene, bake, nullptr, rs, nullptr, &img, &err)) << err;  // within the range: renders
+  // A plane of 2e17 x 2e17 out at x in [8e17, 1e18] (bakeable): the automatic camera would stand beyond 1e18.
+  prt::Scene far;
+  testutil::addInstance(far, prt::grid({0, 0, 0}, {0, 0, 2}, {2, 0, 0}, 4, 4),
+                        prt::Mat4::translation(8e17, 0, 0) * prt::Mat4::scale(1e17, 1e17, 1e17));
+  const prt::BakeFiles farBake = bakeOf(far, bs);
+  rs.lookAt = false;
+  EXPECT_FALSE(prt::render(far, farBake, nullptr, rs, nullptr, &img, &err));
+  EXPECT_NE(err.find("is beyond the +-1e18 that can be traced (the scene is too large to frame automatically: give --look-at)"),
+            std::string::npos) << err;
+}
+
 namespace {
 const std::string kExe = PRTBAKE_EXE;
 const std::string kAssets = PRTBAKE_ASSETS;

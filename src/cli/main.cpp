@@ -2,11 +2,13 @@
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <thread>
@@ -187,7 +189,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; a usage error exits 2, whatever CLI11's own code for it (105, 109, ...).
+    return app.exit(e) == 0 ? 0 : 2;
   }
 
   if (renderCmd->parsed()) {
@@ -224,12 +227,17 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
       return 1;
     }
+    for (const std::string& w : light.warnings) std::fprintf(stderr, "prtbake: warning: %s\n", w.c_str());
     std::fprintf(stderr, "prtbake: %d bands, L00 = (%.4g, %.4g, %.4g) -> %s\n", light.bands, light.rgb[0][0],
                  light.rgb[0][1], light.rgb[0][2], lightOut.c_str());
     return 0;
   }
   if (skyCmd->parsed()) {
     std::string err = prt::validateSky(sky);
+    // Radiance needs a float format: an 8-bit one would clip the sky at 1 and the sun far below its value.
+    std::string ext = std::filesystem::path(skyOut).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (err.empty() && ext != ".exr" && ext != ".hdr") err = skyOut + ": the sky is linear radiance: write it as .exr or .hdr";
     if (err.empty() && prt::writeImage(skyOut, prt::makeSky(sky), &err)) return 0;
     std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
     return 1;
@@ -263,7 +271,7 @@ int main(int argc, char** argv) {
   if (mergeCmd->parsed()) {
     std::string error;
     if (mergeCmd->count("--gltf") && merge.gltfOutput.empty()) error = "--gltf: empty file name";
-    if (mergeCmd->count("--input") && merge.gltfOutput.empty()) error = "--input " + merge.input + ": only used with --gltf, which is not given";
+    else if (mergeCmd->count("--input") && merge.gltfOutput.empty()) error = "--input " + merge.input + ": only used with --gltf, which is not given";
     if (!error.empty()) {
       std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
       return 2;

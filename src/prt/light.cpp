@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 
@@ -138,6 +139,12 @@ bool writeLight(const std::string& path, const ShLight& light, std::string* erro
 
 bool readLight(const std::string& path, ShLight* out, std::string* error) {
   *out = ShLight();
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    *error = path + ": not a regular file";  // a directory, or a FIFO that would block for ever
+    return false;
+  }
   std::ifstream f(path, std::ios::binary);
   if (!f) {
     *error = path + ": cannot open the file";
@@ -145,23 +152,52 @@ bool readLight(const std::string& path, ShLight* out, std::string* error) {
   }
   try {
     const json j = json::parse(f);
-    if (j.value("format", "") != "prtbake-light") throw std::runtime_error("not a prtbake-light file");
-    if (j.at("version").get<int>() != kLightVersion) throw std::runtime_error("light version not supported");
-    if (j.at("frame").get<std::string>() != "world") throw std::runtime_error("frame must be world");
-    out->bands = j.at("bands").get<int>();
-    if (out->bands < 1 || out->bands > kMaxBands) throw std::runtime_error("bands must be 1 to " + std::to_string(kMaxBands));
-    if (j.at("channels").get<int>() != 3) throw std::runtime_error("channels must be 3");
-    const json& rgb = j.at("rgb");
-    if (!rgb.is_array() || int(rgb.size()) != shCount(out->bands) || j.at("coefficients").get<int>() != shCount(out->bands))
+    if (!j.is_object()) throw std::runtime_error("not a prtbake-light file");
+    // Exact types and the values this version writes (no conversions: bands 3.5 is not 3).
+    auto field = [&](const json& o, const std::string& key) -> const json& {
+      const auto it = o.find(key);
+      if (it == o.end()) throw std::runtime_error(key + " is missing");
+      return *it;
+    };
+    auto text = [&](const json& o, const std::string& key, const std::string& where, const std::string& expected) {
+      const json& v = field(o, key);
+      if (!v.is_string() || v.get<std::string>() != expected)
+        throw std::runtime_error(where + key + " " + v.dump(-1, ' ', false, json::error_handler_t::replace).substr(0, 40) + " is not \"" +
+                                 expected + "\"");
+    };
+    auto integer = [&](const std::string& key, int lo, int hi) {
+      const json& v = field(j, key);
+      if (!v.is_number_integer() || v.get<int64_t>() < lo || v.get<int64_t>() > hi || (v.is_number_unsigned() && v.get<uint64_t>() > uint64_t(hi)))
+        throw std::runtime_error(key + " " + v.dump().substr(0, 40) + " is not an integer in [" + std::to_string(lo) + ", " +
+                                 std::to_string(hi) + "]");
+      return int(v.get<int64_t>());
+    };
+    text(j, "format", "", "prtbake-light");
+    if (integer("version", 0, INT32_MAX) != kLightVersion) throw std::runtime_error("light version not supported");
+    text(j, "frame", "", "world");
+    text(j, "up", "", "+y");
+    text(j, "quantity", "", "radiance");
+    const json& basis = field(j, "basis");
+    if (!basis.is_object()) throw std::runtime_error("basis is not an object");
+    text(basis, "type", "basis.", "real-sh");
+    text(basis, "phase", "basis.", "condon-shortley");
+    text(basis, "index", "basis.", "l*(l+1)+m");
+    text(basis, "normalization", "basis.", "orthonormal");
+    out->bands = integer("bands", 1, kMaxBands);
+    integer("channels", 3, 3);
+    integer("coefficients", shCount(out->bands), shCount(out->bands));
+    const json& rgb = field(j, "rgb");
+    if (!rgb.is_array() || int(rgb.size()) != shCount(out->bands))
       throw std::runtime_error("rgb must hold bands^2 = " + std::to_string(shCount(out->bands)) + " coefficients");
     for (const json& c : rgb) {
-      if (!c.is_array() || c.size() != 3) throw std::runtime_error("each rgb entry must be [r, g, b]");
-      std::array<double, 3> v{c[0].get<double>(), c[1].get<double>(), c[2].get<double>()};
-      for (double x : v)
-        if (!std::isfinite(x)) throw std::runtime_error("non-finite coefficient");
-      out->rgb.push_back(v);
+      if (!c.is_array() || c.size() != 3 || !c[0].is_number() || !c[1].is_number() || !c[2].is_number())
+        throw std::runtime_error("each rgb entry must be [r, g, b] numbers");
+      out->rgb.push_back({c[0].get<double>(), c[1].get<double>(), c[2].get<double>()});
     }
-    out->source = j.value("source", "");
+    if (j.contains("source")) {
+      if (!j["source"].is_string()) throw std::runtime_error("source is not a string");
+      out->source = j["source"].get<std::string>();
+    }
   } catch (const std::exception& e) {
     *error = path + ": " + e.what();
     return false;
@@ -178,6 +214,22 @@ bool lightFromEnvironment(const std::string& envPath, int bands, ShLight* out, s
   if (!readImage(envPath, &img, error)) return false;
   *out = projectEquirect(img, bands);
   out->source = std::filesystem::path(envPath).filename().string();
+  // Radiance is not negative, but resampling filters leave small negative lobes in real HDRIs (beside a
+  // sun): projected as they are, and reported.
+  size_t negative = 0;
+  float lowest = 0.0f;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x)
+      for (int c = 0; c < std::min(img.channels, 3); ++c) {
+        const float v = img.at(x, y)[c];
+        if (v < 0.0f) {
+          ++negative;
+          lowest = std::min(lowest, v);
+        }
+      }
+  if (negative)
+    out->warnings.push_back(envPath + ": " + std::to_string(negative) + " negative pixel value(s), down to " + std::to_string(lowest) +
+                            " (radiance is not negative: projected as they are)");
   return true;
 }
 

@@ -41,6 +41,7 @@ struct ShLight {
   int bands = 0;
   std::vector<std::array<double, 3>> rgb;  // [coefficient] = (r, g, b), bands^2 entries
   std::string source;                      // the environment's file name, for the record
+  std::vector<std::string> warnings;       // lightFromEnvironment's (negative pixels); not in the file
 };
 
 // The direction of the equirect coordinates (u, v) in [0, 1]^2 (see above).

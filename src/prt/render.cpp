@@ -254,6 +254,15 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
       eye[k] = target[k] + dir[k] * dist;
     }
   }
+  for (const double* point : {eye, target})
+    if (!(std::abs(point[0]) <= kMaxTraceCoordinate && std::abs(point[1]) <= kMaxTraceCoordinate &&
+          std::abs(point[2]) <= kMaxTraceCoordinate)) {
+      char at[96];
+      std::snprintf(at, sizeof at, "(%.6g, %.6g, %.6g)", point[0], point[1], point[2]);
+      *error = std::string("the camera's ") + (point == eye ? "eye" : "target") + " " + at + " is beyond the +-1e18 that can be traced" +
+               (s.lookAt ? "" : " (the scene is too large to frame automatically: give --look-at)");
+      return false;
+    }
   double fwd[3] = {target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
   if (!normalize(fwd)) {
     *error = "the camera's eye and target coincide";

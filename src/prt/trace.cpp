@@ -22,8 +22,6 @@ static_assert(offsetof(Ray, orgX) == offsetof(RTCRay, org_x) && offsetof(Ray, tn
 static_assert(alignof(RTCRay) <= 16, "RTCRay alignment");
 
 
-constexpr double kMaxCoordinate = 1e18;
-
 struct Tracer::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
@@ -88,7 +86,7 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
       const Vec3d w = inst.world.transformPoint({p[0], p[1], p[2]});
       // Embree traces coordinates up to FLT_LARGE (1.8e18) only: beyond, and for an overflowing transform
       // (inf), its rays would silently miss.
-      if (!(std::abs(w[0]) <= kMaxCoordinate && std::abs(w[1]) <= kMaxCoordinate && std::abs(w[2]) <= kMaxCoordinate)) {
+      if (!(std::abs(w[0]) <= kMaxTraceCoordinate && std::abs(w[1]) <= kMaxTraceCoordinate && std::abs(w[2]) <= kMaxTraceCoordinate)) {
         rtcReleaseGeometry(geom);
         char at[96];
         std::snprintf(at, sizeof at, "(%.6g, %.6g, %.6g)", w[0], w[1], w[2]);

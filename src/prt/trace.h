@@ -25,6 +25,11 @@ struct Ray {
   unsigned mask, id, flags;
 };
 
+// The largest world coordinate traced: Embree handles coordinates up to FLT_LARGE (1.8e18) only, and
+// beyond, its rays silently miss or (a ray origin) trip its assertions. Scene vertices and ray origins
+// (the preview's camera) must stay within +-kMaxTraceCoordinate.
+constexpr double kMaxTraceCoordinate = 1e18;
+
 class Tracer {
  public:
   // Builds the acceleration structure. threads: 0 = all cores. On failure returns null and sets *error
