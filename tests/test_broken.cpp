@@ -2,6 +2,7 @@
 // glTF object and the problem, a non-zero exit from the CLI, and nothing written. Plus the repairs that are
 // only warnings (degenerate triangles, zero normals), the limits, and extensions.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <chrono>
 #include <cmath>
@@ -13,6 +14,7 @@
 
 #include "prt/gltf_loader.h"
 #include "prt/pipeline.h"
+#include "prt/ply_loader.h"
 #include "test_util.h"
 
 using nlohmann::json;
@@ -146,6 +148,15 @@ TEST(Broken, MalformedJson) {
   expectRefused(path, {"malformed JSON", "parse error"});
   testutil::writeAll(path, "{\"asset\": {\"version\": \"2.0\"},, }");
   expectRefused(path, {"malformed JSON", "column"});
+}
+
+// The input must be a regular file: a directory, or a FIFO (which hung the bake waiting for a writer).
+TEST(Broken, InputThatIsNotARegularFile) {
+  testutil::TempDir dir;
+  std::filesystem::create_directory(dir.file("d.gltf"));
+  expectRefused(dir.file("d.gltf"), {"is a directory, not a glTF file"});
+  ASSERT_EQ(::mkfifo(dir.file("f.gltf").c_str(), 0600), 0);
+  expectRefused(dir.file("f.gltf"), {"not a regular file"});
 }
 
 TEST(Broken, DeeplyNestedJson) {
@@ -773,4 +784,51 @@ TEST(Supported, DeepNodeTreeWithoutRecursion) {
   ASSERT_EQ(s.instances.size(), 1u);
   EXPECT_EQ(s.instances[0].node, depth - 1);
   EXPECT_DOUBLE_EQ(s.instances[0].world.transformPoint({0, 0, 0})[0], depth / 1024.0);
+}
+
+// The PLY reader (the benchmark's bunny): the Stanford bunny loads with its counts; a quad is fanned into two
+// triangles past other vertex properties; headers the reader cannot honour are refused, and one declaring
+// more elements than its file holds is refused before anything is allocated (2^28 vertices in a 120-byte
+// file took 3 GB), as are face properties besides the index list (a "uchar flags" before it turned
+// "3 3 0 1 2" into the triangle (3, 0, 1)).
+TEST(Broken, PlyFiles) {
+  prt::Scene s;
+  std::string err;
+  const std::string bunny = std::string(PRTBAKE_SHARED) + "/gltf-samples/StanfordBunny/ply/bun_zipper.ply";
+  if (std::filesystem::exists(bunny)) {
+    ASSERT_TRUE(prt::loadPly(bunny, &s, &err)) << err;
+    EXPECT_EQ(s.vertexCount(), 35947u);
+    EXPECT_EQ(s.triangleCount(), 69451u);
+  }
+  testutil::TempDir dir;
+  const std::string header = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+                             "property float confidence\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  testutil::writeAll(dir.file("quad.ply"), header + "0 0 0 1\n1 0 0 1\n1 1 0 1\n0 1 0 1\n4 0 1 2 3\n");
+  ASSERT_TRUE(prt::loadPly(dir.file("quad.ply"), &s, &err)) << err;
+  ASSERT_EQ(s.primitives.size(), 1u);
+  EXPECT_EQ(s.primitives[0].triangles, (std::vector<uint32_t>{0, 1, 2, 0, 2, 3}));
+  EXPECT_EQ(s.primitives[0].positions[2][1], 1.0f);
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"ply\nformat ascii 1.0\nelement vertex 268435456\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n",
+       "the header declares 268435456 vertices and 0 faces, more than its"},
+      {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\n"
+       "property uchar flags\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 3 0 1 2\n",
+       "face property \"property uchar flags\" is not supported"},
+      {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement edge 1\n"
+       "property int vertex1\nend_header\n0 0 0\n1 0 0\n0 1 0\n0\n",
+       "element edge is not supported here"},
+      {"ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+       "only ASCII PLY is supported"},
+      {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\n"
+       "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
+       "face 0 has a bad vertex index"},
+      {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n", "the header has no end_header"},
+  };
+  for (const auto& [text, message] : bad) {
+    testutil::writeAll(dir.file("bad.ply"), text);
+    EXPECT_FALSE(prt::loadPly(dir.file("bad.ply"), &s, &err)) << message;
+    EXPECT_EQ(err.rfind(dir.file("bad.ply") + ": ", 0), 0u) << err;
+    EXPECT_NE(err.find(message), std::string::npos) << err;
+    EXPECT_TRUE(s.primitives.empty());
+  }
 }
