@@ -150,6 +150,39 @@ TEST(Shard, CliShardsAndMerge) {
     EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
     EXPECT_EQ(testutil::readAll(dir.file("m.json")), good);
   }
+  // Every setting that changes the coefficients must agree across the shards, and so must the geometry (the
+  // scene digest covers the world matrices: the same meshes with one node moved are another bake).
+  std::filesystem::create_directory(dir.file("moved"));
+  {
+    nlohmann::json moved = nlohmann::json::parse(testutil::readAll(asset));
+    moved["nodes"][2]["translation"] = {-1.25, 0.0, 0.0};
+    testutil::writeAll(dir.file("moved/instanced.gltf"), moved.dump());
+  }
+  const std::vector<std::pair<std::string, std::string>> settings = {
+      {" --samples 8", "samples 8 differs from 16"},
+      {" --samples 16 --origin-offset 0.001", "originOffset differs"},
+      {" --samples 16 --sampler random", "sampler random differs from sobol"},
+      {" --samples 16 --coherent", "coherent differs"},
+      {" --samples 16 --regularization 0.01", "regularization differs"},
+      {" --samples 16 --projection standard", "projection standard differs from optimal"},
+      {" --samples 16 --frame world", "frame world differs from mesh"},
+  };
+  for (const auto& [flags, message] : settings) {
+    ASSERT_EQ(run(quote(kExe) + " bake " + quote(asset) + " --quiet -o " + quote(dir.file("v.json")) + " --shard 2/3" + flags).status, 0) << flags;
+    auto r = run(merge + s0 + " " + s1 + " " + quote(dir.file("v.json")));
+    EXPECT_EQ(r.status, 2) << flags << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << flags << "\n" << r.output;
+  }
+  ASSERT_EQ(run(quote(kExe) + " bake " + quote(dir.file("moved/instanced.gltf")) + " --samples 16 --quiet -o " + quote(dir.file("v.json")) +
+                " --shard 2/3").status, 0);
+  auto moved = run(merge + s0 + " " + s1 + " " + quote(dir.file("v.json")));
+  EXPECT_EQ(moved.status, 2) << moved.output;
+  EXPECT_NE(moved.output.find("the input's geometry differs (shard.sceneDigest)"), std::string::npos) << moved.output;
+  moved = run(merge + s0 + " " + s1 + " " + s2 + " --gltf " + quote(dir.file("m.glb")) + " --input " + quote(dir.file("moved/instanced.gltf")));
+  EXPECT_EQ(moved.status, 2) << moved.output;
+  EXPECT_NE(moved.output.find("moved/instanced.gltf"), std::string::npos) << moved.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("m.glb")));
+  EXPECT_EQ(testutil::readAll(dir.file("m.json")), good);
   auto badShard = run(base + " -o " + quote(dir.file("x.json")) + " --shard 3/3");
   EXPECT_NE(badShard.status, 0);
   EXPECT_NE(badShard.output.find("--shard 3/3"), std::string::npos) << badShard.output;
@@ -197,11 +230,34 @@ TEST(Compare, IdenticalPerturbedAndMismatchedBakes) {
   EXPECT_TRUE(prt::compareBakes(fa, fb, s).withinTolerance);
   fb.coefficients[3] = NAN;
   EXPECT_FALSE(prt::compareBakes(fa, fb, s).withinTolerance);
+  // Each tolerance on its own fails the comparison (both must hold): one coefficient off by 2e-5 is past
+  // the default max-abs 1e-5 but its RMS over the bake (2e-5 / sqrt(values), about 3e-8) is inside 1e-6;
+  // 600 coefficients off by 5e-6 are inside max-abs and past RMS 1e-7.
+  s = prt::CompareSettings();
+  fb = fa;
+  fb.coefficients[5] += 2e-5f;
+  r = prt::compareBakes(fa, fb, s);
+  EXPECT_GT(r.maxAbs, s.maxAbs);
+  EXPECT_LT(r.rms, s.rms);
+  EXPECT_FALSE(r.withinTolerance);
+  fb = fa;
+  for (size_t k = 0; k < 600; ++k) fb.coefficients[k * 7] += 5e-6f;
+  s.rms = 1e-7;
+  r = prt::compareBakes(fa, fb, s);
+  EXPECT_LT(r.maxAbs, s.maxAbs);
+  EXPECT_GT(r.rms, s.rms);
+  EXPECT_FALSE(r.withinTolerance);
+  s = prt::CompareSettings();
+  s.maxAbs = 0.3;
+  s.rms = 1.0;
 
-  // Not comparable: different bands, frame, instances.
+  // Not comparable: different bands, frame, projection, instances.
   prt::BakeFiles fc = fa;
   fc.frame = "world";
   EXPECT_NE(prt::compareBakes(fa, fc, s).mismatch.find("frames"), std::string::npos);
+  fc = fa;
+  fc.projection = "standard";
+  EXPECT_EQ(prt::compareBakes(fa, fc, s).mismatch, "different projections: optimal vs standard");
   fc = fa;
   fc.instances[1].node = 9;
   EXPECT_NE(prt::compareBakes(fa, fc, s).mismatch.find("instance 1"), std::string::npos);
@@ -230,6 +286,10 @@ TEST(Compare, CliExitCodesAndJson) {
   auto mismatch = run(cmp + quote(dir.file("c.json")));
   EXPECT_EQ(mismatch.status, 2);
   EXPECT_NE(mismatch.output.find("band counts"), std::string::npos) << mismatch.output;
+  ASSERT_EQ(run(base + quote(dir.file("s.json")) + " --projection standard").status, 0);
+  mismatch = run(cmp + quote(dir.file("s.json")));
+  EXPECT_EQ(mismatch.status, 2);
+  EXPECT_NE(mismatch.output.find("different projections: optimal vs standard"), std::string::npos) << mismatch.output;
   auto missing = run(cmp + quote(dir.file("none.json")));
   EXPECT_EQ(missing.status, 2);
   EXPECT_NE(missing.output.find("none.json: cannot open"), std::string::npos) << missing.output;
