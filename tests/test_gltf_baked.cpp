@@ -443,3 +443,26 @@ TEST(BakedGltf, ReBakingReplacesThePreviousTransfer) {
   EXPECT_NE(info.output.find("projection optimal (regularised, lambda 0.01)"), std::string::npos) << info.output;
   EXPECT_NE(info.output.find("rays per vertex (random)"), std::string::npos) << info.output;
 }
+
+// --coherent and --origin-offset reach the rays (the coefficients differ from the default bake's) and are
+// recorded alike in the manifest (read back by readBake) and in the baked glTF.
+TEST(BakedGltf, CoherentAndOriginOffsetAreAppliedAndRecorded) {
+  testutil::TempDir dir;
+  const std::string asset = kAssets + "/box_room.glb";
+  ASSERT_EQ(run(bakeCommand(asset, dir.file("d.json"), dir.file("d.gltf"), 3)).status, 0);
+  for (const std::string flag : {"--coherent", "--origin-offset 0.001"}) {
+    const auto r = run(bakeCommand(asset, dir.file("x.json"), dir.file("x.gltf"), 3) + " " + flag);
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(testutil::readAll(dir.file("x.bin")), testutil::readAll(dir.file("d.bin"))) << flag;
+    prt::BakeFiles b;
+    std::string err;
+    ASSERT_TRUE(prt::readBake(dir.file("x.json"), &b, &err)) << err;
+    const nlohmann::json gltf = gltfJson(dir.file("x.gltf"));
+    const nlohmann::json& x = gltf["asset"]["extras"]["prtbake"];
+    const bool coherent = flag == "--coherent";
+    EXPECT_EQ(b.coherent, coherent) << flag;
+    EXPECT_EQ(x["coherent"], coherent) << flag;
+    EXPECT_EQ(b.originOffset, coherent ? 1e-5 : 0.001) << flag;
+    EXPECT_EQ(x["originOffset"], coherent ? 1e-5 : 0.001) << flag;
+  }
+}

@@ -83,6 +83,28 @@ TEST(Light, SkyAboveHorizon) {
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(l.rgb[i][c], expect[i], 1e-10) << "coefficient " << i;
 }
 
+// evaluateLight is the SH expansion sum_i l_i Y_i(d): a constant sky evaluates to its constant in every
+// direction. A sky of radiance 3 above the horizon only, at 8 bands, is its Legendre series truncated at
+// l = 7, whose coefficients are c_l = (2l + 1)/2 integral_0^1 P_l = 1/2, 3/4, 0, -7/16, 0, 11/32, 0,
+// -75/256; at the poles P_l(+-1) = (+-1)^l, so straight up it is 3 * 221/256 and straight down 3 * 35/256.
+TEST(Light, EvaluateLightReconstructsTheEnvironment) {
+  const prt::ShLight c = prt::projectEquirect(constantImage(32, 16, 0.5f, 1.0f, 2.0f), 3);
+  const double dirs[4][3] = {{0, 1, 0}, {0, -1, 0}, {1, 0, 0}, {0.6, 0, -0.8}};
+  for (const auto& d : dirs) {
+    const std::array<double, 3> v = prt::evaluateLight(c, d);
+    EXPECT_NEAR(v[0], 0.5, 1e-9);
+    EXPECT_NEAR(v[1], 1.0, 1e-9);
+    EXPECT_NEAR(v[2], 2.0, 1e-9);
+  }
+  prt::Image img(64, 32, 1);
+  for (int j = 0; j < 16; ++j)
+    for (int i = 0; i < 64; ++i) img.at(i, j)[0] = 3.0f;
+  const prt::ShLight sky = prt::projectEquirect(img, prt::kMaxBands);
+  const double up[3] = {0, 1, 0}, down[3] = {0, -1, 0};
+  EXPECT_NEAR(prt::evaluateLight(sky, up)[0], 3.0 * 221 / 256, 1e-9);
+  EXPECT_NEAR(prt::evaluateLight(sky, down)[0], 3.0 * 35 / 256, 1e-9);
+}
+
 // Images narrower than the band count: phi is integrated exactly for every width (before, a
 // Gauss-Legendre rule per pixel aliased: a constant 1x1 image gave l_6 = 0.5 at 3 bands, l_i up to 3.1 at
 // 8). A constant image of any size gives exactly c sqrt(4 pi) and zeros; a 2-column image bright in its

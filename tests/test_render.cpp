@@ -120,6 +120,38 @@ TEST(Render, UnoccludedPlaneUnderConstantSkyIsAlbedoTimesRadiance) {
   }
 }
 
+// The lighting's orientation: an up-facing unoccluded plane of albedo a under radiance c from above the
+// horizon only gives a c, and under the same from below 0, at 3 bands exactly (not only in the limit).
+// Both functions are zonal about +Y: the sky's Legendre coefficients are A_l = c (1/2, +-3/4, 0) (+ above,
+// - below), the clamped cosine's B_l = (1/4, 1/2, 5/16), and exit radiance is
+// a/pi * sum_l 4 pi / (2l + 1) A_l B_l = a/pi * (pi c/2 +- pi c/2). The optimal projection reproduces the
+// cosine on H exactly: the same values. A light turned upside down (the odd bands' signs) swaps the two.
+// The plane's transfer is a 256-ray estimate: the tolerance (measured: 2.2e-5; upside down: 1.0).
+TEST(Render, UpFacingPlaneUnderSkyAboveOrBelowTheHorizon) {
+  const prt::Scene scene = planeScene();
+  prt::RenderSettings rs = small();
+  rs.albedo = 0.5;
+  rs.lookAt = true;
+  rs.eye = {1, 2, 1.001};
+  rs.target = {1, 0, 1};
+  prt::BakeSettings bs;
+  bs.samples = 256;
+  for (bool above : {true, false}) {
+    prt::Image env(64, 32, 3);
+    for (int j = above ? 0 : 16; j < (above ? 16 : 32); ++j)
+      for (int i = 0; i < 64; ++i)
+        for (int c = 0; c < 3; ++c) env.at(i, j)[c] = 2.0f;
+    const prt::ShLight light = prt::projectEquirect(env, 3);
+    for (prt::Projection p : {prt::Projection::Standard, prt::Projection::Optimal}) {
+      bs.projection = p;
+      const prt::Image img = renderOf(scene, bakeOf(scene, bs), &light, rs);
+      double worst = 0.0;
+      for (float v : img.pixels) worst = std::max(worst, std::abs(v - (above ? 0.5 * 2.0 : 0.0)));
+      EXPECT_LT(worst, 1e-4) << prt::toString(p) << (above ? " above" : " below");
+    }
+  }
+}
+
 // The same scene baked with the standard and the optimal projection renders the same image, at 3 and 5
 // bands, under a sky with a sun (all bands of the lighting matter); the naive dot product does not (shown
 // under the sky without its sun: with a dominant small sun, l . c is close to evaluating the optimal
