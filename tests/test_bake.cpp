@@ -248,6 +248,55 @@ TEST(Bake, TransformedInstanceMeshAndWorldFrames) {
   }
 }
 
+// Normals transform by the inverse transpose of the linear part (up to scale), and the frame's rotation is
+// the orthogonal polar factor Q of W = Q S (S symmetric positive definite). Checked independently: the world
+// normal of a plane is the cross product of its transformed tangents. Under a non-uniform scale with a
+// rotation, transforming the normal by the linear part itself gives another direction.
+TEST(Bake, FrameTransformsOfANonUniformScale) {
+  const Mat4 m = Mat4::rotation(0.2, 0.5, -0.1, 0.84) * Mat4::scale(1, 3, 0.5) * Mat4::rotation(-0.3, 0.1, 0.4, 0.86);
+  const FrameTransforms ft = frameTransforms(m);
+  ASSERT_TRUE(ft.invertible);
+  double a[3][3];
+  m.linear(a);
+  auto apply = [](const double t[3][3], const double v[3], double out[3]) {
+    for (int i = 0; i < 3; ++i) out[i] = t[i][0] * v[0] + t[i][1] * v[1] + t[i][2] * v[2];
+  };
+  // Tangents of the plane with normal n = (t1 x t2).
+  const double t1[3] = {0.6, 0.0, 0.8}, t2[3] = {0.0, 1.0, 0.0};
+  const double n[3] = {t1[1] * t2[2] - t1[2] * t2[1], t1[2] * t2[0] - t1[0] * t2[2], t1[0] * t2[1] - t1[1] * t2[0]};
+  double w1[3], w2[3], viaNormal[3], viaLinear[3];
+  apply(a, t1, w1);
+  apply(a, t2, w2);
+  const double expected[3] = {w1[1] * w2[2] - w1[2] * w2[1], w1[2] * w2[0] - w1[0] * w2[2], w1[0] * w2[1] - w1[1] * w2[0]};
+  apply(ft.normal, n, viaNormal);
+  apply(a, n, viaLinear);
+  auto cosine = [](const double x[3], const double y[3]) {
+    return (x[0] * y[0] + x[1] * y[1] + x[2] * y[2]) /
+           std::sqrt((x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) * (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]));
+  };
+  EXPECT_NEAR(cosine(viaNormal, expected), 1.0, 1e-12);
+  EXPECT_LT(cosine(viaLinear, expected), 0.99);  // the wrong rule is far off here
+  // Q orthogonal, and Q^T W symmetric positive definite.
+  double s[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      double qq = 0.0;
+      s[i][j] = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        qq += ft.rotation[k][i] * ft.rotation[k][j];
+        s[i][j] += ft.rotation[k][i] * a[k][j];
+      }
+      EXPECT_NEAR(qq, i == j ? 1.0 : 0.0, 1e-12);
+    }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) EXPECT_NEAR(s[i][j], s[j][i], 1e-12);
+  EXPECT_GT(s[0][0], 0.0);
+  EXPECT_GT(s[0][0] * s[1][1] - s[0][1] * s[1][0], 0.0);
+  EXPECT_GT(s[0][0] * (s[1][1] * s[2][2] - s[1][2] * s[2][1]) - s[0][1] * (s[1][0] * s[2][2] - s[1][2] * s[2][0]) +
+                s[0][2] * (s[1][0] * s[2][1] - s[1][1] * s[2][0]),
+            0.0);
+}
+
 TEST(Bake, SharedMeshIsBakedPerInstance) {
   const GltfPrimitiveData prim = roomWithCrate();
   Scene scene;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -765,6 +766,65 @@ TEST(Supported, MirroringTransformAndCamerasAndLights) {
   const prt::PipelineResult r = prt::runBakePipeline(o);
   ASSERT_TRUE(r.ok) << r.error;
   for (float c : r.bake.coefficients) EXPECT_NEAR(c, std::sqrt(testutil::kPi) / 2.0, 1e-5);
+}
+
+// Node transforms compose as glTF 2.0 says (3.5.3): local = T * R * S, or the column-major matrix, and
+// world = parent world * local; an EXT_mesh_gpu_instancing instance is parent world * node * T * R * S of
+// the instance. The expected points are computed here with the test's own quaternion and matrix arithmetic,
+// on transforms that do not commute (a rotation about x with a scale along y; a non-orthogonal matrix).
+TEST(Supported, NodeTransformsComposeAsTheSpecSays) {
+  using M = std::array<double, 16>;  // column-major, as glTF
+  auto mul = [](const M& a, const M& b) {
+    M c{};
+    for (int col = 0; col < 4; ++col)
+      for (int row = 0; row < 4; ++row)
+        for (int k = 0; k < 4; ++k) c[col * 4 + row] += a[k * 4 + row] * b[col * 4 + k];
+    return c;
+  };
+  auto trs = [&](std::array<double, 3> t, std::array<double, 4> q, std::array<double, 3> sc) {
+    const double x = q[0], y = q[1], z = q[2], w = q[3];
+    const M r = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w), 0,
+                 2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w), 0,
+                 2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y), 0,
+                 0, 0, 0, 1};
+    const M tm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, t[0], t[1], t[2], 1};
+    const M sm = {sc[0], 0, 0, 0, 0, sc[1], 0, 0, 0, 0, sc[2], 0, 0, 0, 0, 1};
+    return mul(mul(tm, r), sm);
+  };
+  auto point = [](const M& m, const double p[3]) {
+    std::array<double, 3> out{};
+    for (int row = 0; row < 3; ++row) out[row] = m[row] * p[0] + m[4 + row] * p[1] + m[8 + row] * p[2] + m[12 + row];
+    return out;
+  };
+  const double h = std::sqrt(0.5);
+  const M parent = trs({1, 2, 3}, {h, 0, 0, h}, {1, 2, 3});                          // 90 degrees about x, scale
+  const M matrix = {1, 0.5, 0, 0, 0, 1, 0, 0, 0.25, 0, 2, 0, 4, 5, 6, 1};              // sheared, column-major
+  const M child = trs({-1, 0, 0}, {0, std::sin(0.3), 0, std::cos(0.3)}, {2, 1, 0.5});  // about y
+  Doc d = triangle();
+  d.j["nodes"] = {{{"children", {1, 2, 3}}, {"translation", {1, 2, 3}}, {"rotation", {h, 0, 0, h}}, {"scale", {1, 2, 3}}},
+                  {{"mesh", 0}, {"matrix", matrix}},
+                  {{"mesh", 0}, {"translation", {-1, 0, 0}}, {"rotation", {0, std::sin(0.3), 0, std::cos(0.3)}}, {"scale", {2, 1, 0.5}}},
+                  {{"mesh", 0}, {"translation", {0, 0, 7}},
+                   {"extensions", {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 3}}}}}}}}};
+  d.j["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
+  // Two GPU instances translated by (0, 1, 0) and (2, 0, 0): 24 more bytes in the buffer.
+  for (float v : {0.0f, 1.0f, 0.0f, 2.0f, 0.0f, 0.0f}) put(d.bin, v);
+  d.j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 80}, {"byteLength", 24}});
+  d.j["accessors"].push_back({{"bufferView", 3}, {"componentType", 5126}, {"count", 2}, {"type", "VEC3"}});
+  d.j["buffers"][0]["byteLength"] = 104;
+  testutil::TempDir dir;
+  const prt::Scene s = loadOk(write(dir, "trs.gltf", d));
+  ASSERT_EQ(s.instances.size(), 4u);
+  const M gpuNode = trs({0, 0, 7}, {0, 0, 0, 1}, {1, 1, 1});
+  const M expected[4] = {mul(parent, matrix), mul(parent, child), mul(mul(parent, gpuNode), trs({0, 1, 0}, {0, 0, 0, 1}, {1, 1, 1})),
+                         mul(mul(parent, gpuNode), trs({2, 0, 0}, {0, 0, 0, 1}, {1, 1, 1}))};
+  const double points[3][3] = {{0, 0, 0}, {1, 0, 0}, {0.3, 0.7, -0.2}};
+  for (size_t k = 0; k < 4; ++k)
+    for (const auto& p : points) {
+      const prt::Vec3d got = s.instances[k].world.transformPoint({p[0], p[1], p[2]});
+      const auto want = point(expected[k], p);
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], want[size_t(c)], 1e-12) << "instance " << k << " axis " << c;
+    }
 }
 
 TEST(Supported, DeepNodeTreeWithoutRecursion) {
