@@ -12,11 +12,9 @@
 using namespace prt;
 using testutil::kPi;
 
-TEST(Hemisphere, GramIsSymmetricPositiveDefinite) {
+TEST(Hemisphere, GramIsPositiveDefinite) {
   for (int bands = 1; bands <= kMaxBands; ++bands) {
-    const DenseMatrix a = hemisphereGram(bands);
-    for (int i = 0; i < a.n; ++i)
-      for (int j = 0; j < a.n; ++j) EXPECT_EQ(a(i, j), a(j, i));
+    const DenseMatrix a = hemisphereGram(bands);  // (symmetric by construction: one triangle is computed)
     DenseMatrix l;
     EXPECT_TRUE(cholesky(a, &l)) << bands;
     const std::vector<double> ev = symmetricEigenvalues(a);

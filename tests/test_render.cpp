@@ -397,6 +397,9 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("b.json")) + " --samples 64 -q");
   ASSERT_EQ(r.status, 0) << r.output;
   const std::string common = " " + quote(dir.file("b.json")) + " --scene " + quote(scene) + " --width 64 --height 48 ";
+  // Each view is a picture (not one flat colour: a black or blank image failed nothing before), and the four
+  // are four different pictures.
+  std::vector<prt::Image> views;
   for (const std::string& extra : {std::string("--light ") + quote(dir.file("light.json")),
                                    std::string("--light ") + quote(dir.file("light.json")) + " --naive-dot",
                                    std::string("--show ao"), std::string("--show error")}) {
@@ -407,7 +410,12 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
     ASSERT_TRUE(prt::readImage(dir.file("p.png"), &img, &err)) << err;
     EXPECT_EQ(img.width, 64);
     EXPECT_EQ(img.height, 48);
+    const auto [lo, hi] = std::minmax_element(img.pixels.begin(), img.pixels.end());
+    EXPECT_GT(*hi - *lo, 0.3f) << extra;
+    views.push_back(img);
   }
+  for (size_t a = 0; a < views.size(); ++a)
+    for (size_t b = a + 1; b < views.size(); ++b) EXPECT_GT(meanAbsDiff(views[a], views[b]), 0.01) << a << " vs " << b;
   r = run(quote(kExe) + " render" + common + "--light " + quote(dir.file("light.json")) + " -o " + quote(dir.file("p.exr")) +
           " --look-at 4 3 4 0 0.5 0");
   ASSERT_EQ(r.status, 0) << r.output;

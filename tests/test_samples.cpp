@@ -294,11 +294,12 @@ TEST(Samples, SpecialCasesOfTheSampleSet) {
   const WorldPoints duck = load("Duck/glTF/Duck.gltf"), q = load("Duck/glTF-Quantized/Duck.gltf");
   ASSERT_EQ(q.points.size(), duck.points.size());
   EXPECT_LT(directedHausdorff(q, duck), 1e-3 * duck.diagonal);
-  // Sparse accessor: SimpleSparseAccessor displaces some vertices of a flat grid upwards.
+  // Sparse accessor: SimpleSparseAccessor displaces 3 vertices of its grid (y 0 and 1) up to y = 2, 3 and 4;
+  // its accessor's max says 4 (read without the sparse values the grid tops out at 1).
   const WorldPoints sp = load("SimpleSparseAccessor/glTF/SimpleSparseAccessor.gltf");
   double maxY = -1e300;
   for (const auto& p : sp.points) maxY = std::max(maxY, p[1]);
-  EXPECT_GT(maxY, 0.5);
+  EXPECT_EQ(maxY, 4.0);
   // Skins and morph targets: one warning each.
   load("RiggedSimple/glTF/RiggedSimple.gltf", &warnings);
   EXPECT_EQ(std::count_if(warnings.begin(), warnings.end(), [](const std::string& w) { return w.find("rest pose") != std::string::npos; }), 1);
