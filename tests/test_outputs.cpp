@@ -340,6 +340,9 @@ TEST(Goldens, FreshBakesMatchTheGoldens) {
     o.settings.originOffset = golden.originOffset;
     o.settings.projection = golden.projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;
     o.settings.frame = golden.frame == "world" ? prt::Frame::World : prt::Frame::Mesh;
+    o.settings.sampler = golden.sampler == "random" ? prt::Sampler::Random : prt::Sampler::Sobol;
+    o.settings.coherent = golden.coherent;
+    o.settings.regularization = golden.regularization;
     const auto r = prt::runBakePipeline(o);
     ASSERT_TRUE(r.ok) << r.error;
     prt::BakeFiles fresh;

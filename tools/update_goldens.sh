@@ -28,4 +28,25 @@ for asset in "$ROOT"/assets/*.glb "$ROOT"/assets/*.gltf; do
   mv "$TMP/$name.bin" "$GOLDENS/$name.bin"
   mv "$TMP/$name.json" "$GOLDENS/$name.json"
 done
+# Variants: the other settings (standard projection, world frame, random sampler, another seed and origin
+# offset; coherent rays with the regularised optimal projection at 5 bands), each on one asset, as
+# NAME.VARIANT.json. The test rereads their settings from the manifests as well.
+VARIANTS=(
+  "box_room.glb|standard-world-random|--bands 4 --samples 64 --projection standard --frame world --sampler random --seed 5 --origin-offset 0.0002"
+  "instanced.gltf|coherent-regularised|--bands 5 --samples 32 --coherent --regularization 0.01 --seed 11"
+)
+for v in "${VARIANTS[@]}"; do
+  IFS='|' read -r asset variant flags <<<"$v"
+  name="${asset%.*}.$variant"
+  # shellcheck disable=SC2086  # the flags are words
+  "$PRTBAKE" bake "$ROOT/assets/$asset" -o "$TMP/$name.json" $flags --quiet
+  if [ -f "$GOLDENS/$name.json" ]; then
+    echo "== $name: new bake vs current golden"
+    "$PRTBAKE" compare "$GOLDENS/$name.json" "$TMP/$name.json" --worst 3 | tail -n 6 || true
+  else
+    echo "== $name: new golden"
+  fi
+  mv "$TMP/$name.bin" "$GOLDENS/$name.bin"
+  mv "$TMP/$name.json" "$GOLDENS/$name.json"
+done
 du -ch "$GOLDENS"/* | tail -n 1
