@@ -101,6 +101,26 @@ TEST(Bake, UnoccludedVertexStandardIsRotatedClampedCosine) {
   }
 }
 
+// Far from the origin, where a float ulp (0.125 at 1e6) dwarfs the offset relative to the object's size
+// (1e-5 of a 2.8 diagonal), a lone plane still sees the whole sky at every vertex: the origin offset grows
+// with the position's magnitude (8 ulps), so no ray starts behind the plane or hits it at t ~ 0. Its
+// transfer is then exactly t_0 = sqrt(pi)/2 (standard projection: band 0 of any visible set is its count).
+TEST(Bake, APlaneFarFromTheOriginSeesTheWholeSky) {
+  for (double far : {1e3, 1e6, 3e7}) {
+    Scene scene;
+    testutil::addInstance(scene, grid({0, 0, 0}, {0, 0, 2}, {2, 0, 0}, 8, 8),
+                          Mat4::translation(far, 0.37 * far, -far) * Mat4::rotation(0.2, 0.1, 0.3, 0.927));
+    BakeSettings s;
+    s.bands = 1;
+    s.samples = 256;
+    s.projection = Projection::Standard;
+    const BakeResult r = bakeOrDie(scene, s);
+    size_t shadowed = 0;
+    for (float c : r.coefficients) shadowed += c != float(std::sqrt(kPi) / 2);
+    EXPECT_EQ(shadowed, 0u) << "at " << far;
+  }
+}
+
 // Unoccluded, optimal: the reconstruction c.Y reproduces max(0, n.w) on H. Its L2(H) error is
 // sqrt(db^T A^-1 db) <= |db| / sqrt(lambda_min(A)), with |db| bounded by 4 sigma as above.
 TEST(Bake, UnoccludedVertexOptimalReproducesClampedCosine) {
