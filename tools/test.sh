@@ -11,7 +11,12 @@ ctest --test-dir "$ROOT/build" --output-on-failure -j "$JOBS"
 
 echo "== ASan + UBSan build and tests"
 build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPRTBAKE_SANITIZE=ON
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+# intercept_tls_get_addr=0: LeakSanitizer (GCC 12) misreads some dynamic-TLS blocks of dlopen'd libraries as
+# glibc 2.19's layout and crashes scanning a bogus range ("Tracer caught signal 11", google/sanitizers#1322;
+# hit by a process that loads the OpenImageIO module after a bake, depending on the binary's layout). Off,
+# dynamic TLS is not scanned for pointers, which can only add reports (of memory held there alone), never
+# hide a leak.
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:intercept_tls_get_addr=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir "$ROOT/build-asan" --output-on-failure -j "$JOBS"
 
 echo "== libFuzzer smoke run of the glTF loader (clang, ASan + UBSan)"
