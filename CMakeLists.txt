@@ -40,6 +40,7 @@ add_library(prt_core STATIC
   src/prt/trace.cpp
   src/prt/sum_tree.cpp
   src/prt/bake.cpp
+  src/prt/json_read.cpp
   src/prt/output.cpp
   src/prt/pipeline.cpp
   src/prt/procedural.cpp

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "prt/json_read.h"
 #include "prt/output.h"
 #include "prt/sampling.h"
 #include "prt/sh.h"
@@ -152,41 +153,23 @@ bool readLight(const std::string& path, ShLight* out, std::string* error) {
   }
   try {
     const json j = json::parse(f);
+    // Exact types and the values this version writes (json_read.h: no conversions, bands 3.5 is not 3).
+    using namespace jsonread;
     if (!j.is_object()) throw std::runtime_error("not a prtbake-light file");
-    // Exact types and the values this version writes (no conversions: bands 3.5 is not 3).
-    auto field = [&](const json& o, const std::string& key) -> const json& {
-      const auto it = o.find(key);
-      if (it == o.end()) throw std::runtime_error(key + " is missing");
-      return *it;
-    };
-    auto text = [&](const json& o, const std::string& key, const std::string& where, const std::string& expected) {
-      const json& v = field(o, key);
-      if (!v.is_string() || v.get<std::string>() != expected)
-        throw std::runtime_error(where + key + " " + v.dump(-1, ' ', false, json::error_handler_t::replace).substr(0, 40) + " is not \"" +
-                                 expected + "\"");
-    };
-    auto integer = [&](const std::string& key, int lo, int hi) {
-      const json& v = field(j, key);
-      if (!v.is_number_integer() || v.get<int64_t>() < lo || v.get<int64_t>() > hi || (v.is_number_unsigned() && v.get<uint64_t>() > uint64_t(hi)))
-        throw std::runtime_error(key + " " + v.dump().substr(0, 40) + " is not an integer in [" + std::to_string(lo) + ", " +
-                                 std::to_string(hi) + "]");
-      return int(v.get<int64_t>());
-    };
-    text(j, "format", "", "prtbake-light");
-    if (integer("version", 0, INT32_MAX) != kLightVersion) throw std::runtime_error("light version not supported");
-    text(j, "frame", "", "world");
-    text(j, "up", "", "+y");
-    text(j, "quantity", "", "radiance");
-    const json& basis = field(j, "basis");
-    if (!basis.is_object()) throw std::runtime_error("basis is not an object");
-    text(basis, "type", "basis.", "real-sh");
-    text(basis, "phase", "basis.", "condon-shortley");
-    text(basis, "index", "basis.", "l*(l+1)+m");
-    text(basis, "normalization", "basis.", "orthonormal");
-    out->bands = integer("bands", 1, kMaxBands);
-    integer("channels", 3, 3);
-    integer("coefficients", shCount(out->bands), shCount(out->bands));
-    const json& rgb = field(j, "rgb");
+    oneOf(j, "", "format", {"prtbake-light"});
+    if (integer(j, "", "version", 0, INT32_MAX) != kLightVersion) throw std::runtime_error("light version not supported");
+    oneOf(j, "", "frame", {"world"});
+    oneOf(j, "", "up", {"+y"});
+    oneOf(j, "", "quantity", {"radiance"});
+    const json& basis = field(j, "", "basis");
+    oneOf(basis, "basis", "type", {"real-sh"});
+    oneOf(basis, "basis", "phase", {"condon-shortley"});
+    oneOf(basis, "basis", "index", {"l*(l+1)+m"});
+    oneOf(basis, "basis", "normalization", {"orthonormal"});
+    out->bands = int(integer(j, "", "bands", 1, kMaxBands));
+    integer(j, "", "channels", 3, 3);
+    integer(j, "", "coefficients", shCount(out->bands), shCount(out->bands));
+    const json& rgb = field(j, "", "rgb");
     if (!rgb.is_array() || int(rgb.size()) != shCount(out->bands))
       throw std::runtime_error("rgb must hold bands^2 = " + std::to_string(shCount(out->bands)) + " coefficients");
     for (const json& c : rgb) {
@@ -194,10 +177,7 @@ bool readLight(const std::string& path, ShLight* out, std::string* error) {
         throw std::runtime_error("each rgb entry must be [r, g, b] numbers");
       out->rgb.push_back({c[0].get<double>(), c[1].get<double>(), c[2].get<double>()});
     }
-    if (j.contains("source")) {
-      if (!j["source"].is_string()) throw std::runtime_error("source is not a string");
-      out->source = j["source"].get<std::string>();
-    }
+    if (j.contains("source")) out->source = text(j, "", "source");
   } catch (const std::exception& e) {
     *error = path + ": " + e.what();
     return false;

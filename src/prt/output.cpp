@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "prt/json_read.h"
 #include "prt/sh.h"
 
 namespace prt {
@@ -275,65 +276,15 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     *error = manifestPath + ": cannot open the file";
     return false;
   }
-  // Every field is read for its exact JSON type and range: nlohmann's get<> would turn true into 1, 3.9 into
-  // 3, 2^32 + 3 into 3 and -1 into 2^64 - 1. Vertex counts are bounded far above any real bake (2^48) so
-  // that sums and byte sizes cannot wrap.
+  // Every field for its exact JSON type and range (json_read.h). Vertex counts are bounded far above any
+  // real bake (2^48) so that sums and byte sizes cannot wrap.
   constexpr uint64_t kMaxVertices = uint64_t(1) << 48;
-  auto field = [](const json& o, const std::string& where, const char* key) -> const json& {
-    if (!o.is_object()) throw std::runtime_error(where + " is not an object");
-    const auto it = o.find(key);
-    if (it == o.end()) throw std::runtime_error((where.empty() ? "" : where + ".") + key + " is missing");
-    return *it;
-  };
-  auto name = [](const std::string& where, const char* key) { return (where.empty() ? "" : where + ".") + key; };
-  auto integer = [&](const json& o, const std::string& where, const char* key, int64_t lo, uint64_t hi) {
-    const json& v = field(o, where, key);
-    const bool ok = v.is_number_integer() && (v.is_number_unsigned() ? v.get<uint64_t>() <= hi
-                                                                     : v.get<int64_t>() >= lo && (v.get<int64_t>() < 0 || uint64_t(v.get<int64_t>()) <= hi));
-    if (!ok)
-      throw std::runtime_error(name(where, key) + " " + v.dump(-1, ' ', false, json::error_handler_t::replace).substr(0, 40) +
-                               " is not an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return v;
-  };
-  auto intField = [&](const json& o, const std::string& where, const char* key, int lo, int hi) {
-    return int(integer(o, where, key, lo, uint64_t(hi)).get<int64_t>());
+  using namespace jsonread;
+  auto intField = [](const json& o, const std::string& where, const char* key, int lo, int hi) {
+    return int(integer(o, where, key, lo, hi));
   };
   auto countField = [&](const json& o, const std::string& where, const char* key) {
-    return size_t(integer(o, where, key, 0, kMaxVertices).get<uint64_t>());
-  };
-  auto text = [&](const json& o, const std::string& where, const char* key) {
-    const json& v = field(o, where, key);
-    if (!v.is_string()) throw std::runtime_error(name(where, key) + " is not a string");
-    return v.get<std::string>();
-  };
-  auto number = [&](const json& o, const std::string& where, const char* key) {
-    const json& v = field(o, where, key);
-    if (!v.is_number() || !(v.get<double>() >= 0.0)) throw std::runtime_error(name(where, key) + " is not a number >= 0");
-    return v.get<double>();
-  };
-  auto boolean = [&](const json& o, const std::string& where, const char* key) {
-    const json& v = field(o, where, key);
-    if (!v.is_boolean()) throw std::runtime_error(name(where, key) + " is not true or false");
-    return v.get<bool>();
-  };
-  auto strings = [&](const json& o, const std::string& where, const char* key) {
-    const json& v = field(o, where, key);
-    std::vector<std::string> list;
-    if (!v.is_array()) throw std::runtime_error(name(where, key) + " is not an array of strings");
-    for (const json& w : v) {
-      if (!w.is_string()) throw std::runtime_error(name(where, key) + " is not an array of strings");
-      list.push_back(w.get<std::string>());
-    }
-    return list;
-  };
-  // What this version writes, and so the only values it can interpret.
-  auto expect = [&](const std::string& value, const std::string& where, std::initializer_list<const char*> allowed) {
-    std::string list;
-    for (const char* a : allowed) {
-      if (value == a) return;
-      list += (list.empty() ? "" : " or ") + std::string(a);
-    }
-    throw std::runtime_error(where + " \"" + value + "\" is not " + list);
+    return size_t(unsignedInteger(o, where, key, kMaxVertices));
   };
   json j;
   try {
@@ -348,30 +299,21 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->bands = intField(j, "", "bands", 1, kMaxBands);
     out->coefficientCount = intField(j, "", "coefficients", 1, kMaxCoefficients);
     out->channels = intField(j, "", "channels", 1, 1);
-    out->quantity = text(j, "", "quantity");
-    expect(out->quantity, "quantity", {"shadowed-diffuse-transfer"});
-    out->projection = text(j, "", "projection");
-    expect(out->projection, "projection", {"optimal", "standard"});
-    out->frame = text(j, "", "frame");
-    expect(out->frame, "frame", {"mesh", "world"});
+    out->quantity = oneOf(j, "", "quantity", {"shadowed-diffuse-transfer"});
+    out->projection = oneOf(j, "", "projection", {"optimal", "standard"});
+    out->frame = oneOf(j, "", "frame", {"mesh", "world"});
     out->samples = intField(j, "", "samples", 1, kMaxSamples);
-    out->seed = integer(j, "", "seed", 0, UINT64_MAX).get<uint64_t>();
+    out->seed = unsignedInteger(j, "", "seed", UINT64_MAX);
     // Absent in older manifests: the defaults.
-    if (j.contains("originOffset")) out->originOffset = number(j, "", "originOffset");
-    if (j.contains("regularization")) out->regularization = number(j, "", "regularization");
-    if (j.contains("sampler")) out->sampler = text(j, "", "sampler");
-    expect(out->sampler, "sampler", {"sobol", "random"});
+    if (j.contains("originOffset")) out->originOffset = nonNegative(j, "", "originOffset");
+    if (j.contains("regularization")) out->regularization = nonNegative(j, "", "regularization");
+    if (j.contains("sampler")) out->sampler = oneOf(j, "", "sampler", {"sobol", "random"});
     if (j.contains("coherent")) out->coherent = boolean(j, "", "coherent");
     if (j.contains("scene")) out->scene = intField(j, "", "scene", -1, INT32_MAX);
     if (out->coefficientCount != out->bands * out->bands) throw std::runtime_error("bands and coefficients are inconsistent");
     const json& basis = field(j, "", "basis");
-    const char* basisKeys[] = {"type", "phase", "index", "normalization"};
-    const char* basisValues[] = {"real-sh", "condon-shortley", "l*(l+1)+m", "orthonormal"};
-    for (int k = 0; k < 4; ++k) {
-      const std::string v = text(basis, "basis", basisKeys[k]);
-      expect(v, std::string("basis.") + basisKeys[k], {basisValues[k]});
-      out->basis += (out->basis.empty() ? "" : "/") + v;
-    }
+    out->basis = oneOf(basis, "basis", "type", {"real-sh"}) + "/" + oneOf(basis, "basis", "phase", {"condon-shortley"}) + "/" +
+                 oneOf(basis, "basis", "index", {"l*(l+1)+m"}) + "/" + oneOf(basis, "basis", "normalization", {"orthonormal"});
     const json& instances = field(j, "", "instances");
     if (!instances.is_array()) throw std::runtime_error("instances is not an array");
     uint64_t next = 0;
@@ -392,8 +334,8 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     if (j.contains("warnings")) out->warnings = strings(j, "", "warnings");
     const json& stats = field(j, "", "stats");
     out->vertices = countField(stats, "stats", "vertices");
-    out->rays = integer(stats, "stats", "rays", 0, UINT64_MAX).get<uint64_t>();
-    out->seconds = number(stats, "stats", "seconds");
+    out->rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
+    out->seconds = nonNegative(stats, "stats", "seconds");
     if (stats.contains("unbakeableVertices")) out->unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
     if (out->unbakeableVertices > out->vertices) throw std::runtime_error("stats.unbakeableVertices is more than stats.vertices");
     if (j.contains("shard")) {
@@ -417,8 +359,8 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
       throw std::runtime_error("stats.vertices differs from the sum of the instances");
     }
     const json& buf = field(j, "", "buffer");
-    if (text(buf, "buffer", "componentType") != "float32") throw std::runtime_error("buffer.componentType must be float32");
-    const uint64_t byteLength = integer(buf, "buffer", "byteLength", 0, UINT64_MAX).get<uint64_t>();
+    oneOf(buf, "buffer", "componentType", {"float32"});
+    const uint64_t byteLength = unsignedInteger(buf, "buffer", "byteLength", UINT64_MAX);
     const uint64_t expected = uint64_t(out->vertices) * out->channels * out->coefficientCount * 4;
     if (byteLength != expected)
       throw std::runtime_error("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
