@@ -1,6 +1,7 @@
 // Lighting: equirect projection against analytic environments, the light file, the procedural sky.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include <chrono>
@@ -195,19 +196,29 @@ TEST(Light, ProceduralSkySun) {
   EXPECT_LT(without.rgb[1][2], 0.0);
 }
 
-// Images that would cost far more than their files hold, or that cannot be mapped, are refused before
-// anything is allocated, naming the file; at most 4 channels are read.
+// Images are read in strips, memory growing only as pixels decode: a truncated or forged header fails at
+// its first strip, fast and small, while a valid image compressed far beyond what its header suggests
+// reads whole. Images that cannot be mapped are refused, naming the file; at most 4 channels are read.
 TEST(Light, ImagesTheReaderRefusesOrTrims) {
   testutil::TempDir dir;
   prt::Image img;
   std::string err;
   // A 53-byte Radiance header declaring 16384 x 16384 pixels (3.2 GB of zeros were allocated, 9 s).
   testutil::writeAll(dir.file("huge.hdr"), "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 16384 +X 16384\n");
+  struct rusage before, after;
+  ::getrusage(RUSAGE_SELF, &before);
   const auto start = std::chrono::steady_clock::now();
   EXPECT_FALSE(prt::readImage(dir.file("huge.hdr"), &img, &err));
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.0);
-  EXPECT_NE(err.find("huge.hdr: its header declares 16384x16384 pixels of 3 channels (3072 MiB as float) in a file of 53 bytes: truncated or malformed"),
-            std::string::npos) << err;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0);
+  ::getrusage(RUSAGE_SELF, &after);
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 1 << 20) << "KiB of peak memory for a 53-byte file";  // (the module: ~130 MiB)
+  EXPECT_EQ(err.rfind(dir.file("huge.hdr") + ": ", 0), 0u) << err;
+  // A valid 8192 x 4096 EXR of 14 KB (DWAB, constant: 28,000:1 as float) reads whole (DWAB is lossy: 0.2%).
+  ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,2,3 8192x4096 3 -d half --compression dwab -o " + testutil::quote(dir.file("dwab.exr"))).status, 0);
+  ASSERT_TRUE(prt::readImage(dir.file("dwab.exr"), &img, &err)) << err;
+  ASSERT_EQ(img.pixels.size(), size_t(8192) * 4096 * 3);
+  for (const auto& [x, y] : std::vector<std::pair<int, int>>{{0, 0}, {1234, 2000}, {8191, 4095}})
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.at(x, y)[c], c + 1.0, 0.005 * (c + 1)) << x << ", " << y;
   // A FIFO would block the reader for ever.
   ASSERT_EQ(::mkfifo(dir.file("pipe.exr").c_str(), 0600), 0);
   EXPECT_FALSE(prt::readImage(dir.file("pipe.exr"), &img, &err));

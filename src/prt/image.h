@@ -6,10 +6,10 @@
 // An Image is linear float RGB(A...) pixels, row-major from the top row: pixel (x, y) channel c is
 // pixels[(y * width + x) * channels + c]. readImage reads anything OpenImageIO reads (.hdr, .exr, .png, ...);
 // 8-bit formats are converted to float by OpenImageIO (values in [0, 1], no colour-space conversion). At
-// most the first 4 channels are read. Refused, with the file named: what is not a regular file (a FIFO
-// would block), more than 2^28 pixels, a data window other than the display window (a cropped EXR), and a
-// header declaring more pixels than the file can hold (over 64 MiB + 16384 times its size as float: a
-// truncated or forged file, refused before anything is allocated).
+// most the first 4 channels are read, in strips of rows, so that memory grows only as pixels are decoded (a
+// truncated or forged header costs one strip). Refused, with the file named: what is not a regular file (a
+// FIFO would block), more than 2^28 pixels, a data window of another size than the display window (a
+// cropped EXR), non-finite pixel values.
 // writeImage writes by the file's extension; 8-bit formats (.png, .jpg) get the values as given (callers
 // tone-map and encode first), float formats (.exr, .hdr) get linear float. Writes are atomic: a temporary
 // file in the destination folder, renamed into place only when complete.

@@ -54,35 +54,35 @@ bool readImage(const std::string& path, Image* out, std::string* error) {
     *error = path + ": image too large (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + ")";
     return false;
   }
-  // A cropped or overscanned image (an EXR whose data window is not its display window) has no defined
-  // mapping of its pixels to the frame they belong to.
-  if (spec.x != spec.full_x || spec.y != spec.full_y || spec.width != spec.full_width || spec.height != spec.full_height) {
+  // A cropped or overscanned image (an EXR whose data window is smaller or larger than its display window)
+  // has no defined mapping of its pixels to the frame they belong to. (A window of the same size at an
+  // offset, as a PNG's oFFs chunk gives, is the whole image.)
+  if (spec.width != spec.full_width || spec.height != spec.full_height) {
     *error = path + ": its data window (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " at " +
              std::to_string(spec.x) + ", " + std::to_string(spec.y) + ") is not its display window (" +
              std::to_string(spec.full_width) + "x" + std::to_string(spec.full_height) + " at " + std::to_string(spec.full_x) +
              ", " + std::to_string(spec.full_y) + "): cropped images are not supported";
     return false;
   }
-  // What a file can decode to: its pixels as float, all channels (what the readers hold while decoding),
-  // at most 64 MiB + 16384 times the file's size. Real images are far inside that (deflate, the densest of
-  // their codecs, packs at most about 1000:1, which is 4000:1 in float); a forged or truncated header is
-  // not: a 53-byte .hdr declaring 16384 x 16384 pixels took 3.2 GB of zeros before its read failed, a 10 KB
-  // EXR of 1024 channels asked for 43 GB.
-  std::error_code ec;
-  const uint64_t fileBytes = std::filesystem::file_size(path, ec);
-  const double decoded = double(pixels) * double(spec.nchannels) * 4.0;
-  if (!ec && decoded > double(64u << 20) + 16384.0 * double(fileBytes)) {
-    *error = path + ": its header declares " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " pixels of " +
-             std::to_string(spec.nchannels) + " channels (" + std::to_string(uint64_t(decoded / (1 << 20))) +
-             " MiB as float) in a file of " + std::to_string(fileBytes) + " bytes: truncated or malformed";
-    return false;
-  }
-  // At most 4 channels are read (RGBA: what any caller uses).
+  // At most 4 channels are read (RGBA: what any caller uses), in strips of rows, the pixels growing as
+  // they are decoded: a truncated or forged file fails at its first strip having cost one strip, not the
+  // whole declared image (a 53-byte .hdr declaring 16384 x 16384 pixels took 3.2 GB of zeros and 9 s
+  // before its read failed; a 10 KB EXR of 1024 channels asked for 43 GB). The declared size is no guide:
+  // valid images compress by 20,000:1 and more (DWAB, 1-bit PNG).
   const int channels = std::min(spec.nchannels, 4);
-  Image img(spec.width, spec.height, channels);
-  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
-    *error = path + ": " + in->geterror();
-    return false;
+  Image img;
+  img.width = spec.width;
+  img.height = spec.height;
+  img.channels = channels;
+  const size_t rowFloats = size_t(spec.width) * size_t(channels);
+  const int strip = int(std::max<size_t>(1, std::min<size_t>(size_t(spec.height), (size_t(16) << 20) / (rowFloats * sizeof(float)))));
+  for (int y = 0; y < spec.height; y += strip) {
+    const int rows = std::min(strip, spec.height - y);
+    img.pixels.resize(size_t(y + rows) * rowFloats);
+    if (!in->read_scanlines(0, 0, spec.y + y, spec.y + y + rows, 0, 0, channels, OIIO::TypeDesc::FLOAT, img.pixels.data() + size_t(y) * rowFloats)) {
+      *error = path + ": " + in->geterror();
+      return false;
+    }
   }
   in->close();
   for (float v : img.pixels)
