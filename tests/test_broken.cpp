@@ -868,6 +868,13 @@ TEST(Broken, PlyFiles) {
   ASSERT_EQ(s.primitives.size(), 1u);
   EXPECT_EQ(s.primitives[0].triangles, (std::vector<uint32_t>{0, 1, 2, 0, 2, 3}));
   EXPECT_EQ(s.primitives[0].positions[2][1], 1.0f);
+  // Elements after the faces are skipped (their data follows the faces').
+  testutil::writeAll(dir.file("extra.ply"), header.substr(0, header.size() - 11) + "element edge 1\nproperty int vertex1\nproperty int vertex2\nend_header\n" +
+                                                "0 0 0 1\n1 0 0 1\n1 1 0 1\n0 1 0 1\n4 0 1 2 3\n0 1\n");
+  ASSERT_TRUE(prt::loadPly(dir.file("extra.ply"), &s, &err)) << err;
+  EXPECT_EQ(s.primitives[0].triangles.size(), 6u);
+  EXPECT_FALSE(prt::loadPly(dir.file("none.ply"), &s, &err));
+  EXPECT_EQ(err, dir.file("none.ply") + ": cannot open the file");
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"ply\nformat ascii 1.0\nelement vertex 268435456\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n",
        "the header declares 268435456 vertices and 0 faces, more than its"},
@@ -875,8 +882,21 @@ TEST(Broken, PlyFiles) {
        "property uchar flags\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 3 0 1 2\n",
        "face property \"property uchar flags\" is not supported"},
       {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement edge 1\n"
-       "property int vertex1\nend_header\n0 0 0\n1 0 0\n0 1 0\n0\n",
+       "property int vertex1\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0\n3 0 1 2\n",
        "element edge is not supported here"},
+      {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face abc\n"
+       "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n",
+       "\"element face abc\": an element needs a name and a count"},
+      {"ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+       "the mesh has no vertices"},
+      {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\n"
+       "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2 7 7\n",
+       "face 0 is malformed"},
+      {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\n"
+       "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2.9\n",
+       "face 0 has a bad vertex index 2.9"},
+      {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 0\n0 1 0\n",
+       "vertex 1 has 2 values, not 3"},
       {"ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
        "only ASCII PLY is supported"},
       {"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\n"

@@ -42,14 +42,22 @@ ShLight projectEquirect(const Image& img, int bands) {
   // for every image width (a Gauss-Legendre rule per pixel aliased when the image had fewer columns than
   // bands: a constant 1x1 image gave l_6 = 0.5 at 3 bands).
   const int L = bands - 1, M = 2 * L + 1;
-  // The column boundaries' cos(k phi_i) and sin(k phi_i), i = 0 .. w, k = 0 .. L.
-  std::vector<double> cb(size_t(w + 1) * (L + 1)), sb(size_t(w + 1) * (L + 1));
-  for (int i = 0; i <= w; ++i)
-    for (int k = 0; k <= L; ++k) {
-      const double a = 2.0 * kPi * k * i / w;
-      cb[size_t(i) * (L + 1) + k] = std::cos(a);
-      sb[size_t(i) * (L + 1) + k] = std::sin(a);
+  // The column boundaries' cos(phi_i) and sin(phi_i), i = 0 .. w (16 bytes a column, less than a column of
+  // pixels); their multiples cos(k phi_i), sin(k phi_i) by angle addition, as the pixels are visited.
+  std::vector<double> cb(size_t(w) + 1), sb(size_t(w) + 1);
+  for (int i = 0; i <= w; ++i) {
+    cb[size_t(i)] = std::cos(2.0 * kPi * i / w);
+    sb[size_t(i)] = std::sin(2.0 * kPi * i / w);
+  }
+  auto multiples = [L](double c1, double s1, double* c, double* s) {
+    c[0] = 1.0;
+    s[0] = 0.0;
+    for (int k = 1; k <= L; ++k) {
+      c[k] = c[k - 1] * c1 - s[k - 1] * s1;
+      s[k] = s[k - 1] * c1 + c[k - 1] * s1;
     }
+  };
+  double left[2][kMaxBands], right[2][kMaxBands];  // [cos, sin][k] at a pixel's two boundaries
   // The DFT's sample angles.
   std::vector<double> cs(M), sn(M);
   for (int t = 0; t < M; ++t) {
@@ -65,17 +73,17 @@ ShLight projectEquirect(const Image& img, int bands) {
   for (int j = 0; j < h; ++j) {
     std::fill(R.begin(), R.end(), std::array<double, 3>{0.0, 0.0, 0.0});
     std::fill(S.begin(), S.end(), std::array<double, 3>{0.0, 0.0, 0.0});
+    const double width = 2.0 * kPi / w;
+    multiples(cb[0], sb[0], right[0], right[1]);
     for (int i = 0; i < w; ++i) {
       const float* p = img.at(i, j);
       const double rgb[3] = {p[0], img.channels >= 3 ? p[1] : p[0], img.channels >= 3 ? p[2] : p[0]};
-      const double* c0 = &cb[size_t(i) * (L + 1)];
-      const double* s0 = &sb[size_t(i) * (L + 1)];
-      const double* c1 = c0 + (L + 1);
-      const double* s1 = s0 + (L + 1);
-      const double width = 2.0 * kPi / w;
+      std::copy(right[0], right[0] + L + 1, left[0]);
+      std::copy(right[1], right[1] + L + 1, left[1]);
+      multiples(cb[size_t(i) + 1], sb[size_t(i) + 1], right[0], right[1]);
       for (int c = 0; c < 3; ++c) R[0][c] += rgb[c] * width;
       for (int k = 1; k <= L; ++k) {
-        const double ic = (s1[k] - s0[k]) / k, is = (c0[k] - c1[k]) / k;
+        const double ic = (right[1][k] - left[1][k]) / k, is = (left[0][k] - right[0][k]) / k;
         for (int c = 0; c < 3; ++c) {
           R[k][c] += rgb[c] * ic;
           S[k][c] += rgb[c] * is;
