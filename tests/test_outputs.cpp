@@ -725,7 +725,9 @@ TEST(Outputs, FileNamesThatAreNotUtf8) {
   std::filesystem::copy_file(dir.file("b.bin"), dir.file("c\xfe.bin"));
   r = run(quote(kExe) + " compare " + quote(dir.file("c\xfe.json")) + " " + quote(dir.file("b.json")) + " --format json");
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NO_THROW((void)nlohmann::json::parse(r.output.substr(r.output.find('{')))) << r.output;
+  nlohmann::json parsed;
+  EXPECT_NO_THROW(parsed = nlohmann::json::parse(r.output.substr(r.output.find('{')))) << r.output;
+  EXPECT_TRUE(parsed.is_object());
   r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("o\xfe.json")) + " --samples 4 --quiet");
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("o\xfe.bin is not UTF-8"), std::string::npos) << r.output;

@@ -4,6 +4,7 @@
 #include <tiny_gltf.h>
 
 #include "prt/gltf_decode.h"
+#include "prt/output.h"
 
 #include <algorithm>
 #include <cctype>
@@ -683,17 +684,8 @@ void Converter::run() {
 }
 
 bool readFile(const std::string& path, uint64_t limit, std::string* data, std::string* error) {
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (std::filesystem::is_directory(status)) {
-    *error = path + ": is a directory, not a glTF file";
-    return false;
-  }
-  // A FIFO or a device has no size to read it by (and a FIFO without a writer would block for ever).
-  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
-    *error = path + ": not a regular file";
-    return false;
-  }
+  *error = inputFileProblem(path, "a glTF file");
+  if (!error->empty()) return false;
   std::ifstream f(path, std::ios::binary | std::ios::ate);
   if (!f) {
     *error = path + ": cannot open the file";

@@ -148,12 +148,8 @@ bool writeLight(const std::string& path, const ShLight& light, std::string* erro
 
 bool readLight(const std::string& path, ShLight* out, std::string* error) {
   *out = ShLight();
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
-    *error = path + ": not a regular file";  // a directory, or a FIFO that would block for ever
-    return false;
-  }
+  *error = inputFileProblem(path, "a light file");
+  if (!error->empty()) return false;
   std::ifstream f(path, std::ios::binary);
   if (!f) {
     *error = path + ": cannot open the file";

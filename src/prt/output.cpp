@@ -177,6 +177,14 @@ std::string outputClobbersInput(const std::vector<std::string>& outputs, const s
   return std::string();
 }
 
+std::string inputFileProblem(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (std::filesystem::is_directory(status)) return path + ": is a directory, not " + what;
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) return path + ": not a regular file";
+  return std::string();
+}
+
 std::string manifestNameProblem(const std::string& manifestPath) {
   const std::string name = fileName(bufferPathFor(manifestPath));
   try {
@@ -261,16 +269,8 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
 
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error) {
   *out = BakeFiles();
-  std::error_code fec;
-  const auto status = std::filesystem::status(manifestPath, fec);
-  if (std::filesystem::is_directory(status)) {
-    *error = manifestPath + ": is a directory, not a manifest";
-    return false;
-  }
-  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
-    *error = manifestPath + ": not a regular file";  // a FIFO would block for ever
-    return false;
-  }
+  *error = inputFileProblem(manifestPath, "a manifest");
+  if (!error->empty()) return false;
   std::ifstream f(manifestPath, std::ios::binary);
   if (!f) {
     *error = manifestPath + ": cannot open the file";

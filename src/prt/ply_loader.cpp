@@ -8,6 +8,8 @@
 #include <sstream>
 #include <vector>
 
+#include "prt/output.h"
+
 namespace prt {
 
 bool loadPly(const std::string& path, Scene* scene, std::string* error) {
@@ -17,9 +19,12 @@ bool loadPly(const std::string& path, Scene* scene, std::string* error) {
     *scene = Scene();
     return false;
   };
+  const std::string bad = inputFileProblem(path, "a PLY file");
+  if (!bad.empty()) {
+    *error = bad;
+    return false;
+  }
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return fail("cannot open the file");
-  if (!std::filesystem::is_regular_file(path, ec)) return fail("not a regular file");
   const uint64_t fileBytes = std::filesystem::file_size(path, ec);
   std::ifstream f(path);
   if (!f || ec) return fail("cannot open the file");
