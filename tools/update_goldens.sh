@@ -15,10 +15,12 @@ TMP="$(mktemp -d)"
 trap 'rm -rf "$TMP"' EXIT
 mkdir -p "$GOLDENS"
 
-for asset in "$ROOT"/assets/*.glb "$ROOT"/assets/*.gltf; do
-  [ -e "$asset" ] || continue
-  name="$(basename "${asset%.*}")"
-  "$PRTBAKE" bake "$asset" -o "$TMP/$name.json" "${SETTINGS[@]}" --quiet
+# golden NAME ASSET FLAGS...: bakes ASSET with FLAGS, shows its difference from the current NAME golden,
+# and makes it the golden.
+golden() {
+  local name="$1" asset="$2"
+  shift 2
+  "$PRTBAKE" bake "$asset" -o "$TMP/$name.json" "$@" --quiet
   if [ -f "$GOLDENS/$name.json" ]; then
     echo "== $name: new bake vs current golden"
     "$PRTBAKE" compare "$GOLDENS/$name.json" "$TMP/$name.json" --worst 3 | tail -n 6 || true
@@ -27,26 +29,16 @@ for asset in "$ROOT"/assets/*.glb "$ROOT"/assets/*.gltf; do
   fi
   mv "$TMP/$name.bin" "$GOLDENS/$name.bin"
   mv "$TMP/$name.json" "$GOLDENS/$name.json"
+}
+
+for asset in "$ROOT"/assets/*.glb "$ROOT"/assets/*.gltf; do
+  [ -e "$asset" ] || continue
+  golden "$(basename "${asset%.*}")" "$asset" "${SETTINGS[@]}"
 done
 # Variants: the other settings (standard projection, world frame, random sampler, another seed and origin
 # offset; coherent rays with the regularised optimal projection at 5 bands), each on one asset, as
 # NAME.VARIANT.json. The test rereads their settings from the manifests as well.
-VARIANTS=(
-  "box_room.glb|standard-world-random|--bands 4 --samples 64 --projection standard --frame world --sampler random --seed 5 --origin-offset 0.0002"
-  "instanced.gltf|coherent-regularised|--bands 5 --samples 32 --coherent --regularization 0.01 --seed 11"
-)
-for v in "${VARIANTS[@]}"; do
-  IFS='|' read -r asset variant flags <<<"$v"
-  name="${asset%.*}.$variant"
-  # shellcheck disable=SC2086  # the flags are words
-  "$PRTBAKE" bake "$ROOT/assets/$asset" -o "$TMP/$name.json" $flags --quiet
-  if [ -f "$GOLDENS/$name.json" ]; then
-    echo "== $name: new bake vs current golden"
-    "$PRTBAKE" compare "$GOLDENS/$name.json" "$TMP/$name.json" --worst 3 | tail -n 6 || true
-  else
-    echo "== $name: new golden"
-  fi
-  mv "$TMP/$name.bin" "$GOLDENS/$name.bin"
-  mv "$TMP/$name.json" "$GOLDENS/$name.json"
-done
+golden box_room.standard-world-random "$ROOT/assets/box_room.glb" --bands 4 --samples 64 --projection standard --frame world \
+  --sampler random --seed 5 --origin-offset 0.0002
+golden instanced.coherent-regularised "$ROOT/assets/instanced.gltf" --bands 5 --samples 32 --coherent --regularization 0.01 --seed 11
 du -ch "$GOLDENS"/* | tail -n 1
