@@ -252,7 +252,9 @@ TEST(Broken, CorePropertiesOfTheWrongTypeOrRange) {
 
 // Every core reference resolves, including those the bake never reads (the baked glTF copies them, and a
 // dangling one made it an invalid file): materials, textures, images, samplers, skins, cameras, animations,
-// morph targets, buffer views, buffers. Each message names the object, the property and the array.
+// morph targets, buffer views, buffers, and those of the extensions that hold references (material
+// extensions' textures, texture extensions' images, punctual lights). Each message names the object, the
+// property and the array.
 TEST(Broken, DanglingReferencesAreRefusedNamingTheObject) {
   testutil::TempDir dir;
   struct Case {
@@ -295,6 +297,18 @@ TEST(Broken, DanglingReferencesAreRefusedNamingTheObject) {
                              {"samplers", {{{"input", 0}, {"output", 9}}}}}};
        },
        "animations[0].samplers[0]: output 9 does not exist (3 accessors)"},
+      // The references of extensions that hold them.
+      {[&](json& j) { j["materials"] = {{{"extensions", {{"KHR_materials_clearcoat", {{"clearcoatTexture", {{"index", 2}}}}}}}}}; },
+       "materials[0].extensions.KHR_materials_clearcoat.clearcoatTexture: index 2 does not exist (0 textures)"},
+      {[&](json& j) { j["textures"] = {{{"extensions", {{"KHR_texture_basisu", {{"source", 4}}}}}}}; },
+       "textures[0].extensions.KHR_texture_basisu: source 4 does not exist (0 images)"},
+      {[&](json& j) {
+         j["extensions"] = {{"KHR_lights_punctual", {{"lights", {{{"type", "point"}}}}}}};
+         j["nodes"][0]["extensions"] = {{"KHR_lights_punctual", {{"light", 1}}}};
+       },
+       "nodes[0].extensions.KHR_lights_punctual: light 1 does not exist (1 lights)"},
+      {[&](json& j) { j["nodes"][0]["extensions"] = {{"KHR_lights_punctual", {{"light", 0}}}}; },
+       "nodes[0].extensions.KHR_lights_punctual: light 0 does not exist (0 lights)"},
   };
   for (const Case& c : cases) {
     Doc d = triangle();
@@ -309,6 +323,7 @@ TEST(Broken, DanglingReferencesAreRefusedNamingTheObject) {
   d.j["textures"] = {{{"sampler", 0}}};
   d.j["animations"] = {{{"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "translation"}}}}}},
                         {"samplers", {{{"input", 0}, {"output", 0}}}}}};
+  d.j["materials"][0]["extensions"] = {{"KHR_materials_clearcoat", {{"clearcoatTexture", {{"index", 0}}}, {"clearcoatFactor", 1.0}}}};
   loadOk(write(dir, "r.gltf", d));
 }
 

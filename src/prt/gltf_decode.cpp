@@ -455,7 +455,8 @@ bool checkCoreProperties(const json& doc, std::string* error) {
 // (materials, textures, skins, cameras, animations, morph targets) the bake never reads, but the baked glTF
 // (--gltf) copies them, and a dangling one would make it an invalid file. Run after checkCoreProperties
 // (which has checked the types of the indices it knows); here an index that is not an integer in [0, 2^31)
-// is an error too. Indices inside extensions are the extensions' own business and are not checked.
+// is an error too. Inside extensions: the texture infos of material extensions, the images of texture
+// extensions and KHR_lights_punctual's light (the others are the extensions' own business).
 bool checkReferences(const json& doc, std::string* error) {
   auto countOf = [&](const json& parent, const char* array) {
     const auto a = parent.find(array);
@@ -506,10 +507,38 @@ bool checkReferences(const json& doc, std::string* error) {
     const auto it = o.find(key);
     return it == o.end() || !it->is_object() || ref(*it, "index", "textures", who + "." + key);
   };
+  // o.extensions.NAME, or null.
+  auto extension = [](const json& o, const char* name) -> const json* {
+    const auto e = o.find("extensions");
+    if (e == o.end() || !e->is_object()) return nullptr;
+    const auto x = e->find(name);
+    return x != e->end() && x->is_object() ? &*x : nullptr;
+  };
+  // The references of the ratified extensions that hold them: a material extension's texture infos (every
+  // KHR_materials_* names them "...Texture"), a texture's image in another format, a node's punctual light.
+  auto materialExtensions = [&](const json& o, const std::string& who) {
+    const auto e = o.find("extensions");
+    if (e == o.end() || !e->is_object()) return true;
+    for (auto x = e->begin(); x != e->end(); ++x) {
+      if (!x->is_object()) continue;
+      for (auto t = x->begin(); t != x->end(); ++t) {
+        const std::string& key = t.key();
+        if (key.size() > 7 && key.compare(key.size() - 7, 7, "Texture") == 0 &&
+            !textureInfo(*x, key.c_str(), who + ".extensions." + x.key()))
+          return false;
+      }
+    }
+    return true;
+  };
+  const json noLights = json::object();
+  const json* lights = extension(doc, "KHR_lights_punctual");
+  if (!lights) lights = &noLights;
   return each(doc, "scenes", "", [&](const json& o, const std::string& who) { return refs(o, "nodes", "nodes", who); }) &&
          each(doc, "nodes", "", [&](const json& o, const std::string& who) {
+           const json* light = extension(o, "KHR_lights_punctual");
            return ref(o, "mesh", "meshes", who) && ref(o, "camera", "cameras", who) && ref(o, "skin", "skins", who) &&
-                  refs(o, "children", "nodes", who);
+                  refs(o, "children", "nodes", who) &&
+                  (!light || ref(*light, "light", "lights", who + ".extensions.KHR_lights_punctual", lights));
          }) &&
          each(doc, "meshes", "", [&](const json& mesh, const std::string& mwho) {
            return each(mesh, "primitives", mwho + ".", [&](const json& o, const std::string& who) {
@@ -534,10 +563,16 @@ bool checkReferences(const json& doc, std::string* error) {
            return (pbr == o.end() || !pbr->is_object() ||
                    (textureInfo(*pbr, "baseColorTexture", who + ".pbrMetallicRoughness") &&
                     textureInfo(*pbr, "metallicRoughnessTexture", who + ".pbrMetallicRoughness"))) &&
-                  textureInfo(o, "normalTexture", who) && textureInfo(o, "occlusionTexture", who) && textureInfo(o, "emissiveTexture", who);
+                  textureInfo(o, "normalTexture", who) && textureInfo(o, "occlusionTexture", who) && textureInfo(o, "emissiveTexture", who) &&
+                  materialExtensions(o, who);
          }) &&
          each(doc, "textures", "", [&](const json& o, const std::string& who) {
-           return ref(o, "sampler", "samplers", who) && ref(o, "source", "images", who);
+           if (!ref(o, "sampler", "samplers", who) || !ref(o, "source", "images", who)) return false;
+           for (const char* name : {"KHR_texture_basisu", "EXT_texture_webp", "EXT_texture_avif", "MSFT_texture_dds"}) {
+             const json* x = extension(o, name);
+             if (x && !ref(*x, "source", "images", who + ".extensions." + name)) return false;
+           }
+           return true;
          }) &&
          each(doc, "images", "", [&](const json& o, const std::string& who) { return ref(o, "bufferView", "bufferViews", who); }) &&
          each(doc, "skins", "", [&](const json& o, const std::string& who) {
