@@ -4,7 +4,7 @@
 #include <tiny_gltf.h>
 
 #include "prt/gltf_decode.h"
-#include "prt/output.h"
+#include "prt/input_file.h"
 
 #include <algorithm>
 #include <cctype>

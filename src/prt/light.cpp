@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "prt/input_file.h"
 #include "prt/json_read.h"
 #include "prt/output.h"
 #include "prt/sampling.h"

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "prt/input_file.h"
 #include "prt/json_read.h"
 #include "prt/sh.h"
 
@@ -174,14 +175,6 @@ std::string outputClobbersInput(const std::vector<std::string>& outputs, const s
         return o + ": is one of the files this command reads" + (o == i ? std::string() : " (" + i + ")") +
                "; refusing to overwrite it";
     }
-  return std::string();
-}
-
-std::string inputFileProblem(const std::string& path, const std::string& what) {
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (std::filesystem::is_directory(status)) return path + ": is a directory, not " + what;
-  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) return path + ": not a regular file";
   return std::string();
 }
 

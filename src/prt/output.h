@@ -38,11 +38,6 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
 // message naming both; empty when none is. Outputs that do not exist yet are never inputs.
 std::string outputClobbersInput(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs);
 
-// Empty, or why path cannot be read as an input (`what`: "a glTF file", "a manifest", ...): "is a directory,
-// not WHAT", or "not a regular file" (a FIFO, whose open would wait for a writer for ever, or a device).
-// A path that does not exist is left to the caller's open, which says so.
-std::string inputFileProblem(const std::string& path, const std::string& what);
-
 // OUT.bin for OUT.json (and OUT.json.bin for a manifest path without the .json extension).
 std::string bufferPathFor(const std::string& manifestPath);
 // Empty, or why a bake cannot be written under manifestPath: the manifest names its buffer in JSON text,

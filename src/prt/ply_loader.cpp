@@ -8,7 +8,7 @@
 #include <sstream>
 #include <vector>
 
-#include "prt/output.h"
+#include "prt/input_file.h"
 
 namespace prt {
 
