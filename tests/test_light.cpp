@@ -110,8 +110,7 @@ TEST(Light, EvaluateLightReconstructsTheEnvironment) {
 // Gauss-Legendre rule per pixel aliased: a constant 1x1 image gave l_6 = 0.5 at 3 bands, l_i up to 3.1 at
 // 8). A constant image of any size gives exactly c sqrt(4 pi) and zeros; a 2-column image bright in its
 // left column (phi in [0, pi]: z >= 0) gives the +Z hemisphere's integrals, from the exact product
-// quadrature of that zone (y-integration is the projection's 4-point rule per row, not exact for the
-// rows' sqrt(1 - y^2) factors near the poles: hence a tolerance).
+// quadrature of that zone.
 TEST(Light, NarrowImagesIntegratePhiExactly) {
   for (const auto& size : std::vector<std::pair<int, int>>{{1, 1}, {2, 1}, {3, 2}, {4, 2}, {7, 3}}) {
     const prt::ShLight l = prt::projectEquirect(constantImage(size.first, size.second, 0.5f, 1.0f, 2.0f), prt::kMaxBands);
@@ -134,7 +133,42 @@ TEST(Light, NarrowImagesIntegratePhiExactly) {
   EXPECT_NEAR(expect[0], 2 * kPi / std::sqrt(4 * kPi), 1e-12);
   double worst = 0.0;
   for (int i = 0; i < nc; ++i) worst = std::max(worst, std::abs(l.rgb[i][0] - expect[i]));
-  EXPECT_LT(worst, 1e-7) << "worst coefficient error";  // measured 1.4e-8 (the Gauss-Legendre rule per pixel: 1.09)
+  EXPECT_LT(worst, 1e-12) << "worst coefficient error";  // (a Gauss-Legendre rule per pixel: 1.09)
+}
+
+// Any image, not only one constant per row, is projected exactly (to rounding): against an independent
+// rule, a 24 x 24 Gauss-Legendre product rule in (theta, phi) over each pixel with the sin(theta) weight
+// (exact for these trigonometric integrands far below rounding), on small images of arbitrary values, where
+// a pixel spans up to 2 pi / 3 in phi and pi / 2 in theta.
+TEST(Light, ArbitraryImagesAreProjectedExactly) {
+  const int bands = prt::kMaxBands, nc = prt::shCount(bands);
+  for (const auto& size : std::vector<std::pair<int, int>>{{3, 2}, {5, 3}, {2, 1}, {16, 8}}) {
+    const int w = size.first, h = size.second;
+    prt::Image img(w, h, 3);
+    uint32_t state = 12345;
+    for (float& v : img.pixels) {
+      state = state * 1664525u + 1013904223u;
+      v = float(state >> 8) / float(1 << 24);
+    }
+    const prt::ShLight l = prt::projectEquirect(img, bands);
+    std::vector<double> ref(size_t(nc) * 3, 0.0);
+    double y[prt::kMaxCoefficients];
+    for (int j = 0; j < h; ++j)
+      for (int i = 0; i < w; ++i) {
+        const prt::GaussLegendre gt(24, kPi * j / h, kPi * (j + 1) / h), gp(24, 2 * kPi * i / w, 2 * kPi * (i + 1) / w);
+        for (int a = 0; a < 24; ++a)
+          for (int b = 0; b < 24; ++b) {
+            const double t = gt.node(a), p = gp.node(b), wt = gt.weight(a) * gp.weight(b) * std::sin(t);
+            prt::shEvaluate(bands, std::sin(t) * std::cos(p), std::cos(t), std::sin(t) * std::sin(p), y);
+            for (int n = 0; n < nc; ++n)
+              for (int c = 0; c < 3; ++c) ref[size_t(n) * 3 + size_t(c)] += wt * y[n] * img.at(i, j)[c];
+          }
+      }
+    double worst = 0.0;
+    for (int n = 0; n < nc; ++n)
+      for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(l.rgb[size_t(n)][size_t(c)] - ref[size_t(n) * 3 + size_t(c)]));
+    EXPECT_LT(worst, 1e-12) << w << "x" << h;
+  }
 }
 
 // A single bright texel: l_i = I * integral over the texel of Y_i, approximately I * Omega * Y_i(centre).

@@ -68,9 +68,22 @@ ShLight projectEquirect(const Image& img, int bands) {
   // Per row: R[k][c] = sum over pixels of radiance_c * integral of cos(k phi) (k = 0 .. L), and
   // S[k][c] the same with sin(k phi).
   std::vector<std::array<double, 3>> R(L + 1), S(L + 1);
-  // Per y node: f[t][i] = Y_i at sample t.
+  // Per theta node: f[t][i] = Y_i at sample t.
   std::vector<double> f(size_t(M) * nc);
-  constexpr int q = 4;  // Gauss-Legendre points per row in y = cos(theta) (see light.h)
+  // theta: each row's integral is one of theta in [theta_j, theta_j+1] (solid angle sin(theta) dtheta
+  // dphi), whose integrands, Y_i's Fourier coefficients times sin(theta), are trigonometric polynomials of
+  // degree <= D = bands in theta. A q-point Gauss-Legendre rule on an interval of length d errs by at most
+  // d^(2q+1) (q!)^4 / ((2q+1) ((2q)!)^3) max|g^(2q)| (Abramowitz and Stegun 25.4.30), and |g^(2q)| <= D^2q
+  // max|g| here: q is the least (at least 4) that takes that below 1e-15 of the integrand, 4 for the usual
+  // 1024 rows and up to 22 for a single row. (In y = cos(theta) the odd Fourier terms carry sqrt(1 - y^2),
+  // which no polynomial rule integrates exactly: a 4-point rule there was 5e-3 off on 2-row images.)
+  const double rowAngle = kPi / h;
+  auto errorBound = [&](int n) {
+    return std::exp((2 * n + 1) * std::log(rowAngle) + 4 * std::lgamma(n + 1.0) + 2 * n * std::log(double(bands)) -
+                    std::log(2.0 * n + 1) - 3 * std::lgamma(2 * n + 1.0));
+  };
+  int q = 4;
+  while (q < 64 && errorBound(q) > 1e-15) ++q;
   for (int j = 0; j < h; ++j) {
     std::fill(R.begin(), R.end(), std::array<double, 3>{0.0, 0.0, 0.0});
     std::fill(S.begin(), S.end(), std::array<double, 3>{0.0, 0.0, 0.0});
@@ -91,10 +104,9 @@ ShLight projectEquirect(const Image& img, int bands) {
         }
       }
     }
-    // Solid angle is dy dphi: the row's y in [cos(pi (j + 1) / h), cos(pi j / h)].
-    const GaussLegendre gy(q, std::cos(kPi * (j + 1) / h), std::cos(kPi * j / h));
+    const GaussLegendre gt(q, rowAngle * j, rowAngle * (j + 1));
     for (int a = 0; a < q; ++a) {
-      const double y = gy.node(a), r = std::sqrt(std::max(0.0, 1.0 - y * y));
+      const double y = std::cos(gt.node(a)), r = std::sin(gt.node(a)), weight = gt.weight(a) * r;
       for (int t = 0; t < M; ++t) shEvaluate(bands, r * cs[t], y, r * sn[t], &f[size_t(t) * nc]);
       for (int n = 0; n < nc; ++n) {
         // The Fourier coefficients of Y_n on this circle, and its integral against the row.
@@ -111,7 +123,7 @@ ShLight projectEquirect(const Image& img, int bands) {
           bk *= 2.0 / M;
           for (int c = 0; c < 3; ++c) acc[c] += ak * R[k][c] + (k == 0 ? 0.0 : bk * S[k][c]);
         }
-        for (int c = 0; c < 3; ++c) light.rgb[n][c] += gy.weight(a) * acc[c];
+        for (int c = 0; c < 3; ++c) light.rgb[n][c] += weight * acc[c];
       }
     }
   }

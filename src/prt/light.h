@@ -16,15 +16,15 @@
 // the image is not mirrored: moving right in the image turns right.
 //
 // Projection: the image is the piecewise-constant function of its pixels, and each pixel's integral of
-// L Y_i is taken over the pixel's exact extent in (y = cos(theta), phi), since the solid angle is dy dphi
-// (a pixel of row j covers (2 pi / W) (cos(theta_j) - cos(theta_j+1)): the sin(theta) weighting is exact,
-// not a per-row approximation). In phi the integral is exact: on a circle of latitude every Y_i of band
-// l < bands is a trigonometric polynomial of degree <= bands - 1 in phi, whose coefficients a discrete
-// Fourier transform of 2 bands - 1 samples gives exactly, and whose integral over each pixel is closed-form.
-// In y a 4-point Gauss-Legendre rule per row. Whole rows integrate exactly: over the full circle only the
-// part of Y_i zonal about +Y survives, a polynomial of degree <= 7 in y, which the 4-point rule integrates
-// exactly. So an image that is constant per row (a constant sky, a sky bright above the horizon only) is
-// projected exactly up to rounding, at any band count and any image size (1 x 1 included).
+// L Y_i is taken over the pixel's exact extent in (theta, phi), with the solid angle sin(theta) dtheta dphi
+// (a pixel of row j covers (2 pi / W) (cos(theta_j) - cos(theta_j+1))). In phi the integral is exact: on a
+// circle of latitude every Y_i of band l < bands is a trigonometric polynomial of degree <= bands - 1 in
+// phi, whose coefficients a discrete Fourier transform of 2 bands - 1 samples gives exactly, and whose
+// integral over each pixel is closed-form. In theta the integrands (those coefficients times sin(theta))
+// are trigonometric polynomials of degree <= bands, integrated per row by a Gauss-Legendre rule with as many
+// points as its error bound needs to be below rounding (4 for the usual 1024 rows, up to 22 for a single
+// row). So every image, of any size (1 x 1 included), is projected exactly up to rounding (tested against
+// an independent rule to 1e-12).
 #pragma once
 
 #include <array>
