@@ -76,7 +76,7 @@ ShLight projectEquirect(const Image& img, int bands) {
   // d^(2q+1) (q!)^4 / ((2q+1) ((2q)!)^3) max|g^(2q)| (Abramowitz and Stegun 25.4.30), and |g^(2q)| <= D^2q
   // max|g| here: q is the least (at least 4) that takes that below 1e-15 of the integrand, 4 for the usual
   // 1024 rows and up to 22 for a single row. (In y = cos(theta) the odd Fourier terms carry sqrt(1 - y^2),
-  // which no polynomial rule integrates exactly: a 4-point rule there was 5e-3 off on 2-row images.)
+  // which no polynomial rule integrates exactly: a 4-point rule there was up to 0.4 off on a 2 x 1 image.)
   const double rowAngle = kPi / h;
   auto errorBound = [&](int n) {
     return std::exp((2 * n + 1) * std::log(rowAngle) + 4 * std::lgamma(n + 1.0) + 2 * n * std::log(double(bands)) -
