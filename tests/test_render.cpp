@@ -88,6 +88,16 @@ prt::RenderSettings small() {
   return rs;
 }
 
+// small(), albedo 0.5, looking straight down at planeScene() from above its centre: every pixel sees it.
+prt::RenderSettings lookingDownAtThePlane() {
+  prt::RenderSettings rs = small();
+  rs.albedo = 0.5;
+  rs.lookAt = true;
+  rs.eye = {1, 2, 1.001};
+  rs.target = {1, 0, 1};
+  return rs;
+}
+
 }  // namespace
 
 // An unoccluded plane under a constant sky c with albedo a: L_out = a/pi * c * pi = a c exactly, for the
@@ -96,11 +106,7 @@ prt::RenderSettings small() {
 TEST(Render, UnoccludedPlaneUnderConstantSkyIsAlbedoTimesRadiance) {
   const prt::Scene scene = planeScene();
   const prt::ShLight light = constantLight(3, 0.5, 1.0, 2.0);
-  prt::RenderSettings rs = small();
-  rs.albedo = 0.5;
-  rs.lookAt = true;
-  rs.eye = {1, 2, 1.001};
-  rs.target = {1, 0, 1};
+  prt::RenderSettings rs = lookingDownAtThePlane();
   prt::BakeSettings bs;
   bs.samples = 256;
   for (prt::Projection p : {prt::Projection::Standard, prt::Projection::Optimal}) {
@@ -129,11 +135,7 @@ TEST(Render, UnoccludedPlaneUnderConstantSkyIsAlbedoTimesRadiance) {
 // The plane's transfer is a 256-ray estimate: the tolerance (measured: 2.2e-5; upside down: 1.0).
 TEST(Render, UpFacingPlaneUnderSkyAboveOrBelowTheHorizon) {
   const prt::Scene scene = planeScene();
-  prt::RenderSettings rs = small();
-  rs.albedo = 0.5;
-  rs.lookAt = true;
-  rs.eye = {1, 2, 1.001};
-  rs.target = {1, 0, 1};
+  const prt::RenderSettings rs = lookingDownAtThePlane();
   prt::BakeSettings bs;
   bs.samples = 256;
   for (bool above : {true, false}) {
