@@ -371,18 +371,7 @@ bool checkCoreProperties(const json& doc, std::string* error) {
       return false;
     }
   }
-  // The references tinygltf itself checks, with messages that name the object (its own do not).
-  auto countOf = [&](const char* array) {
-    const auto a = doc.find(array);
-    return a != doc.end() && a->is_array() ? a->size() : size_t(0);
-  };
-  auto exists = [&](const json& o, const char* key, const char* array, const std::string& who) {
-    const auto it = o.find(key);
-    if (it == o.end() || !it->is_number_unsigned() || it->get<uint64_t>() < countOf(array)) return true;
-    *error = who + ": " + key + " " + it->dump() + " does not exist (" + std::to_string(countOf(array)) + " " + array + ")";
-    return false;
-  };
-  if (!check(doc, "the document", {{"scene", Index}}) || !exists(doc, "scene", "scenes", "the document")) return false;
+  if (!check(doc, "the document", {{"scene", Index}})) return false;
   return each(doc, "scenes", "", [&](const json& o, const std::string& who) { return check(o, who, {{"nodes", Indices}}); }) &&
          each(doc, "nodes", "", [&](const json& o, const std::string& who) {
            if (!check(o, who, {{"mesh", Index}, {"camera", Index}, {"skin", Index}, {"children", Indices}, {"matrix", Number16},
@@ -404,9 +393,7 @@ bool checkCoreProperties(const json& doc, std::string* error) {
          }) &&
          each(doc, "meshes", "", [&](const json& mesh, const std::string& mwho) {
            return each(mesh, "primitives", mwho + ".", [&](const json& o, const std::string& who) {
-             if (!check(o, who, {{"attributes", Object}, {"indices", Index}, {"material", Index}, {"mode", Index}}) ||
-                 !exists(o, "indices", "accessors", who))
-               return false;
+             if (!check(o, who, {{"attributes", Object}, {"indices", Index}, {"material", Index}, {"mode", Index}})) return false;
              const auto attributes = o.find("attributes");
              if (attributes != o.end())
                for (auto it = attributes->begin(); it != attributes->end(); ++it) {
@@ -414,7 +401,6 @@ bool checkCoreProperties(const json& doc, std::string* error) {
                    *error = who + ".attributes: " + it.key() + " " + it.value().dump() + " is not " + describe(Index);
                    return false;
                  }
-                 if (!exists(*attributes, it.key().c_str(), "accessors", who + ".attributes")) return false;
                }
              return true;
            });
@@ -451,7 +437,8 @@ bool checkCoreProperties(const json& doc, std::string* error) {
 }
 
 // Every index of the core schema refers to an element that exists (what the glTF validator reports as an
-// unresolved reference). The loader checks the ones the bake reads again where it reads them; the rest
+// unresolved reference), with messages that name the object (tinygltf's own, for the few it checks, do not).
+// The loader checks the ones the bake reads again where it reads them; the rest
 // (materials, textures, skins, cameras, animations, morph targets) the bake never reads, but the baked glTF
 // (--gltf) copies them, and a dangling one would make it an invalid file. Run after checkCoreProperties
 // (which has checked the types of the indices it knows); here an index that is not an integer in [0, 2^31)
@@ -533,7 +520,14 @@ bool checkReferences(const json& doc, std::string* error) {
   const json noLights = json::object();
   const json* lights = extension(doc, "KHR_lights_punctual");
   if (!lights) lights = &noLights;
-  return each(doc, "scenes", "", [&](const json& o, const std::string& who) { return refs(o, "nodes", "nodes", who); }) &&
+  // Every value of a map of attributes (a primitive's, a morph target's) is an accessor.
+  auto accessorMap = [&](const json& map, const std::string& who) {
+    for (auto it = map.begin(); it != map.end(); ++it)
+      if (!ref(map, it.key().c_str(), "accessors", who)) return false;
+    return true;
+  };
+  return ref(doc, "scene", "scenes", "the document") &&
+         each(doc, "scenes", "", [&](const json& o, const std::string& who) { return refs(o, "nodes", "nodes", who); }) &&
          each(doc, "nodes", "", [&](const json& o, const std::string& who) {
            const json* light = extension(o, "KHR_lights_punctual");
            return ref(o, "mesh", "meshes", who) && ref(o, "camera", "cameras", who) && ref(o, "skin", "skins", who) &&
@@ -542,12 +536,11 @@ bool checkReferences(const json& doc, std::string* error) {
          }) &&
          each(doc, "meshes", "", [&](const json& mesh, const std::string& mwho) {
            return each(mesh, "primitives", mwho + ".", [&](const json& o, const std::string& who) {
-             return ref(o, "material", "materials", who) &&
-                    each(o, "targets", who + ".", [&](const json& t, const std::string& twho) {
-                      for (auto it = t.begin(); it != t.end(); ++it)
-                        if (!ref(t, it.key().c_str(), "accessors", twho)) return false;
-                      return true;
-                    });
+             const auto attributes = o.find("attributes");
+             return ref(o, "indices", "accessors", who) &&
+                    (attributes == o.end() || !attributes->is_object() || accessorMap(*attributes, who + ".attributes")) &&
+                    ref(o, "material", "materials", who) &&
+                    each(o, "targets", who + ".", [&](const json& t, const std::string& twho) { return accessorMap(t, twho); });
            });
          }) &&
          each(doc, "accessors", "", [&](const json& o, const std::string& who) {
