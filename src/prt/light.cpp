@@ -84,6 +84,7 @@ ShLight projectEquirect(const Image& img, int bands) {
   };
   int q = 4;
   while (q < 64 && errorBound(q) > 1e-15) ++q;
+  const GaussLegendre gt(q, 0.0, rowAngle);  // every row's rule, shifted by rowAngle * j
   for (int j = 0; j < h; ++j) {
     std::fill(R.begin(), R.end(), std::array<double, 3>{0.0, 0.0, 0.0});
     std::fill(S.begin(), S.end(), std::array<double, 3>{0.0, 0.0, 0.0});
@@ -104,9 +105,9 @@ ShLight projectEquirect(const Image& img, int bands) {
         }
       }
     }
-    const GaussLegendre gt(q, rowAngle * j, rowAngle * (j + 1));
     for (int a = 0; a < q; ++a) {
-      const double y = std::cos(gt.node(a)), r = std::sin(gt.node(a)), weight = gt.weight(a) * r;
+      const double theta = rowAngle * j + gt.node(a);
+      const double y = std::cos(theta), r = std::sin(theta), weight = gt.weight(a) * r;
       for (int t = 0; t < M; ++t) shEvaluate(bands, r * cs[t], y, r * sn[t], &f[size_t(t) * nc]);
       for (int n = 0; n < nc; ++n) {
         // The Fourier coefficients of Y_n on this circle, and its integral against the row.
