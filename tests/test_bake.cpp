@@ -157,6 +157,42 @@ TEST(Bake, UnoccludedVertexOptimalReproducesClampedCosine) {
   }
 }
 
+// The generated shapes (the bundled samples and many tests are made of them): every index in range, every
+// vertex on a triangle (a vertex on none is not baked), and every triangle wound so that its face normal
+// points along its vertices' normals (outward, or inward for a room).
+TEST(Procedural, EveryVertexIsOnATriangleWoundAlongItsNormals) {
+  const std::vector<std::pair<std::string, GltfPrimitiveData>> shapes{
+      {"sphere 2x3", uvSphere({0, 0, 0}, 1.0, 2, 3)},
+      {"sphere 8x16", uvSphere({1, 2, 3}, 0.5, 8, 16)},
+      {"sphere 32x64", uvSphere({0, 1, 0}, 1.0, 32, 64)},
+      {"grid", grid({-1, 0, 1}, {2, 0, 0}, {0, 0, -2}, 5, 3)},
+      {"box", box({-1, 0, -1}, {1, 2, 1}, 3, false)},
+      {"room", box({-2, 0, -2}, {2, 2.5, 2}, 4, true, 4)},
+      {"knot", torusKnot(2, 3, 1.0, 0.45, 0.22, 64, 8)}};
+  for (const auto& [name, d] : shapes) {
+    SCOPED_TRACE(name);
+    ASSERT_EQ(d.normals.size(), d.positions.size());
+    ASSERT_EQ(d.indices.size() % 3, 0u);
+    std::vector<int> uses(d.positions.size(), 0);
+    for (size_t t = 0; t < d.indices.size(); t += 3) {
+      const uint32_t a = d.indices[t], b = d.indices[t + 1], c = d.indices[t + 2];
+      ASSERT_LT(std::max({a, b, c}), d.positions.size());
+      ++uses[a], ++uses[b], ++uses[c];
+      const Vec3f &pa = d.positions[a], &pb = d.positions[b], &pc = d.positions[c];
+      const double e1[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]}, e2[3] = {pc[0] - pa[0], pc[1] - pa[1], pc[2] - pa[2]};
+      const double f[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+      double dot = 0;
+      for (uint32_t v : {a, b, c})
+        for (int i = 0; i < 3; ++i) dot += f[i] * d.normals[v][i];
+      EXPECT_GT(dot, 0.0) << "triangle " << t / 3;
+    }
+    for (size_t v = 0; v < uses.size(); ++v) EXPECT_GT(uses[v], 0) << "vertex " << v << " is on no triangle";
+  }
+  // The sphere's layout: segments + 1 vertices on each ring between the poles, segments at each pole.
+  EXPECT_EQ(uvSphere({0, 0, 0}, 1.0, 32, 64).positions.size(), size_t(31 * 65 + 2 * 64));
+  EXPECT_EQ(uvSphere({0, 0, 0}, 1.0, 32, 64).indices.size(), size_t(3 * 2 * 64 * 31));
+}
+
 TEST(Bake, VertexInsideAClosedBoxIsExactlyZero) {
   Scene scene;
   testutil::addInstance(scene, box({-3, -3, -3}, {3, 3, 3}, 2, /*inward=*/false));

@@ -29,23 +29,32 @@ void appendPrimitive(GltfPrimitiveData& a, const GltfPrimitiveData& b) {
 
 GltfPrimitiveData uvSphere(const Vec3d& c, double radius, int rings, int segments) {
   GltfPrimitiveData p;
-  for (int i = 0; i <= rings; ++i) {
-    const double theta = kPi * i / rings;
-    for (int j = 0; j <= segments; ++j) {
-      const double phi = 2.0 * kPi * j / segments;
-      // glTF is +Y up: poles on the y axis.
-      const Vec3d n{std::sin(theta) * std::cos(phi), std::cos(theta), -std::sin(theta) * std::sin(phi)};
-      p.positions.push_back(f3(add(c, mul(n, radius))));
-      p.normals.push_back(f3(n));
-    }
-  }
+  // Vertex (i, j) at theta = pi i / rings, phi = 2 pi j / segments. The rings between the poles have
+  // segments + 1 vertices (the seam column twice); each pole has segments, one apex for each column's
+  // triangle, so that every vertex is on a triangle.
+  auto vertex = [&](int i, int j) {
+    const double theta = kPi * i / rings, phi = 2.0 * kPi * j / segments;
+    // glTF is +Y up: poles on the y axis.
+    const Vec3d n{std::sin(theta) * std::cos(phi), std::cos(theta), -std::sin(theta) * std::sin(phi)};
+    p.positions.push_back(f3(add(c, mul(n, radius))));
+    p.normals.push_back(f3(n));
+  };
   const int row = segments + 1;
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const uint32_t a = uint32_t(i * row + j), b = a + 1, d = uint32_t((i + 1) * row + j), e = d + 1;
-      if (i != 0) p.indices.insert(p.indices.end(), {a, d, b});
-      if (i != rings - 1) p.indices.insert(p.indices.end(), {b, d, e});
+  for (int j = 0; j < segments; ++j) vertex(0, j);
+  for (int i = 1; i < rings; ++i)
+    for (int j = 0; j <= segments; ++j) vertex(i, j);
+  for (int j = 0; j < segments; ++j) vertex(rings, j);
+  // Index of ring vertex (i, j), 1 <= i < rings, and of the poles' apexes.
+  auto ring = [&](int i, int j) { return uint32_t(segments + (i - 1) * row + j); };
+  const uint32_t south = uint32_t(segments + (rings - 1) * row);
+  for (int j = 0; j < segments; ++j) {
+    p.indices.insert(p.indices.end(), {uint32_t(j), ring(1, j), ring(1, j + 1)});
+    for (int i = 1; i + 1 < rings; ++i) {
+      const uint32_t a = ring(i, j), b = ring(i, j + 1), d = ring(i + 1, j), e = ring(i + 1, j + 1);
+      p.indices.insert(p.indices.end(), {a, d, b, b, d, e});
     }
+    p.indices.insert(p.indices.end(), {ring(rings - 1, j), south + uint32_t(j), ring(rings - 1, j + 1)});
+  }
   return p;
 }
 
@@ -112,7 +121,7 @@ GltfPrimitiveData torusKnot(int p, int q, double R, double r, double tube, int s
   for (int i = 0; i < segments; ++i)
     for (int j = 0; j < sides; ++j) {
       const uint32_t a = uint32_t(i * row + j), b = a + 1, c = uint32_t((i + 1) * row + j), d = c + 1;
-      out.indices.insert(out.indices.end(), {a, c, b, b, c, d});
+      out.indices.insert(out.indices.end(), {a, b, c, b, d, c});  // counter-clockwise seen from outside
     }
   return out;
 }

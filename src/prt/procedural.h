@@ -7,7 +7,8 @@
 
 namespace prt {
 
-// A UV sphere: rings >= 2 latitude bands, segments >= 3 longitude steps; poles have their own vertex rings.
+// A UV sphere: rings >= 2 latitude bands, segments >= 3 longitude steps; each pole has one vertex per
+// longitude step (the apex of that step's triangle), so every vertex is on a triangle.
 GltfPrimitiveData uvSphere(const Vec3d& center, double radius, int rings, int segments);
 
 // A parallelogram origin + s u + t v, s, t in [0, 1], split in nu x nv quads; normal along u x v.
