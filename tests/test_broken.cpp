@@ -642,6 +642,22 @@ TEST(Broken, DegenerateTrianglesAndZeroNormalsAreRepairedWithAWarning) {
   EXPECT_NEAR(n[0], 0.0, 1e-6);
   EXPECT_NEAR(n[1], 0.0, 1e-6);
   EXPECT_NEAR(n[2], 1.0, 1e-6);
+  // Vertex 3 is on no triangle once the degenerate ones are dropped: its own normal does not make it baked
+  // (it was baked as if it saw the sky, and not counted). The others see the whole sky.
+  prt::PipelineOptions o;
+  o.input = dir.file("deg.gltf");
+  o.output = dir.file("deg.json");
+  o.settings.samples = 64;
+  o.settings.projection = prt::Projection::Standard;
+  const prt::PipelineResult r = prt::runBakePipeline(o);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.bake.unbakeableVertices, 1u);
+  EXPECT_NE(std::find(r.warnings.begin(), r.warnings.end(),
+                      "1 vertex(es) on no non-degenerate triangle or without a usable normal: zero transfer"),
+            r.warnings.end());
+  const int nc = r.bake.coefficientCount;
+  for (int v = 0; v < 3; ++v) EXPECT_NEAR(r.bake.coefficients[size_t(v * nc)], std::sqrt(testutil::kPi) / 2, 0.02) << v;
+  for (int i = 0; i < nc; ++i) EXPECT_EQ(r.bake.coefficients[size_t(3 * nc + i)], 0.0f) << i;
 }
 
 namespace {

@@ -345,6 +345,9 @@ TEST(Goldens, FreshBakesMatchTheGoldens) {
     o.settings.regularization = golden.regularization;
     const auto r = prt::runBakePipeline(o);
     ASSERT_TRUE(r.ok) << r.error;
+    // The project's own samples are clean: nothing to warn about (the sphere had two unused pole vertices).
+    EXPECT_EQ(r.warnings, std::vector<std::string>()) << golden.input;
+    EXPECT_EQ(r.bake.unbakeableVertices, 0u) << golden.input;
     prt::BakeFiles fresh;
     ASSERT_TRUE(prt::readBake(o.output, &fresh, &error)) << error;
     const prt::CompareSettings tolerance;  // the CLI's defaults

@@ -184,6 +184,7 @@ struct Baker::State {
   std::vector<FrameTransforms> frames;             // per instance
   std::vector<double> diagonals;                   // per instance
   std::vector<std::vector<Vec3f>> inward;          // per primitive
+  std::vector<std::vector<uint8_t>> onTriangle;    // per primitive: 1 for a vertex of one of its triangles
   std::vector<size_t> firstVertex;                 // per instance, in the output
   // Coherent bakes only: vertex indices within their instance, group by group, and the groups with a vertex
   // in the shard. Otherwise every vertex of the shard is a group of its own, found from its index alone.
@@ -199,7 +200,7 @@ namespace {
 // The per-vertex ray setup: origin and the frame taking local sample directions to world space.
 struct VertexSetup {
   bool inRange = false;  // in the shard being baked (all vertices unless sharded)
-  bool valid = false;    // in range and bakeable (a usable normal)
+  bool valid = false;    // in range and bakeable (on a triangle, with a usable normal)
   float org[3];
   float f[3][3];      // world frame Q G (float, for ray directions)
   double g[3][3];     // tangent frame in mesh-rotation coordinates (columns t', b', n)
@@ -211,7 +212,9 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
   const Instance& inst = st.scene->instances[instanceIndex];
   const Primitive& prim = st.scene->primitives[inst.primitive];
   const FrameTransforms& ft = st.frames[instanceIndex];
-  if (prim.normals.size() != prim.positions.size()) return vs;
+  // A vertex of no triangle (the loader keeps only non-degenerate ones) is drawn nowhere: not baked, even
+  // with a normal of its own.
+  if (prim.normals.size() != prim.positions.size() || !st.onTriangle[inst.primitive][v]) return vs;
   const Vec3f& pm = prim.positions[v];
   const Vec3f& nm = prim.normals[v];
   const Vec3d pw = inst.world.transformPoint({pm[0], pm[1], pm[2]});
@@ -507,7 +510,12 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
     }
     st.sums = SumTree(std::move(rows), n, int(nc));
   }
-  for (const Primitive& prim : scene.primitives) st.inward.push_back(inwardDirections(prim));
+  for (const Primitive& prim : scene.primitives) {
+    st.inward.push_back(inwardDirections(prim));
+    std::vector<uint8_t> on(prim.positions.size(), 0);
+    for (uint32_t v : prim.triangles) on[v] = 1;
+    st.onTriangle.push_back(std::move(on));
+  }
 
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const Instance& inst = scene.instances[i];

@@ -52,8 +52,9 @@
 // vertex's triangles, off the planes of neighbouring faces through the vertex (box corners, split-normal
 // creases, objects resting on a floor): rays along those planes are then decided robustly, not by rounding.
 //
-// Vertices that cannot be baked (zero or non-finite normal, e.g. not used by any non-degenerate triangle)
-// get all-zero coefficients and are counted in BakeResult::unbakeableVertices.
+// Vertices that cannot be baked (on no triangle of their primitive, whose triangles are the non-degenerate
+// ones, or with a zero or non-finite normal) get all-zero coefficients and are counted in
+// BakeResult::unbakeableVertices.
 #pragma once
 
 #include <atomic>

@@ -10,7 +10,7 @@ namespace prt {
 void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings) {
   if (result.unbakeableVertices)
     warnings->push_back(std::to_string(result.unbakeableVertices) +
-                        " vertex(es) have no usable normal (not on any non-degenerate triangle): zero transfer");
+                        " vertex(es) on no non-degenerate triangle or without a usable normal: zero transfer");
 }
 
 PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* progress) {
