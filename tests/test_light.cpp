@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 #include <sys/stat.h>
 
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -30,6 +31,40 @@ prt::Image constantImage(int w, int h, float r, float g, float b) {
       p[2] = b;
     }
   return img;
+}
+
+// A PNG of w x h 8-bit RGB pixels (x, y, 10 x + y) with an oFFs chunk placing it at (ox, oy), written by
+// hand (the tools here cannot write oFFs): zlib data of stored deflate blocks, so no compressor is needed.
+std::string pngWithOffset(int w, int h, int ox, int oy) {
+  auto be32 = [](uint32_t v) { return std::string{char(v >> 24), char(v >> 16), char(v >> 8), char(v)}; };
+  auto crc32 = [](const std::string& bytes) {
+    uint32_t c = 0xffffffffu;
+    for (unsigned char b : bytes) {
+      c ^= b;
+      for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xffffffffu;
+  };
+  auto chunk = [&](const std::string& type, const std::string& data) {
+    return be32(uint32_t(data.size())) + type + data + be32(crc32(type + data));
+  };
+  std::string raw;  // filter byte 0, then the row's pixels
+  for (int y = 0; y < h; ++y) {
+    raw += char(0);
+    for (int x = 0; x < w; ++x) raw += {char(x), char(y), char(10 * x + y)};
+  }
+  assert(raw.size() < 65536);
+  uint32_t a = 1, b = 0;  // Adler-32
+  for (unsigned char c : raw) {
+    a = (a + c) % 65521;
+    b = (b + a) % 65521;
+  }
+  const uint16_t len = uint16_t(raw.size());
+  const std::string zlib = std::string{char(0x78), char(0x01), char(1), char(len & 0xff), char(len >> 8), char(~len & 0xff),
+                                       char((~len >> 8) & 0xff)} + raw + be32((b << 16) | a);
+  const std::string ihdr = be32(uint32_t(w)) + be32(uint32_t(h)) + std::string{char(8), char(2), char(0), char(0), char(0)};
+  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr) + chunk("oFFs", be32(uint32_t(ox)) + be32(uint32_t(oy)) + std::string(1, char(0))) +
+         chunk("IDAT", zlib) + chunk("IEND", "");
 }
 
 }  // namespace
@@ -266,6 +301,15 @@ TEST(Light, ImagesTheReaderRefusesOrTrims) {
   ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,1,1 32x16 3 -d float --crop 16x8+0+0 -o " + testutil::quote(dir.file("crop.exr"))).status, 0);
   EXPECT_FALSE(prt::readImage(dir.file("crop.exr"), &img, &err));
   EXPECT_NE(err.find("crop.exr: its data window (16x8 at 0, 0) is not its display window (32x16 at 0, 0)"), std::string::npos) << err;
+  // A PNG placed at an offset (oFFs): a data window of its own size elsewhere, which is still the whole image,
+  // read from the window's first row.
+  testutil::writeAll(dir.file("offset.png"), pngWithOffset(8, 4, 5, 3));
+  ASSERT_TRUE(prt::readImage(dir.file("offset.png"), &img, &err)) << err;
+  ASSERT_EQ(img.width, 8);
+  ASSERT_EQ(img.height, 4);
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 8; ++x)
+      for (int c = 0; c < 3; ++c) EXPECT_FLOAT_EQ(img.at(x, y)[c], float(c == 0 ? x : c == 1 ? y : 10 * x + y) / 255.0f) << x << ", " << y;
 }
 
 // Negative pixel values (resampling filters leave them beside a sun in real HDRIs) are projected as they
