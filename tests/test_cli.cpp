@@ -159,29 +159,60 @@ TEST(Cli, UnwritableOutputFails) {
 }
 
 // Option values are checked as the user wrote them: decimal integers only (CLI11 alone reads "010" as octal
-// 8 and wraps "-1" into an unsigned option's 2^64 - 1), finite numbers where NaN would make a tolerance or
-// an offset meaningless, and combinations that would be ignored are refused.
+// 8 and wraps "-1" into an unsigned option's 2^64 - 1), finite decimal numbers (strtod also reads nan, inf
+// and hex), and combinations that would be ignored are refused. Every such command line exits 2, naming the
+// option, before anything is read or written (several of these exited 1, or named the output file instead).
 TEST(Cli, OptionValuesAreCheckedAsWritten) {
   testutil::TempDir dir;
   const std::string bake = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("o.json")) + " --samples 4 -q ";
+  const std::string sky = quote(kExe) + " sky -o " + quote(dir.file("s.exr")) + " ";
+  const std::string render = quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") +
+                             " --show ao -o " + quote(dir.file("r.png")) + " ";
+  const std::string error = quote(kExe) + " error " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " ";
   const std::vector<std::pair<std::string, std::string>> bad = {
       {bake + "--seed -1", "--seed: not a non-negative decimal integer: -1"},
       {bake + "--seed 18446744073709551616", "--seed: over 2^64 - 1"},
       {bake + "--max-vertices -1", "--max-vertices: not a non-negative decimal integer"},
       {bake + "--samples 0100", "--samples: a decimal integer has no leading zeros: 0100"},
       {bake + "--bands 0x3", "--bands: not a decimal integer"},
-      {bake + "--origin-offset nan", "--origin-offset: not a finite number >= 0"},
-      {bake + "--regularization 0.01 --projection standard", "regularization applies to the optimal projection only"},
+      {bake + "--scene -1", "--scene: not a non-negative decimal integer: -1"},
+      {bake + "--threads 99999999999", "--threads: over 2^31 - 1"},
+      {bake + "--origin-offset nan", "--origin-offset: not a finite decimal number >= 0"},
+      {bake + "--origin-offset 0x10", "--origin-offset: not a finite decimal number >= 0: 0x10"},
+      {bake + "--regularization 1e999", "--regularization: not a finite decimal number >= 0"},
+      {bake + "--regularization 0.01 --projection standard", "--regularization applies to the optimal projection only"},
       {bake + "--gltf ''", "--gltf: empty file name"},
-      {quote(kExe) + " sky -o " + quote(dir.file("s.exr")) + " --sun-radiance 1e39", "sun radiance must be in [0, 1e30]"},
+      {bake + "--gltf " + quote(dir.file("copy.txt")), "copy.txt: the baked glTF's name must end in .glb or .gltf"},
+      {bake + "--gltf " + quote(dir.file("copy.glb")) + " --shard 0/2", "a baked glTF needs the whole bake"},
+      {bake + "--shard abc", "--shard abc: expected I/N"},
+      {bake + "--shard 3/2", "--shard 3/2: expected I/N"},
+      {bake + "--shard 01/2", "--shard 01/2: expected I/N"},
+      {bake + "--shard ''", "--shard : expected I/N"},
+      {sky + "--sun-radiance 1e39", "--sun-radiance must be in [0, 1e30]"},
+      {sky + "--sun-elevation nan", "--sun-elevation: not a finite decimal number: nan"},
+      {sky + "--sun-elevation 91", "--sun-elevation must be in [-90, 90] degrees"},
+      {sky + "--width 2", "--width and --height must be 4x2 to 16384x8192"},
       // An 8-bit sky clipped the radiance at 1 (light of it gave L00 1.26 instead of 1.80).
       {quote(kExe) + " sky -o " + quote(dir.file("s.png")), "s.png: the sky is linear radiance: write it as .exr or .hdr"},
+      {render + "--fov nan", "--fov: not a finite decimal number: nan"},
+      {render + "--fov 170", "--fov must be in (1, 170) degrees"},
+      {render + "--albedo 1.5", "--albedo must be at most 1"},
+      {render + "--exposure inf", "--exposure: not a finite decimal number: inf"},
+      {render + "--error-scale -1", "--error-scale: not a finite decimal number >= 0"},
+      {render + "--look-at 0 0 5 0 0 nan", "--look-at: not a finite decimal number: nan"},
+      {render + "--supersampling 9", "--supersampling must be 1 to 8"},
+      {error + "--lambda nan", "--lambda: not a finite decimal number >= 0: nan"},
+      {error + "--lambda inf", "--lambda: not a finite decimal number >= 0: inf"},
+      {error + "--threads -1", "--threads: not a non-negative decimal integer: -1"},
   };
   for (const auto& [cmd, message] : bad) {
     const auto r = run(cmd);
-    EXPECT_NE(r.status, 0) << cmd;
+    EXPECT_EQ(r.status, 2) << cmd;
+    EXPECT_NE(r.output.find("prtbake: error: "), std::string::npos) << cmd << "\n" << r.output;
     EXPECT_NE(r.output.find(message), std::string::npos) << cmd << "\n" << r.output;
+    EXPECT_LT(r.output.size(), 2000u) << cmd << "\n" << r.output;  // no 300-digit ranges
   }
+  EXPECT_TRUE(strayFiles(dir.path.string(), {}).empty());
   EXPECT_FALSE(std::filesystem::exists(dir.file("o.json")));
   ASSERT_EQ(run(bake + "--seed 18446744073709551615").status, 0);  // the largest seed is fine
   // Usage errors exit 2 (compare's "bad input"), not CLI11's own codes (105-114).

@@ -74,15 +74,41 @@ const CLI::Validator kUnsigned(
       return std::string();
     },
     "UINT");
-// A finite number >= 0 (CLI::NonNegativeNumber lets NaN through).
-const CLI::Validator kFiniteNonNegative(
+// A non-negative int in plain decimal (CLI::NonNegativeNumber would print its range as a 300-digit number).
+const CLI::Validator kCount(
     [](std::string& v) -> std::string {
-      char* end = nullptr;
-      const double x = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end != '\0' || !std::isfinite(x) || x < 0) return "not a finite number >= 0: " + v;
+      if (v.empty() || v.find_first_not_of("0123456789") != std::string::npos) return "not a non-negative decimal integer: " + v;
+      if (v.size() > 1 && v[0] == '0') return "a decimal integer has no leading zeros: " + v;
+      if (v.size() > 10 || std::stoll(v) > INT32_MAX) return "over 2^31 - 1: " + v;
       return std::string();
     },
+    "INT >= 0");
+// Real numbers are finite and in decimal notation: strtod (and CLI11) also read "nan", "inf" and hex.
+bool decimalReal(const std::string& v, double* x) {
+  if (v.empty() || v.find_first_not_of("0123456789+-.eE") != std::string::npos) return false;
+  char* end = nullptr;
+  *x = std::strtod(v.c_str(), &end);
+  return *end == '\0' && std::isfinite(*x);
+}
+const CLI::Validator kReal(
+    [](std::string& v) -> std::string {
+      double x;
+      return decimalReal(v, &x) ? std::string() : "not a finite decimal number: " + v;
+    },
+    "NUMBER");
+const CLI::Validator kFiniteNonNegative(
+    [](std::string& v) -> std::string {
+      double x;
+      return decimalReal(v, &x) && x >= 0 ? std::string() : "not a finite decimal number >= 0: " + v;
+    },
     "NUMBER >= 0");
+
+// Exit status 2: the command line is wrong (it does not parse, or a value is of the wrong form, out of range
+// or in conflict with another), found before anything is read or written.
+int usageError(const std::string& message) {
+  std::fprintf(stderr, "prtbake: error: %s\n", message.c_str());
+  return 2;
+}
 
 int main(int argc, char** argv) {
   CLI::App app{"prtbake: precomputed radiance transfer baker (glTF in, spherical-harmonic transfer out)"};
@@ -105,9 +131,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"mesh", "world"}))->capture_default_str();
   bakeCmd->add_option("--seed", s.seed, "sampling seed")->check(kUnsigned)->capture_default_str();
   bakeCmd->add_option("--threads", s.threads, "worker threads (0: all cores); never changes the result")
-      ->check(kInteger)->check(CLI::NonNegativeNumber)->capture_default_str();
-  bakeCmd->add_option("--scene", s.scene, "glTF scene index (default: the file's default scene, else 0)")
-      ->check(kInteger)->check(CLI::NonNegativeNumber);
+      ->check(kCount)->capture_default_str();
+  bakeCmd->add_option("--scene", s.scene, "glTF scene index (default: the file's default scene, else 0)")->check(kCount);
   bakeCmd->add_option("--origin-offset", s.originOffset, "ray origin offset, relative to the size of the vertex's instance")
       ->check(kFiniteNonNegative)->capture_default_str();
   bakeCmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->check(kUnsigned)->capture_default_str();
@@ -155,10 +180,10 @@ int main(int argc, char** argv) {
   skyCmd->add_option("-o,--output", skyOut, "output image (.exr or .hdr)")->required();
   skyCmd->add_option("--width", sky.width, "image width (height: --height)")->check(kInteger)->capture_default_str();
   skyCmd->add_option("--height", sky.height, "image height")->check(kInteger)->capture_default_str();
-  skyCmd->add_option("--sun-elevation", sky.sunElevationDeg, "sun elevation above the horizon, degrees")->capture_default_str();
-  skyCmd->add_option("--sun-azimuth", sky.sunAzimuthDeg, "sun azimuth from +X towards +Z, degrees")->capture_default_str();
-  skyCmd->add_option("--sun-radius", sky.sunRadiusDeg, "sun angular radius, degrees")->capture_default_str();
-  skyCmd->add_option("--sun-radiance", sky.sunRadiance, "radiance inside the sun disk")->capture_default_str();
+  skyCmd->add_option("--sun-elevation", sky.sunElevationDeg, "sun elevation above the horizon, degrees")->check(kReal)->capture_default_str();
+  skyCmd->add_option("--sun-azimuth", sky.sunAzimuthDeg, "sun azimuth from +X towards +Z, degrees")->check(kReal)->capture_default_str();
+  skyCmd->add_option("--sun-radius", sky.sunRadiusDeg, "sun angular radius, degrees")->check(kReal)->capture_default_str();
+  skyCmd->add_option("--sun-radiance", sky.sunRadiance, "radiance inside the sun disk")->check(kReal)->capture_default_str();
 
   // issue 6: preview renders (render.h) and the projection error (projection_error.h).
   prt::RenderJob rj;
@@ -172,26 +197,29 @@ int main(int argc, char** argv) {
   renderCmd->add_option("--show", show, "shaded, ao (t_0 normalised) or error (per-vertex projection error)")
       ->check(CLI::IsMember({"shaded", "ao", "error"}))->capture_default_str();
   renderCmd->add_flag("--naive-dot", rj.settings.naiveDot, "dot the stored coefficients with the lighting (wrong for optimal bakes)");
-  renderCmd->add_option("--albedo", rj.settings.albedo, "flat grey albedo (default: the materials' base colour)");
+  renderCmd->add_option("--albedo", rj.settings.albedo, "flat grey albedo, at most 1 (default, or negative: the materials' base colour)")->check(kReal);
   renderCmd->add_option("--width", rj.settings.width, "image width")->check(kInteger)->capture_default_str();
   renderCmd->add_option("--height", rj.settings.height, "image height")->check(kInteger)->capture_default_str();
   renderCmd->add_option("--supersampling", rj.settings.supersampling, "n x n rays per pixel")->check(kInteger)->capture_default_str();
-  renderCmd->add_option("--look-at", lookAt, "camera: eye x y z, target x y z (default: frames the scene)")->expected(6);
-  renderCmd->add_option("--fov", rj.settings.fovDeg, "vertical field of view, degrees")->capture_default_str();
-  renderCmd->add_option("--exposure", rj.settings.exposure, "stops on top of the automatic exposure")->capture_default_str();
-  renderCmd->add_option("--error-scale", rj.settings.errorScale, "--show error: the value at the top of the colour ramp (0: the maximum)");
+  renderCmd->add_option("--look-at", lookAt, "camera: eye x y z, target x y z (default: frames the scene)")->expected(6)->check(kReal);
+  renderCmd->add_option("--fov", rj.settings.fovDeg, "vertical field of view, degrees")->check(kReal)->capture_default_str();
+  renderCmd->add_option("--exposure", rj.settings.exposure, "stops on top of the automatic exposure")->check(kReal)->capture_default_str();
+  renderCmd->add_option("--error-scale", rj.settings.errorScale, "--show error: the value at the top of the colour ramp (0: the maximum)")
+      ->check(kFiniteNonNegative);
   prt::ErrorJob ej;
   CLI::App* errorCmd = app.add_subcommand("error", "measure the hemisphere L2 error of standard, optimal and regularised projections");
   errorCmd->add_option("bake", ej.bake, "bake manifest BAKE.json")->required();
   errorCmd->add_option("--scene", ej.scene, "the glTF the bake was made from")->required();
-  errorCmd->add_option("--lambda", ej.lambda, "lambda of the regularised projection in the report")->check(CLI::NonNegativeNumber)->capture_default_str();
-  errorCmd->add_option("--threads", ej.threads, "worker threads (0: all cores)")->check(kInteger)->check(CLI::NonNegativeNumber);
+  errorCmd->add_option("--lambda", ej.lambda, "lambda of the regularised projection in the report")->check(kFiniteNonNegative)->capture_default_str();
+  errorCmd->add_option("--threads", ej.threads, "worker threads (0: all cores)")->check(kCount);
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help and --version exit 0; a usage error exits 2, whatever CLI11's own code for it (105, 109, ...).
-    return app.exit(e) == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::fprintf(stderr, "prtbake: error: %s\nRun with --help for more information.\n", e.what());
+    return 2;
   }
 
   if (renderCmd->parsed()) {
@@ -201,6 +229,8 @@ int main(int argc, char** argv) {
       rj.settings.eye = {lookAt[0], lookAt[1], lookAt[2]};
       rj.settings.target = {lookAt[3], lookAt[4], lookAt[5]};
     }
+    const std::string bad = prt::validateRenderSettings(rj.settings);
+    if (!bad.empty()) return usageError(bad);
     std::string err, summary;
     if (!prt::runRender(rj, &err, &summary)) {
       std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
@@ -239,7 +269,8 @@ int main(int argc, char** argv) {
     std::string ext = std::filesystem::path(skyOut).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     if (err.empty() && ext != ".exr" && ext != ".hdr") err = skyOut + ": the sky is linear radiance: write it as .exr or .hdr";
-    if (err.empty() && prt::writeImage(skyOut, prt::makeSky(sky), &err)) return 0;
+    if (!err.empty()) return usageError(err);
+    if (prt::writeImage(skyOut, prt::makeSky(sky), &err)) return 0;
     std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
     return 1;
   }
@@ -271,12 +302,9 @@ int main(int argc, char** argv) {
   }
   if (mergeCmd->parsed()) {
     std::string error;
-    if (mergeCmd->count("--gltf") && merge.gltfOutput.empty()) error = "--gltf: empty file name";
-    else if (mergeCmd->count("--input") && merge.gltfOutput.empty()) error = "--input " + merge.input + ": only used with --gltf, which is not given";
-    if (!error.empty()) {
-      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
-      return 2;
-    }
+    if (mergeCmd->count("--gltf") && merge.gltfOutput.empty()) return usageError("--gltf: empty file name");
+    if (mergeCmd->count("--input") && merge.gltfOutput.empty())
+      return usageError("--input " + merge.input + ": only used with --gltf, which is not given");
     const prt::MergeStatus st = prt::mergeShards(merge, &error);
     if (st != prt::MergeStatus::Ok) {
       std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
@@ -284,22 +312,20 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
-  if (bakeCmd->count("--gltf") && opt.gltfOutput.empty()) {
-    std::fprintf(stderr, "prtbake: error: --gltf: empty file name\n");
-    return 1;
-  }
-  if (!shard.empty()) {
+  if (bakeCmd->count("--gltf") && opt.gltfOutput.empty()) return usageError("--gltf: empty file name");
+  if (bakeCmd->count("--shard")) {
     std::string error;
-    if (!prt::parseShard(shard, &s.shard, &s.shards, &error)) {
-      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
-      return 1;
-    }
+    if (!prt::parseShard(shard, &s.shard, &s.shards, &error)) return usageError(error);
     opt.shardManifest = true;  // also for --shard 0/1, which prtbake merge then accepts
   }
 
   s.projection = projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;
   s.frame = frame == "world" ? prt::Frame::World : prt::Frame::Mesh;
   s.sampler = sampler == "random" ? prt::Sampler::Random : prt::Sampler::Sobol;
+  {
+    const std::string bad = prt::pipelineOptionsProblem(opt);
+    if (!bad.empty()) return usageError(bad);
+  }
 
   prt::BakeProgress progress;
   prt::PipelineResult r;

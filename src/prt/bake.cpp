@@ -32,14 +32,14 @@ const char* toString(Frame f) { return f == Frame::Mesh ? "mesh" : "world"; }
 const char* toString(Sampler s) { return s == Sampler::Sobol ? "sobol" : "random"; }
 
 std::string validateSettings(const BakeSettings& s) {
-  if (s.bands < 1 || s.bands > kMaxBands) return "bands must be between 1 and " + std::to_string(kMaxBands);
-  if (s.samples < 1 || s.samples > kMaxSamples) return "samples must be between 1 and " + std::to_string(kMaxSamples);
-  if (s.threads < 0) return "threads must be 0 (all cores) or more";
-  if (!(s.originOffset >= 0.0) || !std::isfinite(s.originOffset)) return "origin offset must be finite and >= 0";
-  if (!(s.regularization >= 0.0) || !std::isfinite(s.regularization)) return "regularization must be finite and >= 0";
+  if (s.bands < 1 || s.bands > kMaxBands) return "--bands must be between 1 and " + std::to_string(kMaxBands);
+  if (s.samples < 1 || s.samples > kMaxSamples) return "--samples must be between 1 and " + std::to_string(kMaxSamples);
+  if (s.threads < 0) return "--threads must be 0 (all cores) or more";
+  if (!(s.originOffset >= 0.0) || !std::isfinite(s.originOffset)) return "--origin-offset must be finite and >= 0";
+  if (!(s.regularization >= 0.0) || !std::isfinite(s.regularization)) return "--regularization must be finite and >= 0";
   if (s.regularization > 0.0 && s.projection != Projection::Optimal)
-    return "regularization applies to the optimal projection only (it would be ignored, and recorded)";
-  if (s.shards < 1 || s.shard < 0 || s.shard >= s.shards) return "shard must be I/N with 0 <= I < N";
+    return "--regularization applies to the optimal projection only (it would be ignored, and recorded)";
+  if (s.shards < 1 || s.shard < 0 || s.shard >= s.shards) return "--shard must be I/N with 0 <= I < N";
   return {};
 }
 

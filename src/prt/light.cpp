@@ -232,12 +232,12 @@ bool lightFromEnvironment(const std::string& envPath, int bands, ShLight* out, s
 }
 
 std::string validateSky(const SkySettings& s) {
-  if (s.width < 4 || s.height < 2 || s.width > 16384 || s.height > 8192) return "sky size must be 4x2 to 16384x8192";
-  if (!(s.sunElevationDeg >= -90 && s.sunElevationDeg <= 90)) return "sun elevation must be in [-90, 90] degrees";
-  if (!(s.sunRadiusDeg > 0 && s.sunRadiusDeg < 45)) return "sun radius must be in (0, 45) degrees";
+  if (s.width < 4 || s.height < 2 || s.width > 16384 || s.height > 8192) return "--width and --height must be 4x2 to 16384x8192";
+  if (!(s.sunElevationDeg >= -90 && s.sunElevationDeg <= 90)) return "--sun-elevation must be in [-90, 90] degrees";
+  if (!(s.sunRadiusDeg > 0 && s.sunRadiusDeg < 45)) return "--sun-radius must be in (0, 45) degrees";
   // The image is float: radiance (glow included) must stay far inside its range (1e30 < 3.4e38).
-  if (!(s.sunRadiance >= 0) || !(s.sunRadiance <= 1e30)) return "sun radiance must be in [0, 1e30]";
-  if (!std::isfinite(s.sunAzimuthDeg)) return "sun azimuth must be finite";
+  if (!(s.sunRadiance >= 0) || !(s.sunRadiance <= 1e30)) return "--sun-radiance must be in [0, 1e30]";
+  if (!std::isfinite(s.sunAzimuthDeg)) return "--sun-azimuth must be finite";
   return {};
 }
 

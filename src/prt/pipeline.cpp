@@ -13,23 +13,21 @@ void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warn
                         " vertex(es) on no non-degenerate triangle or without a usable normal: zero transfer");
 }
 
+std::string pipelineOptionsProblem(const PipelineOptions& options) {
+  std::string bad = validateSettings(options.settings);
+  if (bad.empty()) bad = manifestNameProblem(options.output);
+  if (!bad.empty()) return bad;
+  if (!options.gltfOutput.empty() && options.settings.shards > 1)
+    return options.gltfOutput + ": a baked glTF needs the whole bake: merge the shards, then bake without --shard";
+  if (!options.gltfOutput.empty() && !isBakedGltfPath(options.gltfOutput))
+    return options.gltfOutput + ": the baked glTF's name must end in .glb or .gltf";
+  return std::string();
+}
+
 PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* progress) {
   PipelineResult r;
-  const std::string bad = validateSettings(options.settings);
-  if (!bad.empty()) {
-    r.error = bad;
-    return r;
-  }
-  r.error = manifestNameProblem(options.output);
+  r.error = pipelineOptionsProblem(options);
   if (!r.error.empty()) return r;
-  if (!options.gltfOutput.empty() && options.settings.shards > 1) {
-    r.error = options.gltfOutput + ": a baked glTF needs the whole bake: merge the shards, then bake without --shard";
-    return r;
-  }
-  if (!options.gltfOutput.empty() && !isBakedGltfPath(options.gltfOutput)) {
-    r.error = options.gltfOutput + ": the baked glTF's name must end in .glb or .gltf";
-    return r;
-  }
   Scene scene;
   LoadOptions lo;
   lo.scene = options.settings.scene;

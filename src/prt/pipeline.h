@@ -33,6 +33,12 @@ struct PipelineResult {
 // bake, so gltfOutput is refused when shards > 1. progress may be null.
 PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* progress = nullptr);
 
+// Empty, or what is wrong with the options themselves, before any file is read: the settings
+// (validateSettings), an output name the manifest cannot record, a baked glTF with shards or of a name
+// that is not .glb/.gltf. runBakePipeline starts with it; the CLI calls it to tell a wrong command line
+// (exit 2) from a failed bake.
+std::string pipelineOptionsProblem(const PipelineOptions& options);
+
 // The bake's own findings (unbakeable vertices), appended to the loader's warnings.
 void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings);
 

@@ -45,7 +45,7 @@ bool computeProjectionError(const Scene& scene, const BakeSettings& settings, do
     return false;
   }
   if (!(lambda >= 0.0) || !std::isfinite(lambda)) {
-    *error = "lambda must be finite and >= 0";
+    *error = "--lambda must be finite and >= 0";
     return false;
   }
   const int bands = settings.bands, nc = shCount(bands), n = settings.samples;

@@ -63,12 +63,12 @@ double aces(double x) {  // Narkowicz's fit of the ACES filmic curve
 }  // namespace
 
 std::string validateRenderSettings(const RenderSettings& s) {
-  if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384) return "image size must be 1 to 16384 pixels";
-  if (s.supersampling < 1 || s.supersampling > 8) return "supersampling must be 1 to 8";
-  if (!(s.fovDeg > 1 && s.fovDeg < 170)) return "field of view must be in (1, 170) degrees";
-  if (!std::isfinite(s.albedo) || s.albedo > 1.0) return "albedo must be at most 1 (or negative for the materials')";
-  if (!std::isfinite(s.exposure)) return "exposure must be finite";
-  if (!(s.errorScale >= 0) || !std::isfinite(s.errorScale)) return "error scale must be finite and >= 0";
+  if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384) return "--width and --height must be 1 to 16384 pixels";
+  if (s.supersampling < 1 || s.supersampling > 8) return "--supersampling must be 1 to 8";
+  if (!(s.fovDeg > 1 && s.fovDeg < 170)) return "--fov must be in (1, 170) degrees";
+  if (!std::isfinite(s.albedo) || s.albedo > 1.0) return "--albedo must be at most 1 (or negative for the materials' base colour)";
+  if (!std::isfinite(s.exposure)) return "--exposure must be finite";
+  if (!(s.errorScale >= 0) || !std::isfinite(s.errorScale)) return "--error-scale must be finite and >= 0";
   return {};
 }
 

@@ -49,7 +49,7 @@ struct RenderSettings {
   double exposure = 0.0;         // stops on top of the automatic exposure
   double errorScale = 0.0;       // `error`: the value shown as the top of the colour ramp; 0: the maximum
 };
-std::string validateRenderSettings(const RenderSettings& s);  // empty if valid
+std::string validateRenderSettings(const RenderSettings& s);  // empty if valid, else naming the render option
 
 // A bake as the renderer needs it; from a file (readBake) or from memory (bakeFilesFromResult).
 BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s);

@@ -23,7 +23,8 @@ VertexRange shardRange(size_t vertices, int shard, int shards) {
 bool parseShard(const std::string& text, int* index, int* count, std::string* error) {
   const size_t slash = text.find('/');
   auto number = [](const std::string& t, int* v) {
-    if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos) return false;
+    if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos || (t.size() > 1 && t[0] == '0'))
+      return false;
     *v = std::stoi(t);
     return true;
   };
