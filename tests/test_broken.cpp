@@ -171,9 +171,33 @@ TEST(Broken, DeeplyNestedJson) {
   text += ", \"extras\": " + std::string(20000, '[') + std::string(20000, ']') + "}";
   testutil::writeAll(path, text);
   expectRefused(path, {"nested more than 128 levels"});
-  // Nesting within the limit is fine.
+  // Nesting within the limit is fine, and brackets inside strings are not nesting.
   d.j["extras"] = json::parse(std::string(100, '[') + std::string(100, ']'));
+  d.j["asset"]["copyright"] = std::string(500, '[') + "\"\\\"" + std::string(500, '{');
   loadOk(write(dir, "ok.gltf", d));
+  // A long array of objects: the depth check made nlohmann's parser quadratic in its length (400,000 empty
+  // objects, 1.2 MB, took 45 s; a 12 MB file would have taken hours).
+  d.j["extras"] = json::array();
+  for (int i = 0; i < 400000; ++i) d.j["extras"].push_back(json::object());
+  const auto start = std::chrono::steady_clock::now();
+  loadOk(write(dir, "wide.gltf", d));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 10.0);
+}
+
+// tinygltf gives every buffer without a uri in a .glb a copy of the BIN chunk: 9,000 such buffers in a
+// 1.3 MB file took 9.4 GB and aborted on bad_alloc. Only buffers[0] may stand for the BIN chunk, and all
+// buffers together (the same external file listed twice counts twice) are under the file size limit.
+TEST(Broken, BuffersWithoutUriAndTheirTotalSize) {
+  testutil::TempDir dir;
+  Doc d = triangle();
+  d.j["buffers"].push_back({{"byteLength", 80}});
+  expectRefused(write(dir, "second.glb", d), {"buffers[1]: has no uri (only buffers[0] of a .glb"});
+  expectRefused(write(dir, "second.gltf", d), {"buffers[1]: has no uri"});
+  // One 1 MiB file listed 4,096 times besides the triangle's: 80 bytes over the 4 GiB limit, from a 200 KB file.
+  testutil::writeAll(dir.file("mib.bin"), std::string(1 << 20, '\0'));
+  Doc e = triangle();
+  for (int i = 0; i < 4096; ++i) e.j["buffers"].push_back({{"uri", "mib.bin"}, {"byteLength", 1 << 20}});
+  expectRefused(write(dir, "many.gltf", e), {"buffers[4096]: the buffers would hold 4294967376 bytes in all, over the limit of 4294967296"});
 }
 
 // tinygltf skips a core property of the wrong JSON type as if absent, stores indices as `int` (2^32 + 2

@@ -27,6 +27,16 @@ void appendU32(std::string& s, uint32_t v) {
   s.append(b, 4);
 }
 
+// An EXT_meshopt_compression fallback buffer ("extensions": {"EXT_meshopt_compression": {"fallback": true}}).
+bool isMeshoptFallback(const json& b) {
+  const auto ext = b.find("extensions");
+  if (ext == b.end() || !ext->is_object()) return false;
+  const auto mo = ext->find("EXT_meshopt_compression");
+  if (mo == ext->end() || !mo->is_object()) return false;
+  const auto fb = mo->find("fallback");
+  return fb != mo->end() && fb->is_boolean() && fb->get<bool>();
+}
+
 // Rewrites the document; returns true if anything changed.
 bool rewrite(json& doc, bool binary, PrepassResult* result) {
   bool changed = false;
@@ -37,12 +47,7 @@ bool rewrite(json& doc, bool binary, PrepassResult* result) {
       json& b = (*buffers)[i];
       if (!b.is_object() || b.contains("uri")) continue;
       if (binary && i == 0) continue;  // the .glb's BIN chunk
-      const auto ext = b.find("extensions");
-      if (ext == b.end() || !ext->is_object()) continue;
-      const auto mo = ext->find("EXT_meshopt_compression");
-      if (mo == ext->end() || !mo->is_object()) continue;
-      const auto fb = mo->find("fallback");
-      if (fb == mo->end() || !fb->is_boolean() || !fb->get<bool>()) continue;
+      if (!isMeshoptFallback(b)) continue;  // refused by checkExternalBuffers
       // EXT_meshopt_compression: "the fallback buffer ... may omit uri", its content is never read by a
       // loader that supports the extension. One zero byte satisfies tinygltf; the loader never reads it.
       b["uri"] = "data:application/octet-stream;base64,AA==";
@@ -161,19 +166,36 @@ int64_t base64Bytes(const std::string& s, size_t from) {
 // would quote the whole URI). Image files are not needed by the bake (its image loader skips them, and a
 // missing one is only tinygltf's warning) but tinygltf reads each whole: one that is not a regular file (a
 // directory) or is over the limit is refused here.
-bool checkExternalBuffers(const json& doc, const std::string& baseDir, uint64_t maxBufferBytes, std::vector<std::string>* files,
-                          std::string* error) {
+bool checkExternalBuffers(const json& doc, bool binary, const std::string& baseDir, uint64_t maxBufferBytes,
+                          std::vector<std::string>* files, std::string* error) {
   const auto buffers = doc.find("buffers");
   if (buffers != doc.end() && buffers->is_array()) {
+    uint64_t total = 0;  // tinygltf holds every buffer's bytes at once (the same file listed twice, twice)
     for (size_t i = 0; i < buffers->size(); ++i) {
       const json& b = (*buffers)[i];
       if (!b.is_object()) continue;
       const auto uri = b.find("uri");
       const auto len = b.find("byteLength");
-      if (uri == b.end() || !uri->is_string() || len == b.end() || !len->is_number_unsigned()) continue;
-      const std::string u = uri->get<std::string>();
       const std::string who = "buffers[" + std::to_string(i) + "]";
+      if (len == b.end() || !len->is_number_unsigned()) continue;  // checkCoreProperties
       const uint64_t want = len->get<uint64_t>();
+      if (uri == b.end()) {
+        // Only the .glb's first buffer stands for its BIN chunk (glTF 2.0, 4.4.3.3); tinygltf would give
+        // every buffer without a uri a copy of it. A meshopt fallback buffer has no data at all.
+        if (isMeshoptFallback(b)) continue;
+        if (!(binary && i == 0)) {
+          *error = who + ": has no uri (only buffers[0] of a .glb, its BIN chunk, or an EXT_meshopt_compression fallback buffer may omit it)";
+          return false;
+        }
+      }
+      if (want > maxBufferBytes || total + want > maxBufferBytes) {
+        *error = who + ": the buffers would hold " + std::to_string(total + want) + " bytes in all, over the limit of " +
+                 std::to_string(maxBufferBytes);
+        return false;
+      }
+      total += want;
+      if (uri == b.end() || !uri->is_string()) continue;
+      const std::string u = uri->get<std::string>();
       if (u.rfind("data:", 0) == 0) {
         const size_t comma = u.find(',');
         if (comma == std::string::npos || comma < 12 || u.compare(comma - 7, 7, ";base64") != 0) {
@@ -640,6 +662,26 @@ bool checkExtensionIntegers(const json& doc, std::string* error) {
 
 std::string uriPath(const std::string& uri) { return urlDecode(uri); }
 
+size_t jsonNesting(const char* text, size_t size, size_t stopAbove) {
+  size_t depth = 0, deepest = 0;
+  bool inString = false;
+  for (size_t i = 0; i < size; ++i) {
+    const char c = text[i];
+    if (inString) {
+      if (c == '\\') ++i;  // the escaped character cannot end the string
+      else if (c == '"') inString = false;
+    } else if (c == '"') {
+      inString = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+      if (deepest > stopAbove) return deepest;
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
 bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_t maxBufferBytes, PrepassResult* result,
              std::string* error) {
   *result = PrepassResult();
@@ -665,17 +707,14 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
   }
   json doc;
   // tinygltf parses JSON values (extras, extensions) recursively, so a deeply nested document would overflow
-  // the stack there: the nesting is bounded here first (nlohmann's parser itself is not recursive).
-  struct TooDeep {};
-  const json::parser_callback_t depthLimit = [](int depth, json::parse_event_t, json&) {
-    if (depth > kMaxJsonDepth) throw TooDeep();
-    return true;
-  };
-  try {
-    doc = json::parse(data->begin() + std::ptrdiff_t(jsonBegin), data->begin() + std::ptrdiff_t(jsonBegin + jsonLength), depthLimit);
-  } catch (const TooDeep&) {
+  // the stack there: the nesting is bounded here first, by a scan of the text (nlohmann's parser itself is
+  // not recursive, but with a callback it is quadratic in the length of an array of objects).
+  if (jsonNesting(data->data() + jsonBegin, jsonLength, size_t(kMaxJsonDepth)) > size_t(kMaxJsonDepth)) {
     *error = "malformed glTF: the JSON is nested more than " + std::to_string(kMaxJsonDepth) + " levels deep";
     return false;
+  }
+  try {
+    doc = json::parse(data->begin() + std::ptrdiff_t(jsonBegin), data->begin() + std::ptrdiff_t(jsonBegin + jsonLength));
   } catch (const json::exception& e) {
     std::string what = e.what();
     const size_t close = what.find("] ");
@@ -687,7 +726,7 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
     *error = "malformed glTF: the JSON document is not an object";
     return false;
   }
-  if (!checkCoreProperties(doc, error) || !checkReferences(doc, error) || !checkExternalBuffers(doc, baseDir, maxBufferBytes, &result->files, error) ||
+  if (!checkCoreProperties(doc, error) || !checkReferences(doc, error) || !checkExternalBuffers(doc, binary, baseDir, maxBufferBytes, &result->files, error) ||
       !checkExtensionIntegers(doc, error))
     return false;
   const bool rewritten = rewrite(doc, binary, result);

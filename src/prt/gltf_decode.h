@@ -37,12 +37,17 @@ std::string uriPath(const std::string& uri);
 
 // JSON nested deeper than this is refused (tinygltf parses extras recursively; real files nest about 10).
 constexpr int kMaxJsonDepth = 128;
+// The deepest nesting of arrays and objects in JSON text (brackets inside strings do not count), found in
+// one pass; the scan stops once it is over stopAbove. Text that is not JSON gives some number: the parser
+// refuses it afterwards.
+size_t jsonNesting(const char* text, size_t size, size_t stopAbove);
 
 // Runs the pre-pass over the whole file `data` (a .glb if binary, else JSON text), rewriting it in place
 // when needed. Returns false with *error (without the file name) when the JSON cannot be parsed or nests
 // deeper than kMaxJsonDepth, the .glb's chunk layout is broken, a core property the loader reads has the
 // wrong type or range (tinygltf would skip or truncate it), an external buffer file (relative to baseDir)
-// is missing, not a regular file, not its byteLength or larger than maxBufferBytes, a buffer's data: URI
+// is missing, not a regular file, not its byteLength or larger than maxBufferBytes, the buffers together hold
+// more than maxBufferBytes, a buffer other than a .glb's first has no uri (and is no meshopt fallback), a buffer's data: URI
 // is not base64 of byteLength bytes, or an existing image file is not a regular file or is over the limit.
 // File URIs are percent-decoded as RFC 3986 says ('+' is itself; it is escaped for tinygltf).
 bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_t maxBufferBytes, PrepassResult* result,

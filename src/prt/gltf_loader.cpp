@@ -779,11 +779,16 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
   tinygltf::Model model;
   std::string err, warnings;
   bool ok;
-  if (binary)
-    ok = loader.LoadBinaryFromMemory(&model, &err, &warnings, reinterpret_cast<const unsigned char*>(data.data()),
-                                     static_cast<unsigned int>(data.size()), baseDir);
-  else
-    ok = loader.LoadASCIIFromString(&model, &err, &warnings, data.data(), static_cast<unsigned int>(data.size()), baseDir);
+  try {
+    if (binary)
+      ok = loader.LoadBinaryFromMemory(&model, &err, &warnings, reinterpret_cast<const unsigned char*>(data.data()),
+                                       static_cast<unsigned int>(data.size()), baseDir);
+    else
+      ok = loader.LoadASCIIFromString(&model, &err, &warnings, data.data(), static_cast<unsigned int>(data.size()), baseDir);
+  } catch (const std::bad_alloc&) {
+    *error = path + ": out of memory while parsing the glTF";
+    return false;
+  }
   if (!ok) {
     *error = path + ": " + (err.empty() ? std::string("the glTF could not be parsed") : trimmed(err));
     return false;
