@@ -635,6 +635,41 @@ TEST(Broken, BadExtensionsAndCompressedData) {
   expectRefused(write(dir, "dr.gltf", d), {"meshes[0].primitives[0].extensions.KHR_draco_mesh_compression", "Draco"});
 }
 
+// A node scaled to zero on one axis flattens its mesh: it has no normal transform (the identity was used, so
+// the triangle was baked with its mesh-space normal, off by 90 degrees and partly occluding itself) and no
+// rotation to the mesh frame. Its vertices are not baked, with a warning.
+TEST(Broken, SingularTransformsAreNotBaked) {
+  testutil::TempDir dir;
+  Doc d = triangle();
+  d.j["nodes"][0]["scale"] = {0, 1, 1};
+  d.j["nodes"].push_back({{"mesh", 0}, {"translation", {5, 0, 0}}});
+  d.j["scenes"][0]["nodes"] = {0, 1};
+  prt::PipelineOptions o;
+  o.input = write(dir, "flat.gltf", d);
+  o.output = dir.file("flat.json");
+  o.settings.samples = 16;
+  o.settings.projection = prt::Projection::Standard;
+  const prt::PipelineResult r = prt::runBakePipeline(o);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.bake.unbakeableVertices, 3u);
+  EXPECT_NE(std::find(r.warnings.begin(), r.warnings.end(),
+                      "1 instance(s) have a singular transform (a zero scale): their 3 vertices get zero transfer"),
+            r.warnings.end());
+  const int nc = r.bake.coefficientCount;
+  for (int i = 0; i < 3 * nc; ++i) EXPECT_EQ(r.bake.coefficients[size_t(i)], 0.0f) << i;
+  for (int v = 3; v < 6; ++v) EXPECT_GT(r.bake.coefficients[size_t(v * nc)], 0.5f) << v;  // the other instance
+}
+
+// A scene lists root nodes (glTF 2.0, 3.5.2): a child listed there was placed without its parent's transform
+// (under an occluder it should have been far from).
+TEST(Broken, SceneNodesMustBeRoots) {
+  testutil::TempDir dir;
+  Doc d = triangle();
+  d.j["nodes"] = json::parse(R"([{"children": [1], "translation": [0, 0, 5]}, {"mesh": 0}])");
+  d.j["scenes"][0]["nodes"] = {1};
+  expectRefused(write(dir, "child.gltf", d), {"scenes[0]: node 1 is not a root node (it is a child of nodes[0])"});
+}
+
 TEST(Broken, DegenerateTrianglesAndZeroNormalsAreRepairedWithAWarning) {
   testutil::TempDir dir;
   // Four vertices, three triangles: (0 1 2) fine, (0 0 1) repeated index, (0 1 3) zero area (3 on edge 0-1).
@@ -677,7 +712,7 @@ TEST(Broken, DegenerateTrianglesAndZeroNormalsAreRepairedWithAWarning) {
   ASSERT_TRUE(r.ok) << r.error;
   EXPECT_EQ(r.bake.unbakeableVertices, 1u);
   EXPECT_NE(std::find(r.warnings.begin(), r.warnings.end(),
-                      "1 vertex(es) on no non-degenerate triangle or without a usable normal: zero transfer"),
+                      "1 vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer"),
             r.warnings.end());
   const int nc = r.bake.coefficientCount;
   for (int v = 0; v < 3; ++v) EXPECT_NEAR(r.bake.coefficients[size_t(v * nc)], std::sqrt(testutil::kPi) / 2, 0.02) << v;

@@ -212,6 +212,8 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
   const Instance& inst = st.scene->instances[instanceIndex];
   const Primitive& prim = st.scene->primitives[inst.primitive];
   const FrameTransforms& ft = st.frames[instanceIndex];
+  // A flattened instance (a zero scale) has no normal transform and no rotation to the mesh frame.
+  if (!ft.invertible) return vs;
   // A vertex of no triangle (the loader keeps only non-degenerate ones) is drawn nowhere: not baked, even
   // with a normal of its own.
   if (prim.normals.size() != prim.positions.size() || !st.onTriangle[inst.primitive][v]) return vs;

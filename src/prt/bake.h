@@ -53,8 +53,8 @@
 // creases, objects resting on a floor): rays along those planes are then decided robustly, not by rounding.
 //
 // Vertices that cannot be baked (on no triangle of their primitive, whose triangles are the non-degenerate
-// ones, or with a zero or non-finite normal) get all-zero coefficients and are counted in
-// BakeResult::unbakeableVertices.
+// ones, with a zero or non-finite normal, or of an instance whose transform is singular) get all-zero
+// coefficients and are counted in BakeResult::unbakeableVertices.
 #pragma once
 
 #include <atomic>

@@ -125,6 +125,7 @@ class Converter {
   bool warnedSkin_ = false, warnedMorph_ = false;
   uint64_t sceneVertices_ = 0;
   size_t degenerateTriangles_ = 0, repairedNormals_ = 0, generatedNormalPrims_ = 0;
+  size_t singularInstances_ = 0, singularVertices_ = 0;  // placements whose linear part is singular (frameTransforms)
   std::set<int> skippedModes_;
 
   void warn(const std::string& w) { scene_.warnings.push_back(w); }
@@ -605,8 +606,19 @@ void Converter::run() {
     if (size_t(si) >= m_.scenes.size())
       fail("scenes", "scene " + std::to_string(si) + " does not exist (the file has " + std::to_string(m_.scenes.size()) + ")");
     roots = m_.scenes[si].nodes;
-    for (int r : roots)
+    for (int r : roots) {
       if (r < 0 || size_t(r) >= nn) fail(obj("scenes", si), "node " + std::to_string(r) + " does not exist");
+      // glTF 2.0, 3.5.2: a scene lists root nodes. A child listed there would be placed without its parents'
+      // transforms.
+      if (parent[size_t(r)] >= 0) {
+        // Up its parents: back to r is a cycle (every node has at most one parent, so the walk ends).
+        size_t up = size_t(parent[size_t(r)]), steps = 0;
+        while (up != size_t(r) && parent[up] >= 0 && ++steps <= nn) up = size_t(parent[up]);
+        if (up == size_t(r)) fail(obj("nodes", r), "is in a node cycle (it is its own ancestor)");
+        fail(obj("scenes", si), "node " + std::to_string(r) + " is not a root node (it is a child of nodes[" +
+                                    std::to_string(parent[size_t(r)]) + "])");
+      }
+    }
   }
 
   // Depth-first, pre-order, children in order, with an explicit stack (no recursion depth limit). Since
@@ -660,6 +672,10 @@ void Converter::run() {
         const uint64_t maxInstances = meshVertices ? room / meshVertices + 1 : 1;
         const std::vector<Mat4> placements = prims.empty() ? std::vector<Mat4>() : gpuInstances(node, it.node, placement, maxInstances);
         for (const Mat4& place : placements) {
+          if (!prims.empty() && !frameTransforms(place).invertible) {
+            ++singularInstances_;
+            for (const int pi : prims) singularVertices_ += scene_.primitives[pi].positions.size();
+          }
           for (const int pi : prims) {
             scene_.instances.push_back({it.node, pi, place});
             sceneVertices_ += scene_.primitives[pi].positions.size();
@@ -681,6 +697,9 @@ void Converter::run() {
   if (generatedNormalPrims_) warn(std::to_string(generatedNormalPrims_) + " primitive(s) have no NORMAL: using area-weighted vertex normals");
   if (repairedNormals_) warn(std::to_string(repairedNormals_) + " zero-length or non-finite normal(s) replaced by area-weighted vertex normals");
   if (degenerateTriangles_) warn(std::to_string(degenerateTriangles_) + " degenerate triangle(s) skipped");
+  if (singularInstances_)
+    warn(std::to_string(singularInstances_) + " instance(s) have a singular transform (a zero scale): their " +
+         std::to_string(singularVertices_) + " vertices get zero transfer");
 }
 
 bool readFile(const std::string& path, uint64_t limit, std::string* data, std::string* error) {

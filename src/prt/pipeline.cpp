@@ -10,7 +10,7 @@ namespace prt {
 void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings) {
   if (result.unbakeableVertices)
     warnings->push_back(std::to_string(result.unbakeableVertices) +
-                        " vertex(es) on no non-degenerate triangle or without a usable normal: zero transfer");
+                        " vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer");
 }
 
 std::string pipelineOptionsProblem(const PipelineOptions& options) {

@@ -68,7 +68,8 @@ void computeVertexNormals(Primitive& prim);
 struct FrameTransforms {
   double normal[3][3];    // inverse transpose of the linear part, for normals (up to scale)
   double rotation[3][3];  // the orthogonal factor Q of the polar decomposition W = Q S (det may be -1)
-  bool invertible = true;
+  bool invertible = true;  // false: a singular linear part (a zero scale); normal and rotation are the identity
+                           // and the bake leaves the instance's vertices unbaked (zero transfer)
 };
 FrameTransforms frameTransforms(const Mat4& world);
 
