@@ -583,7 +583,33 @@ TEST(Broken, AbsurdCountsFailFastWithoutAllocating) {
                                     {{"bufferView", 1}, {"componentType", 5126}, {"count", n}, {"type", "VEC3"}}});
   big.j["meshes"][0]["primitives"] = json::array();
   for (int i = 0; i < 200; ++i) big.j["meshes"][0]["primitives"].push_back({{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}});
-  expectRefused(write(dir, "big.gltf", big), {"accessors[", "decoding it again for another primitive that shares it", "64 MiB + 64 x the 720000 bytes"});
+  expectRefused(write(dir, "big.gltf", big), {"accessors[", "decoding it would take the data decoded from the file to", "64 MiB + 64 x the 720000 bytes"});
+  // The same with 200 distinct accessors over the same bytes (charged by accessor, it was accepted: 1.2 GB).
+  json aliases = json::array();
+  for (int i = 0; i < 200; ++i) {
+    aliases.push_back(big.j["accessors"][0]);
+    aliases.push_back(big.j["accessors"][1]);
+    big.j["meshes"][0]["primitives"][size_t(i)]["attributes"] = {{"POSITION", 2 * i}, {"NORMAL", 2 * i + 1}};
+  }
+  big.j["accessors"] = aliases;
+  expectRefused(write(dir, "alias.gltf", big), {"accessors[", "decoding it would take the data decoded from the file to"});
+  // One index accessor (300,000 bytes) shared by 100 primitives is 120 MB of indices (a 1 MB file of 2,000
+  // such primitives took more than 8 GB).
+  Doc idx = triangle();
+  idx.bin.resize(72);
+  for (int i = 0; i < 300000; ++i) idx.bin.push_back(char(i % 3));
+  idx.j["buffers"][0]["byteLength"] = idx.bin.size();
+  idx.j["bufferViews"][2] = {{"buffer", 0}, {"byteOffset", 72}, {"byteLength", 300000}};
+  idx.j["accessors"][2] = {{"bufferView", 2}, {"componentType", 5121}, {"count", 300000}, {"type", "SCALAR"}};
+  for (int i = 0; i < 99; ++i) idx.j["meshes"][0]["primitives"].push_back(idx.j["meshes"][0]["primitives"][0]);
+  expectRefused(write(dir, "idx.gltf", idx), {"accessors[2]: decoding its indices would take the data decoded from the file to"});
+  // A million GPU instances from no data (TRANSLATION without a bufferView): 128 MB of matrices from a
+  // 600-byte file.
+  Doc gpu = triangle();
+  gpu.j["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
+  gpu.j["accessors"].push_back({{"componentType", 5126}, {"count", 1000000}, {"type", "VEC3"}});
+  gpu.j["nodes"][0]["extensions"] = {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 3}}}}}};
+  expectRefused(write(dir, "gpu.gltf", gpu), {"nodes[0].extensions.EXT_mesh_gpu_instancing: its instances' matrices would take the data decoded"});
 }
 
 TEST(Broken, BadExtensionsAndCompressedData) {

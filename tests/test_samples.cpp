@@ -7,9 +7,11 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <regex>
 
+#include "prt/gltf_decode.h"
 #include "prt/gltf_loader.h"
 #include "prt/output.h"
 #include "prt/pipeline.h"
@@ -222,6 +224,52 @@ TEST(Samples, DracoDecodesToTheUncompressedGeometry) {
     EXPECT_LT(directedHausdorff(d, p), 2e-3 * p.diagonal);
     EXPECT_LT(directedHausdorff(p, d), 2e-3 * p.diagonal);
   }
+}
+
+// A Draco stream declares its vertex and face counts before its (entropy-coded, possibly tiny) data (the
+// duck's edgebreaker stream: 2108 vertices, split into 2399 points at its texture seams): 34 KB
+// of edgebreaker symbols declared 16.7 million vertices, and the library took 2.3 GB decoding them before the
+// loader could compare them with the accessors. They are checked first now: against the POSITION accessor
+// (the mesh cannot have more vertices), the indices accessor (exactly 3 per face), the element limit and
+// the budget of decoded data.
+TEST(Samples, DracoCountsAreCheckedBeforeDecoding) {
+  testutil::TempDir dir;
+  const std::string duck = kSamples + "/Duck/glTF-Draco/";
+  for (const auto& e : std::filesystem::directory_iterator(duck)) std::filesystem::copy(e.path(), dir.path / e.path().filename());
+  const json original = json::parse(testutil::readAll(duck + "Duck.gltf"));
+  auto refusal = [&](const std::function<void(json&)>& change, const prt::LoadLimits& limits = prt::LoadLimits()) {
+    json j = original;
+    change(j);
+    testutil::writeAll(dir.file("Duck.gltf"), j.dump());
+    prt::Scene scene;
+    prt::LoadOptions o;
+    o.limits = limits;
+    std::string error;
+    return prt::loadGltf(dir.file("Duck.gltf"), o, &scene, &error) ? std::string("loaded") : error;
+  };
+  const std::string where = "meshes[0].primitives[0].extensions.KHR_draco_mesh_compression: the Draco mesh declares 2108 vertices and 4212 faces";
+  EXPECT_EQ(refusal([](json&) {}), "loaded");
+  EXPECT_NE(refusal([](json& j) { j["accessors"][2]["count"] = 1; }).find(where + ", more vertices than the 1 of its POSITION accessor"),
+            std::string::npos);
+  EXPECT_NE(refusal([](json& j) { j["accessors"][0]["count"] = 12; }).find(where + " (12636 indices), its indices accessor 12"),
+            std::string::npos);
+  prt::LoadLimits small;
+  small.maxElements = 10000;
+  EXPECT_NE(refusal([](json&) {}, small).find(where + ", over the limit of 10000 elements"), std::string::npos);
+  // The budget, on the stream itself (the loader's is 64 MiB at least, which this small mesh cannot reach).
+  const std::string bin = testutil::readAll(duck + "Duck.bin");
+  const size_t length = original["bufferViews"][0]["byteLength"].get<size_t>();
+  prt::gltfdecode::DracoLimits limits;
+  limits.maxBytes = 2108 * 24 + 12636 * 4 - 1;
+  prt::gltfdecode::DracoMesh mesh;
+  std::string error;
+  EXPECT_FALSE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(bin.data()), length, 1, 0, limits, &mesh, &error));
+  EXPECT_EQ(error, "the Draco mesh declares 2108 vertices and 4212 faces: 101136 bytes decoded, over the 101135 left of the limit on "
+                   "data decoded from the file");
+  limits.maxBytes += 1;
+  ASSERT_TRUE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(bin.data()), length, 1, 0, limits, &mesh, &error)) << error;
+  EXPECT_EQ(mesh.points, 2399u);
+  EXPECT_EQ(mesh.indices.size(), 12636u);
 }
 
 TEST(Samples, MeshoptDecodesToTheUncompressedGeometry) {

@@ -2,6 +2,8 @@
 #include "prt/gltf_decode.h"
 
 #include <draco/compression/decode.h>
+#include <draco/compression/mesh/mesh_edgebreaker_decoder.h>
+#include <draco/compression/mesh/mesh_sequential_decoder.h>
 #include <meshoptimizer.h>
 
 #include <cstring>
@@ -756,36 +758,115 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
 
 namespace {
 
-bool decodeDracoMesh(const unsigned char* data, size_t size, uint64_t maxElements, std::unique_ptr<draco::Mesh>* out,
+// An unsigned LEB128 varint of at most 32 bits (Draco's varUI32).
+bool readVarint32(draco::DecoderBuffer* b, uint32_t* out) {
+  uint64_t v = 0;
+  for (int shift = 0; shift < 35; shift += 7) {
+    uint8_t byte;
+    if (!b->Decode(&byte)) return false;
+    v |= uint64_t(byte & 0x7f) << shift;
+    if (!(byte & 0x80)) {
+      if (v > 0xffffffffull) return false;
+      *out = uint32_t(v);
+      return true;
+    }
+  }
+  return false;
+}
+
+// A Draco mesh decoder that checks the counts its stream declares before the library decodes (and allocates
+// for) them: a few kilobytes of edgebreaker symbols can declare tens of millions of faces. The counts open
+// the connectivity section (Draco bitstream spec 2.2): sequential: varUI32 num_faces, num_points;
+// edgebreaker: varUI32 num_encoded_vertices, num_faces (points may exceed the encoded vertices where
+// attribute seams split them, up to 3 per face).
+template <class Base>
+class CheckedDecoder : public Base {
+ public:
+  CheckedDecoder(bool sequential, const DracoLimits& limits, std::string* problem)
+      : sequential_(sequential), limits_(limits), problem_(problem) {}
+
+ protected:
+  bool DecodeConnectivity() override {
+    draco::DecoderBuffer peek = *this->buffer();  // a copy: the library goes on from the original
+    uint32_t a = 0, b = 0;
+    if (!readVarint32(&peek, &a) || !readVarint32(&peek, &b)) {
+      *problem_ = "the Draco connectivity header is truncated";
+      return false;
+    }
+    const uint64_t faces = sequential_ ? a : b, vertices = sequential_ ? b : a, indices = 3 * faces;
+    const std::string counts = std::to_string(vertices) + " vertices and " + std::to_string(faces) + " faces";
+    if (vertices > limits_.maxElements || indices > limits_.maxElements)
+      *problem_ = "the Draco mesh declares " + counts + ", over the limit of " + std::to_string(limits_.maxElements) + " elements";
+    else if (vertices > limits_.points)
+      *problem_ = "the Draco mesh declares " + counts + ", more vertices than the " + std::to_string(limits_.points) +
+                  " of its POSITION accessor";
+    else if (limits_.indices != UINT64_MAX && indices != limits_.indices)
+      *problem_ = "the Draco mesh declares " + counts + " (" + std::to_string(indices) + " indices), its indices accessor " +
+                  std::to_string(limits_.indices);
+    else if (const uint64_t need = std::max(vertices, limits_.points == UINT64_MAX ? 0 : limits_.points) * 24 + indices * 4;
+             need > limits_.maxBytes)
+      *problem_ = "the Draco mesh declares " + counts + ": " + std::to_string(need) + " bytes decoded, over the " +
+                  std::to_string(limits_.maxBytes) + " left of the limit on data decoded from the file";
+    if (!problem_->empty()) return false;
+    return Base::DecodeConnectivity();
+  }
+
+ private:
+  bool sequential_;
+  DracoLimits limits_;
+  std::string* problem_;
+};
+
+bool decodeDracoMesh(const unsigned char* data, size_t size, const DracoLimits& limits, std::unique_ptr<draco::Mesh>* out,
                      std::string* error) {
   draco::DecoderBuffer buffer;
   buffer.Init(reinterpret_cast<const char*>(data), size);
-  const auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
-  if (!type.ok()) {
-    *error = "not Draco data: " + type.status().error_msg_string();
-    return false;
+  draco::DracoHeader header;
+  {
+    draco::DecoderBuffer head = buffer;
+    const draco::Status st = draco::PointCloudDecoder::DecodeHeader(&head, &header);
+    if (!st.ok()) {
+      *error = "not Draco data: " + st.error_msg_string();
+      return false;
+    }
   }
-  if (type.value() != draco::TRIANGULAR_MESH) {
+  if (header.encoder_type != draco::TRIANGULAR_MESH) {
     *error = "the Draco data is not a triangle mesh";
     return false;
   }
-  draco::Decoder decoder;
-  auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
-  if (!decoded.ok()) {
-    *error = "Draco decoding failed: " + decoded.status().error_msg_string();
+  if (header.version_major != 2 || header.version_minor != 2) {
+    *error = "Draco bitstream version " + std::to_string(header.version_major) + "." + std::to_string(header.version_minor) +
+             " (KHR_draco_mesh_compression is Draco bitstream 2.2)";
     return false;
   }
-  *out = std::move(decoded).value();
-  if (!*out) {
-    *error = "Draco decoding produced no mesh";
+  std::string problem;
+  std::unique_ptr<draco::MeshDecoder> decoder;
+  if (header.encoder_method == draco::MESH_SEQUENTIAL_ENCODING)
+    decoder = std::make_unique<CheckedDecoder<draco::MeshSequentialDecoder>>(true, limits, &problem);
+  else if (header.encoder_method == draco::MESH_EDGEBREAKER_ENCODING)
+    decoder = std::make_unique<CheckedDecoder<draco::MeshEdgebreakerDecoder>>(false, limits, &problem);
+  else {
+    *error = "unknown Draco mesh encoding method " + std::to_string(header.encoder_method);
     return false;
   }
-  const uint64_t points = (*out)->num_points(), faces = (*out)->num_faces();
-  if (points > maxElements || faces * 3 > maxElements) {
+  auto mesh = std::make_unique<draco::Mesh>();
+  const draco::DecoderOptions options;
+  const draco::Status st = decoder->Decode(options, &buffer, mesh.get());
+  if (!problem.empty()) {
+    *error = problem;
+    return false;
+  }
+  if (!st.ok()) {
+    *error = "Draco decoding failed: " + st.error_msg_string();
+    return false;
+  }
+  const uint64_t points = mesh->num_points(), faces = mesh->num_faces();
+  if (points > limits.maxElements || faces * 3 > limits.maxElements) {
     *error = "the Draco mesh has " + std::to_string(points) + " points and " + std::to_string(faces) +
-             " faces, over the limit of " + std::to_string(maxElements) + " elements";
+             " faces, over the limit of " + std::to_string(limits.maxElements) + " elements";
     return false;
   }
+  *out = std::move(mesh);
   return true;
 }
 
@@ -803,11 +884,11 @@ bool convertAttribute(const draco::PointAttribute& att, uint32_t points, int com
 
 }  // namespace
 
-bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, uint64_t maxElements,
+bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, const DracoLimits& limits,
                  DracoMesh* out, std::string* error) {
   *out = DracoMesh();
   std::unique_ptr<draco::Mesh> mesh;
-  if (!decodeDracoMesh(data, size, maxElements, &mesh, error)) return false;
+  if (!decodeDracoMesh(data, size, limits, &mesh, error)) return false;
   const uint64_t points = mesh->num_points(), faces = mesh->num_faces();
   auto readAttribute = [&](int id, const char* name, std::vector<float>* dst) {
     const draco::PointAttribute* att = mesh->GetAttributeByUniqueId(uint32_t(id));
@@ -857,7 +938,9 @@ bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::ve
                            uint64_t maxElements, std::vector<std::vector<unsigned char>>* attributes,
                            std::vector<uint32_t>* indices, size_t* points, std::string* error) {
   std::unique_ptr<draco::Mesh> mesh;
-  if (!decodeDracoMesh(data, size, maxElements, &mesh, error)) return false;
+  DracoLimits limits;
+  limits.maxElements = maxElements;
+  if (!decodeDracoMesh(data, size, limits, &mesh, error)) return false;
   const uint32_t n = mesh->num_points();
   attributes->assign(requests.size(), {});
   for (size_t r = 0; r < requests.size(); ++r) {

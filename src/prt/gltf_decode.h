@@ -60,9 +60,19 @@ struct DracoMesh {
   size_t points = 0;
 };
 
+// What a Draco mesh may declare, checked on the counts at the start of its connectivity before the library
+// decodes anything (a few kilobytes of edgebreaker symbols can declare tens of millions of faces), and on
+// the decoded mesh. Draco bitstream 2.2 only (what KHR_draco_mesh_compression is based on).
+struct DracoLimits {
+  uint64_t maxElements = UINT64_MAX;  // vertices, and indices (3 per face)
+  uint64_t points = UINT64_MAX;       // at most this many vertices (the POSITION accessor's count)
+  uint64_t indices = UINT64_MAX;      // when set, exactly this many indices (the indices accessor's count)
+  uint64_t maxBytes = UINT64_MAX;     // max(vertices, points) x 24 + indices x 4 (what the loader makes of them)
+};
+
 // Decodes a Draco mesh from bytes. positionId / normalId are the Draco attribute unique ids of the
-// extension's "attributes" (normalId < 0: none). maxElements bounds the point and index counts.
-bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, uint64_t maxElements,
+// extension's "attributes" (normalId < 0: none).
+bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, const DracoLimits& limits,
                  DracoMesh* out, std::string* error);
 
 // One attribute of a Draco mesh as a glTF accessor wants it: `components` values of glTF componentType

@@ -130,21 +130,23 @@ class Converter {
 
   void warn(const std::string& w) { scene_.warnings.push_back(w); }
 
-  // Memory that no bytes of the file stand for (accessors without a bufferView are zeros, compressed views
-  // expand, an accessor shared by several primitives is copied for each) is bounded by the file's own size,
-  // so that a file of a few hundred bytes cannot make the loader allocate gigabytes within the element
-  // limits: at most kExpansionFloor + kExpansionFactor x the bytes of all buffers, in total
-  // (EXT_meshopt_compression reaches 64x only on constant data).
+  // Everything the loader decodes (each accessor it reads, for each primitive that reads it: every primitive
+  // owns its vertices; each decompressed view; each Draco mesh, by the counts its stream declares, before
+  // it is decoded; the matrices of GPU instances) is charged, before it is allocated, against a budget
+  // set by the file's own size: at most kExpansionFloor + kExpansionFactor x the bytes of all buffers. So a
+  // small file cannot make the loader allocate gigabytes within the element limits, however its data is
+  // compressed, missing (accessors without a bufferView are zeros) or aliased (accessors over the same
+  // bytes). Plain data decodes to at most 4x its bytes (an index byte to a uint32), EXT_meshopt_compression
+  // reaches 64x only on constant data, Draco some 10-30x on real meshes.
   static constexpr uint64_t kExpansionFloor = uint64_t(64) << 20, kExpansionFactor = 64;
   uint64_t expansionBudget_ = 0;
   mutable uint64_t expanded_ = 0;
-  mutable std::set<int> decodedAccessors_;  // by readFloats
-  void expand(uint64_t bytes, const std::string& who, const char* what) const {
-    expanded_ += bytes;
+  void decoded(uint64_t bytes, const std::string& who, const char* what) const {
+    expanded_ = bytes > UINT64_MAX - expanded_ ? UINT64_MAX : expanded_ + bytes;
     if (expanded_ > expansionBudget_) {
       uint64_t buffers = 0;
       for (const tinygltf::Buffer& b : m_.buffers) buffers += b.data.size();
-      fail(who, std::string(what) + " would take the memory made from no data in the file to " + std::to_string(expanded_) +
+      fail(who, std::string(what) + " would take the data decoded from the file to " + std::to_string(expanded_) +
                     " bytes, over its limit of " + std::to_string(expansionBudget_) + " (64 MiB + 64 x the " + std::to_string(buffers) +
                     " bytes of its buffers)");
     }
@@ -230,8 +232,7 @@ class Converter {
       fail(vw, "count " + std::to_string(count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     if (stride > 256 || uint64_t(count) * uint64_t(stride) > opt_.limits.maxFileBytes)
       fail(vw, "decoded size " + std::to_string(count) + " x " + std::to_string(stride) + " bytes is over the limit");
-    const uint64_t decoded = uint64_t(count) * uint64_t(stride);
-    if (decoded > uint64_t(length)) expand(decoded - uint64_t(length), vw, "decoding its count x byteStride bytes");
+    decoded(uint64_t(count) * uint64_t(stride), vw, "decoding its count x byteStride bytes");
     std::vector<unsigned char> out;
     std::string err;
     if (!gltfdecode::decodeMeshopt(src.data() + offset, size_t(length), uint64_t(count), uint64_t(stride), mode, filter, &out, &err))
@@ -250,11 +251,7 @@ class Converter {
     if (a.count > opt_.limits.maxElements)
       fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     const uint64_t count = a.count, elem = uint64_t(cb) * comps;
-    if (a.bufferView < 0) expand(count * comps * sizeof(float), who, "its elements without a bufferView (zeros)");
-    // Each primitive owns its vertices, so an accessor shared by several primitives is decoded once for
-    // each: the copies after the first are memory made from no further data.
-    if (!decodedAccessors_.insert(index).second)
-      expand(count * comps * sizeof(float), who, "decoding it again for another primitive that shares it");
+    decoded(count * comps * sizeof(float), who, a.bufferView < 0 ? "its elements without a bufferView (zeros)" : "decoding it");
     std::vector<float> out(count * comps, 0.0f);
     if (a.bufferView >= 0 && count > 0) {
       const tinygltf::BufferView& view =
@@ -301,7 +298,7 @@ class Converter {
     if (a.count > opt_.limits.maxElements)
       fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     const int cb = componentBytes(a.componentType);
-    if (a.bufferView < 0) expand(uint64_t(a.count) * sizeof(uint32_t), who, "its indices without a bufferView (zeros)");
+    decoded(uint64_t(a.count) * sizeof(uint32_t), who, a.bufferView < 0 ? "its indices without a bufferView (zeros)" : "decoding its indices");
     std::vector<uint32_t> out(a.count, 0u);
     if (a.bufferView >= 0 && a.count > 0) {
       const tinygltf::BufferView& view =
@@ -375,9 +372,17 @@ int Converter::primitive(int meshIndex, int primIndex) {
     gltfdecode::DracoMesh dm;
     std::string err;
     if (posId > INT32_MAX || nrmId > INT32_MAX) fail(dw, "attribute id out of range");
-    if (!gltfdecode::decodeDraco(bytes, size_t(len), int(posId), int(nrmId), opt_.limits.maxElements, &dm, &err)) fail(dw, err);
     const tinygltf::Accessor* pa = (pos->second >= 0 && size_t(pos->second) < m_.accessors.size()) ? &m_.accessors[pos->second] : nullptr;
     if (!pa) fail(obj("accessors", pos->second), "does not exist");
+    if (pa->type != TINYGLTF_TYPE_VEC3) fail(obj("accessors", pos->second), "type must have 3 components");
+    // The stream's own counts are checked against the accessors and the memory budget before it is decoded.
+    gltfdecode::DracoLimits limits;
+    limits.maxElements = opt_.limits.maxElements;
+    limits.points = pa->count;
+    if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size()) limits.indices = m_.accessors[indicesAccessor].count;
+    limits.maxBytes = expansionBudget_ - std::min(expanded_, expansionBudget_);
+    if (!gltfdecode::decodeDraco(bytes, size_t(len), int(posId), int(nrmId), limits, &dm, &err)) fail(dw, err);
+    decoded(uint64_t(dm.points) * (dm.normals.empty() ? 12 : 24) + uint64_t(dm.indices.size()) * 4, dw, "decoding its Draco mesh");
     if (pa->count != dm.points)
       fail(obj("accessors", pos->second), "count " + std::to_string(pa->count) + " differs from the " + std::to_string(dm.points) +
                                               " points of the Draco mesh");
@@ -518,6 +523,7 @@ std::vector<Mat4> Converter::gpuInstances(const tinygltf::Node& node, int nodeIn
   if (count < 0) fail(who, "has no TRANSLATION, ROTATION or SCALE attribute");
   if (uint64_t(count) > maxInstances)
     fail(who, std::to_string(count) + " instances exceed the limit of " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake");
+  decoded(uint64_t(count) * sizeof(Mat4), who, "its instances' matrices");
   std::vector<Mat4> out;
   out.reserve(size_t(count));
   for (int64_t i = 0; i < count; ++i) {

@@ -16,9 +16,10 @@
 // (warning with a count).
 //
 // Untrusted input: every index, offset, stride and count is checked before it is used, sizes are computed
-// without overflow, and limits bound what a file can make the loader allocate: LoadLimits, and memory made
-// from no data in the file (accessors without a bufferView, decompressed views) at most 64 MiB + 64 x the
-// bytes of its buffers. Any problem is an error
+// without overflow, and limits bound what a file can make the loader allocate: LoadLimits, and all the data
+// it decodes (accessors, for each primitive that reads them; decompressed views; Draco meshes, by the counts
+// their streams declare, before decoding; GPU instances) at most 64 MiB + 64 x the bytes of its buffers.
+// Any problem is an error
 // naming the file, the glTF object (e.g. "accessors[3]") and what is wrong.
 #pragma once
 
