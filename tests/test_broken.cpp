@@ -431,6 +431,33 @@ TEST(Broken, TruncatedAndOversizedGlb) {
   std::memcpy(&bad[12], &huge, 4);
   testutil::writeAll(path, bad);
   expectRefused(path, {"JSON chunk"});
+  // After the JSON chunk: a second BIN chunk, a BIN chunk shorter than buffers[0], none at all (tinygltf's
+  // messages named no buffer), and a chunk running past the end. The total length in the header is kept.
+  auto glb = [&](const std::string& chunks) {
+    uint32_t jsonLength;
+    std::memcpy(&jsonLength, &good[12], 4);
+    std::string out = good.substr(0, 20 + jsonLength) + chunks;
+    const uint32_t total = uint32_t(out.size());
+    std::memcpy(&out[8], &total, 4);
+    testutil::writeAll(path, out);
+    return path;
+  };
+  auto chunk = [](uint32_t type, const std::string& data) {
+    std::string c(8, '\0');
+    const uint32_t length = uint32_t(data.size());
+    std::memcpy(&c[0], &length, 4);
+    std::memcpy(&c[4], &type, 4);
+    return c + data;
+  };
+  uint32_t jsonLength;
+  std::memcpy(&jsonLength, &good[12], 4);
+  const std::string bin = good.substr(20 + jsonLength + 8);
+  constexpr uint32_t kBin = 0x004E4942u, kOther = 0x12345678u;
+  loadOk(glb(chunk(kBin, bin) + chunk(kOther, "abcd")));  // unknown chunks are skipped
+  expectRefused(glb(chunk(kBin, bin) + chunk(kBin, bin)), {"a second BIN chunk"});
+  expectRefused(glb(chunk(kBin, bin.substr(0, 40))), {"buffers[0]: byteLength 80 is more than the .glb's BIN chunk holds (40 bytes)"});
+  expectRefused(glb(chunk(kOther, bin)), {"buffers[0]: has no uri, and the .glb has no BIN chunk"});
+  expectRefused(glb(chunk(kBin, bin).substr(0, 50)), {"truncated .glb: a chunk at byte"});
 }
 
 TEST(Broken, MissingOrShortBufferFile) {
@@ -505,6 +532,16 @@ TEST(Broken, WorldPositionsBeyondWhatEmbreeTraces) {
   o.output = out.file("o.json");
   o.settings.samples = 4;
   EXPECT_TRUE(prt::runBakePipeline(o).ok);
+}
+
+TEST(Broken, ZeroQuaternion) {
+  // glTF rotations are unit quaternions: a zero one was silently the identity.
+  testutil::TempDir dir;
+  Doc d = triangle();
+  d.j["nodes"][0]["rotation"] = {0, 0, 0, 0};
+  expectRefused(write(dir, "q.gltf", d), {"nodes[0]: rotation is a zero quaternion"});
+  d.j["nodes"][0]["rotation"] = {0, 0, 0, 0.999};  // nearly unit: normalised
+  loadOk(write(dir, "q1.gltf", d));
 }
 
 TEST(Broken, NodeCycles) {

@@ -168,7 +168,7 @@ int64_t base64Bytes(const std::string& s, size_t from) {
 // would quote the whole URI). Image files are not needed by the bake (its image loader skips them, and a
 // missing one is only tinygltf's warning) but tinygltf reads each whole: one that is not a regular file (a
 // directory) or is over the limit is refused here.
-bool checkExternalBuffers(const json& doc, bool binary, const std::string& baseDir, uint64_t maxBufferBytes,
+bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const std::string& baseDir, uint64_t maxBufferBytes,
                           std::vector<std::string>* files, std::string* error) {
   const auto buffers = doc.find("buffers");
   if (buffers != doc.end() && buffers->is_array()) {
@@ -187,6 +187,16 @@ bool checkExternalBuffers(const json& doc, bool binary, const std::string& baseD
         if (isMeshoptFallback(b)) continue;
         if (!(binary && i == 0)) {
           *error = who + ": has no uri (only buffers[0] of a .glb, its BIN chunk, or an EXT_meshopt_compression fallback buffer may omit it)";
+          return false;
+        }
+        if (binLength < 0) {
+          *error = who + ": has no uri, and the .glb has no BIN chunk";
+          return false;
+        }
+        // The chunk may be longer (padding to 4 bytes, or more, which the validator only warns about).
+        if (uint64_t(binLength) < want) {
+          *error = who + ": byteLength " + std::to_string(want) + " is more than the .glb's BIN chunk holds (" + std::to_string(binLength) +
+                   " bytes)";
           return false;
         }
       }
@@ -690,6 +700,7 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
   // .glb (glTF 2.0 spec, 4.4 "Binary glTF Layout"): 12-byte header, then chunks of (uint32 length,
   // uint32 type, data), the first of type JSON. The caller has checked the header's magic, version and length.
   size_t jsonBegin = 0, jsonLength = data->size();
+  int64_t binLength = -1;  // the .glb's BIN chunk, if it has one
   if (binary) {
     if (data->size() < 20) {
       *error = "truncated .glb: no room for the JSON chunk header";
@@ -706,6 +717,24 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
       return false;
     }
     jsonBegin = 20;
+    // The chunks after the JSON one: at most one BIN chunk (glTF 2.0, 4.4.3.3), whose size buffers[0] is
+    // checked against (tinygltf's own messages name neither). Unknown chunks are skipped, as the spec says.
+    for (size_t at = 20 + size_t(jsonLength); at + 8 <= data->size();) {
+      const uint64_t length = readU32(*data, at), type = readU32(*data, at + 4);
+      if (length > data->size() - at - 8) {
+        *error = "truncated .glb: a chunk at byte " + std::to_string(at) + " says " + std::to_string(length) + " bytes, " +
+                 std::to_string(data->size() - at - 8) + " follow";
+        return false;
+      }
+      if (type == 0x004E4942u) {
+        if (binLength >= 0) {
+          *error = ".glb: a second BIN chunk at byte " + std::to_string(at) + " (a .glb has at most one)";
+          return false;
+        }
+        binLength = int64_t(length);
+      }
+      at += 8 + size_t(length);
+    }
   }
   json doc;
   // tinygltf parses JSON values (extras, extensions) recursively, so a deeply nested document would overflow
@@ -728,7 +757,7 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
     *error = "malformed glTF: the JSON document is not an object";
     return false;
   }
-  if (!checkCoreProperties(doc, error) || !checkReferences(doc, error) || !checkExternalBuffers(doc, binary, baseDir, maxBufferBytes, &result->files, error) ||
+  if (!checkCoreProperties(doc, error) || !checkReferences(doc, error) || !checkExternalBuffers(doc, binary, binLength, baseDir, maxBufferBytes, &result->files, error) ||
       !checkExtensionIntegers(doc, error))
     return false;
   const bool rewritten = rewrite(doc, binary, result);

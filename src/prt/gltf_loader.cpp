@@ -566,7 +566,12 @@ Mat4 Converter::localMatrix(const tinygltf::Node& node, size_t index) const {
   };
   Mat4 t, r, s;
   if (finite(node.translation, 3, "translation")) t = Mat4::translation(node.translation[0], node.translation[1], node.translation[2]);
-  if (finite(node.rotation, 4, "rotation")) r = Mat4::rotation(node.rotation[0], node.rotation[1], node.rotation[2], node.rotation[3]);
+  if (finite(node.rotation, 4, "rotation")) {
+    // A unit quaternion (glTF 2.0, 5.25); a nearly unit one is normalised, a zero one has no rotation.
+    const std::vector<double>& q = node.rotation;
+    if (!(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] > 1e-12)) fail(who, "rotation is a zero quaternion");
+    r = Mat4::rotation(q[0], q[1], q[2], q[3]);
+  }
   if (finite(node.scale, 3, "scale")) s = Mat4::scale(node.scale[0], node.scale[1], node.scale[2]);
   return t * r * s;
 }
