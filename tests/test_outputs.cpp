@@ -553,6 +553,7 @@ TEST(Outputs, ManifestFieldsOfTheWrongTypeOrValueAreRefused) {
       {[](json& j) { j["seed"] = -1; }, "seed -1 is not an integer in [0, 18446744073709551615]"},
       {[](json& j) { j["instances"][0]["firstVertex"] = 0.5; }, "instances[0].firstVertex 0.5 is not an integer"},
       {[](json& j) { j["stats"]["vertices"] = 995.5; }, "stats.vertices 995.5 is not an integer"},
+      {[](json& j) { j["stats"]["rays"] = 5; }, "stats.rays 5 is not stats.vertices x samples (995 x 4)"},
       {[](json& j) { j["buffer"]["byteLength"] = 35820.9; }, "buffer.byteLength 35820.9 is not an integer"},
       {[](json& j) { j["instances"] = json::object(); }, "instances is not an array"},
       {[](json& j) { j["warnings"] = "none"; }, "warnings is not an array of strings"},

@@ -435,6 +435,17 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   EXPECT_EQ(reg.regularization, 0.01);
   r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("reg2.json")) + " --regularization -1 -q");
   EXPECT_NE(r.status, 0);
+  // error on a regularised bake says so, and its regularised column uses the bake's lambda (it said "optimal
+  // projection stored" and used 0.001) unless --lambda says otherwise; the re-trace matches either way.
+  r = run(quote(kExe) + " error " + quote(dir.file("reg.json")) + " --scene " + quote(scene));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("(optimal projection regularised with lambda = 0.01 stored)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("regularized: lambda = 0.01; stored coefficients vs re-trace: max |difference| = 0"), std::string::npos) << r.output;
+  r = run(quote(kExe) + " error " + quote(dir.file("reg.json")) + " --scene " + quote(scene) + " --lambda 0.5");
+  EXPECT_NE(r.output.find("regularized: lambda = 0.5;"), std::string::npos) << r.output;
+  r = run(quote(kExe) + " error " + quote(dir.file("b.json")) + " --scene " + quote(scene));
+  EXPECT_NE(r.output.find("(optimal projection stored)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("regularized: lambda = 0.001;"), std::string::npos) << r.output;
 
   // Bad input: the wrong scene, no light, a missing environment, a bad light file.
   r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(kAssets + "/box_room.glb") +

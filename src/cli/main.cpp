@@ -210,7 +210,8 @@ int main(int argc, char** argv) {
   CLI::App* errorCmd = app.add_subcommand("error", "measure the hemisphere L2 error of standard, optimal and regularised projections");
   errorCmd->add_option("bake", ej.bake, "bake manifest BAKE.json")->required();
   errorCmd->add_option("--scene", ej.scene, "the glTF the bake was made from")->required();
-  errorCmd->add_option("--lambda", ej.lambda, "lambda of the regularised projection in the report")->check(kFiniteNonNegative)->capture_default_str();
+  errorCmd->add_option("--lambda", ej.lambda, "lambda of the regularised projection in the report (default: the bake's own, else 0.001)")
+      ->check(kFiniteNonNegative);
   errorCmd->add_option("--threads", ej.threads, "worker threads (0: all cores)")->check(kCount);
 
   try {

@@ -328,6 +328,9 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     const json& stats = field(j, "", "stats");
     out->vertices = countField(stats, "stats", "vertices");
     out->rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
+    if (out->vertices > UINT64_MAX / uint64_t(out->samples) || out->rays != uint64_t(out->vertices) * uint64_t(out->samples))
+      throw std::runtime_error("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples (" +
+                               std::to_string(out->vertices) + " x " + std::to_string(out->samples) + ")");
     out->seconds = nonNegative(stats, "stats", "seconds");
     if (stats.contains("unbakeableVertices")) out->unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
     if (out->unbakeableVertices > out->vertices) throw std::runtime_error("stats.unbakeableVertices is more than stats.vertices");

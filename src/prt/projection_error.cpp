@@ -14,6 +14,11 @@
 namespace prt {
 
 namespace {
+std::string fmtG(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", x);
+  return b;
+}
 constexpr double kPi = 3.14159265358979323846;
 
 struct Accum {
@@ -140,7 +145,8 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   s.projection = files.projection == "standard" ? Projection::Standard : Projection::Optimal;
   s.frame = files.frame == "world" ? Frame::World : Frame::Mesh;
   s.threads = job.threads;
-  if (!computeProjectionError(scene, s, job.lambda, result, error)) return false;
+  const double lambda = job.lambda >= 0.0 ? job.lambda : files.regularization > 0.0 ? files.regularization : 1e-3;
+  if (!computeProjectionError(scene, s, lambda, result, error)) return false;
   double dev = 0.0;
   for (size_t i = 0; i < files.coefficients.size() && i < result->bake.coefficients.size(); ++i)
     dev = std::max(dev, double(std::abs(files.coefficients[i] - result->bake.coefficients[i])));
@@ -149,8 +155,10 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   char line[512];
   std::string& out = *report;
   out.clear();
-  std::snprintf(line, sizeof line, "%s: %d bands, %d samples, seed %llu (%s projection stored)\n", job.bake.c_str(),
-                files.bands, files.samples, static_cast<unsigned long long>(files.seed), files.projection.c_str());
+  const std::string stored = files.regularization > 0.0 ? "optimal projection regularised with lambda = " + fmtG(files.regularization)
+                                                       : files.projection + " projection";
+  std::snprintf(line, sizeof line, "%s: %d bands, %d samples, seed %llu (%s stored)\n", job.bake.c_str(), files.bands,
+                files.samples, static_cast<unsigned long long>(files.seed), stored.c_str());
   out += line;
   out += "relative hemisphere L2 error |T - c.Y| / |T|, and RMS coefficient norm |c|\n";
   std::snprintf(line, sizeof line, "%-10s %8s %10s %10s %12s %10s %10s %12s\n", "instance", "vertices", "standard",
@@ -164,7 +172,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   for (size_t i = 0; i < result->instances.size(); ++i) row("#" + std::to_string(i), result->instances[i]);
   row("overall", result->overall);
   std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n",
-                job.lambda, dev);
+                lambda, dev);
   out += line;
   return true;
 }

@@ -45,8 +45,8 @@ bool computeProjectionError(const Scene& scene, const BakeSettings& settings, do
 // compared with the re-run's: maxDeviation is the largest absolute difference (0 for an unchanged input).
 struct ErrorJob {
   std::string bake, scene;
-  double lambda = 1e-3;
-  int threads = 0;
+  double lambda = -1.0;  // of the regularised column; < 0: the bake's own if it is regularised, else 1e-3
+  int threads = 0;       // worker threads (0: all cores)
 };
 bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report,
               std::string* error);
