@@ -211,6 +211,10 @@ TEST(Broken, CorePropertiesOfTheWrongTypeOrRange) {
   const uint64_t wrap = (uint64_t(1) << 32) + 2;
   const std::vector<Case> cases = {
       {[&](json& j) { j["nodes"][0]["mesh"] = wrap; }, {"nodes[0]: mesh 4294967298 is not an integer in [0, 2^31)"}},
+      {[&](json& j) { j["accessors"][1]["type"] = "vec3"; }, {"accessors[1]: type \"vec3\" is not one of SCALAR, VEC2"}},
+      {[&](json& j) { j["accessors"][1].erase("type"); }, {"accessors[1]: the required property \"type\" is missing"}},
+      {[&](json& j) { j["accessors"][2].erase("componentType"); }, {"accessors[2]: the required property \"componentType\" is missing"}},
+      {[&](json& j) { j["accessors"][0].erase("count"); }, {"accessors[0]: the required property \"count\" is missing"}},
       {[&](json& j) { j["scene"] = wrap; }, {"scene 4294967298"}},
       {[&](json& j) { j["meshes"][0]["primitives"][0]["indices"] = wrap; }, {"meshes[0].primitives[0]: indices 4294967298"}},
       {[&](json& j) { j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = wrap; },

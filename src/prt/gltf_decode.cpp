@@ -6,6 +6,7 @@
 #include <draco/compression/mesh/mesh_sequential_decoder.h>
 #include <meshoptimizer.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <memory>
@@ -446,6 +447,20 @@ bool checkCoreProperties(const json& doc, std::string* error) {
            const auto type = o.find("componentType");
            if (type != o.end() && (type->get<int64_t>() < 5120 || type->get<int64_t>() > 5126 || type->get<int64_t>() == 5124)) {
              *error = who + ": componentType " + type->dump() + " is not a glTF component type (5120-5123, 5125, 5126)";
+             return false;
+           }
+           // The required properties, named (tinygltf's messages do not say which accessor).
+           for (const char* key : {"componentType", "count", "type"})
+             if (!o.contains(key)) {
+               *error = who + ": the required property \"" + key + "\" is missing";
+               return false;
+             }
+           const json& t = o.at("type");
+           static const char* const kTypes[] = {"SCALAR", "VEC2", "VEC3", "VEC4", "MAT2", "MAT3", "MAT4"};
+           if (!t.is_string() || std::find(std::begin(kTypes), std::end(kTypes), t.get<std::string>()) == std::end(kTypes)) {
+             std::string value = t.dump();
+             if (value.size() > 40) value = value.substr(0, 37) + "...";
+             *error = who + ": type " + value + " is not one of SCALAR, VEC2, VEC3, VEC4, MAT2, MAT3, MAT4";
              return false;
            }
            const auto sparse = o.find("sparse");
