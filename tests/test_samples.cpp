@@ -270,6 +270,36 @@ TEST(Samples, DracoCountsAreCheckedBeforeDecoding) {
   ASSERT_TRUE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(bin.data()), length, 1, 0, limits, &mesh, &error)) << error;
   EXPECT_EQ(mesh.points, 2399u);
   EXPECT_EQ(mesh.indices.size(), 12636u);
+
+  // The primitive's mode: TRIANGLE_STRIP reads the decoded index list as a strip (it was read as a list,
+  // unlike three.js and the baked glTF, which keeps the mode); a fan is not allowed with Draco.
+  auto load = [&](int mode) {
+    json j = original;
+    j["meshes"][0]["primitives"][0]["mode"] = mode;
+    testutil::writeAll(dir.file("Duck.gltf"), j.dump());
+    prt::Scene scene;
+    std::string err;
+    EXPECT_TRUE(prt::loadGltf(dir.file("Duck.gltf"), prt::LoadOptions(), &scene, &err)) << err;
+    return scene;
+  };
+  const prt::Scene list = load(4), strip = load(5);
+  ASSERT_EQ(list.primitives.size(), 1u);
+  ASSERT_EQ(strip.primitives.size(), 1u);
+  const std::vector<uint32_t>& o = list.primitives[0].triangles;  // the decoded list (no degenerate faces)
+  const std::vector<prt::Vec3f>& pos = list.primitives[0].positions;
+  std::vector<uint32_t> expected;
+  for (size_t i = 0; i + 2 < o.size(); ++i) {
+    const uint32_t a = o[i], b = o[i + 1 + i % 2], c = o[i + 2 - i % 2];  // every other triangle flipped
+    const prt::Vec3f &pa = pos[a], &pb = pos[b], &pc = pos[c];
+    const double e1[3] = {double(pb[0]) - pa[0], double(pb[1]) - pa[1], double(pb[2]) - pa[2]};
+    const double e2[3] = {double(pc[0]) - pa[0], double(pc[1]) - pa[1], double(pc[2]) - pa[2]};
+    const bool zeroArea = e1[1] * e2[2] - e1[2] * e2[1] == 0 && e1[2] * e2[0] - e1[0] * e2[2] == 0 && e1[0] * e2[1] - e1[1] * e2[0] == 0;
+    if (a != b && b != c && a != c && !zeroArea) expected.insert(expected.end(), {a, b, c});
+  }
+  EXPECT_EQ(strip.primitives[0].triangles, expected);
+  EXPECT_NE(refusal([](json& j) { j["meshes"][0]["primitives"][0]["mode"] = 6; })
+                .find("KHR_draco_mesh_compression: the primitive's mode 6 is not TRIANGLES (4) or TRIANGLE_STRIP (5)"),
+            std::string::npos);
 }
 
 TEST(Samples, MeshoptDecodesToTheUncompressedGeometry) {

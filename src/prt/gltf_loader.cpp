@@ -359,6 +359,8 @@ int Converter::primitive(int meshIndex, int primIndex) {
     // unique id in "attributes"; the primitive's accessors only give count, type and min/max. Attributes not
     // in the extension (none that we read, normally) stay uncompressed. Decoded faces are triangles.
     const std::string dw = who + ".extensions.KHR_draco_mesh_compression";
+    if (baseMode != TINYGLTF_MODE_TRIANGLES && baseMode != TINYGLTF_MODE_TRIANGLE_STRIP)
+      fail(dw, "the primitive's mode " + std::to_string(baseMode) + " is not TRIANGLES (4) or TRIANGLE_STRIP (5), as the extension requires");
     const tinygltf::Value& e = draco->second;
     if (!e.IsObject()) fail(dw, "is not an object");
     const int64_t bv = extInt(e, "bufferView", 0, dw, true);
@@ -392,7 +394,9 @@ int Converter::primitive(int meshIndex, int primIndex) {
     p = std::move(dm.positions);
     order = std::move(dm.indices);
     haveOrder = true;
-    mode = TINYGLTF_MODE_TRIANGLES;
+    // "The mode of primitive must be either TRIANGLES or TRIANGLE_STRIP and the mesh data will be decoded
+    // accordingly": the decoded index list is read in the primitive's mode (as three.js does, and as the
+    // baked glTF, which keeps the mode, is drawn).
     if (!dm.normals.empty()) {
       n = std::move(dm.normals);
       haveNormals = true;
