@@ -651,6 +651,11 @@ TEST(Broken, AbsurdCountsFailFastWithoutAllocating) {
   gpu.j["accessors"].push_back({{"componentType", 5126}, {"count", 1000000}, {"type", "VEC3"}});
   gpu.j["nodes"][0]["extensions"] = {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 3}}}}}};
   expectRefused(write(dir, "gpu.gltf", gpu), {"nodes[0].extensions.EXT_mesh_gpu_instancing: its instances' matrices would take the data decoded"});
+  // Its messages name the extension: a dangling accessor, no attributes.
+  gpu.j["nodes"][0]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]["TRANSLATION"] = 7;
+  expectRefused(write(dir, "gpu.gltf", gpu), {"nodes[0].extensions.EXT_mesh_gpu_instancing.attributes: TRANSLATION 7 does not exist (4 accessors)"});
+  gpu.j["nodes"][0]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"] = json::object();
+  expectRefused(write(dir, "gpu.gltf", gpu), {"nodes[0].extensions.EXT_mesh_gpu_instancing: needs an \"attributes\" object with TRANSLATION"});
 }
 
 TEST(Broken, BadExtensionsAndCompressedData) {

@@ -508,14 +508,15 @@ std::vector<Mat4> Converter::gpuInstances(const tinygltf::Node& node, int nodeIn
   if (e == node.extensions.end()) return {world};
   const std::string who = obj("nodes", nodeIndex) + ".extensions.EXT_mesh_gpu_instancing";
   if (!e->second.IsObject() || !e->second.Has("attributes") || !e->second.Get("attributes").IsObject())
-    fail(who, "has no \"attributes\" object");
+    fail(who, "needs an \"attributes\" object with TRANSLATION, ROTATION or SCALE");
   const tinygltf::Value& attrs = e->second.Get("attributes");
   std::vector<float> t, r, s;
   int64_t count = -1;
   auto read = [&](const char* name, int comps, std::vector<float>* out) {
     if (!attrs.Has(name)) return;
     const int64_t a = extInt(attrs, name, 0, who + ".attributes", true);
-    if (a > INT32_MAX) fail(who, std::string(name) + " accessor out of range");
+    if (a >= int64_t(m_.accessors.size()))
+      fail(who + ".attributes", std::string(name) + " " + std::to_string(a) + " does not exist (" + std::to_string(m_.accessors.size()) + " accessors)");
     *out = readFloats(int(a), comps);
     const int64_t c = int64_t(out->size() / comps);
     if (count >= 0 && c != count) fail(who, "attribute " + std::string(name) + " has " + std::to_string(c) + " elements, not " + std::to_string(count));
