@@ -149,6 +149,9 @@ TEST(Broken, MalformedJson) {
   expectRefused(path, {"malformed JSON", "parse error"});
   testutil::writeAll(path, "{\"asset\": {\"version\": \"2.0\"},, }");
   expectRefused(path, {"malformed JSON", "column"});
+  // The bytes the parser stopped at are quoted as \xNN (a BOM after a space put raw non-UTF-8 in the message).
+  testutil::writeAll(path, " \xEF\xBB\xBF{\"asset\": {\"version\": \"2.0\"}}");
+  expectRefused(path, {"malformed JSON", "\\xEF"});
 }
 
 // The input must be a regular file: a directory, or a FIFO (which hung the bake waiting for a writer).

@@ -7,6 +7,7 @@
 #include <meshoptimizer.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <memory>
@@ -765,7 +766,18 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
     std::string what = e.what();
     const size_t close = what.find("] ");
     if (what.rfind("[json.exception", 0) == 0 && close != std::string::npos) what = what.substr(close + 2);
-    *error = "malformed JSON: " + what;
+    // The parser quotes the bytes it stopped at, which may be any bytes: shown as \xNN unless printable ASCII.
+    std::string shown;
+    for (unsigned char c : what) {
+      if (c >= 0x20 && c < 0x7f) {
+        shown += char(c);
+      } else {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "\\x%02X", c);
+        shown += hex;
+      }
+    }
+    *error = "malformed JSON: " + shown;
     return false;
   }
   if (!doc.is_object()) {
