@@ -178,6 +178,15 @@ TEST(Broken, DeeplyNestedJson) {
   d.j["extras"] = json::parse(std::string(100, '[') + std::string(100, ']'));
   d.j["asset"]["copyright"] = std::string(500, '[') + "\"\\\"" + std::string(500, '{');
   loadOk(write(dir, "ok.gltf", d));
+  // A string ending in an escaped backslash ends there: 129 real levels after it are refused (a scan that
+  // took \\" for an escaped quote would stay in the string and miss them); brackets after an escaped quote
+  // are still in the string.
+  d.j["asset"]["copyright"] = "a\\";
+  d.j["extras"] = json::parse(std::string(129, '[') + std::string(129, ']'));
+  expectRefused(write(dir, "bs.gltf", d), {"nested more than 128 levels"});
+  d.j["asset"]["copyright"] = "\"" + std::string(300, '[');
+  d.j["extras"] = json::parse(std::string(100, '[') + std::string(100, ']'));
+  loadOk(write(dir, "q.gltf", d));
   // A long array of objects: the depth check made nlohmann's parser quadratic in its length (400,000 empty
   // objects, 1.2 MB, took 45 s; a 12 MB file would have taken hours).
   d.j["extras"] = json::array();

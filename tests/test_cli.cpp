@@ -168,6 +168,9 @@ TEST(Cli, OptionValuesAreCheckedAsWritten) {
   const std::string sky = quote(kExe) + " sky -o " + quote(dir.file("s.exr")) + " ";
   const std::string render = quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") +
                              " --show ao -o " + quote(dir.file("r.png")) + " ";
+  const std::string bakeNoOut = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 -q ";
+  const std::string renderNoOut = quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") +
+                                  " --show ao ";
   const std::string error = quote(kExe) + " error " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " ";
   const std::vector<std::pair<std::string, std::string>> bad = {
       {bake + "--seed -1", "--seed: not a non-negative decimal integer: -1"},
@@ -204,7 +207,21 @@ TEST(Cli, OptionValuesAreCheckedAsWritten) {
       {error + "--lambda nan", "--lambda: not a finite decimal number >= 0: nan"},
       {error + "--lambda inf", "--lambda: not a finite decimal number >= 0: inf"},
       {error + "--threads -1", "--threads: not a non-negative decimal integer: -1"},
+      // Names: empty, two outputs in one file, an output that is an input named on the command line, an
+      // image format render cannot write, a shaded render without a light, a camera without a direction.
+      {bakeNoOut + "-o ''", "-o: empty file name"},
+      {bakeNoOut + "-o " + quote(dir.file("same.glb")) + " --gltf " + quote(dir.file("same.glb")), "same.glb: two outputs would be written to this one file"},
+      {quote(kExe) + " bake " + quote(dir.file("in.glb")) + " -o " + quote(dir.file("in.glb")) + " -q", "in.glb: is one of the files this command reads"},
+      {quote(kExe) + " light " + quote(dir.file("env.hdr")) + " -o ''", "-o: empty file name"},
+      {quote(kExe) + " light " + quote(dir.file("env.hdr")) + " -o " + quote(dir.file("env.hdr")), "env.hdr: is one of the files this command reads"},
+      {quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("r.png")),
+       "shaded rendering needs --light LIGHT.json"},
+      {render + "--look-at 1 1 1 1 1 1", "--look-at: the eye and the target coincide"},
+      {renderNoOut + "-o " + quote(dir.file("r.txt")), "r.txt: the image must be .png, .jpg, .bmp or .tga (tone-mapped) or .exr or .hdr (linear)"},
   };
+  // The inputs named above exist (their content is never read: the command line is refused first).
+  testutil::writeAll(dir.file("in.glb"), testutil::readAll(kAssets + "/box_room.glb"));
+  testutil::writeAll(dir.file("env.hdr"), "not read");
   for (const auto& [cmd, message] : bad) {
     const auto r = run(cmd);
     EXPECT_EQ(r.status, 2) << cmd;
@@ -212,7 +229,9 @@ TEST(Cli, OptionValuesAreCheckedAsWritten) {
     EXPECT_NE(r.output.find(message), std::string::npos) << cmd << "\n" << r.output;
     EXPECT_LT(r.output.size(), 2000u) << cmd << "\n" << r.output;  // no 300-digit ranges
   }
-  EXPECT_TRUE(strayFiles(dir.path.string(), {}).empty());
+  EXPECT_TRUE(strayFiles(dir.path.string(), {"in.glb", "env.hdr"}).empty());
+  EXPECT_EQ(testutil::readAll(dir.file("in.glb")), testutil::readAll(kAssets + "/box_room.glb"));
+  EXPECT_EQ(testutil::readAll(dir.file("env.hdr")), "not read");
   EXPECT_FALSE(std::filesystem::exists(dir.file("o.json")));
   ASSERT_EQ(run(bake + "--seed 18446744073709551615").status, 0);  // the largest seed is fine
   // Usage errors exit 2 (compare's "bad input"), not CLI11's own codes (105-114).

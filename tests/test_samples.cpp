@@ -260,16 +260,39 @@ TEST(Samples, DracoCountsAreCheckedBeforeDecoding) {
   const std::string bin = testutil::readAll(duck + "Duck.bin");
   const size_t length = original["bufferViews"][0]["byteLength"].get<size_t>();
   prt::gltfdecode::DracoLimits limits;
+  const auto* bytes = reinterpret_cast<const unsigned char*>(bin.data());
   limits.maxBytes = 2108 * 24 + 12636 * 4 - 1;
   prt::gltfdecode::DracoMesh mesh;
   std::string error;
-  EXPECT_FALSE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(bin.data()), length, 1, 0, limits, &mesh, &error));
-  EXPECT_EQ(error, "the Draco mesh declares 2108 vertices and 4212 faces: 101136 bytes decoded, over the 101135 left of the limit on "
-                   "data decoded from the file");
+  EXPECT_FALSE(prt::gltfdecode::decodeDraco(bytes, length, 1, 0, limits, &mesh, &error));
+  EXPECT_EQ(error, "the Draco mesh declares 2108 vertices and 4212 faces: 2108 points and 12636 indices take 101136 bytes, over the "
+                   "101135 left of the limit on data decoded from the file");
+  // Then every attribute the library decodes, twice (its portable copy): NORMAL, POSITION and TEXCOORD_0,
+  // 2399 x 2 x (12 + 12 + 8) bytes, the texture coordinates included although the loader does not read them
+  // (a 18 KB stream with one 255-component attribute took 286 MB).
+  limits.maxBytes = 2399 * 2 * (12 + 12 + 8) - 1;
+  EXPECT_FALSE(prt::gltfdecode::decodeDraco(bytes, length, 1, 0, limits, &mesh, &error));
+  EXPECT_EQ(error, "the Draco mesh's 3 attributes of 2399 points take 153536 bytes to decode, over the 153535 left of the limit on data "
+                   "decoded from the file");
   limits.maxBytes += 1;
-  ASSERT_TRUE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(bin.data()), length, 1, 0, limits, &mesh, &error)) << error;
+  ASSERT_TRUE(prt::gltfdecode::decodeDraco(bytes, length, 1, 0, limits, &mesh, &error)) << error;
   EXPECT_EQ(mesh.points, 2399u);
   EXPECT_EQ(mesh.indices.size(), 12636u);
+  // The counts' order in each encoding (Draco bitstream 2.2): sequential num_faces, num_points; edgebreaker
+  // (after its traversal type byte) num_encoded_vertices, num_faces. Hand-made streams stop at the counts.
+  auto stream = [](int method, const std::string& rest) {
+    return std::string("DRACO") + char(2) + char(2) + char(1) + char(method) + std::string(2, '\0') + rest;
+  };
+  prt::gltfdecode::DracoLimits three;
+  three.points = 3;
+  const std::string sequential = stream(0, "\x64\xe8\x07"), edgebreaker = stream(1, std::string(1, '\0') + "\xe8\x07\x64");
+  for (const std::string& st : {sequential, edgebreaker}) {
+    EXPECT_FALSE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(st.data()), st.size(), 0, -1, three, &mesh, &error));
+    EXPECT_EQ(error, "the Draco mesh declares 1000 vertices and 100 faces, more vertices than the 3 of its POSITION accessor");
+  }
+  const std::string v21 = std::string("DRACO") + char(2) + char(1) + char(1) + char(0) + std::string(2, '\0') + "\x01\x03";
+  EXPECT_FALSE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(v21.data()), v21.size(), 0, -1, three, &mesh, &error));
+  EXPECT_EQ(error, "Draco bitstream version 2.1 (KHR_draco_mesh_compression is Draco bitstream 2.2)");
 
   // The primitive's mode: TRIANGLE_STRIP reads the decoded index list as a strip (it was read as a list,
   // unlike three.js and the baked glTF, which keeps the mode); a fan is not allowed with Draco.

@@ -230,7 +230,7 @@ int main(int argc, char** argv) {
       rj.settings.eye = {lookAt[0], lookAt[1], lookAt[2]};
       rj.settings.target = {lookAt[3], lookAt[4], lookAt[5]};
     }
-    const std::string bad = prt::validateRenderSettings(rj.settings);
+    const std::string bad = prt::renderJobProblem(rj);
     if (!bad.empty()) return usageError(bad);
     std::string err, summary;
     if (!prt::runRender(rj, &err, &summary)) {
@@ -254,8 +254,10 @@ int main(int argc, char** argv) {
   }
   if (lightCmd->parsed()) {
     prt::ShLight light;
+    if (lightOut.empty()) return usageError("-o: empty file name");
     std::string err = prt::outputClobbersInput({lightOut}, {envPath});
-    if (!err.empty() || !prt::lightFromEnvironment(envPath, lightBands, &light, &err) || !prt::writeLight(lightOut, light, &err)) {
+    if (!err.empty()) return usageError(err);
+    if (!prt::lightFromEnvironment(envPath, lightBands, &light, &err) || !prt::writeLight(lightOut, light, &err)) {
       std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
       return 1;
     }

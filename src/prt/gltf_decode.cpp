@@ -830,6 +830,12 @@ bool readVarint32(draco::DecoderBuffer* b, uint32_t* out) {
   return false;
 }
 
+// x * y + z, or UINT64_MAX where that does not fit.
+uint64_t saturatingMulAdd(uint64_t x, uint64_t y, uint64_t z) {
+  if (y != 0 && x > (UINT64_MAX - z) / y) return UINT64_MAX;
+  return x * y + z;
+}
+
 // A Draco mesh decoder that checks the counts its stream declares before the library decodes (and allocates
 // for) them: a few kilobytes of edgebreaker symbols can declare tens of millions of faces. The counts open
 // the connectivity section (Draco bitstream spec 2.2): sequential: varUI32 num_faces, num_points;
@@ -851,7 +857,9 @@ class CheckedDecoder : public Base {
     }
     const uint64_t faces = sequential_ ? a : b, vertices = sequential_ ? b : a, indices = 3 * faces;
     const std::string counts = std::to_string(vertices) + " vertices and " + std::to_string(faces) + " faces";
-    if (vertices > limits_.maxElements || indices > limits_.maxElements)
+    // The points the loader will hold: its POSITION accessor's count when given (no fewer than the vertices).
+    const uint64_t points = limits_.points == UINT64_MAX ? vertices : limits_.points;
+    if (vertices > limits_.maxElements || indices > limits_.maxElements || points > limits_.maxElements)
       *problem_ = "the Draco mesh declares " + counts + ", over the limit of " + std::to_string(limits_.maxElements) + " elements";
     else if (vertices > limits_.points)
       *problem_ = "the Draco mesh declares " + counts + ", more vertices than the " + std::to_string(limits_.points) +
@@ -859,12 +867,30 @@ class CheckedDecoder : public Base {
     else if (limits_.indices != UINT64_MAX && indices != limits_.indices)
       *problem_ = "the Draco mesh declares " + counts + " (" + std::to_string(indices) + " indices), its indices accessor " +
                   std::to_string(limits_.indices);
-    else if (const uint64_t need = std::max(vertices, limits_.points == UINT64_MAX ? 0 : limits_.points) * 24 + indices * 4;
-             need > limits_.maxBytes)
-      *problem_ = "the Draco mesh declares " + counts + ": " + std::to_string(need) + " bytes decoded, over the " +
-                  std::to_string(limits_.maxBytes) + " left of the limit on data decoded from the file";
+    else if (const uint64_t need = saturatingMulAdd(points, 24, indices * 4); need > limits_.maxBytes)
+      *problem_ = "the Draco mesh declares " + counts + ": " + std::to_string(points) + " points and " + std::to_string(indices) +
+                  " indices take " + std::to_string(need) + " bytes, over the " + std::to_string(limits_.maxBytes) +
+                  " left of the limit on data decoded from the file";
     if (!problem_->empty()) return false;
     return Base::DecodeConnectivity();
+  }
+
+  // Then the library decodes every attribute of the stream (not only those the loader reads), each of up to
+  // 255 components per point, keeping a portable (quantized) copy beside it: checked before any is allocated.
+  bool DecodeAllAttributes() override {
+    const draco::PointCloud* pc = this->point_cloud();
+    uint64_t bytes = 0;
+    for (int32_t i = 0; i < pc->num_attributes(); ++i) {
+      const draco::PointAttribute* att = pc->attribute(i);
+      bytes = saturatingMulAdd(uint64_t(pc->num_points()), 2 * uint64_t(att->num_components()) * uint64_t(draco::DataTypeLength(att->data_type())), bytes);
+    }
+    if (bytes > limits_.maxBytes) {
+      *problem_ = "the Draco mesh's " + std::to_string(pc->num_attributes()) + " attributes of " + std::to_string(pc->num_points()) +
+                  " points take " + std::to_string(bytes) + " bytes to decode, over the " + std::to_string(limits_.maxBytes) +
+                  " left of the limit on data decoded from the file";
+      return false;
+    }
+    return Base::DecodeAllAttributes();
   }
 
  private:

@@ -67,7 +67,8 @@ struct DracoLimits {
   uint64_t maxElements = UINT64_MAX;  // vertices, and indices (3 per face)
   uint64_t points = UINT64_MAX;       // at most this many vertices (the POSITION accessor's count)
   uint64_t indices = UINT64_MAX;      // when set, exactly this many indices (the indices accessor's count)
-  uint64_t maxBytes = UINT64_MAX;     // max(vertices, points) x 24 + indices x 4 (what the loader makes of them)
+  uint64_t maxBytes = UINT64_MAX;     // points x 24 + indices x 4 (what the loader makes of them), and every
+                                      // attribute the library decodes, twice (its portable copy)
 };
 
 // Decodes a Draco mesh from bytes. positionId / normalId are the Draco attribute unique ids of the

@@ -377,6 +377,8 @@ int Converter::primitive(int meshIndex, int primIndex) {
     const tinygltf::Accessor* pa = (pos->second >= 0 && size_t(pos->second) < m_.accessors.size()) ? &m_.accessors[pos->second] : nullptr;
     if (!pa) fail(obj("accessors", pos->second), "does not exist");
     if (pa->type != TINYGLTF_TYPE_VEC3) fail(obj("accessors", pos->second), "type must have 3 components");
+    if (pa->count > opt_.limits.maxElements)
+      fail(obj("accessors", pos->second), "count " + std::to_string(pa->count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     // The stream's own counts are checked against the accessors and the memory budget before it is decoded.
     gltfdecode::DracoLimits limits;
     limits.maxElements = opt_.limits.maxElements;

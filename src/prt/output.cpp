@@ -53,15 +53,11 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
     }
   // Two outputs with one name (e.g. --gltf OUT.bin): refuse rather than let one silently replace the other.
   for (size_t a = 0; a < files.size(); ++a)
-    for (size_t b = a + 1; b < files.size(); ++b) {
-      std::error_code ec;
-      const auto pa = std::filesystem::absolute(files[a].path, ec).lexically_normal();
-      const auto pb = std::filesystem::absolute(files[b].path, ec).lexically_normal();
-      if (pa == pb) {
+    for (size_t b = a + 1; b < files.size(); ++b)
+      if (sameFileName(files[a].path, files[b].path)) {
         *error = files[a].path + ": two outputs would be written to this one file";
         return false;
       }
-    }
   // A destination that is a directory is refused before anything is written, so that a rename cannot fail
   // on it halfway.
   for (const FileContent& f : files) {
@@ -165,6 +161,11 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
   }
   dropBackups();
   return true;
+}
+
+bool sameFileName(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return std::filesystem::absolute(a, ec).lexically_normal() == std::filesystem::absolute(b, ec).lexically_normal();
 }
 
 std::string outputClobbersInput(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {

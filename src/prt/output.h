@@ -34,6 +34,9 @@ struct FileContent {
 // links until the end), so the set is replaced whole or not at all.
 bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* error);
 
+// Whether two paths name the same file by their names alone (absolute, lexically normalised), existing or not.
+bool sameFileName(const std::string& a, const std::string& b);
+
 // The first output that is (the same file as, by std::filesystem::equivalent) one of the inputs, as a
 // message naming both; empty when none is. Outputs that do not exist yet are never inputs.
 std::string outputClobbersInput(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs);

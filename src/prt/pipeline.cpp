@@ -15,7 +15,15 @@ void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warn
 
 std::string pipelineOptionsProblem(const PipelineOptions& options) {
   std::string bad = validateSettings(options.settings);
+  if (bad.empty() && options.output.empty()) bad = "-o: empty file name";
   if (bad.empty()) bad = manifestNameProblem(options.output);
+  if (!bad.empty()) return bad;
+  std::vector<std::string> outputs{options.output, bufferPathFor(options.output)};
+  if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+  for (size_t a = 0; a < outputs.size(); ++a)
+    for (size_t b = a + 1; b < outputs.size(); ++b)
+      if (sameFileName(outputs[a], outputs[b])) return outputs[a] + ": two outputs would be written to this one file";
+  bad = outputClobbersInput(outputs, {options.input});
   if (!bad.empty()) return bad;
   if (!options.gltfOutput.empty() && options.settings.shards > 1)
     return options.gltfOutput + ": a baked glTF needs the whole bake: merge the shards, then bake without --shard";

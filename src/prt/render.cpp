@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -69,7 +70,25 @@ std::string validateRenderSettings(const RenderSettings& s) {
   if (!std::isfinite(s.albedo) || s.albedo > 1.0) return "--albedo must be at most 1 (or negative for the materials' base colour)";
   if (!std::isfinite(s.exposure)) return "--exposure must be finite";
   if (!(s.errorScale >= 0) || !std::isfinite(s.errorScale)) return "--error-scale must be finite and >= 0";
+  if (s.lookAt && s.eye == s.target) return "--look-at: the eye and the target coincide";
   return {};
+}
+
+std::string renderJobProblem(const RenderJob& job) {
+  std::string bad = validateRenderSettings(job.settings);
+  if (!bad.empty()) return bad;
+  if (job.output.empty()) return "-o: empty file name";
+  std::vector<std::string> inputs{job.bake, bufferPathFor(job.bake), job.scene};
+  if (!job.light.empty()) inputs.push_back(job.light);
+  bad = outputClobbersInput({job.output}, inputs);
+  if (!bad.empty()) return bad;
+  std::string ext = std::filesystem::path(job.output).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".bmp" && ext != ".tga" && ext != ".exr" && ext != ".hdr")
+    return job.output + ": the image must be .png, .jpg, .bmp or .tga (tone-mapped) or .exr or .hdr (linear)";
+  if (job.settings.show == RenderShow::Shaded && job.light.empty())
+    return "shaded rendering needs --light LIGHT.json (or use --show ao / --show error)";
+  return std::string();
 }
 
 BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s) {
@@ -356,6 +375,8 @@ bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath,
 }
 
 bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
+  *error = renderJobProblem(job);
+  if (!error->empty()) return false;
   BakeFiles bake;
   Scene scene;
   if (!loadBakeAndScene(job.bake, job.scene, &bake, &scene, error)) return false;
@@ -372,13 +393,7 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     }
   }
   ShLight light;
-  if (job.settings.show == RenderShow::Shaded) {
-    if (job.light.empty()) {
-      *error = "shaded rendering needs --light LIGHT.json (or use --show ao / --show error)";
-      return false;
-    }
-    if (!readLight(job.light, &light, error)) return false;
-  }
+  if (job.settings.show == RenderShow::Shaded && !readLight(job.light, &light, error)) return false;
   std::vector<float> values;
   char line[256];
   summary->clear();

@@ -80,6 +80,10 @@ struct RenderJob {
   std::string bake, scene, light, output;
   RenderSettings settings;
 };
+// Empty, or what is wrong with the job itself, before any file is read: its settings, the output's name and
+// format, a shaded render without a light, an output that is one of the files the job names. runRender
+// starts with it; the CLI calls it to tell a wrong command line (exit 2) from a failed render.
+std::string renderJobProblem(const RenderJob& job);
 bool runRender(const RenderJob& job, std::string* error, std::string* summary);
 
 }  // namespace prt
