@@ -123,6 +123,22 @@ void expectRefused(const std::string& input, const std::vector<std::string>& fra
   EXPECT_TRUE(std::filesystem::is_empty(out.path));
 }
 
+// A standard-projection bake of input through the pipeline (next to it, as NAME.json), which must succeed.
+prt::PipelineResult bakeStandard(const std::string& input, int samples) {
+  prt::PipelineOptions o;
+  o.input = input;
+  o.output = input.substr(0, input.find_last_of('.')) + ".json";
+  o.settings.samples = samples;
+  o.settings.projection = prt::Projection::Standard;
+  prt::PipelineResult r = prt::runBakePipeline(o);
+  EXPECT_TRUE(r.ok) << r.error;
+  return r;
+}
+
+bool warned(const prt::PipelineResult& r, const std::string& warning) {
+  return std::find(r.warnings.begin(), r.warnings.end(), warning) != r.warnings.end();
+}
+
 prt::Scene loadOk(const std::string& path) {
   prt::Scene s;
   std::string error;
@@ -728,17 +744,10 @@ TEST(Broken, SingularTransformsAreNotBaked) {
   d.j["nodes"][0]["scale"] = {0, 1, 1};
   d.j["nodes"].push_back({{"mesh", 0}, {"translation", {5, 0, 0}}});
   d.j["scenes"][0]["nodes"] = {0, 1};
-  prt::PipelineOptions o;
-  o.input = write(dir, "flat.gltf", d);
-  o.output = dir.file("flat.json");
-  o.settings.samples = 16;
-  o.settings.projection = prt::Projection::Standard;
-  const prt::PipelineResult r = prt::runBakePipeline(o);
-  ASSERT_TRUE(r.ok) << r.error;
+  const prt::PipelineResult r = bakeStandard(write(dir, "flat.gltf", d), 16);
+  ASSERT_TRUE(r.ok);
   EXPECT_EQ(r.bake.unbakeableVertices, 3u);
-  EXPECT_NE(std::find(r.warnings.begin(), r.warnings.end(),
-                      "1 instance(s) have a singular transform (a zero scale): their 3 vertices get zero transfer"),
-            r.warnings.end());
+  EXPECT_TRUE(warned(r, "1 instance(s) have a singular transform (a zero scale): their 3 vertices get zero transfer"));
   const int nc = r.bake.coefficientCount;
   for (int i = 0; i < 3 * nc; ++i) EXPECT_EQ(r.bake.coefficients[size_t(i)], 0.0f) << i;
   for (int v = 3; v < 6; ++v) EXPECT_GT(r.bake.coefficients[size_t(v * nc)], 0.5f) << v;  // the other instance
@@ -787,17 +796,10 @@ TEST(Broken, DegenerateTrianglesAndZeroNormalsAreRepairedWithAWarning) {
   EXPECT_NEAR(n[2], 1.0, 1e-6);
   // Vertex 3 is on no triangle once the degenerate ones are dropped: its own normal does not make it baked
   // (it was baked as if it saw the sky, and not counted). The others see the whole sky.
-  prt::PipelineOptions o;
-  o.input = dir.file("deg.gltf");
-  o.output = dir.file("deg.json");
-  o.settings.samples = 64;
-  o.settings.projection = prt::Projection::Standard;
-  const prt::PipelineResult r = prt::runBakePipeline(o);
-  ASSERT_TRUE(r.ok) << r.error;
+  const prt::PipelineResult r = bakeStandard(dir.file("deg.gltf"), 64);
+  ASSERT_TRUE(r.ok);
   EXPECT_EQ(r.bake.unbakeableVertices, 1u);
-  EXPECT_NE(std::find(r.warnings.begin(), r.warnings.end(),
-                      "1 vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer"),
-            r.warnings.end());
+  EXPECT_TRUE(warned(r, "1 vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer"));
   const int nc = r.bake.coefficientCount;
   for (int v = 0; v < 3; ++v) EXPECT_NEAR(r.bake.coefficients[size_t(v * nc)], std::sqrt(testutil::kPi) / 2, 0.02) << v;
   for (int i = 0; i < nc; ++i) EXPECT_EQ(r.bake.coefficients[size_t(3 * nc + i)], 0.0f) << i;

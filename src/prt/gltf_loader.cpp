@@ -110,7 +110,7 @@ class Converter {
       : m_(model), pre_(pre), opt_(options), scene_(*scene) {
     uint64_t bytes = 0;
     for (const tinygltf::Buffer& b : m_.buffers) bytes += b.data.size();
-    expansionBudget_ = kExpansionFloor + kExpansionFactor * bytes;
+    decodeBudget_ = kDecodeFloor + kDecodeFactor * bytes;
   }
 
   void run();
@@ -133,21 +133,21 @@ class Converter {
   // Everything the loader decodes (each accessor it reads, for each primitive that reads it: every primitive
   // owns its vertices; each decompressed view; each Draco mesh, by the counts its stream declares, before
   // it is decoded; the matrices of GPU instances) is charged, before it is allocated, against a budget
-  // set by the file's own size: at most kExpansionFloor + kExpansionFactor x the bytes of all buffers. So a
+  // set by the file's own size: at most kDecodeFloor + kDecodeFactor x the bytes of all buffers. So a
   // small file cannot make the loader allocate gigabytes within the element limits, however its data is
   // compressed, missing (accessors without a bufferView are zeros) or aliased (accessors over the same
   // bytes). Plain data decodes to at most 4x its bytes (an index byte to a uint32), EXT_meshopt_compression
   // reaches 64x only on constant data, Draco some 10-30x on real meshes.
-  static constexpr uint64_t kExpansionFloor = uint64_t(64) << 20, kExpansionFactor = 64;
-  uint64_t expansionBudget_ = 0;
-  mutable uint64_t expanded_ = 0;
+  static constexpr uint64_t kDecodeFloor = uint64_t(64) << 20, kDecodeFactor = 64;
+  uint64_t decodeBudget_ = 0;
+  mutable uint64_t decodedBytes_ = 0;
   void decoded(uint64_t bytes, const std::string& who, const char* what) const {
-    expanded_ = bytes > UINT64_MAX - expanded_ ? UINT64_MAX : expanded_ + bytes;
-    if (expanded_ > expansionBudget_) {
+    decodedBytes_ = bytes > UINT64_MAX - decodedBytes_ ? UINT64_MAX : decodedBytes_ + bytes;
+    if (decodedBytes_ > decodeBudget_) {
       uint64_t buffers = 0;
       for (const tinygltf::Buffer& b : m_.buffers) buffers += b.data.size();
-      fail(who, std::string(what) + " would take the data decoded from the file to " + std::to_string(expanded_) +
-                    " bytes, over its limit of " + std::to_string(expansionBudget_) + " (64 MiB + 64 x the " + std::to_string(buffers) +
+      fail(who, std::string(what) + " would take the data decoded from the file to " + std::to_string(decodedBytes_) +
+                    " bytes, over its limit of " + std::to_string(decodeBudget_) + " (64 MiB + 64 x the " + std::to_string(buffers) +
                     " bytes of its buffers)");
     }
   }
@@ -384,7 +384,7 @@ int Converter::primitive(int meshIndex, int primIndex) {
     limits.maxElements = opt_.limits.maxElements;
     limits.points = pa->count;
     if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size()) limits.indices = m_.accessors[indicesAccessor].count;
-    limits.maxBytes = expansionBudget_ - std::min(expanded_, expansionBudget_);
+    limits.maxBytes = decodeBudget_ - std::min(decodedBytes_, decodeBudget_);
     if (!gltfdecode::decodeDraco(bytes, size_t(len), int(posId), int(nrmId), limits, &dm, &err)) fail(dw, err);
     decoded(uint64_t(dm.points) * (dm.normals.empty() ? 12 : 24) + uint64_t(dm.indices.size()) * 4, dw, "decoding its Draco mesh");
     if (pa->count != dm.points)

@@ -13,13 +13,21 @@ void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warn
                         " vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer");
 }
 
+namespace {
+// The files a bake writes: the manifest, its buffer, and the baked glTF when asked for.
+std::vector<std::string> outputsOf(const PipelineOptions& options) {
+  std::vector<std::string> outputs{options.output, bufferPathFor(options.output)};
+  if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+  return outputs;
+}
+}  // namespace
+
 std::string pipelineOptionsProblem(const PipelineOptions& options) {
   std::string bad = validateSettings(options.settings);
   if (bad.empty() && options.output.empty()) bad = "-o: empty file name";
   if (bad.empty()) bad = manifestNameProblem(options.output);
   if (!bad.empty()) return bad;
-  std::vector<std::string> outputs{options.output, bufferPathFor(options.output)};
-  if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+  const std::vector<std::string> outputs = outputsOf(options);
   for (size_t a = 0; a < outputs.size(); ++a)
     for (size_t b = a + 1; b < outputs.size(); ++b)
       if (sameFileName(outputs[a], outputs[b])) return outputs[a] + ": two outputs would be written to this one file";
@@ -43,9 +51,8 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   if (!loadGltf(options.input, lo, &scene, &r.error)) return r;
   r.warnings = scene.warnings;
   {
-    std::vector<std::string> outputs{options.output, bufferPathFor(options.output)};
-    if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
-    const std::string clash = outputClobbersInput(outputs, scene.files);
+    // Now also against the files the input refers to (its buffers and images).
+    const std::string clash = outputClobbersInput(outputsOf(options), scene.files);
     if (!clash.empty()) {
       r.error = clash;
       return r;
