@@ -663,6 +663,30 @@ TEST(Outputs, AFailedRenameRestoresOrKeepsThePreviousFiles) {
   EXPECT_EQ(testutil::readAll(dir.file("o.json")), json);
 }
 
+// A stale backup in the way (a file named as this process's backup of o.bin, as a killed writer of the same
+// pid leaves it): the real backup replaces it (it is what a failed rename would restore), and the write
+// removes it with the other backups. (The shell's pid is the baker's: exec.)
+TEST(Outputs, AStaleBackupIsReplacedNotTrusted) {
+  testutil::TempDir dir;
+  const std::string args = " bake " + quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("o.json")) + " --gltf " +
+                           quote(dir.file("o.glb")) + " --samples 4 --quiet";
+  ASSERT_EQ(run(quote(kExe) + args).status, 0);
+  const std::string bin = testutil::readAll(dir.file("o.bin"));
+  // run(script) with the stale file made first, in a script file (the arguments are quoted).
+  auto withStale = [&](const std::string& command) {
+    testutil::writeAll(dir.file("stale.sh"), "echo stale > " + quote(dir.file("o.bin")) + ".prev-$$\nexec " + command + "\n");
+    auto r = run("sh " + quote(dir.file("stale.sh")));
+    std::filesystem::remove(dir.file("stale.sh"));
+    return r;
+  };
+  const auto r = withStale(quote(kExe) + args + " --seed 3");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(testutil::readAll(dir.file("o.bin")), bin);
+  std::set<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb"}));
+}
+
 // Two bakes writing one output at once: the first is held for 3 s between its two renames (strace's delay
 // injection), the second bakes and writes in that time. The renames are serialised (a flock on the
 // output's folder), so the result is one complete bake, the second's; before, it was the second's OUT.bin

@@ -36,8 +36,8 @@ std::string dirName(const std::string& path) {
 // file of one write: PATH.TAG-PID, or, where that name would pass the file system's limit on a name
 // (NAME_MAX bytes), the destination's name cut short and the file's index added, so that two cut names of
 // one write cannot meet (a destination name may be up to NAME_MAX itself).
-std::string sidePath(const std::string& path, const char* tag, size_t index) {
-  std::string suffix = "." + std::string(tag) + "-" + std::to_string(::getpid());
+std::string sidePath(const std::string& path, const char* tag, size_t index, const std::string& pid) {
+  std::string suffix = "." + std::string(tag) + "-" + pid;
   const std::string base = fileName(path);
   if (base.size() + suffix.size() <= size_t(NAME_MAX)) return path + suffix;
   suffix += "-" + std::to_string(index);
@@ -67,13 +67,14 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
       return false;
     }
   }
+  const std::string pid = std::to_string(::getpid());
   std::vector<std::string> temps;
   auto cleanup = [&] {
     for (const std::string& t : temps)
       if (!t.empty()) std::remove(t.c_str());
   };
   for (size_t k = 0; k < files.size(); ++k) {
-    const std::string tmp = sidePath(files[k].path, "tmp", k);
+    const std::string tmp = sidePath(files[k].path, "tmp", k, pid);
     temps.push_back(tmp);
     // Plain POSIX calls: one write of the whole content (looping only on a short write), no stdio buffer.
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
@@ -126,9 +127,15 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
   };
   for (size_t k = 0; k < files.size(); ++k) {
     // Under the lock, what is there now decides (another writer may have created or replaced it since).
-    const std::string b = sidePath(files[k].path, "prev", k);
-    ::unlink(b.c_str());
-    if (::link(files[k].path.c_str(), b.c_str()) == 0) {
+    // The link is tried first (a new output: one failing call), and a stale backup of the same name (left by a
+    // killed process of this pid) is removed only when it is in the way.
+    const std::string b = sidePath(files[k].path, "prev", k, pid);
+    int linked = ::link(files[k].path.c_str(), b.c_str());
+    if (linked != 0 && errno == EEXIST) {
+      ::unlink(b.c_str());
+      linked = ::link(files[k].path.c_str(), b.c_str());
+    }
+    if (linked == 0) {
       backups[k] = b;
       existed[k] = true;
     } else {
