@@ -475,6 +475,15 @@ TEST(Outputs, ADirectoryInTheWayChangesNothing) {
   EXPECT_NE(r.output.find("adir: cannot write the output: it is a directory"), std::string::npos) << r.output;
   r = run(base + " -o ''");
   EXPECT_NE(r.status, 0);
+  // The bake finds these before it starts (outputsWritableProblem); the write checks again, for a directory
+  // made while the bake ran: here the second of two files, with the first file's previous content kept.
+  testutil::writeAll(dir.file("first.bin"), "previous");
+  const std::string data = "new";
+  std::string error;
+  EXPECT_FALSE(prt::writeFilesAtomically({prt::FileContent(dir.file("first.bin"), data), prt::FileContent(dir.file("adir"), data)}, &error));
+  EXPECT_NE(error.find("adir: cannot write the output: it is a directory"), std::string::npos) << error;
+  EXPECT_EQ(testutil::readAll(dir.file("first.bin")), "previous");
+  std::filesystem::remove(dir.file("first.bin"));
   std::set<std::string> names;
   for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
   EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb", "adir"}));
@@ -661,6 +670,45 @@ TEST(Outputs, AFailedRenameRestoresOrKeepsThePreviousFiles) {
   EXPECT_NE(kept.find("o.bin.prev-"), std::string::npos) << kept;
   EXPECT_EQ(testutil::readAll(kept), bin);
   EXPECT_EQ(testutil::readAll(dir.file("o.json")), json);
+}
+
+// An output that cannot be written (its folder missing or a file, the output a directory) is an error before
+// the input is even read, so that a long bake does not run to fail at its end: here the input is broken,
+// and the error is the output's. Exit status 1, as for a write that fails; nothing is written.
+TEST(Outputs, AnUnwritableOutputFailsBeforeTheWork) {
+  testutil::TempDir dir;
+  testutil::writeAll(dir.file("broken.glb"), "not a glb");
+  testutil::writeAll(dir.file("file"), "x");
+  std::filesystem::create_directory(dir.file("o.glb"));
+  const std::string bake = quote(kExe) + " bake " + quote(dir.file("broken.glb")) + " --quiet";
+  struct Case {
+    std::string options, message;
+  };
+  const std::vector<Case> cases = {
+      {" -o " + quote(dir.file("missing/o.json")), "missing/o.json: cannot write into the folder " + dir.file("missing/") + " (No such file or directory)"},
+      {" -o " + quote(dir.file("file/o.json")), "file/o.json: cannot write into the folder " + dir.file("file/") + " (Not a directory)"},
+      {" -o " + quote(dir.file("o.json")) + " --gltf " + quote(dir.file("missing/o.glb")), "missing/o.glb: cannot write into the folder"},
+      {" -o " + quote(dir.file("o.json")) + " --gltf " + quote(dir.file("o.glb")), "o.glb: cannot write the output: it is a directory"},
+  };
+  for (const Case& c : cases) {
+    const auto r = run(bake + c.options);
+    EXPECT_EQ(r.status, 1) << c.options;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("broken.glb"), std::string::npos) << r.output;
+  }
+  // render and merge too, before they read anything.
+  auto r = run(quote(kExe) + " render " + quote(dir.file("none.json")) + " --scene " + quote(dir.file("broken.glb")) +
+               " --show ao -o " + quote(dir.file("missing/i.png")));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("missing/i.png: cannot write into the folder"), std::string::npos) << r.output;
+  ASSERT_EQ(run(quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet --shard 0/1 -o " +
+                quote(dir.file("s.json"))).status, 0);
+  r = run(quote(kExe) + " merge " + quote(dir.file("missing/m.json")) + " " + quote(dir.file("s.json")));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("missing/m.json: cannot write into the folder"), std::string::npos) << r.output;
+  std::set<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  EXPECT_EQ(names, (std::set<std::string>{"broken.glb", "file", "o.glb", "s.json", "s.bin"}));
 }
 
 // A stale backup in the way (a file named as this process's backup of o.bin, as a killed writer of the same

@@ -170,6 +170,18 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
   return true;
 }
 
+std::string outputsWritableProblem(const std::vector<std::string>& outputs) {
+  for (const std::string& o : outputs) {
+    if (o.empty() || o.back() == '/') return "\"" + o + "\": not a file name";
+    struct stat st;
+    if (::lstat(o.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return o + ": cannot write the output: it is a directory";
+    const std::string dir = dirName(o).empty() ? std::string(".") : dirName(o);
+    if (::access(dir.c_str(), W_OK | X_OK) != 0)
+      return o + ": cannot write into the folder " + dir + " (" + std::strerror(errno) + ")";
+  }
+  return std::string();
+}
+
 bool sameFileName(const std::string& a, const std::string& b) {
   std::error_code ec;
   return std::filesystem::absolute(a, ec).lexically_normal() == std::filesystem::absolute(b, ec).lexically_normal();

@@ -34,6 +34,12 @@ struct FileContent {
 // links until the end), so the set is replaced whole or not at all.
 bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* error);
 
+// Empty, or why one of these outputs could not be written, found before the work that makes them (a bake
+// can take minutes): an empty name or one ending in '/', a destination that is a directory, or a folder that
+// does not exist, is not a folder or may not be written to (access(2): permissions, a read-only file system).
+// The write itself checks again; this only makes such an error come first.
+std::string outputsWritableProblem(const std::vector<std::string>& outputs);
+
 // Whether two paths name the same file by their names alone (absolute, lexically normalised), existing or not.
 bool sameFileName(const std::string& a, const std::string& b);
 

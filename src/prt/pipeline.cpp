@@ -43,6 +43,7 @@ std::string pipelineOptionsProblem(const PipelineOptions& options) {
 PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* progress) {
   PipelineResult r;
   r.error = pipelineOptionsProblem(options);
+  if (r.error.empty()) r.error = outputsWritableProblem(outputsOf(options));  // before a bake that may take long
   if (!r.error.empty()) return r;
   Scene scene;
   LoadOptions lo;

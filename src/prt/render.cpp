@@ -376,6 +376,7 @@ bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath,
 
 bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
   *error = renderJobProblem(job);
+  if (error->empty()) *error = outputsWritableProblem({job.output});
   if (!error->empty()) return false;
   BakeFiles bake;
   Scene scene;

@@ -169,6 +169,8 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       *error = clash;
       return MergeStatus::BadInput;
     }
+    *error = outputsWritableProblem(outputs);
+    if (!error->empty()) return MergeStatus::WriteFailed;
   }
   std::vector<int> byIndex(size_t(n), -1);
   for (size_t k = 0; k < shards.size(); ++k) {
