@@ -146,10 +146,18 @@ void checkBaked(const Baked& c) {
     EXPECT_GT(out.bufferViews[size_t(im.bufferView)].byteLength, 0u);
     EXPECT_FALSE(im.mimeType.empty());
   }
+  // Every accessor keeps its data but a baked input's own transfer (a re-bake reuses those accessors).
+  std::set<int> previousTransfer;
+  for (const tinygltf::Mesh& mesh : in.meshes)
+    for (const tinygltf::Primitive& prim : mesh.primitives)
+      for (const auto& kv : prim.attributes)
+        if (kv.first.rfind("_PRT_SH", 0) == 0) previousTransfer.insert(kv.second);
   if (!compressed)
     for (size_t a = 0; a < in.accessors.size(); ++a) {
       ASSERT_LT(a, out.accessors.size());
-      EXPECT_EQ(elements(out, int(a)), elements(in, int(a))) << "accessors[" << a << "]";
+      if (!previousTransfer.count(int(a))) {
+        EXPECT_EQ(elements(out, int(a)), elements(in, int(a))) << "accessors[" << a << "]";
+      }
     }
   for (size_t n = 0; n < inNodes.size(); ++n) {
     const nlohmann::json& jn = inNodes[n];
@@ -208,7 +216,11 @@ void checkBaked(const Baked& c) {
     const tinygltf::Primitive& prim = out.meshes[size_t(mesh)].primitives[size_t(r.primitive)];
     if (!compressed) {
       const tinygltf::Primitive& orig = in.meshes[size_t(r.mesh)].primitives[size_t(r.primitive)];
-      for (const auto& kv : orig.attributes) EXPECT_EQ(prim.attributes.at(kv.first), kv.second) << kv.first;
+      for (const auto& kv : orig.attributes)
+        if (kv.first.rfind("_PRT_SH", 0) != 0) {  // a baked input's transfer is replaced (checked below)
+          ASSERT_TRUE(prim.attributes.count(kv.first)) << kv.first;
+          EXPECT_EQ(prim.attributes.at(kv.first), kv.second) << kv.first;
+        }
       EXPECT_EQ(prim.indices, orig.indices);
       EXPECT_EQ(prim.material, orig.material);
     } else {
@@ -442,6 +454,90 @@ TEST(BakedGltf, ReBakingReplacesThePreviousTransfer) {
   const auto info = run(quote(kExe) + " info " + quote(dir.file("b.json")));
   EXPECT_NE(info.output.find("projection optimal (regularised, lambda 0.01)"), std::string::npos) << info.output;
   EXPECT_NE(info.output.find("rays per vertex (random)"), std::string::npos) << info.output;
+}
+
+// A re-bake reuses the previous transfer's accessors and views (and their bytes, where the new data has the
+// same size) instead of adding new ones beside them: the same settings write the very file they read (before,
+// each re-bake of box_room.glb added 37 KB of unused accessors), other band counts grow it only by the new
+// attributes. instanced.gltf's second mesh is a copy made by the first bake, so its extras.prtbake names
+// mesh 2 of the baked input instead of mesh 1 of the original: the same size, the same BIN chunk.
+TEST(BakedGltf, ReBakingWithTheSameSettingsWritesTheSameFile) {
+  testutil::TempDir dir;
+  std::vector<Baked> cases;
+  int k = 0;
+  for (const auto& e : std::filesystem::directory_iterator(kAssets)) {
+    const std::string ext = e.path().extension().string();
+    if (ext != ".glb" && ext != ".gltf") continue;
+    for (const char* outExt : {".glb", ".gltf"}) {
+      const std::string first = dir.file(std::to_string(k) + "a" + outExt), second = dir.file(std::to_string(k) + "b" + outExt);
+      ASSERT_EQ(run(bakeCommand(e.path().string(), dir.file("a.json"), first, 3)).status, 0);
+      const auto r = run(bakeCommand(first, dir.file(std::to_string(k) + "b.json"), second, 3));
+      ASSERT_EQ(r.status, 0) << r.output;
+      const std::string a = testutil::readAll(first), b = testutil::readAll(second);
+      if (e.path().filename() == "instanced.gltf") {
+        EXPECT_EQ(a.size(), b.size()) << second;
+        nlohmann::json ja = gltfJson(first), jb = gltfJson(second);
+        EXPECT_EQ(ja["accessors"], jb["accessors"]);
+        EXPECT_EQ(ja["bufferViews"], jb["bufferViews"]);
+        EXPECT_EQ(ja["meshes"][2]["primitives"][0]["extras"]["prtbake"]["mesh"], 1);
+        EXPECT_EQ(jb["meshes"][2]["primitives"][0]["extras"]["prtbake"]["mesh"], 2);
+        if (std::string(outExt) == ".glb") {
+          EXPECT_EQ(a.substr(a.size() - 1000), b.substr(b.size() - 1000));  // in the BIN chunk
+        } else {
+          EXPECT_EQ(ja["buffers"], jb["buffers"]);
+        }
+      } else {
+        EXPECT_TRUE(a == b) << second << " differs from " << first;
+      }
+      cases.push_back({first, dir.file(std::to_string(k) + "b.json"), second});
+      ++k;
+    }
+  }
+  ASSERT_GE(cases.size(), 8u);
+  // Other band counts: 3 -> 5 reuses _PRT_SH0 and _PRT_SH1 in place and _PRT_SH2's accessor (VEC4 now, new
+  // bytes), and adds four; 3 -> 2 reuses _PRT_SH0 and leaves the other two unused.
+  const std::string box = kAssets + "/box_room.glb";
+  ASSERT_EQ(run(bakeCommand(box, dir.file("c.json"), dir.file("c3.glb"), 3)).status, 0);
+  for (const int bands : {5, 2}) {
+    const std::string out = dir.file("c" + std::to_string(bands) + "from3.glb");
+    ASSERT_EQ(run(bakeCommand(dir.file("c3.glb"), dir.file("c" + std::to_string(bands) + ".json"), out, bands)).status, 0);
+    const nlohmann::json before = gltfJson(dir.file("c3.glb")), after = gltfJson(out);
+    const size_t attributes = size_t(bands * bands + 3) / 4, instances = 2;
+    EXPECT_EQ(after["accessors"].size(), before["accessors"].size() + (bands == 5 ? (attributes - 3) * instances : 0)) << bands;
+    EXPECT_EQ(after["bufferViews"].size(), before["bufferViews"].size() + (bands == 5 ? (attributes - 3) * instances : 0)) << bands;
+    cases.push_back({dir.file("c3.glb"), dir.file("c" + std::to_string(bands) + ".json"), out});
+  }
+  std::vector<std::string> files;
+  for (const Baked& c : cases) files.push_back(c.gltf);
+  validate(files);
+  for (const Baked& c : cases) checkBaked(c);
+}
+
+// A previous transfer still drawn by a node the re-bake does not bake (here a node of another scene drawing
+// the same mesh, so the baked node gets a copy of it) is not reused: that node keeps its data as it was.
+TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
+  testutil::TempDir dir;
+  ASSERT_EQ(run(bakeCommand(kAssets + "/box_room.glb", dir.file("a.json"), dir.file("a.gltf"), 3)).status, 0);
+  nlohmann::json j = gltfJson(dir.file("a.gltf"));
+  const int mesh = j["nodes"][j["scenes"][0]["nodes"][0].get<size_t>()]["mesh"].get<int>();
+  j["nodes"].push_back({{"mesh", mesh}, {"name", "elsewhere"}});
+  j["scenes"].push_back({{"nodes", {j["nodes"].size() - 1}}});
+  testutil::writeAll(dir.file("x.gltf"), j.dump());
+  const auto r = run(bakeCommand(dir.file("x.gltf"), dir.file("y.json"), dir.file("y.gltf"), 3) + " --seed 9");
+  ASSERT_EQ(r.status, 0) << r.output;
+  tinygltf::Model in, out;
+  std::string error;
+  ASSERT_TRUE(loadModel(dir.file("x.gltf"), &in, &error) && loadModel(dir.file("y.gltf"), &out, &error)) << error;
+  const tinygltf::Primitive& kept = out.meshes[size_t(out.nodes.back().mesh)].primitives[0];
+  EXPECT_EQ(out.nodes.back().mesh, mesh);
+  for (const char* name : {"_PRT_SH0", "_PRT_SH1", "_PRT_SH2"}) {
+    const int a = in.meshes[size_t(mesh)].primitives[0].attributes.at(name);
+    ASSERT_TRUE(kept.attributes.count(name)) << name;
+    EXPECT_EQ(kept.attributes.at(name), a) << name;
+    EXPECT_EQ(elements(out, a), elements(in, a)) << name;
+  }
+  validate({dir.file("y.gltf")});
+  checkBaked({dir.file("x.gltf"), dir.file("y.json"), dir.file("y.gltf")});
 }
 
 // --coherent and --origin-offset reach the rays (the coefficients differ from the default bake's) and are

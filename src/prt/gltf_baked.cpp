@@ -550,6 +550,58 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       nodes[size_t(t)]["mesh"] = meshOfTarget[t];
     }
 
+    // A re-bake of a baked glTF: the input's _PRT_SH accessors that nothing else uses (referenced once in the
+    // whole file, by a _PRT_SH attribute; their bufferView by that accessor alone; counted after the mesh
+    // copies above, which share their original's accessors) are reused for the new attribute of the same
+    // name, bytes and all when the new data has the same size, so that re-baking does not grow the file:
+    // a re-bake with the same settings writes the file it read. References are counted where the glTF 2.0
+    // core and the extensions this writer knows put them.
+    std::set<size_t> reusable;
+    {
+      std::map<size_t, int> uses, prtUses, viewUses;
+      auto use = [&](const json& index, std::map<size_t, int>& count) {
+        if (index.is_number_unsigned()) ++count[index.get<size_t>()];
+      };
+      const json none = json::array(), noAttributes = json::object();
+      for (const json& mesh : meshes)
+        for (const json& prim : mesh.contains("primitives") ? mesh["primitives"] : none) {
+          for (const auto& kv : (prim.contains("attributes") ? prim["attributes"] : noAttributes).items()) {
+            use(kv.value(), uses);
+            if (kv.key().rfind("_PRT_SH", 0) == 0) use(kv.value(), prtUses);
+          }
+          if (prim.contains("indices")) use(prim["indices"], uses);
+          for (const json& t : prim.contains("targets") ? prim["targets"] : none)
+            for (const auto& kv : t.items()) use(kv.value(), uses);
+        }
+      for (const json& skin : doc.contains("skins") ? doc["skins"] : none)
+        if (skin.contains("inverseBindMatrices")) use(skin["inverseBindMatrices"], uses);
+      for (const json& anim : doc.contains("animations") ? doc["animations"] : none)
+        for (const json& sampler : anim.contains("samplers") ? anim["samplers"] : none)
+          for (const char* key : {"input", "output"})
+            if (sampler.contains(key)) use(sampler[key], uses);
+      for (json& node : nodes)
+        if (const json* gpu = extensionOf(node, "EXT_mesh_gpu_instancing"))
+          for (const auto& kv : (gpu->contains("attributes") ? (*gpu)["attributes"] : noAttributes).items()) use(kv.value(), uses);
+      for (const json& acc : accessors) {
+        if (acc.contains("bufferView")) use(acc["bufferView"], viewUses);
+        if (acc.contains("sparse"))
+          for (const char* key : {"indices", "values"})
+            if (acc["sparse"].contains(key) && acc["sparse"][key].contains("bufferView")) use(acc["sparse"][key]["bufferView"], viewUses);
+      }
+      for (const json& im : doc.contains("images") ? doc["images"] : none)
+        if (im.contains("bufferView")) use(im["bufferView"], viewUses);
+      for (const auto& kv : prtUses) {
+        const size_t a = kv.first;
+        if (kv.second != 1 || uses[a] != 1 || a >= accessors.size()) continue;
+        const json& acc = accessors[a];
+        if (!acc.contains("bufferView") || !acc["bufferView"].is_number_unsigned() || acc.contains("sparse") ||
+            acc.value("byteOffset", size_t(0)) != 0)
+          continue;
+        const size_t v = acc["bufferView"].get<size_t>();
+        if (v < views.size() && viewUses[v] == 1) reusable.insert(a);
+      }
+    }
+
     // The transfer: one tightly packed bufferView and accessor per attribute per instance.
     const int nc = res.coefficientCount;
     const auto attributes = prtAttributes(nc);
@@ -566,8 +618,15 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       // A re-bake of a baked glTF: the input's own _PRT_SH attributes go (with fewer bands, the old
       // higher ones would stay beside the new ones, describing another bake).
       json& primAttributes = prim["attributes"];
-      for (auto it = primAttributes.begin(); it != primAttributes.end();)
-        it = it.key().rfind("_PRT_SH", 0) == 0 ? primAttributes.erase(it) : std::next(it);
+      std::map<std::string, size_t> previous;  // name -> reusable accessor
+      for (auto it = primAttributes.begin(); it != primAttributes.end();) {
+        if (it.key().rfind("_PRT_SH", 0) != 0) {
+          ++it;
+          continue;
+        }
+        if (it.value().is_number_unsigned() && reusable.count(it.value().get<size_t>())) previous[it.key()] = it.value().get<size_t>();
+        it = primAttributes.erase(it);
+      }
       for (size_t a = 0; a < attributes.size(); ++a) {
         const int width = attributes[a].second;
         column.resize(count * size_t(width));
@@ -579,14 +638,37 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
             if (v == 0 || x < lo[size_t(c)]) lo[size_t(c)] = x;
             if (v == 0 || x > hi[size_t(c)]) hi[size_t(c)] = x;
           }
-        const size_t view = addView(reinterpret_cast<const char*>(column.data()), column.size() * sizeof(float), 34962);
+        const char* columnBytes = reinterpret_cast<const char*>(column.data());
+        const size_t size = column.size() * sizeof(float);
+        const auto old = previous.find(attributes[a].first);
+        size_t view = 0, index = accessors.size();
+        if (old == previous.end()) {
+          view = addView(columnBytes, size, 34962);
+        } else {
+          // The old accessor and its view, the view's bytes overwritten when they fit exactly, else the view
+          // pointed at new bytes (the old ones are then left unreferenced).
+          index = old->second;
+          view = accessors[index]["bufferView"].get<size_t>();
+          json& v = views[view];
+          const size_t at = v.value("byteOffset", size_t(0));
+          if (!v.contains("byteStride") && v.value("byteLength", size_t(0)) == size && at % 4 == 0 && at <= bin.size() &&
+              size <= bin.size() - at) {
+            std::memcpy(&bin[at], columnBytes, size);
+          } else {
+            align(bin, 4);
+            v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", size}};
+            bin.append(columnBytes, size);
+          }
+          v["target"] = 34962;
+        }
         json acc = {{"bufferView", view}, {"componentType", 5126}, {"count", count}, {"type", kTypes[width]}};
         if (count) {
           acc["min"] = lo;
           acc["max"] = hi;
         }
-        accessors.push_back(acc);
-        prim["attributes"][attributes[a].first] = accessors.size() - 1;
+        if (index == accessors.size()) accessors.push_back(acc);
+        else accessors[index] = acc;
+        prim["attributes"][attributes[a].first] = index;
       }
       json& extras = prim["extras"];
       if (extras.is_null()) extras = json::object();

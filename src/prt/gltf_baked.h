@@ -16,6 +16,10 @@
 // ordinary child node (its TRANSLATION/ROTATION/SCALE as the child's TRS, extras.prtbake naming the parent
 // and the GPU instance) with its own mesh copy; the parent keeps its transform, loses mesh and extension.
 //
+// A baked glTF baked again has its _PRT_SH attributes replaced in place: the previous transfer's accessors and
+// views that nothing else uses are reused for the new attributes of the same name (bytes too when the size
+// is the same), so re-baking does not grow the file and the same settings write the very file they read.
+//
 // Compressed geometry is written uncompressed: EXT_meshopt_compression views are decoded (gltf_decode.h)
 // and written as ordinary views; KHR_draco_mesh_compression primitives get every attribute the extension
 // names, and their indices, decoded into plain accessors. The extensions are then removed from the objects
