@@ -538,6 +538,27 @@ TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
   }
   validate({dir.file("y.gltf")});
   checkBaked({dir.file("x.gltf"), dir.file("y.json"), dir.file("y.gltf")});
+
+  // Bytes of the previous _PRT_SH0 that another view also covers (an attribute of the user's on a second view
+  // of the same range) are not overwritten: the re-bake's _PRT_SH0 gets new bytes, _MY_DATA keeps its values.
+  j = gltfJson(dir.file("a.gltf"));
+  nlohmann::json& prim = j["meshes"][size_t(mesh)]["primitives"][0];
+  const size_t old = prim["attributes"]["_PRT_SH0"].get<size_t>();
+  j["bufferViews"].push_back(j["bufferViews"][j["accessors"][old]["bufferView"].get<size_t>()]);
+  nlohmann::json mine = j["accessors"][old];
+  mine["bufferView"] = j["bufferViews"].size() - 1;
+  j["accessors"].push_back(mine);
+  prim["attributes"]["_MY_DATA"] = j["accessors"].size() - 1;
+  testutil::writeAll(dir.file("z.gltf"), j.dump());
+  ASSERT_EQ(run(bakeCommand(dir.file("z.gltf"), dir.file("w.json"), dir.file("w.gltf"), 3) + " --seed 9").status, 0);
+  tinygltf::Model z, w;
+  ASSERT_TRUE(loadModel(dir.file("z.gltf"), &z, &error) && loadModel(dir.file("w.gltf"), &w, &error)) << error;
+  const int myData = int(j["accessors"].size() - 1);
+  EXPECT_EQ(elements(w, myData), elements(z, myData));
+  EXPECT_EQ(w.meshes[size_t(mesh)].primitives[0].attributes.at("_PRT_SH0"), int(old));  // the accessor is still reused
+  EXPECT_NE(elements(w, int(old)), elements(z, int(old)));
+  validate({dir.file("w.gltf")});
+  checkBaked({dir.file("z.gltf"), dir.file("w.json"), dir.file("w.gltf")});
 }
 
 // --coherent and --origin-offset reach the rays (the coefficients differ from the default bake's) and are

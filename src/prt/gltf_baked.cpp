@@ -555,8 +555,8 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
     // copies above, which share their original's accessors) are reused for the new attribute of the same
     // name, bytes and all when the new data has the same size, so that re-baking does not grow the file:
     // a re-bake with the same settings writes the file it read. References are counted where the glTF 2.0
-    // core and the extensions this writer knows put them.
-    std::set<size_t> reusable;
+    // core and the extensions this writer knows put them; bytes another view also covers are not overwritten.
+    std::set<size_t> reusable, overlapping;
     {
       std::map<size_t, int> uses, prtUses, viewUses;
       auto use = [&](const json& index, std::map<size_t, int>& count) {
@@ -590,6 +590,24 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       }
       for (const json& im : doc.contains("images") ? doc["images"] : none)
         if (im.contains("bufferView")) use(im["bufferView"], viewUses);
+      // Views whose bytes overlap another view's (a hand-made file may share bytes between views): never
+      // overwritten in place.
+      struct Range {
+        uint64_t begin, end;
+        size_t view;
+      };
+      std::vector<Range> ranges;
+      for (size_t v = 0; v < views.size(); ++v) {
+        const uint64_t begin = views[v].value("byteOffset", uint64_t(0)), length = views[v].value("byteLength", uint64_t(0));
+        if (length > 0) ranges.push_back({begin, length > UINT64_MAX - begin ? UINT64_MAX : begin + length, v});
+      }
+      std::sort(ranges.begin(), ranges.end(), [](const Range& x, const Range& y) { return x.begin < y.begin; });
+      uint64_t maxEnd = 0;  // of the ranges before i
+      for (size_t i = 0; i < ranges.size(); ++i) {
+        if ((i > 0 && ranges[i].begin < maxEnd) || (i + 1 < ranges.size() && ranges[i].end > ranges[i + 1].begin))
+          overlapping.insert(ranges[i].view);
+        maxEnd = std::max(maxEnd, ranges[i].end);
+      }
       for (const auto& kv : prtUses) {
         const size_t a = kv.first;
         if (kv.second != 1 || uses[a] != 1 || a >= accessors.size()) continue;
@@ -652,7 +670,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
           json& v = views[view];
           const size_t at = v.value("byteOffset", size_t(0));
           if (!v.contains("byteStride") && v.value("byteLength", size_t(0)) == size && at % 4 == 0 && at <= bin.size() &&
-              size <= bin.size() - at) {
+              size <= bin.size() - at && !overlapping.count(view)) {
             std::memcpy(&bin[at], columnBytes, size);
           } else {
             align(bin, 4);
