@@ -696,7 +696,13 @@ TEST(Outputs, AnUnwritableOutputFailsBeforeTheWork) {
     EXPECT_NE(r.output.find(c.message), std::string::npos) << r.output;
     EXPECT_EQ(r.output.find("broken.glb"), std::string::npos) << r.output;
   }
-  // render and merge too, before they read anything.
+  // render, merge, light and sky too, before they read or make anything (light's input is the broken file).
+  for (const std::string& cmd : {" light " + quote(dir.file("broken.glb")) + " -o " + quote(dir.file("missing/l.json")),
+                                 std::string(" sky -o ") + quote(dir.file("missing/s.exr"))}) {
+    const auto x = run(quote(kExe) + cmd);
+    EXPECT_EQ(x.status, 1) << cmd;
+    EXPECT_NE(x.output.find(": cannot write into the folder " + dir.file("missing/")), std::string::npos) << x.output;
+  }
   auto r = run(quote(kExe) + " render " + quote(dir.file("none.json")) + " --scene " + quote(dir.file("broken.glb")) +
                " --show ao -o " + quote(dir.file("missing/i.png")));
   EXPECT_EQ(r.status, 1);

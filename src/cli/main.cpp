@@ -257,7 +257,8 @@ int main(int argc, char** argv) {
     if (lightOut.empty()) return usageError("-o: empty file name");
     std::string err = prt::outputClobbersInput({lightOut}, {envPath});
     if (!err.empty()) return usageError(err);
-    if (!prt::lightFromEnvironment(envPath, lightBands, &light, &err) || !prt::writeLight(lightOut, light, &err)) {
+    err = prt::outputsWritableProblem({lightOut});  // before the environment is read and projected
+    if (!err.empty() || !prt::lightFromEnvironment(envPath, lightBands, &light, &err) || !prt::writeLight(lightOut, light, &err)) {
       std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
       return 1;
     }
@@ -273,7 +274,8 @@ int main(int argc, char** argv) {
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     if (err.empty() && ext != ".exr" && ext != ".hdr") err = skyOut + ": the sky is linear radiance: write it as .exr or .hdr";
     if (!err.empty()) return usageError(err);
-    if (prt::writeImage(skyOut, prt::makeSky(sky), &err)) return 0;
+    err = prt::outputsWritableProblem({skyOut});  // before the sky is made
+    if (err.empty() && prt::writeImage(skyOut, prt::makeSky(sky), &err)) return 0;
     std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
     return 1;
   }
