@@ -559,6 +559,48 @@ TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
   EXPECT_NE(elements(w, int(old)), elements(z, int(old)));
   validate({dir.file("w.gltf")});
   checkBaked({dir.file("z.gltf"), dir.file("w.json"), dir.file("w.gltf")});
+
+  // With an extension the writer does not know, which may reference a view by index (here a property table
+  // on _PRT_SH0's view), nothing is reused: the view's bytes stay, the transfer is added.
+  auto viewBytes = [](const tinygltf::Model& m, size_t v) {
+    const tinygltf::BufferView& bv = m.bufferViews[v];
+    const auto& data = m.buffers[size_t(bv.buffer)].data;
+    return std::string(data.begin() + long(bv.byteOffset), data.begin() + long(bv.byteOffset + bv.byteLength));
+  };
+  j = gltfJson(dir.file("a.gltf"));
+  const size_t sh0View = j["accessors"][j["meshes"][size_t(mesh)]["primitives"][0]["attributes"]["_PRT_SH0"].get<size_t>()]["bufferView"].get<size_t>();
+  j["extensionsUsed"] = {"EXT_structural_metadata"};
+  j["extensions"]["EXT_structural_metadata"] = {
+      {"schema", {{"id", "s"}, {"classes", {{"c", {{"properties", {{"v", {{"type", "SCALAR"}, {"componentType", "FLOAT32"}}}}}}}}}}},
+      {"propertyTables", {{{"class", "c"}, {"count", 4}, {"properties", {{"v", {{"values", sh0View}}}}}}}}};
+  testutil::writeAll(dir.file("m.gltf"), j.dump());
+  ASSERT_EQ(run(bakeCommand(dir.file("m.gltf"), dir.file("n.json"), dir.file("n.glb"), 3) + " --seed 9").status, 0);
+  tinygltf::Model m, n;
+  ASSERT_TRUE(loadModel(dir.file("m.gltf"), &m, &error) && loadModel(dir.file("n.glb"), &n, &error)) << error;
+  EXPECT_EQ(viewBytes(n, sh0View), viewBytes(m, sh0View));
+  EXPECT_EQ(n.accessors.size(), m.accessors.size() + 2 * 3);  // two baked primitives, three attributes each
+
+  // A previous view past the end of its own buffer (an invalid file that loads, as nothing the bake reads
+  // uses it) is not written through: here the bytes after the buffer are an image's, from a URI (caught twice:
+  // the view is outside its buffer, and the image's view covers the same bytes).
+  ASSERT_TRUE(loadModel(dir.file("a.gltf"), &m, &error)) << error;
+  j = gltfJson(dir.file("a.gltf"));
+  const std::string buffer(m.buffers[0].data.begin(), m.buffers[0].data.end());
+  testutil::writeAll(dir.file("e.bin"), buffer);
+  j["buffers"] = {{{"byteLength", buffer.size()}, {"uri", "e.bin"}}};
+  const std::string png = testutil::readAll(kShared + "/gltf-samples/BoxTextured/glTF/CesiumLogoFlat.png");
+  ASSERT_FALSE(png.empty());
+  testutil::writeAll(dir.file("logo.png"), png);
+  j["images"] = {{{"uri", "logo.png"}}};
+  j["textures"] = {{{"source", 0}}};
+  const size_t sh2View = j["accessors"][j["meshes"][size_t(mesh)]["primitives"][0]["attributes"]["_PRT_SH2"].get<size_t>()]["bufferView"].get<size_t>();
+  j["bufferViews"][sh2View]["byteOffset"] = buffer.size();
+  testutil::writeAll(dir.file("p.gltf"), j.dump());
+  ASSERT_EQ(run(bakeCommand(dir.file("p.gltf"), dir.file("q.json"), dir.file("q.glb"), 3) + " --seed 9").status, 0);
+  ASSERT_TRUE(loadModel(dir.file("q.glb"), &n, &error)) << error;
+  ASSERT_EQ(n.images.size(), 1u);
+  EXPECT_TRUE(viewBytes(n, size_t(n.images[0].bufferView)) == png);
+  validate({dir.file("q.glb")});
 }
 
 // --coherent and --origin-offset reach the rays (the coefficients differ from the default bake's) and are

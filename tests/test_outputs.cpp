@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cstring>
 #include <functional>
@@ -696,6 +697,24 @@ TEST(Outputs, AnUnwritableOutputFailsBeforeTheWork) {
     EXPECT_NE(r.output.find(c.message), std::string::npos) << r.output;
     EXPECT_EQ(r.output.find("broken.glb"), std::string::npos) << r.output;
   }
+  // The check uses the effective ids and capabilities, as the write does: a process of another user with
+  // CAP_DAC_OVERRIDE may write into root's folder (access(2), which uses the real ones, refused it).
+  if (::geteuid() == 0 && run("command -v setpriv").status == 0) {
+    std::filesystem::create_directory(dir.file("rootonly"));
+    std::filesystem::permissions(dir.path, std::filesystem::perms::owner_all | std::filesystem::perms::group_read |
+                                               std::filesystem::perms::group_exec | std::filesystem::perms::others_read |
+                                               std::filesystem::perms::others_exec);
+    const std::string nobody = "setpriv --reuid=65534 --regid=65534 --clear-groups ";
+    const std::string args = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet -o " + quote(dir.file("rootonly/n.json"));
+    auto x = run(nobody + args);
+    EXPECT_EQ(x.status, 1);
+    EXPECT_NE(x.output.find("rootonly/n.json: cannot write into the folder " + dir.file("rootonly/") + " (Permission denied)"),
+              std::string::npos) << x.output;
+    x = run(nobody + "--inh-caps=+dac_override --ambient-caps=+dac_override " + args);
+    EXPECT_EQ(x.status, 0) << x.output;
+    EXPECT_TRUE(std::filesystem::exists(dir.file("rootonly/n.bin")));
+    std::filesystem::remove_all(dir.file("rootonly"));
+  }
   // render, merge, light and sky too, before they read or make anything (light's input is the broken file).
   for (const std::string& cmd : {" light " + quote(dir.file("broken.glb")) + " -o " + quote(dir.file("missing/l.json")),
                                  std::string(" sky -o ") + quote(dir.file("missing/s.exr"))}) {
@@ -736,9 +755,14 @@ TEST(Outputs, AStaleBackupIsReplacedNotTrusted) {
   const auto r = withStale(quote(kExe) + args + " --seed 3");
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(testutil::readAll(dir.file("o.bin")), bin);
+  // And when there is no previous output to back up (a new output name): the stale file goes too.
+  testutil::writeAll(dir.file("stale.sh"), "echo stale > " + quote(dir.file("n.bin")) + ".prev-$$\nexec " + quote(kExe) + " bake " +
+                                               quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("n.json")) + " --samples 4 --quiet\n");
+  EXPECT_EQ(run("sh " + quote(dir.file("stale.sh"))).status, 0);
+  std::filesystem::remove(dir.file("stale.sh"));
   std::set<std::string> names;
   for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
-  EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb"}));
+  EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb", "n.json", "n.bin"}));
 }
 
 // Two bakes writing one output at once: the first is held for 3 s between its two renames (strace's delay

@@ -4,10 +4,12 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cassert>
 #include <cctype>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <set>
 
@@ -160,6 +162,19 @@ std::vector<double> readAccessor(const json& doc, const std::string& bin, size_t
   return out;
 }
 
+// Extensions whose references to accessors and bufferViews the re-bake's reuse counts, or which have none
+// (materials, textures, lights, metadata): any other one keeps the previous transfer from being reused.
+bool safeExtension(const std::string& name) {
+  static const char* const kKnown[] = {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing",
+                                       "KHR_mesh_quantization",      "KHR_texture_transform",   "KHR_texture_basisu",
+                                       "EXT_texture_webp",           "EXT_texture_avif",        "KHR_lights_punctual",
+                                       "KHR_materials_variants",     "KHR_xmp_json_ld"};
+  if (name.rfind("KHR_materials_", 0) == 0) return true;
+  for (const char* k : kKnown)
+    if (name == k) return true;
+  return false;
+}
+
 void align(std::string& bin, size_t a) {
   while (bin.size() % a) bin.push_back('\0');
 }
@@ -275,6 +290,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
     if (!views.is_array()) views = json::array();
     bool meshopt = false;
     std::set<size_t> decodedViews;  // the views decoded from EXT_meshopt_compression
+    std::set<size_t> withinBuffer;  // views whose range lies in their own buffer (or decoded data)
     for (size_t v = 0; v < views.size(); ++v) {
       json& view = views[v];
       const size_t b = view.at("buffer").get<size_t>();
@@ -300,11 +316,15 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
         bin.append(reinterpret_cast<const char*>(decoded.data()), decoded.size());
         eraseExtension(view, "EXT_meshopt_compression");
         decodedViews.insert(v);
+        withinBuffer.insert(v);
         meshopt = true;
       } else {
         if (fallback.count(b))
           fail(path + ": " + obj("bufferViews", v) + " points into an EXT_meshopt_compression fallback buffer without data");
-        view["byteOffset"] = base[b] + view.value("byteOffset", size_t(0));
+        const uint64_t offset = view.value("byteOffset", uint64_t(0)), length = view.value("byteLength", uint64_t(0));
+        const uint64_t bufferLength = doc["buffers"][b].at("byteLength").get<uint64_t>();
+        if (offset <= bufferLength && length <= bufferLength - offset) withinBuffer.insert(v);
+        view["byteOffset"] = base[b] + offset;
       }
       view["buffer"] = 0;
     }
@@ -559,8 +579,11 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
     std::set<size_t> reusable, overlapping;
     {
       std::map<size_t, int> uses, prtUses, viewUses;
+      // Any integral number counts (over-counting only keeps an accessor from being reused).
       auto use = [&](const json& index, std::map<size_t, int>& count) {
-        if (index.is_number_unsigned()) ++count[index.get<size_t>()];
+        if (!index.is_number()) return;
+        const double x = index.get<double>();
+        if (x >= 0.0 && x == std::floor(x) && x < 1e18) ++count[size_t(x)];
       };
       const json none = json::array(), noAttributes = json::object();
       for (const json& mesh : meshes)
@@ -608,9 +631,27 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
           overlapping.insert(ranges[i].view);
         maxEnd = std::max(maxEnd, ranges[i].end);
       }
+      // An extension this writer does not know may reference accessors or bufferViews by index (say
+      // EXT_structural_metadata's property tables): with one anywhere in the file, nothing is reused.
+      bool unknownExtension = false;
+      std::function<void(const json&)> findExtensions = [&](const json& j) {
+        if (j.is_object()) {
+          for (const auto& kv : j.items()) {
+            if (kv.key() == "extensions" && kv.value().is_object())
+              for (const auto& e : kv.value().items()) unknownExtension = unknownExtension || !safeExtension(e.key());
+            findExtensions(kv.value());
+          }
+        } else if (j.is_array()) {
+          for (const json& e : j) findExtensions(e);
+        }
+      };
+      findExtensions(doc);
+      for (const char* list : {"extensionsUsed", "extensionsRequired"})
+        if (doc.contains(list) && doc[list].is_array())
+          for (const json& e : doc[list]) unknownExtension = unknownExtension || !e.is_string() || !safeExtension(e.get<std::string>());
       for (const auto& kv : prtUses) {
         const size_t a = kv.first;
-        if (kv.second != 1 || uses[a] != 1 || a >= accessors.size()) continue;
+        if (unknownExtension || kv.second != 1 || uses[a] != 1 || a >= accessors.size()) continue;
         const json& acc = accessors[a];
         if (!acc.contains("bufferView") || !acc["bufferView"].is_number_unsigned() || acc.contains("sparse") ||
             acc.value("byteOffset", size_t(0)) != 0)
@@ -669,12 +710,16 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
           view = accessors[index]["bufferView"].get<size_t>();
           json& v = views[view];
           const size_t at = v.value("byteOffset", size_t(0));
-          if (!v.contains("byteStride") && v.value("byteLength", size_t(0)) == size && at % 4 == 0 && at <= bin.size() &&
-              size <= bin.size() - at && !overlapping.count(view)) {
+          if (!v.contains("byteStride") && v.value("byteLength", size_t(0)) == size && at % 4 == 0 && withinBuffer.count(view) &&
+              !overlapping.count(view)) {
+            assert(at <= bin.size() && size <= bin.size() - at);
             std::memcpy(&bin[at], columnBytes, size);
           } else {
             align(bin, 4);
-            v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", size}};
+            v["buffer"] = 0;
+            v["byteOffset"] = bin.size();
+            v["byteLength"] = size;
+            v.erase("byteStride");
             bin.append(columnBytes, size);
           }
           v["target"] = 34962;

@@ -127,13 +127,16 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
   };
   for (size_t k = 0; k < files.size(); ++k) {
     // Under the lock, what is there now decides (another writer may have created or replaced it since).
-    // The link is tried first (a new output: one failing call), and a stale backup of the same name (left by a
-    // killed process of this pid) is removed only when it is in the way.
+    // The link is tried first (a replaced output: one call), a stale backup of the same name (left by a
+    // killed process of this pid) removed when it is in the way, or when there is nothing to back up.
     const std::string b = sidePath(files[k].path, "prev", k, pid);
     int linked = ::link(files[k].path.c_str(), b.c_str());
     if (linked != 0 && errno == EEXIST) {
       ::unlink(b.c_str());
       linked = ::link(files[k].path.c_str(), b.c_str());
+    } else if (linked != 0 && errno == ENOENT) {
+      ::unlink(b.c_str());
+      errno = ENOENT;
     }
     if (linked == 0) {
       backups[k] = b;
@@ -176,7 +179,8 @@ std::string outputsWritableProblem(const std::vector<std::string>& outputs) {
     struct stat st;
     if (::lstat(o.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return o + ": cannot write the output: it is a directory";
     const std::string dir = dirName(o).empty() ? std::string(".") : dirName(o);
-    if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    // With the effective ids and capabilities, as the write will have (access(2) uses the real ones).
+    if (::faccessat(AT_FDCWD, dir.c_str(), W_OK | X_OK, AT_EACCESS) != 0)
       return o + ": cannot write into the folder " + dir + " (" + std::strerror(errno) + ")";
   }
   return std::string();

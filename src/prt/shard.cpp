@@ -141,6 +141,13 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     *error = "no shards to merge";
     return MergeStatus::BadInput;
   }
+  {
+    // Before the shards are read.
+    std::vector<std::string> outputs{outputManifest, bufferPathFor(outputManifest)};
+    if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+    *error = outputsWritableProblem(outputs);
+    if (!error->empty()) return MergeStatus::WriteFailed;
+  }
   std::vector<BakeFiles> shards(shardManifests.size());
   for (size_t k = 0; k < shards.size(); ++k) {
     if (!readBake(shardManifests[k], &shards[k], error)) return MergeStatus::BadInput;
@@ -169,8 +176,6 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       *error = clash;
       return MergeStatus::BadInput;
     }
-    *error = outputsWritableProblem(outputs);
-    if (!error->empty()) return MergeStatus::WriteFailed;
   }
   std::vector<int> byIndex(size_t(n), -1);
   for (size_t k = 0; k < shards.size(); ++k) {
