@@ -603,6 +603,25 @@ TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
   validate({dir.file("q.glb")});
 }
 
+// The extensions the loader accepts (here only declared) do not stop the reuse, nor does an application's
+// "extensions" key inside extras; a reused accessor keeps its name and extras: the same settings write the
+// same document.
+TEST(BakedGltf, ReBakingInPlaceKeepsWhatTheFileAdds) {
+  testutil::TempDir dir;
+  ASSERT_EQ(run(bakeCommand(kAssets + "/box_room.glb", dir.file("a.json"), dir.file("a.gltf"), 3)).status, 0);
+  nlohmann::json j = gltfJson(dir.file("a.gltf"));
+  j["extensionsUsed"] = {"KHR_xmp_json_ld", "EXT_lights_image_based", "KHR_animation_pointer"};
+  j["nodes"][0]["extras"] = {{"extensions", {{"MY_APP_note", nlohmann::json::object()}}}};
+  const size_t sh0 = j["meshes"][0]["primitives"][0]["attributes"]["_PRT_SH0"].get<size_t>();
+  j["accessors"][sh0]["name"] = "my sh0";
+  j["accessors"][sh0]["extras"] = {{"k", 1}};
+  testutil::writeAll(dir.file("x.gltf"), j.dump());
+  const auto r = run(bakeCommand(dir.file("x.gltf"), dir.file("y.json"), dir.file("y.gltf"), 3));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
+  EXPECT_TRUE(gltfJson(dir.file("y.gltf")) == j);
+}
+
 // --coherent and --origin-offset reach the rays (the coefficients differ from the default bake's) and are
 // recorded alike in the manifest (read back by readBake) and in the baked glTF.
 TEST(BakedGltf, CoherentAndOriginOffsetAreAppliedAndRecorded) {

@@ -731,6 +731,29 @@ TEST(Outputs, AnUnwritableOutputFailsBeforeTheWork) {
   r = run(quote(kExe) + " merge " + quote(dir.file("missing/m.json")) + " " + quote(dir.file("s.json")));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("missing/m.json: cannot write into the folder"), std::string::npos) << r.output;
+  // Merge's outputs named twice: refused before the shards are read (here a broken one), as bake refuses them.
+  r = run(quote(kExe) + " merge " + quote(dir.file("o2.glb")) + " " + quote(dir.file("broken.glb")) + " --gltf " +
+          quote(dir.file("o2.glb")) + " --input " + quote(kAssets + "/box_room.glb"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("o2.glb: two outputs would be written to this one file"), std::string::npos) << r.output;
+  // Where the effective-id check is unavailable (a kernel before faccessat2, or a seccomp filter refusing it:
+  // strace's fault injection), creating a file decides: a writable folder is not refused.
+  const std::string noLeakCheck = "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" ";  // none under ptrace
+  r = run(noLeakCheck + "strace -f -o /dev/null -e trace=faccessat2 -e inject=faccessat2:error=EPERM " + quote(kExe) + " bake " +
+          quote(kAssets + "/box_room.glb") + " --samples 4 --quiet -o " + quote(dir.file("probe/p.json")));
+  EXPECT_EQ(r.status, 1);  // the folder is missing: that is still found
+  EXPECT_NE(r.output.find("probe/p.json: cannot write into the folder"), std::string::npos) << r.output;
+  std::filesystem::create_directory(dir.file("probe"));
+  for (const char* e : {"EPERM", "ENOSYS", "EACCES"}) {
+    r = run(noLeakCheck + "strace -f -o /dev/null -e trace=faccessat2 -e inject=faccessat2:error=" +
+            std::string(e) + " " + quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet -o " +
+            quote(dir.file("probe/p.json")));
+    EXPECT_EQ(r.status, 0) << e << ": " << r.output;
+  }
+  std::set<std::string> probed;
+  for (const auto& f : std::filesystem::directory_iterator(dir.file("probe"))) probed.insert(f.path().filename().string());
+  EXPECT_EQ(probed, (std::set<std::string>{"p.json", "p.bin"}));
+  std::filesystem::remove_all(dir.file("probe"));
   std::set<std::string> names;
   for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
   EXPECT_EQ(names, (std::set<std::string>{"broken.glb", "file", "o.glb", "s.json", "s.bin"}));

@@ -162,19 +162,6 @@ std::vector<double> readAccessor(const json& doc, const std::string& bin, size_t
   return out;
 }
 
-// Extensions whose references to accessors and bufferViews the re-bake's reuse counts, or which have none
-// (materials, textures, lights, metadata): any other one keeps the previous transfer from being reused.
-bool safeExtension(const std::string& name) {
-  static const char* const kKnown[] = {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing",
-                                       "KHR_mesh_quantization",      "KHR_texture_transform",   "KHR_texture_basisu",
-                                       "EXT_texture_webp",           "EXT_texture_avif",        "KHR_lights_punctual",
-                                       "KHR_materials_variants",     "KHR_xmp_json_ld"};
-  if (name.rfind("KHR_materials_", 0) == 0) return true;
-  for (const char* k : kKnown)
-    if (name == k) return true;
-  return false;
-}
-
 void align(std::string& bin, size_t a) {
   while (bin.size() % a) bin.push_back('\0');
 }
@@ -637,8 +624,9 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       std::function<void(const json&)> findExtensions = [&](const json& j) {
         if (j.is_object()) {
           for (const auto& kv : j.items()) {
+            if (kv.key() == "extras") continue;  // the application's own data, not glTF
             if (kv.key() == "extensions" && kv.value().is_object())
-              for (const auto& e : kv.value().items()) unknownExtension = unknownExtension || !safeExtension(e.key());
+              for (const auto& e : kv.value().items()) unknownExtension = unknownExtension || !gltfdecode::knownExtension(e.key());
             findExtensions(kv.value());
           }
         } else if (j.is_array()) {
@@ -648,7 +636,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       findExtensions(doc);
       for (const char* list : {"extensionsUsed", "extensionsRequired"})
         if (doc.contains(list) && doc[list].is_array())
-          for (const json& e : doc[list]) unknownExtension = unknownExtension || !e.is_string() || !safeExtension(e.get<std::string>());
+          for (const json& e : doc[list]) unknownExtension = unknownExtension || !e.is_string() || !gltfdecode::knownExtension(e.get<std::string>());
       for (const auto& kv : prtUses) {
         const size_t a = kv.first;
         if (unknownExtension || kv.second != 1 || uses[a] != 1 || a >= accessors.size()) continue;
@@ -729,8 +717,13 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
           acc["min"] = lo;
           acc["max"] = hi;
         }
-        if (index == accessors.size()) accessors.push_back(acc);
-        else accessors[index] = acc;
+        if (index == accessors.size()) {
+          accessors.push_back(acc);
+        } else {
+          for (const char* keep : {"name", "extras"})
+            if (accessors[index].contains(keep)) acc[keep] = accessors[index][keep];
+          accessors[index] = acc;
+        }
         prim["attributes"][attributes[a].first] = index;
       }
       json& extras = prim["extras"];

@@ -690,6 +690,16 @@ bool checkExtensionIntegers(const json& doc, std::string* error) {
 
 std::string uriPath(const std::string& uri) { return urlDecode(uri); }
 
+bool knownExtension(const std::string& name) {
+  static const char* const kKnown[] = {
+      "KHR_mesh_quantization", "KHR_texture_transform", "KHR_texture_basisu", "EXT_texture_webp",
+      "KHR_materials_", "KHR_lights_punctual", "KHR_xmp", "EXT_lights_image_based",
+      "KHR_animation_pointer", "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing"};
+  for (const char* k : kKnown)
+    if (name.rfind(k, 0) == 0) return true;
+  return false;
+}
+
 size_t jsonNesting(const char* text, size_t size, size_t stopAbove) {
   size_t depth = 0, deepest = 0;
   bool inString = false;

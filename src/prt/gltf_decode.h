@@ -95,6 +95,14 @@ bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::ve
 // Decodes one EXT_meshopt_compression bufferView: `count` elements of `stride` bytes with mode
 // "ATTRIBUTES", "TRIANGLES" or "INDICES" and filter "NONE", "OCTAHEDRAL", "QUATERNION" or "EXPONENTIAL".
 // The caller bounds count * stride. *out gets count * stride bytes.
+// The extensions prtbake implements (KHR_mesh_quantization, KHR_draco_mesh_compression,
+// EXT_meshopt_compression, EXT_mesh_gpu_instancing) or accepts as not concerning a visibility bake (shading,
+// textures, lights, metadata: KHR_materials_*, KHR_texture_transform, KHR_texture_basisu, EXT_texture_webp,
+// KHR_lights_punctual, KHR_xmp*, EXT_lights_image_based, KHR_animation_pointer), by name or name prefix.
+// None of them references accessors or bufferViews other than where the core and the implemented ones do
+// (the loader requires no other; the baked glTF writer reuses a previous transfer only with these).
+bool knownExtension(const std::string& name);
+
 bool decodeMeshopt(const unsigned char* data, size_t size, uint64_t count, uint64_t stride, const std::string& mode,
                    const std::string& filter, std::vector<unsigned char>* out, std::string* error);
 

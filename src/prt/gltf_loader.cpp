@@ -587,15 +587,7 @@ void Converter::run() {
   // Required extensions: the ones that change geometry must be implemented (KHR_mesh_quantization,
   // KHR_draco_mesh_compression, EXT_meshopt_compression, EXT_mesh_gpu_instancing are); the ones that only
   // concern shading, textures or metadata do not affect a visibility bake and are accepted.
-  static const char* const kNeutral[] = {
-      "KHR_mesh_quantization", "KHR_texture_transform", "KHR_texture_basisu", "EXT_texture_webp",
-      "KHR_materials_", "KHR_lights_punctual", "KHR_xmp", "KHR_xmp_json_ld", "EXT_lights_image_based",
-      "KHR_animation_pointer", "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing"};
-  auto neutral = [&](const std::string& e) {
-    for (const char* n : kNeutral)
-      if (e.rfind(n, 0) == 0) return true;
-    return false;
-  };
+  const auto neutral = gltfdecode::knownExtension;
   for (const std::string& e : m_.extensionsRequired)
     if (!neutral(e)) fail("extensionsRequired", "required extension " + e + " is not supported");
   for (const std::string& e : m_.extensionsUsed)

@@ -179,9 +179,21 @@ std::string outputsWritableProblem(const std::vector<std::string>& outputs) {
     struct stat st;
     if (::lstat(o.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return o + ": cannot write the output: it is a directory";
     const std::string dir = dirName(o).empty() ? std::string(".") : dirName(o);
-    // With the effective ids and capabilities, as the write will have (access(2) uses the real ones).
-    if (::faccessat(AT_FDCWD, dir.c_str(), W_OK | X_OK, AT_EACCESS) != 0)
-      return o + ": cannot write into the folder " + dir + " (" + std::strerror(errno) + ")";
+    // With the effective ids and capabilities, as the write will have (access(2) uses the real ones). Where
+    // that check is unavailable or unsure (kernels before 5.8 check the real ids; a seccomp filter may
+    // refuse faccessat2), creating a file decides, as the write will.
+    if (::faccessat(AT_FDCWD, dir.c_str(), W_OK | X_OK, AT_EACCESS) != 0) {
+      const int e = errno;
+      if (e == ENOENT || e == ENOTDIR || e == EROFS || e == ENAMETOOLONG || e == ELOOP)
+        return o + ": cannot write into the folder " + dir + " (" + std::strerror(e) + ")";
+      const std::string probe = sidePath(o, "probe", 0, std::to_string(::getpid()));
+      const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+      if (fd < 0 && errno != EEXIST) return o + ": cannot write into the folder " + dir + " (" + std::strerror(errno) + ")";
+      if (fd >= 0) {
+        ::close(fd);
+        ::unlink(probe.c_str());
+      }
+    }
   }
   return std::string();
 }

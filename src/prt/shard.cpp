@@ -142,9 +142,14 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     return MergeStatus::BadInput;
   }
   {
-    // Before the shards are read.
+    // The outputs' names, then whether they can be written, before the shards are read.
     std::vector<std::string> outputs{outputManifest, bufferPathFor(outputManifest)};
     if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+    *error = manifestNameProblem(outputManifest);
+    for (size_t a = 0; a < outputs.size() && error->empty(); ++a)
+      for (size_t b = a + 1; b < outputs.size() && error->empty(); ++b)
+        if (sameFileName(outputs[a], outputs[b])) *error = outputs[a] + ": two outputs would be written to this one file";
+    if (!error->empty()) return MergeStatus::BadInput;
     *error = outputsWritableProblem(outputs);
     if (!error->empty()) return MergeStatus::WriteFailed;
   }
