@@ -309,11 +309,9 @@ TEST(BakedGltf, BundledAssetsValidateAndMatchTheManifest) {
   testutil::TempDir dir;
   std::vector<Baked> cases;
   int k = 0;
-  for (const auto& e : std::filesystem::directory_iterator(kAssets)) {
-    const std::string ext = e.path().extension().string();
-    if (ext != ".glb" && ext != ".gltf") continue;
+  for (const std::string& asset : testutil::gltfFilesIn(kAssets)) {
     for (const char* outExt : {".glb", ".gltf"}) {
-      Baked c{e.path().string(), dir.file(std::to_string(k) + ".json"), dir.file(std::to_string(k) + outExt)};
+      Baked c{asset, dir.file(std::to_string(k) + ".json"), dir.file(std::to_string(k) + outExt)};
       const auto r = run(bakeCommand(c.input, c.manifest, c.gltf, 1 + k % 4));
       ASSERT_EQ(r.status, 0) << c.input << "\n" << r.output;
       cases.push_back(c);
@@ -421,8 +419,7 @@ TEST(BakedGltf, FailuresWriteNothingAndKeepThePreviousOutput) {
   EXPECT_NE(same.output.find("two outputs"), std::string::npos) << same.output;
   EXPECT_EQ(testutil::readAll(m), oldManifest);
   EXPECT_EQ(testutil::readAll(g), oldGltf);
-  std::set<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  std::set<std::string> names = testutil::fileNames(dir.path);
   EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb"}));
 }
 
@@ -465,16 +462,14 @@ TEST(BakedGltf, ReBakingWithTheSameSettingsWritesTheSameFile) {
   testutil::TempDir dir;
   std::vector<Baked> cases;
   int k = 0;
-  for (const auto& e : std::filesystem::directory_iterator(kAssets)) {
-    const std::string ext = e.path().extension().string();
-    if (ext != ".glb" && ext != ".gltf") continue;
+  for (const std::string& asset : testutil::gltfFilesIn(kAssets)) {
     for (const char* outExt : {".glb", ".gltf"}) {
       const std::string first = dir.file(std::to_string(k) + "a" + outExt), second = dir.file(std::to_string(k) + "b" + outExt);
-      ASSERT_EQ(run(bakeCommand(e.path().string(), dir.file("a.json"), first, 3)).status, 0);
+      ASSERT_EQ(run(bakeCommand(asset, dir.file("a.json"), first, 3)).status, 0);
       const auto r = run(bakeCommand(first, dir.file(std::to_string(k) + "b.json"), second, 3));
       ASSERT_EQ(r.status, 0) << r.output;
       const std::string a = testutil::readAll(first), b = testutil::readAll(second);
-      if (e.path().filename() == "instanced.gltf") {
+      if (std::filesystem::path(asset).filename() == "instanced.gltf") {
         EXPECT_EQ(a.size(), b.size()) << second;
         nlohmann::json ja = gltfJson(first), jb = gltfJson(second);
         EXPECT_EQ(ja["accessors"], jb["accessors"]);

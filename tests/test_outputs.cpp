@@ -485,14 +485,12 @@ TEST(Outputs, ADirectoryInTheWayChangesNothing) {
   EXPECT_NE(error.find("adir: cannot write the output: it is a directory"), std::string::npos) << error;
   EXPECT_EQ(testutil::readAll(dir.file("first.bin")), "previous");
   std::filesystem::remove(dir.file("first.bin"));
-  std::set<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  std::set<std::string> names = testutil::fileNames(dir.path);
   EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb", "adir"}));
   // The previous output is replaced (hard-linked aside, then dropped) and nothing else is left.
   ASSERT_EQ(run(base + " -o " + quote(dir.file("o.json")) + " --seed 2").status, 0);
   EXPECT_NE(testutil::readAll(dir.file("o.bin")), buffer);
-  names.clear();
-  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  names = testutil::fileNames(dir.path);
   EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb", "adir"}));
 }
 
@@ -645,11 +643,7 @@ TEST(Outputs, AFailedRenameRestoresOrKeepsThePreviousFiles) {
   ASSERT_EQ(run(bake).status, 0);
   const std::string json = testutil::readAll(dir.file("o.json")), bin = testutil::readAll(dir.file("o.bin")),
                     glb = testutil::readAll(dir.file("o.glb"));
-  auto names = [&] {
-    std::set<std::string> n;
-    for (const auto& e : std::filesystem::directory_iterator(dir.path)) n.insert(e.path().filename().string());
-    return n;
-  };
+  auto names = [&] { return testutil::fileNames(dir.path); };
   // (LeakSanitizer cannot run under ptrace: off for the traced process of the sanitizer build.)
   const std::string strace = "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" strace -f -o /dev/null -e trace=rename "
                              "-e inject=rename:error=EACCES:when=";
@@ -750,12 +744,10 @@ TEST(Outputs, AnUnwritableOutputFailsBeforeTheWork) {
             quote(dir.file("probe/p.json")));
     EXPECT_EQ(r.status, 0) << e << ": " << r.output;
   }
-  std::set<std::string> probed;
-  for (const auto& f : std::filesystem::directory_iterator(dir.file("probe"))) probed.insert(f.path().filename().string());
+  std::set<std::string> probed = testutil::fileNames(dir.file("probe"));
   EXPECT_EQ(probed, (std::set<std::string>{"p.json", "p.bin"}));
   std::filesystem::remove_all(dir.file("probe"));
-  std::set<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  std::set<std::string> names = testutil::fileNames(dir.path);
   EXPECT_EQ(names, (std::set<std::string>{"broken.glb", "file", "o.glb", "s.json", "s.bin"}));
 }
 
@@ -783,8 +775,7 @@ TEST(Outputs, AStaleBackupIsReplacedNotTrusted) {
                                                quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("n.json")) + " --samples 4 --quiet\n");
   EXPECT_EQ(run("sh " + quote(dir.file("stale.sh"))).status, 0);
   std::filesystem::remove(dir.file("stale.sh"));
-  std::set<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  std::set<std::string> names = testutil::fileNames(dir.path);
   EXPECT_EQ(names, (std::set<std::string>{"o.json", "o.bin", "o.glb", "n.json", "n.bin"}));
 }
 
@@ -831,8 +822,7 @@ TEST(Outputs, NamesUpToTheFileSystemLimitAreWritten) {
   const std::string png = dir.file(std::string(251, 'p') + ".png");
   r = run(quote(kExe) + " render " + quote(json) + " --scene " + quote(kAssets + "/box_room.glb") + " --width 8 --height 8 --show ao -o " + quote(png));
   ASSERT_EQ(r.status, 0) << r.output;
-  std::set<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir.path)) names.insert(e.path().filename().string());
+  std::set<std::string> names = testutil::fileNames(dir.path);
   EXPECT_EQ(names, (std::set<std::string>{stem + ".json", stem + ".bin", std::string(251, 'p') + ".png"}));
 }
 

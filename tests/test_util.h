@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -109,6 +110,13 @@ inline std::vector<std::string> gltfFilesIn(const std::string& dir) {
     if (ext == ".glb" || ext == ".gltf") out.push_back(e.path().string());
   }
   std::sort(out.begin(), out.end());
+  return out;
+}
+
+// The names of the files in dir.
+inline std::set<std::string> fileNames(const std::string& dir) {
+  std::set<std::string> out;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) out.insert(e.path().filename().string());
   return out;
 }
 
