@@ -162,6 +162,107 @@ std::vector<double> readAccessor(const json& doc, const std::string& bin, size_t
   return out;
 }
 
+// Which parts of a baked input's previous transfer a re-bake may reuse (writeBakedGltf): the _PRT_SH accessors
+// that nothing else uses (referenced once in the whole file, by a _PRT_SH attribute; their bufferView by that
+// accessor alone), and the views whose bytes another view also covers (a hand-made file may share bytes
+// between views), which are never overwritten in place. References are counted where the glTF 2.0 core and
+// the extensions prtbake knows put them; with any other extension (it may reference accessors or views by
+// index, as EXT_structural_metadata's property tables do) nothing is reusable. doc's views are already
+// rebased to the one output buffer.
+struct ReusableTransfer {
+  std::set<size_t> accessors, overlappingViews;
+};
+ReusableTransfer findReusableTransfer(const json& doc) {
+  ReusableTransfer out;
+  const json none = json::array(), noAttributes = json::object();
+  const json& accessors = doc.contains("accessors") ? doc["accessors"] : none;
+  const json& views = doc.contains("bufferViews") ? doc["bufferViews"] : none;
+  std::map<size_t, int> uses, prtUses, viewUses;
+  // Any integral number counts (over-counting only keeps an accessor from being reused).
+  auto use = [&](const json& index, std::map<size_t, int>& count) {
+    if (!index.is_number()) return;
+    const double x = index.get<double>();
+    if (x >= 0.0 && x == std::floor(x) && x < 1e18) ++count[size_t(x)];
+  };
+  for (const json& mesh : doc.contains("meshes") ? doc["meshes"] : none)
+    for (const json& prim : mesh.contains("primitives") ? mesh["primitives"] : none) {
+      for (const auto& kv : (prim.contains("attributes") ? prim["attributes"] : noAttributes).items()) {
+        use(kv.value(), uses);
+        if (kv.key().rfind("_PRT_SH", 0) == 0) use(kv.value(), prtUses);
+      }
+      if (prim.contains("indices")) use(prim["indices"], uses);
+      for (const json& t : prim.contains("targets") ? prim["targets"] : none)
+        for (const auto& kv : t.items()) use(kv.value(), uses);
+    }
+  for (const json& skin : doc.contains("skins") ? doc["skins"] : none)
+    if (skin.contains("inverseBindMatrices")) use(skin["inverseBindMatrices"], uses);
+  for (const json& anim : doc.contains("animations") ? doc["animations"] : none)
+    for (const json& sampler : anim.contains("samplers") ? anim["samplers"] : none)
+      for (const char* key : {"input", "output"})
+        if (sampler.contains(key)) use(sampler[key], uses);
+  for (const json& node : doc.contains("nodes") ? doc["nodes"] : none)
+    if (node.contains("extensions") && node["extensions"].is_object() && node["extensions"].contains("EXT_mesh_gpu_instancing")) {
+      const json& gpu = node["extensions"]["EXT_mesh_gpu_instancing"];
+      for (const auto& kv : (gpu.is_object() && gpu.contains("attributes") ? gpu["attributes"] : noAttributes).items()) use(kv.value(), uses);
+    }
+  for (const json& acc : accessors) {
+    if (acc.contains("bufferView")) use(acc["bufferView"], viewUses);
+    if (acc.contains("sparse"))
+      for (const char* key : {"indices", "values"})
+        if (acc["sparse"].contains(key) && acc["sparse"][key].contains("bufferView")) use(acc["sparse"][key]["bufferView"], viewUses);
+  }
+  for (const json& im : doc.contains("images") ? doc["images"] : none)
+    if (im.contains("bufferView")) use(im["bufferView"], viewUses);
+  // Views whose bytes overlap another view's (a hand-made file may share bytes between views): never
+  // overwritten in place.
+  struct Range {
+    uint64_t begin, end;
+    size_t view;
+  };
+  std::vector<Range> ranges;
+  for (size_t v = 0; v < views.size(); ++v) {
+    const uint64_t begin = views[v].value("byteOffset", uint64_t(0)), length = views[v].value("byteLength", uint64_t(0));
+    if (length > 0) ranges.push_back({begin, length > UINT64_MAX - begin ? UINT64_MAX : begin + length, v});
+  }
+  std::sort(ranges.begin(), ranges.end(), [](const Range& x, const Range& y) { return x.begin < y.begin; });
+  uint64_t maxEnd = 0;  // of the ranges before i
+  for (size_t i = 0; i < ranges.size(); ++i) {
+    if ((i > 0 && ranges[i].begin < maxEnd) || (i + 1 < ranges.size() && ranges[i].end > ranges[i + 1].begin))
+      out.overlappingViews.insert(ranges[i].view);
+    maxEnd = std::max(maxEnd, ranges[i].end);
+  }
+  // An extension this writer does not know may reference accessors or bufferViews by index (say
+  // EXT_structural_metadata's property tables): with one anywhere in the file, nothing is reused.
+  bool unknownExtension = false;
+  std::function<void(const json&)> findExtensions = [&](const json& j) {
+    if (j.is_object()) {
+      for (const auto& kv : j.items()) {
+        if (kv.key() == "extras") continue;  // the application's own data, not glTF
+        if (kv.key() == "extensions" && kv.value().is_object())
+          for (const auto& e : kv.value().items()) unknownExtension = unknownExtension || !gltfdecode::knownExtension(e.key());
+        findExtensions(kv.value());
+      }
+    } else if (j.is_array()) {
+      for (const json& e : j) findExtensions(e);
+    }
+  };
+  findExtensions(doc);
+  for (const char* list : {"extensionsUsed", "extensionsRequired"})
+    if (doc.contains(list) && doc[list].is_array())
+      for (const json& e : doc[list]) unknownExtension = unknownExtension || !e.is_string() || !gltfdecode::knownExtension(e.get<std::string>());
+  for (const auto& kv : prtUses) {
+    const size_t a = kv.first;
+    if (unknownExtension || kv.second != 1 || uses[a] != 1 || a >= accessors.size()) continue;
+    const json& acc = accessors[a];
+    if (!acc.contains("bufferView") || !acc["bufferView"].is_number_unsigned() || acc.contains("sparse") ||
+        acc.value("byteOffset", size_t(0)) != 0)
+      continue;
+    const size_t v = acc["bufferView"].get<size_t>();
+    if (v < views.size() && viewUses[v] == 1) out.accessors.insert(a);
+  }
+  return out;
+}
+
 void align(std::string& bin, size_t a) {
   while (bin.size() % a) bin.push_back('\0');
 }
@@ -557,97 +658,11 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
       nodes[size_t(t)]["mesh"] = meshOfTarget[t];
     }
 
-    // A re-bake of a baked glTF: the input's _PRT_SH accessors that nothing else uses (referenced once in the
-    // whole file, by a _PRT_SH attribute; their bufferView by that accessor alone; counted after the mesh
-    // copies above, which share their original's accessors) are reused for the new attribute of the same
-    // name, bytes and all when the new data has the same size, so that re-baking does not grow the file:
-    // a re-bake with the same settings writes the file it read. References are counted where the glTF 2.0
-    // core and the extensions this writer knows put them; bytes another view also covers are not overwritten.
-    std::set<size_t> reusable, overlapping;
-    {
-      std::map<size_t, int> uses, prtUses, viewUses;
-      // Any integral number counts (over-counting only keeps an accessor from being reused).
-      auto use = [&](const json& index, std::map<size_t, int>& count) {
-        if (!index.is_number()) return;
-        const double x = index.get<double>();
-        if (x >= 0.0 && x == std::floor(x) && x < 1e18) ++count[size_t(x)];
-      };
-      const json none = json::array(), noAttributes = json::object();
-      for (const json& mesh : meshes)
-        for (const json& prim : mesh.contains("primitives") ? mesh["primitives"] : none) {
-          for (const auto& kv : (prim.contains("attributes") ? prim["attributes"] : noAttributes).items()) {
-            use(kv.value(), uses);
-            if (kv.key().rfind("_PRT_SH", 0) == 0) use(kv.value(), prtUses);
-          }
-          if (prim.contains("indices")) use(prim["indices"], uses);
-          for (const json& t : prim.contains("targets") ? prim["targets"] : none)
-            for (const auto& kv : t.items()) use(kv.value(), uses);
-        }
-      for (const json& skin : doc.contains("skins") ? doc["skins"] : none)
-        if (skin.contains("inverseBindMatrices")) use(skin["inverseBindMatrices"], uses);
-      for (const json& anim : doc.contains("animations") ? doc["animations"] : none)
-        for (const json& sampler : anim.contains("samplers") ? anim["samplers"] : none)
-          for (const char* key : {"input", "output"})
-            if (sampler.contains(key)) use(sampler[key], uses);
-      for (json& node : nodes)
-        if (const json* gpu = extensionOf(node, "EXT_mesh_gpu_instancing"))
-          for (const auto& kv : (gpu->contains("attributes") ? (*gpu)["attributes"] : noAttributes).items()) use(kv.value(), uses);
-      for (const json& acc : accessors) {
-        if (acc.contains("bufferView")) use(acc["bufferView"], viewUses);
-        if (acc.contains("sparse"))
-          for (const char* key : {"indices", "values"})
-            if (acc["sparse"].contains(key) && acc["sparse"][key].contains("bufferView")) use(acc["sparse"][key]["bufferView"], viewUses);
-      }
-      for (const json& im : doc.contains("images") ? doc["images"] : none)
-        if (im.contains("bufferView")) use(im["bufferView"], viewUses);
-      // Views whose bytes overlap another view's (a hand-made file may share bytes between views): never
-      // overwritten in place.
-      struct Range {
-        uint64_t begin, end;
-        size_t view;
-      };
-      std::vector<Range> ranges;
-      for (size_t v = 0; v < views.size(); ++v) {
-        const uint64_t begin = views[v].value("byteOffset", uint64_t(0)), length = views[v].value("byteLength", uint64_t(0));
-        if (length > 0) ranges.push_back({begin, length > UINT64_MAX - begin ? UINT64_MAX : begin + length, v});
-      }
-      std::sort(ranges.begin(), ranges.end(), [](const Range& x, const Range& y) { return x.begin < y.begin; });
-      uint64_t maxEnd = 0;  // of the ranges before i
-      for (size_t i = 0; i < ranges.size(); ++i) {
-        if ((i > 0 && ranges[i].begin < maxEnd) || (i + 1 < ranges.size() && ranges[i].end > ranges[i + 1].begin))
-          overlapping.insert(ranges[i].view);
-        maxEnd = std::max(maxEnd, ranges[i].end);
-      }
-      // An extension this writer does not know may reference accessors or bufferViews by index (say
-      // EXT_structural_metadata's property tables): with one anywhere in the file, nothing is reused.
-      bool unknownExtension = false;
-      std::function<void(const json&)> findExtensions = [&](const json& j) {
-        if (j.is_object()) {
-          for (const auto& kv : j.items()) {
-            if (kv.key() == "extras") continue;  // the application's own data, not glTF
-            if (kv.key() == "extensions" && kv.value().is_object())
-              for (const auto& e : kv.value().items()) unknownExtension = unknownExtension || !gltfdecode::knownExtension(e.key());
-            findExtensions(kv.value());
-          }
-        } else if (j.is_array()) {
-          for (const json& e : j) findExtensions(e);
-        }
-      };
-      findExtensions(doc);
-      for (const char* list : {"extensionsUsed", "extensionsRequired"})
-        if (doc.contains(list) && doc[list].is_array())
-          for (const json& e : doc[list]) unknownExtension = unknownExtension || !e.is_string() || !gltfdecode::knownExtension(e.get<std::string>());
-      for (const auto& kv : prtUses) {
-        const size_t a = kv.first;
-        if (unknownExtension || kv.second != 1 || uses[a] != 1 || a >= accessors.size()) continue;
-        const json& acc = accessors[a];
-        if (!acc.contains("bufferView") || !acc["bufferView"].is_number_unsigned() || acc.contains("sparse") ||
-            acc.value("byteOffset", size_t(0)) != 0)
-          continue;
-        const size_t v = acc["bufferView"].get<size_t>();
-        if (v < views.size() && viewUses[v] == 1) reusable.insert(a);
-      }
-    }
+    // A re-bake of a baked glTF: the previous transfer's accessors and views are reused for the new attributes
+    // of the same name, bytes and all when the new data has the same size, so that re-baking does not grow the
+    // file (a re-bake with the same settings writes the file it read), where nothing else could change by it
+    // (findReusableTransfer; counted after the mesh copies above, which share their original's accessors).
+    const ReusableTransfer reuse = findReusableTransfer(doc);
 
     // The transfer: one tightly packed bufferView and accessor per attribute per instance.
     const int nc = res.coefficientCount;
@@ -671,7 +686,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
           ++it;
           continue;
         }
-        if (it.value().is_number_unsigned() && reusable.count(it.value().get<size_t>())) previous[it.key()] = it.value().get<size_t>();
+        if (it.value().is_number_unsigned() && reuse.accessors.count(it.value().get<size_t>())) previous[it.key()] = it.value().get<size_t>();
         it = primAttributes.erase(it);
       }
       for (size_t a = 0; a < attributes.size(); ++a) {
@@ -699,7 +714,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
           json& v = views[view];
           const size_t at = v.value("byteOffset", size_t(0));
           if (!v.contains("byteStride") && v.value("byteLength", size_t(0)) == size && at % 4 == 0 && withinBuffer.count(view) &&
-              !overlapping.count(view)) {
+              !reuse.overlappingViews.count(view)) {
             assert(at <= bin.size() && size <= bin.size() - at);
             std::memcpy(&bin[at], columnBytes, size);
           } else {

@@ -92,9 +92,6 @@ bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::ve
                            uint64_t maxElements, std::vector<std::vector<unsigned char>>* attributes,
                            std::vector<uint32_t>* indices, size_t* points, std::string* error);
 
-// Decodes one EXT_meshopt_compression bufferView: `count` elements of `stride` bytes with mode
-// "ATTRIBUTES", "TRIANGLES" or "INDICES" and filter "NONE", "OCTAHEDRAL", "QUATERNION" or "EXPONENTIAL".
-// The caller bounds count * stride. *out gets count * stride bytes.
 // The extensions prtbake implements (KHR_mesh_quantization, KHR_draco_mesh_compression,
 // EXT_meshopt_compression, EXT_mesh_gpu_instancing) or accepts as not concerning a visibility bake (shading,
 // textures, lights, metadata: KHR_materials_*, KHR_texture_transform, KHR_texture_basisu, EXT_texture_webp,
@@ -103,6 +100,9 @@ bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::ve
 // (the loader requires no other; the baked glTF writer reuses a previous transfer only with these).
 bool knownExtension(const std::string& name);
 
+// Decodes one EXT_meshopt_compression bufferView: `count` elements of `stride` bytes with mode
+// "ATTRIBUTES", "TRIANGLES" or "INDICES" and filter "NONE", "OCTAHEDRAL", "QUATERNION" or "EXPONENTIAL".
+// The caller bounds count * stride. *out gets count * stride bytes.
 bool decodeMeshopt(const unsigned char* data, size_t size, uint64_t count, uint64_t stride, const std::string& mode,
                    const std::string& filter, std::vector<unsigned char>* out, std::string* error);
 
