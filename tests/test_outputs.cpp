@@ -693,12 +693,14 @@ TEST(Outputs, AnUnwritableOutputFailsBeforeTheWork) {
   }
   // The check uses the effective ids and capabilities, as the write does: a process of another user with
   // CAP_DAC_OVERRIDE may write into root's folder (access(2), which uses the real ones, refused it).
-  if (::geteuid() == 0 && run("command -v setpriv").status == 0) {
+  // (Only where the tests run as root, setpriv can switch to nobody, and nobody can run the baker and read the
+  // asset: a checkout in a private folder cannot be.)
+  const std::string nobody = "setpriv --reuid=65534 --regid=65534 --clear-groups ";
+  std::filesystem::permissions(dir.path, std::filesystem::perms::owner_all | std::filesystem::perms::group_read |
+                                             std::filesystem::perms::group_exec | std::filesystem::perms::others_read |
+                                             std::filesystem::perms::others_exec);
+  if (::geteuid() == 0 && run(nobody + "test -x " + quote(kExe) + " -a -r " + quote(kAssets + "/box_room.glb")).status == 0) {
     std::filesystem::create_directory(dir.file("rootonly"));
-    std::filesystem::permissions(dir.path, std::filesystem::perms::owner_all | std::filesystem::perms::group_read |
-                                               std::filesystem::perms::group_exec | std::filesystem::perms::others_read |
-                                               std::filesystem::perms::others_exec);
-    const std::string nobody = "setpriv --reuid=65534 --regid=65534 --clear-groups ";
     const std::string args = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet -o " + quote(dir.file("rootonly/n.json"));
     auto x = run(nobody + args);
     EXPECT_EQ(x.status, 1);
