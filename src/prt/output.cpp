@@ -52,12 +52,12 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
       return false;
     }
   // Two outputs with one name (e.g. --gltf OUT.bin): refuse rather than let one silently replace the other.
-  for (size_t a = 0; a < files.size(); ++a)
-    for (size_t b = a + 1; b < files.size(); ++b)
-      if (sameFileName(files[a].path, files[b].path)) {
-        *error = files[a].path + ": two outputs would be written to this one file";
-        return false;
-      }
+  {
+    std::vector<std::string> paths;
+    for (const FileContent& f : files) paths.push_back(f.path);
+    *error = doubledOutputProblem(paths);
+    if (!error->empty()) return false;
+  }
   // A destination that is a directory is refused before anything is written, so that a rename cannot fail
   // on it halfway.
   for (const FileContent& f : files) {
@@ -195,6 +195,13 @@ std::string outputsWritableProblem(const std::vector<std::string>& outputs) {
       }
     }
   }
+  return std::string();
+}
+
+std::string doubledOutputProblem(const std::vector<std::string>& outputs) {
+  for (size_t a = 0; a < outputs.size(); ++a)
+    for (size_t b = a + 1; b < outputs.size(); ++b)
+      if (sameFileName(outputs[a], outputs[b])) return outputs[a] + ": two outputs would be written to this one file";
   return std::string();
 }
 

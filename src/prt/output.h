@@ -40,6 +40,10 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
 // The write itself checks again; this only makes such an error come first.
 std::string outputsWritableProblem(const std::vector<std::string>& outputs);
 
+// Empty, or "X: two outputs would be written to this one file" for the first output whose name (sameFileName)
+// is also another's.
+std::string doubledOutputProblem(const std::vector<std::string>& outputs);
+
 // Whether two paths name the same file by their names alone (absolute, lexically normalised), existing or not.
 bool sameFileName(const std::string& a, const std::string& b);
 

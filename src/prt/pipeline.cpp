@@ -28,10 +28,8 @@ std::string pipelineOptionsProblem(const PipelineOptions& options) {
   if (bad.empty()) bad = manifestNameProblem(options.output);
   if (!bad.empty()) return bad;
   const std::vector<std::string> outputs = outputsOf(options);
-  for (size_t a = 0; a < outputs.size(); ++a)
-    for (size_t b = a + 1; b < outputs.size(); ++b)
-      if (sameFileName(outputs[a], outputs[b])) return outputs[a] + ": two outputs would be written to this one file";
-  bad = outputClobbersInput(outputs, {options.input});
+  bad = doubledOutputProblem(outputs);
+  if (bad.empty()) bad = outputClobbersInput(outputs, {options.input});
   if (!bad.empty()) return bad;
   if (!options.gltfOutput.empty() && options.settings.shards > 1)
     return options.gltfOutput + ": a baked glTF needs the whole bake: merge the shards, then bake without --shard";

@@ -141,18 +141,14 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     *error = "no shards to merge";
     return MergeStatus::BadInput;
   }
-  {
-    // The outputs' names, then whether they can be written, before the shards are read.
-    std::vector<std::string> outputs{outputManifest, bufferPathFor(outputManifest)};
-    if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
-    *error = manifestNameProblem(outputManifest);
-    for (size_t a = 0; a < outputs.size() && error->empty(); ++a)
-      for (size_t b = a + 1; b < outputs.size() && error->empty(); ++b)
-        if (sameFileName(outputs[a], outputs[b])) *error = outputs[a] + ": two outputs would be written to this one file";
-    if (!error->empty()) return MergeStatus::BadInput;
-    *error = outputsWritableProblem(outputs);
-    if (!error->empty()) return MergeStatus::WriteFailed;
-  }
+  // The outputs' names, then whether they can be written, before the shards are read.
+  std::vector<std::string> outputs{outputManifest, bufferPathFor(outputManifest)};
+  if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+  *error = manifestNameProblem(outputManifest);
+  if (error->empty()) *error = doubledOutputProblem(outputs);
+  if (!error->empty()) return MergeStatus::BadInput;
+  *error = outputsWritableProblem(outputs);
+  if (!error->empty()) return MergeStatus::WriteFailed;
   std::vector<BakeFiles> shards(shardManifests.size());
   for (size_t k = 0; k < shards.size(); ++k) {
     if (!readBake(shardManifests[k], &shards[k], error)) return MergeStatus::BadInput;
@@ -169,8 +165,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
   }
   {
     // Nothing the merge writes may be one of the files it reads.
-    std::vector<std::string> outputs{outputManifest, bufferPathFor(outputManifest)}, inputs;
-    if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+    std::vector<std::string> inputs;
     for (size_t k = 0; k < shards.size(); ++k) {
       inputs.push_back(shardManifests[k]);
       inputs.push_back(shards[k].bufferPath);
@@ -248,7 +243,6 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     lo.scene = first.shard.scene;
     lo.limits = options.limits;
     if (!loadGltf(options.input, lo, &scene, error)) return MergeStatus::BadInput;
-    std::vector<std::string> outputs{outputManifest, bufferPathFor(outputManifest), options.gltfOutput};
     const std::string clash = outputClobbersInput(outputs, scene.files);  // the input's buffers and images too
     if (!clash.empty()) {
       *error = clash;
