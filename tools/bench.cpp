@@ -8,14 +8,16 @@
 //            each vertex's in plain sample order, in incoherent rtcOccluded1M streams of 1024 rays, nothing
 //            else (no SH work): the best plain strategy;
 //   sorted   Baker::traceOnly() in the bake's own order (sortRays, bake.h): the same rays, each vertex's in
-//            Morton order of its sample points, so Embree's 16-wide packets hold neighbouring directions;
+//            Morton order of its sample points, so that Embree's packets (16 rays wide with AVX-512, 8 with
+//            AVX2) hold neighbouring directions;
 //   bake     the full default bake (tracing in the sorted order, projection, rotation, output files),
-//            bands 3 and 5, writing a new OUT.json and OUT.bin (as a first bake, or CI on a clean clone);
-//            "write ms" is the part spent writing them;
-//   rebake   the same bake writing over an existing output that is already on disk (as a re-bake): the
-//            temporary file renamed over the old one makes ext4 write the new data out at once (its
-//            auto_da_alloc safeguard for replace-by-rename), which costs some 0.2-0.6 ms a file here;
-//            "replace ms" is that write.
+//            bands 3 and 5, writing a new OUT.json and OUT.bin into a folder of their own (as a first bake,
+//            or CI on a clean clone); "write ms" is the part spent writing them;
+//   rebake   in a second pass over the scenes (after every new output is written: see main), raw again
+//            and the same bake writing over an existing output that is already on disk (as a re-bake):
+//            the temporary file renamed over the old one makes ext4 write the new data out at once (its
+//            auto_da_alloc safeguard for replace-by-rename), and the old output is freed, which costs some
+//            0.5-0.8 ms a bake of the small scenes on the EPYC VM of 2026-12-18; "replace ms" is that write.
 // bake/raw is the gain of the product over raw incoherent tracing, bake/sort its overhead over its own
 // tracing, rebake/raw the gain when an output is replaced.
 // Each figure is the best of interleaved runs (at least `repeats`, and enough for 1.5e8 rays, at most 60),
@@ -32,6 +34,7 @@
 // (--quick: 64; sets of more than 1.5e8 rays are skipped).
 #include <fcntl.h>
 #include <malloc.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -232,11 +235,41 @@ void measureMemory(const char* self, const std::string& name, int samples, int r
               data.second, data.first * mib / m.sum(), data.second * mib / m.sum());
 }
 
-// Removes a bake's two files (OUT.json and OUT.bin).
-void removeOutput(const std::string& manifest) {
-  std::remove(manifest.c_str());
-  std::remove(prt::bufferPathFor(manifest).c_str());
-}
+// Where the timed bakes write: a private folder (mkdtemp), and in it a folder of its own for every output,
+// created untimed before the bake, as a CI job or a user writes into a folder of a few files. (Into one
+// folder that already holds the run's hundreds of earlier outputs, the lookups and the insertion of a new
+// name cost more: on the EPYC VM of 2026-12-18 a new output's write was 0.27-0.32 ms there, 0.15-0.21 ms
+// in a fresh folder.) Nothing is removed until the end of the run: see main.
+class OutputArea {
+ public:
+  OutputArea() {
+    char dir[] = "/tmp/prtbake-bench-XXXXXX";
+    if (::mkdtemp(dir)) root_ = dir;
+  }
+  ~OutputArea() { removeAll(); }
+  bool ok() const { return !root_.empty(); }
+  // A new, empty folder's OUT.json.
+  std::string freshManifest() {
+    const std::string dir = root_ + "/" + std::to_string(folders_.size());
+    if (::mkdir(dir.c_str(), 0755) != 0) return std::string();
+    folders_.push_back(dir);
+    return dir + "/out.json";
+  }
+  void removeAll() {
+    for (const std::string& d : folders_) {
+      for (const std::string& f : {d + "/out.json", prt::bufferPathFor(d + "/out.json")}) std::remove(f.c_str());
+      ::rmdir(d.c_str());
+    }
+    folders_.clear();
+    if (!root_.empty()) ::rmdir(root_.c_str());
+    root_.clear();
+  }
+
+ private:
+  std::string root_;
+  std::vector<std::string> folders_;
+};
+
 // Waits until a bake's two files are on the disk (fsync).
 void settleOutput(const std::string& manifest) {
   for (const std::string& p : {manifest, prt::bufferPathFor(manifest)}) {
@@ -247,102 +280,140 @@ void settleOutput(const std::string& manifest) {
   }
 }
 
-void benchScene(const std::string& name, bool quick, int repeats, const char* self) {
-  std::string error;
-  prt::Scene scene;
-  if (!loadScene(name, &scene, &error)) {
-    std::printf("%s: %s\n", name.c_str(), error.c_str());
-    return;
+// One configuration of a scene's timing: its settings (bands 3) and one Baker (one BVH) per band count, 3
+// and 5, so that raw, sorted and the bake trace the very same acceleration structure; reps repetitions.
+struct Config {
+  prt::BakeSettings base;
+  std::vector<std::unique_ptr<prt::Baker>> bakers;
+  double rays = 0;
+  int reps = 0;
+  prt::BakeSettings settings(int b) const {
+    prt::BakeSettings s = base;
+    s.bands = b ? 5 : 3;
+    return s;
   }
-  std::printf("\n== %s: %zu instances, %zu vertices, %zu triangles\n", name.c_str(), scene.instances.size(), scene.vertexCount(),
-              scene.triangleCount());
-  std::printf("  %-7s %-7s %-5s %11s %11s %7s %11s %8s %8s %8s %10s %10s\n", "threads", "samples", "bands", "raw Mray/s", "sort Mray/s",
-              "sort/raw", "bake Mray/s", "bake/raw", "bake/sort", "write ms", "rebake/raw", "replace ms");
+};
+
+// Calls fn(config) for 256 (and, unless quick, 1024) rays per vertex, at 1 thread and all threads.
+template <class Fn>
+void forEachConfig(const prt::Scene& scene, bool quick, int repeats, Fn fn) {
   const int all = int(std::max(1u, std::thread::hardware_concurrency()));
-  const std::vector<int> threadCounts = all > 1 ? std::vector<int>{1, all} : std::vector<int>{1};
-  const std::vector<int> sampleCounts = quick ? std::vector<int>{256} : std::vector<int>{256, 1024};
-  // Every bake writes a new output of its own (nothing is deleted while the figures are taken: on this ext4,
-  // mounted with discard, a freshly deleted output of tens of MiB stalls the next write on the journal);
-  // all are removed at the end.
-  const std::string outBase = "/tmp/prtbake-bench-" + std::to_string(::getpid()) + "-";
-  std::vector<std::string> outputs;
-  struct Row {
-    int threads, samples, bands;
-    double raw, sorted, bake, rebake;
-  };
-  std::vector<Row> rows;
-  for (int samples : sampleCounts)
-    for (int threads : threadCounts) {
-      prt::BakeSettings base;
-      base.samples = samples;
-      base.threads = threads;
-      base.bands = 3;
-      // One Baker (one BVH) per band count times raw (traceOnly in the plain order), sorted (traceOnly in
-      // the bake's own order) and the bake, so that all three trace the very same acceleration structure.
-      std::vector<std::unique_ptr<prt::Baker>> bakers;
-      for (int bands : {3, 5}) {
-        prt::BakeSettings s = base;
-        s.bands = bands;
-        bakers.push_back(prt::Baker::create(scene, s, &error));
-      }
-      const double rays = double(scene.vertexCount()) * samples;
-      // Repeat until each figure rests on about 1.5e8 rays (best of; the machines are shared and noisy),
-      // at most 60 times.
-      const int reps = std::max(repeats, std::min(60, int(std::ceil(1.5e8 / rays))));
-      double tRaw[2] = {1e300, 1e300}, tSorted[2] = {1e300, 1e300}, tBake[2] = {1e300, 1e300}, tWrite[2] = {1e300, 1e300};
-      double tRebake[2] = {1e300, 1e300}, tReplace[2] = {1e300, 1e300};
-      for (int rep = 0; rep < reps; ++rep) {
-        for (int b = 0; b < 2; ++b) {
-          double t0 = now();
-          bakers[b]->traceOnly(true);
-          tRaw[b] = std::min(tRaw[b], now() - t0);
-          t0 = now();
-          bakers[b]->traceOnly();
-          tSorted[b] = std::min(tSorted[b], now() - t0);
-          prt::BakeSettings s = base;
-          s.bands = b ? 5 : 3;
-          prt::BakeResult r;
-          outputs.push_back(outBase + std::to_string(outputs.size()) + ".json");
-          const std::string& out = outputs.back();
-          t0 = now();
-          bakers[b]->run(&r);
-          const double t1 = now();
-          prt::writeBake(out, name, s, r, {}, &error);
-          const double t2 = now();
-          tBake[b] = std::min(tBake[b], t2 - t0);
-          tWrite[b] = std::min(tWrite[b], t2 - t1);
-          // The same output written again over the first, once that has reached the disk (untimed fsync):
-          // what a re-bake pays over a first bake.
-          settleOutput(out);
-          const double t3 = now();
-          prt::writeBake(out, name, s, r, {}, &error);
-          const double t4 = now();
-          tReplace[b] = std::min(tReplace[b], t4 - t3);
-          tRebake[b] = std::min(tRebake[b], (t1 - t0) + (t4 - t3));
-          // Untimed: wait for the disk (the replaced data is being written out), so that nothing of this
-          // output is still in flight when the next figures are taken.
-          settleOutput(out);
-        }
-      }
-      for (int b = 0; b < 2; ++b) {
-        rows.push_back({threads, samples, b ? 5 : 3, rays / tRaw[b] * 1e-6, rays / tSorted[b] * 1e-6, rays / tBake[b] * 1e-6,
-                        rays / tRebake[b] * 1e-6});
-        const Row& r = rows.back();
-        std::printf("  %-7d %-7d %-5d %11.2f %11.2f %8.3f %11.2f %8.3f %9.3f %8.2f %10.3f %10.2f\n", r.threads, r.samples, r.bands,
-                    r.raw, r.sorted, r.sorted / r.raw, r.bake, r.bake / r.raw, r.bake / r.sorted, tWrite[b] * 1e3,
-                    r.rebake / r.raw, tReplace[b] * 1e3);
-      }
+  for (int samples : quick ? std::vector<int>{256} : std::vector<int>{256, 1024})
+    for (int threads : all > 1 ? std::vector<int>{1, all} : std::vector<int>{1}) {
+      Config c;
+      c.base.samples = samples;
+      c.base.threads = threads;
+      std::string error;
+      for (int b = 0; b < 2; ++b) c.bakers.push_back(prt::Baker::create(scene, c.settings(b), &error));
+      c.rays = double(scene.vertexCount()) * samples;
+      // Repeat until each figure rests on about 1.5e8 rays (best of; the machines are shared and noisy), at
+      // most 60 times.
+      c.reps = std::max(repeats, std::min(60, int(std::ceil(1.5e8 / c.rays))));
+      fn(c);
       std::fflush(stdout);
     }
-  for (const std::string& o : outputs) removeOutput(o);
-  if (threadCounts.size() > 1) {
-    for (const Row& a : rows)
-      for (const Row& b : rows)
-        if (a.threads == 1 && b.threads > 1 && a.samples == b.samples && a.bands == b.bands)
-          std::printf("  scaling 1 -> %d threads, %d samples, %d bands: raw %.2fx, sorted %.2fx, bake %.2fx\n", b.threads,
-                      a.samples, a.bands, b.raw / a.raw, b.sorted / a.sorted, b.bake / a.bake);
-  }
-  measureMemory(self, name, quick ? 256 : 1024, name == "large" ? 1 : 5);
+}
+
+bool loadForBench(const std::string& name, prt::Scene* scene) {
+  std::string error;
+  if (loadScene(name, scene, &error)) return true;
+  std::printf("%s: %s\n", name.c_str(), error.c_str());
+  return false;
+}
+
+// The first pass: raw, sorted and the full bake writing a new output, interleaved.
+void timeBakes(const std::string& name, bool quick, int repeats, OutputArea& area) {
+  prt::Scene scene;
+  if (!loadForBench(name, &scene)) return;
+  std::printf("\n== %s: %zu instances, %zu vertices, %zu triangles\n", name.c_str(), scene.instances.size(), scene.vertexCount(),
+              scene.triangleCount());
+  std::printf("  %-7s %-7s %-5s %11s %11s %7s %11s %8s %8s %8s\n", "threads", "samples", "bands", "raw Mray/s", "sort Mray/s",
+              "sort/raw", "bake Mray/s", "bake/raw", "bake/sort", "write ms");
+  struct Row {
+    int threads, samples, bands;
+    double raw, sorted, bake;
+  };
+  std::vector<Row> rows;
+  std::string error;
+  forEachConfig(scene, quick, repeats, [&](const Config& c) {
+    double tRaw[2] = {1e300, 1e300}, tSorted[2] = {1e300, 1e300}, tBake[2] = {1e300, 1e300}, tWrite[2] = {1e300, 1e300};
+    for (int rep = 0; rep < c.reps; ++rep)
+      for (int b = 0; b < 2; ++b) {
+        double t0 = now();
+        c.bakers[b]->traceOnly(true);
+        tRaw[b] = std::min(tRaw[b], now() - t0);
+        t0 = now();
+        c.bakers[b]->traceOnly();
+        tSorted[b] = std::min(tSorted[b], now() - t0);
+        const std::string out = area.freshManifest();
+        prt::BakeResult r;
+        t0 = now();
+        c.bakers[b]->run(&r);
+        const double t1 = now();
+        if (!prt::writeBake(out, name, c.settings(b), r, {}, &error)) std::printf("  write failed: %s\n", error.c_str());
+        const double t2 = now();
+        tBake[b] = std::min(tBake[b], t2 - t0);
+        tWrite[b] = std::min(tWrite[b], t2 - t1);
+        // Untimed: wait until the output is on the disk, so that none of it is in flight when the next
+        // figures are taken.
+        settleOutput(out);
+      }
+    for (int b = 0; b < 2; ++b) {
+      rows.push_back({c.base.threads, c.base.samples, b ? 5 : 3, c.rays / tRaw[b] * 1e-6, c.rays / tSorted[b] * 1e-6,
+                      c.rays / tBake[b] * 1e-6});
+      const Row& r = rows.back();
+      std::printf("  %-7d %-7d %-5d %11.2f %11.2f %8.3f %11.2f %8.3f %9.3f %8.2f\n", r.threads, r.samples, r.bands, r.raw, r.sorted,
+                  r.sorted / r.raw, r.bake, r.bake / r.raw, r.bake / r.sorted, tWrite[b] * 1e3);
+    }
+  });
+  for (const Row& a : rows)
+    for (const Row& b : rows)
+      if (a.threads == 1 && b.threads > 1 && a.samples == b.samples && a.bands == b.bands)
+        std::printf("  scaling 1 -> %d threads, %d samples, %d bands: raw %.2fx, sorted %.2fx, bake %.2fx\n", b.threads, a.samples,
+                    a.bands, b.raw / a.raw, b.sorted / a.sorted, b.bake / a.bake);
+}
+
+// The second pass: raw and the bake writing over an existing output, interleaved (the output replaced by
+// each repetition was written, untimed, before the first).
+void timeRebakes(const std::string& name, bool quick, int repeats, OutputArea& area) {
+  prt::Scene scene;
+  if (!loadForBench(name, &scene)) return;
+  std::printf("\n== %s, re-bake\n", name.c_str());
+  std::printf("  %-7s %-7s %-5s %11s %12s %10s %10s\n", "threads", "samples", "bands", "raw Mray/s", "rebake Mray/s", "rebake/raw",
+              "replace ms");
+  std::string error;
+  forEachConfig(scene, quick, repeats, [&](const Config& c) {
+    double tRaw[2] = {1e300, 1e300}, tRebake[2] = {1e300, 1e300}, tReplace[2] = {1e300, 1e300};
+    std::string outs[2];
+    for (int b = 0; b < 2; ++b) {
+      outs[b] = area.freshManifest();
+      prt::BakeResult r;
+      c.bakers[b]->run(&r);
+      if (!prt::writeBake(outs[b], name, c.settings(b), r, {}, &error)) std::printf("  write failed: %s\n", error.c_str());
+      settleOutput(outs[b]);
+    }
+    for (int rep = 0; rep < c.reps; ++rep)
+      for (int b = 0; b < 2; ++b) {
+        double t0 = now();
+        c.bakers[b]->traceOnly(true);
+        tRaw[b] = std::min(tRaw[b], now() - t0);
+        prt::BakeResult r;
+        t0 = now();
+        c.bakers[b]->run(&r);
+        const double t1 = now();
+        if (!prt::writeBake(outs[b], name, c.settings(b), r, {}, &error)) std::printf("  write failed: %s\n", error.c_str());
+        const double t2 = now();
+        tRebake[b] = std::min(tRebake[b], t2 - t0);
+        tReplace[b] = std::min(tReplace[b], t2 - t1);
+        // Untimed, as above: the replaced data is being written out.
+        settleOutput(outs[b]);
+      }
+    for (int b = 0; b < 2; ++b) {
+      const double raw = c.rays / tRaw[b] * 1e-6, rebake = c.rays / tRebake[b] * 1e-6;
+      std::printf("  %-7d %-7d %-5d %11.2f %12.2f %10.3f %10.2f\n", c.base.threads, c.base.samples, b ? 5 : 3, raw, rebake,
+                  rebake / raw, tReplace[b] * 1e3);
+    }
+  });
 }
 
 // RMS coefficient error of the bunny against a high-sample reference, for both samplers.
@@ -568,7 +639,25 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
-  for (const std::string& s : scenes) benchScene(s, quick, s == "large" ? 1 : 5, argv[0]);
+  // Two passes over the scenes. First every scene's bakes writing new outputs; then every scene's re-bakes,
+  // which replace outputs, and the memory figures, whose child processes remove theirs. Nothing is deleted
+  // before the last new output is written, because deleted files slow the creation of new ones on some
+  // file systems: ext4 without a journal (as on the EPYC VM) skips, when it allocates an inode, those freed
+  // in the last 60 s (360 s while their inode table block is unwritten; fs/ext4/ialloc.c, recently_deleted),
+  // and there the re-bakes' replaced outputs, interleaved with the new ones as before, made creating the
+  // new OUT.bin 190 us instead of 47 (medians). For the same reason a run started within some minutes of
+  // the end of another, which removes its outputs, can see slower writes.
+  OutputArea area;
+  if (!area.ok()) {
+    std::fprintf(stderr, "prtbake-bench: cannot create a folder in /tmp for the outputs\n");
+    return 1;
+  }
+  for (const std::string& s : scenes) timeBakes(s, quick, s == "large" ? 1 : 5, area);
+  for (const std::string& s : scenes) {
+    timeRebakes(s, quick, s == "large" ? 1 : 5, area);
+    measureMemory(argv[0], s, quick ? 256 : 1024, s == "large" ? 1 : 5);
+  }
+  area.removeAll();
 
   if (doQuality) quality();
   return 0;
