@@ -304,7 +304,13 @@ void forEachConfig(const prt::Scene& scene, bool quick, int repeats, Fn fn) {
       c.base.samples = samples;
       c.base.threads = threads;
       std::string error;
-      for (int b = 0; b < 2; ++b) c.bakers.push_back(prt::Baker::create(scene, c.settings(b), &error));
+      for (int b = 0; b < 2; ++b) {
+        c.bakers.push_back(prt::Baker::create(scene, c.settings(b), &error));
+        if (!c.bakers.back()) {
+          std::printf("  cannot prepare the bake: %s\n", error.c_str());
+          return;
+        }
+      }
       c.rays = double(scene.vertexCount()) * samples;
       // Repeat until each figure rests on about 1.5e8 rays (best of; the machines are shared and noisy), at
       // most 60 times.
