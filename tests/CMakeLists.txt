@@ -10,6 +10,7 @@ add_executable(prt_tests
   test_broken.cpp
   test_light.cpp
   test_render.cpp
+  test_trust.cpp
 )
 target_compile_options(prt_tests PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prt_tests PRIVATE prt_core nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
@@ -45,7 +46,7 @@ add_test(NAME gltf_validator_install
 set_tests_properties(gltf_validator_install PROPERTIES FIXTURES_SETUP gltf_validator TIMEOUT 300)
 add_executable(prt_gltf_tests test_gltf_baked.cpp)
 target_compile_options(prt_gltf_tests PRIVATE ${PRT_WARNINGS})
-target_link_libraries(prt_gltf_tests PRIVATE prt_core TinyGLTF::TinyGLTF GTest::gtest GTest::gtest_main)
+target_link_libraries(prt_gltf_tests PRIVATE prt_core TinyGLTF::TinyGLTF draco::draco GTest::gtest GTest::gtest_main)
 target_compile_definitions(prt_gltf_tests PRIVATE
   PRTBAKE_EXE="$<TARGET_FILE:prtbake>"
   PRTBAKE_ASSETS="${PROJECT_SOURCE_DIR}/assets"

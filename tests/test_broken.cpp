@@ -406,13 +406,17 @@ TEST(Broken, DataUrisAndImageFiles) {
   // A missing image is only tinygltf's warning: the bake does not read images.
   d.j["images"] = json::parse(R"([{"uri": "missing.png"}])");
   loadOk(write(dir, "i.gltf", d));
-  // tinygltf decodes "%zz" to a NUL (so it would open "tri.bin" for "tri.bin%zz") and opens a data: URI of a
-  // type it does not decode as a file: both refused, so the file checked is always the file read.
+  // tinygltf decodes "%zz" to a NUL (so it would open "tri.bin" for "tri.bin%zz"): refused, so the file
+  // checked is always the file read.
   d.j["images"] = json::parse(R"([{"uri": "sub%zz"}])");
   expectRefused(write(dir, "i.gltf", d), {"images[0]", "malformed percent-escape"});
+  // tinygltf opens a data: URI of a type it does not decode (image/webp, or none) as a file name; the loader
+  // lets it read no image at all (the bake needs none), so not even a folder of that name is opened.
   std::filesystem::create_directory(dir.file("data:x"));
-  d.j["images"] = json::parse(R"([{"uri": "data:x"}])");
-  expectRefused(write(dir, "i.gltf", d), {"images[0]", "is not a file"});
+  for (const char* uri : {"data:x", "data:image/webp;base64,AAAA"}) {
+    d.j["images"] = json::array({{{"uri", uri}}});
+    loadOk(write(dir, "i.gltf", d));
+  }
   d.j.erase("images");
   testutil::writeAll(dir.file("tri.bin%zz"), d.bin);
   d.j["buffers"][0]["uri"] = "tri.bin%zz";

@@ -249,3 +249,50 @@ TEST(Cli, OptionValuesAreCheckedAsWritten) {
   EXPECT_EQ(run(quote(kExe) + " --help").status, 0);
   EXPECT_EQ(run(quote(kExe) + " bake --help").status, 0);
 }
+
+// The README's exit-status table, subcommand by subcommand: 0 on success (compare: within tolerance); 1 for
+// input that cannot be used (here: a file that does not exist) or an output that cannot be written (here:
+// into a folder that does not exist); 2 for a command line that does not parse or a value out of range.
+TEST(Cli, ExitStatusTable) {
+  testutil::TempDir dir;
+  const std::string exe = quote(kExe) + " ", box = quote(kAssets + "/box_room.glb"), none = quote(dir.file("none.json"));
+  const std::string bake = quote(dir.file("b.json")), shard = quote(dir.file("s.json")), gone = dir.file("gone/");
+  ASSERT_EQ(run(exe + "bake " + box + " --samples 8 -q -o " + bake).status, 0);
+  ASSERT_EQ(run(exe + "bake " + box + " --samples 8 -q --shard 0/1 -o " + shard).status, 0);
+  ASSERT_EQ(run(exe + "sky --width 64 --height 32 -o " + quote(dir.file("sky.exr"))).status, 0);
+  struct Row {
+    std::string name, ok, badInput, badOutput, badCommandLine;
+  };
+  const std::string render = "render " + bake + " --scene " + box + " --show ao --width 32 --height 24 ";
+  const std::vector<Row> rows = {
+      {"bake", "bake " + box + " --samples 8 -q -o " + quote(dir.file("b2.json")), "bake " + none + " -q -o " + quote(dir.file("b3.json")),
+       "bake " + box + " --samples 8 -q -o " + quote(gone + "b.json"), "bake " + box + " --bands 0 -o " + quote(dir.file("b4.json"))},
+      {"render", render + "-o " + quote(dir.file("r.png")), "render " + none + " --scene " + box + " --show ao -o " + quote(dir.file("r2.png")),
+       render + "-o " + quote(gone + "r.png"), render + "--width x -o " + quote(dir.file("r3.png"))},
+      {"error", "error " + bake + " --scene " + box, "error " + none + " --scene " + box, "", "error " + bake + " --scene " + box + " --lambda nan"},
+      {"sky", "sky --width 64 --height 32 -o " + quote(dir.file("s2.exr")), "", "sky -o " + quote(gone + "s.exr"), "sky --width -1 -o x.exr"},
+      {"light", "light " + quote(dir.file("sky.exr")) + " -o " + quote(dir.file("l.json")), "light " + quote(dir.file("none.exr")) + " -o " + quote(dir.file("l2.json")),
+       "light " + quote(dir.file("sky.exr")) + " -o " + quote(gone + "l.json"), "light " + quote(dir.file("sky.exr")) + " --bands 0 -o l.json"},
+      {"compare", "compare " + bake + " " + bake, "compare " + bake + " " + none, "", "compare " + bake + " " + bake + " --rms nan"},
+      {"info", "info " + bake, "info " + none, "", "info"},
+      {"merge", "merge " + quote(dir.file("m.json")) + " " + shard, "merge " + quote(dir.file("m2.json")) + " " + none,
+       "merge " + quote(gone + "m.json") + " " + shard, "merge " + quote(dir.file("m3.json"))},
+  };
+  for (const Row& row : rows) {
+    SCOPED_TRACE(row.name);
+    for (const auto& [cmd, status] : std::vector<std::pair<std::string, int>>{{row.ok, 0}, {row.badInput, 1}, {row.badOutput, 1}, {row.badCommandLine, 2}}) {
+      if (cmd.empty()) continue;  // the subcommand reads no file, or writes none
+      const auto r = run(exe + cmd);
+      EXPECT_EQ(r.status, status) << cmd << "\n" << r.output;
+      if (status != 0) {
+        EXPECT_NE(r.output.find("prtbake: error: "), std::string::npos) << cmd << "\n" << r.output;
+      }
+    }
+  }
+  // compare outside its tolerance, and of bakes that cannot be compared: 1.
+  ASSERT_EQ(run(exe + "bake " + box + " --samples 8 -q --seed 3 -o " + quote(dir.file("seed.json"))).status, 0);
+  ASSERT_EQ(run(exe + "bake " + box + " --samples 8 -q --bands 2 -o " + quote(dir.file("b2b.json"))).status, 0);
+  EXPECT_EQ(run(exe + "compare " + bake + " " + quote(dir.file("seed.json"))).status, 1);
+  EXPECT_EQ(run(exe + "compare " + bake + " " + quote(dir.file("b2b.json"))).status, 1);
+  EXPECT_FALSE(std::filesystem::exists(gone));
+}

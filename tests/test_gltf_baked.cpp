@@ -2,6 +2,8 @@
 // the Khronos glTF-Validator (zero errors) and reloaded with tinygltf (an independent reader) to check that
 // its _PRT_SH* attributes equal the manifest's buffer bit for bit, that every baked node has its own mesh,
 // and that the rest of the scene (accessor data, materials, images, animations, skins) survived.
+#include <draco/compression/encode.h>
+#include <draco/mesh/mesh.h>
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
@@ -15,6 +17,7 @@
 
 #include "prt/gltf_baked.h"
 #include "prt/gltf_loader.h"
+#include "prt/gltf_writer.h"
 #include "prt/output.h"
 #include "test_util.h"
 
@@ -638,4 +641,170 @@ TEST(BakedGltf, CoherentAndOriginOffsetAreAppliedAndRecorded) {
     EXPECT_EQ(b.originOffset, coherent ? 1e-5 : 0.001) << flag;
     EXPECT_EQ(x["originOffset"], coherent ? 1e-5 : 0.001) << flag;
   }
+}
+
+// The valid glTF 2.0 that earlier versions refused, generated here: sparse index accessors (with and without
+// a bufferView), sparse EXT_mesh_gpu_instancing TRS accessors, and Draco bitstreams 2.0 and 2.1 (encoded by
+// the Draco library as 2.2 with the sequential method, then rewritten into the older layout: the version
+// bytes, and the connectivity counts as uint32 instead of varints; the library decodes them, and that is
+// what older exporters wrote). Each loads to the geometry it encodes, bakes, and its baked glTF validates.
+namespace {
+
+template <typename T>
+void put(std::string& bin, const T& v) {
+  bin.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
+// A unit quad in z = 0 (4 vertices, normals +z) as a .gltf with its buffer in a data: URI. `indices` is the
+// accessor JSON of the primitive's indices (it may refer to bufferViews 2 and up, which `extraBin` holds,
+// starting at byte 96 of the buffer).
+nlohmann::json quadGltf(const nlohmann::json& indices, const std::string& extraBin, const nlohmann::json& extraViews) {
+  std::string bin;
+  for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.f, 0.f}) put(bin, v);
+  for (int i = 0; i < 4; ++i)
+    for (float v : {0.f, 0.f, 1.f}) put(bin, v);
+  bin += extraBin;
+  nlohmann::json j = nlohmann::json::parse(R"({
+    "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2}]}],
+    "accessors": [
+      {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+      {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48, "target": 34962},
+                    {"buffer": 0, "byteOffset": 48, "byteLength": 48, "target": 34962}]})");
+  j["accessors"].push_back(indices);
+  for (const auto& v : extraViews) j["bufferViews"].push_back(v);
+  j["buffers"] = nlohmann::json::array(
+      {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + prt::base64Encode(bin)}}});
+  return j;
+}
+
+// The quad's indices [0 1 2, 0 2 3] through a sparse accessor: with a bufferView, the dense [0 1 2, 0 3 2]
+// (the second triangle wound the wrong way) corrected by the sparse [4 -> 2, 5 -> 3]; without one, all six
+// from the sparse substitution of zeros.
+nlohmann::json sparseIndicesGltf(bool withBufferView) {
+  const std::vector<uint16_t> at = withBufferView ? std::vector<uint16_t>{4, 5} : std::vector<uint16_t>{0, 1, 2, 3, 4, 5};
+  const std::vector<uint16_t> values = withBufferView ? std::vector<uint16_t>{2, 3} : std::vector<uint16_t>{0, 1, 2, 0, 2, 3};
+  std::string extra;
+  for (uint16_t i : {0, 1, 2, 0, 3, 2}) put(extra, i);  // 12 bytes at 96: the dense indices
+  for (uint16_t i : at) put(extra, i);                  // at 108: the sparse indices
+  for (uint16_t i : values) put(extra, i);              // then the sparse values
+  const size_t n = at.size();
+  const nlohmann::json views = nlohmann::json::array({{{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 12}, {"target", 34963}},
+                                                      {{"buffer", 0}, {"byteOffset", 108}, {"byteLength", 2 * n}},
+                                                      {{"buffer", 0}, {"byteOffset", 108 + 2 * n}, {"byteLength", 2 * n}}});
+  nlohmann::json acc = {{"componentType", 5123}, {"count", 6}, {"type", "SCALAR"},
+                        {"sparse", {{"count", n}, {"indices", {{"bufferView", 3}, {"componentType", 5123}}}, {"values", {{"bufferView", 4}}}}}};
+  if (withBufferView) acc["bufferView"] = 2;
+  return quadGltf(acc, extra, views);
+}
+
+// The quad as a Draco mesh (positions only, unique id 0), sequential encoding, bitstream 2.`minor`.
+std::string dracoQuad(int minor) {
+  draco::Mesh mesh;
+  const float pos[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+  mesh.set_num_points(4);
+  draco::GeometryAttribute ga;
+  ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_FLOAT32, false, 12, 0);
+  const int id = mesh.AddAttribute(ga, true, 4);
+  for (int i = 0; i < 4; ++i) mesh.attribute(id)->SetAttributeValue(draco::AttributeValueIndex(i), pos + 3 * i);
+  mesh.AddFace({draco::PointIndex(0), draco::PointIndex(1), draco::PointIndex(2)});
+  mesh.AddFace({draco::PointIndex(0), draco::PointIndex(2), draco::PointIndex(3)});
+  draco::Encoder encoder;
+  encoder.SetSpeedOptions(10, 10);  // no quantization, no prediction, uncompressed indices
+  encoder.SetEncodingMethod(draco::MESH_SEQUENTIAL_ENCODING);
+  draco::EncoderBuffer buffer;
+  EXPECT_TRUE(encoder.EncodeMeshToBuffer(mesh, &buffer).ok());
+  std::string s(buffer.data(), buffer.size());
+  // Header: "DRACO", major, minor, encoder type, method, flags (2 bytes); then varint faces, varint points
+  // (one byte each here). Bitstreams before 2.2 store both as uint32.
+  EXPECT_EQ(s.substr(0, 7), std::string("DRACO\x02\x02", 7));
+  if (minor == 2) return s;
+  std::string old = s.substr(0, 11);
+  old[6] = char(minor);
+  put(old, uint32_t(uint8_t(s[11])));
+  put(old, uint32_t(uint8_t(s[12])));
+  return old + s.substr(13);
+}
+
+nlohmann::json dracoGltf(int minor) {
+  const std::string stream = dracoQuad(minor);
+  std::string bin = stream;
+  nlohmann::json j = nlohmann::json::parse(R"({
+    "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+    "extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1,
+                                "extensions": {"KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0}}}}]}],
+    "accessors": [{"componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+                  {"componentType": 5123, "count": 6, "type": "SCALAR"}]})");
+  j["bufferViews"] = nlohmann::json::array({{{"buffer", 0}, {"byteLength", stream.size()}}});
+  j["buffers"] = nlohmann::json::array(
+      {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + prt::base64Encode(bin)}}});
+  return j;
+}
+
+// A triangle drawn twice by EXT_mesh_gpu_instancing, its TRANSLATION accessor all zeros but for a sparse
+// element 1 = (2, 0, 0).
+nlohmann::json sparseInstancesGltf() {
+  std::string extra;
+  put(extra, uint16_t(1));
+  put(extra, uint16_t(0));  // padding
+  for (float v : {2.f, 0.f, 0.f}) put(extra, v);
+  for (uint16_t i : {0, 1, 2, 0}) put(extra, i);
+  const nlohmann::json views = nlohmann::json::array({{{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 2}},
+                                                      {{"buffer", 0}, {"byteOffset", 100}, {"byteLength", 12}},
+                                                      {{"buffer", 0}, {"byteOffset", 112}, {"byteLength", 6}, {"target", 34963}}});
+  nlohmann::json j = quadGltf({{"bufferView", 4}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}}, extra, views);
+  j["accessors"].push_back({{"componentType", 5126}, {"count", 2}, {"type", "VEC3"},
+                            {"sparse", {{"count", 1}, {"indices", {{"bufferView", 2}, {"componentType", 5123}}}, {"values", {{"bufferView", 3}}}}}});
+  j["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
+  j["nodes"][0]["extensions"] = {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 3}}}}}};
+  return j;
+}
+
+}  // namespace
+
+TEST(BakedGltf, NewlyAcceptedInputsLoadBakeAndValidate) {
+  testutil::TempDir dir;
+  struct Case {
+    std::string name;
+    nlohmann::json doc;
+    std::vector<uint32_t> triangles;  // of the first primitive, as loaded
+    size_t instances;
+  };
+  const std::vector<Case> cases = {
+      {"sparse-indices", sparseIndicesGltf(true), {0, 1, 2, 0, 2, 3}, 1},
+      {"sparse-indices-only", sparseIndicesGltf(false), {0, 1, 2, 0, 2, 3}, 1},
+      {"sparse-gpu-instances", sparseInstancesGltf(), {0, 1, 2}, 2},
+      {"draco-2.0", dracoGltf(0), {0, 1, 2, 0, 2, 3}, 1},
+      {"draco-2.1", dracoGltf(1), {0, 1, 2, 0, 2, 3}, 1},
+      {"draco-2.2", dracoGltf(2), {0, 1, 2, 0, 2, 3}, 1},
+  };
+  std::vector<Baked> baked;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string in = dir.file(c.name + ".gltf");
+    testutil::writeAll(in, c.doc.dump());
+    prt::Scene scene;
+    std::string error;
+    ASSERT_TRUE(prt::loadGltf(in, prt::LoadOptions(), &scene, &error)) << error;
+    ASSERT_EQ(scene.instances.size(), c.instances);
+    EXPECT_EQ(scene.primitives[0].triangles, c.triangles);
+    if (c.name.rfind("draco", 0) == 0) {
+      EXPECT_EQ(scene.primitives[0].positions, (std::vector<prt::Vec3f>{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}));
+    }
+    if (c.instances == 2) {
+      EXPECT_EQ(scene.instances[1].world.transformPoint({0, 0, 0}), (prt::Vec3d{2, 0, 0}));
+    }
+    Baked b{in, dir.file(c.name + ".json"), dir.file(c.name + ".glb")};
+    const auto r = run(bakeCommand(b.input, b.manifest, b.gltf, 2));
+    ASSERT_EQ(r.status, 0) << r.output;
+    baked.push_back(b);
+  }
+  std::vector<std::string> files;
+  for (const Baked& b : baked) files.push_back(b.gltf);
+  validate(files);
+  // checkBaked reads with tinygltf, which refuses an index accessor without a bufferView (the spec allows it).
+  for (const Baked& b : baked)
+    if (b.input.find("sparse-indices-only") == std::string::npos) checkBaked(b);
 }

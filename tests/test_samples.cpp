@@ -278,7 +278,7 @@ TEST(Samples, DracoCountsAreCheckedBeforeDecoding) {
   ASSERT_TRUE(prt::gltfdecode::decodeDraco(bytes, length, 1, 0, limits, &mesh, &error)) << error;
   EXPECT_EQ(mesh.points, 2399u);
   EXPECT_EQ(mesh.indices.size(), 12636u);
-  // The counts' order in each encoding (Draco bitstream 2.2): sequential num_faces, num_points; edgebreaker
+  // The counts' order in each encoding, Draco bitstream 2.2: sequential num_faces, num_points; edgebreaker
   // (after its traversal type byte) num_encoded_vertices, num_faces. Hand-made streams stop at the counts.
   auto stream = [](int method, const std::string& rest) {
     return std::string("DRACO") + char(2) + char(2) + char(1) + char(method) + std::string(2, '\0') + rest;
@@ -290,9 +290,26 @@ TEST(Samples, DracoCountsAreCheckedBeforeDecoding) {
     EXPECT_FALSE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(st.data()), st.size(), 0, -1, three, &mesh, &error));
     EXPECT_EQ(error, "the Draco mesh declares 1000 vertices and 100 faces, more vertices than the 3 of its POSITION accessor");
   }
-  const std::string v21 = std::string("DRACO") + char(2) + char(1) + char(1) + char(0) + std::string(2, '\0') + "\x01\x03";
-  EXPECT_FALSE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(v21.data()), v21.size(), 0, -1, three, &mesh, &error));
-  EXPECT_EQ(error, "Draco bitstream version 2.1 (KHR_draco_mesh_compression is Draco bitstream 2.2)");
+  // Bitstreams 2.0 and 2.1, as exporters wrote them before 2.2: sequential counts as little-endian uint32;
+  // edgebreaker with num_new_vertices (here 7) before the same two varints. The same counts are read.
+  auto old = [](int minor, int method, const std::string& rest) {
+    return std::string("DRACO") + char(2) + char(minor) + char(1) + char(method) + std::string(2, '\0') + rest;
+  };
+  for (int minor : {0, 1}) {
+    const std::string oldSequential = old(minor, 0, std::string("\x64\0\0\0\xe8\x03\0\0", 8));
+    const std::string oldEdgebreaker = old(minor, 1, std::string(1, '\0') + "\x07\xe8\x07\x64");
+    for (const std::string& st : {oldSequential, oldEdgebreaker}) {
+      EXPECT_FALSE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(st.data()), st.size(), 0, -1, three, &mesh, &error));
+      EXPECT_EQ(error, "the Draco mesh declares 1000 vertices and 100 faces, more vertices than the 3 of its POSITION accessor") << minor;
+    }
+  }
+  // 1.x predates KHR_draco_mesh_compression, 2.3 does not exist.
+  for (const auto& [major, minor] : std::vector<std::pair<int, int>>{{1, 3}, {2, 3}}) {
+    const std::string v = std::string("DRACO") + char(major) + char(minor) + char(1) + char(0) + std::string(2, '\0') + "\x01\x03";
+    EXPECT_FALSE(prt::gltfdecode::decodeDraco(reinterpret_cast<const unsigned char*>(v.data()), v.size(), 0, -1, three, &mesh, &error));
+    EXPECT_EQ(error, "Draco bitstream version " + std::to_string(major) + "." + std::to_string(minor) +
+                         " (2.0, 2.1 and 2.2 are read; KHR_draco_mesh_compression is Draco bitstream 2.2)");
+  }
 
   // The primitive's mode: TRIANGLE_STRIP reads the decoded index list as a strip (it was read as a list,
   // unlike three.js and the baked glTF, which keeps the mode); a fan is not allowed with Draco.

@@ -144,6 +144,8 @@ int main(int argc, char** argv) {
   bakeCmd->add_option("--regularization", s.regularization, "lambda > 0: regularised optimal projection (A + lambda I)^-1 b")
       ->check(kFiniteNonNegative)->capture_default_str();
   bakeCmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
+  const char* kAssetRootHelp = "the folder every file the glTF names must lie in (default: the glTF's own folder)";
+  bakeCmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
   bakeCmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
   std::string shard;
   bakeCmd->add_option("--shard", shard, "bake only shard I of N (I/N, 0 <= I < N); assemble with prtbake merge");
@@ -151,7 +153,7 @@ int main(int argc, char** argv) {
   // compare, info, merge: thin layers over compare.h and shard.h.
   std::string fileA, fileB, format = "text";
   prt::CompareSettings cmp;
-  CLI::App* compareCmd = app.add_subcommand("compare", "compare two bakes; exit 0 within tolerance, 1 outside, 2 on bad input");
+  CLI::App* compareCmd = app.add_subcommand("compare", "compare two bakes; exit 0 within tolerance, 1 outside it or on input that cannot be used");
   compareCmd->add_option("a", fileA, "first manifest")->required();
   compareCmd->add_option("b", fileB, "second manifest")->required();
   compareCmd->add_option("--max-abs", cmp.maxAbs, "tolerance on the largest coefficient difference")->check(kFiniteNonNegative)->capture_default_str();
@@ -161,11 +163,12 @@ int main(int argc, char** argv) {
   CLI::App* infoCmd = app.add_subcommand("info", "print a summary of a bake");
   infoCmd->add_option("manifest", fileA, "manifest OUT.json")->required();
   prt::MergeOptions merge;
-  CLI::App* mergeCmd = app.add_subcommand("merge", "assemble the shards of a bake (exit 2 on missing, duplicate or inconsistent shards)");
+  CLI::App* mergeCmd = app.add_subcommand("merge", "assemble the shards of a bake (exit 1 on missing, duplicate or inconsistent shards)");
   mergeCmd->add_option("output", merge.output, "merged manifest OUT.json (OUT.bin is written beside it)")->required();
   mergeCmd->add_option("shards", merge.shards, "every shard's manifest")->required();
   mergeCmd->add_option("--gltf", merge.gltfOutput, "also write the baked glTF (.glb or .gltf); needs --input");
   mergeCmd->add_option("--input", merge.input, "the .gltf/.glb the shards were baked from (for --gltf)");
+  mergeCmd->add_option("--asset-root", merge.assetRoot, kAssetRootHelp);
 
   // issue 6: lighting (light.h).
   std::string envPath, lightOut;
@@ -192,6 +195,7 @@ int main(int argc, char** argv) {
   CLI::App* renderCmd = app.add_subcommand("render", "render a preview of a bake under SH lighting");
   renderCmd->add_option("bake", rj.bake, "bake manifest BAKE.json")->required();
   renderCmd->add_option("--scene", rj.scene, "the glTF the bake was made from")->required();
+  renderCmd->add_option("--asset-root", rj.assetRoot, kAssetRootHelp);
   renderCmd->add_option("--light", rj.light, "LIGHT.json from prtbake light (needed for --show shaded)");
   renderCmd->add_option("-o,--output", rj.output, "output image (.png: tone-mapped; .exr: linear)")->required();
   renderCmd->add_option("--show", show, "shaded, ao (t_0 normalised) or error (per-vertex projection error)")
@@ -210,6 +214,7 @@ int main(int argc, char** argv) {
   CLI::App* errorCmd = app.add_subcommand("error", "measure the hemisphere L2 error of standard, optimal and regularised projections");
   errorCmd->add_option("bake", ej.bake, "bake manifest BAKE.json")->required();
   errorCmd->add_option("--scene", ej.scene, "the glTF the bake was made from")->required();
+  errorCmd->add_option("--asset-root", ej.assetRoot, kAssetRootHelp);
   errorCmd->add_option("--lambda", ej.lambda, "lambda of the regularised projection in the report (default: the bake's own, else 0.001)")
       ->check(kFiniteNonNegative);
   errorCmd->add_option("--threads", ej.threads, "worker threads (0: all cores)")->check(kCount);
@@ -284,14 +289,14 @@ int main(int argc, char** argv) {
     std::string error;
     if (!prt::readBake(fileA, &a, &error) || !prt::readBake(fileB, &b, &error)) {
       std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
-      return 2;
+      return 1;
     }
     const prt::CompareReport rep = prt::compareBakes(a, b, cmp);
     const std::string text = format == "json" ? prt::compareJson(rep, cmp, fileA, fileB) : prt::compareText(rep, cmp, fileA, fileB);
     std::fputs(text.c_str(), stdout);
     if (!rep.mismatch.empty()) {
       std::fprintf(stderr, "prtbake: error: %s and %s are not comparable: %s\n", fileA.c_str(), fileB.c_str(), rep.mismatch.c_str());
-      return 2;
+      return 1;
     }
     return rep.withinTolerance ? 0 : 1;
   }
@@ -300,7 +305,7 @@ int main(int argc, char** argv) {
     std::string error;
     if (!prt::readBake(fileA, &b, &error)) {
       std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
-      return 2;
+      return 1;
     }
     std::fputs(prt::bakeInfo(b, fileA).c_str(), stdout);
     return 0;
@@ -310,10 +315,11 @@ int main(int argc, char** argv) {
     if (mergeCmd->count("--gltf") && merge.gltfOutput.empty()) return usageError("--gltf: empty file name");
     if (mergeCmd->count("--input") && merge.gltfOutput.empty())
       return usageError("--input " + merge.input + ": only used with --gltf, which is not given");
-    const prt::MergeStatus st = prt::mergeShards(merge, &error);
-    if (st != prt::MergeStatus::Ok) {
+    const std::string bad = prt::mergeOptionsProblem(merge);
+    if (!bad.empty()) return usageError(bad);
+    if (prt::mergeShards(merge, &error) != prt::MergeStatus::Ok) {
       std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
-      return st == prt::MergeStatus::BadInput ? 2 : 1;
+      return 1;
     }
     return 0;
   }

@@ -13,6 +13,7 @@
 #include <map>
 #include <set>
 
+#include "prt/asset_uri.h"
 #include "prt/gltf_decode.h"
 #include "prt/gltf_writer.h"
 #include "prt/sh.h"
@@ -54,9 +55,10 @@ uint32_t u32(const std::string& s, size_t at) {
   return v;
 }
 
-// The bytes a URI points to (data: or a file relative to the input's folder); *mime gets a data: URI's type.
-std::string resolveUri(const std::string& uri, const std::string& baseDir, uint64_t limit, const std::string& who,
-                       std::string* mime) {
+// The bytes a URI points to (data:, or a file relative to the input's folder inside the asset root realRoot,
+// asset_uri.h); *mime gets a data: URI's type.
+std::string resolveUri(const std::string& uri, const std::string& baseDir, const std::string& realRoot, uint64_t limit,
+                       const std::string& who, std::string* mime) {
   if (uri.compare(0, 5, "data:") == 0) {
     const size_t comma = uri.find(',');
     const size_t b64 = uri.find(";base64");
@@ -67,8 +69,8 @@ std::string resolveUri(const std::string& uri, const std::string& baseDir, uint6
     if (!base64Decode(uri.substr(comma + 1), &bytes)) fail(who + ": the data: URI is not valid base64");
     return bytes;
   }
-  if (uri.find("://") != std::string::npos) fail(who + ": URI " + uri + " is not a relative file name");
-  const std::string path = baseDir + gltfdecode::uriPath(uri);
+  std::string path, problem;
+  if (!assetFile(uri, baseDir, realRoot, &path, &problem)) fail(who + ": " + problem);
   try {
     return readFileLimited(path, limit);
   } catch (const Fail& f) {
@@ -134,31 +136,55 @@ void setAccessorData(json& acc, const std::vector<unsigned char>& data, size_t v
 }
 
 // Accessor `index` as `comps` doubles per element (normalized integers scaled as the spec says), read from
-// the gathered buffer `bin` whose views are already rewritten to it. Sparse accessors are refused.
+// the gathered buffer `bin` whose views are already rewritten to it, sparse substitution applied (the loader
+// has checked the sparse indices: in range, strictly increasing).
 std::vector<double> readAccessor(const json& doc, const std::string& bin, size_t index, int comps, const std::string& who) {
   if (!doc.contains("accessors") || index >= doc["accessors"].size()) fail(who + ": " + obj("accessors", index) + " does not exist");
   const json& acc = doc["accessors"][index];
   const std::string w = who + " (" + obj("accessors", index) + ")";
   if (typeComponents(acc.at("type").get<std::string>()) != comps) fail(w + ": wrong type");
-  if (acc.contains("sparse")) fail(w + ": sparse accessors are not supported here");
   const int ct = acc.at("componentType").get<int>();
   const size_t cb = componentBytes(ct), count = acc.at("count").get<size_t>();
   if (cb == 0) fail(w + ": unknown componentType");
   std::vector<double> out(count * size_t(comps), 0.0);
-  if (!acc.contains("bufferView") || count == 0) return out;
-  const json& view = doc["bufferViews"].at(acc["bufferView"].get<size_t>());
-  const size_t elem = cb * size_t(comps), stride = view.value("byteStride", size_t(0)) ? view["byteStride"].get<size_t>() : elem;
-  const size_t begin = view.value("byteOffset", size_t(0)) + acc.value("byteOffset", size_t(0));
-  const size_t end = view.value("byteOffset", size_t(0)) + view.at("byteLength").get<size_t>();
-  if (stride < elem || end > bin.size() || begin > end || (count - 1) * stride + elem > end - begin) fail(w + ": outside its bufferView");
+  const size_t elem = cb * size_t(comps);
   const bool normalized = acc.value("normalized", false);
   static const double kMax[] = {127.0, 255.0, 32767.0, 65535.0};
-  for (size_t i = 0; i < count; ++i)
+  auto element = [&](const unsigned char* p, size_t i) {
     for (int c = 0; c < comps; ++c) {
-      double x = component(reinterpret_cast<const unsigned char*>(bin.data()) + begin + i * stride + size_t(c) * cb, ct);
+      double x = component(p + size_t(c) * cb, ct);
       if (normalized && ct >= 5120 && ct <= 5123) x = std::max(x / kMax[ct - 5120], -1.0);
       out[i * size_t(comps) + size_t(c)] = x;
     }
+  };
+  // The bytes [byteOffset, byteOffset + bytes) of bufferView `v` (with stride: its elements' span).
+  auto viewBytes = [&](const json& ref, size_t bytes, size_t stride, size_t n) {
+    const json& view = doc["bufferViews"].at(ref.at("bufferView").get<size_t>());
+    const size_t begin = view.value("byteOffset", size_t(0)) + ref.value("byteOffset", size_t(0));
+    const size_t end = view.value("byteOffset", size_t(0)) + view.at("byteLength").get<size_t>();
+    if (stride < bytes || end > bin.size() || begin > end || (n > 0 && (n - 1) * stride + bytes > end - begin))
+      fail(w + ": outside its bufferView");
+    return reinterpret_cast<const unsigned char*>(bin.data()) + begin;
+  };
+  if (acc.contains("bufferView") && count > 0) {
+    const json& view = doc["bufferViews"].at(acc["bufferView"].get<size_t>());
+    const size_t stride = view.value("byteStride", size_t(0)) ? view["byteStride"].get<size_t>() : elem;
+    const unsigned char* p = viewBytes(acc, elem, stride, count);
+    for (size_t i = 0; i < count; ++i) element(p + i * stride, i);
+  }
+  if (acc.contains("sparse")) {
+    const json& sp = acc["sparse"];
+    const size_t n = sp.at("count").get<size_t>();
+    const int ict = sp.at("indices").at("componentType").get<int>();
+    const size_t icb = componentBytes(ict);
+    const unsigned char* ip = viewBytes(sp["indices"], icb, icb, n);
+    const unsigned char* vp = viewBytes(sp.at("values"), elem, elem, n);
+    for (size_t i = 0; i < n; ++i) {
+      const size_t target = size_t(component(ip + i * icb, ict));
+      if (target >= count) fail(w + ": sparse index " + std::to_string(target) + " is out of range");
+      element(vp + i * elem, target);
+    }
+  }
   return out;
 }
 
@@ -288,6 +314,9 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
     const bool binaryOut = endsWithNoCase(outputPath, ".glb");
     const size_t slash = path.find_last_of('/');
     const std::string baseDir = slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
+    // The loader's asset root (a scene made in memory has none: then the input's folder).
+    std::string realRoot = in.scene.assetRoot, rootProblem;
+    if (realRoot.empty() && !assetRoot(baseDir, "", &realRoot, &rootProblem)) fail(path + ": " + rootProblem);
 
     // The input's JSON and GLB-stored buffer.
     const std::string data = readFileLimited(path, in.limits.maxFileBytes);
@@ -354,7 +383,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
         const json* mo = extensionOf(jb, "EXT_meshopt_compression");
         std::string content;
         if (jb.contains("uri")) {
-          content = resolveUri(jb["uri"].get<std::string>(), baseDir, in.limits.maxFileBytes, path + ": " + obj("buffers", b), nullptr);
+          content = resolveUri(jb["uri"].get<std::string>(), baseDir, realRoot, in.limits.maxFileBytes, path + ": " + obj("buffers", b), nullptr);
         } else if (b == 0 && haveGlbBin) {
           content = glbBin;
         } else if (mo && mo->is_object() && mo->value("fallback", false)) {
@@ -541,6 +570,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
           json& acc = accessors[a];
           acc["componentType"] = 5126;
           acc.erase("normalized");
+          acc.erase("sparse");  // applied in x
           setAccessorData(acc, out, addElementView(out, size_t(comps) * sizeof(float), true));
         }
       }
@@ -552,7 +582,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
         if (!im.contains("uri")) continue;
         std::string mime;
         const std::string content =
-            resolveUri(im["uri"].get<std::string>(), baseDir, in.limits.maxFileBytes, path + ": " + obj("images", i), &mime);
+            resolveUri(im["uri"].get<std::string>(), baseDir, realRoot, in.limits.maxFileBytes, path + ": " + obj("images", i), &mime);
         if (mime.empty() || mime == "application/octet-stream") mime = imageMime(content);
         if (mime.empty()) mime = im.value("mimeType", "");
         if (mime.empty()) fail(path + ": " + obj("images", i) + ": unknown image type (not PNG, JPEG, WebP or KTX2)");

@@ -1,6 +1,8 @@
 // gltf_decode.cpp - see gltf_decode.h.
 #include "prt/gltf_decode.h"
 
+#include "prt/asset_uri.h"
+
 #include <draco/compression/decode.h>
 #include <draco/compression/mesh/mesh_edgebreaker_decoder.h>
 #include <draco/compression/mesh/mesh_sequential_decoder.h>
@@ -86,35 +88,11 @@ bool rewrite(json& doc, bool binary, PrepassResult* result) {
   return changed;
 }
 
-bool isHex(char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F'); }
-int hexValue(char c) { return c <= '9' ? c - '0' : (c | 0x20) - 'a' + 10; }
 
-// Percent-decoding of a relative URI reference (RFC 3986): "%XX" is the byte XX, everything else, '+'
-// included, is itself. tinygltf's decoder (dlib::urldecode) also turns '+' into a space, the HTML-form
-// rule, which is wrong for a path; rewrite() therefore escapes '+' as "%2B" before tinygltf sees the
-// document, so that the file checked here, the file tinygltf opens and the file the baked glTF writer
-// reads (gltf_baked.cpp) are one file.
-std::string urlDecode(const std::string& s) {
-  std::string out;
-  for (size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '%' && i + 2 < s.size() && isHex(s[i + 1]) && isHex(s[i + 2])) {
-      out += char((hexValue(s[i + 1]) << 4) | hexValue(s[i + 2]));
-      i += 2;
-    } else {
-      out += s[i];
-    }
-  }
-  return out;
-}
-
-// A file URI tinygltf would decode differently from urlDecode: a '%' not followed by two hex digits (it
-// decodes "%zz" to a NUL byte), or an escaped NUL, which no file name holds.
-bool badPercentEscape(const std::string& s) {
-  for (size_t i = 0; i < s.size(); ++i)
-    if (s[i] == '%' && (i + 2 >= s.size() || !isHex(s[i + 1]) || !isHex(s[i + 2]) || (s[i + 1] == '0' && s[i + 2] == '0')))
-      return true;
-  return false;
-}
+// File URIs are percent-decoded by percentDecode (asset_uri.h): '+' is itself. tinygltf's decoder
+// (dlib::urldecode) also turns '+' into a space, the HTML-form rule, which is wrong for a path; rewrite()
+// therefore escapes '+' as "%2B" before tinygltf sees the document, so that the file checked here, the
+// file tinygltf opens and the file the baked glTF writer reads (gltf_baked.cpp) are one file.
 
 // The data: URIs tinygltf 2.7 decodes (IsDataURI); it opens any other URI, "data:..." included, as a file.
 bool tinygltfDataUri(const std::string& u) {
@@ -125,7 +103,7 @@ bool tinygltfDataUri(const std::string& u) {
   return false;
 }
 
-// '+' -> "%2B" in the file URIs of buffers and images (see urlDecode). Returns true if anything changed.
+// '+' -> "%2B" in the file URIs of buffers and images (see percentDecode above). Returns true if anything changed.
 bool escapePlus(json& doc) {
   bool changed = false;
   for (const char* array : {"buffers", "images"}) {
@@ -170,8 +148,8 @@ int64_t base64Bytes(const std::string& s, size_t from) {
 // would quote the whole URI). Image files are not needed by the bake (its image loader skips them, and a
 // missing one is only tinygltf's warning) but tinygltf reads each whole: one that is not a regular file (a
 // directory) or is over the limit is refused here.
-bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const std::string& baseDir, uint64_t maxBufferBytes,
-                          std::vector<std::string>* files, std::string* error) {
+bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const UriBase& uris, uint64_t maxBufferBytes,
+                          PrepassResult* result, std::string* error) {
   const auto buffers = doc.find("buffers");
   if (buffers != doc.end() && buffers->is_array()) {
     uint64_t total = 0;  // tinygltf holds every buffer's bytes at once (the same file listed twice, twice)
@@ -232,11 +210,11 @@ bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const
         }
         continue;
       }
-      if (badPercentEscape(u)) {
-        *error = who + ": its uri \"" + u + "\" has a malformed percent-escape ('%' must be followed by two hex digits)";
+      std::string path, problem;
+      if (!assetFile(u, uris.baseDir, uris.realRoot, &path, &problem)) {
+        *error = who + ": " + problem;
         return false;
       }
-      const std::string path = baseDir + "/" + urlDecode(u);
       std::error_code ec;
       const bool regular = std::filesystem::is_regular_file(path, ec);
       const auto size = regular ? std::filesystem::file_size(path, ec) : 0;
@@ -260,7 +238,8 @@ bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const
                  std::to_string(want);
         return false;
       }
-      files->push_back(path);
+      result->files.push_back(path);
+      result->bufferFiles.insert(path);
     }
   }
   const auto images = doc.find("images");
@@ -271,13 +250,15 @@ bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const
       const auto uri = im.find("uri");
       if (uri == im.end() || !uri->is_string()) continue;
       const std::string u = uri->get<std::string>();
-      if (tinygltfDataUri(u)) continue;  // any other "data:" is a file name to tinygltf, and checked as one
+      // A data: URI holds its bytes. tinygltf would open one of a type it does not decode (image/webp, say) as
+      // a file; its file callbacks (gltf_loader.cpp) read only the files accepted here, so it reads nothing.
+      if (u.rfind("data:", 0) == 0) continue;
       const std::string who = "images[" + std::to_string(i) + "]";
-      if (badPercentEscape(u)) {
-        *error = who + ": its uri \"" + u + "\" has a malformed percent-escape ('%' must be followed by two hex digits)";
+      std::string path, problem;
+      if (!assetFile(u, uris.baseDir, uris.realRoot, &path, &problem)) {
+        *error = who + ": " + problem;
         return false;
       }
-      const std::string path = baseDir + "/" + urlDecode(u);
       std::error_code ec;
       if (!std::filesystem::exists(path, ec)) continue;  // tinygltf's warning; the bake does not need it
       if (!std::filesystem::is_regular_file(path, ec)) {
@@ -290,7 +271,7 @@ bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const
                  std::to_string(maxBufferBytes);
         return false;
       }
-      files->push_back(path);
+      result->files.push_back(path);
     }
   }
   return true;
@@ -688,7 +669,6 @@ bool checkExtensionIntegers(const json& doc, std::string* error) {
 
 }  // namespace
 
-std::string uriPath(const std::string& uri) { return urlDecode(uri); }
 
 bool knownExtension(const std::string& name) {
   static const char* const kKnown[] = {
@@ -720,7 +700,7 @@ size_t jsonNesting(const char* text, size_t size, size_t stopAbove) {
   return deepest;
 }
 
-bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_t maxBufferBytes, PrepassResult* result,
+bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBufferBytes, PrepassResult* result,
              std::string* error) {
   *result = PrepassResult();
   // .glb (glTF 2.0 spec, 4.4 "Binary glTF Layout"): 12-byte header, then chunks of (uint32 length,
@@ -794,7 +774,7 @@ bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_
     *error = "malformed glTF: the JSON document is not an object";
     return false;
   }
-  if (!checkCoreProperties(doc, error) || !checkReferences(doc, error) || !checkExternalBuffers(doc, binary, binLength, baseDir, maxBufferBytes, &result->files, error) ||
+  if (!checkCoreProperties(doc, error) || !checkReferences(doc, error) || !checkExternalBuffers(doc, binary, binLength, uris, maxBufferBytes, result, error) ||
       !checkExtensionIntegers(doc, error))
     return false;
   const bool rewritten = rewrite(doc, binary, result);
@@ -848,20 +828,26 @@ uint64_t saturatingMulAdd(uint64_t x, uint64_t y, uint64_t z) {
 
 // A Draco mesh decoder that checks the counts its stream declares before the library decodes (and allocates
 // for) them: a few kilobytes of edgebreaker symbols can declare tens of millions of faces. The counts open
-// the connectivity section (Draco bitstream spec 2.2): sequential: varUI32 num_faces, num_points;
-// edgebreaker: varUI32 num_encoded_vertices, num_faces (points may exceed the encoded vertices where
-// attribute seams split them, up to 3 per face).
+// the connectivity section, in a layout that depends on the bitstream version (the Draco bitstream spec 2.2,
+// and for 2.0 and 2.1 the library's backwards-compatible decoders, which read them so):
+//   sequential   2.2: varUI32 num_faces, varUI32 num_points; 2.0, 2.1: uint32 num_faces, uint32 num_points;
+//   edgebreaker  2.2: varUI32 num_encoded_vertices, varUI32 num_faces;
+//                2.0, 2.1: varUI32 num_new_vertices, then the same two.
+// (Points may exceed the encoded vertices where attribute seams split them, up to 3 per face.)
 template <class Base>
 class CheckedDecoder : public Base {
  public:
-  CheckedDecoder(bool sequential, const DracoLimits& limits, std::string* problem)
-      : sequential_(sequential), limits_(limits), problem_(problem) {}
+  CheckedDecoder(bool sequential, int minor, const DracoLimits& limits, std::string* problem)
+      : sequential_(sequential), minor_(minor), limits_(limits), problem_(problem) {}
 
  protected:
   bool DecodeConnectivity() override {
     draco::DecoderBuffer peek = *this->buffer();  // a copy: the library goes on from the original
-    uint32_t a = 0, b = 0;
-    if (!readVarint32(&peek, &a) || !readVarint32(&peek, &b)) {
+    uint32_t a = 0, b = 0, newVertices = 0;
+    const bool counted = sequential_ && minor_ < 2 ? peek.Decode(&a) && peek.Decode(&b)  // little-endian uint32
+                         : !sequential_ && minor_ < 2 ? readVarint32(&peek, &newVertices) && readVarint32(&peek, &a) && readVarint32(&peek, &b)
+                                                      : readVarint32(&peek, &a) && readVarint32(&peek, &b);
+    if (!counted) {
       *problem_ = "the Draco connectivity header is truncated";
       return false;
     }
@@ -905,6 +891,7 @@ class CheckedDecoder : public Base {
 
  private:
   bool sequential_;
+  int minor_;  // the bitstream's minor version (major 2)
   DracoLimits limits_;
   std::string* problem_;
 };
@@ -926,17 +913,19 @@ bool decodeDracoMesh(const unsigned char* data, size_t size, const DracoLimits& 
     *error = "the Draco data is not a triangle mesh";
     return false;
   }
-  if (header.version_major != 2 || header.version_minor != 2) {
+  // KHR_draco_mesh_compression is based on bitstream 2.2; exporters of 2017-2018 wrote 2.0 and 2.1, which the
+  // library still decodes. 1.x predates the extension.
+  if (header.version_major != 2 || header.version_minor > 2) {
     *error = "Draco bitstream version " + std::to_string(header.version_major) + "." + std::to_string(header.version_minor) +
-             " (KHR_draco_mesh_compression is Draco bitstream 2.2)";
+             " (2.0, 2.1 and 2.2 are read; KHR_draco_mesh_compression is Draco bitstream 2.2)";
     return false;
   }
   std::string problem;
   std::unique_ptr<draco::MeshDecoder> decoder;
   if (header.encoder_method == draco::MESH_SEQUENTIAL_ENCODING)
-    decoder = std::make_unique<CheckedDecoder<draco::MeshSequentialDecoder>>(true, limits, &problem);
+    decoder = std::make_unique<CheckedDecoder<draco::MeshSequentialDecoder>>(true, header.version_minor, limits, &problem);
   else if (header.encoder_method == draco::MESH_EDGEBREAKER_ENCODING)
-    decoder = std::make_unique<CheckedDecoder<draco::MeshEdgebreakerDecoder>>(false, limits, &problem);
+    decoder = std::make_unique<CheckedDecoder<draco::MeshEdgebreakerDecoder>>(false, header.version_minor, limits, &problem);
   else {
     *error = "unknown Draco mesh encoding method " + std::to_string(header.encoder_method);
     return false;

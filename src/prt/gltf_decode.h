@@ -28,12 +28,16 @@ namespace gltfdecode {
 struct PrepassResult {
   std::set<int> fallbackBuffers;                     // buffers replaced by a 1-byte placeholder
   std::map<std::pair<int, int>, int> detachedIndices;  // (mesh, primitive) -> its removed "indices" accessor
-  std::vector<std::string> files;                      // the external buffer and (existing) image files
+  std::vector<std::string> files;        // the real paths of the external buffer and (existing) image files
+  std::set<std::string> bufferFiles;     // those of the buffers: all that tinygltf may read
 };
 
-// The file name a relative URI reference stands for (RFC 3986 percent-decoding: "%XX" is the byte XX, '+'
-// and everything else is itself). The loader's checks and the baked glTF writer read files by it.
-std::string uriPath(const std::string& uri);
+// Where a glTF's relative URIs resolve (asset_uri.h): the folder of the glTF file, and the real path of
+// the asset root its files must lie in.
+struct UriBase {
+  std::string baseDir;
+  std::string realRoot;
+};
 
 // JSON nested deeper than this is refused (tinygltf parses extras recursively; real files nest about 10).
 constexpr int kMaxJsonDepth = 128;
@@ -45,12 +49,12 @@ size_t jsonNesting(const char* text, size_t size, size_t stopAbove);
 // Runs the pre-pass over the whole file `data` (a .glb if binary, else JSON text), rewriting it in place
 // when needed. Returns false with *error (without the file name) when the JSON cannot be parsed or nests
 // deeper than kMaxJsonDepth, the .glb's chunk layout is broken, a core property the loader reads has the
-// wrong type or range (tinygltf would skip or truncate it), an external buffer file (relative to baseDir)
-// is missing, not a regular file, not its byteLength or larger than maxBufferBytes, the buffers together hold
+// wrong type or range (tinygltf would skip or truncate it), a buffer or image URI breaks the asset root rule
+// (asset_uri.h: a scheme, an absolute path, a file outside uris.realRoot), an external buffer file is missing, not a regular file, not its byteLength or larger than maxBufferBytes, the buffers together hold
 // more than maxBufferBytes, a buffer other than a .glb's first has no uri (and is no meshopt fallback), a buffer's data: URI
 // is not base64 of byteLength bytes, or an existing image file is not a regular file or is over the limit.
 // File URIs are percent-decoded as RFC 3986 says ('+' is itself; it is escaped for tinygltf).
-bool prepass(std::string* data, bool binary, const std::string& baseDir, uint64_t maxBufferBytes, PrepassResult* result,
+bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBufferBytes, PrepassResult* result,
              std::string* error);
 
 struct DracoMesh {
@@ -62,7 +66,8 @@ struct DracoMesh {
 
 // What a Draco mesh may declare, checked on the counts at the start of its connectivity before the library
 // decodes anything (a few kilobytes of edgebreaker symbols can declare tens of millions of faces), and on
-// the decoded mesh. Draco bitstream 2.2 only (what KHR_draco_mesh_compression is based on).
+// the decoded mesh. Draco bitstreams 2.0, 2.1 and 2.2 (KHR_draco_mesh_compression is based on 2.2; older
+// exporters wrote 2.0 and 2.1), each with its own layout of the counts.
 struct DracoLimits {
   uint64_t maxElements = UINT64_MAX;  // vertices, and indices (3 per face)
   uint64_t points = UINT64_MAX;       // at most this many vertices (the POSITION accessor's count)

@@ -3,6 +3,7 @@
 
 #include <tiny_gltf.h>
 
+#include "prt/asset_uri.h"
 #include "prt/gltf_decode.h"
 #include "prt/input_file.h"
 
@@ -28,6 +29,34 @@ struct LoadError {
   throw LoadError{object.empty() ? problem : object + ": " + problem};
 }
 std::string obj(const char* kind, size_t index) { return std::string(kind) + "[" + std::to_string(index) + "]"; }
+
+// tinygltf's file callbacks: it may read only the buffer files the pre-pass accepted (asset_uri.h), by
+// their real paths. Its own callbacks would expand "$HOME" and "~" in a URI (wordexp) and read any file;
+// images are not needed to bake, so tinygltf reads none (a missing image is only its warning).
+struct AllowedFiles {
+  const std::set<std::string>* files;
+  bool allowed(const std::string& path) const {
+    std::error_code ec;
+    const std::string real = std::filesystem::weakly_canonical(std::filesystem::absolute(path, ec), ec).string();
+    return !ec && files->count(real) != 0;
+  }
+};
+bool allowedFileExists(const std::string& path, void* user) { return static_cast<AllowedFiles*>(user)->allowed(path); }
+std::string sameFilePath(const std::string& path, void*) { return path; }
+bool readAllowedFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+  if (!static_cast<AllowedFiles*>(user)->allowed(path)) {
+    if (err) *err += "not read: " + path + "\n";
+    return false;
+  }
+  std::ifstream f(path, std::ios::binary);
+  if (!f) {
+    if (err) *err += "cannot open " + path + "\n";
+    return false;
+  }
+  out->assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  return !f.bad();
+}
+bool writeNoFile(std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }
 
 // Images are not needed to bake and decoding them is slow: accept every image without decoding it.
 bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
@@ -240,6 +269,30 @@ class Converter {
     return meshoptViews_[viewIndex] = std::move(out);
   }
 
+  // Accessor a's sparse substitution (who names it): apply(target, value) for each of its sparse.count entries
+  // in order, with the target element's index (checked: < count, strictly increasing, as the spec requires) and
+  // the bytes of its new value (elem bytes). Nothing for an accessor that is not sparse.
+  template <class Apply>
+  void forEachSparse(const tinygltf::Accessor& a, uint64_t count, uint64_t elem, const std::string& who, Apply&& apply) const {
+    if (!a.sparse.isSparse) return;
+    const uint64_t sc = uint64_t(std::max(0, a.sparse.count));
+    if (a.sparse.count < 1 || sc > count) fail(who, "sparse count " + std::to_string(a.sparse.count) + " is not in [1, count]");
+    const int ict = a.sparse.indices.componentType;
+    if (ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+        ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+      fail(who, "sparse indices componentType " + std::to_string(ict) + " is not allowed");
+    const int icb = componentBytes(ict);
+    const unsigned char* ip = viewBytes(a.sparse.indices.bufferView, uint64_t(std::max(0, a.sparse.indices.byteOffset)), sc * icb, who + ".sparse.indices");
+    const unsigned char* vp = viewBytes(a.sparse.values.bufferView, uint64_t(std::max(0, a.sparse.values.byteOffset)), sc * elem, who + ".sparse.values");
+    for (uint64_t i = 0; i < sc; ++i) {
+      const uint32_t target = decodeIndex(ip + i * icb, ict);
+      if (target >= count) fail(who, "sparse index " + std::to_string(target) + " is out of range (count " + std::to_string(count) + ")");
+      if (i > 0 && target <= decodeIndex(ip + (i - 1) * icb, ict))
+        fail(who, "sparse indices must strictly increase (" + std::to_string(target) + " at position " + std::to_string(i) + ")");
+      apply(uint64_t(target), vp + i * elem);
+    }
+  }
+
   // Reads accessor `index` as `comps` floats per element.
   std::vector<float> readFloats(int index, int comps) const {
     const std::string who = obj("accessors", index);
@@ -262,24 +315,9 @@ class Converter {
       for (uint64_t i = 0; i < count; ++i)
         for (int c = 0; c < comps; ++c) out[i * comps + c] = decodeComponent(p + i * stride + c * cb, a.componentType, a.normalized);
     }
-    if (a.sparse.isSparse) {
-      const uint64_t sc = uint64_t(std::max(0, a.sparse.count));
-      if (a.sparse.count < 1 || sc > count) fail(who, "sparse count " + std::to_string(a.sparse.count) + " is not in [1, count]");
-      const int ict = a.sparse.indices.componentType;
-      if (ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-          ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
-        fail(who, "sparse indices componentType " + std::to_string(ict) + " is not allowed");
-      const int icb = componentBytes(ict);
-      const unsigned char* ip = viewBytes(a.sparse.indices.bufferView, uint64_t(std::max(0, a.sparse.indices.byteOffset)), sc * icb, who + ".sparse.indices");
-      const unsigned char* vp = viewBytes(a.sparse.values.bufferView, uint64_t(std::max(0, a.sparse.values.byteOffset)), sc * elem, who + ".sparse.values");
-      for (uint64_t i = 0; i < sc; ++i) {
-        const uint32_t target = decodeIndex(ip + i * icb, ict);
-        if (target >= count) fail(who, "sparse index " + std::to_string(target) + " is out of range (count " + std::to_string(count) + ")");
-        if (i > 0 && target <= decodeIndex(ip + (i - 1) * icb, ict))
-          fail(who, "sparse indices must strictly increase (" + std::to_string(target) + " at position " + std::to_string(i) + ")");
-        for (int c = 0; c < comps; ++c) out[uint64_t(target) * comps + c] = decodeComponent(vp + i * elem + c * cb, a.componentType, a.normalized);
-      }
-    }
+    forEachSparse(a, count, elem, who, [&](uint64_t target, const unsigned char* v) {
+      for (int c = 0; c < comps; ++c) out[target * comps + c] = decodeComponent(v + c * cb, a.componentType, a.normalized);
+    });
     return out;
   }
 
@@ -291,10 +329,6 @@ class Converter {
     if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
       fail(who, "indices componentType " + std::to_string(a.componentType) + " is not unsigned byte, short or int");
-    if (a.sparse.isSparse) {
-      // Rare but legal; decode through the float path would lose precision above 2^24, so refuse clearly.
-      fail(who, "sparse index accessors are not supported");
-    }
     if (a.count > opt_.limits.maxElements)
       fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     const int cb = componentBytes(a.componentType);
@@ -307,6 +341,7 @@ class Converter {
       const unsigned char* p = viewBytes(a.bufferView, a.byteOffset, stride * (a.count - 1) + cb, who);
       for (size_t i = 0; i < a.count; ++i) out[i] = decodeIndex(p + i * stride, a.componentType);
     }
+    forEachSparse(a, a.count, uint64_t(cb), who, [&](uint64_t target, const unsigned char* v) { out[target] = decodeIndex(v, a.componentType); });
     return out;
   }
 
@@ -795,9 +830,11 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
   }
 
   gltfdecode::PrepassResult pre;
+  gltfdecode::UriBase uris{baseDir, ""};
   {
     std::string err;
-    if (!gltfdecode::prepass(&data, binary, baseDir, options.limits.maxFileBytes, &pre, &err)) {
+    if (!assetRoot(baseDir, options.assetRoot, &uris.realRoot, &err) ||
+        !gltfdecode::prepass(&data, binary, uris, options.limits.maxFileBytes, &pre, &err)) {
       *error = path + ": " + err;
       return false;
     }
@@ -805,6 +842,8 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
 
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(skipImage, nullptr);
+  AllowedFiles allowed{&pre.bufferFiles};
+  loader.SetFsCallbacks({&allowedFileExists, &sameFilePath, &readAllowedFile, &writeNoFile, &allowed});
   tinygltf::Model model;
   std::string err, warnings;
   bool ok;
@@ -827,6 +866,7 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
 
   try {
     Converter(model, pre, options, scene).run();
+    scene->assetRoot = uris.realRoot;
     scene->files.push_back(path);
     scene->files.insert(scene->files.end(), pre.files.begin(), pre.files.end());
   } catch (const LoadError& e) {

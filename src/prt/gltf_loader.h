@@ -19,8 +19,7 @@
 // without overflow, and limits bound what a file can make the loader allocate: LoadLimits, and all the data
 // it decodes (accessors, for each primitive that reads them; decompressed views; Draco meshes, by the counts
 // their streams declare, before decoding; GPU instances) at most 64 MiB + 64 x the bytes of its buffers.
-// Any problem is an error
-// naming the file, the glTF object (e.g. "accessors[3]") and what is wrong.
+// Files outside the asset root are never read (asset_uri.h). Any problem is an error naming the file, the glTF object (e.g. "accessors[3]") and what is wrong.
 #pragma once
 
 #include <cstdint>
@@ -39,13 +38,14 @@ struct LoadLimits {
 struct LoadOptions {
   int scene = -1;  // -1: the default scene, else scene 0
   LoadLimits limits;
+  std::string assetRoot;  // the folder every file the glTF names must lie in (asset_uri.h); empty: the glTF's folder
 };
 
 // Loads path into *scene. Returns false with *error = "<path>: <object>: <problem>" on any error.
 bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene, std::string* error);
 
 // The same for the file's bytes already in memory (the fuzzer's entry point). path is only used in messages;
-// external buffers are resolved relative to baseDir.
+// external buffers and images are resolved relative to baseDir, and must lie in options.assetRoot (or baseDir).
 bool loadGltfFromMemory(const std::string& path, std::string data, const std::string& baseDir, const LoadOptions& options,
                         Scene* scene, std::string* error);
 

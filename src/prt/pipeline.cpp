@@ -47,6 +47,7 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   LoadOptions lo;
   lo.scene = options.settings.scene;
   lo.limits = options.limits;
+  lo.assetRoot = options.assetRoot;
   if (!loadGltf(options.input, lo, &scene, &r.error)) return r;
   r.warnings = scene.warnings;
   {

@@ -16,6 +16,7 @@ struct PipelineOptions {
   std::string gltfOutput;  // optional: also write the baked glTF (gltf_baked.h), .glb or .gltf by extension
   BakeSettings settings;
   LoadLimits limits;
+  std::string assetRoot;       // LoadOptions::assetRoot: the folder the input's files must lie in (empty: its own)
   bool shardManifest = false;  // record the shard in the manifest even for one shard (--shard 0/1)
 };
 

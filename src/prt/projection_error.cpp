@@ -133,7 +133,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
               std::string* error) {
   BakeFiles files;
   Scene scene;
-  if (!loadBakeAndScene(job.bake, job.scene, &files, &scene, error)) return false;
+  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &files, &scene, error)) return false;
   BakeSettings s;
   s.bands = files.bands;
   s.samples = files.samples;

@@ -45,6 +45,7 @@ bool computeProjectionError(const Scene& scene, const BakeSettings& settings, do
 // compared with the re-run's: maxDeviation is the largest absolute difference (0 for an unchanged input).
 struct ErrorJob {
   std::string bake, scene;
+  std::string assetRoot;  // LoadOptions::assetRoot of the scene
   double lambda = -1.0;  // of the regularised column; < 0: the bake's own if it is regularised, else 1e-3
   int threads = 0;       // worker threads (0: all cores)
 };

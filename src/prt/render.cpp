@@ -360,11 +360,12 @@ Image displayImage(const Image& linear, RenderShow show, double exposure) {
   return out;
 }
 
-bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, BakeFiles* bake, Scene* scene,
-                      std::string* error) {
+bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake,
+                      Scene* scene, std::string* error) {
   if (!readBake(bakePath, bake, error)) return false;
   LoadOptions lo;
   lo.scene = bake->scene;  // the glTF scene the bake was made of
+  lo.assetRoot = assetRoot;
   if (!loadGltf(scenePath, lo, scene, error)) return false;
   const std::string mismatch = checkBakeMatchesScene(*bake, *scene);
   if (!mismatch.empty()) {
@@ -380,7 +381,7 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
   if (!error->empty()) return false;
   BakeFiles bake;
   Scene scene;
-  if (!loadBakeAndScene(job.bake, job.scene, &bake, &scene, error)) return false;
+  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error)) return false;
   {
     // The image may not be written over anything this command reads (say, the scene's own texture).
     std::vector<std::string> inputs = scene.files;

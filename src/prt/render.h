@@ -60,7 +60,7 @@ std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene);
 
 // Reads a bake and loads the glTF scene it was made of (the manifest's `scene`), and checks that they
 // match (checkBakeMatchesScene). Returns false with *error naming the file and the problem.
-bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, BakeFiles* bake, Scene* scene,
+bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake, Scene* scene,
                       std::string* error);
 
 // Per global vertex, the standard coefficients the renderer uses (b = A_n c for an optimal bake unless
@@ -78,6 +78,7 @@ Image displayImage(const Image& linear, RenderShow show, double exposure);
 // `prtbake render`: loads everything, renders, writes output (.png/.jpg: display image; .exr/.hdr: linear).
 struct RenderJob {
   std::string bake, scene, light, output;
+  std::string assetRoot;  // LoadOptions::assetRoot of the scene
   RenderSettings settings;
 };
 // Empty, or what is wrong with the job itself, before any file is read: its settings, the output's name and

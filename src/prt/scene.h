@@ -54,6 +54,7 @@ struct Scene {
   std::vector<Instance> instances;
   std::vector<std::string> warnings;  // non-fatal findings of the loader, for the user
   std::vector<std::string> files;     // the files it was read from: the input, then its external buffers and images
+  std::string assetRoot;              // the real path of the folder the glTF's files must lie in (asset_uri.h)
 
   size_t vertexCount() const;    // sum over instances of their primitive's vertex count
   size_t triangleCount() const;  // sum over instances

@@ -126,27 +126,36 @@ MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std
   return mergeShards(o, error);
 }
 
+std::vector<std::string> mergeOutputs(const MergeOptions& options) {
+  std::vector<std::string> outputs{options.output, bufferPathFor(options.output)};
+  if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+  return outputs;
+}
+
+std::string mergeOptionsProblem(const MergeOptions& options) {
+  if (!options.gltfOutput.empty() && options.input.empty())
+    return options.gltfOutput + ": the baked glTF needs the input the shards were baked from (--input)";
+  if (!options.gltfOutput.empty() && !isBakedGltfPath(options.gltfOutput))
+    return options.gltfOutput + ": the baked glTF's name must end in .glb or .gltf";
+  if (options.shards.empty()) return "no shards to merge";
+  std::string bad = manifestNameProblem(options.output);
+  if (bad.empty()) bad = doubledOutputProblem(mergeOutputs(options));
+  if (bad.empty()) {
+    // Nothing the merge writes may be one of the files named on its command line.
+    std::vector<std::string> named = options.shards;
+    if (!options.input.empty()) named.push_back(options.input);
+    bad = outputClobbersInput(mergeOutputs(options), named);
+  }
+  return bad;
+}
+
 MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
   const std::string& outputManifest = options.output;
   const std::vector<std::string>& shardManifests = options.shards;
-  if (!options.gltfOutput.empty() && options.input.empty()) {
-    *error = options.gltfOutput + ": the baked glTF needs the input the shards were baked from (--input)";
-    return MergeStatus::BadInput;
-  }
-  if (!options.gltfOutput.empty() && !isBakedGltfPath(options.gltfOutput)) {
-    *error = options.gltfOutput + ": the baked glTF's name must end in .glb or .gltf";
-    return MergeStatus::BadInput;
-  }
-  if (shardManifests.empty()) {
-    *error = "no shards to merge";
-    return MergeStatus::BadInput;
-  }
-  // The outputs' names, then whether they can be written, before the shards are read.
-  std::vector<std::string> outputs{outputManifest, bufferPathFor(outputManifest)};
-  if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
-  *error = manifestNameProblem(outputManifest);
-  if (error->empty()) *error = doubledOutputProblem(outputs);
-  if (!error->empty()) return MergeStatus::BadInput;
+  // The options, then whether the outputs can be written, before the shards are read.
+  *error = mergeOptionsProblem(options);
+  if (!error->empty()) return MergeStatus::BadOptions;
+  const std::vector<std::string> outputs = mergeOutputs(options);
   *error = outputsWritableProblem(outputs);
   if (!error->empty()) return MergeStatus::WriteFailed;
   std::vector<BakeFiles> shards(shardManifests.size());
@@ -242,6 +251,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     LoadOptions lo;
     lo.scene = first.shard.scene;
     lo.limits = options.limits;
+    lo.assetRoot = options.assetRoot;
     if (!loadGltf(options.input, lo, &scene, error)) return MergeStatus::BadInput;
     const std::string clash = outputClobbersInput(outputs, scene.files);  // the input's buffers and images too
     if (!clash.empty()) {

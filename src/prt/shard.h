@@ -27,7 +27,9 @@ constexpr int kMaxShards = 1 << 16;
 // Parses "I/N" (0 <= I < N <= kMaxShards, decimal) into *index and *count; false with *error on anything else.
 bool parseShard(const std::string& text, int* index, int* count, std::string* error);
 
-enum class MergeStatus { Ok, BadInput, WriteFailed };
+// BadOptions: the options themselves are wrong (mergeOptionsProblem); BadInput: a file read cannot be used;
+// WriteFailed: an output cannot be written.
+enum class MergeStatus { Ok, BadOptions, BadInput, WriteFailed };
 
 // Reads the shard manifests, checks them and writes outputManifest (and its buffer) atomically. On failure
 // *error names the file and the problem; BadInput: a shard is unreadable or the shards do not form one bake;
@@ -44,8 +46,12 @@ struct MergeOptions {
   std::vector<std::string> shards;  // every shard's manifest, in any order
   std::string gltfOutput;           // optional: OUT.glb or OUT.gltf
   std::string input;                // required with gltfOutput
+  std::string assetRoot;            // LoadOptions::assetRoot of input
   LoadLimits limits;
 };
 MergeStatus mergeShards(const MergeOptions& options, std::string* error);
+// Empty, or what is wrong with the options before any file is read: --gltf without --input or of a name
+// that is not .glb/.gltf, no shards, an output name the manifest cannot record or named twice.
+std::string mergeOptionsProblem(const MergeOptions& options);
 
 }  // namespace prt
