@@ -24,7 +24,8 @@ find_package(OpenImageIO REQUIRED)
 
 set(PRT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wfloat-conversion)
 if(PRTBAKE_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # Our asserts (invariants, not input checks) are on in the sanitizer build, whatever the build type.
+  add_compile_options(-UNDEBUG -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -21,7 +21,12 @@ target_compile_definitions(prt_tests PRIVATE
 add_dependencies(prt_tests prtbake)
 
 include(GoogleTest)
-gtest_discover_tests(prt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# Labels say what a test needs beyond the build: "shared" reads ../shared/gltf-samples (and, for the
+# BakedGltf ones, Node.js too), "node" runs Node.js (the glTF-Validator from npm). `ctest -LE shared` runs
+# without the sample models, `ctest -LE "node|shared"` without Node.js either.
+set(PRT_SHARED_TESTS "Samples.*:Broken.PlyFiles")
+gtest_discover_tests(prt_tests TEST_FILTER "-${PRT_SHARED_TESTS}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+gtest_discover_tests(prt_tests TEST_FILTER "${PRT_SHARED_TESTS}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS shared)
 
 # The benchmark must keep working: a quick run on one small scene (it prints figures; nothing is timed).
 add_test(NAME bench_smoke COMMAND prtbake-bench --quick --scenes box_room)
@@ -43,7 +48,7 @@ gtest_discover_tests(prt_output_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60
 set(PRTBAKE_VALIDATOR_DIR "${PROJECT_BINARY_DIR}/gltf-validator")
 add_test(NAME gltf_validator_install
          COMMAND bash "${PROJECT_SOURCE_DIR}/tools/install_gltf_validator.sh" "${PRTBAKE_VALIDATOR_DIR}")
-set_tests_properties(gltf_validator_install PROPERTIES FIXTURES_SETUP gltf_validator TIMEOUT 300)
+set_tests_properties(gltf_validator_install PROPERTIES FIXTURES_SETUP gltf_validator TIMEOUT 300 LABELS node)
 add_executable(prt_gltf_tests test_gltf_baked.cpp)
 target_compile_options(prt_gltf_tests PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prt_gltf_tests PRIVATE prt_core TinyGLTF::TinyGLTF draco::draco GTest::gtest GTest::gtest_main)
@@ -54,4 +59,8 @@ target_compile_definitions(prt_gltf_tests PRIVATE
   PRTBAKE_VALIDATOR_DIR="${PRTBAKE_VALIDATOR_DIR}"
   PRTBAKE_VALIDATE_JS="${PROJECT_SOURCE_DIR}/tools/validate_gltf.js")
 add_dependencies(prt_gltf_tests prtbake)
-gtest_discover_tests(prt_gltf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED gltf_validator)
+set(PRT_GLTF_SHARED_TESTS "BakedGltf.SampleModelsValidateAndMatchTheManifest:BakedGltf.PassesImagesThroughByteForByte:BakedGltf.ReBakingKeepsATransferStillUsedElsewhere")
+gtest_discover_tests(prt_gltf_tests TEST_FILTER "-${PRT_GLTF_SHARED_TESTS}" DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED gltf_validator LABELS node)
+gtest_discover_tests(prt_gltf_tests TEST_FILTER "${PRT_GLTF_SHARED_TESTS}" DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED gltf_validator LABELS shared)  # they need Node.js too (the fixture)

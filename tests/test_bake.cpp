@@ -642,5 +642,5 @@ TEST(Bake, RandomSamplerIsUnbiased) {
   EXPECT_NEAR(r.coefficients[0], std::sqrt(kPi) / 2, 1e-6);
   const double sigma = std::sqrt((kPi * kPi * 3 / (8 * kPi) - kPi / 3) / s.samples);
   EXPECT_NEAR(r.coefficients[2], std::sqrt(kPi / 3), 4 * sigma);
-  EXPECT_NE(r.coefficients[2], std::sqrt(kPi / 3));
+  EXPECT_NE(r.coefficients[2], float(std::sqrt(kPi / 3)));  // an estimate, not the closed form (a float)
 }

@@ -24,7 +24,7 @@ using testutil::run;
 
 namespace {
 
-const std::string kExe = PRTBAKE_EXE;
+using testutil::kExe;
 
 template <typename T>
 void put(std::string& bin, const T& v) {

@@ -11,7 +11,7 @@ using testutil::quote;
 using testutil::run;
 
 namespace {
-const std::string kExe = PRTBAKE_EXE;
+using testutil::kExe;
 const std::string kAssets = PRTBAKE_ASSETS;
 
 std::vector<std::string> bundledAssets() { return testutil::gltfFilesIn(kAssets); }
@@ -31,7 +31,8 @@ TEST(Cli, VersionAndHelp) {
   EXPECT_NE(v.output.find("prtbake " PRTBAKE_VERSION), std::string::npos);
   auto h = run(quote(kExe) + " --help");
   EXPECT_EQ(h.status, 0);
-  EXPECT_NE(h.output.find("bake"), std::string::npos);
+  for (const char* sub : {"bake", "compare", "info", "merge", "light", "sky", "render", "error"})  // the listed subcommands
+    EXPECT_NE(h.output.find("\n  " + std::string(sub) + " "), std::string::npos) << sub << "\n" << h.output;
   auto bh = run(quote(kExe) + " bake --help");
   EXPECT_EQ(bh.status, 0);
   for (const char* opt : {"--bands", "--samples", "--projection", "--frame", "--seed", "--threads", "--scene", "--quiet"})

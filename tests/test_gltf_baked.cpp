@@ -25,7 +25,7 @@ using testutil::quote;
 using testutil::run;
 
 namespace {
-const std::string kExe = PRTBAKE_EXE;
+using testutil::kExe;
 const std::string kAssets = PRTBAKE_ASSETS;
 const std::string kShared = PRTBAKE_SHARED;
 const std::string kValidatorDir = PRTBAKE_VALIDATOR_DIR;

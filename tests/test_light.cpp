@@ -402,7 +402,16 @@ TEST(Light, ImageRoundTripExr) {
 // OpenImageIO (with the ~250 libraries it pulls in: 0.2 s and 125 MiB at every start) lives in the module
 // libprtbake-image.so, loaded by the first image read or write: a bake maps none of it, and the CLI starts
 // without it. (Each test runs in a process of its own, so nothing else has loaded it before.)
+// In a process of its own (the test binary runs itself with only this test), so that no test before it in
+// the same process has loaded the module already.
 TEST(Light, OpenImageIOIsLoadedOnlyForImages) {
+  if (!std::getenv("PRTBAKE_OIIO_CHILD")) {
+    const auto child = testutil::run("PRTBAKE_OIIO_CHILD=1 " + testutil::quote(testutil::selfExe()) +
+                                     " --gtest_filter=Light.OpenImageIOIsLoadedOnlyForImages");
+    EXPECT_EQ(child.status, 0) << child.output;
+    EXPECT_NE(child.output.find("[  PASSED  ] 1 test"), std::string::npos) << child.output;
+    return;
+  }
   auto mapped = [](const std::string& lib) { return testutil::readAll("/proc/self/maps").find(lib) != std::string::npos; };
   EXPECT_FALSE(mapped("libOpenImageIO"));
   testutil::TempDir dir;

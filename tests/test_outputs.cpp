@@ -21,7 +21,7 @@ using testutil::quote;
 using testutil::run;
 
 namespace {
-const std::string kExe = PRTBAKE_EXE;
+using testutil::kExe;
 const std::string kAssets = PRTBAKE_ASSETS;
 const std::string kGoldens = PRTBAKE_GOLDENS;
 

@@ -383,7 +383,7 @@ TEST(Render, CamerasBeyondTheTraceableRangeAreRefused) {
 }
 
 namespace {
-const std::string kExe = PRTBAKE_EXE;
+using testutil::kExe;
 const std::string kAssets = PRTBAKE_ASSETS;
 using testutil::quote;
 using testutil::run;

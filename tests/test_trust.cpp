@@ -21,7 +21,7 @@ using testutil::run;
 
 namespace {
 
-const std::string kExe = PRTBAKE_EXE;
+using testutil::kExe;
 const std::string kMarker = "SECRET-5f3a9c-NOT-FOR-OUTPUTS";
 
 template <typename T>

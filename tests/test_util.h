@@ -19,6 +19,10 @@
 
 namespace testutil {
 
+#ifdef PRTBAKE_EXE
+inline const std::string kExe = PRTBAKE_EXE;  // the prtbake executable under test
+#endif
+
 constexpr double kPi = 3.14159265358979323846;
 
 inline prt::Primitive toPrimitive(const prt::GltfPrimitiveData& d, int mesh = 0) {
@@ -101,6 +105,9 @@ inline RunResult run(const std::string& command) {
 }
 
 inline std::string quote(const std::string& s) { return "'" + s + "'"; }
+
+// The path of the running test binary.
+inline std::string selfExe() { return std::filesystem::read_symlink("/proc/self/exe").string(); }
 
 // The .glb and .gltf files directly in dir (the bundled assets), sorted.
 inline std::vector<std::string> gltfFilesIn(const std::string& dir) {
