@@ -225,6 +225,8 @@ TEST(Trust, TheRuleItself) {
   for (const char* uri : {"./c:x.bin", "sub/a:b.bin", "1a:x.bin", "%41:x"}) {
     EXPECT_TRUE(prt::assetFile(uri, base, base, &path, &problem)) << uri << ": " << problem;
   }
+  EXPECT_FALSE(prt::assetFile(std::string("x\0/../../../etc/passwd", 22), base, base, &path, &problem));
+  EXPECT_NE(problem.find("holds a NUL character"), std::string::npos) << problem;
   EXPECT_TRUE(prt::assetFile("%41:x", base, base, &path, &problem));
   EXPECT_EQ(path, base + "/A:x");
   // A missing file inside the root resolves (its reader says it is missing); ".." through a missing folder

@@ -99,6 +99,10 @@ bool assetFile(const std::string& uri, const std::string& baseDir, const std::st
     return false;
   }
   const std::string name = percentDecode(uri);
+  if (name.find('\0') != std::string::npos) {  // a JSON "\u0000": the kernel would read a shorter name
+    *problem = quoted + " holds a NUL character, which no file name holds";
+    return false;
+  }
   if (!name.empty() && name[0] == '/') {
     *problem = quoted + " is an absolute path: only paths relative to the glTF file are read";
     return false;
