@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <memory>
+#include <vector>
 #include <thread>
 
 #include "prt/light.h"
@@ -110,125 +112,237 @@ int usageError(const std::string& message) {
   return 2;
 }
 
-int main(int argc, char** argv) {
-  CLI::App app{"prtbake: precomputed radiance transfer baker (glTF in, spherical-harmonic transfer out)"};
-  app.set_version_flag("--version", std::string("prtbake ") + PRTBAKE_VERSION);
-  app.require_subcommand(1);
+// Exit status 1: an input that cannot be used or an output that cannot be written (README, "Exit status").
+int inputError(const std::string& message) {
+  std::fprintf(stderr, "prtbake: error: %s\n", message.c_str());
+  return 1;
+}
 
+const char* const kAssetRootHelp = "the folder every file the glTF names must lie in (default: the glTF's own folder)";
+
+// One subcommand: its options, registered on construction, and what it does once they are parsed.
+struct Job {
+  CLI::App* cmd = nullptr;
+  virtual ~Job() = default;
+  virtual int run() = 0;
+};
+
+struct BakeJob : Job {
   prt::PipelineOptions opt;
-  prt::BakeSettings& s = opt.settings;
   bool quiet = false;
-  std::string projection = prt::toString(s.projection), frame = prt::toString(s.frame);
+  std::string projection = prt::toString(opt.settings.projection), frame = prt::toString(opt.settings.frame);
+  std::string sampler = prt::toString(opt.settings.sampler), shard;
 
-  CLI::App* bakeCmd = app.add_subcommand("bake", "bake per-vertex SH transfer of a glTF scene");
-  bakeCmd->add_option("input", opt.input, "input .gltf or .glb")->required();
-  bakeCmd->add_option("-o,--output", opt.output, "output manifest OUT.json (OUT.bin is written beside it)")->required();
-  bakeCmd->add_option("--bands", s.bands, "SH bands N (N^2 coefficients)")->check(kInteger)->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
-  bakeCmd->add_option("--samples", s.samples, "rays per vertex")->check(kInteger)->check(CLI::Range(1, prt::kMaxSamples))->capture_default_str();
-  bakeCmd->add_option("--projection", projection, "optimal (least squares on the hemisphere) or standard")
-      ->check(CLI::IsMember({"optimal", "standard"}))->capture_default_str();
-  bakeCmd->add_option("--frame", frame, "coefficient frame: mesh (the primitive's own axes) or world")
-      ->check(CLI::IsMember({"mesh", "world"}))->capture_default_str();
-  bakeCmd->add_option("--seed", s.seed, "sampling seed")->check(kUnsigned)->capture_default_str();
-  bakeCmd->add_option("--threads", s.threads, "worker threads (0: all cores); never changes the result")
-      ->check(kCount)->capture_default_str();
-  bakeCmd->add_option("--scene", s.scene, "glTF scene index (default: the file's default scene, else 0)")->check(kCount);
-  bakeCmd->add_option("--origin-offset", s.originOffset, "ray origin offset, relative to the size of the vertex's instance")
-      ->check(kFiniteNonNegative)->capture_default_str();
-  bakeCmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->check(kUnsigned)->capture_default_str();
-  bakeCmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->check(kUnsigned)->capture_default_str();
-  std::string sampler = prt::toString(s.sampler);
-  bakeCmd->add_option("--sampler", sampler, "direction set: sobol (scrambled Sobol) or random (plain Monte Carlo)")
-      ->check(CLI::IsMember({"sobol", "random"}))->capture_default_str();
-  bakeCmd->add_flag("--coherent", s.coherent, "trace groups of neighbouring vertices as coherent streams (see README)");
-  bakeCmd->add_option("--regularization", s.regularization, "lambda > 0: regularised optimal projection (A + lambda I)^-1 b")
-      ->check(kFiniteNonNegative)->capture_default_str();
-  bakeCmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
-  const char* kAssetRootHelp = "the folder every file the glTF names must lie in (default: the glTF's own folder)";
-  bakeCmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
-  bakeCmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
-  std::string shard;
-  bakeCmd->add_option("--shard", shard, "bake only shard I of N (I/N, 0 <= I < N); assemble with prtbake merge");
+  explicit BakeJob(CLI::App& app) {
+    prt::BakeSettings& s = opt.settings;
+    cmd = app.add_subcommand("bake", "bake per-vertex SH transfer of a glTF scene");
+    cmd->add_option("input", opt.input, "input .gltf or .glb")->required();
+    cmd->add_option("-o,--output", opt.output, "output manifest OUT.json (OUT.bin is written beside it)")->required();
+    cmd->add_option("--bands", s.bands, "SH bands N (N^2 coefficients)")->check(kInteger)->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
+    cmd->add_option("--samples", s.samples, "rays per vertex")->check(kInteger)->check(CLI::Range(1, prt::kMaxSamples))->capture_default_str();
+    cmd->add_option("--projection", projection, "optimal (least squares on the hemisphere) or standard")
+        ->check(CLI::IsMember({"optimal", "standard"}))->capture_default_str();
+    cmd->add_option("--frame", frame, "coefficient frame: mesh (the primitive's own axes) or world")
+        ->check(CLI::IsMember({"mesh", "world"}))->capture_default_str();
+    cmd->add_option("--seed", s.seed, "sampling seed")->check(kUnsigned)->capture_default_str();
+    cmd->add_option("--threads", s.threads, "worker threads (0: all cores); never changes the result")->check(kCount)->capture_default_str();
+    cmd->add_option("--scene", s.scene, "glTF scene index (default: the file's default scene, else 0)")->check(kCount);
+    cmd->add_option("--origin-offset", s.originOffset, "ray origin offset, relative to the size of the vertex's instance")
+        ->check(kFiniteNonNegative)->capture_default_str();
+    cmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->check(kUnsigned)->capture_default_str();
+    cmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->check(kUnsigned)->capture_default_str();
+    cmd->add_option("--sampler", sampler, "direction set: sobol (scrambled Sobol) or random (plain Monte Carlo)")
+        ->check(CLI::IsMember({"sobol", "random"}))->capture_default_str();
+    cmd->add_flag("--coherent", s.coherent, "trace groups of neighbouring vertices as coherent streams (see README)");
+    cmd->add_option("--regularization", s.regularization, "lambda > 0: regularised optimal projection (A + lambda I)^-1 b")
+        ->check(kFiniteNonNegative)->capture_default_str();
+    cmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
+    cmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
+    cmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
+    cmd->add_option("--shard", shard, "bake only shard I of N (I/N, 0 <= I < N); assemble with prtbake merge");
+  }
 
-  // compare, info, merge: thin layers over compare.h and shard.h.
+  int run() override {
+    prt::BakeSettings& s = opt.settings;
+    if (cmd->count("--gltf") && opt.gltfOutput.empty()) return usageError("--gltf: empty file name");
+    if (cmd->count("--shard")) {
+      std::string error;
+      if (!prt::parseShard(shard, &s.shard, &s.shards, &error)) return usageError(error);
+      opt.shardManifest = true;  // also for --shard 0/1, which prtbake merge then accepts
+    }
+    s.projection = projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;
+    s.frame = frame == "world" ? prt::Frame::World : prt::Frame::Mesh;
+    s.sampler = sampler == "random" ? prt::Sampler::Random : prt::Sampler::Sobol;
+    const std::string bad = prt::pipelineOptionsProblem(opt);
+    if (!bad.empty()) return usageError(bad);
+
+    prt::BakeProgress progress;
+    prt::PipelineResult r;
+    {
+      std::unique_ptr<ProgressDisplay> display;
+      if (!quiet && ::isatty(2)) display = std::make_unique<ProgressDisplay>(progress);
+      r = prt::runBakePipeline(opt, &progress);
+    }
+    for (const std::string& w : r.warnings) std::fprintf(stderr, "prtbake: warning: %s: %s\n", opt.input.c_str(), w.c_str());
+    if (!r.ok) return inputError(r.error);
+    if (!quiet) {
+      const prt::BakeResult& b = r.bake;
+      std::fprintf(stderr, "prtbake: %zu instances, %zu vertices, %llu rays, %.2f s, %.2f Mrays/s -> %s\n", b.instances.size(),
+                   b.vertices, static_cast<unsigned long long>(b.rays), b.seconds, b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0,
+                   opt.output.c_str());
+    }
+    return 0;
+  }
+};
+
+struct CompareJob : Job {
   std::string fileA, fileB, format = "text";
   prt::CompareSettings cmp;
-  CLI::App* compareCmd = app.add_subcommand("compare", "compare two bakes; exit 0 within tolerance, 1 outside it or on input that cannot be used");
-  compareCmd->add_option("a", fileA, "first manifest")->required();
-  compareCmd->add_option("b", fileB, "second manifest")->required();
-  compareCmd->add_option("--max-abs", cmp.maxAbs, "tolerance on the largest coefficient difference")->check(kFiniteNonNegative)->capture_default_str();
-  compareCmd->add_option("--rms", cmp.rms, "tolerance on the RMS difference")->check(kFiniteNonNegative)->capture_default_str();
-  compareCmd->add_option("--worst", cmp.worstVertices, "how many of the most different vertices to list")->check(kUnsigned)->capture_default_str();
-  compareCmd->add_option("--format", format, "text or json")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
-  CLI::App* infoCmd = app.add_subcommand("info", "print a summary of a bake");
-  infoCmd->add_option("manifest", fileA, "manifest OUT.json")->required();
+
+  explicit CompareJob(CLI::App& app) {
+    cmd = app.add_subcommand("compare", "compare two bakes; exit 0 within tolerance, 1 outside it or on input that cannot be used");
+    cmd->add_option("a", fileA, "first manifest")->required();
+    cmd->add_option("b", fileB, "second manifest")->required();
+    cmd->add_option("--max-abs", cmp.maxAbs, "tolerance on the largest coefficient difference")->check(kFiniteNonNegative)->capture_default_str();
+    cmd->add_option("--rms", cmp.rms, "tolerance on the RMS difference")->check(kFiniteNonNegative)->capture_default_str();
+    cmd->add_option("--worst", cmp.worstVertices, "how many of the most different vertices to list")->check(kUnsigned)->capture_default_str();
+    cmd->add_option("--format", format, "text or json")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  }
+
+  int run() override {
+    prt::BakeFiles a, b;
+    std::string error;
+    if (!prt::readBake(fileA, &a, &error) || !prt::readBake(fileB, &b, &error)) return inputError(error);
+    const prt::CompareReport rep = prt::compareBakes(a, b, cmp);
+    const std::string text = format == "json" ? prt::compareJson(rep, cmp, fileA, fileB) : prt::compareText(rep, cmp, fileA, fileB);
+    std::fputs(text.c_str(), stdout);
+    if (!rep.mismatch.empty()) return inputError(fileA + " and " + fileB + " are not comparable: " + rep.mismatch);
+    return rep.withinTolerance ? 0 : 1;
+  }
+};
+
+struct InfoJob : Job {
+  std::string manifest;
+
+  explicit InfoJob(CLI::App& app) {
+    cmd = app.add_subcommand("info", "print a summary of a bake");
+    cmd->add_option("manifest", manifest, "manifest OUT.json")->required();
+  }
+
+  int run() override {
+    prt::BakeFiles b;
+    std::string error;
+    if (!prt::readBake(manifest, &b, &error)) return inputError(error);
+    std::fputs(prt::bakeInfo(b, manifest).c_str(), stdout);
+    return 0;
+  }
+};
+
+struct MergeJob : Job {
   prt::MergeOptions merge;
-  CLI::App* mergeCmd = app.add_subcommand("merge", "assemble the shards of a bake (exit 1 on missing, duplicate or inconsistent shards)");
-  mergeCmd->add_option("output", merge.output, "merged manifest OUT.json (OUT.bin is written beside it)")->required();
-  mergeCmd->add_option("shards", merge.shards, "every shard's manifest")->required();
-  mergeCmd->add_option("--gltf", merge.gltfOutput, "also write the baked glTF (.glb or .gltf); needs --input");
-  mergeCmd->add_option("--input", merge.input, "the .gltf/.glb the shards were baked from (for --gltf)");
-  mergeCmd->add_option("--asset-root", merge.assetRoot, kAssetRootHelp);
 
-  // issue 6: lighting (light.h).
+  explicit MergeJob(CLI::App& app) {
+    cmd = app.add_subcommand("merge", "assemble the shards of a bake (exit 1 on missing, duplicate or inconsistent shards)");
+    cmd->add_option("output", merge.output, "merged manifest OUT.json (OUT.bin is written beside it)")->required();
+    cmd->add_option("shards", merge.shards, "every shard's manifest")->required();
+    cmd->add_option("--gltf", merge.gltfOutput, "also write the baked glTF (.glb or .gltf); needs --input");
+    cmd->add_option("--input", merge.input, "the .gltf/.glb the shards were baked from (for --gltf)");
+    cmd->add_option("--asset-root", merge.assetRoot, kAssetRootHelp);
+  }
+
+  int run() override {
+    if (cmd->count("--gltf") && merge.gltfOutput.empty()) return usageError("--gltf: empty file name");
+    if (cmd->count("--input") && merge.gltfOutput.empty())
+      return usageError("--input " + merge.input + ": only used with --gltf, which is not given");
+    const std::string bad = prt::mergeOptionsProblem(merge);
+    if (!bad.empty()) return usageError(bad);
+    std::string error;
+    return prt::mergeShards(merge, &error) == prt::MergeStatus::Ok ? 0 : inputError(error);
+  }
+};
+
+struct LightJob : Job {
   std::string envPath, lightOut;
-  int lightBands = 3;
-  CLI::App* lightCmd = app.add_subcommand("light", "project an equirectangular HDR environment into RGB SH radiance");
-  lightCmd->add_option("environment", envPath, "equirectangular image (.hdr, .exr, anything OpenImageIO reads)")->required();
-  lightCmd->add_option("-o,--output", lightOut, "output LIGHT.json")->required();
-  lightCmd->add_option("--bands", lightBands, "SH bands N (N^2 coefficients)")->check(kInteger)->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
-  prt::SkySettings sky;
-  std::string skyOut;
-  CLI::App* skyCmd = app.add_subcommand("sky", "write a procedural sky (sun + gradient) as an equirectangular image");
-  skyCmd->add_option("-o,--output", skyOut, "output image (.exr or .hdr)")->required();
-  skyCmd->add_option("--width", sky.width, "image width (height: --height)")->check(kInteger)->capture_default_str();
-  skyCmd->add_option("--height", sky.height, "image height")->check(kInteger)->capture_default_str();
-  skyCmd->add_option("--sun-elevation", sky.sunElevationDeg, "sun elevation above the horizon, degrees")->check(kReal)->capture_default_str();
-  skyCmd->add_option("--sun-azimuth", sky.sunAzimuthDeg, "sun azimuth from +X towards +Z, degrees")->check(kReal)->capture_default_str();
-  skyCmd->add_option("--sun-radius", sky.sunRadiusDeg, "sun angular radius, degrees")->check(kReal)->capture_default_str();
-  skyCmd->add_option("--sun-radiance", sky.sunRadiance, "radiance inside the sun disk")->check(kReal)->capture_default_str();
+  int bands = 3;
 
-  // issue 6: preview renders (render.h) and the projection error (projection_error.h).
+  explicit LightJob(CLI::App& app) {
+    cmd = app.add_subcommand("light", "project an equirectangular HDR environment into RGB SH radiance");
+    cmd->add_option("environment", envPath, "equirectangular image (.hdr, .exr, anything OpenImageIO reads)")->required();
+    cmd->add_option("-o,--output", lightOut, "output LIGHT.json")->required();
+    cmd->add_option("--bands", bands, "SH bands N (N^2 coefficients)")->check(kInteger)->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
+  }
+
+  int run() override {
+    if (lightOut.empty()) return usageError("-o: empty file name");
+    std::string err = prt::outputClobbersInput({lightOut}, {envPath});
+    if (!err.empty()) return usageError(err);
+    prt::ShLight light;
+    err = prt::outputsWritableProblem({lightOut});  // before the environment is read and projected
+    if (!err.empty() || !prt::lightFromEnvironment(envPath, bands, &light, &err) || !prt::writeLight(lightOut, light, &err))
+      return inputError(err);
+    for (const std::string& w : light.warnings) std::fprintf(stderr, "prtbake: warning: %s\n", w.c_str());
+    std::fprintf(stderr, "prtbake: %d bands, L00 = (%.4g, %.4g, %.4g) -> %s\n", light.bands, light.rgb[0][0], light.rgb[0][1],
+                 light.rgb[0][2], lightOut.c_str());
+    return 0;
+  }
+};
+
+struct SkyJob : Job {
+  prt::SkySettings sky;
+  std::string output;
+
+  explicit SkyJob(CLI::App& app) {
+    cmd = app.add_subcommand("sky", "write a procedural sky (sun + gradient) as an equirectangular image");
+    cmd->add_option("-o,--output", output, "output image (.exr or .hdr)")->required();
+    cmd->add_option("--width", sky.width, "image width (height: --height)")->check(kInteger)->capture_default_str();
+    cmd->add_option("--height", sky.height, "image height")->check(kInteger)->capture_default_str();
+    cmd->add_option("--sun-elevation", sky.sunElevationDeg, "sun elevation above the horizon, degrees")->check(kReal)->capture_default_str();
+    cmd->add_option("--sun-azimuth", sky.sunAzimuthDeg, "sun azimuth from +X towards +Z, degrees")->check(kReal)->capture_default_str();
+    cmd->add_option("--sun-radius", sky.sunRadiusDeg, "sun angular radius, degrees")->check(kReal)->capture_default_str();
+    cmd->add_option("--sun-radiance", sky.sunRadiance, "radiance inside the sun disk")->check(kReal)->capture_default_str();
+  }
+
+  int run() override {
+    std::string err = prt::validateSky(sky);
+    // Radiance needs a float format: an 8-bit one would clip the sky at 1 and the sun far below its value.
+    std::string ext = std::filesystem::path(output).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (err.empty() && ext != ".exr" && ext != ".hdr") err = output + ": the sky is linear radiance: write it as .exr or .hdr";
+    if (!err.empty()) return usageError(err);
+    err = prt::outputsWritableProblem({output});  // before the sky is made
+    if (err.empty() && prt::writeImage(output, prt::makeSky(sky), &err)) return 0;
+    return inputError(err);
+  }
+};
+
+struct RenderJobCli : Job {
   prt::RenderJob rj;
   std::string show = "shaded";
   std::vector<double> lookAt;
-  CLI::App* renderCmd = app.add_subcommand("render", "render a preview of a bake under SH lighting");
-  renderCmd->add_option("bake", rj.bake, "bake manifest BAKE.json")->required();
-  renderCmd->add_option("--scene", rj.scene, "the glTF the bake was made from")->required();
-  renderCmd->add_option("--asset-root", rj.assetRoot, kAssetRootHelp);
-  renderCmd->add_option("--light", rj.light, "LIGHT.json from prtbake light (needed for --show shaded)");
-  renderCmd->add_option("-o,--output", rj.output, "output image (.png: tone-mapped; .exr: linear)")->required();
-  renderCmd->add_option("--show", show, "shaded, ao (t_0 normalised) or error (per-vertex projection error)")
-      ->check(CLI::IsMember({"shaded", "ao", "error"}))->capture_default_str();
-  renderCmd->add_flag("--naive-dot", rj.settings.naiveDot, "dot the stored coefficients with the lighting (wrong for optimal bakes)");
-  renderCmd->add_option("--albedo", rj.settings.albedo, "flat grey albedo, at most 1 (default, or negative: the materials' base colour)")->check(kReal);
-  renderCmd->add_option("--width", rj.settings.width, "image width")->check(kInteger)->capture_default_str();
-  renderCmd->add_option("--height", rj.settings.height, "image height")->check(kInteger)->capture_default_str();
-  renderCmd->add_option("--supersampling", rj.settings.supersampling, "n x n rays per pixel")->check(kInteger)->capture_default_str();
-  renderCmd->add_option("--look-at", lookAt, "camera: eye x y z, target x y z (default: frames the scene)")->expected(6)->check(kReal);
-  renderCmd->add_option("--fov", rj.settings.fovDeg, "vertical field of view, degrees")->check(kReal)->capture_default_str();
-  renderCmd->add_option("--exposure", rj.settings.exposure, "stops on top of the automatic exposure")->check(kReal)->capture_default_str();
-  renderCmd->add_option("--error-scale", rj.settings.errorScale, "--show error: the value at the top of the colour ramp (0: the maximum)")
-      ->check(kFiniteNonNegative);
-  prt::ErrorJob ej;
-  CLI::App* errorCmd = app.add_subcommand("error", "measure the hemisphere L2 error of standard, optimal and regularised projections");
-  errorCmd->add_option("bake", ej.bake, "bake manifest BAKE.json")->required();
-  errorCmd->add_option("--scene", ej.scene, "the glTF the bake was made from")->required();
-  errorCmd->add_option("--asset-root", ej.assetRoot, kAssetRootHelp);
-  errorCmd->add_option("--lambda", ej.lambda, "lambda of the regularised projection in the report (default: the bake's own, else 0.001)")
-      ->check(kFiniteNonNegative);
-  errorCmd->add_option("--threads", ej.threads, "worker threads (0: all cores)")->check(kCount);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    // --help and --version exit 0; a usage error exits 2, whatever CLI11's own code for it (105, 109, ...).
-    if (e.get_exit_code() == 0) return app.exit(e);
-    std::fprintf(stderr, "prtbake: error: %s\nRun with --help for more information.\n", e.what());
-    return 2;
+  explicit RenderJobCli(CLI::App& app) {
+    prt::RenderSettings& s = rj.settings;
+    cmd = app.add_subcommand("render", "render a preview of a bake under SH lighting");
+    cmd->add_option("bake", rj.bake, "bake manifest BAKE.json")->required();
+    cmd->add_option("--scene", rj.scene, "the glTF the bake was made from")->required();
+    cmd->add_option("--asset-root", rj.assetRoot, kAssetRootHelp);
+    cmd->add_option("--light", rj.light, "LIGHT.json from prtbake light (needed for --show shaded)");
+    cmd->add_option("-o,--output", rj.output, "output image (.png: tone-mapped; .exr: linear)")->required();
+    cmd->add_option("--show", show, "shaded, ao (t_0 normalised) or error (per-vertex projection error)")
+        ->check(CLI::IsMember({"shaded", "ao", "error"}))->capture_default_str();
+    cmd->add_flag("--naive-dot", s.naiveDot, "dot the stored coefficients with the lighting (wrong for optimal bakes)");
+    cmd->add_option("--albedo", s.albedo, "flat grey albedo, at most 1 (default, or negative: the materials' base colour)")->check(kReal);
+    cmd->add_option("--width", s.width, "image width")->check(kInteger)->capture_default_str();
+    cmd->add_option("--height", s.height, "image height")->check(kInteger)->capture_default_str();
+    cmd->add_option("--supersampling", s.supersampling, "n x n rays per pixel")->check(kInteger)->capture_default_str();
+    cmd->add_option("--look-at", lookAt, "camera: eye x y z, target x y z (default: frames the scene)")->expected(6)->check(kReal);
+    cmd->add_option("--fov", s.fovDeg, "vertical field of view, degrees")->check(kReal)->capture_default_str();
+    cmd->add_option("--exposure", s.exposure, "stops on top of the automatic exposure")->check(kReal)->capture_default_str();
+    cmd->add_option("--error-scale", s.errorScale, "--show error: the value at the top of the colour ramp (0: the maximum)")
+        ->check(kFiniteNonNegative);
   }
 
-  if (renderCmd->parsed()) {
+  int run() override {
     rj.settings.show = show == "ao" ? prt::RenderShow::Ao : show == "error" ? prt::RenderShow::Error : prt::RenderShow::Shaded;
     if (lookAt.size() == 6) {
       rj.settings.lookAt = true;
@@ -238,123 +352,59 @@ int main(int argc, char** argv) {
     const std::string bad = prt::renderJobProblem(rj);
     if (!bad.empty()) return usageError(bad);
     std::string err, summary;
-    if (!prt::runRender(rj, &err, &summary)) {
-      std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
-      return 1;
-    }
+    if (!prt::runRender(rj, &err, &summary)) return inputError(err);
     std::fprintf(stderr, "prtbake: %s", summary.c_str());
     return 0;
   }
-  if (errorCmd->parsed()) {
+};
+
+struct ErrorJobCli : Job {
+  prt::ErrorJob ej;
+
+  explicit ErrorJobCli(CLI::App& app) {
+    cmd = app.add_subcommand("error", "measure the hemisphere L2 error of standard, optimal and regularised projections");
+    cmd->add_option("bake", ej.bake, "bake manifest BAKE.json")->required();
+    cmd->add_option("--scene", ej.scene, "the glTF the bake was made from")->required();
+    cmd->add_option("--asset-root", ej.assetRoot, kAssetRootHelp);
+    cmd->add_option("--lambda", ej.lambda, "lambda of the regularised projection in the report (default: the bake's own, else 0.001)")
+        ->check(kFiniteNonNegative);
+    cmd->add_option("--threads", ej.threads, "worker threads (0: all cores)")->check(kCount);
+  }
+
+  int run() override {
     prt::ProjectionErrorResult res;
     double dev = 0.0;
     std::string err, report;
-    if (!prt::runError(ej, &res, &dev, &report, &err)) {
-      std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
-      return 1;
-    }
+    if (!prt::runError(ej, &res, &dev, &report, &err)) return inputError(err);
     std::fputs(report.c_str(), stdout);
     if (dev > 1e-4) std::fprintf(stderr, "prtbake: warning: the stored coefficients differ from the re-trace by up to %g\n", dev);
     return 0;
   }
-  if (lightCmd->parsed()) {
-    prt::ShLight light;
-    if (lightOut.empty()) return usageError("-o: empty file name");
-    std::string err = prt::outputClobbersInput({lightOut}, {envPath});
-    if (!err.empty()) return usageError(err);
-    err = prt::outputsWritableProblem({lightOut});  // before the environment is read and projected
-    if (!err.empty() || !prt::lightFromEnvironment(envPath, lightBands, &light, &err) || !prt::writeLight(lightOut, light, &err)) {
-      std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
-      return 1;
-    }
-    for (const std::string& w : light.warnings) std::fprintf(stderr, "prtbake: warning: %s\n", w.c_str());
-    std::fprintf(stderr, "prtbake: %d bands, L00 = (%.4g, %.4g, %.4g) -> %s\n", light.bands, light.rgb[0][0],
-                 light.rgb[0][1], light.rgb[0][2], lightOut.c_str());
-    return 0;
-  }
-  if (skyCmd->parsed()) {
-    std::string err = prt::validateSky(sky);
-    // Radiance needs a float format: an 8-bit one would clip the sky at 1 and the sun far below its value.
-    std::string ext = std::filesystem::path(skyOut).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    if (err.empty() && ext != ".exr" && ext != ".hdr") err = skyOut + ": the sky is linear radiance: write it as .exr or .hdr";
-    if (!err.empty()) return usageError(err);
-    err = prt::outputsWritableProblem({skyOut});  // before the sky is made
-    if (err.empty() && prt::writeImage(skyOut, prt::makeSky(sky), &err)) return 0;
-    std::fprintf(stderr, "prtbake: error: %s\n", err.c_str());
-    return 1;
-  }
-  if (compareCmd->parsed()) {
-    prt::BakeFiles a, b;
-    std::string error;
-    if (!prt::readBake(fileA, &a, &error) || !prt::readBake(fileB, &b, &error)) {
-      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
-      return 1;
-    }
-    const prt::CompareReport rep = prt::compareBakes(a, b, cmp);
-    const std::string text = format == "json" ? prt::compareJson(rep, cmp, fileA, fileB) : prt::compareText(rep, cmp, fileA, fileB);
-    std::fputs(text.c_str(), stdout);
-    if (!rep.mismatch.empty()) {
-      std::fprintf(stderr, "prtbake: error: %s and %s are not comparable: %s\n", fileA.c_str(), fileB.c_str(), rep.mismatch.c_str());
-      return 1;
-    }
-    return rep.withinTolerance ? 0 : 1;
-  }
-  if (infoCmd->parsed()) {
-    prt::BakeFiles b;
-    std::string error;
-    if (!prt::readBake(fileA, &b, &error)) {
-      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
-      return 1;
-    }
-    std::fputs(prt::bakeInfo(b, fileA).c_str(), stdout);
-    return 0;
-  }
-  if (mergeCmd->parsed()) {
-    std::string error;
-    if (mergeCmd->count("--gltf") && merge.gltfOutput.empty()) return usageError("--gltf: empty file name");
-    if (mergeCmd->count("--input") && merge.gltfOutput.empty())
-      return usageError("--input " + merge.input + ": only used with --gltf, which is not given");
-    const std::string bad = prt::mergeOptionsProblem(merge);
-    if (!bad.empty()) return usageError(bad);
-    if (prt::mergeShards(merge, &error) != prt::MergeStatus::Ok) {
-      std::fprintf(stderr, "prtbake: error: %s\n", error.c_str());
-      return 1;
-    }
-    return 0;
-  }
-  if (bakeCmd->count("--gltf") && opt.gltfOutput.empty()) return usageError("--gltf: empty file name");
-  if (bakeCmd->count("--shard")) {
-    std::string error;
-    if (!prt::parseShard(shard, &s.shard, &s.shards, &error)) return usageError(error);
-    opt.shardManifest = true;  // also for --shard 0/1, which prtbake merge then accepts
-  }
+};
 
-  s.projection = projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;
-  s.frame = frame == "world" ? prt::Frame::World : prt::Frame::Mesh;
-  s.sampler = sampler == "random" ? prt::Sampler::Random : prt::Sampler::Sobol;
-  {
-    const std::string bad = prt::pipelineOptionsProblem(opt);
-    if (!bad.empty()) return usageError(bad);
+int main(int argc, char** argv) {
+  CLI::App app{"prtbake: precomputed radiance transfer baker (glTF in, spherical-harmonic transfer out)"};
+  app.set_version_flag("--version", std::string("prtbake ") + PRTBAKE_VERSION);
+  app.require_subcommand(1);
+  // In the order --help lists them.
+  std::vector<std::unique_ptr<Job>> jobs;
+  jobs.push_back(std::make_unique<BakeJob>(app));
+  jobs.push_back(std::make_unique<CompareJob>(app));
+  jobs.push_back(std::make_unique<InfoJob>(app));
+  jobs.push_back(std::make_unique<MergeJob>(app));
+  jobs.push_back(std::make_unique<LightJob>(app));
+  jobs.push_back(std::make_unique<SkyJob>(app));
+  jobs.push_back(std::make_unique<RenderJobCli>(app));
+  jobs.push_back(std::make_unique<ErrorJobCli>(app));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version exit 0; a usage error exits 2, whatever CLI11's own code for it (105, 109, ...).
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::fprintf(stderr, "prtbake: error: %s\nRun with --help for more information.\n", e.what());
+    return 2;
   }
-
-  prt::BakeProgress progress;
-  prt::PipelineResult r;
-  {
-    std::unique_ptr<ProgressDisplay> display;
-    if (!quiet && ::isatty(2)) display = std::make_unique<ProgressDisplay>(progress);
-    r = prt::runBakePipeline(opt, &progress);
-  }
-  for (const std::string& w : r.warnings) std::fprintf(stderr, "prtbake: warning: %s: %s\n", opt.input.c_str(), w.c_str());
-  if (!r.ok) {
-    std::fprintf(stderr, "prtbake: error: %s\n", r.error.c_str());
-    return 1;
-  }
-  if (!quiet) {
-    const prt::BakeResult& b = r.bake;
-    std::fprintf(stderr, "prtbake: %zu instances, %zu vertices, %llu rays, %.2f s, %.2f Mrays/s -> %s\n",
-                 b.instances.size(), b.vertices, static_cast<unsigned long long>(b.rays), b.seconds,
-                 b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0, opt.output.c_str());
-  }
-  return 0;
+  for (const auto& job : jobs)
+    if (job->cmd->parsed()) return job->run();
+  return usageError("no subcommand");  // require_subcommand(1) makes this unreachable
 }
