@@ -28,6 +28,11 @@ set(PRT_SHARED_TESTS "Samples.*:Broken.PlyFiles")
 gtest_discover_tests(prt_tests TEST_FILTER "-${PRT_SHARED_TESTS}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 gtest_discover_tests(prt_tests TEST_FILTER "${PRT_SHARED_TESTS}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS shared)
 
+# The cluster recipes (tools/cluster/): each one's own bake and merge lines run locally, the shard index from
+# the variable its scheduler sets, and the merge equals one whole bake.
+add_test(NAME cluster_recipes COMMAND bash "${PROJECT_SOURCE_DIR}/tools/cluster/test_recipes.sh" "$<TARGET_FILE:prtbake>"
+                                      "${PROJECT_SOURCE_DIR}/assets/box_room.glb")
+set_tests_properties(cluster_recipes PROPERTIES TIMEOUT 300)
 # The benchmark must keep working: a quick run on one small scene (it prints figures; nothing is timed).
 add_test(NAME bench_smoke COMMAND prtbake-bench --quick --scenes box_room)
 # Outputs for engines and CI: shards and merge, compare and info, goldens (test_outputs.cpp).
