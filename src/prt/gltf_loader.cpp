@@ -346,9 +346,119 @@ class Converter {
   }
 
   int primitive(int meshIndex, int primIndex);
+  gltfdecode::DracoMesh dracoMesh(const tinygltf::Value& extension, const std::string& who, int baseMode, int positionAccessor,
+                                  int indicesAccessor);
+  std::vector<uint32_t> dropDegenerate(const std::vector<Vec3f>& positions, const std::vector<uint32_t>& tris);
+  void setNormals(const std::vector<float>& n, Primitive* prim);
   std::vector<Mat4> gpuInstances(const tinygltf::Node& node, int nodeIndex, const Mat4& world, uint64_t maxInstances) const;
   Mat4 localMatrix(const tinygltf::Node& node, size_t index) const;
 };
+
+// Triangulates a primitive's vertex order in its mode (glTF 2.0 spec, 3.7.2.1 "Topology types").
+std::vector<uint32_t> triangulate(const std::vector<uint32_t>& order, int mode, const std::string& who) {
+  std::vector<uint32_t> tris;
+  if (mode == TINYGLTF_MODE_TRIANGLES) {
+    if (order.size() % 3 != 0) fail(who, std::to_string(order.size()) + " vertices/indices is not a multiple of 3 for TRIANGLES");
+    return order;
+  }
+  for (size_t i = 0; i + 2 < order.size(); ++i) {
+    if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+      tris.push_back(order[i]);
+      tris.push_back(order[i + 1 + i % 2]);
+      tris.push_back(order[i + 2 - i % 2]);
+    } else {
+      tris.push_back(order[i + 1]);
+      tris.push_back(order[i + 2]);
+      tris.push_back(order[0]);
+    }
+  }
+  return tris;
+}
+
+// The triangles that occlude: degenerate ones (repeated indices or zero area) are dropped and counted.
+std::vector<uint32_t> Converter::dropDegenerate(const std::vector<Vec3f>& positions, const std::vector<uint32_t>& tris) {
+  std::vector<uint32_t> out;
+  out.reserve(tris.size());
+  for (size_t t = 0; t + 2 < tris.size(); t += 3) {
+    const uint32_t a = tris[t], b = tris[t + 1], c = tris[t + 2];
+    const Vec3f &pa = positions[a], &pb = positions[b], &pc = positions[c];
+    const double e1[3] = {double(pb[0]) - pa[0], double(pb[1]) - pa[1], double(pb[2]) - pa[2]};
+    const double e2[3] = {double(pc[0]) - pa[0], double(pc[1]) - pa[1], double(pc[2]) - pa[2]};
+    const double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2], cz = e1[0] * e2[1] - e1[1] * e2[0];
+    if (a == b || b == c || a == c || (cx == 0.0 && cy == 0.0 && cz == 0.0)) {
+      ++degenerateTriangles_;
+      continue;
+    }
+    out.insert(out.end(), {a, b, c});
+  }
+  return out;
+}
+
+// The primitive's normals from n (3 per vertex), normalized; zero-length or non-finite ones are replaced by
+// area-weighted vertex normals and counted.
+void Converter::setNormals(const std::vector<float>& n, Primitive* prim) {
+  const size_t nv = prim->positions.size();
+  prim->normals.resize(nv);
+  std::vector<size_t> bad;
+  for (size_t i = 0; i < nv; ++i) {
+    const double len = std::sqrt(double(n[3 * i]) * n[3 * i] + double(n[3 * i + 1]) * n[3 * i + 1] + double(n[3 * i + 2]) * n[3 * i + 2]);
+    if (!(len > 1e-12) || !std::isfinite(len)) {
+      bad.push_back(i);
+      prim->normals[i] = {0.f, 0.f, 0.f};
+    } else {
+      prim->normals[i] = {float(n[3 * i] / len), float(n[3 * i + 1] / len), float(n[3 * i + 2] / len)};
+    }
+  }
+  if (!bad.empty()) {
+    Primitive tmp = *prim;
+    computeVertexNormals(tmp);
+    for (size_t i : bad) prim->normals[i] = tmp.normals[i];
+    repairedNormals_ += bad.size();
+  }
+}
+
+// KHR_draco_mesh_compression: the extension's bufferView holds a Draco mesh whose attributes are named by
+// unique id in "attributes"; the primitive's accessors only give count, type and min/max. Attributes not
+// in the extension (none that we read, normally) stay uncompressed. Decoded faces are triangles.
+gltfdecode::DracoMesh Converter::dracoMesh(const tinygltf::Value& e, const std::string& who, int baseMode, int positionAccessor,
+                                           int indicesAccessor) {
+  const std::string dw = who + ".extensions.KHR_draco_mesh_compression";
+  if (baseMode != TINYGLTF_MODE_TRIANGLES && baseMode != TINYGLTF_MODE_TRIANGLE_STRIP)
+    fail(dw, "the primitive's mode " + std::to_string(baseMode) + " is not TRIANGLES (4) or TRIANGLE_STRIP (5), as the extension requires");
+  if (!e.IsObject()) fail(dw, "is not an object");
+  const int64_t bv = extInt(e, "bufferView", 0, dw, true);
+  if (!e.Has("attributes") || !e.Get("attributes").IsObject()) fail(dw, "has no \"attributes\" object");
+  const tinygltf::Value& attrs = e.Get("attributes");
+  const int64_t posId = extInt(attrs, "POSITION", 0, dw + ".attributes", true);
+  const int64_t nrmId = attrs.Has("NORMAL") ? extInt(attrs, "NORMAL", 0, dw + ".attributes", true) : -1;
+  if (bv >= int64_t(m_.bufferViews.size())) fail(dw, "bufferView " + std::to_string(bv) + " does not exist");
+  const uint64_t len = m_.bufferViews[size_t(bv)].byteLength;
+  const unsigned char* bytes = viewBytes(int(bv), 0, len, dw);
+  gltfdecode::DracoMesh dm;
+  std::string err;
+  if (posId > INT32_MAX || nrmId > INT32_MAX) fail(dw, "attribute id out of range");
+  const tinygltf::Accessor* pa =
+      (positionAccessor >= 0 && size_t(positionAccessor) < m_.accessors.size()) ? &m_.accessors[positionAccessor] : nullptr;
+  if (!pa) fail(obj("accessors", positionAccessor), "does not exist");
+  if (pa->type != TINYGLTF_TYPE_VEC3) fail(obj("accessors", positionAccessor), "type must have 3 components");
+  if (pa->count > opt_.limits.maxElements)
+    fail(obj("accessors", positionAccessor), "count " + std::to_string(pa->count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
+  // The stream's own counts are checked against the accessors and the memory budget before it is decoded.
+  gltfdecode::DracoLimits limits;
+  limits.maxElements = opt_.limits.maxElements;
+  limits.points = pa->count;
+  if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size()) limits.indices = m_.accessors[indicesAccessor].count;
+  limits.maxBytes = decodeBudget_ - std::min(decodedBytes_, decodeBudget_);
+  if (!gltfdecode::decodeDraco(bytes, size_t(len), int(posId), int(nrmId), limits, &dm, &err)) fail(dw, err);
+  decoded(uint64_t(dm.points) * (dm.normals.empty() ? 12 : 24) + uint64_t(dm.indices.size()) * 4, dw, "decoding its Draco mesh");
+  if (pa->count != dm.points)
+    fail(obj("accessors", positionAccessor), "count " + std::to_string(pa->count) + " differs from the " + std::to_string(dm.points) +
+                                                 " points of the Draco mesh");
+  if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size() && m_.accessors[indicesAccessor].count != dm.indices.size())
+    fail(obj("accessors", indicesAccessor), "count " + std::to_string(m_.accessors[indicesAccessor].count) + " differs from the " +
+                                                std::to_string(dm.indices.size()) + " indices of the Draco mesh");
+  return dm;
+}
 
 int Converter::primitive(int meshIndex, int primIndex) {
   const auto key = std::make_pair(meshIndex, primIndex);
@@ -390,44 +500,7 @@ int Converter::primitive(int meshIndex, int primIndex) {
   int mode = baseMode;
   const auto draco = gp.extensions.find("KHR_draco_mesh_compression");
   if (draco != gp.extensions.end()) {
-    // KHR_draco_mesh_compression: the extension's bufferView holds a Draco mesh whose attributes are named by
-    // unique id in "attributes"; the primitive's accessors only give count, type and min/max. Attributes not
-    // in the extension (none that we read, normally) stay uncompressed. Decoded faces are triangles.
-    const std::string dw = who + ".extensions.KHR_draco_mesh_compression";
-    if (baseMode != TINYGLTF_MODE_TRIANGLES && baseMode != TINYGLTF_MODE_TRIANGLE_STRIP)
-      fail(dw, "the primitive's mode " + std::to_string(baseMode) + " is not TRIANGLES (4) or TRIANGLE_STRIP (5), as the extension requires");
-    const tinygltf::Value& e = draco->second;
-    if (!e.IsObject()) fail(dw, "is not an object");
-    const int64_t bv = extInt(e, "bufferView", 0, dw, true);
-    if (!e.Has("attributes") || !e.Get("attributes").IsObject()) fail(dw, "has no \"attributes\" object");
-    const tinygltf::Value& attrs = e.Get("attributes");
-    const int64_t posId = extInt(attrs, "POSITION", 0, dw + ".attributes", true);
-    const int64_t nrmId = attrs.Has("NORMAL") ? extInt(attrs, "NORMAL", 0, dw + ".attributes", true) : -1;
-    if (bv >= int64_t(m_.bufferViews.size())) fail(dw, "bufferView " + std::to_string(bv) + " does not exist");
-    const uint64_t len = m_.bufferViews[size_t(bv)].byteLength;
-    const unsigned char* bytes = viewBytes(int(bv), 0, len, dw);
-    gltfdecode::DracoMesh dm;
-    std::string err;
-    if (posId > INT32_MAX || nrmId > INT32_MAX) fail(dw, "attribute id out of range");
-    const tinygltf::Accessor* pa = (pos->second >= 0 && size_t(pos->second) < m_.accessors.size()) ? &m_.accessors[pos->second] : nullptr;
-    if (!pa) fail(obj("accessors", pos->second), "does not exist");
-    if (pa->type != TINYGLTF_TYPE_VEC3) fail(obj("accessors", pos->second), "type must have 3 components");
-    if (pa->count > opt_.limits.maxElements)
-      fail(obj("accessors", pos->second), "count " + std::to_string(pa->count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
-    // The stream's own counts are checked against the accessors and the memory budget before it is decoded.
-    gltfdecode::DracoLimits limits;
-    limits.maxElements = opt_.limits.maxElements;
-    limits.points = pa->count;
-    if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size()) limits.indices = m_.accessors[indicesAccessor].count;
-    limits.maxBytes = decodeBudget_ - std::min(decodedBytes_, decodeBudget_);
-    if (!gltfdecode::decodeDraco(bytes, size_t(len), int(posId), int(nrmId), limits, &dm, &err)) fail(dw, err);
-    decoded(uint64_t(dm.points) * (dm.normals.empty() ? 12 : 24) + uint64_t(dm.indices.size()) * 4, dw, "decoding its Draco mesh");
-    if (pa->count != dm.points)
-      fail(obj("accessors", pos->second), "count " + std::to_string(pa->count) + " differs from the " + std::to_string(dm.points) +
-                                              " points of the Draco mesh");
-    if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size() && m_.accessors[indicesAccessor].count != dm.indices.size())
-      fail(obj("accessors", indicesAccessor), "count " + std::to_string(m_.accessors[indicesAccessor].count) + " differs from the " +
-                                                  std::to_string(dm.indices.size()) + " indices of the Draco mesh");
+    gltfdecode::DracoMesh dm = dracoMesh(draco->second, who, baseMode, pos->second, indicesAccessor);
     p = std::move(dm.positions);
     order = std::move(dm.indices);
     haveOrder = true;
@@ -469,38 +542,7 @@ int Converter::primitive(int meshIndex, int primIndex) {
       fail(obj("accessors", indicesAccessor), "index " + std::to_string(order[i]) + " at position " + std::to_string(i) +
                                                 " is out of range (" + std::to_string(nv) + " vertices)");
 
-  // Triangulate (glTF 2.0 spec, 3.7.2.1 "Topology types").
-  std::vector<uint32_t> tris;
-  if (mode == TINYGLTF_MODE_TRIANGLES) {
-    if (order.size() % 3 != 0)
-      fail(who, std::to_string(order.size()) + " vertices/indices is not a multiple of 3 for TRIANGLES");
-    tris = order;
-  } else if (order.size() >= 3) {
-    for (size_t i = 0; i + 2 < order.size(); ++i) {
-      if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
-        tris.push_back(order[i]);
-        tris.push_back(order[i + 1 + i % 2]);
-        tris.push_back(order[i + 2 - i % 2]);
-      } else {
-        tris.push_back(order[i + 1]);
-        tris.push_back(order[i + 2]);
-        tris.push_back(order[0]);
-      }
-    }
-  }
-  // Drop degenerate triangles from the occluders: repeated indices or zero area.
-  for (size_t t = 0; t + 2 < tris.size(); t += 3) {
-    const uint32_t a = tris[t], b = tris[t + 1], c = tris[t + 2];
-    const Vec3f &pa = prim.positions[a], &pb = prim.positions[b], &pc = prim.positions[c];
-    const double e1[3] = {double(pb[0]) - pa[0], double(pb[1]) - pa[1], double(pb[2]) - pa[2]};
-    const double e2[3] = {double(pc[0]) - pa[0], double(pc[1]) - pa[1], double(pc[2]) - pa[2]};
-    const double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2], cz = e1[0] * e2[1] - e1[1] * e2[0];
-    if (a == b || b == c || a == c || (cx == 0.0 && cy == 0.0 && cz == 0.0)) {
-      ++degenerateTriangles_;
-      continue;
-    }
-    prim.triangles.insert(prim.triangles.end(), {a, b, c});
-  }
+  prim.triangles = dropDegenerate(prim.positions, triangulate(order, mode, who));
 
   const auto nrm = gp.attributes.find("NORMAL");
   if (!haveNormals && nrm != gp.attributes.end()) {
@@ -510,23 +552,7 @@ int Converter::primitive(int meshIndex, int primIndex) {
   if (haveNormals) {
     if (n.size() / 3 != nv)
       fail(obj("accessors", nrm == gp.attributes.end() ? -1 : nrm->second), "NORMAL count " + std::to_string(n.size() / 3) + " differs from POSITION count " + std::to_string(nv));
-    prim.normals.resize(nv);
-    std::vector<size_t> bad;
-    for (size_t i = 0; i < nv; ++i) {
-      const double len = std::sqrt(double(n[3 * i]) * n[3 * i] + double(n[3 * i + 1]) * n[3 * i + 1] + double(n[3 * i + 2]) * n[3 * i + 2]);
-      if (!(len > 1e-12) || !std::isfinite(len)) {
-        bad.push_back(i);
-        prim.normals[i] = {0.f, 0.f, 0.f};
-      } else {
-        prim.normals[i] = {float(n[3 * i] / len), float(n[3 * i + 1] / len), float(n[3 * i + 2] / len)};
-      }
-    }
-    if (!bad.empty()) {
-      Primitive tmp = prim;
-      computeVertexNormals(tmp);
-      for (size_t i : bad) prim.normals[i] = tmp.normals[i];
-      repairedNormals_ += bad.size();
-    }
+    setNormals(n, &prim);
   } else {
     computeVertexNormals(prim);
     ++generatedNormalPrims_;
