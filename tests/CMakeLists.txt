@@ -33,6 +33,8 @@ gtest_discover_tests(prt_tests TEST_FILTER "${PRT_SHARED_TESTS}" DISCOVERY_TIMEO
 add_test(NAME cluster_recipes COMMAND bash "${PROJECT_SOURCE_DIR}/tools/cluster/test_recipes.sh" "$<TARGET_FILE:prtbake>"
                                       "${PROJECT_SOURCE_DIR}/assets/box_room.glb")
 set_tests_properties(cluster_recipes PROPERTIES TIMEOUT 300)
+# No function in src/ is longer than 150 lines (tools/function_lengths.sh, universal-ctags).
+add_test(NAME function_lengths COMMAND bash "${PROJECT_SOURCE_DIR}/tools/function_lengths.sh" 150 "${PROJECT_SOURCE_DIR}/src")
 # The benchmark must keep working: a quick run on one small scene (it prints figures; nothing is timed).
 add_test(NAME bench_smoke COMMAND prtbake-bench --quick --scenes box_room)
 # Outputs for engines and CI: shards and merge, compare and info, goldens (test_outputs.cpp).

@@ -284,13 +284,35 @@ bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const
 // component types, the sparse counts and offsets) must be an integer in [0, 2^31), what it stores as size_t
 // (offsets, lengths, accessor counts) one in [0, 2^63) (their ranges are the loader's checks), counts are at
 // least 1, and the node transforms are arrays of 3, 4 or 16 numbers.
-bool checkCoreProperties(const json& doc, std::string* error) {
+class CorePropertyCheck {
+ public:
+  explicit CorePropertyCheck(std::string* error) : error_(error) {}
+
+  bool run(const json& doc) {
+    if (!version(doc) || !check(doc, "the document", {{"scene", Index}})) return false;
+    auto scene = [&](const json& o, const std::string& who) { return check(o, who, {{"nodes", Indices}}); };
+    auto mesh = [&](const json& o, const std::string& who) {
+      return each(o, "primitives", who + ".", [&](const json& p, const std::string& pw) { return primitive(p, pw); });
+    };
+    auto node = [&](const json& o, const std::string& who) { return this->node(o, who); };
+    auto accessor = [&](const json& o, const std::string& who) { return this->accessor(o, who); };
+    auto view = [&](const json& o, const std::string& who) { return bufferView(o, who); };
+    auto buffer = [&](const json& o, const std::string& who) { return check(o, who, {{"byteLength", Size}}); };
+    auto image = [&](const json& o, const std::string& who) { return check(o, who, {{"bufferView", Index}}); };
+    return each(doc, "scenes", "", scene) && each(doc, "nodes", "", node) && each(doc, "meshes", "", mesh) &&
+           each(doc, "accessors", "", accessor) && each(doc, "bufferViews", "", view) && each(doc, "buffers", "", buffer) &&
+           each(doc, "images", "", image);
+  }
+
+ private:
   enum Kind { Index, Count32, Count, Size, Boolean, Number3, Number4, Number16, Indices, Object };
   struct Property {
     const char* key;
     Kind kind;
   };
-  auto describe = [](Kind k) -> std::string {
+  std::string* error_;
+
+  static std::string describe(Kind k) {
     switch (k) {
       case Index: return "an integer in [0, 2^31)";
       case Count32: return "an integer in [1, 2^31)";
@@ -303,11 +325,11 @@ bool checkCoreProperties(const json& doc, std::string* error) {
       case Indices: return "an array of integers in [0, 2^31)";
       default: return "an object";
     }
-  };
-  auto isIndex = [](const json& v) {
+  }
+  static bool isIndex(const json& v) {
     return v.is_number_integer() && (v.is_number_unsigned() ? v.get<uint64_t>() <= uint64_t(INT32_MAX) : v.get<int64_t>() >= 0 && v.get<int64_t>() <= INT32_MAX);
-  };
-  auto valid = [&](const json& v, Kind k) {
+  }
+  static bool valid(const json& v, Kind k) {
     switch (k) {
       case Index: return isIndex(v);
       case Count32: return isIndex(v) && v.get<int64_t>() >= 1;
@@ -330,142 +352,122 @@ bool checkCoreProperties(const json& doc, std::string* error) {
         return true;
       default: return v.is_object();
     }
-  };
+  }
+  bool fail(const std::string& message) {
+    *error_ = message;
+    return false;
+  }
   // Checks the listed properties of o (when present); who names o.
-  auto check = [&](const json& o, const std::string& who, std::initializer_list<Property> props) {
+  bool check(const json& o, const std::string& who, std::initializer_list<Property> props) {
     if (!o.is_object()) return true;
     for (const Property& p : props) {
       const auto it = o.find(p.key);
       if (it == o.end() || valid(*it, p.kind)) continue;
       std::string value = it->dump();
       if (value.size() > 40) value = value.substr(0, 37) + "...";
-      *error = who + ": " + p.key + " " + value + " is not " + describe(p.kind);
-      return false;
+      return fail(who + ": " + p.key + " " + value + " is not " + describe(p.kind));
     }
     return true;
-  };
-  auto each = [&](const json& parent, const char* array, const std::string& prefix, auto&& fn) {
+  }
+  // fn(element, its name) for each element of parent's array `array` (absent: none), which must be objects.
+  template <class Fn>
+  bool each(const json& parent, const char* array, const std::string& prefix, Fn&& fn) {
     const auto a = parent.find(array);
     if (a == parent.end()) return true;
-    if (!a->is_array()) {
-      *error = prefix + array + " is not an array";
-      return false;
-    }
+    if (!a->is_array()) return fail(prefix + array + " is not an array");
     for (size_t i = 0; i < a->size(); ++i) {
       const json& o = (*a)[i];
       const std::string who = prefix + array + "[" + std::to_string(i) + "]";
-      if (!o.is_object()) {
-        *error = who + " is not an object";
-        return false;
-      }
+      if (!o.is_object()) return fail(who + " is not an object");
       if (!fn(o, who)) return false;
     }
     return true;
-  };
-  // The version: a glTF 2.x file (asset.version "2.<minor>", asset.minVersion at most 2.0).
-  const auto asset = doc.find("asset");
-  if (asset == doc.end() || !asset->is_object() || !asset->contains("version") || !(*asset)["version"].is_string()) {
-    *error = "asset.version is missing: not a glTF 2.0 file";
-    return false;
   }
-  for (const char* key : {"version", "minVersion"}) {
-    const auto v = asset->find(key);
-    if (v == asset->end()) continue;
-    const std::string text = v->is_string() ? v->get<std::string>() : v->dump();
-    const bool two = text.rfind("2.", 0) == 0 && text.size() > 2 && text.find_first_not_of("0123456789", 2) == std::string::npos;
-    if (!two || (std::string(key) == "minVersion" && text != "2.0")) {
-      *error = std::string("asset.") + key + " \"" + text + "\": not a glTF 2.0 file";
-      return false;
+
+  // The version: a glTF 2.x file (asset.version "2.<minor>", asset.minVersion at most 2.0); the extension
+  // lists are arrays of strings.
+  bool version(const json& doc) {
+    const auto asset = doc.find("asset");
+    if (asset == doc.end() || !asset->is_object() || !asset->contains("version") || !(*asset)["version"].is_string())
+      return fail("asset.version is missing: not a glTF 2.0 file");
+    for (const char* key : {"version", "minVersion"}) {
+      const auto v = asset->find(key);
+      if (v == asset->end()) continue;
+      const std::string text = v->is_string() ? v->get<std::string>() : v->dump();
+      const bool two = text.rfind("2.", 0) == 0 && text.size() > 2 && text.find_first_not_of("0123456789", 2) == std::string::npos;
+      if (!two || (std::string(key) == "minVersion" && text != "2.0"))
+        return fail(std::string("asset.") + key + " \"" + text + "\": not a glTF 2.0 file");
     }
-  }
-  for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
-    const auto e = doc.find(key);
-    if (e == doc.end()) continue;
-    bool strings = e->is_array();
-    for (const json& x : strings ? *e : json::array()) strings = strings && x.is_string();
-    if (!strings) {
-      *error = std::string(key) + " is not an array of strings";
-      return false;
+    for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
+      const auto e = doc.find(key);
+      if (e == doc.end()) continue;
+      bool strings = e->is_array();
+      for (const json& x : strings ? *e : json::array()) strings = strings && x.is_string();
+      if (!strings) return fail(std::string(key) + " is not an array of strings");
     }
+    return true;
   }
-  if (!check(doc, "the document", {{"scene", Index}})) return false;
-  return each(doc, "scenes", "", [&](const json& o, const std::string& who) { return check(o, who, {{"nodes", Indices}}); }) &&
-         each(doc, "nodes", "", [&](const json& o, const std::string& who) {
-           if (!check(o, who, {{"mesh", Index}, {"camera", Index}, {"skin", Index}, {"children", Indices}, {"matrix", Number16},
-                               {"rotation", Number4}, {"scale", Number3}, {"translation", Number3}}))
-             return false;
-           const auto matrix = o.find("matrix");
-           if (matrix == o.end()) return true;
-           // Column-major: the last row is elements 3, 7, 11, 15. The spec's node matrices are affine (TRS).
-           if ((*matrix)[3] != 0 || (*matrix)[7] != 0 || (*matrix)[11] != 0 || (*matrix)[15] != 1) {
-             *error = who + ": matrix is not affine (its last row must be 0, 0, 0, 1)";
-             return false;
-           }
-           for (const char* trs : {"translation", "rotation", "scale"})
-             if (o.contains(trs)) {
-               *error = who + ": has both a matrix and " + trs + " (the spec allows one or the other)";
-               return false;
-             }
-           return true;
-         }) &&
-         each(doc, "meshes", "", [&](const json& mesh, const std::string& mwho) {
-           return each(mesh, "primitives", mwho + ".", [&](const json& o, const std::string& who) {
-             if (!check(o, who, {{"attributes", Object}, {"indices", Index}, {"material", Index}, {"mode", Index}})) return false;
-             const auto attributes = o.find("attributes");
-             if (attributes != o.end())
-               for (auto it = attributes->begin(); it != attributes->end(); ++it) {
-                 if (!isIndex(it.value())) {
-                   *error = who + ".attributes: " + it.key() + " " + it.value().dump() + " is not " + describe(Index);
-                   return false;
-                 }
-               }
-             return true;
-           });
-         }) &&
-         each(doc, "accessors", "", [&](const json& o, const std::string& who) {
-           if (!check(o, who, {{"bufferView", Index}, {"byteOffset", Size}, {"componentType", Index}, {"count", Count}, {"normalized", Boolean},
-                                 {"sparse", Object}}))
-             return false;
-           const auto type = o.find("componentType");
-           if (type != o.end() && (type->get<int64_t>() < 5120 || type->get<int64_t>() > 5126 || type->get<int64_t>() == 5124)) {
-             *error = who + ": componentType " + type->dump() + " is not a glTF component type (5120-5123, 5125, 5126)";
-             return false;
-           }
-           // The required properties, named (tinygltf's messages do not say which accessor).
-           for (const char* key : {"componentType", "count", "type"})
-             if (!o.contains(key)) {
-               *error = who + ": the required property \"" + key + "\" is missing";
-               return false;
-             }
-           const json& t = o.at("type");
-           static const char* const kTypes[] = {"SCALAR", "VEC2", "VEC3", "VEC4", "MAT2", "MAT3", "MAT4"};
-           if (!t.is_string() || std::find(std::begin(kTypes), std::end(kTypes), t.get<std::string>()) == std::end(kTypes)) {
-             std::string value = t.dump();
-             if (value.size() > 40) value = value.substr(0, 37) + "...";
-             *error = who + ": type " + value + " is not one of SCALAR, VEC2, VEC3, VEC4, MAT2, MAT3, MAT4";
-             return false;
-           }
-           const auto sparse = o.find("sparse");
-           if (sparse == o.end()) return true;
-           const std::string sw = who + ".sparse";
-           if (!check(*sparse, sw, {{"count", Count32}, {"indices", Object}, {"values", Object}})) return false;
-           const auto ind = sparse->find("indices"), val = sparse->find("values");
-           return (ind == sparse->end() || check(*ind, sw + ".indices", {{"bufferView", Index}, {"byteOffset", Index}, {"componentType", Index}})) &&
-                  (val == sparse->end() || check(*val, sw + ".values", {{"bufferView", Index}, {"byteOffset", Index}}));
-         }) &&
-         each(doc, "bufferViews", "", [&](const json& o, const std::string& who) {
-           if (!check(o, who, {{"buffer", Index}, {"byteOffset", Size}, {"byteLength", Size}, {"byteStride", Index}, {"target", Index}}))
-             return false;
-           const auto stride = o.find("byteStride");
-           if (stride != o.end() && (stride->get<int64_t>() < 4 || stride->get<int64_t>() > 252 || stride->get<int64_t>() % 4 != 0)) {
-             *error = who + ": byteStride " + stride->dump() + " is not a multiple of 4 in [4, 252]";
-             return false;
-           }
-           return true;
-         }) &&
-         each(doc, "buffers", "", [&](const json& o, const std::string& who) { return check(o, who, {{"byteLength", Size}}); }) &&
-         each(doc, "images", "", [&](const json& o, const std::string& who) { return check(o, who, {{"bufferView", Index}}); });
-}
+
+  bool node(const json& o, const std::string& who) {
+    if (!check(o, who, {{"mesh", Index}, {"camera", Index}, {"skin", Index}, {"children", Indices}, {"matrix", Number16},
+                        {"rotation", Number4}, {"scale", Number3}, {"translation", Number3}}))
+      return false;
+    const auto matrix = o.find("matrix");
+    if (matrix == o.end()) return true;
+    // Column-major: the last row is elements 3, 7, 11, 15. The spec's node matrices are affine (TRS).
+    if ((*matrix)[3] != 0 || (*matrix)[7] != 0 || (*matrix)[11] != 0 || (*matrix)[15] != 1)
+      return fail(who + ": matrix is not affine (its last row must be 0, 0, 0, 1)");
+    for (const char* trs : {"translation", "rotation", "scale"})
+      if (o.contains(trs)) return fail(who + ": has both a matrix and " + trs + " (the spec allows one or the other)");
+    return true;
+  }
+
+  bool primitive(const json& o, const std::string& who) {
+    if (!check(o, who, {{"attributes", Object}, {"indices", Index}, {"material", Index}, {"mode", Index}})) return false;
+    const auto attributes = o.find("attributes");
+    if (attributes != o.end())
+      for (auto it = attributes->begin(); it != attributes->end(); ++it)
+        if (!isIndex(it.value())) return fail(who + ".attributes: " + it.key() + " " + it.value().dump() + " is not " + describe(Index));
+    return true;
+  }
+
+  bool accessor(const json& o, const std::string& who) {
+    if (!check(o, who, {{"bufferView", Index}, {"byteOffset", Size}, {"componentType", Index}, {"count", Count}, {"normalized", Boolean},
+                        {"sparse", Object}}))
+      return false;
+    const auto type = o.find("componentType");
+    if (type != o.end() && (type->get<int64_t>() < 5120 || type->get<int64_t>() > 5126 || type->get<int64_t>() == 5124))
+      return fail(who + ": componentType " + type->dump() + " is not a glTF component type (5120-5123, 5125, 5126)");
+    // The required properties, named (tinygltf's messages do not say which accessor).
+    for (const char* key : {"componentType", "count", "type"})
+      if (!o.contains(key)) return fail(who + ": the required property \"" + key + "\" is missing");
+    const json& t = o.at("type");
+    static const char* const kTypes[] = {"SCALAR", "VEC2", "VEC3", "VEC4", "MAT2", "MAT3", "MAT4"};
+    if (!t.is_string() || std::find(std::begin(kTypes), std::end(kTypes), t.get<std::string>()) == std::end(kTypes)) {
+      std::string value = t.dump();
+      if (value.size() > 40) value = value.substr(0, 37) + "...";
+      return fail(who + ": type " + value + " is not one of SCALAR, VEC2, VEC3, VEC4, MAT2, MAT3, MAT4");
+    }
+    const auto sparse = o.find("sparse");
+    if (sparse == o.end()) return true;
+    const std::string sw = who + ".sparse";
+    if (!check(*sparse, sw, {{"count", Count32}, {"indices", Object}, {"values", Object}})) return false;
+    const auto ind = sparse->find("indices"), val = sparse->find("values");
+    return (ind == sparse->end() || check(*ind, sw + ".indices", {{"bufferView", Index}, {"byteOffset", Index}, {"componentType", Index}})) &&
+           (val == sparse->end() || check(*val, sw + ".values", {{"bufferView", Index}, {"byteOffset", Index}}));
+  }
+
+  bool bufferView(const json& o, const std::string& who) {
+    if (!check(o, who, {{"buffer", Index}, {"byteOffset", Size}, {"byteLength", Size}, {"byteStride", Index}, {"target", Index}}))
+      return false;
+    const auto stride = o.find("byteStride");
+    if (stride != o.end() && (stride->get<int64_t>() < 4 || stride->get<int64_t>() > 252 || stride->get<int64_t>() % 4 != 0))
+      return fail(who + ": byteStride " + stride->dump() + " is not a multiple of 4 in [4, 252]");
+    return true;
+  }
+};
+
+bool checkCoreProperties(const json& doc, std::string* error) { return CorePropertyCheck(error).run(doc); }
 
 // Every index of the core schema refers to an element that exists (what the glTF validator reports as an
 // unresolved reference), with messages that name the object (tinygltf's own, for the few it checks, do not).
