@@ -39,6 +39,7 @@ add_library(prt_core STATIC
   src/prt/gltf_loader.cpp
   src/prt/gltf_decode.cpp
   src/prt/gltf_writer.cpp
+  src/prt/glb.cpp
   src/prt/trace.cpp
   src/prt/sum_tree.cpp
   src/prt/bake.cpp
@@ -99,7 +100,7 @@ if(PRTBAKE_FUZZ)
   endif()
   # The loader alone (no Embree), instrumented for coverage, with ASan and UBSan.
   set(PRT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-  add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/asset_uri.cpp src/prt/gltf_loader.cpp src/prt/gltf_decode.cpp src/prt/input_file.cpp
+  add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/asset_uri.cpp src/prt/glb.cpp src/prt/gltf_loader.cpp src/prt/gltf_decode.cpp src/prt/input_file.cpp
                                      src/prt/scene.cpp)
   target_include_directories(prtbake-fuzz-loader PRIVATE src)
   target_compile_options(prtbake-fuzz-loader PRIVATE ${PRT_WARNINGS} ${PRT_FUZZ_FLAGS})

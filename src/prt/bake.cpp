@@ -637,4 +637,10 @@ bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, 
   return true;
 }
 
+void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings) {
+  if (result.unbakeableVertices)
+    warnings->push_back(std::to_string(result.unbakeableVertices) +
+                        " vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer");
+}
+
 }  // namespace prt

@@ -181,4 +181,7 @@ class Baker {
   std::unique_ptr<State> state_;
 };
 
+// The bake's own findings (unbakeable vertices), appended to the loader's warnings.
+void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings);
+
 }  // namespace prt

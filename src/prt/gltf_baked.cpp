@@ -15,7 +15,7 @@
 
 #include "prt/asset_uri.h"
 #include "prt/gltf_decode.h"
-#include "prt/gltf_writer.h"
+#include "prt/glb.h"
 #include "prt/sh.h"
 
 namespace prt {
@@ -47,12 +47,6 @@ std::string readFileLimited(const std::string& path, uint64_t limit) {
   f.seekg(0);
   if (size > 0 && !f.read(&data[0], size)) fail(path + ": cannot read the file");
   return data;
-}
-
-uint32_t u32(const std::string& s, size_t at) {
-  uint32_t v;
-  std::memcpy(&v, s.data() + at, 4);
-  return v;
 }
 
 // The bytes a URI points to (data:, or a file relative to the input's folder inside the asset root realRoot,
@@ -385,7 +379,7 @@ class BakedGltfWriter {
       size_t at = 12;
       bool first = true;
       while (at + 8 <= data.size()) {
-        const uint32_t len = u32(data, at), type = u32(data, at + 4);
+        const uint32_t len = readU32(data, at), type = readU32(data, at + 4);
         if (len > data.size() - at - 8) fail(path_ + ": a .glb chunk runs past the end of the file");
         if (first && type != 0x4E4F534Au) fail(path_ + ": the first .glb chunk is not JSON");
         if (first) jsonText = data.substr(at + 8, len);

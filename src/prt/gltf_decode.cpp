@@ -2,6 +2,7 @@
 #include "prt/gltf_decode.h"
 
 #include "prt/asset_uri.h"
+#include "prt/glb.h"
 
 #include <draco/compression/decode.h>
 #include <draco/compression/mesh/mesh_edgebreaker_decoder.h>
@@ -22,11 +23,6 @@ namespace {
 
 using nlohmann::json;
 
-uint32_t readU32(const std::string& s, size_t at) {
-  uint32_t v;
-  std::memcpy(&v, s.data() + at, 4);
-  return v;
-}
 void appendU32(std::string& s, uint32_t v) {
   char b[4];
   std::memcpy(b, &v, 4);

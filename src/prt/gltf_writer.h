@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "prt/glb.h"
 #include "prt/scene.h"
 
 namespace prt {
@@ -41,11 +42,6 @@ struct GltfDocument {
 std::string glbBytes(const GltfDocument& doc);
 // The document as .gltf JSON text with the buffer as a base64 data: URI.
 std::string gltfText(const GltfDocument& doc);
-// Base64 (RFC 4648, with padding), as glTF data: URIs use it. base64Decode returns false on bad input.
-std::string base64Encode(const std::string& bytes);
-bool base64Decode(const std::string& text, std::string* bytes);
-// A .glb container from its JSON text and binary chunk (bin may be empty: no BIN chunk).
-std::string glbContainer(std::string json, const std::string& bin);
 
 // Writes .glb or .gltf by the path's extension, atomically. Returns false with *error set on failure.
 bool writeGltfFile(const GltfDocument& doc, const std::string& path, std::string* error);

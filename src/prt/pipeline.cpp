@@ -3,15 +3,8 @@
 
 #include "prt/gltf_baked.h"
 #include "prt/output.h"
-#include "prt/shard.h"
 
 namespace prt {
-
-void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings) {
-  if (result.unbakeableVertices)
-    warnings->push_back(std::to_string(result.unbakeableVertices) +
-                        " vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer");
-}
 
 namespace {
 // The files a bake writes: the manifest, its buffer, and the baked glTF when asked for.

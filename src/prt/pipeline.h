@@ -40,7 +40,4 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
 // (exit 2) from a failed bake.
 std::string pipelineOptionsProblem(const PipelineOptions& options);
 
-// The bake's own findings (unbakeable vertices), appended to the loader's warnings.
-void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings);
-
 }  // namespace prt

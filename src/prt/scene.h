@@ -81,6 +81,10 @@ struct Bounds {
   double diagonal() const;
 };
 Bounds worldBounds(const Scene& scene);
+
+// A 64-bit FNV-1a digest (16 hex digits) of everything the bake reads from a scene: every primitive's
+// positions, normals and triangles, every instance's node, primitive and world matrix. Shards record it.
+std::string sceneDigest(const Scene& scene);
 Bounds instanceBounds(const Scene& scene, const Instance& instance);
 
 }  // namespace prt

@@ -7,7 +7,6 @@
 #include "prt/bake.h"
 #include "prt/gltf_baked.h"
 #include "prt/output.h"
-#include "prt/pipeline.h"
 
 namespace prt {
 
@@ -41,47 +40,6 @@ bool parseShard(const std::string& text, int* index, int* count, std::string* er
   *index = i;
   *count = n;
   return true;
-}
-
-namespace {
-struct Fnv {
-  uint64_t h = 1469598103934665603ull;
-  void bytes(const void* p, size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) {
-      h ^= c[i];
-      h *= 1099511628211ull;
-    }
-  }
-  template <class T>
-  void value(const T& v) {
-    bytes(&v, sizeof v);
-  }
-};
-}  // namespace
-
-std::string sceneDigest(const Scene& scene) {
-  Fnv f;
-  f.value(uint64_t(scene.primitives.size()));
-  for (const Primitive& p : scene.primitives) {
-    f.value(int64_t(p.mesh));
-    f.value(int64_t(p.primitive));
-    f.value(uint64_t(p.positions.size()));
-    f.bytes(p.positions.data(), p.positions.size() * sizeof(Vec3f));
-    f.value(uint64_t(p.normals.size()));
-    f.bytes(p.normals.data(), p.normals.size() * sizeof(Vec3f));
-    f.value(uint64_t(p.triangles.size()));
-    f.bytes(p.triangles.data(), p.triangles.size() * sizeof(uint32_t));
-  }
-  f.value(uint64_t(scene.instances.size()));
-  for (const Instance& in : scene.instances) {
-    f.value(int64_t(in.node));
-    f.value(int64_t(in.primitive));
-    f.bytes(in.world.m.data(), sizeof(double) * 16);
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(f.h));
-  return buf;
 }
 
 namespace {

@@ -17,10 +17,6 @@
 
 namespace prt {
 
-// A 64-bit FNV-1a digest (16 hex digits) of everything the bake reads from a scene: every primitive's
-// positions, normals and triangles, every instance's node, primitive and world matrix.
-std::string sceneDigest(const Scene& scene);
-
 // The most shards a bake may be cut into (a merge allocates per shard index).
 constexpr int kMaxShards = 1 << 16;
 
