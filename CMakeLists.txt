@@ -57,6 +57,7 @@ add_library(prt_core STATIC
   src/prt/gltf_baked.cpp
   src/prt/compare.cpp
   src/prt/shard.cpp
+  src/prt/jobs.cpp
 )
 target_include_directories(prt_core PUBLIC src)
 target_compile_options(prt_core PRIVATE ${PRT_WARNINGS})

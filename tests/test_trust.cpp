@@ -98,6 +98,8 @@ struct Library {
         quote(kExe) + " bake " + in + " -o " + o + "/b.json --gltf " + o + "/b.glb --samples 8 -q" + extra,
         quote(kExe) + " render " + quote(dir.file("bake.json")) + " --scene " + in + " --show ao --width 32 --height 24 -o " + o +
             "/r.png" + extra,
+        quote(kExe) + " render " + quote(dir.file("bake.json")) + " --scene " + in + " --show error --width 32 --height 24 -o " + o +
+            "/e.png" + extra,
         quote(kExe) + " error " + quote(dir.file("bake.json")) + " --scene " + in + extra,
         quote(kExe) + " merge " + o + "/m.json " + quote(dir.file("shard.json")) + " --gltf " + o + "/m.glb --input " + in + extra,
     };

@@ -18,10 +18,9 @@
 
 #include "prt/light.h"
 #include "prt/compare.h"
+#include "prt/jobs.h"
 #include "prt/output.h"
 #include "prt/pipeline.h"
-#include "prt/projection_error.h"
-#include "prt/render.h"
 #include "prt/sh.h"
 #include "prt/shard.h"
 

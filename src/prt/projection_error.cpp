@@ -5,20 +5,12 @@
 #include <cmath>
 #include <cstdio>
 
-#include "prt/gltf_loader.h"
 #include "prt/hemisphere.h"
-#include "prt/output.h"
-#include "prt/render.h"
 #include "prt/sh.h"
 
 namespace prt {
 
 namespace {
-std::string fmtG(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", x);
-  return b;
-}
 constexpr double kPi = 3.14159265358979323846;
 
 struct Accum {
@@ -126,54 +118,6 @@ bool computeProjectionError(const Scene& scene, const BakeSettings& settings, do
     all.count += a.count;
   }
   result->overall = summarize(all);
-  return true;
-}
-
-bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report,
-              std::string* error) {
-  BakeFiles files;
-  Scene scene;
-  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &files, &scene, error)) return false;
-  BakeSettings s;
-  s.bands = files.bands;
-  s.samples = files.samples;
-  s.seed = files.seed;
-  s.originOffset = files.originOffset;
-  s.regularization = files.regularization;
-  s.sampler = files.sampler == "random" ? Sampler::Random : Sampler::Sobol;
-  s.coherent = files.coherent;
-  s.projection = files.projection == "standard" ? Projection::Standard : Projection::Optimal;
-  s.frame = files.frame == "world" ? Frame::World : Frame::Mesh;
-  s.threads = job.threads;
-  const double lambda = job.lambda >= 0.0 ? job.lambda : files.regularization > 0.0 ? files.regularization : 1e-3;
-  if (!computeProjectionError(scene, s, lambda, result, error)) return false;
-  double dev = 0.0;
-  for (size_t i = 0; i < files.coefficients.size() && i < result->bake.coefficients.size(); ++i)
-    dev = std::max(dev, double(std::abs(files.coefficients[i] - result->bake.coefficients[i])));
-  *maxDeviation = dev;
-
-  char line[512];
-  std::string& out = *report;
-  out.clear();
-  const std::string stored = files.regularization > 0.0 ? "optimal projection regularised with lambda = " + fmtG(files.regularization)
-                                                       : files.projection + " projection";
-  std::snprintf(line, sizeof line, "%s: %d bands, %d samples, seed %llu (%s stored)\n", job.bake.c_str(), files.bands,
-                files.samples, static_cast<unsigned long long>(files.seed), stored.c_str());
-  out += line;
-  out += "relative hemisphere L2 error |T - c.Y| / |T|, and RMS coefficient norm |c|\n";
-  std::snprintf(line, sizeof line, "%-10s %8s %10s %10s %12s %10s %10s %12s\n", "instance", "vertices", "standard",
-                "optimal", "regularized", "|c| std", "|c| opt", "|c| reg");
-  out += line;
-  auto row = [&](const std::string& name, const ErrorSummary& e) {
-    std::snprintf(line, sizeof line, "%-10s %8zu %10.5f %10.5f %12.5f %10.4g %10.4g %12.4g\n", name.c_str(), e.vertices,
-                  e.standard, e.optimal, e.regularized, e.normStandard, e.normOptimal, e.normRegularized);
-    out += line;
-  };
-  for (size_t i = 0; i < result->instances.size(); ++i) row("#" + std::to_string(i), result->instances[i]);
-  row("overall", result->overall);
-  std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n",
-                lambda, dev);
-  out += line;
   return true;
 }
 

@@ -40,16 +40,4 @@ struct ProjectionErrorResult {
 bool computeProjectionError(const Scene& scene, const BakeSettings& settings, double lambda,
                             ProjectionErrorResult* result, std::string* error);
 
-// `prtbake error BAKE.json --scene IN.gltf`: loads both, checks that they match, re-traces with the bake's
-// settings, and reports per instance and overall (text in *report). The bake's own coefficients are
-// compared with the re-run's: maxDeviation is the largest absolute difference (0 for an unchanged input).
-struct ErrorJob {
-  std::string bake, scene;
-  std::string assetRoot;  // LoadOptions::assetRoot of the scene
-  double lambda = -1.0;  // of the regularised column; < 0: the bake's own if it is regularised, else 1e-3
-  int threads = 0;       // worker threads (0: all cores)
-};
-bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report,
-              std::string* error);
-
 }  // namespace prt

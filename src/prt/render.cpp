@@ -11,9 +11,7 @@
 #include <filesystem>
 #include <limits>
 
-#include "prt/gltf_loader.h"
 #include "prt/hemisphere.h"
-#include "prt/projection_error.h"
 #include "prt/sampling.h"
 #include "prt/sh.h"
 #include "prt/trace.h"
@@ -34,12 +32,6 @@ void cross(const double a[3], const double b[3], double out[3]) {
   out[0] = a[1] * b[2] - a[2] * b[1];
   out[1] = a[2] * b[0] - a[0] * b[2];
   out[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-std::string lowerExtension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return ext;
 }
 
 // A perceptual ramp for the error view: dark blue - purple - orange - yellow.
@@ -72,23 +64,6 @@ std::string validateRenderSettings(const RenderSettings& s) {
   if (!(s.errorScale >= 0) || !std::isfinite(s.errorScale)) return "--error-scale must be finite and >= 0";
   if (s.lookAt && s.eye == s.target) return "--look-at: the eye and the target coincide";
   return {};
-}
-
-std::string renderJobProblem(const RenderJob& job) {
-  std::string bad = validateRenderSettings(job.settings);
-  if (!bad.empty()) return bad;
-  if (job.output.empty()) return "-o: empty file name";
-  std::vector<std::string> inputs{job.bake, bufferPathFor(job.bake), job.scene};
-  if (!job.light.empty()) inputs.push_back(job.light);
-  bad = outputClobbersInput({job.output}, inputs);
-  if (!bad.empty()) return bad;
-  std::string ext = std::filesystem::path(job.output).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".bmp" && ext != ".tga" && ext != ".exr" && ext != ".hdr")
-    return job.output + ": the image must be .png, .jpg, .bmp or .tga (tone-mapped) or .exr or .hdr (linear)";
-  if (job.settings.show == RenderShow::Shaded && job.light.empty())
-    return "shaded rendering needs --light LIGHT.json (or use --show ao / --show error)";
-  return std::string();
 }
 
 BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s) {
@@ -358,78 +333,6 @@ Image displayImage(const Image& linear, RenderShow show, double exposure) {
   scale *= std::pow(2.0, exposure);
   for (size_t i = 0; i < out.pixels.size(); ++i) out.pixels[i] = float(srgbEncode(aces(linear.pixels[i] * scale)));
   return out;
-}
-
-bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake,
-                      Scene* scene, std::string* error) {
-  if (!readBake(bakePath, bake, error)) return false;
-  LoadOptions lo;
-  lo.scene = bake->scene;  // the glTF scene the bake was made of
-  lo.assetRoot = assetRoot;
-  if (!loadGltf(scenePath, lo, scene, error)) return false;
-  const std::string mismatch = checkBakeMatchesScene(*bake, *scene);
-  if (!mismatch.empty()) {
-    *error = bakePath + ": " + mismatch + " (of " + scenePath + ")";
-    return false;
-  }
-  return true;
-}
-
-bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
-  *error = renderJobProblem(job);
-  if (error->empty()) *error = outputsWritableProblem({job.output});
-  if (!error->empty()) return false;
-  BakeFiles bake;
-  Scene scene;
-  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error)) return false;
-  {
-    // The image may not be written over anything this command reads (say, the scene's own texture).
-    std::vector<std::string> inputs = scene.files;
-    inputs.push_back(job.bake);
-    inputs.push_back(bake.bufferPath);
-    if (!job.light.empty()) inputs.push_back(job.light);
-    const std::string clash = outputClobbersInput({job.output}, inputs);
-    if (!clash.empty()) {
-      *error = clash;
-      return false;
-    }
-  }
-  ShLight light;
-  if (job.settings.show == RenderShow::Shaded && !readLight(job.light, &light, error)) return false;
-  std::vector<float> values;
-  char line[256];
-  summary->clear();
-  if (job.settings.show == RenderShow::Error) {
-    ProjectionErrorResult pe;
-    double dev = 0.0;
-    std::string report;
-    ErrorJob ej;
-    ej.bake = job.bake;
-    ej.scene = job.scene;
-    if (bake.regularization > 0) ej.lambda = bake.regularization;  // the stored projection's own lambda
-    if (!runError(ej, &pe, &dev, &report, error)) return false;
-    values = bake.projection == "standard" ? pe.standard : (bake.regularization > 0 ? pe.regularized : pe.optimal);
-    float top = 0.0f;
-    for (float v : values) top = std::max(top, v);
-    std::snprintf(line, sizeof line, "error view: relative hemisphere L2 error of the stored %s projection, 0 (dark blue) to %.3g (yellow)\n",
-                  bake.projection.c_str(), job.settings.errorScale > 0 ? job.settings.errorScale : double(top));
-    *summary += line;
-  }
-  Image img;
-  if (!render(scene, bake, &light, job.settings, &values, &img, error)) {
-    *error = job.output + ": " + *error;
-    return false;
-  }
-  const std::string ext = lowerExtension(job.output);
-  const bool linearOut = ext == ".exr" || ext == ".hdr";
-  if (!writeImage(job.output, linearOut ? img : displayImage(img, job.settings.show, job.settings.exposure), error))
-    return false;
-  std::snprintf(line, sizeof line, "%dx%d %s render of %s -> %s\n", img.width, img.height,
-                job.settings.show == RenderShow::Shaded ? (job.settings.naiveDot ? "shaded (naive dot)" : "shaded")
-                : job.settings.show == RenderShow::Ao ? "ao" : "error",
-                job.bake.c_str(), job.output.c_str());
-  *summary += line;
-  return true;
 }
 
 }  // namespace prt

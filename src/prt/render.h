@@ -58,11 +58,6 @@ BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s);
 // holds every vertex (not one shard of several).
 std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene);
 
-// Reads a bake and loads the glTF scene it was made of (the manifest's `scene`), and checks that they
-// match (checkBakeMatchesScene). Returns false with *error naming the file and the problem.
-bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake, Scene* scene,
-                      std::string* error);
-
 // Per global vertex, the standard coefficients the renderer uses (b = A_n c for an optimal bake unless
 // naiveDot; the stored coefficients otherwise), bands^2 each, in the bake's frame.
 std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot);
@@ -74,17 +69,5 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
 
 // The display image of a linear render: for Shaded, auto exposure + ACES + sRGB; else values as they are.
 Image displayImage(const Image& linear, RenderShow show, double exposure);
-
-// `prtbake render`: loads everything, renders, writes output (.png/.jpg: display image; .exr/.hdr: linear).
-struct RenderJob {
-  std::string bake, scene, light, output;
-  std::string assetRoot;  // LoadOptions::assetRoot of the scene
-  RenderSettings settings;
-};
-// Empty, or what is wrong with the job itself, before any file is read: its settings, the output's name and
-// format, a shaded render without a light, an output that is one of the files the job names. runRender
-// starts with it; the CLI calls it to tell a wrong command line (exit 2) from a failed render.
-std::string renderJobProblem(const RenderJob& job);
-bool runRender(const RenderJob& job, std::string* error, std::string* summary);
 
 }  // namespace prt
