@@ -13,7 +13,7 @@ add_executable(prt_tests
   test_trust.cpp
 )
 target_compile_options(prt_tests PRIVATE ${PRT_WARNINGS})
-target_link_libraries(prt_tests PRIVATE prt_core nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_link_libraries(prt_tests PRIVATE prt_testing nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(prt_tests PRIVATE
   PRTBAKE_EXE="$<TARGET_FILE:prtbake>"
   PRTBAKE_ASSETS="${PROJECT_SOURCE_DIR}/assets"
@@ -33,6 +33,8 @@ gtest_discover_tests(prt_tests TEST_FILTER "${PRT_SHARED_TESTS}" DISCOVERY_TIMEO
 add_test(NAME cluster_recipes COMMAND bash "${PROJECT_SOURCE_DIR}/tools/cluster/test_recipes.sh" "$<TARGET_FILE:prtbake>"
                                       "${PROJECT_SOURCE_DIR}/assets/box_room.glb")
 set_tests_properties(cluster_recipes PROPERTIES TIMEOUT 300)
+# The layers of src/prt include only those before them (tools/check_layers.sh).
+add_test(NAME check_layers COMMAND bash "${PROJECT_SOURCE_DIR}/tools/check_layers.sh" "${PROJECT_SOURCE_DIR}/src")
 # No function in src/ is longer than 150 lines (tools/function_lengths.sh, universal-ctags).
 add_test(NAME function_lengths COMMAND bash "${PROJECT_SOURCE_DIR}/tools/function_lengths.sh" 150 "${PROJECT_SOURCE_DIR}/src")
 # The benchmark must keep working: a quick run on one small scene (it prints figures; nothing is timed).
@@ -40,7 +42,7 @@ add_test(NAME bench_smoke COMMAND prtbake-bench --quick --scenes box_room)
 # Outputs for engines and CI: shards and merge, compare and info, goldens (test_outputs.cpp).
 add_executable(prt_output_tests test_outputs.cpp)
 target_compile_options(prt_output_tests PRIVATE ${PRT_WARNINGS})
-target_link_libraries(prt_output_tests PRIVATE prt_core GTest::gtest GTest::gtest_main)
+target_link_libraries(prt_output_tests PRIVATE prt_testing GTest::gtest GTest::gtest_main)
 target_compile_definitions(prt_output_tests PRIVATE
   PRTBAKE_EXE="$<TARGET_FILE:prtbake>"
   PRTBAKE_ASSETS="${PROJECT_SOURCE_DIR}/assets"
@@ -58,7 +60,7 @@ add_test(NAME gltf_validator_install
 set_tests_properties(gltf_validator_install PROPERTIES FIXTURES_SETUP gltf_validator TIMEOUT 300 LABELS node)
 add_executable(prt_gltf_tests test_gltf_baked.cpp)
 target_compile_options(prt_gltf_tests PRIVATE ${PRT_WARNINGS})
-target_link_libraries(prt_gltf_tests PRIVATE prt_core TinyGLTF::TinyGLTF draco::draco GTest::gtest GTest::gtest_main)
+target_link_libraries(prt_gltf_tests PRIVATE prt_testing TinyGLTF::TinyGLTF draco::draco GTest::gtest GTest::gtest_main)
 target_compile_definitions(prt_gltf_tests PRIVATE
   PRTBAKE_EXE="$<TARGET_FILE:prtbake>"
   PRTBAKE_ASSETS="${PROJECT_SOURCE_DIR}/assets"

@@ -7,11 +7,11 @@
 #include <random>
 #include <vector>
 
-#include "prt/bake.h"
-#include "prt/hemisphere.h"
-#include "prt/procedural.h"
-#include "prt/sampling.h"
-#include "prt/sh.h"
+#include "prt/bake/bake.h"
+#include "prt/math/hemisphere.h"
+#include "prt/testing/procedural.h"
+#include "prt/math/sampling.h"
+#include "prt/math/sh.h"
 #include "test_util.h"
 
 using namespace prt;

@@ -13,9 +13,9 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "prt/gltf_loader.h"
-#include "prt/pipeline.h"
-#include "prt/ply_loader.h"
+#include "prt/gltf/gltf_loader.h"
+#include "prt/app/pipeline.h"
+#include "prt/testing/ply_loader.h"
 #include "test_util.h"
 
 using nlohmann::json;

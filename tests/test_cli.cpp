@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "prt/output.h"
+#include "prt/files/output.h"
 #include "test_util.h"
 
 using testutil::quote;

@@ -15,10 +15,10 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "prt/gltf_baked.h"
-#include "prt/gltf_loader.h"
-#include "prt/gltf_writer.h"
-#include "prt/output.h"
+#include "prt/files/gltf_baked.h"
+#include "prt/gltf/gltf_loader.h"
+#include "prt/testing/gltf_writer.h"
+#include "prt/files/output.h"
 #include "test_util.h"
 
 using testutil::quote;

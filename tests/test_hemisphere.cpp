@@ -4,9 +4,9 @@
 #include <cmath>
 #include <vector>
 
-#include "prt/hemisphere.h"
-#include "prt/sampling.h"
-#include "prt/sh.h"
+#include "prt/math/hemisphere.h"
+#include "prt/math/sampling.h"
+#include "prt/math/sh.h"
 #include "test_util.h"
 
 using namespace prt;

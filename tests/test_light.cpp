@@ -10,11 +10,11 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 
-#include "prt/image.h"
-#include "prt/light.h"
-#include "prt/pipeline.h"
-#include "prt/sampling.h"
-#include "prt/sh.h"
+#include "prt/shade/image.h"
+#include "prt/shade/light.h"
+#include "prt/app/pipeline.h"
+#include "prt/math/sampling.h"
+#include "prt/math/sh.h"
 #include "test_util.h"
 
 using testutil::kPi;

@@ -11,10 +11,10 @@
 #include <set>
 #include <nlohmann/json.hpp>
 
-#include "prt/compare.h"
-#include "prt/output.h"
-#include "prt/pipeline.h"
-#include "prt/shard.h"
+#include "prt/app/compare.h"
+#include "prt/files/output.h"
+#include "prt/app/pipeline.h"
+#include "prt/app/shard.h"
 #include "test_util.h"
 
 using testutil::quote;

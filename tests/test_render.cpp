@@ -4,16 +4,16 @@
 #include <algorithm>
 #include <cmath>
 
-#include "prt/bake.h"
-#include "prt/hemisphere.h"
-#include "prt/image.h"
-#include "prt/light.h"
-#include "prt/output.h"
-#include "prt/procedural.h"
-#include "prt/projection_error.h"
-#include "prt/render.h"
-#include "prt/sampling.h"
-#include "prt/sh.h"
+#include "prt/bake/bake.h"
+#include "prt/math/hemisphere.h"
+#include "prt/shade/image.h"
+#include "prt/shade/light.h"
+#include "prt/files/output.h"
+#include "prt/testing/procedural.h"
+#include "prt/bake/projection_error.h"
+#include "prt/shade/render.h"
+#include "prt/math/sampling.h"
+#include "prt/math/sh.h"
 #include "test_util.h"
 
 using testutil::kPi;

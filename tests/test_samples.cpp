@@ -11,10 +11,10 @@
 #include <nlohmann/json.hpp>
 #include <regex>
 
-#include "prt/gltf_decode.h"
-#include "prt/gltf_loader.h"
-#include "prt/output.h"
-#include "prt/pipeline.h"
+#include "prt/gltf/gltf_decode.h"
+#include "prt/gltf/gltf_loader.h"
+#include "prt/files/output.h"
+#include "prt/app/pipeline.h"
 #include "test_util.h"
 
 using nlohmann::json;

@@ -5,8 +5,8 @@
 #include <random>
 #include <vector>
 
-#include "prt/sampling.h"
-#include "prt/sh.h"
+#include "prt/math/sampling.h"
+#include "prt/math/sh.h"
 #include "test_util.h"
 
 using namespace prt;

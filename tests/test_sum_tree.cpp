@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "prt/sum_tree.h"
+#include "prt/math/sum_tree.h"
 
 using namespace prt;
 

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "prt/asset_uri.h"
-#include "prt/gltf_loader.h"
-#include "prt/pipeline.h"
+#include "prt/gltf/asset_uri.h"
+#include "prt/gltf/gltf_loader.h"
+#include "prt/app/pipeline.h"
 #include "test_util.h"
 
 using nlohmann::json;

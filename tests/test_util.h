@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "prt/gltf_writer.h"
-#include "prt/scene.h"
+#include "prt/testing/gltf_writer.h"
+#include "prt/scene/scene.h"
 
 namespace testutil {
 

@@ -54,13 +54,13 @@
 #include <thread>
 #include <vector>
 
-#include "prt/bake.h"
-#include "prt/gltf_loader.h"
-#include "prt/output.h"
-#include "prt/ply_loader.h"
-#include "prt/procedural.h"
-#include "prt/sampling.h"
-#include "prt/trace.h"
+#include "prt/bake/bake.h"
+#include "prt/gltf/gltf_loader.h"
+#include "prt/files/output.h"
+#include "prt/testing/ply_loader.h"
+#include "prt/testing/procedural.h"
+#include "prt/math/sampling.h"
+#include "prt/bake/trace.h"
 
 namespace {
 

@@ -14,10 +14,10 @@
 #include <string>
 #include <vector>
 
-#include "prt/gltf_loader.h"
-#include "prt/image.h"
-#include "prt/output.h"
-#include "prt/projection_error.h"
+#include "prt/gltf/gltf_loader.h"
+#include "prt/shade/image.h"
+#include "prt/files/output.h"
+#include "prt/bake/projection_error.h"
 
 namespace {
 

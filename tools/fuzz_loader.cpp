@@ -9,7 +9,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "prt/gltf_loader.h"
+#include "prt/gltf/gltf_loader.h"
 
 namespace {
 void check(bool ok, const char* what) {

@@ -9,8 +9,8 @@
 #include <cstdio>
 #include <string>
 
-#include "prt/gltf_writer.h"
-#include "prt/procedural.h"
+#include "prt/testing/gltf_writer.h"
+#include "prt/testing/procedural.h"
 
 namespace {
 

@@ -16,13 +16,13 @@
 #include <vector>
 #include <thread>
 
-#include "prt/light.h"
-#include "prt/compare.h"
-#include "prt/jobs.h"
-#include "prt/output.h"
-#include "prt/pipeline.h"
-#include "prt/sh.h"
-#include "prt/shard.h"
+#include "prt/shade/light.h"
+#include "prt/app/compare.h"
+#include "prt/app/jobs.h"
+#include "prt/files/output.h"
+#include "prt/app/pipeline.h"
+#include "prt/math/sh.h"
+#include "prt/app/shard.h"
 
 namespace {
 

@@ -1,0 +1,210 @@
+// compare.cpp - see compare.h.
+#include "prt/app/compare.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace prt {
+
+namespace {
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+std::string g(double v) { return fmt("%.6g", v); }
+}  // namespace
+
+CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const CompareSettings& s) {
+  CompareReport r;
+  auto mismatch = [&](const std::string& what) {
+    r.mismatch = what;
+    return r;
+  };
+  if (a.sharded || b.sharded) return mismatch("a shard cannot be compared: merge the shards first (prtbake merge)");
+  if (a.basis != b.basis) return mismatch("different SH basis: " + a.basis + " vs " + b.basis);
+  if (a.quantity != b.quantity) return mismatch("different quantity: " + a.quantity + " vs " + b.quantity);
+  if (a.bands != b.bands) return mismatch("different band counts: " + std::to_string(a.bands) + " vs " + std::to_string(b.bands));
+  if (a.channels != b.channels) return mismatch("different channel counts");
+  if (a.projection != b.projection) return mismatch("different projections: " + a.projection + " vs " + b.projection);
+  if (a.frame != b.frame) return mismatch("different frames: " + a.frame + " vs " + b.frame);
+  if (a.instances.size() != b.instances.size())
+    return mismatch("different instance counts: " + std::to_string(a.instances.size()) + " vs " + std::to_string(b.instances.size()));
+  for (size_t i = 0; i < a.instances.size(); ++i) {
+    const InstanceRange &x = a.instances[i], &y = b.instances[i];
+    if (x.node != y.node || x.mesh != y.mesh || x.primitive != y.primitive || x.vertexCount != y.vertexCount)
+      return mismatch("instance " + std::to_string(i) + " differs: node " + std::to_string(x.node) + " mesh " +
+                      std::to_string(x.mesh) + " primitive " + std::to_string(x.primitive) + " with " +
+                      std::to_string(x.vertexCount) + " vertices vs node " + std::to_string(y.node) + " mesh " +
+                      std::to_string(y.mesh) + " primitive " + std::to_string(y.primitive) + " with " +
+                      std::to_string(y.vertexCount) + " vertices");
+  }
+  if (a.coefficients.size() != b.coefficients.size()) return mismatch("different buffer sizes");
+  if (a.input != b.input) r.notes.push_back("inputs differ: " + a.input + " vs " + b.input);
+  if (a.samples != b.samples) r.notes.push_back("samples differ: " + std::to_string(a.samples) + " vs " + std::to_string(b.samples));
+  if (a.seed != b.seed) r.notes.push_back("seeds differ: " + std::to_string(a.seed) + " vs " + std::to_string(b.seed));
+  if (a.originOffset != b.originOffset) r.notes.push_back("origin offsets differ: " + g(a.originOffset) + " vs " + g(b.originOffset));
+  if (a.sampler != b.sampler) r.notes.push_back("samplers differ: " + a.sampler + " vs " + b.sampler);
+  if (a.coherent != b.coherent) r.notes.push_back("coherent modes differ");
+  if (a.regularization != b.regularization) r.notes.push_back("regularizations differ: " + g(a.regularization) + " vs " + g(b.regularization));
+  if (a.generator != b.generator) r.notes.push_back("generators differ: " + a.generator + " vs " + b.generator);
+
+  const size_t per = size_t(a.coefficientCount) * size_t(a.channels);
+  std::vector<VertexDifference> vertices;
+  double totalSq = 0;
+  size_t totalValues = 0;
+  for (size_t i = 0; i < a.instances.size(); ++i) {
+    const InstanceRange& ir = a.instances[i];
+    InstanceDifference d;
+    d.range = ir;
+    double sq = 0;
+    for (size_t v = 0; v < ir.vertexCount; ++v) {
+      const size_t gv = ir.firstVertex + v;
+      VertexDifference vd;
+      vd.vertex = gv;
+      vd.instance = i;
+      vd.localVertex = v;
+      for (size_t c = 0; c < per; ++c) {
+        const double x = a.coefficients[gv * per + c], y = b.coefficients[gv * per + c];
+        // NaN anywhere is an infinite difference, so it never passes.
+        const double diff = (std::isnan(x) || std::isnan(y)) ? INFINITY : std::abs(x - y);
+        sq += diff * diff;
+        if (diff > vd.absDiff) {
+          vd.absDiff = diff;
+          vd.coefficient = int(c);
+          vd.a = x;
+          vd.b = y;
+        }
+      }
+      d.maxAbs = std::max(d.maxAbs, vd.absDiff);
+      if (vd.absDiff > 0) vertices.push_back(vd);
+    }
+    const size_t values = ir.vertexCount * per;
+    d.rms = values ? std::sqrt(sq / double(values)) : 0.0;
+    totalSq += sq;
+    totalValues += values;
+    r.maxAbs = std::max(r.maxAbs, d.maxAbs);
+    r.instances.push_back(d);
+  }
+  r.rms = totalValues ? std::sqrt(totalSq / double(totalValues)) : 0.0;
+  const size_t k = std::min(vertices.size(), size_t(std::max(0, s.worstVertices)));
+  std::partial_sort(vertices.begin(), vertices.begin() + std::ptrdiff_t(k), vertices.end(),
+                    [](const VertexDifference& x, const VertexDifference& y) {
+                      return x.absDiff != y.absDiff ? x.absDiff > y.absDiff : x.vertex < y.vertex;
+                    });
+  r.worst.assign(vertices.begin(), vertices.begin() + std::ptrdiff_t(k));
+  r.withinTolerance = r.maxAbs <= s.maxAbs && r.rms <= s.rms;
+  return r;
+}
+
+std::string compareText(const CompareReport& r, const CompareSettings& s, const std::string& nameA, const std::string& nameB) {
+  std::string out = "compare " + nameA + " " + nameB + "\n";
+  if (!r.mismatch.empty()) return out + "not comparable: " + r.mismatch + "\n";
+  for (const std::string& n : r.notes) out += "note: " + n + "\n";
+  out += "instance  node  mesh  prim  vertices        max-abs            rms\n";
+  for (size_t i = 0; i < r.instances.size(); ++i) {
+    const InstanceDifference& d = r.instances[i];
+    char line[160];
+    std::snprintf(line, sizeof line, "%8zu %5d %5d %5d %9zu %14.6g %14.6g\n", i, d.range.node, d.range.mesh,
+                  d.range.primitive, d.range.vertexCount, d.maxAbs, d.rms);
+    out += line;
+  }
+  out += "overall: max-abs " + g(r.maxAbs) + " (tolerance " + g(s.maxAbs) + "), rms " + g(r.rms) + " (tolerance " + g(s.rms) + ")\n";
+  if (!r.worst.empty()) {
+    out += "worst vertices:\n";
+    for (const VertexDifference& v : r.worst) {
+      char line[200];
+      std::snprintf(line, sizeof line, "  vertex %zu (instance %zu, vertex %zu of its primitive): coefficient %d: %.9g vs %.9g, |diff| %.6g\n",
+                    v.vertex, v.instance, v.localVertex, v.coefficient, v.a, v.b, v.absDiff);
+      out += line;
+    }
+  }
+  out += r.withinTolerance ? "PASS: within tolerance\n" : "FAIL: outside tolerance\n";
+  return out;
+}
+
+std::string compareJson(const CompareReport& r, const CompareSettings& s, const std::string& nameA, const std::string& nameB) {
+  using nlohmann::json;
+  json j;
+  j["a"] = nameA;
+  j["b"] = nameB;
+  j["tolerance"] = {{"maxAbs", s.maxAbs}, {"rms", s.rms}};
+  if (!r.mismatch.empty()) {
+    j["comparable"] = false;
+    j["mismatch"] = r.mismatch;
+    j["pass"] = false;
+    return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+  }
+  // JSON has no infinity: a NaN in a bake is reported as null.
+  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  j["comparable"] = true;
+  j["notes"] = r.notes;
+  json inst = json::array();
+  for (const InstanceDifference& d : r.instances)
+    inst.push_back({{"node", d.range.node}, {"mesh", d.range.mesh}, {"primitive", d.range.primitive},
+                    {"vertexCount", d.range.vertexCount}, {"maxAbs", num(d.maxAbs)}, {"rms", num(d.rms)}});
+  j["instances"] = inst;
+  j["maxAbs"] = num(r.maxAbs);
+  j["rms"] = num(r.rms);
+  json worst = json::array();
+  for (const VertexDifference& v : r.worst)
+    worst.push_back({{"vertex", v.vertex}, {"instance", v.instance}, {"localVertex", v.localVertex},
+                     {"coefficient", v.coefficient}, {"a", num(v.a)}, {"b", num(v.b)}, {"absDiff", num(v.absDiff)}});
+  j["worstVertices"] = worst;
+  j["pass"] = r.withinTolerance;
+  return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+}
+
+std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
+  std::string out;
+  out += manifestPath + ": prtbake-transfer version " + std::to_string(b.version) + ", written by " + b.generator + "\n";
+  out += "input:        " + b.input + "\n";
+  out += "basis:        " + b.basis + ", " + std::to_string(b.bands) + " bands = " + std::to_string(b.coefficientCount) +
+         " coefficients, " + std::to_string(b.channels) + " channel(s)\n";
+  out += "quantity:     " + b.quantity + ", projection " + b.projection +
+         (b.regularization > 0 ? " (regularised, lambda " + g(b.regularization) + ")" : std::string()) + ", frame " + b.frame + "\n";
+  out += "sampling:     " + std::to_string(b.samples) + " rays per vertex (" + b.sampler + (b.coherent ? ", coherent" : "") +
+         "), seed " + std::to_string(b.seed) + ", origin offset " + g(b.originOffset) + "\n";
+  out += "stats:        " + std::to_string(b.instances.size()) + " instances, " + std::to_string(b.vertices) + " vertices, " +
+         std::to_string(b.rays) + " rays, " + fmt("%.3f", b.seconds) + " s, " + std::to_string(b.unbakeableVertices) +
+         " unbakeable vertices\n";
+  out += "buffer:       " + b.bufferUri + ", " + std::to_string(b.bufferBytes) + " bytes\n";
+  if (b.sharded)
+    out += "shard:        " + std::to_string(b.shard.index) + "/" + std::to_string(b.shard.count) + ": vertices " +
+           std::to_string(b.shard.firstVertex) + ".." + std::to_string(b.shard.firstVertex + b.shard.vertexCount) + " of " +
+           std::to_string(b.shard.sceneVertices) + " (merge the shards with prtbake merge)\n";
+  const size_t per = size_t(b.coefficientCount) * size_t(b.channels);
+  out += "instance  node  mesh  prim  firstVertex  vertices     t0 min     t0 mean      t0 max\n";
+  for (size_t i = 0; i < b.instances.size(); ++i) {
+    const InstanceRange& r = b.instances[i];
+    double lo = 0, hi = 0, sum = 0;
+    size_t n = 0;
+    for (size_t v = 0; v < r.vertexCount; ++v) {
+      // A shard's buffer holds only its own vertices.
+      const size_t gv = r.firstVertex + v;
+      const size_t first = b.sharded ? b.shard.firstVertex : 0;
+      if (gv < first || gv - first >= b.vertices) continue;
+      const double t0 = b.coefficients[(gv - first) * per];
+      lo = n ? std::min(lo, t0) : t0;
+      hi = n ? std::max(hi, t0) : t0;
+      sum += t0;
+      ++n;
+    }
+    char line[200];
+    if (n)
+      std::snprintf(line, sizeof line, "%8zu %5d %5d %5d %12zu %9zu %10.5f %11.5f %11.5f\n", i, r.node, r.mesh, r.primitive,
+                    r.firstVertex, r.vertexCount, lo, sum / double(n), hi);
+    else
+      std::snprintf(line, sizeof line, "%8zu %5d %5d %5d %12zu %9zu %10s %11s %11s\n", i, r.node, r.mesh, r.primitive,
+                    r.firstVertex, r.vertexCount, "-", "-", "-");
+    out += line;
+  }
+  out += "(t0 = sqrt(pi)/2 = 0.88623 for an unoccluded vertex with the standard projection)\n";
+  for (const std::string& w : b.warnings) out += "warning:      " + w + "\n";
+  return out;
+}
+
+}  // namespace prt

@@ -1,0 +1,169 @@
+// jobs.cpp - see jobs.h.
+#include "prt/app/jobs.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "prt/gltf/gltf_loader.h"
+#include "prt/shade/light.h"
+
+namespace prt {
+
+namespace {
+
+std::string lowerExtension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext;
+}
+
+std::string fmtG(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", x);
+  return b;
+}
+
+}  // namespace
+
+std::string renderJobProblem(const RenderJob& job) {
+  std::string bad = validateRenderSettings(job.settings);
+  if (!bad.empty()) return bad;
+  if (job.output.empty()) return "-o: empty file name";
+  std::vector<std::string> inputs{job.bake, bufferPathFor(job.bake), job.scene};
+  if (!job.light.empty()) inputs.push_back(job.light);
+  bad = outputClobbersInput({job.output}, inputs);
+  if (!bad.empty()) return bad;
+  std::string ext = std::filesystem::path(job.output).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".bmp" && ext != ".tga" && ext != ".exr" && ext != ".hdr")
+    return job.output + ": the image must be .png, .jpg, .bmp or .tga (tone-mapped) or .exr or .hdr (linear)";
+  if (job.settings.show == RenderShow::Shaded && job.light.empty())
+    return "shaded rendering needs --light LIGHT.json (or use --show ao / --show error)";
+  return std::string();
+}
+
+bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake,
+                      Scene* scene, std::string* error) {
+  if (!readBake(bakePath, bake, error)) return false;
+  LoadOptions lo;
+  lo.scene = bake->scene;  // the glTF scene the bake was made of
+  lo.assetRoot = assetRoot;
+  if (!loadGltf(scenePath, lo, scene, error)) return false;
+  const std::string mismatch = checkBakeMatchesScene(*bake, *scene);
+  if (!mismatch.empty()) {
+    *error = bakePath + ": " + mismatch + " (of " + scenePath + ")";
+    return false;
+  }
+  return true;
+}
+
+bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
+  *error = renderJobProblem(job);
+  if (error->empty()) *error = outputsWritableProblem({job.output});
+  if (!error->empty()) return false;
+  BakeFiles bake;
+  Scene scene;
+  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error)) return false;
+  {
+    // The image may not be written over anything this command reads (say, the scene's own texture).
+    std::vector<std::string> inputs = scene.files;
+    inputs.push_back(job.bake);
+    inputs.push_back(bake.bufferPath);
+    if (!job.light.empty()) inputs.push_back(job.light);
+    const std::string clash = outputClobbersInput({job.output}, inputs);
+    if (!clash.empty()) {
+      *error = clash;
+      return false;
+    }
+  }
+  ShLight light;
+  if (job.settings.show == RenderShow::Shaded && !readLight(job.light, &light, error)) return false;
+  std::vector<float> values;
+  char line[256];
+  summary->clear();
+  if (job.settings.show == RenderShow::Error) {
+    ProjectionErrorResult pe;
+    double dev = 0.0;
+    std::string report;
+    ErrorJob ej;
+    ej.bake = job.bake;
+    ej.scene = job.scene;
+    ej.assetRoot = job.assetRoot;
+    if (bake.regularization > 0) ej.lambda = bake.regularization;  // the stored projection's own lambda
+    if (!runError(ej, &pe, &dev, &report, error)) return false;
+    values = bake.projection == "standard" ? pe.standard : (bake.regularization > 0 ? pe.regularized : pe.optimal);
+    float top = 0.0f;
+    for (float v : values) top = std::max(top, v);
+    std::snprintf(line, sizeof line, "error view: relative hemisphere L2 error of the stored %s projection, 0 (dark blue) to %.3g (yellow)\n",
+                  bake.projection.c_str(), job.settings.errorScale > 0 ? job.settings.errorScale : double(top));
+    *summary += line;
+  }
+  Image img;
+  if (!render(scene, bake, &light, job.settings, &values, &img, error)) {
+    *error = job.output + ": " + *error;
+    return false;
+  }
+  const std::string ext = lowerExtension(job.output);
+  const bool linearOut = ext == ".exr" || ext == ".hdr";
+  if (!writeImage(job.output, linearOut ? img : displayImage(img, job.settings.show, job.settings.exposure), error))
+    return false;
+  std::snprintf(line, sizeof line, "%dx%d %s render of %s -> %s\n", img.width, img.height,
+                job.settings.show == RenderShow::Shaded ? (job.settings.naiveDot ? "shaded (naive dot)" : "shaded")
+                : job.settings.show == RenderShow::Ao ? "ao" : "error",
+                job.bake.c_str(), job.output.c_str());
+  *summary += line;
+  return true;
+}
+
+bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report,
+              std::string* error) {
+  BakeFiles files;
+  Scene scene;
+  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &files, &scene, error)) return false;
+  BakeSettings s;
+  s.bands = files.bands;
+  s.samples = files.samples;
+  s.seed = files.seed;
+  s.originOffset = files.originOffset;
+  s.regularization = files.regularization;
+  s.sampler = files.sampler == "random" ? Sampler::Random : Sampler::Sobol;
+  s.coherent = files.coherent;
+  s.projection = files.projection == "standard" ? Projection::Standard : Projection::Optimal;
+  s.frame = files.frame == "world" ? Frame::World : Frame::Mesh;
+  s.threads = job.threads;
+  const double lambda = job.lambda >= 0.0 ? job.lambda : files.regularization > 0.0 ? files.regularization : 1e-3;
+  if (!computeProjectionError(scene, s, lambda, result, error)) return false;
+  double dev = 0.0;
+  for (size_t i = 0; i < files.coefficients.size() && i < result->bake.coefficients.size(); ++i)
+    dev = std::max(dev, double(std::abs(files.coefficients[i] - result->bake.coefficients[i])));
+  *maxDeviation = dev;
+
+  char line[512];
+  std::string& out = *report;
+  out.clear();
+  const std::string stored = files.regularization > 0.0 ? "optimal projection regularised with lambda = " + fmtG(files.regularization)
+                                                       : files.projection + " projection";
+  std::snprintf(line, sizeof line, "%s: %d bands, %d samples, seed %llu (%s stored)\n", job.bake.c_str(), files.bands,
+                files.samples, static_cast<unsigned long long>(files.seed), stored.c_str());
+  out += line;
+  out += "relative hemisphere L2 error |T - c.Y| / |T|, and RMS coefficient norm |c|\n";
+  std::snprintf(line, sizeof line, "%-10s %8s %10s %10s %12s %10s %10s %12s\n", "instance", "vertices", "standard",
+                "optimal", "regularized", "|c| std", "|c| opt", "|c| reg");
+  out += line;
+  auto row = [&](const std::string& name, const ErrorSummary& e) {
+    std::snprintf(line, sizeof line, "%-10s %8zu %10.5f %10.5f %12.5f %10.4g %10.4g %12.4g\n", name.c_str(), e.vertices,
+                  e.standard, e.optimal, e.regularized, e.normStandard, e.normOptimal, e.normRegularized);
+    out += line;
+  };
+  for (size_t i = 0; i < result->instances.size(); ++i) row("#" + std::to_string(i), result->instances[i]);
+  row("overall", result->overall);
+  std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n",
+                lambda, dev);
+  out += line;
+  return true;
+}
+
+}  // namespace prt

@@ -1,0 +1,44 @@
+// jobs.h - the subcommands that read a bake and the scene it was made of: `prtbake render` and `prtbake
+// error`, each a plain job struct and a function that loads, checks, computes and writes. The CLI parses
+// into the structs; tests call the functions too.
+#pragma once
+
+#include <string>
+
+#include "prt/files/output.h"
+#include "prt/bake/projection_error.h"
+#include "prt/shade/render.h"
+#include "prt/scene/scene.h"
+
+namespace prt {
+
+// Reads a bake and loads the glTF scene it was made of (the manifest's `scene`), and checks that they
+// match (checkBakeMatchesScene). Returns false with *error naming the file and the problem.
+bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake, Scene* scene,
+                      std::string* error);
+
+// `prtbake render`: loads everything, renders, writes output (.png/.jpg: display image; .exr/.hdr: linear).
+struct RenderJob {
+  std::string bake, scene, light, output;
+  std::string assetRoot;  // LoadOptions::assetRoot of the scene
+  RenderSettings settings;
+};
+// Empty, or what is wrong with the job itself, before any file is read: its settings, the output's name and
+// format, a shaded render without a light, an output that is one of the files the job names. runRender
+// starts with it; the CLI calls it to tell a wrong command line (exit 2) from a failed render.
+std::string renderJobProblem(const RenderJob& job);
+bool runRender(const RenderJob& job, std::string* error, std::string* summary);
+
+// `prtbake error BAKE.json --scene IN.gltf`: loads both, checks that they match, re-traces with the bake's
+// settings, and reports per instance and overall (text in *report). The bake's own coefficients are
+// compared with the re-run's: maxDeviation is the largest absolute difference (0 for an unchanged input).
+struct ErrorJob {
+  std::string bake, scene;
+  std::string assetRoot;  // LoadOptions::assetRoot of the scene
+  double lambda = -1.0;  // of the regularised column; < 0: the bake's own if it is regularised, else 1e-3
+  int threads = 0;       // worker threads (0: all cores)
+};
+bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report,
+              std::string* error);
+
+}  // namespace prt

@@ -1,0 +1,97 @@
+// pipeline.cpp - see pipeline.h.
+#include "prt/app/pipeline.h"
+
+#include "prt/files/gltf_baked.h"
+#include "prt/files/output.h"
+
+namespace prt {
+
+namespace {
+// The files a bake writes: the manifest, its buffer, and the baked glTF when asked for.
+std::vector<std::string> outputsOf(const PipelineOptions& options) {
+  std::vector<std::string> outputs{options.output, bufferPathFor(options.output)};
+  if (!options.gltfOutput.empty()) outputs.push_back(options.gltfOutput);
+  return outputs;
+}
+}  // namespace
+
+std::string pipelineOptionsProblem(const PipelineOptions& options) {
+  std::string bad = validateSettings(options.settings);
+  if (bad.empty() && options.output.empty()) bad = "-o: empty file name";
+  if (bad.empty()) bad = manifestNameProblem(options.output);
+  if (!bad.empty()) return bad;
+  const std::vector<std::string> outputs = outputsOf(options);
+  bad = doubledOutputProblem(outputs);
+  if (bad.empty()) bad = outputClobbersInput(outputs, {options.input});
+  if (!bad.empty()) return bad;
+  if (!options.gltfOutput.empty() && options.settings.shards > 1)
+    return options.gltfOutput + ": a baked glTF needs the whole bake: merge the shards, then bake without --shard";
+  if (!options.gltfOutput.empty() && !isBakedGltfPath(options.gltfOutput))
+    return options.gltfOutput + ": the baked glTF's name must end in .glb or .gltf";
+  return std::string();
+}
+
+PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* progress) {
+  PipelineResult r;
+  r.error = pipelineOptionsProblem(options);
+  if (r.error.empty()) r.error = outputsWritableProblem(outputsOf(options));  // before a bake that may take long
+  if (!r.error.empty()) return r;
+  Scene scene;
+  LoadOptions lo;
+  lo.scene = options.settings.scene;
+  lo.limits = options.limits;
+  lo.assetRoot = options.assetRoot;
+  if (!loadGltf(options.input, lo, &scene, &r.error)) return r;
+  r.warnings = scene.warnings;
+  {
+    // Now also against the files the input refers to (its buffers and images).
+    const std::string clash = outputClobbersInput(outputsOf(options), scene.files);
+    if (!clash.empty()) {
+      r.error = clash;
+      return r;
+    }
+  }
+  if (scene.instances.empty()) {
+    r.error = options.input + ": the scene has no triangle primitives to bake";
+    return r;
+  }
+  if (!bake(scene, options.settings, &r.bake, &r.error, progress)) {
+    r.error = options.input + ": " + r.error;
+    r.bake = BakeResult();
+    return r;
+  }
+  appendBakeWarnings(r.bake, &r.warnings);
+  const size_t slash = options.input.find_last_of('/');
+  const std::string inputName = slash == std::string::npos ? options.input : options.input.substr(slash + 1);
+
+  BakeWriteExtras extras;
+  ShardInfo shard;
+  if (options.settings.shards > 1 || options.shardManifest) {
+    shard.index = options.settings.shard;
+    shard.count = options.settings.shards;
+    shard.firstVertex = r.bake.shard.first;
+    shard.vertexCount = r.bake.shard.count;
+    shard.sceneVertices = scene.vertexCount();
+    shard.scene = options.settings.scene;
+    shard.sceneDigest = sceneDigest(scene);
+    shard.sceneWarnings = scene.warnings;
+    extras.shard = &shard;
+  }
+  std::string gltf;
+  if (!options.gltfOutput.empty()) {
+    BakedGltfInput in{options.input, scene, options.settings, r.bake, options.limits};
+    if (!writeBakedGltf(in, options.gltfOutput, &gltf, &r.error)) {
+      r.bake = BakeResult();
+      return r;
+    }
+    extras.files.emplace_back(options.gltfOutput, gltf);
+  }
+  if (!writeBake(options.output, inputName, options.settings, r.bake, r.warnings, extras, &r.error)) {
+    r.bake = BakeResult();
+    return r;
+  }
+  r.ok = true;
+  return r;
+}
+
+}  // namespace prt

@@ -1,0 +1,655 @@
+// bake.cpp - see bake.h.
+#include "prt/bake/bake.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "prt/math/hemisphere.h"
+#include "prt/math/sampling.h"
+#include "prt/math/sh.h"
+#include "prt/math/sum_tree.h"
+#include "prt/bake/trace.h"
+
+namespace prt {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr size_t kStreamSize = 1024;   // rays per rtcOccluded1M call
+constexpr double kFloatOffset = 1.0 / (1 << 20);  // 8 float ulps of the position's magnitude
+}  // namespace
+
+const char* toString(Projection p) { return p == Projection::Optimal ? "optimal" : "standard"; }
+const char* toString(Frame f) { return f == Frame::Mesh ? "mesh" : "world"; }
+const char* toString(Sampler s) { return s == Sampler::Sobol ? "sobol" : "random"; }
+
+std::string validateSettings(const BakeSettings& s) {
+  if (s.bands < 1 || s.bands > kMaxBands) return "--bands must be between 1 and " + std::to_string(kMaxBands);
+  if (s.samples < 1 || s.samples > kMaxSamples) return "--samples must be between 1 and " + std::to_string(kMaxSamples);
+  if (s.threads < 0) return "--threads must be 0 (all cores) or more";
+  if (!(s.originOffset >= 0.0) || !std::isfinite(s.originOffset)) return "--origin-offset must be finite and >= 0";
+  if (!(s.regularization >= 0.0) || !std::isfinite(s.regularization)) return "--regularization must be finite and >= 0";
+  if (s.regularization > 0.0 && s.projection != Projection::Optimal)
+    return "--regularization applies to the optimal projection only (it would be ignored, and recorded)";
+  if (s.shards < 1 || s.shard < 0 || s.shard >= s.shards) return "--shard must be I/N with 0 <= I < N";
+  return {};
+}
+
+HemisphereSamples::HemisphereSamples(int bandCount, int sampleCount, uint64_t seed, Sampler sampler)
+    : bands(bandCount), count(sampleCount) {
+  const int nc = shCount(bands);
+  std::vector<double> uv;
+  if (sampler == Sampler::Sobol) {
+    uv = scrambledSobol2D(static_cast<uint32_t>(count), seed);
+  } else {
+    uv.resize(2 * size_t(count));
+    for (size_t i = 0; i < uv.size(); ++i) uv[i] = hashToUnit(hashCombine(seed ^ 0x5eed5eedull, i));
+  }
+  directions.resize(3 * size_t(count));
+  table.resize(size_t(count) * nc);
+  const double w = kPi / count;
+  double y[kMaxCoefficients];
+  for (int k = 0; k < count; ++k) {
+    double d[3];
+    cosineHemisphere(uv[2 * size_t(k)], uv[2 * size_t(k) + 1], d);
+    for (int i = 0; i < 3; ++i) directions[3 * size_t(k) + i] = float(d[i]);
+    shEvaluate(bands, d[0], d[1], d[2], y);
+    for (int i = 0; i < nc; ++i) table[size_t(k) * nc + i] = w * y[i];
+  }
+
+  // Morton order of the square's points, at 16 bits per axis.
+  std::vector<std::pair<uint32_t, uint32_t>> keys(static_cast<size_t>(count));
+  for (int k = 0; k < count; ++k) {
+    const uint32_t u = uint32_t(std::min(65535.0, uv[2 * size_t(k)] * 65536.0));
+    const uint32_t v = uint32_t(std::min(65535.0, uv[2 * size_t(k) + 1] * 65536.0));
+    keys[size_t(k)] = {morton2(u, v), uint32_t(k)};
+  }
+  std::sort(keys.begin(), keys.end());
+  traceOrder.resize(size_t(count));
+  for (int k = 0; k < count; ++k) traceOrder[size_t(k)] = keys[size_t(k)].second;
+}
+
+namespace {
+
+void matVec(const double m[3][3], const double v[3], double out[3]) {
+  for (int i = 0; i < 3; ++i) out[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
+}
+
+bool normalize(double v[3]) {
+  const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  if (!(len > 0.0) || !std::isfinite(len)) return false;
+  v[0] /= len;
+  v[1] /= len;
+  v[2] /= len;
+  return true;
+}
+
+// For each vertex, the unit direction in its tangent plane towards the centroids of its triangles (mesh
+// coordinates; zero where undefined). Ray origins move a little that way, off the planes of neighbouring
+// faces that pass through the vertex (box corners, split-normal creases, faces resting on a floor), so rays
+// along those planes are decided robustly instead of by rounding at t = 0.
+std::vector<Vec3f> inwardDirections(const Primitive& prim) {
+  std::vector<Vec3d> acc(prim.positions.size(), Vec3d{0, 0, 0});
+  for (size_t t = 0; t + 2 < prim.triangles.size(); t += 3) {
+    Vec3d c{0, 0, 0};
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i < 3; ++i) c[i] += prim.positions[prim.triangles[t + k]][i] / 3.0;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3f& p = prim.positions[prim.triangles[t + k]];
+      double d[3] = {c[0] - p[0], c[1] - p[1], c[2] - p[2]};
+      if (!normalize(d)) continue;
+      for (int i = 0; i < 3; ++i) acc[prim.triangles[t + k]][i] += d[i];
+    }
+  }
+  std::vector<Vec3f> out(prim.positions.size(), Vec3f{0, 0, 0});
+  for (size_t v = 0; v < acc.size(); ++v) {
+    double d[3] = {acc[v][0], acc[v][1], acc[v][2]};
+    if (v < prim.normals.size()) {
+      const Vec3f& n = prim.normals[v];
+      const double dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+      for (int i = 0; i < 3; ++i) d[i] -= dn * n[i];
+    }
+    if (normalize(d)) out[v] = {float(d[0]), float(d[1]), float(d[2])};
+  }
+  return out;
+}
+
+// Morton code of a point quantised to 10 bits per axis inside [lo, hi].
+uint32_t morton3(const Vec3f& p, const Bounds& b) {
+  auto spread = [](uint32_t x) {
+    x &= 0x3ffu;
+    x = (x | (x << 16)) & 0x030000ffu;
+    x = (x | (x << 8)) & 0x0300f00fu;
+    x = (x | (x << 4)) & 0x030c30c3u;
+    x = (x | (x << 2)) & 0x09249249u;
+    return x;
+  };
+  uint32_t q[3];
+  for (int i = 0; i < 3; ++i) {
+    const double ext = b.hi[i] - b.lo[i];
+    const double t = ext > 0 ? (p[i] - b.lo[i]) / ext : 0.0;
+    q[i] = uint32_t(std::min(1023.0, std::max(0.0, t * 1024.0)));
+  }
+  return spread(q[0]) | (spread(q[1]) << 1) | (spread(q[2]) << 2);
+}
+
+// One trace order: for each ray of a vertex in the order they are traced, the slot its visibility is stored
+// in (its sample's position in samples->traceOrder, the order of the projection's sum tree) and its
+// direction (so that generating a ray reads the direction set contiguously). Views of State's storage.
+struct TraceOrder {
+  const uint32_t* slot = nullptr;
+  const float* directions = nullptr;  // 3 per entry
+};
+
+// A coherent group: vertices of one instance traced together (BakeSettings::coherent).
+struct Group {
+  uint32_t instance;
+  uint32_t first, count;  // range in State::order
+  uint32_t local;         // index of the group within its instance
+};
+
+// The vertices of one group as forEachGroup hands them out: a coherent group, or one vertex.
+struct GroupVertices {
+  uint32_t instance;
+  uint32_t count;
+  const uint32_t* vertices;  // count indices within the instance
+};
+
+}  // namespace
+
+struct Baker::State {
+  const Scene* scene = nullptr;
+  BakeSettings settings;
+  std::unique_ptr<Tracer> tracer;
+  std::unique_ptr<HemisphereSamples> samples;
+  std::vector<uint32_t> identity;                  // 0 .. N-1
+  std::vector<uint32_t> positions;                 // positions[k]: where sample k is in samples->traceOrder
+  std::vector<float> sortedDirections;             // samples->directions in samples->traceOrder
+  TraceOrder plainOrder;                           // sample index order: positions, samples->directions
+  TraceOrder traceOrder;                           // samples->traceOrder: identity, sortedDirections
+                                                   // (plainOrder when sortRays is off)
+  // The projection's rows in samples->traceOrder, [position][coefficient]: the table's (pi / N) Y_i(d_k) for
+  // the standard projection, A_z^-1 times them for the optimal one (so c_local = A_z^-1 b_local is a sum of
+  // rows, with no solve per vertex), with the partial sums of aligned blocks (sum_tree.h).
+  SumTree sums;
+  double gramCondition = 0.0;
+  std::vector<FrameTransforms> frames;             // per instance
+  std::vector<double> diagonals;                   // per instance
+  std::vector<std::vector<Vec3f>> inward;          // per primitive
+  std::vector<std::vector<uint8_t>> onTriangle;    // per primitive: 1 for a vertex of one of its triangles
+  std::vector<size_t> firstVertex;                 // per instance, in the output
+  // Coherent bakes only: vertex indices within their instance, group by group, and the groups with a vertex
+  // in the shard. Otherwise every vertex of the shard is a group of its own, found from its index alone.
+  std::vector<uint32_t> order;
+  std::vector<Group> groups;
+  size_t groupCount = 0;  // groups.size(), or range.count
+  size_t vertices = 0;
+  VertexRange range;  // the shard's vertices (shardRange)
+};
+
+namespace {
+
+// The per-vertex ray setup: origin and the frame taking local sample directions to world space.
+struct VertexSetup {
+  bool inRange = false;  // in the shard being baked (all vertices unless sharded)
+  bool valid = false;    // in range and bakeable (on a triangle, with a usable normal)
+  float org[3];
+  float f[3][3];      // world frame Q G (float, for ray directions)
+  double g[3][3];     // tangent frame in mesh-rotation coordinates (columns t', b', n)
+  double fw[3][3];    // world frame Q G
+};
+
+VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, double phi) {
+  VertexSetup vs;
+  const Instance& inst = st.scene->instances[instanceIndex];
+  const Primitive& prim = st.scene->primitives[inst.primitive];
+  const FrameTransforms& ft = st.frames[instanceIndex];
+  // A flattened instance (a zero scale) has no normal transform and no rotation to the mesh frame.
+  if (!ft.invertible) return vs;
+  // A vertex of no triangle (the loader keeps only non-degenerate ones) is drawn nowhere: not baked, even
+  // with a normal of its own.
+  if (prim.normals.size() != prim.positions.size() || !st.onTriangle[inst.primitive][v]) return vs;
+  const Vec3f& pm = prim.positions[v];
+  const Vec3f& nm = prim.normals[v];
+  const Vec3d pw = inst.world.transformPoint({pm[0], pm[1], pm[2]});
+  double nw[3];
+  const double nmd[3] = {nm[0], nm[1], nm[2]};
+  matVec(ft.normal, nmd, nw);
+  if (!normalize(nw)) return vs;
+
+  // Tangent frame built in the rotation frame of the instance (bake.h), turned by phi.
+  double qt[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) qt[i][j] = ft.rotation[j][i];
+  double nr[3];
+  matVec(qt, nw, nr);
+  if (!normalize(nr)) return vs;
+  double t[3], b[3];
+  tangentFrame(nr, t, b);
+  const double cp = std::cos(phi), sp = std::sin(phi);
+  for (int i = 0; i < 3; ++i) {
+    vs.g[i][0] = cp * t[i] + sp * b[i];
+    vs.g[i][1] = -sp * t[i] + cp * b[i];
+    vs.g[i][2] = nr[i];
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      vs.fw[i][j] = ft.rotation[i][0] * vs.g[0][j] + ft.rotation[i][1] * vs.g[1][j] + ft.rotation[i][2] * vs.g[2][j];
+
+  const double pmax = std::max({std::abs(pw[0]), std::abs(pw[1]), std::abs(pw[2])});
+  const double offset = st.settings.originOffset * st.diagonals[instanceIndex] + kFloatOffset * pmax;
+  const Vec3f& im = st.inward[inst.primitive][v];
+  const Vec3d iw = inst.world.transformVector({im[0], im[1], im[2]});
+  double in[3] = {iw[0], iw[1], iw[2]};
+  if (!normalize(in)) in[0] = in[1] = in[2] = 0.0;
+  for (int i = 0; i < 3; ++i) vs.org[i] = float(pw[i] + (nw[i] + in[i]) * offset);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) vs.f[i][j] = float(vs.fw[i][j]);
+  vs.valid = true;
+  return vs;
+}
+
+// Traces the rays of one group: occluded[slot * N + k] for the group's slot-th vertex and sample k.
+// Coherent groups are traced sample-major, incoherent ones vertex-major; streams of kStreamSize rays; the
+// samples in the given order (State::traceOrder, or State::plainOrder for Baker::traceOnly(true)).
+uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSetup* setups, size_t count,
+                    std::vector<Ray>& rays, std::vector<uint8_t>& occluded) {
+  const size_t n = size_t(st.samples->count);
+  const uint32_t* slot = to.slot;
+  const float* dirs = to.directions;
+  const bool sampleMajor = st.settings.coherent;
+  uint32_t valid[kCoherentGroup];
+  size_t nv = 0;
+  for (size_t i = 0; i < count; ++i)
+    if (setups[i].valid) valid[nv++] = uint32_t(i);
+  const size_t total = nv * n;
+  occluded.assign(count * n, 0);
+  assert(rays.size() == kStreamSize);  // with the constant fields set (Scratch)
+  Ray* const rs = rays.data();
+  uint64_t hits = 0;
+  // Only what changes is written: Embree writes nothing but tfar (-inf when occluded), the rest is constant.
+  auto setRay = [](Ray& ray, const float org[3], const float f[3][3], const float* d) {
+    ray.orgX = org[0];
+    ray.orgY = org[1];
+    ray.orgZ = org[2];
+    ray.dirX = f[0][0] * d[0] + f[0][1] * d[1] + f[0][2] * d[2];
+    ray.dirY = f[1][0] * d[0] + f[1][1] * d[1] + f[1][2] * d[2];
+    ray.dirZ = f[2][0] * d[0] + f[2][1] * d[1] + f[2][2] * d[2];
+    ray.tfar = std::numeric_limits<float>::infinity();
+  };
+  // (vi, k): the valid vertex and the position in the order of the next ray, advanced without divisions.
+  size_t vi = 0, k = 0;
+  for (size_t start = 0; start < total; start += kStreamSize) {
+    const size_t m = std::min(kStreamSize, total - start);
+    const size_t vi0 = vi, k0 = k;
+    if (sampleMajor) {
+      for (size_t j = 0; j < m; ++j) {
+        const VertexSetup& vs = setups[valid[vi]];
+        setRay(rs[j], vs.org, vs.f, dirs + 3 * k);
+        if (++vi == nv) vi = 0, ++k;
+      }
+    } else {
+      // Vertex-major: runs of one vertex's consecutive rays, its frame held in locals.
+      for (size_t j = 0; j < m;) {
+        const VertexSetup& vs = setups[valid[vi]];
+        float org[3], f[3][3];
+        std::copy(vs.org, vs.org + 3, org);
+        for (int r = 0; r < 3; ++r) std::copy(vs.f[r], vs.f[r] + 3, f[r]);
+        const size_t len = std::min(n - k, m - j);
+        const float* d = dirs + 3 * k;
+        for (size_t q = 0; q < len; ++q) setRay(rs[j + q], org, f, d + 3 * q);
+        j += len;
+        k += len;
+        if (k == n) k = 0, ++vi;
+      }
+    }
+    st.tracer->occluded(rs, m, sampleMajor);
+    // Results stored by slot (the sample's position in samples->traceOrder), so the projection never
+    // depends on the order traced.
+    size_t rv = vi0, rk = k0;
+    if (sampleMajor) {
+      for (size_t j = 0; j < m; ++j) {
+        const uint8_t o = Tracer::isOccluded(rs[j]) ? 1 : 0;
+        occluded[valid[rv] * n + slot[rk]] = o;
+        hits += o;
+        if (++rv == nv) rv = 0, ++rk;
+      }
+    } else {
+      for (size_t j = 0; j < m;) {
+        uint8_t* occ = occluded.data() + valid[rv] * n;
+        const size_t len = std::min(n - rk, m - j);
+        for (size_t q = 0; q < len; ++q) {
+          const uint8_t o = Tracer::isOccluded(rs[j + q]) ? 1 : 0;
+          occ[slot[rk + q]] = o;
+          hits += o;
+        }
+        j += len;
+        rk += len;
+        if (rk == n) rk = 0, ++rv;
+      }
+    }
+  }
+  return hits;
+}
+
+// The visible set as bits: bit (k & 63) of word k >> 6 is 1 - occ[k] (each occ[k] 0 or 1).
+void visibleBits(const uint8_t* occ, size_t n, std::vector<uint64_t>& bits) {
+  bits.resize((n + 63) / 64);
+  for (size_t w = 0; w < bits.size(); ++w) {
+    const size_t base = w * 64, end = std::min(n, base + 64);
+    uint64_t m = 0;
+    if (end - base == 64) {
+      for (int b = 0; b < 8; ++b) {
+        uint64_t x;  // 8 bytes of 0 or 1: the multiply moves byte i's bit to bit 56 + i, no carries
+        std::memcpy(&x, occ + base + 8 * b, 8);
+        m |= ((x * 0x0102040810204080ull) >> 56) << (8 * b);
+      }
+    } else {
+      for (size_t k = base; k < end; ++k) m |= uint64_t(occ[k]) << (k - base);
+    }
+    bits[w] = ~m;  // the bits past n are ignored by SumTree::sum
+  }
+}
+
+// Projects one vertex's visibility (by slot) into out[0 .. bands^2).
+void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, std::vector<uint64_t>& bits,
+                   SumTree::Work& work, float* out) {
+  const int nc = shCount(st.settings.bands);
+  visibleBits(occ, size_t(st.samples->count), bits);
+  // c_local: the sum of the rows of the visible rays (sum_tree.h: a fully occluded vertex gives exact zeros
+  // and an unoccluded one the exact total).
+  double cl[kMaxCoefficients];
+  st.sums.sum(bits.data(), cl, work);
+  // Rotate from the tangent frame to the output frame.
+  double co[kMaxCoefficients];
+  shRotate(st.settings.bands, st.settings.frame == Frame::World ? vs.fw : vs.g, cl, co);
+  for (int i = 0; i < nc; ++i) out[i] = float(co[i]);
+}
+
+// Per-thread buffers, reused from group to group. The stream's rays get their constant fields once.
+struct Scratch {
+  std::vector<Ray> rays;
+  std::vector<uint8_t> occluded;
+  std::vector<uint64_t> bits;
+  SumTree::Work work;
+  std::vector<uint8_t> bySample;  // one vertex's visibility by sample index, for the observer
+  Scratch() : rays(kStreamSize) {
+    for (size_t j = 0; j < rays.size(); ++j) {
+      Ray& r = rays[j];
+      r.tnear = 0.0f;
+      r.time = 0.0f;
+      r.mask = 0xffffffffu;
+      r.id = static_cast<unsigned>(j);
+      r.flags = 0;
+    }
+  }
+};
+
+// Runs fn(group vertices, setups, scratch) for every group, in parallel, with the settings' thread count.
+template <class Fn>
+void forEachGroup(const Baker::State& st, Fn fn) {
+  auto work = [&] {
+    tbb::enumerable_thread_specific<Scratch> scratches;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, st.groupCount, 2), [&](const tbb::blocked_range<size_t>& r) {
+      Scratch& scratch = scratches.local();
+      VertexSetup setups[kCoherentGroup];
+      for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+        GroupVertices g;
+        uint32_t single, local = 0;
+        if (st.settings.coherent) {
+          const Group& cg = st.groups[gi];
+          g = {cg.instance, cg.count, &st.order[cg.first]};
+          local = cg.local;
+        } else {
+          // Vertex range.first + gi: its instance is the last whose first vertex is not past it (instances
+          // without vertices share their first vertex with the next one).
+          const size_t gv = st.range.first + gi;
+          const size_t inst = size_t(std::upper_bound(st.firstVertex.begin(), st.firstVertex.end(), gv) - st.firstVertex.begin()) - 1;
+          single = uint32_t(gv - st.firstVertex[inst]);
+          g = {uint32_t(inst), 1, &single};
+        }
+        for (uint32_t i = 0; i < g.count; ++i) {
+          const uint32_t v = g.vertices[i];
+          // One angle per coherent group, one per vertex otherwise.
+          const uint64_t key = st.settings.coherent ? hashCombine(g.instance, 0x8000000000000000ull | local) : hashCombine(g.instance, v);
+          const double phi = 2.0 * kPi * hashToUnit(hashCombine(st.settings.seed, key));
+          const size_t gv = st.firstVertex[g.instance] + v;
+          if (gv >= st.range.first && gv < st.range.first + st.range.count) {
+            setups[i] = setupVertex(st, g.instance, v, phi);
+            setups[i].inRange = true;
+          } else {
+            setups[i] = VertexSetup();
+          }
+        }
+        fn(g, setups, scratch);
+      }
+    });
+  };
+  if (st.settings.threads > 0) {
+    tbb::task_arena arena(st.settings.threads);
+    arena.execute(work);
+  } else {
+    work();
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& settings, std::string* error) {
+  const std::string bad = validateSettings(settings);
+  if (!bad.empty()) {
+    *error = bad;
+    return nullptr;
+  }
+  std::unique_ptr<Baker> b(new Baker());
+  b->state_ = std::make_unique<State>();
+  State& st = *b->state_;
+  st.scene = &scene;
+  st.settings = settings;
+  st.tracer = Tracer::build(scene, settings.threads, error);
+  if (!st.tracer) return nullptr;
+  st.samples = std::make_unique<HemisphereSamples>(settings.bands, settings.samples, settings.seed, settings.sampler);
+  {
+    const HemisphereSamples& hs = *st.samples;
+    st.identity.resize(size_t(hs.count));
+    st.positions.resize(size_t(hs.count));
+    for (size_t k = 0; k < st.identity.size(); ++k) {
+      st.identity[k] = uint32_t(k);
+      st.positions[hs.traceOrder[k]] = uint32_t(k);
+    }
+    st.plainOrder = {st.positions.data(), hs.directions.data()};
+    st.traceOrder = st.plainOrder;
+    if (settings.sortRays) {
+      st.sortedDirections.resize(hs.directions.size());
+      for (size_t k = 0; k < hs.traceOrder.size(); ++k)
+        for (int i = 0; i < 3; ++i) st.sortedDirections[3 * k + i] = hs.directions[3 * size_t(hs.traceOrder[k]) + i];
+      st.traceOrder = {st.identity.data(), st.sortedDirections.data()};
+    }
+  }
+  {
+    const HemisphereProjector projector(settings.bands, settings.regularization);
+    st.gramCondition = projector.condition;
+    // The samples' table becomes the tree's rows: permuted in place into trace order (row p is sample
+    // traceOrder[p]'s, by following the permutation's cycles), for the optimal projection transformed in
+    // place, then taken over without a copy.
+    HemisphereSamples& hs = *st.samples;
+    const size_t nc = size_t(shCount(settings.bands)), n = size_t(hs.count);
+    std::vector<double> rows = std::move(hs.table);
+    hs.table.clear();
+    {
+      std::vector<bool> done(n, false);
+      double first[kMaxCoefficients];
+      for (size_t start = 0; start < n; ++start) {
+        if (done[start]) continue;
+        std::copy(&rows[start * nc], &rows[start * nc] + nc, first);
+        size_t p = start;
+        while (true) {
+          done[p] = true;
+          const size_t from = hs.traceOrder[p];
+          if (from == start) {
+            std::copy(first, first + nc, &rows[p * nc]);
+            break;
+          }
+          std::copy(&rows[from * nc], &rows[from * nc] + nc, &rows[p * nc]);
+          p = from;
+        }
+      }
+    }
+    if (settings.projection == Projection::Optimal) {
+      double row[kMaxCoefficients];
+      for (size_t p = 0; p < n; ++p) {
+        std::copy(&rows[p * nc], &rows[p * nc] + nc, row);
+        projector.optimal(row, &rows[p * nc]);
+      }
+    }
+    st.sums = SumTree(std::move(rows), n, int(nc));
+  }
+  for (const Primitive& prim : scene.primitives) {
+    st.inward.push_back(inwardDirections(prim));
+    std::vector<uint8_t> on(prim.positions.size(), 0);
+    for (uint32_t v : prim.triangles) on[v] = 1;
+    st.onTriangle.push_back(std::move(on));
+  }
+
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance& inst = scene.instances[i];
+    const Primitive& prim = scene.primitives[inst.primitive];
+    st.frames.push_back(frameTransforms(inst.world));
+    st.diagonals.push_back(instanceBounds(scene, inst).diagonal());
+    st.firstVertex.push_back(st.vertices);
+    st.vertices += prim.positions.size();
+    if (!settings.coherent) continue;
+    // Coherent groups: the vertices in the Morton order of their mesh-space positions (so a rigidly moved
+    // instance groups alike), ties broken by index, cut into groups of kCoherentGroup.
+    const size_t base = st.order.size();
+    const uint32_t nv = uint32_t(prim.positions.size());
+    Bounds mb;
+    for (const Vec3f& p : prim.positions)
+      for (int c = 0; c < 3; ++c) {
+        mb.lo[c] = std::min(mb.lo[c], double(p[c]));
+        mb.hi[c] = std::max(mb.hi[c], double(p[c]));
+      }
+    std::vector<std::pair<uint32_t, uint32_t>> keys(nv);
+    for (uint32_t v = 0; v < nv; ++v) keys[v] = {morton3(prim.positions[v], mb), v};
+    std::sort(keys.begin(), keys.end());
+    for (uint32_t v = 0; v < nv; ++v) st.order.push_back(keys[v].second);
+    for (uint32_t start = 0; start < nv; start += uint32_t(kCoherentGroup))
+      st.groups.push_back({uint32_t(i), uint32_t(base + start), uint32_t(std::min<size_t>(kCoherentGroup, nv - start)),
+                           uint32_t(start / kCoherentGroup)});
+  }
+  st.range = shardRange(st.vertices, settings.shard, settings.shards);
+  // Groups with no vertex in the shard are dropped; a group's vertices are never split by it, so a vertex's
+  // rays (and coefficients) do not depend on the shard.
+  std::vector<Group> kept;
+  for (const Group& g : st.groups)
+    for (uint32_t i = 0; i < g.count; ++i) {
+      const size_t gv = st.firstVertex[g.instance] + st.order[g.first + i];
+      if (gv >= st.range.first && gv < st.range.first + st.range.count) {
+        kept.push_back(g);
+        break;
+      }
+    }
+  st.groups.swap(kept);
+  st.groupCount = settings.coherent ? st.groups.size() : st.range.count;
+  return b;
+}
+
+Baker::~Baker() = default;
+
+void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObserver* observer) const {
+  const State& st = *state_;
+  const int nc = shCount(st.settings.bands);
+  *result = BakeResult();
+  result->bands = st.settings.bands;
+  result->coefficientCount = nc;
+  for (size_t i = 0; i < st.scene->instances.size(); ++i) {
+    const Instance& inst = st.scene->instances[i];
+    const Primitive& prim = st.scene->primitives[inst.primitive];
+    result->instances.push_back({inst.node, prim.mesh, prim.primitive, st.firstVertex[i], prim.positions.size()});
+  }
+  result->shard = st.range;
+  result->vertices = st.range.count;
+  result->coefficients.assign(st.range.count * nc, 0.0f);
+  result->rays = uint64_t(st.range.count) * uint64_t(st.settings.samples);
+  result->traceMemoryBytes = st.tracer->memoryBytes();
+  result->gramCondition = st.gramCondition;
+  if (progress) {
+    progress->raysDone = 0;
+    progress->raysTotal = result->rays;
+  }
+  const size_t n = size_t(st.samples->count);
+  std::atomic<size_t> unbakeable{0};
+  float* out = result->coefficients.data();
+  forEachGroup(st, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
+    traceGroup(st, st.traceOrder, setups, g.count, sc.rays, sc.occluded);
+    size_t failed = 0;
+    size_t done = 0;
+    for (uint32_t i = 0; i < g.count; ++i) {
+      if (!setups[i].inRange) continue;
+      ++done;
+      const size_t v = g.vertices[i];
+      float* dst = out + (st.firstVertex[g.instance] + v - st.range.first) * nc;
+      if (!setups[i].valid) {
+        std::fill(dst, dst + nc, 0.0f);
+        ++failed;
+        continue;
+      }
+      const uint8_t* occ = &sc.occluded[i * n];
+      projectVertex(st, setups[i], occ, sc.bits, sc.work, dst);
+      if (observer) {
+        sc.bySample.resize(n);
+        for (size_t k = 0; k < n; ++k) sc.bySample[k] = occ[st.positions[k]];
+        (*observer)(st.firstVertex[g.instance] + v, st.settings.frame == Frame::World ? setups[i].fw : setups[i].g,
+                    sc.bySample.data());
+      }
+    }
+    if (failed) unbakeable += failed;
+    if (progress) progress->raysDone += uint64_t(done) * n;
+  });
+  result->unbakeableVertices = unbakeable;
+}
+
+uint64_t Baker::traceOnly(bool plainOrder) const {
+  const State& st = *state_;
+  const TraceOrder& order = plainOrder ? st.plainOrder : st.traceOrder;
+  std::atomic<uint64_t> hits{0};
+  forEachGroup(st, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
+    hits += traceGroup(st, order, setups, g.count, sc.rays, sc.occluded);
+  });
+  return hits;
+}
+
+bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
+          BakeProgress* progress, const VisibilityObserver* observer) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
+  if (!baker) return false;
+  baker->run(result, progress, observer);
+  result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return true;
+}
+
+void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings) {
+  if (result.unbakeableVertices)
+    warnings->push_back(std::to_string(result.unbakeableVertices) +
+                        " vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer");
+}
+
+VertexRange shardRange(size_t vertices, int shard, int shards) {
+  if (shards < 1 || shard < 0 || shard >= shards) return {0, 0};
+  // floor(i V / n) = i q + floor(i r / n) with V = q n + r: no overflow.
+  const size_t n = size_t(shards), q = vertices / n, r = vertices % n;
+  auto cut = [&](int i) { return size_t(i) * q + (size_t(i) * r) / n; };
+  const size_t lo = cut(shard), hi = cut(shard + 1);
+  return {lo, hi - lo};
+}
+
+}  // namespace prt

@@ -1,0 +1,187 @@
+// bake.h - per-vertex shadowed diffuse transfer, projected into spherical harmonics.
+//
+// What is baked. At each vertex p with unit normal n, the transfer function is
+//     T(w) = V(w) max(0, n . w),
+// V(w) = 1 when a ray from p in direction w escapes the scene, else 0. No albedo and no 1/pi: a vertex that
+// sees the whole sky has t_0 = sqrt(pi)/2. T is projected with the standard or the optimal hemispherical
+// projection (hemisphere.h), in the SH convention of sh.h.
+//
+// How (the method is a pure function of scene, settings and seed, so the output is bit-identical for any
+// thread count and any run):
+//  1. One set of `samples` directions d_k about +z, cosine-weighted: the first `samples` points of the 2D
+//     Sobol sequence, Owen-scrambled with the seed, mapped by the concentric map and Malley's method
+//     (sampling.h). With the density p(w) = cos(theta)/pi, the Monte Carlo estimate of the standard
+//     projection in that frame is  b_i = (pi / N) sum_k V(d_k) Y_i(d_k),  so the table (pi/N) Y_i(d_k) is
+//     computed once and each vertex only sums the rows of its visible rays. The rows are kept in the order
+//     of step 2 (traceOrder) with the partial sums of every aligned block of 2^l of them (sum_tree.h), so a
+//     vertex's visible set, which in that order comes in runs, is summed as a few blocks (or, when it is
+//     more than half, its complement is subtracted from the total): on the bundled scenes 8.5-25 blocks a
+//     vertex on average at 256 samples instead of 27-62 rows, 20-63 at 1024 instead of 107-248.
+//  2. Each vertex gets its tangent frame G = [t b n] from its normal (sampling.h, tangentFrame), turned about
+//     n by an angle hashed from (seed, instance, vertex), which decorrelates neighbouring vertices' errors.
+//     The rays are G d_k in world space, traced vertex by vertex as incoherent rtcOccluded1M streams.
+//     A vertex's rays go into the stream in the Morton order of their sample points in the unit square
+//     (HemisphereSamples::traceOrder), so that each SIMD packet Embree forms from 16 consecutive rays
+//     leaves one origin within a small cone of directions (for 1024 samples a dyadic square of 1/64 of the
+//     square, by the net property of the Sobol set exactly 16 points). Visibility is stored by position
+//     in traceOrder whatever the order traced (sortRays off: sample index order), so the coefficients are
+//     bit-identical either way, and the bench measures 1.04-1.21x faster tracing at 1024 rays, 1.00-1.11x
+//     at 256 (README).
+//     Optionally (coherent = true) vertices are baked in groups instead: within each instance they are
+//     sorted along a Morton curve of their mesh-space positions and cut into groups of kCoherentGroup that
+//     share one angle, and a group's rays are traced sample-major ([sample][vertex]) as coherent streams,
+//     so consecutive rays leave nearby points in nearly the same direction. Each vertex's estimate is as
+//     good as with its own angle (neighbours' errors are correlated instead). On the machines measured so
+//     far this is slower than incoherent streams (README, Performance), so it is off by default.
+//  3. b_local -> optimal c_local = A_z^-1 b_local (double precision, A_z exact). The solve is linear, so it is
+//     folded into the table: for the optimal projection the rows are A_z^-1 (pi/N) Y(d_k), computed once,
+//     and the sum of step 1 gives c_local directly (no solve per vertex; equal to solving each vertex's
+//     b_local up to rounding, about 2e-7 of the largest coefficient at 8 bands). Then the SH rotation M(G)
+//     takes the coefficients from the tangent frame to the output frame (sh.h, shRotate).
+//
+// Frames. `world`: glTF world coordinates. `mesh`: the coordinates of the primitive's POSITION and NORMAL
+// attributes; when the node's world matrix W has scale or shear, its rotation part Q (W = Q S, polar
+// decomposition) maps mesh directions to world directions, and a mirroring W (det < 0) gives an improper Q,
+// handled by the parity of the SH. The tangent frame is built from Q^T n_world, so a rigidly moved
+// instance traces exactly the moved rays of the unmoved one.
+//
+// Ray origins are p + n * (originOffset * D + 2^-20 * max_i |p_i|), with D the world bounding-box diagonal
+// of the vertex's own instance: relative to the object's size (not the scene's, so a small object on a huge
+// ground plane keeps a small offset), plus 8 float ulps of the position's magnitude far from the origin.
+// The origin also moves by the same distance along the tangent direction towards the centroids of the
+// vertex's triangles, off the planes of neighbouring faces through the vertex (box corners, split-normal
+// creases, objects resting on a floor): rays along those planes are then decided robustly, not by rounding.
+//
+// Vertices that cannot be baked (on no triangle of their primitive, whose triangles are the non-degenerate
+// ones, with a zero or non-finite normal, or of an instance whose transform is singular) get all-zero
+// coefficients and are counted in BakeResult::unbakeableVertices.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "prt/scene/scene.h"
+
+namespace prt {
+
+enum class Projection { Optimal, Standard };
+// Sobol: the scrambled Sobol set of step 1. Random: independent uniform random points instead (hashed
+// from the seed), i.e. plain Monte Carlo cosine sampling, for comparisons of the error per ray.
+enum class Sampler { Sobol, Random };
+enum class Frame { Mesh, World };
+
+const char* toString(Projection p);
+const char* toString(Frame f);
+const char* toString(Sampler s);
+
+// Every setting of a bake, with its default. The CLI and the manifest use these names.
+struct BakeSettings {
+  int bands = 3;             // 1..kMaxBands; bands^2 coefficients
+  int samples = 1024;        // rays per vertex, 1..kMaxSamples (the sum tree: < 16 samples bands^2 bytes)
+  Projection projection = Projection::Optimal;
+  Frame frame = Frame::Mesh;
+  uint64_t seed = 0;
+  int threads = 0;           // 0: all cores. Never changes the result.
+  int scene = -1;            // glTF scene; -1: the file's default scene, else scene 0
+  double originOffset = 1e-5;  // ray origin offset, relative to the instance's size (see above)
+  bool coherent = false;       // group neighbouring vertices for coherent rays (see above)
+  bool sortRays = true;        // trace a vertex's rays in traceOrder (see above); never changes the result
+  Sampler sampler = Sampler::Sobol;
+  double regularization = 0.0; // lambda > 0: regularised optimal projection (A + lambda I)^-1 b (hemisphere.h)
+  int shard = 0, shards = 1;   // bake only shard `shard` of `shards` (shardRange); never changes a value
+};
+constexpr int kCoherentGroup = 16;
+constexpr int kMaxSamples = 1 << 20;
+
+// An empty string if the settings are valid, else what is wrong with them, naming the setting by its
+// `prtbake bake` option.
+std::string validateSettings(const BakeSettings& s);
+
+// Progress counters, updated by the bake's worker threads and read by any other thread.
+struct BakeProgress {
+  std::atomic<uint64_t> raysDone{0};
+  std::atomic<uint64_t> raysTotal{0};
+};
+
+// Sharding: the scene's vertices (in instance order) are cut into `shards` contiguous ranges of equal size
+// (within one vertex): shard i is [floor(i V / n), floor((i + 1) V / n)). Every vertex traces the same number
+// of rays, so equal vertex counts are equal ray counts. A vertex's coefficients depend only on the scene,
+// the settings and its (instance, vertex) index, never on the shard, so concatenating the shards' buffers
+// in order gives exactly the single-machine buffer.
+struct VertexRange {
+  size_t first = 0, count = 0;
+};
+VertexRange shardRange(size_t vertices, int shard, int shards);  // (shard.cpp)
+
+struct InstanceRange {
+  int node = -1, mesh = -1, primitive = -1;
+  size_t firstVertex = 0, vertexCount = 0;
+};
+
+struct BakeResult {
+  int bands = 0;
+  int coefficientCount = 0;            // bands^2
+  std::vector<float> coefficients;     // [vertex][coefficient], vertices in instance order (shard only)
+  std::vector<InstanceRange> instances;
+  size_t vertices = 0;                 // baked vertices (the shard's)
+  VertexRange shard;                   // the baked range of the scene's vertices (all of them unless sharded)
+  uint64_t rays = 0;
+  double seconds = 0.0;                // wall time of tracing and projection
+  size_t unbakeableVertices = 0;
+  size_t traceMemoryBytes = 0;         // Embree's own allocations (geometry and BVH)
+  double gramCondition = 0.0;          // condition number of A_z at this band count
+};
+
+// The fixed direction set and its SH table (step 1 above), exposed for tests and tools.
+struct HemisphereSamples {
+  int bands = 0, count = 0;
+  std::vector<float> directions;  // 3 per sample, unit, z > 0
+  std::vector<double> table;      // [sample][coefficient] = (pi / count) Y_i(d_k)
+  // The sample indices sorted by the Morton code of their points in the unit square (ties by index): the
+  // order in which a vertex's rays are traced when BakeSettings::sortRays is set, and the order of the
+  // projection's sum tree (step 1). Nearby points of the square map to nearby directions (the concentric
+  // map is continuous and low-distortion).
+  std::vector<uint32_t> traceOrder;
+  HemisphereSamples(int bands, int count, uint64_t seed, Sampler sampler = Sampler::Sobol);
+};
+
+// An optional observer of each baked vertex's traced visibility (projection_error.h uses it): called from
+// the worker threads, for every bakeable vertex, with its global vertex index, the rotation from its
+// tangent frame to the output frame (row-major 3x3, the columns are t, b, n), and occluded[k] (0 or 1) for
+// sample k of HemisphereSamples(bands, samples, seed, sampler).
+using VisibilityObserver = std::function<void(size_t vertex, const double frame[3][3], const uint8_t* occluded)>;
+
+// Bakes every vertex of every instance. Returns false with *error set if the tracer cannot be built or
+// the settings are invalid. progress and observer may be null.
+bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
+          BakeProgress* progress = nullptr, const VisibilityObserver* observer = nullptr);
+
+// The same bake in two steps, so that preparation (acceleration structure, sample tables, Gram inverse,
+// vertex groups) and the run can be timed apart, and so that a benchmark can trace exactly the bake's rays
+// without the projection. The scene must outlive the Baker.
+class Baker {
+ public:
+  static std::unique_ptr<Baker> create(const Scene& scene, const BakeSettings& settings, std::string* error);
+  ~Baker();
+  // The bake proper: trace, project, rotate, store. observer may be null.
+  void run(BakeResult* result, BakeProgress* progress = nullptr, const VisibilityObserver* observer = nullptr) const;
+  // Only generate and trace the rays run() would trace (same origins, directions, order and streams);
+  // returns the number of occluded rays. plainOrder: each vertex's rays in sample index order instead of
+  // the bake's own order (BakeSettings::sortRays), the plain strategy. For benchmarks.
+  uint64_t traceOnly(bool plainOrder = false) const;
+
+  struct State;
+
+ private:
+  Baker() = default;
+  std::unique_ptr<State> state_;
+};
+
+// The bake's own findings (unbakeable vertices), appended to the loader's warnings.
+void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings);
+
+}  // namespace prt

@@ -1,0 +1,145 @@
+// trace.cpp - see trace.h. The only translation unit that includes Embree.
+#include "prt/bake/trace.h"
+
+#include <embree3/rtcore.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstddef>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+namespace prt {
+
+static_assert(sizeof(Ray) == sizeof(RTCRay), "prt::Ray must match RTCRay");
+static_assert(offsetof(Ray, orgX) == offsetof(RTCRay, org_x) && offsetof(Ray, tnear) == offsetof(RTCRay, tnear) &&
+                  offsetof(Ray, dirX) == offsetof(RTCRay, dir_x) && offsetof(Ray, time) == offsetof(RTCRay, time) &&
+                  offsetof(Ray, tfar) == offsetof(RTCRay, tfar) && offsetof(Ray, mask) == offsetof(RTCRay, mask) &&
+                  offsetof(Ray, id) == offsetof(RTCRay, id) && offsetof(Ray, flags) == offsetof(RTCRay, flags),
+              "prt::Ray layout must match RTCRay");
+static_assert(alignof(RTCRay) <= 16, "RTCRay alignment");
+
+
+struct Tracer::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  std::string error;
+  std::atomic<long long> memory{0};
+  std::atomic<long long> peakMemory{0};
+  std::vector<int> geometryInstance;  // Embree geometry id -> instance index (for intersect)
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+namespace {
+void deviceError(void* user, RTCError code, const char* message) {
+  auto* impl = static_cast<Tracer::Impl*>(user);
+  if (impl->error.empty()) impl->error = std::string("Embree error ") + std::to_string(int(code)) + ": " + (message ? message : "");
+}
+bool memoryMonitor(void* user, ssize_t bytes, bool /*post*/) {
+  auto* impl = static_cast<Tracer::Impl*>(user);
+  const long long now = impl->memory.fetch_add(bytes) + bytes;
+  long long peak = impl->peakMemory.load();
+  while (now > peak && !impl->peakMemory.compare_exchange_weak(peak, now)) {
+  }
+  return true;
+}
+}  // namespace
+
+std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::string* error) {
+  std::unique_ptr<Tracer> t(new Tracer());
+  t->impl_ = std::make_unique<Impl>();
+  Impl& impl = *t->impl_;
+  const std::string config = "threads=" + std::to_string(threads > 0 ? threads : 0) + ",verbose=0";
+  impl.device = rtcNewDevice(config.c_str());
+  if (!impl.device) {
+    *error = "cannot create the Embree device (error " + std::to_string(int(rtcGetDeviceError(nullptr))) + ")";
+    return nullptr;
+  }
+  rtcSetDeviceErrorFunction(impl.device, deviceError, &impl);
+  rtcSetDeviceMemoryMonitorFunction(impl.device, memoryMonitor, &impl);
+  impl.scene = rtcNewScene(impl.device);
+  rtcSetSceneBuildQuality(impl.scene, RTC_BUILD_QUALITY_HIGH);
+  rtcSetSceneFlags(impl.scene, RTC_SCENE_FLAG_NONE);
+
+  for (const Instance& inst : scene.instances) {
+    const Primitive& prim = scene.primitives[inst.primitive];
+    const size_t nt = prim.triangles.size() / 3;
+    if (nt == 0) continue;
+    RTCGeometry geom = rtcNewGeometry(impl.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    // Embree pads buffers it allocates itself, as its SSE vertex loads need.
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                          3 * sizeof(float), prim.positions.size()));
+    auto* idx = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), nt));
+    if (!v || !idx) {
+      rtcReleaseGeometry(geom);
+      *error = impl.error.empty() ? "Embree could not allocate geometry buffers" : impl.error;
+      return nullptr;
+    }
+    for (size_t i = 0; i < prim.positions.size(); ++i) {
+      const Vec3f& p = prim.positions[i];
+      const Vec3d w = inst.world.transformPoint({p[0], p[1], p[2]});
+      // Embree traces coordinates up to FLT_LARGE (1.8e18) only: beyond, and for an overflowing transform
+      // (inf), its rays would silently miss.
+      if (!(std::abs(w[0]) <= kMaxTraceCoordinate && std::abs(w[1]) <= kMaxTraceCoordinate && std::abs(w[2]) <= kMaxTraceCoordinate)) {
+        rtcReleaseGeometry(geom);
+        char at[96];
+        std::snprintf(at, sizeof at, "(%.6g, %.6g, %.6g)", w[0], w[1], w[2]);
+        *error = "node " + std::to_string(inst.node) + ": vertex " + std::to_string(i) + " of its mesh is at " + at +
+                 " in world space, beyond the +-1e18 that can be traced";
+        return nullptr;
+      }
+      v[3 * i] = float(w[0]);
+      v[3 * i + 1] = float(w[1]);
+      v[3 * i + 2] = float(w[2]);
+    }
+    std::memcpy(idx, prim.triangles.data(), nt * 3 * sizeof(unsigned));
+    rtcCommitGeometry(geom);
+    impl.geometryInstance.push_back(int(&inst - scene.instances.data()));  // ids are assigned in order
+    rtcAttachGeometry(impl.scene, geom);
+    rtcReleaseGeometry(geom);
+    t->triangles_ += nt;
+  }
+  rtcCommitScene(impl.scene);
+  if (!impl.error.empty()) {
+    *error = impl.error;
+    return nullptr;
+  }
+  return t;
+}
+
+Tracer::~Tracer() = default;
+
+void Tracer::occluded(Ray* rays, size_t count, bool coherent) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  rtcOccluded1M(impl_->scene, &ctx, reinterpret_cast<RTCRay*>(rays), static_cast<unsigned>(count), sizeof(Ray));
+}
+
+Tracer::Hit Tracer::intersect(const Ray& ray) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  std::memcpy(&rh.ray, &ray, sizeof(RTCRay));
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &ctx, &rh);
+  Hit h;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID || rh.hit.geomID >= impl_->geometryInstance.size()) return h;
+  h.instance = impl_->geometryInstance[rh.hit.geomID];
+  h.triangle = rh.hit.primID;
+  h.u = rh.hit.u;
+  h.v = rh.hit.v;
+  h.t = rh.ray.tfar;
+  return h;
+}
+
+size_t Tracer::memoryBytes() const { return static_cast<size_t>(std::max(0LL, impl_->peakMemory.load())); }
+
+}  // namespace prt

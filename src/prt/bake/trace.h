@@ -1,0 +1,70 @@
+// trace.h - occlusion queries against a Scene, with Embree 3 (the only file that includes Embree is
+// trace.cpp).
+//
+// All instances are flattened to world space into one Embree scene (one triangle geometry per instance)
+// built at RTC_BUILD_QUALITY_HIGH. Backface culling is off in Embree's default build, so every triangle
+// occludes whichever side is hit. Rays are traced as streams (rtcOccluded1M) with the incoherent flag,
+// the fastest plain strategy measured for hemisphere rays (see the README, Performance).
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include "prt/scene/scene.h"
+
+namespace prt {
+
+// Binary-compatible with Embree 3's RTCRay (checked by static_asserts in trace.cpp), so a stream of Rays
+// is handed to Embree without copying. After Tracer::occluded, tfar is -infinity for an occluded ray.
+struct Ray {
+  float orgX, orgY, orgZ, tnear;
+  float dirX, dirY, dirZ, time;
+  float tfar;
+  unsigned mask, id, flags;
+};
+
+// The largest world coordinate traced: Embree handles coordinates up to FLT_LARGE (1.8e18) only, and
+// beyond, its rays silently miss or (a ray origin) trip its assertions. Scene vertices and ray origins
+// (the preview's camera) must stay within +-kMaxTraceCoordinate.
+constexpr double kMaxTraceCoordinate = 1e18;
+
+class Tracer {
+ public:
+  // Builds the acceleration structure. threads: 0 = all cores. On failure returns null and sets *error
+  // (among others: a world-space vertex coordinate beyond +-1e18, which Embree cannot trace).
+  static std::unique_ptr<Tracer> build(const Scene& scene, int threads, std::string* error);
+  ~Tracer();
+  Tracer(const Tracer&) = delete;
+  Tracer& operator=(const Tracer&) = delete;
+
+  // Tests rays[0 .. count) for occlusion in [tnear, tfar]; thread-safe. coherent: the stream holds
+  // bundles of similar rays (Embree's RTC_INTERSECT_CONTEXT_FLAG_COHERENT), else incoherent rays.
+  void occluded(Ray* rays, size_t count, bool coherent = false) const;
+  // Embree sets tfar to -inf on occlusion and leaves it alone otherwise; a ray's tfar is >= tnear >= 0.
+  static bool isOccluded(const Ray& r) { return r.tfar < 0.0f; }
+
+  // Closest hit of one ray in [tnear, tfar] (primary rays of the preview renderer); thread-safe.
+  // instance: index into Scene::instances, -1 on a miss; triangle: index into that primitive's triangles
+  // (3 indices each); (u, v): barycentrics, the hit point is (1 - u - v) p0 + u p1 + v p2; t: ray distance.
+  struct Hit {
+    int instance = -1;
+    unsigned triangle = 0;
+    float u = 0.0f, v = 0.0f, t = 0.0f;
+  };
+  Hit intersect(const Ray& ray) const;
+
+  size_t triangleCount() const { return triangles_; }
+  // Bytes of Embree geometry buffers and BVH, as reported by the memory monitor during the build.
+  size_t memoryBytes() const;
+
+  struct Impl;  // Embree state, defined in trace.cpp
+
+ private:
+  Tracer() = default;
+  std::unique_ptr<Impl> impl_;
+  size_t triangles_ = 0;
+};
+
+}  // namespace prt

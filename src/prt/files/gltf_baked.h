@@ -1,0 +1,58 @@
+// gltf_baked.h - the baked glTF: a copy of the input scene with the transfer as vertex attributes.
+//
+// Every baked primitive gets the attributes _PRT_SH0, _PRT_SH1, ...: float accessors of type VEC4 holding
+// coefficients 4k .. 4k+3, the last one VEC3, VEC2 or SCALAR when bands^2 is not a multiple of 4 (3 bands:
+// _PRT_SH0 = t0..t3, _PRT_SH1 = t4..t7, _PRT_SH2 = t8), one accessor per vertex of the primitive's POSITION
+// accessor, in its order. The conventions go in asset.extras.prtbake; each baked primitive's extras.prtbake
+// names its instance in the manifest. Everything is documented in the README ("Baked glTF").
+//
+// A mesh used by several nodes is duplicated per baked node (each placement has its own shadows); the copy
+// shares every accessor of the original but the _PRT_ ones. Everything else survives as it was in the
+// input JSON (materials, textures, samplers, animations, skins, cameras, extras and extensions): the
+// writer edits the input's own JSON. All buffers are gathered into one (the .glb's BIN chunk, or a data:
+// URI in a .gltf), external and data: images become bufferView images, so the output is self-contained.
+//
+// A node with EXT_mesh_gpu_instancing is expanded: each GPU instance has its own transfer, so it becomes an
+// ordinary child node (its TRANSLATION/ROTATION/SCALE as the child's TRS, extras.prtbake naming the parent
+// and the GPU instance) with its own mesh copy; the parent keeps its transform, loses mesh and extension.
+//
+// A baked glTF baked again has its _PRT_SH attributes replaced in place: the previous transfer's accessors and
+// views that nothing else uses are reused for the new attributes of the same name (bytes too when the size
+// is the same), so re-baking does not grow the file and the same settings write the very file they read.
+//
+// Compressed geometry is written uncompressed: EXT_meshopt_compression views are decoded (gltf_decode.h)
+// and written as ordinary views; KHR_draco_mesh_compression primitives get every attribute the extension
+// names, and their indices, decoded into plain accessors. The extensions are then removed from the objects
+// and from extensionsUsed/extensionsRequired. Decoded NORMAL/TANGENT of meshopt views are rewritten as unit
+// float vectors (quantizers leave them unnormalized, which plain glTF forbids).
+//
+// tinygltf is not used (and not in this header): the writer works on the JSON with nlohmann-json.
+#pragma once
+
+#include <string>
+
+#include "prt/bake/bake.h"
+#include "prt/gltf/gltf_loader.h"
+#include "prt/scene/scene.h"
+
+namespace prt {
+
+struct BakedGltfInput {
+  const std::string& inputPath;  // the .gltf/.glb that was baked
+  const Scene& scene;            // as loaded from it
+  const BakeSettings& settings;
+  const BakeResult& result;      // a whole (unsharded) bake of scene
+  const LoadLimits& limits;      // for the input's external buffers and images
+};
+
+// Names ending in .glb or .gltf (case-insensitive).
+bool isBakedGltfPath(const std::string& path);
+
+// The baked glTF's bytes for outputPath (.glb: binary; .gltf: JSON with one data: URI buffer). Returns false
+// with *error naming the file and the problem. Writes nothing: the pipeline writes it with the manifest.
+bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std::string* bytes, std::string* error);
+
+// The attribute names of a bake with `coefficients` coefficients per vertex, and each one's component count.
+std::vector<std::pair<std::string, int>> prtAttributes(int coefficients);
+
+}  // namespace prt

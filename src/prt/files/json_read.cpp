@@ -1,0 +1,91 @@
+// json_read.cpp - see json_read.h.
+#include "prt/files/json_read.h"
+
+#include <cstdint>
+#include <stdexcept>
+
+namespace prt {
+namespace jsonread {
+
+namespace {
+std::string name(const std::string& where, const char* key) { return (where.empty() ? "" : where + ".") + key; }
+// The value as written, short, valid UTF-8 (for the message).
+std::string shown(const json& v) {
+  std::string s = v.dump(-1, ' ', false, json::error_handler_t::replace);
+  return s.size() > 40 ? s.substr(0, 37) + "..." : s;
+}
+}  // namespace
+
+const json& field(const json& o, const std::string& where, const char* key) {
+  if (!o.is_object()) throw std::runtime_error((where.empty() ? "the document" : where) + " is not an object");
+  const auto it = o.find(key);
+  if (it == o.end()) throw std::runtime_error(name(where, key) + " is missing");
+  return *it;
+}
+
+int64_t integer(const json& o, const std::string& where, const char* key, int64_t lo, int64_t hi) {
+  const json& v = field(o, where, key);
+  bool ok = v.is_number_integer();
+  int64_t x = 0;
+  if (ok && v.is_number_unsigned()) {
+    const uint64_t u = v.get<uint64_t>();
+    ok = u <= uint64_t(INT64_MAX);
+    x = int64_t(u);
+  } else if (ok) {
+    x = v.get<int64_t>();
+  }
+  if (!ok || x < lo || x > hi)
+    throw std::runtime_error(name(where, key) + " " + shown(v) + " is not an integer in [" + std::to_string(lo) + ", " +
+                             std::to_string(hi) + "]");
+  return x;
+}
+
+uint64_t unsignedInteger(const json& o, const std::string& where, const char* key, uint64_t hi) {
+  const json& v = field(o, where, key);
+  if (!v.is_number_unsigned() || v.get<uint64_t>() > hi)
+    throw std::runtime_error(name(where, key) + " " + shown(v) + " is not an integer in [0, " + std::to_string(hi) + "]");
+  return v.get<uint64_t>();
+}
+
+double nonNegative(const json& o, const std::string& where, const char* key) {
+  const json& v = field(o, where, key);
+  if (!v.is_number() || !(v.get<double>() >= 0.0)) throw std::runtime_error(name(where, key) + " " + shown(v) + " is not a number >= 0");
+  return v.get<double>();
+}
+
+bool boolean(const json& o, const std::string& where, const char* key) {
+  const json& v = field(o, where, key);
+  if (!v.is_boolean()) throw std::runtime_error(name(where, key) + " " + shown(v) + " is not true or false");
+  return v.get<bool>();
+}
+
+std::string text(const json& o, const std::string& where, const char* key) {
+  const json& v = field(o, where, key);
+  if (!v.is_string()) throw std::runtime_error(name(where, key) + " " + shown(v) + " is not a string");
+  return v.get<std::string>();
+}
+
+std::string oneOf(const json& o, const std::string& where, const char* key, std::initializer_list<const char*> allowed) {
+  const json& v = field(o, where, key);
+  std::string list;
+  for (const char* a : allowed) {
+    if (v.is_string() && v.get<std::string>() == a) return a;
+    list += (list.empty() ? "\"" : " or \"") + std::string(a) + "\"";
+  }
+  throw std::runtime_error(name(where, key) + " " + shown(v) + " is not " + list);
+}
+
+std::vector<std::string> strings(const json& o, const std::string& where, const char* key) {
+  const json& v = field(o, where, key);
+  std::vector<std::string> list;
+  bool ok = v.is_array();
+  for (const json& w : ok ? v : json::array()) {
+    ok = ok && w.is_string();
+    if (ok) list.push_back(w.get<std::string>());
+  }
+  if (!ok) throw std::runtime_error(name(where, key) + " is not an array of strings");
+  return list;
+}
+
+}  // namespace jsonread
+}  // namespace prt

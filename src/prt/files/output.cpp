@@ -1,0 +1,437 @@
+// output.cpp - see output.h.
+#include "prt/files/output.h"
+
+#include <nlohmann/json.hpp>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "prt/scene/input_file.h"
+#include "prt/files/json_read.h"
+#include "prt/math/sh.h"
+
+namespace prt {
+
+namespace {
+using nlohmann::json;
+
+std::string fileName(const std::string& path) {
+  const size_t s = path.find_last_of('/');
+  return s == std::string::npos ? path : path.substr(s + 1);
+}
+std::string dirName(const std::string& path) {
+  const size_t s = path.find_last_of('/');
+  return s == std::string::npos ? std::string() : path.substr(0, s + 1);
+}
+
+// A file beside the destination (so that the rename stays on one file system), unique per process and per
+// file of one write: PATH.TAG-PID, or, where that name would pass the file system's limit on a name
+// (NAME_MAX bytes), the destination's name cut short and the file's index added, so that two cut names of
+// one write cannot meet (a destination name may be up to NAME_MAX itself).
+std::string sidePath(const std::string& path, const char* tag, size_t index, const std::string& pid) {
+  std::string suffix = "." + std::string(tag) + "-" + pid;
+  const std::string base = fileName(path);
+  if (base.size() + suffix.size() <= size_t(NAME_MAX)) return path + suffix;
+  suffix += "-" + std::to_string(index);
+  return dirName(path) + base.substr(0, size_t(NAME_MAX) - suffix.size()) + suffix;
+}
+}  // namespace
+
+bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* error) {
+  for (const FileContent& f : files)
+    if (f.path.empty() || f.path.back() == '/') {
+      *error = "\"" + f.path + "\": not a file name";
+      return false;
+    }
+  // Two outputs with one name (e.g. --gltf OUT.bin): refuse rather than let one silently replace the other.
+  {
+    std::vector<std::string> paths;
+    for (const FileContent& f : files) paths.push_back(f.path);
+    *error = doubledOutputProblem(paths);
+    if (!error->empty()) return false;
+  }
+  // A destination that is a directory is refused before anything is written, so that a rename cannot fail
+  // on it halfway.
+  for (const FileContent& f : files) {
+    struct stat st;
+    if (::lstat(f.path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+      *error = f.path + ": cannot write the output: it is a directory";
+      return false;
+    }
+  }
+  const std::string pid = std::to_string(::getpid());
+  std::vector<std::string> temps;
+  auto cleanup = [&] {
+    for (const std::string& t : temps)
+      if (!t.empty()) std::remove(t.c_str());
+  };
+  for (size_t k = 0; k < files.size(); ++k) {
+    const std::string tmp = sidePath(files[k].path, "tmp", k, pid);
+    temps.push_back(tmp);
+    // Plain POSIX calls: one write of the whole content (looping only on a short write), no stdio buffer.
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd < 0) {
+      *error = files[k].path + ": cannot write (" + std::strerror(errno) + ")";
+      temps.pop_back();
+      cleanup();
+      return false;
+    }
+    int err = 0;
+    for (size_t done = 0; done < files[k].size;) {
+      const ssize_t w = ::write(fd, files[k].data + done, files[k].size - done);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) {
+        err = w < 0 ? errno : EIO;
+        break;
+      }
+      done += size_t(w);
+    }
+    if (::close(fd) != 0 && err == 0) err = errno;
+    if (err != 0) {
+      *error = files[k].path + ": cannot write (" + std::strerror(err) + ")";
+      cleanup();
+      return false;
+    }
+  }
+  // The previous outputs are kept as hard links until every file is in place, so that a rename failing
+  // halfway (a full or read-only directory, a permission) restores them all: the set is replaced whole or
+  // not at all. (Where hard links are impossible, that file is replaced without a way back.)
+  // Renames are serialised with any other prtbake replacing files in the manifest's folder (an exclusive
+  // flock on the folder), so that two processes writing one output at once leave one complete set, the
+  // later one's, never one's OUT.bin with the other's OUT.json. Without the lock (a file system that has
+  // none), the write goes on unserialised.
+  const std::string lockDir = dirName(files.back().path);
+  const int lockFd = ::open(lockDir.empty() ? "." : lockDir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (lockFd >= 0)
+    while (::flock(lockFd, LOCK_EX) != 0 && errno == EINTR) {
+    }
+  struct Unlock {
+    int fd;
+    ~Unlock() {
+      if (fd >= 0) ::close(fd);  // releases the lock
+    }
+  } unlock{lockFd};
+  std::vector<std::string> backups(files.size());
+  std::vector<bool> existed(files.size(), false);  // a file was at the destination (a failure keeps it)
+  auto dropBackups = [&] {
+    for (std::string& b : backups)
+      if (!b.empty()) ::unlink(b.c_str());
+  };
+  for (size_t k = 0; k < files.size(); ++k) {
+    // Under the lock, what is there now decides (another writer may have created or replaced it since).
+    // The link is tried first (a replaced output: one call), a stale backup of the same name (left by a
+    // killed process of this pid) removed when it is in the way, or when there is nothing to back up.
+    const std::string b = sidePath(files[k].path, "prev", k, pid);
+    int linked = ::link(files[k].path.c_str(), b.c_str());
+    if (linked != 0 && errno == EEXIST) {
+      ::unlink(b.c_str());
+      linked = ::link(files[k].path.c_str(), b.c_str());
+    } else if (linked != 0 && errno == ENOENT) {
+      ::unlink(b.c_str());
+      errno = ENOENT;
+    }
+    if (linked == 0) {
+      backups[k] = b;
+      existed[k] = true;
+    } else {
+      existed[k] = errno != ENOENT;
+    }
+  }
+  for (size_t k = 0; k < files.size(); ++k) {
+    if (std::rename(temps[k].c_str(), files[k].path.c_str()) != 0) {
+      *error = files[k].path + ": cannot rename the finished file into place (" + std::strerror(errno) + ")";
+      std::string kept;
+      for (size_t j = 0; j < k; ++j) {
+        if (!backups[j].empty()) {
+          if (std::rename(backups[j].c_str(), files[j].path.c_str()) == 0) {
+            backups[j].clear();
+          } else {
+            // The previous file could not be put back: its copy stays, named in the message.
+            kept += (kept.empty() ? "" : ", ") + backups[j] + " (the previous " + files[j].path + ")";
+            backups[j].clear();
+          }
+        } else if (!existed[j]) {
+          ::unlink(files[j].path.c_str());
+        }
+      }
+      if (!kept.empty()) *error += "; the previous files could not all be restored, kept as " + kept;
+      cleanup();
+      dropBackups();
+      return false;
+    }
+    temps[k].clear();
+  }
+  dropBackups();
+  return true;
+}
+
+std::string outputsWritableProblem(const std::vector<std::string>& outputs) {
+  for (const std::string& o : outputs) {
+    if (o.empty() || o.back() == '/') return "\"" + o + "\": not a file name";
+    struct stat st;
+    if (::lstat(o.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return o + ": cannot write the output: it is a directory";
+    const std::string dir = dirName(o).empty() ? std::string(".") : dirName(o);
+    // With the effective ids and capabilities, as the write will have (access(2) uses the real ones). Where
+    // that check is unavailable or unsure (kernels before 5.8 check the real ids; a seccomp filter may
+    // refuse faccessat2), creating a file decides, as the write will.
+    if (::faccessat(AT_FDCWD, dir.c_str(), W_OK | X_OK, AT_EACCESS) != 0) {
+      const int e = errno;
+      if (e == ENOENT || e == ENOTDIR || e == EROFS || e == ENAMETOOLONG || e == ELOOP)
+        return o + ": cannot write into the folder " + dir + " (" + std::strerror(e) + ")";
+      const std::string probe = sidePath(o, "probe", 0, std::to_string(::getpid()));
+      const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+      if (fd < 0 && errno != EEXIST) return o + ": cannot write into the folder " + dir + " (" + std::strerror(errno) + ")";
+      if (fd >= 0) {
+        ::close(fd);
+        ::unlink(probe.c_str());
+      }
+    }
+  }
+  return std::string();
+}
+
+std::string doubledOutputProblem(const std::vector<std::string>& outputs) {
+  for (size_t a = 0; a < outputs.size(); ++a)
+    for (size_t b = a + 1; b < outputs.size(); ++b)
+      if (sameFileName(outputs[a], outputs[b])) return outputs[a] + ": two outputs would be written to this one file";
+  return std::string();
+}
+
+bool sameFileName(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return std::filesystem::absolute(a, ec).lexically_normal() == std::filesystem::absolute(b, ec).lexically_normal();
+}
+
+std::string outputClobbersInput(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {
+  for (const std::string& o : outputs)
+    for (const std::string& i : inputs) {
+      std::error_code ec;
+      if (std::filesystem::equivalent(o, i, ec) && !ec)
+        return o + ": is one of the files this command reads" + (o == i ? std::string() : " (" + i + ")") +
+               "; refusing to overwrite it";
+    }
+  return std::string();
+}
+
+std::string manifestNameProblem(const std::string& manifestPath) {
+  const std::string name = fileName(bufferPathFor(manifestPath));
+  try {
+    (void)json(name).dump();  // throws on bytes that are not UTF-8
+  } catch (const json::exception&) {
+    return manifestPath + ": the buffer's name " + name + " is not UTF-8, which the manifest (JSON) cannot record; choose a UTF-8 name";
+  }
+  return std::string();
+}
+
+std::string bufferPathFor(const std::string& manifestPath) {
+  if (manifestPath.size() > 5 && manifestPath.compare(manifestPath.size() - 5, 5, ".json") == 0)
+    return manifestPath.substr(0, manifestPath.size() - 5) + ".bin";
+  return manifestPath + ".bin";
+}
+
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
+               const BakeResult& result, const std::vector<std::string>& warnings, std::string* error) {
+  return writeBake(manifestPath, inputName, settings, result, warnings, BakeWriteExtras(), error);
+}
+
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
+               const BakeResult& result, const std::vector<std::string>& warnings, const BakeWriteExtras& extras,
+               std::string* error) {
+  static_assert(sizeof(float) == 4, "float32");
+  const uint32_t probe = 1;
+  unsigned char first;
+  std::memcpy(&first, &probe, 1);
+  if (first != 1) {
+    *error = "big-endian hosts are not supported";
+    return false;
+  }
+  const std::string binPath = bufferPathFor(manifestPath);
+  *error = manifestNameProblem(manifestPath);
+  if (!error->empty()) return false;
+  const size_t bytes = result.coefficients.size() * sizeof(float);
+
+  json j;
+  j["format"] = "prtbake-transfer";
+  j["version"] = kManifestVersion;
+  j["generator"] = std::string("prtbake ") + PRTBAKE_VERSION;
+  j["input"] = inputName;
+  j["basis"] = {{"type", "real-sh"}, {"phase", "condon-shortley"}, {"index", "l*(l+1)+m"}, {"normalization", "orthonormal"}};
+  j["bands"] = result.bands;
+  j["coefficients"] = result.coefficientCount;
+  j["channels"] = 1;
+  j["quantity"] = "shadowed-diffuse-transfer";
+  j["projection"] = toString(settings.projection);
+  j["frame"] = toString(settings.frame);
+  j["samples"] = settings.samples;
+  j["seed"] = settings.seed;
+  j["originOffset"] = settings.originOffset;
+  j["scene"] = settings.scene;
+  j["sampler"] = toString(settings.sampler);
+  j["coherent"] = settings.coherent;
+  if (settings.regularization > 0.0) j["regularization"] = settings.regularization;
+  j["buffer"] = {{"uri", fileName(binPath)},
+                 {"byteLength", bytes},
+                 {"componentType", "float32"},
+                 {"layout", "vertex-major: [vertex][channel][coefficient], little-endian"}};
+  json inst = json::array();
+  for (const InstanceRange& r : result.instances)
+    inst.push_back({{"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}, {"firstVertex", r.firstVertex},
+                    {"vertexCount", r.vertexCount}});
+  j["instances"] = inst;
+  j["stats"] = {{"vertices", result.vertices}, {"rays", result.rays}, {"seconds", result.seconds},
+                {"unbakeableVertices", result.unbakeableVertices}};
+  j["warnings"] = warnings;
+  if (extras.shard) {
+    const ShardInfo& sh = *extras.shard;
+    j["shard"] = {{"index", sh.index},           {"count", sh.count},
+                  {"firstVertex", sh.firstVertex}, {"vertexCount", sh.vertexCount},
+                  {"sceneVertices", sh.sceneVertices}, {"scene", sh.scene},
+                  {"sceneDigest", sh.sceneDigest}, {"sceneWarnings", sh.sceneWarnings}};
+  }
+  const std::string text = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+  std::vector<FileContent> files{FileContent(binPath, reinterpret_cast<const char*>(result.coefficients.data()), bytes)};
+  files.insert(files.end(), extras.files.begin(), extras.files.end());
+  files.emplace_back(manifestPath, text);
+  return writeFilesAtomically(files, error);
+}
+
+bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error) {
+  *out = BakeFiles();
+  *error = inputFileProblem(manifestPath, "a manifest");
+  if (!error->empty()) return false;
+  std::ifstream f(manifestPath, std::ios::binary);
+  if (!f) {
+    *error = manifestPath + ": cannot open the file";
+    return false;
+  }
+  // Every field for its exact JSON type and range (json_read.h). Vertex counts are bounded far above any
+  // real bake (2^48) so that sums and byte sizes cannot wrap.
+  constexpr uint64_t kMaxVertices = uint64_t(1) << 48;
+  using namespace jsonread;
+  auto intField = [](const json& o, const std::string& where, const char* key, int lo, int hi) {
+    return int(integer(o, where, key, lo, hi));
+  };
+  auto countField = [&](const json& o, const std::string& where, const char* key) {
+    return size_t(unsignedInteger(o, where, key, kMaxVertices));
+  };
+  json j;
+  try {
+    j = json::parse(f);
+    if (!j.is_object() || !j.contains("format") || !j["format"].is_string() || j["format"] != "prtbake-transfer")
+      throw std::runtime_error("not a prtbake-transfer manifest");
+    out->version = intField(j, "", "version", 0, INT32_MAX);
+    if (out->version != kManifestVersion)
+      throw std::runtime_error("manifest version " + std::to_string(out->version) + " is not supported");
+    out->generator = text(j, "", "generator");
+    out->input = text(j, "", "input");
+    out->bands = intField(j, "", "bands", 1, kMaxBands);
+    out->coefficientCount = intField(j, "", "coefficients", 1, kMaxCoefficients);
+    out->channels = intField(j, "", "channels", 1, 1);
+    out->quantity = oneOf(j, "", "quantity", {"shadowed-diffuse-transfer"});
+    out->projection = oneOf(j, "", "projection", {"optimal", "standard"});
+    out->frame = oneOf(j, "", "frame", {"mesh", "world"});
+    out->samples = intField(j, "", "samples", 1, kMaxSamples);
+    out->seed = unsignedInteger(j, "", "seed", UINT64_MAX);
+    // Absent in older manifests: the defaults.
+    if (j.contains("originOffset")) out->originOffset = nonNegative(j, "", "originOffset");
+    if (j.contains("regularization")) out->regularization = nonNegative(j, "", "regularization");
+    if (j.contains("sampler")) out->sampler = oneOf(j, "", "sampler", {"sobol", "random"});
+    if (j.contains("coherent")) out->coherent = boolean(j, "", "coherent");
+    if (j.contains("scene")) out->scene = intField(j, "", "scene", -1, INT32_MAX);
+    if (out->coefficientCount != out->bands * out->bands) throw std::runtime_error("bands and coefficients are inconsistent");
+    const json& basis = field(j, "", "basis");
+    out->basis = oneOf(basis, "basis", "type", {"real-sh"}) + "/" + oneOf(basis, "basis", "phase", {"condon-shortley"}) + "/" +
+                 oneOf(basis, "basis", "index", {"l*(l+1)+m"}) + "/" + oneOf(basis, "basis", "normalization", {"orthonormal"});
+    const json& instances = field(j, "", "instances");
+    if (!instances.is_array()) throw std::runtime_error("instances is not an array");
+    uint64_t next = 0;
+    for (size_t i = 0; i < instances.size(); ++i) {
+      const std::string where = "instances[" + std::to_string(i) + "]";
+      const json& r = instances[i];
+      InstanceRange ir;
+      ir.node = intField(r, where, "node", 0, INT32_MAX);
+      ir.mesh = intField(r, where, "mesh", 0, INT32_MAX);
+      ir.primitive = intField(r, where, "primitive", 0, INT32_MAX);
+      ir.firstVertex = countField(r, where, "firstVertex");
+      ir.vertexCount = countField(r, where, "vertexCount");
+      if (ir.firstVertex != next) throw std::runtime_error("instances are not contiguous");
+      next += ir.vertexCount;
+      if (next > kMaxVertices) throw std::runtime_error("the instances' vertex counts add up to more than 2^48");
+      out->instances.push_back(ir);
+    }
+    if (j.contains("warnings")) out->warnings = strings(j, "", "warnings");
+    const json& stats = field(j, "", "stats");
+    out->vertices = countField(stats, "stats", "vertices");
+    out->rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
+    if (out->vertices > UINT64_MAX / uint64_t(out->samples) || out->rays != uint64_t(out->vertices) * uint64_t(out->samples))
+      throw std::runtime_error("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples (" +
+                               std::to_string(out->vertices) + " x " + std::to_string(out->samples) + ")");
+    out->seconds = nonNegative(stats, "stats", "seconds");
+    if (stats.contains("unbakeableVertices")) out->unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
+    if (out->unbakeableVertices > out->vertices) throw std::runtime_error("stats.unbakeableVertices is more than stats.vertices");
+    if (j.contains("shard")) {
+      const json& sh = j.at("shard");
+      out->sharded = true;
+      ShardInfo& si = out->shard;
+      si.index = intField(sh, "shard", "index", 0, INT32_MAX);
+      si.count = intField(sh, "shard", "count", 1, INT32_MAX);
+      si.firstVertex = countField(sh, "shard", "firstVertex");
+      si.vertexCount = countField(sh, "shard", "vertexCount");
+      si.sceneVertices = countField(sh, "shard", "sceneVertices");
+      si.scene = intField(sh, "shard", "scene", -1, INT32_MAX);
+      si.sceneDigest = text(sh, "shard", "sceneDigest");
+      si.sceneWarnings = strings(sh, "shard", "sceneWarnings");
+      if (si.index >= si.count) throw std::runtime_error("shard.index and shard.count are inconsistent");
+      if (si.sceneVertices != next) throw std::runtime_error("shard.sceneVertices differs from the sum of the instances");
+      if (si.firstVertex > next || si.vertexCount > next - si.firstVertex)
+        throw std::runtime_error("the shard's vertex range is outside the scene");
+      if (out->vertices != si.vertexCount) throw std::runtime_error("stats.vertices differs from shard.vertexCount");
+    } else if (out->vertices != next) {
+      throw std::runtime_error("stats.vertices differs from the sum of the instances");
+    }
+    const json& buf = field(j, "", "buffer");
+    oneOf(buf, "buffer", "componentType", {"float32"});
+    const uint64_t byteLength = unsignedInteger(buf, "buffer", "byteLength", UINT64_MAX);
+    const uint64_t expected = uint64_t(out->vertices) * out->channels * out->coefficientCount * 4;
+    if (byteLength != expected)
+      throw std::runtime_error("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
+    const std::string uri = text(buf, "buffer", "uri");
+    out->bufferBytes = byteLength;
+    out->bufferUri = uri;
+    if (uri.empty() || uri.find('/') != std::string::npos || uri.find('\0') != std::string::npos)
+      throw std::runtime_error("buffer.uri must be a file name beside the manifest");
+    const std::string binPath = dirName(manifestPath) + uri;
+    out->bufferPath = binPath;
+    std::error_code ec;
+    if (std::filesystem::exists(binPath, ec) && !std::filesystem::is_regular_file(binPath, ec))
+      throw std::runtime_error("the buffer " + binPath + " is not a file");
+    std::ifstream b(binPath, std::ios::binary | std::ios::ate);
+    if (!b) throw std::runtime_error("cannot open the buffer " + binPath);
+    if (uint64_t(b.tellg()) != byteLength)
+      throw std::runtime_error("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " + std::to_string(byteLength));
+    b.seekg(0);
+    out->coefficients.resize(byteLength / 4);
+    if (byteLength && !b.read(reinterpret_cast<char*>(out->coefficients.data()), std::streamsize(byteLength)))
+      throw std::runtime_error("cannot read the buffer " + binPath);
+    // A bake never writes NaN or infinity; one in the buffer is damage, which every reader would carry on.
+    for (size_t k = 0; k < out->coefficients.size(); ++k)
+      if (!std::isfinite(out->coefficients[k]))
+        throw std::runtime_error("the buffer " + binPath + " holds a non-finite coefficient (" + std::to_string(out->coefficients[k]) +
+                                 " at vertex " + std::to_string(k / size_t(out->coefficientCount)) + ", coefficient " +
+                                 std::to_string(k % size_t(out->coefficientCount)) + ")");
+  } catch (const std::exception& e) {
+    *error = manifestPath + ": " + e.what();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace prt

@@ -1,0 +1,114 @@
+// output.h - the bake's files: the JSON manifest (format "prtbake-transfer", version 1) and the
+// coefficient buffer beside it, written atomically; and reading them back.
+//
+// OUT.json is the manifest; its "buffer.uri" names OUT.bin (the manifest's name with .json replaced by .bin,
+// relative to the manifest's folder). The buffer is float32, little-endian, vertex-major:
+// [vertex][channel][coefficient], vertices in the order of "instances", each instance's vertices in the
+// order of its primitive's POSITION accessor. Every field is documented in the README.
+//
+// Two files with the same path are refused (nothing is written).
+// Atomicity: every file is first written to a temporary file in its destination folder, then all are
+// renamed into place, the manifest last, only when everything was written. On any failure the temporary
+// files are removed and an existing previous output is left as it was.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "prt/bake/bake.h"
+
+namespace prt {
+
+constexpr int kManifestVersion = 1;
+
+struct FileContent {
+  std::string path;
+  const char* data;
+  size_t size;
+  FileContent(std::string p, const std::string& bytes) : path(std::move(p)), data(bytes.data()), size(bytes.size()) {}
+  FileContent(std::string p, const char* d, size_t n) : path(std::move(p)), data(d), size(n) {}
+};
+// Writes every file to a temporary file beside it, then renames them into place in order. Fails, writing
+// nothing, on an empty name, two files with one name, or a destination that is a directory; if a rename
+// fails halfway, the files already renamed are put back as they were (previous outputs are held as hard
+// links until the end), so the set is replaced whole or not at all.
+bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* error);
+
+// Empty, or why one of these outputs could not be written, found before the work that makes them (a bake
+// can take minutes): an empty name or one ending in '/', a destination that is a directory, or a folder that
+// does not exist, is not a folder or may not be written to (access(2): permissions, a read-only file system).
+// The write itself checks again; this only makes such an error come first.
+std::string outputsWritableProblem(const std::vector<std::string>& outputs);
+
+// Empty, or "X: two outputs would be written to this one file" for the first output whose name (sameFileName)
+// is also another's.
+std::string doubledOutputProblem(const std::vector<std::string>& outputs);
+
+// Whether two paths name the same file by their names alone (absolute, lexically normalised), existing or not.
+bool sameFileName(const std::string& a, const std::string& b);
+
+// The first output that is (the same file as, by std::filesystem::equivalent) one of the inputs, as a
+// message naming both; empty when none is. Outputs that do not exist yet are never inputs.
+std::string outputClobbersInput(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs);
+
+// OUT.bin for OUT.json (and OUT.json.bin for a manifest path without the .json extension).
+std::string bufferPathFor(const std::string& manifestPath);
+// Empty, or why a bake cannot be written under manifestPath: the manifest names its buffer in JSON text,
+// which must be UTF-8, so a buffer file name that is not UTF-8 could not be recorded (a file name is bytes).
+std::string manifestNameProblem(const std::string& manifestPath);
+
+// Writes the manifest and the buffer. inputName is recorded as given (the input file's name).
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
+               const BakeResult& result, const std::vector<std::string>& warnings, std::string* error);
+
+// A shard of a sharded bake (bake.h, shardRange). Its manifest has every field of a full one and describes
+// the whole scene ("instances"), plus a "shard" object with these fields; "stats" and the buffer cover only
+// the shard's vertices. `prtbake merge` (shard.h) checks them before assembling the shards.
+struct ShardInfo {
+  int index = 0, count = 1;
+  size_t firstVertex = 0, vertexCount = 0;  // the shard's range of the scene's vertices, in instance order
+  size_t sceneVertices = 0;                 // all vertices of the scene
+  int scene = -1;                           // the --scene setting
+  std::string sceneDigest;                  // of the loaded geometry (shard.h): the same input on every machine
+  std::vector<std::string> sceneWarnings;   // the loader's warnings, from which merge rebuilds "warnings"
+};
+
+// What else goes into the same atomic write: a shard object for the manifest, and further files (the baked
+// glTF), renamed into place before the manifest.
+struct BakeWriteExtras {
+  const ShardInfo* shard = nullptr;
+  std::vector<FileContent> files;
+};
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
+               const BakeResult& result, const std::vector<std::string>& warnings, const BakeWriteExtras& extras,
+               std::string* error);
+
+// A bake read back from disk.
+struct BakeFiles {
+  std::string generator, input, projection, frame, quantity;
+  int version = 0, bands = 0, coefficientCount = 0, channels = 0, samples = 0;
+  uint64_t seed = 0;
+  double originOffset = 1e-5;    // absent in older manifests: the default
+  double regularization = 0.0;   // lambda of the regularised optimal projection; absent: 0
+  std::string sampler = "sobol"; // absent: the default
+  bool coherent = false;         // absent: the default
+  int scene = -1;                // the --scene baked; -1 (or absent): the file's default scene
+  std::vector<InstanceRange> instances;
+  size_t vertices = 0;
+  uint64_t rays = 0;
+  double seconds = 0.0;
+  std::vector<float> coefficients;  // [vertex][channel][coefficient] (a shard's: only its vertices)
+  // Also read (after the fields above, so existing aggregate code keeps working):
+  std::string basis;                // "type/phase/index/normalization", e.g. real-sh/condon-shortley/l*(l+1)+m/orthonormal
+  size_t unbakeableVertices = 0;
+  std::vector<std::string> warnings;
+  bool sharded = false;             // the manifest has a "shard" object
+  ShardInfo shard;                  // when sharded
+  uint64_t bufferBytes = 0;
+  std::string bufferUri;
+  std::string bufferPath;           // bufferUri beside the manifest: the file read
+};
+// Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
+bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);
+
+}  // namespace prt

@@ -1,0 +1,52 @@
+// gltf_loader.h - glTF 2.0 (.gltf and .glb) to prt::Scene. The only place tinygltf is used.
+//
+// What is loaded:
+//  * the node tree of one scene (the requested one, else the file's default scene, else scene 0; a file
+//    with no scenes at all bakes every root node, with a warning), world matrices composed parent * local
+//    with local = matrix, or T * R * S, as the glTF spec says;
+//  * every primitive of mode TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN (strips and fans triangulated in the
+//    spec's vertex order); POINTS and LINES primitives are skipped with a warning;
+//  * POSITION and NORMAL of any component type the spec allows (float, or normalized / integer as in
+//    KHR_mesh_quantization), interleaved byteStride, accessors without a bufferView (zeros) and sparse
+//    accessors; indices of unsigned byte, short or int;
+//  * skinned meshes in their rest pose (base POSITION/NORMAL; the skinned node's own transform is ignored,
+//    as the spec says) and morph targets at weight 0, each with one warning.
+// A primitive without NORMAL gets area-weighted vertex normals (warning); zero-length or non-finite normals
+// are repaired the same way (warning with a count); degenerate triangles are dropped from the occluders
+// (warning with a count).
+//
+// Untrusted input: every index, offset, stride and count is checked before it is used, sizes are computed
+// without overflow, and limits bound what a file can make the loader allocate: LoadLimits, and all the data
+// it decodes (accessors, for each primitive that reads them; decompressed views; Draco meshes, by the counts
+// their streams declare, before decoding; GPU instances) at most 64 MiB + 64 x the bytes of its buffers.
+// Files outside the asset root are never read (asset_uri.h). Any problem is an error naming the file, the glTF object (e.g. "accessors[3]") and what is wrong.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "prt/scene/scene.h"
+
+namespace prt {
+
+struct LoadLimits {
+  uint64_t maxFileBytes = uint64_t(4) << 30;      // the .gltf/.glb itself and each external buffer
+  uint64_t maxElements = uint64_t(1) << 28;       // vertices or indices in any one accessor
+  uint64_t maxSceneVertices = uint64_t(1) << 30;  // sum over all instances
+};
+
+struct LoadOptions {
+  int scene = -1;  // -1: the default scene, else scene 0
+  LoadLimits limits;
+  std::string assetRoot;  // the folder every file the glTF names must lie in (asset_uri.h); empty: the glTF's folder
+};
+
+// Loads path into *scene. Returns false with *error = "<path>: <object>: <problem>" on any error.
+bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene, std::string* error);
+
+// The same for the file's bytes already in memory (the fuzzer's entry point). path is only used in messages;
+// external buffers and images are resolved relative to baseDir, and must lie in options.assetRoot (or baseDir).
+bool loadGltfFromMemory(const std::string& path, std::string data, const std::string& baseDir, const LoadOptions& options,
+                        Scene* scene, std::string* error);
+
+}  // namespace prt

@@ -1,0 +1,238 @@
+// scene.cpp - see scene.h.
+#include "prt/scene/scene.h"
+
+#include <cstdio>
+
+#include <cmath>
+
+namespace prt {
+
+Mat4 Mat4::translation(double x, double y, double z) {
+  Mat4 r;
+  r(0, 3) = x;
+  r(1, 3) = y;
+  r(2, 3) = z;
+  return r;
+}
+
+Mat4 Mat4::scale(double x, double y, double z) {
+  Mat4 r;
+  r(0, 0) = x;
+  r(1, 1) = y;
+  r(2, 2) = z;
+  return r;
+}
+
+Mat4 Mat4::rotation(double x, double y, double z, double w) {
+  // Normalise: exporters write quaternions with float rounding.
+  const double len = std::sqrt(x * x + y * y + z * z + w * w);
+  if (len > 0.0) {
+    x /= len;
+    y /= len;
+    z /= len;
+    w /= len;
+  }
+  Mat4 r;
+  r(0, 0) = 1 - 2 * (y * y + z * z);
+  r(0, 1) = 2 * (x * y - z * w);
+  r(0, 2) = 2 * (x * z + y * w);
+  r(1, 0) = 2 * (x * y + z * w);
+  r(1, 1) = 1 - 2 * (x * x + z * z);
+  r(1, 2) = 2 * (y * z - x * w);
+  r(2, 0) = 2 * (x * z - y * w);
+  r(2, 1) = 2 * (y * z + x * w);
+  r(2, 2) = 1 - 2 * (x * x + y * y);
+  return r;
+}
+
+Mat4 Mat4::operator*(const Mat4& b) const {
+  Mat4 r;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      double s = 0.0;
+      for (int k = 0; k < 4; ++k) s += (*this)(i, k) * b(k, j);
+      r(i, j) = s;
+    }
+  return r;
+}
+
+Vec3d Mat4::transformPoint(const Vec3d& p) const {
+  Vec3d r;
+  for (int i = 0; i < 3; ++i) r[i] = (*this)(i, 0) * p[0] + (*this)(i, 1) * p[1] + (*this)(i, 2) * p[2] + (*this)(i, 3);
+  return r;
+}
+
+Vec3d Mat4::transformVector(const Vec3d& v) const {
+  Vec3d r;
+  for (int i = 0; i < 3; ++i) r[i] = (*this)(i, 0) * v[0] + (*this)(i, 1) * v[1] + (*this)(i, 2) * v[2];
+  return r;
+}
+
+void Mat4::linear(double out[3][3]) const {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out[i][j] = (*this)(i, j);
+}
+
+size_t Scene::vertexCount() const {
+  size_t n = 0;
+  for (const Instance& inst : instances) n += primitives[inst.primitive].positions.size();
+  return n;
+}
+
+size_t Scene::triangleCount() const {
+  size_t n = 0;
+  for (const Instance& inst : instances) n += primitives[inst.primitive].triangles.size() / 3;
+  return n;
+}
+
+void computeVertexNormals(Primitive& prim) {
+  std::vector<Vec3d> acc(prim.positions.size(), Vec3d{0, 0, 0});
+  for (size_t t = 0; t + 2 < prim.triangles.size(); t += 3) {
+    const Vec3f& a = prim.positions[prim.triangles[t]];
+    const Vec3f& b = prim.positions[prim.triangles[t + 1]];
+    const Vec3f& c = prim.positions[prim.triangles[t + 2]];
+    const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
+    const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
+    const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i < 3; ++i) acc[prim.triangles[t + k]][i] += n[i];
+  }
+  prim.normals.resize(prim.positions.size());
+  for (size_t v = 0; v < acc.size(); ++v) {
+    const double len = std::sqrt(acc[v][0] * acc[v][0] + acc[v][1] * acc[v][1] + acc[v][2] * acc[v][2]);
+    if (len > 0.0 && std::isfinite(len))
+      prim.normals[v] = {float(acc[v][0] / len), float(acc[v][1] / len), float(acc[v][2] / len)};
+    else
+      prim.normals[v] = {0.f, 0.f, 0.f};
+  }
+  prim.normalsGenerated = true;
+}
+
+namespace {
+double det3(const double a[3][3]) {
+  return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+         a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+}
+// Inverse transpose = cofactor matrix / det.
+bool inverseTranspose(const double a[3][3], double out[3][3]) {
+  const double d = det3(a);
+  if (!(std::abs(d) > 0.0) || !std::isfinite(d)) return false;
+  out[0][0] = (a[1][1] * a[2][2] - a[1][2] * a[2][1]) / d;
+  out[0][1] = (a[1][2] * a[2][0] - a[1][0] * a[2][2]) / d;
+  out[0][2] = (a[1][0] * a[2][1] - a[1][1] * a[2][0]) / d;
+  out[1][0] = (a[0][2] * a[2][1] - a[0][1] * a[2][2]) / d;
+  out[1][1] = (a[0][0] * a[2][2] - a[0][2] * a[2][0]) / d;
+  out[1][2] = (a[0][1] * a[2][0] - a[0][0] * a[2][1]) / d;
+  out[2][0] = (a[0][1] * a[1][2] - a[0][2] * a[1][1]) / d;
+  out[2][1] = (a[0][2] * a[1][0] - a[0][0] * a[1][2]) / d;
+  out[2][2] = (a[0][0] * a[1][1] - a[0][1] * a[1][0]) / d;
+  return true;
+}
+}  // namespace
+
+FrameTransforms frameTransforms(const Mat4& world) {
+  FrameTransforms f;
+  double a[3][3];
+  world.linear(a);
+  if (!inverseTranspose(a, f.normal)) {
+    f.invertible = false;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) f.normal[i][j] = f.rotation[i][j] = (i == j) ? 1.0 : 0.0;
+    return f;
+  }
+  // Polar decomposition by Newton's iteration Q <- (Q + Q^-T) / 2 (Higham, "Computing the Polar
+  // Decomposition - with Applications", 1986). Converges quadratically for any non-singular start; the
+  // scale-normalised start keeps it well behaved for matrices with large or tiny scale.
+  double q[3][3];
+  const double scale = std::cbrt(std::abs(det3(a)));
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) q[i][j] = a[i][j] / scale;
+  for (int iter = 0; iter < 100; ++iter) {
+    double qit[3][3];
+    if (!inverseTranspose(q, qit)) break;
+    double change = 0.0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const double nq = 0.5 * (q[i][j] + qit[i][j]);
+        change = std::max(change, std::abs(nq - q[i][j]));
+        q[i][j] = nq;
+      }
+    if (change < 1e-15) break;
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) f.rotation[i][j] = q[i][j];
+  return f;
+}
+
+double Bounds::diagonal() const {
+  if (empty()) return 0.0;
+  const double dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+Bounds instanceBounds(const Scene& scene, const Instance& inst) {
+  Bounds b;
+  for (const Vec3f& p : scene.primitives[inst.primitive].positions) {
+    const Vec3d w = inst.world.transformPoint({p[0], p[1], p[2]});
+    for (int i = 0; i < 3; ++i) {
+      b.lo[i] = std::min(b.lo[i], w[i]);
+      b.hi[i] = std::max(b.hi[i], w[i]);
+    }
+  }
+  return b;
+}
+
+Bounds worldBounds(const Scene& scene) {
+  Bounds b;
+  for (const Instance& inst : scene.instances) {
+    const Bounds ib = instanceBounds(scene, inst);
+    for (int i = 0; i < 3; ++i) {
+      b.lo[i] = std::min(b.lo[i], ib.lo[i]);
+      b.hi[i] = std::max(b.hi[i], ib.hi[i]);
+    }
+  }
+  return b;
+}
+
+namespace {
+struct Fnv {
+  uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) {
+      h ^= c[i];
+      h *= 1099511628211ull;
+    }
+  }
+  template <class T>
+  void value(const T& v) {
+    bytes(&v, sizeof v);
+  }
+};
+}  // namespace
+
+std::string sceneDigest(const Scene& scene) {
+  Fnv f;
+  f.value(uint64_t(scene.primitives.size()));
+  for (const Primitive& p : scene.primitives) {
+    f.value(int64_t(p.mesh));
+    f.value(int64_t(p.primitive));
+    f.value(uint64_t(p.positions.size()));
+    f.bytes(p.positions.data(), p.positions.size() * sizeof(Vec3f));
+    f.value(uint64_t(p.normals.size()));
+    f.bytes(p.normals.data(), p.normals.size() * sizeof(Vec3f));
+    f.value(uint64_t(p.triangles.size()));
+    f.bytes(p.triangles.data(), p.triangles.size() * sizeof(uint32_t));
+  }
+  f.value(uint64_t(scene.instances.size()));
+  for (const Instance& in : scene.instances) {
+    f.value(int64_t(in.node));
+    f.value(int64_t(in.primitive));
+    f.bytes(in.world.m.data(), sizeof(double) * 16);
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(f.h));
+  return buf;
+}
+
+}  // namespace prt

@@ -1,0 +1,338 @@
+// render.cpp - see render.h.
+#include "prt/shade/render.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+
+#include "prt/math/hemisphere.h"
+#include "prt/math/sampling.h"
+#include "prt/math/sh.h"
+#include "prt/bake/trace.h"
+
+namespace prt {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+bool normalize(double v[3]) {
+  const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  if (!(len > 0.0) || !std::isfinite(len)) return false;
+  for (int i = 0; i < 3; ++i) v[i] /= len;
+  return true;
+}
+
+void cross(const double a[3], const double b[3], double out[3]) {
+  out[0] = a[1] * b[2] - a[2] * b[1];
+  out[1] = a[2] * b[0] - a[0] * b[2];
+  out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+// A perceptual ramp for the error view: dark blue - purple - orange - yellow.
+void falseColour(double t, float out[3]) {
+  static const float stops[5][3] = {{0.05f, 0.03f, 0.35f}, {0.45f, 0.05f, 0.55f}, {0.85f, 0.25f, 0.3f},
+                                    {0.98f, 0.6f, 0.1f}, {0.98f, 0.98f, 0.3f}};
+  t = std::min(std::max(t, 0.0), 1.0) * 4.0;
+  const int i = std::min(int(t), 3);
+  const double f = t - i;
+  for (int c = 0; c < 3; ++c) out[c] = float(stops[i][c] * (1 - f) + stops[i + 1][c] * f);
+}
+
+double srgbEncode(double x) {
+  x = std::min(std::max(x, 0.0), 1.0);
+  return x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1.0 / 2.4) - 0.055;
+}
+
+double aces(double x) {  // Narkowicz's fit of the ACES filmic curve
+  x = std::max(x, 0.0);
+  return std::min(1.0, (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14));
+}
+}  // namespace
+
+std::string validateRenderSettings(const RenderSettings& s) {
+  if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384) return "--width and --height must be 1 to 16384 pixels";
+  if (s.supersampling < 1 || s.supersampling > 8) return "--supersampling must be 1 to 8";
+  if (!(s.fovDeg > 1 && s.fovDeg < 170)) return "--fov must be in (1, 170) degrees";
+  if (!std::isfinite(s.albedo) || s.albedo > 1.0) return "--albedo must be at most 1 (or negative for the materials' base colour)";
+  if (!std::isfinite(s.exposure)) return "--exposure must be finite";
+  if (!(s.errorScale >= 0) || !std::isfinite(s.errorScale)) return "--error-scale must be finite and >= 0";
+  if (s.lookAt && s.eye == s.target) return "--look-at: the eye and the target coincide";
+  return {};
+}
+
+BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s) {
+  BakeFiles f;
+  f.version = 1;
+  f.bands = r.bands;
+  f.coefficientCount = r.coefficientCount;
+  f.channels = 1;
+  f.projection = toString(s.projection);
+  f.frame = toString(s.frame);
+  f.quantity = "shadowed-diffuse-transfer";
+  f.samples = s.samples;
+  f.seed = s.seed;
+  f.originOffset = s.originOffset;
+  f.regularization = s.regularization;
+  f.instances = r.instances;
+  f.vertices = r.vertices;
+  f.coefficients = r.coefficients;
+  return f;
+}
+
+std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene) {
+  if (bake.instances.size() != scene.instances.size())
+    return "the bake has " + std::to_string(bake.instances.size()) + " instances, the scene " +
+           std::to_string(scene.instances.size());
+  if (bake.channels != 1) return "only 1-channel transfer can be rendered";
+  // Every vertex's coefficients must be there: a shard holds only its range (render indexed past the end).
+  const size_t vertices = scene.vertexCount();
+  if (bake.sharded && bake.shard.vertexCount != vertices)
+    return "a shard (" + std::to_string(bake.shard.index) + "/" + std::to_string(bake.shard.count) + ", vertices " +
+           std::to_string(bake.shard.firstVertex) + " to " + std::to_string(bake.shard.firstVertex + bake.shard.vertexCount) + " of " +
+           std::to_string(vertices) + ") holds only part of the bake: merge the shards first (prtbake merge)";
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const InstanceRange& r = bake.instances[i];
+    const Instance& inst = scene.instances[i];
+    const Primitive& p = scene.primitives[inst.primitive];
+    if (r.node != inst.node || r.mesh != p.mesh || r.primitive != p.primitive || r.vertexCount != p.positions.size())
+      return "instance " + std::to_string(i) + " (node " + std::to_string(r.node) + ", mesh " + std::to_string(r.mesh) +
+             ", primitive " + std::to_string(r.primitive) + ", " + std::to_string(r.vertexCount) +
+             " vertices) does not match the scene's (node " + std::to_string(inst.node) + ", mesh " +
+             std::to_string(p.mesh) + ", primitive " + std::to_string(p.primitive) + ", " +
+             std::to_string(p.positions.size()) + " vertices)";
+  }
+  if (bake.coefficients.size() != vertices * size_t(bake.coefficientCount))
+    return "the bake has " + std::to_string(bake.coefficients.size()) + " coefficients, not " + std::to_string(vertices) + " vertices x " +
+           std::to_string(bake.coefficientCount);
+  return {};
+}
+
+std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot) {
+  const int bands = bake.bands, nc = bake.coefficientCount;
+  std::vector<double> out(bake.coefficients.begin(), bake.coefficients.end());
+  if (naiveDot || bake.projection != "optimal") return out;
+  const DenseMatrix a = hemisphereGram(bands);
+  const bool world = bake.frame == "world";
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance& inst = scene.instances[i];
+    const Primitive& prim = scene.primitives[inst.primitive];
+    const FrameTransforms ft = frameTransforms(inst.world);
+    const InstanceRange& r = bake.instances[i];
+    for (size_t v = 0; v < r.vertexCount && v < prim.normals.size(); ++v) {
+      // The vertex normal in the bake's frame, computed as the bake does (bake.cpp).
+      const Vec3f& nm = prim.normals[v];
+      double nw[3];
+      for (int k = 0; k < 3; ++k) nw[k] = ft.normal[k][0] * nm[0] + ft.normal[k][1] * nm[1] + ft.normal[k][2] * nm[2];
+      if (!normalize(nw)) continue;
+      double n[3] = {nw[0], nw[1], nw[2]};
+      if (!world) {
+        for (int k = 0; k < 3; ++k) n[k] = ft.rotation[0][k] * nw[0] + ft.rotation[1][k] * nw[1] + ft.rotation[2][k] * nw[2];
+        if (!normalize(n)) continue;
+      }
+      double t[3], b[3];
+      tangentFrame(n, t, b);
+      double rot[3][3], rotT[3][3];
+      for (int k = 0; k < 3; ++k) {
+        rot[k][0] = t[k];
+        rot[k][1] = b[k];
+        rot[k][2] = n[k];
+      }
+      for (int p = 0; p < 3; ++p)
+        for (int q = 0; q < 3; ++q) rotT[p][q] = rot[q][p];
+      // b = M(R) A_z M(R)^T c.
+      double* c = &out[(r.firstVertex + v) * nc];
+      double local[kMaxCoefficients], al[kMaxCoefficients];
+      ShRotation(bands, rotT).apply(c, local);
+      for (int p = 0; p < nc; ++p) {
+        double s = 0.0;
+        for (int q = 0; q < nc; ++q) s += a(p, q) * local[q];
+        al[p] = s;
+      }
+      ShRotation(bands, rot).apply(al, c);
+    }
+  }
+  return out;
+}
+
+bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, const RenderSettings& s,
+            const std::vector<float>* vertexValues, Image* linear, std::string* error) {
+  std::string bad = validateRenderSettings(s);
+  if (bad.empty()) bad = checkBakeMatchesScene(bake, scene);
+  if (bad.empty() && s.show == RenderShow::Shaded && !light) bad = "shaded rendering needs a light";
+  if (bad.empty() && s.show == RenderShow::Error && (!vertexValues || vertexValues->size() != bake.vertices))
+    bad = "the error view needs one value per vertex";
+  if (!bad.empty()) {
+    *error = bad;
+    return false;
+  }
+  const int nc = bake.coefficientCount;
+  const std::vector<double> transfer = renderTransfer(scene, bake, s.naiveDot);
+
+  // Per global vertex: the value to interpolate (RGB).
+  std::vector<std::array<float, 3>> vertex(bake.vertices, {0.0f, 0.0f, 0.0f});
+  double errorTop = s.errorScale;
+  if (s.show == RenderShow::Error && errorTop <= 0.0) {
+    for (float e : *vertexValues) errorTop = std::max(errorTop, double(e));
+    if (errorTop <= 0.0) errorTop = 1.0;
+  }
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const InstanceRange& r = bake.instances[i];
+    std::vector<std::array<double, 3>> l(nc, {0.0, 0.0, 0.0});
+    if (s.show == RenderShow::Shaded) {
+      const int lb = std::min(light->bands, bake.bands), ln = shCount(lb);
+      if (bake.frame == "world") {
+        for (int k = 0; k < ln; ++k) l[k] = light->rgb[k];
+      } else {
+        // l_mesh = M(Q^T) l_world.
+        const FrameTransforms ft = frameTransforms(scene.instances[i].world);
+        double qt[3][3];
+        for (int p = 0; p < 3; ++p)
+          for (int q = 0; q < 3; ++q) qt[p][q] = ft.rotation[q][p];
+        const ShRotation m(lb, qt);
+        for (int c = 0; c < 3; ++c) {
+          double in[kMaxCoefficients], o[kMaxCoefficients];
+          for (int k = 0; k < ln; ++k) in[k] = light->rgb[k][c];
+          m.apply(in, o);
+          for (int k = 0; k < ln; ++k) l[k][c] = o[k];
+        }
+      }
+    }
+    for (size_t v = r.firstVertex; v < r.firstVertex + r.vertexCount; ++v) {
+      const double* t = &transfer[v * nc];
+      std::array<float, 3>& out = vertex[v];
+      if (s.show == RenderShow::Shaded) {
+        for (int c = 0; c < 3; ++c) {
+          double sum = 0.0;
+          for (int k = 0; k < nc; ++k) sum += l[k][c] * t[k];
+          out[c] = float(sum / kPi);
+        }
+      } else if (s.show == RenderShow::Ao) {
+        const float ao = float(std::min(std::max(t[0] / (std::sqrt(kPi) / 2), 0.0), 1.0));
+        out = {ao, ao, ao};
+      } else {
+        falseColour((*vertexValues)[v] / errorTop, out.data());
+      }
+    }
+  }
+
+  std::unique_ptr<Tracer> tracer = Tracer::build(scene, 0, error);
+  if (!tracer) return false;
+
+  // Camera.
+  double eye[3], target[3];
+  if (s.lookAt) {
+    for (int k = 0; k < 3; ++k) {
+      eye[k] = s.eye[k];
+      target[k] = s.target[k];
+    }
+  } else {
+    const Bounds bb = worldBounds(scene);
+    if (bb.empty()) {
+      *error = "the scene has no geometry to frame";
+      return false;
+    }
+    const double radius = std::max(0.5 * bb.diagonal(), 1e-6);
+    double dir[3] = {0.75, 0.55, 1.0};
+    normalize(dir);
+    const double aspect = double(s.width) / s.height;
+    const double half = std::tan(0.5 * s.fovDeg * kPi / 180) * std::min(1.0, aspect);
+    const double dist = radius / std::sin(std::atan(half)) * 0.85;
+    for (int k = 0; k < 3; ++k) {
+      target[k] = 0.5 * (bb.lo[k] + bb.hi[k]);
+      eye[k] = target[k] + dir[k] * dist;
+    }
+  }
+  for (const double* point : {eye, target})
+    if (!(std::abs(point[0]) <= kMaxTraceCoordinate && std::abs(point[1]) <= kMaxTraceCoordinate &&
+          std::abs(point[2]) <= kMaxTraceCoordinate)) {
+      char at[96];
+      std::snprintf(at, sizeof at, "(%.6g, %.6g, %.6g)", point[0], point[1], point[2]);
+      *error = std::string("the camera's ") + (point == eye ? "eye" : "target") + " " + at + " is beyond the +-1e18 that can be traced" +
+               (s.lookAt ? "" : " (the scene is too large to frame automatically: give --look-at)");
+      return false;
+    }
+  double fwd[3] = {target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
+  if (!normalize(fwd)) {
+    *error = "the camera's eye and target coincide";
+    return false;
+  }
+  double up[3] = {0, 1, 0}, right[3], camUp[3];
+  cross(fwd, up, right);
+  if (!normalize(right)) {
+    const double alt[3] = {0, 0, -1};
+    cross(fwd, alt, right);
+    normalize(right);
+  }
+  cross(right, fwd, camUp);
+  const double th = std::tan(0.5 * s.fovDeg * kPi / 180), tw = th * s.width / s.height;
+
+  *linear = Image(s.width, s.height, 3);
+  const int ss = s.supersampling;
+  const float background[3] = {0.02f, 0.02f, 0.025f};
+  tbb::parallel_for(tbb::blocked_range<int>(0, s.height), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y != rows.end(); ++y)
+      for (int x = 0; x < s.width; ++x) {
+        double acc[3] = {0, 0, 0};
+        for (int sy = 0; sy < ss; ++sy)
+          for (int sx = 0; sx < ss; ++sx) {
+            const double px = (2.0 * (x + (sx + 0.5) / ss) / s.width - 1.0) * tw;
+            const double py = (1.0 - 2.0 * (y + (sy + 0.5) / ss) / s.height) * th;
+            double d[3];
+            for (int k = 0; k < 3; ++k) d[k] = fwd[k] + px * right[k] + py * camUp[k];
+            normalize(d);
+            Ray ray{float(eye[0]), float(eye[1]), float(eye[2]), 0.0f, float(d[0]), float(d[1]), float(d[2]), 0.0f,
+                    std::numeric_limits<float>::infinity(), 0xffffffffu, 0u, 0u};
+            const Tracer::Hit h = tracer->intersect(ray);
+            if (h.instance < 0) {
+              for (int c = 0; c < 3; ++c) acc[c] += background[c];
+              continue;
+            }
+            const Instance& inst = scene.instances[size_t(h.instance)];
+            const Primitive& prim = scene.primitives[inst.primitive];
+            const size_t first = bake.instances[size_t(h.instance)].firstVertex;
+            const uint32_t* tri = &prim.triangles[3 * size_t(h.triangle)];
+            const double w[3] = {1.0 - h.u - h.v, h.u, h.v};
+            double albedo[3] = {1, 1, 1};
+            if (s.show == RenderShow::Shaded)
+              for (int c = 0; c < 3; ++c) albedo[c] = s.albedo >= 0 ? s.albedo : prim.baseColor[c];
+            for (int k = 0; k < 3; ++k)
+              for (int c = 0; c < 3; ++c) acc[c] += w[k] * albedo[c] * vertex[first + tri[k]][c];
+          }
+        float* p = linear->at(x, y);
+        for (int c = 0; c < 3; ++c) p[c] = float(acc[c] / (ss * ss));
+      }
+  });
+  return true;
+}
+
+Image displayImage(const Image& linear, RenderShow show, double exposure) {
+  Image out(linear.width, linear.height, 3);
+  if (show != RenderShow::Shaded) {
+    for (size_t i = 0; i < out.pixels.size(); ++i) out.pixels[i] = std::min(std::max(linear.pixels[i], 0.0f), 1.0f);
+    return out;
+  }
+  // Automatic exposure: the 95th percentile of the lit pixels' luminance maps to 0.6 before the curve.
+  std::vector<float> lum;
+  lum.reserve(size_t(linear.width) * linear.height);
+  for (size_t i = 0; i + 2 < linear.pixels.size(); i += 3) {
+    const float l = 0.2126f * linear.pixels[i] + 0.7152f * linear.pixels[i + 1] + 0.0722f * linear.pixels[i + 2];
+    if (l > 0.03f) lum.push_back(l);  // not the background
+  }
+  double scale = 1.0;
+  if (!lum.empty()) {
+    const size_t k = std::min(lum.size() - 1, size_t(0.95 * double(lum.size())));
+    std::nth_element(lum.begin(), lum.begin() + long(k), lum.end());
+    if (lum[k] > 0) scale = 0.6 / lum[k];
+  }
+  scale *= std::pow(2.0, exposure);
+  for (size_t i = 0; i < out.pixels.size(); ++i) out.pixels[i] = float(srgbEncode(aces(linear.pixels[i] * scale)));
+  return out;
+}
+
+}  // namespace prt

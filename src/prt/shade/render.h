@@ -1,0 +1,73 @@
+// render.h - preview renders of a bake: the baked scene seen through its transfer under SH lighting.
+//
+// Per pixel, a primary ray (Embree, trace.h) finds the triangle; the per-vertex value is interpolated with
+// the hit's barycentrics. For `shaded`, the value is the exit radiance
+//     L_out = albedo / pi * sum_i l_i b_i
+// with l the lighting (light.h) in the bake's frame and b the standard (full-sphere) transfer coefficients:
+//  * frame `world`: l = l_world; frame `mesh`: l = M(Q^T) l_world per instance, Q the rotation part of the
+//    node's world matrix (bake.h), so world lighting reaches each instance in its own mesh frame;
+//  * a standard bake stores b; an optimal bake stores c, whose reconstruction lives on the hemisphere H
+//    around the vertex normal n, so the lighting integral is l^T A_n c = l . (A_n c), with
+//    A_n = M(R) A_z M(R)^T (hemisphere.h; R any rotation taking +z to n, n in the bake's frame as the bake
+//    computed it). renderer uses b = A_n c per vertex. For an unregularised optimal bake A_n c equals the
+//    standard b of the same samples, so both bakes render the same image. With `naiveDot` the stored
+//    coefficients are dotted with l directly (what a renderer that ignores the projection would show).
+// Since the shading is linear in the coefficients, the vertex radiance is computed once per vertex and
+// interpolated, which equals interpolating the coefficients.
+// `ao`: b_0 / (sqrt(pi)/2), the cosine-weighted visible fraction, clamped to [0, 1].
+// `error`: a per-vertex value given by the caller (e.g. the relative hemisphere error, projection_error.h),
+// in false colour from 0 (dark blue) to errorScale (yellow).
+//
+// Camera: by default it frames the world bounds of the scene from the (+x, +y, +z) octant (glTF +Y up);
+// lookAt gives eye and target. Images: linear values (radiance, ao or error) and a display image (tone
+// mapping with automatic exposure on the hit pixels, 2^exposure on top, ACES filmic curve, sRGB).
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "prt/bake/bake.h"
+#include "prt/shade/image.h"
+#include "prt/shade/light.h"
+#include "prt/files/output.h"
+#include "prt/scene/scene.h"
+
+namespace prt {
+
+enum class RenderShow { Shaded, Ao, Error };
+
+struct RenderSettings {
+  int width = 640, height = 480;
+  int supersampling = 2;         // n x n rays per pixel
+  RenderShow show = RenderShow::Shaded;
+  bool naiveDot = false;         // dot the stored coefficients with the lighting, whatever the projection
+  double albedo = -1.0;          // < 0: each primitive's base colour factor; else a flat grey albedo
+  bool lookAt = false;           // use eye and target instead of the automatic camera
+  Vec3d eye{0, 0, 0}, target{0, 0, 0};
+  double fovDeg = 40.0;          // vertical field of view
+  double exposure = 0.0;         // stops on top of the automatic exposure
+  double errorScale = 0.0;       // `error`: the value shown as the top of the colour ramp; 0: the maximum
+};
+std::string validateRenderSettings(const RenderSettings& s);  // empty if valid, else naming the render option
+
+// A bake as the renderer needs it; from a file (readBake) or from memory (bakeFilesFromResult).
+BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s);
+
+// Checks that the bake was made from this scene (same instances: node, mesh, primitive, vertex count) and
+// holds every vertex (not one shard of several).
+std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene);
+
+// Per global vertex, the standard coefficients the renderer uses (b = A_n c for an optimal bake unless
+// naiveDot; the stored coefficients otherwise), bands^2 each, in the bake's frame.
+std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot);
+
+// Renders into *linear (3 channels). light may be null unless show == Shaded; vertexValues (one per
+// global vertex) is needed for show == Error. Returns false with *error on bad input.
+bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, const RenderSettings& s,
+            const std::vector<float>* vertexValues, Image* linear, std::string* error);
+
+// The display image of a linear render: for Shaded, auto exposure + ACES + sRGB; else values as they are.
+Image displayImage(const Image& linear, RenderShow show, double exposure);
+
+}  // namespace prt

@@ -1,0 +1,29 @@
+// procedural.h - procedural triangle meshes for the bundled sample scenes (tools/make_assets.cpp) and the
+// tests. Each returns a primitive with positions, unit normals and TRIANGLES indices, wound
+// counter-clockwise seen from the side the normals point to.
+#pragma once
+
+#include "prt/testing/gltf_writer.h"
+
+namespace prt {
+
+// A UV sphere: rings >= 2 latitude bands, segments >= 3 longitude steps; each pole has one vertex per
+// longitude step (the apex of that step's triangle), so every vertex is on a triangle.
+GltfPrimitiveData uvSphere(const Vec3d& center, double radius, int rings, int segments);
+
+// A parallelogram origin + s u + t v, s, t in [0, 1], split in nu x nv quads; normal along u x v.
+GltfPrimitiveData grid(const Vec3d& origin, const Vec3d& u, const Vec3d& v, int nu, int nv);
+
+// An axis-aligned box, each face a grid of n x n quads with its own vertices (flat normals). inward: normals
+// and winding face the inside (a room); else the outside. openFace in 0..5 (+x, -x, +y, -y, +z, -z) leaves
+// that face out; -1 keeps all six.
+GltfPrimitiveData box(const Vec3d& lo, const Vec3d& hi, int n, bool inward, int openFace = -1);
+
+// A (p, q) torus knot tube: the centre curve winds p times around the axis of a torus of radii R, r and q
+// times through its hole; the tube has the given radius. segments along the curve, sides around the tube.
+GltfPrimitiveData torusKnot(int p, int q, double R, double r, double tube, int segments, int sides);
+
+// Appends b to a (indices shifted).
+void appendPrimitive(GltfPrimitiveData& a, const GltfPrimitiveData& b);
+
+}  // namespace prt
