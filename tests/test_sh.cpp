@@ -202,7 +202,7 @@ TEST(Sh, FastRotationMatchesTheMatrix) {
       std::copy(&flip[0][0], &flip[0][0] + 9, &r[0][0]);
     }
     if (t == 8 || t == 11) {  // beta within 1e-9 of 0 or pi: alpha and gamma nearly degenerate
-      const double eps = 1e-9, beta = t == 8 ? eps : 3.14159265358979323846 - eps;
+      const double eps = 1e-9, beta = t == 8 ? eps : kPi - eps;
       const double al = 0.7, ga = -2.1;
       const double rz1[3][3] = {{std::cos(al), -std::sin(al), 0}, {std::sin(al), std::cos(al), 0}, {0, 0, 1}};
       const double ry[3][3] = {{std::cos(beta), 0, std::sin(beta)}, {0, 1, 0}, {-std::sin(beta), 0, std::cos(beta)}};

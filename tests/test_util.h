@@ -23,7 +23,7 @@ namespace testutil {
 inline const std::string kExe = PRTBAKE_EXE;  // the prtbake executable under test
 #endif
 
-constexpr double kPi = 3.14159265358979323846;
+using prt::kPi;  // the one definition of pi (math/vec.h)
 
 inline prt::Primitive toPrimitive(const prt::GltfPrimitiveData& d, int mesh = 0) {
   prt::Primitive p;

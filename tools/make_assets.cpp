@@ -14,7 +14,7 @@
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using prt::kPi;
 
 std::array<double, 4> quatAxisAngle(double x, double y, double z, double degrees) {
   const double h = degrees * kPi / 360.0, s = std::sin(h);

@@ -1,5 +1,6 @@
 // bake.cpp - see bake.h.
 #include "prt/bake/bake.h"
+#include "prt/math/vec.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -22,7 +23,6 @@
 namespace prt {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr size_t kStreamSize = 1024;   // rays per rtcOccluded1M call
 constexpr double kFloatOffset = 1.0 / (1 << 20);  // 8 float ulps of the position's magnitude
 }  // namespace
@@ -83,15 +83,6 @@ void matVec(const double m[3][3], const double v[3], double out[3]) {
   for (int i = 0; i < 3; ++i) out[i] = m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2];
 }
 
-bool normalize(double v[3]) {
-  const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-  if (!(len > 0.0) || !std::isfinite(len)) return false;
-  v[0] /= len;
-  v[1] /= len;
-  v[2] /= len;
-  return true;
-}
-
 // For each vertex, the unit direction in its tangent plane towards the centroids of its triangles (mesh
 // coordinates; zero where undefined). Ray origins move a little that way, off the planes of neighbouring
 // faces that pass through the vertex (box corners, split-normal creases, faces resting on a floor), so rays
@@ -105,7 +96,7 @@ std::vector<Vec3f> inwardDirections(const Primitive& prim) {
     for (int k = 0; k < 3; ++k) {
       const Vec3f& p = prim.positions[prim.triangles[t + k]];
       double d[3] = {c[0] - p[0], c[1] - p[1], c[2] - p[2]};
-      if (!normalize(d)) continue;
+      if (!normalizeInPlace(d)) continue;
       for (int i = 0; i < 3; ++i) acc[prim.triangles[t + k]][i] += d[i];
     }
   }
@@ -117,7 +108,7 @@ std::vector<Vec3f> inwardDirections(const Primitive& prim) {
       const double dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
       for (int i = 0; i < 3; ++i) d[i] -= dn * n[i];
     }
-    if (normalize(d)) out[v] = {float(d[0]), float(d[1]), float(d[2])};
+    if (normalizeInPlace(d)) out[v] = {float(d[0]), float(d[1]), float(d[2])};
   }
   return out;
 }
@@ -223,7 +214,7 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
   double nw[3];
   const double nmd[3] = {nm[0], nm[1], nm[2]};
   matVec(ft.normal, nmd, nw);
-  if (!normalize(nw)) return vs;
+  if (!normalizeInPlace(nw)) return vs;
 
   // Tangent frame built in the rotation frame of the instance (bake.h), turned by phi.
   double qt[3][3];
@@ -231,7 +222,7 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
     for (int j = 0; j < 3; ++j) qt[i][j] = ft.rotation[j][i];
   double nr[3];
   matVec(qt, nw, nr);
-  if (!normalize(nr)) return vs;
+  if (!normalizeInPlace(nr)) return vs;
   double t[3], b[3];
   tangentFrame(nr, t, b);
   const double cp = std::cos(phi), sp = std::sin(phi);
@@ -249,7 +240,7 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
   const Vec3f& im = st.inward[inst.primitive][v];
   const Vec3d iw = inst.world.transformVector({im[0], im[1], im[2]});
   double in[3] = {iw[0], iw[1], iw[2]};
-  if (!normalize(in)) in[0] = in[1] = in[2] = 0.0;
+  if (!normalizeInPlace(in)) in[0] = in[1] = in[2] = 0.0;
   for (int i = 0; i < 3; ++i) vs.org[i] = float(pw[i] + (nw[i] + in[i]) * offset);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) vs.f[i][j] = float(vs.fw[i][j]);

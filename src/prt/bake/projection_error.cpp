@@ -1,5 +1,6 @@
 // projection_error.cpp - see projection_error.h.
 #include "prt/bake/projection_error.h"
+#include "prt/math/vec.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +12,6 @@
 namespace prt {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 struct Accum {
   double e2[3] = {0, 0, 0}, t2 = 0, n2[3] = {0, 0, 0};

@@ -382,10 +382,8 @@ std::vector<uint32_t> Converter::dropDegenerate(const std::vector<Vec3f>& positi
   for (size_t t = 0; t + 2 < tris.size(); t += 3) {
     const uint32_t a = tris[t], b = tris[t + 1], c = tris[t + 2];
     const Vec3f &pa = positions[a], &pb = positions[b], &pc = positions[c];
-    const double e1[3] = {double(pb[0]) - pa[0], double(pb[1]) - pa[1], double(pb[2]) - pa[2]};
-    const double e2[3] = {double(pc[0]) - pa[0], double(pc[1]) - pa[1], double(pc[2]) - pa[2]};
-    const double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2], cz = e1[0] * e2[1] - e1[1] * e2[0];
-    if (a == b || b == c || a == c || (cx == 0.0 && cy == 0.0 && cz == 0.0)) {
+    const Vec3d n = glm::cross(Vec3d(pb) - Vec3d(pa), Vec3d(pc) - Vec3d(pa));
+    if (a == b || b == c || a == c || n == Vec3d(0.0)) {
       ++degenerateTriangles_;
       continue;
     }

@@ -1,5 +1,6 @@
 // sampling.cpp - see sampling.h.
 #include "prt/math/sampling.h"
+#include "prt/math/vec.h"
 
 #include <cassert>
 #include <cmath>
@@ -7,7 +8,6 @@
 namespace prt {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 uint32_t reverseBits(uint32_t x) {
   x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);

@@ -1,5 +1,6 @@
 // sh.cpp - see sh.h for the convention and the references.
 #include "prt/math/sh.h"
+#include "prt/math/vec.h"
 
 #include <algorithm>
 #include <cassert>
@@ -12,7 +13,6 @@ namespace prt {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // K_l^m = sqrt((2l+1)/(4 pi) * (l-m)!/(l+m)!), times sqrt(2) for m != 0.
 double shNormalization(int l, int m) {

@@ -91,11 +91,9 @@ void computeVertexNormals(Primitive& prim) {
     const Vec3f& a = prim.positions[prim.triangles[t]];
     const Vec3f& b = prim.positions[prim.triangles[t + 1]];
     const Vec3f& c = prim.positions[prim.triangles[t + 2]];
-    const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
-    const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
-    const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-    for (int k = 0; k < 3; ++k)
-      for (int i = 0; i < 3; ++i) acc[prim.triangles[t + k]][i] += n[i];
+    // The cross product of two edges: twice the area times the unit normal.
+    const Vec3d n = glm::cross(Vec3d(b) - Vec3d(a), Vec3d(c) - Vec3d(a));
+    for (int k = 0; k < 3; ++k) acc[prim.triangles[t + k]] += n;
   }
   prim.normals.resize(prim.positions.size());
   for (size_t v = 0; v < acc.size(); ++v) {

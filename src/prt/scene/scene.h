@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "prt/math/vec.h"
+
 namespace prt {
 
-using Vec3f = std::array<float, 3>;
-using Vec3d = std::array<double, 3>;
 
 // A column-major 4x4 affine matrix, as glTF stores it: m[col * 4 + row].
 struct Mat4 {

@@ -1,5 +1,6 @@
 // light.cpp - see light.h.
 #include "prt/shade/light.h"
+#include "prt/math/vec.h"
 
 #include <nlohmann/json.hpp>
 
@@ -18,7 +19,6 @@
 namespace prt {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 using json = nlohmann::json;
 }  // namespace
 

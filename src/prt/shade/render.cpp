@@ -1,5 +1,6 @@
 // render.cpp - see render.h.
 #include "prt/shade/render.h"
+#include "prt/math/vec.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -19,20 +20,6 @@
 namespace prt {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-
-bool normalize(double v[3]) {
-  const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-  if (!(len > 0.0) || !std::isfinite(len)) return false;
-  for (int i = 0; i < 3; ++i) v[i] /= len;
-  return true;
-}
-
-void cross(const double a[3], const double b[3], double out[3]) {
-  out[0] = a[1] * b[2] - a[2] * b[1];
-  out[1] = a[2] * b[0] - a[0] * b[2];
-  out[2] = a[0] * b[1] - a[1] * b[0];
-}
 
 // A perceptual ramp for the error view: dark blue - purple - orange - yellow.
 void falseColour(double t, float out[3]) {
@@ -129,11 +116,11 @@ std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bo
       const Vec3f& nm = prim.normals[v];
       double nw[3];
       for (int k = 0; k < 3; ++k) nw[k] = ft.normal[k][0] * nm[0] + ft.normal[k][1] * nm[1] + ft.normal[k][2] * nm[2];
-      if (!normalize(nw)) continue;
+      if (!normalizeInPlace(nw)) continue;
       double n[3] = {nw[0], nw[1], nw[2]};
       if (!world) {
         for (int k = 0; k < 3; ++k) n[k] = ft.rotation[0][k] * nw[0] + ft.rotation[1][k] * nw[1] + ft.rotation[2][k] * nw[2];
-        if (!normalize(n)) continue;
+        if (!normalizeInPlace(n)) continue;
       }
       double t[3], b[3];
       tangentFrame(n, t, b);
@@ -239,7 +226,7 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
     }
     const double radius = std::max(0.5 * bb.diagonal(), 1e-6);
     double dir[3] = {0.75, 0.55, 1.0};
-    normalize(dir);
+    normalizeInPlace(dir);
     const double aspect = double(s.width) / s.height;
     const double half = std::tan(0.5 * s.fovDeg * kPi / 180) * std::min(1.0, aspect);
     const double dist = radius / std::sin(std::atan(half)) * 0.85;
@@ -257,19 +244,17 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
                (s.lookAt ? "" : " (the scene is too large to frame automatically: give --look-at)");
       return false;
     }
-  double fwd[3] = {target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
-  if (!normalize(fwd)) {
+  Vec3d fwd{target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
+  if (!normalizeInPlace(fwd)) {
     *error = "the camera's eye and target coincide";
     return false;
   }
-  double up[3] = {0, 1, 0}, right[3], camUp[3];
-  cross(fwd, up, right);
-  if (!normalize(right)) {
-    const double alt[3] = {0, 0, -1};
-    cross(fwd, alt, right);
-    normalize(right);
+  Vec3d right = glm::cross(fwd, Vec3d{0, 1, 0});
+  if (!normalizeInPlace(right)) {
+    right = glm::cross(fwd, Vec3d{0, 0, -1});
+    normalizeInPlace(right);
   }
-  cross(right, fwd, camUp);
+  const Vec3d camUp = glm::cross(right, fwd);
   const double th = std::tan(0.5 * s.fovDeg * kPi / 180), tw = th * s.width / s.height;
 
   *linear = Image(s.width, s.height, 3);
@@ -285,7 +270,7 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
             const double py = (1.0 - 2.0 * (y + (sy + 0.5) / ss) / s.height) * th;
             double d[3];
             for (int k = 0; k < 3; ++k) d[k] = fwd[k] + px * right[k] + py * camUp[k];
-            normalize(d);
+            normalizeInPlace(d);
             Ray ray{float(eye[0]), float(eye[1]), float(eye[2]), 0.0f, float(d[0]), float(d[1]), float(d[2]), 0.0f,
                     std::numeric_limits<float>::infinity(), 0xffffffffu, 0u, 0u};
             const Tracer::Hit h = tracer->intersect(ray);

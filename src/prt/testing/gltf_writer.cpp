@@ -38,7 +38,7 @@ json buildJson(const GltfDocument& doc, std::string* bin) {
       {
         const int view = addView(p.positions.data(), p.positions.size() * sizeof(Vec3f), 34962);
         std::array<float, 3> lo{0, 0, 0}, hi{0, 0, 0};
-        if (!p.positions.empty()) lo = hi = p.positions[0];
+        if (!p.positions.empty()) lo = hi = {p.positions[0][0], p.positions[0][1], p.positions[0][2]};
         for (const Vec3f& v : p.positions)
           for (int c = 0; c < 3; ++c) {
             lo[c] = std::min(lo[c], v[c]);

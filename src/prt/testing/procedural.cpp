@@ -1,18 +1,15 @@
 // procedural.cpp - see procedural.h.
 #include "prt/testing/procedural.h"
+#include "prt/math/vec.h"
 
 #include <cmath>
 
 namespace prt {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 Vec3d add(const Vec3d& a, const Vec3d& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 Vec3d mul(const Vec3d& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
 Vec3d unit(const Vec3d& a) {
   const double l = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
   return l > 0 ? mul(a, 1.0 / l) : a;
@@ -60,7 +57,7 @@ GltfPrimitiveData uvSphere(const Vec3d& c, double radius, int rings, int segment
 
 GltfPrimitiveData grid(const Vec3d& origin, const Vec3d& u, const Vec3d& v, int nu, int nv) {
   GltfPrimitiveData p;
-  const Vec3f n = f3(unit(cross(u, v)));
+  const Vec3f n = f3(unit(glm::cross(u, v)));
   for (int j = 0; j <= nv; ++j)
     for (int i = 0; i <= nu; ++i) {
       p.positions.push_back(f3(add(origin, add(mul(u, double(i) / nu), mul(v, double(j) / nv)))));
@@ -109,7 +106,7 @@ GltfPrimitiveData torusKnot(int p, int q, double R, double r, double tube, int s
     const Vec3d tangent = unit(sub(curve(t + dt), curve(t - dt)));
     const Vec3d accel = sub(add(curve(t + dt), curve(t - dt)), mul(c, 2.0));
     Vec3d normal = unit(sub(accel, mul(tangent, accel[0] * tangent[0] + accel[1] * tangent[1] + accel[2] * tangent[2])));
-    const Vec3d binormal = unit(cross(tangent, normal));
+    const Vec3d binormal = unit(glm::cross(tangent, normal));
     for (int j = 0; j <= sides; ++j) {
       const double a = 2.0 * kPi * j / sides;
       const Vec3d n = add(mul(normal, std::cos(a)), mul(binormal, std::sin(a)));
