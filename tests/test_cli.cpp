@@ -57,8 +57,8 @@ TEST(Cli, BakesEveryBundledAsset) {
     ASSERT_TRUE(prt::readBake(out, &files, &error)) << error;
     EXPECT_EQ(files.bands, 3);
     EXPECT_EQ(files.coefficientCount, 9);
-    EXPECT_EQ(files.projection, "optimal");
-    EXPECT_EQ(files.frame, "mesh");
+    EXPECT_STREQ(prt::toString(files.projection), "optimal");
+    EXPECT_STREQ(prt::toString(files.frame), "mesh");
     EXPECT_EQ(files.samples, 64);
     EXPECT_EQ(files.rays, uint64_t(files.vertices) * 64);
     EXPECT_GT(files.vertices, 0u);

@@ -180,8 +180,8 @@ void checkBaked(const Baked& c) {
   ASSERT_TRUE(conv.IsObject());
   EXPECT_EQ(conv.Get("bands").GetNumberAsInt(), bake.bands);
   EXPECT_EQ(conv.Get("samples").GetNumberAsInt(), bake.samples);
-  EXPECT_EQ(conv.Get("projection").Get<std::string>(), bake.projection);
-  EXPECT_EQ(conv.Get("frame").Get<std::string>(), bake.frame);
+  EXPECT_EQ(conv.Get("projection").Get<std::string>(), prt::toString(bake.projection));
+  EXPECT_EQ(conv.Get("frame").Get<std::string>(), prt::toString(bake.frame));
   EXPECT_EQ(conv.Get("basis").Get("phase").Get<std::string>(), "condon-shortley");
 
   // The output read back by prt's loader has the input's geometry (compressed inputs: decoded), instance

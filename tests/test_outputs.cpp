@@ -254,10 +254,10 @@ TEST(Compare, IdenticalPerturbedAndMismatchedBakes) {
 
   // Not comparable: different bands, frame, projection, instances.
   prt::BakeFiles fc = fa;
-  fc.frame = "world";
+  fc.frame = prt::Frame::World;
   EXPECT_NE(prt::compareBakes(fa, fc, s).mismatch.find("frames"), std::string::npos);
   fc = fa;
-  fc.projection = "standard";
+  fc.projection = prt::Projection::Standard;
   EXPECT_EQ(prt::compareBakes(fa, fc, s).mismatch, "different projections: optimal vs standard");
   fc = fa;
   fc.instances[1].node = 9;
@@ -339,9 +339,9 @@ TEST(Goldens, FreshBakesMatchTheGoldens) {
     o.settings.samples = golden.samples;
     o.settings.seed = golden.seed;
     o.settings.originOffset = golden.originOffset;
-    o.settings.projection = golden.projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;
-    o.settings.frame = golden.frame == "world" ? prt::Frame::World : prt::Frame::Mesh;
-    o.settings.sampler = golden.sampler == "random" ? prt::Sampler::Random : prt::Sampler::Sobol;
+    o.settings.projection = golden.projection;
+    o.settings.frame = golden.frame;
+    o.settings.sampler = golden.sampler;
     o.settings.coherent = golden.coherent;
     o.settings.regularization = golden.regularization;
     const auto r = prt::runBakePipeline(o);

@@ -16,7 +16,9 @@ ctest --test-dir "$ROOT/build" --output-on-failure -j "$JOBS"
 stage_done "Release tests"
 
 echo "== ASan + UBSan build and tests"
-build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPRTBAKE_SANITIZE=ON
+# -O1 -g1, as the sanitizers' documentation suggests: line tables are all their reports need, and the build
+# takes 2.5x less time than at -O2 -g (the test files' json/gtest/tinygltf templates dominate it).
+build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DPRTBAKE_SANITIZE=ON
 stage_done "ASan + UBSan build"
 # intercept_tls_get_addr=0: LeakSanitizer (GCC 12) misreads some dynamic-TLS blocks of dlopen'd libraries as
 # glibc 2.19's layout and crashes scanning a bogus range ("Tracer caught signal 11", google/sanitizers#1322;

@@ -169,9 +169,9 @@ struct BakeJob : Job {
       if (!prt::parseShard(shard, &s.shard, &s.shards, &error)) return usageError(error);
       opt.shardManifest = true;  // also for --shard 0/1, which prtbake merge then accepts
     }
-    s.projection = projection == "standard" ? prt::Projection::Standard : prt::Projection::Optimal;
-    s.frame = frame == "world" ? prt::Frame::World : prt::Frame::Mesh;
-    s.sampler = sampler == "random" ? prt::Sampler::Random : prt::Sampler::Sobol;
+    prt::fromString(projection, &s.projection);  // CLI11 has checked the names
+    prt::fromString(frame, &s.frame);
+    prt::fromString(sampler, &s.sampler);
     const std::string bad = prt::pipelineOptionsProblem(opt);
     if (!bad.empty()) return usageError(bad);
 

@@ -29,8 +29,9 @@ CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const Compare
   if (a.quantity != b.quantity) return mismatch("different quantity: " + a.quantity + " vs " + b.quantity);
   if (a.bands != b.bands) return mismatch("different band counts: " + std::to_string(a.bands) + " vs " + std::to_string(b.bands));
   if (a.channels != b.channels) return mismatch("different channel counts");
-  if (a.projection != b.projection) return mismatch("different projections: " + a.projection + " vs " + b.projection);
-  if (a.frame != b.frame) return mismatch("different frames: " + a.frame + " vs " + b.frame);
+  if (a.projection != b.projection)
+    return mismatch(std::string("different projections: ") + toString(a.projection) + " vs " + toString(b.projection));
+  if (a.frame != b.frame) return mismatch(std::string("different frames: ") + toString(a.frame) + " vs " + toString(b.frame));
   if (a.instances.size() != b.instances.size())
     return mismatch("different instance counts: " + std::to_string(a.instances.size()) + " vs " + std::to_string(b.instances.size()));
   for (size_t i = 0; i < a.instances.size(); ++i) {
@@ -47,7 +48,7 @@ CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const Compare
   if (a.samples != b.samples) r.notes.push_back("samples differ: " + std::to_string(a.samples) + " vs " + std::to_string(b.samples));
   if (a.seed != b.seed) r.notes.push_back("seeds differ: " + std::to_string(a.seed) + " vs " + std::to_string(b.seed));
   if (a.originOffset != b.originOffset) r.notes.push_back("origin offsets differ: " + g(a.originOffset) + " vs " + g(b.originOffset));
-  if (a.sampler != b.sampler) r.notes.push_back("samplers differ: " + a.sampler + " vs " + b.sampler);
+  if (a.sampler != b.sampler) r.notes.push_back(std::string("samplers differ: ") + toString(a.sampler) + " vs " + toString(b.sampler));
   if (a.coherent != b.coherent) r.notes.push_back("coherent modes differ");
   if (a.regularization != b.regularization) r.notes.push_back("regularizations differ: " + g(a.regularization) + " vs " + g(b.regularization));
   if (a.generator != b.generator) r.notes.push_back("generators differ: " + a.generator + " vs " + b.generator);
@@ -164,9 +165,9 @@ std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
   out += "input:        " + b.input + "\n";
   out += "basis:        " + b.basis + ", " + std::to_string(b.bands) + " bands = " + std::to_string(b.coefficientCount) +
          " coefficients, " + std::to_string(b.channels) + " channel(s)\n";
-  out += "quantity:     " + b.quantity + ", projection " + b.projection +
-         (b.regularization > 0 ? " (regularised, lambda " + g(b.regularization) + ")" : std::string()) + ", frame " + b.frame + "\n";
-  out += "sampling:     " + std::to_string(b.samples) + " rays per vertex (" + b.sampler + (b.coherent ? ", coherent" : "") +
+  out += "quantity:     " + b.quantity + ", projection " + toString(b.projection) +
+         (b.regularization > 0 ? " (regularised, lambda " + g(b.regularization) + ")" : std::string()) + ", frame " + toString(b.frame) + "\n";
+  out += "sampling:     " + std::to_string(b.samples) + " rays per vertex (" + toString(b.sampler) + (b.coherent ? ", coherent" : "") +
          "), seed " + std::to_string(b.seed) + ", origin offset " + g(b.originOffset) + "\n";
   out += "stats:        " + std::to_string(b.instances.size()) + " instances, " + std::to_string(b.vertices) + " vertices, " +
          std::to_string(b.rays) + " rays, " + fmt("%.3f", b.seconds) + " s, " + std::to_string(b.unbakeableVertices) +

@@ -94,11 +94,11 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     ej.assetRoot = job.assetRoot;
     if (bake.regularization > 0) ej.lambda = bake.regularization;  // the stored projection's own lambda
     if (!runError(ej, &pe, &dev, &report, error)) return false;
-    values = bake.projection == "standard" ? pe.standard : (bake.regularization > 0 ? pe.regularized : pe.optimal);
+    values = bake.projection == Projection::Standard ? pe.standard : (bake.regularization > 0 ? pe.regularized : pe.optimal);
     float top = 0.0f;
     for (float v : values) top = std::max(top, v);
     std::snprintf(line, sizeof line, "error view: relative hemisphere L2 error of the stored %s projection, 0 (dark blue) to %.3g (yellow)\n",
-                  bake.projection.c_str(), job.settings.errorScale > 0 ? job.settings.errorScale : double(top));
+                  toString(bake.projection), job.settings.errorScale > 0 ? job.settings.errorScale : double(top));
     *summary += line;
   }
   Image img;
@@ -123,16 +123,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   BakeFiles files;
   Scene scene;
   if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &files, &scene, error)) return false;
-  BakeSettings s;
-  s.bands = files.bands;
-  s.samples = files.samples;
-  s.seed = files.seed;
-  s.originOffset = files.originOffset;
-  s.regularization = files.regularization;
-  s.sampler = files.sampler == "random" ? Sampler::Random : Sampler::Sobol;
-  s.coherent = files.coherent;
-  s.projection = files.projection == "standard" ? Projection::Standard : Projection::Optimal;
-  s.frame = files.frame == "world" ? Frame::World : Frame::Mesh;
+  BakeSettings s = bakeSettingsOf(files);
   s.threads = job.threads;
   const double lambda = job.lambda >= 0.0 ? job.lambda : files.regularization > 0.0 ? files.regularization : 1e-3;
   if (!computeProjectionError(scene, s, lambda, result, error)) return false;
@@ -145,7 +136,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   std::string& out = *report;
   out.clear();
   const std::string stored = files.regularization > 0.0 ? "optimal projection regularised with lambda = " + fmtG(files.regularization)
-                                                       : files.projection + " projection";
+                                                       : std::string(toString(files.projection)) + " projection";
   std::snprintf(line, sizeof line, "%s: %d bands, %d samples, seed %llu (%s stored)\n", job.bake.c_str(), files.bands,
                 files.samples, static_cast<unsigned long long>(files.seed), stored.c_str());
   out += line;

@@ -51,12 +51,12 @@ std::string difference(const BakeFiles& a, const BakeFiles& b) {
   if (a.shard.scene != b.shard.scene) return "the --scene setting differs";
   if (a.basis != b.basis || a.quantity != b.quantity || a.channels != b.channels) return "the conventions differ";
   if (a.bands != b.bands) return "bands " + std::to_string(b.bands) + " differs from " + std::to_string(a.bands);
-  if (a.projection != b.projection) return "projection " + b.projection + " differs from " + a.projection;
-  if (a.frame != b.frame) return "frame " + b.frame + " differs from " + a.frame;
+  if (a.projection != b.projection) return std::string("projection ") + toString(b.projection) + " differs from " + toString(a.projection);
+  if (a.frame != b.frame) return std::string("frame ") + toString(b.frame) + " differs from " + toString(a.frame);
   if (a.samples != b.samples) return "samples " + std::to_string(b.samples) + " differs from " + std::to_string(a.samples);
   if (a.seed != b.seed) return "seed " + std::to_string(b.seed) + " differs from " + std::to_string(a.seed);
   if (a.originOffset != b.originOffset) return "originOffset differs";
-  if (a.sampler != b.sampler) return "sampler " + b.sampler + " differs from " + a.sampler;
+  if (a.sampler != b.sampler) return std::string("sampler ") + toString(b.sampler) + " differs from " + toString(a.sampler);
   if (a.coherent != b.coherent) return "coherent differs";
   if (a.regularization != b.regularization) return "regularization differs";
   if (!sameInstances(a.instances, b.instances)) return "the instances differ";
@@ -166,17 +166,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     return MergeStatus::BadInput;
   }
 
-  BakeSettings settings;
-  settings.bands = first.bands;
-  settings.samples = first.samples;
-  settings.projection = first.projection == "standard" ? Projection::Standard : Projection::Optimal;
-  settings.frame = first.frame == "world" ? Frame::World : Frame::Mesh;
-  settings.seed = first.seed;
-  settings.originOffset = first.originOffset;
-  settings.sampler = first.sampler == "random" ? Sampler::Random : Sampler::Sobol;
-  settings.coherent = first.coherent;
-  settings.regularization = first.regularization;
-  settings.scene = first.shard.scene;
+  const BakeSettings settings = bakeSettingsOf(first);
   BakeResult result;
   result.bands = first.bands;
   result.coefficientCount = first.coefficientCount;

@@ -31,6 +31,21 @@ const char* toString(Projection p) { return p == Projection::Optimal ? "optimal"
 const char* toString(Frame f) { return f == Frame::Mesh ? "mesh" : "world"; }
 const char* toString(Sampler s) { return s == Sampler::Sobol ? "sobol" : "random"; }
 
+namespace {
+template <class E>
+bool fromNames(const std::string& name, std::initializer_list<E> values, E* out) {
+  for (E v : values)
+    if (name == toString(v)) {
+      *out = v;
+      return true;
+    }
+  return false;
+}
+}  // namespace
+bool fromString(const std::string& name, Projection* p) { return fromNames(name, {Projection::Optimal, Projection::Standard}, p); }
+bool fromString(const std::string& name, Frame* f) { return fromNames(name, {Frame::Mesh, Frame::World}, f); }
+bool fromString(const std::string& name, Sampler* s) { return fromNames(name, {Sampler::Sobol, Sampler::Random}, s); }
+
 std::string validateSettings(const BakeSettings& s) {
   if (s.bands < 1 || s.bands > kMaxBands) return "--bands must be between 1 and " + std::to_string(kMaxBands);
   if (s.samples < 1 || s.samples > kMaxSamples) return "--samples must be between 1 and " + std::to_string(kMaxSamples);

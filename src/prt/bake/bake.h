@@ -77,6 +77,11 @@ enum class Frame { Mesh, World };
 const char* toString(Projection p);
 const char* toString(Frame f);
 const char* toString(Sampler s);
+// The one mapping from the settings' names back to the enums (the CLI's options, the manifest's fields):
+// false for any other name.
+bool fromString(const std::string& name, Projection* p);
+bool fromString(const std::string& name, Frame* f);
+bool fromString(const std::string& name, Sampler* s);
 
 // Every setting of a bake, with its default. The CLI and the manifest use these names.
 struct BakeSettings {

@@ -336,14 +336,14 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->coefficientCount = intField(j, "", "coefficients", 1, kMaxCoefficients);
     out->channels = intField(j, "", "channels", 1, 1);
     out->quantity = oneOf(j, "", "quantity", {"shadowed-diffuse-transfer"});
-    out->projection = oneOf(j, "", "projection", {"optimal", "standard"});
-    out->frame = oneOf(j, "", "frame", {"mesh", "world"});
+    fromString(oneOf(j, "", "projection", {"optimal", "standard"}), &out->projection);
+    fromString(oneOf(j, "", "frame", {"mesh", "world"}), &out->frame);
     out->samples = intField(j, "", "samples", 1, kMaxSamples);
     out->seed = unsignedInteger(j, "", "seed", UINT64_MAX);
     // Absent in older manifests: the defaults.
     if (j.contains("originOffset")) out->originOffset = nonNegative(j, "", "originOffset");
     if (j.contains("regularization")) out->regularization = nonNegative(j, "", "regularization");
-    if (j.contains("sampler")) out->sampler = oneOf(j, "", "sampler", {"sobol", "random"});
+    if (j.contains("sampler")) fromString(oneOf(j, "", "sampler", {"sobol", "random"}), &out->sampler);
     if (j.contains("coherent")) out->coherent = boolean(j, "", "coherent");
     if (j.contains("scene")) out->scene = intField(j, "", "scene", -1, INT32_MAX);
     if (out->coefficientCount != out->bands * out->bands) throw std::runtime_error("bands and coefficients are inconsistent");
@@ -432,6 +432,21 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     return false;
   }
   return true;
+}
+
+BakeSettings bakeSettingsOf(const BakeFiles& files) {
+  BakeSettings s;
+  s.bands = files.bands;
+  s.samples = files.samples;
+  s.projection = files.projection;
+  s.frame = files.frame;
+  s.seed = files.seed;
+  s.originOffset = files.originOffset;
+  s.sampler = files.sampler;
+  s.coherent = files.coherent;
+  s.regularization = files.regularization;
+  s.scene = files.sharded ? files.shard.scene : files.scene;
+  return s;
 }
 
 }  // namespace prt

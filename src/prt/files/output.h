@@ -85,12 +85,14 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
 
 // A bake read back from disk.
 struct BakeFiles {
-  std::string generator, input, projection, frame, quantity;
+  std::string generator, input, quantity;
+  Projection projection = Projection::Optimal;
+  Frame frame = Frame::Mesh;
   int version = 0, bands = 0, coefficientCount = 0, channels = 0, samples = 0;
   uint64_t seed = 0;
   double originOffset = 1e-5;    // absent in older manifests: the default
   double regularization = 0.0;   // lambda of the regularised optimal projection; absent: 0
-  std::string sampler = "sobol"; // absent: the default
+  Sampler sampler = Sampler::Sobol;  // absent: the default
   bool coherent = false;         // absent: the default
   int scene = -1;                // the --scene baked; -1 (or absent): the file's default scene
   std::vector<InstanceRange> instances;
@@ -110,5 +112,9 @@ struct BakeFiles {
 };
 // Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);
+
+// The settings a bake was made with, as recorded in its manifest (threads and shards: the defaults; scene:
+// the manifest's, or its shard's for a shard manifest).
+BakeSettings bakeSettingsOf(const BakeFiles& files);
 
 }  // namespace prt

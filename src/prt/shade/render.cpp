@@ -59,8 +59,10 @@ BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s) {
   f.bands = r.bands;
   f.coefficientCount = r.coefficientCount;
   f.channels = 1;
-  f.projection = toString(s.projection);
-  f.frame = toString(s.frame);
+  f.projection = s.projection;
+  f.frame = s.frame;
+  f.sampler = s.sampler;
+  f.coherent = s.coherent;
   f.quantity = "shadowed-diffuse-transfer";
   f.samples = s.samples;
   f.seed = s.seed;
@@ -103,9 +105,9 @@ std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene) {
 std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot) {
   const int bands = bake.bands, nc = bake.coefficientCount;
   std::vector<double> out(bake.coefficients.begin(), bake.coefficients.end());
-  if (naiveDot || bake.projection != "optimal") return out;
+  if (naiveDot || bake.projection != Projection::Optimal) return out;
   const DenseMatrix a = hemisphereGram(bands);
-  const bool world = bake.frame == "world";
+  const bool world = bake.frame == Frame::World;
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const Instance& inst = scene.instances[i];
     const Primitive& prim = scene.primitives[inst.primitive];
@@ -173,7 +175,7 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
     std::vector<std::array<double, 3>> l(nc, {0.0, 0.0, 0.0});
     if (s.show == RenderShow::Shaded) {
       const int lb = std::min(light->bands, bake.bands), ln = shCount(lb);
-      if (bake.frame == "world") {
+      if (bake.frame == Frame::World) {
         for (int k = 0; k < ln; ++k) l[k] = light->rgb[k];
       } else {
         // l_mesh = M(Q^T) l_world.
