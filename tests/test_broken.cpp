@@ -2,6 +2,7 @@
 // glTF object and the problem, a non-zero exit from the CLI, and nothing written. Plus the repairs that are
 // only warnings (degenerate triangles, zero normals), the limits, and extensions.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include <array>
@@ -105,11 +106,14 @@ void expectRefused(const std::string& input, const std::vector<std::string>& fra
   o.output = out.file("out.json");
   o.settings.samples = 4;
   o.limits = limits;
-  const auto start = std::chrono::steady_clock::now();
+  // Refused before anything big is allocated: the peak memory of this process (a test of its own under
+  // CTest) grows by less than 256 MiB (the absurd counts below asked for 1-9 GB before they were checked).
+  struct rusage before, after;
+  ::getrusage(RUSAGE_SELF, &before);
   const prt::PipelineResult r = prt::runBakePipeline(o);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ::getrusage(RUSAGE_SELF, &after);
   EXPECT_FALSE(r.ok);
-  EXPECT_LT(seconds, 2.0) << "refusing bad input must be fast";
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 256 << 10) << "KiB of peak memory to refuse " << input;
   EXPECT_EQ(r.error.find('\n'), std::string::npos) << "one line: " << r.error;
   EXPECT_EQ(r.error.rfind(input + ": ", 0), 0u) << "must start with the file: " << r.error;
   for (const std::string& f : fragments) EXPECT_NE(r.error.find(f), std::string::npos) << "missing \"" << f << "\" in: " << r.error;
@@ -205,11 +209,18 @@ TEST(Broken, DeeplyNestedJson) {
   loadOk(write(dir, "q.gltf", d));
   // A long array of objects: the depth check made nlohmann's parser quadratic in its length (400,000 empty
   // objects, 1.2 MB, took 45 s; a 12 MB file would have taken hours).
-  d.j["extras"] = json::array();
-  for (int i = 0; i < 400000; ++i) d.j["extras"].push_back(json::object());
-  const auto start = std::chrono::steady_clock::now();
-  loadOk(write(dir, "wide.gltf", d));
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 10.0);
+  // Linear, not quadratic: 4x the objects take well under 8x the time (a quadratic parse takes 16x), measured
+  // in one run so that the machine's speed cancels out.
+  auto loadSeconds = [&](int objects) {
+    d.j["extras"] = json::array();
+    for (int i = 0; i < objects; ++i) d.j["extras"].push_back(json::object());
+    const std::string wide = write(dir, "wide.gltf", d);
+    const auto start = std::chrono::steady_clock::now();
+    loadOk(wide);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  const double small = loadSeconds(100000), large = loadSeconds(400000);
+  EXPECT_LT(large, 8 * small + 0.2) << small << " s for 100,000 objects, " << large << " s for 400,000";
 }
 
 // tinygltf gives every buffer without a uri in a .glb a copy of the BIN chunk: 9,000 such buffers in a

@@ -276,9 +276,7 @@ TEST(Light, ImagesTheReaderRefusesOrTrims) {
   testutil::writeAll(dir.file("huge.hdr"), "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 16384 +X 16384\n");
   struct rusage before, after;
   ::getrusage(RUSAGE_SELF, &before);
-  const auto start = std::chrono::steady_clock::now();
   EXPECT_FALSE(prt::readImage(dir.file("huge.hdr"), &img, &err));
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0);
   ::getrusage(RUSAGE_SELF, &after);
   EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 1 << 20) << "KiB of peak memory for a 53-byte file";  // (the module: ~130 MiB)
   EXPECT_EQ(err.rfind(dir.file("huge.hdr") + ": ", 0), 0u) << err;
