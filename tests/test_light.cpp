@@ -250,7 +250,7 @@ TEST(Light, ProceduralSkySun) {
   s.sunElevationDeg = 30;
   s.sunAzimuthDeg = 100;
   s.sunRadiusDeg = 4;
-  ASSERT_EQ(prt::validateSky(s), "");
+  ASSERT_EQ(prt::skyProblem(s), "");
   const prt::ShLight with = prt::projectEquirect(prt::makeSky(s), 3);
   s.sunRadiance = 0.0;
   const prt::ShLight without = prt::projectEquirect(prt::makeSky(s), 3);

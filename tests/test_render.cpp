@@ -325,7 +325,7 @@ TEST(ProjectionError, RegularisedBakeSolvesTheShiftedNormalEquations) {
   }
   EXPECT_LT(worst, 1e-5 * bmax);
   bs.regularization = -1;
-  EXPECT_NE(prt::validateSettings(bs), "");
+  EXPECT_NE(prt::settingsProblem(bs), "");
 }
 
 // The error view colours by the given per-vertex value and needs one per vertex.
@@ -347,7 +347,7 @@ TEST(Render, ErrorViewAndBadInput) {
   EXPECT_FALSE(prt::render(scene, bake, nullptr, rs, nullptr, &img, &err));
   EXPECT_NE(err.find("light"), std::string::npos);
   const prt::Scene other = planeScene();
-  EXPECT_NE(prt::checkBakeMatchesScene(bake, other), "");
+  EXPECT_NE(prt::bakeSceneProblem(bake, other), "");
 }
 
 // A camera beyond what Embree traces (+-1e18) is refused, given or framed automatically: before, an eye at

@@ -273,7 +273,7 @@ struct LightJob : Job {
 
   int run() override {
     if (lightOut.empty()) return usageError("-o: empty file name");
-    std::string err = prt::outputClobbersInput({lightOut}, {envPath});
+    std::string err = prt::outputClobbersInputProblem({lightOut}, {envPath});
     if (!err.empty()) return usageError(err);
     prt::ShLight light;
     err = prt::outputsWritableProblem({lightOut});  // before the environment is read and projected
@@ -302,7 +302,7 @@ struct SkyJob : Job {
   }
 
   int run() override {
-    std::string err = prt::validateSky(sky);
+    std::string err = prt::skyProblem(sky);
     // Radiance needs a float format: an 8-bit one would clip the sky at 1 and the sun far below its value.
     std::string ext = std::filesystem::path(output).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });

@@ -29,12 +29,12 @@ std::string fmtG(double x) {
 }  // namespace
 
 std::string renderJobProblem(const RenderJob& job) {
-  std::string bad = validateRenderSettings(job.settings);
+  std::string bad = renderSettingsProblem(job.settings);
   if (!bad.empty()) return bad;
   if (job.output.empty()) return "-o: empty file name";
   std::vector<std::string> inputs{job.bake, bufferPathFor(job.bake), job.scene};
   if (!job.light.empty()) inputs.push_back(job.light);
-  bad = outputClobbersInput({job.output}, inputs);
+  bad = outputClobbersInputProblem({job.output}, inputs);
   if (!bad.empty()) return bad;
   std::string ext = std::filesystem::path(job.output).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
@@ -52,7 +52,7 @@ bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath,
   lo.scene = bake->scene;  // the glTF scene the bake was made of
   lo.assetRoot = assetRoot;
   if (!loadGltf(scenePath, lo, scene, error)) return false;
-  const std::string mismatch = checkBakeMatchesScene(*bake, *scene);
+  const std::string mismatch = bakeSceneProblem(*bake, *scene);
   if (!mismatch.empty()) {
     *error = bakePath + ": " + mismatch + " (of " + scenePath + ")";
     return false;
@@ -73,7 +73,7 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     inputs.push_back(job.bake);
     inputs.push_back(bake.bufferPath);
     if (!job.light.empty()) inputs.push_back(job.light);
-    const std::string clash = outputClobbersInput({job.output}, inputs);
+    const std::string clash = outputClobbersInputProblem({job.output}, inputs);
     if (!clash.empty()) {
       *error = clash;
       return false;

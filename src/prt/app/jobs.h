@@ -13,7 +13,7 @@
 namespace prt {
 
 // Reads a bake and loads the glTF scene it was made of (the manifest's `scene`), and checks that they
-// match (checkBakeMatchesScene). Returns false with *error naming the file and the problem.
+// match (bakeSceneProblem). Returns false with *error naming the file and the problem.
 bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake, Scene* scene,
                       std::string* error);
 

@@ -16,13 +16,13 @@ std::vector<std::string> outputsOf(const PipelineOptions& options) {
 }  // namespace
 
 std::string pipelineOptionsProblem(const PipelineOptions& options) {
-  std::string bad = validateSettings(options.settings);
+  std::string bad = settingsProblem(options.settings);
   if (bad.empty() && options.output.empty()) bad = "-o: empty file name";
   if (bad.empty()) bad = manifestNameProblem(options.output);
   if (!bad.empty()) return bad;
   const std::vector<std::string> outputs = outputsOf(options);
   bad = doubledOutputProblem(outputs);
-  if (bad.empty()) bad = outputClobbersInput(outputs, {options.input});
+  if (bad.empty()) bad = outputClobbersInputProblem(outputs, {options.input});
   if (!bad.empty()) return bad;
   if (!options.gltfOutput.empty() && options.settings.shards > 1)
     return options.gltfOutput + ": a baked glTF needs the whole bake: merge the shards, then bake without --shard";
@@ -45,7 +45,7 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   r.warnings = scene.warnings;
   {
     // Now also against the files the input refers to (its buffers and images).
-    const std::string clash = outputClobbersInput(outputsOf(options), scene.files);
+    const std::string clash = outputClobbersInputProblem(outputsOf(options), scene.files);
     if (!clash.empty()) {
       r.error = clash;
       return r;

@@ -35,7 +35,7 @@ struct PipelineResult {
 PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* progress = nullptr);
 
 // Empty, or what is wrong with the options themselves, before any file is read: the settings
-// (validateSettings), an output name the manifest cannot record, a baked glTF with shards or of a name
+// (settingsProblem), an output name the manifest cannot record, a baked glTF with shards or of a name
 // that is not .glb/.gltf. runBakePipeline starts with it; the CLI calls it to tell a wrong command line
 // (exit 2) from a failed bake.
 std::string pipelineOptionsProblem(const PipelineOptions& options);

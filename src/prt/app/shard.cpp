@@ -93,7 +93,7 @@ std::string mergeOptionsProblem(const MergeOptions& options) {
     // Nothing the merge writes may be one of the files named on its command line.
     std::vector<std::string> named = options.shards;
     if (!options.input.empty()) named.push_back(options.input);
-    bad = outputClobbersInput(mergeOutputs(options), named);
+    bad = outputClobbersInputProblem(mergeOutputs(options), named);
   }
   return bad;
 }
@@ -129,7 +129,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       inputs.push_back(shards[k].bufferPath);
     }
     if (!options.input.empty()) inputs.push_back(options.input);
-    const std::string clash = outputClobbersInput(outputs, inputs);
+    const std::string clash = outputClobbersInputProblem(outputs, inputs);
     if (!clash.empty()) {
       *error = clash;
       return MergeStatus::BadInput;
@@ -192,7 +192,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     lo.limits = options.limits;
     lo.assetRoot = options.assetRoot;
     if (!loadGltf(options.input, lo, &scene, error)) return MergeStatus::BadInput;
-    const std::string clash = outputClobbersInput(outputs, scene.files);  // the input's buffers and images too
+    const std::string clash = outputClobbersInputProblem(outputs, scene.files);  // the input's buffers and images too
     if (!clash.empty()) {
       *error = clash;
       return MergeStatus::BadInput;

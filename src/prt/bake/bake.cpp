@@ -46,7 +46,7 @@ bool fromString(const std::string& name, Projection* p) { return fromNames(name,
 bool fromString(const std::string& name, Frame* f) { return fromNames(name, {Frame::Mesh, Frame::World}, f); }
 bool fromString(const std::string& name, Sampler* s) { return fromNames(name, {Sampler::Sobol, Sampler::Random}, s); }
 
-std::string validateSettings(const BakeSettings& s) {
+std::string settingsProblem(const BakeSettings& s) {
   if (s.bands < 1 || s.bands > kMaxBands) return "--bands must be between 1 and " + std::to_string(kMaxBands);
   if (s.samples < 1 || s.samples > kMaxSamples) return "--samples must be between 1 and " + std::to_string(kMaxSamples);
   if (s.threads < 0) return "--threads must be 0 (all cores) or more";
@@ -450,7 +450,7 @@ void forEachGroup(const Baker::State& st, Fn fn) {
 }  // namespace
 
 std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& settings, std::string* error) {
-  const std::string bad = validateSettings(settings);
+  const std::string bad = settingsProblem(settings);
   if (!bad.empty()) {
     *error = bad;
     return nullptr;

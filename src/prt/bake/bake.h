@@ -104,7 +104,7 @@ constexpr int kMaxSamples = 1 << 20;
 
 // An empty string if the settings are valid, else what is wrong with them, naming the setting by its
 // `prtbake bake` option.
-std::string validateSettings(const BakeSettings& s);
+std::string settingsProblem(const BakeSettings& s);
 
 // Progress counters, updated by the bake's worker threads and read by any other thread.
 struct BakeProgress {

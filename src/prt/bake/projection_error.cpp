@@ -36,7 +36,7 @@ ErrorSummary summarize(const Accum& a) {
 bool computeProjectionError(const Scene& scene, const BakeSettings& settings, double lambda,
                             ProjectionErrorResult* result, std::string* error) {
   *result = ProjectionErrorResult();
-  const std::string bad = validateSettings(settings);
+  const std::string bad = settingsProblem(settings);
   if (!bad.empty()) {
     *error = bad;
     return false;

@@ -1,5 +1,6 @@
 // gltf_baked.cpp - see gltf_baked.h.
 #include "prt/files/gltf_baked.h"
+#include "prt/scene/input_error.h"
 
 #include <nlohmann/json.hpp>
 
@@ -24,10 +25,7 @@ namespace {
 
 using nlohmann::json;
 
-struct Fail {
-  std::string message;
-};
-[[noreturn]] void fail(const std::string& m) { throw Fail{m}; }
+[[noreturn]] void fail(const std::string& m) { throwInputError(m); }
 std::string obj(const char* kind, size_t index) { return std::string(kind) + "[" + std::to_string(index) + "]"; }
 
 bool endsWithNoCase(const std::string& s, const std::string& suffix) {
@@ -67,7 +65,7 @@ std::string resolveUri(const std::string& uri, const std::string& baseDir, const
   if (!assetFile(uri, baseDir, realRoot, &path, &problem)) fail(who + ": " + problem);
   try {
     return readFileLimited(path, limit);
-  } catch (const Fail& f) {
+  } catch (const InputError& f) {
     fail(who + ": " + f.message);
   }
 }
@@ -898,7 +896,7 @@ class BakedGltfWriter {
 bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std::string* bytes, std::string* error) {
   try {
     *bytes = BakedGltfWriter(in, outputPath).write();
-  } catch (const Fail& f) {
+  } catch (const InputError& f) {
     *error = f.message;
     return false;
   } catch (const std::exception& e) {

@@ -1,5 +1,6 @@
 // json_read.cpp - see json_read.h.
 #include "prt/files/json_read.h"
+#include "prt/scene/input_error.h"
 
 #include <cstdint>
 #include <stdexcept>
@@ -17,9 +18,9 @@ std::string shown(const json& v) {
 }  // namespace
 
 const json& field(const json& o, const std::string& where, const char* key) {
-  if (!o.is_object()) throw std::runtime_error((where.empty() ? "the document" : where) + " is not an object");
+  if (!o.is_object()) throwInputError((where.empty() ? "the document" : where) + " is not an object");
   const auto it = o.find(key);
-  if (it == o.end()) throw std::runtime_error(name(where, key) + " is missing");
+  if (it == o.end()) throwInputError(name(where, key) + " is missing");
   return *it;
 }
 
@@ -35,7 +36,7 @@ int64_t integer(const json& o, const std::string& where, const char* key, int64_
     x = v.get<int64_t>();
   }
   if (!ok || x < lo || x > hi)
-    throw std::runtime_error(name(where, key) + " " + shown(v) + " is not an integer in [" + std::to_string(lo) + ", " +
+    throwInputError(name(where, key) + " " + shown(v) + " is not an integer in [" + std::to_string(lo) + ", " +
                              std::to_string(hi) + "]");
   return x;
 }
@@ -43,25 +44,25 @@ int64_t integer(const json& o, const std::string& where, const char* key, int64_
 uint64_t unsignedInteger(const json& o, const std::string& where, const char* key, uint64_t hi) {
   const json& v = field(o, where, key);
   if (!v.is_number_unsigned() || v.get<uint64_t>() > hi)
-    throw std::runtime_error(name(where, key) + " " + shown(v) + " is not an integer in [0, " + std::to_string(hi) + "]");
+    throwInputError(name(where, key) + " " + shown(v) + " is not an integer in [0, " + std::to_string(hi) + "]");
   return v.get<uint64_t>();
 }
 
 double nonNegative(const json& o, const std::string& where, const char* key) {
   const json& v = field(o, where, key);
-  if (!v.is_number() || !(v.get<double>() >= 0.0)) throw std::runtime_error(name(where, key) + " " + shown(v) + " is not a number >= 0");
+  if (!v.is_number() || !(v.get<double>() >= 0.0)) throwInputError(name(where, key) + " " + shown(v) + " is not a number >= 0");
   return v.get<double>();
 }
 
 bool boolean(const json& o, const std::string& where, const char* key) {
   const json& v = field(o, where, key);
-  if (!v.is_boolean()) throw std::runtime_error(name(where, key) + " " + shown(v) + " is not true or false");
+  if (!v.is_boolean()) throwInputError(name(where, key) + " " + shown(v) + " is not true or false");
   return v.get<bool>();
 }
 
 std::string text(const json& o, const std::string& where, const char* key) {
   const json& v = field(o, where, key);
-  if (!v.is_string()) throw std::runtime_error(name(where, key) + " " + shown(v) + " is not a string");
+  if (!v.is_string()) throwInputError(name(where, key) + " " + shown(v) + " is not a string");
   return v.get<std::string>();
 }
 
@@ -72,7 +73,7 @@ std::string oneOf(const json& o, const std::string& where, const char* key, std:
     if (v.is_string() && v.get<std::string>() == a) return a;
     list += (list.empty() ? "\"" : " or \"") + std::string(a) + "\"";
   }
-  throw std::runtime_error(name(where, key) + " " + shown(v) + " is not " + list);
+  throwInputError(name(where, key) + " " + shown(v) + " is not " + list);
 }
 
 std::vector<std::string> strings(const json& o, const std::string& where, const char* key) {
@@ -83,7 +84,7 @@ std::vector<std::string> strings(const json& o, const std::string& where, const 
     ok = ok && w.is_string();
     if (ok) list.push_back(w.get<std::string>());
   }
-  if (!ok) throw std::runtime_error(name(where, key) + " is not an array of strings");
+  if (!ok) throwInputError(name(where, key) + " is not an array of strings");
   return list;
 }
 

@@ -1,7 +1,7 @@
 // json_read.h - strict reading of the fields of prtbake's own JSON files (the bake manifest, the light
 // file), which `info`, `compare`, `merge` and `render` read as untrusted input. Each field is read for its
 // exact JSON type and range, with no conversions: nlohmann's get<> would read true as 1, 3.9 as 3,
-// 2^32 + 3 as 3 and -1 as 2^64 - 1. Every function throws std::runtime_error naming the field as
+// 2^32 + 3 as 3 and -1 as 2^64 - 1. Every function throws an InputError (scene/input_error.h) naming the field as
 // "WHERE.KEY" (e.g. "stats.vertices 995.5 is not an integer in [0, 281474976710656]"); the caller prefixes
 // the file. `where` is the path of the object o ("" for the document, "stats", "instances[3]").
 #pragma once

@@ -1,5 +1,6 @@
 // output.cpp - see output.h.
 #include "prt/files/output.h"
+#include "prt/scene/input_error.h"
 
 #include <nlohmann/json.hpp>
 #include <fcntl.h>
@@ -210,7 +211,7 @@ bool sameFileName(const std::string& a, const std::string& b) {
   return std::filesystem::absolute(a, ec).lexically_normal() == std::filesystem::absolute(b, ec).lexically_normal();
 }
 
-std::string outputClobbersInput(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {
+std::string outputClobbersInputProblem(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {
   for (const std::string& o : outputs)
     for (const std::string& i : inputs) {
       std::error_code ec;
@@ -326,10 +327,10 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
   try {
     j = json::parse(f);
     if (!j.is_object() || !j.contains("format") || !j["format"].is_string() || j["format"] != "prtbake-transfer")
-      throw std::runtime_error("not a prtbake-transfer manifest");
+      throwInputError("not a prtbake-transfer manifest");
     out->version = intField(j, "", "version", 0, INT32_MAX);
     if (out->version != kManifestVersion)
-      throw std::runtime_error("manifest version " + std::to_string(out->version) + " is not supported");
+      throwInputError("manifest version " + std::to_string(out->version) + " is not supported");
     out->generator = text(j, "", "generator");
     out->input = text(j, "", "input");
     out->bands = intField(j, "", "bands", 1, kMaxBands);
@@ -346,12 +347,12 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     if (j.contains("sampler")) fromString(oneOf(j, "", "sampler", {"sobol", "random"}), &out->sampler);
     if (j.contains("coherent")) out->coherent = boolean(j, "", "coherent");
     if (j.contains("scene")) out->scene = intField(j, "", "scene", -1, INT32_MAX);
-    if (out->coefficientCount != out->bands * out->bands) throw std::runtime_error("bands and coefficients are inconsistent");
+    if (out->coefficientCount != out->bands * out->bands) throwInputError("bands and coefficients are inconsistent");
     const json& basis = field(j, "", "basis");
     out->basis = oneOf(basis, "basis", "type", {"real-sh"}) + "/" + oneOf(basis, "basis", "phase", {"condon-shortley"}) + "/" +
                  oneOf(basis, "basis", "index", {"l*(l+1)+m"}) + "/" + oneOf(basis, "basis", "normalization", {"orthonormal"});
     const json& instances = field(j, "", "instances");
-    if (!instances.is_array()) throw std::runtime_error("instances is not an array");
+    if (!instances.is_array()) throwInputError("instances is not an array");
     uint64_t next = 0;
     for (size_t i = 0; i < instances.size(); ++i) {
       const std::string where = "instances[" + std::to_string(i) + "]";
@@ -362,9 +363,9 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
       ir.primitive = intField(r, where, "primitive", 0, INT32_MAX);
       ir.firstVertex = countField(r, where, "firstVertex");
       ir.vertexCount = countField(r, where, "vertexCount");
-      if (ir.firstVertex != next) throw std::runtime_error("instances are not contiguous");
+      if (ir.firstVertex != next) throwInputError("instances are not contiguous");
       next += ir.vertexCount;
-      if (next > kMaxVertices) throw std::runtime_error("the instances' vertex counts add up to more than 2^48");
+      if (next > kMaxVertices) throwInputError("the instances' vertex counts add up to more than 2^48");
       out->instances.push_back(ir);
     }
     if (j.contains("warnings")) out->warnings = strings(j, "", "warnings");
@@ -372,11 +373,11 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->vertices = countField(stats, "stats", "vertices");
     out->rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
     if (out->vertices > UINT64_MAX / uint64_t(out->samples) || out->rays != uint64_t(out->vertices) * uint64_t(out->samples))
-      throw std::runtime_error("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples (" +
+      throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples (" +
                                std::to_string(out->vertices) + " x " + std::to_string(out->samples) + ")");
     out->seconds = nonNegative(stats, "stats", "seconds");
     if (stats.contains("unbakeableVertices")) out->unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
-    if (out->unbakeableVertices > out->vertices) throw std::runtime_error("stats.unbakeableVertices is more than stats.vertices");
+    if (out->unbakeableVertices > out->vertices) throwInputError("stats.unbakeableVertices is more than stats.vertices");
     if (j.contains("shard")) {
       const json& sh = j.at("shard");
       out->sharded = true;
@@ -389,45 +390,48 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
       si.scene = intField(sh, "shard", "scene", -1, INT32_MAX);
       si.sceneDigest = text(sh, "shard", "sceneDigest");
       si.sceneWarnings = strings(sh, "shard", "sceneWarnings");
-      if (si.index >= si.count) throw std::runtime_error("shard.index and shard.count are inconsistent");
-      if (si.sceneVertices != next) throw std::runtime_error("shard.sceneVertices differs from the sum of the instances");
+      if (si.index >= si.count) throwInputError("shard.index and shard.count are inconsistent");
+      if (si.sceneVertices != next) throwInputError("shard.sceneVertices differs from the sum of the instances");
       if (si.firstVertex > next || si.vertexCount > next - si.firstVertex)
-        throw std::runtime_error("the shard's vertex range is outside the scene");
-      if (out->vertices != si.vertexCount) throw std::runtime_error("stats.vertices differs from shard.vertexCount");
+        throwInputError("the shard's vertex range is outside the scene");
+      if (out->vertices != si.vertexCount) throwInputError("stats.vertices differs from shard.vertexCount");
     } else if (out->vertices != next) {
-      throw std::runtime_error("stats.vertices differs from the sum of the instances");
+      throwInputError("stats.vertices differs from the sum of the instances");
     }
     const json& buf = field(j, "", "buffer");
     oneOf(buf, "buffer", "componentType", {"float32"});
     const uint64_t byteLength = unsignedInteger(buf, "buffer", "byteLength", UINT64_MAX);
     const uint64_t expected = uint64_t(out->vertices) * out->channels * out->coefficientCount * 4;
     if (byteLength != expected)
-      throw std::runtime_error("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
+      throwInputError("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
     const std::string uri = text(buf, "buffer", "uri");
     out->bufferBytes = byteLength;
     out->bufferUri = uri;
     if (uri.empty() || uri.find('/') != std::string::npos || uri.find('\0') != std::string::npos)
-      throw std::runtime_error("buffer.uri must be a file name beside the manifest");
+      throwInputError("buffer.uri must be a file name beside the manifest");
     const std::string binPath = dirName(manifestPath) + uri;
     out->bufferPath = binPath;
     std::error_code ec;
     if (std::filesystem::exists(binPath, ec) && !std::filesystem::is_regular_file(binPath, ec))
-      throw std::runtime_error("the buffer " + binPath + " is not a file");
+      throwInputError("the buffer " + binPath + " is not a file");
     std::ifstream b(binPath, std::ios::binary | std::ios::ate);
-    if (!b) throw std::runtime_error("cannot open the buffer " + binPath);
+    if (!b) throwInputError("cannot open the buffer " + binPath);
     if (uint64_t(b.tellg()) != byteLength)
-      throw std::runtime_error("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " + std::to_string(byteLength));
+      throwInputError("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " + std::to_string(byteLength));
     b.seekg(0);
     out->coefficients.resize(byteLength / 4);
     if (byteLength && !b.read(reinterpret_cast<char*>(out->coefficients.data()), std::streamsize(byteLength)))
-      throw std::runtime_error("cannot read the buffer " + binPath);
+      throwInputError("cannot read the buffer " + binPath);
     // A bake never writes NaN or infinity; one in the buffer is damage, which every reader would carry on.
     for (size_t k = 0; k < out->coefficients.size(); ++k)
       if (!std::isfinite(out->coefficients[k]))
-        throw std::runtime_error("the buffer " + binPath + " holds a non-finite coefficient (" + std::to_string(out->coefficients[k]) +
+        throwInputError("the buffer " + binPath + " holds a non-finite coefficient (" + std::to_string(out->coefficients[k]) +
                                  " at vertex " + std::to_string(k / size_t(out->coefficientCount)) + ", coefficient " +
                                  std::to_string(k % size_t(out->coefficientCount)) + ")");
-  } catch (const std::exception& e) {
+  } catch (const InputError& e) {
+    *error = manifestPath + ": " + e.message;
+    return false;
+  } catch (const std::exception& e) {  // nlohmann's own (a parse error), bad_alloc
     *error = manifestPath + ": " + e.what();
     return false;
   }

@@ -49,7 +49,7 @@ bool sameFileName(const std::string& a, const std::string& b);
 
 // The first output that is (the same file as, by std::filesystem::equivalent) one of the inputs, as a
 // message naming both; empty when none is. Outputs that do not exist yet are never inputs.
-std::string outputClobbersInput(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs);
+std::string outputClobbersInputProblem(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs);
 
 // OUT.bin for OUT.json (and OUT.json.bin for a manifest path without the .json extension).
 std::string bufferPathFor(const std::string& manifestPath);

@@ -1,5 +1,6 @@
 // gltf_loader.cpp - see gltf_loader.h. tinygltf types do not leave this file.
 #include "prt/gltf/gltf_loader.h"
+#include "prt/scene/input_error.h"
 
 #include <tiny_gltf.h>
 
@@ -22,11 +23,8 @@ namespace prt {
 namespace {
 
 // Raised for untrusted-data problems deep in the conversion; caught in loadGltf and turned into an error.
-struct LoadError {
-  std::string message;
-};
 [[noreturn]] void fail(const std::string& object, const std::string& problem) {
-  throw LoadError{object.empty() ? problem : object + ": " + problem};
+  throw InputError{object.empty() ? problem : object + ": " + problem};
 }
 std::string obj(const char* kind, size_t index) { return std::string(kind) + "[" + std::to_string(index) + "]"; }
 
@@ -893,7 +891,7 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
     scene->assetRoot = uris.realRoot;
     scene->files.push_back(path);
     scene->files.insert(scene->files.end(), pre.files.begin(), pre.files.end());
-  } catch (const LoadError& e) {
+  } catch (const InputError& e) {
     *error = path + ": " + e.message;
     *scene = Scene();
     return false;

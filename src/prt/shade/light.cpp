@@ -1,5 +1,6 @@
 // light.cpp - see light.h.
 #include "prt/shade/light.h"
+#include "prt/scene/input_error.h"
 #include "prt/math/vec.h"
 
 #include <nlohmann/json.hpp>
@@ -173,9 +174,9 @@ bool readLight(const std::string& path, ShLight* out, std::string* error) {
     const json j = json::parse(f);
     // Exact types and the values this version writes (json_read.h: no conversions, bands 3.5 is not 3).
     using namespace jsonread;
-    if (!j.is_object()) throw std::runtime_error("not a prtbake-light file");
+    if (!j.is_object()) throwInputError("not a prtbake-light file");
     oneOf(j, "", "format", {"prtbake-light"});
-    if (integer(j, "", "version", 0, INT32_MAX) != kLightVersion) throw std::runtime_error("light version not supported");
+    if (integer(j, "", "version", 0, INT32_MAX) != kLightVersion) throwInputError("light version not supported");
     oneOf(j, "", "frame", {"world"});
     oneOf(j, "", "up", {"+y"});
     oneOf(j, "", "quantity", {"radiance"});
@@ -189,14 +190,17 @@ bool readLight(const std::string& path, ShLight* out, std::string* error) {
     integer(j, "", "coefficients", shCount(out->bands), shCount(out->bands));
     const json& rgb = field(j, "", "rgb");
     if (!rgb.is_array() || int(rgb.size()) != shCount(out->bands))
-      throw std::runtime_error("rgb must hold bands^2 = " + std::to_string(shCount(out->bands)) + " coefficients");
+      throwInputError("rgb must hold bands^2 = " + std::to_string(shCount(out->bands)) + " coefficients");
     for (const json& c : rgb) {
       if (!c.is_array() || c.size() != 3 || !c[0].is_number() || !c[1].is_number() || !c[2].is_number())
-        throw std::runtime_error("each rgb entry must be [r, g, b] numbers");
+        throwInputError("each rgb entry must be [r, g, b] numbers");
       out->rgb.push_back({c[0].get<double>(), c[1].get<double>(), c[2].get<double>()});
     }
     if (j.contains("source")) out->source = text(j, "", "source");
-  } catch (const std::exception& e) {
+  } catch (const InputError& e) {
+    *error = path + ": " + e.message;
+    return false;
+  } catch (const std::exception& e) {  // nlohmann's own (a parse error), bad_alloc
     *error = path + ": " + e.what();
     return false;
   }
@@ -231,7 +235,7 @@ bool lightFromEnvironment(const std::string& envPath, int bands, ShLight* out, s
   return true;
 }
 
-std::string validateSky(const SkySettings& s) {
+std::string skyProblem(const SkySettings& s) {
   if (s.width < 4 || s.height < 2 || s.width > 16384 || s.height > 8192) return "--width and --height must be 4x2 to 16384x8192";
   if (!(s.sunElevationDeg >= -90 && s.sunElevationDeg <= 90)) return "--sun-elevation must be in [-90, 90] degrees";
   if (!(s.sunRadiusDeg > 0 && s.sunRadiusDeg < 45)) return "--sun-radius must be in (0, 45) degrees";

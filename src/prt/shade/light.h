@@ -74,7 +74,7 @@ struct SkySettings {
   std::array<double, 3> horizon{0.85, 0.9, 1.0};
   std::array<double, 3> ground{0.25, 0.22, 0.2};
 };
-std::string validateSky(const SkySettings& s);  // empty if valid, else naming the sky option
+std::string skyProblem(const SkySettings& s);  // empty if valid, else naming the sky option
 Image makeSky(const SkySettings& s);
 
 }  // namespace prt

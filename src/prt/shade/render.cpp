@@ -42,7 +42,7 @@ double aces(double x) {  // Narkowicz's fit of the ACES filmic curve
 }
 }  // namespace
 
-std::string validateRenderSettings(const RenderSettings& s) {
+std::string renderSettingsProblem(const RenderSettings& s) {
   if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384) return "--width and --height must be 1 to 16384 pixels";
   if (s.supersampling < 1 || s.supersampling > 8) return "--supersampling must be 1 to 8";
   if (!(s.fovDeg > 1 && s.fovDeg < 170)) return "--fov must be in (1, 170) degrees";
@@ -74,7 +74,7 @@ BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s) {
   return f;
 }
 
-std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene) {
+std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene) {
   if (bake.instances.size() != scene.instances.size())
     return "the bake has " + std::to_string(bake.instances.size()) + " instances, the scene " +
            std::to_string(scene.instances.size());
@@ -151,8 +151,8 @@ std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bo
 
 bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, const RenderSettings& s,
             const std::vector<float>* vertexValues, Image* linear, std::string* error) {
-  std::string bad = validateRenderSettings(s);
-  if (bad.empty()) bad = checkBakeMatchesScene(bake, scene);
+  std::string bad = renderSettingsProblem(s);
+  if (bad.empty()) bad = bakeSceneProblem(bake, scene);
   if (bad.empty() && s.show == RenderShow::Shaded && !light) bad = "shaded rendering needs a light";
   if (bad.empty() && s.show == RenderShow::Error && (!vertexValues || vertexValues->size() != bake.vertices))
     bad = "the error view needs one value per vertex";

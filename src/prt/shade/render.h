@@ -49,14 +49,14 @@ struct RenderSettings {
   double exposure = 0.0;         // stops on top of the automatic exposure
   double errorScale = 0.0;       // `error`: the value shown as the top of the colour ramp; 0: the maximum
 };
-std::string validateRenderSettings(const RenderSettings& s);  // empty if valid, else naming the render option
+std::string renderSettingsProblem(const RenderSettings& s);  // empty if valid, else naming the render option
 
 // A bake as the renderer needs it; from a file (readBake) or from memory (bakeFilesFromResult).
 BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s);
 
 // Checks that the bake was made from this scene (same instances: node, mesh, primitive, vertex count) and
 // holds every vertex (not one shard of several).
-std::string checkBakeMatchesScene(const BakeFiles& bake, const Scene& scene);
+std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene);
 
 // Per global vertex, the standard coefficients the renderer uses (b = A_n c for an optimal bake unless
 // naiveDot; the stored coefficients otherwise), bands^2 each, in the bake's frame.
