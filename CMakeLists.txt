@@ -38,8 +38,8 @@ endif()
 # prt_core is all of them: what the CLI, the tests, the benchmark and the fuzzer call. prt_testing holds the
 # fixtures that only the tests and tools use (procedural scenes, glTF authoring, the PLY reader).
 # Each third-party library is used by as few sources as possible: tinygltf gltf/gltf_loader.cpp; Embree
-# bake/trace.cpp; Draco and meshoptimizer gltf/gltf_decode.cpp; OpenImageIO shade/image_io.cpp (the module
-# prtbake-image); nlohmann-json gltf/gltf_decode.cpp, files/output.cpp, files/gltf_baked.cpp, shade/light.cpp,
+# bake/trace.cpp; Draco gltf/draco.cpp; meshoptimizer gltf/meshopt.cpp; OpenImageIO shade/image_io.cpp (the module
+# prtbake-image); nlohmann-json gltf/prepass.cpp, files/output.cpp, files/gltf_baked.cpp, shade/light.cpp,
 # app/compare.cpp, testing/gltf_writer.cpp.
 function(prt_layer name)
   cmake_parse_arguments(L "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
@@ -51,7 +51,8 @@ endfunction()
 prt_layer(prt_math SOURCES src/prt/math/sh.cpp src/prt/math/sampling.cpp src/prt/math/hemisphere.cpp src/prt/math/sum_tree.cpp)
 target_compile_definitions(prt_math PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
 prt_layer(prt_scene SOURCES src/prt/scene/scene.cpp src/prt/scene/input_file.cpp PUBLIC prt_math)
-prt_layer(prt_gltf SOURCES src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp src/prt/gltf/gltf_decode.cpp
+prt_layer(prt_gltf SOURCES src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp
+          src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp
           PUBLIC prt_scene PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json draco::draco meshoptimizer::meshoptimizer)
 prt_layer(prt_bake SOURCES src/prt/bake/trace.cpp src/prt/bake/bake.cpp src/prt/bake/projection_error.cpp
           PUBLIC prt_scene TBB::tbb PRIVATE embree)
@@ -98,7 +99,7 @@ if(PRTBAKE_FUZZ)
   # The loader alone (no Embree), instrumented for coverage, with ASan and UBSan.
   set(PRT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp
-                                     src/prt/gltf/gltf_decode.cpp src/prt/scene/input_file.cpp
+                                     src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp src/prt/scene/input_file.cpp
                                      src/prt/scene/scene.cpp)
   target_include_directories(prtbake-fuzz-loader PRIVATE src)
   target_compile_options(prtbake-fuzz-loader PRIVATE ${PRT_WARNINGS} ${PRT_FUZZ_FLAGS})

@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <regex>
 
-#include "prt/gltf/gltf_decode.h"
+#include "prt/gltf/draco.h"
 #include "prt/gltf/gltf_loader.h"
 #include "prt/files/output.h"
 #include "prt/app/pipeline.h"

@@ -15,7 +15,9 @@
 #include <set>
 
 #include "prt/gltf/asset_uri.h"
-#include "prt/gltf/gltf_decode.h"
+#include "prt/gltf/draco.h"
+#include "prt/gltf/meshopt.h"
+#include "prt/gltf/prepass.h"
 #include "prt/gltf/glb.h"
 #include "prt/math/sh.h"
 

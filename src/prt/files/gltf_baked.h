@@ -20,7 +20,7 @@
 // views that nothing else uses are reused for the new attributes of the same name (bytes too when the size
 // is the same), so re-baking does not grow the file and the same settings write the very file they read.
 //
-// Compressed geometry is written uncompressed: EXT_meshopt_compression views are decoded (gltf_decode.h)
+// Compressed geometry is written uncompressed: EXT_meshopt_compression views are decoded (gltf/draco.h, gltf/meshopt.h)
 // and written as ordinary views; KHR_draco_mesh_compression primitives get every attribute the extension
 // names, and their indices, decoded into plain accessors. The extensions are then removed from the objects
 // and from extensionsUsed/extensionsRequired. Decoded NORMAL/TANGENT of meshopt views are rewritten as unit

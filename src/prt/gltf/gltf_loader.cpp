@@ -5,7 +5,9 @@
 #include <tiny_gltf.h>
 
 #include "prt/gltf/asset_uri.h"
-#include "prt/gltf/gltf_decode.h"
+#include "prt/gltf/draco.h"
+#include "prt/gltf/meshopt.h"
+#include "prt/gltf/prepass.h"
 #include "prt/scene/input_file.h"
 
 #include <algorithm>
