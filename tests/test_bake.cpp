@@ -51,8 +51,8 @@ GltfPrimitiveData lonelyTriangle(const std::array<double, 3>& p, const std::arra
   const double s = 0.01;
   const double corners[3][2] = {{0, 0}, {s, 0}, {0, s}};
   for (const auto& c : corners) {
-    d.positions.push_back({float(p[0] + c[0] * t[0] + c[1] * b[0]), float(p[1] + c[0] * t[1] + c[1] * b[1]),
-                           float(p[2] + c[0] * t[2] + c[1] * b[2])});
+    d.positions.push_back(
+        {float(p[0] + c[0] * t[0] + c[1] * b[0]), float(p[1] + c[0] * t[1] + c[1] * b[1]), float(p[2] + c[0] * t[2] + c[1] * b[2])});
     d.normals.push_back({float(n[0]), float(n[1]), float(n[2])});
   }
   d.indices = {0, 1, 2};
@@ -84,8 +84,7 @@ TEST(Bake, UnoccludedVertexStandardIsRotatedClampedCosine) {
     std::vector<double> yn(nc), expect(nc), var(nc, 0.0), y(nc);
     shEvaluate(bands, nf[0], nf[1], nf[2], yn.data());
     for (int l = 0; l < bands; ++l)
-      for (int m = -l; m <= l; ++m)
-        expect[shIndex(l, m)] = clampedCosineZonal(l) * std::sqrt(4 * kPi / (2 * l + 1)) * yn[shIndex(l, m)];
+      for (int m = -l; m <= l; ++m) expect[shIndex(l, m)] = clampedCosineZonal(l) * std::sqrt(4 * kPi / (2 * l + 1)) * yn[shIndex(l, m)];
     HemiQuad hq(nf);
     for (size_t k = 0; k < hq.w.size(); ++k) {
       const double c = hq.w[k][0] * nf[0] + hq.w[k][1] * nf[1] + hq.w[k][2] * nf[2];
@@ -162,12 +161,9 @@ TEST(Bake, UnoccludedVertexOptimalReproducesClampedCosine) {
 // points along its vertices' normals (outward, or inward for a room).
 TEST(Procedural, EveryVertexIsOnATriangleWoundAlongItsNormals) {
   const std::vector<std::pair<std::string, GltfPrimitiveData>> shapes{
-      {"sphere 2x3", uvSphere({0, 0, 0}, 1.0, 2, 3)},
-      {"sphere 8x16", uvSphere({1, 2, 3}, 0.5, 8, 16)},
-      {"sphere 32x64", uvSphere({0, 1, 0}, 1.0, 32, 64)},
-      {"grid", grid({-1, 0, 1}, {2, 0, 0}, {0, 0, -2}, 5, 3)},
-      {"box", box({-1, 0, -1}, {1, 2, 1}, 3, false)},
-      {"room", box({-2, 0, -2}, {2, 2.5, 2}, 4, true, 4)},
+      {"sphere 2x3", uvSphere({0, 0, 0}, 1.0, 2, 3)},     {"sphere 8x16", uvSphere({1, 2, 3}, 0.5, 8, 16)},
+      {"sphere 32x64", uvSphere({0, 1, 0}, 1.0, 32, 64)}, {"grid", grid({-1, 0, 1}, {2, 0, 0}, {0, 0, -2}, 5, 3)},
+      {"box", box({-1, 0, -1}, {1, 2, 1}, 3, false)},     {"room", box({-2, 0, -2}, {2, 2.5, 2}, 4, true, 4)},
       {"knot", torusKnot(2, 3, 1.0, 0.45, 0.22, 64, 8)}};
   for (const auto& [name, d] : shapes) {
     SCOPED_TRACE(name);
@@ -292,7 +288,6 @@ TEST(Bake, TransformedInstanceMeshAndWorldFrames) {
           differs |= dm > 1e-5 * (1 + std::abs(in[i]));
         }
         differing += differs;
-
       }
       // Identical rays up to float rounding of the transformed geometry: almost all vertices agree to float
       // precision; a ray grazing an edge may flip at a few corner vertices (measured: 4 to 6 of 179, one
@@ -525,7 +520,7 @@ TEST(Bake, CoefficientsAreTheProjectionOfTheTracedVisibility) {
           std::vector<uint8_t> occluded;
         };
         std::vector<Seen> seen;
-        const VisibilityObserver observer = [&](size_t v, const double (*f)[3], const uint8_t* occ) {
+        const VisibilityObserver observer = [&](size_t v, const double(*f)[3], const uint8_t* occ) {
           Seen x;
           x.vertex = v;
           std::memcpy(x.frame, f, sizeof x.frame);
@@ -561,8 +556,8 @@ TEST(Bake, CoefficientsAreTheProjectionOfTheTracedVisibility) {
           for (int i = 0; i < nc; ++i) {
             const double d = std::abs(out[i] - r.coefficients[x.vertex * nc + i]) / scale;
             worst = std::max(worst, d);
-            ASSERT_LT(d, 1e-6) << "bands " << bands << " " << toString(projection) << " " << toString(frame) << " vertex "
-                               << x.vertex << " i " << i;
+            ASSERT_LT(d, 1e-6) << "bands " << bands << " " << toString(projection) << " " << toString(frame) << " vertex " << x.vertex
+                               << " i " << i;
           }
         }
         // Both of the bake's sums are exercised.
@@ -621,8 +616,8 @@ TEST(Bake, CoherentModeIsDeterministicAndAgreesWithinNoise) {
   const BakeResult r2 = bakeOrDie(scene, s);
   double worst = 0, worstRandom = 0;
   const double rms = rmsDiff(one, plain, &worst), rmsRandom = rmsDiff(r1, r2, &worstRandom);
-  std::printf("coherent vs incoherent (sobol): RMS %.4g, worst %.4g; two random-sampler bakes: RMS %.4g, worst %.4g\n", rms,
-              worst, rmsRandom, worstRandom);
+  std::printf("coherent vs incoherent (sobol): RMS %.4g, worst %.4g; two random-sampler bakes: RMS %.4g, worst %.4g\n", rms, worst,
+              rmsRandom, worstRandom);
   EXPECT_LT(rms, rmsRandom / 3);
   EXPECT_LT(worst, worstRandom);
   EXPECT_GT(rms, 0.0);  // different rays, so not bit-identical

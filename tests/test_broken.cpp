@@ -97,8 +97,7 @@ std::string write(const testutil::TempDir& dir, const std::string& name, Doc d) 
 
 // The file must be refused by the pipeline and by the CLI, with every fragment in the one message, and no
 // output written.
-void expectRefused(const std::string& input, const std::vector<std::string>& fragments,
-                   const prt::LoadLimits& limits = prt::LoadLimits()) {
+void expectRefused(const std::string& input, const std::vector<std::string>& fragments, const prt::LoadLimits& limits = prt::LoadLimits()) {
   SCOPED_TRACE(input);
   testutil::TempDir out;
   prt::PipelineOptions o;
@@ -119,9 +118,8 @@ void expectRefused(const std::string& input, const std::vector<std::string>& fra
   for (const std::string& f : fragments) EXPECT_NE(r.error.find(f), std::string::npos) << "missing \"" << f << "\" in: " << r.error;
   EXPECT_TRUE(std::filesystem::is_empty(out.path));
 
-  const auto c = run(quote(kExe) + " bake " + quote(input) + " -o " + quote(out.file("cli.json")) + " --samples 4 -q" +
-                     " --max-vertices " + std::to_string(limits.maxSceneVertices) + " --max-accessor-elements " +
-                     std::to_string(limits.maxElements));
+  const auto c = run(quote(kExe) + " bake " + quote(input) + " -o " + quote(out.file("cli.json")) + " --samples 4 -q" + " --max-vertices " +
+                     std::to_string(limits.maxSceneVertices) + " --max-accessor-elements " + std::to_string(limits.maxElements));
   EXPECT_NE(c.status, 0);
   EXPECT_NE(c.output.find(r.error), std::string::npos) << c.output;
   EXPECT_TRUE(std::filesystem::is_empty(out.path));
@@ -236,7 +234,8 @@ TEST(Broken, BuffersWithoutUriAndTheirTotalSize) {
   testutil::writeAll(dir.file("mib.bin"), std::string(1 << 20, '\0'));
   Doc e = triangle();
   for (int i = 0; i < 4096; ++i) e.j["buffers"].push_back({{"uri", "mib.bin"}, {"byteLength", 1 << 20}});
-  expectRefused(write(dir, "many.gltf", e), {"buffers[4096]: the buffers would hold 4294967376 bytes in all, over the limit of 4294967296"});
+  expectRefused(write(dir, "many.gltf", e),
+                {"buffers[4096]: the buffers would hold 4294967376 bytes in all, over the limit of 4294967296"});
 }
 
 // tinygltf skips a core property of the wrong JSON type as if absent, stores indices as `int` (2^32 + 2
@@ -268,12 +267,16 @@ TEST(Broken, CorePropertiesOfTheWrongTypeOrRange) {
       {[&](json& j) { j["accessors"][0]["normalized"] = 1; }, {"accessors[0]: normalized 1 is not true or false"}},
       {[&](json& j) { j["bufferViews"][1]["byteOffset"] = -36; }, {"bufferViews[1]: byteOffset -36"}},
       {[&](json& j) { j["nodes"][0]["scale"] = "0.5"; }, {"nodes[0]: scale \"0.5\" is not an array of 3 numbers"}},
-      {[&](json& j) { j["nodes"][0]["rotation"] = json::array({0, 0, 1}); }, {"nodes[0]: rotation [0,0,1] is not an array of 4 numbers"}},
+      {[&](json& j) {
+         j["nodes"][0]["rotation"] = json::array({0, 0, 1});
+       },
+       {"nodes[0]: rotation [0,0,1] is not an array of 4 numbers"}},
       {[&](json& j) { j["nodes"][0]["children"] = json::array({-1}); }, {"nodes[0]: children [-1]"}},
       {[&](json& j) { j["scenes"][0]["nodes"] = 0; }, {"scenes[0]: nodes 0 is not an array of integers"}},
       {[&](json& j) { j["meshes"] = json::object(); }, {"meshes is not an array"}},
       // References tinygltf refuses with messages that do not say which object.
-      {[&](json& j) { j["meshes"][0]["primitives"][0]["indices"] = 7; }, {"meshes[0].primitives[0]: indices 7 does not exist (3 accessors)"}},
+      {[&](json& j) { j["meshes"][0]["primitives"][0]["indices"] = 7; },
+       {"meshes[0].primitives[0]: indices 7 does not exist (3 accessors)"}},
       {[&](json& j) { j["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = 9; },
        {"meshes[0].primitives[0].attributes: NORMAL 9 does not exist (3 accessors)"}},
       {[&](json& j) { j["scene"] = 1; }, {"the document: scene 1 does not exist (1 scenes)"}},
@@ -294,15 +297,13 @@ TEST(Broken, CorePropertiesOfTheWrongTypeOrRange) {
        {"nodes[0]: has both a matrix and scale"}},
       {[&](json& j) { j["accessors"][2] = 7; }, {"accessors[2] is not an object"}},
       {[&](json& j) {
-         j["accessors"][0]["sparse"] = {{"count", wrap},
-                                        {"indices", {{"bufferView", 2}, {"componentType", 5123}}},
-                                        {"values", {{"bufferView", 0}}}};
+         j["accessors"][0]["sparse"] = {
+             {"count", wrap}, {"indices", {{"bufferView", 2}, {"componentType", 5123}}}, {"values", {{"bufferView", 0}}}};
        },
        {"accessors[0].sparse: count 4294967298 is not an integer in [1, 2^31)"}},
       {[&](json& j) {
-         j["accessors"][0]["sparse"] = {{"count", 1},
-                                        {"indices", {{"bufferView", 2}, {"componentType", 5123}}},
-                                        {"values", {{"bufferView", 0}, {"byteOffset", -12}}}};
+         j["accessors"][0]["sparse"] = {
+             {"count", 1}, {"indices", {{"bufferView", 2}, {"componentType", 5123}}}, {"values", {{"bufferView", 0}, {"byteOffset", -12}}}};
        },
        {"accessors[0].sparse.values: byteOffset -12"}},
   };
@@ -331,10 +332,16 @@ TEST(Broken, DanglingReferencesAreRefusedNamingTheObject) {
   auto prim = [](json& j) -> json& { return j["meshes"][0]["primitives"][0]; };
   const std::vector<Case> cases = {
       {[&](json& j) { prim(j)["material"] = 0; }, "meshes[0].primitives[0]: material 0 does not exist (0 materials)"},
-      {[&](json& j) { prim(j)["targets"] = {{{"POSITION", 3}}}; }, "meshes[0].primitives[0].targets[0]: POSITION 3 does not exist (3 accessors)"},
+      {[&](json& j) {
+         prim(j)["targets"] = {{{"POSITION", 3}}};
+       },
+       "meshes[0].primitives[0].targets[0]: POSITION 3 does not exist (3 accessors)"},
       {[&](json& j) { j["nodes"][0]["camera"] = 0; }, "nodes[0]: camera 0 does not exist (0 cameras)"},
       {[&](json& j) { j["nodes"][0]["skin"] = 2; }, "nodes[0]: skin 2 does not exist (0 skins)"},
-      {[&](json& j) { j["scenes"][0]["nodes"] = {0, 4}; }, "scenes[0]: nodes[1] 4 does not exist (1 nodes)"},
+      {[&](json& j) {
+         j["scenes"][0]["nodes"] = {0, 4};
+       },
+       "scenes[0]: nodes[1] 4 does not exist (1 nodes)"},
       {[&](json& j) { j["accessors"][1]["bufferView"] = 3; }, "accessors[1]: bufferView 3 does not exist (3 bufferViews)"},
       {[&](json& j) { j["bufferViews"][2]["buffer"] = 1; }, "bufferViews[2]: buffer 1 does not exist (1 buffers)"},
       {[&](json& j) {
@@ -342,13 +349,35 @@ TEST(Broken, DanglingReferencesAreRefusedNamingTheObject) {
          prim(j)["material"] = 0;
        },
        "materials[0].pbrMetallicRoughness.baseColorTexture: index 0 does not exist (0 textures)"},
-      {[&](json& j) { j["materials"] = {{{"normalTexture", {{"index", 1.5}}}}}; }, "materials[0].normalTexture: index 1.5 is not an integer"},
-      {[&](json& j) { j["textures"] = {{{"source", 0}}}; }, "textures[0]: source 0 does not exist (0 images)"},
-      {[&](json& j) { j["textures"] = {{{"sampler", 1}}}; j["samplers"] = {json::object()}; }, "textures[0]: sampler 1 does not exist (1 samplers)"},
-      {[&](json& j) { j["images"] = {{{"bufferView", 5}, {"mimeType", "image/png"}}}; }, "images[0]: bufferView 5 does not exist (3 bufferViews)"},
-      {[&](json& j) { j["skins"] = {{{"joints", {0, 1}}}}; }, "skins[0]: joints[1] 1 does not exist (1 nodes)"},
-      {[&](json& j) { j["skins"] = {{{"joints", {0}}, {"skeleton", 3}}}; }, "skins[0]: skeleton 3 does not exist (1 nodes)"},
-      {[&](json& j) { j["skins"] = {{{"joints", {0}}, {"inverseBindMatrices", "0"}}}; }, "skins[0]: inverseBindMatrices \"0\" is not an integer"},
+      {[&](json& j) {
+         j["materials"] = {{{"normalTexture", {{"index", 1.5}}}}};
+       },
+       "materials[0].normalTexture: index 1.5 is not an integer"},
+      {[&](json& j) {
+         j["textures"] = {{{"source", 0}}};
+       },
+       "textures[0]: source 0 does not exist (0 images)"},
+      {[&](json& j) {
+         j["textures"] = {{{"sampler", 1}}};
+         j["samplers"] = {json::object()};
+       },
+       "textures[0]: sampler 1 does not exist (1 samplers)"},
+      {[&](json& j) {
+         j["images"] = {{{"bufferView", 5}, {"mimeType", "image/png"}}};
+       },
+       "images[0]: bufferView 5 does not exist (3 bufferViews)"},
+      {[&](json& j) {
+         j["skins"] = {{{"joints", {0, 1}}}};
+       },
+       "skins[0]: joints[1] 1 does not exist (1 nodes)"},
+      {[&](json& j) {
+         j["skins"] = {{{"joints", {0}}, {"skeleton", 3}}};
+       },
+       "skins[0]: skeleton 3 does not exist (1 nodes)"},
+      {[&](json& j) {
+         j["skins"] = {{{"joints", {0}}, {"inverseBindMatrices", "0"}}};
+       },
+       "skins[0]: inverseBindMatrices \"0\" is not an integer"},
       {[&](json& j) {
          j["animations"] = {{{"channels", {{{"sampler", 1}, {"target", {{"node", 0}, {"path", "translation"}}}}}},
                              {"samplers", {{{"input", 0}, {"output", 0}}}}}};
@@ -365,16 +394,22 @@ TEST(Broken, DanglingReferencesAreRefusedNamingTheObject) {
        },
        "animations[0].samplers[0]: output 9 does not exist (3 accessors)"},
       // The references of extensions that hold them.
-      {[&](json& j) { j["materials"] = {{{"extensions", {{"KHR_materials_clearcoat", {{"clearcoatTexture", {{"index", 2}}}}}}}}}; },
+      {[&](json& j) {
+         j["materials"] = {{{"extensions", {{"KHR_materials_clearcoat", {{"clearcoatTexture", {{"index", 2}}}}}}}}};
+       },
        "materials[0].extensions.KHR_materials_clearcoat.clearcoatTexture: index 2 does not exist (0 textures)"},
-      {[&](json& j) { j["textures"] = {{{"extensions", {{"KHR_texture_basisu", {{"source", 4}}}}}}}; },
+      {[&](json& j) {
+         j["textures"] = {{{"extensions", {{"KHR_texture_basisu", {{"source", 4}}}}}}};
+       },
        "textures[0].extensions.KHR_texture_basisu: source 4 does not exist (0 images)"},
       {[&](json& j) {
          j["extensions"] = {{"KHR_lights_punctual", {{"lights", {{{"type", "point"}}}}}}};
          j["nodes"][0]["extensions"] = {{"KHR_lights_punctual", {{"light", 1}}}};
        },
        "nodes[0].extensions.KHR_lights_punctual: light 1 does not exist (1 lights)"},
-      {[&](json& j) { j["nodes"][0]["extensions"] = {{"KHR_lights_punctual", {{"light", 0}}}}; },
+      {[&](json& j) {
+         j["nodes"][0]["extensions"] = {{"KHR_lights_punctual", {{"light", 0}}}};
+       },
        "nodes[0].extensions.KHR_lights_punctual: light 0 does not exist (0 lights)"},
   };
   for (const Case& c : cases) {
@@ -436,7 +471,8 @@ TEST(Broken, DataUrisAndImageFiles) {
   d.j["buffers"][0]["uri"] = "tri.bin%00";
   testutil::writeAll(dir.file("b.gltf"), d.j.dump());
   expectRefused(dir.file("b.gltf"), {"buffers[0]", "malformed percent-escape"});
-  expectRefused(write(dir, "u.gltf", dataUri(base, "data:image/svg+xml;base64,AAAA")), {"buffers[0]", "type \"image/svg+xml\" is not supported"});
+  expectRefused(write(dir, "u.gltf", dataUri(base, "data:image/svg+xml;base64,AAAA")),
+                {"buffers[0]", "type \"image/svg+xml\" is not supported"});
 }
 
 TEST(Broken, PlusInAFileUriIsAPlus) {
@@ -633,8 +669,8 @@ TEST(Broken, AbsurdCountsFailFastWithoutAllocating) {
   d = triangle();
   d.j["accessors"][0].erase("bufferView");
   d.j["accessors"][0]["count"] = uint64_t(1) << 24;
-  expectRefused(write(dir, "z.gltf", d), {"accessors[0]", "without a bufferView", "201326592 bytes, over its limit of 67113984",
-                                          "80 bytes of its buffers"});
+  expectRefused(write(dir, "z.gltf", d),
+                {"accessors[0]", "without a bufferView", "201326592 bytes, over its limit of 67113984", "80 bytes of its buffers"});
   d.j["accessors"][0]["count"] = 3;  // a few zeros are fine (a degenerate triangle)
   loadOk(write(dir, "z.gltf", d));
   // One accessor shared by many primitives is decoded once per primitive: a 36 KB .gltf over a 360 KB
@@ -661,13 +697,14 @@ TEST(Broken, AbsurdCountsFailFastWithoutAllocating) {
   for (size_t v = 0; v < n; ++v)
     for (float c : {0.0f, 0.0f, 1.0f}) put(big.bin, c);
   big.j["buffers"][0]["byteLength"] = big.bin.size();
-  big.j["bufferViews"] = json::array({{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", n * 12}},
-                                      {{"buffer", 0}, {"byteOffset", n * 12}, {"byteLength", n * 12}}});
+  big.j["bufferViews"] = json::array(
+      {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", n * 12}}, {{"buffer", 0}, {"byteOffset", n * 12}, {"byteLength", n * 12}}});
   big.j["accessors"] = json::array({{{"bufferView", 0}, {"componentType", 5126}, {"count", n}, {"type", "VEC3"}},
                                     {{"bufferView", 1}, {"componentType", 5126}, {"count", n}, {"type", "VEC3"}}});
   big.j["meshes"][0]["primitives"] = json::array();
   for (int i = 0; i < 200; ++i) big.j["meshes"][0]["primitives"].push_back({{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}});
-  expectRefused(write(dir, "big.gltf", big), {"accessors[", "decoding it would take the data decoded from the file to", "64 MiB + 64 x the 720000 bytes"});
+  expectRefused(write(dir, "big.gltf", big),
+                {"accessors[", "decoding it would take the data decoded from the file to", "64 MiB + 64 x the 720000 bytes"});
   // The same with 200 distinct accessors over the same bytes (charged by accessor, it was accepted: 1.2 GB).
   json aliases = json::array();
   for (int i = 0; i < 200; ++i) {
@@ -693,12 +730,15 @@ TEST(Broken, AbsurdCountsFailFastWithoutAllocating) {
   gpu.j["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
   gpu.j["accessors"].push_back({{"componentType", 5126}, {"count", 1000000}, {"type", "VEC3"}});
   gpu.j["nodes"][0]["extensions"] = {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 3}}}}}};
-  expectRefused(write(dir, "gpu.gltf", gpu), {"nodes[0].extensions.EXT_mesh_gpu_instancing: its instances' matrices would take the data decoded"});
+  expectRefused(write(dir, "gpu.gltf", gpu),
+                {"nodes[0].extensions.EXT_mesh_gpu_instancing: its instances' matrices would take the data decoded"});
   // Its messages name the extension: a dangling accessor, no attributes.
   gpu.j["nodes"][0]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]["TRANSLATION"] = 7;
-  expectRefused(write(dir, "gpu.gltf", gpu), {"nodes[0].extensions.EXT_mesh_gpu_instancing.attributes: TRANSLATION 7 does not exist (4 accessors)"});
+  expectRefused(write(dir, "gpu.gltf", gpu),
+                {"nodes[0].extensions.EXT_mesh_gpu_instancing.attributes: TRANSLATION 7 does not exist (4 accessors)"});
   gpu.j["nodes"][0]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"] = json::object();
-  expectRefused(write(dir, "gpu.gltf", gpu), {"nodes[0].extensions.EXT_mesh_gpu_instancing: needs an \"attributes\" object with TRANSLATION"});
+  expectRefused(write(dir, "gpu.gltf", gpu),
+                {"nodes[0].extensions.EXT_mesh_gpu_instancing: needs an \"attributes\" object with TRANSLATION"});
 }
 
 TEST(Broken, BadExtensionsAndCompressedData) {
@@ -729,13 +769,14 @@ TEST(Broken, BadExtensionsAndCompressedData) {
   d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["count"] = 100000000;
   prt::LoadLimits small;
   small.maxElements = 1000;
-  expectRefused(write(dir, "mo.gltf", d), {"bufferViews[0].extensions.EXT_meshopt_compression", "count 100000000 exceeds the limit of 1000"}, small);
+  expectRefused(write(dir, "mo.gltf", d),
+                {"bufferViews[0].extensions.EXT_meshopt_compression", "count 100000000 exceeds the limit of 1000"}, small);
   // A count x byteStride far beyond what its 36 compressed bytes can hold: refused before the output is
   // allocated (it was sized, 4 GiB for count 2^28, before decoding failed).
   d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["count"] = 1 << 24;
   d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["byteStride"] = 16;
-  expectRefused(write(dir, "mo.gltf", d), {"bufferViews[0].extensions.EXT_meshopt_compression", "decoding its count x byteStride bytes",
-                                           "over its limit"});
+  expectRefused(write(dir, "mo.gltf", d),
+                {"bufferViews[0].extensions.EXT_meshopt_compression", "decoding its count x byteStride bytes", "over its limit"});
   d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["byteStride"] = 12;
   d.j["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["count"] = 3;
   // A plain view into the fallback buffer has no data to read.
@@ -814,7 +855,8 @@ TEST(Broken, DegenerateTrianglesAndZeroNormalsAreRepairedWithAWarning) {
   const prt::PipelineResult r = bakeStandard(dir.file("deg.gltf"), 64);
   ASSERT_TRUE(r.ok);
   EXPECT_EQ(r.bake.unbakeableVertices, 1u);
-  EXPECT_TRUE(warned(r, "1 vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer"));
+  EXPECT_TRUE(
+      warned(r, "1 vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer"));
   const int nc = r.bake.coefficientCount;
   for (int v = 0; v < 3; ++v) EXPECT_NEAR(r.bake.coefficients[size_t(v * nc)], std::sqrt(testutil::kPi) / 2, 0.02) << v;
   for (int i = 0; i < nc; ++i) EXPECT_EQ(r.bake.coefficients[size_t(3 * nc + i)], 0.0f) << i;
@@ -834,8 +876,8 @@ Doc quantizedTriangle(int componentType, bool normalized, T lo, T hi, int stride
   d.j["bufferViews"][0] = {{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 3 * stride}, {"byteStride", stride}};
   d.j["bufferViews"][1]["byteOffset"] = 3 * stride;
   d.j["bufferViews"][2]["byteOffset"] = 3 * stride + 36;
-  d.j["accessors"][0] = {{"bufferView", 0}, {"componentType", componentType}, {"normalized", normalized},
-                         {"count", 3}, {"type", "VEC3"}, {"min", {double(lo), 0, 0}}, {"max", {double(hi), double(hi), 0}}};
+  d.j["accessors"][0] = {{"bufferView", 0}, {"componentType", componentType}, {"normalized", normalized},          {"count", 3},
+                         {"type", "VEC3"},  {"min", {double(lo), 0, 0}},      {"max", {double(hi), double(hi), 0}}};
   d.j["extensionsUsed"] = {"KHR_mesh_quantization"};
   d.j["extensionsRequired"] = {"KHR_mesh_quantization"};
   return d;
@@ -881,8 +923,10 @@ TEST(Supported, IndexTypesSparseAndAccessorsWithoutBufferView) {
   for (int type : {5121, 5125}) {
     Doc d = triangle();
     std::string idx;
-    if (type == 5121) idx = std::string("\x02\x01\x00\x00", 4);
-    else for (uint32_t i : {2u, 1u, 0u}) put(idx, i);
+    if (type == 5121)
+      idx = std::string("\x02\x01\x00\x00", 4);
+    else
+      for (uint32_t i : {2u, 1u, 0u}) put(idx, i);
     d.bin = d.bin.substr(0, 72) + idx;
     while (d.bin.size() % 4) d.bin.push_back('\0');
     d.j["buffers"][0]["byteLength"] = d.bin.size();
@@ -901,9 +945,8 @@ TEST(Supported, IndexTypesSparseAndAccessorsWithoutBufferView) {
   d.j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 80}, {"byteLength", 4}});
   d.j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 84}, {"byteLength", 24}});
   d.j["accessors"][0].erase("bufferView");
-  d.j["accessors"][0]["sparse"] = {{"count", 2},
-                                   {"indices", {{"bufferView", 3}, {"componentType", 5123}}},
-                                   {"values", {{"bufferView", 4}}}};
+  d.j["accessors"][0]["sparse"] = {
+      {"count", 2}, {"indices", {{"bufferView", 3}, {"componentType", 5123}}}, {"values", {{"bufferView", 4}}}};
   const prt::Scene s = loadOk(write(dir, "sp.gltf", d));
   const auto& p = s.primitives[0].positions;
   EXPECT_EQ(p[0], (prt::Vec3f{0, 0, 0}));
@@ -916,7 +959,8 @@ TEST(Supported, IndexTypesSparseAndAccessorsWithoutBufferView) {
   // The spec's sparse indices strictly increase (a repeated one would let the later value win unseen).
   for (uint16_t second : {1, 0}) {
     std::memcpy(&d.bin[82], &second, 2);
-    expectRefused(write(dir, "sp.gltf", d), {"accessors[0]", "sparse indices must strictly increase (" + std::to_string(second) + " at position 1)"});
+    expectRefused(write(dir, "sp.gltf", d),
+                  {"accessors[0]", "sparse indices must strictly increase (" + std::to_string(second) + " at position 1)"});
   }
   // An indices accessor without a bufferView (all zeros, allowed by the spec, refused by stock tinygltf):
   // every triangle is degenerate, so nothing is left to bake, which is reported, not crashed on.
@@ -974,10 +1018,22 @@ TEST(Supported, NodeTransformsComposeAsTheSpecSays) {
   };
   auto trs = [&](std::array<double, 3> t, std::array<double, 4> q, std::array<double, 3> sc) {
     const double x = q[0], y = q[1], z = q[2], w = q[3];
-    const M r = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w), 0,
-                 2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w), 0,
-                 2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y), 0,
-                 0, 0, 0, 1};
+    const M r = {1 - 2 * (y * y + z * z),
+                 2 * (x * y + z * w),
+                 2 * (x * z - y * w),
+                 0,
+                 2 * (x * y - z * w),
+                 1 - 2 * (x * x + z * z),
+                 2 * (y * z + x * w),
+                 0,
+                 2 * (x * z + y * w),
+                 2 * (y * z - x * w),
+                 1 - 2 * (x * x + y * y),
+                 0,
+                 0,
+                 0,
+                 0,
+                 1};
     const M tm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, t[0], t[1], t[2], 1};
     const M sm = {sc[0], 0, 0, 0, 0, sc[1], 0, 0, 0, 0, sc[2], 0, 0, 0, 0, 1};
     return mul(mul(tm, r), sm);
@@ -988,15 +1044,15 @@ TEST(Supported, NodeTransformsComposeAsTheSpecSays) {
     return out;
   };
   const double h = std::sqrt(0.5);
-  const M parent = trs({1, 2, 3}, {h, 0, 0, h}, {1, 2, 3});                          // 90 degrees about x, scale
+  const M parent = trs({1, 2, 3}, {h, 0, 0, h}, {1, 2, 3});                            // 90 degrees about x, scale
   const M matrix = {1, 0.5, 0, 0, 0, 1, 0, 0, 0.25, 0, 2, 0, 4, 5, 6, 1};              // sheared, column-major
   const M child = trs({-1, 0, 0}, {0, std::sin(0.3), 0, std::cos(0.3)}, {2, 1, 0.5});  // about y
   Doc d = triangle();
-  d.j["nodes"] = {{{"children", {1, 2, 3}}, {"translation", {1, 2, 3}}, {"rotation", {h, 0, 0, h}}, {"scale", {1, 2, 3}}},
-                  {{"mesh", 0}, {"matrix", matrix}},
-                  {{"mesh", 0}, {"translation", {-1, 0, 0}}, {"rotation", {0, std::sin(0.3), 0, std::cos(0.3)}}, {"scale", {2, 1, 0.5}}},
-                  {{"mesh", 0}, {"translation", {0, 0, 7}},
-                   {"extensions", {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 3}}}}}}}}};
+  d.j["nodes"] = {
+      {{"children", {1, 2, 3}}, {"translation", {1, 2, 3}}, {"rotation", {h, 0, 0, h}}, {"scale", {1, 2, 3}}},
+      {{"mesh", 0}, {"matrix", matrix}},
+      {{"mesh", 0}, {"translation", {-1, 0, 0}}, {"rotation", {0, std::sin(0.3), 0, std::cos(0.3)}}, {"scale", {2, 1, 0.5}}},
+      {{"mesh", 0}, {"translation", {0, 0, 7}}, {"extensions", {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 3}}}}}}}}};
   d.j["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
   // Two GPU instances translated by (0, 1, 0) and (2, 0, 0): 24 more bytes in the buffer.
   for (float v : {0.0f, 1.0f, 0.0f, 2.0f, 0.0f, 0.0f}) put(d.bin, v);
@@ -1026,8 +1082,10 @@ TEST(Supported, DeepNodeTreeWithoutRecursion) {
   json nodes = json::array();
   for (int i = 0; i < depth; ++i) {
     json n = {{"translation", {1.0 / 1024, 0, 0}}};
-    if (i + 1 < depth) n["children"] = {i + 1};
-    else n["mesh"] = 0;
+    if (i + 1 < depth)
+      n["children"] = {i + 1};
+    else
+      n["mesh"] = 0;
     nodes.push_back(n);
   }
   d.j["nodes"] = nodes;
@@ -1052,15 +1110,17 @@ TEST(Broken, PlyFiles) {
     EXPECT_EQ(s.triangleCount(), 69451u);
   }
   testutil::TempDir dir;
-  const std::string header = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
-                             "property float confidence\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+      "property float confidence\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
   testutil::writeAll(dir.file("quad.ply"), header + "0 0 0 1\n1 0 0 1\n1 1 0 1\n0 1 0 1\n4 0 1 2 3\n");
   ASSERT_TRUE(prt::loadPly(dir.file("quad.ply"), &s, &err)) << err;
   ASSERT_EQ(s.primitives.size(), 1u);
   EXPECT_EQ(s.primitives[0].triangles, (std::vector<uint32_t>{0, 1, 2, 0, 2, 3}));
   EXPECT_EQ(s.primitives[0].positions[2][1], 1.0f);
   // Elements after the faces are skipped (their data follows the faces').
-  testutil::writeAll(dir.file("extra.ply"), header.substr(0, header.size() - 11) + "element edge 1\nproperty int vertex1\nproperty int vertex2\nend_header\n" +
+  testutil::writeAll(dir.file("extra.ply"), header.substr(0, header.size() - 11) +
+                                                "element edge 1\nproperty int vertex1\nproperty int vertex2\nend_header\n" +
                                                 "0 0 0 1\n1 0 0 1\n1 1 0 1\n0 1 0 1\n4 0 1 2 3\n0 1\n");
   ASSERT_TRUE(prt::loadPly(dir.file("extra.ply"), &s, &err)) << err;
   EXPECT_EQ(s.primitives[0].triangles.size(), 6u);

@@ -165,13 +165,14 @@ TEST(Cli, UnwritableOutputFails) {
 // option, before anything is read or written (several of these exited 1, or named the output file instead).
 TEST(Cli, OptionValuesAreCheckedAsWritten) {
   testutil::TempDir dir;
-  const std::string bake = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("o.json")) + " --samples 4 -q ";
+  const std::string bake =
+      quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("o.json")) + " --samples 4 -q ";
   const std::string sky = quote(kExe) + " sky -o " + quote(dir.file("s.exr")) + " ";
   const std::string render = quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") +
                              " --show ao -o " + quote(dir.file("r.png")) + " ";
   const std::string bakeNoOut = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 -q ";
-  const std::string renderNoOut = quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") +
-                                  " --show ao ";
+  const std::string renderNoOut =
+      quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " --show ao ";
   const std::string error = quote(kExe) + " error " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " ";
   const std::vector<std::pair<std::string, std::string>> bad = {
       {bake + "--seed -1", "--seed: not a non-negative decimal integer: -1"},
@@ -211,14 +212,19 @@ TEST(Cli, OptionValuesAreCheckedAsWritten) {
       // Names: empty, two outputs in one file, an output that is an input named on the command line, an
       // image format render cannot write, a shaded render without a light, a camera without a direction.
       {bakeNoOut + "-o ''", "-o: empty file name"},
-      {bakeNoOut + "-o " + quote(dir.file("same.glb")) + " --gltf " + quote(dir.file("same.glb")), "same.glb: two outputs would be written to this one file"},
-      {quote(kExe) + " bake " + quote(dir.file("in.glb")) + " -o " + quote(dir.file("in.glb")) + " -q", "in.glb: is one of the files this command reads"},
+      {bakeNoOut + "-o " + quote(dir.file("same.glb")) + " --gltf " + quote(dir.file("same.glb")),
+       "same.glb: two outputs would be written to this one file"},
+      {quote(kExe) + " bake " + quote(dir.file("in.glb")) + " -o " + quote(dir.file("in.glb")) + " -q",
+       "in.glb: is one of the files this command reads"},
       {quote(kExe) + " light " + quote(dir.file("env.hdr")) + " -o ''", "-o: empty file name"},
-      {quote(kExe) + " light " + quote(dir.file("env.hdr")) + " -o " + quote(dir.file("env.hdr")), "env.hdr: is one of the files this command reads"},
-      {quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("r.png")),
+      {quote(kExe) + " light " + quote(dir.file("env.hdr")) + " -o " + quote(dir.file("env.hdr")),
+       "env.hdr: is one of the files this command reads"},
+      {quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " -o " +
+           quote(dir.file("r.png")),
        "shaded rendering needs --light LIGHT.json"},
       {render + "--look-at 1 1 1 1 1 1", "--look-at: the eye and the target coincide"},
-      {renderNoOut + "-o " + quote(dir.file("r.txt")), "r.txt: the image must be .png, .jpg, .bmp or .tga (tone-mapped) or .exr or .hdr (linear)"},
+      {renderNoOut + "-o " + quote(dir.file("r.txt")),
+       "r.txt: the image must be .png, .jpg, .bmp or .tga (tone-mapped) or .exr or .hdr (linear)"},
   };
   // The inputs named above exist (their content is never read: the command line is refused first).
   testutil::writeAll(dir.file("in.glb"), testutil::readAll(kAssets + "/box_room.glb"));
@@ -268,12 +274,17 @@ TEST(Cli, ExitStatusTable) {
   const std::vector<Row> rows = {
       {"bake", "bake " + box + " --samples 8 -q -o " + quote(dir.file("b2.json")), "bake " + none + " -q -o " + quote(dir.file("b3.json")),
        "bake " + box + " --samples 8 -q -o " + quote(gone + "b.json"), "bake " + box + " --bands 0 -o " + quote(dir.file("b4.json"))},
-      {"render", render + "-o " + quote(dir.file("r.png")), "render " + none + " --scene " + box + " --show ao -o " + quote(dir.file("r2.png")),
-       render + "-o " + quote(gone + "r.png"), render + "--width x -o " + quote(dir.file("r3.png"))},
-      {"error", "error " + bake + " --scene " + box, "error " + none + " --scene " + box, "", "error " + bake + " --scene " + box + " --lambda nan"},
-      {"sky", "sky --width 64 --height 32 -o " + quote(dir.file("s2.exr")), "", "sky -o " + quote(gone + "s.exr"), "sky --width -1 -o x.exr"},
-      {"light", "light " + quote(dir.file("sky.exr")) + " -o " + quote(dir.file("l.json")), "light " + quote(dir.file("none.exr")) + " -o " + quote(dir.file("l2.json")),
-       "light " + quote(dir.file("sky.exr")) + " -o " + quote(gone + "l.json"), "light " + quote(dir.file("sky.exr")) + " --bands 0 -o l.json"},
+      {"render", render + "-o " + quote(dir.file("r.png")),
+       "render " + none + " --scene " + box + " --show ao -o " + quote(dir.file("r2.png")), render + "-o " + quote(gone + "r.png"),
+       render + "--width x -o " + quote(dir.file("r3.png"))},
+      {"error", "error " + bake + " --scene " + box, "error " + none + " --scene " + box, "",
+       "error " + bake + " --scene " + box + " --lambda nan"},
+      {"sky", "sky --width 64 --height 32 -o " + quote(dir.file("s2.exr")), "", "sky -o " + quote(gone + "s.exr"),
+       "sky --width -1 -o x.exr"},
+      {"light", "light " + quote(dir.file("sky.exr")) + " -o " + quote(dir.file("l.json")),
+       "light " + quote(dir.file("none.exr")) + " -o " + quote(dir.file("l2.json")),
+       "light " + quote(dir.file("sky.exr")) + " -o " + quote(gone + "l.json"),
+       "light " + quote(dir.file("sky.exr")) + " --bands 0 -o l.json"},
       {"compare", "compare " + bake + " " + bake, "compare " + bake + " " + none, "", "compare " + bake + " " + bake + " --rms nan"},
       {"info", "info " + bake, "info " + none, "", "info"},
       {"merge", "merge " + quote(dir.file("m.json")) + " " + shard, "merge " + quote(dir.file("m2.json")) + " " + none,
@@ -281,7 +292,8 @@ TEST(Cli, ExitStatusTable) {
   };
   for (const Row& row : rows) {
     SCOPED_TRACE(row.name);
-    for (const auto& [cmd, status] : std::vector<std::pair<std::string, int>>{{row.ok, 0}, {row.badInput, 1}, {row.badOutput, 1}, {row.badCommandLine, 2}}) {
+    for (const auto& [cmd, status] :
+         std::vector<std::pair<std::string, int>>{{row.ok, 0}, {row.badInput, 1}, {row.badOutput, 1}, {row.badCommandLine, 2}}) {
       if (cmd.empty()) continue;  // the subcommand reads no file, or writes none
       const auto r = run(exe + cmd);
       EXPECT_EQ(r.status, status) << cmd << "\n" << r.output;

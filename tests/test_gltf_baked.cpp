@@ -48,7 +48,8 @@ std::vector<std::string> elements(const tinygltf::Model& m, int accessorIndex) {
   if (a.bufferView < 0) return out;
   const tinygltf::BufferView& v = m.bufferViews[size_t(a.bufferView)];
   const tinygltf::Buffer& b = m.buffers[size_t(v.buffer)];
-  const size_t size = size_t(tinygltf::GetComponentSizeInBytes(uint32_t(a.componentType)) * tinygltf::GetNumComponentsInType(uint32_t(a.type)));
+  const size_t size =
+      size_t(tinygltf::GetComponentSizeInBytes(uint32_t(a.componentType)) * tinygltf::GetNumComponentsInType(uint32_t(a.type)));
   const size_t stride = v.byteStride ? v.byteStride : size;
   for (size_t i = 0; i < a.count; ++i)
     out.emplace_back(reinterpret_cast<const char*>(b.data.data()) + v.byteOffset + a.byteOffset + i * stride, size);
@@ -103,8 +104,8 @@ void checkBaked(const Baked& c) {
   ASSERT_TRUE(prt::readBake(c.manifest, &bake, &error)) << error;
   const nlohmann::json inJson = gltfJson(c.input), outJson = gltfJson(c.gltf);
   const auto used = inJson.value("extensionsUsed", std::vector<std::string>());
-  const bool compressed = std::count(used.begin(), used.end(), "KHR_draco_mesh_compression") ||
-                          std::count(used.begin(), used.end(), "EXT_meshopt_compression");
+  const bool compressed =
+      std::count(used.begin(), used.end(), "KHR_draco_mesh_compression") || std::count(used.begin(), used.end(), "EXT_meshopt_compression");
   // Compressed inputs: tinygltf 2.7 reads neither extension, so the input side is prt's own loader.
   tinygltf::Model in, out;
   if (!compressed) {
@@ -210,7 +211,8 @@ void checkBaked(const Baked& c) {
       ASSERT_GE(node, 0) << "no node for GPU instance " << gpu << " of nodes[" << r.node << "]";
       // The expanded node's world matrix is the GPU instance's: parent world x T x R x S.
       const prt::Mat4 w = worldMatrix(out, node), want = inScene.instances[k].world;
-      for (int i = 0; i < 16; ++i) EXPECT_NEAR(w.m[size_t(i)], want.m[size_t(i)], 1e-5 * (1 + std::abs(want.m[size_t(i)]))) << "instance " << k;
+      for (int i = 0; i < 16; ++i)
+        EXPECT_NEAR(w.m[size_t(i)], want.m[size_t(i)], 1e-5 * (1 + std::abs(want.m[size_t(i)]))) << "instance " << k;
     }
     const int mesh = out.nodes[size_t(node)].mesh;
     ASSERT_GE(mesh, 0);
@@ -258,7 +260,8 @@ void checkBaked(const Baked& c) {
       const std::vector<std::string> el = elements(out, it->second);
       for (size_t v = 0; v < r.vertexCount; ++v)
         ASSERT_EQ(std::memcmp(el[v].data(), &bake.coefficients[(r.firstVertex + v) * size_t(nc) + 4 * g],
-                              sizeof(float) * size_t(attrs[g].second)), 0)
+                              sizeof(float) * size_t(attrs[g].second)),
+                  0)
             << attrs[g].first << " of vertex " << v << " of instance " << k;
     }
   }
@@ -293,8 +296,8 @@ void validate(const std::vector<std::string>& files) {
 }
 
 std::string bakeCommand(const std::string& in, const std::string& manifest, const std::string& gltf, int bands) {
-  return quote(kExe) + " bake " + quote(in) + " -o " + quote(manifest) + " --gltf " + quote(gltf) +
-         " --samples 16 --quiet --bands " + std::to_string(bands);
+  return quote(kExe) + " bake " + quote(in) + " -o " + quote(manifest) + " --gltf " + quote(gltf) + " --samples 16 --quiet --bands " +
+         std::to_string(bands);
 }
 }  // namespace
 
@@ -404,7 +407,8 @@ TEST(BakedGltf, FailuresWriteNothingAndKeepThePreviousOutput) {
   ASSERT_EQ(run(bakeCommand(asset, m, g, 2)).status, 0);
   const std::string oldManifest = testutil::readAll(m), oldGltf = testutil::readAll(g);
   // A wrong extension, a missing input, and an unwritable glTF path: errors, previous files untouched.
-  auto bad = run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(m) + " --gltf " + quote(dir.file("o.obj")) + " --samples 8 --quiet");
+  auto bad =
+      run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(m) + " --gltf " + quote(dir.file("o.obj")) + " --samples 8 --quiet");
   EXPECT_NE(bad.status, 0);
   EXPECT_NE(bad.output.find(".glb or .gltf"), std::string::npos) << bad.output;
   auto d = run(bakeCommand(dir.file("missing.gltf"), m, g, 2));
@@ -416,8 +420,8 @@ TEST(BakedGltf, FailuresWriteNothingAndKeepThePreviousOutput) {
   auto s = run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(m) + " --gltf " + quote(g) + " --shard 0/2 --samples 8 --quiet");
   EXPECT_NE(s.status, 0);
   // Output names that collide: -o o.gltf --gltf o.gltf.
-  auto same = run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(dir.file("o.gltf")) + " --gltf " +
-                  quote(dir.file("./o.gltf")) + " --samples 8 --quiet");
+  auto same = run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(dir.file("o.gltf")) + " --gltf " + quote(dir.file("./o.gltf")) +
+                  " --samples 8 --quiet");
   EXPECT_NE(same.status, 0);
   EXPECT_NE(same.output.find("two outputs"), std::string::npos) << same.output;
   EXPECT_EQ(testutil::readAll(m), oldManifest);
@@ -432,7 +436,8 @@ TEST(BakedGltf, FailuresWriteNothingAndKeepThePreviousOutput) {
 TEST(BakedGltf, ReBakingReplacesThePreviousTransfer) {
   testutil::TempDir dir;
   ASSERT_EQ(run(bakeCommand(kAssets + "/box_room.glb", dir.file("a.json"), dir.file("a.gltf"), 3)).status, 0);
-  const auto r = run(bakeCommand(dir.file("a.gltf"), dir.file("b.json"), dir.file("b.gltf"), 2) + " --regularization 0.01 --sampler random");
+  const auto r =
+      run(bakeCommand(dir.file("a.gltf"), dir.file("b.json"), dir.file("b.gltf"), 2) + " --regularization 0.01 --sampler random");
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = gltfJson(dir.file("b.gltf"));
   size_t baked = 0;
@@ -566,7 +571,8 @@ TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
     return std::string(data.begin() + long(bv.byteOffset), data.begin() + long(bv.byteOffset + bv.byteLength));
   };
   j = gltfJson(dir.file("a.gltf"));
-  const size_t sh0View = j["accessors"][j["meshes"][size_t(mesh)]["primitives"][0]["attributes"]["_PRT_SH0"].get<size_t>()]["bufferView"].get<size_t>();
+  const size_t sh0View =
+      j["accessors"][j["meshes"][size_t(mesh)]["primitives"][0]["attributes"]["_PRT_SH0"].get<size_t>()]["bufferView"].get<size_t>();
   j["extensionsUsed"] = {"EXT_structural_metadata"};
   j["extensions"]["EXT_structural_metadata"] = {
       {"schema", {{"id", "s"}, {"classes", {{"c", {{"properties", {{"v", {{"type", "SCALAR"}, {"componentType", "FLOAT32"}}}}}}}}}}},
@@ -591,7 +597,8 @@ TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
   testutil::writeAll(dir.file("logo.png"), png);
   j["images"] = {{{"uri", "logo.png"}}};
   j["textures"] = {{{"source", 0}}};
-  const size_t sh2View = j["accessors"][j["meshes"][size_t(mesh)]["primitives"][0]["attributes"]["_PRT_SH2"].get<size_t>()]["bufferView"].get<size_t>();
+  const size_t sh2View =
+      j["accessors"][j["meshes"][size_t(mesh)]["primitives"][0]["attributes"]["_PRT_SH2"].get<size_t>()]["bufferView"].get<size_t>();
   j["bufferViews"][sh2View]["byteOffset"] = buffer.size();
   testutil::writeAll(dir.file("p.gltf"), j.dump());
   ASSERT_EQ(run(bakeCommand(dir.file("p.gltf"), dir.file("q.json"), dir.file("q.glb"), 3) + " --seed 9").status, 0);
@@ -674,8 +681,8 @@ nlohmann::json quadGltf(const nlohmann::json& indices, const std::string& extraB
                     {"buffer": 0, "byteOffset": 48, "byteLength": 48, "target": 34962}]})");
   j["accessors"].push_back(indices);
   for (const auto& v : extraViews) j["bufferViews"].push_back(v);
-  j["buffers"] = nlohmann::json::array(
-      {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + prt::base64Encode(bin)}}});
+  j["buffers"] =
+      nlohmann::json::array({{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + prt::base64Encode(bin)}}});
   return j;
 }
 
@@ -693,8 +700,11 @@ nlohmann::json sparseIndicesGltf(bool withBufferView) {
   const nlohmann::json views = nlohmann::json::array({{{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 12}, {"target", 34963}},
                                                       {{"buffer", 0}, {"byteOffset", 108}, {"byteLength", 2 * n}},
                                                       {{"buffer", 0}, {"byteOffset", 108 + 2 * n}, {"byteLength", 2 * n}}});
-  nlohmann::json acc = {{"componentType", 5123}, {"count", 6}, {"type", "SCALAR"},
-                        {"sparse", {{"count", n}, {"indices", {{"bufferView", 3}, {"componentType", 5123}}}, {"values", {{"bufferView", 4}}}}}};
+  nlohmann::json acc = {
+      {"componentType", 5123},
+      {"count", 6},
+      {"type", "SCALAR"},
+      {"sparse", {{"count", n}, {"indices", {{"bufferView", 3}, {"componentType", 5123}}}, {"values", {{"bufferView", 4}}}}}};
   if (withBufferView) acc["bufferView"] = 2;
   return quadGltf(acc, extra, views);
 }
@@ -738,8 +748,8 @@ nlohmann::json dracoGltf(int minor) {
     "accessors": [{"componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
                   {"componentType": 5123, "count": 6, "type": "SCALAR"}]})");
   j["bufferViews"] = nlohmann::json::array({{{"buffer", 0}, {"byteLength", stream.size()}}});
-  j["buffers"] = nlohmann::json::array(
-      {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + prt::base64Encode(bin)}}});
+  j["buffers"] =
+      nlohmann::json::array({{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + prt::base64Encode(bin)}}});
   return j;
 }
 
@@ -755,8 +765,11 @@ nlohmann::json sparseInstancesGltf() {
                                                       {{"buffer", 0}, {"byteOffset", 100}, {"byteLength", 12}},
                                                       {{"buffer", 0}, {"byteOffset", 112}, {"byteLength", 6}, {"target", 34963}}});
   nlohmann::json j = quadGltf({{"bufferView", 4}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}}, extra, views);
-  j["accessors"].push_back({{"componentType", 5126}, {"count", 2}, {"type", "VEC3"},
-                            {"sparse", {{"count", 1}, {"indices", {{"bufferView", 2}, {"componentType", 5123}}}, {"values", {{"bufferView", 3}}}}}});
+  j["accessors"].push_back(
+      {{"componentType", 5126},
+       {"count", 2},
+       {"type", "VEC3"},
+       {"sparse", {{"count", 1}, {"indices", {{"bufferView", 2}, {"componentType", 5123}}}, {"values", {{"bufferView", 3}}}}}});
   j["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
   j["nodes"][0]["extensions"] = {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 3}}}}}};
   return j;

@@ -35,8 +35,7 @@ TEST(Hemisphere, UpperPlusLowerIsIdentity) {
 
 TEST(Hemisphere, ConditionNumbersAsDocumented) {
   // The figures the README quotes; they show why A is built and solved in double precision.
-  const double c3 = HemisphereProjector(3).condition, c5 = HemisphereProjector(5).condition,
-               c8 = HemisphereProjector(8).condition;
+  const double c3 = HemisphereProjector(3).condition, c5 = HemisphereProjector(5).condition, c8 = HemisphereProjector(8).condition;
   std::printf("cond(A) at 3, 5, 8 bands: %.4g %.4g %.4g\n", c3, c5, c8);
   EXPECT_GT(c3, 200);
   EXPECT_LT(c3, 300);

@@ -60,11 +60,12 @@ std::string pngWithOffset(int w, int h, int ox, int oy) {
     b = (b + a) % 65521;
   }
   const uint16_t len = uint16_t(raw.size());
-  const std::string zlib = std::string{char(0x78), char(0x01), char(1), char(len & 0xff), char(len >> 8), char(~len & 0xff),
-                                       char((~len >> 8) & 0xff)} + raw + be32((b << 16) | a);
+  const std::string zlib =
+      std::string{char(0x78), char(0x01), char(1), char(len & 0xff), char(len >> 8), char(~len & 0xff), char((~len >> 8) & 0xff)} + raw +
+      be32((b << 16) | a);
   const std::string ihdr = be32(uint32_t(w)) + be32(uint32_t(h)) + std::string{char(8), char(2), char(0), char(0), char(0)};
-  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr) + chunk("oFFs", be32(uint32_t(ox)) + be32(uint32_t(oy)) + std::string(1, char(0))) +
-         chunk("IDAT", zlib) + chunk("IEND", "");
+  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr) +
+         chunk("oFFs", be32(uint32_t(ox)) + be32(uint32_t(oy)) + std::string(1, char(0))) + chunk("IDAT", zlib) + chunk("IEND", "");
 }
 
 }  // namespace
@@ -281,7 +282,10 @@ TEST(Light, ImagesTheReaderRefusesOrTrims) {
   EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 1 << 20) << "KiB of peak memory for a 53-byte file";  // (the module: ~130 MiB)
   EXPECT_EQ(err.rfind(dir.file("huge.hdr") + ": ", 0), 0u) << err;
   // A valid 8192 x 4096 EXR of 14 KB (DWAB, constant: 28,000:1 as float) reads whole (DWAB is lossy: 0.2%).
-  ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,2,3 8192x4096 3 -d half --compression dwab -o " + testutil::quote(dir.file("dwab.exr"))).status, 0);
+  ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,2,3 8192x4096 3 -d half --compression dwab -o " +
+                          testutil::quote(dir.file("dwab.exr")))
+                .status,
+            0);
   ASSERT_TRUE(prt::readImage(dir.file("dwab.exr"), &img, &err)) << err;
   ASSERT_EQ(img.pixels.size(), size_t(8192) * 4096 * 3);
   for (const auto& [x, y] : std::vector<std::pair<int, int>>{{0, 0}, {1234, 2000}, {8191, 4095}})
@@ -291,12 +295,16 @@ TEST(Light, ImagesTheReaderRefusesOrTrims) {
   EXPECT_FALSE(prt::readImage(dir.file("pipe.exr"), &img, &err));
   EXPECT_EQ(err, dir.file("pipe.exr") + ": not a regular file");
   // Six channels: the first four are read.
-  ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,2,3,4,5,6 8x4 6 -d float -o " + testutil::quote(dir.file("six.exr"))).status, 0);
+  ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,2,3,4,5,6 8x4 6 -d float -o " + testutil::quote(dir.file("six.exr"))).status,
+            0);
   ASSERT_TRUE(prt::readImage(dir.file("six.exr"), &img, &err)) << err;
   EXPECT_EQ(img.channels, 4);
   EXPECT_EQ(std::vector<float>(img.at(5, 2), img.at(5, 2) + 4), (std::vector<float>{1, 2, 3, 4}));
   // A cropped EXR (data window 16x8 of a 32x16 display window) was projected as if it were the whole sphere.
-  ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,1,1 32x16 3 -d float --crop 16x8+0+0 -o " + testutil::quote(dir.file("crop.exr"))).status, 0);
+  ASSERT_EQ(
+      testutil::run("oiiotool --pattern constant:color=1,1,1 32x16 3 -d float --crop 16x8+0+0 -o " + testutil::quote(dir.file("crop.exr")))
+          .status,
+      0);
   EXPECT_FALSE(prt::readImage(dir.file("crop.exr"), &img, &err));
   EXPECT_NE(err.find("crop.exr: its data window (16x8 at 0, 0) is not its display window (32x16 at 0, 0)"), std::string::npos) << err;
   // A PNG placed at an offset (oFFs): a data window of its own size elsewhere, which is still the whole image,
@@ -322,7 +330,8 @@ TEST(Light, NegativePixelsAreReported) {
   prt::ShLight l;
   ASSERT_TRUE(prt::lightFromEnvironment(dir.file("n.exr"), 3, &l, &err)) << err;
   ASSERT_EQ(l.warnings.size(), 1u);
-  EXPECT_EQ(l.warnings[0], dir.file("n.exr") + ": 2 negative pixel value(s), down to -2.500000 (radiance is not negative: projected as they are)");
+  EXPECT_EQ(l.warnings[0],
+            dir.file("n.exr") + ": 2 negative pixel value(s), down to -2.500000 (radiance is not negative: projected as they are)");
   const prt::ShLight direct = prt::projectEquirect(img, 3);
   for (int i = 0; i < 9; ++i)
     for (int c = 0; c < 3; ++c) EXPECT_EQ(l.rgb[i][c], direct.rgb[i][c]);
@@ -350,13 +359,19 @@ TEST(Light, FileRoundTripAndErrors) {
   // "quantity": "irradiance" or no basis were used as they were, and bands 3.5 was read as 3).
   const nlohmann::json good = nlohmann::json::parse(testutil::readAll(dir.file("l.json")));
   const std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>> cases = {
-      {[](nlohmann::json& j) { j["rgb"] = {{1, 2, 3}}; }, "bands^2"},
+      {[](nlohmann::json& j) {
+         j["rgb"] = {{1, 2, 3}};
+       },
+       "bands^2"},
       {[](nlohmann::json& j) { j["up"] = "+z"; }, "up \"+z\" is not \"+y\""},
       {[](nlohmann::json& j) { j["quantity"] = "irradiance"; }, "quantity \"irradiance\" is not \"radiance\""},
       {[](nlohmann::json& j) { j.erase("basis"); }, "basis is missing"},
       {[](nlohmann::json& j) { j["basis"]["phase"] = "none"; }, "basis.phase \"none\" is not \"condon-shortley\""},
       {[](nlohmann::json& j) { j["bands"] = 3.5; }, "bands 3.5 is not an integer in [1, 8]"},
-      {[](nlohmann::json& j) { j["rgb"][1] = {1, "2", 3}; }, "each rgb entry must be [r, g, b] numbers"},
+      {[](nlohmann::json& j) {
+         j["rgb"][1] = {1, "2", 3};
+       },
+       "each rgb entry must be [r, g, b] numbers"},
       {[](nlohmann::json& j) { j["frame"] = "mesh"; }, "frame \"mesh\" is not \"world\""},
   };
   for (const auto& [damage, message] : cases) {

@@ -133,8 +133,10 @@ TEST(Shard, CliShardsAndMerge) {
   ASSERT_EQ(run(base + " -o " + quote(dir.file("seed.json")) + " --shard 2/3 --seed 7").status, 0);
   ASSERT_EQ(run(base + " -o " + quote(dir.file("bands.json")) + " --shard 2/3 --bands 2").status, 0);
   ASSERT_EQ(run(base + " -o " + quote(dir.file("of4.json")) + " --shard 2/4").status, 0);
-  ASSERT_EQ(run(quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 16 --quiet -o " +
-                quote(dir.file("other.json")) + " --shard 2/3").status, 0);
+  ASSERT_EQ(run(quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 16 --quiet -o " + quote(dir.file("other.json")) +
+                " --shard 2/3")
+                .status,
+            0);
   const std::vector<std::pair<std::string, std::string>> bad = {
       {s0 + " " + s1, "missing shard(s) 2 of 3"},
       {s0 + " " + s1 + " " + s1 + " " + s2, "duplicate shard 1/3"},
@@ -169,17 +171,21 @@ TEST(Shard, CliShardsAndMerge) {
       {" --samples 16 --frame world", "frame world differs from mesh"},
   };
   for (const auto& [flags, message] : settings) {
-    ASSERT_EQ(run(quote(kExe) + " bake " + quote(asset) + " --quiet -o " + quote(dir.file("v.json")) + " --shard 2/3" + flags).status, 0) << flags;
+    ASSERT_EQ(run(quote(kExe) + " bake " + quote(asset) + " --quiet -o " + quote(dir.file("v.json")) + " --shard 2/3" + flags).status, 0)
+        << flags;
     auto r = run(merge + s0 + " " + s1 + " " + quote(dir.file("v.json")));
     EXPECT_EQ(r.status, 1) << flags << "\n" << r.output;
     EXPECT_NE(r.output.find(message), std::string::npos) << flags << "\n" << r.output;
   }
   ASSERT_EQ(run(quote(kExe) + " bake " + quote(dir.file("moved/instanced.gltf")) + " --samples 16 --quiet -o " + quote(dir.file("v.json")) +
-                " --shard 2/3").status, 0);
+                " --shard 2/3")
+                .status,
+            0);
   auto moved = run(merge + s0 + " " + s1 + " " + quote(dir.file("v.json")));
   EXPECT_EQ(moved.status, 1) << moved.output;
   EXPECT_NE(moved.output.find("the input's geometry differs (shard.sceneDigest)"), std::string::npos) << moved.output;
-  moved = run(merge + s0 + " " + s1 + " " + s2 + " --gltf " + quote(dir.file("m.glb")) + " --input " + quote(dir.file("moved/instanced.gltf")));
+  moved =
+      run(merge + s0 + " " + s1 + " " + s2 + " --gltf " + quote(dir.file("m.glb")) + " --input " + quote(dir.file("moved/instanced.gltf")));
   EXPECT_EQ(moved.status, 1) << moved.output;
   EXPECT_NE(moved.output.find("moved/instanced.gltf"), std::string::npos) << moved.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("m.glb")));
@@ -311,7 +317,8 @@ TEST(Info, SummarisesABakeAndAShard) {
   ASSERT_TRUE(bakeTo(asset, dir.file("a.json"), 16).ok);
   auto r = run(quote(kExe) + " info " + quote(dir.file("a.json")));
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const char* s : {"instanced.gltf", "3 instances", "1201 vertices", "9 coefficients", "condon-shortley", "optimal", "mesh", "16 rays per vertex"})
+  for (const char* s :
+       {"instanced.gltf", "3 instances", "1201 vertices", "9 coefficients", "condon-shortley", "optimal", "mesh", "16 rays per vertex"})
     EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output;
   ASSERT_TRUE(bakeTo(asset, dir.file("s.json"), 16, 1, 2).ok);
   auto s = run(quote(kExe) + " info " + quote(dir.file("s.json")));
@@ -369,8 +376,8 @@ TEST(Shard, MergeWritesTheSameBakedGltfAsOneBake) {
   ASSERT_EQ(run(base + " -o " + quote(dir.file("full.json")) + " --gltf " + quote(dir.file("full.glb"))).status, 0);
   for (int i = 0; i < 2; ++i)
     ASSERT_EQ(run(base + " -o " + quote(dir.file("s" + std::to_string(i) + ".json")) + " --shard " + std::to_string(i) + "/2").status, 0);
-  const std::string merge = quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("s1.json")) + " " +
-                            quote(dir.file("s0.json"));
+  const std::string merge =
+      quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("s1.json")) + " " + quote(dir.file("s0.json"));
   auto ok = run(merge + " --gltf " + quote(dir.file("m.glb")) + " --input " + quote(asset));
   ASSERT_EQ(ok.status, 0) << ok.output;
   EXPECT_EQ(testutil::readAll(dir.file("m.glb")), testutil::readAll(dir.file("full.glb")));
@@ -429,17 +436,20 @@ TEST(Outputs, NeverOverwriteTheirInputs) {
     EXPECT_EQ(testutil::readAll(dir.file("scene.bin")) + testutil::readAll(dir.file("scene.gltf")), before);
   };
   const std::string in = quote(dir.file("scene.gltf"));
-  check("bake " + in + " -o " + quote(dir.file("scene.json")), "scene.bin: is one of the files this command reads");  // OUT.bin = its buffer
+  check("bake " + in + " -o " + quote(dir.file("scene.json")),
+        "scene.bin: is one of the files this command reads");  // OUT.bin = its buffer
   check("bake " + in + " -o " + quote(dir.file("scene.gltf")), "scene.gltf: is one of the files this command reads");
   check("bake " + in + " -o " + quote(dir.file("o.json")) + " --gltf " + in, "scene.gltf: is one of the files this command reads");
   // The same file by another name (a hard link) is the same file.
   std::filesystem::create_hard_link(dir.file("scene.bin"), dir.file("link.bin"));
-  check("bake " + in + " -o " + quote(dir.file("link.json")), "link.bin: is one of the files this command reads (" + dir.file("scene.bin") + ")");
+  check("bake " + in + " -o " + quote(dir.file("link.json")),
+        "link.bin: is one of the files this command reads (" + dir.file("scene.bin") + ")");
   // A merge may not write over one of its shards.
   ASSERT_TRUE(bakeTo(dir.file("scene.gltf"), dir.file("s0.json"), 4, 0, 2).ok);
   ASSERT_TRUE(bakeTo(dir.file("scene.gltf"), dir.file("s1.json"), 4, 1, 2).ok);
   const std::string s0 = testutil::readAll(dir.file("s0.json")), b0 = testutil::readAll(dir.file("s0.bin"));
-  const auto m = run(quote(kExe) + " merge " + quote(dir.file("s0.json")) + " " + quote(dir.file("s0.json")) + " " + quote(dir.file("s1.json")));
+  const auto m =
+      run(quote(kExe) + " merge " + quote(dir.file("s0.json")) + " " + quote(dir.file("s0.json")) + " " + quote(dir.file("s1.json")));
   EXPECT_EQ(m.status, 2);
   EXPECT_NE(m.output.find("s0.json: is one of the files this command reads"), std::string::npos) << m.output;
   EXPECT_EQ(testutil::readAll(dir.file("s0.json")), s0);
@@ -481,7 +491,8 @@ TEST(Outputs, ADirectoryInTheWayChangesNothing) {
   testutil::writeAll(dir.file("first.bin"), "previous");
   const std::string data = "new";
   std::string error;
-  EXPECT_FALSE(prt::writeFilesAtomically({prt::FileContent(dir.file("first.bin"), data), prt::FileContent(dir.file("adir"), data)}, &error));
+  EXPECT_FALSE(
+      prt::writeFilesAtomically({prt::FileContent(dir.file("first.bin"), data), prt::FileContent(dir.file("adir"), data)}, &error));
   EXPECT_NE(error.find("adir: cannot write the output: it is a directory"), std::string::npos) << error;
   EXPECT_EQ(testutil::readAll(dir.file("first.bin")), "previous");
   std::filesystem::remove(dir.file("first.bin"));
@@ -517,7 +528,10 @@ TEST(Outputs, ManifestsWithAbsurdCountsAreRefused) {
                [](nlohmann::json& j) {
                  j["instances"] = nlohmann::json::array();
                  for (int k = 0; k < 3; ++k)
-                   j["instances"].push_back({{"node", 0}, {"mesh", 0}, {"primitive", 0}, {"firstVertex", (uint64_t(1) << 47) * uint64_t(k)},
+                   j["instances"].push_back({{"node", 0},
+                                             {"mesh", 0},
+                                             {"primitive", 0},
+                                             {"firstVertex", (uint64_t(1) << 47) * uint64_t(k)},
                                              {"vertexCount", uint64_t(1) << 47}});
                }),
        "add up to more than 2^48"},
@@ -583,7 +597,7 @@ TEST(Outputs, ManifestFieldsOfTheWrongTypeOrValueAreRefused) {
                                    " merge " + quote(dir.file("merged.json")) + " " + quote(path)}) {
       const auto r = run("timeout 20 " + quote(kExe) + cmd);
       EXPECT_EQ(r.status, 1) << cmd << "\n" << r.output;
-      EXPECT_NE(r.output.find(path + ": " ), std::string::npos) << cmd << "\n" << r.output;
+      EXPECT_NE(r.output.find(path + ": "), std::string::npos) << cmd << "\n" << r.output;
       EXPECT_NE(r.output.find(cases[c].second), std::string::npos) << cmd << "\n" << r.output;
     }
   }
@@ -621,8 +635,9 @@ TEST(Shard, CountLimitsOneShardAndLongMissingLists) {
   ASSERT_EQ(run(base + " -o " + quote(dir.file("s.json")) + " --shard 0/100").status, 0);
   r = run(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("s.json")));
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("missing shard(s) 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, ... (99 missing) of 100"),
-            std::string::npos)
+  EXPECT_NE(
+      r.output.find("missing shard(s) 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, ... (99 missing) of 100"),
+      std::string::npos)
       << r.output;
   nlohmann::json j = nlohmann::json::parse(testutil::readAll(dir.file("s.json")));
   j["shard"]["count"] = 250000000;
@@ -645,8 +660,9 @@ TEST(Outputs, AFailedRenameRestoresOrKeepsThePreviousFiles) {
                     glb = testutil::readAll(dir.file("o.glb"));
   auto names = [&] { return testutil::fileNames(dir.path); };
   // (LeakSanitizer cannot run under ptrace: off for the traced process of the sanitizer build.)
-  const std::string strace = "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" strace -f -o /dev/null -e trace=rename "
-                             "-e inject=rename:error=EACCES:when=";
+  const std::string strace =
+      "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" strace -f -o /dev/null -e trace=rename "
+      "-e inject=rename:error=EACCES:when=";
   // The second rename (o.glb, after o.bin) fails: o.bin is restored, nothing is left behind.
   auto r = run(strace + "2 " + bake + " --seed 3");
   ASSERT_EQ(r.output.find("strace:"), std::string::npos) << r.output;
@@ -680,7 +696,8 @@ TEST(Outputs, AnUnwritableOutputFailsBeforeTheWork) {
     std::string options, message;
   };
   const std::vector<Case> cases = {
-      {" -o " + quote(dir.file("missing/o.json")), "missing/o.json: cannot write into the folder " + dir.file("missing/") + " (No such file or directory)"},
+      {" -o " + quote(dir.file("missing/o.json")),
+       "missing/o.json: cannot write into the folder " + dir.file("missing/") + " (No such file or directory)"},
       {" -o " + quote(dir.file("file/o.json")), "file/o.json: cannot write into the folder " + dir.file("file/") + " (Not a directory)"},
       {" -o " + quote(dir.file("o.json")) + " --gltf " + quote(dir.file("missing/o.glb")), "missing/o.glb: cannot write into the folder"},
       {" -o " + quote(dir.file("o.json")) + " --gltf " + quote(dir.file("o.glb")), "o.glb: cannot write the output: it is a directory"},
@@ -701,11 +718,13 @@ TEST(Outputs, AnUnwritableOutputFailsBeforeTheWork) {
                                              std::filesystem::perms::others_exec);
   if (::geteuid() == 0 && run(nobody + "test -x " + quote(kExe) + " -a -r " + quote(kAssets + "/box_room.glb")).status == 0) {
     std::filesystem::create_directory(dir.file("rootonly"));
-    const std::string args = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet -o " + quote(dir.file("rootonly/n.json"));
+    const std::string args =
+        quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet -o " + quote(dir.file("rootonly/n.json"));
     auto x = run(nobody + args);
     EXPECT_EQ(x.status, 1);
     EXPECT_NE(x.output.find("rootonly/n.json: cannot write into the folder " + dir.file("rootonly/") + " (Permission denied)"),
-              std::string::npos) << x.output;
+              std::string::npos)
+        << x.output;
     x = run(nobody + "--inh-caps=+dac_override --ambient-caps=+dac_override " + args);
     EXPECT_EQ(x.status, 0) << x.output;
     EXPECT_TRUE(std::filesystem::exists(dir.file("rootonly/n.bin")));
@@ -718,12 +737,14 @@ TEST(Outputs, AnUnwritableOutputFailsBeforeTheWork) {
     EXPECT_EQ(x.status, 1) << cmd;
     EXPECT_NE(x.output.find(": cannot write into the folder " + dir.file("missing/")), std::string::npos) << x.output;
   }
-  auto r = run(quote(kExe) + " render " + quote(dir.file("none.json")) + " --scene " + quote(dir.file("broken.glb")) +
-               " --show ao -o " + quote(dir.file("missing/i.png")));
+  auto r = run(quote(kExe) + " render " + quote(dir.file("none.json")) + " --scene " + quote(dir.file("broken.glb")) + " --show ao -o " +
+               quote(dir.file("missing/i.png")));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("missing/i.png: cannot write into the folder"), std::string::npos) << r.output;
-  ASSERT_EQ(run(quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet --shard 0/1 -o " +
-                quote(dir.file("s.json"))).status, 0);
+  ASSERT_EQ(
+      run(quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet --shard 0/1 -o " + quote(dir.file("s.json")))
+          .status,
+      0);
   r = run(quote(kExe) + " merge " + quote(dir.file("missing/m.json")) + " " + quote(dir.file("s.json")));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("missing/m.json: cannot write into the folder"), std::string::npos) << r.output;
@@ -741,9 +762,8 @@ TEST(Outputs, AnUnwritableOutputFailsBeforeTheWork) {
   EXPECT_NE(r.output.find("probe/p.json: cannot write into the folder"), std::string::npos) << r.output;
   std::filesystem::create_directory(dir.file("probe"));
   for (const char* e : {"EPERM", "ENOSYS", "EACCES"}) {
-    r = run(noLeakCheck + "strace -f -o /dev/null -e trace=faccessat2 -e inject=faccessat2:error=" +
-            std::string(e) + " " + quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet -o " +
-            quote(dir.file("probe/p.json")));
+    r = run(noLeakCheck + "strace -f -o /dev/null -e trace=faccessat2 -e inject=faccessat2:error=" + std::string(e) + " " + quote(kExe) +
+            " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 --quiet -o " + quote(dir.file("probe/p.json")));
     EXPECT_EQ(r.status, 0) << e << ": " << r.output;
   }
   std::set<std::string> probed = testutil::fileNames(dir.file("probe"));
@@ -774,7 +794,8 @@ TEST(Outputs, AStaleBackupIsReplacedNotTrusted) {
   EXPECT_NE(testutil::readAll(dir.file("o.bin")), bin);
   // And when there is no previous output to back up (a new output name): the stale file goes too.
   testutil::writeAll(dir.file("stale.sh"), "echo stale > " + quote(dir.file("n.bin")) + ".prev-$$\nexec " + quote(kExe) + " bake " +
-                                               quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("n.json")) + " --samples 4 --quiet\n");
+                                               quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("n.json")) +
+                                               " --samples 4 --quiet\n");
   EXPECT_EQ(run("sh " + quote(dir.file("stale.sh"))).status, 0);
   std::filesystem::remove(dir.file("stale.sh"));
   std::set<std::string> names = testutil::fileNames(dir.path);
@@ -793,10 +814,11 @@ TEST(Outputs, ConcurrentWritersLeaveOneCompleteBake) {
   const std::string out = quote(dir.file("o.json"));
   // The second writer starts once the first has renamed its OUT.bin (and sleeps 3 s in that rename's exit),
   // so the order does not depend on how fast either starts.
-  const auto r = run("ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" "
-                     "strace -f -o /dev/null -e trace=rename -e inject=rename:delay_exit=3000000:when=1 " + bake + " -o " + out +
-                     " --seed 1 & a=$!; for i in $(seq 400); do [ -e " + quote(dir.file("o.bin")) + " ] && break; sleep 0.05; done; " +
-                     bake + " -o " + out + " --seed 2; wait $a");
+  const auto r =
+      run("ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" "
+          "strace -f -o /dev/null -e trace=rename -e inject=rename:delay_exit=3000000:when=1 " +
+          bake + " -o " + out + " --seed 1 & a=$!; for i in $(seq 400); do [ -e " + quote(dir.file("o.bin")) +
+          " ] && break; sleep 0.05; done; " + bake + " -o " + out + " --seed 2; wait $a");
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(testutil::readAll(dir.file("o.json")));
   const std::string bin = testutil::readAll(dir.file("o.bin"));
@@ -822,7 +844,8 @@ TEST(Outputs, NamesUpToTheFileSystemLimitAreWritten) {
   EXPECT_NE(testutil::readAll(bin), first);
   EXPECT_EQ(testutil::readAll(bin).size(), first.size());
   const std::string png = dir.file(std::string(251, 'p') + ".png");
-  r = run(quote(kExe) + " render " + quote(json) + " --scene " + quote(kAssets + "/box_room.glb") + " --width 8 --height 8 --show ao -o " + quote(png));
+  r = run(quote(kExe) + " render " + quote(json) + " --scene " + quote(kAssets + "/box_room.glb") + " --width 8 --height 8 --show ao -o " +
+          quote(png));
   ASSERT_EQ(r.status, 0) << r.output;
   std::set<std::string> names = testutil::fileNames(dir.path);
   EXPECT_EQ(names, (std::set<std::string>{stem + ".json", stem + ".bin", std::string(251, 'p') + ".png"}));

@@ -60,8 +60,8 @@ prt::ShLight skyLight(int bands, double sunRadiance = 300.0) {
   return prt::projectEquirect(prt::makeSky(sky), bands);
 }
 
-prt::Image renderOf(const prt::Scene& scene, const prt::BakeFiles& bake, const prt::ShLight* light,
-                    const prt::RenderSettings& rs, const std::vector<float>* values = nullptr) {
+prt::Image renderOf(const prt::Scene& scene, const prt::BakeFiles& bake, const prt::ShLight* light, const prt::RenderSettings& rs,
+                    const std::vector<float>* values = nullptr) {
   prt::Image img;
   std::string err;
   EXPECT_TRUE(prt::render(scene, bake, light, rs, values, &img, &err)) << err;
@@ -184,9 +184,10 @@ TEST(Render, StandardAndOptimalBakesRenderTheSameImage) {
     const double noise = meanAbsDiff(standard, otherSeed) / top;
     const double optNoise = meanAbsDiff(standard, optimalOtherSeed) / top;
     const double wrong = meanAbsDiff(gradientStandard, naive) / maxValue(gradientStandard);
-    std::printf("bands %d: max |std - opt| (same seed) = %.2g, mean |std - std'| (seeds 0, 7) = %.2g, "
-                "mean |std - opt'| = %.2g, mean |std - naive| = %.2g (relative to the brightest pixel)\n",
-                bands, sameSeed, noise, optNoise, wrong);
+    std::printf(
+        "bands %d: max |std - opt| (same seed) = %.2g, mean |std - std'| (seeds 0, 7) = %.2g, "
+        "mean |std - opt'| = %.2g, mean |std - naive| = %.2g (relative to the brightest pixel)\n",
+        bands, sameSeed, noise, optNoise, wrong);
     EXPECT_LT(sameSeed, bands == 3 ? 1e-5 : 1e-3);  // same samples: equal up to float32 storage of c
     EXPECT_LT(optNoise, 2.0 * noise + 1e-4);        // other samples: within the sampling noise
     EXPECT_GT(wrong, 0.02);                         // the plain dot product is visibly wrong
@@ -197,8 +198,8 @@ TEST(Render, StandardAndOptimalBakesRenderTheSameImage) {
 // A rotated, non-uniformly scaled sphere: mesh-frame and world-frame bakes render the same image (the
 // lighting is rotated into each instance's mesh frame), for both projections.
 TEST(Render, MeshAndWorldFrameBakesRenderTheSameImage) {
-  const prt::Mat4 world = prt::Mat4::translation(0.3, 1.2, -0.2) * prt::Mat4::rotation(0.3, 0.5, -0.2, 0.787401574) *
-                          prt::Mat4::scale(1.0, 1.3, 0.8);
+  const prt::Mat4 world =
+      prt::Mat4::translation(0.3, 1.2, -0.2) * prt::Mat4::rotation(0.3, 0.5, -0.2, 0.787401574) * prt::Mat4::scale(1.0, 1.3, 0.8);
   prt::Scene scene = sphereOnPlane(world);
   const prt::ShLight light = skyLight(4);
   for (prt::Projection p : {prt::Projection::Standard, prt::Projection::Optimal}) {
@@ -269,8 +270,8 @@ TEST(ProjectionError, UnoccludedVertexMatchesClosedForm) {
       t2 += q.w[k] * q.z[k] * q.z[k];
     }
     const double expect = std::sqrt(e2 / t2);
-    std::printf("bands %d: closed-form standard error %.4f, measured %.4f; optimal %.2g\n", bands, expect,
-                r.overall.standard, r.overall.optimal);
+    std::printf("bands %d: closed-form standard error %.4f, measured %.4f; optimal %.2g\n", bands, expect, r.overall.standard,
+                r.overall.optimal);
     EXPECT_NEAR(r.overall.standard, expect, 0.1 * expect);
     EXPECT_GT(r.overall.standard, 0.01);
     EXPECT_LT(r.overall.optimal, 0.1 * expect);
@@ -379,7 +380,8 @@ TEST(Render, CamerasBeyondTheTraceableRangeAreRefused) {
   rs.lookAt = false;
   EXPECT_FALSE(prt::render(far, farBake, nullptr, rs, nullptr, &img, &err));
   EXPECT_NE(err.find("is beyond the +-1e18 that can be traced (the scene is too large to frame automatically: give --look-at)"),
-            std::string::npos) << err;
+            std::string::npos)
+      << err;
 }
 
 namespace {
@@ -402,9 +404,9 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   // Each view is a picture (not one flat colour: a black or blank image failed nothing before), and the four
   // are four different pictures.
   std::vector<prt::Image> views;
-  for (const std::string& extra : {std::string("--light ") + quote(dir.file("light.json")),
-                                   std::string("--light ") + quote(dir.file("light.json")) + " --naive-dot",
-                                   std::string("--show ao"), std::string("--show error")}) {
+  for (const std::string& extra :
+       {std::string("--light ") + quote(dir.file("light.json")), std::string("--light ") + quote(dir.file("light.json")) + " --naive-dot",
+        std::string("--show ao"), std::string("--show error")}) {
     r = run(quote(kExe) + " render" + common + extra + " -o " + quote(dir.file("p.png")));
     ASSERT_EQ(r.status, 0) << extra << "\n" << r.output;
     prt::Image img;
@@ -440,7 +442,8 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   r = run(quote(kExe) + " error " + quote(dir.file("reg.json")) + " --scene " + quote(scene));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("(optimal projection regularised with lambda = 0.01 stored)"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("regularized: lambda = 0.01; stored coefficients vs re-trace: max |difference| = 0"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("regularized: lambda = 0.01; stored coefficients vs re-trace: max |difference| = 0"), std::string::npos)
+      << r.output;
   r = run(quote(kExe) + " error " + quote(dir.file("reg.json")) + " --scene " + quote(scene) + " --lambda 0.5");
   EXPECT_NE(r.output.find("regularized: lambda = 0.5;"), std::string::npos) << r.output;
   r = run(quote(kExe) + " error " + quote(dir.file("b.json")) + " --scene " + quote(scene));
@@ -448,8 +451,8 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   EXPECT_NE(r.output.find("regularized: lambda = 0.001;"), std::string::npos) << r.output;
 
   // Bad input: the wrong scene, no light, a missing environment, a bad light file.
-  r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(kAssets + "/box_room.glb") +
-          " --light " + quote(dir.file("light.json")) + " -o " + quote(dir.file("q.png")));
+  r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " --light " +
+          quote(dir.file("light.json")) + " -o " + quote(dir.file("q.png")));
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("box_room.glb"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("does not match"), std::string::npos) << r.output;
@@ -487,8 +490,8 @@ TEST(RenderCli, UsesTheBakedGltfScene) {
   ASSERT_TRUE(prt::readBake(dir.file("b.json"), &files, &err)) << err;
   EXPECT_EQ(files.scene, 1);
   EXPECT_EQ(files.instances.size(), 2u);
-  r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(scene) +
-          " --width 32 --height 24 --show ao -o " + quote(dir.file("p.png")));
+  r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(scene) + " --width 32 --height 24 --show ao -o " +
+          quote(dir.file("p.png")));
   EXPECT_EQ(r.status, 0) << r.output;
   r = run(quote(kExe) + " error " + quote(dir.file("b.json")) + " --scene " + quote(scene));
   EXPECT_EQ(r.status, 0) << r.output;
@@ -502,8 +505,8 @@ TEST(RenderCli, RefusesAPartialShard) {
   const std::string base = quote(kExe) + " bake " + quote(scene) + " --samples 4 -q";
   ASSERT_EQ(run(base + " -o " + quote(dir.file("s1.json")) + " --shard 1/2").status, 0);
   ASSERT_EQ(run(base + " -o " + quote(dir.file("one.json")) + " --shard 0/1").status, 0);
-  for (const std::string& cmd : {" render " + quote(dir.file("s1.json")) + " --scene " + quote(scene) + " --width 8 --height 8 --show ao -o " +
-                                     quote(dir.file("p.png")),
+  for (const std::string& cmd : {" render " + quote(dir.file("s1.json")) + " --scene " + quote(scene) +
+                                     " --width 8 --height 8 --show ao -o " + quote(dir.file("p.png")),
                                  " error " + quote(dir.file("s1.json")) + " --scene " + quote(scene)}) {
     const auto r = run(quote(kExe) + cmd);
     EXPECT_NE(r.status, 0) << cmd;

@@ -247,7 +247,8 @@ TEST(Samples, DracoCountsAreCheckedBeforeDecoding) {
     std::string error;
     return prt::loadGltf(dir.file("Duck.gltf"), o, &scene, &error) ? std::string("loaded") : error;
   };
-  const std::string where = "meshes[0].primitives[0].extensions.KHR_draco_mesh_compression: the Draco mesh declares 2108 vertices and 4212 faces";
+  const std::string where =
+      "meshes[0].primitives[0].extensions.KHR_draco_mesh_compression: the Draco mesh declares 2108 vertices and 4212 faces";
   EXPECT_EQ(refusal([](json&) {}), "loaded");
   EXPECT_NE(refusal([](json& j) { j["accessors"][2]["count"] = 1; }).find(where + ", more vertices than the 1 of its POSITION accessor"),
             std::string::npos);
@@ -265,15 +266,17 @@ TEST(Samples, DracoCountsAreCheckedBeforeDecoding) {
   prt::gltfdecode::DracoMesh mesh;
   std::string error;
   EXPECT_FALSE(prt::gltfdecode::decodeDraco(bytes, length, 1, 0, limits, &mesh, &error));
-  EXPECT_EQ(error, "the Draco mesh declares 2108 vertices and 4212 faces: 2108 points and 12636 indices take 101136 bytes, over the "
-                   "101135 left of the limit on data decoded from the file");
+  EXPECT_EQ(error,
+            "the Draco mesh declares 2108 vertices and 4212 faces: 2108 points and 12636 indices take 101136 bytes, over the "
+            "101135 left of the limit on data decoded from the file");
   // Then every attribute the library decodes, twice (its portable copy): NORMAL, POSITION and TEXCOORD_0,
   // 2399 x 2 x (12 + 12 + 8) bytes, the texture coordinates included although the loader does not read them
   // (a 18 KB stream with one 255-component attribute took 286 MB).
   limits.maxBytes = 2399 * 2 * (12 + 12 + 8) - 1;
   EXPECT_FALSE(prt::gltfdecode::decodeDraco(bytes, length, 1, 0, limits, &mesh, &error));
-  EXPECT_EQ(error, "the Draco mesh's 3 attributes of 2399 points take 153536 bytes to decode, over the 153535 left of the limit on data "
-                   "decoded from the file");
+  EXPECT_EQ(error,
+            "the Draco mesh's 3 attributes of 2399 points take 153536 bytes to decode, over the 153535 left of the limit on data "
+            "decoded from the file");
   limits.maxBytes += 1;
   ASSERT_TRUE(prt::gltfdecode::decodeDraco(bytes, length, 1, 0, limits, &mesh, &error)) << error;
   EXPECT_EQ(mesh.points, 2399u);
@@ -337,8 +340,9 @@ TEST(Samples, DracoCountsAreCheckedBeforeDecoding) {
     if (a != b && b != c && a != c && !zeroArea) expected.insert(expected.end(), {a, b, c});
   }
   EXPECT_EQ(strip.primitives[0].triangles, expected);
-  EXPECT_NE(refusal([](json& j) { j["meshes"][0]["primitives"][0]["mode"] = 6; })
-                .find("KHR_draco_mesh_compression: the primitive's mode 6 is not TRIANGLES (4) or TRIANGLE_STRIP (5)"),
+  EXPECT_NE(refusal([](json& j) {
+              j["meshes"][0]["primitives"][0]["mode"] = 6;
+            }).find("KHR_draco_mesh_compression: the primitive's mode 6 is not TRIANGLES (4) or TRIANGLE_STRIP (5)"),
             std::string::npos);
 }
 
@@ -347,8 +351,8 @@ TEST(Samples, MeshoptDecodesToTheUncompressedGeometry) {
   // transform dequantizes), so each decoded point lies within about 2^-N of the extent of an original one.
   const WorldPoints plain = load("Duck/glTF/Duck.gltf");
   for (int bits : {3, 6, 9, 12, 15}) {
-    const std::string rel = "Duck/glTF-Meshopt/Duck-vp-" + std::to_string(bits) + "-vt-" + std::to_string(bits) + "-vn-" +
-                            std::to_string(bits) + ".glb";
+    const std::string rel =
+        "Duck/glTF-Meshopt/Duck-vp-" + std::to_string(bits) + "-vt-" + std::to_string(bits) + "-vn-" + std::to_string(bits) + ".glb";
     SCOPED_TRACE(rel);
     const WorldPoints m = load(rel);
     ASSERT_EQ(m.points.size(), plain.points.size());
@@ -390,8 +394,8 @@ TEST(Samples, GpuInstancingBakesEveryInstance) {
     }
     for (size_t i = 0; i < centres.size(); ++i)
       for (size_t j = i + 1; j < centres.size(); ++j) {
-        const double d = std::abs(centres[i][0] - centres[j][0]) + std::abs(centres[i][1] - centres[j][1]) +
-                         std::abs(centres[i][2] - centres[j][2]);
+        const double d =
+            std::abs(centres[i][0] - centres[j][0]) + std::abs(centres[i][1] - centres[j][1]) + std::abs(centres[i][2] - centres[j][2]);
         EXPECT_GT(d, 1e-3) << i << " " << j;
       }
   }
@@ -420,7 +424,8 @@ TEST(Samples, SpecialCasesOfTheSampleSet) {
   EXPECT_EQ(maxY, 4.0);
   // Skins and morph targets: one warning each.
   load("RiggedSimple/glTF/RiggedSimple.gltf", &warnings);
-  EXPECT_EQ(std::count_if(warnings.begin(), warnings.end(), [](const std::string& w) { return w.find("rest pose") != std::string::npos; }), 1);
+  EXPECT_EQ(std::count_if(warnings.begin(), warnings.end(), [](const std::string& w) { return w.find("rest pose") != std::string::npos; }),
+            1);
   load("AnimatedMorphCube/glTF/AnimatedMorphCube.gltf", &warnings);
   EXPECT_EQ(std::count_if(warnings.begin(), warnings.end(), [](const std::string& w) { return w.find("morph") != std::string::npos; }), 1);
   // Several scenes: --scene picks one, the default is the file's "scene".

@@ -193,7 +193,7 @@ TEST(Sh, FastRotationMatchesTheMatrix) {
     testutil::randomRotation(rng, r);
     if (t % 3 == 1)
       for (int j = 0; j < 3; ++j) r[1][j] = -r[1][j];  // mirrors too
-    if (t == 2) {  // beta = 0 and beta = pi: the Euler angles' degenerate cases
+    if (t == 2) {                                      // beta = 0 and beta = pi: the Euler angles' degenerate cases
       const double zr[3][3] = {{0.6, -0.8, 0}, {0.8, 0.6, 0}, {0, 0, 1}};
       std::copy(&zr[0][0], &zr[0][0] + 9, &r[0][0]);
     }

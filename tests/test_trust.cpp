@@ -147,7 +147,7 @@ TEST(Trust, EveryEscapeIsRefusedByEverySubcommand) {
     for (const std::string& cmd : lib.commands(input)) {
       const auto r = run(cmd);
       EXPECT_EQ(r.status, 1) << cmd << "\n" << r.output;
-      EXPECT_NE(r.output.find("prtbake: error: " + input + ": " ), std::string::npos) << cmd << "\n" << r.output;
+      EXPECT_NE(r.output.find("prtbake: error: " + input + ": "), std::string::npos) << cmd << "\n" << r.output;
       EXPECT_NE(r.output.find(c.message), std::string::npos) << cmd << "\n" << r.output;
       if (c.message.find("resolves to") != std::string::npos || c.message.find("symbolic link") != std::string::npos) {
         EXPECT_NE(r.output.find("outside the asset root " + root), std::string::npos) << r.output;

@@ -194,8 +194,8 @@ bool memoryChildRun(const char* self, const std::string& name, int samples, Memo
   close(fds[0]);
   int st = 0;
   waitpid(pid, &st, 0);
-  return n > 0 && std::sscanf(buf, "%zu %zu %zu %ld %ld %ld %ld", &m->parts.scene, &m->parts.bvh, &m->parts.out, &m->base,
-                              &m->hwm, &m->file, &m->data) == 7;
+  return n > 0 && std::sscanf(buf, "%zu %zu %zu %ld %ld %ld %ld", &m->parts.scene, &m->parts.bvh, &m->parts.out, &m->base, &m->hwm,
+                              &m->file, &m->data) == 7;
 }
 
 // Peak memory against scene + BVH + output: the whole peak, what of it is code pages, and the bake's data
@@ -222,17 +222,18 @@ void measureMemory(const char* self, const std::string& name, int samples, int r
   const MemoryFigures& m = ms.front();
   const auto peak = range([&](const MemoryFigures& x) { return x.peak() / mib; });
   const auto file = range([&](const MemoryFigures& x) { return x.file / 1024.0; });
-  std::printf("  memory (%d samples, all threads, %d runs): peak %.2f-%.2f MiB over a %.1f MiB baseline (%.1f-%.1f MiB of it code "
-              "pages); scene %.2f + BVH %.2f + output %.2f = %.2f MiB; ratio %.2f-%.2f\n",
-              samples, runs, peak.first, peak.second, m.base / 1024.0, file.first, file.second, m.parts.scene / mib,
-              m.parts.bvh / mib, m.parts.out / mib, m.sum() / mib, peak.first * mib / m.sum(), peak.second * mib / m.sum());
+  std::printf(
+      "  memory (%d samples, all threads, %d runs): peak %.2f-%.2f MiB over a %.1f MiB baseline (%.1f-%.1f MiB of it code "
+      "pages); scene %.2f + BVH %.2f + output %.2f = %.2f MiB; ratio %.2f-%.2f\n",
+      samples, runs, peak.first, peak.second, m.base / 1024.0, file.first, file.second, m.parts.scene / mib, m.parts.bvh / mib,
+      m.parts.out / mib, m.sum() / mib, peak.first * mib / m.sum(), peak.second * mib / m.sum());
   if (range([](const MemoryFigures& x) { return double(x.data); }).first < 0) {
     std::printf("  memory, data alone: n/a (no /proc/self/clear_refs)\n");
     return;
   }
   const auto data = range([&](const MemoryFigures& x) { return x.data / 1024.0; });
-  std::printf("  memory, data alone (a second bake in the same process): peak %.2f-%.2f MiB; ratio %.2f-%.2f\n", data.first,
-              data.second, data.first * mib / m.sum(), data.second * mib / m.sum());
+  std::printf("  memory, data alone (a second bake in the same process): peak %.2f-%.2f MiB; ratio %.2f-%.2f\n", data.first, data.second,
+              data.first * mib / m.sum(), data.second * mib / m.sum());
 }
 
 // Where the timed bakes write: a private folder (mkdtemp), and in it a folder of its own for every output,
@@ -333,8 +334,8 @@ void timeBakes(const std::string& name, bool quick, int repeats, OutputArea& are
   if (!loadForBench(name, &scene)) return;
   std::printf("\n== %s: %zu instances, %zu vertices, %zu triangles\n", name.c_str(), scene.instances.size(), scene.vertexCount(),
               scene.triangleCount());
-  std::printf("  %-7s %-7s %-5s %11s %11s %7s %11s %8s %8s %8s\n", "threads", "samples", "bands", "raw Mray/s", "sort Mray/s",
-              "sort/raw", "bake Mray/s", "bake/raw", "bake/sort", "write ms");
+  std::printf("  %-7s %-7s %-5s %11s %11s %7s %11s %8s %8s %8s\n", "threads", "samples", "bands", "raw Mray/s", "sort Mray/s", "sort/raw",
+              "bake Mray/s", "bake/raw", "bake/sort", "write ms");
   struct Row {
     int threads, samples, bands;
     double raw, sorted, bake;
@@ -365,8 +366,8 @@ void timeBakes(const std::string& name, bool quick, int repeats, OutputArea& are
         settleOutput(out);
       }
     for (int b = 0; b < 2; ++b) {
-      rows.push_back({c.base.threads, c.base.samples, b ? 5 : 3, c.rays / tRaw[b] * 1e-6, c.rays / tSorted[b] * 1e-6,
-                      c.rays / tBake[b] * 1e-6});
+      rows.push_back(
+          {c.base.threads, c.base.samples, b ? 5 : 3, c.rays / tRaw[b] * 1e-6, c.rays / tSorted[b] * 1e-6, c.rays / tBake[b] * 1e-6});
       const Row& r = rows.back();
       std::printf("  %-7d %-7d %-5d %11.2f %11.2f %8.3f %11.2f %8.3f %9.3f %8.2f\n", r.threads, r.samples, r.bands, r.raw, r.sorted,
                   r.sorted / r.raw, r.bake, r.bake / r.raw, r.bake / r.sorted, tWrite[b] * 1e3);
@@ -375,8 +376,8 @@ void timeBakes(const std::string& name, bool quick, int repeats, OutputArea& are
   for (const Row& a : rows)
     for (const Row& b : rows)
       if (a.threads == 1 && b.threads > 1 && a.samples == b.samples && a.bands == b.bands)
-        std::printf("  scaling 1 -> %d threads, %d samples, %d bands: raw %.2fx, sorted %.2fx, bake %.2fx\n", b.threads, a.samples,
-                    a.bands, b.raw / a.raw, b.sorted / a.sorted, b.bake / a.bake);
+        std::printf("  scaling 1 -> %d threads, %d samples, %d bands: raw %.2fx, sorted %.2fx, bake %.2fx\n", b.threads, a.samples, a.bands,
+                    b.raw / a.raw, b.sorted / a.sorted, b.bake / a.bake);
 }
 
 // The second pass: raw and the bake writing over an existing output, interleaved (the output replaced by
@@ -416,8 +417,8 @@ void timeRebakes(const std::string& name, bool quick, int repeats, OutputArea& a
       }
     for (int b = 0; b < 2; ++b) {
       const double raw = c.rays / tRaw[b] * 1e-6, rebake = c.rays / tRebake[b] * 1e-6;
-      std::printf("  %-7d %-7d %-5d %11.2f %12.2f %10.3f %10.2f\n", c.base.threads, c.base.samples, b ? 5 : 3, raw, rebake,
-                  rebake / raw, tReplace[b] * 1e3);
+      std::printf("  %-7d %-7d %-5d %11.2f %12.2f %10.3f %10.2f\n", c.base.threads, c.base.samples, b ? 5 : 3, raw, rebake, rebake / raw,
+                  tReplace[b] * 1e3);
     }
   });
 }
@@ -591,8 +592,8 @@ void coherenceBound(const std::string& name, int samples) {
     *occludedFraction = double(occluded) / double(order.size());
     return double(order.size()) / best * 1e-6;
   };
-  std::printf("\n== coherence bound, %s: %zu vertices, %d shared directions, %.1f rays per vertex, %zu rays, 1 thread\n",
-              name.c_str(), origins.size(), directions, double(vertexMajor.size()) / double(origins.size()), vertexMajor.size());
+  std::printf("\n== coherence bound, %s: %zu vertices, %d shared directions, %.1f rays per vertex, %zu rays, 1 thread\n", name.c_str(),
+              origins.size(), directions, double(vertexMajor.size()) / double(origins.size()), vertexMajor.size());
   double occ[4];
   const double base = rate(vertexMajor, false, &occ[0]);
   const double bundle = rate(bundles, false, &occ[1]);
@@ -615,10 +616,14 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--noop") return 0;
     if (a == "--memory-child" && i + 2 < argc) return memoryChild(argv[i + 1], std::atoi(argv[i + 2]));
-    if (a == "--quick") quick = true;
-    else if (a == "--quality") doQuality = true;
-    else if (a == "--coherence") doCoherence = true;
-    else if (a == "--memory") memoryOnly = true;
+    if (a == "--quick")
+      quick = true;
+    else if (a == "--quality")
+      doQuality = true;
+    else if (a == "--coherence")
+      doCoherence = true;
+    else if (a == "--memory")
+      memoryOnly = true;
     else if (a == "--scenes" && i + 1 < argc) {
       scenes.clear();
       std::string list = argv[++i];

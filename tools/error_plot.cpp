@@ -95,9 +95,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> scenes;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "-o" && i + 1 < argc) output = argv[++i];
-    else if (a == "--samples" && i + 1 < argc) samples = std::atoi(argv[++i]);
-    else scenes.push_back(a);
+    if (a == "-o" && i + 1 < argc)
+      output = argv[++i];
+    else if (a == "--samples" && i + 1 < argc)
+      samples = std::atoi(argv[++i]);
+    else
+      scenes.push_back(a);
   }
   if (scenes.empty()) {
     std::fprintf(stderr, "usage: prtbake-error-plot -o OUT.png [--samples N] scene.glb ...\n");
@@ -109,7 +112,8 @@ int main(int argc, char** argv) {
                                 {"regularised, lambda = 0.001", {0.2f, 0.65f, 0.3f}, {}, {}},
                                 {"regularised, lambda = 0.01", {0.6f, 0.3f, 0.7f}, {}, {}}};
   const std::string csvPath = std::filesystem::path(output).replace_extension(".csv").string();
-  std::string csv = "scene,bands,samples,lambda,standard_error,optimal_error,regularized_error,standard_norm,optimal_norm,regularized_norm\n";
+  std::string csv =
+      "scene,bands,samples,lambda,standard_error,optimal_error,regularized_error,standard_norm,optimal_norm,regularized_norm\n";
   std::vector<prt::Scene> loaded(scenes.size());
   for (size_t s = 0; s < scenes.size(); ++s) {
     std::string err;
@@ -142,8 +146,8 @@ int main(int argc, char** argv) {
         acc[2 + li][1] += e.normRegularized;
         char buf[512];
         std::snprintf(buf, sizeof buf, "%s,%d,%d,%g,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g\n",
-                      std::filesystem::path(scenes[s]).filename().string().c_str(), bands, samples, lambdas[li],
-                      e.standard, e.optimal, e.regularized, e.normStandard, e.normOptimal, e.normRegularized);
+                      std::filesystem::path(scenes[s]).filename().string().c_str(), bands, samples, lambdas[li], e.standard, e.optimal,
+                      e.regularized, e.normStandard, e.normOptimal, e.normRegularized);
         csv += buf;
       }
     for (int k = 0; k < 4; ++k) {
@@ -151,8 +155,8 @@ int main(int argc, char** argv) {
       series[k].norm.push_back(acc[k][1] / double(scenes.size()));
     }
     std::fprintf(stderr, "bands %d: error std %.4f opt %.4f reg %.4f %.4f | norm std %.3g opt %.3g reg %.3g %.3g\n", bands,
-                 series[0].error.back(), series[1].error.back(), series[2].error.back(), series[3].error.back(),
-                 series[0].norm.back(), series[1].norm.back(), series[2].norm.back(), series[3].norm.back());
+                 series[0].error.back(), series[1].error.back(), series[2].error.back(), series[3].error.back(), series[0].norm.back(),
+                 series[1].norm.back(), series[2].norm.back(), series[3].norm.back());
   }
 
   prt::Image img(960, 400, 3);  // white background
@@ -163,8 +167,7 @@ int main(int argc, char** argv) {
   emax = std::ceil(emax * 10) / 10;
   std::vector<double> eticks;
   for (double t = 0; t <= emax + 1e-9; t += 0.1) eticks.push_back(t);
-  drawPanel(img, Panel{70, 60, 380, 250, 0.0, emax, false}, series, false,
-            "relative hemisphere L2 error |T - c.Y| / |T|", eticks);
+  drawPanel(img, Panel{70, 60, 380, 250, 0.0, emax, false}, series, false, "relative hemisphere L2 error |T - c.Y| / |T|", eticks);
   double nmax = 1;
   for (const Series& s : series)
     for (double n : s.norm) nmax = std::max(nmax, n);
@@ -183,8 +186,7 @@ int main(int argc, char** argv) {
                 scenes.size(), samples);
   prt::drawText(img, 70, 2, title, 14, black);
   std::string err;
-  if (!prt::writeImage(output, img, &err) ||
-      !prt::writeFilesAtomically({prt::FileContent(csvPath, csv)}, &err)) {
+  if (!prt::writeImage(output, img, &err) || !prt::writeFilesAtomically({prt::FileContent(csvPath, csv)}, &err)) {
     std::fprintf(stderr, "prtbake-error-plot: error: %s\n", err.c_str());
     return 1;
   }

@@ -65,8 +65,8 @@ prt::GltfDocument instanced() {
   d.nodes.push_back({"ground", 0, {}, {}, {}, {}, {}});
   d.nodes.push_back({"arches", -1, {2, 3}, {}, std::array<double, 3>{0, 0, -0.5}, {}, {}});
   d.nodes.push_back({"arch-a", 1, {}, {}, std::array<double, 3>{-1.2, 0, 0}, {}, {}});
-  d.nodes.push_back({"arch-b", 1, {}, {}, std::array<double, 3>{1.3, 0, 0.8}, std::array<double, 3>{1.0, 1.3, 1.0},
-                     quatAxisAngle(0, 1, 0, 90)});
+  d.nodes.push_back(
+      {"arch-b", 1, {}, {}, std::array<double, 3>{1.3, 0, 0.8}, std::array<double, 3>{1.0, 1.3, 1.0}, quatAxisAngle(0, 1, 0, 90)});
   d.scenes.push_back({0, 1});
   return d;
 }

@@ -137,24 +137,39 @@ struct BakeJob : Job {
     cmd = app.add_subcommand("bake", "bake per-vertex SH transfer of a glTF scene");
     cmd->add_option("input", opt.input, "input .gltf or .glb")->required();
     cmd->add_option("-o,--output", opt.output, "output manifest OUT.json (OUT.bin is written beside it)")->required();
-    cmd->add_option("--bands", s.bands, "SH bands N (N^2 coefficients)")->check(kInteger)->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
-    cmd->add_option("--samples", s.samples, "rays per vertex")->check(kInteger)->check(CLI::Range(1, prt::kMaxSamples))->capture_default_str();
+    cmd->add_option("--bands", s.bands, "SH bands N (N^2 coefficients)")
+        ->check(kInteger)
+        ->check(CLI::Range(1, prt::kMaxBands))
+        ->capture_default_str();
+    cmd->add_option("--samples", s.samples, "rays per vertex")
+        ->check(kInteger)
+        ->check(CLI::Range(1, prt::kMaxSamples))
+        ->capture_default_str();
     cmd->add_option("--projection", projection, "optimal (least squares on the hemisphere) or standard")
-        ->check(CLI::IsMember({"optimal", "standard"}))->capture_default_str();
+        ->check(CLI::IsMember({"optimal", "standard"}))
+        ->capture_default_str();
     cmd->add_option("--frame", frame, "coefficient frame: mesh (the primitive's own axes) or world")
-        ->check(CLI::IsMember({"mesh", "world"}))->capture_default_str();
+        ->check(CLI::IsMember({"mesh", "world"}))
+        ->capture_default_str();
     cmd->add_option("--seed", s.seed, "sampling seed")->check(kUnsigned)->capture_default_str();
-    cmd->add_option("--threads", s.threads, "worker threads (0: all cores); never changes the result")->check(kCount)->capture_default_str();
+    cmd->add_option("--threads", s.threads, "worker threads (0: all cores); never changes the result")
+        ->check(kCount)
+        ->capture_default_str();
     cmd->add_option("--scene", s.scene, "glTF scene index (default: the file's default scene, else 0)")->check(kCount);
     cmd->add_option("--origin-offset", s.originOffset, "ray origin offset, relative to the size of the vertex's instance")
-        ->check(kFiniteNonNegative)->capture_default_str();
-    cmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")->check(kUnsigned)->capture_default_str();
+        ->check(kFiniteNonNegative)
+        ->capture_default_str();
+    cmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")
+        ->check(kUnsigned)
+        ->capture_default_str();
     cmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->check(kUnsigned)->capture_default_str();
     cmd->add_option("--sampler", sampler, "direction set: sobol (scrambled Sobol) or random (plain Monte Carlo)")
-        ->check(CLI::IsMember({"sobol", "random"}))->capture_default_str();
+        ->check(CLI::IsMember({"sobol", "random"}))
+        ->capture_default_str();
     cmd->add_flag("--coherent", s.coherent, "trace groups of neighbouring vertices as coherent streams (see README)");
     cmd->add_option("--regularization", s.regularization, "lambda > 0: regularised optimal projection (A + lambda I)^-1 b")
-        ->check(kFiniteNonNegative)->capture_default_str();
+        ->check(kFiniteNonNegative)
+        ->capture_default_str();
     cmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
     cmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
     cmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
@@ -186,9 +201,8 @@ struct BakeJob : Job {
     if (!r.ok) return inputError(r.error);
     if (!quiet) {
       const prt::BakeResult& b = r.bake;
-      std::fprintf(stderr, "prtbake: %zu instances, %zu vertices, %llu rays, %.2f s, %.2f Mrays/s -> %s\n", b.instances.size(),
-                   b.vertices, static_cast<unsigned long long>(b.rays), b.seconds, b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0,
-                   opt.output.c_str());
+      std::fprintf(stderr, "prtbake: %zu instances, %zu vertices, %llu rays, %.2f s, %.2f Mrays/s -> %s\n", b.instances.size(), b.vertices,
+                   static_cast<unsigned long long>(b.rays), b.seconds, b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0, opt.output.c_str());
     }
     return 0;
   }
@@ -202,9 +216,13 @@ struct CompareJob : Job {
     cmd = app.add_subcommand("compare", "compare two bakes; exit 0 within tolerance, 1 outside it or on input that cannot be used");
     cmd->add_option("a", fileA, "first manifest")->required();
     cmd->add_option("b", fileB, "second manifest")->required();
-    cmd->add_option("--max-abs", cmp.maxAbs, "tolerance on the largest coefficient difference")->check(kFiniteNonNegative)->capture_default_str();
+    cmd->add_option("--max-abs", cmp.maxAbs, "tolerance on the largest coefficient difference")
+        ->check(kFiniteNonNegative)
+        ->capture_default_str();
     cmd->add_option("--rms", cmp.rms, "tolerance on the RMS difference")->check(kFiniteNonNegative)->capture_default_str();
-    cmd->add_option("--worst", cmp.worstVertices, "how many of the most different vertices to list")->check(kUnsigned)->capture_default_str();
+    cmd->add_option("--worst", cmp.worstVertices, "how many of the most different vertices to list")
+        ->check(kUnsigned)
+        ->capture_default_str();
     cmd->add_option("--format", format, "text or json")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
   }
 
@@ -268,7 +286,10 @@ struct LightJob : Job {
     cmd = app.add_subcommand("light", "project an equirectangular HDR environment into RGB SH radiance");
     cmd->add_option("environment", envPath, "equirectangular image (.hdr, .exr, anything OpenImageIO reads)")->required();
     cmd->add_option("-o,--output", lightOut, "output LIGHT.json")->required();
-    cmd->add_option("--bands", bands, "SH bands N (N^2 coefficients)")->check(kInteger)->check(CLI::Range(1, prt::kMaxBands))->capture_default_str();
+    cmd->add_option("--bands", bands, "SH bands N (N^2 coefficients)")
+        ->check(kInteger)
+        ->check(CLI::Range(1, prt::kMaxBands))
+        ->capture_default_str();
   }
 
   int run() override {
@@ -295,7 +316,9 @@ struct SkyJob : Job {
     cmd->add_option("-o,--output", output, "output image (.exr or .hdr)")->required();
     cmd->add_option("--width", sky.width, "image width (height: --height)")->check(kInteger)->capture_default_str();
     cmd->add_option("--height", sky.height, "image height")->check(kInteger)->capture_default_str();
-    cmd->add_option("--sun-elevation", sky.sunElevationDeg, "sun elevation above the horizon, degrees")->check(kReal)->capture_default_str();
+    cmd->add_option("--sun-elevation", sky.sunElevationDeg, "sun elevation above the horizon, degrees")
+        ->check(kReal)
+        ->capture_default_str();
     cmd->add_option("--sun-azimuth", sky.sunAzimuthDeg, "sun azimuth from +X towards +Z, degrees")->check(kReal)->capture_default_str();
     cmd->add_option("--sun-radius", sky.sunRadiusDeg, "sun angular radius, degrees")->check(kReal)->capture_default_str();
     cmd->add_option("--sun-radiance", sky.sunRadiance, "radiance inside the sun disk")->check(kReal)->capture_default_str();
@@ -328,7 +351,8 @@ struct RenderJobCli : Job {
     cmd->add_option("--light", rj.light, "LIGHT.json from prtbake light (needed for --show shaded)");
     cmd->add_option("-o,--output", rj.output, "output image (.png: tone-mapped; .exr: linear)")->required();
     cmd->add_option("--show", show, "shaded, ao (t_0 normalised) or error (per-vertex projection error)")
-        ->check(CLI::IsMember({"shaded", "ao", "error"}))->capture_default_str();
+        ->check(CLI::IsMember({"shaded", "ao", "error"}))
+        ->capture_default_str();
     cmd->add_flag("--naive-dot", s.naiveDot, "dot the stored coefficients with the lighting (wrong for optimal bakes)");
     cmd->add_option("--albedo", s.albedo, "flat grey albedo, at most 1 (default, or negative: the materials' base colour)")->check(kReal);
     cmd->add_option("--width", s.width, "image width")->check(kInteger)->capture_default_str();

@@ -37,10 +37,9 @@ CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const Compare
   for (size_t i = 0; i < a.instances.size(); ++i) {
     const InstanceRange &x = a.instances[i], &y = b.instances[i];
     if (x.node != y.node || x.mesh != y.mesh || x.primitive != y.primitive || x.vertexCount != y.vertexCount)
-      return mismatch("instance " + std::to_string(i) + " differs: node " + std::to_string(x.node) + " mesh " +
-                      std::to_string(x.mesh) + " primitive " + std::to_string(x.primitive) + " with " +
-                      std::to_string(x.vertexCount) + " vertices vs node " + std::to_string(y.node) + " mesh " +
-                      std::to_string(y.mesh) + " primitive " + std::to_string(y.primitive) + " with " +
+      return mismatch("instance " + std::to_string(i) + " differs: node " + std::to_string(x.node) + " mesh " + std::to_string(x.mesh) +
+                      " primitive " + std::to_string(x.primitive) + " with " + std::to_string(x.vertexCount) + " vertices vs node " +
+                      std::to_string(y.node) + " mesh " + std::to_string(y.mesh) + " primitive " + std::to_string(y.primitive) + " with " +
                       std::to_string(y.vertexCount) + " vertices");
   }
   if (a.coefficients.size() != b.coefficients.size()) return mismatch("different buffer sizes");
@@ -50,7 +49,8 @@ CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const Compare
   if (a.originOffset != b.originOffset) r.notes.push_back("origin offsets differ: " + g(a.originOffset) + " vs " + g(b.originOffset));
   if (a.sampler != b.sampler) r.notes.push_back(std::string("samplers differ: ") + toString(a.sampler) + " vs " + toString(b.sampler));
   if (a.coherent != b.coherent) r.notes.push_back("coherent modes differ");
-  if (a.regularization != b.regularization) r.notes.push_back("regularizations differ: " + g(a.regularization) + " vs " + g(b.regularization));
+  if (a.regularization != b.regularization)
+    r.notes.push_back("regularizations differ: " + g(a.regularization) + " vs " + g(b.regularization));
   if (a.generator != b.generator) r.notes.push_back("generators differ: " + a.generator + " vs " + b.generator);
 
   const size_t per = size_t(a.coefficientCount) * size_t(a.channels);
@@ -109,8 +109,8 @@ std::string compareText(const CompareReport& r, const CompareSettings& s, const 
   for (size_t i = 0; i < r.instances.size(); ++i) {
     const InstanceDifference& d = r.instances[i];
     char line[160];
-    std::snprintf(line, sizeof line, "%8zu %5d %5d %5d %9zu %14.6g %14.6g\n", i, d.range.node, d.range.mesh,
-                  d.range.primitive, d.range.vertexCount, d.maxAbs, d.rms);
+    std::snprintf(line, sizeof line, "%8zu %5d %5d %5d %9zu %14.6g %14.6g\n", i, d.range.node, d.range.mesh, d.range.primitive,
+                  d.range.vertexCount, d.maxAbs, d.rms);
     out += line;
   }
   out += "overall: max-abs " + g(r.maxAbs) + " (tolerance " + g(s.maxAbs) + "), rms " + g(r.rms) + " (tolerance " + g(s.rms) + ")\n";
@@ -118,8 +118,9 @@ std::string compareText(const CompareReport& r, const CompareSettings& s, const 
     out += "worst vertices:\n";
     for (const VertexDifference& v : r.worst) {
       char line[200];
-      std::snprintf(line, sizeof line, "  vertex %zu (instance %zu, vertex %zu of its primitive): coefficient %d: %.9g vs %.9g, |diff| %.6g\n",
-                    v.vertex, v.instance, v.localVertex, v.coefficient, v.a, v.b, v.absDiff);
+      std::snprintf(line, sizeof line,
+                    "  vertex %zu (instance %zu, vertex %zu of its primitive): coefficient %d: %.9g vs %.9g, |diff| %.6g\n", v.vertex,
+                    v.instance, v.localVertex, v.coefficient, v.a, v.b, v.absDiff);
       out += line;
     }
   }
@@ -145,15 +146,24 @@ std::string compareJson(const CompareReport& r, const CompareSettings& s, const 
   j["notes"] = r.notes;
   json inst = json::array();
   for (const InstanceDifference& d : r.instances)
-    inst.push_back({{"node", d.range.node}, {"mesh", d.range.mesh}, {"primitive", d.range.primitive},
-                    {"vertexCount", d.range.vertexCount}, {"maxAbs", num(d.maxAbs)}, {"rms", num(d.rms)}});
+    inst.push_back({{"node", d.range.node},
+                    {"mesh", d.range.mesh},
+                    {"primitive", d.range.primitive},
+                    {"vertexCount", d.range.vertexCount},
+                    {"maxAbs", num(d.maxAbs)},
+                    {"rms", num(d.rms)}});
   j["instances"] = inst;
   j["maxAbs"] = num(r.maxAbs);
   j["rms"] = num(r.rms);
   json worst = json::array();
   for (const VertexDifference& v : r.worst)
-    worst.push_back({{"vertex", v.vertex}, {"instance", v.instance}, {"localVertex", v.localVertex},
-                     {"coefficient", v.coefficient}, {"a", num(v.a)}, {"b", num(v.b)}, {"absDiff", num(v.absDiff)}});
+    worst.push_back({{"vertex", v.vertex},
+                     {"instance", v.instance},
+                     {"localVertex", v.localVertex},
+                     {"coefficient", v.coefficient},
+                     {"a", num(v.a)},
+                     {"b", num(v.b)},
+                     {"absDiff", num(v.absDiff)}});
   j["worstVertices"] = worst;
   j["pass"] = r.withinTolerance;
   return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
@@ -166,7 +176,8 @@ std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
   out += "basis:        " + b.basis + ", " + std::to_string(b.bands) + " bands = " + std::to_string(b.coefficientCount) +
          " coefficients, " + std::to_string(b.channels) + " channel(s)\n";
   out += "quantity:     " + b.quantity + ", projection " + toString(b.projection) +
-         (b.regularization > 0 ? " (regularised, lambda " + g(b.regularization) + ")" : std::string()) + ", frame " + toString(b.frame) + "\n";
+         (b.regularization > 0 ? " (regularised, lambda " + g(b.regularization) + ")" : std::string()) + ", frame " + toString(b.frame) +
+         "\n";
   out += "sampling:     " + std::to_string(b.samples) + " rays per vertex (" + toString(b.sampler) + (b.coherent ? ", coherent" : "") +
          "), seed " + std::to_string(b.seed) + ", origin offset " + g(b.originOffset) + "\n";
   out += "stats:        " + std::to_string(b.instances.size()) + " instances, " + std::to_string(b.vertices) + " vertices, " +
@@ -196,11 +207,11 @@ std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
     }
     char line[200];
     if (n)
-      std::snprintf(line, sizeof line, "%8zu %5d %5d %5d %12zu %9zu %10.5f %11.5f %11.5f\n", i, r.node, r.mesh, r.primitive,
-                    r.firstVertex, r.vertexCount, lo, sum / double(n), hi);
+      std::snprintf(line, sizeof line, "%8zu %5d %5d %5d %12zu %9zu %10.5f %11.5f %11.5f\n", i, r.node, r.mesh, r.primitive, r.firstVertex,
+                    r.vertexCount, lo, sum / double(n), hi);
     else
-      std::snprintf(line, sizeof line, "%8zu %5d %5d %5d %12zu %9zu %10s %11s %11s\n", i, r.node, r.mesh, r.primitive,
-                    r.firstVertex, r.vertexCount, "-", "-", "-");
+      std::snprintf(line, sizeof line, "%8zu %5d %5d %5d %12zu %9zu %10s %11s %11s\n", i, r.node, r.mesh, r.primitive, r.firstVertex,
+                    r.vertexCount, "-", "-", "-");
     out += line;
   }
   out += "(t0 = sqrt(pi)/2 = 0.88623 for an unoccluded vertex with the standard projection)\n";

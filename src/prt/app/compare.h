@@ -16,9 +16,9 @@
 namespace prt {
 
 struct CompareSettings {
-  double maxAbs = 1e-5;  // tolerance on the largest |a - b| of any coefficient (see the README on choosing it)
-  double rms = 1e-6;     // tolerance on the RMS difference over all coefficients
-  int worstVertices = 5; // how many of the most different vertices to list
+  double maxAbs = 1e-5;   // tolerance on the largest |a - b| of any coefficient (see the README on choosing it)
+  double rms = 1e-6;      // tolerance on the RMS difference over all coefficients
+  int worstVertices = 5;  // how many of the most different vertices to list
 };
 
 struct VertexDifference {

@@ -97,7 +97,8 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     values = bake.projection == Projection::Standard ? pe.standard : (bake.regularization > 0 ? pe.regularized : pe.optimal);
     float top = 0.0f;
     for (float v : values) top = std::max(top, v);
-    std::snprintf(line, sizeof line, "error view: relative hemisphere L2 error of the stored %s projection, 0 (dark blue) to %.3g (yellow)\n",
+    std::snprintf(line, sizeof line,
+                  "error view: relative hemisphere L2 error of the stored %s projection, 0 (dark blue) to %.3g (yellow)\n",
                   toString(bake.projection), job.settings.errorScale > 0 ? job.settings.errorScale : double(top));
     *summary += line;
   }
@@ -108,18 +109,17 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
   }
   const std::string ext = lowerExtension(job.output);
   const bool linearOut = ext == ".exr" || ext == ".hdr";
-  if (!writeImage(job.output, linearOut ? img : displayImage(img, job.settings.show, job.settings.exposure), error))
-    return false;
+  if (!writeImage(job.output, linearOut ? img : displayImage(img, job.settings.show, job.settings.exposure), error)) return false;
   std::snprintf(line, sizeof line, "%dx%d %s render of %s -> %s\n", img.width, img.height,
                 job.settings.show == RenderShow::Shaded ? (job.settings.naiveDot ? "shaded (naive dot)" : "shaded")
-                : job.settings.show == RenderShow::Ao ? "ao" : "error",
+                : job.settings.show == RenderShow::Ao   ? "ao"
+                                                        : "error",
                 job.bake.c_str(), job.output.c_str());
   *summary += line;
   return true;
 }
 
-bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report,
-              std::string* error) {
+bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report, std::string* error) {
   BakeFiles files;
   Scene scene;
   if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &files, &scene, error)) return false;
@@ -136,23 +136,22 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   std::string& out = *report;
   out.clear();
   const std::string stored = files.regularization > 0.0 ? "optimal projection regularised with lambda = " + fmtG(files.regularization)
-                                                       : std::string(toString(files.projection)) + " projection";
-  std::snprintf(line, sizeof line, "%s: %d bands, %d samples, seed %llu (%s stored)\n", job.bake.c_str(), files.bands,
-                files.samples, static_cast<unsigned long long>(files.seed), stored.c_str());
+                                                        : std::string(toString(files.projection)) + " projection";
+  std::snprintf(line, sizeof line, "%s: %d bands, %d samples, seed %llu (%s stored)\n", job.bake.c_str(), files.bands, files.samples,
+                static_cast<unsigned long long>(files.seed), stored.c_str());
   out += line;
   out += "relative hemisphere L2 error |T - c.Y| / |T|, and RMS coefficient norm |c|\n";
-  std::snprintf(line, sizeof line, "%-10s %8s %10s %10s %12s %10s %10s %12s\n", "instance", "vertices", "standard",
-                "optimal", "regularized", "|c| std", "|c| opt", "|c| reg");
+  std::snprintf(line, sizeof line, "%-10s %8s %10s %10s %12s %10s %10s %12s\n", "instance", "vertices", "standard", "optimal",
+                "regularized", "|c| std", "|c| opt", "|c| reg");
   out += line;
   auto row = [&](const std::string& name, const ErrorSummary& e) {
-    std::snprintf(line, sizeof line, "%-10s %8zu %10.5f %10.5f %12.5f %10.4g %10.4g %12.4g\n", name.c_str(), e.vertices,
-                  e.standard, e.optimal, e.regularized, e.normStandard, e.normOptimal, e.normRegularized);
+    std::snprintf(line, sizeof line, "%-10s %8zu %10.5f %10.5f %12.5f %10.4g %10.4g %12.4g\n", name.c_str(), e.vertices, e.standard,
+                  e.optimal, e.regularized, e.normStandard, e.normOptimal, e.normRegularized);
     out += line;
   };
   for (size_t i = 0; i < result->instances.size(); ++i) row("#" + std::to_string(i), result->instances[i]);
   row("overall", result->overall);
-  std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n",
-                lambda, dev);
+  std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n", lambda, dev);
   out += line;
   return true;
 }

@@ -14,8 +14,8 @@ namespace prt {
 
 // Reads a bake and loads the glTF scene it was made of (the manifest's `scene`), and checks that they
 // match (bakeSceneProblem). Returns false with *error naming the file and the problem.
-bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake, Scene* scene,
-                      std::string* error);
+bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake,
+                      Scene* scene, std::string* error);
 
 // `prtbake render`: loads everything, renders, writes output (.png/.jpg: display image; .exr/.hdr: linear).
 struct RenderJob {
@@ -35,10 +35,9 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary);
 struct ErrorJob {
   std::string bake, scene;
   std::string assetRoot;  // LoadOptions::assetRoot of the scene
-  double lambda = -1.0;  // of the regularised column; < 0: the bake's own if it is regularised, else 1e-3
-  int threads = 0;       // worker threads (0: all cores)
+  double lambda = -1.0;   // of the regularised column; < 0: the bake's own if it is regularised, else 1e-3
+  int threads = 0;        // worker threads (0: all cores)
 };
-bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report,
-              std::string* error);
+bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report, std::string* error);
 
 }  // namespace prt

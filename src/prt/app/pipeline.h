@@ -11,8 +11,8 @@
 namespace prt {
 
 struct PipelineOptions {
-  std::string input;   // .gltf or .glb
-  std::string output;  // OUT.json; OUT.bin is written beside it
+  std::string input;       // .gltf or .glb
+  std::string output;      // OUT.json; OUT.bin is written beside it
   std::string gltfOutput;  // optional: also write the baked glTF (gltf_baked.h), .glb or .gltf by extension
   BakeSettings settings;
   LoadLimits limits;

@@ -13,14 +13,12 @@ namespace prt {
 bool parseShard(const std::string& text, int* index, int* count, std::string* error) {
   const size_t slash = text.find('/');
   auto number = [](const std::string& t, int* v) {
-    if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos || (t.size() > 1 && t[0] == '0'))
-      return false;
+    if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos || (t.size() > 1 && t[0] == '0')) return false;
     *v = std::stoi(t);
     return true;
   };
   int i = 0, n = 0;
-  if (slash == std::string::npos || !number(text.substr(0, slash), &i) || !number(text.substr(slash + 1), &n) || n < 1 ||
-      i >= n) {
+  if (slash == std::string::npos || !number(text.substr(0, slash), &i) || !number(text.substr(slash + 1), &n) || n < 1 || i >= n) {
     *error = "--shard " + text + ": expected I/N with 0 <= I < N (e.g. 0/4 for the first of 4 shards)";
     return false;
   }
@@ -37,8 +35,8 @@ namespace {
 bool sameInstances(const std::vector<InstanceRange>& a, const std::vector<InstanceRange>& b) {
   if (a.size() != b.size()) return false;
   for (size_t i = 0; i < a.size(); ++i)
-    if (a[i].node != b[i].node || a[i].mesh != b[i].mesh || a[i].primitive != b[i].primitive ||
-        a[i].firstVertex != b[i].firstVertex || a[i].vertexCount != b[i].vertexCount)
+    if (a[i].node != b[i].node || a[i].mesh != b[i].mesh || a[i].primitive != b[i].primitive || a[i].firstVertex != b[i].firstVertex ||
+        a[i].vertexCount != b[i].vertexCount)
       return false;
   return true;
 }
@@ -67,8 +65,7 @@ std::string difference(const BakeFiles& a, const BakeFiles& b) {
 }
 }  // namespace
 
-MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std::string>& shardManifests,
-                        std::string* error) {
+MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std::string>& shardManifests, std::string* error) {
   MergeOptions o;
   o.output = outputManifest;
   o.shards = shardManifests;
@@ -145,8 +142,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     const ShardInfo& s = shards[k].shard;
     const VertexRange want = shardRange(s.sceneVertices, s.index, s.count);
     if (s.firstVertex != want.first || s.vertexCount != want.count) {
-      *error = shardManifests[k] + ": shard " + std::to_string(s.index) + "/" + std::to_string(s.count) +
-               " covers the wrong vertices";
+      *error = shardManifests[k] + ": shard " + std::to_string(s.index) + "/" + std::to_string(s.count) + " covers the wrong vertices";
       return MergeStatus::BadInput;
     }
     if (byIndex[size_t(s.index)] >= 0) {

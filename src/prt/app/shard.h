@@ -30,8 +30,7 @@ enum class MergeStatus { Ok, BadOptions, BadInput, WriteFailed };
 // Reads the shard manifests, checks them and writes outputManifest (and its buffer) atomically. On failure
 // *error names the file and the problem; BadInput: a shard is unreadable or the shards do not form one bake;
 // WriteFailed: the output could not be written. Nothing is written unless the merge succeeds.
-MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std::string>& shardManifests,
-                        std::string* error);
+MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std::string>& shardManifests, std::string* error);
 
 // The same, and optionally the baked glTF of the merged bake (gltf_baked.h), written atomically with it. The
 // glTF needs the input the shards were baked from: it is loaded again (with the shards' --scene) and its

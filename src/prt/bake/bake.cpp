@@ -23,7 +23,7 @@
 namespace prt {
 
 namespace {
-constexpr size_t kStreamSize = 1024;   // rays per rtcOccluded1M call
+constexpr size_t kStreamSize = 1024;              // rays per rtcOccluded1M call
 constexpr double kFloatOffset = 1.0 / (1 << 20);  // 8 float ulps of the position's magnitude
 }  // namespace
 
@@ -176,22 +176,22 @@ struct Baker::State {
   BakeSettings settings;
   std::unique_ptr<Tracer> tracer;
   std::unique_ptr<HemisphereSamples> samples;
-  std::vector<uint32_t> identity;                  // 0 .. N-1
-  std::vector<uint32_t> positions;                 // positions[k]: where sample k is in samples->traceOrder
-  std::vector<float> sortedDirections;             // samples->directions in samples->traceOrder
-  TraceOrder plainOrder;                           // sample index order: positions, samples->directions
-  TraceOrder traceOrder;                           // samples->traceOrder: identity, sortedDirections
-                                                   // (plainOrder when sortRays is off)
+  std::vector<uint32_t> identity;       // 0 .. N-1
+  std::vector<uint32_t> positions;      // positions[k]: where sample k is in samples->traceOrder
+  std::vector<float> sortedDirections;  // samples->directions in samples->traceOrder
+  TraceOrder plainOrder;                // sample index order: positions, samples->directions
+  TraceOrder traceOrder;                // samples->traceOrder: identity, sortedDirections
+                                        // (plainOrder when sortRays is off)
   // The projection's rows in samples->traceOrder, [position][coefficient]: the table's (pi / N) Y_i(d_k) for
   // the standard projection, A_z^-1 times them for the optimal one (so c_local = A_z^-1 b_local is a sum of
   // rows, with no solve per vertex), with the partial sums of aligned blocks (sum_tree.h).
   SumTree sums;
   double gramCondition = 0.0;
-  std::vector<FrameTransforms> frames;             // per instance
-  std::vector<double> diagonals;                   // per instance
-  std::vector<std::vector<Vec3f>> inward;          // per primitive
-  std::vector<std::vector<uint8_t>> onTriangle;    // per primitive: 1 for a vertex of one of its triangles
-  std::vector<size_t> firstVertex;                 // per instance, in the output
+  std::vector<FrameTransforms> frames;           // per instance
+  std::vector<double> diagonals;                 // per instance
+  std::vector<std::vector<Vec3f>> inward;        // per primitive
+  std::vector<std::vector<uint8_t>> onTriangle;  // per primitive: 1 for a vertex of one of its triangles
+  std::vector<size_t> firstVertex;               // per instance, in the output
   // Coherent bakes only: vertex indices within their instance, group by group, and the groups with a vertex
   // in the shard. Otherwise every vertex of the shard is a group of its own, found from its index alone.
   std::vector<uint32_t> order;
@@ -208,9 +208,9 @@ struct VertexSetup {
   bool inRange = false;  // in the shard being baked (all vertices unless sharded)
   bool valid = false;    // in range and bakeable (on a triangle, with a usable normal)
   float org[3];
-  float f[3][3];      // world frame Q G (float, for ray directions)
-  double g[3][3];     // tangent frame in mesh-rotation coordinates (columns t', b', n)
-  double fw[3][3];    // world frame Q G
+  float f[3][3];    // world frame Q G (float, for ray directions)
+  double g[3][3];   // tangent frame in mesh-rotation coordinates (columns t', b', n)
+  double fw[3][3];  // world frame Q G
 };
 
 VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, double phi) {
@@ -266,8 +266,8 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
 // Traces the rays of one group: occluded[slot * N + k] for the group's slot-th vertex and sample k.
 // Coherent groups are traced sample-major, incoherent ones vertex-major; streams of kStreamSize rays; the
 // samples in the given order (State::traceOrder, or State::plainOrder for Baker::traceOnly(true)).
-uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSetup* setups, size_t count,
-                    std::vector<Ray>& rays, std::vector<uint8_t>& occluded) {
+uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSetup* setups, size_t count, std::vector<Ray>& rays,
+                    std::vector<uint8_t>& occluded) {
   const size_t n = size_t(st.samples->count);
   const uint32_t* slot = to.slot;
   const float* dirs = to.directions;
@@ -366,8 +366,8 @@ void visibleBits(const uint8_t* occ, size_t n, std::vector<uint64_t>& bits) {
 }
 
 // Projects one vertex's visibility (by slot) into out[0 .. bands^2).
-void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, std::vector<uint64_t>& bits,
-                   SumTree::Work& work, float* out) {
+void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, std::vector<uint64_t>& bits, SumTree::Work& work,
+                   float* out) {
   const int nc = shCount(st.settings.bands);
   visibleBits(occ, size_t(st.samples->count), bits);
   // c_local: the sum of the rows of the visible rays (sum_tree.h: a fully occluded vertex gives exact zeros
@@ -548,8 +548,8 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
     std::sort(keys.begin(), keys.end());
     for (uint32_t v = 0; v < nv; ++v) st.order.push_back(keys[v].second);
     for (uint32_t start = 0; start < nv; start += uint32_t(kCoherentGroup))
-      st.groups.push_back({uint32_t(i), uint32_t(base + start), uint32_t(std::min<size_t>(kCoherentGroup, nv - start)),
-                           uint32_t(start / kCoherentGroup)});
+      st.groups.push_back(
+          {uint32_t(i), uint32_t(base + start), uint32_t(std::min<size_t>(kCoherentGroup, nv - start)), uint32_t(start / kCoherentGroup)});
   }
   st.range = shardRange(st.vertices, settings.shard, settings.shards);
   // Groups with no vertex in the shard are dropped; a group's vertices are never split by it, so a vertex's
@@ -613,8 +613,7 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
       if (observer) {
         sc.bySample.resize(n);
         for (size_t k = 0; k < n; ++k) sc.bySample[k] = occ[st.positions[k]];
-        (*observer)(st.firstVertex[g.instance] + v, st.settings.frame == Frame::World ? setups[i].fw : setups[i].g,
-                    sc.bySample.data());
+        (*observer)(st.firstVertex[g.instance] + v, st.settings.frame == Frame::World ? setups[i].fw : setups[i].g, sc.bySample.data());
       }
     }
     if (failed) unbakeable += failed;
@@ -633,8 +632,8 @@ uint64_t Baker::traceOnly(bool plainOrder) const {
   return hits;
 }
 
-bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
-          BakeProgress* progress, const VisibilityObserver* observer) {
+bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress,
+          const VisibilityObserver* observer) {
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
   if (!baker) return false;

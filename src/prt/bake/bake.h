@@ -85,19 +85,19 @@ bool fromString(const std::string& name, Sampler* s);
 
 // Every setting of a bake, with its default. The CLI and the manifest use these names.
 struct BakeSettings {
-  int bands = 3;             // 1..kMaxBands; bands^2 coefficients
-  int samples = 1024;        // rays per vertex, 1..kMaxSamples (the sum tree: < 16 samples bands^2 bytes)
+  int bands = 3;       // 1..kMaxBands; bands^2 coefficients
+  int samples = 1024;  // rays per vertex, 1..kMaxSamples (the sum tree: < 16 samples bands^2 bytes)
   Projection projection = Projection::Optimal;
   Frame frame = Frame::Mesh;
   uint64_t seed = 0;
-  int threads = 0;           // 0: all cores. Never changes the result.
-  int scene = -1;            // glTF scene; -1: the file's default scene, else scene 0
+  int threads = 0;             // 0: all cores. Never changes the result.
+  int scene = -1;              // glTF scene; -1: the file's default scene, else scene 0
   double originOffset = 1e-5;  // ray origin offset, relative to the instance's size (see above)
   bool coherent = false;       // group neighbouring vertices for coherent rays (see above)
   bool sortRays = true;        // trace a vertex's rays in traceOrder (see above); never changes the result
   Sampler sampler = Sampler::Sobol;
-  double regularization = 0.0; // lambda > 0: regularised optimal projection (A + lambda I)^-1 b (hemisphere.h)
-  int shard = 0, shards = 1;   // bake only shard `shard` of `shards` (shardRange); never changes a value
+  double regularization = 0.0;  // lambda > 0: regularised optimal projection (A + lambda I)^-1 b (hemisphere.h)
+  int shard = 0, shards = 1;    // bake only shard `shard` of `shards` (shardRange); never changes a value
 };
 constexpr int kCoherentGroup = 16;
 constexpr int kMaxSamples = 1 << 20;
@@ -129,16 +129,16 @@ struct InstanceRange {
 
 struct BakeResult {
   int bands = 0;
-  int coefficientCount = 0;            // bands^2
-  std::vector<float> coefficients;     // [vertex][coefficient], vertices in instance order (shard only)
+  int coefficientCount = 0;         // bands^2
+  std::vector<float> coefficients;  // [vertex][coefficient], vertices in instance order (shard only)
   std::vector<InstanceRange> instances;
-  size_t vertices = 0;                 // baked vertices (the shard's)
-  VertexRange shard;                   // the baked range of the scene's vertices (all of them unless sharded)
+  size_t vertices = 0;  // baked vertices (the shard's)
+  VertexRange shard;    // the baked range of the scene's vertices (all of them unless sharded)
   uint64_t rays = 0;
-  double seconds = 0.0;                // wall time of tracing and projection
+  double seconds = 0.0;  // wall time of tracing and projection
   size_t unbakeableVertices = 0;
-  size_t traceMemoryBytes = 0;         // Embree's own allocations (geometry and BVH)
-  double gramCondition = 0.0;          // condition number of A_z at this band count
+  size_t traceMemoryBytes = 0;  // Embree's own allocations (geometry and BVH)
+  double gramCondition = 0.0;   // condition number of A_z at this band count
 };
 
 // The fixed direction set and its SH table (step 1 above), exposed for tests and tools.
@@ -162,8 +162,8 @@ using VisibilityObserver = std::function<void(size_t vertex, const double frame[
 
 // Bakes every vertex of every instance. Returns false with *error set if the tracer cannot be built or
 // the settings are invalid. progress and observer may be null.
-bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error,
-          BakeProgress* progress = nullptr, const VisibilityObserver* observer = nullptr);
+bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress = nullptr,
+          const VisibilityObserver* observer = nullptr);
 
 // The same bake in two steps, so that preparation (acceleration structure, sample tables, Gram inverse,
 // vertex groups) and the run can be timed apart, and so that a benchmark can trace exactly the bake's rays

@@ -33,8 +33,8 @@ ErrorSummary summarize(const Accum& a) {
 }
 }  // namespace
 
-bool computeProjectionError(const Scene& scene, const BakeSettings& settings, double lambda,
-                            ProjectionErrorResult* result, std::string* error) {
+bool computeProjectionError(const Scene& scene, const BakeSettings& settings, double lambda, ProjectionErrorResult* result,
+                            std::string* error) {
   *result = ProjectionErrorResult();
   const std::string bad = settingsProblem(settings);
   if (!bad.empty()) {
@@ -59,7 +59,7 @@ bool computeProjectionError(const Scene& scene, const BakeSettings& settings, do
   for (auto& v : perVertex) v.assign(total, 0.0f);
   std::vector<double> e2(total * 3, 0.0), t2(total, 0.0), n2(total * 3, 0.0);
 
-  const VisibilityObserver observer = [&](size_t v, const double (*)[3], const uint8_t* occluded) {
+  const VisibilityObserver observer = [&](size_t v, const double(*)[3], const uint8_t* occluded) {
     double b[kMaxCoefficients] = {}, c[3][kMaxCoefficients];
     double norm = 0.0;
     for (int k = 0; k < n; ++k) {

@@ -28,16 +28,16 @@ struct ErrorSummary {
 
 struct ProjectionErrorResult {
   int bands = 0;
-  double lambda = 0.0;                             // of the regularised column
+  double lambda = 0.0;                                // of the regularised column
   std::vector<float> standard, optimal, regularized;  // per global vertex: relative error
   std::vector<ErrorSummary> instances;
   ErrorSummary overall;
-  BakeResult bake;                                 // the re-run bake (its coefficients)
+  BakeResult bake;  // the re-run bake (its coefficients)
 };
 
 // Re-traces scene with settings (the bake's projection and frame only matter for result->bake) and
 // measures the three projections; lambda > 0 for the regularised one (else it equals the optimal one).
-bool computeProjectionError(const Scene& scene, const BakeSettings& settings, double lambda,
-                            ProjectionErrorResult* result, std::string* error);
+bool computeProjectionError(const Scene& scene, const BakeSettings& settings, double lambda, ProjectionErrorResult* result,
+                            std::string* error);
 
 }  // namespace prt

@@ -21,7 +21,6 @@ static_assert(offsetof(Ray, orgX) == offsetof(RTCRay, org_x) && offsetof(Ray, tn
               "prt::Ray layout must match RTCRay");
 static_assert(alignof(RTCRay) <= 16, "RTCRay alignment");
 
-
 struct Tracer::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
@@ -72,10 +71,9 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
     if (nt == 0) continue;
     RTCGeometry geom = rtcNewGeometry(impl.device, RTC_GEOMETRY_TYPE_TRIANGLE);
     // Embree pads buffers it allocates itself, as its SSE vertex loads need.
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                          3 * sizeof(float), prim.positions.size()));
-    auto* idx = static_cast<unsigned*>(
-        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), nt));
+    auto* v = static_cast<float*>(
+        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), prim.positions.size()));
+    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), nt));
     if (!v || !idx) {
       rtcReleaseGeometry(geom);
       *error = impl.error.empty() ? "Embree could not allocate geometry buffers" : impl.error;

@@ -56,8 +56,7 @@ std::string resolveUri(const std::string& uri, const std::string& baseDir, const
   if (uri.compare(0, 5, "data:") == 0) {
     const size_t comma = uri.find(',');
     const size_t b64 = uri.find(";base64");
-    if (comma == std::string::npos || b64 == std::string::npos || b64 > comma)
-      fail(who + ": only base64 data: URIs are supported");
+    if (comma == std::string::npos || b64 == std::string::npos || b64 > comma) fail(who + ": only base64 data: URIs are supported");
     if (mime) *mime = uri.substr(5, b64 - 5);
     std::string bytes;
     if (!base64Decode(uri.substr(comma + 1), &bytes)) fail(who + ": the data: URI is not valid base64");
@@ -84,27 +83,53 @@ std::string imageMime(const std::string& bytes) {
 }
 
 int typeComponents(const std::string& t) {
-  static const std::map<std::string, int> k = {{"SCALAR", 1}, {"VEC2", 2}, {"VEC3", 3}, {"VEC4", 4}, {"MAT2", 4}, {"MAT3", 9}, {"MAT4", 16}};
+  static const std::map<std::string, int> k = {{"SCALAR", 1}, {"VEC2", 2}, {"VEC3", 3}, {"VEC4", 4},
+                                               {"MAT2", 4},   {"MAT3", 9}, {"MAT4", 16}};
   const auto it = k.find(t);
   return it == k.end() ? 0 : it->second;
 }
 size_t componentBytes(int componentType) {
   switch (componentType) {
-    case 5120: case 5121: return 1;
-    case 5122: case 5123: return 2;
-    case 5125: case 5126: return 4;
-    default: return 0;
+    case 5120:
+    case 5121:
+      return 1;
+    case 5122:
+    case 5123:
+      return 2;
+    case 5125:
+    case 5126:
+      return 4;
+    default:
+      return 0;
   }
 }
 // One component at p as a double (the raw value: normalized integers are not scaled, as in min/max).
 double component(const unsigned char* p, int componentType) {
   switch (componentType) {
-    case 5120: return double(*reinterpret_cast<const int8_t*>(p));
-    case 5121: return double(*p);
-    case 5122: { int16_t v; std::memcpy(&v, p, 2); return v; }
-    case 5123: { uint16_t v; std::memcpy(&v, p, 2); return v; }
-    case 5125: { uint32_t v; std::memcpy(&v, p, 4); return v; }
-    default: { float v; std::memcpy(&v, p, 4); return v; }
+    case 5120:
+      return double(*reinterpret_cast<const int8_t*>(p));
+    case 5121:
+      return double(*p);
+    case 5122: {
+      int16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case 5123: {
+      uint16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case 5125: {
+      uint32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    default: {
+      float v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
   }
 }
 
@@ -223,7 +248,8 @@ ReusableTransfer findReusableTransfer(const json& doc) {
   for (const json& node : doc.contains("nodes") ? doc["nodes"] : none)
     if (node.contains("extensions") && node["extensions"].is_object() && node["extensions"].contains("EXT_mesh_gpu_instancing")) {
       const json& gpu = node["extensions"]["EXT_mesh_gpu_instancing"];
-      for (const auto& kv : (gpu.is_object() && gpu.contains("attributes") ? gpu["attributes"] : noAttributes).items()) use(kv.value(), uses);
+      for (const auto& kv : (gpu.is_object() && gpu.contains("attributes") ? gpu["attributes"] : noAttributes).items())
+        use(kv.value(), uses);
     }
   for (const json& acc : accessors) {
     if (acc.contains("bufferView")) use(acc["bufferView"], viewUses);
@@ -269,7 +295,8 @@ ReusableTransfer findReusableTransfer(const json& doc) {
   findExtensions(doc);
   for (const char* list : {"extensionsUsed", "extensionsRequired"})
     if (doc.contains(list) && doc[list].is_array())
-      for (const json& e : doc[list]) unknownExtension = unknownExtension || !e.is_string() || !gltfdecode::knownExtension(e.get<std::string>());
+      for (const json& e : doc[list])
+        unknownExtension = unknownExtension || !e.is_string() || !gltfdecode::knownExtension(e.get<std::string>());
   for (const auto& kv : prtUses) {
     const size_t a = kv.first;
     if (unknownExtension || kv.second != 1 || uses[a] != 1 || a >= accessors.size()) continue;
@@ -339,17 +366,17 @@ class BakedGltfWriter {
   std::string glbBin_;
   bool haveGlbBin_ = false;
   json doc_;
-  std::string bin_;                 // the one output buffer
-  std::vector<size_t> base_;        // each input buffer's offset in bin_
-  std::set<size_t> fallback_;       // EXT_meshopt_compression fallback buffers (no data)
-  std::set<size_t> decodedViews_;   // the views decoded from EXT_meshopt_compression
-  std::set<size_t> withinBuffer_;   // views whose range lies in their own buffer (or decoded data)
-  std::vector<int> bakedNodes_;     // input nodes with baked instances, in order of first appearance
+  std::string bin_;                                   // the one output buffer
+  std::vector<size_t> base_;                          // each input buffer's offset in bin_
+  std::set<size_t> fallback_;                         // EXT_meshopt_compression fallback buffers (no data)
+  std::set<size_t> decodedViews_;                     // the views decoded from EXT_meshopt_compression
+  std::set<size_t> withinBuffer_;                     // views whose range lies in their own buffer (or decoded data)
+  std::vector<int> bakedNodes_;                       // input nodes with baked instances, in order of first appearance
   std::map<int, std::vector<size_t>> entriesOfNode_;  // node -> its instances in the bake
-  std::vector<int> target_;         // output node of each baked instance
-  std::vector<int> gpuInstance_;    // its GPU instance, or -1
-  std::vector<int> targets_;        // distinct output nodes, in order
-  std::map<int, int> nodeUsers_;    // mesh -> nodes drawing it in the input
+  std::vector<int> target_;                           // output node of each baked instance
+  std::vector<int> gpuInstance_;                      // its GPU instance, or -1
+  std::vector<int> targets_;                          // distinct output nodes, in order
+  std::map<int, int> nodeUsers_;                      // mesh -> nodes drawing it in the input
   std::map<int, int> meshOfTarget_;
 
   json& views() { return doc_["bufferViews"]; }
@@ -382,7 +409,8 @@ class BakedGltfWriter {
         const uint32_t len = readU32(data, at), type = readU32(data, at + 4);
         if (len > data.size() - at - 8) fail(path_ + ": a .glb chunk runs past the end of the file");
         if (first && type != 0x4E4F534Au) fail(path_ + ": the first .glb chunk is not JSON");
-        if (first) jsonText = data.substr(at + 8, len);
+        if (first)
+          jsonText = data.substr(at + 8, len);
         else if (type == 0x004E4942u && !haveGlbBin_) {
           glbBin_ = data.substr(at + 8, len);
           haveGlbBin_ = true;
@@ -408,8 +436,10 @@ class BakedGltfWriter {
       json kept = json::array();
       for (const json& e : doc_[list])
         if (e != name) kept.push_back(e);
-      if (kept.empty()) doc_.erase(list);
-      else doc_[list] = kept;
+      if (kept.empty())
+        doc_.erase(list);
+      else
+        doc_[list] = kept;
     }
   }
 
@@ -423,7 +453,8 @@ class BakedGltfWriter {
       const json* mo = extensionOf(jb, "EXT_meshopt_compression");
       std::string content;
       if (jb.contains("uri")) {
-        content = resolveUri(jb["uri"].get<std::string>(), baseDir_, realRoot_, in_.limits.maxFileBytes, path_ + ": " + obj("buffers", b), nullptr);
+        content = resolveUri(jb["uri"].get<std::string>(), baseDir_, realRoot_, in_.limits.maxFileBytes, path_ + ": " + obj("buffers", b),
+                             nullptr);
       } else if (b == 0 && haveGlbBin_) {
         content = glbBin_;
       } else if (mo && mo->is_object() && mo->value("fallback", false)) {
@@ -485,8 +516,8 @@ class BakedGltfWriter {
       fail(who + ": decoded size " + std::to_string(count) + " x " + std::to_string(stride) + " bytes is over the limit");
     std::vector<unsigned char> decoded;
     std::string err;
-    if (!gltfdecode::decodeMeshopt(reinterpret_cast<const unsigned char*>(bin_.data()) + base_[src] + offset, size_t(length), count,
-                                   stride, mo.value("mode", std::string()), mo.value("filter", std::string("NONE")), &decoded, &err))
+    if (!gltfdecode::decodeMeshopt(reinterpret_cast<const unsigned char*>(bin_.data()) + base_[src] + offset, size_t(length), count, stride,
+                                   mo.value("mode", std::string()), mo.value("filter", std::string("NONE")), &decoded, &err))
       fail(who + ": " + err);
     align(bin_, 4);
     view["byteOffset"] = bin_.size();
@@ -543,7 +574,8 @@ class BakedGltfWriter {
     std::vector<gltfdecode::DracoAttributeRequest> requests;
     std::vector<size_t> targets;
     for (const auto& kv : ext.at("attributes").items()) {
-      if (!prim.at("attributes").contains(kv.key())) fail(who + ": the Draco attribute " + kv.key() + " is not an attribute of the primitive");
+      if (!prim.at("attributes").contains(kv.key()))
+        fail(who + ": the Draco attribute " + kv.key() + " is not an attribute of the primitive");
       const size_t a = prim["attributes"][kv.key()].get<size_t>();
       if (a >= accs.size()) fail(who + ": " + obj("accessors", a) + " does not exist");
       const json& acc = accs[a];
@@ -565,7 +597,8 @@ class BakedGltfWriter {
         fail(who + ": " + obj("accessors", targets[r]) + " has count " + acc["count"].dump() + ", the Draco mesh " +
              std::to_string(points) + " points");
       if (written->insert(targets[r]).second)
-        setAccessorData(acc, decoded[r], addElementView(decoded[r], componentBytes(requests[r].componentType) * size_t(requests[r].components), true));
+        setAccessorData(acc, decoded[r],
+                        addElementView(decoded[r], componentBytes(requests[r].componentType) * size_t(requests[r].components), true));
     }
     int indexType = 5125;
     if (prim.contains("indices")) {
@@ -608,8 +641,8 @@ class BakedGltfWriter {
               !renormalized.insert(a).second)
             continue;
           const int comps = std::string(name) == "NORMAL" ? 3 : 4;
-          const std::vector<double> x =
-              readAccessor(doc_, bin_, a, comps, path_ + ": " + obj("meshes", m) + ".primitives[" + std::to_string(p) + "].attributes." + name);
+          const std::vector<double> x = readAccessor(
+              doc_, bin_, a, comps, path_ + ": " + obj("meshes", m) + ".primitives[" + std::to_string(p) + "].attributes." + name);
           std::vector<unsigned char> out(x.size() * sizeof(float));
           for (size_t i = 0; i < x.size() / size_t(comps); ++i) {
             const double* v = &x[i * size_t(comps)];
@@ -700,7 +733,8 @@ class BakedGltfWriter {
     const json parentName = nodes()[size_t(n)].value("name", std::string("node ") + std::to_string(n));
     for (size_t i = 0; i < count; ++i) {
       json child = {{"name", parentName.get<std::string>() + " instance " + std::to_string(i)}};
-      if (trs.count("TRANSLATION")) child["translation"] = {trs["TRANSLATION"][3 * i], trs["TRANSLATION"][3 * i + 1], trs["TRANSLATION"][3 * i + 2]};
+      if (trs.count("TRANSLATION"))
+        child["translation"] = {trs["TRANSLATION"][3 * i], trs["TRANSLATION"][3 * i + 1], trs["TRANSLATION"][3 * i + 2]};
       if (trs.count("ROTATION")) {
         const double* q = &trs["ROTATION"][4 * i];
         const double len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
@@ -764,8 +798,8 @@ class BakedGltfWriter {
     const int pos = prim.at("attributes").at("POSITION").get<int>();
     const size_t count = accessors().at(size_t(pos)).at("count").get<size_t>();
     if (count != r.vertexCount)
-      fail(path_ + ": " + obj("meshes", size_t(r.mesh)) + ".primitives[" + std::to_string(r.primitive) + "] has " +
-           std::to_string(count) + " vertices in the file but " + std::to_string(r.vertexCount) + " in the bake");
+      fail(path_ + ": " + obj("meshes", size_t(r.mesh)) + ".primitives[" + std::to_string(r.primitive) + "] has " + std::to_string(count) +
+           " vertices in the file but " + std::to_string(r.vertexCount) + " in the bake");
     // A re-bake of a baked glTF: the input's own _PRT_SH attributes go (with fewer bands, the old
     // higher ones would stay beside the new ones, describing another bake).
     json& primAttributes = prim["attributes"];

@@ -41,8 +41,8 @@ struct BakedGltfInput {
   const std::string& inputPath;  // the .gltf/.glb that was baked
   const Scene& scene;            // as loaded from it
   const BakeSettings& settings;
-  const BakeResult& result;      // a whole (unsharded) bake of scene
-  const LoadLimits& limits;      // for the input's external buffers and images
+  const BakeResult& result;  // a whole (unsharded) bake of scene
+  const LoadLimits& limits;  // for the input's external buffers and images
 };
 
 // Names ending in .glb or .gltf (case-insensitive).

@@ -36,8 +36,7 @@ int64_t integer(const json& o, const std::string& where, const char* key, int64_
     x = v.get<int64_t>();
   }
   if (!ok || x < lo || x > hi)
-    throwInputError(name(where, key) + " " + shown(v) + " is not an integer in [" + std::to_string(lo) + ", " +
-                             std::to_string(hi) + "]");
+    throwInputError(name(where, key) + " " + shown(v) + " is not an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return x;
 }
 

@@ -216,8 +216,7 @@ std::string outputClobbersInputProblem(const std::vector<std::string>& outputs, 
     for (const std::string& i : inputs) {
       std::error_code ec;
       if (std::filesystem::equivalent(o, i, ec) && !ec)
-        return o + ": is one of the files this command reads" + (o == i ? std::string() : " (" + i + ")") +
-               "; refusing to overwrite it";
+        return o + ": is one of the files this command reads" + (o == i ? std::string() : " (" + i + ")") + "; refusing to overwrite it";
     }
   return std::string();
 }
@@ -238,14 +237,13 @@ std::string bufferPathFor(const std::string& manifestPath) {
   return manifestPath + ".bin";
 }
 
-bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
-               const BakeResult& result, const std::vector<std::string>& warnings, std::string* error) {
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings, const BakeResult& result,
+               const std::vector<std::string>& warnings, std::string* error) {
   return writeBake(manifestPath, inputName, settings, result, warnings, BakeWriteExtras(), error);
 }
 
-bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
-               const BakeResult& result, const std::vector<std::string>& warnings, const BakeWriteExtras& extras,
-               std::string* error) {
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings, const BakeResult& result,
+               const std::vector<std::string>& warnings, const BakeWriteExtras& extras, std::string* error) {
   static_assert(sizeof(float) == 4, "float32");
   const uint32_t probe = 1;
   unsigned char first;
@@ -284,18 +282,22 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
                  {"layout", "vertex-major: [vertex][channel][coefficient], little-endian"}};
   json inst = json::array();
   for (const InstanceRange& r : result.instances)
-    inst.push_back({{"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}, {"firstVertex", r.firstVertex},
-                    {"vertexCount", r.vertexCount}});
+    inst.push_back(
+        {{"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}, {"firstVertex", r.firstVertex}, {"vertexCount", r.vertexCount}});
   j["instances"] = inst;
-  j["stats"] = {{"vertices", result.vertices}, {"rays", result.rays}, {"seconds", result.seconds},
-                {"unbakeableVertices", result.unbakeableVertices}};
+  j["stats"] = {
+      {"vertices", result.vertices}, {"rays", result.rays}, {"seconds", result.seconds}, {"unbakeableVertices", result.unbakeableVertices}};
   j["warnings"] = warnings;
   if (extras.shard) {
     const ShardInfo& sh = *extras.shard;
-    j["shard"] = {{"index", sh.index},           {"count", sh.count},
-                  {"firstVertex", sh.firstVertex}, {"vertexCount", sh.vertexCount},
-                  {"sceneVertices", sh.sceneVertices}, {"scene", sh.scene},
-                  {"sceneDigest", sh.sceneDigest}, {"sceneWarnings", sh.sceneWarnings}};
+    j["shard"] = {{"index", sh.index},
+                  {"count", sh.count},
+                  {"firstVertex", sh.firstVertex},
+                  {"vertexCount", sh.vertexCount},
+                  {"sceneVertices", sh.sceneVertices},
+                  {"scene", sh.scene},
+                  {"sceneDigest", sh.sceneDigest},
+                  {"sceneWarnings", sh.sceneWarnings}};
   }
   const std::string text = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
   std::vector<FileContent> files{FileContent(binPath, reinterpret_cast<const char*>(result.coefficients.data()), bytes)};
@@ -329,8 +331,7 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     if (!j.is_object() || !j.contains("format") || !j["format"].is_string() || j["format"] != "prtbake-transfer")
       throwInputError("not a prtbake-transfer manifest");
     out->version = intField(j, "", "version", 0, INT32_MAX);
-    if (out->version != kManifestVersion)
-      throwInputError("manifest version " + std::to_string(out->version) + " is not supported");
+    if (out->version != kManifestVersion) throwInputError("manifest version " + std::to_string(out->version) + " is not supported");
     out->generator = text(j, "", "generator");
     out->input = text(j, "", "input");
     out->bands = intField(j, "", "bands", 1, kMaxBands);
@@ -373,8 +374,8 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->vertices = countField(stats, "stats", "vertices");
     out->rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
     if (out->vertices > UINT64_MAX / uint64_t(out->samples) || out->rays != uint64_t(out->vertices) * uint64_t(out->samples))
-      throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples (" +
-                               std::to_string(out->vertices) + " x " + std::to_string(out->samples) + ")");
+      throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples (" + std::to_string(out->vertices) +
+                      " x " + std::to_string(out->samples) + ")");
     out->seconds = nonNegative(stats, "stats", "seconds");
     if (stats.contains("unbakeableVertices")) out->unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
     if (out->unbakeableVertices > out->vertices) throwInputError("stats.unbakeableVertices is more than stats.vertices");
@@ -392,8 +393,7 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
       si.sceneWarnings = strings(sh, "shard", "sceneWarnings");
       if (si.index >= si.count) throwInputError("shard.index and shard.count are inconsistent");
       if (si.sceneVertices != next) throwInputError("shard.sceneVertices differs from the sum of the instances");
-      if (si.firstVertex > next || si.vertexCount > next - si.firstVertex)
-        throwInputError("the shard's vertex range is outside the scene");
+      if (si.firstVertex > next || si.vertexCount > next - si.firstVertex) throwInputError("the shard's vertex range is outside the scene");
       if (out->vertices != si.vertexCount) throwInputError("stats.vertices differs from shard.vertexCount");
     } else if (out->vertices != next) {
       throwInputError("stats.vertices differs from the sum of the instances");
@@ -417,7 +417,8 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     std::ifstream b(binPath, std::ios::binary | std::ios::ate);
     if (!b) throwInputError("cannot open the buffer " + binPath);
     if (uint64_t(b.tellg()) != byteLength)
-      throwInputError("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " + std::to_string(byteLength));
+      throwInputError("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " +
+                      std::to_string(byteLength));
     b.seekg(0);
     out->coefficients.resize(byteLength / 4);
     if (byteLength && !b.read(reinterpret_cast<char*>(out->coefficients.data()), std::streamsize(byteLength)))
@@ -426,8 +427,8 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     for (size_t k = 0; k < out->coefficients.size(); ++k)
       if (!std::isfinite(out->coefficients[k]))
         throwInputError("the buffer " + binPath + " holds a non-finite coefficient (" + std::to_string(out->coefficients[k]) +
-                                 " at vertex " + std::to_string(k / size_t(out->coefficientCount)) + ", coefficient " +
-                                 std::to_string(k % size_t(out->coefficientCount)) + ")");
+                        " at vertex " + std::to_string(k / size_t(out->coefficientCount)) + ", coefficient " +
+                        std::to_string(k % size_t(out->coefficientCount)) + ")");
   } catch (const InputError& e) {
     *error = manifestPath + ": " + e.message;
     return false;

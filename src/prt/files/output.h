@@ -58,8 +58,8 @@ std::string bufferPathFor(const std::string& manifestPath);
 std::string manifestNameProblem(const std::string& manifestPath);
 
 // Writes the manifest and the buffer. inputName is recorded as given (the input file's name).
-bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
-               const BakeResult& result, const std::vector<std::string>& warnings, std::string* error);
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings, const BakeResult& result,
+               const std::vector<std::string>& warnings, std::string* error);
 
 // A shard of a sharded bake (bake.h, shardRange). Its manifest has every field of a full one and describes
 // the whole scene ("instances"), plus a "shard" object with these fields; "stats" and the buffer cover only
@@ -79,9 +79,8 @@ struct BakeWriteExtras {
   const ShardInfo* shard = nullptr;
   std::vector<FileContent> files;
 };
-bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings,
-               const BakeResult& result, const std::vector<std::string>& warnings, const BakeWriteExtras& extras,
-               std::string* error);
+bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings, const BakeResult& result,
+               const std::vector<std::string>& warnings, const BakeWriteExtras& extras, std::string* error);
 
 // A bake read back from disk.
 struct BakeFiles {
@@ -90,25 +89,25 @@ struct BakeFiles {
   Frame frame = Frame::Mesh;
   int version = 0, bands = 0, coefficientCount = 0, channels = 0, samples = 0;
   uint64_t seed = 0;
-  double originOffset = 1e-5;    // absent in older manifests: the default
-  double regularization = 0.0;   // lambda of the regularised optimal projection; absent: 0
+  double originOffset = 1e-5;        // absent in older manifests: the default
+  double regularization = 0.0;       // lambda of the regularised optimal projection; absent: 0
   Sampler sampler = Sampler::Sobol;  // absent: the default
-  bool coherent = false;         // absent: the default
-  int scene = -1;                // the --scene baked; -1 (or absent): the file's default scene
+  bool coherent = false;             // absent: the default
+  int scene = -1;                    // the --scene baked; -1 (or absent): the file's default scene
   std::vector<InstanceRange> instances;
   size_t vertices = 0;
   uint64_t rays = 0;
   double seconds = 0.0;
   std::vector<float> coefficients;  // [vertex][channel][coefficient] (a shard's: only its vertices)
   // Also read (after the fields above, so existing aggregate code keeps working):
-  std::string basis;                // "type/phase/index/normalization", e.g. real-sh/condon-shortley/l*(l+1)+m/orthonormal
+  std::string basis;  // "type/phase/index/normalization", e.g. real-sh/condon-shortley/l*(l+1)+m/orthonormal
   size_t unbakeableVertices = 0;
   std::vector<std::string> warnings;
-  bool sharded = false;             // the manifest has a "shard" object
-  ShardInfo shard;                  // when sharded
+  bool sharded = false;  // the manifest has a "shard" object
+  ShardInfo shard;       // when sharded
   uint64_t bufferBytes = 0;
   std::string bufferUri;
-  std::string bufferPath;           // bufferUri beside the manifest: the file read
+  std::string bufferPath;  // bufferUri beside the manifest: the file read
 };
 // Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);

@@ -46,8 +46,7 @@ std::string percentDecode(const std::string& s) {
 
 bool badPercentEscape(const std::string& s) {
   for (size_t i = 0; i < s.size(); ++i)
-    if (s[i] == '%' && (i + 2 >= s.size() || !isHex(s[i + 1]) || !isHex(s[i + 2]) || (s[i + 1] == '0' && s[i + 2] == '0')))
-      return true;
+    if (s[i] == '%' && (i + 2 >= s.size() || !isHex(s[i + 1]) || !isHex(s[i + 2]) || (s[i + 1] == '0' && s[i + 2] == '0'))) return true;
   return false;
 }
 
@@ -86,8 +85,7 @@ bool assetRoot(const std::string& baseDir, const std::string& root, std::string*
   return true;
 }
 
-bool assetFile(const std::string& uri, const std::string& baseDir, const std::string& realRoot, std::string* path,
-               std::string* problem) {
+bool assetFile(const std::string& uri, const std::string& baseDir, const std::string& realRoot, std::string* path, std::string* problem) {
   const std::string quoted = "its uri \"" + uri + "\"";
   const std::string s = scheme(uri);
   if (!s.empty()) {
@@ -119,8 +117,8 @@ bool assetFile(const std::string& uri, const std::string& baseDir, const std::st
     const std::string lexical = fs::absolute(joined, ec).lexically_normal().string();
     const std::string lexicalRoot = fs::absolute(baseDir.empty() ? std::string(".") : baseDir, ec).lexically_normal().string();
     const bool byLink = insideRoot(lexical, lexicalRoot) || insideRoot(lexical, realRoot);
-    *problem = quoted + (byLink ? " passes through a symbolic link to " : " resolves to ") + real +
-               ", outside the asset root " + realRoot + " (files outside it are not read; --asset-root DIR widens it)";
+    *problem = quoted + (byLink ? " passes through a symbolic link to " : " resolves to ") + real + ", outside the asset root " + realRoot +
+               " (files outside it are not read; --asset-root DIR widens it)";
     return false;
   }
   *path = real;

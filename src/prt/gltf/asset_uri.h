@@ -40,8 +40,7 @@ bool assetRoot(const std::string& baseDir, const std::string& root, std::string*
 // The file that `uri` (not a data: URI) of a glTF file in folder baseDir stands for: *path gets its real
 // path (which need not exist). Returns false with *problem ("its uri \"U\" ...", naming the rule) when the
 // rule refuses it. realRoot: from assetRoot().
-bool assetFile(const std::string& uri, const std::string& baseDir, const std::string& realRoot, std::string* path,
-               std::string* problem);
+bool assetFile(const std::string& uri, const std::string& baseDir, const std::string& realRoot, std::string* path, std::string* problem);
 
 // True if path (a real path) is realRoot or lies inside it, compared by whole path components.
 bool insideRoot(const std::string& path, const std::string& realRoot);

@@ -55,8 +55,9 @@ class CheckedDecoder : public Base {
     draco::DecoderBuffer peek = *this->buffer();  // a copy: the library goes on from the original
     uint32_t a = 0, b = 0, newVertices = 0;
     const bool counted = sequential_ && minor_ < 2 ? peek.Decode(&a) && peek.Decode(&b)  // little-endian uint32
-                         : !sequential_ && minor_ < 2 ? readVarint32(&peek, &newVertices) && readVarint32(&peek, &a) && readVarint32(&peek, &b)
-                                                      : readVarint32(&peek, &a) && readVarint32(&peek, &b);
+                         : !sequential_ && minor_ < 2
+                             ? readVarint32(&peek, &newVertices) && readVarint32(&peek, &a) && readVarint32(&peek, &b)
+                             : readVarint32(&peek, &a) && readVarint32(&peek, &b);
     if (!counted) {
       *problem_ = "the Draco connectivity header is truncated";
       return false;
@@ -68,8 +69,8 @@ class CheckedDecoder : public Base {
     if (vertices > limits_.maxElements || indices > limits_.maxElements || points > limits_.maxElements)
       *problem_ = "the Draco mesh declares " + counts + ", over the limit of " + std::to_string(limits_.maxElements) + " elements";
     else if (vertices > limits_.points)
-      *problem_ = "the Draco mesh declares " + counts + ", more vertices than the " + std::to_string(limits_.points) +
-                  " of its POSITION accessor";
+      *problem_ =
+          "the Draco mesh declares " + counts + ", more vertices than the " + std::to_string(limits_.points) + " of its POSITION accessor";
     else if (limits_.indices != UINT64_MAX && indices != limits_.indices)
       *problem_ = "the Draco mesh declares " + counts + " (" + std::to_string(indices) + " indices), its indices accessor " +
                   std::to_string(limits_.indices);
@@ -88,7 +89,8 @@ class CheckedDecoder : public Base {
     uint64_t bytes = 0;
     for (int32_t i = 0; i < pc->num_attributes(); ++i) {
       const draco::PointAttribute* att = pc->attribute(i);
-      bytes = saturatingMulAdd(uint64_t(pc->num_points()), 2 * uint64_t(att->num_components()) * uint64_t(draco::DataTypeLength(att->data_type())), bytes);
+      bytes = saturatingMulAdd(uint64_t(pc->num_points()),
+                               2 * uint64_t(att->num_components()) * uint64_t(draco::DataTypeLength(att->data_type())), bytes);
     }
     if (bytes > limits_.maxBytes) {
       *problem_ = "the Draco mesh's " + std::to_string(pc->num_attributes()) + " attributes of " + std::to_string(pc->num_points()) +
@@ -153,8 +155,8 @@ bool decodeDracoMesh(const unsigned char* data, size_t size, const DracoLimits& 
   }
   const uint64_t points = mesh->num_points(), faces = mesh->num_faces();
   if (points > limits.maxElements || faces * 3 > limits.maxElements) {
-    *error = "the Draco mesh has " + std::to_string(points) + " points and " + std::to_string(faces) +
-             " faces, over the limit of " + std::to_string(limits.maxElements) + " elements";
+    *error = "the Draco mesh has " + std::to_string(points) + " points and " + std::to_string(faces) + " faces, over the limit of " +
+             std::to_string(limits.maxElements) + " elements";
     return false;
   }
   *out = std::move(mesh);
@@ -175,8 +177,8 @@ bool convertAttribute(const draco::PointAttribute& att, uint32_t points, int com
 
 }  // namespace
 
-bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, const DracoLimits& limits,
-                 DracoMesh* out, std::string* error) {
+bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, const DracoLimits& limits, DracoMesh* out,
+                 std::string* error) {
   *out = DracoMesh();
   std::unique_ptr<draco::Mesh> mesh;
   if (!decodeDracoMesh(data, size, limits, &mesh, error)) return false;
@@ -188,8 +190,7 @@ bool decodeDraco(const unsigned char* data, size_t size, int positionId, int nor
       return false;
     }
     if (att->num_components() != 3) {
-      *error = std::string("the Draco ") + name + " attribute has " + std::to_string(int(att->num_components())) +
-               " components, not 3";
+      *error = std::string("the Draco ") + name + " attribute has " + std::to_string(int(att->num_components())) + " components, not 3";
       return false;
     }
     dst->assign(size_t(points) * 3, 0.0f);
@@ -224,10 +225,9 @@ bool decodeDraco(const unsigned char* data, size_t size, int positionId, int nor
   return true;
 }
 
-
-bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::vector<DracoAttributeRequest>& requests,
-                           uint64_t maxElements, std::vector<std::vector<unsigned char>>* attributes,
-                           std::vector<uint32_t>* indices, size_t* points, std::string* error) {
+bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::vector<DracoAttributeRequest>& requests, uint64_t maxElements,
+                           std::vector<std::vector<unsigned char>>* attributes, std::vector<uint32_t>* indices, size_t* points,
+                           std::string* error) {
   std::unique_ptr<draco::Mesh> mesh;
   DracoLimits limits;
   limits.maxElements = maxElements;
@@ -255,12 +255,24 @@ bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::ve
     std::vector<unsigned char>& dst = (*attributes)[r];
     bool ok = false;
     switch (q.componentType) {
-      case 5120: ok = convertAttribute<int8_t>(*att, n, q.components, &dst); break;
-      case 5121: ok = convertAttribute<uint8_t>(*att, n, q.components, &dst); break;
-      case 5122: ok = convertAttribute<int16_t>(*att, n, q.components, &dst); break;
-      case 5123: ok = convertAttribute<uint16_t>(*att, n, q.components, &dst); break;
-      case 5125: ok = convertAttribute<uint32_t>(*att, n, q.components, &dst); break;
-      case 5126: ok = convertAttribute<float>(*att, n, q.components, &dst); break;
+      case 5120:
+        ok = convertAttribute<int8_t>(*att, n, q.components, &dst);
+        break;
+      case 5121:
+        ok = convertAttribute<uint8_t>(*att, n, q.components, &dst);
+        break;
+      case 5122:
+        ok = convertAttribute<int16_t>(*att, n, q.components, &dst);
+        break;
+      case 5123:
+        ok = convertAttribute<uint16_t>(*att, n, q.components, &dst);
+        break;
+      case 5125:
+        ok = convertAttribute<uint32_t>(*att, n, q.components, &dst);
+        break;
+      case 5126:
+        ok = convertAttribute<float>(*att, n, q.components, &dst);
+        break;
       default:
         *error = "componentType " + std::to_string(q.componentType) + " is not a glTF accessor component type";
         return false;

@@ -11,8 +11,8 @@ namespace prt {
 namespace gltfdecode {
 
 struct DracoMesh {
-  std::vector<float> positions;  // 3 per point
-  std::vector<float> normals;    // 3 per point, or empty when the primitive has no Draco NORMAL
+  std::vector<float> positions;   // 3 per point
+  std::vector<float> normals;     // 3 per point, or empty when the primitive has no Draco NORMAL
   std::vector<uint32_t> indices;  // 3 per face, each < points
   size_t points = 0;
 };
@@ -31,8 +31,8 @@ struct DracoLimits {
 
 // Decodes a Draco mesh from bytes. positionId / normalId are the Draco attribute unique ids of the
 // extension's "attributes" (normalId < 0: none).
-bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, const DracoLimits& limits,
-                 DracoMesh* out, std::string* error);
+bool decodeDraco(const unsigned char* data, size_t size, int positionId, int normalId, const DracoLimits& limits, DracoMesh* out,
+                 std::string* error);
 
 // One attribute of a Draco mesh as a glTF accessor wants it: `components` values of glTF componentType
 // `componentType` (5120..5126) per point, converted by Draco (an integer attribute marked normalized is
@@ -46,9 +46,9 @@ struct DracoAttributeRequest {
 
 // Decodes every requested attribute (tightly packed bytes, points * components * component size each, in
 // *attributes in request order) and the triangle indices of a Draco mesh. Used by the baked glTF writer.
-bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::vector<DracoAttributeRequest>& requests,
-                           uint64_t maxElements, std::vector<std::vector<unsigned char>>* attributes,
-                           std::vector<uint32_t>* indices, size_t* points, std::string* error);
+bool decodeDracoAttributes(const unsigned char* data, size_t size, const std::vector<DracoAttributeRequest>& requests, uint64_t maxElements,
+                           std::vector<std::vector<unsigned char>>* attributes, std::vector<uint32_t>* indices, size_t* points,
+                           std::string* error);
 
 }  // namespace gltfdecode
 }  // namespace prt

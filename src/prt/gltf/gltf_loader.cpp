@@ -59,29 +59,36 @@ bool readAllowedFile(std::vector<unsigned char>* out, std::string* err, const st
 bool writeNoFile(std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }
 
 // Images are not needed to bake and decoding them is slow: accept every image without decoding it.
-bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
-  return true;
-}
+bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) { return true; }
 
 int componentBytes(int componentType) {
   switch (componentType) {
     case TINYGLTF_COMPONENT_TYPE_BYTE:
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      return 1;
     case TINYGLTF_COMPONENT_TYPE_SHORT:
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+      return 2;
     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
-    case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
-    default: return 0;
+    case TINYGLTF_COMPONENT_TYPE_FLOAT:
+      return 4;
+    default:
+      return 0;
   }
 }
 
 int typeComponents(int type) {
   switch (type) {
-    case TINYGLTF_TYPE_SCALAR: return 1;
-    case TINYGLTF_TYPE_VEC2: return 2;
-    case TINYGLTF_TYPE_VEC3: return 3;
-    case TINYGLTF_TYPE_VEC4: return 4;
-    default: return 0;
+    case TINYGLTF_TYPE_SCALAR:
+      return 1;
+    case TINYGLTF_TYPE_VEC2:
+      return 2;
+    case TINYGLTF_TYPE_VEC3:
+      return 3;
+    case TINYGLTF_TYPE_VEC4:
+      return 4;
+    default:
+      return 0;
   }
 }
 
@@ -97,7 +104,8 @@ float decodeComponent(const unsigned char* p, int componentType, bool normalized
       const auto v = static_cast<int8_t>(*p);
       return normalized ? std::max(float(v) / 127.0f, -1.0f) : float(v);
     }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? float(*p) / 255.0f : float(*p);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      return normalized ? float(*p) / 255.0f : float(*p);
     case TINYGLTF_COMPONENT_TYPE_SHORT: {
       int16_t v;
       std::memcpy(&v, p, 2);
@@ -113,13 +121,15 @@ float decodeComponent(const unsigned char* p, int componentType, bool normalized
       std::memcpy(&v, p, 4);
       return normalized ? float(double(v) / 4294967295.0) : float(v);
     }
-    default: return 0.0f;
+    default:
+      return 0.0f;
   }
 }
 
 uint32_t decodeIndex(const unsigned char* p, int componentType) {
   switch (componentType) {
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return *p;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      return *p;
     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
       uint16_t v;
       std::memcpy(&v, p, 2);
@@ -204,13 +214,13 @@ class Converter {
       const uint64_t vo = view.byteOffset;
       vl = view.byteLength;
       if (vo > buf.data.size() || vl > buf.data.size() - vo)
-        fail(vw, "range [" + std::to_string(vo) + ", " + std::to_string(vo + vl) + ") is outside buffers[" +
-                     std::to_string(view.buffer) + "] (" + std::to_string(buf.data.size()) + " bytes)");
+        fail(vw, "range [" + std::to_string(vo) + ", " + std::to_string(vo + vl) + ") is outside buffers[" + std::to_string(view.buffer) +
+                     "] (" + std::to_string(buf.data.size()) + " bytes)");
       base = buf.data.data() + vo;
     }
     if (offset > vl || need > vl - offset)
-      fail(who, "needs bytes [" + std::to_string(offset) + ", " + std::to_string(offset + need) + ") of " + vw +
-                    ", which has " + std::to_string(vl));
+      fail(who, "needs bytes [" + std::to_string(offset) + ", " + std::to_string(offset + need) + ") of " + vw + ", which has " +
+                    std::to_string(vl));
     return base + offset;
   }
 
@@ -282,8 +292,10 @@ class Converter {
         ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
       fail(who, "sparse indices componentType " + std::to_string(ict) + " is not allowed");
     const int icb = componentBytes(ict);
-    const unsigned char* ip = viewBytes(a.sparse.indices.bufferView, uint64_t(std::max(0, a.sparse.indices.byteOffset)), sc * icb, who + ".sparse.indices");
-    const unsigned char* vp = viewBytes(a.sparse.values.bufferView, uint64_t(std::max(0, a.sparse.values.byteOffset)), sc * elem, who + ".sparse.values");
+    const unsigned char* ip =
+        viewBytes(a.sparse.indices.bufferView, uint64_t(std::max(0, a.sparse.indices.byteOffset)), sc * icb, who + ".sparse.indices");
+    const unsigned char* vp =
+        viewBytes(a.sparse.values.bufferView, uint64_t(std::max(0, a.sparse.values.byteOffset)), sc * elem, who + ".sparse.values");
     for (uint64_t i = 0; i < sc; ++i) {
       const uint32_t target = decodeIndex(ip + i * icb, ict);
       if (target >= count) fail(who, "sparse index " + std::to_string(target) + " is out of range (count " + std::to_string(count) + ")");
@@ -310,7 +322,8 @@ class Converter {
       const tinygltf::BufferView& view =
           (size_t(a.bufferView) < m_.bufferViews.size()) ? m_.bufferViews[a.bufferView] : tinygltf::BufferView();
       const uint64_t stride = view.byteStride ? view.byteStride : elem;
-      if (stride < elem) fail(obj("bufferViews", a.bufferView), "byteStride " + std::to_string(stride) + " is smaller than an element of " + who);
+      if (stride < elem)
+        fail(obj("bufferViews", a.bufferView), "byteStride " + std::to_string(stride) + " is smaller than an element of " + who);
       const unsigned char* p = viewBytes(a.bufferView, a.byteOffset, stride * (count - 1) + elem, who);
       for (uint64_t i = 0; i < count; ++i)
         for (int c = 0; c < comps; ++c) out[i * comps + c] = decodeComponent(p + i * stride + c * cb, a.componentType, a.normalized);
@@ -332,7 +345,8 @@ class Converter {
     if (a.count > opt_.limits.maxElements)
       fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     const int cb = componentBytes(a.componentType);
-    decoded(uint64_t(a.count) * sizeof(uint32_t), who, a.bufferView < 0 ? "its indices without a bufferView (zeros)" : "decoding its indices");
+    decoded(uint64_t(a.count) * sizeof(uint32_t), who,
+            a.bufferView < 0 ? "its indices without a bufferView (zeros)" : "decoding its indices");
     std::vector<uint32_t> out(a.count, 0u);
     if (a.bufferView >= 0 && a.count > 0) {
       const tinygltf::BufferView& view =
@@ -341,7 +355,8 @@ class Converter {
       const unsigned char* p = viewBytes(a.bufferView, a.byteOffset, stride * (a.count - 1) + cb, who);
       for (size_t i = 0; i < a.count; ++i) out[i] = decodeIndex(p + i * stride, a.componentType);
     }
-    forEachSparse(a, a.count, uint64_t(cb), who, [&](uint64_t target, const unsigned char* v) { out[target] = decodeIndex(v, a.componentType); });
+    forEachSparse(a, a.count, uint64_t(cb), who,
+                  [&](uint64_t target, const unsigned char* v) { out[target] = decodeIndex(v, a.componentType); });
     return out;
   }
 
@@ -440,7 +455,8 @@ gltfdecode::DracoMesh Converter::dracoMesh(const tinygltf::Value& e, const std::
   if (!pa) fail(obj("accessors", positionAccessor), "does not exist");
   if (pa->type != TINYGLTF_TYPE_VEC3) fail(obj("accessors", positionAccessor), "type must have 3 components");
   if (pa->count > opt_.limits.maxElements)
-    fail(obj("accessors", positionAccessor), "count " + std::to_string(pa->count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
+    fail(obj("accessors", positionAccessor),
+         "count " + std::to_string(pa->count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
   // The stream's own counts are checked against the accessors and the memory budget before it is decoded.
   gltfdecode::DracoLimits limits;
   limits.maxElements = opt_.limits.maxElements;
@@ -450,8 +466,8 @@ gltfdecode::DracoMesh Converter::dracoMesh(const tinygltf::Value& e, const std::
   if (!gltfdecode::decodeDraco(bytes, size_t(len), int(posId), int(nrmId), limits, &dm, &err)) fail(dw, err);
   decoded(uint64_t(dm.points) * (dm.normals.empty() ? 12 : 24) + uint64_t(dm.indices.size()) * 4, dw, "decoding its Draco mesh");
   if (pa->count != dm.points)
-    fail(obj("accessors", positionAccessor), "count " + std::to_string(pa->count) + " differs from the " + std::to_string(dm.points) +
-                                                 " points of the Draco mesh");
+    fail(obj("accessors", positionAccessor),
+         "count " + std::to_string(pa->count) + " differs from the " + std::to_string(dm.points) + " points of the Draco mesh");
   if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size() && m_.accessors[indicesAccessor].count != dm.indices.size())
     fail(obj("accessors", indicesAccessor), "count " + std::to_string(m_.accessors[indicesAccessor].count) + " differs from the " +
                                                 std::to_string(dm.indices.size()) + " indices of the Draco mesh");
@@ -490,10 +506,10 @@ int Converter::primitive(int meshIndex, int primIndex) {
     if (d != pre_.detachedIndices.end()) indicesAccessor = d->second;
   }
 
-  std::vector<float> p;            // POSITION, 3 per vertex
-  std::vector<float> n;            // NORMAL, 3 per vertex, or empty
+  std::vector<float> p;  // POSITION, 3 per vertex
+  std::vector<float> n;  // NORMAL, 3 per vertex, or empty
   bool haveNormals = false;
-  std::vector<uint32_t> order;     // vertex index list in draw order
+  std::vector<uint32_t> order;  // vertex index list in draw order
   bool haveOrder = false;
   int mode = baseMode;
   const auto draco = gp.extensions.find("KHR_draco_mesh_compression");
@@ -515,8 +531,7 @@ int Converter::primitive(int meshIndex, int primIndex) {
   prim.positions.resize(p.size() / 3);
   for (size_t i = 0; i < prim.positions.size(); ++i) {
     for (int c = 0; c < 3; ++c) {
-      if (!std::isfinite(p[3 * i + c]))
-        fail(obj("accessors", pos->second), "POSITION of vertex " + std::to_string(i) + " is not finite");
+      if (!std::isfinite(p[3 * i + c])) fail(obj("accessors", pos->second), "POSITION of vertex " + std::to_string(i) + " is not finite");
       prim.positions[i][c] = p[3 * i + c];
     }
   }
@@ -538,7 +553,7 @@ int Converter::primitive(int meshIndex, int primIndex) {
   for (size_t i = 0; i < order.size(); ++i)
     if (order[i] >= nv)
       fail(obj("accessors", indicesAccessor), "index " + std::to_string(order[i]) + " at position " + std::to_string(i) +
-                                                " is out of range (" + std::to_string(nv) + " vertices)");
+                                                  " is out of range (" + std::to_string(nv) + " vertices)");
 
   prim.triangles = dropDegenerate(prim.positions, triangulate(order, mode, who));
 
@@ -549,7 +564,8 @@ int Converter::primitive(int meshIndex, int primIndex) {
   }
   if (haveNormals) {
     if (n.size() / 3 != nv)
-      fail(obj("accessors", nrm == gp.attributes.end() ? -1 : nrm->second), "NORMAL count " + std::to_string(n.size() / 3) + " differs from POSITION count " + std::to_string(nv));
+      fail(obj("accessors", nrm == gp.attributes.end() ? -1 : nrm->second),
+           "NORMAL count " + std::to_string(n.size() / 3) + " differs from POSITION count " + std::to_string(nv));
     setNormals(n, &prim);
   } else {
     computeVertexNormals(prim);
@@ -577,10 +593,12 @@ std::vector<Mat4> Converter::gpuInstances(const tinygltf::Node& node, int nodeIn
     if (!attrs.Has(name)) return;
     const int64_t a = extInt(attrs, name, 0, who + ".attributes", true);
     if (a >= int64_t(m_.accessors.size()))
-      fail(who + ".attributes", std::string(name) + " " + std::to_string(a) + " does not exist (" + std::to_string(m_.accessors.size()) + " accessors)");
+      fail(who + ".attributes",
+           std::string(name) + " " + std::to_string(a) + " does not exist (" + std::to_string(m_.accessors.size()) + " accessors)");
     *out = readFloats(int(a), comps);
     const int64_t c = int64_t(out->size() / comps);
-    if (count >= 0 && c != count) fail(who, "attribute " + std::string(name) + " has " + std::to_string(c) + " elements, not " + std::to_string(count));
+    if (count >= 0 && c != count)
+      fail(who, "attribute " + std::string(name) + " has " + std::to_string(c) + " elements, not " + std::to_string(count));
     count = c;
   };
   read("TRANSLATION", 3, &t);
@@ -588,14 +606,15 @@ std::vector<Mat4> Converter::gpuInstances(const tinygltf::Node& node, int nodeIn
   read("SCALE", 3, &s);
   if (count < 0) fail(who, "has no TRANSLATION, ROTATION or SCALE attribute");
   if (uint64_t(count) > maxInstances)
-    fail(who, std::to_string(count) + " instances exceed the limit of " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake");
+    fail(who,
+         std::to_string(count) + " instances exceed the limit of " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake");
   decoded(uint64_t(count) * sizeof(Mat4), who, "its instances' matrices");
   std::vector<Mat4> out;
   out.reserve(size_t(count));
   for (int64_t i = 0; i < count; ++i) {
     Mat4 mt, mr, ms;
-    for (float v : {t.empty() ? 0.f : t[3 * i], t.empty() ? 0.f : t[3 * i + 1], t.empty() ? 0.f : t[3 * i + 2],
-                    s.empty() ? 1.f : s[3 * i], s.empty() ? 1.f : s[3 * i + 1], s.empty() ? 1.f : s[3 * i + 2]})
+    for (float v : {t.empty() ? 0.f : t[3 * i], t.empty() ? 0.f : t[3 * i + 1], t.empty() ? 0.f : t[3 * i + 2], s.empty() ? 1.f : s[3 * i],
+                    s.empty() ? 1.f : s[3 * i + 1], s.empty() ? 1.f : s[3 * i + 2]})
       if (!std::isfinite(v)) fail(who, "instance " + std::to_string(i) + " has a non-finite translation or scale");
     if (!t.empty()) mt = Mat4::translation(t[3 * i], t[3 * i + 1], t[3 * i + 2]);
     if (!r.empty()) {
@@ -660,7 +679,8 @@ void Converter::run() {
     for (int c : m_.nodes[i].children) {
       if (c < 0 || size_t(c) >= nn) fail(obj("nodes", i), "child " + std::to_string(c) + " does not exist");
       if (size_t(c) == i) fail(obj("nodes", i), "is its own child (node cycle)");
-      if (parent[c] >= 0) fail(obj("nodes", c), "has two parents, nodes[" + std::to_string(parent[c]) + "] and nodes[" + std::to_string(i) + "]");
+      if (parent[c] >= 0)
+        fail(obj("nodes", c), "has two parents, nodes[" + std::to_string(parent[c]) + "] and nodes[" + std::to_string(i) + "]");
       parent[c] = int(i);
     }
 
@@ -684,8 +704,8 @@ void Converter::run() {
         size_t up = size_t(parent[size_t(r)]), steps = 0;
         while (up != size_t(r) && parent[up] >= 0 && ++steps <= nn) up = size_t(parent[up]);
         if (up == size_t(r)) fail(obj("nodes", r), "is in a node cycle (it is its own ancestor)");
-        fail(obj("scenes", si), "node " + std::to_string(r) + " is not a root node (it is a child of nodes[" +
-                                    std::to_string(parent[size_t(r)]) + "])");
+        fail(obj("scenes", si),
+             "node " + std::to_string(r) + " is not a root node (it is a child of nodes[" + std::to_string(parent[size_t(r)]) + "])");
       }
     }
   }
@@ -763,8 +783,10 @@ void Converter::run() {
     for (int md : skippedModes_) names += (names.empty() ? "" : ", ") + std::string(kNames[md]);
     warn("primitives of mode " + names + " are not baked and not in the output");
   }
-  if (generatedNormalPrims_) warn(std::to_string(generatedNormalPrims_) + " primitive(s) have no NORMAL: using area-weighted vertex normals");
-  if (repairedNormals_) warn(std::to_string(repairedNormals_) + " zero-length or non-finite normal(s) replaced by area-weighted vertex normals");
+  if (generatedNormalPrims_)
+    warn(std::to_string(generatedNormalPrims_) + " primitive(s) have no NORMAL: using area-weighted vertex normals");
+  if (repairedNormals_)
+    warn(std::to_string(repairedNormals_) + " zero-length or non-finite normal(s) replaced by area-weighted vertex normals");
   if (degenerateTriangles_) warn(std::to_string(degenerateTriangles_) + " degenerate triangle(s) skipped");
   if (singularInstances_)
     warn(std::to_string(singularInstances_) + " instance(s) have a singular transform (a zero scale): their " +
@@ -818,8 +840,8 @@ bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene,
   return loadGltfFromMemory(path, std::move(data), baseDir, options, scene, error);
 }
 
-bool loadGltfFromMemory(const std::string& path, std::string data, const std::string& baseDir, const LoadOptions& options,
-                        Scene* scene, std::string* error) {
+bool loadGltfFromMemory(const std::string& path, std::string data, const std::string& baseDir, const LoadOptions& options, Scene* scene,
+                        std::string* error) {
   *scene = Scene();
   if (data.size() > std::min<uint64_t>(options.limits.maxFileBytes, 0xffffffffull)) {
     *error = path + ": the file is " + std::to_string(data.size()) + " bytes, over the limit";
@@ -839,8 +861,8 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
       return false;
     }
     if (length != data.size()) {
-      *error = path + ": " + (length > data.size() ? "truncated" : "oversized") + " .glb: the header says " +
-               std::to_string(length) + " bytes, the file has " + std::to_string(data.size());
+      *error = path + ": " + (length > data.size() ? "truncated" : "oversized") + " .glb: the header says " + std::to_string(length) +
+               " bytes, the file has " + std::to_string(data.size());
       return false;
     }
   } else {

@@ -46,7 +46,7 @@ bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene,
 
 // The same for the file's bytes already in memory (the fuzzer's entry point). path is only used in messages;
 // external buffers and images are resolved relative to baseDir, and must lie in options.assetRoot (or baseDir).
-bool loadGltfFromMemory(const std::string& path, std::string data, const std::string& baseDir, const LoadOptions& options,
-                        Scene* scene, std::string* error);
+bool loadGltfFromMemory(const std::string& path, std::string data, const std::string& baseDir, const LoadOptions& options, Scene* scene,
+                        std::string* error);
 
 }  // namespace prt

@@ -43,7 +43,7 @@ bool rewrite(json& doc, bool binary, PrepassResult* result) {
     for (size_t i = 0; i < buffers->size(); ++i) {
       json& b = (*buffers)[i];
       if (!b.is_object() || b.contains("uri")) continue;
-      if (binary && i == 0) continue;  // the .glb's BIN chunk
+      if (binary && i == 0) continue;       // the .glb's BIN chunk
       if (!isMeshoptFallback(b)) continue;  // refused by checkExternalBuffers
       // EXT_meshopt_compression: "the fallback buffer ... may omit uri", its content is never read by a
       // loader that supports the extension. One zero byte satisfies tinygltf; the loader never reads it.
@@ -79,7 +79,6 @@ bool rewrite(json& doc, bool binary, PrepassResult* result) {
   return changed;
 }
 
-
 // File URIs are percent-decoded by percentDecode (asset_uri.h): '+' is itself. tinygltf's decoder
 // (dlib::urldecode) also turns '+' into a space, the HTML-form rule, which is wrong for a path; rewrite()
 // therefore escapes '+' as "%2B" before tinygltf sees the document, so that the file checked here, the
@@ -87,9 +86,9 @@ bool rewrite(json& doc, bool binary, PrepassResult* result) {
 
 // The data: URIs tinygltf 2.7 decodes (IsDataURI); it opens any other URI, "data:..." included, as a file.
 bool tinygltfDataUri(const std::string& u) {
-  for (const char* p : {"data:application/octet-stream;base64,", "data:image/jpeg;base64,", "data:image/png;base64,",
-                        "data:image/bmp;base64,", "data:image/gif;base64,", "data:text/plain;base64,",
-                        "data:application/gltf-buffer;base64,"})
+  for (const char* p :
+       {"data:application/octet-stream;base64,", "data:image/jpeg;base64,", "data:image/png;base64,", "data:image/bmp;base64,",
+        "data:image/gif;base64,", "data:text/plain;base64,", "data:application/gltf-buffer;base64,"})
     if (u.rfind(p, 0) == 0) return true;
   return false;
 }
@@ -157,7 +156,8 @@ bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const
         // every buffer without a uri a copy of it. A meshopt fallback buffer has no data at all.
         if (isMeshoptFallback(b)) continue;
         if (!(binary && i == 0)) {
-          *error = who + ": has no uri (only buffers[0] of a .glb, its BIN chunk, or an EXT_meshopt_compression fallback buffer may omit it)";
+          *error =
+              who + ": has no uri (only buffers[0] of a .glb, its BIN chunk, or an EXT_meshopt_compression fallback buffer may omit it)";
           return false;
         }
         if (binLength < 0) {
@@ -215,18 +215,17 @@ bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const
         return false;
       }
       if (size > maxBufferBytes) {
-        *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, over the limit of " +
-                 std::to_string(maxBufferBytes);
+        *error =
+            who + ": its file " + path + " has " + std::to_string(size) + " bytes, over the limit of " + std::to_string(maxBufferBytes);
         return false;
       }
       if (size < want) {
-        *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, shorter than its byteLength " +
-                 std::to_string(want);
+        *error =
+            who + ": its file " + path + " has " + std::to_string(size) + " bytes, shorter than its byteLength " + std::to_string(want);
         return false;
       }
       if (size != want) {
-        *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, not its byteLength " +
-                 std::to_string(want);
+        *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, not its byteLength " + std::to_string(want);
         return false;
       }
       result->files.push_back(path);
@@ -258,8 +257,8 @@ bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const
       }
       const auto size = std::filesystem::file_size(path, ec);
       if (!ec && size > maxBufferBytes) {
-        *error = who + ": its file " + path + " has " + std::to_string(size) + " bytes, over the limit of " +
-                 std::to_string(maxBufferBytes);
+        *error =
+            who + ": its file " + path + " has " + std::to_string(size) + " bytes, over the limit of " + std::to_string(maxBufferBytes);
         return false;
       }
       result->files.push_back(path);
@@ -305,28 +304,44 @@ class CorePropertyCheck {
 
   static std::string describe(Kind k) {
     switch (k) {
-      case Index: return "an integer in [0, 2^31)";
-      case Count32: return "an integer in [1, 2^31)";
-      case Count: return "an integer in [1, 2^63)";
-      case Boolean: return "true or false";
-      case Size: return "an integer in [0, 2^63)";
-      case Number3: return "an array of 3 numbers";
-      case Number4: return "an array of 4 numbers";
-      case Number16: return "an array of 16 numbers";
-      case Indices: return "an array of integers in [0, 2^31)";
-      default: return "an object";
+      case Index:
+        return "an integer in [0, 2^31)";
+      case Count32:
+        return "an integer in [1, 2^31)";
+      case Count:
+        return "an integer in [1, 2^63)";
+      case Boolean:
+        return "true or false";
+      case Size:
+        return "an integer in [0, 2^63)";
+      case Number3:
+        return "an array of 3 numbers";
+      case Number4:
+        return "an array of 4 numbers";
+      case Number16:
+        return "an array of 16 numbers";
+      case Indices:
+        return "an array of integers in [0, 2^31)";
+      default:
+        return "an object";
     }
   }
   static bool isIndex(const json& v) {
-    return v.is_number_integer() && (v.is_number_unsigned() ? v.get<uint64_t>() <= uint64_t(INT32_MAX) : v.get<int64_t>() >= 0 && v.get<int64_t>() <= INT32_MAX);
+    return v.is_number_integer() &&
+           (v.is_number_unsigned() ? v.get<uint64_t>() <= uint64_t(INT32_MAX) : v.get<int64_t>() >= 0 && v.get<int64_t>() <= INT32_MAX);
   }
   static bool valid(const json& v, Kind k) {
     switch (k) {
-      case Index: return isIndex(v);
-      case Count32: return isIndex(v) && v.get<int64_t>() >= 1;
-      case Count: return v.is_number_unsigned() && v.get<uint64_t>() >= 1 && v.get<uint64_t>() <= uint64_t(INT64_MAX);
-      case Boolean: return v.is_boolean();
-      case Size: return v.is_number_unsigned() && v.get<uint64_t>() <= uint64_t(INT64_MAX);
+      case Index:
+        return isIndex(v);
+      case Count32:
+        return isIndex(v) && v.get<int64_t>() >= 1;
+      case Count:
+        return v.is_number_unsigned() && v.get<uint64_t>() >= 1 && v.get<uint64_t>() <= uint64_t(INT64_MAX);
+      case Boolean:
+        return v.is_boolean();
+      case Size:
+        return v.is_number_unsigned() && v.get<uint64_t>() <= uint64_t(INT64_MAX);
       case Number3:
       case Number4:
       case Number16: {
@@ -341,7 +356,8 @@ class CorePropertyCheck {
         for (const json& x : v)
           if (!isIndex(x)) return false;
         return true;
-      default: return v.is_object();
+      default:
+        return v.is_object();
     }
   }
   bool fail(const std::string& message) {
@@ -400,8 +416,15 @@ class CorePropertyCheck {
   }
 
   bool node(const json& o, const std::string& who) {
-    if (!check(o, who, {{"mesh", Index}, {"camera", Index}, {"skin", Index}, {"children", Indices}, {"matrix", Number16},
-                        {"rotation", Number4}, {"scale", Number3}, {"translation", Number3}}))
+    if (!check(o, who,
+               {{"mesh", Index},
+                {"camera", Index},
+                {"skin", Index},
+                {"children", Indices},
+                {"matrix", Number16},
+                {"rotation", Number4},
+                {"scale", Number3},
+                {"translation", Number3}}))
       return false;
     const auto matrix = o.find("matrix");
     if (matrix == o.end()) return true;
@@ -423,8 +446,13 @@ class CorePropertyCheck {
   }
 
   bool accessor(const json& o, const std::string& who) {
-    if (!check(o, who, {{"bufferView", Index}, {"byteOffset", Size}, {"componentType", Index}, {"count", Count}, {"normalized", Boolean},
-                        {"sparse", Object}}))
+    if (!check(o, who,
+               {{"bufferView", Index},
+                {"byteOffset", Size},
+                {"componentType", Index},
+                {"count", Count},
+                {"normalized", Boolean},
+                {"sparse", Object}}))
       return false;
     const auto type = o.find("componentType");
     if (type != o.end() && (type->get<int64_t>() < 5120 || type->get<int64_t>() > 5126 || type->get<int64_t>() == 5124))
@@ -444,7 +472,8 @@ class CorePropertyCheck {
     const std::string sw = who + ".sparse";
     if (!check(*sparse, sw, {{"count", Count32}, {"indices", Object}, {"values", Object}})) return false;
     const auto ind = sparse->find("indices"), val = sparse->find("values");
-    return (ind == sparse->end() || check(*ind, sw + ".indices", {{"bufferView", Index}, {"byteOffset", Index}, {"componentType", Index}})) &&
+    return (ind == sparse->end() ||
+            check(*ind, sw + ".indices", {{"bufferView", Index}, {"byteOffset", Index}, {"componentType", Index}})) &&
            (val == sparse->end() || check(*val, sw + ".values", {{"bufferView", Index}, {"byteOffset", Index}}));
   }
 
@@ -552,55 +581,64 @@ bool checkReferences(const json& doc, std::string* error) {
   };
   return ref(doc, "scene", "scenes", "the document") &&
          each(doc, "scenes", "", [&](const json& o, const std::string& who) { return refs(o, "nodes", "nodes", who); }) &&
-         each(doc, "nodes", "", [&](const json& o, const std::string& who) {
-           const json* light = extension(o, "KHR_lights_punctual");
-           return ref(o, "mesh", "meshes", who) && ref(o, "camera", "cameras", who) && ref(o, "skin", "skins", who) &&
-                  refs(o, "children", "nodes", who) &&
-                  (!light || ref(*light, "light", "lights", who + ".extensions.KHR_lights_punctual", lights));
-         }) &&
-         each(doc, "meshes", "", [&](const json& mesh, const std::string& mwho) {
-           return each(mesh, "primitives", mwho + ".", [&](const json& o, const std::string& who) {
-             const auto attributes = o.find("attributes");
-             return ref(o, "indices", "accessors", who) &&
-                    (attributes == o.end() || !attributes->is_object() || accessorMap(*attributes, who + ".attributes")) &&
-                    ref(o, "material", "materials", who) &&
-                    each(o, "targets", who + ".", [&](const json& t, const std::string& twho) { return accessorMap(t, twho); });
-           });
-         }) &&
-         each(doc, "accessors", "", [&](const json& o, const std::string& who) {
-           const auto sparse = o.find("sparse");
-           const bool sparseOk = sparse == o.end() || !sparse->is_object() ||
-                                 ((!sparse->contains("indices") || ref((*sparse)["indices"], "bufferView", "bufferViews", who + ".sparse.indices")) &&
-                                  (!sparse->contains("values") || ref((*sparse)["values"], "bufferView", "bufferViews", who + ".sparse.values")));
-           return ref(o, "bufferView", "bufferViews", who) && sparseOk;
-         }) &&
+         each(doc, "nodes", "",
+              [&](const json& o, const std::string& who) {
+                const json* light = extension(o, "KHR_lights_punctual");
+                return ref(o, "mesh", "meshes", who) && ref(o, "camera", "cameras", who) && ref(o, "skin", "skins", who) &&
+                       refs(o, "children", "nodes", who) &&
+                       (!light || ref(*light, "light", "lights", who + ".extensions.KHR_lights_punctual", lights));
+              }) &&
+         each(doc, "meshes", "",
+              [&](const json& mesh, const std::string& mwho) {
+                return each(mesh, "primitives", mwho + ".", [&](const json& o, const std::string& who) {
+                  const auto attributes = o.find("attributes");
+                  return ref(o, "indices", "accessors", who) &&
+                         (attributes == o.end() || !attributes->is_object() || accessorMap(*attributes, who + ".attributes")) &&
+                         ref(o, "material", "materials", who) &&
+                         each(o, "targets", who + ".", [&](const json& t, const std::string& twho) { return accessorMap(t, twho); });
+                });
+              }) &&
+         each(doc, "accessors", "",
+              [&](const json& o, const std::string& who) {
+                const auto sparse = o.find("sparse");
+                const bool sparseOk =
+                    sparse == o.end() || !sparse->is_object() ||
+                    ((!sparse->contains("indices") || ref((*sparse)["indices"], "bufferView", "bufferViews", who + ".sparse.indices")) &&
+                     (!sparse->contains("values") || ref((*sparse)["values"], "bufferView", "bufferViews", who + ".sparse.values")));
+                return ref(o, "bufferView", "bufferViews", who) && sparseOk;
+              }) &&
          each(doc, "bufferViews", "", [&](const json& o, const std::string& who) { return ref(o, "buffer", "buffers", who); }) &&
-         each(doc, "materials", "", [&](const json& o, const std::string& who) {
-           const auto pbr = o.find("pbrMetallicRoughness");
-           return (pbr == o.end() || !pbr->is_object() ||
-                   (textureInfo(*pbr, "baseColorTexture", who + ".pbrMetallicRoughness") &&
-                    textureInfo(*pbr, "metallicRoughnessTexture", who + ".pbrMetallicRoughness"))) &&
-                  textureInfo(o, "normalTexture", who) && textureInfo(o, "occlusionTexture", who) && textureInfo(o, "emissiveTexture", who) &&
-                  materialExtensions(o, who);
-         }) &&
-         each(doc, "textures", "", [&](const json& o, const std::string& who) {
-           if (!ref(o, "sampler", "samplers", who) || !ref(o, "source", "images", who)) return false;
-           for (const char* name : {"KHR_texture_basisu", "EXT_texture_webp", "EXT_texture_avif", "MSFT_texture_dds"}) {
-             const json* x = extension(o, name);
-             if (x && !ref(*x, "source", "images", who + ".extensions." + name)) return false;
-           }
-           return true;
-         }) &&
+         each(doc, "materials", "",
+              [&](const json& o, const std::string& who) {
+                const auto pbr = o.find("pbrMetallicRoughness");
+                return (pbr == o.end() || !pbr->is_object() ||
+                        (textureInfo(*pbr, "baseColorTexture", who + ".pbrMetallicRoughness") &&
+                         textureInfo(*pbr, "metallicRoughnessTexture", who + ".pbrMetallicRoughness"))) &&
+                       textureInfo(o, "normalTexture", who) && textureInfo(o, "occlusionTexture", who) &&
+                       textureInfo(o, "emissiveTexture", who) && materialExtensions(o, who);
+              }) &&
+         each(doc, "textures", "",
+              [&](const json& o, const std::string& who) {
+                if (!ref(o, "sampler", "samplers", who) || !ref(o, "source", "images", who)) return false;
+                for (const char* name : {"KHR_texture_basisu", "EXT_texture_webp", "EXT_texture_avif", "MSFT_texture_dds"}) {
+                  const json* x = extension(o, name);
+                  if (x && !ref(*x, "source", "images", who + ".extensions." + name)) return false;
+                }
+                return true;
+              }) &&
          each(doc, "images", "", [&](const json& o, const std::string& who) { return ref(o, "bufferView", "bufferViews", who); }) &&
-         each(doc, "skins", "", [&](const json& o, const std::string& who) {
-           return ref(o, "inverseBindMatrices", "accessors", who) && ref(o, "skeleton", "nodes", who) && refs(o, "joints", "nodes", who);
-         }) &&
+         each(doc, "skins", "",
+              [&](const json& o, const std::string& who) {
+                return ref(o, "inverseBindMatrices", "accessors", who) && ref(o, "skeleton", "nodes", who) &&
+                       refs(o, "joints", "nodes", who);
+              }) &&
          each(doc, "animations", "", [&](const json& anim, const std::string& awho) {
-           return each(anim, "channels", awho + ".", [&](const json& o, const std::string& who) {
-                    const auto target = o.find("target");
-                    return ref(o, "sampler", "samplers", who, &anim) &&
-                           (target == o.end() || ref(*target, "node", "nodes", who + ".target"));
-                  }) &&
+           return each(anim, "channels", awho + ".",
+                       [&](const json& o, const std::string& who) {
+                         const auto target = o.find("target");
+                         return ref(o, "sampler", "samplers", who, &anim) &&
+                                (target == o.end() || ref(*target, "node", "nodes", who + ".target"));
+                       }) &&
                   each(anim, "samplers", awho + ".", [&](const json& o, const std::string& who) {
                     return ref(o, "input", "accessors", who) && ref(o, "output", "accessors", who);
                   });
@@ -637,15 +675,19 @@ bool checkExtensionIntegers(const json& doc, std::string* error) {
       if (!fn((*a)[i], std::string(array) + "[" + std::to_string(i) + "]")) return false;
     return true;
   };
-  return each("bufferViews", [&](const json& v, const std::string& who) {
-           const json* e = ext(v, "EXT_meshopt_compression");
-           return !e || check(*e, who + ".extensions.EXT_meshopt_compression", {"buffer", "byteOffset", "byteLength", "byteStride", "count"});
-         }) &&
-         each("nodes", [&](const json& n, const std::string& who) {
-           const json* e = ext(n, "EXT_mesh_gpu_instancing");
-           return !e || !e->is_object() || !e->contains("attributes") ||
-                  check((*e)["attributes"], who + ".extensions.EXT_mesh_gpu_instancing.attributes", {"TRANSLATION", "ROTATION", "SCALE"});
-         }) &&
+  return each("bufferViews",
+              [&](const json& v, const std::string& who) {
+                const json* e = ext(v, "EXT_meshopt_compression");
+                return !e || check(*e, who + ".extensions.EXT_meshopt_compression",
+                                   {"buffer", "byteOffset", "byteLength", "byteStride", "count"});
+              }) &&
+         each("nodes",
+              [&](const json& n, const std::string& who) {
+                const json* e = ext(n, "EXT_mesh_gpu_instancing");
+                return !e || !e->is_object() || !e->contains("attributes") ||
+                       check((*e)["attributes"], who + ".extensions.EXT_mesh_gpu_instancing.attributes",
+                             {"TRANSLATION", "ROTATION", "SCALE"});
+              }) &&
          each("meshes", [&](const json& m, const std::string& who) {
            if (!m.is_object() || !m.contains("primitives") || !m["primitives"].is_array()) return true;
            for (size_t p = 0; p < m["primitives"].size(); ++p) {
@@ -662,12 +704,19 @@ bool checkExtensionIntegers(const json& doc, std::string* error) {
 
 }  // namespace
 
-
 bool knownExtension(const std::string& name) {
-  static const char* const kKnown[] = {
-      "KHR_mesh_quantization", "KHR_texture_transform", "KHR_texture_basisu", "EXT_texture_webp",
-      "KHR_materials_", "KHR_lights_punctual", "KHR_xmp", "EXT_lights_image_based",
-      "KHR_animation_pointer", "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing"};
+  static const char* const kKnown[] = {"KHR_mesh_quantization",
+                                       "KHR_texture_transform",
+                                       "KHR_texture_basisu",
+                                       "EXT_texture_webp",
+                                       "KHR_materials_",
+                                       "KHR_lights_punctual",
+                                       "KHR_xmp",
+                                       "EXT_lights_image_based",
+                                       "KHR_animation_pointer",
+                                       "KHR_draco_mesh_compression",
+                                       "EXT_meshopt_compression",
+                                       "EXT_mesh_gpu_instancing"};
   for (const char* k : kKnown)
     if (name.rfind(k, 0) == 0) return true;
   return false;
@@ -679,8 +728,10 @@ size_t jsonNesting(const char* text, size_t size, size_t stopAbove) {
   for (size_t i = 0; i < size; ++i) {
     const char c = text[i];
     if (inString) {
-      if (c == '\\') ++i;  // the escaped character cannot end the string
-      else if (c == '"') inString = false;
+      if (c == '\\')
+        ++i;  // the escaped character cannot end the string
+      else if (c == '"')
+        inString = false;
     } else if (c == '"') {
       inString = true;
     } else if (c == '[' || c == '{') {
@@ -693,8 +744,7 @@ size_t jsonNesting(const char* text, size_t size, size_t stopAbove) {
   return deepest;
 }
 
-bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBufferBytes, PrepassResult* result,
-             std::string* error) {
+bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBufferBytes, PrepassResult* result, std::string* error) {
   *result = PrepassResult();
   // .glb (glTF 2.0 spec, 4.4 "Binary glTF Layout"): 12-byte header, then chunks of (uint32 length,
   // uint32 type, data), the first of type JSON. The caller has checked the header's magic, version and length.
@@ -711,8 +761,8 @@ bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBu
       return false;
     }
     if (jsonLength > data->size() - 20) {
-      *error = "truncated .glb: the JSON chunk says " + std::to_string(jsonLength) + " bytes, " +
-               std::to_string(data->size() - 20) + " follow";
+      *error =
+          "truncated .glb: the JSON chunk says " + std::to_string(jsonLength) + " bytes, " + std::to_string(data->size() - 20) + " follow";
       return false;
     }
     jsonBegin = 20;
@@ -767,8 +817,8 @@ bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBu
     *error = "malformed glTF: the JSON document is not an object";
     return false;
   }
-  if (!checkCoreProperties(doc, error) || !checkReferences(doc, error) || !checkExternalBuffers(doc, binary, binLength, uris, maxBufferBytes, result, error) ||
-      !checkExtensionIntegers(doc, error))
+  if (!checkCoreProperties(doc, error) || !checkReferences(doc, error) ||
+      !checkExternalBuffers(doc, binary, binLength, uris, maxBufferBytes, result, error) || !checkExtensionIntegers(doc, error))
     return false;
   const bool rewritten = rewrite(doc, binary, result);
   const bool escaped = escapePlus(doc);

@@ -26,10 +26,10 @@ namespace prt {
 namespace gltfdecode {
 
 struct PrepassResult {
-  std::set<int> fallbackBuffers;                     // buffers replaced by a 1-byte placeholder
+  std::set<int> fallbackBuffers;                       // buffers replaced by a 1-byte placeholder
   std::map<std::pair<int, int>, int> detachedIndices;  // (mesh, primitive) -> its removed "indices" accessor
-  std::vector<std::string> files;        // the real paths of the external buffer and (existing) image files
-  std::set<std::string> bufferFiles;     // those of the buffers: all that tinygltf may read
+  std::vector<std::string> files;                      // the real paths of the external buffer and (existing) image files
+  std::set<std::string> bufferFiles;                   // those of the buffers: all that tinygltf may read
 };
 
 // Where a glTF's relative URIs resolve (asset_uri.h): the folder of the glTF file, and the real path of
@@ -54,8 +54,7 @@ size_t jsonNesting(const char* text, size_t size, size_t stopAbove);
 // more than maxBufferBytes, a buffer other than a .glb's first has no uri (and is no meshopt fallback), a buffer's data: URI
 // is not base64 of byteLength bytes, or an existing image file is not a regular file or is over the limit.
 // File URIs are percent-decoded as RFC 3986 says ('+' is itself; it is escaped for tinygltf).
-bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBufferBytes, PrepassResult* result,
-             std::string* error);
+bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBufferBytes, PrepassResult* result, std::string* error);
 
 // The extensions prtbake implements (KHR_mesh_quantization, KHR_draco_mesh_compression,
 // EXT_meshopt_compression, EXT_mesh_gpu_instancing) or accepts as not concerning a visibility bake (shading,

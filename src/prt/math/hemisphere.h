@@ -59,9 +59,9 @@ std::vector<double> symmetricEigenvalues(const DenseMatrix& a);
 struct HemisphereProjector {
   int bands = 0;
   double regularization = 0.0;  // lambda
-  DenseMatrix gram;        // A_z
-  DenseMatrix gramInverse; // (A_z + lambda I)^-1 (from the Cholesky factor, in double precision)
-  double condition = 0.0;  // lambda_max / lambda_min of A_z
+  DenseMatrix gram;             // A_z
+  DenseMatrix gramInverse;      // (A_z + lambda I)^-1 (from the Cholesky factor, in double precision)
+  double condition = 0.0;       // lambda_max / lambda_min of A_z
 
   explicit HemisphereProjector(int bandCount, double lambda = 0.0);
   // c_local = (A_z + lambda I)^-1 b_local (bands^2 values each; may not alias).

@@ -13,7 +13,6 @@ namespace prt {
 
 namespace {
 
-
 // K_l^m = sqrt((2l+1)/(4 pi) * (l-m)!/(l+m)!), times sqrt(2) for m != 0.
 double shNormalization(int l, int m) {
   double ratio = 1.0;  // (l-m)!/(l+m)!
@@ -50,8 +49,8 @@ void evaluate(int bands, T x, T y, T z, T* out) {
       s = sn;
       qmm *= -static_cast<T>(2 * m - 1);
     }
-    T q2 = qmm;                                      // Q_{l-2}
-    T q1 = static_cast<T>(2 * m + 1) * z * qmm;      // Q_{l-1}
+    T q2 = qmm;                                  // Q_{l-2}
+    T q1 = static_cast<T>(2 * m + 1) * z * qmm;  // Q_{l-1}
     for (int l = m; l < bands; ++l) {
       T q;
       if (l == m) {
@@ -167,8 +166,7 @@ double irEntry(int l, int m, int mp, const Band& r1, const Band& prev) {
 
 ShRotation::ShRotation(int bands, const double r[3][3]) : bands_(bands) {
   assert(bands >= 1 && bands <= kMaxBands);
-  const double det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) -
-                     r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
+  const double det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
                      r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
   const double sign = det < 0.0 ? -1.0 : 1.0;  // reflection: rotate by -R, then apply the parity
 
@@ -342,14 +340,30 @@ void shRotate(int bands, const double r[3][3], const double* in, double* out) {
 
   const double cs[3][2] = {{ca, sa}, {cb, sb}, {cg, sg}};
   switch (bands) {
-    case 1: rotateZyz<1>(cs, sign, in, out); break;
-    case 2: rotateZyz<2>(cs, sign, in, out); break;
-    case 3: rotateZyz<3>(cs, sign, in, out); break;
-    case 4: rotateZyz<4>(cs, sign, in, out); break;
-    case 5: rotateZyz<5>(cs, sign, in, out); break;
-    case 6: rotateZyz<6>(cs, sign, in, out); break;
-    case 7: rotateZyz<7>(cs, sign, in, out); break;
-    default: rotateZyz<8>(cs, sign, in, out); break;
+    case 1:
+      rotateZyz<1>(cs, sign, in, out);
+      break;
+    case 2:
+      rotateZyz<2>(cs, sign, in, out);
+      break;
+    case 3:
+      rotateZyz<3>(cs, sign, in, out);
+      break;
+    case 4:
+      rotateZyz<4>(cs, sign, in, out);
+      break;
+    case 5:
+      rotateZyz<5>(cs, sign, in, out);
+      break;
+    case 6:
+      rotateZyz<6>(cs, sign, in, out);
+      break;
+    case 7:
+      rotateZyz<7>(cs, sign, in, out);
+      break;
+    default:
+      rotateZyz<8>(cs, sign, in, out);
+      break;
   }
   static_assert(kMaxBands == 8, "one rotateZyz instance per band count");
 }

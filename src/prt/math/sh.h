@@ -27,7 +27,7 @@
 
 namespace prt {
 
-constexpr int kMaxBands = 8;                           // l = 0..7
+constexpr int kMaxBands = 8;                             // l = 0..7
 constexpr int kMaxCoefficients = kMaxBands * kMaxBands;  // 64
 
 constexpr int shIndex(int l, int m) { return l * (l + 1) + m; }

@@ -67,12 +67,18 @@ size_t sumCover(const double* const* levelRows, size_t n, int width, const uint6
 template <bool Subtract>
 size_t sumCover(const double* const* levelRows, size_t n, int width, const uint64_t* full, int levels, double* acc) {
   switch (width) {
-    case 1: return sumCover<1, Subtract>(levelRows, n, width, full, levels, acc);
-    case 4: return sumCover<4, Subtract>(levelRows, n, width, full, levels, acc);
-    case 9: return sumCover<9, Subtract>(levelRows, n, width, full, levels, acc);
-    case 16: return sumCover<16, Subtract>(levelRows, n, width, full, levels, acc);
-    case 25: return sumCover<25, Subtract>(levelRows, n, width, full, levels, acc);
-    default: return sumCover<0, Subtract>(levelRows, n, width, full, levels, acc);
+    case 1:
+      return sumCover<1, Subtract>(levelRows, n, width, full, levels, acc);
+    case 4:
+      return sumCover<4, Subtract>(levelRows, n, width, full, levels, acc);
+    case 9:
+      return sumCover<9, Subtract>(levelRows, n, width, full, levels, acc);
+    case 16:
+      return sumCover<16, Subtract>(levelRows, n, width, full, levels, acc);
+    case 25:
+      return sumCover<25, Subtract>(levelRows, n, width, full, levels, acc);
+    default:
+      return sumCover<0, Subtract>(levelRows, n, width, full, levels, acc);
   }
 }
 
@@ -105,8 +111,7 @@ size_t SumTree::sum(const uint64_t* set, double* acc, Work& work) const {
   const size_t words = this->words();
   const uint64_t last = (n_ % 64) ? (1ull << (n_ % 64)) - 1 : ~0ull;  // the valid bits of the last word
   size_t members = 0;
-  for (size_t w = 0; w < words; ++w)
-    members += size_t(__builtin_popcountll(set[w] & (w + 1 == words ? last : ~0ull)));
+  for (size_t w = 0; w < words; ++w) members += size_t(__builtin_popcountll(set[w] & (w + 1 == words ? last : ~0ull)));
   const bool complement = 2 * members > n_;
 
   // The full bits of every level (level 0: the side summed), until a level has none.
@@ -135,8 +140,7 @@ size_t SumTree::sum(const uint64_t* set, double* acc, Work& work) const {
     std::fill(acc, acc + wd, 0.0);
   const double* bases[64];  // each level's rows (at most 64 levels: n < 2^64)
   for (int l = 0; l < levels; ++l) bases[l] = levelRows(l);
-  return complement ? sumCover<true>(bases, n_, width_, f, levels, acc)
-                    : sumCover<false>(bases, n_, width_, f, levels, acc);
+  return complement ? sumCover<true>(bases, n_, width_, f, levels, acc) : sumCover<false>(bases, n_, width_, f, levels, acc);
 }
 
 }  // namespace prt

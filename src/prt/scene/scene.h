@@ -15,7 +15,6 @@
 
 namespace prt {
 
-
 // A column-major 4x4 affine matrix, as glTF stores it: m[col * 4 + row].
 struct Mat4 {
   std::array<double, 16> m{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
@@ -37,9 +36,9 @@ struct Primitive {
   int mesh = -1;       // glTF mesh index (for the manifest)
   int primitive = -1;  // primitive index within that mesh
   std::vector<Vec3f> positions;
-  std::vector<Vec3f> normals;        // empty, or one per position
-  std::vector<uint32_t> triangles;   // 3 indices per triangle, each < positions.size()
-  bool normalsGenerated = false;     // set by computeVertexNormals
+  std::vector<Vec3f> normals;         // empty, or one per position
+  std::vector<uint32_t> triangles;    // 3 indices per triangle, each < positions.size()
+  bool normalsGenerated = false;      // set by computeVertexNormals
   float baseColor[4] = {1, 1, 1, 1};  // the material's pbrMetallicRoughness.baseColorFactor (linear RGBA)
 };
 
@@ -67,8 +66,8 @@ void computeVertexNormals(Primitive& prim);
 
 // Normal matrix and rotation part of a world matrix.
 struct FrameTransforms {
-  double normal[3][3];    // inverse transpose of the linear part, for normals (up to scale)
-  double rotation[3][3];  // the orthogonal factor Q of the polar decomposition W = Q S (det may be -1)
+  double normal[3][3];     // inverse transpose of the linear part, for normals (up to scale)
+  double rotation[3][3];   // the orthogonal factor Q of the polar decomposition W = Q S (det may be -1)
   bool invertible = true;  // false: a singular linear part (a zero scale); normal and rotation are the identity
                            // and the bake leaves the instance's vertices unbaked (zero transfer)
 };

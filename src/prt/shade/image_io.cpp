@@ -59,9 +59,9 @@ bool readImage(const std::string& path, Image* out, std::string* error) {
   // offset, as a PNG's oFFs chunk gives, is the whole image.)
   if (spec.width != spec.full_width || spec.height != spec.full_height) {
     *error = path + ": its data window (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " at " +
-             std::to_string(spec.x) + ", " + std::to_string(spec.y) + ") is not its display window (" +
-             std::to_string(spec.full_width) + "x" + std::to_string(spec.full_height) + " at " + std::to_string(spec.full_x) +
-             ", " + std::to_string(spec.full_y) + "): cropped images are not supported";
+             std::to_string(spec.x) + ", " + std::to_string(spec.y) + ") is not its display window (" + std::to_string(spec.full_width) +
+             "x" + std::to_string(spec.full_height) + " at " + std::to_string(spec.full_x) + ", " + std::to_string(spec.full_y) +
+             "): cropped images are not supported";
     return false;
   }
   // At most 4 channels are read (RGBA: what any caller uses), in strips of rows, the pixels growing as
@@ -79,7 +79,8 @@ bool readImage(const std::string& path, Image* out, std::string* error) {
   for (int y = 0; y < spec.height; y += strip) {
     const int rows = std::min(strip, spec.height - y);
     img.pixels.resize(size_t(y + rows) * rowFloats);
-    if (!in->read_scanlines(0, 0, spec.y + y, spec.y + y + rows, 0, 0, channels, OIIO::TypeDesc::FLOAT, img.pixels.data() + size_t(y) * rowFloats)) {
+    if (!in->read_scanlines(0, 0, spec.y + y, spec.y + y + rows, 0, 0, channels, OIIO::TypeDesc::FLOAT,
+                            img.pixels.data() + size_t(y) * rowFloats)) {
       *error = path + ": " + in->geterror();
       return false;
     }
@@ -156,9 +157,7 @@ bool drawText(Image& img, int x, int y, const std::string& text, int size, const
 // The module's entry points, looked up by name (image_module.cpp); C++ types across them are fine, since the
 // module is built by the same compiler and standard library as the program that loads it.
 extern "C" {
-bool prtbakeReadImage(const std::string& path, prt::Image* out, std::string* error) {
-  return prt::image_io::readImage(path, out, error);
-}
+bool prtbakeReadImage(const std::string& path, prt::Image* out, std::string* error) { return prt::image_io::readImage(path, out, error); }
 bool prtbakeWriteImage(const std::string& path, const prt::Image& img, std::string* error) {
   return prt::image_io::writeImage(path, img, error);
 }

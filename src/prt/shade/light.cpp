@@ -80,8 +80,8 @@ ShLight projectEquirect(const Image& img, int bands) {
   // which no polynomial rule integrates exactly: a 4-point rule there was up to 0.4 off on a 2 x 1 image.)
   const double rowAngle = kPi / h;
   auto errorBound = [&](int n) {
-    return std::exp((2 * n + 1) * std::log(rowAngle) + 4 * std::lgamma(n + 1.0) + 2 * n * std::log(double(bands)) -
-                    std::log(2.0 * n + 1) - 3 * std::lgamma(2 * n + 1.0));
+    return std::exp((2 * n + 1) * std::log(rowAngle) + 4 * std::lgamma(n + 1.0) + 2 * n * std::log(double(bands)) - std::log(2.0 * n + 1) -
+                    3 * std::lgamma(2 * n + 1.0));
   };
   int q = 4;
   while (q < 64 && errorBound(q) > 1e-15) ++q;

@@ -69,7 +69,7 @@ struct SkySettings {
   int width = 512, height = 256;
   double sunElevationDeg = 35.0, sunAzimuthDeg = 60.0;
   double sunRadiusDeg = 2.5;
-  double sunRadiance = 300.0;                // inside the disk, white
+  double sunRadiance = 300.0;  // inside the disk, white
   std::array<double, 3> zenith{0.25, 0.45, 0.95};
   std::array<double, 3> horizon{0.85, 0.9, 1.0};
   std::array<double, 3> ground{0.25, 0.22, 0.2};

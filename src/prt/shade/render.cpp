@@ -23,8 +23,8 @@ namespace {
 
 // A perceptual ramp for the error view: dark blue - purple - orange - yellow.
 void falseColour(double t, float out[3]) {
-  static const float stops[5][3] = {{0.05f, 0.03f, 0.35f}, {0.45f, 0.05f, 0.55f}, {0.85f, 0.25f, 0.3f},
-                                    {0.98f, 0.6f, 0.1f}, {0.98f, 0.98f, 0.3f}};
+  static const float stops[5][3] = {
+      {0.05f, 0.03f, 0.35f}, {0.45f, 0.05f, 0.55f}, {0.85f, 0.25f, 0.3f}, {0.98f, 0.6f, 0.1f}, {0.98f, 0.98f, 0.3f}};
   t = std::min(std::max(t, 0.0), 1.0) * 4.0;
   const int i = std::min(int(t), 3);
   const double f = t - i;
@@ -76,8 +76,7 @@ BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s) {
 
 std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene) {
   if (bake.instances.size() != scene.instances.size())
-    return "the bake has " + std::to_string(bake.instances.size()) + " instances, the scene " +
-           std::to_string(scene.instances.size());
+    return "the bake has " + std::to_string(bake.instances.size()) + " instances, the scene " + std::to_string(scene.instances.size());
   if (bake.channels != 1) return "only 1-channel transfer can be rendered";
   // Every vertex's coefficients must be there: a shard holds only its range (render indexed past the end).
   const size_t vertices = scene.vertexCount();
@@ -90,10 +89,9 @@ std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene) {
     const Instance& inst = scene.instances[i];
     const Primitive& p = scene.primitives[inst.primitive];
     if (r.node != inst.node || r.mesh != p.mesh || r.primitive != p.primitive || r.vertexCount != p.positions.size())
-      return "instance " + std::to_string(i) + " (node " + std::to_string(r.node) + ", mesh " + std::to_string(r.mesh) +
-             ", primitive " + std::to_string(r.primitive) + ", " + std::to_string(r.vertexCount) +
-             " vertices) does not match the scene's (node " + std::to_string(inst.node) + ", mesh " +
-             std::to_string(p.mesh) + ", primitive " + std::to_string(p.primitive) + ", " +
+      return "instance " + std::to_string(i) + " (node " + std::to_string(r.node) + ", mesh " + std::to_string(r.mesh) + ", primitive " +
+             std::to_string(r.primitive) + ", " + std::to_string(r.vertexCount) + " vertices) does not match the scene's (node " +
+             std::to_string(inst.node) + ", mesh " + std::to_string(p.mesh) + ", primitive " + std::to_string(p.primitive) + ", " +
              std::to_string(p.positions.size()) + " vertices)";
   }
   if (bake.coefficients.size() != vertices * size_t(bake.coefficientCount))
@@ -149,21 +147,15 @@ std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bo
   return out;
 }
 
-bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, const RenderSettings& s,
-            const std::vector<float>* vertexValues, Image* linear, std::string* error) {
-  std::string bad = renderSettingsProblem(s);
-  if (bad.empty()) bad = bakeSceneProblem(bake, scene);
-  if (bad.empty() && s.show == RenderShow::Shaded && !light) bad = "shaded rendering needs a light";
-  if (bad.empty() && s.show == RenderShow::Error && (!vertexValues || vertexValues->size() != bake.vertices))
-    bad = "the error view needs one value per vertex";
-  if (!bad.empty()) {
-    *error = bad;
-    return false;
-  }
+namespace {
+
+// Per global vertex, the value the image interpolates (RGB): exit radiance without the albedo, ao, or the
+// error's false colour.
+std::vector<std::array<float, 3>> vertexColours(const Scene& scene, const BakeFiles& bake, const ShLight* light, const RenderSettings& s,
+                                                const std::vector<float>* vertexValues) {
   const int nc = bake.coefficientCount;
   const std::vector<double> transfer = renderTransfer(scene, bake, s.naiveDot);
 
-  // Per global vertex: the value to interpolate (RGB).
   std::vector<std::array<float, 3>> vertex(bake.vertices, {0.0f, 0.0f, 0.0f});
   double errorTop = s.errorScale;
   if (s.show == RenderShow::Error && errorTop <= 0.0) {
@@ -210,11 +202,21 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
     }
   }
 
-  std::unique_ptr<Tracer> tracer = Tracer::build(scene, 0, error);
-  if (!tracer) return false;
+  return vertex;
+}
 
-  // Camera.
-  double eye[3], target[3];
+// A pinhole camera: the eye, the unit forward, right and up directions, and the half extents of the image
+// plane at distance 1 (tan of half the vertical field of view, times the aspect for the horizontal).
+struct Camera {
+  double eye[3];
+  Vec3d fwd, right, up;
+  double th = 0, tw = 0;
+};
+
+// The camera of s: its --look-at, else framing the scene's world bounds from the (+x, +y, +z) octant.
+bool makeCamera(const Scene& scene, const RenderSettings& s, Camera* cam, std::string* error) {
+  double* eye = cam->eye;
+  double target[3];
   if (s.lookAt) {
     for (int k = 0; k < 3; ++k) {
       eye[k] = s.eye[k];
@@ -246,18 +248,43 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
                (s.lookAt ? "" : " (the scene is too large to frame automatically: give --look-at)");
       return false;
     }
-  Vec3d fwd{target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
+  Vec3d& fwd = cam->fwd;
+  fwd = Vec3d{target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
   if (!normalizeInPlace(fwd)) {
     *error = "the camera's eye and target coincide";
     return false;
   }
-  Vec3d right = glm::cross(fwd, Vec3d{0, 1, 0});
+  Vec3d& right = cam->right;
+  right = glm::cross(fwd, Vec3d{0, 1, 0});
   if (!normalizeInPlace(right)) {
     right = glm::cross(fwd, Vec3d{0, 0, -1});
     normalizeInPlace(right);
   }
-  const Vec3d camUp = glm::cross(right, fwd);
-  const double th = std::tan(0.5 * s.fovDeg * kPi / 180), tw = th * s.width / s.height;
+  cam->up = glm::cross(right, fwd);
+  cam->th = std::tan(0.5 * s.fovDeg * kPi / 180);
+  cam->tw = cam->th * s.width / s.height;
+  return true;
+}
+
+}  // namespace
+
+bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, const RenderSettings& s,
+            const std::vector<float>* vertexValues, Image* linear, std::string* error) {
+  std::string bad = renderSettingsProblem(s);
+  if (bad.empty()) bad = bakeSceneProblem(bake, scene);
+  if (bad.empty() && s.show == RenderShow::Shaded && !light) bad = "shaded rendering needs a light";
+  if (bad.empty() && s.show == RenderShow::Error && (!vertexValues || vertexValues->size() != bake.vertices))
+    bad = "the error view needs one value per vertex";
+  if (!bad.empty()) {
+    *error = bad;
+    return false;
+  }
+  const std::vector<std::array<float, 3>> vertex = vertexColours(scene, bake, light, s, vertexValues);
+  std::unique_ptr<Tracer> tracer = Tracer::build(scene, 0, error);
+  if (!tracer) return false;
+
+  Camera cam;
+  if (!makeCamera(scene, s, &cam, error)) return false;
 
   *linear = Image(s.width, s.height, 3);
   const int ss = s.supersampling;
@@ -268,13 +295,23 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
         double acc[3] = {0, 0, 0};
         for (int sy = 0; sy < ss; ++sy)
           for (int sx = 0; sx < ss; ++sx) {
-            const double px = (2.0 * (x + (sx + 0.5) / ss) / s.width - 1.0) * tw;
-            const double py = (1.0 - 2.0 * (y + (sy + 0.5) / ss) / s.height) * th;
+            const double px = (2.0 * (x + (sx + 0.5) / ss) / s.width - 1.0) * cam.tw;
+            const double py = (1.0 - 2.0 * (y + (sy + 0.5) / ss) / s.height) * cam.th;
             double d[3];
-            for (int k = 0; k < 3; ++k) d[k] = fwd[k] + px * right[k] + py * camUp[k];
+            for (int k = 0; k < 3; ++k) d[k] = cam.fwd[k] + px * cam.right[k] + py * cam.up[k];
             normalizeInPlace(d);
-            Ray ray{float(eye[0]), float(eye[1]), float(eye[2]), 0.0f, float(d[0]), float(d[1]), float(d[2]), 0.0f,
-                    std::numeric_limits<float>::infinity(), 0xffffffffu, 0u, 0u};
+            Ray ray{float(cam.eye[0]),
+                    float(cam.eye[1]),
+                    float(cam.eye[2]),
+                    0.0f,
+                    float(d[0]),
+                    float(d[1]),
+                    float(d[2]),
+                    0.0f,
+                    std::numeric_limits<float>::infinity(),
+                    0xffffffffu,
+                    0u,
+                    0u};
             const Tracer::Hit h = tracer->intersect(ray);
             if (h.instance < 0) {
               for (int c = 0; c < 3; ++c) acc[c] += background[c];

@@ -39,15 +39,15 @@ enum class RenderShow { Shaded, Ao, Error };
 
 struct RenderSettings {
   int width = 640, height = 480;
-  int supersampling = 2;         // n x n rays per pixel
+  int supersampling = 2;  // n x n rays per pixel
   RenderShow show = RenderShow::Shaded;
-  bool naiveDot = false;         // dot the stored coefficients with the lighting, whatever the projection
-  double albedo = -1.0;          // < 0: each primitive's base colour factor; else a flat grey albedo
-  bool lookAt = false;           // use eye and target instead of the automatic camera
+  bool naiveDot = false;  // dot the stored coefficients with the lighting, whatever the projection
+  double albedo = -1.0;   // < 0: each primitive's base colour factor; else a flat grey albedo
+  bool lookAt = false;    // use eye and target instead of the automatic camera
   Vec3d eye{0, 0, 0}, target{0, 0, 0};
-  double fovDeg = 40.0;          // vertical field of view
-  double exposure = 0.0;         // stops on top of the automatic exposure
-  double errorScale = 0.0;       // `error`: the value shown as the top of the colour ramp; 0: the maximum
+  double fovDeg = 40.0;     // vertical field of view
+  double exposure = 0.0;    // stops on top of the automatic exposure
+  double errorScale = 0.0;  // `error`: the value shown as the top of the colour ramp; 0: the maximum
 };
 std::string renderSettingsProblem(const RenderSettings& s);  // empty if valid, else naming the render option
 

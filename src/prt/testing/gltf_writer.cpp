@@ -44,8 +44,8 @@ json buildJson(const GltfDocument& doc, std::string* bin) {
             lo[c] = std::min(lo[c], v[c]);
             hi[c] = std::max(hi[c], v[c]);
           }
-        accessors.push_back({{"bufferView", view}, {"componentType", 5126}, {"count", p.positions.size()},
-                             {"type", "VEC3"}, {"min", lo}, {"max", hi}});
+        accessors.push_back(
+            {{"bufferView", view}, {"componentType", 5126}, {"count", p.positions.size()}, {"type", "VEC3"}, {"min", lo}, {"max", hi}});
         attrs["POSITION"] = accessors.size() - 1;
       }
       if (!p.normals.empty()) {
@@ -87,7 +87,6 @@ json buildJson(const GltfDocument& doc, std::string* bin) {
 }
 
 }  // namespace
-
 
 std::string glbBytes(const GltfDocument& doc) {
   std::string bin;

@@ -119,8 +119,8 @@ bool loadPly(const std::string& path, Scene* scene, std::string* error) {
   for (size_t v = 0; v < vertices; ++v) {
     if (!std::getline(f, line)) return fail("vertex " + std::to_string(v) + " is missing");
     values(line, &words);
-    if (words.size() != size_t(vertexProps)) return fail("vertex " + std::to_string(v) + " has " + std::to_string(words.size()) +
-                                                          " values, not " + std::to_string(vertexProps));
+    if (words.size() != size_t(vertexProps))
+      return fail("vertex " + std::to_string(v) + " has " + std::to_string(words.size()) + " values, not " + std::to_string(vertexProps));
     for (int c = 0; c < 3; ++c) {
       double x = 0.0;
       if (!number(words[size_t(xyz[c])], &x) || !std::isfinite(x)) return fail("vertex " + std::to_string(v) + " is not finite numbers");
