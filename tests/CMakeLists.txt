@@ -35,6 +35,8 @@ add_test(NAME cluster_recipes COMMAND bash "${PROJECT_SOURCE_DIR}/tools/cluster/
 set_tests_properties(cluster_recipes PROPERTIES TIMEOUT 300)
 # The layers of src/prt include only those before them (tools/check_layers.sh).
 add_test(NAME check_layers COMMAND bash "${PROJECT_SOURCE_DIR}/tools/check_layers.sh" "${PROJECT_SOURCE_DIR}/src")
+# The C++ files are formatted as .clang-format says (tools/check_format.sh --fix formats them).
+add_test(NAME check_format COMMAND bash "${PROJECT_SOURCE_DIR}/tools/check_format.sh")
 # No function in src/ is longer than 150 lines (tools/function_lengths.sh, universal-ctags).
 add_test(NAME function_lengths COMMAND bash "${PROJECT_SOURCE_DIR}/tools/function_lengths.sh" 150 "${PROJECT_SOURCE_DIR}/src")
 # The benchmark must keep working: a quick run on one small scene (it prints figures; nothing is timed).

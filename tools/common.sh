@@ -11,7 +11,7 @@ PACKAGES=(
   libopenimageio-dev openimageio-tools libopencv-core-dev
   libdraco-dev libmeshoptimizer-dev
   clang libclang-rt-14-dev
-  strace universal-ctags
+  strace universal-ctags clang-format-14
 )
 
 install_packages() {
