@@ -19,13 +19,6 @@ using testutil::kPi;
 
 namespace {
 
-BakeResult bakeOrDie(const Scene& scene, const BakeSettings& s) {
-  BakeResult r;
-  std::string error;
-  EXPECT_TRUE(bake(scene, s, &r, &error)) << error;
-  return r;
-}
-
 // A quadrature over the hemisphere around unit n, exact for polynomials of degree <= 31.
 struct HemiQuad {
   std::vector<std::array<double, 3>> w;
@@ -78,7 +71,7 @@ TEST(Bake, UnoccludedVertexStandardIsRotatedClampedCosine) {
     s.bands = bands;
     s.samples = 4096;
     s.projection = Projection::Standard;
-    const BakeResult r = bakeOrDie(scene, s);
+    const BakeResult r = testutil::bakeScene(scene, s);
     const int nc = shCount(bands);
     const std::array<double, 3> nf = {double(float(n[0])), double(float(n[1])), double(float(n[2]))};
     std::vector<double> yn(nc), expect(nc), var(nc, 0.0), y(nc);
@@ -113,7 +106,7 @@ TEST(Bake, APlaneFarFromTheOriginSeesTheWholeSky) {
     s.bands = 1;
     s.samples = 256;
     s.projection = Projection::Standard;
-    const BakeResult r = bakeOrDie(scene, s);
+    const BakeResult r = testutil::bakeScene(scene, s);
     size_t shadowed = 0;
     for (float c : r.coefficients) shadowed += c != float(std::sqrt(kPi) / 2);
     EXPECT_EQ(shadowed, 0u) << "at " << far;
@@ -130,7 +123,7 @@ TEST(Bake, UnoccludedVertexOptimalReproducesClampedCosine) {
     BakeSettings s;
     s.bands = bands;
     s.samples = 16384;
-    const BakeResult r = bakeOrDie(scene, s);
+    const BakeResult r = testutil::bakeScene(scene, s);
     const int nc = shCount(bands);
     HemiQuad hq(n);
     double err2 = 0, norm2 = 0, sigma2 = 0;
@@ -198,7 +191,7 @@ TEST(Bake, VertexInsideAClosedBoxIsExactlyZero) {
     s.bands = 4;
     s.samples = 512;
     s.projection = p;
-    const BakeResult r = bakeOrDie(scene, s);
+    const BakeResult r = testutil::bakeScene(scene, s);
     const InstanceRange& inner = r.instances[1];
     for (size_t v = inner.firstVertex; v < inner.firstVertex + inner.vertexCount; ++v)
       for (int i = 0; i < 16; ++i) ASSERT_EQ(r.coefficients[v * 16 + i], 0.0f) << v << " " << i;
@@ -227,7 +220,7 @@ TEST(Bake, GroundBesideTallWallMatchesClosedForm) {
     s.bands = 3;
     s.samples = 16384;
     s.projection = Projection::Standard;
-    const BakeResult r = bakeOrDie(scene, s);
+    const BakeResult r = testutil::bakeScene(scene, s);
     const double visible = r.coefficients[0] / (std::sqrt(kPi) / 2);
     const double expect = 0.5 * (1 + 1 / std::sqrt(1 + k * k));
     const double tol = 4 * std::sqrt(expect * (1 - expect) / s.samples) + 1e-4;
@@ -263,14 +256,14 @@ TEST(Bake, TransformedInstanceMeshAndWorldFrames) {
   for (Projection proj : {Projection::Optimal, Projection::Standard}) {
     s.projection = proj;
     s.frame = Frame::Mesh;
-    const BakeResult ref = bakeOrDie(base, s);
+    const BakeResult ref = testutil::bakeScene(base, s);
     for (const Mat4& m : moves) {
       Scene moved;
       testutil::addInstance(moved, prim, m);
       s.frame = Frame::Mesh;
-      const BakeResult inMesh = bakeOrDie(moved, s);
+      const BakeResult inMesh = testutil::bakeScene(moved, s);
       s.frame = Frame::World;
-      const BakeResult inWorld = bakeOrDie(moved, s);
+      const BakeResult inWorld = testutil::bakeScene(moved, s);
       const FrameTransforms ft = frameTransforms(m);
       const ShRotation rot(s.bands, ft.rotation);
       double worstMesh = 0, worstWorld = 0, scale = 0;
@@ -356,7 +349,7 @@ TEST(Bake, SharedMeshIsBakedPerInstance) {
   scene.instances.push_back({1, 0, Mat4::translation(1.0, 0, 4.5)});  // in front of the first room's opening
   BakeSettings s;
   s.samples = 256;
-  const BakeResult r = bakeOrDie(scene, s);
+  const BakeResult r = testutil::bakeScene(scene, s);
   ASSERT_EQ(r.instances.size(), 2u);
   EXPECT_EQ(r.instances[1].firstVertex, prim.positions.size());
   EXPECT_EQ(r.vertices, 2 * prim.positions.size());
@@ -375,17 +368,17 @@ TEST(Bake, BitIdenticalForAnyThreadCount) {
   s.bands = 5;
   s.samples = 300;  // not a power of two, not a multiple of the stream size
   s.threads = 1;
-  const BakeResult one = bakeOrDie(scene, s);
+  const BakeResult one = testutil::bakeScene(scene, s);
   s.threads = 2;
-  const BakeResult two = bakeOrDie(scene, s);
+  const BakeResult two = testutil::bakeScene(scene, s);
   s.threads = 0;
-  const BakeResult all = bakeOrDie(scene, s);
+  const BakeResult all = testutil::bakeScene(scene, s);
   ASSERT_EQ(one.coefficients.size(), two.coefficients.size());
   EXPECT_EQ(0, std::memcmp(one.coefficients.data(), two.coefficients.data(), one.coefficients.size() * 4));
   EXPECT_EQ(0, std::memcmp(one.coefficients.data(), all.coefficients.data(), one.coefficients.size() * 4));
   // A different seed gives a different (but equally valid) result.
   s.seed = 1;
-  const BakeResult other = bakeOrDie(scene, s);
+  const BakeResult other = testutil::bakeScene(scene, s);
   EXPECT_NE(0, std::memcmp(one.coefficients.data(), other.coefficients.data(), one.coefficients.size() * 4));
 }
 
@@ -402,9 +395,9 @@ TEST(Bake, SortedTraceOrderGivesBitIdenticalCoefficients) {
       s.samples = samples;
       s.coherent = coherent;
       s.sortRays = true;
-      const BakeResult sorted = bakeOrDie(scene, s);
+      const BakeResult sorted = testutil::bakeScene(scene, s);
       s.sortRays = false;
-      const BakeResult plain = bakeOrDie(scene, s);
+      const BakeResult plain = testutil::bakeScene(scene, s);
       ASSERT_EQ(sorted.coefficients.size(), plain.coefficients.size());
       EXPECT_EQ(0, std::memcmp(sorted.coefficients.data(), plain.coefficients.data(), plain.coefficients.size() * 4))
           << samples << " samples, coherent " << coherent;
@@ -466,9 +459,9 @@ TEST(Bake, OptimalAndStandardRelatedByTheGramMatrixAroundN) {
     s.samples = 512;
     s.frame = frame;
     s.projection = Projection::Optimal;
-    const BakeResult opt = bakeOrDie(scene, s);
+    const BakeResult opt = testutil::bakeScene(scene, s);
     s.projection = Projection::Standard;
-    const BakeResult std_ = bakeOrDie(scene, s);
+    const BakeResult std_ = testutil::bakeScene(scene, s);
     const FrameTransforms ft = frameTransforms(scene.instances[0].world);
     const Primitive& prim = scene.primitives[0];
     for (size_t v = 0; v < prim.positions.size(); v += 7) {
@@ -591,12 +584,12 @@ TEST(Bake, CoherentModeIsDeterministicAndAgreesWithinNoise) {
   s.samples = 2048;
   s.coherent = true;
   s.threads = 1;
-  const BakeResult one = bakeOrDie(scene, s);
+  const BakeResult one = testutil::bakeScene(scene, s);
   s.threads = 2;
-  const BakeResult two = bakeOrDie(scene, s);
+  const BakeResult two = testutil::bakeScene(scene, s);
   EXPECT_EQ(0, std::memcmp(one.coefficients.data(), two.coefficients.data(), one.coefficients.size() * 4));
   s.coherent = false;
-  const BakeResult plain = bakeOrDie(scene, s);
+  const BakeResult plain = testutil::bakeScene(scene, s);
   // Two bakes with the independent random sampler (different seeds) show the noise of plain Monte Carlo at
   // this ray count; the two Sobol bakes (coherent and not) must differ by several times less: the same
   // quantity estimated with a better sampler, and no bias from the grouping.
@@ -611,9 +604,9 @@ TEST(Bake, CoherentModeIsDeterministicAndAgreesWithinNoise) {
     return std::sqrt(sum / a.coefficients.size());
   };
   s.sampler = Sampler::Random;
-  const BakeResult r1 = bakeOrDie(scene, s);
+  const BakeResult r1 = testutil::bakeScene(scene, s);
   s.seed = 99;
-  const BakeResult r2 = bakeOrDie(scene, s);
+  const BakeResult r2 = testutil::bakeScene(scene, s);
   double worst = 0, worstRandom = 0;
   const double rms = rmsDiff(one, plain, &worst), rmsRandom = rmsDiff(r1, r2, &worstRandom);
   std::printf("coherent vs incoherent (sobol): RMS %.4g, worst %.4g; two random-sampler bakes: RMS %.4g, worst %.4g\n", rms, worst,
@@ -631,7 +624,7 @@ TEST(Bake, RandomSamplerIsUnbiased) {
   s.projection = Projection::Standard;
   s.samples = 8192;
   s.sampler = Sampler::Random;
-  const BakeResult r = bakeOrDie(scene, s);
+  const BakeResult r = testutil::bakeScene(scene, s);
   // t_0 = (pi/N) sum Y_0 = sqrt(pi)/2 exactly for any directions; t_2 (the z term) has sigma^2 =
   // (pi^2 E[Y_10^2] - z_1^2) / N with E[Y_10^2] = (3/4pi) E[z^2] = 3/(8 pi).
   EXPECT_NEAR(r.coefficients[0], std::sqrt(kPi) / 2, 1e-6);

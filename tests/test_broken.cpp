@@ -106,13 +106,15 @@ void expectRefused(const std::string& input, const std::vector<std::string>& fra
   o.settings.samples = 4;
   o.limits = limits;
   // Refused before anything big is allocated: the peak memory of this process (a test of its own under
-  // CTest) grows by less than 256 MiB (the absurd counts below asked for 1-9 GB before they were checked).
+  // CTest) grows by less than 1 GiB. The absurd counts below asked for 1.2-9.4 GB before they were checked;
+  // what the loader may decode before its budget stops it (64 MiB + 64 x the buffers' bytes, 110 MB for
+  // big.gltf) takes up to 3x that under AddressSanitizer (shadow memory, and freed blocks held in quarantine).
   struct rusage before, after;
   ::getrusage(RUSAGE_SELF, &before);
   const prt::PipelineResult r = prt::runBakePipeline(o);
   ::getrusage(RUSAGE_SELF, &after);
   EXPECT_FALSE(r.ok);
-  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 256 << 10) << "KiB of peak memory to refuse " << input;
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 1 << 20) << "KiB of peak memory to refuse " << input;
   EXPECT_EQ(r.error.find('\n'), std::string::npos) << "one line: " << r.error;
   EXPECT_EQ(r.error.rfind(input + ": ", 0), 0u) << "must start with the file: " << r.error;
   for (const std::string& f : fragments) EXPECT_NE(r.error.find(f), std::string::npos) << "missing \"" << f << "\" in: " << r.error;
@@ -127,12 +129,10 @@ void expectRefused(const std::string& input, const std::vector<std::string>& fra
 
 // A standard-projection bake of input through the pipeline (next to it, as NAME.json), which must succeed.
 prt::PipelineResult bakeStandard(const std::string& input, int samples) {
-  prt::PipelineOptions o;
-  o.input = input;
-  o.output = input.substr(0, input.find_last_of('.')) + ".json";
-  o.settings.samples = samples;
-  o.settings.projection = prt::Projection::Standard;
-  prt::PipelineResult r = prt::runBakePipeline(o);
+  prt::BakeSettings s;
+  s.samples = samples;
+  s.projection = prt::Projection::Standard;
+  prt::PipelineResult r = testutil::bakeFile(input, input.substr(0, input.find_last_of('.')) + ".json", s);
   EXPECT_TRUE(r.ok) << r.error;
   return r;
 }

@@ -38,14 +38,12 @@ std::string withoutSeconds(const std::string& manifestPath) {
 
 prt::PipelineResult bakeTo(const std::string& input, const std::string& output, int samples, int shard = 0, int shards = 1,
                            uint64_t seed = 0) {
-  prt::PipelineOptions o;
-  o.input = input;
-  o.output = output;
-  o.settings.samples = samples;
-  o.settings.shard = shard;
-  o.settings.shards = shards;
-  o.settings.seed = seed;
-  return prt::runBakePipeline(o);
+  prt::BakeSettings s;
+  s.samples = samples;
+  s.shard = shard;
+  s.shards = shards;
+  s.seed = seed;
+  return testutil::bakeFile(input, output, s);
 }
 }  // namespace
 

@@ -34,12 +34,7 @@ prt::Scene sphereOnPlane(const prt::Mat4& sphereWorld = prt::Mat4::translation(0
   return s;
 }
 
-prt::BakeFiles bakeOf(const prt::Scene& scene, prt::BakeSettings s) {
-  prt::BakeResult r;
-  std::string err;
-  EXPECT_TRUE(prt::bake(scene, s, &r, &err)) << err;
-  return prt::bakeFilesFromResult(r, s);
-}
+prt::BakeFiles bakeOf(const prt::Scene& scene, prt::BakeSettings s) { return prt::bakeFilesFromResult(testutil::bakeScene(scene, s), s); }
 
 prt::ShLight constantLight(int bands, double r, double g, double b) {
   prt::Image img(32, 16, 3);

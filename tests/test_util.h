@@ -1,6 +1,8 @@
 // Shared helpers for the tests: in-memory scenes, temporary folders, running the CLI.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -14,8 +16,10 @@
 #include <string>
 #include <vector>
 
-#include "prt/testing/gltf_writer.h"
+#include "prt/app/pipeline.h"
+#include "prt/bake/bake.h"
 #include "prt/scene/scene.h"
+#include "prt/testing/gltf_writer.h"
 
 namespace testutil {
 
@@ -125,6 +129,22 @@ inline std::set<std::string> fileNames(const std::string& dir) {
   std::set<std::string> out;
   for (const auto& e : std::filesystem::directory_iterator(dir)) out.insert(e.path().filename().string());
   return out;
+}
+
+// The bake helpers of the tests, one of each kind. bakeScene: a bake of an in-memory scene, which must
+// succeed. bakeFile: `prtbake bake input -o output` through the pipeline with these sampling settings.
+inline prt::BakeResult bakeScene(const prt::Scene& scene, const prt::BakeSettings& s) {
+  prt::BakeResult r;
+  std::string error;
+  EXPECT_TRUE(prt::bake(scene, s, &r, &error)) << error;
+  return r;
+}
+inline prt::PipelineResult bakeFile(const std::string& input, const std::string& output, const prt::BakeSettings& s) {
+  prt::PipelineOptions o;
+  o.input = input;
+  o.output = output;
+  o.settings = s;
+  return prt::runBakePipeline(o);
 }
 
 }  // namespace testutil

@@ -1,6 +1,7 @@
 // asset_uri.cpp - see asset_uri.h.
 #include "prt/gltf/asset_uri.h"
 
+#include <cassert>
 #include <filesystem>
 #include <system_error>
 
@@ -86,6 +87,7 @@ bool assetRoot(const std::string& baseDir, const std::string& root, std::string*
 }
 
 bool assetFile(const std::string& uri, const std::string& baseDir, const std::string& realRoot, std::string* path, std::string* problem) {
+  assert(!realRoot.empty() && "assetRoot() gives the root; an empty one would admit every file");
   const std::string quoted = "its uri \"" + uri + "\"";
   const std::string s = scheme(uri);
   if (!s.empty()) {
