@@ -48,7 +48,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     check(p.positions.size() <= options.limits.maxElements, "element limit exceeded");
     for (uint32_t i : p.triangles) check(i < p.positions.size(), "triangle index out of range");
     for (const prt::Vec3f& v : p.positions)
-      for (float c : v) check(std::isfinite(c), "non-finite position");
+      for (int c = 0; c < 3; ++c) check(std::isfinite(v[c]), "non-finite position");
   }
   return 0;
 }
