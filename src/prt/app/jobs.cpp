@@ -36,8 +36,7 @@ std::string renderJobProblem(const RenderJob& job) {
   if (!job.light.empty()) inputs.push_back(job.light);
   bad = outputClobbersInputProblem({job.output}, inputs);
   if (!bad.empty()) return bad;
-  std::string ext = std::filesystem::path(job.output).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  const std::string ext = lowerExtension(job.output);
   if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".bmp" && ext != ".tga" && ext != ".exr" && ext != ".hdr")
     return job.output + ": the image must be .png, .jpg, .bmp or .tga (tone-mapped) or .exr or .hdr (linear)";
   if (job.settings.show == RenderShow::Shaded && job.light.empty())
