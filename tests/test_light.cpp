@@ -10,7 +10,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 
-#include "prt/shade/image.h"
+#include "prt/scene/image.h"
 #include "prt/shade/light.h"
 #include "prt/app/pipeline.h"
 #include "prt/math/sampling.h"

@@ -6,7 +6,7 @@
 
 #include "prt/bake/bake.h"
 #include "prt/math/hemisphere.h"
-#include "prt/shade/image.h"
+#include "prt/scene/image.h"
 #include "prt/shade/light.h"
 #include "prt/files/output.h"
 #include "prt/testing/procedural.h"

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "prt/gltf/gltf_loader.h"
-#include "prt/shade/image.h"
+#include "prt/scene/image.h"
 #include "prt/files/output.h"
 #include "prt/bake/projection_error.h"
 

@@ -25,6 +25,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   options.limits.maxFileBytes = uint64_t(1) << 24;
   options.limits.maxElements = uint64_t(1) << 20;
   options.limits.maxSceneVertices = uint64_t(1) << 21;
+  // Images are OpenImageIO's to decode (a module the fuzzer does not instrument); the materials and their
+  // references are still read.
+  options.surfaces = prt::Surfaces::None;
   prt::Scene scene;
   std::string error;
   const bool ok = prt::loadGltfFromMemory("fuzz-input", std::string(reinterpret_cast<const char*>(data), size),

@@ -6,8 +6,10 @@
 
 #include "prt/gltf/asset_uri.h"
 #include "prt/gltf/draco.h"
+#include "prt/gltf/glb.h"
 #include "prt/gltf/meshopt.h"
 #include "prt/gltf/prepass.h"
+#include "prt/scene/image.h"
 #include "prt/scene/input_file.h"
 
 #include <algorithm>
@@ -365,6 +367,18 @@ class Converter {
                                   int indicesAccessor);
   std::vector<uint32_t> dropDegenerate(const std::vector<Vec3f>& positions, const std::vector<uint32_t>& tris);
   void setNormals(const std::vector<float>& n, Primitive* prim);
+
+  // Materials and surfaces (texture.h, LoadOptions::surfaces).
+  std::vector<uint8_t> texturesRead_;                  // per material: its textures were resolved
+  std::map<std::pair<int, bool>, int> decodedImages_;  // (glTF image, sRGB) -> index in Scene::images
+  bool warnedDracoSurfaces_ = false;
+  void readMaterials();
+  bool wantsSurfaces(int material) const;
+  void readSurfaces(const tinygltf::Primitive& gp, bool draco, Primitive* prim, const std::string& who);
+  void materialTextures(int material);
+  TextureRef textureRef(const tinygltf::TextureInfo& info, bool srgb, const std::string& who);
+  int decodedImage(int image, bool srgb, const std::string& who);
+  std::string imageBytes(int image, const std::string& who) const;
   std::vector<Mat4> gpuInstances(const tinygltf::Node& node, int nodeIndex, const Mat4& world, uint64_t maxInstances) const;
   Mat4 localMatrix(const tinygltf::Node& node, size_t index) const;
 };
@@ -496,6 +510,8 @@ int Converter::primitive(int meshIndex, int primIndex) {
   prim.primitive = primIndex;
   // The indices accessor: the primitive's, or the one the pre-pass detached (no bufferView), or none.
   int indicesAccessor = gp.indices;
+  if (gp.material >= int(m_.materials.size())) fail(who, "material " + std::to_string(gp.material) + " does not exist");
+  prim.material = gp.material < 0 ? -1 : gp.material;
   if (gp.material >= 0 && size_t(gp.material) < m_.materials.size()) {  // base colour for preview renders
     const std::vector<double>& f = m_.materials[size_t(gp.material)].pbrMetallicRoughness.baseColorFactor;
     for (size_t c = 0; c < 4 && f.size() == 4; ++c)
@@ -556,6 +572,7 @@ int Converter::primitive(int meshIndex, int primIndex) {
                                                   " is out of range (" + std::to_string(nv) + " vertices)");
 
   prim.triangles = dropDegenerate(prim.positions, triangulate(order, mode, who));
+  if (wantsSurfaces(prim.material)) readSurfaces(gp, draco != gp.extensions.end(), &prim, who);
 
   const auto nrm = gp.attributes.find("NORMAL");
   if (!haveNormals && nrm != gp.attributes.end()) {
@@ -575,6 +592,237 @@ int Converter::primitive(int meshIndex, int primIndex) {
   slot = int(scene_.primitives.size());
   scene_.primitives.push_back(std::move(prim));
   return slot;
+}
+
+// Materials: the factors of every material (clamped to their ranges, as renderers do); textures are
+// resolved when a primitive that needs them is read (materialTextures).
+void Converter::readMaterials() {
+  scene_.materials.clear();
+  for (size_t i = 0; i < m_.materials.size(); ++i) {
+    const tinygltf::Material& gm = m_.materials[i];
+    const std::string who = obj("materials", i);
+    Material mat;
+    mat.name = gm.name.empty() ? who : gm.name + " (" + who + ")";
+    const std::vector<double>& f = gm.pbrMetallicRoughness.baseColorFactor;
+    if (f.size() != 4) fail(who, "baseColorFactor must have 4 numbers");
+    for (size_t c = 0; c < 4; ++c) {
+      if (!std::isfinite(f[c])) fail(who, "baseColorFactor is not finite");
+      mat.baseColorFactor[c] = float(std::min(std::max(f[c], 0.0), 1.0));
+    }
+    const double metallic = gm.pbrMetallicRoughness.metallicFactor;
+    if (!std::isfinite(metallic)) fail(who, "metallicFactor is not finite");
+    mat.metallicFactor = float(std::min(std::max(metallic, 0.0), 1.0));
+    mat.baseColorTextureIndex = gm.pbrMetallicRoughness.baseColorTexture.index;
+    mat.metallicRoughnessTextureIndex = gm.pbrMetallicRoughness.metallicRoughnessTexture.index;
+    if (gm.alphaMode == "MASK")
+      mat.alphaMode = AlphaMode::Mask;
+    else if (gm.alphaMode == "BLEND")
+      mat.alphaMode = AlphaMode::Blend;
+    else if (gm.alphaMode != "OPAQUE")
+      fail(who, "alphaMode \"" + gm.alphaMode + "\" is not OPAQUE, MASK or BLEND");
+    if (!std::isfinite(gm.alphaCutoff) || gm.alphaCutoff < 0) fail(who, "alphaCutoff must be a finite number >= 0");
+    mat.alphaCutoff = float(gm.alphaCutoff);
+    mat.doubleSided = gm.doubleSided;
+    scene_.materials.push_back(std::move(mat));
+  }
+  texturesRead_.assign(scene_.materials.size(), 0);
+}
+
+bool Converter::wantsSurfaces(int material) const {
+  if (opt_.surfaces == Surfaces::All) return true;
+  return opt_.surfaces == Surfaces::Cutouts && material >= 0 && scene_.materials[size_t(material)].alphaMode == AlphaMode::Mask;
+}
+
+// TEXCOORD_0, TEXCOORD_1 and COLOR_0 of a primitive that needs them, and its material's textures.
+void Converter::readSurfaces(const tinygltf::Primitive& gp, bool draco, Primitive* prim, const std::string& who) {
+  const size_t nv = prim->positions.size();
+  if (prim->material >= 0) materialTextures(prim->material);
+  if (draco) {
+    // The attributes the Draco stream holds have accessors without data; reading those would give zeros.
+    const tinygltf::Value& e = gp.extensions.at("KHR_draco_mesh_compression");
+    const bool compressed =
+        e.IsObject() && e.Has("attributes") && e.Get("attributes").IsObject() &&
+        (e.Get("attributes").Has("TEXCOORD_0") || e.Get("attributes").Has("TEXCOORD_1") || e.Get("attributes").Has("COLOR_0"));
+    if (compressed) {
+      if (!warnedDracoSurfaces_)
+        warn(who + ": Draco-compressed TEXCOORD/COLOR_0 are not decoded; its albedo and cut-out use the material's factors only");
+      warnedDracoSurfaces_ = true;
+      return;
+    }
+  }
+  auto check = [&](const char* name, int accessor, size_t count) {
+    if (count != nv)
+      fail(obj("accessors", accessor),
+           std::string(name) + " count " + std::to_string(count) + " differs from POSITION count " + std::to_string(nv));
+  };
+  for (int set = 0; set < 2; ++set) {
+    const std::string name = "TEXCOORD_" + std::to_string(set);
+    const auto it = gp.attributes.find(name);
+    if (it == gp.attributes.end()) continue;
+    const std::vector<float> uv = readFloats(it->second, 2);
+    check(name.c_str(), it->second, uv.size() / 2);
+    prim->texcoords[set].resize(nv);
+    for (size_t i = 0; i < nv; ++i) {
+      if (!std::isfinite(uv[2 * i]) || !std::isfinite(uv[2 * i + 1]))
+        fail(obj("accessors", it->second), name + " of vertex " + std::to_string(i) + " is not finite");
+      prim->texcoords[set][i] = {uv[2 * i], uv[2 * i + 1]};
+    }
+  }
+  const auto col = gp.attributes.find("COLOR_0");
+  if (col != gp.attributes.end()) {
+    if (col->second < 0 || size_t(col->second) >= m_.accessors.size()) fail(obj("accessors", col->second), "does not exist");
+    const int comps = m_.accessors[size_t(col->second)].type == TINYGLTF_TYPE_VEC3 ? 3 : 4;
+    const std::vector<float> c = readFloats(col->second, comps);
+    check("COLOR_0", col->second, c.size() / size_t(comps));
+    prim->colors.resize(nv);
+    for (size_t i = 0; i < nv; ++i) {
+      Vec4f v{1, 1, 1, 1};
+      for (int k = 0; k < comps; ++k) {
+        const float x = c[i * size_t(comps) + size_t(k)];
+        if (!std::isfinite(x)) fail(obj("accessors", col->second), "COLOR_0 of vertex " + std::to_string(i) + " is not finite");
+        v[k] = std::min(std::max(x, 0.0f), 1.0f);
+      }
+      prim->colors[i] = v;
+    }
+  }
+}
+
+// The textures of a material that the surfaces option asks for, decoded once per material.
+void Converter::materialTextures(int material) {
+  if (texturesRead_[size_t(material)]) return;
+  texturesRead_[size_t(material)] = 1;
+  const tinygltf::Material& gm = m_.materials[size_t(material)];
+  Material& mat = scene_.materials[size_t(material)];
+  const std::string who = obj("materials", size_t(material)) + ".pbrMetallicRoughness";
+  if (gm.pbrMetallicRoughness.baseColorTexture.index >= 0)
+    mat.baseColorTexture = textureRef(gm.pbrMetallicRoughness.baseColorTexture, true, who + ".baseColorTexture");
+  if (opt_.surfaces == Surfaces::All && gm.pbrMetallicRoughness.metallicRoughnessTexture.index >= 0)
+    mat.metallicRoughnessTexture = textureRef(gm.pbrMetallicRoughness.metallicRoughnessTexture, false, who + ".metallicRoughnessTexture");
+}
+
+TextureRef Converter::textureRef(const tinygltf::TextureInfo& info, bool srgb, const std::string& who) {
+  TextureRef ref;
+  if (info.index < 0 || size_t(info.index) >= m_.textures.size()) fail(who, "texture " + std::to_string(info.index) + " does not exist");
+  const tinygltf::Texture& tex = m_.textures[size_t(info.index)];
+  const std::string tw = obj("textures", size_t(info.index));
+  if (tex.source < 0) {
+    warn(tw + " has no PNG or JPEG source image (only an extension's); " + who + " is ignored");
+    return ref;
+  }
+  if (size_t(tex.source) >= m_.images.size()) fail(tw, "source " + std::to_string(tex.source) + " does not exist");
+  if (tex.sampler >= 0) {
+    if (size_t(tex.sampler) >= m_.samplers.size()) fail(tw, "sampler " + std::to_string(tex.sampler) + " does not exist");
+    auto wrap = [&](int w) {
+      if (w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE) return Wrap::ClampToEdge;
+      if (w == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT) return Wrap::MirroredRepeat;
+      if (w != TINYGLTF_TEXTURE_WRAP_REPEAT)
+        fail(obj("samplers", size_t(tex.sampler)), "wrap mode " + std::to_string(w) + " is not a glTF wrap mode");
+      return Wrap::Repeat;
+    };
+    ref.wrapS = wrap(m_.samplers[size_t(tex.sampler)].wrapS);
+    ref.wrapT = wrap(m_.samplers[size_t(tex.sampler)].wrapT);
+  }
+  ref.texCoord = info.texCoord;
+  const auto tt = info.extensions.find("KHR_texture_transform");
+  if (tt != info.extensions.end() && tt->second.IsObject()) {
+    const tinygltf::Value& t = tt->second;
+    const std::string xw = who + ".extensions.KHR_texture_transform";
+    auto pair = [&](const char* key, double def, double out[2]) {
+      out[0] = out[1] = def;
+      if (!t.Has(key)) return;
+      const tinygltf::Value& a = t.Get(key);
+      if (!a.IsArray() || a.ArrayLen() != 2 || !a.Get(0).IsNumber() || !a.Get(1).IsNumber())
+        fail(xw, std::string(key) + " must be an array of 2 numbers");
+      out[0] = a.Get(0).GetNumberAsDouble();
+      out[1] = a.Get(1).GetNumberAsDouble();
+    };
+    double offset[2], scale[2];
+    pair("offset", 0.0, offset);
+    pair("scale", 1.0, scale);
+    double rotation = 0.0;
+    if (t.Has("rotation")) {
+      if (!t.Get("rotation").IsNumber()) fail(xw, "rotation must be a number");
+      rotation = t.Get("rotation").GetNumberAsDouble();
+    }
+    if (t.Has("texCoord")) ref.texCoord = int(extInt(t, "texCoord", 0, xw, false));
+    for (double x : {offset[0], offset[1], scale[0], scale[1], rotation})
+      if (!std::isfinite(x)) fail(xw, "is not finite");
+    const double c = std::cos(rotation), sn = std::sin(rotation);
+    ref.transform = {float(scale[0] * c),  float(-scale[1] * sn), float(offset[0]),
+                     float(scale[0] * sn), float(scale[1] * c),   float(offset[1])};
+  }
+  if (ref.texCoord < 0 || ref.texCoord > 1) {
+    warn(who + " uses TEXCOORD_" + std::to_string(ref.texCoord) + "; only TEXCOORD_0 and TEXCOORD_1 are read, so it is ignored");
+    return ref;
+  }
+  ref.image = decodedImage(tex.source, srgb, who);
+  return ref;
+}
+
+// glTF image `image` decoded to linear RGBA (texture.h), once per (image, sRGB).
+int Converter::decodedImage(int image, bool srgb, const std::string& who) {
+  const auto key = std::make_pair(image, srgb);
+  const auto it = decodedImages_.find(key);
+  if (it != decodedImages_.end()) return it->second;
+  const std::string iw = obj("images", size_t(image));
+  const std::string bytes = imageBytes(image, who);
+  Image img;
+  std::string err;
+  const auto file = pre_.imageFiles.find(image);
+  const std::string name = file != pre_.imageFiles.end() ? iw + " (" + file->second + ")" : iw;
+  if (!decodeImage(name, bytes, &img, &err)) fail("", err + " (used by " + who + ")");
+  TextureImage t;
+  t.name = name;
+  t.width = img.width;
+  t.height = img.height;
+  t.linear = srgb;
+  t.rgba.resize(size_t(img.width) * size_t(img.height) * 4);
+  const int ch = img.channels;
+  for (size_t p = 0; p < size_t(img.width) * size_t(img.height); ++p) {
+    const float* src = &img.pixels[p * size_t(ch)];
+    float* dst = &t.rgba[p * 4];
+    // 1 channel: grey; 2: grey and alpha; 3: RGB; 4: RGBA.
+    const float r = src[0], g = ch >= 3 ? src[1] : src[0], b = ch >= 3 ? src[2] : src[0];
+    const float a = ch == 2 ? src[1] : (ch == 4 ? src[3] : 1.0f);
+    const float rgb[3] = {r, g, b};
+    for (int c = 0; c < 3; ++c) {
+      const double v = std::min(std::max(double(rgb[c]), 0.0), 1.0);
+      dst[c] = float(srgb ? srgbToLinear(v) : v);
+    }
+    dst[3] = std::min(std::max(a, 0.0f), 1.0f);
+  }
+  const int index = int(scene_.images.size());
+  scene_.images.push_back(std::move(t));
+  decodedImages_[key] = index;
+  return index;
+}
+
+// The encoded bytes of glTF image `image`: its bufferView, its data: URI or its file (accepted by the
+// pre-pass under the asset root).
+std::string Converter::imageBytes(int image, const std::string& who) const {
+  const tinygltf::Image& gi = m_.images[size_t(image)];
+  const std::string iw = obj("images", size_t(image));
+  if (gi.bufferView >= 0) {
+    const uint64_t len = size_t(gi.bufferView) < m_.bufferViews.size() ? m_.bufferViews[size_t(gi.bufferView)].byteLength : 0;
+    const unsigned char* p = viewBytes(gi.bufferView, 0, len, iw);
+    return std::string(reinterpret_cast<const char*>(p), size_t(len));
+  }
+  const auto data = pre_.imageDataUris.find(image);
+  if (data != pre_.imageDataUris.end()) {
+    const size_t comma = data->second.find(',');
+    std::string bytes;
+    if (comma == std::string::npos || !base64Decode(data->second.substr(comma + 1), &bytes)) fail(iw, "its data: URI is not base64");
+    return bytes;
+  }
+  const auto file = pre_.imageFiles.find(image);
+  if (file == pre_.imageFiles.end()) fail(iw, "has no bufferView and no uri (needed by " + who + ")");
+  const std::string problem = inputFileProblem(file->second, "an image");
+  if (!problem.empty()) fail("", problem);
+  std::ifstream f(file->second, std::ios::binary);
+  if (!f) fail(iw, "cannot read its file " + file->second + " (needed by " + who + ")");
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
 }
 
 // EXT_mesh_gpu_instancing: the node's mesh is drawn once per instance, at world * T_i * R_i * S_i, with
@@ -671,6 +919,8 @@ void Converter::run() {
   for (const std::string& e : m_.extensionsUsed)
     if (!neutral(e) && std::find(m_.extensionsRequired.begin(), m_.extensionsRequired.end(), e) == m_.extensionsRequired.end())
       warn("optional extension " + e + " is not supported and is ignored");
+
+  readMaterials();
 
   // Each node has at most one parent, and every child index exists.
   const size_t nn = m_.nodes.size();

@@ -9,6 +9,8 @@
 //  * POSITION and NORMAL of any component type the spec allows (float, or normalized / integer as in
 //    KHR_mesh_quantization), interleaved byteStride, accessors without a bufferView (zeros) and sparse
 //    accessors; indices of unsigned byte, short or int;
+//  * every material's base colour, metallic factor, alpha mode and cutoff, sidedness; texture coordinates,
+//    COLOR_0 and textures as LoadOptions::surfaces asks (texture.h);
 //  * skinned meshes in their rest pose (base POSITION/NORMAL; the skinned node's own transform is ignored,
 //    as the spec says) and morph targets at weight 0, each with one warning.
 // A primitive without NORMAL gets area-weighted vertex normals (warning); zero-length or non-finite normals
@@ -35,8 +37,18 @@ struct LoadLimits {
   uint64_t maxSceneVertices = uint64_t(1) << 30;  // sum over all instances
 };
 
+// What the loader reads of the surfaces beyond the geometry (texture.h). Materials' factors are always read.
+//  * None: no texture coordinates, colours or images.
+//  * Cutouts: what decides visibility: for primitives whose material is alphaMode MASK, TEXCOORD_n, COLOR_0
+//    and the base colour texture (its alpha cuts the surface out).
+//  * All: also every primitive's TEXCOORD_n and COLOR_0 and every material's base colour and
+//    metallic-roughness textures (the albedo of interreflection, albedo.h).
+// Images are decoded with OpenImageIO (image.h); one that cannot be read or decoded is an error naming it.
+enum class Surfaces { None, Cutouts, All };
+
 struct LoadOptions {
   int scene = -1;  // -1: the default scene, else scene 0
+  Surfaces surfaces = Surfaces::Cutouts;
   LoadLimits limits;
   std::string assetRoot;  // the folder every file the glTF names must lie in (asset_uri.h); empty: the glTF's folder
 };

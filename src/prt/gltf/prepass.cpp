@@ -242,13 +242,17 @@ bool checkExternalBuffers(const json& doc, bool binary, int64_t binLength, const
       const std::string u = uri->get<std::string>();
       // A data: URI holds its bytes. tinygltf would open one of a type it does not decode (image/webp, say) as
       // a file; its file callbacks (gltf_loader.cpp) read only the files accepted here, so it reads nothing.
-      if (u.rfind("data:", 0) == 0) continue;
+      if (u.rfind("data:", 0) == 0) {
+        result->imageDataUris[int(i)] = u;
+        continue;
+      }
       const std::string who = "images[" + std::to_string(i) + "]";
       std::string path, problem;
       if (!assetFile(u, uris.baseDir, uris.realRoot, &path, &problem)) {
         *error = who + ": " + problem;
         return false;
       }
+      result->imageFiles[int(i)] = path;
       std::error_code ec;
       if (!std::filesystem::exists(path, ec)) continue;  // tinygltf's warning; the bake does not need it
       if (!std::filesystem::is_regular_file(path, ec)) {

@@ -30,6 +30,8 @@ struct PrepassResult {
   std::map<std::pair<int, int>, int> detachedIndices;  // (mesh, primitive) -> its removed "indices" accessor
   std::vector<std::string> files;                      // the real paths of the external buffer and (existing) image files
   std::set<std::string> bufferFiles;                   // those of the buffers: all that tinygltf may read
+  std::map<int, std::string> imageFiles;               // images[i] with a file URI: its path (accepted, maybe missing)
+  std::map<int, std::string> imageDataUris;            // images[i] with a data: URI: the URI
 };
 
 // Where a glTF's relative URIs resolve (asset_uri.h): the folder of the glTF file, and the real path of

@@ -1,5 +1,5 @@
 // vec.h - prtbake's small vectors, on GLM (the project's vector package): Vec3f for what glTF stores
-// (positions and normals, float), Vec3d for the math in double, and pi.
+// (positions and normals, float; Vec2f and Vec4f texture coordinates and colours), Vec3d for the math in double, and pi.
 //
 // GLM's own operations are used where they round as the bake's results are defined: +, -, * by a scalar,
 // dot and cross compute the same products and sums in the same order as the code written out by hand
@@ -12,11 +12,15 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/constants.hpp>
 #include <glm/gtc/type_ptr.hpp>
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
 
 namespace prt {
 
+using Vec2f = glm::vec2;
 using Vec3f = glm::vec3;
+using Vec4f = glm::vec4;
 using Vec3d = glm::dvec3;
 
 // pi as a double: GLM's constant, the same double as the 21-digit literal it replaces everywhere.

@@ -8,7 +8,7 @@ namespace prt {
 // Empty, or why path cannot be read as an input (`what`: "a glTF file", "a manifest", ...): "PATH: is a
 // directory, not WHAT", or "PATH: not a regular file" (a FIFO, whose open would wait for a writer for ever,
 // or a device). A path that does not exist is left to the caller's open, which says so. (The image module,
-// shade/image_io.cpp, has its own copy: it is a separate shared object.)
+// scene/image_io.cpp, has its own copy: it is a separate shared object.)
 std::string inputFileProblem(const std::string& path, const std::string& what);
 
 }  // namespace prt

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "prt/math/vec.h"
+#include "prt/scene/texture.h"
 
 namespace prt {
 
@@ -40,6 +41,10 @@ struct Primitive {
   std::vector<uint32_t> triangles;    // 3 indices per triangle, each < positions.size()
   bool normalsGenerated = false;      // set by computeVertexNormals
   float baseColor[4] = {1, 1, 1, 1};  // the material's pbrMetallicRoughness.baseColorFactor (linear RGBA)
+  int material = -1;                  // index into Scene::materials; -1: none (glTF's default material)
+  // Read only when the loader is asked for surfaces (LoadOptions::surfaces); empty, or one per position:
+  std::vector<Vec2f> texcoords[2];  // TEXCOORD_0, TEXCOORD_1
+  std::vector<Vec4f> colors;        // COLOR_0 as linear RGBA (alpha 1 for a VEC3 attribute)
 };
 
 struct Instance {
@@ -51,6 +56,8 @@ struct Instance {
 struct Scene {
   std::vector<Primitive> primitives;
   std::vector<Instance> instances;
+  std::vector<Material> materials;    // every glTF material, in the file's order
+  std::vector<TextureImage> images;   // the decoded textures the materials' TextureRefs name
   std::vector<std::string> warnings;  // non-fatal findings of the loader, for the user
   std::vector<std::string> files;     // the files it was read from: the input, then its external buffers and images
   std::string assetRoot;              // the real path of the folder the glTF's files must lie in (asset_uri.h)

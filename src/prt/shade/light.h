@@ -31,7 +31,7 @@
 #include <string>
 #include <vector>
 
-#include "prt/shade/image.h"
+#include "prt/scene/image.h"
 
 namespace prt {
 

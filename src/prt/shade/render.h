@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "prt/bake/bake.h"
-#include "prt/shade/image.h"
+#include "prt/scene/image.h"
 #include "prt/shade/light.h"
 #include "prt/files/output.h"
 #include "prt/scene/scene.h"

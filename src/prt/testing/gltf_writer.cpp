@@ -53,7 +53,18 @@ json buildJson(const GltfDocument& doc, std::string* bin) {
         accessors.push_back({{"bufferView", view}, {"componentType", 5126}, {"count", p.normals.size()}, {"type", "VEC3"}});
         attrs["NORMAL"] = accessors.size() - 1;
       }
+      if (!p.texcoords.empty()) {
+        const int view = addView(p.texcoords.data(), p.texcoords.size() * sizeof(Vec2f), 34962);
+        accessors.push_back({{"bufferView", view}, {"componentType", 5126}, {"count", p.texcoords.size()}, {"type", "VEC2"}});
+        attrs["TEXCOORD_0"] = accessors.size() - 1;
+      }
+      if (!p.colors.empty()) {
+        const int view = addView(p.colors.data(), p.colors.size() * sizeof(Vec4f), 34962);
+        accessors.push_back({{"bufferView", view}, {"componentType", 5126}, {"count", p.colors.size()}, {"type", "VEC4"}});
+        attrs["COLOR_0"] = accessors.size() - 1;
+      }
       json prim = {{"attributes", attrs}, {"mode", p.mode}};
+      if (p.material >= 0) prim["material"] = p.material;
       if (!p.indices.empty()) {
         const int view = addView(p.indices.data(), p.indices.size() * sizeof(uint32_t), 34963);
         accessors.push_back({{"bufferView", view}, {"componentType", 5125}, {"count", p.indices.size()}, {"type", "SCALAR"}});
@@ -74,6 +85,31 @@ json buildJson(const GltfDocument& doc, std::string* bin) {
     if (n.rotation) jn["rotation"] = *n.rotation;
     if (n.scale) jn["scale"] = *n.scale;
     nodes.push_back(jn);
+  }
+  json materials = json::array(), images = json::array(), textures = json::array(), samplers = json::array();
+  for (const GltfMaterialData& m : doc.materials) {
+    json pbr = {{"baseColorFactor", m.baseColorFactor}};
+    if (m.metallicFactor) pbr["metallicFactor"] = *m.metallicFactor;
+    if (m.baseColorTexture >= 0) pbr["baseColorTexture"] = {{"index", m.baseColorTexture}};
+    if (m.metallicRoughnessTexture >= 0) pbr["metallicRoughnessTexture"] = {{"index", m.metallicRoughnessTexture}};
+    json jm = {{"pbrMetallicRoughness", pbr}};
+    if (!m.name.empty()) jm["name"] = m.name;
+    if (!m.alphaMode.empty()) jm["alphaMode"] = m.alphaMode;
+    if (m.alphaCutoff) jm["alphaCutoff"] = *m.alphaCutoff;
+    if (m.doubleSided) jm["doubleSided"] = true;
+    materials.push_back(jm);
+  }
+  for (size_t i = 0; i < doc.images.size(); ++i) {
+    const GltfImageData& im = doc.images[i];
+    images.push_back({{"bufferView", addView(im.bytes.data(), im.bytes.size(), 0)}, {"mimeType", im.mimeType}});
+    samplers.push_back({{"wrapS", im.wrapS}, {"wrapT", im.wrapT}});
+    textures.push_back({{"source", i}, {"sampler", i}});
+  }
+  if (!materials.empty()) j["materials"] = materials;
+  if (!images.empty()) {
+    j["images"] = images;
+    j["samplers"] = samplers;
+    j["textures"] = textures;
   }
   json scenes = json::array();
   for (const auto& s : doc.scenes) scenes.push_back({{"nodes", s}});

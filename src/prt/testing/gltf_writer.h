@@ -19,6 +19,28 @@ struct GltfPrimitiveData {
   std::vector<Vec3f> normals;     // empty: no NORMAL attribute
   std::vector<uint32_t> indices;  // empty: non-indexed
   int mode = 4;                   // glTF primitive mode (4 = TRIANGLES)
+  std::vector<Vec2f> texcoords;   // empty: no TEXCOORD_0 (float VEC2)
+  std::vector<Vec4f> colors;      // empty: no COLOR_0 (float VEC4)
+  int material = -1;              // index into GltfDocument::materials; -1: none
+};
+
+// A metallic-roughness material. baseColorTexture / metallicRoughnessTexture: an index into
+// GltfDocument::images (each image gets a texture of its own), -1: none.
+struct GltfMaterialData {
+  std::string name;
+  std::array<double, 4> baseColorFactor{1, 1, 1, 1};
+  std::optional<double> metallicFactor;  // absent: glTF's default 1
+  int baseColorTexture = -1, metallicRoughnessTexture = -1;
+  std::string alphaMode;  // empty: not written (OPAQUE)
+  std::optional<double> alphaCutoff;
+  bool doubleSided = false;
+};
+
+// An image embedded in the buffer (a bufferView), its encoded bytes (PNG or JPEG) and its sampler's wrap modes.
+struct GltfImageData {
+  std::string bytes;
+  std::string mimeType = "image/png";
+  int wrapS = 10497, wrapT = 10497;
 };
 
 struct GltfNodeData {
@@ -33,6 +55,8 @@ struct GltfNodeData {
 struct GltfDocument {
   std::vector<std::vector<GltfPrimitiveData>> meshes;  // meshes[i] = its primitives
   std::vector<GltfNodeData> nodes;
+  std::vector<GltfMaterialData> materials;
+  std::vector<GltfImageData> images;     // image i is texture i, with sampler i
   std::vector<std::vector<int>> scenes;  // root nodes of each scene
   int defaultScene = 0;                  // -1: no "scene" property
   std::string generator = "prtbake";

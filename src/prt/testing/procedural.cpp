@@ -17,11 +17,62 @@ Vec3d unit(const Vec3d& a) {
 Vec3f f3(const Vec3d& a) { return {float(a[0]), float(a[1]), float(a[2])}; }
 }  // namespace
 
+GltfPrimitiveData sphericalCavity(const Vec3d& center, double radius, double capAngle, int rings, int segments) {
+  GltfPrimitiveData d;
+  auto add = [&](double theta, double phi, double u) {
+    const Vec3d dir(std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi));
+    const Vec3d p = center + radius * dir;
+    d.positions.push_back({float(p[0]), float(p[1]), float(p[2])});
+    d.normals.push_back({float(-dir[0]), float(-dir[1]), float(-dir[2])});
+    d.texcoords.push_back({float(u), float(theta / kPi)});
+    return uint32_t(d.positions.size() - 1);
+  };
+  std::vector<std::vector<uint32_t>> ring(static_cast<size_t>(rings));
+  for (int i = 0; i < rings; ++i) {
+    const double theta = capAngle + (kPi - capAngle) * i / rings;
+    for (int j = 0; j <= segments; ++j) ring[size_t(i)].push_back(add(theta, 2 * kPi * j / segments, double(j) / segments));
+  }
+  std::vector<uint32_t> pole;
+  for (int j = 0; j < segments; ++j) pole.push_back(add(kPi, 2 * kPi * (j + 0.5) / segments, (j + 0.5) / segments));
+  // Each triangle wound so that its counter-clockwise normal faces the centre (the vertex normals' side).
+  auto tri = [&](uint32_t a, uint32_t b, uint32_t c) {
+    const Vec3d pa(d.positions[a]), pb(d.positions[b]), pc(d.positions[c]);
+    const Vec3d n = glm::cross(pb - pa, pc - pa);
+    const Vec3d in = center - (pa + pb + pc) / 3.0;
+    if (glm::dot(n, in) < 0) std::swap(b, c);
+    d.indices.insert(d.indices.end(), {a, b, c});
+  };
+  for (int i = 0; i + 1 < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const uint32_t a = ring[size_t(i)][size_t(j)], b = ring[size_t(i)][size_t(j) + 1];
+      const uint32_t c = ring[size_t(i) + 1][size_t(j)], e = ring[size_t(i) + 1][size_t(j) + 1];
+      tri(a, b, e);
+      tri(a, e, c);
+    }
+  for (int j = 0; j < segments; ++j) tri(ring[size_t(rings) - 1][size_t(j)], ring[size_t(rings) - 1][size_t(j) + 1], pole[size_t(j)]);
+  return d;
+}
+
 void appendPrimitive(GltfPrimitiveData& a, const GltfPrimitiveData& b) {
   const uint32_t base = uint32_t(a.positions.size());
   a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
   a.normals.insert(a.normals.end(), b.normals.begin(), b.normals.end());
   for (uint32_t i : b.indices) a.indices.push_back(base + i);
+  // Texture coordinates and colours where either has them (zeros, white where one has none).
+  if (!a.texcoords.empty() || !b.texcoords.empty()) {
+    a.texcoords.resize(base, Vec2f(0, 0));
+    if (b.texcoords.empty())
+      a.texcoords.resize(a.positions.size(), Vec2f(0, 0));
+    else
+      a.texcoords.insert(a.texcoords.end(), b.texcoords.begin(), b.texcoords.end());
+  }
+  if (!a.colors.empty() || !b.colors.empty()) {
+    a.colors.resize(base, Vec4f(1, 1, 1, 1));
+    if (b.colors.empty())
+      a.colors.resize(a.positions.size(), Vec4f(1, 1, 1, 1));
+    else
+      a.colors.insert(a.colors.end(), b.colors.begin(), b.colors.end());
+  }
 }
 
 GltfPrimitiveData uvSphere(const Vec3d& c, double radius, int rings, int segments) {

@@ -23,6 +23,13 @@ GltfPrimitiveData box(const Vec3d& lo, const Vec3d& hi, int n, bool inward, int 
 // times through its hole; the tube has the given radius. segments along the curve, sides around the tube.
 GltfPrimitiveData torusKnot(int p, int q, double R, double r, double tube, int segments, int sides);
 
+// The inside of a sphere with the cap of angular radius capAngle about +y removed (an opening to the sky):
+// normals point to the centre, triangles wound counter-clockwise seen from inside. rings bands of latitude
+// from the rim to the bottom pole (one pole vertex per longitude step), segments + 1 vertices per ring (the
+// seam doubled), TEXCOORD_0 = (longitude / 2 pi, polar angle / pi). Every point of the wall sees the
+// same cosine-weighted fraction of the wall, F = (1 + cos capAngle) / 2 (the sphere's form factor is uniform).
+GltfPrimitiveData sphericalCavity(const Vec3d& center, double radius, double capAngle, int rings, int segments);
+
 // Appends b to a (indices shifted).
 void appendPrimitive(GltfPrimitiveData& a, const GltfPrimitiveData& b);
 

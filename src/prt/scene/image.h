@@ -1,6 +1,6 @@
 // image.h - prtbake's own float image and its files. OpenImageIO is used only in image_io.cpp, which is built
 // as the module libprtbake-image.so and loaded on the first call of readImage, writeImage or drawText
-// (image_module.cpp): a program that reads and writes no image never loads OpenImageIO. If the module cannot
+// (image_module.cpp), or of decodeImage: a program that reads and writes no image never loads OpenImageIO. If the module cannot
 // be loaded, these calls fail with a message saying so.
 //
 // An Image is linear float RGB(A...) pixels, row-major from the top row: pixel (x, y) channel c is
@@ -31,6 +31,10 @@ struct Image {
 
 // Reads path into *out. Returns false with *error = "<path>: <problem>".
 bool readImage(const std::string& path, Image* out, std::string* error);
+// Decodes a PNG or JPEG image held in memory (a glTF texture); name is used in messages. 8-bit and 16-bit
+// values come as [0, 1] floats, alpha straight (not premultiplied), no colour-space conversion; the same
+// checks as readImage.
+bool decodeImage(const std::string& name, const std::string& bytes, Image* out, std::string* error);
 // Writes img to path atomically. Returns false with *error = "<path>: <problem>".
 bool writeImage(const std::string& path, const Image& img, std::string* error);
 

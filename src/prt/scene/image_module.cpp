@@ -10,7 +10,7 @@
 #include <climits>
 #include <mutex>
 
-#include "prt/shade/image.h"
+#include "prt/scene/image.h"
 
 namespace prt {
 
@@ -18,9 +18,11 @@ namespace {
 
 struct ImageModule {
   using Read = bool (*)(const std::string&, Image*, std::string*);
+  using Decode = bool (*)(const std::string&, const std::string&, Image*, std::string*);
   using Write = bool (*)(const std::string&, const Image&, std::string*);
   using Text = bool (*)(Image&, int, int, const std::string&, int, const float*);
   Read read = nullptr;
+  Decode decode = nullptr;
   Write write = nullptr;
   Text text = nullptr;
   std::string error;  // why it could not be loaded
@@ -49,9 +51,10 @@ const ImageModule& imageModule() {
         continue;
       }
       m.read = reinterpret_cast<ImageModule::Read>(::dlsym(h, "prtbakeReadImage"));
+      m.decode = reinterpret_cast<ImageModule::Decode>(::dlsym(h, "prtbakeDecodeImage"));
       m.write = reinterpret_cast<ImageModule::Write>(::dlsym(h, "prtbakeWriteImage"));
       m.text = reinterpret_cast<ImageModule::Text>(::dlsym(h, "prtbakeDrawText"));
-      if (m.read && m.write && m.text) return;  // kept loaded for the life of the process
+      if (m.read && m.decode && m.write && m.text) return;  // kept loaded for the life of the process
       m = ImageModule();
       tried += (tried.empty() ? "" : "; ") + c + ": not the prtbake image module";
       ::dlclose(h);
@@ -71,6 +74,16 @@ bool readImage(const std::string& path, Image* out, std::string* error) {
     return false;
   }
   return m.read(path, out, error);
+}
+
+bool decodeImage(const std::string& name, const std::string& bytes, Image* out, std::string* error) {
+  const ImageModule& m = imageModule();
+  if (!m.decode) {
+    *out = Image();
+    *error = name + ": " + m.error;
+    return false;
+  }
+  return m.decode(name, bytes, out, error);
 }
 
 bool writeImage(const std::string& path, const Image& img, std::string* error) {

@@ -3,12 +3,13 @@
 // that includes OpenImageIO: linked into every executable, OpenImageIO and the 250 libraries it pulls in
 // (OpenVDB, GDAL, OpenCV, ...) cost 0.2 s and 125 MiB of resident memory at every start, before main, for a
 // bake that reads no image at all.
-#include "prt/shade/image.h"
+#include "prt/scene/image.h"
 
 #include <unistd.h>
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -28,37 +29,25 @@ std::string lowerExtension(const std::string& path) {
 }
 }  // namespace
 
-bool readImage(const std::string& path, Image* out, std::string* error) {
-  *out = Image();
-  // Not a FIFO or a device (opening one would wait for a writer for ever), not a directory.
-  std::error_code sec;
-  const auto status = std::filesystem::status(path, sec);
-  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
-    *error = path + ": not a regular file";
-    return false;
-  }
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) {
-    std::string msg = OIIO::geterror();
-    if (msg.empty()) msg = "cannot open the image";
-    *error = path + ": " + msg;
-    return false;
-  }
-  const OIIO::ImageSpec& spec = in->spec();
+namespace {
+// Reads the opened image `in` (named `name` in messages) into *out: the checks and the strip-wise read of
+// image.h.
+bool readOpened(OIIO::ImageInput& in, const std::string& name, Image* out, std::string* error) {
+  const OIIO::ImageSpec& spec = in.spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1) {
-    *error = path + ": not a 2D image";
+    *error = name + ": not a 2D image";
     return false;
   }
   const uint64_t pixels = uint64_t(spec.width) * uint64_t(spec.height);
   if (pixels > (uint64_t(1) << 28)) {
-    *error = path + ": image too large (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + ")";
+    *error = name + ": image too large (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + ")";
     return false;
   }
   // A cropped or overscanned image (an EXR whose data window is smaller or larger than its display window)
   // has no defined mapping of its pixels to the frame they belong to. (A window of the same size at an
   // offset, as a PNG's oFFs chunk gives, is the whole image.)
   if (spec.width != spec.full_width || spec.height != spec.full_height) {
-    *error = path + ": its data window (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " at " +
+    *error = name + ": its data window (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + " at " +
              std::to_string(spec.x) + ", " + std::to_string(spec.y) + ") is not its display window (" + std::to_string(spec.full_width) +
              "x" + std::to_string(spec.full_height) + " at " + std::to_string(spec.full_x) + ", " + std::to_string(spec.full_y) +
              "): cropped images are not supported";
@@ -79,20 +68,69 @@ bool readImage(const std::string& path, Image* out, std::string* error) {
   for (int y = 0; y < spec.height; y += strip) {
     const int rows = std::min(strip, spec.height - y);
     img.pixels.resize(size_t(y + rows) * rowFloats);
-    if (!in->read_scanlines(0, 0, spec.y + y, spec.y + y + rows, 0, 0, channels, OIIO::TypeDesc::FLOAT,
-                            img.pixels.data() + size_t(y) * rowFloats)) {
-      *error = path + ": " + in->geterror();
+    if (!in.read_scanlines(0, 0, spec.y + y, spec.y + y + rows, 0, 0, channels, OIIO::TypeDesc::FLOAT,
+                           img.pixels.data() + size_t(y) * rowFloats)) {
+      *error = name + ": " + in.geterror();
       return false;
     }
   }
-  in->close();
+  in.close();
   for (float v : img.pixels)
     if (!std::isfinite(v)) {
-      *error = path + ": the image has non-finite pixel values";
+      *error = name + ": the image has non-finite pixel values";
       return false;
     }
   *out = std::move(img);
   return true;
+}
+}  // namespace
+
+bool readImage(const std::string& path, Image* out, std::string* error) {
+  *out = Image();
+  // Not a FIFO or a device (opening one would wait for a writer for ever), not a directory.
+  std::error_code sec;
+  const auto status = std::filesystem::status(path, sec);
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    *error = path + ": not a regular file";
+    return false;
+  }
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) {
+    std::string msg = OIIO::geterror();
+    if (msg.empty()) msg = "cannot open the image";
+    *error = path + ": " + msg;
+    return false;
+  }
+  return readOpened(*in, path, out, error);
+}
+
+bool decodeImage(const std::string& name, const std::string& bytes, Image* out, std::string* error) {
+  *out = Image();
+  // The format by its signature (glTF allows PNG and JPEG; the name's extension is what OpenImageIO goes by).
+  const auto starts = [&](const char* sig, size_t n) { return bytes.size() >= n && bytes.compare(0, n, sig, n) == 0; };
+  const char* ext = starts("\x89PNG\r\n\x1a\n", 8) ? "png" : starts("\xff\xd8\xff", 3) ? "jpg" : nullptr;
+  if (!ext) {
+    *error = name + ": not a PNG or JPEG image";
+    return false;
+  }
+  OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);               // glTF's alpha is straight, not premultiplied
+  const std::string fakeName = std::string("texture.") + ext;  // the reader goes by the extension
+  auto in = OIIO::ImageInput::create(ext);
+  OIIO::ImageSpec spec;
+  if (in && (!in->set_ioproxy(&proxy) || !in->open(fakeName, spec, config))) {
+    std::string msg = in->geterror();
+    *error = name + ": " + (msg.empty() ? std::string("cannot decode the image") : msg);
+    return false;
+  }
+  if (!in) {
+    std::string msg = OIIO::geterror();
+    if (msg.empty()) msg = "cannot decode the image";
+    *error = name + ": " + msg;
+    return false;
+  }
+  return readOpened(*in, name, out, error);
 }
 
 bool writeImage(const std::string& path, const Image& img, std::string* error) {
@@ -158,6 +196,9 @@ bool drawText(Image& img, int x, int y, const std::string& text, int size, const
 // module is built by the same compiler and standard library as the program that loads it.
 extern "C" {
 bool prtbakeReadImage(const std::string& path, prt::Image* out, std::string* error) { return prt::image_io::readImage(path, out, error); }
+bool prtbakeDecodeImage(const std::string& name, const std::string& bytes, prt::Image* out, std::string* error) {
+  return prt::image_io::decodeImage(name, bytes, out, error);
+}
 bool prtbakeWriteImage(const std::string& path, const prt::Image& img, std::string* error) {
   return prt::image_io::writeImage(path, img, error);
 }
