@@ -31,14 +31,14 @@ endif()
 
 # The core library, in layers (src/prt/<layer>/), each a static library that depends only on those above it
 # in this list (tools/check_layers.sh, a CTest test, checks the includes):
-#   math   SH, sampling, the hemisphere Gram matrix, the sum tree       scene  our Scene types, input checks
+#   math   SH, sampling, the hemisphere Gram matrix, the sum tree       scene  our Scene types, images, input checks
 #   gltf   glTF in (tinygltf, Draco, meshopt), URIs, the glb container bake   tracing (Embree), the bake, its error
 #   files  the manifest, atomic writes, JSON reading, the baked glTF    shade  light, images, preview renders
 #   app    the pipelines behind the subcommands (bake, merge, compare, render/error jobs)
 # prt_core is all of them: what the CLI, the tests, the benchmark and the fuzzer call. prt_testing holds the
 # fixtures that only the tests and tools use (procedural scenes, glTF authoring, the PLY reader).
 # Each third-party library is used by as few sources as possible: tinygltf gltf/gltf_loader.cpp; Embree
-# bake/trace.cpp; Draco gltf/draco.cpp; meshoptimizer gltf/meshopt.cpp; OpenImageIO shade/image_io.cpp (the module
+# bake/trace.cpp; Draco gltf/draco.cpp; meshoptimizer gltf/meshopt.cpp; OpenImageIO scene/image_io.cpp (the module
 # prtbake-image); nlohmann-json gltf/prepass.cpp, files/output.cpp, files/gltf_baked.cpp, shade/light.cpp,
 # app/compare.cpp, testing/gltf_writer.cpp.
 function(prt_layer name)
@@ -50,16 +50,18 @@ function(prt_layer name)
 endfunction()
 prt_layer(prt_math SOURCES src/prt/math/sh.cpp src/prt/math/sampling.cpp src/prt/math/hemisphere.cpp src/prt/math/sum_tree.cpp)
 target_compile_definitions(prt_math PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
-prt_layer(prt_scene SOURCES src/prt/scene/scene.cpp src/prt/scene/input_file.cpp PUBLIC prt_math)
+prt_layer(prt_scene SOURCES src/prt/scene/scene.cpp src/prt/scene/input_file.cpp src/prt/scene/image_module.cpp src/prt/scene/texture.cpp
+          PUBLIC prt_math PRIVATE ${CMAKE_DL_LIBS})
 prt_layer(prt_gltf SOURCES src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp
           src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp
           PUBLIC prt_scene PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json draco::draco meshoptimizer::meshoptimizer)
-prt_layer(prt_bake SOURCES src/prt/bake/trace.cpp src/prt/bake/bake.cpp src/prt/bake/projection_error.cpp
+prt_layer(prt_bake SOURCES src/prt/bake/trace.cpp src/prt/bake/albedo.cpp src/prt/bake/bake.cpp
+          src/prt/bake/projection_error.cpp
           PUBLIC prt_scene TBB::tbb PRIVATE embree)
 prt_layer(prt_files SOURCES src/prt/files/output.cpp src/prt/files/json_read.cpp src/prt/files/gltf_baked.cpp
           PUBLIC prt_bake prt_gltf PRIVATE nlohmann_json::nlohmann_json)
-prt_layer(prt_shade SOURCES src/prt/shade/image_module.cpp src/prt/shade/light.cpp src/prt/shade/render.cpp
-          PUBLIC prt_files PRIVATE nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+prt_layer(prt_shade SOURCES src/prt/shade/light.cpp src/prt/shade/render.cpp
+          PUBLIC prt_files PRIVATE nlohmann_json::nlohmann_json)
 prt_layer(prt_app SOURCES src/prt/app/pipeline.cpp src/prt/app/shard.cpp src/prt/app/compare.cpp src/prt/app/jobs.cpp
           PUBLIC prt_shade PRIVATE nlohmann_json::nlohmann_json)
 add_library(prt_core INTERFACE)
@@ -67,16 +69,16 @@ target_link_libraries(prt_core INTERFACE prt_app)
 prt_layer(prt_testing SOURCES src/prt/testing/procedural.cpp src/prt/testing/ply_loader.cpp src/prt/testing/gltf_writer.cpp
           PUBLIC prt_core PRIVATE nlohmann_json::nlohmann_json)
 
-# Images (OpenImageIO) in a module of their own, loaded by shade/image_module.cpp only when an image is read or
+# Images (OpenImageIO) in a module of their own, loaded by scene/image_module.cpp only when an image is read or
 # written: linked into the executables, OpenImageIO's 250 libraries cost every start 0.2 s and 125 MiB.
-add_library(prtbake-image MODULE src/prt/shade/image_io.cpp)
+add_library(prtbake-image MODULE src/prt/scene/image_io.cpp)
 set_target_properties(prtbake-image PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}")
 target_include_directories(prtbake-image PRIVATE src)
 target_compile_options(prtbake-image PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prtbake-image PRIVATE OpenImageIO::OpenImageIO)
-set_source_files_properties(src/prt/shade/image_module.cpp PROPERTIES
+set_source_files_properties(src/prt/scene/image_module.cpp PROPERTIES
   COMPILE_DEFINITIONS "PRTBAKE_IMAGE_MODULE=\"$<TARGET_FILE:prtbake-image>\"")
-add_dependencies(prt_shade prtbake-image)
+add_dependencies(prt_scene prtbake-image)
 
 add_executable(prtbake src/cli/main.cpp)
 target_compile_options(prtbake PRIVATE ${PRT_WARNINGS})
@@ -100,12 +102,13 @@ if(PRTBAKE_FUZZ)
   set(PRT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp
                                      src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp src/prt/scene/input_file.cpp
-                                     src/prt/scene/scene.cpp)
+                                     src/prt/scene/scene.cpp src/prt/scene/texture.cpp src/prt/scene/image_module.cpp)
   target_include_directories(prtbake-fuzz-loader PRIVATE src)
   target_compile_options(prtbake-fuzz-loader PRIVATE ${PRT_WARNINGS} ${PRT_FUZZ_FLAGS})
   target_link_options(prtbake-fuzz-loader PRIVATE ${PRT_FUZZ_FLAGS})
   target_link_libraries(prtbake-fuzz-loader PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json draco::draco
-                                                    meshoptimizer::meshoptimizer)
+                                                    meshoptimizer::meshoptimizer ${CMAKE_DL_LIBS})
+  add_dependencies(prtbake-fuzz-loader prtbake-image)
 endif()
 add_executable(prtbake-error-plot tools/error_plot.cpp)
 target_compile_options(prtbake-error-plot PRIVATE ${PRT_WARNINGS})

@@ -567,7 +567,7 @@ TEST(Outputs, ManifestFieldsOfTheWrongTypeOrValueAreRefused) {
       // The lower bounds of non-negative values (nlohmann stores them unsigned): bands 0 crashed info.
       {[](json& j) { j["bands"] = 0; }, "bands 0 is not an integer in [1, 8]"},
       {[](json& j) { j["samples"] = 0; }, "samples 0 is not an integer in [1, 1048576]"},
-      {[](json& j) { j["channels"] = 0; }, "channels 0 is not an integer in [1, 1]"},
+      {[](json& j) { j["channels"] = 0; }, "channels 0 is not an integer in [1, 3]"},
       {[](json& j) { j["coefficients"] = 0; }, "coefficients 0 is not an integer in [1, 64]"},
       {[](json& j) { j["originOffset"] = -3; }, "originOffset -3 is not a number >= 0"},
       {[](json& j) { j["seed"] = -1; }, "seed -1 is not an integer in [0, 18446744073709551615]"},
@@ -578,7 +578,7 @@ TEST(Outputs, ManifestFieldsOfTheWrongTypeOrValueAreRefused) {
       {[](json& j) { j["instances"] = json::object(); }, "instances is not an array"},
       {[](json& j) { j["warnings"] = "none"; }, "warnings is not an array of strings"},
       {[](json& j) { j["coherent"] = 0; }, "coherent 0 is not true or false"},
-      {[](json& j) { j["channels"] = 2; }, "channels 2 is not an integer in [1, 1]"},
+      {[](json& j) { j["channels"] = 2; }, "channels must be 1 or 3"},
       {[](json& j) { j["projection"] = "Standard"; }, "projection \"Standard\" is not \"optimal\" or \"standard\""},
       {[](json& j) { j["frame"] = "World"; }, "frame \"World\" is not \"mesh\" or \"world\""},
       {[](json& j) { j["quantity"] = "irradiance"; }, "quantity \"irradiance\" is not \"shadowed-diffuse-transfer\""},

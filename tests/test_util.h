@@ -36,6 +36,9 @@ inline prt::Primitive toPrimitive(const prt::GltfPrimitiveData& d, int mesh = 0)
   p.positions = d.positions;
   p.normals = d.normals;
   p.triangles = d.indices;
+  p.texcoords[0] = d.texcoords;
+  p.colors = d.colors;
+  p.material = d.material;
   return p;
 }
 

@@ -45,11 +45,17 @@ class ProgressDisplay {
     while (!done_) {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
       const uint64_t total = progress_.raysTotal, done = progress_.raysDone;
+      const int pass = progress_.pass, passes = progress_.passes;
       if (total == 0 || done == 0) continue;
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double rate = done / std::max(s, 1e-9);
       const double eta = (total - done) / std::max(rate, 1.0);
-      std::fprintf(stderr, "\r\033[Kbaking %5.1f%%  %.2f Mrays/s  ETA %.0f s", 100.0 * done / total, rate * 1e-6, eta);
+      if (passes > 1)
+        std::fprintf(stderr, "\r\033[Kbaking %5.1f%%  %s  %.2f Mrays/s  ETA %.0f s", 100.0 * done / total,
+                     pass == 0 ? "direct pass" : ("bounce " + std::to_string(pass) + "/" + std::to_string(passes - 1)).c_str(), rate * 1e-6,
+                     eta);
+      else
+        std::fprintf(stderr, "\r\033[Kbaking %5.1f%%  %.2f Mrays/s  ETA %.0f s", 100.0 * done / total, rate * 1e-6, eta);
       std::fflush(stderr);
     }
   }
@@ -131,6 +137,7 @@ struct BakeJob : Job {
   bool quiet = false;
   std::string projection = prt::toString(opt.settings.projection), frame = prt::toString(opt.settings.frame);
   std::string sampler = prt::toString(opt.settings.sampler), shard;
+  std::string albedoSource = prt::toString(opt.settings.albedo.source);
 
   explicit BakeJob(CLI::App& app) {
     prt::BakeSettings& s = opt.settings;
@@ -145,7 +152,7 @@ struct BakeJob : Job {
         ->check(kInteger)
         ->check(CLI::Range(1, prt::kMaxSamples))
         ->capture_default_str();
-    cmd->add_option("--projection", projection, "optimal (least squares on the hemisphere) or standard")
+    cmd->add_option("--projection", projection, "optimal (least squares on the hemisphere) or standard (the default with --bounces)")
         ->check(CLI::IsMember({"optimal", "standard"}))
         ->capture_default_str();
     cmd->add_option("--frame", frame, "coefficient frame: mesh (the primitive's own axes) or world")
@@ -170,6 +177,17 @@ struct BakeJob : Job {
     cmd->add_option("--regularization", s.regularization, "lambda > 0: regularised optimal projection (A + lambda I)^-1 b")
         ->check(kFiniteNonNegative)
         ->capture_default_str();
+    cmd->add_option("--bounces", s.bounces, "interreflection passes after the direct one (README, Bounces)")
+        ->check(kInteger)
+        ->check(CLI::Range(0, prt::kMaxBounces))
+        ->capture_default_str();
+    cmd->add_option("--albedo-source", albedoSource, "the bounces' albedo: material (base colour x (1 - metallic)), base-color, constant")
+        ->check(CLI::IsMember({"material", "base-color", "constant"}))
+        ->capture_default_str();
+    cmd->add_option("--albedo-constant", s.albedo.constant, "the grey albedo of --albedo-source constant")
+        ->check(kFiniteNonNegative)
+        ->check(CLI::Range(0.0, 1.0))
+        ->capture_default_str();
     cmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
     cmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
     cmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
@@ -185,8 +203,16 @@ struct BakeJob : Job {
       opt.shardManifest = true;  // also for --shard 0/1, which prtbake merge then accepts
     }
     prt::fromString(projection, &s.projection);  // CLI11 has checked the names
+    // With bounces the default projection is the standard one (bake.h, Interreflection); asking for the
+    // optimal one is refused by the settings check.
+    if (s.bounces > 0 && !cmd->count("--projection")) s.projection = prt::Projection::Standard;
     prt::fromString(frame, &s.frame);
     prt::fromString(sampler, &s.sampler);
+    prt::fromString(albedoSource, &s.albedo.source);
+    if (cmd->count("--albedo-constant") && s.albedo.source != prt::AlbedoSource::Constant)
+      return usageError("--albedo-constant needs --albedo-source constant");
+    if ((cmd->count("--albedo-source") || cmd->count("--albedo-constant")) && s.bounces == 0)
+      return usageError("--albedo-source and --albedo-constant apply to --bounces only");
     const std::string bad = prt::pipelineOptionsProblem(opt);
     if (!bad.empty()) return usageError(bad);
 

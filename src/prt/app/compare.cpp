@@ -178,6 +178,9 @@ std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
   out += "quantity:     " + b.quantity + ", projection " + toString(b.projection) +
          (b.regularization > 0 ? " (regularised, lambda " + g(b.regularization) + ")" : std::string()) + ", frame " + toString(b.frame) +
          "\n";
+  if (b.bounces > 0)
+    out += "bounces:      " + std::to_string(b.bounces) + ", albedo from " + toString(b.albedo.source) +
+           (b.albedo.source == AlbedoSource::Constant ? " " + g(b.albedo.constant) : std::string()) + "\n";
   out += "sampling:     " + std::to_string(b.samples) + " rays per vertex (" + toString(b.sampler) + (b.coherent ? ", coherent" : "") +
          "), seed " + std::to_string(b.seed) + ", origin offset " + g(b.originOffset) + "\n";
   out += "stats:        " + std::to_string(b.instances.size()) + " instances, " + std::to_string(b.vertices) + " vertices, " +
@@ -214,7 +217,8 @@ std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
                     r.vertexCount, "-", "-", "-");
     out += line;
   }
-  out += "(t0 = sqrt(pi)/2 = 0.88623 for an unoccluded vertex with the standard projection)\n";
+  out += "(t0 = sqrt(pi)/2 = 0.88623 for an unoccluded vertex with the standard projection";
+  out += b.channels == 3 ? "; t0 of the first channel, R)\n" : ")\n";
   for (const std::string& w : b.warnings) out += "warning:      " + w + "\n";
   return out;
 }

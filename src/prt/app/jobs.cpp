@@ -124,10 +124,14 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &files, &scene, error)) return false;
   BakeSettings s = bakeSettingsOf(files);
   s.threads = job.threads;
+  // The hemisphere projections approximate the shadowed transfer T; a bake with bounces is measured on its
+  // direct part (the re-trace without bounces), and its stored sum is not compared with it.
+  const bool bounced = s.bounces > 0;
+  s.bounces = 0;
   const double lambda = job.lambda >= 0.0 ? job.lambda : files.regularization > 0.0 ? files.regularization : 1e-3;
   if (!computeProjectionError(scene, s, lambda, result, error)) return false;
   double dev = 0.0;
-  for (size_t i = 0; i < files.coefficients.size() && i < result->bake.coefficients.size(); ++i)
+  for (size_t i = 0; !bounced && i < files.coefficients.size() && i < result->bake.coefficients.size(); ++i)
     dev = std::max(dev, double(std::abs(files.coefficients[i] - result->bake.coefficients[i])));
   *maxDeviation = dev;
 
@@ -150,7 +154,13 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   };
   for (size_t i = 0; i < result->instances.size(); ++i) row("#" + std::to_string(i), result->instances[i]);
   row("overall", result->overall);
-  std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n", lambda, dev);
+  if (bounced)
+    std::snprintf(line, sizeof line,
+                  "regularized: lambda = %g; of the direct part: the stored transfer adds %d bounce(s), which no hemisphere projection "
+                  "describes (not compared)\n",
+                  lambda, files.bounces);
+  else
+    std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n", lambda, dev);
   out += line;
   return true;
 }

@@ -15,6 +15,11 @@ std::vector<std::string> outputsOf(const PipelineOptions& options) {
 }
 }  // namespace
 
+Surfaces surfacesFor(const BakeSettings& settings) {
+  // Bounces read the albedo from the materials' textures and COLOR_0, unless it is a constant.
+  return settings.bounces > 0 && settings.albedo.source != AlbedoSource::Constant ? Surfaces::All : Surfaces::Cutouts;
+}
+
 std::string pipelineOptionsProblem(const PipelineOptions& options) {
   std::string bad = settingsProblem(options.settings);
   if (bad.empty() && options.output.empty()) bad = "-o: empty file name";
@@ -41,7 +46,10 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   lo.scene = options.settings.scene;
   lo.limits = options.limits;
   lo.assetRoot = options.assetRoot;
+  lo.surfaces = surfacesFor(options.settings);
   if (!loadGltf(options.input, lo, &scene, &r.error)) return r;
+  if (options.settings.bounces > 0)  // surfaces that reflect nothing (in the scene's warnings, which shards record)
+    for (const std::string& w : albedoWarnings(scene, options.settings.albedo)) scene.warnings.push_back(w);
   r.warnings = scene.warnings;
   {
     // Now also against the files the input refers to (its buffers and images).

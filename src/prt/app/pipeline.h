@@ -40,4 +40,9 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
 // (exit 2) from a failed bake.
 std::string pipelineOptionsProblem(const PipelineOptions& options);
 
+// What a bake with these settings reads of the surfaces (gltf_loader.h): the textures and colours of every
+// material for bounces (unless the albedo is a constant), else only what cuts MASK surfaces out. Shards and
+// merge load the same.
+Surfaces surfacesFor(const BakeSettings& settings);
+
 }  // namespace prt

@@ -1,5 +1,6 @@
 // shard.cpp - see shard.h.
 #include "prt/app/shard.h"
+#include "prt/app/pipeline.h"
 
 #include <cstdio>
 #include <cstring>
@@ -57,6 +58,8 @@ std::string difference(const BakeFiles& a, const BakeFiles& b) {
   if (a.sampler != b.sampler) return std::string("sampler ") + toString(b.sampler) + " differs from " + toString(a.sampler);
   if (a.coherent != b.coherent) return "coherent differs";
   if (a.regularization != b.regularization) return "regularization differs";
+  if (a.bounces != b.bounces) return "bounces " + std::to_string(b.bounces) + " differs from " + std::to_string(a.bounces);
+  if (a.albedo.source != b.albedo.source || a.albedo.constant != b.albedo.constant) return "the albedo differs";
   if (!sameInstances(a.instances, b.instances)) return "the instances differ";
   if (a.shard.count != b.shard.count)
     return "shard count " + std::to_string(b.shard.count) + " differs from " + std::to_string(a.shard.count);
@@ -166,6 +169,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
   BakeResult result;
   result.bands = first.bands;
   result.coefficientCount = first.coefficientCount;
+  result.channels = first.channels;
   result.instances = first.instances;
   result.vertices = first.shard.sceneVertices;
   result.shard = {0, result.vertices};
@@ -187,6 +191,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     lo.scene = first.shard.scene;
     lo.limits = options.limits;
     lo.assetRoot = options.assetRoot;
+    lo.surfaces = surfacesFor(settings);
     if (!loadGltf(options.input, lo, &scene, error)) return MergeStatus::BadInput;
     const std::string clash = outputClobbersInputProblem(outputs, scene.files);  // the input's buffers and images too
     if (!clash.empty()) {

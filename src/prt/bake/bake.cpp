@@ -55,6 +55,12 @@ std::string settingsProblem(const BakeSettings& s) {
   if (s.regularization > 0.0 && s.projection != Projection::Optimal)
     return "--regularization applies to the optimal projection only (it would be ignored, and recorded)";
   if (s.shards < 1 || s.shard < 0 || s.shard >= s.shards) return "--shard must be I/N with 0 <= I < N";
+  if (s.bounces < 0 || s.bounces > kMaxBounces) return "--bounces must be between 0 and " + std::to_string(kMaxBounces);
+  if (!(s.albedo.constant >= 0.0 && s.albedo.constant <= 1.0)) return "--albedo-constant must be between 0 and 1";
+  if (s.bounces > 0 && s.projection != Projection::Standard)
+    return "--bounces needs --projection standard: the interreflected part is a function over the whole sphere, which the "
+           "hemisphere's optimal fit does not describe (README, Bounces)";
+  if (s.bounces > 0 && s.coherent) return "--coherent is not available with --bounces";
   return {};
 }
 
@@ -367,7 +373,7 @@ void visibleBits(const uint8_t* occ, size_t n, std::vector<uint64_t>& bits) {
 
 // Projects one vertex's visibility (by slot) into out[0 .. bands^2).
 void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, std::vector<uint64_t>& bits, SumTree::Work& work,
-                   float* out) {
+                   float* out, bool world) {
   const int nc = shCount(st.settings.bands);
   visibleBits(occ, size_t(st.samples->count), bits);
   // c_local: the sum of the rows of the visible rays (sum_tree.h: a fully occluded vertex gives exact zeros
@@ -376,7 +382,7 @@ void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t*
   st.sums.sum(bits.data(), cl, work);
   // Rotate from the tangent frame to the output frame.
   double co[kMaxCoefficients];
-  shRotate(st.settings.bands, st.settings.frame == Frame::World ? vs.fw : vs.g, cl, co);
+  shRotate(st.settings.bands, world ? vs.fw : vs.g, cl, co);
   for (int i = 0; i < nc; ++i) out[i] = float(co[i]);
 }
 
@@ -387,6 +393,8 @@ struct Scratch {
   std::vector<uint64_t> bits;
   SumTree::Work work;
   std::vector<uint8_t> bySample;  // one vertex's visibility by sample index, for the observer
+  std::vector<Ray> hitRays;       // a bounce pass's rays of one vertex, and their hits
+  std::vector<Tracer::Hit> hits;
   Scratch() : rays(kStreamSize) {
     for (size_t j = 0; j < rays.size(); ++j) {
       Ray& r = rays[j];
@@ -399,12 +407,14 @@ struct Scratch {
   }
 };
 
-// Runs fn(group vertices, setups, scratch) for every group, in parallel, with the settings' thread count.
+// Runs fn(group vertices, setups, scratch) for every group, in parallel, with the settings' thread count:
+// the coherent groups, or each vertex of `range` (the shard's, unless a bounce pass needs others).
 template <class Fn>
-void forEachGroup(const Baker::State& st, Fn fn) {
+void forEachGroup(const Baker::State& st, const VertexRange& range, Fn fn) {
+  const size_t groupCount = st.settings.coherent ? st.groupCount : range.count;
   auto work = [&] {
     tbb::enumerable_thread_specific<Scratch> scratches;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, st.groupCount, 2), [&](const tbb::blocked_range<size_t>& r) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, groupCount, 2), [&](const tbb::blocked_range<size_t>& r) {
       Scratch& scratch = scratches.local();
       VertexSetup setups[kCoherentGroup];
       for (size_t gi = r.begin(); gi != r.end(); ++gi) {
@@ -417,7 +427,7 @@ void forEachGroup(const Baker::State& st, Fn fn) {
         } else {
           // Vertex range.first + gi: its instance is the last whose first vertex is not past it (instances
           // without vertices share their first vertex with the next one).
-          const size_t gv = st.range.first + gi;
+          const size_t gv = range.first + gi;
           const size_t inst = size_t(std::upper_bound(st.firstVertex.begin(), st.firstVertex.end(), gv) - st.firstVertex.begin()) - 1;
           single = uint32_t(gv - st.firstVertex[inst]);
           g = {uint32_t(inst), 1, &single};
@@ -428,7 +438,7 @@ void forEachGroup(const Baker::State& st, Fn fn) {
           const uint64_t key = st.settings.coherent ? hashCombine(g.instance, 0x8000000000000000ull | local) : hashCombine(g.instance, v);
           const double phi = 2.0 * kPi * hashToUnit(hashCombine(st.settings.seed, key));
           const size_t gv = st.firstVertex[g.instance] + v;
-          if (gv >= st.range.first && gv < st.range.first + st.range.count) {
+          if (gv >= range.first && gv < range.first + range.count) {
             setups[i] = setupVertex(st, g.instance, v, phi);
             setups[i].inRange = true;
           } else {
@@ -570,6 +580,176 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
 
 Baker::~Baker() = default;
 
+namespace {
+
+// The direct (shadowed) pass over `range`: each vertex's coefficients, in the world frame or the bake's,
+// into out[(v - range.first) * nc ...]. Returns the number of unbakeable vertices of the shard; the observer
+// sees the shard's vertices.
+size_t directPass(const Baker::State& st, const VertexRange& range, bool world, float* out, BakeProgress* progress,
+                  const VisibilityObserver* observer) {
+  const int nc = shCount(st.settings.bands);
+  const size_t n = size_t(st.samples->count);
+  std::atomic<size_t> unbakeable{0};
+  forEachGroup(st, range, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
+    traceGroup(st, st.traceOrder, setups, g.count, sc.rays, sc.occluded);
+    size_t failed = 0;
+    size_t done = 0;
+    for (uint32_t i = 0; i < g.count; ++i) {
+      if (!setups[i].inRange) continue;
+      ++done;
+      const size_t v = g.vertices[i];
+      float* dst = out + (st.firstVertex[g.instance] + v - range.first) * nc;
+      const size_t gv = st.firstVertex[g.instance] + v;
+      const bool inShard = gv >= st.range.first && gv < st.range.first + st.range.count;  // (a bounce bake's direct pass: all)
+      if (!setups[i].valid) {
+        std::fill(dst, dst + nc, 0.0f);
+        if (inShard) ++failed;
+        continue;
+      }
+      const uint8_t* occ = &sc.occluded[i * n];
+      projectVertex(st, setups[i], occ, sc.bits, sc.work, dst, world);
+      if (observer && inShard) {
+        sc.bySample.resize(n);
+        for (size_t k = 0; k < n; ++k) sc.bySample[k] = occ[st.positions[k]];
+        (*observer)(gv, st.settings.frame == Frame::World ? setups[i].fw : setups[i].g, sc.bySample.data());
+      }
+    }
+    if (failed) unbakeable += failed;
+    if (progress) progress->raysDone += uint64_t(done) * n;
+  });
+  return unbakeable;
+}
+
+// Whether a ray in world direction d meets the front of triangle t of instance j (bake.h, which side): the
+// triangle's counter-clockwise normal in mesh coordinates, taken to world by the normal matrix, faces -d.
+bool frontHit(const Baker::State& st, int j, unsigned t, const float d[3]) {
+  const Primitive& prim = st.scene->primitives[size_t(st.scene->instances[size_t(j)].primitive)];
+  const uint32_t* tri = &prim.triangles[size_t(t) * 3];
+  const Vec3d p0(prim.positions[tri[0]]), p1(prim.positions[tri[1]]), p2(prim.positions[tri[2]]);
+  const Vec3d nm = glm::cross(p1 - p0, p2 - p0);
+  const FrameTransforms& ft = st.frames[size_t(j)];
+  double dot = 0.0;
+  for (int i = 0; i < 3; ++i) dot += (ft.normal[i][0] * nm[0] + ft.normal[i][1] * nm[1] + ft.normal[i][2] * nm[2]) * d[i];
+  return dot < 0.0;
+}
+
+// One interreflection pass (bake.h, Interreflection) over `range`: next[(v - range.first)] from prev (every
+// vertex of the scene, prevChannels x nc each, world frame), channels x nc each.
+void bouncePass(const Baker::State& st, const VertexRange& range, const std::vector<float>& prev, int prevChannels, int channels,
+                float* next, BakeProgress* progress) {
+  const int nc = shCount(st.settings.bands);
+  const size_t n = size_t(st.samples->count);
+  const size_t prevStride = size_t(prevChannels) * nc, stride = size_t(channels) * nc;
+  const float* dirs = st.traceOrder.directions;
+  forEachGroup(st, range, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
+    for (uint32_t i = 0; i < g.count; ++i) {
+      if (!setups[i].inRange) continue;
+      const VertexSetup& vs = setups[i];
+      const size_t gv = st.firstVertex[g.instance] + g.vertices[i];
+      float* dst = next + (gv - range.first) * stride;
+      std::fill(dst, dst + stride, 0.0f);
+      if (progress) progress->raysDone += n;
+      if (!vs.valid) continue;
+      sc.hitRays.resize(n);
+      sc.hits.resize(n);
+      for (size_t k = 0; k < n; ++k) {
+        Ray& r = sc.hitRays[k];
+        const float* d = dirs + 3 * k;
+        r = Ray{vs.org[0],
+                vs.org[1],
+                vs.org[2],
+                0.0f,
+                vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
+                vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2],
+                vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2],
+                0.0f,
+                std::numeric_limits<float>::infinity(),
+                0xffffffffu,
+                unsigned(k),
+                0};
+      }
+      st.tracer->intersect(sc.hitRays.data(), n, sc.hits.data());
+      double acc[3 * kMaxCoefficients] = {};
+      for (size_t k = 0; k < n; ++k) {
+        const Tracer::Hit& h = sc.hits[k];
+        if (h.instance < 0 || !st.frames[size_t(h.instance)].invertible) continue;
+        const Ray& r = sc.hitRays[k];
+        const float d[3] = {r.dirX, r.dirY, r.dirZ};
+        if (!frontHit(st, h.instance, h.triangle, d)) continue;
+        const Primitive& prim = st.scene->primitives[size_t(st.scene->instances[size_t(h.instance)].primitive)];
+        float rho[3];
+        albedoAt(*st.scene, st.settings.albedo, prim, surfacePoint(prim, h.triangle, h.u, h.v), rho);
+        const uint32_t* tri = &prim.triangles[size_t(h.triangle) * 3];
+        const double w[3] = {1.0 - double(h.u) - double(h.v), h.u, h.v};
+        for (int c = 0; c < channels; ++c) {
+          const int pc = prevChannels == 1 ? 0 : c;
+          double* a = acc + size_t(c) * nc;
+          for (int corner = 0; corner < 3; ++corner) {
+            const float* q = &prev[(st.firstVertex[size_t(h.instance)] + tri[corner]) * prevStride + size_t(pc) * nc];
+            const double s = w[corner] * rho[c];
+            for (int x = 0; x < nc; ++x) a[x] += s * q[x];
+          }
+        }
+      }
+      for (size_t x = 0; x < stride; ++x) dst[x] = float(acc[x] / double(n));
+    }
+  });
+}
+
+// The rotation taking world coordinates to instance j's mesh frame: Q^T (bake.h, Frames).
+void worldToMesh(const Baker::State& st, size_t j, double out[3][3]) {
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) out[a][b] = st.frames[j].rotation[b][a];
+}
+
+// A bake with bounces (bake.h, Interreflection): the direct pass and the bounces in world coordinates over
+// every vertex (the last pass over the shard only), summed, then put into the bake's frame.
+void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* progress, const VisibilityObserver* observer) {
+  const int nc = shCount(st.settings.bands), bounces = st.settings.bounces;
+  const int channels = albedoIsGrey(*st.scene, st.settings.albedo) ? 1 : 3;
+  const size_t stride = size_t(channels) * nc;
+  const VertexRange all{0, st.vertices};
+  if (progress)
+    progress->raysTotal = uint64_t(st.vertices) * st.settings.samples * uint64_t(bounces) + uint64_t(st.range.count) * st.settings.samples;
+  std::vector<float> prev(st.vertices * nc), next;
+  if (progress) progress->pass = 0;
+  result->unbakeableVertices = directPass(st, all, true, prev.data(), progress, observer);
+  std::vector<float> total(st.range.count * stride);
+  for (size_t v = 0; v < st.range.count; ++v)
+    for (int c = 0; c < channels; ++c) std::copy_n(&prev[(st.range.first + v) * nc], nc, &total[v * stride + size_t(c) * nc]);
+  int prevChannels = 1;
+  for (int k = 1; k <= bounces; ++k) {
+    if (progress) progress->pass = k;
+    const VertexRange range = k == bounces ? st.range : all;
+    next.assign(range.count * stride, 0.0f);
+    bouncePass(st, range, prev, prevChannels, channels, next.data(), progress);
+    for (size_t v = 0; v < st.range.count; ++v)
+      for (size_t x = 0; x < stride; ++x) total[v * stride + x] += next[(st.range.first + v - range.first) * stride + x];
+    if (k < bounces) prev.swap(next);
+    prevChannels = channels;
+  }
+  // Into the bake's frame.
+  result->channels = channels;
+  result->coefficients.assign(total.size(), 0.0f);
+  for (size_t v = 0; v < st.range.count; ++v) {
+    const size_t gv = st.range.first + v;
+    const size_t j = size_t(std::upper_bound(st.firstVertex.begin(), st.firstVertex.end(), gv) - st.firstVertex.begin()) - 1;
+    double q[3][3];
+    worldToMesh(st, j, q);
+    for (int c = 0; c < channels; ++c) {
+      double in[kMaxCoefficients], out[kMaxCoefficients];
+      for (int x = 0; x < nc; ++x) in[x] = total[v * stride + size_t(c) * nc + x];
+      if (st.settings.frame == Frame::Mesh)
+        shRotate(st.settings.bands, q, in, out);
+      else
+        std::copy(in, in + nc, out);
+      for (int x = 0; x < nc; ++x) result->coefficients[v * stride + size_t(c) * nc + x] = float(out[x]);
+    }
+  }
+}
+
+}  // namespace
+
 void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObserver* observer) const {
   const State& st = *state_;
   const int nc = shCount(st.settings.bands);
@@ -583,50 +763,28 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   }
   result->shard = st.range;
   result->vertices = st.range.count;
-  result->coefficients.assign(st.range.count * nc, 0.0f);
-  result->rays = uint64_t(st.range.count) * uint64_t(st.settings.samples);
+  result->rays = uint64_t(st.range.count) * uint64_t(st.settings.samples) * uint64_t(1 + st.settings.bounces);
   result->traceMemoryBytes = st.tracer->memoryBytes();
   result->gramCondition = st.gramCondition;
   if (progress) {
     progress->raysDone = 0;
-    progress->raysTotal = result->rays;
+    progress->raysTotal = uint64_t(st.range.count) * uint64_t(st.settings.samples);
+    progress->pass = 0;
+    progress->passes = 1 + st.settings.bounces;
   }
-  const size_t n = size_t(st.samples->count);
-  std::atomic<size_t> unbakeable{0};
-  float* out = result->coefficients.data();
-  forEachGroup(st, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
-    traceGroup(st, st.traceOrder, setups, g.count, sc.rays, sc.occluded);
-    size_t failed = 0;
-    size_t done = 0;
-    for (uint32_t i = 0; i < g.count; ++i) {
-      if (!setups[i].inRange) continue;
-      ++done;
-      const size_t v = g.vertices[i];
-      float* dst = out + (st.firstVertex[g.instance] + v - st.range.first) * nc;
-      if (!setups[i].valid) {
-        std::fill(dst, dst + nc, 0.0f);
-        ++failed;
-        continue;
-      }
-      const uint8_t* occ = &sc.occluded[i * n];
-      projectVertex(st, setups[i], occ, sc.bits, sc.work, dst);
-      if (observer) {
-        sc.bySample.resize(n);
-        for (size_t k = 0; k < n; ++k) sc.bySample[k] = occ[st.positions[k]];
-        (*observer)(st.firstVertex[g.instance] + v, st.settings.frame == Frame::World ? setups[i].fw : setups[i].g, sc.bySample.data());
-      }
-    }
-    if (failed) unbakeable += failed;
-    if (progress) progress->raysDone += uint64_t(done) * n;
-  });
-  result->unbakeableVertices = unbakeable;
+  if (st.settings.bounces > 0) {
+    runWithBounces(st, result, progress, observer);
+    return;
+  }
+  result->coefficients.assign(st.range.count * nc, 0.0f);
+  result->unbakeableVertices = directPass(st, st.range, st.settings.frame == Frame::World, result->coefficients.data(), progress, observer);
 }
 
 uint64_t Baker::traceOnly(bool plainOrder) const {
   const State& st = *state_;
   const TraceOrder& order = plainOrder ? st.plainOrder : st.traceOrder;
   std::atomic<uint64_t> hits{0};
-  forEachGroup(st, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
+  forEachGroup(st, st.range, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
     hits += traceGroup(st, order, setups, g.count, sc.rays, sc.occluded);
   });
   return hits;

@@ -4,12 +4,15 @@
 #include <embree3/rtcore.h>
 
 #include <atomic>
+#include <deque>
 #include <cmath>
 #include <cstdio>
 #include <cstddef>
 #include <cstring>
 #include <limits>
 #include <vector>
+
+#include "prt/bake/albedo.h"
 
 namespace prt {
 
@@ -28,6 +31,11 @@ struct Tracer::Impl {
   std::atomic<long long> memory{0};
   std::atomic<long long> peakMemory{0};
   std::vector<int> geometryInstance;  // Embree geometry id -> instance index (for intersect)
+  struct Cutout {
+    const Scene* scene;
+    const Primitive* prim;
+  };
+  std::deque<Cutout> cutouts;  // the filter functions' user data (stable addresses)
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
     if (device) rtcReleaseDevice(device);
@@ -46,6 +54,16 @@ bool memoryMonitor(void* user, ssize_t bytes, bool /*post*/) {
   while (now > peak && !impl->peakMemory.compare_exchange_weak(peak, now)) {
   }
   return true;
+}
+// The filter of MASK geometry (albedo.h, cutOut): a hit where the surface is cut out is no hit, for
+// occlusion and closest-hit queries alike. Embree calls it for each candidate hit along the ray.
+void cutoutFilter(const RTCFilterFunctionNArguments* args) {
+  const auto* c = static_cast<const Tracer::Impl::Cutout*>(args->geometryUserPtr);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const unsigned prim = RTCHitN_primID(args->hit, args->N, i);
+    if (cutOut(*c->scene, *c->prim, prim, RTCHitN_u(args->hit, args->N, i), RTCHitN_v(args->hit, args->N, i))) args->valid[i] = 0;
+  }
 }
 }  // namespace
 
@@ -97,6 +115,12 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
       v[3 * i + 2] = float(w[2]);
     }
     std::memcpy(idx, prim.triangles.data(), nt * 3 * sizeof(unsigned));
+    if (isMasked(scene, prim)) {
+      impl.cutouts.push_back({&scene, &prim});
+      rtcSetGeometryUserData(geom, &impl.cutouts.back());
+      rtcSetGeometryIntersectFilterFunction(geom, cutoutFilter);
+      rtcSetGeometryOccludedFilterFunction(geom, cutoutFilter);
+    }
     rtcCommitGeometry(geom);
     impl.geometryInstance.push_back(int(&inst - scene.instances.data()));  // ids are assigned in order
     rtcAttachGeometry(impl.scene, geom);
@@ -136,6 +160,33 @@ Tracer::Hit Tracer::intersect(const Ray& ray) const {
   h.v = rh.hit.v;
   h.t = rh.ray.tfar;
   return h;
+}
+
+void Tracer::intersect(const Ray* rays, size_t count, Hit* hits) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  constexpr size_t kChunk = 256;
+  alignas(16) RTCRayHit rh[kChunk];
+  for (size_t start = 0; start < count; start += kChunk) {
+    const size_t m = std::min(kChunk, count - start);
+    for (size_t j = 0; j < m; ++j) {
+      std::memcpy(&rh[j].ray, &rays[start + j], sizeof(RTCRay));
+      rh[j].hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh[j].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect1M(impl_->scene, &ctx, rh, static_cast<unsigned>(m), sizeof(RTCRayHit));
+    for (size_t j = 0; j < m; ++j) {
+      Hit& h = hits[start + j];
+      h = Hit();
+      if (rh[j].hit.geomID == RTC_INVALID_GEOMETRY_ID || rh[j].hit.geomID >= impl_->geometryInstance.size()) continue;
+      h.instance = impl_->geometryInstance[rh[j].hit.geomID];
+      h.triangle = rh[j].hit.primID;
+      h.u = rh[j].hit.u;
+      h.v = rh[j].hit.v;
+      h.t = rh[j].ray.tfar;
+    }
+  }
 }
 
 size_t Tracer::memoryBytes() const { return static_cast<size_t>(std::max(0LL, impl_->peakMemory.load())); }

@@ -3,7 +3,9 @@
 //
 // All instances are flattened to world space into one Embree scene (one triangle geometry per instance)
 // built at RTC_BUILD_QUALITY_HIGH. Backface culling is off in Embree's default build, so every triangle
-// occludes whichever side is hit. Rays are traced as streams (rtcOccluded1M) with the incoherent flag,
+// occludes whichever side is hit. Geometry with an alphaMode MASK material gets a filter function that
+// lets rays through where the surface is cut out (albedo.h, cutOut), for occlusion and closest hits alike;
+// the Scene must outlive the Tracer. Rays are traced as streams (rtcOccluded1M) with the incoherent flag,
 // the fastest plain strategy measured for hemisphere rays (see the README, Performance).
 #pragma once
 
@@ -54,6 +56,8 @@ class Tracer {
     float u = 0.0f, v = 0.0f, t = 0.0f;
   };
   Hit intersect(const Ray& ray) const;
+  // Closest hits of a stream of rays (the interreflection passes, bounce.h): hits[i] for rays[i]; thread-safe.
+  void intersect(const Ray* rays, size_t count, Hit* hits) const;
 
   size_t triangleCount() const { return triangles_; }
   // Bytes of Embree geometry buffers and BVH, as reported by the memory monitor during the build.

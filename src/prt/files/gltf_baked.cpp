@@ -318,9 +318,12 @@ void align(std::string& bin, size_t a) {
 
 bool isBakedGltfPath(const std::string& path) { return endsWithNoCase(path, ".glb") || endsWithNoCase(path, ".gltf"); }
 
-std::vector<std::pair<std::string, int>> prtAttributes(int coefficients) {
+std::vector<std::pair<std::string, int>> prtAttributes(int coefficients, int channels) {
   std::vector<std::pair<std::string, int>> out;
-  for (int k = 0; 4 * k < coefficients; ++k) out.emplace_back("_PRT_SH" + std::to_string(k), std::min(4, coefficients - 4 * k));
+  static const char* const kChannel[] = {"_R", "_G", "_B"};
+  for (int c = 0; c < channels; ++c)
+    for (int k = 0; 4 * k < coefficients; ++k)
+      out.emplace_back(std::string("_PRT_SH") + (channels == 3 ? kChannel[c] : "") + std::to_string(k), std::min(4, coefficients - 4 * k));
   return out;
 }
 
@@ -387,7 +390,7 @@ class BakedGltfWriter {
   void checkBake() {
     if (!isBakedGltfPath(outputPath_)) fail(outputPath_ + ": the baked glTF's name must end in .glb or .gltf");
     if (res_.shard.first != 0 || res_.shard.count != res_.vertices ||
-        res_.coefficients.size() != res_.vertices * size_t(res_.coefficientCount))
+        res_.coefficients.size() != res_.vertices * size_t(res_.coefficientCount) * size_t(res_.channels))
       fail(outputPath_ + ": a baked glTF needs a whole (unsharded) bake");
     const size_t slash = path_.find_last_of('/');
     baseDir_ = slash == std::string::npos ? std::string() : path_.substr(0, slash + 1);
@@ -812,7 +815,7 @@ class BakedGltfWriter {
       if (it.value().is_number_unsigned() && reuse.accessors.count(it.value().get<size_t>())) previous[it.key()] = it.value().get<size_t>();
       it = primAttributes.erase(it);
     }
-    const auto attributes = prtAttributes(res_.coefficientCount);
+    const auto attributes = prtAttributes(res_.coefficientCount, res_.channels);
     for (size_t a = 0; a < attributes.size(); ++a) {
       const auto old = previous.find(attributes[a].first);
       prim["attributes"][attributes[a].first] =
@@ -826,16 +829,18 @@ class BakedGltfWriter {
     }
   }
 
-  // Attribute a (coefficients 4a .. 4a + width - 1) of instance r as an accessor: a new one when index is
-  // accessors().size(), else the reusable accessor `index` of the previous transfer. Returns its index.
+  // Attribute a (of channel a / g, coefficients 4 (a % g) .. + width - 1, g attributes per channel) of
+  // instance r as an accessor: a new one when index is accessors().size(), else the reusable accessor
+  // `index` of the previous transfer. Returns its index.
   size_t writeAttribute(const InstanceRange& r, size_t a, int width, size_t count, size_t index, const ReusableTransfer& reuse) {
     static const char* const kTypes[] = {"", "SCALAR", "VEC2", "VEC3", "VEC4"};
-    const size_t nc = size_t(res_.coefficientCount);
+    const size_t nc = size_t(res_.coefficientCount), channels = size_t(res_.channels);
+    const size_t groups = (nc + 3) / 4, channel = a / groups, group = a % groups;
     std::vector<float> column(count * size_t(width));
     std::vector<float> lo(size_t(width), 0.0f), hi(size_t(width), 0.0f);
     for (size_t v = 0; v < count; ++v)
       for (int c = 0; c < width; ++c) {
-        const float x = res_.coefficients[(r.firstVertex + v) * nc + 4 * a + size_t(c)];
+        const float x = res_.coefficients[((r.firstVertex + v) * channels + channel) * nc + 4 * group + size_t(c)];
         column[v * size_t(width) + size_t(c)] = x;
         if (v == 0 || x < lo[size_t(c)]) lo[size_t(c)] = x;
         if (v == 0 || x > hi[size_t(c)]) hi[size_t(c)] = x;
@@ -884,7 +889,7 @@ class BakedGltfWriter {
   // asset.extras.prtbake: the conventions of the attributes and the bake's settings.
   void recordConventions() {
     json names = json::array();
-    for (const auto& a : prtAttributes(res_.coefficientCount)) names.push_back(a.first);
+    for (const auto& a : prtAttributes(res_.coefficientCount, res_.channels)) names.push_back(a.first);
     json& assetExtras = doc_["asset"]["extras"];
     if (assetExtras.is_null()) assetExtras = json::object();
     if (!assetExtras.is_object()) fail(path_ + ": asset.extras is not an object: cannot record the conventions");
@@ -894,12 +899,13 @@ class BakedGltfWriter {
         {"version", 1},
         {"generator", std::string("prtbake ") + PRTBAKE_VERSION},
         {"attributes", names},
-        {"layout", "coefficient i of a vertex is component i % 4 of _PRT_SH<i / 4>"},
+        {"layout", res_.channels == 3 ? "coefficient i of channel C (R, G, B) of a vertex is component i % 4 of _PRT_SH_C<i / 4>"
+                                      : "coefficient i of a vertex is component i % 4 of _PRT_SH<i / 4>"},
         {"basis", {{"type", "real-sh"}, {"phase", "condon-shortley"}, {"index", "l*(l+1)+m"}, {"normalization", "orthonormal"}}},
         {"bands", res_.bands},
         {"coefficients", res_.coefficientCount},
-        {"channels", 1},
-        {"quantity", "shadowed-diffuse-transfer"},
+        {"channels", res_.channels},
+        {"quantity", s.bounces > 0 ? "interreflected-diffuse-transfer" : "shadowed-diffuse-transfer"},
         {"projection", toString(s.projection)},
         {"frame", toString(s.frame)},
         {"samples", s.samples},
@@ -908,6 +914,11 @@ class BakedGltfWriter {
         {"sampler", toString(s.sampler)},
         {"coherent", s.coherent}};
     if (s.regularization > 0.0) assetExtras["prtbake"]["regularization"] = s.regularization;
+    if (s.bounces > 0) {
+      assetExtras["prtbake"]["bounces"] = s.bounces;
+      assetExtras["prtbake"]["albedo"] = {{"source", toString(s.albedo.source)}};
+      if (s.albedo.source == AlbedoSource::Constant) assetExtras["prtbake"]["albedo"]["constant"] = s.albedo.constant;
+    }
   }
 
   // The output's bytes: a .glb with one BIN chunk, or a .gltf with one data: URI buffer.

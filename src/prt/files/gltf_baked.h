@@ -52,7 +52,9 @@ bool isBakedGltfPath(const std::string& path);
 // with *error naming the file and the problem. Writes nothing: the pipeline writes it with the manifest.
 bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std::string* bytes, std::string* error);
 
-// The attribute names of a bake with `coefficients` coefficients per vertex, and each one's component count.
-std::vector<std::pair<std::string, int>> prtAttributes(int coefficients);
+// The attribute names of a bake with `coefficients` coefficients per vertex and channel, and each one's
+// component count: _PRT_SH0, _PRT_SH1, ... (4 coefficients each, the last one the rest) for 1 channel;
+// _PRT_SH_R0, ..., _PRT_SH_G0, ..., _PRT_SH_B0, ... (channel by channel) for 3.
+std::vector<std::pair<std::string, int>> prtAttributes(int coefficients, int channels = 1);
 
 }  // namespace prt

@@ -265,8 +265,8 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   j["basis"] = {{"type", "real-sh"}, {"phase", "condon-shortley"}, {"index", "l*(l+1)+m"}, {"normalization", "orthonormal"}};
   j["bands"] = result.bands;
   j["coefficients"] = result.coefficientCount;
-  j["channels"] = 1;
-  j["quantity"] = "shadowed-diffuse-transfer";
+  j["channels"] = result.channels;
+  j["quantity"] = settings.bounces > 0 ? "interreflected-diffuse-transfer" : "shadowed-diffuse-transfer";
   j["projection"] = toString(settings.projection);
   j["frame"] = toString(settings.frame);
   j["samples"] = settings.samples;
@@ -276,6 +276,11 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   j["sampler"] = toString(settings.sampler);
   j["coherent"] = settings.coherent;
   if (settings.regularization > 0.0) j["regularization"] = settings.regularization;
+  if (settings.bounces > 0) {
+    j["bounces"] = settings.bounces;
+    j["albedo"] = {{"source", toString(settings.albedo.source)}};
+    if (settings.albedo.source == AlbedoSource::Constant) j["albedo"]["constant"] = settings.albedo.constant;
+  }
   j["buffer"] = {{"uri", fileName(binPath)},
                  {"byteLength", bytes},
                  {"componentType", "float32"},
@@ -336,8 +341,9 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     out->input = text(j, "", "input");
     out->bands = intField(j, "", "bands", 1, kMaxBands);
     out->coefficientCount = intField(j, "", "coefficients", 1, kMaxCoefficients);
-    out->channels = intField(j, "", "channels", 1, 1);
-    out->quantity = oneOf(j, "", "quantity", {"shadowed-diffuse-transfer"});
+    out->channels = intField(j, "", "channels", 1, 3);
+    if (out->channels == 2) throwInputError("channels must be 1 or 3");
+    out->quantity = oneOf(j, "", "quantity", {"shadowed-diffuse-transfer", "interreflected-diffuse-transfer"});
     fromString(oneOf(j, "", "projection", {"optimal", "standard"}), &out->projection);
     fromString(oneOf(j, "", "frame", {"mesh", "world"}), &out->frame);
     out->samples = intField(j, "", "samples", 1, kMaxSamples);
@@ -348,6 +354,20 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     if (j.contains("sampler")) fromString(oneOf(j, "", "sampler", {"sobol", "random"}), &out->sampler);
     if (j.contains("coherent")) out->coherent = boolean(j, "", "coherent");
     if (j.contains("scene")) out->scene = intField(j, "", "scene", -1, INT32_MAX);
+    if (j.contains("bounces")) out->bounces = intField(j, "", "bounces", 1, kMaxBounces);
+    if ((out->bounces > 0) != (out->quantity == "interreflected-diffuse-transfer"))
+      throwInputError("quantity " + out->quantity + " and bounces " + std::to_string(out->bounces) + " are inconsistent");
+    if (out->channels == 3 && out->bounces == 0) throwInputError("3 channels without bounces (the shadowed transfer has one)");
+    if (out->bounces > 0) {
+      const json& albedo = field(j, "", "albedo");
+      fromString(oneOf(albedo, "albedo", "source", {"material", "base-color", "constant"}), &out->albedo.source);
+      if (out->albedo.source == AlbedoSource::Constant) {
+        out->albedo.constant = nonNegative(albedo, "albedo", "constant");
+        if (out->albedo.constant > 1.0) throwInputError("albedo.constant must be at most 1");
+      }
+      if (out->projection != Projection::Standard)
+        throwInputError("bounces with the " + std::string(toString(out->projection)) + " projection");
+    }
     if (out->coefficientCount != out->bands * out->bands) throwInputError("bands and coefficients are inconsistent");
     const json& basis = field(j, "", "basis");
     out->basis = oneOf(basis, "basis", "type", {"real-sh"}) + "/" + oneOf(basis, "basis", "phase", {"condon-shortley"}) + "/" +
@@ -373,9 +393,11 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     const json& stats = field(j, "", "stats");
     out->vertices = countField(stats, "stats", "vertices");
     out->rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
-    if (out->vertices > UINT64_MAX / uint64_t(out->samples) || out->rays != uint64_t(out->vertices) * uint64_t(out->samples))
-      throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples (" + std::to_string(out->vertices) +
-                      " x " + std::to_string(out->samples) + ")");
+    const uint64_t passes = uint64_t(1 + out->bounces);
+    if (out->vertices > UINT64_MAX / uint64_t(out->samples) / passes ||
+        out->rays != uint64_t(out->vertices) * uint64_t(out->samples) * passes)
+      throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples x (1 + bounces) (" +
+                      std::to_string(out->vertices) + " x " + std::to_string(out->samples) + " x " + std::to_string(passes) + ")");
     out->seconds = nonNegative(stats, "stats", "seconds");
     if (stats.contains("unbakeableVertices")) out->unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
     if (out->unbakeableVertices > out->vertices) throwInputError("stats.unbakeableVertices is more than stats.vertices");
@@ -451,6 +473,8 @@ BakeSettings bakeSettingsOf(const BakeFiles& files) {
   s.coherent = files.coherent;
   s.regularization = files.regularization;
   s.scene = files.sharded ? files.shard.scene : files.scene;
+  s.bounces = files.bounces;
+  s.albedo = files.albedo;
   return s;
 }
 

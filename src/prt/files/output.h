@@ -108,6 +108,8 @@ struct BakeFiles {
   uint64_t bufferBytes = 0;
   std::string bufferUri;
   std::string bufferPath;  // bufferUri beside the manifest: the file read
+  int bounces = 0;         // absent: 0 (the shadowed transfer)
+  AlbedoSettings albedo;   // with bounces: the albedo source (and constant)
 };
 // Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);

@@ -58,12 +58,14 @@ BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s) {
   f.version = 1;
   f.bands = r.bands;
   f.coefficientCount = r.coefficientCount;
-  f.channels = 1;
+  f.channels = r.channels;
   f.projection = s.projection;
   f.frame = s.frame;
   f.sampler = s.sampler;
   f.coherent = s.coherent;
-  f.quantity = "shadowed-diffuse-transfer";
+  f.quantity = s.bounces > 0 ? "interreflected-diffuse-transfer" : "shadowed-diffuse-transfer";
+  f.bounces = s.bounces;
+  f.albedo = s.albedo;
   f.samples = s.samples;
   f.seed = s.seed;
   f.originOffset = s.originOffset;
@@ -77,7 +79,8 @@ BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s) {
 std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene) {
   if (bake.instances.size() != scene.instances.size())
     return "the bake has " + std::to_string(bake.instances.size()) + " instances, the scene " + std::to_string(scene.instances.size());
-  if (bake.channels != 1) return "only 1-channel transfer can be rendered";
+  if (bake.channels != 1 && bake.channels != 3)
+    return "the bake has " + std::to_string(bake.channels) + " channels (1 or 3 can be rendered)";
   // Every vertex's coefficients must be there: a shard holds only its range (render indexed past the end).
   const size_t vertices = scene.vertexCount();
   if (bake.sharded && bake.shard.vertexCount != vertices)
@@ -94,9 +97,9 @@ std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene) {
              std::to_string(inst.node) + ", mesh " + std::to_string(p.mesh) + ", primitive " + std::to_string(p.primitive) + ", " +
              std::to_string(p.positions.size()) + " vertices)";
   }
-  if (bake.coefficients.size() != vertices * size_t(bake.coefficientCount))
+  if (bake.coefficients.size() != vertices * size_t(bake.coefficientCount) * size_t(bake.channels))
     return "the bake has " + std::to_string(bake.coefficients.size()) + " coefficients, not " + std::to_string(vertices) + " vertices x " +
-           std::to_string(bake.coefficientCount);
+           std::to_string(bake.channels) + " channel(s) x " + std::to_string(bake.coefficientCount);
   return {};
 }
 
@@ -132,16 +135,18 @@ std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bo
       }
       for (int p = 0; p < 3; ++p)
         for (int q = 0; q < 3; ++q) rotT[p][q] = rot[q][p];
-      // b = M(R) A_z M(R)^T c.
-      double* c = &out[(r.firstVertex + v) * nc];
-      double local[kMaxCoefficients], al[kMaxCoefficients];
-      ShRotation(bands, rotT).apply(c, local);
-      for (int p = 0; p < nc; ++p) {
-        double s = 0.0;
-        for (int q = 0; q < nc; ++q) s += a(p, q) * local[q];
-        al[p] = s;
+      // b = M(R) A_z M(R)^T c, for each channel.
+      for (int ch = 0; ch < bake.channels; ++ch) {
+        double* c = &out[((r.firstVertex + v) * size_t(bake.channels) + size_t(ch)) * nc];
+        double local[kMaxCoefficients], al[kMaxCoefficients];
+        ShRotation(bands, rotT).apply(c, local);
+        for (int p = 0; p < nc; ++p) {
+          double s = 0.0;
+          for (int q = 0; q < nc; ++q) s += a(p, q) * local[q];
+          al[p] = s;
+        }
+        ShRotation(bands, rot).apply(al, c);
       }
-      ShRotation(bands, rot).apply(al, c);
     }
   }
   return out;
@@ -184,18 +189,23 @@ std::vector<std::array<float, 3>> vertexColours(const Scene& scene, const BakeFi
         }
       }
     }
+    // An RGB bake's channel c is lit by the light's channel c; a 1-channel one serves all three.
+    const size_t stride = size_t(nc) * size_t(bake.channels);
     for (size_t v = r.firstVertex; v < r.firstVertex + r.vertexCount; ++v) {
-      const double* t = &transfer[v * nc];
       std::array<float, 3>& out = vertex[v];
       if (s.show == RenderShow::Shaded) {
         for (int c = 0; c < 3; ++c) {
+          const double* t = &transfer[v * stride + (bake.channels == 3 ? size_t(c) * nc : 0)];
           double sum = 0.0;
           for (int k = 0; k < nc; ++k) sum += l[k][c] * t[k];
           out[c] = float(sum / kPi);
         }
       } else if (s.show == RenderShow::Ao) {
-        const float ao = float(std::min(std::max(t[0] / (std::sqrt(kPi) / 2), 0.0), 1.0));
-        out = {ao, ao, ao};
+        // t_0 / (sqrt(pi)/2): the visible fraction, plus what the bounces bring (clamped to 1).
+        for (int c = 0; c < 3; ++c) {
+          const double* t = &transfer[v * stride + (bake.channels == 3 ? size_t(c) * nc : 0)];
+          out[c] = float(std::min(std::max(t[0] / (std::sqrt(kPi) / 2), 0.0), 1.0));
+        }
       } else {
         falseColour((*vertexValues)[v] / errorTop, out.data());
       }

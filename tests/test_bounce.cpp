@@ -1,0 +1,329 @@
+// Interreflected transfer (bake.h, Interreflection; albedo.h): closed forms of a spherical cavity, convex and
+// closed scenes, cut-outs, channels, determinism, bad input.
+#include "test_util.h"
+
+#include <nlohmann/json.hpp>
+
+#include "prt/files/output.h"
+#include "prt/math/sh.h"
+#include "prt/scene/image.h"
+#include "prt/testing/procedural.h"
+
+using namespace testutil;
+
+namespace {
+
+const double kT0 = std::sqrt(kPi) / 2.0;  // t_0 of an unoccluded vertex
+
+// The spherical cavity (procedural.h) with a cap of 60 degrees removed: F = (1 + cos a) / 2 = 0.75.
+constexpr double kCap = kPi / 3.0;
+const double kWall = (1.0 + std::cos(kCap)) / 2.0;
+
+// The closed form (the issue's, derived from the sphere's uniform form factor): under a constant sky,
+//   t_0 = (sqrt(pi)/2) (1 - F) sum_{k=0..N} (rho F)^k
+// for a uniform albedo rho, and for a spatially varying one with rho its area mean (each pass's t is then
+// uniform over the wall).
+double cavityT0(double rho, int bounces) {
+  double sum = 0.0, term = 1.0;
+  for (int k = 0; k <= bounces; ++k, term *= rho * kWall) sum += term;
+  return kT0 * (1.0 - kWall) * sum;
+}
+
+prt::Material diffuse(float r, float g, float b) {
+  prt::Material m;
+  m.name = "diffuse";
+  m.baseColorFactor = {r, g, b, 1.0f};
+  m.metallicFactor = 0.0f;
+  return m;
+}
+
+prt::Scene cavityScene(const prt::Material& m, int rings = 24, int segments = 48) {
+  prt::Scene s;
+  prt::GltfPrimitiveData d = prt::sphericalCavity({0, 0, 0}, 1.0, kCap, rings, segments);
+  d.material = 0;
+  addInstance(s, d);
+  s.materials.push_back(m);
+  return s;
+}
+
+prt::BakeSettings bounceSettings(int bounces, int samples = 1024) {
+  prt::BakeSettings s;
+  s.bands = 3;
+  s.samples = samples;
+  s.projection = prt::Projection::Standard;
+  s.bounces = bounces;
+  return s;
+}
+
+// The mean over the vertices of t_0 of channel c.
+double meanT0(const prt::BakeResult& r, int c) {
+  const size_t stride = size_t(r.channels) * size_t(r.coefficientCount);
+  double sum = 0.0;
+  for (size_t v = 0; v < r.vertices; ++v) sum += r.coefficients[v * stride + size_t(c) * size_t(r.coefficientCount)];
+  return sum / double(r.vertices);
+}
+
+}  // namespace
+
+TEST(Bounce, CavityGreyMatchesTheClosedForm) {
+  const prt::Scene scene = cavityScene(diffuse(0.8f, 0.8f, 0.8f));
+  for (int bounces : {0, 1, 3}) {
+    const prt::BakeResult r = bakeScene(scene, bounceSettings(bounces));
+    ASSERT_EQ(r.channels, 1);
+    EXPECT_EQ(r.unbakeableVertices, 0u);
+    const double want = cavityT0(0.8, bounces);
+    EXPECT_NEAR(meanT0(r, 0), want, 0.02 * want) << bounces << " bounces";
+  }
+}
+
+TEST(Bounce, CavityColouredGivesThreeChannels) {
+  const float rho[3] = {0.9f, 0.5f, 0.2f};
+  const prt::Scene scene = cavityScene(diffuse(rho[0], rho[1], rho[2]));
+  for (int bounces : {1, 3}) {
+    const prt::BakeResult r = bakeScene(scene, bounceSettings(bounces));
+    ASSERT_EQ(r.channels, 3);
+    ASSERT_EQ(r.coefficients.size(), r.vertices * 3 * 9);
+    for (int c = 0; c < 3; ++c) {
+      const double want = cavityT0(rho[c], bounces);
+      EXPECT_NEAR(meanT0(r, c), want, 0.02 * want) << bounces << " bounces, channel " << c;
+    }
+  }
+}
+
+TEST(Bounce, CavityTexturedAlbedoIsLookedUpAtTheHits) {
+  // Two texels across u (longitude), repeated: the bilinear lookup is a triangle wave between them whose
+  // mean over a period is their mean, so the wall's area-mean albedo is (A + B) / 2 per channel.
+  prt::Material m = diffuse(1, 1, 1);
+  prt::Scene scene = cavityScene(m);
+  prt::TextureImage img;
+  img.name = "stripes";
+  img.width = 2;
+  img.height = 1;
+  img.rgba = {0.9f, 0.3f, 0.1f, 1.0f, 0.5f, 0.7f, 0.3f, 1.0f};
+  img.linear = true;
+  scene.images.push_back(img);
+  scene.materials[0].baseColorTexture.image = 0;
+  scene.materials[0].baseColorTexture.transform = {8, 0, 0, 0, 1, 0};  // 8 periods around
+  const double mean[3] = {0.7, 0.5, 0.2};
+  const prt::BakeResult r = bakeScene(scene, bounceSettings(3));
+  ASSERT_EQ(r.channels, 3);
+  for (int c = 0; c < 3; ++c) {
+    const double want = cavityT0(mean[c], 3);
+    EXPECT_NEAR(meanT0(r, c), want, 0.02 * want) << "channel " << c;
+  }
+}
+
+TEST(Bounce, EnergyConvergesToTheLimitWithAlbedoOne) {
+  // rho = 1: t_0 -> (sqrt(pi)/2) (1 - F) / (1 - F) = sqrt(pi)/2, the sum of the series at 16 bounces is
+  // within 0.75^17 / 1 = 0.75% of it.
+  const prt::Scene scene = cavityScene(diffuse(1, 1, 1), 12, 24);
+  const prt::BakeResult r = bakeScene(scene, bounceSettings(16, 256));
+  EXPECT_NEAR(meanT0(r, 0), cavityT0(1.0, 16), 0.02 * cavityT0(1.0, 16));
+  EXPECT_NEAR(meanT0(r, 0), kT0, 0.02 * kT0);
+  EXPECT_LT(cavityT0(1.0, 16), kT0);
+}
+
+TEST(Bounce, MetallicAndMaterialLessSurfacesReflectNothingUnlessAsked) {
+  prt::Material metal = diffuse(0.8f, 0.8f, 0.8f);
+  metal.metallicFactor = 1.0f;
+  const prt::Scene scene = cavityScene(metal);
+  const prt::BakeResult direct = bakeScene(scene, bounceSettings(0));
+  const prt::BakeResult r = bakeScene(scene, bounceSettings(2));
+  for (size_t i = 0; i < r.coefficients.size(); ++i) ASSERT_NEAR(r.coefficients[i], direct.coefficients[i], 1e-6);
+  EXPECT_EQ(prt::albedoWarnings(scene, {}).size(), 1u);
+  // base-color ignores metallic; constant gives its grey.
+  prt::BakeSettings s = bounceSettings(1);
+  s.albedo.source = prt::AlbedoSource::BaseColor;
+  EXPECT_NEAR(meanT0(bakeScene(scene, s), 0), cavityT0(0.8, 1), 0.02 * cavityT0(0.8, 1));
+  s.albedo = {prt::AlbedoSource::Constant, 0.5};
+  EXPECT_NEAR(meanT0(bakeScene(scene, s), 0), cavityT0(0.5, 1), 0.02 * cavityT0(0.5, 1));
+}
+
+TEST(Bounce, ConvexObjectAloneIsUnchanged) {
+  prt::Scene scene;
+  // A box seen from outside: flat faces, so no ray of a vertex meets the object (a coarse sphere's smooth
+  // normals would let rays below a neighbouring face's plane meet it, and gather its light).
+  prt::GltfPrimitiveData d = prt::box({-1, -1, -1}, {1, 1, 1}, 3, false);
+  d.material = 0;
+  addInstance(scene, d);
+  scene.materials.push_back(diffuse(0.9f, 0.2f, 0.2f));
+  const prt::BakeResult direct = bakeScene(scene, bounceSettings(0, 256));
+  const prt::BakeResult r = bakeScene(scene, bounceSettings(3, 256));
+  ASSERT_EQ(r.channels, 3);
+  for (size_t v = 0; v < r.vertices; ++v)
+    for (int c = 0; c < 3; ++c)
+      for (int i = 0; i < 9; ++i)
+        ASSERT_NEAR(r.coefficients[(v * 3 + size_t(c)) * 9 + size_t(i)], direct.coefficients[v * 9 + size_t(i)], 1e-6);
+}
+
+TEST(Bounce, ClosedBoxStaysExactlyZero) {
+  prt::Scene scene;
+  // 2 x 2 quads a face: the faces' edge vertices are bitwise equal (at thirds they differ by an ulp
+  // between faces, and a ray along the crack escapes).
+  prt::GltfPrimitiveData d = prt::box({-1, -1, -1}, {1, 1, 1}, 2, true);
+  appendPrimitive(d, prt::uvSphere({0.2, 0, 0}, 0.5, 8, 16));
+  d.material = 0;
+  addInstance(scene, d);
+  scene.materials.push_back(diffuse(0.9f, 0.9f, 0.9f));
+  const prt::BakeResult r = bakeScene(scene, bounceSettings(3, 256));
+  for (float x : r.coefficients) ASSERT_EQ(x, 0.0f);
+}
+
+TEST(Bounce, SameResultForAnyThreadCountAndMeshFrameIsTheRotatedWorldFrame) {
+  prt::Scene scene = cavityScene(diffuse(0.9f, 0.5f, 0.2f), 8, 16);
+  scene.instances[0].world = prt::Mat4::rotation(0.2, 0.3, 0.1, 0.927) * prt::Mat4::scale(2, 2, 2);
+  prt::BakeSettings s = bounceSettings(2, 256);
+  s.threads = 1;
+  const prt::BakeResult one = bakeScene(scene, s);
+  s.threads = 2;
+  const prt::BakeResult two = bakeScene(scene, s);
+  ASSERT_EQ(one.coefficients, two.coefficients);
+  // t_0 does not depend on the frame; the others are rotated (the world bake rotated back by Q^T is the
+  // mesh bake, up to rounding).
+  s.frame = prt::Frame::World;
+  const prt::BakeResult world = bakeScene(scene, s);
+  const prt::FrameTransforms ft = prt::frameTransforms(scene.instances[0].world);
+  double qt[3][3];
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) qt[a][b] = ft.rotation[b][a];
+  for (size_t v = 0; v < one.vertices; ++v)
+    for (int c = 0; c < 3; ++c) {
+      double in[9], out[9];
+      for (int i = 0; i < 9; ++i) in[i] = world.coefficients[(v * 3 + size_t(c)) * 9 + size_t(i)];
+      prt::shRotate(3, qt, in, out);
+      for (int i = 0; i < 9; ++i) ASSERT_NEAR(out[i], one.coefficients[(v * 3 + size_t(c)) * 9 + size_t(i)], 1e-5);
+    }
+}
+
+namespace {
+// A PNG of the given RGBA pixels (values in [0, 1], 8 bits), through the image module.
+std::string pngBytes(int w, int h, const std::vector<float>& rgba, const TempDir& dir) {
+  prt::Image img(w, h, 4);
+  img.pixels = rgba;
+  std::string error;
+  const std::string path = dir.file("texture.png");
+  EXPECT_TRUE(prt::writeImage(path, img, &error)) << error;
+  return readAll(path);
+}
+
+// A 1 x 1 plane at y = 0 facing up under a large MASK sheet at y = 0.02 whose texture is a 2 x 2 checker of
+// alpha 0 and 1, repeated 200 times across it.
+prt::GltfDocument cutoutDocument(const std::string& png, bool mask) {
+  prt::GltfDocument doc;
+  prt::GltfPrimitiveData ground = prt::grid({-0.5, 0, 0.5}, {1, 0, 0}, {0, 0, -1}, 4, 4);
+  prt::GltfPrimitiveData sheet = prt::grid({-50, 0.02, 50}, {100, 0, 0}, {0, 0, -100}, 1, 1);
+  for (const prt::Vec3f& p : sheet.positions) sheet.texcoords.push_back({(p[0] + 50.0f) * 2.0f, (p[2] + 50.0f) * 2.0f});
+  sheet.material = 0;
+  doc.meshes = {{ground}, {sheet}};
+  doc.nodes = {{"ground", 0, {}, {}, {}, {}, {}}, {"sheet", 1, {}, {}, {}, {}, {}}};
+  doc.scenes = {{0, 1}};
+  prt::GltfMaterialData m;
+  m.name = "fence";
+  m.baseColorTexture = 0;
+  m.metallicFactor = 0.0;
+  m.doubleSided = true;
+  if (mask) m.alphaMode = "MASK";
+  doc.materials = {m};
+  doc.images = {{png, "image/png", 10497, 10497}};
+  return doc;
+}
+}  // namespace
+
+TEST(Bounce, CutOutSheetLetsTheSkyThroughItsTransparentHalf) {
+  TempDir dir;
+  const std::string png = pngBytes(2, 2, {1, 1, 1, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0}, dir);
+  for (bool mask : {true, false}) {
+    const std::string in = dir.file(mask ? "mask.glb" : "opaque.glb");
+    std::string error;
+    ASSERT_TRUE(prt::writeGltfFile(cutoutDocument(png, mask), in, &error)) << error;
+    prt::BakeSettings s;
+    s.samples = 1024;
+    s.projection = prt::Projection::Standard;
+    const prt::PipelineResult r = bakeFile(in, dir.file("out.json"), s);
+    ASSERT_TRUE(r.ok) << r.error;
+    // The ground's vertices (instance 0): t_0 / t_0(unoccluded) is the cosine-weighted visible fraction,
+    // the checker's transparent half for the MASK sheet (bilinear alpha >= 0.5 on exactly half of it, by
+    // symmetry), nothing for an opaque one.
+    const prt::InstanceRange& g = r.bake.instances[0];
+    double sum = 0.0;
+    for (size_t v = 0; v < g.vertexCount; ++v) sum += r.bake.coefficients[(g.firstVertex + v) * 9] / kT0;
+    const double fraction = sum / double(g.vertexCount);
+    if (mask)
+      EXPECT_NEAR(fraction, 0.5, 0.02);
+    else
+      EXPECT_LT(fraction, 0.01);
+  }
+}
+
+TEST(Bounce, TexturedCavityThroughTheLoaderDecodesSrgb) {
+  // The cavity as a .glb with a PNG base colour texture of two sRGB texels across u: the albedo is their
+  // linear values (IEC 61966-2-1, written out here), mean over the period.
+  TempDir dir;
+  const double a[3] = {200 / 255.0, 120 / 255.0, 60 / 255.0}, b[3] = {120 / 255.0, 200 / 255.0, 90 / 255.0};
+  auto linear = [](double e) { return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4); };
+  const std::string png = pngBytes(2, 1, {float(a[0]), float(a[1]), float(a[2]), 1, float(b[0]), float(b[1]), float(b[2]), 1}, dir);
+  prt::GltfDocument doc;
+  prt::GltfPrimitiveData d = prt::sphericalCavity({0, 0, 0}, 1.0, kCap, 24, 48);
+  for (prt::Vec2f& uv : d.texcoords) uv[0] *= 8.0f;
+  d.material = 0;
+  doc.meshes = {{d}};
+  doc.nodes = {{"cavity", 0, {}, {}, {}, {}, {}}};
+  doc.scenes = {{0}};
+  prt::GltfMaterialData m;
+  m.baseColorTexture = 0;
+  m.metallicFactor = 0.0;
+  doc.materials = {m};
+  doc.images = {{png, "image/png", 10497, 10497}};
+  const std::string in = dir.file("cavity.glb"), out = dir.file("cavity.json");
+  std::string error;
+  ASSERT_TRUE(prt::writeGltfFile(doc, in, &error)) << error;
+  const RunResult run1 = run(kExe + " bake " + quote(in) + " -o " + quote(out) + " --bounces 3 --bands 2 -q");
+  ASSERT_EQ(run1.status, 0) << run1.output;
+  prt::BakeFiles f;
+  ASSERT_TRUE(prt::readBake(out, &f, &error)) << error;
+  EXPECT_EQ(f.channels, 3);
+  EXPECT_EQ(f.bounces, 3);
+  EXPECT_EQ(f.quantity, "interreflected-diffuse-transfer");
+  EXPECT_EQ(f.projection, prt::Projection::Standard);  // the default with --bounces
+  EXPECT_EQ(f.albedo.source, prt::AlbedoSource::Material);
+  for (int c = 0; c < 3; ++c) {
+    double sum = 0.0;
+    for (size_t v = 0; v < f.vertices; ++v) sum += f.coefficients[(v * 3 + size_t(c)) * 4];
+    const double rho = (linear(a[c]) + linear(b[c])) / 2.0, want = cavityT0(rho, 3);
+    EXPECT_NEAR(sum / double(f.vertices), want, 0.02 * want) << "channel " << c;
+  }
+  // The manifest says what it holds.
+  const nlohmann::json j = nlohmann::json::parse(readAll(out));
+  EXPECT_EQ(j["bounces"], 3);
+  EXPECT_EQ(j["albedo"]["source"], "material");
+  EXPECT_EQ(j["channels"], 3);
+}
+
+TEST(Bounce, BadInputIsRefusedAndNothingIsWritten) {
+  TempDir dir;
+  // A texture that is not an image, on a MASK material (decoded for its cut-out) and for bounces.
+  for (const char* extra : {"", " --bounces 1"}) {
+    const std::string in = dir.file("bad.glb"), out = dir.file("bad.json");
+    std::string error;
+    ASSERT_TRUE(prt::writeGltfFile(cutoutDocument("this is not a PNG", true), in, &error)) << error;
+    const RunResult r = run(kExe + " bake " + quote(in) + " -o " + quote(out) + extra + " -q");
+    EXPECT_EQ(r.status, 1) << r.output;
+    EXPECT_NE(r.output.find("images[0]"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("not a PNG or JPEG"), std::string::npos) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
+  // Out-of-range and contradictory options: the command line (exit 2), nothing written.
+  const std::string in = dir.file("ok.glb"), out = dir.file("ok.json");
+  std::string error;
+  prt::GltfDocument doc;
+  doc.meshes = {{prt::uvSphere({0, 0, 0}, 1, 4, 8)}};
+  doc.nodes = {{"s", 0, {}, {}, {}, {}, {}}};
+  doc.scenes = {{0}};
+  ASSERT_TRUE(prt::writeGltfFile(doc, in, &error)) << error;
+  for (const char* opts : {"--bounces 17", "--bounces -1", "--bounces 2 --projection optimal", "--albedo-source constant",
+                           "--bounces 1 --albedo-constant 0.3", "--bounces 1 --albedo-source constant --albedo-constant 1.5"}) {
+    const RunResult r = run(kExe + " bake " + quote(in) + " -o " + quote(out) + " " + opts + " -q");
+    EXPECT_EQ(r.status, 2) << opts << ": " << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << opts;
+  }
+}
