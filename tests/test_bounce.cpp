@@ -76,6 +76,14 @@ TEST(Bounce, CavityGreyMatchesTheClosedForm) {
   }
 }
 
+TEST(Bounce, CavityUnderAMirroringNodeIsTheSame) {
+  // det W < 0: the mesh's counter-clockwise side is still its front (its inside), seen from the world.
+  prt::Scene scene = cavityScene(diffuse(0.8f, 0.8f, 0.8f), 16, 32);
+  scene.instances[0].world = prt::Mat4::scale(-1, 1, 1);
+  const prt::BakeResult r = bakeScene(scene, bounceSettings(2, 512));
+  EXPECT_NEAR(meanT0(r, 0), cavityT0(0.8, 2), 0.02 * cavityT0(0.8, 2));
+}
+
 TEST(Bounce, CavityColouredGivesThreeChannels) {
   const float rho[3] = {0.9f, 0.5f, 0.2f};
   const prt::Scene scene = cavityScene(diffuse(rho[0], rho[1], rho[2]));
@@ -326,4 +334,37 @@ TEST(Bounce, BadInputIsRefusedAndNothingIsWritten) {
     EXPECT_EQ(r.status, 2) << opts << ": " << r.output;
     EXPECT_FALSE(std::filesystem::exists(out)) << opts;
   }
+}
+
+TEST(Bounce, ShardsMergeToTheWholeBakeAndInfoAndCompareSayWhatItIs) {
+  // Every pass but the last covers the whole scene in each shard, so the merged buffer is the whole bake's,
+  // byte for byte.
+  TempDir dir;
+  const std::string in = std::string(PRTBAKE_ASSETS) + "/cornell_box.glb";
+  const std::string opts = " --bounces 2 --samples 64 -q";
+  auto r = run(kExe + " bake " + quote(in) + " -o " + quote(dir.file("whole.json")) + opts);
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::string shards;
+  for (int i = 0; i < 3; ++i) {
+    const std::string s = dir.file("s" + std::to_string(i) + ".json");
+    r = run(kExe + " bake " + quote(in) + " -o " + quote(s) + opts + " --shard " + std::to_string(i) + "/3");
+    ASSERT_EQ(r.status, 0) << r.output;
+    shards += " " + quote(s);
+  }
+  r = run(kExe + " merge " + quote(dir.file("merged.json")) + shards);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(readAll(dir.file("merged.bin")), readAll(dir.file("whole.bin")));
+  r = run(kExe + " compare " + quote(dir.file("whole.json")) + " " + quote(dir.file("merged.json")) + " --max-abs 0");
+  EXPECT_EQ(r.status, 0) << r.output;
+  r = run(kExe + " info " + quote(dir.file("merged.json")));
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("3 channel(s)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("interreflected-diffuse-transfer"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bounces:      2, albedo from material"), std::string::npos) << r.output;
+  // A shadowed bake is another quantity: not comparable.
+  r = run(kExe + " bake " + quote(in) + " -o " + quote(dir.file("direct.json")) + " --samples 64 --projection standard -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run(kExe + " compare " + quote(dir.file("whole.json")) + " " + quote(dir.file("direct.json")));
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("quantity"), std::string::npos) << r.output;
 }

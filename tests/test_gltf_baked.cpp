@@ -183,6 +183,8 @@ void checkBaked(const Baked& c) {
   EXPECT_EQ(conv.Get("samples").GetNumberAsInt(), bake.samples);
   EXPECT_EQ(conv.Get("projection").Get<std::string>(), prt::toString(bake.projection));
   EXPECT_EQ(conv.Get("frame").Get<std::string>(), prt::toString(bake.frame));
+  EXPECT_EQ(conv.Get("channels").GetNumberAsInt(), bake.channels);
+  EXPECT_EQ(conv.Get("quantity").Get<std::string>(), bake.quantity);
   EXPECT_EQ(conv.Get("basis").Get("phase").Get<std::string>(), "condon-shortley");
 
   // The output read back by prt's loader has the input's geometry (compressed inputs: decoded), instance
@@ -194,7 +196,8 @@ void checkBaked(const Baked& c) {
 
   // Every baked node has its own mesh; the attributes equal the manifest's buffer bit for bit.
   const int nc = bake.coefficientCount;
-  const auto attrs = prt::prtAttributes(nc);
+  const auto attrs = prt::prtAttributes(nc, bake.channels);
+  const size_t groups = (size_t(nc) + 3) / 4;  // attributes per channel
   std::map<int, int> meshOwner;
   std::map<std::pair<int, int>, int> seen;  // (node, primitive) -> instances so far: the GPU instance
   for (size_t k = 0; k < bake.instances.size(); ++k) {
@@ -259,9 +262,11 @@ void checkBaked(const Baked& c) {
       ASSERT_EQ(acc.count, r.vertexCount);
       const std::vector<std::string> el = elements(out, it->second);
       for (size_t v = 0; v < r.vertexCount; ++v)
-        ASSERT_EQ(std::memcmp(el[v].data(), &bake.coefficients[(r.firstVertex + v) * size_t(nc) + 4 * g],
-                              sizeof(float) * size_t(attrs[g].second)),
-                  0)
+        ASSERT_EQ(
+            std::memcmp(el[v].data(),
+                        &bake.coefficients[((r.firstVertex + v) * size_t(bake.channels) + g / groups) * size_t(nc) + 4 * (g % groups)],
+                        sizeof(float) * size_t(attrs[g].second)),
+            0)
             << attrs[g].first << " of vertex " << v << " of instance " << k;
     }
   }
@@ -309,6 +314,45 @@ TEST(BakedGltf, AttributeGroups) {
   EXPECT_EQ(prt::prtAttributes(6), (A{{"_PRT_SH0", 4}, {"_PRT_SH1", 2}}));
   EXPECT_EQ(prt::prtAttributes(7), (A{{"_PRT_SH0", 4}, {"_PRT_SH1", 3}}));
   EXPECT_EQ(prt::prtAttributes(64).size(), 16u);
+  EXPECT_EQ(prt::prtAttributes(9, 3), (A{{"_PRT_SH_R0", 4},
+                                         {"_PRT_SH_R1", 4},
+                                         {"_PRT_SH_R2", 1},
+                                         {"_PRT_SH_G0", 4},
+                                         {"_PRT_SH_G1", 4},
+                                         {"_PRT_SH_G2", 1},
+                                         {"_PRT_SH_B0", 4},
+                                         {"_PRT_SH_B1", 4},
+                                         {"_PRT_SH_B2", 1}}));
+}
+
+// Bounce bakes: RGB (the coloured walls of cornell_box) and grey (a constant albedo) transfer as one attribute
+// set per channel, validated, equal to the manifest's buffer; re-baked without bounces, the RGB sets go.
+TEST(BakedGltf, BounceBakesValidateWithOneAttributeSetPerChannel) {
+  testutil::TempDir dir;
+  const std::string in = kAssets + "/cornell_box.glb";
+  const Baked rgb{in, dir.file("rgb.json"), dir.file("rgb.glb")}, grey{in, dir.file("grey.json"), dir.file("grey.gltf")};
+  auto r = run(bakeCommand(rgb.input, rgb.manifest, rgb.gltf, 3) + " --bounces 2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run(bakeCommand(grey.input, grey.manifest, grey.gltf, 2) + " --bounces 1 --albedo-source constant --albedo-constant 0.6");
+  ASSERT_EQ(r.status, 0) << r.output;
+  validate({rgb.gltf, grey.gltf});
+  checkBaked(rgb);
+  checkBaked(grey);
+  prt::BakeFiles f;
+  std::string error;
+  ASSERT_TRUE(prt::readBake(rgb.manifest, &f, &error)) << error;
+  EXPECT_EQ(f.channels, 3);
+  ASSERT_TRUE(prt::readBake(grey.manifest, &f, &error)) << error;
+  EXPECT_EQ(f.channels, 1);
+  const Baked again{rgb.gltf, dir.file("again.json"), dir.file("again.glb")};
+  r = run(bakeCommand(again.input, again.manifest, again.gltf, 3));
+  ASSERT_EQ(r.status, 0) << r.output;
+  validate({again.gltf});
+  checkBaked(again);
+  tinygltf::Model out;
+  ASSERT_TRUE(loadModel(again.gltf, &out, &error)) << error;
+  for (const tinygltf::Mesh& mesh : out.meshes)
+    for (const tinygltf::Primitive& prim : mesh.primitives) EXPECT_FALSE(prim.attributes.count("_PRT_SH_R0"));
 }
 
 TEST(BakedGltf, BundledAssetsValidateAndMatchTheManifest) {

@@ -121,6 +121,29 @@ TEST(Render, UnoccludedPlaneUnderConstantSkyIsAlbedoTimesRadiance) {
   }
 }
 
+// An RGB bake (bounces off a coloured surface) is lit channel by channel: channel c of the transfer with
+// channel c of the light. The unoccluded plane's three channels are each the shadowed transfer; scaled by
+// (1, 2, 3), the image is a c_k k per channel k.
+TEST(Render, RgbTransferIsLitChannelByChannel) {
+  prt::Scene scene = planeScene();
+  prt::Material m;
+  m.baseColorFactor = {0.9f, 0.1f, 0.1f, 1.0f};
+  m.metallicFactor = 0.0f;
+  scene.materials.push_back(m);
+  scene.primitives[0].material = 0;
+  prt::BakeSettings bs;
+  bs.samples = 256;
+  bs.projection = prt::Projection::Standard;
+  bs.bounces = 1;
+  prt::BakeFiles bake = bakeOf(scene, bs);
+  ASSERT_EQ(bake.channels, 3);
+  for (size_t i = 0; i < bake.coefficients.size(); ++i) bake.coefficients[i] *= float(1 + (i / 9) % 3);
+  const prt::ShLight light = constantLight(3, 0.5, 1.0, 2.0);
+  const prt::Image img = renderOf(scene, bake, &light, lookingDownAtThePlane());
+  const double c[3] = {0.5, 1.0, 2.0};
+  for (size_t i = 0; i < img.pixels.size(); ++i) ASSERT_NEAR(img.pixels[i], 0.5 * c[i % 3] * double(1 + i % 3), 1e-4) << i;
+}
+
 // The lighting's orientation: an up-facing unoccluded plane of albedo a under radiance c from above the
 // horizon only gives a c, and under the same from below 0, at 3 bands exactly (not only in the limit).
 // Both functions are zonal about +Y: the sky's Legendre coefficients are A_l = c (1/2, +-3/4, 0) (+ above,

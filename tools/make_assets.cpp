@@ -71,6 +71,45 @@ prt::GltfDocument instanced() {
   return d;
 }
 
+// A Cornell-box-like room open at +z: a red wall (-x), a green wall (+x), white floor, ceiling and back wall,
+// and two white blocks, all diffuse (metallicFactor 0): colour bleeding with --bounces.
+prt::GltfDocument cornellBox() {
+  prt::GltfDocument d;
+  auto material = [&](const char* name, double r, double g, double b) {
+    prt::GltfMaterialData m;
+    m.name = name;
+    m.baseColorFactor = {r, g, b, 1.0};
+    m.metallicFactor = 0.0;
+    d.materials.push_back(m);
+    return int(d.materials.size() - 1);
+  };
+  const int white = material("white", 0.73, 0.73, 0.73), red = material("red", 0.65, 0.05, 0.05),
+            green = material("green", 0.12, 0.45, 0.15);
+  auto wall = [&](const char* name, prt::GltfPrimitiveData g, int mat) {
+    g.material = mat;
+    d.meshes.push_back({g});
+    d.nodes.push_back({name, int(d.meshes.size() - 1), {}, {}, {}, {}, {}});
+  };
+  const int n = 24;
+  wall("floor", prt::grid({-1, 0, 1}, {2, 0, 0}, {0, 0, -2}, n, n), white);
+  wall("ceiling", prt::grid({-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, n, n), white);
+  wall("back", prt::grid({-1, 0, -1}, {2, 0, 0}, {0, 2, 0}, n, n), white);
+  wall("left", prt::grid({-1, 0, 1}, {0, 0, -2}, {0, 2, 0}, n, n), red);
+  wall("right", prt::grid({1, 0, -1}, {0, 0, 2}, {0, 2, 0}, n, n), green);
+  prt::GltfPrimitiveData tall = prt::box({-0.3, 0, -0.3}, {0.3, 1.2, 0.3}, 6, false),
+                         low = prt::box({-0.3, 0, -0.3}, {0.3, 0.6, 0.3}, 4, false);
+  tall.material = low.material = white;
+  d.meshes.push_back({tall});
+  d.meshes.push_back({low});
+  const int m = int(d.meshes.size());
+  d.nodes.push_back({"tall block", m - 2, {}, {}, std::array<double, 3>{-0.35, 0, -0.3}, {}, quatAxisAngle(0, 1, 0, 20)});
+  d.nodes.push_back({"short block", m - 1, {}, {}, std::array<double, 3>{0.4, 0, 0.3}, {}, quatAxisAngle(0, 1, 0, -18)});
+  std::vector<int> roots;
+  for (size_t i = 0; i < d.nodes.size(); ++i) roots.push_back(int(i));
+  d.scenes.push_back(roots);
+  return d;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -81,7 +120,8 @@ int main(int argc, char** argv) {
   } scenes[] = {{"sphere_on_plane.glb", sphereOnPlane()},
                 {"box_room.glb", boxRoom()},
                 {"torus_knot.glb", torusKnot()},
-                {"instanced.gltf", instanced()}};
+                {"instanced.gltf", instanced()},
+                {"cornell_box.glb", cornellBox()}};
   for (const auto& s : scenes) {
     std::string error;
     const std::string path = dir + "/" + s.name;

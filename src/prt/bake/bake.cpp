@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <chrono>
 #include <cmath>
@@ -198,6 +199,11 @@ struct Baker::State {
   std::vector<std::vector<Vec3f>> inward;        // per primitive
   std::vector<std::vector<uint8_t>> onTriangle;  // per primitive: 1 for a vertex of one of its triangles
   std::vector<size_t> firstVertex;               // per instance, in the output
+  // Bounces only: per instance, whether its world matrix mirrors (det < 0: Embree's Ng faces the back);
+  // per primitive, its albedo when constant over it (no texture, no COLOR_0), else albedoVaries.
+  std::vector<uint8_t> mirrored;
+  std::vector<std::array<float, 3>> albedo;
+  std::vector<uint8_t> albedoVaries;
   // Coherent bakes only: vertex indices within their instance, group by group, and the groups with a vertex
   // in the shard. Otherwise every vertex of the shard is a group of its own, found from its index alone.
   std::vector<uint32_t> order;
@@ -529,6 +535,14 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
     st.sums = SumTree(std::move(rows), n, int(nc));
   }
   for (const Primitive& prim : scene.primitives) {
+    // The albedo of the bounces, once per primitive where it is constant (albedo.h).
+    const Material* m = prim.material >= 0 ? &scene.materials[size_t(prim.material)] : nullptr;
+    const bool varies = settings.albedo.source != AlbedoSource::Constant &&
+                        (!prim.colors.empty() || (m && (m->baseColorTexture.used() || m->metallicRoughnessTexture.used())));
+    std::array<float, 3> rho{0, 0, 0};
+    albedoAt(scene, settings.albedo, prim, SurfacePoint(), rho.data());
+    st.albedo.push_back(rho);
+    st.albedoVaries.push_back(varies ? 1 : 0);
     st.inward.push_back(inwardDirections(prim));
     std::vector<uint8_t> on(prim.positions.size(), 0);
     for (uint32_t v : prim.triangles) on[v] = 1;
@@ -539,6 +553,13 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
     const Instance& inst = scene.instances[i];
     const Primitive& prim = scene.primitives[inst.primitive];
     st.frames.push_back(frameTransforms(inst.world));
+    {
+      double a[3][3];
+      inst.world.linear(a);
+      const double det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+                         a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+      st.mirrored.push_back(det < 0 ? 1 : 0);
+    }
     st.diagonals.push_back(instanceBounds(scene, inst).diagonal());
     st.firstVertex.push_back(st.vertices);
     st.vertices += prim.positions.size();
@@ -586,7 +607,7 @@ namespace {
 // into out[(v - range.first) * nc ...]. Returns the number of unbakeable vertices of the shard; the observer
 // sees the shard's vertices.
 size_t directPass(const Baker::State& st, const VertexRange& range, bool world, float* out, BakeProgress* progress,
-                  const VisibilityObserver* observer) {
+                  const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits = nullptr) {
   const int nc = shCount(st.settings.bands);
   const size_t n = size_t(st.samples->count);
   std::atomic<size_t> unbakeable{0};
@@ -608,6 +629,11 @@ size_t directPass(const Baker::State& st, const VertexRange& range, bool world, 
       }
       const uint8_t* occ = &sc.occluded[i * n];
       projectVertex(st, setups[i], occ, sc.bits, sc.work, dst, world);
+      if (occludedBits) {  // by slot, for the bounce passes (the complement of the visible bits)
+        uint64_t* w = occludedBits->data() + (gv - range.first) * ((n + 63) / 64);
+        for (size_t k = 0; k < n; ++k)
+          if (occ[k]) w[k >> 6] |= uint64_t(1) << (k & 63);
+      }
       if (observer && inShard) {
         sc.bySample.resize(n);
         for (size_t k = 0; k < n; ++k) sc.bySample[k] = occ[st.positions[k]];
@@ -620,27 +646,23 @@ size_t directPass(const Baker::State& st, const VertexRange& range, bool world, 
   return unbakeable;
 }
 
-// Whether a ray in world direction d meets the front of triangle t of instance j (bake.h, which side): the
-// triangle's counter-clockwise normal in mesh coordinates, taken to world by the normal matrix, faces -d.
-bool frontHit(const Baker::State& st, int j, unsigned t, const float d[3]) {
-  const Primitive& prim = st.scene->primitives[size_t(st.scene->instances[size_t(j)].primitive)];
-  const uint32_t* tri = &prim.triangles[size_t(t) * 3];
-  const Vec3d p0(prim.positions[tri[0]]), p1(prim.positions[tri[1]]), p2(prim.positions[tri[2]]);
-  const Vec3d nm = glm::cross(p1 - p0, p2 - p0);
-  const FrameTransforms& ft = st.frames[size_t(j)];
-  double dot = 0.0;
-  for (int i = 0; i < 3; ++i) dot += (ft.normal[i][0] * nm[0] + ft.normal[i][1] * nm[1] + ft.normal[i][2] * nm[2]) * d[i];
-  return dot < 0.0;
+// Whether a ray in world direction d meets the front of the hit triangle (bake.h, which side). The front
+// is the side of the counter-clockwise normal in mesh coordinates; taken to world by the normal matrix it
+// is sign(det W) times the cross product of the world-space edges, Embree's Ng.
+bool frontHit(const Baker::State& st, const Tracer::Hit& h, const float d[3]) {
+  const double dot = double(h.ng[0]) * d[0] + double(h.ng[1]) * d[1] + double(h.ng[2]) * d[2];
+  return st.mirrored[size_t(h.instance)] ? dot > 0.0 : dot < 0.0;
 }
 
 // One interreflection pass (bake.h, Interreflection) over `range`: next[(v - range.first)] from prev (every
-// vertex of the scene, prevChannels x nc each, world frame), channels x nc each.
-void bouncePass(const Baker::State& st, const VertexRange& range, const std::vector<float>& prev, int prevChannels, int channels,
-                float* next, BakeProgress* progress) {
+// vertex of the scene, prevChannels x nc each, world frame), channels x nc each. Only the rays the direct
+// pass found occluded (occludedBits, by slot, every vertex) are traced again: the others escape.
+void bouncePass(const Baker::State& st, const VertexRange& range, const std::vector<uint64_t>& occludedBits, const std::vector<float>& prev,
+                int prevChannels, int channels, float* next, BakeProgress* progress) {
   const int nc = shCount(st.settings.bands);
-  const size_t n = size_t(st.samples->count);
+  const size_t n = size_t(st.samples->count), words = (n + 63) / 64;
   const size_t prevStride = size_t(prevChannels) * nc, stride = size_t(channels) * nc;
-  const float* dirs = st.traceOrder.directions;
+  const TraceOrder& to = st.traceOrder;
   forEachGroup(st, range, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
     for (uint32_t i = 0; i < g.count; ++i) {
       if (!setups[i].inRange) continue;
@@ -650,44 +672,50 @@ void bouncePass(const Baker::State& st, const VertexRange& range, const std::vec
       std::fill(dst, dst + stride, 0.0f);
       if (progress) progress->raysDone += n;
       if (!vs.valid) continue;
+      const uint64_t* occ = &occludedBits[gv * words];
       sc.hitRays.resize(n);
-      sc.hits.resize(n);
+      size_t m = 0;
       for (size_t k = 0; k < n; ++k) {
-        Ray& r = sc.hitRays[k];
-        const float* d = dirs + 3 * k;
-        r = Ray{vs.org[0],
-                vs.org[1],
-                vs.org[2],
-                0.0f,
-                vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
-                vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2],
-                vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2],
-                0.0f,
-                std::numeric_limits<float>::infinity(),
-                0xffffffffu,
-                unsigned(k),
-                0};
+        if (!((occ[to.slot[k] >> 6] >> (to.slot[k] & 63)) & 1)) continue;
+        const float* d = to.directions + 3 * k;
+        sc.hitRays[m++] = Ray{vs.org[0],
+                              vs.org[1],
+                              vs.org[2],
+                              0.0f,
+                              vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
+                              vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2],
+                              vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2],
+                              0.0f,
+                              std::numeric_limits<float>::infinity(),
+                              0xffffffffu,
+                              unsigned(k),
+                              0};
       }
-      st.tracer->intersect(sc.hitRays.data(), n, sc.hits.data());
+      sc.hits.resize(m);
+      st.tracer->intersect(sc.hitRays.data(), m, sc.hits.data());
       double acc[3 * kMaxCoefficients] = {};
-      for (size_t k = 0; k < n; ++k) {
+      for (size_t k = 0; k < m; ++k) {
         const Tracer::Hit& h = sc.hits[k];
         if (h.instance < 0 || !st.frames[size_t(h.instance)].invertible) continue;
-        const Ray& r = sc.hitRays[k];
-        const float d[3] = {r.dirX, r.dirY, r.dirZ};
-        if (!frontHit(st, h.instance, h.triangle, d)) continue;
-        const Primitive& prim = st.scene->primitives[size_t(st.scene->instances[size_t(h.instance)].primitive)];
-        float rho[3];
-        albedoAt(*st.scene, st.settings.albedo, prim, surfacePoint(prim, h.triangle, h.u, h.v), rho);
+        const float d[3] = {sc.hitRays[k].dirX, sc.hitRays[k].dirY, sc.hitRays[k].dirZ};
+        if (!frontHit(st, h, d)) continue;
+        const int pi = st.scene->instances[size_t(h.instance)].primitive;
+        const Primitive& prim = st.scene->primitives[size_t(pi)];
+        float rho[3] = {st.albedo[size_t(pi)][0], st.albedo[size_t(pi)][1], st.albedo[size_t(pi)][2]};
+        if (st.albedoVaries[size_t(pi)]) albedoAt(*st.scene, st.settings.albedo, prim, surfacePoint(prim, h.triangle, h.u, h.v), rho);
         const uint32_t* tri = &prim.triangles[size_t(h.triangle) * 3];
         const double w[3] = {1.0 - double(h.u) - double(h.v), h.u, h.v};
-        for (int c = 0; c < channels; ++c) {
-          const int pc = prevChannels == 1 ? 0 : c;
-          double* a = acc + size_t(c) * nc;
-          for (int corner = 0; corner < 3; ++corner) {
-            const float* q = &prev[(st.firstVertex[size_t(h.instance)] + tri[corner]) * prevStride + size_t(pc) * nc];
-            const double s = w[corner] * rho[c];
-            for (int x = 0; x < nc; ++x) a[x] += s * q[x];
+        const size_t first = st.firstVertex[size_t(h.instance)];
+        // The previous pass at the hit, per channel (one shared channel: interpolated once), times rho.
+        for (int pc = 0; pc < prevChannels; ++pc) {
+          double at[kMaxCoefficients];
+          const float* q0 = &prev[(first + tri[0]) * prevStride + size_t(pc) * nc];
+          const float* q1 = &prev[(first + tri[1]) * prevStride + size_t(pc) * nc];
+          const float* q2 = &prev[(first + tri[2]) * prevStride + size_t(pc) * nc];
+          for (int x = 0; x < nc; ++x) at[x] = w[0] * q0[x] + w[1] * q1[x] + w[2] * q2[x];
+          for (int c = prevChannels == 1 ? 0 : pc; c < (prevChannels == 1 ? channels : pc + 1); ++c) {
+            double* a = acc + size_t(c) * nc;
+            for (int x = 0; x < nc; ++x) a[x] += rho[c] * at[x];
           }
         }
       }
@@ -712,8 +740,9 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
   if (progress)
     progress->raysTotal = uint64_t(st.vertices) * st.settings.samples * uint64_t(bounces) + uint64_t(st.range.count) * st.settings.samples;
   std::vector<float> prev(st.vertices * nc), next;
+  std::vector<uint64_t> occluded(st.vertices * ((size_t(st.samples->count) + 63) / 64), 0);
   if (progress) progress->pass = 0;
-  result->unbakeableVertices = directPass(st, all, true, prev.data(), progress, observer);
+  result->unbakeableVertices = directPass(st, all, true, prev.data(), progress, observer, &occluded);
   std::vector<float> total(st.range.count * stride);
   for (size_t v = 0; v < st.range.count; ++v)
     for (int c = 0; c < channels; ++c) std::copy_n(&prev[(st.range.first + v) * nc], nc, &total[v * stride + size_t(c) * nc]);
@@ -722,7 +751,7 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
     if (progress) progress->pass = k;
     const VertexRange range = k == bounces ? st.range : all;
     next.assign(range.count * stride, 0.0f);
-    bouncePass(st, range, prev, prevChannels, channels, next.data(), progress);
+    bouncePass(st, range, occluded, prev, prevChannels, channels, next.data(), progress);
     for (size_t v = 0; v < st.range.count; ++v)
       for (size_t x = 0; x < stride; ++x) total[v * stride + x] += next[(st.range.first + v - range.first) * stride + x];
     if (k < bounces) prev.swap(next);

@@ -185,6 +185,9 @@ void Tracer::intersect(const Ray* rays, size_t count, Hit* hits) const {
       h.u = rh[j].hit.u;
       h.v = rh[j].hit.v;
       h.t = rh[j].ray.tfar;
+      h.ng[0] = rh[j].hit.Ng_x;
+      h.ng[1] = rh[j].hit.Ng_y;
+      h.ng[2] = rh[j].hit.Ng_z;
     }
   }
 }

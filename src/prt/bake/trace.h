@@ -50,10 +50,13 @@ class Tracer {
   // Closest hit of one ray in [tnear, tfar] (primary rays of the preview renderer); thread-safe.
   // instance: index into Scene::instances, -1 on a miss; triangle: index into that primitive's triangles
   // (3 indices each); (u, v): barycentrics, the hit point is (1 - u - v) p0 + u p1 + v p2; t: ray distance.
+  // ng: the unnormalised geometric normal in world space, (p1 - p0) x (p2 - p0) of the world-space
+  // positions (Embree's Ng; filled by the stream version of intersect).
   struct Hit {
     int instance = -1;
     unsigned triangle = 0;
     float u = 0.0f, v = 0.0f, t = 0.0f;
+    float ng[3] = {0, 0, 0};
   };
   Hit intersect(const Ray& ray) const;
   // Closest hits of a stream of rays (the interreflection passes, bounce.h): hits[i] for rays[i]; thread-safe.
