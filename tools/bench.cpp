@@ -1,6 +1,6 @@
 // prtbake-bench: how fast the bake is against Embree's own speed, on the same rays, in one run.
 //
-//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality] [--coherence] [--memory]
+//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality] [--coherence] [--memory] [--bounces]
 //
 // For each scene, thread count (1 and all cores) and sample count (256, 1024) it times, after the same
 // preparation (BVH build, tables):
@@ -26,6 +26,7 @@
 // geometry (its memory monitor) and the output buffer, with how much of it is code pages; then the peak of
 // a second bake in that process, which is the bake's data alone (memoryChild). --memory prints only the
 // memory figures.
+// After them (or alone with --bounces): the bounce rows (timeBounces) of the bunny, box_room and cornell_box.
 // --quality prints the bunny's RMS coefficient error against a 65,536-ray reference for the Sobol and the
 // independent random sampler.
 // --coherence (instead of the timing matrix) bounds what coherence across vertices (neighbouring origins,
@@ -123,7 +124,18 @@ long statusKb(const char* field) {
 struct MemoryParts {
   size_t scene = 0, bvh = 0, out = 0;
 };
-bool bakeOnce(const std::string& name, int samples, MemoryParts* parts) {
+// The settings of a bounce row (timeBounces): the standard projection, the materials' albedo where the scene
+// has materials, else a constant 0.5 (the PLY bunny has none).
+prt::BakeSettings bounceSettings(const prt::Scene& scene, int samples, int bounces) {
+  prt::BakeSettings s;
+  s.samples = samples;
+  s.projection = prt::Projection::Standard;
+  s.bounces = bounces;
+  if (scene.materials.empty()) s.albedo = {prt::AlbedoSource::Constant, 0.5};
+  return s;
+}
+
+bool bakeOnce(const std::string& name, int samples, MemoryParts* parts, int bounces = -1) {
   std::string error;
   prt::Scene scene;
   if (!loadScene(name, &scene, &error)) {
@@ -132,6 +144,7 @@ bool bakeOnce(const std::string& name, int samples, MemoryParts* parts) {
   }
   prt::BakeSettings s;
   s.samples = samples;
+  if (bounces >= 0) s = bounceSettings(scene, samples, bounces);
   prt::BakeResult r;
   if (!prt::bake(scene, s, &r, &error)) return false;
   const std::string out = "/tmp/prtbake-bench-" + std::to_string(::getpid()) + ".json";
@@ -148,11 +161,11 @@ bool bakeOnce(const std::string& name, int samples, MemoryParts* parts) {
 // touched); and the peak of the second bake over its start, after the first bake's memory was returned
 // (malloc_trim) and VmHWM reset (/proc/self/clear_refs): the code is then resident and the worker threads
 // exist, so this is the bake's data alone. -1 if the reset is not available.
-int memoryChild(const std::string& name, int samples) {
+int memoryChild(const std::string& name, int samples, int bounces) {
   mallopt(M_ARENA_MAX, 1);  // one malloc arena for all threads, so that malloc_trim returns what was freed
   const long startKb = statusKb("VmRSS"), startFileKb = statusKb("RssFile");
   MemoryParts parts;
-  if (!bakeOnce(name, samples, &parts)) return 1;
+  if (!bakeOnce(name, samples, &parts, bounces)) return 1;
   const long hwmKb = statusKb("VmHWM"), fileKb = statusKb("RssFile") - startFileKb;
   malloc_trim(0);
   long dataKb = -1;
@@ -163,7 +176,7 @@ int memoryChild(const std::string& name, int samples) {
   }
   if (dataKb == 0) {
     const long baseKb = statusKb("VmRSS");
-    if (!bakeOnce(name, samples, &parts)) return 1;
+    if (!bakeOnce(name, samples, &parts, bounces)) return 1;
     dataKb = statusKb("VmHWM") - baseKb;
   }
   std::printf("%zu %zu %zu %ld %ld %ld %ld\n", parts.scene, parts.bvh, parts.out, startKb, hwmKb, fileKb, dataKb);
@@ -177,15 +190,15 @@ struct MemoryFigures {
   double sum() const { return double(parts.scene + parts.bvh + parts.out); }
 };
 
-bool memoryChildRun(const char* self, const std::string& name, int samples, MemoryFigures* m) {
+bool memoryChildRun(const char* self, const std::string& name, int samples, MemoryFigures* m, int bounces = -1) {
   int fds[2];
   if (pipe(fds) != 0) return false;
   pid_t pid = fork();
   if (pid == 0) {
     dup2(fds[1], 1);
     close(fds[0]);
-    const std::string sm = std::to_string(samples);
-    execl(self, self, "--memory-child", name.c_str(), sm.c_str(), static_cast<char*>(nullptr));
+    const std::string sm = std::to_string(samples), bm = std::to_string(bounces);
+    execl(self, self, "--memory-child", name.c_str(), sm.c_str(), bm.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
   close(fds[1]);
@@ -609,13 +622,55 @@ void coherenceBound(const std::string& name, int samples) {
 
 }  // namespace
 
+// Bounce rows: the bake with 0, 1 and 3 bounces (bounceSettings; all threads; 1024 samples, --quick 256),
+// best of `repeats` interleaved runs: seconds, the bake's rays (vertices x samples x passes, as its stats
+// count them; a bounce re-traces only the rays the direct pass found occluded, as closest hits) per second,
+// what a bounce adds over the 0-bounce bake relative to it
+// (the target: at most 1), and the peak memory of each (a child process, as measureMemory) against
+// the 0-bounce bake's plus the output's growth.
+void timeBounces(const char* self, const std::string& name, bool quick, int repeats) {
+  prt::Scene scene;
+  if (!loadForBench(name, &scene)) return;
+  const int samples = quick ? 256 : 1024;
+  const int counts[3] = {0, 1, 3};
+  double best[3] = {1e300, 1e300, 1e300};
+  prt::BakeResult r[3];
+  for (int rep = 0; rep < repeats; ++rep)
+    for (int b = 0; b < 3; ++b) {
+      std::string error;
+      const double t0 = now();
+      if (!prt::bake(scene, bounceSettings(scene, samples, counts[b]), &r[b], &error)) {
+        std::printf("  bounces: %s\n", error.c_str());
+        return;
+      }
+      best[b] = std::min(best[b], now() - t0);
+    }
+  const prt::BakeSettings s1 = bounceSettings(scene, samples, 1);
+  std::printf("  bounces (%d samples, all threads, best of %d, albedo %s, %d channel(s)):\n", samples, repeats, prt::toString(s1.albedo.source),
+              r[1].channels);
+  MemoryFigures m0;
+  const bool mem0 = memoryChildRun(self, name, samples, &m0, 0);
+  for (int b = 0; b < 3; ++b) {
+    MemoryFigures m;
+    const bool mem = memoryChildRun(self, name, samples, &m, counts[b]);
+    const double perBounce = counts[b] ? (best[b] - best[0]) / counts[b] / best[0] : 0.0;
+    std::printf("    %d bounce(s): %8.3f s %8.2f Mrays/s", counts[b], best[b], double(r[b].rays) / best[b] * 1e-6);
+    if (counts[b]) std::printf("  %.2f x the 0-bounce bake per bounce", perBounce);
+    if (mem && mem0)
+      std::printf("  peak %.2f MiB (%.2f x the 0-bounce bake's %.2f + output growth %.2f)", m.peak() / 1048576.0,
+                  m.peak() / (m0.peak() + double(m.parts.out) - double(m0.parts.out)), m0.peak() / 1048576.0,
+                  (double(m.parts.out) - double(m0.parts.out)) / 1048576.0);
+    std::printf("\n");
+  }
+}
+
 int main(int argc, char** argv) {
-  bool quick = false, doQuality = false, doCoherence = false, memoryOnly = false;
+  bool quick = false, doQuality = false, doCoherence = false, memoryOnly = false, bouncesOnly = false;
   std::vector<std::string> scenes = {"sphere_on_plane", "box_room", "torus_knot", "instanced", "bunny", "large"};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--noop") return 0;
-    if (a == "--memory-child" && i + 2 < argc) return memoryChild(argv[i + 1], std::atoi(argv[i + 2]));
+    if (a == "--memory-child" && i + 3 < argc) return memoryChild(argv[i + 1], std::atoi(argv[i + 2]), std::atoi(argv[i + 3]));
     if (a == "--quick")
       quick = true;
     else if (a == "--quality")
@@ -624,6 +679,8 @@ int main(int argc, char** argv) {
       doCoherence = true;
     else if (a == "--memory")
       memoryOnly = true;
+    else if (a == "--bounces")
+      bouncesOnly = true;
     else if (a == "--scenes" && i + 1 < argc) {
       scenes.clear();
       std::string list = argv[++i];
@@ -633,7 +690,7 @@ int main(int argc, char** argv) {
         p = q == std::string::npos ? q : q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: prtbake-bench [--quick] [--quality] [--coherence] [--memory] [--scenes a,b,...]\n");
+      std::fprintf(stderr, "usage: prtbake-bench [--quick] [--quality] [--coherence] [--memory] [--bounces] [--scenes a,b,...]\n");
       return 2;
     }
   }
@@ -641,6 +698,13 @@ int main(int argc, char** argv) {
   if (doCoherence) {
     for (const std::string& s : scenes)
       for (int samples : quick ? std::vector<int>{64} : std::vector<int>{64, 256, 1024}) coherenceBound(s, samples);
+    return 0;
+  }
+  if (bouncesOnly) {
+    for (const std::string& s : scenes) {
+      std::printf("%s\n", s.c_str());
+      timeBounces(argv[0], s, quick, quick ? 1 : 3);
+    }
     return 0;
   }
   if (memoryOnly) {
@@ -669,6 +733,16 @@ int main(int argc, char** argv) {
     measureMemory(argv[0], s, quick ? 256 : 1024, s == "large" ? 1 : 5);
   }
   area.removeAll();
+  // The interreflection passes on the bunny and the bundled Cornell box (or the scenes asked for).
+  for (const std::string& s : scenes)
+    if (s == "bunny" || s == "box_room" || scenes.size() == 1) {
+      std::printf("%s\n", s.c_str());
+      timeBounces(argv[0], s, quick, quick ? 1 : 3);
+    }
+  if (std::find(scenes.begin(), scenes.end(), "cornell_box") == scenes.end() && scenes.size() > 1) {
+    std::printf("cornell_box\n");
+    timeBounces(argv[0], "cornell_box", quick, quick ? 1 : 3);
+  }
 
   if (doQuality) quality();
   return 0;
