@@ -349,6 +349,8 @@ TEST(Goldens, FreshBakesMatchTheGoldens) {
     o.settings.sampler = golden.sampler;
     o.settings.coherent = golden.coherent;
     o.settings.regularization = golden.regularization;
+    o.settings.bounces = golden.bounces;
+    o.settings.albedo = golden.albedo;
     const auto r = prt::runBakePipeline(o);
     ASSERT_TRUE(r.ok) << r.error;
     // The project's own samples are clean: nothing to warn about (the sphere had two unused pole vertices).

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README's images in assets/readme/: preview renders of the bundled scenes and of real models from
+# Regenerates the README's images in assets/readme/: preview renders of the bundled scenes (bounces too) and of real models from
 # ../shared/gltf-samples, and the error-vs-bands plot. Needs a Release build in build/ and oiiotool
 # (openimageio-tools) for the mosaics.
 set -euo pipefail
@@ -41,6 +41,15 @@ oiiotool "$T/box-s.png" "$T/box-a.png" "$T/knot-s.png" "$T/knot-a.png" --mosaic 
 render_pair helmet "$SAMPLES/DamagedHelmet/glTF-Binary/DamagedHelmet.glb" --albedo 0.8
 render_pair spheres "$SAMPLES/MetalRoughSpheresNoTextures/glTF/MetalRoughSpheresNoTextures.gltf"
 oiiotool "$T/helmet-s.png" "$T/helmet-a.png" "$T/spheres-s.png" "$T/spheres-a.png" --mosaic 4x1 -o "$DOCS/samples.png"
+
+# Interreflection: cornell_box with 0 and 3 bounces under the same sky, looking in through the open side.
+C="$ROOT/assets/cornell_box.glb"
+CAM="--look-at 0 1 4.2 0 1 0 --fov 45"
+"$B" bake "$C" -o "$T/cb0.json" --projection standard -q
+"$B" bake "$C" -o "$T/cb3.json" --bounces 3 -q
+"$B" render "$T/cb0.json" --scene "$C" --light "$T/light.json" $R $CAM -o "$T/cb0.png"
+"$B" render "$T/cb3.json" --scene "$C" --light "$T/light.json" $R $CAM -o "$T/cb3.png"
+oiiotool "$T/cb0.png" "$T/cb3.png" --mosaic 2x1 -o "$DOCS/bounces.png"
 
 [ "${PLOT:-1}" = 1 ] && "$ROOT/build/prtbake-error-plot" -o "$DOCS/error_vs_bands.png" --samples 1024 "$ROOT/assets/sphere_on_plane.glb" \
   "$ROOT/assets/box_room.glb" "$ROOT/assets/torus_knot.glb" "$ROOT/assets/instanced.gltf"

@@ -36,9 +36,11 @@ for asset in "$ROOT"/assets/*.glb "$ROOT"/assets/*.gltf; do
   golden "$(basename "${asset%.*}")" "$asset" "${SETTINGS[@]}"
 done
 # Variants: the other settings (standard projection, world frame, random sampler, another seed and origin
-# offset; coherent rays with the regularised optimal projection at 5 bands), each on one asset, as
+# offset; coherent rays with the regularised optimal projection at 5 bands; bounces), each on one asset, as
 # NAME.VARIANT.json. The test rereads their settings from the manifests as well.
 golden box_room.standard-world-random "$ROOT/assets/box_room.glb" --bands 4 --samples 64 --projection standard --frame world \
   --sampler random --seed 5 --origin-offset 0.0002
 golden instanced.coherent-regularised "$ROOT/assets/instanced.gltf" --bands 5 --samples 32 --coherent --regularization 0.01 --seed 11
+# Interreflection: RGB transfer (the coloured walls), 2 bounces.
+golden cornell_box.bounces "$ROOT/assets/cornell_box.glb" --bands 2 --samples 64 --bounces 2 --seed 3
 du -ch "$GOLDENS"/* | tail -n 1
