@@ -261,6 +261,17 @@ TEST(Bounce, CutOutSheetLetsTheSkyThroughItsTransparentHalf) {
     else
       EXPECT_LT(fraction, 0.01);
   }
+  // BLEND is opaque (albedo.h): the sheet blocks the sky like an OPAQUE one.
+  prt::GltfDocument blend = cutoutDocument(png, false);
+  blend.materials[0].alphaMode = "BLEND";
+  const std::string in = dir.file("blend.glb");
+  std::string error;
+  ASSERT_TRUE(prt::writeGltfFile(blend, in, &error)) << error;
+  prt::BakeSettings s;
+  s.projection = prt::Projection::Standard;
+  const prt::PipelineResult r = bakeFile(in, dir.file("blend.json"), s);
+  ASSERT_TRUE(r.ok) << r.error;
+  for (size_t v = 0; v < r.bake.instances[0].vertexCount; ++v) EXPECT_LT(r.bake.coefficients[v * 9] / kT0, 0.01);
 }
 
 TEST(Bounce, TexturedCavityThroughTheLoaderDecodesSrgb) {
@@ -367,4 +378,104 @@ TEST(Bounce, ShardsMergeToTheWholeBakeAndInfoAndCompareSayWhatItIs) {
   r = run(kExe + " compare " + quote(dir.file("whole.json")) + " " + quote(dir.file("direct.json")));
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("quantity"), std::string::npos) << r.output;
+}
+
+TEST(Texture, BilinearLookupAndWrapModes) {
+  // 2 x 2 texels, R = 0, 1 / 2, 3 (row 0 on top), texel centres at 1/4 and 3/4.
+  prt::TextureImage img;
+  img.width = img.height = 2;
+  img.rgba = {0, 0, 0, 1, 1, 0, 0, 1, 2, 0, 0, 1, 3, 0, 0, 1};
+  float out[4];
+  auto r = [&](prt::Wrap w, float u, float v) {
+    prt::sampleTexture(img, w, w, u, v, out);
+    return out[0];
+  };
+  for (prt::Wrap w : {prt::Wrap::Repeat, prt::Wrap::ClampToEdge, prt::Wrap::MirroredRepeat}) {
+    EXPECT_FLOAT_EQ(r(w, 0.25f, 0.25f), 0.0f);
+    EXPECT_FLOAT_EQ(r(w, 0.75f, 0.25f), 1.0f);
+    EXPECT_FLOAT_EQ(r(w, 0.25f, 0.75f), 2.0f);
+    EXPECT_FLOAT_EQ(r(w, 0.5f, 0.5f), 1.5f);  // the mean of the four
+    EXPECT_FLOAT_EQ(out[3], 1.0f);
+  }
+  EXPECT_FLOAT_EQ(r(prt::Wrap::Repeat, 0.0f, 0.25f), 0.5f);  // between texel 1 (wrapped) and texel 0
+  EXPECT_FLOAT_EQ(r(prt::Wrap::Repeat, 1.25f, 2.25f), 0.0f);
+  EXPECT_FLOAT_EQ(r(prt::Wrap::ClampToEdge, 0.0f, 0.25f), 0.0f);
+  EXPECT_FLOAT_EQ(r(prt::Wrap::ClampToEdge, -3.0f, 5.0f), 2.0f);
+  EXPECT_FLOAT_EQ(r(prt::Wrap::MirroredRepeat, 0.0f, 0.25f), 0.0f);   // the mirror repeats the edge texel
+  EXPECT_FLOAT_EQ(r(prt::Wrap::MirroredRepeat, 1.25f, 0.25f), 1.0f);  // 1.25 mirrors to 0.75
+  EXPECT_FLOAT_EQ(r(prt::Wrap::MirroredRepeat, -0.25f, 0.25f), 0.0f);
+  EXPECT_NEAR(prt::srgbToLinear(0.5), 0.21404, 1e-5);
+  EXPECT_EQ(prt::srgbToLinear(0.0), 0.0);
+  EXPECT_DOUBLE_EQ(prt::srgbToLinear(1.0), 1.0);
+}
+
+TEST(Texture, LoaderReadsTransformsColoursAndMetallicAsARendererWould) {
+  // One triangle with TEXCOORD_0 and COLOR_0; base colour texture under KHR_texture_transform (offset,
+  // rotation, scale, texCoord), a metallic-roughness texture; the albedo at a vertex is
+  // factor x texture(transformed uv) x COLOR_0 x (1 - metallicFactor x metallic texture's blue).
+  TempDir dir;
+  const std::string base = pngBytes(2, 1, {1, 1, 1, 1, 0.5f, 0.5f, 0.5f, 1}, dir);
+  const std::string mr = pngBytes(1, 1, {0, 0, 0.5f, 1}, dir);  // blue 128/255
+  prt::GltfDocument doc;
+  prt::GltfPrimitiveData d;
+  d.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  d.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
+  d.indices = {0, 1, 2};
+  d.texcoords = {{0.25f, 0.5f}, {0.75f, 0.5f}, {0.25f, 0.5f}};
+  d.colors = {{1, 0.5f, 0.25f, 1}, {1, 1, 1, 1}, {1, 1, 1, 1}};
+  d.material = 0;
+  doc.meshes = {{d}};
+  doc.nodes = {{"t", 0, {}, {}, {}, {}, {}}};
+  doc.scenes = {{0}};
+  prt::GltfMaterialData m;
+  m.baseColorFactor = {0.8, 0.8, 0.8, 1};
+  m.metallicFactor = 0.5;
+  m.baseColorTexture = 0;
+  m.metallicRoughnessTexture = 1;
+  doc.materials = {m};
+  doc.images = {{base, "image/png", 33071, 33071}, {mr, "image/png", 10497, 10497}};
+  nlohmann::json j = nlohmann::json::parse(prt::gltfText(doc));
+  // u' = 2 cos(r) u - sin(r) v + 0.5, v' = 2 sin(r) u + cos(r) v at r = pi/2: u' = -v + 0.5, v' = 2u.
+  j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"]["KHR_texture_transform"] = {
+      {"offset", {0.5, 0.0}}, {"rotation", kPi / 2}, {"scale", {2.0, 1.0}}, {"texCoord", 0}};
+  j["extensionsUsed"] = {"KHR_texture_transform"};
+  const std::string in = dir.file("t.gltf");
+  writeAll(in, j.dump());
+  prt::Scene scene;
+  prt::LoadOptions lo;
+  lo.surfaces = prt::Surfaces::All;
+  std::string error;
+  ASSERT_TRUE(prt::loadGltf(in, lo, &scene, &error)) << error;
+  ASSERT_EQ(scene.materials.size(), 1u);
+  const prt::Material& mat = scene.materials[0];
+  const std::array<float, 6> want = {0.0f, -1.0f, 0.5f, 2.0f, 0.0f, 0.0f};
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(mat.baseColorTexture.transform[size_t(i)], want[size_t(i)], 1e-6) << i;
+  EXPECT_EQ(mat.baseColorTexture.wrapS, prt::Wrap::ClampToEdge);
+  ASSERT_TRUE(mat.metallicRoughnessTexture.used());
+  const prt::Primitive& prim = scene.primitives[0];
+  ASSERT_EQ(prim.colors.size(), 3u);
+  ASSERT_EQ(prim.texcoords[0].size(), 3u);
+  // Vertex 0: uv (0.25, 0.5) -> (0, 0.5): clamped, the left texel, white (sRGB 1 = linear 1).
+  float rgb[3];
+  const prt::AlbedoSettings material;
+  prt::albedoAt(scene, material, prim, prt::surfacePoint(prim, 0, 0, 0), rgb);
+  const double metallic = 0.5 * (128 / 255.0);
+  const double colour[3] = {1, 0.5, 0.25};
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(rgb[c], 0.8 * 1.0 * colour[c] * (1 - metallic), 1e-3) << c;
+  // Vertex 1: uv (0.75, 0.5) -> (0, 1.5): clamped to the left texel too; base-color ignores metallic.
+  prt::albedoAt(scene, {prt::AlbedoSource::BaseColor, 0.5}, prim, prt::surfacePoint(prim, 0, 1, 0), rgb);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(rgb[c], 0.8, 1e-3) << c;
+  // Without the transform the right texel (sRGB 128) would be read at vertex 1: linear, not 0.5.
+  j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"].erase("extensions");
+  writeAll(in, j.dump());
+  ASSERT_TRUE(prt::loadGltf(in, lo, &scene, &error)) << error;
+  prt::albedoAt(scene, {prt::AlbedoSource::BaseColor, 0.5}, scene.primitives[0], prt::surfacePoint(scene.primitives[0], 0, 1, 0), rgb);
+  EXPECT_NEAR(rgb[0], 0.8 * prt::srgbToLinear(128 / 255.0), 1e-3);
+  // Warnings: fully metallic materials and material-less primitives are named for the bounces.
+  scene.materials[0].metallicFactor = 1.0f;
+  scene.materials[0].metallicRoughnessTextureIndex = -1;
+  const std::vector<std::string> w = prt::albedoWarnings(scene, material);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("materials[0]"), std::string::npos) << w[0];
+  EXPECT_TRUE(prt::albedoWarnings(scene, {prt::AlbedoSource::BaseColor, 0.5}).empty());
 }

@@ -646,8 +646,8 @@ void timeBounces(const char* self, const std::string& name, bool quick, int repe
       best[b] = std::min(best[b], now() - t0);
     }
   const prt::BakeSettings s1 = bounceSettings(scene, samples, 1);
-  std::printf("  bounces (%d samples, all threads, best of %d, albedo %s, %d channel(s)):\n", samples, repeats, prt::toString(s1.albedo.source),
-              r[1].channels);
+  std::printf("  bounces (%d samples, all threads, best of %d, albedo %s, %d channel(s)):\n", samples, repeats,
+              prt::toString(s1.albedo.source), r[1].channels);
   MemoryFigures m0;
   const bool mem0 = memoryChildRun(self, name, samples, &m0, 0);
   for (int b = 0; b < 3; ++b) {

@@ -396,8 +396,9 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     const uint64_t passes = uint64_t(1 + out->bounces);
     if (out->vertices > UINT64_MAX / uint64_t(out->samples) / passes ||
         out->rays != uint64_t(out->vertices) * uint64_t(out->samples) * passes)
-      throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples x (1 + bounces) (" +
-                      std::to_string(out->vertices) + " x " + std::to_string(out->samples) + " x " + std::to_string(passes) + ")");
+      throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples" +
+                      (passes > 1 ? " x (1 + bounces)" : "") + " (" + std::to_string(out->vertices) + " x " + std::to_string(out->samples) +
+                      (passes > 1 ? " x " + std::to_string(passes) : "") + ")");
     out->seconds = nonNegative(stats, "stats", "seconds");
     if (stats.contains("unbakeableVertices")) out->unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
     if (out->unbakeableVertices > out->vertices) throwInputError("stats.unbakeableVertices is more than stats.vertices");
