@@ -18,7 +18,10 @@
 #include "prt/files/gltf_baked.h"
 #include "prt/gltf/gltf_loader.h"
 #include "prt/testing/gltf_writer.h"
+#include "prt/bake/engine_transfer.h"
 #include "prt/files/output.h"
+#include "prt/shade/light.h"
+#include "prt/shade/render.h"
 #include "test_util.h"
 
 using testutil::quote;
@@ -194,9 +197,18 @@ void checkBaked(const Baked& c) {
   ASSERT_EQ(outScene.instances.size(), inScene.instances.size());
   ASSERT_EQ(inScene.instances.size(), bake.instances.size());
 
-  // Every baked node has its own mesh; the attributes equal the manifest's buffer bit for bit.
+  // Every baked node has its own mesh; the attributes hold the engine's coefficients of the manifest's buffer
+  // (engine_transfer.h: the stored ones for a standard bake, A_n c for an optimal one) bit for bit, and the
+  // stored ones too when the file carries them (what they shade like: BakedGltf.AttributesShadeLike...).
   const int nc = bake.coefficientCount;
-  const auto attrs = prt::prtAttributes(nc, bake.channels);
+  auto attrs = prt::prtAttributes(nc, bake.channels);
+  std::vector<float> expected;
+  for (double x :
+       prt::engineCoefficients(inScene, bake.instances, bake.bands, bake.channels, bake.projection, bake.frame, bake.coefficients))
+    expected.push_back(float(x));
+  const size_t engineAttrs = attrs.size();
+  if (conv.Has("storedAttributes"))
+    for (const auto& a : prt::prtAttributes(nc, bake.channels, prt::kStoredPrefix)) attrs.push_back(a);
   const size_t groups = (size_t(nc) + 3) / 4;  // attributes per channel
   std::map<int, int> meshOwner;
   std::map<std::pair<int, int>, int> seen;  // (node, primitive) -> instances so far: the GPU instance
@@ -261,10 +273,11 @@ void checkBaked(const Baked& c) {
       EXPECT_EQ(tinygltf::GetNumComponentsInType(uint32_t(acc.type)), attrs[g].second);
       ASSERT_EQ(acc.count, r.vertexCount);
       const std::vector<std::string> el = elements(out, it->second);
+      const std::vector<float>& want = g < engineAttrs ? expected : bake.coefficients;
+      const size_t ga = g % engineAttrs;
       for (size_t v = 0; v < r.vertexCount; ++v)
         ASSERT_EQ(
-            std::memcmp(el[v].data(),
-                        &bake.coefficients[((r.firstVertex + v) * size_t(bake.channels) + g / groups) * size_t(nc) + 4 * (g % groups)],
+            std::memcmp(el[v].data(), &want[((r.firstVertex + v) * size_t(bake.channels) + ga / groups) * size_t(nc) + 4 * (ga % groups)],
                         sizeof(float) * size_t(attrs[g].second)),
             0)
             << attrs[g].first << " of vertex " << v << " of instance " << k;
@@ -864,4 +877,91 @@ TEST(BakedGltf, NewlyAcceptedInputsLoadBakeAndValidate) {
   // checkBaked reads with tinygltf, which refuses an index accessor without a bufferView (the spec allows it).
   for (const Baked& b : baked)
     if (b.input.find("sparse-indices-only") == std::string::npos) checkBaked(b);
+}
+
+namespace {
+// The bake as the baked glTF's attributes hold it: the manifest's bake with its coefficients replaced by the
+// attributes' values (prefix: the engine's or the stored set), found through each primitive's
+// extras.prtbake.instance.
+prt::BakeFiles bakeFromAttributes(const prt::BakeFiles& bake, const tinygltf::Model& m, const std::string& prefix) {
+  prt::BakeFiles f = bake;
+  const auto attrs = prt::prtAttributes(bake.coefficientCount, bake.channels, prefix);
+  const size_t nc = size_t(bake.coefficientCount), groups = (nc + 3) / 4;
+  std::fill(f.coefficients.begin(), f.coefficients.end(), std::nanf(""));
+  for (const tinygltf::Mesh& mesh : m.meshes)
+    for (const tinygltf::Primitive& prim : mesh.primitives) {
+      const tinygltf::Value& e = prim.extras.Get("prtbake");
+      if (!e.IsObject()) continue;
+      const prt::InstanceRange& r = bake.instances[size_t(e.Get("instance").GetNumberAsInt())];
+      for (size_t a = 0; a < attrs.size(); ++a) {
+        const std::vector<std::string> el = elements(m, prim.attributes.at(attrs[a].first));
+        for (size_t v = 0; v < r.vertexCount; ++v)
+          std::memcpy(&f.coefficients[((r.firstVertex + v) * size_t(bake.channels) + a / groups) * nc + 4 * (a % groups)], el[v].data(),
+                      sizeof(float) * size_t(attrs[a].second));
+      }
+    }
+  return f;
+}
+}  // namespace
+
+// The default baked glTF dotted with lighting is what `prtbake render` shows of the stored bake, for every
+// projection and frame: its attributes are standard coefficients in the bake's frame (an optimal bake's
+// A_n c), rendered as a standard bake. For the unregularised optimal projection they also equal an
+// independent standard bake of the same rays, up to rounding; --gltf-stored adds the stored coefficients.
+TEST(BakedGltf, AttributesShadeLikeTheRenderOfTheStoredBake) {
+  testutil::TempDir dir;
+  const std::string in = kAssets + "/instanced.gltf";  // two nodes, one non-uniformly scaled
+  prt::Scene scene;
+  std::string error;
+  ASSERT_TRUE(prt::loadGltf(in, prt::LoadOptions(), &scene, &error)) << error;
+  prt::SkySettings sky;
+  sky.width = 64;
+  sky.height = 32;
+  const prt::ShLight light = prt::projectEquirect(prt::makeSky(sky), 3);
+  prt::RenderSettings rs;
+  rs.width = 96;
+  rs.height = 72;
+  rs.supersampling = 1;
+  int k = 0;
+  for (const char* frame : {"mesh", "world"}) {
+    const std::string standard = dir.file(std::string("std-") + frame + ".json");
+    ASSERT_EQ(run(bakeCommand(in, standard, dir.file("std.glb"), 3) + " --projection standard --frame " + frame).status, 0);
+    prt::BakeFiles std;
+    ASSERT_TRUE(prt::readBake(standard, &std, &error)) << error;
+    for (const char* projection : {"--projection optimal", "--regularization 0.001", "--projection standard"}) {
+      SCOPED_TRACE(std::string(frame) + " " + projection);
+      const Baked c{in, dir.file(std::to_string(k) + ".json"), dir.file(std::to_string(k) + ".glb")};
+      ++k;
+      const auto r = run(bakeCommand(c.input, c.manifest, c.gltf, 3) + " " + projection + " --frame " + frame + " --gltf-stored");
+      ASSERT_EQ(r.status, 0) << r.output;
+      checkBaked(c);
+      prt::BakeFiles bake;
+      ASSERT_TRUE(prt::readBake(c.manifest, &bake, &error)) << error;
+      tinygltf::Model out;
+      ASSERT_TRUE(loadModel(c.gltf, &out, &error)) << error;
+      prt::BakeFiles engine = bakeFromAttributes(bake, out, "_PRT_SH");
+      engine.projection = prt::Projection::Standard;
+      engine.regularization = 0.0;
+      EXPECT_EQ(bakeFromAttributes(bake, out, prt::kStoredPrefix).coefficients, bake.coefficients);
+      prt::Image a, b;
+      ASSERT_TRUE(prt::render(scene, bake, &light, rs, nullptr, &a, &error)) << error;
+      ASSERT_TRUE(prt::render(scene, engine, &light, rs, nullptr, &b, &error)) << error;
+      double top = 0.0, diff = 0.0;
+      for (size_t i = 0; i < a.pixels.size(); ++i) {
+        top = std::max(top, double(a.pixels[i]));
+        diff = std::max(diff, double(std::abs(a.pixels[i] - b.pixels[i])));
+      }
+      EXPECT_LE(diff, 1e-5 * top);
+      if (std::string(projection) == "--projection optimal") {
+        double d = 0.0;
+        for (size_t i = 0; i < std.coefficients.size(); ++i)
+          d = std::max(d, double(std::abs(engine.coefficients[i] - std.coefficients[i])));
+        EXPECT_LT(d, 1e-4) << "A_n c against the standard bake of the same rays";
+      }
+    }
+  }
+  // --gltf-stored without --gltf is a command-line error.
+  const auto r = run(quote(kExe) + " bake " + quote(in) + " -o " + quote(dir.file("x.json")) + " --gltf-stored -q");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("x.json")));
 }

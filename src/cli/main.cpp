@@ -191,12 +191,14 @@ struct BakeJob : Job {
     cmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
     cmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
     cmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
+    cmd->add_flag("--gltf-stored", opt.gltfStored, "the baked glTF also carries the stored coefficients (_PRT_SH_STORED*)");
     cmd->add_option("--shard", shard, "bake only shard I of N (I/N, 0 <= I < N); assemble with prtbake merge");
   }
 
   int run() override {
     prt::BakeSettings& s = opt.settings;
     if (cmd->count("--gltf") && opt.gltfOutput.empty()) return usageError("--gltf: empty file name");
+    if (opt.gltfStored && !cmd->count("--gltf")) return usageError("--gltf-stored needs --gltf");
     if (cmd->count("--shard")) {
       std::string error;
       if (!prt::parseShard(shard, &s.shard, &s.shards, &error)) return usageError(error);
@@ -289,12 +291,14 @@ struct MergeJob : Job {
     cmd->add_option("output", merge.output, "merged manifest OUT.json (OUT.bin is written beside it)")->required();
     cmd->add_option("shards", merge.shards, "every shard's manifest")->required();
     cmd->add_option("--gltf", merge.gltfOutput, "also write the baked glTF (.glb or .gltf); needs --input");
+    cmd->add_flag("--gltf-stored", merge.gltfStored, "the baked glTF also carries the stored coefficients (_PRT_SH_STORED*)");
     cmd->add_option("--input", merge.input, "the .gltf/.glb the shards were baked from (for --gltf)");
     cmd->add_option("--asset-root", merge.assetRoot, kAssetRootHelp);
   }
 
   int run() override {
     if (cmd->count("--gltf") && merge.gltfOutput.empty()) return usageError("--gltf: empty file name");
+    if (merge.gltfStored && !cmd->count("--gltf")) return usageError("--gltf-stored needs --gltf");
     if (cmd->count("--input") && merge.gltfOutput.empty())
       return usageError("--input " + merge.input + ": only used with --gltf, which is not given");
     const std::string bad = prt::mergeOptionsProblem(merge);

@@ -87,7 +87,7 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   }
   std::string gltf;
   if (!options.gltfOutput.empty()) {
-    BakedGltfInput in{options.input, scene, options.settings, r.bake, options.limits};
+    BakedGltfInput in{options.input, scene, options.settings, r.bake, options.limits, options.gltfStored};
     if (!writeBakedGltf(in, options.gltfOutput, &gltf, &r.error)) {
       r.bake = BakeResult();
       return r;

@@ -11,9 +11,10 @@
 namespace prt {
 
 struct PipelineOptions {
-  std::string input;       // .gltf or .glb
-  std::string output;      // OUT.json; OUT.bin is written beside it
-  std::string gltfOutput;  // optional: also write the baked glTF (gltf_baked.h), .glb or .gltf by extension
+  std::string input;        // .gltf or .glb
+  std::string output;       // OUT.json; OUT.bin is written beside it
+  std::string gltfOutput;   // optional: also write the baked glTF (gltf_baked.h), .glb or .gltf by extension
+  bool gltfStored = false;  // the baked glTF also carries the stored coefficients (BakedGltfInput::storedCoefficients)
   BakeSettings settings;
   LoadLimits limits;
   std::string assetRoot;       // LoadOptions::assetRoot: the folder the input's files must lie in (empty: its own)

@@ -202,7 +202,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       *error = options.input + ": not the input of the shards: its geometry differs (shard.sceneDigest)";
       return MergeStatus::BadInput;
     }
-    const BakedGltfInput in{options.input, scene, settings, result, options.limits};
+    const BakedGltfInput in{options.input, scene, settings, result, options.limits, options.gltfStored};
     if (!writeBakedGltf(in, options.gltfOutput, &gltf, error)) return MergeStatus::BadInput;
     extras.files.emplace_back(options.gltfOutput, gltf);
   }

@@ -40,6 +40,7 @@ struct MergeOptions {
   std::string output;               // the merged manifest OUT.json
   std::vector<std::string> shards;  // every shard's manifest, in any order
   std::string gltfOutput;           // optional: OUT.glb or OUT.gltf
+  bool gltfStored = false;          // BakedGltfInput::storedCoefficients
   std::string input;                // required with gltfOutput
   std::string assetRoot;            // LoadOptions::assetRoot of input
   LoadLimits limits;

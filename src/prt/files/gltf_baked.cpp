@@ -14,6 +14,7 @@
 #include <map>
 #include <set>
 
+#include "prt/bake/engine_transfer.h"
 #include "prt/gltf/asset_uri.h"
 #include "prt/gltf/draco.h"
 #include "prt/gltf/meshopt.h"
@@ -316,14 +317,16 @@ void align(std::string& bin, size_t a) {
 
 }  // namespace
 
+const char* const kStoredPrefix = "_PRT_SH_STORED";
+
 bool isBakedGltfPath(const std::string& path) { return endsWithNoCase(path, ".glb") || endsWithNoCase(path, ".gltf"); }
 
-std::vector<std::pair<std::string, int>> prtAttributes(int coefficients, int channels) {
+std::vector<std::pair<std::string, int>> prtAttributes(int coefficients, int channels, const std::string& prefix) {
   std::vector<std::pair<std::string, int>> out;
   static const char* const kChannel[] = {"_R", "_G", "_B"};
   for (int c = 0; c < channels; ++c)
     for (int k = 0; 4 * k < coefficients; ++k)
-      out.emplace_back(std::string("_PRT_SH") + (channels == 3 ? kChannel[c] : "") + std::to_string(k), std::min(4, coefficients - 4 * k));
+      out.emplace_back(prefix + (channels == 3 ? kChannel[c] : "") + std::to_string(k), std::min(4, coefficients - 4 * k));
   return out;
 }
 
@@ -347,6 +350,11 @@ class BakedGltfWriter {
 
   std::string write() {
     checkBake();
+    // The attributes hold what an engine dots with its lighting (engine_transfer.h); the stored coefficients
+    // go beside them only when asked for.
+    for (double x : engineCoefficients(in_.scene, res_.instances, res_.bands, res_.channels, in_.settings.projection, in_.settings.frame,
+                                       res_.coefficients))
+      engine_.push_back(float(x));
     readInput();
     gatherBuffers();
     rebaseViews();
@@ -365,6 +373,7 @@ class BakedGltfWriter {
   const std::string& path_;
   const BakeResult& res_;
   const std::string outputPath_;
+  std::vector<float> engine_;  // the attributes' values: engineCoefficients of the bake
   std::string baseDir_, realRoot_;
   std::string glbBin_;
   bool haveGlbBin_ = false;
@@ -815,11 +824,14 @@ class BakedGltfWriter {
       if (it.value().is_number_unsigned() && reuse.accessors.count(it.value().get<size_t>())) previous[it.key()] = it.value().get<size_t>();
       it = primAttributes.erase(it);
     }
-    const auto attributes = prtAttributes(res_.coefficientCount, res_.channels);
-    for (size_t a = 0; a < attributes.size(); ++a) {
-      const auto old = previous.find(attributes[a].first);
-      prim["attributes"][attributes[a].first] =
-          writeAttribute(r, a, attributes[a].second, count, old == previous.end() ? accessors().size() : old->second, reuse);
+    for (const bool stored : {false, true}) {
+      if (stored && !in_.storedCoefficients) break;
+      const auto attributes = prtAttributes(res_.coefficientCount, res_.channels, stored ? kStoredPrefix : "_PRT_SH");
+      for (size_t a = 0; a < attributes.size(); ++a) {
+        const auto old = previous.find(attributes[a].first);
+        prim["attributes"][attributes[a].first] = writeAttribute(stored ? res_.coefficients : engine_, r, a, attributes[a].second, count,
+                                                                 old == previous.end() ? accessors().size() : old->second, reuse);
+      }
     }
     json& extras = prim["extras"];
     if (extras.is_null()) extras = json::object();
@@ -832,7 +844,8 @@ class BakedGltfWriter {
   // Attribute a (of channel a / g, coefficients 4 (a % g) .. + width - 1, g attributes per channel) of
   // instance r as an accessor: a new one when index is accessors().size(), else the reusable accessor
   // `index` of the previous transfer. Returns its index.
-  size_t writeAttribute(const InstanceRange& r, size_t a, int width, size_t count, size_t index, const ReusableTransfer& reuse) {
+  size_t writeAttribute(const std::vector<float>& values, const InstanceRange& r, size_t a, int width, size_t count, size_t index,
+                        const ReusableTransfer& reuse) {
     static const char* const kTypes[] = {"", "SCALAR", "VEC2", "VEC3", "VEC4"};
     const size_t nc = size_t(res_.coefficientCount), channels = size_t(res_.channels);
     const size_t groups = (nc + 3) / 4, channel = a / groups, group = a % groups;
@@ -840,7 +853,7 @@ class BakedGltfWriter {
     std::vector<float> lo(size_t(width), 0.0f), hi(size_t(width), 0.0f);
     for (size_t v = 0; v < count; ++v)
       for (int c = 0; c < width; ++c) {
-        const float x = res_.coefficients[((r.firstVertex + v) * channels + channel) * nc + 4 * group + size_t(c)];
+        const float x = values[((r.firstVertex + v) * channels + channel) * nc + 4 * group + size_t(c)];
         column[v * size_t(width) + size_t(c)] = x;
         if (v == 0 || x < lo[size_t(c)]) lo[size_t(c)] = x;
         if (v == 0 || x > hi[size_t(c)]) hi[size_t(c)] = x;
@@ -890,6 +903,8 @@ class BakedGltfWriter {
   void recordConventions() {
     json names = json::array();
     for (const auto& a : prtAttributes(res_.coefficientCount, res_.channels)) names.push_back(a.first);
+    json stored = json::array();
+    for (const auto& a : prtAttributes(res_.coefficientCount, res_.channels, kStoredPrefix)) stored.push_back(a.first);
     json& assetExtras = doc_["asset"]["extras"];
     if (assetExtras.is_null()) assetExtras = json::object();
     if (!assetExtras.is_object()) fail(path_ + ": asset.extras is not an object: cannot record the conventions");
@@ -899,6 +914,10 @@ class BakedGltfWriter {
         {"version", 1},
         {"generator", std::string("prtbake ") + PRTBAKE_VERSION},
         {"attributes", names},
+        {"values", "standard"},
+        {"shading",
+         "exit radiance = albedo / pi * sum_i l_i t_i, t_i the attributes (channel by channel for 3 channels), l_i the "
+         "SH coefficients of the incident radiance in the frame below (mesh: rotated into each node's frame)"},
         {"layout", res_.channels == 3 ? "coefficient i of channel C (R, G, B) of a vertex is component i % 4 of _PRT_SH_C<i / 4>"
                                       : "coefficient i of a vertex is component i % 4 of _PRT_SH<i / 4>"},
         {"basis", {{"type", "real-sh"}, {"phase", "condon-shortley"}, {"index", "l*(l+1)+m"}, {"normalization", "orthonormal"}}},
@@ -914,6 +933,7 @@ class BakedGltfWriter {
         {"sampler", toString(s.sampler)},
         {"coherent", s.coherent}};
     if (s.regularization > 0.0) assetExtras["prtbake"]["regularization"] = s.regularization;
+    if (in_.storedCoefficients) assetExtras["prtbake"]["storedAttributes"] = stored;
     if (s.bounces > 0) {
       assetExtras["prtbake"]["bounces"] = s.bounces;
       assetExtras["prtbake"]["albedo"] = {{"source", toString(s.albedo.source)}};

@@ -1,9 +1,12 @@
 // gltf_baked.h - the baked glTF: a copy of the input scene with the transfer as vertex attributes.
 //
 // Every baked primitive gets the attributes _PRT_SH0, _PRT_SH1, ...: float accessors of type VEC4 holding
-// coefficients 4k .. 4k+3, the last one VEC3, VEC2 or SCALAR when bands^2 is not a multiple of 4 (3 bands:
+// coefficients 4k .. 4k+3 of what an engine dots with its lighting (engine_transfer.h: the standard
+// coefficients b, b = A_n c for an optimal bake; the manifest's buffer keeps what the bake stored, which
+// BakedGltfInput::storedCoefficients adds as _PRT_SH_STORED<k>), the last one VEC3, VEC2 or SCALAR when bands^2 is not a multiple of 4 (3 bands:
 // _PRT_SH0 = t0..t3, _PRT_SH1 = t4..t7, _PRT_SH2 = t8), one accessor per vertex of the primitive's POSITION
-// accessor, in its order. The conventions go in asset.extras.prtbake; each baked primitive's extras.prtbake
+// accessor, in its order. An RGB bake (bounces off coloured surfaces, bake.h) has one such set per channel:
+// _PRT_SH_R0, _PRT_SH_R1, ..., _PRT_SH_G0, ..., _PRT_SH_B0, ... (prtAttributes). The conventions go in asset.extras.prtbake; each baked primitive's extras.prtbake
 // names its instance in the manifest. Everything is documented in the README ("Baked glTF").
 //
 // A mesh used by several nodes is duplicated per baked node (each placement has its own shadows); the copy
@@ -41,8 +44,9 @@ struct BakedGltfInput {
   const std::string& inputPath;  // the .gltf/.glb that was baked
   const Scene& scene;            // as loaded from it
   const BakeSettings& settings;
-  const BakeResult& result;  // a whole (unsharded) bake of scene
-  const LoadLimits& limits;  // for the input's external buffers and images
+  const BakeResult& result;         // a whole (unsharded) bake of scene
+  const LoadLimits& limits;         // for the input's external buffers and images
+  bool storedCoefficients = false;  // also write the stored coefficients, as _PRT_SH_STORED<k> (_R, _G, _B)
 };
 
 // Names ending in .glb or .gltf (case-insensitive).
@@ -55,6 +59,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
 // The attribute names of a bake with `coefficients` coefficients per vertex and channel, and each one's
 // component count: _PRT_SH0, _PRT_SH1, ... (4 coefficients each, the last one the rest) for 1 channel;
 // _PRT_SH_R0, ..., _PRT_SH_G0, ..., _PRT_SH_B0, ... (channel by channel) for 3.
-std::vector<std::pair<std::string, int>> prtAttributes(int coefficients, int channels = 1);
+std::vector<std::pair<std::string, int>> prtAttributes(int coefficients, int channels = 1, const std::string& prefix = "_PRT_SH");
+extern const char* const kStoredPrefix;  // "_PRT_SH_STORED": the names of the stored coefficients' attributes
 
 }  // namespace prt

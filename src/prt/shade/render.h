@@ -3,7 +3,8 @@
 // Per pixel, a primary ray (Embree, trace.h) finds the triangle; the per-vertex value is interpolated with
 // the hit's barycentrics. For `shaded`, the value is the exit radiance
 //     L_out = albedo / pi * sum_i l_i b_i
-// with l the lighting (light.h) in the bake's frame and b the standard (full-sphere) transfer coefficients:
+// with l the lighting (light.h) in the bake's frame and b the standard (full-sphere) transfer coefficients
+// (an RGB bake, with bounces (bake.h): channel c of b with channel c of l; one channel serves all three):
 //  * frame `world`: l = l_world; frame `mesh`: l = M(Q^T) l_world per instance, Q the rotation part of the
 //    node's world matrix (bake.h), so world lighting reaches each instance in its own mesh frame;
 //  * a standard bake stores b; an optimal bake stores c, whose reconstruction lives on the hemisphere H
@@ -14,7 +15,8 @@
 //    coefficients are dotted with l directly (what a renderer that ignores the projection would show).
 // Since the shading is linear in the coefficients, the vertex radiance is computed once per vertex and
 // interpolated, which equals interpolating the coefficients.
-// `ao`: b_0 / (sqrt(pi)/2), the cosine-weighted visible fraction, clamped to [0, 1].
+// `ao`: b_0 / (sqrt(pi)/2), the cosine-weighted visible fraction (with bounces plus the light they bring,
+// per channel), clamped to [0, 1]. Rays pass through cut-out (MASK) surfaces as the bake's do (trace.h).
 // `error`: a per-vertex value given by the caller (e.g. the relative hemisphere error, projection_error.h),
 // in false colour from 0 (dark blue) to errorScale (yellow).
 //
@@ -58,8 +60,9 @@ BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s);
 // holds every vertex (not one shard of several).
 std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene);
 
-// Per global vertex, the standard coefficients the renderer uses (b = A_n c for an optimal bake unless
-// naiveDot; the stored coefficients otherwise), bands^2 each, in the bake's frame.
+// Per global vertex and channel, the standard coefficients the renderer uses (b = A_n c for an optimal bake
+// unless naiveDot; the stored coefficients otherwise), [vertex][channel][coefficient] as the bake stores
+// them, in the bake's frame.
 std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot);
 
 // Renders into *linear (3 channels). light may be null unless show == Shaded; vertexValues (one per
