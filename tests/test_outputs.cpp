@@ -586,6 +586,22 @@ TEST(Outputs, ManifestFieldsOfTheWrongTypeOrValueAreRefused) {
       {[](json& j) { j["quantity"] = "irradiance"; }, "quantity \"irradiance\" is not \"shadowed-diffuse-transfer\""},
       {[](json& j) { j["basis"]["phase"] = "none"; }, "basis.phase \"none\" is not \"condon-shortley\""},
       {[](json& j) { j.erase("stats"); }, "stats is missing"},
+      {[](json& j) { j["quantity"] = "interreflected-diffuse-transfer"; },
+       "quantity interreflected-diffuse-transfer and bounces 0 are inconsistent"},
+      {[](json& j) { j["bounces"] = 2; }, "quantity shadowed-diffuse-transfer and bounces 2 are inconsistent"},
+      {[](json& j) { j["bounces"] = 17; }, "bounces 17 is not an integer in [1, 16]"},
+      {[](json& j) { j["channels"] = 3; }, "3 channels without bounces"},
+      {[](json& j) {
+         j["quantity"] = "interreflected-diffuse-transfer";
+         j["bounces"] = 1;
+       },
+       "albedo is missing"},
+      {[](json& j) {
+         j["quantity"] = "interreflected-diffuse-transfer";
+         j["bounces"] = 1;
+         j["albedo"] = {{"source", "material"}};
+       },
+       "bounces with the optimal projection"},
       {[](json& j) { j["buffer"]["uri"] = std::string("good.bin\0evil", 13); }, "buffer.uri must be a file name beside the manifest"},
   };
   for (size_t c = 0; c < cases.size(); ++c) {

@@ -311,6 +311,28 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   return writeFilesAtomically(files, error);
 }
 
+namespace {
+// The interreflection fields of a manifest (bounces, albedo), consistent with its quantity, channels and
+// projection; absent: none (the shadowed transfer).
+void readBounces(const json& j, BakeFiles* out) {
+  using namespace jsonread;
+  if (j.contains("bounces")) out->bounces = int(integer(j, "", "bounces", 1, kMaxBounces));
+  if ((out->bounces > 0) != (out->quantity == "interreflected-diffuse-transfer"))
+    throwInputError("quantity " + out->quantity + " and bounces " + std::to_string(out->bounces) + " are inconsistent");
+  if (out->channels == 3 && out->bounces == 0) throwInputError("3 channels without bounces (the shadowed transfer has one)");
+  if (out->bounces > 0) {
+    const json& albedo = field(j, "", "albedo");
+    fromString(oneOf(albedo, "albedo", "source", {"material", "base-color", "constant"}), &out->albedo.source);
+    if (out->albedo.source == AlbedoSource::Constant) {
+      out->albedo.constant = nonNegative(albedo, "albedo", "constant");
+      if (out->albedo.constant > 1.0) throwInputError("albedo.constant must be at most 1");
+    }
+    if (out->projection != Projection::Standard)
+      throwInputError("bounces with the " + std::string(toString(out->projection)) + " projection");
+  }
+}
+}  // namespace
+
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error) {
   *out = BakeFiles();
   *error = inputFileProblem(manifestPath, "a manifest");
@@ -354,20 +376,7 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     if (j.contains("sampler")) fromString(oneOf(j, "", "sampler", {"sobol", "random"}), &out->sampler);
     if (j.contains("coherent")) out->coherent = boolean(j, "", "coherent");
     if (j.contains("scene")) out->scene = intField(j, "", "scene", -1, INT32_MAX);
-    if (j.contains("bounces")) out->bounces = intField(j, "", "bounces", 1, kMaxBounces);
-    if ((out->bounces > 0) != (out->quantity == "interreflected-diffuse-transfer"))
-      throwInputError("quantity " + out->quantity + " and bounces " + std::to_string(out->bounces) + " are inconsistent");
-    if (out->channels == 3 && out->bounces == 0) throwInputError("3 channels without bounces (the shadowed transfer has one)");
-    if (out->bounces > 0) {
-      const json& albedo = field(j, "", "albedo");
-      fromString(oneOf(albedo, "albedo", "source", {"material", "base-color", "constant"}), &out->albedo.source);
-      if (out->albedo.source == AlbedoSource::Constant) {
-        out->albedo.constant = nonNegative(albedo, "albedo", "constant");
-        if (out->albedo.constant > 1.0) throwInputError("albedo.constant must be at most 1");
-      }
-      if (out->projection != Projection::Standard)
-        throwInputError("bounces with the " + std::string(toString(out->projection)) + " projection");
-    }
+    readBounces(j, out);
     if (out->coefficientCount != out->bands * out->bands) throwInputError("bands and coefficients are inconsistent");
     const json& basis = field(j, "", "basis");
     out->basis = oneOf(basis, "basis", "type", {"real-sh"}) + "/" + oneOf(basis, "basis", "phase", {"condon-shortley"}) + "/" +
