@@ -76,3 +76,12 @@ gtest_discover_tests(prt_gltf_tests TEST_FILTER "-${PRT_GLTF_SHARED_TESTS}" DISC
                      PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED gltf_validator LABELS node)
 gtest_discover_tests(prt_gltf_tests TEST_FILTER "${PRT_GLTF_SHARED_TESTS}" DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED gltf_validator LABELS shared)  # they need Node.js too (the fixture)
+
+# The three.js viewer (tools/viewer): its npm packages from the lock file, then its headless-Chromium
+# screenshots of two baked assets against prtbake render of the same camera (tools/viewer/test_viewer.sh).
+# Without node, npm, the registry or chromium the fixture or the test fails: never skipped.
+add_test(NAME viewer_install COMMAND bash "${PROJECT_SOURCE_DIR}/tools/viewer/install.sh")
+set_tests_properties(viewer_install PROPERTIES FIXTURES_SETUP viewer TIMEOUT 300 LABELS node)
+add_test(NAME viewer_matches_render COMMAND bash "${PROJECT_SOURCE_DIR}/tools/viewer/test_viewer.sh" "$<TARGET_FILE:prtbake>"
+                                            "${PROJECT_SOURCE_DIR}/assets")
+set_tests_properties(viewer_matches_render PROPERTIES FIXTURES_REQUIRED viewer TIMEOUT 300 LABELS node)

@@ -4,7 +4,8 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 JOBS="$(nproc 2>/dev/null || echo 2)"
 
-# Everything prtbake builds, tests and fuzzes with, from Debian 12 packages.
+# Everything prtbake builds, tests and fuzzes with, from Debian 12 packages (chromium: the viewer's tests,
+# driven by puppeteer-core from npm; no browser is downloaded).
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libembree-dev libtbb-dev libtinygltf-dev nlohmann-json3-dev libglm-dev libcli11-dev libgtest-dev
@@ -12,6 +13,7 @@ PACKAGES=(
   libdraco-dev libmeshoptimizer-dev
   clang libclang-rt-14-dev
   strace universal-ctags clang-format-14
+  chromium fonts-dejavu-core
 )
 
 install_packages() {

@@ -25,3 +25,4 @@ echo "== interreflection: assets/cornell_box.glb with 3 bounces (RGB transfer: c
 "$ROOT/build/prtbake" render "$OUT/cornell_box.json" --scene "$ROOT/assets/cornell_box.glb" --light "$OUT/sky_light.json" \
   --look-at 0 1 4.2 0 1 0 --fov 45 -o "$OUT/cornell_box.png"
 echo "== preview: $OUT/sphere_on_plane.png, ambient occlusion: $OUT/sphere_on_plane_ao.png, bounces: $OUT/cornell_box.png"
+echo "== the baked glTF in the three.js viewer: tools/view.sh $OUT/cornell_box.glb $OUT/sky_light.json (prints the URL to open)"

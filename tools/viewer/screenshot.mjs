@@ -1,0 +1,87 @@
+// screenshot.mjs - renders a baked glTF in headless Chromium through the viewer and writes the image:
+//   node tools/viewer/screenshot.mjs BAKED.glb LIGHT.json -o shot.png [--width W --height H]
+//        [--look-at EX EY EZ TX TY TZ] [--fov DEG] [--show shaded|ao] [--exposure STOPS] [--albedo A]
+//        [--supersampling N] [--debug flip:K|no-phase|world]
+// with the camera, framing, supersampling, tone mapping, exposure rule and --albedo of `prtbake render`, so
+// that the two images of one bake and camera compare pixel for pixel (tools/viewer/test_viewer.sh). The
+// browser is Debian's chromium (/usr/bin/chromium, or $CHROMIUM), driven by puppeteer-core; WebGL runs on
+// SwiftShader (no GPU needed). The image is the page's canvas, exactly width x height pixels.
+import fs from "node:fs";
+import puppeteer from "puppeteer-core";
+import { startServer } from "./serve.mjs";
+
+function usage(message) {
+  if (message) console.error("screenshot.mjs: " + message);
+  console.error("usage: node tools/viewer/screenshot.mjs BAKED.glb LIGHT.json -o shot.png [--width W --height H] " +
+                "[--look-at EX EY EZ TX TY TZ] [--fov DEG] [--show shaded|ao] [--exposure STOPS] [--albedo A] [--supersampling N]");
+  process.exit(2);
+}
+
+const args = process.argv.slice(2);
+const files = [], query = new URLSearchParams();
+let out = null;
+for (let i = 0; i < args.length; ++i) {
+  const a = args[i], next = () => (i + 1 < args.length ? args[++i] : usage(a + " needs a value"));
+  const number = () => {
+    const v = next();
+    if (!/^-?[0-9]+(\.[0-9]+)?(e-?[0-9]+)?$/.test(v)) usage(a + ": not a number: " + v);
+    return v;
+  };
+  if (a === "-o" || a === "--output") out = next();
+  else if (a === "--width") query.set("width", number());
+  else if (a === "--height") query.set("height", number());
+  else if (a === "--fov") query.set("fov", number());
+  else if (a === "--exposure") query.set("exposure", number());
+  else if (a === "--albedo") query.set("albedo", number());
+  else if (a === "--supersampling") query.set("ss", number());
+  else if (a === "--show") {
+    const v = next();
+    if (v !== "shaded" && v !== "ao") usage("--show must be shaded or ao");
+    query.set("show", v);
+  } else if (a === "--look-at") {
+    const v = [];
+    for (let k = 0; k < 6; ++k) v.push(number());
+    query.set("lookAt", v.join(","));
+  } else if (a === "--debug") query.set("debug", next());
+  else if (a.startsWith("-")) usage("unknown option " + a);
+  else files.push(a);
+}
+if (!out) usage("-o is required");
+if (files.length < 1 || files.length > 2) usage("give BAKED.glb and LIGHT.json (LIGHT.json may be left out with --show ao)");
+for (const f of files) if (!fs.existsSync(f)) usage(f + ": no such file");
+if (files.length < 2 && query.get("show") !== "ao") usage("a shaded image needs LIGHT.json");
+
+const { server, url } = await startServer(files[0], files[1]);
+const chromium = process.env.CHROMIUM || "/usr/bin/chromium";
+if (!fs.existsSync(chromium)) {
+  console.error(`screenshot.mjs: ${chromium} not found (apt-get install chromium; tools/common.sh installs it)`);
+  process.exit(1);
+}
+// SwiftShader's WebGL in headless Chromium on a machine without a GPU (ANGLE's software Vulkan backend).
+const browser = await puppeteer.launch({
+  executablePath: chromium,
+  headless: true,
+  args: ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist", "--disable-gpu-sandbox"],
+});
+let status = 0;
+try {
+  const page = await browser.newPage();
+  const logs = [];
+  page.on("console", (m) => logs.push(m.text()));
+  page.on("pageerror", (e) => logs.push(String(e)));
+  await page.goto(url + "&" + query.toString(), { waitUntil: "load" });
+  await page.waitForFunction(() => window.__prtbakeReady || window.__prtbakeError, { timeout: 120000 });
+  const error = await page.evaluate(() => window.__prtbakeError || null);
+  if (error) {
+    console.error(`screenshot.mjs: ${files[0]}: ${error}\n${logs.join("\n")}`);
+    status = 1;
+  } else {
+    const data = await page.evaluate(() => document.getElementById("image").toDataURL("image/png"));
+    fs.writeFileSync(out, Buffer.from(data.split(",")[1], "base64"));
+    console.log(`screenshot.mjs: ${await page.evaluate(() => document.getElementById("status").textContent)} -> ${out}`);
+  }
+} finally {
+  await browser.close();
+  server.close();
+}
+process.exit(status);

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# tools/viewer/test_viewer.sh PRTBAKE ASSETS: the viewer (headless Chromium, screenshot.mjs) against
+# `prtbake render` of the same bake and camera (CTest viewer_matches_render, label node).
+#
+# For two bundled assets, one with coloured materials and RGB transfer (cornell_box.glb, 2 bounces) and one
+# with several instances under rotated and scaled nodes (instanced.gltf, mesh frame), shaded and ao, at
+# 160 x 120 with 2 x 2 supersampling: both 8-bit images are compared with oiiotool, and must agree within
+#   mean |difference| <= 0.005 (of full scale), and the largest difference of 8 x 8 pixel block means <= 0.03
+# (measured on 2026-12-22, Chromium 156 with SwiftShader: means 1.6e-5 to 1.4e-4, blocks 0.0015 to 0.0074).
+# The test must be able to fail: the viewer with one SH coefficient's sign flipped, with three.js's phase
+# convention (no Condon-Shortley phase) or ignoring the bake's frame must each break the bound.
+set -euo pipefail
+B="${1:?usage: test_viewer.sh PRTBAKE ASSETS}"
+ASSETS="${2:?usage: test_viewer.sh PRTBAKE ASSETS}"
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+T="$(mktemp -d)"
+trap 'rm -rf "$T"' EXIT
+MEAN_BOUND=0.005
+BLOCK_BOUND=0.03
+SIZE=(--width 160 --height 120)
+
+"$B" sky -o "$T/sky.exr" --sun-elevation 40 --sun-azimuth 45 >/dev/null
+"$B" light "$T/sky.exr" -o "$T/light.json" --bands 3 >/dev/null
+
+# diff A B: prints "MEAN BLOCK", the mean absolute difference and the largest 8x8-block difference (oiiotool
+# --diff exits non-zero when the images differ at all: its figures are what counts here).
+diff_images() {
+  local mean block
+  # (The screenshot is RGBA, the render RGB: the colour channels are compared.)
+  mean="$(oiiotool "$1" --ch R,G,B "$2" --ch R,G,B --diff 2>&1 | sed -n 's/.*Mean error = \([0-9.e+-]*\).*/\1/p' | head -1 || true)"
+  block="$(oiiotool "$1" --ch R,G,B --resize:filter=box 20x15 "$2" --ch R,G,B --resize:filter=box 20x15 --diff 2>&1 |
+    sed -n 's/.*Max error  *= \([0-9.e+-]*\).*/\1/p' | head -1 || true)"
+  echo "${mean:-1} ${block:-1}"
+}
+within() { awk -v m="$1" -v b="$2" -v M="$MEAN_BOUND" -v BB="$BLOCK_BOUND" 'BEGIN { exit !(m <= M && b <= BB) }'; }
+
+failures=0
+check() {  # name bake.json scene baked.glb show [debug]
+  local name="$1" json="$2" scene="$3" glb="$4" show="$5" debug="${6:-}"
+  "$B" render "$json" --scene "$scene" --light "$T/light.json" --show "$show" "${SIZE[@]}" -o "$T/r.png" >/dev/null
+  node "$HERE/screenshot.mjs" "$glb" "$T/light.json" --show "$show" "${SIZE[@]}" -o "$T/s.png" ${debug:+--debug "$debug"} >/dev/null
+  local result mean block
+  result="$(diff_images "$T/r.png" "$T/s.png")"
+  mean="${result% *}"
+  block="${result#* }"
+  if [ -z "$debug" ]; then
+    if within "$mean" "$block"; then
+      echo "viewer vs render: $name $show: mean $mean, worst 8x8 block $block: within $MEAN_BOUND, $BLOCK_BOUND"
+    else
+      echo "viewer vs render: $name $show: mean $mean, worst 8x8 block $block: OUTSIDE $MEAN_BOUND, $BLOCK_BOUND" >&2
+      cp "$T/r.png" "$T/../viewer-fail-render-$name-$show.png" 2>/dev/null || true
+      cp "$T/s.png" "$T/../viewer-fail-shot-$name-$show.png" 2>/dev/null || true
+      failures=$((failures + 1))
+    fi
+  else
+    if within "$mean" "$block"; then
+      echo "sensitivity: $name $show with --debug $debug still matches (mean $mean, block $block): the test cannot tell" >&2
+      failures=$((failures + 1))
+    else
+      echo "sensitivity: $name $show with --debug $debug: mean $mean, worst block $block: caught"
+    fi
+  fi
+}
+
+"$B" bake "$ASSETS/cornell_box.glb" -o "$T/cb.json" --bounces 2 --samples 256 --gltf "$T/cb.glb" -q
+"$B" bake "$ASSETS/instanced.gltf" -o "$T/in.json" --samples 256 --gltf "$T/in.glb" -q
+for show in shaded ao; do
+  check cornell_box "$T/cb.json" "$ASSETS/cornell_box.glb" "$T/cb.glb" "$show"
+  check instanced "$T/in.json" "$ASSETS/instanced.gltf" "$T/in.glb" "$show"
+done
+check instanced "$T/in.json" "$ASSETS/instanced.gltf" "$T/in.glb" shaded flip:3
+check instanced "$T/in.json" "$ASSETS/instanced.gltf" "$T/in.glb" shaded no-phase
+check instanced "$T/in.json" "$ASSETS/instanced.gltf" "$T/in.glb" shaded world
+[ "$failures" -eq 0 ] || { echo "test_viewer.sh: $failures check(s) failed" >&2; exit 1; }
+echo "test_viewer.sh: all checks passed"

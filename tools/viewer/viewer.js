@@ -1,0 +1,269 @@
+// viewer.js - draws a baked glTF (prtbake bake --gltf) with its transfer, as `prtbake render` does.
+//
+// Page parameters (index.html?...): model (URL of the .glb/.gltf), light (URL of a prtbake light file), and
+// as `prtbake render`: width, height, lookAt=ex,ey,ez,tx,ty,tz, fov (vertical, degrees), show=shaded|ao,
+// exposure (stops on top of the automatic exposure), albedo (< 0: the materials' base colour), ss (n x n
+// samples per pixel). interactive=1 adds orbit controls. For the tests' sensitivity checks only:
+// debug=flip:K (negates lighting coefficient K), debug=no-phase (drops the Condon-Shortley phase, as three.js's
+// own SH basis does), debug=world (ignores the bake's frame: world lighting on mesh-frame coefficients).
+//
+// Shading (README, "Engine notes"): the attributes hold standard coefficients t in the bake's frame
+// (asset.extras.prtbake.frame; channels 1 or 3: _PRT_SH<k> or _PRT_SH_R<k>, _G, _B), so per vertex
+//     radiance = sum_i l_i t_i / pi       (channel by channel), times the albedo per fragment,
+// with l the light's coefficients, for frame = mesh turned into the node's frame: l_mesh = M(Q^T) l_world, Q the
+// rotation factor of the node's world matrix W = Q S (sh.js). The radiance is interpolated across triangles
+// (as prtbake render interpolates vertex values), the image rendered into a float target at ss x the size,
+// box-averaged, then tone-mapped as prtbake's displayImage: the 95th percentile of the luminance of pixels
+// brighter than 0.03 maps to 0.6, times 2^exposure, Narkowicz's ACES fit, sRGB; `ao`: the values as they are.
+import * as THREE from "three";
+import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
+import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+import { polarRotation, rotateRgb } from "./sh.js";
+
+const params = new URLSearchParams(location.search);
+const num = (k, d) => (params.has(k) ? Number(params.get(k)) : d);
+const settings = {
+  width: num("width", 640),
+  height: num("height", 480),
+  fov: num("fov", 40),
+  show: params.get("show") || "shaded",
+  exposure: num("exposure", 0),
+  albedo: num("albedo", -1),
+  ss: num("ss", 2),
+  lookAt: params.has("lookAt") ? params.get("lookAt").split(",").map(Number) : null,
+  debug: params.get("debug") || "",
+  interactive: params.get("interactive") === "1",
+};
+const kBackground = [0.02, 0.02, 0.025];
+
+function fail(message) {
+  window.__prtbakeError = String(message);
+  document.getElementById("status").textContent = "error: " + message;
+  throw new Error(message);
+}
+
+async function loadLight(url) {
+  const r = await fetch(url);
+  if (!r.ok) fail(url + ": HTTP " + r.status);
+  const j = await r.json();
+  if (j.format !== "prtbake-light" || !Array.isArray(j.rgb)) fail(url + ": not a prtbake light file");
+  return j;
+}
+
+// The lighting coefficients the shader gets for one mesh: the light's first n = bakeBands^2 (missing: 0),
+// turned into the node's frame for a mesh-frame bake.
+function meshLighting(light, extras, mesh) {
+  const bands = Math.min(light.bands, extras.bands);
+  let rgb = light.rgb.slice(0, bands * bands).map((v) => v.slice());
+  if (settings.debug === "no-phase") {
+    // three.js's SphericalHarmonics3 basis: no (-1)^m; the real basis functions with odd m change sign.
+    for (let l = 0; l < bands; ++l) for (let m = -l; m <= l; ++m) if (Math.abs(m) % 2 === 1) rgb[l * (l + 1) + m] = rgb[l * (l + 1) + m].map((x) => -x);
+  }
+  if (settings.debug.startsWith("flip:")) {
+    const k = Number(settings.debug.slice(5));
+    if (rgb[k]) rgb[k] = rgb[k].map((x) => -x);
+  }
+  if (extras.frame === "mesh" && settings.debug !== "world") {
+    const e = mesh.matrixWorld.elements; // column-major
+    const w = [0, 1, 2].map((i) => [0, 1, 2].map((j) => e[j * 4 + i]));
+    const q = polarRotation(w);
+    const qt = [0, 1, 2].map((i) => [0, 1, 2].map((j) => q[j][i]));
+    rgb = rotateRgb(bands, qt, rgb);
+  }
+  const out = [];
+  for (let i = 0; i < extras.coefficients; ++i) out.push(new THREE.Vector3(...(rgb[i] || [0, 0, 0])));
+  return out;
+}
+
+// The shader of one mesh: its attributes by name (three.js's GLTFLoader lower-cases unknown semantics:
+// _PRT_SH0 arrives as geometry.attributes._prt_sh0).
+function transferMaterial(extras, lighting, baseColor, map) {
+  const nc = extras.coefficients, groups = Math.ceil(nc / 4), channels = extras.channels;
+  const types = ["float", "vec2", "vec3", "vec4"];
+  const ao = settings.show === "ao";
+  let decl = "", body = "  vec3 r = vec3(0.0);\n";
+  for (let c = 0; c < channels; ++c)
+    for (let k = 0; k < groups; ++k) {
+      const width = Math.min(4, nc - 4 * k);
+      const name = "_prt_sh" + (channels === 3 ? "_" + "rgb"[c] : "") + k;
+      decl += `attribute ${types[width - 1]} ${name};\n`;
+      for (let x = 0; x < width; ++x) {
+        const t = width === 1 ? name : `${name}.${"xyzw"[x]}`, i = 4 * k + x;
+        if (ao && i > 0) continue;
+        // One channel of transfer serves the three of the light; three channels are lit channel by channel.
+        if (ao) body += channels === 3 ? `  r.${"xyz"[c]} = ${t};\n` : `  r = vec3(${t});\n`;
+        else body += channels === 3 ? `  r.${"xyz"[c]} += uL[${i}].${"xyz"[c]} * ${t};\n` : `  r += uL[${i}] * ${t};\n`;
+      }
+    }
+  const vertexShader = `
+${decl}
+uniform vec3 uL[${nc}];
+uniform mat3 uMapTransform;
+varying vec3 vRadiance;
+varying vec2 vMapUv;
+void main() {
+${body}
+  vRadiance = ${ao ? `clamp(r * ${(2 / Math.sqrt(Math.PI)).toFixed(12)}, 0.0, 1.0)` : `r / ${Math.PI.toFixed(12)}`};
+#ifdef USE_PRT_MAP
+  vMapUv = (uMapTransform * vec3(uv, 1.0)).xy;
+#endif
+  gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+}`;
+  const fragmentShader = `
+uniform vec3 uAlbedo;
+varying vec3 vRadiance;
+varying vec2 vMapUv;
+#ifdef USE_PRT_MAP
+uniform sampler2D uMap;
+#endif
+void main() {
+  vec3 albedo = uAlbedo;
+#ifdef USE_PRT_MAP
+  albedo *= texture2D(uMap, vMapUv).rgb;
+#endif
+  gl_FragColor = vec4(${ao ? "vRadiance" : "albedo * vRadiance"}, 1.0);
+}`;
+  const useMap = map && !ao;
+  if (useMap) map.updateMatrix();
+  return new THREE.ShaderMaterial({
+    uniforms: {
+      uL: { value: lighting },
+      uAlbedo: { value: baseColor },
+      uMap: { value: useMap ? map : null },
+      uMapTransform: { value: useMap ? map.matrix : new THREE.Matrix3() },
+    },
+    defines: useMap ? { USE_PRT_MAP: "" } : {},
+    vertexShader,
+    fragmentShader,
+    side: THREE.DoubleSide,
+  });
+}
+
+// prtbake render's camera: --look-at, else the world bounds framed from the (+x, +y, +z) octant.
+function makeCamera(scene) {
+  const aspect = settings.width / settings.height;
+  const camera = new THREE.PerspectiveCamera(settings.fov, aspect);
+  let eye, target;
+  const box = new THREE.Box3().setFromObject(scene, true);
+  const radius = Math.max(0.5 * box.getSize(new THREE.Vector3()).length(), 1e-6);
+  if (settings.lookAt) {
+    eye = new THREE.Vector3(...settings.lookAt.slice(0, 3));
+    target = new THREE.Vector3(...settings.lookAt.slice(3, 6));
+  } else {
+    const dir = new THREE.Vector3(0.75, 0.55, 1.0).normalize();
+    const half = Math.tan((0.5 * settings.fov * Math.PI) / 180) * Math.min(1, aspect);
+    const dist = (radius / Math.sin(Math.atan(half))) * 0.85;
+    target = box.getCenter(new THREE.Vector3());
+    eye = target.clone().addScaledVector(dir, dist);
+  }
+  camera.position.copy(eye);
+  camera.up.set(0, 1, 0);
+  camera.lookAt(target);
+  const dist = eye.distanceTo(target);
+  camera.near = Math.max(1e-4 * dist, (dist - 2 * radius) * 0.5, 1e-6);
+  camera.far = dist + 4 * radius + 1;
+  camera.updateProjectionMatrix();
+  return { camera, target };
+}
+
+const aces = (x) => Math.min(1, (Math.max(x, 0) * (2.51 * Math.max(x, 0) + 0.03)) / (Math.max(x, 0) * (2.43 * Math.max(x, 0) + 0.59) + 0.14));
+const srgb = (x) => {
+  x = Math.min(Math.max(x, 0), 1);
+  return x <= 0.0031308 ? 12.92 * x : 1.055 * Math.pow(x, 1 / 2.4) - 0.055;
+};
+
+// The float image (rgba, bottom row first, ss x the size) box-averaged, tone-mapped and drawn into the canvas.
+function present(pixels, canvas) {
+  const { width: w, height: h, ss } = settings;
+  const lin = new Float32Array(w * h * 3);
+  for (let y = 0; y < h; ++y)
+    for (let x = 0; x < w; ++x)
+      for (let sy = 0; sy < ss; ++sy)
+        for (let sx = 0; sx < ss; ++sx) {
+          const row = (h - 1 - y) * ss + (ss - 1 - sy); // WebGL's rows go up
+          const p = (row * w * ss + x * ss + sx) * 4;
+          for (let c = 0; c < 3; ++c) lin[(y * w + x) * 3 + c] += pixels[p + c] / (ss * ss);
+        }
+  let scale = 1;
+  if (settings.show === "shaded") {
+    const lum = [];
+    for (let i = 0; i < lin.length; i += 3) {
+      const l = 0.2126 * lin[i] + 0.7152 * lin[i + 1] + 0.0722 * lin[i + 2];
+      if (l > 0.03) lum.push(l);
+    }
+    if (lum.length) {
+      lum.sort((a, b) => a - b);
+      const k = Math.min(lum.length - 1, Math.floor(0.95 * lum.length));
+      if (lum[k] > 0) scale = 0.6 / lum[k];
+    }
+    scale *= Math.pow(2, settings.exposure);
+  }
+  const ctx = canvas.getContext("2d");
+  const img = ctx.createImageData(w, h);
+  for (let i = 0; i < w * h; ++i) {
+    for (let c = 0; c < 3; ++c) {
+      const v = lin[i * 3 + c];
+      const d = settings.show === "shaded" ? srgb(aces(v * scale)) : Math.min(Math.max(v, 0), 1);
+      img.data[i * 4 + c] = Math.round(d * 255);
+    }
+    img.data[i * 4 + 3] = 255;
+  }
+  ctx.putImageData(img, 0, 0);
+}
+
+async function main() {
+  const model = params.get("model"), lightUrl = params.get("light");
+  if (!model) fail("no model= parameter");
+  const light = settings.show === "shaded" ? await loadLight(lightUrl || fail("shaded needs light=")) : { bands: 1, rgb: [[0, 0, 0]] };
+  const gltf = await new GLTFLoader().loadAsync(model);
+  const extras = gltf.parser.json.asset && gltf.parser.json.asset.extras && gltf.parser.json.asset.extras.prtbake;
+  if (!extras || extras.values !== "standard") fail(model + ": not a baked glTF of this prtbake (asset.extras.prtbake.values)");
+  const scene = gltf.scene;
+  scene.updateMatrixWorld(true);
+  const meshes = [];
+  scene.traverse((o) => {
+    if (o.isMesh) meshes.push(o);
+  });
+  for (const mesh of meshes) {
+    if (!mesh.geometry.attributes._prt_sh0 && !mesh.geometry.attributes._prt_sh_r0) {
+      mesh.visible = false; // not baked (a primitive mode prtbake skips)
+      continue;
+    }
+    const m = mesh.material || {};
+    const albedo =
+      settings.albedo >= 0 ? new THREE.Vector3(settings.albedo, settings.albedo, settings.albedo)
+      : m.color ? new THREE.Vector3(m.color.r, m.color.g, m.color.b) : new THREE.Vector3(1, 1, 1);
+    const map = settings.albedo < 0 && m.map ? m.map : null;
+    mesh.material = transferMaterial(extras, meshLighting(light, extras, mesh), albedo, map);
+  }
+  const { camera, target } = makeCamera(scene);
+  const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
+  renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
+  renderer.setPixelRatio(1);
+  const rt = new THREE.WebGLRenderTarget(settings.width * settings.ss, settings.height * settings.ss, { type: THREE.FloatType });
+  renderer.setClearColor(new THREE.Color().setRGB(...kBackground, THREE.LinearSRGBColorSpace), 1);
+  const canvas = document.getElementById("image");
+  canvas.width = settings.width;
+  canvas.height = settings.height;
+  const pixels = new Float32Array(settings.width * settings.ss * settings.height * settings.ss * 4);
+  const draw = () => {
+    renderer.setRenderTarget(rt);
+    renderer.render(scene, camera);
+    renderer.readRenderTargetPixels(rt, 0, 0, rt.width, rt.height, pixels);
+    present(pixels, canvas);
+  };
+  draw();
+  if (settings.interactive) {
+    const controls = new OrbitControls(camera, canvas);
+    controls.target.copy(target);
+    controls.update();
+    controls.addEventListener("change", draw);
+  }
+  document.getElementById("status").textContent =
+    `${meshes.length} meshes, ${extras.bands} bands, ${extras.channels} channel(s), frame ${extras.frame}, projection ${extras.projection}`;
+  window.__prtbakeReady = true;
+}
+
+main().catch((e) => {
+  if (!window.__prtbakeError) window.__prtbakeError = String(e && e.stack ? e.stack : e);
+});
