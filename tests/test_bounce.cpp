@@ -479,3 +479,44 @@ TEST(Texture, LoaderReadsTransformsColoursAndMetallicAsARendererWould) {
   EXPECT_NE(w[0].find("materials[0]"), std::string::npos) << w[0];
   EXPECT_TRUE(prt::albedoWarnings(scene, {prt::AlbedoSource::BaseColor, 0.5}).empty());
 }
+
+TEST(Texture, RenderShowsTheBaseColourTexture) {
+  // An up-facing quad with a 2 x 1 texture, red | green, seen from above under a grey sky: `prtbake render`
+  // takes the albedo from the texture at each hit (sRGB 255 = linear 1), so the left half is red, the right
+  // green; with --albedo the texture is not used.
+  TempDir dir;
+  prt::GltfDocument doc;
+  prt::GltfPrimitiveData quad = prt::grid({-1, 0, 1}, {2, 0, 0}, {0, 0, -2}, 2, 2);
+  for (const prt::Vec3f& p : quad.positions) quad.texcoords.push_back({(p[0] + 1.0f) / 2.0f, (1.0f - p[2]) / 2.0f});
+  quad.material = 0;
+  doc.meshes = {{quad}};
+  doc.nodes = {{"quad", 0, {}, {}, {}, {}, {}}};
+  doc.scenes = {{0}};
+  prt::GltfMaterialData m;
+  m.baseColorTexture = 0;
+  doc.materials = {m};
+  doc.images = {{pngBytes(2, 1, {1, 0, 0, 1, 0, 1, 0, 1}, dir), "image/png", 33071, 33071}};
+  const std::string in = dir.file("quad.glb");
+  std::string error;
+  ASSERT_TRUE(prt::writeGltfFile(doc, in, &error)) << error;
+  const std::string bake = dir.file("quad.json"), sky = dir.file("sky.exr"), light = dir.file("light.json");
+  ASSERT_EQ(run(kExe + " bake " + quote(in) + " -o " + quote(bake) + " --samples 64 -q").status, 0);
+  ASSERT_EQ(run(kExe + " sky -o " + quote(sky) + " --sun-radiance 0 && " + kExe + " light " + quote(sky) + " -o " + quote(light)).status,
+            0);
+  for (const char* albedo : {"", " --albedo 0.5"}) {
+    const std::string out = dir.file("quad.exr");
+    const RunResult r = run(kExe + " render " + quote(bake) + " --scene " + quote(in) + " --light " + quote(light) +
+                            " --width 64 --height 32 --supersampling 1 --look-at 0 3 0.001 0 0 0 --fov 30 -o " + quote(out) + albedo);
+    ASSERT_EQ(r.status, 0) << r.output;
+    prt::Image img;
+    ASSERT_TRUE(prt::readImage(out, &img, &error)) << error;
+    const float* left = img.at(20, 16);
+    const float* right = img.at(44, 16);
+    if (*albedo) {
+      EXPECT_NEAR(left[0] / left[1], right[0] / right[1], 1e-3);  // no texture: the same colour both sides
+    } else {
+      EXPECT_GT(left[0], 10 * left[1]) << "red half";
+      EXPECT_GT(right[1], 10 * right[0]) << "green half";
+    }
+  }
+}

@@ -7,6 +7,7 @@
 // debug=flip:K (negates lighting coefficient K), debug=no-phase (drops the Condon-Shortley phase, as three.js's
 // own SH basis does), debug=world (ignores the bake's frame: world lighting on mesh-frame coefficients).
 //
+// Albedo: --albedo, else the material's base colour factor x its texture x COLOR_0, as prtbake render.
 // Shading (README, "Engine notes"): the attributes hold standard coefficients t in the bake's frame
 // (asset.extras.prtbake.frame; channels 1 or 3: _PRT_SH<k> or _PRT_SH_R<k>, _G, _B), so per vertex
 //     radiance = sum_i l_i t_i / pi       (channel by channel), times the albedo per fragment,
@@ -77,7 +78,7 @@ function meshLighting(light, extras, mesh) {
 
 // The shader of one mesh: its attributes by name (three.js's GLTFLoader lower-cases unknown semantics:
 // _PRT_SH0 arrives as geometry.attributes._prt_sh0).
-function transferMaterial(extras, lighting, baseColor, map) {
+function transferMaterial(extras, lighting, baseColor, map, vertexColors) {
   const nc = extras.coefficients, groups = Math.ceil(nc / 4), channels = extras.channels;
   const types = ["float", "vec2", "vec3", "vec4"];
   const ao = settings.show === "ao";
@@ -101,8 +102,13 @@ uniform vec3 uL[${nc}];
 uniform mat3 uMapTransform;
 varying vec3 vRadiance;
 varying vec2 vMapUv;
+varying vec3 vBase;
 void main() {
 ${body}
+  vBase = vec3(1.0);
+#if defined(USE_COLOR) || defined(USE_COLOR_ALPHA)
+  vBase = color.rgb;
+#endif
   vRadiance = ${ao ? `clamp(r * ${(2 / Math.sqrt(Math.PI)).toFixed(12)}, 0.0, 1.0)` : `r / ${Math.PI.toFixed(12)}`};
 #ifdef USE_PRT_MAP
   vMapUv = (uMapTransform * vec3(uv, 1.0)).xy;
@@ -113,11 +119,12 @@ ${body}
 uniform vec3 uAlbedo;
 varying vec3 vRadiance;
 varying vec2 vMapUv;
+varying vec3 vBase;
 #ifdef USE_PRT_MAP
 uniform sampler2D uMap;
 #endif
 void main() {
-  vec3 albedo = uAlbedo;
+  vec3 albedo = uAlbedo * vBase;
 #ifdef USE_PRT_MAP
   albedo *= texture2D(uMap, vMapUv).rgb;
 #endif
@@ -133,6 +140,7 @@ void main() {
       uMapTransform: { value: useMap ? map.matrix : new THREE.Matrix3() },
     },
     defines: useMap ? { USE_PRT_MAP: "" } : {},
+    vertexColors: !!vertexColors && !ao,
     vertexShader,
     fragmentShader,
     side: THREE.DoubleSide,
@@ -234,7 +242,8 @@ async function main() {
       settings.albedo >= 0 ? new THREE.Vector3(settings.albedo, settings.albedo, settings.albedo)
       : m.color ? new THREE.Vector3(m.color.r, m.color.g, m.color.b) : new THREE.Vector3(1, 1, 1);
     const map = settings.albedo < 0 && m.map ? m.map : null;
-    mesh.material = transferMaterial(extras, meshLighting(light, extras, mesh), albedo, map);
+    const colors = settings.albedo < 0 && m.vertexColors && !!mesh.geometry.attributes.color;
+    mesh.material = transferMaterial(extras, meshLighting(light, extras, mesh), albedo, map, colors);
   }
   const { camera, target } = makeCamera(scene);
   const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });

@@ -45,9 +45,10 @@ std::string renderJobProblem(const RenderJob& job) {
 }
 
 bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake,
-                      Scene* scene, std::string* error) {
+                      Scene* scene, std::string* error, Surfaces surfaces) {
   if (!readBake(bakePath, bake, error)) return false;
   LoadOptions lo;
+  lo.surfaces = surfaces;
   lo.scene = bake->scene;  // the glTF scene the bake was made of
   lo.assetRoot = assetRoot;
   if (!loadGltf(scenePath, lo, scene, error)) return false;
@@ -65,7 +66,9 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
   if (!error->empty()) return false;
   BakeFiles bake;
   Scene scene;
-  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error)) return false;
+  // A shaded render shows the materials' base colour as authored: their textures and COLOR_0 too.
+  const Surfaces surfaces = job.settings.show == RenderShow::Shaded && job.settings.albedo < 0 ? Surfaces::All : Surfaces::Cutouts;
+  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error, surfaces)) return false;
   {
     // The image may not be written over anything this command reads (say, the scene's own texture).
     std::vector<std::string> inputs = scene.files;

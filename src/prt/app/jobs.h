@@ -8,6 +8,7 @@
 #include "prt/files/output.h"
 #include "prt/bake/projection_error.h"
 #include "prt/shade/render.h"
+#include "prt/gltf/gltf_loader.h"
 #include "prt/scene/scene.h"
 
 namespace prt {
@@ -15,7 +16,7 @@ namespace prt {
 // Reads a bake and loads the glTF scene it was made of (the manifest's `scene`), and checks that they
 // match (bakeSceneProblem). Returns false with *error naming the file and the problem.
 bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake,
-                      Scene* scene, std::string* error);
+                      Scene* scene, std::string* error, Surfaces surfaces = Surfaces::Cutouts);
 
 // `prtbake render`: loads everything, renders, writes output (.png/.jpg: display image; .exr/.hdr: linear).
 struct RenderJob {

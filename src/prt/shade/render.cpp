@@ -290,8 +290,13 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
             const uint32_t* tri = &prim.triangles[3 * size_t(h.triangle)];
             const double w[3] = {1.0 - h.u - h.v, h.u, h.v};
             double albedo[3] = {1, 1, 1};
-            if (s.show == RenderShow::Shaded)
-              for (int c = 0; c < 3; ++c) albedo[c] = s.albedo >= 0 ? s.albedo : prim.baseColor[c];
+            if (s.show == RenderShow::Shaded) {
+              float base[4] = {prim.baseColor[0], prim.baseColor[1], prim.baseColor[2], 1.0f};
+              // The base colour at the hit (texture and COLOR_0 when the scene was loaded with them, albedo.h).
+              if (s.albedo < 0 && (prim.material >= 0 || !prim.colors.empty()))
+                baseColorAt(scene, prim, surfacePoint(prim, h.triangle, h.u, h.v), base);
+              for (int c = 0; c < 3; ++c) albedo[c] = s.albedo >= 0 ? s.albedo : base[c];
+            }
             for (int k = 0; k < 3; ++k)
               for (int c = 0; c < 3; ++c) acc[c] += w[k] * albedo[c] * vertex[first + tri[k]][c];
           }

@@ -44,7 +44,7 @@ struct RenderSettings {
   int supersampling = 2;  // n x n rays per pixel
   RenderShow show = RenderShow::Shaded;
   bool naiveDot = false;  // dot the stored coefficients with the lighting, whatever the projection
-  double albedo = -1.0;   // < 0: each primitive's base colour factor; else a flat grey albedo
+  double albedo = -1.0;   // < 0: the materials' base colour (factor x texture x COLOR_0, albedo.h); else a flat grey
   bool lookAt = false;    // use eye and target instead of the automatic camera
   Vec3d eye{0, 0, 0}, target{0, 0, 0};
   double fovDeg = 40.0;     // vertical field of view
