@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the README's images in assets/readme/: preview renders of the bundled scenes (bounces too) and of real models from
 # ../shared/gltf-samples, and the error-vs-bands plot. Needs a Release build in build/ and oiiotool
-# (openimageio-tools) for the mosaics.
+# (openimageio-tools) for the mosaics, node and chromium for the viewer's screenshot.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 B="$ROOT/build/prtbake"
@@ -50,6 +50,13 @@ CAM="--look-at 0 1 4.2 0 1 0 --fov 45"
 "$B" render "$T/cb0.json" --scene "$C" --light "$T/light.json" $R $CAM -o "$T/cb0.png"
 "$B" render "$T/cb3.json" --scene "$C" --light "$T/light.json" $R $CAM -o "$T/cb3.png"
 oiiotool "$T/cb0.png" "$T/cb3.png" --mosaic 2x1 -o "$DOCS/bounces.png"
+
+# The viewer (headless Chromium) beside prtbake render, the same bake and camera.
+bash "$ROOT/tools/viewer/install.sh"
+"$B" bake "$C" -o "$T/cbv.json" --bounces 3 --gltf "$T/cbv.glb" -q
+"$B" render "$T/cbv.json" --scene "$C" --light "$T/light.json" $R $CAM -o "$T/cbv-r.png"
+node "$ROOT/tools/viewer/screenshot.mjs" "$T/cbv.glb" "$T/light.json" $R $CAM -o "$T/cbv-s.png"
+oiiotool "$T/cbv-s.png" --ch R,G,B "$T/cbv-r.png" --mosaic 2x1 -o "$DOCS/viewer.png"
 
 [ "${PLOT:-1}" = 1 ] && "$ROOT/build/prtbake-error-plot" -o "$DOCS/error_vs_bands.png" --samples 1024 "$ROOT/assets/sphere_on_plane.glb" \
   "$ROOT/assets/box_room.glb" "$ROOT/assets/torus_knot.glb" "$ROOT/assets/instanced.gltf"
