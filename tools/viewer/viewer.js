@@ -268,8 +268,19 @@ async function main() {
     controls.update();
     controls.addEventListener("change", draw);
   }
-  document.getElementById("status").textContent =
+  const status = document.getElementById("status");
+  status.textContent =
     `${meshes.length} meshes, ${extras.bands} bands, ${extras.channels} channel(s), frame ${extras.frame}, projection ${extras.projection}`;
+  if (settings.interactive) {
+    // The shaded / ao switch: the page again with the other view.
+    const other = new URLSearchParams(location.search);
+    other.set("show", settings.show === "ao" ? "shaded" : "ao");
+    const a = document.createElement("a");
+    a.href = "?" + other.toString();
+    a.textContent = settings.show === "ao" ? " [show shaded]" : " [show ao]";
+    a.style.color = "#8cf";
+    status.appendChild(a);
+  }
   window.__prtbakeReady = true;
 }
 
