@@ -226,6 +226,11 @@ async function main() {
   const gltf = await new GLTFLoader().loadAsync(model);
   const extras = gltf.parser.json.asset && gltf.parser.json.asset.extras && gltf.parser.json.asset.extras.prtbake;
   if (!extras || extras.values !== "standard") fail(model + ": not a baked glTF of this prtbake (asset.extras.prtbake.values)");
+  // WebGL guarantees 16 vertex attributes: the transfer's, POSITION, and TEXCOORD_0 / COLOR_0 when used.
+  const needed = extras.channels * Math.ceil(extras.coefficients / 4) + 3;
+  if (needed > 16)
+    fail(`${extras.bands} bands x ${extras.channels} channel(s) need ${needed} vertex attributes, more than WebGL's 16: ` +
+         "view a bake of fewer bands (1 channel: at most 7; 3 channels: at most 4)");
   const scene = gltf.scene;
   scene.updateMatrixWorld(true);
   const meshes = [];
