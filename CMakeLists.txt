@@ -63,6 +63,7 @@ prt_layer(prt_files SOURCES src/prt/files/output.cpp src/prt/files/json_read.cpp
 prt_layer(prt_shade SOURCES src/prt/shade/light.cpp src/prt/shade/render.cpp
           PUBLIC prt_files PRIVATE nlohmann_json::nlohmann_json)
 prt_layer(prt_app SOURCES src/prt/app/pipeline.cpp src/prt/app/shard.cpp src/prt/app/compare.cpp src/prt/app/jobs.cpp
+          src/prt/app/shade_job.cpp
           PUBLIC prt_shade PRIVATE nlohmann_json::nlohmann_json)
 add_library(prt_core INTERFACE)
 target_link_libraries(prt_core INTERFACE prt_app)

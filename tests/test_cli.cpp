@@ -289,6 +289,10 @@ TEST(Cli, ExitStatusTable) {
       {"info", "info " + bake, "info " + none, "", "info"},
       {"merge", "merge " + quote(dir.file("m.json")) + " " + shard, "merge " + quote(dir.file("m2.json")) + " " + none,
        "merge " + quote(gone + "m.json") + " " + shard, "merge " + quote(dir.file("m3.json"))},
+      {"shade", "shade " + bake + " --scene " + box + " --light " + quote(dir.file("l.json")) + " -o " + quote(dir.file("lit.json")),
+       "shade " + none + " --scene " + box + " --light " + quote(dir.file("l.json")) + " -o " + quote(dir.file("lit2.json")),
+       "shade " + bake + " --scene " + box + " --light " + quote(dir.file("l.json")) + " -o " + quote(gone + "lit.json"),
+       "shade " + bake + " --scene " + box + " -o " + quote(dir.file("lit3.json"))},
   };
   for (const Row& row : rows) {
     SCOPED_TRACE(row.name);

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <nlohmann/json.hpp>
 
 #include "prt/bake/bake.h"
 #include "prt/math/hemisphere.h"
@@ -552,4 +554,128 @@ TEST(RenderCli, NeverOverwritesItsInputs) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("b.json: is one of the files this command reads"), std::string::npos) << r.output;
   EXPECT_EQ(testutil::readAll(dir.file("b.json")), manifest);
+}
+
+// The exact irradiance E = integral_H L(w) (n . w) dw at n = +y of an SH light of up to 8 bands, by a product
+// Gauss-Legendre (in n . w) x uniform-angle quadrature of the hemisphere, exact for this polynomial.
+static void exactIrradianceUp(const prt::ShLight& light, double exact[3]) {
+  for (int c = 0; c < 3; ++c) exact[c] = 0;
+  {
+    const int nz = 16, nphi = 32;
+    double y[prt::kMaxCoefficients];
+    for (int a = 0; a < nz; ++a) {
+      // Gauss-Legendre on [0, 1] for mu = n . w.
+      double x = std::cos(kPi * (a + 0.75) / (nz + 0.5)), dp = 0;
+      for (int it = 0; it < 100; ++it) {
+        double p0 = 1, p1 = x;
+        for (int k = 2; k <= nz; ++k) {
+          const double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k;
+          p0 = p1;
+          p1 = p2;
+        }
+        dp = nz * (x * p1 - p0) / (x * x - 1);
+        const double dx = p1 / dp;
+        x -= dx;
+        if (std::abs(dx) < 1e-15) break;
+      }
+      const double mu = 0.5 * (x + 1), wmu = 1.0 / ((1 - x * x) * dp * dp);  // weight on [0, 1]: (2 / ...) / 2
+      const double st = std::sqrt(1 - mu * mu);
+      for (int b = 0; b < nphi; ++b) {
+        const double phi = 2 * kPi * (b + 0.5) / nphi;
+        // n = +y: w = (st cos phi, mu, st sin phi).
+        prt::shEvaluate(8, st * std::cos(phi), mu, st * std::sin(phi), y);
+        for (int c = 0; c < 3; ++c) {
+          double radiance = 0;
+          for (size_t i = 0; i < light.rgb.size(); ++i) radiance += light.rgb[i][size_t(c)] * y[i];
+          exact[c] += wmu * (2 * kPi / nphi) * radiance * mu;
+        }
+      }
+    }
+  }
+}
+
+// Full-band shading (engine_transfer.h): an unoccluded up-facing plane at 3 bands under an 8-band sun and sky.
+// The exact irradiance E = integral_H L(w) (n . w) dw of the 8-band light is computed here independently, by a
+// product Gauss-Legendre x uniform-angle quadrature of the hemisphere about n (exact for this polynomial).
+// The standard coefficients can only use 3 bands of the light; the optimal fit c.Y = max(0, n.w) on H,
+// shaded with all 8 (l . A_n^(8 x 3) c), gives E almost exactly.
+TEST(Render, FullBandShadingOfAnOptimalBakeGivesTheExactIrradiance) {
+  const prt::Scene scene = planeScene();
+  const prt::ShLight light = skyLight(8);
+  double exact[3];
+  exactIrradianceUp(light, exact);
+  prt::BakeSettings bs;
+  bs.samples = 1024;
+  double worst[3] = {0, 0, 0};  // standard (3 bands), optimal truncated to 3 bands, optimal full band
+  for (int k = 0; k < 3; ++k) {
+    bs.projection = k == 0 ? prt::Projection::Standard : prt::Projection::Optimal;
+    const prt::BakeFiles bake = bakeOf(scene, bs);
+    const int bands = k == 2 ? 8 : 3;
+    EXPECT_EQ(prt::shadingBands(bake, &light, prt::RenderShow::Shaded, false), bs.projection == prt::Projection::Optimal ? 8 : 3);
+    const std::vector<double> b = prt::renderTransfer(scene, bake, false, bands);
+    const int n = bands * bands;
+    for (size_t v = 0; v < bake.vertices; ++v)
+      for (int c = 0; c < 3; ++c) {
+        double e = 0;
+        for (int i = 0; i < n; ++i) e += light.rgb[size_t(i)][size_t(c)] * b[v * size_t(n) + size_t(i)];
+        worst[k] = std::max(worst[k], std::abs(e / exact[c] - 1));
+      }
+  }
+  std::printf("irradiance error of an unoccluded plane: standard 3 bands %.4f, optimal at 3 bands %.4f, optimal full band %.5f\n", worst[0],
+              worst[1], worst[2]);
+  EXPECT_GT(worst[0], 0.02);              // what truncation to the bake's 3 bands costs
+  EXPECT_NEAR(worst[1], worst[0], 0.01);  // the same at the bake's own bands
+  EXPECT_LT(worst[2], 0.005);             // full band: essentially exact
+  EXPECT_LT(worst[2] * 10, worst[0]);
+}
+
+// `prtbake shade`: the irradiance of every vertex, written as LIT.json and LIT.bin ([vertex][rgb] float32), is
+// the exact irradiance for an unoccluded plane shaded full band (optimal bake); bad input writes nothing.
+TEST(RenderCli, ShadeWritesEachVertexsIrradiance) {
+  testutil::TempDir dir;
+  prt::GltfDocument doc;
+  doc.meshes = {{prt::grid({0, 0, 0}, {0, 0, 2}, {2, 0, 0}, 4, 4)}};
+  doc.nodes = {{"plane", 0, {}, {}, {}, {}, {}}};
+  doc.scenes = {{0}};
+  const std::string in = dir.file("plane.glb"), bake = dir.file("plane.json"), sky = dir.file("sky.exr"), light = dir.file("light.json");
+  std::string error;
+  ASSERT_TRUE(prt::writeGltfFile(doc, in, &error)) << error;
+  const std::string exe = testutil::quote(testutil::kExe);
+  ASSERT_EQ(testutil::run(exe + " bake " + testutil::quote(in) + " -o " + testutil::quote(bake) + " -q").status, 0);
+  ASSERT_EQ(testutil::run(exe + " sky -o " + testutil::quote(sky) + " --width 128 --height 64 --sun-radius 5 && " + exe + " light " +
+                          testutil::quote(sky) + " -o " + testutil::quote(light) + " --bands 8")
+                .status,
+            0);
+  const std::string lit = dir.file("lit.json");
+  const std::string cmd =
+      exe + " shade " + testutil::quote(bake) + " --scene " + testutil::quote(in) + " --light " + testutil::quote(light);
+  const auto r = testutil::run(cmd + " -o " + testutil::quote(lit));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(testutil::readAll(lit));
+  EXPECT_EQ(j["format"], "prtbake-shading");
+  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["shadingBands"], 8);
+  EXPECT_EQ(j["bake"]["projection"], "optimal");
+  const std::string bin = testutil::readAll(dir.file("lit.bin"));
+  const size_t vertices = j["vertices"].get<size_t>();
+  ASSERT_EQ(bin.size(), vertices * 3 * sizeof(float));
+  prt::ShLight l;
+  ASSERT_TRUE(prt::readLight(light, &l, &error)) << error;
+  double exact[3];
+  exactIrradianceUp(l, exact);
+  for (size_t v = 0; v < vertices; ++v)
+    for (int c = 0; c < 3; ++c) {
+      float e;
+      std::memcpy(&e, bin.data() + (v * 3 + size_t(c)) * sizeof(float), sizeof(float));
+      ASSERT_NEAR(e / exact[c], 1.0, 0.005) << "vertex " << v << " channel " << c;
+    }
+  // Bad input: a missing light (1), an output over the bake (2); nothing written, the previous output kept.
+  const std::string before = testutil::readAll(lit);
+  auto bad = testutil::run(cmd.substr(0, cmd.find(" --light")) + " --light " + testutil::quote(dir.file("none.json")) + " -o " +
+                           testutil::quote(lit));
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_NE(bad.output.find("none.json"), std::string::npos) << bad.output;
+  EXPECT_EQ(testutil::readAll(lit), before);
+  bad = testutil::run(cmd + " -o " + testutil::quote(bake));
+  EXPECT_EQ(bad.status, 2) << bad.output;
 }

@@ -21,6 +21,7 @@
 #include "prt/app/jobs.h"
 #include "prt/files/output.h"
 #include "prt/app/pipeline.h"
+#include "prt/app/shade_job.h"
 #include "prt/math/sh.h"
 #include "prt/app/shard.h"
 
@@ -435,6 +436,28 @@ struct ErrorJobCli : Job {
   }
 };
 
+struct ShadeJobCli : Job {
+  prt::ShadeJob sj;
+
+  explicit ShadeJobCli(CLI::App& app) {
+    cmd = app.add_subcommand("shade", "bake static lighting: each vertex's irradiance under a light (LIT.json and LIT.bin)");
+    cmd->add_option("bake", sj.bake, "bake manifest BAKE.json")->required();
+    cmd->add_option("--scene", sj.scene, "the glTF the bake was made from")->required();
+    cmd->add_option("--asset-root", sj.assetRoot, kAssetRootHelp);
+    cmd->add_option("--light", sj.light, "LIGHT.json from prtbake light")->required();
+    cmd->add_option("-o,--output", sj.output, "output LIT.json (LIT.bin is written beside it)")->required();
+  }
+
+  int run() override {
+    const std::string bad = prt::shadeJobProblem(sj);
+    if (!bad.empty()) return usageError(bad);
+    std::string err, summary;
+    if (!prt::runShade(sj, &err, &summary)) return inputError(err);
+    std::fputs(("prtbake: " + summary).c_str(), stderr);
+    return 0;
+  }
+};
+
 int main(int argc, char** argv) {
   CLI::App app{"prtbake: precomputed radiance transfer baker (glTF in, spherical-harmonic transfer out)"};
   app.set_version_flag("--version", std::string("prtbake ") + PRTBAKE_VERSION);
@@ -449,6 +472,7 @@ int main(int argc, char** argv) {
   jobs.push_back(std::make_unique<SkyJob>(app));
   jobs.push_back(std::make_unique<RenderJobCli>(app));
   jobs.push_back(std::make_unique<ErrorJobCli>(app));
+  jobs.push_back(std::make_unique<ShadeJobCli>(app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -5,14 +5,19 @@
 #include "prt/math/sampling.h"
 #include "prt/math/sh.h"
 
+#include <algorithm>
+
 namespace prt {
 
 std::vector<double> engineCoefficients(const Scene& scene, const std::vector<InstanceRange>& instances, int bands, int channels,
-                                       Projection projection, Frame frame, const std::vector<float>& coefficients) {
-  const int nc = shCount(bands);
-  std::vector<double> out(coefficients.begin(), coefficients.end());
-  if (projection != Projection::Optimal) return out;
-  const DenseMatrix a = hemisphereGram(bands);
+                                       Projection projection, Frame frame, const std::vector<float>& coefficients, int outBands) {
+  const int nc = shCount(bands), ob = outBands > 0 ? outBands : bands, on = shCount(ob);
+  const size_t rows = coefficients.size() / size_t(nc);  // vertices x channels
+  std::vector<double> out(rows * size_t(on), 0.0);
+  for (size_t r = 0; r < rows; ++r)
+    for (int i = 0; i < std::min(nc, on); ++i) out[r * size_t(on) + size_t(i)] = coefficients[r * size_t(nc) + size_t(i)];
+  if (projection != Projection::Optimal) return out;          // b itself: bands beyond the bake's are unknown (0)
+  const DenseMatrix a = hemisphereGram(std::max(bands, ob));  // rows < on, columns < nc: A_z^(out x bake)
   const bool world = frame == Frame::World;
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const Instance& inst = scene.instances[i];
@@ -40,17 +45,18 @@ std::vector<double> engineCoefficients(const Scene& scene, const std::vector<Ins
       }
       for (int p = 0; p < 3; ++p)
         for (int q = 0; q < 3; ++q) rotT[p][q] = rot[q][p];
-      // b = M(R) A_z M(R)^T c, for each channel.
+      // b = M(R) A_z^(out x bake) M(R)^T c, for each channel.
       for (int ch = 0; ch < channels; ++ch) {
-        double* c = &out[((r.firstVertex + v) * size_t(channels) + size_t(ch)) * nc];
-        double local[kMaxCoefficients], al[kMaxCoefficients];
+        const size_t row = (r.firstVertex + v) * size_t(channels) + size_t(ch);
+        double c[kMaxCoefficients], local[kMaxCoefficients], al[kMaxCoefficients];
+        for (int q = 0; q < nc; ++q) c[q] = coefficients[row * size_t(nc) + size_t(q)];
         ShRotation(bands, rotT).apply(c, local);
-        for (int p = 0; p < nc; ++p) {
+        for (int p = 0; p < on; ++p) {
           double s = 0.0;
           for (int q = 0; q < nc; ++q) s += a(p, q) * local[q];
           al[p] = s;
         }
-        ShRotation(bands, rot).apply(al, c);
+        ShRotation(ob, rot).apply(al, &out[row * size_t(on)]);
       }
     }
   }

@@ -18,9 +18,20 @@
 
 namespace prt {
 
-// coefficients: [vertex][channel][coefficient] in instance order, the instances' ranges as the bake's;
-// returns the engine's coefficients in the same layout and frame.
+// Full-band shading (outBands > bands). Lighting usually has more bands than the bake. A standard bake's
+// b beyond its own bands is unknown (the lighting integral is truncated to them), but an optimal bake's
+// reconstruction c.Y is a function on H, and its exact lighting integral with lighting of any band count L is
+//     integral_H L(w) c.Y(w) dw = sum_j l_j (A_n^(L x B) c)_j,   A_n^(L x B) = M_L(R) A_z^(L x B) M_B(R)^T,
+// A_z^(L x B) the first L^2 rows and B^2 columns of the hemisphere's Gram matrix (hemisphere.h; its entries do
+// not depend on the band count). Since c.Y reproduces T on H far better than b's truncation does (an
+// unoccluded vertex's max(0, n.w) exactly from 2 bands on), an optimal bake shaded with all the light's
+// bands gets the shading integral far more accurately at the same storage (README, "Full-band shading").
+// Cost: L^2 x B^2 multiply-adds and two SH rotations per vertex and channel, once per light.
+//
+// coefficients: [vertex][channel][coefficient] in instance order, the instances' ranges as the bake's.
+// Returns the engine's coefficients of outBands bands (0: the bake's) in the same layout and frame: for
+// an optimal bake b = A_n^(out x bake) c, for a standard one b truncated or padded with zeros.
 std::vector<double> engineCoefficients(const Scene& scene, const std::vector<InstanceRange>& instances, int bands, int channels,
-                                       Projection projection, Frame frame, const std::vector<float>& coefficients);
+                                       Projection projection, Frame frame, const std::vector<float>& coefficients, int outBands = 0);
 
 }  // namespace prt

@@ -104,71 +104,89 @@ std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene) {
   return {};
 }
 
-std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot) {
-  if (naiveDot) return std::vector<double>(bake.coefficients.begin(), bake.coefficients.end());
-  return engineCoefficients(scene, bake.instances, bake.bands, bake.channels, bake.projection, bake.frame, bake.coefficients);
+std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot, int bands) {
+  // The naive dot product takes the stored coefficients as they are (as a standard bake's).
+  return engineCoefficients(scene, bake.instances, bake.bands, bake.channels, naiveDot ? Projection::Standard : bake.projection, bake.frame,
+                            bake.coefficients, bands);
+}
+
+int shadingBands(const BakeFiles& bake, const ShLight* light, RenderShow show, bool naiveDot) {
+  if (show != RenderShow::Shaded || !light) return bake.bands;
+  // Full-band shading (engine_transfer.h): an optimal bake's reconstruction is shaded with every band of the
+  // light; a standard bake's coefficients beyond its bands are unknown.
+  return bake.projection == Projection::Optimal && !naiveDot ? light->bands : std::min(light->bands, bake.bands);
+}
+
+std::vector<std::array<double, 3>> vertexIrradiance(const Scene& scene, const BakeFiles& bake, const ShLight& light, bool naiveDot) {
+  const int sb = shadingBands(bake, &light, RenderShow::Shaded, naiveDot), nc = shCount(sb);
+  const std::vector<double> transfer = renderTransfer(scene, bake, naiveDot, sb);
+  std::vector<std::array<double, 3>> out(bake.vertices, {0.0, 0.0, 0.0});
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const InstanceRange& r = bake.instances[i];
+    std::vector<std::array<double, 3>> l(size_t(nc), {0.0, 0.0, 0.0});
+    const int lb = std::min(light.bands, sb), ln = shCount(lb);
+    if (bake.frame == Frame::World) {
+      for (int k = 0; k < ln; ++k) l[size_t(k)] = light.rgb[size_t(k)];
+    } else {
+      // l_mesh = M(Q^T) l_world.
+      const FrameTransforms ft = frameTransforms(scene.instances[i].world);
+      double qt[3][3];
+      for (int p = 0; p < 3; ++p)
+        for (int q = 0; q < 3; ++q) qt[p][q] = ft.rotation[q][p];
+      const ShRotation m(lb, qt);
+      for (int c = 0; c < 3; ++c) {
+        double in[kMaxCoefficients], o[kMaxCoefficients];
+        for (int k = 0; k < ln; ++k) in[k] = light.rgb[size_t(k)][size_t(c)];
+        m.apply(in, o);
+        for (int k = 0; k < ln; ++k) l[size_t(k)][size_t(c)] = o[k];
+      }
+    }
+    // An RGB bake's channel c is lit by the light's channel c; a 1-channel one serves all three.
+    const size_t stride = size_t(nc) * size_t(bake.channels);
+    for (size_t v = r.firstVertex; v < r.firstVertex + r.vertexCount; ++v)
+      for (int c = 0; c < 3; ++c) {
+        const double* t = &transfer[v * stride + (bake.channels == 3 ? size_t(c) * nc : 0)];
+        double sum = 0.0;
+        for (int k = 0; k < nc; ++k) sum += l[size_t(k)][size_t(c)] * t[k];
+        out[v][size_t(c)] = sum;
+      }
+  }
+  return out;
 }
 
 namespace {
 
-// Per global vertex, the value the image interpolates (RGB): exit radiance without the albedo, ao, or the
-// error's false colour.
+// Per global vertex, the value the image interpolates (RGB): exit radiance without the albedo (E / pi), ao,
+// or the error's false colour.
 std::vector<std::array<float, 3>> vertexColours(const Scene& scene, const BakeFiles& bake, const ShLight* light, const RenderSettings& s,
                                                 const std::vector<float>* vertexValues) {
-  const int nc = bake.coefficientCount;
-  const std::vector<double> transfer = renderTransfer(scene, bake, s.naiveDot);
-
   std::vector<std::array<float, 3>> vertex(bake.vertices, {0.0f, 0.0f, 0.0f});
+  if (s.show == RenderShow::Shaded) {
+    const std::vector<std::array<double, 3>> e = vertexIrradiance(scene, bake, *light, s.naiveDot);
+    for (size_t v = 0; v < vertex.size(); ++v)
+      for (int c = 0; c < 3; ++c) vertex[v][size_t(c)] = float(e[v][size_t(c)] / kPi);
+    return vertex;
+  }
+  const int nc = bake.coefficientCount;
+  const std::vector<double> transfer = renderTransfer(scene, bake, false);
   double errorTop = s.errorScale;
   if (s.show == RenderShow::Error && errorTop <= 0.0) {
     for (float e : *vertexValues) errorTop = std::max(errorTop, double(e));
     if (errorTop <= 0.0) errorTop = 1.0;
   }
-  for (size_t i = 0; i < scene.instances.size(); ++i) {
-    const InstanceRange& r = bake.instances[i];
-    std::vector<std::array<double, 3>> l(nc, {0.0, 0.0, 0.0});
-    if (s.show == RenderShow::Shaded) {
-      const int lb = std::min(light->bands, bake.bands), ln = shCount(lb);
-      if (bake.frame == Frame::World) {
-        for (int k = 0; k < ln; ++k) l[k] = light->rgb[k];
-      } else {
-        // l_mesh = M(Q^T) l_world.
-        const FrameTransforms ft = frameTransforms(scene.instances[i].world);
-        double qt[3][3];
-        for (int p = 0; p < 3; ++p)
-          for (int q = 0; q < 3; ++q) qt[p][q] = ft.rotation[q][p];
-        const ShRotation m(lb, qt);
-        for (int c = 0; c < 3; ++c) {
-          double in[kMaxCoefficients], o[kMaxCoefficients];
-          for (int k = 0; k < ln; ++k) in[k] = light->rgb[k][c];
-          m.apply(in, o);
-          for (int k = 0; k < ln; ++k) l[k][c] = o[k];
-        }
+  const size_t stride = size_t(nc) * size_t(bake.channels);
+  for (size_t v = 0; v < vertex.size(); ++v) {
+    std::array<float, 3>& out = vertex[v];
+    if (s.show == RenderShow::Ao) {
+      // t_0 / (sqrt(pi)/2): the visible fraction, plus what the bounces bring (clamped to 1).
+      for (int c = 0; c < 3; ++c) {
+        const double* t = &transfer[v * stride + (bake.channels == 3 ? size_t(c) * nc : 0)];
+        out[size_t(c)] = float(std::min(std::max(t[0] / (std::sqrt(kPi) / 2), 0.0), 1.0));
       }
-    }
-    // An RGB bake's channel c is lit by the light's channel c; a 1-channel one serves all three.
-    const size_t stride = size_t(nc) * size_t(bake.channels);
-    for (size_t v = r.firstVertex; v < r.firstVertex + r.vertexCount; ++v) {
-      std::array<float, 3>& out = vertex[v];
-      if (s.show == RenderShow::Shaded) {
-        for (int c = 0; c < 3; ++c) {
-          const double* t = &transfer[v * stride + (bake.channels == 3 ? size_t(c) * nc : 0)];
-          double sum = 0.0;
-          for (int k = 0; k < nc; ++k) sum += l[k][c] * t[k];
-          out[c] = float(sum / kPi);
-        }
-      } else if (s.show == RenderShow::Ao) {
-        // t_0 / (sqrt(pi)/2): the visible fraction, plus what the bounces bring (clamped to 1).
-        for (int c = 0; c < 3; ++c) {
-          const double* t = &transfer[v * stride + (bake.channels == 3 ? size_t(c) * nc : 0)];
-          out[c] = float(std::min(std::max(t[0] / (std::sqrt(kPi) / 2), 0.0), 1.0));
-        }
-      } else {
-        falseColour((*vertexValues)[v] / errorTop, out.data());
-      }
+    } else {
+      falseColour((*vertexValues)[v] / errorTop, out.data());
     }
   }
-
   return vertex;
 }
 

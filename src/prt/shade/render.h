@@ -10,9 +10,11 @@
 //  * a standard bake stores b; an optimal bake stores c, whose reconstruction lives on the hemisphere H
 //    around the vertex normal n, so the lighting integral is l^T A_n c = l . (A_n c), with
 //    A_n = M(R) A_z M(R)^T (hemisphere.h; R any rotation taking +z to n, n in the bake's frame as the bake
-//    computed it). renderer uses b = A_n c per vertex. For an unregularised optimal bake A_n c equals the
-//    standard b of the same samples, so both bakes render the same image. With `naiveDot` the stored
-//    coefficients are dotted with l directly (what a renderer that ignores the projection would show).
+//    computed it). renderer uses b = A_n c per vertex. For an unregularised optimal bake and lighting of
+//    the bake's bands A_n c equals the standard b of the same samples, so both bakes render the same image.
+//    Lighting of more bands: an optimal bake is shaded with all of them, l . (A_n^(L x B) c) (full-band
+//    shading, engine_transfer.h), a standard one with its own (the rest of b is unknown). With `naiveDot`
+//    the stored coefficients are dotted with l directly (what a renderer that ignores the projection shows).
 // Since the shading is linear in the coefficients, the vertex radiance is computed once per vertex and
 // interpolated, which equals interpolating the coefficients.
 // `ao`: b_0 / (sqrt(pi)/2), the cosine-weighted visible fraction (with bounces plus the light they bring,
@@ -60,10 +62,19 @@ BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s);
 // holds every vertex (not one shard of several).
 std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene);
 
-// Per global vertex and channel, the standard coefficients the renderer uses (b = A_n c for an optimal bake
-// unless naiveDot; the stored coefficients otherwise), [vertex][channel][coefficient] as the bake stores
-// them, in the bake's frame.
-std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot);
+// Per global vertex and channel, the standard coefficients of `bands` bands (0: the bake's) the renderer
+// uses (b = A_n^(bands x bake) c for an optimal bake unless naiveDot, engine_transfer.h; the stored
+// coefficients, truncated or padded with zeros, otherwise), [vertex][channel][coefficient], in the bake's frame.
+std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot, int bands = 0);
+
+// Per global vertex, the irradiance E = integral L(w) T(w) dw = sum_i l_i b_i (RGB; no albedo, no 1/pi) of the
+// bake under the light, as a shaded render computes it: full band for an optimal bake (shadingBands), the
+// light turned into each instance's frame for a mesh-frame bake, RGB transfer channel by channel.
+std::vector<std::array<double, 3>> vertexIrradiance(const Scene& scene, const BakeFiles& bake, const ShLight& light, bool naiveDot = false);
+
+// The bands a render shades with: for a shaded render of an optimal bake (not naiveDot) every band of the
+// light (full-band shading, engine_transfer.h), else those both the bake and the light have.
+int shadingBands(const BakeFiles& bake, const ShLight* light, RenderShow show, bool naiveDot);
 
 // Renders into *linear (3 channels). light may be null unless show == Shaded; vertexValues (one per
 // global vertex) is needed for show == Error. Returns false with *error on bad input.

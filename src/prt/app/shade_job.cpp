@@ -1,0 +1,83 @@
+// shade_job.cpp - see shade_job.h.
+#include "prt/app/shade_job.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstring>
+
+#include "prt/app/jobs.h"
+#include "prt/files/output.h"
+#include "prt/shade/light.h"
+#include "prt/shade/render.h"
+
+namespace prt {
+
+namespace {
+using nlohmann::json;
+
+std::string fileName(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+}  // namespace
+
+std::string shadeJobProblem(const ShadeJob& job) {
+  if (job.output.empty()) return "-o: empty file name";
+  std::string bad = manifestNameProblem(job.output);
+  if (!bad.empty()) return bad;
+  const std::vector<std::string> outputs{job.output, bufferPathFor(job.output)};
+  bad = doubledOutputProblem(outputs);
+  if (bad.empty()) bad = outputClobbersInputProblem(outputs, {job.bake, bufferPathFor(job.bake), job.scene, job.light});
+  return bad;
+}
+
+bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
+  *error = shadeJobProblem(job);
+  const std::vector<std::string> outputs{job.output, bufferPathFor(job.output)};
+  if (error->empty()) *error = outputsWritableProblem(outputs);
+  if (!error->empty()) return false;
+  BakeFiles bake;
+  Scene scene;
+  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error)) return false;
+  *error = outputClobbersInputProblem(outputs, scene.files);  // the scene's buffers and images too
+  if (!error->empty()) return false;
+  ShLight light;
+  if (!readLight(job.light, &light, error)) return false;
+  const std::vector<std::array<double, 3>> e = vertexIrradiance(scene, bake, light);
+  std::vector<float> rgb(e.size() * 3);
+  for (size_t v = 0; v < e.size(); ++v)
+    for (int c = 0; c < 3; ++c) rgb[v * 3 + size_t(c)] = float(e[v][size_t(c)]);
+  const int bands = shadingBands(bake, &light, RenderShow::Shaded, false);
+
+  json j;
+  j["format"] = "prtbake-shading";
+  j["version"] = 1;
+  j["generator"] = std::string("prtbake ") + PRTBAKE_VERSION;
+  j["quantity"] = "irradiance";  // integral L(w) T(w) dw, no albedo, no 1/pi
+  j["bake"] = {{"manifest", fileName(job.bake)}, {"input", bake.input},       {"bands", bake.bands},
+               {"channels", bake.channels},      {"quantity", bake.quantity}, {"projection", toString(bake.projection)},
+               {"frame", toString(bake.frame)},  {"samples", bake.samples},   {"seed", bake.seed}};
+  if (bake.bounces > 0) j["bake"]["bounces"] = bake.bounces;
+  j["light"] = {{"file", fileName(job.light)}, {"source", light.source}, {"bands", light.bands}};
+  j["shadingBands"] = bands;
+  const std::string bin = bufferPathFor(job.output);
+  j["buffer"] = {{"uri", fileName(bin)},
+                 {"byteLength", rgb.size() * sizeof(float)},
+                 {"componentType", "float32"},
+                 {"layout", "vertex-major: [vertex][rgb], little-endian"}};
+  json inst = json::array();
+  for (const InstanceRange& r : bake.instances)
+    inst.push_back(
+        {{"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}, {"firstVertex", r.firstVertex}, {"vertexCount", r.vertexCount}});
+  j["instances"] = inst;
+  j["vertices"] = bake.vertices;
+  const std::string text = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+  if (!writeFilesAtomically(
+          {FileContent(bin, reinterpret_cast<const char*>(rgb.data()), rgb.size() * sizeof(float)), FileContent(job.output, text)}, error))
+    return false;
+  *summary = "irradiance of " + std::to_string(bake.vertices) + " vertices (" + std::to_string(bands) + " bands of " + fileName(job.light) +
+             ", " + toString(bake.projection) + " bake) -> " + job.output + "\n";
+  return true;
+}
+
+}  // namespace prt

@@ -1,0 +1,27 @@
+// shade_job.h - `prtbake shade BAKE.json --scene IN.glb --light LIGHT.json -o LIT.json`: a static light bake.
+//
+// Per vertex of the bake, the irradiance E = integral L(w) T(w) dw (RGB, no albedo, no 1/pi) under the light,
+// computed as a shaded render does (render.h, vertexIrradiance): an optimal bake with every band of the light
+// (full-band shading, engine_transfer.h), a standard one with its own; the light turned into each instance's
+// frame for a mesh-frame bake; RGB transfer channel by channel. Exit radiance is albedo/pi * E.
+//
+// LIT.json (format "prtbake-shading", version 1) records what was shaded with what (the bake's manifest and its
+// settings, the light's file and bands, the bands shaded with) and the instances; LIT.bin beside it (as a
+// bake's buffer, output.h bufferPathFor) is float32, little-endian, [vertex][rgb], in the bake's vertex order.
+// Both are written atomically (writeFilesAtomically): all or nothing, never over an input.
+#pragma once
+
+#include <string>
+
+namespace prt {
+
+struct ShadeJob {
+  std::string bake, scene, light, output;
+  std::string assetRoot;  // LoadOptions::assetRoot of the scene
+};
+// Empty, or what is wrong with the job itself, before any file is read (an output that is an input, ...).
+std::string shadeJobProblem(const ShadeJob& job);
+// Runs it; *summary: one line for the user. Returns false with *error naming the file and the problem.
+bool runShade(const ShadeJob& job, std::string* error, std::string* summary);
+
+}  // namespace prt
