@@ -965,3 +965,57 @@ TEST(BakedGltf, AttributesShadeLikeTheRenderOfTheStoredBake) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("x.json")));
 }
+
+// `prtbake shade --gltf`: LIT.bin holds render's per-vertex irradiance (vertexIrradiance) and the glTF, valid,
+// each baked primitive's COLOR_0 = base colour / pi * E under one unlit material, on the RGB cornell_box bake.
+TEST(BakedGltf, ShadeWritesVertexLightingThatValidates) {
+  testutil::TempDir dir;
+  const std::string in = kAssets + "/cornell_box.glb", bake = dir.file("cb.json"), light = dir.file("light.json");
+  ASSERT_EQ(run(quote(kExe) + " bake " + quote(in) + " -o " + quote(bake) + " --bounces 1 --samples 64 -q").status, 0);
+  ASSERT_EQ(run(quote(kExe) + " sky -o " + quote(dir.file("sky.exr")) + " --width 64 --height 32 && " + quote(kExe) + " light " +
+                quote(dir.file("sky.exr")) + " -o " + quote(light))
+                .status,
+            0);
+  const std::string lit = dir.file("lit.json"), glb = dir.file("lit.glb");
+  const auto r = run(quote(kExe) + " shade " + quote(bake) + " --scene " + quote(in) + " --light " + quote(light) + " -o " + quote(lit) +
+                     " --gltf " + quote(glb));
+  ASSERT_EQ(r.status, 0) << r.output;
+  validate({glb});
+  prt::BakeFiles b;
+  prt::Scene scene;
+  prt::ShLight l;
+  std::string error;
+  ASSERT_TRUE(prt::readBake(bake, &b, &error)) << error;
+  ASSERT_TRUE(prt::loadGltf(in, prt::LoadOptions(), &scene, &error)) << error;
+  ASSERT_TRUE(prt::readLight(light, &l, &error)) << error;
+  const std::vector<std::array<double, 3>> e = prt::vertexIrradiance(scene, b, l);
+  const std::string bin = testutil::readAll(dir.file("lit.bin"));
+  ASSERT_EQ(bin.size(), e.size() * 3 * sizeof(float));
+  for (size_t v = 0; v < e.size(); ++v)
+    for (int c = 0; c < 3; ++c) {
+      float x;
+      std::memcpy(&x, bin.data() + (v * 3 + size_t(c)) * 4, 4);
+      ASSERT_EQ(x, float(e[v][size_t(c)])) << v;
+    }
+  tinygltf::Model out;
+  ASSERT_TRUE(loadModel(glb, &out, &error)) << error;
+  size_t checked = 0;
+  for (const tinygltf::Mesh& mesh : out.meshes)
+    for (const tinygltf::Primitive& prim : mesh.primitives) {
+      const prt::InstanceRange& ir = b.instances[size_t(prim.extras.Get("prtbake").Get("instance").GetNumberAsInt())];
+      EXPECT_FALSE(prim.attributes.count("_PRT_SH0"));
+      const tinygltf::Material& m = out.materials[size_t(prim.material)];
+      EXPECT_TRUE(m.extensions.count("KHR_materials_unlit"));
+      const prt::Primitive& p = scene.primitives[size_t(scene.instances[&ir - b.instances.data()].primitive)];
+      const std::vector<std::string> el = elements(out, prim.attributes.at("COLOR_0"));
+      ASSERT_EQ(el.size(), ir.vertexCount);
+      for (size_t v = 0; v < ir.vertexCount; ++v)
+        for (int c = 0; c < 3; ++c) {
+          float x;
+          std::memcpy(&x, el[v].data() + 4 * c, 4);
+          EXPECT_NEAR(x, p.baseColor[c] / testutil::kPi * e[ir.firstVertex + v][size_t(c)], 1e-5) << v;
+          ++checked;
+        }
+    }
+  EXPECT_EQ(checked, b.vertices * 3);
+}

@@ -679,3 +679,42 @@ TEST(RenderCli, ShadeWritesEachVertexsIrradiance) {
   bad = testutil::run(cmd + " -o " + testutil::quote(bake));
   EXPECT_EQ(bad.status, 2) << bad.output;
 }
+
+// Full-band shading against the Funk-Hecke closed form, for lights of 1..8 bands: an unoccluded vertex with
+// normal n under light l has E = sum_l A_l sum_m l_lm Y_lm(n), A_l = sqrt(4 pi / (2l + 1)) z_l with z_l the
+// clamped cosine's zonal coefficients (sh.h). The optimal bake (3 bands) shaded full band matches it to the
+// bake's Monte Carlo error at every light band count; the standard bake equals its first min(L, 3) bands.
+TEST(Render, FullBandShadingMatchesFunkHeckeForEveryLightBandCount) {
+  const prt::Scene scene = planeScene();
+  const prt::ShLight sky = skyLight(8);
+  prt::BakeSettings bs;
+  bs.samples = 1024;
+  const prt::BakeFiles optimal = bakeOf(scene, bs);
+  bs.projection = prt::Projection::Standard;
+  const prt::BakeFiles standard = bakeOf(scene, bs);
+  double y[prt::kMaxCoefficients];
+  prt::shEvaluate(8, 0.0, 1.0, 0.0, y);  // n = +y
+  for (int L = 1; L <= 8; ++L) {
+    prt::ShLight light = sky;
+    light.bands = L;
+    light.rgb.resize(size_t(L * L));
+    auto funkHecke = [&](int bands, int c) {
+      double e = 0;
+      for (int l = 0; l < bands; ++l)
+        for (int m = -l; m <= l; ++m)
+          e += std::sqrt(4 * kPi / (2 * l + 1)) * prt::clampedCosineZonal(l) * light.rgb[size_t(l * (l + 1) + m)][size_t(c)] *
+               y[l * (l + 1) + m];
+      return e;
+    };
+    const auto eo = prt::vertexIrradiance(scene, optimal, light), es = prt::vertexIrradiance(scene, standard, light);
+    double worstOpt = 0, worstStd = 0;
+    for (size_t v = 0; v < eo.size(); ++v)
+      for (int c = 0; c < 3; ++c) {
+        worstOpt = std::max(worstOpt, std::abs(eo[v][size_t(c)] / funkHecke(L, c) - 1));
+        worstStd = std::max(worstStd, std::abs(es[v][size_t(c)] / funkHecke(std::min(L, 3), c) - 1));
+      }
+    std::printf("light bands %d: optimal full band %.5f, standard vs its %d bands %.5f\n", L, worstOpt, std::min(L, 3), worstStd);
+    EXPECT_LT(worstOpt, 0.005) << L;
+    EXPECT_LT(worstStd, 0.005) << L;
+  }
+}

@@ -446,6 +446,7 @@ struct ShadeJobCli : Job {
     cmd->add_option("--asset-root", sj.assetRoot, kAssetRootHelp);
     cmd->add_option("--light", sj.light, "LIGHT.json from prtbake light")->required();
     cmd->add_option("-o,--output", sj.output, "output LIT.json (LIT.bin is written beside it)")->required();
+    cmd->add_option("--gltf", sj.gltfOutput, "also write the scene with COLOR_0 = albedo/pi * E and an unlit material (.glb or .gltf)");
   }
 
   int run() override {

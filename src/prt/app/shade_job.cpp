@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "prt/app/jobs.h"
+#include "prt/files/gltf_baked.h"
 #include "prt/files/output.h"
 #include "prt/shade/light.h"
 #include "prt/shade/render.h"
@@ -19,13 +20,45 @@ std::string fileName(const std::string& path) {
   const size_t slash = path.find_last_of('/');
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
+// The scene with COLOR_0 = albedo / pi * E (shade_job.h).
+bool litGltf(const ShadeJob& job, const Scene& scene, const BakeFiles& bake, const std::vector<std::array<double, 3>>& e,
+             std::string* bytes, std::string* error) {
+  std::vector<float> colours(e.size() * 3, 0.0f);
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Primitive& prim = scene.primitives[size_t(scene.instances[i].primitive)];
+    const InstanceRange& r = bake.instances[i];
+    for (size_t v = 0; v < r.vertexCount; ++v) {
+      float base[4];
+      baseColorAt(scene, prim, vertexPoint(prim, uint32_t(v)), base);
+      for (int c = 0; c < 3; ++c) colours[(r.firstVertex + v) * 3 + size_t(c)] = float(base[c] / kPi * e[r.firstVertex + v][size_t(c)]);
+    }
+  }
+  BakeResult result;
+  result.bands = bake.bands;
+  result.coefficientCount = bake.coefficientCount;
+  result.channels = bake.channels;
+  result.coefficients = bake.coefficients;
+  result.instances = bake.instances;
+  result.vertices = bake.vertices;
+  result.shard = {0, bake.vertices};
+  const BakeSettings settings = bakeSettingsOf(bake);
+  const LoadLimits limits;
+  BakedGltfInput in{job.scene, scene, settings, result, limits};
+  in.vertexColors = &colours;
+  in.vertexColorsNote = "COLOR_0 = albedo / pi * E: linear exit radiance of each vertex under " + fileName(job.light) +
+                        " (the irradiance E of " + fileName(job.bake) + ", the material's base colour as albedo); unlit";
+  return writeBakedGltf(in, job.gltfOutput, bytes, error);
+}
+
 }  // namespace
 
 std::string shadeJobProblem(const ShadeJob& job) {
   if (job.output.empty()) return "-o: empty file name";
   std::string bad = manifestNameProblem(job.output);
   if (!bad.empty()) return bad;
-  const std::vector<std::string> outputs{job.output, bufferPathFor(job.output)};
+  if (!job.gltfOutput.empty() && !isBakedGltfPath(job.gltfOutput)) return job.gltfOutput + ": the glTF's name must end in .glb or .gltf";
+  std::vector<std::string> outputs{job.output, bufferPathFor(job.output)};
+  if (!job.gltfOutput.empty()) outputs.push_back(job.gltfOutput);
   bad = doubledOutputProblem(outputs);
   if (bad.empty()) bad = outputClobbersInputProblem(outputs, {job.bake, bufferPathFor(job.bake), job.scene, job.light});
   return bad;
@@ -33,12 +66,14 @@ std::string shadeJobProblem(const ShadeJob& job) {
 
 bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   *error = shadeJobProblem(job);
-  const std::vector<std::string> outputs{job.output, bufferPathFor(job.output)};
+  std::vector<std::string> outputs{job.output, bufferPathFor(job.output)};
+  if (!job.gltfOutput.empty()) outputs.push_back(job.gltfOutput);
   if (error->empty()) *error = outputsWritableProblem(outputs);
   if (!error->empty()) return false;
   BakeFiles bake;
   Scene scene;
-  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error)) return false;
+  const Surfaces surfaces = job.gltfOutput.empty() ? Surfaces::Cutouts : Surfaces::All;  // the albedo of COLOR_0
+  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error, surfaces)) return false;
   *error = outputClobbersInputProblem(outputs, scene.files);  // the scene's buffers and images too
   if (!error->empty()) return false;
   ShLight light;
@@ -72,9 +107,14 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   j["instances"] = inst;
   j["vertices"] = bake.vertices;
   const std::string text = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
-  if (!writeFilesAtomically(
-          {FileContent(bin, reinterpret_cast<const char*>(rgb.data()), rgb.size() * sizeof(float)), FileContent(job.output, text)}, error))
-    return false;
+  std::vector<FileContent> files{FileContent(bin, reinterpret_cast<const char*>(rgb.data()), rgb.size() * sizeof(float))};
+  std::string gltf;
+  if (!job.gltfOutput.empty()) {
+    if (!litGltf(job, scene, bake, e, &gltf, error)) return false;
+    files.emplace_back(job.gltfOutput, gltf);
+  }
+  files.emplace_back(job.output, text);
+  if (!writeFilesAtomically(files, error)) return false;
   *summary = "irradiance of " + std::to_string(bake.vertices) + " vertices (" + std::to_string(bands) + " bands of " + fileName(job.light) +
              ", " + toString(bake.projection) + " bake) -> " + job.output + "\n";
   return true;

@@ -15,8 +15,13 @@
 
 namespace prt {
 
+// --gltf LIT.glb: also the scene with each baked primitive's COLOR_0 = albedo / pi * E, the albedo the
+// material's base colour at the vertex as `render` uses it (factor x texture x COLOR_0), linear RGB, and one
+// unlit white material for them (gltf_baked.h, BakedGltfInput::vertexColors): vertex lighting any viewer shows
+// as it is. Written atomically with LIT.json and LIT.bin.
 struct ShadeJob {
   std::string bake, scene, light, output;
+  std::string gltfOutput;
   std::string assetRoot;  // LoadOptions::assetRoot of the scene
 };
 // Empty, or what is wrong with the job itself, before any file is read (an output that is an input, ...).

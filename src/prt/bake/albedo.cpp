@@ -40,6 +40,14 @@ SurfacePoint surfacePoint(const Primitive& prim, unsigned triangle, float u, flo
   return sp;
 }
 
+SurfacePoint vertexPoint(const Primitive& prim, uint32_t vertex) {
+  SurfacePoint sp;
+  for (int set = 0; set < 2; ++set)
+    if (vertex < prim.texcoords[set].size()) sp.uv[set] = prim.texcoords[set][vertex];
+  if (vertex < prim.colors.size()) sp.color = prim.colors[vertex];
+  return sp;
+}
+
 namespace {
 // A texture's RGBA at a point: out unchanged (its default) when the texture is not used or not decoded.
 void lookup(const Scene& scene, const TextureRef& ref, const SurfacePoint& sp, float out[4]) {

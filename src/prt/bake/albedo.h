@@ -38,6 +38,8 @@ struct SurfacePoint {
   Vec4f color{1, 1, 1, 1};      // COLOR_0, or 1
 };
 SurfacePoint surfacePoint(const Primitive& prim, unsigned triangle, float u, float v);
+// The attributes at one vertex.
+SurfacePoint vertexPoint(const Primitive& prim, uint32_t vertex);
 
 // The material's base colour (linear RGBA) at a point; a primitive without material: white.
 void baseColorAt(const Scene& scene, const Primitive& prim, const SurfacePoint& sp, float rgba[4]);

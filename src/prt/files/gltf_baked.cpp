@@ -800,8 +800,45 @@ class BakedGltfWriter {
   // the same settings writes the file it read), where nothing else could change by it (findReusableTransfer;
   // counted after the mesh copies, which share their original's accessors).
   void writeTransfer() {
+    if (in_.vertexColors) {
+      writeVertexLighting();
+      return;
+    }
     const ReusableTransfer reuse = findReusableTransfer(doc_);
     for (size_t k = 0; k < res_.instances.size(); ++k) writeInstanceTransfer(k, reuse);
+  }
+
+  // The static-lighting variant (BakedGltfInput::vertexColors): every baked primitive gets COLOR_0 = the given
+  // linear RGB and one unlit material (KHR_materials_unlit, white), so that any viewer shows the vertex colours
+  // as they are; the _PRT_SH attributes and a previous COLOR_0 go. The other materials stay in the file.
+  void writeVertexLighting() {
+    json& materials = doc_["materials"];
+    if (materials.is_null()) materials = json::array();
+    if (!materials.is_array()) fail(path_ + ": materials is not an array");
+    const size_t unlit = materials.size();
+    materials.push_back({{"name", "prtbake vertex lighting"},
+                         {"pbrMetallicRoughness", {{"baseColorFactor", {1.0, 1.0, 1.0, 1.0}}, {"metallicFactor", 0.0}}},
+                         {"extensions", {{"KHR_materials_unlit", json::object()}}}});
+    json& used = doc_["extensionsUsed"];
+    if (used.is_null()) used = json::array();
+    if (used.is_array() && std::find(used.begin(), used.end(), "KHR_materials_unlit") == used.end()) used.push_back("KHR_materials_unlit");
+    const std::vector<float>& rgb = *in_.vertexColors;
+    for (size_t k = 0; k < res_.instances.size(); ++k) {
+      const InstanceRange& r = res_.instances[k];
+      json& prim = meshes()[size_t(meshOfTarget_[target_[k]])]["primitives"][size_t(r.primitive)];
+      json& attributes = prim["attributes"];
+      for (auto it = attributes.begin(); it != attributes.end();)
+        it = (it.key().rfind("_PRT_SH", 0) == 0 || it.key() == "COLOR_0") ? attributes.erase(it) : std::next(it);
+      std::vector<float> column(rgb.begin() + std::ptrdiff_t(r.firstVertex * 3),
+                                rgb.begin() + std::ptrdiff_t((r.firstVertex + r.vertexCount) * 3));
+      const size_t view = addView(reinterpret_cast<const char*>(column.data()), column.size() * sizeof(float), 34962);
+      accessors().push_back({{"bufferView", view}, {"componentType", 5126}, {"count", r.vertexCount}, {"type", "VEC3"}});
+      attributes["COLOR_0"] = accessors().size() - 1;
+      prim["material"] = unlit;
+      json& extras = prim["extras"];
+      if (extras.is_null()) extras = json::object();
+      if (extras.is_object()) extras["prtbake"] = {{"instance", k}, {"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}};
+    }
   }
 
   void writeInstanceTransfer(size_t k, const ReusableTransfer& reuse) {
@@ -901,6 +938,16 @@ class BakedGltfWriter {
 
   // asset.extras.prtbake: the conventions of the attributes and the bake's settings.
   void recordConventions() {
+    if (in_.vertexColors) {
+      json& assetExtras = doc_["asset"]["extras"];
+      if (assetExtras.is_null()) assetExtras = json::object();
+      if (!assetExtras.is_object()) fail(path_ + ": asset.extras is not an object: cannot record the conventions");
+      assetExtras["prtbake"] = {{"format", "prtbake-vertex-lighting"},
+                                {"version", 1},
+                                {"generator", std::string("prtbake ") + PRTBAKE_VERSION},
+                                {"content", in_.vertexColorsNote}};
+      return;
+    }
     json names = json::array();
     for (const auto& a : prtAttributes(res_.coefficientCount, res_.channels)) names.push_back(a.first);
     json stored = json::array();

@@ -47,6 +47,11 @@ struct BakedGltfInput {
   const BakeResult& result;         // a whole (unsharded) bake of scene
   const LoadLimits& limits;         // for the input's external buffers and images
   bool storedCoefficients = false;  // also write the stored coefficients, as _PRT_SH_STORED<k> (_R, _G, _B)
+  // Static lighting instead of transfer (prtbake shade --gltf): [vertex][rgb] linear colours written as each
+  // baked primitive's COLOR_0 (float VEC3), with one unlit white material (KHR_materials_unlit) for all of
+  // them; no _PRT_SH attributes. vertexColorsNote says what the colours are, in asset.extras.prtbake.content.
+  const std::vector<float>* vertexColors = nullptr;
+  std::string vertexColorsNote;
 };
 
 // Names ending in .glb or .gltf (case-insensitive).
