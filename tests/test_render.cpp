@@ -718,3 +718,36 @@ TEST(Render, FullBandShadingMatchesFunkHeckeForEveryLightBandCount) {
     EXPECT_LT(worstStd, 0.005) << L;
   }
 }
+
+// `prtbake error --light`: the shading error of the three projections at equal storage against a reference of
+// many more rays. Under an 8-band sky the full-band optimal shading of a 3-band bake is closer to the
+// reference than the standard coefficients on sphere_on_plane (measured: 0.039 against 0.053, README); a bake
+// with bounces is refused.
+TEST(RenderCli, ErrorReportsTheShadingErrorUnderALight) {
+  testutil::TempDir dir;
+  const std::string exe = testutil::quote(testutil::kExe), in = testutil::quote(std::string(PRTBAKE_ASSETS) + "/sphere_on_plane.glb");
+  const std::string bake = testutil::quote(dir.file("b.json")), light = testutil::quote(dir.file("l.json"));
+  ASSERT_EQ(testutil::run(exe + " bake " + in + " -o " + bake + " --samples 256 -q").status, 0);
+  ASSERT_EQ(testutil::run(exe + " sky -o " + testutil::quote(dir.file("s.exr")) + " --width 128 --height 64 && " + exe + " light " +
+                          testutil::quote(dir.file("s.exr")) + " -o " + light + " --bands 8")
+                .status,
+            0);
+  const auto r = testutil::run(exe + " error " + bake + " --scene " + in + " --light " + light + " --reference-samples 2048");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const size_t at = r.output.find("shading error under");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const size_t overall = r.output.find("overall", at);
+  ASSERT_NE(overall, std::string::npos) << r.output;
+  std::istringstream row(r.output.substr(overall));
+  std::string name;
+  size_t vertices;
+  double standard, optimal, regularized;
+  row >> name >> vertices >> standard >> optimal >> regularized;
+  EXPECT_GT(standard, 0.0);
+  EXPECT_LT(optimal, 0.9 * standard) << r.output;
+  EXPECT_LT(regularized, standard) << r.output;
+  ASSERT_EQ(testutil::run(exe + " bake " + in + " -o " + testutil::quote(dir.file("bb.json")) + " --samples 16 --bounces 1 -q").status, 0);
+  const auto bad = testutil::run(exe + " error " + testutil::quote(dir.file("bb.json")) + " --scene " + in + " --light " + light);
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_NE(bad.output.find("bounce"), std::string::npos) << bad.output;
+}

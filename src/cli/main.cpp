@@ -423,6 +423,11 @@ struct ErrorJobCli : Job {
     cmd->add_option("--lambda", ej.lambda, "lambda of the regularised projection in the report (default: the bake's own, else 0.001)")
         ->check(kFiniteNonNegative);
     cmd->add_option("--threads", ej.threads, "worker threads (0: all cores)")->check(kCount);
+    cmd->add_option("--light", ej.light, "also the shading error of the three projections under LIGHT.json (full band)");
+    cmd->add_option("--reference-samples", ej.referenceSamples,
+                    "rays per vertex of the shading error's reference (default: 16 x the bake's)")
+        ->check(kInteger)
+        ->check(CLI::Range(1, prt::kMaxSamples));
   }
 
   int run() override {

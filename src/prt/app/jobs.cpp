@@ -121,6 +121,67 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
   return true;
 }
 
+namespace {
+
+// The shading-error table of runError (jobs.h, ErrorJob): appended to *out.
+bool shadingError(const Scene& scene, const BakeFiles& files, const ErrorJob& job, double lambda, std::string* out, std::string* error) {
+  ShLight light;
+  if (!readLight(job.light, &light, error)) return false;
+  if (files.bounces > 0) {
+    *error = job.bake + ": the shading error compares the projections of shadowed transfer; this bake has " +
+             std::to_string(files.bounces) + " bounce(s)";
+    return false;
+  }
+  BakeSettings s = bakeSettingsOf(files);
+  s.threads = job.threads;
+  BakeSettings rs = s;
+  rs.projection = Projection::Standard;
+  rs.regularization = 0.0;
+  rs.bands = light.bands;
+  rs.samples = job.referenceSamples > 0 ? job.referenceSamples : std::min(65536, 16 * s.samples);
+  rs.seed = s.seed + 1;
+  auto irradiance = [&](const BakeSettings& bs, std::vector<std::array<double, 3>>* e) {
+    BakeResult r;
+    if (!bake(scene, bs, &r, error)) return false;
+    *e = vertexIrradiance(scene, bakeFilesFromResult(r, bs), light);
+    return true;
+  };
+  std::vector<std::array<double, 3>> ref, est[3];
+  if (!irradiance(rs, &ref)) return false;
+  const char* names[3] = {"standard", "optimal", "regularized"};
+  for (int k = 0; k < 3; ++k) {
+    BakeSettings bs = s;
+    bs.projection = k == 0 ? Projection::Standard : Projection::Optimal;
+    bs.regularization = k == 2 ? lambda : 0.0;
+    if (!irradiance(bs, &est[k])) return false;
+  }
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "shading error under %s (%d bands): relative RMS of the irradiance against a %d-ray reference, at %d bands of storage\n",
+                job.light.c_str(), light.bands, rs.samples, s.bands);
+  *out += line;
+  std::snprintf(line, sizeof line, "%-10s %8s %10s %10s %12s   (standard: %d light bands; optimal, regularized: %d)\n", "instance",
+                "vertices", names[0], names[1], names[2], std::min(s.bands, light.bands), light.bands);
+  *out += line;
+  auto row = [&](const std::string& name, size_t first, size_t count) {
+    double err[3] = {0, 0, 0}, norm = 0;
+    for (size_t v = first; v < first + count; ++v)
+      for (int c = 0; c < 3; ++c) {
+        norm += ref[v][size_t(c)] * ref[v][size_t(c)];
+        for (int k = 0; k < 3; ++k) err[k] += std::pow(est[k][v][size_t(c)] - ref[v][size_t(c)], 2);
+      }
+    auto rel = [&](double e2) { return norm > 0 ? std::sqrt(e2 / norm) : 0.0; };
+    std::snprintf(line, sizeof line, "%-10s %8zu %10.5f %10.5f %12.5f\n", name.c_str(), count, rel(err[0]), rel(err[1]), rel(err[2]));
+    *out += line;
+  };
+  for (size_t i = 0; i < files.instances.size(); ++i)
+    row("#" + std::to_string(i), files.instances[i].firstVertex, files.instances[i].vertexCount);
+  row("overall", 0, files.vertices);
+  return true;
+}
+
+}  // namespace
+
 bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report, std::string* error) {
   BakeFiles files;
   Scene scene;
@@ -165,6 +226,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   else
     std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n", lambda, dev);
   out += line;
+  if (!job.light.empty() && !shadingError(scene, files, job, lambda, &out, error)) return false;
   return true;
 }
 

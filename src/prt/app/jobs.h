@@ -33,11 +33,20 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary);
 // `prtbake error BAKE.json --scene IN.gltf`: loads both, checks that they match, re-traces with the bake's
 // settings, and reports per instance and overall (text in *report). The bake's own coefficients are
 // compared with the re-run's: maxDeviation is the largest absolute difference (0 for an unchanged input).
+//
+// With a light (--light LIGHT.json) the report adds the shading error at equal storage: per instance and
+// overall, the relative RMS (over vertices and RGB) of the irradiance E (render.h, vertexIrradiance) of the
+// standard bake (its own bands), the optimal and the regularised one (full band) of the bake's settings,
+// against a reference: a standard bake of the light's bands with referenceSamples rays (0: 16 x the bake's, at
+// most 65,536; another seed), whose l . b is the exact integral of the band-limited light for its rays. Bakes
+// with bounces are refused there (the projections differ only in the direct part).
 struct ErrorJob {
   std::string bake, scene;
   std::string assetRoot;  // LoadOptions::assetRoot of the scene
   double lambda = -1.0;   // of the regularised column; < 0: the bake's own if it is regularised, else 1e-3
   int threads = 0;        // worker threads (0: all cores)
+  std::string light;      // optional: also the shading error under this light
+  int referenceSamples = 0;
 };
 bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report, std::string* error);
 
