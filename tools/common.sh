@@ -10,7 +10,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libembree-dev libtbb-dev libtinygltf-dev nlohmann-json3-dev libglm-dev libcli11-dev libgtest-dev
   libopenimageio-dev openimageio-tools libopencv-core-dev
-  libdraco-dev libmeshoptimizer-dev
+  libdraco-dev libmeshoptimizer-dev libeigen3-dev
   clang libclang-rt-14-dev
   strace universal-ctags clang-format-14
   chromium fonts-dejavu-core

@@ -139,6 +139,7 @@ struct BakeJob : Job {
   std::string projection = prt::toString(opt.settings.projection), frame = prt::toString(opt.settings.frame);
   std::string sampler = prt::toString(opt.settings.sampler), shard;
   std::string albedoSource = prt::toString(opt.settings.albedo.source);
+  std::string fit = prt::toString(opt.settings.fit);
 
   explicit BakeJob(CLI::App& app) {
     prt::BakeSettings& s = opt.settings;
@@ -189,6 +190,16 @@ struct BakeJob : Job {
         ->check(kFiniteNonNegative)
         ->check(CLI::Range(0.0, 1.0))
         ->capture_default_str();
+    cmd->add_option("--fit", fit, "vertex values: point (each vertex's transfer) or least-squares (fitted over the surface)")
+        ->check(CLI::IsMember({"point", "least-squares"}))
+        ->capture_default_str();
+    cmd->add_option("--surface-samples", s.surfaceSamples, "least squares: traced points per vertex")
+        ->check(kInteger)
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
+    cmd->add_option("--smoothness", s.smoothness, "least squares: weight of the edge smoothness term")
+        ->check(kFiniteNonNegative)
+        ->capture_default_str();
     cmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
     cmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
     cmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
@@ -212,6 +223,9 @@ struct BakeJob : Job {
     prt::fromString(frame, &s.frame);
     prt::fromString(sampler, &s.sampler);
     prt::fromString(albedoSource, &s.albedo.source);
+    prt::fromString(fit, &s.fit);
+    if ((cmd->count("--surface-samples") || cmd->count("--smoothness")) && s.fit != prt::Fit::LeastSquares)
+      return usageError("--surface-samples and --smoothness apply to --fit least-squares only");
     if (cmd->count("--albedo-constant") && s.albedo.source != prt::AlbedoSource::Constant)
       return usageError("--albedo-constant needs --albedo-source constant");
     if ((cmd->count("--albedo-source") || cmd->count("--albedo-constant")) && s.bounces == 0)

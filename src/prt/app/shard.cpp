@@ -58,6 +58,7 @@ std::string difference(const BakeFiles& a, const BakeFiles& b) {
   if (a.sampler != b.sampler) return std::string("sampler ") + toString(b.sampler) + " differs from " + toString(a.sampler);
   if (a.coherent != b.coherent) return "coherent differs";
   if (a.regularization != b.regularization) return "regularization differs";
+  if (a.fit != b.fit || a.surfaceSamples != b.surfaceSamples || a.smoothness != b.smoothness) return "the fit differs";
   if (a.bounces != b.bounces) return "bounces " + std::to_string(b.bounces) + " differs from " + std::to_string(a.bounces);
   if (a.albedo.source != b.albedo.source || a.albedo.constant != b.albedo.constant) return "the albedo differs";
   if (!sameInstances(a.instances, b.instances)) return "the instances differ";

@@ -20,6 +20,7 @@
 #include "prt/math/sh.h"
 #include "prt/math/sum_tree.h"
 #include "prt/bake/trace.h"
+#include "prt/bake/vertex_fit.h"
 
 namespace prt {
 
@@ -31,6 +32,7 @@ constexpr double kFloatOffset = 1.0 / (1 << 20);  // 8 float ulps of the positio
 const char* toString(Projection p) { return p == Projection::Optimal ? "optimal" : "standard"; }
 const char* toString(Frame f) { return f == Frame::Mesh ? "mesh" : "world"; }
 const char* toString(Sampler s) { return s == Sampler::Sobol ? "sobol" : "random"; }
+const char* toString(Fit f) { return f == Fit::Point ? "point" : "least-squares"; }
 
 namespace {
 template <class E>
@@ -46,6 +48,7 @@ bool fromNames(const std::string& name, std::initializer_list<E> values, E* out)
 bool fromString(const std::string& name, Projection* p) { return fromNames(name, {Projection::Optimal, Projection::Standard}, p); }
 bool fromString(const std::string& name, Frame* f) { return fromNames(name, {Frame::Mesh, Frame::World}, f); }
 bool fromString(const std::string& name, Sampler* s) { return fromNames(name, {Sampler::Sobol, Sampler::Random}, s); }
+bool fromString(const std::string& name, Fit* f) { return fromNames(name, {Fit::Point, Fit::LeastSquares}, f); }
 
 std::string settingsProblem(const BakeSettings& s) {
   if (s.bands < 1 || s.bands > kMaxBands) return "--bands must be between 1 and " + std::to_string(kMaxBands);
@@ -62,6 +65,12 @@ std::string settingsProblem(const BakeSettings& s) {
     return "--bounces needs --projection standard: the interreflected part is a function over the whole sphere, which the "
            "hemisphere's optimal fit does not describe (README, Bounces)";
   if (s.bounces > 0 && s.coherent) return "--coherent is not available with --bounces";
+  if (s.surfaceSamples < 1 || s.surfaceSamples > 64) return "--surface-samples must be between 1 and 64";
+  if (!(s.smoothness >= 0.0) || !std::isfinite(s.smoothness)) return "--smoothness must be finite and >= 0";
+  if (s.fit == Fit::LeastSquares && s.bounces > 0) return "--fit least-squares is not available with --bounces";
+  if (s.fit == Fit::LeastSquares && s.shards > 1)
+    return "--fit least-squares needs the whole scene (the fit solves over it): not with --shard";
+  if (s.fit == Fit::LeastSquares && s.coherent) return "--coherent does not apply to --fit least-squares";
   return {};
 }
 
@@ -822,6 +831,16 @@ uint64_t Baker::traceOnly(bool plainOrder) const {
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress,
           const VisibilityObserver* observer) {
   const auto t0 = std::chrono::steady_clock::now();
+  if (settings.fit == Fit::LeastSquares && !observer) {
+    const std::string bad = settingsProblem(settings);
+    if (!bad.empty()) {
+      *error = bad;
+      return false;
+    }
+    if (!bakeLeastSquares(scene, settings, result, error, progress)) return false;
+    result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return true;
+  }
   std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
   if (!baker) return false;
   baker->run(result, progress, observer);

@@ -102,15 +102,20 @@ enum class Projection { Optimal, Standard };
 // from the seed), i.e. plain Monte Carlo cosine sampling, for comparisons of the error per ray.
 enum class Sampler { Sobol, Random };
 enum class Frame { Mesh, World };
+// Point: each vertex's own transfer. LeastSquares: the vertex values whose interpolation fits the transfer
+// over the whole surface (vertex_fit.h).
+enum class Fit { Point, LeastSquares };
 
 const char* toString(Projection p);
 const char* toString(Frame f);
 const char* toString(Sampler s);
+const char* toString(Fit f);  // "point", "least-squares"
 // The one mapping from the settings' names back to the enums (the CLI's options, the manifest's fields):
 // false for any other name.
 bool fromString(const std::string& name, Projection* p);
 bool fromString(const std::string& name, Frame* f);
 bool fromString(const std::string& name, Sampler* s);
+bool fromString(const std::string& name, Fit* f);
 
 // Every setting of a bake, with its default. The CLI and the manifest use these names.
 struct BakeSettings {
@@ -129,6 +134,9 @@ struct BakeSettings {
   int shard = 0, shards = 1;    // bake only shard `shard` of `shards` (shardRange); never changes a value
   int bounces = 0;              // interreflection passes after the direct one (see above), 0..kMaxBounces
   AlbedoSettings albedo;        // the hit surfaces' albedo in those passes
+  Fit fit = Fit::Point;         // vertex values: point samples, or the least-squares fit (vertex_fit.h)
+  int surfaceSamples = 4;       // least squares: traced points per vertex, spread by area (1..64)
+  double smoothness = 0.001;    // least squares: lambda of the edge term, relative to the mass matrix
 };
 constexpr int kMaxBounces = 16;
 constexpr int kCoherentGroup = 16;

@@ -34,4 +34,10 @@ namespace prt {
 std::vector<double> engineCoefficients(const Scene& scene, const std::vector<InstanceRange>& instances, int bands, int channels,
                                        Projection projection, Frame frame, const std::vector<float>& coefficients, int outBands = 0);
 
+// The inverse for a least-squares fit (vertex_fit.h): per vertex the stored c of an optimal (regularised:
+// lambda) bake whose engine coefficients are b: c = M(R) (A_z + lambda I)^-1 M(R)^T b; b itself otherwise.
+// b: [vertex][channel][coefficient] of the bake's bands; replaced in place.
+void storedFromEngine(const Scene& scene, const std::vector<InstanceRange>& instances, int bands, int channels, Projection projection,
+                      double lambda, Frame frame, std::vector<float>* b);
+
 }  // namespace prt

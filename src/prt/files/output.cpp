@@ -276,6 +276,8 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   j["sampler"] = toString(settings.sampler);
   j["coherent"] = settings.coherent;
   if (settings.regularization > 0.0) j["regularization"] = settings.regularization;
+  if (settings.fit == Fit::LeastSquares)
+    j["fit"] = {{"method", toString(settings.fit)}, {"surfaceSamples", settings.surfaceSamples}, {"smoothness", settings.smoothness}};
   if (settings.bounces > 0) {
     j["bounces"] = settings.bounces;
     j["albedo"] = {{"source", toString(settings.albedo.source)}};
@@ -377,6 +379,12 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     if (j.contains("coherent")) out->coherent = boolean(j, "", "coherent");
     if (j.contains("scene")) out->scene = intField(j, "", "scene", -1, INT32_MAX);
     readBounces(j, out);
+    if (j.contains("fit")) {
+      const json& fit = field(j, "", "fit");
+      fromString(oneOf(fit, "fit", "method", {"least-squares"}), &out->fit);
+      out->surfaceSamples = intField(fit, "fit", "surfaceSamples", 1, 64);
+      out->smoothness = nonNegative(fit, "fit", "smoothness");
+    }
     if (out->coefficientCount != out->bands * out->bands) throwInputError("bands and coefficients are inconsistent");
     const json& basis = field(j, "", "basis");
     out->basis = oneOf(basis, "basis", "type", {"real-sh"}) + "/" + oneOf(basis, "basis", "phase", {"condon-shortley"}) + "/" +
@@ -402,7 +410,7 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     const json& stats = field(j, "", "stats");
     out->vertices = countField(stats, "stats", "vertices");
     out->rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
-    const uint64_t passes = uint64_t(1 + out->bounces);
+    const uint64_t passes = uint64_t(1 + out->bounces) * uint64_t(out->fit == Fit::LeastSquares ? out->surfaceSamples : 1);
     if (out->vertices > UINT64_MAX / uint64_t(out->samples) / passes ||
         out->rays != uint64_t(out->vertices) * uint64_t(out->samples) * passes)
       throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples" +
@@ -485,6 +493,9 @@ BakeSettings bakeSettingsOf(const BakeFiles& files) {
   s.scene = files.sharded ? files.shard.scene : files.scene;
   s.bounces = files.bounces;
   s.albedo = files.albedo;
+  s.fit = files.fit;
+  s.surfaceSamples = files.surfaceSamples;
+  s.smoothness = files.smoothness;
   return s;
 }
 

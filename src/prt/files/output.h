@@ -110,6 +110,9 @@ struct BakeFiles {
   std::string bufferPath;  // bufferUri beside the manifest: the file read
   int bounces = 0;         // absent: 0 (the shadowed transfer)
   AlbedoSettings albedo;   // with bounces: the albedo source (and constant)
+  Fit fit = Fit::Point;    // absent: point; "fit": {method, surfaceSamples, smoothness} for least squares
+  int surfaceSamples = 4;
+  double smoothness = 0.001;
 };
 // Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);

@@ -1,0 +1,304 @@
+// vertex_fit.cpp - see vertex_fit.h. The only translation unit that includes Eigen.
+#include "prt/bake/vertex_fit.h"
+
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "prt/bake/engine_transfer.h"
+#include "prt/bake/trace.h"
+#include "prt/math/sampling.h"
+#include "prt/math/sh.h"
+
+namespace prt {
+
+namespace {
+
+// A traced surface point: its triangle's (welded) vertices and barycentrics, and its coefficients.
+struct SurfaceSample {
+  uint32_t v[3];
+  double w[3];
+  bool kept = false;
+  double area = 0.0;  // the instance's area / its point count: the Monte Carlo weight
+};
+
+// Traces points of one instance's triangles as the fit does: the tangent frame as the bake builds it (in the
+// instance's rotation frame, turned by an angle hashed from (seed, instance, point)), the origin off the surface
+// along the interpolated normal, the bake's directions as closest hits; standard coefficients in the bake's
+// frame. A point is buried when over a quarter of its rays meet back faces.
+struct PointTracer {
+  const Scene& scene;
+  const BakeSettings& s;
+  const Tracer& tracer;
+  const HemisphereSamples& hs;
+  size_t instance;
+  FrameTransforms ft;
+  std::vector<Vec3d> pw, nw;  // world positions and (unnormalised) normals of the instance's vertices
+  double diag = 0.0;
+
+  PointTracer(const Scene& sc, const BakeSettings& settings, const Tracer& t, const HemisphereSamples& samples, size_t i)
+      : scene(sc), s(settings), tracer(t), hs(samples), instance(i) {
+    const Instance& inst = scene.instances[i];
+    const Primitive& prim = scene.primitives[size_t(inst.primitive)];
+    ft = frameTransforms(inst.world);
+    pw.resize(prim.positions.size());
+    nw.resize(prim.positions.size());
+    for (size_t v = 0; v < prim.positions.size(); ++v) {
+      pw[v] = inst.world.transformPoint(Vec3d(prim.positions[v]));
+      const Vec3d nm = v < prim.normals.size() ? Vec3d(prim.normals[v]) : Vec3d(0, 0, 0);
+      for (int k = 0; k < 3; ++k) nw[v][k] = ft.normal[k][0] * nm[0] + ft.normal[k][1] * nm[1] + ft.normal[k][2] * nm[2];
+    }
+    diag = instanceBounds(scene, inst).diagonal();
+  }
+
+  static bool mirrored(const Mat4& m) {
+    double a[3][3];
+    m.linear(a);
+    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+               a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]) <
+           0;
+  }
+
+  // Point j at barycentrics w of triangle tri: false if buried (or without a usable normal), else out[0..nc).
+  bool trace(uint32_t tri, const std::array<double, 3>& w, size_t j, float* out) const {
+    const Primitive& prim = scene.primitives[size_t(scene.instances[instance].primitive)];
+    const uint32_t* t3 = &prim.triangles[3 * size_t(tri)];
+    const size_t n = size_t(hs.count);
+    const int nc = shCount(s.bands);
+    const Vec3d p = w[0] * pw[t3[0]] + w[1] * pw[t3[1]] + w[2] * pw[t3[2]];
+    double nrm[3];
+    for (int a = 0; a < 3; ++a) nrm[a] = w[0] * nw[t3[0]][a] + w[1] * nw[t3[1]][a] + w[2] * nw[t3[2]][a];
+    if (!normalizeInPlace(nrm)) return false;
+    double nr[3];
+    for (int k = 0; k < 3; ++k) nr[k] = ft.rotation[0][k] * nrm[0] + ft.rotation[1][k] * nrm[1] + ft.rotation[2][k] * nrm[2];
+    if (!normalizeInPlace(nr)) return false;
+    double t[3], b[3], g[3][3], fw[3][3];
+    tangentFrame(nr, t, b);
+    const double phi = 2.0 * kPi * hashToUnit(hashCombine(s.seed, hashCombine(instance, 0x4000000000000000ull | j)));
+    const double cp = std::cos(phi), sn = std::sin(phi);
+    for (int k = 0; k < 3; ++k) {
+      g[k][0] = cp * t[k] + sn * b[k];
+      g[k][1] = -sn * t[k] + cp * b[k];
+      g[k][2] = nr[k];
+    }
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < 3; ++c) fw[a][c] = ft.rotation[a][0] * g[0][c] + ft.rotation[a][1] * g[1][c] + ft.rotation[a][2] * g[2][c];
+    const double pmax = std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])});
+    const double offset = s.originOffset * diag + pmax / double(1 << 20);
+    std::vector<Ray> rays(n);
+    for (size_t k = 0; k < n; ++k) {
+      const float* d = &hs.directions[3 * k];
+      float dir[3];
+      for (int a = 0; a < 3; ++a) dir[a] = float(fw[a][0] * d[0] + fw[a][1] * d[1] + fw[a][2] * d[2]);
+      rays[k] = Ray{float(p[0] + nrm[0] * offset),
+                    float(p[1] + nrm[1] * offset),
+                    float(p[2] + nrm[2] * offset),
+                    0.0f,
+                    dir[0],
+                    dir[1],
+                    dir[2],
+                    0.0f,
+                    std::numeric_limits<float>::infinity(),
+                    0xffffffffu,
+                    unsigned(k),
+                    0};
+    }
+    std::vector<Tracer::Hit> hits(n);
+    tracer.intersect(rays.data(), n, hits.data());
+    double local[kMaxCoefficients] = {};
+    size_t back = 0;
+    for (size_t k = 0; k < n; ++k) {
+      const Tracer::Hit& h = hits[k];
+      if (h.instance < 0) {
+        for (int i = 0; i < nc; ++i) local[i] += hs.table[k * size_t(nc) + size_t(i)];
+        continue;
+      }
+      // A back face: the hit triangle's Ng faces along the ray (a mirroring node flips it, bake.cpp).
+      const double dot = double(h.ng[0]) * rays[k].dirX + double(h.ng[1]) * rays[k].dirY + double(h.ng[2]) * rays[k].dirZ;
+      if (mirrored(scene.instances[size_t(h.instance)].world) ? dot < 0 : dot > 0) ++back;
+    }
+    if (back * 4 > n) return false;
+    double o[kMaxCoefficients];
+    shRotate(s.bands, s.frame == Frame::World ? fw : g, local, o);
+    for (int i = 0; i < nc; ++i) out[i] = float(o[i]);
+    return true;
+  }
+};
+
+// One instance's fit (vertex_fit.h) into out (its vertices' coefficients, [vertex][coefficient]).
+void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer, const HemisphereSamples& hs, size_t instanceIndex,
+                 float* out, std::vector<uint8_t>* bakeable, BakeProgress* progress) {
+  const Instance& inst = scene.instances[instanceIndex];
+  const Primitive& prim = scene.primitives[size_t(inst.primitive)];
+  const size_t nv = prim.positions.size(), nt = prim.triangles.size() / 3, n = size_t(hs.count);
+  const int nc = shCount(s.bands);
+  if (!frameTransforms(inst.world).invertible || nt == 0 || prim.normals.size() != nv) return;
+  // Welded vertices: one id per distinct position.
+  std::map<std::array<float, 3>, uint32_t> ids;
+  std::vector<uint32_t> weld(nv);
+  for (size_t v = 0; v < nv; ++v)
+    weld[v] = ids.emplace(std::array<float, 3>{prim.positions[v][0], prim.positions[v][1], prim.positions[v][2]}, uint32_t(ids.size()))
+                  .first->second;
+  const size_t nu = ids.size();
+  const PointTracer pt(scene, s, tracer, hs, instanceIndex);
+  const size_t np = size_t(s.surfaceSamples) * nv;
+  const auto points = surfacePoints(scene, instanceIndex, np, s.seed);
+  const double area = instanceArea(scene, instanceIndex);
+  std::vector<uint8_t> kept(np, 0);
+  std::vector<float> values(np * size_t(nc), 0.0f);
+  tbb::parallel_for(size_t(0), np, [&](size_t j) {
+    kept[j] = pt.trace(points[j].first, points[j].second, j, &values[j * size_t(nc)]) ? 1 : 0;
+    if (progress) progress->raysDone += n;
+  });
+  // Normal equations over the welded vertices: (M + lambda R + eps I) x = r, M and r Monte Carlo sums.
+  const double weight = area / double(np);
+  std::vector<Eigen::Triplet<double>> m;
+  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(Eigen::Index(nu), nc);
+  std::vector<double> diagM(nu, 0.0);
+  for (size_t j = 0; j < np; ++j) {
+    if (!kept[j]) continue;
+    const uint32_t* tri = &prim.triangles[3 * size_t(points[j].first)];
+    const std::array<double, 3>& w = points[j].second;
+    for (int a = 0; a < 3; ++a) {
+      const Eigen::Index va = Eigen::Index(weld[tri[a]]);
+      for (int b = 0; b < 3; ++b) m.emplace_back(va, Eigen::Index(weld[tri[b]]), weight * w[size_t(a)] * w[size_t(b)]);
+      diagM[size_t(va)] += weight * w[size_t(a)] * w[size_t(a)];
+      for (int i = 0; i < nc; ++i) r(va, i) += weight * w[size_t(a)] * values[j * size_t(nc) + size_t(i)];
+    }
+  }
+  double meanDiag = 0.0;
+  for (double d : diagM) meanDiag += d / double(nu);
+  const double lambda = s.smoothness * meanDiag, eps = 1e-9 * meanDiag + 1e-300;
+  std::map<std::pair<uint32_t, uint32_t>, int> edges;
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = weld[prim.triangles[3 * t + size_t(k)]], b = weld[prim.triangles[3 * t + size_t((k + 1) % 3)]];
+      if (a != b) edges[{std::min(a, b), std::max(a, b)}] = 1;
+    }
+  for (const auto& e : edges) {
+    m.emplace_back(e.first.first, e.first.first, lambda);
+    m.emplace_back(e.first.second, e.first.second, lambda);
+    m.emplace_back(e.first.first, e.first.second, -lambda);
+    m.emplace_back(e.first.second, e.first.first, -lambda);
+  }
+  for (size_t i = 0; i < nu; ++i) m.emplace_back(Eigen::Index(i), Eigen::Index(i), eps);
+  Eigen::SparseMatrix<double> A{Eigen::Index(nu), Eigen::Index(nu)};
+  A.setFromTriplets(m.begin(), m.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+  const Eigen::MatrixXd x = solver.solve(r);
+  std::vector<uint8_t> onTriangle(nv, 0);
+  for (uint32_t v : prim.triangles) onTriangle[v] = 1;
+  for (size_t v = 0; v < nv; ++v) {
+    if (!onTriangle[v]) continue;
+    (*bakeable)[v] = 1;
+    for (int i = 0; i < nc; ++i) out[v * size_t(nc) + size_t(i)] = float(x(Eigen::Index(weld[v]), i));
+  }
+}
+
+}  // namespace
+
+double instanceArea(const Scene& scene, size_t instance) {
+  const Instance& inst = scene.instances[instance];
+  const Primitive& prim = scene.primitives[size_t(inst.primitive)];
+  double area = 0.0;
+  for (size_t t = 0; t + 2 < prim.triangles.size(); t += 3) {
+    const Vec3d a = inst.world.transformPoint(Vec3d(prim.positions[prim.triangles[t]]));
+    const Vec3d b = inst.world.transformPoint(Vec3d(prim.positions[prim.triangles[t + 1]]));
+    const Vec3d c = inst.world.transformPoint(Vec3d(prim.positions[prim.triangles[t + 2]]));
+    area += 0.5 * glm::length(glm::cross(b - a, c - a));
+  }
+  return area;
+}
+
+std::vector<SurfacePointOf> surfacePoints(const Scene& scene, size_t instance, size_t count, uint64_t seed) {
+  const Instance& inst = scene.instances[instance];
+  const Primitive& prim = scene.primitives[size_t(inst.primitive)];
+  std::vector<double> cumulative;
+  double total = 0.0;
+  for (size_t t = 0; t + 2 < prim.triangles.size(); t += 3) {
+    const Vec3d a = inst.world.transformPoint(Vec3d(prim.positions[prim.triangles[t]]));
+    const Vec3d b = inst.world.transformPoint(Vec3d(prim.positions[prim.triangles[t + 1]]));
+    const Vec3d c = inst.world.transformPoint(Vec3d(prim.positions[prim.triangles[t + 2]]));
+    total += 0.5 * glm::length(glm::cross(b - a, c - a));
+    cumulative.push_back(total);
+  }
+  std::vector<SurfacePointOf> out;
+  if (cumulative.empty()) return out;
+  for (size_t j = 0; j < count; ++j) {
+    const uint64_t h = hashCombine(hashCombine(seed ^ 0x7f17f17full, instance), j);
+    const double u = (double(j) + hashToUnit(h)) / double(count) * total;
+    const size_t t =
+        std::min(size_t(std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin()), cumulative.size() - 1);
+    // Uniform on the triangle: (1 - sqrt(a), sqrt(a) (1 - b), sqrt(a) b).
+    const double a = std::sqrt(hashToUnit(hashCombine(h, 1))), b = hashToUnit(hashCombine(h, 2));
+    out.push_back({uint32_t(t), {1.0 - a, a * (1.0 - b), a * b}});
+  }
+  return out;
+}
+
+bool surfaceTransfer(const Scene& scene, const BakeSettings& settings, size_t instance, const std::vector<SurfacePointOf>& points,
+                     std::vector<float>* out, std::vector<uint8_t>* kept, std::string* error) {
+  std::unique_ptr<Tracer> tracer = Tracer::build(scene, settings.threads, error);
+  if (!tracer) return false;
+  const HemisphereSamples hs(settings.bands, settings.samples, settings.seed ^ 0x5151u, settings.sampler);
+  const PointTracer pt(scene, settings, *tracer, hs, instance);
+  const size_t nc = size_t(shCount(settings.bands));
+  out->assign(points.size() * nc, 0.0f);
+  kept->assign(points.size(), 0);
+  tbb::parallel_for(size_t(0), points.size(), [&](size_t j) {
+    (*kept)[j] = pt.trace(points[j].first, points[j].second, j ^ 0x100000000ull, &(*out)[j * nc]) ? 1 : 0;
+  });
+  return true;
+}
+
+bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress) {
+  std::unique_ptr<Tracer> tracer = Tracer::build(scene, settings.threads, error);
+  if (!tracer) return false;
+  const HemisphereSamples hs(settings.bands, settings.samples, settings.seed, settings.sampler);  // the standard projection's table
+  const int nc = shCount(settings.bands);
+  *result = BakeResult();
+  result->bands = settings.bands;
+  result->coefficientCount = nc;
+  size_t first = 0;
+  for (const Instance& inst : scene.instances) {
+    const Primitive& prim = scene.primitives[size_t(inst.primitive)];
+    result->instances.push_back({inst.node, prim.mesh, prim.primitive, first, prim.positions.size()});
+    first += prim.positions.size();
+  }
+  result->vertices = first;
+  result->shard = {0, first};
+  result->coefficients.assign(first * size_t(nc), 0.0f);
+  result->rays = uint64_t(first) * uint64_t(settings.surfaceSamples) * uint64_t(settings.samples);
+  result->traceMemoryBytes = tracer->memoryBytes();
+  if (progress) {
+    progress->raysDone = 0;
+    progress->raysTotal = result->rays;
+    progress->pass = 0;
+    progress->passes = 1;
+  }
+  auto work = [&] {
+    for (size_t i = 0; i < scene.instances.size(); ++i) {
+      const InstanceRange& r = result->instances[i];
+      std::vector<uint8_t> bakeable(r.vertexCount, 0);
+      fitInstance(scene, settings, *tracer, hs, i, &result->coefficients[r.firstVertex * size_t(nc)], &bakeable, progress);
+      for (uint8_t b : bakeable) result->unbakeableVertices += b ? 0 : 1;
+    }
+  };
+  if (settings.threads > 0) {
+    tbb::task_arena arena(settings.threads);
+    arena.execute(work);
+  } else {
+    work();
+  }
+  storedFromEngine(scene, result->instances, settings.bands, 1, settings.projection, settings.regularization, settings.frame,
+                   &result->coefficients);
+  return true;
+}
+
+}  // namespace prt

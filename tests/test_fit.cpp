@@ -1,0 +1,123 @@
+// Least-squares vertex values (vertex_fit.h): exact where the answer is in the hat space, better than point
+// sampling at equal rays near a resting object, deterministic, recorded, refused where it cannot apply.
+#include "test_util.h"
+
+#include "prt/bake/engine_transfer.h"
+#include "prt/bake/vertex_fit.h"
+#include "prt/files/output.h"
+#include "prt/testing/procedural.h"
+
+using namespace testutil;
+
+namespace {
+
+prt::BakeSettings leastSquares(int samples) {
+  prt::BakeSettings s;
+  s.projection = prt::Projection::Standard;
+  s.samples = samples;
+  s.fit = prt::Fit::LeastSquares;
+  return s;
+}
+
+// Relative RMS over the kept points of the interpolated vertex values' first `use` coefficients against the
+// reference transfer traced at those points.
+double surfaceError(const prt::Scene& scene, const prt::BakeResult& r, size_t inst, const std::vector<prt::SurfacePointOf>& pts,
+                    const std::vector<float>& ref, const std::vector<uint8_t>& kept, size_t use) {
+  const prt::Primitive& prim = scene.primitives[size_t(scene.instances[inst].primitive)];
+  const size_t nc = size_t(r.coefficientCount);
+  double e = 0, n = 0;
+  for (size_t j = 0; j < pts.size(); ++j) {
+    if (!kept[j]) continue;
+    const uint32_t* t = &prim.triangles[3 * size_t(pts[j].first)];
+    for (size_t i = 0; i < use; ++i) {
+      double f = 0;
+      for (int k = 0; k < 3; ++k) f += pts[j].second[size_t(k)] * r.coefficients[(r.instances[inst].firstVertex + t[k]) * nc + i];
+      e += (f - ref[j * nc + i]) * (f - ref[j * nc + i]);
+      n += ref[j * nc + i] * ref[j * nc + i];
+    }
+  }
+  return std::sqrt(e / n);
+}
+
+}  // namespace
+
+TEST(Fit, ConstantTransferIsReproducedExactly) {
+  // An unoccluded plane: every traced point has t_0 = sqrt(pi)/2 exactly (all its rays escape), which the hat
+  // space holds, so the fit returns it at every vertex (the edge term vanishes on constants).
+  prt::Scene scene;
+  addInstance(scene, prt::grid({-1, 0, 1}, {2, 0, 0}, {0, 0, -2}, 3, 3));
+  const prt::BakeResult r = bakeScene(scene, leastSquares(64));
+  EXPECT_EQ(r.unbakeableVertices, 0u);
+  for (size_t v = 0; v < r.vertices; ++v) EXPECT_NEAR(r.coefficients[v * 9] / (std::sqrt(kPi) / 2), 1.0, 1e-6) << v;
+  // The optimal projection stores c with A_n c = the fitted b.
+  prt::BakeSettings o = leastSquares(64);
+  o.projection = prt::Projection::Optimal;
+  const prt::BakeResult c = bakeScene(scene, o);
+  const std::vector<double> b =
+      prt::engineCoefficients(scene, c.instances, c.bands, 1, prt::Projection::Optimal, prt::Frame::Mesh, c.coefficients);
+  for (size_t i = 0; i < b.size(); ++i) EXPECT_NEAR(b[i], r.coefficients[i], 1e-5) << i;
+}
+
+TEST(Fit, BeatsPointSamplingNearARestingObjectAtEqualRays) {
+  // A coarse floor (5 x 5 quads: two vertex rows under the block) with a block resting on it. Point sampling
+  // bakes the vertices under the block black and interpolates that into the lit floor around it; the fit
+  // leaves out the buried points and fits the lit ones. Equal rays: 1024 per vertex against 4 points of 256.
+  prt::Scene scene;
+  addInstance(scene, prt::grid({-4, 0, 4}, {8, 0, 0}, {0, 0, -8}, 5, 5));
+  addInstance(scene, prt::box({-1, 0, -1}, {1, 2, 1}, 2, false));
+  prt::BakeSettings ref;
+  ref.projection = prt::Projection::Standard;
+  ref.samples = 8192;
+  const auto pts = prt::surfacePoints(scene, 0, 4000, 99);
+  std::vector<float> rv;
+  std::vector<uint8_t> kept;
+  std::string err;
+  ASSERT_TRUE(prt::surfaceTransfer(scene, ref, 0, pts, &rv, &kept, &err)) << err;
+  prt::BakeSettings point;
+  point.projection = prt::Projection::Standard;
+  point.samples = 1024;
+  prt::BakeSettings ls = leastSquares(256);
+  const prt::BakeResult a = bakeScene(scene, point), b = bakeScene(scene, ls);
+  EXPECT_EQ(a.rays, b.rays);
+  const double ep = surfaceError(scene, a, 0, pts, rv, kept, 1), el = surfaceError(scene, b, 0, pts, rv, kept, 1);
+  const double ep9 = surfaceError(scene, a, 0, pts, rv, kept, 9), el9 = surfaceError(scene, b, 0, pts, rv, kept, 9);
+  std::printf("floor's surface error, t0: point %.4f, least squares %.4f; all 9 coefficients: %.4f, %.4f\n", ep, el, ep9, el9);
+  EXPECT_LT(el, 0.75 * ep);  // measured 0.030 against 0.156
+  EXPECT_LT(el9, 0.75 * ep9);
+}
+
+TEST(Fit, DeterministicAndRecordedAndRefusedWhereItCannotApply) {
+  prt::Scene scene;
+  addInstance(scene, prt::grid({-4, 0, 4}, {8, 0, 0}, {0, 0, -8}, 3, 3));
+  addInstance(scene, prt::uvSphere({0, 1, 0}, 1, 6, 12));
+  prt::BakeSettings s = leastSquares(64);
+  s.threads = 1;
+  const prt::BakeResult one = bakeScene(scene, s);
+  s.threads = 2;
+  EXPECT_EQ(bakeScene(scene, s).coefficients, one.coefficients);
+  prt::BakeSettings bad = s;
+  bad.bounces = 1;
+  EXPECT_NE(prt::settingsProblem(bad).find("--bounces"), std::string::npos);
+  bad = s;
+  bad.shards = 2;
+  EXPECT_NE(prt::settingsProblem(bad).find("--shard"), std::string::npos);
+  bad = s;
+  bad.surfaceSamples = 0;
+  EXPECT_NE(prt::settingsProblem(bad).find("--surface-samples"), std::string::npos);
+  // Through the CLI: the manifest records the fit, readers check the rays against it; misused options exit 2.
+  TempDir dir;
+  const std::string in = std::string(PRTBAKE_ASSETS) + "/sphere_on_plane.glb", out = dir.file("f.json");
+  auto r = run(kExe + " bake " + quote(in) + " -o " + quote(out) + " --fit least-squares --surface-samples 2 --samples 16 -q");
+  ASSERT_EQ(r.status, 0) << r.output;
+  prt::BakeFiles f;
+  std::string error;
+  ASSERT_TRUE(prt::readBake(out, &f, &error)) << error;
+  EXPECT_EQ(f.fit, prt::Fit::LeastSquares);
+  EXPECT_EQ(f.surfaceSamples, 2);
+  EXPECT_EQ(f.rays, uint64_t(f.vertices) * 2 * 16);
+  for (const char* opts : {"--surface-samples 2", "--fit least-squares --surface-samples 0", "--fit least-squares --bounces 1",
+                           "--fit least-squares --shard 0/2", "--fit sideways"}) {
+    r = run(kExe + " bake " + quote(in) + " -o " + quote(dir.file("x.json")) + " " + opts + " -q");
+    EXPECT_EQ(r.status, 2) << opts << "\n" << r.output;
+  }
+}
