@@ -7,6 +7,7 @@
 
 #include <array>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -208,14 +209,24 @@ TEST(Broken, DeeplyNestedJson) {
   // A long array of objects: the depth check made nlohmann's parser quadratic in its length (400,000 empty
   // objects, 1.2 MB, took 45 s; a 12 MB file would have taken hours).
   // Linear, not quadratic: 4x the objects take well under 8x the time (a quadratic parse takes 16x), measured
-  // in one run so that the machine's speed cancels out.
+  // in one run so that the machine's speed cancels out, as the loading thread's CPU time (not wall time, which
+  // other processes on a shared machine stretch), the best of two loads.
   auto loadSeconds = [&](int objects) {
     d.j["extras"] = json::array();
     for (int i = 0; i < objects; ++i) d.j["extras"].push_back(json::object());
     const std::string wide = write(dir, "wide.gltf", d);
-    const auto start = std::chrono::steady_clock::now();
-    loadOk(wide);
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    auto cpu = [] {
+      timespec t{};
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+      return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+    };
+    double best = 1e300;
+    for (int k = 0; k < 2; ++k) {
+      const double start = cpu();
+      loadOk(wide);
+      best = std::min(best, cpu() - start);
+    }
+    return best;
   };
   const double small = loadSeconds(100000), large = loadSeconds(400000);
   EXPECT_LT(large, 8 * small + 0.2) << small << " s for 100,000 objects, " << large << " s for 400,000";

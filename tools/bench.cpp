@@ -1,6 +1,6 @@
 // prtbake-bench: how fast the bake is against Embree's own speed, on the same rays, in one run.
 //
-//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality] [--coherence] [--memory] [--bounces]
+//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality] [--coherence] [--memory] [--bounces] [--fit]
 //
 // For each scene, thread count (1 and all cores) and sample count (256, 1024) it times, after the same
 // preparation (BVH build, tables):
@@ -26,6 +26,7 @@
 // geometry (its memory monitor) and the output buffer, with how much of it is code pages; then the peak of
 // a second bake in that process, which is the bake's data alone (memoryChild). --memory prints only the
 // memory figures.
+// --fit (alone): point against least-squares vertex values at equal rays (timeFits).
 // After them (or alone with --bounces): the bounce rows (timeBounces) of the bunny, box_room and cornell_box.
 // --quality prints the bunny's RMS coefficient error against a 65,536-ray reference for the Sobol and the
 // independent random sampler.
@@ -62,6 +63,7 @@
 #include "prt/testing/procedural.h"
 #include "prt/math/sampling.h"
 #include "prt/bake/trace.h"
+#include "prt/bake/vertex_fit.h"
 
 namespace {
 
@@ -664,8 +666,58 @@ void timeBounces(const char* self, const std::string& name, bool quick, int repe
   }
 }
 
+// Fit rows (--fit): point against least-squares vertex values (vertex_fit.h) at equal total rays (point: 1024 a
+// vertex; least squares: 4 points a vertex, 256 rays each; --quick: a quarter), standard projection, all threads:
+// seconds, and the surface error of t_0, the relative RMS of the interpolated vertex values against the transfer
+// traced at 8 points a vertex (at least 2000 per instance) with 8192 rays (--quick: 2048), over all instances.
+void timeFits(const std::string& name, bool quick) {
+  prt::Scene scene;
+  if (!loadForBench(name, &scene)) return;
+  const int scale = quick ? 4 : 1;
+  prt::BakeSettings ref;
+  ref.projection = prt::Projection::Standard;
+  ref.samples = 8192 / scale;
+  prt::BakeSettings point = ref;
+  point.samples = 1024 / scale;
+  prt::BakeSettings ls = point;
+  ls.samples = 256 / scale;
+  ls.fit = prt::Fit::LeastSquares;
+  std::string error;
+  prt::BakeResult r[2];
+  double seconds[2];
+  for (int k = 0; k < 2; ++k) {
+    const double t0 = now();
+    if (!prt::bake(scene, k == 0 ? point : ls, &r[k], &error)) {
+      std::printf("  fit: %s\n", error.c_str());
+      return;
+    }
+    seconds[k] = now() - t0;
+  }
+  double err[2] = {0, 0}, norm = 0;
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const prt::Primitive& prim = scene.primitives[size_t(scene.instances[i].primitive)];
+    const auto pts = prt::surfacePoints(scene, i, std::max<size_t>(2000, 8 * prim.positions.size()), 12345);
+    std::vector<float> rv;
+    std::vector<uint8_t> kept;
+    if (!prt::surfaceTransfer(scene, ref, i, pts, &rv, &kept, &error)) return;
+    for (size_t j = 0; j < pts.size(); ++j) {
+      if (!kept[j]) continue;
+      const uint32_t* t = &prim.triangles[3 * size_t(pts[j].first)];
+      norm += double(rv[j * 9]) * rv[j * 9];
+      for (int k = 0; k < 2; ++k) {
+        double f = 0;
+        for (int c = 0; c < 3; ++c) f += pts[j].second[size_t(c)] * r[k].coefficients[(r[k].instances[i].firstVertex + t[c]) * 9];
+        err[k] += (f - rv[j * 9]) * (f - rv[j * 9]);
+      }
+    }
+  }
+  std::printf("  fit (%d rays a vertex in all): point %.3f s, surface error %.4f; least squares %.3f s, surface error %.4f (%.0f%% lower)\n",
+              point.samples, seconds[0], std::sqrt(err[0] / norm), seconds[1], std::sqrt(err[1] / norm),
+              100.0 * (1.0 - std::sqrt(err[1] / err[0])));
+}
+
 int main(int argc, char** argv) {
-  bool quick = false, doQuality = false, doCoherence = false, memoryOnly = false, bouncesOnly = false;
+  bool quick = false, doQuality = false, doCoherence = false, memoryOnly = false, bouncesOnly = false, fitOnly = false;
   std::vector<std::string> scenes = {"sphere_on_plane", "box_room", "torus_knot", "instanced", "bunny", "large"};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -681,6 +733,8 @@ int main(int argc, char** argv) {
       memoryOnly = true;
     else if (a == "--bounces")
       bouncesOnly = true;
+    else if (a == "--fit")
+      fitOnly = true;
     else if (a == "--scenes" && i + 1 < argc) {
       scenes.clear();
       std::string list = argv[++i];
@@ -698,6 +752,13 @@ int main(int argc, char** argv) {
   if (doCoherence) {
     for (const std::string& s : scenes)
       for (int samples : quick ? std::vector<int>{64} : std::vector<int>{64, 256, 1024}) coherenceBound(s, samples);
+    return 0;
+  }
+  if (fitOnly) {
+    for (const std::string& s : scenes) {
+      std::printf("%s\n", s.c_str());
+      timeFits(s, quick);
+    }
     return 0;
   }
   if (bouncesOnly) {
