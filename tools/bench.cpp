@@ -682,6 +682,7 @@ void timeFits(const std::string& name, bool quick) {
   prt::BakeSettings ls = point;
   ls.samples = 256 / scale;
   ls.fit = prt::Fit::LeastSquares;
+  if (const char* sm = std::getenv("PRTBAKE_BENCH_SMOOTHNESS")) ls.smoothness = std::atof(sm);  // for tuning
   std::string error;
   prt::BakeResult r[2];
   double seconds[2];
@@ -711,9 +712,9 @@ void timeFits(const std::string& name, bool quick) {
       }
     }
   }
-  std::printf("  fit (%d rays a vertex in all): point %.3f s, surface error %.4f; least squares %.3f s, surface error %.4f (%.0f%% lower)\n",
-              point.samples, seconds[0], std::sqrt(err[0] / norm), seconds[1], std::sqrt(err[1] / norm),
-              100.0 * (1.0 - std::sqrt(err[1] / err[0])));
+  std::printf(
+      "  fit (%d rays a vertex in all): point %.3f s, surface error %.4f; least squares %.3f s, surface error %.4f (%.2f x point's)\n",
+      point.samples, seconds[0], std::sqrt(err[0] / norm), seconds[1], std::sqrt(err[1] / norm), std::sqrt(err[1] / err[0]));
 }
 
 int main(int argc, char** argv) {

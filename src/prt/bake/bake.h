@@ -136,7 +136,7 @@ struct BakeSettings {
   AlbedoSettings albedo;        // the hit surfaces' albedo in those passes
   Fit fit = Fit::Point;         // vertex values: point samples, or the least-squares fit (vertex_fit.h)
   int surfaceSamples = 4;       // least squares: traced points per vertex, spread by area (1..64)
-  double smoothness = 0.001;    // least squares: lambda of the edge term, relative to the mass matrix
+  double smoothness = 0.01;     // least squares: lambda of the edge term, relative to the mass matrix
 };
 constexpr int kMaxBounces = 16;
 constexpr int kCoherentGroup = 16;

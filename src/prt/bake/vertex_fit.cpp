@@ -139,13 +139,27 @@ void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer
   const size_t nv = prim.positions.size(), nt = prim.triangles.size() / 3, n = size_t(hs.count);
   const int nc = shCount(s.bands);
   if (!frameTransforms(inst.world).invertible || nt == 0 || prim.normals.size() != nv) return;
-  // Welded vertices: one id per distinct position.
-  std::map<std::array<float, 3>, uint32_t> ids;
+  // Welded vertices: one id per distinct (position, normal direction within 8 degrees): vertices split for a UV
+  // seam or by a smoothing group's rounding share a value; a hard crease keeps one per side (each side has its
+  // own hemisphere, the shading differs there anyway).
+  std::map<std::array<float, 3>, std::vector<uint32_t>> atPosition;  // position -> vertices with an id
   std::vector<uint32_t> weld(nv);
-  for (size_t v = 0; v < nv; ++v)
-    weld[v] = ids.emplace(std::array<float, 3>{prim.positions[v][0], prim.positions[v][1], prim.positions[v][2]}, uint32_t(ids.size()))
-                  .first->second;
-  const size_t nu = ids.size();
+  size_t nu = 0;
+  for (size_t v = 0; v < nv; ++v) {
+    std::vector<uint32_t>& same = atPosition[std::array<float, 3>{prim.positions[v][0], prim.positions[v][1], prim.positions[v][2]}];
+    const Vec3d a(prim.normals[v]);
+    weld[v] = uint32_t(nu);
+    for (uint32_t u : same) {
+      const Vec3d b(prim.normals[u]);
+      const double la = glm::length(a), lb = glm::length(b);
+      if (la > 0 && lb > 0 && glm::dot(a, b) > std::cos(8.0 * kPi / 180.0) * la * lb) {
+        weld[v] = weld[u];
+        break;
+      }
+    }
+    if (weld[v] == nu) ++nu;
+    same.push_back(uint32_t(v));
+  }
   const PointTracer pt(scene, s, tracer, hs, instanceIndex);
   const size_t np = size_t(s.surfaceSamples) * nv;
   const auto points = surfacePoints(scene, instanceIndex, np, s.seed);

@@ -16,8 +16,9 @@
 // samples) and projected with the standard projection in the bake's frame. Points whose rays see back faces
 // (more than a quarter of their hits) are inside or under other geometry: they are left out, and M and r are
 // both Monte Carlo sums over the kept points, M_ij ~ (A / n) sum_p phi_i(p) phi_j(p), r_i ~ (A / n) sum_p
-// phi_i(p) f(p), so buried regions pull nothing towards zero. Vertices at the same position (split for a UV or
-// normal seam) are welded for the fit, so seams do not open. One sparse LDL^T (Eigen) per instance, all
+// phi_i(p) f(p), so buried regions pull nothing towards zero. Vertices at the same position with normals within
+// 8 degrees (split for a UV seam, or by rounding) are welded for the fit, so seams do not open; a hard crease
+// (a box's edge) keeps one value per side, since each side has its own hemisphere. One sparse LDL^T (Eigen) per instance, all
 // coefficients and channels as right-hand sides. An optimal bake stores, per vertex, the c whose A_n c is the
 // fitted b (engine_transfer.h, storedFromEngine).
 #pragma once

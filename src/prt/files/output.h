@@ -112,7 +112,7 @@ struct BakeFiles {
   AlbedoSettings albedo;   // with bounces: the albedo source (and constant)
   Fit fit = Fit::Point;    // absent: point; "fit": {method, surfaceSamples, smoothness} for least squares
   int surfaceSamples = 4;
-  double smoothness = 0.001;
+  double smoothness = 0.01;
 };
 // Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);
