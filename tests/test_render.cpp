@@ -746,6 +746,12 @@ TEST(RenderCli, ErrorReportsTheShadingErrorUnderALight) {
   EXPECT_GT(standard, 0.0);
   EXPECT_LT(optimal, 0.9 * standard) << r.output;
   EXPECT_LT(regularized, standard) << r.output;
+  // The same per vertex: render's error view of the shading error.
+  const auto view = testutil::run(exe + " render " + bake + " --scene " + in + " --light " + light +
+                                  " --show error --width 32 --height 24 -o " + testutil::quote(dir.file("e.png")));
+  ASSERT_EQ(view.status, 0) << view.output;
+  EXPECT_NE(view.output.find("relative shading error of the stored optimal projection"), std::string::npos) << view.output;
+  EXPECT_TRUE(std::filesystem::exists(dir.file("e.png")));
   ASSERT_EQ(testutil::run(exe + " bake " + in + " -o " + testutil::quote(dir.file("bb.json")) + " --samples 16 --bounces 1 -q").status, 0);
   const auto bad = testutil::run(exe + " error " + testutil::quote(dir.file("bb.json")) + " --scene " + in + " --light " + light);
   EXPECT_EQ(bad.status, 1) << bad.output;

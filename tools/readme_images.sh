@@ -58,6 +58,15 @@ bash "$ROOT/tools/viewer/install.sh"
 node "$ROOT/tools/viewer/screenshot.mjs" "$T/cbv.glb" "$T/light.json" $R $CAM -o "$T/cbv-s.png"
 oiiotool "$T/cbv-s.png" --ch R,G,B "$T/cbv-r.png" --mosaic 2x1 -o "$DOCS/viewer.png"
 
+# Full-band shading: the shading error (render --show error --light) of a standard and an optimal 3-band bake of
+# sphere_on_plane under the 8-band sky, 0 (dark blue) to 0.1 (yellow).
+"$B" light "$T/sky.exr" -o "$T/light8.json" --bands 8
+"$B" bake "$S" -o "$T/es.json" --projection standard -q
+"$B" bake "$S" -o "$T/eo.json" -q
+"$B" render "$T/es.json" --scene "$S" --light "$T/light8.json" --show error --error-scale 0.1 $R -o "$T/es.png"
+"$B" render "$T/eo.json" --scene "$S" --light "$T/light8.json" --show error --error-scale 0.1 $R -o "$T/eo.png"
+oiiotool "$T/es.png" "$T/eo.png" --mosaic 2x1 -o "$DOCS/shading_error.png"
+
 [ "${PLOT:-1}" = 1 ] && "$ROOT/build/prtbake-error-plot" -o "$DOCS/error_vs_bands.png" --samples 1024 "$ROOT/assets/sphere_on_plane.glb" \
   "$ROOT/assets/box_room.glb" "$ROOT/assets/torus_knot.glb" "$ROOT/assets/instanced.gltf"
 ls -la "$DOCS"

@@ -393,7 +393,7 @@ struct RenderJobCli : Job {
     cmd->add_option("bake", rj.bake, "bake manifest BAKE.json")->required();
     cmd->add_option("--scene", rj.scene, "the glTF the bake was made from")->required();
     cmd->add_option("--asset-root", rj.assetRoot, kAssetRootHelp);
-    cmd->add_option("--light", rj.light, "LIGHT.json from prtbake light (needed for --show shaded)");
+    cmd->add_option("--light", rj.light, "LIGHT.json from prtbake light (for --show shaded; with --show error: the shading error)");
     cmd->add_option("-o,--output", rj.output, "output image (.png: tone-mapped; .exr: linear)")->required();
     cmd->add_option("--show", show, "shaded, ao (t_0 normalised) or error (per-vertex projection error)")
         ->check(CLI::IsMember({"shaded", "ao", "error"}))

@@ -95,13 +95,17 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     ej.scene = job.scene;
     ej.assetRoot = job.assetRoot;
     if (bake.regularization > 0) ej.lambda = bake.regularization;  // the stored projection's own lambda
-    if (!runError(ej, &pe, &dev, &report, error)) return false;
-    values = bake.projection == Projection::Standard ? pe.standard : (bake.regularization > 0 ? pe.regularized : pe.optimal);
+    // With a light: the shading error of the stored projection (full band for optimal ones) instead.
+    ej.light = job.light;
+    std::array<std::vector<float>, 3> shading;
+    if (!runError(ej, &pe, &dev, &report, error, &shading)) return false;
+    const int k = bake.projection == Projection::Standard ? 0 : (bake.regularization > 0 ? 2 : 1);
+    values = !job.light.empty() ? shading[size_t(k)] : k == 0 ? pe.standard : (k == 2 ? pe.regularized : pe.optimal);
     float top = 0.0f;
     for (float v : values) top = std::max(top, v);
-    std::snprintf(line, sizeof line,
-                  "error view: relative hemisphere L2 error of the stored %s projection, 0 (dark blue) to %.3g (yellow)\n",
-                  toString(bake.projection), job.settings.errorScale > 0 ? job.settings.errorScale : double(top));
+    std::snprintf(line, sizeof line, "error view: relative %s of the stored %s projection, 0 (dark blue) to %.3g (yellow)\n",
+                  job.light.empty() ? "hemisphere L2 error" : "shading error", toString(bake.projection),
+                  job.settings.errorScale > 0 ? job.settings.errorScale : double(top));
     *summary += line;
   }
   Image img;
@@ -124,7 +128,8 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
 namespace {
 
 // The shading-error table of runError (jobs.h, ErrorJob): appended to *out.
-bool shadingError(const Scene& scene, const BakeFiles& files, const ErrorJob& job, double lambda, std::string* out, std::string* error) {
+bool shadingError(const Scene& scene, const BakeFiles& files, const ErrorJob& job, double lambda, std::string* out, std::string* error,
+                  std::array<std::vector<float>, 3>* perVertex) {
   ShLight light;
   if (!readLight(job.light, &light, error)) return false;
   if (files.bounces > 0) {
@@ -177,12 +182,22 @@ bool shadingError(const Scene& scene, const BakeFiles& files, const ErrorJob& jo
   for (size_t i = 0; i < files.instances.size(); ++i)
     row("#" + std::to_string(i), files.instances[i].firstVertex, files.instances[i].vertexCount);
   row("overall", 0, files.vertices);
+  if (perVertex)
+    for (int k = 0; k < 3; ++k) {
+      (*perVertex)[size_t(k)].assign(ref.size(), 0.0f);
+      for (size_t v = 0; v < ref.size(); ++v) {
+        double d = 0, n = 0;
+        for (int c = 0; c < 3; ++c) d += std::pow(est[k][v][size_t(c)] - ref[v][size_t(c)], 2), n += std::pow(ref[v][size_t(c)], 2);
+        (*perVertex)[size_t(k)][v] = n > 0 ? float(std::sqrt(d / n)) : 0.0f;
+      }
+    }
   return true;
 }
 
 }  // namespace
 
-bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report, std::string* error) {
+bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report, std::string* error,
+              std::array<std::vector<float>, 3>* shading) {
   BakeFiles files;
   Scene scene;
   if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &files, &scene, error)) return false;
@@ -226,7 +241,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   else
     std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n", lambda, dev);
   out += line;
-  if (!job.light.empty() && !shadingError(scene, files, job, lambda, &out, error)) return false;
+  if (!job.light.empty() && !shadingError(scene, files, job, lambda, &out, error, shading)) return false;
   return true;
 }
 

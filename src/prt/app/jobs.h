@@ -3,7 +3,9 @@
 // into the structs; tests call the functions too.
 #pragma once
 
+#include <array>
 #include <string>
+#include <vector>
 
 #include "prt/files/output.h"
 #include "prt/bake/projection_error.h"
@@ -48,6 +50,9 @@ struct ErrorJob {
   std::string light;      // optional: also the shading error under this light
   int referenceSamples = 0;
 };
-bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report, std::string* error);
+// shading (with job.light): per global vertex, |E - E_ref| / |E_ref| (RGB norms) of the standard, optimal and
+// regularised shading, for render's error view (`render --show error --light`).
+bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report, std::string* error,
+              std::array<std::vector<float>, 3>* shading = nullptr);
 
 }  // namespace prt
