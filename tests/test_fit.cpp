@@ -115,6 +115,11 @@ TEST(Fit, DeterministicAndRecordedAndRefusedWhereItCannotApply) {
   EXPECT_EQ(f.fit, prt::Fit::LeastSquares);
   EXPECT_EQ(f.surfaceSamples, 2);
   EXPECT_EQ(f.rays, uint64_t(f.vertices) * 2 * 16);
+  // `error` measures the projections at the vertices and says the stored values are a fit (no false alarm).
+  r = run(kExe + " error " + quote(out) + " --scene " + quote(in));
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("least-squares fit (not compared)"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("differ from the re-trace"), std::string::npos) << r.output;
   for (const char* opts : {"--surface-samples 2", "--fit least-squares --surface-samples 0", "--fit least-squares --bounces 1",
                            "--fit least-squares --shard 0/2", "--fit sideways"}) {
     r = run(kExe + " bake " + quote(in) + " -o " + quote(dir.file("x.json")) + " " + opts + " -q");

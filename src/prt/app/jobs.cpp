@@ -207,10 +207,14 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   // direct part (the re-trace without bounces), and its stored sum is not compared with it.
   const bool bounced = s.bounces > 0;
   s.bounces = 0;
+  // A least-squares bake's vertex values are a fit over the surface, not the vertices' own transfer: the
+  // projections are measured at the vertices (point sampling) and the stored values are not compared.
+  const bool fitted = s.fit == Fit::LeastSquares;
+  s.fit = Fit::Point;
   const double lambda = job.lambda >= 0.0 ? job.lambda : files.regularization > 0.0 ? files.regularization : 1e-3;
   if (!computeProjectionError(scene, s, lambda, result, error)) return false;
   double dev = 0.0;
-  for (size_t i = 0; !bounced && i < files.coefficients.size() && i < result->bake.coefficients.size(); ++i)
+  for (size_t i = 0; !bounced && !fitted && i < files.coefficients.size() && i < result->bake.coefficients.size(); ++i)
     dev = std::max(dev, double(std::abs(files.coefficients[i] - result->bake.coefficients[i])));
   *maxDeviation = dev;
 
@@ -238,6 +242,9 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
                   "regularized: lambda = %g; of the direct part: the stored transfer adds %d bounce(s), which no hemisphere projection "
                   "describes (not compared)\n",
                   lambda, files.bounces);
+  else if (fitted)
+    std::snprintf(line, sizeof line, "regularized: lambda = %g; at the vertices: the stored values are a least-squares fit (not compared)\n",
+                  lambda);
   else
     std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n", lambda, dev);
   out += line;
