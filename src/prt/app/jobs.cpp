@@ -243,8 +243,8 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
                   "describes (not compared)\n",
                   lambda, files.bounces);
   else if (fitted)
-    std::snprintf(line, sizeof line, "regularized: lambda = %g; at the vertices: the stored values are a least-squares fit (not compared)\n",
-                  lambda);
+    std::snprintf(line, sizeof line,
+                  "regularized: lambda = %g; at the vertices: the stored values are a least-squares fit (not compared)\n", lambda);
   else
     std::snprintf(line, sizeof line, "regularized: lambda = %g; stored coefficients vs re-trace: max |difference| = %.3g\n", lambda, dev);
   out += line;
