@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstring>
+#include <filesystem>
 
 #include "prt/app/jobs.h"
 #include "prt/files/gltf_baked.h"
@@ -16,10 +17,7 @@ namespace prt {
 namespace {
 using nlohmann::json;
 
-std::string fileName(const std::string& path) {
-  const size_t slash = path.find_last_of('/');
-  return slash == std::string::npos ? path : path.substr(slash + 1);
-}
+std::string fileName(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 // The scene with COLOR_0 = albedo / pi * E (shade_job.h).
 bool litGltf(const ShadeJob& job, const Scene& scene, const BakeFiles& bake, const std::vector<std::array<double, 3>>& e,
              std::string* bytes, std::string* error) {

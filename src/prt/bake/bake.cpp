@@ -208,9 +208,7 @@ struct Baker::State {
   std::vector<std::vector<Vec3f>> inward;        // per primitive
   std::vector<std::vector<uint8_t>> onTriangle;  // per primitive: 1 for a vertex of one of its triangles
   std::vector<size_t> firstVertex;               // per instance, in the output
-  // Bounces only: per instance, whether its world matrix mirrors (det < 0: Embree's Ng faces the back);
-  // per primitive, its albedo when constant over it (no texture, no COLOR_0), else albedoVaries.
-  std::vector<uint8_t> mirrored;
+  // Bounces only: per primitive, its albedo when constant over it (no texture, no COLOR_0), else albedoVaries.
   std::vector<std::array<float, 3>> albedo;
   std::vector<uint8_t> albedoVaries;
   // Coherent bakes only: vertex indices within their instance, group by group, and the groups with a vertex
@@ -562,13 +560,6 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
     const Instance& inst = scene.instances[i];
     const Primitive& prim = scene.primitives[inst.primitive];
     st.frames.push_back(frameTransforms(inst.world));
-    {
-      double a[3][3];
-      inst.world.linear(a);
-      const double det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
-                         a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
-      st.mirrored.push_back(det < 0 ? 1 : 0);
-    }
     st.diagonals.push_back(instanceBounds(scene, inst).diagonal());
     st.firstVertex.push_back(st.vertices);
     st.vertices += prim.positions.size();
@@ -660,7 +651,7 @@ size_t directPass(const Baker::State& st, const VertexRange& range, bool world, 
 // is sign(det W) times the cross product of the world-space edges, Embree's Ng.
 bool frontHit(const Baker::State& st, const Tracer::Hit& h, const float d[3]) {
   const double dot = double(h.ng[0]) * d[0] + double(h.ng[1]) * d[1] + double(h.ng[2]) * d[2];
-  return st.mirrored[size_t(h.instance)] ? dot > 0.0 : dot < 0.0;
+  return st.frames[size_t(h.instance)].mirrored ? dot > 0.0 : dot < 0.0;
 }
 
 // One interreflection pass (bake.h, Interreflection) over `range`: next[(v - range.first)] from prev (every

@@ -39,11 +39,13 @@ struct PointTracer {
   const HemisphereSamples& hs;
   size_t instance;
   FrameTransforms ft;
-  std::vector<Vec3d> pw, nw;  // world positions and (unnormalised) normals of the instance's vertices
+  std::vector<Vec3d> pw, nw;           // world positions and (unnormalised) normals of the instance's vertices
+  const std::vector<uint8_t>& mirror;  // per instance of the scene: its node mirrors (the hit's Ng faces the back)
   double diag = 0.0;
 
-  PointTracer(const Scene& sc, const BakeSettings& settings, const Tracer& t, const HemisphereSamples& samples, size_t i)
-      : scene(sc), s(settings), tracer(t), hs(samples), instance(i) {
+  PointTracer(const Scene& sc, const BakeSettings& settings, const Tracer& t, const HemisphereSamples& samples, size_t i,
+              const std::vector<uint8_t>& mirrored)
+      : scene(sc), s(settings), tracer(t), hs(samples), instance(i), mirror(mirrored) {
     const Instance& inst = scene.instances[i];
     const Primitive& prim = scene.primitives[size_t(inst.primitive)];
     ft = frameTransforms(inst.world);
@@ -55,14 +57,6 @@ struct PointTracer {
       for (int k = 0; k < 3; ++k) nw[v][k] = ft.normal[k][0] * nm[0] + ft.normal[k][1] * nm[1] + ft.normal[k][2] * nm[2];
     }
     diag = instanceBounds(scene, inst).diagonal();
-  }
-
-  static bool mirrored(const Mat4& m) {
-    double a[3][3];
-    m.linear(a);
-    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
-               a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]) <
-           0;
   }
 
   // Point j at barycentrics w of triangle tri: false if buried (or without a usable normal), else out[0..nc).
@@ -121,7 +115,7 @@ struct PointTracer {
       }
       // A back face: the hit triangle's Ng faces along the ray (a mirroring node flips it, bake.cpp).
       const double dot = double(h.ng[0]) * rays[k].dirX + double(h.ng[1]) * rays[k].dirY + double(h.ng[2]) * rays[k].dirZ;
-      if (mirrored(scene.instances[size_t(h.instance)].world) ? dot < 0 : dot > 0) ++back;
+      if (mirror[size_t(h.instance)] ? dot < 0 : dot > 0) ++back;
     }
     if (back * 4 > n) return false;
     double o[kMaxCoefficients];
@@ -131,9 +125,16 @@ struct PointTracer {
   }
 };
 
+// Per instance, whether its node mirrors (FrameTransforms::mirrored).
+std::vector<uint8_t> mirroredInstances(const Scene& scene) {
+  std::vector<uint8_t> out;
+  for (const Instance& inst : scene.instances) out.push_back(frameTransforms(inst.world).mirrored ? 1 : 0);
+  return out;
+}
+
 // One instance's fit (vertex_fit.h) into out (its vertices' coefficients, [vertex][coefficient]).
 void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer, const HemisphereSamples& hs, size_t instanceIndex,
-                 float* out, std::vector<uint8_t>* bakeable, BakeProgress* progress) {
+                 const std::vector<uint8_t>& mirrored, float* out, std::vector<uint8_t>* bakeable, BakeProgress* progress) {
   const Instance& inst = scene.instances[instanceIndex];
   const Primitive& prim = scene.primitives[size_t(inst.primitive)];
   const size_t nv = prim.positions.size(), nt = prim.triangles.size() / 3, n = size_t(hs.count);
@@ -160,7 +161,7 @@ void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer
     if (weld[v] == nu) ++nu;
     same.push_back(uint32_t(v));
   }
-  const PointTracer pt(scene, s, tracer, hs, instanceIndex);
+  const PointTracer pt(scene, s, tracer, hs, instanceIndex, mirrored);
   const size_t np = size_t(s.surfaceSamples) * nv;
   const auto points = surfacePoints(scene, instanceIndex, np, s.seed);
   const double area = instanceArea(scene, instanceIndex);
@@ -217,20 +218,9 @@ void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer
 
 }  // namespace
 
-double instanceArea(const Scene& scene, size_t instance) {
-  const Instance& inst = scene.instances[instance];
-  const Primitive& prim = scene.primitives[size_t(inst.primitive)];
-  double area = 0.0;
-  for (size_t t = 0; t + 2 < prim.triangles.size(); t += 3) {
-    const Vec3d a = inst.world.transformPoint(Vec3d(prim.positions[prim.triangles[t]]));
-    const Vec3d b = inst.world.transformPoint(Vec3d(prim.positions[prim.triangles[t + 1]]));
-    const Vec3d c = inst.world.transformPoint(Vec3d(prim.positions[prim.triangles[t + 2]]));
-    area += 0.5 * glm::length(glm::cross(b - a, c - a));
-  }
-  return area;
-}
-
-std::vector<SurfacePointOf> surfacePoints(const Scene& scene, size_t instance, size_t count, uint64_t seed) {
+namespace {
+// The world-space areas of an instance's triangles, summed up to each triangle (the last is its area).
+std::vector<double> cumulativeAreas(const Scene& scene, size_t instance) {
   const Instance& inst = scene.instances[instance];
   const Primitive& prim = scene.primitives[size_t(inst.primitive)];
   std::vector<double> cumulative;
@@ -242,8 +232,20 @@ std::vector<SurfacePointOf> surfacePoints(const Scene& scene, size_t instance, s
     total += 0.5 * glm::length(glm::cross(b - a, c - a));
     cumulative.push_back(total);
   }
+  return cumulative;
+}
+}  // namespace
+
+double instanceArea(const Scene& scene, size_t instance) {
+  const std::vector<double> cumulative = cumulativeAreas(scene, instance);
+  return cumulative.empty() ? 0.0 : cumulative.back();
+}
+
+std::vector<SurfacePointOf> surfacePoints(const Scene& scene, size_t instance, size_t count, uint64_t seed) {
+  const std::vector<double> cumulative = cumulativeAreas(scene, instance);
   std::vector<SurfacePointOf> out;
   if (cumulative.empty()) return out;
+  const double total = cumulative.back();
   for (size_t j = 0; j < count; ++j) {
     const uint64_t h = hashCombine(hashCombine(seed ^ 0x7f17f17full, instance), j);
     const double u = (double(j) + hashToUnit(h)) / double(count) * total;
@@ -261,7 +263,8 @@ bool surfaceTransfer(const Scene& scene, const BakeSettings& settings, size_t in
   std::unique_ptr<Tracer> tracer = Tracer::build(scene, settings.threads, error);
   if (!tracer) return false;
   const HemisphereSamples hs(settings.bands, settings.samples, settings.seed ^ 0x5151u, settings.sampler);
-  const PointTracer pt(scene, settings, *tracer, hs, instance);
+  const std::vector<uint8_t> mirrored = mirroredInstances(scene);
+  const PointTracer pt(scene, settings, *tracer, hs, instance, mirrored);
   const size_t nc = size_t(shCount(settings.bands));
   out->assign(points.size() * nc, 0.0f);
   kept->assign(points.size(), 0);
@@ -296,11 +299,12 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
     progress->pass = 0;
     progress->passes = 1;
   }
+  const std::vector<uint8_t> mirrored = mirroredInstances(scene);
   auto work = [&] {
     for (size_t i = 0; i < scene.instances.size(); ++i) {
       const InstanceRange& r = result->instances[i];
       std::vector<uint8_t> bakeable(r.vertexCount, 0);
-      fitInstance(scene, settings, *tracer, hs, i, &result->coefficients[r.firstVertex * size_t(nc)], &bakeable, progress);
+      fitInstance(scene, settings, *tracer, hs, i, mirrored, &result->coefficients[r.firstVertex * size_t(nc)], &bakeable, progress);
       for (uint8_t b : bakeable) result->unbakeableVertices += b ? 0 : 1;
     }
   };

@@ -132,6 +132,7 @@ FrameTransforms frameTransforms(const Mat4& world) {
   FrameTransforms f;
   double a[3][3];
   world.linear(a);
+  f.mirrored = det3(a) < 0.0;
   if (!inverseTranspose(a, f.normal)) {
     f.invertible = false;
     for (int i = 0; i < 3; ++i)

@@ -75,6 +75,7 @@ void computeVertexNormals(Primitive& prim);
 struct FrameTransforms {
   double normal[3][3];     // inverse transpose of the linear part, for normals (up to scale)
   double rotation[3][3];   // the orthogonal factor Q of the polar decomposition W = Q S (det may be -1)
+  bool mirrored = false;   // det W < 0: the node mirrors (its world-space triangles turn the other way)
   bool invertible = true;  // false: a singular linear part (a zero scale); normal and rotation are the identity
                            // and the bake leaves the instance's vertices unbaked (zero transfer)
 };
