@@ -37,6 +37,7 @@ inline prt::Primitive toPrimitive(const prt::GltfPrimitiveData& d, int mesh = 0)
   p.normals = d.normals;
   p.triangles = d.indices;
   p.texcoords[0] = d.texcoords;
+  p.texcoords[1] = d.texcoords1;
   p.colors = d.colors;
   p.material = d.material;
   return p;

@@ -127,6 +127,18 @@ int inputError(const std::string& message) {
 const char* const kAssetRootHelp = "the folder every file the glTF names must lie in (default: the glTF's own folder)";
 
 // One subcommand: its options, registered on construction, and what it does once they are parsed.
+// "N" (N x N) or "WxH": positive texel counts (the range is the settings check's).
+bool parseLightmapSize(const std::string& text, int* width, int* height) {
+  const size_t x = text.find('x');
+  const auto number = [](const std::string& t, int* out) {
+    if (t.empty() || t.size() > 6 || t.find_first_not_of("0123456789") != std::string::npos) return false;
+    *out = std::stoi(t);
+    return *out > 0;
+  };
+  if (x == std::string::npos) return number(text, width) && number(text, height);
+  return number(text.substr(0, x), width) && number(text.substr(x + 1), height);
+}
+
 struct Job {
   CLI::App* cmd = nullptr;
   virtual ~Job() = default;
@@ -139,7 +151,7 @@ struct BakeJob : Job {
   std::string projection = prt::toString(opt.settings.projection), frame = prt::toString(opt.settings.frame);
   std::string sampler = prt::toString(opt.settings.sampler), shard;
   std::string albedoSource = prt::toString(opt.settings.albedo.source);
-  std::string fit = prt::toString(opt.settings.fit);
+  std::string fit = prt::toString(opt.settings.fit), lightmapFit = prt::toString(opt.settings.lightmap.fit), lightmapSize;
 
   explicit BakeJob(CLI::App& app) {
     prt::BakeSettings& s = opt.settings;
@@ -200,6 +212,17 @@ struct BakeJob : Job {
     cmd->add_option("--smoothness", s.smoothness, "least squares: weight of the edge smoothness term")
         ->check(kFiniteNonNegative)
         ->capture_default_str();
+    cmd->add_option("--lightmap", lightmapSize, "also bake a SIZE or WxH lightmap of transfer per instance (README, Lightmaps)");
+    cmd->add_option("--lightmap-uv", s.lightmap.uvSet, "the lightmap's UV set: 1 (TEXCOORD_1) or 0")
+        ->check(CLI::Range(0, 1))
+        ->capture_default_str();
+    cmd->add_option("--lightmap-fit", lightmapFit, "texel values: point (one bake point per texel) or least-squares (bilinear fit)")
+        ->check(CLI::IsMember({"point", "least-squares"}))
+        ->capture_default_str();
+    cmd->add_option("--lightmap-padding", s.lightmap.padding, "gutter texels filled around the charts")
+        ->check(kInteger)
+        ->check(CLI::Range(0, prt::kMaxLightmapPadding))
+        ->capture_default_str();
     cmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
     cmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
     cmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
@@ -224,8 +247,14 @@ struct BakeJob : Job {
     prt::fromString(sampler, &s.sampler);
     prt::fromString(albedoSource, &s.albedo.source);
     prt::fromString(fit, &s.fit);
-    if ((cmd->count("--surface-samples") || cmd->count("--smoothness")) && s.fit != prt::Fit::LeastSquares)
-      return usageError("--surface-samples and --smoothness apply to --fit least-squares only");
+    prt::fromString(lightmapFit, &s.lightmap.fit);
+    if (cmd->count("--lightmap") && !parseLightmapSize(lightmapSize, &s.lightmap.width, &s.lightmap.height))
+      return usageError("--lightmap: SIZE must be a texel count N (N x N) or W x H, e.g. 512 or 1024x512 (got \"" + lightmapSize + "\")");
+    if ((cmd->count("--lightmap-uv") || cmd->count("--lightmap-fit") || cmd->count("--lightmap-padding")) && !cmd->count("--lightmap"))
+      return usageError("--lightmap-uv, --lightmap-fit and --lightmap-padding need --lightmap");
+    if ((cmd->count("--surface-samples") || cmd->count("--smoothness")) && s.fit != prt::Fit::LeastSquares &&
+        !(s.lightmap.width > 0 && s.lightmap.fit == prt::Fit::LeastSquares))
+      return usageError("--surface-samples and --smoothness apply to --fit least-squares or --lightmap-fit least-squares only");
     if (cmd->count("--albedo-constant") && s.albedo.source != prt::AlbedoSource::Constant)
       return usageError("--albedo-constant needs --albedo-source constant");
     if ((cmd->count("--albedo-source") || cmd->count("--albedo-constant")) && s.bounces == 0)

@@ -2,6 +2,7 @@
 #include "prt/app/pipeline.h"
 
 #include "prt/files/gltf_baked.h"
+#include "prt/files/lightmap_files.h"
 #include "prt/files/output.h"
 
 namespace prt {
@@ -47,13 +48,17 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   lo.limits = options.limits;
   lo.assetRoot = options.assetRoot;
   lo.surfaces = surfacesFor(options.settings);
+  lo.texcoords = options.settings.lightmap.width > 0;
   if (!loadGltf(options.input, lo, &scene, &r.error)) return r;
   if (options.settings.bounces > 0)  // surfaces that reflect nothing (in the scene's warnings, which shards record)
     for (const std::string& w : albedoWarnings(scene, options.settings.albedo)) scene.warnings.push_back(w);
   r.warnings = scene.warnings;
   {
     // Now also against the files the input refers to (its buffers and images).
-    const std::string clash = outputClobbersInputProblem(outputsOf(options), scene.files);
+    std::vector<std::string> outputs = outputsOf(options);
+    if (options.settings.lightmap.width > 0)
+      for (size_t i = 0; i < scene.instances.size(); ++i) outputs.push_back(lightmapPathFor(options.output, i));
+    const std::string clash = outputClobbersInputProblem(outputs, scene.files);
     if (!clash.empty()) {
       r.error = clash;
       return r;

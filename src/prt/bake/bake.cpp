@@ -1,5 +1,6 @@
 // bake.cpp - see bake.h.
 #include "prt/bake/bake.h"
+#include "prt/bake/lightmap.h"
 #include "prt/math/vec.h"
 
 #include <tbb/blocked_range.h>
@@ -71,7 +72,7 @@ std::string settingsProblem(const BakeSettings& s) {
   if (s.fit == Fit::LeastSquares && s.shards > 1)
     return "--fit least-squares needs the whole scene (the fit solves over it): not with --shard";
   if (s.fit == Fit::LeastSquares && s.coherent) return "--coherent does not apply to --fit least-squares";
-  return {};
+  return lightmapSettingsProblem(s);
 }
 
 HemisphereSamples::HemisphereSamples(int bandCount, int sampleCount, uint64_t seed, Sampler sampler)
@@ -822,6 +823,10 @@ uint64_t Baker::traceOnly(bool plainOrder) const {
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress,
           const VisibilityObserver* observer) {
   const auto t0 = std::chrono::steady_clock::now();
+  if (const std::string bad = lightmapSceneProblem(scene, settings); !bad.empty()) {  // before the vertices' bake
+    *error = bad;
+    return false;
+  }
   if (settings.fit == Fit::LeastSquares && !observer) {
     const std::string bad = settingsProblem(settings);
     if (!bad.empty()) {
@@ -829,12 +834,18 @@ bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, 
       return false;
     }
     if (!bakeLeastSquares(scene, settings, result, error, progress)) return false;
-    result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return true;
+  } else {
+    std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
+    if (!baker) return false;
+    baker->run(result, progress, observer);
   }
-  std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
-  if (!baker) return false;
-  baker->run(result, progress, observer);
+  if (settings.lightmap.width > 0) {
+    if (!bakeLightmaps(scene, settings, &result->lightmaps, &result->texelRays, error, progress)) {
+      *result = BakeResult();
+      return false;
+    }
+    result->rays += result->texelRays;
+  }
   result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return true;
 }

@@ -117,6 +117,16 @@ bool fromString(const std::string& name, Frame* f);
 bool fromString(const std::string& name, Sampler* s);
 bool fromString(const std::string& name, Fit* f);
 
+// Per-texel transfer in a lightmap UV set (lightmap.h); off while width is 0.
+struct LightmapSettings {
+  int width = 0, height = 0;  // texels, 1..kMaxLightmapSize each
+  int uvSet = 1;              // TEXCOORD_n, 0 or 1 (glTF's convention for lightmaps: 1)
+  Fit fit = Fit::Point;       // point: one bake point per texel; least squares: the bilinear fit (lightmap.h)
+  int padding = 2;            // gutter texels filled around every chart, 0..kMaxLightmapPadding
+};
+constexpr int kMaxLightmapSize = 8192;
+constexpr int kMaxLightmapPadding = 64;
+
 // Every setting of a bake, with its default. The CLI and the manifest use these names.
 struct BakeSettings {
   int bands = 3;       // 1..kMaxBands; bands^2 coefficients
@@ -137,6 +147,8 @@ struct BakeSettings {
   Fit fit = Fit::Point;         // vertex values: point samples, or the least-squares fit (vertex_fit.h)
   int surfaceSamples = 4;       // least squares: traced points per vertex, spread by area (1..64)
   double smoothness = 0.01;     // least squares: lambda of the edge term, relative to the mass matrix
+                                // (--surface-samples and --smoothness serve the vertex and the texel fits)
+  LightmapSettings lightmap;    // also per-texel transfer (lightmap.h)
 };
 constexpr int kMaxBounces = 16;
 constexpr int kCoherentGroup = 16;
@@ -169,6 +181,19 @@ struct InstanceRange {
   size_t firstVertex = 0, vertexCount = 0;
 };
 
+// One instance's lightmap (lightmap.h): texel (x, y) covers u in [x, x + 1) / width, v in [y, y + 1) /
+// height, row 0 at v = 0 (the top row of the image, as glTF maps texture coordinates).
+enum class TexelState : uint8_t { Empty = 0, Baked = 1, Filled = 2 };  // Filled: a gutter (or buried) texel
+struct Lightmap {
+  size_t instance = 0;  // index into the bake's instances
+  int width = 0, height = 0, channels = 1, coefficientCount = 0, uvSet = 1;
+  std::vector<float> coefficients;  // [y][x][channel][coefficient], stored as the vertices' (optimal: c)
+  std::vector<float> normals;       // [y][x][3]: the unit normal in the bake's frame each texel's hemisphere is about
+  std::vector<uint8_t> state;       // [y][x]: TexelState
+  size_t coveredTexels = 0;         // touched by a triangle (conservatively)
+  size_t buriedTexels = 0;          // covered, but their points lie inside other geometry: filled from neighbours
+};
+
 struct BakeResult {
   int bands = 0;
   int coefficientCount = 0;         // bands^2
@@ -180,8 +205,10 @@ struct BakeResult {
   uint64_t rays = 0;     // the shard's vertices x samples x (1 + bounces)
   double seconds = 0.0;  // wall time of tracing and projection
   size_t unbakeableVertices = 0;
-  size_t traceMemoryBytes = 0;  // Embree's own allocations (geometry and BVH)
-  double gramCondition = 0.0;   // condition number of A_z at this band count
+  size_t traceMemoryBytes = 0;      // Embree's own allocations (geometry and BVH)
+  double gramCondition = 0.0;       // condition number of A_z at this band count
+  std::vector<Lightmap> lightmaps;  // with LightmapSettings: one per baked instance, in instance order
+  uint64_t texelRays = 0;           // the lightmaps' rays (also in rays)
 };
 
 // The fixed direction set and its SH table (step 1 above), exposed for tests and tools.

@@ -10,6 +10,40 @@
 namespace prt {
 
 namespace {
+// R (columns t, b, n: tangentFrame) and R^T for a unit normal n.
+void normalFrame(const double n[3], double rot[3][3], double rotT[3][3]) {
+  double t[3], b[3];
+  tangentFrame(n, t, b);
+  for (int k = 0; k < 3; ++k) {
+    rot[k][0] = t[k];
+    rot[k][1] = b[k];
+    rot[k][2] = n[k];
+  }
+  for (int p = 0; p < 3; ++p)
+    for (int q = 0; q < 3; ++q) rotT[p][q] = rot[q][p];
+}
+
+// b = M(R) A^(out x bake) M(R)^T c.
+void engineAt(const DenseMatrix& a, int bands, int ob, const double rot[3][3], const double rotT[3][3], const double* c, double* out) {
+  const int nc = shCount(bands), on = shCount(ob);
+  double local[kMaxCoefficients], al[kMaxCoefficients];
+  ShRotation(bands, rotT).apply(c, local);
+  for (int p = 0; p < on; ++p) {
+    double s = 0.0;
+    for (int q = 0; q < nc; ++q) s += a(p, q) * local[q];
+    al[p] = s;
+  }
+  ShRotation(ob, rot).apply(al, out);
+}
+
+// c = M(R) (A_z + lambda I)^-1 M(R)^T b in place.
+void storedAt(const HemisphereProjector& projector, const double rot[3][3], const double rotT[3][3], double* b) {
+  double local[kMaxCoefficients], cl[kMaxCoefficients];
+  ShRotation(projector.bands, rotT).apply(b, local);
+  projector.optimal(local, cl);
+  ShRotation(projector.bands, rot).apply(cl, b);
+}
+
 // The rotation R taking +z to the vertex normal in the bake's frame, computed as the bake does (bake.cpp), and
 // R^T; false for a vertex without a usable normal.
 bool vertexFrame(const FrameTransforms& ft, const Vec3f& nm, bool world, double rot[3][3], double rotT[3][3]) {
@@ -21,15 +55,7 @@ bool vertexFrame(const FrameTransforms& ft, const Vec3f& nm, bool world, double 
     for (int k = 0; k < 3; ++k) n[k] = ft.rotation[0][k] * nw[0] + ft.rotation[1][k] * nw[1] + ft.rotation[2][k] * nw[2];
     if (!normalizeInPlace(n)) return false;
   }
-  double t[3], b[3];
-  tangentFrame(n, t, b);
-  for (int k = 0; k < 3; ++k) {
-    rot[k][0] = t[k];
-    rot[k][1] = b[k];
-    rot[k][2] = n[k];
-  }
-  for (int p = 0; p < 3; ++p)
-    for (int q = 0; q < 3; ++q) rotT[p][q] = rot[q][p];
+  normalFrame(n, rot, rotT);
   return true;
 }
 
@@ -60,16 +86,9 @@ std::vector<double> engineCoefficients(const Scene& scene, const std::vector<Ins
   if (projection != Projection::Optimal) return out;          // b itself: bands beyond the bake's are unknown (0)
   const DenseMatrix a = hemisphereGram(std::max(bands, ob));  // rows < on, columns < nc: A_z^(out x bake)
   forEachVertexFrame(scene, instances, channels, frame, [&](size_t row, const double rot[3][3], const double rotT[3][3]) {
-    // b = M(R) A_z^(out x bake) M(R)^T c.
-    double c[kMaxCoefficients], local[kMaxCoefficients], al[kMaxCoefficients];
+    double c[kMaxCoefficients];
     for (int q = 0; q < nc; ++q) c[q] = coefficients[row * size_t(nc) + size_t(q)];
-    ShRotation(bands, rotT).apply(c, local);
-    for (int p = 0; p < on; ++p) {
-      double s = 0.0;
-      for (int q = 0; q < nc; ++q) s += a(p, q) * local[q];
-      al[p] = s;
-    }
-    ShRotation(ob, rot).apply(al, &out[row * size_t(on)]);
+    engineAt(a, bands, ob, rot, rotT, c, &out[row * size_t(on)]);
   });
   return out;
 }
@@ -80,13 +99,23 @@ void storedFromEngine(const Scene& scene, const std::vector<InstanceRange>& inst
   const int nc = shCount(bands);
   const HemisphereProjector projector(bands, lambda);
   forEachVertexFrame(scene, instances, channels, frame, [&](size_t row, const double rot[3][3], const double rotT[3][3]) {
-    double in[kMaxCoefficients], local[kMaxCoefficients], cl[kMaxCoefficients], c[kMaxCoefficients];
-    for (int q = 0; q < nc; ++q) in[q] = (*b)[row * size_t(nc) + size_t(q)];
-    ShRotation(bands, rotT).apply(in, local);
-    projector.optimal(local, cl);
-    ShRotation(bands, rot).apply(cl, c);
+    double c[kMaxCoefficients];
+    for (int q = 0; q < nc; ++q) c[q] = (*b)[row * size_t(nc) + size_t(q)];
+    storedAt(projector, rot, rotT, c);
     for (int q = 0; q < nc; ++q) (*b)[row * size_t(nc) + size_t(q)] = float(c[q]);
   });
+}
+
+void engineFromStoredAt(const DenseMatrix& gram, int bands, int outBands, const double n[3], const double* c, double* out) {
+  double rot[3][3], rotT[3][3];
+  normalFrame(n, rot, rotT);
+  engineAt(gram, bands, outBands, rot, rotT, c, out);
+}
+
+void storedFromEngineAt(const HemisphereProjector& projector, const double n[3], double* b) {
+  double rot[3][3], rotT[3][3];
+  normalFrame(n, rot, rotT);
+  storedAt(projector, rot, rotT, b);
 }
 
 }  // namespace prt

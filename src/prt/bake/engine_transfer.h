@@ -40,4 +40,12 @@ std::vector<double> engineCoefficients(const Scene& scene, const std::vector<Ins
 void storedFromEngine(const Scene& scene, const std::vector<InstanceRange>& instances, int bands, int channels, Projection projection,
                       double lambda, Frame frame, std::vector<float>* b);
 
+// The same for one point with unit normal n in the bake's frame (lightmap texels, lightmap.h):
+// out (outBands^2) = M(R) A_z^(out x bake) M(R)^T c, gram = hemisphereGram(max(bands, outBands)).
+struct DenseMatrix;
+struct HemisphereProjector;
+void engineFromStoredAt(const DenseMatrix& gram, int bands, int outBands, const double n[3], const double* c, double* out);
+// c = M(R) (A_z + lambda I)^-1 M(R)^T b in place (bands^2 values), the projector's bands and lambda.
+void storedFromEngineAt(const HemisphereProjector& projector, const double n[3], double* b);
+
 }  // namespace prt

@@ -1,8 +1,6 @@
-// vertex_fit.cpp - see vertex_fit.h. The only translation unit that includes Eigen.
+// vertex_fit.cpp - see vertex_fit.h.
 #include "prt/bake/vertex_fit.h"
 
-#include <Eigen/SparseCholesky>
-#include <Eigen/SparseCore>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -12,6 +10,8 @@
 #include <map>
 
 #include "prt/bake/engine_transfer.h"
+#include "prt/bake/point_tracer.h"
+#include "prt/bake/sparse_solve.h"
 #include "prt/bake/trace.h"
 #include "prt/math/sampling.h"
 #include "prt/math/sh.h"
@@ -27,110 +27,6 @@ struct SurfaceSample {
   bool kept = false;
   double area = 0.0;  // the instance's area / its point count: the Monte Carlo weight
 };
-
-// Traces points of one instance's triangles as the fit does: the tangent frame as the bake builds it (in the
-// instance's rotation frame, turned by an angle hashed from (seed, instance, point)), the origin off the surface
-// along the interpolated normal, the bake's directions as closest hits; standard coefficients in the bake's
-// frame. A point is buried when over a quarter of its rays meet back faces.
-struct PointTracer {
-  const Scene& scene;
-  const BakeSettings& s;
-  const Tracer& tracer;
-  const HemisphereSamples& hs;
-  size_t instance;
-  FrameTransforms ft;
-  std::vector<Vec3d> pw, nw;           // world positions and (unnormalised) normals of the instance's vertices
-  const std::vector<uint8_t>& mirror;  // per instance of the scene: its node mirrors (the hit's Ng faces the back)
-  double diag = 0.0;
-
-  PointTracer(const Scene& sc, const BakeSettings& settings, const Tracer& t, const HemisphereSamples& samples, size_t i,
-              const std::vector<uint8_t>& mirrored)
-      : scene(sc), s(settings), tracer(t), hs(samples), instance(i), mirror(mirrored) {
-    const Instance& inst = scene.instances[i];
-    const Primitive& prim = scene.primitives[size_t(inst.primitive)];
-    ft = frameTransforms(inst.world);
-    pw.resize(prim.positions.size());
-    nw.resize(prim.positions.size());
-    for (size_t v = 0; v < prim.positions.size(); ++v) {
-      pw[v] = inst.world.transformPoint(Vec3d(prim.positions[v]));
-      const Vec3d nm = v < prim.normals.size() ? Vec3d(prim.normals[v]) : Vec3d(0, 0, 0);
-      for (int k = 0; k < 3; ++k) nw[v][k] = ft.normal[k][0] * nm[0] + ft.normal[k][1] * nm[1] + ft.normal[k][2] * nm[2];
-    }
-    diag = instanceBounds(scene, inst).diagonal();
-  }
-
-  // Point j at barycentrics w of triangle tri: false if buried (or without a usable normal), else out[0..nc).
-  bool trace(uint32_t tri, const std::array<double, 3>& w, size_t j, float* out) const {
-    const Primitive& prim = scene.primitives[size_t(scene.instances[instance].primitive)];
-    const uint32_t* t3 = &prim.triangles[3 * size_t(tri)];
-    const size_t n = size_t(hs.count);
-    const int nc = shCount(s.bands);
-    const Vec3d p = w[0] * pw[t3[0]] + w[1] * pw[t3[1]] + w[2] * pw[t3[2]];
-    double nrm[3];
-    for (int a = 0; a < 3; ++a) nrm[a] = w[0] * nw[t3[0]][a] + w[1] * nw[t3[1]][a] + w[2] * nw[t3[2]][a];
-    if (!normalizeInPlace(nrm)) return false;
-    double nr[3];
-    for (int k = 0; k < 3; ++k) nr[k] = ft.rotation[0][k] * nrm[0] + ft.rotation[1][k] * nrm[1] + ft.rotation[2][k] * nrm[2];
-    if (!normalizeInPlace(nr)) return false;
-    double t[3], b[3], g[3][3], fw[3][3];
-    tangentFrame(nr, t, b);
-    const double phi = 2.0 * kPi * hashToUnit(hashCombine(s.seed, hashCombine(instance, 0x4000000000000000ull | j)));
-    const double cp = std::cos(phi), sn = std::sin(phi);
-    for (int k = 0; k < 3; ++k) {
-      g[k][0] = cp * t[k] + sn * b[k];
-      g[k][1] = -sn * t[k] + cp * b[k];
-      g[k][2] = nr[k];
-    }
-    for (int a = 0; a < 3; ++a)
-      for (int c = 0; c < 3; ++c) fw[a][c] = ft.rotation[a][0] * g[0][c] + ft.rotation[a][1] * g[1][c] + ft.rotation[a][2] * g[2][c];
-    const double pmax = std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])});
-    const double offset = s.originOffset * diag + pmax / double(1 << 20);
-    std::vector<Ray> rays(n);
-    for (size_t k = 0; k < n; ++k) {
-      const float* d = &hs.directions[3 * k];
-      float dir[3];
-      for (int a = 0; a < 3; ++a) dir[a] = float(fw[a][0] * d[0] + fw[a][1] * d[1] + fw[a][2] * d[2]);
-      rays[k] = Ray{float(p[0] + nrm[0] * offset),
-                    float(p[1] + nrm[1] * offset),
-                    float(p[2] + nrm[2] * offset),
-                    0.0f,
-                    dir[0],
-                    dir[1],
-                    dir[2],
-                    0.0f,
-                    std::numeric_limits<float>::infinity(),
-                    0xffffffffu,
-                    unsigned(k),
-                    0};
-    }
-    std::vector<Tracer::Hit> hits(n);
-    tracer.intersect(rays.data(), n, hits.data());
-    double local[kMaxCoefficients] = {};
-    size_t back = 0;
-    for (size_t k = 0; k < n; ++k) {
-      const Tracer::Hit& h = hits[k];
-      if (h.instance < 0) {
-        for (int i = 0; i < nc; ++i) local[i] += hs.table[k * size_t(nc) + size_t(i)];
-        continue;
-      }
-      // A back face: the hit triangle's Ng faces along the ray (a mirroring node flips it, bake.cpp).
-      const double dot = double(h.ng[0]) * rays[k].dirX + double(h.ng[1]) * rays[k].dirY + double(h.ng[2]) * rays[k].dirZ;
-      if (mirror[size_t(h.instance)] ? dot < 0 : dot > 0) ++back;
-    }
-    if (back * 4 > n) return false;
-    double o[kMaxCoefficients];
-    shRotate(s.bands, s.frame == Frame::World ? fw : g, local, o);
-    for (int i = 0; i < nc; ++i) out[i] = float(o[i]);
-    return true;
-  }
-};
-
-// Per instance, whether its node mirrors (FrameTransforms::mirrored).
-std::vector<uint8_t> mirroredInstances(const Scene& scene) {
-  std::vector<uint8_t> out;
-  for (const Instance& inst : scene.instances) out.push_back(frameTransforms(inst.world).mirrored ? 1 : 0);
-  return out;
-}
 
 // One instance's fit (vertex_fit.h) into out (its vertices' coefficients, [vertex][coefficient]).
 void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer, const HemisphereSamples& hs, size_t instanceIndex,
@@ -173,18 +69,18 @@ void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer
   });
   // Normal equations over the welded vertices: (M + lambda R + eps I) x = r, M and r Monte Carlo sums.
   const double weight = area / double(np);
-  std::vector<Eigen::Triplet<double>> m;
-  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(Eigen::Index(nu), nc);
+  std::vector<SparseEntry> m;
+  std::vector<double> r(nu * size_t(nc), 0.0);
   std::vector<double> diagM(nu, 0.0);
   for (size_t j = 0; j < np; ++j) {
     if (!kept[j]) continue;
     const uint32_t* tri = &prim.triangles[3 * size_t(points[j].first)];
     const std::array<double, 3>& w = points[j].second;
     for (int a = 0; a < 3; ++a) {
-      const Eigen::Index va = Eigen::Index(weld[tri[a]]);
-      for (int b = 0; b < 3; ++b) m.emplace_back(va, Eigen::Index(weld[tri[b]]), weight * w[size_t(a)] * w[size_t(b)]);
-      diagM[size_t(va)] += weight * w[size_t(a)] * w[size_t(a)];
-      for (int i = 0; i < nc; ++i) r(va, i) += weight * w[size_t(a)] * values[j * size_t(nc) + size_t(i)];
+      const uint32_t va = weld[tri[a]];
+      for (int b = 0; b < 3; ++b) m.push_back({va, weld[tri[b]], weight * w[size_t(a)] * w[size_t(b)]});
+      diagM[va] += weight * w[size_t(a)] * w[size_t(a)];
+      for (int i = 0; i < nc; ++i) r[va * size_t(nc) + size_t(i)] += weight * w[size_t(a)] * values[j * size_t(nc) + size_t(i)];
     }
   }
   double meanDiag = 0.0;
@@ -197,22 +93,20 @@ void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer
       if (a != b) edges[{std::min(a, b), std::max(a, b)}] = 1;
     }
   for (const auto& e : edges) {
-    m.emplace_back(e.first.first, e.first.first, lambda);
-    m.emplace_back(e.first.second, e.first.second, lambda);
-    m.emplace_back(e.first.first, e.first.second, -lambda);
-    m.emplace_back(e.first.second, e.first.first, -lambda);
+    m.push_back({e.first.first, e.first.first, lambda});
+    m.push_back({e.first.second, e.first.second, lambda});
+    m.push_back({e.first.first, e.first.second, -lambda});
+    m.push_back({e.first.second, e.first.first, -lambda});
   }
-  for (size_t i = 0; i < nu; ++i) m.emplace_back(Eigen::Index(i), Eigen::Index(i), eps);
-  Eigen::SparseMatrix<double> A{Eigen::Index(nu), Eigen::Index(nu)};
-  A.setFromTriplets(m.begin(), m.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
-  const Eigen::MatrixXd x = solver.solve(r);
+  for (size_t i = 0; i < nu; ++i) m.push_back({uint32_t(i), uint32_t(i), eps});
+  std::vector<double> x;
+  if (!solveSparseSpd(nu, m, nc, r, &x)) return;
   std::vector<uint8_t> onTriangle(nv, 0);
   for (uint32_t v : prim.triangles) onTriangle[v] = 1;
   for (size_t v = 0; v < nv; ++v) {
     if (!onTriangle[v]) continue;
     (*bakeable)[v] = 1;
-    for (int i = 0; i < nc; ++i) out[v * size_t(nc) + size_t(i)] = float(x(Eigen::Index(weld[v]), i));
+    for (int i = 0; i < nc; ++i) out[v * size_t(nc) + size_t(i)] = float(x[weld[v] * size_t(nc) + size_t(i)]);
   }
 }
 

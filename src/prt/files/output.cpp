@@ -1,5 +1,6 @@
 // output.cpp - see output.h.
 #include "prt/files/output.h"
+#include "prt/files/lightmap_files.h"
 #include "prt/scene/input_error.h"
 
 #include <nlohmann/json.hpp>
@@ -294,6 +295,12 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   j["instances"] = inst;
   j["stats"] = {
       {"vertices", result.vertices}, {"rays", result.rays}, {"seconds", result.seconds}, {"unbakeableVertices", result.unbakeableVertices}};
+  std::vector<std::string> lightmapPaths, lightmapBytes;
+  if (!result.lightmaps.empty()) {
+    j["lightmaps"] = lightmapsJson(manifestPath, settings, result);
+    j["stats"]["texelRays"] = result.texelRays;
+    if (!encodeLightmaps(manifestPath, result, &lightmapPaths, &lightmapBytes, error)) return false;
+  }
   j["warnings"] = warnings;
   if (extras.shard) {
     const ShardInfo& sh = *extras.shard;
@@ -308,6 +315,7 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   }
   const std::string text = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
   std::vector<FileContent> files{FileContent(binPath, reinterpret_cast<const char*>(result.coefficients.data()), bytes)};
+  for (size_t k = 0; k < lightmapPaths.size(); ++k) files.emplace_back(lightmapPaths[k], lightmapBytes[k]);
   files.insert(files.end(), extras.files.begin(), extras.files.end());
   files.emplace_back(manifestPath, text);
   return writeFilesAtomically(files, error);
@@ -410,10 +418,11 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     const json& stats = field(j, "", "stats");
     out->vertices = countField(stats, "stats", "vertices");
     out->rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
+    if (stats.contains("texelRays")) out->texelRays = unsignedInteger(stats, "stats", "texelRays", out->rays);
     const uint64_t passes = uint64_t(1 + out->bounces) * uint64_t(out->fit == Fit::LeastSquares ? out->surfaceSamples : 1);
     if (out->vertices > UINT64_MAX / uint64_t(out->samples) / passes ||
-        out->rays != uint64_t(out->vertices) * uint64_t(out->samples) * passes)
-      throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.vertices x samples" +
+        out->rays - out->texelRays != uint64_t(out->vertices) * uint64_t(out->samples) * passes)
+      throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.texelRays + stats.vertices x samples" +
                       (passes > 1 ? " x (1 + bounces)" : "") + " (" + std::to_string(out->vertices) + " x " + std::to_string(out->samples) +
                       (passes > 1 ? " x " + std::to_string(passes) : "") + ")");
     out->seconds = nonNegative(stats, "stats", "seconds");
@@ -469,6 +478,7 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
         throwInputError("the buffer " + binPath + " holds a non-finite coefficient (" + std::to_string(out->coefficients[k]) +
                         " at vertex " + std::to_string(k / size_t(out->coefficientCount)) + ", coefficient " +
                         std::to_string(k % size_t(out->coefficientCount)) + ")");
+    readLightmaps(j, manifestPath, out);
   } catch (const InputError& e) {
     *error = manifestPath + ": " + e.message;
     return false;
@@ -496,6 +506,7 @@ BakeSettings bakeSettingsOf(const BakeFiles& files) {
   s.fit = files.fit;
   s.surfaceSamples = files.surfaceSamples;
   s.smoothness = files.smoothness;
+  s.lightmap = files.lightmap;
   return s;
 }
 

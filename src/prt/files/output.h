@@ -113,6 +113,10 @@ struct BakeFiles {
   Fit fit = Fit::Point;    // absent: point; "fit": {method, surfaceSamples, smoothness} for least squares
   int surfaceSamples = 4;
   double smoothness = 0.01;
+  LightmapSettings lightmap;              // width 0: no lightmaps (lightmap_files.h)
+  std::vector<Lightmap> lightmaps;        // one per instance (a shard's: none)
+  std::vector<std::string> lightmapUris;  // their files, beside the manifest
+  uint64_t texelRays = 0;                 // stats.texelRays
 };
 // Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
 bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);

@@ -375,6 +375,7 @@ class Converter {
   void readMaterials();
   bool wantsSurfaces(int material) const;
   void readSurfaces(const tinygltf::Primitive& gp, bool draco, Primitive* prim, const std::string& who);
+  void readTexcoords(const tinygltf::Primitive& gp, Primitive* prim);
   void materialTextures(int material);
   TextureRef textureRef(const tinygltf::TextureInfo& info, bool srgb, const std::string& who);
   int decodedImage(int image, bool srgb, const std::string& who);
@@ -572,7 +573,10 @@ int Converter::primitive(int meshIndex, int primIndex) {
                                                   " is out of range (" + std::to_string(nv) + " vertices)");
 
   prim.triangles = dropDegenerate(prim.positions, triangulate(order, mode, who));
-  if (wantsSurfaces(prim.material)) readSurfaces(gp, draco != gp.extensions.end(), &prim, who);
+  if (wantsSurfaces(prim.material))
+    readSurfaces(gp, draco != gp.extensions.end(), &prim, who);
+  else if (opt_.texcoords && draco == gp.extensions.end())
+    readTexcoords(gp, &prim);
 
   const auto nrm = gp.attributes.find("NORMAL");
   if (!haveNormals && nrm != gp.attributes.end()) {
@@ -655,19 +659,7 @@ void Converter::readSurfaces(const tinygltf::Primitive& gp, bool draco, Primitiv
       fail(obj("accessors", accessor),
            std::string(name) + " count " + std::to_string(count) + " differs from POSITION count " + std::to_string(nv));
   };
-  for (int set = 0; set < 2; ++set) {
-    const std::string name = "TEXCOORD_" + std::to_string(set);
-    const auto it = gp.attributes.find(name);
-    if (it == gp.attributes.end()) continue;
-    const std::vector<float> uv = readFloats(it->second, 2);
-    check(name.c_str(), it->second, uv.size() / 2);
-    prim->texcoords[set].resize(nv);
-    for (size_t i = 0; i < nv; ++i) {
-      if (!std::isfinite(uv[2 * i]) || !std::isfinite(uv[2 * i + 1]))
-        fail(obj("accessors", it->second), name + " of vertex " + std::to_string(i) + " is not finite");
-      prim->texcoords[set][i] = {uv[2 * i], uv[2 * i + 1]};
-    }
-  }
+  readTexcoords(gp, prim);
   const auto col = gp.attributes.find("COLOR_0");
   if (col != gp.attributes.end()) {
     if (col->second < 0 || size_t(col->second) >= m_.accessors.size()) fail(obj("accessors", col->second), "does not exist");
@@ -683,6 +675,26 @@ void Converter::readSurfaces(const tinygltf::Primitive& gp, bool draco, Primitiv
         v[k] = std::min(std::max(x, 0.0f), 1.0f);
       }
       prim->colors[i] = v;
+    }
+  }
+}
+
+// TEXCOORD_0 and TEXCOORD_1 of a primitive, when present.
+void Converter::readTexcoords(const tinygltf::Primitive& gp, Primitive* prim) {
+  const size_t nv = prim->positions.size();
+  for (int set = 0; set < 2; ++set) {
+    const std::string name = "TEXCOORD_" + std::to_string(set);
+    const auto it = gp.attributes.find(name);
+    if (it == gp.attributes.end()) continue;
+    const std::vector<float> uv = readFloats(it->second, 2);
+    if (uv.size() / 2 != nv)
+      fail(obj("accessors", it->second),
+           name + " count " + std::to_string(uv.size() / 2) + " differs from POSITION count " + std::to_string(nv));
+    prim->texcoords[set].resize(nv);
+    for (size_t i = 0; i < nv; ++i) {
+      if (!std::isfinite(uv[2 * i]) || !std::isfinite(uv[2 * i + 1]))
+        fail(obj("accessors", it->second), name + " of vertex " + std::to_string(i) + " is not finite");
+      prim->texcoords[set][i] = {uv[2 * i], uv[2 * i + 1]};
     }
   }
 }

@@ -49,6 +49,7 @@ enum class Surfaces { None, Cutouts, All };
 struct LoadOptions {
   int scene = -1;  // -1: the default scene, else scene 0
   Surfaces surfaces = Surfaces::Cutouts;
+  bool texcoords = false;  // also every primitive's TEXCOORD_0 and TEXCOORD_1 (lightmaps), without textures
   LoadLimits limits;
   std::string assetRoot;  // the folder every file the glTF names must lie in (asset_uri.h); empty: the glTF's folder
 };

@@ -23,20 +23,26 @@ namespace prt {
 struct Image {
   int width = 0, height = 0, channels = 0;
   std::vector<float> pixels;
+  // Optional channel names (one per channel): written as the EXR's channel names, filled by readImage.
+  std::vector<std::string> channelNames;
   Image() = default;
   Image(int w, int h, int c) : width(w), height(h), channels(c), pixels(size_t(w) * h * c, 0.0f) {}
   float* at(int x, int y) { return &pixels[(size_t(y) * width + x) * channels]; }
   const float* at(int x, int y) const { return &pixels[(size_t(y) * width + x) * channels]; }
 };
 
-// Reads path into *out. Returns false with *error = "<path>: <problem>".
-bool readImage(const std::string& path, Image* out, std::string* error);
+// Reads path into *out. Returns false with *error = "<path>: <problem>". At most maxChannels channels are
+// read (the first ones, in the file's order; their names in channelNames).
+bool readImage(const std::string& path, Image* out, std::string* error, int maxChannels = 4);
 // Decodes a PNG or JPEG image held in memory (a glTF texture); name is used in messages. 8-bit and 16-bit
 // values come as [0, 1] floats, alpha straight (not premultiplied), no colour-space conversion; the same
 // checks as readImage.
 bool decodeImage(const std::string& name, const std::string& bytes, Image* out, std::string* error);
 // Writes img to path atomically. Returns false with *error = "<path>: <problem>".
 bool writeImage(const std::string& path, const Image& img, std::string* error);
+// Encodes img as a float32 OpenEXR file (zip compression, channelNames when given) into *bytes, for a set of
+// files written together (output.h, writeFilesAtomically). name is used in messages.
+bool encodeExr(const std::string& name, const Image& img, std::string* bytes, std::string* error);
 
 // Draws text (DejaVu Sans if found, else nothing) into img with its top-left near (x, y), colour rgb.
 // Returns false when no font is available (the image is unchanged). For plots.

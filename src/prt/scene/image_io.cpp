@@ -32,7 +32,7 @@ std::string lowerExtension(const std::string& path) {
 namespace {
 // Reads the opened image `in` (named `name` in messages) into *out: the checks and the strip-wise read of
 // image.h.
-bool readOpened(OIIO::ImageInput& in, const std::string& name, Image* out, std::string* error) {
+bool readOpened(OIIO::ImageInput& in, const std::string& name, Image* out, std::string* error, int maxChannels) {
   const OIIO::ImageSpec& spec = in.spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1) {
     *error = name + ": not a 2D image";
@@ -58,11 +58,12 @@ bool readOpened(OIIO::ImageInput& in, const std::string& name, Image* out, std::
   // whole declared image (a 53-byte .hdr declaring 16384 x 16384 pixels took 3.2 GB of zeros and 9 s
   // before its read failed; a 10 KB EXR of 1024 channels asked for 43 GB). The declared size is no guide:
   // valid images compress by 20,000:1 and more (DWAB, 1-bit PNG).
-  const int channels = std::min(spec.nchannels, 4);
+  const int channels = std::min(spec.nchannels, std::max(1, maxChannels));
   Image img;
   img.width = spec.width;
   img.height = spec.height;
   img.channels = channels;
+  for (int c = 0; c < channels; ++c) img.channelNames.push_back(c < int(spec.channelnames.size()) ? spec.channelnames[size_t(c)] : "");
   const size_t rowFloats = size_t(spec.width) * size_t(channels);
   const int strip = int(std::max<size_t>(1, std::min<size_t>(size_t(spec.height), (size_t(16) << 20) / (rowFloats * sizeof(float)))));
   for (int y = 0; y < spec.height; y += strip) {
@@ -85,7 +86,7 @@ bool readOpened(OIIO::ImageInput& in, const std::string& name, Image* out, std::
 }
 }  // namespace
 
-bool readImage(const std::string& path, Image* out, std::string* error) {
+bool readImage(const std::string& path, Image* out, std::string* error, int maxChannels) {
   *out = Image();
   // Not a FIFO or a device (opening one would wait for a writer for ever), not a directory.
   std::error_code sec;
@@ -101,7 +102,7 @@ bool readImage(const std::string& path, Image* out, std::string* error) {
     *error = path + ": " + msg;
     return false;
   }
-  return readOpened(*in, path, out, error);
+  return readOpened(*in, path, out, error, maxChannels);
 }
 
 bool decodeImage(const std::string& name, const std::string& bytes, Image* out, std::string* error) {
@@ -130,7 +131,7 @@ bool decodeImage(const std::string& name, const std::string& bytes, Image* out, 
     *error = name + ": " + msg;
     return false;
   }
-  return readOpened(*in, name, out, error);
+  return readOpened(*in, name, out, error, 4);
 }
 
 bool writeImage(const std::string& path, const Image& img, std::string* error) {
@@ -158,6 +159,7 @@ bool writeImage(const std::string& path, const Image& img, std::string* error) {
   // --sun-radiance 1e5 came back as infinity).
   OIIO::ImageSpec spec(img.width, img.height, img.channels, eightBit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
   if (ext == ".exr") spec.attribute("compression", "zip");
+  if (img.channelNames.size() == size_t(img.channels)) spec.channelnames = img.channelNames;
   bool ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::FLOAT, img.pixels.data()) && out->close();
   if (!ok) {
     *error = path + ": " + out->geterror();
@@ -173,6 +175,29 @@ bool writeImage(const std::string& path, const Image& img, std::string* error) {
     *error = path + ": cannot rename the temporary file into place: " + ec.message();
     return false;
   }
+  return true;
+}
+
+bool encodeExr(const std::string& name, const Image& img, std::string* bytes, std::string* error) {
+  if (img.width <= 0 || img.height <= 0 || img.channels <= 0) {
+    *error = name + ": empty image";
+    return false;
+  }
+  auto out = OIIO::ImageOutput::create("exr");
+  if (!out) {
+    *error = name + ": no OpenEXR writer (" + OIIO::geterror() + ")";
+    return false;
+  }
+  std::vector<unsigned char> buffer;
+  OIIO::Filesystem::IOVecOutput proxy(buffer);
+  OIIO::ImageSpec spec(img.width, img.height, img.channels, OIIO::TypeDesc::FLOAT);
+  spec.attribute("compression", "zip");
+  if (img.channelNames.size() == size_t(img.channels)) spec.channelnames = img.channelNames;
+  if (!out->set_ioproxy(&proxy) || !out->open(name, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, img.pixels.data()) || !out->close()) {
+    *error = name + ": " + out->geterror();
+    return false;
+  }
+  bytes->assign(buffer.begin(), buffer.end());
   return true;
 }
 
@@ -195,7 +220,12 @@ bool drawText(Image& img, int x, int y, const std::string& text, int size, const
 // The module's entry points, looked up by name (image_module.cpp); C++ types across them are fine, since the
 // module is built by the same compiler and standard library as the program that loads it.
 extern "C" {
-bool prtbakeReadImage(const std::string& path, prt::Image* out, std::string* error) { return prt::image_io::readImage(path, out, error); }
+bool prtbakeReadImage(const std::string& path, prt::Image* out, std::string* error, int maxChannels) {
+  return prt::image_io::readImage(path, out, error, maxChannels);
+}
+bool prtbakeEncodeExr(const std::string& name, const prt::Image& img, std::string* bytes, std::string* error) {
+  return prt::image_io::encodeExr(name, img, bytes, error);
+}
 bool prtbakeDecodeImage(const std::string& name, const std::string& bytes, prt::Image* out, std::string* error) {
   return prt::image_io::decodeImage(name, bytes, out, error);
 }

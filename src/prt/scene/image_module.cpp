@@ -17,13 +17,15 @@ namespace prt {
 namespace {
 
 struct ImageModule {
-  using Read = bool (*)(const std::string&, Image*, std::string*);
+  using Read = bool (*)(const std::string&, Image*, std::string*, int);
+  using Encode = bool (*)(const std::string&, const Image&, std::string*, std::string*);
   using Decode = bool (*)(const std::string&, const std::string&, Image*, std::string*);
   using Write = bool (*)(const std::string&, const Image&, std::string*);
   using Text = bool (*)(Image&, int, int, const std::string&, int, const float*);
   Read read = nullptr;
   Decode decode = nullptr;
   Write write = nullptr;
+  Encode encode = nullptr;
   Text text = nullptr;
   std::string error;  // why it could not be loaded
 };
@@ -54,7 +56,8 @@ const ImageModule& imageModule() {
       m.decode = reinterpret_cast<ImageModule::Decode>(::dlsym(h, "prtbakeDecodeImage"));
       m.write = reinterpret_cast<ImageModule::Write>(::dlsym(h, "prtbakeWriteImage"));
       m.text = reinterpret_cast<ImageModule::Text>(::dlsym(h, "prtbakeDrawText"));
-      if (m.read && m.decode && m.write && m.text) return;  // kept loaded for the life of the process
+      m.encode = reinterpret_cast<ImageModule::Encode>(::dlsym(h, "prtbakeEncodeExr"));
+      if (m.read && m.decode && m.write && m.text && m.encode) return;  // kept loaded for the life of the process
       m = ImageModule();
       tried += (tried.empty() ? "" : "; ") + c + ": not the prtbake image module";
       ::dlclose(h);
@@ -66,14 +69,23 @@ const ImageModule& imageModule() {
 
 }  // namespace
 
-bool readImage(const std::string& path, Image* out, std::string* error) {
+bool readImage(const std::string& path, Image* out, std::string* error, int maxChannels) {
   const ImageModule& m = imageModule();
   if (!m.read) {
     *out = Image();
     *error = path + ": " + m.error;
     return false;
   }
-  return m.read(path, out, error);
+  return m.read(path, out, error, maxChannels);
+}
+
+bool encodeExr(const std::string& name, const Image& img, std::string* bytes, std::string* error) {
+  const ImageModule& m = imageModule();
+  if (!m.encode) {
+    *error = name + ": " + m.error;
+    return false;
+  }
+  return m.encode(name, img, bytes, error);
 }
 
 bool decodeImage(const std::string& name, const std::string& bytes, Image* out, std::string* error) {

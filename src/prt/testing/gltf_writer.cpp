@@ -58,6 +58,11 @@ json buildJson(const GltfDocument& doc, std::string* bin) {
         accessors.push_back({{"bufferView", view}, {"componentType", 5126}, {"count", p.texcoords.size()}, {"type", "VEC2"}});
         attrs["TEXCOORD_0"] = accessors.size() - 1;
       }
+      if (!p.texcoords1.empty()) {
+        const int view = addView(p.texcoords1.data(), p.texcoords1.size() * sizeof(Vec2f), 34962);
+        accessors.push_back({{"bufferView", view}, {"componentType", 5126}, {"count", p.texcoords1.size()}, {"type", "VEC2"}});
+        attrs["TEXCOORD_1"] = accessors.size() - 1;
+      }
       if (!p.colors.empty()) {
         const int view = addView(p.colors.data(), p.colors.size() * sizeof(Vec4f), 34962);
         accessors.push_back({{"bufferView", view}, {"componentType", 5126}, {"count", p.colors.size()}, {"type", "VEC4"}});

@@ -20,6 +20,7 @@ struct GltfPrimitiveData {
   std::vector<uint32_t> indices;  // empty: non-indexed
   int mode = 4;                   // glTF primitive mode (4 = TRIANGLES)
   std::vector<Vec2f> texcoords;   // empty: no TEXCOORD_0 (float VEC2)
+  std::vector<Vec2f> texcoords1;  // empty: no TEXCOORD_1 (float VEC2; lightmap UVs)
   std::vector<Vec4f> colors;      // empty: no COLOR_0 (float VEC4)
   int material = -1;              // index into GltfDocument::materials; -1: none
 };

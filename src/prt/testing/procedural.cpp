@@ -66,6 +66,13 @@ void appendPrimitive(GltfPrimitiveData& a, const GltfPrimitiveData& b) {
     else
       a.texcoords.insert(a.texcoords.end(), b.texcoords.begin(), b.texcoords.end());
   }
+  if (!a.texcoords1.empty() || !b.texcoords1.empty()) {
+    a.texcoords1.resize(base, Vec2f(0, 0));
+    if (b.texcoords1.empty())
+      a.texcoords1.resize(a.positions.size(), Vec2f(0, 0));
+    else
+      a.texcoords1.insert(a.texcoords1.end(), b.texcoords1.begin(), b.texcoords1.end());
+  }
   if (!a.colors.empty() || !b.colors.empty()) {
     a.colors.resize(base, Vec4f(1, 1, 1, 1));
     if (b.colors.empty())
@@ -143,6 +150,17 @@ GltfPrimitiveData box(const Vec3d& lo, const Vec3d& hi, int n, bool inward, int 
     appendPrimitive(out, inward ? grid(fc.o, fc.v, fc.u, n, n) : grid(fc.o, fc.u, fc.v, n, n));
   }
   return out;
+}
+
+void gridChartUvs(GltfPrimitiveData& p, int charts, int nu, int nv, int size, double margin) {
+  const int cells = int(std::ceil(std::sqrt(double(charts))));
+  const double cell = 1.0 / cells, inset = margin / size;
+  p.texcoords1.clear();
+  for (int k = 0; k < charts; ++k) {
+    const double u0 = (k % cells) * cell + inset, v0 = (k / cells) * cell + inset, w = cell - 2 * inset;
+    for (int j = 0; j <= nv; ++j)
+      for (int i = 0; i <= nu; ++i) p.texcoords1.push_back(Vec2f(float(u0 + w * i / nu), float(v0 + w * j / nv)));
+  }
 }
 
 GltfPrimitiveData torusKnot(int p, int q, double R, double r, double tube, int segments, int sides) {

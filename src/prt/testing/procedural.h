@@ -30,6 +30,11 @@ GltfPrimitiveData torusKnot(int p, int q, double R, double r, double tube, int s
 // same cosine-weighted fraction of the wall, F = (1 + cos capAngle) / 2 (the sphere's form factor is uniform).
 GltfPrimitiveData sphericalCavity(const Vec3d& center, double radius, double capAngle, int rings, int segments);
 
+// Lightmap UVs (TEXCOORD_1) for a primitive made of `charts` planar grids of nu x nv quads, one after the
+// other as grid() and box() build them: chart k fills cell k of a square atlas of ceil(sqrt(charts)) cells a
+// side, inset by `margin` texels of a size x size lightmap on each side, so charts never share a texel.
+void gridChartUvs(GltfPrimitiveData& p, int charts, int nu, int nv, int size, double margin);
+
 // Appends b to a (indices shifted).
 void appendPrimitive(GltfPrimitiveData& a, const GltfPrimitiveData& b);
 

@@ -1,0 +1,142 @@
+// lightmap.h - per-texel transfer: SH lightmaps in a lightmap UV set, point-sampled or fitted in the dual of
+// the bilinear basis.
+//
+// Layout. Each baked instance gets its own width x height texture in its primitive's UV set uvSet
+// (TEXCOORD_1 by default, glTF's convention for lightmaps). Texel (x, y) is the square [x, x + 1) x [y, y + 1)
+// of texel coordinates (U, V) = (u width, v height); row 0 is at v = 0, the top row of the image, as glTF
+// maps texture coordinates to images. A GPU reconstructs the texture bilinearly with clamp-to-edge
+// addressing: with U' = U - 1/2, x0 = floor(U'), fx = U' - x0 (and so for V),
+//     f(u, v) = sum over the 2 x 2 texels (x0 + a, y0 + b) of (a ? fx : 1 - fx) (b ? fy : 1 - fy) t_(x0+a, y0+b),
+// i.e. f = sum_t t phi_t(u, v) with phi_t the bilinear hat function centred on texel t (bilinearStencil).
+// A texel holds what a vertex holds (bake.h): the stored coefficients of the bake's projection and frame
+// (optimal: c about the texel's normal, whose engine coefficients are A_n c, engine_transfer.h), plus that
+// normal, so a renderer turns texels into engine coefficients as it does vertices and then filters them.
+//
+// Which texels (coverTexels). Conservatively, as lightmappers rasterise (ands/lightmapper): a texel touched
+// by a triangle in UV space (their intersection has positive area) belongs to the triangle that covers most
+// of it (ties: the lower triangle index), and is baked at the centroid of that intersection, a point inside
+// the triangle even when the texel's centre lies outside it. UV triangles that overlap would share texels,
+// so uvProblem refuses them, with the overlap measured; so are UVs outside [0, 1] and a missing UV set.
+//
+// Point fit: each covered texel is traced at its point (point_tracer.h: the vertex bake's sampler, frames,
+// origin offset; the projection applied as for vertices). A buried point (inside other geometry, e.g. under a
+// box resting on the floor) gives no value: the texel is filled from its neighbours like a gutter, so it does
+// not darken them.
+//
+// Least-squares fit (de Boer's closing proposal: the texel values are the projection of the transfer into
+// the dual of the bilinear basis). Minimise over the instance's surface S
+//     integral_S |f - sum_t x_t phi_t|^2 dA + lambda sum_(t,t') (x_t - x_t')^2 + mu sum_seams |f_A - f_B|^2
+//  <=> (M + lambda R + mu G) x = r,   M_tt' = integral_S phi_t phi_t' dA,   r_t = integral_S phi_t f dA,
+// f the standard coefficients (the engine's, b), per coefficient and channel, as for vertices (vertex_fit.h).
+// M and r are Monte Carlo sums over surfaceSamples x (covered texels) points spread by area (the vertex fit's
+// surfacePoints), each traced like a point fit's point; buried points are left out of both sums. R is the
+// Laplacian of the texel grid's 4-neighbour pairs that share some point's 2 x 2 footprint (so distinct charts
+// are never coupled); lambda = smoothness x the mean diagonal of M. Seams (Iwanicki, "Lighting Technology of
+// The Last of Us", 2013; ands/seamoptimizer): a mesh edge that two triangles share in space (same positions,
+// normals within 8 degrees, as vertex welding) but not in UV space is sampled at 5 points per texel of its
+// length, and each sample adds mu (phi_A - phi_B)(phi_A - phi_B)^T, phi_A and phi_B its two bilinear
+// footprints, so that both sides filter to the same value; mu = kSeamWeight x the mean diagonal. Every texel
+// some footprint reads is an unknown; one sparse LDL^T per texture (sparse_solve.h) with all coefficients and
+// channels as right-hand sides. A texel's normal is the footprint-weighted mean of its points' normals; an
+// optimal bake then stores, per texel, the c whose A_n c is the fitted b (engine_transfer.h). A signal that is
+// itself bilinear in the texture is reproduced exactly (up to the smoothness term).
+//
+// Gutters (fillGutters): texels no triangle covers are filled, up to `padding` texels around the charts, with
+// the mean of their baked or filled 8-neighbours, ring by ring; buried texels first, whatever the padding. So
+// every bilinear lookup at a point of the surface reads baked or filled texels (padding >= 1), and mipmap
+// levels up to log2(padding) + 1 average no empty texel into a chart.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "prt/bake/bake.h"
+
+namespace prt {
+
+constexpr double kSeamWeight = 1.0;  // mu of the seam constraints, relative to the mean diagonal of M
+
+// A covered texel's bake point: the triangle claiming it (-1: none), barycentrics of the point in it, and the
+// fraction of the texel the triangle covers.
+struct TexelPoint {
+  int32_t triangle = -1;
+  std::array<double, 3> w{0, 0, 0};
+  double coverage = 0.0;
+};
+// [y][x] TexelPoints of a primitive's UV set at width x height (conservative, see above); triangles with no
+// area in UV space claim nothing (counted in zeroAreaTriangles).
+struct TexelCoverage {
+  int width = 0, height = 0;
+  std::vector<TexelPoint> texels;
+  size_t covered = 0, zeroAreaTriangles = 0;
+};
+TexelCoverage coverTexels(const Primitive& prim, int uvSet, int width, int height);
+
+// Empty, or why prim's UV set uvSet cannot hold a lightmap: no such set (read with LoadOptions::texcoords),
+// a coordinate outside [0, 1], or triangles that overlap in UV space (the overlap's area in texels of a
+// width x height map and as a share of the UV area, and one pair of overlapping triangles). who names the
+// primitive.
+std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, const std::string& who);
+// The total area (in UV units) in which triangles overlap, and one overlapping pair (-1 if none).
+double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB);
+
+// The 2 x 2 texels (y * width + x) and weights a bilinear lookup at (u, v) reads (clamp to edge; see above).
+struct BilinearStencil {
+  uint32_t texel[4];
+  double weight[4];
+};
+BilinearStencil bilinearStencil(double u, double v, int width, int height);
+// The lightmap's values at (u, v), bilinearly: out[channel * coefficients + coefficient].
+void sampleLightmap(const Lightmap& map, double u, double v, double* out);
+// The UV (set uvSet) of a point at barycentrics w of triangle tri.
+std::array<double, 2> uvAt(const Primitive& prim, int uvSet, uint32_t tri, const std::array<double, 3>& w);
+
+// A seam sample: two bilinear footprints that must filter to the same value.
+struct SeamSample {
+  BilinearStencil a, b;
+};
+// The seams of a primitive's UV set (see above): edges shared in space, with normals within 8 degrees at both
+// ends, but not in UV space; 5 samples per texel of the longer side.
+std::vector<SeamSample> seamSamples(const Primitive& prim, int uvSet, int width, int height);
+
+// The points of a least-squares fit: their footprints, whether they count (not buried), their values
+// ([point][coefficient], b in the bake's frame) and normals ([point][3]), and each point's Monte Carlo weight
+// (area / count).
+struct TexelSamples {
+  std::vector<BilinearStencil> stencil;
+  std::vector<uint8_t> kept;
+  std::vector<float> values;
+  std::vector<double> normal;
+  double weight = 0.0;
+};
+// The least-squares solve (see above) of the texels the samples' and seams' footprints read, into *map's
+// coefficients (b; map->coefficientCount per texel, one channel), normals and state (Baked); covered texels
+// (cov) that no footprint reads are marked in *mustFill.
+void fitTexels(const TexelSamples& samples, const std::vector<SeamSample>& seams, double smoothness, const TexelCoverage& cov,
+               Lightmap* map, std::vector<uint8_t>* mustFill);
+
+// Fills the Empty texels of map: first those of `mustFill` (buried texels), then `padding` rings around
+// the charts (see above). Jacobi passes, so the result does not depend on the order of texels.
+void fillGutters(Lightmap* map, const std::vector<uint8_t>& mustFill, int padding);
+
+// The names of a lightmap's channels in its EXR file: per colour channel and coefficient "t<i>" (one
+// channel) or "R.t<i>", "G.t<i>", "B.t<i>"; then "N.X", "N.Y", "N.Z" (the normal) and "state" (TexelState).
+std::vector<std::string> lightmapChannelNames(int coefficients, int channels);
+
+// Empty, or what is wrong with the lightmap settings (naming the --lightmap option); with
+// settings.lightmap.width == 0 always empty.
+std::string lightmapSettingsProblem(const BakeSettings& settings);
+// Empty, or the first instance whose UVs cannot hold a lightmap (uvProblem), naming its mesh, primitive
+// and node.
+std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& settings);
+
+// Bakes one lightmap per instance of the scene into *out (instance order), with settings.lightmap, the
+// bake's bands, samples, projection, frame, seed and origin offset. *rays: the rays traced. Returns false with
+// *error (the scene's UV problems, lightmapSceneProblem, included). progress (may be null) counts the rays
+// (samples x covered texels, x surfaceSamples for least squares), adding them to raysTotal.
+bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector<Lightmap>* out, uint64_t* rays, std::string* error,
+                   BakeProgress* progress = nullptr);
+
+}  // namespace prt

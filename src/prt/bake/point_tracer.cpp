@@ -1,0 +1,102 @@
+// point_tracer.cpp - see point_tracer.h.
+#include "prt/bake/point_tracer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "prt/math/sampling.h"
+#include "prt/math/sh.h"
+
+namespace prt {
+
+PointTracer::PointTracer(const Scene& sc, const BakeSettings& settings, const Tracer& t, const HemisphereSamples& samples, size_t i,
+                         const std::vector<uint8_t>& mirrored)
+    : scene(sc), s(settings), tracer(t), hs(samples), instance(i), mirror(mirrored) {
+  const Instance& inst = scene.instances[i];
+  const Primitive& prim = scene.primitives[size_t(inst.primitive)];
+  ft = frameTransforms(inst.world);
+  pw.resize(prim.positions.size());
+  nw.resize(prim.positions.size());
+  for (size_t v = 0; v < prim.positions.size(); ++v) {
+    pw[v] = inst.world.transformPoint(Vec3d(prim.positions[v]));
+    const Vec3d nm = v < prim.normals.size() ? Vec3d(prim.normals[v]) : Vec3d(0, 0, 0);
+    for (int k = 0; k < 3; ++k) nw[v][k] = ft.normal[k][0] * nm[0] + ft.normal[k][1] * nm[1] + ft.normal[k][2] * nm[2];
+  }
+  diag = instanceBounds(scene, inst).diagonal();
+}
+
+bool PointTracer::trace(uint32_t tri, const std::array<double, 3>& w, uint64_t j, float* out, double* normal) const {
+  const Primitive& prim = scene.primitives[size_t(scene.instances[instance].primitive)];
+  const uint32_t* t3 = &prim.triangles[3 * size_t(tri)];
+  const size_t n = size_t(hs.count);
+  const int nc = shCount(s.bands);
+  const Vec3d p = w[0] * pw[t3[0]] + w[1] * pw[t3[1]] + w[2] * pw[t3[2]];
+  double nrm[3];
+  for (int a = 0; a < 3; ++a) nrm[a] = w[0] * nw[t3[0]][a] + w[1] * nw[t3[1]][a] + w[2] * nw[t3[2]][a];
+  if (!normalizeInPlace(nrm)) return false;
+  double nr[3];
+  for (int k = 0; k < 3; ++k) nr[k] = ft.rotation[0][k] * nrm[0] + ft.rotation[1][k] * nrm[1] + ft.rotation[2][k] * nrm[2];
+  if (!normalizeInPlace(nr)) return false;
+  double t[3], b[3], g[3][3], fw[3][3];
+  tangentFrame(nr, t, b);
+  const double phi = 2.0 * kPi * hashToUnit(hashCombine(s.seed, hashCombine(instance, 0x4000000000000000ull | j)));
+  const double cp = std::cos(phi), sn = std::sin(phi);
+  for (int k = 0; k < 3; ++k) {
+    g[k][0] = cp * t[k] + sn * b[k];
+    g[k][1] = -sn * t[k] + cp * b[k];
+    g[k][2] = nr[k];
+  }
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) fw[a][c] = ft.rotation[a][0] * g[0][c] + ft.rotation[a][1] * g[1][c] + ft.rotation[a][2] * g[2][c];
+  const double pmax = std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])});
+  const double offset = s.originOffset * diag + pmax / double(1 << 20);
+  std::vector<Ray> rays(n);
+  for (size_t k = 0; k < n; ++k) {
+    const float* d = &hs.directions[3 * k];
+    float dir[3];
+    for (int a = 0; a < 3; ++a) dir[a] = float(fw[a][0] * d[0] + fw[a][1] * d[1] + fw[a][2] * d[2]);
+    rays[k] = Ray{float(p[0] + nrm[0] * offset),
+                  float(p[1] + nrm[1] * offset),
+                  float(p[2] + nrm[2] * offset),
+                  0.0f,
+                  dir[0],
+                  dir[1],
+                  dir[2],
+                  0.0f,
+                  std::numeric_limits<float>::infinity(),
+                  0xffffffffu,
+                  unsigned(k),
+                  0};
+  }
+  std::vector<Tracer::Hit> hits(n);
+  tracer.intersect(rays.data(), n, hits.data());
+  double local[kMaxCoefficients] = {};
+  size_t back = 0;
+  for (size_t k = 0; k < n; ++k) {
+    const Tracer::Hit& h = hits[k];
+    if (h.instance < 0) {
+      for (int i = 0; i < nc; ++i) local[i] += hs.table[k * size_t(nc) + size_t(i)];
+      continue;
+    }
+    // A back face: the hit triangle's Ng faces along the ray (a mirroring node flips it, bake.cpp).
+    const double dot = double(h.ng[0]) * rays[k].dirX + double(h.ng[1]) * rays[k].dirY + double(h.ng[2]) * rays[k].dirZ;
+    if (mirror[size_t(h.instance)] ? dot < 0 : dot > 0) ++back;
+  }
+  if (back * 4 > n) return false;
+  double o[kMaxCoefficients];
+  shRotate(s.bands, s.frame == Frame::World ? fw : g, local, o);
+  for (int i = 0; i < nc; ++i) out[i] = float(o[i]);
+  if (normal)
+    for (int k = 0; k < 3; ++k) normal[k] = s.frame == Frame::World ? nrm[k] : nr[k];
+  return true;
+}
+
+// Per instance, whether its node mirrors (FrameTransforms::mirrored).
+std::vector<uint8_t> mirroredInstances(const Scene& scene) {
+  std::vector<uint8_t> out;
+  for (const Instance& inst : scene.instances) out.push_back(frameTransforms(inst.world).mirrored ? 1 : 0);
+  return out;
+}
+
+}  // namespace prt

@@ -1,0 +1,43 @@
+// point_tracer.h - the transfer at arbitrary points of the surface (not only at vertices), traced as the
+// vertex bake traces its own: for the least-squares vertex fit (vertex_fit.h) and the lightmaps (lightmap.h).
+//
+// A point is given by an instance's triangle and barycentrics. Its normal is the interpolated vertex normal;
+// its tangent frame is built as the bake builds one (bake.h: in the instance's rotation frame, turned about
+// the normal by an angle hashed from (seed, instance, point id)), its origin is off the surface along the
+// normal by the bake's offset, and its rays are the bake's directions, traced as closest hits. The result is
+// the standard projection b in the bake's frame. A point is buried (inside or under other geometry, e.g. a
+// floor point under a box resting on it) when more than a quarter of its rays meet back faces; buried points
+// have no transfer of their own and callers leave them out.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "prt/bake/bake.h"
+#include "prt/bake/trace.h"
+
+namespace prt {
+
+struct PointTracer {
+  const Scene& scene;
+  const BakeSettings& s;
+  const Tracer& tracer;
+  const HemisphereSamples& hs;  // the standard table: (pi / N) Y_i(d_k)
+  size_t instance;
+  FrameTransforms ft;
+  std::vector<Vec3d> pw, nw;           // world positions and (unnormalised) normals of the instance's vertices
+  const std::vector<uint8_t>& mirror;  // per instance of the scene: its node mirrors (the hit's Ng faces the back)
+  double diag = 0.0;
+
+  PointTracer(const Scene& sc, const BakeSettings& settings, const Tracer& t, const HemisphereSamples& samples, size_t i,
+              const std::vector<uint8_t>& mirrored);
+  // Point `id` at barycentrics w of triangle tri: false if buried or without a usable normal, else out[0..bands^2)
+  // = b in the bake's frame, and normal (if not null) = the unit normal in the bake's frame.
+  bool trace(uint32_t tri, const std::array<double, 3>& w, uint64_t id, float* out, double* normal = nullptr) const;
+};
+
+// Per instance, whether its node mirrors (FrameTransforms::mirrored): PointTracer's `mirrored`.
+std::vector<uint8_t> mirroredInstances(const Scene& scene);
+
+}  // namespace prt

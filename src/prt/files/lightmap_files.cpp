@@ -1,0 +1,142 @@
+// lightmap_files.cpp - see lightmap_files.h.
+#include "prt/files/lightmap_files.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "prt/bake/lightmap.h"
+#include "prt/files/json_read.h"
+#include "prt/scene/input_error.h"
+#include "prt/scene/image.h"
+
+namespace prt {
+
+using json = nlohmann::json;
+
+std::string lightmapPathFor(const std::string& manifestPath, size_t instance) {
+  std::string base = manifestPath;
+  const size_t slash = base.find_last_of('/');
+  const size_t dot = base.rfind(".json");
+  if (dot != std::string::npos && dot + 5 == base.size() && (slash == std::string::npos || dot > slash)) base.resize(dot);
+  return base + ".lightmap" + std::to_string(instance) + ".exr";
+}
+
+namespace {
+std::string fileNameOf(const std::string& path) { return std::filesystem::path(path).filename().string(); }
+}  // namespace
+
+json lightmapsJson(const std::string& manifestPath, const BakeSettings& settings, const BakeResult& result) {
+  if (result.lightmaps.empty()) return json();
+  const LightmapSettings& l = settings.lightmap;
+  json images = json::array();
+  for (const Lightmap& lm : result.lightmaps)
+    images.push_back({{"instance", lm.instance},
+                      {"uri", fileNameOf(lightmapPathFor(manifestPath, lm.instance))},
+                      {"coveredTexels", lm.coveredTexels},
+                      {"buriedTexels", lm.buriedTexels}});
+  return {{"uvSet", l.uvSet},     {"width", l.width},
+          {"height", l.height},   {"fit", toString(l.fit)},
+          {"padding", l.padding}, {"channels", lightmapChannelNames(result.coefficientCount, result.lightmaps.front().channels)},
+          {"images", images}};
+}
+
+bool encodeLightmaps(const std::string& manifestPath, const BakeResult& result, std::vector<std::string>* paths,
+                     std::vector<std::string>* bytes, std::string* error) {
+  paths->clear();
+  bytes->clear();
+  for (const Lightmap& lm : result.lightmaps) {
+    const size_t n = size_t(lm.channels) * size_t(lm.coefficientCount), texels = size_t(lm.width) * size_t(lm.height);
+    Image img(lm.width, lm.height, int(n) + 4);
+    img.channelNames = lightmapChannelNames(lm.coefficientCount, lm.channels);
+    for (size_t t = 0; t < texels; ++t) {
+      float* p = &img.pixels[t * size_t(img.channels)];
+      for (size_t i = 0; i < n; ++i) p[i] = lm.coefficients[t * n + i];
+      for (int k = 0; k < 3; ++k) p[n + size_t(k)] = lm.normals[3 * t + size_t(k)];
+      p[n + 3] = float(lm.state[t]);
+    }
+    paths->push_back(lightmapPathFor(manifestPath, lm.instance));
+    bytes->emplace_back();
+    if (!encodeExr(paths->back(), img, &bytes->back(), error)) return false;
+  }
+  return true;
+}
+
+namespace {
+// One lightmap file into *lm (its size and channel names as the manifest says); throws InputError.
+void readLightmapImage(const std::string& path, const std::vector<std::string>& names, int coefficients, int channels, Lightmap* lm) {
+  Image img;
+  std::string err;
+  if (!readImage(path, &img, &err, int(names.size()))) throwInputError("lightmap " + err);
+  if (img.width != lm->width || img.height != lm->height)
+    throwInputError("the lightmap " + path + " is " + std::to_string(img.width) + "x" + std::to_string(img.height) + ", not " +
+                    std::to_string(lm->width) + "x" + std::to_string(lm->height));
+  std::map<std::string, int> at;
+  for (int c = 0; c < img.channels; ++c) at[img.channelNames[size_t(c)]] = c;
+  std::vector<int> column;
+  for (const std::string& name : names) {
+    const auto it = at.find(name);
+    if (it == at.end()) throwInputError("the lightmap " + path + " has no channel " + name);
+    column.push_back(it->second);
+  }
+  const size_t n = size_t(channels) * size_t(coefficients), texels = size_t(lm->width) * size_t(lm->height);
+  lm->coefficients.resize(texels * n);
+  lm->normals.resize(texels * 3);
+  lm->state.resize(texels);
+  for (size_t t = 0; t < texels; ++t) {
+    const float* p = &img.pixels[t * size_t(img.channels)];
+    for (size_t i = 0; i < n; ++i) lm->coefficients[t * n + i] = p[column[i]];
+    for (int k = 0; k < 3; ++k) lm->normals[3 * t + size_t(k)] = p[column[n + size_t(k)]];
+    const float s = p[column[n + 3]];
+    if (s != 0.0f && s != 1.0f && s != 2.0f)
+      throwInputError("the lightmap " + path + " has a state of " + std::to_string(s) + " at texel (" +
+                      std::to_string(t % size_t(lm->width)) + ", " + std::to_string(t / size_t(lm->width)) + "); states are 0, 1 or 2");
+    lm->state[t] = uint8_t(s);
+  }
+}
+}  // namespace
+
+void readLightmaps(const json& j, const std::string& manifestPath, BakeFiles* out) {
+  using namespace jsonread;
+  if (!j.contains("lightmaps")) return;
+  const json& l = field(j, "", "lightmaps");
+  LightmapSettings& s = out->lightmap;
+  s.uvSet = int(integer(l, "lightmaps", "uvSet", 0, 1));
+  s.width = int(integer(l, "lightmaps", "width", 1, kMaxLightmapSize));
+  s.height = int(integer(l, "lightmaps", "height", 1, kMaxLightmapSize));
+  fromString(oneOf(l, "lightmaps", "fit", {"point", "least-squares"}), &s.fit);
+  s.padding = int(integer(l, "lightmaps", "padding", 0, kMaxLightmapPadding));
+  const std::vector<std::string> names = strings(l, "lightmaps", "channels");
+  if (names != lightmapChannelNames(out->coefficientCount, out->channels))
+    throwInputError("lightmaps.channels are not those of " + std::to_string(out->coefficientCount) + " coefficients x " +
+                    std::to_string(out->channels) + " channel(s)");
+  const json& images = field(l, "lightmaps", "images");
+  if (!images.is_array()) throwInputError("lightmaps.images is not an array");
+  if (!out->sharded && images.size() != out->instances.size())
+    throwInputError("lightmaps.images has " + std::to_string(images.size()) + " entries for " + std::to_string(out->instances.size()) +
+                    " instances");
+  const std::string dir = std::filesystem::path(manifestPath).parent_path().string();
+  for (size_t k = 0; k < images.size(); ++k) {
+    const std::string where = "lightmaps.images[" + std::to_string(k) + "]";
+    Lightmap lm;
+    lm.instance = size_t(integer(images[k], where, "instance", 0, int64_t(out->instances.size()) - 1));
+    if (lm.instance != k) throwInputError(where + ".instance is not " + std::to_string(k));
+    lm.width = s.width;
+    lm.height = s.height;
+    lm.uvSet = s.uvSet;
+    lm.channels = out->channels;
+    lm.coefficientCount = out->coefficientCount;
+    lm.coveredTexels = size_t(unsignedInteger(images[k], where, "coveredTexels", uint64_t(s.width) * uint64_t(s.height)));
+    lm.buriedTexels = size_t(unsignedInteger(images[k], where, "buriedTexels", lm.coveredTexels));
+    const std::string uri = text(images[k], where, "uri");
+    if (uri.empty() || uri.find('/') != std::string::npos || uri.find('\0') != std::string::npos)
+      throwInputError(where + ".uri must be a file name beside the manifest");
+    readLightmapImage((dir.empty() ? std::string() : dir + "/") + uri, names, out->coefficientCount, out->channels, &lm);
+    out->lightmapUris.push_back(uri);
+    out->lightmaps.push_back(std::move(lm));
+  }
+}
+
+}  // namespace prt

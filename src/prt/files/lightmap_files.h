@@ -1,0 +1,39 @@
+// lightmap_files.h - a bake's lightmaps on disk (lightmap.h): one OpenEXR file per instance beside the
+// manifest, and the manifest's "lightmaps" object that lists them.
+//
+// OUT.json's lightmaps are OUT.lightmap<i>.exr, i the instance's index in "instances". Each is float32, zip
+// compressed, width x height pixels, row 0 at v = 0 (lightmap.h), with the channels lightmapChannelNames
+// gives: the stored coefficients ("t<i>", or "R.t<i>" ... for RGB), the texel's normal in the bake's frame
+// ("N.X", "N.Y", "N.Z"), and "state" (0 empty, 1 baked, 2 filled: a gutter or buried texel). Channels are
+// found by name (OpenEXR stores them sorted). The manifest:
+//     "lightmaps": {"uvSet": 1, "width": W, "height": H, "fit": "point" | "least-squares", "padding": 2,
+//                   "channels": [names], "images": [{"instance": i, "uri": "OUT.lightmap<i>.exr",
+//                   "coveredTexels": n, "buriedTexels": n}, ...]}
+// and "stats.texelRays", the lightmaps' share of "stats.rays".
+#pragma once
+
+#include <nlohmann/json_fwd.hpp>
+
+#include <string>
+#include <vector>
+
+#include "prt/bake/bake.h"
+#include "prt/files/output.h"
+
+namespace prt {
+
+// OUT.lightmap<instance>.exr beside the manifest.
+std::string lightmapPathFor(const std::string& manifestPath, size_t instance);
+
+// The manifest's "lightmaps" object for result.lightmaps (null when there are none).
+nlohmann::json lightmapsJson(const std::string& manifestPath, const BakeSettings& settings, const BakeResult& result);
+// Each lightmap encoded as its EXR file, for the bake's atomic write: (*bytes)[k] for lightmapPathFor(k's
+// instance). Returns false with *error.
+bool encodeLightmaps(const std::string& manifestPath, const BakeResult& result, std::vector<std::string>* paths,
+                     std::vector<std::string>* bytes, std::string* error);
+
+// Reads the manifest's "lightmaps" (if any) and their EXR files into out->lightmap and out->lightmaps, checking
+// sizes, channel names, states and finiteness. Throws InputError (json_read.h) naming the field or the file.
+void readLightmaps(const nlohmann::json& manifest, const std::string& manifestPath, BakeFiles* out);
+
+}  // namespace prt
