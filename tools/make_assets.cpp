@@ -7,6 +7,7 @@
 // changing this tool and commit the result.
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include "prt/testing/gltf_writer.h"
@@ -110,6 +111,30 @@ prt::GltfDocument cornellBox() {
   return d;
 }
 
+// Low-polygon geometry with lightmap UVs (TEXCOORD_1, one chart per planar face, 2-texel margins at 128 x 128):
+// a floor and a back wall of 2 x 2 quads and three blocks of one quad a face. Per-vertex transfer cannot show
+// the contact shadows on so few vertices; a lightmap can (README, Lightmaps).
+prt::GltfDocument lightmapCourtyard() {
+  prt::GltfDocument d;
+  auto add = [&](const char* name, prt::GltfPrimitiveData g, int charts, int n, std::optional<std::array<double, 3>> at = {},
+                 std::optional<std::array<double, 4>> turn = {}) {
+    prt::gridChartUvs(g, charts, n, n, 128, 2.0);
+    d.meshes.push_back({g});
+    d.nodes.push_back({name, int(d.meshes.size() - 1), {}, {}, at, {}, turn});
+  };
+  add("floor", prt::grid({-3, 0, 3}, {6, 0, 0}, {0, 0, -6}, 2, 2), 1, 2);
+  add("back wall", prt::grid({-3, 0, -3}, {6, 0, 0}, {0, 2.5, 0}, 2, 2), 1, 2);
+  add("tall block", prt::box({-0.4, 0, -0.4}, {0.4, 1.8, 0.4}, 1, false), 6, 1, std::array<double, 3>{-1.2, 0, -1.6},
+      quatAxisAngle(0, 1, 0, 25));
+  add("low block", prt::box({-0.6, 0, -0.6}, {0.6, 0.7, 0.6}, 1, false), 6, 1, std::array<double, 3>{0.9, 0, 0.2},
+      quatAxisAngle(0, 1, 0, -15));
+  add("lintel", prt::box({-1.0, 1.1, -0.2}, {1.0, 1.4, 0.2}, 1, false), 6, 1, std::array<double, 3>{0.3, 0, -2.0}, {});
+  std::vector<int> roots;
+  for (size_t i = 0; i < d.nodes.size(); ++i) roots.push_back(int(i));
+  d.scenes.push_back(roots);
+  return d;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,11 +142,9 @@ int main(int argc, char** argv) {
   const struct {
     const char* name;
     prt::GltfDocument doc;
-  } scenes[] = {{"sphere_on_plane.glb", sphereOnPlane()},
-                {"box_room.glb", boxRoom()},
-                {"torus_knot.glb", torusKnot()},
-                {"instanced.gltf", instanced()},
-                {"cornell_box.glb", cornellBox()}};
+  } scenes[] = {{"sphere_on_plane.glb", sphereOnPlane()}, {"box_room.glb", boxRoom()},
+                {"torus_knot.glb", torusKnot()},          {"instanced.gltf", instanced()},
+                {"cornell_box.glb", cornellBox()},        {"lightmap_courtyard.glb", lightmapCourtyard()}};
   for (const auto& s : scenes) {
     std::string error;
     const std::string path = dir + "/" + s.name;

@@ -428,6 +428,7 @@ struct RenderJobCli : Job {
         ->check(CLI::IsMember({"shaded", "ao", "error"}))
         ->capture_default_str();
     cmd->add_flag("--naive-dot", s.naiveDot, "dot the stored coefficients with the lighting (wrong for optimal bakes)");
+    cmd->add_flag("--vertex-values", s.vertexValues, "a bake with lightmaps: show its vertex values instead of the lightmaps");
     cmd->add_option("--albedo", s.albedo, "flat grey albedo, at most 1 (default, or negative: the materials' base colour)")->check(kReal);
     cmd->add_option("--width", s.width, "image width")->check(kInteger)->capture_default_str();
     cmd->add_option("--height", s.height, "image height")->check(kInteger)->capture_default_str();

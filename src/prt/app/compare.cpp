@@ -16,6 +16,51 @@ std::string fmt(const char* f, double v) {
   return buf;
 }
 std::string g(double v) { return fmt("%.6g", v); }
+
+// The lightmaps' texel-wise differences (compare.h) into r; false with r->mismatch if their layouts differ.
+bool compareLightmapTexels(const BakeFiles& a, const BakeFiles& b, CompareReport* r) {
+  if (a.lightmaps.empty() != b.lightmaps.empty()) {
+    r->mismatch = std::string("only the ") + (a.lightmaps.empty() ? "second" : "first") + " bake has lightmaps";
+    return false;
+  }
+  const LightmapSettings &x = a.lightmap, &y = b.lightmap;
+  if (!a.lightmaps.empty() && (x.width != y.width || x.height != y.height || x.uvSet != y.uvSet || x.padding != y.padding ||
+                               a.lightmaps.size() != b.lightmaps.size())) {
+    r->mismatch = "different lightmap layouts: " + std::to_string(x.width) + "x" + std::to_string(x.height) + " in TEXCOORD_" +
+                  std::to_string(x.uvSet) + ", padding " + std::to_string(x.padding) + " vs " + std::to_string(y.width) + "x" +
+                  std::to_string(y.height) + " in TEXCOORD_" + std::to_string(y.uvSet) + ", padding " + std::to_string(y.padding);
+    return false;
+  }
+  if (x.fit != y.fit) r->notes.push_back(std::string("lightmap fits differ: ") + toString(x.fit) + " vs " + toString(y.fit));
+  double totalSq = 0;
+  size_t totalValues = 0;
+  for (size_t k = 0; k < a.lightmaps.size(); ++k) {
+    const Lightmap &p = a.lightmaps[k], &q = b.lightmaps[k];
+    const size_t n = size_t(p.channels) * size_t(p.coefficientCount);
+    LightmapDifferenceRow row;
+    row.instance = p.instance;
+    double sq = 0;
+    for (size_t t = 0; t < p.state.size(); ++t) {
+      const bool pe = p.state[t] == uint8_t(TexelState::Empty), qe = q.state[t] == uint8_t(TexelState::Empty);
+      if (pe != qe) ++row.stateMismatches;
+      if (pe || qe) continue;
+      ++row.texels;
+      for (size_t i = 0; i < n; ++i) {
+        const double d = std::abs(double(p.coefficients[t * n + i]) - double(q.coefficients[t * n + i]));
+        row.maxAbs = std::max(row.maxAbs, d);
+        sq += d * d;
+      }
+    }
+    row.rms = row.texels ? std::sqrt(sq / double(row.texels * n)) : 0.0;
+    if (row.stateMismatches) row.maxAbs = INFINITY;
+    totalSq += sq;
+    totalValues += row.texels * n;
+    r->lightmapMaxAbs = std::max(r->lightmapMaxAbs, row.maxAbs);
+    r->lightmaps.push_back(row);
+  }
+  r->lightmapRms = totalValues ? std::sqrt(totalSq / double(totalValues)) : 0.0;
+  return true;
+}
 }  // namespace
 
 CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const CompareSettings& s) {
@@ -43,6 +88,7 @@ CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const Compare
                       std::to_string(y.vertexCount) + " vertices");
   }
   if (a.coefficients.size() != b.coefficients.size()) return mismatch("different buffer sizes");
+  if (!compareLightmapTexels(a, b, &r)) return r;
   if (a.input != b.input) r.notes.push_back("inputs differ: " + a.input + " vs " + b.input);
   if (a.samples != b.samples) r.notes.push_back("samples differ: " + std::to_string(a.samples) + " vs " + std::to_string(b.samples));
   if (a.seed != b.seed) r.notes.push_back("seeds differ: " + std::to_string(a.seed) + " vs " + std::to_string(b.seed));
@@ -97,7 +143,7 @@ CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const Compare
                       return x.absDiff != y.absDiff ? x.absDiff > y.absDiff : x.vertex < y.vertex;
                     });
   r.worst.assign(vertices.begin(), vertices.begin() + std::ptrdiff_t(k));
-  r.withinTolerance = r.maxAbs <= s.maxAbs && r.rms <= s.rms;
+  r.withinTolerance = r.maxAbs <= s.maxAbs && r.rms <= s.rms && r.lightmapMaxAbs <= s.maxAbs && r.lightmapRms <= s.rms;
   return r;
 }
 
@@ -123,6 +169,17 @@ std::string compareText(const CompareReport& r, const CompareSettings& s, const 
                     v.instance, v.localVertex, v.coefficient, v.a, v.b, v.absDiff);
       out += line;
     }
+  }
+  if (!r.lightmaps.empty()) {
+    out += "lightmap  instance     texels  mismatched        max-abs            rms\n";
+    for (size_t k = 0; k < r.lightmaps.size(); ++k) {
+      const LightmapDifferenceRow& d = r.lightmaps[k];
+      char line[160];
+      std::snprintf(line, sizeof line, "%8zu %9zu %10zu %11zu %14.6g %14.6g\n", k, d.instance, d.texels, d.stateMismatches, d.maxAbs,
+                    d.rms);
+      out += line;
+    }
+    out += "lightmaps: max-abs " + g(r.lightmapMaxAbs) + ", rms " + g(r.lightmapRms) + " (texels empty in one bake only: infinite)\n";
   }
   out += r.withinTolerance ? "PASS: within tolerance\n" : "FAIL: outside tolerance\n";
   return out;
@@ -165,9 +222,51 @@ std::string compareJson(const CompareReport& r, const CompareSettings& s, const 
                      {"b", num(v.b)},
                      {"absDiff", num(v.absDiff)}});
   j["worstVertices"] = worst;
+  if (!r.lightmaps.empty()) {
+    json maps = json::array();
+    for (const LightmapDifferenceRow& d : r.lightmaps)
+      maps.push_back({{"instance", d.instance},
+                      {"texels", d.texels},
+                      {"stateMismatches", d.stateMismatches},
+                      {"maxAbs", num(d.maxAbs)},
+                      {"rms", num(d.rms)}});
+    j["lightmaps"] = {{"maps", maps}, {"maxAbs", num(r.lightmapMaxAbs)}, {"rms", num(r.lightmapRms)}};
+  }
   j["pass"] = r.withinTolerance;
   return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
 }
+
+namespace {
+// The lightmaps' part of bakeInfo.
+std::string lightmapInfo(const BakeFiles& b) {
+  if (b.lightmaps.empty()) return {};
+  const LightmapSettings& l = b.lightmap;
+  std::string out = "lightmaps:    " + std::to_string(l.width) + "x" + std::to_string(l.height) + " in TEXCOORD_" +
+                    std::to_string(l.uvSet) + ", fit " + toString(l.fit) + ", padding " + std::to_string(l.padding) + ", " +
+                    std::to_string(b.texelRays) + " texel rays (in stats' rays)\n";
+  out += "lightmap  instance  covered   buried   filled     t0 min     t0 mean      t0 max  file\n";
+  const size_t per = size_t(b.coefficientCount) * size_t(b.channels);
+  for (size_t k = 0; k < b.lightmaps.size(); ++k) {
+    const Lightmap& m = b.lightmaps[k];
+    double lo = 0, hi = 0, sum = 0;
+    size_t n = 0, filled = 0;
+    for (size_t t = 0; t < m.state.size(); ++t) {
+      filled += m.state[t] == uint8_t(TexelState::Filled);
+      if (m.state[t] != uint8_t(TexelState::Baked)) continue;
+      const double t0 = m.coefficients[t * per];
+      lo = n ? std::min(lo, t0) : t0;
+      hi = n ? std::max(hi, t0) : t0;
+      sum += t0;
+      ++n;
+    }
+    char line[300];
+    std::snprintf(line, sizeof line, "%8zu %9zu %8zu %8zu %8zu %10.5f %11.5f %11.5f  %s\n", k, m.instance, m.coveredTexels, m.buriedTexels,
+                  filled, lo, n ? sum / double(n) : 0.0, hi, k < b.lightmapUris.size() ? b.lightmapUris[k].c_str() : "-");
+    out += line;
+  }
+  return out;
+}
+}  // namespace
 
 std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
   std::string out;
@@ -219,6 +318,7 @@ std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
   }
   out += "(t0 = sqrt(pi)/2 = 0.88623 for an unoccluded vertex with the standard projection";
   out += b.channels == 3 ? "; t0 of the first channel, R)\n" : ")\n";
+  out += lightmapInfo(b);
   for (const std::string& w : b.warnings) out += "warning:      " + w + "\n";
   return out;
 }

@@ -6,6 +6,9 @@
 // differences are taken per coefficient value: max-abs = max |a - b|, RMS = sqrt(mean (a - b)^2) over all
 // values of an instance (or of the whole bake). A comparison passes when the overall max-abs <= maxAbs and
 // the overall RMS <= rms.
+// Lightmaps (lightmap.h) are compared texel by texel the same way, over the texels that are not empty in
+// either bake, against the same tolerances; both bakes must have lightmaps of the same size, UV set and padding
+// (or neither), and a texel empty in one bake but not the other fails the comparison.
 #pragma once
 
 #include <string>
@@ -34,12 +37,21 @@ struct InstanceDifference {
   double maxAbs = 0, rms = 0;
 };
 
+struct LightmapDifferenceRow {
+  size_t instance = 0;
+  size_t texels = 0;           // compared: not empty in either
+  size_t stateMismatches = 0;  // empty in one bake only
+  double maxAbs = 0, rms = 0;
+};
+
 struct CompareReport {
   std::string mismatch;            // non-empty: the bakes are not comparable (and nothing else is set)
   std::vector<std::string> notes;  // settings that differ but do not prevent the comparison
   std::vector<InstanceDifference> instances;
   double maxAbs = 0, rms = 0;
   std::vector<VertexDifference> worst;  // largest first
+  std::vector<LightmapDifferenceRow> lightmaps;
+  double lightmapMaxAbs = 0, lightmapRms = 0;  // over every lightmap's compared texels
   bool withinTolerance = false;
 };
 

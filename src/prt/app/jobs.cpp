@@ -49,7 +49,8 @@ bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath,
   if (!readBake(bakePath, bake, error)) return false;
   LoadOptions lo;
   lo.surfaces = surfaces;
-  lo.scene = bake->scene;  // the glTF scene the bake was made of
+  lo.texcoords = !bake->lightmaps.empty();  // the lightmaps' UVs
+  lo.scene = bake->scene;                   // the glTF scene the bake was made of
   lo.assetRoot = assetRoot;
   if (!loadGltf(scenePath, lo, scene, error)) return false;
   const std::string mismatch = bakeSceneProblem(*bake, *scene);
@@ -74,6 +75,7 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     std::vector<std::string> inputs = scene.files;
     inputs.push_back(job.bake);
     inputs.push_back(bake.bufferPath);
+    for (const std::string& uri : bake.lightmapUris) inputs.push_back((std::filesystem::path(job.bake).parent_path() / uri).string());
     if (!job.light.empty()) inputs.push_back(job.light);
     const std::string clash = outputClobbersInputProblem({job.output}, inputs);
     if (!clash.empty()) {

@@ -16,6 +16,7 @@
 #include "prt/math/sampling.h"
 #include "prt/math/sh.h"
 #include "prt/bake/engine_transfer.h"
+#include "prt/bake/lightmap.h"
 #include "prt/bake/trace.h"
 
 namespace prt {
@@ -74,6 +75,9 @@ BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s) {
   f.instances = r.instances;
   f.vertices = r.vertices;
   f.coefficients = r.coefficients;
+  f.lightmap = s.lightmap;
+  f.lightmaps = r.lightmaps;
+  f.texelRays = r.texelRays;
   return f;
 }
 
@@ -82,6 +86,15 @@ std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene) {
     return "the bake has " + std::to_string(bake.instances.size()) + " instances, the scene " + std::to_string(scene.instances.size());
   if (bake.channels != 1 && bake.channels != 3)
     return "the bake has " + std::to_string(bake.channels) + " channels (1 or 3 can be rendered)";
+  if (!bake.lightmaps.empty() && bake.lightmaps.size() != scene.instances.size())
+    return "the bake has " + std::to_string(bake.lightmaps.size()) + " lightmaps for " + std::to_string(scene.instances.size()) +
+           " instances";
+  for (const Lightmap& map : bake.lightmaps) {
+    const Primitive& p = scene.primitives[size_t(scene.instances[map.instance].primitive)];
+    if (p.texcoords[map.uvSet].size() != p.positions.size())
+      return "the lightmap of instance " + std::to_string(map.instance) + " is in TEXCOORD_" + std::to_string(map.uvSet) +
+             ", which the scene's mesh " + std::to_string(p.mesh) + " primitive " + std::to_string(p.primitive) + " does not have";
+  }
   // Every vertex's coefficients must be there: a shard holds only its range (render indexed past the end).
   const size_t vertices = scene.vertexCount();
   if (bake.sharded && bake.shard.vertexCount != vertices)
@@ -117,39 +130,91 @@ int shadingBands(const BakeFiles& bake, const ShLight* light, RenderShow show, b
   return bake.projection == Projection::Optimal && !naiveDot ? light->bands : std::min(light->bands, bake.bands);
 }
 
+namespace {
+// The light's first `bands` bands as the instance's transfer sees them ([coefficient][rgb]): in the world frame,
+// or turned into the instance's mesh frame, l_mesh = M(Q^T) l_world.
+std::vector<std::array<double, 3>> instanceLight(const Scene& scene, const BakeFiles& bake, const ShLight& light, size_t instance,
+                                                 int bands) {
+  std::vector<std::array<double, 3>> l(size_t(shCount(bands)), {0.0, 0.0, 0.0});
+  const int lb = std::min(light.bands, bands), ln = shCount(lb);
+  if (bake.frame == Frame::World) {
+    for (int k = 0; k < ln; ++k) l[size_t(k)] = light.rgb[size_t(k)];
+    return l;
+  }
+  const FrameTransforms ft = frameTransforms(scene.instances[instance].world);
+  double qt[3][3];
+  for (int p = 0; p < 3; ++p)
+    for (int q = 0; q < 3; ++q) qt[p][q] = ft.rotation[q][p];
+  const ShRotation m(lb, qt);
+  for (int c = 0; c < 3; ++c) {
+    double in[kMaxCoefficients], o[kMaxCoefficients];
+    for (int k = 0; k < ln; ++k) in[k] = light.rgb[size_t(k)][size_t(c)];
+    m.apply(in, o);
+    for (int k = 0; k < ln; ++k) l[size_t(k)][size_t(c)] = o[k];
+  }
+  return l;
+}
+
+// sum_k l_k t_k per colour, t [channel][coefficient] (one channel serves all three).
+std::array<double, 3> dotLight(const std::vector<std::array<double, 3>>& l, const double* t, int nc, int channels) {
+  std::array<double, 3> out{0.0, 0.0, 0.0};
+  for (int c = 0; c < 3; ++c) {
+    const double* tc = t + (channels == 3 ? size_t(c) * size_t(nc) : 0);
+    double sum = 0.0;
+    for (int k = 0; k < nc; ++k) sum += l[size_t(k)][size_t(c)] * tc[k];
+    out[size_t(c)] = sum;
+  }
+  return out;
+}
+}  // namespace
+
 std::vector<std::array<double, 3>> vertexIrradiance(const Scene& scene, const BakeFiles& bake, const ShLight& light, bool naiveDot) {
   const int sb = shadingBands(bake, &light, RenderShow::Shaded, naiveDot), nc = shCount(sb);
   const std::vector<double> transfer = renderTransfer(scene, bake, naiveDot, sb);
   std::vector<std::array<double, 3>> out(bake.vertices, {0.0, 0.0, 0.0});
+  const size_t stride = size_t(nc) * size_t(bake.channels);
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const InstanceRange& r = bake.instances[i];
-    std::vector<std::array<double, 3>> l(size_t(nc), {0.0, 0.0, 0.0});
-    const int lb = std::min(light.bands, sb), ln = shCount(lb);
-    if (bake.frame == Frame::World) {
-      for (int k = 0; k < ln; ++k) l[size_t(k)] = light.rgb[size_t(k)];
-    } else {
-      // l_mesh = M(Q^T) l_world.
-      const FrameTransforms ft = frameTransforms(scene.instances[i].world);
-      double qt[3][3];
-      for (int p = 0; p < 3; ++p)
-        for (int q = 0; q < 3; ++q) qt[p][q] = ft.rotation[q][p];
-      const ShRotation m(lb, qt);
-      for (int c = 0; c < 3; ++c) {
-        double in[kMaxCoefficients], o[kMaxCoefficients];
-        for (int k = 0; k < ln; ++k) in[k] = light.rgb[size_t(k)][size_t(c)];
-        m.apply(in, o);
-        for (int k = 0; k < ln; ++k) l[size_t(k)][size_t(c)] = o[k];
+    const std::vector<std::array<double, 3>> l = instanceLight(scene, bake, light, i, sb);
+    for (size_t v = r.firstVertex; v < r.firstVertex + r.vertexCount; ++v) out[v] = dotLight(l, &transfer[v * stride], nc, bake.channels);
+  }
+  return out;
+}
+
+std::vector<float> lightmapRadiance(const Scene& scene, const BakeFiles& bake, const Lightmap& map, const ShLight* light,
+                                    const RenderSettings& s) {
+  const bool shaded = s.show == RenderShow::Shaded;
+  const int sb = shaded ? shadingBands(bake, light, s.show, s.naiveDot) : bake.bands, on = shCount(sb), nc = bake.coefficientCount;
+  const bool optimal = bake.projection == Projection::Optimal && !(shaded && s.naiveDot);
+  const DenseMatrix gram = hemisphereGram(std::max(bake.bands, sb));
+  std::vector<std::array<double, 3>> l;
+  if (shaded) l = instanceLight(scene, bake, *light, map.instance, sb);
+  std::vector<float> out(map.state.size() * 3, 0.0f);
+  std::vector<double> engine(size_t(on) * size_t(map.channels));
+  for (size_t t = 0; t < map.state.size(); ++t) {
+    if (map.state[t] == uint8_t(TexelState::Empty)) continue;
+    const size_t per = size_t(nc) * size_t(map.channels);
+    double n[3] = {map.normals[3 * t], map.normals[3 * t + 1], map.normals[3 * t + 2]};
+    const bool useNormal = optimal && normalizeInPlace(n);
+    for (int ch = 0; ch < map.channels; ++ch) {
+      double c[kMaxCoefficients];
+      for (int i = 0; i < nc; ++i) c[i] = map.coefficients[t * per + size_t(ch) * size_t(nc) + size_t(i)];
+      double* e = &engine[size_t(ch) * size_t(on)];
+      if (useNormal) {
+        engineFromStoredAt(gram, bake.bands, sb, n, c, e);
+      } else {
+        for (int i = 0; i < on; ++i) e[i] = i < nc ? c[i] : 0.0;
       }
     }
-    // An RGB bake's channel c is lit by the light's channel c; a 1-channel one serves all three.
-    const size_t stride = size_t(nc) * size_t(bake.channels);
-    for (size_t v = r.firstVertex; v < r.firstVertex + r.vertexCount; ++v)
-      for (int c = 0; c < 3; ++c) {
-        const double* t = &transfer[v * stride + (bake.channels == 3 ? size_t(c) * nc : 0)];
-        double sum = 0.0;
-        for (int k = 0; k < nc; ++k) sum += l[size_t(k)][size_t(c)] * t[k];
-        out[v][size_t(c)] = sum;
-      }
+    std::array<double, 3> v{0.0, 0.0, 0.0};
+    if (shaded) {
+      v = dotLight(l, engine.data(), on, map.channels);
+      for (double& x : v) x /= kPi;
+    } else {
+      for (int c = 0; c < 3; ++c)
+        v[size_t(c)] = std::min(std::max(engine[map.channels == 3 ? size_t(c) * size_t(on) : 0] / (std::sqrt(kPi) / 2), 0.0), 1.0);
+    }
+    for (int c = 0; c < 3; ++c) out[3 * t + size_t(c)] = float(v[size_t(c)]);
   }
   return out;
 }
@@ -265,6 +330,10 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
     return false;
   }
   const std::vector<std::array<float, 3>> vertex = vertexColours(scene, bake, light, s, vertexValues);
+  // Through the lightmaps (render.h) when the bake has them.
+  std::vector<std::vector<float>> texel;
+  if (!s.vertexValues && s.show != RenderShow::Error)
+    for (const Lightmap& map : bake.lightmaps) texel.push_back(lightmapRadiance(scene, bake, map, light, s));
   std::unique_ptr<Tracer> tracer = Tracer::build(scene, 0, error);
   if (!tracer) return false;
 
@@ -315,8 +384,18 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
                 baseColorAt(scene, prim, surfacePoint(prim, h.triangle, h.u, h.v), base);
               for (int c = 0; c < 3; ++c) albedo[c] = s.albedo >= 0 ? s.albedo : base[c];
             }
-            for (int k = 0; k < 3; ++k)
-              for (int c = 0; c < 3; ++c) acc[c] += w[k] * albedo[c] * vertex[first + tri[k]][c];
+            const int set = texel.empty() ? 0 : bake.lightmaps[size_t(h.instance)].uvSet;
+            if (!texel.empty() && prim.texcoords[set].size() == prim.positions.size()) {
+              const Lightmap& map = bake.lightmaps[size_t(h.instance)];
+              const auto uv = uvAt(prim, set, h.triangle, {w[0], w[1], w[2]});
+              const BilinearStencil st = bilinearStencil(uv[0], uv[1], map.width, map.height);
+              for (int k = 0; k < 4; ++k)
+                for (int c = 0; c < 3; ++c)
+                  acc[c] += st.weight[k] * albedo[c] * texel[size_t(h.instance)][3 * size_t(st.texel[k]) + size_t(c)];
+            } else {
+              for (int k = 0; k < 3; ++k)
+                for (int c = 0; c < 3; ++c) acc[c] += w[k] * albedo[c] * vertex[first + tri[k]][c];
+            }
           }
         float* p = linear->at(x, y);
         for (int c = 0; c < 3; ++c) p[c] = float(acc[c] / (ss * ss));

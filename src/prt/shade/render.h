@@ -17,6 +17,10 @@
 //    the stored coefficients are dotted with l directly (what a renderer that ignores the projection shows).
 // Since the shading is linear in the coefficients, the vertex radiance is computed once per vertex and
 // interpolated, which equals interpolating the coefficients.
+// Lightmaps (lightmap.h): a bake with lightmaps is shown through them (unless vertexValues): each texel is
+// shaded as a vertex is (its stored coefficients, its normal for an optimal bake's A_n), and the image looks
+// the texels' radiance up bilinearly at the hit's lightmap UV, as a GPU filters the lightmap (bilinear
+// filtering commutes with the linear shading).
 // `ao`: b_0 / (sqrt(pi)/2), the cosine-weighted visible fraction (with bounces plus the light they bring,
 // per channel), clamped to [0, 1]. Rays pass through cut-out (MASK) surfaces as the bake's do (trace.h).
 // `error`: a per-vertex value given by the caller (e.g. the relative hemisphere error, projection_error.h),
@@ -49,9 +53,10 @@ struct RenderSettings {
   double albedo = -1.0;   // < 0: the materials' base colour (factor x texture x COLOR_0, albedo.h); else a flat grey
   bool lookAt = false;    // use eye and target instead of the automatic camera
   Vec3d eye{0, 0, 0}, target{0, 0, 0};
-  double fovDeg = 40.0;     // vertical field of view
-  double exposure = 0.0;    // stops on top of the automatic exposure
-  double errorScale = 0.0;  // `error`: the value shown as the top of the colour ramp; 0: the maximum
+  double fovDeg = 40.0;       // vertical field of view
+  double exposure = 0.0;      // stops on top of the automatic exposure
+  double errorScale = 0.0;    // `error`: the value shown as the top of the colour ramp; 0: the maximum
+  bool vertexValues = false;  // a bake with lightmaps: show its vertex values instead
 };
 std::string renderSettingsProblem(const RenderSettings& s);  // empty if valid, else naming the render option
 
@@ -75,6 +80,11 @@ std::vector<std::array<double, 3>> vertexIrradiance(const Scene& scene, const Ba
 // The bands a render shades with: for a shaded render of an optimal bake (not naiveDot) every band of the
 // light (full-band shading, engine_transfer.h), else those both the bake and the light have.
 int shadingBands(const BakeFiles& bake, const ShLight* light, RenderShow show, bool naiveDot);
+
+// Per texel of map (a lightmap of bake), the RGB value a render with s shows there ([texel][rgb]): for Shaded
+// the exit radiance without the albedo (E / pi) under light, for Ao the clamped t_0 / (sqrt(pi)/2).
+std::vector<float> lightmapRadiance(const Scene& scene, const BakeFiles& bake, const Lightmap& map, const ShLight* light,
+                                    const RenderSettings& s);
 
 // Renders into *linear (3 channels). light may be null unless show == Shaded; vertexValues (one per
 // global vertex) is needed for show == Error. Returns false with *error on bad input.
