@@ -3,12 +3,15 @@
 // files written, read back and used.
 #include "test_util.h"
 
+#include <nlohmann/json.hpp>
+
 #include <random>
 
 #include "prt/bake/lightmap.h"
 #include "prt/bake/vertex_fit.h"
 #include "prt/files/lightmap_files.h"
 #include "prt/files/output.h"
+#include "prt/scene/image.h"
 #include "prt/testing/procedural.h"
 
 using namespace testutil;
@@ -221,4 +224,236 @@ TEST(Lightmap, LeastSquaresBeatsPointSamplingOnAShadowedPlaneAtEqualRays) {
   std::printf("surface L2 error of t_0: point %.4f, least squares %.4f; of 9 coefficients: %.4f, %.4f\n", ep, el, ep9, el9);
   EXPECT_LT(el, ep);
   EXPECT_LT(el9, ep9);
+}
+
+namespace {
+// A floor in two charts (x < 0 and x > 0, separate vertices along x = 0: a UV seam where the surface is one
+// plane), with a block resting across the seam, in a 32 x 32 lightmap.
+prt::Scene seamScene() {
+  prt::GltfPrimitiveData left = prt::grid({-4, 0, 4}, {4, 0, 0}, {0, 0, -8}, 1, 2),
+                         right = prt::grid({0, 0, 4}, {4, 0, 0}, {0, 0, -8}, 1, 2);
+  for (int j = 0; j <= 2; ++j)
+    for (int i = 0; i <= 1; ++i) {
+      left.texcoords1.push_back(Vec2f(0.05f + 0.35f * float(i), 0.05f + 0.45f * float(j)));
+      right.texcoords1.push_back(Vec2f(0.55f + 0.35f * float(i), 0.05f + 0.45f * float(j)));
+    }
+  prt::appendPrimitive(left, right);
+  prt::Scene scene;
+  addInstance(scene, left);
+  addInstance(scene, lightmappedBox({-1, 0, -1.5}, {1, 1.5, 0.5}, 1, 32));
+  return scene;
+}
+
+// The largest |t_0 left - t_0 right| / (sqrt(pi)/2) of the floor's lightmap along the seam (x = 0), looked up on
+// both sides at 400 points where the floor is lit (away from the block's footprint).
+double seamDiscontinuity(const prt::Lightmap& map) {
+  double worst = 0;
+  std::vector<double> a(9), b(9);
+  for (int k = 0; k < 400; ++k) {
+    const double s = (k + 0.5) / 400;                 // along the seam: z = 4 - 8 s
+    if (std::abs((4 - 8 * s) + 0.5) < 1.4) continue;  // the block's footprint (z in [-1.5, 0.5]) and its edge
+    prt::sampleLightmap(map, 0.40, 0.05 + 0.9 * s, a.data());
+    prt::sampleLightmap(map, 0.55, 0.05 + 0.9 * s, b.data());
+    worst = std::max(worst, std::abs(a[0] - b[0]) / (std::sqrt(kPi) / 2));
+  }
+  return worst;
+}
+}  // namespace
+
+// Seams: the fit's seam constraints make both sides of a UV seam filter to the same value (Iwanicki; ands/
+// seamoptimizer). Point sampling bakes each side on its own, so the noise and the bilinear reconstruction
+// differ across it; the fit's jump is a fraction of that.
+TEST(Lightmap, LeastSquaresStitchesAUvSeam) {
+  const prt::Scene scene = seamScene();
+  const auto seams = prt::seamSamples(scene.primitives[0], 1, 32, 32);
+  EXPECT_EQ(seams.size(), 2u * size_t(std::ceil(5.0 * 0.45 * 32)));       // two edges along x = 0, 5 samples a texel
+  EXPECT_TRUE(prt::seamSamples(scene.primitives[1], 1, 32, 32).empty());  // the box's edges are creases (90 degrees)
+  const prt::BakeResult p = bakeScene(scene, lightmapSettings(32, prt::Fit::Point, 256));
+  const prt::BakeResult l = bakeScene(scene, lightmapSettings(32, prt::Fit::LeastSquares, 64));
+  const double dp = seamDiscontinuity(p.lightmaps[0]), dl = seamDiscontinuity(l.lightmaps[0]);
+  std::printf("largest jump of t_0 across the seam (relative to the unoccluded value): point %.4f, least squares %.4f\n", dp, dl);
+  EXPECT_LT(dl, 0.01);
+  EXPECT_LT(dl, 0.25 * dp);
+}
+
+// Gutters: every bilinear lookup at a point of the surface reads only baked or filled texels (padding >= 1),
+// also where points are buried (under the resting block). Without padding some lookups read empty texels,
+// which is what the gutters are for.
+TEST(Lightmap, GuttersCoverEveryBilinearLookup) {
+  const prt::Scene scene = seamScene();
+  for (prt::Fit fit : {prt::Fit::Point, prt::Fit::LeastSquares})
+    for (int padding : {0, 1, 2}) {
+      prt::BakeSettings s = lightmapSettings(32, fit, 64);
+      s.lightmap.padding = padding;
+      const prt::BakeResult r = bakeScene(scene, s);
+      size_t empty = 0, lookups = 0;
+      for (const prt::Lightmap& map : r.lightmaps) {
+        const prt::Primitive& prim = scene.primitives[size_t(scene.instances[map.instance].primitive)];
+        for (const auto& pt : prt::surfacePoints(scene, map.instance, 20000, 3)) {
+          const auto uv = prt::uvAt(prim, 1, pt.first, pt.second);
+          const prt::BilinearStencil st = prt::bilinearStencil(uv[0], uv[1], map.width, map.height);
+          for (uint32_t t : st.texel) empty += map.state[t] == uint8_t(prt::TexelState::Empty);
+          ++lookups;
+        }
+      }
+      std::printf("%s, padding %d: %zu empty texels read in %zu lookups\n", prt::toString(fit), padding, empty, lookups);
+      if (padding > 0)
+        EXPECT_EQ(empty, 0u) << prt::toString(fit) << " padding " << padding;
+      else if (fit == prt::Fit::Point)
+        EXPECT_GT(empty, 0u);  // (the fit solves for every texel a kept point reads: fewer empty ones, not none)
+    }
+}
+
+// The same bake with 1 and 2 threads: bit-identical lightmaps.
+TEST(Lightmap, DeterministicForAnyThreadCount) {
+  const prt::Scene scene = seamScene();
+  for (prt::Fit fit : {prt::Fit::Point, prt::Fit::LeastSquares}) {
+    prt::BakeSettings s = lightmapSettings(32, fit, 64);
+    s.projection = prt::Projection::Optimal;
+    s.threads = 1;
+    const prt::BakeResult a = bakeScene(scene, s);
+    s.threads = 2;
+    const prt::BakeResult b = bakeScene(scene, s);
+    ASSERT_EQ(a.lightmaps.size(), b.lightmaps.size());
+    for (size_t k = 0; k < a.lightmaps.size(); ++k) {
+      EXPECT_EQ(a.lightmaps[k].coefficients, b.lightmaps[k].coefficients);
+      EXPECT_EQ(a.lightmaps[k].normals, b.lightmaps[k].normals);
+      EXPECT_EQ(a.lightmaps[k].state, b.lightmaps[k].state);
+    }
+  }
+}
+
+namespace {
+// A glTF file of one floor quad (two triangles) whose TEXCOORD_1 is given (empty: none).
+std::string writeQuad(const TempDir& dir, const std::string& name, const std::vector<Vec2f>& uv1) {
+  prt::GltfDocument d;
+  prt::GltfPrimitiveData q = prt::grid({-1, 0, 1}, {2, 0, 0}, {0, 0, -2}, 1, 1);
+  q.texcoords1 = uv1;
+  d.meshes.push_back({q});
+  d.nodes.push_back({"quad", 0, {}, {}, {}, {}, {}});
+  d.scenes.push_back({0});
+  std::string err;
+  EXPECT_TRUE(prt::writeGltfFile(d, dir.file(name), &err)) << err;
+  return dir.file(name);
+}
+}  // namespace
+
+// Bad UVs: no lightmap UV set, UVs outside [0, 1], triangles overlapping in UV space (measured): each a clear
+// error naming the primitive; nothing is written.
+TEST(Lightmap, BadUvsAreClearErrorsAndWriteNothing) {
+  TempDir dir;
+  const struct {
+    const char* name;
+    std::vector<Vec2f> uv;
+    const char* expect;
+  } cases[] = {
+      {"none.glb", {}, "mesh 0 primitive 0 (node 0): has no TEXCOORD_1"},
+      {"outside.glb", {{0.1f, 0.1f}, {1.2f, 0.1f}, {0.1f, 0.9f}, {0.9f, 0.9f}}, "1 TEXCOORD_1 coordinate(s) lie outside [0, 1] (vertex 1"},
+      // The quad's triangles (0, 1, 3) and (0, 3, 2) with vertex 2 folded over to the side of vertex 1.
+      {"overlap.glb", {{0.1f, 0.1f}, {0.9f, 0.1f}, {0.9f, 0.5f}, {0.5f, 0.9f}}, "triangles overlap in TEXCOORD_1"},
+  };
+  for (const auto& c : cases) {
+    const std::string in = writeQuad(dir, c.name, c.uv);
+    const std::string out = dir.file(std::string(c.name) + ".json");
+    const prt::PipelineResult r = bakeFile(in, out, lightmapSettings(16, prt::Fit::Point, 16));
+    EXPECT_FALSE(r.ok) << c.name;
+    EXPECT_NE(r.error.find(c.expect), std::string::npos) << r.error;
+    EXPECT_NE(r.error.find(c.name), std::string::npos) << r.error;  // names the input
+    std::printf("%s\n", r.error.c_str());
+  }
+  EXPECT_EQ(fileNames(dir.path.string()).size(), 3u);  // the inputs only
+  // --lightmap-uv 0 on a file without TEXCOORD_0 says so too.
+  prt::BakeSettings s0 = lightmapSettings(16, prt::Fit::Point, 16);
+  s0.lightmap.uvSet = 0;
+  const prt::PipelineResult r0 = bakeFile(dir.file("outside.glb"), dir.file("uv0.json"), s0);
+  EXPECT_NE(r0.error.find("has no TEXCOORD_0"), std::string::npos) << r0.error;
+}
+
+// The overlap is measured: one UV triangle laid half over another covers an area of exactly that half.
+TEST(Lightmap, UvOverlapIsMeasured) {
+  prt::Primitive p;
+  p.positions = {{0, 0, 0}, {1, 0, 0}, {0, 0, -1}, {1, 0, -1}, {2, 0, 0}, {2, 0, -1}};
+  p.normals.assign(6, {0, 1, 0});
+  p.triangles = {0, 1, 2, 3, 4, 5};
+  // Triangle A: (0.1, 0.1), (0.5, 0.1), (0.1, 0.5), area 0.08. Triangle B: A shifted by 0.2 in u: the
+  // intersection is the triangle (0.3, 0.1), (0.5, 0.1), (0.3, 0.3), area 0.02.
+  p.texcoords[1] = {{0.1f, 0.1f}, {0.5f, 0.1f}, {0.1f, 0.5f}, {0.3f, 0.1f}, {0.7f, 0.1f}, {0.3f, 0.5f}};
+  int a = -1, b = -1;
+  EXPECT_NEAR(prt::uvOverlapArea(p, 1, &a, &b), 0.02, 1e-7);
+  EXPECT_EQ(a, 0);
+  EXPECT_EQ(b, 1);
+  const std::string msg = prt::uvProblem(p, 1, 100, 100, "mesh 7 primitive 0");
+  EXPECT_NE(msg.find("200 texels at 100x100, 12.5% of the UV area; e.g. triangles 0 and 1"), std::string::npos) << msg;
+  // Triangles that only share an edge do not overlap.
+  p.texcoords[1] = {{0.1f, 0.1f}, {0.5f, 0.1f}, {0.1f, 0.5f}, {0.5f, 0.5f}, {0.1f, 0.5f}, {0.5f, 0.1f}};
+  EXPECT_EQ(prt::uvOverlapArea(p, 1, &a, &b), 0.0);
+  EXPECT_EQ(a, -1);
+}
+
+// Sizes are checked before anything is read: the CLI refuses a bad SIZE and a size out of range (exit 2).
+TEST(Lightmap, BadSizesAreRefused) {
+  TempDir dir;
+  const std::string in = quote(std::string(PRTBAKE_ASSETS) + "/lightmap_courtyard.glb");
+  for (const char* size : {"0", "9000", "12x", "x12", "-4", "1e3", "64x64x2"}) {
+    const RunResult r = run(kExe + " bake " + in + " -o " + quote(dir.file("o.json")) + " --lightmap " + size + " --samples 4");
+    EXPECT_EQ(r.status, 2) << size << ": " << r.output;
+    EXPECT_NE(r.output.find("--lightmap"), std::string::npos) << r.output;
+  }
+  const RunResult r = run(kExe + " bake " + in + " -o " + quote(dir.file("o.json")) + " --lightmap-fit least-squares --samples 4");
+  EXPECT_EQ(r.status, 2) << r.output;  // --lightmap-fit without --lightmap
+  EXPECT_TRUE(fileNames(dir.path.string()).empty());
+}
+
+// End to end through the files: bake with lightmaps, read back bit for bit (EXR channels by name), info,
+// compare (identical: 0 difference; another seed: a texel-wise difference), render through the lightmap.
+TEST(Lightmap, FilesRoundTripInfoCompareAndRender) {
+  TempDir dir;
+  const std::string in = std::string(PRTBAKE_ASSETS) + "/lightmap_courtyard.glb";
+  prt::BakeSettings s = lightmapSettings(64, prt::Fit::LeastSquares, 32);
+  const prt::PipelineResult r = bakeFile(in, dir.file("a.json"), s);
+  ASSERT_TRUE(r.ok) << r.error;
+  prt::BakeFiles f;
+  std::string err;
+  ASSERT_TRUE(prt::readBake(dir.file("a.json"), &f, &err)) << err;
+  ASSERT_EQ(f.lightmaps.size(), r.bake.lightmaps.size());
+  EXPECT_EQ(f.lightmap.width, 64);
+  EXPECT_EQ(f.lightmap.fit, prt::Fit::LeastSquares);
+  EXPECT_EQ(f.texelRays, r.bake.texelRays);
+  for (size_t k = 0; k < f.lightmaps.size(); ++k) {
+    EXPECT_EQ(f.lightmaps[k].coefficients, r.bake.lightmaps[k].coefficients) << k;
+    EXPECT_EQ(f.lightmaps[k].normals, r.bake.lightmaps[k].normals) << k;
+    EXPECT_EQ(f.lightmaps[k].state, r.bake.lightmaps[k].state) << k;
+    EXPECT_EQ(f.lightmaps[k].coveredTexels, r.bake.lightmaps[k].coveredTexels) << k;
+    EXPECT_TRUE(std::filesystem::exists(prt::lightmapPathFor(dir.file("a.json"), k)));
+  }
+  prt::Image img;
+  ASSERT_TRUE(prt::readImage(dir.file("a.lightmap0.exr"), &img, &err, 64)) << err;
+  EXPECT_EQ(img.channels, 13);
+  const RunResult info = run(kExe + " info " + quote(dir.file("a.json")));
+  EXPECT_EQ(info.status, 0) << info.output;
+  EXPECT_NE(info.output.find("lightmaps:    64x64 in TEXCOORD_1, fit least-squares, padding 2"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("a.lightmap4.exr"), std::string::npos) << info.output;
+  std::filesystem::copy_file(dir.file("a.json"), dir.file("same.json"));
+  std::filesystem::copy_file(dir.file("a.bin"), dir.file("same.bin"));
+  for (size_t k = 0; k < f.lightmaps.size(); ++k)
+    std::filesystem::copy_file(prt::lightmapPathFor(dir.file("a.json"), k), dir.file("same.lightmap" + std::to_string(k) + ".exr"));
+  EXPECT_EQ(run(kExe + " compare " + quote(dir.file("a.json")) + " " + quote(dir.file("same.json"))).status, 0);
+  s.seed = 7;
+  ASSERT_TRUE(bakeFile(in, dir.file("b.json"), s).ok);
+  const RunResult cmp = run(kExe + " compare " + quote(dir.file("a.json")) + " " + quote(dir.file("b.json")) + " --format json");
+  EXPECT_EQ(cmp.status, 1) << cmp.output;
+  const auto j = nlohmann::json::parse(cmp.output);
+  EXPECT_GT(j["lightmaps"]["maxAbs"].get<double>(), 1e-3);
+  EXPECT_EQ(j["lightmaps"]["maps"].size(), 5u);
+  // Render: through the lightmap the floor's contact shadow is resolved; the vertex values (9 floor vertices)
+  // cannot show it. The two images differ; --vertex-values gives the vertex render.
+  const std::string scene = quote(in), bake = quote(dir.file("a.json"));
+  ASSERT_EQ(run(kExe + " render " + bake + " --scene " + scene + " --show ao -o " + quote(dir.file("lm.exr"))).status, 0);
+  ASSERT_EQ(run(kExe + " render " + bake + " --scene " + scene + " --show ao --vertex-values -o " + quote(dir.file("vx.exr"))).status, 0);
+  prt::Image lm, vx;
+  ASSERT_TRUE(prt::readImage(dir.file("lm.exr"), &lm, &err)) << err;
+  ASSERT_TRUE(prt::readImage(dir.file("vx.exr"), &vx, &err)) << err;
+  double diff = 0;
+  for (size_t i = 0; i < lm.pixels.size(); ++i) diff = std::max(diff, double(std::abs(lm.pixels[i] - vx.pixels[i])));
+  EXPECT_GT(diff, 0.1);
 }

@@ -52,7 +52,6 @@ bool compareLightmapTexels(const BakeFiles& a, const BakeFiles& b, CompareReport
       }
     }
     row.rms = row.texels ? std::sqrt(sq / double(row.texels * n)) : 0.0;
-    if (row.stateMismatches) row.maxAbs = INFINITY;
     totalSq += sq;
     totalValues += row.texels * n;
     r->lightmapMaxAbs = std::max(r->lightmapMaxAbs, row.maxAbs);
@@ -179,7 +178,7 @@ std::string compareText(const CompareReport& r, const CompareSettings& s, const 
                     d.rms);
       out += line;
     }
-    out += "lightmaps: max-abs " + g(r.lightmapMaxAbs) + ", rms " + g(r.lightmapRms) + " (texels empty in one bake only: infinite)\n";
+    out += "lightmaps: max-abs " + g(r.lightmapMaxAbs) + ", rms " + g(r.lightmapRms) + " (over texels baked or filled in both)\n";
   }
   out += r.withinTolerance ? "PASS: within tolerance\n" : "FAIL: outside tolerance\n";
   return out;

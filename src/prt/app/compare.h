@@ -8,7 +8,8 @@
 // the overall RMS <= rms.
 // Lightmaps (lightmap.h) are compared texel by texel the same way, over the texels that are not empty in
 // either bake, against the same tolerances; both bakes must have lightmaps of the same size, UV set and padding
-// (or neither), and a texel empty in one bake but not the other fails the comparison.
+// (or neither). Texels empty in one bake only (a gutter's edge moves with which points were buried) are
+// counted and listed, not compared.
 #pragma once
 
 #include <string>
