@@ -457,3 +457,41 @@ TEST(Lightmap, FilesRoundTripInfoCompareAndRender) {
   for (size_t i = 0; i < lm.pixels.size(); ++i) diff = std::max(diff, double(std::abs(lm.pixels[i] - vx.pixels[i])));
   EXPECT_GT(diff, 0.1);
 }
+
+// Shards of a lightmap bake hold whole textures (by instance); merged, every file equals the one bake's byte for
+// byte (the EXRs carry no time stamp), and the baked glTF records each primitive's lightmap in its extras.
+TEST(Lightmap, ShardsMergeToTheWholeBakeAndTheBakedGltfRecordsThem) {
+  TempDir dir;
+  const std::string in = quote(std::string(PRTBAKE_ASSETS) + "/lightmap_courtyard.glb");
+  const std::string common = " --lightmap 32 --lightmap-fit least-squares --samples 16 -q";
+  ASSERT_EQ(run(kExe + " bake " + in + " -o " + quote(dir.file("w.json")) + common + " --gltf " + quote(dir.file("w.glb"))).status, 0);
+  std::string shards;
+  for (int i = 0; i < 3; ++i) {
+    const std::string out = dir.file("s" + std::to_string(i) + ".json");
+    const RunResult r = run(kExe + " bake " + in + " -o " + quote(out) + common + " --shard " + std::to_string(i) + "/3");
+    ASSERT_EQ(r.status, 0) << r.output;
+    shards += " " + quote(out);
+  }
+  const RunResult m = run(kExe + " merge " + quote(dir.file("m.json")) + shards);
+  ASSERT_EQ(m.status, 0) << m.output;
+  for (int k = 0; k < 5; ++k) {
+    const std::string name = ".lightmap" + std::to_string(k) + ".exr";
+    EXPECT_EQ(readAll(dir.file("m" + name)), readAll(dir.file("w" + name))) << name;
+  }
+  EXPECT_EQ(readAll(dir.file("m.bin")), readAll(dir.file("w.bin")));
+  prt::BakeFiles s1;
+  std::string err;
+  ASSERT_TRUE(prt::readBake(dir.file("s1.json"), &s1, &err)) << err;
+  ASSERT_EQ(s1.lightmaps.size(), 2u);  // instances 1 and 2 of 5: shardRange(5, 1, 3)
+  EXPECT_EQ(s1.lightmaps[0].instance, 1u);
+  // The baked glTF: each primitive's lightmap file (relative to the .glb), its UV set and size.
+  const std::string glb = readAll(dir.file("w.glb"));
+  const uint32_t jsonLength =
+      uint32_t(uint8_t(glb[12])) | uint32_t(uint8_t(glb[13])) << 8 | uint32_t(uint8_t(glb[14])) << 16 | uint32_t(uint8_t(glb[15])) << 24;
+  const auto doc = nlohmann::json::parse(glb.substr(20, jsonLength));
+  const auto& lm = doc["meshes"][0]["primitives"][0]["extras"]["prtbake"]["lightmap"];
+  EXPECT_EQ(lm["uri"], "w.lightmap0.exr");
+  EXPECT_EQ(lm["texCoord"], 1);
+  EXPECT_EQ(lm["width"], 32);
+  EXPECT_EQ(doc["asset"]["extras"]["prtbake"]["lightmaps"]["channels"].size(), 13u);
+}

@@ -1,6 +1,8 @@
 // pipeline.cpp - see pipeline.h.
 #include "prt/app/pipeline.h"
 
+#include <filesystem>
+
 #include "prt/files/gltf_baked.h"
 #include "prt/files/lightmap_files.h"
 #include "prt/files/output.h"
@@ -15,6 +17,14 @@ std::vector<std::string> outputsOf(const PipelineOptions& options) {
   return outputs;
 }
 }  // namespace
+
+std::vector<std::string> lightmapUrisFor(const std::string& manifest, const std::string& gltf, size_t count) {
+  std::vector<std::string> out;
+  const std::filesystem::path from = std::filesystem::absolute(gltf).lexically_normal().parent_path();
+  for (size_t i = 0; i < count; ++i)
+    out.push_back(std::filesystem::absolute(lightmapPathFor(manifest, i)).lexically_normal().lexically_relative(from).generic_string());
+  return out;
+}
 
 Surfaces surfacesFor(const BakeSettings& settings) {
   // Bounces read the albedo from the materials' textures and COLOR_0, unless it is a constant.
@@ -93,6 +103,7 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   std::string gltf;
   if (!options.gltfOutput.empty()) {
     BakedGltfInput in{options.input, scene, options.settings, r.bake, options.limits, options.gltfStored};
+    in.lightmapUris = lightmapUrisFor(options.output, options.gltfOutput, r.bake.lightmaps.size());
     if (!writeBakedGltf(in, options.gltfOutput, &gltf, &r.error)) {
       r.bake = BakeResult();
       return r;

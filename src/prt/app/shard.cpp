@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 
 #include "prt/bake/bake.h"
 #include "prt/files/gltf_baked.h"
@@ -62,6 +63,9 @@ std::string difference(const BakeFiles& a, const BakeFiles& b) {
   if (a.bounces != b.bounces) return "bounces " + std::to_string(b.bounces) + " differs from " + std::to_string(a.bounces);
   if (a.albedo.source != b.albedo.source || a.albedo.constant != b.albedo.constant) return "the albedo differs";
   if (!sameInstances(a.instances, b.instances)) return "the instances differ";
+  const LightmapSettings &la = a.lightmap, &lb = b.lightmap;
+  if (la.width != lb.width || la.height != lb.height || la.uvSet != lb.uvSet || la.fit != lb.fit || la.padding != lb.padding)
+    return "the lightmap settings differ";
   if (a.shard.count != b.shard.count)
     return "shard count " + std::to_string(b.shard.count) + " differs from " + std::to_string(a.shard.count);
   if (a.shard.sceneWarnings != b.shard.sceneWarnings) return "the loader's warnings differ";
@@ -128,6 +132,8 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     for (size_t k = 0; k < shards.size(); ++k) {
       inputs.push_back(shardManifests[k]);
       inputs.push_back(shards[k].bufferPath);
+      for (const std::string& uri : shards[k].lightmapUris)
+        inputs.push_back((std::filesystem::path(shardManifests[k]).parent_path() / uri).string());
     }
     if (!options.input.empty()) inputs.push_back(options.input);
     const std::string clash = outputClobbersInputProblem(outputs, inputs);
@@ -181,6 +187,8 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     result.rays += s.rays;
     result.seconds += s.seconds;
     result.unbakeableVertices += s.unbakeableVertices;
+    result.texelRays += s.texelRays;
+    result.lightmaps.insert(result.lightmaps.end(), s.lightmaps.begin(), s.lightmaps.end());  // instance order
   }
   std::vector<std::string> warnings = first.shard.sceneWarnings;
   appendBakeWarnings(result, &warnings);
@@ -203,7 +211,8 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       *error = options.input + ": not the input of the shards: its geometry differs (shard.sceneDigest)";
       return MergeStatus::BadInput;
     }
-    const BakedGltfInput in{options.input, scene, settings, result, options.limits, options.gltfStored};
+    BakedGltfInput in{options.input, scene, settings, result, options.limits, options.gltfStored};
+    in.lightmapUris = lightmapUrisFor(outputManifest, options.gltfOutput, result.lightmaps.size());
     if (!writeBakedGltf(in, options.gltfOutput, &gltf, error)) return MergeStatus::BadInput;
     extras.files.emplace_back(options.gltfOutput, gltf);
   }

@@ -287,7 +287,6 @@ std::string lightmapSettingsProblem(const BakeSettings& s) {
   if (l.padding < 0 || l.padding > kMaxLightmapPadding) return "--lightmap-padding: must be 0.." + std::to_string(kMaxLightmapPadding);
   if (s.bounces > 0)
     return "--lightmap: lightmaps of interreflected transfer (--bounces) are not supported yet; bake the bounces per vertex";
-  if (s.shards > 1) return "--lightmap: lightmap bakes cannot be sharded yet (--shard)";
   return {};
 }
 

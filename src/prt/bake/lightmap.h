@@ -132,7 +132,9 @@ std::string lightmapSettingsProblem(const BakeSettings& settings);
 // and node.
 std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& settings);
 
-// Bakes one lightmap per instance of the scene into *out (instance order), with settings.lightmap, the
+// Sharded (settings.shards > 1), shard i bakes the lightmaps of the instances shardRange(instances, i, n): whole
+// textures, each the same as in a bake without shards.
+// Bakes one lightmap per instance of the scene (of the shard's instances) into *out (instance order), with settings.lightmap, the
 // bake's bands, samples, projection, frame, seed and origin offset. *rays: the rays traced. Returns false with
 // *error (the scene's UV problems, lightmapSceneProblem, included). progress (may be null) counts the rays
 // (samples x covered texels, x surfaceSamples for least squares), adding them to raysTotal.

@@ -261,16 +261,17 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
   const HemisphereSamples hs(settings.bands, settings.samples, settings.seed, settings.sampler);  // the standard table
   const std::vector<uint8_t> mirrored = mirroredInstances(scene);
   const LightmapContext c{scene, settings, *tracer, hs, mirrored, progress};
-  std::vector<TexelCoverage> coverage;
-  for (const Instance& inst : scene.instances)
-    coverage.push_back(
-        coverTexels(scene.primitives[size_t(inst.primitive)], settings.lightmap.uvSet, settings.lightmap.width, settings.lightmap.height));
+  const VertexRange mine = shardRange(scene.instances.size(), settings.shard, settings.shards);  // the shard's instances
+  std::vector<TexelCoverage> coverage(scene.instances.size());
+  for (size_t i = mine.first; i < mine.first + mine.count; ++i)
+    coverage[i] = coverTexels(scene.primitives[size_t(scene.instances[i].primitive)], settings.lightmap.uvSet, settings.lightmap.width,
+                              settings.lightmap.height);
   const uint64_t perTexel =
       uint64_t(settings.samples) * (settings.lightmap.fit == Fit::LeastSquares ? uint64_t(settings.surfaceSamples) : 1);
   for (const TexelCoverage& cov : coverage) *rays += perTexel * cov.covered;
   if (progress) progress->raysTotal += *rays;
   auto work = [&] {
-    for (size_t i = 0; i < scene.instances.size(); ++i) {
+    for (size_t i = mine.first; i < mine.first + mine.count; ++i) {
       Lightmap lm = emptyLightmap(i, settings);
       const Instance& inst = scene.instances[i];
       const Primitive& prim = scene.primitives[size_t(inst.primitive)];

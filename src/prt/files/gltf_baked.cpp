@@ -1,5 +1,6 @@
 // gltf_baked.cpp - see gltf_baked.h.
 #include "prt/files/gltf_baked.h"
+#include "prt/bake/lightmap.h"
 #include "prt/scene/input_error.h"
 
 #include <nlohmann/json.hpp>
@@ -875,6 +876,10 @@ class BakedGltfWriter {
     if (extras.is_object()) {
       extras["prtbake"] = {{"instance", k}, {"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}};
       if (gpuInstance_[k] >= 0) extras["prtbake"]["gpuInstance"] = gpuInstance_[k];
+      if (k < in_.lightmapUris.size() && k < res_.lightmaps.size()) {
+        const Lightmap& m = res_.lightmaps[k];
+        extras["prtbake"]["lightmap"] = {{"uri", in_.lightmapUris[k]}, {"texCoord", m.uvSet}, {"width", m.width}, {"height", m.height}};
+      }
     }
   }
 
@@ -986,6 +991,15 @@ class BakedGltfWriter {
       assetExtras["prtbake"]["albedo"] = {{"source", toString(s.albedo.source)}};
       if (s.albedo.source == AlbedoSource::Constant) assetExtras["prtbake"]["albedo"]["constant"] = s.albedo.constant;
     }
+    if (!in_.lightmapUris.empty() && !res_.lightmaps.empty())
+      assetExtras["prtbake"]["lightmaps"] = {
+          {"format", "OpenEXR, float32, one per primitive: extras.prtbake.lightmap"},
+          {"channels", lightmapChannelNames(res_.coefficientCount, res_.channels)},
+          {"values",
+           "the stored coefficients of the projection above, per texel about its normal N (an optimal bake's engine "
+           "coefficients are A_N c, as for the manifest's vertices)"},
+          {"fit", toString(s.lightmap.fit)},
+          {"padding", s.lightmap.padding}};
   }
 
   // The output's bytes: a .glb with one BIN chunk, or a .gltf with one data: URI buffer.

@@ -114,15 +114,17 @@ void readLightmaps(const json& j, const std::string& manifestPath, BakeFiles* ou
                     std::to_string(out->channels) + " channel(s)");
   const json& images = field(l, "lightmaps", "images");
   if (!images.is_array()) throwInputError("lightmaps.images is not an array");
-  if (!out->sharded && images.size() != out->instances.size())
-    throwInputError("lightmaps.images has " + std::to_string(images.size()) + " entries for " + std::to_string(out->instances.size()) +
-                    " instances");
+  // A shard holds the lightmaps of its range of instances (lightmap.h), the whole bake all of them.
+  const VertexRange mine =
+      out->sharded ? shardRange(out->instances.size(), out->shard.index, out->shard.count) : VertexRange{0, out->instances.size()};
+  if (images.size() != mine.count)
+    throwInputError("lightmaps.images has " + std::to_string(images.size()) + " entries, not " + std::to_string(mine.count));
   const std::string dir = std::filesystem::path(manifestPath).parent_path().string();
   for (size_t k = 0; k < images.size(); ++k) {
     const std::string where = "lightmaps.images[" + std::to_string(k) + "]";
     Lightmap lm;
     lm.instance = size_t(integer(images[k], where, "instance", 0, int64_t(out->instances.size()) - 1));
-    if (lm.instance != k) throwInputError(where + ".instance is not " + std::to_string(k));
+    if (lm.instance != mine.first + k) throwInputError(where + ".instance is not " + std::to_string(mine.first + k));
     lm.width = s.width;
     lm.height = s.height;
     lm.uvSet = s.uvSet;

@@ -192,6 +192,9 @@ bool encodeExr(const std::string& name, const Image& img, std::string* bytes, st
   OIIO::Filesystem::IOVecOutput proxy(buffer);
   OIIO::ImageSpec spec(img.width, img.height, img.channels, OIIO::TypeDesc::FLOAT);
   spec.attribute("compression", "zip");
+  // No time stamp (OpenImageIO would record the time of writing as capDate): the same pixels give the same
+  // bytes, so bakes stay bit-identical files and merged shards equal one whole bake.
+  spec.attribute("DateTime", "");
   if (img.channelNames.size() == size_t(img.channels)) spec.channelnames = img.channelNames;
   if (!out->set_ioproxy(&proxy) || !out->open(name, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, img.pixels.data()) || !out->close()) {
     *error = name + ": " + out->geterror();
