@@ -151,7 +151,6 @@ TEST(Lightmap, LeastSquaresReproducesABilinearSignalExactly) {
   for (double& x : truth) x = unit(rng) * 2 - 1;
   prt::TexelSamples samples;
   const size_t n = 20000;
-  samples.weight = 1.0 / n;
   for (size_t j = 0; j < n; ++j) {
     const double u = 0.1 + 0.8 * unit(rng), v = 0.1 + 0.8 * unit(rng);
     const prt::BilinearStencil st = prt::bilinearStencil(u, v, size, size);
@@ -159,6 +158,7 @@ TEST(Lightmap, LeastSquaresReproducesABilinearSignalExactly) {
     for (int k = 0; k < 4; ++k) f += st.weight[k] * truth[st.texel[k]];
     samples.stencil.push_back(st);
     samples.kept.push_back(1);
+    samples.weight.push_back(1.0 / n);
     samples.values.push_back(float(f));
     for (double c : {0.0, 1.0, 0.0}) samples.normal.push_back(c);
   }
@@ -216,7 +216,7 @@ TEST(Lightmap, LeastSquaresBeatsPointSamplingOnAShadowedPlaneAtEqualRays) {
   ASSERT_TRUE(prt::surfaceTransfer(scene, ref, 0, pts, &rv, &kept, &err)) << err;
   const prt::BakeResult a = bakeScene(scene, lightmapSettings(16, prt::Fit::Point, 1024));
   const prt::BakeResult b = bakeScene(scene, lightmapSettings(16, prt::Fit::LeastSquares, 256));
-  EXPECT_EQ(a.texelRays, b.texelRays);  // equal rays
+  EXPECT_LE(b.texelRays, a.texelRays);  // at most equal rays (the fit's points in partly covered texels may fall outside)
   const double ep = lightmapSurfaceError(scene, a.lightmaps[0], pts, rv, kept, 1);
   const double el = lightmapSurfaceError(scene, b.lightmaps[0], pts, rv, kept, 1);
   const double ep9 = lightmapSurfaceError(scene, a.lightmaps[0], pts, rv, kept, 9);

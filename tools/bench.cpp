@@ -1,6 +1,6 @@
 // prtbake-bench: how fast the bake is against Embree's own speed, on the same rays, in one run.
 //
-//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality] [--coherence] [--memory] [--bounces] [--fit]
+//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality] [--coherence] [--memory] [--bounces] [--fit] [--lightmap]
 //
 // For each scene, thread count (1 and all cores) and sample count (256, 1024) it times, after the same
 // preparation (BVH build, tables):
@@ -27,6 +27,8 @@
 // a second bake in that process, which is the bake's data alone (memoryChild). --memory prints only the
 // memory figures.
 // --fit (alone): point against least-squares vertex values at equal rays (timeFits).
+// --lightmap (alone): point against least-squares lightmaps at equal rays, texels/s and surface errors
+// (timeLightmaps), on assets/lightmap_courtyard.glb unless --scenes names others with lightmap UVs.
 // After them (or alone with --bounces): the bounce rows (timeBounces) of the bunny, box_room and cornell_box.
 // --quality prints the bunny's RMS coefficient error against a 65,536-ray reference for the Sobol and the
 // independent random sampler.
@@ -63,6 +65,7 @@
 #include "prt/testing/procedural.h"
 #include "prt/math/sampling.h"
 #include "prt/bake/trace.h"
+#include "prt/bake/lightmap.h"
 #include "prt/bake/vertex_fit.h"
 
 namespace {
@@ -85,13 +88,14 @@ prt::Scene largeScene() {
   return s;
 }
 
-bool loadScene(const std::string& name, prt::Scene* scene, std::string* error) {
+bool loadScene(const std::string& name, prt::Scene* scene, std::string* error, bool texcoords = false) {
   if (name == "large") {
     *scene = largeScene();
     return true;
   }
   if (name == "bunny") return prt::loadPly(kSource + "/../shared/gltf-samples/StanfordBunny/ply/bun_zipper.ply", scene, error);
   prt::LoadOptions lo;
+  lo.texcoords = texcoords;
   for (const char* ext : {".glb", ".gltf"}) {
     const std::string path = kSource + "/assets/" + name + ext;
     if (std::ifstream(path)) return prt::loadGltf(path, lo, scene, error);
@@ -717,8 +721,82 @@ void timeFits(const std::string& name, bool quick) {
       point.samples, seconds[0], std::sqrt(err[0] / norm), seconds[1], std::sqrt(err[1] / norm), std::sqrt(err[1] / err[0]));
 }
 
+// Lightmap rows (--lightmap): point against least-squares texels (lightmap.h) at equal rays, at several sizes
+// (32 to 256 texels a side; --quick: 16 and 32, a quarter of the rays): point 1024 rays a texel; least squares
+// with 4 points a texel of 256 rays, and with 1 point a texel of 1024; standard projection, all threads. Per
+// size: texels per second (covered texels / the bake's seconds, the vertices' share included) and the surface
+// error of t_0, the relative RMS of the lightmaps looked up bilinearly at 20,000 points an instance against the
+// transfer traced there with 8192 rays (--quick: 2048, 4000 points).
+void timeLightmaps(const std::string& name, bool quick) {
+  prt::Scene scene;
+  std::string error;
+  if (!loadScene(name, &scene, &error, true)) {
+    std::printf("  %s\n", error.c_str());
+    return;
+  }
+  const int scale = quick ? 4 : 1;
+  prt::BakeSettings ref;
+  ref.projection = prt::Projection::Standard;
+  ref.samples = 8192 / scale;
+  struct Reference {
+    std::vector<prt::SurfacePointOf> points;
+    std::vector<float> values;
+    std::vector<uint8_t> kept;
+  };
+  std::vector<Reference> refs(scene.instances.size());
+  for (size_t i = 0; i < refs.size(); ++i) {
+    refs[i].points = prt::surfacePoints(scene, i, quick ? 4000 : 20000, 12345);
+    if (!prt::surfaceTransfer(scene, ref, i, refs[i].points, &refs[i].values, &refs[i].kept, &error)) return;
+  }
+  // The surface error of t_0 of a bake's lightmaps.
+  const auto surfaceError = [&](const prt::BakeResult& r) {
+    double err = 0, norm = 0;
+    std::vector<double> v(size_t(r.coefficientCount));
+    for (size_t i = 0; i < refs.size(); ++i) {
+      const prt::Primitive& prim = scene.primitives[size_t(scene.instances[i].primitive)];
+      for (size_t j = 0; j < refs[i].points.size(); ++j) {
+        if (!refs[i].kept[j]) continue;
+        const auto uv = prt::uvAt(prim, 1, refs[i].points[j].first, refs[i].points[j].second);
+        prt::sampleLightmap(r.lightmaps[i], uv[0], uv[1], v.data());
+        const double t = refs[i].values[j * size_t(r.coefficientCount)];
+        err += (v[0] - t) * (v[0] - t);
+        norm += t * t;
+      }
+    }
+    return std::sqrt(err / norm);
+  };
+  std::printf("  %-7s %8s %12s %12s %10s %12s %10s %7s %12s %10s %7s\n", "size", "texels", "point s", "texels/s", "error", "ls(4) s",
+              "error", "/point", "ls(1) s", "error", "/point");
+  for (int size : quick ? std::vector<int>{16, 32} : std::vector<int>{32, 64, 128, 256}) {
+    prt::BakeSettings point = ref;
+    point.samples = 1024 / scale;
+    point.lightmap.width = point.lightmap.height = size;
+    prt::BakeSettings ls4 = point, ls1 = point;
+    ls4.samples = 256 / scale;
+    ls4.lightmap.fit = ls1.lightmap.fit = prt::Fit::LeastSquares;
+    ls1.surfaceSamples = 1;
+    prt::BakeResult r[3];
+    double seconds[3], e[3];
+    const prt::BakeSettings* settings[3] = {&point, &ls4, &ls1};
+    for (int k = 0; k < 3; ++k) {
+      const double t0 = now();
+      if (!prt::bake(scene, *settings[k], &r[k], &error)) {
+        std::printf("  lightmap: %s\n", error.c_str());
+        return;
+      }
+      seconds[k] = now() - t0;
+      e[k] = surfaceError(r[k]);
+    }
+    size_t covered = 0;
+    for (const prt::Lightmap& m : r[0].lightmaps) covered += m.coveredTexels;
+    std::printf("  %-7s %8zu %12.3f %12.0f %10.4f %12.3f %10.4f %7.2f %12.3f %10.4f %7.2f\n", (std::to_string(size) + "^2").c_str(),
+                covered, seconds[0], double(covered) / seconds[0], e[0], seconds[1], e[1], e[1] / e[0], seconds[2], e[2], e[2] / e[0]);
+  }
+}
+
 int main(int argc, char** argv) {
   bool quick = false, doQuality = false, doCoherence = false, memoryOnly = false, bouncesOnly = false, fitOnly = false;
+  bool lightmapOnly = false, scenesGiven = false;
   std::vector<std::string> scenes = {"sphere_on_plane", "box_room", "torus_knot", "instanced", "bunny", "large"};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -736,6 +814,8 @@ int main(int argc, char** argv) {
       bouncesOnly = true;
     else if (a == "--fit")
       fitOnly = true;
+    else if (a == "--lightmap")
+      lightmapOnly = true;
     else if (a == "--scenes" && i + 1 < argc) {
       scenes.clear();
       std::string list = argv[++i];
@@ -745,7 +825,9 @@ int main(int argc, char** argv) {
         p = q == std::string::npos ? q : q + 1;
       }
     } else {
-      std::fprintf(stderr, "usage: prtbake-bench [--quick] [--quality] [--coherence] [--memory] [--bounces] [--scenes a,b,...]\n");
+      std::fprintf(
+          stderr,
+          "usage: prtbake-bench [--quick] [--quality] [--coherence] [--memory] [--bounces] [--fit] [--lightmap] [--scenes a,b,...]\n");
       return 2;
     }
   }
@@ -753,6 +835,13 @@ int main(int argc, char** argv) {
   if (doCoherence) {
     for (const std::string& s : scenes)
       for (int samples : quick ? std::vector<int>{64} : std::vector<int>{64, 256, 1024}) coherenceBound(s, samples);
+    return 0;
+  }
+  if (lightmapOnly) {
+    for (const std::string& s : scenesGiven ? scenes : std::vector<std::string>{"lightmap_courtyard"}) {
+      std::printf("%s\n", s.c_str());
+      timeLightmaps(s, quick);
+    }
     return 0;
   }
   if (fitOnly) {

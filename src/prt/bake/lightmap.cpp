@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <set>
 
+#include "prt/math/sampling.h"
 #include "prt/math/sh.h"
 
 namespace prt {
@@ -107,6 +108,39 @@ TexelCoverage coverTexels(const Primitive& prim, int uvSet, int width, int heigh
   }
   for (const TexelPoint& tp : c.texels) c.covered += tp.triangle >= 0 ? 1 : 0;
   return c;
+}
+
+std::vector<SurfaceSample> texelStratifiedPoints(const Scene& scene, size_t instance, int uvSet, int width, int height, int perTexel,
+                                                 uint64_t seed) {
+  const Instance& inst = scene.instances[instance];
+  const Primitive& prim = scene.primitives[size_t(inst.primitive)];
+  std::vector<SurfaceSample> out;
+  if (prim.texcoords[uvSet].size() != prim.positions.size()) return out;
+  const int g = int(std::ceil(std::sqrt(double(perTexel))));
+  for (size_t t = 0; 3 * t + 2 < prim.triangles.size(); ++t) {
+    P2 tri[3];
+    uvTriangle(prim, uvSet, t, width, height, tri);
+    const double area2 = cross(tri[0], tri[1], tri[2]);
+    if (!(std::abs(area2) > 1e-12)) continue;
+    Vec3d p[3];
+    for (int k = 0; k < 3; ++k) p[k] = inst.world.transformPoint(Vec3d(prim.positions[prim.triangles[3 * t + size_t(k)]]));
+    // A cell's share of the surface: its texel-space area 1/perTexel, times world area per texel-space area.
+    const double weight = 0.5 * glm::length(glm::cross(p[1] - p[0], p[2] - p[0])) / (0.5 * std::abs(area2)) / perTexel;
+    const int x0 = std::max(0, int(std::floor(std::min({tri[0].x, tri[1].x, tri[2].x})))),
+              x1 = std::min(width - 1, int(std::floor(std::max({tri[0].x, tri[1].x, tri[2].x}))));
+    const int y0 = std::max(0, int(std::floor(std::min({tri[0].y, tri[1].y, tri[2].y})))),
+              y1 = std::min(height - 1, int(std::floor(std::max({tri[0].y, tri[1].y, tri[2].y}))));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x)
+        for (int k = 0; k < perTexel; ++k) {
+          const uint64_t h = hashCombine(hashCombine(seed, uint64_t(y) * uint64_t(width) + uint64_t(x)), uint64_t(k));
+          const P2 q{x + ((k % g) + hashToUnit(h)) / g, y + ((k / g) + hashToUnit(hashCombine(h, 1))) / g};
+          const double w1 = cross(tri[0], q, tri[2]) / area2, w2 = cross(tri[0], tri[1], q) / area2, w0 = 1.0 - w1 - w2;
+          if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+          out.push_back({uint32_t(t), {w0, w1, w2}, weight});
+        }
+  }
+  return out;
 }
 
 double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB) {

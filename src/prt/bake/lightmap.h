@@ -28,8 +28,8 @@
 //     integral_S |f - sum_t x_t phi_t|^2 dA + lambda sum_(t,t') (x_t - x_t')^2 + mu sum_seams |f_A - f_B|^2
 //  <=> (M + lambda R + mu G) x = r,   M_tt' = integral_S phi_t phi_t' dA,   r_t = integral_S phi_t f dA,
 // f the standard coefficients (the engine's, b), per coefficient and channel, as for vertices (vertex_fit.h).
-// M and r are Monte Carlo sums over surfaceSamples x (covered texels) points spread by area (the vertex fit's
-// surfacePoints), each traced like a point fit's point; buried points are left out of both sums. R is the
+// M and r are Monte Carlo sums over surfaceSamples points in each texel, stratified (texelStratifiedPoints),
+// each traced like a point fit's point; buried points are left out of both sums. R is the
 // Laplacian of the texel grid's 4-neighbour pairs that share some point's 2 x 2 footprint (so distinct charts
 // are never coupled); lambda = smoothness x the mean diagonal of M. Seams (Iwanicki, "Lighting Technology of
 // The Last of Us", 2013; ands/seamoptimizer): a mesh edge that two triangles share in space (same positions,
@@ -56,7 +56,7 @@
 
 namespace prt {
 
-constexpr double kSeamWeight = 1.0;  // mu of the seam constraints, relative to the mean diagonal of M
+constexpr double kSeamWeight = 10.0;  // mu of the seam constraints, relative to the mean diagonal of M
 
 // A covered texel's bake point: the triangle claiming it (-1: none), barycentrics of the point in it, and the
 // fraction of the texel the triangle covers.
@@ -101,15 +101,28 @@ struct SeamSample {
 // ends, but not in UV space; 5 samples per texel of the longer side.
 std::vector<SeamSample> seamSamples(const Primitive& prim, int uvSet, int width, int height);
 
+// The points of a least-squares fit, stratified by texel: each texel's square is cut into a g x g grid (g =
+// ceil(sqrt(perTexel))), the first perTexel cells get one point each, jittered (hashed from seed, texel and
+// cell), and a point counts where it falls inside a triangle (triangles do not overlap: in at most one). Its
+// Monte Carlo weight is its share of the surface: the cell's UV area times the triangle's world-space area over
+// its UV area. Every texel so gets its own points (random points spread by area would leave some texels with
+// one and others with seven), in triangle order.
+struct SurfaceSample {
+  uint32_t triangle;
+  std::array<double, 3> w;
+  double weight;
+};
+std::vector<SurfaceSample> texelStratifiedPoints(const Scene& scene, size_t instance, int uvSet, int width, int height, int perTexel,
+                                                 uint64_t seed);
+
 // The points of a least-squares fit: their footprints, whether they count (not buried), their values
-// ([point][coefficient], b in the bake's frame) and normals ([point][3]), and each point's Monte Carlo weight
-// (area / count).
+// ([point][coefficient], b in the bake's frame), normals ([point][3]) and Monte Carlo weights.
 struct TexelSamples {
   std::vector<BilinearStencil> stencil;
   std::vector<uint8_t> kept;
   std::vector<float> values;
   std::vector<double> normal;
-  double weight = 0.0;
+  std::vector<double> weight;
 };
 // The least-squares solve (see above) of the texels the samples' and seams' footprints read, into *map's
 // coefficients (b; map->coefficientCount per texel, one channel), normals and state (Baked); covered texels

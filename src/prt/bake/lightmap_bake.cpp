@@ -129,26 +129,24 @@ std::vector<SeamSample> seamSamples(const Primitive& prim, int uvSet, int width,
 
 namespace {
 
-TexelSamples traceFitPoints(const LightmapContext& c, const TexelCoverage& cov, const Lightmap& lm) {
+// The fit's points (texelStratifiedPoints), traced. *rays: their rays.
+TexelSamples traceFitPoints(const LightmapContext& c, const Lightmap& lm, uint64_t* rays) {
   const Primitive& prim = c.scene.primitives[size_t(c.scene.instances[lm.instance].primitive)];
-  const size_t np = size_t(c.s.surfaceSamples) * cov.covered, nc = size_t(lm.coefficientCount);
-  const auto points = surfacePoints(c.scene, lm.instance, np, c.s.seed ^ 0x11a7u);
+  const auto points = texelStratifiedPoints(c.scene, lm.instance, lm.uvSet, lm.width, lm.height, c.s.surfaceSamples, c.s.seed ^ 0x11a7u);
+  const size_t np = points.size(), nc = size_t(lm.coefficientCount);
+  *rays = uint64_t(np) * uint64_t(c.hs.count);
   const PointTracer pt(c.scene, c.s, c.tracer, c.hs, lm.instance, c.mirrored);
   TexelSamples f;
   f.stencil.resize(np);
   f.kept.assign(np, 0);
   f.values.assign(np * nc, 0.0f);
   f.normal.assign(np * 3, 0.0);
-  f.weight = instanceArea(c.scene, lm.instance) / double(std::max<size_t>(np, 1));
+  f.weight.resize(np);
   tbb::parallel_for(size_t(0), np, [&](size_t j) {
-    const uint32_t tri = points[j].first;
-    const std::array<double, 2> uv = uvAt(prim, lm.uvSet, tri, points[j].second);
+    const std::array<double, 2> uv = uvAt(prim, lm.uvSet, points[j].triangle, points[j].w);
     f.stencil[j] = bilinearStencil(uv[0], uv[1], lm.width, lm.height);
-    const Vec2f &a = prim.texcoords[lm.uvSet][prim.triangles[3 * tri]], &b = prim.texcoords[lm.uvSet][prim.triangles[3 * tri + 1]],
-                &d = prim.texcoords[lm.uvSet][prim.triangles[3 * tri + 2]];
-    const double uvArea = std::abs(double(b[0] - a[0]) * (d[1] - a[1]) - double(b[1] - a[1]) * (d[0] - a[0]));
-    if (uvArea > 1e-20)  // points of triangles without texels fit nothing
-      f.kept[j] = pt.trace(tri, points[j].second, kSurfaceIds + j, &f.values[j * nc], &f.normal[3 * j]) ? 1 : 0;
+    f.weight[j] = points[j].weight;
+    f.kept[j] = pt.trace(points[j].triangle, points[j].w, kSurfaceIds + j, &f.values[j * nc], &f.normal[3 * j]) ? 1 : 0;
     if (c.progress) c.progress->raysDone += uint64_t(c.hs.count);
   });
   return f;
@@ -184,9 +182,10 @@ void fitTexels(const TexelSamples& f, const std::vector<SeamSample>& seams, doub
     const BilinearStencil& st = f.stencil[j];
     for (int a = 0; a < 4; ++a) {
       const uint32_t ua = uint32_t(unknown[st.texel[a]]);
-      for (int b = 0; b < 4; ++b) m.push_back({ua, uint32_t(unknown[st.texel[b]]), f.weight * st.weight[a] * st.weight[b]});
-      diag[ua] += f.weight * st.weight[a] * st.weight[a];
-      for (size_t i = 0; i < nc; ++i) r[ua * nc + i] += f.weight * st.weight[a] * f.values[j * nc + i];
+      const double w = f.weight[j];
+      for (int b = 0; b < 4; ++b) m.push_back({ua, uint32_t(unknown[st.texel[b]]), w * st.weight[a] * st.weight[b]});
+      diag[ua] += w * st.weight[a] * st.weight[a];
+      for (size_t i = 0; i < nc; ++i) r[ua * nc + i] += w * st.weight[a] * f.values[j * nc + i];
       for (int k = 0; k < 3; ++k) normal[3 * ua + size_t(k)] += st.weight[a] * f.normal[3 * j + size_t(k)];
     }
     for (const auto& e : {std::pair<int, int>{0, 1}, {2, 3}, {0, 2}, {1, 3}}) {
@@ -239,9 +238,10 @@ void fitTexels(const TexelSamples& f, const std::vector<SeamSample>& seams, doub
 
 namespace {
 // Least-squares fit of one instance's lightmap (lightmap.h): its points traced, its seams, one solve.
-void leastSquaresLightmap(const LightmapContext& c, const TexelCoverage& cov, Lightmap* lm, std::vector<uint8_t>* mustFill) {
+void leastSquaresLightmap(const LightmapContext& c, const TexelCoverage& cov, Lightmap* lm, std::vector<uint8_t>* mustFill,
+                          uint64_t* rays) {
   const Primitive& prim = c.scene.primitives[size_t(c.scene.instances[lm->instance].primitive)];
-  fitTexels(traceFitPoints(c, cov, *lm), seamSamples(prim, lm->uvSet, lm->width, lm->height), c.s.smoothness, cov, lm, mustFill);
+  fitTexels(traceFitPoints(c, *lm, rays), seamSamples(prim, lm->uvSet, lm->width, lm->height), c.s.smoothness, cov, lm, mustFill);
 }
 }  // namespace
 
@@ -266,10 +266,11 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
   for (size_t i = mine.first; i < mine.first + mine.count; ++i)
     coverage[i] = coverTexels(scene.primitives[size_t(scene.instances[i].primitive)], settings.lightmap.uvSet, settings.lightmap.width,
                               settings.lightmap.height);
+  // For the progress display (least squares: an upper bound, its points in partly covered texels may fall outside).
   const uint64_t perTexel =
       uint64_t(settings.samples) * (settings.lightmap.fit == Fit::LeastSquares ? uint64_t(settings.surfaceSamples) : 1);
-  for (const TexelCoverage& cov : coverage) *rays += perTexel * cov.covered;
-  if (progress) progress->raysTotal += *rays;
+  if (progress)
+    for (const TexelCoverage& cov : coverage) progress->raysTotal += perTexel * cov.covered;
   auto work = [&] {
     for (size_t i = mine.first; i < mine.first + mine.count; ++i) {
       Lightmap lm = emptyLightmap(i, settings);
@@ -278,10 +279,12 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
       std::vector<uint8_t> mustFill(lm.state.size(), 0);
       lm.coveredTexels = coverage[i].covered;
       if (frameTransforms(inst.world).invertible && prim.normals.size() == prim.positions.size()) {
+        uint64_t traced = uint64_t(settings.samples) * coverage[i].covered;
         if (settings.lightmap.fit == Fit::LeastSquares)
-          leastSquaresLightmap(c, coverage[i], &lm, &mustFill);
+          leastSquaresLightmap(c, coverage[i], &lm, &mustFill, &traced);
         else
           pointLightmap(c, coverage[i], &lm, &mustFill);
+        *rays += traced;
       }
       for (uint8_t b : mustFill) lm.buriedTexels += b;
       storeProjection(settings, &lm);
