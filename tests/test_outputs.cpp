@@ -351,6 +351,10 @@ TEST(Goldens, FreshBakesMatchTheGoldens) {
     o.settings.regularization = golden.regularization;
     o.settings.bounces = golden.bounces;
     o.settings.albedo = golden.albedo;
+    o.settings.fit = golden.fit;
+    o.settings.surfaceSamples = golden.surfaceSamples;
+    o.settings.smoothness = golden.smoothness;
+    o.settings.lightmap = golden.lightmap;
     const auto r = prt::runBakePipeline(o);
     ASSERT_TRUE(r.ok) << r.error;
     // The project's own samples are clean: nothing to warn about (the sphere had two unused pole vertices).
@@ -575,7 +579,7 @@ TEST(Outputs, ManifestFieldsOfTheWrongTypeOrValueAreRefused) {
       {[](json& j) { j["seed"] = -1; }, "seed -1 is not an integer in [0, 18446744073709551615]"},
       {[](json& j) { j["instances"][0]["firstVertex"] = 0.5; }, "instances[0].firstVertex 0.5 is not an integer"},
       {[](json& j) { j["stats"]["vertices"] = 995.5; }, "stats.vertices 995.5 is not an integer"},
-      {[](json& j) { j["stats"]["rays"] = 5; }, "stats.rays 5 is not stats.vertices x samples (995 x 4)"},
+      {[](json& j) { j["stats"]["rays"] = 5; }, "stats.rays 5 is not stats.texelRays + stats.vertices x samples (995 x 4)"},
       {[](json& j) { j["buffer"]["byteLength"] = 35820.9; }, "buffer.byteLength 35820.9 is not an integer"},
       {[](json& j) { j["instances"] = json::object(); }, "instances is not an array"},
       {[](json& j) { j["warnings"] = "none"; }, "warnings is not an array of strings"},

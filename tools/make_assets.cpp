@@ -119,6 +119,7 @@ prt::GltfDocument lightmapCourtyard() {
   auto add = [&](const char* name, prt::GltfPrimitiveData g, int charts, int n, std::optional<std::array<double, 3>> at = {},
                  std::optional<std::array<double, 4>> turn = {}) {
     prt::gridChartUvs(g, charts, n, n, 128, 2.0);
+    g.texcoords = g.texcoords1;  // glTF wants TEXCOORD_0 where there is a TEXCOORD_1
     d.meshes.push_back({g});
     d.nodes.push_back({name, int(d.meshes.size() - 1), {}, {}, at, {}, turn});
   };

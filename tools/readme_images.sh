@@ -51,6 +51,16 @@ CAM="--look-at 0 1 4.2 0 1 0 --fov 45"
 "$B" render "$T/cb3.json" --scene "$C" --light "$T/light.json" $R $CAM -o "$T/cb3.png"
 oiiotool "$T/cb0.png" "$T/cb3.png" --mosaic 2x1 -o "$DOCS/bounces.png"
 
+# Lightmaps: lightmap_courtyard (5 low-polygon meshes, 90 vertices) through its vertex values and its 128 x 128
+# lightmaps, shaded and ao.
+L="$ROOT/assets/lightmap_courtyard.glb"
+"$B" bake "$L" -o "$T/lm.json" --lightmap 128 -q
+for show in shaded ao; do
+  "$B" render "$T/lm.json" --scene "$L" --light "$T/light.json" --albedo 0.8 --show $show $R --vertex-values -o "$T/lm-v-$show.png"
+  "$B" render "$T/lm.json" --scene "$L" --light "$T/light.json" --albedo 0.8 --show $show $R -o "$T/lm-t-$show.png"
+done
+oiiotool "$T/lm-v-shaded.png" "$T/lm-t-shaded.png" "$T/lm-v-ao.png" "$T/lm-t-ao.png" --mosaic 4x1 -o "$DOCS/lightmap.png"
+
 # The viewer (headless Chromium) beside prtbake render, the same bake and camera.
 bash "$ROOT/tools/viewer/install.sh"
 "$B" bake "$C" -o "$T/cbv.json" --bounces 3 --gltf "$T/cbv.glb" -q

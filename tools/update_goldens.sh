@@ -28,6 +28,9 @@ golden() {
     echo "== $name: new golden"
   fi
   mv "$TMP/$name.bin" "$GOLDENS/$name.bin"
+  for exr in "$TMP/$name".lightmap*.exr; do
+    [ -e "$exr" ] && mv "$exr" "$GOLDENS/"
+  done
   mv "$TMP/$name.json" "$GOLDENS/$name.json"
 }
 
@@ -43,4 +46,6 @@ golden box_room.standard-world-random "$ROOT/assets/box_room.glb" --bands 4 --sa
 golden instanced.coherent-regularised "$ROOT/assets/instanced.gltf" --bands 5 --samples 32 --coherent --regularization 0.01 --seed 11
 # Interreflection: RGB transfer (the coloured walls), 2 bounces.
 golden cornell_box.bounces "$ROOT/assets/cornell_box.glb" --bands 2 --samples 64 --bounces 2 --seed 3
+# Lightmaps: 16 x 16 per instance, the least-squares fit (its seams and gutters), beside the vertex values.
+golden lightmap_courtyard.lightmap "$ROOT/assets/lightmap_courtyard.glb" --samples 16 --lightmap 16 --lightmap-fit least-squares
 du -ch "$GOLDENS"/* | tail -n 1
