@@ -402,6 +402,14 @@ TEST(Lightmap, BadSizesAreRefused) {
   const RunResult r = run(kExe + " bake " + in + " -o " + quote(dir.file("o.json")) + " --lightmap-fit least-squares --samples 4");
   EXPECT_EQ(r.status, 2) << r.output;  // --lightmap-fit without --lightmap
   EXPECT_TRUE(fileNames(dir.path.string()).empty());
+  // Lightmaps are held in memory until the write: 64 instances of 8192 x 8192 (about 450 GiB) are refused
+  // before anything is traced, with the estimate.
+  prt::Scene scene;
+  for (int i = 0; i < 64; ++i) addInstance(scene, lightmappedFloor(1), prt::Mat4::translation(10.0 * i, 0, 0));
+  prt::BakeResult out;
+  std::string err;
+  EXPECT_FALSE(prt::bake(scene, lightmapSettings(8192, prt::Fit::Point, 4), &out, &err));
+  EXPECT_NE(err.find("64 lightmaps of 8192x8192 need about"), std::string::npos) << err;
 }
 
 // End to end through the files: bake with lightmaps, read back bit for bit (EXR channels by name), info,

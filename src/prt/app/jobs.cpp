@@ -141,6 +141,7 @@ bool shadingError(const Scene& scene, const BakeFiles& files, const ErrorJob& jo
   }
   BakeSettings s = bakeSettingsOf(files);
   s.threads = job.threads;
+  s.lightmap = LightmapSettings();  // the shading error is measured at the vertices
   BakeSettings rs = s;
   rs.projection = Projection::Standard;
   rs.regularization = 0.0;
@@ -205,6 +206,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &files, &scene, error)) return false;
   BakeSettings s = bakeSettingsOf(files);
   s.threads = job.threads;
+  s.lightmap = LightmapSettings();  // measured at the vertices; a bake's lightmaps are not re-traced
   // The hemisphere projections approximate the shadowed transfer T; a bake with bounces is measured on its
   // direct part (the re-trace without bounces), and its stored sum is not compared with it.
   const bool bounced = s.bounces > 0;

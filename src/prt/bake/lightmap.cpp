@@ -1,6 +1,8 @@
 // lightmap.cpp - see lightmap.h: the UV-space side of lightmaps (coverage, checks, filtering, gutters).
 #include "prt/bake/lightmap.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -261,42 +263,61 @@ std::array<double, 2> uvAt(const Primitive& prim, int uvSet, uint32_t tri, const
 void fillGutters(Lightmap* map, const std::vector<uint8_t>& mustFill, int padding) {
   const int w = map->width, h = map->height;
   const size_t n = size_t(map->channels) * size_t(map->coefficientCount);
-  // One Jacobi pass over the Empty texels (only those of mustFill when onlyMust): the mean of the neighbours
-  // that were not Empty before the pass. Returns how many were filled.
-  const auto pass = [&](bool onlyMust) {
-    const std::vector<uint8_t> before = map->state;
-    size_t filled = 0;
-    std::vector<double> sum(n);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const size_t t = size_t(y) * size_t(w) + size_t(x);
-        if (before[t] != uint8_t(TexelState::Empty) || (onlyMust && !mustFill[t])) continue;
-        std::fill(sum.begin(), sum.end(), 0.0);
-        double nsum[3] = {0, 0, 0};
-        int count = 0;
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int xx = x + dx, yy = y + dy;
-            if ((dx == 0 && dy == 0) || xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-            const size_t q = size_t(yy) * size_t(w) + size_t(xx);
-            if (before[q] == uint8_t(TexelState::Empty)) continue;
-            for (size_t i = 0; i < n; ++i) sum[i] += map->coefficients[q * n + i];
-            for (int k = 0; k < 3; ++k) nsum[k] += map->normals[q * 3 + size_t(k)];
-            ++count;
-          }
-        if (count == 0) continue;
-        for (size_t i = 0; i < n; ++i) map->coefficients[t * n + i] = float(sum[i] / count);
-        normalizeInPlace(nsum);
-        for (int k = 0; k < 3; ++k) map->normals[t * 3 + size_t(k)] = float(nsum[k]);
-        map->state[t] = uint8_t(TexelState::Filled);
-        ++filled;
-      }
-    return filled;
+  const auto empty = [&](size_t t) { return map->state[t] == uint8_t(TexelState::Empty); };
+  // fn(q) for the 8 neighbours q of texel t.
+  const auto neighbours = [&](size_t t, const auto& fn) {
+    const int x = int(t % size_t(w)), y = int(t / size_t(w));
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if ((dx || dy) && x + dx >= 0 && y + dy >= 0 && x + dx < w && y + dy < h) fn(size_t(y + dy) * size_t(w) + size_t(x + dx));
   };
-  while (pass(true) > 0) {
-  }
-  for (int p = 0; p < padding; ++p)
-    if (pass(false) == 0) break;
+  // One Jacobi pass over the frontier (Empty texels next to non-empty ones): each gets the mean of its
+  // neighbours that were not Empty before the pass. Returns the next frontier (only mustFill texels if onlyMust).
+  const auto pass = [&](std::vector<uint32_t> frontier, bool onlyMust) {
+    std::vector<float> values(frontier.size() * (n + 3), 0.0f);
+    for (size_t f = 0; f < frontier.size(); ++f) {
+      std::vector<double> sum(n + 3, 0.0);
+      int count = 0;
+      neighbours(frontier[f], [&](size_t q) {
+        if (empty(q)) return;
+        for (size_t i = 0; i < n; ++i) sum[i] += map->coefficients[q * n + i];
+        for (int k = 0; k < 3; ++k) sum[n + size_t(k)] += map->normals[q * 3 + size_t(k)];
+        ++count;
+      });
+      double nrm[3] = {sum[n], sum[n + 1], sum[n + 2]};
+      normalizeInPlace(nrm);
+      for (size_t i = 0; i < n; ++i) values[f * (n + 3) + i] = float(sum[i] / count);
+      for (int k = 0; k < 3; ++k) values[f * (n + 3) + n + size_t(k)] = float(nrm[k]);
+    }
+    for (size_t f = 0; f < frontier.size(); ++f) {
+      const size_t t = frontier[f];
+      std::copy(&values[f * (n + 3)], &values[f * (n + 3)] + n, &map->coefficients[t * n]);
+      std::copy(&values[f * (n + 3)] + n, &values[f * (n + 3)] + n + 3, &map->normals[t * 3]);
+      map->state[t] = uint8_t(TexelState::Filled);
+    }
+    std::vector<uint32_t> next;
+    for (uint32_t t : frontier)
+      neighbours(t, [&](size_t q) {
+        if (empty(q) && (!onlyMust || mustFill[q])) next.push_back(uint32_t(q));
+      });
+    std::sort(next.begin(), next.end());
+    next.erase(std::unique(next.begin(), next.end()), next.end());
+    return next;
+  };
+  // The first frontier: the Empty texels (of mustFill) with a non-empty neighbour.
+  const auto start = [&](bool onlyMust) {
+    std::vector<uint32_t> frontier;
+    for (size_t t = 0; t < map->state.size(); ++t) {
+      if (!empty(t) || (onlyMust && !mustFill[t])) continue;
+      bool next = false;
+      neighbours(t, [&](size_t q) { next = next || !empty(q); });
+      if (next) frontier.push_back(uint32_t(t));
+    }
+    return frontier;
+  };
+  for (std::vector<uint32_t> f = start(true); !f.empty();) f = pass(std::move(f), true);
+  std::vector<uint32_t> f = start(false);
+  for (int p = 0; p < padding && !f.empty(); ++p) f = pass(std::move(f), false);
 }
 
 std::vector<std::string> lightmapChannelNames(int coefficients, int channels) {
@@ -326,6 +347,16 @@ std::string lightmapSettingsProblem(const BakeSettings& s) {
 
 std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& settings) {
   if (settings.lightmap.width == 0) return {};
+  // Every lightmap of the bake (of the shard) is held in memory until the atomic write, with its EXR encoding.
+  const uint64_t maps = shardRange(scene.instances.size(), settings.shard, settings.shards).count;
+  const uint64_t texels = uint64_t(settings.lightmap.width) * uint64_t(settings.lightmap.height);
+  const double need = double(maps) * double(texels) * (2.0 * 4.0 * double(shCount(settings.bands) + 4) + 1.0);
+  const double ram = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE));
+  if (ram > 0 && need > 0.75 * ram)
+    return "--lightmap: " + std::to_string(maps) + " lightmaps of " + std::to_string(settings.lightmap.width) + "x" +
+           std::to_string(settings.lightmap.height) + " need about " + fmt("%.1f", need / 1073741824.0) +
+           " GiB of memory (their texels and files), more than 3/4 of this machine's " + fmt("%.1f", ram / 1073741824.0) +
+           " GiB: use a smaller size, or --shard to bake them on several machines";
   std::set<int> checked;
   for (const Instance& inst : scene.instances) {
     if (!checked.insert(inst.primitive).second) continue;
