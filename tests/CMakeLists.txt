@@ -87,3 +87,9 @@ set_tests_properties(viewer_install PROPERTIES FIXTURES_SETUP viewer TIMEOUT 300
 add_test(NAME viewer_matches_render COMMAND bash "${PROJECT_SOURCE_DIR}/tools/viewer/test_viewer.sh" "$<TARGET_FILE:prtbake>"
                                             "${PROJECT_SOURCE_DIR}/assets")
 set_tests_properties(viewer_matches_render PROPERTIES FIXTURES_REQUIRED viewer TIMEOUT 300 LABELS node)
+# The lightmap-UV helper (tools/lightmap_uvs/: xatlas from PyPI in a virtual environment of the build tree) on
+# models of ../shared: unwrapped, validated, baked with lightmaps.
+add_test(NAME lightmap_uvs COMMAND bash "${PROJECT_SOURCE_DIR}/tools/lightmap_uvs/test_lightmap_uvs.sh" "$<TARGET_FILE:prtbake>"
+                                   "${PRTBAKE_VALIDATOR_DIR}" "${PROJECT_SOURCE_DIR}/../shared/gltf-samples")
+set_tests_properties(lightmap_uvs PROPERTIES FIXTURES_REQUIRED gltf_validator TIMEOUT 600 LABELS shared
+                     ENVIRONMENT "PRTBAKE_LIGHTMAP_UVS_VENV=${PROJECT_BINARY_DIR}/lightmap-uvs-venv")

@@ -384,6 +384,10 @@ TEST(Lightmap, UvOverlapIsMeasured) {
   EXPECT_EQ(b, 1);
   const std::string msg = prt::uvProblem(p, 1, 100, 100, "mesh 7 primitive 0");
   EXPECT_NE(msg.find("200 texels at 100x100, 12.5% of the UV area; e.g. triangles 0 and 1"), std::string::npos) << msg;
+  // At 3 x 3 texels the same overlap is 0.18 texels, within the tolerance for slivers: a warning, no error.
+  std::string warning;
+  EXPECT_EQ(prt::uvProblem(p, 1, 3, 3, "mesh 7 primitive 0", &warning), "");
+  EXPECT_NE(warning.find("overlap in TEXCOORD_1 by 0.18 texels at 3x3"), std::string::npos) << warning;
   // Triangles that only share an edge do not overlap.
   p.texcoords[1] = {{0.1f, 0.1f}, {0.5f, 0.1f}, {0.1f, 0.5f}, {0.5f, 0.5f}, {0.1f, 0.5f}, {0.5f, 0.1f}};
   EXPECT_EQ(prt::uvOverlapArea(p, 1, &a, &b), 0.0);

@@ -13,7 +13,7 @@ PACKAGES=(
   libdraco-dev libmeshoptimizer-dev libeigen3-dev
   clang libclang-rt-14-dev
   strace universal-ctags clang-format-14
-  chromium fonts-dejavu-core
+  chromium fonts-dejavu-core python3-venv
 )
 
 install_packages() {

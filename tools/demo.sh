@@ -24,5 +24,9 @@ echo "== interreflection: assets/cornell_box.glb with 3 bounces (RGB transfer: c
 "$ROOT/build/prtbake" bake "$ROOT/assets/cornell_box.glb" -o "$OUT/cornell_box.json" --bounces 3 --gltf "$OUT/cornell_box.glb"
 "$ROOT/build/prtbake" render "$OUT/cornell_box.json" --scene "$ROOT/assets/cornell_box.glb" --light "$OUT/sky_light.json" \
   --look-at 0 1 4.2 0 1 0 --fov 45 -o "$OUT/cornell_box.png"
-echo "== preview: $OUT/sphere_on_plane.png, ambient occlusion: $OUT/sphere_on_plane_ao.png, bounces: $OUT/cornell_box.png"
+echo "== lightmaps: assets/lightmap_courtyard.glb (90 vertices) with 128 x 128 lightmaps of transfer, rendered through them"
+"$ROOT/build/prtbake" bake "$ROOT/assets/lightmap_courtyard.glb" -o "$OUT/lightmap_courtyard.json" --lightmap 128
+"$ROOT/build/prtbake" render "$OUT/lightmap_courtyard.json" --scene "$ROOT/assets/lightmap_courtyard.glb" --light "$OUT/sky_light.json" \
+  --albedo 0.8 -o "$OUT/lightmap_courtyard.png"
+echo "== preview: $OUT/sphere_on_plane.png, ambient occlusion: $OUT/sphere_on_plane_ao.png, bounces: $OUT/cornell_box.png, lightmaps: $OUT/lightmap_courtyard.png"
 echo "== the baked glTF in the three.js viewer: tools/view.sh $OUT/cornell_box.glb $OUT/sky_light.json (prints the URL to open)"

@@ -1,5 +1,6 @@
 // pipeline.cpp - see pipeline.h.
 #include "prt/app/pipeline.h"
+#include "prt/bake/lightmap.h"
 
 #include <filesystem>
 
@@ -62,6 +63,13 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   if (!loadGltf(options.input, lo, &scene, &r.error)) return r;
   if (options.settings.bounces > 0)  // surfaces that reflect nothing (in the scene's warnings, which shards record)
     for (const std::string& w : albedoWarnings(scene, options.settings.albedo)) scene.warnings.push_back(w);
+  if (options.settings.lightmap.width > 0) {  // UV problems before the bake; small overlaps are warnings
+    const std::string bad = lightmapSceneProblem(scene, options.settings, &scene.warnings);
+    if (!bad.empty()) {
+      r.error = options.input + ": " + bad;
+      return r;
+    }
+  }
   r.warnings = scene.warnings;
   {
     // Now also against the files the input refers to (its buffers and images).

@@ -192,7 +192,7 @@ double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* tria
   return total;
 }
 
-std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, const std::string& who) {
+std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, const std::string& who, std::string* warning) {
   const std::string set = "TEXCOORD_" + std::to_string(uvSet);
   if (prim.texcoords[uvSet].size() != prim.positions.size())
     return who + ": has no " + set + " for the lightmap (lightmaps need a UV set without overlaps: " + set +
@@ -212,19 +212,24 @@ std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, c
   }
   int a = -1, b = -1;
   const double overlap = uvOverlapArea(prim, uvSet, &a, &b);
-  if (a >= 0) {
-    double uvArea = 0.0;
-    for (size_t t = 0; t < prim.triangles.size() / 3; ++t) {
-      P2 tri[3];
-      uvTriangle(prim, uvSet, t, 1.0, 1.0, tri);
-      uvArea += 0.5 * std::abs(cross(tri[0], tri[1], tri[2]));
-    }
-    return who + ": triangles overlap in " + set + " (" + fmt("%.4g", overlap * double(width) * double(height)) + " texels at " +
-           std::to_string(width) + "x" + std::to_string(height) + ", " + fmt("%.3g", 100.0 * overlap / std::max(uvArea, 1e-300)) +
-           "% of the UV area; e.g. triangles " + std::to_string(a) + " and " + std::to_string(b) +
-           "): they would share texels; a lightmap needs a unique UV set";
+  if (a < 0) return {};
+  double uvArea = 0.0;
+  for (size_t t = 0; t < prim.triangles.size() / 3; ++t) {
+    P2 tri[3];
+    uvTriangle(prim, uvSet, t, 1.0, 1.0, tri);
+    uvArea += 0.5 * std::abs(cross(tri[0], tri[1], tri[2]));
   }
-  return {};
+  const double texels = overlap * double(width) * double(height);
+  const std::string measured = fmt("%.4g", texels) + " texels at " + std::to_string(width) + "x" + std::to_string(height) + ", " +
+                               fmt("%.3g", 100.0 * overlap / std::max(uvArea, 1e-300)) + "% of the UV area; e.g. triangles " +
+                               std::to_string(a) + " and " + std::to_string(b);
+  if (texels <= kUvOverlapTolerance) {
+    if (warning)
+      *warning = who + ": triangles overlap in " + set + " by " + measured + ", within the tolerance of " + fmt("%g", kUvOverlapTolerance) +
+                 " texel: baked, the texels there shared";
+    return {};
+  }
+  return who + ": triangles overlap in " + set + " (" + measured + "): they would share texels; a lightmap needs a unique UV set";
 }
 
 BilinearStencil bilinearStencil(double u, double v, int width, int height) {
@@ -345,7 +350,7 @@ std::string lightmapSettingsProblem(const BakeSettings& s) {
   return {};
 }
 
-std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& settings) {
+std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& settings, std::vector<std::string>* warnings) {
   if (settings.lightmap.width == 0) return {};
   // Every lightmap of the bake (of the shard) is held in memory until the atomic write, with its EXR encoding.
   const uint64_t maps = shardRange(scene.instances.size(), settings.shard, settings.shards).count;
@@ -363,8 +368,10 @@ std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& setting
     const Primitive& prim = scene.primitives[size_t(inst.primitive)];
     const std::string who =
         "mesh " + std::to_string(prim.mesh) + " primitive " + std::to_string(prim.primitive) + " (node " + std::to_string(inst.node) + ")";
-    const std::string bad = uvProblem(prim, settings.lightmap.uvSet, settings.lightmap.width, settings.lightmap.height, who);
+    std::string warning;
+    const std::string bad = uvProblem(prim, settings.lightmap.uvSet, settings.lightmap.width, settings.lightmap.height, who, &warning);
     if (!bad.empty()) return bad;
+    if (warnings && !warning.empty()) warnings->push_back(warning);
   }
   return {};
 }

@@ -16,7 +16,8 @@
 // by a triangle in UV space (their intersection has positive area) belongs to the triangle that covers most
 // of it (ties: the lower triangle index), and is baked at the centroid of that intersection, a point inside
 // the triangle even when the texel's centre lies outside it. UV triangles that overlap would share texels,
-// so uvProblem refuses them, with the overlap measured; so are UVs outside [0, 1] and a missing UV set.
+// so uvProblem refuses them, with the overlap measured (slivers of at most kUvOverlapTolerance texels in all,
+// which unwrappers leave where charts touch, only get a warning); so are UVs outside [0, 1] and a missing UV set.
 //
 // Point fit: each covered texel is traced at its point (point_tracer.h: the vertex bake's sampler, frames,
 // origin offset; the projection applied as for vertices). A buried point (inside other geometry, e.g. under a
@@ -56,7 +57,9 @@
 
 namespace prt {
 
-constexpr double kSeamWeight = 10.0;  // mu of the seam constraints, relative to the mean diagonal of M
+constexpr double kSeamWeight = 10.0;
+// UV overlaps of at most this many texels in all (of the lightmap's size) are baked with a warning, larger ones refused.
+constexpr double kUvOverlapTolerance = 0.25;  // mu of the seam constraints, relative to the mean diagonal of M
 
 // A covered texel's bake point: the triangle claiming it (-1: none), barycentrics of the point in it, and the
 // fraction of the texel the triangle covers.
@@ -76,9 +79,9 @@ TexelCoverage coverTexels(const Primitive& prim, int uvSet, int width, int heigh
 
 // Empty, or why prim's UV set uvSet cannot hold a lightmap: no such set (read with LoadOptions::texcoords),
 // a coordinate outside [0, 1], or triangles that overlap in UV space (the overlap's area in texels of a
-// width x height map and as a share of the UV area, and one pair of overlapping triangles). who names the
-// primitive.
-std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, const std::string& who);
+// width x height map and as a share of the UV area, and one pair of overlapping triangles) by more than
+// kUvOverlapTolerance texels; a smaller overlap sets *warning (if not null). who names the primitive.
+std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, const std::string& who, std::string* warning = nullptr);
 // The total area (in UV units) in which triangles overlap, and one overlapping pair (-1 if none).
 double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB);
 
@@ -142,8 +145,8 @@ std::vector<std::string> lightmapChannelNames(int coefficients, int channels);
 // settings.lightmap.width == 0 always empty.
 std::string lightmapSettingsProblem(const BakeSettings& settings);
 // Empty, or the first instance whose UVs cannot hold a lightmap (uvProblem), naming its mesh, primitive
-// and node.
-std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& settings);
+// and node, or a bake whose lightmaps would not fit in memory; the overlaps within the tolerance into *warnings.
+std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& settings, std::vector<std::string>* warnings = nullptr);
 
 // Sharded (settings.shards > 1), shard i bakes the lightmaps of the instances shardRange(instances, i, n): whole
 // textures, each the same as in a bake without shards.
