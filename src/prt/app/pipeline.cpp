@@ -110,7 +110,7 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   }
   std::string gltf;
   if (!options.gltfOutput.empty()) {
-    BakedGltfInput in{options.input, scene, options.settings, r.bake, options.limits, options.gltfStored};
+    BakedGltfInput in{options.input, scene, options.settings, r.bake, options.limits, options.gltfStored, nullptr, {}, {}};
     in.lightmapUris = lightmapUrisFor(options.output, options.gltfOutput, r.bake.lightmaps.size());
     if (!writeBakedGltf(in, options.gltfOutput, &gltf, &r.error)) {
       r.bake = BakeResult();

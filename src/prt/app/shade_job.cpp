@@ -41,7 +41,7 @@ bool litGltf(const ShadeJob& job, const Scene& scene, const BakeFiles& bake, con
   result.shard = {0, bake.vertices};
   const BakeSettings settings = bakeSettingsOf(bake);
   const LoadLimits limits;
-  BakedGltfInput in{job.scene, scene, settings, result, limits};
+  BakedGltfInput in{job.scene, scene, settings, result, limits, false, nullptr, {}, {}};
   in.vertexColors = &colours;
   in.vertexColorsNote = "COLOR_0 = albedo / pi * E: linear exit radiance of each vertex under " + fileName(job.light) +
                         " (the irradiance E of " + fileName(job.bake) + ", the material's base colour as albedo); unlit";

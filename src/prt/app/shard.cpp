@@ -211,7 +211,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       *error = options.input + ": not the input of the shards: its geometry differs (shard.sceneDigest)";
       return MergeStatus::BadInput;
     }
-    BakedGltfInput in{options.input, scene, settings, result, options.limits, options.gltfStored};
+    BakedGltfInput in{options.input, scene, settings, result, options.limits, options.gltfStored, nullptr, {}, {}};
     in.lightmapUris = lightmapUrisFor(outputManifest, options.gltfOutput, result.lightmaps.size());
     if (!writeBakedGltf(in, options.gltfOutput, &gltf, error)) return MergeStatus::BadInput;
     extras.files.emplace_back(options.gltfOutput, gltf);
