@@ -1,6 +1,6 @@
 // Lightmaps (lightmap.h): texels against the wall's closed form, the least-squares fit exact in the bilinear
 // space and better than point sampling at equal rays, seams stitched, gutters complete, bad UVs refused,
-// files written, read back and used.
+// files written, read back and used, bounces gathered by the texels.
 #include "test_util.h"
 
 #include <nlohmann/json.hpp>
@@ -297,10 +297,11 @@ TEST(Lightmap, GuttersCoverEveryBilinearLookup) {
         }
       }
       std::printf("%s, padding %d: %zu empty texels read in %zu lookups\n", prt::toString(fit), padding, empty, lookups);
-      if (padding > 0)
+      if (padding > 0) {
         EXPECT_EQ(empty, 0u) << prt::toString(fit) << " padding " << padding;
-      else if (fit == prt::Fit::Point)
-        EXPECT_GT(empty, 0u);  // (the fit solves for every texel a kept point reads: fewer empty ones, not none)
+      } else {
+        EXPECT_GT(empty, 0u) << prt::toString(fit);  // what the gutters are for
+      }
     }
 }
 
@@ -506,4 +507,79 @@ TEST(Lightmap, ShardsMergeToTheWholeBakeAndTheBakedGltfRecordsThem) {
   EXPECT_EQ(lm["texCoord"], 1);
   EXPECT_EQ(lm["width"], 32);
   EXPECT_EQ(doc["asset"]["extras"]["prtbake"]["lightmaps"]["channels"].size(), 13u);
+}
+
+// Bounces through lightmaps: each texel's point gathers the vertex passes 0..N-1 over its own rays (one final
+// gather, point_tracer.h). The inside of a sphere with a 60-degree cap removed has the closed form t_0 = (sqrt(pi)/2)
+// (1 - F) sum_k (rho F)^k, F = 3/4, the same at every point: the mean of the texels matches it as the vertices' does
+// (tests/test_bounce.cpp), grey and coloured (3 channels), and the texels scatter little about it.
+TEST(Lightmap, BouncesInACavityMatchTheClosedForm) {
+  const double cap = kPi / 3.0, wall = (1.0 + std::cos(cap)) / 2.0;
+  const auto closedForm = [&](double rho, int bounces) {
+    double sum = 0.0, term = 1.0;
+    for (int k = 0; k <= bounces; ++k, term *= rho * wall) sum += term;
+    return std::sqrt(kPi) / 2 * (1.0 - wall) * sum;
+  };
+  for (const std::array<float, 3>& rgb : {std::array<float, 3>{0.8f, 0.8f, 0.8f}, std::array<float, 3>{0.9f, 0.5f, 0.2f}}) {
+    prt::Scene scene;
+    prt::GltfPrimitiveData d = prt::sphericalCavity({0, 0, 0}, 1.0, cap, 24, 48);  // TEXCOORD_0: (longitude, polar angle)
+    d.material = 0;
+    addInstance(scene, d);
+    prt::Material m;
+    m.baseColorFactor = {rgb[0], rgb[1], rgb[2], 1.0f};
+    m.metallicFactor = 0.0f;
+    scene.materials.push_back(m);
+    for (prt::Fit fit : {prt::Fit::Point, prt::Fit::LeastSquares}) {
+      prt::BakeSettings s = lightmapSettings(32, fit, fit == prt::Fit::Point ? 1024 : 256);
+      s.lightmap.uvSet = 0;
+      s.bounces = 3;
+      const prt::BakeResult r = bakeScene(scene, s);
+      ASSERT_EQ(r.lightmaps.size(), 1u);
+      const prt::Lightmap& map = r.lightmaps[0];
+      ASSERT_EQ(map.channels, rgb[0] == rgb[1] ? 1 : 3);
+      EXPECT_TRUE(r.gatherSource.empty());  // released
+      for (int c = 0; c < map.channels; ++c) {
+        double sum = 0, sq = 0;
+        size_t n = 0;
+        for (size_t t = 0; t < map.state.size(); ++t) {
+          if (map.state[t] != uint8_t(prt::TexelState::Baked)) continue;
+          const double t0 = map.coefficients[(t * size_t(map.channels) + size_t(c)) * 9];
+          sum += t0;
+          sq += t0 * t0;
+          ++n;
+        }
+        const double mean = sum / double(n), spread = std::sqrt(std::max(0.0, sq / double(n) - mean * mean));
+        const double want = closedForm(rgb[size_t(c)], 3);
+        std::printf("%s, %s, channel %d: mean t_0 of %zu texels %.5f, closed form %.5f (%.2f%%), spread %.4f\n", prt::toString(fit),
+                    map.channels == 1 ? "grey" : "colour", c, n, mean, want, 100.0 * (mean / want - 1.0), spread);
+        EXPECT_NEAR(mean, want, 0.01 * want);
+        EXPECT_LT(spread, 0.03 * want);
+      }
+    }
+  }
+}
+
+// The gathered bounces are turned into the bake's frame: in the mesh frame a rotated cavity's lightmap equals the
+// unrotated one's (the same rays, moved), every coefficient, not only t_0.
+TEST(Lightmap, BouncesOfARotatedInstanceInTheMeshFrame) {
+  prt::Material m;
+  m.baseColorFactor = {0.7f, 0.7f, 0.7f, 1.0f};
+  m.metallicFactor = 0.0f;
+  prt::BakeResult r[2];
+  for (int k = 0; k < 2; ++k) {
+    prt::Scene scene;
+    prt::GltfPrimitiveData d = prt::sphericalCavity({0, 0, 0}, 1.0, kPi / 3.0, 12, 24);
+    d.material = 0;
+    addInstance(scene, d, k ? prt::Mat4::translation(2, 1, -3) * prt::Mat4::rotation(0.3, 0.5, -0.2, 0.787) : prt::Mat4::identity());
+    scene.materials.push_back(m);
+    prt::BakeSettings s = lightmapSettings(16, prt::Fit::Point, 256);
+    s.lightmap.uvSet = 0;
+    s.bounces = 2;
+    r[k] = bakeScene(scene, s);
+  }
+  double worst = 0;
+  for (size_t i = 0; i < r[0].lightmaps[0].coefficients.size(); ++i)
+    worst = std::max(worst, double(std::abs(r[0].lightmaps[0].coefficients[i] - r[1].lightmaps[0].coefficients[i])));
+  std::printf("largest difference of a texel coefficient, rotated against unrotated: %.3g\n", worst);
+  EXPECT_LT(worst, 1e-3);
 }

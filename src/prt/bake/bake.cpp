@@ -747,6 +747,13 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
   std::vector<float> total(st.range.count * stride);
   for (size_t v = 0; v < st.range.count; ++v)
     for (int c = 0; c < channels; ++c) std::copy_n(&prev[(st.range.first + v) * nc], nc, &total[v * stride + size_t(c) * nc]);
+  // Lightmaps gather passes 0..N-1 of every vertex at once (BakeResult::gatherSource).
+  std::vector<float>& source = result->gatherSource;
+  if (st.settings.lightmap.width > 0) {
+    source.assign(st.vertices * stride, 0.0f);
+    for (size_t v = 0; v < st.vertices; ++v)
+      for (int c = 0; c < channels; ++c) std::copy_n(&prev[v * nc], nc, &source[v * stride + size_t(c) * nc]);
+  }
   int prevChannels = 1;
   for (int k = 1; k <= bounces; ++k) {
     if (progress) progress->pass = k;
@@ -755,6 +762,8 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
     bouncePass(st, range, occluded, prev, prevChannels, channels, next.data(), progress);
     for (size_t v = 0; v < st.range.count; ++v)
       for (size_t x = 0; x < stride; ++x) total[v * stride + x] += next[(st.range.first + v - range.first) * stride + x];
+    if (k < bounces && !source.empty())
+      for (size_t x = 0; x < source.size(); ++x) source[x] += next[x];
     if (k < bounces) prev.swap(next);
     prevChannels = channels;
   }
@@ -840,10 +849,11 @@ bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, 
     baker->run(result, progress, observer);
   }
   if (settings.lightmap.width > 0) {
-    if (!bakeLightmaps(scene, settings, &result->lightmaps, &result->texelRays, error, progress)) {
+    if (!bakeLightmaps(scene, settings, &result->lightmaps, &result->texelRays, error, progress, result->channels, &result->gatherSource)) {
       *result = BakeResult();
       return false;
     }
+    result->gatherSource = std::vector<float>();
     result->rays += result->texelRays;
   }
   result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

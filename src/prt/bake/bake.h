@@ -209,6 +209,9 @@ struct BakeResult {
   double gramCondition = 0.0;       // condition number of A_z at this band count
   std::vector<Lightmap> lightmaps;  // with LightmapSettings: one per baked instance, in instance order
   uint64_t texelRays = 0;           // the lightmaps' rays (also in rays)
+  // Bounces with lightmaps: t^0 + ... + t^(N-1) of every vertex of the scene, world frame, [vertex][channel]
+  // [coefficient] (point_tracer.h, BounceSource: the lightmaps' final gather); released once they are baked.
+  std::vector<float> gatherSource;
 };
 
 // The fixed direction set and its SH table (step 1 above), exposed for tests and tools.

@@ -345,8 +345,6 @@ std::string lightmapSettingsProblem(const BakeSettings& s) {
            " bands exceeds 2^31 values per lightmap";
   if (l.uvSet != 0 && l.uvSet != 1) return "--lightmap-uv: must be 0 or 1 (TEXCOORD_0 or TEXCOORD_1)";
   if (l.padding < 0 || l.padding > kMaxLightmapPadding) return "--lightmap-padding: must be 0.." + std::to_string(kMaxLightmapPadding);
-  if (s.bounces > 0)
-    return "--lightmap: lightmaps of interreflected transfer (--bounces) are not supported yet; bake the bounces per vertex";
   return {};
 }
 
@@ -355,7 +353,8 @@ std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& setting
   // Every lightmap of the bake (of the shard) is held in memory until the atomic write, with its EXR encoding.
   const uint64_t maps = shardRange(scene.instances.size(), settings.shard, settings.shards).count;
   const uint64_t texels = uint64_t(settings.lightmap.width) * uint64_t(settings.lightmap.height);
-  const double need = double(maps) * double(texels) * (2.0 * 4.0 * double(shCount(settings.bands) + 4) + 1.0);
+  const double channels = settings.bounces > 0 ? 3.0 : 1.0;  // at most
+  const double need = double(maps) * double(texels) * (2.0 * 4.0 * (channels * shCount(settings.bands) + 4) + 1.0);
   const double ram = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE));
   if (ram > 0 && need > 0.75 * ram)
     return "--lightmap: " + std::to_string(maps) + " lightmaps of " + std::to_string(settings.lightmap.width) + "x" +

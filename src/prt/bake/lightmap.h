@@ -42,6 +42,11 @@
 // optimal bake then stores, per texel, the c whose A_n c is the fitted b (engine_transfer.h). A signal that is
 // itself bilinear in the texture is reproduced exactly (up to the smoothness term).
 //
+// Bounces (bake.h, Interreflection): the vertex bake runs its passes as ever; each texel's point (or each point of
+// the least-squares fit) then gathers, over its own rays, rho(q) times the vertices' t^0 + ... + t^(N-1) at the
+// hits (point_tracer.h, BounceSource), which is exactly passes 1..N at that point: one final gather, with no
+// pass over the texels. Texels get the bake's channels (3 with coloured albedo).
+//
 // Gutters (fillGutters): texels no triangle covers are filled, up to `padding` texels around the charts, with
 // the mean of their baked or filled 8-neighbours, ring by ring; buried texels first, whatever the padding. So
 // every bilinear lookup at a point of the surface reads baked or filled texels (padding >= 1), and mipmap
@@ -154,7 +159,9 @@ std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& setting
 // bake's bands, samples, projection, frame, seed and origin offset. *rays: the rays traced. Returns false with
 // *error (the scene's UV problems, lightmapSceneProblem, included). progress (may be null) counts the rays
 // (samples x covered texels, x surfaceSamples for least squares), adding them to raysTotal.
+// With bounces, gatherSource is the vertex bake's BakeResult::gatherSource and channels its channel count: each
+// texel's point gathers them (point_tracer.h, BounceSource) and the lightmaps get those channels.
 bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector<Lightmap>* out, uint64_t* rays, std::string* error,
-                   BakeProgress* progress = nullptr);
+                   BakeProgress* progress = nullptr, int channels = 1, const std::vector<float>* gatherSource = nullptr);
 
 }  // namespace prt

@@ -30,18 +30,20 @@ struct LightmapContext {
   const HemisphereSamples& hs;
   const std::vector<uint8_t>& mirrored;
   BakeProgress* progress;
+  const BounceSource* bounce;  // with bounces: the final gather (point_tracer.h)
+  int channels;                // of the texels: 1, or 3 with coloured bounces
 };
 
-Lightmap emptyLightmap(size_t instance, const BakeSettings& s) {
+Lightmap emptyLightmap(size_t instance, const BakeSettings& s, int channels) {
   Lightmap lm;
   lm.instance = instance;
   lm.width = s.lightmap.width;
   lm.height = s.lightmap.height;
   lm.uvSet = s.lightmap.uvSet;
-  lm.channels = 1;
+  lm.channels = channels;
   lm.coefficientCount = shCount(s.bands);
   const size_t texels = size_t(lm.width) * size_t(lm.height);
-  lm.coefficients.assign(texels * size_t(lm.coefficientCount), 0.0f);
+  lm.coefficients.assign(texels * size_t(channels) * size_t(lm.coefficientCount), 0.0f);
   lm.normals.assign(texels * 3, 0.0f);
   lm.state.assign(texels, uint8_t(TexelState::Empty));
   return lm;
@@ -65,11 +67,12 @@ void storeProjection(const BakeSettings& s, Lightmap* lm) {
 
 // Point fit: every covered texel traced at its point; buried ones left Empty (filled from their neighbours).
 void pointLightmap(const LightmapContext& c, const TexelCoverage& cov, Lightmap* lm, std::vector<uint8_t>* buried) {
-  const PointTracer pt(c.scene, c.s, c.tracer, c.hs, lm->instance, c.mirrored);
+  PointTracer pt(c.scene, c.s, c.tracer, c.hs, lm->instance, c.mirrored);
+  pt.bounce = c.bounce;
   std::vector<uint32_t> texels;
   for (size_t t = 0; t < cov.texels.size(); ++t)
     if (cov.texels[t].triangle >= 0) texels.push_back(uint32_t(t));
-  const size_t nc = size_t(lm->coefficientCount);
+  const size_t nc = size_t(lm->channels) * size_t(lm->coefficientCount);  // values a texel
   tbb::parallel_for(size_t(0), texels.size(), [&](size_t j) {
     const size_t t = texels[j];
     const TexelPoint& tp = cov.texels[t];
@@ -133,9 +136,10 @@ namespace {
 TexelSamples traceFitPoints(const LightmapContext& c, const Lightmap& lm, uint64_t* rays) {
   const Primitive& prim = c.scene.primitives[size_t(c.scene.instances[lm.instance].primitive)];
   const auto points = texelStratifiedPoints(c.scene, lm.instance, lm.uvSet, lm.width, lm.height, c.s.surfaceSamples, c.s.seed ^ 0x11a7u);
-  const size_t np = points.size(), nc = size_t(lm.coefficientCount);
+  const size_t np = points.size(), nc = size_t(lm.channels) * size_t(lm.coefficientCount);  // values a point
   *rays = uint64_t(np) * uint64_t(c.hs.count);
-  const PointTracer pt(c.scene, c.s, c.tracer, c.hs, lm.instance, c.mirrored);
+  PointTracer pt(c.scene, c.s, c.tracer, c.hs, lm.instance, c.mirrored);
+  pt.bounce = c.bounce;
   TexelSamples f;
   f.stencil.resize(np);
   f.kept.assign(np, 0);
@@ -156,7 +160,7 @@ TexelSamples traceFitPoints(const LightmapContext& c, const Lightmap& lm, uint64
 
 void fitTexels(const TexelSamples& f, const std::vector<SeamSample>& seams, double smoothness, const TexelCoverage& cov, Lightmap* lm,
                std::vector<uint8_t>* mustFill) {
-  const size_t nc = size_t(lm->coefficientCount), texels = lm->state.size();
+  const size_t nc = size_t(lm->channels) * size_t(lm->coefficientCount), texels = lm->state.size();  // values a texel
   // The unknowns: every texel a kept point's or a seam's footprint reads, numbered in texel order.
   std::vector<int64_t> unknown(texels, -1);
   for (size_t j = 0; j < f.kept.size(); ++j)
@@ -246,7 +250,7 @@ void leastSquaresLightmap(const LightmapContext& c, const TexelCoverage& cov, Li
 }  // namespace
 
 bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector<Lightmap>* out, uint64_t* rays, std::string* error,
-                   BakeProgress* progress) {
+                   BakeProgress* progress, int channels, const std::vector<float>* gatherSource) {
   out->clear();
   *rays = 0;
   std::string bad = lightmapSettingsProblem(settings);
@@ -260,7 +264,19 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
   if (!tracer) return false;
   const HemisphereSamples hs(settings.bands, settings.samples, settings.seed, settings.sampler);  // the standard table
   const std::vector<uint8_t> mirrored = mirroredInstances(scene);
-  const LightmapContext c{scene, settings, *tracer, hs, mirrored, progress};
+  BounceSource bounce;
+  bounce.sum = gatherSource;
+  bounce.channels = channels;
+  for (size_t i = 0, first = 0; i < scene.instances.size(); ++i) {
+    bounce.firstVertex.push_back(first);
+    first += scene.primitives[size_t(scene.instances[i].primitive)].positions.size();
+  }
+  const bool bounced = settings.bounces > 0 && gatherSource && !gatherSource->empty();
+  if (settings.bounces > 0 && !bounced) {
+    *error = "lightmaps with bounces need the vertex passes (bake() gathers them)";
+    return false;
+  }
+  const LightmapContext c{scene, settings, *tracer, hs, mirrored, progress, bounced ? &bounce : nullptr, bounced ? channels : 1};
   const VertexRange mine = shardRange(scene.instances.size(), settings.shard, settings.shards);  // the shard's instances
   std::vector<TexelCoverage> coverage(scene.instances.size());
   for (size_t i = mine.first; i < mine.first + mine.count; ++i)
@@ -273,7 +289,7 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
     for (const TexelCoverage& cov : coverage) progress->raysTotal += perTexel * cov.covered;
   auto work = [&] {
     for (size_t i = mine.first; i < mine.first + mine.count; ++i) {
-      Lightmap lm = emptyLightmap(i, settings);
+      Lightmap lm = emptyLightmap(i, settings, c.channels);
       const Instance& inst = scene.instances[i];
       const Primitive& prim = scene.primitives[size_t(inst.primitive)];
       std::vector<uint8_t> mustFill(lm.state.size(), 0);

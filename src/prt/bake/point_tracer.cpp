@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "prt/bake/albedo.h"
 #include "prt/math/sampling.h"
 #include "prt/math/sh.h"
 
@@ -87,9 +88,45 @@ bool PointTracer::trace(uint32_t tri, const std::array<double, 3>& w, uint64_t j
   double o[kMaxCoefficients];
   shRotate(s.bands, s.frame == Frame::World ? fw : g, local, o);
   for (int i = 0; i < nc; ++i) out[i] = float(o[i]);
+  if (bounce) {
+    std::vector<double> acc(size_t(bounce->channels) * size_t(nc), 0.0);
+    gather(rays, hits, acc.data());
+    double q[3][3];  // world to the bake's frame: Q^T for the mesh frame (bake.h, Frames)
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < 3; ++c) q[a][c] = s.frame == Frame::World ? (a == c ? 1.0 : 0.0) : ft.rotation[c][a];
+    for (int ch = bounce->channels - 1; ch >= 0; --ch) {
+      double in[kMaxCoefficients], gb[kMaxCoefficients];
+      for (int i = 0; i < nc; ++i) in[i] = acc[size_t(ch) * size_t(nc) + size_t(i)] / double(n);
+      shRotate(s.bands, q, in, gb);
+      for (int i = 0; i < nc; ++i) out[size_t(ch) * size_t(nc) + size_t(i)] = float(o[i] + gb[i]);
+    }
+  }
   if (normal)
     for (int k = 0; k < 3; ++k) normal[k] = s.frame == Frame::World ? nrm[k] : nr[k];
   return true;
+}
+
+void PointTracer::gather(const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits, double* acc) const {
+  const int nc = shCount(s.bands), channels = bounce->channels;
+  for (size_t k = 0; k < hits.size(); ++k) {
+    const Tracer::Hit& h = hits[k];
+    if (h.instance < 0) continue;
+    const double dot = double(h.ng[0]) * rays[k].dirX + double(h.ng[1]) * rays[k].dirY + double(h.ng[2]) * rays[k].dirZ;
+    if (mirror[size_t(h.instance)] ? dot > 0 : dot < 0) {  // a front face (bake.cpp, frontHit)
+      const Primitive& prim = scene.primitives[size_t(scene.instances[size_t(h.instance)].primitive)];
+      float rho[3];
+      albedoAt(scene, s.albedo, prim, surfacePoint(prim, h.triangle, h.u, h.v), rho);
+      const uint32_t* tri = &prim.triangles[3 * size_t(h.triangle)];
+      const double bw[3] = {1.0 - double(h.u) - double(h.v), h.u, h.v};
+      const size_t first = bounce->firstVertex[size_t(h.instance)], stride = size_t(channels) * size_t(nc);
+      for (int ch = 0; ch < channels; ++ch)
+        for (int i = 0; i < nc; ++i) {
+          double at = 0.0;
+          for (int v = 0; v < 3; ++v) at += bw[v] * (*bounce->sum)[(first + tri[v]) * stride + size_t(ch) * size_t(nc) + size_t(i)];
+          acc[size_t(ch) * size_t(nc) + size_t(i)] += rho[channels == 3 ? ch : 0] * at;
+        }
+    }
+  }
 }
 
 // Per instance, whether its node mirrors (FrameTransforms::mirrored).

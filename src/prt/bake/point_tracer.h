@@ -19,6 +19,17 @@
 
 namespace prt {
 
+// Interreflection at surface points (bake.h, Interreflection): with the vertex bake's passes 0..N-1 summed,
+// T(q) = t^0(q) + ... + t^(N-1)(q) at every vertex of the scene (world frame, standard), the N bounces at a point
+// p are one final gather over its rays, sum_k t^k(p) = (1/n) sum_(rays hitting a front face at q) rho(q) T(q),
+// since each pass k gathers t^(k-1) over the same rays. Hits mix the hit triangle's three vertex values with the
+// hit's barycentrics; rho is the albedo at the hit (albedo.h).
+struct BounceSource {
+  const std::vector<float>* sum = nullptr;  // T, [vertex][channel][coefficient], the scene's vertices in instance order
+  int channels = 1;                         // of T (and of the result)
+  std::vector<size_t> firstVertex;          // per instance, its first vertex in sum
+};
+
 struct PointTracer {
   const Scene& scene;
   const BakeSettings& s;
@@ -29,12 +40,18 @@ struct PointTracer {
   std::vector<Vec3d> pw, nw;           // world positions and (unnormalised) normals of the instance's vertices
   const std::vector<uint8_t>& mirror;  // per instance of the scene: its node mirrors (the hit's Ng faces the back)
   double diag = 0.0;
+  const BounceSource* bounce = nullptr;  // set: trace adds the bounces (out gets bounce->channels x bands^2 values)
 
   PointTracer(const Scene& sc, const BakeSettings& settings, const Tracer& t, const HemisphereSamples& samples, size_t i,
               const std::vector<uint8_t>& mirrored);
   // Point `id` at barycentrics w of triangle tri: false if buried or without a usable normal, else out[0..bands^2)
-  // = b in the bake's frame, and normal (if not null) = the unit normal in the bake's frame.
+  // = b in the bake's frame (with `bounce`: per channel, b plus the bounces), and normal (if not null) = the unit
+  // normal in the bake's frame.
   bool trace(uint32_t tri, const std::array<double, 3>& w, uint64_t id, float* out, double* normal = nullptr) const;
+
+ private:
+  // The final gather of `bounce` over the traced rays and hits, in world coordinates: acc[channel][coefficient].
+  void gather(const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits, double* acc) const;
 };
 
 // Per instance, whether its node mirrors (FrameTransforms::mirrored): PointTracer's `mirrored`.
