@@ -389,6 +389,11 @@ TEST(Lightmap, UvOverlapIsMeasured) {
   std::string warning;
   EXPECT_EQ(prt::uvProblem(p, 1, 3, 3, "mesh 7 primitive 0", &warning), "");
   EXPECT_NE(warning.find("overlap in TEXCOORD_1 by 0.18 texels at 3x3"), std::string::npos) << warning;
+  // A triangle without area in UV space (all its UVs on a line) owns no texel: a warning says so.
+  p.texcoords[1] = {{0.1f, 0.1f}, {0.5f, 0.1f}, {0.1f, 0.5f}, {0.6f, 0.6f}, {0.7f, 0.7f}, {0.8f, 0.8f}};
+  warning.clear();
+  EXPECT_EQ(prt::uvProblem(p, 1, 16, 16, "mesh 7 primitive 0", &warning), "");
+  EXPECT_NE(warning.find("1 of its 2 triangles have no area in TEXCOORD_1"), std::string::npos) << warning;
   // Triangles that only share an edge do not overlap.
   p.texcoords[1] = {{0.1f, 0.1f}, {0.5f, 0.1f}, {0.1f, 0.5f}, {0.5f, 0.5f}, {0.1f, 0.5f}, {0.5f, 0.1f}};
   EXPECT_EQ(prt::uvOverlapArea(p, 1, &a, &b), 0.0);

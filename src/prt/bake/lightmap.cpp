@@ -199,7 +199,10 @@ std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, c
            " from an unwrapper such as xatlas or Blender's lightmap pack" + (uvSet == 1 ? "; --lightmap-uv 0 uses TEXCOORD_0" : "") + ")";
   size_t outside = 0;
   int first = -1;
+  std::vector<uint8_t> used(prim.positions.size(), 0);  // vertices on no triangle are never looked up
+  for (uint32_t v : prim.triangles) used[v] = 1;
   for (size_t v = 0; v < prim.texcoords[uvSet].size(); ++v) {
+    if (!used[v]) continue;
     const Vec2f& uv = prim.texcoords[uvSet][v];
     if (uv[0] >= -1e-6f && uv[0] <= 1.0f + 1e-6f && uv[1] >= -1e-6f && uv[1] <= 1.0f + 1e-6f) continue;
     if (first < 0) first = int(v);
@@ -210,6 +213,15 @@ std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, c
     return who + ": " + std::to_string(outside) + " " + set + " coordinate(s) lie outside [0, 1] (vertex " + std::to_string(first) + ": (" +
            fmt("%g", uv[0]) + ", " + fmt("%g", uv[1]) + ")); a lightmap needs every triangle inside the texture";
   }
+  size_t flat = 0;  // triangles without area in UV space: no texel is theirs
+  for (size_t t = 0; t < prim.triangles.size() / 3; ++t) {
+    P2 tri[3];
+    uvTriangle(prim, uvSet, t, width, height, tri);
+    flat += std::abs(cross(tri[0], tri[1], tri[2])) > 1e-12 ? 0 : 1;
+  }
+  if (flat > 0 && warning)
+    *warning = who + ": " + std::to_string(flat) + " of its " + std::to_string(prim.triangles.size() / 3) + " triangles have no area in " +
+               set + ": no texel is theirs, and a lookup there reads their neighbours'";
   int a = -1, b = -1;
   const double overlap = uvOverlapArea(prim, uvSet, &a, &b);
   if (a < 0) return {};
