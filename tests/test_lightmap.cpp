@@ -588,3 +588,29 @@ TEST(Lightmap, BouncesOfARotatedInstanceInTheMeshFrame) {
   std::printf("largest difference of a texel coefficient, rotated against unrotated: %.3g\n", worst);
   EXPECT_LT(worst, 1e-3);
 }
+
+// The fit's points are stratified in every texel, for any count: each texel of a fully covered map gets exactly
+// K points inside it, spread over the whole texel (their mean offset from the centres is near 0 in both axes).
+TEST(Lightmap, FitPointsAreStratifiedPerTexel) {
+  prt::Scene scene;
+  prt::GltfPrimitiveData q = prt::grid({0, 0, 0}, {1, 0, 0}, {0, 0, -1}, 1, 1);
+  q.texcoords1 = {{0, 0}, {1, 0}, {0, 1}, {1, 1}};
+  addInstance(scene, q);
+  for (int k : {1, 2, 3, 4, 5, 6}) {
+    const auto pts = prt::texelStratifiedPoints(scene, 0, 1, 32, 32, k, 7);
+    std::vector<int> count(1024, 0);
+    double dx = 0, dy = 0, weight = 0;
+    for (const auto& p : pts) {
+      const auto uv = prt::uvAt(scene.primitives[0], 1, p.triangle, p.w);
+      const int x = std::min(31, int(uv[0] * 32)), y = std::min(31, int(uv[1] * 32));
+      ++count[size_t(y * 32 + x)];
+      dx += uv[0] * 32 - (x + 0.5);
+      dy += uv[1] * 32 - (y + 0.5);
+      weight += p.weight;
+    }
+    for (int c : count) EXPECT_EQ(c, k) << k << " points a texel";
+    EXPECT_LT(std::abs(dx / double(pts.size())), 0.05) << k;  // (4 sigma of a uniform offset at 1024 points: 0.036)
+    EXPECT_LT(std::abs(dy / double(pts.size())), 0.05) << k;
+    EXPECT_NEAR(weight, 1.0, 1e-9) << k;  // the weights add up to the surface's area
+  }
+}

@@ -14,12 +14,15 @@ and images embedded); everything else in the file is kept. An existing TEXCOORD_
 Draco- or meshopt-compressed primitives are refused (decompress them first). Exit status 0, 1 on bad input.
 """
 import argparse
+import warnings
 import struct
 import sys
 
 import numpy as np
 import pygltflib
 import xatlas
+
+warnings.filterwarnings("ignore", category=UserWarning, module="pygltflib")  # its notes on converted buffers
 
 COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
@@ -52,6 +55,8 @@ def read_accessor(gltf, blob, index):
         iv = gltf.bufferViews[s.indices.bufferView]
         it = np.dtype(DTYPES[s.indices.componentType]).newbyteorder("<")
         idx = np.frombuffer(blob, dtype=it, count=s.count, offset=(iv.byteOffset or 0) + (s.indices.byteOffset or 0))
+        if s.count and int(idx.max()) >= acc.count:
+            raise InputError(f"accessors[{index}]: a sparse index is out of range")
         vv = gltf.bufferViews[s.values.bufferView]
         vals = np.frombuffer(blob, dtype=dtype, count=s.count * comps, offset=(vv.byteOffset or 0) + (s.values.byteOffset or 0))
         out[idx.astype(np.int64)] = vals.reshape(s.count, comps)
@@ -165,6 +170,8 @@ def main():
         if any(e in (gltf.extensionsRequired or []) for e in ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_mesh_quantization")):
             raise InputError("compressed or quantized geometry (extensionsRequired); decompress it first")
         embed_image_files(gltf, args.input)
+        if len(gltf.buffers) > 1:
+            raise InputError(f"{len(gltf.buffers)} buffers: only files with one buffer are supported (merge them first, e.g. gltfpack)")
         gltf.convert_buffers(pygltflib.BufferFormat.BINARYBLOB)
         blob = gltf.binary_blob() or b""
         writer = Writer(gltf, blob)
@@ -184,7 +191,7 @@ def main():
     except InputError as e:
         print(f"add_lightmap_uvs: {args.input}: {e}", file=sys.stderr)
         return 1
-    except (OSError, ValueError, KeyError, struct.error) as e:
+    except (OSError, ValueError, KeyError, IndexError, TypeError, struct.error) as e:
         print(f"add_lightmap_uvs: {args.input}: {e}", file=sys.stderr)
         return 1
     return 0

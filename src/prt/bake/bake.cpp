@@ -832,16 +832,13 @@ uint64_t Baker::traceOnly(bool plainOrder) const {
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress,
           const VisibilityObserver* observer) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (const std::string bad = lightmapSceneProblem(scene, settings); !bad.empty()) {  // before the vertices' bake
+  std::string bad = settingsProblem(settings);
+  if (bad.empty()) bad = lightmapSceneProblem(scene, settings);  // before the vertices' bake
+  if (!bad.empty()) {
     *error = bad;
     return false;
   }
   if (settings.fit == Fit::LeastSquares && !observer) {
-    const std::string bad = settingsProblem(settings);
-    if (!bad.empty()) {
-      *error = bad;
-      return false;
-    }
     if (!bakeLeastSquares(scene, settings, result, error, progress)) return false;
   } else {
     std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);

@@ -118,7 +118,9 @@ std::vector<SurfaceSample> texelStratifiedPoints(const Scene& scene, size_t inst
   const Primitive& prim = scene.primitives[size_t(inst.primitive)];
   std::vector<SurfaceSample> out;
   if (prim.texcoords[uvSet].size() != prim.positions.size()) return out;
-  const int g = int(std::ceil(std::sqrt(double(perTexel))));
+  int gy = int(std::floor(std::sqrt(double(perTexel))));  // a gx x gy grid of gx gy = perTexel cells
+  while (perTexel % gy) --gy;
+  const int gx = perTexel / gy;
   for (size_t t = 0; 3 * t + 2 < prim.triangles.size(); ++t) {
     P2 tri[3];
     uvTriangle(prim, uvSet, t, width, height, tri);
@@ -136,7 +138,7 @@ std::vector<SurfaceSample> texelStratifiedPoints(const Scene& scene, size_t inst
       for (int x = x0; x <= x1; ++x)
         for (int k = 0; k < perTexel; ++k) {
           const uint64_t h = hashCombine(hashCombine(seed, uint64_t(y) * uint64_t(width) + uint64_t(x)), uint64_t(k));
-          const P2 q{x + ((k % g) + hashToUnit(h)) / g, y + ((k / g) + hashToUnit(hashCombine(h, 1))) / g};
+          const P2 q{x + ((k % gx) + hashToUnit(h)) / gx, y + ((k / gx) + hashToUnit(hashCombine(h, 1))) / gy};
           const double w1 = cross(tri[0], q, tri[2]) / area2, w2 = cross(tri[0], tri[1], q) / area2, w0 = 1.0 - w1 - w2;
           if (w0 < 0 || w1 < 0 || w2 < 0) continue;
           out.push_back({uint32_t(t), {w0, w1, w2}, weight});
@@ -145,24 +147,37 @@ std::vector<SurfaceSample> texelStratifiedPoints(const Scene& scene, size_t inst
   return out;
 }
 
-double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB) {
+double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB, bool* partial) {
   *triangleA = *triangleB = -1;
+  if (partial) *partial = false;
   const size_t nt = prim.triangles.size() / 3;
   if (prim.texcoords[uvSet].size() != prim.positions.size() || nt < 2) return 0.0;
   // Triangles bucketed by the cells of a G x G grid their UV bounds touch; a pair is measured in the cell of
-  // the lower corner of their bounds' intersection only, so once.
-  const int g = std::min(1024, std::max(1, int(std::ceil(std::sqrt(double(nt))))));
-  std::vector<std::vector<uint32_t>> cells(size_t(g) * size_t(g));
+  // the lower corner of their bounds' intersection only, so once. G about sqrt(triangles), made coarser while
+  // the buckets would hold more than 4 entries a triangle (large triangles, or UVs tiled over the square).
   std::vector<std::array<double, 4>> box(nt);
   std::vector<double> area(nt, 0.0);
-  const auto cell = [g](double v) { return std::min(g - 1, std::max(0, int(std::floor(v * g)))); };
   for (size_t t = 0; t < nt; ++t) {
     P2 tri[3];
     uvTriangle(prim, uvSet, t, 1.0, 1.0, tri);
     area[t] = 0.5 * std::abs(cross(tri[0], tri[1], tri[2]));
-    if (!(area[t] > 0)) continue;
     box[t] = {std::min({tri[0].x, tri[1].x, tri[2].x}), std::min({tri[0].y, tri[1].y, tri[2].y}), std::max({tri[0].x, tri[1].x, tri[2].x}),
               std::max({tri[0].y, tri[1].y, tri[2].y})};
+  }
+  int g = std::min(1024, std::max(1, int(std::ceil(std::sqrt(double(nt))))));
+  const auto cellOf = [](double v, int n) { return std::min(n - 1, std::max(0, int(std::floor(v * n)))); };
+  const auto entries = [&](int n) {
+    uint64_t e = 0;
+    for (size_t t = 0; t < nt; ++t)
+      if (area[t] > 0)
+        e += uint64_t(cellOf(box[t][2], n) - cellOf(box[t][0], n) + 1) * uint64_t(cellOf(box[t][3], n) - cellOf(box[t][1], n) + 1);
+    return e;
+  };
+  while (g > 1 && entries(g) > 4 * uint64_t(nt) + 1024) g /= 2;
+  const auto cell = [&](double v) { return cellOf(v, g); };
+  std::vector<std::vector<uint32_t>> cells(size_t(g) * size_t(g));
+  for (size_t t = 0; t < nt; ++t) {
+    if (!(area[t] > 0)) continue;
     for (int y = cell(box[t][1]); y <= cell(box[t][3]); ++y)
       for (int x = cell(box[t][0]); x <= cell(box[t][2]); ++x) cells[size_t(y) * size_t(g) + size_t(x)].push_back(uint32_t(t));
   }
@@ -172,11 +187,14 @@ double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* tria
     const std::vector<uint32_t>& list = cells[ci];
     for (size_t i = 0; i < list.size(); ++i)
       for (size_t j = i + 1; j < list.size(); ++j) {
+        if (++tests > (uint64_t(1) << 28)) {  // measured enough (UVs piled up): report what was found
+          if (partial) *partial = true;
+          return total;
+        }
         const std::array<double, 4>&a = box[list[i]], &b = box[list[j]];
         const double lx = std::max(a[0], b[0]), ly = std::max(a[1], b[1]);
         if (lx > std::min(a[2], b[2]) || ly > std::min(a[3], b[3])) continue;
         if (size_t(cell(ly)) * size_t(g) + size_t(cell(lx)) != ci) continue;
-        if (++tests > (uint64_t(1) << 26)) return total;  // measured enough: report what was found
         P2 ta[3], tb[3];
         uvTriangle(prim, uvSet, list[i], 1.0, 1.0, ta);
         uvTriangle(prim, uvSet, list[j], 1.0, 1.0, tb);
@@ -223,7 +241,8 @@ std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, c
     *warning = who + ": " + std::to_string(flat) + " of its " + std::to_string(prim.triangles.size() / 3) + " triangles have no area in " +
                set + ": no texel is theirs, and a lookup there reads their neighbours'";
   int a = -1, b = -1;
-  const double overlap = uvOverlapArea(prim, uvSet, &a, &b);
+  bool partial = false;
+  const double overlap = uvOverlapArea(prim, uvSet, &a, &b, &partial);
   if (a < 0) return {};
   double uvArea = 0.0;
   for (size_t t = 0; t < prim.triangles.size() / 3; ++t) {
@@ -232,13 +251,13 @@ std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, c
     uvArea += 0.5 * std::abs(cross(tri[0], tri[1], tri[2]));
   }
   const double texels = overlap * double(width) * double(height);
-  const std::string measured = fmt("%.4g", texels) + " texels at " + std::to_string(width) + "x" + std::to_string(height) + ", " +
-                               fmt("%.3g", 100.0 * overlap / std::max(uvArea, 1e-300)) + "% of the UV area; e.g. triangles " +
-                               std::to_string(a) + " and " + std::to_string(b);
+  const std::string measured = (partial ? "at least " : "") + fmt("%.4g", texels) + " texels at " + std::to_string(width) + "x" +
+                               std::to_string(height) + ", " + fmt("%.3g", 100.0 * overlap / std::max(uvArea, 1e-300)) +
+                               "% of the UV area; e.g. triangles " + std::to_string(a) + " and " + std::to_string(b);
   if (texels <= kUvOverlapTolerance) {
     if (warning)
-      *warning = who + ": triangles overlap in " + set + " by " + measured + ", within the tolerance of " + fmt("%g", kUvOverlapTolerance) +
-                 " texel: baked, the texels there shared";
+      *warning += (warning->empty() ? "" : "; ") + who + ": triangles overlap in " + set + " by " + measured +
+                  ", within the tolerance of " + fmt("%g", kUvOverlapTolerance) + " texel: baked, the texels there shared";
     return {};
   }
   return who + ": triangles overlap in " + set + " (" + measured + "): they would share texels; a lightmap needs a unique UV set";
@@ -295,14 +314,16 @@ void fillGutters(Lightmap* map, const std::vector<uint8_t>& mustFill, int paddin
     for (size_t f = 0; f < frontier.size(); ++f) {
       std::vector<double> sum(n + 3, 0.0);
       int count = 0;
+      size_t firstFull = 0;
       neighbours(frontier[f], [&](size_t q) {
         if (empty(q)) return;
         for (size_t i = 0; i < n; ++i) sum[i] += map->coefficients[q * n + i];
         for (int k = 0; k < 3; ++k) sum[n + size_t(k)] += map->normals[q * 3 + size_t(k)];
-        ++count;
+        if (count++ == 0) firstFull = q;
       });
       double nrm[3] = {sum[n], sum[n + 1], sum[n + 2]};
-      normalizeInPlace(nrm);
+      if (!normalizeInPlace(nrm))  // neighbours of opposite faces (a gutter between two charts): the first one's
+        for (int k = 0; k < 3; ++k) nrm[k] = map->normals[firstFull * 3 + size_t(k)];
       for (size_t i = 0; i < n; ++i) values[f * (n + 3) + i] = float(sum[i] / count);
       for (int k = 0; k < 3; ++k) values[f * (n + 3) + n + size_t(k)] = float(nrm[k]);
     }
@@ -366,7 +387,9 @@ std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& setting
   const uint64_t maps = shardRange(scene.instances.size(), settings.shard, settings.shards).count;
   const uint64_t texels = uint64_t(settings.lightmap.width) * uint64_t(settings.lightmap.height);
   const double channels = settings.bounces > 0 ? 3.0 : 1.0;  // at most
-  const double need = double(maps) * double(texels) * (2.0 * 4.0 * (channels * shCount(settings.bands) + 4) + 1.0);
+  double need = double(maps) * double(texels) * (2.0 * 4.0 * (channels * shCount(settings.bands) + 4) + 1.0);
+  if (settings.lightmap.fit == Fit::LeastSquares)  // one texture's system at a time: its points' entries, triplets, factor
+    need += double(texels) * settings.surfaceSamples * (16.0 * (16 + 24) + 8.0 * (channels * shCount(settings.bands) + 12) + 200.0);
   const double ram = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE));
   if (ram > 0 && need > 0.75 * ram)
     return "--lightmap: " + std::to_string(maps) + " lightmaps of " + std::to_string(settings.lightmap.width) + "x" +

@@ -62,9 +62,9 @@
 
 namespace prt {
 
-constexpr double kSeamWeight = 10.0;
+constexpr double kSeamWeight = 10.0;  // mu of the seam constraints, relative to the mean diagonal of M
 // UV overlaps of at most this many texels in all (of the lightmap's size) are baked with a warning, larger ones refused.
-constexpr double kUvOverlapTolerance = 0.25;  // mu of the seam constraints, relative to the mean diagonal of M
+constexpr double kUvOverlapTolerance = 0.25;
 
 // A covered texel's bake point: the triangle claiming it (-1: none), barycentrics of the point in it, and the
 // fraction of the texel the triangle covers.
@@ -87,8 +87,9 @@ TexelCoverage coverTexels(const Primitive& prim, int uvSet, int width, int heigh
 // width x height map and as a share of the UV area, and one pair of overlapping triangles) by more than
 // kUvOverlapTolerance texels; a smaller overlap sets *warning (if not null). who names the primitive.
 std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, const std::string& who, std::string* warning = nullptr);
-// The total area (in UV units) in which triangles overlap, and one overlapping pair (-1 if none).
-double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB);
+// The total area (in UV units) in which triangles overlap, and one overlapping pair (-1 if none). After 2^28 pair
+// tests (UVs piled on each other) it stops with what it found and sets *partial (if not null).
+double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB, bool* partial = nullptr);
 
 // The 2 x 2 texels (y * width + x) and weights a bilinear lookup at (u, v) reads (clamp to edge; see above).
 struct BilinearStencil {
@@ -109,9 +110,9 @@ struct SeamSample {
 // ends, but not in UV space; 5 samples per texel of the longer side.
 std::vector<SeamSample> seamSamples(const Primitive& prim, int uvSet, int width, int height);
 
-// The points of a least-squares fit, stratified by texel: each texel's square is cut into a g x g grid (g =
-// ceil(sqrt(perTexel))), the first perTexel cells get one point each, jittered (hashed from seed, texel and
-// cell), and a point counts where it falls inside a triangle (triangles do not overlap: in at most one). Its
+// The points of a least-squares fit, stratified by texel: each texel's square is cut into a gx x gy grid of
+// perTexel cells (gy the largest divisor of perTexel up to its square root), each cell gets one point, jittered
+// (hashed from seed, texel and cell), and a point counts where it falls inside a triangle (triangles do not overlap: in at most one). Its
 // Monte Carlo weight is its share of the surface: the cell's UV area times the triangle's world-space area over
 // its UV area. Every texel so gets its own points (random points spread by area would leave some texels with
 // one and others with seven), in triangle order.
@@ -124,7 +125,7 @@ std::vector<SurfaceSample> texelStratifiedPoints(const Scene& scene, size_t inst
                                                  uint64_t seed);
 
 // The points of a least-squares fit: their footprints, whether they count (not buried), their values
-// ([point][coefficient], b in the bake's frame), normals ([point][3]) and Monte Carlo weights.
+// ([point][channel][coefficient], b in the bake's frame), normals ([point][3]) and Monte Carlo weights.
 struct TexelSamples {
   std::vector<BilinearStencil> stencil;
   std::vector<uint8_t> kept;
@@ -133,9 +134,9 @@ struct TexelSamples {
   std::vector<double> weight;
 };
 // The least-squares solve (see above) of the texels the samples' and seams' footprints read, into *map's
-// coefficients (b; map->coefficientCount per texel, one channel), normals and state (Baked); covered texels
-// (cov) that no footprint reads are marked in *mustFill.
-void fitTexels(const TexelSamples& samples, const std::vector<SeamSample>& seams, double smoothness, const TexelCoverage& cov,
+// coefficients (b; map->channels x map->coefficientCount per texel), normals and state (Baked); covered texels
+// (cov) that no point's footprint reads are marked in *mustFill. False if the system cannot be factorised.
+bool fitTexels(const TexelSamples& samples, const std::vector<SeamSample>& seams, double smoothness, const TexelCoverage& cov,
                Lightmap* map, std::vector<uint8_t>* mustFill);
 
 // Fills the Empty texels of map: first those of `mustFill` (buried texels), then `padding` rings around
@@ -157,7 +158,8 @@ std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& setting
 // textures, each the same as in a bake without shards.
 // Bakes one lightmap per instance of the scene (of the shard's instances) into *out (instance order), with settings.lightmap, the
 // bake's bands, samples, projection, frame, seed and origin offset. *rays: the rays traced. Returns false with
-// *error (the scene's UV problems, lightmapSceneProblem, included). progress (may be null) counts the rays
+// *error (bad settings, a system that cannot be solved); the scene's UVs must have passed lightmapSceneProblem
+// (bake() checks them before the vertices' bake). progress (may be null) counts the rays
 // (samples x covered texels, x surfaceSamples for least squares), adding them to raysTotal.
 // With bounces, gatherSource is the vertex bake's BakeResult::gatherSource and channels its channel count: each
 // texel's point gathers them (point_tracer.h, BounceSource) and the lightmaps get those channels.

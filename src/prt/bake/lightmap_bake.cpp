@@ -53,15 +53,18 @@ Lightmap emptyLightmap(size_t instance, const BakeSettings& s, int channels) {
 void storeProjection(const BakeSettings& s, Lightmap* lm) {
   if (s.projection != Projection::Optimal) return;
   const HemisphereProjector projector(s.bands, s.regularization);
-  const size_t nc = size_t(lm->coefficientCount);
+  const size_t nc = size_t(lm->coefficientCount), stride = size_t(lm->channels) * nc;
   for (size_t t = 0; t < lm->state.size(); ++t) {
     if (lm->state[t] != uint8_t(TexelState::Baked)) continue;
     double n[3] = {lm->normals[3 * t], lm->normals[3 * t + 1], lm->normals[3 * t + 2]};
     if (!normalizeInPlace(n)) continue;
-    double b[kMaxCoefficients];
-    for (size_t i = 0; i < nc; ++i) b[i] = lm->coefficients[t * nc + i];
-    storedFromEngineAt(projector, n, b);
-    for (size_t i = 0; i < nc; ++i) lm->coefficients[t * nc + i] = float(b[i]);
+    for (int ch = 0; ch < lm->channels; ++ch) {
+      float* c = &lm->coefficients[t * stride + size_t(ch) * nc];
+      double b[kMaxCoefficients];
+      for (size_t i = 0; i < nc; ++i) b[i] = c[i];
+      storedFromEngineAt(projector, n, b);
+      for (size_t i = 0; i < nc; ++i) c[i] = float(b[i]);
+    }
   }
 }
 
@@ -158,7 +161,7 @@ TexelSamples traceFitPoints(const LightmapContext& c, const Lightmap& lm, uint64
 
 }  // namespace
 
-void fitTexels(const TexelSamples& f, const std::vector<SeamSample>& seams, double smoothness, const TexelCoverage& cov, Lightmap* lm,
+bool fitTexels(const TexelSamples& f, const std::vector<SeamSample>& seams, double smoothness, const TexelCoverage& cov, Lightmap* lm,
                std::vector<uint8_t>* mustFill) {
   const size_t nc = size_t(lm->channels) * size_t(lm->coefficientCount), texels = lm->state.size();  // values a texel
   // The unknowns: every texel a kept point's or a seam's footprint reads, numbered in texel order.
@@ -177,7 +180,7 @@ void fitTexels(const TexelSamples& f, const std::vector<SeamSample>& seams, doub
     }
   const size_t nu = texelOf.size();
   for (size_t t = 0; t < texels; ++t) (*mustFill)[t] = cov.texels[t].triangle >= 0 && unknown[t] < 0 ? 1 : 0;
-  if (nu == 0) return;
+  if (nu == 0) return true;
   std::vector<SparseEntry> m;
   std::vector<double> r(nu * nc, 0.0), diag(nu, 0.0), normal(nu * 3, 0.0);
   std::vector<uint64_t> pairs;  // 4-neighbour texel pairs within a footprint, for the smoothness term
@@ -225,27 +228,29 @@ void fitTexels(const TexelSamples& f, const std::vector<SeamSample>& seams, doub
   }
   for (size_t i = 0; i < nu; ++i) m.push_back({uint32_t(i), uint32_t(i), eps});
   std::vector<double> x;
-  if (!solveSparseSpd(nu, m, int(nc), r, &x)) return;
+  if (!solveSparseSpd(nu, m, int(nc), r, &x)) return false;
   for (size_t u = 0; u < nu; ++u) {
     const size_t t = texelOf[u];
     for (size_t i = 0; i < nc; ++i) lm->coefficients[t * nc + i] = float(x[u * nc + i]);
     double n[3] = {normal[3 * u], normal[3 * u + 1], normal[3 * u + 2]};
     if (!normalizeInPlace(n)) {
-      (*mustFill)[t] = 1;  // no point read it (only seams did): filled from its neighbours
+      // No point read it (only seams did): left to the gutters, filled from its neighbours if covered.
+      (*mustFill)[t] = cov.texels[t].triangle >= 0 ? 1 : 0;
       std::fill(&lm->coefficients[t * nc], &lm->coefficients[t * nc] + nc, 0.0f);
       continue;
     }
     for (int k = 0; k < 3; ++k) lm->normals[3 * t + size_t(k)] = float(n[k]);
     lm->state[t] = uint8_t(TexelState::Baked);
   }
+  return true;
 }
 
 namespace {
 // Least-squares fit of one instance's lightmap (lightmap.h): its points traced, its seams, one solve.
-void leastSquaresLightmap(const LightmapContext& c, const TexelCoverage& cov, Lightmap* lm, std::vector<uint8_t>* mustFill,
+bool leastSquaresLightmap(const LightmapContext& c, const TexelCoverage& cov, Lightmap* lm, std::vector<uint8_t>* mustFill,
                           uint64_t* rays) {
   const Primitive& prim = c.scene.primitives[size_t(c.scene.instances[lm->instance].primitive)];
-  fitTexels(traceFitPoints(c, *lm, rays), seamSamples(prim, lm->uvSet, lm->width, lm->height), c.s.smoothness, cov, lm, mustFill);
+  return fitTexels(traceFitPoints(c, *lm, rays), seamSamples(prim, lm->uvSet, lm->width, lm->height), c.s.smoothness, cov, lm, mustFill);
 }
 }  // namespace
 
@@ -253,8 +258,7 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
                    BakeProgress* progress, int channels, const std::vector<float>* gatherSource) {
   out->clear();
   *rays = 0;
-  std::string bad = lightmapSettingsProblem(settings);
-  if (bad.empty()) bad = lightmapSceneProblem(scene, settings);
+  const std::string bad = lightmapSettingsProblem(settings);  // (the scene's UVs: checked by the caller, bake())
   if (!bad.empty()) {
     *error = bad;
     return false;
@@ -296,9 +300,11 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
       lm.coveredTexels = coverage[i].covered;
       if (frameTransforms(inst.world).invertible && prim.normals.size() == prim.positions.size()) {
         uint64_t traced = uint64_t(settings.samples) * coverage[i].covered;
-        if (settings.lightmap.fit == Fit::LeastSquares)
-          leastSquaresLightmap(c, coverage[i], &lm, &mustFill, &traced);
-        else
+        if (settings.lightmap.fit == Fit::LeastSquares) {
+          if (!leastSquaresLightmap(c, coverage[i], &lm, &mustFill, &traced) && error->empty())
+            *error = "the least-squares lightmap of instance " + std::to_string(i) + " (node " + std::to_string(inst.node) +
+                     ") could not be solved (its system is not positive definite)";
+        } else
           pointLightmap(c, coverage[i], &lm, &mustFill);
         *rays += traced;
       }
@@ -308,13 +314,15 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
       out->push_back(std::move(lm));
     }
   };
+  error->clear();
   if (settings.threads > 0) {
     tbb::task_arena arena(settings.threads);
     arena.execute(work);
   } else {
     work();
   }
-  return true;
+  if (!error->empty()) out->clear();
+  return error->empty();
 }
 
 }  // namespace prt

@@ -29,7 +29,7 @@ std::string fileNameOf(const std::string& path) { return std::filesystem::path(p
 }  // namespace
 
 json lightmapsJson(const std::string& manifestPath, const BakeSettings& settings, const BakeResult& result) {
-  if (result.lightmaps.empty()) return json();
+  if (settings.lightmap.width == 0) return json();  // (a shard may hold no lightmap: an empty list)
   const LightmapSettings& l = settings.lightmap;
   json images = json::array();
   for (const Lightmap& lm : result.lightmaps)
@@ -37,9 +37,8 @@ json lightmapsJson(const std::string& manifestPath, const BakeSettings& settings
                       {"uri", fileNameOf(lightmapPathFor(manifestPath, lm.instance))},
                       {"coveredTexels", lm.coveredTexels},
                       {"buriedTexels", lm.buriedTexels}});
-  return {{"uvSet", l.uvSet},     {"width", l.width},
-          {"height", l.height},   {"fit", toString(l.fit)},
-          {"padding", l.padding}, {"channels", lightmapChannelNames(result.coefficientCount, result.lightmaps.front().channels)},
+  return {{"uvSet", l.uvSet},       {"width", l.width},     {"height", l.height},
+          {"fit", toString(l.fit)}, {"padding", l.padding}, {"channels", lightmapChannelNames(result.coefficientCount, result.channels)},
           {"images", images}};
 }
 
@@ -69,7 +68,7 @@ namespace {
 void readLightmapImage(const std::string& path, const std::vector<std::string>& names, int coefficients, int channels, Lightmap* lm) {
   Image img;
   std::string err;
-  if (!readImage(path, &img, &err, int(names.size()))) throwInputError("lightmap " + err);
+  if (!readImage(path, &img, &err, int(names.size()), lm->width, lm->height)) throwInputError("lightmap " + err);
   if (img.width != lm->width || img.height != lm->height)
     throwInputError("the lightmap " + path + " is " + std::to_string(img.width) + "x" + std::to_string(img.height) + ", not " +
                     std::to_string(lm->width) + "x" + std::to_string(lm->height));
@@ -90,10 +89,13 @@ void readLightmapImage(const std::string& path, const std::vector<std::string>& 
     for (size_t i = 0; i < n; ++i) lm->coefficients[t * n + i] = p[column[i]];
     for (int k = 0; k < 3; ++k) lm->normals[3 * t + size_t(k)] = p[column[n + size_t(k)]];
     const float s = p[column[n + 3]];
+    const std::string where = " at texel (" + std::to_string(t % size_t(lm->width)) + ", " + std::to_string(t / size_t(lm->width)) + ")";
     if (s != 0.0f && s != 1.0f && s != 2.0f)
-      throwInputError("the lightmap " + path + " has a state of " + std::to_string(s) + " at texel (" +
-                      std::to_string(t % size_t(lm->width)) + ", " + std::to_string(t / size_t(lm->width)) + "); states are 0, 1 or 2");
+      throwInputError("the lightmap " + path + " has a state of " + std::to_string(s) + where + "; states are 0, 1 or 2");
     lm->state[t] = uint8_t(s);
+    const float* nm = &lm->normals[3 * t];
+    const double len = std::sqrt(double(nm[0]) * nm[0] + double(nm[1]) * nm[1] + double(nm[2]) * nm[2]);
+    if (s != 0.0f && std::abs(len - 1.0) > 1e-3) throwInputError("the lightmap " + path + " has a texel without a unit normal" + where);
   }
 }
 }  // namespace
@@ -108,6 +110,8 @@ void readLightmaps(const json& j, const std::string& manifestPath, BakeFiles* ou
   s.height = int(integer(l, "lightmaps", "height", 1, kMaxLightmapSize));
   fromString(oneOf(l, "lightmaps", "fit", {"point", "least-squares"}), &s.fit);
   s.padding = int(integer(l, "lightmaps", "padding", 0, kMaxLightmapPadding));
+  if (uint64_t(s.width) * uint64_t(s.height) * uint64_t(out->coefficientCount * out->channels + 4) > (uint64_t(1) << 31))
+    throwInputError("lightmaps of " + std::to_string(s.width) + "x" + std::to_string(s.height) + " exceed 2^31 values each");
   const std::vector<std::string> names = strings(l, "lightmaps", "channels");
   if (names != lightmapChannelNames(out->coefficientCount, out->channels))
     throwInputError("lightmaps.channels are not those of " + std::to_string(out->coefficientCount) + " coefficients x " +

@@ -25,7 +25,7 @@ namespace prt {
 // OUT.lightmap<instance>.exr beside the manifest.
 std::string lightmapPathFor(const std::string& manifestPath, size_t instance);
 
-// The manifest's "lightmaps" object for result.lightmaps (null when there are none).
+// The manifest's "lightmaps" object for result.lightmaps (null without settings.lightmap; a shard's list may be empty).
 nlohmann::json lightmapsJson(const std::string& manifestPath, const BakeSettings& settings, const BakeResult& result);
 // Each lightmap encoded as its EXR file, for the bake's atomic write: (*bytes)[k] for lightmapPathFor(k's
 // instance). Returns false with *error.

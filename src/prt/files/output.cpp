@@ -296,7 +296,7 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   j["stats"] = {
       {"vertices", result.vertices}, {"rays", result.rays}, {"seconds", result.seconds}, {"unbakeableVertices", result.unbakeableVertices}};
   std::vector<std::string> lightmapPaths, lightmapBytes;
-  if (!result.lightmaps.empty()) {
+  if (settings.lightmap.width > 0) {
     j["lightmaps"] = lightmapsJson(manifestPath, settings, result);
     j["stats"]["texelRays"] = result.texelRays;
     if (!encodeLightmaps(manifestPath, result, &lightmapPaths, &lightmapBytes, error)) return false;

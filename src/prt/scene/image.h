@@ -32,8 +32,9 @@ struct Image {
 };
 
 // Reads path into *out. Returns false with *error = "<path>: <problem>". At most maxChannels channels are
-// read (the first ones, in the file's order; their names in channelNames).
-bool readImage(const std::string& path, Image* out, std::string* error, int maxChannels = 4);
+// read (the first ones, in the file's order; their names in channelNames). expectWidth x expectHeight (when
+// not 0): any other size is refused from the header, before a pixel is decoded.
+bool readImage(const std::string& path, Image* out, std::string* error, int maxChannels = 4, int expectWidth = 0, int expectHeight = 0);
 // Decodes a PNG or JPEG image held in memory (a glTF texture); name is used in messages. 8-bit and 16-bit
 // values come as [0, 1] floats, alpha straight (not premultiplied), no colour-space conversion; the same
 // checks as readImage.

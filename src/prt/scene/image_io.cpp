@@ -32,10 +32,16 @@ std::string lowerExtension(const std::string& path) {
 namespace {
 // Reads the opened image `in` (named `name` in messages) into *out: the checks and the strip-wise read of
 // image.h.
-bool readOpened(OIIO::ImageInput& in, const std::string& name, Image* out, std::string* error, int maxChannels) {
+bool readOpened(OIIO::ImageInput& in, const std::string& name, Image* out, std::string* error, int maxChannels, int expectWidth = 0,
+                int expectHeight = 0) {
   const OIIO::ImageSpec& spec = in.spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1) {
     *error = name + ": not a 2D image";
+    return false;
+  }
+  if (expectWidth > 0 && (spec.width != expectWidth || spec.height != expectHeight)) {
+    *error = name + ": the image is " + std::to_string(spec.width) + "x" + std::to_string(spec.height) + ", not " +
+             std::to_string(expectWidth) + "x" + std::to_string(expectHeight);
     return false;
   }
   const uint64_t pixels = uint64_t(spec.width) * uint64_t(spec.height);
@@ -86,7 +92,7 @@ bool readOpened(OIIO::ImageInput& in, const std::string& name, Image* out, std::
 }
 }  // namespace
 
-bool readImage(const std::string& path, Image* out, std::string* error, int maxChannels) {
+bool readImage(const std::string& path, Image* out, std::string* error, int maxChannels, int expectWidth, int expectHeight) {
   *out = Image();
   // Not a FIFO or a device (opening one would wait for a writer for ever), not a directory.
   std::error_code sec;
@@ -102,7 +108,7 @@ bool readImage(const std::string& path, Image* out, std::string* error, int maxC
     *error = path + ": " + msg;
     return false;
   }
-  return readOpened(*in, path, out, error, maxChannels);
+  return readOpened(*in, path, out, error, maxChannels, expectWidth, expectHeight);
 }
 
 bool decodeImage(const std::string& name, const std::string& bytes, Image* out, std::string* error) {
@@ -223,8 +229,8 @@ bool drawText(Image& img, int x, int y, const std::string& text, int size, const
 // The module's entry points, looked up by name (image_module.cpp); C++ types across them are fine, since the
 // module is built by the same compiler and standard library as the program that loads it.
 extern "C" {
-bool prtbakeReadImage(const std::string& path, prt::Image* out, std::string* error, int maxChannels) {
-  return prt::image_io::readImage(path, out, error, maxChannels);
+bool prtbakeReadImage(const std::string& path, prt::Image* out, std::string* error, int maxChannels, int expectWidth, int expectHeight) {
+  return prt::image_io::readImage(path, out, error, maxChannels, expectWidth, expectHeight);
 }
 bool prtbakeEncodeExr(const std::string& name, const prt::Image& img, std::string* bytes, std::string* error) {
   return prt::image_io::encodeExr(name, img, bytes, error);

@@ -17,7 +17,7 @@ namespace prt {
 namespace {
 
 struct ImageModule {
-  using Read = bool (*)(const std::string&, Image*, std::string*, int);
+  using Read = bool (*)(const std::string&, Image*, std::string*, int, int, int);
   using Encode = bool (*)(const std::string&, const Image&, std::string*, std::string*);
   using Decode = bool (*)(const std::string&, const std::string&, Image*, std::string*);
   using Write = bool (*)(const std::string&, const Image&, std::string*);
@@ -69,14 +69,14 @@ const ImageModule& imageModule() {
 
 }  // namespace
 
-bool readImage(const std::string& path, Image* out, std::string* error, int maxChannels) {
+bool readImage(const std::string& path, Image* out, std::string* error, int maxChannels, int expectWidth, int expectHeight) {
   const ImageModule& m = imageModule();
   if (!m.read) {
     *out = Image();
     *error = path + ": " + m.error;
     return false;
   }
-  return m.read(path, out, error, maxChannels);
+  return m.read(path, out, error, maxChannels, expectWidth, expectHeight);
 }
 
 bool encodeExr(const std::string& name, const Image& img, std::string* bytes, std::string* error) {
