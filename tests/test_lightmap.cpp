@@ -614,3 +614,32 @@ TEST(Lightmap, FitPointsAreStratifiedPerTexel) {
     EXPECT_NEAR(weight, 1.0, 1e-9) << k;  // the weights add up to the surface's area
   }
 }
+
+// More shards than instances: a shard that holds no lightmap writes an empty list, and merge assembles the rest.
+TEST(Lightmap, AShardWithoutInstancesMerges) {
+  TempDir dir;
+  const std::string in = writeQuad(dir, "quad.glb", {{0.1f, 0.1f}, {0.9f, 0.1f}, {0.1f, 0.9f}, {0.9f, 0.9f}});
+  std::string shards;
+  for (int i = 0; i < 2; ++i) {
+    const std::string out = dir.file("s" + std::to_string(i) + ".json");
+    const RunResult r =
+        run(kExe + " bake " + quote(in) + " -o " + quote(out) + " --lightmap 8 --samples 8 -q --shard " + std::to_string(i) + "/2");
+    ASSERT_EQ(r.status, 0) << r.output;
+    shards += " " + quote(out);
+  }
+  ASSERT_EQ(run(kExe + " bake " + quote(in) + " -o " + quote(dir.file("w.json")) + " --lightmap 8 --samples 8 -q").status, 0);
+  const RunResult m = run(kExe + " merge " + quote(dir.file("m.json")) + shards);
+  ASSERT_EQ(m.status, 0) << m.output;
+  EXPECT_EQ(readAll(dir.file("m.lightmap0.exr")), readAll(dir.file("w.lightmap0.exr")));
+}
+
+// UVs tiled over the square (every quad of a 100 x 100 grid on the same UVs, as a tiling TEXCOORD_0 is): refused
+// quickly with the overlap, without bucketing every pair.
+TEST(Lightmap, TiledUvsAreRefusedQuickly) {
+  prt::GltfPrimitiveData g = prt::grid({0, 0, 0}, {10, 0, 0}, {0, 0, -10}, 100, 100);
+  for (int j = 0; j <= 100; ++j)
+    for (int i = 0; i <= 100; ++i) g.texcoords1.push_back(Vec2f(float(i % 2), float(j % 2)));
+  const prt::Primitive p = toPrimitive(g);
+  const std::string msg = prt::uvProblem(p, 1, 64, 64, "mesh 0 primitive 0");
+  EXPECT_NE(msg.find("triangles overlap in TEXCOORD_1"), std::string::npos) << msg;
+}

@@ -147,7 +147,7 @@ std::vector<SurfaceSample> texelStratifiedPoints(const Scene& scene, size_t inst
   return out;
 }
 
-double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB, bool* partial) {
+double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB, bool* partial, double stopAbove) {
   *triangleA = *triangleB = -1;
   if (partial) *partial = false;
   const size_t nt = prim.triangles.size() / 3;
@@ -205,6 +205,10 @@ double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* tria
           *triangleA = int(list[i]);
           *triangleB = int(list[j]);
         }
+        if (total > stopAbove) {  // enough to refuse: the rest is not measured
+          if (partial) *partial = true;
+          return total;
+        }
       }
   }
   return total;
@@ -242,7 +246,8 @@ std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, c
                set + ": no texel is theirs, and a lookup there reads their neighbours'";
   int a = -1, b = -1;
   bool partial = false;
-  const double overlap = uvOverlapArea(prim, uvSet, &a, &b, &partial);
+  // Measured exactly up to 100 x the tolerance; beyond, the message says "at least".
+  const double overlap = uvOverlapArea(prim, uvSet, &a, &b, &partial, 100.0 * kUvOverlapTolerance / (double(width) * double(height)));
   if (a < 0) return {};
   double uvArea = 0.0;
   for (size_t t = 0; t < prim.triangles.size() / 3; ++t) {

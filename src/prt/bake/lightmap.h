@@ -87,9 +87,10 @@ TexelCoverage coverTexels(const Primitive& prim, int uvSet, int width, int heigh
 // width x height map and as a share of the UV area, and one pair of overlapping triangles) by more than
 // kUvOverlapTolerance texels; a smaller overlap sets *warning (if not null). who names the primitive.
 std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, const std::string& who, std::string* warning = nullptr);
-// The total area (in UV units) in which triangles overlap, and one overlapping pair (-1 if none). After 2^28 pair
-// tests (UVs piled on each other) it stops with what it found and sets *partial (if not null).
-double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB, bool* partial = nullptr);
+// The total area (in UV units) in which triangles overlap, and one overlapping pair (-1 if none). Once the total
+// passes stopAbove, or after 2^28 pair tests (UVs piled on each other), it stops with what it found and sets
+// *partial (if not null).
+double uvOverlapArea(const Primitive& prim, int uvSet, int* triangleA, int* triangleB, bool* partial = nullptr, double stopAbove = 1e300);
 
 // The 2 x 2 texels (y * width + x) and weights a bilinear lookup at (u, v) reads (clamp to edge; see above).
 struct BilinearStencil {
