@@ -31,8 +31,8 @@
 // f the standard coefficients (the engine's, b), per coefficient and channel, as for vertices (vertex_fit.h).
 // M and r are Monte Carlo sums over surfaceSamples points in each texel, stratified (texelStratifiedPoints),
 // each traced like a point fit's point; buried points are left out of both sums. R is the
-// Laplacian of the texel grid's 4-neighbour pairs that share some point's 2 x 2 footprint (so distinct charts
-// are never coupled); lambda = smoothness x the mean diagonal of M. Seams (Iwanicki, "Lighting Technology of
+// Laplacian of the texel grid's 4-neighbour pairs that share some point's 2 x 2 footprint (so the smoothness
+// never couples distinct charts); lambda = smoothness x the mean diagonal of M. Seams (Iwanicki, "Lighting Technology of
 // The Last of Us", 2013; ands/seamoptimizer): a mesh edge that two triangles share in space (same positions,
 // normals within 8 degrees, as vertex welding) but not in UV space is sampled at 5 points per texel of its
 // length, and each sample adds mu (phi_A - phi_B)(phi_A - phi_B)^T, phi_A and phi_B its two bilinear
@@ -49,8 +49,8 @@
 //
 // Gutters (fillGutters): texels no triangle covers are filled, up to `padding` texels around the charts, with
 // the mean of their baked or filled 8-neighbours, ring by ring; buried texels first, whatever the padding. So
-// every bilinear lookup at a point of the surface reads baked or filled texels (padding >= 1), and mipmap
-// levels up to log2(padding) + 1 average no empty texel into a chart.
+// every bilinear lookup at a point of the surface reads baked or filled texels (padding >= 1; tested), and the
+// first mip levels (about log2(padding) of them) average gutter values, not empty texels, into a chart.
 #pragma once
 
 #include <array>
