@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <map>
 #include <random>
 
 #include "prt/bake/lightmap.h"
@@ -508,10 +509,30 @@ TEST(Lightmap, ShardsMergeToTheWholeBakeAndTheBakedGltfRecordsThem) {
       uint32_t(uint8_t(glb[12])) | uint32_t(uint8_t(glb[13])) << 8 | uint32_t(uint8_t(glb[14])) << 16 | uint32_t(uint8_t(glb[15])) << 24;
   const auto doc = nlohmann::json::parse(glb.substr(20, jsonLength));
   const auto& lm = doc["meshes"][0]["primitives"][0]["extras"]["prtbake"]["lightmap"];
-  EXPECT_EQ(lm["uri"], "w.lightmap0.exr");
+  EXPECT_EQ(lm["uri"], "w.lightmap0.engine.exr");  // engine coefficients, as the attributes (optimal: A_n c)
   EXPECT_EQ(lm["texCoord"], 1);
   EXPECT_EQ(lm["width"], 32);
   EXPECT_EQ(doc["asset"]["extras"]["prtbake"]["lightmaps"]["channels"].size(), 13u);
+  // They equal a standard bake's texels (the same rays, the same fit: A_n c = b) where baked.
+  ASSERT_EQ(run(kExe + " bake " + in + " -o " + quote(dir.file("std.json")) + common + " --projection standard").status, 0);
+  prt::BakeFiles standard;
+  ASSERT_TRUE(prt::readBake(dir.file("std.json"), &standard, &err)) << err;
+  prt::Image engine;
+  ASSERT_TRUE(prt::readImage(dir.file("w.lightmap0.engine.exr"), &engine, &err, 64)) << err;
+  const prt::Lightmap& ref = standard.lightmaps[0];
+  std::map<std::string, int> column;
+  for (int c = 0; c < engine.channels; ++c) column[engine.channelNames[size_t(c)]] = c;
+  double worst = 0, scale = 0;
+  for (size_t t = 0; t < ref.state.size(); ++t) {
+    if (ref.state[t] != uint8_t(prt::TexelState::Baked)) continue;
+    for (int i = 0; i < 9; ++i) {
+      const double b = ref.coefficients[t * 9 + size_t(i)],
+                   e = engine.pixels[t * size_t(engine.channels) + size_t(column["t" + std::to_string(i)])];
+      worst = std::max(worst, std::abs(e - b));
+      scale = std::max(scale, std::abs(b));
+    }
+  }
+  EXPECT_LT(worst, 1e-4 * scale) << worst << " of " << scale;
 }
 
 // Bounces through lightmaps: each texel's point gathers the vertex passes 0..N-1 over its own rays (one final

@@ -19,14 +19,6 @@ std::vector<std::string> outputsOf(const PipelineOptions& options) {
 }
 }  // namespace
 
-std::vector<std::string> lightmapUrisFor(const std::string& manifest, const std::string& gltf, size_t count) {
-  std::vector<std::string> out;
-  const std::filesystem::path from = std::filesystem::absolute(gltf).lexically_normal().parent_path();
-  for (size_t i = 0; i < count; ++i)
-    out.push_back(std::filesystem::absolute(lightmapPathFor(manifest, i)).lexically_normal().lexically_relative(from).generic_string());
-  return out;
-}
-
 Surfaces surfacesFor(const BakeSettings& settings) {
   // Bounces read the albedo from the materials' textures and COLOR_0, unless it is a constant.
   return settings.bounces > 0 && settings.albedo.source != AlbedoSource::Constant ? Surfaces::All : Surfaces::Cutouts;
@@ -75,7 +67,10 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
     // Now also against the files the input refers to (its buffers and images).
     std::vector<std::string> outputs = outputsOf(options);
     if (options.settings.lightmap.width > 0)
-      for (size_t i = 0; i < scene.instances.size(); ++i) outputs.push_back(lightmapPathFor(options.output, i));
+      for (size_t i = 0; i < scene.instances.size(); ++i) {
+        outputs.push_back(lightmapPathFor(options.output, i));
+        if (!options.gltfOutput.empty()) outputs.push_back(engineLightmapPathFor(options.gltfOutput, i));
+      }
     const std::string clash = outputClobbersInputProblem(outputs, scene.files);
     if (!clash.empty()) {
       r.error = clash;
@@ -109,13 +104,16 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
     extras.shard = &shard;
   }
   std::string gltf;
+  GltfLightmaps engineMaps;  // (their bytes must outlive the write)
   if (!options.gltfOutput.empty()) {
     BakedGltfInput in{options.input, scene, options.settings, r.bake, options.limits, options.gltfStored, nullptr, {}, {}};
-    in.lightmapUris = lightmapUrisFor(options.output, options.gltfOutput, r.bake.lightmaps.size());
-    if (!writeBakedGltf(in, options.gltfOutput, &gltf, &r.error)) {
+    bool ok = gltfLightmaps(options.output, options.gltfOutput, options.settings, r.bake, &engineMaps, &r.error);
+    in.lightmapUris = engineMaps.uris;
+    if (!ok || !writeBakedGltf(in, options.gltfOutput, &gltf, &r.error)) {
       r.bake = BakeResult();
       return r;
     }
+    for (size_t k = 0; k < engineMaps.paths.size(); ++k) extras.files.emplace_back(engineMaps.paths[k], engineMaps.bytes[k]);
     extras.files.emplace_back(options.gltfOutput, gltf);
   }
   if (!writeBake(options.output, inputName, options.settings, r.bake, r.warnings, extras, &r.error)) {

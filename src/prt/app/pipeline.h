@@ -46,8 +46,4 @@ std::string pipelineOptionsProblem(const PipelineOptions& options);
 // merge load the same.
 Surfaces surfacesFor(const BakeSettings& settings);
 
-// The lightmap files of the manifest `manifest` (lightmap_files.h) relative to the folder of the baked glTF
-// `gltf`, for its extras (BakedGltfInput::lightmapUris).
-std::vector<std::string> lightmapUrisFor(const std::string& manifest, const std::string& gltf, size_t count);
-
 }  // namespace prt

@@ -8,6 +8,7 @@
 
 #include "prt/bake/bake.h"
 #include "prt/files/gltf_baked.h"
+#include "prt/files/lightmap_files.h"
 #include "prt/files/output.h"
 
 namespace prt {
@@ -194,6 +195,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
   appendBakeWarnings(result, &warnings);
   BakeWriteExtras extras;
   std::string gltf;
+  GltfLightmaps engineMaps;  // (their bytes must outlive the write)
   if (!options.gltfOutput.empty()) {
     Scene scene;
     LoadOptions lo;
@@ -212,8 +214,10 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       return MergeStatus::BadInput;
     }
     BakedGltfInput in{options.input, scene, settings, result, options.limits, options.gltfStored, nullptr, {}, {}};
-    in.lightmapUris = lightmapUrisFor(outputManifest, options.gltfOutput, result.lightmaps.size());
+    if (!gltfLightmaps(outputManifest, options.gltfOutput, settings, result, &engineMaps, error)) return MergeStatus::BadInput;
+    in.lightmapUris = engineMaps.uris;
     if (!writeBakedGltf(in, options.gltfOutput, &gltf, error)) return MergeStatus::BadInput;
+    for (size_t k = 0; k < engineMaps.paths.size(); ++k) extras.files.emplace_back(engineMaps.paths[k], engineMaps.bytes[k]);
     extras.files.emplace_back(options.gltfOutput, gltf);
   }
   if (!writeBake(outputManifest, first.input, settings, result, warnings, extras, error)) return MergeStatus::WriteFailed;

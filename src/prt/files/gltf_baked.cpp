@@ -995,9 +995,7 @@ class BakedGltfWriter {
       assetExtras["prtbake"]["lightmaps"] = {
           {"format", "OpenEXR, float32, one per primitive: extras.prtbake.lightmap"},
           {"channels", lightmapChannelNames(res_.coefficientCount, res_.channels)},
-          {"values",
-           "the stored coefficients of the projection above, per texel about its normal N (an optimal bake's engine "
-           "coefficients are A_N c, as for the manifest's vertices)"},
+          {"values", "standard: what an engine dots with its lighting, as the attributes (an optimal bake's A_n c per texel)"},
           {"fit", toString(s.lightmap.fit)},
           {"padding", s.lightmap.padding}};
   }

@@ -52,9 +52,9 @@ struct BakedGltfInput {
   // them; no _PRT_SH attributes. vertexColorsNote says what the colours are, in asset.extras.prtbake.content.
   const std::vector<float>* vertexColors = nullptr;
   std::string vertexColorsNote;
-  // The bake's lightmaps (result.lightmaps), their files relative to the baked glTF's folder: recorded in each
-  // primitive's extras.prtbake.lightmap (uri, texCoord, width, height) and asset.extras.prtbake.lightmaps (the
-  // channels), since glTF textures cannot be OpenEXR.
+  // The bake's lightmaps (result.lightmaps) as engine coefficients (lightmap_files.h, gltfLightmaps), their files
+  // relative to the baked glTF's folder: recorded in each primitive's extras.prtbake.lightmap (uri, texCoord,
+  // width, height) and asset.extras.prtbake.lightmaps (the channels), since glTF textures cannot be OpenEXR.
   std::vector<std::string> lightmapUris;
 };
 

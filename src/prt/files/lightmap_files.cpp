@@ -7,7 +7,10 @@
 #include <filesystem>
 #include <map>
 
+#include "prt/bake/engine_transfer.h"
 #include "prt/bake/lightmap.h"
+#include "prt/math/hemisphere.h"
+#include "prt/math/sh.h"
 #include "prt/files/json_read.h"
 #include "prt/scene/input_error.h"
 #include "prt/scene/image.h"
@@ -59,6 +62,56 @@ bool encodeLightmaps(const std::string& manifestPath, const BakeResult& result, 
     paths->push_back(lightmapPathFor(manifestPath, lm.instance));
     bytes->emplace_back();
     if (!encodeExr(paths->back(), img, &bytes->back(), error)) return false;
+  }
+  return true;
+}
+
+std::string engineLightmapPathFor(const std::string& gltfPath, size_t instance) {
+  std::filesystem::path p(gltfPath);
+  p.replace_extension();
+  return p.string() + ".lightmap" + std::to_string(instance) + ".engine.exr";
+}
+
+namespace {
+// A lightmap's texels turned into engine coefficients (b = A_n c about each texel's normal).
+Lightmap engineLightmap(const Lightmap& lm, int bands) {
+  Lightmap e = lm;
+  const DenseMatrix gram = hemisphereGram(bands);
+  const size_t nc = size_t(lm.coefficientCount), stride = size_t(lm.channels) * nc;
+  for (size_t t = 0; t < lm.state.size(); ++t) {
+    double n[3] = {lm.normals[3 * t], lm.normals[3 * t + 1], lm.normals[3 * t + 2]};
+    if (lm.state[t] == uint8_t(TexelState::Empty) || !normalizeInPlace(n)) continue;
+    for (int ch = 0; ch < lm.channels; ++ch) {
+      double c[kMaxCoefficients], b[kMaxCoefficients];
+      for (size_t i = 0; i < nc; ++i) c[i] = lm.coefficients[t * stride + size_t(ch) * nc + i];
+      engineFromStoredAt(gram, bands, bands, n, c, b);
+      for (size_t i = 0; i < nc; ++i) e.coefficients[t * stride + size_t(ch) * nc + i] = float(b[i]);
+    }
+  }
+  return e;
+}
+
+std::string relativeTo(const std::string& path, const std::string& folderOf) {
+  const std::filesystem::path from = std::filesystem::absolute(folderOf).lexically_normal().parent_path();
+  return std::filesystem::absolute(path).lexically_normal().lexically_relative(from).generic_string();
+}
+}  // namespace
+
+bool gltfLightmaps(const std::string& manifestPath, const std::string& gltfPath, const BakeSettings& settings, const BakeResult& result,
+                   GltfLightmaps* out, std::string* error) {
+  *out = GltfLightmaps();
+  if (settings.projection != Projection::Optimal) {
+    for (const Lightmap& lm : result.lightmaps) out->uris.push_back(relativeTo(lightmapPathFor(manifestPath, lm.instance), gltfPath));
+    return true;
+  }
+  BakeResult engine;
+  engine.coefficientCount = result.coefficientCount;
+  for (const Lightmap& lm : result.lightmaps) engine.lightmaps.push_back(engineLightmap(lm, result.bands));
+  std::vector<std::string> ignored;
+  if (!encodeLightmaps(manifestPath, engine, &ignored, &out->bytes, error)) return false;
+  for (const Lightmap& lm : result.lightmaps) {
+    out->paths.push_back(engineLightmapPathFor(gltfPath, lm.instance));
+    out->uris.push_back(relativeTo(out->paths.back(), gltfPath));
   }
   return true;
 }

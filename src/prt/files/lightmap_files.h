@@ -32,6 +32,18 @@ nlohmann::json lightmapsJson(const std::string& manifestPath, const BakeSettings
 bool encodeLightmaps(const std::string& manifestPath, const BakeResult& result, std::vector<std::string>* paths,
                      std::vector<std::string>* bytes, std::string* error);
 
+// The lightmaps a baked glTF refers to (its extras.prtbake.lightmap): engine coefficients, as its attributes are
+// (engine_transfer.h: b, or A_n c per texel about its normal for an optimal or regularised bake). A standard bake's
+// are the manifest's own files; otherwise each is written as GLTF.lightmap<i>.engine.exr beside the glTF (GLTF its
+// name without .glb/.gltf), same channels, into paths and bytes for the bake's atomic write. uris: relative to the
+// glTF's folder.
+struct GltfLightmaps {
+  std::vector<std::string> uris, paths, bytes;
+};
+std::string engineLightmapPathFor(const std::string& gltfPath, size_t instance);
+bool gltfLightmaps(const std::string& manifestPath, const std::string& gltfPath, const BakeSettings& settings, const BakeResult& result,
+                   GltfLightmaps* out, std::string* error);
+
 // Reads the manifest's "lightmaps" (if any) and their EXR files into out->lightmap and out->lightmaps, checking
 // sizes, channel names, states and finiteness. Throws InputError (json_read.h) naming the field or the file.
 void readLightmaps(const nlohmann::json& manifest, const std::string& manifestPath, BakeFiles* out);
