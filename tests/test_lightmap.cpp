@@ -13,6 +13,7 @@
 #include "prt/files/lightmap_files.h"
 #include "prt/files/output.h"
 #include "prt/scene/image.h"
+#include "prt/shade/light.h"
 #include "prt/testing/procedural.h"
 
 using namespace testutil;
@@ -663,4 +664,44 @@ TEST(Lightmap, TiledUvsAreRefusedQuickly) {
   const prt::Primitive p = toPrimitive(g);
   const std::string msg = prt::uvProblem(p, 1, 64, 64, "mesh 0 primitive 0");
   EXPECT_NE(msg.find("triangles overlap in TEXCOORD_1"), std::string::npos) << msg;
+}
+
+// `prtbake shade` of a bake with lightmaps also writes each instance's lightmap of irradiance (R, G, B = E per
+// texel): at every baked texel of a standard, world-frame bake E_c = sum_k l_k,c t_k of the texel's coefficients.
+TEST(Lightmap, ShadeWritesIrradianceLightmaps) {
+  TempDir dir;
+  const std::string in = quote(std::string(PRTBAKE_ASSETS) + "/lightmap_courtyard.glb");
+  ASSERT_EQ(run(kExe + " sky -o " + quote(dir.file("sky.exr"))).status, 0);
+  ASSERT_EQ(run(kExe + " light " + quote(dir.file("sky.exr")) + " -o " + quote(dir.file("light.json")) + " --bands 3").status, 0);
+  const RunResult b =
+      run(kExe + " bake " + in + " -o " + quote(dir.file("b.json")) + " --lightmap 32 --samples 16 --projection standard --frame world -q");
+  ASSERT_EQ(b.status, 0) << b.output;
+  const RunResult s = run(kExe + " shade " + quote(dir.file("b.json")) + " --scene " + in + " --light " + quote(dir.file("light.json")) +
+                          " -o " + quote(dir.file("lit.json")));
+  ASSERT_EQ(s.status, 0) << s.output;
+  const auto lit = nlohmann::json::parse(readAll(dir.file("lit.json")));
+  ASSERT_EQ(lit["lightmaps"].size(), 5u);
+  EXPECT_EQ(lit["lightmaps"][2]["uri"], "lit.lightmap2.exr");
+  prt::BakeFiles bake;
+  prt::ShLight light;
+  std::string err;
+  ASSERT_TRUE(prt::readBake(dir.file("b.json"), &bake, &err)) << err;
+  ASSERT_TRUE(prt::readLight(dir.file("light.json"), &light, &err)) << err;
+  for (size_t k = 0; k < bake.lightmaps.size(); ++k) {
+    prt::Image img;
+    ASSERT_TRUE(prt::readImage(dir.file("lit.lightmap" + std::to_string(k) + ".exr"), &img, &err)) << err;
+    ASSERT_EQ(img.channels, 3);
+    const prt::Lightmap& map = bake.lightmaps[k];
+    double worst = 0, scale = 0;
+    for (size_t t = 0; t < map.state.size(); ++t) {
+      if (map.state[t] != uint8_t(prt::TexelState::Baked)) continue;
+      for (int c = 0; c < 3; ++c) {
+        double e = 0;
+        for (int i = 0; i < 9; ++i) e += light.rgb[size_t(i)][size_t(c)] * map.coefficients[t * 9 + size_t(i)];
+        worst = std::max(worst, std::abs(e - img.pixels[t * 3 + size_t(c)]));
+        scale = std::max(scale, std::abs(e));
+      }
+    }
+    EXPECT_LT(worst, 1e-5 * scale) << "lightmap " << k;
+  }
 }

@@ -8,6 +8,7 @@
 
 #include "prt/app/jobs.h"
 #include "prt/files/gltf_baked.h"
+#include "prt/files/lightmap_files.h"
 #include "prt/files/output.h"
 #include "prt/shade/light.h"
 #include "prt/shade/render.h"
@@ -72,7 +73,10 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   Scene scene;
   const Surfaces surfaces = job.gltfOutput.empty() ? Surfaces::Cutouts : Surfaces::All;  // the albedo of COLOR_0
   if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error, surfaces)) return false;
-  *error = outputClobbersInputProblem(outputs, scene.files);  // the scene's buffers and images too
+  std::vector<std::string> inputs = scene.files;  // the scene's buffers and images too, and the bake's lightmaps
+  for (const std::string& uri : bake.lightmapUris) inputs.push_back((std::filesystem::path(job.bake).parent_path() / uri).string());
+  for (const Lightmap& map : bake.lightmaps) outputs.push_back(lightmapPathFor(job.output, map.instance));
+  *error = outputClobbersInputProblem(outputs, inputs);
   if (!error->empty()) return false;
   ShLight light;
   if (!readLight(job.light, &light, error)) return false;
@@ -104,8 +108,26 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
         {{"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}, {"firstVertex", r.firstVertex}, {"vertexCount", r.vertexCount}});
   j["instances"] = inst;
   j["vertices"] = bake.vertices;
+  // A bake with lightmaps: each instance's lightmap of irradiance too, LIT.lightmap<i>.exr (R, G, B: E per texel).
+  std::vector<std::string> mapBytes(bake.lightmaps.size());
+  json maps = json::array();
+  for (size_t k = 0; k < bake.lightmaps.size(); ++k) {
+    const Lightmap& map = bake.lightmaps[k];
+    const std::vector<float> radiance = lightmapRadiance(scene, bake, map, &light, RenderSettings());  // E / pi
+    Image img(map.width, map.height, 3);
+    img.channelNames = {"R", "G", "B"};
+    for (size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = float(radiance[i] * kPi);
+    if (!encodeExr(lightmapPathFor(job.output, map.instance), img, &mapBytes[k], error)) return false;
+    maps.push_back({{"instance", map.instance},
+                    {"uri", fileName(lightmapPathFor(job.output, map.instance))},
+                    {"texCoord", map.uvSet},
+                    {"width", map.width},
+                    {"height", map.height}});
+  }
+  if (!bake.lightmaps.empty()) j["lightmaps"] = maps;
   const std::string text = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
   std::vector<FileContent> files{FileContent(bin, reinterpret_cast<const char*>(rgb.data()), rgb.size() * sizeof(float))};
+  for (size_t k = 0; k < mapBytes.size(); ++k) files.emplace_back(lightmapPathFor(job.output, bake.lightmaps[k].instance), mapBytes[k]);
   std::string gltf;
   if (!job.gltfOutput.empty()) {
     if (!litGltf(job, scene, bake, e, &gltf, error)) return false;

@@ -8,7 +8,10 @@
 // LIT.json (format "prtbake-shading", version 1) records what was shaded with what (the bake's manifest and its
 // settings, the light's file and bands, the bands shaded with) and the instances; LIT.bin beside it (as a
 // bake's buffer, output.h bufferPathFor) is float32, little-endian, [vertex][rgb], in the bake's vertex order.
-// Both are written atomically (writeFilesAtomically): all or nothing, never over an input.
+// A bake with lightmaps (lightmap.h) also gets LIT.lightmap<i>.exr per instance: float32 R, G, B = E per texel
+// (texels shaded as render does, lightmapRadiance), listed in LIT.json's "lightmaps" ({instance, uri, texCoord,
+// width, height}): a lightmap of static lighting as engines use one (exit radiance = albedo/pi * E).
+// All are written atomically (writeFilesAtomically): all or nothing, never over an input.
 #pragma once
 
 #include <string>
