@@ -1,6 +1,5 @@
 // pipeline.cpp - see pipeline.h.
 #include "prt/app/pipeline.h"
-#include "prt/bake/lightmap.h"
 
 #include <filesystem>
 
@@ -55,13 +54,6 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   if (!loadGltf(options.input, lo, &scene, &r.error)) return r;
   if (options.settings.bounces > 0)  // surfaces that reflect nothing (in the scene's warnings, which shards record)
     for (const std::string& w : albedoWarnings(scene, options.settings.albedo)) scene.warnings.push_back(w);
-  if (options.settings.lightmap.width > 0) {  // UV problems before the bake; small overlaps are warnings
-    const std::string bad = lightmapSceneProblem(scene, options.settings, &scene.warnings);
-    if (!bad.empty()) {
-      r.error = options.input + ": " + bad;
-      return r;
-    }
-  }
   r.warnings = scene.warnings;
   {
     // Now also against the files the input refers to (its buffers and images).
@@ -87,6 +79,8 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
     return r;
   }
   appendBakeWarnings(r.bake, &r.warnings);
+  // The UV checks' findings are the scene's, as the loader's are: a merge of shards rebuilds its warnings from them.
+  scene.warnings.insert(scene.warnings.end(), r.bake.warnings.begin(), r.bake.warnings.end());
   const size_t slash = options.input.find_last_of('/');
   const std::string inputName = slash == std::string::npos ? options.input : options.input.substr(slash + 1);
 

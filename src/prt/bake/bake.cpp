@@ -832,8 +832,9 @@ uint64_t Baker::traceOnly(bool plainOrder) const {
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress,
           const VisibilityObserver* observer) {
   const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::string> warnings;
   std::string bad = settingsProblem(settings);
-  if (bad.empty()) bad = lightmapSceneProblem(scene, settings);  // before the vertices' bake
+  if (bad.empty()) bad = lightmapSceneProblem(scene, settings, &warnings);  // before the vertices' bake
   if (!bad.empty()) {
     *error = bad;
     return false;
@@ -853,11 +854,13 @@ bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, 
     result->gatherSource = std::vector<float>();
     result->rays += result->texelRays;
   }
+  result->warnings = warnings;
   result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return true;
 }
 
 void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings) {
+  warnings->insert(warnings->end(), result.warnings.begin(), result.warnings.end());
   if (result.unbakeableVertices)
     warnings->push_back(std::to_string(result.unbakeableVertices) +
                         " vertex(es) on no non-degenerate triangle, without a usable normal or under a singular transform: zero transfer");

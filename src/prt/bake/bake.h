@@ -212,6 +212,7 @@ struct BakeResult {
   // Bounces with lightmaps: t^0 + ... + t^(N-1) of every vertex of the scene, world frame, [vertex][channel]
   // [coefficient] (point_tracer.h, BounceSource: the lightmaps' final gather); released once they are baked.
   std::vector<float> gatherSource;
+  std::vector<std::string> warnings;  // the bake's findings on the scene (lightmap UVs: lightmapSceneProblem)
 };
 
 // The fixed direction set and its SH table (step 1 above), exposed for tests and tools.
@@ -259,7 +260,7 @@ class Baker {
   std::unique_ptr<State> state_;
 };
 
-// The bake's own findings (unbakeable vertices), appended to the loader's warnings.
+// The bake's own findings (unbakeable vertices, BakeResult::warnings), appended to the loader's warnings.
 void appendBakeWarnings(const BakeResult& result, std::vector<std::string>* warnings);
 
 }  // namespace prt

@@ -103,11 +103,7 @@ std::vector<SeamSample> seamSamples(const Primitive& prim, int uvSet, int width,
       const std::array<float, 3> pa = pos(a), pb = pos(b);
       edges[{pa[0], pa[1], pa[2], pb[0], pb[1], pb[2]}].push_back({a, b});
     }
-  const auto sameNormal = [&](uint32_t u, uint32_t v) {
-    const Vec3d a(prim.normals[u]), b(prim.normals[v]);
-    const double la = glm::length(a), lb = glm::length(b);
-    return la > 0 && lb > 0 && glm::dot(a, b) > std::cos(8.0 * kPi / 180.0) * la * lb;
-  };
+  const auto sameNormal = [&](uint32_t u, uint32_t v) { return weldedNormals(prim.normals[u], prim.normals[v]); };
   const auto& uv = prim.texcoords[uvSet];
   const auto sameUv = [&](uint32_t u, uint32_t v) { return uv[u] == uv[v]; };
   std::vector<SeamSample> out;

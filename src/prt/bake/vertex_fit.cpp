@@ -44,16 +44,12 @@ void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer
   size_t nu = 0;
   for (size_t v = 0; v < nv; ++v) {
     std::vector<uint32_t>& same = atPosition[std::array<float, 3>{prim.positions[v][0], prim.positions[v][1], prim.positions[v][2]}];
-    const Vec3d a(prim.normals[v]);
     weld[v] = uint32_t(nu);
-    for (uint32_t u : same) {
-      const Vec3d b(prim.normals[u]);
-      const double la = glm::length(a), lb = glm::length(b);
-      if (la > 0 && lb > 0 && glm::dot(a, b) > std::cos(8.0 * kPi / 180.0) * la * lb) {
+    for (uint32_t u : same)
+      if (weldedNormals(prim.normals[v], prim.normals[u])) {
         weld[v] = weld[u];
         break;
       }
-    }
     if (weld[v] == nu) ++nu;
     same.push_back(uint32_t(v));
   }
@@ -129,6 +125,12 @@ std::vector<double> cumulativeAreas(const Scene& scene, size_t instance) {
   return cumulative;
 }
 }  // namespace
+
+bool weldedNormals(const Vec3f& na, const Vec3f& nb) {
+  const Vec3d a(na), b(nb);
+  const double la = glm::length(a), lb = glm::length(b);
+  return la > 0 && lb > 0 && glm::dot(a, b) > std::cos(8.0 * kPi / 180.0) * la * lb;
+}
 
 double instanceArea(const Scene& scene, size_t instance) {
   const std::vector<double> cumulative = cumulativeAreas(scene, instance);

@@ -39,6 +39,10 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
 using SurfacePointOf = std::pair<uint32_t, std::array<double, 3>>;
 // count points spread by area over instance's triangles, as the fit places them (deterministic in seed).
 std::vector<SurfacePointOf> surfacePoints(const Scene& scene, size_t instance, size_t count, uint64_t seed);
+// Whether two vertex normals at one position are one surface for the fits: both usable and within 8 degrees
+// (the vertices' welding above; the lightmaps' seams, lightmap.h).
+bool weldedNormals(const Vec3f& a, const Vec3f& b);
+
 // The instance's world-space area.
 double instanceArea(const Scene& scene, size_t instance);
 // The transfer at those points, traced as the fit traces its own (standard projection, the bake's frame,

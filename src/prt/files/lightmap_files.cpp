@@ -20,11 +20,7 @@ namespace prt {
 using json = nlohmann::json;
 
 std::string lightmapPathFor(const std::string& manifestPath, size_t instance) {
-  std::string base = manifestPath;
-  const size_t slash = base.find_last_of('/');
-  const size_t dot = base.rfind(".json");
-  if (dot != std::string::npos && dot + 5 == base.size() && (slash == std::string::npos || dot > slash)) base.resize(dot);
-  return base + ".lightmap" + std::to_string(instance) + ".exr";
+  return manifestSiblingPath(manifestPath, ".lightmap" + std::to_string(instance) + ".exr");
 }
 
 namespace {

@@ -232,11 +232,13 @@ std::string manifestNameProblem(const std::string& manifestPath) {
   return std::string();
 }
 
-std::string bufferPathFor(const std::string& manifestPath) {
+std::string manifestSiblingPath(const std::string& manifestPath, const std::string& suffix) {
   if (manifestPath.size() > 5 && manifestPath.compare(manifestPath.size() - 5, 5, ".json") == 0)
-    return manifestPath.substr(0, manifestPath.size() - 5) + ".bin";
-  return manifestPath + ".bin";
+    return manifestPath.substr(0, manifestPath.size() - 5) + suffix;
+  return manifestPath + suffix;
 }
+
+std::string bufferPathFor(const std::string& manifestPath) { return manifestSiblingPath(manifestPath, ".bin"); }
 
 bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings, const BakeResult& result,
                const std::vector<std::string>& warnings, std::string* error) {

@@ -53,6 +53,8 @@ std::string outputClobbersInputProblem(const std::vector<std::string>& outputs, 
 
 // OUT.bin for OUT.json (and OUT.json.bin for a manifest path without the .json extension).
 std::string bufferPathFor(const std::string& manifestPath);
+// The same rule for any file beside the manifest: OUT + suffix (the manifest's path without .json).
+std::string manifestSiblingPath(const std::string& manifestPath, const std::string& suffix);
 // Empty, or why a bake cannot be written under manifestPath: the manifest names its buffer in JSON text,
 // which must be UTF-8, so a buffer file name that is not UTF-8 could not be recorded (a file name is bytes).
 std::string manifestNameProblem(const std::string& manifestPath);
@@ -70,7 +72,7 @@ struct ShardInfo {
   size_t sceneVertices = 0;                 // all vertices of the scene
   int scene = -1;                           // the --scene setting
   std::string sceneDigest;                  // of the loaded geometry (shard.h): the same input on every machine
-  std::vector<std::string> sceneWarnings;   // the loader's warnings, from which merge rebuilds "warnings"
+  std::vector<std::string> sceneWarnings;   // the loader's and the UV checks' warnings, from which merge rebuilds "warnings"
 };
 
 // What else goes into the same atomic write: a shard object for the manifest, and further files (the baked

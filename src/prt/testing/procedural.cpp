@@ -59,27 +59,17 @@ void appendPrimitive(GltfPrimitiveData& a, const GltfPrimitiveData& b) {
   a.normals.insert(a.normals.end(), b.normals.begin(), b.normals.end());
   for (uint32_t i : b.indices) a.indices.push_back(base + i);
   // Texture coordinates and colours where either has them (zeros, white where one has none).
-  if (!a.texcoords.empty() || !b.texcoords.empty()) {
-    a.texcoords.resize(base, Vec2f(0, 0));
-    if (b.texcoords.empty())
-      a.texcoords.resize(a.positions.size(), Vec2f(0, 0));
+  const auto optional = [&](auto& to, const auto& from, const auto& fill) {
+    if (to.empty() && from.empty()) return;
+    to.resize(base, fill);
+    if (from.empty())
+      to.resize(a.positions.size(), fill);
     else
-      a.texcoords.insert(a.texcoords.end(), b.texcoords.begin(), b.texcoords.end());
-  }
-  if (!a.texcoords1.empty() || !b.texcoords1.empty()) {
-    a.texcoords1.resize(base, Vec2f(0, 0));
-    if (b.texcoords1.empty())
-      a.texcoords1.resize(a.positions.size(), Vec2f(0, 0));
-    else
-      a.texcoords1.insert(a.texcoords1.end(), b.texcoords1.begin(), b.texcoords1.end());
-  }
-  if (!a.colors.empty() || !b.colors.empty()) {
-    a.colors.resize(base, Vec4f(1, 1, 1, 1));
-    if (b.colors.empty())
-      a.colors.resize(a.positions.size(), Vec4f(1, 1, 1, 1));
-    else
-      a.colors.insert(a.colors.end(), b.colors.begin(), b.colors.end());
-  }
+      to.insert(to.end(), from.begin(), from.end());
+  };
+  optional(a.texcoords, b.texcoords, Vec2f(0, 0));
+  optional(a.texcoords1, b.texcoords1, Vec2f(0, 0));
+  optional(a.colors, b.colors, Vec4f(1, 1, 1, 1));
 }
 
 GltfPrimitiveData uvSphere(const Vec3d& c, double radius, int rings, int segments) {
