@@ -1,5 +1,7 @@
 // bake.cpp - see bake.h.
 #include "prt/bake/bake.h"
+#include "prt/bake/baker_state.h"
+#include "prt/bake/bounce.h"
 #include "prt/bake/lightmap.h"
 #include "prt/math/vec.h"
 
@@ -164,73 +166,15 @@ uint32_t morton3(const Vec3f& p, const Bounds& b) {
   return spread(q[0]) | (spread(q[1]) << 1) | (spread(q[2]) << 2);
 }
 
-// One trace order: for each ray of a vertex in the order they are traced, the slot its visibility is stored
-// in (its sample's position in samples->traceOrder, the order of the projection's sum tree) and its
-// direction (so that generating a ray reads the direction set contiguously). Views of State's storage.
-struct TraceOrder {
-  const uint32_t* slot = nullptr;
-  const float* directions = nullptr;  // 3 per entry
-};
-
-// A coherent group: vertices of one instance traced together (BakeSettings::coherent).
-struct Group {
-  uint32_t instance;
-  uint32_t first, count;  // range in State::order
-  uint32_t local;         // index of the group within its instance
-};
+using bakestate::Group;
+using bakestate::TraceOrder;
+using bakestate::VertexSetup;
 
 // The vertices of one group as forEachGroup hands them out: a coherent group, or one vertex.
 struct GroupVertices {
   uint32_t instance;
   uint32_t count;
   const uint32_t* vertices;  // count indices within the instance
-};
-
-}  // namespace
-
-struct Baker::State {
-  const Scene* scene = nullptr;
-  BakeSettings settings;
-  std::unique_ptr<Tracer> tracer;
-  std::unique_ptr<HemisphereSamples> samples;
-  std::vector<uint32_t> identity;       // 0 .. N-1
-  std::vector<uint32_t> positions;      // positions[k]: where sample k is in samples->traceOrder
-  std::vector<float> sortedDirections;  // samples->directions in samples->traceOrder
-  TraceOrder plainOrder;                // sample index order: positions, samples->directions
-  TraceOrder traceOrder;                // samples->traceOrder: identity, sortedDirections
-                                        // (plainOrder when sortRays is off)
-  // The projection's rows in samples->traceOrder, [position][coefficient]: the table's (pi / N) Y_i(d_k) for
-  // the standard projection, A_z^-1 times them for the optimal one (so c_local = A_z^-1 b_local is a sum of
-  // rows, with no solve per vertex), with the partial sums of aligned blocks (sum_tree.h).
-  SumTree sums;
-  double gramCondition = 0.0;
-  std::vector<FrameTransforms> frames;           // per instance
-  std::vector<double> diagonals;                 // per instance
-  std::vector<std::vector<Vec3f>> inward;        // per primitive
-  std::vector<std::vector<uint8_t>> onTriangle;  // per primitive: 1 for a vertex of one of its triangles
-  std::vector<size_t> firstVertex;               // per instance, in the output
-  // Bounces only: per primitive, its albedo when constant over it (no texture, no COLOR_0), else albedoVaries.
-  std::vector<std::array<float, 3>> albedo;
-  std::vector<uint8_t> albedoVaries;
-  // Coherent bakes only: vertex indices within their instance, group by group, and the groups with a vertex
-  // in the shard. Otherwise every vertex of the shard is a group of its own, found from its index alone.
-  std::vector<uint32_t> order;
-  std::vector<Group> groups;
-  size_t groupCount = 0;  // groups.size(), or range.count
-  size_t vertices = 0;
-  VertexRange range;  // the shard's vertices (shardRange)
-};
-
-namespace {
-
-// The per-vertex ray setup: origin and the frame taking local sample directions to world space.
-struct VertexSetup {
-  bool inRange = false;  // in the shard being baked (all vertices unless sharded)
-  bool valid = false;    // in range and bakeable (on a triangle, with a usable normal)
-  float org[3];
-  float f[3][3];    // world frame Q G (float, for ray directions)
-  double g[3][3];   // tangent frame in mesh-rotation coordinates (columns t', b', n)
-  double fw[3][3];  // world frame Q G
 };
 
 VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, double phi) {
@@ -407,8 +351,6 @@ struct Scratch {
   std::vector<uint64_t> bits;
   SumTree::Work work;
   std::vector<uint8_t> bySample;  // one vertex's visibility by sample index, for the observer
-  std::vector<Ray> hitRays;       // a bounce pass's rays of one vertex, and their hits
-  std::vector<Tracer::Hit> hits;
   Scratch() : rays(kStreamSize) {
     for (size_t j = 0; j < rays.size(); ++j) {
       Ray& r = rays[j];
@@ -602,13 +544,17 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& set
 
 Baker::~Baker() = default;
 
-namespace {
+void bakestate::forEachVertex(const Baker::State& st, const VertexRange& range,
+                              const std::function<void(size_t v, const VertexSetup& setup)>& fn) {
+  assert(!st.settings.coherent);
+  forEachGroup(st, range, [&](const GroupVertices& g, const VertexSetup* setups, Scratch&) {
+    for (uint32_t i = 0; i < g.count; ++i)
+      if (setups[i].inRange) fn(st.firstVertex[g.instance] + g.vertices[i], setups[i]);
+  });
+}
 
-// The direct (shadowed) pass over `range`: each vertex's coefficients, in the world frame or the bake's,
-// into out[(v - range.first) * nc ...]. Returns the number of unbakeable vertices of the shard; the observer
-// sees the shard's vertices.
-size_t directPass(const Baker::State& st, const VertexRange& range, bool world, float* out, BakeProgress* progress,
-                  const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits = nullptr) {
+size_t bakestate::directPass(const Baker::State& st, const VertexRange& range, bool world, float* out, BakeProgress* progress,
+                             const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits) {
   const int nc = shCount(st.settings.bands);
   const size_t n = size_t(st.samples->count);
   std::atomic<size_t> unbakeable{0};
@@ -647,148 +593,6 @@ size_t directPass(const Baker::State& st, const VertexRange& range, bool world, 
   return unbakeable;
 }
 
-// Whether a ray in world direction d meets the front of the hit triangle (bake.h, which side). The front
-// is the side of the counter-clockwise normal in mesh coordinates; taken to world by the normal matrix it
-// is sign(det W) times the cross product of the world-space edges, Embree's Ng.
-bool frontHit(const Baker::State& st, const Tracer::Hit& h, const float d[3]) {
-  const double dot = double(h.ng[0]) * d[0] + double(h.ng[1]) * d[1] + double(h.ng[2]) * d[2];
-  return st.frames[size_t(h.instance)].mirrored ? dot > 0.0 : dot < 0.0;
-}
-
-// One interreflection pass (bake.h, Interreflection) over `range`: next[(v - range.first)] from prev (every
-// vertex of the scene, prevChannels x nc each, world frame), channels x nc each. Only the rays the direct
-// pass found occluded (occludedBits, by slot, every vertex) are traced again: the others escape.
-void bouncePass(const Baker::State& st, const VertexRange& range, const std::vector<uint64_t>& occludedBits, const std::vector<float>& prev,
-                int prevChannels, int channels, float* next, BakeProgress* progress) {
-  const int nc = shCount(st.settings.bands);
-  const size_t n = size_t(st.samples->count), words = (n + 63) / 64;
-  const size_t prevStride = size_t(prevChannels) * nc, stride = size_t(channels) * nc;
-  const TraceOrder& to = st.traceOrder;
-  forEachGroup(st, range, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
-    for (uint32_t i = 0; i < g.count; ++i) {
-      if (!setups[i].inRange) continue;
-      const VertexSetup& vs = setups[i];
-      const size_t gv = st.firstVertex[g.instance] + g.vertices[i];
-      float* dst = next + (gv - range.first) * stride;
-      std::fill(dst, dst + stride, 0.0f);
-      if (progress) progress->raysDone += n;
-      if (!vs.valid) continue;
-      const uint64_t* occ = &occludedBits[gv * words];
-      sc.hitRays.resize(n);
-      size_t m = 0;
-      for (size_t k = 0; k < n; ++k) {
-        if (!((occ[to.slot[k] >> 6] >> (to.slot[k] & 63)) & 1)) continue;
-        const float* d = to.directions + 3 * k;
-        sc.hitRays[m++] = Ray{vs.org[0],
-                              vs.org[1],
-                              vs.org[2],
-                              0.0f,
-                              vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
-                              vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2],
-                              vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2],
-                              0.0f,
-                              std::numeric_limits<float>::infinity(),
-                              0xffffffffu,
-                              unsigned(k),
-                              0};
-      }
-      sc.hits.resize(m);
-      st.tracer->intersect(sc.hitRays.data(), m, sc.hits.data());
-      double acc[3 * kMaxCoefficients] = {};
-      for (size_t k = 0; k < m; ++k) {
-        const Tracer::Hit& h = sc.hits[k];
-        if (h.instance < 0 || !st.frames[size_t(h.instance)].invertible) continue;
-        const float d[3] = {sc.hitRays[k].dirX, sc.hitRays[k].dirY, sc.hitRays[k].dirZ};
-        if (!frontHit(st, h, d)) continue;
-        const int pi = st.scene->instances[size_t(h.instance)].primitive;
-        const Primitive& prim = st.scene->primitives[size_t(pi)];
-        float rho[3] = {st.albedo[size_t(pi)][0], st.albedo[size_t(pi)][1], st.albedo[size_t(pi)][2]};
-        if (st.albedoVaries[size_t(pi)]) albedoAt(*st.scene, st.settings.albedo, prim, surfacePoint(prim, h.triangle, h.u, h.v), rho);
-        const uint32_t* tri = &prim.triangles[size_t(h.triangle) * 3];
-        const double w[3] = {1.0 - double(h.u) - double(h.v), h.u, h.v};
-        const size_t first = st.firstVertex[size_t(h.instance)];
-        // The previous pass at the hit, per channel (one shared channel: interpolated once), times rho.
-        for (int pc = 0; pc < prevChannels; ++pc) {
-          double at[kMaxCoefficients];
-          const float* q0 = &prev[(first + tri[0]) * prevStride + size_t(pc) * nc];
-          const float* q1 = &prev[(first + tri[1]) * prevStride + size_t(pc) * nc];
-          const float* q2 = &prev[(first + tri[2]) * prevStride + size_t(pc) * nc];
-          for (int x = 0; x < nc; ++x) at[x] = w[0] * q0[x] + w[1] * q1[x] + w[2] * q2[x];
-          for (int c = prevChannels == 1 ? 0 : pc; c < (prevChannels == 1 ? channels : pc + 1); ++c) {
-            double* a = acc + size_t(c) * nc;
-            for (int x = 0; x < nc; ++x) a[x] += rho[c] * at[x];
-          }
-        }
-      }
-      for (size_t x = 0; x < stride; ++x) dst[x] = float(acc[x] / double(n));
-    }
-  });
-}
-
-// The rotation taking world coordinates to instance j's mesh frame: Q^T (bake.h, Frames).
-void worldToMesh(const Baker::State& st, size_t j, double out[3][3]) {
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) out[a][b] = st.frames[j].rotation[b][a];
-}
-
-// A bake with bounces (bake.h, Interreflection): the direct pass and the bounces in world coordinates over
-// every vertex (the last pass over the shard only), summed, then put into the bake's frame.
-void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* progress, const VisibilityObserver* observer) {
-  const int nc = shCount(st.settings.bands), bounces = st.settings.bounces;
-  const int channels = albedoIsGrey(*st.scene, st.settings.albedo) ? 1 : 3;
-  const size_t stride = size_t(channels) * nc;
-  const VertexRange all{0, st.vertices};
-  if (progress)
-    progress->raysTotal = uint64_t(st.vertices) * st.settings.samples * uint64_t(bounces) + uint64_t(st.range.count) * st.settings.samples;
-  std::vector<float> prev(st.vertices * nc), next;
-  std::vector<uint64_t> occluded(st.vertices * ((size_t(st.samples->count) + 63) / 64), 0);
-  if (progress) progress->pass = 0;
-  result->unbakeableVertices = directPass(st, all, true, prev.data(), progress, observer, &occluded);
-  std::vector<float> total(st.range.count * stride);
-  for (size_t v = 0; v < st.range.count; ++v)
-    for (int c = 0; c < channels; ++c) std::copy_n(&prev[(st.range.first + v) * nc], nc, &total[v * stride + size_t(c) * nc]);
-  // Lightmaps gather passes 0..N-1 of every vertex at once (BakeResult::gatherSource).
-  std::vector<float>& source = result->gatherSource;
-  if (st.settings.lightmap.width > 0) {
-    source.assign(st.vertices * stride, 0.0f);
-    for (size_t v = 0; v < st.vertices; ++v)
-      for (int c = 0; c < channels; ++c) std::copy_n(&prev[v * nc], nc, &source[v * stride + size_t(c) * nc]);
-  }
-  int prevChannels = 1;
-  for (int k = 1; k <= bounces; ++k) {
-    if (progress) progress->pass = k;
-    const VertexRange range = k == bounces ? st.range : all;
-    next.assign(range.count * stride, 0.0f);
-    bouncePass(st, range, occluded, prev, prevChannels, channels, next.data(), progress);
-    for (size_t v = 0; v < st.range.count; ++v)
-      for (size_t x = 0; x < stride; ++x) total[v * stride + x] += next[(st.range.first + v - range.first) * stride + x];
-    if (k < bounces && !source.empty())
-      for (size_t x = 0; x < source.size(); ++x) source[x] += next[x];
-    if (k < bounces) prev.swap(next);
-    prevChannels = channels;
-  }
-  // Into the bake's frame.
-  result->channels = channels;
-  result->coefficients.assign(total.size(), 0.0f);
-  for (size_t v = 0; v < st.range.count; ++v) {
-    const size_t gv = st.range.first + v;
-    const size_t j = size_t(std::upper_bound(st.firstVertex.begin(), st.firstVertex.end(), gv) - st.firstVertex.begin()) - 1;
-    double q[3][3];
-    worldToMesh(st, j, q);
-    for (int c = 0; c < channels; ++c) {
-      double in[kMaxCoefficients], out[kMaxCoefficients];
-      for (int x = 0; x < nc; ++x) in[x] = total[v * stride + size_t(c) * nc + x];
-      if (st.settings.frame == Frame::Mesh)
-        shRotate(st.settings.bands, q, in, out);
-      else
-        std::copy(in, in + nc, out);
-      for (int x = 0; x < nc; ++x) result->coefficients[v * stride + size_t(c) * nc + x] = float(out[x]);
-    }
-  }
-}
-
-}  // namespace
-
 void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObserver* observer) const {
   const State& st = *state_;
   const int nc = shCount(st.settings.bands);
@@ -816,7 +620,8 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
     return;
   }
   result->coefficients.assign(st.range.count * nc, 0.0f);
-  result->unbakeableVertices = directPass(st, st.range, st.settings.frame == Frame::World, result->coefficients.data(), progress, observer);
+  result->unbakeableVertices =
+      bakestate::directPass(st, st.range, st.settings.frame == Frame::World, result->coefficients.data(), progress, observer);
 }
 
 uint64_t Baker::traceOnly(bool plainOrder) const {

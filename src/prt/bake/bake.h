@@ -52,33 +52,10 @@
 // vertex's triangles, off the planes of neighbouring faces through the vertex (box corners, split-normal
 // creases, objects resting on a floor): rays along those planes are then decided robustly, not by rounding.
 //
-// Interreflection (bounces > 0; Sloan, Kautz and Snyder 2002, section 5, the "interreflected" transfer;
-// D3DX's ComputeBounce). The stored transfer is t = t^0 + t^1 + ... + t^N: t^0 the shadowed transfer above,
-// and pass k >= 1 the light that reaches the vertex after exactly k diffuse reflections,
-//     t^k_i(p) = integral_H (1 - V(w)) (rho(q) / pi) t^(k-1)_i(q) max(0, n . w) dw,
-// q the first surface hit in direction w, rho(q) its diffuse albedo (albedo.h, at the hit point), t^(k-1)(q)
-// the previous pass's coefficients at q: the hit triangle's three vertex values mixed with the hit's
-// barycentrics, across instances. Index i stays the distant light's basis function; there is no Y_i(w) at p.
-// With the same cosine-weighted directions as the direct pass, the estimate is
-//     t^k(p) = (1 / N) sum_{k: ray k hits q} rho(q) t^(k-1)(q)
-// (the density cos / pi cancels the cosine and the pi of the integral; the 1/pi of rho / pi stays). Pass k
-// reads pass k - 1 and writes pass k (Jacobi), each vertex's sum in the order of its rays, so the result is
-// the same for any thread count. The receiver's own albedo is not in t (exit radiance = albedo/pi l . t, as
-// for the direct part), so one bake serves any receiver colour; the hit surfaces' albedo is.
-//  * Which side: a hit counts only on the front of the hit triangle (glTF: counter-clockwise in the mesh's
-//    own coordinates, which stays the front under a mirroring node), since a vertex's transfer describes
-//    the side its normal faces. A ray that meets a back face is occluded and brings no light, for single-
-//    and double-sided materials alike (a double-sided sheet has one transfer per vertex, for its front).
-//  * Frames: the passes run in world coordinates on the standard coefficients (the hemisphere's optimal fit
-//    does not describe the indirect part, a function over the whole sphere: light from below the horizon
-//    reaches p through q), so a bake with bounces uses the standard projection; the sum is rotated into
-//    the mesh frame at the end when frame = mesh.
-//  * Channels: a grey albedo everywhere (albedoIsGrey) gives one channel, any colour three (RGB), stored
-//    [vertex][channel][coefficient]; t^0 is the same in each.
-//  * Rays: each pass traces the direct pass's rays again (same origins and directions) as closest-hit
-//    queries; nothing is cached between passes, so memory is that of the direct pass plus two passes'
-//    coefficients. A sharded bake computes every pass but the last for the whole scene (the hit points can
-//    be any vertex): sharding divides only the last pass.
+// Interreflection (bounces > 0): the stored transfer is t = t^0 + t^1 + ... + t^N, t^0 the shadowed
+// transfer above and t^k the light that reaches the vertex after exactly k diffuse reflections off the hit
+// surfaces (their albedo, albedo.h; the receiver's own albedo is not in t). One channel when every albedo
+// is grey, else three (RGB); the standard projection only. The derivation and its estimate: bounce.h.
 //
 // Vertices that cannot be baked (on no triangle of their primitive, whose triangles are the non-degenerate
 // ones, with a zero or non-finite normal, or of an instance whose transform is singular) get all-zero

@@ -42,7 +42,7 @@
 // optimal bake then stores, per texel, the c whose A_n c is the fitted b (engine_transfer.h). A signal that is
 // itself bilinear in the texture is reproduced exactly (up to the smoothness term).
 //
-// Bounces (bake.h, Interreflection): the vertex bake runs its passes as ever; each texel's point (or each point of
+// Bounces (bounce.h): the vertex bake runs its passes as ever; each texel's point (or each point of
 // the least-squares fit) then gathers, over its own rays, rho(q) times the vertices' t^0 + ... + t^(N-1) at the
 // hits (point_tracer.h, BounceSource), which is exactly passes 1..N at that point: one final gather, with no
 // pass over the texels. Texels get the bake's channels (3 with coloured albedo).

@@ -112,7 +112,7 @@ void PointTracer::gather(const std::vector<Ray>& rays, const std::vector<Tracer:
     const Tracer::Hit& h = hits[k];
     if (h.instance < 0) continue;
     const double dot = double(h.ng[0]) * rays[k].dirX + double(h.ng[1]) * rays[k].dirY + double(h.ng[2]) * rays[k].dirZ;
-    if (mirror[size_t(h.instance)] ? dot > 0 : dot < 0) {  // a front face (bake.cpp, frontHit)
+    if (mirror[size_t(h.instance)] ? dot > 0 : dot < 0) {  // a front face (bounce.cpp, frontHit)
       const Primitive& prim = scene.primitives[size_t(scene.instances[size_t(h.instance)].primitive)];
       float rho[3];
       albedoAt(scene, s.albedo, prim, surfacePoint(prim, h.triangle, h.u, h.v), rho);

@@ -19,7 +19,7 @@
 
 namespace prt {
 
-// Interreflection at surface points (bake.h, Interreflection): with the vertex bake's passes 0..N-1 summed,
+// Interreflection at surface points (bounce.h): with the vertex bake's passes 0..N-1 summed,
 // T(q) = t^0(q) + ... + t^(N-1)(q) at every vertex of the scene (world frame, standard), the N bounces at a point
 // p are one final gather over its rays, sum_k t^k(p) = (1/n) sum_(rays hitting a front face at q) rho(q) T(q),
 // since each pass k gathers t^(k-1) over the same rays. Hits mix the hit triangle's three vertex values with the

@@ -1,0 +1,167 @@
+// bounce.cpp - see bounce.h.
+#include "prt/bake/bounce.h"
+
+#include <tbb/enumerable_thread_specific.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "prt/bake/albedo.h"
+#include "prt/bake/baker_state.h"
+#include "prt/bake/trace.h"
+#include "prt/math/sh.h"
+
+namespace prt {
+
+namespace {
+using bakestate::TraceOrder;
+using bakestate::VertexSetup;
+
+// Per-thread buffers of a pass: one vertex's rays and their hits.
+struct PassScratch {
+  std::vector<Ray> rays;
+  std::vector<Tracer::Hit> hits;
+};
+
+// Whether a ray in world direction d meets the front of the hit triangle (bounce.h, Which side). The front
+// is the side of the counter-clockwise normal in mesh coordinates; taken to world by the normal matrix it
+// is sign(det W) times the cross product of the world-space edges, Embree's Ng.
+bool frontHit(const Baker::State& st, const Tracer::Hit& h, const float d[3]) {
+  const double dot = double(h.ng[0]) * d[0] + double(h.ng[1]) * d[1] + double(h.ng[2]) * d[2];
+  return st.frames[size_t(h.instance)].mirrored ? dot > 0.0 : dot < 0.0;
+}
+
+// One interreflection pass (bounce.h, t^k) over `range`: next[(v - range.first)] from prev (every
+// vertex of the scene, prevChannels x nc each, world frame), channels x nc each. Only the rays the direct
+// pass found occluded (occludedBits, by slot, every vertex) are traced again: the others escape.
+void bouncePass(const Baker::State& st, const VertexRange& range, const std::vector<uint64_t>& occludedBits, const std::vector<float>& prev,
+                int prevChannels, int channels, float* next, BakeProgress* progress) {
+  const int nc = shCount(st.settings.bands);
+  const size_t n = size_t(st.samples->count), words = (n + 63) / 64;
+  const size_t prevStride = size_t(prevChannels) * nc, stride = size_t(channels) * nc;
+  const TraceOrder& to = st.traceOrder;
+  tbb::enumerable_thread_specific<PassScratch> scratches;
+  bakestate::forEachVertex(st, range, [&](size_t gv, const VertexSetup& vs) {
+    PassScratch& sc = scratches.local();
+    float* dst = next + (gv - range.first) * stride;
+    std::fill(dst, dst + stride, 0.0f);
+    if (progress) progress->raysDone += n;
+    if (!vs.valid) return;
+    const uint64_t* occ = &occludedBits[gv * words];
+    sc.rays.resize(n);
+    size_t m = 0;
+    for (size_t k = 0; k < n; ++k) {
+      if (!((occ[to.slot[k] >> 6] >> (to.slot[k] & 63)) & 1)) continue;
+      const float* d = to.directions + 3 * k;
+      sc.rays[m++] = Ray{vs.org[0],
+                         vs.org[1],
+                         vs.org[2],
+                         0.0f,
+                         vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
+                         vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2],
+                         vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2],
+                         0.0f,
+                         std::numeric_limits<float>::infinity(),
+                         0xffffffffu,
+                         unsigned(k),
+                         0};
+    }
+    sc.hits.resize(m);
+    st.tracer->intersect(sc.rays.data(), m, sc.hits.data());
+    double acc[3 * kMaxCoefficients] = {};
+    for (size_t k = 0; k < m; ++k) {
+      const Tracer::Hit& h = sc.hits[k];
+      if (h.instance < 0 || !st.frames[size_t(h.instance)].invertible) continue;
+      const float d[3] = {sc.rays[k].dirX, sc.rays[k].dirY, sc.rays[k].dirZ};
+      if (!frontHit(st, h, d)) continue;
+      const int pi = st.scene->instances[size_t(h.instance)].primitive;
+      const Primitive& prim = st.scene->primitives[size_t(pi)];
+      float rho[3] = {st.albedo[size_t(pi)][0], st.albedo[size_t(pi)][1], st.albedo[size_t(pi)][2]};
+      if (st.albedoVaries[size_t(pi)]) albedoAt(*st.scene, st.settings.albedo, prim, surfacePoint(prim, h.triangle, h.u, h.v), rho);
+      const uint32_t* tri = &prim.triangles[size_t(h.triangle) * 3];
+      const double w[3] = {1.0 - double(h.u) - double(h.v), h.u, h.v};
+      const size_t first = st.firstVertex[size_t(h.instance)];
+      // The previous pass at the hit, per channel (one shared channel: interpolated once), times rho.
+      for (int pc = 0; pc < prevChannels; ++pc) {
+        double at[kMaxCoefficients];
+        const float* q0 = &prev[(first + tri[0]) * prevStride + size_t(pc) * nc];
+        const float* q1 = &prev[(first + tri[1]) * prevStride + size_t(pc) * nc];
+        const float* q2 = &prev[(first + tri[2]) * prevStride + size_t(pc) * nc];
+        for (int x = 0; x < nc; ++x) at[x] = w[0] * q0[x] + w[1] * q1[x] + w[2] * q2[x];
+        for (int c = prevChannels == 1 ? 0 : pc; c < (prevChannels == 1 ? channels : pc + 1); ++c) {
+          double* a = acc + size_t(c) * nc;
+          for (int x = 0; x < nc; ++x) a[x] += rho[c] * at[x];
+        }
+      }
+    }
+    for (size_t x = 0; x < stride; ++x) dst[x] = float(acc[x] / double(n));
+  });
+}
+
+// The rotation taking world coordinates to instance j's mesh frame: Q^T (bake.h, Frames).
+void worldToMesh(const Baker::State& st, size_t j, double out[3][3]) {
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) out[a][b] = st.frames[j].rotation[b][a];
+}
+
+}  // namespace
+
+// The direct pass and the bounces in world coordinates over every vertex (the last pass over the shard
+// only), summed, then put into the bake's frame.
+void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* progress, const VisibilityObserver* observer) {
+  const int nc = shCount(st.settings.bands), bounces = st.settings.bounces;
+  const int channels = albedoIsGrey(*st.scene, st.settings.albedo) ? 1 : 3;
+  const size_t stride = size_t(channels) * nc;
+  const VertexRange all{0, st.vertices};
+  if (progress)
+    progress->raysTotal = uint64_t(st.vertices) * st.settings.samples * uint64_t(bounces) + uint64_t(st.range.count) * st.settings.samples;
+  std::vector<float> prev(st.vertices * nc), next;
+  std::vector<uint64_t> occluded(st.vertices * ((size_t(st.samples->count) + 63) / 64), 0);
+  if (progress) progress->pass = 0;
+  result->unbakeableVertices = bakestate::directPass(st, all, true, prev.data(), progress, observer, &occluded);
+  std::vector<float> total(st.range.count * stride);
+  for (size_t v = 0; v < st.range.count; ++v)
+    for (int c = 0; c < channels; ++c) std::copy_n(&prev[(st.range.first + v) * nc], nc, &total[v * stride + size_t(c) * nc]);
+  // Lightmaps gather passes 0..N-1 of every vertex at once (BakeResult::gatherSource).
+  std::vector<float>& source = result->gatherSource;
+  if (st.settings.lightmap.width > 0) {
+    source.assign(st.vertices * stride, 0.0f);
+    for (size_t v = 0; v < st.vertices; ++v)
+      for (int c = 0; c < channels; ++c) std::copy_n(&prev[v * nc], nc, &source[v * stride + size_t(c) * nc]);
+  }
+  int prevChannels = 1;
+  for (int k = 1; k <= bounces; ++k) {
+    if (progress) progress->pass = k;
+    const VertexRange range = k == bounces ? st.range : all;
+    next.assign(range.count * stride, 0.0f);
+    bouncePass(st, range, occluded, prev, prevChannels, channels, next.data(), progress);
+    for (size_t v = 0; v < st.range.count; ++v)
+      for (size_t x = 0; x < stride; ++x) total[v * stride + x] += next[(st.range.first + v - range.first) * stride + x];
+    if (k < bounces && !source.empty())
+      for (size_t x = 0; x < source.size(); ++x) source[x] += next[x];
+    if (k < bounces) prev.swap(next);
+    prevChannels = channels;
+  }
+  // Into the bake's frame.
+  result->channels = channels;
+  result->coefficients.assign(total.size(), 0.0f);
+  for (size_t v = 0; v < st.range.count; ++v) {
+    const size_t gv = st.range.first + v;
+    const size_t j = size_t(std::upper_bound(st.firstVertex.begin(), st.firstVertex.end(), gv) - st.firstVertex.begin()) - 1;
+    double q[3][3];
+    worldToMesh(st, j, q);
+    for (int c = 0; c < channels; ++c) {
+      double in[kMaxCoefficients], out[kMaxCoefficients];
+      for (int x = 0; x < nc; ++x) in[x] = total[v * stride + size_t(c) * nc + x];
+      if (st.settings.frame == Frame::Mesh)
+        shRotate(st.settings.bands, q, in, out);
+      else
+        std::copy(in, in + nc, out);
+      for (int x = 0; x < nc; ++x) result->coefficients[v * stride + size_t(c) * nc + x] = float(out[x]);
+    }
+  }
+}
+
+}  // namespace prt
