@@ -77,6 +77,18 @@ std::string settingsProblem(const BakeSettings& s) {
   return lightmapSettingsProblem(s);
 }
 
+// The method (bake.h says what is baked). It is a pure function of scene, settings and seed, so the output is
+// bit-identical for any thread count and any run.
+//
+// Step 1, the sample set and its table (HemisphereSamples, and the rows' sum tree in Baker::create). One
+// set of `samples` directions d_k about +z, cosine-weighted: the first `samples` points of the 2D Sobol
+// sequence, Owen-scrambled with the seed, mapped by the concentric map and Malley's method (sampling.h).
+// With the density p(w) = cos(theta)/pi, the Monte Carlo estimate of the standard projection in that frame
+// is  b_i = (pi / N) sum_k V(d_k) Y_i(d_k),  so the table (pi/N) Y_i(d_k) is computed once and each vertex
+// only sums the rows of its visible rays. The rows are kept in the order of step 2 (traceOrder) with the
+// partial sums of every aligned block of 2^l of them (sum_tree.h), so a vertex's visible set, which in that
+// order comes in runs, is summed as a few blocks instead of row by row (or, when it is more than half, its
+// complement is subtracted from the total; the blocks read a vertex on the bundled scenes: tools/bench.md).
 HemisphereSamples::HemisphereSamples(int bandCount, int sampleCount, uint64_t seed, Sampler sampler)
     : bands(bandCount), count(sampleCount) {
   const int nc = shCount(bands);
@@ -177,6 +189,29 @@ struct GroupVertices {
   const uint32_t* vertices;  // count indices within the instance
 };
 
+// Step 2, the rays (setupVertex, traceGroup, forEachGroup). Each vertex gets its tangent frame G = [t b n]
+// from its normal (sampling.h, tangentFrame), turned about n by an angle hashed from (seed, instance,
+// vertex), which decorrelates neighbouring vertices' errors. The frame is built from Q^T n_world (bake.h,
+// Frames), so a rigidly moved instance traces exactly the moved rays of the unmoved one. The rays are G d_k
+// in world space, traced vertex by vertex as incoherent rtcOccluded1M streams. A vertex's rays go into the
+// stream in the Morton order of their sample points in the unit square (HemisphereSamples::traceOrder), so
+// that each SIMD packet Embree forms from 16 consecutive rays leaves one origin within a small cone of
+// directions (for 1024 samples a dyadic square of 1/64 of the square, by the net property of the Sobol set
+// exactly 16 points). Visibility is stored by position in traceOrder whatever the order traced (sortRays
+// off: sample index order), so the coefficients are bit-identical either way (the speed-up: tools/bench.md).
+// Optionally (coherent = true) vertices are baked in groups instead: within each instance they are sorted
+// along a Morton curve of their mesh-space positions and cut into groups of kCoherentGroup that share one
+// angle (Baker::create), and a group's rays are traced sample-major ([sample][vertex]) as coherent streams,
+// so consecutive rays leave nearby points in nearly the same direction. Each vertex's estimate is as good as
+// with its own angle (neighbours' errors are correlated instead).
+//
+// Ray origins are p + n * (originOffset * D + 2^-20 * max_i |p_i|), with D the world bounding-box diagonal
+// of the vertex's own instance: relative to the object's size (not the scene's, so a small object on a huge
+// ground plane keeps a small offset), plus 8 float ulps of the position's magnitude far from the origin.
+// The origin also moves by the same distance along the tangent direction towards the centroids of the
+// vertex's triangles (inwardDirections), off the planes of neighbouring faces through the vertex (box
+// corners, split-normal creases, objects resting on a floor): rays along those planes are then decided
+// robustly, not by rounding.
 VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, double phi) {
   VertexSetup vs;
   const Instance& inst = st.scene->instances[instanceIndex];
@@ -195,7 +230,7 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
   matVec(ft.normal, nmd, nw);
   if (!normalizeInPlace(nw)) return vs;
 
-  // Tangent frame built in the rotation frame of the instance (bake.h), turned by phi.
+  // Tangent frame built in the rotation frame of the instance (step 2), turned by phi.
   double qt[3][3];
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) qt[i][j] = ft.rotation[j][i];
@@ -329,6 +364,13 @@ void visibleBits(const uint8_t* occ, size_t n, std::vector<uint64_t>& bits) {
   }
 }
 
+// Step 3, the projection (projectVertex; the table's transform in Baker::create). b_local -> optimal
+// c_local = A_z^-1 b_local (double precision, A_z exact). The solve is linear, so it is folded into the
+// table: for the optimal projection the rows are A_z^-1 (pi/N) Y(d_k), computed once, and the sum of step 1
+// gives c_local directly (no solve per vertex; equal to solving each vertex's b_local up to rounding:
+// tools/bench.md). Then the SH rotation M(G) takes the coefficients from the tangent frame to the output
+// frame (sh.h, shRotate).
+//
 // Projects one vertex's visibility (by slot) into out[0 .. bands^2).
 void projectVertex(const Baker::State& st, const VertexSetup& vs, const uint8_t* occ, std::vector<uint64_t>& bits, SumTree::Work& work,
                    float* out, bool world) {

@@ -1,61 +1,36 @@
-// bake.h - per-vertex shadowed diffuse transfer, projected into spherical harmonics.
+// bake.h - per-vertex shadowed diffuse transfer, projected into spherical harmonics: what bake() computes
+// and returns. How: bake.cpp (the method, steps 1-3, next to the code: the sample set and its table, the
+// rays, the projection; ray origins), bounce.h (the interreflection passes).
 //
 // What is baked. At each vertex p with unit normal n, the transfer function is
 //     T(w) = V(w) max(0, n . w),
 // V(w) = 1 when a ray from p in direction w escapes the scene, else 0. No albedo and no 1/pi: a vertex that
 // sees the whole sky has t_0 = sqrt(pi)/2. T is projected with the standard or the optimal hemispherical
-// projection (hemisphere.h), in the SH convention of sh.h.
-//
-// How (the method is a pure function of scene, settings and seed, so the output is bit-identical for any
-// thread count and any run):
-//  1. One set of `samples` directions d_k about +z, cosine-weighted: the first `samples` points of the 2D
-//     Sobol sequence, Owen-scrambled with the seed, mapped by the concentric map and Malley's method
-//     (sampling.h). With the density p(w) = cos(theta)/pi, the Monte Carlo estimate of the standard
-//     projection in that frame is  b_i = (pi / N) sum_k V(d_k) Y_i(d_k),  so the table (pi/N) Y_i(d_k) is
-//     computed once and each vertex only sums the rows of its visible rays. The rows are kept in the order
-//     of step 2 (traceOrder) with the partial sums of every aligned block of 2^l of them (sum_tree.h), so a
-//     vertex's visible set, which in that order comes in runs, is summed as a few blocks (or, when it is
-//     more than half, its complement is subtracted from the total): on the bundled scenes 8.5-25 blocks a
-//     vertex on average at 256 samples instead of 27-62 rows, 20-63 at 1024 instead of 107-248.
-//  2. Each vertex gets its tangent frame G = [t b n] from its normal (sampling.h, tangentFrame), turned about
-//     n by an angle hashed from (seed, instance, vertex), which decorrelates neighbouring vertices' errors.
-//     The rays are G d_k in world space, traced vertex by vertex as incoherent rtcOccluded1M streams.
-//     A vertex's rays go into the stream in the Morton order of their sample points in the unit square
-//     (HemisphereSamples::traceOrder), so that each SIMD packet Embree forms from 16 consecutive rays
-//     leaves one origin within a small cone of directions (for 1024 samples a dyadic square of 1/64 of the
-//     square, by the net property of the Sobol set exactly 16 points). Visibility is stored by position
-//     in traceOrder whatever the order traced (sortRays off: sample index order), so the coefficients are
-//     bit-identical either way, and the bench measures 1.04-1.21x faster tracing at 1024 rays, 1.00-1.11x
-//     at 256 (README).
-//     Optionally (coherent = true) vertices are baked in groups instead: within each instance they are
-//     sorted along a Morton curve of their mesh-space positions and cut into groups of kCoherentGroup that
-//     share one angle, and a group's rays are traced sample-major ([sample][vertex]) as coherent streams,
-//     so consecutive rays leave nearby points in nearly the same direction. Each vertex's estimate is as
-//     good as with its own angle (neighbours' errors are correlated instead). On the machines measured so
-//     far this is slower than incoherent streams (README, Performance), so it is off by default.
-//  3. b_local -> optimal c_local = A_z^-1 b_local (double precision, A_z exact). The solve is linear, so it is
-//     folded into the table: for the optimal projection the rows are A_z^-1 (pi/N) Y(d_k), computed once,
-//     and the sum of step 1 gives c_local directly (no solve per vertex; equal to solving each vertex's
-//     b_local up to rounding, about 2e-7 of the largest coefficient at 8 bands). Then the SH rotation M(G)
-//     takes the coefficients from the tangent frame to the output frame (sh.h, shRotate).
+// projection (hemisphere.h), in the SH convention of sh.h, as a Monte Carlo estimate over `samples`
+// cosine-weighted directions about the vertex's normal (HemisphereSamples below; BakeSettings::sampler),
+// turned about the normal by an angle hashed from (seed, instance, vertex) (with coherent: one a group).
 //
 // Frames. `world`: glTF world coordinates. `mesh`: the coordinates of the primitive's POSITION and NORMAL
 // attributes; when the node's world matrix W has scale or shear, its rotation part Q (W = Q S, polar
 // decomposition) maps mesh directions to world directions, and a mirroring W (det < 0) gives an improper Q,
-// handled by the parity of the SH. The tangent frame is built from Q^T n_world, so a rigidly moved
-// instance traces exactly the moved rays of the unmoved one.
-//
-// Ray origins are p + n * (originOffset * D + 2^-20 * max_i |p_i|), with D the world bounding-box diagonal
-// of the vertex's own instance: relative to the object's size (not the scene's, so a small object on a huge
-// ground plane keeps a small offset), plus 8 float ulps of the position's magnitude far from the origin.
-// The origin also moves by the same distance along the tangent direction towards the centroids of the
-// vertex's triangles, off the planes of neighbouring faces through the vertex (box corners, split-normal
-// creases, objects resting on a floor): rays along those planes are then decided robustly, not by rounding.
+// handled by the parity of the SH. A rigidly moved instance traces exactly the moved rays of the unmoved
+// one (bake.cpp, step 2).
 //
 // Interreflection (bounces > 0): the stored transfer is t = t^0 + t^1 + ... + t^N, t^0 the shadowed
 // transfer above and t^k the light that reaches the vertex after exactly k diffuse reflections off the hit
 // surfaces (their albedo, albedo.h; the receiver's own albedo is not in t). One channel when every albedo
 // is grey, else three (RGB); the standard projection only. The derivation and its estimate: bounce.h.
+//
+// Settings that change how the rays are traced, not what is estimated (BakeSettings): originOffset, the
+// rays' origins lie off the surface by originOffset x the instance's bounding-box diagonal (bake.cpp, ray
+// origins); sortRays, a vertex's rays are traced in HemisphereSamples::traceOrder instead of sample index
+// order (bake.cpp, step 2); coherent, neighbouring vertices are baked in groups of kCoherentGroup that share
+// one angle, their rays traced as coherent streams (bake.cpp, step 2): each vertex's estimate is as good as
+// with its own angle, neighbours' errors are correlated instead; off by default (slower where measured:
+// tools/bench.md).
+//
+// Determinism: the output is a pure function of the scene, the settings and the seed, bit-identical for any
+// thread count, any run, sortRays on or off, and any shard split (shardRange below).
 //
 // Vertices that cannot be baked (on no triangle of their primitive, whose triangles are the non-degenerate
 // ones, with a zero or non-finite normal, or of an instance whose transform is singular) get all-zero
@@ -151,7 +126,7 @@ struct BakeProgress {
 struct VertexRange {
   size_t first = 0, count = 0;
 };
-VertexRange shardRange(size_t vertices, int shard, int shards);  // (shard.cpp)
+VertexRange shardRange(size_t vertices, int shard, int shards);  // (bake.cpp)
 
 struct InstanceRange {
   int node = -1, mesh = -1, primitive = -1;
@@ -192,15 +167,15 @@ struct BakeResult {
   std::vector<std::string> warnings;  // the bake's findings on the scene (lightmap UVs: lightmapSceneProblem)
 };
 
-// The fixed direction set and its SH table (step 1 above), exposed for tests and tools.
+// The fixed direction set and its SH table (bake.cpp, step 1), exposed for tests and tools.
 struct HemisphereSamples {
   int bands = 0, count = 0;
   std::vector<float> directions;  // 3 per sample, unit, z > 0
   std::vector<double> table;      // [sample][coefficient] = (pi / count) Y_i(d_k)
   // The sample indices sorted by the Morton code of their points in the unit square (ties by index): the
   // order in which a vertex's rays are traced when BakeSettings::sortRays is set, and the order of the
-  // projection's sum tree (step 1). Nearby points of the square map to nearby directions (the concentric
-  // map is continuous and low-distortion).
+  // projection's sum tree (bake.cpp, step 1). Nearby points of the square map to nearby directions (the
+  // concentric map is continuous and low-distortion).
   std::vector<uint32_t> traceOrder;
   HemisphereSamples(int bands, int count, uint64_t seed, Sampler sampler = Sampler::Sobol);
 };
@@ -211,8 +186,13 @@ struct HemisphereSamples {
 // sample k of HemisphereSamples(bands, samples, seed, sampler).
 using VisibilityObserver = std::function<void(size_t vertex, const double frame[3][3], const uint8_t* occluded)>;
 
-// Bakes every vertex of every instance. Returns false with *error set if the tracer cannot be built or
-// the settings are invalid. progress and observer may be null.
+// Bakes every vertex of every instance (only the shard's with shards > 1; with settings.lightmap also one
+// lightmap an instance, lightmap.h) into *result, as described at the top; result->warnings gets the bake's
+// findings on the scene. Returns false with *error set, and nothing to use in *result, if the settings are
+// invalid (settingsProblem), the scene cannot serve them (lightmapSceneProblem) or the tracer cannot be
+// built (Tracer::build: among others world coordinates beyond kMaxTraceCoordinate). progress and observer
+// may be null; progress is updated from the worker threads. With an observer the vertex values are the
+// point values whatever settings.fit (the observer sees the rays of each vertex's own point).
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress = nullptr,
           const VisibilityObserver* observer = nullptr);
 

@@ -1,6 +1,6 @@
 // sum_tree.h - sums of a fixed table's rows over subsets given as bit sets, by a tree of partial sums.
 //
-// The bake's projection of one vertex is the sum of the table rows of its visible samples (bake.h, step 1):
+// The bake's projection of one vertex is the sum of the table rows of its visible samples (bake.cpp, step 1):
 // a set of rows, different for every vertex, out of one fixed table of n rows. Summed row by row that costs
 // one row per member (or per non-member, summed off the total, whichever is fewer). But in the order in which
 // the bake stores its samples (the Morton order of their points in the unit square) visibility is coherent:
