@@ -38,6 +38,8 @@ add_test(NAME cluster_recipes COMMAND bash "${PROJECT_SOURCE_DIR}/tools/cluster/
 set_tests_properties(cluster_recipes PROPERTIES TIMEOUT 300)
 # The layers of src/prt include only those before them (tools/check_layers.sh).
 add_test(NAME check_layers COMMAND bash "${PROJECT_SOURCE_DIR}/tools/check_layers.sh" "${PROJECT_SOURCE_DIR}/src")
+# Every file a comment in src/, tests/ or tools/ names exists (tools/check_comment_paths.sh).
+add_test(NAME check_comment_paths COMMAND bash "${PROJECT_SOURCE_DIR}/tools/check_comment_paths.sh" "${PROJECT_SOURCE_DIR}")
 # The C++ files are formatted as .clang-format says (tools/check_format.sh --fix formats them).
 add_test(NAME check_format COMMAND bash "${PROJECT_SOURCE_DIR}/tools/check_format.sh")
 # No function in src/ is longer than 150 lines (tools/function_lengths.sh, universal-ctags).
