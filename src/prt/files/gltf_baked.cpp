@@ -84,27 +84,6 @@ std::string imageMime(const std::string& bytes) {
   return {};
 }
 
-int typeComponents(const std::string& t) {
-  static const std::map<std::string, int> k = {{"SCALAR", 1}, {"VEC2", 2}, {"VEC3", 3}, {"VEC4", 4},
-                                               {"MAT2", 4},   {"MAT3", 9}, {"MAT4", 16}};
-  const auto it = k.find(t);
-  return it == k.end() ? 0 : it->second;
-}
-size_t componentBytes(int componentType) {
-  switch (componentType) {
-    case 5120:
-    case 5121:
-      return 1;
-    case 5122:
-    case 5123:
-      return 2;
-    case 5125:
-    case 5126:
-      return 4;
-    default:
-      return 0;
-  }
-}
 // One component at p as a double (the raw value: normalized integers are not scaled, as in min/max).
 double component(const unsigned char* p, int componentType) {
   switch (componentType) {

@@ -21,6 +21,70 @@ uint32_t readU32(const std::string& s, size_t at) {
   return v;
 }
 
+bool glbChunks(const std::string& data, GlbChunks* chunks, std::string* problem) {
+  *chunks = GlbChunks();
+  if (data.size() < 20) {
+    *problem = "truncated .glb: no room for the JSON chunk header";
+    return false;
+  }
+  const uint64_t jsonLength = readU32(data, 12);
+  if (readU32(data, 16) != 0x4E4F534Au) {
+    *problem = ".glb: the first chunk is not of type JSON";
+    return false;
+  }
+  if (jsonLength > data.size() - 20) {
+    *problem =
+        "truncated .glb: the JSON chunk says " + std::to_string(jsonLength) + " bytes, " + std::to_string(data.size() - 20) + " follow";
+    return false;
+  }
+  chunks->jsonBegin = 20;
+  chunks->jsonLength = size_t(jsonLength);
+  // The chunks after the JSON one: at most one BIN chunk (glTF 2.0, 4.4.3.3), whose size buffers[0] is
+  // checked against (tinygltf's own messages name neither). Unknown chunks are skipped, as the spec says.
+  for (size_t at = 20 + size_t(jsonLength); at + 8 <= data.size();) {
+    const uint64_t length = readU32(data, at), type = readU32(data, at + 4);
+    if (length > data.size() - at - 8) {
+      *problem = "truncated .glb: a chunk at byte " + std::to_string(at) + " says " + std::to_string(length) + " bytes, " +
+                 std::to_string(data.size() - at - 8) + " follow";
+      return false;
+    }
+    if (type == 0x004E4942u) {
+      if (chunks->binLength >= 0) {
+        *problem = ".glb: a second BIN chunk at byte " + std::to_string(at) + " (a .glb has at most one)";
+        return false;
+      }
+      chunks->binBegin = int64_t(at + 8);
+      chunks->binLength = int64_t(length);
+    }
+    at += 8 + size_t(length);
+  }
+  return true;
+}
+
+int componentBytes(int componentType) {
+  switch (componentType) {
+    case 5120:  // BYTE
+    case 5121:  // UNSIGNED_BYTE
+      return 1;
+    case 5122:  // SHORT
+    case 5123:  // UNSIGNED_SHORT
+      return 2;
+    case 5125:  // UNSIGNED_INT
+    case 5126:  // FLOAT
+      return 4;
+    default:
+      return 0;
+  }
+}
+
+int typeComponents(const std::string& type) {
+  static const char* const kTypes[] = {"SCALAR", "VEC2", "VEC3", "VEC4", "MAT2", "MAT3", "MAT4"};
+  static const int kComponents[] = {1, 2, 3, 4, 4, 9, 16};
+  for (size_t i = 0; i < 7; ++i)
+    if (type == kTypes[i]) return kComponents[i];
+  return 0;
+}
+
 std::string base64Encode(const std::string& in) {
   static const char* const kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;

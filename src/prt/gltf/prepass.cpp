@@ -755,39 +755,11 @@ bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBu
   size_t jsonBegin = 0, jsonLength = data->size();
   int64_t binLength = -1;  // the .glb's BIN chunk, if it has one
   if (binary) {
-    if (data->size() < 20) {
-      *error = "truncated .glb: no room for the JSON chunk header";
-      return false;
-    }
-    jsonLength = readU32(*data, 12);
-    if (readU32(*data, 16) != 0x4E4F534Au) {
-      *error = ".glb: the first chunk is not of type JSON";
-      return false;
-    }
-    if (jsonLength > data->size() - 20) {
-      *error =
-          "truncated .glb: the JSON chunk says " + std::to_string(jsonLength) + " bytes, " + std::to_string(data->size() - 20) + " follow";
-      return false;
-    }
-    jsonBegin = 20;
-    // The chunks after the JSON one: at most one BIN chunk (glTF 2.0, 4.4.3.3), whose size buffers[0] is
-    // checked against (tinygltf's own messages name neither). Unknown chunks are skipped, as the spec says.
-    for (size_t at = 20 + size_t(jsonLength); at + 8 <= data->size();) {
-      const uint64_t length = readU32(*data, at), type = readU32(*data, at + 4);
-      if (length > data->size() - at - 8) {
-        *error = "truncated .glb: a chunk at byte " + std::to_string(at) + " says " + std::to_string(length) + " bytes, " +
-                 std::to_string(data->size() - at - 8) + " follow";
-        return false;
-      }
-      if (type == 0x004E4942u) {
-        if (binLength >= 0) {
-          *error = ".glb: a second BIN chunk at byte " + std::to_string(at) + " (a .glb has at most one)";
-          return false;
-        }
-        binLength = int64_t(length);
-      }
-      at += 8 + size_t(length);
-    }
+    GlbChunks chunks;
+    if (!glbChunks(*data, &chunks, error)) return false;
+    jsonBegin = chunks.jsonBegin;
+    jsonLength = chunks.jsonLength;
+    binLength = chunks.binLength;
   }
   json doc;
   // tinygltf parses JSON values (extras, extensions) recursively, so a deeply nested document would overflow
