@@ -40,8 +40,8 @@ endif()
 # fixtures that only the tests and tools use (procedural scenes, glTF authoring, the PLY reader).
 # Each third-party library is used by as few sources as possible: tinygltf gltf/gltf_loader.cpp; Embree
 # bake/trace.cpp; Draco gltf/draco.cpp; meshoptimizer gltf/meshopt.cpp; OpenImageIO scene/image_io.cpp (the module
-# prtbake-image); nlohmann-json gltf/prepass.cpp, files/output.cpp, files/gltf_baked.cpp, shade/light.cpp,
-# app/compare.cpp, testing/gltf_writer.cpp.
+# prtbake-image); nlohmann-json gltf/prepass.cpp, gltf/document.h (the input's JSON, kept for the baked glTF),
+# files/output.cpp, files/gltf_baked.cpp, shade/light.cpp, app/compare.cpp, testing/gltf_writer.cpp.
 function(prt_layer name)
   cmake_parse_arguments(L "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
   add_library(${name} STATIC ${L_SOURCES})
@@ -53,7 +53,7 @@ prt_layer(prt_math SOURCES src/prt/math/sh.cpp src/prt/math/sampling.cpp src/prt
 target_compile_definitions(prt_math PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
 prt_layer(prt_scene SOURCES src/prt/scene/scene.cpp src/prt/scene/input_file.cpp src/prt/scene/image_module.cpp src/prt/scene/texture.cpp
           PUBLIC prt_math PRIVATE ${CMAKE_DL_LIBS})
-prt_layer(prt_gltf SOURCES src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp
+prt_layer(prt_gltf SOURCES src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp src/prt/gltf/document.cpp
           src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp
           PUBLIC prt_scene PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json draco::draco meshoptimizer::meshoptimizer)
 prt_layer(prt_bake SOURCES src/prt/bake/trace.cpp src/prt/bake/albedo.cpp src/prt/bake/bake.cpp src/prt/bake/bounce.cpp src/prt/bake/engine_transfer.cpp src/prt/bake/vertex_fit.cpp src/prt/bake/point_tracer.cpp src/prt/bake/sparse_solve.cpp src/prt/bake/lightmap.cpp src/prt/bake/lightmap_bake.cpp
@@ -102,7 +102,7 @@ if(PRTBAKE_FUZZ)
   endif()
   # The loader alone (no Embree), instrumented for coverage, with ASan and UBSan.
   set(PRT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-  add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp
+  add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp src/prt/gltf/document.cpp
                                      src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp src/prt/scene/input_file.cpp
                                      src/prt/scene/scene.cpp src/prt/scene/texture.cpp src/prt/scene/image_module.cpp)
   target_include_directories(prtbake-fuzz-loader PRIVATE src)

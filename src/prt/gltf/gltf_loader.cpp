@@ -5,6 +5,7 @@
 #include <tiny_gltf.h>
 
 #include "prt/gltf/asset_uri.h"
+#include "prt/gltf/document.h"
 #include "prt/gltf/draco.h"
 #include "prt/gltf/glb.h"
 #include "prt/gltf/meshopt.h"
@@ -20,7 +21,6 @@
 #include <fstream>
 #include <map>
 #include <set>
-#include <sstream>
 
 namespace prt {
 
@@ -131,20 +131,17 @@ uint32_t decodeIndex(const unsigned char* p, int componentType) {
 
 class Converter {
  public:
-  Converter(const tinygltf::Model& model, const gltfdecode::PrepassResult& pre, const LoadOptions& options, Scene* scene)
-      : m_(model), pre_(pre), opt_(options), scene_(*scene) {
-    uint64_t bytes = 0;
-    for (const tinygltf::Buffer& b : m_.buffers) bytes += b.data.size();
-    decodeBudget_ = kDecodeFloor + kDecodeFactor * bytes;
-  }
+  // doc: the file's buffers (moved out of tinygltf's model), what the pre-pass found, the decode budget.
+  Converter(const tinygltf::Model& model, const LoadedDocument& doc, const LoadOptions& options, Scene* scene)
+      : m_(model), doc_(doc), pre_(doc.prepass), opt_(options), scene_(*scene) {}
 
   void run();
 
  private:
   const tinygltf::Model& m_;
+  const LoadedDocument& doc_;
   const gltfdecode::PrepassResult& pre_;
   const LoadOptions& opt_;
-  mutable std::map<int, std::vector<unsigned char>> meshoptViews_;  // decoded EXT_meshopt_compression views
   Scene& scene_;
   std::map<std::pair<int, int>, int> primitiveCache_;  // (mesh, primitive) -> index in scene_.primitives, -1 skipped
   bool warnedSkin_ = false, warnedMorph_ = false;
@@ -155,27 +152,8 @@ class Converter {
 
   void warn(const std::string& w) { scene_.warnings.push_back(w); }
 
-  // Everything the loader decodes (each accessor it reads, for each primitive that reads it: every primitive
-  // owns its vertices; each decompressed view; each Draco mesh, by the counts its stream declares, before
-  // it is decoded; the matrices of GPU instances) is charged, before it is allocated, against a budget
-  // set by the file's own size: at most kDecodeFloor + kDecodeFactor x the bytes of all buffers. So a
-  // small file cannot make the loader allocate gigabytes within the element limits, however its data is
-  // compressed, missing (accessors without a bufferView are zeros) or aliased (accessors over the same
-  // bytes). Plain data decodes to at most 4x its bytes (an index byte to a uint32), EXT_meshopt_compression
-  // reaches 64x only on constant data, Draco some 10-30x on real meshes.
-  static constexpr uint64_t kDecodeFloor = uint64_t(64) << 20, kDecodeFactor = 64;
-  uint64_t decodeBudget_ = 0;
-  mutable uint64_t decodedBytes_ = 0;
-  void decoded(uint64_t bytes, const std::string& who, const char* what) const {
-    decodedBytes_ = bytes > UINT64_MAX - decodedBytes_ ? UINT64_MAX : decodedBytes_ + bytes;
-    if (decodedBytes_ > decodeBudget_) {
-      uint64_t buffers = 0;
-      for (const tinygltf::Buffer& b : m_.buffers) buffers += b.data.size();
-      fail(who, std::string(what) + " would take the data decoded from the file to " + std::to_string(decodedBytes_) +
-                    " bytes, over its limit of " + std::to_string(decodeBudget_) + " (64 MiB + 64 x the " + std::to_string(buffers) +
-                    " bytes of its buffers)");
-    }
-  }
+  // Everything decoded is charged to the file's budget before it is allocated (DecodeBudget, document.h).
+  void decoded(uint64_t bytes, const std::string& who, const char* what) const { doc_.budget.charge(bytes, who, what); }
 
   // Bytes of buffer view `viewIndex` from `offset` on, checked to hold `need` bytes. A view compressed with
   // EXT_meshopt_compression is decoded on first use (only the views the bake reads are decoded).
@@ -187,22 +165,22 @@ class Converter {
     const unsigned char* base;
     uint64_t vl;
     if (view.extensions.count("EXT_meshopt_compression")) {
-      const std::vector<unsigned char>& d = meshoptView(viewIndex);
+      const std::vector<unsigned char>& d = doc_.meshoptView(viewIndex);
       base = d.data();
       vl = d.size();
     } else {
-      if (view.buffer < 0 || size_t(view.buffer) >= m_.buffers.size())
+      if (view.buffer < 0 || size_t(view.buffer) >= doc_.buffers.size())
         fail(vw, "buffer " + std::to_string(view.buffer) + " does not exist");
       if (pre_.fallbackBuffers.count(view.buffer))
         fail(vw, "refers to buffers[" + std::to_string(view.buffer) +
                      "], an EXT_meshopt_compression fallback buffer without data, but is not compressed itself");
-      const tinygltf::Buffer& buf = m_.buffers[view.buffer];
+      const std::vector<unsigned char>& buf = doc_.buffers[size_t(view.buffer)];
       const uint64_t vo = view.byteOffset;
       vl = view.byteLength;
-      if (vo > buf.data.size() || vl > buf.data.size() - vo)
+      if (vo > buf.size() || vl > buf.size() - vo)
         fail(vw, "range [" + std::to_string(vo) + ", " + std::to_string(vo + vl) + ") is outside buffers[" + std::to_string(view.buffer) +
-                     "] (" + std::to_string(buf.data.size()) + " bytes)");
-      base = buf.data.data() + vo;
+                     "] (" + std::to_string(buf.size()) + " bytes)");
+      base = buf.data() + vo;
     }
     if (offset > vl || need > vl - offset)
       fail(who, "needs bytes [" + std::to_string(offset) + ", " + std::to_string(offset + need) + ") of " + vw + ", which has " +
@@ -229,40 +207,6 @@ class Converter {
     const tinygltf::Value& v = o.Get(key);
     if (!v.IsString()) fail(who, std::string("extension property \"") + key + "\" is not a string");
     return v.Get<std::string>();
-  }
-
-  // EXT_meshopt_compression: the view's content is the decoded `count * byteStride` bytes of the compressed
-  // range [byteOffset, byteOffset + byteLength) of the extension's `buffer`.
-  const std::vector<unsigned char>& meshoptView(int viewIndex) const {
-    const auto it = meshoptViews_.find(viewIndex);
-    if (it != meshoptViews_.end()) return it->second;
-    const std::string vw = obj("bufferViews", viewIndex) + ".extensions.EXT_meshopt_compression";
-    const tinygltf::Value& e = m_.bufferViews[viewIndex].extensions.at("EXT_meshopt_compression");
-    if (!e.IsObject()) fail(vw, "is not an object");
-    const int64_t buffer = extInt(e, "buffer", 0, vw, true);
-    const int64_t offset = extInt(e, "byteOffset", 0, vw, false);
-    const int64_t length = extInt(e, "byteLength", 0, vw, true);
-    const int64_t stride = extInt(e, "byteStride", 0, vw, true);
-    const int64_t count = extInt(e, "count", 0, vw, true);
-    const std::string mode = extString(e, "mode", "", vw);
-    const std::string filter = extString(e, "filter", "NONE", vw);
-    if (size_t(buffer) >= m_.buffers.size()) fail(vw, "buffer " + std::to_string(buffer) + " does not exist");
-    if (pre_.fallbackBuffers.count(int(buffer)))
-      fail(vw, "its source buffers[" + std::to_string(buffer) + "] is a fallback buffer without data");
-    const std::vector<unsigned char>& src = m_.buffers[size_t(buffer)].data;
-    if (uint64_t(offset) > src.size() || uint64_t(length) > src.size() - uint64_t(offset))
-      fail(vw, "range [" + std::to_string(offset) + ", " + std::to_string(offset + length) + ") is outside buffers[" +
-                   std::to_string(buffer) + "] (" + std::to_string(src.size()) + " bytes)");
-    if (uint64_t(count) > opt_.limits.maxElements)
-      fail(vw, "count " + std::to_string(count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
-    if (stride > 256 || uint64_t(count) * uint64_t(stride) > opt_.limits.maxFileBytes)
-      fail(vw, "decoded size " + std::to_string(count) + " x " + std::to_string(stride) + " bytes is over the limit");
-    decoded(uint64_t(count) * uint64_t(stride), vw, "decoding its count x byteStride bytes");
-    std::vector<unsigned char> out;
-    std::string err;
-    if (!gltfdecode::decodeMeshopt(src.data() + offset, size_t(length), uint64_t(count), uint64_t(stride), mode, filter, &out, &err))
-      fail(vw, err);
-    return meshoptViews_[viewIndex] = std::move(out);
   }
 
   // Accessor a's sparse substitution (who names it): apply(target, value) for each of its sparse.count entries
@@ -461,7 +405,7 @@ gltfdecode::DracoMesh Converter::dracoMesh(const tinygltf::Value& e, const std::
   limits.maxElements = opt_.limits.maxElements;
   limits.points = pa->count;
   if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size()) limits.indices = m_.accessors[indicesAccessor].count;
-  limits.maxBytes = decodeBudget_ - std::min(decodedBytes_, decodeBudget_);
+  limits.maxBytes = doc_.budget.left();
   if (!gltfdecode::decodeDraco(bytes, size_t(len), int(posId), int(nrmId), limits, &dm, &err)) fail(dw, err);
   decoded(uint64_t(dm.points) * (dm.normals.empty() ? 12 : 24) + uint64_t(dm.indices.size()) * 4, dw, "decoding its Draco mesh");
   if (pa->count != dm.points)
@@ -793,8 +737,8 @@ int Converter::decodedImage(int image, bool srgb, const std::string& who) {
   return index;
 }
 
-// The encoded bytes of glTF image `image`: its bufferView, its data: URI or its file (accepted by the
-// pre-pass under the asset root).
+// The encoded bytes of glTF image `image`: its bufferView, else its data: URI or its file (accepted by the
+// pre-pass under the asset root), read as the baked glTF writer reads them (LoadedDocument::uriImageBytes).
 std::string Converter::imageBytes(int image, const std::string& who) const {
   const tinygltf::Image& gi = m_.images[size_t(image)];
   const std::string iw = obj("images", size_t(image));
@@ -803,22 +747,7 @@ std::string Converter::imageBytes(int image, const std::string& who) const {
     const unsigned char* p = viewBytes(gi.bufferView, 0, len, iw);
     return std::string(reinterpret_cast<const char*>(p), size_t(len));
   }
-  const auto data = pre_.imageDataUris.find(image);
-  if (data != pre_.imageDataUris.end()) {
-    const size_t comma = data->second.find(',');
-    std::string bytes;
-    if (comma == std::string::npos || !base64Decode(data->second.substr(comma + 1), &bytes)) fail(iw, "its data: URI is not base64");
-    return bytes;
-  }
-  const auto file = pre_.imageFiles.find(image);
-  if (file == pre_.imageFiles.end()) fail(iw, "has no bufferView and no uri (needed by " + who + ")");
-  const std::string problem = inputFileProblem(file->second, "an image");
-  if (!problem.empty()) fail("", problem);
-  std::ifstream f(file->second, std::ios::binary);
-  if (!f) fail(iw, "cannot read its file " + file->second + " (needed by " + who + ")");
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
+  return doc_.uriImageBytes(image, who);
 }
 
 // EXT_mesh_gpu_instancing: the node's mesh is drawn once per instance, at world * T_i * R_i * S_i, with
@@ -1076,19 +1005,21 @@ std::string trimmed(std::string s) {
 
 }  // namespace
 
-bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene, std::string* error) {
+bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene, std::string* error,
+              std::shared_ptr<const LoadedDocument>* document) {
   *scene = Scene();
   std::string data;
   const uint64_t limit = std::min<uint64_t>(options.limits.maxFileBytes, 0xffffffffull);
   if (!readFile(path, limit, &data, error)) return false;
   const size_t slash = path.find_last_of('/');
   const std::string baseDir = slash == std::string::npos ? std::string(".") : path.substr(0, slash);
-  return loadGltfFromMemory(path, std::move(data), baseDir, options, scene, error);
+  return loadGltfFromMemory(path, std::move(data), baseDir, options, scene, error, document);
 }
 
 bool loadGltfFromMemory(const std::string& path, std::string data, const std::string& baseDir, const LoadOptions& options, Scene* scene,
-                        std::string* error) {
+                        std::string* error, std::shared_ptr<const LoadedDocument>* document) {
   *scene = Scene();
+  if (document) document->reset();
   if (data.size() > std::min<uint64_t>(options.limits.maxFileBytes, 0xffffffffull)) {
     *error = path + ": the file is " + std::to_string(data.size()) + " bytes, over the limit";
     return false;
@@ -1121,12 +1052,15 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
     }
   }
 
-  gltfdecode::PrepassResult pre;
+  const auto doc = std::make_shared<LoadedDocument>();
+  doc->path = path;
+  doc->limits = options.limits;
+  const gltfdecode::PrepassResult& pre = doc->prepass;
   gltfdecode::UriBase uris{baseDir, ""};
   {
     std::string err;
     if (!assetRoot(baseDir, options.assetRoot, &uris.realRoot, &err) ||
-        !gltfdecode::prepass(&data, binary, uris, options.limits.maxFileBytes, &pre, &err)) {
+        !gltfdecode::prepass(&data, binary, uris, options.limits.maxFileBytes, &doc->prepass, &err, document ? &doc->json : nullptr)) {
       *error = path + ": " + err;
       return false;
     }
@@ -1155,9 +1089,18 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
   }
   data.clear();
   data.shrink_to_fit();
+  // The buffers' bytes are the document's from here on (tinygltf's model keeps their structure only).
+  uint64_t bufferBytes = 0;
+  for (tinygltf::Buffer& b : model.buffers) {
+    bufferBytes += b.data.size();
+    doc->buffers.push_back(std::move(b.data));
+  }
+  doc->budget.setBufferBytes(bufferBytes);
+  doc->keepImages = document != nullptr;  // the image files it reads, for the baked glTF
 
   try {
-    Converter(model, pre, options, scene).run();
+    Converter(model, *doc, options, scene).run();
+    doc->keepImages = false;
     scene->assetRoot = uris.realRoot;
     scene->files.push_back(path);
     scene->files.insert(scene->files.end(), pre.files.begin(), pre.files.end());
@@ -1170,6 +1113,7 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
     *scene = Scene();
     return false;
   }
+  if (document) *document = doc;
   return true;
 }
 

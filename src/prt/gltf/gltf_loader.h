@@ -25,6 +25,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include "prt/scene/scene.h"
@@ -54,12 +55,17 @@ struct LoadOptions {
   std::string assetRoot;  // the folder every file the glTF names must lie in (asset_uri.h); empty: the glTF's folder
 };
 
+struct LoadedDocument;  // document.h
+
 // Loads path into *scene. Returns false with *error = "<path>: <object>: <problem>" on any error.
-bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene, std::string* error);
+// With `document`, also hands out the file as read (its JSON, its buffers' bytes, the views decoded;
+// document.h) for the baked glTF writer, which then reads nothing again; without it, none of that is kept.
+bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene, std::string* error,
+              std::shared_ptr<const LoadedDocument>* document = nullptr);
 
 // The same for the file's bytes already in memory (the fuzzer's entry point). path is only used in messages;
 // external buffers and images are resolved relative to baseDir, and must lie in options.assetRoot (or baseDir).
 bool loadGltfFromMemory(const std::string& path, std::string data, const std::string& baseDir, const LoadOptions& options, Scene* scene,
-                        std::string* error);
+                        std::string* error, std::shared_ptr<const LoadedDocument>* document = nullptr);
 
 }  // namespace prt

@@ -706,6 +706,50 @@ bool checkExtensionIntegers(const json& doc, std::string* error) {
          });
 }
 
+// The EXT_meshopt_compression object of each bufferView that has one (run after checkExtensionIntegers, which
+// has checked its integers), with the first problem in the order the decoder reads it (it is said only when
+// the view is decoded: a view nothing reads may be broken).
+void readMeshoptViews(const json& doc, PrepassResult* result) {
+  const auto views = doc.find("bufferViews");
+  if (views == doc.end() || !views->is_array()) return;
+  for (size_t v = 0; v < views->size(); ++v) {
+    const auto ext = (*views)[v].find("extensions");  // (end() for a view that is not an object)
+    if (ext == (*views)[v].end() || !ext->is_object() || !ext->contains("EXT_meshopt_compression")) continue;
+    const json& e = (*ext)["EXT_meshopt_compression"];
+    MeshoptView& mv = result->meshoptViews[int(v)];
+    if (!e.is_object()) {
+      mv.problem = "is not an object";
+      continue;
+    }
+    const struct {
+      const char* key;
+      uint64_t* value;
+      bool required;
+    } integers[] = {{"buffer", &mv.buffer, true},
+                    {"byteOffset", &mv.byteOffset, false},
+                    {"byteLength", &mv.byteLength, true},
+                    {"byteStride", &mv.byteStride, true},
+                    {"count", &mv.count, true}};
+    for (const auto& p : integers) {
+      const auto it = e.find(p.key);
+      if (it == e.end() && p.required && mv.problem.empty()) mv.problem = std::string("extension property \"") + p.key + "\" is missing";
+      if (it == e.end()) continue;
+      if (it->is_number_unsigned())
+        *p.value = it->get<uint64_t>();
+      else if (mv.problem.empty())
+        mv.problem = std::string("extension property \"") + p.key + "\" is not a non-negative integer";
+    }
+    for (const auto& p : {std::make_pair("mode", &mv.mode), std::make_pair("filter", &mv.filter)}) {
+      const auto it = e.find(p.first);
+      if (it == e.end()) continue;
+      if (it->is_string())
+        *p.second = it->get<std::string>();
+      else if (mv.problem.empty())
+        mv.problem = std::string("extension property \"") + p.first + "\" is not a string";
+    }
+  }
+}
+
 }  // namespace
 
 bool knownExtension(const std::string& name) {
@@ -748,7 +792,8 @@ size_t jsonNesting(const char* text, size_t size, size_t stopAbove) {
   return deepest;
 }
 
-bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBufferBytes, PrepassResult* result, std::string* error) {
+bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBufferBytes, PrepassResult* result, std::string* error,
+             json* document) {
   *result = PrepassResult();
   // .glb (glTF 2.0 spec, 4.4 "Binary glTF Layout"): 12-byte header, then chunks of (uint32 length,
   // uint32 type, data), the first of type JSON. The caller has checked the header's magic, version and length.
@@ -796,6 +841,8 @@ bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBu
   if (!checkCoreProperties(doc, error) || !checkReferences(doc, error) ||
       !checkExternalBuffers(doc, binary, binLength, uris, maxBufferBytes, result, error) || !checkExtensionIntegers(doc, error))
     return false;
+  readMeshoptViews(doc, result);
+  if (document) *document = doc;  // as the file has it: the rewrites below are for tinygltf only
   const bool rewritten = rewrite(doc, binary, result);
   const bool escaped = escapePlus(doc);
   if (!rewritten && !escaped) return true;

@@ -15,12 +15,16 @@
 // Draco and meshopt decoding are in draco.h and meshopt.h. No tinygltf types appear here.
 #pragma once
 
+#include <nlohmann/json_fwd.hpp>
+
 #include <cstdint>
 #include <map>
 #include <set>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "prt/gltf/meshopt.h"
 
 namespace prt {
 namespace gltfdecode {
@@ -32,6 +36,7 @@ struct PrepassResult {
   std::set<std::string> bufferFiles;                   // those of the buffers: all that tinygltf may read
   std::map<int, std::string> imageFiles;               // images[i] with a file URI: its path (accepted, maybe missing)
   std::map<int, std::string> imageDataUris;            // images[i] with a data: URI: the URI
+  std::map<int, MeshoptView> meshoptViews;             // bufferViews[i] with EXT_meshopt_compression: its object
 };
 
 // Where a glTF's relative URIs resolve (asset_uri.h): the folder of the glTF file, and the real path of
@@ -56,7 +61,10 @@ size_t jsonNesting(const char* text, size_t size, size_t stopAbove);
 // more than maxBufferBytes, a buffer other than a .glb's first has no uri (and is no meshopt fallback), a buffer's data: URI
 // is not base64 of byteLength bytes, or an existing image file is not a regular file or is over the limit.
 // File URIs are percent-decoded as RFC 3986 says ('+' is itself; it is escaped for tinygltf).
-bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBufferBytes, PrepassResult* result, std::string* error);
+// With `document`, a copy of the parsed JSON as the file has it (before the rewrites for tinygltf) goes there:
+// what the baked glTF writer edits (document.h), so that it does not parse the file again.
+bool prepass(std::string* data, bool binary, const UriBase& uris, uint64_t maxBufferBytes, PrepassResult* result, std::string* error,
+             nlohmann::json* document = nullptr);
 
 // The extensions prtbake implements (KHR_mesh_quantization, KHR_draco_mesh_compression,
 // EXT_meshopt_compression, EXT_mesh_gpu_instancing) or accepts as not concerning a visibility bake (shading,

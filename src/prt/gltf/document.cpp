@@ -1,0 +1,92 @@
+// document.cpp - see document.h.
+#include "prt/gltf/document.h"
+
+#include <fstream>
+
+#include "prt/gltf/glb.h"
+#include "prt/gltf/meshopt.h"
+#include "prt/scene/input_error.h"
+#include "prt/scene/input_file.h"
+
+namespace prt {
+
+namespace {
+
+[[noreturn]] void fail(const std::string& object, const std::string& problem) { throwInputError(object + ": " + problem); }
+
+}  // namespace
+
+void DecodeBudget::setBufferBytes(uint64_t bytes) {
+  bufferBytes_ = bytes;
+  limit_ = kFloor + kFactor * bytes;
+}
+
+void DecodeBudget::charge(uint64_t bytes, const std::string& who, const char* what) {
+  used_ = bytes > UINT64_MAX - used_ ? UINT64_MAX : used_ + bytes;
+  if (used_ > limit_)
+    fail(who, std::string(what) + " would take the data decoded from the file to " + std::to_string(used_) + " bytes, over its limit of " +
+                  std::to_string(limit_) + " (64 MiB + 64 x the " + std::to_string(bufferBytes_) + " bytes of its buffers)");
+}
+
+// EXT_meshopt_compression: the view's content is the decoded `count * byteStride` bytes of the compressed
+// range [byteOffset, byteOffset + byteLength) of the extension's `buffer`.
+const std::vector<unsigned char>& LoadedDocument::meshoptView(int view) const {
+  const auto it = meshoptViews_.find(view);
+  if (it != meshoptViews_.end()) return it->second;
+  const std::string vw = "bufferViews[" + std::to_string(view) + "].extensions.EXT_meshopt_compression";
+  const auto found = prepass.meshoptViews.find(view);
+  if (found == prepass.meshoptViews.end()) fail(vw, "is missing");
+  const gltfdecode::MeshoptView& e = found->second;
+  if (!e.problem.empty()) fail(vw, e.problem);
+  if (e.buffer >= buffers.size()) fail(vw, "buffer " + std::to_string(e.buffer) + " does not exist");
+  if (prepass.fallbackBuffers.count(int(e.buffer)))
+    fail(vw, "its source buffers[" + std::to_string(e.buffer) + "] is a fallback buffer without data");
+  const std::vector<unsigned char>& src = buffers[size_t(e.buffer)];
+  if (e.byteOffset > src.size() || e.byteLength > src.size() - e.byteOffset)
+    fail(vw, "range [" + std::to_string(e.byteOffset) + ", " + std::to_string(e.byteOffset + e.byteLength) + ") is outside buffers[" +
+                 std::to_string(e.buffer) + "] (" + std::to_string(src.size()) + " bytes)");
+  if (e.count > limits.maxElements)
+    fail(vw, "count " + std::to_string(e.count) + " exceeds the limit of " + std::to_string(limits.maxElements));
+  if (e.byteStride > 256 || e.count * e.byteStride > limits.maxFileBytes)
+    fail(vw, "decoded size " + std::to_string(e.count) + " x " + std::to_string(e.byteStride) + " bytes is over the limit");
+  budget.charge(e.count * e.byteStride, vw, "decoding its count x byteStride bytes");
+  std::vector<unsigned char> out;
+  std::string err;
+  if (!gltfdecode::decodeMeshopt(src.data() + e.byteOffset, size_t(e.byteLength), e.count, e.byteStride, e.mode, e.filter, &out, &err))
+    fail(vw, err);
+  return meshoptViews_[view] = std::move(out);
+}
+
+std::string LoadedDocument::uriImageBytes(int image, const std::string& who, std::string* mime) const {
+  const std::string iw = "images[" + std::to_string(image) + "]";
+  if (mime) mime->clear();
+  const auto data = prepass.imageDataUris.find(image);
+  if (data != prepass.imageDataUris.end()) {
+    const std::string& uri = data->second;
+    const size_t comma = uri.find(','), b64 = uri.find(";base64");
+    std::string bytes;
+    if (comma == std::string::npos || b64 == std::string::npos || b64 > comma || !base64Decode(uri.substr(comma + 1), &bytes))
+      fail(iw, "its data: URI is not base64 (only \"data:<type>;base64,<data>\" is supported)");
+    if (mime) *mime = uri.substr(5, b64 - 5);
+    return bytes;
+  }
+  const auto kept = images_.find(image);
+  if (kept != images_.end()) return kept->second;
+  const auto file = prepass.imageFiles.find(image);
+  if (file == prepass.imageFiles.end()) fail(iw, "has no bufferView and no uri (needed by " + who + ")");
+  const std::string problem = inputFileProblem(file->second, "an image");
+  if (!problem.empty()) throwInputError(problem);
+  std::ifstream f(file->second, std::ios::binary | std::ios::ate);
+  const std::streamoff size = f ? std::streamoff(f.tellg()) : std::streamoff(-1);
+  if (size < 0) fail(iw, "cannot read its file " + file->second + " (needed by " + who + ")");
+  if (uint64_t(size) > limits.maxFileBytes)
+    fail(iw,
+         "its file " + file->second + " has " + std::to_string(size) + " bytes, over the limit of " + std::to_string(limits.maxFileBytes));
+  std::string bytes(size_t(size), '\0');
+  f.seekg(0);
+  if (size > 0 && !f.read(&bytes[0], size)) fail(iw, "cannot read its file " + file->second + " (needed by " + who + ")");
+  if (keepImages) images_[image] = bytes;
+  return bytes;
+}
+
+}  // namespace prt
