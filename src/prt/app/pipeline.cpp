@@ -51,7 +51,8 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   lo.assetRoot = options.assetRoot;
   lo.surfaces = surfacesFor(options.settings);
   lo.texcoords = options.settings.lightmap.width > 0;
-  if (!loadGltf(options.input, lo, &scene, &r.error)) return r;
+  std::shared_ptr<const LoadedDocument> document;  // the input as read, for the baked glTF (none without --gltf)
+  if (!loadGltf(options.input, lo, &scene, &r.error, options.gltfOutput.empty() ? nullptr : &document)) return r;
   if (options.settings.bounces > 0)  // surfaces that reflect nothing (in the scene's warnings, which shards record)
     for (const std::string& w : albedoWarnings(scene, options.settings.albedo)) scene.warnings.push_back(w);
   r.warnings = scene.warnings;
@@ -100,7 +101,7 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   std::string gltf;
   GltfLightmaps engineMaps;  // (their bytes must outlive the write)
   if (!options.gltfOutput.empty()) {
-    BakedGltfInput in{options.input, scene, options.settings, r.bake, options.limits, options.gltfStored, nullptr, {}, {}};
+    BakedGltfInput in{options.input, scene, options.settings, r.bake, *document, options.gltfStored, nullptr, {}, {}};
     bool ok = gltfLightmaps(options.output, options.gltfOutput, options.settings, r.bake, &engineMaps, &r.error);
     in.lightmapUris = engineMaps.uris;
     if (!ok || !writeBakedGltf(in, options.gltfOutput, &gltf, &r.error)) {

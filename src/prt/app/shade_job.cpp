@@ -20,8 +20,8 @@ using nlohmann::json;
 
 std::string fileName(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 // The scene with COLOR_0 = albedo / pi * E (shade_job.h).
-bool litGltf(const ShadeJob& job, const Scene& scene, const BakeFiles& bake, const std::vector<std::array<double, 3>>& e,
-             std::string* bytes, std::string* error) {
+bool litGltf(const ShadeJob& job, const Scene& scene, const LoadedDocument& document, const BakeFiles& bake,
+             const std::vector<std::array<double, 3>>& e, std::string* bytes, std::string* error) {
   std::vector<float> colours(e.size() * 3, 0.0f);
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const Primitive& prim = scene.primitives[size_t(scene.instances[i].primitive)];
@@ -41,12 +41,30 @@ bool litGltf(const ShadeJob& job, const Scene& scene, const BakeFiles& bake, con
   result.vertices = bake.vertices;
   result.shard = {0, bake.vertices};
   const BakeSettings settings = bakeSettingsOf(bake);
-  const LoadLimits limits;
-  BakedGltfInput in{job.scene, scene, settings, result, limits, false, nullptr, {}, {}};
+  BakedGltfInput in{job.scene, scene, settings, result, document, false, nullptr, {}, {}};
   in.vertexColors = &colours;
   in.vertexColorsNote = "COLOR_0 = albedo / pi * E: linear exit radiance of each vertex under " + fileName(job.light) +
                         " (the irradiance E of " + fileName(job.bake) + ", the material's base colour as albedo); unlit";
   return writeBakedGltf(in, job.gltfOutput, bytes, error);
+}
+
+// loadBakeAndScene (jobs.h) for a lit glTF: the scene's file is also kept as the loader read it (*document,
+// gltf/document.h), which the baked glTF writer edits instead of reading the file again.
+bool loadBakeAndSceneDocument(const ShadeJob& job, BakeFiles* bake, Scene* scene, std::shared_ptr<const LoadedDocument>* document,
+                              std::string* error) {
+  if (!readBake(job.bake, bake, error)) return false;
+  LoadOptions lo;
+  lo.surfaces = Surfaces::All;  // the albedo of COLOR_0
+  lo.texcoords = !bake->lightmaps.empty();
+  lo.scene = bake->scene;
+  lo.assetRoot = job.assetRoot;
+  if (!loadGltf(job.scene, lo, scene, error, document)) return false;
+  const std::string mismatch = bakeSceneProblem(*bake, *scene);
+  if (!mismatch.empty()) {
+    *error = job.bake + ": " + mismatch + " (of " + job.scene + ")";
+    return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -71,8 +89,10 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   if (!error->empty()) return false;
   BakeFiles bake;
   Scene scene;
-  const Surfaces surfaces = job.gltfOutput.empty() ? Surfaces::Cutouts : Surfaces::All;  // the albedo of COLOR_0
-  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error, surfaces)) return false;
+  std::shared_ptr<const LoadedDocument> document;  // with --gltf: the scene's file as read
+  if (job.gltfOutput.empty() ? !loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error)
+                             : !loadBakeAndSceneDocument(job, &bake, &scene, &document, error))
+    return false;
   std::vector<std::string> inputs = scene.files;  // the scene's buffers and images too, and the bake's lightmaps
   for (const std::string& uri : bake.lightmapUris) inputs.push_back((std::filesystem::path(job.bake).parent_path() / uri).string());
   for (const Lightmap& map : bake.lightmaps) outputs.push_back(lightmapPathFor(job.output, map.instance));
@@ -130,7 +150,7 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   for (size_t k = 0; k < mapBytes.size(); ++k) files.emplace_back(lightmapPathFor(job.output, bake.lightmaps[k].instance), mapBytes[k]);
   std::string gltf;
   if (!job.gltfOutput.empty()) {
-    if (!litGltf(job, scene, bake, e, &gltf, error)) return false;
+    if (!litGltf(job, scene, *document, bake, e, &gltf, error)) return false;
     files.emplace_back(job.gltfOutput, gltf);
   }
   files.emplace_back(job.output, text);

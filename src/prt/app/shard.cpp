@@ -203,7 +203,8 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     lo.limits = options.limits;
     lo.assetRoot = options.assetRoot;
     lo.surfaces = surfacesFor(settings);
-    if (!loadGltf(options.input, lo, &scene, error)) return MergeStatus::BadInput;
+    std::shared_ptr<const LoadedDocument> document;  // the input as read, for the baked glTF
+    if (!loadGltf(options.input, lo, &scene, error, &document)) return MergeStatus::BadInput;
     const std::string clash = outputClobbersInputProblem(outputs, scene.files);  // the input's buffers and images too
     if (!clash.empty()) {
       *error = clash;
@@ -213,7 +214,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       *error = options.input + ": not the input of the shards: its geometry differs (shard.sceneDigest)";
       return MergeStatus::BadInput;
     }
-    BakedGltfInput in{options.input, scene, settings, result, options.limits, options.gltfStored, nullptr, {}, {}};
+    BakedGltfInput in{options.input, scene, settings, result, *document, options.gltfStored, nullptr, {}, {}};
     if (!gltfLightmaps(outputManifest, options.gltfOutput, settings, result, &engineMaps, error)) return MergeStatus::BadInput;
     in.lightmapUris = engineMaps.uris;
     if (!writeBakedGltf(in, options.gltfOutput, &gltf, error)) return MergeStatus::BadInput;

@@ -10,17 +10,15 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <functional>
 #include <map>
 #include <set>
 
 #include "prt/bake/engine_transfer.h"
-#include "prt/gltf/asset_uri.h"
+#include "prt/gltf/document.h"
 #include "prt/gltf/draco.h"
-#include "prt/gltf/meshopt.h"
-#include "prt/gltf/prepass.h"
 #include "prt/gltf/glb.h"
+#include "prt/gltf/prepass.h"
 #include "prt/math/sh.h"
 
 namespace prt {
@@ -37,40 +35,6 @@ bool endsWithNoCase(const std::string& s, const std::string& suffix) {
   for (size_t i = 0; i < suffix.size(); ++i)
     if (std::tolower(static_cast<unsigned char>(s[s.size() - suffix.size() + i])) != suffix[i]) return false;
   return true;
-}
-
-std::string readFileLimited(const std::string& path, uint64_t limit) {
-  std::ifstream f(path, std::ios::binary | std::ios::ate);
-  if (!f) fail(path + ": cannot open the file");
-  const std::streamoff size = f.tellg();
-  if (size < 0) fail(path + ": cannot read the file");
-  if (uint64_t(size) > limit) fail(path + ": the file is over the limit of " + std::to_string(limit) + " bytes");
-  std::string data(size_t(size), '\0');
-  f.seekg(0);
-  if (size > 0 && !f.read(&data[0], size)) fail(path + ": cannot read the file");
-  return data;
-}
-
-// The bytes a URI points to (data:, or a file relative to the input's folder inside the asset root realRoot,
-// asset_uri.h); *mime gets a data: URI's type.
-std::string resolveUri(const std::string& uri, const std::string& baseDir, const std::string& realRoot, uint64_t limit,
-                       const std::string& who, std::string* mime) {
-  if (uri.compare(0, 5, "data:") == 0) {
-    const size_t comma = uri.find(',');
-    const size_t b64 = uri.find(";base64");
-    if (comma == std::string::npos || b64 == std::string::npos || b64 > comma) fail(who + ": only base64 data: URIs are supported");
-    if (mime) *mime = uri.substr(5, b64 - 5);
-    std::string bytes;
-    if (!base64Decode(uri.substr(comma + 1), &bytes)) fail(who + ": the data: URI is not valid base64");
-    return bytes;
-  }
-  std::string path, problem;
-  if (!assetFile(uri, baseDir, realRoot, &path, &problem)) fail(who + ": " + problem);
-  try {
-    return readFileLimited(path, limit);
-  } catch (const InputError& f) {
-    fail(who + ": " + f.message);
-  }
 }
 
 std::string imageMime(const std::string& bytes) {
@@ -322,11 +286,12 @@ void eraseExtension(json& o, const char* name) {
   if (o["extensions"].empty()) o.erase("extensions");
 }
 
-// writeBakedGltf in phases, each a method, over the input's JSON `doc` and the one output buffer `bin`.
+// writeBakedGltf in phases, each a method, over a copy `doc_` of the input's JSON as the loader read it
+// (in.document) and the one output buffer `bin_`.
 class BakedGltfWriter {
  public:
   BakedGltfWriter(const BakedGltfInput& in, const std::string& outputPath)
-      : in_(in), path_(in.inputPath), res_(in.result), outputPath_(outputPath) {}
+      : in_(in), input_(in.document), path_(in.inputPath), res_(in.result), outputPath_(outputPath) {}
 
   std::string write() {
     checkBake();
@@ -335,7 +300,7 @@ class BakedGltfWriter {
     for (double x : engineCoefficients(in_.scene, res_.instances, res_.bands, res_.channels, in_.settings.projection, in_.settings.frame,
                                        res_.coefficients))
       engine_.push_back(float(x));
-    readInput();
+    doc_ = input_.json;
     gatherBuffers();
     rebaseViews();
     decodeDraco();
@@ -350,13 +315,11 @@ class BakedGltfWriter {
 
  private:
   const BakedGltfInput& in_;
+  const LoadedDocument& input_;  // the input as the loader read it
   const std::string& path_;
   const BakeResult& res_;
   const std::string outputPath_;
   std::vector<float> engine_;  // the attributes' values: engineCoefficients of the bake
-  std::string baseDir_, realRoot_;
-  std::string glbBin_;
-  bool haveGlbBin_ = false;
   json doc_;
   std::string bin_;                                   // the one output buffer
   std::vector<size_t> base_;                          // each input buffer's offset in bin_
@@ -381,43 +344,16 @@ class BakedGltfWriter {
     if (res_.shard.first != 0 || res_.shard.count != res_.vertices ||
         res_.coefficients.size() != res_.vertices * size_t(res_.coefficientCount) * size_t(res_.channels))
       fail(outputPath_ + ": a baked glTF needs a whole (unsharded) bake");
-    const size_t slash = path_.find_last_of('/');
-    baseDir_ = slash == std::string::npos ? std::string() : path_.substr(0, slash + 1);
-    // The loader's asset root (a scene made in memory has none: then the input's folder).
-    realRoot_ = in_.scene.assetRoot;
-    std::string rootProblem;
-    if (realRoot_.empty() && !assetRoot(baseDir_, "", &realRoot_, &rootProblem)) fail(path_ + ": " + rootProblem);
+    if (!input_.json.is_object()) fail(path_ + ": the baked glTF needs the input as the loader read it (loadGltf's document)");
   }
 
-  // The input's JSON and GLB-stored buffer.
-  void readInput() {
-    const std::string data = readFileLimited(path_, in_.limits.maxFileBytes);
-    std::string jsonText;
-    if (data.size() >= 4 && std::memcmp(data.data(), "glTF", 4) == 0) {
-      if (data.size() < 20) fail(path_ + ": truncated .glb");
-      size_t at = 12;
-      bool first = true;
-      while (at + 8 <= data.size()) {
-        const uint32_t len = readU32(data, at), type = readU32(data, at + 4);
-        if (len > data.size() - at - 8) fail(path_ + ": a .glb chunk runs past the end of the file");
-        if (first && type != 0x4E4F534Au) fail(path_ + ": the first .glb chunk is not JSON");
-        if (first)
-          jsonText = data.substr(at + 8, len);
-        else if (type == 0x004E4942u && !haveGlbBin_) {
-          glbBin_ = data.substr(at + 8, len);
-          haveGlbBin_ = true;
-        }
-        first = false;
-        at += 8 + size_t(len);
-      }
-      if (first) fail(path_ + ": the .glb has no JSON chunk");
-    } else {
-      jsonText = data;
-    }
+  // The loader's decoders (document.h) throw InputError naming the object: here the file's name goes first.
+  template <class Fn>
+  auto loaded(Fn&& fn) const -> decltype(fn()) {
     try {
-      doc_ = json::parse(jsonText);
-    } catch (const std::exception& e) {
-      fail(path_ + ": the glTF JSON cannot be parsed (" + e.what() + ")");
+      return fn();
+    } catch (const InputError& e) {
+      fail(path_ + ": " + e.message);
     }
   }
 
@@ -435,33 +371,25 @@ class BakedGltfWriter {
     }
   }
 
-  // One output buffer: every input buffer, at a 16-byte aligned base, then the images, then the transfer.
-  // An EXT_meshopt_compression fallback buffer has no data and contributes nothing.
+  // One output buffer: every input buffer (the bytes the loader read), at a 16-byte aligned base, then the
+  // images, then the transfer. An EXT_meshopt_compression fallback buffer has no data and contributes nothing.
   void gatherBuffers() {
     if (!doc_.contains("buffers")) return;
     for (size_t b = 0; b < doc_["buffers"].size(); ++b) {
-      json& jb = doc_["buffers"][b];
-      const uint64_t byteLength = jb.at("byteLength").get<uint64_t>();
-      const json* mo = extensionOf(jb, "EXT_meshopt_compression");
-      std::string content;
-      if (jb.contains("uri")) {
-        content = resolveUri(jb["uri"].get<std::string>(), baseDir_, realRoot_, in_.limits.maxFileBytes, path_ + ": " + obj("buffers", b),
-                             nullptr);
-      } else if (b == 0 && haveGlbBin_) {
-        content = glbBin_;
-      } else if (mo && mo->is_object() && mo->value("fallback", false)) {
+      const uint64_t byteLength = doc_["buffers"][b].at("byteLength").get<uint64_t>();
+      if (input_.prepass.fallbackBuffers.count(int(b))) {
         fallback_.insert(b);
         base_.push_back(bin_.size());
         continue;
-      } else {
-        fail(path_ + ": " + obj("buffers", b) + " has no data");
       }
+      if (b >= input_.buffers.size()) fail(path_ + ": " + obj("buffers", b) + " has no data");
+      const std::vector<unsigned char>& content = input_.buffers[b];
       if (content.size() < byteLength)
         fail(path_ + ": " + obj("buffers", b) + " has " + std::to_string(content.size()) + " bytes, fewer than its byteLength " +
              std::to_string(byteLength));
       align(bin_, 16);
       base_.push_back(bin_.size());
-      bin_.append(content, 0, size_t(byteLength));
+      bin_.append(reinterpret_cast<const char*>(content.data()), size_t(byteLength));
     }
   }
 
@@ -476,8 +404,14 @@ class BakedGltfWriter {
       json& view = views()[v];
       const size_t b = view.at("buffer").get<size_t>();
       if (b >= base_.size()) fail(path_ + ": " + obj("bufferViews", v) + " names a buffer that does not exist");
-      if (json* mo = extensionOf(view, "EXT_meshopt_compression")) {
-        decodeMeshoptView(v, *mo);
+      if (extensionOf(view, "EXT_meshopt_compression")) {
+        // Decoded by the loader (once, with its limits and budget), or now if the bake did not read it.
+        const std::vector<unsigned char>& decoded =
+            loaded([&]() -> const std::vector<unsigned char>& { return input_.meshoptView(int(v)); });
+        align(bin_, 4);
+        view["byteOffset"] = bin_.size();
+        view["byteLength"] = decoded.size();
+        bin_.append(reinterpret_cast<const char*>(decoded.data()), decoded.size());
         eraseExtension(view, "EXT_meshopt_compression");
         decodedViews_.insert(v);
         withinBuffer_.insert(v);
@@ -493,28 +427,6 @@ class BakedGltfWriter {
       view["buffer"] = 0;
     }
     if (meshopt || !fallback_.empty()) dropExtension("EXT_meshopt_compression");
-  }
-
-  void decodeMeshoptView(size_t v, const json& mo) {
-    json& view = views()[v];
-    const std::string who = path_ + ": " + obj("bufferViews", v) + ".extensions.EXT_meshopt_compression";
-    const size_t src = mo.at("buffer").get<size_t>();
-    const uint64_t offset = mo.value("byteOffset", uint64_t(0)), length = mo.at("byteLength").get<uint64_t>();
-    const uint64_t stride = mo.at("byteStride").get<uint64_t>(), count = mo.at("count").get<uint64_t>();
-    if (src >= base_.size() || fallback_.count(src)) fail(who + ": its source buffer has no data");
-    const uint64_t srcLength = doc_["buffers"][src].at("byteLength").get<uint64_t>();
-    if (offset > srcLength || length > srcLength - offset) fail(who + ": the compressed range is outside its buffer");
-    if (count > in_.limits.maxElements || stride > 256 || count * stride > in_.limits.maxFileBytes)
-      fail(who + ": decoded size " + std::to_string(count) + " x " + std::to_string(stride) + " bytes is over the limit");
-    std::vector<unsigned char> decoded;
-    std::string err;
-    if (!gltfdecode::decodeMeshopt(reinterpret_cast<const unsigned char*>(bin_.data()) + base_[src] + offset, size_t(length), count, stride,
-                                   mo.value("mode", std::string()), mo.value("filter", std::string("NONE")), &decoded, &err))
-      fail(who + ": " + err);
-    align(bin_, 4);
-    view["byteOffset"] = bin_.size();
-    view["byteLength"] = decoded.size();
-    bin_.append(reinterpret_cast<const char*>(decoded.data()), decoded.size());
   }
 
   size_t addView(const char* p, size_t n, int target) {
@@ -581,7 +493,7 @@ class BakedGltfWriter {
     size_t points = 0;
     std::string err;
     if (!gltfdecode::decodeDracoAttributes(reinterpret_cast<const unsigned char*>(bin_.data()) + vo, size_t(vl), requests,
-                                           in_.limits.maxElements, &decoded, &indices, &points, &err))
+                                           input_.limits.maxElements, &decoded, &indices, &points, &err))
       fail(who + ".extensions.KHR_draco_mesh_compression: " + err);
     for (size_t r = 0; r < targets.size(); ++r) {
       json& acc = accs[targets[r]];
@@ -653,15 +565,15 @@ class BakedGltfWriter {
     }
   }
 
-  // External and data: images become bufferView images (their bytes as they are).
+  // External and data: images become bufferView images (their bytes as they are), read as the loader reads
+  // them: files under the asset root (LoadedDocument::uriImageBytes).
   void embedImages() {
     if (!doc_.contains("images")) return;
     for (size_t i = 0; i < doc_["images"].size(); ++i) {
       json& im = doc_["images"][i];
       if (!im.contains("uri")) continue;
       std::string mime;
-      const std::string content =
-          resolveUri(im["uri"].get<std::string>(), baseDir_, realRoot_, in_.limits.maxFileBytes, path_ + ": " + obj("images", i), &mime);
+      const std::string content = loaded([&] { return input_.uriImageBytes(int(i), "the baked glTF", &mime); });
       if (mime.empty() || mime == "application/octet-stream") mime = imageMime(content);
       if (mime.empty()) mime = im.value("mimeType", "");
       if (mime.empty()) fail(path_ + ": " + obj("images", i) + ": unknown image type (not PNG, JPEG, WebP or KTX2)");

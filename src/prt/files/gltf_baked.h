@@ -12,8 +12,10 @@
 // A mesh used by several nodes is duplicated per baked node (each placement has its own shadows); the copy
 // shares every accessor of the original but the _PRT_ ones. Everything else survives as it was in the
 // input JSON (materials, textures, samplers, animations, skins, cameras, extras and extensions): the
-// writer edits the input's own JSON. All buffers are gathered into one (the .glb's BIN chunk, or a data:
-// URI in a .gltf), external and data: images become bufferView images, so the output is self-contained.
+// writer edits a copy of the input's own JSON as the loader parsed it, and gathers the buffers' bytes the
+// loader read (gltf/document.h): the input is not read again. All buffers are gathered into one (the .glb's
+// BIN chunk, or a data: URI in a .gltf), external and data: images become bufferView images (read as the
+// loader reads them, under the asset root), so the output is self-contained.
 //
 // A node with EXT_mesh_gpu_instancing is expanded: each GPU instance has its own transfer, so it becomes an
 // ordinary child node (its TRANSLATION/ROTATION/SCALE as the child's TRS, extras.prtbake naming the parent
@@ -23,8 +25,8 @@
 // views that nothing else uses are reused for the new attributes of the same name (bytes too when the size
 // is the same), so re-baking does not grow the file and the same settings write the very file they read.
 //
-// Compressed geometry is written uncompressed: EXT_meshopt_compression views are decoded (gltf/draco.h, gltf/meshopt.h)
-// and written as ordinary views; KHR_draco_mesh_compression primitives get every attribute the extension
+// Compressed geometry is written uncompressed: EXT_meshopt_compression views are decoded (the loader's views,
+// gltf/document.h; Draco by gltf/draco.h) and written as ordinary views; KHR_draco_mesh_compression primitives get every attribute the extension
 // names, and their indices, decoded into plain accessors. The extensions are then removed from the objects
 // and from extensionsUsed/extensionsRequired. Decoded NORMAL/TANGENT of meshopt views are rewritten as unit
 // float vectors (quantizers leave them unnormalized, which plain glTF forbids).
@@ -45,7 +47,7 @@ struct BakedGltfInput {
   const Scene& scene;            // as loaded from it
   const BakeSettings& settings;
   const BakeResult& result;         // a whole (unsharded) bake of scene
-  const LoadLimits& limits;         // for the input's external buffers and images
+  const LoadedDocument& document;   // the file as the loader read it with the scene (loadGltf's `document`)
   bool storedCoefficients = false;  // also write the stored coefficients, as _PRT_SH_STORED<k> (_R, _G, _B)
   // Static lighting instead of transfer (prtbake shade --gltf): [vertex][rgb] linear colours written as each
   // baked primitive's COLOR_0 (float VEC3), with one unlit white material (KHR_materials_unlit) for all of

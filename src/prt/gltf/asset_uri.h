@@ -19,8 +19,9 @@
 //    share a texture folder above them).
 //
 // Every reader of a glTF's files goes through assetFile() and reads the real path it returns: the loader's
-// pre-pass (which checks buffers and images), tinygltf (whose file callbacks read only the files the
-// pre-pass accepted), and the baked glTF writer (which embeds buffers and images).
+// pre-pass (which checks buffers and images), tinygltf (whose file callbacks read only the buffer files the
+// pre-pass accepted), and the image reader (LoadedDocument::uriImageBytes, document.h: the textures the loader
+// decodes, the images the baked glTF writer embeds, which also embeds the buffers' bytes the loader read).
 #pragma once
 
 #include <string>

@@ -1101,7 +1101,6 @@ bool loadGltfFromMemory(const std::string& path, std::string data, const std::st
   try {
     Converter(model, *doc, options, scene).run();
     doc->keepImages = false;
-    scene->assetRoot = uris.realRoot;
     scene->files.push_back(path);
     scene->files.insert(scene->files.end(), pre.files.begin(), pre.files.end());
   } catch (const InputError& e) {

@@ -81,8 +81,8 @@ bool rewrite(json& doc, bool binary, PrepassResult* result) {
 
 // File URIs are percent-decoded by percentDecode (asset_uri.h): '+' is itself. tinygltf's decoder
 // (dlib::urldecode) also turns '+' into a space, the HTML-form rule, which is wrong for a path; rewrite()
-// therefore escapes '+' as "%2B" before tinygltf sees the document, so that the file checked here, the
-// file tinygltf opens and the file the baked glTF writer reads (gltf_baked.cpp) are one file.
+// therefore escapes '+' as "%2B" before tinygltf sees the document, so that the file checked here and the
+// file tinygltf opens (whose bytes the baked glTF writer gathers, document.h) are one file.
 
 // The data: URIs tinygltf 2.7 decodes (IsDataURI); it opens any other URI, "data:..." included, as a file.
 bool tinygltfDataUri(const std::string& u) {

@@ -60,7 +60,6 @@ struct Scene {
   std::vector<TextureImage> images;   // the decoded textures the materials' TextureRefs name
   std::vector<std::string> warnings;  // non-fatal findings of the loader, for the user
   std::vector<std::string> files;     // the files it was read from: the input, then its external buffers and images
-  std::string assetRoot;              // the real path of the folder the glTF's files must lie in (asset_uri.h)
 
   size_t vertexCount() const;    // sum over instances of their primitive's vertex count
   size_t triangleCount() const;  // sum over instances
