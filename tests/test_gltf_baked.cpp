@@ -18,6 +18,8 @@
 #include "prt/files/gltf_baked.h"
 #include "prt/gltf/gltf_loader.h"
 #include "prt/testing/gltf_writer.h"
+#include "prt/testing/procedural.h"
+#include "prt/scene/image.h"
 #include "prt/bake/engine_transfer.h"
 #include "prt/files/output.h"
 #include "prt/shade/light.h"
@@ -1018,4 +1020,87 @@ TEST(BakedGltf, ShadeWritesVertexLightingThatValidates) {
         }
     }
   EXPECT_EQ(checked, b.vertices * 3);
+}
+
+namespace {
+// How many times `command` (which must succeed) opens each of the files `names` of dir, counted by strace.
+std::map<std::string, int> opensOf(const std::string& command, const testutil::TempDir& dir, const std::vector<std::string>& names) {
+  const std::string log = dir.file("strace.log");
+  // (LeakSanitizer cannot run under ptrace: off for the traced process of the sanitizer build.)
+  const auto r = run("ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" strace -f -qq -e trace=open,openat,openat2 -o " +
+                     quote(log) + " " + command);
+  EXPECT_EQ(r.status, 0) << command << "\n" << r.output;
+  EXPECT_EQ(r.output.find("strace:"), std::string::npos) << r.output;
+  std::map<std::string, int> opens;
+  std::istringstream lines(testutil::readAll(log));
+  std::string line;
+  while (std::getline(lines, line))
+    for (const std::string& name : names)
+      if (line.find("\"" + dir.file(name) + "\"") != std::string::npos) ++opens[name];
+  return opens;
+}
+}  // namespace
+
+// The input is read once: the loader keeps the file as it read it (its JSON, its buffers' bytes, the views
+// it decoded, the texture files it read: gltf/document.h) and the baked glTF writer edits that instead of
+// reading the file again. Counted under strace: a .glb is opened once by bake --gltf; a .gltf, its external
+// buffer and its texture once each by bake --gltf (the texture by the writer alone; with --bounces the
+// loader decodes it for the albedo and the writer embeds those bytes), merge --gltf --input and shade --gltf.
+TEST(BakedGltf, TheInputIsReadOnce) {
+  testutil::TempDir dir;
+  const std::string glb = dir.file("room.glb"), gltf = dir.file("scene.gltf");
+  testutil::writeAll(glb, testutil::readAll(kAssets + "/box_room.glb"));
+  // A textured ground under a box, as a .gltf with its buffer and its PNG base colour texture in files.
+  prt::GltfDocument doc;
+  prt::GltfPrimitiveData ground = prt::grid({-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, 8, 8);
+  for (const prt::Vec3f& p : ground.positions) ground.texcoords.push_back({(p[0] + 2.0f) / 4.0f, (2.0f - p[2]) / 4.0f});
+  ground.material = 0;
+  doc.meshes = {{ground}, {prt::box({-0.5, 0, -0.5}, {0.5, 1, 0.5}, 2, false)}};
+  doc.nodes = {{"ground", 0, {}, {}, {}, {}, {}}, {"box", 1, {}, {}, {}, {}, {}}};
+  doc.scenes = {{0, 1}};
+  prt::GltfMaterialData material;
+  material.baseColorTexture = 0;
+  material.metallicFactor = 0.0;
+  doc.materials = {material};
+  prt::Image texture(2, 2, 4);
+  texture.pixels = {0.8f, 0.2f, 0.2f, 1, 0.2f, 0.8f, 0.2f, 1, 0.2f, 0.2f, 0.8f, 1, 0.8f, 0.8f, 0.8f, 1};
+  std::string error, bin;
+  ASSERT_TRUE(prt::writeImage(dir.file("tex.png"), texture, &error)) << error;
+  doc.images = {{testutil::readAll(dir.file("tex.png")), "image/png", 10497, 10497}};
+  nlohmann::json j = nlohmann::json::parse(prt::gltfText(doc));
+  const std::string uri = j["buffers"][0]["uri"].get<std::string>();
+  ASSERT_TRUE(prt::base64Decode(uri.substr(uri.find(',') + 1), &bin));
+  testutil::writeAll(dir.file("scene.bin"), bin);
+  j["buffers"][0]["uri"] = "scene.bin";
+  j["images"][0].erase("bufferView");
+  j["images"][0]["uri"] = "tex.png";
+  testutil::writeAll(gltf, j.dump());
+
+  using Opens = std::map<std::string, int>;
+  const std::vector<std::string> names{"room.glb", "scene.gltf", "scene.bin", "tex.png"};
+  const Opens once{{"scene.gltf", 1}, {"scene.bin", 1}, {"tex.png", 1}};
+  auto bake = [&](const std::string& in, const std::string& out, const std::string& extra) {
+    return quote(kExe) + " bake " + quote(in) + " -o " + quote(dir.file(out + ".json")) + " --samples 8 -q" + extra +
+           (out.find(".gl") != std::string::npos ? " --gltf " + quote(dir.file(out)) : std::string());
+  };
+  EXPECT_EQ(opensOf(bake(glb, "a.glb", ""), dir, names), (Opens{{"room.glb", 1}}));
+  EXPECT_EQ(opensOf(bake(gltf, "b.gltf", ""), dir, names), once);
+  EXPECT_EQ(opensOf(bake(gltf, "c.glb", " --bounces 1"), dir, names), once);
+  // The texture is in the baked glTF, as the file has it.
+  const nlohmann::json out = gltfJson(dir.file("b.gltf"));
+  ASSERT_TRUE(out["images"][0].contains("bufferView")) << out["images"].dump();
+  ASSERT_EQ(run(bake(gltf, "s0", " --shard 0/2") + " && " + bake(gltf, "s1", " --shard 1/2")).status, 0);
+  EXPECT_EQ(opensOf(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("s0.json")) + " " +
+                        quote(dir.file("s1.json")) + " --gltf " + quote(dir.file("m.glb")) + " --input " + quote(gltf),
+                    dir, names),
+            once);
+  const std::string light = dir.file("light.json");
+  ASSERT_EQ(run(quote(kExe) + " sky -o " + quote(dir.file("sky.exr")) + " --width 32 --height 16 && " + quote(kExe) + " light " +
+                quote(dir.file("sky.exr")) + " -o " + quote(light))
+                .status,
+            0);
+  EXPECT_EQ(opensOf(quote(kExe) + " shade " + quote(dir.file("c.glb.json")) + " --scene " + quote(gltf) + " --light " + quote(light) +
+                        " -o " + quote(dir.file("lit.json")) + " --gltf " + quote(dir.file("lit.glb")),
+                    dir, names),
+            once);
 }
