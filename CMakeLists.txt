@@ -51,15 +51,15 @@ function(prt_layer name)
 endfunction()
 prt_layer(prt_math SOURCES src/prt/math/sh.cpp src/prt/math/sampling.cpp src/prt/math/hemisphere.cpp src/prt/math/sum_tree.cpp)
 target_compile_definitions(prt_math PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
-prt_layer(prt_scene SOURCES src/prt/scene/scene.cpp src/prt/scene/input_file.cpp src/prt/scene/image_module.cpp src/prt/scene/texture.cpp
+prt_layer(prt_scene SOURCES src/prt/scene/scene.cpp src/prt/scene/paths.cpp src/prt/scene/input_file.cpp src/prt/scene/image_module.cpp src/prt/scene/texture.cpp
           PUBLIC prt_math PRIVATE ${CMAKE_DL_LIBS})
 prt_layer(prt_gltf SOURCES src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp src/prt/gltf/document.cpp
           src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp
           PUBLIC prt_scene PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json draco::draco meshoptimizer::meshoptimizer)
-prt_layer(prt_bake SOURCES src/prt/bake/trace.cpp src/prt/bake/albedo.cpp src/prt/bake/bake.cpp src/prt/bake/bounce.cpp src/prt/bake/engine_transfer.cpp src/prt/bake/vertex_fit.cpp src/prt/bake/point_tracer.cpp src/prt/bake/sparse_solve.cpp src/prt/bake/lightmap.cpp src/prt/bake/lightmap_bake.cpp
+prt_layer(prt_bake SOURCES src/prt/bake/settings.cpp src/prt/bake/trace.cpp src/prt/bake/albedo.cpp src/prt/bake/bake.cpp src/prt/bake/bounce.cpp src/prt/bake/engine_transfer.cpp src/prt/bake/vertex_fit.cpp src/prt/bake/point_tracer.cpp src/prt/bake/sparse_solve.cpp src/prt/bake/lightmap.cpp src/prt/bake/lightmap_bake.cpp
           src/prt/bake/projection_error.cpp
           PUBLIC prt_scene TBB::tbb PRIVATE embree Eigen3::Eigen)
-prt_layer(prt_files SOURCES src/prt/files/output.cpp src/prt/files/lightmap_files.cpp src/prt/files/json_read.cpp src/prt/files/gltf_baked.cpp
+prt_layer(prt_files SOURCES src/prt/files/settings_json.cpp src/prt/files/output.cpp src/prt/files/lightmap_files.cpp src/prt/files/json_read.cpp src/prt/files/gltf_baked.cpp
           PUBLIC prt_bake prt_gltf PRIVATE nlohmann_json::nlohmann_json)
 prt_layer(prt_shade SOURCES src/prt/shade/light.cpp src/prt/shade/render.cpp
           PUBLIC prt_files PRIVATE nlohmann_json::nlohmann_json)
@@ -104,7 +104,7 @@ if(PRTBAKE_FUZZ)
   set(PRT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp src/prt/gltf/document.cpp
                                      src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp src/prt/scene/input_file.cpp
-                                     src/prt/scene/scene.cpp src/prt/scene/texture.cpp src/prt/scene/image_module.cpp)
+                                     src/prt/scene/scene.cpp src/prt/scene/paths.cpp src/prt/scene/texture.cpp src/prt/scene/image_module.cpp)
   target_include_directories(prtbake-fuzz-loader PRIVATE src)
   target_compile_options(prtbake-fuzz-loader PRIVATE ${PRT_WARNINGS} ${PRT_FUZZ_FLAGS})
   target_link_options(prtbake-fuzz-loader PRIVATE ${PRT_FUZZ_FLAGS})

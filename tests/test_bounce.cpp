@@ -296,20 +296,20 @@ TEST(Bounce, TexturedCavityThroughTheLoaderDecodesSrgb) {
   const std::string in = dir.file("cavity.glb"), out = dir.file("cavity.json");
   std::string error;
   ASSERT_TRUE(prt::writeGltfFile(doc, in, &error)) << error;
-  const RunResult run1 = run(kExe + " bake " + quote(in) + " -o " + quote(out) + " --bounces 3 --bands 2 -q");
+  const RunResult run1 = run({kExe, "bake", in, "-o", out, "--bounces", "3", "--bands", "2", "-q"});
   ASSERT_EQ(run1.status, 0) << run1.output;
-  prt::BakeFiles f;
+  prt::StoredBake f;
   ASSERT_TRUE(prt::readBake(out, &f, &error)) << error;
-  EXPECT_EQ(f.channels, 3);
-  EXPECT_EQ(f.bounces, 3);
-  EXPECT_EQ(f.quantity, "interreflected-diffuse-transfer");
-  EXPECT_EQ(f.projection, prt::Projection::Standard);  // the default with --bounces
-  EXPECT_EQ(f.albedo.source, prt::AlbedoSource::Material);
+  EXPECT_EQ(f.result.channels, 3);
+  EXPECT_EQ(f.settings.bounces, 3);
+  EXPECT_EQ(transferQuantity(f.settings), "interreflected-diffuse-transfer");
+  EXPECT_EQ(f.settings.projection, prt::Projection::Standard);  // the default with --bounces
+  EXPECT_EQ(f.settings.albedo.source, prt::AlbedoSource::Material);
   for (int c = 0; c < 3; ++c) {
     double sum = 0.0;
-    for (size_t v = 0; v < f.vertices; ++v) sum += f.coefficients[(v * 3 + size_t(c)) * 4];
+    for (size_t v = 0; v < f.result.vertices; ++v) sum += f.result.coefficients[(v * 3 + size_t(c)) * 4];
     const double rho = (linear(a[c]) + linear(b[c])) / 2.0, want = cavityT0(rho, 3);
-    EXPECT_NEAR(sum / double(f.vertices), want, 0.02 * want) << "channel " << c;
+    EXPECT_NEAR(sum / double(f.result.vertices), want, 0.02 * want) << "channel " << c;
   }
   // The manifest says what it holds.
   const nlohmann::json j = nlohmann::json::parse(readAll(out));
@@ -321,11 +321,11 @@ TEST(Bounce, TexturedCavityThroughTheLoaderDecodesSrgb) {
 TEST(Bounce, BadInputIsRefusedAndNothingIsWritten) {
   TempDir dir;
   // A texture that is not an image, on a MASK material (decoded for its cut-out) and for bounces.
-  for (const char* extra : {"", " --bounces 1"}) {
+  for (const std::vector<std::string>& extra : std::vector<std::vector<std::string>>{{}, {"--bounces", "1"}}) {
     const std::string in = dir.file("bad.glb"), out = dir.file("bad.json");
     std::string error;
     ASSERT_TRUE(prt::writeGltfFile(cutoutDocument("this is not a PNG", true), in, &error)) << error;
-    const RunResult r = run(kExe + " bake " + quote(in) + " -o " + quote(out) + extra + " -q");
+    const RunResult r = run(concat(concat({kExe, "bake", in, "-o", out}, extra), {"-q"}));
     EXPECT_EQ(r.status, 1) << r.output;
     EXPECT_NE(r.output.find("images[0]"), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("not a PNG or JPEG"), std::string::npos) << r.output;
@@ -339,11 +339,16 @@ TEST(Bounce, BadInputIsRefusedAndNothingIsWritten) {
   doc.nodes = {{"s", 0, {}, {}, {}, {}, {}}};
   doc.scenes = {{0}};
   ASSERT_TRUE(prt::writeGltfFile(doc, in, &error)) << error;
-  for (const char* opts : {"--bounces 17", "--bounces -1", "--bounces 2 --projection optimal", "--albedo-source constant",
-                           "--bounces 1 --albedo-constant 0.3", "--bounces 1 --albedo-source constant --albedo-constant 1.5"}) {
-    const RunResult r = run(kExe + " bake " + quote(in) + " -o " + quote(out) + " " + opts + " -q");
-    EXPECT_EQ(r.status, 2) << opts << ": " << r.output;
-    EXPECT_FALSE(std::filesystem::exists(out)) << opts;
+  for (const std::vector<std::string>& opts :
+       std::vector<std::vector<std::string>>{{"--bounces", "17"},
+                                             {"--bounces", "-1"},
+                                             {"--bounces", "2", "--projection", "optimal"},
+                                             {"--albedo-source", "constant"},
+                                             {"--bounces", "1", "--albedo-constant", "0.3"},
+                                             {"--bounces", "1", "--albedo-source", "constant", "--albedo-constant", "1.5"}}) {
+    const RunResult r = run(concat(concat({kExe, "bake", in, "-o", out}, opts), {"-q"}));
+    EXPECT_EQ(r.status, 2) << commandLine(opts) << ": " << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << commandLine(opts);
   }
 }
 
@@ -352,30 +357,30 @@ TEST(Bounce, ShardsMergeToTheWholeBakeAndInfoAndCompareSayWhatItIs) {
   // byte for byte.
   TempDir dir;
   const std::string in = std::string(PRTBAKE_ASSETS) + "/cornell_box.glb";
-  const std::string opts = " --bounces 2 --samples 64 -q";
-  auto r = run(kExe + " bake " + quote(in) + " -o " + quote(dir.file("whole.json")) + opts);
+  const std::vector<std::string> opts = {"--bounces", "2", "--samples", "64", "-q"};
+  auto r = run(concat({kExe, "bake", in, "-o", dir.file("whole.json")}, opts));
   ASSERT_EQ(r.status, 0) << r.output;
-  std::string shards;
+  std::vector<std::string> merge = {kExe, "merge", dir.file("merged.json")};
   for (int i = 0; i < 3; ++i) {
     const std::string s = dir.file("s" + std::to_string(i) + ".json");
-    r = run(kExe + " bake " + quote(in) + " -o " + quote(s) + opts + " --shard " + std::to_string(i) + "/3");
+    r = run(concat(concat({kExe, "bake", in, "-o", s}, opts), {"--shard", std::to_string(i) + "/3"}));
     ASSERT_EQ(r.status, 0) << r.output;
-    shards += " " + quote(s);
+    merge.push_back(s);
   }
-  r = run(kExe + " merge " + quote(dir.file("merged.json")) + shards);
+  r = run(merge);
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(readAll(dir.file("merged.bin")), readAll(dir.file("whole.bin")));
-  r = run(kExe + " compare " + quote(dir.file("whole.json")) + " " + quote(dir.file("merged.json")) + " --max-abs 0");
+  r = run({kExe, "compare", dir.file("whole.json"), dir.file("merged.json"), "--max-abs", "0"});
   EXPECT_EQ(r.status, 0) << r.output;
-  r = run(kExe + " info " + quote(dir.file("merged.json")));
+  r = run({kExe, "info", dir.file("merged.json")});
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("3 channel(s)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("interreflected-diffuse-transfer"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("bounces:      2, albedo from material"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bounces 2, albedo.source material"), std::string::npos) << r.output;
   // A shadowed bake is another quantity: not comparable.
-  r = run(kExe + " bake " + quote(in) + " -o " + quote(dir.file("direct.json")) + " --samples 64 --projection standard -q");
+  r = run({kExe, "bake", in, "-o", dir.file("direct.json"), "--samples", "64", "--projection", "standard", "-q"});
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run(kExe + " compare " + quote(dir.file("whole.json")) + " " + quote(dir.file("direct.json")));
+  r = run({kExe, "compare", dir.file("whole.json"), dir.file("direct.json")});
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("quantity"), std::string::npos) << r.output;
 }
@@ -500,19 +505,21 @@ TEST(Texture, RenderShowsTheBaseColourTexture) {
   std::string error;
   ASSERT_TRUE(prt::writeGltfFile(doc, in, &error)) << error;
   const std::string bake = dir.file("quad.json"), sky = dir.file("sky.exr"), light = dir.file("light.json");
-  ASSERT_EQ(run(kExe + " bake " + quote(in) + " -o " + quote(bake) + " --samples 64 -q").status, 0);
-  ASSERT_EQ(run(kExe + " sky -o " + quote(sky) + " --sun-radiance 0 && " + kExe + " light " + quote(sky) + " -o " + quote(light)).status,
-            0);
-  for (const char* albedo : {"", " --albedo 0.5"}) {
+  ASSERT_EQ(run({kExe, "bake", in, "-o", bake, "--samples", "64", "-q"}).status, 0);
+  ASSERT_EQ(run({kExe, "sky", "-o", sky, "--sun-radiance", "0"}).status, 0);
+  ASSERT_EQ(run({kExe, "light", sky, "-o", light}).status, 0);
+  for (const std::vector<std::string>& albedo : std::vector<std::vector<std::string>>{{}, {"--albedo", "0.5"}}) {
     const std::string out = dir.file("quad.exr");
-    const RunResult r = run(kExe + " render " + quote(bake) + " --scene " + quote(in) + " --light " + quote(light) +
-                            " --width 64 --height 32 --supersampling 1 --look-at 0 3 0.001 0 0 0 --fov 30 -o " + quote(out) + albedo);
+    const RunResult r =
+        run(concat({kExe, "render",    bake, "--scene", in,      "--light", light, "--width", "64",    "--height", "32", "--supersampling",
+                    "1",  "--look-at", "0",  "3",       "0.001", "0",       "0",   "0",       "--fov", "30",       "-o", out},
+                   albedo));
     ASSERT_EQ(r.status, 0) << r.output;
     prt::Image img;
     ASSERT_TRUE(prt::readImage(out, &img, &error)) << error;
     const float* left = img.at(20, 16);
     const float* right = img.at(44, 16);
-    if (*albedo) {
+    if (!albedo.empty()) {
       EXPECT_NEAR(left[0] / left[1], right[0] / right[1], 1e-3);  // no texture: the same colour both sides
     } else {
       EXPECT_GT(left[0], 10 * left[1]) << "red half";

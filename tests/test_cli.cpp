@@ -7,7 +7,8 @@
 #include "prt/files/output.h"
 #include "test_util.h"
 
-using testutil::quote;
+using testutil::commandLine;
+using testutil::concat;
 using testutil::run;
 
 namespace {
@@ -26,21 +27,48 @@ std::vector<std::string> strayFiles(const std::string& dir, const std::set<std::
 }  // namespace
 
 TEST(Cli, VersionAndHelp) {
-  auto v = run(quote(kExe) + " --version");
+  auto v = run({kExe, "--version"});
   EXPECT_EQ(v.status, 0);
   EXPECT_NE(v.output.find("prtbake " PRTBAKE_VERSION), std::string::npos);
-  auto h = run(quote(kExe) + " --help");
+  auto h = run({kExe, "--help"});
   EXPECT_EQ(h.status, 0);
   for (const char* sub : {"bake", "compare", "info", "merge", "light", "sky", "render", "error"})  // the listed subcommands
     EXPECT_NE(h.output.find("\n  " + std::string(sub) + " "), std::string::npos) << sub << "\n" << h.output;
-  auto bh = run(quote(kExe) + " bake --help");
+  auto bh = run({kExe, "bake", "--help"});
   EXPECT_EQ(bh.status, 0);
   for (const char* opt : {"--bands", "--samples", "--projection", "--frame", "--seed", "--threads", "--scene", "--quiet"})
     EXPECT_NE(bh.output.find(opt), std::string::npos) << opt;
-  EXPECT_NE(run(quote(kExe)).status, 0);
-  EXPECT_NE(run(quote(kExe) + " bake").status, 0);
-  EXPECT_NE(run(quote(kExe) + " bake x.glb -o o.json --bands 9").status, 0);
-  EXPECT_NE(run(quote(kExe) + " bake x.glb -o o.json --projection fancy").status, 0);
+  EXPECT_NE(run({kExe}).status, 0);
+  EXPECT_NE(run({kExe, "bake"}).status, 0);
+  EXPECT_NE(run({kExe, "bake", "x.glb", "-o", "o.json", "--bands", "9"}).status, 0);
+  EXPECT_NE(run({kExe, "bake", "x.glb", "-o", "o.json", "--projection", "fancy"}).status, 0);
+}
+
+// testutil::run has no shell in between: each argument reaches the command as written (a quote, "$", ";", a
+// backquote or a space in a file name meant something to the shell before); and its options.
+TEST(Cli, RunPassesEachArgumentAsWritten) {
+  testutil::TempDir dir;
+  const std::string name = dir.file("it's $HOME; `x` \\ \"y\" *.glb");
+  const auto r = run({kExe, "bake", name, "-o", dir.file("o.json"), "--samples", "4"});
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find(name + ": cannot open"), std::string::npos) << r.output;
+  EXPECT_TRUE(testutil::fileNames(dir.path.string()).empty());
+  testutil::RunOptions o;
+  o.cwd = dir.path.string();
+  o.env = {"PRT_RUN_TEST=a'b c"};
+  EXPECT_EQ(run({"pwd"}, o).output, std::filesystem::canonical(dir.path).string() + "\n");
+  EXPECT_NE(run({"env"}, o).output.find("PRT_RUN_TEST=a'b c\n"), std::string::npos);
+  const auto cat = run({"cat"});  // stdin is /dev/null
+  EXPECT_EQ(cat.status, 0);
+  EXPECT_EQ(cat.output, "");
+  const auto ls = run({"ls", dir.file("none")});
+  EXPECT_EQ(ls.status, 2);
+  EXPECT_NE(ls.output.find("No such file"), std::string::npos) << ls.output;  // stderr is captured
+  o.discardStderr = true;
+  EXPECT_EQ(run({"ls", dir.file("none")}, o).output, "");
+  const auto none = run({"prtbake-no-such-program"});
+  EXPECT_EQ(none.status, -1);
+  EXPECT_NE(none.output.find("not found in PATH"), std::string::npos) << none.output;
 }
 
 TEST(Cli, BakesEveryBundledAsset) {
@@ -49,24 +77,24 @@ TEST(Cli, BakesEveryBundledAsset) {
   for (const std::string& a : assets) {
     testutil::TempDir dir;
     const std::string out = dir.file("out.json");
-    auto r = run(quote(kExe) + " bake " + quote(a) + " -o " + quote(out) + " --samples 64 --bands 3");
+    auto r = run({kExe, "bake", a, "-o", out, "--samples", "64", "--bands", "3"});
     ASSERT_EQ(r.status, 0) << a << "\n" << r.output;
     EXPECT_NE(r.output.find("Mrays/s"), std::string::npos) << r.output;  // the summary line
-    prt::BakeFiles files;
+    prt::StoredBake files;
     std::string error;
     ASSERT_TRUE(prt::readBake(out, &files, &error)) << error;
-    EXPECT_EQ(files.bands, 3);
-    EXPECT_EQ(files.coefficientCount, 9);
-    EXPECT_STREQ(prt::toString(files.projection), "optimal");
-    EXPECT_STREQ(prt::toString(files.frame), "mesh");
-    EXPECT_EQ(files.samples, 64);
-    EXPECT_EQ(files.rays, uint64_t(files.vertices) * 64);
-    EXPECT_GT(files.vertices, 0u);
-    EXPECT_EQ(files.coefficients.size(), files.vertices * 9);
-    for (float c : files.coefficients) ASSERT_TRUE(std::isfinite(c));
+    EXPECT_EQ(files.result.bands, 3);
+    EXPECT_EQ(files.result.coefficientCount, 9);
+    EXPECT_STREQ(prt::toString(files.settings.projection), "optimal");
+    EXPECT_STREQ(prt::toString(files.settings.frame), "mesh");
+    EXPECT_EQ(files.settings.samples, 64);
+    EXPECT_EQ(files.result.rays, uint64_t(files.result.vertices) * 64);
+    EXPECT_GT(files.result.vertices, 0u);
+    EXPECT_EQ(files.result.coefficients.size(), files.result.vertices * 9);
+    for (float c : files.result.coefficients) ASSERT_TRUE(std::isfinite(c));
     EXPECT_TRUE(strayFiles(dir.path.string(), {"out.json", "out.bin"}).empty());
     // --quiet prints nothing on success.
-    auto q = run(quote(kExe) + " bake " + quote(a) + " -o " + quote(out) + " --samples 16 --quiet");
+    auto q = run({kExe, "bake", a, "-o", out, "--samples", "16", "--quiet"});
     EXPECT_EQ(q.status, 0);
     EXPECT_EQ(q.output, "");
   }
@@ -75,9 +103,10 @@ TEST(Cli, BakesEveryBundledAsset) {
 TEST(Cli, ManifestFieldsAndByteIdenticalAcrossThreads) {
   testutil::TempDir dir;
   const std::string in = kAssets + "/box_room.glb";
-  const std::string base = quote(kExe) + " bake " + quote(in) + " --samples 128 --bands 4 --projection standard --frame world --seed 7 -q";
-  ASSERT_EQ(run(base + " --threads 1 -o " + quote(dir.file("a.json"))).status, 0);
-  ASSERT_EQ(run(base + " --threads 2 -o " + quote(dir.file("b.json"))).status, 0);
+  const std::vector<std::string> base = {kExe,           "bake",     in,        "--samples", "128",    "--bands", "4",
+                                         "--projection", "standard", "--frame", "world",     "--seed", "7",       "-q"};
+  ASSERT_EQ(run(concat(base, {"--threads", "1", "-o", dir.file("a.json")})).status, 0);
+  ASSERT_EQ(run(concat(base, {"--threads", "2", "-o", dir.file("b.json")})).status, 0);
   EXPECT_EQ(testutil::readAll(dir.file("a.bin")), testutil::readAll(dir.file("b.bin")));
   auto ja = nlohmann::json::parse(testutil::readAll(dir.file("a.json")));
   auto jb = nlohmann::json::parse(testutil::readAll(dir.file("b.json")));
@@ -119,7 +148,7 @@ void expectCleanFailure(const std::string& input, const std::string& mention) {
   const std::string out = dir.file("out.json");
   testutil::writeAll(out, "previous manifest");
   testutil::writeAll(dir.file("out.bin"), "previous buffer");
-  auto r = run(quote(kExe) + " bake " + quote(input) + " -o " + quote(out) + " --samples 16");
+  auto r = run({kExe, "bake", input, "-o", out, "--samples", "16"});
   EXPECT_NE(r.status, 0) << input;
   EXPECT_NE(r.output.find("error"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(input), std::string::npos) << "message must name the file: " << r.output;
@@ -129,7 +158,7 @@ void expectCleanFailure(const std::string& input, const std::string& mention) {
   EXPECT_TRUE(strayFiles(dir.path.string(), {"out.json", "out.bin"}).empty());
   // And with no previous output, nothing at all is left behind.
   testutil::TempDir empty;
-  auto r2 = run(quote(kExe) + " bake " + quote(input) + " -o " + quote(empty.file("o.json")) + " --samples 16");
+  auto r2 = run({kExe, "bake", input, "-o", empty.file("o.json"), "--samples", "16"});
   EXPECT_NE(r2.status, 0);
   EXPECT_TRUE(strayFiles(empty.path.string(), {}).empty());
 }
@@ -154,7 +183,7 @@ TEST(Cli, BadInputFailsCleanly) {
 }
 
 TEST(Cli, UnwritableOutputFails) {
-  auto r = run(quote(kExe) + " bake " + quote(kAssets + "/torus_knot.glb") + " -o /nonexistent-dir/out.json --samples 4");
+  auto r = run({kExe, "bake", kAssets + "/torus_knot.glb", "-o", "/nonexistent-dir/out.json", "--samples", "4"});
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("/nonexistent-dir/out"), std::string::npos) << r.output;
 }
@@ -165,65 +194,59 @@ TEST(Cli, UnwritableOutputFails) {
 // option, before anything is read or written (several of these exited 1, or named the output file instead).
 TEST(Cli, OptionValuesAreCheckedAsWritten) {
   testutil::TempDir dir;
-  const std::string bake =
-      quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " -o " + quote(dir.file("o.json")) + " --samples 4 -q ";
-  const std::string sky = quote(kExe) + " sky -o " + quote(dir.file("s.exr")) + " ";
-  const std::string render = quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") +
-                             " --show ao -o " + quote(dir.file("r.png")) + " ";
-  const std::string bakeNoOut = quote(kExe) + " bake " + quote(kAssets + "/box_room.glb") + " --samples 4 -q ";
-  const std::string renderNoOut =
-      quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " --show ao ";
-  const std::string error = quote(kExe) + " error " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " ";
-  const std::vector<std::pair<std::string, std::string>> bad = {
-      {bake + "--seed -1", "--seed: not a non-negative decimal integer: -1"},
-      {bake + "--seed 18446744073709551616", "--seed: over 2^64 - 1"},
-      {bake + "--max-vertices -1", "--max-vertices: not a non-negative decimal integer"},
-      {bake + "--samples 0100", "--samples: a decimal integer has no leading zeros: 0100"},
-      {bake + "--bands 0x3", "--bands: not a decimal integer"},
-      {bake + "--scene -1", "--scene: not a non-negative decimal integer: -1"},
-      {bake + "--threads 99999999999", "--threads: over 2^31 - 1"},
-      {bake + "--origin-offset nan", "--origin-offset: not a finite decimal number >= 0"},
-      {bake + "--origin-offset 0x10", "--origin-offset: not a finite decimal number >= 0: 0x10"},
-      {bake + "--regularization 1e999", "--regularization: not a finite decimal number >= 0"},
-      {bake + "--regularization 0.01 --projection standard", "--regularization applies to the optimal projection only"},
-      {bake + "--gltf ''", "--gltf: empty file name"},
-      {bake + "--gltf " + quote(dir.file("copy.txt")), "copy.txt: the baked glTF's name must end in .glb or .gltf"},
-      {bake + "--gltf " + quote(dir.file("copy.glb")) + " --shard 0/2", "a baked glTF needs the whole bake"},
-      {bake + "--shard abc", "--shard abc: expected I/N"},
-      {bake + "--shard 3/2", "--shard 3/2: expected I/N"},
-      {bake + "--shard 01/2", "--shard 01/2: expected I/N"},
-      {bake + "--shard ''", "--shard : expected I/N"},
-      {sky + "--sun-radiance 1e39", "--sun-radiance must be in [0, 1e30]"},
-      {sky + "--sun-elevation nan", "--sun-elevation: not a finite decimal number: nan"},
-      {sky + "--sun-elevation 91", "--sun-elevation must be in [-90, 90] degrees"},
-      {sky + "--width 2", "--width and --height must be 4x2 to 16384x8192"},
+  const std::string box = kAssets + "/box_room.glb";
+  const std::vector<std::string> bake = {kExe, "bake", box, "-o", dir.file("o.json"), "--samples", "4", "-q"};
+  const std::vector<std::string> sky = {kExe, "sky", "-o", dir.file("s.exr")};
+  const std::vector<std::string> render = {kExe, "render", dir.file("o.json"), "--scene", box, "--show", "ao", "-o", dir.file("r.png")};
+  const std::vector<std::string> bakeNoOut = {kExe, "bake", box, "--samples", "4", "-q"};
+  const std::vector<std::string> renderNoOut = {kExe, "render", dir.file("o.json"), "--scene", box, "--show", "ao"};
+  const std::vector<std::string> error = {kExe, "error", dir.file("o.json"), "--scene", box};
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
+      {concat(bake, {"--seed", "-1"}), "--seed: not a non-negative decimal integer: -1"},
+      {concat(bake, {"--seed", "18446744073709551616"}), "--seed: over 2^64 - 1"},
+      {concat(bake, {"--max-vertices", "-1"}), "--max-vertices: not a non-negative decimal integer"},
+      {concat(bake, {"--samples", "0100"}), "--samples: a decimal integer has no leading zeros: 0100"},
+      {concat(bake, {"--bands", "0x3"}), "--bands: not a decimal integer"},
+      {concat(bake, {"--scene", "-2"}), "--scene: Value -2 not in range -1 to 2147483647"},
+      {concat(bake, {"--threads", "99999999999"}), "--threads: Value 99999999999 not in range 0 to 2147483647"},
+      {concat(bake, {"--origin-offset", "nan"}), "--origin-offset: not a finite decimal number >= 0"},
+      {concat(bake, {"--origin-offset", "0x10"}), "--origin-offset: not a finite decimal number >= 0: 0x10"},
+      {concat(bake, {"--regularization", "1e999"}), "--regularization: not a finite decimal number >= 0"},
+      {concat(bake, {"--regularization", "0.01", "--projection", "standard"}), "--regularization applies to the optimal projection only"},
+      {concat(bake, {"--gltf", ""}), "--gltf: empty file name"},
+      {concat(bake, {"--gltf", dir.file("copy.txt")}), "copy.txt: the baked glTF's name must end in .glb or .gltf"},
+      {concat(bake, {"--gltf", dir.file("copy.glb"), "--shard", "0/2"}), "a baked glTF needs the whole bake"},
+      {concat(bake, {"--shard", "abc"}), "--shard abc: expected I/N"},
+      {concat(bake, {"--shard", "3/2"}), "--shard 3/2: expected I/N"},
+      {concat(bake, {"--shard", "01/2"}), "--shard 01/2: expected I/N"},
+      {concat(bake, {"--shard", ""}), "--shard : expected I/N"},
+      {concat(sky, {"--sun-radiance", "1e39"}), "--sun-radiance must be in [0, 1e30]"},
+      {concat(sky, {"--sun-elevation", "nan"}), "--sun-elevation: not a finite decimal number: nan"},
+      {concat(sky, {"--sun-elevation", "91"}), "--sun-elevation must be in [-90, 90] degrees"},
+      {concat(sky, {"--width", "2"}), "--width and --height must be 4x2 to 16384x8192"},
       // An 8-bit sky clipped the radiance at 1 (light of it gave L00 1.26 instead of 1.80).
-      {quote(kExe) + " sky -o " + quote(dir.file("s.png")), "s.png: the sky is linear radiance: write it as .exr or .hdr"},
-      {render + "--fov nan", "--fov: not a finite decimal number: nan"},
-      {render + "--fov 170", "--fov must be in (1, 170) degrees"},
-      {render + "--albedo 1.5", "--albedo must be at most 1"},
-      {render + "--exposure inf", "--exposure: not a finite decimal number: inf"},
-      {render + "--error-scale -1", "--error-scale: not a finite decimal number >= 0"},
-      {render + "--look-at 0 0 5 0 0 nan", "--look-at: not a finite decimal number: nan"},
-      {render + "--supersampling 9", "--supersampling must be 1 to 8"},
-      {error + "--lambda nan", "--lambda: not a finite decimal number >= 0: nan"},
-      {error + "--lambda inf", "--lambda: not a finite decimal number >= 0: inf"},
-      {error + "--threads -1", "--threads: not a non-negative decimal integer: -1"},
+      {{kExe, "sky", "-o", dir.file("s.png")}, "s.png: the sky is linear radiance: write it as .exr or .hdr"},
+      {concat(render, {"--fov", "nan"}), "--fov: not a finite decimal number: nan"},
+      {concat(render, {"--fov", "170"}), "--fov must be in (1, 170) degrees"},
+      {concat(render, {"--albedo", "1.5"}), "--albedo must be at most 1"},
+      {concat(render, {"--exposure", "inf"}), "--exposure: not a finite decimal number: inf"},
+      {concat(render, {"--error-scale", "-1"}), "--error-scale: not a finite decimal number >= 0"},
+      {concat(render, {"--look-at", "0", "0", "5", "0", "0", "nan"}), "--look-at: not a finite decimal number: nan"},
+      {concat(render, {"--supersampling", "9"}), "--supersampling must be 1 to 8"},
+      {concat(error, {"--lambda", "nan"}), "--lambda: not a finite decimal number >= 0: nan"},
+      {concat(error, {"--lambda", "inf"}), "--lambda: not a finite decimal number >= 0: inf"},
+      {concat(error, {"--threads", "-1"}), "--threads: not a non-negative decimal integer: -1"},
       // Names: empty, two outputs in one file, an output that is an input named on the command line, an
       // image format render cannot write, a shaded render without a light, a camera without a direction.
-      {bakeNoOut + "-o ''", "-o: empty file name"},
-      {bakeNoOut + "-o " + quote(dir.file("same.glb")) + " --gltf " + quote(dir.file("same.glb")),
+      {concat(bakeNoOut, {"-o", ""}), "-o: empty file name"},
+      {concat(bakeNoOut, {"-o", dir.file("same.glb"), "--gltf", dir.file("same.glb")}),
        "same.glb: two outputs would be written to this one file"},
-      {quote(kExe) + " bake " + quote(dir.file("in.glb")) + " -o " + quote(dir.file("in.glb")) + " -q",
-       "in.glb: is one of the files this command reads"},
-      {quote(kExe) + " light " + quote(dir.file("env.hdr")) + " -o ''", "-o: empty file name"},
-      {quote(kExe) + " light " + quote(dir.file("env.hdr")) + " -o " + quote(dir.file("env.hdr")),
-       "env.hdr: is one of the files this command reads"},
-      {quote(kExe) + " render " + quote(dir.file("o.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " -o " +
-           quote(dir.file("r.png")),
-       "shaded rendering needs --light LIGHT.json"},
-      {render + "--look-at 1 1 1 1 1 1", "--look-at: the eye and the target coincide"},
-      {renderNoOut + "-o " + quote(dir.file("r.txt")),
+      {{kExe, "bake", dir.file("in.glb"), "-o", dir.file("in.glb"), "-q"}, "in.glb: is one of the files this command reads"},
+      {{kExe, "light", dir.file("env.hdr"), "-o", ""}, "-o: empty file name"},
+      {{kExe, "light", dir.file("env.hdr"), "-o", dir.file("env.hdr")}, "env.hdr: is one of the files this command reads"},
+      {{kExe, "render", dir.file("o.json"), "--scene", box, "-o", dir.file("r.png")}, "shaded rendering needs --light LIGHT.json"},
+      {concat(render, {"--look-at", "1", "1", "1", "1", "1", "1"}), "--look-at: the eye and the target coincide"},
+      {concat(renderNoOut, {"-o", dir.file("r.txt")}),
        "r.txt: the image must be .png, .jpg, .bmp or .tga (tone-mapped) or .exr or .hdr (linear)"},
   };
   // The inputs named above exist (their content is never read: the command line is refused first).
@@ -231,30 +254,31 @@ TEST(Cli, OptionValuesAreCheckedAsWritten) {
   testutil::writeAll(dir.file("env.hdr"), "not read");
   for (const auto& [cmd, message] : bad) {
     const auto r = run(cmd);
-    EXPECT_EQ(r.status, 2) << cmd;
-    EXPECT_NE(r.output.find("prtbake: error: "), std::string::npos) << cmd << "\n" << r.output;
-    EXPECT_NE(r.output.find(message), std::string::npos) << cmd << "\n" << r.output;
-    EXPECT_LT(r.output.size(), 2000u) << cmd << "\n" << r.output;  // no 300-digit ranges
+    EXPECT_EQ(r.status, 2) << commandLine(cmd);
+    EXPECT_NE(r.output.find("prtbake: error: "), std::string::npos) << commandLine(cmd) << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << commandLine(cmd) << "\n" << r.output;
+    EXPECT_LT(r.output.size(), 2000u) << commandLine(cmd) << "\n" << r.output;  // no 300-digit ranges
   }
   EXPECT_TRUE(strayFiles(dir.path.string(), {"in.glb", "env.hdr"}).empty());
   EXPECT_EQ(testutil::readAll(dir.file("in.glb")), testutil::readAll(kAssets + "/box_room.glb"));
   EXPECT_EQ(testutil::readAll(dir.file("env.hdr")), "not read");
   EXPECT_FALSE(std::filesystem::exists(dir.file("o.json")));
-  ASSERT_EQ(run(bake + "--seed 18446744073709551615").status, 0);  // the largest seed is fine
+  ASSERT_EQ(run(concat(bake, {"--seed", "18446744073709551615"})).status, 0);  // the largest seed is fine
   // Usage errors exit 2 (compare's "bad input"), not CLI11's own codes (105-114).
-  for (const std::string t : {"--rms nan", "--max-abs inf", "--worst -2", "--no-such-option", "--format xml"}) {
-    const auto r = run(quote(kExe) + " compare " + quote(dir.file("o.json")) + " " + quote(dir.file("o.json")) + " " + t);
-    EXPECT_EQ(r.status, 2) << t;
-    EXPECT_NE(r.output.find(t.substr(0, t.find(' '))), std::string::npos) << t << "\n" << r.output;
+  for (const std::vector<std::string>& t : std::vector<std::vector<std::string>>{
+           {"--rms", "nan"}, {"--max-abs", "inf"}, {"--worst", "-2"}, {"--no-such-option"}, {"--format", "xml"}}) {
+    const auto r = run(concat({kExe, "compare", dir.file("o.json"), dir.file("o.json")}, t));
+    EXPECT_EQ(r.status, 2) << commandLine(t);
+    EXPECT_NE(r.output.find(t[0]), std::string::npos) << commandLine(t) << "\n" << r.output;
   }
-  const auto m = run(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("o.json")) + " --input x.glb");
+  const auto m = run({kExe, "merge", dir.file("m.json"), dir.file("o.json"), "--input", "x.glb"});
   EXPECT_EQ(m.status, 2);
   EXPECT_NE(m.output.find("--input x.glb: only used with --gltf"), std::string::npos) << m.output;
-  const auto e = run(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("o.json")) + " --gltf '' --input x.glb");
+  const auto e = run({kExe, "merge", dir.file("m.json"), dir.file("o.json"), "--gltf", "", "--input", "x.glb"});
   EXPECT_EQ(e.status, 2);
   EXPECT_NE(e.output.find("--gltf: empty file name"), std::string::npos) << e.output;
-  EXPECT_EQ(run(quote(kExe) + " --help").status, 0);
-  EXPECT_EQ(run(quote(kExe) + " bake --help").status, 0);
+  EXPECT_EQ(run({kExe, "--help"}).status, 0);
+  EXPECT_EQ(run({kExe, "bake", "--help"}).status, 0);
 }
 
 // The README's exit-status table, subcommand by subcommand: 0 on success (compare: within tolerance); 1 for
@@ -262,54 +286,68 @@ TEST(Cli, OptionValuesAreCheckedAsWritten) {
 // into a folder that does not exist); 2 for a command line that does not parse or a value out of range.
 TEST(Cli, ExitStatusTable) {
   testutil::TempDir dir;
-  const std::string exe = quote(kExe) + " ", box = quote(kAssets + "/box_room.glb"), none = quote(dir.file("none.json"));
-  const std::string bake = quote(dir.file("b.json")), shard = quote(dir.file("s.json")), gone = dir.file("gone/");
-  ASSERT_EQ(run(exe + "bake " + box + " --samples 8 -q -o " + bake).status, 0);
-  ASSERT_EQ(run(exe + "bake " + box + " --samples 8 -q --shard 0/1 -o " + shard).status, 0);
-  ASSERT_EQ(run(exe + "sky --width 64 --height 32 -o " + quote(dir.file("sky.exr"))).status, 0);
+  const std::string box = kAssets + "/box_room.glb", none = dir.file("none.json");
+  const std::string bake = dir.file("b.json"), shard = dir.file("s.json"), gone = dir.file("gone/"), light = dir.file("l.json");
+  ASSERT_EQ(run({kExe, "bake", box, "--samples", "8", "-q", "-o", bake}).status, 0);
+  ASSERT_EQ(run({kExe, "bake", box, "--samples", "8", "-q", "--shard", "0/1", "-o", shard}).status, 0);
+  ASSERT_EQ(run({kExe, "sky", "--width", "64", "--height", "32", "-o", dir.file("sky.exr")}).status, 0);
+  using Args = std::vector<std::string>;  // a command line after "prtbake"; empty: none of this kind
   struct Row {
-    std::string name, ok, badInput, badOutput, badCommandLine;
+    std::string name;
+    Args ok, badInput, badOutput, badCommandLine;
   };
-  const std::string render = "render " + bake + " --scene " + box + " --show ao --width 32 --height 24 ";
+  const Args render = {"render", bake, "--scene", box, "--show", "ao", "--width", "32", "--height", "24"};
   const std::vector<Row> rows = {
-      {"bake", "bake " + box + " --samples 8 -q -o " + quote(dir.file("b2.json")), "bake " + none + " -q -o " + quote(dir.file("b3.json")),
-       "bake " + box + " --samples 8 -q -o " + quote(gone + "b.json"), "bake " + box + " --bands 0 -o " + quote(dir.file("b4.json"))},
-      {"render", render + "-o " + quote(dir.file("r.png")),
-       "render " + none + " --scene " + box + " --show ao -o " + quote(dir.file("r2.png")), render + "-o " + quote(gone + "r.png"),
-       render + "--width x -o " + quote(dir.file("r3.png"))},
-      {"error", "error " + bake + " --scene " + box, "error " + none + " --scene " + box, "",
-       "error " + bake + " --scene " + box + " --lambda nan"},
-      {"sky", "sky --width 64 --height 32 -o " + quote(dir.file("s2.exr")), "", "sky -o " + quote(gone + "s.exr"),
-       "sky --width -1 -o x.exr"},
-      {"light", "light " + quote(dir.file("sky.exr")) + " -o " + quote(dir.file("l.json")),
-       "light " + quote(dir.file("none.exr")) + " -o " + quote(dir.file("l2.json")),
-       "light " + quote(dir.file("sky.exr")) + " -o " + quote(gone + "l.json"),
-       "light " + quote(dir.file("sky.exr")) + " --bands 0 -o l.json"},
-      {"compare", "compare " + bake + " " + bake, "compare " + bake + " " + none, "", "compare " + bake + " " + bake + " --rms nan"},
-      {"info", "info " + bake, "info " + none, "", "info"},
-      {"merge", "merge " + quote(dir.file("m.json")) + " " + shard, "merge " + quote(dir.file("m2.json")) + " " + none,
-       "merge " + quote(gone + "m.json") + " " + shard, "merge " + quote(dir.file("m3.json"))},
-      {"shade", "shade " + bake + " --scene " + box + " --light " + quote(dir.file("l.json")) + " -o " + quote(dir.file("lit.json")),
-       "shade " + none + " --scene " + box + " --light " + quote(dir.file("l.json")) + " -o " + quote(dir.file("lit2.json")),
-       "shade " + bake + " --scene " + box + " --light " + quote(dir.file("l.json")) + " -o " + quote(gone + "lit.json"),
-       "shade " + bake + " --scene " + box + " -o " + quote(dir.file("lit3.json"))},
+      {"bake",
+       {"bake", box, "--samples", "8", "-q", "-o", dir.file("b2.json")},
+       {"bake", none, "-q", "-o", dir.file("b3.json")},
+       {"bake", box, "--samples", "8", "-q", "-o", gone + "b.json"},
+       {"bake", box, "--bands", "0", "-o", dir.file("b4.json")}},
+      {"render",
+       concat(render, {"-o", dir.file("r.png")}),
+       {"render", none, "--scene", box, "--show", "ao", "-o", dir.file("r2.png")},
+       concat(render, {"-o", gone + "r.png"}),
+       concat(render, {"--width", "x", "-o", dir.file("r3.png")})},
+      {"error", {"error", bake, "--scene", box}, {"error", none, "--scene", box}, {}, {"error", bake, "--scene", box, "--lambda", "nan"}},
+      {"sky",
+       {"sky", "--width", "64", "--height", "32", "-o", dir.file("s2.exr")},
+       {},
+       {"sky", "-o", gone + "s.exr"},
+       {"sky", "--width", "-1", "-o", "x.exr"}},
+      {"light",
+       {"light", dir.file("sky.exr"), "-o", light},
+       {"light", dir.file("none.exr"), "-o", dir.file("l2.json")},
+       {"light", dir.file("sky.exr"), "-o", gone + "l.json"},
+       {"light", dir.file("sky.exr"), "--bands", "0", "-o", "l.json"}},
+      {"compare", {"compare", bake, bake}, {"compare", bake, none}, {}, {"compare", bake, bake, "--rms", "nan"}},
+      {"info", {"info", bake}, {"info", none}, {}, {"info"}},
+      {"merge",
+       {"merge", dir.file("m.json"), shard},
+       {"merge", dir.file("m2.json"), none},
+       {"merge", gone + "m.json", shard},
+       {"merge", dir.file("m3.json")}},
+      {"shade",
+       {"shade", bake, "--scene", box, "--light", light, "-o", dir.file("lit.json")},
+       {"shade", none, "--scene", box, "--light", light, "-o", dir.file("lit2.json")},
+       {"shade", bake, "--scene", box, "--light", light, "-o", gone + "lit.json"},
+       {"shade", bake, "--scene", box, "-o", dir.file("lit3.json")}},
   };
   for (const Row& row : rows) {
     SCOPED_TRACE(row.name);
-    for (const auto& [cmd, status] :
-         std::vector<std::pair<std::string, int>>{{row.ok, 0}, {row.badInput, 1}, {row.badOutput, 1}, {row.badCommandLine, 2}}) {
-      if (cmd.empty()) continue;  // the subcommand reads no file, or writes none
-      const auto r = run(exe + cmd);
-      EXPECT_EQ(r.status, status) << cmd << "\n" << r.output;
+    for (const auto& [args, status] :
+         std::vector<std::pair<Args, int>>{{row.ok, 0}, {row.badInput, 1}, {row.badOutput, 1}, {row.badCommandLine, 2}}) {
+      if (args.empty()) continue;  // the subcommand reads no file, or writes none
+      const auto r = run(concat({kExe}, args));
+      EXPECT_EQ(r.status, status) << commandLine(args) << "\n" << r.output;
       if (status != 0) {
-        EXPECT_NE(r.output.find("prtbake: error: "), std::string::npos) << cmd << "\n" << r.output;
+        EXPECT_NE(r.output.find("prtbake: error: "), std::string::npos) << commandLine(args) << "\n" << r.output;
       }
     }
   }
   // compare outside its tolerance, and of bakes that cannot be compared: 1.
-  ASSERT_EQ(run(exe + "bake " + box + " --samples 8 -q --seed 3 -o " + quote(dir.file("seed.json"))).status, 0);
-  ASSERT_EQ(run(exe + "bake " + box + " --samples 8 -q --bands 2 -o " + quote(dir.file("b2b.json"))).status, 0);
-  EXPECT_EQ(run(exe + "compare " + bake + " " + quote(dir.file("seed.json"))).status, 1);
-  EXPECT_EQ(run(exe + "compare " + bake + " " + quote(dir.file("b2b.json"))).status, 1);
+  ASSERT_EQ(run({kExe, "bake", box, "--samples", "8", "-q", "--seed", "3", "-o", dir.file("seed.json")}).status, 0);
+  ASSERT_EQ(run({kExe, "bake", box, "--samples", "8", "-q", "--bands", "2", "-o", dir.file("b2b.json")}).status, 0);
+  EXPECT_EQ(run({kExe, "compare", bake, dir.file("seed.json")}).status, 1);
+  EXPECT_EQ(run({kExe, "compare", bake, dir.file("b2b.json")}).status, 1);
   EXPECT_FALSE(std::filesystem::exists(gone));
 }

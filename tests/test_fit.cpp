@@ -107,22 +107,25 @@ TEST(Fit, DeterministicAndRecordedAndRefusedWhereItCannotApply) {
   // Through the CLI: the manifest records the fit, readers check the rays against it; misused options exit 2.
   TempDir dir;
   const std::string in = std::string(PRTBAKE_ASSETS) + "/sphere_on_plane.glb", out = dir.file("f.json");
-  auto r = run(kExe + " bake " + quote(in) + " -o " + quote(out) + " --fit least-squares --surface-samples 2 --samples 16 -q");
+  auto r = run({kExe, "bake", in, "-o", out, "--fit", "least-squares", "--surface-samples", "2", "--samples", "16", "-q"});
   ASSERT_EQ(r.status, 0) << r.output;
-  prt::BakeFiles f;
+  prt::StoredBake f;
   std::string error;
   ASSERT_TRUE(prt::readBake(out, &f, &error)) << error;
-  EXPECT_EQ(f.fit, prt::Fit::LeastSquares);
-  EXPECT_EQ(f.surfaceSamples, 2);
-  EXPECT_EQ(f.rays, uint64_t(f.vertices) * 2 * 16);
+  EXPECT_EQ(f.settings.fit, prt::Fit::LeastSquares);
+  EXPECT_EQ(f.settings.surfaceSamples, 2);
+  EXPECT_EQ(f.result.rays, uint64_t(f.result.vertices) * 2 * 16);
   // `error` measures the projections at the vertices and says the stored values are a fit (no false alarm).
-  r = run(kExe + " error " + quote(out) + " --scene " + quote(in));
+  r = run({kExe, "error", out, "--scene", in});
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("least-squares fit (not compared)"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("differ from the re-trace"), std::string::npos) << r.output;
-  for (const char* opts : {"--surface-samples 2", "--fit least-squares --surface-samples 0", "--fit least-squares --bounces 1",
-                           "--fit least-squares --shard 0/2", "--fit sideways"}) {
-    r = run(kExe + " bake " + quote(in) + " -o " + quote(dir.file("x.json")) + " " + opts + " -q");
-    EXPECT_EQ(r.status, 2) << opts << "\n" << r.output;
+  for (const std::vector<std::string>& opts : std::vector<std::vector<std::string>>{{"--surface-samples", "2"},
+                                                                                    {"--fit", "least-squares", "--surface-samples", "0"},
+                                                                                    {"--fit", "least-squares", "--bounces", "1"},
+                                                                                    {"--fit", "least-squares", "--shard", "0/2"},
+                                                                                    {"--fit", "sideways"}}) {
+    r = run(concat(concat({kExe, "bake", in, "-o", dir.file("x.json")}, opts), {"-q"}));
+    EXPECT_EQ(r.status, 2) << commandLine(opts) << "\n" << r.output;
   }
 }

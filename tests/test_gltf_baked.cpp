@@ -26,7 +26,9 @@
 #include "prt/shade/render.h"
 #include "test_util.h"
 
-using testutil::quote;
+using testutil::bakeGltfArgs;
+using testutil::commandLine;
+using testutil::concat;
 using testutil::run;
 
 namespace {
@@ -104,7 +106,7 @@ prt::Mat4 worldMatrix(const tinygltf::Model& m, int node) {
 // Checks a baked glTF against its manifest and its input.
 void checkBaked(const Baked& c) {
   SCOPED_TRACE(c.input);
-  prt::BakeFiles bake;
+  prt::StoredBake bake;
   std::string error;
   ASSERT_TRUE(prt::readBake(c.manifest, &bake, &error)) << error;
   const nlohmann::json inJson = gltfJson(c.input), outJson = gltfJson(c.gltf);
@@ -124,12 +126,12 @@ void checkBaked(const Baked& c) {
   auto count = [](const nlohmann::json& j, const char* key) { return j.contains(key) ? j[key].size() : size_t(0); };
   const nlohmann::json& inNodes = inJson.value("nodes", nlohmann::json::array());
   std::map<int, size_t> gpuCount;  // baked GPU-instanced node -> its instance count
-  for (const prt::InstanceRange& r : bake.instances)
+  for (const prt::InstanceRange& r : bake.result.instances)
     if (hasExtension(inNodes[size_t(r.node)], "EXT_mesh_gpu_instancing")) ++gpuCount[r.node];
   size_t children = 0;
   for (auto& kv : gpuCount) {
     std::set<int> prims;
-    for (const prt::InstanceRange& r : bake.instances)
+    for (const prt::InstanceRange& r : bake.result.instances)
       if (r.node == kv.first) prims.insert(r.primitive);
     kv.second /= prims.size();
     children += kv.second;
@@ -184,12 +186,12 @@ void checkBaked(const Baked& c) {
   // Conventions in asset.extras.prtbake.
   const tinygltf::Value& conv = out.asset.extras.Get("prtbake");
   ASSERT_TRUE(conv.IsObject());
-  EXPECT_EQ(conv.Get("bands").GetNumberAsInt(), bake.bands);
-  EXPECT_EQ(conv.Get("samples").GetNumberAsInt(), bake.samples);
-  EXPECT_EQ(conv.Get("projection").Get<std::string>(), prt::toString(bake.projection));
-  EXPECT_EQ(conv.Get("frame").Get<std::string>(), prt::toString(bake.frame));
-  EXPECT_EQ(conv.Get("channels").GetNumberAsInt(), bake.channels);
-  EXPECT_EQ(conv.Get("quantity").Get<std::string>(), bake.quantity);
+  EXPECT_EQ(conv.Get("bands").GetNumberAsInt(), bake.result.bands);
+  EXPECT_EQ(conv.Get("samples").GetNumberAsInt(), bake.settings.samples);
+  EXPECT_EQ(conv.Get("projection").Get<std::string>(), prt::toString(bake.settings.projection));
+  EXPECT_EQ(conv.Get("frame").Get<std::string>(), prt::toString(bake.settings.frame));
+  EXPECT_EQ(conv.Get("channels").GetNumberAsInt(), bake.result.channels);
+  EXPECT_EQ(conv.Get("quantity").Get<std::string>(), transferQuantity(bake.settings));
   EXPECT_EQ(conv.Get("basis").Get("phase").Get<std::string>(), "condon-shortley");
 
   // The output read back by prt's loader has the input's geometry (compressed inputs: decoded), instance
@@ -197,25 +199,25 @@ void checkBaked(const Baked& c) {
   prt::Scene outScene;
   ASSERT_TRUE(prt::loadGltf(c.gltf, prt::LoadOptions(), &outScene, &error)) << error;
   ASSERT_EQ(outScene.instances.size(), inScene.instances.size());
-  ASSERT_EQ(inScene.instances.size(), bake.instances.size());
+  ASSERT_EQ(inScene.instances.size(), bake.result.instances.size());
 
   // Every baked node has its own mesh; the attributes hold the engine's coefficients of the manifest's buffer
   // (engine_transfer.h: the stored ones for a standard bake, A_n c for an optimal one) bit for bit, and the
   // stored ones too when the file carries them (what they shade like: BakedGltf.AttributesShadeLike...).
-  const int nc = bake.coefficientCount;
-  auto attrs = prt::prtAttributes(nc, bake.channels);
+  const int nc = bake.result.coefficientCount;
+  auto attrs = prt::prtAttributes(nc, bake.result.channels);
   std::vector<float> expected;
-  for (double x :
-       prt::engineCoefficients(inScene, bake.instances, bake.bands, bake.channels, bake.projection, bake.frame, bake.coefficients))
+  for (double x : prt::engineCoefficients(inScene, bake.result.instances, bake.result.bands, bake.result.channels, bake.settings.projection,
+                                          bake.settings.frame, bake.result.coefficients))
     expected.push_back(float(x));
   const size_t engineAttrs = attrs.size();
   if (conv.Has("storedAttributes"))
-    for (const auto& a : prt::prtAttributes(nc, bake.channels, prt::kStoredPrefix)) attrs.push_back(a);
+    for (const auto& a : prt::prtAttributes(nc, bake.result.channels, prt::kStoredPrefix)) attrs.push_back(a);
   const size_t groups = (size_t(nc) + 3) / 4;  // attributes per channel
   std::map<int, int> meshOwner;
   std::map<std::pair<int, int>, int> seen;  // (node, primitive) -> instances so far: the GPU instance
-  for (size_t k = 0; k < bake.instances.size(); ++k) {
-    const prt::InstanceRange& r = bake.instances[k];
+  for (size_t k = 0; k < bake.result.instances.size(); ++k) {
+    const prt::InstanceRange& r = bake.result.instances[k];
     ASSERT_EQ(inScene.instances[k].node, r.node);
     int node = r.node;
     const int gpu = seen[{r.node, r.primitive}]++;
@@ -275,13 +277,13 @@ void checkBaked(const Baked& c) {
       EXPECT_EQ(tinygltf::GetNumComponentsInType(uint32_t(acc.type)), attrs[g].second);
       ASSERT_EQ(acc.count, r.vertexCount);
       const std::vector<std::string> el = elements(out, it->second);
-      const std::vector<float>& want = g < engineAttrs ? expected : bake.coefficients;
+      const std::vector<float>& want = g < engineAttrs ? expected : bake.result.coefficients;
       const size_t ga = g % engineAttrs;
       for (size_t v = 0; v < r.vertexCount; ++v)
-        ASSERT_EQ(
-            std::memcmp(el[v].data(), &want[((r.firstVertex + v) * size_t(bake.channels) + ga / groups) * size_t(nc) + 4 * (ga % groups)],
-                        sizeof(float) * size_t(attrs[g].second)),
-            0)
+        ASSERT_EQ(std::memcmp(el[v].data(),
+                              &want[((r.firstVertex + v) * size_t(bake.result.channels) + ga / groups) * size_t(nc) + 4 * (ga % groups)],
+                              sizeof(float) * size_t(attrs[g].second)),
+                  0)
             << attrs[g].first << " of vertex " << v << " of instance " << k;
     }
   }
@@ -292,9 +294,7 @@ void validate(const std::vector<std::string>& files) {
   ASSERT_TRUE(std::filesystem::exists(kValidatorDir + "/node_modules/gltf-validator/package.json"))
       << "the Khronos glTF-Validator is not installed in " << kValidatorDir
       << ": run the CTest fixture gltf_validator_install (tools/install_gltf_validator.sh " << kValidatorDir << ")";
-  std::string cmd = "node " + quote(kValidateJs) + " " + quote(kValidatorDir);
-  for (const std::string& f : files) cmd += " " + quote(f);
-  const auto r = run(cmd);
+  const auto r = run(concat({"node", kValidateJs, kValidatorDir}, files));
   std::istringstream lines(r.output);
   std::string line;
   size_t reports = 0;
@@ -313,11 +313,6 @@ void validate(const std::vector<std::string>& files) {
   }
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(reports, files.size()) << r.output;
-}
-
-std::string bakeCommand(const std::string& in, const std::string& manifest, const std::string& gltf, int bands) {
-  return quote(kExe) + " bake " + quote(in) + " -o " + quote(manifest) + " --gltf " + quote(gltf) + " --samples 16 --quiet --bands " +
-         std::to_string(bands);
 }
 }  // namespace
 
@@ -346,21 +341,22 @@ TEST(BakedGltf, BounceBakesValidateWithOneAttributeSetPerChannel) {
   testutil::TempDir dir;
   const std::string in = kAssets + "/cornell_box.glb";
   const Baked rgb{in, dir.file("rgb.json"), dir.file("rgb.glb")}, grey{in, dir.file("grey.json"), dir.file("grey.gltf")};
-  auto r = run(bakeCommand(rgb.input, rgb.manifest, rgb.gltf, 3) + " --bounces 2");
+  auto r = run(concat(bakeGltfArgs(rgb.input, rgb.manifest, rgb.gltf, 3), {"--bounces", "2"}));
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run(bakeCommand(grey.input, grey.manifest, grey.gltf, 2) + " --bounces 1 --albedo-source constant --albedo-constant 0.6");
+  r = run(concat(bakeGltfArgs(grey.input, grey.manifest, grey.gltf, 2),
+                 {"--bounces", "1", "--albedo-source", "constant", "--albedo-constant", "0.6"}));
   ASSERT_EQ(r.status, 0) << r.output;
   validate({rgb.gltf, grey.gltf});
   checkBaked(rgb);
   checkBaked(grey);
-  prt::BakeFiles f;
+  prt::StoredBake f;
   std::string error;
   ASSERT_TRUE(prt::readBake(rgb.manifest, &f, &error)) << error;
-  EXPECT_EQ(f.channels, 3);
+  EXPECT_EQ(f.result.channels, 3);
   ASSERT_TRUE(prt::readBake(grey.manifest, &f, &error)) << error;
-  EXPECT_EQ(f.channels, 1);
+  EXPECT_EQ(f.result.channels, 1);
   const Baked again{rgb.gltf, dir.file("again.json"), dir.file("again.glb")};
-  r = run(bakeCommand(again.input, again.manifest, again.gltf, 3));
+  r = run(bakeGltfArgs(again.input, again.manifest, again.gltf, 3));
   ASSERT_EQ(r.status, 0) << r.output;
   validate({again.gltf});
   checkBaked(again);
@@ -377,7 +373,7 @@ TEST(BakedGltf, BundledAssetsValidateAndMatchTheManifest) {
   for (const std::string& asset : testutil::gltfFilesIn(kAssets)) {
     for (const char* outExt : {".glb", ".gltf"}) {
       Baked c{asset, dir.file(std::to_string(k) + ".json"), dir.file(std::to_string(k) + outExt)};
-      const auto r = run(bakeCommand(c.input, c.manifest, c.gltf, 1 + k % 4));
+      const auto r = run(bakeGltfArgs(c.input, c.manifest, c.gltf, 1 + k % 4));
       ASSERT_EQ(r.status, 0) << c.input << "\n" << r.output;
       cases.push_back(c);
       ++k;
@@ -414,7 +410,7 @@ TEST(BakedGltf, SampleModelsValidateAndMatchTheManifest) {
   for (size_t k = 0; k < inputs.size(); ++k) {
     const std::string& in = inputs[k];
     Baked c{in, dir.file(std::to_string(k) + ".json"), dir.file(std::to_string(k) + (k % 3 == 0 ? ".gltf" : ".glb"))};
-    const auto r = run(bakeCommand(in, c.manifest, c.gltf, 1 + int(k % 4)));
+    const auto r = run(bakeGltfArgs(in, c.manifest, c.gltf, 1 + int(k % 4)));
     if (r.status == 0) {
       cases.push_back(c);
       continue;
@@ -445,7 +441,7 @@ TEST(BakedGltf, PassesImagesThroughByteForByte) {
   const std::string in = kShared + "/gltf-samples/BoxTextured/glTF/BoxTextured.gltf";
   ASSERT_TRUE(std::filesystem::exists(in));
   testutil::TempDir dir;
-  const auto r = run(bakeCommand(in, dir.file("b.json"), dir.file("b.glb"), 2));
+  const auto r = run(bakeGltfArgs(in, dir.file("b.json"), dir.file("b.glb"), 2));
   ASSERT_EQ(r.status, 0) << r.output;
   tinygltf::Model src, out;
   std::string error;
@@ -463,24 +459,22 @@ TEST(BakedGltf, FailuresWriteNothingAndKeepThePreviousOutput) {
   testutil::TempDir dir;
   const std::string asset = kAssets + "/sphere_on_plane.glb";
   const std::string m = dir.file("o.json"), g = dir.file("o.glb");
-  ASSERT_EQ(run(bakeCommand(asset, m, g, 2)).status, 0);
+  ASSERT_EQ(run(bakeGltfArgs(asset, m, g, 2)).status, 0);
   const std::string oldManifest = testutil::readAll(m), oldGltf = testutil::readAll(g);
   // A wrong extension, a missing input, and an unwritable glTF path: errors, previous files untouched.
-  auto bad =
-      run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(m) + " --gltf " + quote(dir.file("o.obj")) + " --samples 8 --quiet");
+  auto bad = run({kExe, "bake", asset, "-o", m, "--gltf", dir.file("o.obj"), "--samples", "8", "--quiet"});
   EXPECT_NE(bad.status, 0);
   EXPECT_NE(bad.output.find(".glb or .gltf"), std::string::npos) << bad.output;
-  auto d = run(bakeCommand(dir.file("missing.gltf"), m, g, 2));
+  auto d = run(bakeGltfArgs(dir.file("missing.gltf"), m, g, 2));
   EXPECT_NE(d.status, 0);
   EXPECT_NE(d.output.find("missing.gltf"), std::string::npos) << d.output;
-  auto u = run(bakeCommand(asset, m, dir.file("missing/dir/o.glb"), 2));
+  auto u = run(bakeGltfArgs(asset, m, dir.file("missing/dir/o.glb"), 2));
   EXPECT_NE(u.status, 0);
   EXPECT_NE(u.output.find("missing/dir/o.glb"), std::string::npos) << u.output;
-  auto s = run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(m) + " --gltf " + quote(g) + " --shard 0/2 --samples 8 --quiet");
+  auto s = run({kExe, "bake", asset, "-o", m, "--gltf", g, "--shard", "0/2", "--samples", "8", "--quiet"});
   EXPECT_NE(s.status, 0);
   // Output names that collide: -o o.gltf --gltf o.gltf.
-  auto same = run(quote(kExe) + " bake " + quote(asset) + " -o " + quote(dir.file("o.gltf")) + " --gltf " + quote(dir.file("./o.gltf")) +
-                  " --samples 8 --quiet");
+  auto same = run({kExe, "bake", asset, "-o", dir.file("o.gltf"), "--gltf", dir.file("./o.gltf"), "--samples", "8", "--quiet"});
   EXPECT_NE(same.status, 0);
   EXPECT_NE(same.output.find("two outputs"), std::string::npos) << same.output;
   EXPECT_EQ(testutil::readAll(m), oldManifest);
@@ -494,9 +488,9 @@ TEST(BakedGltf, FailuresWriteNothingAndKeepThePreviousOutput) {
 // the settings that change the values are recorded: sampler, coherent, regularization.
 TEST(BakedGltf, ReBakingReplacesThePreviousTransfer) {
   testutil::TempDir dir;
-  ASSERT_EQ(run(bakeCommand(kAssets + "/box_room.glb", dir.file("a.json"), dir.file("a.gltf"), 3)).status, 0);
-  const auto r =
-      run(bakeCommand(dir.file("a.gltf"), dir.file("b.json"), dir.file("b.gltf"), 2) + " --regularization 0.01 --sampler random");
+  ASSERT_EQ(run(bakeGltfArgs(kAssets + "/box_room.glb", dir.file("a.json"), dir.file("a.gltf"), 3)).status, 0);
+  const auto r = run(concat(bakeGltfArgs(dir.file("a.gltf"), dir.file("b.json"), dir.file("b.gltf"), 2),
+                            {"--regularization", "0.01", "--sampler", "random"}));
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = gltfJson(dir.file("b.gltf"));
   size_t baked = 0;
@@ -515,9 +509,10 @@ TEST(BakedGltf, ReBakingReplacesThePreviousTransfer) {
   EXPECT_EQ(x["sampler"], "random");
   EXPECT_EQ(x["coherent"], false);
   EXPECT_EQ(x["regularization"], 0.01);
-  const auto info = run(quote(kExe) + " info " + quote(dir.file("b.json")));
-  EXPECT_NE(info.output.find("projection optimal (regularised, lambda 0.01)"), std::string::npos) << info.output;
-  EXPECT_NE(info.output.find("rays per vertex (random)"), std::string::npos) << info.output;
+  const auto info = run({kExe, "info", dir.file("b.json")});
+  EXPECT_NE(info.output.find("projection optimal, frame mesh"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("regularization 0.01"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("sampler random"), std::string::npos) << info.output;
 }
 
 // A re-bake reuses the previous transfer's accessors and views (and their bytes, where the new data has the
@@ -532,8 +527,8 @@ TEST(BakedGltf, ReBakingWithTheSameSettingsWritesTheSameFile) {
   for (const std::string& asset : testutil::gltfFilesIn(kAssets)) {
     for (const char* outExt : {".glb", ".gltf"}) {
       const std::string first = dir.file(std::to_string(k) + "a" + outExt), second = dir.file(std::to_string(k) + "b" + outExt);
-      ASSERT_EQ(run(bakeCommand(asset, dir.file("a.json"), first, 3)).status, 0);
-      const auto r = run(bakeCommand(first, dir.file(std::to_string(k) + "b.json"), second, 3));
+      ASSERT_EQ(run(bakeGltfArgs(asset, dir.file("a.json"), first, 3)).status, 0);
+      const auto r = run(bakeGltfArgs(first, dir.file(std::to_string(k) + "b.json"), second, 3));
       ASSERT_EQ(r.status, 0) << r.output;
       const std::string a = testutil::readAll(first), b = testutil::readAll(second);
       if (std::filesystem::path(asset).filename() == "instanced.gltf") {
@@ -559,10 +554,10 @@ TEST(BakedGltf, ReBakingWithTheSameSettingsWritesTheSameFile) {
   // Other band counts: 3 -> 5 reuses _PRT_SH0 and _PRT_SH1 in place and _PRT_SH2's accessor (VEC4 now, new
   // bytes), and adds four; 3 -> 2 reuses _PRT_SH0 and leaves the other two unused.
   const std::string box = kAssets + "/box_room.glb";
-  ASSERT_EQ(run(bakeCommand(box, dir.file("c.json"), dir.file("c3.glb"), 3)).status, 0);
+  ASSERT_EQ(run(bakeGltfArgs(box, dir.file("c.json"), dir.file("c3.glb"), 3)).status, 0);
   for (const int bands : {5, 2}) {
     const std::string out = dir.file("c" + std::to_string(bands) + "from3.glb");
-    ASSERT_EQ(run(bakeCommand(dir.file("c3.glb"), dir.file("c" + std::to_string(bands) + ".json"), out, bands)).status, 0);
+    ASSERT_EQ(run(bakeGltfArgs(dir.file("c3.glb"), dir.file("c" + std::to_string(bands) + ".json"), out, bands)).status, 0);
     const nlohmann::json before = gltfJson(dir.file("c3.glb")), after = gltfJson(out);
     const size_t attributes = size_t(bands * bands + 3) / 4, instances = 2;
     EXPECT_EQ(after["accessors"].size(), before["accessors"].size() + (bands == 5 ? (attributes - 3) * instances : 0)) << bands;
@@ -579,13 +574,13 @@ TEST(BakedGltf, ReBakingWithTheSameSettingsWritesTheSameFile) {
 // the same mesh, so the baked node gets a copy of it) is not reused: that node keeps its data as it was.
 TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
   testutil::TempDir dir;
-  ASSERT_EQ(run(bakeCommand(kAssets + "/box_room.glb", dir.file("a.json"), dir.file("a.gltf"), 3)).status, 0);
+  ASSERT_EQ(run(bakeGltfArgs(kAssets + "/box_room.glb", dir.file("a.json"), dir.file("a.gltf"), 3)).status, 0);
   nlohmann::json j = gltfJson(dir.file("a.gltf"));
   const int mesh = j["nodes"][j["scenes"][0]["nodes"][0].get<size_t>()]["mesh"].get<int>();
   j["nodes"].push_back({{"mesh", mesh}, {"name", "elsewhere"}});
   j["scenes"].push_back({{"nodes", {j["nodes"].size() - 1}}});
   testutil::writeAll(dir.file("x.gltf"), j.dump());
-  const auto r = run(bakeCommand(dir.file("x.gltf"), dir.file("y.json"), dir.file("y.gltf"), 3) + " --seed 9");
+  const auto r = run(concat(bakeGltfArgs(dir.file("x.gltf"), dir.file("y.json"), dir.file("y.gltf"), 3), {"--seed", "9"}));
   ASSERT_EQ(r.status, 0) << r.output;
   tinygltf::Model in, out;
   std::string error;
@@ -612,7 +607,7 @@ TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
   j["accessors"].push_back(mine);
   prim["attributes"]["_MY_DATA"] = j["accessors"].size() - 1;
   testutil::writeAll(dir.file("z.gltf"), j.dump());
-  ASSERT_EQ(run(bakeCommand(dir.file("z.gltf"), dir.file("w.json"), dir.file("w.gltf"), 3) + " --seed 9").status, 0);
+  ASSERT_EQ(run(concat(bakeGltfArgs(dir.file("z.gltf"), dir.file("w.json"), dir.file("w.gltf"), 3), {"--seed", "9"})).status, 0);
   tinygltf::Model z, w;
   ASSERT_TRUE(loadModel(dir.file("z.gltf"), &z, &error) && loadModel(dir.file("w.gltf"), &w, &error)) << error;
   const int myData = int(j["accessors"].size() - 1);
@@ -637,7 +632,7 @@ TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
       {"schema", {{"id", "s"}, {"classes", {{"c", {{"properties", {{"v", {{"type", "SCALAR"}, {"componentType", "FLOAT32"}}}}}}}}}}},
       {"propertyTables", {{{"class", "c"}, {"count", 4}, {"properties", {{"v", {{"values", sh0View}}}}}}}}};
   testutil::writeAll(dir.file("m.gltf"), j.dump());
-  ASSERT_EQ(run(bakeCommand(dir.file("m.gltf"), dir.file("n.json"), dir.file("n.glb"), 3) + " --seed 9").status, 0);
+  ASSERT_EQ(run(concat(bakeGltfArgs(dir.file("m.gltf"), dir.file("n.json"), dir.file("n.glb"), 3), {"--seed", "9"})).status, 0);
   tinygltf::Model m, n;
   ASSERT_TRUE(loadModel(dir.file("m.gltf"), &m, &error) && loadModel(dir.file("n.glb"), &n, &error)) << error;
   EXPECT_EQ(viewBytes(n, sh0View), viewBytes(m, sh0View));
@@ -660,7 +655,7 @@ TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
       j["accessors"][j["meshes"][size_t(mesh)]["primitives"][0]["attributes"]["_PRT_SH2"].get<size_t>()]["bufferView"].get<size_t>();
   j["bufferViews"][sh2View]["byteOffset"] = buffer.size();
   testutil::writeAll(dir.file("p.gltf"), j.dump());
-  ASSERT_EQ(run(bakeCommand(dir.file("p.gltf"), dir.file("q.json"), dir.file("q.glb"), 3) + " --seed 9").status, 0);
+  ASSERT_EQ(run(concat(bakeGltfArgs(dir.file("p.gltf"), dir.file("q.json"), dir.file("q.glb"), 3), {"--seed", "9"})).status, 0);
   ASSERT_TRUE(loadModel(dir.file("q.glb"), &n, &error)) << error;
   ASSERT_EQ(n.images.size(), 1u);
   EXPECT_TRUE(viewBytes(n, size_t(n.images[0].bufferView)) == png);
@@ -672,7 +667,7 @@ TEST(BakedGltf, ReBakingKeepsATransferStillUsedElsewhere) {
 // same document.
 TEST(BakedGltf, ReBakingInPlaceKeepsWhatTheFileAdds) {
   testutil::TempDir dir;
-  ASSERT_EQ(run(bakeCommand(kAssets + "/box_room.glb", dir.file("a.json"), dir.file("a.gltf"), 3)).status, 0);
+  ASSERT_EQ(run(bakeGltfArgs(kAssets + "/box_room.glb", dir.file("a.json"), dir.file("a.gltf"), 3)).status, 0);
   nlohmann::json j = gltfJson(dir.file("a.gltf"));
   j["extensionsUsed"] = {"KHR_xmp_json_ld", "EXT_lights_image_based", "KHR_animation_pointer"};
   j["nodes"][0]["extras"] = {{"extensions", {{"MY_APP_note", nlohmann::json::object()}}}};
@@ -680,7 +675,7 @@ TEST(BakedGltf, ReBakingInPlaceKeepsWhatTheFileAdds) {
   j["accessors"][sh0]["name"] = "my sh0";
   j["accessors"][sh0]["extras"] = {{"k", 1}};
   testutil::writeAll(dir.file("x.gltf"), j.dump());
-  const auto r = run(bakeCommand(dir.file("x.gltf"), dir.file("y.json"), dir.file("y.gltf"), 3));
+  const auto r = run(bakeGltfArgs(dir.file("x.gltf"), dir.file("y.json"), dir.file("y.gltf"), 3));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
   EXPECT_TRUE(gltfJson(dir.file("y.gltf")) == j);
@@ -691,20 +686,21 @@ TEST(BakedGltf, ReBakingInPlaceKeepsWhatTheFileAdds) {
 TEST(BakedGltf, CoherentAndOriginOffsetAreAppliedAndRecorded) {
   testutil::TempDir dir;
   const std::string asset = kAssets + "/box_room.glb";
-  ASSERT_EQ(run(bakeCommand(asset, dir.file("d.json"), dir.file("d.gltf"), 3)).status, 0);
-  for (const std::string flag : {"--coherent", "--origin-offset 0.001"}) {
-    const auto r = run(bakeCommand(asset, dir.file("x.json"), dir.file("x.gltf"), 3) + " " + flag);
+  ASSERT_EQ(run(bakeGltfArgs(asset, dir.file("d.json"), dir.file("d.gltf"), 3)).status, 0);
+  for (const std::vector<std::string>& flags : std::vector<std::vector<std::string>>{{"--coherent"}, {"--origin-offset", "0.001"}}) {
+    const std::string flag = commandLine(flags);
+    const auto r = run(concat(bakeGltfArgs(asset, dir.file("x.json"), dir.file("x.gltf"), 3), flags));
     ASSERT_EQ(r.status, 0) << r.output;
     EXPECT_NE(testutil::readAll(dir.file("x.bin")), testutil::readAll(dir.file("d.bin"))) << flag;
-    prt::BakeFiles b;
+    prt::StoredBake b;
     std::string err;
     ASSERT_TRUE(prt::readBake(dir.file("x.json"), &b, &err)) << err;
     const nlohmann::json gltf = gltfJson(dir.file("x.gltf"));
     const nlohmann::json& x = gltf["asset"]["extras"]["prtbake"];
     const bool coherent = flag == "--coherent";
-    EXPECT_EQ(b.coherent, coherent) << flag;
+    EXPECT_EQ(b.settings.coherent, coherent) << flag;
     EXPECT_EQ(x["coherent"], coherent) << flag;
-    EXPECT_EQ(b.originOffset, coherent ? 1e-5 : 0.001) << flag;
+    EXPECT_EQ(b.settings.originOffset, coherent ? 1e-5 : 0.001) << flag;
     EXPECT_EQ(x["originOffset"], coherent ? 1e-5 : 0.001) << flag;
   }
 }
@@ -716,19 +712,16 @@ TEST(BakedGltf, CoherentAndOriginOffsetAreAppliedAndRecorded) {
 // what older exporters wrote). Each loads to the geometry it encodes, bakes, and its baked glTF validates.
 namespace {
 
-template <typename T>
-void put(std::string& bin, const T& v) {
-  bin.append(reinterpret_cast<const char*>(&v), sizeof v);
-}
+using testutil::appendBytes;
 
 // A unit quad in z = 0 (4 vertices, normals +z) as a .gltf with its buffer in a data: URI. `indices` is the
 // accessor JSON of the primitive's indices (it may refer to bufferViews 2 and up, which `extraBin` holds,
 // starting at byte 96 of the buffer).
 nlohmann::json quadGltf(const nlohmann::json& indices, const std::string& extraBin, const nlohmann::json& extraViews) {
   std::string bin;
-  for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.f, 0.f}) put(bin, v);
+  for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.f, 0.f}) appendBytes(bin, v);
   for (int i = 0; i < 4; ++i)
-    for (float v : {0.f, 0.f, 1.f}) put(bin, v);
+    for (float v : {0.f, 0.f, 1.f}) appendBytes(bin, v);
   bin += extraBin;
   nlohmann::json j = nlohmann::json::parse(R"({
     "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
@@ -752,9 +745,9 @@ nlohmann::json sparseIndicesGltf(bool withBufferView) {
   const std::vector<uint16_t> at = withBufferView ? std::vector<uint16_t>{4, 5} : std::vector<uint16_t>{0, 1, 2, 3, 4, 5};
   const std::vector<uint16_t> values = withBufferView ? std::vector<uint16_t>{2, 3} : std::vector<uint16_t>{0, 1, 2, 0, 2, 3};
   std::string extra;
-  for (uint16_t i : {0, 1, 2, 0, 3, 2}) put(extra, i);  // 12 bytes at 96: the dense indices
-  for (uint16_t i : at) put(extra, i);                  // at 108: the sparse indices
-  for (uint16_t i : values) put(extra, i);              // then the sparse values
+  for (uint16_t i : {0, 1, 2, 0, 3, 2}) appendBytes(extra, i);  // 12 bytes at 96: the dense indices
+  for (uint16_t i : at) appendBytes(extra, i);                  // at 108: the sparse indices
+  for (uint16_t i : values) appendBytes(extra, i);              // then the sparse values
   const size_t n = at.size();
   const nlohmann::json views = nlohmann::json::array({{{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 12}, {"target", 34963}},
                                                       {{"buffer", 0}, {"byteOffset", 108}, {"byteLength", 2 * n}},
@@ -791,8 +784,8 @@ std::string dracoQuad(int minor) {
   if (minor == 2) return s;
   std::string old = s.substr(0, 11);
   old[6] = char(minor);
-  put(old, uint32_t(uint8_t(s[11])));
-  put(old, uint32_t(uint8_t(s[12])));
+  appendBytes(old, uint32_t(uint8_t(s[11])));
+  appendBytes(old, uint32_t(uint8_t(s[12])));
   return old + s.substr(13);
 }
 
@@ -816,10 +809,10 @@ nlohmann::json dracoGltf(int minor) {
 // element 1 = (2, 0, 0).
 nlohmann::json sparseInstancesGltf() {
   std::string extra;
-  put(extra, uint16_t(1));
-  put(extra, uint16_t(0));  // padding
-  for (float v : {2.f, 0.f, 0.f}) put(extra, v);
-  for (uint16_t i : {0, 1, 2, 0}) put(extra, i);
+  appendBytes(extra, uint16_t(1));
+  appendBytes(extra, uint16_t(0));  // padding
+  for (float v : {2.f, 0.f, 0.f}) appendBytes(extra, v);
+  for (uint16_t i : {0, 1, 2, 0}) appendBytes(extra, i);
   const nlohmann::json views = nlohmann::json::array({{{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 2}},
                                                       {{"buffer", 0}, {"byteOffset", 100}, {"byteLength", 12}},
                                                       {{"buffer", 0}, {"byteOffset", 112}, {"byteLength", 6}, {"target", 34963}}});
@@ -869,7 +862,7 @@ TEST(BakedGltf, NewlyAcceptedInputsLoadBakeAndValidate) {
       EXPECT_EQ(scene.instances[1].world.transformPoint({0, 0, 0}), (prt::Vec3d{2, 0, 0}));
     }
     Baked b{in, dir.file(c.name + ".json"), dir.file(c.name + ".glb")};
-    const auto r = run(bakeCommand(b.input, b.manifest, b.gltf, 2));
+    const auto r = run(bakeGltfArgs(b.input, b.manifest, b.gltf, 2));
     ASSERT_EQ(r.status, 0) << r.output;
     baked.push_back(b);
   }
@@ -885,21 +878,21 @@ namespace {
 // The bake as the baked glTF's attributes hold it: the manifest's bake with its coefficients replaced by the
 // attributes' values (prefix: the engine's or the stored set), found through each primitive's
 // extras.prtbake.instance.
-prt::BakeFiles bakeFromAttributes(const prt::BakeFiles& bake, const tinygltf::Model& m, const std::string& prefix) {
-  prt::BakeFiles f = bake;
-  const auto attrs = prt::prtAttributes(bake.coefficientCount, bake.channels, prefix);
-  const size_t nc = size_t(bake.coefficientCount), groups = (nc + 3) / 4;
-  std::fill(f.coefficients.begin(), f.coefficients.end(), std::nanf(""));
+prt::StoredBake bakeFromAttributes(const prt::StoredBake& bake, const tinygltf::Model& m, const std::string& prefix) {
+  prt::StoredBake f = bake;
+  const auto attrs = prt::prtAttributes(bake.result.coefficientCount, bake.result.channels, prefix);
+  const size_t nc = size_t(bake.result.coefficientCount), groups = (nc + 3) / 4;
+  std::fill(f.result.coefficients.begin(), f.result.coefficients.end(), std::nanf(""));
   for (const tinygltf::Mesh& mesh : m.meshes)
     for (const tinygltf::Primitive& prim : mesh.primitives) {
       const tinygltf::Value& e = prim.extras.Get("prtbake");
       if (!e.IsObject()) continue;
-      const prt::InstanceRange& r = bake.instances[size_t(e.Get("instance").GetNumberAsInt())];
+      const prt::InstanceRange& r = bake.result.instances[size_t(e.Get("instance").GetNumberAsInt())];
       for (size_t a = 0; a < attrs.size(); ++a) {
         const std::vector<std::string> el = elements(m, prim.attributes.at(attrs[a].first));
         for (size_t v = 0; v < r.vertexCount; ++v)
-          std::memcpy(&f.coefficients[((r.firstVertex + v) * size_t(bake.channels) + a / groups) * nc + 4 * (a % groups)], el[v].data(),
-                      sizeof(float) * size_t(attrs[a].second));
+          std::memcpy(&f.result.coefficients[((r.firstVertex + v) * size_t(bake.result.channels) + a / groups) * nc + 4 * (a % groups)],
+                      el[v].data(), sizeof(float) * size_t(attrs[a].second));
       }
     }
   return f;
@@ -927,24 +920,27 @@ TEST(BakedGltf, AttributesShadeLikeTheRenderOfTheStoredBake) {
   int k = 0;
   for (const char* frame : {"mesh", "world"}) {
     const std::string standard = dir.file(std::string("std-") + frame + ".json");
-    ASSERT_EQ(run(bakeCommand(in, standard, dir.file("std.glb"), 3) + " --projection standard --frame " + frame).status, 0);
-    prt::BakeFiles std;
+    ASSERT_EQ(run(concat(bakeGltfArgs(in, standard, dir.file("std.glb"), 3), {"--projection", "standard", "--frame", frame})).status, 0);
+    prt::StoredBake std;
     ASSERT_TRUE(prt::readBake(standard, &std, &error)) << error;
-    for (const char* projection : {"--projection optimal", "--regularization 0.001", "--projection standard"}) {
+    for (const std::vector<std::string>& projectionOptions :
+         std::vector<std::vector<std::string>>{{"--projection", "optimal"}, {"--regularization", "0.001"}, {"--projection", "standard"}}) {
+      const std::string projection = commandLine(projectionOptions);
       SCOPED_TRACE(std::string(frame) + " " + projection);
       const Baked c{in, dir.file(std::to_string(k) + ".json"), dir.file(std::to_string(k) + ".glb")};
       ++k;
-      const auto r = run(bakeCommand(c.input, c.manifest, c.gltf, 3) + " " + projection + " --frame " + frame + " --gltf-stored");
+      const auto r =
+          run(concat(concat(bakeGltfArgs(c.input, c.manifest, c.gltf, 3), projectionOptions), {"--frame", frame, "--gltf-stored"}));
       ASSERT_EQ(r.status, 0) << r.output;
       checkBaked(c);
-      prt::BakeFiles bake;
+      prt::StoredBake bake;
       ASSERT_TRUE(prt::readBake(c.manifest, &bake, &error)) << error;
       tinygltf::Model out;
       ASSERT_TRUE(loadModel(c.gltf, &out, &error)) << error;
-      prt::BakeFiles engine = bakeFromAttributes(bake, out, "_PRT_SH");
-      engine.projection = prt::Projection::Standard;
-      engine.regularization = 0.0;
-      EXPECT_EQ(bakeFromAttributes(bake, out, prt::kStoredPrefix).coefficients, bake.coefficients);
+      prt::StoredBake engine = bakeFromAttributes(bake, out, "_PRT_SH");
+      engine.settings.projection = prt::Projection::Standard;
+      engine.settings.regularization = 0.0;
+      EXPECT_EQ(bakeFromAttributes(bake, out, prt::kStoredPrefix).result.coefficients, bake.result.coefficients);
       prt::Image a, b;
       ASSERT_TRUE(prt::render(scene, bake, &light, rs, nullptr, &a, &error)) << error;
       ASSERT_TRUE(prt::render(scene, engine, &light, rs, nullptr, &b, &error)) << error;
@@ -954,16 +950,16 @@ TEST(BakedGltf, AttributesShadeLikeTheRenderOfTheStoredBake) {
         diff = std::max(diff, double(std::abs(a.pixels[i] - b.pixels[i])));
       }
       EXPECT_LE(diff, 1e-5 * top);
-      if (std::string(projection) == "--projection optimal") {
+      if (projection == "--projection optimal") {
         double d = 0.0;
-        for (size_t i = 0; i < std.coefficients.size(); ++i)
-          d = std::max(d, double(std::abs(engine.coefficients[i] - std.coefficients[i])));
+        for (size_t i = 0; i < std.result.coefficients.size(); ++i)
+          d = std::max(d, double(std::abs(engine.result.coefficients[i] - std.result.coefficients[i])));
         EXPECT_LT(d, 1e-4) << "A_n c against the standard bake of the same rays";
       }
     }
   }
   // --gltf-stored without --gltf is a command-line error.
-  const auto r = run(quote(kExe) + " bake " + quote(in) + " -o " + quote(dir.file("x.json")) + " --gltf-stored -q");
+  const auto r = run({kExe, "bake", in, "-o", dir.file("x.json"), "--gltf-stored", "-q"});
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("x.json")));
 }
@@ -973,17 +969,14 @@ TEST(BakedGltf, AttributesShadeLikeTheRenderOfTheStoredBake) {
 TEST(BakedGltf, ShadeWritesVertexLightingThatValidates) {
   testutil::TempDir dir;
   const std::string in = kAssets + "/cornell_box.glb", bake = dir.file("cb.json"), light = dir.file("light.json");
-  ASSERT_EQ(run(quote(kExe) + " bake " + quote(in) + " -o " + quote(bake) + " --bounces 1 --samples 64 -q").status, 0);
-  ASSERT_EQ(run(quote(kExe) + " sky -o " + quote(dir.file("sky.exr")) + " --width 64 --height 32 && " + quote(kExe) + " light " +
-                quote(dir.file("sky.exr")) + " -o " + quote(light))
-                .status,
-            0);
+  ASSERT_EQ(run({kExe, "bake", in, "-o", bake, "--bounces", "1", "--samples", "64", "-q"}).status, 0);
+  ASSERT_EQ(run({kExe, "sky", "-o", dir.file("sky.exr"), "--width", "64", "--height", "32"}).status, 0);
+  ASSERT_EQ(run({kExe, "light", dir.file("sky.exr"), "-o", light}).status, 0);
   const std::string lit = dir.file("lit.json"), glb = dir.file("lit.glb");
-  const auto r = run(quote(kExe) + " shade " + quote(bake) + " --scene " + quote(in) + " --light " + quote(light) + " -o " + quote(lit) +
-                     " --gltf " + quote(glb));
+  const auto r = run({kExe, "shade", bake, "--scene", in, "--light", light, "-o", lit, "--gltf", glb});
   ASSERT_EQ(r.status, 0) << r.output;
   validate({glb});
-  prt::BakeFiles b;
+  prt::StoredBake b;
   prt::Scene scene;
   prt::ShLight l;
   std::string error;
@@ -1004,11 +997,11 @@ TEST(BakedGltf, ShadeWritesVertexLightingThatValidates) {
   size_t checked = 0;
   for (const tinygltf::Mesh& mesh : out.meshes)
     for (const tinygltf::Primitive& prim : mesh.primitives) {
-      const prt::InstanceRange& ir = b.instances[size_t(prim.extras.Get("prtbake").Get("instance").GetNumberAsInt())];
+      const prt::InstanceRange& ir = b.result.instances[size_t(prim.extras.Get("prtbake").Get("instance").GetNumberAsInt())];
       EXPECT_FALSE(prim.attributes.count("_PRT_SH0"));
       const tinygltf::Material& m = out.materials[size_t(prim.material)];
       EXPECT_TRUE(m.extensions.count("KHR_materials_unlit"));
-      const prt::Primitive& p = scene.primitives[size_t(scene.instances[&ir - b.instances.data()].primitive)];
+      const prt::Primitive& p = scene.primitives[size_t(scene.instances[&ir - b.result.instances.data()].primitive)];
       const std::vector<std::string> el = elements(out, prim.attributes.at("COLOR_0"));
       ASSERT_EQ(el.size(), ir.vertexCount);
       for (size_t v = 0; v < ir.vertexCount; ++v)
@@ -1019,17 +1012,20 @@ TEST(BakedGltf, ShadeWritesVertexLightingThatValidates) {
           ++checked;
         }
     }
-  EXPECT_EQ(checked, b.vertices * 3);
+  EXPECT_EQ(checked, b.result.vertices * 3);
 }
 
 namespace {
-// How many times `command` (which must succeed) opens each of the files `names` of dir, counted by strace.
-std::map<std::string, int> opensOf(const std::string& command, const testutil::TempDir& dir, const std::vector<std::string>& names) {
+// How many times argv (which must succeed) opens each of the files `names` of dir, counted by strace.
+std::map<std::string, int> opensOf(const std::vector<std::string>& argv, const testutil::TempDir& dir,
+                                   const std::vector<std::string>& names) {
   const std::string log = dir.file("strace.log");
   // (LeakSanitizer cannot run under ptrace: off for the traced process of the sanitizer build.)
-  const auto r = run("ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" strace -f -qq -e trace=open,openat,openat2 -o " +
-                     quote(log) + " " + command);
-  EXPECT_EQ(r.status, 0) << command << "\n" << r.output;
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  testutil::RunOptions options;
+  options.env = {"ASAN_OPTIONS=" + (asan && *asan ? std::string(asan) + ":" : std::string()) + "detect_leaks=0"};
+  const auto r = run(concat({"strace", "-f", "-qq", "-e", "trace=open,openat,openat2", "-o", log}, argv), options);
+  EXPECT_EQ(r.status, 0) << commandLine(argv) << "\n" << r.output;
   EXPECT_EQ(r.output.find("strace:"), std::string::npos) << r.output;
   std::map<std::string, int> opens;
   std::istringstream lines(testutil::readAll(log));
@@ -1079,28 +1075,29 @@ TEST(BakedGltf, TheInputIsReadOnce) {
   using Opens = std::map<std::string, int>;
   const std::vector<std::string> names{"room.glb", "scene.gltf", "scene.bin", "tex.png"};
   const Opens once{{"scene.gltf", 1}, {"scene.bin", 1}, {"tex.png", 1}};
-  auto bake = [&](const std::string& in, const std::string& out, const std::string& extra) {
-    return quote(kExe) + " bake " + quote(in) + " -o " + quote(dir.file(out + ".json")) + " --samples 8 -q" + extra +
-           (out.find(".gl") != std::string::npos ? " --gltf " + quote(dir.file(out)) : std::string());
+  auto bake = [&](const std::string& in, const std::string& out, const std::vector<std::string>& extra) {
+    std::vector<std::string> argv = concat({kExe, "bake", in, "-o", dir.file(out + ".json"), "--samples", "8", "-q"}, extra);
+    return out.find(".gl") != std::string::npos ? concat(argv, {"--gltf", dir.file(out)}) : argv;
   };
-  EXPECT_EQ(opensOf(bake(glb, "a.glb", ""), dir, names), (Opens{{"room.glb", 1}}));
-  EXPECT_EQ(opensOf(bake(gltf, "b.gltf", ""), dir, names), once);
-  EXPECT_EQ(opensOf(bake(gltf, "c.glb", " --bounces 1"), dir, names), once);
+  EXPECT_EQ(opensOf(bake(glb, "a.glb", {}), dir, names), (Opens{{"room.glb", 1}}));
+  EXPECT_EQ(opensOf(bake(gltf, "b.gltf", {}), dir, names), once);
+  EXPECT_EQ(opensOf(bake(gltf, "c.glb", {"--bounces", "1"}), dir, names), once);
   // The texture is in the baked glTF, as the file has it.
   const nlohmann::json out = gltfJson(dir.file("b.gltf"));
   ASSERT_TRUE(out["images"][0].contains("bufferView")) << out["images"].dump();
-  ASSERT_EQ(run(bake(gltf, "s0", " --shard 0/2") + " && " + bake(gltf, "s1", " --shard 1/2")).status, 0);
-  EXPECT_EQ(opensOf(quote(kExe) + " merge " + quote(dir.file("m.json")) + " " + quote(dir.file("s0.json")) + " " +
-                        quote(dir.file("s1.json")) + " --gltf " + quote(dir.file("m.glb")) + " --input " + quote(gltf),
-                    dir, names),
-            once);
+  for (const char* shard : {"0", "1"}) {
+    const auto r = run(bake(gltf, std::string("s") + shard, {"--shard", std::string(shard) + "/2"}));
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  EXPECT_EQ(
+      opensOf({kExe, "merge", dir.file("m.json"), dir.file("s0.json"), dir.file("s1.json"), "--gltf", dir.file("m.glb"), "--input", gltf},
+              dir, names),
+      once);
   const std::string light = dir.file("light.json");
-  ASSERT_EQ(run(quote(kExe) + " sky -o " + quote(dir.file("sky.exr")) + " --width 32 --height 16 && " + quote(kExe) + " light " +
-                quote(dir.file("sky.exr")) + " -o " + quote(light))
-                .status,
-            0);
-  EXPECT_EQ(opensOf(quote(kExe) + " shade " + quote(dir.file("c.glb.json")) + " --scene " + quote(gltf) + " --light " + quote(light) +
-                        " -o " + quote(dir.file("lit.json")) + " --gltf " + quote(dir.file("lit.glb")),
+  ASSERT_EQ(run({kExe, "sky", "-o", dir.file("sky.exr"), "--width", "32", "--height", "16"}).status, 0);
+  ASSERT_EQ(run({kExe, "light", dir.file("sky.exr"), "-o", light}).status, 0);
+  EXPECT_EQ(opensOf({kExe, "shade", dir.file("c.glb.json"), "--scene", gltf, "--light", light, "-o", dir.file("lit.json"), "--gltf",
+                     dir.file("lit.glb")},
                     dir, names),
             once);
 }

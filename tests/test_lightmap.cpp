@@ -405,13 +405,13 @@ TEST(Lightmap, UvOverlapIsMeasured) {
 // Sizes are checked before anything is read: the CLI refuses a bad SIZE and a size out of range (exit 2).
 TEST(Lightmap, BadSizesAreRefused) {
   TempDir dir;
-  const std::string in = quote(std::string(PRTBAKE_ASSETS) + "/lightmap_courtyard.glb");
+  const std::string in = std::string(PRTBAKE_ASSETS) + "/lightmap_courtyard.glb";
   for (const char* size : {"0", "9000", "12x", "x12", "-4", "1e3", "64x64x2"}) {
-    const RunResult r = run(kExe + " bake " + in + " -o " + quote(dir.file("o.json")) + " --lightmap " + size + " --samples 4");
+    const RunResult r = run({kExe, "bake", in, "-o", dir.file("o.json"), "--lightmap", size, "--samples", "4"});
     EXPECT_EQ(r.status, 2) << size << ": " << r.output;
     EXPECT_NE(r.output.find("--lightmap"), std::string::npos) << r.output;
   }
-  const RunResult r = run(kExe + " bake " + in + " -o " + quote(dir.file("o.json")) + " --lightmap-fit least-squares --samples 4");
+  const RunResult r = run({kExe, "bake", in, "-o", dir.file("o.json"), "--lightmap-fit", "least-squares", "--samples", "4"});
   EXPECT_EQ(r.status, 2) << r.output;  // --lightmap-fit without --lightmap
   EXPECT_TRUE(fileNames(dir.path.string()).empty());
   // Lightmaps are held in memory until the write: 64 instances of 8192 x 8192 (about 450 GiB) are refused
@@ -432,44 +432,44 @@ TEST(Lightmap, FilesRoundTripInfoCompareAndRender) {
   prt::BakeSettings s = lightmapSettings(64, prt::Fit::LeastSquares, 32);
   const prt::PipelineResult r = bakeFile(in, dir.file("a.json"), s);
   ASSERT_TRUE(r.ok) << r.error;
-  prt::BakeFiles f;
+  prt::StoredBake f;
   std::string err;
   ASSERT_TRUE(prt::readBake(dir.file("a.json"), &f, &err)) << err;
-  ASSERT_EQ(f.lightmaps.size(), r.bake.lightmaps.size());
-  EXPECT_EQ(f.lightmap.width, 64);
-  EXPECT_EQ(f.lightmap.fit, prt::Fit::LeastSquares);
-  EXPECT_EQ(f.texelRays, r.bake.texelRays);
-  for (size_t k = 0; k < f.lightmaps.size(); ++k) {
-    EXPECT_EQ(f.lightmaps[k].coefficients, r.bake.lightmaps[k].coefficients) << k;
-    EXPECT_EQ(f.lightmaps[k].normals, r.bake.lightmaps[k].normals) << k;
-    EXPECT_EQ(f.lightmaps[k].state, r.bake.lightmaps[k].state) << k;
-    EXPECT_EQ(f.lightmaps[k].coveredTexels, r.bake.lightmaps[k].coveredTexels) << k;
+  ASSERT_EQ(f.result.lightmaps.size(), r.bake.lightmaps.size());
+  EXPECT_EQ(f.settings.lightmap.width, 64);
+  EXPECT_EQ(f.settings.lightmap.fit, prt::Fit::LeastSquares);
+  EXPECT_EQ(f.result.texelRays, r.bake.texelRays);
+  for (size_t k = 0; k < f.result.lightmaps.size(); ++k) {
+    EXPECT_EQ(f.result.lightmaps[k].coefficients, r.bake.lightmaps[k].coefficients) << k;
+    EXPECT_EQ(f.result.lightmaps[k].normals, r.bake.lightmaps[k].normals) << k;
+    EXPECT_EQ(f.result.lightmaps[k].state, r.bake.lightmaps[k].state) << k;
+    EXPECT_EQ(f.result.lightmaps[k].coveredTexels, r.bake.lightmaps[k].coveredTexels) << k;
     EXPECT_TRUE(std::filesystem::exists(prt::lightmapPathFor(dir.file("a.json"), k)));
   }
   prt::Image img;
   ASSERT_TRUE(prt::readImage(dir.file("a.lightmap0.exr"), &img, &err, 64)) << err;
   EXPECT_EQ(img.channels, 13);
-  const RunResult info = run(kExe + " info " + quote(dir.file("a.json")));
+  const RunResult info = run({kExe, "info", dir.file("a.json")});
   EXPECT_EQ(info.status, 0) << info.output;
-  EXPECT_NE(info.output.find("lightmaps:    64x64 in TEXCOORD_1, fit least-squares, padding 2"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("lightmaps.width 64, lightmaps.height 64, lightmaps.uvSet 1, lightmaps.fit least-squares, lightmaps.padding 2"), std::string::npos) << info.output;
   EXPECT_NE(info.output.find("a.lightmap4.exr"), std::string::npos) << info.output;
   std::filesystem::copy_file(dir.file("a.json"), dir.file("same.json"));
   std::filesystem::copy_file(dir.file("a.bin"), dir.file("same.bin"));
-  for (size_t k = 0; k < f.lightmaps.size(); ++k)
+  for (size_t k = 0; k < f.result.lightmaps.size(); ++k)
     std::filesystem::copy_file(prt::lightmapPathFor(dir.file("a.json"), k), dir.file("same.lightmap" + std::to_string(k) + ".exr"));
-  EXPECT_EQ(run(kExe + " compare " + quote(dir.file("a.json")) + " " + quote(dir.file("same.json"))).status, 0);
+  EXPECT_EQ(run({kExe, "compare", dir.file("a.json"), dir.file("same.json")}).status, 0);
   s.seed = 7;
   ASSERT_TRUE(bakeFile(in, dir.file("b.json"), s).ok);
-  const RunResult cmp = run(kExe + " compare " + quote(dir.file("a.json")) + " " + quote(dir.file("b.json")) + " --format json");
+  const RunResult cmp = run({kExe, "compare", dir.file("a.json"), dir.file("b.json"), "--format", "json"});
   EXPECT_EQ(cmp.status, 1) << cmp.output;
   const auto j = nlohmann::json::parse(cmp.output);
   EXPECT_GT(j["lightmaps"]["maxAbs"].get<double>(), 1e-3);
   EXPECT_EQ(j["lightmaps"]["maps"].size(), 5u);
   // Render: through the lightmap the floor's contact shadow is resolved; the vertex values (9 floor vertices)
   // cannot show it. The two images differ; --vertex-values gives the vertex render.
-  const std::string scene = quote(in), bake = quote(dir.file("a.json"));
-  ASSERT_EQ(run(kExe + " render " + bake + " --scene " + scene + " --show ao -o " + quote(dir.file("lm.exr"))).status, 0);
-  ASSERT_EQ(run(kExe + " render " + bake + " --scene " + scene + " --show ao --vertex-values -o " + quote(dir.file("vx.exr"))).status, 0);
+  const std::string bake = dir.file("a.json");
+  ASSERT_EQ(run({kExe, "render", bake, "--scene", in, "--show", "ao", "-o", dir.file("lm.exr")}).status, 0);
+  ASSERT_EQ(run({kExe, "render", bake, "--scene", in, "--show", "ao", "--vertex-values", "-o", dir.file("vx.exr")}).status, 0);
   prt::Image lm, vx;
   ASSERT_TRUE(prt::readImage(dir.file("lm.exr"), &lm, &err)) << err;
   ASSERT_TRUE(prt::readImage(dir.file("vx.exr"), &vx, &err)) << err;
@@ -482,28 +482,28 @@ TEST(Lightmap, FilesRoundTripInfoCompareAndRender) {
 // byte (the EXRs carry no time stamp), and the baked glTF records each primitive's lightmap in its extras.
 TEST(Lightmap, ShardsMergeToTheWholeBakeAndTheBakedGltfRecordsThem) {
   TempDir dir;
-  const std::string in = quote(std::string(PRTBAKE_ASSETS) + "/lightmap_courtyard.glb");
-  const std::string common = " --lightmap 32 --lightmap-fit least-squares --samples 16 -q";
-  ASSERT_EQ(run(kExe + " bake " + in + " -o " + quote(dir.file("w.json")) + common + " --gltf " + quote(dir.file("w.glb"))).status, 0);
-  std::string shards;
+  const std::string in = std::string(PRTBAKE_ASSETS) + "/lightmap_courtyard.glb";
+  const std::vector<std::string> common = {"--lightmap", "32", "--lightmap-fit", "least-squares", "--samples", "16", "-q"};
+  ASSERT_EQ(run(concat(concat({kExe, "bake", in, "-o", dir.file("w.json")}, common), {"--gltf", dir.file("w.glb")})).status, 0);
+  std::vector<std::string> merge = {kExe, "merge", dir.file("m.json")};
   for (int i = 0; i < 3; ++i) {
     const std::string out = dir.file("s" + std::to_string(i) + ".json");
-    const RunResult r = run(kExe + " bake " + in + " -o " + quote(out) + common + " --shard " + std::to_string(i) + "/3");
+    const RunResult r = run(concat(concat({kExe, "bake", in, "-o", out}, common), {"--shard", std::to_string(i) + "/3"}));
     ASSERT_EQ(r.status, 0) << r.output;
-    shards += " " + quote(out);
+    merge.push_back(out);
   }
-  const RunResult m = run(kExe + " merge " + quote(dir.file("m.json")) + shards);
+  const RunResult m = run(merge);
   ASSERT_EQ(m.status, 0) << m.output;
   for (int k = 0; k < 5; ++k) {
     const std::string name = ".lightmap" + std::to_string(k) + ".exr";
     EXPECT_EQ(readAll(dir.file("m" + name)), readAll(dir.file("w" + name))) << name;
   }
   EXPECT_EQ(readAll(dir.file("m.bin")), readAll(dir.file("w.bin")));
-  prt::BakeFiles s1;
+  prt::StoredBake s1;
   std::string err;
   ASSERT_TRUE(prt::readBake(dir.file("s1.json"), &s1, &err)) << err;
-  ASSERT_EQ(s1.lightmaps.size(), 2u);  // instances 1 and 2 of 5: shardRange(5, 1, 3)
-  EXPECT_EQ(s1.lightmaps[0].instance, 1u);
+  ASSERT_EQ(s1.result.lightmaps.size(), 2u);  // instances 1 and 2 of 5: shardRange(5, 1, 3)
+  EXPECT_EQ(s1.result.lightmaps[0].instance, 1u);
   // The baked glTF: each primitive's lightmap file (relative to the .glb), its UV set and size.
   const std::string glb = readAll(dir.file("w.glb"));
   const uint32_t jsonLength =
@@ -515,12 +515,12 @@ TEST(Lightmap, ShardsMergeToTheWholeBakeAndTheBakedGltfRecordsThem) {
   EXPECT_EQ(lm["width"], 32);
   EXPECT_EQ(doc["asset"]["extras"]["prtbake"]["lightmaps"]["channels"].size(), 13u);
   // They equal a standard bake's texels (the same rays, the same fit: A_n c = b) where baked.
-  ASSERT_EQ(run(kExe + " bake " + in + " -o " + quote(dir.file("std.json")) + common + " --projection standard").status, 0);
-  prt::BakeFiles standard;
+  ASSERT_EQ(run(concat(concat({kExe, "bake", in, "-o", dir.file("std.json")}, common), {"--projection", "standard"})).status, 0);
+  prt::StoredBake standard;
   ASSERT_TRUE(prt::readBake(dir.file("std.json"), &standard, &err)) << err;
   prt::Image engine;
   ASSERT_TRUE(prt::readImage(dir.file("w.lightmap0.engine.exr"), &engine, &err, 64)) << err;
-  const prt::Lightmap& ref = standard.lightmaps[0];
+  const prt::Lightmap& ref = standard.result.lightmaps[0];
   std::map<std::string, int> column;
   for (int c = 0; c < engine.channels; ++c) column[engine.channelNames[size_t(c)]] = c;
   double worst = 0, scale = 0;
@@ -641,16 +641,15 @@ TEST(Lightmap, FitPointsAreStratifiedPerTexel) {
 TEST(Lightmap, AShardWithoutInstancesMerges) {
   TempDir dir;
   const std::string in = writeQuad(dir, "quad.glb", {{0.1f, 0.1f}, {0.9f, 0.1f}, {0.1f, 0.9f}, {0.9f, 0.9f}});
-  std::string shards;
+  std::vector<std::string> merge = {kExe, "merge", dir.file("m.json")};
   for (int i = 0; i < 2; ++i) {
     const std::string out = dir.file("s" + std::to_string(i) + ".json");
-    const RunResult r =
-        run(kExe + " bake " + quote(in) + " -o " + quote(out) + " --lightmap 8 --samples 8 -q --shard " + std::to_string(i) + "/2");
+    const RunResult r = run({kExe, "bake", in, "-o", out, "--lightmap", "8", "--samples", "8", "-q", "--shard", std::to_string(i) + "/2"});
     ASSERT_EQ(r.status, 0) << r.output;
-    shards += " " + quote(out);
+    merge.push_back(out);
   }
-  ASSERT_EQ(run(kExe + " bake " + quote(in) + " -o " + quote(dir.file("w.json")) + " --lightmap 8 --samples 8 -q").status, 0);
-  const RunResult m = run(kExe + " merge " + quote(dir.file("m.json")) + shards);
+  ASSERT_EQ(run({kExe, "bake", in, "-o", dir.file("w.json"), "--lightmap", "8", "--samples", "8", "-q"}).status, 0);
+  const RunResult m = run(merge);
   ASSERT_EQ(m.status, 0) << m.output;
   EXPECT_EQ(readAll(dir.file("m.lightmap0.exr")), readAll(dir.file("w.lightmap0.exr")));
 }
@@ -670,28 +669,28 @@ TEST(Lightmap, TiledUvsAreRefusedQuickly) {
 // texel): at every baked texel of a standard, world-frame bake E_c = sum_k l_k,c t_k of the texel's coefficients.
 TEST(Lightmap, ShadeWritesIrradianceLightmaps) {
   TempDir dir;
-  const std::string in = quote(std::string(PRTBAKE_ASSETS) + "/lightmap_courtyard.glb");
-  ASSERT_EQ(run(kExe + " sky -o " + quote(dir.file("sky.exr"))).status, 0);
-  ASSERT_EQ(run(kExe + " light " + quote(dir.file("sky.exr")) + " -o " + quote(dir.file("light.json")) + " --bands 3").status, 0);
-  const RunResult b =
-      run(kExe + " bake " + in + " -o " + quote(dir.file("b.json")) + " --lightmap 32 --samples 16 --projection standard --frame world -q");
+  const std::string in = std::string(PRTBAKE_ASSETS) + "/lightmap_courtyard.glb";
+  ASSERT_EQ(run({kExe, "sky", "-o", dir.file("sky.exr")}).status, 0);
+  ASSERT_EQ(run({kExe, "light", dir.file("sky.exr"), "-o", dir.file("light.json"), "--bands", "3"}).status, 0);
+  const RunResult b = run({kExe, "bake", in, "-o", dir.file("b.json"), "--lightmap", "32", "--samples", "16", "--projection", "standard",
+                           "--frame", "world", "-q"});
   ASSERT_EQ(b.status, 0) << b.output;
-  const RunResult s = run(kExe + " shade " + quote(dir.file("b.json")) + " --scene " + in + " --light " + quote(dir.file("light.json")) +
-                          " -o " + quote(dir.file("lit.json")));
+  const RunResult s =
+      run({kExe, "shade", dir.file("b.json"), "--scene", in, "--light", dir.file("light.json"), "-o", dir.file("lit.json")});
   ASSERT_EQ(s.status, 0) << s.output;
   const auto lit = nlohmann::json::parse(readAll(dir.file("lit.json")));
   ASSERT_EQ(lit["lightmaps"].size(), 5u);
   EXPECT_EQ(lit["lightmaps"][2]["uri"], "lit.lightmap2.exr");
-  prt::BakeFiles bake;
+  prt::StoredBake bake;
   prt::ShLight light;
   std::string err;
   ASSERT_TRUE(prt::readBake(dir.file("b.json"), &bake, &err)) << err;
   ASSERT_TRUE(prt::readLight(dir.file("light.json"), &light, &err)) << err;
-  for (size_t k = 0; k < bake.lightmaps.size(); ++k) {
+  for (size_t k = 0; k < bake.result.lightmaps.size(); ++k) {
     prt::Image img;
     ASSERT_TRUE(prt::readImage(dir.file("lit.lightmap" + std::to_string(k) + ".exr"), &img, &err)) << err;
     ASSERT_EQ(img.channels, 3);
-    const prt::Lightmap& map = bake.lightmaps[k];
+    const prt::Lightmap& map = bake.result.lightmaps[k];
     double worst = 0, scale = 0;
     for (size_t t = 0; t < map.state.size(); ++t) {
       if (map.state[t] != uint8_t(prt::TexelState::Baked)) continue;

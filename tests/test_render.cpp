@@ -36,8 +36,6 @@ prt::Scene sphereOnPlane(const prt::Mat4& sphereWorld = prt::Mat4::translation(0
   return s;
 }
 
-prt::BakeFiles bakeOf(const prt::Scene& scene, prt::BakeSettings s) { return prt::bakeFilesFromResult(testutil::bakeScene(scene, s), s); }
-
 prt::ShLight constantLight(int bands, double r, double g, double b) {
   prt::Image img(32, 16, 3);
   for (size_t i = 0; i < img.pixels.size(); i += 3) {
@@ -57,7 +55,7 @@ prt::ShLight skyLight(int bands, double sunRadiance = 300.0) {
   return prt::projectEquirect(prt::makeSky(sky), bands);
 }
 
-prt::Image renderOf(const prt::Scene& scene, const prt::BakeFiles& bake, const prt::ShLight* light, const prt::RenderSettings& rs,
+prt::Image renderOf(const prt::Scene& scene, const prt::StoredBake& bake, const prt::ShLight* light, const prt::RenderSettings& rs,
                     const std::vector<float>* values = nullptr) {
   prt::Image img;
   std::string err;
@@ -108,7 +106,7 @@ TEST(Render, UnoccludedPlaneUnderConstantSkyIsAlbedoTimesRadiance) {
   bs.samples = 256;
   for (prt::Projection p : {prt::Projection::Standard, prt::Projection::Optimal}) {
     bs.projection = p;
-    const prt::BakeFiles bake = bakeOf(scene, bs);
+    const prt::StoredBake bake = testutil::bakeStored(scene, bs);
     const prt::Image img = renderOf(scene, bake, &light, rs);
     const double c[3] = {0.5, 1.0, 2.0};
     for (size_t i = 0; i < img.pixels.size(); ++i) ASSERT_NEAR(img.pixels[i], 0.5 * c[i % 3], 2e-5) << prt::toString(p);
@@ -137,9 +135,9 @@ TEST(Render, RgbTransferIsLitChannelByChannel) {
   bs.samples = 256;
   bs.projection = prt::Projection::Standard;
   bs.bounces = 1;
-  prt::BakeFiles bake = bakeOf(scene, bs);
-  ASSERT_EQ(bake.channels, 3);
-  for (size_t i = 0; i < bake.coefficients.size(); ++i) bake.coefficients[i] *= float(1 + (i / 9) % 3);
+  prt::StoredBake bake = testutil::bakeStored(scene, bs);
+  ASSERT_EQ(bake.result.channels, 3);
+  for (size_t i = 0; i < bake.result.coefficients.size(); ++i) bake.result.coefficients[i] *= float(1 + (i / 9) % 3);
   const prt::ShLight light = constantLight(3, 0.5, 1.0, 2.0);
   const prt::Image img = renderOf(scene, bake, &light, lookingDownAtThePlane());
   const double c[3] = {0.5, 1.0, 2.0};
@@ -166,7 +164,7 @@ TEST(Render, UpFacingPlaneUnderSkyAboveOrBelowTheHorizon) {
     const prt::ShLight light = prt::projectEquirect(env, 3);
     for (prt::Projection p : {prt::Projection::Standard, prt::Projection::Optimal}) {
       bs.projection = p;
-      const prt::Image img = renderOf(scene, bakeOf(scene, bs), &light, rs);
+      const prt::Image img = renderOf(scene, testutil::bakeStored(scene, bs), &light, rs);
       double worst = 0.0;
       for (float v : img.pixels) worst = std::max(worst, std::abs(v - (above ? 0.5 * 2.0 : 0.0)));
       EXPECT_LT(worst, 1e-4) << prt::toString(p) << (above ? " above" : " below");
@@ -186,13 +184,13 @@ TEST(Render, StandardAndOptimalBakesRenderTheSameImage) {
     bs.bands = bands;
     bs.samples = 512;
     bs.projection = prt::Projection::Standard;
-    const prt::Image standard = renderOf(scene, bakeOf(scene, bs), &light, small());
+    const prt::Image standard = renderOf(scene, testutil::bakeStored(scene, bs), &light, small());
     bs.seed = 7;
-    const prt::Image otherSeed = renderOf(scene, bakeOf(scene, bs), &light, small());
+    const prt::Image otherSeed = renderOf(scene, testutil::bakeStored(scene, bs), &light, small());
     bs.projection = prt::Projection::Optimal;
-    const prt::Image optimalOtherSeed = renderOf(scene, bakeOf(scene, bs), &light, small());
+    const prt::Image optimalOtherSeed = renderOf(scene, testutil::bakeStored(scene, bs), &light, small());
     bs.seed = 0;
-    const prt::BakeFiles optBake = bakeOf(scene, bs);
+    const prt::StoredBake optBake = testutil::bakeStored(scene, bs);
     const prt::Image optimal = renderOf(scene, optBake, &light, small());
     prt::RenderSettings naiveRs = small();
     naiveRs.naiveDot = true;
@@ -228,15 +226,15 @@ TEST(Render, MeshAndWorldFrameBakesRenderTheSameImage) {
     bs.samples = 256;
     bs.projection = p;
     bs.frame = prt::Frame::Mesh;
-    const prt::BakeFiles mesh = bakeOf(scene, bs);
+    const prt::StoredBake mesh = testutil::bakeStored(scene, bs);
     bs.frame = prt::Frame::World;
-    const prt::BakeFiles worldBake = bakeOf(scene, bs);
+    const prt::StoredBake worldBake = testutil::bakeStored(scene, bs);
     const prt::Image a = renderOf(scene, mesh, &light, small()), b = renderOf(scene, worldBake, &light, small());
     EXPECT_LT(maxAbsDiff(a, b) / maxValue(a), 2e-4) << prt::toString(p);
     // Sanity: the mesh-frame coefficients of the sphere do differ from the world-frame ones.
     double d = 0;
-    for (size_t i = mesh.instances[1].firstVertex * 16; i < mesh.coefficients.size(); ++i)
-      d = std::max(d, double(std::abs(mesh.coefficients[i] - worldBake.coefficients[i])));
+    for (size_t i = mesh.result.instances[1].firstVertex * 16; i < mesh.result.coefficients.size(); ++i)
+      d = std::max(d, double(std::abs(mesh.result.coefficients[i] - worldBake.result.coefficients[i])));
     EXPECT_GT(d, 0.1);
   }
 }
@@ -253,13 +251,13 @@ TEST(Render, AoView) {
   rs.target = {0, 0, 0};
   for (prt::Projection p : {prt::Projection::Standard, prt::Projection::Optimal}) {
     bs.projection = p;
-    const prt::BakeFiles bake = bakeOf(scene, bs);
+    const prt::StoredBake bake = testutil::bakeStored(scene, bs);
     // The plane corner (vertex 0) is 4.2 radii from the sphere, which hides about 1.2% of its
     // cosine-weighted sky; a plane alone sees all of it.
     const std::vector<double> t = prt::renderTransfer(scene, bake, false);
     EXPECT_NEAR(t[0] / (std::sqrt(kPi) / 2), 0.988, 0.004) << prt::toString(p);
     const prt::Scene plane = planeScene();
-    const std::vector<double> tp = prt::renderTransfer(plane, bakeOf(plane, bs), false);
+    const std::vector<double> tp = prt::renderTransfer(plane, testutil::bakeStored(plane, bs), false);
     for (size_t v = 0; v < tp.size(); v += 9) EXPECT_NEAR(tp[v] / (std::sqrt(kPi) / 2), 1.0, 1e-6);
     const prt::Image img = renderOf(scene, bake, nullptr, rs);
     EXPECT_LE(maxValue(img), 1.0f);
@@ -334,15 +332,15 @@ TEST(ProjectionError, RegularisedBakeSolvesTheShiftedNormalEquations) {
   bs.bands = 4;
   bs.samples = 256;
   bs.projection = prt::Projection::Standard;
-  const prt::BakeFiles standard = bakeOf(scene, bs);
+  const prt::StoredBake standard = testutil::bakeStored(scene, bs);
   bs.projection = prt::Projection::Optimal;
   bs.regularization = 0.05;
-  const prt::BakeFiles reg = bakeOf(scene, bs);
+  const prt::StoredBake reg = testutil::bakeStored(scene, bs);
   const std::vector<double> an = prt::renderTransfer(scene, reg, false);  // A_n c
   double worst = 0, bmax = 0;
   for (size_t i = 0; i < an.size(); ++i) {
-    worst = std::max(worst, std::abs(an[i] + 0.05 * reg.coefficients[i] - standard.coefficients[i]));
-    bmax = std::max(bmax, double(std::abs(standard.coefficients[i])));
+    worst = std::max(worst, std::abs(an[i] + 0.05 * reg.result.coefficients[i] - standard.result.coefficients[i]));
+    bmax = std::max(bmax, double(std::abs(standard.result.coefficients[i])));
   }
   EXPECT_LT(worst, 1e-5 * bmax);
   bs.regularization = -1;
@@ -354,10 +352,10 @@ TEST(Render, ErrorViewAndBadInput) {
   const prt::Scene scene = sphereOnPlane();
   prt::BakeSettings bs;
   bs.samples = 64;
-  const prt::BakeFiles bake = bakeOf(scene, bs);
+  const prt::StoredBake bake = testutil::bakeStored(scene, bs);
   prt::RenderSettings rs = small();
   rs.show = prt::RenderShow::Error;
-  std::vector<float> zero(bake.vertices, 0.0f), one(bake.vertices, 1.0f);
+  std::vector<float> zero(bake.result.vertices, 0.0f), one(bake.result.vertices, 1.0f);
   const prt::Image a = renderOf(scene, bake, nullptr, rs, &zero), b = renderOf(scene, bake, nullptr, rs, &one);
   EXPECT_GT(maxAbsDiff(a, b), 0.5);
   prt::Image img;
@@ -377,7 +375,7 @@ TEST(Render, CamerasBeyondTheTraceableRangeAreRefused) {
   const prt::Scene scene = planeScene();
   prt::BakeSettings bs;
   bs.samples = 4;
-  const prt::BakeFiles bake = bakeOf(scene, bs);
+  const prt::StoredBake bake = testutil::bakeStored(scene, bs);
   prt::RenderSettings rs = small();
   rs.show = prt::RenderShow::Ao;
   rs.lookAt = true;
@@ -396,7 +394,7 @@ TEST(Render, CamerasBeyondTheTraceableRangeAreRefused) {
   prt::Scene far;
   testutil::addInstance(far, prt::grid({0, 0, 0}, {0, 0, 2}, {2, 0, 0}, 4, 4),
                         prt::Mat4::translation(8e17, 0, 0) * prt::Mat4::scale(1e17, 1e17, 1e17));
-  const prt::BakeFiles farBake = bakeOf(far, bs);
+  const prt::StoredBake farBake = testutil::bakeStored(far, bs);
   rs.lookAt = false;
   EXPECT_FALSE(prt::render(far, farBake, nullptr, rs, nullptr, &img, &err));
   EXPECT_NE(err.find("is beyond the +-1e18 that can be traced (the scene is too large to frame automatically: give --look-at)"),
@@ -407,27 +405,30 @@ TEST(Render, CamerasBeyondTheTraceableRangeAreRefused) {
 namespace {
 using testutil::kExe;
 const std::string kAssets = PRTBAKE_ASSETS;
-using testutil::quote;
+using testutil::commandLine;
+using testutil::concat;
 using testutil::run;
 }  // namespace
 
 TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   testutil::TempDir dir;
   const std::string scene = kAssets + "/sphere_on_plane.glb";
-  auto r = run(quote(kExe) + " sky -o " + quote(dir.file("sky.exr")) + " --width 128 --height 64");
+  auto r = run({kExe, "sky", "-o", dir.file("sky.exr"), "--width", "128", "--height", "64"});
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run(quote(kExe) + " light " + quote(dir.file("sky.exr")) + " -o " + quote(dir.file("light.json")) + " --bands 3");
+  r = run({kExe, "light", dir.file("sky.exr"), "-o", dir.file("light.json"), "--bands", "3"});
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("b.json")) + " --samples 64 -q");
+  r = run({kExe, "bake", scene, "-o", dir.file("b.json"), "--samples", "64", "-q"});
   ASSERT_EQ(r.status, 0) << r.output;
-  const std::string common = " " + quote(dir.file("b.json")) + " --scene " + quote(scene) + " --width 64 --height 48 ";
+  const std::vector<std::string> render = {kExe, "render", dir.file("b.json"), "--scene", scene, "--width", "64", "--height", "48"};
   // Each view is a picture (not one flat colour: a black or blank image failed nothing before), and the four
   // are four different pictures.
   std::vector<prt::Image> views;
-  for (const std::string& extra :
-       {std::string("--light ") + quote(dir.file("light.json")), std::string("--light ") + quote(dir.file("light.json")) + " --naive-dot",
-        std::string("--show ao"), std::string("--show error")}) {
-    r = run(quote(kExe) + " render" + common + extra + " -o " + quote(dir.file("p.png")));
+  for (const std::vector<std::string>& options : std::vector<std::vector<std::string>>{{"--light", dir.file("light.json")},
+                                                                                       {"--light", dir.file("light.json"), "--naive-dot"},
+                                                                                       {"--show", "ao"},
+                                                                                       {"--show", "error"}}) {
+    const std::string extra = commandLine(options);
+    r = run(concat(render, concat(options, {"-o", dir.file("p.png")})));
     ASSERT_EQ(r.status, 0) << extra << "\n" << r.output;
     prt::Image img;
     std::string err;
@@ -440,52 +441,51 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   }
   for (size_t a = 0; a < views.size(); ++a)
     for (size_t b = a + 1; b < views.size(); ++b) EXPECT_GT(meanAbsDiff(views[a], views[b]), 0.01) << a << " vs " << b;
-  r = run(quote(kExe) + " render" + common + "--light " + quote(dir.file("light.json")) + " -o " + quote(dir.file("p.exr")) +
-          " --look-at 4 3 4 0 0.5 0");
+  r = run(concat(render, {"--light", dir.file("light.json"), "-o", dir.file("p.exr"), "--look-at", "4", "3", "4", "0", "0.5", "0"}));
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run(quote(kExe) + " error " + quote(dir.file("b.json")) + " --scene " + quote(scene));
+  r = run({kExe, "error", dir.file("b.json"), "--scene", scene});
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("overall"), std::string::npos);
   EXPECT_NE(r.output.find("max |difference| = 0"), std::string::npos) << r.output;
 
   // --regularization is recorded in the manifest and read back.
-  r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("reg.json")) + " --samples 16 --regularization 0.01 -q");
+  r = run({kExe, "bake", scene, "-o", dir.file("reg.json"), "--samples", "16", "--regularization", "0.01", "-q"});
   ASSERT_EQ(r.status, 0) << r.output;
-  prt::BakeFiles reg;
+  prt::StoredBake reg;
   std::string err;
   ASSERT_TRUE(prt::readBake(dir.file("reg.json"), &reg, &err)) << err;
-  EXPECT_EQ(reg.regularization, 0.01);
-  r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("reg2.json")) + " --regularization -1 -q");
+  EXPECT_EQ(reg.settings.regularization, 0.01);
+  r = run({kExe, "bake", scene, "-o", dir.file("reg2.json"), "--regularization", "-1", "-q"});
   EXPECT_NE(r.status, 0);
   // error on a regularised bake says so, and its regularised column uses the bake's lambda (it said "optimal
   // projection stored" and used 0.001) unless --lambda says otherwise; the re-trace matches either way.
-  r = run(quote(kExe) + " error " + quote(dir.file("reg.json")) + " --scene " + quote(scene));
+  r = run({kExe, "error", dir.file("reg.json"), "--scene", scene});
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("(optimal projection regularised with lambda = 0.01 stored)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("regularized: lambda = 0.01; stored coefficients vs re-trace: max |difference| = 0"), std::string::npos)
       << r.output;
-  r = run(quote(kExe) + " error " + quote(dir.file("reg.json")) + " --scene " + quote(scene) + " --lambda 0.5");
+  r = run({kExe, "error", dir.file("reg.json"), "--scene", scene, "--lambda", "0.5"});
   EXPECT_NE(r.output.find("regularized: lambda = 0.5;"), std::string::npos) << r.output;
-  r = run(quote(kExe) + " error " + quote(dir.file("b.json")) + " --scene " + quote(scene));
+  r = run({kExe, "error", dir.file("b.json"), "--scene", scene});
   EXPECT_NE(r.output.find("(optimal projection stored)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("regularized: lambda = 0.001;"), std::string::npos) << r.output;
 
   // Bad input: the wrong scene, no light, a missing environment, a bad light file.
-  r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(kAssets + "/box_room.glb") + " --light " +
-          quote(dir.file("light.json")) + " -o " + quote(dir.file("q.png")));
+  r = run({kExe, "render", dir.file("b.json"), "--scene", kAssets + "/box_room.glb", "--light", dir.file("light.json"), "-o",
+           dir.file("q.png")});
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("box_room.glb"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("does not match"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("q.png")));
-  r = run(quote(kExe) + " render" + common + "-o " + quote(dir.file("q.png")));
+  r = run(concat(render, {"-o", dir.file("q.png")}));
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("--light"), std::string::npos) << r.output;
-  r = run(quote(kExe) + " light " + quote(dir.file("none.hdr")) + " -o " + quote(dir.file("l2.json")));
+  r = run({kExe, "light", dir.file("none.hdr"), "-o", dir.file("l2.json")});
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("none.hdr"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("l2.json")));
   testutil::writeAll(dir.file("bad.json"), "{\"format\": \"prtbake-light\"}");
-  r = run(quote(kExe) + " render" + common + "--light " + quote(dir.file("bad.json")) + " -o " + quote(dir.file("q.png")));
+  r = run(concat(render, {"--light", dir.file("bad.json"), "-o", dir.file("q.png")}));
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
 }
@@ -504,16 +504,16 @@ TEST(RenderCli, UsesTheBakedGltfScene) {
   const std::string scene = dir.file("two_scenes.glb");
   std::string err;
   ASSERT_TRUE(prt::writeGltfFile(doc, scene, &err)) << err;
-  auto r = run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("b.json")) + " --samples 32 --scene 1 -q");
+  auto r = run({kExe, "bake", scene, "-o", dir.file("b.json"), "--samples", "32", "--scene", "1", "-q"});
   ASSERT_EQ(r.status, 0) << r.output;
-  prt::BakeFiles files;
+  prt::StoredBake files;
   ASSERT_TRUE(prt::readBake(dir.file("b.json"), &files, &err)) << err;
-  EXPECT_EQ(files.scene, 1);
-  EXPECT_EQ(files.instances.size(), 2u);
-  r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(scene) + " --width 32 --height 24 --show ao -o " +
-          quote(dir.file("p.png")));
+  EXPECT_EQ(files.settings.scene, 1);
+  EXPECT_EQ(files.result.instances.size(), 2u);
+  r = run(
+      {kExe, "render", dir.file("b.json"), "--scene", scene, "--width", "32", "--height", "24", "--show", "ao", "-o", dir.file("p.png")});
   EXPECT_EQ(r.status, 0) << r.output;
-  r = run(quote(kExe) + " error " + quote(dir.file("b.json")) + " --scene " + quote(scene));
+  r = run({kExe, "error", dir.file("b.json"), "--scene", scene});
   EXPECT_EQ(r.status, 0) << r.output;
 }
 
@@ -522,19 +522,20 @@ TEST(RenderCli, UsesTheBakedGltfScene) {
 TEST(RenderCli, RefusesAPartialShard) {
   testutil::TempDir dir;
   const std::string scene = kAssets + "/box_room.glb";
-  const std::string base = quote(kExe) + " bake " + quote(scene) + " --samples 4 -q";
-  ASSERT_EQ(run(base + " -o " + quote(dir.file("s1.json")) + " --shard 1/2").status, 0);
-  ASSERT_EQ(run(base + " -o " + quote(dir.file("one.json")) + " --shard 0/1").status, 0);
-  for (const std::string& cmd : {" render " + quote(dir.file("s1.json")) + " --scene " + quote(scene) +
-                                     " --width 8 --height 8 --show ao -o " + quote(dir.file("p.png")),
-                                 " error " + quote(dir.file("s1.json")) + " --scene " + quote(scene)}) {
-    const auto r = run(quote(kExe) + cmd);
-    EXPECT_NE(r.status, 0) << cmd;
-    EXPECT_NE(r.output.find("holds only part of the bake: merge the shards first"), std::string::npos) << cmd << "\n" << r.output;
+  const std::vector<std::string> base = {kExe, "bake", scene, "--samples", "4", "-q"};
+  ASSERT_EQ(run(concat(base, {"-o", dir.file("s1.json"), "--shard", "1/2"})).status, 0);
+  ASSERT_EQ(run(concat(base, {"-o", dir.file("one.json"), "--shard", "0/1"})).status, 0);
+  for (const std::vector<std::string>& cmd : std::vector<std::vector<std::string>>{
+           {"render", dir.file("s1.json"), "--scene", scene, "--width", "8", "--height", "8", "--show", "ao", "-o", dir.file("p.png")},
+           {"error", dir.file("s1.json"), "--scene", scene}}) {
+    const auto r = run(concat({kExe}, cmd));
+    EXPECT_NE(r.status, 0) << commandLine(cmd);
+    EXPECT_NE(r.output.find("holds only part of the bake: merge the shards first"), std::string::npos) << commandLine(cmd) << "\n"
+                                                                                                       << r.output;
   }
   EXPECT_FALSE(std::filesystem::exists(dir.file("p.png")));
-  const auto r = run(quote(kExe) + " render " + quote(dir.file("one.json")) + " --scene " + quote(scene) +
-                     " --width 8 --height 8 --show ao -o " + quote(dir.file("p.png")));
+  const auto r = run(
+      {kExe, "render", dir.file("one.json"), "--scene", scene, "--width", "8", "--height", "8", "--show", "ao", "-o", dir.file("p.png")});
   EXPECT_EQ(r.status, 0) << r.output;
 }
 
@@ -542,15 +543,15 @@ TEST(RenderCli, RefusesAPartialShard) {
 TEST(RenderCli, NeverOverwritesItsInputs) {
   testutil::TempDir dir;
   const std::string scene = kAssets + "/box_room.glb";
-  ASSERT_EQ(run(quote(kExe) + " bake " + quote(scene) + " -o " + quote(dir.file("b.json")) + " --samples 4 -q").status, 0);
-  ASSERT_EQ(run(quote(kExe) + " sky -o " + quote(dir.file("env.exr")) + " --width 16 --height 8").status, 0);
+  ASSERT_EQ(run({kExe, "bake", scene, "-o", dir.file("b.json"), "--samples", "4", "-q"}).status, 0);
+  ASSERT_EQ(run({kExe, "sky", "-o", dir.file("env.exr"), "--width", "16", "--height", "8"}).status, 0);
   const std::string env = testutil::readAll(dir.file("env.exr")), manifest = testutil::readAll(dir.file("b.json"));
-  auto r = run(quote(kExe) + " light " + quote(dir.file("env.exr")) + " -o " + quote(dir.file("env.exr")));
+  auto r = run({kExe, "light", dir.file("env.exr"), "-o", dir.file("env.exr")});
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("env.exr: is one of the files this command reads"), std::string::npos) << r.output;
   EXPECT_EQ(testutil::readAll(dir.file("env.exr")), env);
-  r = run(quote(kExe) + " render " + quote(dir.file("b.json")) + " --scene " + quote(scene) + " --show ao --width 8 --height 8 -o " +
-          quote(dir.file("b.json")));
+  r = run(
+      {kExe, "render", dir.file("b.json"), "--scene", scene, "--show", "ao", "--width", "8", "--height", "8", "-o", dir.file("b.json")});
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("b.json: is one of the files this command reads"), std::string::npos) << r.output;
   EXPECT_EQ(testutil::readAll(dir.file("b.json")), manifest);
@@ -609,12 +610,12 @@ TEST(Render, FullBandShadingOfAnOptimalBakeGivesTheExactIrradiance) {
   double worst[3] = {0, 0, 0};  // standard (3 bands), optimal truncated to 3 bands, optimal full band
   for (int k = 0; k < 3; ++k) {
     bs.projection = k == 0 ? prt::Projection::Standard : prt::Projection::Optimal;
-    const prt::BakeFiles bake = bakeOf(scene, bs);
+    const prt::StoredBake bake = testutil::bakeStored(scene, bs);
     const int bands = k == 2 ? 8 : 3;
     EXPECT_EQ(prt::shadingBands(bake, &light, prt::RenderShow::Shaded, false), bs.projection == prt::Projection::Optimal ? 8 : 3);
     const std::vector<double> b = prt::renderTransfer(scene, bake, false, bands);
     const int n = bands * bands;
-    for (size_t v = 0; v < bake.vertices; ++v)
+    for (size_t v = 0; v < bake.result.vertices; ++v)
       for (int c = 0; c < 3; ++c) {
         double e = 0;
         for (int i = 0; i < n; ++i) e += light.rgb[size_t(i)][size_t(c)] * b[v * size_t(n) + size_t(i)];
@@ -640,16 +641,12 @@ TEST(RenderCli, ShadeWritesEachVertexsIrradiance) {
   const std::string in = dir.file("plane.glb"), bake = dir.file("plane.json"), sky = dir.file("sky.exr"), light = dir.file("light.json");
   std::string error;
   ASSERT_TRUE(prt::writeGltfFile(doc, in, &error)) << error;
-  const std::string exe = testutil::quote(testutil::kExe);
-  ASSERT_EQ(testutil::run(exe + " bake " + testutil::quote(in) + " -o " + testutil::quote(bake) + " -q").status, 0);
-  ASSERT_EQ(testutil::run(exe + " sky -o " + testutil::quote(sky) + " --width 128 --height 64 --sun-radius 5 && " + exe + " light " +
-                          testutil::quote(sky) + " -o " + testutil::quote(light) + " --bands 8")
-                .status,
-            0);
+  ASSERT_EQ(run({kExe, "bake", in, "-o", bake, "-q"}).status, 0);
+  ASSERT_EQ(run({kExe, "sky", "-o", sky, "--width", "128", "--height", "64", "--sun-radius", "5"}).status, 0);
+  ASSERT_EQ(run({kExe, "light", sky, "-o", light, "--bands", "8"}).status, 0);
   const std::string lit = dir.file("lit.json");
-  const std::string cmd =
-      exe + " shade " + testutil::quote(bake) + " --scene " + testutil::quote(in) + " --light " + testutil::quote(light);
-  const auto r = testutil::run(cmd + " -o " + testutil::quote(lit));
+  const std::vector<std::string> shade = {kExe, "shade", bake, "--scene", in};
+  const auto r = run(concat(shade, {"--light", light, "-o", lit}));
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(testutil::readAll(lit));
   EXPECT_EQ(j["format"], "prtbake-shading");
@@ -671,12 +668,11 @@ TEST(RenderCli, ShadeWritesEachVertexsIrradiance) {
     }
   // Bad input: a missing light (1), an output over the bake (2); nothing written, the previous output kept.
   const std::string before = testutil::readAll(lit);
-  auto bad = testutil::run(cmd.substr(0, cmd.find(" --light")) + " --light " + testutil::quote(dir.file("none.json")) + " -o " +
-                           testutil::quote(lit));
+  auto bad = run(concat(shade, {"--light", dir.file("none.json"), "-o", lit}));
   EXPECT_EQ(bad.status, 1) << bad.output;
   EXPECT_NE(bad.output.find("none.json"), std::string::npos) << bad.output;
   EXPECT_EQ(testutil::readAll(lit), before);
-  bad = testutil::run(cmd + " -o " + testutil::quote(bake));
+  bad = run(concat(shade, {"--light", light, "-o", bake}));
   EXPECT_EQ(bad.status, 2) << bad.output;
 }
 
@@ -689,9 +685,9 @@ TEST(Render, FullBandShadingMatchesFunkHeckeForEveryLightBandCount) {
   const prt::ShLight sky = skyLight(8);
   prt::BakeSettings bs;
   bs.samples = 1024;
-  const prt::BakeFiles optimal = bakeOf(scene, bs);
+  const prt::StoredBake optimal = testutil::bakeStored(scene, bs);
   bs.projection = prt::Projection::Standard;
-  const prt::BakeFiles standard = bakeOf(scene, bs);
+  const prt::StoredBake standard = testutil::bakeStored(scene, bs);
   double y[prt::kMaxCoefficients];
   prt::shEvaluate(8, 0.0, 1.0, 0.0, y);  // n = +y
   for (int L = 1; L <= 8; ++L) {
@@ -725,14 +721,12 @@ TEST(Render, FullBandShadingMatchesFunkHeckeForEveryLightBandCount) {
 // with bounces is refused.
 TEST(RenderCli, ErrorReportsTheShadingErrorUnderALight) {
   testutil::TempDir dir;
-  const std::string exe = testutil::quote(testutil::kExe), in = testutil::quote(std::string(PRTBAKE_ASSETS) + "/sphere_on_plane.glb");
-  const std::string bake = testutil::quote(dir.file("b.json")), light = testutil::quote(dir.file("l.json"));
-  ASSERT_EQ(testutil::run(exe + " bake " + in + " -o " + bake + " --samples 256 -q").status, 0);
-  ASSERT_EQ(testutil::run(exe + " sky -o " + testutil::quote(dir.file("s.exr")) + " --width 128 --height 64 && " + exe + " light " +
-                          testutil::quote(dir.file("s.exr")) + " -o " + light + " --bands 8")
-                .status,
-            0);
-  const auto r = testutil::run(exe + " error " + bake + " --scene " + in + " --light " + light + " --reference-samples 2048");
+  const std::string in = std::string(PRTBAKE_ASSETS) + "/sphere_on_plane.glb";
+  const std::string bake = dir.file("b.json"), light = dir.file("l.json");
+  ASSERT_EQ(run({kExe, "bake", in, "-o", bake, "--samples", "256", "-q"}).status, 0);
+  ASSERT_EQ(run({kExe, "sky", "-o", dir.file("s.exr"), "--width", "128", "--height", "64"}).status, 0);
+  ASSERT_EQ(run({kExe, "light", dir.file("s.exr"), "-o", light, "--bands", "8"}).status, 0);
+  const auto r = run({kExe, "error", bake, "--scene", in, "--light", light, "--reference-samples", "2048"});
   ASSERT_EQ(r.status, 0) << r.output;
   const size_t at = r.output.find("shading error under");
   ASSERT_NE(at, std::string::npos) << r.output;
@@ -747,13 +741,13 @@ TEST(RenderCli, ErrorReportsTheShadingErrorUnderALight) {
   EXPECT_LT(optimal, 0.9 * standard) << r.output;
   EXPECT_LT(regularized, standard) << r.output;
   // The same per vertex: render's error view of the shading error.
-  const auto view = testutil::run(exe + " render " + bake + " --scene " + in + " --light " + light +
-                                  " --show error --width 32 --height 24 -o " + testutil::quote(dir.file("e.png")));
+  const auto view = run({kExe, "render", bake, "--scene", in, "--light", light, "--show", "error", "--width", "32", "--height", "24", "-o",
+                         dir.file("e.png")});
   ASSERT_EQ(view.status, 0) << view.output;
   EXPECT_NE(view.output.find("relative shading error of the stored optimal projection"), std::string::npos) << view.output;
   EXPECT_TRUE(std::filesystem::exists(dir.file("e.png")));
-  ASSERT_EQ(testutil::run(exe + " bake " + in + " -o " + testutil::quote(dir.file("bb.json")) + " --samples 16 --bounces 1 -q").status, 0);
-  const auto bad = testutil::run(exe + " error " + testutil::quote(dir.file("bb.json")) + " --scene " + in + " --light " + light);
+  ASSERT_EQ(run({kExe, "bake", in, "-o", dir.file("bb.json"), "--samples", "16", "--bounces", "1", "-q"}).status, 0);
+  const auto bad = run({kExe, "error", dir.file("bb.json"), "--scene", in, "--light", light});
   EXPECT_EQ(bad.status, 1) << bad.output;
   EXPECT_NE(bad.output.find("bounce"), std::string::npos) << bad.output;
 }

@@ -124,29 +124,29 @@ TEST(Samples, EveryModelBakesOrFailsClearly) {
     }
     ASSERT_TRUE(r.ok) << r.error;
     ++baked;
-    prt::BakeFiles f;
+    prt::StoredBake f;
     std::string error;
     ASSERT_TRUE(prt::readBake(o.output, &f, &error)) << error;
-    ASSERT_EQ(f.instances.size(), expected.size());
+    ASSERT_EQ(f.result.instances.size(), expected.size());
     size_t vertices = 0;
     for (size_t i = 0; i < expected.size(); ++i) {
-      EXPECT_EQ(f.instances[i].node, expected[i].node) << "instance " << i;
-      EXPECT_EQ(f.instances[i].mesh, expected[i].mesh) << "instance " << i;
-      EXPECT_EQ(f.instances[i].primitive, expected[i].primitive) << "instance " << i;
-      EXPECT_EQ(f.instances[i].vertexCount, expected[i].vertices) << "instance " << i;
-      EXPECT_EQ(f.instances[i].firstVertex, vertices) << "instance " << i;
+      EXPECT_EQ(f.result.instances[i].node, expected[i].node) << "instance " << i;
+      EXPECT_EQ(f.result.instances[i].mesh, expected[i].mesh) << "instance " << i;
+      EXPECT_EQ(f.result.instances[i].primitive, expected[i].primitive) << "instance " << i;
+      EXPECT_EQ(f.result.instances[i].vertexCount, expected[i].vertices) << "instance " << i;
+      EXPECT_EQ(f.result.instances[i].firstVertex, vertices) << "instance " << i;
       vertices += expected[i].vertices;
     }
-    ASSERT_EQ(f.vertices, vertices);
-    ASSERT_EQ(f.coefficients.size(), vertices * size_t(f.channels) * size_t(f.coefficientCount));
+    ASSERT_EQ(f.result.vertices, vertices);
+    ASSERT_EQ(f.result.coefficients.size(), vertices * size_t(f.result.channels) * size_t(f.result.coefficientCount));
     size_t nonFinite = 0, dcOut = 0;
     double dcSum = 0;
-    for (size_t v = 0; v < vertices * size_t(f.channels); ++v) {
-      for (int c = 0; c < f.coefficientCount; ++c)
-        if (!std::isfinite(f.coefficients[v * f.coefficientCount + c])) ++nonFinite;
+    for (size_t v = 0; v < vertices * size_t(f.result.channels); ++v) {
+      for (int c = 0; c < f.result.coefficientCount; ++c)
+        if (!std::isfinite(f.result.coefficients[v * f.result.coefficientCount + c])) ++nonFinite;
       // Standard projection with cosine-weighted samples: t_0 = (pi/N) sum_k V_k Y_0 lies in
       // [0, pi * Y_0] = [0, sqrt(pi)/2] for any visibility (bake.h); rounding to float aside.
-      const double dc = f.coefficients[v * f.coefficientCount];
+      const double dc = f.result.coefficients[v * f.result.coefficientCount];
       if (!(dc >= -1e-6 && dc <= maxDc + 1e-6)) ++dcOut;
       dcSum += dc;
     }

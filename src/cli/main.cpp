@@ -20,6 +20,7 @@
 #include "prt/app/compare.h"
 #include "prt/app/jobs.h"
 #include "prt/files/output.h"
+#include "prt/files/settings_json.h"
 #include "prt/app/pipeline.h"
 #include "prt/app/shade_job.h"
 #include "prt/math/sh.h"
@@ -145,89 +146,60 @@ struct Job {
   virtual int run() = 0;
 };
 
+// The `prtbake bake` option of one setting of the list (bake/settings.h), with its range.
+CLI::Option* addSetting(CLI::App* cmd, const prt::SettingInfo& info, int& v) {
+  return cmd->add_option(info.option, v, info.help)->check(kInteger)->check(CLI::Range(int(info.lo), int(info.hi)))->capture_default_str();
+}
+CLI::Option* addSetting(CLI::App* cmd, const prt::SettingInfo& info, uint64_t& v) {
+  return cmd->add_option(info.option, v, info.help)->check(kUnsigned)->capture_default_str();
+}
+CLI::Option* addSetting(CLI::App* cmd, const prt::SettingInfo& info, double& v) {
+  CLI::Option* o = cmd->add_option(info.option, v, info.help)->check(kFiniteNonNegative)->capture_default_str();
+  return info.hi == prt::kUnbounded ? o : o->check(CLI::Range(info.lo, info.hi));
+}
+CLI::Option* addSetting(CLI::App* cmd, const prt::SettingInfo& info, bool& v) { return cmd->add_flag(info.option, v, info.help); }
+template <class E>
+CLI::Option* addSetting(CLI::App* cmd, const prt::SettingInfo& info, E& v) {
+  return cmd
+      ->add_option_function<std::string>(
+          info.option, [&v](const std::string& name) { prt::fromString(name, &v); }, info.help)
+      ->check(CLI::IsMember(prt::valueNames<E>()))
+      ->default_str(prt::toString(v));
+}
+
 struct BakeJob : Job {
   prt::PipelineOptions opt;
   bool quiet = false;
-  std::string projection = prt::toString(opt.settings.projection), frame = prt::toString(opt.settings.frame);
-  std::string sampler = prt::toString(opt.settings.sampler), shard;
-  std::string albedoSource = prt::toString(opt.settings.albedo.source);
-  std::string fit = prt::toString(opt.settings.fit), lightmapFit = prt::toString(opt.settings.lightmap.fit), lightmapSize;
+  std::string shard, lightmapSize;
 
   explicit BakeJob(CLI::App& app) {
-    prt::BakeSettings& s = opt.settings;
     cmd = app.add_subcommand("bake", "bake per-vertex SH transfer of a glTF scene");
     cmd->add_option("input", opt.input, "input .gltf or .glb")->required();
     cmd->add_option("-o,--output", opt.output, "output manifest OUT.json (OUT.bin is written beside it)")->required();
-    cmd->add_option("--bands", s.bands, "SH bands N (N^2 coefficients)")
-        ->check(kInteger)
-        ->check(CLI::Range(1, prt::kMaxBands))
-        ->capture_default_str();
-    cmd->add_option("--samples", s.samples, "rays per vertex")
-        ->check(kInteger)
-        ->check(CLI::Range(1, prt::kMaxSamples))
-        ->capture_default_str();
-    cmd->add_option("--projection", projection, "optimal (least squares on the hemisphere) or standard (the default with --bounces)")
-        ->check(CLI::IsMember({"optimal", "standard"}))
-        ->capture_default_str();
-    cmd->add_option("--frame", frame, "coefficient frame: mesh (the primitive's own axes) or world")
-        ->check(CLI::IsMember({"mesh", "world"}))
-        ->capture_default_str();
-    cmd->add_option("--seed", s.seed, "sampling seed")->check(kUnsigned)->capture_default_str();
-    cmd->add_option("--threads", s.threads, "worker threads (0: all cores); never changes the result")
-        ->check(kCount)
-        ->capture_default_str();
-    cmd->add_option("--scene", s.scene, "glTF scene index (default: the file's default scene, else 0)")->check(kCount);
-    cmd->add_option("--origin-offset", s.originOffset, "ray origin offset, relative to the size of the vertex's instance")
-        ->check(kFiniteNonNegative)
-        ->capture_default_str();
+    prt::forEachSetting(opt.settings, [&](const prt::SettingInfo& info, auto& value) {
+      if (info.option) addSetting(cmd, info, value);
+    });
+    cmd->add_option("--lightmap", lightmapSize, "also bake a SIZE or WxH lightmap of transfer per instance (README, Lightmaps)");
+    cmd->add_option("--shard", shard, "bake only shard I of N (I/N, 0 <= I < N); assemble with prtbake merge");
     cmd->add_option("--max-vertices", opt.limits.maxSceneVertices, "refuse scenes with more vertices to bake")
         ->check(kUnsigned)
         ->capture_default_str();
     cmd->add_option("--max-accessor-elements", opt.limits.maxElements, "refuse larger accessors")->check(kUnsigned)->capture_default_str();
-    cmd->add_option("--sampler", sampler, "direction set: sobol (scrambled Sobol) or random (plain Monte Carlo)")
-        ->check(CLI::IsMember({"sobol", "random"}))
-        ->capture_default_str();
-    cmd->add_flag("--coherent", s.coherent, "trace groups of neighbouring vertices as coherent streams (see README)");
-    cmd->add_option("--regularization", s.regularization, "lambda > 0: regularised optimal projection (A + lambda I)^-1 b")
-        ->check(kFiniteNonNegative)
-        ->capture_default_str();
-    cmd->add_option("--bounces", s.bounces, "interreflection passes after the direct one (README, Bounces)")
-        ->check(kInteger)
-        ->check(CLI::Range(0, prt::kMaxBounces))
-        ->capture_default_str();
-    cmd->add_option("--albedo-source", albedoSource, "the bounces' albedo: material (base colour x (1 - metallic)), base-color, constant")
-        ->check(CLI::IsMember({"material", "base-color", "constant"}))
-        ->capture_default_str();
-    cmd->add_option("--albedo-constant", s.albedo.constant, "the grey albedo of --albedo-source constant")
-        ->check(kFiniteNonNegative)
-        ->check(CLI::Range(0.0, 1.0))
-        ->capture_default_str();
-    cmd->add_option("--fit", fit, "vertex values: point (each vertex's transfer) or least-squares (fitted over the surface)")
-        ->check(CLI::IsMember({"point", "least-squares"}))
-        ->capture_default_str();
-    cmd->add_option("--surface-samples", s.surfaceSamples, "least squares: traced points per vertex")
-        ->check(kInteger)
-        ->check(CLI::Range(1, 64))
-        ->capture_default_str();
-    cmd->add_option("--smoothness", s.smoothness, "least squares: weight of the edge smoothness term")
-        ->check(kFiniteNonNegative)
-        ->capture_default_str();
-    cmd->add_option("--lightmap", lightmapSize, "also bake a SIZE or WxH lightmap of transfer per instance (README, Lightmaps)");
-    cmd->add_option("--lightmap-uv", s.lightmap.uvSet, "the lightmap's UV set: 1 (TEXCOORD_1) or 0")
-        ->check(CLI::Range(0, 1))
-        ->capture_default_str();
-    cmd->add_option("--lightmap-fit", lightmapFit, "texel values: point (one bake point per texel) or least-squares (bilinear fit)")
-        ->check(CLI::IsMember({"point", "least-squares"}))
-        ->capture_default_str();
-    cmd->add_option("--lightmap-padding", s.lightmap.padding, "gutter texels filled around the charts")
-        ->check(kInteger)
-        ->check(CLI::Range(0, prt::kMaxLightmapPadding))
-        ->capture_default_str();
     cmd->add_flag("-q,--quiet", quiet, "no progress display and no summary");
     cmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
     cmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
     cmd->add_flag("--gltf-stored", opt.gltfStored, "the baked glTF also carries the stored coefficients (_PRT_SH_STORED*)");
-    cmd->add_option("--shard", shard, "bake only shard I of N (I/N, 0 <= I < N); assemble with prtbake merge");
+  }
+
+  // A setting given on the command line where it does not apply (bake/settings.h, SettingInfo::applies).
+  std::string notApplying() const {
+    const prt::BakeSettings s = prt::resolved(opt.settings);
+    std::string bad;
+    prt::forEachSetting(s, [&](const prt::SettingInfo& info, const auto&) {
+      if (bad.empty() && info.option && info.applies && cmd->count(info.option) && !info.applies(s))
+        bad = std::string(info.option) + " applies to " + info.appliesTo + " only";
+    });
+    return bad;
   }
 
   int run() override {
@@ -239,26 +211,10 @@ struct BakeJob : Job {
       if (!prt::parseShard(shard, &s.shard, &s.shards, &error)) return usageError(error);
       opt.shardManifest = true;  // also for --shard 0/1, which prtbake merge then accepts
     }
-    prt::fromString(projection, &s.projection);  // CLI11 has checked the names
-    // With bounces the default projection is the standard one (bake.h, Interreflection); asking for the
-    // optimal one is refused by the settings check.
-    if (s.bounces > 0 && !cmd->count("--projection")) s.projection = prt::Projection::Standard;
-    prt::fromString(frame, &s.frame);
-    prt::fromString(sampler, &s.sampler);
-    prt::fromString(albedoSource, &s.albedo.source);
-    prt::fromString(fit, &s.fit);
-    prt::fromString(lightmapFit, &s.lightmap.fit);
     if (cmd->count("--lightmap") && !parseLightmapSize(lightmapSize, &s.lightmap.width, &s.lightmap.height))
       return usageError("--lightmap: SIZE must be a texel count N (N x N) or W x H, e.g. 512 or 1024x512 (got \"" + lightmapSize + "\")");
-    if ((cmd->count("--lightmap-uv") || cmd->count("--lightmap-fit") || cmd->count("--lightmap-padding")) && !cmd->count("--lightmap"))
-      return usageError("--lightmap-uv, --lightmap-fit and --lightmap-padding need --lightmap");
-    if ((cmd->count("--surface-samples") || cmd->count("--smoothness")) && s.fit != prt::Fit::LeastSquares &&
-        !(s.lightmap.width > 0 && s.lightmap.fit == prt::Fit::LeastSquares))
-      return usageError("--surface-samples and --smoothness apply to --fit least-squares or --lightmap-fit least-squares only");
-    if (cmd->count("--albedo-constant") && s.albedo.source != prt::AlbedoSource::Constant)
-      return usageError("--albedo-constant needs --albedo-source constant");
-    if ((cmd->count("--albedo-source") || cmd->count("--albedo-constant")) && s.bounces == 0)
-      return usageError("--albedo-source and --albedo-constant apply to --bounces only");
+    const std::string given = notApplying();
+    if (!given.empty()) return usageError(given);
     const std::string bad = prt::pipelineOptionsProblem(opt);
     if (!bad.empty()) return usageError(bad);
 
@@ -299,7 +255,7 @@ struct CompareJob : Job {
   }
 
   int run() override {
-    prt::BakeFiles a, b;
+    prt::StoredBake a, b;
     std::string error;
     if (!prt::readBake(fileA, &a, &error) || !prt::readBake(fileB, &b, &error)) return inputError(error);
     const prt::CompareReport rep = prt::compareBakes(a, b, cmp);
@@ -319,7 +275,7 @@ struct InfoJob : Job {
   }
 
   int run() override {
-    prt::BakeFiles b;
+    prt::StoredBake b;
     std::string error;
     if (!prt::readBake(manifest, &b, &error)) return inputError(error);
     std::fputs(prt::bakeInfo(b, manifest).c_str(), stdout);
@@ -510,7 +466,7 @@ struct ShadeJobCli : Job {
 
 int main(int argc, char** argv) {
   CLI::App app{"prtbake: precomputed radiance transfer baker (glTF in, spherical-harmonic transfer out)"};
-  app.set_version_flag("--version", std::string("prtbake ") + PRTBAKE_VERSION);
+  app.set_version_flag("--version", prt::generatorName());
   app.require_subcommand(1);
   // In the order --help lists them.
   std::vector<std::unique_ptr<Job>> jobs;

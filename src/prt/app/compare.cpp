@@ -1,5 +1,6 @@
 // compare.cpp - see compare.h.
 #include "prt/app/compare.h"
+#include "prt/files/settings_json.h"
 
 #include <nlohmann/json.hpp>
 
@@ -18,24 +19,16 @@ std::string fmt(const char* f, double v) {
 std::string g(double v) { return fmt("%.6g", v); }
 
 // The lightmaps' texel-wise differences (compare.h) into r; false with r->mismatch if their layouts differ.
-bool compareLightmapTexels(const BakeFiles& a, const BakeFiles& b, CompareReport* r) {
-  if (a.lightmaps.empty() != b.lightmaps.empty()) {
-    r->mismatch = std::string("only the ") + (a.lightmaps.empty() ? "second" : "first") + " bake has lightmaps";
+bool compareLightmapTexels(const StoredBake& a, const StoredBake& b, CompareReport* r) {
+  if (a.result.lightmaps.size() != b.result.lightmaps.size()) {
+    r->mismatch =
+        "different lightmap counts: " + std::to_string(a.result.lightmaps.size()) + " vs " + std::to_string(b.result.lightmaps.size());
     return false;
   }
-  const LightmapSettings &x = a.lightmap, &y = b.lightmap;
-  if (!a.lightmaps.empty() && (x.width != y.width || x.height != y.height || x.uvSet != y.uvSet || x.padding != y.padding ||
-                               a.lightmaps.size() != b.lightmaps.size())) {
-    r->mismatch = "different lightmap layouts: " + std::to_string(x.width) + "x" + std::to_string(x.height) + " in TEXCOORD_" +
-                  std::to_string(x.uvSet) + ", padding " + std::to_string(x.padding) + " vs " + std::to_string(y.width) + "x" +
-                  std::to_string(y.height) + " in TEXCOORD_" + std::to_string(y.uvSet) + ", padding " + std::to_string(y.padding);
-    return false;
-  }
-  if (x.fit != y.fit) r->notes.push_back(std::string("lightmap fits differ: ") + toString(x.fit) + " vs " + toString(y.fit));
   double totalSq = 0;
   size_t totalValues = 0;
-  for (size_t k = 0; k < a.lightmaps.size(); ++k) {
-    const Lightmap &p = a.lightmaps[k], &q = b.lightmaps[k];
+  for (size_t k = 0; k < a.result.lightmaps.size(); ++k) {
+    const Lightmap &p = a.result.lightmaps[k], &q = b.result.lightmaps[k];
     const size_t n = size_t(p.channels) * size_t(p.coefficientCount);
     LightmapDifferenceRow row;
     row.instance = p.instance;
@@ -62,48 +55,45 @@ bool compareLightmapTexels(const BakeFiles& a, const BakeFiles& b, CompareReport
 }
 }  // namespace
 
-CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const CompareSettings& s) {
+CompareReport compareBakes(const StoredBake& a, const StoredBake& b, const CompareSettings& s) {
   CompareReport r;
   auto mismatch = [&](const std::string& what) {
     r.mismatch = what;
     return r;
   };
   if (a.sharded || b.sharded) return mismatch("a shard cannot be compared: merge the shards first (prtbake merge)");
-  if (a.basis != b.basis) return mismatch("different SH basis: " + a.basis + " vs " + b.basis);
-  if (a.quantity != b.quantity) return mismatch("different quantity: " + a.quantity + " vs " + b.quantity);
-  if (a.bands != b.bands) return mismatch("different band counts: " + std::to_string(a.bands) + " vs " + std::to_string(b.bands));
-  if (a.channels != b.channels) return mismatch("different channel counts");
-  if (a.projection != b.projection)
-    return mismatch(std::string("different projections: ") + toString(a.projection) + " vs " + toString(b.projection));
-  if (a.frame != b.frame) return mismatch(std::string("different frames: ") + toString(a.frame) + " vs " + toString(b.frame));
-  if (a.instances.size() != b.instances.size())
-    return mismatch("different instance counts: " + std::to_string(a.instances.size()) + " vs " + std::to_string(b.instances.size()));
-  for (size_t i = 0; i < a.instances.size(); ++i) {
-    const InstanceRange &x = a.instances[i], &y = b.instances[i];
+  if (transferQuantity(a.settings) != transferQuantity(b.settings))
+    return mismatch(std::string("different quantity: ") + transferQuantity(a.settings) + " vs " + transferQuantity(b.settings));
+  if (a.result.channels != b.result.channels) return mismatch("different channel counts");
+  if (a.result.lightmaps.empty() != b.result.lightmaps.empty())
+    return mismatch(std::string("only the ") + (a.result.lightmaps.empty() ? "second" : "first") + " bake has lightmaps");
+  // The settings that define what the numbers mean (settings.h, kMeaning) must agree; the others are notes.
+  for (const SettingDifference& d : settingDifferences(a.settings, b.settings, kMeaning))
+    return mismatch("different " + d.key + ": " + d.a + " vs " + d.b);
+  if (a.result.instances.size() != b.result.instances.size())
+    return mismatch("different instance counts: " + std::to_string(a.result.instances.size()) + " vs " +
+                    std::to_string(b.result.instances.size()));
+  for (size_t i = 0; i < a.result.instances.size(); ++i) {
+    const InstanceRange &x = a.result.instances[i], &y = b.result.instances[i];
     if (x.node != y.node || x.mesh != y.mesh || x.primitive != y.primitive || x.vertexCount != y.vertexCount)
       return mismatch("instance " + std::to_string(i) + " differs: node " + std::to_string(x.node) + " mesh " + std::to_string(x.mesh) +
                       " primitive " + std::to_string(x.primitive) + " with " + std::to_string(x.vertexCount) + " vertices vs node " +
                       std::to_string(y.node) + " mesh " + std::to_string(y.mesh) + " primitive " + std::to_string(y.primitive) + " with " +
                       std::to_string(y.vertexCount) + " vertices");
   }
-  if (a.coefficients.size() != b.coefficients.size()) return mismatch("different buffer sizes");
+  if (a.result.coefficients.size() != b.result.coefficients.size()) return mismatch("different buffer sizes");
   if (!compareLightmapTexels(a, b, &r)) return r;
   if (a.input != b.input) r.notes.push_back("inputs differ: " + a.input + " vs " + b.input);
-  if (a.samples != b.samples) r.notes.push_back("samples differ: " + std::to_string(a.samples) + " vs " + std::to_string(b.samples));
-  if (a.seed != b.seed) r.notes.push_back("seeds differ: " + std::to_string(a.seed) + " vs " + std::to_string(b.seed));
-  if (a.originOffset != b.originOffset) r.notes.push_back("origin offsets differ: " + g(a.originOffset) + " vs " + g(b.originOffset));
-  if (a.sampler != b.sampler) r.notes.push_back(std::string("samplers differ: ") + toString(a.sampler) + " vs " + toString(b.sampler));
-  if (a.coherent != b.coherent) r.notes.push_back("coherent modes differ");
-  if (a.regularization != b.regularization)
-    r.notes.push_back("regularizations differ: " + g(a.regularization) + " vs " + g(b.regularization));
+  for (const SettingDifference& d : settingDifferences(a.settings, b.settings))
+    r.notes.push_back(d.key + " differs: " + d.a + " vs " + d.b);
   if (a.generator != b.generator) r.notes.push_back("generators differ: " + a.generator + " vs " + b.generator);
 
-  const size_t per = size_t(a.coefficientCount) * size_t(a.channels);
+  const size_t per = size_t(a.result.coefficientCount) * size_t(a.result.channels);
   std::vector<VertexDifference> vertices;
   double totalSq = 0;
   size_t totalValues = 0;
-  for (size_t i = 0; i < a.instances.size(); ++i) {
-    const InstanceRange& ir = a.instances[i];
+  for (size_t i = 0; i < a.result.instances.size(); ++i) {
+    const InstanceRange& ir = a.result.instances[i];
     InstanceDifference d;
     d.range = ir;
     double sq = 0;
@@ -114,7 +104,7 @@ CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const Compare
       vd.instance = i;
       vd.localVertex = v;
       for (size_t c = 0; c < per; ++c) {
-        const double x = a.coefficients[gv * per + c], y = b.coefficients[gv * per + c];
+        const double x = a.result.coefficients[gv * per + c], y = b.result.coefficients[gv * per + c];
         // NaN anywhere is an infinite difference, so it never passes.
         const double diff = (std::isnan(x) || std::isnan(y)) ? INFINITY : std::abs(x - y);
         sq += diff * diff;
@@ -237,16 +227,15 @@ std::string compareJson(const CompareReport& r, const CompareSettings& s, const 
 
 namespace {
 // The lightmaps' part of bakeInfo.
-std::string lightmapInfo(const BakeFiles& b) {
-  if (b.lightmaps.empty()) return {};
-  const LightmapSettings& l = b.lightmap;
-  std::string out = "lightmaps:    " + std::to_string(l.width) + "x" + std::to_string(l.height) + " in TEXCOORD_" +
-                    std::to_string(l.uvSet) + ", fit " + toString(l.fit) + ", padding " + std::to_string(l.padding) + ", " +
-                    std::to_string(b.texelRays) + " texel rays (in stats' rays)\n";
+std::string lightmapInfo(const StoredBake& b) {
+  if (b.result.lightmaps.empty()) return {};
+  std::string out = "lightmaps:    " + std::to_string(b.result.lightmaps.size()) + " of " + std::to_string(b.settings.lightmap.width) +
+                    "x" + std::to_string(b.settings.lightmap.height) + " texels, " + std::to_string(b.result.texelRays) +
+                    " texel rays (in stats' rays)\n";
   out += "lightmap  instance  covered   buried   filled     t0 min     t0 mean      t0 max  file\n";
-  const size_t per = size_t(b.coefficientCount) * size_t(b.channels);
-  for (size_t k = 0; k < b.lightmaps.size(); ++k) {
-    const Lightmap& m = b.lightmaps[k];
+  const size_t per = size_t(b.result.coefficientCount) * size_t(b.result.channels);
+  for (size_t k = 0; k < b.result.lightmaps.size(); ++k) {
+    const Lightmap& m = b.result.lightmaps[k];
     double lo = 0, hi = 0, sum = 0;
     size_t n = 0, filled = 0;
     for (size_t t = 0; t < m.state.size(); ++t) {
@@ -267,40 +256,34 @@ std::string lightmapInfo(const BakeFiles& b) {
 }
 }  // namespace
 
-std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
+std::string bakeInfo(const StoredBake& b, const std::string& manifestPath) {
   std::string out;
   out += manifestPath + ": prtbake-transfer version " + std::to_string(b.version) + ", written by " + b.generator + "\n";
   out += "input:        " + b.input + "\n";
-  out += "basis:        " + b.basis + ", " + std::to_string(b.bands) + " bands = " + std::to_string(b.coefficientCount) +
-         " coefficients, " + std::to_string(b.channels) + " channel(s)\n";
-  out += "quantity:     " + b.quantity + ", projection " + toString(b.projection) +
-         (b.regularization > 0 ? " (regularised, lambda " + g(b.regularization) + ")" : std::string()) + ", frame " + toString(b.frame) +
-         "\n";
-  if (b.bounces > 0)
-    out += "bounces:      " + std::to_string(b.bounces) + ", albedo from " + toString(b.albedo.source) +
-           (b.albedo.source == AlbedoSource::Constant ? " " + g(b.albedo.constant) : std::string()) + "\n";
-  out += "sampling:     " + std::to_string(b.samples) + " rays per vertex (" + toString(b.sampler) + (b.coherent ? ", coherent" : "") +
-         "), seed " + std::to_string(b.seed) + ", origin offset " + g(b.originOffset) + "\n";
-  out += "stats:        " + std::to_string(b.instances.size()) + " instances, " + std::to_string(b.vertices) + " vertices, " +
-         std::to_string(b.rays) + " rays, " + fmt("%.3f", b.seconds) + " s, " + std::to_string(b.unbakeableVertices) +
+  out += "basis:        " + basisText() + ", " + std::to_string(b.result.bands) + " bands = " + std::to_string(b.result.coefficientCount) +
+         " coefficients, " + std::to_string(b.result.channels) + " channel(s)\n";
+  out += "quantity:     " + std::string(transferQuantity(b.settings)) + "\n";
+  out += "settings:     " + settingsText(b.settings) + "\n";
+  out += "stats:        " + std::to_string(b.result.instances.size()) + " instances, " + std::to_string(b.result.vertices) + " vertices, " +
+         std::to_string(b.result.rays) + " rays, " + fmt("%.3f", b.result.seconds) + " s, " + std::to_string(b.result.unbakeableVertices) +
          " unbakeable vertices\n";
   out += "buffer:       " + b.bufferUri + ", " + std::to_string(b.bufferBytes) + " bytes\n";
   if (b.sharded)
     out += "shard:        " + std::to_string(b.shard.index) + "/" + std::to_string(b.shard.count) + ": vertices " +
            std::to_string(b.shard.firstVertex) + ".." + std::to_string(b.shard.firstVertex + b.shard.vertexCount) + " of " +
            std::to_string(b.shard.sceneVertices) + " (merge the shards with prtbake merge)\n";
-  const size_t per = size_t(b.coefficientCount) * size_t(b.channels);
+  const size_t per = size_t(b.result.coefficientCount) * size_t(b.result.channels);
   out += "instance  node  mesh  prim  firstVertex  vertices     t0 min     t0 mean      t0 max\n";
-  for (size_t i = 0; i < b.instances.size(); ++i) {
-    const InstanceRange& r = b.instances[i];
+  for (size_t i = 0; i < b.result.instances.size(); ++i) {
+    const InstanceRange& r = b.result.instances[i];
     double lo = 0, hi = 0, sum = 0;
     size_t n = 0;
     for (size_t v = 0; v < r.vertexCount; ++v) {
       // A shard's buffer holds only its own vertices.
       const size_t gv = r.firstVertex + v;
       const size_t first = b.sharded ? b.shard.firstVertex : 0;
-      if (gv < first || gv - first >= b.vertices) continue;
-      const double t0 = b.coefficients[(gv - first) * per];
+      if (gv < first || gv - first >= b.result.vertices) continue;
+      const double t0 = b.result.coefficients[(gv - first) * per];
       lo = n ? std::min(lo, t0) : t0;
       hi = n ? std::max(hi, t0) : t0;
       sum += t0;
@@ -316,7 +299,7 @@ std::string bakeInfo(const BakeFiles& b, const std::string& manifestPath) {
     out += line;
   }
   out += "(t0 = sqrt(pi)/2 = 0.88623 for an unoccluded vertex with the standard projection";
-  out += b.channels == 3 ? "; t0 of the first channel, R)\n" : ")\n";
+  out += b.result.channels == 3 ? "; t0 of the first channel, R)\n" : ")\n";
   out += lightmapInfo(b);
   for (const std::string& w : b.warnings) out += "warning:      " + w + "\n";
   return out;

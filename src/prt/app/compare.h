@@ -56,13 +56,13 @@ struct CompareReport {
   bool withinTolerance = false;
 };
 
-CompareReport compareBakes(const BakeFiles& a, const BakeFiles& b, const CompareSettings& settings);
+CompareReport compareBakes(const StoredBake& a, const StoredBake& b, const CompareSettings& settings);
 
 // Human-readable and JSON reports (the JSON is documented in the README).
 std::string compareText(const CompareReport& r, const CompareSettings& s, const std::string& nameA, const std::string& nameB);
 std::string compareJson(const CompareReport& r, const CompareSettings& s, const std::string& nameA, const std::string& nameB);
 
 // A human summary of a bake: conventions, settings, stats, per-instance vertex counts and coefficient ranges.
-std::string bakeInfo(const BakeFiles& bake, const std::string& manifestPath);
+std::string bakeInfo(const StoredBake& bake, const std::string& manifestPath);
 
 }  // namespace prt

@@ -44,13 +44,13 @@ std::string renderJobProblem(const RenderJob& job) {
   return std::string();
 }
 
-bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake,
+bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, StoredBake* bake,
                       Scene* scene, std::string* error, Surfaces surfaces) {
   if (!readBake(bakePath, bake, error)) return false;
   LoadOptions lo;
   lo.surfaces = surfaces;
-  lo.texcoords = !bake->lightmaps.empty();  // the lightmaps' UVs
-  lo.scene = bake->scene;                   // the glTF scene the bake was made of
+  lo.texcoords = !bake->result.lightmaps.empty();  // the lightmaps' UVs
+  lo.scene = bake->settings.scene;                 // the glTF scene the bake was made of
   lo.assetRoot = assetRoot;
   if (!loadGltf(scenePath, lo, scene, error)) return false;
   const std::string mismatch = bakeSceneProblem(*bake, *scene);
@@ -65,7 +65,7 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
   *error = renderJobProblem(job);
   if (error->empty()) *error = outputsWritableProblem({job.output});
   if (!error->empty()) return false;
-  BakeFiles bake;
+  StoredBake bake;
   Scene scene;
   // A shaded render shows the materials' base colour as authored: their textures and COLOR_0 too.
   const Surfaces surfaces = job.settings.show == RenderShow::Shaded && job.settings.albedo < 0 ? Surfaces::All : Surfaces::Cutouts;
@@ -96,17 +96,17 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     ej.bake = job.bake;
     ej.scene = job.scene;
     ej.assetRoot = job.assetRoot;
-    if (bake.regularization > 0) ej.lambda = bake.regularization;  // the stored projection's own lambda
+    if (bake.settings.regularization > 0) ej.lambda = bake.settings.regularization;  // the stored projection's own lambda
     // With a light: the shading error of the stored projection (full band for optimal ones) instead.
     ej.light = job.light;
     std::array<std::vector<float>, 3> shading;
     if (!runError(ej, &pe, &dev, &report, error, &shading)) return false;
-    const int k = bake.projection == Projection::Standard ? 0 : (bake.regularization > 0 ? 2 : 1);
+    const int k = bake.settings.projection == Projection::Standard ? 0 : (bake.settings.regularization > 0 ? 2 : 1);
     values = !job.light.empty() ? shading[size_t(k)] : k == 0 ? pe.standard : (k == 2 ? pe.regularized : pe.optimal);
     float top = 0.0f;
     for (float v : values) top = std::max(top, v);
     std::snprintf(line, sizeof line, "error view: relative %s of the stored %s projection, 0 (dark blue) to %.3g (yellow)\n",
-                  job.light.empty() ? "hemisphere L2 error" : "shading error", toString(bake.projection),
+                  job.light.empty() ? "hemisphere L2 error" : "shading error", toString(bake.settings.projection),
                   job.settings.errorScale > 0 ? job.settings.errorScale : double(top));
     *summary += line;
   }
@@ -130,16 +130,16 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
 namespace {
 
 // The shading-error table of runError (jobs.h, ErrorJob): appended to *out.
-bool shadingError(const Scene& scene, const BakeFiles& files, const ErrorJob& job, double lambda, std::string* out, std::string* error,
+bool shadingError(const Scene& scene, const StoredBake& files, const ErrorJob& job, double lambda, std::string* out, std::string* error,
                   std::array<std::vector<float>, 3>* perVertex) {
   ShLight light;
   if (!readLight(job.light, &light, error)) return false;
-  if (files.bounces > 0) {
+  if (files.settings.bounces > 0) {
     *error = job.bake + ": the shading error compares the projections of shadowed transfer; this bake has " +
-             std::to_string(files.bounces) + " bounce(s)";
+             std::to_string(files.settings.bounces) + " bounce(s)";
     return false;
   }
-  BakeSettings s = bakeSettingsOf(files);
+  BakeSettings s = files.settings;
   s.threads = job.threads;
   s.lightmap = LightmapSettings();  // the shading error is measured at the vertices
   BakeSettings rs = s;
@@ -151,7 +151,7 @@ bool shadingError(const Scene& scene, const BakeFiles& files, const ErrorJob& jo
   auto irradiance = [&](const BakeSettings& bs, std::vector<std::array<double, 3>>* e) {
     BakeResult r;
     if (!bake(scene, bs, &r, error)) return false;
-    *e = vertexIrradiance(scene, bakeFilesFromResult(r, bs), light);
+    *e = vertexIrradiance(scene, storedBake(bs, std::move(r)), light);
     return true;
   };
   std::vector<std::array<double, 3>> ref, est[3];
@@ -182,9 +182,9 @@ bool shadingError(const Scene& scene, const BakeFiles& files, const ErrorJob& jo
     std::snprintf(line, sizeof line, "%-10s %8zu %10.5f %10.5f %12.5f\n", name.c_str(), count, rel(err[0]), rel(err[1]), rel(err[2]));
     *out += line;
   };
-  for (size_t i = 0; i < files.instances.size(); ++i)
-    row("#" + std::to_string(i), files.instances[i].firstVertex, files.instances[i].vertexCount);
-  row("overall", 0, files.vertices);
+  for (size_t i = 0; i < files.result.instances.size(); ++i)
+    row("#" + std::to_string(i), files.result.instances[i].firstVertex, files.result.instances[i].vertexCount);
+  row("overall", 0, files.result.vertices);
   if (perVertex)
     for (int k = 0; k < 3; ++k) {
       (*perVertex)[size_t(k)].assign(ref.size(), 0.0f);
@@ -201,10 +201,10 @@ bool shadingError(const Scene& scene, const BakeFiles& files, const ErrorJob& jo
 
 bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDeviation, std::string* report, std::string* error,
               std::array<std::vector<float>, 3>* shading) {
-  BakeFiles files;
+  StoredBake files;
   Scene scene;
   if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &files, &scene, error)) return false;
-  BakeSettings s = bakeSettingsOf(files);
+  BakeSettings s = files.settings;
   s.threads = job.threads;
   s.lightmap = LightmapSettings();  // measured at the vertices; a bake's lightmaps are not re-traced
   // The hemisphere projections approximate the shadowed transfer T; a bake with bounces is measured on its
@@ -215,20 +215,21 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   // projections are measured at the vertices (point sampling) and the stored values are not compared.
   const bool fitted = s.fit == Fit::LeastSquares;
   s.fit = Fit::Point;
-  const double lambda = job.lambda >= 0.0 ? job.lambda : files.regularization > 0.0 ? files.regularization : 1e-3;
+  const double lambda = job.lambda >= 0.0 ? job.lambda : files.settings.regularization > 0.0 ? files.settings.regularization : 1e-3;
   if (!computeProjectionError(scene, s, lambda, result, error)) return false;
   double dev = 0.0;
-  for (size_t i = 0; !bounced && !fitted && i < files.coefficients.size() && i < result->bake.coefficients.size(); ++i)
-    dev = std::max(dev, double(std::abs(files.coefficients[i] - result->bake.coefficients[i])));
+  for (size_t i = 0; !bounced && !fitted && i < files.result.coefficients.size() && i < result->bake.coefficients.size(); ++i)
+    dev = std::max(dev, double(std::abs(files.result.coefficients[i] - result->bake.coefficients[i])));
   *maxDeviation = dev;
 
   char line[512];
   std::string& out = *report;
   out.clear();
-  const std::string stored = files.regularization > 0.0 ? "optimal projection regularised with lambda = " + fmtG(files.regularization)
-                                                        : std::string(toString(files.projection)) + " projection";
-  std::snprintf(line, sizeof line, "%s: %d bands, %d samples, seed %llu (%s stored)\n", job.bake.c_str(), files.bands, files.samples,
-                static_cast<unsigned long long>(files.seed), stored.c_str());
+  const std::string stored = files.settings.regularization > 0.0
+                                 ? "optimal projection regularised with lambda = " + fmtG(files.settings.regularization)
+                                 : std::string(toString(files.settings.projection)) + " projection";
+  std::snprintf(line, sizeof line, "%s: %d bands, %d samples, seed %llu (%s stored)\n", job.bake.c_str(), files.result.bands,
+                files.settings.samples, static_cast<unsigned long long>(files.settings.seed), stored.c_str());
   out += line;
   out += "relative hemisphere L2 error |T - c.Y| / |T|, and RMS coefficient norm |c|\n";
   std::snprintf(line, sizeof line, "%-10s %8s %10s %10s %12s %10s %10s %12s\n", "instance", "vertices", "standard", "optimal",
@@ -245,7 +246,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
     std::snprintf(line, sizeof line,
                   "regularized: lambda = %g; of the direct part: the stored transfer adds %d bounce(s), which no hemisphere projection "
                   "describes (not compared)\n",
-                  lambda, files.bounces);
+                  lambda, files.settings.bounces);
   else if (fitted)
     std::snprintf(line, sizeof line,
                   "regularized: lambda = %g; at the vertices: the stored values are a least-squares fit (not compared)\n", lambda);

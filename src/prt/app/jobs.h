@@ -17,7 +17,7 @@ namespace prt {
 
 // Reads a bake and loads the glTF scene it was made of (the manifest's `scene`), and checks that they
 // match (bakeSceneProblem). Returns false with *error naming the file and the problem.
-bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, BakeFiles* bake,
+bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, StoredBake* bake,
                       Scene* scene, std::string* error, Surfaces surfaces = Surfaces::Cutouts);
 
 // `prtbake render`: loads everything, renders, writes output (.png/.jpg: display image; .exr/.hdr: linear).

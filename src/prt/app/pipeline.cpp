@@ -6,6 +6,7 @@
 #include "prt/files/gltf_baked.h"
 #include "prt/files/lightmap_files.h"
 #include "prt/files/output.h"
+#include "prt/scene/paths.h"
 
 namespace prt {
 
@@ -39,7 +40,9 @@ std::string pipelineOptionsProblem(const PipelineOptions& options) {
   return std::string();
 }
 
-PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* progress) {
+PipelineResult runBakePipeline(const PipelineOptions& given, BakeProgress* progress) {
+  PipelineOptions options = given;
+  options.settings = resolved(given.settings);  // what the files record (settings.h: Projection::Auto)
   PipelineResult r;
   r.error = pipelineOptionsProblem(options);
   if (r.error.empty()) r.error = outputsWritableProblem(outputsOf(options));  // before a bake that may take long
@@ -82,8 +85,7 @@ PipelineResult runBakePipeline(const PipelineOptions& options, BakeProgress* pro
   appendBakeWarnings(r.bake, &r.warnings);
   // The UV checks' findings are the scene's, as the loader's are: a merge of shards rebuilds its warnings from them.
   scene.warnings.insert(scene.warnings.end(), r.bake.warnings.begin(), r.bake.warnings.end());
-  const size_t slash = options.input.find_last_of('/');
-  const std::string inputName = slash == std::string::npos ? options.input : options.input.substr(slash + 1);
+  const std::string inputName = fileName(options.input);
 
   BakeWriteExtras extras;
   ShardInfo shard;

@@ -1,5 +1,6 @@
 // shade_job.cpp - see shade_job.h.
 #include "prt/app/shade_job.h"
+#include "prt/files/settings_json.h"
 
 #include <nlohmann/json.hpp>
 
@@ -20,28 +21,19 @@ using nlohmann::json;
 
 std::string fileName(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 // The scene with COLOR_0 = albedo / pi * E (shade_job.h).
-bool litGltf(const ShadeJob& job, const Scene& scene, const LoadedDocument& document, const BakeFiles& bake,
+bool litGltf(const ShadeJob& job, const Scene& scene, const LoadedDocument& document, const StoredBake& bake,
              const std::vector<std::array<double, 3>>& e, std::string* bytes, std::string* error) {
   std::vector<float> colours(e.size() * 3, 0.0f);
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const Primitive& prim = scene.primitives[size_t(scene.instances[i].primitive)];
-    const InstanceRange& r = bake.instances[i];
+    const InstanceRange& r = bake.result.instances[i];
     for (size_t v = 0; v < r.vertexCount; ++v) {
       float base[4];
       baseColorAt(scene, prim, vertexPoint(prim, uint32_t(v)), base);
       for (int c = 0; c < 3; ++c) colours[(r.firstVertex + v) * 3 + size_t(c)] = float(base[c] / kPi * e[r.firstVertex + v][size_t(c)]);
     }
   }
-  BakeResult result;
-  result.bands = bake.bands;
-  result.coefficientCount = bake.coefficientCount;
-  result.channels = bake.channels;
-  result.coefficients = bake.coefficients;
-  result.instances = bake.instances;
-  result.vertices = bake.vertices;
-  result.shard = {0, bake.vertices};
-  const BakeSettings settings = bakeSettingsOf(bake);
-  BakedGltfInput in{job.scene, scene, settings, result, document, false, nullptr, {}, {}};
+  BakedGltfInput in{job.scene, scene, bake.settings, bake.result, document, false, nullptr, {}, {}};
   in.vertexColors = &colours;
   in.vertexColorsNote = "COLOR_0 = albedo / pi * E: linear exit radiance of each vertex under " + fileName(job.light) +
                         " (the irradiance E of " + fileName(job.bake) + ", the material's base colour as albedo); unlit";
@@ -50,13 +42,13 @@ bool litGltf(const ShadeJob& job, const Scene& scene, const LoadedDocument& docu
 
 // loadBakeAndScene (jobs.h) for a lit glTF: the scene's file is also kept as the loader read it (*document,
 // gltf/document.h), which the baked glTF writer edits instead of reading the file again.
-bool loadBakeAndSceneDocument(const ShadeJob& job, BakeFiles* bake, Scene* scene, std::shared_ptr<const LoadedDocument>* document,
+bool loadBakeAndSceneDocument(const ShadeJob& job, StoredBake* bake, Scene* scene, std::shared_ptr<const LoadedDocument>* document,
                               std::string* error) {
   if (!readBake(job.bake, bake, error)) return false;
   LoadOptions lo;
   lo.surfaces = Surfaces::All;  // the albedo of COLOR_0
-  lo.texcoords = !bake->lightmaps.empty();
-  lo.scene = bake->scene;
+  lo.texcoords = !bake->result.lightmaps.empty();
+  lo.scene = bake->settings.scene;
   lo.assetRoot = job.assetRoot;
   if (!loadGltf(job.scene, lo, scene, error, document)) return false;
   const std::string mismatch = bakeSceneProblem(*bake, *scene);
@@ -87,7 +79,7 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   if (!job.gltfOutput.empty()) outputs.push_back(job.gltfOutput);
   if (error->empty()) *error = outputsWritableProblem(outputs);
   if (!error->empty()) return false;
-  BakeFiles bake;
+  StoredBake bake;
   Scene scene;
   std::shared_ptr<const LoadedDocument> document;  // with --gltf: the scene's file as read
   if (job.gltfOutput.empty() ? !loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error)
@@ -95,7 +87,7 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
     return false;
   std::vector<std::string> inputs = scene.files;  // the scene's buffers and images too, and the bake's lightmaps
   for (const std::string& uri : bake.lightmapUris) inputs.push_back((std::filesystem::path(job.bake).parent_path() / uri).string());
-  for (const Lightmap& map : bake.lightmaps) outputs.push_back(lightmapPathFor(job.output, map.instance));
+  for (const Lightmap& map : bake.result.lightmaps) outputs.push_back(lightmapPathFor(job.output, map.instance));
   *error = outputClobbersInputProblem(outputs, inputs);
   if (!error->empty()) return false;
   ShLight light;
@@ -109,12 +101,14 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   json j;
   j["format"] = "prtbake-shading";
   j["version"] = 1;
-  j["generator"] = std::string("prtbake ") + PRTBAKE_VERSION;
+  j["generator"] = generatorName();
   j["quantity"] = "irradiance";  // integral L(w) T(w) dw, no albedo, no 1/pi
-  j["bake"] = {{"manifest", fileName(job.bake)}, {"input", bake.input},       {"bands", bake.bands},
-               {"channels", bake.channels},      {"quantity", bake.quantity}, {"projection", toString(bake.projection)},
-               {"frame", toString(bake.frame)},  {"samples", bake.samples},   {"seed", bake.seed}};
-  if (bake.bounces > 0) j["bake"]["bounces"] = bake.bounces;
+  j["bake"] = {{"manifest", fileName(job.bake)},
+               {"input", bake.input},
+               {"coefficients", bake.result.coefficientCount},
+               {"channels", bake.result.channels},
+               {"quantity", transferQuantity(bake.settings)}};
+  writeSettings(bake.settings, &j["bake"]);
   j["light"] = {{"file", fileName(job.light)}, {"source", light.source}, {"bands", light.bands}};
   j["shadingBands"] = bands;
   const std::string bin = bufferPathFor(job.output);
@@ -123,16 +117,16 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
                  {"componentType", "float32"},
                  {"layout", "vertex-major: [vertex][rgb], little-endian"}};
   json inst = json::array();
-  for (const InstanceRange& r : bake.instances)
+  for (const InstanceRange& r : bake.result.instances)
     inst.push_back(
         {{"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}, {"firstVertex", r.firstVertex}, {"vertexCount", r.vertexCount}});
   j["instances"] = inst;
-  j["vertices"] = bake.vertices;
+  j["vertices"] = bake.result.vertices;
   // A bake with lightmaps: each instance's lightmap of irradiance too, LIT.lightmap<i>.exr (R, G, B: E per texel).
-  std::vector<std::string> mapBytes(bake.lightmaps.size());
+  std::vector<std::string> mapBytes(bake.result.lightmaps.size());
   json maps = json::array();
-  for (size_t k = 0; k < bake.lightmaps.size(); ++k) {
-    const Lightmap& map = bake.lightmaps[k];
+  for (size_t k = 0; k < bake.result.lightmaps.size(); ++k) {
+    const Lightmap& map = bake.result.lightmaps[k];
     const std::vector<float> radiance = lightmapRadiance(scene, bake, map, &light, RenderSettings());  // E / pi
     Image img(map.width, map.height, 3);
     img.channelNames = {"R", "G", "B"};
@@ -144,10 +138,11 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
                     {"width", map.width},
                     {"height", map.height}});
   }
-  if (!bake.lightmaps.empty()) j["lightmaps"] = maps;
+  if (!bake.result.lightmaps.empty()) j["lightmaps"] = maps;
   const std::string text = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
   std::vector<FileContent> files{FileContent(bin, reinterpret_cast<const char*>(rgb.data()), rgb.size() * sizeof(float))};
-  for (size_t k = 0; k < mapBytes.size(); ++k) files.emplace_back(lightmapPathFor(job.output, bake.lightmaps[k].instance), mapBytes[k]);
+  for (size_t k = 0; k < mapBytes.size(); ++k)
+    files.emplace_back(lightmapPathFor(job.output, bake.result.lightmaps[k].instance), mapBytes[k]);
   std::string gltf;
   if (!job.gltfOutput.empty()) {
     if (!litGltf(job, scene, *document, bake, e, &gltf, error)) return false;
@@ -155,8 +150,8 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   }
   files.emplace_back(job.output, text);
   if (!writeFilesAtomically(files, error)) return false;
-  *summary = "irradiance of " + std::to_string(bake.vertices) + " vertices (" + std::to_string(bands) + " bands of " + fileName(job.light) +
-             ", " + toString(bake.projection) + " bake) -> " + job.output + "\n";
+  *summary = "irradiance of " + std::to_string(bake.result.vertices) + " vertices (" + std::to_string(bands) + " bands of " +
+             fileName(job.light) + ", " + toString(bake.settings.projection) + " bake) -> " + job.output + "\n";
   return true;
 }
 

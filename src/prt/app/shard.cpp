@@ -45,28 +45,14 @@ bool sameInstances(const std::vector<InstanceRange>& a, const std::vector<Instan
 }
 
 // What differs between two shards of what should be one bake ("" if nothing).
-std::string difference(const BakeFiles& a, const BakeFiles& b) {
+std::string difference(const StoredBake& a, const StoredBake& b) {
   if (a.generator != b.generator) return "generator " + b.generator + " differs from " + a.generator;
   if (a.input != b.input) return "input " + b.input + " differs from " + a.input;
   if (a.shard.sceneDigest != b.shard.sceneDigest) return "the input's geometry differs (shard.sceneDigest)";
-  if (a.shard.scene != b.shard.scene) return "the --scene setting differs";
-  if (a.basis != b.basis || a.quantity != b.quantity || a.channels != b.channels) return "the conventions differ";
-  if (a.bands != b.bands) return "bands " + std::to_string(b.bands) + " differs from " + std::to_string(a.bands);
-  if (a.projection != b.projection) return std::string("projection ") + toString(b.projection) + " differs from " + toString(a.projection);
-  if (a.frame != b.frame) return std::string("frame ") + toString(b.frame) + " differs from " + toString(a.frame);
-  if (a.samples != b.samples) return "samples " + std::to_string(b.samples) + " differs from " + std::to_string(a.samples);
-  if (a.seed != b.seed) return "seed " + std::to_string(b.seed) + " differs from " + std::to_string(a.seed);
-  if (a.originOffset != b.originOffset) return "originOffset differs";
-  if (a.sampler != b.sampler) return std::string("sampler ") + toString(b.sampler) + " differs from " + toString(a.sampler);
-  if (a.coherent != b.coherent) return "coherent differs";
-  if (a.regularization != b.regularization) return "regularization differs";
-  if (a.fit != b.fit || a.surfaceSamples != b.surfaceSamples || a.smoothness != b.smoothness) return "the fit differs";
-  if (a.bounces != b.bounces) return "bounces " + std::to_string(b.bounces) + " differs from " + std::to_string(a.bounces);
-  if (a.albedo.source != b.albedo.source || a.albedo.constant != b.albedo.constant) return "the albedo differs";
-  if (!sameInstances(a.instances, b.instances)) return "the instances differ";
-  const LightmapSettings &la = a.lightmap, &lb = b.lightmap;
-  if (la.width != lb.width || la.height != lb.height || la.uvSet != lb.uvSet || la.fit != lb.fit || la.padding != lb.padding)
-    return "the lightmap settings differ";
+  if (a.result.channels != b.result.channels) return "the channels differ";
+  const std::string setting = settingsDifference(a.settings, b.settings);  // every setting of the bake's identity
+  if (!setting.empty()) return setting;
+  if (!sameInstances(a.result.instances, b.result.instances)) return "the instances differ";
   if (a.shard.count != b.shard.count)
     return "shard count " + std::to_string(b.shard.count) + " differs from " + std::to_string(a.shard.count);
   if (a.shard.sceneWarnings != b.shard.sceneWarnings) return "the loader's warnings differ";
@@ -113,7 +99,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
   const std::vector<std::string> outputs = mergeOutputs(options);
   *error = outputsWritableProblem(outputs);
   if (!error->empty()) return MergeStatus::WriteFailed;
-  std::vector<BakeFiles> shards(shardManifests.size());
+  std::vector<StoredBake> shards(shardManifests.size());
   for (size_t k = 0; k < shards.size(); ++k) {
     if (!readBake(shardManifests[k], &shards[k], error)) return MergeStatus::BadInput;
     if (!shards[k].sharded) {
@@ -121,7 +107,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       return MergeStatus::BadInput;
     }
   }
-  const BakeFiles& first = shards[0];
+  const StoredBake& first = shards[0];
   const int n = first.shard.count;
   if (n > kMaxShards) {
     *error = shardManifests[0] + ": shard count " + std::to_string(n) + " is over the limit of " + std::to_string(kMaxShards);
@@ -173,23 +159,23 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     return MergeStatus::BadInput;
   }
 
-  const BakeSettings settings = bakeSettingsOf(first);
+  const BakeSettings& settings = first.settings;
   BakeResult result;
-  result.bands = first.bands;
-  result.coefficientCount = first.coefficientCount;
-  result.channels = first.channels;
-  result.instances = first.instances;
+  result.bands = first.result.bands;
+  result.coefficientCount = first.result.coefficientCount;
+  result.channels = first.result.channels;
+  result.instances = first.result.instances;
   result.vertices = first.shard.sceneVertices;
   result.shard = {0, result.vertices};
-  result.coefficients.reserve(result.vertices * size_t(first.coefficientCount) * size_t(first.channels));
+  result.coefficients.reserve(result.vertices * size_t(first.result.coefficientCount) * size_t(first.result.channels));
   for (int i = 0; i < n; ++i) {
-    const BakeFiles& s = shards[size_t(byIndex[size_t(i)])];
-    result.coefficients.insert(result.coefficients.end(), s.coefficients.begin(), s.coefficients.end());
-    result.rays += s.rays;
-    result.seconds += s.seconds;
-    result.unbakeableVertices += s.unbakeableVertices;
-    result.texelRays += s.texelRays;
-    result.lightmaps.insert(result.lightmaps.end(), s.lightmaps.begin(), s.lightmaps.end());  // instance order
+    const StoredBake& s = shards[size_t(byIndex[size_t(i)])];
+    result.coefficients.insert(result.coefficients.end(), s.result.coefficients.begin(), s.result.coefficients.end());
+    result.rays += s.result.rays;
+    result.seconds += s.result.seconds;
+    result.unbakeableVertices += s.result.unbakeableVertices;
+    result.texelRays += s.result.texelRays;
+    result.lightmaps.insert(result.lightmaps.end(), s.result.lightmaps.begin(), s.result.lightmaps.end());  // instance order
   }
   std::vector<std::string> warnings = first.shard.sceneWarnings;
   appendBakeWarnings(result, &warnings);

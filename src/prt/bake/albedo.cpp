@@ -18,15 +18,6 @@ const char* toString(AlbedoSource a) {
   }
 }
 
-bool fromString(const std::string& name, AlbedoSource* a) {
-  for (AlbedoSource v : {AlbedoSource::Material, AlbedoSource::BaseColor, AlbedoSource::Constant})
-    if (name == toString(v)) {
-      *a = v;
-      return true;
-    }
-  return false;
-}
-
 SurfacePoint surfacePoint(const Primitive& prim, unsigned triangle, float u, float v) {
   SurfacePoint sp;
   const uint32_t* t = &prim.triangles[size_t(triangle) * 3];

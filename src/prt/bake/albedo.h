@@ -29,8 +29,7 @@
 namespace prt {
 
 enum class AlbedoSource { Material, BaseColor, Constant };
-const char* toString(AlbedoSource a);
-bool fromString(const std::string& name, AlbedoSource* a);  // "material", "base-color", "constant"
+const char* toString(AlbedoSource a);  // "material", "base-color", "constant" (fromString: settings.h)
 
 // The interpolated surface attributes of a point of a triangle (barycentrics u, v as Embree gives them).
 struct SurfacePoint {

@@ -32,51 +32,6 @@ constexpr size_t kStreamSize = 1024;              // rays per rtcOccluded1M call
 constexpr double kFloatOffset = 1.0 / (1 << 20);  // 8 float ulps of the position's magnitude
 }  // namespace
 
-const char* toString(Projection p) { return p == Projection::Optimal ? "optimal" : "standard"; }
-const char* toString(Frame f) { return f == Frame::Mesh ? "mesh" : "world"; }
-const char* toString(Sampler s) { return s == Sampler::Sobol ? "sobol" : "random"; }
-const char* toString(Fit f) { return f == Fit::Point ? "point" : "least-squares"; }
-
-namespace {
-template <class E>
-bool fromNames(const std::string& name, std::initializer_list<E> values, E* out) {
-  for (E v : values)
-    if (name == toString(v)) {
-      *out = v;
-      return true;
-    }
-  return false;
-}
-}  // namespace
-bool fromString(const std::string& name, Projection* p) { return fromNames(name, {Projection::Optimal, Projection::Standard}, p); }
-bool fromString(const std::string& name, Frame* f) { return fromNames(name, {Frame::Mesh, Frame::World}, f); }
-bool fromString(const std::string& name, Sampler* s) { return fromNames(name, {Sampler::Sobol, Sampler::Random}, s); }
-bool fromString(const std::string& name, Fit* f) { return fromNames(name, {Fit::Point, Fit::LeastSquares}, f); }
-
-std::string settingsProblem(const BakeSettings& s) {
-  if (s.bands < 1 || s.bands > kMaxBands) return "--bands must be between 1 and " + std::to_string(kMaxBands);
-  if (s.samples < 1 || s.samples > kMaxSamples) return "--samples must be between 1 and " + std::to_string(kMaxSamples);
-  if (s.threads < 0) return "--threads must be 0 (all cores) or more";
-  if (!(s.originOffset >= 0.0) || !std::isfinite(s.originOffset)) return "--origin-offset must be finite and >= 0";
-  if (!(s.regularization >= 0.0) || !std::isfinite(s.regularization)) return "--regularization must be finite and >= 0";
-  if (s.regularization > 0.0 && s.projection != Projection::Optimal)
-    return "--regularization applies to the optimal projection only (it would be ignored, and recorded)";
-  if (s.shards < 1 || s.shard < 0 || s.shard >= s.shards) return "--shard must be I/N with 0 <= I < N";
-  if (s.bounces < 0 || s.bounces > kMaxBounces) return "--bounces must be between 0 and " + std::to_string(kMaxBounces);
-  if (!(s.albedo.constant >= 0.0 && s.albedo.constant <= 1.0)) return "--albedo-constant must be between 0 and 1";
-  if (s.bounces > 0 && s.projection != Projection::Standard)
-    return "--bounces needs --projection standard: the interreflected part is a function over the whole sphere, which the "
-           "hemisphere's optimal fit does not describe (README, Bounces)";
-  if (s.bounces > 0 && s.coherent) return "--coherent is not available with --bounces";
-  if (s.surfaceSamples < 1 || s.surfaceSamples > 64) return "--surface-samples must be between 1 and 64";
-  if (!(s.smoothness >= 0.0) || !std::isfinite(s.smoothness)) return "--smoothness must be finite and >= 0";
-  if (s.fit == Fit::LeastSquares && s.bounces > 0) return "--fit least-squares is not available with --bounces";
-  if (s.fit == Fit::LeastSquares && s.shards > 1)
-    return "--fit least-squares needs the whole scene (the fit solves over it): not with --shard";
-  if (s.fit == Fit::LeastSquares && s.coherent) return "--coherent does not apply to --fit least-squares";
-  return lightmapSettingsProblem(s);
-}
-
 // The method (bake.h says what is baked). It is a pure function of scene, settings and seed, so the output is
 // bit-identical for any thread count and any run.
 //
@@ -457,7 +412,8 @@ void forEachGroup(const Baker::State& st, const VertexRange& range, Fn fn) {
 
 }  // namespace
 
-std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& settings, std::string* error) {
+std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& given, std::string* error) {
+  const BakeSettings settings = resolved(given);
   const std::string bad = settingsProblem(settings);
   if (!bad.empty()) {
     *error = bad;
@@ -676,8 +632,9 @@ uint64_t Baker::traceOnly(bool plainOrder) const {
   return hits;
 }
 
-bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress,
+bool bake(const Scene& scene, const BakeSettings& given, BakeResult* result, std::string* error, BakeProgress* progress,
           const VisibilityObserver* observer) {
+  const BakeSettings settings = resolved(given);
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::string> warnings;
   std::string bad = settingsProblem(settings);

@@ -45,70 +45,10 @@
 #include <vector>
 
 #include "prt/bake/albedo.h"
+#include "prt/bake/settings.h"
 #include "prt/scene/scene.h"
 
 namespace prt {
-
-enum class Projection { Optimal, Standard };
-// Sobol: the scrambled Sobol set of step 1. Random: independent uniform random points instead (hashed
-// from the seed), i.e. plain Monte Carlo cosine sampling, for comparisons of the error per ray.
-enum class Sampler { Sobol, Random };
-enum class Frame { Mesh, World };
-// Point: each vertex's own transfer. LeastSquares: the vertex values whose interpolation fits the transfer
-// over the whole surface (vertex_fit.h).
-enum class Fit { Point, LeastSquares };
-
-const char* toString(Projection p);
-const char* toString(Frame f);
-const char* toString(Sampler s);
-const char* toString(Fit f);  // "point", "least-squares"
-// The one mapping from the settings' names back to the enums (the CLI's options, the manifest's fields):
-// false for any other name.
-bool fromString(const std::string& name, Projection* p);
-bool fromString(const std::string& name, Frame* f);
-bool fromString(const std::string& name, Sampler* s);
-bool fromString(const std::string& name, Fit* f);
-
-// Per-texel transfer in a lightmap UV set (lightmap.h); off while width is 0.
-struct LightmapSettings {
-  int width = 0, height = 0;  // texels, 1..kMaxLightmapSize each
-  int uvSet = 1;              // TEXCOORD_n, 0 or 1 (glTF's convention for lightmaps: 1)
-  Fit fit = Fit::Point;       // point: one bake point per texel; least squares: the bilinear fit (lightmap.h)
-  int padding = 2;            // gutter texels filled around every chart, 0..kMaxLightmapPadding
-};
-constexpr int kMaxLightmapSize = 8192;
-constexpr int kMaxLightmapPadding = 64;
-
-// Every setting of a bake, with its default. The CLI and the manifest use these names.
-struct BakeSettings {
-  int bands = 3;       // 1..kMaxBands; bands^2 coefficients
-  int samples = 1024;  // rays per vertex, 1..kMaxSamples (the sum tree: < 16 samples bands^2 bytes)
-  Projection projection = Projection::Optimal;
-  Frame frame = Frame::Mesh;
-  uint64_t seed = 0;
-  int threads = 0;             // 0: all cores. Never changes the result.
-  int scene = -1;              // glTF scene; -1: the file's default scene, else scene 0
-  double originOffset = 1e-5;  // ray origin offset, relative to the instance's size (see above)
-  bool coherent = false;       // group neighbouring vertices for coherent rays (see above)
-  bool sortRays = true;        // trace a vertex's rays in traceOrder (see above); never changes the result
-  Sampler sampler = Sampler::Sobol;
-  double regularization = 0.0;  // lambda > 0: regularised optimal projection (A + lambda I)^-1 b (hemisphere.h)
-  int shard = 0, shards = 1;    // bake only shard `shard` of `shards` (shardRange); never changes a value
-  int bounces = 0;              // interreflection passes after the direct one (see above), 0..kMaxBounces
-  AlbedoSettings albedo;        // the hit surfaces' albedo in those passes
-  Fit fit = Fit::Point;         // vertex values: point samples, or the least-squares fit (vertex_fit.h)
-  int surfaceSamples = 4;       // least squares: traced points per vertex, spread by area (1..64)
-  double smoothness = 0.01;     // least squares: lambda of the edge term, relative to the mass matrix
-                                // (--surface-samples and --smoothness serve the vertex and the texel fits)
-  LightmapSettings lightmap;    // also per-texel transfer (lightmap.h)
-};
-constexpr int kMaxBounces = 16;
-constexpr int kCoherentGroup = 16;
-constexpr int kMaxSamples = 1 << 20;
-
-// An empty string if the settings are valid, else what is wrong with them, naming the setting by its
-// `prtbake bake` option.
-std::string settingsProblem(const BakeSettings& s);
 
 // Progress counters, updated by the bake's worker threads and read by any other thread.
 struct BakeProgress {

@@ -1,5 +1,6 @@
 // gltf_baked.cpp - see gltf_baked.h.
 #include "prt/files/gltf_baked.h"
+#include "prt/files/settings_json.h"
 #include "prt/bake/lightmap.h"
 #include "prt/scene/input_error.h"
 
@@ -840,7 +841,7 @@ class BakedGltfWriter {
       if (!assetExtras.is_object()) fail(path_ + ": asset.extras is not an object: cannot record the conventions");
       assetExtras["prtbake"] = {{"format", "prtbake-vertex-lighting"},
                                 {"version", 1},
-                                {"generator", std::string("prtbake ") + PRTBAKE_VERSION},
+                                {"generator", generatorName()},
                                 {"content", in_.vertexColorsNote}};
       return;
     }
@@ -851,44 +852,29 @@ class BakedGltfWriter {
     json& assetExtras = doc_["asset"]["extras"];
     if (assetExtras.is_null()) assetExtras = json::object();
     if (!assetExtras.is_object()) fail(path_ + ": asset.extras is not an object: cannot record the conventions");
-    const BakeSettings& s = in_.settings;
-    assetExtras["prtbake"] = {
-        {"format", "prtbake-transfer-attributes"},
-        {"version", 1},
-        {"generator", std::string("prtbake ") + PRTBAKE_VERSION},
-        {"attributes", names},
-        {"values", "standard"},
-        {"shading",
-         "exit radiance = albedo / pi * sum_i l_i t_i, t_i the attributes (channel by channel for 3 channels), l_i the "
-         "SH coefficients of the incident radiance in the frame below (mesh: rotated into each node's frame)"},
-        {"layout", res_.channels == 3 ? "coefficient i of channel C (R, G, B) of a vertex is component i % 4 of _PRT_SH_C<i / 4>"
-                                      : "coefficient i of a vertex is component i % 4 of _PRT_SH<i / 4>"},
-        {"basis", {{"type", "real-sh"}, {"phase", "condon-shortley"}, {"index", "l*(l+1)+m"}, {"normalization", "orthonormal"}}},
-        {"bands", res_.bands},
-        {"coefficients", res_.coefficientCount},
-        {"channels", res_.channels},
-        {"quantity", s.bounces > 0 ? "interreflected-diffuse-transfer" : "shadowed-diffuse-transfer"},
-        {"projection", toString(s.projection)},
-        {"frame", toString(s.frame)},
-        {"samples", s.samples},
-        {"seed", s.seed},
-        {"originOffset", s.originOffset},
-        {"sampler", toString(s.sampler)},
-        {"coherent", s.coherent}};
-    if (s.regularization > 0.0) assetExtras["prtbake"]["regularization"] = s.regularization;
-    if (in_.storedCoefficients) assetExtras["prtbake"]["storedAttributes"] = stored;
-    if (s.bounces > 0) {
-      assetExtras["prtbake"]["bounces"] = s.bounces;
-      assetExtras["prtbake"]["albedo"] = {{"source", toString(s.albedo.source)}};
-      if (s.albedo.source == AlbedoSource::Constant) assetExtras["prtbake"]["albedo"]["constant"] = s.albedo.constant;
+    json& record = assetExtras["prtbake"];
+    record = {{"format", "prtbake-transfer-attributes"},
+           {"version", 1},
+           {"generator", generatorName()},
+           {"attributes", names},
+           {"values", "standard"},
+           {"shading",
+            "exit radiance = albedo / pi * sum_i l_i t_i, t_i the attributes (channel by channel for 3 channels), l_i the "
+            "SH coefficients of the incident radiance in the frame below (mesh: rotated into each node's frame)"},
+           {"layout", res_.channels == 3 ? "coefficient i of channel C (R, G, B) of a vertex is component i % 4 of _PRT_SH_C<i / 4>"
+                                         : "coefficient i of a vertex is component i % 4 of _PRT_SH<i / 4>"},
+           {"basis", basisJson()},
+           {"coefficients", res_.coefficientCount},
+           {"channels", res_.channels},
+           {"quantity", transferQuantity(in_.settings)}};
+    writeSettings(in_.settings, &record);  // the bake's settings, as in the manifest (settings_json.h)
+    if (in_.storedCoefficients) record["storedAttributes"] = stored;
+    if (!in_.lightmapUris.empty() && !res_.lightmaps.empty()) {
+      json& maps = record["lightmaps"];
+      maps["format"] = "OpenEXR, float32, one per primitive: extras.prtbake.lightmap";
+      maps["channels"] = lightmapChannelNames(res_.coefficientCount, res_.channels);
+      maps["values"] = "standard: what an engine dots with its lighting, as the attributes (an optimal bake's A_n c per texel)";
     }
-    if (!in_.lightmapUris.empty() && !res_.lightmaps.empty())
-      assetExtras["prtbake"]["lightmaps"] = {
-          {"format", "OpenEXR, float32, one per primitive: extras.prtbake.lightmap"},
-          {"channels", lightmapChannelNames(res_.coefficientCount, res_.channels)},
-          {"values", "standard: what an engine dots with its lighting, as the attributes (an optimal bake's A_n c per texel)"},
-          {"fit", toString(s.lightmap.fit)},
-          {"padding", s.lightmap.padding}};
   }
 
   // The output's bytes: a .glb with one BIN chunk, or a .gltf with one data: URI buffer.

@@ -66,11 +66,15 @@ std::string text(const json& o, const std::string& where, const char* key) {
 }
 
 std::string oneOf(const json& o, const std::string& where, const char* key, std::initializer_list<const char*> allowed) {
+  return oneOf(o, where, key, std::vector<std::string>(allowed.begin(), allowed.end()));
+}
+
+std::string oneOf(const json& o, const std::string& where, const char* key, const std::vector<std::string>& allowed) {
   const json& v = field(o, where, key);
   std::string list;
-  for (const char* a : allowed) {
+  for (const std::string& a : allowed) {
     if (v.is_string() && v.get<std::string>() == a) return a;
-    list += (list.empty() ? "\"" : " or \"") + std::string(a) + "\"";
+    list += (list.empty() ? "\"" : " or \"") + a + "\"";
   }
   throwInputError(name(where, key) + " " + shown(v) + " is not " + list);
 }

@@ -30,6 +30,7 @@ bool boolean(const json& o, const std::string& where, const char* key);
 std::string text(const json& o, const std::string& where, const char* key);
 // A string that is one of `allowed` (the values this version writes, so the only ones it can interpret).
 std::string oneOf(const json& o, const std::string& where, const char* key, std::initializer_list<const char*> allowed);
+std::string oneOf(const json& o, const std::string& where, const char* key, const std::vector<std::string>& allowed);
 std::vector<std::string> strings(const json& o, const std::string& where, const char* key);
 
 }  // namespace jsonread

@@ -27,18 +27,15 @@ namespace {
 std::string fileNameOf(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 }  // namespace
 
-json lightmapsJson(const std::string& manifestPath, const BakeSettings& settings, const BakeResult& result) {
-  if (settings.lightmap.width == 0) return json();  // (a shard may hold no lightmap: an empty list)
-  const LightmapSettings& l = settings.lightmap;
+void addLightmapFiles(const std::string& manifestPath, const BakeResult& result, json* lightmaps) {
   json images = json::array();
   for (const Lightmap& lm : result.lightmaps)
     images.push_back({{"instance", lm.instance},
                       {"uri", fileNameOf(lightmapPathFor(manifestPath, lm.instance))},
                       {"coveredTexels", lm.coveredTexels},
                       {"buriedTexels", lm.buriedTexels}});
-  return {{"uvSet", l.uvSet},       {"width", l.width},     {"height", l.height},
-          {"fit", toString(l.fit)}, {"padding", l.padding}, {"channels", lightmapChannelNames(result.coefficientCount, result.channels)},
-          {"images", images}};
+  (*lightmaps)["channels"] = lightmapChannelNames(result.coefficientCount, result.channels);
+  (*lightmaps)["images"] = images;
 }
 
 bool encodeLightmaps(const std::string& manifestPath, const BakeResult& result, std::vector<std::string>* paths,
@@ -149,48 +146,45 @@ void readLightmapImage(const std::string& path, const std::vector<std::string>& 
 }
 }  // namespace
 
-void readLightmaps(const json& j, const std::string& manifestPath, BakeFiles* out) {
+void readLightmaps(const json& j, const std::string& manifestPath, StoredBake* out) {
   using namespace jsonread;
   if (!j.contains("lightmaps")) return;
   const json& l = field(j, "", "lightmaps");
-  LightmapSettings& s = out->lightmap;
-  s.uvSet = int(integer(l, "lightmaps", "uvSet", 0, 1));
-  s.width = int(integer(l, "lightmaps", "width", 1, kMaxLightmapSize));
-  s.height = int(integer(l, "lightmaps", "height", 1, kMaxLightmapSize));
-  fromString(oneOf(l, "lightmaps", "fit", {"point", "least-squares"}), &s.fit);
-  s.padding = int(integer(l, "lightmaps", "padding", 0, kMaxLightmapPadding));
-  if (uint64_t(s.width) * uint64_t(s.height) * uint64_t(out->coefficientCount * out->channels + 4) > (uint64_t(1) << 31))
+  const LightmapSettings& s = out->settings.lightmap;  // (read with the settings: settings_json.h)
+  BakeResult& r = out->result;
+  if (s.width < 1 || s.height < 1) throwInputError("lightmaps.width and lightmaps.height must be at least 1");
+  if (uint64_t(s.width) * uint64_t(s.height) * uint64_t(r.coefficientCount * r.channels + 4) > (uint64_t(1) << 31))
     throwInputError("lightmaps of " + std::to_string(s.width) + "x" + std::to_string(s.height) + " exceed 2^31 values each");
   const std::vector<std::string> names = strings(l, "lightmaps", "channels");
-  if (names != lightmapChannelNames(out->coefficientCount, out->channels))
-    throwInputError("lightmaps.channels are not those of " + std::to_string(out->coefficientCount) + " coefficients x " +
-                    std::to_string(out->channels) + " channel(s)");
+  if (names != lightmapChannelNames(r.coefficientCount, r.channels))
+    throwInputError("lightmaps.channels are not those of " + std::to_string(r.coefficientCount) + " coefficients x " +
+                    std::to_string(r.channels) + " channel(s)");
   const json& images = field(l, "lightmaps", "images");
   if (!images.is_array()) throwInputError("lightmaps.images is not an array");
   // A shard holds the lightmaps of its range of instances (lightmap.h), the whole bake all of them.
   const VertexRange mine =
-      out->sharded ? shardRange(out->instances.size(), out->shard.index, out->shard.count) : VertexRange{0, out->instances.size()};
+      out->sharded ? shardRange(r.instances.size(), out->shard.index, out->shard.count) : VertexRange{0, r.instances.size()};
   if (images.size() != mine.count)
     throwInputError("lightmaps.images has " + std::to_string(images.size()) + " entries, not " + std::to_string(mine.count));
   const std::string dir = std::filesystem::path(manifestPath).parent_path().string();
   for (size_t k = 0; k < images.size(); ++k) {
     const std::string where = "lightmaps.images[" + std::to_string(k) + "]";
     Lightmap lm;
-    lm.instance = size_t(integer(images[k], where, "instance", 0, int64_t(out->instances.size()) - 1));
+    lm.instance = size_t(integer(images[k], where, "instance", 0, int64_t(r.instances.size()) - 1));
     if (lm.instance != mine.first + k) throwInputError(where + ".instance is not " + std::to_string(mine.first + k));
     lm.width = s.width;
     lm.height = s.height;
     lm.uvSet = s.uvSet;
-    lm.channels = out->channels;
-    lm.coefficientCount = out->coefficientCount;
+    lm.channels = r.channels;
+    lm.coefficientCount = r.coefficientCount;
     lm.coveredTexels = size_t(unsignedInteger(images[k], where, "coveredTexels", uint64_t(s.width) * uint64_t(s.height)));
     lm.buriedTexels = size_t(unsignedInteger(images[k], where, "buriedTexels", lm.coveredTexels));
     const std::string uri = text(images[k], where, "uri");
     if (uri.empty() || uri.find('/') != std::string::npos || uri.find('\0') != std::string::npos)
       throwInputError(where + ".uri must be a file name beside the manifest");
-    readLightmapImage((dir.empty() ? std::string() : dir + "/") + uri, names, out->coefficientCount, out->channels, &lm);
+    readLightmapImage((dir.empty() ? std::string() : dir + "/") + uri, names, r.coefficientCount, r.channels, &lm);
     out->lightmapUris.push_back(uri);
-    out->lightmaps.push_back(std::move(lm));
+    r.lightmaps.push_back(std::move(lm));
   }
 }
 

@@ -25,8 +25,9 @@ namespace prt {
 // OUT.lightmap<instance>.exr beside the manifest.
 std::string lightmapPathFor(const std::string& manifestPath, size_t instance);
 
-// The manifest's "lightmaps" object for result.lightmaps (null without settings.lightmap; a shard's list may be empty).
-nlohmann::json lightmapsJson(const std::string& manifestPath, const BakeSettings& settings, const BakeResult& result);
+// Adds the files of result.lightmaps to the manifest's "lightmaps" object (which holds the lightmap settings,
+// settings_json.h): "channels" and "images" (a shard's list may be empty).
+void addLightmapFiles(const std::string& manifestPath, const BakeResult& result, nlohmann::json* lightmaps);
 // Each lightmap encoded as its EXR file, for the bake's atomic write: (*bytes)[k] for lightmapPathFor(k's
 // instance). Returns false with *error.
 bool encodeLightmaps(const std::string& manifestPath, const BakeResult& result, std::vector<std::string>* paths,
@@ -44,8 +45,8 @@ std::string engineLightmapPathFor(const std::string& gltfPath, size_t instance);
 bool gltfLightmaps(const std::string& manifestPath, const std::string& gltfPath, const BakeSettings& settings, const BakeResult& result,
                    GltfLightmaps* out, std::string* error);
 
-// Reads the manifest's "lightmaps" (if any) and their EXR files into out->lightmap and out->lightmaps, checking
+// Reads the manifest's "lightmaps" (if any; their settings are read with the others) and their EXR files into out->result.lightmaps, checking
 // sizes, channel names, states and finiteness. Throws InputError (json_read.h) naming the field or the file.
-void readLightmaps(const nlohmann::json& manifest, const std::string& manifestPath, BakeFiles* out);
+void readLightmaps(const nlohmann::json& manifest, const std::string& manifestPath, StoredBake* out);
 
 }  // namespace prt

@@ -18,6 +18,7 @@
 
 #include "prt/scene/input_file.h"
 #include "prt/files/json_read.h"
+#include "prt/files/settings_json.h"
 #include "prt/math/sh.h"
 
 namespace prt {
@@ -263,29 +264,13 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
   json j;
   j["format"] = "prtbake-transfer";
   j["version"] = kManifestVersion;
-  j["generator"] = std::string("prtbake ") + PRTBAKE_VERSION;
+  j["generator"] = generatorName();
   j["input"] = inputName;
-  j["basis"] = {{"type", "real-sh"}, {"phase", "condon-shortley"}, {"index", "l*(l+1)+m"}, {"normalization", "orthonormal"}};
-  j["bands"] = result.bands;
+  j["basis"] = basisJson();
+  writeSettings(settings, &j);
   j["coefficients"] = result.coefficientCount;
   j["channels"] = result.channels;
-  j["quantity"] = settings.bounces > 0 ? "interreflected-diffuse-transfer" : "shadowed-diffuse-transfer";
-  j["projection"] = toString(settings.projection);
-  j["frame"] = toString(settings.frame);
-  j["samples"] = settings.samples;
-  j["seed"] = settings.seed;
-  j["originOffset"] = settings.originOffset;
-  j["scene"] = settings.scene;
-  j["sampler"] = toString(settings.sampler);
-  j["coherent"] = settings.coherent;
-  if (settings.regularization > 0.0) j["regularization"] = settings.regularization;
-  if (settings.fit == Fit::LeastSquares)
-    j["fit"] = {{"method", toString(settings.fit)}, {"surfaceSamples", settings.surfaceSamples}, {"smoothness", settings.smoothness}};
-  if (settings.bounces > 0) {
-    j["bounces"] = settings.bounces;
-    j["albedo"] = {{"source", toString(settings.albedo.source)}};
-    if (settings.albedo.source == AlbedoSource::Constant) j["albedo"]["constant"] = settings.albedo.constant;
-  }
+  j["quantity"] = transferQuantity(settings);
   j["buffer"] = {{"uri", fileName(binPath)},
                  {"byteLength", bytes},
                  {"componentType", "float32"},
@@ -299,7 +284,7 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
       {"vertices", result.vertices}, {"rays", result.rays}, {"seconds", result.seconds}, {"unbakeableVertices", result.unbakeableVertices}};
   std::vector<std::string> lightmapPaths, lightmapBytes;
   if (settings.lightmap.width > 0) {
-    j["lightmaps"] = lightmapsJson(manifestPath, settings, result);
+    addLightmapFiles(manifestPath, result, &j["lightmaps"]);
     j["stats"]["texelRays"] = result.texelRays;
     if (!encodeLightmaps(manifestPath, result, &lightmapPaths, &lightmapBytes, error)) return false;
   }
@@ -324,29 +309,158 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
 }
 
 namespace {
-// The interreflection fields of a manifest (bounces, albedo), consistent with its quantity, channels and
-// projection; absent: none (the shadowed transfer).
-void readBounces(const json& j, BakeFiles* out) {
-  using namespace jsonread;
-  if (j.contains("bounces")) out->bounces = int(integer(j, "", "bounces", 1, kMaxBounces));
-  if ((out->bounces > 0) != (out->quantity == "interreflected-diffuse-transfer"))
-    throwInputError("quantity " + out->quantity + " and bounces " + std::to_string(out->bounces) + " are inconsistent");
-  if (out->channels == 3 && out->bounces == 0) throwInputError("3 channels without bounces (the shadowed transfer has one)");
-  if (out->bounces > 0) {
-    const json& albedo = field(j, "", "albedo");
-    fromString(oneOf(albedo, "albedo", "source", {"material", "base-color", "constant"}), &out->albedo.source);
-    if (out->albedo.source == AlbedoSource::Constant) {
-      out->albedo.constant = nonNegative(albedo, "albedo", "constant");
-      if (out->albedo.constant > 1.0) throwInputError("albedo.constant must be at most 1");
-    }
-    if (out->projection != Projection::Standard)
-      throwInputError("bounces with the " + std::string(toString(out->projection)) + " projection");
+// What a manifest's settings and its other fields must agree on.
+void checkRecord(const std::string& quantity, const StoredBake& b) {
+  const BakeSettings& s = b.settings;
+  if (quantity != transferQuantity(s))
+    throwInputError("quantity " + quantity + " and bounces " + std::to_string(s.bounces) + " are inconsistent");
+  if (b.result.channels == 3 && s.bounces == 0) throwInputError("3 channels without bounces (the shadowed transfer has one)");
+  if (s.bounces > 0 && s.projection != Projection::Standard)
+    throwInputError("bounces with the " + std::string(toString(s.projection)) + " projection");
+  if (b.result.coefficientCount != s.bands * s.bands) throwInputError("bands and coefficients are inconsistent");
+}
+
+// Vertex counts are bounded far above any real bake (2^48) so that sums and byte sizes cannot wrap.
+constexpr uint64_t kMaxVertices = uint64_t(1) << 48;
+int intField(const json& o, const std::string& where, const char* key, int lo, int hi) {
+  return int(jsonread::integer(o, where, key, lo, hi));
+}
+size_t countField(const json& o, const std::string& where, const char* key) {
+  return size_t(jsonread::unsignedInteger(o, where, key, kMaxVertices));
+}
+
+// The instances; returns the sum of their vertex counts.
+uint64_t readInstances(const json& j, std::vector<InstanceRange>* out) {
+  const json& instances = jsonread::field(j, "", "instances");
+  if (!instances.is_array()) throwInputError("instances is not an array");
+  uint64_t next = 0;
+  for (size_t i = 0; i < instances.size(); ++i) {
+    const std::string where = "instances[" + std::to_string(i) + "]";
+    const json& r = instances[i];
+    InstanceRange ir;
+    ir.node = intField(r, where, "node", 0, INT32_MAX);
+    ir.mesh = intField(r, where, "mesh", 0, INT32_MAX);
+    ir.primitive = intField(r, where, "primitive", 0, INT32_MAX);
+    ir.firstVertex = countField(r, where, "firstVertex");
+    ir.vertexCount = countField(r, where, "vertexCount");
+    if (ir.firstVertex != next) throwInputError("instances are not contiguous");
+    next += ir.vertexCount;
+    if (next > kMaxVertices) throwInputError("the instances' vertex counts add up to more than 2^48");
+    out->push_back(ir);
   }
+  return next;
+}
+
+// "stats", checked against the settings.
+void readStats(const json& j, StoredBake* out) {
+  using namespace jsonread;
+  BakeResult& r = out->result;
+  const BakeSettings& s = out->settings;
+  const json& stats = field(j, "", "stats");
+  r.vertices = countField(stats, "stats", "vertices");
+  r.rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
+  if (stats.contains("texelRays")) r.texelRays = unsignedInteger(stats, "stats", "texelRays", r.rays);
+  const uint64_t passes = uint64_t(1 + s.bounces) * uint64_t(s.fit == Fit::LeastSquares ? s.surfaceSamples : 1);
+  if (r.vertices > UINT64_MAX / uint64_t(s.samples) / passes || r.rays - r.texelRays != uint64_t(r.vertices) * uint64_t(s.samples) * passes)
+    throwInputError("stats.rays " + std::to_string(r.rays) + " is not stats.texelRays + stats.vertices x samples" +
+                    (passes > 1 ? " x (1 + bounces)" : "") + " (" + std::to_string(r.vertices) + " x " + std::to_string(s.samples) +
+                    (passes > 1 ? " x " + std::to_string(passes) : "") + ")");
+  r.seconds = nonNegative(stats, "stats", "seconds");
+  if (stats.contains("unbakeableVertices")) r.unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
+  if (r.unbakeableVertices > r.vertices) throwInputError("stats.unbakeableVertices is more than stats.vertices");
+}
+
+// The "shard" object, if any, against the instances (sceneVertices: their sum).
+void readShard(const json& j, uint64_t sceneVertices, StoredBake* out) {
+  using namespace jsonread;
+  if (!j.contains("shard")) {
+    if (out->result.vertices != sceneVertices) throwInputError("stats.vertices differs from the sum of the instances");
+    out->result.shard = {0, sceneVertices};
+    return;
+  }
+  const json& sh = j.at("shard");
+  out->sharded = true;
+  ShardInfo& si = out->shard;
+  si.index = intField(sh, "shard", "index", 0, INT32_MAX);
+  si.count = intField(sh, "shard", "count", 1, INT32_MAX);
+  si.firstVertex = countField(sh, "shard", "firstVertex");
+  si.vertexCount = countField(sh, "shard", "vertexCount");
+  si.sceneVertices = countField(sh, "shard", "sceneVertices");
+  si.scene = intField(sh, "shard", "scene", -1, INT32_MAX);
+  si.sceneDigest = text(sh, "shard", "sceneDigest");
+  si.sceneWarnings = strings(sh, "shard", "sceneWarnings");
+  if (si.index >= si.count) throwInputError("shard.index and shard.count are inconsistent");
+  if (si.sceneVertices != sceneVertices) throwInputError("shard.sceneVertices differs from the sum of the instances");
+  if (si.firstVertex > sceneVertices || si.vertexCount > sceneVertices - si.firstVertex)
+    throwInputError("the shard's vertex range is outside the scene");
+  if (out->result.vertices != si.vertexCount) throwInputError("stats.vertices differs from shard.vertexCount");
+  out->settings.scene = si.scene;
+  out->result.shard = {si.firstVertex, si.vertexCount};
+}
+
+// Everything of the manifest but its files: every field for its exact JSON type and range (json_read.h).
+void readManifest(const json& j, StoredBake* out) {
+  using namespace jsonread;
+  if (!j.is_object() || !j.contains("format") || !j["format"].is_string() || j["format"] != "prtbake-transfer")
+    throwInputError("not a prtbake-transfer manifest");
+  out->version = intField(j, "", "version", 0, INT32_MAX);
+  if (out->version != kManifestVersion) throwInputError("manifest version " + std::to_string(out->version) + " is not supported");
+  out->generator = text(j, "", "generator");
+  out->input = text(j, "", "input");
+  readSettings(j, &out->settings);
+  BakeResult& r = out->result;
+  r.bands = out->settings.bands;
+  r.coefficientCount = intField(j, "", "coefficients", 1, kMaxCoefficients);
+  r.channels = intField(j, "", "channels", 1, 3);
+  if (r.channels == 2) throwInputError("channels must be 1 or 3");
+  checkRecord(oneOf(j, "", "quantity", {"shadowed-diffuse-transfer", "interreflected-diffuse-transfer"}), *out);
+  const json& basis = field(j, "", "basis");
+  const json expected = basisJson();
+  for (const auto& member : expected.items()) oneOf(basis, "basis", member.key().c_str(), {member.value().get<std::string>()});
+  const uint64_t sceneVertices = readInstances(j, &r.instances);
+  if (j.contains("warnings")) out->warnings = strings(j, "", "warnings");
+  readStats(j, out);
+  readShard(j, sceneVertices, out);
+}
+
+// The buffer: its size from the manifest, then its bytes, all finite.
+void readBuffer(const json& j, const std::string& manifestPath, StoredBake* out) {
+  using namespace jsonread;
+  BakeResult& r = out->result;
+  const json& buf = field(j, "", "buffer");
+  oneOf(buf, "buffer", "componentType", {"float32"});
+  const uint64_t byteLength = unsignedInteger(buf, "buffer", "byteLength", UINT64_MAX);
+  const uint64_t expected = uint64_t(r.vertices) * r.channels * r.coefficientCount * 4;
+  if (byteLength != expected) throwInputError("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
+  const std::string uri = text(buf, "buffer", "uri");
+  out->bufferBytes = byteLength;
+  out->bufferUri = uri;
+  if (uri.empty() || uri.find('/') != std::string::npos || uri.find('\0') != std::string::npos)
+    throwInputError("buffer.uri must be a file name beside the manifest");
+  const std::string binPath = dirName(manifestPath) + uri;
+  out->bufferPath = binPath;
+  std::error_code ec;
+  if (std::filesystem::exists(binPath, ec) && !std::filesystem::is_regular_file(binPath, ec))
+    throwInputError("the buffer " + binPath + " is not a file");
+  std::ifstream b(binPath, std::ios::binary | std::ios::ate);
+  if (!b) throwInputError("cannot open the buffer " + binPath);
+  if (uint64_t(b.tellg()) != byteLength)
+    throwInputError("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " + std::to_string(byteLength));
+  b.seekg(0);
+  r.coefficients.resize(byteLength / 4);
+  if (byteLength && !b.read(reinterpret_cast<char*>(r.coefficients.data()), std::streamsize(byteLength)))
+    throwInputError("cannot read the buffer " + binPath);
+  // A bake never writes NaN or infinity; one in the buffer is damage, which every reader would carry on.
+  for (size_t k = 0; k < r.coefficients.size(); ++k)
+    if (!std::isfinite(r.coefficients[k]))
+      throwInputError("the buffer " + binPath + " holds a non-finite coefficient (" + std::to_string(r.coefficients[k]) + " at vertex " +
+                      std::to_string(k / size_t(r.coefficientCount)) + ", coefficient " + std::to_string(k % size_t(r.coefficientCount)) +
+                      ")");
 }
 }  // namespace
 
-bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error) {
-  *out = BakeFiles();
+bool readBake(const std::string& manifestPath, StoredBake* out, std::string* error) {
+  *out = StoredBake();
   *error = inputFileProblem(manifestPath, "a manifest");
   if (!error->empty()) return false;
   std::ifstream f(manifestPath, std::ios::binary);
@@ -354,132 +468,10 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
     *error = manifestPath + ": cannot open the file";
     return false;
   }
-  // Every field for its exact JSON type and range (json_read.h). Vertex counts are bounded far above any
-  // real bake (2^48) so that sums and byte sizes cannot wrap.
-  constexpr uint64_t kMaxVertices = uint64_t(1) << 48;
-  using namespace jsonread;
-  auto intField = [](const json& o, const std::string& where, const char* key, int lo, int hi) {
-    return int(integer(o, where, key, lo, hi));
-  };
-  auto countField = [&](const json& o, const std::string& where, const char* key) {
-    return size_t(unsignedInteger(o, where, key, kMaxVertices));
-  };
-  json j;
   try {
-    j = json::parse(f);
-    if (!j.is_object() || !j.contains("format") || !j["format"].is_string() || j["format"] != "prtbake-transfer")
-      throwInputError("not a prtbake-transfer manifest");
-    out->version = intField(j, "", "version", 0, INT32_MAX);
-    if (out->version != kManifestVersion) throwInputError("manifest version " + std::to_string(out->version) + " is not supported");
-    out->generator = text(j, "", "generator");
-    out->input = text(j, "", "input");
-    out->bands = intField(j, "", "bands", 1, kMaxBands);
-    out->coefficientCount = intField(j, "", "coefficients", 1, kMaxCoefficients);
-    out->channels = intField(j, "", "channels", 1, 3);
-    if (out->channels == 2) throwInputError("channels must be 1 or 3");
-    out->quantity = oneOf(j, "", "quantity", {"shadowed-diffuse-transfer", "interreflected-diffuse-transfer"});
-    fromString(oneOf(j, "", "projection", {"optimal", "standard"}), &out->projection);
-    fromString(oneOf(j, "", "frame", {"mesh", "world"}), &out->frame);
-    out->samples = intField(j, "", "samples", 1, kMaxSamples);
-    out->seed = unsignedInteger(j, "", "seed", UINT64_MAX);
-    // Absent in older manifests: the defaults.
-    if (j.contains("originOffset")) out->originOffset = nonNegative(j, "", "originOffset");
-    if (j.contains("regularization")) out->regularization = nonNegative(j, "", "regularization");
-    if (j.contains("sampler")) fromString(oneOf(j, "", "sampler", {"sobol", "random"}), &out->sampler);
-    if (j.contains("coherent")) out->coherent = boolean(j, "", "coherent");
-    if (j.contains("scene")) out->scene = intField(j, "", "scene", -1, INT32_MAX);
-    readBounces(j, out);
-    if (j.contains("fit")) {
-      const json& fit = field(j, "", "fit");
-      fromString(oneOf(fit, "fit", "method", {"least-squares"}), &out->fit);
-      out->surfaceSamples = intField(fit, "fit", "surfaceSamples", 1, 64);
-      out->smoothness = nonNegative(fit, "fit", "smoothness");
-    }
-    if (out->coefficientCount != out->bands * out->bands) throwInputError("bands and coefficients are inconsistent");
-    const json& basis = field(j, "", "basis");
-    out->basis = oneOf(basis, "basis", "type", {"real-sh"}) + "/" + oneOf(basis, "basis", "phase", {"condon-shortley"}) + "/" +
-                 oneOf(basis, "basis", "index", {"l*(l+1)+m"}) + "/" + oneOf(basis, "basis", "normalization", {"orthonormal"});
-    const json& instances = field(j, "", "instances");
-    if (!instances.is_array()) throwInputError("instances is not an array");
-    uint64_t next = 0;
-    for (size_t i = 0; i < instances.size(); ++i) {
-      const std::string where = "instances[" + std::to_string(i) + "]";
-      const json& r = instances[i];
-      InstanceRange ir;
-      ir.node = intField(r, where, "node", 0, INT32_MAX);
-      ir.mesh = intField(r, where, "mesh", 0, INT32_MAX);
-      ir.primitive = intField(r, where, "primitive", 0, INT32_MAX);
-      ir.firstVertex = countField(r, where, "firstVertex");
-      ir.vertexCount = countField(r, where, "vertexCount");
-      if (ir.firstVertex != next) throwInputError("instances are not contiguous");
-      next += ir.vertexCount;
-      if (next > kMaxVertices) throwInputError("the instances' vertex counts add up to more than 2^48");
-      out->instances.push_back(ir);
-    }
-    if (j.contains("warnings")) out->warnings = strings(j, "", "warnings");
-    const json& stats = field(j, "", "stats");
-    out->vertices = countField(stats, "stats", "vertices");
-    out->rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
-    if (stats.contains("texelRays")) out->texelRays = unsignedInteger(stats, "stats", "texelRays", out->rays);
-    const uint64_t passes = uint64_t(1 + out->bounces) * uint64_t(out->fit == Fit::LeastSquares ? out->surfaceSamples : 1);
-    if (out->vertices > UINT64_MAX / uint64_t(out->samples) / passes ||
-        out->rays - out->texelRays != uint64_t(out->vertices) * uint64_t(out->samples) * passes)
-      throwInputError("stats.rays " + std::to_string(out->rays) + " is not stats.texelRays + stats.vertices x samples" +
-                      (passes > 1 ? " x (1 + bounces)" : "") + " (" + std::to_string(out->vertices) + " x " + std::to_string(out->samples) +
-                      (passes > 1 ? " x " + std::to_string(passes) : "") + ")");
-    out->seconds = nonNegative(stats, "stats", "seconds");
-    if (stats.contains("unbakeableVertices")) out->unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
-    if (out->unbakeableVertices > out->vertices) throwInputError("stats.unbakeableVertices is more than stats.vertices");
-    if (j.contains("shard")) {
-      const json& sh = j.at("shard");
-      out->sharded = true;
-      ShardInfo& si = out->shard;
-      si.index = intField(sh, "shard", "index", 0, INT32_MAX);
-      si.count = intField(sh, "shard", "count", 1, INT32_MAX);
-      si.firstVertex = countField(sh, "shard", "firstVertex");
-      si.vertexCount = countField(sh, "shard", "vertexCount");
-      si.sceneVertices = countField(sh, "shard", "sceneVertices");
-      si.scene = intField(sh, "shard", "scene", -1, INT32_MAX);
-      si.sceneDigest = text(sh, "shard", "sceneDigest");
-      si.sceneWarnings = strings(sh, "shard", "sceneWarnings");
-      if (si.index >= si.count) throwInputError("shard.index and shard.count are inconsistent");
-      if (si.sceneVertices != next) throwInputError("shard.sceneVertices differs from the sum of the instances");
-      if (si.firstVertex > next || si.vertexCount > next - si.firstVertex) throwInputError("the shard's vertex range is outside the scene");
-      if (out->vertices != si.vertexCount) throwInputError("stats.vertices differs from shard.vertexCount");
-    } else if (out->vertices != next) {
-      throwInputError("stats.vertices differs from the sum of the instances");
-    }
-    const json& buf = field(j, "", "buffer");
-    oneOf(buf, "buffer", "componentType", {"float32"});
-    const uint64_t byteLength = unsignedInteger(buf, "buffer", "byteLength", UINT64_MAX);
-    const uint64_t expected = uint64_t(out->vertices) * out->channels * out->coefficientCount * 4;
-    if (byteLength != expected)
-      throwInputError("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
-    const std::string uri = text(buf, "buffer", "uri");
-    out->bufferBytes = byteLength;
-    out->bufferUri = uri;
-    if (uri.empty() || uri.find('/') != std::string::npos || uri.find('\0') != std::string::npos)
-      throwInputError("buffer.uri must be a file name beside the manifest");
-    const std::string binPath = dirName(manifestPath) + uri;
-    out->bufferPath = binPath;
-    std::error_code ec;
-    if (std::filesystem::exists(binPath, ec) && !std::filesystem::is_regular_file(binPath, ec))
-      throwInputError("the buffer " + binPath + " is not a file");
-    std::ifstream b(binPath, std::ios::binary | std::ios::ate);
-    if (!b) throwInputError("cannot open the buffer " + binPath);
-    if (uint64_t(b.tellg()) != byteLength)
-      throwInputError("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " +
-                      std::to_string(byteLength));
-    b.seekg(0);
-    out->coefficients.resize(byteLength / 4);
-    if (byteLength && !b.read(reinterpret_cast<char*>(out->coefficients.data()), std::streamsize(byteLength)))
-      throwInputError("cannot read the buffer " + binPath);
-    // A bake never writes NaN or infinity; one in the buffer is damage, which every reader would carry on.
-    for (size_t k = 0; k < out->coefficients.size(); ++k)
-      if (!std::isfinite(out->coefficients[k]))
-        throwInputError("the buffer " + binPath + " holds a non-finite coefficient (" + std::to_string(out->coefficients[k]) +
-                        " at vertex " + std::to_string(k / size_t(out->coefficientCount)) + ", coefficient " +
-                        std::to_string(k % size_t(out->coefficientCount)) + ")");
+    const json j = json::parse(f);
+    readManifest(j, out);
+    readBuffer(j, manifestPath, out);
     readLightmaps(j, manifestPath, out);
   } catch (const InputError& e) {
     *error = manifestPath + ": " + e.message;
@@ -491,25 +483,15 @@ bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* erro
   return true;
 }
 
-BakeSettings bakeSettingsOf(const BakeFiles& files) {
-  BakeSettings s;
-  s.bands = files.bands;
-  s.samples = files.samples;
-  s.projection = files.projection;
-  s.frame = files.frame;
-  s.seed = files.seed;
-  s.originOffset = files.originOffset;
-  s.sampler = files.sampler;
-  s.coherent = files.coherent;
-  s.regularization = files.regularization;
-  s.scene = files.sharded ? files.shard.scene : files.scene;
-  s.bounces = files.bounces;
-  s.albedo = files.albedo;
-  s.fit = files.fit;
-  s.surfaceSamples = files.surfaceSamples;
-  s.smoothness = files.smoothness;
-  s.lightmap = files.lightmap;
-  return s;
+StoredBake storedBake(const BakeSettings& settings, BakeResult result) {
+  StoredBake b;
+  b.settings = resolved(settings);
+  b.settings.threads = 0;
+  b.settings.shard = 0;
+  b.settings.shards = 1;
+  b.result = std::move(result);
+  b.generator = generatorName();
+  return b;
 }
 
 }  // namespace prt

@@ -84,47 +84,25 @@ struct BakeWriteExtras {
 bool writeBake(const std::string& manifestPath, const std::string& inputName, const BakeSettings& settings, const BakeResult& result,
                const std::vector<std::string>& warnings, const BakeWriteExtras& extras, std::string* error);
 
-// A bake read back from disk.
-struct BakeFiles {
-  std::string generator, input, quantity;
-  Projection projection = Projection::Optimal;
-  Frame frame = Frame::Mesh;
-  int version = 0, bands = 0, coefficientCount = 0, channels = 0, samples = 0;
-  uint64_t seed = 0;
-  double originOffset = 1e-5;        // absent in older manifests: the default
-  double regularization = 0.0;       // lambda of the regularised optimal projection; absent: 0
-  Sampler sampler = Sampler::Sobol;  // absent: the default
-  bool coherent = false;             // absent: the default
-  int scene = -1;                    // the --scene baked; -1 (or absent): the file's default scene
-  std::vector<InstanceRange> instances;
-  size_t vertices = 0;
-  uint64_t rays = 0;
-  double seconds = 0.0;
-  std::vector<float> coefficients;  // [vertex][channel][coefficient] (a shard's: only its vertices)
-  // Also read (after the fields above, so existing aggregate code keeps working):
-  std::string basis;  // "type/phase/index/normalization", e.g. real-sh/condon-shortley/l*(l+1)+m/orthonormal
-  size_t unbakeableVertices = 0;
+// A bake as stored: the settings it was made with and its result, as its manifest, buffer and lightmaps
+// record them, plus the record's own fields. readBake fills it from disk; storedBake makes one of a bake in
+// memory (render, error and the tests shade a bake they have just made).
+struct StoredBake {
+  BakeSettings settings;  // as recorded (resolved): threads and shards at their defaults
+  BakeResult result;      // bands, channels, instances, coefficients (a shard's: only its vertices), lightmaps, stats
+  int version = kManifestVersion;
+  std::string generator, input;
   std::vector<std::string> warnings;
   bool sharded = false;  // the manifest has a "shard" object
   ShardInfo shard;       // when sharded
+  // The files it was read from (empty for a bake in memory).
+  std::string bufferUri, bufferPath;  // the buffer's name in the manifest, and that name beside the manifest
   uint64_t bufferBytes = 0;
-  std::string bufferUri;
-  std::string bufferPath;  // bufferUri beside the manifest: the file read
-  int bounces = 0;         // absent: 0 (the shadowed transfer)
-  AlbedoSettings albedo;   // with bounces: the albedo source (and constant)
-  Fit fit = Fit::Point;    // absent: point; "fit": {method, surfaceSamples, smoothness} for least squares
-  int surfaceSamples = 4;
-  double smoothness = 0.01;
-  LightmapSettings lightmap;              // width 0: no lightmaps (lightmap_files.h)
-  std::vector<Lightmap> lightmaps;        // one per instance (a shard's: none)
-  std::vector<std::string> lightmapUris;  // their files, beside the manifest
-  uint64_t texelRays = 0;                 // stats.texelRays
+  std::vector<std::string> lightmapUris;  // the lightmaps' files, beside the manifest
 };
-// Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
-bool readBake(const std::string& manifestPath, BakeFiles* out, std::string* error);
+StoredBake storedBake(const BakeSettings& settings, BakeResult result);
 
-// The settings a bake was made with, as recorded in its manifest (threads and shards: the defaults; scene:
-// the manifest's, or its shard's for a shard manifest).
-BakeSettings bakeSettingsOf(const BakeFiles& files);
+// Reads and validates a manifest and its buffer. Returns false with *error naming the file and the problem.
+bool readBake(const std::string& manifestPath, StoredBake* out, std::string* error);
 
 }  // namespace prt

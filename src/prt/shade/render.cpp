@@ -55,41 +55,16 @@ std::string renderSettingsProblem(const RenderSettings& s) {
   return {};
 }
 
-BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s) {
-  BakeFiles f;
-  f.version = 1;
-  f.bands = r.bands;
-  f.coefficientCount = r.coefficientCount;
-  f.channels = r.channels;
-  f.projection = s.projection;
-  f.frame = s.frame;
-  f.sampler = s.sampler;
-  f.coherent = s.coherent;
-  f.quantity = s.bounces > 0 ? "interreflected-diffuse-transfer" : "shadowed-diffuse-transfer";
-  f.bounces = s.bounces;
-  f.albedo = s.albedo;
-  f.samples = s.samples;
-  f.seed = s.seed;
-  f.originOffset = s.originOffset;
-  f.regularization = s.regularization;
-  f.instances = r.instances;
-  f.vertices = r.vertices;
-  f.coefficients = r.coefficients;
-  f.lightmap = s.lightmap;
-  f.lightmaps = r.lightmaps;
-  f.texelRays = r.texelRays;
-  return f;
-}
-
-std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene) {
-  if (bake.instances.size() != scene.instances.size())
-    return "the bake has " + std::to_string(bake.instances.size()) + " instances, the scene " + std::to_string(scene.instances.size());
-  if (bake.channels != 1 && bake.channels != 3)
-    return "the bake has " + std::to_string(bake.channels) + " channels (1 or 3 can be rendered)";
-  if (!bake.lightmaps.empty() && bake.lightmaps.size() != scene.instances.size())
-    return "the bake has " + std::to_string(bake.lightmaps.size()) + " lightmaps for " + std::to_string(scene.instances.size()) +
+std::string bakeSceneProblem(const StoredBake& bake, const Scene& scene) {
+  if (bake.result.instances.size() != scene.instances.size())
+    return "the bake has " + std::to_string(bake.result.instances.size()) + " instances, the scene " +
+           std::to_string(scene.instances.size());
+  if (bake.result.channels != 1 && bake.result.channels != 3)
+    return "the bake has " + std::to_string(bake.result.channels) + " channels (1 or 3 can be rendered)";
+  if (!bake.result.lightmaps.empty() && bake.result.lightmaps.size() != scene.instances.size())
+    return "the bake has " + std::to_string(bake.result.lightmaps.size()) + " lightmaps for " + std::to_string(scene.instances.size()) +
            " instances";
-  for (const Lightmap& map : bake.lightmaps) {
+  for (const Lightmap& map : bake.result.lightmaps) {
     const Primitive& p = scene.primitives[size_t(scene.instances[map.instance].primitive)];
     if (p.texcoords[map.uvSet].size() != p.positions.size())
       return "the lightmap of instance " + std::to_string(map.instance) + " is in TEXCOORD_" + std::to_string(map.uvSet) +
@@ -102,7 +77,7 @@ std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene) {
            std::to_string(bake.shard.firstVertex) + " to " + std::to_string(bake.shard.firstVertex + bake.shard.vertexCount) + " of " +
            std::to_string(vertices) + ") holds only part of the bake: merge the shards first (prtbake merge)";
   for (size_t i = 0; i < scene.instances.size(); ++i) {
-    const InstanceRange& r = bake.instances[i];
+    const InstanceRange& r = bake.result.instances[i];
     const Instance& inst = scene.instances[i];
     const Primitive& p = scene.primitives[inst.primitive];
     if (r.node != inst.node || r.mesh != p.mesh || r.primitive != p.primitive || r.vertexCount != p.positions.size())
@@ -111,33 +86,34 @@ std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene) {
              std::to_string(inst.node) + ", mesh " + std::to_string(p.mesh) + ", primitive " + std::to_string(p.primitive) + ", " +
              std::to_string(p.positions.size()) + " vertices)";
   }
-  if (bake.coefficients.size() != vertices * size_t(bake.coefficientCount) * size_t(bake.channels))
-    return "the bake has " + std::to_string(bake.coefficients.size()) + " coefficients, not " + std::to_string(vertices) + " vertices x " +
-           std::to_string(bake.channels) + " channel(s) x " + std::to_string(bake.coefficientCount);
+  if (bake.result.coefficients.size() != vertices * size_t(bake.result.coefficientCount) * size_t(bake.result.channels))
+    return "the bake has " + std::to_string(bake.result.coefficients.size()) + " coefficients, not " + std::to_string(vertices) +
+           " vertices x " + std::to_string(bake.result.channels) + " channel(s) x " + std::to_string(bake.result.coefficientCount);
   return {};
 }
 
-std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot, int bands) {
+std::vector<double> renderTransfer(const Scene& scene, const StoredBake& bake, bool naiveDot, int bands) {
   // The naive dot product takes the stored coefficients as they are (as a standard bake's).
-  return engineCoefficients(scene, bake.instances, bake.bands, bake.channels, naiveDot ? Projection::Standard : bake.projection, bake.frame,
-                            bake.coefficients, bands);
+  return engineCoefficients(scene, bake.result.instances, bake.result.bands, bake.result.channels,
+                            naiveDot ? Projection::Standard : bake.settings.projection, bake.settings.frame, bake.result.coefficients,
+                            bands);
 }
 
-int shadingBands(const BakeFiles& bake, const ShLight* light, RenderShow show, bool naiveDot) {
-  if (show != RenderShow::Shaded || !light) return bake.bands;
+int shadingBands(const StoredBake& bake, const ShLight* light, RenderShow show, bool naiveDot) {
+  if (show != RenderShow::Shaded || !light) return bake.result.bands;
   // Full-band shading (engine_transfer.h): an optimal bake's reconstruction is shaded with every band of the
   // light; a standard bake's coefficients beyond its bands are unknown.
-  return bake.projection == Projection::Optimal && !naiveDot ? light->bands : std::min(light->bands, bake.bands);
+  return bake.settings.projection == Projection::Optimal && !naiveDot ? light->bands : std::min(light->bands, bake.result.bands);
 }
 
 namespace {
 // The light's first `bands` bands as the instance's transfer sees them ([coefficient][rgb]): in the world frame,
 // or turned into the instance's mesh frame, l_mesh = M(Q^T) l_world.
-std::vector<std::array<double, 3>> instanceLight(const Scene& scene, const BakeFiles& bake, const ShLight& light, size_t instance,
+std::vector<std::array<double, 3>> instanceLight(const Scene& scene, const StoredBake& bake, const ShLight& light, size_t instance,
                                                  int bands) {
   std::vector<std::array<double, 3>> l(size_t(shCount(bands)), {0.0, 0.0, 0.0});
   const int lb = std::min(light.bands, bands), ln = shCount(lb);
-  if (bake.frame == Frame::World) {
+  if (bake.settings.frame == Frame::World) {
     for (int k = 0; k < ln; ++k) l[size_t(k)] = light.rgb[size_t(k)];
     return l;
   }
@@ -168,25 +144,27 @@ std::array<double, 3> dotLight(const std::vector<std::array<double, 3>>& l, cons
 }
 }  // namespace
 
-std::vector<std::array<double, 3>> vertexIrradiance(const Scene& scene, const BakeFiles& bake, const ShLight& light, bool naiveDot) {
+std::vector<std::array<double, 3>> vertexIrradiance(const Scene& scene, const StoredBake& bake, const ShLight& light, bool naiveDot) {
   const int sb = shadingBands(bake, &light, RenderShow::Shaded, naiveDot), nc = shCount(sb);
   const std::vector<double> transfer = renderTransfer(scene, bake, naiveDot, sb);
-  std::vector<std::array<double, 3>> out(bake.vertices, {0.0, 0.0, 0.0});
-  const size_t stride = size_t(nc) * size_t(bake.channels);
+  std::vector<std::array<double, 3>> out(bake.result.vertices, {0.0, 0.0, 0.0});
+  const size_t stride = size_t(nc) * size_t(bake.result.channels);
   for (size_t i = 0; i < scene.instances.size(); ++i) {
-    const InstanceRange& r = bake.instances[i];
+    const InstanceRange& r = bake.result.instances[i];
     const std::vector<std::array<double, 3>> l = instanceLight(scene, bake, light, i, sb);
-    for (size_t v = r.firstVertex; v < r.firstVertex + r.vertexCount; ++v) out[v] = dotLight(l, &transfer[v * stride], nc, bake.channels);
+    for (size_t v = r.firstVertex; v < r.firstVertex + r.vertexCount; ++v)
+      out[v] = dotLight(l, &transfer[v * stride], nc, bake.result.channels);
   }
   return out;
 }
 
-std::vector<float> lightmapRadiance(const Scene& scene, const BakeFiles& bake, const Lightmap& map, const ShLight* light,
+std::vector<float> lightmapRadiance(const Scene& scene, const StoredBake& bake, const Lightmap& map, const ShLight* light,
                                     const RenderSettings& s) {
   const bool shaded = s.show == RenderShow::Shaded;
-  const int sb = shaded ? shadingBands(bake, light, s.show, s.naiveDot) : bake.bands, on = shCount(sb), nc = bake.coefficientCount;
-  const bool optimal = bake.projection == Projection::Optimal && !(shaded && s.naiveDot);
-  const DenseMatrix gram = hemisphereGram(std::max(bake.bands, sb));
+  const int sb = shaded ? shadingBands(bake, light, s.show, s.naiveDot) : bake.result.bands, on = shCount(sb),
+            nc = bake.result.coefficientCount;
+  const bool optimal = bake.settings.projection == Projection::Optimal && !(shaded && s.naiveDot);
+  const DenseMatrix gram = hemisphereGram(std::max(bake.result.bands, sb));
   std::vector<std::array<double, 3>> l;
   if (shaded) l = instanceLight(scene, bake, *light, map.instance, sb);
   std::vector<float> out(map.state.size() * 3, 0.0f);
@@ -201,7 +179,7 @@ std::vector<float> lightmapRadiance(const Scene& scene, const BakeFiles& bake, c
       for (int i = 0; i < nc; ++i) c[i] = map.coefficients[t * per + size_t(ch) * size_t(nc) + size_t(i)];
       double* e = &engine[size_t(ch) * size_t(on)];
       if (useNormal) {
-        engineFromStoredAt(gram, bake.bands, sb, n, c, e);
+        engineFromStoredAt(gram, bake.result.bands, sb, n, c, e);
       } else {
         for (int i = 0; i < on; ++i) e[i] = i < nc ? c[i] : 0.0;
       }
@@ -223,29 +201,29 @@ namespace {
 
 // Per global vertex, the value the image interpolates (RGB): exit radiance without the albedo (E / pi), ao,
 // or the error's false colour.
-std::vector<std::array<float, 3>> vertexColours(const Scene& scene, const BakeFiles& bake, const ShLight* light, const RenderSettings& s,
+std::vector<std::array<float, 3>> vertexColours(const Scene& scene, const StoredBake& bake, const ShLight* light, const RenderSettings& s,
                                                 const std::vector<float>* vertexValues) {
-  std::vector<std::array<float, 3>> vertex(bake.vertices, {0.0f, 0.0f, 0.0f});
+  std::vector<std::array<float, 3>> vertex(bake.result.vertices, {0.0f, 0.0f, 0.0f});
   if (s.show == RenderShow::Shaded) {
     const std::vector<std::array<double, 3>> e = vertexIrradiance(scene, bake, *light, s.naiveDot);
     for (size_t v = 0; v < vertex.size(); ++v)
       for (int c = 0; c < 3; ++c) vertex[v][size_t(c)] = float(e[v][size_t(c)] / kPi);
     return vertex;
   }
-  const int nc = bake.coefficientCount;
+  const int nc = bake.result.coefficientCount;
   const std::vector<double> transfer = renderTransfer(scene, bake, false);
   double errorTop = s.errorScale;
   if (s.show == RenderShow::Error && errorTop <= 0.0) {
     for (float e : *vertexValues) errorTop = std::max(errorTop, double(e));
     if (errorTop <= 0.0) errorTop = 1.0;
   }
-  const size_t stride = size_t(nc) * size_t(bake.channels);
+  const size_t stride = size_t(nc) * size_t(bake.result.channels);
   for (size_t v = 0; v < vertex.size(); ++v) {
     std::array<float, 3>& out = vertex[v];
     if (s.show == RenderShow::Ao) {
       // t_0 / (sqrt(pi)/2): the visible fraction, plus what the bounces bring (clamped to 1).
       for (int c = 0; c < 3; ++c) {
-        const double* t = &transfer[v * stride + (bake.channels == 3 ? size_t(c) * nc : 0)];
+        const double* t = &transfer[v * stride + (bake.result.channels == 3 ? size_t(c) * nc : 0)];
         out[size_t(c)] = float(std::min(std::max(t[0] / (std::sqrt(kPi) / 2), 0.0), 1.0));
       }
     } else {
@@ -318,12 +296,12 @@ bool makeCamera(const Scene& scene, const RenderSettings& s, Camera* cam, std::s
 
 }  // namespace
 
-bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, const RenderSettings& s,
+bool render(const Scene& scene, const StoredBake& bake, const ShLight* light, const RenderSettings& s,
             const std::vector<float>* vertexValues, Image* linear, std::string* error) {
   std::string bad = renderSettingsProblem(s);
   if (bad.empty()) bad = bakeSceneProblem(bake, scene);
   if (bad.empty() && s.show == RenderShow::Shaded && !light) bad = "shaded rendering needs a light";
-  if (bad.empty() && s.show == RenderShow::Error && (!vertexValues || vertexValues->size() != bake.vertices))
+  if (bad.empty() && s.show == RenderShow::Error && (!vertexValues || vertexValues->size() != bake.result.vertices))
     bad = "the error view needs one value per vertex";
   if (!bad.empty()) {
     *error = bad;
@@ -333,7 +311,7 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
   // Through the lightmaps (render.h) when the bake has them.
   std::vector<std::vector<float>> texel;
   if (!s.vertexValues && s.show != RenderShow::Error)
-    for (const Lightmap& map : bake.lightmaps) texel.push_back(lightmapRadiance(scene, bake, map, light, s));
+    for (const Lightmap& map : bake.result.lightmaps) texel.push_back(lightmapRadiance(scene, bake, map, light, s));
   std::unique_ptr<Tracer> tracer = Tracer::build(scene, 0, error);
   if (!tracer) return false;
 
@@ -373,7 +351,7 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
             }
             const Instance& inst = scene.instances[size_t(h.instance)];
             const Primitive& prim = scene.primitives[inst.primitive];
-            const size_t first = bake.instances[size_t(h.instance)].firstVertex;
+            const size_t first = bake.result.instances[size_t(h.instance)].firstVertex;
             const uint32_t* tri = &prim.triangles[3 * size_t(h.triangle)];
             const double w[3] = {1.0 - h.u - h.v, h.u, h.v};
             double albedo[3] = {1, 1, 1};
@@ -384,9 +362,9 @@ bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, con
                 baseColorAt(scene, prim, surfacePoint(prim, h.triangle, h.u, h.v), base);
               for (int c = 0; c < 3; ++c) albedo[c] = s.albedo >= 0 ? s.albedo : base[c];
             }
-            const int set = texel.empty() ? 0 : bake.lightmaps[size_t(h.instance)].uvSet;
+            const int set = texel.empty() ? 0 : bake.result.lightmaps[size_t(h.instance)].uvSet;
             if (!texel.empty() && prim.texcoords[set].size() == prim.positions.size()) {
-              const Lightmap& map = bake.lightmaps[size_t(h.instance)];
+              const Lightmap& map = bake.result.lightmaps[size_t(h.instance)];
               const auto uv = uvAt(prim, set, h.triangle, {w[0], w[1], w[2]});
               const BilinearStencil st = bilinearStencil(uv[0], uv[1], map.width, map.height);
               for (int k = 0; k < 4; ++k)

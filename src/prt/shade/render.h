@@ -60,35 +60,33 @@ struct RenderSettings {
 };
 std::string renderSettingsProblem(const RenderSettings& s);  // empty if valid, else naming the render option
 
-// A bake as the renderer needs it; from a file (readBake) or from memory (bakeFilesFromResult).
-BakeFiles bakeFilesFromResult(const BakeResult& r, const BakeSettings& s);
-
 // Checks that the bake was made from this scene (same instances: node, mesh, primitive, vertex count) and
 // holds every vertex (not one shard of several).
-std::string bakeSceneProblem(const BakeFiles& bake, const Scene& scene);
+std::string bakeSceneProblem(const StoredBake& bake, const Scene& scene);
 
 // Per global vertex and channel, the standard coefficients of `bands` bands (0: the bake's) the renderer
 // uses (b = A_n^(bands x bake) c for an optimal bake unless naiveDot, engine_transfer.h; the stored
 // coefficients, truncated or padded with zeros, otherwise), [vertex][channel][coefficient], in the bake's frame.
-std::vector<double> renderTransfer(const Scene& scene, const BakeFiles& bake, bool naiveDot, int bands = 0);
+std::vector<double> renderTransfer(const Scene& scene, const StoredBake& bake, bool naiveDot, int bands = 0);
 
 // Per global vertex, the irradiance E = integral L(w) T(w) dw = sum_i l_i b_i (RGB; no albedo, no 1/pi) of the
 // bake under the light, as a shaded render computes it: full band for an optimal bake (shadingBands), the
 // light turned into each instance's frame for a mesh-frame bake, RGB transfer channel by channel.
-std::vector<std::array<double, 3>> vertexIrradiance(const Scene& scene, const BakeFiles& bake, const ShLight& light, bool naiveDot = false);
+std::vector<std::array<double, 3>> vertexIrradiance(const Scene& scene, const StoredBake& bake, const ShLight& light,
+                                                    bool naiveDot = false);
 
 // The bands a render shades with: for a shaded render of an optimal bake (not naiveDot) every band of the
 // light (full-band shading, engine_transfer.h), else those both the bake and the light have.
-int shadingBands(const BakeFiles& bake, const ShLight* light, RenderShow show, bool naiveDot);
+int shadingBands(const StoredBake& bake, const ShLight* light, RenderShow show, bool naiveDot);
 
 // Per texel of map (a lightmap of bake), the RGB value a render with s shows there ([texel][rgb]): for Shaded
 // the exit radiance without the albedo (E / pi) under light, for Ao the clamped t_0 / (sqrt(pi)/2).
-std::vector<float> lightmapRadiance(const Scene& scene, const BakeFiles& bake, const Lightmap& map, const ShLight* light,
+std::vector<float> lightmapRadiance(const Scene& scene, const StoredBake& bake, const Lightmap& map, const ShLight* light,
                                     const RenderSettings& s);
 
 // Renders into *linear (3 channels). light may be null unless show == Shaded; vertexValues (one per
 // global vertex) is needed for show == Error. Returns false with *error on bad input.
-bool render(const Scene& scene, const BakeFiles& bake, const ShLight* light, const RenderSettings& s,
+bool render(const Scene& scene, const StoredBake& bake, const ShLight* light, const RenderSettings& s,
             const std::vector<float>* vertexValues, Image* linear, std::string* error);
 
 // The display image of a linear render: for Shaded, auto exposure + ACES + sRGB; else values as they are.
