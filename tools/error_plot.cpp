@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -18,6 +17,7 @@
 #include "prt/scene/image.h"
 #include "prt/files/output.h"
 #include "prt/bake/projection_error.h"
+#include "prt/scene/paths.h"
 
 namespace {
 
@@ -59,12 +59,8 @@ void drawPanel(prt::Image& img, const Panel& p, const std::vector<Series>& serie
   const float grey[3] = {0.8f, 0.8f, 0.8f}, black[3] = {0.1f, 0.1f, 0.1f};
   for (double t : ticks) {
     line(img, p.x, p.py(t), p.x + p.w, p.py(t), 0.4, grey);
-    char buf[32];
-    if (p.logY)
-      std::snprintf(buf, sizeof buf, "%g", t);
-    else
-      std::snprintf(buf, sizeof buf, "%.2f", t);
-    prt::drawText(img, p.x - 8 - 8 * int(std::strlen(buf)), int(p.py(t)) - 9, buf, 13, black);
+    const std::string label = p.logY ? prt::formatted("%g", t) : prt::formatted("%.2f", t);
+    prt::drawText(img, p.x - 8 - 8 * int(label.size()), int(p.py(t)) - 9, label, 13, black);
   }
   for (int b = 1; b <= 8; ++b) {
     line(img, p.px(b), p.y + p.h, p.px(b), p.y + p.h + 5, 0.6, black);
@@ -144,11 +140,8 @@ int main(int argc, char** argv) {
         }
         acc[2 + li][0] += e.regularized;
         acc[2 + li][1] += e.normRegularized;
-        char buf[512];
-        std::snprintf(buf, sizeof buf, "%s,%d,%d,%g,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g\n",
-                      std::filesystem::path(scenes[s]).filename().string().c_str(), bands, samples, lambdas[li], e.standard, e.optimal,
-                      e.regularized, e.normStandard, e.normOptimal, e.normRegularized);
-        csv += buf;
+        csv += prt::formatted("%s,%d,%d,%g,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g\n", prt::fileName(scenes[s]).c_str(), bands, samples, lambdas[li],
+                              e.standard, e.optimal, e.regularized, e.normStandard, e.normOptimal, e.normRegularized);
       }
     for (int k = 0; k < 4; ++k) {
       series[k].error.push_back(acc[k][0] / double(scenes.size()));
@@ -181,10 +174,10 @@ int main(int argc, char** argv) {
     disc(img, x + 12, y, 3.0, series[k].rgb);
     prt::drawText(img, x + 30, y - 10, series[k].name, 13, black);
   }
-  char title[256];
-  std::snprintf(title, sizeof title, "standard vs optimal vs regularised projection: mean over %zu scenes, %d samples per vertex",
-                scenes.size(), samples);
-  prt::drawText(img, 70, 2, title, 14, black);
+  prt::drawText(
+      img, 70, 2,
+      prt::formatted("standard vs optimal vs regularised projection: mean over %zu scenes, %d samples per vertex", scenes.size(), samples),
+      14, black);
   std::string err;
   if (!prt::writeImage(output, img, &err) || !prt::writeFilesAtomically({prt::FileContent(csvPath, csv)}, &err)) {
     std::fprintf(stderr, "prtbake-error-plot: error: %s\n", err.c_str());

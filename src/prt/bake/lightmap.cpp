@@ -5,11 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <set>
 
 #include "prt/math/sampling.h"
 #include "prt/math/sh.h"
+#include "prt/scene/paths.h"
 
 namespace prt {
 
@@ -61,12 +61,6 @@ void uvTriangle(const Primitive& prim, int uvSet, size_t t, double sx, double sy
     const Vec2f& uv = prim.texcoords[uvSet][prim.triangles[3 * t + size_t(k)]];
     out[k] = {double(uv[0]) * sx, double(uv[1]) * sy};
   }
-}
-
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
 }
 
 }  // namespace
@@ -233,7 +227,7 @@ std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, c
   if (outside > 0) {
     const Vec2f& uv = prim.texcoords[uvSet][size_t(first)];
     return who + ": " + std::to_string(outside) + " " + set + " coordinate(s) lie outside [0, 1] (vertex " + std::to_string(first) + ": (" +
-           fmt("%g", uv[0]) + ", " + fmt("%g", uv[1]) + ")); a lightmap needs every triangle inside the texture";
+           formatted("%g", uv[0]) + ", " + formatted("%g", uv[1]) + ")); a lightmap needs every triangle inside the texture";
   }
   size_t flat = 0;  // triangles without area in UV space: no texel is theirs
   for (size_t t = 0; t < prim.triangles.size() / 3; ++t) {
@@ -256,13 +250,13 @@ std::string uvProblem(const Primitive& prim, int uvSet, int width, int height, c
     uvArea += 0.5 * std::abs(cross(tri[0], tri[1], tri[2]));
   }
   const double texels = overlap * double(width) * double(height);
-  const std::string measured = (partial ? "at least " : "") + fmt("%.4g", texels) + " texels at " + std::to_string(width) + "x" +
-                               std::to_string(height) + ", " + fmt("%.3g", 100.0 * overlap / std::max(uvArea, 1e-300)) +
+  const std::string measured = (partial ? "at least " : "") + formatted("%.4g", texels) + " texels at " + std::to_string(width) + "x" +
+                               std::to_string(height) + ", " + formatted("%.3g", 100.0 * overlap / std::max(uvArea, 1e-300)) +
                                "% of the UV area; e.g. triangles " + std::to_string(a) + " and " + std::to_string(b);
   if (texels <= kUvOverlapTolerance) {
     if (warning)
       *warning += (warning->empty() ? "" : "; ") + who + ": triangles overlap in " + set + " by " + measured +
-                  ", within the tolerance of " + fmt("%g", kUvOverlapTolerance) + " texel: baked, the texels there shared";
+                  ", within the tolerance of " + formatted("%g", kUvOverlapTolerance) + " texel: baked, the texels there shared";
     return {};
   }
   return who + ": triangles overlap in " + set + " (" + measured + "): they would share texels; a lightmap needs a unique UV set";
@@ -398,8 +392,8 @@ std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& setting
   const double ram = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE));
   if (ram > 0 && need > 0.75 * ram)
     return "--lightmap: " + std::to_string(maps) + " lightmaps of " + std::to_string(settings.lightmap.width) + "x" +
-           std::to_string(settings.lightmap.height) + " need about " + fmt("%.1f", need / 1073741824.0) +
-           " GiB of memory (their texels and files), more than 3/4 of this machine's " + fmt("%.1f", ram / 1073741824.0) +
+           std::to_string(settings.lightmap.height) + " need about " + formatted("%.1f", need / 1073741824.0) +
+           " GiB of memory (their texels and files), more than 3/4 of this machine's " + formatted("%.1f", ram / 1073741824.0) +
            " GiB: use a smaller size, or --shard to bake them on several machines";
   std::set<int> checked;
   for (const Instance& inst : scene.instances) {

@@ -6,13 +6,13 @@
 #include <atomic>
 #include <deque>
 #include <cmath>
-#include <cstdio>
 #include <cstddef>
 #include <cstring>
 #include <limits>
 #include <vector>
 
 #include "prt/bake/albedo.h"
+#include "prt/scene/paths.h"
 
 namespace prt {
 
@@ -104,10 +104,8 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
       // (inf), its rays would silently miss.
       if (!(std::abs(w[0]) <= kMaxTraceCoordinate && std::abs(w[1]) <= kMaxTraceCoordinate && std::abs(w[2]) <= kMaxTraceCoordinate)) {
         rtcReleaseGeometry(geom);
-        char at[96];
-        std::snprintf(at, sizeof at, "(%.6g, %.6g, %.6g)", w[0], w[1], w[2]);
-        *error = "node " + std::to_string(inst.node) + ": vertex " + std::to_string(i) + " of its mesh is at " + at +
-                 " in world space, beyond the +-1e18 that can be traced";
+        *error = "node " + std::to_string(inst.node) + ": vertex " + std::to_string(i) + " of its mesh is at " +
+                 formatted("(%.6g, %.6g, %.6g)", w[0], w[1], w[2]) + " in world space, beyond the +-1e18 that can be traced";
         return nullptr;
       }
       v[3 * i] = float(w[0]);

@@ -11,6 +11,7 @@
 #include <mutex>
 
 #include "prt/scene/image.h"
+#include "prt/scene/paths.h"
 
 namespace prt {
 
@@ -40,8 +41,7 @@ const ImageModule& imageModule() {
     const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof exe - 1);
     if (n > 0) {
       std::string dir(exe, size_t(n));
-      dir = dir.substr(0, dir.find_last_of('/') + 1);
-      candidates.push_back(dir + name);
+      candidates.push_back(folderOf(dir) + name);
     }
     candidates.push_back(PRTBAKE_IMAGE_MODULE);
     std::string tried;

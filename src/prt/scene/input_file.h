@@ -1,6 +1,8 @@
-// input_file.h - the check every reader makes on the file it is given, before opening it.
+// input_file.h - the check every reader makes on the file it is given, before opening it, and the read of a
+// whole file up to a size limit.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 namespace prt {
@@ -10,5 +12,10 @@ namespace prt {
 // or a device). A path that does not exist is left to the caller's open, which says so. (The image module,
 // scene/image_io.cpp, has its own copy: it is a separate shared object.)
 std::string inputFileProblem(const std::string& path, const std::string& what);
+
+// The whole file into *data, after inputFileProblem(path, what), if it has at most `limit` bytes. False with
+// *error "PATH: ..." otherwise ("cannot open the file", "the file is N bytes, over the limit of L", "cannot
+// read the file", or inputFileProblem's).
+bool readInputFile(const std::string& path, const std::string& what, uint64_t limit, std::string* data, std::string* error);
 
 }  // namespace prt

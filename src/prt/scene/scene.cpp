@@ -1,9 +1,9 @@
 // scene.cpp - see scene.h.
 #include "prt/scene/scene.h"
 
-#include <cstdio>
-
 #include <cmath>
+
+#include "prt/scene/paths.h"
 
 namespace prt {
 
@@ -229,9 +229,7 @@ std::string sceneDigest(const Scene& scene) {
     f.value(int64_t(in.primitive));
     f.bytes(in.world.m.data(), sizeof(double) * 16);
   }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(f.h));
-  return buf;
+  return formatted("%016llx", static_cast<unsigned long long>(f.h));
 }
 
 }  // namespace prt

@@ -8,10 +8,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <filesystem>
 #include <fstream>
 
 #include "prt/scene/input_file.h"
+#include "prt/scene/paths.h"
 #include "prt/files/json_read.h"
 #include "prt/files/output.h"
 #include "prt/math/sampling.h"
@@ -215,7 +215,7 @@ bool lightFromEnvironment(const std::string& envPath, int bands, ShLight* out, s
   Image img;
   if (!readImage(envPath, &img, error)) return false;
   *out = projectEquirect(img, bands);
-  out->source = std::filesystem::path(envPath).filename().string();
+  out->source = fileName(envPath);
   // Radiance is not negative, but resampling filters leave small negative lobes in real HDRIs (beside a
   // sun): projected as they are, and reported.
   size_t negative = 0;
