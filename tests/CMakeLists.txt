@@ -1,5 +1,14 @@
 find_package(GTest REQUIRED)
 
+# The sanitizer build (PRTBAKE_SANITIZE) instruments the library and the executables; the test sources
+# themselves are compiled without instrumentation (same -O1). Their gtest and nlohmann-json templates were most
+# of that build's time (test_outputs.cpp: 83 s instrumented, 23 s plain, on the 2-core machine; tools/bench.md),
+# and everything they call (the prt_* libraries, prtbake) is still checked by ASan and UBSan.
+if(PRTBAKE_SANITIZE)
+  file(GLOB PRT_TEST_SOURCES "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
+  set_source_files_properties(${PRT_TEST_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all")
+endif()
+
 add_executable(prt_tests
   test_sh.cpp
   test_sum_tree.cpp
