@@ -451,7 +451,10 @@ TEST(Lightmap, FilesRoundTripInfoCompareAndRender) {
   EXPECT_EQ(img.channels, 13);
   const RunResult info = run({kExe, "info", dir.file("a.json")});
   EXPECT_EQ(info.status, 0) << info.output;
-  EXPECT_NE(info.output.find("lightmaps.width 64, lightmaps.height 64, lightmaps.uvSet 1, lightmaps.fit least-squares, lightmaps.padding 2"), std::string::npos) << info.output;
+  EXPECT_NE(
+      info.output.find("lightmaps.width 64, lightmaps.height 64, lightmaps.uvSet 1, lightmaps.fit least-squares, lightmaps.padding 2"),
+      std::string::npos)
+      << info.output;
   EXPECT_NE(info.output.find("a.lightmap4.exr"), std::string::npos) << info.output;
   std::filesystem::copy_file(dir.file("a.json"), dir.file("same.json"));
   std::filesystem::copy_file(dir.file("a.bin"), dir.file("same.bin"));

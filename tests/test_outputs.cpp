@@ -316,8 +316,8 @@ TEST(Info, SummarisesABakeAndAShard) {
   ASSERT_TRUE(testutil::bakeFileShard(asset, dir.file("a.json"), 16).ok);
   auto r = run({kExe, "info", dir.file("a.json")});
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const char* s :
-       {"instanced.gltf", "3 instances", "1201 vertices", "9 coefficients", "condon-shortley", "projection optimal", "frame mesh", "samples 16"})
+  for (const char* s : {"instanced.gltf", "3 instances", "1201 vertices", "9 coefficients", "condon-shortley", "projection optimal",
+                        "frame mesh", "samples 16"})
     EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output;
   ASSERT_TRUE(testutil::bakeFileShard(asset, dir.file("s.json"), 16, 1, 2).ok);
   auto s = run({kExe, "info", dir.file("s.json")});

@@ -1,5 +1,6 @@
 // compare.cpp - see compare.h.
 #include "prt/app/compare.h"
+#include "prt/scene/paths.h"
 #include "prt/files/settings_json.h"
 
 #include <nlohmann/json.hpp>
@@ -11,12 +12,7 @@
 namespace prt {
 
 namespace {
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-std::string g(double v) { return fmt("%.6g", v); }
+std::string g(double v) { return formatted("%.6g", v); }
 
 // The lightmaps' texel-wise differences (compare.h) into r; false with r->mismatch if their layouts differ.
 bool compareLightmapTexels(const StoredBake& a, const StoredBake& b, CompareReport* r) {
@@ -265,8 +261,8 @@ std::string bakeInfo(const StoredBake& b, const std::string& manifestPath) {
   out += "quantity:     " + std::string(transferQuantity(b.settings)) + "\n";
   out += "settings:     " + settingsText(b.settings) + "\n";
   out += "stats:        " + std::to_string(b.result.instances.size()) + " instances, " + std::to_string(b.result.vertices) + " vertices, " +
-         std::to_string(b.result.rays) + " rays, " + fmt("%.3f", b.result.seconds) + " s, " + std::to_string(b.result.unbakeableVertices) +
-         " unbakeable vertices\n";
+         std::to_string(b.result.rays) + " rays, " + formatted("%.3f", b.result.seconds) + " s, " +
+         std::to_string(b.result.unbakeableVertices) + " unbakeable vertices\n";
   out += "buffer:       " + b.bufferUri + ", " + std::to_string(b.bufferBytes) + " bytes\n";
   if (b.sharded)
     out += "shard:        " + std::to_string(b.shard.index) + "/" + std::to_string(b.shard.count) + ": vertices " +

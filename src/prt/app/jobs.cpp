@@ -1,5 +1,6 @@
 // jobs.cpp - see jobs.h.
 #include "prt/app/jobs.h"
+#include "prt/scene/paths.h"
 
 #include <algorithm>
 #include <cctype>
@@ -18,12 +19,6 @@ std::string lowerExtension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
   return ext;
-}
-
-std::string fmtG(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", x);
-  return b;
 }
 
 }  // namespace
@@ -226,7 +221,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   std::string& out = *report;
   out.clear();
   const std::string stored = files.settings.regularization > 0.0
-                                 ? "optimal projection regularised with lambda = " + fmtG(files.settings.regularization)
+                                 ? "optimal projection regularised with lambda = " + formatted("%g", files.settings.regularization)
                                  : std::string(toString(files.settings.projection)) + " projection";
   std::snprintf(line, sizeof line, "%s: %d bands, %d samples, seed %llu (%s stored)\n", job.bake.c_str(), files.result.bands,
                 files.settings.samples, static_cast<unsigned long long>(files.settings.seed), stored.c_str());

@@ -1,5 +1,6 @@
 // shade_job.cpp - see shade_job.h.
 #include "prt/app/shade_job.h"
+#include "prt/scene/paths.h"
 #include "prt/files/settings_json.h"
 
 #include <nlohmann/json.hpp>
@@ -19,7 +20,6 @@ namespace prt {
 namespace {
 using nlohmann::json;
 
-std::string fileName(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 // The scene with COLOR_0 = albedo / pi * E (shade_job.h).
 bool litGltf(const ShadeJob& job, const Scene& scene, const LoadedDocument& document, const StoredBake& bake,
              const std::vector<std::array<double, 3>>& e, std::string* bytes, std::string* error) {

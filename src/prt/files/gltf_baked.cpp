@@ -839,10 +839,8 @@ class BakedGltfWriter {
       json& assetExtras = doc_["asset"]["extras"];
       if (assetExtras.is_null()) assetExtras = json::object();
       if (!assetExtras.is_object()) fail(path_ + ": asset.extras is not an object: cannot record the conventions");
-      assetExtras["prtbake"] = {{"format", "prtbake-vertex-lighting"},
-                                {"version", 1},
-                                {"generator", generatorName()},
-                                {"content", in_.vertexColorsNote}};
+      assetExtras["prtbake"] = {
+          {"format", "prtbake-vertex-lighting"}, {"version", 1}, {"generator", generatorName()}, {"content", in_.vertexColorsNote}};
       return;
     }
     json names = json::array();
@@ -854,19 +852,19 @@ class BakedGltfWriter {
     if (!assetExtras.is_object()) fail(path_ + ": asset.extras is not an object: cannot record the conventions");
     json& record = assetExtras["prtbake"];
     record = {{"format", "prtbake-transfer-attributes"},
-           {"version", 1},
-           {"generator", generatorName()},
-           {"attributes", names},
-           {"values", "standard"},
-           {"shading",
-            "exit radiance = albedo / pi * sum_i l_i t_i, t_i the attributes (channel by channel for 3 channels), l_i the "
-            "SH coefficients of the incident radiance in the frame below (mesh: rotated into each node's frame)"},
-           {"layout", res_.channels == 3 ? "coefficient i of channel C (R, G, B) of a vertex is component i % 4 of _PRT_SH_C<i / 4>"
-                                         : "coefficient i of a vertex is component i % 4 of _PRT_SH<i / 4>"},
-           {"basis", basisJson()},
-           {"coefficients", res_.coefficientCount},
-           {"channels", res_.channels},
-           {"quantity", transferQuantity(in_.settings)}};
+              {"version", 1},
+              {"generator", generatorName()},
+              {"attributes", names},
+              {"values", "standard"},
+              {"shading",
+               "exit radiance = albedo / pi * sum_i l_i t_i, t_i the attributes (channel by channel for 3 channels), l_i the "
+               "SH coefficients of the incident radiance in the frame below (mesh: rotated into each node's frame)"},
+              {"layout", res_.channels == 3 ? "coefficient i of channel C (R, G, B) of a vertex is component i % 4 of _PRT_SH_C<i / 4>"
+                                            : "coefficient i of a vertex is component i % 4 of _PRT_SH<i / 4>"},
+              {"basis", basisJson()},
+              {"coefficients", res_.coefficientCount},
+              {"channels", res_.channels},
+              {"quantity", transferQuantity(in_.settings)}};
     writeSettings(in_.settings, &record);  // the bake's settings, as in the manifest (settings_json.h)
     if (in_.storedCoefficients) record["storedAttributes"] = stored;
     if (!in_.lightmapUris.empty() && !res_.lightmaps.empty()) {

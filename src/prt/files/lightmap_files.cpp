@@ -1,5 +1,6 @@
 // lightmap_files.cpp - see lightmap_files.h.
 #include "prt/files/lightmap_files.h"
+#include "prt/scene/paths.h"
 
 #include <nlohmann/json.hpp>
 
@@ -23,15 +24,11 @@ std::string lightmapPathFor(const std::string& manifestPath, size_t instance) {
   return manifestSiblingPath(manifestPath, ".lightmap" + std::to_string(instance) + ".exr");
 }
 
-namespace {
-std::string fileNameOf(const std::string& path) { return std::filesystem::path(path).filename().string(); }
-}  // namespace
-
 void addLightmapFiles(const std::string& manifestPath, const BakeResult& result, json* lightmaps) {
   json images = json::array();
   for (const Lightmap& lm : result.lightmaps)
     images.push_back({{"instance", lm.instance},
-                      {"uri", fileNameOf(lightmapPathFor(manifestPath, lm.instance))},
+                      {"uri", fileName(lightmapPathFor(manifestPath, lm.instance))},
                       {"coveredTexels", lm.coveredTexels},
                       {"buriedTexels", lm.buriedTexels}});
   (*lightmaps)["channels"] = lightmapChannelNames(result.coefficientCount, result.channels);

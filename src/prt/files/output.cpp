@@ -1,5 +1,6 @@
 // output.cpp - see output.h.
 #include "prt/files/output.h"
+#include "prt/scene/paths.h"
 #include "prt/files/lightmap_files.h"
 #include "prt/scene/input_error.h"
 
@@ -26,15 +27,6 @@ namespace prt {
 namespace {
 using nlohmann::json;
 
-std::string fileName(const std::string& path) {
-  const size_t s = path.find_last_of('/');
-  return s == std::string::npos ? path : path.substr(s + 1);
-}
-std::string dirName(const std::string& path) {
-  const size_t s = path.find_last_of('/');
-  return s == std::string::npos ? std::string() : path.substr(0, s + 1);
-}
-
 // A file beside the destination (so that the rename stays on one file system), unique per process and per
 // file of one write: PATH.TAG-PID, or, where that name would pass the file system's limit on a name
 // (NAME_MAX bytes), the destination's name cut short and the file's index added, so that two cut names of
@@ -44,7 +36,7 @@ std::string sidePath(const std::string& path, const char* tag, size_t index, con
   const std::string base = fileName(path);
   if (base.size() + suffix.size() <= size_t(NAME_MAX)) return path + suffix;
   suffix += "-" + std::to_string(index);
-  return dirName(path) + base.substr(0, size_t(NAME_MAX) - suffix.size()) + suffix;
+  return folderOf(path) + base.substr(0, size_t(NAME_MAX) - suffix.size()) + suffix;
 }
 }  // namespace
 
@@ -111,7 +103,7 @@ bool writeFilesAtomically(const std::vector<FileContent>& files, std::string* er
   // flock on the folder), so that two processes writing one output at once leave one complete set, the
   // later one's, never one's OUT.bin with the other's OUT.json. Without the lock (a file system that has
   // none), the write goes on unserialised.
-  const std::string lockDir = dirName(files.back().path);
+  const std::string lockDir = folderOf(files.back().path);
   const int lockFd = ::open(lockDir.empty() ? "." : lockDir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (lockFd >= 0)
     while (::flock(lockFd, LOCK_EX) != 0 && errno == EINTR) {
@@ -181,7 +173,7 @@ std::string outputsWritableProblem(const std::vector<std::string>& outputs) {
     if (o.empty() || o.back() == '/') return "\"" + o + "\": not a file name";
     struct stat st;
     if (::lstat(o.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return o + ": cannot write the output: it is a directory";
-    const std::string dir = dirName(o).empty() ? std::string(".") : dirName(o);
+    const std::string dir = folderOf(o).empty() ? std::string(".") : folderOf(o);
     // With the effective ids and capabilities, as the write will have (access(2) uses the real ones). Where
     // that check is unavailable or unsure (kernels before 5.8 check the real ids; a seccomp filter may
     // refuse faccessat2), creating a file decides, as the write will.
@@ -437,7 +429,7 @@ void readBuffer(const json& j, const std::string& manifestPath, StoredBake* out)
   out->bufferUri = uri;
   if (uri.empty() || uri.find('/') != std::string::npos || uri.find('\0') != std::string::npos)
     throwInputError("buffer.uri must be a file name beside the manifest");
-  const std::string binPath = dirName(manifestPath) + uri;
+  const std::string binPath = folderOf(manifestPath) + uri;
   out->bufferPath = binPath;
   std::error_code ec;
   if (std::filesystem::exists(binPath, ec) && !std::filesystem::is_regular_file(binPath, ec))
