@@ -28,7 +28,7 @@ namespace prt {
 // hemisphere's optimal fit does not describe); resolved() turns it into one of the two before a bake, and a
 // stored bake always records the one it used.
 enum class Projection { Optimal, Standard, Auto };
-// Sobol: the scrambled Sobol set of bake.h, step 1. Random: independent uniform random points instead
+// Sobol: the scrambled Sobol set of bake.cpp, step 1. Random: independent uniform random points instead
 // (hashed from the seed), i.e. plain Monte Carlo cosine sampling, for comparisons of the error per ray.
 enum class Sampler { Sobol, Random };
 enum class Frame { Mesh, World };
