@@ -21,17 +21,12 @@
 #include "test_util.h"
 
 using nlohmann::json;
-using testutil::quote;
 using testutil::run;
 
 namespace {
 
+using testutil::appendBytes;
 using testutil::kExe;
-
-template <typename T>
-void put(std::string& bin, const T& v) {
-  bin.append(reinterpret_cast<const char*>(&v), sizeof v);
-}
 
 // A valid one-triangle document: accessors[0] POSITION (float VEC3, bufferViews[0]), accessors[1] NORMAL
 // (bufferViews[1]), accessors[2] indices (unsigned short, bufferViews[2]); buffers[0] is "tri.bin".
@@ -43,13 +38,13 @@ struct Doc {
 Doc triangle() {
   Doc d;
   const float p[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
-  for (float v : p) put(d.bin, v);
+  for (float v : p) appendBytes(d.bin, v);
   for (int i = 0; i < 3; ++i) {
-    put(d.bin, 0.0f);
-    put(d.bin, 0.0f);
-    put(d.bin, 1.0f);
+    appendBytes(d.bin, 0.0f);
+    appendBytes(d.bin, 0.0f);
+    appendBytes(d.bin, 1.0f);
   }
-  for (uint16_t i : {0, 1, 2, 0}) put(d.bin, i);  // 3 indices + padding
+  for (uint16_t i : {0, 1, 2, 0}) appendBytes(d.bin, i);  // 3 indices + padding
   d.j = json::parse(R"({
     "asset": {"version": "2.0"},
     "scene": 0,
@@ -80,13 +75,13 @@ std::string write(const testutil::TempDir& dir, const std::string& name, Doc d) 
     while (js.size() % 4) js.push_back(' ');
     while (d.bin.size() % 4) d.bin.push_back('\0');
     std::string glb = "glTF";
-    put(glb, uint32_t(2));
-    put(glb, uint32_t(12 + 8 + js.size() + 8 + d.bin.size()));
-    put(glb, uint32_t(js.size()));
-    put(glb, uint32_t(0x4E4F534A));
+    appendBytes(glb, uint32_t(2));
+    appendBytes(glb, uint32_t(12 + 8 + js.size() + 8 + d.bin.size()));
+    appendBytes(glb, uint32_t(js.size()));
+    appendBytes(glb, uint32_t(0x4E4F534A));
     glb += js;
-    put(glb, uint32_t(d.bin.size()));
-    put(glb, uint32_t(0x004E4942));
+    appendBytes(glb, uint32_t(d.bin.size()));
+    appendBytes(glb, uint32_t(0x004E4942));
     glb += d.bin;
     testutil::writeAll(path, glb);
   } else {
@@ -121,21 +116,11 @@ void expectRefused(const std::string& input, const std::vector<std::string>& fra
   for (const std::string& f : fragments) EXPECT_NE(r.error.find(f), std::string::npos) << "missing \"" << f << "\" in: " << r.error;
   EXPECT_TRUE(std::filesystem::is_empty(out.path));
 
-  const auto c = run(quote(kExe) + " bake " + quote(input) + " -o " + quote(out.file("cli.json")) + " --samples 4 -q" + " --max-vertices " +
-                     std::to_string(limits.maxSceneVertices) + " --max-accessor-elements " + std::to_string(limits.maxElements));
+  const auto c = run({kExe, "bake", input, "-o", out.file("cli.json"), "--samples", "4", "-q", "--max-vertices",
+                      std::to_string(limits.maxSceneVertices), "--max-accessor-elements", std::to_string(limits.maxElements)});
   EXPECT_NE(c.status, 0);
   EXPECT_NE(c.output.find(r.error), std::string::npos) << c.output;
   EXPECT_TRUE(std::filesystem::is_empty(out.path));
-}
-
-// A standard-projection bake of input through the pipeline (next to it, as NAME.json), which must succeed.
-prt::PipelineResult bakeStandard(const std::string& input, int samples) {
-  prt::BakeSettings s;
-  s.samples = samples;
-  s.projection = prt::Projection::Standard;
-  prt::PipelineResult r = testutil::bakeFile(input, input.substr(0, input.find_last_of('.')) + ".json", s);
-  EXPECT_TRUE(r.ok) << r.error;
-  return r;
 }
 
 bool warned(const prt::PipelineResult& r, const std::string& warning) {
@@ -620,12 +605,8 @@ TEST(Broken, WorldPositionsBeyondWhatEmbreeTraces) {
   Doc d = triangle();
   d.j["nodes"][0]["translation"] = {1e12, 0.0, 0.0};  // far, but traceable
   loadOk(write(dir, "w.gltf", d));
-  prt::PipelineOptions o;
-  o.input = dir.file("w.gltf");
   testutil::TempDir out;
-  o.output = out.file("o.json");
-  o.settings.samples = 4;
-  EXPECT_TRUE(prt::runBakePipeline(o).ok);
+  EXPECT_TRUE(testutil::bakeFileShard(dir.file("w.gltf"), out.file("o.json"), 4).ok);
 }
 
 TEST(Broken, ZeroQuaternion) {
@@ -704,9 +685,9 @@ TEST(Broken, AbsurdCountsFailFastWithoutAllocating) {
   big.bin.clear();
   const size_t n = 30000;
   for (size_t v = 0; v < n; ++v)
-    for (float c : {float(v % 100), float(v / 100), 0.0f}) put(big.bin, c);
+    for (float c : {float(v % 100), float(v / 100), 0.0f}) appendBytes(big.bin, c);
   for (size_t v = 0; v < n; ++v)
-    for (float c : {0.0f, 0.0f, 1.0f}) put(big.bin, c);
+    for (float c : {0.0f, 0.0f, 1.0f}) appendBytes(big.bin, c);
   big.j["buffers"][0]["byteLength"] = big.bin.size();
   big.j["bufferViews"] = json::array(
       {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", n * 12}}, {{"buffer", 0}, {"byteOffset", n * 12}, {"byteLength", n * 12}}});
@@ -811,7 +792,7 @@ TEST(Broken, SingularTransformsAreNotBaked) {
   d.j["nodes"][0]["scale"] = {0, 1, 1};
   d.j["nodes"].push_back({{"mesh", 0}, {"translation", {5, 0, 0}}});
   d.j["scenes"][0]["nodes"] = {0, 1};
-  const prt::PipelineResult r = bakeStandard(write(dir, "flat.gltf", d), 16);
+  const prt::PipelineResult r = testutil::bakeStandardBeside(write(dir, "flat.gltf", d), 16);
   ASSERT_TRUE(r.ok);
   EXPECT_EQ(r.bake.unbakeableVertices, 3u);
   EXPECT_TRUE(warned(r, "1 instance(s) have a singular transform (a zero scale): their 3 vertices get zero transfer"));
@@ -834,9 +815,9 @@ TEST(Broken, DegenerateTrianglesAndZeroNormalsAreRepairedWithAWarning) {
   testutil::TempDir dir;
   // Four vertices, three triangles: (0 1 2) fine, (0 0 1) repeated index, (0 1 3) zero area (3 on edge 0-1).
   Doc d;
-  for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.5f, 0.f, 0.f}) put(d.bin, v);
-  for (float v : {0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f}) put(d.bin, v);  // vertex 1: zero normal
-  for (uint16_t i : {0, 1, 2, 0, 0, 1, 0, 1, 3}) put(d.bin, i);
+  for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.5f, 0.f, 0.f}) appendBytes(d.bin, v);
+  for (float v : {0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f}) appendBytes(d.bin, v);  // vertex 1: zero normal
+  for (uint16_t i : {0, 1, 2, 0, 0, 1, 0, 1, 3}) appendBytes(d.bin, i);
   d.bin.resize(116);
   d.j = triangle().j;
   d.j["accessors"][0]["count"] = 4;
@@ -863,7 +844,7 @@ TEST(Broken, DegenerateTrianglesAndZeroNormalsAreRepairedWithAWarning) {
   EXPECT_NEAR(n[2], 1.0, 1e-6);
   // Vertex 3 is on no triangle once the degenerate ones are dropped: its own normal does not make it baked
   // (it was baked as if it saw the sky, and not counted). The others see the whole sky.
-  const prt::PipelineResult r = bakeStandard(dir.file("deg.gltf"), 64);
+  const prt::PipelineResult r = testutil::bakeStandardBeside(dir.file("deg.gltf"), 64);
   ASSERT_TRUE(r.ok);
   EXPECT_EQ(r.bake.unbakeableVertices, 1u);
   EXPECT_TRUE(
@@ -937,7 +918,7 @@ TEST(Supported, IndexTypesSparseAndAccessorsWithoutBufferView) {
     if (type == 5121)
       idx = std::string("\x02\x01\x00\x00", 4);
     else
-      for (uint32_t i : {2u, 1u, 0u}) put(idx, i);
+      for (uint32_t i : {2u, 1u, 0u}) appendBytes(idx, i);
     d.bin = d.bin.substr(0, 72) + idx;
     while (d.bin.size() % 4) d.bin.push_back('\0');
     d.j["buffers"][0]["byteLength"] = d.bin.size();
@@ -949,8 +930,8 @@ TEST(Supported, IndexTypesSparseAndAccessorsWithoutBufferView) {
   // POSITION without a bufferView (zeros) made a triangle by a sparse accessor: vertices 1 and 2 replaced.
   Doc d = triangle();
   std::string extra;
-  for (uint16_t i : {1, 2}) put(extra, i);
-  for (float v : {1.f, 0.f, 0.f, 0.f, 2.f, 0.f}) put(extra, v);
+  for (uint16_t i : {1, 2}) appendBytes(extra, i);
+  for (float v : {1.f, 0.f, 0.f, 0.f, 2.f, 0.f}) appendBytes(extra, v);
   d.bin += extra;  // at byte 80: 2 indices (4 bytes), then 2 VEC3 (24 bytes)
   d.j["buffers"][0]["byteLength"] = d.bin.size();
   d.j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 80}, {"byteLength", 4}});
@@ -1003,13 +984,11 @@ TEST(Supported, MirroringTransformAndCamerasAndLights) {
   EXPECT_DOUBLE_EQ(p[1], 0.0);
   // And the mirrored triangle bakes: the normal (0,0,1) is unchanged by an x-mirror, the sky is open.
   testutil::TempDir out;
-  prt::PipelineOptions o;
-  o.input = dir.file("mirror.gltf");
-  o.output = out.file("o.json");
-  o.settings.samples = 64;
-  o.settings.bands = 1;
-  o.settings.projection = prt::Projection::Standard;
-  const prt::PipelineResult r = prt::runBakePipeline(o);
+  prt::BakeSettings settings;
+  settings.samples = 64;
+  settings.bands = 1;
+  settings.projection = prt::Projection::Standard;
+  const prt::PipelineResult r = testutil::bakeFile(dir.file("mirror.gltf"), out.file("o.json"), settings);
   ASSERT_TRUE(r.ok) << r.error;
   for (float c : r.bake.coefficients) EXPECT_NEAR(c, std::sqrt(testutil::kPi) / 2.0, 1e-5);
 }
@@ -1066,7 +1045,7 @@ TEST(Supported, NodeTransformsComposeAsTheSpecSays) {
       {{"mesh", 0}, {"translation", {0, 0, 7}}, {"extensions", {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 3}}}}}}}}};
   d.j["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
   // Two GPU instances translated by (0, 1, 0) and (2, 0, 0): 24 more bytes in the buffer.
-  for (float v : {0.0f, 1.0f, 0.0f, 2.0f, 0.0f, 0.0f}) put(d.bin, v);
+  for (float v : {0.0f, 1.0f, 0.0f, 2.0f, 0.0f, 0.0f}) appendBytes(d.bin, v);
   d.j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 80}, {"byteLength", 24}});
   d.j["accessors"].push_back({{"bufferView", 3}, {"componentType", 5126}, {"count", 2}, {"type", "VEC3"}});
   d.j["buffers"][0]["byteLength"] = 104;

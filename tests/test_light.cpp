@@ -282,8 +282,8 @@ TEST(Light, ImagesTheReaderRefusesOrTrims) {
   EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 1 << 20) << "KiB of peak memory for a 53-byte file";  // (the module: ~130 MiB)
   EXPECT_EQ(err.rfind(dir.file("huge.hdr") + ": ", 0), 0u) << err;
   // A valid 8192 x 4096 EXR of 14 KB (DWAB, constant: 28,000:1 as float) reads whole (DWAB is lossy: 0.2%).
-  ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,2,3 8192x4096 3 -d half --compression dwab -o " +
-                          testutil::quote(dir.file("dwab.exr")))
+  ASSERT_EQ(testutil::run({"oiiotool", "--pattern", "constant:color=1,2,3", "8192x4096", "3", "-d", "half", "--compression", "dwab", "-o",
+                           dir.file("dwab.exr")})
                 .status,
             0);
   ASSERT_TRUE(prt::readImage(dir.file("dwab.exr"), &img, &err)) << err;
@@ -295,16 +295,17 @@ TEST(Light, ImagesTheReaderRefusesOrTrims) {
   EXPECT_FALSE(prt::readImage(dir.file("pipe.exr"), &img, &err));
   EXPECT_EQ(err, dir.file("pipe.exr") + ": not a regular file");
   // Six channels: the first four are read.
-  ASSERT_EQ(testutil::run("oiiotool --pattern constant:color=1,2,3,4,5,6 8x4 6 -d float -o " + testutil::quote(dir.file("six.exr"))).status,
-            0);
+  ASSERT_EQ(
+      testutil::run({"oiiotool", "--pattern", "constant:color=1,2,3,4,5,6", "8x4", "6", "-d", "float", "-o", dir.file("six.exr")}).status,
+      0);
   ASSERT_TRUE(prt::readImage(dir.file("six.exr"), &img, &err)) << err;
   EXPECT_EQ(img.channels, 4);
   EXPECT_EQ(std::vector<float>(img.at(5, 2), img.at(5, 2) + 4), (std::vector<float>{1, 2, 3, 4}));
   // A cropped EXR (data window 16x8 of a 32x16 display window) was projected as if it were the whole sphere.
-  ASSERT_EQ(
-      testutil::run("oiiotool --pattern constant:color=1,1,1 32x16 3 -d float --crop 16x8+0+0 -o " + testutil::quote(dir.file("crop.exr")))
-          .status,
-      0);
+  ASSERT_EQ(testutil::run({"oiiotool", "--pattern", "constant:color=1,1,1", "32x16", "3", "-d", "float", "--crop", "16x8+0+0", "-o",
+                           dir.file("crop.exr")})
+                .status,
+            0);
   EXPECT_FALSE(prt::readImage(dir.file("crop.exr"), &img, &err));
   EXPECT_NE(err.find("crop.exr: its data window (16x8 at 0, 0) is not its display window (32x16 at 0, 0)"), std::string::npos) << err;
   // A PNG placed at an offset (oFFs): a data window of its own size elsewhere, which is still the whole image,
@@ -419,8 +420,9 @@ TEST(Light, ImageRoundTripExr) {
 // the same process has loaded the module already.
 TEST(Light, OpenImageIOIsLoadedOnlyForImages) {
   if (!std::getenv("PRTBAKE_OIIO_CHILD")) {
-    const auto child = testutil::run("PRTBAKE_OIIO_CHILD=1 " + testutil::quote(testutil::selfExe()) +
-                                     " --gtest_filter=Light.OpenImageIOIsLoadedOnlyForImages");
+    testutil::RunOptions childEnv;
+    childEnv.env = {"PRTBAKE_OIIO_CHILD=1"};
+    const auto child = testutil::run({testutil::selfExe(), "--gtest_filter=Light.OpenImageIOIsLoadedOnlyForImages"}, childEnv);
     EXPECT_EQ(child.status, 0) << child.output;
     EXPECT_NE(child.output.find("[  PASSED  ] 1 test"), std::string::npos) << child.output;
     return;
@@ -428,11 +430,7 @@ TEST(Light, OpenImageIOIsLoadedOnlyForImages) {
   auto mapped = [](const std::string& lib) { return testutil::readAll("/proc/self/maps").find(lib) != std::string::npos; };
   EXPECT_FALSE(mapped("libOpenImageIO"));
   testutil::TempDir dir;
-  prt::PipelineOptions o;
-  o.input = std::string(PRTBAKE_ASSETS) + "/box_room.glb";
-  o.output = dir.file("o.json");
-  o.settings.samples = 4;
-  ASSERT_TRUE(prt::runBakePipeline(o).ok);
+  ASSERT_TRUE(testutil::bakeFileShard(std::string(PRTBAKE_ASSETS) + "/box_room.glb", dir.file("o.json"), 4).ok);
   EXPECT_FALSE(mapped("libOpenImageIO")) << "a bake must not load OpenImageIO";
   EXPECT_FALSE(mapped("libprtbake-image"));
   prt::Image img(2, 2, 3);
@@ -441,6 +439,6 @@ TEST(Light, OpenImageIOIsLoadedOnlyForImages) {
   EXPECT_TRUE(mapped("libprtbake-image"));
   EXPECT_TRUE(mapped("libOpenImageIO"));
   // The CLI itself does not link it: its start maps a dozen libraries, not hundreds.
-  const auto r = testutil::run("ldd " + testutil::quote(PRTBAKE_EXE));
+  const auto r = testutil::run({"ldd", testutil::kExe});
   EXPECT_EQ(r.output.find("libOpenImageIO"), std::string::npos) << r.output;
 }

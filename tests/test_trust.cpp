@@ -16,27 +16,24 @@
 #include "test_util.h"
 
 using nlohmann::json;
-using testutil::quote;
+using testutil::commandLine;
+using testutil::concat;
 using testutil::run;
 
 namespace {
 
+using testutil::appendBytes;
 using testutil::kExe;
 const std::string kMarker = "SECRET-5f3a9c-NOT-FOR-OUTPUTS";
-
-template <typename T>
-void put(std::string& bin, const T& v) {
-  bin.append(reinterpret_cast<const char*>(&v), sizeof v);
-}
 
 // One triangle's buffer (positions, normals, 3 unsigned short indices) followed by the marker, so that a
 // buffer read from the wrong file would bake fine and carry the marker into the baked glTF.
 std::string triangleBuffer() {
   std::string bin;
-  for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) put(bin, v);
+  for (float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) appendBytes(bin, v);
   for (int i = 0; i < 3; ++i)
-    for (float v : {0.f, 0.f, 1.f}) put(bin, v);
-  for (uint16_t i : {0, 1, 2, 0}) put(bin, i);
+    for (float v : {0.f, 0.f, 1.f}) appendBytes(bin, v);
+  for (uint16_t i : {0, 1, 2, 0}) appendBytes(bin, i);
   return bin + kMarker;
 }
 
@@ -81,9 +78,9 @@ struct Library {
     testutil::writeAll(assets + "/good.gltf", triangleGltf("sub/tri.bin"));
     std::filesystem::create_symlink(outside + "/secret.bin", assets + "/link.bin");
     std::filesystem::create_directory_symlink("../outside", assets + "/linkdir");
-    const std::string bake = quote(kExe) + " bake " + quote(assets + "/good.gltf") + " --samples 8 -q -o ";
-    EXPECT_EQ(run(bake + quote(dir.file("bake.json"))).status, 0);
-    EXPECT_EQ(run(bake + quote(dir.file("shard.json")) + " --shard 0/1").status, 0);
+    const std::vector<std::string> bake = {kExe, "bake", assets + "/good.gltf", "--samples", "8", "-q", "-o"};
+    EXPECT_EQ(run(concat(bake, {dir.file("bake.json")})).status, 0);
+    EXPECT_EQ(run(concat(bake, {dir.file("shard.json"), "--shard", "0/1"})).status, 0);
   }
   // Writes assets/NAME.gltf and returns its path.
   std::string asset(const std::string& name, const std::string& bufferUri, const std::string& imageUri = "") const {
@@ -92,16 +89,14 @@ struct Library {
     return path;
   }
   // Every command that reads the glTF `input`, each writing into out/.
-  std::vector<std::string> commands(const std::string& input, const std::string& extra = "") const {
-    const std::string in = quote(input), o = quote(out);
+  std::vector<std::vector<std::string>> commands(const std::string& input, const std::vector<std::string>& extra = {}) const {
+    const std::string bake = dir.file("bake.json");
     return {
-        quote(kExe) + " bake " + in + " -o " + o + "/b.json --gltf " + o + "/b.glb --samples 8 -q" + extra,
-        quote(kExe) + " render " + quote(dir.file("bake.json")) + " --scene " + in + " --show ao --width 32 --height 24 -o " + o +
-            "/r.png" + extra,
-        quote(kExe) + " render " + quote(dir.file("bake.json")) + " --scene " + in + " --show error --width 32 --height 24 -o " + o +
-            "/e.png" + extra,
-        quote(kExe) + " error " + quote(dir.file("bake.json")) + " --scene " + in + extra,
-        quote(kExe) + " merge " + o + "/m.json " + quote(dir.file("shard.json")) + " --gltf " + o + "/m.glb --input " + in + extra,
+        concat({kExe, "bake", input, "-o", out + "/b.json", "--gltf", out + "/b.glb", "--samples", "8", "-q"}, extra),
+        concat({kExe, "render", bake, "--scene", input, "--show", "ao", "--width", "32", "--height", "24", "-o", out + "/r.png"}, extra),
+        concat({kExe, "render", bake, "--scene", input, "--show", "error", "--width", "32", "--height", "24", "-o", out + "/e.png"}, extra),
+        concat({kExe, "error", bake, "--scene", input}, extra),
+        concat({kExe, "merge", out + "/m.json", dir.file("shard.json"), "--gltf", out + "/m.glb", "--input", input}, extra),
     };
   }
 };
@@ -144,15 +139,15 @@ TEST(Trust, EveryEscapeIsRefusedByEverySubcommand) {
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     const std::string input = lib.asset(c.name, c.buffer, c.image);
-    for (const std::string& cmd : lib.commands(input)) {
+    for (const std::vector<std::string>& cmd : lib.commands(input)) {
       const auto r = run(cmd);
-      EXPECT_EQ(r.status, 1) << cmd << "\n" << r.output;
-      EXPECT_NE(r.output.find("prtbake: error: " + input + ": "), std::string::npos) << cmd << "\n" << r.output;
-      EXPECT_NE(r.output.find(c.message), std::string::npos) << cmd << "\n" << r.output;
+      EXPECT_EQ(r.status, 1) << commandLine(cmd) << "\n" << r.output;
+      EXPECT_NE(r.output.find("prtbake: error: " + input + ": "), std::string::npos) << commandLine(cmd) << "\n" << r.output;
+      EXPECT_NE(r.output.find(c.message), std::string::npos) << commandLine(cmd) << "\n" << r.output;
       if (c.message.find("resolves to") != std::string::npos || c.message.find("symbolic link") != std::string::npos) {
         EXPECT_NE(r.output.find("outside the asset root " + root), std::string::npos) << r.output;
       }
-      EXPECT_TRUE(std::filesystem::is_empty(lib.out)) << cmd;
+      EXPECT_TRUE(std::filesystem::is_empty(lib.out)) << commandLine(cmd);
     }
     // The library call says the same.
     prt::Scene scene;
@@ -168,15 +163,15 @@ TEST(Trust, SubfoldersAndTheAssetRootWork) {
   // A URI into a subfolder, plain or percent-encoded, and a "." segment.
   for (const char* uri : {"sub/tri.bin", "sub%2Ftri.bin", "./sub/../sub/tri.bin"}) {
     const std::string input = lib.asset("ok", uri);
-    for (const std::string& cmd : lib.commands(input)) EXPECT_EQ(run(cmd).status, 0) << cmd;
+    for (const std::vector<std::string>& cmd : lib.commands(input)) EXPECT_EQ(run(cmd).status, 0) << commandLine(cmd);
     std::filesystem::remove_all(lib.out);
     std::filesystem::create_directory(lib.out);
   }
   // --asset-root library/ lets assets/ read ../outside: the baked glTF then holds those bytes, as asked.
   const std::string input = lib.asset("wide", "../outside/secret.bin", "linkdir/secret.png");
-  for (const std::string& cmd : lib.commands(input, " --asset-root " + quote(lib.root))) {
+  for (const std::vector<std::string>& cmd : lib.commands(input, {"--asset-root", lib.root})) {
     const auto r = run(cmd);
-    EXPECT_EQ(r.status, 0) << cmd << "\n" << r.output;
+    EXPECT_EQ(r.status, 0) << commandLine(cmd) << "\n" << r.output;
   }
   EXPECT_NE(testutil::readAll(lib.out + "/b.glb").find(kMarker), std::string::npos);
   EXPECT_NE(testutil::readAll(lib.out + "/m.glb").find(kMarker), std::string::npos);
@@ -186,10 +181,10 @@ TEST(Trust, SubfoldersAndTheAssetRootWork) {
   for (const auto& [root, message] : std::vector<std::pair<std::string, std::string>>{
            {lib.outside, "the glTF file is not inside the asset root " + lib.outside},
            {lib.dir.file("none"), "the asset root " + lib.dir.file("none") + " (--asset-root) is not an existing directory"}}) {
-    for (const std::string& cmd : lib.commands(input, " --asset-root " + quote(root))) {
+    for (const std::vector<std::string>& cmd : lib.commands(input, {"--asset-root", root})) {
       const auto r = run(cmd);
-      EXPECT_EQ(r.status, 1) << cmd << "\n" << r.output;
-      EXPECT_NE(r.output.find(message), std::string::npos) << cmd << "\n" << r.output;
+      EXPECT_EQ(r.status, 1) << commandLine(cmd) << "\n" << r.output;
+      EXPECT_NE(r.output.find(message), std::string::npos) << commandLine(cmd) << "\n" << r.output;
     }
   }
   EXPECT_TRUE(std::filesystem::is_empty(lib.out));

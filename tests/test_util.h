@@ -1,15 +1,20 @@
 // Shared helpers for the tests: in-memory scenes, temporary folders, running the CLI.
 #pragma once
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <set>
 #include <sstream>
@@ -18,6 +23,7 @@
 
 #include "prt/app/pipeline.h"
 #include "prt/bake/bake.h"
+#include "prt/files/output.h"
 #include "prt/scene/scene.h"
 #include "prt/testing/gltf_writer.h"
 
@@ -94,25 +100,166 @@ inline void writeAll(const std::string& path, const std::string& bytes) {
   f << bytes;
 }
 
+// Appends the bytes of v (a number, as the machine holds it: little-endian) to bin, as a glTF buffer holds it.
+template <typename T>
+void appendBytes(std::string& bin, const T& v) {
+  bin.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
 struct RunResult {
-  int status;
-  std::string output;  // stdout and stderr
+  int status;          // the exit status; -1 if the command was killed by a signal
+  std::string output;  // stdout and stderr, as written, through one pipe
 };
 
-// Runs a shell command, capturing stdout and stderr together.
-inline RunResult run(const std::string& command) {
-  RunResult r{-1, {}};
-  std::FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (!p) return r;
+// How run() starts a command. There is no shell in between: argv[0] is executed directly (looked up in PATH
+// when it has no '/'), and every argument reaches the command as it is, whatever characters it holds.
+struct RunOptions {
+  std::string cwd;               // the command's working directory; empty: the test's own
+  std::vector<std::string> env;  // NAME=VALUE entries set for the command, over the test's environment
+  bool discardStderr = false;    // stderr to /dev/null: output is then stdout alone
+  // Called in the test once the command's process exists and before it executes argv[0], with its pid (the
+  // command's own: exec keeps it), e.g. to make a file named after it first.
+  std::function<void(pid_t pid)> beforeExec;
+};
+
+// A command started by start(): its process and the read end of its output pipe, until finish() waits for it.
+struct Started {
+  pid_t pid = -1;
+  int output = -1;
+  std::string error;  // why it did not start (pid -1)
+};
+
+// The program a command runs: argv[0] itself if it names a path, else the first executable file of that name
+// in PATH (as execvp finds it, but before the fork, so that the child only calls async-signal-safe functions).
+inline std::string programPath(const std::string& name) {
+  if (name.find('/') != std::string::npos) return name;
+  const char* path = std::getenv("PATH");
+  std::istringstream dirs(path ? path : "/usr/local/bin:/usr/bin:/bin");
+  std::string dir;
+  while (std::getline(dirs, dir, ':')) {
+    const std::string candidate = (dir.empty() ? std::string(".") : dir) + "/" + name;
+    std::error_code ec;
+    if (::access(candidate.c_str(), X_OK) == 0 && std::filesystem::is_regular_file(candidate, ec)) return candidate;
+  }
+  return "";
+}
+
+// Starts argv with stdin from /dev/null and stdout and stderr into one pipe (see RunOptions).
+inline Started start(const std::vector<std::string>& argv, const RunOptions& options = {}) {
+  Started s;
+  const std::string program = argv.empty() ? "" : programPath(argv[0]);
+  if (program.empty()) {
+    s.error = "testutil::run: " + (argv.empty() ? std::string("no command") : argv[0] + ": not found in PATH");
+    return s;
+  }
+  // Everything the child needs is made here: between fork and exec it may only call async-signal-safe functions.
+  std::vector<std::string> env;
+  for (char** e = environ; *e; ++e) {
+    const std::string entry = *e, name = entry.substr(0, entry.find('=') + 1);
+    const bool replaced = std::any_of(options.env.begin(), options.env.end(), [&](const std::string& x) { return x.rfind(name, 0) == 0; });
+    if (!replaced) env.push_back(entry);
+  }
+  env.insert(env.end(), options.env.begin(), options.env.end());
+  std::vector<char*> args, envp;
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  for (const std::string& e : env) envp.push_back(const_cast<char*>(e.c_str()));
+  args.push_back(nullptr);
+  envp.push_back(nullptr);
+  const std::string cannot = "testutil::run: cannot execute " + program + (options.cwd.empty() ? "" : " in " + options.cwd) + "\n";
+  int out[2] = {-1, -1}, go[2] = {-1, -1};
+  const int devnull = ::open("/dev/null", O_RDWR | O_CLOEXEC);
+  if (devnull < 0 || ::pipe2(out, O_CLOEXEC) != 0 || (options.beforeExec && ::pipe2(go, O_CLOEXEC) != 0)) {
+    for (int fd : {devnull, out[0], out[1]})
+      if (fd >= 0) ::close(fd);
+    s.error = "testutil::run: no pipe or no /dev/null";
+    return s;
+  }
+  s.pid = ::fork();
+  if (s.pid == 0) {
+    if (go[0] >= 0) {
+      ::close(go[1]);
+      char c;
+      while (::read(go[0], &c, 1) < 0 && errno == EINTR) {
+      }
+    }
+    ::dup2(devnull, 0);
+    ::dup2(out[1], 1);
+    ::dup2(options.discardStderr ? devnull : out[1], 2);
+    if (options.cwd.empty() || ::chdir(options.cwd.c_str()) == 0) ::execve(program.c_str(), args.data(), envp.data());
+    ssize_t ignored = ::write(2, cannot.data(), cannot.size());
+    (void)ignored;
+    ::_exit(127);  // as a shell's "not found"
+  }
+  ::close(out[1]);
+  ::close(devnull);
+  if (s.pid < 0) {
+    ::close(out[0]);
+    s.error = "testutil::run: fork failed";
+  } else {
+    s.output = out[0];
+  }
+  if (go[0] >= 0) {
+    ::close(go[0]);
+    if (s.pid > 0) options.beforeExec(s.pid);
+    const char c = 1;
+    ssize_t ignored = ::write(go[1], &c, 1);
+    (void)ignored;
+    ::close(go[1]);
+  }
+  return s;
+}
+
+// Waits for a started command: its output up to its end, then its exit status.
+inline RunResult finish(Started& s) {
+  RunResult r{-1, s.error};
+  if (s.pid < 0) return r;
   char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int st = pclose(p);
+  for (;;) {
+    const ssize_t n = ::read(s.output, buf, sizeof buf);
+    if (n > 0) {
+      r.output.append(buf, size_t(n));
+    } else if (n == 0 || errno != EINTR) {
+      break;
+    }
+  }
+  ::close(s.output);
+  int st = 0;
+  while (::waitpid(s.pid, &st, 0) < 0 && errno == EINTR) {
+  }
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  s.pid = -1;
   return r;
 }
 
-inline std::string quote(const std::string& s) { return "'" + s + "'"; }
+// Runs a command to its end: run({kExe, "bake", in, "-o", out, "--samples", "16"}).
+inline RunResult run(const std::vector<std::string>& argv, const RunOptions& options = {}) {
+  Started s = start(argv, options);
+  return finish(s);
+}
+
+// The arguments of `a` followed by those of `b`: a command line built from parts.
+inline std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// A command line as one string, for messages only (an argument with a space or a quote, or an empty one, is
+// shown in single quotes; nothing runs it).
+inline std::string commandLine(const std::vector<std::string>& argv) {
+  std::string out;
+  for (const std::string& a : argv) {
+    if (!out.empty()) out += ' ';
+    const bool plain = !a.empty() && a.find_first_of(" \t\n'\"\\$`*?[]{}()<>|&;#~!") == std::string::npos;
+    if (plain) {
+      out += a;
+      continue;
+    }
+    out += '\'';
+    for (char c : a) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    out += '\'';
+  }
+  return out;
+}
 
 // The path of the running test binary.
 inline std::string selfExe() { return std::filesystem::read_symlink("/proc/self/exe").string(); }
@@ -136,13 +283,17 @@ inline std::set<std::string> fileNames(const std::string& dir) {
 }
 
 // The bake helpers of the tests, one of each kind. bakeScene: a bake of an in-memory scene, which must
-// succeed. bakeFile: `prtbake bake input -o output` through the pipeline with these sampling settings.
+// succeed; bakeStored: the same as stored. bakeFile: `prtbake bake input -o output` through the pipeline with
+// these sampling settings; bakeFileShard and bakeStandardBeside: the same with the settings most tests vary.
+// bakeGltfArgs: the command line of a bake with a baked glTF, for run().
 inline prt::BakeResult bakeScene(const prt::Scene& scene, const prt::BakeSettings& s) {
   prt::BakeResult r;
   std::string error;
   EXPECT_TRUE(prt::bake(scene, s, &r, &error)) << error;
   return r;
 }
+// bakeScene's bake as stored (prt::storedBake: what render and error take, as readBake gives it from disk).
+inline prt::StoredBake bakeStored(const prt::Scene& scene, const prt::BakeSettings& s) { return prt::storedBake(s, bakeScene(scene, s)); }
 inline prt::PipelineResult bakeFile(const std::string& input, const std::string& output, const prt::BakeSettings& s) {
   prt::PipelineOptions o;
   o.input = input;
@@ -150,5 +301,31 @@ inline prt::PipelineResult bakeFile(const std::string& input, const std::string&
   o.settings = s;
   return prt::runBakePipeline(o);
 }
+// bakeFile with the default settings but for the samples, the shard (shard of shards; 0 of 1: the whole bake)
+// and the seed.
+inline prt::PipelineResult bakeFileShard(const std::string& input, const std::string& output, int samples, int shard = 0, int shards = 1,
+                                         uint64_t seed = 0) {
+  prt::BakeSettings s;
+  s.samples = samples;
+  s.shard = shard;
+  s.shards = shards;
+  s.seed = seed;
+  return bakeFile(input, output, s);
+}
+// A standard-projection bake of input through the pipeline, written beside it (as NAME.json), which must succeed.
+inline prt::PipelineResult bakeStandardBeside(const std::string& input, int samples) {
+  prt::BakeSettings s;
+  s.samples = samples;
+  s.projection = prt::Projection::Standard;
+  prt::PipelineResult r = bakeFile(input, input.substr(0, input.find_last_of('.')) + ".json", s);
+  EXPECT_TRUE(r.ok) << r.error;
+  return r;
+}
+#ifdef PRTBAKE_EXE
+// The command line `prtbake bake in -o manifest --gltf gltf --samples 16 --quiet --bands N` (concat() adds options).
+inline std::vector<std::string> bakeGltfArgs(const std::string& in, const std::string& manifest, const std::string& gltf, int bands) {
+  return {kExe, "bake", in, "-o", manifest, "--gltf", gltf, "--samples", "16", "--quiet", "--bands", std::to_string(bands)};
+}
+#endif
 
 }  // namespace testutil
