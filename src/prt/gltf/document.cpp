@@ -1,8 +1,6 @@
 // document.cpp - see document.h.
 #include "prt/gltf/document.h"
 
-#include <fstream>
-
 #include "prt/gltf/glb.h"
 #include "prt/gltf/meshopt.h"
 #include "prt/scene/input_error.h"
@@ -74,17 +72,8 @@ std::string LoadedDocument::uriImageBytes(int image, const std::string& who, std
   if (kept != images_.end()) return kept->second;
   const auto file = prepass.imageFiles.find(image);
   if (file == prepass.imageFiles.end()) fail(iw, "has no bufferView and no uri (needed by " + who + ")");
-  const std::string problem = inputFileProblem(file->second, "an image");
-  if (!problem.empty()) throwInputError(problem);
-  std::ifstream f(file->second, std::ios::binary | std::ios::ate);
-  const std::streamoff size = f ? std::streamoff(f.tellg()) : std::streamoff(-1);
-  if (size < 0) fail(iw, "cannot read its file " + file->second + " (needed by " + who + ")");
-  if (uint64_t(size) > limits.maxFileBytes)
-    fail(iw,
-         "its file " + file->second + " has " + std::to_string(size) + " bytes, over the limit of " + std::to_string(limits.maxFileBytes));
-  std::string bytes(size_t(size), '\0');
-  f.seekg(0);
-  if (size > 0 && !f.read(&bytes[0], size)) fail(iw, "cannot read its file " + file->second + " (needed by " + who + ")");
+  std::string bytes, problem;
+  if (!readInputFile(file->second, "an image", limits.maxFileBytes, &bytes, &problem)) fail(iw, problem + " (needed by " + who + ")");
   if (keepImages) images_[image] = bytes;
   return bytes;
 }

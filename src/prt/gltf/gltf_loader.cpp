@@ -968,32 +968,6 @@ void Converter::run() {
          std::to_string(singularVertices_) + " vertices get zero transfer");
 }
 
-bool readFile(const std::string& path, uint64_t limit, std::string* data, std::string* error) {
-  *error = inputFileProblem(path, "a glTF file");
-  if (!error->empty()) return false;
-  std::ifstream f(path, std::ios::binary | std::ios::ate);
-  if (!f) {
-    *error = path + ": cannot open the file";
-    return false;
-  }
-  const std::streamoff size = f.tellg();
-  if (size < 0) {
-    *error = path + ": cannot read the file";
-    return false;
-  }
-  if (uint64_t(size) > limit) {
-    *error = path + ": the file is " + std::to_string(size) + " bytes, over the limit of " + std::to_string(limit);
-    return false;
-  }
-  data->resize(size_t(size));
-  f.seekg(0);
-  if (size > 0 && !f.read(&(*data)[0], size)) {
-    *error = path + ": cannot read the file";
-    return false;
-  }
-  return true;
-}
-
 // tinygltf's message on one line, and at most 300 characters (it may quote a whole data: URI).
 std::string trimmed(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
@@ -1010,7 +984,7 @@ bool loadGltf(const std::string& path, const LoadOptions& options, Scene* scene,
   *scene = Scene();
   std::string data;
   const uint64_t limit = std::min<uint64_t>(options.limits.maxFileBytes, 0xffffffffull);
-  if (!readFile(path, limit, &data, error)) return false;
+  if (!readInputFile(path, "a glTF file", limit, &data, error)) return false;
   const size_t slash = path.find_last_of('/');
   const std::string baseDir = slash == std::string::npos ? std::string(".") : path.substr(0, slash);
   return loadGltfFromMemory(path, std::move(data), baseDir, options, scene, error, document);
