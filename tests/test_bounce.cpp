@@ -339,15 +339,17 @@ TEST(Bounce, BadInputIsRefusedAndNothingIsWritten) {
   doc.nodes = {{"s", 0, {}, {}, {}, {}, {}}};
   doc.scenes = {{0}};
   ASSERT_TRUE(prt::writeGltfFile(doc, in, &error)) << error;
-  for (const std::vector<std::string>& opts :
-       std::vector<std::vector<std::string>>{{"--bounces", "17"},
-                                             {"--bounces", "-1"},
-                                             {"--bounces", "2", "--projection", "optimal"},
-                                             {"--albedo-source", "constant"},
-                                             {"--bounces", "1", "--albedo-constant", "0.3"},
-                                             {"--bounces", "1", "--albedo-source", "constant", "--albedo-constant", "1.5"}}) {
+  // Each refused for what its message names (after "prtbake: error: ").
+  for (const auto& [opts, named] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"--bounces", "17"}, "--bounces: "},
+           {{"--bounces", "-1"}, "--bounces: "},
+           {{"--bounces", "2", "--projection", "optimal"}, "--bounces needs --projection standard"},
+           {{"--albedo-source", "constant"}, "--albedo-source applies to --bounces only"},
+           {{"--bounces", "1", "--albedo-constant", "0.3"}, "--albedo-constant applies to --bounces with --albedo-source constant only"},
+           {{"--bounces", "1", "--albedo-source", "constant", "--albedo-constant", "1.5"}, "--albedo-constant: "}}) {
     const RunResult r = run(concat(concat({kExe, "bake", in, "-o", out}, opts), {"-q"}));
     EXPECT_EQ(r.status, 2) << commandLine(opts) << ": " << r.output;
+    EXPECT_NE(r.output.find("prtbake: error: " + named), std::string::npos) << commandLine(opts) << ": " << r.output;
     EXPECT_FALSE(std::filesystem::exists(out)) << commandLine(opts);
   }
 }

@@ -118,8 +118,8 @@ void expectRefused(const std::string& input, const std::vector<std::string>& fra
 
   const auto c = run({kExe, "bake", input, "-o", out.file("cli.json"), "--samples", "4", "-q", "--max-vertices",
                       std::to_string(limits.maxSceneVertices), "--max-accessor-elements", std::to_string(limits.maxElements)});
-  EXPECT_NE(c.status, 0);
-  EXPECT_NE(c.output.find(r.error), std::string::npos) << c.output;
+  EXPECT_EQ(c.status, 1) << c.output;  // an input that cannot be used, good options
+  EXPECT_NE(c.output.find("prtbake: error: " + r.error), std::string::npos) << c.output;
   EXPECT_TRUE(std::filesystem::is_empty(out.path));
 }
 

@@ -1,8 +1,10 @@
 // The CLI end to end: every bundled asset, determinism of the files, and bad input.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <tuple>
 
 #include "prt/files/output.h"
 #include "test_util.h"
@@ -38,10 +40,29 @@ TEST(Cli, VersionAndHelp) {
   EXPECT_EQ(bh.status, 0);
   for (const char* opt : {"--bands", "--samples", "--projection", "--frame", "--seed", "--threads", "--scene", "--quiet"})
     EXPECT_NE(bh.output.find(opt), std::string::npos) << opt;
-  EXPECT_NE(run({kExe}).status, 0);
-  EXPECT_NE(run({kExe, "bake"}).status, 0);
-  EXPECT_NE(run({kExe, "bake", "x.glb", "-o", "o.json", "--bands", "9"}).status, 0);
-  EXPECT_NE(run({kExe, "bake", "x.glb", "-o", "o.json", "--projection", "fancy"}).status, 0);
+  // No subcommand, no input: the command line (2), naming what is missing.
+  const auto none = run({kExe});
+  EXPECT_EQ(none.status, 2) << none.output;
+  EXPECT_NE(none.output.find("prtbake: error: A subcommand is required"), std::string::npos) << none.output;
+  const auto noInput = run({kExe, "bake"});
+  EXPECT_EQ(noInput.status, 2) << noInput.output;
+  EXPECT_NE(noInput.output.find("prtbake: error: input is required"), std::string::npos) << noInput.output;
+  // A bad option on an input that exists: 2, the message naming the option and its value, nothing written.
+  // The same options with a good value on a missing input: 1, naming the file.
+  testutil::TempDir dir;
+  const std::string box = kAssets + "/box_room.glb";
+  for (const auto& [option, bad, good] :
+       std::vector<std::array<std::string, 3>>{{"--bands", "9", "3"}, {"--projection", "fancy", "standard"}}) {
+    const auto r = run({kExe, "bake", box, "-o", dir.file("o.json"), "--samples", "4", option, bad});
+    EXPECT_EQ(r.status, 2) << option << "\n" << r.output;
+    EXPECT_NE(r.output.find("prtbake: error: " + option + ": "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(bad), std::string::npos) << r.output;
+    EXPECT_TRUE(testutil::fileNames(dir.path.string()).empty()) << option;
+    const auto missing = run({kExe, "bake", dir.file("x.glb"), "-o", dir.file("o.json"), "--samples", "4", option, good});
+    EXPECT_EQ(missing.status, 1) << option << "\n" << missing.output;
+    EXPECT_NE(missing.output.find("prtbake: error: " + dir.file("x.glb") + ": cannot open"), std::string::npos) << missing.output;
+    EXPECT_TRUE(testutil::fileNames(dir.path.string()).empty()) << option;
+  }
 }
 
 // testutil::run has no shell in between: each argument reaches the command as written (a quote, "$", ";", a
@@ -141,17 +162,16 @@ TEST(Cli, ManifestFieldsAndByteIdenticalAcrossThreads) {
 }
 
 namespace {
-// Runs a bake that must fail: non-zero exit, a message naming `mention`, nothing new written, and an
-// existing output left as it was.
+// Runs a bake of an input that cannot be used, with good options, that must fail as such: exit status 1, one
+// message naming the file and `mention`, nothing new written, and an existing output left as it was.
 void expectCleanFailure(const std::string& input, const std::string& mention) {
   testutil::TempDir dir;
   const std::string out = dir.file("out.json");
   testutil::writeAll(out, "previous manifest");
   testutil::writeAll(dir.file("out.bin"), "previous buffer");
   auto r = run({kExe, "bake", input, "-o", out, "--samples", "16"});
-  EXPECT_NE(r.status, 0) << input;
-  EXPECT_NE(r.output.find("error"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find(input), std::string::npos) << "message must name the file: " << r.output;
+  EXPECT_EQ(r.status, 1) << input << "\n" << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: " + input + ": "), std::string::npos) << "message must name the file: " << r.output;
   EXPECT_NE(r.output.find(mention), std::string::npos) << r.output;
   EXPECT_EQ(testutil::readAll(out), "previous manifest");
   EXPECT_EQ(testutil::readAll(dir.file("out.bin")), "previous buffer");
@@ -159,7 +179,8 @@ void expectCleanFailure(const std::string& input, const std::string& mention) {
   // And with no previous output, nothing at all is left behind.
   testutil::TempDir empty;
   auto r2 = run({kExe, "bake", input, "-o", empty.file("o.json"), "--samples", "16"});
-  EXPECT_NE(r2.status, 0);
+  EXPECT_EQ(r2.status, 1) << r2.output;
+  EXPECT_NE(r2.output.find("prtbake: error: " + input + ": "), std::string::npos) << r2.output;
   EXPECT_TRUE(strayFiles(empty.path.string(), {}).empty());
 }
 }  // namespace
@@ -183,9 +204,12 @@ TEST(Cli, BadInputFailsCleanly) {
 }
 
 TEST(Cli, UnwritableOutputFails) {
+  // A good input and good options: the output alone fails (1), named, before the bake.
   auto r = run({kExe, "bake", kAssets + "/torus_knot.glb", "-o", "/nonexistent-dir/out.json", "--samples", "4"});
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("/nonexistent-dir/out"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: /nonexistent-dir/out.json: cannot write into the folder /nonexistent-dir/"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("Mrays/s"), std::string::npos) << r.output;  // no bake ran
 }
 
 // Option values are checked as the user wrote them: decimal integers only (CLI11 alone reads "010" as octal
@@ -292,9 +316,13 @@ TEST(Cli, ExitStatusTable) {
   ASSERT_EQ(run({kExe, "bake", box, "--samples", "8", "-q", "--shard", "0/1", "-o", shard}).status, 0);
   ASSERT_EQ(run({kExe, "sky", "--width", "64", "--height", "32", "-o", dir.file("sky.exr")}).status, 0);
   using Args = std::vector<std::string>;  // a command line after "prtbake"; empty: none of this kind
+  // Each failure is of one kind only (a missing input with good options and a writable output, ...), and its
+  // message names it: the missing input, the output in the missing folder, `badOption` (what the command line
+  // gets wrong).
   struct Row {
     std::string name;
     Args ok, badInput, badOutput, badCommandLine;
+    std::string badOption;
   };
   const Args render = {"render", bake, "--scene", box, "--show", "ao", "--width", "32", "--height", "24"};
   const std::vector<Row> rows = {
@@ -302,48 +330,74 @@ TEST(Cli, ExitStatusTable) {
        {"bake", box, "--samples", "8", "-q", "-o", dir.file("b2.json")},
        {"bake", none, "-q", "-o", dir.file("b3.json")},
        {"bake", box, "--samples", "8", "-q", "-o", gone + "b.json"},
-       {"bake", box, "--bands", "0", "-o", dir.file("b4.json")}},
+       {"bake", box, "--bands", "0", "-o", dir.file("b4.json")},
+       "--bands"},
       {"render",
        concat(render, {"-o", dir.file("r.png")}),
        {"render", none, "--scene", box, "--show", "ao", "-o", dir.file("r2.png")},
        concat(render, {"-o", gone + "r.png"}),
-       concat(render, {"--width", "x", "-o", dir.file("r3.png")})},
-      {"error", {"error", bake, "--scene", box}, {"error", none, "--scene", box}, {}, {"error", bake, "--scene", box, "--lambda", "nan"}},
+       concat(render, {"--width", "x", "-o", dir.file("r3.png")}),
+       "--width"},
+      {"error",
+       {"error", bake, "--scene", box},
+       {"error", none, "--scene", box},
+       {},
+       {"error", bake, "--scene", box, "--lambda", "nan"},
+       "--lambda"},
       {"sky",
        {"sky", "--width", "64", "--height", "32", "-o", dir.file("s2.exr")},
        {},
        {"sky", "-o", gone + "s.exr"},
-       {"sky", "--width", "-1", "-o", "x.exr"}},
+       {"sky", "--width", "-1", "-o", "x.exr"},
+       "--width"},
       {"light",
        {"light", dir.file("sky.exr"), "-o", light},
        {"light", dir.file("none.exr"), "-o", dir.file("l2.json")},
        {"light", dir.file("sky.exr"), "-o", gone + "l.json"},
-       {"light", dir.file("sky.exr"), "--bands", "0", "-o", "l.json"}},
-      {"compare", {"compare", bake, bake}, {"compare", bake, none}, {}, {"compare", bake, bake, "--rms", "nan"}},
-      {"info", {"info", bake}, {"info", none}, {}, {"info"}},
+       {"light", dir.file("sky.exr"), "--bands", "0", "-o", "l3.json"},
+       "--bands"},
+      {"compare", {"compare", bake, bake}, {"compare", bake, none}, {}, {"compare", bake, bake, "--rms", "nan"}, "--rms"},
+      {"info", {"info", bake}, {"info", none}, {}, {"info"}, "manifest is required"},
       {"merge",
        {"merge", dir.file("m.json"), shard},
        {"merge", dir.file("m2.json"), none},
        {"merge", gone + "m.json", shard},
-       {"merge", dir.file("m3.json")}},
+       {"merge", dir.file("m3.json")},
+       "shards is required"},
       {"shade",
        {"shade", bake, "--scene", box, "--light", light, "-o", dir.file("lit.json")},
        {"shade", none, "--scene", box, "--light", light, "-o", dir.file("lit2.json")},
        {"shade", bake, "--scene", box, "--light", light, "-o", gone + "lit.json"},
-       {"shade", bake, "--scene", box, "-o", dir.file("lit3.json")}},
+       {"shade", bake, "--scene", box, "-o", dir.file("lit3.json")},
+       "--light is required"},
   };
+  // The argument of args under `folder` (the missing input, the output in the missing folder).
+  const auto argumentIn = [](const Args& args, const std::string& folder) {
+    for (const std::string& a : args)
+      if (a.rfind(folder, 0) == 0) return a;
+    return std::string("(no argument in ") + folder + ")";
+  };
+  testutil::RunOptions inDir;  // a relative output name is written (if it ever were) where it is seen below
+  inDir.cwd = dir.path.string();
   for (const Row& row : rows) {
     SCOPED_TRACE(row.name);
-    for (const auto& [args, status] :
-         std::vector<std::pair<Args, int>>{{row.ok, 0}, {row.badInput, 1}, {row.badOutput, 1}, {row.badCommandLine, 2}}) {
+    for (const auto& [args, status, named] : std::vector<std::tuple<Args, int, std::string>>{
+             {row.ok, 0, ""},
+             {row.badInput, 1, argumentIn(row.badInput, dir.file("none")) + ": "},
+             {row.badOutput, 1, argumentIn(row.badOutput, gone) + ": cannot write into the folder"},
+             {row.badCommandLine, 2, row.badOption}}) {
       if (args.empty()) continue;  // the subcommand reads no file, or writes none
-      const auto r = run(concat({kExe}, args));
+      const auto r = run(concat({kExe}, args), inDir);
       EXPECT_EQ(r.status, status) << commandLine(args) << "\n" << r.output;
       if (status != 0) {
-        EXPECT_NE(r.output.find("prtbake: error: "), std::string::npos) << commandLine(args) << "\n" << r.output;
+        EXPECT_NE(r.output.find("prtbake: error: " + named), std::string::npos) << commandLine(args) << "\n" << r.output;
       }
     }
   }
+  // The failures wrote nothing: only the successes' outputs are new.
+  EXPECT_EQ(testutil::fileNames(dir.path.string()),
+            (std::set<std::string>{"b.json", "b.bin", "s.json", "s.bin", "sky.exr", "b2.json", "b2.bin", "r.png", "s2.exr", "l.json",
+                                   "m.json", "m.bin", "lit.json", "lit.bin"}));
   // compare outside its tolerance, and of bakes that cannot be compared: 1.
   ASSERT_EQ(run({kExe, "bake", box, "--samples", "8", "-q", "--seed", "3", "-o", dir.file("seed.json")}).status, 0);
   ASSERT_EQ(run({kExe, "bake", box, "--samples", "8", "-q", "--bands", "2", "-o", dir.file("b2b.json")}).status, 0);

@@ -120,12 +120,16 @@ TEST(Fit, DeterministicAndRecordedAndRefusedWhereItCannotApply) {
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("least-squares fit (not compared)"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("differ from the re-trace"), std::string::npos) << r.output;
-  for (const std::vector<std::string>& opts : std::vector<std::vector<std::string>>{{"--surface-samples", "2"},
-                                                                                    {"--fit", "least-squares", "--surface-samples", "0"},
-                                                                                    {"--fit", "least-squares", "--bounces", "1"},
-                                                                                    {"--fit", "least-squares", "--shard", "0/2"},
-                                                                                    {"--fit", "sideways"}}) {
+  // Each refused for what its message names (after "prtbake: error: "), nothing written.
+  for (const auto& [opts, named] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"--surface-samples", "2"}, "--surface-samples applies to --fit least-squares or --lightmap-fit least-squares only"},
+           {{"--fit", "least-squares", "--surface-samples", "0"}, "--surface-samples: "},
+           {{"--fit", "least-squares", "--bounces", "1"}, "--fit least-squares is not available with --bounces"},
+           {{"--fit", "least-squares", "--shard", "0/2"}, "--fit least-squares needs the whole scene"},
+           {{"--fit", "sideways"}, "--fit: sideways"}}) {
     r = run(concat(concat({kExe, "bake", in, "-o", dir.file("x.json")}, opts), {"-q"}));
     EXPECT_EQ(r.status, 2) << commandLine(opts) << "\n" << r.output;
+    EXPECT_NE(r.output.find("prtbake: error: " + named), std::string::npos) << commandLine(opts) << "\n" << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("x.json"))) << commandLine(opts);
   }
 }

@@ -463,20 +463,26 @@ TEST(BakedGltf, FailuresWriteNothingAndKeepThePreviousOutput) {
   const std::string oldManifest = testutil::readAll(m), oldGltf = testutil::readAll(g);
   // A wrong extension, a missing input, and an unwritable glTF path: errors, previous files untouched.
   auto bad = run({kExe, "bake", asset, "-o", m, "--gltf", dir.file("o.obj"), "--samples", "8", "--quiet"});
-  EXPECT_NE(bad.status, 0);
-  EXPECT_NE(bad.output.find(".glb or .gltf"), std::string::npos) << bad.output;
+  EXPECT_EQ(bad.status, 2) << bad.output;  // the command line, on an input that exists
+  EXPECT_NE(bad.output.find("prtbake: error: " + dir.file("o.obj") + ": the baked glTF's name must end in .glb or .gltf"),
+            std::string::npos)
+      << bad.output;
   auto d = run(bakeGltfArgs(dir.file("missing.gltf"), m, g, 2));
-  EXPECT_NE(d.status, 0);
-  EXPECT_NE(d.output.find("missing.gltf"), std::string::npos) << d.output;
+  EXPECT_EQ(d.status, 1) << d.output;  // good options
+  EXPECT_NE(d.output.find("prtbake: error: " + dir.file("missing.gltf") + ": cannot open"), std::string::npos) << d.output;
   auto u = run(bakeGltfArgs(asset, m, dir.file("missing/dir/o.glb"), 2));
-  EXPECT_NE(u.status, 0);
-  EXPECT_NE(u.output.find("missing/dir/o.glb"), std::string::npos) << u.output;
+  EXPECT_EQ(u.status, 1) << u.output;  // a good input, good options
+  EXPECT_NE(u.output.find("prtbake: error: " + dir.file("missing/dir/o.glb") + ": cannot write into the folder"), std::string::npos)
+      << u.output;
   auto s = run({kExe, "bake", asset, "-o", m, "--gltf", g, "--shard", "0/2", "--samples", "8", "--quiet"});
-  EXPECT_NE(s.status, 0);
+  EXPECT_EQ(s.status, 2) << s.output;
+  EXPECT_NE(s.output.find("prtbake: error: " + g + ": a baked glTF needs the whole bake"), std::string::npos) << s.output;
   // Output names that collide: -o o.gltf --gltf o.gltf.
   auto same = run({kExe, "bake", asset, "-o", dir.file("o.gltf"), "--gltf", dir.file("./o.gltf"), "--samples", "8", "--quiet"});
-  EXPECT_NE(same.status, 0);
-  EXPECT_NE(same.output.find("two outputs"), std::string::npos) << same.output;
+  EXPECT_EQ(same.status, 2) << same.output;
+  EXPECT_NE(same.output.find("prtbake: error: " + dir.file("o.gltf") + ": two outputs would be written to this one file"),
+            std::string::npos)
+      << same.output;
   EXPECT_EQ(testutil::readAll(m), oldManifest);
   EXPECT_EQ(testutil::readAll(g), oldGltf);
   std::set<std::string> names = testutil::fileNames(dir.path);
@@ -961,6 +967,7 @@ TEST(BakedGltf, AttributesShadeLikeTheRenderOfTheStoredBake) {
   // --gltf-stored without --gltf is a command-line error.
   const auto r = run({kExe, "bake", in, "-o", dir.file("x.json"), "--gltf-stored", "-q"});
   EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: --gltf-stored needs --gltf"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("x.json")));
 }
 

@@ -409,10 +409,11 @@ TEST(Lightmap, BadSizesAreRefused) {
   for (const char* size : {"0", "9000", "12x", "x12", "-4", "1e3", "64x64x2"}) {
     const RunResult r = run({kExe, "bake", in, "-o", dir.file("o.json"), "--lightmap", size, "--samples", "4"});
     EXPECT_EQ(r.status, 2) << size << ": " << r.output;
-    EXPECT_NE(r.output.find("--lightmap"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("prtbake: error: --lightmap: "), std::string::npos) << r.output;
   }
   const RunResult r = run({kExe, "bake", in, "-o", dir.file("o.json"), "--lightmap-fit", "least-squares", "--samples", "4"});
   EXPECT_EQ(r.status, 2) << r.output;  // --lightmap-fit without --lightmap
+  EXPECT_NE(r.output.find("prtbake: error: --lightmap-fit applies to --lightmap only"), std::string::npos) << r.output;
   EXPECT_TRUE(fileNames(dir.path.string()).empty());
   // Lightmaps are held in memory until the write: 64 instances of 8192 x 8192 (about 450 GiB) are refused
   // before anything is traced, with the estimate.

@@ -188,8 +188,8 @@ TEST(Shard, CliShardsAndMerge) {
   EXPECT_FALSE(std::filesystem::exists(dir.file("m.glb")));
   EXPECT_EQ(testutil::readAll(dir.file("m.json")), good);
   auto badShard = run(concat(base, {"-o", dir.file("x.json"), "--shard", "3/3"}));
-  EXPECT_NE(badShard.status, 0);
-  EXPECT_NE(badShard.output.find("--shard 3/3"), std::string::npos) << badShard.output;
+  EXPECT_EQ(badShard.status, 2) << badShard.output;
+  EXPECT_NE(badShard.output.find("prtbake: error: --shard 3/3: expected I/N"), std::string::npos) << badShard.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("x.json")));
 }
 
@@ -416,22 +416,25 @@ TEST(Outputs, NeverOverwriteTheirInputs) {
   testutil::writeAll(dir.file("scene.bin"), bin);
   ASSERT_TRUE(testutil::bakeFileShard(dir.file("scene.gltf"), dir.file("ok.json"), 4).ok);
 
-  const auto check = [&](const std::vector<std::string>& args, const std::string& message) {
+  // status: 2 where the command line names the file as input and as output, 1 where the input refers to it.
+  const auto check = [&](const std::vector<std::string>& args, const std::string& message, int status) {
     SCOPED_TRACE(commandLine(args));
     const std::string before = testutil::readAll(dir.file("scene.bin")) + testutil::readAll(dir.file("scene.gltf"));
     const auto r = run(concat(concat({kExe}, args), {"--samples", "4", "--quiet"}));
-    EXPECT_NE(r.status, 0);
-    EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+    EXPECT_EQ(r.status, status) << r.output;
+    EXPECT_NE(r.output.find("prtbake: error: " + message), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("refusing to overwrite it"), std::string::npos) << r.output;
     EXPECT_EQ(testutil::readAll(dir.file("scene.bin")) + testutil::readAll(dir.file("scene.gltf")), before);
   };
   const std::string in = dir.file("scene.gltf");
-  check({"bake", in, "-o", dir.file("scene.json")}, "scene.bin: is one of the files this command reads");  // OUT.bin = its buffer
-  check({"bake", in, "-o", dir.file("scene.gltf")}, "scene.gltf: is one of the files this command reads");
-  check({"bake", in, "-o", dir.file("o.json"), "--gltf", in}, "scene.gltf: is one of the files this command reads");
+  check({"bake", in, "-o", dir.file("scene.json")}, dir.file("scene.bin") + ": is one of the files this command reads",
+        1);  // OUT.bin = its buffer
+  check({"bake", in, "-o", dir.file("scene.gltf")}, in + ": is one of the files this command reads", 2);
+  check({"bake", in, "-o", dir.file("o.json"), "--gltf", in}, in + ": is one of the files this command reads", 2);
   // The same file by another name (a hard link) is the same file.
   std::filesystem::create_hard_link(dir.file("scene.bin"), dir.file("link.bin"));
-  check({"bake", in, "-o", dir.file("link.json")}, "link.bin: is one of the files this command reads (" + dir.file("scene.bin") + ")");
+  check({"bake", in, "-o", dir.file("link.json")},
+        dir.file("link.bin") + ": is one of the files this command reads (" + dir.file("scene.bin") + ")", 1);
   // A merge may not write over one of its shards.
   ASSERT_TRUE(testutil::bakeFileShard(dir.file("scene.gltf"), dir.file("s0.json"), 4, 0, 2).ok);
   ASSERT_TRUE(testutil::bakeFileShard(dir.file("scene.gltf"), dir.file("s1.json"), 4, 1, 2).ok);
@@ -462,16 +465,19 @@ TEST(Outputs, ADirectoryInTheWayChangesNothing) {
   const std::string manifest = testutil::readAll(dir.file("o.json")), buffer = testutil::readAll(dir.file("o.bin"));
   std::filesystem::create_directory(dir.file("o.glb"));
   auto r = run(concat(base, {"-o", dir.file("o.json"), "--gltf", dir.file("o.glb"), "--seed", "1"}));
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("o.glb: cannot write the output: it is a directory"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: " + dir.file("o.glb") + ": cannot write the output: it is a directory"), std::string::npos)
+      << r.output;
   EXPECT_EQ(testutil::readAll(dir.file("o.json")), manifest);
   EXPECT_EQ(testutil::readAll(dir.file("o.bin")), buffer);
   std::filesystem::create_directory(dir.file("adir"));
   r = run(concat(base, {"-o", dir.file("adir")}));
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("adir: cannot write the output: it is a directory"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: " + dir.file("adir") + ": cannot write the output: it is a directory"), std::string::npos)
+      << r.output;
   r = run(concat(base, {"-o", ""}));
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: -o: empty file name"), std::string::npos) << r.output;
   // The bake finds these before it starts (outputsWritableProblem); the write checks again, for a directory
   // made while the bake ran: here the second of two files, with the first file's previous content kept.
   testutil::writeAll(dir.file("first.bin"), "previous");
@@ -637,8 +643,9 @@ TEST(Shard, CountLimitsOneShardAndLongMissingLists) {
   EXPECT_EQ(testutil::readAll(dir.file("m.bin")), testutil::readAll(dir.file("full.bin")));
   // The shard count is bounded (a merge allocates per index), and a long list of missing shards is cut.
   auto r = run(concat(base, {"-o", dir.file("x.json"), "--shard", "0/" + std::to_string(prt::kMaxShards + 1)}));
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("at most 65536 shards"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: --shard 0/65537: at most 65536 shards"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("x.json")));
   ASSERT_EQ(run(concat(base, {"-o", dir.file("s.json"), "--shard", "0/100"})).status, 0);
   r = run({kExe, "merge", dir.file("m.json"), dir.file("s.json")});
   EXPECT_EQ(r.status, 1);
@@ -674,7 +681,7 @@ TEST(Outputs, AFailedRenameRestoresOrKeepsThePreviousFiles) {
   // The second rename (o.glb, after o.bin) fails: o.bin is restored, nothing is left behind.
   auto r = run(renamesFailing("2"), withoutLeakCheck());
   ASSERT_EQ(r.output.find("strace:"), std::string::npos) << r.output;
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("o.glb: cannot rename the finished file into place (Permission denied)"), std::string::npos) << r.output;
   EXPECT_EQ(testutil::readAll(dir.file("o.json")), json);
   EXPECT_EQ(testutil::readAll(dir.file("o.bin")), bin);
@@ -682,7 +689,7 @@ TEST(Outputs, AFailedRenameRestoresOrKeepsThePreviousFiles) {
   EXPECT_EQ(names(), (std::set<std::string>{"o.json", "o.bin", "o.glb"}));
   // Every rename from the second on fails, the restore too: the previous o.bin survives as o.bin.prev-PID.
   r = run(renamesFailing("2+"), withoutLeakCheck());
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 1) << r.output;
   const size_t at = r.output.find("kept as ");
   ASSERT_NE(at, std::string::npos) << r.output;
   const std::string kept = r.output.substr(at + 8, r.output.find(' ', at + 8) - at - 8);
@@ -896,8 +903,9 @@ TEST(Outputs, FileNamesThatAreNotUtf8) {
   EXPECT_NO_THROW(parsed = nlohmann::json::parse(r.output.substr(r.output.find('{')))) << r.output;
   EXPECT_TRUE(parsed.is_object());
   r = run({kExe, "bake", scene, "-o", dir.file("o\xfe.json"), "--samples", "4", "--quiet"});
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("o\xfe.bin is not UTF-8"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: " + dir.file("o\xfe.json") + ": the buffer's name o\xfe.bin is not UTF-8"), std::string::npos)
+      << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("o\xfe.bin")));
   ASSERT_EQ(run({kExe, "sky", "-o", dir.file("s\xff.exr"), "--width", "16", "--height", "8"}).status, 0);
   r = run({kExe, "light", dir.file("s\xff.exr"), "-o", dir.file("l.json")});

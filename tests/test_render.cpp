@@ -456,7 +456,9 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   ASSERT_TRUE(prt::readBake(dir.file("reg.json"), &reg, &err)) << err;
   EXPECT_EQ(reg.settings.regularization, 0.01);
   r = run({kExe, "bake", scene, "-o", dir.file("reg2.json"), "--regularization", "-1", "-q"});
-  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(r.status, 2) << r.output;  // the command line, on an input that exists
+  EXPECT_NE(r.output.find("prtbake: error: --regularization: not a finite decimal number >= 0: -1"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("reg2.json")));
   // error on a regularised bake says so, and its regularised column uses the bake's lambda (it said "optimal
   // projection stored" and used 0.001) unless --lambda says otherwise; the re-trace matches either way.
   r = run({kExe, "error", dir.file("reg.json"), "--scene", scene});
@@ -473,21 +475,24 @@ TEST(RenderCli, SkyLightBakeRenderErrorEndToEnd) {
   // Bad input: the wrong scene, no light, a missing environment, a bad light file.
   r = run({kExe, "render", dir.file("b.json"), "--scene", kAssets + "/box_room.glb", "--light", dir.file("light.json"), "-o",
            dir.file("q.png")});
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("box_room.glb"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: " + dir.file("b.json") + ": "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("does not match"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("box_room.glb"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("q.png")));
   r = run(concat(render, {"-o", dir.file("q.png")}));
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("--light"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 2) << r.output;  // the command line
+  EXPECT_NE(r.output.find("prtbake: error: shaded rendering needs --light"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("q.png")));
   r = run({kExe, "light", dir.file("none.hdr"), "-o", dir.file("l2.json")});
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("none.hdr"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: " + dir.file("none.hdr") + ": "), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("l2.json")));
   testutil::writeAll(dir.file("bad.json"), "{\"format\": \"prtbake-light\"}");
   r = run(concat(render, {"--light", dir.file("bad.json"), "-o", dir.file("q.png")}));
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: " + dir.file("bad.json") + ": "), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("q.png")));
 }
 
 // A bake of a non-default glTF scene: render and error load the scene the manifest names, so the bake
@@ -529,7 +534,8 @@ TEST(RenderCli, RefusesAPartialShard) {
            {"render", dir.file("s1.json"), "--scene", scene, "--width", "8", "--height", "8", "--show", "ao", "-o", dir.file("p.png")},
            {"error", dir.file("s1.json"), "--scene", scene}}) {
     const auto r = run(concat({kExe}, cmd));
-    EXPECT_NE(r.status, 0) << commandLine(cmd);
+    EXPECT_EQ(r.status, 1) << commandLine(cmd) << "\n" << r.output;
+    EXPECT_NE(r.output.find("prtbake: error: " + dir.file("s1.json") + ": "), std::string::npos) << commandLine(cmd) << "\n" << r.output;
     EXPECT_NE(r.output.find("holds only part of the bake: merge the shards first"), std::string::npos) << commandLine(cmd) << "\n"
                                                                                                        << r.output;
   }
@@ -547,13 +553,15 @@ TEST(RenderCli, NeverOverwritesItsInputs) {
   ASSERT_EQ(run({kExe, "sky", "-o", dir.file("env.exr"), "--width", "16", "--height", "8"}).status, 0);
   const std::string env = testutil::readAll(dir.file("env.exr")), manifest = testutil::readAll(dir.file("b.json"));
   auto r = run({kExe, "light", dir.file("env.exr"), "-o", dir.file("env.exr")});
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("env.exr: is one of the files this command reads"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 2) << r.output;  // the command line names it as input and as output
+  EXPECT_NE(r.output.find("prtbake: error: " + dir.file("env.exr") + ": is one of the files this command reads"), std::string::npos)
+      << r.output;
   EXPECT_EQ(testutil::readAll(dir.file("env.exr")), env);
   r = run(
       {kExe, "render", dir.file("b.json"), "--scene", scene, "--show", "ao", "--width", "8", "--height", "8", "-o", dir.file("b.json")});
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("b.json: is one of the files this command reads"), std::string::npos) << r.output;
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("prtbake: error: " + dir.file("b.json") + ": is one of the files this command reads"), std::string::npos)
+      << r.output;
   EXPECT_EQ(testutil::readAll(dir.file("b.json")), manifest);
 }
 
