@@ -40,14 +40,14 @@ std::string renderJobProblem(const RenderJob& job) {
 }
 
 bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, StoredBake* bake,
-                      Scene* scene, std::string* error, Surfaces surfaces) {
+                      Scene* scene, std::string* error, Surfaces surfaces, std::shared_ptr<const LoadedDocument>* document) {
   if (!readBake(bakePath, bake, error)) return false;
   LoadOptions lo;
   lo.surfaces = surfaces;
   lo.texcoords = !bake->result.lightmaps.empty();  // the lightmaps' UVs
   lo.scene = bake->settings.scene;                 // the glTF scene the bake was made of
   lo.assetRoot = assetRoot;
-  if (!loadGltf(scenePath, lo, scene, error)) return false;
+  if (!loadGltf(scenePath, lo, scene, error, document)) return false;
   const std::string mismatch = bakeSceneProblem(*bake, *scene);
   if (!mismatch.empty()) {
     *error = bakePath + ": " + mismatch + " (of " + scenePath + ")";

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,9 +17,11 @@
 namespace prt {
 
 // Reads a bake and loads the glTF scene it was made of (the manifest's `scene`), and checks that they
-// match (bakeSceneProblem). Returns false with *error naming the file and the problem.
+// match (bakeSceneProblem). Returns false with *error naming the file and the problem. document (if not null):
+// the scene's file as the loader read it, for a baked glTF written from it (gltf/document.h).
 bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, StoredBake* bake,
-                      Scene* scene, std::string* error, Surfaces surfaces = Surfaces::Cutouts);
+                      Scene* scene, std::string* error, Surfaces surfaces = Surfaces::Cutouts,
+                      std::shared_ptr<const LoadedDocument>* document = nullptr);
 
 // `prtbake render`: loads everything, renders, writes output (.png/.jpg: display image; .exr/.hdr: linear).
 struct RenderJob {

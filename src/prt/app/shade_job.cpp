@@ -40,25 +40,6 @@ bool litGltf(const ShadeJob& job, const Scene& scene, const LoadedDocument& docu
   return writeBakedGltf(in, job.gltfOutput, bytes, error);
 }
 
-// loadBakeAndScene (jobs.h) for a lit glTF: the scene's file is also kept as the loader read it (*document,
-// gltf/document.h), which the baked glTF writer edits instead of reading the file again.
-bool loadBakeAndSceneDocument(const ShadeJob& job, StoredBake* bake, Scene* scene, std::shared_ptr<const LoadedDocument>* document,
-                              std::string* error) {
-  if (!readBake(job.bake, bake, error)) return false;
-  LoadOptions lo;
-  lo.surfaces = Surfaces::All;  // the albedo of COLOR_0
-  lo.texcoords = !bake->result.lightmaps.empty();
-  lo.scene = bake->settings.scene;
-  lo.assetRoot = job.assetRoot;
-  if (!loadGltf(job.scene, lo, scene, error, document)) return false;
-  const std::string mismatch = bakeSceneProblem(*bake, *scene);
-  if (!mismatch.empty()) {
-    *error = job.bake + ": " + mismatch + " (of " + job.scene + ")";
-    return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 std::string shadeJobProblem(const ShadeJob& job) {
@@ -81,9 +62,9 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   if (!error->empty()) return false;
   StoredBake bake;
   Scene scene;
-  std::shared_ptr<const LoadedDocument> document;  // with --gltf: the scene's file as read
-  if (job.gltfOutput.empty() ? !loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error)
-                             : !loadBakeAndSceneDocument(job, &bake, &scene, &document, error))
+  std::shared_ptr<const LoadedDocument> document;                                        // with --gltf: the scene's file as read
+  const Surfaces surfaces = job.gltfOutput.empty() ? Surfaces::Cutouts : Surfaces::All;  // the albedo of COLOR_0
+  if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error, surfaces, job.gltfOutput.empty() ? nullptr : &document))
     return false;
   std::vector<std::string> inputs = scene.files;  // the scene's buffers and images too, and the bake's lightmaps
   for (const std::string& uri : bake.lightmapUris) inputs.push_back((std::filesystem::path(job.bake).parent_path() / uri).string());
