@@ -302,7 +302,7 @@ TEST(Bounce, TexturedCavityThroughTheLoaderDecodesSrgb) {
   ASSERT_TRUE(prt::readBake(out, &f, &error)) << error;
   EXPECT_EQ(f.result.channels, 3);
   EXPECT_EQ(f.settings.bounces, 3);
-  EXPECT_EQ(transferQuantity(f.settings), "interreflected-diffuse-transfer");
+  EXPECT_EQ(std::string(prt::transferQuantity(f.settings)), "interreflected-diffuse-transfer");
   EXPECT_EQ(f.settings.projection, prt::Projection::Standard);  // the default with --bounces
   EXPECT_EQ(f.settings.albedo.source, prt::AlbedoSource::Material);
   for (int c = 0; c < 3; ++c) {

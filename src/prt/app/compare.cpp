@@ -58,7 +58,7 @@ CompareReport compareBakes(const StoredBake& a, const StoredBake& b, const Compa
     return r;
   };
   if (a.sharded || b.sharded) return mismatch("a shard cannot be compared: merge the shards first (prtbake merge)");
-  if (transferQuantity(a.settings) != transferQuantity(b.settings))
+  if (std::string(transferQuantity(a.settings)) != transferQuantity(b.settings))
     return mismatch(std::string("different quantity: ") + transferQuantity(a.settings) + " vs " + transferQuantity(b.settings));
   if (a.result.channels != b.result.channels) return mismatch("different channel counts");
   if (a.result.lightmaps.empty() != b.result.lightmaps.empty())
