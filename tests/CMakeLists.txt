@@ -94,14 +94,18 @@ gtest_discover_tests(prt_gltf_tests TEST_FILTER "${PRT_GLTF_SHARED_TESTS}" DISCO
 # The three.js viewer (tools/viewer): its npm packages from the lock file, then its headless-Chromium
 # screenshots of two baked assets against prtbake render of the same camera (tools/viewer/test_viewer.sh).
 # Without node, npm, the registry or chromium the fixture or the test fails: never skipped.
-add_test(NAME viewer_install COMMAND bash "${PROJECT_SOURCE_DIR}/tools/viewer/install.sh")
-set_tests_properties(viewer_install PROPERTIES FIXTURES_SETUP viewer TIMEOUT 300 LABELS node)
-add_test(NAME viewer_matches_render COMMAND bash "${PROJECT_SOURCE_DIR}/tools/viewer/test_viewer.sh" "$<TARGET_FILE:prtbake>"
-                                            "${PROJECT_SOURCE_DIR}/assets")
-set_tests_properties(viewer_matches_render PROPERTIES FIXTURES_REQUIRED viewer TIMEOUT 300 LABELS node)
-# The lightmap-UV helper (tools/lightmap_uvs/: xatlas from PyPI in a virtual environment of the build tree) on
-# models of ../shared: unwrapped, validated, baked with lightmaps.
-add_test(NAME lightmap_uvs COMMAND bash "${PROJECT_SOURCE_DIR}/tools/lightmap_uvs/test_lightmap_uvs.sh" "$<TARGET_FILE:prtbake>"
-                                   "${PRTBAKE_VALIDATOR_DIR}" "${PROJECT_SOURCE_DIR}/../shared/gltf-samples")
-set_tests_properties(lightmap_uvs PROPERTIES FIXTURES_REQUIRED gltf_validator TIMEOUT 600 LABELS shared
-                     ENVIRONMENT "PRTBAKE_LIGHTMAP_UVS_VENV=${PROJECT_BINARY_DIR}/lightmap-uvs-venv")
+# The viewer's and the lightmap-UV helper's tests check JavaScript and Python against prtbake; the sanitizer build
+# (whose C++ tests cover the bakes and renders they call) leaves them to the Release build: 65 s of its time.
+if(NOT PRTBAKE_SANITIZE)
+  add_test(NAME viewer_install COMMAND bash "${PROJECT_SOURCE_DIR}/tools/viewer/install.sh")
+  set_tests_properties(viewer_install PROPERTIES FIXTURES_SETUP viewer TIMEOUT 300 LABELS node)
+  add_test(NAME viewer_matches_render COMMAND bash "${PROJECT_SOURCE_DIR}/tools/viewer/test_viewer.sh" "$<TARGET_FILE:prtbake>"
+                                              "${PROJECT_SOURCE_DIR}/assets")
+  set_tests_properties(viewer_matches_render PROPERTIES FIXTURES_REQUIRED viewer TIMEOUT 300 LABELS node)
+  # The lightmap-UV helper (tools/lightmap_uvs/: xatlas from PyPI in a virtual environment of the build tree) on
+  # models of ../shared: unwrapped, validated, baked with lightmaps.
+  add_test(NAME lightmap_uvs COMMAND bash "${PROJECT_SOURCE_DIR}/tools/lightmap_uvs/test_lightmap_uvs.sh" "$<TARGET_FILE:prtbake>"
+                                     "${PRTBAKE_VALIDATOR_DIR}" "${PROJECT_SOURCE_DIR}/../shared/gltf-samples")
+  set_tests_properties(lightmap_uvs PROPERTIES FIXTURES_REQUIRED gltf_validator TIMEOUT 600 LABELS shared
+                       ENVIRONMENT "PRTBAKE_LIGHTMAP_UVS_VENV=${PROJECT_BINARY_DIR}/lightmap-uvs-venv")
+endif()
