@@ -56,7 +56,8 @@ PipelineResult runBakePipeline(const PipelineOptions& given, BakeProgress* progr
   lo.texcoords = options.settings.lightmap.width > 0;
   std::shared_ptr<const LoadedDocument> document;  // the input as read, for the baked glTF (none without --gltf)
   if (!loadGltf(options.input, lo, &scene, &r.error, options.gltfOutput.empty() ? nullptr : &document)) return r;
-  if (options.settings.bounces > 0)  // surfaces that reflect nothing (in the scene's warnings, which shards record)
+  for (const std::string& w : meshWarnings(scene)) scene.warnings.push_back(w);  // (in the scene's warnings, which shards record)
+  if (options.settings.bounces > 0)                                              // surfaces that reflect nothing
     for (const std::string& w : albedoWarnings(scene, options.settings.albedo)) scene.warnings.push_back(w);
   r.warnings = scene.warnings;
   {

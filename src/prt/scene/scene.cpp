@@ -1,7 +1,9 @@
 // scene.cpp - see scene.h.
 #include "prt/scene/scene.h"
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "prt/scene/paths.h"
 
@@ -230,6 +232,61 @@ std::string sceneDigest(const Scene& scene) {
     f.bytes(in.world.m.data(), sizeof(double) * 16);
   }
   return formatted("%016llx", static_cast<unsigned long long>(f.h));
+}
+
+namespace {
+// Triangles of prim wound against their vertex normals (scene.h, meshWarnings).
+size_t windingAgainstNormals(const Primitive& prim) {
+  if (prim.normalsGenerated || prim.normals.size() != prim.positions.size()) return 0;
+  size_t against = 0;
+  for (size_t t = 0; t + 2 < prim.triangles.size(); t += 3) {
+    const uint32_t a = prim.triangles[t], b = prim.triangles[t + 1], c = prim.triangles[t + 2];
+    const Vec3d pa(prim.positions[a]), e1 = Vec3d(prim.positions[b]) - pa, e2 = Vec3d(prim.positions[c]) - pa;
+    const Vec3d sum = Vec3d(prim.normals[a]) + Vec3d(prim.normals[b]) + Vec3d(prim.normals[c]);
+    if (glm::dot(glm::cross(e1, e2), sum) < 0.0) ++against;
+  }
+  return against;
+}
+
+// Triangles of prim on the same three positions as an earlier one (scene.h, meshWarnings).
+size_t duplicateTriangles(const Primitive& prim) {
+  using Key = std::array<std::array<float, 3>, 3>;
+  std::vector<Key> keys;
+  for (size_t t = 0; t + 2 < prim.triangles.size(); t += 3) {
+    Key k;
+    for (int i = 0; i < 3; ++i) {
+      const Vec3f& p = prim.positions[prim.triangles[t + size_t(i)]];
+      k[size_t(i)] = {p[0], p[1], p[2]};
+    }
+    std::sort(k.begin(), k.end());
+    keys.push_back(k);
+  }
+  std::sort(keys.begin(), keys.end());
+  size_t duplicates = 0;
+  for (size_t i = 1; i < keys.size(); ++i) duplicates += keys[i] == keys[i - 1] ? 1 : 0;
+  return duplicates;
+}
+}  // namespace
+
+std::vector<std::string> meshWarnings(const Scene& scene) {
+  std::vector<std::string> out;
+  std::set<int> used;
+  for (const Instance& inst : scene.instances) used.insert(inst.primitive);
+  for (int pi : used) {
+    const Primitive& prim = scene.primitives[size_t(pi)];
+    const std::string name = "mesh " + std::to_string(prim.mesh) + " primitive " + std::to_string(prim.primitive);
+    const size_t triangles = prim.triangles.size() / 3;
+    // At least 1% of the triangles: a few folds at sharp features are usual (2 of the Khronos Duck's 4,212).
+    auto many = [&](size_t n) { return n > 0 && n * 100 >= triangles; };
+    if (const size_t n = windingAgainstNormals(prim); many(n))
+      out.push_back(name + ": " + std::to_string(n) + " of " + std::to_string(triangles) +
+                    " triangles are wound against their vertex normals (glTF's front is counter-clockwise): the bake treats them as back "
+                    "faces, which reflect no light in the bounces");
+    if (const size_t n = duplicateTriangles(prim); many(n))
+      out.push_back(name + ": " + std::to_string(n) + " of " + std::to_string(triangles) +
+                    " triangles duplicate another on the same three positions: they occlude each other's surface");
+  }
+  return out;
 }
 
 }  // namespace prt

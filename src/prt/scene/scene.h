@@ -70,6 +70,17 @@ struct Scene {
 // by degenerate ones, get a zero normal; the bake then treats them as unbakeable (zero transfer).
 void computeVertexNormals(Primitive& prim);
 
+// Geometry that bakes without an error but gives wrong transfer, as user-facing warnings naming the mesh,
+// the primitive and the count, for a primitive where at least 1% of the triangles are affected (the bake still
+// runs):
+//  * triangles wound against their vertex normals (the cross product of their edges, counter-clockwise,
+//    points away from the sum of their three normals): a bake treats them as back faces, so they reflect
+//    no light in the bounce passes and rays through them count as hitting a back face (the origin's
+//    contact test, the lightmaps' buried texels). Only for normals the file gives.
+//  * coincident duplicate triangles: two triangles of one primitive on the same three positions (either
+//    winding), which occlude each other's surface points and double the surface the bounces see.
+std::vector<std::string> meshWarnings(const Scene& scene);
+
 // Normal matrix and rotation part of a world matrix.
 struct FrameTransforms {
   double normal[3][3];     // inverse transpose of the linear part, for normals (up to scale)
