@@ -523,7 +523,15 @@ TEST(Bake, CoefficientsAreTheProjectionOfTheTracedVisibility) {
         BakeResult r;
         std::string error;
         ASSERT_TRUE(bake(scene, s, &r, &error, nullptr, &observer)) << error;
-        ASSERT_EQ(seen.size(), r.vertices);
+        // Every vertex but the 10 in contact (bake.h, Contacts: the crate's bottom, 3 x 3, and the floor's vertex
+        // under it), which trace nothing and are zero.
+        ASSERT_EQ(seen.size(), r.vertices - 10);
+        std::vector<uint8_t> observed(r.vertices, 0);
+        for (const Seen& x : seen) observed[x.vertex] = 1;
+        for (size_t v = 0; v < r.vertices; ++v) {
+          if (observed[v]) continue;
+          for (int i = 0; i < bands * bands; ++i) ASSERT_EQ(r.coefficients[v * size_t(bands * bands) + size_t(i)], 0.0f) << v;
+        }
         const HemisphereSamples hs(bands, s.samples, s.seed, s.sampler);
         const HemisphereProjector projector(bands, 0.0);
         const int nc = bands * bands;

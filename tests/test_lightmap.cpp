@@ -292,6 +292,8 @@ TEST(Lightmap, GuttersCoverEveryBilinearLookup) {
       for (const prt::Lightmap& map : r.lightmaps) {
         const prt::Primitive& prim = scene.primitives[size_t(scene.instances[map.instance].primitive)];
         for (const auto& pt : prt::surfacePoints(scene, map.instance, 20000, 3)) {
+          // Not the block's bottom: it rests on the floor, in contact (bake.h, Contacts), with no texel of its own.
+          if (prim.normals[prim.triangles[3 * size_t(pt.first)]][1] < -0.5f) continue;
           const auto uv = prt::uvAt(prim, 1, pt.first, pt.second);
           const prt::BilinearStencil st = prt::bilinearStencil(uv[0], uv[1], map.width, map.height);
           for (uint32_t t : st.texel) empty += map.state[t] == uint8_t(prt::TexelState::Empty);

@@ -166,7 +166,8 @@ struct GroupVertices {
 // The origin also moves by the same distance along the tangent direction towards the centroids of the
 // vertex's triangles (inwardDirections), off the planes of neighbouring faces through the vertex (box
 // corners, split-normal creases, objects resting on a floor): rays along those planes are then decided
-// robustly, not by rounding.
+// robustly, not by rounding. An origin that lands behind a surface the vertex touches marks it in contact
+// (bake.h, Contacts), one occlusion query per vertex.
 VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, double phi) {
   VertexSetup vs;
   const Instance& inst = st.scene->instances[instanceIndex];
@@ -177,6 +178,7 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
   // A vertex of no triangle (the loader keeps only non-degenerate ones) is drawn nowhere: not baked, even
   // with a normal of its own.
   if (prim.normals.size() != prim.positions.size() || !st.onTriangle[inst.primitive][v]) return vs;
+  vs.onTriangle = true;
   const Vec3f& pm = prim.positions[v];
   const Vec3f& nm = prim.normals[v];
   const Vec3d pw = inst.world.transformPoint({pm[0], pm[1], pm[2]});
@@ -213,7 +215,13 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
   for (int i = 0; i < 3; ++i) vs.org[i] = float(pw[i] + (nw[i] + in[i]) * offset);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) vs.f[i][j] = float(vs.fw[i][j]);
-  vs.valid = true;
+  // Contacts: back from the origin along -n to the plane of the surface, and a quarter of the offset past it
+  // (float rounding of the origin is at most 1/16 of it).
+  const Ray back{vs.org[0],   vs.org[1], vs.org[2], 0.0f, float(-nw[0]), float(-nw[1]), float(-nw[2]), 0.0f, float(1.25 * offset),
+                 0xffffffffu, 0,         0};
+  const uint32_t own[3] = {uint32_t(v), uint32_t(v), uint32_t(v)};
+  vs.contact = st.tracer->behindSurface(back, int(instanceIndex), own);
+  vs.valid = !vs.contact;
   return vs;
 }
 
@@ -569,7 +577,7 @@ size_t bakestate::directPass(const Baker::State& st, const VertexRange& range, b
       const bool inShard = gv >= st.range.first && gv < st.range.first + st.range.count;  // (a bounce bake's direct pass: all)
       if (!setups[i].valid) {
         std::fill(dst, dst + nc, 0.0f);
-        if (inShard) ++failed;
+        if (inShard && !setups[i].contact) ++failed;
         continue;
       }
       const uint8_t* occ = &sc.occluded[i * n];

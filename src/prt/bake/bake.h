@@ -29,6 +29,14 @@
 // with its own angle, neighbours' errors are correlated instead; off by default (slower where measured:
 // tools/bench.md).
 //
+// Contacts. Where a surface rests against another face to face (a box's bottom on a floor, the floor under
+// it), the origin offset along the normal would cross into the other surface: the box's bottom would see
+// the sky through the floor. A vertex whose origin lies behind a surface it touches (the segment from the
+// origin back to its own surface's plane, and a quarter of the offset past it, meets the back of a triangle
+// other than its own: Tracer::behindSurface) is in contact: covered, it gets zero transfer in every pass,
+// traces no rays, and is not counted as unbakeable. Points of the least-squares fit and lightmap texels in
+// contact count as buried (point_tracer.h).
+//
 // Determinism: the output is a pure function of the scene, the settings and the seed, bit-identical for any
 // thread count, any run, sortRays on or off, and any shard split (shardRange below).
 //

@@ -37,8 +37,10 @@ struct Group {
 // The per-vertex ray setup: origin and the frame taking local sample directions to world space. Ray k of
 // the vertex (in a TraceOrder) leaves org in direction f d_k.
 struct VertexSetup {
-  bool inRange = false;  // in the range being baked (the shard's vertices, unless a bounce pass needs others)
-  bool valid = false;    // in range and bakeable (on a triangle, with a usable normal)
+  bool inRange = false;     // in the range being baked (the shard's vertices, unless a bounce pass needs others)
+  bool valid = false;       // in range and bakeable (on a triangle, with a usable normal) and not in contact
+  bool contact = false;     // its origin lies behind a surface it touches (bake.h, Contacts): zero transfer
+  bool onTriangle = false;  // in range and a vertex of one of its primitive's triangles
   float org[3];
   float f[3][3];    // world frame Q G (float, for ray directions)
   double g[3][3];   // tangent frame in mesh-rotation coordinates (columns t', b', n)

@@ -100,6 +100,93 @@ void bouncePass(const Baker::State& st, const VertexRange& range, const std::vec
   });
 }
 
+// Vertices without transfer of their own (bounce.h, Buried vertices): in contact, unbakeable on a triangle, or
+// meeting back faces with more than a quarter of their rays. The back-face fraction is estimated from at most
+// kBuriedProbe of the vertex's occluded rays, spread evenly over them: (occluded / n) x (back / probed).
+constexpr size_t kBuriedProbe = 64;
+std::vector<uint8_t> buriedVertices(const Baker::State& st, const std::vector<uint64_t>& occludedBits) {
+  const size_t n = size_t(st.samples->count), words = (n + 63) / 64;
+  const TraceOrder& to = st.traceOrder;
+  std::vector<uint8_t> buried(st.vertices, 0);
+  tbb::enumerable_thread_specific<PassScratch> scratches;
+  bakestate::forEachVertex(st, VertexRange{0, st.vertices}, [&](size_t gv, const VertexSetup& vs) {
+    if (!vs.valid) {
+      buried[gv] = vs.contact || vs.onTriangle ? 1 : 0;
+      return;
+    }
+    const uint64_t* occ = &occludedBits[gv * words];
+    size_t occluded = 0;
+    for (size_t w = 0; w < words; ++w) occluded += size_t(__builtin_popcountll(occ[w]));
+    if (occluded * 4 <= n) return;  // fewer back faces than that, whatever they hit
+    PassScratch& sc = scratches.local();
+    sc.rays.clear();
+    const size_t step = (occluded + kBuriedProbe - 1) / kBuriedProbe;
+    for (size_t k = 0, seen = 0; k < n; ++k) {
+      if (!((occ[to.slot[k] >> 6] >> (to.slot[k] & 63)) & 1)) continue;
+      if (seen++ % step) continue;
+      const float* d = to.directions + 3 * k;
+      sc.rays.push_back(Ray{vs.org[0], vs.org[1], vs.org[2], 0.0f, vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
+                            vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2],
+                            vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2], 0.0f, std::numeric_limits<float>::infinity(),
+                            0xffffffffu, unsigned(k), 0});
+    }
+    sc.hits.resize(sc.rays.size());
+    st.tracer->intersect(sc.rays.data(), sc.rays.size(), sc.hits.data());
+    size_t back = 0;
+    for (size_t j = 0; j < sc.rays.size(); ++j) {
+      const float d[3] = {sc.rays[j].dirX, sc.rays[j].dirY, sc.rays[j].dirZ};
+      if (sc.hits[j].instance >= 0 && !frontHit(st, sc.hits[j], d)) ++back;
+    }
+    buried[gv] = occluded * back * 4 > n * sc.rays.size() ? 1 : 0;
+  });
+  return buried;
+}
+
+// Fills the buried vertices' values (stride floats each, every vertex of the scene) from their neighbours
+// along the mesh's edges, layer by layer (bounce.h, Buried vertices): a buried vertex next to unburied ones
+// takes their mean, the next layer the mean of the filled ones, and so on; deterministic (each layer reads the
+// layers before it only). A buried vertex no unburied one can reach keeps its value.
+void fillBuried(const Baker::State& st, const std::vector<uint8_t>& buried, size_t stride, float* values) {
+  for (size_t j = 0; j < st.scene->instances.size(); ++j) {
+    const Primitive& prim = st.scene->primitives[size_t(st.scene->instances[j].primitive)];
+    const size_t first = st.firstVertex[j], nv = prim.positions.size();
+    std::vector<uint8_t> known(nv);
+    size_t missing = 0;
+    for (size_t v = 0; v < nv; ++v) {
+      known[v] = buried[first + v] ? 0 : 1;
+      missing += buried[first + v] ? 1 : 0;
+    }
+    if (missing == 0 || missing == nv) continue;
+    std::vector<std::vector<uint32_t>> around(nv);
+    for (size_t t = 0; t + 2 < prim.triangles.size(); t += 3)
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+          if (a != b) around[prim.triangles[t + size_t(a)]].push_back(prim.triangles[t + size_t(b)]);
+    std::vector<double> sum(stride);
+    for (bool grew = true; grew && missing > 0;) {
+      grew = false;
+      std::vector<uint32_t> layer;
+      for (size_t v = 0; v < nv; ++v) {
+        if (known[v]) continue;
+        std::fill(sum.begin(), sum.end(), 0.0);
+        size_t count = 0;
+        for (uint32_t u : around[v]) {
+          if (known[u] != 1) continue;  // 2: filled in this layer
+          ++count;
+          for (size_t x = 0; x < stride; ++x) sum[x] += values[(first + u) * stride + x];
+        }
+        if (count == 0) continue;
+        for (size_t x = 0; x < stride; ++x) values[(first + v) * stride + x] = float(sum[x] / double(count));
+        known[v] = 2;
+        layer.push_back(uint32_t(v));
+      }
+      for (uint32_t v : layer) known[v] = 1;
+      missing -= layer.size();
+      grew = !layer.empty();
+    }
+  }
+}
+
 // The rotation taking world coordinates to instance j's mesh frame: Q^T (bake.h, Frames).
 void worldToMesh(const Baker::State& st, size_t j, double out[3][3]) {
   for (int a = 0; a < 3; ++a)
@@ -124,6 +211,9 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
   std::vector<float> total(st.range.count * stride);
   for (size_t v = 0; v < st.range.count; ++v)
     for (int c = 0; c < channels; ++c) std::copy_n(&prev[(st.range.first + v) * nc], nc, &total[v * stride + size_t(c) * nc]);
+  // What the gathers read at buried vertices: their neighbours' values, not their own zero.
+  const std::vector<uint8_t> buried = buriedVertices(st, occluded);
+  fillBuried(st, buried, size_t(nc), prev.data());
   // Lightmaps gather passes 0..N-1 of every vertex at once (BakeResult::gatherSource).
   std::vector<float>& source = result->gatherSource;
   if (st.settings.lightmap.width > 0) {
@@ -139,6 +229,7 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
     bouncePass(st, range, occluded, prev, prevChannels, channels, next.data(), progress);
     for (size_t v = 0; v < st.range.count; ++v)
       for (size_t x = 0; x < stride; ++x) total[v * stride + x] += next[(st.range.first + v - range.first) * stride + x];
+    if (k < bounces) fillBuried(st, buried, stride, next.data());
     if (k < bounces && !source.empty())
       for (size_t x = 0; x < source.size(); ++x) source[x] += next[x];
     if (k < bounces) prev.swap(next);

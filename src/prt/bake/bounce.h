@@ -23,6 +23,11 @@
 //    the mesh frame at the end when frame = mesh.
 //  * Channels: a grey albedo everywhere (albedoIsGrey) gives one channel, any colour three (RGB), stored
 //    [vertex][channel][coefficient]; t^0 is the same in each.
+//  * Buried vertices: a vertex under or inside other geometry (in contact, bake.h, Contacts; or meeting back
+//    faces with more than a quarter of its rays, estimated from 64 of its occluded rays) holds no transfer of
+//    its own, but a hit next to it (the floor beside a box standing on it) mixes its value in. So what the
+//    gathers read at a buried vertex is filled from its mesh neighbours (the mean of the unburied ones, then
+//    layer by layer inwards), in every pass; its own stored value stays as traced.
 //  * Rays: each pass traces again those of the direct pass's rays (same origins and directions) that it
 //    found occluded, as closest-hit queries (the others escape and bring no light); nothing else is cached
 //    between passes, so memory is that of the direct pass plus its occlusion bits (one a ray) and two passes'

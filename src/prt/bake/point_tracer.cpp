@@ -52,23 +52,18 @@ bool PointTracer::trace(uint32_t tri, const std::array<double, 3>& w, uint64_t j
     for (int c = 0; c < 3; ++c) fw[a][c] = ft.rotation[a][0] * g[0][c] + ft.rotation[a][1] * g[1][c] + ft.rotation[a][2] * g[2][c];
   const double pmax = std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])});
   const double offset = s.originOffset * diag + pmax / double(1 << 20);
+  // In contact (bake.h, Contacts): buried.
+  const float org[3] = {float(p[0] + nrm[0] * offset), float(p[1] + nrm[1] * offset), float(p[2] + nrm[2] * offset)};
+  const Ray toSurface{org[0],      org[1], org[2], 0.0f, float(-nrm[0]), float(-nrm[1]), float(-nrm[2]), 0.0f, float(1.25 * offset),
+                      0xffffffffu, 0,      0};
+  if (tracer.behindSurface(toSurface, int(instance), t3)) return false;
   std::vector<Ray> rays(n);
   for (size_t k = 0; k < n; ++k) {
     const float* d = &hs.directions[3 * k];
     float dir[3];
     for (int a = 0; a < 3; ++a) dir[a] = float(fw[a][0] * d[0] + fw[a][1] * d[1] + fw[a][2] * d[2]);
-    rays[k] = Ray{float(p[0] + nrm[0] * offset),
-                  float(p[1] + nrm[1] * offset),
-                  float(p[2] + nrm[2] * offset),
-                  0.0f,
-                  dir[0],
-                  dir[1],
-                  dir[2],
-                  0.0f,
-                  std::numeric_limits<float>::infinity(),
-                  0xffffffffu,
-                  unsigned(k),
-                  0};
+    rays[k] = Ray{org[0],      org[1],      org[2], 0.0f, dir[0], dir[1], dir[2], 0.0f, std::numeric_limits<float>::infinity(),
+                  0xffffffffu, unsigned(k), 0};
   }
   std::vector<Tracer::Hit> hits(n);
   tracer.intersect(rays.data(), n, hits.data());

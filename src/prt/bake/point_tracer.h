@@ -6,8 +6,8 @@
 // the normal by an angle hashed from (seed, instance, point id)), its origin is off the surface along the
 // normal by the bake's offset, and its rays are the bake's directions, traced as closest hits. The result is
 // the standard projection b in the bake's frame. A point is buried (inside or under other geometry, e.g. a
-// floor point under a box resting on it) when more than a quarter of its rays meet back faces; buried points
-// have no transfer of their own and callers leave them out.
+// floor point under a box resting on it) when more than a quarter of its rays meet back faces, or when it is
+// in contact (bake.h, Contacts); buried points have no transfer of their own and callers leave them out.
 #pragma once
 
 #include <array>

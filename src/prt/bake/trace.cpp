@@ -3,6 +3,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <atomic>
 #include <deque>
 #include <cmath>
@@ -30,7 +31,10 @@ struct Tracer::Impl {
   std::string error;
   std::atomic<long long> memory{0};
   std::atomic<long long> peakMemory{0};
-  std::vector<int> geometryInstance;  // Embree geometry id -> instance index (for intersect)
+  std::vector<int> geometryInstance;                // Embree geometry id -> instance index (for intersect)
+  std::vector<uint8_t> geometryMirrored;            // Embree geometry id -> its node mirrors
+  std::vector<const Primitive*> geometryPrimitive;  // Embree geometry id -> its primitive
+  std::vector<unsigned> instanceGeometry;           // instance index -> Embree geometry id (invalid: none)
   struct Cutout {
     const Scene* scene;
     const Primitive* prim;
@@ -65,6 +69,36 @@ void cutoutFilter(const RTCFilterFunctionNArguments* args) {
     if (cutOut(*c->scene, *c->prim, prim, RTCHitN_u(args->hit, args->N, i), RTCHitN_v(args->hit, args->N, i))) args->valid[i] = 0;
   }
 }
+
+// behindSurface's query: the intersection context Embree hands to the context filter (its first member, so
+// the filter casts it back), with what the filter rejects.
+struct ContactContext {
+  RTCIntersectContext ctx;
+  const Tracer::Impl* impl;
+  unsigned ownGeometry;
+  uint32_t own[3];
+};
+
+// The context filter of behindSurface: a hit counts only on the back of a triangle that is not one of the
+// own triangles through the given vertices. Called after the cut-out filter, for hits that one lets through.
+void contactFilter(const RTCFilterFunctionNArguments* args) {
+  const auto* c = reinterpret_cast<const ContactContext*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const unsigned geom = RTCHitN_geomID(args->hit, args->N, i), prim = RTCHitN_primID(args->hit, args->N, i);
+    if (geom >= c->impl->geometryInstance.size()) continue;
+    const double dot = double(RTCHitN_Ng_x(args->hit, args->N, i)) * RTCRayN_dir_x(args->ray, args->N, i) +
+                       double(RTCHitN_Ng_y(args->hit, args->N, i)) * RTCRayN_dir_y(args->ray, args->N, i) +
+                       double(RTCHitN_Ng_z(args->hit, args->N, i)) * RTCRayN_dir_z(args->ray, args->N, i);
+    const bool back = c->impl->geometryMirrored[geom] ? dot < 0.0 : dot > 0.0;
+    bool own = false;
+    if (geom == c->ownGeometry) {
+      const uint32_t* t = &c->impl->geometryPrimitive[geom]->triangles[3 * size_t(prim)];
+      for (int a = 0; a < 3; ++a) own = own || t[a] == c->own[0] || t[a] == c->own[1] || t[a] == c->own[2];
+    }
+    if (!back || own) args->valid[i] = 0;
+  }
+}
 }  // namespace
 
 std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::string* error) {
@@ -81,7 +115,9 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
   rtcSetDeviceMemoryMonitorFunction(impl.device, memoryMonitor, &impl);
   impl.scene = rtcNewScene(impl.device);
   rtcSetSceneBuildQuality(impl.scene, RTC_BUILD_QUALITY_HIGH);
-  rtcSetSceneFlags(impl.scene, RTC_SCENE_FLAG_NONE);
+  // The context filter serves behindSurface only; the other queries pass none (a null check in Embree).
+  rtcSetSceneFlags(impl.scene, RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
+  impl.instanceGeometry.assign(scene.instances.size(), RTC_INVALID_GEOMETRY_ID);
 
   for (const Instance& inst : scene.instances) {
     const Primitive& prim = scene.primitives[inst.primitive];
@@ -121,6 +157,9 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
     }
     rtcCommitGeometry(geom);
     impl.geometryInstance.push_back(int(&inst - scene.instances.data()));  // ids are assigned in order
+    impl.instanceGeometry[size_t(&inst - scene.instances.data())] = unsigned(impl.geometryInstance.size() - 1);
+    impl.geometryMirrored.push_back(frameTransforms(inst.world).mirrored ? 1 : 0);
+    impl.geometryPrimitive.push_back(&prim);
     rtcAttachGeometry(impl.scene, geom);
     rtcReleaseGeometry(geom);
     t->triangles_ += nt;
@@ -188,6 +227,20 @@ void Tracer::intersect(const Ray* rays, size_t count, Hit* hits) const {
       h.ng[2] = rh[j].hit.Ng_z;
     }
   }
+}
+
+bool Tracer::behindSurface(const Ray& ray, int instance, const uint32_t own[3]) const {
+  ContactContext c;
+  rtcInitIntersectContext(&c.ctx);
+  c.ctx.filter = contactFilter;
+  c.impl = impl_.get();
+  c.ownGeometry = instance >= 0 && size_t(instance) < impl_->instanceGeometry.size() ? impl_->instanceGeometry[size_t(instance)]
+                                                                                     : RTC_INVALID_GEOMETRY_ID;
+  std::copy(own, own + 3, c.own);
+  RTCRay r;
+  std::memcpy(&r, &ray, sizeof(RTCRay));
+  rtcOccluded1(impl_->scene, &c.ctx, &r);
+  return r.tfar < 0.0f;
 }
 
 size_t Tracer::memoryBytes() const { return static_cast<size_t>(std::max(0LL, impl_->peakMemory.load())); }

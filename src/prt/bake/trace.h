@@ -62,6 +62,14 @@ class Tracer {
   // Closest hits of a stream of rays (the interreflection passes, bounce.h): hits[i] for rays[i]; thread-safe.
   void intersect(const Ray* rays, size_t count, Hit* hits) const;
 
+  // Whether the segment [tnear, tfar] of `ray` meets the back of a surface: the contact test of a ray origin
+  // offset off the surface (bake.h, Contacts). Not counted: `instance`'s own triangles through any of the
+  // mesh vertices own[0..3) (the surface the origin was offset from), and front faces, so that a coincident
+  // surface facing the same way (a decal) is no contact; the back of a triangle is the side its front normal
+  // points away from (Ng along the ray; a mirroring node turns it, bounce.h). Cut-out texels are no surface.
+  // Thread-safe.
+  bool behindSurface(const Ray& ray, int instance, const uint32_t own[3]) const;
+
   size_t triangleCount() const { return triangles_; }
   // Bytes of Embree geometry buffers and BVH, as reported by the memory monitor during the build.
   size_t memoryBytes() const;
