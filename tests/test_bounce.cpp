@@ -378,7 +378,8 @@ TEST(Bounce, ShardsMergeToTheWholeBakeAndInfoAndCompareSayWhatItIs) {
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("3 channel(s)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("interreflected-diffuse-transfer"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("bounces 2, albedo.source material"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bounces 2, bounceSamples 64, albedo.source material"), std::string::npos)
+      << r.output;  // 256, or --samples if fewer
   // A shadowed bake is another quantity: not comparable.
   r = run({kExe, "bake", in, "-o", dir.file("direct.json"), "--samples", "64", "--projection", "standard", "-q"});
   ASSERT_EQ(r.status, 0) << r.output;
@@ -528,4 +529,56 @@ TEST(Texture, RenderShowsTheBaseColourTexture) {
       EXPECT_GT(right[1], 10 * right[0]) << "green half";
     }
   }
+}
+
+TEST(Bounce, BounceSamplesTraceAPrefixOfTheRays) {
+  // --bounce-samples B: each bounce pass gathers over the first B of a vertex's directions. Its default, 256,
+  // keeps the cavity's closed form within 1% (the mean over the wall) and, since every vertex of the wall has
+  // the same transfer, each vertex's error small; B = samples is the full set.
+  const prt::Scene scene = cavityScene(diffuse(0.8f, 0.8f, 0.8f));
+  const double want = cavityT0(0.8, 3);
+  auto rms = [&](const prt::BakeResult& r) {  // of t_0 against the closed form, relative
+    double e = 0;
+    for (size_t v = 0; v < r.vertices; ++v) e += std::pow(r.coefficients[v * size_t(r.coefficientCount)] / want - 1.0, 2);
+    return std::sqrt(e / double(r.vertices));
+  };
+  prt::BakeSettings s = bounceSettings(3);
+  ASSERT_EQ(prt::resolved(s).bounceSamples, 256);
+  const prt::BakeResult fewer = bakeScene(scene, s);
+  EXPECT_NEAR(meanT0(fewer, 0), cavityT0(0.8, 3), 0.01 * cavityT0(0.8, 3));
+  EXPECT_EQ(fewer.rays, uint64_t(fewer.vertices) * (1024 + 3 * 256));
+  s.bounceSamples = 1024;
+  const prt::BakeResult all = bakeScene(scene, s);
+  EXPECT_EQ(all.rays, uint64_t(all.vertices) * 1024 * 4);
+  EXPECT_NE(all.coefficients, fewer.coefficients);
+  EXPECT_NEAR(meanT0(all, 0), cavityT0(0.8, 3), 0.01 * cavityT0(0.8, 3));
+  std::printf("cavity, 3 bounces: per-vertex RMS error of t_0, bounce samples 256: %.4f, 1024: %.4f\n", rms(fewer), rms(all));
+  EXPECT_LT(rms(fewer), 0.01);  // measured 0.0054 (1024: 0.0032)
+  // Fewer samples than the default: all of them.
+  s.bounceSamples = 0;
+  s.samples = 128;
+  EXPECT_EQ(prt::resolved(s).bounceSamples, 128);
+  s.bounceSamples = 129;
+  EXPECT_NE(prt::settingsProblem(s).find("--bounce-samples 129 is more than --samples 128"), std::string::npos) << prt::settingsProblem(s);
+}
+
+TEST(Bounce, ManifestsBeforeBounceSamplesReadAsAllSamples) {
+  // A bake recorded before --bounce-samples traced every sample in every pass: without the field, the reader takes
+  // samples (and stats.rays checks out); more than samples is refused.
+  TempDir dir;
+  const std::string in = std::string(PRTBAKE_ASSETS) + "/cornell_box.glb";
+  auto r = run({kExe, "bake", in, "-o", dir.file("b.json"), "--bounces", "1", "--samples", "32", "--bounce-samples", "32", "-q"});
+  ASSERT_EQ(r.status, 0) << r.output;
+  nlohmann::json j = nlohmann::json::parse(readAll(dir.file("b.json")));
+  ASSERT_EQ(j["bounceSamples"], 32);
+  j.erase("bounceSamples");
+  writeAll(dir.file("old.json"), j.dump(2));
+  std::filesystem::copy_file(dir.file("b.bin"), dir.file("old.bin"));
+  r = run({kExe, "compare", dir.file("b.json"), dir.file("old.json"), "--max-abs", "0"});
+  EXPECT_EQ(r.status, 0) << r.output;
+  j["bounceSamples"] = 33;
+  writeAll(dir.file("old.json"), j.dump(2));
+  r = run({kExe, "info", dir.file("old.json")});
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("bounceSamples is more than samples"), std::string::npos) << r.output;
 }

@@ -628,6 +628,55 @@ void coherenceBound(const std::string& name, int samples) {
 
 }  // namespace
 
+// Bounce-sample rows: the 1-bounce bake with B = bounceSamples 64 .. samples (bounce.h): what its bounce pass
+// costs against the direct pass (seconds over the 0-bounce bake's, best of `repeats`), and the RMS over the
+// vertices of the error of t_0 (every channel) against a reference with 4 x the samples, all of them in the
+// bounce pass, relative to the reference's RMS t_0.
+void timeBounceSamples(const prt::Scene& scene, int samples, int repeats) {
+  prt::BakeSettings ref = bounceSettings(scene, 4 * samples, 1);
+  ref.bounceSamples = ref.samples;
+  prt::BakeResult rr;
+  std::string error;
+  double direct = 1e300;
+  prt::BakeResult r0;
+  for (int rep = 0; rep < repeats; ++rep) {
+    const double t0 = now();
+    if (!prt::bake(scene, bounceSettings(scene, samples, 0), &r0, &error) || !prt::bake(scene, ref, &rr, &error)) {
+      std::printf("  bounce samples: %s\n", error.c_str());
+      return;
+    }
+    direct = std::min(direct, now() - t0);  // (the reference's time excluded below)
+  }
+  direct = 1e300;
+  for (int rep = 0; rep < repeats; ++rep) {
+    const double t0 = now();
+    prt::bake(scene, bounceSettings(scene, samples, 0), &r0, &error);
+    direct = std::min(direct, now() - t0);
+  }
+  const size_t nc = size_t(rr.coefficientCount), stride = size_t(rr.channels) * nc;
+  double norm = 0;
+  for (size_t v = 0; v < rr.vertices; ++v)
+    for (int c = 0; c < rr.channels; ++c) norm += std::pow(rr.coefficients[v * stride + size_t(c) * nc], 2);
+  std::printf("  bounce samples (1 bounce, %d samples; error against %d samples with all of them bouncing):\n", samples, ref.samples);
+  for (int b = 64; b <= samples; b *= 2) {
+    prt::BakeSettings s = bounceSettings(scene, samples, 1);
+    s.bounceSamples = b;
+    prt::BakeResult r;
+    double best = 1e300;
+    for (int rep = 0; rep < repeats; ++rep) {
+      const double t0 = now();
+      prt::bake(scene, s, &r, &error);
+      best = std::min(best, now() - t0);
+    }
+    double e = 0;
+    for (size_t v = 0; v < r.vertices; ++v)
+      for (int c = 0; c < r.channels; ++c)
+        e += std::pow(double(r.coefficients[v * stride + size_t(c) * nc]) - rr.coefficients[v * stride + size_t(c) * nc], 2);
+    std::printf("    bounce samples %5d: pass %.2f x the direct pass, t_0 RMS error %.4f%s\n", b, (best - direct) / direct,
+                std::sqrt(e / norm), b == prt::kDefaultBounceSamples ? "  (the default)" : "");
+  }
+}
+
 // Bounce rows: the bake with 0, 1 and 3 bounces (bounceSettings; all threads; 1024 samples, --quick 256),
 // best of `repeats` interleaved runs: seconds, the bake's rays (vertices x samples x passes, as its stats
 // count them; a bounce re-traces only the rays the direct pass found occluded, as closest hits) per second,
@@ -668,6 +717,7 @@ void timeBounces(const char* self, const std::string& name, bool quick, int repe
                   (double(m.parts.out) - double(m0.parts.out)) / 1048576.0);
     std::printf("\n");
   }
+  timeBounceSamples(scene, samples, repeats);
 }
 
 // Fit rows (--fit): point against least-squares vertex values (vertex_fit.h) at equal total rays (point: 1024 a

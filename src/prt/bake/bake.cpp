@@ -612,7 +612,7 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   }
   result->shard = st.range;
   result->vertices = st.range.count;
-  result->rays = uint64_t(st.range.count) * uint64_t(st.settings.samples) * uint64_t(1 + st.settings.bounces);
+  result->rays = uint64_t(st.range.count) * raysPerVertex(st.settings);
   result->traceMemoryBytes = st.tracer->memoryBytes();
   result->gramCondition = st.gramCondition;
   if (progress) {

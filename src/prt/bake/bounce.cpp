@@ -4,6 +4,7 @@
 #include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -34,27 +35,31 @@ bool frontHit(const Baker::State& st, const Tracer::Hit& h, const float d[3]) {
 }
 
 // One interreflection pass (bounce.h, t^k) over `range`: next[(v - range.first)] from prev (every
-// vertex of the scene, prevChannels x nc each, world frame), channels x nc each. Only the rays the direct
-// pass found occluded (occludedBits, by slot, every vertex) are traced again: the others escape.
+// vertex of the scene, prevChannels x nc each, world frame), channels x nc each. Of the vertex's first
+// bounceSamples samples (in sample index order: a prefix of the scrambled Sobol set is itself well spread),
+// only those the direct pass found occluded (occludedBits, by slot, every vertex) are traced again: the
+// others escape.
 void bouncePass(const Baker::State& st, const VertexRange& range, const std::vector<uint64_t>& occludedBits, const std::vector<float>& prev,
                 int prevChannels, int channels, float* next, BakeProgress* progress) {
   const int nc = shCount(st.settings.bands);
-  const size_t n = size_t(st.samples->count), words = (n + 63) / 64;
+  const size_t n = size_t(st.samples->count), words = (n + 63) / 64, used = size_t(st.settings.bounceSamples);
+  assert(used >= 1 && used <= n);
   const size_t prevStride = size_t(prevChannels) * nc, stride = size_t(channels) * nc;
-  const TraceOrder& to = st.traceOrder;
+  const float* directions = st.samples->directions.data();
   tbb::enumerable_thread_specific<PassScratch> scratches;
   bakestate::forEachVertex(st, range, [&](size_t gv, const VertexSetup& vs) {
     PassScratch& sc = scratches.local();
     float* dst = next + (gv - range.first) * stride;
     std::fill(dst, dst + stride, 0.0f);
-    if (progress) progress->raysDone += n;
+    if (progress) progress->raysDone += used;
     if (!vs.valid) return;
     const uint64_t* occ = &occludedBits[gv * words];
-    sc.rays.resize(n);
+    sc.rays.resize(used);
     size_t m = 0;
-    for (size_t k = 0; k < n; ++k) {
-      if (!((occ[to.slot[k] >> 6] >> (to.slot[k] & 63)) & 1)) continue;
-      const float* d = to.directions + 3 * k;
+    for (size_t k = 0; k < used; ++k) {
+      const uint32_t slot = st.positions[k];  // sample k's place in traceOrder, where its bit is
+      if (!((occ[slot >> 6] >> (slot & 63)) & 1)) continue;
+      const float* d = directions + 3 * k;
       sc.rays[m++] = Ray{vs.org[0],
                          vs.org[1],
                          vs.org[2],
@@ -96,13 +101,14 @@ void bouncePass(const Baker::State& st, const VertexRange& range, const std::vec
         }
       }
     }
-    for (size_t x = 0; x < stride; ++x) dst[x] = float(acc[x] / double(n));
+    for (size_t x = 0; x < stride; ++x) dst[x] = float(acc[x] / double(used));
   });
 }
 
 // Vertices without transfer of their own (bounce.h, Buried vertices): in contact, unbakeable on a triangle, or
-// meeting back faces with more than a quarter of their rays. The back-face fraction is estimated from at most
-// kBuriedProbe of the vertex's occluded rays, spread evenly over them: (occluded / n) x (back / probed).
+// fully occluded and meeting back faces with more than a quarter of kBuriedProbe of their rays, spread evenly
+// over them. (A vertex inside or under geometry sees no sky; testing only those keeps the probe to the few
+// that can be buried: 64 closest hits each for every vertex would add 0.15 x the direct pass.)
 constexpr size_t kBuriedProbe = 64;
 std::vector<uint8_t> buriedVertices(const Baker::State& st, const std::vector<uint64_t>& occludedBits) {
   const size_t n = size_t(st.samples->count), words = (n + 63) / 64;
@@ -117,7 +123,7 @@ std::vector<uint8_t> buriedVertices(const Baker::State& st, const std::vector<ui
     const uint64_t* occ = &occludedBits[gv * words];
     size_t occluded = 0;
     for (size_t w = 0; w < words; ++w) occluded += size_t(__builtin_popcountll(occ[w]));
-    if (occluded * 4 <= n) return;  // fewer back faces than that, whatever they hit
+    if (occluded < n) return;  // sees some sky
     PassScratch& sc = scratches.local();
     sc.rays.clear();
     const size_t step = (occluded + kBuriedProbe - 1) / kBuriedProbe;
@@ -137,7 +143,7 @@ std::vector<uint8_t> buriedVertices(const Baker::State& st, const std::vector<ui
       const float d[3] = {sc.rays[j].dirX, sc.rays[j].dirY, sc.rays[j].dirZ};
       if (sc.hits[j].instance >= 0 && !frontHit(st, sc.hits[j], d)) ++back;
     }
-    buried[gv] = occluded * back * 4 > n * sc.rays.size() ? 1 : 0;
+    buried[gv] = back * 4 > sc.rays.size() ? 1 : 0;
   });
   return buried;
 }
@@ -203,7 +209,9 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
   const size_t stride = size_t(channels) * nc;
   const VertexRange all{0, st.vertices};
   if (progress)
-    progress->raysTotal = uint64_t(st.vertices) * st.settings.samples * uint64_t(bounces) + uint64_t(st.range.count) * st.settings.samples;
+    progress->raysTotal =
+        uint64_t(st.vertices) * (uint64_t(st.settings.samples) + uint64_t(bounces - 1) * uint64_t(st.settings.bounceSamples)) +
+        uint64_t(st.range.count) * uint64_t(st.settings.bounceSamples);
   std::vector<float> prev(st.vertices * nc), next;
   std::vector<uint64_t> occluded(st.vertices * ((size_t(st.samples->count) + 63) / 64), 0);
   if (progress) progress->pass = 0;

@@ -7,8 +7,9 @@
 // q the first surface hit in direction w, rho(q) its diffuse albedo (albedo.h, at the hit point), t^(k-1)(q)
 // the previous pass's coefficients at q: the hit triangle's three vertex values mixed with the hit's
 // barycentrics, across instances. Index i stays the distant light's basis function; there is no Y_i(w) at p.
-// With the same cosine-weighted directions as the direct pass, the estimate is
-//     t^k(p) = (1 / N) sum_{k: ray k hits q} rho(q) t^(k-1)(q)
+// With the first B = bounceSamples of the direct pass's cosine-weighted directions (BakeSettings; 256 by
+// default, a prefix of the scrambled Sobol set, itself well spread), the estimate is
+//     t^k(p) = (1 / B) sum_{k < B: ray k hits q} rho(q) t^(k-1)(q)
 // (the density cos / pi cancels the cosine and the pi of the integral; the 1/pi of rho / pi stays). Pass k
 // reads pass k - 1 and writes pass k (Jacobi), each vertex's sum in the order of its rays, so the result is
 // the same for any thread count. The receiver's own albedo is not in t (exit radiance = albedo/pi l . t, as
@@ -23,13 +24,15 @@
 //    the mesh frame at the end when frame = mesh.
 //  * Channels: a grey albedo everywhere (albedoIsGrey) gives one channel, any colour three (RGB), stored
 //    [vertex][channel][coefficient]; t^0 is the same in each.
-//  * Buried vertices: a vertex under or inside other geometry (in contact, bake.h, Contacts; or meeting back
-//    faces with more than a quarter of its rays, estimated from 64 of its occluded rays) holds no transfer of
+//  * Buried vertices: a vertex under or inside other geometry (in contact, bake.h, Contacts; or seeing no sky
+//    and meeting back faces with more than a quarter of 64 of its rays) holds no transfer of
 //    its own, but a hit next to it (the floor beside a box standing on it) mixes its value in. So what the
 //    gathers read at a buried vertex is filled from its mesh neighbours (the mean of the unburied ones, then
 //    layer by layer inwards), in every pass; its own stored value stays as traced.
-//  * Rays: each pass traces again those of the direct pass's rays (same origins and directions) that it
-//    found occluded, as closest-hit queries (the others escape and bring no light); nothing else is cached
+//  * Rays: each pass traces again those of the direct pass's first B rays (same origins and directions) that
+//    it found occluded, as closest-hit queries (the others escape and bring no light). The light a bounce
+//    brings is smoother than the visibility of the direct pass, and a closest hit costs about 2.3 occlusion
+//    rays: B = 256 of 1024 makes a pass about 0.6 x the direct one (tools/bench.md); nothing else is cached
 //    between passes, so memory is that of the direct pass plus its occlusion bits (one a ray) and two passes'
 //    coefficients. A sharded bake computes every pass but the last for the whole scene (the hit points can
 //    be any vertex): sharding divides only the last pass.

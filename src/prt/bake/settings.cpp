@@ -1,6 +1,7 @@
 // settings.cpp - see settings.h.
 #include "prt/bake/settings.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -18,7 +19,13 @@ const char* toString(Fit f) { return f == Fit::Point ? "point" : "least-squares"
 
 BakeSettings resolved(BakeSettings s) {
   if (s.projection == Projection::Auto) s.projection = s.bounces > 0 ? Projection::Standard : Projection::Optimal;
+  if (s.bounces > 0 && s.bounceSamples == 0) s.bounceSamples = std::min(kDefaultBounceSamples, s.samples);
   return s;
+}
+
+uint64_t raysPerVertex(const BakeSettings& s) {
+  if (s.fit == Fit::LeastSquares) return uint64_t(s.surfaceSamples) * uint64_t(s.samples);
+  return uint64_t(s.samples) + uint64_t(s.bounces) * uint64_t(s.bounces > 0 ? s.bounceSamples : 0);
 }
 
 std::string settingText(int v) { return std::to_string(v); }
@@ -69,6 +76,9 @@ std::string combinationProblem(const BakeSettings& s) {
     return "--bounces needs --projection standard: the interreflected part is a function over the whole sphere, which the "
            "hemisphere's optimal fit does not describe (README, Bounces)";
   if (s.bounces > 0 && s.coherent) return "--coherent is not available with --bounces";
+  if (s.bounces > 0 && s.bounceSamples > s.samples)
+    return "--bounce-samples " + std::to_string(s.bounceSamples) + " is more than --samples " + std::to_string(s.samples) +
+           ": the bounce passes trace the first of each vertex's rays";
   if (s.fit == Fit::LeastSquares && s.bounces > 0) return "--fit least-squares is not available with --bounces";
   if (s.fit == Fit::LeastSquares && s.shards > 1)
     return "--fit least-squares needs the whole scene (the fit solves over it): not with --shard";

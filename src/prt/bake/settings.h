@@ -75,6 +75,10 @@ constexpr int kMaxBounces = 16;
 constexpr int kCoherentGroup = 16;
 constexpr int kMaxSamples = 1 << 20;
 constexpr int kMaxSurfaceSamples = 64;
+// The bounce passes' rays per vertex when BakeSettings::bounceSamples is 0 (at most samples): the light they
+// carry is smooth, and a pass of 256 closest hits costs about 0.6 x the direct pass of 1024 occlusion rays
+// (tools/bench.md, bounce samples).
+constexpr int kDefaultBounceSamples = 256;
 
 // Every setting of a bake, with its default (forEachSetting says what each one is).
 struct BakeSettings {
@@ -92,6 +96,8 @@ struct BakeSettings {
   double regularization = 0.0;
   int shard = 0, shards = 1;  // bake only shard `shard` of `shards` (bake.h, shardRange); never changes a value
   int bounces = 0;
+  int bounceSamples = 0;  // rays per vertex in each bounce pass, the first of its samples; 0: kDefaultBounceSamples
+                          // or samples if fewer (resolved)
   AlbedoSettings albedo;  // the hit surfaces' albedo in the bounce passes
   Fit fit = Fit::Point;
   int surfaceSamples = 4;
@@ -99,8 +105,14 @@ struct BakeSettings {
   LightmapSettings lightmap;
 };
 
-// The settings with Projection::Auto replaced by the projection it stands for.
+// The settings with Projection::Auto replaced by the projection it stands for, and with bounces a zero
+// bounceSamples by the count it stands for.
 BakeSettings resolved(BakeSettings s);
+
+// The rays a bake traces per vertex, as its stats count them (s resolved): samples, plus bounceSamples per
+// bounce pass (each re-traces only those of them the direct pass found occluded, but all are counted), or
+// surfaceSamples x samples for the least-squares fit.
+uint64_t raysPerVertex(const BakeSettings& s);
 
 // What the list says of one setting.
 enum SettingFlags : unsigned {
@@ -171,6 +183,10 @@ void forEachSetting(S& s, Visit&& visit) {
   visit(SettingInfo{"bounces", "--bounces", "interreflection passes after the direct one (README, Bounces)", 0, kMaxBounces,
                     kId | kOmitZero, nullptr, nullptr},
         s.bounces);
+  visit(SettingInfo{"bounceSamples", "--bounce-samples",
+                    "rays per vertex in each bounce pass, the first of its --samples (0: 256, or --samples if fewer)", 0, kMaxSamples, kId,
+                    withBounces, "--bounces"},
+        s.bounceSamples);
   visit(
       SettingInfo{"albedo.source", "--albedo-source", "the bounces' albedo: material (base colour x (1 - metallic)), base-color, constant",
                   0, 0, kReq, withBounces, "--bounces"},

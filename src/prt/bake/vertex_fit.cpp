@@ -187,7 +187,7 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
   result->vertices = first;
   result->shard = {0, first};
   result->coefficients.assign(first * size_t(nc), 0.0f);
-  result->rays = uint64_t(first) * uint64_t(settings.surfaceSamples) * uint64_t(settings.samples);
+  result->rays = uint64_t(first) * raysPerVertex(settings);
   result->traceMemoryBytes = tracer->memoryBytes();
   if (progress) {
     progress->raysDone = 0;

@@ -309,6 +309,7 @@ void checkRecord(const std::string& quantity, const StoredBake& b) {
   if (b.result.channels == 3 && s.bounces == 0) throwInputError("3 channels without bounces (the shadowed transfer has one)");
   if (s.bounces > 0 && s.projection != Projection::Standard)
     throwInputError("bounces with the " + std::string(toString(s.projection)) + " projection");
+  if (s.bounces > 0 && s.bounceSamples > s.samples) throwInputError("bounceSamples is more than samples");
   if (b.result.coefficientCount != s.bands * s.bands) throwInputError("bands and coefficients are inconsistent");
 }
 
@@ -352,11 +353,13 @@ void readStats(const json& j, StoredBake* out) {
   r.vertices = countField(stats, "stats", "vertices");
   r.rays = unsignedInteger(stats, "stats", "rays", UINT64_MAX);
   if (stats.contains("texelRays")) r.texelRays = unsignedInteger(stats, "stats", "texelRays", r.rays);
-  const uint64_t passes = uint64_t(1 + s.bounces) * uint64_t(s.fit == Fit::LeastSquares ? s.surfaceSamples : 1);
-  if (r.vertices > UINT64_MAX / uint64_t(s.samples) / passes || r.rays - r.texelRays != uint64_t(r.vertices) * uint64_t(s.samples) * passes)
-    throwInputError("stats.rays " + std::to_string(r.rays) + " is not stats.texelRays + stats.vertices x samples" +
-                    (passes > 1 ? " x (1 + bounces)" : "") + " (" + std::to_string(r.vertices) + " x " + std::to_string(s.samples) +
-                    (passes > 1 ? " x " + std::to_string(passes) : "") + ")");
+  const uint64_t perVertex = raysPerVertex(s);
+  if (r.vertices > UINT64_MAX / perVertex || r.rays - r.texelRays != uint64_t(r.vertices) * perVertex)
+    throwInputError("stats.rays " + std::to_string(r.rays) + " is not stats.texelRays + stats.vertices x " +
+                    (s.bounces > 0                ? "(samples + bounces x bounceSamples)"
+                     : s.fit == Fit::LeastSquares ? "samples x surfaceSamples"
+                                                  : "samples") +
+                    " (" + std::to_string(r.vertices) + " x " + std::to_string(perVertex) + ")");
   r.seconds = nonNegative(stats, "stats", "seconds");
   if (stats.contains("unbakeableVertices")) r.unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
   if (r.unbakeableVertices > r.vertices) throwInputError("stats.unbakeableVertices is more than stats.vertices");
@@ -400,6 +403,8 @@ void readManifest(const json& j, StoredBake* out) {
   out->generator = text(j, "", "generator");
   out->input = text(j, "", "input");
   readSettings(j, &out->settings);
+  // Bakes before bounceSamples traced every sample in every bounce pass.
+  if (out->settings.bounces > 0 && out->settings.bounceSamples == 0) out->settings.bounceSamples = out->settings.samples;
   BakeResult& r = out->result;
   r.bands = out->settings.bands;
   r.coefficientCount = intField(j, "", "coefficients", 1, kMaxCoefficients);
