@@ -150,45 +150,50 @@ std::vector<uint8_t> buriedVertices(const Baker::State& st, const std::vector<ui
 
 // Fills the buried vertices' values (stride floats each, every vertex of the scene) from their neighbours
 // along the mesh's edges, layer by layer (bounce.h, Buried vertices): a buried vertex next to unburied ones
-// takes their mean, the next layer the mean of the filled ones, and so on; deterministic (each layer reads the
-// layers before it only). A buried vertex no unburied one can reach keeps its value.
+// takes their mean, the next layer (breadth first) the mean of its neighbours in the layers before, and so on;
+// deterministic. A buried vertex no unburied one can reach keeps its value. O(edges x stride).
 void fillBuried(const Baker::State& st, const std::vector<uint8_t>& buried, size_t stride, float* values) {
   for (size_t j = 0; j < st.scene->instances.size(); ++j) {
     const Primitive& prim = st.scene->primitives[size_t(st.scene->instances[j].primitive)];
     const size_t first = st.firstVertex[j], nv = prim.positions.size();
-    std::vector<uint8_t> known(nv);
-    size_t missing = 0;
-    for (size_t v = 0; v < nv; ++v) {
-      known[v] = buried[first + v] ? 0 : 1;
-      missing += buried[first + v] ? 1 : 0;
-    }
-    if (missing == 0 || missing == nv) continue;
+    // layer[v]: 0 unburied, 1, 2, ... the buried ones' distance in edges from an unburied one, -1 not reached yet.
+    std::vector<int> layer(nv);
+    std::vector<uint32_t> frontier;
+    for (size_t v = 0; v < nv; ++v) layer[v] = buried[first + v] ? -1 : 0;
+    if (std::count(layer.begin(), layer.end(), -1) == 0) continue;
     std::vector<std::vector<uint32_t>> around(nv);
     for (size_t t = 0; t + 2 < prim.triangles.size(); t += 3)
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b)
           if (a != b) around[prim.triangles[t + size_t(a)]].push_back(prim.triangles[t + size_t(b)]);
+    for (std::vector<uint32_t>& n : around) {
+      std::sort(n.begin(), n.end());
+      n.erase(std::unique(n.begin(), n.end()), n.end());
+    }
+    for (size_t v = 0; v < nv; ++v)
+      if (layer[v] < 0 && std::any_of(around[v].begin(), around[v].end(), [&](uint32_t u) { return layer[u] == 0; })) {
+        layer[v] = 1;
+        frontier.push_back(uint32_t(v));
+      }
     std::vector<double> sum(stride);
-    for (bool grew = true; grew && missing > 0;) {
-      grew = false;
-      std::vector<uint32_t> layer;
-      for (size_t v = 0; v < nv; ++v) {
-        if (known[v]) continue;
+    for (int depth = 1; !frontier.empty(); ++depth) {
+      std::vector<uint32_t> next;
+      for (uint32_t v : frontier) {  // in index order (the frontier is built in order): deterministic
         std::fill(sum.begin(), sum.end(), 0.0);
         size_t count = 0;
         for (uint32_t u : around[v]) {
-          if (known[u] != 1) continue;  // 2: filled in this layer
-          ++count;
-          for (size_t x = 0; x < stride; ++x) sum[x] += values[(first + u) * stride + x];
+          if (layer[u] >= 0 && layer[u] < depth) {
+            ++count;
+            for (size_t x = 0; x < stride; ++x) sum[x] += values[(first + u) * stride + x];
+          } else if (layer[u] < 0) {
+            layer[u] = depth + 1;
+            next.push_back(u);
+          }
         }
-        if (count == 0) continue;
         for (size_t x = 0; x < stride; ++x) values[(first + v) * stride + x] = float(sum[x] / double(count));
-        known[v] = 2;
-        layer.push_back(uint32_t(v));
       }
-      for (uint32_t v : layer) known[v] = 1;
-      missing -= layer.size();
-      grew = !layer.empty();
+      std::sort(next.begin(), next.end());
+      frontier.swap(next);
     }
   }
 }
