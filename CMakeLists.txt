@@ -85,6 +85,11 @@ add_dependencies(prt_scene prtbake-image)
 add_executable(prtbake src/cli/main.cpp)
 target_compile_options(prtbake PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prtbake PRIVATE prt_core CLI11::CLI11)
+if(PRTBAKE_SANITIZE)
+  # Still instrumented, but not optimised: CLI11's templates made it the sanitizer build's longest compile (35 s
+  # at -O1 on the 2-core machine), and a thin CLI gains nothing from -O1.
+  set_source_files_properties(src/cli/main.cpp PROPERTIES COMPILE_OPTIONS "-O0")
+endif()
 
 add_executable(prtbake-make-assets tools/make_assets.cpp)
 target_compile_options(prtbake-make-assets PRIVATE ${PRT_WARNINGS})

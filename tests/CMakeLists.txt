@@ -1,12 +1,13 @@
 find_package(GTest REQUIRED)
 
 # The sanitizer build (PRTBAKE_SANITIZE) instruments the library and the executables; the test sources
-# themselves are compiled without instrumentation (same -O1). Their gtest and nlohmann-json templates were most
-# of that build's time (test_outputs.cpp: 83 s instrumented, 23 s plain, on the 2-core machine; tools/bench.md),
-# and everything they call (the prt_* libraries, prtbake) is still checked by ASan and UBSan.
+# themselves are compiled without instrumentation and without optimisation (-O0). Their gtest and nlohmann-json
+# templates were most of that build's time (test_outputs.cpp: 83 s instrumented at -O1, 23 s plain, 11 s plain at
+# -O0, on the 2-core machine; tools/bench.md), and everything they call (the prt_* libraries, prtbake) is still
+# built at -O1 and checked by ASan and UBSan.
 if(PRTBAKE_SANITIZE)
   file(GLOB PRT_TEST_SOURCES "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
-  set_source_files_properties(${PRT_TEST_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all")
+  set_source_files_properties(${PRT_TEST_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all;-O0")
 endif()
 
 add_executable(prt_tests

@@ -11,7 +11,9 @@ shift || true
 DIR="$ROOT/build-fuzz"
 
 echo "== libFuzzer build (build-fuzz)"
-CXX=clang++ cmake -S "$ROOT" -B "$DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPRTBAKE_FUZZ=ON -DPRTBAKE_TESTS=OFF \
+# -O1 -g1, as for the sanitizer build (tools/test.sh): line tables are all the reports need.
+CXX=clang++ cmake -S "$ROOT" -B "$DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+  -DPRTBAKE_FUZZ=ON -DPRTBAKE_TESTS=OFF \
   > "$DIR.configure.log" 2>&1 || { cat "$DIR.configure.log"; exit 1; }
 cmake --build "$DIR" --parallel "$JOBS" --target prtbake-fuzz-loader
 
