@@ -582,3 +582,30 @@ TEST(Bounce, ManifestsBeforeBounceSamplesReadAsAllSamples) {
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("bounceSamples is more than samples"), std::string::npos) << r.output;
 }
+
+TEST(Bounce, LeastSquaresFitWithBouncesMatchesTheClosedForm) {
+  // --fit least-squares with bounces: each surface point gathers the vertex passes' sum (vertex_fit.h), as a
+  // lightmap texel does; the cavity's transfer is the same everywhere, so the fit holds the closed form: within
+  // 0.5% (the mean over the wall) for 1 and 3 bounces, grey and RGB. Through the files: the rays add up.
+  for (bool rgb : {false, true})
+    for (int bounces : {1, 3}) {
+      const prt::Scene scene = cavityScene(rgb ? diffuse(0.8f, 0.5f, 0.2f) : diffuse(0.8f, 0.8f, 0.8f));
+      prt::BakeSettings s = bounceSettings(bounces, 256);
+      s.fit = prt::Fit::LeastSquares;
+      const prt::BakeResult r = bakeScene(scene, s);
+      ASSERT_EQ(r.channels, rgb ? 3 : 1);
+      EXPECT_EQ(r.rays, uint64_t(r.vertices) * (4 * 256 + 256 + uint64_t(bounces) * 256));
+      const double rho[3] = {0.8, rgb ? 0.5 : 0.8, rgb ? 0.2 : 0.8};
+      for (int c = 0; c < r.channels; ++c) {
+        const double want = cavityT0(rho[c], bounces);
+        EXPECT_NEAR(meanT0(r, c), want, 0.005 * want) << bounces << " bounces, channel " << c;
+      }
+    }
+  TempDir dir;
+  const std::string in = std::string(PRTBAKE_ASSETS) + "/cornell_box.glb";
+  auto r = run({kExe, "bake", in, "-o", dir.file("f.json"), "--fit", "least-squares", "--bounces", "2", "--samples", "32", "-q"});
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run({kExe, "info", dir.file("f.json")});
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("3 channel(s)"), std::string::npos) << r.output;
+}

@@ -96,9 +96,6 @@ TEST(Fit, DeterministicAndRecordedAndRefusedWhereItCannotApply) {
   s.threads = 2;
   EXPECT_EQ(bakeScene(scene, s).coefficients, one.coefficients);
   prt::BakeSettings bad = s;
-  bad.bounces = 1;
-  EXPECT_NE(prt::settingsProblem(bad).find("--bounces"), std::string::npos);
-  bad = s;
   bad.shards = 2;
   EXPECT_NE(prt::settingsProblem(bad).find("--shard"), std::string::npos);
   bad = s;
@@ -124,7 +121,6 @@ TEST(Fit, DeterministicAndRecordedAndRefusedWhereItCannotApply) {
   for (const auto& [opts, named] : std::vector<std::pair<std::vector<std::string>, std::string>>{
            {{"--surface-samples", "2"}, "--surface-samples applies to --fit least-squares or --lightmap-fit least-squares only"},
            {{"--fit", "least-squares", "--surface-samples", "0"}, "--surface-samples: "},
-           {{"--fit", "least-squares", "--bounces", "1"}, "--fit least-squares is not available with --bounces"},
            {{"--fit", "least-squares", "--shard", "0/2"}, "--fit least-squares needs the whole scene"},
            {{"--fit", "sideways"}, "--fit: sideways"}}) {
     r = run(concat(concat({kExe, "bake", in, "-o", dir.file("x.json")}, opts), {"-q"}));

@@ -652,7 +652,13 @@ bool bake(const Scene& scene, const BakeSettings& given, BakeResult* result, std
     return false;
   }
   if (settings.fit == Fit::LeastSquares && !observer) {
-    if (!bakeLeastSquares(scene, settings, result, error, progress)) return false;
+    BakeResult passes;  // with bounces: the vertex passes the fit's points gather from (vertex_fit.h)
+    if (settings.bounces > 0) {
+      std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
+      if (!baker) return false;
+      baker->run(&passes, progress, nullptr);
+    }
+    if (!bakeLeastSquares(scene, settings, result, error, progress, settings.bounces > 0 ? &passes : nullptr)) return false;
   } else {
     std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
     if (!baker) return false;

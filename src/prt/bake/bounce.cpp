@@ -227,9 +227,9 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
   // What the gathers read at buried vertices: their neighbours' values, not their own zero.
   const std::vector<uint8_t> buried = buriedVertices(st, occluded);
   fillBuried(st, buried, size_t(nc), prev.data());
-  // Lightmaps gather passes 0..N-1 of every vertex at once (BakeResult::gatherSource).
+  // Lightmaps and the least-squares fit gather passes 0..N-1 of every vertex at once (BakeResult::gatherSource).
   std::vector<float>& source = result->gatherSource;
-  if (st.settings.lightmap.width > 0) {
+  if (st.settings.lightmap.width > 0 || st.settings.fit == Fit::LeastSquares) {
     source.assign(st.vertices * stride, 0.0f);
     for (size_t v = 0; v < st.vertices; ++v)
       for (int c = 0; c < channels; ++c) std::copy_n(&prev[v * nc], nc, &source[v * stride + size_t(c) * nc]);

@@ -46,11 +46,12 @@ namespace prt {
 // 1..bounces over every vertex of the scene (the last over the shard's only), summed and rotated into the
 // settings' frame.
 // Preconditions: st is a Baker's state (Baker::create, so settingsProblem accepted the settings: bounces in
-// 1..kMaxBounces, the standard projection, not coherent, point fit); *result holds what Baker::run fills in
+// 1..kMaxBounces, the standard projection, not coherent; with the least-squares fit these are the passes it
+// gathers from, vertex_fit.h); *result holds what Baker::run fills in
 // before any pass (bands, instances, shard, rays).
 // Sets result->coefficients (the shard's vertices, [vertex][channel][coefficient], the settings' frame),
 // result->channels (1 or 3, as above), result->unbakeableVertices (the shard's; zero in every pass) and, with
-// lightmaps (settings.lightmap.width > 0), result->gatherSource: t^0 + ... + t^(N-1) of every vertex of the
+// lightmaps (settings.lightmap.width > 0) or the least-squares fit, result->gatherSource: t^0 + ... + t^(N-1) of every vertex of the
 // scene in the world frame, [vertex][channel][coefficient] (point_tracer.h, BounceSource). progress (may be
 // null) counts every pass's rays (raysTotal: all vertices' for passes 0..N-1, the shard's for pass N) and
 // names the running pass; observer (may be null) sees the direct pass's visibility of the shard's vertices

@@ -24,8 +24,10 @@ BakeSettings resolved(BakeSettings s) {
 }
 
 uint64_t raysPerVertex(const BakeSettings& s) {
-  if (s.fit == Fit::LeastSquares) return uint64_t(s.surfaceSamples) * uint64_t(s.samples);
-  return uint64_t(s.samples) + uint64_t(s.bounces) * uint64_t(s.bounces > 0 ? s.bounceSamples : 0);
+  const uint64_t passes = uint64_t(s.samples) + uint64_t(s.bounces) * uint64_t(s.bounces > 0 ? s.bounceSamples : 0);
+  if (s.fit != Fit::LeastSquares) return passes;
+  // The fit's points, and with bounces the vertex passes whose sum they gather (vertex_fit.h).
+  return uint64_t(s.surfaceSamples) * uint64_t(s.samples) + (s.bounces > 0 ? passes : 0);
 }
 
 std::string settingText(int v) { return std::to_string(v); }
@@ -79,7 +81,6 @@ std::string combinationProblem(const BakeSettings& s) {
   if (s.bounces > 0 && s.bounceSamples > s.samples)
     return "--bounce-samples " + std::to_string(s.bounceSamples) + " is more than --samples " + std::to_string(s.samples) +
            ": the bounce passes trace the first of each vertex's rays";
-  if (s.fit == Fit::LeastSquares && s.bounces > 0) return "--fit least-squares is not available with --bounces";
   if (s.fit == Fit::LeastSquares && s.shards > 1)
     return "--fit least-squares needs the whole scene (the fit solves over it): not with --shard";
   if (s.fit == Fit::LeastSquares && s.coherent) return "--coherent does not apply to --fit least-squares";

@@ -110,8 +110,8 @@ struct BakeSettings {
 BakeSettings resolved(BakeSettings s);
 
 // The rays a bake traces per vertex, as its stats count them (s resolved): samples, plus bounceSamples per
-// bounce pass (each re-traces only those of them the direct pass found occluded, but all are counted), or
-// surfaceSamples x samples for the least-squares fit.
+// bounce pass (each re-traces only those of them the direct pass found occluded, but all are counted); for the
+// least-squares fit surfaceSamples x samples, plus with bounces those of the vertex passes it gathers from.
 uint64_t raysPerVertex(const BakeSettings& s);
 
 // What the list says of one setting.

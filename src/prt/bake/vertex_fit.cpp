@@ -30,11 +30,12 @@ struct SurfaceSample {
 
 // One instance's fit (vertex_fit.h) into out (its vertices' coefficients, [vertex][coefficient]).
 void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer, const HemisphereSamples& hs, size_t instanceIndex,
-                 const std::vector<uint8_t>& mirrored, float* out, std::vector<uint8_t>* bakeable, BakeProgress* progress) {
+                 const std::vector<uint8_t>& mirrored, const BounceSource* bounce, float* out, std::vector<uint8_t>* bakeable,
+                 BakeProgress* progress) {
   const Instance& inst = scene.instances[instanceIndex];
   const Primitive& prim = scene.primitives[size_t(inst.primitive)];
   const size_t nv = prim.positions.size(), nt = prim.triangles.size() / 3, n = size_t(hs.count);
-  const int nc = shCount(s.bands);
+  const int nc = shCount(s.bands) * (bounce ? bounce->channels : 1);  // values a point: per channel with bounces
   if (!frameTransforms(inst.world).invertible || nt == 0 || prim.normals.size() != nv) return;
   // Welded vertices: one id per distinct (position, normal direction within 8 degrees): vertices split for a UV
   // seam or by a smoothing group's rounding share a value; a hard crease keeps one per side (each side has its
@@ -53,7 +54,8 @@ void fitInstance(const Scene& scene, const BakeSettings& s, const Tracer& tracer
     if (weld[v] == nu) ++nu;
     same.push_back(uint32_t(v));
   }
-  const PointTracer pt(scene, s, tracer, hs, instanceIndex, mirrored);
+  PointTracer pt(scene, s, tracer, hs, instanceIndex, mirrored);
+  pt.bounce = bounce;
   const size_t np = size_t(s.surfaceSamples) * nv;
   const auto points = surfacePoints(scene, instanceIndex, np, s.seed);
   const double area = instanceArea(scene, instanceIndex);
@@ -170,14 +172,22 @@ bool surfaceTransfer(const Scene& scene, const BakeSettings& settings, size_t in
   return true;
 }
 
-bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress) {
+bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress,
+                      BakeResult* passes) {
   std::unique_ptr<Tracer> tracer = Tracer::build(scene, settings.threads, error);
   if (!tracer) return false;
   const HemisphereSamples hs(settings.bands, settings.samples, settings.seed, settings.sampler);  // the standard projection's table
-  const int nc = shCount(settings.bands);
+  const int channels = passes ? passes->channels : 1, nc = shCount(settings.bands) * channels;
+  BounceSource bounce;  // with bounces: the vertex passes' sum, which the points gather (point_tracer.h)
+  if (passes) {
+    bounce.sum = &passes->gatherSource;
+    bounce.channels = channels;
+    for (const InstanceRange& r : passes->instances) bounce.firstVertex.push_back(r.firstVertex);
+  }
   *result = BakeResult();
   result->bands = settings.bands;
-  result->coefficientCount = nc;
+  result->coefficientCount = shCount(settings.bands);
+  result->channels = channels;
   size_t first = 0;
   for (const Instance& inst : scene.instances) {
     const Primitive& prim = scene.primitives[size_t(inst.primitive)];
@@ -187,7 +197,7 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
   result->vertices = first;
   result->shard = {0, first};
   result->coefficients.assign(first * size_t(nc), 0.0f);
-  result->rays = uint64_t(first) * raysPerVertex(settings);
+  result->rays = uint64_t(first) * raysPerVertex(settings);  // (the vertex passes' included)
   result->traceMemoryBytes = tracer->memoryBytes();
   if (progress) {
     progress->raysDone = 0;
@@ -200,7 +210,8 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
     for (size_t i = 0; i < scene.instances.size(); ++i) {
       const InstanceRange& r = result->instances[i];
       std::vector<uint8_t> bakeable(r.vertexCount, 0);
-      fitInstance(scene, settings, *tracer, hs, i, mirrored, &result->coefficients[r.firstVertex * size_t(nc)], &bakeable, progress);
+      fitInstance(scene, settings, *tracer, hs, i, mirrored, passes ? &bounce : nullptr, &result->coefficients[r.firstVertex * size_t(nc)],
+                  &bakeable, progress);
       for (uint8_t b : bakeable) result->unbakeableVertices += b ? 0 : 1;
     }
   };
@@ -210,8 +221,9 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
   } else {
     work();
   }
-  storedFromEngine(scene, result->instances, settings.bands, 1, settings.projection, settings.regularization, settings.frame,
+  storedFromEngine(scene, result->instances, settings.bands, channels, settings.projection, settings.regularization, settings.frame,
                    &result->coefficients);
+  if (passes && settings.lightmap.width > 0) result->gatherSource = std::move(passes->gatherSource);  // the lightmaps gather it too
   return true;
 }
 

@@ -344,6 +344,14 @@ uint64_t readInstances(const json& j, std::vector<InstanceRange>* out) {
   return next;
 }
 
+// raysPerVertex (settings.h) in words, for the message.
+std::string raysFormula(const BakeSettings& s) {
+  const bool ls = s.fit == Fit::LeastSquares, bounced = s.bounces > 0;
+  if (ls && bounced) return "(samples x (surfaceSamples + 1) + bounces x bounceSamples)";
+  if (ls) return "samples x surfaceSamples";
+  return bounced ? "(samples + bounces x bounceSamples)" : "samples";
+}
+
 // "stats", checked against the settings.
 void readStats(const json& j, StoredBake* out) {
   using namespace jsonread;
@@ -355,11 +363,8 @@ void readStats(const json& j, StoredBake* out) {
   if (stats.contains("texelRays")) r.texelRays = unsignedInteger(stats, "stats", "texelRays", r.rays);
   const uint64_t perVertex = raysPerVertex(s);
   if (r.vertices > UINT64_MAX / perVertex || r.rays - r.texelRays != uint64_t(r.vertices) * perVertex)
-    throwInputError("stats.rays " + std::to_string(r.rays) + " is not stats.texelRays + stats.vertices x " +
-                    (s.bounces > 0                ? "(samples + bounces x bounceSamples)"
-                     : s.fit == Fit::LeastSquares ? "samples x surfaceSamples"
-                                                  : "samples") +
-                    " (" + std::to_string(r.vertices) + " x " + std::to_string(perVertex) + ")");
+    throwInputError("stats.rays " + std::to_string(r.rays) + " is not stats.texelRays + stats.vertices x " + raysFormula(s) + " (" +
+                    std::to_string(r.vertices) + " x " + std::to_string(perVertex) + ")");
   r.seconds = nonNegative(stats, "stats", "seconds");
   if (stats.contains("unbakeableVertices")) r.unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
   if (r.unbakeableVertices > r.vertices) throwInputError("stats.unbakeableVertices is more than stats.vertices");
