@@ -70,7 +70,7 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     std::vector<std::string> inputs = scene.files;
     inputs.push_back(job.bake);
     inputs.push_back(bake.bufferPath);
-    for (const std::string& uri : bake.lightmapUris) inputs.push_back((std::filesystem::path(job.bake).parent_path() / uri).string());
+    for (const std::string& uri : bake.lightmapUris) inputs.push_back(folderOf(job.bake) + uri);
     if (!job.light.empty()) inputs.push_back(job.light);
     const std::string clash = outputClobbersInputProblem({job.output}, inputs);
     if (!clash.empty()) {

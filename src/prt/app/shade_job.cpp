@@ -67,7 +67,7 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   if (!loadBakeAndScene(job.bake, job.scene, job.assetRoot, &bake, &scene, error, surfaces, job.gltfOutput.empty() ? nullptr : &document))
     return false;
   std::vector<std::string> inputs = scene.files;  // the scene's buffers and images too, and the bake's lightmaps
-  for (const std::string& uri : bake.lightmapUris) inputs.push_back((std::filesystem::path(job.bake).parent_path() / uri).string());
+  for (const std::string& uri : bake.lightmapUris) inputs.push_back(folderOf(job.bake) + uri);
   for (const Lightmap& map : bake.result.lightmaps) outputs.push_back(lightmapPathFor(job.output, map.instance));
   *error = outputClobbersInputProblem(outputs, inputs);
   if (!error->empty()) return false;
@@ -97,11 +97,7 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
                  {"byteLength", rgb.size() * sizeof(float)},
                  {"componentType", "float32"},
                  {"layout", "vertex-major: [vertex][rgb], little-endian"}};
-  json inst = json::array();
-  for (const InstanceRange& r : bake.result.instances)
-    inst.push_back(
-        {{"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}, {"firstVertex", r.firstVertex}, {"vertexCount", r.vertexCount}});
-  j["instances"] = inst;
+  j["instances"] = instancesJson(bake.result.instances);
   j["vertices"] = bake.result.vertices;
   // A bake with lightmaps: each instance's lightmap of irradiance too, LIT.lightmap<i>.exr (R, G, B: E per texel).
   std::vector<std::string> mapBytes(bake.result.lightmaps.size());

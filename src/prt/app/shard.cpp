@@ -10,6 +10,7 @@
 #include "prt/files/gltf_baked.h"
 #include "prt/files/lightmap_files.h"
 #include "prt/files/output.h"
+#include "prt/scene/paths.h"
 
 namespace prt {
 
@@ -119,8 +120,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     for (size_t k = 0; k < shards.size(); ++k) {
       inputs.push_back(shardManifests[k]);
       inputs.push_back(shards[k].bufferPath);
-      for (const std::string& uri : shards[k].lightmapUris)
-        inputs.push_back((std::filesystem::path(shardManifests[k]).parent_path() / uri).string());
+      for (const std::string& uri : shards[k].lightmapUris) inputs.push_back(folderOf(shardManifests[k]) + uri);
     }
     if (!options.input.empty()) inputs.push_back(options.input);
     const std::string clash = outputClobbersInputProblem(outputs, inputs);

@@ -267,11 +267,7 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
                  {"byteLength", bytes},
                  {"componentType", "float32"},
                  {"layout", "vertex-major: [vertex][channel][coefficient], little-endian"}};
-  json inst = json::array();
-  for (const InstanceRange& r : result.instances)
-    inst.push_back(
-        {{"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}, {"firstVertex", r.firstVertex}, {"vertexCount", r.vertexCount}});
-  j["instances"] = inst;
+  j["instances"] = instancesJson(result.instances);
   j["stats"] = {
       {"vertices", result.vertices}, {"rays", result.rays}, {"seconds", result.seconds}, {"unbakeableVertices", result.unbakeableVertices}};
   std::vector<std::string> lightmapPaths, lightmapBytes;

@@ -79,6 +79,14 @@ json basisJson() { return {{"type", "real-sh"}, {"phase", "condon-shortley"}, {"
 
 std::string basisText() { return "real-sh/condon-shortley/l*(l+1)+m/orthonormal"; }
 
+json instancesJson(const std::vector<InstanceRange>& instances) {
+  json out = json::array();
+  for (const InstanceRange& r : instances)
+    out.push_back(
+        {{"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}, {"firstVertex", r.firstVertex}, {"vertexCount", r.vertexCount}});
+  return out;
+}
+
 std::string generatorName() { return std::string("prtbake ") + PRTBAKE_VERSION; }
 
 }  // namespace prt

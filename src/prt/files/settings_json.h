@@ -1,4 +1,5 @@
-// settings_json.h - a bake's settings in prtbake's JSON files, from the one list (bake/settings.h).
+// settings_json.h - a bake's settings in prtbake's JSON files, from the one list (bake/settings.h), and the
+// other small objects every file shares (the basis, the instances, the generator).
 //
 // Every recorded setting (settings.h, recorded(): part of the identity, applying, not an omitted zero) is a
 // field under its key, "a.b" as member b of the object a: {"bands": 3, "projection": "optimal", "fit":
@@ -9,7 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <vector>
 
+#include "prt/bake/bake.h"
 #include "prt/bake/settings.h"
 
 namespace prt {
@@ -26,6 +29,10 @@ void readSettings(const nlohmann::json& o, BakeSettings* s);
 // "l*(l+1)+m", "normalization": "orthonormal"}, and as one line of text.
 nlohmann::json basisJson();
 std::string basisText();
+
+// The manifest's "instances" array (README, manifest): node, mesh, primitive, firstVertex, vertexCount each;
+// the transfer manifest and shade's LIT.json write it.
+nlohmann::json instancesJson(const std::vector<InstanceRange>& instances);
 
 // "prtbake <version>": the generator every file records.
 std::string generatorName();
