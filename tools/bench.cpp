@@ -88,9 +88,30 @@ prt::Scene largeScene() {
   return s;
 }
 
+// A coarse floor (5 x 5 quads, 8 m) with a 2 m block resting on it, two instances: the fit tests' scene of
+// buried floor vertices (tests/test_fit.cpp).
+prt::Scene floorBlockScene() {
+  prt::Scene s;
+  for (const prt::GltfPrimitiveData& d : {prt::grid({-4, 0, 4}, {8, 0, 0}, {0, 0, -8}, 5, 5), prt::box({-1, 0, -1}, {1, 2, 1}, 2, false)}) {
+    prt::Primitive p;
+    p.mesh = int(s.primitives.size());
+    p.primitive = 0;
+    p.positions = d.positions;
+    p.normals = d.normals;
+    p.triangles = d.indices;
+    s.primitives.push_back(p);
+    s.instances.push_back({p.mesh, p.mesh, prt::Mat4::identity()});
+  }
+  return s;
+}
+
 bool loadScene(const std::string& name, prt::Scene* scene, std::string* error, bool texcoords = false) {
   if (name == "large") {
     *scene = largeScene();
+    return true;
+  }
+  if (name == "floor_block") {
+    *scene = floorBlockScene();
     return true;
   }
   if (name == "bunny") return prt::loadPly(kSource + "/../shared/gltf-samples/StanfordBunny/ply/bun_zipper.ply", scene, error);
@@ -748,9 +769,13 @@ void timeFits(const std::string& name, bool quick) {
     }
     seconds[k] = now() - t0;
   }
-  double err[2] = {0, 0}, norm = 0;
+  // Near contacts: the points on triangles with a vertex whose point-sampled transfer is zero (in contact,
+  // buried, or seeing no sky), where that zero is interpolated into the visible surface: within one edge.
+  double err[2] = {0, 0}, norm = 0, errNear[2] = {0, 0}, normNear = 0;
+  size_t near = 0;
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const prt::Primitive& prim = scene.primitives[size_t(scene.instances[i].primitive)];
+    const size_t first = r[0].instances[i].firstVertex;
     const auto pts = prt::surfacePoints(scene, i, std::max<size_t>(2000, 8 * prim.positions.size()), 12345);
     std::vector<float> rv;
     std::vector<uint8_t> kept;
@@ -759,16 +784,24 @@ void timeFits(const std::string& name, bool quick) {
       if (!kept[j]) continue;
       const uint32_t* t = &prim.triangles[3 * size_t(pts[j].first)];
       norm += double(rv[j * 9]) * rv[j * 9];
+      bool byZero = false;
+      for (int c = 0; c < 3; ++c) byZero = byZero || r[0].coefficients[(first + t[c]) * 9] == 0.0f;
+      if (byZero) normNear += double(rv[j * 9]) * rv[j * 9], ++near;
       for (int k = 0; k < 2; ++k) {
         double f = 0;
         for (int c = 0; c < 3; ++c) f += pts[j].second[size_t(c)] * r[k].coefficients[(r[k].instances[i].firstVertex + t[c]) * 9];
         err[k] += (f - rv[j * 9]) * (f - rv[j * 9]);
+        if (byZero) errNear[k] += (f - rv[j * 9]) * (f - rv[j * 9]);
       }
     }
   }
   std::printf(
       "  fit (%d rays a vertex in all): point %.3f s, surface error %.4f; least squares %.3f s, surface error %.4f (%.2f x point's)\n",
       point.samples, seconds[0], std::sqrt(err[0] / norm), seconds[1], std::sqrt(err[1] / norm), std::sqrt(err[1] / err[0]));
+  if (near > 0)
+    std::printf(
+        "    near contacts (%zu points on triangles with a zero-transfer vertex): point %.4f, least squares %.4f (%.2f x point's)\n", near,
+        std::sqrt(errNear[0] / normNear), std::sqrt(errNear[1] / normNear), std::sqrt(errNear[1] / errNear[0]));
 }
 
 // Lightmap rows (--lightmap): point against least-squares texels (lightmap.h) at equal rays, at several sizes
