@@ -10,8 +10,10 @@ lengths="$(ctags -R --languages=C++ --kinds-C++=f --fields=+ne --output-format=u
   awk -F'\t' '{ l = e = 0; for (i = 1; i <= NF; i++) { if ($i ~ /^line:/) l = substr($i, 6); if ($i ~ /^end:/) e = substr($i, 5) }
                if (l && e) print e - l + 1, $2 ":" l, $1 }' | sort -rn)"
 [ -n "$lengths" ] || { echo "function_lengths: no functions found in $DIR" >&2; exit 1; }
-echo "$lengths" | head -5
-longest="$(echo "$lengths" | head -1 | cut -d' ' -f1)"
+# sed and awk read all of their input: `head` would close the pipe early, and with pipefail the SIGPIPE of a
+# list longer than the pipe's buffer would fail the check.
+echo "$lengths" | sed -n 1,5p
+longest="$(echo "$lengths" | awk 'NR == 1 { print $1 }')"
 if [ "$longest" -gt "$MAX" ]; then
   echo "function_lengths: functions over $MAX lines:" >&2
   echo "$lengths" | awk -v max="$MAX" '$1 > max' >&2
