@@ -26,12 +26,9 @@ struct PassScratch {
   std::vector<Tracer::Hit> hits;
 };
 
-// Whether a ray in world direction d meets the front of the hit triangle (bounce.h, Which side). The front
-// is the side of the counter-clockwise normal in mesh coordinates; taken to world by the normal matrix it
-// is sign(det W) times the cross product of the world-space edges, Embree's Ng.
+// Whether a ray in world direction d meets the front of the hit triangle (trace.h, frontFace).
 bool frontHit(const Baker::State& st, const Tracer::Hit& h, const float d[3]) {
-  const double dot = double(h.ng[0]) * d[0] + double(h.ng[1]) * d[1] + double(h.ng[2]) * d[2];
-  return st.frames[size_t(h.instance)].mirrored ? dot > 0.0 : dot < 0.0;
+  return frontFace(h.ng, d, st.frames[size_t(h.instance)].mirrored);
 }
 
 // One interreflection pass (bounce.h, t^k) over `range`: next[(v - range.first)] from prev (every

@@ -75,9 +75,8 @@ bool PointTracer::trace(uint32_t tri, const std::array<double, 3>& w, uint64_t j
       for (int i = 0; i < nc; ++i) local[i] += hs.table[k * size_t(nc) + size_t(i)];
       continue;
     }
-    // A back face: the hit triangle's Ng faces along the ray (a mirroring node flips it, bake.cpp).
-    const double dot = double(h.ng[0]) * rays[k].dirX + double(h.ng[1]) * rays[k].dirY + double(h.ng[2]) * rays[k].dirZ;
-    if (mirror[size_t(h.instance)] ? dot < 0 : dot > 0) ++back;
+    const float d[3] = {rays[k].dirX, rays[k].dirY, rays[k].dirZ};
+    if (backFace(h.ng, d, mirror[size_t(h.instance)])) ++back;
   }
   if (back * 4 > n) return false;
   double o[kMaxCoefficients];
@@ -106,8 +105,8 @@ void PointTracer::gather(const std::vector<Ray>& rays, const std::vector<Tracer:
   for (size_t k = 0; k < hits.size(); ++k) {
     const Tracer::Hit& h = hits[k];
     if (h.instance < 0) continue;
-    const double dot = double(h.ng[0]) * rays[k].dirX + double(h.ng[1]) * rays[k].dirY + double(h.ng[2]) * rays[k].dirZ;
-    if (mirror[size_t(h.instance)] ? dot > 0 : dot < 0) {  // a front face (bounce.cpp, frontHit)
+    const float d[3] = {rays[k].dirX, rays[k].dirY, rays[k].dirZ};
+    if (frontFace(h.ng, d, mirror[size_t(h.instance)])) {
       const Primitive& prim = scene.primitives[size_t(scene.instances[size_t(h.instance)].primitive)];
       float rho[3];
       albedoAt(scene, s.albedo, prim, surfacePoint(prim, h.triangle, h.u, h.v), rho);

@@ -87,10 +87,9 @@ void contactFilter(const RTCFilterFunctionNArguments* args) {
     if (args->valid[i] != -1) continue;
     const unsigned geom = RTCHitN_geomID(args->hit, args->N, i), prim = RTCHitN_primID(args->hit, args->N, i);
     if (geom >= c->impl->geometryInstance.size()) continue;
-    const double dot = double(RTCHitN_Ng_x(args->hit, args->N, i)) * RTCRayN_dir_x(args->ray, args->N, i) +
-                       double(RTCHitN_Ng_y(args->hit, args->N, i)) * RTCRayN_dir_y(args->ray, args->N, i) +
-                       double(RTCHitN_Ng_z(args->hit, args->N, i)) * RTCRayN_dir_z(args->ray, args->N, i);
-    const bool back = c->impl->geometryMirrored[geom] ? dot < 0.0 : dot > 0.0;
+    const float ng[3] = {RTCHitN_Ng_x(args->hit, args->N, i), RTCHitN_Ng_y(args->hit, args->N, i), RTCHitN_Ng_z(args->hit, args->N, i)};
+    const float d[3] = {RTCRayN_dir_x(args->ray, args->N, i), RTCRayN_dir_y(args->ray, args->N, i), RTCRayN_dir_z(args->ray, args->N, i)};
+    const bool back = backFace(ng, d, c->impl->geometryMirrored[geom] != 0);
     bool own = false;
     if (geom == c->ownGeometry) {
       const uint32_t* t = &c->impl->geometryPrimitive[geom]->triangles[3 * size_t(prim)];

@@ -32,6 +32,18 @@ struct Ray {
 // (the preview's camera) must stay within +-kMaxTraceCoordinate.
 constexpr double kMaxTraceCoordinate = 1e18;
 
+// Which side of a hit triangle a ray in world direction d meets (bounce.h, Which side). The front is the side of
+// the counter-clockwise normal in mesh coordinates; in world space that is sign(det W) times the cross product of
+// the world-space edges, Embree's Ng (mirrored: the node's det W < 0). A grazing hit (Ng . d = 0) is neither.
+inline bool frontFace(const float ng[3], const float d[3], bool mirrored) {
+  const double dot = double(ng[0]) * d[0] + double(ng[1]) * d[1] + double(ng[2]) * d[2];
+  return mirrored ? dot > 0.0 : dot < 0.0;
+}
+inline bool backFace(const float ng[3], const float d[3], bool mirrored) {
+  const double dot = double(ng[0]) * d[0] + double(ng[1]) * d[1] + double(ng[2]) * d[2];
+  return mirrored ? dot < 0.0 : dot > 0.0;
+}
+
 class Tracer {
  public:
   // Builds the acceleration structure. threads: 0 = all cores. On failure returns null and sets *error
