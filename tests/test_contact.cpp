@@ -190,18 +190,7 @@ double pathTracedT0(const prt::Tracer& tracer, const prt::Vec3d& o, const prt::V
       const prt::Vec3d a = std::abs(nrm[0]) < 0.9 ? prt::Vec3d(1, 0, 0) : prt::Vec3d(0, 1, 0);
       const prt::Vec3d t = glm::normalize(glm::cross(a, nrm)), b = glm::cross(nrm, t);
       const prt::Vec3d d = r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.0, 1.0 - r1)) * nrm;
-      const prt::Ray ray{float(org[0]),
-                         float(org[1]),
-                         float(org[2]),
-                         0.0f,
-                         float(d[0]),
-                         float(d[1]),
-                         float(d[2]),
-                         0.0f,
-                         std::numeric_limits<float>::infinity(),
-                         0xffffffffu,
-                         0,
-                         0};
+      const prt::Ray ray = prt::rayFrom(org[0], org[1], org[2], d[0], d[1], d[2]);
       prt::Tracer::Hit h;
       tracer.intersect(&ray, 1, &h);
       if (h.instance < 0) {

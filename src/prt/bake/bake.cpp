@@ -217,8 +217,7 @@ VertexSetup setupVertex(const Baker::State& st, size_t instanceIndex, size_t v, 
     for (int j = 0; j < 3; ++j) vs.f[i][j] = float(vs.fw[i][j]);
   // Contacts: back from the origin along -n to the plane of the surface, and a quarter of the offset past it
   // (float rounding of the origin is at most 1/16 of it).
-  const Ray back{vs.org[0],   vs.org[1], vs.org[2], 0.0f, float(-nw[0]), float(-nw[1]), float(-nw[2]), 0.0f, float(1.25 * offset),
-                 0xffffffffu, 0,         0};
+  const Ray back = rayFrom(vs.org[0], vs.org[1], vs.org[2], -nw[0], -nw[1], -nw[2], float(1.25 * offset));
   const uint32_t own[3] = {uint32_t(v), uint32_t(v), uint32_t(v)};
   vs.contact = st.tracer->behindSurface(back, int(instanceIndex), own);
   vs.valid = !vs.contact;

@@ -26,6 +26,13 @@ struct PassScratch {
   std::vector<Tracer::Hit> hits;
 };
 
+// Ray k of a vertex (its local direction d): from the direct pass's origin, in world direction f d.
+Ray setupRay(const VertexSetup& vs, const float* d, size_t k) {
+  return rayFrom(vs.org[0], vs.org[1], vs.org[2], vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
+                 vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2], vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2],
+                 std::numeric_limits<float>::infinity(), unsigned(k));
+}
+
 // Whether a ray in world direction d meets the front of the hit triangle (trace.h, frontFace).
 bool frontHit(const Baker::State& st, const Tracer::Hit& h, const float d[3]) {
   return frontFace(h.ng, d, st.frames[size_t(h.instance)].mirrored);
@@ -57,18 +64,7 @@ void bouncePass(const Baker::State& st, const VertexRange& range, const std::vec
       const uint32_t slot = st.positions[k];  // sample k's place in traceOrder, where its bit is
       if (!((occ[slot >> 6] >> (slot & 63)) & 1)) continue;
       const float* d = directions + 3 * k;
-      sc.rays[m++] = Ray{vs.org[0],
-                         vs.org[1],
-                         vs.org[2],
-                         0.0f,
-                         vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
-                         vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2],
-                         vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2],
-                         0.0f,
-                         std::numeric_limits<float>::infinity(),
-                         0xffffffffu,
-                         unsigned(k),
-                         0};
+      sc.rays[m++] = setupRay(vs, d, k);
     }
     sc.hits.resize(m);
     st.tracer->intersect(sc.rays.data(), m, sc.hits.data());
@@ -128,10 +124,7 @@ std::vector<uint8_t> buriedVertices(const Baker::State& st, const std::vector<ui
       if (!((occ[to.slot[k] >> 6] >> (to.slot[k] & 63)) & 1)) continue;
       if (seen++ % step) continue;
       const float* d = to.directions + 3 * k;
-      sc.rays.push_back(Ray{vs.org[0], vs.org[1], vs.org[2], 0.0f, vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
-                            vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2],
-                            vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2], 0.0f, std::numeric_limits<float>::infinity(),
-                            0xffffffffu, unsigned(k), 0});
+      sc.rays.push_back(setupRay(vs, d, k));
     }
     sc.hits.resize(sc.rays.size());
     st.tracer->intersect(sc.rays.data(), sc.rays.size(), sc.hits.data());
@@ -145,17 +138,34 @@ std::vector<uint8_t> buriedVertices(const Baker::State& st, const std::vector<ui
   return buried;
 }
 
-// Fills the buried vertices' values (stride floats each, every vertex of the scene) from their neighbours
-// along the mesh's edges, layer by layer (bounce.h, Buried vertices): a buried vertex next to unburied ones
-// takes their mean, the next layer (breadth first) the mean of its neighbours in the layers before, and so on;
-// deterministic. A buried vertex no unburied one can reach keeps its value. O(edges x stride).
-void fillBuried(const Baker::State& st, const std::vector<uint8_t>& buried, size_t stride, float* values) {
+// How buried vertices are filled from their neighbours along the mesh's edges (bounce.h, Buried vertices),
+// planned once for every pass: breadth first from the unburied ones, a buried vertex next to them takes their
+// mean, the next layer the mean of its neighbours in the layers before, and so on. A buried vertex no unburied
+// one can reach keeps its value. Scene vertex indices; vertex[k] is the mean of from[start[k] .. start[k + 1]).
+struct BuriedFill {
+  std::vector<size_t> vertex, from;
+  std::vector<size_t> start{0};
+
+  // values: stride floats a vertex, every vertex of the scene; deterministic, in plan order.
+  void apply(size_t stride, float* values) const {
+    std::vector<double> sum(stride);
+    for (size_t k = 0; k < vertex.size(); ++k) {
+      std::fill(sum.begin(), sum.end(), 0.0);
+      for (size_t q = start[k]; q < start[k + 1]; ++q)
+        for (size_t x = 0; x < stride; ++x) sum[x] += values[from[q] * stride + x];
+      const double count = double(start[k + 1] - start[k]);
+      for (size_t x = 0; x < stride; ++x) values[vertex[k] * stride + x] = float(sum[x] / count);
+    }
+  }
+};
+
+BuriedFill planBuriedFill(const Baker::State& st, const std::vector<uint8_t>& buried) {
+  BuriedFill plan;
   for (size_t j = 0; j < st.scene->instances.size(); ++j) {
     const Primitive& prim = st.scene->primitives[size_t(st.scene->instances[j].primitive)];
     const size_t first = st.firstVertex[j], nv = prim.positions.size();
     // layer[v]: 0 unburied, 1, 2, ... the buried ones' distance in edges from an unburied one, -1 not reached yet.
     std::vector<int> layer(nv);
-    std::vector<uint32_t> frontier;
     for (size_t v = 0; v < nv; ++v) layer[v] = buried[first + v] ? -1 : 0;
     if (std::count(layer.begin(), layer.end(), -1) == 0) continue;
     std::vector<std::vector<uint32_t>> around(nv);
@@ -167,32 +177,31 @@ void fillBuried(const Baker::State& st, const std::vector<uint8_t>& buried, size
       std::sort(n.begin(), n.end());
       n.erase(std::unique(n.begin(), n.end()), n.end());
     }
+    std::vector<uint32_t> frontier;
     for (size_t v = 0; v < nv; ++v)
       if (layer[v] < 0 && std::any_of(around[v].begin(), around[v].end(), [&](uint32_t u) { return layer[u] == 0; })) {
         layer[v] = 1;
         frontier.push_back(uint32_t(v));
       }
-    std::vector<double> sum(stride);
     for (int depth = 1; !frontier.empty(); ++depth) {
       std::vector<uint32_t> next;
-      for (uint32_t v : frontier) {  // in index order (the frontier is built in order): deterministic
-        std::fill(sum.begin(), sum.end(), 0.0);
-        size_t count = 0;
+      for (uint32_t v : frontier) {  // in index order (each frontier is sorted): deterministic
+        plan.vertex.push_back(first + v);
         for (uint32_t u : around[v]) {
           if (layer[u] >= 0 && layer[u] < depth) {
-            ++count;
-            for (size_t x = 0; x < stride; ++x) sum[x] += values[(first + u) * stride + x];
+            plan.from.push_back(first + u);
           } else if (layer[u] < 0) {
             layer[u] = depth + 1;
             next.push_back(u);
           }
         }
-        for (size_t x = 0; x < stride; ++x) values[(first + v) * stride + x] = float(sum[x] / double(count));
+        plan.start.push_back(plan.from.size());
       }
       std::sort(next.begin(), next.end());
       frontier.swap(next);
     }
   }
+  return plan;
 }
 
 // The rotation taking world coordinates to instance j's mesh frame: Q^T (bake.h, Frames).
@@ -222,8 +231,8 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
   for (size_t v = 0; v < st.range.count; ++v)
     for (int c = 0; c < channels; ++c) std::copy_n(&prev[(st.range.first + v) * nc], nc, &total[v * stride + size_t(c) * nc]);
   // What the gathers read at buried vertices: their neighbours' values, not their own zero.
-  const std::vector<uint8_t> buried = buriedVertices(st, occluded);
-  fillBuried(st, buried, size_t(nc), prev.data());
+  const BuriedFill fill = planBuriedFill(st, buriedVertices(st, occluded));
+  fill.apply(size_t(nc), prev.data());
   // Lightmaps and the least-squares fit gather passes 0..N-1 of every vertex at once (BakeResult::gatherSource).
   std::vector<float>& source = result->gatherSource;
   if (st.settings.lightmap.width > 0 || st.settings.fit == Fit::LeastSquares) {
@@ -239,7 +248,7 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
     bouncePass(st, range, occluded, prev, prevChannels, channels, next.data(), progress);
     for (size_t v = 0; v < st.range.count; ++v)
       for (size_t x = 0; x < stride; ++x) total[v * stride + x] += next[(st.range.first + v - range.first) * stride + x];
-    if (k < bounces) fillBuried(st, buried, stride, next.data());
+    if (k < bounces) fill.apply(stride, next.data());
     if (k < bounces && !source.empty())
       for (size_t x = 0; x < source.size(); ++x) source[x] += next[x];
     if (k < bounces) prev.swap(next);

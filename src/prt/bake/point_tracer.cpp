@@ -54,16 +54,14 @@ bool PointTracer::trace(uint32_t tri, const std::array<double, 3>& w, uint64_t j
   const double offset = s.originOffset * diag + pmax / double(1 << 20);
   // In contact (bake.h, Contacts): buried.
   const float org[3] = {float(p[0] + nrm[0] * offset), float(p[1] + nrm[1] * offset), float(p[2] + nrm[2] * offset)};
-  const Ray toSurface{org[0],      org[1], org[2], 0.0f, float(-nrm[0]), float(-nrm[1]), float(-nrm[2]), 0.0f, float(1.25 * offset),
-                      0xffffffffu, 0,      0};
+  const Ray toSurface = rayFrom(org[0], org[1], org[2], -nrm[0], -nrm[1], -nrm[2], float(1.25 * offset));
   if (tracer.behindSurface(toSurface, int(instance), t3)) return false;
   std::vector<Ray> rays(n);
   for (size_t k = 0; k < n; ++k) {
     const float* d = &hs.directions[3 * k];
     float dir[3];
     for (int a = 0; a < 3; ++a) dir[a] = float(fw[a][0] * d[0] + fw[a][1] * d[1] + fw[a][2] * d[2]);
-    rays[k] = Ray{org[0],      org[1],      org[2], 0.0f, dir[0], dir[1], dir[2], 0.0f, std::numeric_limits<float>::infinity(),
-                  0xffffffffu, unsigned(k), 0};
+    rays[k] = rayFrom(org[0], org[1], org[2], dir[0], dir[1], dir[2], std::numeric_limits<float>::infinity(), unsigned(k));
   }
   std::vector<Tracer::Hit> hits(n);
   tracer.intersect(rays.data(), n, hits.data());

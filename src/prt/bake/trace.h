@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -26,6 +27,13 @@ struct Ray {
   float tfar;
   unsigned mask, id, flags;
 };
+
+// A ray from org in direction dir over [0, tfar] (infinite by default), with id: the fields Embree leaves alone
+// at their defaults.
+inline Ray rayFrom(double ox, double oy, double oz, double dx, double dy, double dz, float tfar = std::numeric_limits<float>::infinity(),
+                   unsigned id = 0) {
+  return Ray{float(ox), float(oy), float(oz), 0.0f, float(dx), float(dy), float(dz), 0.0f, tfar, 0xffffffffu, id, 0};
+}
 
 // The largest world coordinate traced: Embree handles coordinates up to FLT_LARGE (1.8e18) only, and
 // beyond, its rays silently miss or (a ray origin) trip its assertions. Scene vertices and ray origins

@@ -332,18 +332,7 @@ bool render(const Scene& scene, const StoredBake& bake, const ShLight* light, co
             double d[3];
             for (int k = 0; k < 3; ++k) d[k] = cam.fwd[k] + px * cam.right[k] + py * cam.up[k];
             normalizeInPlace(d);
-            Ray ray{float(cam.eye[0]),
-                    float(cam.eye[1]),
-                    float(cam.eye[2]),
-                    0.0f,
-                    float(d[0]),
-                    float(d[1]),
-                    float(d[2]),
-                    0.0f,
-                    std::numeric_limits<float>::infinity(),
-                    0xffffffffu,
-                    0u,
-                    0u};
+            const Ray ray = rayFrom(cam.eye[0], cam.eye[1], cam.eye[2], d[0], d[1], d[2]);
             const Tracer::Hit h = tracer->intersect(ray);
             if (h.instance < 0) {
               for (int c = 0; c < 3; ++c) acc[c] += background[c];
