@@ -506,7 +506,8 @@ TEST(Bake, CoefficientsAreTheProjectionOfTheTracedVisibility) {
         s.samples = 300;
         s.projection = projection;
         s.frame = frame;
-        s.threads = 1;  // the observer appends without a lock
+        s.threads = 1;       // the observer appends without a lock
+        s.fit = Fit::Point;  // each vertex's own projection (the filled fit replaces buried ones: test_fit.cpp)
         struct Seen {
           size_t vertex;
           double frame[3][3];

@@ -76,14 +76,60 @@ TEST(Fit, BeatsPointSamplingNearARestingObjectAtEqualRays) {
   prt::BakeSettings point;
   point.projection = prt::Projection::Standard;
   point.samples = 1024;
-  prt::BakeSettings ls = leastSquares(256);
-  const prt::BakeResult a = bakeScene(scene, point), b = bakeScene(scene, ls);
+  point.fit = prt::Fit::Point;
+  prt::BakeSettings ls = leastSquares(256), filled = point;
+  filled.fit = prt::Fit::Filled;
+  const prt::BakeResult a = bakeScene(scene, point), b = bakeScene(scene, ls), c = bakeScene(scene, filled);
   EXPECT_EQ(a.rays, b.rays);
+  EXPECT_EQ(a.rays, c.rays);
+  EXPECT_EQ(c.filledVertices, 4u);  // the floor vertices under the block
   const double ep = surfaceError(scene, a, 0, pts, rv, kept, 1), el = surfaceError(scene, b, 0, pts, rv, kept, 1);
   const double ep9 = surfaceError(scene, a, 0, pts, rv, kept, 9), el9 = surfaceError(scene, b, 0, pts, rv, kept, 9);
-  std::printf("floor's surface error, t0: point %.4f, least squares %.4f; all 9 coefficients: %.4f, %.4f\n", ep, el, ep9, el9);
+  const double ef = surfaceError(scene, c, 0, pts, rv, kept, 1), ef9 = surfaceError(scene, c, 0, pts, rv, kept, 9);
+  std::printf("floor's surface error, t0: point %.4f, least squares %.4f, filled %.4f; all 9 coefficients: %.4f, %.4f, %.4f\n", ep, el, ef,
+              ep9, el9, ef9);
   EXPECT_LT(el, 0.75 * ep);  // measured 0.030 against 0.156
   EXPECT_LT(el9, 0.75 * ep9);
+  EXPECT_LT(ef, 0.75 * ep);
+  EXPECT_LT(ef9, 0.75 * ep9);
+}
+
+TEST(Fit, FilledNeverLosesToPointSamplingOnAFineMesh) {
+  // A finely tessellated floor (40 x 40 quads) with the block resting on it, equal rays: the filled fit changes
+  // only the buried vertices under the block's edges, so its error is at most point sampling's, and every
+  // other vertex is point sampling's bit for bit.
+  prt::Scene scene;
+  addInstance(scene, prt::grid({-4, 0, 4}, {8, 0, 0}, {0, 0, -8}, 40, 40));
+  addInstance(scene, prt::box({-1.05, 0, -1.05}, {1.05, 2, 1.05}, 2, false));
+  prt::BakeSettings ref;
+  ref.projection = prt::Projection::Standard;
+  ref.samples = 4096;
+  const auto pts = prt::surfacePoints(scene, 0, 20000, 7);
+  std::vector<float> rv;
+  std::vector<uint8_t> kept;
+  std::string err;
+  ASSERT_TRUE(prt::surfaceTransfer(scene, ref, 0, pts, &rv, &kept, &err)) << err;
+  prt::BakeSettings point;
+  point.projection = prt::Projection::Standard;
+  point.samples = 256;
+  point.fit = prt::Fit::Point;
+  prt::BakeSettings filled = point;
+  filled.fit = prt::Fit::Filled;
+  const prt::BakeResult a = bakeScene(scene, point), c = bakeScene(scene, filled);
+  EXPECT_GT(c.filledVertices, 0u);
+  size_t changed = 0;
+  for (size_t v = 0; v < a.vertices; ++v) {
+    bool same = true;
+    for (size_t i = 0; i < 9; ++i) same = same && a.coefficients[v * 9 + i] == c.coefficients[v * 9 + i];
+    if (!same) {
+      ++changed;
+      for (size_t i = 0; i < 9; ++i) EXPECT_EQ(a.coefficients[v * 9 + i], 0.0f) << v;  // only buried (zero) ones change
+    }
+  }
+  EXPECT_EQ(changed, c.filledVertices);
+  const double ep = surfaceError(scene, a, 0, pts, rv, kept, 9), ef = surfaceError(scene, c, 0, pts, rv, kept, 9);
+  std::printf("fine floor's surface error, 9 coefficients: point %.4f, filled %.4f\n", ep, ef);
+  EXPECT_LE(ef, ep);
 }
 
 TEST(Fit, DeterministicAndRecordedAndRefusedWhereItCannotApply) {
@@ -128,4 +174,30 @@ TEST(Fit, DeterministicAndRecordedAndRefusedWhereItCannotApply) {
     EXPECT_NE(r.output.find("prtbake: error: " + named), std::string::npos) << commandLine(opts) << "\n" << r.output;
     EXPECT_FALSE(std::filesystem::exists(dir.file("x.json"))) << commandLine(opts);
   }
+}
+
+TEST(Fit, FilledIsTheDefaultRecordedAndReadBack) {
+  // The default records fit.method "filled" and the vertices it filled; `error` re-traces the same fill (the
+  // stored values equal the re-trace). --fit point records no fit (as every bake before the filled fit did),
+  // and a manifest without it reads as point sampling.
+  TempDir dir;
+  const std::string in = std::string(PRTBAKE_ASSETS) + "/sphere_on_plane.glb";
+  auto r = run({kExe, "bake", in, "-o", dir.file("d.json"), "--samples", "64"});
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("buried: filled"), std::string::npos) << r.output;
+  prt::StoredBake f;
+  std::string error;
+  ASSERT_TRUE(prt::readBake(dir.file("d.json"), &f, &error)) << error;
+  EXPECT_EQ(f.settings.fit, prt::Fit::Filled);
+  EXPECT_GT(f.result.filledVertices, 0u);
+  EXPECT_NE(readAll(dir.file("d.json")).find("\"method\": \"filled\""), std::string::npos);
+  r = run({kExe, "error", dir.file("d.json"), "--scene", in});
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("max |difference| = 0\n"), std::string::npos) << r.output;
+  r = run({kExe, "bake", in, "-o", dir.file("p.json"), "--samples", "64", "--fit", "point", "-q"});
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(readAll(dir.file("p.json")).find("\"fit\""), std::string::npos);
+  ASSERT_TRUE(prt::readBake(dir.file("p.json"), &f, &error)) << error;
+  EXPECT_EQ(f.settings.fit, prt::Fit::Point);
+  EXPECT_EQ(f.result.filledVertices, 0u);
 }

@@ -88,7 +88,7 @@ TEST(Lightmap, TexelsOfGroundBesideAWallMatchTheClosedForm) {
   prt::GltfPrimitiveData wall = prt::grid({-w, 0, 0}, {2 * w, 0, 0}, {0, h, 0}, 1, 1);
   prt::gridChartUvs(wall, 1, 1, 1, 16, 1.0);
   addInstance(scene, wall);
-  prt::BakeSettings s = lightmapSettings(16, prt::Fit::Point, 4096);
+  prt::BakeSettings s = lightmapSettings(16, prt::Fit::Filled, 4096);
   const prt::BakeResult r = bakeScene(scene, s);
   ASSERT_EQ(r.lightmaps.size(), 2u);
   const prt::Lightmap& map = r.lightmaps[0];
@@ -216,7 +216,7 @@ TEST(Lightmap, LeastSquaresBeatsPointSamplingOnAShadowedPlaneAtEqualRays) {
   std::vector<uint8_t> kept;
   std::string err;
   ASSERT_TRUE(prt::surfaceTransfer(scene, ref, 0, pts, &rv, &kept, &err)) << err;
-  const prt::BakeResult a = bakeScene(scene, lightmapSettings(16, prt::Fit::Point, 1024));
+  const prt::BakeResult a = bakeScene(scene, lightmapSettings(16, prt::Fit::Filled, 1024));
   const prt::BakeResult b = bakeScene(scene, lightmapSettings(16, prt::Fit::LeastSquares, 256));
   EXPECT_LE(b.texelRays, a.texelRays);  // at most equal rays (the fit's points in partly covered texels may fall outside)
   const double ep = lightmapSurfaceError(scene, a.lightmaps[0], pts, rv, kept, 1);
@@ -270,7 +270,7 @@ TEST(Lightmap, LeastSquaresStitchesAUvSeam) {
   const auto seams = prt::seamSamples(scene.primitives[0], 1, 32, 32);
   EXPECT_EQ(seams.size(), 2u * size_t(std::ceil(5.0 * 0.45 * 32)));       // two edges along x = 0, 5 samples a texel
   EXPECT_TRUE(prt::seamSamples(scene.primitives[1], 1, 32, 32).empty());  // the box's edges are creases (90 degrees)
-  const prt::BakeResult p = bakeScene(scene, lightmapSettings(32, prt::Fit::Point, 256));
+  const prt::BakeResult p = bakeScene(scene, lightmapSettings(32, prt::Fit::Filled, 256));
   const prt::BakeResult l = bakeScene(scene, lightmapSettings(32, prt::Fit::LeastSquares, 64));
   const double dp = seamDiscontinuity(p.lightmaps[0]), dl = seamDiscontinuity(l.lightmaps[0]);
   std::printf("largest jump of t_0 across the seam (relative to the unoccluded value): point %.4f, least squares %.4f\n", dp, dl);
@@ -283,7 +283,7 @@ TEST(Lightmap, LeastSquaresStitchesAUvSeam) {
 // which is what the gutters are for.
 TEST(Lightmap, GuttersCoverEveryBilinearLookup) {
   const prt::Scene scene = seamScene();
-  for (prt::Fit fit : {prt::Fit::Point, prt::Fit::LeastSquares})
+  for (prt::Fit fit : {prt::Fit::Filled, prt::Fit::LeastSquares})
     for (int padding : {0, 1, 2}) {
       prt::BakeSettings s = lightmapSettings(32, fit, 64);
       s.lightmap.padding = padding;
@@ -309,10 +309,38 @@ TEST(Lightmap, GuttersCoverEveryBilinearLookup) {
     }
 }
 
+// Buried texels (under the resting block): the filled fit (the default) fills them from their neighbours, the
+// point fit keeps them baked at zero (plain point sampling); every other texel is traced alike. (A chart buried
+// whole, the block's bottom, has no neighbour to fill from and stays empty.)
+TEST(Lightmap, PointKeepsBuriedTexelsZeroFilledFillsThem) {
+  const prt::Scene scene = seamScene();
+  const prt::BakeResult p = bakeScene(scene, lightmapSettings(32, prt::Fit::Point, 64));
+  const prt::BakeResult f = bakeScene(scene, lightmapSettings(32, prt::Fit::Filled, 64));
+  ASSERT_EQ(p.lightmaps.size(), f.lightmaps.size());
+  size_t buried = 0;
+  for (size_t k = 0; k < p.lightmaps.size(); ++k) {
+    const prt::Lightmap &a = p.lightmaps[k], &b = f.lightmaps[k];
+    EXPECT_EQ(a.buriedTexels, b.buriedTexels);
+    buried += b.buriedTexels;
+    const size_t nc = size_t(a.channels) * size_t(a.coefficientCount);
+    size_t zeroFilled = 0;
+    for (size_t t = 0; t < a.state.size(); ++t) {
+      const bool zero = std::all_of(&a.coefficients[t * nc], &a.coefficients[t * nc] + nc, [](float x) { return x == 0.0f; });
+      if (a.state[t] == uint8_t(prt::TexelState::Baked) && zero && b.state[t] != uint8_t(prt::TexelState::Baked)) ++zeroFilled;
+      if (b.state[t] == uint8_t(prt::TexelState::Baked)) {
+        EXPECT_EQ(a.state[t], b.state[t]) << t;
+        for (size_t x = 0; x < nc; ++x) EXPECT_EQ(a.coefficients[t * nc + x], b.coefficients[t * nc + x]) << t;
+      }
+    }
+    EXPECT_EQ(zeroFilled, b.buriedTexels) << k;
+  }
+  EXPECT_GT(buried, 0u);
+}
+
 // The same bake with 1 and 2 threads: bit-identical lightmaps.
 TEST(Lightmap, DeterministicForAnyThreadCount) {
   const prt::Scene scene = seamScene();
-  for (prt::Fit fit : {prt::Fit::Point, prt::Fit::LeastSquares}) {
+  for (prt::Fit fit : {prt::Fit::Filled, prt::Fit::LeastSquares}) {
     prt::BakeSettings s = lightmapSettings(32, fit, 64);
     s.projection = prt::Projection::Optimal;
     s.threads = 1;
@@ -360,7 +388,7 @@ TEST(Lightmap, BadUvsAreClearErrorsAndWriteNothing) {
   for (const auto& c : cases) {
     const std::string in = writeQuad(dir, c.name, c.uv);
     const std::string out = dir.file(std::string(c.name) + ".json");
-    const prt::PipelineResult r = bakeFile(in, out, lightmapSettings(16, prt::Fit::Point, 16));
+    const prt::PipelineResult r = bakeFile(in, out, lightmapSettings(16, prt::Fit::Filled, 16));
     EXPECT_FALSE(r.ok) << c.name;
     EXPECT_NE(r.error.find(c.expect), std::string::npos) << r.error;
     EXPECT_NE(r.error.find(c.name), std::string::npos) << r.error;  // names the input
@@ -368,7 +396,7 @@ TEST(Lightmap, BadUvsAreClearErrorsAndWriteNothing) {
   }
   EXPECT_EQ(fileNames(dir.path.string()).size(), 3u);  // the inputs only
   // --lightmap-uv 0 on a file without TEXCOORD_0 says so too.
-  prt::BakeSettings s0 = lightmapSettings(16, prt::Fit::Point, 16);
+  prt::BakeSettings s0 = lightmapSettings(16, prt::Fit::Filled, 16);
   s0.lightmap.uvSet = 0;
   const prt::PipelineResult r0 = bakeFile(dir.file("outside.glb"), dir.file("uv0.json"), s0);
   EXPECT_NE(r0.error.find("has no TEXCOORD_0"), std::string::npos) << r0.error;
@@ -423,7 +451,7 @@ TEST(Lightmap, BadSizesAreRefused) {
   for (int i = 0; i < 64; ++i) addInstance(scene, lightmappedFloor(1), prt::Mat4::translation(10.0 * i, 0, 0));
   prt::BakeResult out;
   std::string err;
-  EXPECT_FALSE(prt::bake(scene, lightmapSettings(8192, prt::Fit::Point, 4), &out, &err));
+  EXPECT_FALSE(prt::bake(scene, lightmapSettings(8192, prt::Fit::Filled, 4), &out, &err));
   EXPECT_NE(err.find("64 lightmaps of 8192x8192 need about"), std::string::npos) << err;
 }
 
@@ -562,8 +590,8 @@ TEST(Lightmap, BouncesInACavityMatchTheClosedForm) {
     m.baseColorFactor = {rgb[0], rgb[1], rgb[2], 1.0f};
     m.metallicFactor = 0.0f;
     scene.materials.push_back(m);
-    for (prt::Fit fit : {prt::Fit::Point, prt::Fit::LeastSquares}) {
-      prt::BakeSettings s = lightmapSettings(32, fit, fit == prt::Fit::Point ? 1024 : 256);
+    for (prt::Fit fit : {prt::Fit::Filled, prt::Fit::LeastSquares}) {
+      prt::BakeSettings s = lightmapSettings(32, fit, fit == prt::Fit::Filled ? 1024 : 256);
       s.lightmap.uvSet = 0;
       s.bounces = 3;
       const prt::BakeResult r = bakeScene(scene, s);
@@ -605,7 +633,7 @@ TEST(Lightmap, BouncesOfARotatedInstanceInTheMeshFrame) {
     d.material = 0;
     addInstance(scene, d, k ? prt::Mat4::translation(2, 1, -3) * prt::Mat4::rotation(0.3, 0.5, -0.2, 0.787) : prt::Mat4::identity());
     scene.materials.push_back(m);
-    prt::BakeSettings s = lightmapSettings(16, prt::Fit::Point, 256);
+    prt::BakeSettings s = lightmapSettings(16, prt::Fit::Filled, 256);
     s.lightmap.uvSet = 0;
     s.bounces = 2;
     r[k] = bakeScene(scene, s);

@@ -81,11 +81,13 @@ TEST(Shard, ParsesIndexOverCount) {
 }
 
 TEST(Shard, MergedShardsAreByteIdenticalToOneBake) {
+  size_t filled = 0;  // the default fit fills buried vertices from their edges: shard-local too (buried.h)
   for (const std::string& asset : bundledAssets()) {
     SCOPED_TRACE(asset);
     testutil::TempDir dir;
     const auto full = testutil::bakeFileShard(asset, dir.file("full.json"), 32);
     ASSERT_TRUE(full.ok) << full.error;
+    filled += full.bake.filledVertices;
     for (int n : {2, 5}) {
       std::vector<std::string> shards;
       for (int i = n - 1; i >= 0; --i) {  // any order
@@ -113,6 +115,7 @@ TEST(Shard, MergedShardsAreByteIdenticalToOneBake) {
       EXPECT_EQ(a, b);
     }
   }
+  EXPECT_GT(filled, 0u);
 }
 
 TEST(Shard, CliShardsAndMerge) {

@@ -229,8 +229,10 @@ struct BakeJob : Job {
     if (!r.ok) return inputError(r.error);
     if (!quiet) {
       const prt::BakeResult& b = r.bake;
-      std::fprintf(stderr, "prtbake: %zu instances, %zu vertices, %llu rays, %.2f s, %.2f Mrays/s -> %s\n", b.instances.size(), b.vertices,
-                   static_cast<unsigned long long>(b.rays), b.seconds, b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0, opt.output.c_str());
+      const std::string filled = b.filledVertices ? " (" + std::to_string(b.filledVertices) + " buried: filled)" : "";
+      std::fprintf(stderr, "prtbake: %zu instances, %zu vertices%s, %llu rays, %.2f s, %.2f Mrays/s -> %s\n", b.instances.size(),
+                   b.vertices, filled.c_str(), static_cast<unsigned long long>(b.rays), b.seconds,
+                   b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0, opt.output.c_str());
     }
     return 0;
   }

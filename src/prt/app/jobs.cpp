@@ -209,7 +209,7 @@ bool runError(const ErrorJob& job, ProjectionErrorResult* result, double* maxDev
   // A least-squares bake's vertex values are a fit over the surface, not the vertices' own transfer: the
   // projections are measured at the vertices (point sampling) and the stored values are not compared.
   const bool fitted = s.fit == Fit::LeastSquares;
-  s.fit = Fit::Point;
+  if (fitted) s.fit = Fit::Point;
   const double lambda = job.lambda >= 0.0 ? job.lambda : files.settings.regularization > 0.0 ? files.settings.regularization : 1e-3;
   if (!computeProjectionError(scene, s, lambda, result, error)) return false;
   double dev = 0.0;

@@ -174,6 +174,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
     result.rays += s.result.rays;
     result.seconds += s.result.seconds;
     result.unbakeableVertices += s.result.unbakeableVertices;
+    result.filledVertices += s.result.filledVertices;
     result.texelRays += s.result.texelRays;
     result.lightmaps.insert(result.lightmaps.end(), s.result.lightmaps.begin(), s.result.lightmaps.end());  // instance order
   }

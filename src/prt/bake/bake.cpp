@@ -1,6 +1,7 @@
 // bake.cpp - see bake.h.
 #include "prt/bake/bake.h"
 #include "prt/bake/baker_state.h"
+#include "prt/bake/buried.h"
 #include "prt/bake/bounce.h"
 #include "prt/bake/lightmap.h"
 #include "prt/math/vec.h"
@@ -551,7 +552,7 @@ Baker::~Baker() = default;
 
 void bakestate::forEachVertex(const Baker::State& st, const VertexRange& range,
                               const std::function<void(size_t v, const VertexSetup& setup)>& fn) {
-  assert(!st.settings.coherent);
+  assert(!st.settings.coherent || (range.first == st.range.first && range.count == st.range.count));
   forEachGroup(st, range, [&](const GroupVertices& g, const VertexSetup* setups, Scratch&) {
     for (uint32_t i = 0; i < g.count; ++i)
       if (setups[i].inRange) fn(st.firstVertex[g.instance] + g.vertices[i], setups[i]);
@@ -625,8 +626,11 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
     return;
   }
   result->coefficients.assign(st.range.count * nc, 0.0f);
-  result->unbakeableVertices =
-      bakestate::directPass(st, st.range, st.settings.frame == Frame::World, result->coefficients.data(), progress, observer);
+  float* values = result->coefficients.data();
+  result->unbakeableVertices = bakestate::directPass(st, st.range, st.settings.frame == Frame::World, values, progress, observer);
+  if (st.settings.fit == Fit::Filled)
+    result->filledVertices =
+        bakestate::fillBuried(st, st.range, bakestate::buriedVertices(st, st.range, values, size_t(nc)), nullptr, 1, values);
 }
 
 uint64_t Baker::traceOnly(bool plainOrder) const {

@@ -105,6 +105,7 @@ struct BakeResult {
   uint64_t rays = 0;     // the shard's vertices x samples x (1 + bounces)
   double seconds = 0.0;  // wall time of tracing and projection
   size_t unbakeableVertices = 0;
+  size_t filledVertices = 0;        // buried vertices given the transfer next to them (the filled fit, buried.h)
   size_t traceMemoryBytes = 0;      // Embree's own allocations (geometry and BVH)
   double gramCondition = 0.0;       // condition number of A_z at this band count
   std::vector<Lightmap> lightmaps;  // with LightmapSettings: one per baked instance, in instance order
@@ -139,8 +140,8 @@ using VisibilityObserver = std::function<void(size_t vertex, const double frame[
 // findings on the scene. Returns false with *error set, and nothing to use in *result, if the settings are
 // invalid (settingsProblem), the scene cannot serve them (lightmapSceneProblem) or the tracer cannot be
 // built (Tracer::build: among others world coordinates beyond kMaxTraceCoordinate). progress and observer
-// may be null; progress is updated from the worker threads. With an observer the vertex values are the
-// point values whatever settings.fit (the observer sees the rays of each vertex's own point).
+// may be null; progress is updated from the worker threads. With an observer the vertex values of a
+// least-squares fit are the point values instead (the observer sees the rays of each vertex's own point).
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress = nullptr,
           const VisibilityObserver* observer = nullptr);
 

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -84,10 +85,17 @@ struct Baker::State {
 
 namespace bakestate {
 
+// Ray k of a vertex (its local direction d): from the direct pass's origin, in world direction f d.
+inline Ray vertexRay(const VertexSetup& vs, const float* d, size_t k) {
+  return rayFrom(vs.org[0], vs.org[1], vs.org[2], vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
+                 vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2], vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2],
+                 std::numeric_limits<float>::infinity(), unsigned(k));
+}
+
 // Calls fn(v, setup) for every vertex v (its index in the scene's vertices) of `range`, in parallel with the
 // settings' thread count, each vertex once, from any thread; setup.inRange is true, setup.valid says
 // whether the vertex can be baked. The setups are those of the direct pass (same origins, frames and
-// angles). Not for coherent bakes (their groups cover the shard only): bounces exclude them.
+// angles). In coherent bakes (whose groups cover the shard only) range must be the shard's.
 void forEachVertex(const Baker::State& st, const VertexRange& range, const std::function<void(size_t v, const VertexSetup& setup)>& fn);
 
 // The direct (shadowed) pass over `range`: each vertex's coefficients, in the world frame or the bake's,

@@ -11,6 +11,7 @@
 
 #include "prt/bake/albedo.h"
 #include "prt/bake/baker_state.h"
+#include "prt/bake/buried.h"
 #include "prt/bake/trace.h"
 #include "prt/math/sh.h"
 
@@ -25,13 +26,6 @@ struct PassScratch {
   std::vector<Ray> rays;
   std::vector<Tracer::Hit> hits;
 };
-
-// Ray k of a vertex (its local direction d): from the direct pass's origin, in world direction f d.
-Ray setupRay(const VertexSetup& vs, const float* d, size_t k) {
-  return rayFrom(vs.org[0], vs.org[1], vs.org[2], vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
-                 vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2], vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2],
-                 std::numeric_limits<float>::infinity(), unsigned(k));
-}
 
 // Whether a ray in world direction d meets the front of the hit triangle (trace.h, frontFace).
 bool frontHit(const Baker::State& st, const Tracer::Hit& h, const float d[3]) {
@@ -64,7 +58,7 @@ void bouncePass(const Baker::State& st, const VertexRange& range, const std::vec
       const uint32_t slot = st.positions[k];  // sample k's place in traceOrder, where its bit is
       if (!((occ[slot >> 6] >> (slot & 63)) & 1)) continue;
       const float* d = directions + 3 * k;
-      sc.rays[m++] = setupRay(vs, d, k);
+      sc.rays[m++] = vertexRay(vs, d, k);
     }
     sc.hits.resize(m);
     st.tracer->intersect(sc.rays.data(), m, sc.hits.data());
@@ -96,46 +90,6 @@ void bouncePass(const Baker::State& st, const VertexRange& range, const std::vec
     }
     for (size_t x = 0; x < stride; ++x) dst[x] = float(acc[x] / double(used));
   });
-}
-
-// Vertices without transfer of their own (bounce.h, Buried vertices): in contact, unbakeable on a triangle, or
-// fully occluded and meeting back faces with more than a quarter of kBuriedProbe of their rays, spread evenly
-// over them. (A vertex inside or under geometry sees no sky; testing only those keeps the probe to the few
-// that can be buried: 64 closest hits each for every vertex would add 0.15 x the direct pass.)
-constexpr size_t kBuriedProbe = 64;
-std::vector<uint8_t> buriedVertices(const Baker::State& st, const std::vector<uint64_t>& occludedBits) {
-  const size_t n = size_t(st.samples->count), words = (n + 63) / 64;
-  const TraceOrder& to = st.traceOrder;
-  std::vector<uint8_t> buried(st.vertices, 0);
-  tbb::enumerable_thread_specific<PassScratch> scratches;
-  bakestate::forEachVertex(st, VertexRange{0, st.vertices}, [&](size_t gv, const VertexSetup& vs) {
-    if (!vs.valid) {
-      buried[gv] = vs.contact || vs.onTriangle ? 1 : 0;
-      return;
-    }
-    const uint64_t* occ = &occludedBits[gv * words];
-    size_t occluded = 0;
-    for (size_t w = 0; w < words; ++w) occluded += size_t(__builtin_popcountll(occ[w]));
-    if (occluded < n) return;  // sees some sky
-    PassScratch& sc = scratches.local();
-    sc.rays.clear();
-    const size_t step = (occluded + kBuriedProbe - 1) / kBuriedProbe;
-    for (size_t k = 0, seen = 0; k < n; ++k) {
-      if (!((occ[to.slot[k] >> 6] >> (to.slot[k] & 63)) & 1)) continue;
-      if (seen++ % step) continue;
-      const float* d = to.directions + 3 * k;
-      sc.rays.push_back(setupRay(vs, d, k));
-    }
-    sc.hits.resize(sc.rays.size());
-    st.tracer->intersect(sc.rays.data(), sc.rays.size(), sc.hits.data());
-    size_t back = 0;
-    for (size_t j = 0; j < sc.rays.size(); ++j) {
-      const float d[3] = {sc.rays[j].dirX, sc.rays[j].dirY, sc.rays[j].dirZ};
-      if (sc.hits[j].instance >= 0 && !frontHit(st, sc.hits[j], d)) ++back;
-    }
-    buried[gv] = back * 4 > sc.rays.size() ? 1 : 0;
-  });
-  return buried;
 }
 
 // How buried vertices are filled from their neighbours along the mesh's edges (bounce.h, Buried vertices),
@@ -231,11 +185,13 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
   for (size_t v = 0; v < st.range.count; ++v)
     for (int c = 0; c < channels; ++c) std::copy_n(&prev[(st.range.first + v) * nc], nc, &total[v * stride + size_t(c) * nc]);
   // What the gathers read at buried vertices: their neighbours' values, not their own zero.
-  const BuriedFill fill = planBuriedFill(st, buriedVertices(st, occluded));
+  const std::vector<uint8_t> burial = bakestate::buriedVertices(st, all, prev.data(), size_t(nc));
+  const BuriedFill fill = planBuriedFill(st, burial);
   fill.apply(size_t(nc), prev.data());
   // Lightmaps and the least-squares fit gather passes 0..N-1 of every vertex at once (BakeResult::gatherSource).
   std::vector<float>& source = result->gatherSource;
-  if (st.settings.lightmap.width > 0 || st.settings.fit == Fit::LeastSquares) {
+  const bool filled = st.settings.fit == Fit::Filled;
+  if (st.settings.lightmap.width > 0 || st.settings.fit == Fit::LeastSquares || filled) {
     source.assign(st.vertices * stride, 0.0f);
     for (size_t v = 0; v < st.vertices; ++v)
       for (int c = 0; c < channels; ++c) std::copy_n(&prev[v * nc], nc, &source[v * stride + size_t(c) * nc]);
@@ -271,6 +227,16 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
         std::copy(in, in + nc, out);
       for (int x = 0; x < nc; ++x) result->coefficients[v * stride + size_t(c) * nc + x] = float(out[x]);
     }
+  }
+  if (filled) {  // the filled fit (buried.h): buried vertices gather the passes where their edges come out into the open
+    BounceSource src;
+    src.sum = &source;
+    src.channels = channels;
+    src.firstVertex = st.firstVertex;
+    const std::vector<uint8_t> mine(burial.begin() + std::ptrdiff_t(st.range.first),
+                                    burial.begin() + std::ptrdiff_t(st.range.first + st.range.count));
+    result->filledVertices = bakestate::fillBuried(st, st.range, mine, &src, channels, result->coefficients.data());
+    if (st.settings.lightmap.width == 0) source = std::vector<float>();
   }
 }
 

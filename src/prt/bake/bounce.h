@@ -24,11 +24,10 @@
 //    the mesh frame at the end when frame = mesh.
 //  * Channels: a grey albedo everywhere (albedoIsGrey) gives one channel, any colour three (RGB), stored
 //    [vertex][channel][coefficient]; t^0 is the same in each.
-//  * Buried vertices: a vertex under or inside other geometry (in contact, bake.h, Contacts; or seeing no sky
-//    and meeting back faces with more than a quarter of 64 of its rays) holds no transfer of
-//    its own, but a hit next to it (the floor beside a box standing on it) mixes its value in. So what the
-//    gathers read at a buried vertex is filled from its mesh neighbours (the mean of the unburied ones, then
-//    layer by layer inwards), in every pass; its own stored value stays as traced.
+//  * Buried vertices (buried.h: under or inside other geometry) hold no transfer of their own, but a hit next
+//    to one (the floor beside a box standing on it) mixes its value in. So what the gathers read at a buried
+//    vertex is filled from its mesh neighbours (the mean of the unburied ones, then layer by layer inwards), in
+//    every pass; its stored value is the filled fit's (buried.h) or, with --fit point, as traced.
 //  * Rays: each pass traces again those of the direct pass's first B rays (same origins and directions) that
 //    it found occluded, as closest-hit queries (the others escape and bring no light). The light a bounce
 //    brings is smoother than the visibility of the direct pass, and a closest hit costs about 2.3 occlusion

@@ -19,10 +19,11 @@
 // so uvProblem refuses them, with the overlap measured (slivers of at most kUvOverlapTolerance texels in all,
 // which unwrappers leave where charts touch, only get a warning); so are UVs outside [0, 1] and a missing UV set.
 //
-// Point fit: each covered texel is traced at its point (point_tracer.h: the vertex bake's sampler, frames,
-// origin offset; the projection applied as for vertices). A buried point (inside other geometry, e.g. under a
-// box resting on the floor) gives no value: the texel is filled from its neighbours like a gutter, so it does
-// not darken them.
+// Filled fit (the default): each covered texel is traced at its point (point_tracer.h: the vertex bake's
+// sampler, frames, origin offset; the projection applied as for vertices). A buried point (inside other
+// geometry, e.g. under a box resting on the floor) gives no value: the texel is filled from its neighbours
+// like a gutter, so it does not darken them. Point fit: the same, but a buried texel keeps its zero (plain
+// point sampling, for comparisons).
 //
 // Least-squares fit (de Boer's closing proposal: the texel values are the projection of the transfer into
 // the dual of the bilinear basis). Minimise over the instance's surface S

@@ -304,7 +304,13 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
           pointLightmap(c, coverage[i], &lm, &mustFill);
         *rays += traced;
       }
-      for (uint8_t b : mustFill) lm.buriedTexels += b;
+      for (uint8_t& b : mustFill) {
+        lm.buriedTexels += b;
+        if (b && settings.lightmap.fit == Fit::Point) b = 0;  // plain point sampling: a buried texel keeps its zero
+      }
+      if (settings.lightmap.fit == Fit::Point)
+        for (size_t t = 0; t < lm.state.size(); ++t)
+          if (coverage[i].texels[t].triangle >= 0) lm.state[t] = uint8_t(TexelState::Baked);
       storeProjection(settings, &lm);
       fillGutters(&lm, mustFill, settings.lightmap.padding);
       out->push_back(std::move(lm));

@@ -27,58 +27,83 @@ PointTracer::PointTracer(const Scene& sc, const BakeSettings& settings, const Tr
   diag = instanceBounds(scene, inst).diagonal();
 }
 
-bool PointTracer::trace(uint32_t tri, const std::array<double, 3>& w, uint64_t j, float* out, double* normal) const {
+bool PointTracer::setup(uint32_t tri, const std::array<double, 3>& w, uint64_t j, PointSetup* ps) const {
   const Primitive& prim = scene.primitives[size_t(scene.instances[instance].primitive)];
   const uint32_t* t3 = &prim.triangles[3 * size_t(tri)];
-  const size_t n = size_t(hs.count);
-  const int nc = shCount(s.bands);
   const Vec3d p = w[0] * pw[t3[0]] + w[1] * pw[t3[1]] + w[2] * pw[t3[2]];
-  double nrm[3];
-  for (int a = 0; a < 3; ++a) nrm[a] = w[0] * nw[t3[0]][a] + w[1] * nw[t3[1]][a] + w[2] * nw[t3[2]][a];
-  if (!normalizeInPlace(nrm)) return false;
-  double nr[3];
+  for (int a = 0; a < 3; ++a) ps->nrm[a] = w[0] * nw[t3[0]][a] + w[1] * nw[t3[1]][a] + w[2] * nw[t3[2]][a];
+  if (!normalizeInPlace(ps->nrm)) return false;
+  const double* nrm = ps->nrm;
+  double* nr = ps->nr;
   for (int k = 0; k < 3; ++k) nr[k] = ft.rotation[0][k] * nrm[0] + ft.rotation[1][k] * nrm[1] + ft.rotation[2][k] * nrm[2];
   if (!normalizeInPlace(nr)) return false;
-  double t[3], b[3], g[3][3], fw[3][3];
+  double t[3], b[3];
   tangentFrame(nr, t, b);
   const double phi = 2.0 * kPi * hashToUnit(hashCombine(s.seed, hashCombine(instance, 0x4000000000000000ull | j)));
   const double cp = std::cos(phi), sn = std::sin(phi);
   for (int k = 0; k < 3; ++k) {
-    g[k][0] = cp * t[k] + sn * b[k];
-    g[k][1] = -sn * t[k] + cp * b[k];
-    g[k][2] = nr[k];
+    ps->g[k][0] = cp * t[k] + sn * b[k];
+    ps->g[k][1] = -sn * t[k] + cp * b[k];
+    ps->g[k][2] = nr[k];
   }
   for (int a = 0; a < 3; ++a)
-    for (int c = 0; c < 3; ++c) fw[a][c] = ft.rotation[a][0] * g[0][c] + ft.rotation[a][1] * g[1][c] + ft.rotation[a][2] * g[2][c];
+    for (int c = 0; c < 3; ++c)
+      ps->fw[a][c] = ft.rotation[a][0] * ps->g[0][c] + ft.rotation[a][1] * ps->g[1][c] + ft.rotation[a][2] * ps->g[2][c];
   const double pmax = std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])});
   const double offset = s.originOffset * diag + pmax / double(1 << 20);
-  // In contact (bake.h, Contacts): buried.
-  const float org[3] = {float(p[0] + nrm[0] * offset), float(p[1] + nrm[1] * offset), float(p[2] + nrm[2] * offset)};
-  const Ray toSurface = rayFrom(org[0], org[1], org[2], -nrm[0], -nrm[1], -nrm[2], float(1.25 * offset));
-  if (tracer.behindSurface(toSurface, int(instance), t3)) return false;
-  std::vector<Ray> rays(n);
-  for (size_t k = 0; k < n; ++k) {
-    const float* d = &hs.directions[3 * k];
-    float dir[3];
-    for (int a = 0; a < 3; ++a) dir[a] = float(fw[a][0] * d[0] + fw[a][1] * d[1] + fw[a][2] * d[2]);
-    rays[k] = rayFrom(org[0], org[1], org[2], dir[0], dir[1], dir[2], std::numeric_limits<float>::infinity(), unsigned(k));
+  for (int a = 0; a < 3; ++a) ps->org[a] = float(p[a] + nrm[a] * offset);
+  // In contact (bake.h, Contacts).
+  const Ray toSurface = rayFrom(ps->org[0], ps->org[1], ps->org[2], -nrm[0], -nrm[1], -nrm[2], float(1.25 * offset));
+  ps->contact = tracer.behindSurface(toSurface, int(instance), t3);
+  return true;
+}
+
+Ray PointTracer::ray(const PointSetup& ps, size_t k) const {
+  const float* d = &hs.directions[3 * k];
+  float dir[3];
+  for (int a = 0; a < 3; ++a) dir[a] = float(ps.fw[a][0] * d[0] + ps.fw[a][1] * d[1] + ps.fw[a][2] * d[2]);
+  return rayFrom(ps.org[0], ps.org[1], ps.org[2], dir[0], dir[1], dir[2], std::numeric_limits<float>::infinity(), unsigned(k));
+}
+
+size_t PointTracer::backFaces(const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits) const {
+  size_t back = 0;
+  for (size_t k = 0; k < hits.size(); ++k) {
+    const float d[3] = {rays[k].dirX, rays[k].dirY, rays[k].dirZ};
+    if (hits[k].instance >= 0 && backFace(hits[k].ng, d, mirror[size_t(hits[k].instance)])) ++back;
   }
+  return back;
+}
+
+bool PointTracer::buried(uint32_t tri, const std::array<double, 3>& w, uint64_t j) const {
+  PointSetup ps;
+  if (!setup(tri, w, j, &ps)) return false;
+  if (ps.contact) return true;
+  const size_t n = std::min(size_t(hs.count), kProbeRays);
+  std::vector<Ray> rays(n);
+  for (size_t k = 0; k < n; ++k) rays[k] = ray(ps, k);
   std::vector<Tracer::Hit> hits(n);
   tracer.intersect(rays.data(), n, hits.data());
+  return backFaces(rays, hits) * 4 > n;
+}
+
+bool PointTracer::trace(uint32_t tri, const std::array<double, 3>& w, uint64_t j, float* out, double* normal) const {
+  const size_t n = size_t(hs.count);
+  const int nc = shCount(s.bands);
+  PointSetup ps;
+  if (!setup(tri, w, j, &ps) || ps.contact) return false;
+  const double* nrm = ps.nrm;
+  const double* nr = ps.nr;
+  std::vector<Ray> rays(n);
+  for (size_t k = 0; k < n; ++k) rays[k] = ray(ps, k);
+  std::vector<Tracer::Hit> hits(n);
+  tracer.intersect(rays.data(), n, hits.data());
+  if (backFaces(rays, hits) * 4 > n) return false;
   double local[kMaxCoefficients] = {};
-  size_t back = 0;
-  for (size_t k = 0; k < n; ++k) {
-    const Tracer::Hit& h = hits[k];
-    if (h.instance < 0) {
+  for (size_t k = 0; k < n; ++k)
+    if (hits[k].instance < 0)
       for (int i = 0; i < nc; ++i) local[i] += hs.table[k * size_t(nc) + size_t(i)];
-      continue;
-    }
-    const float d[3] = {rays[k].dirX, rays[k].dirY, rays[k].dirZ};
-    if (backFace(h.ng, d, mirror[size_t(h.instance)])) ++back;
-  }
-  if (back * 4 > n) return false;
   double o[kMaxCoefficients];
-  shRotate(s.bands, s.frame == Frame::World ? fw : g, local, o);
+  shRotate(s.bands, s.frame == Frame::World ? ps.fw : ps.g, local, o);
   for (int i = 0; i < nc; ++i) out[i] = float(o[i]);
   if (bounce) {
     std::vector<double> acc(size_t(bounce->channels) * size_t(nc), 0.0);

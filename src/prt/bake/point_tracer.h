@@ -48,8 +48,23 @@ struct PointTracer {
   // = b in the bake's frame (with `bounce`: per channel, b plus the bounces), and normal (if not null) = the unit
   // normal in the bake's frame.
   bool trace(uint32_t tri, const std::array<double, 3>& w, uint64_t id, float* out, double* normal = nullptr) const;
+  // Whether point `id` is buried, by a cheaper test than trace's: in contact, or more than a quarter of the first
+  // kProbeRays of its rays on back faces (for finding where a buried region ends, buried.h). False without a
+  // usable normal.
+  static constexpr size_t kProbeRays = 64;
+  bool buried(uint32_t tri, const std::array<double, 3>& w, uint64_t id) const;
 
  private:
+  // A point's frame and origin (as described at the top), and whether it is in contact.
+  struct PointSetup {
+    double nrm[3], nr[3];      // unit normal: world, mesh-rotation frame
+    double g[3][3], fw[3][3];  // tangent frame: mesh-rotation frame, world (columns t, b, n)
+    float org[3];
+    bool contact = false;
+  };
+  bool setup(uint32_t tri, const std::array<double, 3>& w, uint64_t id, PointSetup* ps) const;
+  Ray ray(const PointSetup& ps, size_t k) const;  // ray k: sample k's direction, from the origin
+  size_t backFaces(const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits) const;
   // The final gather of `bounce` over the traced rays and hits, in world coordinates: acc[channel][coefficient].
   void gather(const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits, double* acc) const;
 };

@@ -15,7 +15,7 @@ namespace prt {
 const char* toString(Projection p) { return p == Projection::Optimal ? "optimal" : p == Projection::Standard ? "standard" : "auto"; }
 const char* toString(Frame f) { return f == Frame::Mesh ? "mesh" : "world"; }
 const char* toString(Sampler s) { return s == Sampler::Sobol ? "sobol" : "random"; }
-const char* toString(Fit f) { return f == Fit::Point ? "point" : "least-squares"; }
+const char* toString(Fit f) { return f == Fit::Point ? "point" : f == Fit::LeastSquares ? "least-squares" : "filled"; }
 
 BakeSettings resolved(BakeSettings s) {
   if (s.projection == Projection::Auto) s.projection = s.bounces > 0 ? Projection::Standard : Projection::Optimal;

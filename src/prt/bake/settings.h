@@ -33,18 +33,20 @@ enum class Projection { Optimal, Standard, Auto };
 enum class Sampler { Sobol, Random };
 enum class Frame { Mesh, World };
 // Point: each vertex's own transfer. LeastSquares: the vertex values whose interpolation fits the transfer
-// over the whole surface (vertex_fit.h).
-enum class Fit { Point, LeastSquares };
+// over the whole surface (vertex_fit.h). Filled: each vertex's own, except buried vertices (under or inside
+// other geometry), which take the transfer where their edges come out into the open (buried.h); for
+// lightmaps, buried texels filled from their neighbours (lightmap.h), where point leaves them zero.
+enum class Fit { Point, LeastSquares, Filled };
 
 // The names of the enums' values (the CLI's and the manifest's); fromString is false for any other name.
 const char* toString(Projection p);  // "optimal", "standard", "auto"
 const char* toString(Frame f);       // "mesh", "world"
 const char* toString(Sampler s);     // "sobol", "random"
-const char* toString(Fit f);         // "point", "least-squares"
+const char* toString(Fit f);         // "point", "least-squares", "filled"
 constexpr int valueCount(Projection) { return 3; }
 constexpr int valueCount(Frame) { return 2; }
 constexpr int valueCount(Sampler) { return 2; }
-constexpr int valueCount(Fit) { return 2; }
+constexpr int valueCount(Fit) { return 3; }
 constexpr int valueCount(AlbedoSource) { return 3; }
 template <class E>
 std::vector<std::string> valueNames() {
@@ -66,7 +68,7 @@ bool fromString(const std::string& name, E* out) {
 struct LightmapSettings {
   int width = 0, height = 0;  // texels, 1..kMaxLightmapSize each
   int uvSet = 1;              // TEXCOORD_n, 0 or 1 (glTF's convention for lightmaps: 1)
-  Fit fit = Fit::Point;       // point: one bake point per texel; least squares: the bilinear fit (lightmap.h)
+  Fit fit = Fit::Filled;      // filled, point: one bake point per texel; least squares: the bilinear fit (lightmap.h)
   int padding = 2;            // gutter texels filled around every chart, 0..kMaxLightmapPadding
 };
 constexpr int kMaxLightmapSize = 8192;
@@ -99,7 +101,7 @@ struct BakeSettings {
   int bounceSamples = 0;  // rays per vertex in each bounce pass, the first of its samples; 0: kDefaultBounceSamples
                           // or samples if fewer (resolved)
   AlbedoSettings albedo;  // the hit surfaces' albedo in the bounce passes
-  Fit fit = Fit::Point;
+  Fit fit = Fit::Filled;
   int surfaceSamples = 4;
   double smoothness = 0.01;
   LightmapSettings lightmap;
@@ -120,7 +122,7 @@ enum SettingFlags : unsigned {
                   // shards that merge must agree on it (else it is a run-time choice: threads, shards)
   kMeaning = 2,   // defines what the stored numbers mean: compare refuses two bakes that differ in it
   kRequired = 4,  // the manifest must have it where it applies (others, absent: the default; older manifests)
-  kOmitZero = 8   // recorded only when it is not zero (an enum: not its first value), which is its default
+  kOmitZero = 8   // recorded only when it is not zero (an enum: not its first value); absent, it reads as zero
 };
 constexpr double kUnbounded = std::numeric_limits<double>::infinity();
 struct SettingInfo {
@@ -194,8 +196,10 @@ void forEachSetting(S& s, Visit&& visit) {
   visit(SettingInfo{"albedo.constant", "--albedo-constant", "the grey albedo of --albedo-source constant", 0, 1, kReq, constantAlbedo,
                     "--bounces with --albedo-source constant"},
         s.albedo.constant);
-  visit(SettingInfo{"fit.method", "--fit", "vertex values: point (each vertex's transfer) or least-squares (fitted over the surface)", 0, 0,
-                    kId | kOmitZero, nullptr, nullptr},
+  visit(SettingInfo{"fit.method", "--fit",
+                    "vertex values: filled (each vertex's transfer, buried ones filled from where their edges come out into the open), "
+                    "point, or least-squares (fitted over the surface)",
+                    0, 0, kId | kOmitZero, nullptr, nullptr},
         s.fit);
   visit(SettingInfo{"fit.surfaceSamples", "--surface-samples", "least squares: traced points per vertex (per texel)", 1, kMaxSurfaceSamples,
                     kId, withFit, "--fit least-squares or --lightmap-fit least-squares"},
@@ -212,9 +216,12 @@ void forEachSetting(S& s, Visit&& visit) {
   visit(SettingInfo{"lightmaps.uvSet", "--lightmap-uv", "the lightmap's UV set: 1 (TEXCOORD_1) or 0", 0, 1, kMean, withLightmaps,
                     "--lightmap"},
         s.lightmap.uvSet);
-  visit(SettingInfo{"lightmaps.fit", "--lightmap-fit", "texel values: point (one bake point per texel) or least-squares (bilinear fit)", 0,
-                    0, kReq, withLightmaps, "--lightmap"},
-        s.lightmap.fit);
+  visit(
+      SettingInfo{
+          "lightmaps.fit", "--lightmap-fit",
+          "texel values: filled (one bake point per texel, buried ones filled from neighbours), point, or least-squares (bilinear fit)", 0,
+          0, kReq, withLightmaps, "--lightmap"},
+      s.lightmap.fit);
   visit(SettingInfo{"lightmaps.padding", "--lightmap-padding", "gutter texels filled around the charts", 0, kMaxLightmapPadding, kMean,
                     withLightmaps, "--lightmap"},
         s.lightmap.padding);

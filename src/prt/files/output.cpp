@@ -268,8 +268,11 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
                  {"componentType", "float32"},
                  {"layout", "vertex-major: [vertex][channel][coefficient], little-endian"}};
   j["instances"] = instancesJson(result.instances);
-  j["stats"] = {
-      {"vertices", result.vertices}, {"rays", result.rays}, {"seconds", result.seconds}, {"unbakeableVertices", result.unbakeableVertices}};
+  j["stats"] = {{"vertices", result.vertices},
+                {"rays", result.rays},
+                {"seconds", result.seconds},
+                {"unbakeableVertices", result.unbakeableVertices},
+                {"filledVertices", result.filledVertices}};
   std::vector<std::string> lightmapPaths, lightmapBytes;
   if (settings.lightmap.width > 0) {
     addLightmapFiles(manifestPath, result, &j["lightmaps"]);
@@ -364,6 +367,8 @@ void readStats(const json& j, StoredBake* out) {
   r.seconds = nonNegative(stats, "stats", "seconds");
   if (stats.contains("unbakeableVertices")) r.unbakeableVertices = countField(stats, "stats", "unbakeableVertices");
   if (r.unbakeableVertices > r.vertices) throwInputError("stats.unbakeableVertices is more than stats.vertices");
+  if (stats.contains("filledVertices")) r.filledVertices = countField(stats, "stats", "filledVertices");
+  if (r.filledVertices > r.vertices) throwInputError("stats.filledVertices is more than stats.vertices");
 }
 
 // The "shard" object, if any, against the instances (sceneVertices: their sum).

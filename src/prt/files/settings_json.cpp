@@ -64,7 +64,10 @@ void readSettings(const json& o, BakeSettings* s) {
     if (!(info.flags & kIdentity)) return;
     const auto [where, name] = splitKey(info.key);
     const json* in = objectOf(o, where);
-    if (in && in->is_object() && in->contains(name)) readValue(*in, where, name, info, &value);
+    if (in && in->is_object() && in->contains(name))
+      readValue(*in, where, name, info, &value);
+    else if (info.flags & kOmitZero)
+      value = std::decay_t<decltype(value)>{};  // omitted because it was zero (whatever today's default)
   });
   // What applies must be there (read in a second pass: whether a setting applies depends on others).
   forEachSetting(*s, [&](const SettingInfo& info, const auto&) {
