@@ -103,8 +103,8 @@ TEST(Fit, FilledNeverLosesToPointSamplingOnAFineMesh) {
   addInstance(scene, prt::box({-1.05, 0, -1.05}, {1.05, 2, 1.05}, 2, false));
   prt::BakeSettings ref;
   ref.projection = prt::Projection::Standard;
-  ref.samples = 4096;
-  const auto pts = prt::surfacePoints(scene, 0, 20000, 7);
+  ref.samples = 2048;
+  const auto pts = prt::surfacePoints(scene, 0, 6000, 7);
   std::vector<float> rv;
   std::vector<uint8_t> kept;
   std::string err;

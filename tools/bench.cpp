@@ -741,10 +741,11 @@ void timeBounces(const char* self, const std::string& name, bool quick, int repe
   timeBounceSamples(scene, samples, repeats);
 }
 
-// Fit rows (--fit): point against least-squares vertex values (vertex_fit.h) at equal total rays (point: 1024 a
-// vertex; least squares: 4 points a vertex, 256 rays each; --quick: a quarter), standard projection, all threads:
-// seconds, and the surface error of t_0, the relative RMS of the interpolated vertex values against the transfer
-// traced at 8 points a vertex (at least 2000 per instance) with 8192 rays (--quick: 2048), over all instances.
+// Fit rows (--fit): point sampling, the filled fit (the default, buried.h) and least-squares vertex values
+// (vertex_fit.h) at equal total rays (point and filled: 1024 a vertex; least squares: 4 points a vertex, 256 rays
+// each; --quick: a quarter), standard projection, all threads: seconds, and the surface error of t_0, the
+// relative RMS of the interpolated vertex values against the transfer traced at 8 points a vertex (at least 2000
+// per instance) with 8192 rays (--quick: 2048), over all instances; and the same near contacts.
 void timeFits(const std::string& name, bool quick) {
   prt::Scene scene;
   if (!loadForBench(name, &scene)) return;
@@ -754,16 +755,20 @@ void timeFits(const std::string& name, bool quick) {
   ref.samples = 8192 / scale;
   prt::BakeSettings point = ref;
   point.samples = 1024 / scale;
-  prt::BakeSettings ls = point;
+  point.fit = prt::Fit::Point;
+  prt::BakeSettings filled = point, ls = point;
+  filled.fit = prt::Fit::Filled;
   ls.samples = 256 / scale;
   ls.fit = prt::Fit::LeastSquares;
   if (const char* sm = std::getenv("PRTBAKE_BENCH_SMOOTHNESS")) ls.smoothness = std::atof(sm);  // for tuning
   std::string error;
-  prt::BakeResult r[2];
-  double seconds[2];
-  for (int k = 0; k < 2; ++k) {
+  constexpr int kFits = 3;
+  const prt::BakeSettings* settings[kFits] = {&point, &filled, &ls};
+  prt::BakeResult r[kFits];
+  double seconds[kFits];
+  for (int k = 0; k < kFits; ++k) {
     const double t0 = now();
-    if (!prt::bake(scene, k == 0 ? point : ls, &r[k], &error)) {
+    if (!prt::bake(scene, *settings[k], &r[k], &error)) {
       std::printf("  fit: %s\n", error.c_str());
       return;
     }
@@ -771,7 +776,7 @@ void timeFits(const std::string& name, bool quick) {
   }
   // Near contacts: the points on triangles with a vertex whose point-sampled transfer is zero (in contact,
   // buried, or seeing no sky), where that zero is interpolated into the visible surface: within one edge.
-  double err[2] = {0, 0}, norm = 0, errNear[2] = {0, 0}, normNear = 0;
+  double err[kFits] = {}, norm = 0, errNear[kFits] = {}, normNear = 0;
   size_t near = 0;
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const prt::Primitive& prim = scene.primitives[size_t(scene.instances[i].primitive)];
@@ -787,7 +792,7 @@ void timeFits(const std::string& name, bool quick) {
       bool byZero = false;
       for (int c = 0; c < 3; ++c) byZero = byZero || r[0].coefficients[(first + t[c]) * 9] == 0.0f;
       if (byZero) normNear += double(rv[j * 9]) * rv[j * 9], ++near;
-      for (int k = 0; k < 2; ++k) {
+      for (int k = 0; k < kFits; ++k) {
         double f = 0;
         for (int c = 0; c < 3; ++c) f += pts[j].second[size_t(c)] * r[k].coefficients[(r[k].instances[i].firstVertex + t[c]) * 9];
         err[k] += (f - rv[j * 9]) * (f - rv[j * 9]);
@@ -796,17 +801,22 @@ void timeFits(const std::string& name, bool quick) {
     }
   }
   std::printf(
-      "  fit (%d rays a vertex in all): point %.3f s, surface error %.4f; least squares %.3f s, surface error %.4f (%.2f x point's)\n",
-      point.samples, seconds[0], std::sqrt(err[0] / norm), seconds[1], std::sqrt(err[1] / norm), std::sqrt(err[1] / err[0]));
+      "  fit (%d rays a vertex in all): point %.3f s, surface error %.4f; filled %.3f s, %.4f (%.2f x point's, %zu filled); "
+      "least squares %.3f s, %.4f (%.2f x)\n",
+      point.samples, seconds[0], std::sqrt(err[0] / norm), seconds[1], std::sqrt(err[1] / norm), std::sqrt(err[1] / err[0]),
+      r[1].filledVertices, seconds[2], std::sqrt(err[2] / norm), std::sqrt(err[2] / err[0]));
   if (near > 0)
     std::printf(
-        "    near contacts (%zu points on triangles with a zero-transfer vertex): point %.4f, least squares %.4f (%.2f x point's)\n", near,
-        std::sqrt(errNear[0] / normNear), std::sqrt(errNear[1] / normNear), std::sqrt(errNear[1] / errNear[0]));
+        "    near contacts (%zu points on triangles with a zero-transfer vertex): point %.4f, filled %.4f (%.2f x), least squares "
+        "%.4f (%.2f x)\n",
+        near, std::sqrt(errNear[0] / normNear), std::sqrt(errNear[1] / normNear), std::sqrt(errNear[1] / errNear[0]),
+        std::sqrt(errNear[2] / normNear), std::sqrt(errNear[2] / errNear[0]));
 }
 
 // Lightmap rows (--lightmap): point against least-squares texels (lightmap.h) at equal rays, at several sizes
 // (32 to 256 texels a side; --quick: 16 and 32, a quarter of the rays): point 1024 rays a texel; least squares
-// with 4 points a texel of 256 rays, and with 1 point a texel of 1024; standard projection, all threads. Per
+// with 4 points a texel of 256 rays, and with 1 point a texel of 1024; the filled fit (the default: point with
+// buried texels filled from their neighbours) at 1024; standard projection, all threads. Per
 // size: texels per second (covered texels / the bake's seconds, the vertices' share included) and the surface
 // error of t_0, the relative RMS of the lightmaps looked up bilinearly at 20,000 points an instance against the
 // transfer traced there with 8192 rays (--quick: 2048, 4000 points).
@@ -848,20 +858,22 @@ void timeLightmaps(const std::string& name, bool quick) {
     }
     return std::sqrt(err / norm);
   };
-  std::printf("  %-7s %8s %12s %12s %10s %12s %10s %7s %12s %10s %7s\n", "size", "texels", "point s", "texels/s", "error", "ls(4) s",
-              "error", "/point", "ls(1) s", "error", "/point");
+  std::printf("  %-7s %8s %12s %12s %10s %12s %10s %7s %12s %10s %7s %10s %7s\n", "size", "texels", "point s", "texels/s", "error",
+              "ls(4) s", "error", "/point", "ls(1) s", "error", "/point", "filled", "/point");
   for (int size : quick ? std::vector<int>{16, 32} : std::vector<int>{32, 64, 128, 256}) {
     prt::BakeSettings point = ref;
     point.samples = 1024 / scale;
     point.lightmap.width = point.lightmap.height = size;
-    prt::BakeSettings ls4 = point, ls1 = point;
+    point.lightmap.fit = prt::Fit::Point;
+    prt::BakeSettings ls4 = point, ls1 = point, filled = point;
     ls4.samples = 256 / scale;
     ls4.lightmap.fit = ls1.lightmap.fit = prt::Fit::LeastSquares;
     ls1.surfaceSamples = 1;
-    prt::BakeResult r[3];
-    double seconds[3], e[3];
-    const prt::BakeSettings* settings[3] = {&point, &ls4, &ls1};
-    for (int k = 0; k < 3; ++k) {
+    filled.lightmap.fit = prt::Fit::Filled;
+    prt::BakeResult r[4];
+    double seconds[4], e[4];
+    const prt::BakeSettings* settings[4] = {&point, &ls4, &ls1, &filled};
+    for (int k = 0; k < 4; ++k) {
       const double t0 = now();
       if (!prt::bake(scene, *settings[k], &r[k], &error)) {
         std::printf("  lightmap: %s\n", error.c_str());
@@ -872,8 +884,9 @@ void timeLightmaps(const std::string& name, bool quick) {
     }
     size_t covered = 0;
     for (const prt::Lightmap& m : r[0].lightmaps) covered += m.coveredTexels;
-    std::printf("  %-7s %8zu %12.3f %12.0f %10.4f %12.3f %10.4f %7.2f %12.3f %10.4f %7.2f\n", (std::to_string(size) + "^2").c_str(),
-                covered, seconds[0], double(covered) / seconds[0], e[0], seconds[1], e[1], e[1] / e[0], seconds[2], e[2], e[2] / e[0]);
+    std::printf("  %-7s %8zu %12.3f %12.0f %10.4f %12.3f %10.4f %7.2f %12.3f %10.4f %7.2f %10.4f %7.2f\n",
+                (std::to_string(size) + "^2").c_str(), covered, seconds[0], double(covered) / seconds[0], e[0], seconds[1], e[1],
+                e[1] / e[0], seconds[2], e[2], e[2] / e[0], e[3], e[3] / e[0]);
   }
 }
 

@@ -1,6 +1,6 @@
 // bake.h - per-vertex shadowed diffuse transfer, projected into spherical harmonics: what bake() computes
 // and returns. How: bake.cpp (the method, steps 1-3, next to the code: the sample set and its table, the
-// rays, the projection; ray origins), bounce.h (the interreflection passes).
+// rays, the projection; ray origins), bounce.h (the interreflection passes), buried.h (the filled fit).
 //
 // What is baked. At each vertex p with unit normal n, the transfer function is
 //     T(w) = V(w) max(0, n . w),
@@ -35,7 +35,8 @@
 // origin back to its own surface's plane, and a quarter of the offset past it, meets the back of a triangle
 // other than its own: Tracer::behindSurface) is in contact: covered, it gets zero transfer in every pass,
 // traces no rays, and is not counted as unbakeable. Points of the least-squares fit and lightmap texels in
-// contact count as buried (point_tracer.h).
+// contact count as buried (point_tracer.h). With the filled fit (the default) buried vertices then take the
+// transfer where their edges come out into the open (buried.h).
 //
 // Determinism: the output is a pure function of the scene, the settings and the seed, bit-identical for any
 // thread count, any run, sortRays on or off, and any shard split (shardRange below).
