@@ -13,8 +13,6 @@ using namespace testutil;
 
 namespace {
 
-const double kT0 = std::sqrt(kPi) / 2.0;  // t_0 of an unoccluded vertex
-
 // The spherical cavity (procedural.h) with a cap of 60 degrees removed: F = (1 + cos a) / 2 = 0.75.
 constexpr double kCap = kPi / 3.0;
 const double kWall = (1.0 + std::cos(kCap)) / 2.0;

@@ -14,8 +14,8 @@ using testutil::concat;
 using testutil::run;
 
 namespace {
+using testutil::kAssets;
 using testutil::kExe;
-const std::string kAssets = PRTBAKE_ASSETS;
 
 std::vector<std::string> bundledAssets() { return testutil::gltfFilesIn(kAssets); }
 

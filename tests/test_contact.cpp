@@ -13,8 +13,6 @@ using namespace testutil;
 
 namespace {
 
-const double kT0 = std::sqrt(kPi) / 2.0;  // t_0 of an unoccluded vertex
-
 prt::Material grey() {
   prt::Material m;
   m.name = "grey";

@@ -32,8 +32,8 @@ using testutil::concat;
 using testutil::run;
 
 namespace {
+using testutil::kAssets;
 using testutil::kExe;
-const std::string kAssets = PRTBAKE_ASSETS;
 const std::string kShared = PRTBAKE_SHARED;
 const std::string kValidatorDir = PRTBAKE_VALIDATOR_DIR;
 const std::string kValidateJs = PRTBAKE_VALIDATE_JS;

@@ -24,8 +24,8 @@ using testutil::concat;
 using testutil::run;
 
 namespace {
+using testutil::kAssets;
 using testutil::kExe;
-const std::string kAssets = PRTBAKE_ASSETS;
 const std::string kGoldens = PRTBAKE_GOLDENS;
 
 std::vector<std::string> bundledAssets() { return testutil::gltfFilesIn(kAssets); }

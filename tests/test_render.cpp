@@ -403,10 +403,10 @@ TEST(Render, CamerasBeyondTheTraceableRangeAreRefused) {
 }
 
 namespace {
-using testutil::kExe;
-const std::string kAssets = PRTBAKE_ASSETS;
 using testutil::commandLine;
 using testutil::concat;
+using testutil::kAssets;
+using testutil::kExe;
 using testutil::run;
 }  // namespace
 

@@ -33,7 +33,11 @@ namespace testutil {
 inline const std::string kExe = PRTBAKE_EXE;  // the prtbake executable under test
 #endif
 
-using prt::kPi;  // the one definition of pi (math/vec.h)
+using prt::kPi;                                  // the one definition of pi (math/vec.h)
+inline const double kT0 = std::sqrt(kPi) / 2.0;  // t_0 of an unoccluded vertex
+#ifdef PRTBAKE_ASSETS
+inline const std::string kAssets = PRTBAKE_ASSETS;  // the bundled sample assets
+#endif
 
 inline prt::Primitive toPrimitive(const prt::GltfPrimitiveData& d, int mesh = 0) {
   prt::Primitive p;

@@ -745,14 +745,14 @@ void timeBounces(const char* self, const std::string& name, bool quick, int repe
 // (vertex_fit.h) at equal total rays (point and filled: 1024 a vertex; least squares: 4 points a vertex, 256 rays
 // each; --quick: a quarter), standard projection, all threads: seconds, and the surface error of t_0, the
 // relative RMS of the interpolated vertex values against the transfer traced at 8 points a vertex (at least 2000
-// per instance) with 8192 rays (--quick: 2048), over all instances; and the same near contacts.
+// per instance) with 16x the rays (16384; --quick: 4096), over all instances; and the same near contacts.
 void timeFits(const std::string& name, bool quick) {
   prt::Scene scene;
   if (!loadForBench(name, &scene)) return;
   const int scale = quick ? 4 : 1;
   prt::BakeSettings ref;
   ref.projection = prt::Projection::Standard;
-  ref.samples = 8192 / scale;
+  ref.samples = 16384 / scale;
   prt::BakeSettings point = ref;
   point.samples = 1024 / scale;
   point.fit = prt::Fit::Point;
@@ -819,7 +819,8 @@ void timeFits(const std::string& name, bool quick) {
 // buried texels filled from their neighbours) at 1024; standard projection, all threads. Per
 // size: texels per second (covered texels / the bake's seconds, the vertices' share included) and the surface
 // error of t_0, the relative RMS of the lightmaps looked up bilinearly at 20,000 points an instance against the
-// transfer traced there with 8192 rays (--quick: 2048, 4000 points).
+// transfer traced there with 16384 rays, 16x (--quick: 4096, 4000 points); also near contacts, over the points
+// whose lookup reads a texel point sampling left at zero.
 void timeLightmaps(const std::string& name, bool quick) {
   prt::Scene scene;
   std::string error;
@@ -830,7 +831,7 @@ void timeLightmaps(const std::string& name, bool quick) {
   const int scale = quick ? 4 : 1;
   prt::BakeSettings ref;
   ref.projection = prt::Projection::Standard;
-  ref.samples = 8192 / scale;
+  ref.samples = 16384 / scale;
   struct Reference {
     std::vector<prt::SurfacePointOf> points;
     std::vector<float> values;
@@ -841,12 +842,20 @@ void timeLightmaps(const std::string& name, bool quick) {
     refs[i].points = prt::surfacePoints(scene, i, quick ? 4000 : 20000, 12345);
     if (!prt::surfaceTransfer(scene, ref, i, refs[i].points, &refs[i].values, &refs[i].kept, &error)) return;
   }
-  // The surface error of t_0 of a bake's lightmaps.
-  const auto surfaceError = [&](const prt::BakeResult& r) {
-    double err = 0, norm = 0;
+  // The surface error of t_0 of a bake's lightmaps: over all points, and near contacts, the points whose bilinear
+  // lookup reads a texel that point sampling (`near`, its lightmaps) left at zero: within one texel of them.
+  struct Errors {
+    double all = 0, near = 0;
+    size_t nearPoints = 0;
+  };
+  const auto surfaceError = [&](const prt::BakeResult& r, const prt::BakeResult& near) {
+    double err = 0, norm = 0, errNear = 0, normNear = 0;
+    size_t nearPoints = 0;
     std::vector<double> v(size_t(r.coefficientCount));
     for (size_t i = 0; i < refs.size(); ++i) {
       const prt::Primitive& prim = scene.primitives[size_t(scene.instances[i].primitive)];
+      const prt::Lightmap& zero = near.lightmaps[i];
+      const size_t stride = size_t(zero.channels) * size_t(zero.coefficientCount);
       for (size_t j = 0; j < refs[i].points.size(); ++j) {
         if (!refs[i].kept[j]) continue;
         const auto uv = prt::uvAt(prim, 1, refs[i].points[j].first, refs[i].points[j].second);
@@ -854,9 +863,14 @@ void timeLightmaps(const std::string& name, bool quick) {
         const double t = refs[i].values[j * size_t(r.coefficientCount)];
         err += (v[0] - t) * (v[0] - t);
         norm += t * t;
+        const prt::BilinearStencil st = prt::bilinearStencil(uv[0], uv[1], zero.width, zero.height);
+        bool byZero = false;
+        for (uint32_t q : st.texel)
+          byZero = byZero || (zero.state[q] == uint8_t(prt::TexelState::Baked) && zero.coefficients[q * stride] == 0.0f);
+        if (byZero) errNear += (v[0] - t) * (v[0] - t), normNear += t * t, ++nearPoints;
       }
     }
-    return std::sqrt(err / norm);
+    return Errors{std::sqrt(err / norm), nearPoints ? std::sqrt(errNear / normNear) : 0.0, nearPoints};
   };
   std::printf("  %-7s %8s %12s %12s %10s %12s %10s %7s %12s %10s %7s %10s %7s\n", "size", "texels", "point s", "texels/s", "error",
               "ls(4) s", "error", "/point", "ls(1) s", "error", "/point", "filled", "/point");
@@ -872,6 +886,7 @@ void timeLightmaps(const std::string& name, bool quick) {
     filled.lightmap.fit = prt::Fit::Filled;
     prt::BakeResult r[4];
     double seconds[4], e[4];
+    Errors en[4];
     const prt::BakeSettings* settings[4] = {&point, &ls4, &ls1, &filled};
     for (int k = 0; k < 4; ++k) {
       const double t0 = now();
@@ -880,13 +895,20 @@ void timeLightmaps(const std::string& name, bool quick) {
         return;
       }
       seconds[k] = now() - t0;
-      e[k] = surfaceError(r[k]);
+      en[k] = surfaceError(r[k], r[0]);
+      e[k] = en[k].all;
     }
     size_t covered = 0;
     for (const prt::Lightmap& m : r[0].lightmaps) covered += m.coveredTexels;
     std::printf("  %-7s %8zu %12.3f %12.0f %10.4f %12.3f %10.4f %7.2f %12.3f %10.4f %7.2f %10.4f %7.2f\n",
                 (std::to_string(size) + "^2").c_str(), covered, seconds[0], double(covered) / seconds[0], e[0], seconds[1], e[1],
                 e[1] / e[0], seconds[2], e[2], e[2] / e[0], e[3], e[3] / e[0]);
+    if (en[0].nearPoints)
+      std::printf(
+          "    near contacts (%zu points reading a zero texel of point sampling): point %.4f, ls(4) %.4f (%.2f x), ls(1) %.4f (%.2f x), "
+          "filled %.4f (%.2f x)\n",
+          en[0].nearPoints, en[0].near, en[1].near, en[1].near / en[0].near, en[2].near, en[2].near / en[0].near, en[3].near,
+          en[3].near / en[0].near);
   }
 }
 

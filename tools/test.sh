@@ -18,7 +18,11 @@ stage_done "Release tests"
 echo "== ASan + UBSan build and tests"
 # -O1 -g1, as the sanitizers' documentation suggests: line tables are all their reports need, and the build
 # takes 2.5x less time than at -O2 -g (the test files' json/gtest/tinygltf templates dominate it).
-build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DPRTBAKE_SANITIZE=ON
+# A unity build (each layer's sources compiled as one or two translation units; the test sources, with their own
+# flags, stay apart): the json, tinygltf and Embree headers and their templates are compiled once a layer instead of
+# once a file, 187 -> 145 s on the 2-core machine (tools/bench.md). The Release build stays one unit a file, so an
+# include a file forgets is still caught there.
+build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DPRTBAKE_SANITIZE=ON -DCMAKE_UNITY_BUILD=ON
 stage_done "ASan + UBSan build"
 # intercept_tls_get_addr=0: LeakSanitizer (GCC 12) misreads some dynamic-TLS blocks of dlopen'd libraries as
 # glibc 2.19's layout and crashes scanning a bogus range ("Tracer caught signal 11", google/sanitizers#1322;

@@ -21,7 +21,7 @@ namespace prt {
 namespace {
 
 // A traced surface point: its triangle's (welded) vertices and barycentrics, and its coefficients.
-struct SurfaceSample {
+struct FitSample {
   uint32_t v[3];
   double w[3];
   bool kept = false;

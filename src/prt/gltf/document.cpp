@@ -8,12 +8,6 @@
 
 namespace prt {
 
-namespace {
-
-[[noreturn]] void fail(const std::string& object, const std::string& problem) { throwInputError(object + ": " + problem); }
-
-}  // namespace
-
 void DecodeBudget::setBufferBytes(uint64_t bytes) {
   bufferBytes_ = bytes;
   limit_ = kFloor + kFactor * bytes;
@@ -22,8 +16,9 @@ void DecodeBudget::setBufferBytes(uint64_t bytes) {
 void DecodeBudget::charge(uint64_t bytes, const std::string& who, const char* what) {
   used_ = bytes > UINT64_MAX - used_ ? UINT64_MAX : used_ + bytes;
   if (used_ > limit_)
-    fail(who, std::string(what) + " would take the data decoded from the file to " + std::to_string(used_) + " bytes, over its limit of " +
-                  std::to_string(limit_) + " (64 MiB + 64 x the " + std::to_string(bufferBytes_) + " bytes of its buffers)");
+    throwInputError(who, std::string(what) + " would take the data decoded from the file to " + std::to_string(used_) +
+                             " bytes, over its limit of " + std::to_string(limit_) + " (64 MiB + 64 x the " + std::to_string(bufferBytes_) +
+                             " bytes of its buffers)");
 }
 
 // EXT_meshopt_compression: the view's content is the decoded `count * byteStride` bytes of the compressed
@@ -33,25 +28,25 @@ const std::vector<unsigned char>& LoadedDocument::meshoptView(int view) const {
   if (it != meshoptViews_.end()) return it->second;
   const std::string vw = "bufferViews[" + std::to_string(view) + "].extensions.EXT_meshopt_compression";
   const auto found = prepass.meshoptViews.find(view);
-  if (found == prepass.meshoptViews.end()) fail(vw, "is missing");
+  if (found == prepass.meshoptViews.end()) throwInputError(vw, "is missing");
   const gltfdecode::MeshoptView& e = found->second;
-  if (!e.problem.empty()) fail(vw, e.problem);
-  if (e.buffer >= buffers.size()) fail(vw, "buffer " + std::to_string(e.buffer) + " does not exist");
+  if (!e.problem.empty()) throwInputError(vw, e.problem);
+  if (e.buffer >= buffers.size()) throwInputError(vw, "buffer " + std::to_string(e.buffer) + " does not exist");
   if (prepass.fallbackBuffers.count(int(e.buffer)))
-    fail(vw, "its source buffers[" + std::to_string(e.buffer) + "] is a fallback buffer without data");
+    throwInputError(vw, "its source buffers[" + std::to_string(e.buffer) + "] is a fallback buffer without data");
   const std::vector<unsigned char>& src = buffers[size_t(e.buffer)];
   if (e.byteOffset > src.size() || e.byteLength > src.size() - e.byteOffset)
-    fail(vw, "range [" + std::to_string(e.byteOffset) + ", " + std::to_string(e.byteOffset + e.byteLength) + ") is outside buffers[" +
-                 std::to_string(e.buffer) + "] (" + std::to_string(src.size()) + " bytes)");
+    throwInputError(vw, "range [" + std::to_string(e.byteOffset) + ", " + std::to_string(e.byteOffset + e.byteLength) +
+                            ") is outside buffers[" + std::to_string(e.buffer) + "] (" + std::to_string(src.size()) + " bytes)");
   if (e.count > limits.maxElements)
-    fail(vw, "count " + std::to_string(e.count) + " exceeds the limit of " + std::to_string(limits.maxElements));
+    throwInputError(vw, "count " + std::to_string(e.count) + " exceeds the limit of " + std::to_string(limits.maxElements));
   if (e.byteStride > 256 || e.count * e.byteStride > limits.maxFileBytes)
-    fail(vw, "decoded size " + std::to_string(e.count) + " x " + std::to_string(e.byteStride) + " bytes is over the limit");
+    throwInputError(vw, "decoded size " + std::to_string(e.count) + " x " + std::to_string(e.byteStride) + " bytes is over the limit");
   budget.charge(e.count * e.byteStride, vw, "decoding its count x byteStride bytes");
   std::vector<unsigned char> out;
   std::string err;
   if (!gltfdecode::decodeMeshopt(src.data() + e.byteOffset, size_t(e.byteLength), e.count, e.byteStride, e.mode, e.filter, &out, &err))
-    fail(vw, err);
+    throwInputError(vw, err);
   return meshoptViews_[view] = std::move(out);
 }
 
@@ -64,16 +59,17 @@ std::string LoadedDocument::uriImageBytes(int image, const std::string& who, std
     const size_t comma = uri.find(','), b64 = uri.find(";base64");
     std::string bytes;
     if (comma == std::string::npos || b64 == std::string::npos || b64 > comma || !base64Decode(uri.substr(comma + 1), &bytes))
-      fail(iw, "its data: URI is not base64 (only \"data:<type>;base64,<data>\" is supported)");
+      throwInputError(iw, "its data: URI is not base64 (only \"data:<type>;base64,<data>\" is supported)");
     if (mime) *mime = uri.substr(5, b64 - 5);
     return bytes;
   }
   const auto kept = images_.find(image);
   if (kept != images_.end()) return kept->second;
   const auto file = prepass.imageFiles.find(image);
-  if (file == prepass.imageFiles.end()) fail(iw, "has no bufferView and no uri (needed by " + who + ")");
+  if (file == prepass.imageFiles.end()) throwInputError(iw, "has no bufferView and no uri (needed by " + who + ")");
   std::string bytes, problem;
-  if (!readInputFile(file->second, "an image", limits.maxFileBytes, &bytes, &problem)) fail(iw, problem + " (needed by " + who + ")");
+  if (!readInputFile(file->second, "an image", limits.maxFileBytes, &bytes, &problem))
+    throwInputError(iw, problem + " (needed by " + who + ")");
   if (keepImages) images_[image] = bytes;
   return bytes;
 }

@@ -26,10 +26,6 @@ namespace prt {
 
 namespace {
 
-// Raised for untrusted-data problems deep in the conversion; caught in loadGltf and turned into an error.
-[[noreturn]] void fail(const std::string& object, const std::string& problem) {
-  throw InputError{object.empty() ? problem : object + ": " + problem};
-}
 std::string obj(const char* kind, size_t index) { return std::string(kind) + "[" + std::to_string(index) + "]"; }
 
 // tinygltf's file callbacks: it may read only the buffer files the pre-pass accepted (asset_uri.h), by
@@ -159,7 +155,7 @@ class Converter {
   // EXT_meshopt_compression is decoded on first use (only the views the bake reads are decoded).
   const unsigned char* viewBytes(int viewIndex, uint64_t offset, uint64_t need, const std::string& who) const {
     if (viewIndex < 0 || size_t(viewIndex) >= m_.bufferViews.size())
-      fail(who, "bufferView " + std::to_string(viewIndex) + " does not exist");
+      throwInputError(who, "bufferView " + std::to_string(viewIndex) + " does not exist");
     const tinygltf::BufferView& view = m_.bufferViews[viewIndex];
     const std::string vw = obj("bufferViews", viewIndex);
     const unsigned char* base;
@@ -170,28 +166,28 @@ class Converter {
       vl = d.size();
     } else {
       if (view.buffer < 0 || size_t(view.buffer) >= doc_.buffers.size())
-        fail(vw, "buffer " + std::to_string(view.buffer) + " does not exist");
+        throwInputError(vw, "buffer " + std::to_string(view.buffer) + " does not exist");
       if (pre_.fallbackBuffers.count(view.buffer))
-        fail(vw, "refers to buffers[" + std::to_string(view.buffer) +
-                     "], an EXT_meshopt_compression fallback buffer without data, but is not compressed itself");
+        throwInputError(vw, "refers to buffers[" + std::to_string(view.buffer) +
+                                "], an EXT_meshopt_compression fallback buffer without data, but is not compressed itself");
       const std::vector<unsigned char>& buf = doc_.buffers[size_t(view.buffer)];
       const uint64_t vo = view.byteOffset;
       vl = view.byteLength;
       if (vo > buf.size() || vl > buf.size() - vo)
-        fail(vw, "range [" + std::to_string(vo) + ", " + std::to_string(vo + vl) + ") is outside buffers[" + std::to_string(view.buffer) +
-                     "] (" + std::to_string(buf.size()) + " bytes)");
+        throwInputError(vw, "range [" + std::to_string(vo) + ", " + std::to_string(vo + vl) + ") is outside buffers[" +
+                                std::to_string(view.buffer) + "] (" + std::to_string(buf.size()) + " bytes)");
       base = buf.data() + vo;
     }
     if (offset > vl || need > vl - offset)
-      fail(who, "needs bytes [" + std::to_string(offset) + ", " + std::to_string(offset + need) + ") of " + vw + ", which has " +
-                    std::to_string(vl));
+      throwInputError(who, "needs bytes [" + std::to_string(offset) + ", " + std::to_string(offset + need) + ") of " + vw + ", which has " +
+                               std::to_string(vl));
     return base + offset;
   }
 
   // An integer member of an extension object, or `def` if absent; an error if present but not an integer.
   static int64_t extInt(const tinygltf::Value& o, const char* key, int64_t def, const std::string& who, bool required) {
     if (!o.Has(key)) {
-      if (required) fail(who, std::string("extension property \"") + key + "\" is missing");
+      if (required) throwInputError(who, std::string("extension property \"") + key + "\" is missing");
       return def;
     }
     const tinygltf::Value& v = o.Get(key);
@@ -200,12 +196,12 @@ class Converter {
       const double d = v.GetNumberAsDouble();
       if (d >= 0 && d < 9.0e15 && d == std::floor(d)) return int64_t(d);
     }
-    fail(who, std::string("extension property \"") + key + "\" is not a non-negative integer");
+    throwInputError(who, std::string("extension property \"") + key + "\" is not a non-negative integer");
   }
   static std::string extString(const tinygltf::Value& o, const char* key, const std::string& def, const std::string& who) {
     if (!o.Has(key)) return def;
     const tinygltf::Value& v = o.Get(key);
-    if (!v.IsString()) fail(who, std::string("extension property \"") + key + "\" is not a string");
+    if (!v.IsString()) throwInputError(who, std::string("extension property \"") + key + "\" is not a string");
     return v.Get<std::string>();
   }
 
@@ -216,11 +212,11 @@ class Converter {
   void forEachSparse(const tinygltf::Accessor& a, uint64_t count, uint64_t elem, const std::string& who, Apply&& apply) const {
     if (!a.sparse.isSparse) return;
     const uint64_t sc = uint64_t(std::max(0, a.sparse.count));
-    if (a.sparse.count < 1 || sc > count) fail(who, "sparse count " + std::to_string(a.sparse.count) + " is not in [1, count]");
+    if (a.sparse.count < 1 || sc > count) throwInputError(who, "sparse count " + std::to_string(a.sparse.count) + " is not in [1, count]");
     const int ict = a.sparse.indices.componentType;
     if (ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
         ict != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
-      fail(who, "sparse indices componentType " + std::to_string(ict) + " is not allowed");
+      throwInputError(who, "sparse indices componentType " + std::to_string(ict) + " is not allowed");
     const int icb = componentBytes(ict);
     const unsigned char* ip =
         viewBytes(a.sparse.indices.bufferView, uint64_t(std::max(0, a.sparse.indices.byteOffset)), sc * icb, who + ".sparse.indices");
@@ -228,9 +224,11 @@ class Converter {
         viewBytes(a.sparse.values.bufferView, uint64_t(std::max(0, a.sparse.values.byteOffset)), sc * elem, who + ".sparse.values");
     for (uint64_t i = 0; i < sc; ++i) {
       const uint32_t target = decodeIndex(ip + i * icb, ict);
-      if (target >= count) fail(who, "sparse index " + std::to_string(target) + " is out of range (count " + std::to_string(count) + ")");
+      if (target >= count)
+        throwInputError(who, "sparse index " + std::to_string(target) + " is out of range (count " + std::to_string(count) + ")");
       if (i > 0 && target <= decodeIndex(ip + (i - 1) * icb, ict))
-        fail(who, "sparse indices must strictly increase (" + std::to_string(target) + " at position " + std::to_string(i) + ")");
+        throwInputError(who,
+                        "sparse indices must strictly increase (" + std::to_string(target) + " at position " + std::to_string(i) + ")");
       apply(uint64_t(target), vp + i * elem);
     }
   }
@@ -238,13 +236,13 @@ class Converter {
   // Reads accessor `index` as `comps` floats per element.
   std::vector<float> readFloats(int index, int comps) const {
     const std::string who = obj("accessors", index);
-    if (index < 0 || size_t(index) >= m_.accessors.size()) fail(who, "does not exist");
+    if (index < 0 || size_t(index) >= m_.accessors.size()) throwInputError(who, "does not exist");
     const tinygltf::Accessor& a = m_.accessors[index];
-    if (typeComponents(a.type) != comps) fail(who, "type must have " + std::to_string(comps) + " components");
+    if (typeComponents(a.type) != comps) throwInputError(who, "type must have " + std::to_string(comps) + " components");
     const int cb = componentBytes(a.componentType);
-    if (cb == 0) fail(who, "componentType " + std::to_string(a.componentType) + " is not allowed here");
+    if (cb == 0) throwInputError(who, "componentType " + std::to_string(a.componentType) + " is not allowed here");
     if (a.count > opt_.limits.maxElements)
-      fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
+      throwInputError(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     const uint64_t count = a.count, elem = uint64_t(cb) * comps;
     decoded(count * comps * sizeof(float), who, a.bufferView < 0 ? "its elements without a bufferView (zeros)" : "decoding it");
     std::vector<float> out(count * comps, 0.0f);
@@ -253,7 +251,7 @@ class Converter {
           (size_t(a.bufferView) < m_.bufferViews.size()) ? m_.bufferViews[a.bufferView] : tinygltf::BufferView();
       const uint64_t stride = view.byteStride ? view.byteStride : elem;
       if (stride < elem)
-        fail(obj("bufferViews", a.bufferView), "byteStride " + std::to_string(stride) + " is smaller than an element of " + who);
+        throwInputError(obj("bufferViews", a.bufferView), "byteStride " + std::to_string(stride) + " is smaller than an element of " + who);
       const unsigned char* p = viewBytes(a.bufferView, a.byteOffset, stride * (count - 1) + elem, who);
       for (uint64_t i = 0; i < count; ++i)
         for (int c = 0; c < comps; ++c) out[i * comps + c] = decodeComponent(p + i * stride + c * cb, a.componentType, a.normalized);
@@ -266,14 +264,14 @@ class Converter {
 
   std::vector<uint32_t> readIndices(int index) const {
     const std::string who = obj("accessors", index);
-    if (index < 0 || size_t(index) >= m_.accessors.size()) fail(who, "does not exist");
+    if (index < 0 || size_t(index) >= m_.accessors.size()) throwInputError(who, "does not exist");
     const tinygltf::Accessor& a = m_.accessors[index];
-    if (a.type != TINYGLTF_TYPE_SCALAR) fail(who, "indices must be SCALAR");
+    if (a.type != TINYGLTF_TYPE_SCALAR) throwInputError(who, "indices must be SCALAR");
     if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
-      fail(who, "indices componentType " + std::to_string(a.componentType) + " is not unsigned byte, short or int");
+      throwInputError(who, "indices componentType " + std::to_string(a.componentType) + " is not unsigned byte, short or int");
     if (a.count > opt_.limits.maxElements)
-      fail(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
+      throwInputError(who, "count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
     const int cb = componentBytes(a.componentType);
     decoded(uint64_t(a.count) * sizeof(uint32_t), who,
             a.bufferView < 0 ? "its indices without a bufferView (zeros)" : "decoding its indices");
@@ -316,7 +314,8 @@ class Converter {
 std::vector<uint32_t> triangulate(const std::vector<uint32_t>& order, int mode, const std::string& who) {
   std::vector<uint32_t> tris;
   if (mode == TINYGLTF_MODE_TRIANGLES) {
-    if (order.size() % 3 != 0) fail(who, std::to_string(order.size()) + " vertices/indices is not a multiple of 3 for TRIANGLES");
+    if (order.size() % 3 != 0)
+      throwInputError(who, std::to_string(order.size()) + " vertices/indices is not a multiple of 3 for TRIANGLES");
     return order;
   }
   for (size_t i = 0; i + 2 < order.size(); ++i) {
@@ -380,40 +379,42 @@ gltfdecode::DracoMesh Converter::dracoMesh(const tinygltf::Value& e, const std::
                                            int indicesAccessor) {
   const std::string dw = who + ".extensions.KHR_draco_mesh_compression";
   if (baseMode != TINYGLTF_MODE_TRIANGLES && baseMode != TINYGLTF_MODE_TRIANGLE_STRIP)
-    fail(dw, "the primitive's mode " + std::to_string(baseMode) + " is not TRIANGLES (4) or TRIANGLE_STRIP (5), as the extension requires");
-  if (!e.IsObject()) fail(dw, "is not an object");
+    throwInputError(
+        dw, "the primitive's mode " + std::to_string(baseMode) + " is not TRIANGLES (4) or TRIANGLE_STRIP (5), as the extension requires");
+  if (!e.IsObject()) throwInputError(dw, "is not an object");
   const int64_t bv = extInt(e, "bufferView", 0, dw, true);
-  if (!e.Has("attributes") || !e.Get("attributes").IsObject()) fail(dw, "has no \"attributes\" object");
+  if (!e.Has("attributes") || !e.Get("attributes").IsObject()) throwInputError(dw, "has no \"attributes\" object");
   const tinygltf::Value& attrs = e.Get("attributes");
   const int64_t posId = extInt(attrs, "POSITION", 0, dw + ".attributes", true);
   const int64_t nrmId = attrs.Has("NORMAL") ? extInt(attrs, "NORMAL", 0, dw + ".attributes", true) : -1;
-  if (bv >= int64_t(m_.bufferViews.size())) fail(dw, "bufferView " + std::to_string(bv) + " does not exist");
+  if (bv >= int64_t(m_.bufferViews.size())) throwInputError(dw, "bufferView " + std::to_string(bv) + " does not exist");
   const uint64_t len = m_.bufferViews[size_t(bv)].byteLength;
   const unsigned char* bytes = viewBytes(int(bv), 0, len, dw);
   gltfdecode::DracoMesh dm;
   std::string err;
-  if (posId > INT32_MAX || nrmId > INT32_MAX) fail(dw, "attribute id out of range");
+  if (posId > INT32_MAX || nrmId > INT32_MAX) throwInputError(dw, "attribute id out of range");
   const tinygltf::Accessor* pa =
       (positionAccessor >= 0 && size_t(positionAccessor) < m_.accessors.size()) ? &m_.accessors[positionAccessor] : nullptr;
-  if (!pa) fail(obj("accessors", positionAccessor), "does not exist");
-  if (pa->type != TINYGLTF_TYPE_VEC3) fail(obj("accessors", positionAccessor), "type must have 3 components");
+  if (!pa) throwInputError(obj("accessors", positionAccessor), "does not exist");
+  if (pa->type != TINYGLTF_TYPE_VEC3) throwInputError(obj("accessors", positionAccessor), "type must have 3 components");
   if (pa->count > opt_.limits.maxElements)
-    fail(obj("accessors", positionAccessor),
-         "count " + std::to_string(pa->count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
+    throwInputError(obj("accessors", positionAccessor),
+                    "count " + std::to_string(pa->count) + " exceeds the limit of " + std::to_string(opt_.limits.maxElements));
   // The stream's own counts are checked against the accessors and the memory budget before it is decoded.
   gltfdecode::DracoLimits limits;
   limits.maxElements = opt_.limits.maxElements;
   limits.points = pa->count;
   if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size()) limits.indices = m_.accessors[indicesAccessor].count;
   limits.maxBytes = doc_.budget.left();
-  if (!gltfdecode::decodeDraco(bytes, size_t(len), int(posId), int(nrmId), limits, &dm, &err)) fail(dw, err);
+  if (!gltfdecode::decodeDraco(bytes, size_t(len), int(posId), int(nrmId), limits, &dm, &err)) throwInputError(dw, err);
   decoded(uint64_t(dm.points) * (dm.normals.empty() ? 12 : 24) + uint64_t(dm.indices.size()) * 4, dw, "decoding its Draco mesh");
   if (pa->count != dm.points)
-    fail(obj("accessors", positionAccessor),
-         "count " + std::to_string(pa->count) + " differs from the " + std::to_string(dm.points) + " points of the Draco mesh");
+    throwInputError(obj("accessors", positionAccessor),
+                    "count " + std::to_string(pa->count) + " differs from the " + std::to_string(dm.points) + " points of the Draco mesh");
   if (indicesAccessor >= 0 && size_t(indicesAccessor) < m_.accessors.size() && m_.accessors[indicesAccessor].count != dm.indices.size())
-    fail(obj("accessors", indicesAccessor), "count " + std::to_string(m_.accessors[indicesAccessor].count) + " differs from the " +
-                                                std::to_string(dm.indices.size()) + " indices of the Draco mesh");
+    throwInputError(obj("accessors", indicesAccessor), "count " + std::to_string(m_.accessors[indicesAccessor].count) +
+                                                           " differs from the " + std::to_string(dm.indices.size()) +
+                                                           " indices of the Draco mesh");
   return dm;
 }
 
@@ -428,18 +429,18 @@ int Converter::primitive(int meshIndex, int primIndex) {
   const std::string who = obj("meshes", meshIndex) + ".primitives[" + std::to_string(primIndex) + "]";
   const int baseMode = gp.mode < 0 ? TINYGLTF_MODE_TRIANGLES : gp.mode;
   if (baseMode != TINYGLTF_MODE_TRIANGLES && baseMode != TINYGLTF_MODE_TRIANGLE_STRIP && baseMode != TINYGLTF_MODE_TRIANGLE_FAN) {
-    if (baseMode < 0 || baseMode > 6) fail(who, "mode " + std::to_string(baseMode) + " is not a glTF primitive mode");
+    if (baseMode < 0 || baseMode > 6) throwInputError(who, "mode " + std::to_string(baseMode) + " is not a glTF primitive mode");
     skippedModes_.insert(baseMode);
     return -1;
   }
   const auto pos = gp.attributes.find("POSITION");
-  if (pos == gp.attributes.end()) fail(who, "has no POSITION attribute");
+  if (pos == gp.attributes.end()) throwInputError(who, "has no POSITION attribute");
   Primitive prim;
   prim.mesh = meshIndex;
   prim.primitive = primIndex;
   // The indices accessor: the primitive's, or the one the pre-pass detached (no bufferView), or none.
   int indicesAccessor = gp.indices;
-  if (gp.material >= int(m_.materials.size())) fail(who, "material " + std::to_string(gp.material) + " does not exist");
+  if (gp.material >= int(m_.materials.size())) throwInputError(who, "material " + std::to_string(gp.material) + " does not exist");
   prim.material = gp.material < 0 ? -1 : gp.material;
   if (gp.material >= 0 && size_t(gp.material) < m_.materials.size()) {  // base colour for preview renders
     const std::vector<double>& f = m_.materials[size_t(gp.material)].pbrMetallicRoughness.baseColorFactor;
@@ -476,7 +477,8 @@ int Converter::primitive(int meshIndex, int primIndex) {
   prim.positions.resize(p.size() / 3);
   for (size_t i = 0; i < prim.positions.size(); ++i) {
     for (int c = 0; c < 3; ++c) {
-      if (!std::isfinite(p[3 * i + c])) fail(obj("accessors", pos->second), "POSITION of vertex " + std::to_string(i) + " is not finite");
+      if (!std::isfinite(p[3 * i + c]))
+        throwInputError(obj("accessors", pos->second), "POSITION of vertex " + std::to_string(i) + " is not finite");
       prim.positions[i][c] = p[3 * i + c];
     }
   }
@@ -497,8 +499,8 @@ int Converter::primitive(int meshIndex, int primIndex) {
   }
   for (size_t i = 0; i < order.size(); ++i)
     if (order[i] >= nv)
-      fail(obj("accessors", indicesAccessor), "index " + std::to_string(order[i]) + " at position " + std::to_string(i) +
-                                                  " is out of range (" + std::to_string(nv) + " vertices)");
+      throwInputError(obj("accessors", indicesAccessor), "index " + std::to_string(order[i]) + " at position " + std::to_string(i) +
+                                                             " is out of range (" + std::to_string(nv) + " vertices)");
 
   prim.triangles = dropDegenerate(prim.positions, triangulate(order, mode, who));
   if (wantsSurfaces(prim.material))
@@ -513,8 +515,8 @@ int Converter::primitive(int meshIndex, int primIndex) {
   }
   if (haveNormals) {
     if (n.size() / 3 != nv)
-      fail(obj("accessors", nrm == gp.attributes.end() ? -1 : nrm->second),
-           "NORMAL count " + std::to_string(n.size() / 3) + " differs from POSITION count " + std::to_string(nv));
+      throwInputError(obj("accessors", nrm == gp.attributes.end() ? -1 : nrm->second),
+                      "NORMAL count " + std::to_string(n.size() / 3) + " differs from POSITION count " + std::to_string(nv));
     setNormals(n, &prim);
   } else {
     computeVertexNormals(prim);
@@ -536,13 +538,13 @@ void Converter::readMaterials() {
     Material mat;
     mat.name = gm.name.empty() ? who : gm.name + " (" + who + ")";
     const std::vector<double>& f = gm.pbrMetallicRoughness.baseColorFactor;
-    if (f.size() != 4) fail(who, "baseColorFactor must have 4 numbers");
+    if (f.size() != 4) throwInputError(who, "baseColorFactor must have 4 numbers");
     for (size_t c = 0; c < 4; ++c) {
-      if (!std::isfinite(f[c])) fail(who, "baseColorFactor is not finite");
+      if (!std::isfinite(f[c])) throwInputError(who, "baseColorFactor is not finite");
       mat.baseColorFactor[c] = float(std::min(std::max(f[c], 0.0), 1.0));
     }
     const double metallic = gm.pbrMetallicRoughness.metallicFactor;
-    if (!std::isfinite(metallic)) fail(who, "metallicFactor is not finite");
+    if (!std::isfinite(metallic)) throwInputError(who, "metallicFactor is not finite");
     mat.metallicFactor = float(std::min(std::max(metallic, 0.0), 1.0));
     mat.baseColorTextureIndex = gm.pbrMetallicRoughness.baseColorTexture.index;
     mat.metallicRoughnessTextureIndex = gm.pbrMetallicRoughness.metallicRoughnessTexture.index;
@@ -551,8 +553,8 @@ void Converter::readMaterials() {
     else if (gm.alphaMode == "BLEND")
       mat.alphaMode = AlphaMode::Blend;
     else if (gm.alphaMode != "OPAQUE")
-      fail(who, "alphaMode \"" + gm.alphaMode + "\" is not OPAQUE, MASK or BLEND");
-    if (!std::isfinite(gm.alphaCutoff) || gm.alphaCutoff < 0) fail(who, "alphaCutoff must be a finite number >= 0");
+      throwInputError(who, "alphaMode \"" + gm.alphaMode + "\" is not OPAQUE, MASK or BLEND");
+    if (!std::isfinite(gm.alphaCutoff) || gm.alphaCutoff < 0) throwInputError(who, "alphaCutoff must be a finite number >= 0");
     mat.alphaCutoff = float(gm.alphaCutoff);
     mat.doubleSided = gm.doubleSided;
     scene_.materials.push_back(std::move(mat));
@@ -584,13 +586,13 @@ void Converter::readSurfaces(const tinygltf::Primitive& gp, bool draco, Primitiv
   }
   auto check = [&](const char* name, int accessor, size_t count) {
     if (count != nv)
-      fail(obj("accessors", accessor),
-           std::string(name) + " count " + std::to_string(count) + " differs from POSITION count " + std::to_string(nv));
+      throwInputError(obj("accessors", accessor),
+                      std::string(name) + " count " + std::to_string(count) + " differs from POSITION count " + std::to_string(nv));
   };
   readTexcoords(gp, prim);
   const auto col = gp.attributes.find("COLOR_0");
   if (col != gp.attributes.end()) {
-    if (col->second < 0 || size_t(col->second) >= m_.accessors.size()) fail(obj("accessors", col->second), "does not exist");
+    if (col->second < 0 || size_t(col->second) >= m_.accessors.size()) throwInputError(obj("accessors", col->second), "does not exist");
     const int comps = m_.accessors[size_t(col->second)].type == TINYGLTF_TYPE_VEC3 ? 3 : 4;
     const std::vector<float> c = readFloats(col->second, comps);
     check("COLOR_0", col->second, c.size() / size_t(comps));
@@ -599,7 +601,7 @@ void Converter::readSurfaces(const tinygltf::Primitive& gp, bool draco, Primitiv
       Vec4f v{1, 1, 1, 1};
       for (int k = 0; k < comps; ++k) {
         const float x = c[i * size_t(comps) + size_t(k)];
-        if (!std::isfinite(x)) fail(obj("accessors", col->second), "COLOR_0 of vertex " + std::to_string(i) + " is not finite");
+        if (!std::isfinite(x)) throwInputError(obj("accessors", col->second), "COLOR_0 of vertex " + std::to_string(i) + " is not finite");
         v[k] = std::min(std::max(x, 0.0f), 1.0f);
       }
       prim->colors[i] = v;
@@ -616,12 +618,12 @@ void Converter::readTexcoords(const tinygltf::Primitive& gp, Primitive* prim) {
     if (it == gp.attributes.end()) continue;
     const std::vector<float> uv = readFloats(it->second, 2);
     if (uv.size() / 2 != nv)
-      fail(obj("accessors", it->second),
-           name + " count " + std::to_string(uv.size() / 2) + " differs from POSITION count " + std::to_string(nv));
+      throwInputError(obj("accessors", it->second),
+                      name + " count " + std::to_string(uv.size() / 2) + " differs from POSITION count " + std::to_string(nv));
     prim->texcoords[set].resize(nv);
     for (size_t i = 0; i < nv; ++i) {
       if (!std::isfinite(uv[2 * i]) || !std::isfinite(uv[2 * i + 1]))
-        fail(obj("accessors", it->second), name + " of vertex " + std::to_string(i) + " is not finite");
+        throwInputError(obj("accessors", it->second), name + " of vertex " + std::to_string(i) + " is not finite");
       prim->texcoords[set][i] = {uv[2 * i], uv[2 * i + 1]};
     }
   }
@@ -642,21 +644,22 @@ void Converter::materialTextures(int material) {
 
 TextureRef Converter::textureRef(const tinygltf::TextureInfo& info, bool srgb, const std::string& who) {
   TextureRef ref;
-  if (info.index < 0 || size_t(info.index) >= m_.textures.size()) fail(who, "texture " + std::to_string(info.index) + " does not exist");
+  if (info.index < 0 || size_t(info.index) >= m_.textures.size())
+    throwInputError(who, "texture " + std::to_string(info.index) + " does not exist");
   const tinygltf::Texture& tex = m_.textures[size_t(info.index)];
   const std::string tw = obj("textures", size_t(info.index));
   if (tex.source < 0) {
     warn(tw + " has no PNG or JPEG source image (only an extension's); " + who + " is ignored");
     return ref;
   }
-  if (size_t(tex.source) >= m_.images.size()) fail(tw, "source " + std::to_string(tex.source) + " does not exist");
+  if (size_t(tex.source) >= m_.images.size()) throwInputError(tw, "source " + std::to_string(tex.source) + " does not exist");
   if (tex.sampler >= 0) {
-    if (size_t(tex.sampler) >= m_.samplers.size()) fail(tw, "sampler " + std::to_string(tex.sampler) + " does not exist");
+    if (size_t(tex.sampler) >= m_.samplers.size()) throwInputError(tw, "sampler " + std::to_string(tex.sampler) + " does not exist");
     auto wrap = [&](int w) {
       if (w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE) return Wrap::ClampToEdge;
       if (w == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT) return Wrap::MirroredRepeat;
       if (w != TINYGLTF_TEXTURE_WRAP_REPEAT)
-        fail(obj("samplers", size_t(tex.sampler)), "wrap mode " + std::to_string(w) + " is not a glTF wrap mode");
+        throwInputError(obj("samplers", size_t(tex.sampler)), "wrap mode " + std::to_string(w) + " is not a glTF wrap mode");
       return Wrap::Repeat;
     };
     ref.wrapS = wrap(m_.samplers[size_t(tex.sampler)].wrapS);
@@ -672,7 +675,7 @@ TextureRef Converter::textureRef(const tinygltf::TextureInfo& info, bool srgb, c
       if (!t.Has(key)) return;
       const tinygltf::Value& a = t.Get(key);
       if (!a.IsArray() || a.ArrayLen() != 2 || !a.Get(0).IsNumber() || !a.Get(1).IsNumber())
-        fail(xw, std::string(key) + " must be an array of 2 numbers");
+        throwInputError(xw, std::string(key) + " must be an array of 2 numbers");
       out[0] = a.Get(0).GetNumberAsDouble();
       out[1] = a.Get(1).GetNumberAsDouble();
     };
@@ -681,12 +684,12 @@ TextureRef Converter::textureRef(const tinygltf::TextureInfo& info, bool srgb, c
     pair("scale", 1.0, scale);
     double rotation = 0.0;
     if (t.Has("rotation")) {
-      if (!t.Get("rotation").IsNumber()) fail(xw, "rotation must be a number");
+      if (!t.Get("rotation").IsNumber()) throwInputError(xw, "rotation must be a number");
       rotation = t.Get("rotation").GetNumberAsDouble();
     }
     if (t.Has("texCoord")) ref.texCoord = int(extInt(t, "texCoord", 0, xw, false));
     for (double x : {offset[0], offset[1], scale[0], scale[1], rotation})
-      if (!std::isfinite(x)) fail(xw, "is not finite");
+      if (!std::isfinite(x)) throwInputError(xw, "is not finite");
     const double c = std::cos(rotation), sn = std::sin(rotation);
     ref.transform = {float(scale[0] * c),  float(-scale[1] * sn), float(offset[0]),
                      float(scale[0] * sn), float(scale[1] * c),   float(offset[1])};
@@ -710,7 +713,7 @@ int Converter::decodedImage(int image, bool srgb, const std::string& who) {
   std::string err;
   const auto file = pre_.imageFiles.find(image);
   const std::string name = file != pre_.imageFiles.end() ? iw + " (" + file->second + ")" : iw;
-  if (!decodeImage(name, bytes, &img, &err)) fail("", err + " (used by " + who + ")");
+  if (!decodeImage(name, bytes, &img, &err)) throwInputError("", err + " (used by " + who + ")");
   TextureImage t;
   t.name = name;
   t.width = img.width;
@@ -758,7 +761,7 @@ std::vector<Mat4> Converter::gpuInstances(const tinygltf::Node& node, int nodeIn
   if (e == node.extensions.end()) return {world};
   const std::string who = obj("nodes", nodeIndex) + ".extensions.EXT_mesh_gpu_instancing";
   if (!e->second.IsObject() || !e->second.Has("attributes") || !e->second.Get("attributes").IsObject())
-    fail(who, "needs an \"attributes\" object with TRANSLATION, ROTATION or SCALE");
+    throwInputError(who, "needs an \"attributes\" object with TRANSLATION, ROTATION or SCALE");
   const tinygltf::Value& attrs = e->second.Get("attributes");
   std::vector<float> t, r, s;
   int64_t count = -1;
@@ -766,21 +769,21 @@ std::vector<Mat4> Converter::gpuInstances(const tinygltf::Node& node, int nodeIn
     if (!attrs.Has(name)) return;
     const int64_t a = extInt(attrs, name, 0, who + ".attributes", true);
     if (a >= int64_t(m_.accessors.size()))
-      fail(who + ".attributes",
-           std::string(name) + " " + std::to_string(a) + " does not exist (" + std::to_string(m_.accessors.size()) + " accessors)");
+      throwInputError(who + ".attributes", std::string(name) + " " + std::to_string(a) + " does not exist (" +
+                                               std::to_string(m_.accessors.size()) + " accessors)");
     *out = readFloats(int(a), comps);
     const int64_t c = int64_t(out->size() / comps);
     if (count >= 0 && c != count)
-      fail(who, "attribute " + std::string(name) + " has " + std::to_string(c) + " elements, not " + std::to_string(count));
+      throwInputError(who, "attribute " + std::string(name) + " has " + std::to_string(c) + " elements, not " + std::to_string(count));
     count = c;
   };
   read("TRANSLATION", 3, &t);
   read("ROTATION", 4, &r);
   read("SCALE", 3, &s);
-  if (count < 0) fail(who, "has no TRANSLATION, ROTATION or SCALE attribute");
+  if (count < 0) throwInputError(who, "has no TRANSLATION, ROTATION or SCALE attribute");
   if (uint64_t(count) > maxInstances)
-    fail(who,
-         std::to_string(count) + " instances exceed the limit of " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake");
+    throwInputError(who, std::to_string(count) + " instances exceed the limit of " + std::to_string(opt_.limits.maxSceneVertices) +
+                             " vertices to bake");
   decoded(uint64_t(count) * sizeof(Mat4), who, "its instances' matrices");
   std::vector<Mat4> out;
   out.reserve(size_t(count));
@@ -788,18 +791,19 @@ std::vector<Mat4> Converter::gpuInstances(const tinygltf::Node& node, int nodeIn
     Mat4 mt, mr, ms;
     for (float v : {t.empty() ? 0.f : t[3 * i], t.empty() ? 0.f : t[3 * i + 1], t.empty() ? 0.f : t[3 * i + 2], s.empty() ? 1.f : s[3 * i],
                     s.empty() ? 1.f : s[3 * i + 1], s.empty() ? 1.f : s[3 * i + 2]})
-      if (!std::isfinite(v)) fail(who, "instance " + std::to_string(i) + " has a non-finite translation or scale");
+      if (!std::isfinite(v)) throwInputError(who, "instance " + std::to_string(i) + " has a non-finite translation or scale");
     if (!t.empty()) mt = Mat4::translation(t[3 * i], t[3 * i + 1], t[3 * i + 2]);
     if (!r.empty()) {
       const double q[4] = {r[4 * i], r[4 * i + 1], r[4 * i + 2], r[4 * i + 3]};
       const double len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-      if (!(len > 1e-6) || !std::isfinite(len)) fail(who, "instance " + std::to_string(i) + " has an invalid rotation quaternion");
+      if (!(len > 1e-6) || !std::isfinite(len))
+        throwInputError(who, "instance " + std::to_string(i) + " has an invalid rotation quaternion");
       mr = Mat4::rotation(q[0] / len, q[1] / len, q[2] / len, q[3] / len);
     }
     if (!s.empty()) ms = Mat4::scale(s[3 * i], s[3 * i + 1], s[3 * i + 2]);
     out.push_back(world * (mt * mr * ms));
     for (double v : out.back().m)
-      if (!std::isfinite(v)) fail(who, "instance " + std::to_string(i) + " has a non-finite world matrix");
+      if (!std::isfinite(v)) throwInputError(who, "instance " + std::to_string(i) + " has a non-finite world matrix");
   }
   return out;
 }
@@ -808,18 +812,18 @@ Mat4 Converter::localMatrix(const tinygltf::Node& node, size_t index) const {
   const std::string who = obj("nodes", index);
   Mat4 m;
   if (!node.matrix.empty()) {
-    if (node.matrix.size() != 16) fail(who, "matrix must have 16 numbers");
+    if (node.matrix.size() != 16) throwInputError(who, "matrix must have 16 numbers");
     for (int i = 0; i < 16; ++i) {
-      if (!std::isfinite(node.matrix[i])) fail(who, "matrix is not finite");
+      if (!std::isfinite(node.matrix[i])) throwInputError(who, "matrix is not finite");
       m.m[i] = node.matrix[i];
     }
     return m;
   }
   auto finite = [&](const std::vector<double>& v, size_t n, const char* what) {
     if (v.empty()) return false;
-    if (v.size() != n) fail(who, std::string(what) + " must have " + std::to_string(n) + " numbers");
+    if (v.size() != n) throwInputError(who, std::string(what) + " must have " + std::to_string(n) + " numbers");
     for (double x : v)
-      if (!std::isfinite(x)) fail(who, std::string(what) + " is not finite");
+      if (!std::isfinite(x)) throwInputError(who, std::string(what) + " is not finite");
     return true;
   };
   Mat4 t, r, s;
@@ -827,7 +831,7 @@ Mat4 Converter::localMatrix(const tinygltf::Node& node, size_t index) const {
   if (finite(node.rotation, 4, "rotation")) {
     // A unit quaternion (glTF 2.0, 5.25); a nearly unit one is normalised, a zero one has no rotation.
     const std::vector<double>& q = node.rotation;
-    if (!(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] > 1e-12)) fail(who, "rotation is a zero quaternion");
+    if (!(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3] > 1e-12)) throwInputError(who, "rotation is a zero quaternion");
     r = Mat4::rotation(q[0], q[1], q[2], q[3]);
   }
   if (finite(node.scale, 3, "scale")) s = Mat4::scale(node.scale[0], node.scale[1], node.scale[2]);
@@ -840,7 +844,7 @@ void Converter::run() {
   // concern shading, textures or metadata do not affect a visibility bake and are accepted.
   const auto neutral = gltfdecode::knownExtension;
   for (const std::string& e : m_.extensionsRequired)
-    if (!neutral(e)) fail("extensionsRequired", "required extension " + e + " is not supported");
+    if (!neutral(e)) throwInputError("extensionsRequired", "required extension " + e + " is not supported");
   for (const std::string& e : m_.extensionsUsed)
     if (!neutral(e) && std::find(m_.extensionsRequired.begin(), m_.extensionsRequired.end(), e) == m_.extensionsRequired.end())
       warn("optional extension " + e + " is not supported and is ignored");
@@ -852,35 +856,35 @@ void Converter::run() {
   std::vector<int> parent(nn, -1);
   for (size_t i = 0; i < nn; ++i)
     for (int c : m_.nodes[i].children) {
-      if (c < 0 || size_t(c) >= nn) fail(obj("nodes", i), "child " + std::to_string(c) + " does not exist");
-      if (size_t(c) == i) fail(obj("nodes", i), "is its own child (node cycle)");
+      if (c < 0 || size_t(c) >= nn) throwInputError(obj("nodes", i), "child " + std::to_string(c) + " does not exist");
+      if (size_t(c) == i) throwInputError(obj("nodes", i), "is its own child (node cycle)");
       if (parent[c] >= 0)
-        fail(obj("nodes", c), "has two parents, nodes[" + std::to_string(parent[c]) + "] and nodes[" + std::to_string(i) + "]");
+        throwInputError(obj("nodes", c), "has two parents, nodes[" + std::to_string(parent[c]) + "] and nodes[" + std::to_string(i) + "]");
       parent[c] = int(i);
     }
 
   std::vector<int> roots;
   if (m_.scenes.empty()) {
-    if (opt_.scene >= 0) fail("scenes", "scene " + std::to_string(opt_.scene) + " does not exist (the file has no scenes)");
+    if (opt_.scene >= 0) throwInputError("scenes", "scene " + std::to_string(opt_.scene) + " does not exist (the file has no scenes)");
     for (size_t i = 0; i < nn; ++i)
       if (parent[i] < 0) roots.push_back(int(i));
     if (!roots.empty()) warn("the file has no scenes; baking every root node");
   } else {
     int si = opt_.scene >= 0 ? opt_.scene : (m_.defaultScene >= 0 ? m_.defaultScene : 0);
     if (size_t(si) >= m_.scenes.size())
-      fail("scenes", "scene " + std::to_string(si) + " does not exist (the file has " + std::to_string(m_.scenes.size()) + ")");
+      throwInputError("scenes", "scene " + std::to_string(si) + " does not exist (the file has " + std::to_string(m_.scenes.size()) + ")");
     roots = m_.scenes[si].nodes;
     for (int r : roots) {
-      if (r < 0 || size_t(r) >= nn) fail(obj("scenes", si), "node " + std::to_string(r) + " does not exist");
+      if (r < 0 || size_t(r) >= nn) throwInputError(obj("scenes", si), "node " + std::to_string(r) + " does not exist");
       // glTF 2.0, 3.5.2: a scene lists root nodes. A child listed there would be placed without its parents'
       // transforms.
       if (parent[size_t(r)] >= 0) {
         // Up its parents: back to r is a cycle (every node has at most one parent, so the walk ends).
         size_t up = size_t(parent[size_t(r)]), steps = 0;
         while (up != size_t(r) && parent[up] >= 0 && ++steps <= nn) up = size_t(parent[up]);
-        if (up == size_t(r)) fail(obj("nodes", r), "is in a node cycle (it is its own ancestor)");
-        fail(obj("scenes", si),
-             "node " + std::to_string(r) + " is not a root node (it is a child of nodes[" + std::to_string(parent[size_t(r)]) + "])");
+        if (up == size_t(r)) throwInputError(obj("nodes", r), "is in a node cycle (it is its own ancestor)");
+        throwInputError(obj("scenes", si), "node " + std::to_string(r) + " is not a root node (it is a child of nodes[" +
+                                               std::to_string(parent[size_t(r)]) + "])");
       }
     }
   }
@@ -897,14 +901,15 @@ void Converter::run() {
     while (!stack.empty()) {
       Item it = stack.back();
       stack.pop_back();
-      if (seen[it.node]) fail(obj("nodes", it.node), "is reached twice (node cycle or a node listed in a scene and as a child)");
+      if (seen[it.node]) throwInputError(obj("nodes", it.node), "is reached twice (node cycle or a node listed in a scene and as a child)");
       seen[it.node] = 1;
       const tinygltf::Node& node = m_.nodes[it.node];
       const Mat4 world = it.parentWorld * localMatrix(node, it.node);
       for (double v : world.m)
-        if (!std::isfinite(v)) fail(obj("nodes", it.node), "world matrix is not finite (the transforms overflow)");
+        if (!std::isfinite(v)) throwInputError(obj("nodes", it.node), "world matrix is not finite (the transforms overflow)");
       if (node.mesh >= 0) {
-        if (size_t(node.mesh) >= m_.meshes.size()) fail(obj("nodes", it.node), "mesh " + std::to_string(node.mesh) + " does not exist");
+        if (size_t(node.mesh) >= m_.meshes.size())
+          throwInputError(obj("nodes", it.node), "mesh " + std::to_string(node.mesh) + " does not exist");
         Mat4 placement = world;
         if (node.skin >= 0) {
           // glTF 2.0, 3.7.3: the skinned mesh node's transform is ignored; joints place the vertices. In the
@@ -925,7 +930,7 @@ void Converter::run() {
           if (!primitiveCache_.count({node.mesh, int(p)}) && pos != mesh.primitives[p].attributes.end() && pos->second >= 0 &&
               size_t(pos->second) < m_.accessors.size() && m_.accessors[size_t(pos->second)].count <= opt_.limits.maxElements &&
               sceneVertices_ + meshVertices + m_.accessors[size_t(pos->second)].count > opt_.limits.maxSceneVertices)
-            fail("", "the scene has more than " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake (limit)");
+            throwInputError("", "the scene has more than " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake (limit)");
           const int pi = primitive(node.mesh, int(p));
           if (pi < 0) continue;
           prims.push_back(pi);
@@ -944,7 +949,7 @@ void Converter::run() {
             scene_.instances.push_back({it.node, pi, place});
             sceneVertices_ += scene_.primitives[pi].positions.size();
             if (sceneVertices_ > opt_.limits.maxSceneVertices)
-              fail("", "the scene has more than " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake (limit)");
+              throwInputError("", "the scene has more than " + std::to_string(opt_.limits.maxSceneVertices) + " vertices to bake (limit)");
           }
         }
       }

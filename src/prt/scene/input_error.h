@@ -13,5 +13,9 @@ struct InputError {
 };
 
 [[noreturn]] inline void throwInputError(const std::string& message) { throw InputError{message}; }
+// "OBJECT: PROBLEM" (just the problem when object is empty), e.g. ("accessors[3]", "count is 0").
+[[noreturn]] inline void throwInputError(const std::string& object, const std::string& problem) {
+  throw InputError{object.empty() ? problem : object + ": " + problem};
+}
 
 }  // namespace prt
