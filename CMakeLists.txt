@@ -56,15 +56,15 @@ prt_layer(prt_scene SOURCES src/prt/scene/scene.cpp src/prt/scene/paths.cpp src/
 prt_layer(prt_gltf SOURCES src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp src/prt/gltf/document.cpp
           src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp
           PUBLIC prt_scene PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json draco::draco meshoptimizer::meshoptimizer)
-prt_layer(prt_bake SOURCES src/prt/bake/settings.cpp src/prt/bake/trace.cpp src/prt/bake/albedo.cpp src/prt/bake/bake.cpp src/prt/bake/bounce.cpp src/prt/bake/buried.cpp src/prt/bake/engine_transfer.cpp src/prt/bake/vertex_fit.cpp src/prt/bake/point_tracer.cpp src/prt/bake/sparse_solve.cpp src/prt/bake/lightmap.cpp src/prt/bake/lightmap_bake.cpp
+prt_layer(prt_bake SOURCES src/prt/bake/settings.cpp src/prt/bake/trace.cpp src/prt/bake/albedo.cpp src/prt/bake/bake.cpp src/prt/bake/bounce.cpp src/prt/bake/buried.cpp src/prt/bake/probes.cpp src/prt/bake/engine_transfer.cpp src/prt/bake/vertex_fit.cpp src/prt/bake/point_tracer.cpp src/prt/bake/sparse_solve.cpp src/prt/bake/lightmap.cpp src/prt/bake/lightmap_bake.cpp
           src/prt/bake/projection_error.cpp
           PUBLIC prt_scene TBB::tbb PRIVATE embree Eigen3::Eigen)
-prt_layer(prt_files SOURCES src/prt/files/settings_json.cpp src/prt/files/output.cpp src/prt/files/lightmap_files.cpp src/prt/files/json_read.cpp src/prt/files/gltf_baked.cpp
+prt_layer(prt_files SOURCES src/prt/files/settings_json.cpp src/prt/files/output.cpp src/prt/files/lightmap_files.cpp src/prt/files/json_read.cpp src/prt/files/gltf_baked.cpp src/prt/files/probe_files.cpp
           PUBLIC prt_bake prt_gltf PRIVATE nlohmann_json::nlohmann_json)
 prt_layer(prt_shade SOURCES src/prt/shade/light.cpp src/prt/shade/render.cpp
           PUBLIC prt_files PRIVATE nlohmann_json::nlohmann_json)
 prt_layer(prt_app SOURCES src/prt/app/pipeline.cpp src/prt/app/shard.cpp src/prt/app/compare.cpp src/prt/app/jobs.cpp
-          src/prt/app/shade_job.cpp
+          src/prt/app/shade_job.cpp src/prt/app/probe_pipeline.cpp
           PUBLIC prt_shade PRIVATE nlohmann_json::nlohmann_json)
 add_library(prt_core INTERFACE)
 target_link_libraries(prt_core INTERFACE prt_app)

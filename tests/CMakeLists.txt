@@ -23,6 +23,7 @@ add_executable(prt_tests
   test_trust.cpp
   test_bounce.cpp
   test_fit.cpp
+  test_probes.cpp
   test_lightmap.cpp
   test_paths.cpp
   test_contact.cpp

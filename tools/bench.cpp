@@ -1,8 +1,9 @@
 // prtbake-bench: how fast the bake is against Embree's own speed, on the same rays, in one run.
 //
-//   build/prtbake-bench [--quick] [--scenes a,b,...] [--quality] [--coherence] [--memory] [--bounces] [--fit] [--lightmap]
+//   build/prtbake-bench [--quick] [--samples N] [--scenes a,b,...] [--quality] [--coherence] [--memory] [--bounces] [--fit]
+//                       [--lightmap]
 //
-// For each scene, thread count (1 and all cores) and sample count (256, 1024) it times, after the same
+// For each scene, thread count (1 and all cores) and sample count (256, 1024; --samples N: N only) it times, after the same
 // preparation (BVH build, tables):
 //   raw      Baker::traceOnly(plainOrder = true): generating and tracing exactly the rays of the bake,
 //            each vertex's in plain sample order, in incoherent rtcOccluded1M streams of 1024 rays, nothing
@@ -335,11 +336,11 @@ struct Config {
   }
 };
 
-// Calls fn(config) for 256 (and, unless quick, 1024) rays per vertex, at 1 thread and all threads.
+// Calls fn(config) for each of the sample counts (rays per vertex), at 1 thread and all threads.
 template <class Fn>
-void forEachConfig(const prt::Scene& scene, bool quick, int repeats, Fn fn) {
+void forEachConfig(const prt::Scene& scene, const std::vector<int>& sampleCounts, int repeats, Fn fn) {
   const int all = int(std::max(1u, std::thread::hardware_concurrency()));
-  for (int samples : quick ? std::vector<int>{256} : std::vector<int>{256, 1024})
+  for (int samples : sampleCounts)
     for (int threads : all > 1 ? std::vector<int>{1, all} : std::vector<int>{1}) {
       Config c;
       c.base.samples = samples;
@@ -369,7 +370,7 @@ bool loadForBench(const std::string& name, prt::Scene* scene) {
 }
 
 // The first pass: raw, sorted and the full bake writing a new output, interleaved.
-void timeBakes(const std::string& name, bool quick, int repeats, OutputArea& area) {
+void timeBakes(const std::string& name, const std::vector<int>& sampleCounts, int repeats, OutputArea& area) {
   prt::Scene scene;
   if (!loadForBench(name, &scene)) return;
   std::printf("\n== %s: %zu instances, %zu vertices, %zu triangles\n", name.c_str(), scene.instances.size(), scene.vertexCount(),
@@ -382,7 +383,7 @@ void timeBakes(const std::string& name, bool quick, int repeats, OutputArea& are
   };
   std::vector<Row> rows;
   std::string error;
-  forEachConfig(scene, quick, repeats, [&](const Config& c) {
+  forEachConfig(scene, sampleCounts, repeats, [&](const Config& c) {
     double tRaw[2] = {1e300, 1e300}, tSorted[2] = {1e300, 1e300}, tBake[2] = {1e300, 1e300}, tWrite[2] = {1e300, 1e300};
     for (int rep = 0; rep < c.reps; ++rep)
       for (int b = 0; b < 2; ++b) {
@@ -422,14 +423,14 @@ void timeBakes(const std::string& name, bool quick, int repeats, OutputArea& are
 
 // The second pass: raw and the bake writing over an existing output, interleaved (the output replaced by
 // each repetition was written, untimed, before the first).
-void timeRebakes(const std::string& name, bool quick, int repeats, OutputArea& area) {
+void timeRebakes(const std::string& name, const std::vector<int>& sampleCounts, int repeats, OutputArea& area) {
   prt::Scene scene;
   if (!loadForBench(name, &scene)) return;
   std::printf("\n== %s, re-bake\n", name.c_str());
   std::printf("  %-7s %-7s %-5s %11s %12s %10s %10s\n", "threads", "samples", "bands", "raw Mray/s", "rebake Mray/s", "rebake/raw",
               "replace ms");
   std::string error;
-  forEachConfig(scene, quick, repeats, [&](const Config& c) {
+  forEachConfig(scene, sampleCounts, repeats, [&](const Config& c) {
     double tRaw[2] = {1e300, 1e300}, tRebake[2] = {1e300, 1e300}, tReplace[2] = {1e300, 1e300};
     std::string outs[2];
     for (int b = 0; b < 2; ++b) {
@@ -915,6 +916,7 @@ void timeLightmaps(const std::string& name, bool quick) {
 int main(int argc, char** argv) {
   bool quick = false, doQuality = false, doCoherence = false, memoryOnly = false, bouncesOnly = false, fitOnly = false;
   bool lightmapOnly = false, scenesGiven = false;
+  int samplesGiven = 0;
   std::vector<std::string> scenes = {"sphere_on_plane", "box_room", "torus_knot", "instanced", "bunny", "large"};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -922,6 +924,8 @@ int main(int argc, char** argv) {
     if (a == "--memory-child" && i + 3 < argc) return memoryChild(argv[i + 1], std::atoi(argv[i + 2]), std::atoi(argv[i + 3]));
     if (a == "--quick")
       quick = true;
+    else if (a == "--samples" && i + 1 < argc)
+      samplesGiven = std::atoi(argv[++i]);
     else if (a == "--quality")
       doQuality = true;
     else if (a == "--coherence")
@@ -991,14 +995,17 @@ int main(int argc, char** argv) {
   // and there the re-bakes' replaced outputs, interleaved with the new ones as before, made creating the
   // new OUT.bin 190 us instead of 47 (medians). For the same reason a run started within some minutes of
   // the end of another, which removes its outputs, can see slower writes.
+  const std::vector<int> sampleCounts = samplesGiven > 0 ? std::vector<int>{samplesGiven}
+                                        : quick          ? std::vector<int>{256}
+                                                         : std::vector<int>{256, 1024};
   OutputArea area;
   if (!area.ok()) {
     std::fprintf(stderr, "prtbake-bench: cannot create a folder in /tmp for the outputs\n");
     return 1;
   }
-  for (const std::string& s : scenes) timeBakes(s, quick, s == "large" ? 1 : 5, area);
+  for (const std::string& s : scenes) timeBakes(s, sampleCounts, s == "large" ? 1 : 5, area);
   for (const std::string& s : scenes) {
-    timeRebakes(s, quick, s == "large" ? 1 : 5, area);
+    timeRebakes(s, sampleCounts, s == "large" ? 1 : 5, area);
     measureMemory(argv[0], s, quick ? 256 : 1024, s == "large" ? 1 : 5);
   }
   area.removeAll();

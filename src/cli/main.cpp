@@ -22,6 +22,7 @@
 #include "prt/files/output.h"
 #include "prt/files/settings_json.h"
 #include "prt/app/pipeline.h"
+#include "prt/app/probe_pipeline.h"
 #include "prt/app/shade_job.h"
 #include "prt/math/sh.h"
 #include "prt/app/shard.h"
@@ -233,6 +234,62 @@ struct BakeJob : Job {
       std::fprintf(stderr, "prtbake: %zu instances, %zu vertices%s, %llu rays, %.2f s, %.2f Mrays/s -> %s\n", b.instances.size(),
                    b.vertices, filled.c_str(), static_cast<unsigned long long>(b.rays), b.seconds,
                    b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0, opt.output.c_str());
+    }
+    return 0;
+  }
+};
+
+struct ProbesJob : Job {
+  prt::ProbePipelineOptions opt;
+  bool quiet = false;
+  std::string shard;
+  std::vector<double> bounds;
+  std::vector<int> grid;
+
+  explicit ProbesJob(CLI::App& app) {
+    cmd = app.add_subcommand("probes", "bake transfer matrices at points in space (probe volumes; README, Probes)");
+    cmd->add_option("input", opt.input, "input .gltf or .glb")->required();
+    cmd->add_option("-o,--output", opt.output, "output manifest PROBES.json (PROBES.bin is written beside it)")->required();
+    cmd->add_option("--grid", grid, "a grid of NX NY NZ probes spanning the bounds")->expected(3);
+    cmd->add_option("--spacing", opt.spacing, "a grid of probes S apart, centred in the bounds");
+    cmd->add_option("--bounds", bounds, "the grid's bounds X0 Y0 Z0 X1 Y1 Z1 (default: the scene's)")->expected(6);
+    cmd->add_option("--points", opt.pointsFile, "the probes at the points of a JSON array of [x, y, z] (world)");
+    prt::ProbeSettings& s = opt.settings;
+    cmd->add_option("--bands", s.bands, "SH bands N of the incident radiance")->capture_default_str();
+    cmd->add_option("--light-bands", s.lightBands, "SH bands M of the distant light (0: --bands)")->capture_default_str();
+    cmd->add_option("--samples", s.samples, "rays per probe, over the sphere")->capture_default_str();
+    cmd->add_option("--bounces", s.bounces, "reflections a probe sees (the vertex passes of a bake with as many bounces)")
+        ->capture_default_str();
+    cmd->add_option("--vertex-samples", s.vertexSamples, "with --bounces: the vertex passes' rays per vertex")->capture_default_str();
+    cmd->add_option("--seed", s.seed, "sampling seed")->capture_default_str();
+    cmd->add_option("--threads", s.threads, "worker threads (0: all cores); never changes the result")->capture_default_str();
+    cmd->add_option("--shard", shard, "bake only shard I of N of the probes (I/N)");
+    cmd->add_option("--scene", opt.scene, "glTF scene index (-1: the file's default scene, else 0)")->capture_default_str();
+    cmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
+    cmd->add_flag("-q,--quiet", quiet, "no summary");
+  }
+
+  int run() override {
+    if (!grid.empty()) opt.count = {grid[0], grid[1], grid[2]};
+    if (!bounds.empty()) {
+      opt.boundsGiven = true;
+      opt.lo = {bounds[0], bounds[1], bounds[2]};
+      opt.hi = {bounds[3], bounds[4], bounds[5]};
+    }
+    if (cmd->count("--shard")) {
+      std::string error;
+      if (!prt::parseShard(shard, &opt.settings.shard, &opt.settings.shards, &error)) return usageError(error);
+    }
+    const std::string bad = prt::probeOptionsProblem(opt);
+    if (!bad.empty()) return usageError(bad);
+    const prt::ProbePipelineResult r = prt::runProbesPipeline(opt);
+    for (const std::string& w : r.warnings) std::fprintf(stderr, "prtbake: warning: %s: %s\n", opt.input.c_str(), w.c_str());
+    if (!r.ok) return inputError(r.error);
+    if (!quiet) {
+      const prt::ProbeResult& p = r.probes;
+      std::fprintf(stderr, "prtbake: %zu probes (%zu invalid, %zu of them filled), %d x %d bands, %d channel(s), %llu rays, %.2f s -> %s\n",
+                   p.probes, p.invalidProbes, p.filledProbes, p.bands, p.lightBands, p.channels, static_cast<unsigned long long>(p.rays),
+                   p.seconds, opt.output.c_str());
     }
     return 0;
   }
@@ -473,6 +530,7 @@ int main(int argc, char** argv) {
   // In the order --help lists them.
   std::vector<std::unique_ptr<Job>> jobs;
   jobs.push_back(std::make_unique<BakeJob>(app));
+  jobs.push_back(std::make_unique<ProbesJob>(app));
   jobs.push_back(std::make_unique<CompareJob>(app));
   jobs.push_back(std::make_unique<InfoJob>(app));
   jobs.push_back(std::make_unique<MergeJob>(app));

@@ -672,9 +672,9 @@ bool bake(const Scene& scene, const BakeSettings& given, BakeResult* result, std
       *result = BakeResult();
       return false;
     }
-    result->gatherSource = std::vector<float>();
     result->rays += result->texelRays;
   }
+  result->gatherSource = std::vector<float>();  // (only the lightmaps' gather and a probe bake use it)
   result->warnings = warnings;
   result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return true;

@@ -111,8 +111,9 @@ struct BakeResult {
   double gramCondition = 0.0;       // condition number of A_z at this band count
   std::vector<Lightmap> lightmaps;  // with LightmapSettings: one per baked instance, in instance order
   uint64_t texelRays = 0;           // the lightmaps' rays (also in rays)
-  // Bounces with lightmaps: t^0 + ... + t^(N-1) of every vertex of the scene, world frame, [vertex][channel]
-  // [coefficient] (point_tracer.h, BounceSource: the lightmaps' final gather); released once they are baked.
+  // Baker::run with bounces (unless --fit point without lightmaps): t^0 + ... + t^(N-1) of every vertex of the
+  // scene, world frame, [vertex][channel][coefficient] (point_tracer.h, BounceSource: the final gather of
+  // lightmap texels, fit points, filled vertices and probes); bake() releases it once the lightmaps are baked.
   std::vector<float> gatherSource;
   std::vector<std::string> warnings;  // the bake's findings on the scene (lightmap UVs: lightmapSceneProblem)
 };

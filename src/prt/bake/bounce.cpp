@@ -236,7 +236,6 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
     const std::vector<uint8_t> mine(burial.begin() + std::ptrdiff_t(st.range.first),
                                     burial.begin() + std::ptrdiff_t(st.range.first + st.range.count));
     result->filledVertices = bakestate::fillBuried(st, st.range, mine, &src, channels, result->coefficients.data());
-    if (st.settings.lightmap.width == 0) source = std::vector<float>();
   }
 }
 

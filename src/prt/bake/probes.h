@@ -1,0 +1,81 @@
+// probes.h - transfer matrices at points in space (probe volumes), for what moves through a baked scene (D3DX's
+// ComputeVolumeSamplesDirectSH and its bounce variant; Far Cry 3's radiance transfer probes).
+//
+// What is baked. At a point p, the radiance arriving from direction w under a distant light L is
+//     L_in(p, w) = V(p, w) L(w) + (1 - V(p, w)) L_out(q, -w),
+// q the first surface hit from p in direction w and L_out its exit radiance. A probe stores the linear map from
+// the light's SH coefficients l (M^2 of them, the light's bands) to the SH coefficients of L_in at p (N^2, the
+// incident radiance's bands): L_in_i = sum_j T_ij l_j, in the world frame, the project's SH (sh.h). Directly,
+//     T_ij = integral_S2 V(p, w) Y_i(w) Y_j(w) dw
+// (T = the identity on the shared bands far from all geometry; the Gram matrix of the SH over the upper
+// hemisphere just above an infinite black floor). With bounces, the surfaces' exit radiance adds
+// L_out(q) = (rho(q) / pi) sum_j l_j t_j(q), t(q) = t^0 + ... + t^(N-1) the vertex passes' sum (bounce.h) at
+// the hit, mixed from its triangle's vertices, rho its albedo (albedo.h), on front faces only:
+//     T_ij += integral_S2 (1 - V) Y_i(w) (rho(q) / pi) t_j(q) dw      (per channel: one, or RGB)
+// so a probe sees up to N reflections, as a vertex of an N-bounce bake does.
+//
+// Estimate: `samples` directions uniform over the sphere (the scrambled Sobol set mapped by z = 1 - 2u,
+// phi = 2 pi v), the same set for every probe turned by a rotation hashed from (seed, probe), weight 4 pi / S,
+// traced as closest hits from p (no offset: a probe is not on a surface). Deterministic for any thread count and
+// any shard split (each probe depends only on its index, its point, the scene and the settings).
+//
+// Validity: a probe whose rays meet back faces more than a quarter of the time is inside geometry (a wall, a
+// closed box): its matrix describes nothing a moving object can be lit by. It is flagged invalid, and in a grid
+// filled with the mean of its valid face neighbours, layer by layer (as Unity's adaptive probe volumes dilate);
+// an invalid probe no valid one reaches, or one of a point list, keeps its own traced matrix.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "prt/bake/albedo.h"
+#include "prt/bake/bake.h"
+#include "prt/scene/scene.h"
+
+namespace prt {
+
+struct ProbeSettings {
+  int bands = 3;             // N: the incident radiance's SH bands, 1..kMaxBands
+  int lightBands = 0;        // M: the distant light's bands, 1..kMaxBands (0: bands)
+  int samples = 4096;        // rays per probe, over the sphere
+  int bounces = 0;           // reflections a probe sees, 0..kMaxBounces
+  int vertexSamples = 1024;  // with bounces: the vertex passes' rays per vertex (BakeSettings::samples)
+  uint64_t seed = 0;
+  int threads = 0;            // 0: all cores; never changes the result
+  int shard = 0, shards = 1;  // bake only shard `shard` of `shards` of the probes (shardRange, bake.h)
+  AlbedoSettings albedo;      // the surfaces' albedo with bounces
+};
+constexpr int kMaxProbeSamples = 1 << 20;
+
+// The probes' positions: a grid of nx x ny x nz points spanning [lo, hi] (one point on an axis: its middle),
+// x fastest, or a list.
+struct ProbeGrid {
+  std::array<double, 3> lo{}, hi{};
+  std::array<int, 3> n{0, 0, 0};
+};
+std::vector<std::array<double, 3>> gridPoints(const ProbeGrid& grid);
+
+struct ProbeResult {
+  int bands = 0, lightBands = 0, channels = 1;
+  size_t probes = 0;            // the shard's
+  VertexRange shard;            // the baked range of all the probes
+  std::vector<float> matrices;  // [probe][channel][i][j], i < bands^2, j < lightBands^2 (the shard's)
+  std::vector<uint8_t> valid;   // per probe of the shard: 1 valid, 0 inside geometry
+  std::vector<uint8_t> filled;  // per probe of the shard: 1 an invalid one given its neighbours' mean
+  size_t invalidProbes = 0, filledProbes = 0;
+  uint64_t rays = 0;  // the shard's probes x samples (the vertex passes' not counted)
+  double seconds = 0.0;
+};
+
+// An empty string if the settings are valid, else what is wrong, naming the option.
+std::string probeSettingsProblem(const ProbeSettings& s);
+
+// Bakes the probes at points (all of them; only the shard's with shards > 1; grid, when given, is the grid they
+// came from, for filling invalid probes from their neighbours). False with *error for invalid settings or a
+// scene the tracer cannot take.
+bool bakeProbes(const Scene& scene, const ProbeSettings& settings, const std::vector<std::array<double, 3>>& points, const ProbeGrid* grid,
+                ProbeResult* result, std::string* error);
+
+}  // namespace prt

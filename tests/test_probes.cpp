@@ -1,0 +1,233 @@
+// Probes (probes.h): transfer matrices at points in space against closed forms: the identity far from all
+// geometry, the upper hemisphere's Gram matrix above a floor, zero and invalid inside a closed box, a rotated
+// scene's T' = M T M^T; deterministic for any thread count and shard split; invalid grid probes filled.
+#include "test_util.h"
+
+#include <nlohmann/json.hpp>
+#include <tuple>
+
+#include "prt/bake/probes.h"
+#include "prt/math/hemisphere.h"
+#include "prt/testing/procedural.h"
+
+using namespace testutil;
+
+namespace {
+
+prt::ProbeResult bakeAt(const prt::Scene& scene, const prt::ProbeSettings& s, const std::vector<std::array<double, 3>>& points,
+                        const prt::ProbeGrid* grid = nullptr) {
+  prt::ProbeResult r;
+  std::string error;
+  EXPECT_TRUE(prt::bakeProbes(scene, s, points, grid, &r, &error)) << error;
+  return r;
+}
+
+// T_ij of probe k, channel 0.
+double at(const prt::ProbeResult& r, size_t k, int i, int j) {
+  const size_t ni = size_t(r.bands * r.bands), nj = size_t(r.lightBands * r.lightBands);
+  return r.matrices[k * size_t(r.channels) * ni * nj + size_t(i) * nj + size_t(j)];
+}
+
+}  // namespace
+
+TEST(Probes, FarFromGeometryTheMatrixIsTheIdentityOnTheSharedBands) {
+  prt::Scene scene;
+  addInstance(scene, prt::grid({1000, 1000, 1000}, {1, 0, 0}, {0, 1, 0}, 1, 1));  // a speck, far away
+  prt::ProbeSettings s;
+  s.bands = 3;
+  s.lightBands = 4;
+  s.samples = 16384;
+  const prt::ProbeResult r = bakeAt(scene, s, {{0, 0, 0}});
+  ASSERT_EQ(r.probes, 1u);
+  EXPECT_EQ(r.valid[0], 1);
+  double worst = 0;
+  for (int i = 0; i < 9; ++i)
+    for (int j = 0; j < 16; ++j) worst = std::max(worst, std::abs(at(r, 0, i, j) - (i == j ? 1.0 : 0.0)));
+  std::printf("far probe: max |T - I| = %.2e\n", worst);
+  EXPECT_LT(worst, 1e-3);  // the Sobol estimate of orthonormality at 16384 directions (measured 1.0e-4)
+}
+
+TEST(Probes, AboveAFloorTheMatrixIsTheUpperHemispheresGramMatrix) {
+  // A floor facing +z, 2000 x 2000 around a probe 0.01 above it: the lower hemisphere is occluded (below the
+  // horizon's 5e-6 rad), T = integral over z > 0 of Y_i Y_j = hemisphereGram, computed independently (exactly).
+  prt::Scene scene;
+  addInstance(scene, prt::grid({-1000, -1000, 0}, {2000, 0, 0}, {0, 2000, 0}, 4, 4));
+  prt::ProbeSettings s;
+  s.bands = 4;
+  s.samples = 16384;
+  const prt::ProbeResult r = bakeAt(scene, s, {{0.3, -0.2, 0.01}});
+  EXPECT_EQ(r.valid[0], 1);  // the floor's front faces it
+  const prt::DenseMatrix a = prt::hemisphereGram(4);
+  double worst = 0;
+  for (int i = 0; i < 16; ++i)
+    for (int j = 0; j < 16; ++j) worst = std::max(worst, std::abs(at(r, 0, i, j) - a(i, j)));
+  std::printf("probe above a floor: max |T - A| = %.2e\n", worst);
+  EXPECT_LT(worst, 3e-3);  // measured 1.1e-3
+}
+
+TEST(Probes, InsideAClosedBoxTheMatrixIsZeroAndInsideItsWallsInvalid) {
+  // A closed room (inward faces) holds no sky: T = 0, valid. Inside a closed solid box (outward faces) the
+  // rays meet back faces: invalid.
+  prt::Scene room, solid;
+  addInstance(room, prt::box({-1, -1, -1}, {1, 1, 1}, 2, true));
+  addInstance(solid, prt::box({-1, -1, -1}, {1, 1, 1}, 2, false));
+  prt::ProbeSettings s;
+  s.samples = 1024;
+  for (const prt::Scene* scene : {&room, &solid}) {
+    const prt::ProbeResult r = bakeAt(*scene, s, {{0.1, 0.2, -0.3}});
+    for (float x : r.matrices) EXPECT_EQ(x, 0.0f);
+    EXPECT_EQ(r.valid[0], scene == &room ? 1 : 0);
+    EXPECT_EQ(r.invalidProbes, scene == &room ? 0u : 1u);
+  }
+}
+
+TEST(Probes, RotatingTheSceneAboutAProbeRotatesItsMatrix) {
+  // T' = M(R) T M(R)^T: for any light l, the rotated scene under the rotated light gives the rotated radiance.
+  prt::Scene a, b;
+  double r[3][3];
+  std::mt19937_64 rng(5);
+  randomRotation(rng, r);
+  prt::Mat4 m = prt::Mat4::identity();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = r[i][j];
+  for (const auto& mesh : {prt::box({0.5, -0.4, -0.3}, {1.2, 0.6, 0.4}, 2, false), prt::uvSphere({-0.8, 0.3, 0.2}, 0.5, 12, 24),
+                           prt::grid({-3, -3, -1}, {6, 0, 0}, {0, 6, 0}, 2, 2)}) {
+    addInstance(a, mesh);
+    addInstance(b, mesh, m);
+  }
+  prt::ProbeSettings s;
+  s.bands = 3;
+  s.samples = 65536;
+  const prt::ProbeResult ta = bakeAt(a, s, {{0, 0, 0}}), tb = bakeAt(b, s, {{0, 0, 0}});
+  double worst = 0;
+  for (int trial = 0; trial < 4; ++trial) {
+    double l[9], ml[9], tl[9], mtl[9], tml[9] = {};
+    for (double& x : l) x = std::normal_distribution<double>()(rng);
+    prt::shRotate(3, r, l, ml);
+    for (int i = 0; i < 9; ++i) {
+      tl[i] = 0;
+      for (int j = 0; j < 9; ++j) tl[i] += at(ta, 0, i, j) * l[j], tml[i] += at(tb, 0, i, j) * ml[j];
+    }
+    prt::shRotate(3, r, tl, mtl);
+    for (int i = 0; i < 9; ++i) worst = std::max(worst, std::abs(tml[i] - mtl[i]));
+  }
+  std::printf("rotated scene: max |T' M l - M T l| = %.2e\n", worst);
+  EXPECT_LT(worst, 0.01);                           // measured 1.2e-3: the two bakes' direction sets are turned alike, not rotated
+  EXPECT_GT(std::abs(at(ta, 0, 1, 1) - 1.0), 0.1);  // the objects occlude a good part of the sphere
+}
+
+TEST(Probes, DeterministicForAnyThreadCountAndShardSplitAndInvalidGridProbesFilled) {
+  // A 4 x 3 x 3 grid over a floor with a solid block: the probes inside the block are invalid, and filled with
+  // their valid face neighbours' mean; the same with 1 and 2 threads, and shards concatenate to the whole.
+  prt::Scene scene;
+  addInstance(scene, prt::grid({-3, -3, 0}, {6, 0, 0}, {0, 6, 0}, 6, 6));
+  addInstance(scene, prt::box({-0.7, -0.7, 0}, {0.7, 0.7, 1.2}, 2, false));
+  prt::ProbeGrid grid;
+  grid.lo = {-1.5, -1.0, 0.5};
+  grid.hi = {1.5, 1.0, 2.5};
+  grid.n = {4, 3, 3};
+  const auto points = prt::gridPoints(grid);
+  ASSERT_EQ(points.size(), 36u);
+  prt::ProbeSettings s;
+  s.samples = 256;
+  s.threads = 1;
+  const prt::ProbeResult one = bakeAt(scene, s, points, &grid);
+  s.threads = 2;
+  const prt::ProbeResult two = bakeAt(scene, s, points, &grid);
+  EXPECT_EQ(one.matrices, two.matrices);
+  EXPECT_EQ(one.valid, two.valid);
+  std::vector<float> merged;
+  std::vector<uint8_t> valid;
+  for (int k = 0; k < 3; ++k) {
+    s.shard = k;
+    s.shards = 3;
+    const prt::ProbeResult part = bakeAt(scene, s, points, &grid);
+    merged.insert(merged.end(), part.matrices.begin(), part.matrices.end());
+    valid.insert(valid.end(), part.valid.begin(), part.valid.end());
+  }
+  EXPECT_EQ(merged, one.matrices);
+  EXPECT_EQ(valid, one.valid);
+  // The probes at (+-0.5, 0, 0.5) are inside the block; each has valid face neighbours.
+  size_t invalid = 0;
+  for (size_t k = 0; k < points.size(); ++k) {
+    if (one.valid[k]) continue;
+    ++invalid;
+    const auto& p = points[k];
+    EXPECT_TRUE(std::abs(std::abs(p[0]) - 0.5) < 1e-9 && std::abs(p[1]) < 1e-9 && std::abs(p[2] - 0.5) < 1e-9) << k;
+    EXPECT_EQ(one.filled[k], 1) << k;
+  }
+  EXPECT_EQ(invalid, 2u);
+  EXPECT_EQ(one.invalidProbes, invalid);
+  EXPECT_EQ(one.filledProbes, invalid);
+}
+
+TEST(Probes, AtTheCentreOfTheSphericalCavityTheBouncesMatchTheClosedForm) {
+  // The cavity of radius 1 with a cap of 60 degrees removed (procedural.h), albedo rho: from its centre the
+  // opening fills (1 - cos 60) / 2 = 1/4 of the sphere and the wall 3/4; from a wall point too (the sphere's
+  // uniform form factor), so the wall's exit radiance under a uniform sky of radiance 1 after up to N
+  // reflections is L_w = rho (1/4) sum_{k<N} (3 rho / 4)^k. Under that sky (l_0 = sqrt(4 pi)) the incident
+  // radiance's l_0 is sqrt(4 pi) (1/4 + 3/4 L_w): T_00 = 1/4 + 3/4 L_w.
+  const double kCap = kPi / 3.0, rho = 0.8;
+  prt::Scene scene;
+  prt::GltfPrimitiveData d = prt::sphericalCavity({0, 0, 0}, 1.0, kCap, 24, 48);
+  d.material = 0;
+  addInstance(scene, d);
+  prt::Material m;
+  m.baseColorFactor = {float(rho), float(rho), float(rho), 1.0f};
+  m.metallicFactor = 0.0f;
+  scene.materials.push_back(m);
+  for (int bounces : {0, 1, 3}) {
+    prt::ProbeSettings s;
+    s.samples = 16384;
+    s.bounces = bounces;
+    const prt::ProbeResult r = bakeAt(scene, s, {{0, 0, 0}});
+    double lw = 0, term = rho * 0.25;
+    for (int k = 0; k < bounces; ++k, term *= 0.75 * rho) lw += term;
+    const double expected = 0.25 + 0.75 * lw;
+    std::printf("cavity centre, %d bounce(s): T_00 %.5f, closed form %.5f\n", bounces, at(r, 0, 0, 0), expected);
+    EXPECT_EQ(r.valid[0], 1);
+    EXPECT_EQ(r.channels, 1);  // a grey albedo
+    EXPECT_NEAR(at(r, 0, 0, 0) / expected, 1.0, 0.01) << bounces;
+  }
+}
+
+TEST(Probes, TheCommandWritesTheManifestAndBufferAndRefusesBadInput) {
+  TempDir dir;
+  const std::string in = kAssets + "/cornell_box.glb", out = dir.file("p.json");
+  auto r = run({kExe, "probes", in, "-o", out, "--grid", "3", "2", "2", "--samples", "256", "--bands", "2", "--light-bands", "3", "-q"});
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(readAll(out));
+  EXPECT_EQ(j["format"], "prtbake-probes");
+  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["probes"], 12);
+  EXPECT_EQ(j["bands"], 2);
+  EXPECT_EQ(j["lightBands"], 3);
+  EXPECT_EQ(j["channels"], 1);
+  EXPECT_EQ(j["positions"].size(), 12u);
+  EXPECT_EQ(j["valid"].size(), 12u);
+  EXPECT_EQ(j["grid"]["count"], nlohmann::json::array({3, 2, 2}));
+  EXPECT_EQ(readAll(dir.file("p.bin")).size(), 12u * 4 * 9 * 4);
+  EXPECT_EQ(j["buffer"]["byteLength"], 12 * 4 * 9 * 4);
+  // The same command again gives the same bytes (any thread count).
+  const std::string first = readAll(dir.file("p.bin"));
+  r = run({kExe, "probes", in, "-o", dir.file("q.json"), "--grid", "3", "2", "2", "--samples", "256", "--bands", "2", "--light-bands", "3",
+           "--threads", "1", "-q"});
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(readAll(dir.file("q.bin")), first);
+  // Command-line errors exit 2, input errors 1; neither writes anything nor touches the previous output.
+  const std::string pts = dir.file("pts.json");
+  { std::ofstream(pts) << "[[0, 1, 0], [0, 1], [1, 1, 1]]"; }
+  for (const auto& [args, status, named] : std::vector<std::tuple<std::vector<std::string>, int, std::string>>{
+           {{}, 2, "give the probes' places"},
+           {{"--grid", "2", "2", "2", "--spacing", "1"}, 2, "--grid and --spacing"},
+           {{"--grid", "0", "2", "2"}, 2, "--grid: each count"},
+           {{"--points", pts, "--bounds", "0", "0", "0", "1", "1", "1"}, 2, "--bounds applies to a grid"},
+           {{"--grid", "2", "2", "2", "--bands", "9"}, 2, "--bands must be between 1 and 8"},
+           {{"--points", pts}, 1, "point 1 is not [x, y, z]"},
+           {{"--spacing", "1e-9"}, 1, "more than 4096 probes along an axis"}}) {
+    r = run(concat({kExe, "probes", in, "-o", out, "-q"}, args));
+    EXPECT_EQ(r.status, status) << commandLine(args) << "\n" << r.output;
+    EXPECT_NE(r.output.find(named), std::string::npos) << commandLine(args) << "\n" << r.output;
+    EXPECT_EQ(readAll(dir.file("p.bin")), first) << commandLine(args);
+  }
+}
