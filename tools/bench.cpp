@@ -1,7 +1,7 @@
 // prtbake-bench: how fast the bake is against Embree's own speed, on the same rays, in one run.
 //
 //   build/prtbake-bench [--quick] [--samples N] [--scenes a,b,...] [--quality] [--coherence] [--memory] [--bounces] [--fit]
-//                       [--lightmap]
+//                       [--lightmap] [--probes]
 //
 // For each scene, thread count (1 and all cores) and sample count (256, 1024; --samples N: N only) it times, after the same
 // preparation (BVH build, tables):
@@ -67,6 +67,7 @@
 #include "prt/math/sampling.h"
 #include "prt/bake/trace.h"
 #include "prt/bake/lightmap.h"
+#include "prt/bake/probes.h"
 #include "prt/bake/vertex_fit.h"
 
 namespace {
@@ -913,9 +914,45 @@ void timeLightmaps(const std::string& name, bool quick) {
   }
 }
 
+// Probe rows (--probes): the vertex bake at the defaults (1024 rays a vertex, all threads) against a probe bake
+// (probes.h) of a 16 x 16 x 16 grid over the scene's bounds at 4096 rays a probe, 3 x 3 bands, without bounces:
+// seconds, probes/s and rays/s, and the probes' rays/s as a fraction of the vertex bake's (best of 3).
+void timeProbes(const std::string& name, bool quick) {
+  prt::Scene scene;
+  if (!loadForBench(name, &scene)) return;
+  prt::BakeSettings vs;
+  prt::ProbeSettings ps;
+  ps.samples = quick ? 1024 : 4096;
+  prt::ProbeGrid grid;
+  const prt::Bounds b = prt::worldBounds(scene);
+  for (int a = 0; a < 3; ++a) {
+    grid.lo[size_t(a)] = b.lo[a];
+    grid.hi[size_t(a)] = b.hi[a];
+    grid.n[size_t(a)] = quick ? 8 : 16;
+  }
+  const auto points = prt::gridPoints(grid);
+  std::string error;
+  double tv = 1e300, tp = 1e300;
+  prt::BakeResult vr;
+  prt::ProbeResult pr;
+  for (int rep = 0; rep < 3; ++rep) {
+    double t0 = now();
+    if (!prt::bake(scene, vs, &vr, &error)) return (void)std::printf("  probes: %s\n", error.c_str());
+    tv = std::min(tv, now() - t0);
+    t0 = now();
+    if (!prt::bakeProbes(scene, ps, points, &grid, &pr, &error)) return (void)std::printf("  probes: %s\n", error.c_str());
+    tp = std::min(tp, now() - t0);
+  }
+  const double vrate = double(vr.rays) / tv, prate = double(pr.rays) / tp;
+  std::printf(
+      "  vertex bake: %zu vertices, %.3f s, %.2f Mrays/s; probes: %zu (%zu invalid), %.3f s, %.0f probes/s, %.2f Mrays/s (%.2f x "
+      "the vertex bake's rays/s)\n",
+      vr.vertices, tv, vrate * 1e-6, pr.probes, pr.invalidProbes, tp, double(pr.probes) / tp, prate * 1e-6, prate / vrate);
+}
+
 int main(int argc, char** argv) {
   bool quick = false, doQuality = false, doCoherence = false, memoryOnly = false, bouncesOnly = false, fitOnly = false;
-  bool lightmapOnly = false, scenesGiven = false;
+  bool lightmapOnly = false, scenesGiven = false, probesOnly = false;
   int samplesGiven = 0;
   std::vector<std::string> scenes = {"sphere_on_plane", "box_room", "torus_knot", "instanced", "bunny", "large"};
   for (int i = 1; i < argc; ++i) {
@@ -936,6 +973,8 @@ int main(int argc, char** argv) {
       bouncesOnly = true;
     else if (a == "--fit")
       fitOnly = true;
+    else if (a == "--probes")
+      probesOnly = true;
     else if (a == "--lightmap")
       lightmapOnly = true;
     else if (a == "--scenes" && i + 1 < argc) {
@@ -963,6 +1002,13 @@ int main(int argc, char** argv) {
     for (const std::string& s : scenesGiven ? scenes : std::vector<std::string>{"lightmap_courtyard"}) {
       std::printf("%s\n", s.c_str());
       timeLightmaps(s, quick);
+    }
+    return 0;
+  }
+  if (probesOnly) {
+    for (const std::string& s : scenesGiven ? scenes : std::vector<std::string>{"cornell_box", "bunny"}) {
+      std::printf("%s\n", s.c_str());
+      timeProbes(s, quick);
     }
     return 0;
   }

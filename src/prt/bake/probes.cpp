@@ -19,12 +19,17 @@ namespace prt {
 
 namespace {
 
+constexpr size_t kValidityRays = 256;  // without bounces, the closest hits that judge a probe's validity
+
 // Everything the probes share: the tracer, the direction set, the bounce source.
 struct ProbeContext {
   const Scene& scene;
   const ProbeSettings& s;
   const Tracer& tracer;
   std::vector<double> directions;              // 3 per sample, uniform over the sphere
+  size_t tableWidth = 0;                       // max(bands, lightBands)^2
+  std::vector<double> table;                   // [sample][tableWidth]: Y(d_k)
+  std::vector<double> full;                    // [i][tableWidth]: the sum over all samples of Y_i(d_k) Y_j(d_k)
   std::vector<uint8_t> mirrored;               // per instance
   std::vector<size_t> firstVertex;             // per instance, in source
   const std::vector<float>* source = nullptr;  // bounces: the vertex passes' sum, world, [vertex][channel][coefficient]
@@ -64,10 +69,13 @@ bool bounceAt(const ProbeContext& c, const Tracer::Hit& h, const float d[3], dou
   return true;
 }
 
-// One probe's matrix into out ([channel][i][j]); returns whether it is valid (few back faces).
+// One probe's matrix into out ([channel][i][j]); returns whether it is valid (few back faces). The sums run in the
+// probe's own frame over the fixed direction set, whose SH (c.table) and full-sphere sum of Y Y^T (c.full) are
+// computed once: with w = R d, Y(w) = M(R) Y(d), so T = M(R) (T_d M(R)^T + B_d) with T_d = sum_visible y y^T
+// (= full - sum_occluded, whichever set is smaller) and B_d = sum_front-hits y (rho / pi) t^T. Without bounces
+// the rays are occlusion queries and validity is judged from the hits of the first kValidityRays of them.
 bool traceProbe(const ProbeContext& c, size_t probe, const std::array<double, 3>& p, float* out) {
-  const size_t n = c.directions.size() / 3;
-  const int ni = shCount(c.s.bands), nj = shCount(c.s.lightBands);
+  const size_t n = c.directions.size() / 3, ni = size_t(shCount(c.s.bands)), nj = size_t(shCount(c.s.lightBands)), nt = c.tableWidth;
   double r[3][3];
   probeRotation(c.s.seed, probe, r);
   std::vector<Ray> rays(n);
@@ -78,39 +86,76 @@ bool traceProbe(const ProbeContext& c, size_t probe, const std::array<double, 3>
     rays[k] = rayFrom(float(p[0]), float(p[1]), float(p[2]), float(w[0]), float(w[1]), float(w[2]), std::numeric_limits<float>::infinity(),
                       unsigned(k));
   }
-  std::vector<Tracer::Hit> hits(n);
-  c.tracer.intersect(rays.data(), n, hits.data());
-  std::vector<double> acc(size_t(c.channels) * size_t(ni) * size_t(nj), 0.0), at(size_t(c.channels) * size_t(nj));
-  size_t back = 0;
-  double y[kMaxCoefficients];
-  for (size_t k = 0; k < n; ++k) {
-    const float d[3] = {rays[k].dirX, rays[k].dirY, rays[k].dirZ};
-    shEvaluate(std::max(c.s.bands, c.s.lightBands), double(d[0]), double(d[1]), double(d[2]), y);
-    const Tracer::Hit& h = hits[k];
-    if (h.instance < 0) {  // the sky: Y_i Y_j in every channel
-      for (int ch = 0; ch < c.channels; ++ch)
-        for (int i = 0; i < ni; ++i)
-          for (int j = 0; j < nj; ++j) acc[(size_t(ch) * size_t(ni) + size_t(i)) * size_t(nj) + size_t(j)] += y[i] * y[j];
-      continue;
-    }
-    if (backFace(h.ng, d, c.mirrored[size_t(h.instance)] != 0)) ++back;
-    if (!bounceAt(c, h, d, at.data())) continue;
-    for (int ch = 0; ch < c.channels; ++ch)
-      for (int i = 0; i < ni; ++i)
-        for (int j = 0; j < nj; ++j)
-          acc[(size_t(ch) * size_t(ni) + size_t(i)) * size_t(nj) + size_t(j)] += y[i] * at[size_t(ch) * size_t(nj) + size_t(j)];
+  const size_t hitCount = c.source ? n : std::min(n, kValidityRays);
+  std::vector<Tracer::Hit> hits(hitCount);
+  c.tracer.intersect(rays.data(), hitCount, hits.data());
+  std::vector<uint8_t> occluded(n, 0);
+  for (size_t k = 0; k < hitCount; ++k) occluded[k] = hits[k].instance >= 0 ? 1 : 0;
+  if (hitCount < n) {  // (their tfar is overwritten: the direct part needs no more of them)
+    c.tracer.occluded(rays.data() + hitCount, n - hitCount);
+    for (size_t k = hitCount; k < n; ++k) occluded[k] = Tracer::isOccluded(rays[k]) ? 1 : 0;
   }
+  size_t back = 0, blocked = 0;
+  for (size_t k = 0; k < hitCount; ++k) {
+    const float d[3] = {rays[k].dirX, rays[k].dirY, rays[k].dirZ};
+    if (hits[k].instance >= 0 && backFace(hits[k].ng, d, c.mirrored[size_t(hits[k].instance)] != 0)) ++back;
+  }
+  for (uint8_t o : occluded) blocked += o;
+  // T_d, from the smaller of the two sets.
+  const bool fromOccluded = 2 * blocked < n;
+  std::vector<double> td(ni * nj, 0.0);
+  if (fromOccluded)
+    for (size_t i = 0; i < ni; ++i)
+      for (size_t j = 0; j < nj; ++j) td[i * nj + j] = c.full[i * nt + j];
+  for (size_t k = 0; k < n; ++k) {
+    if (bool(occluded[k]) != fromOccluded) continue;
+    const double* y = &c.table[k * nt];
+    const double sign = fromOccluded ? -1.0 : 1.0;
+    for (size_t i = 0; i < ni; ++i)
+      for (size_t j = 0; j < nj; ++j) td[i * nj + j] += sign * y[i] * y[j];
+  }
+  std::vector<double> bd(size_t(c.channels) * ni * nj, 0.0), at(size_t(c.channels) * nj);
+  for (size_t k = 0; c.source && k < n; ++k) {
+    const float d[3] = {rays[k].dirX, rays[k].dirY, rays[k].dirZ};
+    if (hits[k].instance < 0 || !bounceAt(c, hits[k], d, at.data())) continue;
+    const double* y = &c.table[k * nt];
+    for (size_t ch = 0; ch < size_t(c.channels); ++ch)
+      for (size_t i = 0; i < ni; ++i)
+        for (size_t j = 0; j < nj; ++j) bd[(ch * ni + i) * nj + j] += y[i] * at[ch * nj + j];
+  }
+  // T = M(R) (T_d M(R)^T + B_d), times the weight 4 pi / n.
   const double weight = 4.0 * kPi / double(n);
-  for (size_t x = 0; x < acc.size(); ++x) out[x] = float(acc[x] * weight);
-  return back * 4 <= n;
+  std::vector<double> row(nj), rowOut(nj), col(ni), colOut(ni), x(ni * nj);
+  for (size_t i = 0; i < ni; ++i) {
+    std::copy_n(&td[i * nj], nj, row.data());
+    shRotate(c.s.lightBands, r, row.data(), rowOut.data());
+    std::copy_n(rowOut.data(), nj, &x[i * nj]);
+  }
+  for (size_t ch = 0; ch < size_t(c.channels); ++ch)
+    for (size_t j = 0; j < nj; ++j) {
+      for (size_t i = 0; i < ni; ++i) col[i] = x[i * nj + j] + bd[(ch * ni + i) * nj + j];
+      shRotate(c.s.bands, r, col.data(), colOut.data());
+      for (size_t i = 0; i < ni; ++i) out[(ch * ni + i) * nj + j] = float(colOut[i] * weight);
+    }
+  return back * 4 <= hitCount;
 }
 
-// Uniform sphere directions from the scrambled Sobol set: z = 1 - 2u, phi = 2 pi v.
+// Uniform sphere directions from the scrambled Sobol set: z = 1 - 2u, phi = 2 pi v. The first kValidityRays in
+// Sobol order (a well-spread prefix, whose closest hits judge validity), the others sorted by the Morton code of
+// their (u, v) (ties by index), so that each packet of consecutive rays holds nearby directions, as the vertex
+// bake's trace order does (bake.h).
 std::vector<double> sphereDirections(int count, uint64_t seed) {
   const std::vector<double> uv = scrambledSobol2D(uint32_t(count), seed);
+  std::vector<uint32_t> order(static_cast<size_t>(count));
+  for (size_t k = 0; k < order.size(); ++k) order[k] = uint32_t(k);
+  const auto code = [&](uint32_t k) { return morton2(uint32_t(uv[2 * k] * 65535.0), uint32_t(uv[2 * k + 1] * 65535.0)); };
+  if (order.size() > kValidityRays)
+    std::sort(order.begin() + std::ptrdiff_t(kValidityRays), order.end(),
+              [&](uint32_t a, uint32_t b) { return code(a) != code(b) ? code(a) < code(b) : a < b; });
   std::vector<double> d(3 * size_t(count));
   for (size_t k = 0; k < size_t(count); ++k) {
-    const double z = 1.0 - 2.0 * uv[2 * k], phi = 2.0 * kPi * uv[2 * k + 1], s = std::sqrt(std::max(0.0, 1.0 - z * z));
+    const size_t q = order[k];
+    const double z = 1.0 - 2.0 * uv[2 * q], phi = 2.0 * kPi * uv[2 * q + 1], s = std::sqrt(std::max(0.0, 1.0 - z * z));
     d[3 * k] = s * std::cos(phi);
     d[3 * k + 1] = s * std::sin(phi);
     d[3 * k + 2] = z;
@@ -139,8 +184,8 @@ bool vertexPasses(const Scene& scene, const ProbeSettings& s, BakeResult* passes
   return true;
 }
 
-// In a grid, an invalid probe of the shard takes the mean of its valid face neighbours (traced here when outside the
-// shard: each probe is a pure function of its index).
+// In a grid, an invalid probe of the shard takes the mean of its valid face neighbours (their baked matrices, or
+// traced here when outside the shard: each probe is a pure function of its index, so shards merge exactly).
 void fillInvalid(const ProbeContext& c, const std::vector<std::array<double, 3>>& points, const ProbeGrid& grid, ProbeResult* r) {
   const size_t stride = size_t(c.channels) * size_t(shCount(c.s.bands)) * size_t(shCount(c.s.lightBands));
   const size_t nx = size_t(grid.n[0]), ny = size_t(grid.n[1]), nz = size_t(grid.n[2]);
@@ -161,8 +206,14 @@ void fillInvalid(const ProbeContext& c, const std::vector<std::array<double, 3>>
       for (int dir : {-1, 1}) {
         if ((dir < 0 && at[a] == 0) || (dir > 0 && at[a] + 1 >= size[a])) continue;
         const size_t nb = size_t(long(g) + dir * step[a]);
-        if (!traceProbe(c, nb, points[nb], m.data())) continue;
-        for (size_t i = 0; i < stride; ++i) sum[i] += m[i];
+        const float* values = m.data();
+        if (nb >= r->shard.first && nb < r->shard.first + r->probes) {  // baked already
+          if (!r->valid[nb - r->shard.first]) continue;
+          values = &r->matrices[(nb - r->shard.first) * stride];
+        } else if (!traceProbe(c, nb, points[nb], m.data())) {
+          continue;
+        }
+        for (size_t i = 0; i < stride; ++i) sum[i] += values[i];
         ++count;
       }
     if (count == 0) return;
@@ -221,7 +272,16 @@ bool bakeProbes(const Scene& scene, const ProbeSettings& given, const std::vecto
   if (s.bounces > 0 && !vertexPasses(scene, s, &passes, error)) return false;
   std::unique_ptr<Tracer> tracer = Tracer::build(scene, s.threads, error);
   if (!tracer) return false;
-  ProbeContext c{scene, s, *tracer, sphereDirections(s.samples, s.seed), {}, {}, nullptr, 1};
+  ProbeContext c{scene, s, *tracer, sphereDirections(s.samples, s.seed), 0, {}, {}, {}, {}, nullptr, 1};
+  c.tableWidth = size_t(shCount(std::max(s.bands, s.lightBands)));
+  c.table.resize(size_t(s.samples) * c.tableWidth);
+  c.full.assign(c.tableWidth * c.tableWidth, 0.0);
+  for (size_t k = 0; k < size_t(s.samples); ++k) {
+    double* y = &c.table[k * c.tableWidth];
+    shEvaluate(std::max(s.bands, s.lightBands), c.directions[3 * k], c.directions[3 * k + 1], c.directions[3 * k + 2], y);
+    for (size_t i = 0; i < c.tableWidth; ++i)
+      for (size_t j = 0; j < c.tableWidth; ++j) c.full[i * c.tableWidth + j] += y[i] * y[j];
+  }
   for (size_t i = 0, first = 0; i < scene.instances.size(); ++i) {
     c.mirrored.push_back(frameTransforms(scene.instances[i].world).mirrored ? 1 : 0);
     c.firstVertex.push_back(first);
