@@ -16,13 +16,17 @@
 //
 // Estimate: `samples` directions uniform over the sphere (the scrambled Sobol set mapped by z = 1 - 2u,
 // phi = 2 pi v), the same set for every probe turned by a rotation hashed from (seed, probe), weight 4 pi / S,
-// traced as closest hits from p (no offset: a probe is not on a surface). Deterministic for any thread count and
-// any shard split (each probe depends only on its index, its point, the scene and the settings).
+// traced from p (no offset: a probe is not on a surface). The sums run in the probe's own frame, over SH values
+// tabulated once, and are rotated into the world at the end (probes.cpp). Without bounces all but the first 256
+// directions (a well-spread prefix, traced as closest hits) are occlusion queries in Morton order, as the vertex
+// bake traces; with bounces every ray is a closest hit. Deterministic for any thread count and any shard split
+// (each probe depends only on its index, its point, the scene and the settings).
 //
-// Validity: a probe whose rays meet back faces more than a quarter of the time is inside geometry (a wall, a
-// closed box): its matrix describes nothing a moving object can be lit by. It is flagged invalid, and in a grid
-// filled with the mean of its valid face neighbours, layer by layer (as Unity's adaptive probe volumes dilate);
-// an invalid probe no valid one reaches, or one of a point list, keeps its own traced matrix.
+// Validity: a probe whose closest hits (the first 256 rays; with bounces all) meet back faces more than a
+// quarter of the time is inside geometry (a wall, a closed box): its matrix describes nothing a moving object
+// can be lit by. It is flagged invalid, and in a grid filled with the mean of its valid face neighbours (as
+// Unity's adaptive probe volumes dilate, one layer); one without a valid neighbour, or of a point list, keeps
+// its own traced matrix.
 #pragma once
 
 #include <array>
