@@ -1,12 +1,17 @@
 // Probes (probes.h): transfer matrices at points in space against closed forms: the identity far from all
 // geometry, the upper hemisphere's Gram matrix above a floor, zero and invalid inside a closed box, a rotated
-// scene's T' = M T M^T; deterministic for any thread count and shard split; invalid grid probes filled.
+// scene's T' = M T M^T, the cavity's centre with bounces; deterministic for any thread count and shard split;
+// invalid grid probes filled; the command, `info` and `shade --probes`, and damaged files refused.
 #include "test_util.h"
 
 #include <nlohmann/json.hpp>
+#include <cstring>
+#include <limits>
 #include <tuple>
 
 #include "prt/bake/probes.h"
+#include "prt/files/probe_files.h"
+#include "prt/shade/light.h"
 #include "prt/math/hemisphere.h"
 #include "prt/testing/procedural.h"
 
@@ -229,5 +234,69 @@ TEST(Probes, TheCommandWritesTheManifestAndBufferAndRefusesBadInput) {
     EXPECT_EQ(r.status, status) << commandLine(args) << "\n" << r.output;
     EXPECT_NE(r.output.find(named), std::string::npos) << commandLine(args) << "\n" << r.output;
     EXPECT_EQ(readAll(dir.file("p.bin")), first) << commandLine(args);
+  }
+}
+
+TEST(Probes, ShadeLightsThemInfoSummarisesThemAndDamageIsRefused) {
+  // In the open T = I, so the lit probes' radiance is the light's own coefficients (RGB); `info` reads the
+  // manifest back; a damaged manifest or buffer is refused naming the file (exit 1), nothing written.
+  TempDir dir;
+  prt::Scene scene;
+  addInstance(scene, prt::grid({1000, 1000, 1000}, {1, 0, 0}, {0, 1, 0}, 1, 1));
+  prt::ProbeSettings s;
+  s.samples = 16384;
+  prt::ProbeGrid grid;
+  grid.lo = {-1, -1, -1};
+  grid.hi = {1, 1, 1};
+  grid.n = {2, 1, 2};
+  const auto points = prt::gridPoints(grid);
+  const prt::ProbeResult r = bakeAt(scene, s, points, &grid);
+  std::string error;
+  ASSERT_TRUE(prt::writeProbes(dir.file("p.json"), "speck.glb", s, r, points, &grid, {}, &error)) << error;
+  prt::ShLight light;
+  light.bands = 4;  // one band more than the probes take: dropped
+  for (int i = 0; i < 16; ++i) light.rgb.push_back({0.1 * i + 1, -0.05 * i, 0.3});
+  ASSERT_TRUE(prt::writeLight(dir.file("light.json"), light, &error)) << error;
+  auto c = run({kExe, "shade", "--probes", dir.file("p.json"), "--light", dir.file("light.json"), "-o", dir.file("lit.json")});
+  ASSERT_EQ(c.status, 0) << c.output;
+  const std::string bin = readAll(dir.file("lit.bin"));
+  ASSERT_EQ(bin.size(), 4u * 9 * 3 * 4);
+  std::vector<float> lit(bin.size() / 4);
+  std::memcpy(lit.data(), bin.data(), bin.size());
+  double worst = 0;
+  for (size_t k = 0; k < 4; ++k)
+    for (size_t i = 0; i < 9; ++i)
+      for (size_t ch = 0; ch < 3; ++ch) worst = std::max(worst, std::abs(double(lit[(k * 9 + i) * 3 + ch]) - light.rgb[i][ch]));
+  EXPECT_LT(worst, 5e-3);
+  const nlohmann::json j = nlohmann::json::parse(readAll(dir.file("lit.json")));
+  EXPECT_EQ(j["format"], "prtbake-lit-probes");
+  EXPECT_EQ(j["count"], 4);
+  EXPECT_EQ(j["bands"], 3);
+  c = run({kExe, "info", dir.file("p.json")});
+  EXPECT_EQ(c.status, 0) << c.output;
+  EXPECT_NE(c.output.find("probes:       4 (4 valid, 0 invalid, 0 of them filled)"), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find("grid:         2 x 1 x 2"), std::string::npos) << c.output;
+  // Damage: a short buffer, a flag array of the wrong length, a NaN.
+  const std::string good = readAll(dir.file("p.json")), goodBin = readAll(dir.file("p.bin"));
+  const auto write = [&](const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; };
+  std::string nan = goodBin;
+  const float q = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(&nan[40], &q, 4);
+  nlohmann::json shortValid = nlohmann::json::parse(good);
+  shortValid["valid"].erase(0);
+  for (const auto& [manifest, buffer, named] :
+       std::vector<std::tuple<std::string, std::string, std::string>>{{good, goodBin.substr(0, 100), "bytes, not"},
+                                                                      {shortValid.dump(), goodBin, "valid must be an array of 4"},
+                                                                      {good, nan, "non-finite"}}) {
+    write(dir.file("d.bin"), buffer);
+    nlohmann::json jm = nlohmann::json::parse(manifest);
+    jm["buffer"]["uri"] = "d.bin";
+    write(dir.file("d.json"), jm.dump());
+    c = run({kExe, "info", dir.file("d.json")});
+    EXPECT_EQ(c.status, 1) << named << "\n" << c.output;
+    EXPECT_NE(c.output.find(named), std::string::npos) << c.output;
+    c = run({kExe, "shade", "--probes", dir.file("d.json"), "--light", dir.file("light.json"), "-o", dir.file("x.json")});
+    EXPECT_EQ(c.status, 1) << c.output;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("x.json")));
   }
 }

@@ -334,8 +334,14 @@ struct InfoJob : Job {
   }
 
   int run() override {
-    prt::StoredBake b;
     std::string error;
+    if (prt::manifestFormat(manifest) == "prtbake-probes") {
+      prt::StoredProbes p;
+      if (!prt::readProbes(manifest, &p, &error)) return inputError(error);
+      std::fputs(prt::probeInfo(p, manifest).c_str(), stdout);
+      return 0;
+    }
+    prt::StoredBake b;
     if (!prt::readBake(manifest, &b, &error)) return inputError(error);
     std::fputs(prt::bakeInfo(b, manifest).c_str(), stdout);
     return 0;
@@ -502,11 +508,14 @@ struct ErrorJobCli : Job {
 
 struct ShadeJobCli : Job {
   prt::ShadeJob sj;
+  std::string probes;
 
   explicit ShadeJobCli(CLI::App& app) {
-    cmd = app.add_subcommand("shade", "bake static lighting: each vertex's irradiance under a light (LIT.json and LIT.bin)");
-    cmd->add_option("bake", sj.bake, "bake manifest BAKE.json")->required();
-    cmd->add_option("--scene", sj.scene, "the glTF the bake was made from")->required();
+    cmd = app.add_subcommand(
+        "shade", "bake static lighting: each vertex's irradiance under a light (LIT.json and LIT.bin), or a probe grid's radiance");
+    cmd->add_option("bake", sj.bake, "bake manifest BAKE.json");
+    cmd->add_option("--scene", sj.scene, "the glTF the bake was made from");
+    cmd->add_option("--probes", probes, "instead of a bake: PROBES.json from prtbake probes, lit into each probe's RGB radiance SH");
     cmd->add_option("--asset-root", sj.assetRoot, kAssetRootHelp);
     cmd->add_option("--light", sj.light, "LIGHT.json from prtbake light")->required();
     cmd->add_option("-o,--output", sj.output, "output LIT.json (LIT.bin is written beside it)")->required();
@@ -514,9 +523,17 @@ struct ShadeJobCli : Job {
   }
 
   int run() override {
+    std::string err, summary;
+    if (!probes.empty()) {
+      if (!sj.bake.empty() || !sj.scene.empty() || !sj.gltfOutput.empty())
+        return usageError("--probes shades a probe bake: not with a vertex bake, --scene or --gltf");
+      if (!prt::runShadeProbes(probes, sj.light, sj.output, &err, &summary)) return inputError(err);
+      std::fputs(("prtbake: " + summary).c_str(), stderr);
+      return 0;
+    }
+    if (sj.bake.empty() || sj.scene.empty()) return usageError("shade needs BAKE.json and --scene (or --probes PROBES.json)");
     const std::string bad = prt::shadeJobProblem(sj);
     if (!bad.empty()) return usageError(bad);
-    std::string err, summary;
     if (!prt::runShade(sj, &err, &summary)) return inputError(err);
     std::fputs(("prtbake: " + summary).c_str(), stderr);
     return 0;

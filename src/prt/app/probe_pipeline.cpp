@@ -5,7 +5,11 @@
 
 #include "prt/files/output.h"
 #include "prt/files/probe_files.h"
+#include "prt/files/settings_json.h"
 #include "prt/scene/paths.h"
+#include "prt/shade/light.h"
+
+#include <nlohmann/json.hpp>
 
 namespace prt {
 
@@ -109,6 +113,104 @@ ProbePipelineResult runProbesPipeline(const ProbePipelineOptions& o) {
   if (!writeProbes(o.output, fileName(o.input), s, r.probes, points, g, r.warnings, &r.error)) return r;
   r.ok = true;
   return r;
+}
+
+void lightProbes(const ProbeResult& p, const std::array<std::vector<double>, 3>& light, int lightBands, LitProbes* out) {
+  const size_t ni = size_t(p.bands * p.bands), nj = size_t(p.lightBands * p.lightBands), nl = size_t(lightBands * lightBands);
+  out->bands = p.bands;
+  out->probes = p.probes;
+  out->rgb.assign(p.probes * ni * 3, 0.0f);
+  for (size_t k = 0; k < p.probes; ++k)
+    for (size_t c = 0; c < 3; ++c) {
+      const float* t = &p.matrices[(k * size_t(p.channels) + (p.channels == 3 ? c : 0)) * ni * nj];
+      for (size_t i = 0; i < ni; ++i) {
+        double sum = 0.0;
+        for (size_t j = 0; j < std::min(nj, nl); ++j) sum += double(t[i * nj + j]) * light[c][j];
+        out->rgb[(k * ni + i) * 3 + c] = float(sum);
+      }
+    }
+}
+
+std::string probeInfo(const StoredProbes& p, const std::string& path) {
+  const ProbeResult& r = p.result;
+  char line[512];
+  std::string out;
+  std::snprintf(line, sizeof line, "%s: prtbake-probes, %s (input %s)\n", path.c_str(), p.generator.c_str(), p.input.c_str());
+  out += line;
+  std::snprintf(line, sizeof line, "conventions:  %s, world frame, +y up; T maps %d light bands to %d radiance bands, %d channel(s)\n",
+                basisText().c_str(), r.lightBands, r.bands, r.channels);
+  out += line;
+  std::snprintf(line, sizeof line, "settings:     samples %d, seed %llu, bounces %d\n", p.settings.samples,
+                static_cast<unsigned long long>(p.settings.seed), p.settings.bounces);
+  out += line;
+  std::snprintf(line, sizeof line, "probes:       %zu (%zu valid, %zu invalid, %zu of them filled)%s\n", r.probes,
+                r.probes - r.invalidProbes, r.invalidProbes, r.filledProbes, p.hasGrid ? "" : ", from a point list");
+  out += line;
+  if (p.hasGrid) {
+    std::snprintf(line, sizeof line, "grid:         %d x %d x %d from (%g, %g, %g) to (%g, %g, %g)\n", p.grid.n[0], p.grid.n[1],
+                  p.grid.n[2], p.grid.lo[0], p.grid.lo[1], p.grid.lo[2], p.grid.hi[0], p.grid.hi[1], p.grid.hi[2]);
+    out += line;
+  }
+  if (p.sharded) {
+    std::snprintf(line, sizeof line, "shard:        %d/%d, probes %zu.. of %zu\n", p.settings.shard, p.settings.shards, r.shard.first,
+                  p.sceneProbes);
+    out += line;
+  }
+  double lo = 0, hi = 0, t00lo = 0, t00hi = 0;
+  const size_t stride = size_t(r.channels) * size_t(r.bands * r.bands) * size_t(r.lightBands * r.lightBands);
+  for (size_t k = 0; k < r.probes; ++k) {
+    const double t00 = r.matrices[k * stride];
+    t00lo = k == 0 ? t00 : std::min(t00lo, t00);
+    t00hi = k == 0 ? t00 : std::max(t00hi, t00);
+  }
+  for (size_t k = 0; k < r.matrices.size(); ++k) {
+    lo = k == 0 ? r.matrices[k] : std::min(lo, double(r.matrices[k]));
+    hi = k == 0 ? r.matrices[k] : std::max(hi, double(r.matrices[k]));
+  }
+  std::snprintf(line, sizeof line, "values:       T_00 in [%.4g, %.4g] (1 in the open), all entries in [%.4g, %.4g]; %llu rays, %.2f s\n",
+                t00lo, t00hi, lo, hi, static_cast<unsigned long long>(r.rays), r.seconds);
+  out += line;
+  for (const std::string& w : p.warnings) out += "warning:      " + w + "\n";
+  return out;
+}
+
+bool runShadeProbes(const std::string& probesPath, const std::string& lightPath, const std::string& output, std::string* error,
+                    std::string* summary) {
+  *error = outputClobbersInputProblem({output, bufferPathFor(output)}, {probesPath, lightPath});
+  if (error->empty()) *error = manifestNameProblem(output);
+  if (!error->empty()) return false;
+  StoredProbes probes;
+  ShLight light;
+  if (!readProbes(probesPath, &probes, error) || !readLight(lightPath, &light, error)) return false;
+  std::array<std::vector<double>, 3> l;
+  for (size_t c = 0; c < 3; ++c)
+    for (const auto& rgb : light.rgb) l[c].push_back(rgb[c]);
+  LitProbes lit;
+  lightProbes(probes.result, l, light.bands, &lit);
+  nlohmann::json j;
+  j["format"] = "prtbake-lit-probes";
+  j["version"] = 1;
+  j["generator"] = generatorName();
+  j["probes"] = fileName(probesPath);
+  j["light"] = fileName(lightPath);
+  j["bands"] = lit.bands;
+  j["quantity"] = "radiance";
+  j["frame"] = "world";
+  j["up"] = "+y";
+  j["basis"] = basisJson();
+  j["count"] = lit.probes;
+  if (probes.hasGrid) j["grid"] = {{"min", probes.grid.lo}, {"max", probes.grid.hi}, {"count", probes.grid.n}};
+  j["positions"] = probes.positions;
+  j["valid"] = probes.result.valid;
+  const std::string bin = bufferPathFor(output);
+  const size_t bytes = lit.rgb.size() * sizeof(float);
+  j["buffer"] = {{"uri", fileName(bin)}, {"byteLength", bytes}, {"layout", "[probe][coefficient][rgb], float32, little-endian"}};
+  const std::string text = j.dump(1) + "\n";
+  if (!writeFilesAtomically({FileContent(bin, reinterpret_cast<const char*>(lit.rgb.data()), bytes), FileContent(output, text)}, error))
+    return false;
+  *summary = std::to_string(lit.probes) + " probes lit by " + fileName(lightPath) + " (" + std::to_string(lit.bands) +
+             " bands, RGB radiance) -> " + output + "\n";
+  return true;
 }
 
 }  // namespace prt

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "prt/bake/probes.h"
+#include "prt/files/probe_files.h"
 #include "prt/gltf/gltf_loader.h"
 
 namespace prt {
@@ -41,5 +42,24 @@ std::string probeOptionsProblem(const ProbePipelineOptions& options);
 ProbeGrid probeGrid(const ProbePipelineOptions& options, const Bounds& sceneBounds);
 
 ProbePipelineResult runProbesPipeline(const ProbePipelineOptions& options);
+
+// `prtbake shade --probes PROBES.json --light LIGHT.json -o LIT.json`: the probes lit by a distant light, each
+// probe's incident radiance L_in_i = sum_j T_ij l_j (RGB; a one-channel T for each of the light's channels;
+// light bands beyond the probes' lightBands are dropped, missing ones are zero), N = bands coefficients.
+// LIT.json ("format": "prtbake-lit-probes", version 1): "probes" and "light" (the files' names), "bands",
+// "quantity": "radiance", "frame": "world", "up": "+y", "basis", "count", "grid" (as the probes'), "positions",
+// "valid", "buffer" {"uri", "byteLength", "layout"}; LIT.bin float32 little-endian [probe][coefficient][rgb].
+// three.js's SphericalHarmonics3 (LightProbe, LightProbeGrid) holds the same radiance coefficients, in the same
+// order, without the Condon-Shortley phase: negate those with odd m. Written atomically.
+struct LitProbes {
+  int bands = 0;
+  size_t probes = 0;
+  std::vector<float> rgb;  // [probe][coefficient][rgb]
+};
+void lightProbes(const ProbeResult& probes, const std::array<std::vector<double>, 3>& light, int lightBands, LitProbes* out);
+// `prtbake info PROBES.json`: the conventions, settings, counts (valid, invalid, filled) and each matrix entry's range.
+std::string probeInfo(const StoredProbes& probes, const std::string& manifestPath);
+bool runShadeProbes(const std::string& probesPath, const std::string& lightPath, const std::string& output, std::string* error,
+                    std::string* summary);
 
 }  // namespace prt

@@ -633,6 +633,8 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
         bakestate::fillBuried(st, st.range, bakestate::buriedVertices(st, st.range, values, size_t(nc)), nullptr, 1, values);
 }
 
+void Baker::keepGatherSource() { state_->keepGatherSource = true; }
+
 uint64_t Baker::traceOnly(bool plainOrder) const {
   const State& st = *state_;
   const TraceOrder& order = plainOrder ? st.plainOrder : st.traceOrder;

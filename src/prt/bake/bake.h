@@ -111,9 +111,9 @@ struct BakeResult {
   double gramCondition = 0.0;       // condition number of A_z at this band count
   std::vector<Lightmap> lightmaps;  // with LightmapSettings: one per baked instance, in instance order
   uint64_t texelRays = 0;           // the lightmaps' rays (also in rays)
-  // Baker::run with bounces (unless --fit point without lightmaps): t^0 + ... + t^(N-1) of every vertex of the
-  // scene, world frame, [vertex][channel][coefficient] (point_tracer.h, BounceSource: the final gather of
-  // lightmap texels, fit points, filled vertices and probes); bake() releases it once the lightmaps are baked.
+  // Baker::run with bounces and lightmaps, the least-squares fit or Baker::keepGatherSource: t^0 + ... + t^(N-1) of
+  // every vertex of the scene, world frame, [vertex][channel][coefficient] (point_tracer.h, BounceSource: the final
+  // gather of lightmap texels, fit points and probes); bake() releases it once the lightmaps are baked.
   std::vector<float> gatherSource;
   std::vector<std::string> warnings;  // the bake's findings on the scene (lightmap UVs: lightmapSceneProblem)
 };
@@ -156,6 +156,8 @@ class Baker {
   ~Baker();
   // The bake proper: trace, project, rotate, store. observer may be null.
   void run(BakeResult* result, BakeProgress* progress = nullptr, const VisibilityObserver* observer = nullptr) const;
+  // With bounces, run() then leaves BakeResult::gatherSource to the caller whatever the settings (probes.h gathers it).
+  void keepGatherSource();
   // Only generate and trace the rays run() would trace (same origins, directions, order and streams);
   // returns the number of occluded rays. plainOrder: each vertex's rays in sample index order instead of
   // the bake's own order (BakeSettings::sortRays), the plain strategy. For benchmarks.

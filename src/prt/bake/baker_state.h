@@ -80,7 +80,8 @@ struct Baker::State {
   std::vector<bakestate::Group> groups;
   size_t groupCount = 0;  // groups.size(), or range.count
   size_t vertices = 0;
-  VertexRange range;  // the shard's vertices (shardRange)
+  VertexRange range;              // the shard's vertices (shardRange)
+  bool keepGatherSource = false;  // Baker::keepGatherSource
 };
 
 namespace bakestate {

@@ -190,8 +190,11 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
   fill.apply(size_t(nc), prev.data());
   // Lightmaps and the least-squares fit gather passes 0..N-1 of every vertex at once (BakeResult::gatherSource).
   std::vector<float>& source = result->gatherSource;
-  const bool filled = st.settings.fit == Fit::Filled;
-  if (st.settings.lightmap.width > 0 || st.settings.fit == Fit::LeastSquares || filled) {
+  // The filled fit gathers it only for buried vertices of the shard; a caller may ask for it (Baker::keepGatherSource).
+  const bool filled = st.settings.fit == Fit::Filled && std::any_of(burial.begin() + std::ptrdiff_t(st.range.first),
+                                                                    burial.begin() + std::ptrdiff_t(st.range.first + st.range.count),
+                                                                    [](uint8_t b) { return b == bakestate::kBuried; });
+  if (st.settings.lightmap.width > 0 || st.settings.fit == Fit::LeastSquares || filled || st.keepGatherSource) {
     source.assign(st.vertices * stride, 0.0f);
     for (size_t v = 0; v < st.vertices; ++v)
       for (int c = 0; c < channels; ++c) std::copy_n(&prev[v * nc], nc, &source[v * stride + size_t(c) * nc]);
@@ -237,6 +240,7 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
                                     burial.begin() + std::ptrdiff_t(st.range.first + st.range.count));
     result->filledVertices = bakestate::fillBuried(st, st.range, mine, &src, channels, result->coefficients.data());
   }
+  if (st.settings.lightmap.width == 0 && st.settings.fit != Fit::LeastSquares && !st.keepGatherSource) source = std::vector<float>();
 }
 
 }  // namespace prt

@@ -50,7 +50,7 @@ namespace prt {
 // before any pass (bands, instances, shard, rays).
 // Sets result->coefficients (the shard's vertices, [vertex][channel][coefficient], the settings' frame),
 // result->channels (1 or 3, as above), result->unbakeableVertices (the shard's; zero in every pass) and, with
-// lightmaps (settings.lightmap.width > 0), the least-squares or the filled fit, result->gatherSource: t^0 + ... + t^(N-1) of every vertex of the
+// lightmaps (settings.lightmap.width > 0), the least-squares fit or st.keepGatherSource, result->gatherSource: t^0 + ... + t^(N-1) of every vertex of the
 // scene in the world frame, [vertex][channel][coefficient] (point_tracer.h, BounceSource). progress (may be
 // null) counts every pass's rays (raysTotal: all vertices' for passes 0..N-1, the shard's for pass N) and
 // names the running pass; observer (may be null) sees the direct pass's visibility of the shard's vertices

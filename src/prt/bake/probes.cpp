@@ -176,6 +176,7 @@ bool vertexPasses(const Scene& scene, const ProbeSettings& s, BakeResult* passes
   b.albedo = s.albedo;
   std::unique_ptr<Baker> baker = Baker::create(scene, b, error);
   if (!baker) return false;
+  baker->keepGatherSource();
   baker->run(passes);
   if (passes->gatherSource.empty()) {
     *error = "the vertex passes kept no gather source";

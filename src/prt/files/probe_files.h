@@ -26,6 +26,25 @@ bool writeProbes(const std::string& manifestPath, const std::string& inputName, 
                  const std::vector<std::array<double, 3>>& points, const ProbeGrid* grid, const std::vector<std::string>& warnings,
                  std::string* error);
 
+// A probe bake as stored (readProbes): its settings (those the manifest records; threads and shards at their
+// defaults) and result, the probes' positions and grid, and the record's own fields.
+struct StoredProbes {
+  ProbeSettings settings;
+  ProbeResult result;  // matrices, valid, filled, counts and stats (a shard's: only its probes)
+  std::vector<std::array<double, 3>> positions;
+  bool hasGrid = false;
+  ProbeGrid grid;
+  std::string generator, input;
+  std::vector<std::string> warnings;
+  bool sharded = false;
+  size_t sceneProbes = 0;  // all probes of the bake (the shard's count when not sharded)
+};
+// Reads and validates PROBES.json and its buffer (untrusted: every field for its type and range, the buffer's
+// size, finite values). False with *error naming the file and the problem.
+bool readProbes(const std::string& manifestPath, StoredProbes* out, std::string* error);
+// The manifest's "format" field ("" when the file is not a JSON object with one), without reading the rest.
+std::string manifestFormat(const std::string& path);
+
 // A --points file: a JSON array of [x, y, z] (finite numbers, world coordinates), at most kMaxProbes of them, in
 // a file of at most kMaxPointsFileBytes. False with *error naming the file and the problem.
 constexpr size_t kMaxProbes = size_t(1) << 24;
