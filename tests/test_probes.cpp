@@ -300,3 +300,80 @@ TEST(Probes, ShadeLightsThemInfoSummarisesThemAndDamageIsRefused) {
     EXPECT_FALSE(std::filesystem::exists(dir.file("x.json")));
   }
 }
+
+TEST(Probes, TrilinearInterpolationMatchesAProbeBakedAtTheCellCentre) {
+  // A smooth scene (a floor and a sphere away from the grid): the grid interpolated at a cell's centre against a
+  // probe baked there, and exactly the probe at a grid point. The error is second order in the cell size:
+  // measured 1.19% for a cell of 1, 0.30% for 0.5 (this one), against 0.93% for the nearest probe.
+  prt::Scene scene;
+  addInstance(scene, prt::grid({-50, -50, 0}, {100, 0, 0}, {0, 100, 0}, 8, 8));
+  addInstance(scene, prt::uvSphere({3, 0, 2}, 1.0, 24, 48));
+  prt::ProbeGrid grid;
+  grid.lo = {-0.75, -0.75, 1.25};
+  grid.hi = {-0.25, -0.25, 1.75};
+  grid.n = {2, 2, 2};
+  prt::ProbeSettings s;
+  s.samples = 65536;
+  const prt::ProbeResult r = bakeAt(scene, s, prt::gridPoints(grid), &grid);
+  const prt::ProbeResult centre = bakeAt(scene, s, {{-0.5, -0.5, 1.5}});
+  std::vector<float> m(81), corner(81);
+  prt::sampleProbeGrid(grid, r, {-0.5, -0.5, 1.5}, m.data());
+  double err = 0, norm = 0;
+  for (size_t x = 0; x < 81; ++x) {
+    err += (m[x] - centre.matrices[x]) * (m[x] - centre.matrices[x]);
+    norm += centre.matrices[x] * centre.matrices[x];
+  }
+  // Against the nearest probe (a corner of the cell) as the estimate: trilinear removes most of that error.
+  double errCorner = 0;
+  for (size_t x = 0; x < 81; ++x) errCorner += (r.matrices[x] - centre.matrices[x]) * (r.matrices[x] - centre.matrices[x]);
+  std::printf("at the cell centre, relative error: trilinear %.4f, a corner probe %.4f\n", std::sqrt(err / norm),
+              std::sqrt(errCorner / norm));
+  EXPECT_LT(std::sqrt(err / norm), 0.01);
+  EXPECT_LT(err, 0.25 * errCorner);                                    // under half the corner's error
+  prt::sampleProbeGrid(grid, r, {-0.25, -0.75, 1.75}, corner.data());  // probe (1, 0, 1): index 1 + 0 * 2 + 1 * 4 = 5
+  for (size_t x = 0; x < 81; ++x) EXPECT_EQ(corner[x], r.matrices[5 * 81 + x]);
+  // The sphere makes the field vary across the cell: the interpolation is not just a constant.
+  EXPECT_GT(std::abs(r.matrices[0 * 81 + 4] - r.matrices[1 * 81 + 4]) + std::abs(r.matrices[0 * 81 + 1] - r.matrices[1 * 81 + 1]), 1e-3);
+}
+
+TEST(Probes, ShardsMergeToTheWholeBakeAndCompareProbeWise) {
+  TempDir dir;
+  const std::string in = kAssets + "/cornell_box.glb";
+  const std::vector<std::string> opts = {"--grid", "4", "3", "3", "--samples", "128", "-q"};
+  auto r = run(concat({kExe, "probes", in, "-o", dir.file("whole.json")}, opts));
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::vector<std::string> merge = {kExe, "merge", dir.file("merged.json")};
+  for (int i = 2; i >= 0; --i) {  // any order
+    const std::string s = dir.file("s" + std::to_string(i) + ".json");
+    r = run(concat(concat({kExe, "probes", in, "-o", s}, opts), {"--shard", std::to_string(i) + "/3"}));
+    ASSERT_EQ(r.status, 0) << r.output;
+    merge.push_back(s);
+  }
+  r = run(merge);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(readAll(dir.file("merged.bin")), readAll(dir.file("whole.bin")));
+  nlohmann::json a = nlohmann::json::parse(readAll(dir.file("merged.json"))), b = nlohmann::json::parse(readAll(dir.file("whole.json")));
+  for (nlohmann::json* j : {&a, &b}) {
+    (*j)["stats"].erase("seconds");
+    (*j)["buffer"].erase("uri");
+  }
+  EXPECT_EQ(a, b);
+  r = run({kExe, "compare", dir.file("whole.json"), dir.file("merged.json")});
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("PASS"), std::string::npos) << r.output;
+  r = run(concat({kExe, "probes", in, "-o", dir.file("other.json"), "--seed", "7"}, opts));
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run({kExe, "compare", dir.file("whole.json"), dir.file("other.json")});
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("FAIL"), std::string::npos) << r.output;
+  // A missing shard, or shards of other settings, are refused naming them; nothing written.
+  r = run({kExe, "merge", dir.file("m2.json"), dir.file("s0.json"), dir.file("s2.json")});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("shard 1 of 3 is missing"), std::string::npos) << r.output;
+  r = run(concat(concat({kExe, "probes", in, "-o", dir.file("t1.json")}, opts), {"--shard", "1/3", "--seed", "7"}));
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run({kExe, "merge", dir.file("m2.json"), dir.file("s0.json"), dir.file("t1.json"), dir.file("s2.json")});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("samples or seed differ"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("m2.json")));
+}

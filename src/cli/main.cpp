@@ -313,7 +313,29 @@ struct CompareJob : Job {
     cmd->add_option("--format", format, "text or json")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
   }
 
+  // Probe bakes: probe-wise, with the same tolerances.
+  int runProbes() {
+    prt::StoredProbes a, b;
+    std::string error;
+    if (!prt::readProbes(fileA, &a, &error) || !prt::readProbes(fileB, &b, &error)) return inputError(error);
+    const prt::ProbeComparison c = prt::compareProbes(a, b);
+    if (!c.mismatch.empty()) return inputError(fileA + " and " + fileB + " are not comparable: " + c.mismatch);
+    const bool pass = c.maxAbs <= cmp.maxAbs && c.rms <= cmp.rms;
+    char line[512];
+    if (format == "json")
+      std::snprintf(
+          line, sizeof line,
+          "{\"a\": \"%s\", \"b\": \"%s\", \"comparable\": true, \"maxAbs\": %.9g, \"rms\": %.9g, \"worstProbe\": %zu, \"pass\": %s}\n",
+          fileA.c_str(), fileB.c_str(), c.maxAbs, c.rms, c.worstProbe, pass ? "true" : "false");
+    else
+      std::snprintf(line, sizeof line, "%zu probes: max-abs %.9g (tolerance %g, probe %zu), rms %.9g (tolerance %g)\n%s\n", a.result.probes,
+                    c.maxAbs, cmp.maxAbs, c.worstProbe, c.rms, cmp.rms, pass ? "PASS: within tolerance" : "FAIL: outside tolerance");
+    std::fputs(line, stdout);
+    return pass ? 0 : 1;
+  }
+
   int run() override {
+    if (prt::manifestFormat(fileA) == "prtbake-probes") return runProbes();
     prt::StoredBake a, b;
     std::string error;
     if (!prt::readBake(fileA, &a, &error) || !prt::readBake(fileB, &b, &error)) return inputError(error);
@@ -369,6 +391,10 @@ struct MergeJob : Job {
     const std::string bad = prt::mergeOptionsProblem(merge);
     if (!bad.empty()) return usageError(bad);
     std::string error;
+    if (prt::manifestFormat(merge.shards[0]) == "prtbake-probes") {
+      if (!merge.gltfOutput.empty()) return usageError("--gltf applies to vertex bakes, not to probe shards");
+      return prt::mergeProbeShards(merge.output, merge.shards, &error) ? 0 : inputError(error);
+    }
     return prt::mergeShards(merge, &error) == prt::MergeStatus::Ok ? 0 : inputError(error);
   }
 };

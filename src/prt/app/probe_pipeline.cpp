@@ -213,4 +213,100 @@ bool runShadeProbes(const std::string& probesPath, const std::string& lightPath,
   return true;
 }
 
+namespace {
+// The settings two probe shards (or bakes) must share, as text, "" when they agree.
+std::string probeDifference(const StoredProbes& a, const StoredProbes& b) {
+  const ProbeSettings &x = a.settings, &y = b.settings;
+  if (a.input != b.input) return "input " + b.input + " differs from " + a.input;
+  if (x.bands != y.bands || x.lightBands != y.lightBands || a.result.channels != b.result.channels)
+    return "bands, lightBands or channels differ";
+  if (x.samples != y.samples || x.seed != y.seed) return "samples or seed differ";
+  if (x.bounces != y.bounces || (x.bounces > 0 && (x.vertexSamples != y.vertexSamples || x.albedo.source != y.albedo.source ||
+                                                   x.albedo.constant != y.albedo.constant)))
+    return "bounces, vertexSamples or albedo differ";
+  if (a.hasGrid != b.hasGrid || (a.hasGrid && (a.grid.lo != b.grid.lo || a.grid.hi != b.grid.hi || a.grid.n != b.grid.n)))
+    return "the grids differ";
+  return {};
+}
+}  // namespace
+
+bool mergeProbeShards(const std::string& output, const std::vector<std::string>& paths, std::string* error) {
+  std::vector<StoredProbes> shards(paths.size());
+  for (size_t k = 0; k < paths.size(); ++k) {
+    if (!readProbes(paths[k], &shards[k], error)) return false;
+    if (!shards[k].sharded) {
+      *error = paths[k] + ": not a shard (no \"shard\" object)";
+      return false;
+    }
+  }
+  const StoredProbes& first = shards[0];
+  const int n = first.settings.shards;
+  std::vector<int> byIndex(size_t(n), -1);
+  for (size_t k = 0; k < shards.size(); ++k) {
+    const StoredProbes& s = shards[k];
+    std::string bad = s.settings.shards != n ? "a shard of " + std::to_string(s.settings.shards) + ", not " + std::to_string(n)
+                                             : probeDifference(first, s);
+    if (bad.empty() && s.sceneProbes != first.sceneProbes) bad = "a bake of other probes";
+    if (bad.empty() && byIndex[size_t(s.settings.shard)] >= 0) bad = "shard " + std::to_string(s.settings.shard) + " is given twice";
+    if (!bad.empty()) {
+      *error = paths[k] + ": " + bad;
+      return false;
+    }
+    byIndex[size_t(s.settings.shard)] = int(k);
+  }
+  for (int i = 0; i < n; ++i)
+    if (byIndex[size_t(i)] < 0) {
+      *error = "shard " + std::to_string(i) + " of " + std::to_string(n) + " is missing";
+      return false;
+    }
+  ProbeResult r;
+  r.bands = first.result.bands;
+  r.lightBands = first.result.lightBands;
+  r.channels = first.result.channels;
+  std::vector<std::array<double, 3>> positions;
+  for (int i = 0; i < n; ++i) {
+    const StoredProbes& s = shards[size_t(byIndex[size_t(i)])];
+    r.matrices.insert(r.matrices.end(), s.result.matrices.begin(), s.result.matrices.end());
+    r.valid.insert(r.valid.end(), s.result.valid.begin(), s.result.valid.end());
+    r.filled.insert(r.filled.end(), s.result.filled.begin(), s.result.filled.end());
+    positions.insert(positions.end(), s.positions.begin(), s.positions.end());
+    r.invalidProbes += s.result.invalidProbes;
+    r.filledProbes += s.result.filledProbes;
+    r.rays += s.result.rays;
+    r.seconds += s.result.seconds;
+  }
+  r.probes = positions.size();
+  r.shard = {0, r.probes};
+  ProbeSettings settings = first.settings;
+  settings.shard = 0;
+  settings.shards = 1;
+  *error = outputClobbersInputProblem({output, bufferPathFor(output)}, paths);
+  if (!error->empty()) return false;
+  return writeProbes(output, first.input, settings, r, positions, first.hasGrid ? &first.grid : nullptr, first.warnings, error);
+}
+
+ProbeComparison compareProbes(const StoredProbes& a, const StoredProbes& b) {
+  ProbeComparison c;
+  const ProbeResult &x = a.result, &y = b.result;
+  if (x.probes != y.probes)
+    c.mismatch = std::to_string(x.probes) + " probes against " + std::to_string(y.probes);
+  else if (x.bands != y.bands || x.lightBands != y.lightBands || x.channels != y.channels)
+    c.mismatch = "bands, lightBands or channels differ";
+  else if (a.positions != b.positions)
+    c.mismatch = "the probes' positions differ";
+  if (!c.mismatch.empty()) return c;
+  const size_t stride = x.probes ? x.matrices.size() / x.probes : 0;
+  double sum = 0.0;
+  for (size_t k = 0; k < x.matrices.size(); ++k) {
+    const double d = std::abs(double(x.matrices[k]) - double(y.matrices[k]));
+    sum += d * d;
+    if (d > c.maxAbs) {
+      c.maxAbs = d;
+      c.worstProbe = stride ? k / stride : 0;
+    }
+  }
+  c.rms = x.matrices.empty() ? 0.0 : std::sqrt(sum / double(x.matrices.size()));
+  return c;
+}
+
 }  // namespace prt

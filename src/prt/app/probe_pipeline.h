@@ -57,6 +57,22 @@ struct LitProbes {
   std::vector<float> rgb;  // [probe][coefficient][rgb]
 };
 void lightProbes(const ProbeResult& probes, const std::array<std::vector<double>, 3>& light, int lightBands, LitProbes* out);
+// `prtbake merge OUT.json SHARD...` for probe bakes: the shards (any order) of one probe bake, checked (all of
+// them once, the same input, settings, channels, grid and probe count) and concatenated in index order into the
+// whole bake, byte-identical to it but for stats.seconds (the sum). False with *error naming the file and the
+// problem; nothing is written unless the merge succeeds.
+bool mergeProbeShards(const std::string& output, const std::vector<std::string>& shards, std::string* error);
+
+// `prtbake compare A.json B.json` for probe bakes: the same probes (count, positions), bands, light bands and
+// channels, else `mismatch`; the largest absolute and the RMS difference of the matrices' entries, and the probe
+// that differs most.
+struct ProbeComparison {
+  std::string mismatch;
+  double maxAbs = 0.0, rms = 0.0;
+  size_t worstProbe = 0;
+};
+ProbeComparison compareProbes(const StoredProbes& a, const StoredProbes& b);
+
 // `prtbake info PROBES.json`: the conventions, settings, counts (valid, invalid, filled) and each matrix entry's range.
 std::string probeInfo(const StoredProbes& probes, const std::string& manifestPath);
 bool runShadeProbes(const std::string& probesPath, const std::string& lightPath, const std::string& output, std::string* error,

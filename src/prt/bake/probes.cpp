@@ -247,6 +247,34 @@ std::vector<std::array<double, 3>> gridPoints(const ProbeGrid& g) {
   return out;
 }
 
+void sampleProbeGrid(const ProbeGrid& g, const ProbeResult& r, const std::array<double, 3>& p, float* out) {
+  const size_t stride = size_t(r.channels) * size_t(r.bands * r.bands) * size_t(r.lightBands * r.lightBands);
+  size_t i0[3], i1[3];
+  double f[3];
+  for (size_t a = 0; a < 3; ++a) {
+    const int n = g.n[a];
+    const double x = n > 1 && g.hi[a] > g.lo[a] ? (p[a] - g.lo[a]) / (g.hi[a] - g.lo[a]) * (n - 1) : 0.0;
+    const double c = std::min(std::max(x, 0.0), double(n - 1));
+    i0[a] = size_t(std::floor(c));
+    i1[a] = std::min(i0[a] + 1, size_t(n - 1));
+    f[a] = c - double(i0[a]);
+  }
+  std::vector<double> acc(stride, 0.0);
+  for (int corner = 0; corner < 8; ++corner) {
+    double w = 1.0;
+    size_t idx[3];
+    for (size_t a = 0; a < 3; ++a) {
+      const bool up = (corner >> a) & 1;
+      idx[a] = up ? i1[a] : i0[a];
+      w *= up ? f[a] : 1.0 - f[a];
+    }
+    if (w == 0.0) continue;
+    const float* m = &r.matrices[((idx[2] * size_t(g.n[1]) + idx[1]) * size_t(g.n[0]) + idx[0]) * stride];
+    for (size_t x = 0; x < stride; ++x) acc[x] += w * m[x];
+  }
+  for (size_t x = 0; x < stride; ++x) out[x] = float(acc[x]);
+}
+
 std::string probeSettingsProblem(const ProbeSettings& s) {
   const int m = s.lightBands == 0 ? s.bands : s.lightBands;
   if (s.bands < 1 || s.bands > kMaxBands) return "--bands must be between 1 and " + std::to_string(kMaxBands);

@@ -73,6 +73,11 @@ struct ProbeResult {
   double seconds = 0.0;
 };
 
+// The grid's matrices at point p by trilinear interpolation of the eight probes around it (p clamped to the grid;
+// an axis of one probe is constant), as engines sample a probe volume: out gets channels x bands^2 x lightBands^2
+// values. probes: every probe of the grid (no shard).
+void sampleProbeGrid(const ProbeGrid& grid, const ProbeResult& probes, const std::array<double, 3>& p, float* out);
+
 // An empty string if the settings are valid, else what is wrong, naming the option.
 std::string probeSettingsProblem(const ProbeSettings& s);
 
