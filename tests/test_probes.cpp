@@ -366,6 +366,11 @@ TEST(Probes, ShardsMergeToTheWholeBakeAndCompareProbeWise) {
   r = run({kExe, "compare", dir.file("whole.json"), dir.file("other.json")});
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("FAIL"), std::string::npos) << r.output;
+  r = run({kExe, "compare", dir.file("whole.json"), dir.file("other.json"), "--format", "json", "--max-abs", "10", "--rms", "10"});
+  EXPECT_EQ(r.status, 0) << r.output;
+  const nlohmann::json cj = nlohmann::json::parse(r.output.substr(0, r.output.rfind('}') + 1));
+  EXPECT_EQ(cj["pass"], true);
+  EXPECT_GT(cj["maxAbs"].get<double>(), 0.0);
   // A missing shard, or shards of other settings, are refused naming them; nothing written.
   r = run({kExe, "merge", dir.file("m2.json"), dir.file("s0.json"), dir.file("s2.json")});
   EXPECT_EQ(r.status, 1);

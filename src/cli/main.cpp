@@ -320,18 +320,8 @@ struct CompareJob : Job {
     if (!prt::readProbes(fileA, &a, &error) || !prt::readProbes(fileB, &b, &error)) return inputError(error);
     const prt::ProbeComparison c = prt::compareProbes(a, b);
     if (!c.mismatch.empty()) return inputError(fileA + " and " + fileB + " are not comparable: " + c.mismatch);
-    const bool pass = c.maxAbs <= cmp.maxAbs && c.rms <= cmp.rms;
-    char line[512];
-    if (format == "json")
-      std::snprintf(
-          line, sizeof line,
-          "{\"a\": \"%s\", \"b\": \"%s\", \"comparable\": true, \"maxAbs\": %.9g, \"rms\": %.9g, \"worstProbe\": %zu, \"pass\": %s}\n",
-          fileA.c_str(), fileB.c_str(), c.maxAbs, c.rms, c.worstProbe, pass ? "true" : "false");
-    else
-      std::snprintf(line, sizeof line, "%zu probes: max-abs %.9g (tolerance %g, probe %zu), rms %.9g (tolerance %g)\n%s\n", a.result.probes,
-                    c.maxAbs, cmp.maxAbs, c.worstProbe, c.rms, cmp.rms, pass ? "PASS: within tolerance" : "FAIL: outside tolerance");
-    std::fputs(line, stdout);
-    return pass ? 0 : 1;
+    std::fputs(prt::probeCompareText(c, cmp.maxAbs, cmp.rms, a.result.probes, fileA, fileB, format == "json").c_str(), stdout);
+    return c.maxAbs <= cmp.maxAbs && c.rms <= cmp.rms ? 0 : 1;
   }
 
   int run() override {

@@ -16,6 +16,9 @@ namespace prt {
 namespace {
 // The float32 buffer's size for these settings and probes, refused before the bake allocates it.
 constexpr uint64_t kMaxProbeBufferBytes = uint64_t(1) << 34;  // 16 GiB
+// The scene's bounds as the default grid's, inset by this fraction of their diagonal: probes on the bounds would
+// lie on the outermost surfaces (a room's floor), where half their rays start on the surface itself.
+constexpr double kBoundsInset = 1e-3;
 uint64_t probeBytes(const ProbeSettings& s, uint64_t probes, int channels) {
   const uint64_t m = uint64_t(s.lightBands == 0 ? s.bands : s.lightBands);
   return probes * uint64_t(channels) * uint64_t(s.bands) * uint64_t(s.bands) * m * m * 4u;
@@ -44,9 +47,10 @@ std::string probeOptionsProblem(const ProbePipelineOptions& o) {
 
 ProbeGrid probeGrid(const ProbePipelineOptions& o, const Bounds& b) {
   ProbeGrid g;
+  const double inset = o.boundsGiven ? 0.0 : kBoundsInset * b.diagonal();
   for (size_t a = 0; a < 3; ++a) {
-    g.lo[a] = o.boundsGiven ? o.lo[a] : b.lo[int(a)];
-    g.hi[a] = o.boundsGiven ? o.hi[a] : b.hi[int(a)];
+    g.lo[a] = o.boundsGiven ? o.lo[a] : std::min(b.lo[int(a)] + inset, 0.5 * (b.lo[int(a)] + b.hi[int(a)]));
+    g.hi[a] = o.boundsGiven ? o.hi[a] : std::max(b.hi[int(a)] - inset, 0.5 * (b.lo[int(a)] + b.hi[int(a)]));
     g.n[a] = o.count[a];
     if (o.spacing > 0.0) {  // S apart, centred in the bounds
       const double extent = g.hi[a] - g.lo[a], n = std::floor(extent / o.spacing) + 1.0;
@@ -307,6 +311,26 @@ ProbeComparison compareProbes(const StoredProbes& a, const StoredProbes& b) {
   }
   c.rms = x.matrices.empty() ? 0.0 : std::sqrt(sum / double(x.matrices.size()));
   return c;
+}
+
+std::string probeCompareText(const ProbeComparison& c, double maxAbs, double rms, size_t probes, const std::string& a, const std::string& b,
+                             bool json) {
+  const bool pass = c.maxAbs <= maxAbs && c.rms <= rms;
+  if (json) {
+    const nlohmann::json j = {{"a", a},
+                              {"b", b},
+                              {"comparable", true},
+                              {"maxAbs", c.maxAbs},
+                              {"rms", c.rms},
+                              {"worstProbe", c.worstProbe},
+                              {"tolerance", {{"maxAbs", maxAbs}, {"rms", rms}}},
+                              {"pass", pass}};
+    return j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  }
+  char line[512];
+  std::snprintf(line, sizeof line, "%zu probes: max-abs %.9g (tolerance %g, probe %zu), rms %.9g (tolerance %g)\n%s\n", probes, c.maxAbs,
+                maxAbs, c.worstProbe, c.rms, rms, pass ? "PASS: within tolerance" : "FAIL: outside tolerance");
+  return line;
 }
 
 }  // namespace prt

@@ -18,7 +18,8 @@ struct ProbePipelineOptions {
   std::string pointsFile;  // --points: the probes at these points (probe_files.h), instead of a grid
   ProbeSettings settings;
   // The grid: --grid NX NY NZ points spanning the bounds, or --spacing S (points S apart, centred in the bounds,
-  // at least one an axis); the bounds are --bounds, else the scene's world bounds.
+  // at least one an axis); the bounds are --bounds, else the scene's world bounds inset by 1e-3 of their
+  // diagonal (off the outermost surfaces).
   std::array<int, 3> count{0, 0, 0};
   double spacing = 0.0;
   bool boundsGiven = false;
@@ -72,6 +73,9 @@ struct ProbeComparison {
   size_t worstProbe = 0;
 };
 ProbeComparison compareProbes(const StoredProbes& a, const StoredProbes& b);
+// Its report: text ("N probes: max-abs ..., PASS/FAIL") or JSON ({a, b, comparable, maxAbs, rms, worstProbe, tolerance, pass}).
+std::string probeCompareText(const ProbeComparison& c, double maxAbs, double rms, size_t probes, const std::string& a, const std::string& b,
+                             bool json);
 
 // `prtbake info PROBES.json`: the conventions, settings, counts (valid, invalid, filled) and each matrix entry's range.
 std::string probeInfo(const StoredProbes& probes, const std::string& manifestPath);
