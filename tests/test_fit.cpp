@@ -39,6 +39,33 @@ double surfaceError(const prt::Scene& scene, const prt::BakeResult& r, size_t in
   return std::sqrt(e / n);
 }
 
+// The reference the tests measure against: the transfer traced (standard projection, `samples` rays) at `count`
+// points spread over instance 0.
+struct Reference {
+  std::vector<prt::SurfacePointOf> points;
+  std::vector<float> values;
+  std::vector<uint8_t> kept;
+};
+Reference reference(const prt::Scene& scene, int samples, size_t count, uint64_t seed) {
+  prt::BakeSettings ref;
+  ref.projection = prt::Projection::Standard;
+  ref.samples = samples;
+  Reference r;
+  r.points = prt::surfacePoints(scene, 0, count, seed);
+  std::string err;
+  EXPECT_TRUE(prt::surfaceTransfer(scene, ref, 0, r.points, &r.values, &r.kept, &err)) << err;
+  return r;
+}
+
+// Point sampling at `samples` rays a vertex, the standard projection.
+prt::BakeSettings pointSampling(int samples) {
+  prt::BakeSettings s;
+  s.projection = prt::Projection::Standard;
+  s.samples = samples;
+  s.fit = prt::Fit::Point;
+  return s;
+}
+
 }  // namespace
 
 TEST(Fit, ConstantTransferIsReproducedExactly) {
@@ -65,18 +92,11 @@ TEST(Fit, BeatsPointSamplingNearARestingObjectAtEqualRays) {
   prt::Scene scene;
   addInstance(scene, prt::grid({-4, 0, 4}, {8, 0, 0}, {0, 0, -8}, 5, 5));
   addInstance(scene, prt::box({-1, 0, -1}, {1, 2, 1}, 2, false));
-  prt::BakeSettings ref;
-  ref.projection = prt::Projection::Standard;
-  ref.samples = 8192;
-  const auto pts = prt::surfacePoints(scene, 0, 4000, 99);
-  std::vector<float> rv;
-  std::vector<uint8_t> kept;
-  std::string err;
-  ASSERT_TRUE(prt::surfaceTransfer(scene, ref, 0, pts, &rv, &kept, &err)) << err;
-  prt::BakeSettings point;
-  point.projection = prt::Projection::Standard;
-  point.samples = 1024;
-  point.fit = prt::Fit::Point;
+  const Reference ref = reference(scene, 8192, 4000, 99);
+  const auto& pts = ref.points;
+  const auto& rv = ref.values;
+  const auto& kept = ref.kept;
+  const prt::BakeSettings point = pointSampling(1024);
   prt::BakeSettings ls = leastSquares(256), filled = point;
   filled.fit = prt::Fit::Filled;
   const prt::BakeResult a = bakeScene(scene, point), b = bakeScene(scene, ls), c = bakeScene(scene, filled);
@@ -101,18 +121,11 @@ TEST(Fit, FilledNeverLosesToPointSamplingOnAFineMesh) {
   prt::Scene scene;
   addInstance(scene, prt::grid({-4, 0, 4}, {8, 0, 0}, {0, 0, -8}, 40, 40));
   addInstance(scene, prt::box({-1.05, 0, -1.05}, {1.05, 2, 1.05}, 2, false));
-  prt::BakeSettings ref;
-  ref.projection = prt::Projection::Standard;
-  ref.samples = 2048;
-  const auto pts = prt::surfacePoints(scene, 0, 6000, 7);
-  std::vector<float> rv;
-  std::vector<uint8_t> kept;
-  std::string err;
-  ASSERT_TRUE(prt::surfaceTransfer(scene, ref, 0, pts, &rv, &kept, &err)) << err;
-  prt::BakeSettings point;
-  point.projection = prt::Projection::Standard;
-  point.samples = 256;
-  point.fit = prt::Fit::Point;
+  const Reference ref = reference(scene, 2048, 6000, 7);
+  const auto& pts = ref.points;
+  const auto& rv = ref.values;
+  const auto& kept = ref.kept;
+  const prt::BakeSettings point = pointSampling(256);
   prt::BakeSettings filled = point;
   filled.fit = prt::Fit::Filled;
   const prt::BakeResult a = bakeScene(scene, point), c = bakeScene(scene, filled);

@@ -19,10 +19,12 @@ std::vector<std::string> outputsOf(const PipelineOptions& options) {
 }
 }  // namespace
 
-Surfaces surfacesFor(const BakeSettings& settings) {
+Surfaces surfacesFor(int bounces, const AlbedoSettings& albedo) {
   // Bounces read the albedo from the materials' textures and COLOR_0, unless it is a constant.
-  return settings.bounces > 0 && settings.albedo.source != AlbedoSource::Constant ? Surfaces::All : Surfaces::Cutouts;
+  return bounces > 0 && albedo.source != AlbedoSource::Constant ? Surfaces::All : Surfaces::Cutouts;
 }
+
+Surfaces surfacesFor(const BakeSettings& settings) { return surfacesFor(settings.bounces, settings.albedo); }
 
 std::string pipelineOptionsProblem(const PipelineOptions& options) {
   std::string bad = settingsProblem(options.settings);

@@ -45,5 +45,6 @@ std::string pipelineOptionsProblem(const PipelineOptions& options);
 // material for bounces (unless the albedo is a constant), else only what cuts MASK surfaces out. Shards and
 // merge load the same.
 Surfaces surfacesFor(const BakeSettings& settings);
+Surfaces surfacesFor(int bounces, const AlbedoSettings& albedo);  // the same for a probe bake
 
 }  // namespace prt

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "prt/app/pipeline.h"
 #include "prt/files/output.h"
 #include "prt/files/probe_files.h"
 #include "prt/files/settings_json.h"
@@ -75,7 +76,7 @@ ProbePipelineResult runProbesPipeline(const ProbePipelineOptions& o) {
   lo.scene = o.scene;
   lo.limits = o.limits;
   lo.assetRoot = o.assetRoot;
-  lo.surfaces = o.settings.bounces > 0 && o.settings.albedo.source != AlbedoSource::Constant ? Surfaces::All : Surfaces::Cutouts;
+  lo.surfaces = surfacesFor(o.settings.bounces, o.settings.albedo);
   if (!loadGltf(o.input, lo, &scene, &r.error)) return r;
   r.warnings = scene.warnings;
   if (scene.instances.empty()) {

@@ -1,8 +1,11 @@
 // json_read.cpp - see json_read.h.
 #include "prt/files/json_read.h"
 #include "prt/scene/input_error.h"
+#include "prt/scene/paths.h"
 
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 namespace prt {
@@ -89,6 +92,31 @@ std::vector<std::string> strings(const json& o, const std::string& where, const 
   }
   if (!ok) throwInputError(name(where, key) + " is not an array of strings");
   return list;
+}
+
+std::string floatBuffer(const json& document, const std::string& manifestPath, uint64_t expectedBytes, std::vector<float>* values,
+                        std::string* uri) {
+  const json& buf = field(document, "", "buffer");
+  oneOf(buf, "buffer", "componentType", {"float32"});
+  const uint64_t byteLength = unsignedInteger(buf, "buffer", "byteLength", UINT64_MAX);
+  if (byteLength != expectedBytes)
+    throwInputError("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expectedBytes));
+  *uri = text(buf, "buffer", "uri");
+  if (uri->empty() || uri->find('/') != std::string::npos || uri->find('\0') != std::string::npos)
+    throwInputError("buffer.uri must be a file name beside the manifest");
+  const std::string binPath = folderOf(manifestPath) + *uri;
+  std::error_code ec;
+  if (std::filesystem::exists(binPath, ec) && !std::filesystem::is_regular_file(binPath, ec))
+    throwInputError("the buffer " + binPath + " is not a file");
+  std::ifstream b(binPath, std::ios::binary | std::ios::ate);
+  if (!b) throwInputError("cannot open the buffer " + binPath);
+  if (uint64_t(b.tellg()) != byteLength)
+    throwInputError("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " + std::to_string(byteLength));
+  b.seekg(0);
+  values->resize(byteLength / 4);
+  if (byteLength && !b.read(reinterpret_cast<char*>(values->data()), std::streamsize(byteLength)))
+    throwInputError("cannot read the buffer " + binPath);
+  return binPath;
 }
 
 }  // namespace jsonread

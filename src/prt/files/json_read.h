@@ -33,5 +33,11 @@ std::string oneOf(const json& o, const std::string& where, const char* key, std:
 std::string oneOf(const json& o, const std::string& where, const char* key, const std::vector<std::string>& allowed);
 std::vector<std::string> strings(const json& o, const std::string& where, const char* key);
 
+// The document's "buffer" object and its file (a bake's or a probe bake's): componentType "float32", byteLength
+// expectedBytes, a uri that names a file beside the manifest with exactly that many bytes, read into *values
+// (not checked for finiteness: the caller names what a value is). Sets *uri and returns the file's path.
+std::string floatBuffer(const json& document, const std::string& manifestPath, uint64_t expectedBytes, std::vector<float>* values,
+                        std::string* uri);
+
 }  // namespace jsonread
 }  // namespace prt

@@ -430,29 +430,10 @@ void readManifest(const json& j, StoredBake* out) {
 void readBuffer(const json& j, const std::string& manifestPath, StoredBake* out) {
   using namespace jsonread;
   BakeResult& r = out->result;
-  const json& buf = field(j, "", "buffer");
-  oneOf(buf, "buffer", "componentType", {"float32"});
-  const uint64_t byteLength = unsignedInteger(buf, "buffer", "byteLength", UINT64_MAX);
   const uint64_t expected = uint64_t(r.vertices) * r.channels * r.coefficientCount * 4;
-  if (byteLength != expected) throwInputError("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
-  const std::string uri = text(buf, "buffer", "uri");
-  out->bufferBytes = byteLength;
-  out->bufferUri = uri;
-  if (uri.empty() || uri.find('/') != std::string::npos || uri.find('\0') != std::string::npos)
-    throwInputError("buffer.uri must be a file name beside the manifest");
-  const std::string binPath = folderOf(manifestPath) + uri;
+  const std::string binPath = floatBuffer(j, manifestPath, expected, &r.coefficients, &out->bufferUri);
+  out->bufferBytes = expected;
   out->bufferPath = binPath;
-  std::error_code ec;
-  if (std::filesystem::exists(binPath, ec) && !std::filesystem::is_regular_file(binPath, ec))
-    throwInputError("the buffer " + binPath + " is not a file");
-  std::ifstream b(binPath, std::ios::binary | std::ios::ate);
-  if (!b) throwInputError("cannot open the buffer " + binPath);
-  if (uint64_t(b.tellg()) != byteLength)
-    throwInputError("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " + std::to_string(byteLength));
-  b.seekg(0);
-  r.coefficients.resize(byteLength / 4);
-  if (byteLength && !b.read(reinterpret_cast<char*>(r.coefficients.data()), std::streamsize(byteLength)))
-    throwInputError("cannot read the buffer " + binPath);
   // A bake never writes NaN or infinity; one in the buffer is damage, which every reader would carry on.
   for (size_t k = 0; k < r.coefficients.size(); ++k)
     if (!std::isfinite(r.coefficients[k]))

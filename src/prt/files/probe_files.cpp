@@ -162,27 +162,10 @@ void readProbeManifest(const json& j, StoredProbes* out) {
 void readProbeBuffer(const json& j, const std::string& manifestPath, StoredProbes* out) {
   using namespace jsonread;
   ProbeResult& r = out->result;
-  const json& buf = field(j, "", "buffer");
-  oneOf(buf, "buffer", "componentType", {"float32"});
   const uint64_t expected =
       uint64_t(r.probes) * uint64_t(r.channels) * uint64_t(r.bands * r.bands) * uint64_t(r.lightBands * r.lightBands) * 4;
-  const uint64_t byteLength = unsignedInteger(buf, "buffer", "byteLength", UINT64_MAX);
-  if (byteLength != expected) throwInputError("buffer.byteLength " + std::to_string(byteLength) + " should be " + std::to_string(expected));
-  const std::string uri = text(buf, "buffer", "uri");
-  if (uri.empty() || uri.find('/') != std::string::npos || uri.find('\0') != std::string::npos)
-    throwInputError("buffer.uri must be a file name beside the manifest");
-  const std::string binPath = folderOf(manifestPath) + uri;
-  std::error_code ec;
-  if (std::filesystem::exists(binPath, ec) && !std::filesystem::is_regular_file(binPath, ec))
-    throwInputError("the buffer " + binPath + " is not a file");
-  std::ifstream b(binPath, std::ios::binary | std::ios::ate);
-  if (!b) throwInputError("cannot open the buffer " + binPath);
-  if (uint64_t(b.tellg()) != byteLength)
-    throwInputError("the buffer " + binPath + " has " + std::to_string(uint64_t(b.tellg())) + " bytes, not " + std::to_string(byteLength));
-  b.seekg(0);
-  r.matrices.resize(byteLength / 4);
-  if (byteLength && !b.read(reinterpret_cast<char*>(r.matrices.data()), std::streamsize(byteLength)))
-    throwInputError("cannot read the buffer " + binPath);
+  std::string uri;
+  const std::string binPath = floatBuffer(j, manifestPath, expected, &r.matrices, &uri);
   for (size_t k = 0; k < r.matrices.size(); ++k)
     if (!std::isfinite(r.matrices[k])) throwInputError("the buffer " + binPath + " holds a non-finite value at float " + std::to_string(k));
 }
