@@ -61,7 +61,7 @@ prt_layer(prt_bake SOURCES src/prt/bake/settings.cpp src/prt/bake/trace.cpp src/
           PUBLIC prt_scene TBB::tbb PRIVATE embree Eigen3::Eigen)
 prt_layer(prt_files SOURCES src/prt/files/settings_json.cpp src/prt/files/output.cpp src/prt/files/lightmap_files.cpp src/prt/files/json_read.cpp src/prt/files/gltf_baked.cpp src/prt/files/probe_files.cpp
           PUBLIC prt_bake prt_gltf PRIVATE nlohmann_json::nlohmann_json)
-prt_layer(prt_shade SOURCES src/prt/shade/light.cpp src/prt/shade/render.cpp
+prt_layer(prt_shade SOURCES src/prt/shade/light.cpp src/prt/shade/probe_light.cpp src/prt/shade/render.cpp
           PUBLIC prt_files PRIVATE nlohmann_json::nlohmann_json)
 prt_layer(prt_app SOURCES src/prt/app/pipeline.cpp src/prt/app/shard.cpp src/prt/app/compare.cpp src/prt/app/jobs.cpp
           src/prt/app/shade_job.cpp src/prt/app/probe_pipeline.cpp

@@ -24,6 +24,7 @@ add_executable(prt_tests
   test_bounce.cpp
   test_fit.cpp
   test_probes.cpp
+  test_probe_light.cpp
   test_lightmap.cpp
   test_paths.cpp
   test_contact.cpp

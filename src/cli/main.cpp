@@ -451,7 +451,7 @@ struct SkyJob : Job {
 struct RenderJobCli : Job {
   prt::RenderJob rj;
   std::string show = "shaded";
-  std::vector<double> lookAt;
+  std::vector<double> lookAt, sphereAt;
 
   explicit RenderJobCli(CLI::App& app) {
     prt::RenderSettings& s = rj.settings;
@@ -475,6 +475,13 @@ struct RenderJobCli : Job {
     cmd->add_option("--exposure", s.exposure, "stops on top of the automatic exposure")->check(kReal)->capture_default_str();
     cmd->add_option("--error-scale", s.errorScale, "--show error: the value at the top of the colour ramp (0: the maximum)")
         ->check(kFiniteNonNegative);
+    cmd->add_option("--probes", rj.probes, "PROBES.json (a grid of the same input): draw probe-lit spheres, lit by --light");
+    cmd->add_option("--sphere-at", sphereAt, "with --probes: a sphere's centre x y z (repeatable; default: the grid's centre)")
+        ->expected(3)
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+        ->check(kReal);
+    cmd->add_option("--sphere-radius", rj.sphereRadius, "with --probes: the spheres' radius (default: 4% of the scene's diagonal)")
+        ->check(kFiniteNonNegative);
   }
 
   int run() override {
@@ -484,6 +491,8 @@ struct RenderJobCli : Job {
       rj.settings.eye = {lookAt[0], lookAt[1], lookAt[2]};
       rj.settings.target = {lookAt[3], lookAt[4], lookAt[5]};
     }
+    if (sphereAt.size() % 3 != 0) return usageError("--sphere-at takes x y z");
+    for (size_t k = 0; k + 2 < sphereAt.size(); k += 3) rj.sphereCentres.push_back({sphereAt[k], sphereAt[k + 1], sphereAt[k + 2]});
     const std::string bad = prt::renderJobProblem(rj);
     if (!bad.empty()) return usageError(bad);
     std::string err, summary;

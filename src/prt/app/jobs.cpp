@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "prt/bake/trace.h"
+#include "prt/files/probe_files.h"
 #include "prt/gltf/gltf_loader.h"
 #include "prt/shade/light.h"
 
@@ -29,6 +31,7 @@ std::string renderJobProblem(const RenderJob& job) {
   if (job.output.empty()) return "-o: empty file name";
   std::vector<std::string> inputs{job.bake, bufferPathFor(job.bake), job.scene};
   if (!job.light.empty()) inputs.push_back(job.light);
+  if (!job.probes.empty()) inputs.insert(inputs.end(), {job.probes, bufferPathFor(job.probes)});
   bad = outputClobbersInputProblem({job.output}, inputs);
   if (!bad.empty()) return bad;
   const std::string ext = lowerExtension(job.output);
@@ -36,8 +39,39 @@ std::string renderJobProblem(const RenderJob& job) {
     return job.output + ": the image must be .png, .jpg, .bmp or .tga (tone-mapped) or .exr or .hdr (linear)";
   if (job.settings.show == RenderShow::Shaded && job.light.empty())
     return "shaded rendering needs --light LIGHT.json (or use --show ao / --show error)";
+  if (job.probes.empty() && (!job.sphereCentres.empty() || job.sphereRadius != 0)) return "--sphere-at and --sphere-radius need --probes";
+  if (!job.probes.empty() && job.settings.show != RenderShow::Shaded) return "--probes draws probe-lit spheres in shaded renders only";
+  if (!(job.sphereRadius >= 0) || !std::isfinite(job.sphereRadius)) return "--sphere-radius must be finite and > 0";
+  for (const Vec3d& c : job.sphereCentres)
+    if (!(std::abs(c.x) <= kMaxTraceCoordinate && std::abs(c.y) <= kMaxTraceCoordinate && std::abs(c.z) <= kMaxTraceCoordinate))
+      return "--sphere-at: a centre beyond the +-1e18 that can be traced";
   return std::string();
 }
+
+namespace {
+// The probe-lit spheres of a render job: its probes (a whole grid bake of the bake's input) lit by light.
+bool loadProbeSpheres(const RenderJob& job, const StoredBake& bake, const Scene& scene, const ShLight& light, ProbeSpheres* out,
+                      std::string* error) {
+  StoredProbes probes;
+  if (!readProbes(job.probes, &probes, error)) return false;
+  std::string bad;
+  if (!probes.hasGrid) bad = "the probes are a point list: probe-lit spheres need a grid (prtbake probes --grid or --spacing)";
+  else if (probes.sharded) bad = "a shard holds only part of the grid: merge the shards first (prtbake merge)";
+  else if (probes.input != bake.input) bad = "the probes were baked from " + probes.input + ", the bake from " + bake.input;
+  if (!bad.empty()) {
+    *error = job.probes + ": " + bad;
+    return false;
+  }
+  out->grid = probes.grid;
+  lightProbes(probes.result, light, &out->lit);
+  out->centres = job.sphereCentres;
+  if (out->centres.empty())
+    out->centres.push_back(0.5 * (Vec3d{probes.grid.lo[0], probes.grid.lo[1], probes.grid.lo[2]} +
+                                  Vec3d{probes.grid.hi[0], probes.grid.hi[1], probes.grid.hi[2]}));
+  out->radius = job.sphereRadius > 0 ? job.sphereRadius : 0.04 * worldBounds(scene).diagonal();
+  return true;
+}
+}  // namespace
 
 bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath, const std::string& assetRoot, StoredBake* bake,
                       Scene* scene, std::string* error, Surfaces surfaces, std::shared_ptr<const LoadedDocument>* document) {
@@ -72,6 +106,7 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     inputs.push_back(bake.bufferPath);
     for (const std::string& uri : bake.lightmapUris) inputs.push_back(folderOf(job.bake) + uri);
     if (!job.light.empty()) inputs.push_back(job.light);
+    if (!job.probes.empty()) inputs.insert(inputs.end(), {job.probes, bufferPathFor(job.probes)});
     const std::string clash = outputClobbersInputProblem({job.output}, inputs);
     if (!clash.empty()) {
       *error = clash;
@@ -80,6 +115,8 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
   }
   ShLight light;
   if (job.settings.show == RenderShow::Shaded && !readLight(job.light, &light, error)) return false;
+  ProbeSpheres spheres;
+  if (!job.probes.empty() && !loadProbeSpheres(job, bake, scene, light, &spheres, error)) return false;
   std::vector<float> values;
   char line[256];
   summary->clear();
@@ -106,7 +143,7 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
     *summary += line;
   }
   Image img;
-  if (!render(scene, bake, &light, job.settings, &values, &img, error)) {
+  if (!render(scene, bake, &light, job.settings, &values, &img, error, job.probes.empty() ? nullptr : &spheres)) {
     *error = job.output + ": " + *error;
     return false;
   }
@@ -119,6 +156,11 @@ bool runRender(const RenderJob& job, std::string* error, std::string* summary) {
                                                         : "error",
                 job.bake.c_str(), job.output.c_str());
   *summary += line;
+  if (!job.probes.empty()) {
+    std::snprintf(line, sizeof line, "%zu probe-lit sphere(s) of radius %.4g from %s\n", spheres.centres.size(), spheres.radius,
+                  job.probes.c_str());
+    *summary += line;
+  }
   return true;
 }
 

@@ -24,10 +24,16 @@ bool loadBakeAndScene(const std::string& bakePath, const std::string& scenePath,
                       std::shared_ptr<const LoadedDocument>* document = nullptr);
 
 // `prtbake render`: loads everything, renders, writes output (.png/.jpg: display image; .exr/.hdr: linear).
+// With probes (`--probes PROBES.json`, a whole grid bake of the same input): probe-lit spheres (render.h) at
+// sphereCentres (none given: one at the grid's centre), of sphereRadius (0: 4% of the scene's world diagonal),
+// the grid lit by the same light as the scene.
 struct RenderJob {
   std::string bake, scene, light, output;
   std::string assetRoot;  // LoadOptions::assetRoot of the scene
   RenderSettings settings;
+  std::string probes;
+  std::vector<Vec3d> sphereCentres;
+  double sphereRadius = 0.0;
 };
 // Empty, or what is wrong with the job itself, before any file is read: its settings, the output's name and
 // format, a shaded render without a light, an output that is one of the files the job names. runRender

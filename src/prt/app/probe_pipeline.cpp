@@ -120,22 +120,6 @@ ProbePipelineResult runProbesPipeline(const ProbePipelineOptions& o) {
   return r;
 }
 
-void lightProbes(const ProbeResult& p, const std::array<std::vector<double>, 3>& light, int lightBands, LitProbes* out) {
-  const size_t ni = size_t(p.bands * p.bands), nj = size_t(p.lightBands * p.lightBands), nl = size_t(lightBands * lightBands);
-  out->bands = p.bands;
-  out->probes = p.probes;
-  out->rgb.assign(p.probes * ni * 3, 0.0f);
-  for (size_t k = 0; k < p.probes; ++k)
-    for (size_t c = 0; c < 3; ++c) {
-      const float* t = &p.matrices[(k * size_t(p.channels) + (p.channels == 3 ? c : 0)) * ni * nj];
-      for (size_t i = 0; i < ni; ++i) {
-        double sum = 0.0;
-        for (size_t j = 0; j < std::min(nj, nl); ++j) sum += double(t[i * nj + j]) * light[c][j];
-        out->rgb[(k * ni + i) * 3 + c] = float(sum);
-      }
-    }
-}
-
 std::string probeInfo(const StoredProbes& p, const std::string& path) {
   const ProbeResult& r = p.result;
   char line[512];
@@ -187,11 +171,8 @@ bool runShadeProbes(const std::string& probesPath, const std::string& lightPath,
   StoredProbes probes;
   ShLight light;
   if (!readProbes(probesPath, &probes, error) || !readLight(lightPath, &light, error)) return false;
-  std::array<std::vector<double>, 3> l;
-  for (size_t c = 0; c < 3; ++c)
-    for (const auto& rgb : light.rgb) l[c].push_back(rgb[c]);
   LitProbes lit;
-  lightProbes(probes.result, l, light.bands, &lit);
+  lightProbes(probes.result, light, &lit);
   nlohmann::json j;
   j["format"] = "prtbake-lit-probes";
   j["version"] = 1;

@@ -9,6 +9,7 @@
 #include "prt/bake/probes.h"
 #include "prt/files/probe_files.h"
 #include "prt/gltf/gltf_loader.h"
+#include "prt/shade/probe_light.h"
 
 namespace prt {
 
@@ -44,20 +45,6 @@ ProbeGrid probeGrid(const ProbePipelineOptions& options, const Bounds& sceneBoun
 
 ProbePipelineResult runProbesPipeline(const ProbePipelineOptions& options);
 
-// `prtbake shade --probes PROBES.json --light LIGHT.json -o LIT.json`: the probes lit by a distant light, each
-// probe's incident radiance L_in_i = sum_j T_ij l_j (RGB; a one-channel T for each of the light's channels;
-// light bands beyond the probes' lightBands are dropped, missing ones are zero), N = bands coefficients.
-// LIT.json ("format": "prtbake-lit-probes", version 1): "probes" and "light" (the files' names), "bands",
-// "quantity": "radiance", "frame": "world", "up": "+y", "basis", "count", "grid" (as the probes'), "positions",
-// "valid", "buffer" {"uri", "byteLength", "layout"}; LIT.bin float32 little-endian [probe][coefficient][rgb].
-// three.js's SphericalHarmonics3 (LightProbe, LightProbeGrid) holds the same radiance coefficients, in the same
-// order, without the Condon-Shortley phase: negate those with odd m. Written atomically.
-struct LitProbes {
-  int bands = 0;
-  size_t probes = 0;
-  std::vector<float> rgb;  // [probe][coefficient][rgb]
-};
-void lightProbes(const ProbeResult& probes, const std::array<std::vector<double>, 3>& light, int lightBands, LitProbes* out);
 // `prtbake merge OUT.json SHARD...` for probe bakes: the shards (any order) of one probe bake, checked (all of
 // them once, the same input, settings, channels, grid and probe count) and concatenated in index order into the
 // whole bake, byte-identical to it but for stats.seconds (the sum). False with *error naming the file and the
@@ -79,6 +66,14 @@ std::string probeCompareText(const ProbeComparison& c, double maxAbs, double rms
 
 // `prtbake info PROBES.json`: the conventions, settings, counts (valid, invalid, filled) and each matrix entry's range.
 std::string probeInfo(const StoredProbes& probes, const std::string& manifestPath);
+// `prtbake shade --probes PROBES.json --light LIGHT.json -o LIT.json`: the probes lit by a distant light, each
+// probe's incident radiance L_in_i = sum_j T_ij l_j (RGB; a one-channel T for each of the light's channels;
+// lightProbes, probe_light.h), N = bands coefficients.
+// LIT.json ("format": "prtbake-lit-probes", version 1): "probes" and "light" (the files' names), "bands",
+// "quantity": "radiance", "frame": "world", "up": "+y", "basis", "count", "grid" (as the probes'), "positions",
+// "valid", "buffer" {"uri", "byteLength", "layout"}; LIT.bin float32 little-endian [probe][coefficient][rgb].
+// three.js's SphericalHarmonics3 (LightProbe, LightProbeGrid) holds the same radiance coefficients, in the same
+// order, without the Condon-Shortley phase: negate those with odd m. Written atomically.
 bool runShadeProbes(const std::string& probesPath, const std::string& lightPath, const std::string& output, std::string* error,
                     std::string* summary);
 

@@ -247,8 +247,7 @@ std::vector<std::array<double, 3>> gridPoints(const ProbeGrid& g) {
   return out;
 }
 
-void sampleProbeGrid(const ProbeGrid& g, const ProbeResult& r, const std::array<double, 3>& p, float* out) {
-  const size_t stride = size_t(r.channels) * size_t(r.bands * r.bands) * size_t(r.lightBands * r.lightBands);
+ProbeStencil probeStencil(const ProbeGrid& g, const std::array<double, 3>& p) {
   size_t i0[3], i1[3];
   double f[3];
   for (size_t a = 0; a < 3; ++a) {
@@ -259,8 +258,8 @@ void sampleProbeGrid(const ProbeGrid& g, const ProbeResult& r, const std::array<
     i1[a] = std::min(i0[a] + 1, size_t(n - 1));
     f[a] = c - double(i0[a]);
   }
-  std::vector<double> acc(stride, 0.0);
-  for (int corner = 0; corner < 8; ++corner) {
+  ProbeStencil st;
+  for (size_t corner = 0; corner < 8; ++corner) {
     double w = 1.0;
     size_t idx[3];
     for (size_t a = 0; a < 3; ++a) {
@@ -268,9 +267,20 @@ void sampleProbeGrid(const ProbeGrid& g, const ProbeResult& r, const std::array<
       idx[a] = up ? i1[a] : i0[a];
       w *= up ? f[a] : 1.0 - f[a];
     }
-    if (w == 0.0) continue;
-    const float* m = &r.matrices[((idx[2] * size_t(g.n[1]) + idx[1]) * size_t(g.n[0]) + idx[0]) * stride];
-    for (size_t x = 0; x < stride; ++x) acc[x] += w * m[x];
+    st.probe[corner] = (idx[2] * size_t(g.n[1]) + idx[1]) * size_t(g.n[0]) + idx[0];
+    st.weight[corner] = w;
+  }
+  return st;
+}
+
+void sampleProbeGrid(const ProbeGrid& g, const ProbeResult& r, const std::array<double, 3>& p, float* out) {
+  const size_t stride = size_t(r.channels) * size_t(r.bands * r.bands) * size_t(r.lightBands * r.lightBands);
+  const ProbeStencil st = probeStencil(g, p);
+  std::vector<double> acc(stride, 0.0);
+  for (size_t corner = 0; corner < 8; ++corner) {
+    if (st.weight[corner] == 0.0) continue;
+    const float* m = &r.matrices[st.probe[corner] * stride];
+    for (size_t x = 0; x < stride; ++x) acc[x] += st.weight[corner] * m[x];
   }
   for (size_t x = 0; x < stride; ++x) out[x] = float(acc[x]);
 }

@@ -73,6 +73,14 @@ struct ProbeResult {
   double seconds = 0.0;
 };
 
+// Trilinear interpolation in a grid at point p: the eight probes around it (indices into gridPoints' order)
+// and their weights (summing to 1; p clamped to the grid's points, an axis of one probe constant).
+struct ProbeStencil {
+  std::array<size_t, 8> probe{};
+  std::array<double, 8> weight{};
+};
+ProbeStencil probeStencil(const ProbeGrid& grid, const std::array<double, 3>& p);
+
 // The grid's matrices at point p by trilinear interpolation of the eight probes around it (p clamped to the grid;
 // an axis of one probe is constant), as engines sample a probe volume: out gets channels x bands^2 x lightBands^2
 // values. probes: every probe of the grid (no shard).

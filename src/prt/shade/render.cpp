@@ -294,15 +294,95 @@ bool makeCamera(const Scene& scene, const RenderSettings& s, Camera* cam, std::s
   return true;
 }
 
+// The nearest of the spheres that ray (unit direction) meets in front of the eye, before tMax: its index and
+// distance, or false. A sphere around the eye is not drawn.
+bool nearestSphere(const ProbeSpheres& spheres, const Vec3d& o, const Vec3d& d, double tMax, size_t* index, double* t) {
+  bool found = false;
+  for (size_t k = 0; k < spheres.centres.size(); ++k) {
+    const Vec3d oc = spheres.centres[k] - o;
+    const double b = glm::dot(d, oc), c = glm::dot(oc, oc) - spheres.radius * spheres.radius;
+    const double disc = b * b - c;
+    if (c <= 0 || disc < 0) continue;
+    const double near = b - std::sqrt(disc);
+    if (near > 0 && near < tMax) {
+      tMax = near;
+      *index = k;
+      *t = near;
+      found = true;
+    }
+  }
+  return found;
+}
+
+// What one camera ray sees, added into acc (RGB): a probe-lit sphere, the scene through its lightmaps or vertex
+// values (vertex: per global vertex, texel: per lightmap), or the background.
+struct PixelShader {
+  const Scene& scene;
+  const StoredBake& bake;
+  const RenderSettings& s;
+  const ProbeSpheres* spheres;
+  ProbeVolume volume;
+  const std::vector<std::array<float, 3>>& vertex;
+  const std::vector<std::vector<float>>& texel;
+  const Tracer& tracer;
+
+  void add(const Vec3d& o, const Vec3d& d, double acc[3]) const {
+    static const float background[3] = {0.02f, 0.02f, 0.025f};
+    const Tracer::Hit h = tracer.intersect(rayFrom(o.x, o.y, o.z, d.x, d.y, d.z));
+    size_t k = 0;
+    double t = 0;
+    if (spheres && nearestSphere(*spheres, o, d, h.instance < 0 ? std::numeric_limits<double>::infinity() : double(h.t), &k, &t)) {
+      const Vec3d p = o + t * d;
+      const Vec3d n = glm::normalize(p - spheres->centres[k]);
+      const std::array<double, 3> e = probeIrradiance(spheres->grid, volume, spheres->lit, p, n);
+      const double albedo = s.albedo >= 0 ? s.albedo : spheres->albedo;
+      for (int c = 0; c < 3; ++c) acc[c] += albedo / kPi * e[size_t(c)];
+      return;
+    }
+    if (h.instance < 0) {
+      for (int c = 0; c < 3; ++c) acc[c] += background[c];
+      return;
+    }
+    const Instance& inst = scene.instances[size_t(h.instance)];
+    const Primitive& prim = scene.primitives[inst.primitive];
+    const size_t first = bake.result.instances[size_t(h.instance)].firstVertex;
+    const uint32_t* tri = &prim.triangles[3 * size_t(h.triangle)];
+    const double w[3] = {1.0 - h.u - h.v, h.u, h.v};
+    double albedo[3] = {1, 1, 1};
+    if (s.show == RenderShow::Shaded) {
+      float base[4] = {prim.baseColor[0], prim.baseColor[1], prim.baseColor[2], 1.0f};
+      // The base colour at the hit (texture and COLOR_0 when the scene was loaded with them, albedo.h).
+      if (s.albedo < 0 && (prim.material >= 0 || !prim.colors.empty())) baseColorAt(scene, prim, surfacePoint(prim, h.triangle, h.u, h.v), base);
+      for (int c = 0; c < 3; ++c) albedo[c] = s.albedo >= 0 ? s.albedo : base[c];
+    }
+    const int set = texel.empty() ? 0 : bake.result.lightmaps[size_t(h.instance)].uvSet;
+    if (!texel.empty() && prim.texcoords[set].size() == prim.positions.size()) {
+      const Lightmap& map = bake.result.lightmaps[size_t(h.instance)];
+      const auto uv = uvAt(prim, set, h.triangle, {w[0], w[1], w[2]});
+      const BilinearStencil st = bilinearStencil(uv[0], uv[1], map.width, map.height);
+      for (int k4 = 0; k4 < 4; ++k4)
+        for (int c = 0; c < 3; ++c) acc[c] += st.weight[k4] * albedo[c] * texel[size_t(h.instance)][3 * size_t(st.texel[k4]) + size_t(c)];
+    } else {
+      for (int v = 0; v < 3; ++v)
+        for (int c = 0; c < 3; ++c) acc[c] += w[v] * albedo[c] * vertex[first + tri[v]][c];
+    }
+  }
+};
+
 }  // namespace
 
 bool render(const Scene& scene, const StoredBake& bake, const ShLight* light, const RenderSettings& s,
-            const std::vector<float>* vertexValues, Image* linear, std::string* error) {
+            const std::vector<float>* vertexValues, Image* linear, std::string* error, const ProbeSpheres* spheres) {
   std::string bad = renderSettingsProblem(s);
   if (bad.empty()) bad = bakeSceneProblem(bake, scene);
   if (bad.empty() && s.show == RenderShow::Shaded && !light) bad = "shaded rendering needs a light";
   if (bad.empty() && s.show == RenderShow::Error && (!vertexValues || vertexValues->size() != bake.result.vertices))
     bad = "the error view needs one value per vertex";
+  if (bad.empty() && spheres && s.show != RenderShow::Shaded) bad = "probe-lit spheres are drawn in shaded renders only";
+  if (bad.empty() && spheres &&
+      (spheres->lit.probes != size_t(spheres->grid.n[0]) * size_t(spheres->grid.n[1]) * size_t(spheres->grid.n[2]) ||
+       !(spheres->radius > 0)))
+    bad = "probe-lit spheres need a lit probe for every point of the grid and a radius > 0";
   if (!bad.empty()) {
     *error = bad;
     return false;
@@ -318,9 +398,9 @@ bool render(const Scene& scene, const StoredBake& bake, const ShLight* light, co
   Camera cam;
   if (!makeCamera(scene, s, &cam, error)) return false;
 
+  const PixelShader shader{scene, bake, s, spheres, spheres ? probeVolume(spheres->grid) : ProbeVolume{}, vertex, texel, *tracer};
   *linear = Image(s.width, s.height, 3);
   const int ss = s.supersampling;
-  const float background[3] = {0.02f, 0.02f, 0.025f};
   tbb::parallel_for(tbb::blocked_range<int>(0, s.height), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y)
       for (int x = 0; x < s.width; ++x) {
@@ -329,40 +409,9 @@ bool render(const Scene& scene, const StoredBake& bake, const ShLight* light, co
           for (int sx = 0; sx < ss; ++sx) {
             const double px = (2.0 * (x + (sx + 0.5) / ss) / s.width - 1.0) * cam.tw;
             const double py = (1.0 - 2.0 * (y + (sy + 0.5) / ss) / s.height) * cam.th;
-            double d[3];
-            for (int k = 0; k < 3; ++k) d[k] = cam.fwd[k] + px * cam.right[k] + py * cam.up[k];
+            Vec3d d = cam.fwd + px * cam.right + py * cam.up;
             normalizeInPlace(d);
-            const Ray ray = rayFrom(cam.eye[0], cam.eye[1], cam.eye[2], d[0], d[1], d[2]);
-            const Tracer::Hit h = tracer->intersect(ray);
-            if (h.instance < 0) {
-              for (int c = 0; c < 3; ++c) acc[c] += background[c];
-              continue;
-            }
-            const Instance& inst = scene.instances[size_t(h.instance)];
-            const Primitive& prim = scene.primitives[inst.primitive];
-            const size_t first = bake.result.instances[size_t(h.instance)].firstVertex;
-            const uint32_t* tri = &prim.triangles[3 * size_t(h.triangle)];
-            const double w[3] = {1.0 - h.u - h.v, h.u, h.v};
-            double albedo[3] = {1, 1, 1};
-            if (s.show == RenderShow::Shaded) {
-              float base[4] = {prim.baseColor[0], prim.baseColor[1], prim.baseColor[2], 1.0f};
-              // The base colour at the hit (texture and COLOR_0 when the scene was loaded with them, albedo.h).
-              if (s.albedo < 0 && (prim.material >= 0 || !prim.colors.empty()))
-                baseColorAt(scene, prim, surfacePoint(prim, h.triangle, h.u, h.v), base);
-              for (int c = 0; c < 3; ++c) albedo[c] = s.albedo >= 0 ? s.albedo : base[c];
-            }
-            const int set = texel.empty() ? 0 : bake.result.lightmaps[size_t(h.instance)].uvSet;
-            if (!texel.empty() && prim.texcoords[set].size() == prim.positions.size()) {
-              const Lightmap& map = bake.result.lightmaps[size_t(h.instance)];
-              const auto uv = uvAt(prim, set, h.triangle, {w[0], w[1], w[2]});
-              const BilinearStencil st = bilinearStencil(uv[0], uv[1], map.width, map.height);
-              for (int k = 0; k < 4; ++k)
-                for (int c = 0; c < 3; ++c)
-                  acc[c] += st.weight[k] * albedo[c] * texel[size_t(h.instance)][3 * size_t(st.texel[k]) + size_t(c)];
-            } else {
-              for (int k = 0; k < 3; ++k)
-                for (int c = 0; c < 3; ++c) acc[c] += w[k] * albedo[c] * vertex[first + tri[k]][c];
-            }
+            shader.add(Vec3d{cam.eye[0], cam.eye[1], cam.eye[2]}, d, acc);
           }
         float* p = linear->at(x, y);
         for (int c = 0; c < 3; ++c) p[c] = float(acc[c] / (ss * ss));

@@ -38,6 +38,7 @@
 #include "prt/bake/bake.h"
 #include "prt/scene/image.h"
 #include "prt/shade/light.h"
+#include "prt/shade/probe_light.h"
 #include "prt/files/output.h"
 #include "prt/scene/scene.h"
 
@@ -84,10 +85,23 @@ int shadingBands(const StoredBake& bake, const ShLight* light, RenderShow show, 
 std::vector<float> lightmapRadiance(const Scene& scene, const StoredBake& bake, const Lightmap& map, const ShLight* light,
                                     const RenderSettings& s);
 
+// Probe-lit spheres (`render --probes`): test objects where something that moves through the scene would be,
+// each point shaded from a lit probe grid by probe_light.h's rule (exit radiance albedo/pi * E(n), n the exact
+// normal of the sphere). They hide what is behind them and cast nothing on the scene, whose transfer was baked
+// without them: what an engine shows of a dynamic object lit by probes.
+struct ProbeSpheres {
+  ProbeGrid grid;
+  LitProbes lit;  // every probe of the grid
+  std::vector<Vec3d> centres;
+  double radius = 0.0;
+  double albedo = 0.8;  // grey; RenderSettings::albedo instead when it is given (>= 0)
+};
+
 // Renders into *linear (3 channels). light may be null unless show == Shaded; vertexValues (one per
-// global vertex) is needed for show == Error. Returns false with *error on bad input.
+// global vertex) is needed for show == Error; spheres (shaded renders only) may be null. Returns false with
+// *error on bad input.
 bool render(const Scene& scene, const StoredBake& bake, const ShLight* light, const RenderSettings& s,
-            const std::vector<float>* vertexValues, Image* linear, std::string* error);
+            const std::vector<float>* vertexValues, Image* linear, std::string* error, const ProbeSpheres* spheres = nullptr);
 
 // The display image of a linear render: for Shaded, auto exposure + ACES + sRGB; else values as they are.
 Image displayImage(const Image& linear, RenderShow show, double exposure);
