@@ -101,7 +101,8 @@ gtest_discover_tests(prt_gltf_tests TEST_FILTER "${PRT_GLTF_SHARED_TESTS}" DISCO
                      PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED gltf_validator LABELS shared)  # they need Node.js too (the fixture)
 
 # The three.js viewer (tools/viewer): its npm packages from the lock file, then its headless-Chromium
-# screenshots of two baked assets against prtbake render of the same camera (tools/viewer/test_viewer.sh).
+# screenshots of two baked assets, and of probe-lit spheres, against prtbake render of the same camera
+# (tools/viewer/test_viewer.sh).
 # Without node, npm, the registry or chromium the fixture or the test fails: never skipped.
 # The viewer's and the lightmap-UV helper's tests check JavaScript and Python against prtbake; the sanitizer build
 # (whose C++ tests cover the bakes and renders they call) leaves them to the Release build: 65 s of its time.

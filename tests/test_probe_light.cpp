@@ -30,7 +30,8 @@ prt::ShLight randomLight(int bands, uint64_t seed) {
   std::uniform_real_distribution<double> u(-0.5, 0.5);
   prt::ShLight light;
   light.bands = bands;
-  for (int i = 0; i < bands * bands; ++i) light.rgb.push_back({u(rng) + (i == 0 ? 3 : 0), u(rng) + (i == 0 ? 2 : 0), u(rng) + (i == 0 ? 4 : 0)});
+  for (int i = 0; i < bands * bands; ++i)
+    light.rgb.push_back({u(rng) + (i == 0 ? 3 : 0), u(rng) + (i == 0 ? 2 : 0), u(rng) + (i == 0 ? 4 : 0)});
   return light;
 }
 
@@ -80,7 +81,8 @@ TEST(ProbeLight, IrradianceFromAUniformGridIsTheLightsIrradianceByQuadrature) {
     }
     for (const prt::Vec3d& n : normals) {
       const std::array<double, 3> e = prt::probeIrradiance(g, v, lit, {0.1, -0.2, 0.3}, n), ref = quadratureIrradiance(light, n);
-      for (size_t c = 0; c < 3; ++c) EXPECT_NEAR(e[c], std::max(ref[c], 0.0), 2e-4 * std::abs(ref[c]) + 1e-5) << bands << " bands, channel " << c;
+      for (size_t c = 0; c < 3; ++c)
+        EXPECT_NEAR(e[c], std::max(ref[c], 0.0), 2e-4 * std::abs(ref[c]) + 1e-5) << bands << " bands, channel " << c;
     }
   }
 }
@@ -161,16 +163,20 @@ TEST(ProbeLight, RenderProbesDrawsSpheresAndRefusesProbesItCannotUse) {
   const std::string cb = kAssets + "/cornell_box.glb";
   ASSERT_EQ(run({kExe, "bake", cb, "-o", dir.file("b.json"), "--samples", "64", "-q"}).status, 0);
   ASSERT_EQ(run({kExe, "probes", cb, "-o", dir.file("p.json"), "--grid", "2", "2", "2", "--samples", "256", "-q"}).status, 0);
-  ASSERT_EQ(run({kExe, "probes", cb, "-o", dir.file("s.json"), "--grid", "2", "2", "2", "--samples", "256", "--shard", "0/2", "-q"}).status, 0);
+  ASSERT_EQ(run({kExe, "probes", cb, "-o", dir.file("s.json"), "--grid", "2", "2", "2", "--samples", "256", "--shard", "0/2", "-q"}).status,
+            0);
   { std::ofstream(dir.file("pts.json")) << "[[0, 1, 0]]"; }
   ASSERT_EQ(run({kExe, "probes", cb, "-o", dir.file("l.json"), "--points", dir.file("pts.json"), "--samples", "256", "-q"}).status, 0);
-  ASSERT_EQ(run({kExe, "probes", kAssets + "/sphere_on_plane.glb", "-o", dir.file("o.json"), "--grid", "2", "2", "2", "--samples", "256", "-q"}).status,
-            0);
+  ASSERT_EQ(
+      run({kExe, "probes", kAssets + "/sphere_on_plane.glb", "-o", dir.file("o.json"), "--grid", "2", "2", "2", "--samples", "256", "-q"})
+          .status,
+      0);
   ASSERT_EQ(run({kExe, "sky", "-o", dir.file("sky.exr")}).status, 0);
   ASSERT_EQ(run({kExe, "light", dir.file("sky.exr"), "-o", dir.file("light.json"), "--bands", "3"}).status, 0);
-  const std::vector<std::string> base{kExe, "render", dir.file("b.json"), "--scene", cb, "--light", dir.file("light.json"), "--width", "64",
-                                      "--height", "48"};
-  auto r = run(concat(base, {"--probes", dir.file("p.json"), "--sphere-at", "0", "1", "0", "--sphere-at", "0.5", "0.5", "0", "-o", dir.file("r.png")}));
+  const std::vector<std::string> base{kExe,      "render", dir.file("b.json"), "--scene", cb, "--light", dir.file("light.json"),
+                                      "--width", "64",     "--height",         "48"};
+  auto r = run(concat(
+      base, {"--probes", dir.file("p.json"), "--sphere-at", "0", "1", "0", "--sphere-at", "0.5", "0.5", "0", "-o", dir.file("r.png")}));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("2 probe-lit sphere(s)"), std::string::npos) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir.file("r.png")));

@@ -15,7 +15,7 @@ ALLOWED=(
   'json.hpp' 'nlohmann/json.hpp'                              # nlohmann-json
   'CLI.hpp' 'CLI/CLI.hpp'                                     # CLI11
   'rtcore*.h' 'embree3/rtcore*.h'                             # Embree 3
-  'three.js' 'three.module.js' 'GLTFLoader.js' 'OrbitControls.js'  # three.js and the addons tools/viewer loads
+  'three.js' 'three.module.js' 'GLTFLoader.js' 'OrbitControls.js' 'LightProbeGridWebGL.js'  # three.js and the addons tools/viewer loads
   'Node.js'                                                   # the JavaScript runtime, not a file
   'INDEX.md'                                                  # the sample models' index, in ../shared/gltf-samples
   'fs/ext4/ialloc.c'                                          # Linux (tools/bench.cpp)

@@ -51,6 +51,16 @@ CAM="--look-at 0 1 4.2 0 1 0 --fov 45"
 "$B" render "$T/cb3.json" --scene "$C" --light "$T/light.json" $R $CAM -o "$T/cb3.png"
 oiiotool "$T/cb0.png" "$T/cb3.png" --mosaic 2x1 -o "$DOCS/bounces.png"
 
+# Probes: the 3-bounce cornell_box alone, then with four probe-lit spheres from a 5 x 5 x 5 grid with 3 bounces and
+# from the same grid without bounces (the light the 5-band sky sends in, 3 bands of radiance).
+"$B" probes "$C" -o "$T/p3.json" --grid 5 5 5 --light-bands 5 --bounces 3 -q
+"$B" probes "$C" -o "$T/p0.json" --grid 5 5 5 --light-bands 5 -q
+SPHERES="--sphere-at -0.45 0.35 0.1 --sphere-at 0.5 1.4 0 --sphere-at 0.3 0.75 0.4 --sphere-at -0.35 1.45 -0.45 --sphere-radius 0.25"
+for p in p3 p0; do
+  "$B" render "$T/cb3.json" --scene "$C" --light "$T/light.json" $R $CAM --probes "$T/$p.json" $SPHERES -o "$T/cb-$p.png"
+done
+oiiotool "$T/cb3.png" "$T/cb-p3.png" "$T/cb-p0.png" --mosaic 3x1 -o "$DOCS/probes.png"
+
 # Lightmaps: lightmap_courtyard (5 low-polygon meshes, 90 vertices) through its vertex values and its 128 x 128
 # lightmaps, shaded and ao.
 L="$ROOT/assets/lightmap_courtyard.glb"

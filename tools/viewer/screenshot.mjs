@@ -1,7 +1,8 @@
 // screenshot.mjs - renders a baked glTF in headless Chromium through the viewer and writes the image:
 //   node tools/viewer/screenshot.mjs BAKED.glb LIGHT.json -o shot.png [--width W --height H]
 //        [--look-at EX EY EZ TX TY TZ] [--fov DEG] [--show shaded|ao] [--exposure STOPS] [--albedo A]
-//        [--supersampling N] [--debug flip:K|no-phase|world]
+//        [--supersampling N] [--probes PROBES.json [--sphere-at X Y Z]... [--sphere-radius R]]
+//        [--debug flip:K|no-phase|world|probe-transpose|probe-phase|probe-frame]
 // with the camera, framing, supersampling, tone mapping, exposure rule and --albedo of `prtbake render`, so
 // that the two images of one bake and camera compare pixel for pixel (tools/viewer/test_viewer.sh). The
 // browser is Debian's chromium (/usr/bin/chromium, or $CHROMIUM), driven by puppeteer-core; WebGL runs on
@@ -13,13 +14,15 @@ import { startServer } from "./serve.mjs";
 function usage(message) {
   if (message) console.error("screenshot.mjs: " + message);
   console.error("usage: node tools/viewer/screenshot.mjs BAKED.glb LIGHT.json -o shot.png [--width W --height H] " +
-                "[--look-at EX EY EZ TX TY TZ] [--fov DEG] [--show shaded|ao] [--exposure STOPS] [--albedo A] [--supersampling N]");
+                "[--look-at EX EY EZ TX TY TZ] [--fov DEG] [--show shaded|ao] [--exposure STOPS] [--albedo A] [--supersampling N] " +
+                "[--probes PROBES.json [--sphere-at X Y Z]... [--sphere-radius R]]");
   process.exit(2);
 }
 
 const args = process.argv.slice(2);
 const files = [], query = new URLSearchParams();
-let out = null;
+let out = null, probes = null;
+const spheres = [];
 for (let i = 0; i < args.length; ++i) {
   const a = args[i], next = () => (i + 1 < args.length ? args[++i] : usage(a + " needs a value"));
   const number = () => {
@@ -42,16 +45,20 @@ for (let i = 0; i < args.length; ++i) {
     const v = [];
     for (let k = 0; k < 6; ++k) v.push(number());
     query.set("lookAt", v.join(","));
-  } else if (a === "--debug") query.set("debug", next());
+  } else if (a === "--probes") probes = next();
+  else if (a === "--sphere-at") spheres.push([number(), number(), number()].join(","));
+  else if (a === "--sphere-radius") query.set("radius", number());
+  else if (a === "--debug") query.set("debug", next());
   else if (a.startsWith("-")) usage("unknown option " + a);
   else files.push(a);
 }
 if (!out) usage("-o is required");
 if (files.length < 1 || files.length > 2) usage("give BAKED.glb and LIGHT.json (LIGHT.json may be left out with --show ao)");
-for (const f of files) if (!fs.existsSync(f)) usage(f + ": no such file");
+for (const f of probes ? [...files, probes] : files) if (!fs.existsSync(f)) usage(f + ": no such file");
+if (spheres.length) query.set("spheres", spheres.join(";"));
 if (files.length < 2 && query.get("show") !== "ao") usage("a shaded image needs LIGHT.json");
 
-const { server, url } = await startServer(files[0], files[1]);
+const { server, url } = await startServer(files[0], files[1], 0, probes);
 const chromium = process.env.CHROMIUM || "/usr/bin/chromium";
 if (!fs.existsSync(chromium)) {
   console.error(`screenshot.mjs: ${chromium} not found (apt-get install chromium; tools/common.sh installs it)`);

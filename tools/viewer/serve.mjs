@@ -1,6 +1,7 @@
 // serve.mjs - the viewer's HTTP server on 127.0.0.1: the page (tools/viewer), three.js (its node_modules),
-// and the two files it shows, as /model (the baked .glb or .gltf) and /light (a prtbake light file).
-//   node tools/viewer/serve.mjs BAKED.glb LIGHT.json [--port N]     (tools/view.sh runs this)
+// and the files it shows, as /model (the baked .glb or .gltf), /light (a prtbake light file) and, with probes,
+// /probes/NAME (PROBES.json or LIT.json and its buffer: the files of the manifest's folder).
+//   node tools/viewer/serve.mjs BAKED.glb LIGHT.json [--probes PROBES.json] [--port N]     (tools/view.sh runs this)
 import http from "node:http";
 import fs from "node:fs";
 import path from "node:path";
@@ -11,12 +12,13 @@ const types = { ".html": "text/html", ".js": "text/javascript", ".mjs": "text/ja
                 ".glb": "model/gltf-binary", ".gltf": "model/gltf+json", ".png": "image/png", ".bin": "application/octet-stream" };
 
 // Starts the server; resolves to { server, url } (url: the page, without parameters).
-export function startServer(model, light, port = 0) {
+export function startServer(model, light, port = 0, probes = null) {
   const routes = (p) => {
     if (p === "/" || p === "/index.html") return path.join(here, "index.html");
     if (p === "/model") return path.resolve(model);
     if (p === "/light") return light ? path.resolve(light) : null;
     const roots = { "/viewer/": here, "/node_modules/": path.join(here, "node_modules") };
+    if (probes) roots["/probes/"] = path.dirname(path.resolve(probes));
     for (const [prefix, root] of Object.entries(roots))
       if (p.startsWith(prefix)) {
         const f = path.resolve(root, "." + p.slice(prefix.length - 1));
@@ -41,7 +43,8 @@ export function startServer(model, light, port = 0) {
     server.listen(port, "127.0.0.1", () => {
       const { port: p } = server.address();
       const ext = path.extname(model).toLowerCase();
-      resolve({ server, url: `http://127.0.0.1:${p}/index.html?model=/model${ext === ".gltf" ? "&ext=.gltf" : ""}&light=/light` });
+      const probe = probes ? `&probes=/probes/${encodeURIComponent(path.basename(probes))}&probesName=${encodeURIComponent(path.basename(probes))}` : "";
+      resolve({ server, url: `http://127.0.0.1:${p}/index.html?model=/model${ext === ".gltf" ? "&ext=.gltf" : ""}&light=/light${probe}` });
     });
   });
 }
@@ -50,11 +53,13 @@ if (process.argv[1] && path.resolve(process.argv[1]) === fileURLToPath(import.me
   const args = process.argv.slice(2);
   const pi = args.indexOf("--port");
   const port = pi >= 0 ? Number(args.splice(pi, 2)[1]) : 8765;
-  if (args.length < 1 || !fs.existsSync(args[0]) || (args[1] && !fs.existsSync(args[1]))) {
-    console.error("usage: node tools/viewer/serve.mjs BAKED.glb [LIGHT.json] [--port N]");
+  const qi = args.indexOf("--probes");
+  const probes = qi >= 0 ? args.splice(qi, 2)[1] : null;
+  if (args.length < 1 || !fs.existsSync(args[0]) || (args[1] && !fs.existsSync(args[1])) || (qi >= 0 && !(probes && fs.existsSync(probes)))) {
+    console.error("usage: node tools/viewer/serve.mjs BAKED.glb [LIGHT.json] [--probes PROBES.json] [--port N]");
     process.exit(2);
   }
-  const { url } = await startServer(args[0], args[1], port);
+  const { url } = await startServer(args[0], args[1], port, probes);
   console.log(`prtbake viewer: ${url}&interactive=1${args[1] ? "" : "&show=ao"}`);
   console.log("(Ctrl-C stops it)");
 }

@@ -9,6 +9,11 @@
 # (measured on 2026-12-22, Chromium 156 with SwiftShader: means 1.6e-5 to 1.4e-4, blocks 0.0015 to 0.0074).
 # The test must be able to fail: the viewer with one SH coefficient's sign flipped, with three.js's phase
 # convention (no Condon-Shortley phase) or ignoring the bake's frame must each break the bound.
+# Probe-lit spheres (render --probes; the viewer through three.js's LightProbeGridWebGL): three spheres in the
+# cornell box lit by a 5 x 5 x 5 grid with 2 bounces, from the probe bake (relit in the browser) and from the lit
+# grid of `shade --probes`, within the same bounds (measured on 2026-12-24: means 3e-4, blocks 0.014, the scene's
+# edges); the viewer with the matrix transposed, without the odd-m negation into three.js's basis or with the
+# grid's frame turned (+Z up) must each break them (measured: blocks 0.078, 0.12, 0.29).
 set -euo pipefail
 B="${1:?usage: test_viewer.sh PRTBAKE ASSETS}"
 ASSETS="${2:?usage: test_viewer.sh PRTBAKE ASSETS}"
@@ -35,10 +40,12 @@ diff_images() {
 within() { awk -v m="$1" -v b="$2" -v M="$MEAN_BOUND" -v BB="$BLOCK_BOUND" 'BEGIN { exit !(m <= M && b <= BB) }'; }
 
 failures=0
+RENDER_EXTRA=()
+SHOT_EXTRA=()
 check() {  # name bake.json scene baked.glb show [debug]
   local name="$1" json="$2" scene="$3" glb="$4" show="$5" debug="${6:-}"
-  "$B" render "$json" --scene "$scene" --light "$T/light.json" --show "$show" "${SIZE[@]}" -o "$T/r.png" >/dev/null
-  node "$HERE/screenshot.mjs" "$glb" "$T/light.json" --show "$show" "${SIZE[@]}" -o "$T/s.png" ${debug:+--debug "$debug"} >/dev/null
+  "$B" render "$json" --scene "$scene" --light "$T/light.json" --show "$show" "${SIZE[@]}" "${RENDER_EXTRA[@]}" -o "$T/r.png" >/dev/null
+  node "$HERE/screenshot.mjs" "$glb" "$T/light.json" --show "$show" "${SIZE[@]}" "${SHOT_EXTRA[@]}" -o "$T/s.png" ${debug:+--debug "$debug"} >/dev/null
   local result mean block
   result="$(diff_images "$T/r.png" "$T/s.png")"
   mean="${result% *}"
@@ -71,5 +78,18 @@ done
 check instanced "$T/in.json" "$ASSETS/instanced.gltf" "$T/in.glb" shaded flip:3
 check instanced "$T/in.json" "$ASSETS/instanced.gltf" "$T/in.glb" shaded no-phase
 check instanced "$T/in.json" "$ASSETS/instanced.gltf" "$T/in.glb" shaded world
+
+"$B" probes "$ASSETS/cornell_box.glb" -o "$T/probes.json" --grid 5 5 5 --bounces 2 --samples 1024 -q
+"$B" shade --probes "$T/probes.json" --light "$T/light.json" -o "$T/lit.json" >/dev/null
+SPHERES=(--sphere-at -0.45 0.35 0.1 --sphere-at 0.45 1.4 0 --sphere-at 0.3 0.75 0.4 --sphere-radius 0.3 --look-at 0 1 4.2 0 1 0 --fov 45)
+RENDER_EXTRA=(--probes "$T/probes.json" "${SPHERES[@]}")
+for grid in probes lit; do
+  SHOT_EXTRA=(--probes "$T/$grid.json" "${SPHERES[@]}")
+  check "cornell_box+$grid" "$T/cb.json" "$ASSETS/cornell_box.glb" "$T/cb.glb" shaded
+done
+SHOT_EXTRA=(--probes "$T/probes.json" "${SPHERES[@]}")
+for debug in probe-transpose probe-phase probe-frame; do
+  check cornell_box+probes "$T/cb.json" "$ASSETS/cornell_box.glb" "$T/cb.glb" shaded "$debug"
+done
 [ "$failures" -eq 0 ] || { echo "test_viewer.sh: $failures check(s) failed" >&2; exit 1; }
 echo "test_viewer.sh: all checks passed"

@@ -20,6 +20,7 @@ import * as THREE from "three";
 import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 import { polarRotation, rotateRgb } from "./sh.js";
+import { loadProbes, makeProbeGrid, probeSpheres } from "./probes.js";
 
 const params = new URLSearchParams(location.search);
 const num = (k, d) => (params.has(k) ? Number(params.get(k)) : d);
@@ -34,6 +35,9 @@ const settings = {
   lookAt: params.has("lookAt") ? params.get("lookAt").split(",").map(Number) : null,
   debug: params.get("debug") || "",
   interactive: params.get("interactive") === "1",
+  probes: params.get("probes"), // URL of PROBES.json or LIT.json: probe-lit spheres
+  spheres: params.has("spheres") ? params.get("spheres").split(";").map((c) => c.split(",").map(Number)) : null,
+  radius: num("radius", 0),
 };
 const kBackground = [0.02, 0.02, 0.025];
 
@@ -251,6 +255,19 @@ async function main() {
     mesh.material = transferMaterial(extras, meshLighting(light, extras, mesh), albedo, map, colors);
   }
   const { camera, target } = makeCamera(scene);
+  let probeStatus = "";
+  if (settings.probes) {
+    // After the camera: the spheres are not part of the framed scene (as in prtbake render).
+    if (settings.show !== "shaded") fail("probe-lit spheres are drawn in shaded views only");
+    const name = params.get("probesName") || settings.probes;
+    const probes = await loadProbes(settings.probes, name).catch((e) => fail(e.message));
+    const { grid, volume } = makeProbeGrid(probes, light, settings.debug);
+    const radius = settings.radius > 0 ? settings.radius : 0.04 * new THREE.Box3().setFromObject(scene, true).getSize(new THREE.Vector3()).length();
+    const centres = settings.spheres || [volume.centre];
+    scene.add(grid);
+    scene.add(probeSpheres(centres, radius, settings.albedo >= 0 ? settings.albedo : 0.8));
+    probeStatus = `, ${centres.length} probe-lit sphere(s) from ${probes.manifest.grid.count.join(" x ")} probes`;
+  }
   const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
   renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
   renderer.setPixelRatio(1);
@@ -275,7 +292,8 @@ async function main() {
   }
   const status = document.getElementById("status");
   status.textContent =
-    `${meshes.length} meshes, ${extras.bands} bands, ${extras.channels} channel(s), frame ${extras.frame}, projection ${extras.projection}`;
+    `${meshes.length} meshes, ${extras.bands} bands, ${extras.channels} channel(s), frame ${extras.frame}, projection ${extras.projection}` +
+    probeStatus;
   if (settings.interactive) {
     // The shaded / ao switch: the page again with the other view.
     const other = new URLSearchParams(location.search);

@@ -55,9 +55,12 @@ bool loadProbeSpheres(const RenderJob& job, const StoredBake& bake, const Scene&
   StoredProbes probes;
   if (!readProbes(job.probes, &probes, error)) return false;
   std::string bad;
-  if (!probes.hasGrid) bad = "the probes are a point list: probe-lit spheres need a grid (prtbake probes --grid or --spacing)";
-  else if (probes.sharded) bad = "a shard holds only part of the grid: merge the shards first (prtbake merge)";
-  else if (probes.input != bake.input) bad = "the probes were baked from " + probes.input + ", the bake from " + bake.input;
+  if (!probes.hasGrid)
+    bad = "the probes are a point list: probe-lit spheres need a grid (prtbake probes --grid or --spacing)";
+  else if (probes.sharded)
+    bad = "a shard holds only part of the grid: merge the shards first (prtbake merge)";
+  else if (probes.input != bake.input)
+    bad = "the probes were baked from " + probes.input + ", the bake from " + bake.input;
   if (!bad.empty()) {
     *error = job.probes + ": " + bad;
     return false;

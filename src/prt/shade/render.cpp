@@ -352,7 +352,8 @@ struct PixelShader {
     if (s.show == RenderShow::Shaded) {
       float base[4] = {prim.baseColor[0], prim.baseColor[1], prim.baseColor[2], 1.0f};
       // The base colour at the hit (texture and COLOR_0 when the scene was loaded with them, albedo.h).
-      if (s.albedo < 0 && (prim.material >= 0 || !prim.colors.empty())) baseColorAt(scene, prim, surfacePoint(prim, h.triangle, h.u, h.v), base);
+      if (s.albedo < 0 && (prim.material >= 0 || !prim.colors.empty()))
+        baseColorAt(scene, prim, surfacePoint(prim, h.triangle, h.u, h.v), base);
       for (int c = 0; c < 3; ++c) albedo[c] = s.albedo >= 0 ? s.albedo : base[c];
     }
     const int set = texel.empty() ? 0 : bake.result.lightmaps[size_t(h.instance)].uvSet;
