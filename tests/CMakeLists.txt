@@ -7,7 +7,7 @@ find_package(GTest REQUIRED)
 # built at -O1 and checked by ASan and UBSan.
 if(PRTBAKE_SANITIZE)
   file(GLOB PRT_TEST_SOURCES "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
-  set_source_files_properties(${PRT_TEST_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all;-O0")
+  set_source_files_properties(${PRT_TEST_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all;-O0" COMPILE_DEFINITIONS PRTBAKE_SANITIZED)
 endif()
 
 add_executable(prt_tests
@@ -38,12 +38,14 @@ target_compile_definitions(prt_tests PRIVATE
 add_dependencies(prt_tests prtbake)
 
 include(GoogleTest)
+# COST: `ctest -j` starts the costlier tests first (a fresh build tree has no timings of its own yet), so the
+# longest ones (the viewer's screenshots, the sample models, the benchmark) do not run alone at the end.
 # Labels say what a test needs beyond the build: "shared" reads ../shared/gltf-samples (and, for the
 # BakedGltf ones, Node.js too), "node" runs Node.js (the glTF-Validator from npm). `ctest -LE shared` runs
 # without the sample models, `ctest -LE "node|shared"` without Node.js either.
 set(PRT_SHARED_TESTS "Samples.*:Broken.PlyFiles")
 gtest_discover_tests(prt_tests TEST_FILTER "-${PRT_SHARED_TESTS}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-gtest_discover_tests(prt_tests TEST_FILTER "${PRT_SHARED_TESTS}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS shared)
+gtest_discover_tests(prt_tests TEST_FILTER "${PRT_SHARED_TESTS}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS shared COST 20)
 
 # The cluster recipes (tools/cluster/): each one's own bake and merge lines run locally, the shard index from
 # the variable its scheduler sets, and the merge equals one whole bake.
@@ -65,6 +67,7 @@ if(PRTBAKE_SANITIZE)
 else()
   add_test(NAME bench_smoke COMMAND prtbake-bench --quick --scenes box_room)
 endif()
+set_tests_properties(bench_smoke PROPERTIES COST 25)
 # Outputs for engines and CI: shards and merge, compare and info, goldens (test_outputs.cpp).
 add_executable(prt_output_tests test_outputs.cpp)
 target_compile_options(prt_output_tests PRIVATE ${PRT_WARNINGS})
@@ -98,7 +101,7 @@ set(PRT_GLTF_SHARED_TESTS "BakedGltf.SampleModelsValidateAndMatchTheManifest:Bak
 gtest_discover_tests(prt_gltf_tests TEST_FILTER "-${PRT_GLTF_SHARED_TESTS}" DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED gltf_validator LABELS node)
 gtest_discover_tests(prt_gltf_tests TEST_FILTER "${PRT_GLTF_SHARED_TESTS}" DISCOVERY_TIMEOUT 60
-                     PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED gltf_validator LABELS shared)  # they need Node.js too (the fixture)
+                     PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED gltf_validator LABELS shared COST 30)  # they need Node.js too (the fixture)
 
 # The three.js viewer (tools/viewer): its npm packages from the lock file, then its headless-Chromium
 # screenshots of two baked assets, and of probe-lit spheres, against prtbake render of the same camera
@@ -111,11 +114,11 @@ if(NOT PRTBAKE_SANITIZE)
   set_tests_properties(viewer_install PROPERTIES FIXTURES_SETUP viewer TIMEOUT 300 LABELS node)
   add_test(NAME viewer_matches_render COMMAND bash "${PROJECT_SOURCE_DIR}/tools/viewer/test_viewer.sh" "$<TARGET_FILE:prtbake>"
                                               "${PROJECT_SOURCE_DIR}/assets")
-  set_tests_properties(viewer_matches_render PROPERTIES FIXTURES_REQUIRED viewer TIMEOUT 300 LABELS node)
+  set_tests_properties(viewer_matches_render PROPERTIES FIXTURES_REQUIRED viewer TIMEOUT 300 LABELS node COST 60)
   # The lightmap-UV helper (tools/lightmap_uvs/: xatlas from PyPI in a virtual environment of the build tree) on
   # models of ../shared: unwrapped, validated, baked with lightmaps.
   add_test(NAME lightmap_uvs COMMAND bash "${PROJECT_SOURCE_DIR}/tools/lightmap_uvs/test_lightmap_uvs.sh" "$<TARGET_FILE:prtbake>"
                                      "${PRTBAKE_VALIDATOR_DIR}" "${PROJECT_SOURCE_DIR}/../shared/gltf-samples")
-  set_tests_properties(lightmap_uvs PROPERTIES FIXTURES_REQUIRED gltf_validator TIMEOUT 600 LABELS shared
+  set_tests_properties(lightmap_uvs PROPERTIES FIXTURES_REQUIRED gltf_validator TIMEOUT 600 LABELS shared COST 20
                        ENVIRONMENT "PRTBAKE_LIGHTMAP_UVS_VENV=${PROJECT_BINARY_DIR}/lightmap-uvs-venv")
 endif()

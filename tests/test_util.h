@@ -39,6 +39,18 @@ inline const double kT0 = std::sqrt(kPi) / 2.0;  // t_0 of an unoccluded vertex
 inline const std::string kAssets = PRTBAKE_ASSETS;  // the bundled sample assets
 #endif
 
+// The sanitizer build (PRTBAKE_SANITIZE, tests/CMakeLists.txt) leaves to the Release build the sample models whose
+// bake is mostly Embree's tracing at scale, through the code paths every smaller model takes: under ASan
+// MetalRoughSpheresNoTextures (528,291 vertices) was 8.8 s of each of the two tests that bake every sample model.
+#ifdef PRTBAKE_SANITIZED
+inline constexpr bool kSanitized = true;
+#else
+inline constexpr bool kSanitized = false;
+#endif
+inline bool leftToTheReleaseBuild(const std::string& samplePath) {
+  return kSanitized && samplePath.find("MetalRoughSpheresNoTextures") != std::string::npos;
+}
+
 inline prt::Primitive toPrimitive(const prt::GltfPrimitiveData& d, int mesh = 0) {
   prt::Primitive p;
   p.mesh = mesh;
