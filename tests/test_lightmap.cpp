@@ -8,7 +8,9 @@
 #include <map>
 #include <random>
 
+#include "prt/bake/engine_transfer.h"
 #include "prt/bake/lightmap.h"
+#include "prt/math/hemisphere.h"
 #include "prt/bake/vertex_fit.h"
 #include "prt/files/lightmap_files.h"
 #include "prt/files/output.h"
@@ -21,6 +23,38 @@ using prt::Vec2f;
 using prt::Vec3d;
 
 namespace {
+
+// The subset of JSON Schema that extensions/PRTBAKE_lightmap/schema uses (type, enum, minimum, maximum, minItems,
+// required, properties, items, additionalProperties false): "" if v satisfies schema, else the first problem.
+std::string schemaProblem(const nlohmann::json& v, const nlohmann::json& schema, const std::string& at) {
+  const std::string type = schema.value("type", "");
+  if ((type == "object" && !v.is_object()) || (type == "array" && !v.is_array()) || (type == "integer" && !v.is_number_integer()) ||
+      (type == "string" && !v.is_string()))
+    return at + ": not of type " + type;
+  if (schema.contains("enum") && std::find(schema["enum"].begin(), schema["enum"].end(), v) == schema["enum"].end())
+    return at + ": not one of " + schema["enum"].dump();
+  if (schema.contains("minimum") && v.is_number() && v.get<double>() < schema["minimum"].get<double>()) return at + ": below the minimum";
+  if (schema.contains("maximum") && v.is_number() && v.get<double>() > schema["maximum"].get<double>()) return at + ": above the maximum";
+  if (schema.contains("minItems") && v.is_array() && v.size() < schema["minItems"].get<size_t>()) return at + ": too few items";
+  if (v.is_array() && schema.contains("items"))
+    for (size_t k = 0; k < v.size(); ++k) {
+      const std::string p = schemaProblem(v[k], schema["items"], at + "[" + std::to_string(k) + "]");
+      if (!p.empty()) return p;
+    }
+  if (!v.is_object()) return "";
+  for (const auto& name : schema.value("required", nlohmann::json::array()))
+    if (!v.contains(name.get<std::string>())) return at + ": no " + name.get<std::string>();
+  const nlohmann::json properties = schema.value("properties", nlohmann::json::object());
+  for (const auto& [key, value] : v.items()) {
+    if (!properties.contains(key)) {
+      if (schema.value("additionalProperties", true) == false) return at + ": " + key + " is not in the schema";
+      continue;
+    }
+    const std::string p = schemaProblem(value, properties[key], at + "." + key);
+    if (!p.empty()) return p;
+  }
+  return "";
+}
 
 prt::BakeSettings lightmapSettings(int size, prt::Fit fit, int samples) {
   prt::BakeSettings s;
@@ -538,36 +572,84 @@ TEST(Lightmap, ShardsMergeToTheWholeBakeAndTheBakedGltfRecordsThem) {
   ASSERT_TRUE(prt::readBake(dir.file("s1.json"), &s1, &err)) << err;
   ASSERT_EQ(s1.result.lightmaps.size(), 2u);  // instances 1 and 2 of 5: shardRange(5, 1, 3)
   EXPECT_EQ(s1.result.lightmaps[0].instance, 1u);
-  // The baked glTF: each primitive's lightmap file (relative to the .glb), its UV set and size.
+  // The baked glTF: each primitive's PRTBAKE_lightmap (its textures relative to the .glb, UV set and size), the
+  // conventions at the root, the extension used but not required.
   const std::string glb = readAll(dir.file("w.glb"));
   const uint32_t jsonLength =
       uint32_t(uint8_t(glb[12])) | uint32_t(uint8_t(glb[13])) << 8 | uint32_t(uint8_t(glb[14])) << 16 | uint32_t(uint8_t(glb[15])) << 24;
   const auto doc = nlohmann::json::parse(glb.substr(20, jsonLength));
-  const auto& lm = doc["meshes"][0]["primitives"][0]["extras"]["prtbake"]["lightmap"];
-  EXPECT_EQ(lm["uri"], "w.lightmap0.engine.exr");  // engine coefficients, as the attributes (optimal: A_n c)
+  const auto& lm = doc["meshes"][0]["primitives"][0]["extensions"]["PRTBAKE_lightmap"];
+  EXPECT_EQ(lm["textures"],
+            nlohmann::json::parse(R"([{"uri": "w.lightmap0.sh0.exr"}, {"uri": "w.lightmap0.sh1.exr"}, {"uri": "w.lightmap0.sh2.exr"}])"));
   EXPECT_EQ(lm["texCoord"], 1);
   EXPECT_EQ(lm["width"], 32);
-  EXPECT_EQ(doc["asset"]["extras"]["prtbake"]["lightmaps"]["channels"].size(), 13u);
-  // They equal a standard bake's texels (the same rays, the same fit: A_n c = b) where baked.
+  EXPECT_EQ(doc["extensions"]["PRTBAKE_lightmap"]["coefficients"], 9);
+  EXPECT_EQ(doc["extensionsUsed"], nlohmann::json::array({"PRTBAKE_lightmap"}));
+  const std::string schemas = kAssets + "/../extensions/PRTBAKE_lightmap/schema/";
+  EXPECT_EQ(schemaProblem(doc["extensions"]["PRTBAKE_lightmap"],
+                          nlohmann::json::parse(readAll(schemas + "glTF.PRTBAKE_lightmap.schema.json")), "root"),
+            "");
+  for (const auto& mesh : doc["meshes"])
+    for (const auto& prim : mesh["primitives"])
+      EXPECT_EQ(schemaProblem(prim["extensions"]["PRTBAKE_lightmap"],
+                              nlohmann::json::parse(readAll(schemas + "mesh.primitive.PRTBAKE_lightmap.schema.json")), "primitive"),
+                "");
+  nlohmann::json extra = lm, missing = lm;
+  extra["scale"] = 2;
+  missing.erase("textures");
+  const auto primSchema = nlohmann::json::parse(readAll(schemas + "mesh.primitive.PRTBAKE_lightmap.schema.json"));
+  EXPECT_EQ(schemaProblem(extra, primSchema, "p"), "p: scale is not in the schema");
+  EXPECT_EQ(schemaProblem(missing, primSchema, "p"), "p: no textures");
+  EXPECT_FALSE(doc.contains("extensionsRequired"));
+  // The textures decode to the engine coefficients, A_n c about each texel's normal (engine_transfer.h), within
+  // half float's rounding (2^-11 of the value, 2^-25 below half's normal range) at every covered texel; their
+  // values are half floats (each one survives a round trip through half), and they equal a standard bake's
+  // texels (the same rays, the same fit: A_n c = b) up to that rounding.
   ASSERT_EQ(run(concat(concat({kExe, "bake", in, "-o", dir.file("std.json")}, common), {"--projection", "standard"})).status, 0);
-  prt::StoredBake standard;
+  prt::StoredBake standard, optimal;
   ASSERT_TRUE(prt::readBake(dir.file("std.json"), &standard, &err)) << err;
-  prt::Image engine;
-  ASSERT_TRUE(prt::readImage(dir.file("w.lightmap0.engine.exr"), &engine, &err, 64)) << err;
-  const prt::Lightmap& ref = standard.result.lightmaps[0];
-  std::map<std::string, int> column;
-  for (int c = 0; c < engine.channels; ++c) column[engine.channelNames[size_t(c)]] = c;
-  double worst = 0, scale = 0;
-  for (size_t t = 0; t < ref.state.size(); ++t) {
-    if (ref.state[t] != uint8_t(prt::TexelState::Baked)) continue;
-    for (int i = 0; i < 9; ++i) {
-      const double b = ref.coefficients[t * 9 + size_t(i)],
-                   e = engine.pixels[t * size_t(engine.channels) + size_t(column["t" + std::to_string(i)])];
-      worst = std::max(worst, std::abs(e - b));
-      scale = std::max(scale, std::abs(b));
-    }
+  ASSERT_TRUE(prt::readBake(dir.file("w.json"), &optimal, &err)) << err;
+  std::vector<prt::Image> textures(3);
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(prt::readImage(dir.file("w.lightmap0.sh" + std::to_string(k) + ".exr"), &textures[size_t(k)], &err)) << err;
+    ASSERT_EQ(textures[size_t(k)].channels, 4);
   }
-  EXPECT_LT(worst, 1e-4 * scale) << worst << " of " << scale;
+  const prt::Lightmap &ref = standard.result.lightmaps[0], &opt = optimal.result.lightmaps[0];
+  const prt::DenseMatrix gram = prt::hemisphereGram(3);
+  const auto halfRoundTrip = [](float x) {  // nearest half float (finite, normal or subnormal), as a float
+    if (x == 0) return x;
+    const int e = std::max(std::ilogb(x), -14);
+    const double step = std::ldexp(1.0, e - 10);
+    return float(std::nearbyint(double(x) / step) * step);
+  };
+  double worstBound = 0, worstStandard = 0;
+  size_t covered = 0;
+  for (size_t t = 0; t < opt.state.size(); ++t) {
+    double c[9], n[3] = {opt.normals[3 * t], opt.normals[3 * t + 1], opt.normals[3 * t + 2]}, e[9];
+    for (int i = 0; i < 9; ++i) c[i] = opt.coefficients[t * 9 + size_t(i)];
+    const bool empty = opt.state[t] == uint8_t(prt::TexelState::Empty);
+    if (!empty) {
+      ++covered;
+      ASSERT_TRUE(prt::normalizeInPlace(n));
+      prt::engineFromStoredAt(gram, 3, 3, n, c, e);
+    }
+    for (int i = 0; i < 9; ++i) {
+      const float h = textures[size_t(i / 4)].pixels[4 * t + size_t(i % 4)];
+      EXPECT_EQ(h, halfRoundTrip(h));
+      if (empty) {
+        EXPECT_EQ(h, 0.0f);
+        continue;
+      }
+      const double bound = std::ldexp(std::abs(float(e[i])), -11) + std::ldexp(1.0, -25);
+      worstBound = std::max(worstBound, std::abs(h - float(e[i])) / bound);
+      if (ref.state[t] == uint8_t(prt::TexelState::Baked))
+        worstStandard = std::max(worstStandard, std::abs(h - ref.coefficients[t * 9 + size_t(i)]) / (bound + 1e-6));
+    }
+    for (int q = 1; q < 4; ++q) EXPECT_EQ(textures[2].pixels[4 * t + size_t(q)], 0.0f);  // components past the last value
+  }
+  EXPECT_GT(covered, 100u);
+  EXPECT_LE(worstBound, 1.0);
+  EXPECT_LE(worstStandard, 1.0);
 }
 
 // Bounces through lightmaps: each texel's point gathers the vertex passes 0..N-1 over its own rays (one final

@@ -113,11 +113,25 @@ prt::GltfDocument cornellBox() {
 
 // Low-polygon geometry with lightmap UVs (TEXCOORD_1, one chart per planar face, 2-texel margins at 128 x 128):
 // a floor and a back wall of 2 x 2 quads and three blocks of one quad a face. Per-vertex transfer cannot show
-// the contact shadows on so few vertices; a lightmap can (README, Lightmaps).
+// the contact shadows on so few vertices; a lightmap can (README, Lightmaps). Coloured diffuse materials.
 prt::GltfDocument lightmapCourtyard() {
   prt::GltfDocument d;
+  auto material = [&](const char* name, double r, double g, double b) {
+    prt::GltfMaterialData m;
+    m.name = name;
+    m.baseColorFactor = {r, g, b, 1.0};
+    m.metallicFactor = 0.0;
+    d.materials.push_back(m);
+    return int(d.materials.size() - 1);
+  };
+  // Diffuse colours for the bounces (an RGB bake with --bounces): sandstone floor, terracotta wall, white blocks,
+  // a blue lintel.
+  const int sand = material("sandstone", 0.70, 0.62, 0.48), terracotta = material("terracotta", 0.72, 0.32, 0.20),
+            white = material("white", 0.75, 0.75, 0.75), blue = material("blue", 0.20, 0.34, 0.70);
+  const int materials[] = {sand, terracotta, white, white, blue};
   auto add = [&](const char* name, prt::GltfPrimitiveData g, int charts, int n, std::optional<std::array<double, 3>> at = {},
                  std::optional<std::array<double, 4>> turn = {}) {
+    g.material = materials[d.meshes.size()];
     prt::gridChartUvs(g, charts, n, n, 128, 2.0);
     g.texcoords = g.texcoords1;  // glTF wants TEXCOORD_0 where there is a TEXCOORD_1
     d.meshes.push_back({g});

@@ -1,7 +1,7 @@
 // screenshot.mjs - renders a baked glTF in headless Chromium through the viewer and writes the image:
 //   node tools/viewer/screenshot.mjs BAKED.glb LIGHT.json -o shot.png [--width W --height H]
 //        [--look-at EX EY EZ TX TY TZ] [--fov DEG] [--show shaded|ao] [--exposure STOPS] [--albedo A]
-//        [--supersampling N] [--probes PROBES.json [--sphere-at X Y Z]... [--sphere-radius R]]
+//        [--supersampling N] [--vertex-values] [--probes PROBES.json [--sphere-at X Y Z]... [--sphere-radius R]]
 //        [--debug flip:K|no-phase|world|probe-transpose|probe-phase|probe-frame]
 // with the camera, framing, supersampling, tone mapping, exposure rule and --albedo of `prtbake render`, so
 // that the two images of one bake and camera compare pixel for pixel (tools/viewer/test_viewer.sh). The
@@ -14,7 +14,7 @@ import { startServer } from "./serve.mjs";
 function usage(message) {
   if (message) console.error("screenshot.mjs: " + message);
   console.error("usage: node tools/viewer/screenshot.mjs BAKED.glb LIGHT.json -o shot.png [--width W --height H] " +
-                "[--look-at EX EY EZ TX TY TZ] [--fov DEG] [--show shaded|ao] [--exposure STOPS] [--albedo A] [--supersampling N] " +
+                "[--look-at EX EY EZ TX TY TZ] [--fov DEG] [--show shaded|ao] [--exposure STOPS] [--albedo A] [--supersampling N] [--vertex-values] " +
                 "[--probes PROBES.json [--sphere-at X Y Z]... [--sphere-radius R]]");
   process.exit(2);
 }
@@ -48,6 +48,7 @@ for (let i = 0; i < args.length; ++i) {
   } else if (a === "--probes") probes = next();
   else if (a === "--sphere-at") spheres.push([number(), number(), number()].join(","));
   else if (a === "--sphere-radius") query.set("radius", number());
+  else if (a === "--vertex-values") query.set("vertexValues", "1");
   else if (a === "--debug") query.set("debug", next());
   else if (a.startsWith("-")) usage("unknown option " + a);
   else files.push(a);

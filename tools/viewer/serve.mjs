@@ -1,6 +1,7 @@
 // serve.mjs - the viewer's HTTP server on 127.0.0.1: the page (tools/viewer), three.js (its node_modules),
-// and the files it shows, as /model (the baked .glb or .gltf), /light (a prtbake light file) and, with probes,
-// /probes/NAME (PROBES.json or LIT.json and its buffer: the files of the manifest's folder).
+// and the files it shows, as /model (the baked .glb or .gltf) and /model-dir/NAME (the files of its folder: its
+// lightmap textures), /light (a prtbake light file) and, with probes, /probes/NAME (PROBES.json or LIT.json and its
+// buffer: the files of the manifest's folder).
 //   node tools/viewer/serve.mjs BAKED.glb LIGHT.json [--probes PROBES.json] [--port N]     (tools/view.sh runs this)
 import http from "node:http";
 import fs from "node:fs";
@@ -19,6 +20,7 @@ export function startServer(model, light, port = 0, probes = null) {
     if (p === "/light") return light ? path.resolve(light) : null;
     const roots = { "/viewer/": here, "/node_modules/": path.join(here, "node_modules") };
     if (probes) roots["/probes/"] = path.dirname(path.resolve(probes));
+    roots["/model-dir/"] = path.dirname(path.resolve(model)); // the files the model refers to (its lightmaps)
     for (const [prefix, root] of Object.entries(roots))
       if (p.startsWith(prefix)) {
         const f = path.resolve(root, "." + p.slice(prefix.length - 1));

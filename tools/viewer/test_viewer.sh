@@ -79,6 +79,25 @@ check instanced "$T/in.json" "$ASSETS/instanced.gltf" "$T/in.glb" shaded flip:3
 check instanced "$T/in.json" "$ASSETS/instanced.gltf" "$T/in.glb" shaded no-phase
 check instanced "$T/in.json" "$ASSETS/instanced.gltf" "$T/in.glb" shaded world
 
+# Lightmaps (PRTBAKE_lightmap: RGBA half-float EXR textures of engine coefficients, relit per fragment): the
+# courtyard with 2 bounces off its coloured materials (3 channels), 128 x 128, shaded and ao, and its vertex values;
+# a world-frame bake (64 x 64, 1 channel); a flipped coefficient and the layout's R and B swapped must break the
+# bounds (measured on 2026-12-24: means 7e-5 to 1.2e-4, blocks 0.004 to 0.0063; caught at blocks 0.039, 0.056).
+"$B" bake "$ASSETS/lightmap_courtyard.glb" -o "$T/lm.json" --lightmap 128 --bounces 2 --samples 256 --gltf "$T/lm.glb" -q
+for show in shaded ao; do
+  check courtyard-lightmaps "$T/lm.json" "$ASSETS/lightmap_courtyard.glb" "$T/lm.glb" "$show"
+done
+RENDER_EXTRA=(--vertex-values)
+SHOT_EXTRA=(--vertex-values)
+check courtyard-vertex-values "$T/lm.json" "$ASSETS/lightmap_courtyard.glb" "$T/lm.glb" shaded
+RENDER_EXTRA=()
+SHOT_EXTRA=()
+"$B" bake "$ASSETS/lightmap_courtyard.glb" -o "$T/lmw.json" --lightmap 64 --frame world --samples 256 --gltf "$T/lmw.glb" -q
+check courtyard-lightmaps-world "$T/lmw.json" "$ASSETS/lightmap_courtyard.glb" "$T/lmw.glb" shaded
+for debug in flip:3 swap-channels; do
+  check courtyard-lightmaps "$T/lm.json" "$ASSETS/lightmap_courtyard.glb" "$T/lm.glb" shaded "$debug"
+done
+
 "$B" probes "$ASSETS/cornell_box.glb" -o "$T/probes.json" --grid 5 5 5 --bounces 2 --samples 1024 -q
 "$B" shade --probes "$T/probes.json" --light "$T/light.json" -o "$T/lit.json" >/dev/null
 SPHERES=(--sphere-at -0.45 0.35 0.1 --sphere-at 0.45 1.4 0 --sphere-at 0.3 0.75 0.4 --sphere-radius 0.3 --look-at 0 1 4.2 0 1 0 --fov 45)

@@ -18,6 +18,7 @@
 // brighter than 0.03 maps to 0.6, times 2^exposure, Narkowicz's ACES fit, sRGB; `ao`: the values as they are.
 import * as THREE from "three";
 import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
+import { EXRLoader } from "three/addons/loaders/EXRLoader.js";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 import { polarRotation, rotateRgb } from "./sh.js";
 import { loadProbes, makeProbeGrid, probeSpheres } from "./probes.js";
@@ -38,6 +39,7 @@ const settings = {
   probes: params.get("probes"), // URL of PROBES.json or LIT.json: probe-lit spheres
   spheres: params.has("spheres") ? params.get("spheres").split(";").map((c) => c.split(",").map(Number)) : null,
   radius: num("radius", 0),
+  vertexValues: params.get("vertexValues") === "1", // a lightmap bake: its vertex values instead
 };
 const kBackground = [0.02, 0.02, 0.025];
 
@@ -80,46 +82,33 @@ function meshLighting(light, extras, mesh) {
   return out;
 }
 
-// The shader of one mesh: its attributes by name (three.js's GLTFLoader lower-cases unknown semantics:
-// _PRT_SH0 arrives as geometry.attributes._prt_sh0).
-function transferMaterial(extras, lighting, baseColor, map, vertexColors) {
-  const nc = extras.coefficients, groups = Math.ceil(nc / 4), channels = extras.channels;
-  const types = ["float", "vec2", "vec3", "vec4"];
+// The material's albedo (uAlbedo x COLOR_0 x the base colour map) and the ShaderMaterial around a radiance
+// computed by `radiance` (GLSL statements setting vec3 r, in the vertex shader for vertex values or the fragment
+// shader for lightmaps), as prtbake render shades: albedo * r / pi, or for `ao` r as it is.
+function shadedMaterial({ vertexDecl = "", vertexBody = "", fragmentDecl = "", fragmentBody = "", uniforms, baseColor, map, vertexColors }) {
   const ao = settings.show === "ao";
-  let decl = "", body = "  vec3 r = vec3(0.0);\n";
-  for (let c = 0; c < channels; ++c)
-    for (let k = 0; k < groups; ++k) {
-      const width = Math.min(4, nc - 4 * k);
-      const name = "_prt_sh" + (channels === 3 ? "_" + "rgb"[c] : "") + k;
-      decl += `attribute ${types[width - 1]} ${name};\n`;
-      for (let x = 0; x < width; ++x) {
-        const t = width === 1 ? name : `${name}.${"xyzw"[x]}`, i = 4 * k + x;
-        if (ao && i > 0) continue;
-        // One channel of transfer serves the three of the light; three channels are lit channel by channel.
-        if (ao) body += channels === 3 ? `  r.${"xyz"[c]} = ${t};\n` : `  r = vec3(${t});\n`;
-        else body += channels === 3 ? `  r.${"xyz"[c]} += uL[${i}].${"xyz"[c]} * ${t};\n` : `  r += uL[${i}] * ${t};\n`;
-      }
-    }
+  const finish = ao ? `clamp(r * ${(2 / Math.sqrt(Math.PI)).toFixed(12)}, 0.0, 1.0)` : `r / ${Math.PI.toFixed(12)}`;
   const vertexShader = `
-${decl}
-uniform vec3 uL[${nc}];
+${vertexDecl}
 uniform mat3 uMapTransform;
 varying vec3 vRadiance;
 varying vec2 vMapUv;
 varying vec3 vBase;
 void main() {
-${body}
+  vec3 r = vec3(0.0);
+${vertexBody}
   vBase = vec3(1.0);
 #if defined(USE_COLOR) || defined(USE_COLOR_ALPHA)
   vBase = color.rgb;
 #endif
-  vRadiance = ${ao ? `clamp(r * ${(2 / Math.sqrt(Math.PI)).toFixed(12)}, 0.0, 1.0)` : `r / ${Math.PI.toFixed(12)}`};
+  vRadiance = ${vertexBody ? finish : "vec3(0.0)"};
 #ifdef USE_PRT_MAP
   vMapUv = (uMapTransform * vec3(uv, 1.0)).xy;
 #endif
   gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
 }`;
   const fragmentShader = `
+${fragmentDecl}
 uniform vec3 uAlbedo;
 varying vec3 vRadiance;
 varying vec2 vMapUv;
@@ -128,17 +117,19 @@ varying vec3 vBase;
 uniform sampler2D uMap;
 #endif
 void main() {
+  vec3 radiance = vRadiance;
+${fragmentBody ? `  vec3 r = vec3(0.0);\n${fragmentBody}\n  radiance = ${finish};` : ""}
   vec3 albedo = uAlbedo * vBase;
 #ifdef USE_PRT_MAP
   albedo *= texture2D(uMap, vMapUv).rgb;
 #endif
-  gl_FragColor = vec4(${ao ? "vRadiance" : "albedo * vRadiance"}, 1.0);
+  gl_FragColor = vec4(${ao ? "radiance" : "albedo * radiance"}, 1.0);
 }`;
   const useMap = map && !ao;
   if (useMap) map.updateMatrix();
   return new THREE.ShaderMaterial({
     uniforms: {
-      uL: { value: lighting },
+      ...uniforms,
       uAlbedo: { value: baseColor },
       uMap: { value: useMap ? map : null },
       uMapTransform: { value: useMap ? map.matrix : new THREE.Matrix3() },
@@ -149,6 +140,90 @@ void main() {
     fragmentShader,
     side: THREE.DoubleSide,
   });
+}
+
+// The radiance statements of nc coefficients x channels values, value(f) the GLSL of value f (layout: f = i for one
+// channel, channel by channel for the attributes, [coefficient][channel] for lightmaps; index(i, c) gives f).
+function radianceStatements(nc, channels, value, index) {
+  const ao = settings.show === "ao";
+  let body = "";
+  for (let c = 0; c < channels; ++c)
+    for (let i = 0; i < (ao ? 1 : nc); ++i) {
+      const t = value(index(i, c));
+      // One channel of transfer serves the three of the light; three channels are lit channel by channel.
+      if (ao) body += channels === 3 ? `  r.${"xyz"[c]} = ${t};\n` : `  r = vec3(${t});\n`;
+      else body += channels === 3 ? `  r.${"xyz"[c]} += uL[${i}].${"xyz"[c]} * ${t};\n` : `  r += uL[${i}] * ${t};\n`;
+    }
+  return body;
+}
+
+// A lightmap bake's primitive (PRTBAKE_lightmap, README "Baked glTF"): the transfer from its RGBA half-float
+// textures, filtered bilinearly at its texCoord (three.js's EXRLoader stores the image's last row first: looked up
+// at (u, 1 - v), glTF's v = 0 being the image's first row), relit per fragment.
+function lightmapMaterial(extras, conventions, primitive, textures, lighting, baseColor, map, vertexColors) {
+  const nc = conventions.coefficients, channels = conventions.channels;
+  const uv = primitive.texCoord === 0 ? "uv" : "uv" + primitive.texCoord;
+  const vertexDecl =
+    (primitive.texCoord === 0 ? "" : `#ifndef USE_UV${primitive.texCoord}\nattribute vec2 ${uv};\n#endif\n`) + "varying vec2 vLightmapUv;";
+  const samplers = textures.map((_, k) => `uniform sampler2D uT${k};`).join("\n");
+  const fetch = textures.map((_, k) => `  vec4 s${k} = texture2D(uT${k}, vec2(vLightmapUv.x, 1.0 - vLightmapUv.y));`).join("\n");
+  const uniforms = { uL: { value: lighting } };
+  textures.forEach((t, k) => (uniforms["uT" + k] = { value: t }));
+  const value = (f) => `s${f >> 2}.${"xyzw"[f & 3]}`;
+  return shadedMaterial({
+    vertexDecl,
+    vertexBody: `  vLightmapUv = ${uv};`,
+    fragmentDecl: `uniform vec3 uL[${nc}];\n${samplers}\nvarying vec2 vLightmapUv;`,
+    // (debug=swap-channels reads the layout's R and B the wrong way round, for the tests' sensitivity checks.)
+    fragmentBody: fetch + "\n" + radianceStatements(nc, channels, value, (i, c) => i * channels + (settings.debug === "swap-channels" ? channels - 1 - c : c)),
+    uniforms,
+    baseColor,
+    map,
+    vertexColors,
+  });
+}
+
+// The shader of one mesh: its attributes by name (three.js's GLTFLoader lower-cases unknown semantics:
+// _PRT_SH0 arrives as geometry.attributes._prt_sh0).
+function transferMaterial(extras, lighting, baseColor, map, vertexColors) {
+  const nc = extras.coefficients, groups = Math.ceil(nc / 4), channels = extras.channels;
+  const types = ["float", "vec2", "vec3", "vec4"];
+  let decl = `uniform vec3 uL[${nc}];\n`;
+  for (let c = 0; c < channels; ++c)
+    for (let k = 0; k < groups; ++k) {
+      const width = Math.min(4, nc - 4 * k);
+      decl += `attribute ${types[width - 1]} _prt_sh${channels === 3 ? "_" + "rgb"[c] : ""}${k};\n`;
+    }
+  // Value f = c * nc + i: coefficient i of channel c, component i % 4 of its channel's attribute i / 4.
+  const value = (f) => {
+    const c = Math.floor(f / nc), i = f % nc, width = Math.min(4, nc - 4 * Math.floor(i / 4));
+    const name = "_prt_sh" + (channels === 3 ? "_" + "rgb"[c] : "") + Math.floor(i / 4);
+    return width === 1 ? name : `${name}.${"xyzw"[i % 4]}`;
+  };
+  return shadedMaterial({
+    vertexDecl: decl,
+    vertexBody: radianceStatements(nc, channels, value, (i, c) => c * nc + i),
+    uniforms: { uL: { value: lighting } },
+    baseColor,
+    map,
+    vertexColors,
+  });
+}
+
+// The folder of the model's files on the server (serve.mjs: /model-dir/, the baked glTF's folder).
+const modelBase = () => new URL("/model-dir/", location.href).href;
+
+// One lightmap texture: half float RGBA as EXRLoader decodes it, filtered bilinearly, no mipmaps, no colour space.
+async function loadLightmapTexture(url) {
+  const loader = new EXRLoader();
+  loader.setDataType(THREE.HalfFloatType);
+  const texture = await loader.loadAsync(url).catch((e) => fail(url + ": " + (e && e.message ? e.message : e)));
+  texture.minFilter = texture.magFilter = THREE.LinearFilter;
+  texture.generateMipmaps = false;
+  texture.wrapS = texture.wrapT = THREE.ClampToEdgeWrapping;
+  texture.colorSpace = THREE.NoColorSpace;
+  texture.needsUpdate = true;
+  return texture;
 }
 
 // prtbake render's camera: --look-at, else the world bounds framed from the (+x, +y, +z) octant.
@@ -230,9 +305,16 @@ async function main() {
   const gltf = await new GLTFLoader().loadAsync(model);
   const extras = gltf.parser.json.asset && gltf.parser.json.asset.extras && gltf.parser.json.asset.extras.prtbake;
   if (!extras || extras.values !== "standard") fail(model + ": not a baked glTF of this prtbake (asset.extras.prtbake.values)");
+  // A lightmap bake (PRTBAKE_lightmap) is drawn through its lightmaps unless vertexValues=1.
+  const json = gltf.parser.json;
+  const conventions = !settings.vertexValues && json.extensions && json.extensions.PRTBAKE_lightmap;
+  if (conventions && (conventions.version !== 1 || conventions.values !== "standard"))
+    fail(model + ": PRTBAKE_lightmap version " + conventions.version + " is not this viewer's (1, standard values)");
+  if (conventions && Math.ceil((conventions.coefficients * conventions.channels) / 4) + 1 > 16)
+    fail(`${conventions.bands} bands x ${conventions.channels} channel(s) of lightmaps need more than WebGL's 16 textures`);
   // WebGL guarantees 16 vertex attributes: the transfer's, POSITION, and TEXCOORD_0 / COLOR_0 when used.
   const needed = extras.channels * Math.ceil(extras.coefficients / 4) + 3;
-  if (needed > 16)
+  if (!conventions && needed > 16)
     fail(`${extras.bands} bands x ${extras.channels} channel(s) need ${needed} vertex attributes, more than WebGL's 16: ` +
          "view a bake of fewer bands (1 channel: at most 7; 3 channels: at most 4)");
   const scene = gltf.scene;
@@ -241,6 +323,7 @@ async function main() {
   scene.traverse((o) => {
     if (o.isMesh) meshes.push(o);
   });
+  let lightmapped = 0;
   for (const mesh of meshes) {
     if (!mesh.geometry.attributes._prt_sh0 && !mesh.geometry.attributes._prt_sh_r0) {
       mesh.visible = false; // not baked (a primitive mode prtbake skips)
@@ -252,7 +335,16 @@ async function main() {
       : m.color ? new THREE.Vector3(m.color.r, m.color.g, m.color.b) : new THREE.Vector3(1, 1, 1);
     const map = settings.albedo < 0 && m.map ? m.map : null;
     const colors = settings.albedo < 0 && m.vertexColors && !!mesh.geometry.attributes.color;
-    mesh.material = transferMaterial(extras, meshLighting(light, extras, mesh), albedo, map, colors);
+    const lighting = meshLighting(light, extras, mesh);
+    const at = gltf.parser.associations.get(mesh);
+    const primitive = conventions && at && at.meshes !== undefined && at.primitives !== undefined ?
+      json.meshes[at.meshes].primitives[at.primitives] : null;
+    const lightmap = primitive && primitive.extensions && primitive.extensions.PRTBAKE_lightmap;
+    if (lightmap) {
+      const textures = await Promise.all(lightmap.textures.map((t) => loadLightmapTexture(new URL(t.uri, modelBase()).href)));
+      mesh.material = lightmapMaterial(extras, conventions, lightmap, textures, lighting, albedo, map, colors);
+      ++lightmapped;
+    } else mesh.material = transferMaterial(extras, lighting, albedo, map, colors);
   }
   const { camera, target } = makeCamera(scene);
   let probeStatus = "";
@@ -293,7 +385,7 @@ async function main() {
   const status = document.getElementById("status");
   status.textContent =
     `${meshes.length} meshes, ${extras.bands} bands, ${extras.channels} channel(s), frame ${extras.frame}, projection ${extras.projection}` +
-    probeStatus;
+    probeStatus + (lightmapped ? `, ${lightmapped} lightmapped` : "");
   if (settings.interactive) {
     // The shaded / ao switch: the page again with the other view.
     const other = new URLSearchParams(location.search);

@@ -68,7 +68,8 @@ PipelineResult runBakePipeline(const PipelineOptions& given, BakeProgress* progr
     if (options.settings.lightmap.width > 0)
       for (size_t i = 0; i < scene.instances.size(); ++i) {
         outputs.push_back(lightmapPathFor(options.output, i));
-        if (!options.gltfOutput.empty()) outputs.push_back(engineLightmapPathFor(options.gltfOutput, i));
+        for (int k = 0; !options.gltfOutput.empty() && k < lightmapTextureCount(options.settings.bands * options.settings.bands, 3); ++k)
+          outputs.push_back(engineLightmapPathFor(options.gltfOutput, i, k));  // as many as an RGB bake has
       }
     const std::string clash = outputClobbersInputProblem(outputs, scene.files);
     if (!clash.empty()) {
@@ -107,7 +108,7 @@ PipelineResult runBakePipeline(const PipelineOptions& given, BakeProgress* progr
   GltfLightmaps engineMaps;  // (their bytes must outlive the write)
   if (!options.gltfOutput.empty()) {
     BakedGltfInput in{options.input, scene, options.settings, r.bake, *document, options.gltfStored, nullptr, {}, {}};
-    bool ok = gltfLightmaps(options.output, options.gltfOutput, options.settings, r.bake, &engineMaps, &r.error);
+    bool ok = gltfLightmaps(options.gltfOutput, options.settings, r.bake, &engineMaps, &r.error);
     in.lightmapUris = engineMaps.uris;
     if (!ok || !writeBakedGltf(in, options.gltfOutput, &gltf, &r.error)) {
       r.bake = BakeResult();

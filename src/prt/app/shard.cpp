@@ -202,7 +202,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       return MergeStatus::BadInput;
     }
     BakedGltfInput in{options.input, scene, settings, result, *document, options.gltfStored, nullptr, {}, {}};
-    if (!gltfLightmaps(outputManifest, options.gltfOutput, settings, result, &engineMaps, error)) return MergeStatus::BadInput;
+    if (!gltfLightmaps(options.gltfOutput, settings, result, &engineMaps, error)) return MergeStatus::BadInput;
     in.lightmapUris = engineMaps.uris;
     if (!writeBakedGltf(in, options.gltfOutput, &gltf, error)) return MergeStatus::BadInput;
     for (size_t k = 0; k < engineMaps.paths.size(); ++k) extras.files.emplace_back(engineMaps.paths[k], engineMaps.bytes[k]);

@@ -263,6 +263,7 @@ void align(std::string& bin, size_t a) {
 }  // namespace
 
 const char* const kStoredPrefix = "_PRT_SH_STORED";
+const char* const kLightmapExtension = "PRTBAKE_lightmap";
 
 bool isBakedGltfPath(const std::string& path) { return endsWithNoCase(path, ".glb") || endsWithNoCase(path, ".gltf"); }
 
@@ -309,6 +310,7 @@ class BakedGltfWriter {
     embedImages();
     expandGpuInstances();
     giveTargetsTheirMeshes();
+    dropPreviousLightmaps();
     writeTransfer();
     recordConventions();
     return container();
@@ -692,6 +694,23 @@ class BakedGltfWriter {
   // and all when the new data has the same size, so that re-baking does not grow the file (a re-bake with
   // the same settings writes the file it read), where nothing else could change by it (findReusableTransfer;
   // counted after the mesh copies, which share their original's accessors).
+  // A baked glTF baked again: its previous PRTBAKE_lightmap objects go (this bake writes its own, if any).
+  void dropPreviousLightmaps() {
+    dropExtension(kLightmapExtension);
+    if (doc_.contains("extensions") && doc_["extensions"].is_object()) {
+      doc_["extensions"].erase(kLightmapExtension);
+      if (doc_["extensions"].empty()) doc_.erase("extensions");
+    }
+    if (!doc_.contains("meshes") || !doc_["meshes"].is_array()) return;
+    for (json& mesh : doc_["meshes"])
+      if (mesh.is_object() && mesh.contains("primitives") && mesh["primitives"].is_array())
+        for (json& prim : mesh["primitives"])
+          if (prim.is_object() && prim.contains("extensions") && prim["extensions"].is_object()) {
+            prim["extensions"].erase(kLightmapExtension);
+            if (prim["extensions"].empty()) prim.erase("extensions");
+          }
+  }
+
   void writeTransfer() {
     if (in_.vertexColors) {
       writeVertexLighting();
@@ -768,10 +787,15 @@ class BakedGltfWriter {
     if (extras.is_object()) {
       extras["prtbake"] = {{"instance", k}, {"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}};
       if (gpuInstance_[k] >= 0) extras["prtbake"]["gpuInstance"] = gpuInstance_[k];
-      if (k < in_.lightmapUris.size() && k < res_.lightmaps.size()) {
-        const Lightmap& m = res_.lightmaps[k];
-        extras["prtbake"]["lightmap"] = {{"uri", in_.lightmapUris[k]}, {"texCoord", m.uvSet}, {"width", m.width}, {"height", m.height}};
-      }
+    }
+    if (k < in_.lightmapUris.size() && k < res_.lightmaps.size()) {
+      const Lightmap& m = res_.lightmaps[k];
+      json textures = json::array();
+      for (const std::string& uri : in_.lightmapUris[k]) textures.push_back({{"uri", uri}});
+      json& ext = prim["extensions"];
+      if (ext.is_null()) ext = json::object();
+      if (!ext.is_object()) fail(path_ + ": a baked primitive's extensions is not an object");
+      ext[kLightmapExtension] = {{"texCoord", m.uvSet}, {"width", m.width}, {"height", m.height}, {"textures", textures}};
     }
   }
 
@@ -867,12 +891,34 @@ class BakedGltfWriter {
               {"quantity", transferQuantity(in_.settings)}};
     writeSettings(in_.settings, &record);  // the bake's settings, as in the manifest (settings_json.h)
     if (in_.storedCoefficients) record["storedAttributes"] = stored;
-    if (!in_.lightmapUris.empty() && !res_.lightmaps.empty()) {
-      json& maps = record["lightmaps"];
-      maps["format"] = "OpenEXR, float32, one per primitive: extras.prtbake.lightmap";
-      maps["channels"] = lightmapChannelNames(res_.coefficientCount, res_.channels);
-      maps["values"] = "standard: what an engine dots with its lighting, as the attributes (an optimal bake's A_n c per texel)";
-    }
+    if (!in_.lightmapUris.empty() && !res_.lightmaps.empty()) writeLightmapConventions();
+  }
+
+  // The root PRTBAKE_lightmap object (the conventions of the primitives' lightmap textures) and extensionsUsed.
+  void writeLightmapConventions() {
+    json& ext = doc_["extensions"];
+    if (ext.is_null()) ext = json::object();
+    if (!ext.is_object()) fail(path_ + ": the root extensions is not an object");
+    const int channels = res_.channels;
+    ext[kLightmapExtension] = {
+        {"version", 1},
+        {"bands", res_.bands},
+        {"coefficients", res_.coefficientCount},
+        {"channels", channels},
+        {"frame", toString(in_.settings.frame)},
+        {"basis", basisJson()},
+        {"values", "standard"},
+        {"encoding", "OpenEXR, RGBA, half float, zip; row 0 at v = 0; no scale or bias"},
+        {"layout", channels == 3
+                       ? "texel value f = 3 i + c (coefficient i, channel c: R, G, B) is component f % 4 (R, G, B, A) of texture f / 4"
+                       : "texel value i (coefficient i) is component i % 4 (R, G, B, A) of texture i / 4"},
+        {"shading",
+         "exit radiance = albedo / pi * sum_i l_i t_i, t_i the texel's values bilinearly filtered at texCoord (channel by "
+         "channel for 3 channels), l_i the SH coefficients of the incident radiance in the frame above"}};
+    json& used = doc_["extensionsUsed"];
+    if (used.is_null()) used = json::array();
+    if (!used.is_array()) fail(path_ + ": extensionsUsed is not an array");
+    if (std::find(used.begin(), used.end(), kLightmapExtension) == used.end()) used.push_back(kLightmapExtension);
   }
 
   // The output's bytes: a .glb with one BIN chunk, or a .gltf with one data: URI buffer.

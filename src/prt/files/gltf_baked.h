@@ -54,10 +54,13 @@ struct BakedGltfInput {
   // them; no _PRT_SH attributes. vertexColorsNote says what the colours are, in asset.extras.prtbake.content.
   const std::vector<float>* vertexColors = nullptr;
   std::string vertexColorsNote;
-  // The bake's lightmaps (result.lightmaps) as engine coefficients (lightmap_files.h, gltfLightmaps), their files
-  // relative to the baked glTF's folder: recorded in each primitive's extras.prtbake.lightmap (uri, texCoord,
-  // width, height) and asset.extras.prtbake.lightmaps (the channels), since glTF textures cannot be OpenEXR.
-  std::vector<std::string> lightmapUris;
+  // The bake's lightmaps (result.lightmaps) as engine textures (lightmap_files.h, gltfLightmaps): per lightmap its
+  // RGBA half-float OpenEXR textures, relative to the baked glTF's folder, referenced by the vendor extension
+  // PRTBAKE_lightmap (in extensionsUsed, not required; extensions/PRTBAKE_lightmap/README.md): on each primitive
+  // {"texCoord", "width", "height", "textures": [{"uri"}, ...]}, at the root the conventions {"version", "bands",
+  // "coefficients", "channels", "frame", "basis", "layout", "encoding", "shading"}. glTF images are PNG or JPEG
+  // only, so the textures are not glTF textures: a client without the extension draws the mesh without them.
+  std::vector<std::vector<std::string>> lightmapUris;
 };
 
 // Names ending in .glb or .gltf (case-insensitive).
@@ -71,6 +74,7 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
 // component count: _PRT_SH0, _PRT_SH1, ... (4 coefficients each, the last one the rest) for 1 channel;
 // _PRT_SH_R0, ..., _PRT_SH_G0, ..., _PRT_SH_B0, ... (channel by channel) for 3.
 std::vector<std::pair<std::string, int>> prtAttributes(int coefficients, int channels = 1, const std::string& prefix = "_PRT_SH");
-extern const char* const kStoredPrefix;  // "_PRT_SH_STORED": the names of the stored coefficients' attributes
+extern const char* const kStoredPrefix;       // "_PRT_SH_STORED": the names of the stored coefficients' attributes
+extern const char* const kLightmapExtension;  // "PRTBAKE_lightmap"
 
 }  // namespace prt

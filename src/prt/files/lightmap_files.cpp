@@ -56,10 +56,12 @@ bool encodeLightmaps(const std::string& manifestPath, const BakeResult& result, 
   return true;
 }
 
-std::string engineLightmapPathFor(const std::string& gltfPath, size_t instance) {
+int lightmapTextureCount(int coefficients, int channels) { return (coefficients * channels + 3) / 4; }
+
+std::string engineLightmapPathFor(const std::string& gltfPath, size_t instance, int texture) {
   std::filesystem::path p(gltfPath);
   p.replace_extension();
-  return p.string() + ".lightmap" + std::to_string(instance) + ".engine.exr";
+  return p.string() + ".lightmap" + std::to_string(instance) + ".sh" + std::to_string(texture) + ".exr";
 }
 
 namespace {
@@ -87,21 +89,26 @@ std::string relativeTo(const std::string& path, const std::string& folderOf) {
 }
 }  // namespace
 
-bool gltfLightmaps(const std::string& manifestPath, const std::string& gltfPath, const BakeSettings& settings, const BakeResult& result,
-                   GltfLightmaps* out, std::string* error) {
+bool gltfLightmaps(const std::string& gltfPath, const BakeSettings& settings, const BakeResult& result, GltfLightmaps* out,
+                   std::string* error) {
   *out = GltfLightmaps();
-  if (settings.projection != Projection::Optimal) {
-    for (const Lightmap& lm : result.lightmaps) out->uris.push_back(relativeTo(lightmapPathFor(manifestPath, lm.instance), gltfPath));
-    return true;
-  }
-  BakeResult engine;
-  engine.coefficientCount = result.coefficientCount;
-  for (const Lightmap& lm : result.lightmaps) engine.lightmaps.push_back(engineLightmap(lm, result.bands));
-  std::vector<std::string> ignored;
-  if (!encodeLightmaps(manifestPath, engine, &ignored, &out->bytes, error)) return false;
-  for (const Lightmap& lm : result.lightmaps) {
-    out->paths.push_back(engineLightmapPathFor(gltfPath, lm.instance));
-    out->uris.push_back(relativeTo(out->paths.back(), gltfPath));
+  for (const Lightmap& stored : result.lightmaps) {
+    const Lightmap lm = settings.projection == Projection::Optimal ? engineLightmap(stored, result.bands) : stored;
+    const size_t nc = size_t(lm.coefficientCount), channels = size_t(lm.channels), texels = size_t(lm.width) * size_t(lm.height);
+    const int textures = lightmapTextureCount(lm.coefficientCount, lm.channels);
+    out->uris.emplace_back();
+    for (int k = 0; k < textures; ++k) {
+      Image img(lm.width, lm.height, 4);  // zeros
+      for (size_t t = 0; t < texels; ++t)
+        for (size_t q = 0; q < 4; ++q) {
+          const size_t f = 4 * size_t(k) + q, i = f / channels, c = f % channels;
+          if (i < nc) img.pixels[4 * t + q] = lm.coefficients[t * channels * nc + c * nc + i];  // stored [channel][coefficient]
+        }
+      out->paths.push_back(engineLightmapPathFor(gltfPath, lm.instance, k));
+      out->uris.back().push_back(relativeTo(out->paths.back(), gltfPath));
+      out->bytes.emplace_back();
+      if (!encodeExr(out->paths.back(), img, &out->bytes.back(), error, true)) return false;
+    }
   }
   return true;
 }

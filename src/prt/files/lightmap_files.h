@@ -33,17 +33,22 @@ void addLightmapFiles(const std::string& manifestPath, const BakeResult& result,
 bool encodeLightmaps(const std::string& manifestPath, const BakeResult& result, std::vector<std::string>* paths,
                      std::vector<std::string>* bytes, std::string* error);
 
-// The lightmaps a baked glTF refers to (its extras.prtbake.lightmap): engine coefficients, as its attributes are
-// (engine_transfer.h: b, or A_n c per texel about its normal for an optimal or regularised bake). A standard bake's
-// are the manifest's own files; otherwise each is written as GLTF.lightmap<i>.engine.exr beside the glTF (GLTF its
-// name without .glb/.gltf), same channels, into paths and bytes for the bake's atomic write. uris: relative to the
-// glTF's folder.
+// The lightmaps a baked glTF refers to (its PRTBAKE_lightmap extension, gltf_baked.h): engine coefficients, as its
+// attributes are (engine_transfer.h: b, or A_n c per texel about its normal for an optimal bake), packed into RGBA
+// half-float OpenEXR textures (zip) that stock loaders read (three.js's EXRLoader, OpenImageIO, tinyexr). Per texel
+// the values are laid out f = i * C + c (coefficient i < bands^2, colour channel c < C, C = 1 or 3: [coefficient]
+// [channel], as three.js's probe atlas), value f in texture f / 4, component f % 4 (R, G, B, A), unused components
+// 0, no scale or bias; row 0 at v = 0 (glTF's UV origin is the image's first row), empty texels 0. Texture k of
+// instance i is GLTF.lightmap<i>.sh<k>.exr beside the glTF (GLTF its name without .glb/.gltf). Half float keeps
+// 11 significant bits: each value within 2^-11 of its magnitude (2^-25 absolute below 2^-14, the subnormals).
+int lightmapTextureCount(int coefficients, int channels);
+std::string engineLightmapPathFor(const std::string& gltfPath, size_t instance, int texture);
 struct GltfLightmaps {
-  std::vector<std::string> uris, paths, bytes;
+  std::vector<std::vector<std::string>> uris;  // per lightmap, its textures relative to the glTF's folder
+  std::vector<std::string> paths, bytes;       // every texture's file, for the bake's atomic write
 };
-std::string engineLightmapPathFor(const std::string& gltfPath, size_t instance);
-bool gltfLightmaps(const std::string& manifestPath, const std::string& gltfPath, const BakeSettings& settings, const BakeResult& result,
-                   GltfLightmaps* out, std::string* error);
+bool gltfLightmaps(const std::string& gltfPath, const BakeSettings& settings, const BakeResult& result, GltfLightmaps* out,
+                   std::string* error);
 
 // Reads the manifest's "lightmaps" (if any; their settings are read with the others) and their EXR files into out->result.lightmaps, checking
 // sizes, channel names, states and finiteness. Throws InputError (json_read.h) naming the field or the file.

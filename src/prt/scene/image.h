@@ -41,9 +41,9 @@ bool readImage(const std::string& path, Image* out, std::string* error, int maxC
 bool decodeImage(const std::string& name, const std::string& bytes, Image* out, std::string* error);
 // Writes img to path atomically. Returns false with *error = "<path>: <problem>".
 bool writeImage(const std::string& path, const Image& img, std::string* error);
-// Encodes img as a float32 OpenEXR file (zip compression, channelNames when given) into *bytes, for a set of
-// files written together (output.h, writeFilesAtomically). name is used in messages.
-bool encodeExr(const std::string& name, const Image& img, std::string* bytes, std::string* error);
+// Encodes img as a float32 (half: 16-bit half float) OpenEXR file (zip compression, channelNames when given) into
+// *bytes, for a set of files written together (output.h, writeFilesAtomically). name is used in messages.
+bool encodeExr(const std::string& name, const Image& img, std::string* bytes, std::string* error, bool half = false);
 
 // Draws text (DejaVu Sans if found, else nothing) into img with its top-left near (x, y), colour rgb.
 // Returns false when no font is available (the image is unchanged). For plots.

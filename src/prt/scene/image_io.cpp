@@ -184,7 +184,7 @@ bool writeImage(const std::string& path, const Image& img, std::string* error) {
   return true;
 }
 
-bool encodeExr(const std::string& name, const Image& img, std::string* bytes, std::string* error) {
+bool encodeExr(const std::string& name, const Image& img, std::string* bytes, std::string* error, bool half) {
   if (img.width <= 0 || img.height <= 0 || img.channels <= 0) {
     *error = name + ": empty image";
     return false;
@@ -196,7 +196,7 @@ bool encodeExr(const std::string& name, const Image& img, std::string* bytes, st
   }
   std::vector<unsigned char> buffer;
   OIIO::Filesystem::IOVecOutput proxy(buffer);
-  OIIO::ImageSpec spec(img.width, img.height, img.channels, OIIO::TypeDesc::FLOAT);
+  OIIO::ImageSpec spec(img.width, img.height, img.channels, half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
   spec.attribute("compression", "zip");
   // No time stamp (OpenImageIO would record the time of writing as capDate): the same pixels give the same
   // bytes, so bakes stay bit-identical files and merged shards equal one whole bake.
@@ -232,8 +232,8 @@ extern "C" {
 bool prtbakeReadImage(const std::string& path, prt::Image* out, std::string* error, int maxChannels, int expectWidth, int expectHeight) {
   return prt::image_io::readImage(path, out, error, maxChannels, expectWidth, expectHeight);
 }
-bool prtbakeEncodeExr(const std::string& name, const prt::Image& img, std::string* bytes, std::string* error) {
-  return prt::image_io::encodeExr(name, img, bytes, error);
+bool prtbakeEncodeExr(const std::string& name, const prt::Image& img, std::string* bytes, std::string* error, bool half) {
+  return prt::image_io::encodeExr(name, img, bytes, error, half);
 }
 bool prtbakeDecodeImage(const std::string& name, const std::string& bytes, prt::Image* out, std::string* error) {
   return prt::image_io::decodeImage(name, bytes, out, error);

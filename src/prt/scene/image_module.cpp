@@ -19,7 +19,7 @@ namespace {
 
 struct ImageModule {
   using Read = bool (*)(const std::string&, Image*, std::string*, int, int, int);
-  using Encode = bool (*)(const std::string&, const Image&, std::string*, std::string*);
+  using Encode = bool (*)(const std::string&, const Image&, std::string*, std::string*, bool);
   using Decode = bool (*)(const std::string&, const std::string&, Image*, std::string*);
   using Write = bool (*)(const std::string&, const Image&, std::string*);
   using Text = bool (*)(Image&, int, int, const std::string&, int, const float*);
@@ -79,13 +79,13 @@ bool readImage(const std::string& path, Image* out, std::string* error, int maxC
   return m.read(path, out, error, maxChannels, expectWidth, expectHeight);
 }
 
-bool encodeExr(const std::string& name, const Image& img, std::string* bytes, std::string* error) {
+bool encodeExr(const std::string& name, const Image& img, std::string* bytes, std::string* error, bool half) {
   const ImageModule& m = imageModule();
   if (!m.encode) {
     *error = name + ": " + m.error;
     return false;
   }
-  return m.encode(name, img, bytes, error);
+  return m.encode(name, img, bytes, error, half);
 }
 
 bool decodeImage(const std::string& name, const std::string& bytes, Image* out, std::string* error) {
