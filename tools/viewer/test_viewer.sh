@@ -42,31 +42,50 @@ within() { awk -v m="$1" -v b="$2" -v M="$MEAN_BOUND" -v BB="$BLOCK_BOUND" 'BEGI
 failures=0
 RENDER_EXTRA=()
 SHOT_EXTRA=()
-check() {  # name bake.json scene baked.glb show [debug]
-  local name="$1" json="$2" scene="$3" glb="$4" show="$5" debug="${6:-}"
-  "$B" render "$json" --scene "$scene" --light "$T/light.json" --show "$show" "${SIZE[@]}" "${RENDER_EXTRA[@]}" -o "$T/r.png" >/dev/null
-  node "$HERE/screenshot.mjs" "$glb" "$T/light.json" --show "$show" "${SIZE[@]}" "${SHOT_EXTRA[@]}" -o "$T/s.png" ${debug:+--debug "$debug"} >/dev/null
-  local result mean block
-  result="$(diff_images "$T/r.png" "$T/s.png")"
-  mean="${result% *}"
-  block="${result#* }"
-  if [ -z "$debug" ]; then
-    if within "$mean" "$block"; then
-      echo "viewer vs render: $name $show: mean $mean, worst 8x8 block $block: within $MEAN_BOUND, $BLOCK_BOUND"
-    else
-      echo "viewer vs render: $name $show: mean $mean, worst 8x8 block $block: OUTSIDE $MEAN_BOUND, $BLOCK_BOUND" >&2
-      cp "$T/r.png" "$T/../viewer-fail-render-$name-$show.png" 2>/dev/null || true
-      cp "$T/s.png" "$T/../viewer-fail-shot-$name-$show.png" 2>/dev/null || true
-      failures=$((failures + 1))
-    fi
-  else
-    if within "$mean" "$block"; then
+# check NAME BAKE.json SCENE BAKED.glb SHOW [DEBUG]: renders now; the screenshot is queued for one browser
+# (screenshot.mjs --batch) and compared in finish_checks.
+JOBS="$T/jobs"
+: >"$JOBS"
+CHECKS=()
+json_array() {
+  local out="[" sep="" a
+  for a in "$@"; do
+    a="${a//\\/\\\\}"
+    out+="$sep\"${a//\"/\\\"}\""
+    sep=","
+  done
+  echo "$out]"
+}
+check() {
+  local name="$1" json="$2" scene="$3" glb="$4" show="$5" debug="${6:-}" k="${#CHECKS[@]}"
+  "$B" render "$json" --scene "$scene" --light "$T/light.json" --show "$show" "${SIZE[@]}" "${RENDER_EXTRA[@]}" -o "$T/r$k.png" 2>/dev/null
+  json_array "$glb" "$T/light.json" --show "$show" "${SIZE[@]}" "${SHOT_EXTRA[@]}" -o "$T/s$k.png" ${debug:+--debug "$debug"} >>"$JOBS"
+  CHECKS+=("$name|$show|$debug")
+}
+finish_checks() {
+  node "$HERE/screenshot.mjs" --batch "$JOBS" >/dev/null
+  local k name show debug result mean block
+  for k in "${!CHECKS[@]}"; do
+    IFS='|' read -r name show debug <<<"${CHECKS[$k]}"
+    result="$(diff_images "$T/r$k.png" "$T/s$k.png")"
+    mean="${result% *}"
+    block="${result#* }"
+    if [ -z "$debug" ]; then
+      if within "$mean" "$block"; then
+        echo "viewer vs render: $name $show: mean $mean, worst 8x8 block $block: within $MEAN_BOUND, $BLOCK_BOUND"
+      else
+        echo "viewer vs render: $name $show: mean $mean, worst 8x8 block $block: OUTSIDE $MEAN_BOUND, $BLOCK_BOUND" >&2
+        cp "$T/r$k.png" "$T/../viewer-fail-render-$name-$show.png" 2>/dev/null || true
+        cp "$T/s$k.png" "$T/../viewer-fail-shot-$name-$show.png" 2>/dev/null || true
+        failures=$((failures + 1))
+      fi
+    elif within "$mean" "$block"; then
       echo "sensitivity: $name $show with --debug $debug still matches (mean $mean, block $block): the test cannot tell" >&2
       failures=$((failures + 1))
     else
       echo "sensitivity: $name $show with --debug $debug: mean $mean, worst block $block: caught"
     fi
-  fi
+  done
 }
 
 "$B" bake "$ASSETS/cornell_box.glb" -o "$T/cb.json" --bounces 2 --samples 256 --gltf "$T/cb.glb" -q
@@ -110,5 +129,6 @@ SHOT_EXTRA=(--probes "$T/probes.json" "${SPHERES[@]}")
 for debug in probe-transpose probe-phase probe-frame; do
   check cornell_box+probes "$T/cb.json" "$ASSETS/cornell_box.glb" "$T/cb.glb" shaded "$debug"
 done
+finish_checks
 [ "$failures" -eq 0 ] || { echo "test_viewer.sh: $failures check(s) failed" >&2; exit 1; }
 echo "test_viewer.sh: all checks passed"
