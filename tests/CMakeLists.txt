@@ -119,6 +119,6 @@ if(NOT PRTBAKE_SANITIZE)
   # models of ../shared: unwrapped, validated, baked with lightmaps.
   add_test(NAME lightmap_uvs COMMAND bash "${PROJECT_SOURCE_DIR}/tools/lightmap_uvs/test_lightmap_uvs.sh" "$<TARGET_FILE:prtbake>"
                                      "${PRTBAKE_VALIDATOR_DIR}" "${PROJECT_SOURCE_DIR}/../shared/gltf-samples")
-  set_tests_properties(lightmap_uvs PROPERTIES FIXTURES_REQUIRED gltf_validator TIMEOUT 600 LABELS shared COST 20
+  set_tests_properties(lightmap_uvs PROPERTIES FIXTURES_REQUIRED "gltf_validator;viewer" TIMEOUT 600 LABELS "shared;node" COST 40
                        ENVIRONMENT "PRTBAKE_LIGHTMAP_UVS_VENV=${PROJECT_BINARY_DIR}/lightmap-uvs-venv")
 endif()

@@ -2,7 +2,8 @@
 # tools/lightmap_uvs/test_lightmap_uvs.sh PRTBAKE VALIDATOR_DIR SAMPLES: add_lightmap_uvs.py end to end (CTest
 # lightmap_uvs, label shared): real models without lightmap UVs are refused by `bake --lightmap`; unwrapped by the
 # tool they pass the Khronos glTF-Validator without errors and bake with
-# 128 x 128 lightmaps (unique UVs: no overlap beyond the tolerance), rendered through them. Bad input fails (exit 1).
+# 128 x 128 lightmaps (unique UVs: no overlap beyond the tolerance), rendered through them; DamagedHelmet's lightmaps
+# drawn by the viewer match render. Bad input fails (exit 1).
 set -euo pipefail
 B="${1:?usage: test_lightmap_uvs.sh PRTBAKE VALIDATOR_DIR SAMPLES}"
 VALIDATOR="${2:?}"
@@ -26,6 +27,22 @@ for model in Duck/glTF/Duck.gltf BoxTextured/glTF-Binary/BoxTextured.glb Damaged
     fail "$name: render"
   echo "$name: $(tr '\n' ' ' <"$T/$name.log")"
 done
+# A real textured model's lightmaps in the viewer (PRTBAKE_lightmap, tools/viewer): DamagedHelmet, unwrapped above,
+# baked with 256 x 256 lightmaps and its baked glTF, drawn by headless Chromium as `prtbake render` draws it, within
+# the viewer test's bounds (tools/viewer/test_viewer.sh: mean 0.005, worst 8 x 8 block 0.03).
+"$B" bake "$T/DamagedHelmet.glb" -o "$T/helmet.json" --lightmap 256 --samples 64 --gltf "$T/helmet-baked.glb" -q
+# (Grey: the base colour texture, 2048 x 2048 on a 160 x 120 image, is mipmapped by the GPU and read bilinearly at
+# full size by render (texture.h), which differ by 0.012 on average whatever the lighting: the lightmaps are what is
+# compared.)
+VIEW=(--width 160 --height 120 --look-at 0.3 0.4 3.2 0 0 0 --fov 35 --albedo 0.8)
+"$B" render "$T/helmet.json" --scene "$T/DamagedHelmet.glb" --light "$T/light.json" "${VIEW[@]}" -o "$T/helmet-r.png" 2>/dev/null
+node "$HERE/../viewer/screenshot.mjs" "$T/helmet-baked.glb" "$T/light.json" "${VIEW[@]}" -o "$T/helmet-s.png" >/dev/null
+mean="$(oiiotool "$T/helmet-r.png" --ch R,G,B "$T/helmet-s.png" --ch R,G,B --diff 2>&1 | sed -n 's/.*Mean error = \([0-9.e+-]*\).*/\1/p' | head -1 || true)"
+block="$(oiiotool "$T/helmet-r.png" --ch R,G,B --resize:filter=box 20x15 "$T/helmet-s.png" --ch R,G,B --resize:filter=box 20x15 --diff 2>&1 |
+  sed -n 's/.*Max error  *= \([0-9.e+-]*\).*/\1/p' | head -1 || true)"
+awk -v m="${mean:-1}" -v b="${block:-1}" 'BEGIN { exit !(m <= 0.005 && b <= 0.03) }' ||
+  fail "DamagedHelmet lightmaps: the viewer is ${mean:-?} (mean) and ${block:-?} (worst block) from render"
+echo "DamagedHelmet lightmaps: viewer vs render: mean $mean, worst 8x8 block $block: within 0.005, 0.03"
 # Bad input: not a glTF; a TEXCOORD_1 already there (without --replace); a .gltf output name.
 echo "not json" >"$T/bad.gltf"
 if bash "$HERE/run.sh" "$T/bad.gltf" "$T/bad.glb" 2>/dev/null; then fail "a broken file was accepted"; fi
