@@ -1022,6 +1022,53 @@ TEST(BakedGltf, ShadeWritesVertexLightingThatValidates) {
   EXPECT_EQ(checked, b.result.vertices * 3);
 }
 
+// shade --gltf of a lightmap bake: the materials stay, the transfer attributes go, and each baked primitive's
+// PRTBAKE_irradiance_lightmap names an RGBA half-float texture of E (the shade's own irradiance lightmap, within half
+// float's rounding; alpha 1); the file validates.
+TEST(BakedGltf, ShadeOfALightmapBakeBindsIrradianceLightmaps) {
+  testutil::TempDir dir;
+  const std::string in = kAssets + "/lightmap_courtyard.glb", bake = dir.file("c.json"), light = dir.file("light.json");
+  ASSERT_EQ(run({kExe, "bake", in, "-o", bake, "--lightmap", "32", "--samples", "64", "-q"}).status, 0);
+  ASSERT_EQ(run({kExe, "sky", "-o", dir.file("sky.exr"), "--width", "64", "--height", "32"}).status, 0);
+  ASSERT_EQ(run({kExe, "light", dir.file("sky.exr"), "-o", light}).status, 0);
+  const std::string glb = dir.file("lit.glb");
+  const auto r = run({kExe, "shade", bake, "--scene", in, "--light", light, "-o", dir.file("lit.json"), "--gltf", glb});
+  ASSERT_EQ(r.status, 0) << r.output;
+  validate({glb});
+  const nlohmann::json doc = gltfJson(glb), input = gltfJson(in);
+  EXPECT_EQ(doc["asset"]["extras"]["prtbake"]["format"], "prtbake-lightmap-lighting");
+  EXPECT_EQ(doc["extensionsUsed"], nlohmann::json::array({"PRTBAKE_irradiance_lightmap"}));
+  EXPECT_EQ(doc["materials"], input["materials"]);
+  const nlohmann::json schema = nlohmann::json::parse(testutil::readAll(
+      kAssets + "/../extensions/PRTBAKE_irradiance_lightmap/schema/mesh.primitive.PRTBAKE_irradiance_lightmap.schema.json"));
+  size_t primitives = 0;
+  for (const auto& mesh : doc["meshes"])
+    for (const auto& prim : mesh["primitives"]) {
+      EXPECT_FALSE(prim["attributes"].contains("_PRT_SH0"));
+      const auto& lm = prim["extensions"]["PRTBAKE_irradiance_lightmap"];
+      const size_t instance = prim["extras"]["prtbake"]["instance"].get<size_t>();
+      EXPECT_EQ(lm["texCoord"], 1);
+      EXPECT_EQ(lm["intensity"], 1.0);
+      EXPECT_EQ(testutil::schemaProblem(lm, schema, "primitive"), "");
+      EXPECT_EQ(lm["texture"]["uri"], "lit.lightmap" + std::to_string(instance) + ".irradiance.exr");
+      prt::Image rgba, e;
+      std::string error;
+      ASSERT_TRUE(prt::readImage(dir.file(lm["texture"]["uri"].get<std::string>()), &rgba, &error)) << error;
+      ASSERT_TRUE(prt::readImage(dir.file("lit.lightmap" + std::to_string(instance) + ".exr"), &e, &error)) << error;
+      ASSERT_EQ(rgba.channels, 4);
+      ASSERT_EQ(rgba.width, 32);
+      for (size_t t = 0; t < size_t(rgba.width) * size_t(rgba.height); ++t) {
+        for (size_t c = 0; c < 3; ++c) {
+          const float x = e.pixels[3 * t + c];
+          EXPECT_LE(std::abs(rgba.pixels[4 * t + c] - x), std::ldexp(std::abs(x), -11) + std::ldexp(1.0f, -25)) << t;
+        }
+        EXPECT_EQ(rgba.pixels[4 * t + 3], 1.0f);
+      }
+      ++primitives;
+    }
+  EXPECT_EQ(primitives, 5u);
+}
+
 namespace {
 // How many times argv (which must succeed) opens each of the files `names` of dir, counted by strace.
 std::map<std::string, int> opensOf(const std::vector<std::string>& argv, const testutil::TempDir& dir,

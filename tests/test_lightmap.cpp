@@ -24,38 +24,6 @@ using prt::Vec3d;
 
 namespace {
 
-// The subset of JSON Schema that extensions/PRTBAKE_lightmap/schema uses (type, enum, minimum, maximum, minItems,
-// required, properties, items, additionalProperties false): "" if v satisfies schema, else the first problem.
-std::string schemaProblem(const nlohmann::json& v, const nlohmann::json& schema, const std::string& at) {
-  const std::string type = schema.value("type", "");
-  if ((type == "object" && !v.is_object()) || (type == "array" && !v.is_array()) || (type == "integer" && !v.is_number_integer()) ||
-      (type == "string" && !v.is_string()))
-    return at + ": not of type " + type;
-  if (schema.contains("enum") && std::find(schema["enum"].begin(), schema["enum"].end(), v) == schema["enum"].end())
-    return at + ": not one of " + schema["enum"].dump();
-  if (schema.contains("minimum") && v.is_number() && v.get<double>() < schema["minimum"].get<double>()) return at + ": below the minimum";
-  if (schema.contains("maximum") && v.is_number() && v.get<double>() > schema["maximum"].get<double>()) return at + ": above the maximum";
-  if (schema.contains("minItems") && v.is_array() && v.size() < schema["minItems"].get<size_t>()) return at + ": too few items";
-  if (v.is_array() && schema.contains("items"))
-    for (size_t k = 0; k < v.size(); ++k) {
-      const std::string p = schemaProblem(v[k], schema["items"], at + "[" + std::to_string(k) + "]");
-      if (!p.empty()) return p;
-    }
-  if (!v.is_object()) return "";
-  for (const auto& name : schema.value("required", nlohmann::json::array()))
-    if (!v.contains(name.get<std::string>())) return at + ": no " + name.get<std::string>();
-  const nlohmann::json properties = schema.value("properties", nlohmann::json::object());
-  for (const auto& [key, value] : v.items()) {
-    if (!properties.contains(key)) {
-      if (schema.value("additionalProperties", true) == false) return at + ": " + key + " is not in the schema";
-      continue;
-    }
-    const std::string p = schemaProblem(value, properties[key], at + "." + key);
-    if (!p.empty()) return p;
-  }
-  return "";
-}
-
 prt::BakeSettings lightmapSettings(int size, prt::Fit fit, int samples) {
   prt::BakeSettings s;
   s.projection = prt::Projection::Standard;
@@ -586,20 +554,21 @@ TEST(Lightmap, ShardsMergeToTheWholeBakeAndTheBakedGltfRecordsThem) {
   EXPECT_EQ(doc["extensions"]["PRTBAKE_lightmap"]["coefficients"], 9);
   EXPECT_EQ(doc["extensionsUsed"], nlohmann::json::array({"PRTBAKE_lightmap"}));
   const std::string schemas = kAssets + "/../extensions/PRTBAKE_lightmap/schema/";
-  EXPECT_EQ(schemaProblem(doc["extensions"]["PRTBAKE_lightmap"],
-                          nlohmann::json::parse(readAll(schemas + "glTF.PRTBAKE_lightmap.schema.json")), "root"),
+  EXPECT_EQ(testutil::schemaProblem(doc["extensions"]["PRTBAKE_lightmap"],
+                                    nlohmann::json::parse(readAll(schemas + "glTF.PRTBAKE_lightmap.schema.json")), "root"),
             "");
   for (const auto& mesh : doc["meshes"])
     for (const auto& prim : mesh["primitives"])
-      EXPECT_EQ(schemaProblem(prim["extensions"]["PRTBAKE_lightmap"],
-                              nlohmann::json::parse(readAll(schemas + "mesh.primitive.PRTBAKE_lightmap.schema.json")), "primitive"),
-                "");
+      EXPECT_EQ(
+          testutil::schemaProblem(prim["extensions"]["PRTBAKE_lightmap"],
+                                  nlohmann::json::parse(readAll(schemas + "mesh.primitive.PRTBAKE_lightmap.schema.json")), "primitive"),
+          "");
   nlohmann::json extra = lm, missing = lm;
   extra["scale"] = 2;
   missing.erase("textures");
   const auto primSchema = nlohmann::json::parse(readAll(schemas + "mesh.primitive.PRTBAKE_lightmap.schema.json"));
-  EXPECT_EQ(schemaProblem(extra, primSchema, "p"), "p: scale is not in the schema");
-  EXPECT_EQ(schemaProblem(missing, primSchema, "p"), "p: no textures");
+  EXPECT_EQ(testutil::schemaProblem(extra, primSchema, "p"), "p: scale is not in the schema");
+  EXPECT_EQ(testutil::schemaProblem(missing, primSchema, "p"), "p: no textures");
   EXPECT_FALSE(doc.contains("extensionsRequired"));
   // The textures decode to the engine coefficients, A_n c about each texel's normal (engine_transfer.h), within
   // half float's rounding (2^-11 of the value, 2^-25 below half's normal range) at every covered texel; their

@@ -116,6 +116,11 @@ check courtyard-lightmaps-world "$T/lmw.json" "$ASSETS/lightmap_courtyard.glb" "
 for debug in flip:3 swap-channels; do
   check courtyard-lightmaps "$T/lm.json" "$ASSETS/lightmap_courtyard.glb" "$T/lm.glb" shaded "$debug"
 done
+# Static light through lightmaps (shade --gltf of the lightmap bake: PRTBAKE_irradiance_lightmap, drawn as three.js's
+# lightMap) against the render of the bake under the same light; looked up without the row flip it must fail.
+"$B" shade "$T/lm.json" --scene "$ASSETS/lightmap_courtyard.glb" --light "$T/light.json" -o "$T/lit.json" --gltf "$T/lit.glb" >/dev/null
+check courtyard-static-lightmaps "$T/lm.json" "$ASSETS/lightmap_courtyard.glb" "$T/lit.glb" shaded
+check courtyard-static-lightmaps "$T/lm.json" "$ASSETS/lightmap_courtyard.glb" "$T/lit.glb" shaded no-flip
 
 "$B" probes "$ASSETS/cornell_box.glb" -o "$T/probes.json" --grid 5 5 5 --bounces 2 --samples 1024 -q
 "$B" shade --probes "$T/probes.json" --light "$T/light.json" -o "$T/lit.json" >/dev/null

@@ -298,14 +298,26 @@ function present(pixels, canvas) {
   ctx.putImageData(img, 0, 0);
 }
 
-async function main() {
-  const model = params.get("model"), lightUrl = params.get("light");
-  if (!model) fail("no model= parameter");
-  const light = settings.show === "shaded" ? await loadLight(lightUrl || fail("shaded needs light=")) : { bands: 1, rgb: [[0, 0, 0]] };
-  const gltf = await new GLTFLoader().loadAsync(model);
-  const extras = gltf.parser.json.asset && gltf.parser.json.asset.extras && gltf.parser.json.asset.extras.prtbake;
-  if (!extras || extras.values !== "standard") fail(model + ": not a baked glTF of this prtbake (asset.extras.prtbake.values)");
-  // A lightmap bake (PRTBAKE_lightmap) is drawn through its lightmaps unless vertexValues=1.
+// The albedo of a mesh as prtbake render takes it: --albedo, else the material's colour, map and vertex colours.
+function albedoOf(mesh) {
+  const m = mesh.material || {};
+  const albedo =
+    settings.albedo >= 0 ? new THREE.Vector3(settings.albedo, settings.albedo, settings.albedo)
+    : m.color ? new THREE.Vector3(m.color.r, m.color.g, m.color.b) : new THREE.Vector3(1, 1, 1);
+  const map = settings.albedo < 0 && m.map ? m.map : null;
+  const colors = settings.albedo < 0 && m.vertexColors && !!mesh.geometry.attributes.color;
+  return { albedo, map, colors };
+}
+
+// The glTF primitive a three.js mesh was made from, or null.
+function primitiveOf(gltf, mesh) {
+  const at = gltf.parser.associations.get(mesh);
+  return at && at.meshes !== undefined && at.primitives !== undefined ? gltf.parser.json.meshes[at.meshes].primitives[at.primitives] : null;
+}
+
+// A transfer bake (prtbake bake --gltf): every baked mesh relit by light, through its lightmaps (PRTBAKE_lightmap)
+// unless vertexValues=1, else its attributes. Returns how many meshes are lightmapped.
+async function prepareTransfer(gltf, meshes, extras, light, model) {
   const json = gltf.parser.json;
   const conventions = !settings.vertexValues && json.extensions && json.extensions.PRTBAKE_lightmap;
   if (conventions && (conventions.version !== 1 || conventions.values !== "standard"))
@@ -317,28 +329,15 @@ async function main() {
   if (!conventions && needed > 16)
     fail(`${extras.bands} bands x ${extras.channels} channel(s) need ${needed} vertex attributes, more than WebGL's 16: ` +
          "view a bake of fewer bands (1 channel: at most 7; 3 channels: at most 4)");
-  const scene = gltf.scene;
-  scene.updateMatrixWorld(true);
-  const meshes = [];
-  scene.traverse((o) => {
-    if (o.isMesh) meshes.push(o);
-  });
   let lightmapped = 0;
   for (const mesh of meshes) {
     if (!mesh.geometry.attributes._prt_sh0 && !mesh.geometry.attributes._prt_sh_r0) {
       mesh.visible = false; // not baked (a primitive mode prtbake skips)
       continue;
     }
-    const m = mesh.material || {};
-    const albedo =
-      settings.albedo >= 0 ? new THREE.Vector3(settings.albedo, settings.albedo, settings.albedo)
-      : m.color ? new THREE.Vector3(m.color.r, m.color.g, m.color.b) : new THREE.Vector3(1, 1, 1);
-    const map = settings.albedo < 0 && m.map ? m.map : null;
-    const colors = settings.albedo < 0 && m.vertexColors && !!mesh.geometry.attributes.color;
+    const { albedo, map, colors } = albedoOf(mesh);
     const lighting = meshLighting(light, extras, mesh);
-    const at = gltf.parser.associations.get(mesh);
-    const primitive = conventions && at && at.meshes !== undefined && at.primitives !== undefined ?
-      json.meshes[at.meshes].primitives[at.primitives] : null;
+    const primitive = conventions ? primitiveOf(gltf, mesh) : null;
     const lightmap = primitive && primitive.extensions && primitive.extensions.PRTBAKE_lightmap;
     if (lightmap) {
       const textures = await Promise.all(lightmap.textures.map((t) => loadLightmapTexture(new URL(t.uri, modelBase()).href)));
@@ -346,6 +345,51 @@ async function main() {
       ++lightmapped;
     } else mesh.material = transferMaterial(extras, lighting, albedo, map, colors);
   }
+  return lightmapped;
+}
+
+// A static light bake (prtbake shade --gltf): vertex lighting (unlit COLOR_0) drawn as it is; irradiance lightmaps
+// (PRTBAKE_irradiance_lightmap) as three.js's own lightMap of a Lambertian material (albedo / pi * intensity * E;
+// the map at (u, 1 - v): EXRLoader stores the file's last row first). Returns how many meshes are lightmapped.
+async function prepareLit(gltf, meshes) {
+  let lightmapped = 0;
+  for (const mesh of meshes) {
+    const primitive = primitiveOf(gltf, mesh);
+    const lm = primitive && primitive.extensions && primitive.extensions.PRTBAKE_irradiance_lightmap;
+    if (!lm) continue;
+    const texture = await loadLightmapTexture(new URL(lm.texture.uri, modelBase()).href);
+    texture.channel = lm.texCoord;
+    if (settings.debug !== "no-flip") {  // (debug=no-flip looks it up at (u, v), for the tests' sensitivity checks)
+      texture.offset.set(0, 1);
+      texture.repeat.set(1, -1);
+    }
+    const { albedo, map, colors } = albedoOf(mesh);
+    const material = new THREE.MeshLambertMaterial({ map, vertexColors: colors, lightMap: texture, lightMapIntensity: lm.intensity });
+    material.color.setRGB(albedo.x, albedo.y, albedo.z, THREE.LinearSRGBColorSpace);
+    material.side = THREE.DoubleSide;
+    mesh.material = material;
+    ++lightmapped;
+  }
+  return lightmapped;
+}
+
+async function main() {
+  const model = params.get("model"), lightUrl = params.get("light");
+  if (!model) fail("no model= parameter");
+  const gltf = await new GLTFLoader().loadAsync(model);
+  const extras = gltf.parser.json.asset && gltf.parser.json.asset.extras && gltf.parser.json.asset.extras.prtbake;
+  const lit = extras && (extras.format === "prtbake-lightmap-lighting" || extras.format === "prtbake-vertex-lighting");
+  if (!lit && (!extras || extras.values !== "standard")) fail(model + ": not a baked glTF of this prtbake (asset.extras.prtbake.values)");
+  if (lit && settings.show !== "shaded") fail(model + ": a static light bake (prtbake shade --gltf) has its shaded view only");
+  const light =
+    settings.show === "shaded" && !lit ? await loadLight(lightUrl || fail("shaded needs light=")) : { bands: 1, rgb: [[0, 0, 0]] };
+  const scene = gltf.scene;
+  scene.updateMatrixWorld(true);
+  const meshes = [];
+  scene.traverse((o) => {
+    if (o.isMesh) meshes.push(o);
+  });
+  const lightmapped = lit ? await prepareLit(gltf, meshes) : await prepareTransfer(gltf, meshes, extras, light, model);
   const { camera, target } = makeCamera(scene);
   let probeStatus = "";
   if (settings.probes) {
@@ -384,7 +428,8 @@ async function main() {
   }
   const status = document.getElementById("status");
   status.textContent =
-    `${meshes.length} meshes, ${extras.bands} bands, ${extras.channels} channel(s), frame ${extras.frame}, projection ${extras.projection}` +
+    (lit ? `${meshes.length} meshes, ${extras.format}` :
+      `${meshes.length} meshes, ${extras.bands} bands, ${extras.channels} channel(s), frame ${extras.frame}, projection ${extras.projection}`) +
     probeStatus + (lightmapped ? `, ${lightmapped} lightmapped` : "");
   if (settings.interactive) {
     // The shaded / ao switch: the page again with the other view.

@@ -20,9 +20,17 @@ namespace prt {
 namespace {
 using nlohmann::json;
 
-// The scene with COLOR_0 = albedo / pi * E (shade_job.h).
+// The scene with COLOR_0 = albedo / pi * E (shade_job.h), or for a lightmap bake with irradianceUris.
 bool litGltf(const ShadeJob& job, const Scene& scene, const LoadedDocument& document, const StoredBake& bake,
-             const std::vector<std::array<double, 3>>& e, std::string* bytes, std::string* error) {
+             const std::vector<std::array<double, 3>>& e, const std::vector<std::string>& irradianceUris, std::string* bytes,
+             std::string* error) {
+  if (!irradianceUris.empty()) {
+    BakedGltfInput in{job.scene, scene, bake.settings, bake.result, document, false, nullptr, {}, {}};
+    in.irradianceLightmapUris = irradianceUris;
+    in.vertexColorsNote = "PRTBAKE_irradiance_lightmap: the irradiance E per texel under " + fileName(job.light) + " (of " +
+                          fileName(job.bake) + "); exit radiance = albedo / pi * E";
+    return writeBakedGltf(in, job.gltfOutput, bytes, error);
+  }
   std::vector<float> colours(e.size() * 3, 0.0f);
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     const Primitive& prim = scene.primitives[size_t(scene.instances[i].primitive)];
@@ -68,7 +76,10 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
     return false;
   std::vector<std::string> inputs = scene.files;  // the scene's buffers and images too, and the bake's lightmaps
   for (const std::string& uri : bake.lightmapUris) inputs.push_back(folderOf(job.bake) + uri);
-  for (const Lightmap& map : bake.result.lightmaps) outputs.push_back(lightmapPathFor(job.output, map.instance));
+  for (const Lightmap& map : bake.result.lightmaps) {
+    outputs.push_back(lightmapPathFor(job.output, map.instance));
+    if (!job.gltfOutput.empty()) outputs.push_back(irradianceLightmapPathFor(job.gltfOutput, map.instance));
+  }
   *error = outputClobbersInputProblem(outputs, inputs);
   if (!error->empty()) return false;
   ShLight light;
@@ -100,7 +111,8 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
   j["instances"] = instancesJson(bake.result.instances);
   j["vertices"] = bake.result.vertices;
   // A bake with lightmaps: each instance's lightmap of irradiance too, LIT.lightmap<i>.exr (R, G, B: E per texel).
-  std::vector<std::string> mapBytes(bake.result.lightmaps.size());
+  // With --gltf also as RGBA half float (E, 1) beside the glTF for engines (gltf_baked.h, irradianceLightmapUris).
+  std::vector<std::string> mapBytes(bake.result.lightmaps.size()), gltfMapBytes, gltfMapUris;
   json maps = json::array();
   for (size_t k = 0; k < bake.result.lightmaps.size(); ++k) {
     const Lightmap& map = bake.result.lightmaps[k];
@@ -109,6 +121,17 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
     img.channelNames = {"R", "G", "B"};
     for (size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] = float(radiance[i] * kPi);
     if (!encodeExr(lightmapPathFor(job.output, map.instance), img, &mapBytes[k], error)) return false;
+    if (!job.gltfOutput.empty()) {
+      Image rgba(map.width, map.height, 4);
+      for (size_t t = 0; t < size_t(map.width) * size_t(map.height); ++t) {
+        for (size_t c = 0; c < 3; ++c) rgba.pixels[4 * t + c] = img.pixels[3 * t + c];
+        rgba.pixels[4 * t + 3] = 1.0f;
+      }
+      gltfMapBytes.emplace_back();
+      const std::string path = irradianceLightmapPathFor(job.gltfOutput, map.instance);
+      if (!encodeExr(path, rgba, &gltfMapBytes.back(), error, true)) return false;
+      gltfMapUris.push_back(relativeTo(path, job.gltfOutput));
+    }
     maps.push_back({{"instance", map.instance},
                     {"uri", fileName(lightmapPathFor(job.output, map.instance))},
                     {"texCoord", map.uvSet},
@@ -122,8 +145,10 @@ bool runShade(const ShadeJob& job, std::string* error, std::string* summary) {
     files.emplace_back(lightmapPathFor(job.output, bake.result.lightmaps[k].instance), mapBytes[k]);
   std::string gltf;
   if (!job.gltfOutput.empty()) {
-    if (!litGltf(job, scene, *document, bake, e, &gltf, error)) return false;
+    if (!litGltf(job, scene, *document, bake, e, gltfMapUris, &gltf, error)) return false;
     files.emplace_back(job.gltfOutput, gltf);
+    for (size_t k = 0; k < gltfMapBytes.size(); ++k)
+      files.emplace_back(irradianceLightmapPathFor(job.gltfOutput, bake.result.lightmaps[k].instance), gltfMapBytes[k]);
   }
   files.emplace_back(job.output, text);
   if (!writeFilesAtomically(files, error)) return false;

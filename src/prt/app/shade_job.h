@@ -21,7 +21,9 @@ namespace prt {
 // --gltf LIT.glb: also the scene with each baked primitive's COLOR_0 = albedo / pi * E, the albedo the
 // material's base colour at the vertex as `render` uses it (factor x texture x COLOR_0), linear RGB, and one
 // unlit white material for them (gltf_baked.h, BakedGltfInput::vertexColors): vertex lighting any viewer shows
-// as it is. Written atomically with LIT.json and LIT.bin.
+// as it is. For a bake with lightmaps instead the scene with its materials and each baked primitive's irradiance
+// lightmap, LIT.lightmap<i>.irradiance.exr beside LIT.glb (RGBA half float: E, 1), bound by the vendor extension
+// PRTBAKE_irradiance_lightmap (BakedGltfInput::irradianceLightmapUris). Written atomically with LIT.json and LIT.bin.
 struct ShadeJob {
   std::string bake, scene, light, output;
   std::string gltfOutput;

@@ -264,6 +264,7 @@ void align(std::string& bin, size_t a) {
 
 const char* const kStoredPrefix = "_PRT_SH_STORED";
 const char* const kLightmapExtension = "PRTBAKE_lightmap";
+const char* const kIrradianceLightmapExtension = "PRTBAKE_irradiance_lightmap";
 
 bool isBakedGltfPath(const std::string& path) { return endsWithNoCase(path, ".glb") || endsWithNoCase(path, ".gltf"); }
 
@@ -696,22 +697,67 @@ class BakedGltfWriter {
   // counted after the mesh copies, which share their original's accessors).
   // A baked glTF baked again: its previous PRTBAKE_lightmap objects go (this bake writes its own, if any).
   void dropPreviousLightmaps() {
-    dropExtension(kLightmapExtension);
-    if (doc_.contains("extensions") && doc_["extensions"].is_object()) {
-      doc_["extensions"].erase(kLightmapExtension);
-      if (doc_["extensions"].empty()) doc_.erase("extensions");
+    for (const char* name : {kLightmapExtension, kIrradianceLightmapExtension}) {
+      dropExtension(name);
+      if (doc_.contains("extensions") && doc_["extensions"].is_object()) {
+        doc_["extensions"].erase(name);
+        if (doc_["extensions"].empty()) doc_.erase("extensions");
+      }
+      if (!doc_.contains("meshes") || !doc_["meshes"].is_array()) continue;
+      for (json& mesh : doc_["meshes"])
+        if (mesh.is_object() && mesh.contains("primitives") && mesh["primitives"].is_array())
+          for (json& prim : mesh["primitives"])
+            if (prim.is_object() && prim.contains("extensions") && prim["extensions"].is_object()) {
+              prim["extensions"].erase(name);
+              if (prim["extensions"].empty()) prim.erase("extensions");
+            }
     }
-    if (!doc_.contains("meshes") || !doc_["meshes"].is_array()) return;
-    for (json& mesh : doc_["meshes"])
-      if (mesh.is_object() && mesh.contains("primitives") && mesh["primitives"].is_array())
-        for (json& prim : mesh["primitives"])
-          if (prim.is_object() && prim.contains("extensions") && prim["extensions"].is_object()) {
-            prim["extensions"].erase(kLightmapExtension);
-            if (prim["extensions"].empty()) prim.erase("extensions");
-          }
+  }
+
+  // Adds name to extensionsUsed (once).
+  void useExtension(const char* name) {
+    json& used = doc_["extensionsUsed"];
+    if (used.is_null()) used = json::array();
+    if (!used.is_array()) fail(path_ + ": extensionsUsed is not an array");
+    if (std::find(used.begin(), used.end(), name) == used.end()) used.push_back(name);
+  }
+
+  // A primitive's extensions object, made if missing.
+  json& extensionsOf(json& prim) {
+    json& ext = prim["extensions"];
+    if (ext.is_null()) ext = json::object();
+    if (!ext.is_object()) fail(path_ + ": a baked primitive's extensions is not an object");
+    return ext;
+  }
+
+  // The lightmap-lighting variant (BakedGltfInput::irradianceLightmapUris): each baked primitive keeps its material
+  // and gets PRTBAKE_irradiance_lightmap; the _PRT_SH attributes go.
+  void writeLightmapLighting() {
+    useExtension(kIrradianceLightmapExtension);
+    for (size_t k = 0; k < res_.instances.size(); ++k) {
+      const InstanceRange& r = res_.instances[k];
+      json& prim = meshes()[size_t(meshOfTarget_[target_[k]])]["primitives"][size_t(r.primitive)];
+      json& attributes = prim["attributes"];
+      for (auto it = attributes.begin(); it != attributes.end();)
+        it = it.key().rfind("_PRT_SH", 0) == 0 ? attributes.erase(it) : std::next(it);
+      json& extras = prim["extras"];
+      if (extras.is_null()) extras = json::object();
+      if (extras.is_object()) extras["prtbake"] = {{"instance", k}, {"node", r.node}, {"mesh", r.mesh}, {"primitive", r.primitive}};
+      if (k >= in_.irradianceLightmapUris.size() || k >= res_.lightmaps.size()) continue;
+      const Lightmap& m = res_.lightmaps[k];
+      extensionsOf(prim)[kIrradianceLightmapExtension] = {{"texCoord", m.uvSet},
+                                                          {"width", m.width},
+                                                          {"height", m.height},
+                                                          {"texture", {{"uri", in_.irradianceLightmapUris[k]}}},
+                                                          {"intensity", 1.0}};
+    }
   }
 
   void writeTransfer() {
+    if (!in_.irradianceLightmapUris.empty()) {
+      writeLightmapLighting();
+      return;
+    }
     if (in_.vertexColors) {
       writeVertexLighting();
       return;
@@ -731,9 +777,7 @@ class BakedGltfWriter {
     materials.push_back({{"name", "prtbake vertex lighting"},
                          {"pbrMetallicRoughness", {{"baseColorFactor", {1.0, 1.0, 1.0, 1.0}}, {"metallicFactor", 0.0}}},
                          {"extensions", {{"KHR_materials_unlit", json::object()}}}});
-    json& used = doc_["extensionsUsed"];
-    if (used.is_null()) used = json::array();
-    if (used.is_array() && std::find(used.begin(), used.end(), "KHR_materials_unlit") == used.end()) used.push_back("KHR_materials_unlit");
+    useExtension("KHR_materials_unlit");
     const std::vector<float>& rgb = *in_.vertexColors;
     for (size_t k = 0; k < res_.instances.size(); ++k) {
       const InstanceRange& r = res_.instances[k];
@@ -792,10 +836,7 @@ class BakedGltfWriter {
       const Lightmap& m = res_.lightmaps[k];
       json textures = json::array();
       for (const std::string& uri : in_.lightmapUris[k]) textures.push_back({{"uri", uri}});
-      json& ext = prim["extensions"];
-      if (ext.is_null()) ext = json::object();
-      if (!ext.is_object()) fail(path_ + ": a baked primitive's extensions is not an object");
-      ext[kLightmapExtension] = {{"texCoord", m.uvSet}, {"width", m.width}, {"height", m.height}, {"textures", textures}};
+      extensionsOf(prim)[kLightmapExtension] = {{"texCoord", m.uvSet}, {"width", m.width}, {"height", m.height}, {"textures", textures}};
     }
   }
 
@@ -859,12 +900,14 @@ class BakedGltfWriter {
 
   // asset.extras.prtbake: the conventions of the attributes and the bake's settings.
   void recordConventions() {
-    if (in_.vertexColors) {
+    if (in_.vertexColors || !in_.irradianceLightmapUris.empty()) {
       json& assetExtras = doc_["asset"]["extras"];
       if (assetExtras.is_null()) assetExtras = json::object();
       if (!assetExtras.is_object()) fail(path_ + ": asset.extras is not an object: cannot record the conventions");
-      assetExtras["prtbake"] = {
-          {"format", "prtbake-vertex-lighting"}, {"version", 1}, {"generator", generatorName()}, {"content", in_.vertexColorsNote}};
+      assetExtras["prtbake"] = {{"format", in_.vertexColors ? "prtbake-vertex-lighting" : "prtbake-lightmap-lighting"},
+                                {"version", 1},
+                                {"generator", generatorName()},
+                                {"content", in_.vertexColorsNote}};
       return;
     }
     json names = json::array();
@@ -915,10 +958,7 @@ class BakedGltfWriter {
         {"shading",
          "exit radiance = albedo / pi * sum_i l_i t_i, t_i the texel's values bilinearly filtered at texCoord (channel by "
          "channel for 3 channels), l_i the SH coefficients of the incident radiance in the frame above"}};
-    json& used = doc_["extensionsUsed"];
-    if (used.is_null()) used = json::array();
-    if (!used.is_array()) fail(path_ + ": extensionsUsed is not an array");
-    if (std::find(used.begin(), used.end(), kLightmapExtension) == used.end()) used.push_back(kLightmapExtension);
+    useExtension(kLightmapExtension);
   }
 
   // The output's bytes: a .glb with one BIN chunk, or a .gltf with one data: URI buffer.

@@ -61,6 +61,12 @@ struct BakedGltfInput {
   // "coefficients", "channels", "frame", "basis", "layout", "encoding", "shading"}. glTF images are PNG or JPEG
   // only, so the textures are not glTF textures: a client without the extension draws the mesh without them.
   std::vector<std::vector<std::string>> lightmapUris;
+  // Static lighting through lightmaps instead (prtbake shade --gltf of a lightmap bake): per instance the URI of its
+  // irradiance lightmap (RGBA half-float OpenEXR, R, G, B = E), referenced by the vendor extension
+  // PRTBAKE_irradiance_lightmap on each baked primitive, {"texCoord", "width", "height", "texture": {"uri"},
+  // "intensity": 1}: exit radiance = albedo / pi * intensity * E, as three.js's lightMap (and MOZ_lightmap) bind
+  // baked light. The materials stay (they are the albedo); the _PRT_SH attributes go.
+  std::vector<std::string> irradianceLightmapUris;
 };
 
 // Names ending in .glb or .gltf (case-insensitive).
@@ -74,7 +80,8 @@ bool writeBakedGltf(const BakedGltfInput& in, const std::string& outputPath, std
 // component count: _PRT_SH0, _PRT_SH1, ... (4 coefficients each, the last one the rest) for 1 channel;
 // _PRT_SH_R0, ..., _PRT_SH_G0, ..., _PRT_SH_B0, ... (channel by channel) for 3.
 std::vector<std::pair<std::string, int>> prtAttributes(int coefficients, int channels = 1, const std::string& prefix = "_PRT_SH");
-extern const char* const kStoredPrefix;       // "_PRT_SH_STORED": the names of the stored coefficients' attributes
-extern const char* const kLightmapExtension;  // "PRTBAKE_lightmap"
+extern const char* const kStoredPrefix;                 // "_PRT_SH_STORED": the names of the stored coefficients' attributes
+extern const char* const kLightmapExtension;            // "PRTBAKE_lightmap"
+extern const char* const kIrradianceLightmapExtension;  // "PRTBAKE_irradiance_lightmap"
 
 }  // namespace prt

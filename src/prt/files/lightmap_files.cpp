@@ -83,11 +83,18 @@ Lightmap engineLightmap(const Lightmap& lm, int bands) {
   return e;
 }
 
-std::string relativeTo(const std::string& path, const std::string& folderOf) {
-  const std::filesystem::path from = std::filesystem::absolute(folderOf).lexically_normal().parent_path();
+}  // namespace
+
+std::string relativeTo(const std::string& path, const std::string& besides) {
+  const std::filesystem::path from = std::filesystem::absolute(besides).lexically_normal().parent_path();
   return std::filesystem::absolute(path).lexically_normal().lexically_relative(from).generic_string();
 }
-}  // namespace
+
+std::string irradianceLightmapPathFor(const std::string& gltfPath, size_t instance) {
+  std::filesystem::path p(gltfPath);
+  p.replace_extension();
+  return p.string() + ".lightmap" + std::to_string(instance) + ".irradiance.exr";
+}
 
 bool gltfLightmaps(const std::string& gltfPath, const BakeSettings& settings, const BakeResult& result, GltfLightmaps* out,
                    std::string* error) {

@@ -42,6 +42,10 @@ bool encodeLightmaps(const std::string& manifestPath, const BakeResult& result, 
 // instance i is GLTF.lightmap<i>.sh<k>.exr beside the glTF (GLTF its name without .glb/.gltf). Half float keeps
 // 11 significant bits: each value within 2^-11 of its magnitude (2^-25 absolute below 2^-14, the subnormals).
 int lightmapTextureCount(int coefficients, int channels);
+// shade --gltf of a lightmap bake: instance i's irradiance lightmap beside the glTF, GLTF.lightmap<i>.irradiance.exr.
+std::string irradianceLightmapPathFor(const std::string& gltfPath, size_t instance);
+// A path relative to the folder of the file `besides` (a glTF's URI for it).
+std::string relativeTo(const std::string& path, const std::string& besides);
 std::string engineLightmapPathFor(const std::string& gltfPath, size_t instance, int texture);
 struct GltfLightmaps {
   std::vector<std::vector<std::string>> uris;  // per lightmap, its textures relative to the glTF's folder

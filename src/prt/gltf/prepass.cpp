@@ -765,7 +765,8 @@ bool knownExtension(const std::string& name) {
                                        "KHR_draco_mesh_compression",
                                        "EXT_meshopt_compression",
                                        "EXT_mesh_gpu_instancing",
-                                       "PRTBAKE_lightmap"};
+                                       "PRTBAKE_lightmap",
+                                       "PRTBAKE_irradiance_lightmap"};
   for (const char* k : kKnown)
     if (name.rfind(k, 0) == 0) return true;
   return false;
