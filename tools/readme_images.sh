@@ -77,6 +77,16 @@ bash "$ROOT/tools/viewer/install.sh"
 "$B" render "$T/cbv.json" --scene "$C" --light "$T/light.json" $R $CAM -o "$T/cbv-r.png"
 node "$ROOT/tools/viewer/screenshot.mjs" "$T/cbv.glb" "$T/light.json" $R $CAM -o "$T/cbv-s.png"
 oiiotool "$T/cbv-s.png" --ch R,G,B "$T/cbv-r.png" --mosaic 2x1 -o "$DOCS/viewer.png"
+# Engine lightmaps in the viewer: lightmap_courtyard with 2 bounces off its colours, 128 x 128: its vertex values,
+# its transfer lightmaps relit in the shader (PRTBAKE_lightmap), its static light (shade --gltf,
+# PRTBAKE_irradiance_lightmap, three.js's lightMap).
+"$B" bake "$L" -o "$T/lmv.json" --lightmap 128 --bounces 2 --gltf "$T/lmv.glb" -q
+"$B" shade "$T/lmv.json" --scene "$L" --light "$T/light.json" -o "$T/lmv-lit.json" --gltf "$T/lmv-lit.glb"
+LV="$R --exposure -0.8 --look-at 3.2 2.6 4.2 -0.2 0.5 -0.8"
+node "$ROOT/tools/viewer/screenshot.mjs" "$T/lmv.glb" "$T/light.json" $LV --vertex-values -o "$T/lmv-v.png"
+node "$ROOT/tools/viewer/screenshot.mjs" "$T/lmv.glb" "$T/light.json" $LV -o "$T/lmv-t.png"
+node "$ROOT/tools/viewer/screenshot.mjs" "$T/lmv-lit.glb" "$T/light.json" $LV -o "$T/lmv-s.png"
+oiiotool "$T/lmv-v.png" --ch R,G,B "$T/lmv-t.png" --ch R,G,B "$T/lmv-s.png" --ch R,G,B --mosaic 3x1 -o "$DOCS/viewer_lightmaps.png"
 
 # Full-band shading: the shading error (render --show error --light) of a standard and an optimal 3-band bake of
 # sphere_on_plane under the 8-band sky, 0 (dark blue) to 0.1 (yellow).
