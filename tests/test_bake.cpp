@@ -229,6 +229,45 @@ TEST(Bake, GroundBesideTallWallMatchesClosedForm) {
   }
 }
 
+// --max-distance D: a vertex on the ground under an infinite ceiling at height h sees, of its hemisphere, the
+// directions whose way to the ceiling, h / cos(theta), is longer than D: cos(theta) < h / D, a cosine-weighted
+// fraction (h / D)^2; with D <= h the whole ceiling is beyond reach (fraction 1). D = 0 (none) is the whole ceiling:
+// 0. A limit beyond every surface (1e30) is the unlimited bake bit for bit; with bounces, a ceiling out of reach
+// sends nothing back either.
+TEST(Bake, MaxDistanceIgnoresSurfacesBeyondItClosedForm) {
+  const double h = 1.0, w = 1e4;
+  Scene scene;
+  GltfPrimitiveData ground;
+  ground.positions = {{0, 0, 0}, {0.01f, 0, 0}, {0, 0, 0.01f}};
+  ground.normals = {{0, 1, 0}, {0, 1, 0}, {0, 1, 0}};
+  ground.indices = {0, 2, 1};
+  testutil::addInstance(scene, ground);
+  testutil::addInstance(scene, grid({-w, h, -w}, {2 * w, 0, 0}, {0, 0, 2 * w}, 1, 1));  // facing down
+  BakeSettings s;
+  s.bands = 1;
+  s.samples = 16384;
+  s.projection = Projection::Standard;
+  const BakeResult unlimited = testutil::bakeScene(scene, s);
+  EXPECT_LT(unlimited.coefficients[0], 1e-3);
+  for (double d : {0.5, 1.0, 1.5, 3.0, 1e30}) {
+    s.maxDistance = d;
+    const BakeResult r = testutil::bakeScene(scene, s);
+    const double visible = r.coefficients[0] / (std::sqrt(kPi) / 2);
+    const double expect = d <= h ? 1.0 : (h / d) * (h / d);
+    const double tol = 4 * std::sqrt(std::max(expect * (1 - expect), 1e-9) / s.samples) + 1e-4;
+    std::printf("D = %g: visible fraction %.5f, closed form %.5f, tolerance %.5f\n", d, visible, expect, tol);
+    if (d == 1e30)
+      EXPECT_EQ(r.coefficients, unlimited.coefficients);
+    else
+      EXPECT_NEAR(visible, expect, tol) << d;
+  }
+  s.maxDistance = 0.5;
+  s.bounces = 1;
+  s.albedo.source = AlbedoSource::Constant;
+  s.albedo.constant = 0.8;
+  EXPECT_NEAR(testutil::bakeScene(scene, s).coefficients[0], std::sqrt(kPi) / 2, 1e-6);
+}
+
 namespace {
 // A self-occluding primitive: a room open on +z with a crate inside.
 GltfPrimitiveData roomWithCrate() {

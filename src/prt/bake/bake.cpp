@@ -244,14 +244,15 @@ uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSe
   Ray* const rs = rays.data();
   uint64_t hits = 0;
   // Only what changes is written: Embree writes nothing but tfar (-inf when occluded), the rest is constant.
-  auto setRay = [](Ray& ray, const float org[3], const float f[3][3], const float* d) {
+  const float tfar = rayLength(st.settings);
+  auto setRay = [tfar](Ray& ray, const float org[3], const float f[3][3], const float* d) {
     ray.orgX = org[0];
     ray.orgY = org[1];
     ray.orgZ = org[2];
     ray.dirX = f[0][0] * d[0] + f[0][1] * d[1] + f[0][2] * d[2];
     ray.dirY = f[1][0] * d[0] + f[1][1] * d[1] + f[1][2] * d[2];
     ray.dirZ = f[2][0] * d[0] + f[2][1] * d[1] + f[2][2] * d[2];
-    ray.tfar = std::numeric_limits<float>::infinity();
+    ray.tfar = tfar;
   };
   // (vi, k): the valid vertex and the position in the order of the next ray, advanced without divisions.
   size_t vi = 0, k = 0;

@@ -87,10 +87,10 @@ struct Baker::State {
 namespace bakestate {
 
 // Ray k of a vertex (its local direction d): from the direct pass's origin, in world direction f d.
-inline Ray vertexRay(const VertexSetup& vs, const float* d, size_t k) {
+inline Ray vertexRay(const VertexSetup& vs, const float* d, size_t k, float tfar) {
   return rayFrom(vs.org[0], vs.org[1], vs.org[2], vs.f[0][0] * d[0] + vs.f[0][1] * d[1] + vs.f[0][2] * d[2],
-                 vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2], vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2],
-                 std::numeric_limits<float>::infinity(), unsigned(k));
+                 vs.f[1][0] * d[0] + vs.f[1][1] * d[1] + vs.f[1][2] * d[2], vs.f[2][0] * d[0] + vs.f[2][1] * d[1] + vs.f[2][2] * d[2], tfar,
+                 unsigned(k));
 }
 
 // Calls fn(v, setup) for every vertex v (its index in the scene's vertices) of `range`, in parallel with the

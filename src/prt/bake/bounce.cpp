@@ -58,7 +58,7 @@ void bouncePass(const Baker::State& st, const VertexRange& range, const std::vec
       const uint32_t slot = st.positions[k];  // sample k's place in traceOrder, where its bit is
       if (!((occ[slot >> 6] >> (slot & 63)) & 1)) continue;
       const float* d = directions + 3 * k;
-      sc.rays[m++] = vertexRay(vs, d, k);
+      sc.rays[m++] = vertexRay(vs, d, k, rayLength(st.settings));
     }
     sc.hits.resize(m);
     st.tracer->intersect(sc.rays.data(), m, sc.hits.data());

@@ -131,7 +131,7 @@ std::vector<uint8_t> buriedVertices(const Baker::State& st, const VertexRange& r
     ProbeScratch& sc = scratches.local();
     sc.rays.clear();
     const size_t step = (n + PointTracer::kProbeRays - 1) / PointTracer::kProbeRays;
-    for (size_t k = 0; k < n; k += step) sc.rays.push_back(vertexRay(vs, to.directions + 3 * k, k));
+    for (size_t k = 0; k < n; k += step) sc.rays.push_back(vertexRay(vs, to.directions + 3 * k, k, rayLength(st.settings)));
     sc.hits.resize(sc.rays.size());
     st.tracer->intersect(sc.rays.data(), sc.rays.size(), sc.hits.data());
     size_t back = 0;

@@ -62,7 +62,7 @@ Ray PointTracer::ray(const PointSetup& ps, size_t k) const {
   const float* d = &hs.directions[3 * k];
   float dir[3];
   for (int a = 0; a < 3; ++a) dir[a] = float(ps.fw[a][0] * d[0] + ps.fw[a][1] * d[1] + ps.fw[a][2] * d[2]);
-  return rayFrom(ps.org[0], ps.org[1], ps.org[2], dir[0], dir[1], dir[2], std::numeric_limits<float>::infinity(), unsigned(k));
+  return rayFrom(ps.org[0], ps.org[1], ps.org[2], dir[0], dir[1], dir[2], rayLength(s), unsigned(k));
 }
 
 size_t PointTracer::backFaces(const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits) const {

@@ -23,6 +23,8 @@ BakeSettings resolved(BakeSettings s) {
   return s;
 }
 
+float rayLength(const BakeSettings& s) { return s.maxDistance > 0 ? float(s.maxDistance) : std::numeric_limits<float>::infinity(); }
+
 uint64_t raysPerVertex(const BakeSettings& s) {
   const uint64_t passes = uint64_t(s.samples) + uint64_t(s.bounces) * uint64_t(s.bounces > 0 ? s.bounceSamples : 0);
   if (s.fit != Fit::LeastSquares) return passes;

@@ -98,9 +98,10 @@ struct BakeSettings {
   double regularization = 0.0;
   int shard = 0, shards = 1;  // bake only shard `shard` of `shards` (bake.h, shardRange); never changes a value
   int bounces = 0;
-  int bounceSamples = 0;  // rays per vertex in each bounce pass, the first of its samples; 0: kDefaultBounceSamples
-                          // or samples if fewer (resolved)
-  AlbedoSettings albedo;  // the hit surfaces' albedo in the bounce passes
+  int bounceSamples = 0;     // rays per vertex in each bounce pass, the first of its samples; 0: kDefaultBounceSamples
+                             // or samples if fewer (resolved)
+  double maxDistance = 0.0;  // surfaces farther than this along a ray (world units) are not there; 0: no limit
+  AlbedoSettings albedo;     // the hit surfaces' albedo in the bounce passes
   Fit fit = Fit::Filled;
   int surfaceSamples = 4;
   double smoothness = 0.01;
@@ -115,6 +116,11 @@ BakeSettings resolved(BakeSettings s);
 // bounce pass (each re-traces only those of them the direct pass found occluded, but all are counted); for the
 // least-squares fit surfaceSamples x samples, plus with bounces those of the vertex passes it gathers from.
 uint64_t raysPerVertex(const BakeSettings& s);
+
+// How far a bake's rays reach (world units): maxDistance, or infinity when it is 0. Every ray of the vertex, texel
+// and bounce passes and of the buried-point probes ends there (D3DX's maximum intersection distance: transfer
+// local to D, what level bakes use); the contact test's short rays are their own.
+float rayLength(const BakeSettings& s);
 
 // What the list says of one setting.
 enum SettingFlags : unsigned {
@@ -189,6 +195,9 @@ void forEachSetting(S& s, Visit&& visit) {
                     "rays per vertex in each bounce pass, the first of its --samples (0: 256, or --samples if fewer)", 0, kMaxSamples, kId,
                     withBounces, "--bounces"},
         s.bounceSamples);
+  visit(SettingInfo{"maxDistance", "--max-distance", "surfaces farther than this along a ray (world units) do not occlude (0: none)", 0,
+                    kUnbounded, kId | kOmitZero, nullptr, nullptr},
+        s.maxDistance);
   visit(
       SettingInfo{"albedo.source", "--albedo-source", "the bounces' albedo: material (base colour x (1 - metallic)), base-color, constant",
                   0, 0, kReq, withBounces, "--bounces"},
