@@ -121,6 +121,9 @@ done
 "$B" shade "$T/lm.json" --scene "$ASSETS/lightmap_courtyard.glb" --light "$T/light.json" -o "$T/lit.json" --gltf "$T/lit.glb" >/dev/null
 check courtyard-static-lightmaps "$T/lm.json" "$ASSETS/lightmap_courtyard.glb" "$T/lit.glb" shaded
 check courtyard-static-lightmaps "$T/lm.json" "$ASSETS/lightmap_courtyard.glb" "$T/lit.glb" shaded no-flip
+# Static vertex lighting (shade --gltf of a vertex bake: COLOR_0 and an unlit material, drawn as any viewer draws it).
+"$B" shade "$T/cb.json" --scene "$ASSETS/cornell_box.glb" --light "$T/light.json" -o "$T/vlit.json" --gltf "$T/vlit.glb" >/dev/null
+check cornell_box-static-vertex-lighting "$T/cb.json" "$ASSETS/cornell_box.glb" "$T/vlit.glb" shaded
 
 "$B" probes "$ASSETS/cornell_box.glb" -o "$T/probes.json" --grid 5 5 5 --bounces 2 --samples 1024 -q
 "$B" shade --probes "$T/probes.json" --light "$T/light.json" -o "$T/lit.json" >/dev/null

@@ -356,6 +356,7 @@ async function prepareLit(gltf, meshes) {
   for (const mesh of meshes) {
     const primitive = primitiveOf(gltf, mesh);
     const lm = primitive && primitive.extensions && primitive.extensions.PRTBAKE_irradiance_lightmap;
+    if (mesh.material) mesh.material.side = THREE.DoubleSide; // both sides, as prtbake render draws them
     if (!lm) continue;
     const texture = await loadLightmapTexture(new URL(lm.texture.uri, modelBase()).href);
     texture.channel = lm.texCoord;
