@@ -24,6 +24,7 @@
 #include "prt/files/output.h"
 #include "prt/shade/light.h"
 #include "prt/shade/render.h"
+#include "test_schema.h"
 #include "test_util.h"
 
 using testutil::bakeGltfArgs;

@@ -1,6 +1,7 @@
 // Lightmaps (lightmap.h): texels against the wall's closed form, the least-squares fit exact in the bilinear
 // space and better than point sampling at equal rays, seams stitched, gutters complete, bad UVs refused,
 // files written, read back and used, bounces gathered by the texels.
+#include "test_schema.h"
 #include "test_util.h"
 
 #include <nlohmann/json.hpp>

@@ -100,11 +100,14 @@ TEST(Samples, EveryModelBakesOrFailsClearly) {
   const std::vector<std::string> models = indexedModels();
   ASSERT_GE(models.size(), 90u) << "INDEX.md lists fewer models than expected";
   const double maxDc = std::sqrt(testutil::kPi) / 2.0;
-  size_t baked = 0, refused = 0;
+  size_t baked = 0, refused = 0, skipped = 0;
   for (const std::string& rel : models) {
     SCOPED_TRACE(rel);
     const std::string path = kSamples + "/" + rel;
-    if (testutil::leftToTheReleaseBuild(path)) continue;
+    if (testutil::leftToTheReleaseBuild(path)) {
+      ++skipped;
+      continue;
+    }
     const std::vector<ExpectedInstance> expected = expectedInstances(documentOf(path));
     testutil::TempDir dir;
     prt::PipelineOptions o;
@@ -159,7 +162,8 @@ TEST(Samples, EveryModelBakesOrFailsClearly) {
   // Counted independently from the JSON: the models whose default scene draws no triangle are exactly the
   // point and line ones of Mesh_PrimitiveMode (00-03, 07-10).
   EXPECT_EQ(refused, 8u);
-  EXPECT_EQ(baked + refused, models.size());
+  EXPECT_EQ(baked + refused + skipped, models.size());
+  EXPECT_EQ(skipped, testutil::kSanitized ? 1u : 0u);
 }
 
 namespace {

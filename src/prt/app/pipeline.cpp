@@ -107,7 +107,7 @@ PipelineResult runBakePipeline(const PipelineOptions& given, BakeProgress* progr
   std::string gltf;
   GltfLightmaps engineMaps;  // (their bytes must outlive the write)
   if (!options.gltfOutput.empty()) {
-    BakedGltfInput in{options.input, scene, options.settings, r.bake, *document, options.gltfStored, nullptr, {}, {}};
+    BakedGltfInput in{options.input, scene, options.settings, r.bake, *document, options.gltfStored, nullptr, {}, {}, {}};
     bool ok = gltfLightmaps(options.gltfOutput, options.settings, r.bake, &engineMaps, &r.error);
     in.lightmapUris = engineMaps.uris;
     if (!ok || !writeBakedGltf(in, options.gltfOutput, &gltf, &r.error)) {

@@ -25,7 +25,7 @@ bool litGltf(const ShadeJob& job, const Scene& scene, const LoadedDocument& docu
              const std::vector<std::array<double, 3>>& e, const std::vector<std::string>& irradianceUris, std::string* bytes,
              std::string* error) {
   if (!irradianceUris.empty()) {
-    BakedGltfInput in{job.scene, scene, bake.settings, bake.result, document, false, nullptr, {}, {}};
+    BakedGltfInput in{job.scene, scene, bake.settings, bake.result, document, false, nullptr, {}, {}, {}};
     in.irradianceLightmapUris = irradianceUris;
     in.vertexColorsNote = "PRTBAKE_irradiance_lightmap: the irradiance E per texel under " + fileName(job.light) + " (of " +
                           fileName(job.bake) + "); exit radiance = albedo / pi * E";
@@ -41,7 +41,7 @@ bool litGltf(const ShadeJob& job, const Scene& scene, const LoadedDocument& docu
       for (int c = 0; c < 3; ++c) colours[(r.firstVertex + v) * 3 + size_t(c)] = float(base[c] / kPi * e[r.firstVertex + v][size_t(c)]);
     }
   }
-  BakedGltfInput in{job.scene, scene, bake.settings, bake.result, document, false, nullptr, {}, {}};
+  BakedGltfInput in{job.scene, scene, bake.settings, bake.result, document, false, nullptr, {}, {}, {}};
   in.vertexColors = &colours;
   in.vertexColorsNote = "COLOR_0 = albedo / pi * E: linear exit radiance of each vertex under " + fileName(job.light) +
                         " (the irradiance E of " + fileName(job.bake) + ", the material's base colour as albedo); unlit";

@@ -201,7 +201,7 @@ MergeStatus mergeShards(const MergeOptions& options, std::string* error) {
       *error = options.input + ": not the input of the shards: its geometry differs (shard.sceneDigest)";
       return MergeStatus::BadInput;
     }
-    BakedGltfInput in{options.input, scene, settings, result, *document, options.gltfStored, nullptr, {}, {}};
+    BakedGltfInput in{options.input, scene, settings, result, *document, options.gltfStored, nullptr, {}, {}, {}};
     if (!gltfLightmaps(options.gltfOutput, settings, result, &engineMaps, error)) return MergeStatus::BadInput;
     in.lightmapUris = engineMaps.uris;
     if (!writeBakedGltf(in, options.gltfOutput, &gltf, error)) return MergeStatus::BadInput;
