@@ -41,7 +41,8 @@ std::string renderJobProblem(const RenderJob& job) {
     return "shaded rendering needs --light LIGHT.json (or use --show ao / --show error)";
   if (job.probes.empty() && (!job.sphereCentres.empty() || job.sphereRadius != 0)) return "--sphere-at and --sphere-radius need --probes";
   if (!job.probes.empty() && job.settings.show != RenderShow::Shaded) return "--probes draws probe-lit spheres in shaded renders only";
-  if (!(job.sphereRadius >= 0) || !std::isfinite(job.sphereRadius)) return "--sphere-radius must be finite and >= 0 (0: 4% of the scene's diagonal)";
+  if (!(job.sphereRadius >= 0) || !std::isfinite(job.sphereRadius))
+    return "--sphere-radius must be finite and >= 0 (0: 4% of the scene's diagonal)";
   for (const Vec3d& c : job.sphereCentres)
     if (!(std::abs(c.x) <= kMaxTraceCoordinate && std::abs(c.y) <= kMaxTraceCoordinate && std::abs(c.z) <= kMaxTraceCoordinate))
       return "--sphere-at: a centre beyond the +-1e18 that can be traced";
