@@ -2,7 +2,7 @@
 //   node tools/viewer/screenshot.mjs BAKED.glb LIGHT.json -o shot.png [--width W --height H]
 //        [--look-at EX EY EZ TX TY TZ] [--fov DEG] [--show shaded|ao] [--exposure STOPS] [--albedo A]
 //        [--supersampling N] [--vertex-values] [--probes PROBES.json [--sphere-at X Y Z]... [--sphere-radius R]]
-//        [--debug flip:K|no-phase|world|probe-transpose|probe-phase|probe-frame]
+//        [--debug flip:K|no-phase|world|probe-transpose|probe-phase|probe-frame|swap-channels|no-flip]
 // with the camera, framing, supersampling, tone mapping, exposure rule and --albedo of `prtbake render`, so
 // that the two images of one bake and camera compare pixel for pixel (tools/viewer/test_viewer.sh). The
 // browser is Debian's chromium (/usr/bin/chromium, or $CHROMIUM), driven by puppeteer-core; WebGL runs on

@@ -1,11 +1,20 @@
-// viewer.js - draws a baked glTF (prtbake bake --gltf) with its transfer, as `prtbake render` does.
+// viewer.js - draws a baked glTF (prtbake bake --gltf) with its transfer, as `prtbake render` does; also the
+// static light of `prtbake shade --gltf` (vertex lighting, or irradiance lightmaps as three.js's lightMap).
 //
 // Page parameters (index.html?...): model (URL of the .glb/.gltf), light (URL of a prtbake light file), and
 // as `prtbake render`: width, height, lookAt=ex,ey,ez,tx,ty,tz, fov (vertical, degrees), show=shaded|ao,
 // exposure (stops on top of the automatic exposure), albedo (< 0: the materials' base colour), ss (n x n
-// samples per pixel). interactive=1 adds orbit controls. For the tests' sensitivity checks only:
-// debug=flip:K (negates lighting coefficient K), debug=no-phase (drops the Condon-Shortley phase, as three.js's
-// own SH basis does), debug=world (ignores the bake's frame: world lighting on mesh-frame coefficients).
+// samples per pixel), vertexValues=1 (a lightmap bake's vertex values). interactive=1 adds orbit controls.
+// Probe-lit spheres, as `prtbake render --probes`: probes (URL of a probe bake or a lit grid of the same scene),
+// spheres=x,y,z;x,y,z (default: the grid's centre), radius (default: 4% of the scene's diagonal); albedo 0.8 grey
+// (or albedo=), lit by three.js's LightProbeGridWebGL with prtbake's data uploaded (probes.js).
+// For the tests' sensitivity checks only: debug=flip:K (negates lighting coefficient K), debug=no-phase (drops
+// the Condon-Shortley phase, as three.js's own SH basis does), debug=world (ignores the bake's frame: world lighting
+// on mesh-frame coefficients); with probes probe-transpose, probe-phase, probe-frame (probes.js); with lightmaps
+// swap-channels (R and B of their layout), no-flip (irradiance lightmaps looked up at (u, v)).
+//
+// Lightmaps (PRTBAKE_lightmap, extensions/PRTBAKE_lightmap/README.md): the same shading per fragment from the
+// primitive's RGBA half-float textures, loaded from the model's folder (serve.mjs: /model-dir/).
 //
 // Albedo: --albedo, else the material's base colour factor x its texture x COLOR_0, as prtbake render.
 // Shading (README, "Engine notes"): the attributes hold standard coefficients t in the bake's frame
