@@ -202,6 +202,17 @@ TEST(Bake, VertexInsideAClosedBoxIsExactlyZero) {
   }
 }
 
+namespace {
+// A tiny triangle at the origin facing +y: its vertex 0 is "a vertex on the ground" of the closed forms below.
+GltfPrimitiveData groundVertex() {
+  GltfPrimitiveData ground;
+  ground.positions = {{0, 0, 0}, {0.01f, 0, 0}, {0, 0, 0.01f}};
+  ground.normals = {{0, 1, 0}, {0, 1, 0}, {0, 1, 0}};
+  ground.indices = {0, 2, 1};
+  return ground;
+}
+}  // namespace
+
 // A vertex on the ground (normal +y) at distance d from an infinitely wide wall of height H: the
 // cosine-weighted visible fraction is 1/2 (1 + 1/sqrt(1 + k^2)), k = H/d (one minus the view factor of a
 // differential area to a perpendicular semi-infinite strip). Tolerance: 4 sigma of a Bernoulli mean with
@@ -210,11 +221,7 @@ TEST(Bake, GroundBesideTallWallMatchesClosedForm) {
   for (double k : {0.25, 1.0, 3.0}) {
     const double d = 1.0, h = k * d, w = 1e4;
     Scene scene;
-    GltfPrimitiveData ground;
-    ground.positions = {{0, 0, 0}, {0.01f, 0, 0}, {0, 0, 0.01f}};
-    ground.normals = {{0, 1, 0}, {0, 1, 0}, {0, 1, 0}};
-    ground.indices = {0, 2, 1};
-    testutil::addInstance(scene, ground);
+    testutil::addInstance(scene, groundVertex());
     testutil::addInstance(scene, grid({-w, 0, -d}, {2 * w, 0, 0}, {0, h, 0}, 1, 1));
     BakeSettings s;
     s.bands = 3;
@@ -237,11 +244,7 @@ TEST(Bake, GroundBesideTallWallMatchesClosedForm) {
 TEST(Bake, MaxDistanceIgnoresSurfacesBeyondItClosedForm) {
   const double h = 1.0, w = 1e4;
   Scene scene;
-  GltfPrimitiveData ground;
-  ground.positions = {{0, 0, 0}, {0.01f, 0, 0}, {0, 0, 0.01f}};
-  ground.normals = {{0, 1, 0}, {0, 1, 0}, {0, 1, 0}};
-  ground.indices = {0, 2, 1};
-  testutil::addInstance(scene, ground);
+  testutil::addInstance(scene, groundVertex());
   testutil::addInstance(scene, grid({-w, h, -w}, {2 * w, 0, 0}, {0, 0, 2 * w}, 1, 1));  // facing down
   BakeSettings s;
   s.bands = 1;

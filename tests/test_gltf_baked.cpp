@@ -974,15 +974,24 @@ TEST(BakedGltf, AttributesShadeLikeTheRenderOfTheStoredBake) {
 
 // `prtbake shade --gltf`: LIT.bin holds render's per-vertex irradiance (vertexIrradiance) and the glTF, valid,
 // each baked primitive's COLOR_0 = base colour / pi * E under one unlit material, on the RGB cornell_box bake.
+namespace {
+// Bakes `in` (b.json, with bakeArgs), makes a small sky light (light.json) and shades the bake with it into
+// lit.json and lit.glb, all in dir.
+void bakeAndShade(const testutil::TempDir& dir, const std::string& in, const std::vector<std::string>& bakeArgs) {
+  ASSERT_EQ(run(concat({kExe, "bake", in, "-o", dir.file("b.json"), "--samples", "64", "-q"}, bakeArgs)).status, 0);
+  ASSERT_EQ(run({kExe, "sky", "-o", dir.file("sky.exr"), "--width", "64", "--height", "32"}).status, 0);
+  ASSERT_EQ(run({kExe, "light", dir.file("sky.exr"), "-o", dir.file("light.json")}).status, 0);
+  const auto r = run({kExe, "shade", dir.file("b.json"), "--scene", in, "--light", dir.file("light.json"), "-o", dir.file("lit.json"),
+                      "--gltf", dir.file("lit.glb")});
+  ASSERT_EQ(r.status, 0) << r.output;
+}
+}  // namespace
+
 TEST(BakedGltf, ShadeWritesVertexLightingThatValidates) {
   testutil::TempDir dir;
-  const std::string in = kAssets + "/cornell_box.glb", bake = dir.file("cb.json"), light = dir.file("light.json");
-  ASSERT_EQ(run({kExe, "bake", in, "-o", bake, "--bounces", "1", "--samples", "64", "-q"}).status, 0);
-  ASSERT_EQ(run({kExe, "sky", "-o", dir.file("sky.exr"), "--width", "64", "--height", "32"}).status, 0);
-  ASSERT_EQ(run({kExe, "light", dir.file("sky.exr"), "-o", light}).status, 0);
-  const std::string lit = dir.file("lit.json"), glb = dir.file("lit.glb");
-  const auto r = run({kExe, "shade", bake, "--scene", in, "--light", light, "-o", lit, "--gltf", glb});
-  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string in = kAssets + "/cornell_box.glb", bake = dir.file("b.json"), light = dir.file("light.json");
+  const std::string glb = dir.file("lit.glb");
+  bakeAndShade(dir, in, {"--bounces", "1"});
   validate({glb});
   prt::StoredBake b;
   prt::Scene scene;
@@ -1028,13 +1037,8 @@ TEST(BakedGltf, ShadeWritesVertexLightingThatValidates) {
 // float's rounding; alpha 1); the file validates.
 TEST(BakedGltf, ShadeOfALightmapBakeBindsIrradianceLightmaps) {
   testutil::TempDir dir;
-  const std::string in = kAssets + "/lightmap_courtyard.glb", bake = dir.file("c.json"), light = dir.file("light.json");
-  ASSERT_EQ(run({kExe, "bake", in, "-o", bake, "--lightmap", "32", "--samples", "64", "-q"}).status, 0);
-  ASSERT_EQ(run({kExe, "sky", "-o", dir.file("sky.exr"), "--width", "64", "--height", "32"}).status, 0);
-  ASSERT_EQ(run({kExe, "light", dir.file("sky.exr"), "-o", light}).status, 0);
-  const std::string glb = dir.file("lit.glb");
-  const auto r = run({kExe, "shade", bake, "--scene", in, "--light", light, "-o", dir.file("lit.json"), "--gltf", glb});
-  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string in = kAssets + "/lightmap_courtyard.glb", glb = dir.file("lit.glb");
+  bakeAndShade(dir, in, {"--lightmap", "32"});
   validate({glb});
   const nlohmann::json doc = gltfJson(glb), input = gltfJson(in);
   EXPECT_EQ(doc["asset"]["extras"]["prtbake"]["format"], "prtbake-lightmap-lighting");

@@ -72,20 +72,22 @@ prt::GltfDocument instanced() {
   return d;
 }
 
+// Adds a diffuse material (metallicFactor 0) of base colour (r, g, b) to d; returns its index.
+int addDiffuse(prt::GltfDocument& d, const char* name, double r, double g, double b) {
+  prt::GltfMaterialData m;
+  m.name = name;
+  m.baseColorFactor = {r, g, b, 1.0};
+  m.metallicFactor = 0.0;
+  d.materials.push_back(m);
+  return int(d.materials.size() - 1);
+}
+
 // A Cornell-box-like room open at +z: a red wall (-x), a green wall (+x), white floor, ceiling and back wall,
 // and two white blocks, all diffuse (metallicFactor 0): colour bleeding with --bounces.
 prt::GltfDocument cornellBox() {
   prt::GltfDocument d;
-  auto material = [&](const char* name, double r, double g, double b) {
-    prt::GltfMaterialData m;
-    m.name = name;
-    m.baseColorFactor = {r, g, b, 1.0};
-    m.metallicFactor = 0.0;
-    d.materials.push_back(m);
-    return int(d.materials.size() - 1);
-  };
-  const int white = material("white", 0.73, 0.73, 0.73), red = material("red", 0.65, 0.05, 0.05),
-            green = material("green", 0.12, 0.45, 0.15);
+  const int white = addDiffuse(d, "white", 0.73, 0.73, 0.73), red = addDiffuse(d, "red", 0.65, 0.05, 0.05),
+            green = addDiffuse(d, "green", 0.12, 0.45, 0.15);
   auto wall = [&](const char* name, prt::GltfPrimitiveData g, int mat) {
     g.material = mat;
     d.meshes.push_back({g});
@@ -116,18 +118,10 @@ prt::GltfDocument cornellBox() {
 // the contact shadows on so few vertices; a lightmap can (README, Lightmaps). Coloured diffuse materials.
 prt::GltfDocument lightmapCourtyard() {
   prt::GltfDocument d;
-  auto material = [&](const char* name, double r, double g, double b) {
-    prt::GltfMaterialData m;
-    m.name = name;
-    m.baseColorFactor = {r, g, b, 1.0};
-    m.metallicFactor = 0.0;
-    d.materials.push_back(m);
-    return int(d.materials.size() - 1);
-  };
   // Diffuse colours for the bounces (an RGB bake with --bounces): sandstone floor, terracotta wall, white blocks,
   // a blue lintel.
-  const int sand = material("sandstone", 0.70, 0.62, 0.48), terracotta = material("terracotta", 0.72, 0.32, 0.20),
-            white = material("white", 0.75, 0.75, 0.75), blue = material("blue", 0.20, 0.34, 0.70);
+  const int sand = addDiffuse(d, "sandstone", 0.70, 0.62, 0.48), terracotta = addDiffuse(d, "terracotta", 0.72, 0.32, 0.20),
+            white = addDiffuse(d, "white", 0.75, 0.75, 0.75), blue = addDiffuse(d, "blue", 0.20, 0.34, 0.70);
   const int materials[] = {sand, terracotta, white, white, blue};
   auto add = [&](const char* name, prt::GltfPrimitiveData g, int charts, int n, std::optional<std::array<double, 3>> at = {},
                  std::optional<std::array<double, 4>> turn = {}) {

@@ -169,7 +169,7 @@ function radianceStatements(nc, channels, value, index) {
 // A lightmap bake's primitive (PRTBAKE_lightmap, README "Baked glTF"): the transfer from its RGBA half-float
 // textures, filtered bilinearly at its texCoord (three.js's EXRLoader stores the image's last row first: looked up
 // at (u, 1 - v), glTF's v = 0 being the image's first row), relit per fragment.
-function lightmapMaterial(extras, conventions, primitive, textures, lighting, baseColor, map, vertexColors) {
+function lightmapMaterial(conventions, primitive, textures, lighting, baseColor, map, vertexColors) {
   const nc = conventions.coefficients, channels = conventions.channels;
   const uv = primitive.texCoord === 0 ? "uv" : "uv" + primitive.texCoord;
   const vertexDecl =
@@ -350,7 +350,7 @@ async function prepareTransfer(gltf, meshes, extras, light, model) {
     const lightmap = primitive && primitive.extensions && primitive.extensions.PRTBAKE_lightmap;
     if (lightmap) {
       const textures = await Promise.all(lightmap.textures.map((t) => loadLightmapTexture(new URL(t.uri, modelBase()).href)));
-      mesh.material = lightmapMaterial(extras, conventions, lightmap, textures, lighting, albedo, map, colors);
+      mesh.material = lightmapMaterial(conventions, lightmap, textures, lighting, albedo, map, colors);
       ++lightmapped;
     } else mesh.material = transferMaterial(extras, lighting, albedo, map, colors);
   }

@@ -29,7 +29,10 @@ enum class MergeStatus { Ok, BadOptions, BadInput, WriteFailed };
 
 // Reads the shard manifests, checks them and writes outputManifest (and its buffer) atomically. On failure
 // *error names the file and the problem; BadInput: a shard is unreadable or the shards do not form one bake;
-// WriteFailed: the output could not be written. Nothing is written unless the merge succeeds.
+// WriteFailed: the output could not be written. Nothing is written unless the merge succeeds. Refused: unreadable,
+// duplicate or missing shards (the first 20 missing listed), shards that differ in input, geometry (sceneDigest,
+// FNV-1a of the geometry) or any identity setting; an output that is a shard or the input is BadOptions (exit 2);
+// at most 65,536 shards.
 MergeStatus mergeShards(const std::string& outputManifest, const std::vector<std::string>& shardManifests, std::string* error);
 
 // The same, and optionally the baked glTF of the merged bake (gltf_baked.h), written atomically with it. The
