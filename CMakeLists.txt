@@ -51,7 +51,7 @@ function(prt_layer name)
 endfunction()
 prt_layer(prt_math SOURCES src/prt/math/sh.cpp src/prt/math/sampling.cpp src/prt/math/hemisphere.cpp src/prt/math/sum_tree.cpp)
 target_compile_definitions(prt_math PUBLIC PRTBAKE_VERSION="${PROJECT_VERSION}")
-prt_layer(prt_scene SOURCES src/prt/scene/scene.cpp src/prt/scene/paths.cpp src/prt/scene/input_file.cpp src/prt/scene/image_module.cpp src/prt/scene/texture.cpp
+prt_layer(prt_scene SOURCES src/prt/scene/scene.cpp src/prt/scene/paths.cpp src/prt/scene/input_file.cpp src/prt/scene/image_module.cpp src/prt/scene/texture.cpp src/prt/scene/normal_map.cpp
           PUBLIC prt_math PRIVATE ${CMAKE_DL_LIBS})
 prt_layer(prt_gltf SOURCES src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp src/prt/gltf/document.cpp
           src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp
@@ -109,7 +109,7 @@ if(PRTBAKE_FUZZ)
   set(PRT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp src/prt/gltf/document.cpp
                                      src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp src/prt/scene/input_file.cpp
-                                     src/prt/scene/scene.cpp src/prt/scene/paths.cpp src/prt/scene/texture.cpp src/prt/scene/image_module.cpp)
+                                     src/prt/scene/scene.cpp src/prt/scene/paths.cpp src/prt/scene/texture.cpp src/prt/scene/normal_map.cpp src/prt/scene/image_module.cpp)
   target_include_directories(prtbake-fuzz-loader PRIVATE src)
   target_compile_options(prtbake-fuzz-loader PRIVATE ${PRT_WARNINGS} ${PRT_FUZZ_FLAGS})
   target_link_options(prtbake-fuzz-loader PRIVATE ${PRT_FUZZ_FLAGS})

@@ -28,6 +28,7 @@ add_executable(prt_tests
   test_lightmap.cpp
   test_paths.cpp
   test_contact.cpp
+  test_normal_map.cpp
 )
 target_compile_options(prt_tests PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prt_tests PRIVATE prt_testing nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)

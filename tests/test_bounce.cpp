@@ -202,16 +202,6 @@ TEST(Bounce, SameResultForAnyThreadCountAndMeshFrameIsTheRotatedWorldFrame) {
 }
 
 namespace {
-// A PNG of the given RGBA pixels (values in [0, 1], 8 bits), through the image module.
-std::string pngBytes(int w, int h, const std::vector<float>& rgba, const TempDir& dir) {
-  prt::Image img(w, h, 4);
-  img.pixels = rgba;
-  std::string error;
-  const std::string path = dir.file("texture.png");
-  EXPECT_TRUE(prt::writeImage(path, img, &error)) << error;
-  return readAll(path);
-}
-
 // A 1 x 1 plane at y = 0 facing up under a large MASK sheet at y = 0.02 whose texture is a 2 x 2 checker of
 // alpha 0 and 1, repeated 200 times across it.
 prt::GltfDocument cutoutDocument(const std::string& png, bool mask) {

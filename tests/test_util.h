@@ -24,6 +24,7 @@
 #include "prt/app/pipeline.h"
 #include "prt/bake/bake.h"
 #include "prt/files/output.h"
+#include "prt/scene/image.h"
 #include "prt/scene/scene.h"
 #include "prt/testing/gltf_writer.h"
 
@@ -296,6 +297,16 @@ inline std::set<std::string> fileNames(const std::string& dir) {
   std::set<std::string> out;
   for (const auto& e : std::filesystem::directory_iterator(dir)) out.insert(e.path().filename().string());
   return out;
+}
+
+// A PNG of the given RGBA pixels (values in [0, 1], 8 bits), through the image module.
+inline std::string pngBytes(int w, int h, const std::vector<float>& rgba, const TempDir& dir) {
+  prt::Image img(w, h, 4);
+  img.pixels = rgba;
+  std::string error;
+  const std::string path = dir.file("texture.png");
+  EXPECT_TRUE(prt::writeImage(path, img, &error)) << error;
+  return readAll(path);
 }
 
 // The bake helpers of the tests, one of each kind. bakeScene: a bake of an in-memory scene, which must

@@ -56,6 +56,7 @@ PipelineResult runBakePipeline(const PipelineOptions& given, BakeProgress* progr
   lo.assetRoot = options.assetRoot;
   lo.surfaces = surfacesFor(options.settings);
   lo.texcoords = options.settings.lightmap.width > 0;
+  lo.normalMaps = options.settings.lightmap.width > 0 && !options.settings.lightmap.ignoreNormalMaps;
   std::shared_ptr<const LoadedDocument> document;  // the input as read, for the baked glTF (none without --gltf)
   if (!loadGltf(options.input, lo, &scene, &r.error, options.gltfOutput.empty() ? nullptr : &document)) return r;
   for (const std::string& w : meshWarnings(scene)) scene.warnings.push_back(w);  // (in the scene's warnings, which shards record)

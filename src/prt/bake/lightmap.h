@@ -43,6 +43,10 @@
 // optimal bake then stores, per texel, the c whose A_n c is the fitted b (engine_transfer.h). A signal that is
 // itself bilinear in the texture is reproduced exactly (up to the smoothness term).
 //
+// Normal maps (normal_map.h; off with LightmapSettings::ignoreNormalMaps): a texel of a normal-mapped primitive is
+// traced, projected and stored (its normal) for the mapped normal at its point (point_tracer.h; for least squares,
+// at each of its points), so a renderer that reads the texels' normals shades with the normal map's normals.
+//
 // Bounces (bounce.h): the vertex bake runs its passes as ever; each texel's point (or each point of
 // the least-squares fit) then gathers, over its own rays, rho(q) times the vertices' t^0 + ... + t^(N-1) at the
 // hits (point_tracer.h, BounceSource), which is exactly passes 1..N at that point: one final gather, with no

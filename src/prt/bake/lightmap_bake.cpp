@@ -72,6 +72,7 @@ void storeProjection(const BakeSettings& s, Lightmap* lm) {
 void pointLightmap(const LightmapContext& c, const TexelCoverage& cov, Lightmap* lm, std::vector<uint8_t>* buried) {
   PointTracer pt(c.scene, c.s, c.tracer, c.hs, lm->instance, c.mirrored);
   pt.bounce = c.bounce;
+  pt.normalMaps = !c.s.lightmap.ignoreNormalMaps;
   std::vector<uint32_t> texels;
   for (size_t t = 0; t < cov.texels.size(); ++t)
     if (cov.texels[t].triangle >= 0) texels.push_back(uint32_t(t));
@@ -139,6 +140,7 @@ TexelSamples traceFitPoints(const LightmapContext& c, const Lightmap& lm, uint64
   *rays = uint64_t(np) * uint64_t(c.hs.count);
   PointTracer pt(c.scene, c.s, c.tracer, c.hs, lm.instance, c.mirrored);
   pt.bounce = c.bounce;
+  pt.normalMaps = !c.s.lightmap.ignoreNormalMaps;
   TexelSamples f;
   f.stencil.resize(np);
   f.kept.assign(np, 0);

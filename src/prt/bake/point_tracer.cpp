@@ -8,6 +8,7 @@
 #include "prt/bake/albedo.h"
 #include "prt/math/sampling.h"
 #include "prt/math/sh.h"
+#include "prt/scene/normal_map.h"
 
 namespace prt {
 
@@ -33,6 +34,13 @@ bool PointTracer::setup(uint32_t tri, const std::array<double, 3>& w, uint64_t j
   const Vec3d p = w[0] * pw[t3[0]] + w[1] * pw[t3[1]] + w[2] * pw[t3[2]];
   for (int a = 0; a < 3; ++a) ps->nrm[a] = w[0] * nw[t3[0]][a] + w[1] * nw[t3[1]][a] + w[2] * nw[t3[2]][a];
   if (!normalizeInPlace(ps->nrm)) return false;
+  for (int a = 0; a < 3; ++a) ps->surface[a] = ps->nrm[a];
+  double local[3];
+  ps->mapped = normalMaps && mappedNormal(scene, prim, tri, w, local);
+  if (ps->mapped) {  // the normal map's normal, to world space as the vertex normals are
+    for (int k = 0; k < 3; ++k) ps->nrm[k] = ft.normal[k][0] * local[0] + ft.normal[k][1] * local[1] + ft.normal[k][2] * local[2];
+    if (!normalizeInPlace(ps->nrm)) return false;
+  }
   const double* nrm = ps->nrm;
   double* nr = ps->nr;
   for (int k = 0; k < 3; ++k) nr[k] = ft.rotation[0][k] * nrm[0] + ft.rotation[1][k] * nrm[1] + ft.rotation[2][k] * nrm[2];
@@ -51,9 +59,13 @@ bool PointTracer::setup(uint32_t tri, const std::array<double, 3>& w, uint64_t j
       ps->fw[a][c] = ft.rotation[a][0] * ps->g[0][c] + ft.rotation[a][1] * ps->g[1][c] + ft.rotation[a][2] * ps->g[2][c];
   const double pmax = std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])});
   const double offset = s.originOffset * diag + pmax / double(1 << 20);
-  for (int a = 0; a < 3; ++a) ps->org[a] = float(p[a] + nrm[a] * offset);
+  const double* up = ps->surface;
+  for (int a = 0; a < 3; ++a) {
+    ps->org[a] = float(p[a] + up[a] * offset);
+    ps->orgBelow[a] = float(p[a] - up[a] * offset);
+  }
   // In contact (bake.h, Contacts).
-  const Ray toSurface = rayFrom(ps->org[0], ps->org[1], ps->org[2], -nrm[0], -nrm[1], -nrm[2], float(1.25 * offset));
+  const Ray toSurface = rayFrom(ps->org[0], ps->org[1], ps->org[2], -up[0], -up[1], -up[2], float(1.25 * offset));
   ps->contact = tracer.behindSurface(toSurface, int(instance), t3);
   return true;
 }
@@ -62,16 +74,23 @@ Ray PointTracer::ray(const PointSetup& ps, size_t k) const {
   const float* d = &hs.directions[3 * k];
   float dir[3];
   for (int a = 0; a < 3; ++a) dir[a] = float(ps.fw[a][0] * d[0] + ps.fw[a][1] * d[1] + ps.fw[a][2] * d[2]);
-  return rayFrom(ps.org[0], ps.org[1], ps.org[2], dir[0], dir[1], dir[2], rayLength(s), unsigned(k));
+  const float* o = ps.mapped && below(ps, dir) ? ps.orgBelow : ps.org;
+  return rayFrom(o[0], o[1], o[2], dir[0], dir[1], dir[2], rayLength(s), unsigned(k));
 }
 
-size_t PointTracer::backFaces(const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits) const {
-  size_t back = 0;
+bool PointTracer::below(const PointSetup& ps, const float* d) {
+  return double(d[0]) * ps.surface[0] + double(d[1]) * ps.surface[1] + double(d[2]) * ps.surface[2] < 0.0;
+}
+
+bool PointTracer::mostlyBackFaces(const PointSetup& ps, const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits) const {
+  size_t back = 0, counted = 0;
   for (size_t k = 0; k < hits.size(); ++k) {
     const float d[3] = {rays[k].dirX, rays[k].dirY, rays[k].dirZ};
+    if (ps.mapped && below(ps, d)) continue;  // through the point's own surface: its inside, if it has one
+    ++counted;
     if (hits[k].instance >= 0 && backFace(hits[k].ng, d, mirror[size_t(hits[k].instance)])) ++back;
   }
-  return back;
+  return back * 4 > counted;
 }
 
 bool PointTracer::buried(uint32_t tri, const std::array<double, 3>& w, uint64_t j) const {
@@ -83,7 +102,7 @@ bool PointTracer::buried(uint32_t tri, const std::array<double, 3>& w, uint64_t 
   for (size_t k = 0; k < n; ++k) rays[k] = ray(ps, k);
   std::vector<Tracer::Hit> hits(n);
   tracer.intersect(rays.data(), n, hits.data());
-  return backFaces(rays, hits) * 4 > n;
+  return mostlyBackFaces(ps, rays, hits);
 }
 
 bool PointTracer::trace(uint32_t tri, const std::array<double, 3>& w, uint64_t j, float* out, double* normal) const {
@@ -97,7 +116,7 @@ bool PointTracer::trace(uint32_t tri, const std::array<double, 3>& w, uint64_t j
   for (size_t k = 0; k < n; ++k) rays[k] = ray(ps, k);
   std::vector<Tracer::Hit> hits(n);
   tracer.intersect(rays.data(), n, hits.data());
-  if (backFaces(rays, hits) * 4 > n) return false;
+  if (mostlyBackFaces(ps, rays, hits)) return false;
   double local[kMaxCoefficients] = {};
   for (size_t k = 0; k < n; ++k)
     if (hits[k].instance < 0)

@@ -5,7 +5,16 @@
 // its tangent frame is built as the bake builds one (bake.h: in the instance's rotation frame, turned about
 // the normal by an angle hashed from (seed, instance, point id)), its origin is off the surface along the
 // normal by the bake's offset, and its rays are the bake's directions, traced as closest hits. The result is
-// the standard projection b in the bake's frame. A point is buried (inside or under other geometry, e.g. a
+// the standard projection b in the bake's frame.
+//
+// Normal maps (normalMaps, the lightmaps' texels; normal_map.h): at a normal-mapped point the frame, the rays and the
+// projection are about the mapped normal instead, and the origin stays off the surface along the interpolated
+// normal. The point's own surface does not occlude it: a ray below its tangent plane (where the mapped normal leans
+// past it) starts as far off on the other side, so an open surface is lit through from behind there, and a closed
+// one's inside is dark (those rays meet its back faces and are not counted in the test below). So an unoccluded
+// normal-mapped plane has exactly the clamped-cosine lobe about the mapped normal, as an engine shades a normal map.
+//
+// A point is buried (inside or under other geometry, e.g. a
 // floor point under a box resting on it) when more than a quarter of its rays meet back faces, or when it is
 // in contact (bake.h, Contacts); buried points have no transfer of their own and callers leave them out.
 #pragma once
@@ -41,6 +50,7 @@ struct PointTracer {
   const std::vector<uint8_t>& mirror;  // per instance of the scene: its node mirrors (the hit's Ng faces the back)
   double diag = 0.0;
   const BounceSource* bounce = nullptr;  // set: trace adds the bounces (out gets bounce->channels x bands^2 values)
+  bool normalMaps = false;               // set (lightmap texels): normal-mapped primitives trace about the mapped normal
 
   PointTracer(const Scene& sc, const BakeSettings& settings, const Tracer& t, const HemisphereSamples& samples, size_t i,
               const std::vector<uint8_t>& mirrored);
@@ -57,14 +67,18 @@ struct PointTracer {
  private:
   // A point's frame and origin (as described at the top), and whether it is in contact.
   struct PointSetup {
-    double nrm[3], nr[3];      // unit normal: world, mesh-rotation frame
-    double g[3][3], fw[3][3];  // tangent frame: mesh-rotation frame, world (columns t, b, n)
-    float org[3];
+    double nrm[3], nr[3];       // unit normal (the mapped one where normal-mapped): world, mesh-rotation frame
+    double surface[3];          // the interpolated vertex normal, world (the origin's offset, the contact test)
+    double g[3][3], fw[3][3];   // tangent frame: mesh-rotation frame, world (columns t, b, n)
+    float org[3], orgBelow[3];  // the origin off the surface along `surface`, and as far on its other side
     bool contact = false;
+    bool mapped = false;  // nrm is a normal map's
   };
   bool setup(uint32_t tri, const std::array<double, 3>& w, uint64_t id, PointSetup* ps) const;
-  Ray ray(const PointSetup& ps, size_t k) const;  // ray k: sample k's direction, from the origin
-  size_t backFaces(const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits) const;
+  Ray ray(const PointSetup& ps, size_t k) const;                    // ray k: sample k's direction, from the origin
+  static bool below(const PointSetup& ps, const float* direction);  // under the surface's tangent plane
+  // More than a quarter of the rays on back faces, among those above the surface's tangent plane.
+  bool mostlyBackFaces(const PointSetup& ps, const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits) const;
   // The final gather of `bounce` over the traced rays and hits, in world coordinates: acc[channel][coefficient].
   void gather(const std::vector<Ray>& rays, const std::vector<Tracer::Hit>& hits, double* acc) const;
 };

@@ -66,10 +66,11 @@ bool fromString(const std::string& name, E* out) {
 
 // Per-texel transfer in a lightmap UV set (lightmap.h); off while width is 0.
 struct LightmapSettings {
-  int width = 0, height = 0;  // texels, 1..kMaxLightmapSize each
-  int uvSet = 1;              // TEXCOORD_n, 0 or 1 (glTF's convention for lightmaps: 1)
-  Fit fit = Fit::Filled;      // filled, point: one bake point per texel; least squares: the bilinear fit (lightmap.h)
-  int padding = 2;            // gutter texels filled around every chart, 0..kMaxLightmapPadding
+  int width = 0, height = 0;      // texels, 1..kMaxLightmapSize each
+  int uvSet = 1;                  // TEXCOORD_n, 0 or 1 (glTF's convention for lightmaps: 1)
+  Fit fit = Fit::Filled;          // filled, point: one bake point per texel; least squares: the bilinear fit (lightmap.h)
+  int padding = 2;                // gutter texels filled around every chart, 0..kMaxLightmapPadding
+  bool ignoreNormalMaps = false;  // bake every texel for the interpolated vertex normal, not its normal map (lightmap.h)
 };
 constexpr int kMaxLightmapSize = 8192;
 constexpr int kMaxLightmapPadding = 64;
@@ -234,6 +235,10 @@ void forEachSetting(S& s, Visit&& visit) {
   visit(SettingInfo{"lightmaps.padding", "--lightmap-padding", "gutter texels filled around the charts", 0, kMaxLightmapPadding, kMean,
                     withLightmaps, "--lightmap"},
         s.lightmap.padding);
+  visit(SettingInfo{"lightmaps.ignoreNormalMaps", "--ignore-normal-maps",
+                    "bake each texel for the interpolated vertex normal, not for its material's normalTexture", 0, 0, kId | kOmitZero,
+                    withLightmaps, "--lightmap"},
+        s.lightmap.ignoreNormalMaps);
 }
 
 // Whether a setting is recorded for settings s: it is part of the identity, applies, and is not an omitted zero.

@@ -12,6 +12,7 @@
 #include "prt/gltf/prepass.h"
 #include "prt/scene/image.h"
 #include "prt/scene/input_file.h"
+#include "prt/scene/normal_map.h"
 
 #include <algorithm>
 #include <cctype>
@@ -296,6 +297,7 @@ class Converter {
 
   // Materials and surfaces (texture.h, LoadOptions::surfaces).
   std::vector<uint8_t> texturesRead_;                  // per material: its textures were resolved
+  std::vector<uint8_t> normalMapsRead_;                // per material: its normalTexture was resolved
   std::map<std::pair<int, bool>, int> decodedImages_;  // (glTF image, sRGB) -> index in Scene::images
   bool warnedDracoSurfaces_ = false;
   void readMaterials();
@@ -303,6 +305,9 @@ class Converter {
   void readSurfaces(const tinygltf::Primitive& gp, bool draco, Primitive* prim, const std::string& who);
   void readTexcoords(const tinygltf::Primitive& gp, Primitive* prim);
   void materialTextures(int material);
+  void readNormalMap(const tinygltf::Primitive& gp, bool draco, Primitive* prim, const std::string& who);
+  void readTangents(int accessor, Primitive* prim);
+  bool warnedDracoNormalMaps_ = false;
   TextureRef textureRef(const tinygltf::TextureInfo& info, bool srgb, const std::string& who);
   int decodedImage(int image, bool srgb, const std::string& who);
   std::string imageBytes(int image, const std::string& who) const;
@@ -522,6 +527,8 @@ int Converter::primitive(int meshIndex, int primIndex) {
     computeVertexNormals(prim);
     ++generatedNormalPrims_;
   }
+  if (opt_.normalMaps && prim.material >= 0 && m_.materials[size_t(prim.material)].normalTexture.index >= 0)
+    readNormalMap(gp, draco != gp.extensions.end(), &prim, who);
 
   slot = int(scene_.primitives.size());
   scene_.primitives.push_back(std::move(prim));
@@ -548,6 +555,9 @@ void Converter::readMaterials() {
     mat.metallicFactor = float(std::min(std::max(metallic, 0.0), 1.0));
     mat.baseColorTextureIndex = gm.pbrMetallicRoughness.baseColorTexture.index;
     mat.metallicRoughnessTextureIndex = gm.pbrMetallicRoughness.metallicRoughnessTexture.index;
+    mat.normalTextureIndex = gm.normalTexture.index;
+    if (!std::isfinite(gm.normalTexture.scale)) throwInputError(who, "normalTexture.scale is not finite");
+    mat.normalScale = float(gm.normalTexture.scale);
     if (gm.alphaMode == "MASK")
       mat.alphaMode = AlphaMode::Mask;
     else if (gm.alphaMode == "BLEND")
@@ -560,6 +570,7 @@ void Converter::readMaterials() {
     scene_.materials.push_back(std::move(mat));
   }
   texturesRead_.assign(scene_.materials.size(), 0);
+  normalMapsRead_.assign(scene_.materials.size(), 0);
 }
 
 bool Converter::wantsSurfaces(int material) const {
@@ -640,6 +651,56 @@ void Converter::materialTextures(int material) {
     mat.baseColorTexture = textureRef(gm.pbrMetallicRoughness.baseColorTexture, true, who + ".baseColorTexture");
   if (opt_.surfaces == Surfaces::All && gm.pbrMetallicRoughness.metallicRoughnessTexture.index >= 0)
     mat.metallicRoughnessTexture = textureRef(gm.pbrMetallicRoughness.metallicRoughnessTexture, false, who + ".metallicRoughnessTexture");
+}
+
+// The normal map of a primitive whose material has one (LoadOptions::normalMaps): the material's normalTexture
+// (decoded once, linear), the UV set it uses and the tangents, TANGENT's or generated (normal_map.h).
+void Converter::readNormalMap(const tinygltf::Primitive& gp, bool draco, Primitive* prim, const std::string& who) {
+  const size_t m = size_t(prim->material);
+  Material& mat = scene_.materials[m];
+  if (!normalMapsRead_[m]) {
+    normalMapsRead_[m] = 1;
+    const tinygltf::NormalTextureInfo& nt = m_.materials[m].normalTexture;
+    tinygltf::TextureInfo info;
+    info.index = nt.index;
+    info.texCoord = nt.texCoord;
+    info.extensions = nt.extensions;
+    mat.normalTexture = textureRef(info, false, obj("materials", m) + ".normalTexture");
+  }
+  if (!mat.normalTexture.used()) return;
+  const int set = mat.normalTexture.texCoord;
+  if (draco) {
+    if (!warnedDracoNormalMaps_) warn(who + ": Draco-compressed; its normal map is not read (the lightmaps use its interpolated normals)");
+    warnedDracoNormalMaps_ = true;
+    return;
+  }
+  if (prim->texcoords[set].empty()) readTexcoords(gp, prim);
+  if (prim->texcoords[set].empty()) {
+    warn(who + ": its material's normalTexture uses TEXCOORD_" + std::to_string(set) +
+         ", which it does not have; the lightmaps use its interpolated normals");
+    return;
+  }
+  const auto tan = gp.attributes.find("TANGENT");
+  if (tan != gp.attributes.end())
+    readTangents(tan->second, prim);
+  else
+    generateTangents(*prim, set);
+}
+
+// TANGENT (VEC4: xyz, w the handedness) per vertex, into the corners of prim's triangles.
+void Converter::readTangents(int accessor, Primitive* prim) {
+  const std::vector<float> t = readFloats(accessor, 4);
+  const size_t nv = prim->positions.size();
+  if (t.size() / 4 != nv)
+    throwInputError(obj("accessors", accessor),
+                    "TANGENT count " + std::to_string(t.size() / 4) + " differs from POSITION count " + std::to_string(nv));
+  for (size_t i = 0; i < t.size(); ++i)
+    if (!std::isfinite(t[i])) throwInputError(obj("accessors", accessor), "TANGENT of vertex " + std::to_string(i / 4) + " is not finite");
+  prim->tangents.resize(prim->triangles.size());
+  for (size_t c = 0; c < prim->triangles.size(); ++c) {
+    const float* v = &t[4 * size_t(prim->triangles[c])];
+    prim->tangents[c] = Vec4f(v[0], v[1], v[2], v[3] < 0 ? -1.0f : 1.0f);
+  }
 }
 
 TextureRef Converter::textureRef(const tinygltf::TextureInfo& info, bool srgb, const std::string& who) {

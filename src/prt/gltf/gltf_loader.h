@@ -50,7 +50,9 @@ enum class Surfaces { None, Cutouts, All };
 struct LoadOptions {
   int scene = -1;  // -1: the default scene, else scene 0
   Surfaces surfaces = Surfaces::Cutouts;
-  bool texcoords = false;  // also every primitive's TEXCOORD_0 and TEXCOORD_1 (lightmaps), without textures
+  bool texcoords = false;   // also every primitive's TEXCOORD_0 and TEXCOORD_1 (lightmaps), without textures
+  bool normalMaps = false;  // also the normal maps (a normal-mapped material's normalTexture, decoded, and its
+                            // primitives' UV set and tangents, TANGENT or generated: normal_map.h)
   LoadLimits limits;
   std::string assetRoot;  // the folder every file the glTF names must lie in (asset_uri.h); empty: the glTF's folder
 };

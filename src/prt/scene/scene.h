@@ -45,6 +45,9 @@ struct Primitive {
   // Read only when the loader is asked for surfaces (LoadOptions::surfaces); empty, or one per position:
   std::vector<Vec2f> texcoords[2];  // TEXCOORD_0, TEXCOORD_1
   std::vector<Vec4f> colors;        // COLOR_0 as linear RGBA (alpha 1 for a VEC3 attribute)
+  // Read only when the loader is asked for normal maps (LoadOptions::normalMaps) and the material has one: empty,
+  // or 3 per triangle, the tangent (xyz, w = +-1 the handedness) at each corner (normal_map.h).
+  std::vector<Vec4f> tangents;
 };
 
 struct Instance {

@@ -1,5 +1,5 @@
-// texture.h - glTF materials as the bake sees them (base colour, metallic, alpha mode, sidedness) and their
-// textures, sampled as a renderer samples them.
+// texture.h - glTF materials as the bake sees them (base colour, metallic, normal map, alpha mode, sidedness)
+// and their textures, sampled as a renderer samples them.
 //
 // The loader (gltf_loader.h) fills Scene::materials for every glTF material and, when asked
 // (LoadOptions::surfaces), each primitive's TEXCOORD_n and COLOR_0 and the decoded textures. Nothing here
@@ -48,8 +48,11 @@ struct Material {
   bool metallicGiven = false;                        // the file sets metallicFactor (else the default 1 applies)
   TextureRef baseColorTexture;                       // sRGB RGB + linear alpha, decoded to linear RGBA
   TextureRef metallicRoughnessTexture;               // linear; metallic is its blue channel
+  TextureRef normalTexture;                          // linear; tangent-space normals (normal_map.h), read for lightmaps
+  float normalScale = 1.0f;                          // normalTexture.scale
   int baseColorTextureIndex = -1;                    // the glTF textures[] index (for messages), -1: none
   int metallicRoughnessTextureIndex = -1;
+  int normalTextureIndex = -1;
   AlphaMode alphaMode = AlphaMode::Opaque;
   float alphaCutoff = 0.5f;
   bool doubleSided = false;

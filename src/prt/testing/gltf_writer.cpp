@@ -63,6 +63,11 @@ json buildJson(const GltfDocument& doc, std::string* bin) {
         accessors.push_back({{"bufferView", view}, {"componentType", 5126}, {"count", p.texcoords1.size()}, {"type", "VEC2"}});
         attrs["TEXCOORD_1"] = accessors.size() - 1;
       }
+      if (!p.tangents.empty()) {
+        const int view = addView(p.tangents.data(), p.tangents.size() * sizeof(Vec4f), 34962);
+        accessors.push_back({{"bufferView", view}, {"componentType", 5126}, {"count", p.tangents.size()}, {"type", "VEC4"}});
+        attrs["TANGENT"] = accessors.size() - 1;
+      }
       if (!p.colors.empty()) {
         const int view = addView(p.colors.data(), p.colors.size() * sizeof(Vec4f), 34962);
         accessors.push_back({{"bufferView", view}, {"componentType", 5126}, {"count", p.colors.size()}, {"type", "VEC4"}});
@@ -99,6 +104,7 @@ json buildJson(const GltfDocument& doc, std::string* bin) {
     if (m.metallicRoughnessTexture >= 0) pbr["metallicRoughnessTexture"] = {{"index", m.metallicRoughnessTexture}};
     json jm = {{"pbrMetallicRoughness", pbr}};
     if (!m.name.empty()) jm["name"] = m.name;
+    if (m.normalTexture >= 0) jm["normalTexture"] = {{"index", m.normalTexture}, {"scale", m.normalScale}};
     if (!m.alphaMode.empty()) jm["alphaMode"] = m.alphaMode;
     if (m.alphaCutoff) jm["alphaCutoff"] = *m.alphaCutoff;
     if (m.doubleSided) jm["doubleSided"] = true;

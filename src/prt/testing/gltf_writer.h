@@ -22,6 +22,7 @@ struct GltfPrimitiveData {
   std::vector<Vec2f> texcoords;   // empty: no TEXCOORD_0 (float VEC2)
   std::vector<Vec2f> texcoords1;  // empty: no TEXCOORD_1 (float VEC2; lightmap UVs)
   std::vector<Vec4f> colors;      // empty: no COLOR_0 (float VEC4)
+  std::vector<Vec4f> tangents;    // empty: no TANGENT (float VEC4)
   int material = -1;              // index into GltfDocument::materials; -1: none
 };
 
@@ -32,6 +33,8 @@ struct GltfMaterialData {
   std::array<double, 4> baseColorFactor{1, 1, 1, 1};
   std::optional<double> metallicFactor;  // absent: glTF's default 1
   int baseColorTexture = -1, metallicRoughnessTexture = -1;
+  int normalTexture = -1;  // an index into GltfDocument::images, as the others
+  double normalScale = 1.0;
   std::string alphaMode;  // empty: not written (OPAQUE)
   std::optional<double> alphaCutoff;
   bool doubleSided = false;
