@@ -89,6 +89,12 @@ if(PRTBAKE_SANITIZE)
   # Still instrumented, but not optimised: CLI11's templates made it the sanitizer build's longest compile (35 s
   # at -O1 on the 2-core machine), and a thin CLI gains nothing from -O1.
   set_source_files_properties(src/cli/main.cpp PROPERTIES COMPILE_OPTIONS "-O0")
+  # So are the layers whose time is JSON and glTF text (tinygltf's and nlohmann-json's templates): the unity units of
+  # gltf, files and app took 56 + 53 + 37 s at -O1 and 30 + 35 + 22 s at -O0 (two builds 20 minutes apart); the bake, shade and math layers, where
+  # the tests spend their time, stay at -O1.
+  target_compile_options(prt_gltf PRIVATE -O0)
+  target_compile_options(prt_files PRIVATE -O0)
+  target_compile_options(prt_app PRIVATE -O0)
 endif()
 
 add_executable(prtbake-make-assets tools/make_assets.cpp)

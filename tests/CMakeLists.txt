@@ -5,10 +5,17 @@ find_package(GTest REQUIRED)
 # templates were most of that build's time (test_outputs.cpp: 83 s instrumented at -O1, 23 s plain, 11 s plain at
 # -O0, on the 2-core machine; tools/bench.md), and everything they call (the prt_* libraries, prtbake) is still
 # built at -O1 and checked by ASan and UBSan.
-if(PRTBAKE_SANITIZE)
-  file(GLOB PRT_TEST_SOURCES "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
-  set_source_files_properties(${PRT_TEST_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all;-O0" COMPILE_DEFINITIONS PRTBAKE_SANITIZED)
-endif()
+# prt_tests' 18 files there share one precompiled header of what most of them include (gtest, nlohmann-json and the
+# standard headers under them): their objects' compiler time 142 -> 114 s, measured one after the other (tools/bench.md).
+# The Release build compiles every test file on its own, so an include a file forgets is still caught there. No
+# unity build for the tests: their anonymous namespaces share names.
+function(prt_test_flags target)
+  if(PRTBAKE_SANITIZE)
+    target_compile_options(${target} PRIVATE -fno-sanitize=all -O0)
+    target_compile_definitions(${target} PRIVATE PRTBAKE_SANITIZED)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD OFF)
+  endif()
+endfunction()
 
 add_executable(prt_tests
   test_sh.cpp
@@ -31,6 +38,10 @@ add_executable(prt_tests
   test_normal_map.cpp
 )
 target_compile_options(prt_tests PRIVATE ${PRT_WARNINGS})
+prt_test_flags(prt_tests)
+if(PRTBAKE_SANITIZE)
+  target_precompile_headers(prt_tests PRIVATE <gtest/gtest.h> <nlohmann/json.hpp> <filesystem> <functional> <random> <string> <vector>)
+endif()
 target_link_libraries(prt_tests PRIVATE prt_testing nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(prt_tests PRIVATE
   PRTBAKE_EXE="$<TARGET_FILE:prtbake>"
@@ -72,6 +83,7 @@ set_tests_properties(bench_smoke PROPERTIES COST 25)
 # Outputs for engines and CI: shards and merge, compare and info, goldens (test_outputs.cpp).
 add_executable(prt_output_tests test_outputs.cpp)
 target_compile_options(prt_output_tests PRIVATE ${PRT_WARNINGS})
+prt_test_flags(prt_output_tests)
 target_link_libraries(prt_output_tests PRIVATE prt_testing GTest::gtest GTest::gtest_main)
 target_compile_definitions(prt_output_tests PRIVATE
   PRTBAKE_EXE="$<TARGET_FILE:prtbake>"
@@ -90,6 +102,7 @@ add_test(NAME gltf_validator_install
 set_tests_properties(gltf_validator_install PROPERTIES FIXTURES_SETUP gltf_validator TIMEOUT 300 LABELS node)
 add_executable(prt_gltf_tests test_gltf_baked.cpp)
 target_compile_options(prt_gltf_tests PRIVATE ${PRT_WARNINGS})
+prt_test_flags(prt_gltf_tests)
 target_link_libraries(prt_gltf_tests PRIVATE prt_testing TinyGLTF::TinyGLTF draco::draco GTest::gtest GTest::gtest_main)
 target_compile_definitions(prt_gltf_tests PRIVATE
   PRTBAKE_EXE="$<TARGET_FILE:prtbake>"

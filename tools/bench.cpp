@@ -1049,10 +1049,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "prtbake-bench: cannot create a folder in /tmp for the outputs\n");
     return 1;
   }
-  for (const std::string& s : scenes) timeBakes(s, sampleCounts, s == "large" ? 1 : 5, area);
+  // Runs per figure: 5 (the large scene 1); --quick, a smoke test of the benchmark itself, 2.
+  auto repeats = [&](const std::string& s) { return quick ? 2 : s == "large" ? 1 : 5; };
+  for (const std::string& s : scenes) timeBakes(s, sampleCounts, repeats(s), area);
   for (const std::string& s : scenes) {
-    timeRebakes(s, sampleCounts, s == "large" ? 1 : 5, area);
-    measureMemory(argv[0], s, quick ? 256 : 1024, s == "large" ? 1 : 5);
+    timeRebakes(s, sampleCounts, repeats(s), area);
+    measureMemory(argv[0], s, quick ? 256 : 1024, repeats(s));
   }
   area.removeAll();
   // The interreflection passes on the bunny and the bundled Cornell box (or the scenes asked for).

@@ -11,8 +11,11 @@ shift || true
 DIR="$ROOT/build-fuzz"
 
 echo "== libFuzzer build (build-fuzz)"
-# -O1 -g1, as for the sanitizer build (tools/test.sh): line tables are all the reports need.
-CXX=clang++ cmake -S "$ROOT" -B "$DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+# -O1 -g1, as for the sanitizer build (tools/test.sh): line tables are all the reports need. PRTBAKE_FUZZ_OPT=-O0
+# (tools/test.sh's smoke run) builds in 18 s instead of 40 s and runs fewer inputs a second, which a 15-second smoke
+# run can spare.
+OPT="${PRTBAKE_FUZZ_OPT:--O1}"
+CXX=clang++ cmake -S "$ROOT" -B "$DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT -g1" \
   -DPRTBAKE_FUZZ=ON -DPRTBAKE_TESTS=OFF \
   > "$DIR.configure.log" 2>&1 || { cat "$DIR.configure.log"; exit 1; }
 cmake --build "$DIR" --parallel "$JOBS" --target prtbake-fuzz-loader

@@ -34,7 +34,7 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:intercept_tls_get_addr=0 UBSAN_OPTI
 stage_done "ASan + UBSan tests"
 
 echo "== libFuzzer smoke run of the glTF loader (clang, ASan + UBSan)"
-"$ROOT/tools/fuzz.sh" 15
+PRTBAKE_FUZZ_OPT=-O0 "$ROOT/tools/fuzz.sh" 15
 stage_done "fuzz build and smoke run"
 echo "== all stages: $((SECONDS - START)) s"
 
