@@ -71,6 +71,18 @@ for show in shaded ao; do
 done
 oiiotool "$T/lm-v-shaded.png" "$T/lm-t-shaded.png" "$T/lm-v-ao.png" "$T/lm-t-ao.png" --mosaic 4x1 -o "$DOCS/lightmap.png"
 
+# Normal maps: DamagedHelmet with lightmap UVs from tools/lightmap_uvs (xatlas), grey: its vertex values, its 512 x 512
+# lightmaps without its normal map (--ignore-normal-maps) and with it (the default).
+H="$T/helmet-uv.glb"
+bash "$ROOT/tools/lightmap_uvs/run.sh" "$SAMPLES/DamagedHelmet/glTF-Binary/DamagedHelmet.glb" "$H" --resolution 512 --padding 2 >/dev/null
+"$B" bake "$H" -o "$T/hn.json" --lightmap 512 -q
+"$B" bake "$H" -o "$T/hf.json" --lightmap 512 --ignore-normal-maps -q
+HV="--look-at 2.2 0.8 2.2 0 0 0 --fov 35 --albedo 0.8"
+"$B" render "$T/hn.json" --scene "$H" --light "$T/light.json" $R $HV --vertex-values -o "$T/hn-v.png"
+"$B" render "$T/hf.json" --scene "$H" --light "$T/light.json" $R $HV -o "$T/hf-t.png"
+"$B" render "$T/hn.json" --scene "$H" --light "$T/light.json" $R $HV -o "$T/hn-t.png"
+oiiotool "$T/hn-v.png" "$T/hf-t.png" "$T/hn-t.png" --mosaic 3x1 -o "$DOCS/normal_maps.png"
+
 # The viewer (headless Chromium) beside prtbake render, the same bake and camera.
 bash "$ROOT/tools/viewer/install.sh"
 "$B" bake "$C" -o "$T/cbv.json" --bounces 3 --gltf "$T/cbv.glb" -q
