@@ -400,7 +400,7 @@ void forEachGroup(const Baker::State& st, const VertexRange& range, Fn fn) {
           const uint64_t key = st.settings.coherent ? hashCombine(g.instance, 0x8000000000000000ull | local) : hashCombine(g.instance, v);
           const double phi = 2.0 * kPi * hashToUnit(hashCombine(st.settings.seed, key));
           const size_t gv = st.firstVertex[g.instance] + v;
-          if (gv >= range.first && gv < range.first + range.count) {
+          if (gv >= range.first && gv < range.first + range.count && st.bakes(g.instance)) {
             setups[i] = setupVertex(st, g.instance, v, phi);
             setups[i].inRange = true;
           } else {
@@ -421,7 +421,8 @@ void forEachGroup(const Baker::State& st, const VertexRange& range, Fn fn) {
 
 }  // namespace
 
-std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& given, std::string* error) {
+std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& given, std::string* error,
+                                     const std::vector<uint8_t>* instances) {
   const BakeSettings settings = resolved(given);
   const std::string bad = settingsProblem(settings);
   if (!bad.empty()) {
@@ -433,6 +434,7 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& giv
   State& st = *b->state_;
   st.scene = &scene;
   st.settings = settings;
+  if (instances) st.only = *instances;
   st.tracer = Tracer::build(scene, settings.threads, error);
   if (!st.tracer) return nullptr;
   st.samples = std::make_unique<HemisphereSamples>(settings.bands, settings.samples, settings.seed, settings.sampler);
@@ -560,11 +562,11 @@ void bakestate::forEachVertex(const Baker::State& st, const VertexRange& range,
   });
 }
 
-size_t bakestate::directPass(const Baker::State& st, const VertexRange& range, bool world, float* out, BakeProgress* progress,
-                             const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits) {
+std::vector<size_t> bakestate::directPass(const Baker::State& st, const VertexRange& range, bool world, float* out, BakeProgress* progress,
+                                          const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits) {
   const int nc = shCount(st.settings.bands);
   const size_t n = size_t(st.samples->count);
-  std::atomic<size_t> unbakeable{0};
+  std::vector<std::atomic<size_t>> unbakeable(st.scene->instances.size());
   forEachGroup(st, range, [&](const GroupVertices& g, const VertexSetup* setups, Scratch& sc) {
     traceGroup(st, st.traceOrder, setups, g.count, sc.rays, sc.occluded);
     size_t failed = 0;
@@ -594,10 +596,10 @@ size_t bakestate::directPass(const Baker::State& st, const VertexRange& range, b
         (*observer)(gv, st.settings.frame == Frame::World ? setups[i].fw : setups[i].g, sc.bySample.data());
       }
     }
-    if (failed) unbakeable += failed;
+    if (failed) unbakeable[g.instance] += failed;
     if (progress) progress->raysDone += uint64_t(done) * n;
   });
-  return unbakeable;
+  return std::vector<size_t>(unbakeable.begin(), unbakeable.end());
 }
 
 void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObserver* observer) const {
@@ -628,10 +630,9 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   }
   result->coefficients.assign(st.range.count * nc, 0.0f);
   float* values = result->coefficients.data();
-  result->unbakeableVertices = bakestate::directPass(st, st.range, st.settings.frame == Frame::World, values, progress, observer);
+  result->setUnbakeable(bakestate::directPass(st, st.range, st.settings.frame == Frame::World, values, progress, observer));
   if (st.settings.fit == Fit::Filled)
-    result->filledVertices =
-        bakestate::fillBuried(st, st.range, bakestate::buriedVertices(st, st.range, values, size_t(nc)), nullptr, 1, values);
+    result->setFilled(bakestate::fillBuried(st, st.range, bakestate::buriedVertices(st, st.range, values, size_t(nc)), nullptr, 1, values));
 }
 
 void Baker::keepGatherSource() { state_->keepGatherSource = true; }
@@ -646,13 +647,28 @@ uint64_t Baker::traceOnly(bool plainOrder) const {
   return hits;
 }
 
+void BakeResult::setUnbakeable(const std::vector<size_t>& perInstance) {
+  instanceUnbakeable = perInstance;
+  unbakeableVertices = 0;
+  for (size_t n : perInstance) unbakeableVertices += n;
+}
+
+void BakeResult::setFilled(const std::vector<size_t>& perInstance) {
+  instanceFilled = perInstance;
+  filledVertices = 0;
+  for (size_t n : perInstance) filledVertices += n;
+}
+
 bool bake(const Scene& scene, const BakeSettings& given, BakeResult* result, std::string* error, BakeProgress* progress,
-          const VisibilityObserver* observer) {
+          const VisibilityObserver* observer, const std::vector<uint8_t>* instances) {
   const BakeSettings settings = resolved(given);
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::string> warnings;
   std::string bad = settingsProblem(settings);
   if (bad.empty()) bad = lightmapSceneProblem(scene, settings, &warnings);  // before the vertices' bake
+  if (bad.empty() && instances && instances->size() != scene.instances.size()) bad = "the instance selection does not match the scene";
+  if (bad.empty() && instances && settings.bounces > 0 && std::count(instances->begin(), instances->end(), 0) > 0)
+    bad = "a bake with bounces bakes every instance";
   if (!bad.empty()) {
     *error = bad;
     return false;
@@ -664,14 +680,15 @@ bool bake(const Scene& scene, const BakeSettings& given, BakeResult* result, std
       if (!baker) return false;
       baker->run(&passes, progress, nullptr);
     }
-    if (!bakeLeastSquares(scene, settings, result, error, progress, settings.bounces > 0 ? &passes : nullptr)) return false;
+    if (!bakeLeastSquares(scene, settings, result, error, progress, settings.bounces > 0 ? &passes : nullptr, instances)) return false;
   } else {
-    std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
+    std::unique_ptr<Baker> baker = Baker::create(scene, settings, error, instances);
     if (!baker) return false;
     baker->run(result, progress, observer);
   }
   if (settings.lightmap.width > 0) {
-    if (!bakeLightmaps(scene, settings, &result->lightmaps, &result->texelRays, error, progress, result->channels, &result->gatherSource)) {
+    if (!bakeLightmaps(scene, settings, &result->lightmaps, &result->texelRays, error, progress, result->channels, &result->gatherSource,
+                       instances)) {
       *result = BakeResult();
       return false;
     }

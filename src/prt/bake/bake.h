@@ -93,6 +93,14 @@ struct Lightmap {
   std::vector<uint8_t> state;       // [y][x]: TexelState
   size_t coveredTexels = 0;         // touched by a triangle (conservatively)
   size_t buriedTexels = 0;          // covered, but their points lie inside other geometry: filled from neighbours
+  uint64_t rays = 0;                // traced for its texels (in BakeResult::texelRays; 0 in one read from files)
+};
+
+// How much of a bake came from an incremental re-bake's cache (app/bake_cache.h).
+struct CacheStats {
+  bool used = false;
+  size_t reused = 0, traced = 0;  // instances
+  double secondsSaved = 0.0;      // the reused entries' recorded times
 };
 
 struct BakeResult {
@@ -106,11 +114,16 @@ struct BakeResult {
   uint64_t rays = 0;     // the shard's vertices x samples x (1 + bounces)
   double seconds = 0.0;  // wall time of tracing and projection
   size_t unbakeableVertices = 0;
-  size_t filledVertices = 0;        // buried vertices given the transfer next to them (the filled fit, buried.h)
+  size_t filledVertices = 0;  // buried vertices given the transfer next to them (the filled fit, buried.h)
+  // The same two per instance (of a fresh bake; empty in one read from files), and setters of both forms.
+  std::vector<size_t> instanceUnbakeable, instanceFilled;
+  void setUnbakeable(const std::vector<size_t>& perInstance);
+  void setFilled(const std::vector<size_t>& perInstance);
   size_t traceMemoryBytes = 0;      // Embree's own allocations (geometry and BVH)
   double gramCondition = 0.0;       // condition number of A_z at this band count
   std::vector<Lightmap> lightmaps;  // with LightmapSettings: one per baked instance, in instance order
   uint64_t texelRays = 0;           // the lightmaps' rays (also in rays)
+  CacheStats cache;                 // through a cache (bake_cache.h): what it reused
   // Baker::run with bounces and lightmaps, the least-squares fit or Baker::keepGatherSource: t^0 + ... + t^(N-1) of
   // every vertex of the scene, world frame, [vertex][channel][coefficient] (point_tracer.h, BounceSource: the final
   // gather of lightmap texels, fit points and probes); bake() releases it once the lightmaps are baked.
@@ -144,15 +157,22 @@ using VisibilityObserver = std::function<void(size_t vertex, const double frame[
 // built (Tracer::build: among others world coordinates beyond kMaxTraceCoordinate). progress and observer
 // may be null; progress is updated from the worker threads. With an observer the vertex values of a
 // least-squares fit are the point values instead (the observer sees the rays of each vertex's own point).
+//
+// instances (may be null: all): per instance of the scene, whether to bake it. The others' vertex values stay zero,
+// their lightmaps empty and their counts zero; each baked instance's values, lightmap and counts are bit for bit
+// those of the whole bake (an incremental re-bake fills in the others: app/bake_cache.h). With bounces every
+// instance must be baked (the passes gather from all of them).
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress = nullptr,
-          const VisibilityObserver* observer = nullptr);
+          const VisibilityObserver* observer = nullptr, const std::vector<uint8_t>* instances = nullptr);
 
 // The same bake in two steps, so that preparation (acceleration structure, sample tables, Gram inverse,
 // vertex groups) and the run can be timed apart, and so that a benchmark can trace exactly the bake's rays
 // without the projection. The scene must outlive the Baker.
 class Baker {
  public:
-  static std::unique_ptr<Baker> create(const Scene& scene, const BakeSettings& settings, std::string* error);
+  // instances: as bake()'s (may be null: all).
+  static std::unique_ptr<Baker> create(const Scene& scene, const BakeSettings& settings, std::string* error,
+                                       const std::vector<uint8_t>* instances = nullptr);
   ~Baker();
   // The bake proper: trace, project, rotate, store. observer may be null.
   void run(BakeResult* result, BakeProgress* progress = nullptr, const VisibilityObserver* observer = nullptr) const;

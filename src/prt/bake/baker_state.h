@@ -80,7 +80,9 @@ struct Baker::State {
   std::vector<bakestate::Group> groups;
   size_t groupCount = 0;  // groups.size(), or range.count
   size_t vertices = 0;
-  VertexRange range;              // the shard's vertices (shardRange)
+  VertexRange range;          // the shard's vertices (shardRange)
+  std::vector<uint8_t> only;  // per instance, whether it is baked (bake()'s `instances`); empty: all
+  bool bakes(size_t instance) const { return only.empty() || only[instance]; }
   bool keepGatherSource = false;  // Baker::keepGatherSource
 };
 
@@ -100,11 +102,11 @@ inline Ray vertexRay(const VertexSetup& vs, const float* d, size_t k, float tfar
 void forEachVertex(const Baker::State& st, const VertexRange& range, const std::function<void(size_t v, const VertexSetup& setup)>& fn);
 
 // The direct (shadowed) pass over `range`: each vertex's coefficients, in the world frame or the bake's,
-// into out[(v - range.first) * nc ...]. Returns the number of unbakeable vertices of the shard; the observer
+// into out[(v - range.first) * nc ...]. Returns the number of unbakeable vertices of the shard, per instance; the observer
 // sees the shard's vertices. occludedBits, when given (zeroed, (samples + 63) / 64 words a vertex of the
 // range): bit slot of vertex v's words set where its ray in that slot of traceOrder is occluded.
-size_t directPass(const Baker::State& st, const VertexRange& range, bool world, float* out, BakeProgress* progress,
-                  const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits = nullptr);
+std::vector<size_t> directPass(const Baker::State& st, const VertexRange& range, bool world, float* out, BakeProgress* progress,
+                               const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits = nullptr);
 
 }  // namespace bakestate
 }  // namespace prt

@@ -180,7 +180,7 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
   std::vector<float> prev(st.vertices * nc), next;
   std::vector<uint64_t> occluded(st.vertices * ((size_t(st.samples->count) + 63) / 64), 0);
   if (progress) progress->pass = 0;
-  result->unbakeableVertices = bakestate::directPass(st, all, true, prev.data(), progress, observer, &occluded);
+  result->setUnbakeable(bakestate::directPass(st, all, true, prev.data(), progress, observer, &occluded));
   std::vector<float> total(st.range.count * stride);
   for (size_t v = 0; v < st.range.count; ++v)
     for (int c = 0; c < channels; ++c) std::copy_n(&prev[(st.range.first + v) * nc], nc, &total[v * stride + size_t(c) * nc]);
@@ -238,7 +238,7 @@ void runWithBounces(const Baker::State& st, BakeResult* result, BakeProgress* pr
     src.firstVertex = st.firstVertex;
     const std::vector<uint8_t> mine(burial.begin() + std::ptrdiff_t(st.range.first),
                                     burial.begin() + std::ptrdiff_t(st.range.first + st.range.count));
-    result->filledVertices = bakestate::fillBuried(st, st.range, mine, &src, channels, result->coefficients.data());
+    result->setFilled(bakestate::fillBuried(st, st.range, mine, &src, channels, result->coefficients.data()));
   }
   if (st.settings.lightmap.width == 0 && st.settings.fit != Fit::LeastSquares && !st.keepGatherSource) source = std::vector<float>();
 }

@@ -145,20 +145,21 @@ std::vector<uint8_t> buriedVertices(const Baker::State& st, const VertexRange& r
   return burial;
 }
 
-size_t fillBuried(const Baker::State& st, const VertexRange& range, const std::vector<uint8_t>& burial, const BounceSource* bounce,
-                  int channels, float* values) {
+std::vector<size_t> fillBuried(const Baker::State& st, const VertexRange& range, const std::vector<uint8_t>& burial,
+                               const BounceSource* bounce, int channels, float* values) {
   assert(burial.size() == range.count && (bounce == nullptr) == (channels == 1 && st.settings.bounces == 0));
   const size_t nc = size_t(shCount(st.settings.bands)), stride = size_t(channels) * nc;
   const std::vector<InstanceBuried> buried = byInstance(st, range, burial);
-  if (buried.empty()) return 0;
+  std::vector<size_t> perInstance(st.scene->instances.size(), 0);
+  if (buried.empty()) return perInstance;
   // The standard table (the Baker's own became its projection's rows), the same directions.
   const HemisphereSamples hs(st.settings.bands, st.settings.samples, st.settings.seed, st.settings.sampler);
   const std::vector<uint8_t> mirrored = mirroredInstances(*st.scene);
   const bool optimal = st.settings.projection == Projection::Optimal;
   const HemisphereProjector projector(optimal ? st.settings.bands : 1, st.settings.regularization);
-  std::atomic<size_t> filled{0};
   auto work = [&] {
     for (const InstanceBuried& ib : buried) {
+      std::atomic<size_t> filled{0};
       PointTracer pt(*st.scene, st.settings, *st.tracer, hs, ib.instance, mirrored);
       pt.bounce = bounce;
       const Primitive& prim = st.scene->primitives[size_t(st.scene->instances[ib.instance].primitive)];
@@ -177,6 +178,7 @@ size_t fillBuried(const Baker::State& st, const VertexRange& range, const std::v
         }
         ++filled;
       });
+      perInstance[ib.instance] = filled;
     }
   };
   if (st.settings.threads > 0) {
@@ -185,7 +187,7 @@ size_t fillBuried(const Baker::State& st, const VertexRange& range, const std::v
   } else {
     work();
   }
-  return filled;
+  return perInstance;
 }
 
 }  // namespace bakestate

@@ -45,9 +45,9 @@ std::vector<uint8_t> buriedVertices(const Baker::State& st, const VertexRange& r
 // The filled fit: replaces the values of range's kBuried vertices (burial as above, [v - range.first]) as
 // described at the top. values: the range's stored values, channels x bands^2 a vertex, in the bake's frame
 // (an optimal bake's c); bounce: the vertex passes' sum to gather with bounces, else null. Returns the number of
-// vertices filled.
-size_t fillBuried(const Baker::State& st, const VertexRange& range, const std::vector<uint8_t>& burial, const BounceSource* bounce,
-                  int channels, float* values);
+// vertices filled, per instance.
+std::vector<size_t> fillBuried(const Baker::State& st, const VertexRange& range, const std::vector<uint8_t>& burial,
+                               const BounceSource* bounce, int channels, float* values);
 
 }  // namespace bakestate
 }  // namespace prt

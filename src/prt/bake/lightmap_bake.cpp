@@ -253,7 +253,7 @@ bool leastSquaresLightmap(const LightmapContext& c, const TexelCoverage& cov, Li
 }  // namespace
 
 bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector<Lightmap>* out, uint64_t* rays, std::string* error,
-                   BakeProgress* progress, int channels, const std::vector<float>* gatherSource) {
+                   BakeProgress* progress, int channels, const std::vector<float>* gatherSource, const std::vector<uint8_t>* only) {
   out->clear();
   *rays = 0;
   const std::string bad = lightmapSettingsProblem(settings);  // (the scene's UVs: checked by the caller, bake())
@@ -282,8 +282,9 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
   const VertexRange mine = shardRange(scene.instances.size(), settings.shard, settings.shards);  // the shard's instances
   std::vector<TexelCoverage> coverage(scene.instances.size());
   for (size_t i = mine.first; i < mine.first + mine.count; ++i)
-    coverage[i] = coverTexels(scene.primitives[size_t(scene.instances[i].primitive)], settings.lightmap.uvSet, settings.lightmap.width,
-                              settings.lightmap.height);
+    if (!only || (*only)[i])
+      coverage[i] = coverTexels(scene.primitives[size_t(scene.instances[i].primitive)], settings.lightmap.uvSet, settings.lightmap.width,
+                                settings.lightmap.height);
   // For the progress display (least squares: an upper bound, its points in partly covered texels may fall outside).
   const uint64_t perTexel =
       uint64_t(settings.samples) * (settings.lightmap.fit == Fit::LeastSquares ? uint64_t(settings.surfaceSamples) : 1);
@@ -292,6 +293,10 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
   auto work = [&] {
     for (size_t i = mine.first; i < mine.first + mine.count; ++i) {
       Lightmap lm = emptyLightmap(i, settings, c.channels);
+      if (only && !(*only)[i]) {
+        out->push_back(std::move(lm));
+        continue;
+      }
       const Instance& inst = scene.instances[i];
       const Primitive& prim = scene.primitives[size_t(inst.primitive)];
       std::vector<uint8_t> mustFill(lm.state.size(), 0);
@@ -305,6 +310,7 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
         } else
           pointLightmap(c, coverage[i], &lm, &mustFill);
         *rays += traced;
+        lm.rays = traced;
       }
       for (uint8_t& b : mustFill) {
         lm.buriedTexels += b;

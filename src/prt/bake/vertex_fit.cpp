@@ -173,7 +173,7 @@ bool surfaceTransfer(const Scene& scene, const BakeSettings& settings, size_t in
 }
 
 bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress,
-                      BakeResult* passes) {
+                      BakeResult* passes, const std::vector<uint8_t>* only) {
   std::unique_ptr<Tracer> tracer = Tracer::build(scene, settings.threads, error);
   if (!tracer) return false;
   const HemisphereSamples hs(settings.bands, settings.samples, settings.seed, settings.sampler);  // the standard projection's table
@@ -206,13 +206,15 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
     progress->passes = 1;
   }
   const std::vector<uint8_t> mirrored = mirroredInstances(scene);
+  std::vector<size_t> unbakeable(scene.instances.size(), 0);
   auto work = [&] {
     for (size_t i = 0; i < scene.instances.size(); ++i) {
+      if (only && !(*only)[i]) continue;
       const InstanceRange& r = result->instances[i];
       std::vector<uint8_t> bakeable(r.vertexCount, 0);
       fitInstance(scene, settings, *tracer, hs, i, mirrored, passes ? &bounce : nullptr, &result->coefficients[r.firstVertex * size_t(nc)],
                   &bakeable, progress);
-      for (uint8_t b : bakeable) result->unbakeableVertices += b ? 0 : 1;
+      for (uint8_t b : bakeable) unbakeable[i] += b ? 0 : 1;
     }
   };
   if (settings.threads > 0) {
@@ -221,6 +223,7 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
   } else {
     work();
   }
+  result->setUnbakeable(unbakeable);
   storedFromEngine(scene, result->instances, settings.bands, channels, settings.projection, settings.regularization, settings.frame,
                    &result->coefficients);
   if (passes && settings.lightmap.width > 0) result->gatherSource = std::move(passes->gatherSource);  // the lightmaps gather it too
