@@ -63,7 +63,7 @@ prt_layer(prt_files SOURCES src/prt/files/settings_json.cpp src/prt/files/output
           PUBLIC prt_bake prt_gltf PRIVATE nlohmann_json::nlohmann_json)
 prt_layer(prt_shade SOURCES src/prt/shade/light.cpp src/prt/shade/probe_light.cpp src/prt/shade/render.cpp
           PUBLIC prt_files PRIVATE nlohmann_json::nlohmann_json)
-prt_layer(prt_app SOURCES src/prt/app/pipeline.cpp src/prt/app/shard.cpp src/prt/app/compare.cpp src/prt/app/jobs.cpp
+prt_layer(prt_app SOURCES src/prt/app/pipeline.cpp src/prt/app/bake_cache.cpp src/prt/app/shard.cpp src/prt/app/compare.cpp src/prt/app/jobs.cpp
           src/prt/app/shade_job.cpp src/prt/app/probe_pipeline.cpp
           PUBLIC prt_shade PRIVATE nlohmann_json::nlohmann_json)
 add_library(prt_core INTERFACE)

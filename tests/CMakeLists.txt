@@ -36,6 +36,7 @@ add_executable(prt_tests
   test_paths.cpp
   test_contact.cpp
   test_normal_map.cpp
+  test_cache.cpp
 )
 target_compile_options(prt_tests PRIVATE ${PRT_WARNINGS})
 prt_test_flags(prt_tests)

@@ -130,6 +130,25 @@ const char* const kAssetRootHelp = "the folder every file the glTF names must li
 
 // One subcommand: its options, registered on construction, and what it does once they are parsed.
 // "N" (N x N) or "WxH": positive texel counts (the range is the settings check's).
+// A byte count: digits, optionally followed by K, M or G (powers of 1024).
+bool parseByteSize(const std::string& text, uint64_t* out) {
+  size_t digits = 0;
+  while (digits < text.size() && std::isdigit(static_cast<unsigned char>(text[digits]))) ++digits;
+  if (digits == 0 || digits > 15) return false;
+  const std::string suffix = text.substr(digits);
+  uint64_t unit = 1;
+  if (suffix == "K")
+    unit = uint64_t(1) << 10;
+  else if (suffix == "M")
+    unit = uint64_t(1) << 20;
+  else if (suffix == "G")
+    unit = uint64_t(1) << 30;
+  else if (!suffix.empty())
+    return false;
+  *out = std::stoull(text.substr(0, digits)) * unit;
+  return true;
+}
+
 bool parseLightmapSize(const std::string& text, int* width, int* height) {
   const size_t x = text.find('x');
   const auto number = [](const std::string& t, int* out) {
@@ -171,7 +190,7 @@ CLI::Option* addSetting(CLI::App* cmd, const prt::SettingInfo& info, E& v) {
 struct BakeJob : Job {
   prt::PipelineOptions opt;
   bool quiet = false;
-  std::string shard, lightmapSize;
+  std::string shard, lightmapSize, cacheMax;
 
   explicit BakeJob(CLI::App& app) {
     cmd = app.add_subcommand("bake", "bake per-vertex SH transfer of a glTF scene");
@@ -190,6 +209,9 @@ struct BakeJob : Job {
     cmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
     cmd->add_option("--gltf", opt.gltfOutput, "also write a copy of the input with the transfer as vertex attributes (.glb or .gltf)");
     cmd->add_flag("--gltf-stored", opt.gltfStored, "the baked glTF also carries the stored coefficients (_PRT_SH_STORED*)");
+    cmd->add_option("--cache", opt.cacheDir,
+                    "re-use the per-instance results an edit cannot change, from and into DIR (README, Pipelines)");
+    cmd->add_option("--cache-max-size", cacheMax, "with --cache: least recently used entries go past this size (bytes, or with K, M, G)");
   }
 
   // A setting given on the command line where it does not apply (bake/settings.h, SettingInfo::applies).
@@ -207,6 +229,12 @@ struct BakeJob : Job {
     prt::BakeSettings& s = opt.settings;
     if (cmd->count("--gltf") && opt.gltfOutput.empty()) return usageError("--gltf: empty file name");
     if (opt.gltfStored && !cmd->count("--gltf")) return usageError("--gltf-stored needs --gltf");
+    if (cmd->count("--cache") && opt.cacheDir.empty()) return usageError("--cache: empty folder name");
+    if (cmd->count("--cache-max-size")) {
+      if (!cmd->count("--cache")) return usageError("--cache-max-size needs --cache");
+      if (!parseByteSize(cacheMax, &opt.cacheMaxBytes))
+        return usageError("--cache-max-size: a size in bytes, or with K, M or G (got \"" + cacheMax + "\")");
+    }
     if (cmd->count("--shard")) {
       std::string error;
       if (!prt::parseShard(shard, &s.shard, &s.shards, &error)) return usageError(error);
@@ -227,6 +255,7 @@ struct BakeJob : Job {
       r = prt::runBakePipeline(opt, &progress);
     }
     for (const std::string& w : r.warnings) std::fprintf(stderr, "prtbake: warning: %s: %s\n", opt.input.c_str(), w.c_str());
+    for (const std::string& w : r.notes) std::fprintf(stderr, "prtbake: warning: %s\n", w.c_str());
     if (!r.ok) return inputError(r.error);
     if (!quiet) {
       const prt::BakeResult& b = r.bake;
@@ -234,6 +263,9 @@ struct BakeJob : Job {
       std::fprintf(stderr, "prtbake: %zu instances, %zu vertices%s, %llu rays, %.2f s, %.2f Mrays/s -> %s\n", b.instances.size(),
                    b.vertices, filled.c_str(), static_cast<unsigned long long>(b.rays), b.seconds,
                    b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0, opt.output.c_str());
+      if (b.cache.used)
+        std::fprintf(stderr, "prtbake: cache %s: %zu instance(s) reused, %zu traced; about %.2f s saved\n", opt.cacheDir.c_str(),
+                     b.cache.reused, b.cache.traced, b.cache.secondsSaved);
     }
     return 0;
   }

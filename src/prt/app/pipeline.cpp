@@ -3,6 +3,7 @@
 
 #include <filesystem>
 
+#include "prt/app/bake_cache.h"
 #include "prt/files/gltf_baked.h"
 #include "prt/files/lightmap_files.h"
 #include "prt/files/output.h"
@@ -39,6 +40,8 @@ std::string pipelineOptionsProblem(const PipelineOptions& options) {
     return options.gltfOutput + ": a baked glTF needs the whole bake: merge the shards, then bake without --shard";
   if (!options.gltfOutput.empty() && !isBakedGltfPath(options.gltfOutput))
     return options.gltfOutput + ": the baked glTF's name must end in .glb or .gltf";
+  if (!options.cacheDir.empty() && (options.settings.shards > 1 || options.shardManifest))
+    return "--cache bakes whole scenes: not with --shard (shards of a cached bake are a later step)";
   return std::string();
 }
 
@@ -48,6 +51,7 @@ PipelineResult runBakePipeline(const PipelineOptions& given, BakeProgress* progr
   PipelineResult r;
   r.error = pipelineOptionsProblem(options);
   if (r.error.empty()) r.error = outputsWritableProblem(outputsOf(options));  // before a bake that may take long
+  if (r.error.empty() && !options.cacheDir.empty()) r.error = BakeCache(options.cacheDir, options.cacheMaxBytes).problem();
   if (!r.error.empty()) return r;
   Scene scene;
   LoadOptions lo;
@@ -82,7 +86,10 @@ PipelineResult runBakePipeline(const PipelineOptions& given, BakeProgress* progr
     r.error = options.input + ": the scene has no triangle primitives to bake";
     return r;
   }
-  if (!bake(scene, options.settings, &r.bake, &r.error, progress)) {
+  const bool baked = options.cacheDir.empty() ? bake(scene, options.settings, &r.bake, &r.error, progress)
+                                              : bakeWithCache(scene, options.settings, BakeCache(options.cacheDir, options.cacheMaxBytes),
+                                                              &r.bake, &r.error, &r.notes, progress);
+  if (!baked) {
     r.error = options.input + ": " + r.error;
     r.bake = BakeResult();
     return r;

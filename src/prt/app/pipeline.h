@@ -19,12 +19,15 @@ struct PipelineOptions {
   LoadLimits limits;
   std::string assetRoot;       // LoadOptions::assetRoot: the folder the input's files must lie in (empty: its own)
   bool shardManifest = false;  // record the shard in the manifest even for one shard (--shard 0/1)
+  std::string cacheDir;        // non-empty: bake through this cache (bake_cache.h, --cache)
+  uint64_t cacheMaxBytes = 0;  // its size limit (--cache-max-size; 0: none)
 };
 
 struct PipelineResult {
   bool ok = false;
   std::string error;                  // names the file and the problem when !ok
   std::vector<std::string> warnings;  // loader and bake findings, also recorded in the manifest
+  std::vector<std::string> notes;     // the cache's findings (unsound entries): for the user, not recorded
   BakeResult bake;                    // empty when !ok
 };
 

@@ -273,6 +273,8 @@ bool writeBake(const std::string& manifestPath, const std::string& inputName, co
                 {"seconds", result.seconds},
                 {"unbakeableVertices", result.unbakeableVertices},
                 {"filledVertices", result.filledVertices}};
+  if (result.cache.used)
+    j["stats"]["cache"] = {{"reused", result.cache.reused}, {"traced", result.cache.traced}, {"secondsSaved", result.cache.secondsSaved}};
   std::vector<std::string> lightmapPaths, lightmapBytes;
   if (settings.lightmap.width > 0) {
     addLightmapFiles(manifestPath, result, &j["lightmaps"]);
@@ -369,6 +371,13 @@ void readStats(const json& j, StoredBake* out) {
   if (r.unbakeableVertices > r.vertices) throwInputError("stats.unbakeableVertices is more than stats.vertices");
   if (stats.contains("filledVertices")) r.filledVertices = countField(stats, "stats", "filledVertices");
   if (r.filledVertices > r.vertices) throwInputError("stats.filledVertices is more than stats.vertices");
+  if (stats.contains("cache")) {
+    const json& c = field(stats, "stats", "cache");
+    r.cache.used = true;
+    r.cache.reused = countField(c, "stats.cache", "reused");
+    r.cache.traced = countField(c, "stats.cache", "traced");
+    r.cache.secondsSaved = nonNegative(c, "stats.cache", "secondsSaved");
+  }
 }
 
 // The "shard" object, if any, against the instances (sceneVertices: their sum).

@@ -1,0 +1,313 @@
+// Incremental re-bakes (app/bake_cache.h): a bake of some instances is those instances' part of the whole bake;
+// through the cache, a scripted sequence of edits gives after each step the clean bake's files (the manifest up
+// to the run's own figures) while re-tracing the instances the reach rule names; unsound entries are recomputed,
+// concurrent bakes share a cache, the size limit drops the least recently used entries.
+#include "test_util.h"
+
+#include <nlohmann/json.hpp>
+
+#include <sys/stat.h>
+#include <utime.h>
+
+#include "prt/app/bake_cache.h"
+#include "prt/testing/procedural.h"
+
+using namespace testutil;
+using json = nlohmann::json;
+
+namespace {
+
+// A 40 x 4 floor (instance 0) and `props` unit boxes resting on it 4 apart along x (the props' gaps, 3, are wider
+// than the reach of 1 used below), every box with a material of its own; lightmap UVs on all.
+struct Level {
+  int props = 8;
+  std::vector<std::array<double, 3>> at;  // each prop's translation
+  std::vector<std::array<double, 4>> colour;
+  Level() {
+    for (int k = 0; k < props; ++k) {
+      at.push_back({-14.0 + 4.0 * k, 0.0, 0.0});
+      colour.push_back({0.8, 0.8, 0.8, 1.0});
+    }
+  }
+  prt::GltfDocument document() const {
+    prt::GltfDocument doc;
+    prt::GltfPrimitiveData floor = prt::grid({-20, 0, 2}, {40, 0, 0}, {0, 0, -4}, 8, 2);
+    prt::gridChartUvs(floor, 1, 8, 2, 16, 1.0);
+    prt::GltfPrimitiveData box = prt::box({-0.5, 0, -0.5}, {0.5, 1, 0.5}, 1, false);
+    prt::gridChartUvs(box, 6, 1, 1, 16, 1.0);
+    doc.meshes.push_back({floor});
+    doc.nodes.push_back(prt::GltfNodeData{});
+    doc.nodes[0].mesh = 0;
+    doc.scenes = {{0}};
+    for (size_t k = 0; k < at.size(); ++k) {
+      prt::GltfPrimitiveData b = box;
+      b.material = int(k);
+      doc.meshes.push_back({b});
+      prt::GltfNodeData n;
+      n.mesh = int(k) + 1;
+      n.translation = at[k];
+      doc.nodes.push_back(n);
+      doc.scenes[0].push_back(int(k) + 1);
+      prt::GltfMaterialData m;
+      m.baseColorFactor = colour[k];
+      doc.materials.push_back(m);
+    }
+    return doc;
+  }
+};
+
+// The files of a bake in dir (all but the manifest byte for byte) and its manifest without the run's figures.
+std::map<std::string, std::string> bakeFiles(const std::string& dir) {
+  std::map<std::string, std::string> out;
+  for (const std::string& name : fileNames(dir)) {
+    std::string bytes = readAll(dir + "/" + name);
+    if (name == "o.json") {
+      json j = json::parse(bytes);
+      j["stats"].erase("seconds");
+      j["stats"].erase("cache");
+      bytes = j.dump();
+    }
+    out[name] = bytes;
+  }
+  return out;
+}
+
+// Bakes level.glb in dir/clean and in dir/cached (through dir/cache) with `args`; expects the same files and
+// returns how many instances the cached bake traced.
+size_t bakeBoth(const TempDir& dir, const std::vector<std::string>& args) {
+  for (const char* sub : {"clean", "cached"}) {
+    std::filesystem::remove_all(dir.file(sub));
+    std::filesystem::create_directories(dir.file(sub));
+  }
+  const std::vector<std::string> base = {kExe, "bake", dir.file("level.glb"), "--samples", "64", "-q"};
+  const RunResult clean = run(concat(concat(base, {"-o", dir.file("clean/o.json"), "--gltf", dir.file("clean/o.glb")}), args));
+  EXPECT_EQ(clean.status, 0) << clean.output;
+  const RunResult cached =
+      run(concat(concat(base, {"-o", dir.file("cached/o.json"), "--gltf", dir.file("cached/o.glb"), "--cache", dir.file("cache")}), args));
+  EXPECT_EQ(cached.status, 0) << cached.output;
+  EXPECT_EQ(bakeFiles(dir.file("clean")), bakeFiles(dir.file("cached")));
+  const json m = json::parse(readAll(dir.file("cached/o.json")));
+  EXPECT_EQ(m["stats"]["cache"]["reused"].get<size_t>() + m["stats"]["cache"]["traced"].get<size_t>(), m["instances"].size());
+  return m["stats"]["cache"]["traced"].get<size_t>();
+}
+
+void writeLevel(const TempDir& dir, const Level& level) {
+  std::string err;
+  ASSERT_TRUE(prt::writeGltfFile(level.document(), dir.file("level.glb"), &err)) << err;
+}
+
+std::vector<std::string> entries(const std::string& cache) {
+  std::vector<std::string> out;
+  for (const std::string& name : fileNames(cache))
+    if (name.size() > 5 && name.substr(name.size() - 5) == ".prtc") out.push_back(cache + "/" + name);
+  return out;
+}
+
+}  // namespace
+
+// bake()'s instance selection: the selected instances' values, lightmaps and counts are those of the whole bake,
+// bit for bit; the others are zero. With bounces only all of them can be selected.
+TEST(Cache, SelectedInstancesBakeAsInTheWholeBake) {
+  Level level;
+  const prt::GltfDocument doc = level.document();
+  prt::Scene scene;
+  for (size_t k = 0; k < doc.nodes.size(); ++k) {
+    prt::Mat4 w = prt::Mat4::identity();
+    if (doc.nodes[k].translation) w = prt::Mat4::translation((*doc.nodes[k].translation)[0], (*doc.nodes[k].translation)[1], 0);
+    addInstance(scene, doc.meshes[size_t(doc.nodes[k].mesh)][0], w);
+    scene.primitives.back().material = -1;  // (no materials in this scene)
+  }
+  std::vector<uint8_t> only(scene.instances.size(), 0);
+  only[0] = only[3] = only[4] = 1;
+  for (prt::Fit fit : {prt::Fit::Filled, prt::Fit::Point, prt::Fit::LeastSquares}) {
+    prt::BakeSettings s;
+    s.samples = 64;
+    s.fit = fit;
+    s.lightmap.width = s.lightmap.height = 16;
+    const prt::BakeResult whole = bakeScene(scene, s);
+    prt::BakeResult part;
+    std::string err;
+    ASSERT_TRUE(prt::bake(scene, s, &part, &err, nullptr, nullptr, &only)) << err;
+    EXPECT_GT(whole.filledVertices + size_t(fit != prt::Fit::Filled), 0u) << "the floor under the boxes is buried";
+    for (size_t i = 0; i < scene.instances.size(); ++i) {
+      const prt::InstanceRange& r = whole.instances[i];
+      const auto a = whole.coefficients.begin() + std::ptrdiff_t(r.firstVertex * 9);
+      const auto b = part.coefficients.begin() + std::ptrdiff_t(r.firstVertex * 9);
+      const std::vector<float> wv(a, a + std::ptrdiff_t(r.vertexCount * 9)), pv(b, b + std::ptrdiff_t(r.vertexCount * 9));
+      if (only[i]) {
+        EXPECT_EQ(wv, pv) << "instance " << i;
+        EXPECT_EQ(whole.lightmaps[i].coefficients, part.lightmaps[i].coefficients) << i;
+        EXPECT_EQ(whole.lightmaps[i].rays, part.lightmaps[i].rays) << i;
+        EXPECT_EQ(whole.instanceFilled.empty() ? 0 : whole.instanceFilled[i], part.instanceFilled.empty() ? 0 : part.instanceFilled[i]);
+      } else {
+        EXPECT_EQ(pv, std::vector<float>(pv.size(), 0.0f)) << i;
+        EXPECT_EQ(part.lightmaps[i].coveredTexels, 0u) << i;
+      }
+    }
+  }
+  prt::BakeSettings b;
+  b.samples = 16;
+  b.bounces = 1;
+  prt::BakeResult r;
+  std::string err;
+  EXPECT_FALSE(prt::bake(scene, b, &r, &err, nullptr, nullptr, &only));
+  EXPECT_NE(err.find("bounces bakes every instance"), std::string::npos) << err;
+}
+
+// The edit sequence: after each step the cached bake's files are the clean bake's, and it traced the instances the
+// reach rule names (with --max-distance 1: an edited prop and the floor it rests on; without it, all).
+TEST(Cache, EditSequenceReTracesWhatAnEditCanChange) {
+  TempDir dir;
+  Level level;
+  const std::vector<std::string> local = {"--max-distance", "1", "--lightmap", "16"};
+  const size_t all = size_t(level.props) + 1;
+  writeLevel(dir, level);
+  EXPECT_EQ(bakeBoth(dir, local), all);  // an empty cache
+  EXPECT_EQ(bakeBoth(dir, local), 0u);   // nothing changed
+  level.at[3][0] += 0.3;                 // a prop moved a little: it and the floor
+  writeLevel(dir, level);
+  EXPECT_EQ(bakeBoth(dir, local), 2u);
+  level.at[3] = {0.0, 10.0, 0.0};  // moved far, off the floor: it and the floor (which no longer reaches it)
+  writeLevel(dir, level);
+  EXPECT_EQ(bakeBoth(dir, local), 2u);
+  level.colour[5] = {0.2, 0.9, 0.1, 1.0};  // a colour, without bounces: nothing
+  writeLevel(dir, level);
+  EXPECT_EQ(bakeBoth(dir, local), 0u);
+  const std::vector<std::string> bounced = concat(local, {"--bounces", "1"});
+  EXPECT_EQ(bakeBoth(dir, bounced), all);  // with bounces: other keys
+  EXPECT_EQ(bakeBoth(dir, bounced), 0u);
+  level.colour[5] = {0.9, 0.2, 0.1, 1.0};  // a colour, with bounces: everything
+  writeLevel(dir, level);
+  EXPECT_EQ(bakeBoth(dir, bounced), all);
+  level.at.push_back({17.5, 0.0, 0.0});  // an instance added at the end, on the floor: it and the floor
+  level.colour.push_back({0.5, 0.5, 0.5, 1.0});
+  ++level.props;
+  writeLevel(dir, level);
+  EXPECT_EQ(bakeBoth(dir, local), 2u);
+  level.at.erase(level.at.begin() + 6);  // prop 6 deleted: the floor, and props 7 and 8 renumbered
+  level.colour.erase(level.colour.begin() + 6);
+  --level.props;
+  writeLevel(dir, level);
+  EXPECT_EQ(bakeBoth(dir, local), 3u);
+  EXPECT_EQ(bakeBoth(dir, concat(local, {"--seed", "7"})), all);              // the seed: everything
+  EXPECT_EQ(bakeBoth(dir, concat(local, {"--lightmap-padding", "3"})), all);  // a setting: everything
+  // Without --max-distance every instance reaches every other: a move re-traces all.
+  EXPECT_EQ(bakeBoth(dir, {"--lightmap", "16"}), all);
+  level.at[0][0] += 0.3;
+  writeLevel(dir, level);
+  EXPECT_EQ(bakeBoth(dir, {"--lightmap", "16"}), all);
+}
+
+// Truncated, corrupt and foreign entries are reported, recomputed and rewritten; the bake is still the clean one.
+TEST(Cache, UnsoundEntriesAreRecomputed) {
+  TempDir dir;
+  Level level;
+  writeLevel(dir, level);
+  const std::vector<std::string> args = {"--max-distance", "1"};
+  bakeBoth(dir, args);
+  std::vector<std::string> e = entries(dir.file("cache"));
+  ASSERT_EQ(e.size(), size_t(level.props) + 1);
+  const std::string intact = readAll(e[0]);
+  writeAll(e[0], intact.substr(0, intact.size() / 2));  // truncated
+  std::string flipped = readAll(e[1]);
+  flipped[flipped.size() - 3] ^= 0x10;  // a bit of its payload
+  writeAll(e[1], flipped);
+  writeAll(e[2], readAll(e[3]));  // another key's entry
+  writeAll(e[4], "not an entry");
+  const RunResult r = run({kExe, "bake", dir.file("level.glb"), "--samples", "64", "-o", dir.file("cached/o.json"), "--cache",
+                           dir.file("cache"), "--max-distance", "1"});
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* why : {"truncated", "checksum does not match", "the entry of another key", "not a prtbake cache entry"})
+    EXPECT_NE(r.output.find(why), std::string::npos) << why << "\n" << r.output;
+  EXPECT_NE(r.output.find("4 traced"), std::string::npos) << r.output;
+  prt::CacheEntry out;
+  std::string why;
+  for (size_t k = 0; k < 5; ++k) {
+    const std::string name = std::filesystem::path(e[k]).filename().string();
+    EXPECT_TRUE(prt::decodeCacheEntry(name.substr(0, name.size() - 5), readAll(e[k]), &out, &why)) << e[k] << ": " << why;
+  }
+  EXPECT_EQ(bakeBoth(dir, args), 0u);  // and the outputs are the clean bake's
+}
+
+// Two bakes sharing an empty cache at once both write the clean bake, and leave sound entries.
+TEST(Cache, ConcurrentBakesShareACache) {
+  TempDir dir;
+  Level level;
+  writeLevel(dir, level);
+  for (const char* sub : {"a", "b", "clean"}) std::filesystem::create_directories(dir.file(sub));
+  const std::vector<std::string> base = {kExe, "bake", dir.file("level.glb"), "--samples", "256", "-q", "--lightmap", "16"};
+  Started a = start(concat(base, {"-o", dir.file("a/o.json"), "--cache", dir.file("cache")}));
+  Started b = start(concat(base, {"-o", dir.file("b/o.json"), "--cache", dir.file("cache")}));
+  const RunResult ra = finish(a), rb = finish(b);
+  ASSERT_EQ(ra.status, 0) << ra.output;
+  ASSERT_EQ(rb.status, 0) << rb.output;
+  ASSERT_EQ(run(concat(base, {"-o", dir.file("clean/o.json")})).status, 0);
+  EXPECT_EQ(bakeFiles(dir.file("a")), bakeFiles(dir.file("clean")));
+  EXPECT_EQ(bakeFiles(dir.file("b")), bakeFiles(dir.file("clean")));
+  EXPECT_EQ(entries(dir.file("cache")).size(), size_t(level.props) + 1);
+  for (const std::string& name : fileNames(dir.file("cache"))) EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
+  const RunResult again = run(concat(base, {"-o", dir.file("a/o.json"), "--cache", dir.file("cache")}));
+  EXPECT_EQ(bakeFiles(dir.file("a")), bakeFiles(dir.file("clean")));
+  EXPECT_NE(json::parse(readAll(dir.file("a/o.json")))["stats"]["cache"]["traced"], nullptr);
+  EXPECT_EQ(json::parse(readAll(dir.file("a/o.json")))["stats"]["cache"]["traced"].get<size_t>(), 0u);
+}
+
+// --cache-max-size: after a bake the entries fit, the least recently used gone first; info reports the cache.
+TEST(Cache, SizeLimitKeepsTheMostRecentlyUsed) {
+  TempDir dir;
+  Level level;
+  writeLevel(dir, level);
+  const std::vector<std::string> base = {
+      kExe,      "bake",           dir.file("level.glb"), "--samples", "64", "-q", "--max-distance", "1", "-o", dir.file("o.json"),
+      "--cache", dir.file("cache")};
+  ASSERT_EQ(run(base).status, 0);
+  std::vector<std::string> e = entries(dir.file("cache"));
+  ASSERT_EQ(e.size(), size_t(level.props) + 1);
+  uint64_t total = 0, largest = 0;
+  for (const std::string& p : e) {
+    total += std::filesystem::file_size(p);
+    largest = std::max<uint64_t>(largest, std::filesystem::file_size(p));
+  }
+  // Age every entry, then use them again (a re-bake reads all: they become the most recent, in reading order),
+  // then move prop 2: its new entry and the floor's are the newest.
+  for (const std::string& p : e) {
+    struct utimbuf old {
+      1000000000, 1000000000
+    };
+    ::utime(p.c_str(), &old);
+  }
+  level.at[2][0] += 0.25;
+  writeLevel(dir, level);
+  const uint64_t limit = total - largest;  // room for all but about one: some old entries must go
+  const RunResult r = run(concat(base, {"--cache-max-size", std::to_string(limit)}));
+  ASSERT_EQ(r.status, 0) << r.output;
+  uint64_t left = 0;
+  std::vector<std::string> now = entries(dir.file("cache"));
+  for (const std::string& p : now) left += std::filesystem::file_size(p);
+  EXPECT_LE(left, limit);
+  EXPECT_GE(now.size(), size_t(level.props) - 1);
+  const std::vector<std::string> keys = prt::cacheKeys(
+      [&] {
+        prt::Scene s;
+        std::string err;
+        prt::LoadOptions lo;
+        EXPECT_TRUE(prt::loadGltf(dir.file("level.glb"), lo, &s, &err)) << err;
+        return s;
+      }(),
+      [] {
+        prt::BakeSettings s;
+        s.samples = 64;
+        s.maxDistance = 1;
+        return s;
+      }());
+  for (size_t i : {size_t(0), size_t(3)})  // the floor and moved prop 2 (instance 3): written last, kept
+    EXPECT_TRUE(std::filesystem::exists(dir.file("cache/" + keys[i] + ".prtc"))) << i;
+  const RunResult info = run({kExe, "info", dir.file("o.json")});
+  EXPECT_NE(info.output.find("instances reused, 2 traced"), std::string::npos) << info.output;
+  // Refused: a limit without a cache, a size that is not one, a cache with shards.
+  EXPECT_EQ(run(concat(std::vector<std::string>(base.begin(), base.end() - 2), {"--cache-max-size", "1M"})).status, 2);
+  EXPECT_EQ(run(concat(base, {"--cache-max-size", "lots"})).status, 2);
+  const RunResult shard = run(concat(base, {"--shard", "0/2"}));
+  EXPECT_EQ(shard.status, 2);
+  EXPECT_NE(shard.output.find("not with --shard"), std::string::npos) << shard.output;
+}
