@@ -89,12 +89,8 @@ if(PRTBAKE_SANITIZE)
   # Still instrumented, but not optimised: CLI11's templates made it the sanitizer build's longest compile (35 s
   # at -O1 on the 2-core machine), and a thin CLI gains nothing from -O1.
   set_source_files_properties(src/cli/main.cpp PROPERTIES COMPILE_OPTIONS "-O0")
-  # So are the layers whose time is JSON and glTF text (tinygltf's and nlohmann-json's templates): the unity units of
-  # gltf, files and app took 56 + 53 + 37 s at -O1 and 30 + 35 + 22 s at -O0 (two builds 20 minutes apart); the bake, shade and math layers, where
-  # the tests spend their time, stay at -O1.
-  target_compile_options(prt_gltf PRIVATE -O0)
-  target_compile_options(prt_files PRIVATE -O0)
-  target_compile_options(prt_app PRIVATE -O0)
+  # (The gltf, files and app layers at -O0 built 58 s of CPU faster, and their tests ran slower by about as much:
+  # GLM's and the loader's per-element functions are calls at -O0; Broken.AbsurdCounts took 25 s instead of 12.)
 endif()
 
 add_executable(prtbake-make-assets tools/make_assets.cpp)
@@ -126,6 +122,9 @@ endif()
 add_executable(prtbake-error-plot tools/error_plot.cpp)
 target_compile_options(prtbake-error-plot PRIVATE ${PRT_WARNINGS})
 target_link_libraries(prtbake-error-plot PRIVATE prt_core)
+if(PRTBAKE_SANITIZE)  # tools no sanitized test runs: not in its default build
+  set_target_properties(prtbake-bench prtbake-make-assets prtbake-error-plot PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()
 
 if(PRTBAKE_TESTS)
   enable_testing()

@@ -74,13 +74,11 @@ add_test(NAME check_format COMMAND bash "${PROJECT_SOURCE_DIR}/tools/check_forma
 # No function in src/ is longer than 150 lines (tools/function_lengths.sh, universal-ctags).
 add_test(NAME function_lengths COMMAND bash "${PROJECT_SOURCE_DIR}/tools/function_lengths.sh" 150 "${PROJECT_SOURCE_DIR}/src")
 # The benchmark must keep working: a quick run on one small scene (it prints figures; nothing is timed). The
-# sanitizer build runs its bounce rows only (bakes, memory children; 1 s instead of 24 s of its test time).
-if(PRTBAKE_SANITIZE)
-  add_test(NAME bench_smoke COMMAND prtbake-bench --quick --bounces --scenes box_room)
-else()
+# sanitizer build does not build it: its bakes are the library's, which the other tests check there.
+if(NOT PRTBAKE_SANITIZE)
   add_test(NAME bench_smoke COMMAND prtbake-bench --quick --scenes box_room)
+  set_tests_properties(bench_smoke PROPERTIES COST 25)
 endif()
-set_tests_properties(bench_smoke PROPERTIES COST 25)
 # Outputs for engines and CI: shards and merge, compare and info, goldens (test_outputs.cpp).
 add_executable(prt_output_tests test_outputs.cpp)
 target_compile_options(prt_output_tests PRIVATE ${PRT_WARNINGS})

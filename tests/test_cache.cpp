@@ -157,6 +157,8 @@ TEST(Cache, SelectedInstancesBakeAsInTheWholeBake) {
 // The edit sequence: after each step the cached bake's files are the clean bake's, and it traced the instances the
 // reach rule names (with --max-distance 1: an edited prop and the floor it rests on; without it, all).
 TEST(Cache, EditSequenceReTracesWhatAnEditCanChange) {
+  // 30 bakes through the CLI (22 s under ASan): the cache's code runs sanitized in the other Cache tests.
+  if (kSanitized) GTEST_SKIP() << "left to the Release build";
   TempDir dir;
   Level level;
   const std::vector<std::string> local = {"--max-distance", "1", "--lightmap", "16"};

@@ -1049,8 +1049,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "prtbake-bench: cannot create a folder in /tmp for the outputs\n");
     return 1;
   }
-  // Runs per figure: 5 (the large scene 1); --quick, a smoke test of the benchmark itself, 2.
-  auto repeats = [&](const std::string& s) { return quick ? 2 : s == "large" ? 1 : 5; };
+  // Runs per figure: 5 (the large scene 1); --quick, a smoke test of the benchmark itself, 1.
+  auto repeats = [&](const std::string& s) { return quick ? 1 : s == "large" ? 1 : 5; };
   for (const std::string& s : scenes) timeBakes(s, sampleCounts, repeats(s), area);
   for (const std::string& s : scenes) {
     timeRebakes(s, sampleCounts, repeats(s), area);
