@@ -356,8 +356,8 @@ void forEachConfig(const prt::Scene& scene, const std::vector<int>& sampleCounts
       }
       c.rays = double(scene.vertexCount()) * samples;
       // Repeat until each figure rests on about 1.5e8 rays (best of; the machines are shared and noisy), at
-      // most 60 times.
-      c.reps = std::max(repeats, std::min(60, int(std::ceil(1.5e8 / c.rays))));
+      // most 60 times; one run (--quick, a smoke test of the benchmark itself) is one run.
+      c.reps = repeats <= 1 ? 1 : std::max(repeats, std::min(60, int(std::ceil(1.5e8 / c.rays))));
       fn(c);
       std::fflush(stdout);
     }
