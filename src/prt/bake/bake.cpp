@@ -619,8 +619,12 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   result->traceMemoryBytes = st.tracer->memoryBytes();
   result->gramCondition = st.gramCondition;
   if (progress) {
+    size_t traced = st.range.count;  // the vertices traced: the range's, of the selected instances
+    if (!st.only.empty())
+      for (size_t i = 0; i < st.scene->instances.size(); ++i)
+        if (!st.only[i]) traced -= result->instances[i].vertexCount;  // (selections come with whole-scene ranges)
     progress->raysDone = 0;
-    progress->raysTotal = uint64_t(st.range.count) * uint64_t(st.settings.samples);
+    progress->raysTotal = uint64_t(traced) * uint64_t(st.settings.samples);
     progress->pass = 0;
     progress->passes = 1 + st.settings.bounces;
   }
@@ -667,6 +671,7 @@ bool bake(const Scene& scene, const BakeSettings& given, BakeResult* result, std
   std::string bad = settingsProblem(settings);
   if (bad.empty()) bad = lightmapSceneProblem(scene, settings, &warnings);  // before the vertices' bake
   if (bad.empty() && instances && instances->size() != scene.instances.size()) bad = "the instance selection does not match the scene";
+  if (bad.empty() && instances && settings.shards > 1) bad = "an instance selection bakes the whole scene, not a shard";
   if (bad.empty() && instances && settings.bounces > 0 && std::count(instances->begin(), instances->end(), 0) > 0)
     bad = "a bake with bounces bakes every instance";
   if (!bad.empty()) {

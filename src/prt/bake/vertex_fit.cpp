@@ -200,8 +200,11 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
   result->rays = uint64_t(first) * raysPerVertex(settings);  // (the vertex passes' included)
   result->traceMemoryBytes = tracer->memoryBytes();
   if (progress) {
+    uint64_t traced = result->rays;  // of the selected instances
+    for (size_t i = 0; only && i < scene.instances.size(); ++i)
+      if (!(*only)[i]) traced -= uint64_t(result->instances[i].vertexCount) * raysPerVertex(settings);
     progress->raysDone = 0;
-    progress->raysTotal = result->rays;
+    progress->raysTotal = traced;
     progress->pass = 0;
     progress->passes = 1;
   }
