@@ -111,7 +111,8 @@ if(PRTBAKE_FUZZ)
   set(PRT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_executable(prtbake-fuzz-loader tools/fuzz_loader.cpp src/prt/gltf/asset_uri.cpp src/prt/gltf/glb.cpp src/prt/gltf/gltf_loader.cpp src/prt/gltf/document.cpp
                                      src/prt/gltf/prepass.cpp src/prt/gltf/draco.cpp src/prt/gltf/meshopt.cpp src/prt/scene/input_file.cpp
-                                     src/prt/scene/scene.cpp src/prt/scene/paths.cpp src/prt/scene/texture.cpp src/prt/scene/normal_map.cpp src/prt/scene/image_module.cpp)
+                                     src/prt/scene/scene.cpp src/prt/scene/paths.cpp src/prt/scene/texture.cpp src/prt/scene/normal_map.cpp src/prt/scene/image_module.cpp
+                                     src/prt/math/sampling.cpp)
   target_include_directories(prtbake-fuzz-loader PRIVATE src)
   target_compile_options(prtbake-fuzz-loader PRIVATE ${PRT_WARNINGS} ${PRT_FUZZ_FLAGS})
   target_link_options(prtbake-fuzz-loader PRIVATE ${PRT_FUZZ_FLAGS})

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "prt/files/settings_json.h"
+#include "prt/math/fnv.h"
 #include "prt/scene/paths.h"
 
 namespace prt {
@@ -23,16 +24,12 @@ namespace {
 constexpr char kMagic[] = "PRTBAKE-CACHE\n";  // 14 bytes, then the format version
 constexpr uint32_t kFormat = 1;
 
-// Two FNV-1a lanes over the same bytes, from different offset bases and with the bytes turned differently: a
-// 128-bit digest (not cryptographic).
+// Two FNV-1a lanes (fnv.h) over the same bytes from different offset bases: a 128-bit digest (not cryptographic).
 struct Digest {
-  uint64_t a = 1469598103934665603ull, b = 0x84222325cbf29ce4ull;
+  Fnv1a a, b{0x84222325cbf29ce4ull};
   void bytes(const void* p, size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) {
-      a = (a ^ c[i]) * 1099511628211ull;
-      b = (b ^ (c[i] ^ 0xa5u)) * 1099511628211ull;
-    }
+    a.bytes(p, n);
+    b.bytes(p, n);
   }
   template <class T>
   void value(const T& v) {
@@ -48,16 +45,16 @@ struct Digest {
     bytes(s.data(), s.size());
   }
   void digest(const Digest& d) {
-    value(d.a);
-    value(d.b);
+    value(d.a.h);
+    value(d.b.h);
   }
-  std::string hex() const { return formatted("%016llx%016llx", (unsigned long long)a, (unsigned long long)b); }
+  std::string hex() const { return formatted("%016llx%016llx", (unsigned long long)a.h, (unsigned long long)b.h); }
 };
 
 uint64_t checksum(const char* p, size_t n) {
-  uint64_t h = 1469598103934665603ull;
-  for (size_t i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(p[i])) * 1099511628211ull;
-  return h;
+  Fnv1a f;
+  f.bytes(p, n);
+  return f.h;
 }
 
 // Everything a Primitive holds but its material's copy of a colour, which instanceDigest adds where the bake reads it
@@ -310,13 +307,11 @@ bool decodeCacheEntry(const std::string& key, const std::string& bytes, CacheEnt
   return true;
 }
 
-BakeCache::BakeCache(std::string dir, uint64_t maxBytes) : dir_(std::move(dir)), maxBytes_(maxBytes) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir_, ec);
-}
+BakeCache::BakeCache(std::string dir, uint64_t maxBytes) : dir_(std::move(dir)), maxBytes_(maxBytes) {}
 
 std::string BakeCache::problem() const {
   std::error_code ec;
+  std::filesystem::create_directories(dir_, ec);
   if (!std::filesystem::is_directory(dir_, ec)) return dir_ + ": the cache folder does not exist and cannot be created";
   if (access(dir_.c_str(), W_OK | X_OK) != 0) return dir_ + ": the cache folder is not writable";
   return std::string();

@@ -48,9 +48,9 @@ std::vector<std::string> cacheKeys(const Scene& scene, const BakeSettings& setti
 
 class BakeCache {
  public:
-  // dir is created if missing; maxBytes 0: no limit.
+  // maxBytes 0: no limit.
   BakeCache(std::string dir, uint64_t maxBytes);
-  // Empty, or why the folder cannot be used (not creatable, not a folder, not writable).
+  // Creates the folder if missing; empty, or why it cannot be used (not creatable, not a folder, not writable).
   std::string problem() const;
   // The entry of key, if there is a sound one of that shape (channels x coefficients, vertex count, lightmap or
   // not); a file that is not is reported in *warning and treated as missing.

@@ -51,7 +51,8 @@ PipelineResult runBakePipeline(const PipelineOptions& given, BakeProgress* progr
   PipelineResult r;
   r.error = pipelineOptionsProblem(options);
   if (r.error.empty()) r.error = outputsWritableProblem(outputsOf(options));  // before a bake that may take long
-  if (r.error.empty() && !options.cacheDir.empty()) r.error = BakeCache(options.cacheDir, options.cacheMaxBytes).problem();
+  const BakeCache cache(options.cacheDir, options.cacheMaxBytes);
+  if (r.error.empty() && !options.cacheDir.empty()) r.error = cache.problem();
   if (!r.error.empty()) return r;
   Scene scene;
   LoadOptions lo;
@@ -87,8 +88,7 @@ PipelineResult runBakePipeline(const PipelineOptions& given, BakeProgress* progr
     return r;
   }
   const bool baked = options.cacheDir.empty() ? bake(scene, options.settings, &r.bake, &r.error, progress)
-                                              : bakeWithCache(scene, options.settings, BakeCache(options.cacheDir, options.cacheMaxBytes),
-                                                              &r.bake, &r.error, &r.notes, progress);
+                                              : bakeWithCache(scene, options.settings, cache, &r.bake, &r.error, &r.notes, progress);
   if (!baked) {
     r.error = options.input + ": " + r.error;
     r.bake = BakeResult();

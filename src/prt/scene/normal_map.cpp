@@ -5,6 +5,8 @@
 #include <cmath>
 #include <vector>
 
+#include "prt/math/sampling.h"
+
 namespace prt {
 
 namespace {
@@ -22,16 +24,6 @@ double cornerAngle(const Vec3d& p0, const Vec3d& p1, const Vec3d& p2) {
   const double la = std::sqrt(glm::dot(a, a)), lb = std::sqrt(glm::dot(b, b));
   if (!(la > 0) || !(lb > 0)) return 0.0;
   return std::acos(std::min(1.0, std::max(-1.0, glm::dot(a, b) / (la * lb))));
-}
-
-// A unit vector perpendicular to the unit vector n: n x the axis least aligned with it.
-void anyPerpendicular(const double n[3], double out[3]) {
-  const int a = std::abs(n[0]) <= std::abs(n[1]) && std::abs(n[0]) <= std::abs(n[2]) ? 0 : std::abs(n[1]) <= std::abs(n[2]) ? 1 : 2;
-  Vec3d axis(0, 0, 0);
-  axis[a] = 1.0;
-  const Vec3d c = glm::cross(Vec3d(n[0], n[1], n[2]), axis);
-  for (int k = 0; k < 3; ++k) out[k] = c[k];
-  normalizeInPlace(out);
 }
 
 }  // namespace
@@ -68,9 +60,9 @@ void generateTangents(Primitive& prim, int uvSet) {
     for (int k = 0; k < 3; ++k) {
       const uint32_t vk = prim.triangles[3 * t + size_t(k)];
       const size_t g = 2 * size_t(vk) + orientation[t];
-      double nn[3] = {prim.normals[vk][0], prim.normals[vk][1], prim.normals[vk][2]}, tt[3];
+      double nn[3] = {prim.normals[vk][0], prim.normals[vk][1], prim.normals[vk][2]}, tt[3], bb[3];
       if (!normalizeInPlace(nn)) continue;                             // no normal: no frame (mappedNormal then declines)
-      if (!projectOnPlane(nn, sumT[g], tt)) anyPerpendicular(nn, tt);  // no UV gradient here: any tangent
+      if (!projectOnPlane(nn, sumT[g], tt)) tangentFrame(nn, tt, bb);  // no UV gradient here: any tangent
       const Vec3d nxt = glm::cross(Vec3d(nn[0], nn[1], nn[2]), Vec3d(tt[0], tt[1], tt[2]));
       const float w = glm::dot(nxt, sumB[g]) >= 0.0 ? 1.0f : -1.0f;
       prim.tangents[3 * t + size_t(k)] = Vec4f(float(tt[0]), float(tt[1]), float(tt[2]), w);

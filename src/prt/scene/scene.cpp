@@ -5,6 +5,7 @@
 #include <cmath>
 #include <set>
 
+#include "prt/math/fnv.h"
 #include "prt/scene/paths.h"
 
 namespace prt {
@@ -195,25 +196,8 @@ Bounds worldBounds(const Scene& scene) {
   return b;
 }
 
-namespace {
-struct Fnv {
-  uint64_t h = 1469598103934665603ull;
-  void bytes(const void* p, size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) {
-      h ^= c[i];
-      h *= 1099511628211ull;
-    }
-  }
-  template <class T>
-  void value(const T& v) {
-    bytes(&v, sizeof v);
-  }
-};
-}  // namespace
-
 std::string sceneDigest(const Scene& scene) {
-  Fnv f;
+  Fnv1a f;
   f.value(uint64_t(scene.primitives.size()));
   for (const Primitive& p : scene.primitives) {
     f.value(int64_t(p.mesh));
