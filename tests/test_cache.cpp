@@ -6,10 +6,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <atomic>
+
 #include <sys/stat.h>
 #include <utime.h>
 
 #include "prt/app/bake_cache.h"
+#include "prt/bake/trace.h"
 #include "prt/testing/procedural.h"
 
 using namespace testutil;
@@ -98,8 +101,8 @@ void writeLevel(const TempDir& dir, const Level& level) {
 
 std::vector<std::string> entries(const std::string& cache) {
   std::vector<std::string> out;
-  for (const std::string& name : fileNames(cache))
-    if (name.size() > 5 && name.substr(name.size() - 5) == ".prtc") out.push_back(cache + "/" + name);
+  for (const std::string& name : fileNames(cache))  // (32 hex digits: not the scene and geometry records)
+    if (name.size() == 37 && name.substr(32) == ".prtc") out.push_back(cache + "/" + name);
   return out;
 }
 
@@ -193,11 +196,13 @@ TEST(Cache, EditSequenceReTracesWhatAnEditCanChange) {
   EXPECT_EQ(bakeBoth(dir, local), 3u);
   EXPECT_EQ(bakeBoth(dir, concat(local, {"--seed", "7"})), all);              // the seed: everything
   EXPECT_EQ(bakeBoth(dir, concat(local, {"--lightmap-padding", "3"})), all);  // a setting: everything
-  // Without --max-distance every instance reaches every other: a move re-traces all.
+  // Without --max-distance the ray test decides: prop 0 moved a little re-traces it, the floor and prop 1, whose
+  // values change (measured: clean bakes before and after differ there only), and prop 3 floating above, whose
+  // rays down meet prop 0 before and after (both occluded: the test cannot tell); the props beyond prop 1 are kept.
   EXPECT_EQ(bakeBoth(dir, {"--lightmap", "16"}), all);
   level.at[0][0] += 0.3;
   writeLevel(dir, level);
-  EXPECT_EQ(bakeBoth(dir, {"--lightmap", "16"}), all);
+  EXPECT_EQ(bakeBoth(dir, {"--lightmap", "16"}), 4u);
 }
 
 // Truncated, corrupt and foreign entries are reported, recomputed and rewritten; the bake is still the clean one.
@@ -265,14 +270,18 @@ TEST(Cache, SizeLimitKeepsTheMostRecentlyUsed) {
   ASSERT_EQ(run(base).status, 0);
   std::vector<std::string> e = entries(dir.file("cache"));
   ASSERT_EQ(e.size(), size_t(level.props) + 1);
+  const auto files = [&] {  // entries and records (the scene's, each instance's geometry: bake_cache.h)
+    std::vector<std::string> all;
+    for (const std::string& name : fileNames(dir.file("cache"))) all.push_back(dir.file("cache/" + name));
+    return all;
+  };
+  EXPECT_EQ(files().size(), e.size() + 1 + e.size());
   uint64_t total = 0, largest = 0;
-  for (const std::string& p : e) {
-    total += std::filesystem::file_size(p);
-    largest = std::max<uint64_t>(largest, std::filesystem::file_size(p));
-  }
-  // Age every entry, then use them again (a re-bake reads all: they become the most recent, in reading order),
+  for (const std::string& p : files()) total += std::filesystem::file_size(p);
+  for (const std::string& p : e) largest = std::max<uint64_t>(largest, std::filesystem::file_size(p));
+  // Age every file, then use them again (a re-bake reads all: they become the most recent, in reading order),
   // then move prop 2: its new entry and the floor's are the newest.
-  for (const std::string& p : e) {
+  for (const std::string& p : files()) {
     struct utimbuf old {
       1000000000, 1000000000
     };
@@ -285,7 +294,7 @@ TEST(Cache, SizeLimitKeepsTheMostRecentlyUsed) {
   ASSERT_EQ(r.status, 0) << r.output;
   uint64_t left = 0;
   std::vector<std::string> now = entries(dir.file("cache"));
-  for (const std::string& p : now) left += std::filesystem::file_size(p);
+  for (const std::string& p : files()) left += std::filesystem::file_size(p);
   EXPECT_LE(left, limit);
   EXPECT_GE(now.size(), size_t(level.props) - 1);
   const std::vector<std::string> keys = prt::cacheKeys(
@@ -312,4 +321,49 @@ TEST(Cache, SizeLimitKeepsTheMostRecentlyUsed) {
   const RunResult shard = run(concat(base, {"--shard", "0/2"}));
   EXPECT_EQ(shard.status, 2);
   EXPECT_NE(shard.output.find("not with --shard"), std::string::npos) << shard.output;
+}
+
+// The ray test's witness (trace.h): a query meets the change where its ray hits the changed geometry with no
+// unchanged surface before; it answers as nothing there, or as the tracer it is told to.
+TEST(Cache, WitnessSeesRaysThatMeetTheChange) {
+  prt::Scene scene;  // instance 0: a wall across +x; 1: a box behind it; 2: a box across -x, nothing before it
+  addInstance(scene, prt::box({1.9, -5, -5}, {2.1, 5, 5}, 1, false), prt::Mat4::identity());
+  addInstance(scene, prt::box({3.5, -0.5, -0.5}, {4.5, 0.5, 0.5}, 1, false), prt::Mat4::identity());
+  addInstance(scene, prt::box({-4.5, -0.5, -0.5}, {-3.5, 0.5, 0.5}, 1, false), prt::Mat4::identity());
+  prt::Scene changed;  // the two boxes (as an edit moving or adding them)
+  for (size_t i : {size_t(1), size_t(2)}) {
+    changed.primitives.push_back(scene.primitives[i]);
+    changed.instances.push_back({-1, int(changed.primitives.size()) - 1, prt::Mat4::identity()});
+  }
+  std::string err;
+  const std::vector<uint8_t> wallOnly = {1, 0, 0};
+  const auto truth = prt::Tracer::build(scene, 1, &err), unchanged = prt::Tracer::build(scene, 1, &err, &wallOnly);
+  ASSERT_TRUE(truth && unchanged) << err;
+  std::atomic<bool> met{false};
+  const auto blind = prt::Tracer::witness(changed, *unchanged, nullptr, &met, 1, &err);
+  const auto told = prt::Tracer::witness(changed, *unchanged, truth.get(), &met, 1, &err);
+  ASSERT_TRUE(blind && told) << err;
+  const auto meets = [&](const prt::Tracer& w, prt::Ray r) {
+    met = false;
+    w.occluded(&r, 1);
+    return std::make_pair(bool(met), prt::Tracer::isOccluded(r));
+  };
+  EXPECT_EQ(meets(*blind, prt::rayFrom(0, 0, 0, 1, 0, 0)), std::make_pair(false, false));         // the wall first
+  EXPECT_EQ(meets(*blind, prt::rayFrom(0, 0, 0, -1, 0, 0)), std::make_pair(true, false));         // the box, nothing before
+  EXPECT_EQ(meets(*told, prt::rayFrom(0, 0, 0, -1, 0, 0)), std::make_pair(true, true));           // told: the truth's answer
+  EXPECT_EQ(meets(*blind, prt::rayFrom(0, 0, 0, -1, 0, 0, 3.0f)), std::make_pair(false, false));  // ends before it
+  EXPECT_EQ(meets(*told, prt::rayFrom(0, 0, 0, 0, 1, 0)), std::make_pair(false, false));          // up: nothing
+  prt::Ray seg = prt::rayFrom(-3.4, 0, 0, -1, 0, 0, 0.2f);                                        // a contact segment into the box
+  const uint32_t own[3] = {0, 0, 0};
+  met = false;
+  EXPECT_FALSE(blind->behindSurface(seg, 0, own));
+  EXPECT_TRUE(met);
+  prt::Ray rays[2] = {prt::rayFrom(0, 0, 0, 1, 0, 0), prt::rayFrom(0, 0, 0, 0, 0, 1)};
+  prt::Tracer::Hit hits[2];
+  met = false;
+  told->intersect(rays, 2, hits);
+  EXPECT_FALSE(met);
+  EXPECT_EQ(hits[0].instance, 0);  // the truth's: the wall
+  EXPECT_NEAR(hits[0].t, 1.9f, 1e-6f);
+  EXPECT_EQ(hits[1].instance, -1);
 }

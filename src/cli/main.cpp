@@ -264,8 +264,8 @@ struct BakeJob : Job {
                    b.vertices, filled.c_str(), static_cast<unsigned long long>(b.rays), b.seconds,
                    b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0, opt.output.c_str());
       if (b.cache.used)
-        std::fprintf(stderr, "prtbake: cache %s: %zu instance(s) reused, %zu traced; about %.2f s saved\n", opt.cacheDir.c_str(),
-                     b.cache.reused, b.cache.traced, b.cache.secondsSaved);
+        std::fprintf(stderr, "prtbake: cache %s: %zu instance(s) reused (%zu after the ray test), %zu traced; about %.2f s saved\n",
+                     opt.cacheDir.c_str(), b.cache.reused, b.cache.rayTested, b.cache.traced, b.cache.secondsSaved);
     }
     return 0;
   }

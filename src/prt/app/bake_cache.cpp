@@ -6,6 +6,7 @@
 #include <utime.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include <random>
 #include <sstream>
 
+#include "prt/bake/trace.h"
 #include "prt/files/settings_json.h"
 #include "prt/math/fnv.h"
 #include "prt/scene/paths.h"
@@ -22,7 +24,8 @@ namespace prt {
 namespace {
 
 constexpr char kMagic[] = "PRTBAKE-CACHE\n";  // 14 bytes, then the format version
-constexpr uint32_t kFormat = 1;
+constexpr uint32_t kFormat = 2;
+constexpr char kOtherFormat[] = "an entry of another format version";  // (another program's: a miss, not a warning)
 
 // Two FNV-1a lanes (fnv.h) over the same bytes from different offset bases: a 128-bit digest (not cryptographic).
 struct Digest {
@@ -126,6 +129,21 @@ Digest instanceDigest(const Scene& scene, const BakeSettings& s, size_t j, const
   return d;
 }
 
+// Instance j as geometry a ray can meet (the cache's records of a scene, bake_cache.h): its world-space triangles
+// and, where MASK cuts them out, its material; not its index or node, which no other instance's rays see.
+Digest occluderDigest(const Scene& scene, size_t j, const std::vector<Digest>& prims, const std::vector<Digest>& mats) {
+  const Instance& in = scene.instances[j];
+  const Primitive& p = scene.primitives[size_t(in.primitive)];
+  Digest d;
+  d.bytes(in.world.m.data(), sizeof(double) * 16);
+  d.digest(prims[size_t(in.primitive)]);
+  if (isMasked(scene, p)) {
+    d.digest(mats[size_t(p.material)]);
+    d.bytes(p.baseColor, sizeof p.baseColor);
+  }
+  return d;
+}
+
 // Whether instance j's bounds come within reach of instance i's rays (bake_cache.h): i's bounds grown by the ray
 // length, its origin offset and a rounding margin.
 bool withinReach(const Bounds& bi, const Bounds& bj, double reach) {
@@ -182,39 +200,107 @@ struct Reader {
 
 std::string entryPath(const std::string& dir, const std::string& key) { return dir + "/" + key + ".prtc"; }
 
-}  // namespace
+// The records' names (bake_cache.h): a scene's list of occluders, an occluder's triangles.
+std::string sceneName(const std::string& hex) { return "scene-" + hex; }
+std::string geometryName(const std::string& hex) { return "geometry-" + hex; }
 
-std::vector<std::string> cacheKeys(const Scene& scene, const BakeSettings& given) {
-  const BakeSettings s = resolved(given);
+// An instance's triangles in world space as the tracer places them (trace.cpp: the world point, rounded to float).
+struct WorldGeometry {
+  std::vector<float> positions;  // 3 a vertex
+  std::vector<uint32_t> triangles;
+};
+WorldGeometry worldGeometry(const Scene& scene, size_t j) {
+  const Instance& in = scene.instances[j];
+  const Primitive& p = scene.primitives[size_t(in.primitive)];
+  WorldGeometry g;
+  g.positions.reserve(3 * p.positions.size());
+  for (const Vec3f& v : p.positions) {
+    const Vec3d w = in.world.transformPoint({v[0], v[1], v[2]});
+    for (int a = 0; a < 3; ++a) g.positions.push_back(float(w[a]));
+  }
+  g.triangles = p.triangles;
+  return g;
+}
+
+// Every file of the cache: a magic line, the format version, its key (its name), the payload's size and checksum,
+// the payload.
+std::string framed(const std::string& key, const std::string& payload) {
+  Writer h;
+  h.value(kFormat);
+  Writer tail;
+  tail.value(uint64_t(payload.size()));
+  tail.value(checksum(payload.data(), payload.size()));
+  return std::string(kMagic) + h.out + key + tail.out + payload;
+}
+
+bool unframed(const std::string& key, const std::string& bytes, std::string* payload, std::string* why) {
+  const size_t magic = sizeof kMagic - 1, head = magic + 4 + key.size() + 16;
+  if (bytes.size() < head || bytes.compare(0, magic, kMagic) != 0) {
+    *why = "not a prtbake cache entry";
+    return false;
+  }
+  Reader r{bytes.data() + magic, bytes.size() - magic};
+  if (r.value<uint32_t>() != kFormat) {
+    *why = kOtherFormat;
+    return false;
+  }
+  if (bytes.compare(magic + 4, key.size(), key) != 0) {
+    *why = "the entry of another key";
+    return false;
+  }
+  r.p += key.size();
+  r.left -= key.size();
+  const uint64_t size = r.value<uint64_t>(), sum = r.value<uint64_t>();
+  if (size != r.left) {
+    *why = "truncated (or with bytes after its end)";
+    return false;
+  }
+  if (checksum(r.p, r.left) != sum) {
+    *why = "its checksum does not match its contents";
+    return false;
+  }
+  payload->assign(r.p, r.left);
+  return true;
+}
+
+// The keys of a scene's entries, its occluders' digests and the digest of those in order (the scene record's name).
+struct Keys {
+  std::vector<std::string> entries;
+  std::vector<std::string> occluders;
+  std::string scene;
+};
+
+Keys keysOf(const Scene& scene, const BakeSettings& s) {
   nlohmann::json settings = nlohmann::json::object();
   writeSettings(s, &settings);
   std::vector<Digest> prims, mats, inst;
   for (const Primitive& p : scene.primitives) prims.push_back(primitiveDigest(p));
   for (const Material& m : scene.materials) mats.push_back(materialDigest(scene, m));
-  std::vector<Bounds> bounds;
+  for (size_t j = 0; j < scene.instances.size(); ++j) inst.push_back(instanceDigest(scene, s, j, prims, mats));
+  Keys k;
+  Digest all;
+  all.text(generatorName());
   for (size_t j = 0; j < scene.instances.size(); ++j) {
-    inst.push_back(instanceDigest(scene, s, j, prims, mats));
-    bounds.push_back(instanceBounds(scene, scene.instances[j]));
+    const Digest o = occluderDigest(scene, j, prims, mats);
+    all.digest(o);
+    k.occluders.push_back(o.hex());
   }
-  std::vector<std::string> keys;
+  k.scene = all.hex();
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     Digest d;
     d.text(generatorName());
     d.text(settings.dump());
-    d.value(uint64_t(scene.instances.size()) * (s.bounces > 0 ? 1 : 0));  // with bounces, the whole scene
+    d.value(uint64_t(scene.instances.size()) * (s.bounces > 0 ? 1 : 0));
     d.digest(inst[i]);
-    const Bounds& bi = bounds[i];
-    const double size = std::max({bi.diagonal(), std::abs(bi.lo[0]), std::abs(bi.lo[1]), std::abs(bi.lo[2]), std::abs(bi.hi[0]),
-                                  std::abs(bi.hi[1]), std::abs(bi.hi[2])});
-    const double reach = s.maxDistance + s.originOffset * bi.diagonal() + 1e-4 * size + 1e-6;
-    for (size_t j = 0; j < scene.instances.size(); ++j)
-      if (j != i && (s.bounces > 0 || s.maxDistance == 0.0 || withinReach(bi, bounds[j], reach))) d.digest(inst[j]);
-    keys.push_back(d.hex());
+    if (s.bounces > 0)  // the passes gather from every instance and material
+      for (size_t j = 0; j < scene.instances.size(); ++j)
+        if (j != i) d.digest(inst[j]);
+    k.entries.push_back(d.hex());
   }
-  return keys;
+  return k;
 }
 
-std::string encodeCacheEntry(const std::string& key, const CacheEntry& e) {
+std::string entryPayload(const CacheEntry& e) {
   Writer w;
   w.value(int32_t(e.channels));
   w.value(int32_t(e.coefficientCount));
@@ -233,45 +319,22 @@ std::string encodeCacheEntry(const std::string& key, const CacheEntry& e) {
     w.array(l.normals);
     w.array(l.state);
   }
-  std::string out(kMagic);
-  Writer h;
-  h.value(kFormat);
-  out += h.out;
-  out += key;
-  Writer tail;
-  tail.value(uint64_t(w.out.size()));
-  tail.value(checksum(w.out.data(), w.out.size()));
-  out += tail.out;
-  out += w.out;
-  return out;
+  w.value(uint64_t(e.scene.size()));
+  w.out += e.scene;
+  w.array(e.burial);
+  return w.out;
 }
 
+}  // namespace
+
+std::vector<std::string> cacheKeys(const Scene& scene, const BakeSettings& given) { return keysOf(scene, resolved(given)).entries; }
+
+std::string encodeCacheEntry(const std::string& key, const CacheEntry& e) { return framed(key, entryPayload(e)); }
+
 bool decodeCacheEntry(const std::string& key, const std::string& bytes, CacheEntry* out, std::string* why) {
-  const size_t magic = sizeof kMagic - 1, head = magic + 4 + key.size() + 16;
-  if (bytes.size() < head || bytes.compare(0, magic, kMagic) != 0) {
-    *why = "not a prtbake cache entry";
-    return false;
-  }
-  Reader r{bytes.data() + magic, bytes.size() - magic};
-  if (r.value<uint32_t>() != kFormat) {
-    *why = "an entry of another format version";
-    return false;
-  }
-  if (bytes.compare(magic + 4, key.size(), key) != 0) {
-    *why = "the entry of another key";
-    return false;
-  }
-  r.p += key.size();
-  r.left -= key.size();
-  const uint64_t size = r.value<uint64_t>(), sum = r.value<uint64_t>();
-  if (size != r.left) {
-    *why = "truncated (or with bytes after its end)";
-    return false;
-  }
-  if (checksum(r.p, r.left) != sum) {
-    *why = "its checksum does not match its contents";
-    return false;
-  }
+  std::string payload;
+  if (!unframed(key, bytes, &payload, why)) return false;
+  Reader r{payload.data(), payload.size()};
   CacheEntry e;
   const uint64_t cap = uint64_t(1) << 40;
   e.channels = r.value<int32_t>();
@@ -299,6 +362,9 @@ bool decodeCacheEntry(const std::string& key, const std::string& bytes, CacheEnt
                  l.coefficients.size() != texels * size_t(std::max(l.channels, 0)) * size_t(std::max(l.coefficientCount, 0))))
       r.ok = false;
   }
+  const std::vector<char> scene = r.array<char>(64);
+  e.scene.assign(scene.begin(), scene.end());
+  e.burial = r.array<uint8_t>(cap);
   if (!r.ok || r.left != 0) {
     *why = "its contents are malformed";
     return false;
@@ -317,32 +383,62 @@ std::string BakeCache::problem() const {
   return std::string();
 }
 
+bool BakeCache::load(const std::string& key, std::string* bytes) const {
+  const std::string path = entryPath(dir_, key);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  *bytes = ss.str();
+  ::utime(path.c_str(), nullptr);  // used now (least recently used entries go first)
+  return true;
+}
+
+bool BakeCache::has(const std::string& key) const {
+  struct stat st;
+  return ::stat(entryPath(dir_, key).c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
 bool BakeCache::read(const std::string& key, size_t vertices, int channels, int coefficientCount, bool lightmap, CacheEntry* out,
                      std::string* warning) const {
   warning->clear();
-  const std::string path = entryPath(dir_, key);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;  // not cached
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  std::string why;
+  std::string bytes, why;
+  if (!load(key, &bytes)) return false;  // not cached
   CacheEntry e;
-  if (!decodeCacheEntry(key, ss.str(), &e, &why)) {
-    *warning = path + ": " + why + "; ignored, recomputed and rewritten";
+  if (!decodeCacheEntry(key, bytes, &e, &why)) {
+    if (why != kOtherFormat) *warning = entryPath(dir_, key) + ": " + why + "; ignored, recomputed and rewritten";
     return false;
   }
   if ((channels > 0 && e.channels != channels) || e.coefficientCount != coefficientCount ||
-      e.coefficients.size() != vertices * size_t(e.channels) * size_t(coefficientCount) || e.hasLightmap != lightmap) {
-    *warning = path + ": an entry of another shape than its key's bake; ignored, recomputed and rewritten";
+      e.coefficients.size() != vertices * size_t(e.channels) * size_t(coefficientCount) || e.hasLightmap != lightmap ||
+      (!e.burial.empty() && e.burial.size() != vertices)) {
+    *warning = entryPath(dir_, key) + ": an entry of another shape than its key's bake; ignored, recomputed and rewritten";
     return false;
   }
-  ::utime(path.c_str(), nullptr);  // used now (least recently used entries go first)
   *out = std::move(e);
   return true;
 }
 
+bool BakeCache::readRecord(const std::string& key, std::string* payload, std::string* warning) const {
+  warning->clear();
+  std::string bytes, why;
+  if (!load(key, &bytes)) return false;
+  if (!unframed(key, bytes, payload, &why)) {
+    if (why != kOtherFormat) *warning = entryPath(dir_, key) + ": " + why + "; ignored and rewritten";
+    return false;
+  }
+  return true;
+}
+
 bool BakeCache::write(const std::string& key, const CacheEntry& entry, std::string* error) const {
-  const std::string bytes = encodeCacheEntry(key, entry);
+  return writeFile(key, encodeCacheEntry(key, entry), error);
+}
+
+bool BakeCache::writeRecord(const std::string& key, const std::string& payload, std::string* error) const {
+  return writeFile(key, framed(key, payload), error);
+}
+
+bool BakeCache::writeFile(const std::string& key, const std::string& bytes, std::string* error) const {
   std::random_device rd;
   const std::string tmp = dir_ + "/." + key + formatted(".%ld.%08x.tmp", long(getpid()), unsigned(rd()));
   {
@@ -398,8 +494,9 @@ size_t BakeCache::evict(const std::vector<std::string>& usedKeys) const {
 
 namespace {
 
-// The bake's part of instance i (its vertices' values, counts and lightmap) as an entry; seconds: its share.
-CacheEntry entryOf(const BakeSettings& s, const BakeResult& r, size_t i, double seconds) {
+// The bake's part of instance i (its vertices' values, counts, burial and lightmap) as an entry of the scene record
+// `scene`; seconds: its share.
+CacheEntry entryOf(const BakeSettings& s, const BakeResult& r, size_t i, double seconds, const std::string& scene) {
   CacheEntry e;
   const InstanceRange& range = r.instances[i];
   const size_t stride = size_t(r.channels) * size_t(r.coefficientCount);
@@ -411,10 +508,13 @@ CacheEntry entryOf(const BakeSettings& s, const BakeResult& r, size_t i, double 
   e.filled = i < r.instanceFilled.size() ? r.instanceFilled[i] : 0;
   e.hasLightmap = s.lightmap.width > 0;
   if (e.hasLightmap) e.lightmap = r.lightmaps[i];
+  if (!r.burial.empty())
+    e.burial.assign(r.burial.begin() + std::ptrdiff_t(range.firstVertex),
+                    r.burial.begin() + std::ptrdiff_t(range.firstVertex + range.vertexCount));
   e.seconds = seconds;
+  e.scene = scene;
   return e;
 }
-
 // Fills the instances not traced (trace[i] == 0) of a bake with their entries, and the totals and counts of the
 // whole bake from the parts.
 void fillFromEntries(const BakeSettings& s, const std::vector<uint8_t>& trace, const std::vector<CacheEntry>& entries, int channels,
@@ -454,44 +554,221 @@ void fillFromEntries(const BakeSettings& s, const std::vector<uint8_t>& trace, c
   result->rays = uint64_t(result->vertices) * raysPerVertex(s) + result->texelRays;
 }
 
+// The edit between an earlier scene (its record) and this one: the occluders in one and not in the other, as a
+// scene of world-space triangles (changed), and per instance of this scene whether it is in both (kept).
+struct Edit {
+  Scene changed;
+  std::vector<uint8_t> kept;
+};
+
+void addTriangles(Scene* scene, std::vector<float> positions, std::vector<uint32_t> triangles) {
+  Primitive p;
+  for (size_t v = 0; v + 2 < positions.size(); v += 3) p.positions.push_back({positions[v], positions[v + 1], positions[v + 2]});
+  p.triangles = std::move(triangles);
+  Instance in;
+  in.primitive = int(scene->primitives.size());
+  scene->primitives.push_back(std::move(p));
+  scene->instances.push_back(in);
+}
+
+// False if the earlier scene's records are gone or unsound (a warning in notes): its entries are then re-traced.
+bool editSince(const BakeCache& cache, const Scene& scene, const Keys& k, const std::string& old, Edit* out,
+               std::vector<std::string>* notes) {
+  std::string payload, warning;
+  const bool read = cache.readRecord(sceneName(old), &payload, &warning);
+  if (!warning.empty()) notes->push_back(warning);
+  if (!read) return false;
+  Reader r{payload.data(), payload.size()};
+  const std::vector<char> list = r.array<char>(payload.size());
+  if (!r.ok || r.left != 0 || list.size() % 32 != 0) {
+    notes->push_back(sceneName(old) + ".prtc: malformed; ignored");
+    return false;
+  }
+  std::map<std::string, size_t> before;  // the earlier scene's occluders, those not matched in this one
+  for (size_t x = 0; x < list.size(); x += 32) ++before[std::string(list.data() + x, 32)];
+  out->kept.assign(scene.instances.size(), 0);
+  for (size_t j = 0; j < scene.instances.size(); ++j) {
+    const auto it = before.find(k.occluders[j]);
+    if (it == before.end() || it->second == 0) {
+      WorldGeometry g = worldGeometry(scene, j);
+      addTriangles(&out->changed, std::move(g.positions), std::move(g.triangles));
+      continue;
+    }
+    --it->second;
+    out->kept[j] = 1;
+  }
+  for (const auto& [hex, left] : before) {
+    if (left == 0) continue;
+    const bool have = cache.readRecord(geometryName(hex), &payload, &warning);
+    if (!warning.empty()) notes->push_back(warning);
+    if (!have) return false;
+    Reader g{payload.data(), payload.size()};
+    std::vector<float> positions = g.array<float>(payload.size());
+    std::vector<uint32_t> triangles = g.array<uint32_t>(payload.size());
+    bool ok = g.ok && g.left == 0 && positions.size() % 3 == 0 && triangles.size() % 3 == 0;
+    for (size_t t = 0; ok && t < triangles.size(); ++t) ok = triangles[t] < positions.size() / 3;
+    if (!ok) {
+      notes->push_back(geometryName(hex) + ".prtc: malformed; ignored");
+      return false;
+    }
+    addTriangles(&out->changed, std::move(positions), std::move(triangles));
+  }
+  return true;
+}
+
+// Whether some instance of the edit comes within reach of instance i's rays (with --max-distance; without, all do).
+bool editInReach(const Scene& scene, const BakeSettings& s, size_t i, const Edit& edit) {
+  if (s.maxDistance == 0.0) return true;
+  const Bounds bi = instanceBounds(scene, scene.instances[i]);
+  const double size = std::max({bi.diagonal(), std::abs(bi.lo[0]), std::abs(bi.lo[1]), std::abs(bi.lo[2]), std::abs(bi.hi[0]),
+                                std::abs(bi.hi[1]), std::abs(bi.hi[2])});
+  const double reach = s.maxDistance + s.originOffset * bi.diagonal() + 1e-4 * size + 1e-6;
+  for (const Instance& in : edit.changed.instances)
+    if (withinReach(bi, instanceBounds(edit.changed, in), reach)) return true;
+  return false;
+}
+
+// The ray test (bake_cache.h) of the candidates (instances with an entry of the earlier scene): per instance, 1 where
+// a query of its bake meets the edit (or the test cannot be made), 0 where none does. truth: this scene's tracer.
+std::vector<uint8_t> rayTest(const Scene& scene, const BakeSettings& s, const Edit& edit, const std::vector<size_t>& candidates,
+                             const std::vector<CacheEntry>& entries, const Tracer& truth) {
+  std::vector<uint8_t> meets(scene.instances.size(), 1);
+  std::string err;
+  const std::unique_ptr<Tracer> unchanged = Tracer::build(scene, s.threads, &err, &edit.kept);
+  std::atomic<bool> met{false};
+  const std::unique_ptr<Tracer> blind = unchanged ? Tracer::witness(edit.changed, *unchanged, nullptr, &met, s.threads, &err) : nullptr;
+  const std::unique_ptr<Tracer> told = unchanged ? Tracer::witness(edit.changed, *unchanged, &truth, &met, s.threads, &err) : nullptr;
+  if (!blind || !told) return meets;
+  std::vector<uint8_t> burial(scene.vertexCount(), 0), only(scene.instances.size(), 0);
+  size_t first = 0;
+  std::vector<size_t> firstVertex;
+  for (const Instance& in : scene.instances) {
+    firstVertex.push_back(first);
+    first += scene.primitives[size_t(in.primitive)].positions.size();
+  }
+  for (size_t i : candidates) {
+    const size_t nv = scene.primitives[size_t(scene.instances[i].primitive)].positions.size();
+    if (s.fit == Fit::Filled && entries[i].burial.size() != nv) continue;  // (its burial not known: re-traced)
+    std::copy(entries[i].burial.begin(), entries[i].burial.end(), burial.begin() + std::ptrdiff_t(firstVertex[i]));
+    only[i] = 1;
+    met = false;
+    const BakeTracing tracing{blind.get(), told.get(), &burial};
+    BakeResult scratch;
+    const bool baked = bake(scene, s, &scratch, &err, nullptr, nullptr, &only, &tracing);
+    meets[i] = !baked || met ? 1 : 0;
+    only[i] = 0;
+    std::fill(burial.begin() + std::ptrdiff_t(firstVertex[i]), burial.begin() + std::ptrdiff_t(firstVertex[i] + nv), 0);
+  }
+  return meets;
+}
+
+// Which entries read (trace[i] == 0) still hold for this scene: those of this scene's record, and those of an
+// earlier scene whose bake no edit since can change (reach, then the ray test); the others get trace[i] = 1, the
+// ones kept of an earlier scene refresh[i] = 1. *truth: this scene's tracer, if the ray test built it.
+void checkEntries(const Scene& scene, const BakeSettings& s, const BakeCache& cache, const Keys& k, const std::vector<CacheEntry>& entries,
+                  std::vector<uint8_t>* trace, std::vector<uint8_t>* refresh, size_t* tested, std::unique_ptr<Tracer>* truth,
+                  std::vector<std::string>* notes) {
+  std::map<std::string, std::vector<size_t>> byScene;  // the entries of earlier scenes, by scene
+  for (size_t i = 0; i < scene.instances.size(); ++i)
+    if (!(*trace)[i] && entries[i].scene != k.scene) byScene[entries[i].scene].push_back(i);
+  for (const auto& [old, members] : byScene) {
+    Edit edit;
+    if (!editSince(cache, scene, k, old, &edit, notes)) {
+      for (size_t i : members) (*trace)[i] = 1;
+      continue;
+    }
+    std::vector<size_t> candidates;
+    for (size_t i : members) {
+      (*refresh)[i] = 1;
+      if (editInReach(scene, s, i, edit)) candidates.push_back(i);
+    }
+    if (candidates.empty()) continue;
+    std::string err;
+    if (!*truth) *truth = Tracer::build(scene, s.threads, &err);
+    const std::vector<uint8_t> meets =
+        *truth ? rayTest(scene, s, edit, candidates, entries, **truth) : std::vector<uint8_t>(trace->size(), 1);
+    for (size_t i : candidates) {
+      (*trace)[i] = meets[i];
+      (*refresh)[i] = !meets[i];
+      *tested += meets[i] ? 0 : 1;
+    }
+  }
+}
+
+// The records the next bake's ray test reads: this scene's occluders in order, and each one's triangles.
+void writeRecords(const Scene& scene, const BakeCache& cache, const Keys& k, std::vector<std::string>* used,
+                  std::vector<std::string>* notes) {
+  std::string err;
+  if (!cache.has(sceneName(k.scene))) {
+    Writer w;
+    std::string list;
+    for (const std::string& o : k.occluders) list += o;
+    w.value(uint64_t(list.size()));
+    w.out += list;
+    if (!cache.writeRecord(sceneName(k.scene), w.out, &err)) notes->push_back(err);
+  }
+  used->push_back(sceneName(k.scene));
+  for (size_t j = 0; j < scene.instances.size(); ++j) {
+    if (!cache.has(geometryName(k.occluders[j]))) {
+      const WorldGeometry g = worldGeometry(scene, j);
+      Writer w;
+      w.array(g.positions);
+      w.array(g.triangles);
+      if (!cache.writeRecord(geometryName(k.occluders[j]), w.out, &err)) notes->push_back(err);
+    }
+    used->push_back(geometryName(k.occluders[j]));
+  }
+}
+
 }  // namespace
 
 bool bakeWithCache(const Scene& scene, const BakeSettings& given, const BakeCache& cache, BakeResult* result, std::string* error,
                    std::vector<std::string>* notes, BakeProgress* progress) {
   const BakeSettings s = resolved(given);
   const size_t n = scene.instances.size();
-  const std::vector<std::string> keys = cacheKeys(scene, s);
+  const Keys k = keysOf(scene, s);
   std::vector<CacheEntry> entries(n);
-  std::vector<uint8_t> trace(n, 1);
+  std::vector<uint8_t> trace(n, 1), refresh(n, 0);
   for (size_t i = 0; i < n; ++i) {
     const size_t vertices = scene.primitives[size_t(scene.instances[i].primitive)].positions.size();
     std::string warning;
     // (With bounces the channel count is the albedo's, which the key holds; without, one.)
-    if (cache.read(keys[i], vertices, s.bounces > 0 ? 0 : 1, shCount(s.bands), s.lightmap.width > 0, &entries[i], &warning)) trace[i] = 0;
+    if (cache.read(k.entries[i], vertices, s.bounces > 0 ? 0 : 1, shCount(s.bands), s.lightmap.width > 0, &entries[i], &warning))
+      trace[i] = 0;
     if (!warning.empty()) notes->push_back(warning);
   }
+  size_t tested = 0;
+  std::unique_ptr<Tracer> truth;
+  if (s.bounces == 0) checkEntries(scene, s, cache, k, entries, &trace, &refresh, &tested, &truth, notes);
   size_t missing = size_t(std::count(trace.begin(), trace.end(), 1));
   for (size_t i = 1; i < n && missing == 0; ++i)
     if (entries[i].channels != entries[0].channels) missing = 1;  // (their keys say they cannot differ)
   if (s.bounces > 0 && missing > 0) trace.assign(n, 1);           // the passes gather from every instance
   BakeSettings run = s;
   if (s.bounces > 0 && missing == 0) run.bounces = 0;  // nothing to trace: only the bake's frame (counts, instances)
-  if (!bake(scene, run, result, error, progress, nullptr, &trace)) return false;
+  const BakeTracing withTruth{truth.get(), nullptr, nullptr};
+  if (!bake(scene, run, result, error, progress, nullptr, &trace, truth ? &withTruth : nullptr)) return false;
   fillFromEntries(s, trace, entries, missing == 0 && n > 0 ? entries[0].channels : result->channels, result);
-  // Store what was traced, each with its share of the time (by rays).
+  result->cache.rayTested = tested;
+  // Store what was traced, each with its share of the time (by rays), and the entries kept for this scene.
   const double perRay = result->rays > 0 ? result->seconds / double(result->rays) : 0.0;
-  for (size_t i = 0; i < n; ++i) {
-    if (!trace[i]) continue;
-    const uint64_t rays =
-        uint64_t(result->instances[i].vertexCount) * raysPerVertex(s) + (s.lightmap.width > 0 ? result->lightmaps[i].rays : 0);
-    std::string err;
-    if (!cache.write(keys[i], entryOf(s, *result, i, perRay * double(rays)), &err)) notes->push_back(err);
-  }
   std::vector<std::string> used;  // in the order read, then written
   for (size_t i = 0; i < n; ++i)
-    if (!trace[i]) used.push_back(keys[i]);
-  for (size_t i = 0; i < n; ++i)
-    if (trace[i]) used.push_back(keys[i]);
+    if (!trace[i]) used.push_back(k.entries[i]);
+  for (size_t i = 0; i < n; ++i) {
+    std::string err;
+    if (trace[i]) {
+      const uint64_t rays =
+          uint64_t(result->instances[i].vertexCount) * raysPerVertex(s) + (s.lightmap.width > 0 ? result->lightmaps[i].rays : 0);
+      if (!cache.write(k.entries[i], entryOf(s, *result, i, perRay * double(rays), k.scene), &err)) notes->push_back(err);
+      used.push_back(k.entries[i]);
+    } else if (refresh[i]) {
+      CacheEntry e = entries[i];
+      e.scene = k.scene;
+      if (!cache.write(k.entries[i], e, &err)) notes->push_back(err);
+    }
+  }
+  if (s.bounces == 0) writeRecords(scene, cache, k, &used, notes);
   cache.evict(used);
   return true;
 }

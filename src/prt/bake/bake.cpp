@@ -422,7 +422,7 @@ void forEachGroup(const Baker::State& st, const VertexRange& range, Fn fn) {
 }  // namespace
 
 std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& given, std::string* error,
-                                     const std::vector<uint8_t>* instances) {
+                                     const std::vector<uint8_t>* instances, const BakeTracing* tracing) {
   const BakeSettings settings = resolved(given);
   const std::string bad = settingsProblem(settings);
   if (!bad.empty()) {
@@ -435,8 +435,15 @@ std::unique_ptr<Baker> Baker::create(const Scene& scene, const BakeSettings& giv
   st.scene = &scene;
   st.settings = settings;
   if (instances) st.only = *instances;
-  st.tracer = Tracer::build(scene, settings.threads, error);
-  if (!st.tracer) return nullptr;
+  if (tracing && tracing->tracer) {
+    st.tracer = tracing->tracer;
+  } else {
+    st.ownTracer = Tracer::build(scene, settings.threads, error);
+    if (!st.ownTracer) return nullptr;
+    st.tracer = st.ownTracer.get();
+  }
+  st.probes = tracing && tracing->probes ? tracing->probes : st.tracer;
+  st.burial = tracing ? tracing->burial : nullptr;
   st.samples = std::make_unique<HemisphereSamples>(settings.bands, settings.samples, settings.seed, settings.sampler);
   {
     const HemisphereSamples& hs = *st.samples;
@@ -635,8 +642,14 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   result->coefficients.assign(st.range.count * nc, 0.0f);
   float* values = result->coefficients.data();
   result->setUnbakeable(bakestate::directPass(st, st.range, st.settings.frame == Frame::World, values, progress, observer));
-  if (st.settings.fit == Fit::Filled)
-    result->setFilled(bakestate::fillBuried(st, st.range, bakestate::buriedVertices(st, st.range, values, size_t(nc)), nullptr, 1, values));
+  if (st.settings.fit == Fit::Filled) {
+    if (st.burial)
+      result->burial.assign(st.burial->begin() + std::ptrdiff_t(st.range.first),
+                            st.burial->begin() + std::ptrdiff_t(st.range.first + st.range.count));
+    else
+      result->burial = bakestate::buriedVertices(st, st.range, values, size_t(nc));
+    result->setFilled(bakestate::fillBuried(st, st.range, result->burial, nullptr, 1, values));
+  }
 }
 
 void Baker::keepGatherSource() { state_->keepGatherSource = true; }
@@ -664,7 +677,7 @@ void BakeResult::setFilled(const std::vector<size_t>& perInstance) {
 }
 
 bool bake(const Scene& scene, const BakeSettings& given, BakeResult* result, std::string* error, BakeProgress* progress,
-          const VisibilityObserver* observer, const std::vector<uint8_t>* instances) {
+          const VisibilityObserver* observer, const std::vector<uint8_t>* instances, const BakeTracing* tracing) {
   const BakeSettings settings = resolved(given);
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::string> warnings;
@@ -674,6 +687,8 @@ bool bake(const Scene& scene, const BakeSettings& given, BakeResult* result, std
   if (bad.empty() && instances && settings.shards > 1) bad = "an instance selection bakes the whole scene, not a shard";
   if (bad.empty() && instances && settings.bounces > 0 && std::count(instances->begin(), instances->end(), 0) > 0)
     bad = "a bake with bounces bakes every instance";
+  if (bad.empty() && tracing && tracing->burial && tracing->burial->size() != scene.vertexCount())
+    bad = "the given burial does not match the scene";
   if (!bad.empty()) {
     *error = bad;
     return false;
@@ -685,15 +700,17 @@ bool bake(const Scene& scene, const BakeSettings& given, BakeResult* result, std
       if (!baker) return false;
       baker->run(&passes, progress, nullptr);
     }
-    if (!bakeLeastSquares(scene, settings, result, error, progress, settings.bounces > 0 ? &passes : nullptr, instances)) return false;
+    if (!bakeLeastSquares(scene, settings, result, error, progress, settings.bounces > 0 ? &passes : nullptr, instances,
+                          tracing ? tracing->tracer : nullptr))
+      return false;
   } else {
-    std::unique_ptr<Baker> baker = Baker::create(scene, settings, error, instances);
+    std::unique_ptr<Baker> baker = Baker::create(scene, settings, error, instances, tracing);
     if (!baker) return false;
     baker->run(result, progress, observer);
   }
   if (settings.lightmap.width > 0) {
     if (!bakeLightmaps(scene, settings, &result->lightmaps, &result->texelRays, error, progress, result->channels, &result->gatherSource,
-                       instances)) {
+                       instances, tracing ? tracing->tracer : nullptr)) {
       *result = BakeResult();
       return false;
     }

@@ -59,6 +59,8 @@
 
 namespace prt {
 
+class Tracer;  // trace.h
+
 // Progress counters, updated by the bake's worker threads and read by any other thread.
 struct BakeProgress {
   std::atomic<uint64_t> raysDone{0};
@@ -100,6 +102,7 @@ struct Lightmap {
 struct CacheStats {
   bool used = false;
   size_t reused = 0, traced = 0;  // instances
+  size_t rayTested = 0;           // of the reused: kept by the ray test (the run's own figure, not in the manifest)
   double secondsSaved = 0.0;      // the reused entries' recorded times
 };
 
@@ -124,6 +127,9 @@ struct BakeResult {
   std::vector<Lightmap> lightmaps;  // with LightmapSettings: one per baked instance, in instance order
   uint64_t texelRays = 0;           // the lightmaps' rays (also in rays)
   CacheStats cache;                 // through a cache (bake_cache.h): what it reused
+  // The filled fit's burial of the shard's vertices (without bounces; else empty): 0 open, 1 buried (filled from its
+  // edges), 2 unbakeable (buried.h). A re-bake's ray test replays it (BakeTracing).
+  std::vector<uint8_t> burial;
   // Baker::run with bounces and lightmaps, the least-squares fit or Baker::keepGatherSource: t^0 + ... + t^(N-1) of
   // every vertex of the scene, world frame, [vertex][channel][coefficient] (point_tracer.h, BounceSource: the final
   // gather of lightmap texels, fit points and probes); bake() releases it once the lightmaps are baked.
@@ -162,17 +168,31 @@ using VisibilityObserver = std::function<void(size_t vertex, const double frame[
 // their lightmaps empty and their counts zero; each baked instance's values, lightmap and counts are bit for bit
 // those of the whole bake (an incremental re-bake fills in the others: app/bake_cache.h). With bounces every
 // instance must be baked (the passes gather from all of them).
+//
+// tracing (may be null): how the bake traces, for the incremental cache's ray test (app/bake_cache.h). tracer: traces
+// every query instead of a tracer built from the scene. probes (null: tracer): answers the filled fit's probes along
+// the edges of buried vertices (buried.h). burial: per vertex of the scene (instance order), the filled fit's
+// burial of the selected instances' vertices (BakeResult::burial of an earlier bake), used instead of finding it.
+// With a witness (Tracer::witness) answering as if nothing were there as tracer, the truth (a tracer of the whole
+// scene) answering as probes and an earlier bake's burial, a bake issues every query its real bake issues (and
+// more: rays of points in contact, texels the real bake finds buried), provided none meets the change.
+struct BakeTracing {
+  const Tracer* tracer = nullptr;
+  const Tracer* probes = nullptr;
+  const std::vector<uint8_t>* burial = nullptr;
+};
 bool bake(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress = nullptr,
-          const VisibilityObserver* observer = nullptr, const std::vector<uint8_t>* instances = nullptr);
+          const VisibilityObserver* observer = nullptr, const std::vector<uint8_t>* instances = nullptr,
+          const BakeTracing* tracing = nullptr);
 
 // The same bake in two steps, so that preparation (acceleration structure, sample tables, Gram inverse,
 // vertex groups) and the run can be timed apart, and so that a benchmark can trace exactly the bake's rays
 // without the projection. The scene must outlive the Baker.
 class Baker {
  public:
-  // instances: as bake()'s (may be null: all).
+  // instances, tracing: as bake()'s (may be null: all, the default tracing).
   static std::unique_ptr<Baker> create(const Scene& scene, const BakeSettings& settings, std::string* error,
-                                       const std::vector<uint8_t>* instances = nullptr);
+                                       const std::vector<uint8_t>* instances = nullptr, const BakeTracing* tracing = nullptr);
   ~Baker();
   // The bake proper: trace, project, rotate, store. observer may be null.
   void run(BakeResult* result, BakeProgress* progress = nullptr, const VisibilityObserver* observer = nullptr) const;

@@ -53,7 +53,10 @@ struct VertexSetup {
 struct Baker::State {
   const Scene* scene = nullptr;
   BakeSettings settings;
-  std::unique_ptr<Tracer> tracer;
+  const Tracer* tracer = nullptr;  // ownTracer, or BakeTracing's
+  std::unique_ptr<Tracer> ownTracer;
+  const Tracer* probes = nullptr;                // the filled fit's edge probes (BakeTracing; tracer by default)
+  const std::vector<uint8_t>* burial = nullptr;  // BakeTracing's: the filled fit's burial, per vertex of the scene
   std::unique_ptr<HemisphereSamples> samples;
   std::vector<uint32_t> identity;       // 0 .. N-1
   std::vector<uint32_t> positions;      // positions[k]: where sample k is in samples->traceOrder

@@ -36,6 +36,7 @@ struct InstanceBuried {
 std::vector<InstanceBuried> byInstance(const Baker::State& st, const VertexRange& range, const std::vector<uint8_t>& burial) {
   std::vector<InstanceBuried> out;
   for (size_t j = 0; j < st.scene->instances.size(); ++j) {
+    if (!st.bakes(j)) continue;
     const Primitive& prim = st.scene->primitives[size_t(st.scene->instances[j].primitive)];
     const size_t first = st.firstVertex[j], nv = prim.positions.size();
     const size_t lo = std::max(first, range.first), hi = std::min(first + nv, range.first + range.count);
@@ -59,9 +60,9 @@ std::vector<InstanceBuried> byInstance(const Baker::State& st, const VertexRange
 }
 
 // The mean over vertex v's edges of the transfer where each edge comes out into the open (buried.h), into
-// out (channels x bands^2); false when no edge does.
-bool fillVertex(const PointTracer& pt, const Primitive& prim, uint32_t v, const std::vector<uint32_t>& triangles, size_t values,
-                float* out) {
+// out (channels x bands^2); false when no edge does. probe: pt with the State's probes tracer (bake.h, BakeTracing).
+bool fillVertex(const PointTracer& pt, const PointTracer& probe, const Primitive& prim, uint32_t v, const std::vector<uint32_t>& triangles,
+                size_t values, float* out) {
   std::vector<double> sum(values, 0.0);
   std::vector<uint32_t> seen;
   std::vector<float> at(values);
@@ -80,11 +81,11 @@ bool fillVertex(const PointTracer& pt, const Primitive& prim, uint32_t v, const 
         w[size_t(b)] = x;
         return w;
       };
-      if (pt.buried(t, point(1.0), id)) continue;  // its other end is buried too
+      if (probe.buried(t, point(1.0), id)) continue;  // its other end is buried too
       double lo = 0.0, hi = 1.0;
       for (int step = 0; step < kFillSteps; ++step) {
         const double mid = 0.5 * (lo + hi);
-        (pt.buried(t, point(mid), id) ? lo : hi) = mid;
+        (probe.buried(t, point(mid), id) ? lo : hi) = mid;
       }
       // Buried up to the last step before u: the edge shows (almost) nothing of v's value.
       if (hi == 1.0 || !pt.trace(t, point(hi), id, at.data())) continue;
@@ -162,12 +163,14 @@ std::vector<size_t> fillBuried(const Baker::State& st, const VertexRange& range,
       std::atomic<size_t> filled{0};
       PointTracer pt(*st.scene, st.settings, *st.tracer, hs, ib.instance, mirrored);
       pt.bounce = bounce;
+      PointTracer probe(*st.scene, st.settings, *st.probes, hs, ib.instance, mirrored);
+      probe.bounce = bounce;
       const Primitive& prim = st.scene->primitives[size_t(st.scene->instances[ib.instance].primitive)];
       tbb::parallel_for(size_t(0), ib.vertices.size(), [&](size_t k) {
         const uint32_t v = ib.vertices[k];
         float* dst = values + (st.firstVertex[ib.instance] + v - range.first) * stride;
         std::vector<float> b(stride);
-        if (!fillVertex(pt, prim, v, ib.triangles[k], stride, b.data())) return;
+        if (!fillVertex(pt, probe, prim, v, ib.triangles[k], stride, b.data())) return;
         double n[3];
         if (optimal && !bakeFrameNormal(st, ib.instance, v, n)) return;
         for (size_t ch = 0; ch < size_t(channels); ++ch) {

@@ -170,8 +170,9 @@ std::string lightmapSceneProblem(const Scene& scene, const BakeSettings& setting
 // With bounces, gatherSource is the vertex bake's BakeResult::gatherSource and channels its channel count: each
 // texel's point gathers them (point_tracer.h, BounceSource) and the lightmaps get those channels.
 // only (may be null): the instances to bake (bake()'s `instances`); the others get empty lightmaps (no texels baked).
+// tracer (may be null: one built from the scene): traces the texels' rays (BakeTracing, bake.h).
 bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector<Lightmap>* out, uint64_t* rays, std::string* error,
                    BakeProgress* progress = nullptr, int channels = 1, const std::vector<float>* gatherSource = nullptr,
-                   const std::vector<uint8_t>* only = nullptr);
+                   const std::vector<uint8_t>* only = nullptr, const Tracer* tracer = nullptr);
 
 }  // namespace prt

@@ -253,7 +253,8 @@ bool leastSquaresLightmap(const LightmapContext& c, const TexelCoverage& cov, Li
 }  // namespace
 
 bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector<Lightmap>* out, uint64_t* rays, std::string* error,
-                   BakeProgress* progress, int channels, const std::vector<float>* gatherSource, const std::vector<uint8_t>* only) {
+                   BakeProgress* progress, int channels, const std::vector<float>* gatherSource, const std::vector<uint8_t>* only,
+                   const Tracer* given) {
   out->clear();
   *rays = 0;
   const std::string bad = lightmapSettingsProblem(settings);  // (the scene's UVs: checked by the caller, bake())
@@ -262,7 +263,8 @@ bool bakeLightmaps(const Scene& scene, const BakeSettings& settings, std::vector
     return false;
   }
   if (settings.lightmap.width == 0) return true;
-  std::unique_ptr<Tracer> tracer = Tracer::build(scene, settings.threads, error);
+  std::unique_ptr<Tracer> built = given ? nullptr : Tracer::build(scene, settings.threads, error);
+  const Tracer* tracer = given ? given : built.get();
   if (!tracer) return false;
   const HemisphereSamples hs(settings.bands, settings.samples, settings.seed, settings.sampler);  // the standard table
   const std::vector<uint8_t> mirrored = mirroredInstances(scene);

@@ -39,7 +39,8 @@ struct Tracer::Impl {
     const Scene* scene;
     const Primitive* prim;
   };
-  std::deque<Cutout> cutouts;  // the filter functions' user data (stable addresses)
+  std::deque<Cutout> cutouts;                  // the filter functions' user data (stable addresses)
+  float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // a witness's: the changed geometry's bounds, grown a little
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
     if (device) rtcReleaseDevice(device);
@@ -98,9 +99,58 @@ void contactFilter(const RTCFilterFunctionNArguments* args) {
     if (!back || own) args->valid[i] = 0;
   }
 }
+
+// Whether ray r can meet the box [lo, hi] on [tnear, tfar] (the slab test; a ray parallel to a slab must start in it).
+bool meetsBox(const Ray& r, const float lo[3], const float hi[3]) {
+  const float o[3] = {r.orgX, r.orgY, r.orgZ}, d[3] = {r.dirX, r.dirY, r.dirZ};
+  double t0 = r.tnear, t1 = r.tfar;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.0f) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    double ta = (double(lo[a]) - o[a]) / d[a], tb = (double(hi[a]) - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+// Embree's closest hits of a stream of rays in impl's scene (Tracer::intersect without a witness's watch).
+void intersectIn(const Tracer::Impl& impl, const Ray* rays, size_t count, Tracer::Hit* hits) {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  constexpr size_t kChunk = 256;
+  alignas(16) RTCRayHit rh[kChunk];
+  for (size_t start = 0; start < count; start += kChunk) {
+    const size_t m = std::min(kChunk, count - start);
+    for (size_t j = 0; j < m; ++j) {
+      std::memcpy(&rh[j].ray, &rays[start + j], sizeof(RTCRay));
+      rh[j].hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh[j].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect1M(impl.scene, &ctx, rh, static_cast<unsigned>(m), sizeof(RTCRayHit));
+    for (size_t j = 0; j < m; ++j) {
+      Tracer::Hit& h = hits[start + j];
+      h = Tracer::Hit();
+      if (rh[j].hit.geomID == RTC_INVALID_GEOMETRY_ID || rh[j].hit.geomID >= impl.geometryInstance.size()) continue;
+      h.instance = impl.geometryInstance[rh[j].hit.geomID];
+      h.triangle = rh[j].hit.primID;
+      h.u = rh[j].hit.u;
+      h.v = rh[j].hit.v;
+      h.t = rh[j].ray.tfar;
+      h.ng[0] = rh[j].hit.Ng_x;
+      h.ng[1] = rh[j].hit.Ng_y;
+      h.ng[2] = rh[j].hit.Ng_z;
+    }
+  }
+}
 }  // namespace
 
-std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::string* error) {
+std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::string* error, const std::vector<uint8_t>* only) {
   std::unique_ptr<Tracer> t(new Tracer());
   t->impl_ = std::make_unique<Impl>();
   Impl& impl = *t->impl_;
@@ -121,7 +171,7 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
   for (const Instance& inst : scene.instances) {
     const Primitive& prim = scene.primitives[inst.primitive];
     const size_t nt = prim.triangles.size() / 3;
-    if (nt == 0) continue;
+    if (nt == 0 || (only && !(*only)[size_t(&inst - scene.instances.data())])) continue;
     RTCGeometry geom = rtcNewGeometry(impl.device, RTC_GEOMETRY_TYPE_TRIANGLE);
     // Embree pads buffers it allocates itself, as its SSE vertex loads need.
     auto* v = static_cast<float*>(
@@ -171,9 +221,66 @@ std::unique_ptr<Tracer> Tracer::build(const Scene& scene, int threads, std::stri
   return t;
 }
 
+std::unique_ptr<Tracer> Tracer::witness(const Scene& changed, const Tracer& unchanged, const Tracer* answers, std::atomic<bool>* met,
+                                        int threads, std::string* error) {
+  std::unique_ptr<Tracer> t = build(changed, threads, error);
+  if (!t) return nullptr;
+  t->unchanged_ = &unchanged;
+  t->answers_ = answers;
+  t->met_ = met;
+  Bounds b = worldBounds(changed);
+  if (b.empty()) b.lo = b.hi = {0.0, 0.0, 0.0};  // (nothing there: no ray hits it)
+  // Grown by a margin past the float rounding of the box and of the slab test.
+  const double margin =
+      1e-4 * b.diagonal() +
+      1e-6 * std::max({std::abs(b.lo[0]), std::abs(b.lo[1]), std::abs(b.lo[2]), std::abs(b.hi[0]), std::abs(b.hi[1]), std::abs(b.hi[2])}) +
+      1e-30;
+  for (int a = 0; a < 3; ++a) {
+    t->impl_->lo[a] = float(b.lo[a] - margin);
+    t->impl_->hi[a] = float(b.hi[a] + margin);
+  }
+  return t;
+}
+
 Tracer::~Tracer() = default;
 
+// The test of `witness` (trace.h): the rays that can reach the change's bounds, their closest hits on it, and
+// whether `unchanged` has a surface strictly before each.
+void Tracer::watch(const Ray* rays, size_t count) const {
+  if (met_->load(std::memory_order_relaxed)) return;
+  thread_local std::vector<Ray> near;
+  thread_local std::vector<Hit> hits;
+  near.clear();
+  for (size_t i = 0; i < count; ++i)
+    if (meetsBox(rays[i], impl_->lo, impl_->hi)) near.push_back(rays[i]);
+  if (near.empty()) return;
+  hits.resize(near.size());
+  intersectIn(*impl_, near.data(), near.size(), hits.data());
+  size_t stops = 0;
+  for (size_t j = 0; j < near.size(); ++j) {
+    if (hits[j].instance < 0) continue;
+    Ray r = near[j];
+    r.tfar = std::nextafter(hits[j].t, -1.0f);  // [tnear, t): a surface at t itself may not come first
+    if (!(r.tfar >= r.tnear)) {
+      met_->store(true);
+      return;
+    }
+    near[stops++] = r;
+  }
+  unchanged_->occluded(near.data(), stops);
+  for (size_t j = 0; j < stops; ++j)
+    if (!isOccluded(near[j])) {
+      met_->store(true);
+      return;
+    }
+}
+
 void Tracer::occluded(Ray* rays, size_t count, bool coherent) const {
+  if (met_) {
+    watch(rays, count);
+    if (answers_) answers_->occluded(rays, count, coherent);
+    return;
+  }
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
@@ -181,6 +288,10 @@ void Tracer::occluded(Ray* rays, size_t count, bool coherent) const {
 }
 
 Tracer::Hit Tracer::intersect(const Ray& ray) const {
+  if (met_) {
+    watch(&ray, 1);
+    return answers_ ? answers_->intersect(ray) : Hit();
+  }
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
@@ -199,36 +310,29 @@ Tracer::Hit Tracer::intersect(const Ray& ray) const {
 }
 
 void Tracer::intersect(const Ray* rays, size_t count, Hit* hits) const {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-  constexpr size_t kChunk = 256;
-  alignas(16) RTCRayHit rh[kChunk];
-  for (size_t start = 0; start < count; start += kChunk) {
-    const size_t m = std::min(kChunk, count - start);
-    for (size_t j = 0; j < m; ++j) {
-      std::memcpy(&rh[j].ray, &rays[start + j], sizeof(RTCRay));
-      rh[j].hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh[j].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    }
-    rtcIntersect1M(impl_->scene, &ctx, rh, static_cast<unsigned>(m), sizeof(RTCRayHit));
-    for (size_t j = 0; j < m; ++j) {
-      Hit& h = hits[start + j];
-      h = Hit();
-      if (rh[j].hit.geomID == RTC_INVALID_GEOMETRY_ID || rh[j].hit.geomID >= impl_->geometryInstance.size()) continue;
-      h.instance = impl_->geometryInstance[rh[j].hit.geomID];
-      h.triangle = rh[j].hit.primID;
-      h.u = rh[j].hit.u;
-      h.v = rh[j].hit.v;
-      h.t = rh[j].ray.tfar;
-      h.ng[0] = rh[j].hit.Ng_x;
-      h.ng[1] = rh[j].hit.Ng_y;
-      h.ng[2] = rh[j].hit.Ng_z;
-    }
+  if (met_) {
+    watch(rays, count);
+    if (answers_)
+      answers_->intersect(rays, count, hits);
+    else
+      std::fill(hits, hits + count, Hit());
+    return;
   }
+  intersectIn(*impl_, rays, count, hits);
 }
 
 bool Tracer::behindSurface(const Ray& ray, int instance, const uint32_t own[3]) const {
+  if (met_) {  // a segment of a few offsets: any surface of the change on it is a meeting
+    if (!met_->load(std::memory_order_relaxed) && meetsBox(ray, impl_->lo, impl_->hi)) {
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      RTCRay r;
+      std::memcpy(&r, &ray, sizeof(RTCRay));
+      rtcOccluded1(impl_->scene, &ctx, &r);
+      if (r.tfar < 0.0f) met_->store(true);
+    }
+    return answers_ ? answers_->behindSurface(ray, instance, own) : false;
+  }
   ContactContext c;
   rtcInitIntersectContext(&c.ctx);
   c.ctx.filter = contactFilter;

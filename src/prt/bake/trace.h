@@ -9,11 +9,13 @@
 // the fastest plain strategy measured for hemisphere rays (see the README, Performance).
 #pragma once
 
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "prt/scene/scene.h"
 
@@ -55,8 +57,20 @@ inline bool backFace(const float ng[3], const float d[3], bool mirrored) {
 class Tracer {
  public:
   // Builds the acceleration structure. threads: 0 = all cores. On failure returns null and sets *error
-  // (among others: a world-space vertex coordinate beyond +-1e18, which Embree cannot trace).
-  static std::unique_ptr<Tracer> build(const Scene& scene, int threads, std::string* error);
+  // (among others: a world-space vertex coordinate beyond +-1e18, which Embree cannot trace). only (may be null:
+  // all): per instance, whether its geometry is in the structure (the others are not there).
+  static std::unique_ptr<Tracer> build(const Scene& scene, int threads, std::string* error, const std::vector<uint8_t>* only = nullptr);
+
+  // A witness, for the incremental cache's ray test (app/bake_cache.h): a tracer over `changed` (the geometry an
+  // edit moved, added or removed, before and after) that watches the queries a bake makes of it. A query's ray
+  // (or behindSurface's segment) *meets the change* when it hits `changed` at some t and `unchanged` (a tracer of
+  // the geometry that is in the scene before and after the edit) has no surface on [tnear, t) to stop it first;
+  // the first such query sets *met, and later ones are not traced. The witness answers every query as `answers`
+  // does (null: as if nothing were there). So a bake's queries that never meet the change are answered the same
+  // before and after the edit, whatever it was. `changed` is taken as solid (cut-outs ignored: it can only meet
+  // more); `unchanged` and `answers` must outlive the witness, and so must `changed`.
+  static std::unique_ptr<Tracer> witness(const Scene& changed, const Tracer& unchanged, const Tracer* answers, std::atomic<bool>* met,
+                                         int threads, std::string* error);
   ~Tracer();
   Tracer(const Tracer&) = delete;
   Tracer& operator=(const Tracer&) = delete;
@@ -98,8 +112,13 @@ class Tracer {
 
  private:
   Tracer() = default;
+  // A witness's watch (witness above): whether one of the rays meets the change.
+  void watch(const Ray* rays, size_t count) const;
   std::unique_ptr<Impl> impl_;
   size_t triangles_ = 0;
+  const Tracer* unchanged_ = nullptr;  // a witness's (met_ set): the geometry before and after
+  const Tracer* answers_ = nullptr;
+  std::atomic<bool>* met_ = nullptr;
 };
 
 }  // namespace prt

@@ -173,8 +173,9 @@ bool surfaceTransfer(const Scene& scene, const BakeSettings& settings, size_t in
 }
 
 bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress,
-                      BakeResult* passes, const std::vector<uint8_t>* only) {
-  std::unique_ptr<Tracer> tracer = Tracer::build(scene, settings.threads, error);
+                      BakeResult* passes, const std::vector<uint8_t>* only, const Tracer* given) {
+  std::unique_ptr<Tracer> built = given ? nullptr : Tracer::build(scene, settings.threads, error);
+  const Tracer* tracer = given ? given : built.get();
   if (!tracer) return false;
   const HemisphereSamples hs(settings.bands, settings.samples, settings.seed, settings.sampler);  // the standard projection's table
   const int channels = passes ? passes->channels : 1, nc = shCount(settings.bands) * channels;

@@ -36,9 +36,10 @@ namespace prt {
 // With bounces, passes is the point bake of the same settings (Baker::run), whose gatherSource, the sum of the
 // vertex passes 0..N-1 (bounce.h), each surface point gathers over its own rays as the lightmap texels do
 // (point_tracer.h, BounceSource): the fit is then of the whole interreflected transfer, per channel.
-// only (may be null): the instances to bake (bake()'s `instances`); the others keep zeros.
+// only (may be null): the instances to bake (bake()'s `instances`); the others keep zeros. tracer (may be null: one
+// built from the scene): traces the points' rays (BakeTracing, bake.h).
 bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResult* result, std::string* error, BakeProgress* progress,
-                      BakeResult* passes = nullptr, const std::vector<uint8_t>* only = nullptr);
+                      BakeResult* passes = nullptr, const std::vector<uint8_t>* only = nullptr, const Tracer* tracer = nullptr);
 
 // A point of an instance's triangle: the triangle and its barycentrics (of its three vertices, in order).
 using SurfacePointOf = std::pair<uint32_t, std::array<double, 3>>;
