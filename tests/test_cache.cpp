@@ -253,7 +253,16 @@ TEST(Cache, ConcurrentBakesShareACache) {
   EXPECT_EQ(bakeFiles(dir.file("b")), bakeFiles(dir.file("clean")));
   EXPECT_EQ(entries(dir.file("cache")).size(), size_t(level.props) + 1);
   for (const std::string& name : fileNames(dir.file("cache"))) EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
+  // A killed bake's temporary file (two hours old) goes with the next bake; one being written (new) stays.
+  writeAll(dir.file("cache/.0123.4242.deadbeef.tmp"), "half an entry");
+  writeAll(dir.file("cache/.4567.4243.deadbeef.tmp"), "half an entry");
+  struct utimbuf old {
+    1000000000, 1000000000
+  };
+  ::utime(dir.file("cache/.0123.4242.deadbeef.tmp").c_str(), &old);
   const RunResult again = run(concat(base, {"-o", dir.file("a/o.json"), "--cache", dir.file("cache")}));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("cache/.0123.4242.deadbeef.tmp")));
+  EXPECT_TRUE(std::filesystem::exists(dir.file("cache/.4567.4243.deadbeef.tmp")));
   EXPECT_EQ(bakeFiles(dir.file("a")), bakeFiles(dir.file("clean")));
   EXPECT_NE(json::parse(readAll(dir.file("a/o.json")))["stats"]["cache"]["traced"], nullptr);
   EXPECT_EQ(json::parse(readAll(dir.file("a/o.json")))["stats"]["cache"]["traced"].get<size_t>(), 0u);
@@ -366,4 +375,57 @@ TEST(Cache, WitnessSeesRaysThatMeetTheChange) {
   EXPECT_EQ(hits[0].instance, 0);  // the truth's: the wall
   EXPECT_NEAR(hits[0].t, 1.9f, 1e-6f);
   EXPECT_EQ(hits[1].instance, -1);
+}
+
+namespace {
+
+// Bakes probes of level.glb in dir/clean and in dir/cached (through dir/cache): a grid through the props' middles
+// (8 probes inside the props, invalid, filled from their neighbours at z = -1 and 1); expects the same files (the
+// manifest but for the run's figures) and returns how many probes the cached bake traced.
+size_t probesBoth(const TempDir& dir, const std::vector<std::string>& args) {
+  for (const char* sub : {"clean", "cached"}) {
+    std::filesystem::remove_all(dir.file(sub));
+    std::filesystem::create_directories(dir.file(sub));
+  }
+  const std::vector<std::string> base = {
+      kExe,  "probes", dir.file("level.glb"), "--grid", "8", "1", "3", "--bounds", "-14", "0.5", "-1", "14",
+      "0.5", "1",      "--samples",           "256",    "-q"};
+  const RunResult clean = run(concat(concat(base, {"-o", dir.file("clean/o.json")}), args));
+  EXPECT_EQ(clean.status, 0) << clean.output;
+  const RunResult cached = run(concat(concat(base, {"-o", dir.file("cached/o.json"), "--cache", dir.file("cache")}), args));
+  EXPECT_EQ(cached.status, 0) << cached.output;
+  EXPECT_EQ(bakeFiles(dir.file("clean")), bakeFiles(dir.file("cached")));
+  const json m = json::parse(readAll(dir.file("cached/o.json")));
+  EXPECT_EQ(m["stats"]["invalidProbes"].get<size_t>(), 8u);
+  EXPECT_EQ(m["stats"]["cache"]["reused"].get<size_t>() + m["stats"]["cache"]["traced"].get<size_t>(), 24u);
+  return m["stats"]["cache"]["traced"].get<size_t>();
+}
+
+}  // namespace
+
+// Probe bakes through the cache: after each edit the clean bake's files, re-tracing the probes whose rays meet it.
+TEST(Cache, ProbesReTraceWhatTheirRaysMeet) {
+  TempDir dir;
+  Level level;
+  writeLevel(dir, level);
+  EXPECT_EQ(probesBoth(dir, {}), 24u);
+  EXPECT_EQ(probesBoth(dir, {}), 0u);
+  // Prop 3 (x = -2) moved a little: the probes with a ray that meets it at either place before anything else, 7
+  // (measured), the one inside it among them; the others' 256 rays miss it or meet other props first (the probes
+  // inside props 2 and 4 their own box).
+  level.at[3][0] += 0.3;
+  writeLevel(dir, level);
+  EXPECT_EQ(probesBoth(dir, {}), 7u);
+  level.colour[3] = {0.1, 0.2, 0.9, 1.0};  // a colour, without bounces: nothing; with them: everything, then nothing
+  writeLevel(dir, level);
+  EXPECT_EQ(probesBoth(dir, {}), 0u);
+  EXPECT_EQ(probesBoth(dir, {"--bounces", "1", "--vertex-samples", "16"}), 24u);
+  EXPECT_EQ(probesBoth(dir, {"--bounces", "1", "--vertex-samples", "16"}), 0u);
+  // Refused: with shards; info reports the cache.
+  const RunResult shard = run({kExe, "probes", dir.file("level.glb"), "--grid", "2", "2", "2", "-o", dir.file("s.json"), "--cache",
+                               dir.file("cache"), "--shard", "0/2"});
+  EXPECT_EQ(shard.status, 2);
+  EXPECT_NE(shard.output.find("not with --shard"), std::string::npos) << shard.output;
+  const RunResult info = run({kExe, "info", dir.file("cached/o.json")});
+  EXPECT_NE(info.output.find("of 24 probes reused, 0 traced"), std::string::npos) << info.output;
 }

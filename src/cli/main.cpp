@@ -274,7 +274,7 @@ struct BakeJob : Job {
 struct ProbesJob : Job {
   prt::ProbePipelineOptions opt;
   bool quiet = false;
-  std::string shard;
+  std::string shard, cacheMax;
   std::vector<double> bounds;
   std::vector<int> grid;
 
@@ -298,10 +298,19 @@ struct ProbesJob : Job {
     cmd->add_option("--shard", shard, "bake only shard I of N of the probes (I/N)");
     cmd->add_option("--scene", opt.scene, "glTF scene index (-1: the file's default scene, else 0)")->capture_default_str();
     cmd->add_option("--asset-root", opt.assetRoot, kAssetRootHelp);
+    cmd->add_option("--cache", opt.cacheDir,
+                    "re-bake only the probes an edit can change, keeping results in this folder (README, Pipelines)");
+    cmd->add_option("--cache-max-size", cacheMax, "with --cache: least recently used entries go past this size (bytes, or with K, M, G)");
     cmd->add_flag("-q,--quiet", quiet, "no summary");
   }
 
   int run() override {
+    if (cmd->count("--cache") && opt.cacheDir.empty()) return usageError("--cache: empty folder name");
+    if (cmd->count("--cache-max-size")) {
+      if (!cmd->count("--cache")) return usageError("--cache-max-size needs --cache");
+      if (!parseByteSize(cacheMax, &opt.cacheMaxBytes))
+        return usageError("--cache-max-size: a size in bytes, or with K, M or G (got \"" + cacheMax + "\")");
+    }
     if (!grid.empty()) opt.count = {grid[0], grid[1], grid[2]};
     if (!bounds.empty()) {
       opt.boundsGiven = true;
@@ -316,12 +325,16 @@ struct ProbesJob : Job {
     if (!bad.empty()) return usageError(bad);
     const prt::ProbePipelineResult r = prt::runProbesPipeline(opt);
     for (const std::string& w : r.warnings) std::fprintf(stderr, "prtbake: warning: %s: %s\n", opt.input.c_str(), w.c_str());
+    for (const std::string& w : r.notes) std::fprintf(stderr, "prtbake: warning: %s\n", w.c_str());
     if (!r.ok) return inputError(r.error);
     if (!quiet) {
       const prt::ProbeResult& p = r.probes;
       std::fprintf(stderr, "prtbake: %zu probes (%zu invalid, %zu of them filled), %d x %d bands, %d channel(s), %llu rays, %.2f s -> %s\n",
                    p.probes, p.invalidProbes, p.filledProbes, p.bands, p.lightBands, p.channels, static_cast<unsigned long long>(p.rays),
                    p.seconds, opt.output.c_str());
+      if (p.cache.used)
+        std::fprintf(stderr, "prtbake: cache %s: %zu probe(s) reused (%zu after the ray test), %zu traced; about %.2f s saved\n",
+                     opt.cacheDir.c_str(), p.cache.reused, p.cache.rayTested, p.cache.traced, p.cache.secondsSaved);
     }
     return 0;
   }

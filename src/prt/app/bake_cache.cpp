@@ -6,9 +6,11 @@
 #include <utime.h>
 
 #include <algorithm>
+#include <chrono>
 #include <atomic>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <map>
 #include <random>
@@ -270,22 +272,29 @@ struct Keys {
   std::string scene;
 };
 
-Keys keysOf(const Scene& scene, const BakeSettings& s) {
-  nlohmann::json settings = nlohmann::json::object();
-  writeSettings(s, &settings);
-  std::vector<Digest> prims, mats, inst;
-  for (const Primitive& p : scene.primitives) prims.push_back(primitiveDigest(p));
-  for (const Material& m : scene.materials) mats.push_back(materialDigest(scene, m));
-  for (size_t j = 0; j < scene.instances.size(); ++j) inst.push_back(instanceDigest(scene, s, j, prims, mats));
+// The keys' scene part: the occluders' digests and the scene record's name; *prims and *mats, the primitives' and
+// materials' digests.
+Keys sceneKeys(const Scene& scene, std::vector<Digest>* prims, std::vector<Digest>* mats) {
+  for (const Primitive& p : scene.primitives) prims->push_back(primitiveDigest(p));
+  for (const Material& m : scene.materials) mats->push_back(materialDigest(scene, m));
   Keys k;
   Digest all;
   all.text(generatorName());
   for (size_t j = 0; j < scene.instances.size(); ++j) {
-    const Digest o = occluderDigest(scene, j, prims, mats);
+    const Digest o = occluderDigest(scene, j, *prims, *mats);
     all.digest(o);
     k.occluders.push_back(o.hex());
   }
   k.scene = all.hex();
+  return k;
+}
+
+Keys keysOf(const Scene& scene, const BakeSettings& s) {
+  nlohmann::json settings = nlohmann::json::object();
+  writeSettings(s, &settings);
+  std::vector<Digest> prims, mats, inst;
+  Keys k = sceneKeys(scene, &prims, &mats);
+  for (size_t j = 0; j < scene.instances.size(); ++j) inst.push_back(instanceDigest(scene, s, j, prims, mats));
   for (size_t i = 0; i < scene.instances.size(); ++i) {
     Digest d;
     d.text(generatorName());
@@ -298,6 +307,67 @@ Keys keysOf(const Scene& scene, const BakeSettings& s) {
     k.entries.push_back(d.hex());
   }
   return k;
+}
+
+// A probe's key: the probe settings, its index (its rays' rotation is hashed from it) and point, the version; with
+// bounces every instance and material (the vertex passes gather from all of them).
+Keys probeKeysOf(const Scene& scene, const ProbeSettings& s, const std::vector<std::array<double, 3>>& points) {
+  std::vector<Digest> prims, mats;
+  Keys k = sceneKeys(scene, &prims, &mats);
+  Digest base;
+  base.text(generatorName());
+  base.text("probes");
+  for (int v : {s.bands, s.lightBands, s.samples, s.bounces, s.bounces > 0 ? s.vertexSamples : 0}) base.value(int32_t(v));
+  base.value(s.seed);
+  if (s.bounces > 0) {
+    base.value(int32_t(s.albedo.source));
+    base.value(s.albedo.constant);
+    BakeSettings b;
+    b.bounces = s.bounces;
+    for (size_t j = 0; j < scene.instances.size(); ++j) base.digest(instanceDigest(scene, b, j, prims, mats));
+  }
+  for (size_t g = 0; g < points.size(); ++g) {
+    Digest d = base;
+    d.value(uint64_t(g));
+    d.bytes(points[g].data(), sizeof(double) * 3);
+    k.entries.push_back("probe-" + d.hex());
+  }
+  return k;
+}
+
+// A probe's entry: its own matrix (before any fill), validity, share of the time and the scene it holds for.
+struct ProbeEntry {
+  int channels = 1;
+  std::vector<float> matrix;
+  uint8_t valid = 0;
+  double seconds = 0.0;
+  std::string scene;
+};
+
+std::string probePayload(const ProbeEntry& e) {
+  Writer w;
+  w.value(int32_t(e.channels));
+  w.array(e.matrix);
+  w.value(e.valid);
+  w.value(e.seconds);
+  w.value(uint64_t(e.scene.size()));
+  w.out += e.scene;
+  return w.out;
+}
+
+bool parseProbeEntry(const std::string& payload, size_t perChannel, ProbeEntry* out) {
+  Reader r{payload.data(), payload.size()};
+  ProbeEntry e;
+  e.channels = r.value<int32_t>();
+  e.matrix = r.array<float>(payload.size());
+  e.valid = r.value<uint8_t>();
+  e.seconds = r.value<double>();
+  const std::vector<char> scene = r.array<char>(64);
+  e.scene.assign(scene.begin(), scene.end());
+  if (!r.ok || r.left != 0 || (e.channels != 1 && e.channels != 3) || e.matrix.size() != size_t(e.channels) * perChannel || e.valid > 1)
+    return false;
+  *out = std::move(e);
+  return true;
 }
 
 std::string entryPayload(const CacheEntry& e) {
@@ -457,6 +527,22 @@ bool BakeCache::writeFile(const std::string& key, const std::string& bytes, std:
     return false;
   }
   return true;
+}
+
+size_t BakeCache::removeStaleTemporaries() const {
+  const auto now = std::chrono::system_clock::now();
+  size_t removed = 0;
+  std::error_code ec;
+  for (const auto& f : std::filesystem::directory_iterator(dir_, ec)) {
+    const std::string name = f.path().filename().string();
+    struct stat st;
+    if (name.size() < 5 || name[0] != '.' || name.compare(name.size() - 4, 4, ".tmp") != 0 || ::stat(f.path().c_str(), &st) != 0 ||
+        !S_ISREG(st.st_mode))
+      continue;
+    const auto written = std::chrono::system_clock::from_time_t(st.st_mtim.tv_sec);
+    if (now - written > std::chrono::hours(1) && std::remove(f.path().c_str()) == 0) ++removed;
+  }
+  return removed;
 }
 
 size_t BakeCache::evict(const std::vector<std::string>& usedKeys) const {
@@ -662,37 +748,48 @@ std::vector<uint8_t> rayTest(const Scene& scene, const BakeSettings& s, const Ed
   return meets;
 }
 
-// Which entries read (trace[i] == 0) still hold for this scene: those of this scene's record, and those of an
-// earlier scene whose bake no edit since can change (reach, then the ray test); the others get trace[i] = 1, the
-// ones kept of an earlier scene refresh[i] = 1. *truth: this scene's tracer, if the ray test built it.
-void checkEntries(const Scene& scene, const BakeSettings& s, const BakeCache& cache, const Keys& k, const std::vector<CacheEntry>& entries,
-                  std::vector<uint8_t>* trace, std::vector<uint8_t>* refresh, size_t* tested, std::unique_ptr<Tracer>* truth,
-                  std::vector<std::string>* notes) {
+// Which entries read (trace[i] == 0; scenes[i], the scene each names) still hold for this scene: those of this
+// scene's record, and those of an earlier scene whose results no edit since can change, as `test` finds (given the
+// edit and the candidates, the entries of that scene: per index 1 where the edit can change it). The others get
+// trace[i] = 1, the ones kept of an earlier scene refresh[i] = 1; *tested counts those the test kept.
+using EditTest = std::function<std::vector<uint8_t>(const Edit& edit, const std::vector<size_t>& candidates)>;
+void checkEntries(const Scene& scene, const BakeCache& cache, const Keys& k, const std::vector<std::string>& scenes, const EditTest& test,
+                  std::vector<uint8_t>* trace, std::vector<uint8_t>* refresh, size_t* tested, std::vector<std::string>* notes) {
   std::map<std::string, std::vector<size_t>> byScene;  // the entries of earlier scenes, by scene
-  for (size_t i = 0; i < scene.instances.size(); ++i)
-    if (!(*trace)[i] && entries[i].scene != k.scene) byScene[entries[i].scene].push_back(i);
+  for (size_t i = 0; i < trace->size(); ++i)
+    if (!(*trace)[i] && scenes[i] != k.scene) byScene[scenes[i]].push_back(i);
   for (const auto& [old, members] : byScene) {
     Edit edit;
     if (!editSince(cache, scene, k, old, &edit, notes)) {
       for (size_t i : members) (*trace)[i] = 1;
       continue;
     }
-    std::vector<size_t> candidates;
+    for (size_t i : members) (*refresh)[i] = 1;
+    if (edit.changed.instances.empty()) continue;  // (the same occluders in another order)
+    const std::vector<uint8_t> meets = test(edit, members);
     for (size_t i : members) {
-      (*refresh)[i] = 1;
-      if (editInReach(scene, s, i, edit)) candidates.push_back(i);
-    }
-    if (candidates.empty()) continue;
-    std::string err;
-    if (!*truth) *truth = Tracer::build(scene, s.threads, &err);
-    const std::vector<uint8_t> meets =
-        *truth ? rayTest(scene, s, edit, candidates, entries, **truth) : std::vector<uint8_t>(trace->size(), 1);
-    for (size_t i : candidates) {
       (*trace)[i] = meets[i];
       (*refresh)[i] = !meets[i];
       *tested += meets[i] ? 0 : 1;
     }
   }
+}
+
+// The vertex bakes' test: instances out of the edit's reach are kept, the others go through the ray test (rayTest);
+// *truth: this scene's tracer, built for it.
+std::vector<uint8_t> instancesMeeting(const Scene& scene, const BakeSettings& s, const Edit& edit, const std::vector<size_t>& members,
+                                      const std::vector<CacheEntry>& entries, std::unique_ptr<Tracer>* truth) {
+  std::vector<uint8_t> meets(scene.instances.size(), 0);
+  std::vector<size_t> candidates;
+  for (size_t i : members)
+    if (editInReach(scene, s, i, edit)) candidates.push_back(i);
+  if (candidates.empty()) return meets;
+  std::string err;
+  if (!*truth) *truth = Tracer::build(scene, s.threads, &err);
+  if (!*truth) return std::vector<uint8_t>(scene.instances.size(), 1);
+  const std::vector<uint8_t> tested = rayTest(scene, s, edit, candidates, entries, **truth);
+  for (size_t i : candidates) meets[i] = tested[i];
+  return meets;
 }
 
 // The records the next bake's ray test reads: this scene's occluders in order, and each one's triangles.
@@ -739,7 +836,14 @@ bool bakeWithCache(const Scene& scene, const BakeSettings& given, const BakeCach
   }
   size_t tested = 0;
   std::unique_ptr<Tracer> truth;
-  if (s.bounces == 0) checkEntries(scene, s, cache, k, entries, &trace, &refresh, &tested, &truth, notes);
+  if (s.bounces == 0) {
+    std::vector<std::string> scenes;
+    for (const CacheEntry& e : entries) scenes.push_back(e.scene);
+    const EditTest test = [&](const Edit& edit, const std::vector<size_t>& members) {
+      return instancesMeeting(scene, s, edit, members, entries, &truth);
+    };
+    checkEntries(scene, cache, k, scenes, test, &trace, &refresh, &tested, notes);
+  }
   size_t missing = size_t(std::count(trace.begin(), trace.end(), 1));
   for (size_t i = 1; i < n && missing == 0; ++i)
     if (entries[i].channels != entries[0].channels) missing = 1;  // (their keys say they cannot differ)
@@ -769,6 +873,105 @@ bool bakeWithCache(const Scene& scene, const BakeSettings& given, const BakeCach
     }
   }
   if (s.bounces == 0) writeRecords(scene, cache, k, &used, notes);
+  cache.removeStaleTemporaries();
+  cache.evict(used);
+  return true;
+}
+
+namespace {
+
+// The probes' entries that are there and sound for these settings (channels: one without bounces, else all alike),
+// trace[g] = 0 for them.
+void readProbeEntries(const BakeCache& cache, const ProbeSettings& s, const Keys& k, std::vector<ProbeEntry>* entries,
+                      std::vector<uint8_t>* trace, std::vector<std::string>* notes) {
+  const size_t perChannel = size_t(shCount(s.bands)) * size_t(shCount(s.lightBands));
+  for (size_t g = 0; g < k.entries.size(); ++g) {
+    std::string payload, warning;
+    const bool read = cache.readRecord(k.entries[g], &payload, &warning);
+    if (!warning.empty()) notes->push_back(warning);
+    if (!read) continue;
+    ProbeEntry& e = (*entries)[g];
+    if (!parseProbeEntry(payload, perChannel, &e) || (s.bounces == 0 && e.channels != 1)) {
+      notes->push_back(k.entries[g] + ".prtc: malformed or of another shape; ignored, recomputed and rewritten");
+      continue;
+    }
+    (*trace)[g] = 0;
+  }
+  int channels = 0;
+  for (size_t g = 0; g < trace->size(); ++g)
+    if (!(*trace)[g]) {
+      if (channels != 0 && (*entries)[g].channels != channels) std::fill(trace->begin(), trace->end(), 1);
+      channels = (*entries)[g].channels;
+    }
+}
+
+}  // namespace
+
+bool bakeProbesWithCache(const Scene& scene, const ProbeSettings& given, const std::vector<std::array<double, 3>>& points,
+                         const ProbeGrid* grid, const BakeCache& cache, ProbeResult* result, std::string* error,
+                         std::vector<std::string>* notes) {
+  ProbeSettings s = given;
+  if (s.lightBands == 0) s.lightBands = s.bands;
+  const size_t n = points.size(), perChannel = size_t(shCount(s.bands)) * size_t(shCount(s.lightBands));
+  const Keys k = probeKeysOf(scene, s, points);
+  std::vector<ProbeEntry> entries(n);
+  ProbeReuse reuse;
+  reuse.trace.assign(n, 1);
+  std::vector<uint8_t> refresh(n, 0);
+  readProbeEntries(cache, s, k, &entries, &reuse.trace, notes);
+  size_t tested = 0;
+  if (s.bounces > 0 && std::count(reuse.trace.begin(), reuse.trace.end(), 1) > 0) reuse.trace.assign(n, 1);
+  if (s.bounces == 0) {
+    std::vector<std::string> scenes;
+    for (const ProbeEntry& e : entries) scenes.push_back(e.scene);
+    const EditTest test = [&](const Edit& edit, const std::vector<size_t>& members) {
+      std::string err;
+      const std::unique_ptr<Tracer> unchanged = Tracer::build(scene, s.threads, &err, &edit.kept);
+      std::atomic<bool> met{false};
+      const std::unique_ptr<Tracer> blind = unchanged ? Tracer::witness(edit.changed, *unchanged, nullptr, &met, s.threads, &err) : nullptr;
+      return blind ? probesMeeting(scene, s, points, members, *blind, &met) : std::vector<uint8_t>(n, 1);
+    };
+    checkEntries(scene, cache, k, scenes, test, &reuse.trace, &refresh, &tested, notes);
+  }
+  for (size_t g = 0; g < n; ++g)
+    if (!reuse.trace[g]) reuse.channels = entries[g].channels;
+  const size_t stride = size_t(reuse.channels) * perChannel;
+  reuse.matrices.assign(n * stride, 0.0f);
+  reuse.valid.assign(n, 0);
+  double saved = 0.0;
+  for (size_t g = 0; g < n; ++g)
+    if (!reuse.trace[g]) {
+      std::copy(entries[g].matrix.begin(), entries[g].matrix.end(), reuse.matrices.begin() + std::ptrdiff_t(g * stride));
+      reuse.valid[g] = entries[g].valid;
+      saved += entries[g].seconds;
+    }
+  if (!bakeProbes(scene, s, points, grid, result, error, &reuse)) return false;
+  CacheStats& stats = result->cache;
+  stats.used = true;
+  stats.traced = size_t(std::count(reuse.trace.begin(), reuse.trace.end(), 1));
+  stats.reused = n - stats.traced;
+  stats.rayTested = tested;
+  stats.secondsSaved = saved;
+  // Store what was traced (each its share of the time) and the entries kept for this scene.
+  const size_t own = size_t(result->channels) * perChannel;
+  const double perProbe = stats.traced > 0 ? result->seconds / double(stats.traced) : 0.0;
+  std::vector<std::string> used;
+  for (size_t g = 0; g < n; ++g) {
+    ProbeEntry e = entries[g];
+    if (reuse.trace[g]) {
+      e.channels = result->channels;
+      e.matrix.assign(result->ownMatrices.begin() + std::ptrdiff_t(g * own), result->ownMatrices.begin() + std::ptrdiff_t((g + 1) * own));
+      e.valid = result->valid[g];
+      e.seconds = perProbe;
+    }
+    e.scene = k.scene;
+    std::string err;
+    if ((reuse.trace[g] || refresh[g]) && !cache.writeRecord(k.entries[g], probePayload(e), &err)) notes->push_back(err);
+    used.push_back(k.entries[g]);
+  }
+  result->ownMatrices = std::vector<float>();
+  if (s.bounces == 0) writeRecords(scene, cache, k, &used, notes);
+  cache.removeStaleTemporaries();
   cache.evict(used);
   return true;
 }

@@ -38,11 +38,13 @@
 // removed after a bake until the folder's files fit.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "prt/bake/bake.h"
+#include "prt/bake/probes.h"
 #include "prt/scene/scene.h"
 
 namespace prt {
@@ -83,6 +85,9 @@ class BakeCache {
   // many it removed. Recency is the files' modification times, except that the keys of `used` (this bake's, in the
   // order it read and wrote them) count as the most recent whatever their times (file times are coarser than a bake).
   size_t evict(const std::vector<std::string>& used = {}) const;
+  // Removes the temporary files of writes older than an hour (left by a bake that was killed while writing; a
+  // running bake's are seconds old); returns how many.
+  size_t removeStaleTemporaries() const;
 
  private:
   bool load(const std::string& key, std::string* bytes) const;  // a file's bytes, its time touched
@@ -102,5 +107,15 @@ bool decodeCacheEntry(const std::string& key, const std::string& bytes, CacheEnt
 // does.
 bool bakeWithCache(const Scene& scene, const BakeSettings& settings, const BakeCache& cache, BakeResult* result, std::string* error,
                    std::vector<std::string>* notes, BakeProgress* progress = nullptr);
+
+// Bakes probes through the cache (`prtbake probes --cache DIR`; not sharded): an entry per probe (its own matrix
+// before invalid probes are filled, its validity) under a key of the probe settings, the probe's index and point
+// and the version (with bounces every instance and material too: any edit re-traces all); an entry of an earlier
+// scene is kept when none of the probe's rays meets the edit (the ray test above; a probe's rays do not depend on
+// answers, so the witness answers nothing). Invalid probes are filled from all of them, as bakeProbes does. Notes and
+// errors as bakeWithCache's.
+bool bakeProbesWithCache(const Scene& scene, const ProbeSettings& settings, const std::vector<std::array<double, 3>>& points,
+                         const ProbeGrid* grid, const BakeCache& cache, ProbeResult* result, std::string* error,
+                         std::vector<std::string>* notes);
 
 }  // namespace prt

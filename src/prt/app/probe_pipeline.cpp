@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "prt/app/bake_cache.h"
 #include "prt/app/pipeline.h"
 #include "prt/files/output.h"
 #include "prt/files/probe_files.h"
@@ -43,6 +44,7 @@ std::string probeOptionsProblem(const ProbePipelineOptions& o) {
       return "--bounds X0 Y0 Z0 X1 Y1 Z1: finite, with X0 <= X1, Y0 <= Y1, Z0 <= Z1";
   }
   if (o.spacing < 0.0 || !std::isfinite(o.spacing)) return "--spacing must be a finite number > 0";
+  if (!o.cacheDir.empty() && o.settings.shards > 1) return "--cache bakes all the probes: not with --shard";
   return {};
 }
 
@@ -68,6 +70,8 @@ ProbePipelineResult runProbesPipeline(const ProbePipelineOptions& o) {
   ProbePipelineResult r;
   r.error = probeOptionsProblem(o);
   if (r.error.empty()) r.error = outputsWritableProblem({o.output, bufferPathFor(o.output)});
+  const BakeCache cache(o.cacheDir, o.cacheMaxBytes);
+  if (r.error.empty() && !o.cacheDir.empty()) r.error = cache.problem();
   if (!r.error.empty()) return r;
   std::vector<std::array<double, 3>> points;
   if (!o.pointsFile.empty() && !readProbePoints(o.pointsFile, &points, &r.error)) return r;
@@ -109,7 +113,9 @@ ProbePipelineResult runProbesPipeline(const ProbePipelineOptions& o) {
     return r;
   }
   const ProbeGrid* g = o.pointsFile.empty() ? &grid : nullptr;
-  if (!bakeProbes(scene, o.settings, points, g, &r.probes, &r.error)) {
+  const bool baked = o.cacheDir.empty() ? bakeProbes(scene, o.settings, points, g, &r.probes, &r.error)
+                                        : bakeProbesWithCache(scene, o.settings, points, g, cache, &r.probes, &r.error, &r.notes);
+  if (!baked) {
     r.error = o.input + ": " + r.error;
     return r;
   }
@@ -159,6 +165,11 @@ std::string probeInfo(const StoredProbes& p, const std::string& path) {
   std::snprintf(line, sizeof line, "values:       T_00 in [%.4g, %.4g] (1 in the open), all entries in [%.4g, %.4g]; %llu rays, %.2f s\n",
                 t00lo, t00hi, lo, hi, static_cast<unsigned long long>(r.rays), r.seconds);
   out += line;
+  if (r.cache.used) {
+    std::snprintf(line, sizeof line, "cache:        %zu of %zu probes reused, %zu traced; about %.2f s saved\n", r.cache.reused, r.probes,
+                  r.cache.traced, r.cache.secondsSaved);
+    out += line;
+  }
   for (const std::string& w : p.warnings) out += "warning:      " + w + "\n";
   return out;
 }

@@ -28,12 +28,15 @@ struct ProbePipelineOptions {
   int scene = -1;
   LoadLimits limits;
   std::string assetRoot;
+  std::string cacheDir;        // non-empty: bake through this cache (bake_cache.h, --cache; not with shards)
+  uint64_t cacheMaxBytes = 0;  // its size limit (--cache-max-size; 0: none)
 };
 
 struct ProbePipelineResult {
   bool ok = false;
   std::string error;                  // names the file and the problem when !ok
   std::vector<std::string> warnings;  // the loader's, also recorded in the manifest
+  std::vector<std::string> notes;     // the cache's findings (unsound entries): for the user, not recorded
   ProbeResult probes;
 };
 

@@ -297,21 +297,13 @@ std::string probeSettingsProblem(const ProbeSettings& s) {
   return {};
 }
 
-bool bakeProbes(const Scene& scene, const ProbeSettings& given, const std::vector<std::array<double, 3>>& points, const ProbeGrid* grid,
-                ProbeResult* result, std::string* error) {
-  const auto t0 = std::chrono::steady_clock::now();
-  ProbeSettings s = given;
-  if (s.lightBands == 0) s.lightBands = s.bands;
-  *result = ProbeResult();
-  if (const std::string bad = probeSettingsProblem(s); !bad.empty()) {
-    *error = bad;
-    return false;
-  }
-  BakeResult passes;
-  if (s.bounces > 0 && !vertexPasses(scene, s, &passes, error)) return false;
-  std::unique_ptr<Tracer> tracer = Tracer::build(scene, s.threads, error);
-  if (!tracer) return false;
-  ProbeContext c{scene, s, *tracer, sphereDirections(s.samples, s.seed), 0, {}, {}, {}, {}, nullptr, 1};
+namespace {
+
+// The context's tables (the directions' SH and their full-sphere Y Y^T) and per-instance data.
+void prepare(ProbeContext* cp) {
+  ProbeContext& c = *cp;
+  const ProbeSettings& s = c.s;
+  const Scene& scene = c.scene;
   c.tableWidth = size_t(shCount(std::max(s.bands, s.lightBands)));
   c.table.resize(size_t(s.samples) * c.tableWidth);
   c.full.assign(c.tableWidth * c.tableWidth, 0.0);
@@ -326,9 +318,50 @@ bool bakeProbes(const Scene& scene, const ProbeSettings& given, const std::vecto
     c.firstVertex.push_back(first);
     first += scene.primitives[size_t(scene.instances[i].primitive)].positions.size();
   }
+}
+
+}  // namespace
+
+std::vector<uint8_t> probesMeeting(const Scene& scene, const ProbeSettings& given, const std::vector<std::array<double, 3>>& points,
+                                   const std::vector<size_t>& candidates, const Tracer& witness, std::atomic<bool>* met) {
+  ProbeSettings s = given;
+  if (s.lightBands == 0) s.lightBands = s.bands;
+  ProbeContext c{scene, s, witness, sphereDirections(s.samples, s.seed), 0, {}, {}, {}, {}, nullptr, 1};
+  prepare(&c);
+  std::vector<uint8_t> meets(points.size(), 0);
+  std::vector<float> scratch(size_t(shCount(s.bands)) * size_t(shCount(s.lightBands)));
+  for (size_t g : candidates) {
+    *met = false;
+    traceProbe(c, g, points[g], scratch.data());
+    meets[g] = met->load() ? 1 : 0;
+  }
+  return meets;
+}
+
+bool bakeProbes(const Scene& scene, const ProbeSettings& given, const std::vector<std::array<double, 3>>& points, const ProbeGrid* grid,
+                ProbeResult* result, std::string* error, const ProbeReuse* reuse) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ProbeSettings s = given;
+  if (s.lightBands == 0) s.lightBands = s.bands;
+  *result = ProbeResult();
+  if (const std::string bad = probeSettingsProblem(s); !bad.empty()) {
+    *error = bad;
+    return false;
+  }
+  if (reuse && (s.shards > 1 || reuse->trace.size() != points.size())) {
+    *error = "a probe bake reusing probes bakes them all, not a shard";
+    return false;
+  }
+  const bool traces = !reuse || std::count(reuse->trace.begin(), reuse->trace.end(), 1) > 0;
+  BakeResult passes;
+  if (s.bounces > 0 && traces && !vertexPasses(scene, s, &passes, error)) return false;
+  std::unique_ptr<Tracer> tracer = Tracer::build(scene, s.threads, error);
+  if (!tracer) return false;
+  ProbeContext c{scene, s, *tracer, sphereDirections(s.samples, s.seed), 0, {}, {}, {}, {}, nullptr, 1};
+  prepare(&c);
   if (s.bounces > 0) {
-    c.source = &passes.gatherSource;
-    c.channels = passes.channels;
+    c.source = traces ? &passes.gatherSource : nullptr;
+    c.channels = traces ? passes.channels : reuse->channels;
   }
   result->bands = s.bands;
   result->lightBands = s.lightBands;
@@ -342,8 +375,14 @@ bool bakeProbes(const Scene& scene, const ProbeSettings& given, const std::vecto
   auto work = [&] {
     tbb::parallel_for(size_t(0), result->probes, [&](size_t k) {
       const size_t g = result->shard.first + k;
+      if (reuse && !reuse->trace[g]) {
+        std::copy_n(&reuse->matrices[g * stride], stride, &result->matrices[k * stride]);
+        result->valid[k] = reuse->valid[g];
+        return;
+      }
       result->valid[k] = traceProbe(c, g, points[g], &result->matrices[k * stride]) ? 1 : 0;
     });
+    if (reuse) result->ownMatrices = result->matrices;
     if (grid) fillInvalid(c, points, *grid, result);
   };
   if (s.threads > 0) {

@@ -30,6 +30,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -71,6 +72,18 @@ struct ProbeResult {
   size_t invalidProbes = 0, filledProbes = 0;
   uint64_t rays = 0;  // the shard's probes x samples (the vertex passes' not counted)
   double seconds = 0.0;
+  CacheStats cache;                // through a cache (app/bake_cache.h): what it reused
+  std::vector<float> ownMatrices;  // with a ProbeReuse: every probe's own matrix, before invalid ones are filled
+};
+
+// An incremental probe bake (app/bake_cache.h): which probes to trace, and the others' own (traced, unfilled)
+// matrices and validity, [probe] over all the points. channels: theirs (with bounces and nothing to trace, the
+// vertex passes are not run).
+struct ProbeReuse {
+  std::vector<uint8_t> trace;
+  std::vector<float> matrices;
+  std::vector<uint8_t> valid;
+  int channels = 1;
 };
 
 // Trilinear interpolation in a grid at point p: the eight probes around it (indices into gridPoints' order)
@@ -92,7 +105,15 @@ std::string probeSettingsProblem(const ProbeSettings& s);
 // Bakes the probes at points (all of them; only the shard's with shards > 1; grid, when given, is the grid they
 // came from, for filling invalid probes from their neighbours). False with *error for invalid settings or a
 // scene the tracer cannot take.
+// reuse (may be null; not with shards): the probes not to trace and what they hold (ProbeReuse above); the result
+// is then bit for bit the full bake's if theirs were.
 bool bakeProbes(const Scene& scene, const ProbeSettings& settings, const std::vector<std::array<double, 3>>& points, const ProbeGrid* grid,
-                ProbeResult* result, std::string* error);
+                ProbeResult* result, std::string* error, const ProbeReuse* reuse = nullptr);
+
+// The cache's ray test for probes (app/bake_cache.h; without bounces): traces each candidate probe's rays through
+// `witness` (Tracer::witness, answering as if nothing were there: a probe's rays do not depend on answers) and
+// returns per point whether one of them met the edit (*met, the witness's flag, reset per probe).
+std::vector<uint8_t> probesMeeting(const Scene& scene, const ProbeSettings& settings, const std::vector<std::array<double, 3>>& points,
+                                   const std::vector<size_t>& candidates, const Tracer& witness, std::atomic<bool>* met);
 
 }  // namespace prt

@@ -58,6 +58,7 @@ bool writeProbes(const std::string& manifestPath, const std::string& inputName, 
                  {"componentType", "float32"},
                  {"layout", "probe-major: [probe][channel][i][j], i the incident radiance's coefficient, j the light's, little-endian"}};
   j["stats"] = {{"rays", r.rays}, {"seconds", r.seconds}, {"invalidProbes", r.invalidProbes}, {"filledProbes", r.filledProbes}};
+  if (r.cache.used) j["stats"]["cache"] = {{"reused", r.cache.reused}, {"traced", r.cache.traced}, {"secondsSaved", r.cache.secondsSaved}};
   if (s.shards > 1) j["shard"] = {{"index", s.shard}, {"count", s.shards}, {"firstProbe", r.shard.first}, {"sceneProbes", points.size()}};
   j["warnings"] = warnings;
   const std::string text = j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
@@ -156,6 +157,14 @@ void readProbeManifest(const json& j, StoredProbes* out) {
   r.rays = unsignedInteger(st, "stats", "rays", UINT64_MAX);
   if (r.rays != uint64_t(r.probes) * uint64_t(s.samples)) throwInputError("stats.rays is not probes x samples");
   r.seconds = nonNegative(st, "stats", "seconds");
+  if (st.contains("cache")) {
+    const json& c = field(st, "stats", "cache");
+    r.cache.used = true;
+    r.cache.reused = size_t(unsignedInteger(c, "stats.cache", "reused", r.probes));
+    r.cache.traced = size_t(unsignedInteger(c, "stats.cache", "traced", r.probes));
+    r.cache.secondsSaved = nonNegative(c, "stats.cache", "secondsSaved");
+    if (r.cache.reused + r.cache.traced != r.probes) throwInputError("stats.cache's reused and traced do not add up to the probes");
+  }
   out->warnings = strings(j, "", "warnings");
 }
 
