@@ -59,12 +59,12 @@ struct Level {
   }
 };
 
-// The files of a bake in dir (all but the manifest byte for byte) and its manifest without the run's figures.
+// The files of a bake in dir (all but the manifests byte for byte) and its manifests without the run's figures.
 std::map<std::string, std::string> bakeFiles(const std::string& dir) {
   std::map<std::string, std::string> out;
   for (const std::string& name : fileNames(dir)) {
     std::string bytes = readAll(dir + "/" + name);
-    if (name == "o.json") {
+    if (name.size() > 5 && name.substr(name.size() - 5) == ".json") {
       json j = json::parse(bytes);
       j["stats"].erase("seconds");
       j["stats"].erase("cache");
@@ -324,12 +324,57 @@ TEST(Cache, SizeLimitKeepsTheMostRecentlyUsed) {
     EXPECT_TRUE(std::filesystem::exists(dir.file("cache/" + keys[i] + ".prtc"))) << i;
   const RunResult info = run({kExe, "info", dir.file("o.json")});
   EXPECT_NE(info.output.find("instances reused, 2 traced"), std::string::npos) << info.output;
-  // Refused: a limit without a cache, a size that is not one, a cache with shards.
+  // Refused: a limit without a cache, a size that is not one, a cache with shards and bounces.
   EXPECT_EQ(run(concat(std::vector<std::string>(base.begin(), base.end() - 2), {"--cache-max-size", "1M"})).status, 2);
   EXPECT_EQ(run(concat(base, {"--cache-max-size", "lots"})).status, 2);
-  const RunResult shard = run(concat(base, {"--shard", "0/2"}));
+  const RunResult shard = run(concat(base, {"--shard", "0/2", "--bounces", "1"}));
   EXPECT_EQ(shard.status, 2);
-  EXPECT_NE(shard.output.find("not with --shard"), std::string::npos) << shard.output;
+  EXPECT_NE(shard.output.find("not with --bounces"), std::string::npos) << shard.output;
+}
+
+// Shards through the cache: each shard bakes the instances it needs whole through the cache and cuts its part,
+// so every shard's files are the clean shard's and the merge is the clean bake; a shard reuses what another wrote.
+TEST(Cache, ShardsThroughTheCacheAreTheCleanShards) {
+  TempDir dir;
+  Level level;
+  writeLevel(dir, level);
+  const std::vector<std::string> base = {kExe, "bake", dir.file("level.glb"), "--samples", "64", "-q", "--lightmap", "16"};
+  // Shards `which` of `count`, clean and cached, compared; merged when all of them: the clean whole bake.
+  const auto shards = [&](int count, const std::vector<int>& which) {
+    size_t traced = 0;
+    std::vector<std::string> merge = {kExe, "merge", dir.file("merged/o.json")};
+    for (const char* sub : {"clean", "cached", "merged", "whole"}) {
+      std::filesystem::remove_all(dir.file(sub));
+      std::filesystem::create_directories(dir.file(sub));
+    }
+    for (int i : which) {
+      const std::string name = "s" + std::to_string(i) + ".json", shard = std::to_string(i) + "/" + std::to_string(count);
+      EXPECT_EQ(run(concat(base, {"-o", dir.file("clean/" + name), "--shard", shard})).status, 0);
+      const RunResult r = run(concat(base, {"-o", dir.file("cached/" + name), "--shard", shard, "--cache", dir.file("cache")}));
+      EXPECT_EQ(r.status, 0) << r.output;
+      traced += json::parse(readAll(dir.file("cached/" + name)))["stats"]["cache"]["traced"].get<size_t>();
+      merge.push_back(dir.file("cached/" + name));
+    }
+    EXPECT_EQ(bakeFiles(dir.file("clean")), bakeFiles(dir.file("cached")));
+    if (which.size() < size_t(count)) return traced;
+    const RunResult merged = run(merge);
+    EXPECT_EQ(merged.status, 0) << merged.output;
+    EXPECT_EQ(run(concat(base, {"-o", dir.file("whole/o.json")})).status, 0);
+    EXPECT_EQ(readAll(dir.file("merged/o.bin")), readAll(dir.file("whole/o.bin")));
+    return traced;
+  };
+  EXPECT_EQ(shards(3, {0, 1, 2}), size_t(level.props) + 1);  // each instance once: a shard reuses a split one
+  EXPECT_EQ(shards(3, {0, 1, 2}), 0u);
+  // 14 shards cut the floor (27 vertices) after its 15th: of its two filled vertices (11 and 15, under props 1 and
+  // 5) each shard counts its own, not the instance's.
+  EXPECT_EQ(shards(14, {0, 1}), 0u);
+  const json m = json::parse(readAll(dir.file("cached/s0.json")));
+  EXPECT_EQ(m["stats"]["filledVertices"].get<size_t>(), 1u);
+  level.at[3][0] += 0.3;
+  writeLevel(dir, level);
+  const size_t moved = shards(3, {0, 1, 2});
+  EXPECT_GT(moved, 0u);
+  EXPECT_LT(moved, size_t(level.props) + 1);
 }
 
 // The ray test's witness (trace.h): a query meets the change where its ray hits the changed geometry with no

@@ -26,7 +26,7 @@ namespace prt {
 namespace {
 
 constexpr char kMagic[] = "PRTBAKE-CACHE\n";  // 14 bytes, then the format version
-constexpr uint32_t kFormat = 2;
+constexpr uint32_t kFormat = 3;
 constexpr char kOtherFormat[] = "an entry of another format version";  // (another program's: a miss, not a warning)
 
 // Two FNV-1a lanes (fnv.h) over the same bytes from different offset bases: a 128-bit digest (not cryptographic).
@@ -392,6 +392,7 @@ std::string entryPayload(const CacheEntry& e) {
   w.value(uint64_t(e.scene.size()));
   w.out += e.scene;
   w.array(e.burial);
+  w.array(e.flags);
   return w.out;
 }
 
@@ -435,6 +436,7 @@ bool decodeCacheEntry(const std::string& key, const std::string& bytes, CacheEnt
   const std::vector<char> scene = r.array<char>(64);
   e.scene.assign(scene.begin(), scene.end());
   e.burial = r.array<uint8_t>(cap);
+  e.flags = r.array<uint8_t>(cap);
   if (!r.ok || r.left != 0) {
     *why = "its contents are malformed";
     return false;
@@ -481,7 +483,7 @@ bool BakeCache::read(const std::string& key, size_t vertices, int channels, int 
   }
   if ((channels > 0 && e.channels != channels) || e.coefficientCount != coefficientCount ||
       e.coefficients.size() != vertices * size_t(e.channels) * size_t(coefficientCount) || e.hasLightmap != lightmap ||
-      (!e.burial.empty() && e.burial.size() != vertices)) {
+      (!e.burial.empty() && e.burial.size() != vertices) || (!e.flags.empty() && e.flags.size() != vertices)) {
     *warning = entryPath(dir_, key) + ": an entry of another shape than its key's bake; ignored, recomputed and rewritten";
     return false;
   }
@@ -597,14 +599,17 @@ CacheEntry entryOf(const BakeSettings& s, const BakeResult& r, size_t i, double 
   if (!r.burial.empty())
     e.burial.assign(r.burial.begin() + std::ptrdiff_t(range.firstVertex),
                     r.burial.begin() + std::ptrdiff_t(range.firstVertex + range.vertexCount));
+  if (!r.vertexFlags.empty())
+    e.flags.assign(r.vertexFlags.begin() + std::ptrdiff_t(range.firstVertex),
+                   r.vertexFlags.begin() + std::ptrdiff_t(range.firstVertex + range.vertexCount));
   e.seconds = seconds;
   e.scene = scene;
   return e;
 }
-// Fills the instances not traced (trace[i] == 0) of a bake with their entries, and the totals and counts of the
-// whole bake from the parts.
-void fillFromEntries(const BakeSettings& s, const std::vector<uint8_t>& trace, const std::vector<CacheEntry>& entries, int channels,
-                     BakeResult* result) {
+// Fills the instances needed and not traced (trace[i] == 0) of a bake with their entries, and the totals and counts
+// of the whole bake from the parts.
+void fillFromEntries(const BakeSettings& s, const std::vector<uint8_t>& needed, const std::vector<uint8_t>& trace,
+                     const std::vector<CacheEntry>& entries, int channels, BakeResult* result) {
   const size_t n = trace.size(), stride = size_t(channels) * size_t(result->coefficientCount);
   if (result->channels != channels) {  // (nothing traced in a bake with bounces: its frame was baked without)
     result->channels = channels;
@@ -619,10 +624,12 @@ void fillFromEntries(const BakeSettings& s, const std::vector<uint8_t>& trace, c
   stats = CacheStats();
   stats.used = true;
   for (size_t i = 0; i < n; ++i) {
-    if (trace[i]) continue;
+    if (trace[i] || !needed[i]) continue;
     const CacheEntry& e = entries[i];
     std::copy(e.coefficients.begin(), e.coefficients.end(),
               result->coefficients.begin() + std::ptrdiff_t(result->instances[i].firstVertex * stride));
+    if (result->vertexFlags.size() == result->vertices && e.flags.size() == result->instances[i].vertexCount)
+      std::copy(e.flags.begin(), e.flags.end(), result->vertexFlags.begin() + std::ptrdiff_t(result->instances[i].firstVertex));
     unbakeable[i] = e.unbakeable;
     filled[i] = e.filled;
     if (e.hasLightmap) {
@@ -632,7 +639,7 @@ void fillFromEntries(const BakeSettings& s, const std::vector<uint8_t>& trace, c
     ++stats.reused;
     stats.secondsSaved += e.seconds;
   }
-  stats.traced = n - stats.reused;
+  stats.traced = size_t(std::count(needed.begin(), needed.end(), 1)) - stats.reused;
   result->setUnbakeable(unbakeable);
   result->setFilled(filled);
   result->texelRays = 0;
@@ -819,14 +826,76 @@ void writeRecords(const Scene& scene, const BakeCache& cache, const Keys& k, std
 
 }  // namespace
 
+namespace {
+
+// The instances a bake of settings s needs: all, or a shard's, those with a vertex in its range or (with lightmaps) in
+// its instance range (bake.h, shardRange; lightmap.h).
+std::vector<uint8_t> neededInstances(const Scene& scene, const BakeSettings& s) {
+  const size_t n = scene.instances.size();
+  if (s.shards <= 1) return std::vector<uint8_t>(n, 1);
+  std::vector<uint8_t> needed(n, 0);
+  const VertexRange range = shardRange(scene.vertexCount(), s.shard, s.shards), mine = shardRange(n, s.shard, s.shards);
+  for (size_t i = 0, first = 0; i < n; ++i) {
+    const size_t count = scene.primitives[size_t(scene.instances[i].primitive)].positions.size();
+    const bool vertices = first < range.first + range.count && range.first < first + count;
+    const bool lightmap = s.lightmap.width > 0 && i >= mine.first && i < mine.first + mine.count;
+    needed[i] = vertices || lightmap ? 1 : 0;
+    first += count;
+  }
+  return needed;
+}
+
+// The shard of settings s of a whole bake (with its per-vertex flags): its vertices' values and counts, its instances'
+// lightmaps, its rays, as the shard's own bake has them (bake.h: no value depends on the shard).
+void sliceShard(const BakeSettings& s, BakeResult* r) {
+  const VertexRange range = shardRange(r->vertices, s.shard, s.shards), mine = shardRange(r->instances.size(), s.shard, s.shards);
+  const size_t stride = size_t(r->channels) * size_t(r->coefficientCount);
+  r->coefficients = std::vector<float>(r->coefficients.begin() + std::ptrdiff_t(range.first * stride),
+                                       r->coefficients.begin() + std::ptrdiff_t((range.first + range.count) * stride));
+  std::vector<size_t> unbakeable(r->instances.size(), 0), filled(r->instances.size(), 0);
+  for (size_t i = 0; i < r->instances.size(); ++i)
+    for (size_t v = r->instances[i].firstVertex; v < r->instances[i].firstVertex + r->instances[i].vertexCount; ++v)
+      if (v >= range.first && v < range.first + range.count && v < r->vertexFlags.size()) {
+        unbakeable[i] += (r->vertexFlags[v] & kVertexUnbakeable) ? 1 : 0;
+        filled[i] += (r->vertexFlags[v] & kVertexFilled) ? 1 : 0;
+      }
+  r->setUnbakeable(unbakeable);
+  r->setFilled(filled);
+  const auto slice = [&](std::vector<uint8_t>& v) {
+    if (!v.empty())
+      v = std::vector<uint8_t>(v.begin() + std::ptrdiff_t(range.first), v.begin() + std::ptrdiff_t(range.first + range.count));
+  };
+  slice(r->vertexFlags);
+  slice(r->burial);
+  if (s.lightmap.width > 0)
+    r->lightmaps = std::vector<Lightmap>(r->lightmaps.begin() + std::ptrdiff_t(mine.first),
+                                         r->lightmaps.begin() + std::ptrdiff_t(mine.first + mine.count));
+  r->vertices = range.count;
+  r->shard = range;
+  r->texelRays = 0;
+  for (const Lightmap& l : r->lightmaps) r->texelRays += l.rays;
+  r->rays = uint64_t(range.count) * raysPerVertex(s) + r->texelRays;
+}
+
+}  // namespace
+
 bool bakeWithCache(const Scene& scene, const BakeSettings& given, const BakeCache& cache, BakeResult* result, std::string* error,
                    std::vector<std::string>* notes, BakeProgress* progress) {
-  const BakeSettings s = resolved(given);
+  BakeSettings s = resolved(given);  // the whole scene's bake (a shard's is cut from it: sliceShard)
+  const BakeSettings shard = s;
+  s.shard = 0;
+  s.shards = 1;
+  if (shard.shards > 1 && (shard.bounces > 0 || shard.fit == Fit::LeastSquares)) {
+    *error = "--cache with --shard: not with bounces or --fit least-squares (they bake the whole scene)";
+    return false;
+  }
   const size_t n = scene.instances.size();
   const Keys k = keysOf(scene, s);
+  const std::vector<uint8_t> needed = neededInstances(scene, shard);
   std::vector<CacheEntry> entries(n);
-  std::vector<uint8_t> trace(n, 1), refresh(n, 0);
+  std::vector<uint8_t> trace(needed), refresh(n, 0);
   for (size_t i = 0; i < n; ++i) {
+    if (!needed[i]) continue;
     const size_t vertices = scene.primitives[size_t(scene.instances[i].primitive)].positions.size();
     std::string warning;
     // (With bounces the channel count is the albedo's, which the key holds; without, one.)
@@ -838,7 +907,7 @@ bool bakeWithCache(const Scene& scene, const BakeSettings& given, const BakeCach
   std::unique_ptr<Tracer> truth;
   if (s.bounces == 0) {
     std::vector<std::string> scenes;
-    for (const CacheEntry& e : entries) scenes.push_back(e.scene);
+    for (size_t i = 0; i < n; ++i) scenes.push_back(needed[i] ? entries[i].scene : k.scene);
     const EditTest test = [&](const Edit& edit, const std::vector<size_t>& members) {
       return instancesMeeting(scene, s, edit, members, entries, &truth);
     };
@@ -846,19 +915,19 @@ bool bakeWithCache(const Scene& scene, const BakeSettings& given, const BakeCach
   }
   size_t missing = size_t(std::count(trace.begin(), trace.end(), 1));
   for (size_t i = 1; i < n && missing == 0; ++i)
-    if (entries[i].channels != entries[0].channels) missing = 1;  // (their keys say they cannot differ)
+    if (entries[i].channels != entries[0].channels) missing = 1;  // (their keys say they cannot differ; with bounces all needed)
   if (s.bounces > 0 && missing > 0) trace.assign(n, 1);           // the passes gather from every instance
   BakeSettings run = s;
   if (s.bounces > 0 && missing == 0) run.bounces = 0;  // nothing to trace: only the bake's frame (counts, instances)
   const BakeTracing withTruth{truth.get(), nullptr, nullptr};
   if (!bake(scene, run, result, error, progress, nullptr, &trace, truth ? &withTruth : nullptr)) return false;
-  fillFromEntries(s, trace, entries, missing == 0 && n > 0 ? entries[0].channels : result->channels, result);
+  fillFromEntries(s, needed, trace, entries, missing == 0 && n > 0 ? entries[0].channels : result->channels, result);
   result->cache.rayTested = tested;
   // Store what was traced, each with its share of the time (by rays), and the entries kept for this scene.
   const double perRay = result->rays > 0 ? result->seconds / double(result->rays) : 0.0;
   std::vector<std::string> used;  // in the order read, then written
   for (size_t i = 0; i < n; ++i)
-    if (!trace[i]) used.push_back(k.entries[i]);
+    if (needed[i] && !trace[i]) used.push_back(k.entries[i]);
   for (size_t i = 0; i < n; ++i) {
     std::string err;
     if (trace[i]) {
@@ -875,6 +944,7 @@ bool bakeWithCache(const Scene& scene, const BakeSettings& given, const BakeCach
   if (s.bounces == 0) writeRecords(scene, cache, k, &used, notes);
   cache.removeStaleTemporaries();
   cache.evict(used);
+  if (shard.shards > 1) sliceShard(shard, result);
   return true;
 }
 

@@ -59,6 +59,7 @@ struct CacheEntry {
   double seconds = 0.0;         // its share of the bake's time when it was made (rays over all rays)
   std::string scene;            // the scene it holds for (its record's digest, 32 hex digits)
   std::vector<uint8_t> burial;  // the filled fit's burial of its vertices (BakeResult::burial), for the ray test
+  std::vector<uint8_t> flags;   // its vertices' BakeResult::vertexFlags (a shard's counts of a split instance)
 };
 
 // Per instance of scene, the 32-hex-digit key of its result under settings (resolved), as described above.
@@ -104,7 +105,10 @@ bool decodeCacheEntry(const std::string& key, const std::string& bytes, CacheEnt
 // or the reach rule or the ray test above), bakes the others (all of them with bounces, if any is missing), fills
 // in the kept ones, stores what it baked, rewrites the kept entries of earlier scenes for this one, and writes the
 // scene's records. Notes (unsound files, files it could not write) go to *notes. Returns false with *error as bake()
-// does.
+// does. A shard (settings.shards > 1; not with bounces or the least-squares fit) bakes the instances it needs whole
+// (those with a vertex in its range, or its lightmaps') through the cache, as above, and cuts its part: the shard's
+// own bake bit for bit (its counts from the entries' per-vertex flags), so shards share entries with each other and
+// with whole bakes.
 bool bakeWithCache(const Scene& scene, const BakeSettings& settings, const BakeCache& cache, BakeResult* result, std::string* error,
                    std::vector<std::string>* notes, BakeProgress* progress = nullptr);
 

@@ -40,8 +40,8 @@ std::string pipelineOptionsProblem(const PipelineOptions& options) {
     return options.gltfOutput + ": a baked glTF needs the whole bake: merge the shards, then bake without --shard";
   if (!options.gltfOutput.empty() && !isBakedGltfPath(options.gltfOutput))
     return options.gltfOutput + ": the baked glTF's name must end in .glb or .gltf";
-  if (!options.cacheDir.empty() && (options.settings.shards > 1 || options.shardManifest))
-    return "--cache bakes whole scenes: not with --shard (shards of a cached bake are a later step)";
+  if (!options.cacheDir.empty() && options.settings.shards > 1 && options.settings.bounces > 0)
+    return "--cache with --shard: not with --bounces (the passes gather from every instance: every shard would bake all)";
   return std::string();
 }
 

@@ -570,7 +570,7 @@ void bakestate::forEachVertex(const Baker::State& st, const VertexRange& range,
 }
 
 std::vector<size_t> bakestate::directPass(const Baker::State& st, const VertexRange& range, bool world, float* out, BakeProgress* progress,
-                                          const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits) {
+                                          const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits, uint8_t* flags) {
   const int nc = shCount(st.settings.bands);
   const size_t n = size_t(st.samples->count);
   std::vector<std::atomic<size_t>> unbakeable(st.scene->instances.size());
@@ -587,7 +587,10 @@ std::vector<size_t> bakestate::directPass(const Baker::State& st, const VertexRa
       const bool inShard = gv >= st.range.first && gv < st.range.first + st.range.count;  // (a bounce bake's direct pass: all)
       if (!setups[i].valid) {
         std::fill(dst, dst + nc, 0.0f);
-        if (inShard && !setups[i].contact) ++failed;
+        if (inShard && !setups[i].contact) {
+          ++failed;
+          if (flags) flags[gv - st.range.first] |= kVertexUnbakeable;
+        }
         continue;
       }
       const uint8_t* occ = &sc.occluded[i * n];
@@ -641,14 +644,16 @@ void Baker::run(BakeResult* result, BakeProgress* progress, const VisibilityObse
   }
   result->coefficients.assign(st.range.count * nc, 0.0f);
   float* values = result->coefficients.data();
-  result->setUnbakeable(bakestate::directPass(st, st.range, st.settings.frame == Frame::World, values, progress, observer));
+  result->vertexFlags.assign(st.range.count, 0);
+  result->setUnbakeable(bakestate::directPass(st, st.range, st.settings.frame == Frame::World, values, progress, observer, nullptr,
+                                              result->vertexFlags.data()));
   if (st.settings.fit == Fit::Filled) {
     if (st.burial)
       result->burial.assign(st.burial->begin() + std::ptrdiff_t(st.range.first),
                             st.burial->begin() + std::ptrdiff_t(st.range.first + st.range.count));
     else
       result->burial = bakestate::buriedVertices(st, st.range, values, size_t(nc));
-    result->setFilled(bakestate::fillBuried(st, st.range, result->burial, nullptr, 1, values));
+    result->setFilled(bakestate::fillBuried(st, st.range, result->burial, nullptr, 1, values, result->vertexFlags.data()));
   }
 }
 

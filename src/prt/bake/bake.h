@@ -98,6 +98,8 @@ struct Lightmap {
   uint64_t rays = 0;                // traced for its texels (in BakeResult::texelRays; 0 in one read from files)
 };
 
+constexpr uint8_t kVertexUnbakeable = 1, kVertexFilled = 2;  // BakeResult::vertexFlags
+
 // How much of a bake came from an incremental re-bake's cache (app/bake_cache.h).
 struct CacheStats {
   bool used = false;
@@ -130,6 +132,9 @@ struct BakeResult {
   // The filled fit's burial of the shard's vertices (without bounces; else empty): 0 open, 1 buried (filled from its
   // edges), 2 unbakeable (buried.h). A re-bake's ray test replays it (BakeTracing).
   std::vector<uint8_t> burial;
+  // Per vertex of the shard (fresh bakes without bounces; else empty): kVertexUnbakeable, kVertexFilled, the
+  // vertices the two counts above count (an incremental shard counts them from its instances' entries).
+  std::vector<uint8_t> vertexFlags;
   // Baker::run with bounces and lightmaps, the least-squares fit or Baker::keepGatherSource: t^0 + ... + t^(N-1) of
   // every vertex of the scene, world frame, [vertex][channel][coefficient] (point_tracer.h, BounceSource: the final
   // gather of lightmap texels, fit points and probes); bake() releases it once the lightmaps are baked.

@@ -107,9 +107,10 @@ void forEachVertex(const Baker::State& st, const VertexRange& range, const std::
 // The direct (shadowed) pass over `range`: each vertex's coefficients, in the world frame or the bake's,
 // into out[(v - range.first) * nc ...]. Returns the number of unbakeable vertices of the shard, per instance; the observer
 // sees the shard's vertices. occludedBits, when given (zeroed, (samples + 63) / 64 words a vertex of the
-// range): bit slot of vertex v's words set where its ray in that slot of traceOrder is occluded.
+// range): bit slot of vertex v's words set where its ray in that slot of traceOrder is occluded. flags, when given
+// (a vertex of the shard each): kVertexUnbakeable set for the unbakeable vertices counted.
 std::vector<size_t> directPass(const Baker::State& st, const VertexRange& range, bool world, float* out, BakeProgress* progress,
-                               const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits = nullptr);
+                               const VisibilityObserver* observer, std::vector<uint64_t>* occludedBits = nullptr, uint8_t* flags = nullptr);
 
 }  // namespace bakestate
 }  // namespace prt

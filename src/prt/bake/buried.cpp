@@ -147,7 +147,7 @@ std::vector<uint8_t> buriedVertices(const Baker::State& st, const VertexRange& r
 }
 
 std::vector<size_t> fillBuried(const Baker::State& st, const VertexRange& range, const std::vector<uint8_t>& burial,
-                               const BounceSource* bounce, int channels, float* values) {
+                               const BounceSource* bounce, int channels, float* values, uint8_t* flags) {
   assert(burial.size() == range.count && (bounce == nullptr) == (channels == 1 && st.settings.bounces == 0));
   const size_t nc = size_t(shCount(st.settings.bands)), stride = size_t(channels) * nc;
   const std::vector<InstanceBuried> buried = byInstance(st, range, burial);
@@ -180,6 +180,7 @@ std::vector<size_t> fillBuried(const Baker::State& st, const VertexRange& range,
           for (size_t x = 0; x < nc; ++x) dst[ch * nc + x] = float(c[x]);
         }
         ++filled;
+        if (flags) flags[st.firstVertex[ib.instance] + v - range.first] |= kVertexFilled;
       });
       perInstance[ib.instance] = filled;
     }

@@ -46,8 +46,9 @@ std::vector<uint8_t> buriedVertices(const Baker::State& st, const VertexRange& r
 // described at the top. values: the range's stored values, channels x bands^2 a vertex, in the bake's frame
 // (an optimal bake's c); bounce: the vertex passes' sum to gather with bounces, else null. Returns the number of
 // vertices filled, per instance.
+// flags (may be null; a vertex of range each): kVertexFilled set for the vertices filled.
 std::vector<size_t> fillBuried(const Baker::State& st, const VertexRange& range, const std::vector<uint8_t>& burial,
-                               const BounceSource* bounce, int channels, float* values);
+                               const BounceSource* bounce, int channels, float* values, uint8_t* flags = nullptr);
 
 }  // namespace bakestate
 }  // namespace prt

@@ -198,6 +198,7 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
   result->vertices = first;
   result->shard = {0, first};
   result->coefficients.assign(first * size_t(nc), 0.0f);
+  result->vertexFlags.assign(first, 0);
   result->rays = uint64_t(first) * raysPerVertex(settings);  // (the vertex passes' included)
   result->traceMemoryBytes = tracer->memoryBytes();
   if (progress) {
@@ -218,7 +219,10 @@ bool bakeLeastSquares(const Scene& scene, const BakeSettings& settings, BakeResu
       std::vector<uint8_t> bakeable(r.vertexCount, 0);
       fitInstance(scene, settings, *tracer, hs, i, mirrored, passes ? &bounce : nullptr, &result->coefficients[r.firstVertex * size_t(nc)],
                   &bakeable, progress);
-      for (uint8_t b : bakeable) unbakeable[i] += b ? 0 : 1;
+      for (size_t v = 0; v < bakeable.size(); ++v) {
+        unbakeable[i] += bakeable[v] ? 0 : 1;
+        if (!bakeable[v]) result->vertexFlags[r.firstVertex + v] |= kVertexUnbakeable;
+      }
     }
   };
   if (settings.threads > 0) {
