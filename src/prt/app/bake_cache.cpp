@@ -652,6 +652,7 @@ void fillFromEntries(const BakeSettings& s, const std::vector<uint8_t>& needed, 
 struct Edit {
   Scene changed;
   std::vector<uint8_t> kept;
+  std::vector<std::string> records;  // the records it was read from (the earlier scene's, the removed occluders')
 };
 
 void addTriangles(Scene* scene, std::vector<float> positions, std::vector<uint32_t> triangles) {
@@ -690,8 +691,10 @@ bool editSince(const BakeCache& cache, const Scene& scene, const Keys& k, const 
     --it->second;
     out->kept[j] = 1;
   }
+  out->records.push_back(sceneName(old));
   for (const auto& [hex, left] : before) {
     if (left == 0) continue;
+    out->records.push_back(geometryName(hex));
     const bool have = cache.readRecord(geometryName(hex), &payload, &warning);
     if (!warning.empty()) notes->push_back(warning);
     if (!have) return false;
@@ -758,10 +761,12 @@ std::vector<uint8_t> rayTest(const Scene& scene, const BakeSettings& s, const Ed
 // Which entries read (trace[i] == 0; scenes[i], the scene each names) still hold for this scene: those of this
 // scene's record, and those of an earlier scene whose results no edit since can change, as `test` finds (given the
 // edit and the candidates, the entries of that scene: per index 1 where the edit can change it). The others get
-// trace[i] = 1, the ones kept of an earlier scene refresh[i] = 1; *tested counts those the test kept.
+// trace[i] = 1, the ones kept of an earlier scene refresh[i] = 1; *tested counts those the test kept. The records the
+// kept ones were checked with go to *records (an entry not rewritten for this scene needs them next time).
 using EditTest = std::function<std::vector<uint8_t>(const Edit& edit, const std::vector<size_t>& candidates)>;
 void checkEntries(const Scene& scene, const BakeCache& cache, const Keys& k, const std::vector<std::string>& scenes, const EditTest& test,
-                  std::vector<uint8_t>* trace, std::vector<uint8_t>* refresh, size_t* tested, std::vector<std::string>* notes) {
+                  std::vector<uint8_t>* trace, std::vector<uint8_t>* refresh, size_t* tested, std::vector<std::string>* records,
+                  std::vector<std::string>* notes) {
   std::map<std::string, std::vector<size_t>> byScene;  // the entries of earlier scenes, by scene
   for (size_t i = 0; i < trace->size(); ++i)
     if (!(*trace)[i] && scenes[i] != k.scene) byScene[scenes[i]].push_back(i);
@@ -779,6 +784,7 @@ void checkEntries(const Scene& scene, const BakeCache& cache, const Keys& k, con
       (*refresh)[i] = !meets[i];
       *tested += meets[i] ? 0 : 1;
     }
+    records->insert(records->end(), edit.records.begin(), edit.records.end());
   }
 }
 
@@ -911,7 +917,8 @@ bool bakeWithCache(const Scene& scene, const BakeSettings& given, const BakeCach
     const EditTest test = [&](const Edit& edit, const std::vector<size_t>& members) {
       return instancesMeeting(scene, s, edit, members, entries, &truth);
     };
-    checkEntries(scene, cache, k, scenes, test, &trace, &refresh, &tested, notes);
+    std::vector<std::string> records;  // (the kept entries are rewritten for this scene)
+    checkEntries(scene, cache, k, scenes, test, &trace, &refresh, &tested, &records, notes);
   }
   size_t missing = size_t(std::count(trace.begin(), trace.end(), 1));
   for (size_t i = 1; i < n && missing == 0; ++i)
@@ -990,6 +997,7 @@ bool bakeProbesWithCache(const Scene& scene, const ProbeSettings& given, const s
   std::vector<uint8_t> refresh(n, 0);
   readProbeEntries(cache, s, k, &entries, &reuse.trace, notes);
   size_t tested = 0;
+  std::vector<std::string> records;  // of the earlier scenes the kept entries name: they are not rewritten
   if (s.bounces > 0 && std::count(reuse.trace.begin(), reuse.trace.end(), 1) > 0) reuse.trace.assign(n, 1);
   if (s.bounces == 0) {
     std::vector<std::string> scenes;
@@ -999,9 +1007,9 @@ bool bakeProbesWithCache(const Scene& scene, const ProbeSettings& given, const s
       const std::unique_ptr<Tracer> unchanged = Tracer::build(scene, s.threads, &err, &edit.kept);
       std::atomic<bool> met{false};
       const std::unique_ptr<Tracer> blind = unchanged ? Tracer::witness(edit.changed, *unchanged, nullptr, &met, s.threads, &err) : nullptr;
-      return blind ? probesMeeting(scene, s, points, members, *blind, &met) : std::vector<uint8_t>(n, 1);
+      return blind ? probesMeeting(s, points, members, *blind) : std::vector<uint8_t>(n, 1);
     };
-    checkEntries(scene, cache, k, scenes, test, &reuse.trace, &refresh, &tested, notes);
+    checkEntries(scene, cache, k, scenes, test, &reuse.trace, &refresh, &tested, &records, notes);
   }
   for (size_t g = 0; g < n; ++g)
     if (!reuse.trace[g]) reuse.channels = entries[g].channels;
@@ -1022,7 +1030,9 @@ bool bakeProbesWithCache(const Scene& scene, const ProbeSettings& given, const s
   stats.reused = n - stats.traced;
   stats.rayTested = tested;
   stats.secondsSaved = saved;
-  // Store what was traced (each its share of the time) and the entries kept for this scene.
+  // Store what was traced, each with its share of the time. The entries kept are not rewritten for this scene (many
+  // small files: rewriting them cost more than tracing), so they keep naming the scene they were made in, which the
+  // next bake's ray test compares with (the records kept for it).
   const size_t own = size_t(result->channels) * perChannel;
   const double perProbe = stats.traced > 0 ? result->seconds / double(stats.traced) : 0.0;
   std::vector<std::string> used;
@@ -1036,9 +1046,10 @@ bool bakeProbesWithCache(const Scene& scene, const ProbeSettings& given, const s
     }
     e.scene = k.scene;
     std::string err;
-    if ((reuse.trace[g] || refresh[g]) && !cache.writeRecord(k.entries[g], probePayload(e), &err)) notes->push_back(err);
+    if (reuse.trace[g] && !cache.writeRecord(k.entries[g], probePayload(e), &err)) notes->push_back(err);
     used.push_back(k.entries[g]);
   }
+  used.insert(used.end(), records.begin(), records.end());
   result->ownMatrices = std::vector<float>();
   if (s.bounces == 0) writeRecords(scene, cache, k, &used, notes);
   cache.removeStaleTemporaries();

@@ -116,8 +116,10 @@ bool bakeWithCache(const Scene& scene, const BakeSettings& settings, const BakeC
 // before invalid probes are filled, its validity) under a key of the probe settings, the probe's index and point
 // and the version (with bounces every instance and material too: any edit re-traces all); an entry of an earlier
 // scene is kept when none of the probe's rays meets the edit (the ray test above; a probe's rays do not depend on
-// answers, so the witness answers nothing). Invalid probes are filled from all of them, as bakeProbes does. Notes and
-// errors as bakeWithCache's.
+// answers, so the witness answers nothing). Invalid probes are filled from all of them, as bakeProbes does. Kept
+// entries are not rewritten for this scene (thousands of small files: rewriting cost more than tracing them): they
+// keep naming their own scene, which later bakes compare with, its records kept in use. Notes and errors as
+// bakeWithCache's.
 bool bakeProbesWithCache(const Scene& scene, const ProbeSettings& settings, const std::vector<std::array<double, 3>>& points,
                          const ProbeGrid* grid, const BakeCache& cache, ProbeResult* result, std::string* error,
                          std::vector<std::string>* notes);

@@ -74,18 +74,24 @@ bool bounceAt(const ProbeContext& c, const Tracer::Hit& h, const float d[3], dou
 // computed once: with w = R d, Y(w) = M(R) Y(d), so T = M(R) (T_d M(R)^T + B_d) with T_d = sum_visible y y^T
 // (= full - sum_occluded, whichever set is smaller) and B_d = sum_front-hits y (rho / pi) t^T. Without bounces
 // the rays are occlusion queries and validity is judged from the hits of the first kValidityRays of them.
-bool traceProbe(const ProbeContext& c, size_t probe, const std::array<double, 3>& p, float* out) {
-  const size_t n = c.directions.size() / 3, ni = size_t(shCount(c.s.bands)), nj = size_t(shCount(c.s.lightBands)), nt = c.tableWidth;
-  double r[3][3];
-  probeRotation(c.s.seed, probe, r);
-  std::vector<Ray> rays(n);
-  for (size_t k = 0; k < n; ++k) {
-    const double* d = &c.directions[3 * k];
+// A probe's rays: the direction set turned by its rotation r, from p.
+std::vector<Ray> probeRays(const std::vector<double>& directions, const double r[3][3], const std::array<double, 3>& p) {
+  std::vector<Ray> rays(directions.size() / 3);
+  for (size_t k = 0; k < rays.size(); ++k) {
+    const double* d = &directions[3 * k];
     double w[3];
     for (int a = 0; a < 3; ++a) w[a] = r[a][0] * d[0] + r[a][1] * d[1] + r[a][2] * d[2];
     rays[k] = rayFrom(float(p[0]), float(p[1]), float(p[2]), float(w[0]), float(w[1]), float(w[2]), std::numeric_limits<float>::infinity(),
                       unsigned(k));
   }
+  return rays;
+}
+
+bool traceProbe(const ProbeContext& c, size_t probe, const std::array<double, 3>& p, float* out) {
+  const size_t n = c.directions.size() / 3, ni = size_t(shCount(c.s.bands)), nj = size_t(shCount(c.s.lightBands)), nt = c.tableWidth;
+  double r[3][3];
+  probeRotation(c.s.seed, probe, r);
+  std::vector<Ray> rays = probeRays(c.directions, r, p);
   const size_t hitCount = c.source ? n : std::min(n, kValidityRays);
   std::vector<Tracer::Hit> hits(hitCount);
   c.tracer.intersect(rays.data(), hitCount, hits.data());
@@ -322,18 +328,24 @@ void prepare(ProbeContext* cp) {
 
 }  // namespace
 
-std::vector<uint8_t> probesMeeting(const Scene& scene, const ProbeSettings& given, const std::vector<std::array<double, 3>>& points,
-                                   const std::vector<size_t>& candidates, const Tracer& witness, std::atomic<bool>* met) {
-  ProbeSettings s = given;
-  if (s.lightBands == 0) s.lightBands = s.bands;
-  ProbeContext c{scene, s, witness, sphereDirections(s.samples, s.seed), 0, {}, {}, {}, {}, nullptr, 1};
-  prepare(&c);
+std::vector<uint8_t> probesMeeting(const ProbeSettings& s, const std::vector<std::array<double, 3>>& points,
+                                   const std::vector<size_t>& candidates, const Tracer& witness) {
+  const std::vector<double> directions = sphereDirections(s.samples, s.seed);
   std::vector<uint8_t> meets(points.size(), 0);
-  std::vector<float> scratch(size_t(shCount(s.bands)) * size_t(shCount(s.lightBands)));
-  for (size_t g : candidates) {
-    *met = false;
-    traceProbe(c, g, points[g], scratch.data());
-    meets[g] = met->load() ? 1 : 0;
+  auto work = [&] {
+    tbb::parallel_for(size_t(0), candidates.size(), [&](size_t q) {
+      const size_t g = candidates[q];
+      double r[3][3];
+      probeRotation(s.seed, g, r);
+      const std::vector<Ray> rays = probeRays(directions, r, points[g]);  // (traceProbe's, whichever query traces them)
+      meets[g] = witness.meetsChange(rays.data(), rays.size()) ? 1 : 0;
+    });
+  };
+  if (s.threads > 0) {
+    tbb::task_arena arena(s.threads);
+    arena.execute(work);
+  } else {
+    work();
   }
   return meets;
 }

@@ -30,7 +30,6 @@
 #pragma once
 
 #include <array>
-#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -110,10 +109,9 @@ std::string probeSettingsProblem(const ProbeSettings& s);
 bool bakeProbes(const Scene& scene, const ProbeSettings& settings, const std::vector<std::array<double, 3>>& points, const ProbeGrid* grid,
                 ProbeResult* result, std::string* error, const ProbeReuse* reuse = nullptr);
 
-// The cache's ray test for probes (app/bake_cache.h; without bounces): traces each candidate probe's rays through
-// `witness` (Tracer::witness, answering as if nothing were there: a probe's rays do not depend on answers) and
-// returns per point whether one of them met the edit (*met, the witness's flag, reset per probe).
-std::vector<uint8_t> probesMeeting(const Scene& scene, const ProbeSettings& settings, const std::vector<std::array<double, 3>>& points,
-                                   const std::vector<size_t>& candidates, const Tracer& witness, std::atomic<bool>* met);
+// The cache's ray test for probes (app/bake_cache.h; without bounces): per point, whether one of the rays of a
+// candidate probe meets the edit (Tracer::witness, meetsChange: a probe's rays do not depend on answers).
+std::vector<uint8_t> probesMeeting(const ProbeSettings& settings, const std::vector<std::array<double, 3>>& points,
+                                   const std::vector<size_t>& candidates, const Tracer& witness);
 
 }  // namespace prt

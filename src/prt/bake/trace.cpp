@@ -247,13 +247,16 @@ Tracer::~Tracer() = default;
 // The test of `witness` (trace.h): the rays that can reach the change's bounds, their closest hits on it, and
 // whether `unchanged` has a surface strictly before each.
 void Tracer::watch(const Ray* rays, size_t count) const {
-  if (met_->load(std::memory_order_relaxed)) return;
+  if (!met_->load(std::memory_order_relaxed) && meetsChange(rays, count)) met_->store(true);
+}
+
+bool Tracer::meetsChange(const Ray* rays, size_t count) const {
   thread_local std::vector<Ray> near;
   thread_local std::vector<Hit> hits;
   near.clear();
   for (size_t i = 0; i < count; ++i)
     if (meetsBox(rays[i], impl_->lo, impl_->hi)) near.push_back(rays[i]);
-  if (near.empty()) return;
+  if (near.empty()) return false;
   hits.resize(near.size());
   intersectIn(*impl_, near.data(), near.size(), hits.data());
   size_t stops = 0;
@@ -261,18 +264,13 @@ void Tracer::watch(const Ray* rays, size_t count) const {
     if (hits[j].instance < 0) continue;
     Ray r = near[j];
     r.tfar = std::nextafter(hits[j].t, -1.0f);  // [tnear, t): a surface at t itself may not come first
-    if (!(r.tfar >= r.tnear)) {
-      met_->store(true);
-      return;
-    }
+    if (!(r.tfar >= r.tnear)) return true;
     near[stops++] = r;
   }
   unchanged_->occluded(near.data(), stops);
   for (size_t j = 0; j < stops; ++j)
-    if (!isOccluded(near[j])) {
-      met_->store(true);
-      return;
-    }
+    if (!isOccluded(near[j])) return true;
+  return false;
 }
 
 void Tracer::occluded(Ray* rays, size_t count, bool coherent) const {

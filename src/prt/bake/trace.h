@@ -71,6 +71,9 @@ class Tracer {
   // more); `unchanged` and `answers` must outlive the witness, and so must `changed`.
   static std::unique_ptr<Tracer> witness(const Scene& changed, const Tracer& unchanged, const Tracer* answers, std::atomic<bool>* met,
                                          int threads, std::string* error);
+  // A witness's test of rays[0 .. count) alone: whether one of them meets the change (as above; *met untouched).
+  // Thread-safe.
+  bool meetsChange(const Ray* rays, size_t count) const;
   ~Tracer();
   Tracer(const Tracer&) = delete;
   Tracer& operator=(const Tracer&) = delete;
@@ -112,7 +115,7 @@ class Tracer {
 
  private:
   Tracer() = default;
-  // A witness's watch (witness above): whether one of the rays meets the change.
+  // A witness's watch (witness above): sets *met if one of the rays meets the change.
   void watch(const Ray* rays, size_t count) const;
   std::unique_ptr<Impl> impl_;
   size_t triangles_ = 0;
