@@ -53,12 +53,15 @@ class ProgressDisplay {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double rate = done / std::max(s, 1e-9);
       const double eta = (total - done) / std::max(rate, 1.0);
+      const std::string cache = progress_.cached ? "  cache: " + std::to_string(progress_.cacheReused) + " instance(s) reused, " +
+                                                       std::to_string(progress_.cacheTraced) + " traced"
+                                                 : "";
       if (passes > 1)
-        std::fprintf(stderr, "\r\033[Kbaking %5.1f%%  %s  %.2f Mrays/s  ETA %.0f s", 100.0 * done / total,
+        std::fprintf(stderr, "\r\033[Kbaking %5.1f%%  %s  %.2f Mrays/s  ETA %.0f s%s", 100.0 * done / total,
                      pass == 0 ? "direct pass" : ("bounce " + std::to_string(pass) + "/" + std::to_string(passes - 1)).c_str(), rate * 1e-6,
-                     eta);
+                     eta, cache.c_str());
       else
-        std::fprintf(stderr, "\r\033[Kbaking %5.1f%%  %.2f Mrays/s  ETA %.0f s", 100.0 * done / total, rate * 1e-6, eta);
+        std::fprintf(stderr, "\r\033[Kbaking %5.1f%%  %.2f Mrays/s  ETA %.0f s%s", 100.0 * done / total, rate * 1e-6, eta, cache.c_str());
       std::fflush(stderr);
     }
   }

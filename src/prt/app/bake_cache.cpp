@@ -927,6 +927,11 @@ bool bakeWithCache(const Scene& scene, const BakeSettings& given, const BakeCach
   BakeSettings run = s;
   if (s.bounces > 0 && missing == 0) run.bounces = 0;  // nothing to trace: only the bake's frame (counts, instances)
   const BakeTracing withTruth{truth.get(), nullptr, nullptr};
+  if (progress) {
+    progress->cacheTraced = size_t(std::count(trace.begin(), trace.end(), 1));
+    progress->cacheReused = size_t(std::count(needed.begin(), needed.end(), 1)) - progress->cacheTraced;
+    progress->cached = true;
+  }
   if (!bake(scene, run, result, error, progress, nullptr, &trace, truth ? &withTruth : nullptr)) return false;
   fillFromEntries(s, needed, trace, entries, missing == 0 && n > 0 ? entries[0].channels : result->channels, result);
   result->cache.rayTested = tested;

@@ -67,6 +67,9 @@ struct BakeProgress {
   std::atomic<uint64_t> raysTotal{0};  // over all passes
   std::atomic<int> pass{0};            // 0: the direct pass, k: bounce k
   std::atomic<int> passes{1};          // 1 + bounces
+  // Through a cache (app/bake_cache.h), set before the rays: the instances reused and those being traced.
+  std::atomic<bool> cached{false};
+  std::atomic<size_t> cacheReused{0}, cacheTraced{0};
 };
 
 // Sharding: the scene's vertices (in instance order) are cut into `shards` contiguous ranges of equal size

@@ -69,11 +69,6 @@ bool bounceAt(const ProbeContext& c, const Tracer::Hit& h, const float d[3], dou
   return true;
 }
 
-// One probe's matrix into out ([channel][i][j]); returns whether it is valid (few back faces). The sums run in the
-// probe's own frame over the fixed direction set, whose SH (c.table) and full-sphere sum of Y Y^T (c.full) are
-// computed once: with w = R d, Y(w) = M(R) Y(d), so T = M(R) (T_d M(R)^T + B_d) with T_d = sum_visible y y^T
-// (= full - sum_occluded, whichever set is smaller) and B_d = sum_front-hits y (rho / pi) t^T. Without bounces
-// the rays are occlusion queries and validity is judged from the hits of the first kValidityRays of them.
 // A probe's rays: the direction set turned by its rotation r, from p.
 std::vector<Ray> probeRays(const std::vector<double>& directions, const double r[3][3], const std::array<double, 3>& p) {
   std::vector<Ray> rays(directions.size() / 3);
@@ -87,6 +82,11 @@ std::vector<Ray> probeRays(const std::vector<double>& directions, const double r
   return rays;
 }
 
+// One probe's matrix into out ([channel][i][j]); returns whether it is valid (few back faces). The sums run in the
+// probe's own frame over the fixed direction set, whose SH (c.table) and full-sphere sum of Y Y^T (c.full) are
+// computed once: with w = R d, Y(w) = M(R) Y(d), so T = M(R) (T_d M(R)^T + B_d) with T_d = sum_visible y y^T
+// (= full - sum_occluded, whichever set is smaller) and B_d = sum_front-hits y (rho / pi) t^T. Without bounces
+// the rays are occlusion queries and validity is judged from the hits of the first kValidityRays of them.
 bool traceProbe(const ProbeContext& c, size_t probe, const std::array<double, 3>& p, float* out) {
   const size_t n = c.directions.size() / 3, ni = size_t(shCount(c.s.bands)), nj = size_t(shCount(c.s.lightBands)), nt = c.tableWidth;
   double r[3][3];
