@@ -236,6 +236,47 @@ TEST(Cache, UnsoundEntriesAreRecomputed) {
   EXPECT_EQ(bakeBoth(dir, args), 0u);  // and the outputs are the clean bake's
 }
 
+// Unsound records (the scene's, an occluder's geometry) are reported and never trusted: the entries that would be
+// checked with them are re-traced, and the bake is still the clean one.
+TEST(Cache, UnsoundRecordsMakeTheirEntriesReTrace) {
+  TempDir dir;
+  Level level;
+  writeLevel(dir, level);
+  const size_t all = size_t(level.props) + 1;
+  EXPECT_EQ(bakeBoth(dir, {}), all);
+  std::string sceneRecord;
+  for (const std::string& name : fileNames(dir.file("cache")))
+    if (name.rfind("scene-", 0) == 0) sceneRecord = dir.file("cache/" + name);
+  ASSERT_FALSE(sceneRecord.empty());
+  std::string bytes = readAll(sceneRecord);
+  bytes[bytes.size() - 5] ^= 0x01;  // a bit of the occluder list
+  writeAll(sceneRecord, bytes);
+  level.at[2][0] += 0.3;  // an edit: every entry is checked against the (unsound) earlier scene
+  writeLevel(dir, level);
+  const RunResult r = run({kExe, "bake", dir.file("level.glb"), "--samples", "64", "-o", dir.file("x.json"), "--cache", dir.file("cache")});
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("checksum does not match"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(std::to_string(all) + " traced"), std::string::npos) << r.output;
+  // A truncated geometry record of the moved prop's old place: the next edit's entries re-trace, with a warning.
+  level.at[2][0] += 0.3;
+  writeLevel(dir, level);
+  for (const std::string& name : fileNames(dir.file("cache")))
+    if (name.rfind("geometry-", 0) == 0) {
+      const std::string bytes2 = readAll(dir.file("cache/" + name));
+      writeAll(dir.file("cache/" + name), bytes2.substr(0, bytes2.size() - 1));  // every geometry record truncated
+    }
+  const RunResult t = run({kExe, "bake", dir.file("level.glb"), "--samples", "64", "-o", dir.file("x.json"), "--cache", dir.file("cache")});
+  ASSERT_EQ(t.status, 0) << t.output;
+  EXPECT_NE(t.output.find("truncated"), std::string::npos) << t.output;
+  EXPECT_NE(t.output.find(std::to_string(all) + " traced"), std::string::npos) << t.output;
+  EXPECT_EQ(bakeBoth(dir, {}), 0u);                             // the clean bake, nothing left to trace
+  for (const std::string& name : fileNames(dir.file("cache")))  // the unsound records read were removed, not kept
+    if (name.rfind("scene-", 0) == 0) {
+      std::string payload, warning;
+      EXPECT_TRUE(prt::BakeCache(dir.file("cache"), 0).readRecord(name.substr(0, name.size() - 5), &payload, &warning)) << warning;
+    }
+}
+
 // Two bakes sharing an empty cache at once both write the clean bake, and leave sound entries.
 TEST(Cache, ConcurrentBakesShareACache) {
   TempDir dir;

@@ -496,7 +496,8 @@ bool BakeCache::readRecord(const std::string& key, std::string* payload, std::st
   std::string bytes, why;
   if (!load(key, &bytes)) return false;
   if (!unframed(key, bytes, payload, &why)) {
-    if (why != kOtherFormat) *warning = entryPath(dir_, key) + ": " + why + "; ignored and rewritten";
+    if (why != kOtherFormat) *warning = entryPath(dir_, key) + ": " + why + "; ignored and removed";
+    std::remove(entryPath(dir_, key).c_str());  // (written again when a bake needs it)
     return false;
   }
   return true;

@@ -77,8 +77,8 @@ class BakeCache {
             std::string* warning) const;
   // Stores entry under key (atomically); false with *error.
   bool write(const std::string& key, const CacheEntry& entry, std::string* error) const;
-  // A record's payload (the same framing as an entry's), false if missing or unsound (then with *warning); and the
-  // same written; whether a file of that key is there.
+  // A record's payload (the same framing as an entry's), false if missing or unsound (then with *warning, and the
+  // file removed, so that a bake needing it writes it again); a record written; whether a file of that key is there.
   bool readRecord(const std::string& key, std::string* payload, std::string* warning) const;
   bool writeRecord(const std::string& key, const std::string& payload, std::string* error) const;
   bool has(const std::string& key) const;
