@@ -236,8 +236,12 @@ uint64_t traceGroup(const Baker::State& st, const TraceOrder& to, const VertexSe
   const bool sampleMajor = st.settings.coherent;
   uint32_t valid[kCoherentGroup];
   size_t nv = 0;
-  for (size_t i = 0; i < count; ++i)
-    if (setups[i].valid) valid[nv++] = uint32_t(i);
+  for (size_t i = 0; i < count; ++i) {
+    // (A witness's bake, trace.h: a vertex none of whose rays, about its normal f's third column, can reach the change
+    // is not traced; the witness would answer its rays unoccluded.)
+    const float n[3] = {setups[i].f[0][2], setups[i].f[1][2], setups[i].f[2][2]};
+    if (setups[i].valid && st.tracer->mayMeet(setups[i].org, n)) valid[nv++] = uint32_t(i);
+  }
   const size_t total = nv * n;
   occluded.assign(count * n, 0);
   assert(rays.size() == kStreamSize);  // with the constant fields set (Scratch)
@@ -380,6 +384,7 @@ void forEachGroup(const Baker::State& st, const VertexRange& range, Fn fn) {
       Scratch& scratch = scratches.local();
       VertexSetup setups[kCoherentGroup];
       for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+        if (st.tracer->settled()) break;  // (a witness's bake that has met the change: trace.h)
         GroupVertices g;
         uint32_t single, local = 0;
         if (st.settings.coherent) {

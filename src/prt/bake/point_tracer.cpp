@@ -94,6 +94,7 @@ bool PointTracer::mostlyBackFaces(const PointSetup& ps, const std::vector<Ray>& 
 }
 
 bool PointTracer::buried(uint32_t tri, const std::array<double, 3>& w, uint64_t j) const {
+  if (tracer.settled()) return false;  // (a witness's bake that has met the change: trace.h)
   PointSetup ps;
   if (!setup(tri, w, j, &ps)) return false;
   if (ps.contact) return true;
@@ -109,7 +110,7 @@ bool PointTracer::trace(uint32_t tri, const std::array<double, 3>& w, uint64_t j
   const size_t n = size_t(hs.count);
   const int nc = shCount(s.bands);
   PointSetup ps;
-  if (!setup(tri, w, j, &ps) || ps.contact) return false;
+  if (tracer.settled() || !setup(tri, w, j, &ps) || ps.contact) return false;
   const double* nrm = ps.nrm;
   const double* nr = ps.nr;
   std::vector<Ray> rays(n);

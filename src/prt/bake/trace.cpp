@@ -244,6 +244,17 @@ std::unique_ptr<Tracer> Tracer::witness(const Scene& changed, const Tracer& unch
 
 Tracer::~Tracer() = default;
 
+bool Tracer::mayMeet(const float org[3], const float n[3]) const {
+  if (!met_) return true;
+  for (int c = 0; c < 8; ++c) {  // the cone behind the plane is convex: the box is inside when its corners are
+    const double d[3] = {double((c & 1) ? impl_->hi[0] : impl_->lo[0]) - org[0], double((c & 2) ? impl_->hi[1] : impl_->lo[1]) - org[1],
+                         double((c & 4) ? impl_->hi[2] : impl_->lo[2]) - org[2]};
+    const double along = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+    if (along >= -1e-5 * std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])) return true;
+  }
+  return false;
+}
+
 // The test of `witness` (trace.h): the rays that can reach the change's bounds, their closest hits on it, and
 // whether `unchanged` has a surface strictly before each.
 void Tracer::watch(const Ray* rays, size_t count) const {

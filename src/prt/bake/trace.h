@@ -74,6 +74,12 @@ class Tracer {
   // A witness's test of rays[0 .. count) alone: whether one of them meets the change (as above; *met untouched).
   // Thread-safe.
   bool meetsChange(const Ray* rays, size_t count) const;
+  // Whether this is a witness whose query has met the change: the bake watched can stop (what it computes from here on
+  // is not used). False for any other tracer.
+  bool settled() const { return met_ && met_->load(std::memory_order_relaxed); }
+  // Whether a ray from org into the open half-space in front of the unit normal n may meet the change: false when a
+  // witness's bounds lie in a cone behind the plane (1e-5 past it, for the rays' rounding); true for any other tracer.
+  bool mayMeet(const float org[3], const float n[3]) const;
   ~Tracer();
   Tracer(const Tracer&) = delete;
   Tracer& operator=(const Tracer&) = delete;
