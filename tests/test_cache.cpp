@@ -461,6 +461,13 @@ TEST(Cache, WitnessSeesRaysThatMeetTheChange) {
   EXPECT_EQ(hits[0].instance, 0);  // the truth's: the wall
   EXPECT_NEAR(hits[0].t, 1.9f, 1e-6f);
   EXPECT_EQ(hits[1].instance, -1);
+  // The hemisphere cull: from the origin, the boxes (x in [3.5, 4.5] and [-4.5, -3.5]) lie on both sides of the
+  // plane x = 0; in front of z = 3 facing down they are both behind it.
+  const float origin[3] = {0, 0, 0}, high[3] = {0, 0, 3}, plusX[3] = {1, 0, 0}, down[3] = {0, 0, -1}, up[3] = {0, 0, 1};
+  EXPECT_TRUE(blind->mayMeet(origin, plusX));
+  EXPECT_FALSE(blind->mayMeet(high, up));
+  EXPECT_TRUE(blind->mayMeet(high, down));
+  EXPECT_TRUE(truth->mayMeet(high, up));  // (not a witness: every ray may)
 }
 
 namespace {
