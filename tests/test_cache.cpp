@@ -411,6 +411,8 @@ TEST(Cache, ShardsThroughTheCacheAreTheCleanShards) {
   EXPECT_EQ(shards(14, {0, 1}), 0u);
   const json m = json::parse(readAll(dir.file("cached/s0.json")));
   EXPECT_EQ(m["stats"]["filledVertices"].get<size_t>(), 1u);
+  const RunResult info = run({kExe, "info", dir.file("cached/s0.json")});  // the floor is all that shard needs
+  EXPECT_NE(info.output.find("1 of 1 instances reused, 0 traced"), std::string::npos) << info.output;
   level.at[3][0] += 0.3;
   writeLevel(dir, level);
   const size_t moved = shards(3, {0, 1, 2});

@@ -264,9 +264,9 @@ std::string bakeInfo(const StoredBake& b, const std::string& manifestPath) {
          std::to_string(b.result.rays) + " rays, " + formatted("%.3f", b.result.seconds) + " s, " +
          std::to_string(b.result.unbakeableVertices) + " unbakeable vertices\n";
   if (b.result.cache.used)
-    out += "cache:        " + std::to_string(b.result.cache.reused) + " of " + std::to_string(b.result.instances.size()) +
-           " instances reused, " + std::to_string(b.result.cache.traced) + " traced (" + formatted("%.3f", b.result.cache.secondsSaved) +
-           " s of their first bakes saved)\n";
+    out += "cache:        " + std::to_string(b.result.cache.reused) + " of " +
+           std::to_string(b.result.cache.reused + b.result.cache.traced) + " instances reused, " + std::to_string(b.result.cache.traced) +
+           " traced (" + formatted("%.3f", b.result.cache.secondsSaved) + " s of their first bakes saved)\n";
   out += "buffer:       " + b.bufferUri + ", " + std::to_string(b.bufferBytes) + " bytes\n";
   if (b.sharded)
     out += "shard:        " + std::to_string(b.shard.index) + "/" + std::to_string(b.shard.count) + ": vertices " +
