@@ -1,6 +1,6 @@
-// bake_cache.h - incremental re-bakes: per-instance results kept in a folder (`prtbake bake --cache DIR`) and
-// reused exactly, so that a bake through the cache is bit for bit the clean bake (its manifest differs only in
-// the run's own figures, stats.seconds and stats.cache).
+// bake_cache.h - incremental re-bakes: per-instance results kept in a folder (`prtbake bake --cache DIR`; probes and
+// shards below) and reused exactly, so that a bake through the cache is bit for bit the clean bake (its manifest
+// differs only in the run's own figures, stats.seconds and stats.cache).
 //
 // What an instance's result depends on (bake.h, lightmap.h): its primitive (positions, normals, triangles; with
 // lightmaps the UV set, and a normal map's tangents, UVs and texture), its node, world matrix and index in the
@@ -22,13 +22,16 @@
 //     start from is the entry's own (stored with it). If no query meets the edit, every query of the instance's
 //     bake is answered the same before and after it, so the entry is the clean bake's, bit for bit, and it is
 //     kept (rewritten for this scene); else the instance is re-traced. (Bit for bit as far as the tracer's answers
-//     are a function of the geometry: the clean bake's tracer is another acceleration structure over it.)
+//     are a function of the geometry: the clean bake's tracer is another acceleration structure over it.) Two
+//     shortcuts that change no decision: a witness's bake stops at the first query that meets the edit, and a
+//     vertex whose hemisphere cannot reach the edit's bounds traces no rays in it (Tracer::settled, mayMeet).
 // So a move re-traces the moved instance and those whose rays reach it, at its old or new place, past everything
 // else: a prop behind a wall or other props is kept. What the test cannot tell: a ray that meets the moved prop at
 // both places (occluded before and after) counts as meeting it. Deleting or inserting an instance renumbers those
 // after it, whose entries then miss.
 //
-// Files: DIR/<key>.prtc, entries under 32 hex digits, records under scene-<digest> and geometry-<digest>, written
+// Files: DIR/<key>.prtc, entries under 32 hex digits (probes' under probe-<digest>), records under scene-<digest>
+// and geometry-<digest> (a record that is not sound is removed, and written again when a bake needs it), written
 // to a temporary file in DIR and renamed over (atomic on POSIX: a concurrent bake sees a whole file or none; two
 // bakes writing the same key write the same bytes, or entries equally valid for the scenes they name). Each starts
 // with a magic line, its format version and its key, and carries a 64-bit FNV-1a checksum of its payload: a
