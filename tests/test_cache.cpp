@@ -269,8 +269,10 @@ TEST(Cache, UnsoundRecordsMakeTheirEntriesReTrace) {
   ASSERT_EQ(t.status, 0) << t.output;
   EXPECT_NE(t.output.find("truncated"), std::string::npos) << t.output;
   EXPECT_NE(t.output.find(std::to_string(all) + " traced"), std::string::npos) << t.output;
-  EXPECT_EQ(bakeBoth(dir, {}), 0u);                             // the clean bake, nothing left to trace
-  for (const std::string& name : fileNames(dir.file("cache")))  // the unsound records read were removed, not kept
+  EXPECT_EQ(bakeBoth(dir, {}), 0u);  // the clean bake, nothing left to trace
+  // The unsound scene record, once read, was removed (the truncated geometry records not read yet are still there:
+  // each goes when an edit reads it).
+  for (const std::string& name : fileNames(dir.file("cache")))
     if (name.rfind("scene-", 0) == 0) {
       std::string payload, warning;
       EXPECT_TRUE(prt::BakeCache(dir.file("cache"), 0).readRecord(name.substr(0, name.size() - 5), &payload, &warning)) << warning;
