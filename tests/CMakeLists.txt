@@ -78,6 +78,10 @@ add_test(NAME function_lengths COMMAND bash "${PROJECT_SOURCE_DIR}/tools/functio
 if(NOT PRTBAKE_SANITIZE)
   add_test(NAME bench_smoke COMMAND prtbake-bench --quick --scenes box_room)
   set_tests_properties(bench_smoke PROPERTIES COST 25)
+  # The re-bake benchmark (64 rays): both of its cached re-bakes must be identical to the clean bake.
+  add_test(NAME bench_cache_smoke COMMAND prtbake-bench --cache --quick)
+  set_tests_properties(bench_cache_smoke PROPERTIES PASS_REGULAR_EXPRESSION "identical to a clean bake.*identical to a clean bake"
+                                                    FAIL_REGULAR_EXPRESSION "DIFFERENT|cache: ")
 endif()
 # Outputs for engines and CI: shards and merge, compare and info, goldens (test_outputs.cpp).
 add_executable(prt_output_tests test_outputs.cpp)

@@ -1,7 +1,7 @@
 // prtbake-bench: how fast the bake is against Embree's own speed, on the same rays, in one run.
 //
 //   build/prtbake-bench [--quick] [--samples N] [--scenes a,b,...] [--quality] [--coherence] [--memory] [--bounces] [--fit]
-//                       [--lightmap] [--probes]
+//                       [--lightmap] [--probes] [--cache]
 //
 // For each scene, thread count (1 and all cores) and sample count (256, 1024; --samples N: N only) it times, after the same
 // preparation (BVH build, tables):
@@ -30,6 +30,8 @@
 // --fit (alone): point against least-squares vertex values at equal rays (timeFits).
 // --lightmap (alone): point against least-squares lightmaps at equal rays, texels/s and surface errors
 // (timeLightmaps), on assets/lightmap_courtyard.glb unless --scenes names others with lightmap UVs.
+// --cache (alone): the incremental re-bake on the benchmark level, clean against the re-bake after moving a prop
+// (timeCache).
 // After them (or alone with --bounces): the bounce rows (timeBounces) of the bunny, box_room and cornell_box.
 // --quality prints the bunny's RMS coefficient error against a 65,536-ray reference for the Sobol and the
 // independent random sampler.
@@ -50,6 +52,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -59,6 +62,7 @@
 #include <thread>
 #include <vector>
 
+#include "prt/app/bake_cache.h"
 #include "prt/bake/bake.h"
 #include "prt/gltf/gltf_loader.h"
 #include "prt/files/output.h"
@@ -950,9 +954,67 @@ void timeProbes(const std::string& name, bool quick) {
       vr.vertices, tv, vrate * 1e-6, pr.probes, pr.invalidProbes, tp, double(pr.probes) / tp, prate * 1e-6, prate / vrate);
 }
 
+// The incremental re-bake (app/bake_cache.h) on the benchmark level (procedural.h, benchLevel: 121 instances): a clean
+// bake, the same through an empty cache, the re-bake after moving one prop, and again with nothing changed; without
+// --max-distance (the ray test decides) and with 2. In-process bake times (loading excluded), best of the runs; the
+// cached re-bake's values are compared with a clean bake of the moved level (they must be identical).
+void timeCache(bool quick) {
+  char root[] = "/tmp/prtbake-bench-cache-XXXXXX";
+  if (!::mkdtemp(root)) return (void)std::printf("  cache: cannot create a folder in /tmp\n");
+  const std::string dir = root;
+  prt::Scene level, moved;
+  std::string error;
+  bool ok = true;
+  for (bool m : {false, true}) {
+    const std::string path = dir + (m ? "/moved.glb" : "/level.glb");
+    ok = ok && prt::writeGltfFile(prt::benchLevel(m), path, &error) && prt::loadGltf(path, prt::LoadOptions(), m ? &moved : &level, &error);
+  }
+  const int runs = quick ? 1 : 3;
+  for (double reach : {0.0, 2.0}) {
+    if (!ok) break;
+    prt::BakeSettings s;
+    s.samples = quick ? 64 : 1024;
+    s.maxDistance = reach;
+    const prt::BakeCache cache(dir + "/cache", 0);
+    double clean = 1e30, empty = 1e30, rebake = 1e30, same = 1e30;
+    prt::BakeResult r, reference;
+    std::vector<std::string> notes;
+    ok = prt::bake(moved, s, &reference, &error);
+    for (int k = 0; ok && k < runs; ++k) {
+      double t0 = now();
+      ok = prt::bake(level, s, &r, &error);
+      clean = std::min(clean, now() - t0);
+      std::filesystem::remove_all(dir + "/cache");
+      ok = ok && cache.problem().empty();
+      t0 = now();
+      ok = ok && prt::bakeWithCache(level, s, cache, &r, &error, &notes);
+      empty = std::min(empty, now() - t0);
+      t0 = now();
+      ok = ok && prt::bakeWithCache(moved, s, cache, &r, &error, &notes);
+      rebake = std::min(rebake, now() - t0);
+    }
+    const prt::CacheStats moveStats = r.cache;
+    const bool identical = ok && r.coefficients == reference.coefficients;
+    for (int k = 0; ok && k < runs; ++k) {
+      const double t0 = now();
+      ok = prt::bakeWithCache(moved, s, cache, &r, &error, &notes);
+      same = std::min(same, now() - t0);
+    }
+    if (!ok) break;
+    std::printf(
+        "  level: %zu instances, %zu vertices, %d rays, %s: clean %.3f s; through an empty cache %.3f s; after moving one prop %.3f s "
+        "(%zu traced, %zu kept, %zu of them checked against the edit: %.2f x the clean bake, %s); nothing changed %.3f s\n",
+        level.instances.size(), reference.vertices, s.samples, reach > 0 ? "--max-distance 2" : "no --max-distance", clean, empty, rebake,
+        moveStats.traced, moveStats.reused, moveStats.checked, rebake / clean,
+        identical ? "identical to a clean bake" : "DIFFERENT from a clean bake", same);
+  }
+  if (!ok) std::printf("  cache: %s\n", error.c_str());
+  std::filesystem::remove_all(dir);
+}
+
 int main(int argc, char** argv) {
   bool quick = false, doQuality = false, doCoherence = false, memoryOnly = false, bouncesOnly = false, fitOnly = false;
-  bool lightmapOnly = false, scenesGiven = false, probesOnly = false;
+  bool lightmapOnly = false, scenesGiven = false, probesOnly = false, cacheOnly = false;
   int samplesGiven = 0;
   std::vector<std::string> scenes = {"sphere_on_plane", "box_room", "torus_knot", "instanced", "bunny", "large"};
   for (int i = 1; i < argc; ++i) {
@@ -977,6 +1039,8 @@ int main(int argc, char** argv) {
       probesOnly = true;
     else if (a == "--lightmap")
       lightmapOnly = true;
+    else if (a == "--cache")
+      cacheOnly = true;
     else if (a == "--scenes" && i + 1 < argc) {
       scenes.clear();
       std::string list = argv[++i];
@@ -988,7 +1052,8 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(
           stderr,
-          "usage: prtbake-bench [--quick] [--quality] [--coherence] [--memory] [--bounces] [--fit] [--lightmap] [--scenes a,b,...]\n");
+          "usage: prtbake-bench [--quick] [--quality] [--coherence] [--memory] [--bounces] [--fit] [--lightmap] [--probes] [--cache] "
+          "[--scenes a,b,...]\n");
       return 2;
     }
   }
@@ -996,6 +1061,11 @@ int main(int argc, char** argv) {
   if (doCoherence) {
     for (const std::string& s : scenes)
       for (int samples : quick ? std::vector<int>{64} : std::vector<int>{64, 256, 1024}) coherenceBound(s, samples);
+    return 0;
+  }
+  if (cacheOnly) {
+    std::printf("incremental re-bakes\n");
+    timeCache(quick);
     return 0;
   }
   if (lightmapOnly) {

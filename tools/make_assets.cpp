@@ -1,7 +1,7 @@
 // prtbake-make-assets: writes the bundled sample scenes into a folder (default: assets/).
 //
 //   build/prtbake-make-assets [FOLDER]
-//   build/prtbake-make-assets --level OUT.glb [--moved]   (the re-bake benchmark's level, tools/bench.md)
+//   build/prtbake-make-assets --level OUT.glb [--moved]   (the re-bake benchmark's level: procedural.h, benchLevel)
 //
 // The scenes are generated from procedural.h, so they are the project's own and reproducible; the files
 // in assets/ are committed so the demo and the tests need no generation step. Regenerate them after
@@ -145,31 +145,12 @@ prt::GltfDocument lightmapCourtyard() {
   return d;
 }
 
-// A level for the incremental re-bake's benchmark (not bundled): a 48 x 40 floor and 12 x 10 props 4 apart
-// (spheres and blocks, one mesh each, shared), 121 instances; `moved`: the first prop 0.3 further along x.
-prt::GltfDocument level(bool moved) {
-  prt::GltfDocument d;
-  d.meshes.push_back({prt::grid({-24, 0, 20}, {48, 0, 0}, {0, 0, -40}, 24, 20)});
-  d.meshes.push_back({prt::uvSphere({0, 0.6, 0}, 0.6, 16, 32)});
-  d.meshes.push_back({prt::box({-0.5, 0, -0.5}, {0.5, 1.5, 0.5}, 4, false)});
-  d.nodes.push_back({"floor", 0, {}, {}, {}, {}, {}});
-  std::vector<int> roots = {0};
-  for (int z = 0; z < 10; ++z)
-    for (int x = 0; x < 12; ++x) {
-      const double dx = moved && x == 0 && z == 0 ? 0.3 : 0.0;
-      d.nodes.push_back({"prop", 1 + (x + z) % 2, {}, {}, std::array<double, 3>{-22.0 + 4.0 * x + dx, 0, -18.0 + 4.0 * z}, {}, {}});
-      roots.push_back(int(d.nodes.size()) - 1);
-    }
-  d.scenes.push_back(roots);
-  return d;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc > 2 && std::string(argv[1]) == "--level") {
     std::string error;
-    if (!prt::writeGltfFile(level(argc > 3 && std::string(argv[3]) == "--moved"), argv[2], &error)) {
+    if (!prt::writeGltfFile(prt::benchLevel(argc > 3 && std::string(argv[3]) == "--moved"), argv[2], &error)) {
       std::fprintf(stderr, "prtbake-make-assets: %s\n", error.c_str());
       return 1;
     }

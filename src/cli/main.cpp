@@ -267,8 +267,9 @@ struct BakeJob : Job {
                    b.vertices, filled.c_str(), static_cast<unsigned long long>(b.rays), b.seconds,
                    b.seconds > 0 ? b.rays / b.seconds * 1e-6 : 0.0, opt.output.c_str());
       if (b.cache.used)
-        std::fprintf(stderr, "prtbake: cache %s: %zu instance(s) reused (%zu after the ray test), %zu traced; about %.2f s saved\n",
-                     opt.cacheDir.c_str(), b.cache.reused, b.cache.rayTested, b.cache.traced, b.cache.secondsSaved);
+        std::fprintf(stderr,
+                     "prtbake: cache %s: %zu instance(s) reused (%zu of them checked against the edit), %zu traced; about %.2f s saved\n",
+                     opt.cacheDir.c_str(), b.cache.reused, b.cache.checked, b.cache.traced, b.cache.secondsSaved);
     }
     return 0;
   }
@@ -336,8 +337,9 @@ struct ProbesJob : Job {
                    p.probes, p.invalidProbes, p.filledProbes, p.bands, p.lightBands, p.channels, static_cast<unsigned long long>(p.rays),
                    p.seconds, opt.output.c_str());
       if (p.cache.used)
-        std::fprintf(stderr, "prtbake: cache %s: %zu probe(s) reused (%zu after the ray test), %zu traced; about %.2f s saved\n",
-                     opt.cacheDir.c_str(), p.cache.reused, p.cache.rayTested, p.cache.traced, p.cache.secondsSaved);
+        std::fprintf(stderr,
+                     "prtbake: cache %s: %zu probe(s) reused (%zu of them checked against the edit), %zu traced; about %.2f s saved\n",
+                     opt.cacheDir.c_str(), p.cache.reused, p.cache.checked, p.cache.traced, p.cache.secondsSaved);
     }
     return 0;
   }

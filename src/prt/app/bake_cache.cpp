@@ -935,7 +935,7 @@ bool bakeWithCache(const Scene& scene, const BakeSettings& given, const BakeCach
   }
   if (!bake(scene, run, result, error, progress, nullptr, &trace, truth ? &withTruth : nullptr)) return false;
   fillFromEntries(s, needed, trace, entries, missing == 0 && n > 0 ? entries[0].channels : result->channels, result);
-  result->cache.rayTested = tested;
+  result->cache.checked = tested;
   // Store what was traced, each with its share of the time (by rays), and the entries kept for this scene.
   const double perRay = result->rays > 0 ? result->seconds / double(result->rays) : 0.0;
   std::vector<std::string> used;  // in the order read, then written
@@ -1034,7 +1034,7 @@ bool bakeProbesWithCache(const Scene& scene, const ProbeSettings& given, const s
   stats.used = true;
   stats.traced = size_t(std::count(reuse.trace.begin(), reuse.trace.end(), 1));
   stats.reused = n - stats.traced;
-  stats.rayTested = tested;
+  stats.checked = tested;
   stats.secondsSaved = saved;
   // Store what was traced, each with its share of the time. The entries kept are not rewritten for this scene (many
   // small files: rewriting them cost more than tracing), so they keep naming the scene they were made in, which the

@@ -399,6 +399,7 @@ void forEachGroup(const Baker::State& st, const VertexRange& range, Fn fn) {
           single = uint32_t(gv - st.firstVertex[inst]);
           g = {uint32_t(inst), 1, &single};
         }
+        if (!st.bakes(g.instance)) continue;  // (not selected: none of its vertices is in range, fn has nothing to do)
         for (uint32_t i = 0; i < g.count; ++i) {
           const uint32_t v = g.vertices[i];
           // One angle per coherent group, one per vertex otherwise.

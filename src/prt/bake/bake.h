@@ -107,7 +107,8 @@ constexpr uint8_t kVertexUnbakeable = 1, kVertexFilled = 2;  // BakeResult::vert
 struct CacheStats {
   bool used = false;
   size_t reused = 0, traced = 0;  // instances
-  size_t rayTested = 0;           // of the reused: kept by the ray test (the run's own figure, not in the manifest)
+  size_t checked = 0;             // of the reused: entries of an earlier scene kept by the reach rule or the ray test
+                                  // (the run's own figure, not in the manifest)
   double secondsSaved = 0.0;      // the reused entries' recorded times
 };
 

@@ -182,4 +182,21 @@ GltfPrimitiveData torusKnot(int p, int q, double R, double r, double tube, int s
   return out;
 }
 
+GltfDocument benchLevel(bool moved) {
+  GltfDocument d;
+  d.meshes.push_back({grid({-24, 0, 20}, {48, 0, 0}, {0, 0, -40}, 24, 20)});
+  d.meshes.push_back({uvSphere({0, 0.6, 0}, 0.6, 16, 32)});
+  d.meshes.push_back({box({-0.5, 0, -0.5}, {0.5, 1.5, 0.5}, 4, false)});
+  d.nodes.push_back({"floor", 0, {}, {}, {}, {}, {}});
+  std::vector<int> roots = {0};
+  for (int z = 0; z < 10; ++z)
+    for (int x = 0; x < 12; ++x) {
+      const double dx = moved && x == 0 && z == 0 ? 0.3 : 0.0;
+      d.nodes.push_back({"prop", 1 + (x + z) % 2, {}, {}, std::array<double, 3>{-22.0 + 4.0 * x + dx, 0, -18.0 + 4.0 * z}, {}, {}});
+      roots.push_back(int(d.nodes.size()) - 1);
+    }
+  d.scenes.push_back(roots);
+  return d;
+}
+
 }  // namespace prt

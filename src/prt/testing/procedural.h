@@ -38,4 +38,9 @@ void gridChartUvs(GltfPrimitiveData& p, int charts, int nu, int nv, int size, do
 // Appends b to a (indices shifted).
 void appendPrimitive(GltfPrimitiveData& a, const GltfPrimitiveData& b);
 
+// A level for the incremental re-bake's benchmark (tools/bench.cpp --cache, `prtbake-make-assets --level`): a
+// 48 x 40 floor and 12 x 10 props 4 apart (spheres and blocks, one mesh each, shared), 121 instances; `moved`: the
+// first prop 0.3 further along x.
+GltfDocument benchLevel(bool moved);
+
 }  // namespace prt
