@@ -652,18 +652,21 @@ void fillFromEntries(const BakeSettings& s, const std::vector<uint8_t>& needed, 
 // scene of world-space triangles (changed), and per instance of this scene whether it is in both (kept).
 struct Edit {
   Scene changed;
+  std::vector<Bounds> bounds;  // per instance of changed
   std::vector<uint8_t> kept;
   std::vector<std::string> records;  // the records it was read from (the earlier scene's, the removed occluders')
 };
 
-void addTriangles(Scene* scene, std::vector<float> positions, std::vector<uint32_t> triangles) {
+void addTriangles(Edit* edit, std::vector<float> positions, std::vector<uint32_t> triangles) {
+  Scene& scene = edit->changed;
   Primitive p;
   for (size_t v = 0; v + 2 < positions.size(); v += 3) p.positions.push_back({positions[v], positions[v + 1], positions[v + 2]});
   p.triangles = std::move(triangles);
   Instance in;
-  in.primitive = int(scene->primitives.size());
-  scene->primitives.push_back(std::move(p));
-  scene->instances.push_back(in);
+  in.primitive = int(scene.primitives.size());
+  scene.primitives.push_back(std::move(p));
+  scene.instances.push_back(in);
+  edit->bounds.push_back(instanceBounds(scene, scene.instances.back()));
 }
 
 // False if the earlier scene's records are gone or unsound (a warning in notes): its entries are then re-traced.
@@ -686,7 +689,7 @@ bool editSince(const BakeCache& cache, const Scene& scene, const Keys& k, const 
     const auto it = before.find(k.occluders[j]);
     if (it == before.end() || it->second == 0) {
       WorldGeometry g = worldGeometry(scene, j);
-      addTriangles(&out->changed, std::move(g.positions), std::move(g.triangles));
+      addTriangles(out, std::move(g.positions), std::move(g.triangles));
       continue;
     }
     --it->second;
@@ -708,7 +711,7 @@ bool editSince(const BakeCache& cache, const Scene& scene, const Keys& k, const 
       notes->push_back(geometryName(hex) + ".prtc: malformed; ignored");
       return false;
     }
-    addTriangles(&out->changed, std::move(positions), std::move(triangles));
+    addTriangles(out, std::move(positions), std::move(triangles));
   }
   return true;
 }
@@ -720,8 +723,8 @@ bool editInReach(const Scene& scene, const BakeSettings& s, size_t i, const Edit
   const double size = std::max({bi.diagonal(), std::abs(bi.lo[0]), std::abs(bi.lo[1]), std::abs(bi.lo[2]), std::abs(bi.hi[0]),
                                 std::abs(bi.hi[1]), std::abs(bi.hi[2])});
   const double reach = s.maxDistance + s.originOffset * bi.diagonal() + 1e-4 * size + 1e-6;
-  for (const Instance& in : edit.changed.instances)
-    if (withinReach(bi, instanceBounds(edit.changed, in), reach)) return true;
+  for (const Bounds& b : edit.bounds)
+    if (withinReach(bi, b, reach)) return true;
   return false;
 }
 

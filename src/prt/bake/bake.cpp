@@ -704,24 +704,32 @@ bool bake(const Scene& scene, const BakeSettings& given, BakeResult* result, std
     *error = bad;
     return false;
   }
+  // One tracer for the vertices, the fit's points and the lightmaps' texels (the caller's, or one built here).
+  BakeTracing traced = tracing ? *tracing : BakeTracing();
+  std::unique_ptr<Tracer> own;
+  if (!traced.tracer) {
+    own = Tracer::build(scene, settings.threads, error);
+    if (!own) return false;
+    traced.tracer = own.get();
+  }
   if (settings.fit == Fit::LeastSquares && !observer) {
     BakeResult passes;  // with bounces: the vertex passes the fit's points gather from (vertex_fit.h)
     if (settings.bounces > 0) {
-      std::unique_ptr<Baker> baker = Baker::create(scene, settings, error);
+      const BakeTracing plain{traced.tracer, nullptr, nullptr};
+      std::unique_ptr<Baker> baker = Baker::create(scene, settings, error, nullptr, &plain);
       if (!baker) return false;
       baker->run(&passes, progress, nullptr);
     }
-    if (!bakeLeastSquares(scene, settings, result, error, progress, settings.bounces > 0 ? &passes : nullptr, instances,
-                          tracing ? tracing->tracer : nullptr))
+    if (!bakeLeastSquares(scene, settings, result, error, progress, settings.bounces > 0 ? &passes : nullptr, instances, traced.tracer))
       return false;
   } else {
-    std::unique_ptr<Baker> baker = Baker::create(scene, settings, error, instances, tracing);
+    std::unique_ptr<Baker> baker = Baker::create(scene, settings, error, instances, &traced);
     if (!baker) return false;
     baker->run(result, progress, observer);
   }
   if (settings.lightmap.width > 0) {
     if (!bakeLightmaps(scene, settings, &result->lightmaps, &result->texelRays, error, progress, result->channels, &result->gatherSource,
-                       instances, tracing ? tracing->tracer : nullptr)) {
+                       instances, traced.tracer)) {
       *result = BakeResult();
       return false;
     }
